@@ -1,0 +1,16 @@
+#pragma once
+// The subcommands of `boundcheck`. Each Register* adds its subcommand to `app`
+// and sets `action` (run when that subcommand was chosen; returns the exit code).
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace boundcheck::cli {
+
+using Action = std::function<int()>;
+
+void RegisterBounds(CLI::App& app, Action& action);
+void RegisterSimulate(CLI::App& app, Action& action);
+
+}  // namespace boundcheck::cli

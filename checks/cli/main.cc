@@ -1,0 +1,42 @@
+// boundcheck: certify a plant against the paper's bounds.
+//   boundcheck bounds PLANT.toml [--json]
+//   boundcheck simulate PLANT.toml [...]
+// Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
+// failure, 4 the theorem does not apply).
+
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "checks/cli/commands.h"
+#include "lib/errors.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"boundcheck: explicit bounds, Monte Carlo and empirical checks for "
+               "certainty-equivalent saturated deadbeat control (Algorithm 1)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(BOUNDCHECK_VERSION));
+  boundcheck::cli::Action action;
+  boundcheck::cli::RegisterBounds(app, action);
+  boundcheck::cli::RegisterSimulate(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : boundcheck::kExitBadInput;
+  }
+  try {
+    return action ? action() : boundcheck::kExitBadInput;
+  } catch (const boundcheck::InputError& e) {
+    std::cerr << "boundcheck: error: " << e.what() << "\n";
+    return boundcheck::kExitBadInput;
+  } catch (const boundcheck::NumericalError& e) {
+    std::cerr << "boundcheck: numerical failure: " << e.what() << " (best value "
+              << e.best_value() << ")\n";
+    return boundcheck::kExitNumerical;
+  } catch (const std::exception& e) {
+    std::cerr << "boundcheck: numerical failure: " << e.what() << "\n";
+    return boundcheck::kExitNumerical;
+  }
+}

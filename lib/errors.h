@@ -1,0 +1,57 @@
+#pragma once
+// Error types and process exit codes shared by every layer.
+//
+// Bad user input throws InputError (exit code 2); a numerical method that
+// fails throws NumericalError carrying the best value found (exit code 3).
+// Programming errors abort through BOUNDCHECK_ASSERT, which is always on.
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+namespace boundcheck {
+
+// Exit codes of the `boundcheck` command (a contract: CI scripts rely on them).
+enum ExitCode : int {
+  kExitOk = 0,             // certified / nothing failed
+  kExitCheckFailed = 1,    // at least one check FAILed
+  kExitBadInput = 2,       // bad plant file, option or output folder
+  kExitNumerical = 3,      // a numerical method failed
+  kExitNotApplicable = 4,  // an assumption of the theorem fails for this plant
+};
+
+// Bad input from the user: a plant file, a key, an option value.
+// what() is the full message, e.g.
+//   "plant.toml: key 'controller.u_max' is -1, but must be > 0"
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& message) : std::runtime_error(message) {}
+};
+
+// A numerical method did not converge or met a non-finite value.
+class NumericalError : public std::runtime_error {
+ public:
+  NumericalError(const std::string& message, double best_value)
+      : std::runtime_error(message), best_value_(best_value) {}
+  double best_value() const { return best_value_; }
+
+ private:
+  double best_value_;
+};
+
+[[noreturn]] inline void AssertionFailed(const char* condition, const char* file, int line,
+                                         const char* message) {
+  std::fprintf(stderr, "boundcheck: internal error: %s (%s) at %s:%d\n", message, condition, file,
+               line);
+  std::abort();
+}
+
+}  // namespace boundcheck
+
+// Always-on check for programming errors (never for user input).
+#define BOUNDCHECK_ASSERT(condition, message)                                      \
+  do {                                                                             \
+    if (!(condition)) ::boundcheck::AssertionFailed(#condition, __FILE__, __LINE__, \
+                                                    message);                      \
+  } while (false)

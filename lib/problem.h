@@ -1,0 +1,92 @@
+#pragma once
+// Problem: everything a plant file says, parsed and validated (lib/plant_file.h).
+// It is the one input of bounds::, sim:: and checks::. Symbols follow the paper
+// (../shared/paper/paper.tex): X_{t+1} = A X_t + B U_t + W_t (eqn:open-system),
+// Algorithm 1 (alg:control-algorithm) with saturation level D = u_max - C.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <Eigen/Dense>
+
+namespace boundcheck {
+
+// Law of the disturbance W_t (assump:disturbance).
+enum class DisturbanceLaw {
+  kGaussian,  // N(0, Sigma_W): satisfies Assumption 1
+  kStudentT,  // multivariate t with `dof` degrees of freedom, scaled to covariance
+              // Sigma_W (dof > 2). NOT sub-Gaussian: outside Assumption 1, for
+              // studying what happens when the theorem does not apply.
+};
+
+// Law of the excitation V_t (assump:exciting-noise; ERRATA F10: the paper fixes
+// only |V_t| <= C, so the plant file must say which law).
+enum class ExcitationLaw {
+  kUniformBall,  // uniform on the closed Euclidean ball of radius C in R^m
+                 // (m = 1: Uniform(-C, C), as in the paper's Section 5)
+};
+
+const char* ToString(DisturbanceLaw law);
+const char* ToString(ExcitationLaw law);
+
+// Assumption 5 (assump:bmsb): the (k, Gamma_sb, p) block martingale small-ball
+// constants, either given by the user or certified (issue: BMSB certificate).
+struct BmsbSpec {
+  bool certify = false;          // [bmsb] certify = true
+  std::string target = "T0";     // "T0" | "tau0_prime" | "bound"
+  std::optional<int> k;
+  std::optional<Eigen::MatrixXd> Gamma_sb;  // (n+m)x(n+m), symmetric positive definite
+  std::optional<double> p;
+  bool given() const { return k.has_value() && Gamma_sb.has_value() && p.has_value(); }
+};
+
+struct SimulationSpec {
+  std::int64_t trials = 1000;
+  std::int64_t horizon = 10000;
+  std::uint64_t seed = 1;
+};
+
+struct Problem {
+  std::string name;         // name = "..."
+  std::string source_path;  // the plant file it came from ("" when built in code)
+
+  // [plant]
+  Eigen::MatrixXd A;   // n x n
+  Eigen::MatrixXd B;   // n x m
+  Eigen::VectorXd x0;  // n
+
+  // [disturbance]
+  DisturbanceLaw w_law = DisturbanceLaw::kGaussian;
+  Eigen::MatrixXd Sigma_W;  // n x n covariance, symmetric positive definite
+  double w_dof = 0.0;       // Student-t degrees of freedom (only for kStudentT)
+  // Sub-Gaussian variance proxy sigma^2 of W (ERRATA E4). For Gaussian W it is
+  // lambda_max(Sigma_W) and need not be given; for other sub-Gaussian laws it
+  // must be given ([disturbance] subgaussian_proxy).
+  std::optional<double> w_subgaussian_proxy;
+
+  // [controller] (alg:control-algorithm)
+  double u_max = 0.0;  // U_max > 0
+  double C = 0.0;      // excitation bound, 0 < C < u_max
+  int kappa = 0;       // block length, 1 <= kappa <= n
+  bool kappa_given = false;  // false: kappa defaulted to the controllability index
+  ExcitationLaw v_law = ExcitationLaw::kUniformBall;
+  Eigen::MatrixXd A0;  // initial estimate \bar A_0, n x n
+  Eigen::MatrixXd B0;  // initial estimate \bar B_0, n x m, nonzero
+
+  BmsbSpec bmsb;  // [bmsb]
+
+  // [bound]
+  double delta = 0.05;            // failure probability, in (0, 1)
+  std::optional<double> epsilon;  // estimation-error level of
+                                  // theorem:stability-bound-all-epsilon; default:
+                                  // half the upper end of the admissible interval
+
+  SimulationSpec simulation;  // [simulation]
+
+  int n() const { return static_cast<int>(A.rows()); }
+  int m() const { return static_cast<int>(B.cols()); }
+  double D() const { return u_max - C; }  // saturation level of the CE component
+};
+
+}  // namespace boundcheck

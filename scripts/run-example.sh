@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds boundcheck and runs the main job on the
+# bundled example plant.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j "$(nproc)" --target boundcheck
+./build/boundcheck bounds reports/plants/example.toml
