@@ -1,0 +1,104 @@
+#pragma once
+// Every explicit quantity of the paper for one plant, with the assumptions and
+// their margins: the data behind `boundcheck bounds`, the checker and the
+// report. Each field names the paper label it comes from; quantities that are
+// undefined for a plant are std::nullopt, with the reason recorded.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+
+#include "lib/problem.h"
+
+namespace boundcheck::bounds {
+
+struct AssumptionStatus {
+  std::string id;      // the paper's label, e.g. "assump:large-sat-level"
+  std::string title;   // what is assumed, in words
+  bool holds = false;
+  std::optional<double> margin;  // > 0 when it holds strictly (convention per id)
+  std::string detail;            // the numbers behind it / why it fails / what would fix it
+  bool required_by_theorem = true;  // part of theorem:simplified-bound-v3's hypotheses
+};
+
+struct Erratum {
+  std::string id;       // "E1", "E2", ... (../shared/paper/ERRATA.md)
+  std::string summary;  // what was corrected
+};
+
+// The quantities the paper defines, in the corrected form (errata applied),
+// plus the printed form where it differs.
+struct Quantities {
+  // Reachability (assump:reachable, eqn:control-strategy).
+  int n = 0, m = 0, kappa = 0, controllability_index = 0, rank_R = 0;
+  double rank_tolerance = 0, norm_A = 0, spectral_radius_A = 0;
+  double norm_R = 0, norm_R_pinv = 0, sigma_min_RRt = 0, sigma_min_g = 0;
+  bool A_singular = false;
+
+  // Perturbation (lemma:control-error, lemma:control-error-simplified).
+  std::optional<double> q3, q4, q1, m_q, M_q;
+
+  // Noise (text after eqn:closed-loop-system; E1, E4).
+  double M_Wbar = 0, M_Vbar = 0, tr_Sigma_V = 0, tr_Sigma_W = 0;
+  std::optional<double> subgaussian_proxy;
+  std::string M_Wbar_method, M_Vbar_method;
+  double M_Wbar_error = 0, M_Vbar_error = 0;
+
+  // Drift (lemma:stability-deterministic-param, theorem:stability-bound-all-epsilon).
+  double assumption3_margin = 0;  // D/||R_*^dagger|| - M_Vbar - M_Wbar (assump:large-sat-level)
+  std::optional<double> epsilon, epsilon_max, lambda, beta, log_N3, N3;
+  bool epsilon_defaulted = false;
+
+  // BMSB constants used (assump:bmsb): given or certified.
+  std::optional<int> bmsb_k;
+  std::optional<Eigen::MatrixXd> Gamma_sb;
+  std::optional<double> bmsb_p;
+  std::string bmsb_source;  // "given" | "certified" | "absent"
+
+  // Estimation (prop:estim-bound-all-time): T_0(delta, x0) and T_0(delta/2, x0).
+  std::optional<std::uint64_t> T0, T0_half_delta;
+  std::optional<double> e_at_T0;  // e(T_0, delta, x0)
+
+  // Stability (theorem:stability-bound-all-epsilon, lemma:bound-time-stable,
+  // theorem:simplified-bound-v3), all at (eps, delta/2, x0) as the theorem uses them.
+  std::optional<std::uint64_t> tau0_prime;
+  std::optional<double> log_K, bound_limit;
+  std::optional<double> L1, L2, N1, log_N2;                         // corrected (E5, F2, F3)
+  std::optional<double> L1_printed, L2_printed, N1_printed, log_N2_printed;  // as printed
+  std::optional<bool> lemma_bound_time_stable_holds;          // L2 + L1 ln(1/delta) >= tau0'
+  std::optional<bool> lemma_bound_time_stable_printed_holds;  // the same with printed L's
+
+  // Design queries.
+  std::optional<double> min_u_max_fixed_C;      // smallest u_max with Assumption 3, C fixed
+  std::optional<double> min_u_max_fixed_ratio;  // same with C/u_max fixed
+  std::string min_u_max_fixed_ratio_note;       // "none exists: sup of the margin is ..."
+  std::optional<double> epsilon_min_sup_bound;  // eps minimising sup_tau of the Theorem 2 bound
+
+  std::vector<AssumptionStatus> assumptions;
+  std::vector<Erratum> errata;
+  std::vector<std::string> notes;  // why a quantity is null, methods used, ...
+
+  bool TheoremApplies() const;  // every assumption the theorem needs holds
+};
+
+// Computes everything; never throws for a plant that fails an assumption
+// (that is a result), only for invalid input or a numerical failure.
+Quantities ComputeQuantities(const Problem& problem);
+
+// The Theorem 2 bound ln(2/delta) + ln(K(eps,delta/2,x0) lambda^tau + N3)
+// (eqn:cor-stability-bound-all-epsilon-main-bound) at sub-sampled time tau;
+// nullopt when undefined for this plant.
+std::optional<double> TheoremBoundAt(const Quantities& q, double delta, double tau);
+
+// `boundcheck bounds --json`: keys `quantities`, `printed`, `assumptions`,
+// `errata` (a contract, see README).
+nlohmann::json ToJson(const Quantities& q, const Problem& problem);
+
+// A readable table of the same.
+std::string ToTable(const Quantities& q, const Problem& problem);
+
+}  // namespace boundcheck::bounds
