@@ -1,14 +1,614 @@
-// Placeholder: the plant-file reader is being written (see lib/plant_file.h).
+// The plant-file reader: TOML text -> validated Problem (see lib/plant_file.h
+// and docs/plant-file.md, which documents every key).
+//
+// Every key error has one shape,
+//   "<file>: key '<table.key>' is <what was found>, but must be <what is expected>",
+// where <what was found> is "missing", a value as written ("2.5", "\"cauchy\""),
+// a typed value for a wrong type ("the string \"2.48\""), or a shape ("a 2 x 3
+// matrix"). Entries of arrays are named 'plant.A[1][0]' (0-based, row first).
+// Only whole-file problems (cannot read, empty, malformed TOML) have a
+// different, file-level shape. The reader stops at the first error.
+//
+// Order of checks (so that "the first error" is deterministic): unknown
+// top-level keys, then `name`, then the tables in the order plant, disturbance,
+// controller, bmsb, bound (and bound.constants), simulation; inside each table
+// its unknown keys first (in document order), then its keys in the order of
+// docs/plant-file.md.
 #include "lib/plant_file.h"
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
 #include "lib/errors.h"
+#include "lib/linalg.h"
 
 namespace boundcheck {
+namespace {
 
-Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
-  throw InputError(source_name + ": plant files cannot be read yet");
+// Symmetry of a covariance / Gamma_sb matrix: |S_ij - S_ji| <= kSymmetryRelTol
+// * max_ij |S_ij|. A matrix written out from a computation with ~10 significant
+// digits passes; a transposition typo (0.5 vs 0.4) does not. The matrix kept is
+// (S + S^T) / 2.
+constexpr double kSymmetryRelTol = 1e-9;
+
+// Positive definiteness: the smallest eigenvalue must exceed
+// n * machine epsilon * (largest eigenvalue), the LAPACK/NumPy rank convention
+// (as RankTolerance in lib/linalg.h): below it the matrix is numerically
+// singular and ln det, Sigma^{-1}, Cholesky factors are meaningless.
+constexpr double kMachineEpsilon = std::numeric_limits<double>::epsilon();
+
+// Up to this many entries a matrix is quoted in full in messages.
+constexpr Eigen::Index kMaxQuotedEntries = 36;
+
+// ---------------------------------------------------------------- formatting
+
+// A double as the user would write it: shortest text that reads back exactly
+// (fmt's default), e.g. 2.5, 5.98e-05, 1, inf, nan.
+std::string Num(double v) { return fmt::format("{}", v); }
+
+// A TOML float as TOML writes it: always with a '.', an exponent or nan/inf,
+// so that 2.0 is not mistaken for the integer 2 in "is the float 2.0".
+std::string FloatText(double v) {
+  std::string s = Num(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // 'n': nan, inf
+  return s;
 }
 
-Problem LoadPlantFile(const std::string& path) { return ParsePlantToml("", path); }
+std::string Quote(std::string_view s) { return fmt::format("\"{}\"", s); }
+
+std::string MatrixText(const Eigen::MatrixXd& M) {
+  if (M.size() > kMaxQuotedEntries) return fmt::format("a {} x {} matrix", M.rows(), M.cols());
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    s += i ? ", [" : "[";
+    for (Eigen::Index j = 0; j < M.cols(); ++j) s += (j ? ", " : "") + Num(M(i, j));
+    s += "]";
+  }
+  return s + "]";
+}
+
+// What a node is, for wrong-type messages: "the string \"2.48\"", "a table", ...
+std::string Describe(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string: return "the string " + Quote(node.as_string()->get());
+    case toml::node_type::integer: return fmt::format("the integer {}", node.as_integer()->get());
+    case toml::node_type::floating_point:
+      return "the float " + FloatText(node.as_floating_point()->get());
+    case toml::node_type::boolean: return node.as_boolean()->get() ? "the boolean true"
+                                                                   : "the boolean false";
+    case toml::node_type::array: {
+      const auto size = node.as_array()->size();
+      return size ? fmt::format("an array of length {}", size) : "an empty array";
+    }
+    case toml::node_type::table: return "a table";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    case toml::node_type::none: break;
+  }
+  return "an unknown TOML value";
+}
+
+// Optimal-string-alignment distance (Levenshtein plus adjacent transpositions),
+// case-insensitive: "umax" -> "u_max" is 1, "U_max" -> "u_max" is 0.
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  const auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+  const std::size_t na = a.size(), nb = b.size();
+  std::vector<std::vector<std::size_t>> d(na + 1, std::vector<std::size_t>(nb + 1));
+  for (std::size_t i = 0; i <= na; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= nb; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= na; ++i) {
+    for (std::size_t j = 1; j <= nb; ++j) {
+      const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[na][nb];
+}
+
+// ---------------------------------------------------------------- the reader
+
+// One TOML table being read, with its dotted path ("" for the root).
+struct Table {
+  const toml::table* table;
+  std::string path;
+
+  std::string Key(std::string_view name) const {
+    return path.empty() ? std::string(name) : path + "." + std::string(name);
+  }
+  const toml::node* Get(std::string_view name) const { return table->get(name); }
+};
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& found,
+                         const std::string& expected) const {
+    throw InputError(fmt::format("{}: key '{}' is {}, but must be {}", source_, key, found, expected));
+  }
+
+  // Rejects keys of `t` not in `known`, the first in document order, naming
+  // the nearest known key.
+  void CheckKnownKeys(const Table& t, const std::vector<std::string_view>& known) const {
+    std::vector<std::pair<toml::source_position, std::string>> unknown;
+    for (auto&& [key, value] : *t.table) {
+      if (std::find(known.begin(), known.end(), key.str()) == known.end())
+        unknown.emplace_back(key.source().begin, std::string(key.str()));
+    }
+    if (unknown.empty()) return;
+    const auto first = std::min_element(unknown.begin(), unknown.end(), [](auto& x, auto& y) {
+      return std::pair(x.first.line, x.first.column) < std::pair(y.first.line, y.first.column);
+    });
+    std::string_view nearest = known.front();
+    for (std::string_view candidate : known) {
+      if (EditDistance(first->second, candidate) < EditDistance(first->second, nearest))
+        nearest = candidate;
+    }
+    std::string list;
+    for (std::string_view candidate : known) list += (list.empty() ? "" : ", ") + std::string(candidate);
+    Fail(t.Key(first->second), "unknown",
+         fmt::format("one of {} (did you mean '{}'?)", list, nearest));
+  }
+
+  Table RequiredTable(const Table& parent, std::string_view name) const {
+    const toml::node* node = parent.Get(name);
+    if (!node) Fail(parent.Key(name), "missing", "a table");
+    return AsTable(*node, parent.Key(name));
+  }
+
+  std::optional<Table> OptionalTable(const Table& parent, std::string_view name) const {
+    const toml::node* node = parent.Get(name);
+    if (!node) return std::nullopt;
+    return AsTable(*node, parent.Key(name));
+  }
+
+  // A number (TOML integer or float), finite. `expected` describes the key in
+  // full ("a number > 0") for missing / wrong-type messages.
+  double Number(const toml::node& node, const std::string& key, const std::string& expected) const {
+    double v = 0.0;
+    if (const auto* i = node.as_integer()) {
+      v = static_cast<double>(i->get());
+    } else if (const auto* f = node.as_floating_point()) {
+      v = f->get();
+    } else {
+      Fail(key, Describe(node), expected);
+    }
+    if (!std::isfinite(v)) Fail(key, Num(v), "finite");
+    return v;
+  }
+
+  double RequiredNumber(const Table& t, std::string_view name, const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) Fail(t.Key(name), "missing", expected);
+    return Number(*node, t.Key(name), expected);
+  }
+
+  std::optional<double> OptionalNumber(const Table& t, std::string_view name,
+                                       const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) return std::nullopt;
+    return Number(*node, t.Key(name), expected);
+  }
+
+  // A TOML integer (a float, even 2.0, is rejected).
+  std::optional<std::int64_t> OptionalInteger(const Table& t, std::string_view name,
+                                              const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) return std::nullopt;
+    const auto* i = node->as_integer();
+    if (!i) Fail(t.Key(name), Describe(*node), expected);
+    return i->get();
+  }
+
+  std::int64_t RequiredInteger(const Table& t, std::string_view name,
+                               const std::string& expected) const {
+    const auto v = OptionalInteger(t, name, expected);
+    if (!v) Fail(t.Key(name), "missing", expected);
+    return *v;
+  }
+
+  std::optional<std::string> OptionalString(const Table& t, std::string_view name,
+                                            const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) return std::nullopt;
+    const auto* s = node->as_string();
+    if (!s) Fail(t.Key(name), Describe(*node), expected);
+    return s->get();
+  }
+
+  std::optional<bool> OptionalBoolean(const Table& t, std::string_view name,
+                                      const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) return std::nullopt;
+    const auto* b = node->as_boolean();
+    if (!b) Fail(t.Key(name), Describe(*node), expected);
+    return b->get();
+  }
+
+  // One of `choices`; returns its index.
+  std::size_t Choice(const std::string& key, const std::string& value,
+                     const std::vector<std::string_view>& choices) const {
+    for (std::size_t i = 0; i < choices.size(); ++i)
+      if (value == choices[i]) return i;
+    Fail(key, Quote(value), "one of " + QuotedList(choices));
+  }
+
+  static std::string QuotedList(const std::vector<std::string_view>& choices) {
+    std::string list;
+    for (std::string_view c : choices) list += (list.empty() ? "" : ", ") + Quote(c);
+    return list;
+  }
+
+  // A matrix: a non-empty array of non-empty rows of equal length, entries
+  // finite numbers. Shape constraints are the caller's.
+  Eigen::MatrixXd Matrix(const toml::node& node, const std::string& key,
+                         const std::string& expected) const {
+    const toml::array* rows = node.as_array();
+    if (!rows) Fail(key, Describe(node), expected);
+    if (rows->empty()) Fail(key, "an empty array", expected);
+    Eigen::MatrixXd M;
+    for (std::size_t i = 0; i < rows->size(); ++i) {
+      const std::string row_key = fmt::format("{}[{}]", key, i);
+      const toml::array* row = (*rows)[i].as_array();
+      if (!row) Fail(row_key, Describe((*rows)[i]), "a row (an array of numbers)");
+      if (row->empty()) Fail(row_key, "an empty array", "a row with at least one number");
+      if (i == 0) {
+        M.resize(static_cast<Eigen::Index>(rows->size()), static_cast<Eigen::Index>(row->size()));
+      } else if (static_cast<Eigen::Index>(row->size()) != M.cols()) {
+        Fail(row_key, fmt::format("a row of length {}", row->size()),
+             fmt::format("of length {}, like {}[0]", M.cols(), key));
+      }
+      for (std::size_t j = 0; j < row->size(); ++j) {
+        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+            Number((*row)[j], fmt::format("{}[{}]", row_key, j), "a number");
+      }
+    }
+    return M;
+  }
+
+  Eigen::MatrixXd RequiredMatrix(const Table& t, std::string_view name,
+                                 const std::string& expected) const {
+    const toml::node* node = t.Get(name);
+    if (!node) Fail(t.Key(name), "missing", expected);
+    return Matrix(*node, t.Key(name), expected);
+  }
+
+  // A matrix of the given shape; `symbol` names it ("n x m"), `why` says where
+  // the numbers come from.
+  Eigen::MatrixXd ShapedMatrix(const Table& t, std::string_view name, Eigen::Index rows,
+                               Eigen::Index cols, const std::string& symbol,
+                               const std::string& why) const {
+    const std::string shape = fmt::format("{} = {} x {}", symbol, rows, cols);
+    const Eigen::MatrixXd M = RequiredMatrix(t, name, fmt::format("an {} matrix ({})", shape, why));
+    if (M.rows() != rows || M.cols() != cols)
+      Fail(t.Key(name), fmt::format("a {} x {} matrix", M.rows(), M.cols()),
+           fmt::format("{} ({})", shape, why));
+    return M;
+  }
+
+  Eigen::VectorXd Vector(const Table& t, std::string_view name, Eigen::Index length,
+                         const std::string& why) const {
+    const std::string key = t.Key(name);
+    const std::string expected = fmt::format("an array of n = {} numbers ({})", length, why);
+    const toml::node* node = t.Get(name);
+    if (!node) Fail(key, "missing", expected);
+    const toml::array* arr = node->as_array();
+    if (!arr) Fail(key, Describe(*node), expected);
+    if (static_cast<Eigen::Index>(arr->size()) != length)
+      Fail(key, Describe(*node), fmt::format("of length n = {} ({})", length, why));
+    Eigen::VectorXd v(length);
+    for (Eigen::Index i = 0; i < length; ++i)
+      v(i) = Number((*arr)[static_cast<std::size_t>(i)], fmt::format("{}[{}]", key, i), "a number");
+    return v;
+  }
+
+  // Symmetric (relative tolerance kSymmetryRelTol) and numerically positive
+  // definite; returns the symmetrised matrix.
+  Eigen::MatrixXd SymmetricPositiveDefinite(const Eigen::MatrixXd& M, const std::string& key) const {
+    const double largest = M.cwiseAbs().maxCoeff();
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      for (Eigen::Index j = i + 1; j < M.cols(); ++j) {
+        if (std::abs(M(i, j) - M(j, i)) > kSymmetryRelTol * largest)
+          Fail(key, MatrixText(M),
+               fmt::format("symmetric (entries [{0}][{1}] = {2} and [{1}][{0}] = {3} differ by more "
+                           "than {4} x the largest |entry|)",
+                           i, j, Num(M(i, j)), Num(M(j, i)), Num(kSymmetryRelTol)));
+      }
+    }
+    const Eigen::MatrixXd S = 0.5 * (M + M.transpose());
+    const Eigen::VectorXd eig = SymmetricEigenvalues(S);  // ascending
+    const double threshold =
+        static_cast<double>(S.rows()) * kMachineEpsilon * std::max(eig(eig.size() - 1), 0.0);
+    const Eigen::LLT<Eigen::MatrixXd> llt(S);
+    if (eig(0) <= threshold || llt.info() != Eigen::Success)
+      Fail(key, MatrixText(M),
+           fmt::format("positive definite (its smallest eigenvalue is {:.6g}; it must exceed "
+                       "n x machine epsilon x the largest eigenvalue = {:.6g})",
+                       eig(0), threshold));
+    return S;
+  }
+
+ private:
+  Table AsTable(const toml::node& node, const std::string& key) const {
+    const toml::table* table = node.as_table();
+    if (!table) Fail(key, Describe(node), "a table");
+    return Table{table, key};
+  }
+
+  std::string source_;
+};
+
+// ---------------------------------------------------------------- sections
+
+constexpr std::string_view kGaussian = "gaussian";
+constexpr std::string_view kStudentT = "student-t";
+
+void ReadPlant(const Reader& r, const Table& root, Problem& p) {
+  const Table t = r.RequiredTable(root, "plant");
+  r.CheckKnownKeys(t, {"A", "B", "x0"});
+  p.A = r.RequiredMatrix(t, "A", "a square n x n matrix (an array of n rows of n numbers)");
+  if (p.A.rows() != p.A.cols())
+    r.Fail(t.Key("A"), fmt::format("a {} x {} matrix", p.A.rows(), p.A.cols()), "square (n x n)");
+  const Eigen::Index n = p.A.rows();
+  const std::string n_from_A = "n is the size of plant.A";
+  p.B = r.RequiredMatrix(
+      t, "B", fmt::format("an n x m matrix with n = {} rows ({})", n, n_from_A));
+  if (p.B.rows() != n)
+    r.Fail(t.Key("B"), fmt::format("a {} x {} matrix", p.B.rows(), p.B.cols()),
+           fmt::format("n x m with n = {} rows ({})", n, n_from_A));
+  p.x0 = r.Vector(t, "x0", n, n_from_A);
+}
+
+void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {
+  const Table t = r.RequiredTable(root, "disturbance");
+  r.CheckKnownKeys(t, {"law", "covariance", "dof", "subgaussian_proxy"});
+  const std::vector<std::string_view> laws = {kGaussian, kStudentT};
+  const std::string law_expected = "one of " + Reader::QuotedList(laws);
+  const auto law = r.OptionalString(t, "law", law_expected);
+  if (!law) r.Fail(t.Key("law"), "missing", law_expected);
+  p.w_law = r.Choice(t.Key("law"), *law, laws) == 0 ? DisturbanceLaw::kGaussian
+                                                     : DisturbanceLaw::kStudentT;
+  const Eigen::Index n = p.n();
+  const Eigen::MatrixXd cov = r.ShapedMatrix(
+      t, "covariance", n, n, "n x n",
+      "symmetric positive definite; n is the size of plant.A");
+  p.Sigma_W = r.SymmetricPositiveDefinite(cov, t.Key("covariance"));
+
+  const std::string law_text = "disturbance.law = " + Quote(*law);
+  const auto dof = r.OptionalNumber(t, "dof", "a number > 2");
+  if (p.w_law == DisturbanceLaw::kStudentT) {
+    if (!dof) r.Fail(t.Key("dof"), "missing", "a number > 2 when " + law_text);
+    if (*dof <= 2.0) r.Fail(t.Key("dof"), Num(*dof), "> 2");
+    p.w_dof = *dof;
+  } else if (dof) {
+    r.Fail(t.Key("dof"), Num(*dof), "absent when " + law_text);
+  }
+
+  const auto proxy = r.OptionalNumber(t, "subgaussian_proxy", "a number > 0");
+  if (proxy) {
+    if (p.w_law == DisturbanceLaw::kStudentT)
+      r.Fail(t.Key("subgaussian_proxy"), Num(*proxy),
+             "absent when " + law_text + " (a Student-t law is not sub-Gaussian)");
+    if (*proxy <= 0.0) r.Fail(t.Key("subgaussian_proxy"), Num(*proxy), "> 0");
+    // A variance proxy sigma^2 bounds the variance in every direction, so
+    // sigma^2 >= lambda_max(Sigma_W) (ERRATA E4).
+    const double lambda_max = SymmetricEigenvalues(p.Sigma_W).maxCoeff();
+    if (*proxy < lambda_max * (1.0 - kSymmetryRelTol))
+      r.Fail(t.Key("subgaussian_proxy"), Num(*proxy),
+             fmt::format(">= lambda_max(disturbance.covariance) = {:.6g}", lambda_max));
+    p.w_subgaussian_proxy = *proxy;
+  }
+}
+
+void ReadController(const Reader& r, const Table& root, Problem& p) {
+  const Table t = r.RequiredTable(root, "controller");
+  r.CheckKnownKeys(t, {"u_max", "excitation", "kappa", "excitation_law", "A0", "B0"});
+  p.u_max = r.RequiredNumber(t, "u_max", "a number > 0");
+  if (p.u_max <= 0.0) r.Fail(t.Key("u_max"), Num(p.u_max), "> 0");
+  p.C = r.RequiredNumber(t, "excitation", "a number in (0, controller.u_max)");
+  if (p.C <= 0.0) r.Fail(t.Key("excitation"), Num(p.C), "> 0");
+  if (p.C >= p.u_max)
+    r.Fail(t.Key("excitation"), Num(p.C), "< controller.u_max = " + Num(p.u_max));
+
+  const int n = p.n();
+  const std::string kappa_range = fmt::format("in [1, n] = [1, {}]", n);
+  const auto kappa = r.OptionalInteger(t, "kappa", "an integer " + kappa_range);
+  if (kappa) {
+    if (*kappa < 1 || *kappa > n) r.Fail(t.Key("kappa"), fmt::format("{}", *kappa), kappa_range);
+    p.kappa = static_cast<int>(*kappa);
+    p.kappa_given = true;
+  } else {
+    p.kappa = ControllabilityIndex(p.A, p.B);
+    p.kappa_given = false;
+    if (p.kappa == 0)
+      r.Fail(t.Key("kappa"), "missing",
+             "given, because (plant.A, plant.B) is not controllable (the default is the "
+             "controllability index)");
+  }
+
+  const std::vector<std::string_view> v_laws = {"uniform-ball"};
+  const auto v_law = r.OptionalString(t, "excitation_law", "one of " + Reader::QuotedList(v_laws));
+  p.v_law = ExcitationLaw::kUniformBall;
+  if (v_law) r.Choice(t.Key("excitation_law"), *v_law, v_laws);
+
+  p.A0 = r.ShapedMatrix(t, "A0", n, n, "n x n", "n is the size of plant.A");
+  p.B0 = r.ShapedMatrix(t, "B0", n, p.m(), "n x m", "the shape of plant.B");
+  if ((p.B0.array() == 0.0).all()) r.Fail(t.Key("B0"), MatrixText(p.B0), "nonzero");
+}
+
+void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
+  const Table t = r.RequiredTable(root, "bmsb");
+  r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target"});
+  BmsbSpec& b = p.bmsb;
+  b.certify = r.OptionalBoolean(t, "certify", "a boolean").value_or(false);
+  const std::vector<std::string_view> targets = {"T0", "tau0_prime", "bound"};
+  const auto target = r.OptionalString(t, "target", "one of " + Reader::QuotedList(targets));
+  if (target) b.target = targets[r.Choice(t.Key("target"), *target, targets)];
+  // Without a certificate the three constants are the user's (Assumption 5).
+  const std::string unless = b.certify ? "" : " (or set bmsb.certify = true)";
+
+  const std::string k_expected = "an integer >= 1" + unless;
+  const auto k = r.OptionalInteger(t, "k", k_expected);
+  if (!k && !b.certify) r.Fail(t.Key("k"), "missing", k_expected);
+  if (k) {
+    if (*k < 1) r.Fail(t.Key("k"), fmt::format("{}", *k), ">= 1");
+    if (*k > std::numeric_limits<int>::max())
+      r.Fail(t.Key("k"), fmt::format("{}", *k),
+             fmt::format("<= {}", std::numeric_limits<int>::max()));
+    b.k = static_cast<int>(*k);
+  }
+
+  const Eigen::Index d = p.n() + p.m();
+  const std::string g_key = t.Key("gamma_sb");
+  const std::string g_why = "n + m is the size of Z_t = (X_{t-1}, U_{t-1})";
+  const std::string g_expected =
+      fmt::format("a number > 0 (times the identity) or an (n+m) x (n+m) = {} x {} symmetric "
+                  "positive definite matrix ({}){}",
+                  d, d, g_why, unless);
+  if (const toml::node* g = t.Get("gamma_sb")) {
+    if (g->is_array()) {
+      const Eigen::MatrixXd G = r.Matrix(*g, g_key, g_expected);
+      if (G.rows() != d || G.cols() != d)
+        r.Fail(g_key, fmt::format("a {} x {} matrix", G.rows(), G.cols()),
+               fmt::format("(n+m) x (n+m) = {} x {} ({})", d, d, g_why));
+      b.Gamma_sb = r.SymmetricPositiveDefinite(G, g_key);
+    } else {
+      const double gamma = r.Number(*g, g_key, g_expected);
+      if (gamma <= 0.0) r.Fail(g_key, Num(gamma), "> 0");
+      b.Gamma_sb = gamma * Eigen::MatrixXd::Identity(d, d);
+    }
+  } else if (!b.certify) {
+    r.Fail(g_key, "missing", g_expected);
+  }
+
+  const std::string p_expected = "a number in (0, 1]" + unless;
+  const auto prob = r.OptionalNumber(t, "p", p_expected);
+  if (!prob && !b.certify) r.Fail(t.Key("p"), "missing", p_expected);
+  if (prob) {
+    if (*prob <= 0.0 || *prob > 1.0) r.Fail(t.Key("p"), Num(*prob), "in (0, 1]");
+    b.p = *prob;
+  }
+}
+
+void ReadBound(const Reader& r, const Table& root, Problem& p) {
+  const Table t = r.RequiredTable(root, "bound");
+  r.CheckKnownKeys(t, {"delta", "epsilon", "constants"});
+  p.delta = r.RequiredNumber(t, "delta", "a number in (0, 1)");
+  if (p.delta <= 0.0 || p.delta >= 1.0) r.Fail(t.Key("delta"), Num(p.delta), "in (0, 1)");
+  p.epsilon = r.OptionalNumber(t, "epsilon", "a number > 0");
+  if (p.epsilon && *p.epsilon <= 0.0) r.Fail(t.Key("epsilon"), Num(*p.epsilon), "> 0");
+
+  p.estim_profile = EstimProfile{};
+  if (const auto c = r.OptionalTable(t, "constants")) {
+    r.CheckKnownKeys(*c, {"c_err", "c_T", "c_p"});
+    const auto read = [&](std::string_view name, double& field) {
+      if (const auto v = r.OptionalNumber(*c, name, "a number > 0")) {
+        if (*v <= 0.0) r.Fail(c->Key(name), Num(*v), "> 0");
+        field = *v;
+      }
+    };
+    read("c_err", p.estim_profile.c_err);
+    read("c_T", p.estim_profile.c_T);
+    read("c_p", p.estim_profile.c_p);
+  }
+}
+
+void ReadSimulation(const Reader& r, const Table& root, Problem& p) {
+  p.simulation = SimulationSpec{};
+  const auto t = r.OptionalTable(root, "simulation");
+  if (!t) return;
+  r.CheckKnownKeys(*t, {"trials", "horizon", "seed"});
+  if (const auto v = r.OptionalInteger(*t, "trials", "an integer >= 1")) {
+    if (*v < 1) r.Fail(t->Key("trials"), fmt::format("{}", *v), ">= 1");
+    p.simulation.trials = *v;
+  }
+  if (const auto v = r.OptionalInteger(*t, "horizon", "an integer >= 1")) {
+    if (*v < 1) r.Fail(t->Key("horizon"), fmt::format("{}", *v), ">= 1");
+    p.simulation.horizon = *v;
+  }
+  if (const auto v = r.OptionalInteger(*t, "seed", "an integer >= 0")) {
+    if (*v < 0) r.Fail(t->Key("seed"), fmt::format("{}", *v), ">= 0");
+    p.simulation.seed = static_cast<std::uint64_t>(*v);
+  }
+}
+
+void ReadName(const Reader& r, const Table& root, const std::string& source_name, Problem& p) {
+  const std::string expected = "a non-empty string without '/', '\\' or control characters";
+  const auto name = r.OptionalString(root, "name", expected);
+  if (!name) {
+    p.name = std::filesystem::path(source_name).stem().string();
+    return;
+  }
+  const bool bad = name->empty() || std::any_of(name->begin(), name->end(), [](char c) {
+    return c == '/' || c == '\\' || std::iscntrl(static_cast<unsigned char>(c));
+  });
+  if (bad) r.Fail("name", Quote(*name), expected);
+  p.name = *name;
+}
+
+}  // namespace
+
+Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source_name);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name,
+                                 e.source().begin.line, e.source().begin.column, e.description()));
+  }
+  if (root.empty())
+    throw InputError(source_name +
+                     ": the plant file is empty, but must have the tables [plant], [disturbance], "
+                     "[controller], [bmsb] and [bound]");
+
+  const Reader r(source_name);
+  const Table top{&root, ""};
+  r.CheckKnownKeys(top,
+                   {"name", "plant", "disturbance", "controller", "bmsb", "bound", "simulation"});
+  Problem p;
+  ReadName(r, top, source_name, p);
+  ReadPlant(r, top, p);
+  ReadDisturbance(r, top, p);
+  ReadController(r, top, p);
+  ReadBmsb(r, top, p);
+  ReadBound(r, top, p);
+  ReadSimulation(r, top, p);
+  p.source_path = "";
+  return p;
+}
+
+Problem LoadPlantFile(const std::string& path) {
+  const auto fail = [&](const std::string& why) -> Problem {
+    throw InputError(path + ": cannot read the plant file: " + why);
+  };
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) return fail("it does not exist");
+  if (std::filesystem::is_directory(status)) return fail("it is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return fail("it cannot be opened");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return fail("reading it failed");
+  Problem p = ParsePlantToml(text.str(), path);
+  p.source_path = path;
+  return p;
+}
 
 }  // namespace boundcheck

@@ -41,6 +41,15 @@ struct BmsbSpec {
   bool given() const { return k.has_value() && Gamma_sb.has_value() && p.has_value(); }
 };
 
+// The numerical constants of prop:estim-bound (Simchowitz et al. 2018, Thm 2.4),
+// as printed: the error bound's leading factor c_err (90 in
+// eqn:estim-bound-conclusion and def:e), the burn-in factor c_T (10 in
+// T >= 10 k / p^2 (...), def:T_0) and c_p (10 in ln(10/p)). [bound.constants]
+// may change them, to see how the bound depends on the cited constants.
+struct EstimProfile {
+  double c_err = 90, c_T = 10, c_p = 10;
+};
+
 struct SimulationSpec {
   std::int64_t trials = 1000;
   std::int64_t horizon = 10000;
@@ -81,6 +90,7 @@ struct Problem {
   std::optional<double> epsilon;  // estimation-error level of
                                   // theorem:stability-bound-all-epsilon; default:
                                   // half the upper end of the admissible interval
+  EstimProfile estim_profile;     // [bound.constants]
 
   SimulationSpec simulation;  // [simulation]
 
