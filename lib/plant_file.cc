@@ -460,7 +460,7 @@ void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const std::vector<std::string_view> targets = {"T0", "tau0_prime", "bound"};
   const auto target = r.OptionalString(t, "target", "one of " + Reader::QuotedList(targets));
   if (target) b.target = targets[r.Choice(t.Key("target"), *target, targets)];
-  // Without a certificate the three constants are the user's (Assumption 5).
+  // Without a certificate the three constants are the user's (assump:bmsb).
   const std::string unless = b.certify ? "" : " (or set bmsb.certify = true)";
 
   const std::string k_expected = "an integer >= 1" + unless;

@@ -1,6 +1,28 @@
 #pragma once
-// Reading and validating plant files (TOML). The keys are a contract; README.md
-// documents every one of them.
+// Reading and validating plant files (TOML 1.0, read with toml++). The keys are
+// a contract; docs/plant-file.md documents every one of them (type, default,
+// constraint) and the order in which problems are found.
+//
+// Required tables: [plant], [disturbance], [controller], [bmsb], [bound].
+// Optional: `name` (default: the file stem), [bound.constants] and
+// [simulation] (every key defaulted), controller.kappa (default: the
+// controllability index of (A, B)), controller.excitation_law ("uniform-ball"),
+// bound.epsilon (absent), and bmsb.k / gamma_sb / p when bmsb.certify = true.
+//
+// Errors: the first problem throws InputError and nothing is returned. Every
+// problem with a key has the one shape
+//   "<file>: key '<table.key>' is <found>, but must be <expected>"
+// e.g. "plant.toml: key 'controller.excitation' is 2.5, but must be
+// < controller.u_max = 2.48"; array entries are named 'plant.A[1][0]'
+// (0-based, row first); unknown keys name the nearest known key
+// ("... (did you mean 'u_max'?)"). Whole-file problems read
+//   "<file>: cannot read the plant file: <reason>",
+//   "<file>: the plant file is empty, but must have the tables ...",
+//   "<file>: malformed TOML at line L, column C: <toml++ description>".
+//
+// Domain checks only: the theorem's assumptions (assump:reachable's ||A|| <= 1
+// and kappa-step reachability, assump:large-sat-level, ...) are not checked
+// here; bounds:: reports them with margins.
 
 #include <string>
 
@@ -8,11 +30,12 @@
 
 namespace boundcheck {
 
-// Parses and validates a plant file. Throws InputError naming the file, the key,
-// the value and what was expected; nothing is written anywhere.
+// Parses and validates the plant file at `path` (messages name it as given);
+// Problem::source_path = path. Throws InputError; nothing is written anywhere.
 Problem LoadPlantFile(const std::string& path);
 
-// Same, from TOML text; `source_name` stands for the file name in messages.
+// Same, from TOML text; `source_name` stands for the file name in messages and
+// gives the default `name` (its stem). Problem::source_path is "".
 Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name);
 
 }  // namespace boundcheck

@@ -225,6 +225,16 @@ TEST_CASE("RejectsAMissingFileADirectoryAndAnEmptyFile", "[plant-file]") {
   // Comments and blank lines only: still empty.
   CHECK(ErrorOf("# nothing here\n\n   \n") == "plant.toml" + empty_message);
 
+  // Unreadable: only testable when permissions bind (not as root).
+  WriteFile(dir / "locked.toml", kValid);
+  std::filesystem::permissions(dir / "locked.toml", std::filesystem::perms::none);
+  if (!std::ifstream(dir / "locked.toml")) {
+    CHECK(LoadErrorOf((dir / "locked.toml").string()) ==
+          (dir / "locked.toml").string() + ": cannot read the plant file: it cannot be opened");
+  } else {
+    WARN("running with permission to read a mode-000 file: unreadable-file case not exercised");
+  }
+
   WriteFile(dir / "good.toml", kValid);
   const Problem p = LoadPlantFile((dir / "good.toml").string());
   CHECK(p.source_path == (dir / "good.toml").string());
