@@ -1,0 +1,101 @@
+#include "bounds/drift.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+
+namespace boundcheck::bounds {
+namespace {
+
+void RequirePositive(const char* function, const char* name, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw InputError(fmt::format("{}: {} is {}, but must be finite and > 0 "
+                                 "(lemma:stability-deterministic-param)",
+                                 function, name, value));
+  }
+}
+
+void RequireNonnegative(const char* function, const char* name, double value) {
+  if (!(std::isfinite(value) && value >= 0.0)) {
+    throw InputError(fmt::format("{}: {} is {}, but must be finite and >= 0 "
+                                 "(lemma:stability-deterministic-param)",
+                                 function, name, value));
+  }
+}
+
+void Validate(const char* function, const DriftInputs& in) {
+  RequirePositive(function, "norm_R", in.norm_R);
+  RequirePositive(function, "norm_R_pinv", in.norm_R_pinv);
+  RequirePositive(function, "M_q", in.M_q);
+  RequirePositive(function, "m_q", in.m_q);
+  RequirePositive(function, "D", in.D);
+  RequireNonnegative(function, "M_Vbar", in.M_Vbar);
+  RequireNonnegative(function, "M_Wbar", in.M_Wbar);
+}
+
+void RequireEpsilonInLemmaRange(const char* function, const char* label, const DriftInputs& in,
+                                double eps) {
+  if (!(eps >= 0.0 && eps <= in.m_q)) {
+    throw InputError(
+        fmt::format("{}: epsilon is {}, but must be in [0, {}] ({})", function, eps, in.m_q, label));
+  }
+}
+
+// The eps-dependent part ||R_*|| M_q D eps shared by lambda and beta.
+double ControlErrorExponent(const DriftInputs& in, double eps) {
+  return in.norm_R * in.M_q * in.D * eps;
+}
+
+}  // namespace
+
+double LogLambda(const DriftInputs& in, double eps) {
+  Validate("LogLambda", in);
+  RequireEpsilonInLemmaRange("LogLambda", "def:lambda", in, eps);
+  return ControlErrorExponent(in, eps) - Assumption3Margin(in);
+}
+
+double LogBeta(const DriftInputs& in, double eps) {
+  Validate("LogBeta", in);
+  RequireEpsilonInLemmaRange("LogBeta", "def:beta", in, eps);
+  return ControlErrorExponent(in, eps) + in.M_Vbar + in.M_Wbar;
+}
+
+double Lambda(const DriftInputs& in, double eps) { return std::exp(LogLambda(in, eps)); }
+
+double Beta(const DriftInputs& in, double eps) { return std::exp(LogBeta(in, eps)); }
+
+double Assumption3Margin(const DriftInputs& in) {
+  Validate("Assumption3Margin", in);
+  return in.D / in.norm_R_pinv - in.M_Vbar - in.M_Wbar;
+}
+
+double EpsilonMax(const DriftInputs& in) {
+  Validate("EpsilonMax", in);
+  // ln lambda(eps) < 0  <=>  eps < margin / (||R_*|| M_q D); the lemma also needs eps <= m_q.
+  return std::min(in.m_q, Assumption3Margin(in) / (in.norm_R * in.M_q * in.D));
+}
+
+double LogN3(const DriftInputs& in, double eps) {
+  Validate("LogN3", in);
+  RequireEpsilonInLemmaRange("LogN3", "theorem:simplified-bound-v3", in, eps);
+  const double log_lambda = LogLambda(in, eps);
+  if (!(log_lambda < 0.0)) {
+    throw InputError(fmt::format(
+        "LogN3: epsilon is {}, but lambda(epsilon) = exp({}) must be < 1, i.e. epsilon < {} "
+        "(theorem:stability-bound-all-epsilon)",
+        eps, log_lambda, EpsilonMax(in)));
+  }
+  // 1 - lambda = -expm1(ln lambda): no cancellation when lambda is close to 1.
+  return LogBeta(in, eps) - std::log(-std::expm1(log_lambda));
+}
+
+double WorstCaseGrowthExponent(const DriftInputs& in) {
+  Validate("WorstCaseGrowthExponent", in);
+  return in.norm_R * in.D + in.M_Vbar + in.M_Wbar;
+}
+
+}  // namespace boundcheck::bounds

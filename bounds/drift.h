@@ -1,0 +1,63 @@
+#pragma once
+// The geometric-drift constants of lemma:stability-deterministic-param and the
+// admissible range of epsilon in theorem:stability-bound-all-epsilon.
+//
+// Everything here is a closed-form function of seven plain numbers computed
+// elsewhere (||R_*||, ||R_*^dagger||, M_q, m_q, D, M_Vbar, M_Wbar). lambda and
+// beta are exponentials of O(1) exponents; the Log* forms are the primary ones.
+
+namespace boundcheck::bounds {
+
+// The numbers the drift constants depend on. All must be finite.
+//   norm_R      ||R_*|| > 0, R_* = R_kappa(A, B)              (assump:reachable)
+//   norm_R_pinv ||R_*^dagger|| > 0
+//   M_q, m_q    > 0, the constants of lemma:control-error-simplified
+//               (def:M_q, def:m_q)
+//   D           > 0, the saturation level D = U_max - C
+//   M_Vbar      ln E[e^{|Vbar|}] >= 0
+//   M_Wbar      ln E[e^{|Wbar|}] >= 0 (ERRATA E1: Wbar = sum_i A^i W_.)
+struct DriftInputs {
+  double norm_R = 0.0;
+  double norm_R_pinv = 0.0;
+  double M_q = 0.0;
+  double m_q = 0.0;
+  double D = 0.0;
+  double M_Vbar = 0.0;
+  double M_Wbar = 0.0;
+};
+
+// ln lambda(eps) = ||R_*|| M_q D eps - D/||R_*^dagger|| + M_Vbar + M_Wbar (def:lambda).
+// Domain: eps in [0, m_q] (lemma:stability-deterministic-param); throws
+// InputError outside it or for invalid inputs.
+double LogLambda(const DriftInputs& in, double eps);
+
+// ln beta(eps) = ||R_*|| M_q D eps + M_Vbar + M_Wbar (def:beta). Domain as LogLambda.
+double LogBeta(const DriftInputs& in, double eps);
+
+// lambda(eps) = exp(LogLambda) and beta(eps) = exp(LogBeta). Same domain.
+double Lambda(const DriftInputs& in, double eps);
+double Beta(const DriftInputs& in, double eps);
+
+// D/||R_*^dagger|| - M_Vbar - M_Wbar: Assumption 3 (assump:large-sat-level)
+// holds iff this is > 0. Throws InputError for invalid inputs.
+double Assumption3Margin(const DriftInputs& in);
+
+// min(m_q, Assumption3Margin / (||R_*|| M_q D)): theorem:stability-bound-all-epsilon
+// holds for eps in the open interval (0, EpsilonMax). On it lambda(eps) < 1
+// (remark:lemma-stability-deterministic-param). Returns a value <= 0 when
+// Assumption 3 fails (then no eps is admissible).
+double EpsilonMax(const DriftInputs& in);
+
+// ln N3(eps) = ln(beta(eps) / (1 - lambda(eps))), the limit term of
+// eqn:cor-stability-bound-all-epsilon-main-bound (N3 of theorem:simplified-bound-v3),
+// computed as LogBeta - log(-expm1(LogLambda)) so it stays accurate as
+// lambda -> 0 and as lambda -> 1. Domain: eps in [0, m_q] with lambda(eps) < 1;
+// throws InputError otherwise.
+double LogN3(const DriftInputs& in, double eps);
+
+// The growth exponent of the worst-case bound eqn:theorem-stability-final-5:
+// ||R_*|| D + M_Vbar + M_Wbar. With -ln lambda(eps) added it is the per-block
+// exponent of K (theorem:stability-bound-all-epsilon, ERRATA E6).
+double WorstCaseGrowthExponent(const DriftInputs& in);
+
+}  // namespace boundcheck::bounds

@@ -1,0 +1,260 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "bounds/estimation.h"
+#include "lib/errors.h"
+
+namespace boundcheck::bounds {
+namespace {
+
+// A quad result rounded to double, against 50-digit decimal arithmetic.
+constexpr double kQuadToDoubleRelTol = 1e-15;
+// Independent long-double evaluation vs the library's quad one.
+constexpr double kLongDoubleRelTol = 1e-13;
+
+// A scalar plant (n = m = 1) with moderate constants: K1 = 10/0.25 = 40, so
+// T_0 ~ 5e3, and a non-diagonal Gamma_sb (det 0.0175, lambda_min 0.0793).
+EstimationInputs ScalarPlant() {
+  EstimationInputs in;
+  in.n = 1;
+  in.m = 1;
+  in.k = 1;
+  in.p = 0.5;
+  in.Gamma_sb.resize(2, 2);
+  in.Gamma_sb << 0.2, 0.05, 0.05, 0.1;
+  in.sigma2 = 0.01;
+  in.tr_Sigma_V = 0.03;
+  in.tr_Sigma_W = 0.01;
+  in.norm_B = 1.0;
+  in.D = 0.7;
+  in.norm_x0 = 1.0;
+  return in;
+}
+
+// The realistic case of the task: n = 2, m = 1, k = 2, p = 0.05,
+// Gamma_sb = 0.01 I, W ~ N(0, 0.01 I), V ~ Uniform(-0.4, 0.4), ||B|| = 0.5, D = 2.08.
+EstimationInputs RealisticPlant() {
+  EstimationInputs in;
+  in.n = 2;
+  in.m = 1;
+  in.k = 2;
+  in.p = 0.05;
+  in.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(3, 3);
+  in.sigma2 = 0.01;
+  in.tr_Sigma_W = 0.02;
+  in.tr_Sigma_V = 0.4 * 0.4 / 3.0;
+  in.norm_B = 0.5;
+  in.D = 2.08;
+  in.norm_x0 = std::sqrt(2.0);
+  return in;
+}
+
+// ---- An independent implementation, written from def:e and def:T_0 directly,
+// for a 2x2 Gamma_sb, in long double: det(alpha Gamma^{-1}) = alpha^2 / det Gamma.
+struct Independent {
+  long double n, N, k, p, sigma2, trV, trW, B, D, x0, det, lmin, lmax;
+  long double c = 3.0L * (3.14159265358979323846264338327950288L *
+                              3.14159265358979323846264338327950288L / 6.0L -
+                          1.0L);
+  explicit Independent(const EstimationInputs& in)
+      : n(in.n), N(in.n + in.m), k(in.k), p(in.p), sigma2(in.sigma2), trV(in.tr_Sigma_V),
+        trW(in.tr_Sigma_W), B(in.norm_B), D(in.D), x0(in.norm_x0) {
+    const long double g11 = in.Gamma_sb(0, 0), g12 = in.Gamma_sb(0, 1), g22 = in.Gamma_sb(1, 1);
+    det = g11 * g22 - g12 * g12;
+    const long double disc = std::sqrt((g11 - g22) * (g11 - g22) + 4 * g12 * g12);
+    lmin = (g11 + g22 - disc) / 2;
+    lmax = (g11 + g22 + disc) / 2;
+  }
+  long double F2(long double T) const {
+    return 4 * x0 * x0 + 2 * (D * D + trV) + 4 * (B * B * (D * D + trV) + trW) * T * T + lmax;
+  }
+  long double LogDetPlusLogS(long double T, long double delta) const {
+    const long double s = c * (T + 1) * (T + 1) / delta;
+    const long double alpha = s * F2(T);
+    return std::log(alpha * alpha / det) + std::log(s);
+  }
+  long double E(long double T, long double delta) const {
+    const long double radicand =
+        (n + N * std::log(10 / p) + LogDetPlusLogS(T, delta)) / (T * lmin);
+    return 90 * std::sqrt(sigma2) / p * std::sqrt(radicand);
+  }
+  bool T0Holds(long double T, long double delta) const {
+    return T >= 10 * k / (p * p) * (2 * N * std::log(10 / p) + LogDetPlusLogS(T, delta));
+  }
+};
+
+// The last integer in [1, t_max] at which `holds` fails (0 if none).
+template <typename Holds>
+std::uint64_t LastFailure(std::uint64_t t_max, Holds holds) {
+  std::uint64_t last = 0;
+  for (std::uint64_t t = 1; t <= t_max; ++t) {
+    if (!holds(t)) last = t;
+  }
+  return last;
+}
+
+TEST_CASE("EMatchesHandDerivedValuesForAScalarPlant", "[def:e]") {
+  const EstimationInputs in = ScalarPlant();
+  // 50-digit decimal evaluation of def:e from the exact binary inputs.
+  CHECK(E(100.0, 0.05, in) == Approx(53.337042328649974).epsilon(kQuadToDoubleRelTol));
+  CHECK(E(1.0, 0.05, in) == Approx(351.06454460679277).epsilon(kQuadToDoubleRelTol));
+  CHECK(T0ConditionRhs(100.0, FailureProbability::FromDelta(0.05), in) ==
+        Approx(2984.4171146055973).epsilon(kQuadToDoubleRelTol));
+  const Independent ind(in);
+  for (double T : {1.0, 7.0, 1e3, 1e6, 1e12}) {
+    CHECK(E(T, 0.05, in) == Approx(static_cast<double>(ind.E(T, 0.05L))).epsilon(kLongDoubleRelTol));
+  }
+}
+
+TEST_CASE("EDecreasesInTimeAndIncreasesAsDeltaShrinks", "[def:e]") {
+  const EstimationInputs in = ScalarPlant();
+  double previous = E(5.0, 0.05, in);
+  for (double T = 6.0; T < 1e15; T *= 1.7) {
+    const double current = E(T, 0.05, in);
+    CHECK(current < previous);
+    previous = current;
+  }
+  CHECK(E(1e4, 0.01, in) > E(1e4, 0.05, in));
+  CHECK(E(1e4, FailureProbability::FromDelta(0.05).Halved(), in) == Approx(E(1e4, 0.025, in)));
+}
+
+TEST_CASE("T0IsTheLastCrossingByBruteForceOnAScalarPlant", "[def:T_0]") {
+  const EstimationInputs in = ScalarPlant();
+  const Independent ind(in);
+  for (double delta : {0.5, 0.05, 1e-6}) {
+    const std::uint64_t t0 = T0(delta, in);
+    // Scan every integer of [1, 100 T_0] with the independent long-double form.
+    const std::uint64_t last =
+        LastFailure(100 * t0, [&](std::uint64_t T) { return ind.T0Holds(T, delta); });
+    CHECK(last + 1 == t0);
+    CHECK_FALSE(ind.T0Holds(t0 - 1, delta));
+    CHECK(ind.T0Holds(t0, delta));
+  }
+  CHECK(T0(0.05, in) == 4506);
+}
+
+TEST_CASE("AccuracyBlocksAreTheLastCrossingByBruteForceWithAStride", "[def:tau_0'][def:e]") {
+  EstimationInputs in = ScalarPlant();
+  in.sigma2 = 1e-4;  // e smaller: the crossing at eps = 0.2 is near T = 5e4
+  const Independent ind(in);
+  constexpr int kStride = 3;
+  const double eps = 0.2;
+  const ExactCount blocks = AccuracyBlocksCount(eps, FailureProbability::FromDelta(0.05), kStride, in);
+  REQUIRE(blocks.fits_uint64);
+  const std::uint64_t last = LastFailure(
+      100 * blocks.value, [&](std::uint64_t i) { return ind.E(kStride * i, 0.05L) <= eps; });
+  CHECK(last + 1 == blocks.value);
+  CHECK(E(kStride * (blocks.value - 1.0), 0.05, in) > eps);
+  CHECK(E(kStride * blocks.value * 1.0, 0.05, in) <= eps);
+  CHECK(blocks.approx == static_cast<double>(blocks.value));
+}
+
+TEST_CASE("T0OfTheRealisticCaseIsAboutTwoMillionSteps", "[def:T_0]") {
+  const EstimationInputs in = RealisticPlant();
+  const FailureProbability delta = FailureProbability::FromDelta(0.05);
+  // Cross-checked offline by 60-digit decimal arithmetic on the exact binary inputs
+  // (condition false at T_0 - 1, true at T_0 and T_0 + 1).
+  CHECK(T0(delta, in) == 2150822);
+  CHECK(T0(delta.Halved(), in) == 2174214);
+  // At T ~ 2e6 long double decides the condition safely (error ~1e-12, margin steps ~1).
+  auto holds = [&](double T, const FailureProbability& d) {
+    return T >= T0ConditionRhs(T, d, in);
+  };
+  CHECK_FALSE(holds(2150821.0, delta));
+  CHECK(holds(2150822.0, delta));
+}
+
+TEST_CASE("AccuracyTimesBeyondTwoToThe53AreExact", "[def:tau_0'][def:e]") {
+  const EstimationInputs in = RealisticPlant();
+  const FailureProbability delta = FailureProbability::FromDelta(0.05);
+  // eps = 6e-5: crossings near 5.6e17 > 2^53. Cross-checked offline by 60-digit
+  // decimal arithmetic: the condition e <= eps fails at the value - 1 and holds at it.
+  CHECK(AccuracyTime(6e-5, 0.05, in) == 560672519830947651ULL);
+  const ExactCount blocks = AccuracyBlocksCount(6e-5, delta.Halved(), 2, in);
+  REQUIRE(blocks.fits_uint64);
+  CHECK(blocks.value == 281612541642157876ULL);
+}
+
+TEST_CASE("T0GrowsAsDeltaShrinksAndWithTheBlockLengthAndShrinksWithP", "[def:T_0]") {
+  const EstimationInputs in = ScalarPlant();
+  std::uint64_t previous = T0(0.9, in);
+  for (double log_inv_delta = 1.0; log_inv_delta < 1e9; log_inv_delta *= 4.0) {
+    const std::uint64_t current = T0(FailureProbability::FromLogInvDelta(log_inv_delta), in);
+    CHECK(current >= previous);
+    previous = current;
+  }
+  EstimationInputs longer = in;
+  longer.k = 3;
+  CHECK(T0(0.05, longer) > T0(0.05, in));
+  EstimationInputs likelier = in;
+  likelier.p = 0.9;
+  CHECK(T0(0.05, likelier) < T0(0.05, in));
+  EstimationInputs cheaper = in;
+  cheaper.constants.c_T = 1.0;  // a milder constant profile
+  CHECK(T0(0.05, cheaper) < T0(0.05, in) / 5);
+}
+
+TEST_CASE("FailureProbabilityHalvesExactlyAndRepresentsTinyDeltas",
+          "[prop:estim-bound-all-time]") {
+  const FailureProbability d = FailureProbability::FromDelta(0.05);
+  CHECK(d.Halved().Delta() == 0.025);
+  CHECK(d.Halved().LogInvDelta() == Approx(std::log(40.0)).epsilon(1e-15));
+  const FailureProbability tiny = FailureProbability::FromLogInvDelta(1e11);  // log10 delta ~ -4e10
+  CHECK(tiny.Delta() == 0.0);
+  CHECK(tiny.LogInvDelta() == 1e11);
+  CHECK(tiny.Halved().LogInvDelta() == Approx(1e11 + std::log(2.0)).epsilon(1e-15));
+  // The same delta given either way yields the same integer.
+  const EstimationInputs in = ScalarPlant();
+  CHECK(T0(FailureProbability::FromLogInvDelta(-std::log(0.25)), in) == T0(0.25, in));
+}
+
+TEST_CASE("RejectsInvalidEstimationInputsWithMessagesQuotingTheValue", "[def:T_0][def:e]") {
+  EstimationInputs in = ScalarPlant();
+  in.p = 1.5;
+  try {
+    T0(0.05, in);
+    FAIL("no exception");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) == "T0: p is 1.5, but must be in (0, 1] (def:T_0)");
+  }
+  try {
+    FailureProbability::FromDelta(1.0);
+    FAIL("no exception");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) ==
+          "FailureProbability: delta is 1, but must be in (0, 1) (prop:estim-bound-all-time)");
+  }
+  in = ScalarPlant();
+  in.Gamma_sb(0, 1) = 0.3;  // not symmetric
+  CHECK_THROWS_AS(E(10.0, 0.05, in), InputError);
+  in = ScalarPlant();
+  in.Gamma_sb << 0.1, 0.2, 0.2, 0.1;  // indefinite
+  CHECK_THROWS_AS(E(10.0, 0.05, in), InputError);
+  in = ScalarPlant();
+  in.Gamma_sb = Eigen::MatrixXd::Identity(3, 3);  // wrong size
+  CHECK_THROWS_AS(T0(0.05, in), InputError);
+  in = ScalarPlant();
+  in.constants.c_p = 0.1;  // c_p < p would make ln(c_p/p) < 0
+  CHECK_THROWS_AS(T0(0.05, in), InputError);
+  CHECK_THROWS_AS(E(0.5, 0.05, ScalarPlant()), InputError);
+  CHECK_THROWS_AS(AccuracyBlocksCount(0.0, FailureProbability::FromDelta(0.05), 1, ScalarPlant()),
+                  InputError);
+}
+
+TEST_CASE("VeryLongAccuracyTimesAreReportedApproximatelyNotWrapped", "[def:tau_0']") {
+  const EstimationInputs in = RealisticPlant();
+  // eps = 1e-8: the crossing is ~2e25 > 2^64.
+  const ExactCount blocks = AccuracyBlocksCount(1e-8, FailureProbability::FromDelta(0.05), 1, in);
+  CHECK_FALSE(blocks.fits_uint64);
+  CHECK(blocks.approx > 1e25);
+  CHECK_THROWS_AS(AccuracyTime(1e-8, 0.05, in), NumericalError);
+  // The approximation is the real crossing: e is <= eps just above it and > eps just below.
+  CHECK(E(blocks.approx * (1 + 1e-12), 0.05, in) <= 1e-8);
+  CHECK(E(blocks.approx * (1 - 1e-12), 0.05, in) > 1e-8);
+}
+
+}  // namespace
+}  // namespace boundcheck::bounds
