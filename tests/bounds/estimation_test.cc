@@ -138,10 +138,10 @@ TEST_CASE("T0IsTheLastCrossingByBruteForceOnAScalarPlant", "[def:T_0]") {
 
 TEST_CASE("AccuracyBlocksAreTheLastCrossingByBruteForceWithAStride", "[def:tau_0'][def:e]") {
   EstimationInputs in = ScalarPlant();
-  in.sigma2 = 1e-4;  // e smaller: the crossing at eps = 0.2 is near T = 5e4
+  in.sigma2 = 1e-4;  // e smaller: the crossing at eps = 0.4 is near T = 2e4
   const Independent ind(in);
   constexpr int kStride = 3;
-  const double eps = 0.2;
+  const double eps = 0.4;
   const ExactCount blocks = AccuracyBlocksCount(eps, FailureProbability::FromDelta(0.05), kStride, in);
   REQUIRE(blocks.fits_uint64);
   const std::uint64_t last = LastFailure(
@@ -150,6 +150,23 @@ TEST_CASE("AccuracyBlocksAreTheLastCrossingByBruteForceWithAStride", "[def:tau_0
   CHECK(E(kStride * (blocks.value - 1.0), 0.05, in) > eps);
   CHECK(E(kStride * blocks.value * 1.0, 0.05, in) <= eps);
   CHECK(blocks.approx == static_cast<double>(blocks.value));
+}
+
+TEST_CASE("CrossingsAmongTheFirstFewTimesAreFoundByDirectChecks", "[def:tau_0'][def:e]") {
+  // The branch of the last-crossing search for answers below T_1 <= 5.
+  const EstimationInputs in = ScalarPlant();
+  const FailureProbability delta = FailureProbability::FromDelta(0.05);
+  CHECK(AccuracyBlocksCount(1e4, delta, 1, in).value == 1);  // e(1) = 351 < 1e4
+  for (int target = 2; target <= 6; ++target) {
+    // Just above e(target): the first time with e <= eps is `target`.
+    const double eps = E(target, delta, in) * (1.0 + 1e-12);
+    const std::uint64_t answer = AccuracyBlocksCount(eps, delta, 1, in).value;
+    CHECK(answer == static_cast<std::uint64_t>(target));
+    bool holds_after = true;
+    for (int T = target; T < 2000; ++T) holds_after = holds_after && E(T, delta, in) <= eps;
+    CHECK(holds_after);
+    CHECK(E(target - 1, delta, in) > eps);
+  }
 }
 
 TEST_CASE("T0OfTheRealisticCaseIsAboutTwoMillionSteps", "[def:T_0]") {
