@@ -21,7 +21,7 @@
 // unless a margin is that close to 0 (then NumericalError is thrown). long
 // double (64-bit significand on x86, plain double elsewhere) would leave an
 // error ~0.1 at T ~ 1e17 and is not enough. Note the sensitivity this implies:
-// a one-ulp change of eps moves tau_0' ~ 1e17 by ~ 2 tau_0' 2^-53 ~ 20 blocks.
+// a one-ulp change of eps moves tau_0' = 2.8e17 by ~ 2 tau_0' 2^-53 = 65 blocks.
 
 #include <cstdint>
 
