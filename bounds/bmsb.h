@@ -33,7 +33,7 @@
 // cell every occurrence of a probability is bounded below by its worst case over
 // the cell (docs/bmsb-certificate.md lists the monotonicity facts used), and every
 // probability is a certified lower end of an enclosure [lower, upper] (closed form
-// for m = 1; for m >= 2 a Jensen/chord quadrature whose both ends are bounds; a
+// for m = 1; for m >= 2 an adaptive quadrature whose both ends are bounds; a
 // conservatively stated floating-point margin is subtracted). Cells are bisected
 // until the certified p is within rel_tol (or abs_tol) of a certified upper bound of p*.
 // k = 1 never works: psi(0) = 0 and the formula gives p = 0 (the state part of
@@ -66,8 +66,9 @@ double BallProjectionTail(double rho, int m);
 // Enclosure of P(|alpha Z + beta Y| >= r), Z ~ N(0,1) independent of Y (as above).
 // Domain: alpha >= 0, beta >= 0, r >= 0, m >= 1 (InputError otherwise).
 // m = 1: closed form P = max(beta - r, 0)/beta + (alpha/beta)[L(|r-beta|/alpha) - L((r+beta)/alpha)],
-// L(x) = phi(x) - x Phi^c(x) the normal loss function; m >= 2: adaptive Jensen/chord
-// quadrature in y (both ends are bounds) until the width is <= quad_tol.
+// L(x) = phi(x) - x Phi^c(x) the normal loss function; m >= 2: adaptive quadrature in y
+// whose both ends are bounds (Jensen/chord and second-order Taylor enclosures per
+// interval), refined until the width is <= quad_tol. Floating-point margins included.
 ProbabilityEnclosure GaussianPlusBallTail(double alpha, double beta, double r, int m,
                                           double quad_tol = 1e-7);
 
