@@ -1,0 +1,371 @@
+#include "checks/check.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+#include "lib/stats.h"
+
+namespace boundcheck::checks {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+const char* ToString(ClaimKind kind) {
+  switch (kind) {
+    case ClaimKind::kDeterministic: return "deterministic";
+    case ClaimKind::kProbability: return "probability";
+    case ClaimKind::kExpectation: return "expectation";
+  }
+  return "?";
+}
+
+const char* ToString(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::kPass: return "PASS";
+    case Verdict::kFail: return "FAIL";
+    case Verdict::kInconclusive: return "INCONCLUSIVE";
+    case Verdict::kNotApplicable: return "NOT-APPLICABLE";
+  }
+  return "?";
+}
+
+ClaimKind ClaimKindFromString(std::string_view text) {
+  for (ClaimKind k : {ClaimKind::kDeterministic, ClaimKind::kProbability, ClaimKind::kExpectation}) {
+    if (text == ToString(k)) return k;
+  }
+  throw InputError(fmt::format(
+      "ClaimKindFromString: kind is '{}', but must be deterministic, probability or expectation",
+      text));
+}
+
+Verdict VerdictFromString(std::string_view text) {
+  for (Verdict v : {Verdict::kPass, Verdict::kFail, Verdict::kInconclusive,
+                    Verdict::kNotApplicable}) {
+    if (text == ToString(v)) return v;
+  }
+  throw InputError(fmt::format(
+      "VerdictFromString: verdict is '{}', but must be PASS, FAIL, INCONCLUSIVE or NOT-APPLICABLE",
+      text));
+}
+
+double CheckContext::PerturbFactor(const std::string& label) const {
+  const auto it = perturb.find(label);
+  return it == perturb.end() ? 1.0 : it->second;
+}
+
+std::pair<std::string, double> ParsePerturbation(std::string_view text) {
+  const auto fail = [&]() -> std::pair<std::string, double> {
+    throw InputError(fmt::format(
+        "--perturb: '{}' must be LABEL=FACTOR with FACTOR a number > 0", text));
+  };
+  const std::size_t eq = text.rfind('=');
+  if (eq == std::string_view::npos || eq == 0 || eq + 1 == text.size()) return fail();
+  const std::string_view label = text.substr(0, eq);
+  const std::string factor_text(text.substr(eq + 1));
+  std::size_t used = 0;
+  double factor = 0.0;
+  try {
+    factor = std::stod(factor_text, &used);
+  } catch (const std::exception&) {
+    return fail();
+  }
+  if (used != factor_text.size() || !(factor > 0.0) || !std::isfinite(factor)) return fail();
+  return {std::string(label), factor};
+}
+
+void ValidateContext(const CheckContext& ctx) {
+  if (!(ctx.alpha > 0.0 && ctx.alpha < 0.5)) {
+    throw InputError(fmt::format("CheckContext: alpha is {}, but must be in (0, 0.5)", ctx.alpha));
+  }
+  if (!(ctx.size_scale > 0.0 && std::isfinite(ctx.size_scale))) {
+    throw InputError(fmt::format("CheckContext: size_scale is {}, but must be finite and > 0",
+                                 ctx.size_scale));
+  }
+  if (ctx.threads < 1) {
+    throw InputError(fmt::format("CheckContext: threads is {}, but must be >= 1", ctx.threads));
+  }
+  for (const auto& [label, factor] : ctx.perturb) {
+    if (!(factor > 0.0 && std::isfinite(factor))) {
+      throw InputError(fmt::format(
+          "CheckContext: perturbation factor of '{}' is {}, but must be finite and > 0", label,
+          factor));
+    }
+  }
+}
+
+double Slack(double bound, double observed) {
+  if (std::isnan(bound) || std::isnan(observed)) return kNaN;
+  if (observed > 0.0) return bound / observed;
+  return bound > 0.0 ? kInf : kNaN;
+}
+
+void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> statistic,
+                              double bound, double delta, double alpha, ViolationRule rule) {
+  if (statistic.empty()) {
+    throw InputError(fmt::format("EvaluateProbabilityClaim ({}): the number of trials is 0, "
+                                 "but must be >= 1",
+                                 result.claim));
+  }
+  result.kind = ClaimKind::kProbability;
+  result.bound = bound;
+  result.delta = delta;
+  result.alpha = alpha;
+  result.trials = static_cast<std::int64_t>(statistic.size());
+  result.violations = 0;
+  result.violation_trials.clear();
+  for (std::size_t i = 0; i < statistic.size(); ++i) {
+    const double s = statistic[i];
+    if (std::isnan(s)) {
+      throw InputError(fmt::format(
+          "EvaluateProbabilityClaim ({}): statistic of trial {} is NaN, but must be a number",
+          result.claim, i));
+    }
+    const bool violated = rule == ViolationRule::kAtOrAbove ? s >= bound : s > bound;
+    if (violated) {
+      ++result.violations;
+      if (result.violation_trials.size() < kMaxRecordedViolations) {
+        result.violation_trials.push_back(static_cast<std::int64_t>(i));
+      }
+    }
+  }
+  const stats::ProbabilityTest t =
+      stats::TestProbabilityClaim(result.trials, result.violations, delta, alpha);
+  result.interval_lo = t.lower;
+  result.interval_hi = t.upper;
+  result.p_pass = t.p_pass;
+  result.p_fail = t.p_fail;
+  result.observed = stats::EmpiricalQuantileLower(
+      std::vector<double>(statistic.begin(), statistic.end()), 1.0 - delta);
+  result.slack = Slack(bound, result.observed);
+  if (!result.applicable) {
+    result.verdict = Verdict::kNotApplicable;
+  } else {
+    switch (t.outcome) {
+      case stats::TestOutcome::kPass: result.verdict = Verdict::kPass; break;
+      case stats::TestOutcome::kFail: result.verdict = Verdict::kFail; break;
+      case stats::TestOutcome::kInconclusive: result.verdict = Verdict::kInconclusive; break;
+    }
+  }
+}
+
+void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, double bound,
+                              double alpha, const ExpectationOptions& options) {
+  if (!(bound > 0.0) || std::isnan(bound)) {
+    throw InputError(fmt::format("EvaluateExpectationClaim ({}): bound is {}, but must be > 0",
+                                 result.claim, bound));
+  }
+  result.kind = ClaimKind::kExpectation;
+  result.bound = bound;
+  result.alpha = alpha;
+  result.trials = static_cast<std::int64_t>(y.size());
+  result.violations = 0;  // an expectation claim has no per-trial violations
+  result.violation_trials.clear();
+  const std::vector<double> levels = !options.truncation_levels.empty()
+                                         ? options.truncation_levels
+                                         : (std::isfinite(bound) ? stats::TruncationLevelsForBound(bound)
+                                                                 : std::vector<double>{});
+  const bool finite_sample = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
+  result.observed = finite_sample ? stats::SampleMeanAndVariance(y).mean : kInf;
+  result.slack = Slack(bound, result.observed);
+  if (!levels.empty()) {
+    result.interval_lo = stats::TruncatedMeanLowerBound(y, levels, alpha).value;
+    result.p_fail = stats::MeanExceedsBoundPValue(y, levels, bound);
+  } else {  // bound = +inf cannot be refuted
+    result.interval_lo = 0.0;
+    result.p_fail = 1.0;
+  }
+  if (options.variance_bound.has_value() && finite_sample) {
+    result.interval_hi = stats::CantelliMeanUpperBound(y, *options.variance_bound, alpha);
+    result.p_pass = stats::MeanBelowBoundPValue(y, *options.variance_bound, bound);
+  } else {
+    // Without a tail assumption (or with an overflowed sample, which a valid
+    // variance bound makes a probability-zero event) nothing bounds E[Y] above.
+    result.interval_hi = kInf;
+    result.p_pass = 1.0;
+  }
+  if (!result.applicable) {
+    result.verdict = Verdict::kNotApplicable;
+  } else if (result.p_pass <= alpha) {
+    result.verdict = Verdict::kPass;
+  } else if (result.p_fail < alpha) {
+    result.verdict = Verdict::kFail;
+  } else {
+    result.verdict = Verdict::kInconclusive;
+  }
+}
+
+FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, double alpha) {
+  if (!(alpha > 0.0 && alpha < 1.0)) {
+    throw InputError(fmt::format("ApplyFamilywiseControl: alpha is {}, but must be in (0, 1)", alpha));
+  }
+  FamilywiseSummary summary;
+  summary.alpha = alpha;
+  std::vector<std::size_t> members;
+  std::vector<double> p_fail, p_pass;
+  const auto p_or_one = [](double p) { return std::isnan(p) ? 1.0 : std::clamp(p, 0.0, 1.0); };
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const CheckResult& r = results[i];
+    if (r.kind == ClaimKind::kDeterministic || !r.applicable ||
+        r.verdict == Verdict::kNotApplicable) {
+      continue;
+    }
+    members.push_back(i);
+    p_fail.push_back(p_or_one(r.p_fail));
+    p_pass.push_back(p_or_one(r.p_pass));
+  }
+  summary.family_size = static_cast<int>(members.size());
+  const std::vector<double> fail_adj = stats::HolmAdjustedPValues(p_fail);
+  const std::vector<double> pass_adj = stats::HolmAdjustedPValues(p_pass);
+  for (std::size_t j = 0; j < members.size(); ++j) {
+    CheckResult& r = results[members[j]];
+    r.p_fail_holm = fail_adj[j];
+    r.p_pass_holm = pass_adj[j];
+    const Verdict before = r.verdict;
+    if (before == Verdict::kFail && !(fail_adj[j] <= alpha)) {
+      r.verdict = Verdict::kInconclusive;
+      ++summary.downgraded_fail;
+    } else if (before == Verdict::kPass && !(pass_adj[j] <= alpha)) {
+      r.verdict = Verdict::kInconclusive;
+      ++summary.downgraded_pass;
+    }
+    if (r.verdict != before) {
+      r.verdict_unadjusted = before;
+      r.familywise = fmt::format(
+          "{} at level {} alone, but not after Holm over {} statistical checks "
+          "(Holm-adjusted p_{} = {:.4g} > {}): INCONCLUSIVE",
+          ToString(before), alpha, members.size(), before == Verdict::kFail ? "fail" : "pass",
+          before == Verdict::kFail ? fail_adj[j] : pass_adj[j], alpha);
+    } else {
+      r.familywise = fmt::format(
+          "Holm over {} statistical checks at family-wise level {}: verdict kept "
+          "(adjusted p_fail = {:.4g}, p_pass = {:.4g})",
+          members.size(), alpha, fail_adj[j], pass_adj[j]);
+    }
+  }
+  return summary;
+}
+
+nlohmann::json JsonNumber(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return value;
+}
+
+double NumberFromJson(const nlohmann::json& value) {
+  if (value.is_number()) return value.get<double>();
+  if (value.is_string()) {
+    const std::string s = value.get<std::string>();
+    if (s == "nan") return kNaN;
+    if (s == "inf") return kInf;
+    if (s == "-inf") return -kInf;
+  }
+  throw InputError(fmt::format("NumberFromJson: value is {}, but must be a number, \"inf\", "
+                               "\"-inf\" or \"nan\"",
+                               value.dump()));
+}
+
+nlohmann::json ToJson(const CheckResult& r) {
+  nlohmann::json j;
+  j["claim"] = r.claim;
+  j["verdict"] = ToString(r.verdict);
+  j["bound"] = JsonNumber(r.bound);
+  j["observed"] = JsonNumber(r.observed);
+  j["trials"] = r.trials;
+  j["violations"] = r.violations;
+  j["interval"] = nlohmann::json::array({JsonNumber(r.interval_lo), JsonNumber(r.interval_hi)});
+  j["slack"] = JsonNumber(r.slack);
+  j["violation_trials"] = r.violation_trials;
+  // Extras.
+  j["title"] = r.title;
+  j["kind"] = ToString(r.kind);
+  j["applicable"] = r.applicable;
+  j["notes"] = r.notes;
+  j["perturb_factor"] = JsonNumber(r.perturb_factor);
+  j["alpha"] = JsonNumber(r.alpha);
+  j["delta"] = JsonNumber(r.delta);
+  j["p_fail"] = JsonNumber(r.p_fail);
+  j["p_pass"] = JsonNumber(r.p_pass);
+  j["p_fail_holm"] = JsonNumber(r.p_fail_holm);
+  j["p_pass_holm"] = JsonNumber(r.p_pass_holm);
+  j["verdict_unadjusted"] =
+      r.verdict_unadjusted ? nlohmann::json(ToString(*r.verdict_unadjusted)) : nlohmann::json();
+  j["familywise"] = r.familywise;
+  if (r.violating_point) {
+    nlohmann::json point = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < r.violating_point->size(); ++i) {
+      point.push_back(JsonNumber((*r.violating_point)(i)));
+    }
+    j["violating_point"] = point;
+  } else {
+    j["violating_point"] = nullptr;
+  }
+  j["violating_point_note"] = r.violating_point_note;
+  return j;
+}
+
+CheckResult CheckResultFromJson(const nlohmann::json& j) {
+  try {
+    CheckResult r;
+    r.claim = j.at("claim").get<std::string>();
+    r.verdict = VerdictFromString(j.at("verdict").get<std::string>());
+    r.bound = NumberFromJson(j.at("bound"));
+    r.observed = NumberFromJson(j.at("observed"));
+    r.trials = j.at("trials").get<std::int64_t>();
+    r.violations = j.at("violations").get<std::int64_t>();
+    r.interval_lo = NumberFromJson(j.at("interval").at(0));
+    r.interval_hi = NumberFromJson(j.at("interval").at(1));
+    r.slack = NumberFromJson(j.at("slack"));
+    r.violation_trials = j.at("violation_trials").get<std::vector<std::int64_t>>();
+    r.title = j.value("title", "");
+    if (j.contains("kind")) r.kind = ClaimKindFromString(j.at("kind").get<std::string>());
+    r.applicable = j.value("applicable", true);
+    r.notes = j.value("notes", "");
+    const auto number = [&](const char* key, double fallback) {
+      return j.contains(key) ? NumberFromJson(j.at(key)) : fallback;
+    };
+    r.perturb_factor = number("perturb_factor", 1.0);
+    r.alpha = number("alpha", kNaN);
+    r.delta = number("delta", kNaN);
+    r.p_fail = number("p_fail", kNaN);
+    r.p_pass = number("p_pass", kNaN);
+    r.p_fail_holm = number("p_fail_holm", kNaN);
+    r.p_pass_holm = number("p_pass_holm", kNaN);
+    if (j.contains("verdict_unadjusted") && j.at("verdict_unadjusted").is_string()) {
+      r.verdict_unadjusted = VerdictFromString(j.at("verdict_unadjusted").get<std::string>());
+    }
+    r.familywise = j.value("familywise", "");
+    if (j.contains("violating_point") && j.at("violating_point").is_array()) {
+      const nlohmann::json& p = j.at("violating_point");
+      Eigen::VectorXd v(static_cast<Eigen::Index>(p.size()));
+      for (std::size_t i = 0; i < p.size(); ++i) v(static_cast<Eigen::Index>(i)) = NumberFromJson(p[i]);
+      r.violating_point = v;
+    }
+    r.violating_point_note = j.value("violating_point_note", "");
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("CheckResultFromJson: {}", e.what()));
+  }
+}
+
+nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
+                            const FamilywiseSummary& familywise) {
+  nlohmann::json j;
+  j["familywise"] = {{"method", familywise.method},
+                     {"alpha", JsonNumber(familywise.alpha)},
+                     {"family_size", familywise.family_size},
+                     {"downgraded_fail", familywise.downgraded_fail},
+                     {"downgraded_pass", familywise.downgraded_pass}};
+  j["checks"] = nlohmann::json::array();
+  for (const CheckResult& r : results) j["checks"].push_back(ToJson(r));
+  return j;
+}
+
+}  // namespace boundcheck::checks

@@ -1,0 +1,221 @@
+#pragma once
+// One claim of the paper = one check. A check sets the claim's bound against
+// what simulation or adversarial search observed, and reports a verdict, how
+// loose the bound was (slack), and enough detail to replay a violation.
+// docs/checker.md is the user's account of verdicts, slack and family-wise
+// control; this header is the contract for whoever writes a check.
+//
+// Kinds of claim and how each is decided (per check, at level ctx.alpha):
+//   kDeterministic  an inequality for all admissible points (the matrix
+//                   lemmas, lemma:control-error, ...): adversarial search.
+//                   FAIL iff a violating point was found (a certificate, up
+//                   to the stated floating-point tolerance); PASS means none
+//                   was found, which is evidence, not proof. No p-values:
+//                   these checks are outside the family-wise control.
+//   kProbability    "P(violation) <= delta": exact binomial test
+//                   (stats::TestProbabilityClaim), PASS iff the one-sided
+//                   Clopper-Pearson upper bound <= delta, FAIL iff the lower
+//                   bound > delta.
+//   kExpectation    "E[Y] <= bound" with Y >= 0: FAIL iff the truncated-mean
+//                   lower confidence bound > bound (valid for any tail); PASS
+//                   iff the Cantelli upper bound <= bound, which needs an
+//                   analytic variance bound (without one a check cannot PASS).
+//
+// Slack (how loose the bound is; >= 1 means the bound held where observed):
+//   kDeterministic  slack = bound / worst LHS found (for checks over several
+//                   instances: the instance with the largest LHS/RHS).
+//   kProbability    slack = bound / empirical (1 - delta)-quantile of the
+//                   statistic (stats::EmpiricalQuantileLower), i.e. how far
+//                   the threshold could shrink before the observed violation
+//                   rate reached delta. For a claim about an event without a
+//                   threshold statistic: slack = delta / (k/N).
+//   kExpectation    slack = bound / sample mean.
+// A non-positive observed value gives slack +inf (bound > 0) or NaN.
+
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+
+#include "lib/problem.h"
+
+namespace boundcheck::checks {
+
+enum class ClaimKind { kDeterministic, kProbability, kExpectation };
+enum class Verdict {
+  kPass,
+  kFail,
+  kInconclusive,
+  kNotApplicable,  // an assumption of the claim fails for this problem: the check
+                   // still ran and reports what happened, outside the theorem
+};
+
+// "deterministic" | "probability" | "expectation".
+const char* ToString(ClaimKind kind);
+// "PASS" | "FAIL" | "INCONCLUSIVE" | "NOT-APPLICABLE".
+const char* ToString(Verdict verdict);
+// Inverses of ToString; throw InputError on an unknown string.
+ClaimKind ClaimKindFromString(std::string_view text);
+Verdict VerdictFromString(std::string_view text);
+
+// At most this many violating trial indices are kept in violation_trials
+// (violations always counts all of them), to keep reports small.
+inline constexpr std::size_t kMaxRecordedViolations = 100;
+
+struct CheckResult {
+  std::string claim;  // the paper's LaTeX label, e.g. "lemma:perturb-bound-matrix-inverse"
+  std::string title;
+  ClaimKind kind = ClaimKind::kDeterministic;
+  Verdict verdict = Verdict::kInconclusive;
+
+  double bound = std::numeric_limits<double>::quiet_NaN();     // the claim's bound (x perturb_factor)
+  double observed = std::numeric_limits<double>::quiet_NaN();  // see "Slack" above
+  std::int64_t trials = 0;      // simulated trials, or evaluated points (deterministic)
+  std::int64_t violations = 0;  // trials / points violating the (perturbed) bound
+  // kProbability: [Clopper-Pearson lower, upper] on the violation probability,
+  //   each one-sided at alpha. kExpectation: [lower, upper] confidence bounds
+  //   on E[Y] (upper +inf without a variance bound). kDeterministic:
+  //   [observed, observed] (an exact evaluation has no sampling error).
+  double interval_lo = std::numeric_limits<double>::quiet_NaN();
+  double interval_hi = std::numeric_limits<double>::quiet_NaN();
+  double slack = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::int64_t> violation_trials;  // first kMaxRecordedViolations indices
+  std::optional<Eigen::VectorXd> violating_point;  // deterministic: a counterexample
+  std::string violating_point_note;  // how to read violating_point
+  bool applicable = true;            // false: an assumption fails (NOT-APPLICABLE)
+  std::string notes;
+  double perturb_factor = 1.0;  // the factor the bound was multiplied by (--perturb)
+
+  // Statistical claims (kProbability, kExpectation). p_fail is the p-value of
+  // "the claim holds" (small: evidence of a violation), p_pass that of "the
+  // claim fails" (small: evidence it holds). ApplyFamilywiseControl needs both.
+  double alpha = std::numeric_limits<double>::quiet_NaN();  // per-check level used
+  double delta = std::numeric_limits<double>::quiet_NaN();  // kProbability: claimed delta
+  double p_fail = std::numeric_limits<double>::quiet_NaN();
+  double p_pass = std::numeric_limits<double>::quiet_NaN();
+  // Filled by ApplyFamilywiseControl.
+  double p_fail_holm = std::numeric_limits<double>::quiet_NaN();
+  double p_pass_holm = std::numeric_limits<double>::quiet_NaN();
+  std::optional<Verdict> verdict_unadjusted;  // the per-check verdict, when Holm changed it
+  std::string familywise;                     // what family-wise control did, in words
+};
+
+// Everything a check may use. ctx.problem may be null for checks that need no
+// plant (the matrix lemmas then use seeded random instances only).
+struct CheckContext {
+  const Problem* problem = nullptr;
+  double alpha = 0.05;     // per-check and family-wise error level, in (0, 0.5)
+  std::uint64_t seed = 1;  // every random choice of every check derives from it
+  int threads = 1;
+  double size_scale = 1.0;  // multiplies trial counts / search budgets (> 0)
+  // --perturb LABEL=FACTOR: that claim's bound is multiplied by FACTOR (> 0),
+  // the negative control: a check must FAIL once its bound is scaled below
+  // what is observed.
+  std::map<std::string, double> perturb;
+
+  // The factor for `label` (1 when absent).
+  double PerturbFactor(const std::string& label) const;
+};
+
+// Parses "LABEL=FACTOR" (one --perturb argument). Throws InputError, e.g.
+//   "--perturb: 'lemma:x=abc' must be LABEL=FACTOR with FACTOR a number > 0".
+std::pair<std::string, double> ParsePerturbation(std::string_view text);
+
+// Throws InputError when alpha is outside (0, 0.5), size_scale <= 0,
+// threads < 1, or a perturbation factor is not finite and > 0.
+void ValidateContext(const CheckContext& ctx);
+
+// ---------------------------------------------------------------------------
+// Helpers that fill a CheckResult for the statistical kinds
+// ---------------------------------------------------------------------------
+
+// Whether statistic == bound counts as a violation.
+enum class ViolationRule {
+  kAtOrAbove,  // claim "S < bound" (strict): violation iff S >= bound
+  kAbove,      // claim "S <= bound": violation iff S > bound
+};
+
+// A probability claim "P(S violates bound) <= delta" from per-trial values of
+// the statistic S (trial index = position). Fills kind, bound, delta, alpha,
+// trials, violations, violation_trials, interval (Clopper-Pearson), observed
+// (the empirical (1 - delta)-quantile of S), slack, p_pass, p_fail and the
+// verdict (stats::TestProbabilityClaim). Leaves claim, title, notes,
+// perturb_factor and applicable alone; when !applicable the verdict is
+// NOT-APPLICABLE whatever was observed. NaN statistics throw InputError.
+void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> statistic,
+                              double bound, double delta, double alpha,
+                              ViolationRule rule = ViolationRule::kAtOrAbove);
+
+// An expectation claim "E[Y] <= bound" from samples of Y >= 0.
+// truncation_levels: fixed before the data were seen (empty:
+// stats::TruncationLevelsForBound(bound)). variance_bound: an analytic bound
+// on Var(Y) (e.g. on E[Y^2]); without it the check cannot PASS. Fills kind,
+// bound, alpha, trials, observed (sample mean), interval [lower, upper],
+// slack, p_fail, p_pass and the verdict. Requires bound > 0.
+struct ExpectationOptions {
+  std::vector<double> truncation_levels;
+  std::optional<double> variance_bound;
+};
+void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, double bound,
+                              double alpha, const ExpectationOptions& options = {});
+
+// Slack = bound / observed with the conventions above.
+double Slack(double bound, double observed);
+
+// ---------------------------------------------------------------------------
+// Family-wise control across one run
+// ---------------------------------------------------------------------------
+// The family is every applicable statistical result (kind kProbability or
+// kExpectation, applicable, verdict not NOT-APPLICABLE). Holm's procedure is
+// applied twice, at alpha each:
+//   FAIL family: on the p_fail; a FAIL stays FAIL iff Holm rejects it, and
+//     otherwise becomes INCONCLUSIVE. Controls P(any false FAIL) <= alpha,
+//     a false FAIL being one whose claim holds.
+//   PASS family: on the p_pass; a PASS stays PASS iff Holm rejects it, and
+//     otherwise becomes INCONCLUSIVE. Controls P(any false PASS) <= alpha.
+// Holm is valid under any dependence between checks, and its adjusted
+// p-values are >= the raw ones, so it only ever downgrades a verdict to
+// INCONCLUSIVE. A missing (NaN) p-value counts as 1. Deterministic and
+// NOT-APPLICABLE results are untouched (their p_*_holm stay NaN). Each changed
+// result keeps its per-check verdict in verdict_unadjusted, and every family
+// member says in `familywise` what was done.
+struct FamilywiseSummary {
+  std::string method = "holm";
+  double alpha = 0.0;
+  int family_size = 0;     // statistical results in the family
+  int downgraded_fail = 0;  // FAIL -> INCONCLUSIVE
+  int downgraded_pass = 0;  // PASS -> INCONCLUSIVE
+};
+FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, double alpha);
+
+// ---------------------------------------------------------------------------
+// JSON
+// ---------------------------------------------------------------------------
+// Keys of one check (pinned by a test): claim, verdict, bound, observed,
+// trials, violations, interval ([lo, hi]), slack, violation_trials; extras:
+// title, kind, applicable, notes, perturb_factor, alpha, delta, p_fail,
+// p_pass, p_fail_holm, p_pass_holm, verdict_unadjusted (string or null),
+// familywise, violating_point (array or null), violating_point_note.
+// Non-finite numbers are written as the strings "inf", "-inf", "nan" (JSON
+// has no such numbers); CheckResultFromJson reads them back.
+nlohmann::json ToJson(const CheckResult& result);
+CheckResult CheckResultFromJson(const nlohmann::json& json);
+
+// {"familywise": {method, alpha, family_size, downgraded_fail,
+//  downgraded_pass}, "checks": [ToJson(result)...]} in the given order.
+nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
+                            const FamilywiseSummary& familywise);
+
+// A finite double as a JSON number, otherwise "inf" / "-inf" / "nan".
+nlohmann::json JsonNumber(double value);
+// The inverse (accepts numbers and those three strings).
+double NumberFromJson(const nlohmann::json& value);
+
+}  // namespace boundcheck::checks

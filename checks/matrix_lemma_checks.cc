@@ -1,0 +1,555 @@
+#include "checks/matrix_lemma_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlopt.hpp>
+
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/linalg.h"
+
+namespace boundcheck::checks {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Objective value standing in for +inf (NLopt wants finite values).
+constexpr double kHugeRatio = 1e300;
+// Below this |x| the direction x/|x| of lemma:unit-ball-error is not
+// meaningful in floating point; such points are skipped (LHS := 0).
+constexpr double kMinDirectionNorm = 1e-6;
+
+// Portable random draws: mt19937_64 is bit-exact across standard libraries,
+// std::uniform_real_distribution / normal_distribution are not.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double Uniform01() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform01(); }
+  double Normal() {
+    const double u1 = Uniform01(), u2 = Uniform01();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  }
+  Eigen::MatrixXd Gaussian(int rows, int cols) {
+    Eigen::MatrixXd M(rows, cols);
+    for (int j = 0; j < cols; ++j) {
+      for (int i = 0; i < rows; ++i) M(i, j) = Normal();
+    }
+    return M;
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+std::uint64_t SplitMix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
+  return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
+}
+
+// Evaluation bookkeeping shared by the random phase and the local searches.
+class Evaluator {
+ public:
+  Evaluator(const AdversarialInstance& instance, double factor, std::int64_t* trial_counter,
+            CheckResult* result)
+      : instance_(instance), factor_(factor), trials_(trial_counter), result_(result) {}
+
+  // Returns LHS/RHS (the unperturbed ratio), recording the evaluation.
+  double operator()(const Eigen::VectorXd& z) {
+    const std::int64_t index = (*trials_)++;
+    const LemmaSides s = instance_.evaluate(z);
+    if (!std::isfinite(s.lhs) || !std::isfinite(s.rhs) || std::isnan(s.lhs)) {
+      ++non_finite_;
+      return 0.0;
+    }
+    const double bound = factor_ * s.rhs;
+    const double abs_tol = kDeterministicAbsoluteTolerance * instance_.scale;
+    // The ratio the search maximises, with the absolute tolerance in the
+    // denominator: rounding noise where both sides vanish (x1 ~ x2, M2 ~ M1)
+    // must not look like an infinite ratio.
+    const double denominator = std::max(0.0, s.rhs) + abs_tol;
+    const double ratio = denominator > 0.0 ? s.lhs / denominator : (s.lhs > 0.0 ? kInf : 0.0);
+    const bool violated = s.lhs > bound * (1.0 + kDeterministicRelativeTolerance) + abs_tol;
+    if (violated) {
+      ++result_->violations;
+      if (result_->violation_trials.size() < kMaxRecordedViolations) {
+        result_->violation_trials.push_back(index);
+      }
+      if (ratio > worst_violating_ratio_) {
+        worst_violating_ratio_ = ratio;
+        worst_violating_z_ = z;
+      }
+    }
+    if (ratio > best_ratio_ || best_z_.size() == 0) {
+      best_ratio_ = ratio;
+      best_z_ = z;
+      best_sides_ = s;
+    }
+    return ratio;
+  }
+
+  double best_ratio() const { return best_ratio_; }
+  const Eigen::VectorXd& best_z() const { return best_z_; }
+  const LemmaSides& best_sides() const { return best_sides_; }
+  bool has_violation() const { return worst_violating_z_.size() > 0; }
+  double worst_violating_ratio() const { return worst_violating_ratio_; }
+  const Eigen::VectorXd& worst_violating_z() const { return worst_violating_z_; }
+  std::int64_t non_finite() const { return non_finite_; }
+
+ private:
+  const AdversarialInstance& instance_;
+  double factor_;
+  std::int64_t* trials_;
+  CheckResult* result_;
+  double best_ratio_ = -1.0;
+  Eigen::VectorXd best_z_;
+  LemmaSides best_sides_;
+  double worst_violating_ratio_ = -1.0;
+  Eigen::VectorXd worst_violating_z_;
+  std::int64_t non_finite_ = 0;
+};
+
+double NloptObjective(unsigned n, const double* x, double* grad, void* data) {
+  (void)grad;  // derivative-free algorithm
+  auto* evaluator = static_cast<Evaluator*>(data);
+  const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(x, n);
+  const double r = (*evaluator)(z);
+  return std::isfinite(r) ? r : kHugeRatio;
+}
+
+void RequireFinitePositive(const char* function, const char* name, double v) {
+  if (!(v > 0.0 && std::isfinite(v))) {
+    throw InputError(fmt::format("{}: {} is {}, but must be finite and > 0", function, name, v));
+  }
+}
+
+}  // namespace
+
+std::uint64_t StreamSeed(std::uint64_t seed, std::string_view label, std::uint64_t index) {
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a of the label
+  for (char c : label) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ull;
+  }
+  return SplitMix64(SplitMix64(seed ^ SplitMix64(h)) + index);
+}
+
+AdversarialBudget DefaultAdversarialBudget(double size_scale) {
+  AdversarialBudget b;
+  b.random_samples = std::max<std::int64_t>(50, std::llround(1500.0 * size_scale));
+  b.starts = std::max(2, static_cast<int>(std::lround(4.0 * std::min(1.0, size_scale))));
+  b.local_evaluations = std::max(100, static_cast<int>(std::lround(1500.0 * size_scale)));
+  return b;
+}
+
+Eigen::MatrixXd PointInSpectralBall(const Eigen::Ref<const Eigen::MatrixXd>& center, double radius,
+                                    const Eigen::Ref<const Eigen::VectorXd>& z) {
+  BOUNDCHECK_ASSERT(z.size() == center.size() + 1, "PointInSpectralBall: z has the wrong size");
+  const Eigen::MatrixXd D =
+      Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
+  const double norm = SpectralNorm(D);
+  if (!(norm > 0.0)) return center;
+  const double s = std::clamp(z(z.size() - 1), -1.0, 1.0);
+  return center + (radius * (s + 1.0) / 2.0 / norm) * D;
+}
+
+CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& label,
+                                const std::string& title,
+                                const std::vector<AdversarialInstance>& instances,
+                                const AdversarialBudget& budget) {
+  CheckResult result;
+  result.claim = label;
+  result.title = title;
+  result.kind = ClaimKind::kDeterministic;
+  result.perturb_factor = ctx.PerturbFactor(label);
+  const double factor = result.perturb_factor;
+  std::int64_t trials = 0;
+
+  double worst_ratio = -1.0;
+  LemmaSides worst_sides;
+  double worst_violating_ratio = -1.0;
+  std::vector<std::string> lines;
+  for (std::size_t k = 0; k < instances.size(); ++k) {
+    const AdversarialInstance& inst = instances[k];
+    BOUNDCHECK_ASSERT(inst.dimension > 0, "an adversarial instance needs search variables");
+    Evaluator eval(inst, factor, &trials, &result);
+    Rng rng(StreamSeed(ctx.seed, label, k));
+
+    // Random phase: uniform in the box; keep the best `starts` points.
+    std::vector<std::pair<double, Eigen::VectorXd>> best;
+    for (std::int64_t s = 0; s < budget.random_samples; ++s) {
+      Eigen::VectorXd z(inst.dimension);
+      for (int i = 0; i < inst.dimension; ++i) z(i) = rng.Uniform(-1.0, 1.0);
+      const double r = eval(z);
+      if (static_cast<int>(best.size()) < budget.starts) {
+        best.emplace_back(r, z);
+      } else {
+        auto low = std::min_element(best.begin(), best.end(),
+                                    [](const auto& a, const auto& b) { return a.first < b.first; });
+        if (r > low->first) *low = {r, z};
+      }
+    }
+    std::stable_sort(best.begin(), best.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+
+    // Local phase: Subplex from each start, maximising LHS/RHS in the box.
+    for (const auto& start : best) {
+      nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(inst.dimension));
+      opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(inst.dimension), -1.0));
+      opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(inst.dimension), 1.0));
+      opt.set_max_objective(NloptObjective, &eval);
+      opt.set_maxeval(budget.local_evaluations);
+      opt.set_xtol_rel(1e-12);
+      opt.set_ftol_rel(1e-15);
+      opt.set_initial_step(0.1);
+      std::vector<double> x(start.second.data(), start.second.data() + start.second.size());
+      double value = 0.0;
+      try {
+        opt.optimize(x, value);
+      } catch (const std::exception&) {
+        // Roundoff-limited or stopped early: the evaluator has kept every point.
+      }
+    }
+
+    lines.push_back(fmt::format("{}: worst LHS/RHS = {:.9g} (LHS {:.6g}, RHS {:.6g})", inst.name,
+                                eval.best_ratio(), eval.best_sides().lhs, eval.best_sides().rhs));
+    if (eval.non_finite() > 0) {
+      lines.push_back(fmt::format("  {} points with non-finite sides were skipped", eval.non_finite()));
+    }
+    if (eval.best_ratio() > worst_ratio) {
+      worst_ratio = eval.best_ratio();
+      worst_sides = eval.best_sides();
+    }
+    if (eval.has_violation() && eval.worst_violating_ratio() > worst_violating_ratio) {
+      worst_violating_ratio = eval.worst_violating_ratio();
+      result.violating_point = inst.point(eval.worst_violating_z());
+      result.violating_point_note = fmt::format("{}; instance: {}", inst.point_note, inst.name);
+    }
+  }
+
+  result.trials = trials;
+  result.observed = worst_sides.lhs;
+  result.bound = factor * worst_sides.rhs;
+  result.slack = Slack(result.bound, result.observed);
+  result.interval_lo = result.interval_hi = result.observed;
+  result.verdict = result.violations > 0 ? Verdict::kFail : Verdict::kPass;
+  std::string notes = fmt::format(
+      "adversarial search: {} instances, {} random samples + {} Subplex starts x {} evaluations "
+      "each; violation iff LHS > bound (1 + {:g}) + {:g} scale",
+      instances.size(), budget.random_samples, budget.starts, budget.local_evaluations,
+      kDeterministicRelativeTolerance, kDeterministicAbsoluteTolerance);
+  if (factor != 1.0) notes += fmt::format("; bound multiplied by {:g} (--perturb)", factor);
+  for (const std::string& line : lines) notes += "\n" + line;
+  result.notes = notes;
+  return result;
+}
+
+// ---------------------------------------------------------------------------
+// Instance builders
+// ---------------------------------------------------------------------------
+
+AdversarialInstance MatrixProductInstance(std::string name, const Eigen::MatrixXd& M1,
+                                          const Eigen::MatrixXd& N1, double radius_m,
+                                          double radius_n) {
+  if (M1.cols() != N1.rows() || M1.size() == 0 || N1.size() == 0) {
+    throw InputError(fmt::format(
+        "MatrixProductInstance: M1 is {}x{} and N1 is {}x{}, but they must be nonempty and "
+        "conformable (lemma:perturb-bound-matrix-product)",
+        M1.rows(), M1.cols(), N1.rows(), N1.cols()));
+  }
+  RequireFinitePositive("MatrixProductInstance", "radius_m", radius_m);
+  RequireFinitePositive("MatrixProductInstance", "radius_n", radius_n);
+  const Eigen::Index pm = M1.size() + 1, pn = N1.size() + 1;
+  const double norm_m1 = SpectralNorm(M1), norm_n1 = SpectralNorm(N1);
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = static_cast<int>(pm + pn);
+  inst.scale = (norm_m1 + radius_m) * (norm_n1 + radius_n);
+  const auto decode = [=](const Eigen::VectorXd& z) {
+    return std::pair<Eigen::MatrixXd, Eigen::MatrixXd>(
+        PointInSpectralBall(M1, radius_m, z.head(pm)), PointInSpectralBall(N1, radius_n, z.tail(pn)));
+  };
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const auto [M2, N2] = decode(z);
+    const double dm = SpectralNorm(M2 - M1), dn = SpectralNorm(N2 - N1);
+    return LemmaSides{SpectralNorm(M2 * N2 - M1 * N1), dm * dn + norm_m1 * dn + norm_n1 * dm};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) {
+    const auto [M2, N2] = decode(z);
+    Eigen::VectorXd p(M2.size() + N2.size());
+    p << Vec(M2), Vec(N2);
+    return p;
+  };
+  inst.point_note = fmt::format("[vec(M2); vec(N2)], column-major, M2 {}x{}, N2 {}x{}", M1.rows(),
+                                M1.cols(), N1.rows(), N1.cols());
+  return inst;
+}
+
+AdversarialInstance MatrixInverseInstance(std::string name, const Eigen::MatrixXd& M1,
+                                          double delta) {
+  if (M1.rows() != M1.cols() || M1.size() == 0) {
+    throw InputError(fmt::format(
+        "MatrixInverseInstance: M1 is {}x{}, but must be square and nonempty "
+        "(lemma:perturb-bound-matrix-inverse)",
+        M1.rows(), M1.cols()));
+  }
+  const double sigma = SigmaMin(M1);
+  if (!(delta >= 0.0 && delta < sigma)) {
+    throw InputError(fmt::format(
+        "MatrixInverseInstance: delta is {}, but must be in [0, sigma_min(M1)) = [0, {}) "
+        "(lemma:perturb-bound-matrix-inverse)",
+        delta, sigma));
+  }
+  const Eigen::MatrixXd M1_inv = M1.inverse();
+  const double norm_inv = SpectralNorm(M1_inv);
+  const double rhs = norm_inv * norm_inv * delta / (1.0 - norm_inv * delta);
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = static_cast<int>(M1.size() + 1);
+  inst.scale = norm_inv + rhs;
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const Eigen::MatrixXd M2 = PointInSpectralBall(M1, delta, z);
+    // M2 is nonsingular: sigma_min(M2) >= sigma_min(M1) - delta > 0.
+    const Eigen::MatrixXd M2_inv = M2.fullPivLu().inverse();
+    return LemmaSides{SpectralNorm(M2_inv - M1_inv), rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) { return Vec(PointInSpectralBall(M1, delta, z)); };
+  inst.point_note = fmt::format("vec(M2), column-major, {}x{}", M1.rows(), M1.cols());
+  return inst;
+}
+
+AdversarialInstance SatFuncInstance(std::string name, double r, int d, double box) {
+  RequireFinitePositive("SatFuncInstance", "r", r);
+  RequireFinitePositive("SatFuncInstance", "box", box);
+  if (d < 1) throw InputError(fmt::format("SatFuncInstance: d is {}, but must be >= 1", d));
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = 2 * d;
+  inst.scale = r;
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const Eigen::VectorXd x1 = box * z.head(d), x2 = box * z.tail(d);
+    const double lhs = (Sat(x2, r) - Sat(x1, r)).norm();
+    double rhs = (x2 - x1).norm();  // the bound for all x1, x2
+    const double n1 = x1.norm(), n2 = x2.norm();
+    if (n1 > r && n2 > r) rhs = std::min(rhs, r * (x2 / n2 - x1 / n1).norm());
+    return LemmaSides{lhs, rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) { return Eigen::VectorXd(box * z); };
+  inst.point_note = fmt::format("[x1; x2], each in R^{}, r = {:g}", d, r);
+  return inst;
+}
+
+AdversarialInstance UnitBallInstance(std::string name, const Eigen::MatrixXd& M1, double delta) {
+  if (M1.size() == 0) {
+    throw InputError("UnitBallInstance: M1 is empty, but must be nonempty (lemma:unit-ball-error)");
+  }
+  const double sigma = SigmaMin(M1);
+  if (!(sigma > 0.0)) {
+    throw InputError(fmt::format(
+        "UnitBallInstance: sigma_min(M1) is {}, but must be > 0 (lemma:unit-ball-error)", sigma));
+  }
+  if (!(delta >= 0.0 && delta < sigma)) {
+    throw InputError(fmt::format(
+        "UnitBallInstance: delta is {}, but must be in [0, sigma_min(M1)) = [0, {}) "
+        "(lemma:unit-ball-error)",
+        delta, sigma));
+  }
+  const Eigen::Index pm = M1.size() + 1;
+  const auto d2 = M1.cols();
+  const double rhs = 2.0 * delta / (sigma - delta);
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = static_cast<int>(pm + d2);
+  inst.scale = 1.0;  // the LHS is a distance between unit vectors
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const Eigen::VectorXd x = z.tail(d2);
+    if (x.norm() < kMinDirectionNorm) return LemmaSides{0.0, rhs};
+    const Eigen::MatrixXd M2 = PointInSpectralBall(M1, delta, z.head(pm));
+    const Eigen::VectorXd a = M1 * x, b = M2 * x;
+    if (a.norm() == 0.0 || b.norm() == 0.0) {
+      return LemmaSides{std::numeric_limits<double>::quiet_NaN(), rhs};  // undefined direction
+    }
+    return LemmaSides{(b / b.norm() - a / a.norm()).norm(), rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) {
+    const Eigen::MatrixXd M2 = PointInSpectralBall(M1, delta, z.head(pm));
+    Eigen::VectorXd p(M2.size() + d2);
+    p << Vec(M2), z.tail(d2);
+    return p;
+  };
+  inst.point_note = fmt::format("[vec(M2) (column-major, {}x{}); x]", M1.rows(), M1.cols());
+  return inst;
+}
+
+// ---------------------------------------------------------------------------
+// The instances of the registered checks
+// ---------------------------------------------------------------------------
+namespace {
+
+// A random square matrix with sigma_min >= floor (resampled until it is).
+Eigen::MatrixXd WellConditioned(Rng& rng, int rows, int cols, double floor) {
+  for (;;) {
+    Eigen::MatrixXd M = rng.Gaussian(rows, cols);
+    if (SigmaMin(M) >= floor) return M;
+  }
+}
+
+// Is A^kappa numerically invertible (ERRATA F5)? Then g(A, B) has full column rank.
+bool HasFullColumnRank(const Eigen::MatrixXd& M) {
+  return M.rows() >= M.cols() && NumericalRank(M) == M.cols();
+}
+
+}  // namespace
+
+std::vector<AdversarialInstance> MatrixProductInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    const Eigen::MatrixXd R = ReachabilityMatrix(p.A, p.B, p.kappa);
+    const double nr = SpectralNorm(R);
+    if (nr > 0.0) {
+      // eqn:lemma-control-error-3: R2' R2'^T - R1' R1'^T.
+      out.push_back(MatrixProductInstance("M1 = R_kappa(A,B), N1 = R^T (plant), radii 0.1 ||R||",
+                                          R, R.transpose(), 0.1 * nr, 0.1 * nr));
+      out.push_back(MatrixProductInstance("M1 = R_kappa(A,B), N1 = R^T (plant), radii ||R||", R,
+                                          R.transpose(), nr, nr));
+      // eqn:lemma-control-error-9: g = R^dagger A^kappa.
+      const Eigen::MatrixXd Rp = PseudoInverse(R), Ak = MatrixPower(p.A, p.kappa);
+      const double np = SpectralNorm(Rp), na = SpectralNorm(Ak);
+      if (np > 0.0 && na > 0.0) {
+        out.push_back(MatrixProductInstance(
+            "M1 = R_kappa(A,B)^dagger, N1 = A^kappa (plant), radii 0.1 x norms", Rp, Ak, 0.1 * np,
+            0.1 * na));
+      }
+    }
+  }
+  Rng rng(StreamSeed(ctx.seed, kMatrixProductLabel, 1000));
+  Eigen::MatrixXd m11(1, 1), n11(1, 1);
+  m11 << rng.Uniform(0.5, 2.0);
+  n11 << -rng.Uniform(0.5, 2.0);
+  out.push_back(MatrixProductInstance("random 1x1 scalars", m11, n11, 1.0, 1.0));
+  Eigen::MatrixXd Dm = Eigen::MatrixXd::Zero(2, 2), Dn = Eigen::MatrixXd::Zero(2, 2);
+  Dm.diagonal() << 2.0, 0.5;
+  Dn.diagonal() << 3.0, 1.0;
+  out.push_back(MatrixProductInstance("diagonal 2x2 (aligned singular vectors)", Dm, Dn, 0.5, 0.5));
+  out.push_back(MatrixProductInstance("random 2x3 times 3x2", rng.Gaussian(2, 3), rng.Gaussian(3, 2),
+                                      rng.Uniform(0.1, 2.0), rng.Uniform(0.1, 2.0)));
+  out.push_back(MatrixProductInstance("random 3x1 times 1x2", rng.Gaussian(3, 1), rng.Gaussian(1, 2),
+                                      rng.Uniform(0.1, 2.0), rng.Uniform(0.1, 2.0)));
+  return out;
+}
+
+std::vector<AdversarialInstance> MatrixInverseInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    const Eigen::MatrixXd R = ReachabilityMatrix(p.A, p.B, p.kappa);
+    const Eigen::MatrixXd G = R * R.transpose();  // eqn:lemma-control-error-5
+    const double sg = SigmaMin(G);
+    if (sg > RankTolerance(G)) {
+      for (double f : {0.1, 0.9}) {
+        out.push_back(MatrixInverseInstance(
+            fmt::format("M1 = R_kappa R_kappa^T (plant), delta = {:g} sigma_min(M1)", f), G, f * sg));
+      }
+    }
+    const double sa = SigmaMin(p.A);
+    if (sa > RankTolerance(p.A)) {
+      out.push_back(MatrixInverseInstance("M1 = A (plant), delta = 0.5 sigma_min(A)", p.A, 0.5 * sa));
+    }
+  }
+  Rng rng(StreamSeed(ctx.seed, kMatrixInverseLabel, 1000));
+  const Eigen::MatrixXd M2x2 = WellConditioned(rng, 2, 2, 0.2);
+  const Eigen::MatrixXd M3x3 = WellConditioned(rng, 3, 3, 0.2);
+  out.push_back(MatrixInverseInstance("random 2x2, delta = 0.5 sigma_min", M2x2, 0.5 * SigmaMin(M2x2)));
+  out.push_back(MatrixInverseInstance("random 2x2, delta = 0.95 sigma_min", M2x2,
+                                      0.95 * SigmaMin(M2x2)));
+  out.push_back(MatrixInverseInstance("random 3x3, delta = 0.3 sigma_min", M3x3, 0.3 * SigmaMin(M3x3)));
+  return out;
+}
+
+std::vector<AdversarialInstance> SatFuncInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    if (p.D() > 0.0 && p.kappa >= 1 && p.m() >= 1) {
+      // eqn:lemma-control-error-13: sat_D on R^{kappa m}.
+      out.push_back(SatFuncInstance(
+          fmt::format("r = D = u_max - C = {:g} (plant), d = kappa m = {}", p.D(), p.kappa * p.m()),
+          p.D(), p.kappa * p.m(), 3.0 * p.D()));
+    }
+  }
+  out.push_back(SatFuncInstance("r = 0.5, d = 1", 0.5, 1, 1.5));
+  out.push_back(SatFuncInstance("r = 2, d = 2", 2.0, 2, 6.0));
+  out.push_back(SatFuncInstance("r = 1, d = 3", 1.0, 3, 3.0));
+  return out;
+}
+
+std::vector<AdversarialInstance> UnitBallInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    const Eigen::MatrixXd g = DeadbeatGain(p.A, p.B, p.kappa);  // kappa m x n
+    if (HasFullColumnRank(g)) {
+      const double s = SigmaMin(g);
+      for (double f : {0.05, 0.5}) {
+        out.push_back(UnitBallInstance(
+            fmt::format("M1 = g(A,B) (plant), delta = {:g} sigma_min(M1)", f), g, f * s));
+      }
+    }
+  }
+  Rng rng(StreamSeed(ctx.seed, kUnitBallLabel, 1000));
+  const Eigen::MatrixXd M2x2 = WellConditioned(rng, 2, 2, 0.2);
+  const Eigen::MatrixXd M3x2 = WellConditioned(rng, 3, 2, 0.2);
+  const Eigen::MatrixXd M3x3 = WellConditioned(rng, 3, 3, 0.2);
+  out.push_back(UnitBallInstance("random 2x2, delta = 0.05 sigma_min", M2x2, 0.05 * SigmaMin(M2x2)));
+  out.push_back(UnitBallInstance("random 3x2, delta = 0.2 sigma_min", M3x2, 0.2 * SigmaMin(M3x2)));
+  out.push_back(UnitBallInstance("random 3x3, delta = 0.9 sigma_min", M3x3, 0.9 * SigmaMin(M3x3)));
+  return out;
+}
+
+CheckResult CheckMatrixProductLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kMatrixProductLabel,
+                             "Perturbation bound for a matrix product",
+                             MatrixProductInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+}
+
+CheckResult CheckMatrixInverseLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kMatrixInverseLabel,
+                             "Perturbation bound for a matrix inverse",
+                             MatrixInverseInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+}
+
+CheckResult CheckSatFuncLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kSatFuncLabel, "Lipschitz bounds for the saturation sat_r",
+                             SatFuncInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+}
+
+CheckResult CheckUnitBallLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kUnitBallLabel,
+                             "Perturbation bound for the direction M x / |M x|",
+                             UnitBallInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+}
+
+void RegisterMatrixLemmaChecks() {
+  RegisterCheck({kMatrixProductLabel, "Perturbation bound for a matrix product",
+                 ClaimKind::kDeterministic, CheckMatrixProductLemma});
+  RegisterCheck({kMatrixInverseLabel, "Perturbation bound for a matrix inverse",
+                 ClaimKind::kDeterministic, CheckMatrixInverseLemma});
+  RegisterCheck({kSatFuncLabel, "Lipschitz bounds for the saturation sat_r",
+                 ClaimKind::kDeterministic, CheckSatFuncLemma});
+  RegisterCheck({kUnitBallLabel, "Perturbation bound for the direction M x / |M x|",
+                 ClaimKind::kDeterministic, CheckUnitBallLemma});
+}
+
+}  // namespace boundcheck::checks

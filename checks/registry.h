@@ -1,0 +1,61 @@
+#pragma once
+// The claims registry: every check the `boundcheck check` command can run,
+// keyed by the paper's LaTeX label of the claim it tests.
+//
+// Checks are registered explicitly (not by static initialisers, which a
+// static library drops when nothing references their object file):
+// RegisterBuiltinChecks() below calls each checks module's Register*Checks()
+// function, and runs once, before the first use of the registry. A new module
+// adds its call there (registry.cc).
+
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "checks/check.h"
+
+namespace boundcheck::checks {
+
+struct CheckSpec {
+  std::string label;  // the paper's label, e.g. "lemma:sat-func-bound"; unique
+  std::string title;  // one line for reports
+  ClaimKind kind = ClaimKind::kDeterministic;
+  // Runs the check. It honours ctx.PerturbFactor(label), sets the verdict at
+  // level ctx.alpha (before family-wise control) and, for statistical kinds,
+  // p_fail and p_pass. It may leave claim, title and kind empty / default:
+  // RunChecks fills them from the spec. A violated bound is a result, not an
+  // exception; InputError means the context or problem cannot be used.
+  std::function<CheckResult(const CheckContext&)> run;
+};
+
+// Adds a check. A duplicate or empty label, or an empty `run`, is a
+// programming error (BOUNDCHECK_ASSERT aborts).
+void RegisterCheck(CheckSpec spec);
+
+// Every registered check, in registration order (built-in checks first).
+const std::vector<CheckSpec>& AllChecks();
+
+// The check with this label, or nullptr.
+const CheckSpec* FindCheck(std::string_view label);
+
+// Calls every checks module's Register*Checks(); idempotent. Called by
+// RegisterCheck, AllChecks and FindCheck, so callers need not.
+void RegisterBuiltinChecks();
+
+// The result of one run: every check's result, after family-wise control.
+struct RunReport {
+  std::vector<CheckResult> results;
+  FamilywiseSummary familywise;
+};
+
+// Runs the checks with the given labels (empty: all), in registry order, then
+// applies ApplyFamilywiseControl(results, ctx.alpha). Throws InputError
+// (before running anything) when ValidateContext fails, a label is not
+// registered ("RunChecks: claim 'lemma:nope' is not a registered check"), or
+// a --perturb label is not registered. A NumericalError inside a check
+// becomes an INCONCLUSIVE result whose notes say what failed and the best
+// value; InputError propagates.
+RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels = {});
+
+}  // namespace boundcheck::checks

@@ -1,0 +1,276 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "checks/check.h"
+#include "checks/matrix_lemma_checks.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+
+namespace boundcheck::checks {
+namespace {
+
+CheckResult StatisticalResult(const std::string& claim, Verdict verdict, double p_fail,
+                              double p_pass) {
+  CheckResult r;
+  r.claim = claim;
+  r.kind = ClaimKind::kProbability;
+  r.verdict = verdict;
+  r.p_fail = p_fail;
+  r.p_pass = p_pass;
+  return r;
+}
+
+TEST_CASE("JsonOfACheckHasThePinnedKeys", "[checks][json]") {
+  CheckResult r;
+  r.claim = "lemma:sat-func-bound";
+  r.title = "sat";
+  r.verdict = Verdict::kNotApplicable;
+  r.bound = 2.0;
+  r.observed = 0.5;
+  r.trials = 10;
+  r.violations = 1;
+  r.interval_lo = 0.1;
+  r.interval_hi = INFINITY;
+  r.slack = 4.0;
+  r.violation_trials = {3};
+  r.violating_point = Eigen::VectorXd::LinSpaced(2, 1.0, -2.0);
+  const nlohmann::json j = ToJson(r);
+  const std::set<std::string> required = {"claim",      "verdict",  "bound", "observed",
+                                          "trials",     "violations", "interval", "slack",
+                                          "violation_trials"};
+  const std::set<std::string> extras = {
+      "title",       "kind",        "applicable",         "notes",      "perturb_factor",
+      "alpha",       "delta",       "p_fail",             "p_pass",     "p_fail_holm",
+      "p_pass_holm", "verdict_unadjusted", "familywise",  "violating_point",
+      "violating_point_note"};
+  std::set<std::string> keys;
+  for (auto it = j.begin(); it != j.end(); ++it) keys.insert(it.key());
+  for (const std::string& k : required) CHECK(keys.count(k) == 1);
+  std::set<std::string> all = required;
+  all.insert(extras.begin(), extras.end());
+  CHECK(keys == all);
+  CHECK(j["verdict"] == "NOT-APPLICABLE");
+  CHECK(j["interval"].is_array());
+  CHECK(j["interval"].size() == 2);
+  CHECK(j["interval"][0] == 0.1);
+  CHECK(j["interval"][1] == "inf");  // JSON has no infinity
+  CHECK(j["alpha"] == "nan");
+  CHECK(j["violation_trials"] == nlohmann::json::array({3}));
+  CHECK(j["violating_point"] == nlohmann::json::array({1.0, -2.0}));
+  CHECK(j["verdict_unadjusted"].is_null());
+}
+
+TEST_CASE("VerdictStringsAreThePinnedOnes", "[checks][json]") {
+  CHECK(std::string(ToString(Verdict::kPass)) == "PASS");
+  CHECK(std::string(ToString(Verdict::kFail)) == "FAIL");
+  CHECK(std::string(ToString(Verdict::kInconclusive)) == "INCONCLUSIVE");
+  CHECK(std::string(ToString(Verdict::kNotApplicable)) == "NOT-APPLICABLE");
+  CHECK(VerdictFromString("FAIL") == Verdict::kFail);
+  CHECK_THROWS_WITH(VerdictFromString("ok"),
+                    "VerdictFromString: verdict is 'ok', but must be PASS, FAIL, INCONCLUSIVE or "
+                    "NOT-APPLICABLE");
+}
+
+TEST_CASE("CheckResultSurvivesAJsonRoundTrip", "[checks][json]") {
+  CheckResult r = StatisticalResult("prop:estim-bound", Verdict::kInconclusive, 0.2, 0.3);
+  r.title = "estimation";
+  r.bound = 1.5;
+  r.observed = 0.75;
+  r.trials = 100;
+  r.violations = 7;
+  r.interval_lo = 0.03;
+  r.interval_hi = 0.12;
+  r.slack = 2.0;
+  r.violation_trials = {1, 5, 9};
+  r.applicable = false;
+  r.notes = "line one\nline two";
+  r.perturb_factor = 0.5;
+  r.alpha = 0.05;
+  r.delta = 0.1;
+  r.verdict_unadjusted = Verdict::kFail;
+  r.familywise = "downgraded";
+  r.violating_point = Eigen::VectorXd::Constant(3, 1.0);
+  (*r.violating_point)(1) = -INFINITY;
+  r.violating_point_note = "a point";
+  const CheckResult back = CheckResultFromJson(nlohmann::json::parse(ToJson(r).dump()));
+  CHECK(ToJson(back) == ToJson(r));
+  CHECK(back.verdict_unadjusted == Verdict::kFail);
+  CHECK(std::isinf((*back.violating_point)(1)));
+  CHECK_THROWS_AS(CheckResultFromJson(nlohmann::json::object()), InputError);
+}
+
+TEST_CASE("ProbabilityClaimHelperCountsViolationsAndComputesQuantileSlack", "[checks]") {
+  // Statistic 0, 1, ..., 999; bound 990 with rule ">=": trials 990..999 violate.
+  std::vector<double> s(1000);
+  for (int i = 0; i < 1000; ++i) s[static_cast<std::size_t>(i)] = i;
+  CheckResult r;
+  r.claim = "test:claim";
+  EvaluateProbabilityClaim(r, s, 990.0, 0.05, 0.05);
+  CHECK(r.kind == ClaimKind::kProbability);
+  CHECK(r.violations == 10);
+  CHECK(r.violation_trials.front() == 990);
+  CHECK(r.verdict == Verdict::kPass);  // 1% observed vs delta = 5%
+  CHECK(r.observed == 949.0);          // x_(ceil(0.95 * 1000)) = x_(950) = 949
+  CHECK(r.slack == Approx(990.0 / 949.0));
+  CHECK(r.interval_lo < 0.01);
+  CHECK(r.interval_hi > 0.01);
+  CHECK(r.interval_hi < 0.05);
+  // The strict rule: exactly 990 no longer counts.
+  EvaluateProbabilityClaim(r, s, 990.0, 0.05, 0.05, ViolationRule::kAbove);
+  CHECK(r.violations == 9);
+  // A bound far inside the distribution fails; the recorded indices are capped.
+  EvaluateProbabilityClaim(r, s, 100.0, 0.05, 0.05);
+  CHECK(r.verdict == Verdict::kFail);
+  CHECK(r.violations == 900);
+  CHECK(r.violation_trials.size() == kMaxRecordedViolations);
+  // Outside the theorem: reported, but NOT-APPLICABLE.
+  r.applicable = false;
+  EvaluateProbabilityClaim(r, s, 100.0, 0.05, 0.05);
+  CHECK(r.verdict == Verdict::kNotApplicable);
+  CHECK(r.violations == 900);
+}
+
+TEST_CASE("ExpectationClaimHelperNeedsAVarianceBoundToPass", "[checks]") {
+  // y = 1, 2, 3, 4 repeated: mean 2.5, variance 1.25.
+  std::vector<double> y;
+  for (int i = 0; i < 2000; ++i) y.push_back(1.0 + i % 4);
+  ExpectationOptions with_variance;
+  with_variance.variance_bound = 1.3;
+  CheckResult r;
+  EvaluateExpectationClaim(r, y, 3.0, 0.05, with_variance);
+  CHECK(r.verdict == Verdict::kPass);
+  CHECK(r.observed == Approx(2.5));
+  CHECK(r.slack == Approx(3.0 / 2.5));
+  CHECK(r.interval_hi < 3.0);
+  CHECK(r.interval_lo < 2.5);
+  EvaluateExpectationClaim(r, y, 3.0, 0.05);  // no tail assumption: cannot pass
+  CHECK(r.verdict == Verdict::kInconclusive);
+  CHECK(std::isinf(r.interval_hi));
+  EvaluateExpectationClaim(r, y, 1.5, 0.05);  // truncated mean 2.5 >> 1.5: refuted
+  CHECK(r.verdict == Verdict::kFail);
+  CHECK(r.p_fail < 1e-6);
+  CHECK_THROWS_AS(EvaluateExpectationClaim(r, y, 0.0, 0.05), InputError);
+}
+
+TEST_CASE("FamilywiseControlDowngradesVerdictsHolmDoesNotConfirm", "[checks][familywise]") {
+  std::vector<CheckResult> results;
+  results.push_back(StatisticalResult("a", Verdict::kFail, 0.04, 0.99));    // FAIL alone
+  results.push_back(StatisticalResult("b", Verdict::kFail, 0.001, 0.999));  // strong FAIL
+  results.push_back(StatisticalResult("c", Verdict::kPass, 0.98, 0.02));    // PASS alone
+  CheckResult det;
+  det.claim = "d";
+  det.kind = ClaimKind::kDeterministic;
+  det.verdict = Verdict::kFail;
+  results.push_back(det);
+  CheckResult na = StatisticalResult("e", Verdict::kNotApplicable, 0.0, 1.0);
+  na.applicable = false;
+  results.push_back(na);
+
+  const FamilywiseSummary s = ApplyFamilywiseControl(results, 0.05);
+  CHECK(s.family_size == 3);
+  // FAIL family {0.04, 0.001, 0.98}: adjusted {0.08, 0.003, 0.98}.
+  CHECK(results[0].p_fail_holm == Approx(0.08));
+  CHECK(results[0].verdict == Verdict::kInconclusive);
+  CHECK(results[0].verdict_unadjusted == Verdict::kFail);
+  CHECK(results[0].familywise.find("not after Holm over 3") != std::string::npos);
+  CHECK(results[1].verdict == Verdict::kFail);
+  CHECK(!results[1].verdict_unadjusted.has_value());
+  // PASS family {0.99, 0.999, 0.02}: 3 x 0.02 = 0.06 > 0.05.
+  CHECK(results[2].p_pass_holm == Approx(0.06));
+  CHECK(results[2].verdict == Verdict::kInconclusive);
+  CHECK(results[2].verdict_unadjusted == Verdict::kPass);
+  CHECK(s.downgraded_fail == 1);
+  CHECK(s.downgraded_pass == 1);
+  // Deterministic and not-applicable results are outside the family.
+  CHECK(results[3].verdict == Verdict::kFail);
+  CHECK(std::isnan(results[3].p_fail_holm));
+  CHECK(results[4].verdict == Verdict::kNotApplicable);
+  CHECK(results[4].familywise.empty());
+
+  const nlohmann::json report = ReportToJson(results, s);
+  CHECK(report["checks"].size() == results.size());
+  CHECK(report["familywise"]["method"] == "holm");
+  CHECK(report["familywise"]["family_size"] == 3);
+}
+
+TEST_CASE("FamilywiseControlKeepsASingleCheckUnchanged", "[checks][familywise]") {
+  // m = 1: Holm is the per-check test, so no verdict can change.
+  std::vector<CheckResult> results = {StatisticalResult("a", Verdict::kFail, 0.049, 1.0)};
+  ApplyFamilywiseControl(results, 0.05);
+  CHECK(results[0].verdict == Verdict::kFail);
+  // A missing p-value counts as 1, so an unsupported FAIL is not kept.
+  std::vector<CheckResult> missing = {
+      StatisticalResult("a", Verdict::kFail, std::nan(""), std::nan(""))};
+  ApplyFamilywiseControl(missing, 0.05);
+  CHECK(missing[0].verdict == Verdict::kInconclusive);
+}
+
+TEST_CASE("PerturbationArgumentsAreParsedAndValidated", "[checks]") {
+  const auto [label, factor] = ParsePerturbation("lemma:sat-func-bound=0.5");
+  CHECK(label == "lemma:sat-func-bound");
+  CHECK(factor == 0.5);
+  CHECK_THROWS_WITH(ParsePerturbation("lemma:x=abc"),
+                    "--perturb: 'lemma:x=abc' must be LABEL=FACTOR with FACTOR a number > 0");
+  CHECK_THROWS_AS(ParsePerturbation("lemma:x=-1"), InputError);
+  CHECK_THROWS_AS(ParsePerturbation("=2"), InputError);
+  CHECK_THROWS_AS(ParsePerturbation("lemma:x"), InputError);
+  CheckContext ctx;
+  ctx.perturb["x"] = 2.0;
+  CHECK(ctx.PerturbFactor("x") == 2.0);
+  CHECK(ctx.PerturbFactor("y") == 1.0);
+  ctx.alpha = 0.5;
+  CHECK_THROWS_WITH(ValidateContext(ctx), "CheckContext: alpha is 0.5, but must be in (0, 0.5)");
+}
+
+// A test-only probability check: 1000 trials of a statistic i/1000, bound 0.99
+// (times the perturbation factor), delta = 0.05.
+CheckResult RunToyProbabilityCheck(const CheckContext& ctx) {
+  std::vector<double> s(1000);
+  for (int i = 0; i < 1000; ++i) s[static_cast<std::size_t>(i)] = i / 1000.0;
+  CheckResult r;
+  EvaluateProbabilityClaim(r, s, 0.99 * ctx.PerturbFactor("test:toy-probability"), 0.05, ctx.alpha);
+  return r;
+}
+
+TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry]") {
+  if (FindCheck("test:toy-probability") == nullptr) {
+    RegisterCheck({"test:toy-probability", "toy", ClaimKind::kProbability, RunToyProbabilityCheck});
+    RegisterCheck({"test:toy-numerical", "numerical failure", ClaimKind::kProbability,
+                   [](const CheckContext&) -> CheckResult {
+                     throw NumericalError("toy root finder did not converge", 0.25);
+                   }});
+  }
+  // The built-in checks are there without any explicit call.
+  REQUIRE(FindCheck(kMatrixProductLabel) != nullptr);
+  REQUIRE(FindCheck(kUnitBallLabel) != nullptr);
+
+  CheckContext ctx;
+  RunReport run = RunChecks(ctx, {"test:toy-probability"});
+  REQUIRE(run.results.size() == 1);
+  CHECK(run.results[0].claim == "test:toy-probability");
+  CHECK(run.results[0].title == "toy");
+  CHECK(run.results[0].verdict == Verdict::kPass);
+  CHECK(run.familywise.family_size == 1);
+
+  ctx.perturb["test:toy-probability"] = 0.5;  // bound 0.495: half the trials violate
+  run = RunChecks(ctx, {"test:toy-probability", "test:toy-numerical"});
+  REQUIRE(run.results.size() == 2);
+  CHECK(run.results[0].verdict == Verdict::kFail);
+  CHECK(run.results[0].perturb_factor == 0.5);
+  CHECK(run.results[1].verdict == Verdict::kInconclusive);
+  CHECK(run.results[1].notes ==
+        "numerical failure: toy root finder did not converge (best value 0.25)");
+
+  CHECK_THROWS_WITH(RunChecks(ctx, {"lemma:nope"}),
+                    "RunChecks: claim 'lemma:nope' is not a registered check");
+  ctx.perturb["lemma:nope"] = 0.5;
+  CHECK_THROWS_WITH(RunChecks(ctx, {"test:toy-probability"}),
+                    "--perturb: claim 'lemma:nope' is not a registered check");
+}
+
+}  // namespace
+}  // namespace boundcheck::checks
