@@ -147,9 +147,9 @@ std::uint64_t StreamSeed(std::uint64_t seed, std::string_view label, std::uint64
 
 AdversarialBudget DefaultAdversarialBudget(double size_scale) {
   AdversarialBudget b;
-  b.random_samples = std::max<std::int64_t>(50, std::llround(1500.0 * size_scale));
-  b.starts = std::max(2, static_cast<int>(std::lround(4.0 * std::min(1.0, size_scale))));
-  b.local_evaluations = std::max(100, static_cast<int>(std::lround(1500.0 * size_scale)));
+  b.random_samples = std::max<std::int64_t>(50, std::llround(4000.0 * size_scale));
+  b.starts = std::max(2, static_cast<int>(std::lround(8.0 * std::min(1.0, size_scale))));
+  b.local_evaluations = std::max(100, static_cast<int>(std::lround(2000.0 * size_scale)));
   return b;
 }
 

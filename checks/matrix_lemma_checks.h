@@ -64,12 +64,13 @@ struct AdversarialInstance {
   double scale = 1.0;      // typical size of LHS and RHS, for the absolute tolerance
 };
 
-// Search effort per instance; DefaultAdversarialBudget(s) scales the sample
-// and evaluation counts by s (at least 50 samples, 100 evaluations, 2 starts).
+// Search effort per instance. DefaultAdversarialBudget(s): 4000 s samples,
+// 8 min(1, s) starts, 2000 s evaluations per start (at least 50, 2, 100);
+// at s = 1 the four checks here take ~0.5 s together.
 struct AdversarialBudget {
-  std::int64_t random_samples = 1500;
-  int starts = 4;              // local searches, from the best random samples
-  int local_evaluations = 1500;  // per local search
+  std::int64_t random_samples = 4000;
+  int starts = 8;                // local searches, from the best random samples
+  int local_evaluations = 2000;  // per local search
 };
 AdversarialBudget DefaultAdversarialBudget(double size_scale);
 
