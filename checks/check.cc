@@ -228,7 +228,11 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
     CheckResult& r = results[members[j]];
     r.p_fail_holm = fail_adj[j];
     r.p_pass_holm = pass_adj[j];
-    const Verdict before = r.verdict;
+    // The per-check verdict: re-applying (e.g. after merging runs) starts
+    // from it again, so the control is idempotent.
+    const Verdict before = r.verdict_unadjusted.value_or(r.verdict);
+    r.verdict = before;
+    r.verdict_unadjusted.reset();
     if (before == Verdict::kFail && !(fail_adj[j] <= alpha)) {
       r.verdict = Verdict::kInconclusive;
       ++summary.downgraded_fail;

@@ -185,7 +185,9 @@ double Slack(double bound, double observed);
 // INCONCLUSIVE. A missing (NaN) p-value counts as 1. Deterministic and
 // NOT-APPLICABLE results are untouched (their p_*_holm stay NaN). Each changed
 // result keeps its per-check verdict in verdict_unadjusted, and every family
-// member says in `familywise` what was done.
+// member says in `familywise` what was done. Idempotent: a result that has a
+// verdict_unadjusted is judged from that per-check verdict again, so the
+// control can be re-applied to a merged list of results. RunChecks applies it.
 struct FamilywiseSummary {
   std::string method = "holm";
   double alpha = 0.0;

@@ -147,6 +147,48 @@ ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violation
   return t;
 }
 
+SequentialProbabilityTest::SequentialProbabilityTest(double delta, double alpha, int max_looks)
+    : delta_(delta), alpha_(alpha), max_looks_(max_looks) {
+  constexpr const char* kFn = "SequentialProbabilityTest";
+  if (!(delta > 0.0 && delta < 1.0)) Reject(kFn, "delta", fmt::format("{}", delta), "in (0, 1)");
+  RequireAlpha(kFn, alpha, 0.5);
+  if (max_looks < 1) Reject(kFn, "max_looks", std::to_string(max_looks), ">= 1");
+  last_.delta = delta;
+  last_.alpha = alpha / max_looks;
+}
+
+TestOutcome SequentialProbabilityTest::Look(std::int64_t trials, std::int64_t violations) {
+  constexpr const char* kFn = "SequentialProbabilityTest::Look";
+  if (decided()) {
+    throw InputError(fmt::format("{}: look {} follows a decisive look, but the test has stopped",
+                                 kFn, looks_made_ + 1));
+  }
+  if (looks_made_ >= max_looks_) {
+    Reject(kFn, "the number of looks", std::to_string(looks_made_ + 1),
+           fmt::format("<= {}", max_looks_).c_str());
+  }
+  if (trials < last_trials_ || violations < last_violations_ ||
+      trials - violations < last_trials_ - last_violations_) {
+    throw InputError(fmt::format(
+        "{}: counts ({} trials, {} violations) are below the previous look's ({}, {}), but "
+        "must be cumulative",
+        kFn, trials, violations, last_trials_, last_violations_));
+  }
+  last_ = TestProbabilityClaim(trials, violations, delta_, alpha_ / max_looks_);
+  ++looks_made_;
+  last_trials_ = trials;
+  last_violations_ = violations;
+  return last_.outcome;
+}
+
+double SequentialProbabilityTest::p_pass() const {
+  return looks_made_ == 0 ? 1.0 : std::min(1.0, max_looks_ * last_.p_pass);
+}
+
+double SequentialProbabilityTest::p_fail() const {
+  return looks_made_ == 0 ? 1.0 : std::min(1.0, max_looks_ * last_.p_fail);
+}
+
 std::vector<double> HolmAdjustedPValues(std::span<const double> p_values) {
   for (std::size_t i = 0; i < p_values.size(); ++i) {
     RequireProbability("HolmAdjustedPValues", fmt::format("p-value {}", i).c_str(), p_values[i]);

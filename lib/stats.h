@@ -85,6 +85,40 @@ struct ProbabilityTest {
 ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violations, double delta,
                                      double alpha);
 
+// Group-sequential version for stopping a Monte Carlo run early: at most
+// max_looks interim analyses of the cumulative counts, each the test above at
+// level alpha / max_looks (Bonferroni over the looks). Stopping at the first
+// decisive look keeps P(false FAIL) <= alpha and P(false PASS) <= alpha,
+// whatever the look times (they may depend on the data seen so far), because
+// the error event at the stopping look is contained in "an error at some
+// look". Counts must be cumulative and nondecreasing; a look after a decisive
+// one, or beyond max_looks, throws InputError. The p-values reported for the
+// family-wise control are the current look's, times max_looks (capped at 1).
+class SequentialProbabilityTest {
+ public:
+  // delta in (0, 1), alpha in (0, 1/2), max_looks >= 1.
+  SequentialProbabilityTest(double delta, double alpha, int max_looks);
+
+  // Tests the cumulative counts; returns the outcome at this look.
+  TestOutcome Look(std::int64_t trials, std::int64_t violations);
+
+  bool decided() const { return last_.outcome != TestOutcome::kInconclusive; }
+  int looks_made() const { return looks_made_; }
+  int max_looks() const { return max_looks_; }
+  double alpha_per_look() const { return alpha_ / max_looks_; }
+  // The last look's test (at alpha / max_looks), and its p-values x max_looks.
+  const ProbabilityTest& last() const { return last_; }
+  double p_pass() const;
+  double p_fail() const;
+
+ private:
+  double delta_, alpha_;
+  int max_looks_;
+  int looks_made_ = 0;
+  std::int64_t last_trials_ = 0, last_violations_ = 0;
+  ProbabilityTest last_;
+};
+
 // ---------------------------------------------------------------------------
 // Holm-Bonferroni step-down procedure
 // ---------------------------------------------------------------------------

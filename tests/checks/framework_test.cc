@@ -191,6 +191,16 @@ TEST_CASE("FamilywiseControlDowngradesVerdictsHolmDoesNotConfirm", "[checks][fam
   CHECK(results[4].verdict == Verdict::kNotApplicable);
   CHECK(results[4].familywise.empty());
 
+  // Re-applying changes nothing (the per-check verdicts are remembered).
+  const std::vector<CheckResult> once = results;
+  ApplyFamilywiseControl(results, 0.05);
+  for (std::size_t i = 0; i < results.size(); ++i) CHECK(ToJson(results[i]) == ToJson(once[i]));
+  // On a smaller family the downgraded PASS is restored: 2 x 0.02 <= 0.05.
+  std::vector<CheckResult> two = {results[1], results[2]};
+  ApplyFamilywiseControl(two, 0.05);
+  CHECK(two[1].verdict == Verdict::kPass);
+  CHECK(!two[1].verdict_unadjusted.has_value());
+
   const nlohmann::json report = ReportToJson(results, s);
   CHECK(report["checks"].size() == results.size());
   CHECK(report["familywise"]["method"] == "holm");

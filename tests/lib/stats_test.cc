@@ -146,6 +146,49 @@ TEST_CASE("ProbabilityClaimVerdictsFollowTheConfidenceBounds", "[stats]") {
                     "TestProbabilityClaim: alpha is 0.5, but must be in (0, 0.5)");
 }
 
+TEST_CASE("SequentialTestStopsEarlyWhenTheEvidenceIsClear", "[stats]") {
+  // delta = 0.05, alpha = 0.05, 4 looks at alpha/4 each: with no violations
+  // PASS needs N >= ln(0.0125)/ln(0.95) = 85.4 trials.
+  SequentialProbabilityTest t(0.05, 0.05, 4);
+  CHECK(t.alpha_per_look() == Approx(0.0125));
+  CHECK(t.Look(50, 0) == TestOutcome::kInconclusive);
+  CHECK(t.Look(86, 0) == TestOutcome::kPass);
+  CHECK(t.decided());
+  CHECK(t.looks_made() == 2);
+  CHECK(t.p_pass() == Approx(4.0 * std::pow(0.95, 86.0)));
+  CHECK_THROWS_WITH(t.Look(200, 0),
+                    "SequentialProbabilityTest::Look: look 3 follows a decisive look, but the test "
+                    "has stopped");
+  SequentialProbabilityTest u(0.05, 0.05, 2);
+  u.Look(100, 5);
+  CHECK_THROWS_AS(u.Look(90, 5), InputError);  // not cumulative
+  u.Look(200, 9);
+  CHECK_THROWS_WITH(u.Look(300, 12),
+                    "SequentialProbabilityTest::Look: the number of looks is 3, but must be <= 2");
+}
+
+TEST_CASE("SequentialTestKeepsItsErrorRatesAtTheBoundaryOfTheClaim", "[stats]") {
+  // True violation rate exactly delta: the least favourable case for both a
+  // false FAIL (H0 p <= delta) and a false PASS (H0 p >= delta). Looks after
+  // every 100 trials, up to 5.
+  const double delta = 0.1, alpha = 0.1;
+  const std::int64_t reps = 400;
+  Rng rng(31337);
+  std::int64_t false_fail = 0, false_pass = 0;
+  for (std::int64_t r = 0; r < reps; ++r) {
+    SequentialProbabilityTest t(delta, alpha, 5);
+    std::int64_t n = 0, k = 0;
+    while (!t.decided() && t.looks_made() < t.max_looks()) {
+      for (int i = 0; i < 100; ++i, ++n) k += rng.Uniform() < delta ? 1 : 0;
+      t.Look(n, k);
+    }
+    if (t.last().outcome == TestOutcome::kFail) ++false_fail;
+    if (t.last().outcome == TestOutcome::kPass) ++false_pass;
+  }
+  CHECK(false_fail <= AllowedMisses(reps, alpha));
+  CHECK(false_pass <= AllowedMisses(reps, alpha));
+}
+
 TEST_CASE("HolmMatchesTheTextbookExample", "[stats]") {
   // Four hypotheses at alpha = 0.05: sorted 0.005 <= 0.05/4, 0.01 <= 0.05/3,
   // 0.03 > 0.05/2 stops: H1 and H4 are rejected, H2 and H3 are not.
