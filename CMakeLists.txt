@@ -26,7 +26,8 @@ find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
 add_library(boundcheck_warnings INTERFACE)
 target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter
-  -Wno-maybe-uninitialized)  # GCC 12 false positives inside Eigen AVX-512 kernels
+  -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen AVX-512 kernels
+  -fno-math-errno)  # no errno from sqrt/log: lets loops calling std::sqrt vectorise (lib/sim)
 if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
   target_compile_options(boundcheck_warnings INTERFACE -march=native)
 endif()

@@ -1,0 +1,32 @@
+#pragma once
+// Exact sample quantiles (no binning, no streaming approximation).
+//
+// Definition (kInverseEcdf, the default; Hyndman and Fan type 1): for a sample
+// x_1..x_N sorted as x_(1) <= ... <= x_(N) and p in [0, 1],
+//   Q(p) = x_(k), k = max(1, ceil(N p)),
+// the smallest sample value x with F_N(x) >= p (F_N the empirical CDF). It is an
+// order statistic, so exact binomial statements apply: P(Q(p) < q_p) = P(Bin(N, p') >= k)
+// for the true quantile q_p. Median = Q(0.5) = x_(N/2) for even N (the lower median).
+// kLinear (type 7, NumPy/R default): h = (N - 1) p, Q = x_(floor h + 1) + (h - floor h)
+// (x_(floor h + 2) - x_(floor h + 1)).
+// NaN (a diverged trajectory) ranks above +inf. Cost O(N) (nth_element).
+// Throws InputError for an empty sample or p outside [0, 1].
+
+#include <span>
+#include <vector>
+
+namespace boundcheck::sim {
+
+enum class QuantileDefinition { kInverseEcdf, kLinear };
+
+const char* ToString(QuantileDefinition d);
+
+// Q(p) of `values` (a copy is partially sorted).
+double Quantile(std::span<const double> values, double p,
+                QuantileDefinition definition = QuantileDefinition::kInverseEcdf);
+
+// Several quantiles of one sample (one copy, one sort).
+std::vector<double> Quantiles(std::span<const double> values, std::span<const double> ps,
+                              QuantileDefinition definition = QuantileDefinition::kInverseEcdf);
+
+}  // namespace boundcheck::sim

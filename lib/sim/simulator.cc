@@ -1,0 +1,457 @@
+#include "lib/sim/simulator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <ostream>
+#include <string>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+#include "lib/linalg.h"
+#include "lib/sim/engine_internal.h"
+
+namespace boundcheck::sim {
+
+const char* ToString(Mode mode) {
+  switch (mode) {
+    case Mode::kAlgorithm1: return "algorithm1";
+    case Mode::kUncontrolled: return "uncontrolled";
+    case Mode::kFrozenEstimate: return "frozen-estimate";
+  }
+  return "?";
+}
+
+const char* ToString(Kernel kernel) {
+  switch (kernel) {
+    case Kernel::kAuto: return "auto";
+    case Kernel::kGeneral: return "general";
+    case Kernel::kFixedSize: return "fixed-size";
+  }
+  return "?";
+}
+
+std::span<const double> Result::StateNormAt(std::size_t g) const {
+  return {state_norm.data() + g * static_cast<std::size_t>(count()), static_cast<std::size_t>(count())};
+}
+std::span<const double> Result::SubsampledNormAt(std::size_t g) const {
+  return {subsampled_norm.data() + g * static_cast<std::size_t>(count()),
+          static_cast<std::size_t>(count())};
+}
+std::span<const double> Result::EstimationErrorAt(std::size_t g) const {
+  if (estimation_error.empty()) return {};
+  return {estimation_error.data() + g * static_cast<std::size_t>(count()),
+          static_cast<std::size_t>(count())};
+}
+
+std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
+                                   const std::vector<std::int64_t>& extra, const char* what) {
+  if (points_per_decade < 0) {
+    throw InputError("MakeGrid: grid_points_per_decade is " + std::to_string(points_per_decade) +
+                     ", but must be >= 0");
+  }
+  std::vector<std::int64_t> grid{0, last};
+  if (points_per_decade > 0) {
+    for (int k = 0;; ++k) {
+      const double v = std::round(std::pow(10.0, static_cast<double>(k) / points_per_decade));
+      if (v > static_cast<double>(last)) break;
+      grid.push_back(static_cast<std::int64_t>(v));
+    }
+  }
+  for (std::int64_t e : extra) {
+    if (e < 0 || e > last) {
+      throw InputError(std::string("Simulate: ") + what + " contains " + std::to_string(e) +
+                       ", but entries must be in [0, " + std::to_string(last) + "]");
+    }
+    grid.push_back(e);
+  }
+  std::sort(grid.begin(), grid.end());
+  grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
+  return grid;
+}
+
+namespace {
+
+void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
+  if (M.rows() != rows || M.cols() != cols) {
+    throw InputError(fmt::format("Simulate: {} is {}x{}, but must be {}x{}", name, M.rows(),
+                                 M.cols(), rows, cols));
+  }
+}
+
+struct Setup {
+  detail::Plan plan;
+  Result result;  // metadata and sized arrays
+  bool fixed = false;
+};
+
+Setup Prepare(const Problem& problem, const Options& options) {
+  Setup s;
+  detail::Plan& p = s.plan;
+  const int n = problem.n(), m = problem.m();
+  if (n < 1 || m < 1) throw InputError("Simulate: the plant has n = " + std::to_string(n) + ", m = " + std::to_string(m) + ", but both must be >= 1");
+  CheckShape(problem.B, n, m, "B");
+  if (problem.x0.size() != n) throw InputError(fmt::format("Simulate: x0 has {} entries, but must have n = {}", problem.x0.size(), n));
+  CheckShape(problem.Sigma_W, n, n, "Sigma_W");
+  if (!(problem.u_max > 0.0)) throw InputError(fmt::format("Simulate: u_max is {}, but must be > 0", problem.u_max));
+  if (!(problem.C > 0.0 && problem.C < problem.u_max)) throw InputError(fmt::format("Simulate: C is {}, but must be in (0, u_max = {})", problem.C, problem.u_max));
+  if (problem.kappa < 1 || problem.kappa > n) throw InputError(fmt::format("Simulate: kappa is {}, but must be in [1, n = {}]", problem.kappa, n));
+  p.n = n;
+  p.m = m;
+  p.kappa = problem.kappa;
+  p.d = n + m;
+  p.P = problem.kappa * m;
+  p.mode = options.mode;
+  p.learning = options.mode == Mode::kAlgorithm1;
+  p.controlled = options.mode != Mode::kUncontrolled;
+  p.student_t = problem.w_law == DisturbanceLaw::kStudentT;
+  p.dof = problem.w_dof;
+  if (p.student_t && !(p.dof > 2.0)) throw InputError(fmt::format("Simulate: w_dof is {}, but must be > 2 for Student-t W", p.dof));
+  p.no_w = options.disable_disturbance;
+  p.no_v = options.disable_excitation;
+  p.C = problem.C;
+  p.D = problem.D();
+  p.A = problem.A;
+  p.B = problem.B;
+  Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
+  if (llt.info() != Eigen::Success || !problem.Sigma_W.isApprox(problem.Sigma_W.transpose())) {
+    throw InputError("Simulate: Sigma_W is not symmetric positive definite");
+  }
+  p.L_W = llt.matrixL();
+  p.theta_star.resize(n, n + m);
+  p.theta_star << problem.A, problem.B;
+  p.x0 = problem.x0;
+  p.seed = options.seed.value_or(problem.simulation.seed);
+  p.T = options.horizon >= 0 ? options.horizon : problem.simulation.horizon;
+  if (p.T < 1 || p.T >= kMaxStreamSteps) throw InputError(fmt::format("Simulate: horizon is {}, but must be in [1, 2^56)", p.T));
+  if (p.controlled) {
+    Eigen::MatrixXd Ab = problem.A0, Bb = problem.B0;
+    if (options.mode == Mode::kFrozenEstimate) {
+      if (options.frozen_A) Ab = *options.frozen_A;
+      if (options.frozen_B) Bb = *options.frozen_B;
+    }
+    CheckShape(Ab, n, n, options.mode == Mode::kFrozenEstimate ? "frozen_A" : "A0");
+    CheckShape(Bb, n, m, options.mode == Mode::kFrozenEstimate ? "frozen_B" : "B0");
+    p.A_first = Ab;
+    p.B_first = Bb;
+    p.g_fixed = DeadbeatGain(Ab, Bb, p.kappa);
+  } else {
+    p.g_fixed = Eigen::MatrixXd::Zero(p.P, n);
+  }
+  p.t_grid = MakeGrid(p.T, options.grid_points_per_decade, options.times, "times");
+  p.tau_grid = MakeGrid(p.T / p.kappa, options.grid_points_per_decade, options.block_times,
+                        "block_times");
+  p.estimation_error = options.estimation_error;
+  p.curves = &options.bounds;
+  for (std::size_t c = 0; c < options.bounds.size(); ++c) {
+    const BoundCurve& curve = options.bounds[c];
+    if (!curve.evaluate) throw InputError("Simulate: bound curve '" + curve.name + "' has no evaluate function");
+    switch (curve.quantity) {
+      case BoundQuantity::kStateNorm: p.state_curves.push_back(static_cast<int>(c)); break;
+      case BoundQuantity::kSubsampledStateNorm: p.tau_curves.push_back(static_cast<int>(c)); break;
+      case BoundQuantity::kEstimationError: p.theta_curves.push_back(static_cast<int>(c)); break;
+    }
+  }
+  p.need_gram = p.learning || p.estimation_error || !p.theta_curves.empty();
+  p.need_noise_corr = !p.theta_curves.empty();
+  p.layout = StepLayout::For(n, m, p.controlled);
+
+  const std::int64_t trials = options.trials >= 0 ? options.trials : problem.simulation.trials;
+  if (trials < 1) throw InputError(fmt::format("Simulate: trials is {}, but must be >= 1", trials));
+  const std::int64_t to = options.trials_to >= 0 ? options.trials_to : trials;
+  if (options.trials_from < 0 || options.trials_from >= to || to > trials) {
+    throw InputError(fmt::format("Simulate: trials_from = {}, trials_to = {}, but must satisfy 0 <= from < to <= trials = {}", options.trials_from, to, trials));
+  }
+  switch (options.kernel) {
+    case Kernel::kGeneral: s.fixed = false; break;
+    case Kernel::kAuto: s.fixed = detail::HasFixedKernel(n, m, p.kappa); break;
+    case Kernel::kFixedSize:
+      if (!detail::HasFixedKernel(n, m, p.kappa)) {
+        throw InputError(fmt::format("Simulate: no fixed-size kernel for n = {}, m = {}, kappa = {}", n, m, p.kappa));
+      }
+      s.fixed = true;
+      break;
+  }
+
+  Result& r = s.result;
+  r.problem_name = problem.name;
+  r.mode = options.mode;
+  r.n = n;
+  r.m = m;
+  r.kappa = p.kappa;
+  r.seed = p.seed;
+  r.trials = trials;
+  r.trials_from = options.trials_from;
+  r.trials_to = to;
+  r.horizon = p.T;
+  r.outside_assumption_1 = p.student_t;
+  r.disturbance_law = ToString(problem.w_law);
+  r.t_grid = p.t_grid;
+  r.tau_grid = p.tau_grid;
+  const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
+  r.state_norm.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
+  r.subsampled_norm.assign(p.tau_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
+  if (p.estimation_error) r.estimation_error.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
+  r.max_control_norm.assign(count, 0.0);
+  for (const BoundCurve& curve : options.bounds) {
+    ViolationRecord v;
+    v.name = curve.name;
+    v.quantity = curve.quantity;
+    v.start = curve.start;
+    v.first_violation.assign(count, -1);
+    r.violations.push_back(std::move(v));
+  }
+  r.kernel = s.fixed ? detail::FixedKernelName(n, m, p.kappa) : "general";
+  return s;
+}
+
+detail::Sinks MakeSinks(Result& r, std::atomic<std::int64_t>* steps, std::atomic<std::int64_t>* fallbacks) {
+  detail::Sinks k;
+  k.from = r.trials_from;
+  k.count = r.count();
+  k.state_norm = r.state_norm.data();
+  k.subsampled_norm = r.subsampled_norm.data();
+  k.estimation_error = r.estimation_error.empty() ? nullptr : r.estimation_error.data();
+  k.max_control = r.max_control_norm.data();
+  for (ViolationRecord& v : r.violations) k.first_violation.push_back(v.first_violation.data());
+  k.steps_done = steps;
+  k.fallbacks = fallbacks;
+  return k;
+}
+
+void RunRange(const Setup& s, std::int64_t begin, std::int64_t end, detail::Sinks& sinks,
+              TrajectorySink* trajectory) {
+  if (s.fixed) {
+    const bool ran = detail::RunFixed(s.plan, begin, end, sinks, trajectory);
+    BOUNDCHECK_ASSERT(ran, "RunRange: fixed kernel missing");
+  } else {
+    detail::RunGeneral(s.plan, begin, end, sinks, trajectory);
+  }
+}
+
+void Finalize(Result& r) {
+  for (ViolationRecord& v : r.violations) {
+    v.violating_trials.clear();
+    for (std::size_t i = 0; i < v.first_violation.size(); ++i) {
+      if (v.first_violation[i] >= 0) v.violating_trials.push_back(r.trials_from + static_cast<std::int64_t>(i));
+    }
+  }
+}
+
+}  // namespace
+
+Result Simulate(const Problem& problem, const Options& options) {
+  Setup s = Prepare(problem, options);
+  Result& r = s.result;
+  int threads = options.threads;
+  if (threads < 0) throw InputError(fmt::format("Simulate: threads is {}, but must be >= 0", threads));
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  const int lanes = s.fixed ? 8 : 1;
+  const std::int64_t count = r.count();
+  const std::int64_t groups = (count + lanes - 1) / lanes;
+  threads = static_cast<int>(std::min<std::int64_t>(threads, groups));
+  r.threads = threads;
+  std::atomic<std::int64_t> steps{0}, fallbacks{0};
+  detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
+  std::atomic<int> finished{0};
+  const auto start = std::chrono::steady_clock::now();
+  auto work = [&](int k) {
+    // Static partition of the trial groups: thread k runs groups [k G/K, (k+1) G/K).
+    const std::int64_t g0 = groups * k / threads, g1 = groups * (k + 1) / threads;
+    const std::int64_t b = r.trials_from + g0 * lanes;
+    const std::int64_t e = std::min(r.trials_to, r.trials_from + g1 * lanes);
+    try {
+      if (b < e) RunRange(s, b, e, sinks, nullptr);
+    } catch (...) {
+      errors[static_cast<std::size_t>(k)] = std::current_exception();
+    }
+    finished.fetch_add(1);
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
+  if (options.progress) {
+    std::thread first(work, 0);
+    const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
+    while (finished.load() < threads) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
+    }
+    first.join();
+  } else {
+    work(0);
+  }
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.seconds = seconds;
+  r.steps_per_second = seconds > 0.0 ? static_cast<double>(count) * static_cast<double>(s.plan.T) / seconds : 0.0;
+  r.fallback_solves = fallbacks.load();
+  Finalize(r);
+  return r;
+}
+
+Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t trial,
+                   TrajectorySink* sink) {
+  Options o = options;
+  o.trials_from = trial;
+  o.trials_to = trial + 1;
+  o.progress = nullptr;
+  if (trial < 0) throw InputError(fmt::format("ReplayTrial: trial is {}, but must be >= 0", trial));
+  Setup s = Prepare(problem, o);
+  Result& r = s.result;
+  std::atomic<std::int64_t> steps{0}, fallbacks{0};
+  detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
+  const auto start = std::chrono::steady_clock::now();
+  RunRange(s, trial, trial + 1, sinks, sink);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.steps_per_second = r.seconds > 0.0 ? static_cast<double>(s.plan.T) / r.seconds : 0.0;
+  r.fallback_solves = fallbacks.load();
+  Finalize(r);
+  return r;
+}
+
+Result MergeShards(const std::vector<Result>& shards) {
+  if (shards.empty()) throw InputError("MergeShards: no shards");
+  std::vector<const Result*> order;
+  for (const Result& r : shards) order.push_back(&r);
+  std::sort(order.begin(), order.end(), [](const Result* a, const Result* b) { return a->trials_from < b->trials_from; });
+  const Result& f = *order.front();
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    const Result& r = *order[k];
+    if (r.trials_from != order[k - 1]->trials_to) {
+      throw InputError(fmt::format("MergeShards: shard [{}, {}) does not follow [{}, {})", r.trials_from, r.trials_to, order[k - 1]->trials_from, order[k - 1]->trials_to));
+    }
+    if (r.t_grid != f.t_grid || r.tau_grid != f.tau_grid || r.seed != f.seed || r.horizon != f.horizon ||
+        r.mode != f.mode || r.violations.size() != f.violations.size() ||
+        r.estimation_error.empty() != f.estimation_error.empty()) {
+      throw InputError("MergeShards: shards come from different runs (grid, seed, horizon, mode or bounds differ)");
+    }
+  }
+  Result out = f;
+  out.trials_to = order.back()->trials_to;
+  const std::size_t count = static_cast<std::size_t>(out.count());
+  auto merge = [&](auto member, std::size_t rows) {
+    std::vector<double> v(rows * count);
+    for (const Result* r : order) {
+      const std::vector<double>& src = r->*member;
+      if (src.empty()) return std::vector<double>();
+      const std::size_t c = static_cast<std::size_t>(r->count());
+      const std::size_t off = static_cast<std::size_t>(r->trials_from - out.trials_from);
+      for (std::size_t g = 0; g < rows; ++g) std::copy_n(src.data() + g * c, c, v.data() + g * count + off);
+    }
+    return v;
+  };
+  out.state_norm = merge(&Result::state_norm, out.t_grid.size());
+  out.subsampled_norm = merge(&Result::subsampled_norm, out.tau_grid.size());
+  out.estimation_error = merge(&Result::estimation_error, out.t_grid.size());
+  out.max_control_norm = merge(&Result::max_control_norm, 1);
+  out.seconds = 0.0;
+  out.fallback_solves = 0;
+  for (std::size_t c = 0; c < out.violations.size(); ++c) {
+    out.violations[c].first_violation.clear();
+    for (const Result* r : order) {
+      const auto& fv = r->violations[c].first_violation;
+      out.violations[c].first_violation.insert(out.violations[c].first_violation.end(), fv.begin(), fv.end());
+    }
+  }
+  for (const Result* r : order) {
+    out.seconds += r->seconds;
+    out.fallback_solves += r->fallback_solves;
+  }
+  out.steps_per_second = out.seconds > 0.0 ? static_cast<double>(count) * static_cast<double>(out.horizon) / out.seconds : 0.0;
+  Finalize(out);
+  return out;
+}
+
+// ---- BlockMap ----
+BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixXd>& A_bar,
+                   const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
+                   bool disable_disturbance, bool disable_excitation)
+    : A_(problem.A), B_(problem.B), kappa_(problem.kappa), D_(problem.D()), C_(problem.C),
+      dof_(problem.w_dof), student_t_(problem.w_law == DisturbanceLaw::kStudentT), seed_(seed),
+      no_w_(disable_disturbance), no_v_(disable_excitation) {
+  const int n = problem.n(), m = problem.m();
+  CheckShape(A_bar, n, n, "A_bar");
+  CheckShape(B_bar, n, m, "B_bar");
+  if (kappa_ < 1 || kappa_ > n) throw InputError(fmt::format("BlockMap: kappa is {}, but must be in [1, n = {}]", kappa_, n));
+  Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
+  if (llt.info() != Eigen::Success) throw InputError("BlockMap: Sigma_W is not symmetric positive definite");
+  L_W_ = llt.matrixL();
+  gain_ = DeadbeatGain(A_bar, B_bar, kappa_);
+}
+
+Eigen::VectorXd BlockMap::Next(const Eigen::Ref<const Eigen::VectorXd>& x, std::int64_t trial,
+                               std::int64_t tau) const {
+  const int n = static_cast<int>(A_.rows()), m = static_cast<int>(B_.cols());
+  detail::StepContext ctx;
+  ctx.A = &A_;
+  ctx.B = &B_;
+  ctx.L_W = &L_W_;
+  ctx.layout = StepLayout::For(n, m, true);
+  ctx.C = C_;
+  ctx.student_t = student_t_;
+  ctx.dof = dof_;
+  ctx.no_w = no_w_;
+  ctx.no_v = no_v_;
+  const TrialStream stream(seed_, trial);
+  std::vector<double> cur(x.data(), x.data() + n), next(n), w(n), v(m), u(m), ubar(kappa_ * m);
+  std::vector<std::uint32_t> words(4 * static_cast<std::size_t>(ctx.layout.blocks));
+  detail::SaturatedDeadbeat(gain_, cur.data(), D_, ubar.data());
+  for (int k = 0; k < kappa_; ++k) {
+    const std::int64_t t = kappa_ * tau + k;
+    detail::DrawStep(ctx, stream, t, words.data(), w.data(), v.data());
+    const double* ce = ubar.data() + static_cast<std::ptrdiff_t>(kappa_ - 1 - k) * m;
+    for (int i = 0; i < m; ++i) u[i] = ce[i] + v[i];
+    detail::PlantStep(A_, B_, cur.data(), u.data(), w.data(), next.data());
+    std::swap(cur, next);
+  }
+  return Eigen::Map<const Eigen::VectorXd>(cur.data(), n);
+}
+
+Eigen::VectorXd SimulateBlock(const Problem& problem, const Eigen::Ref<const Eigen::VectorXd>& x,
+                              const Eigen::Ref<const Eigen::MatrixXd>& A_bar,
+                              const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
+                              std::int64_t trial, std::int64_t tau) {
+  return BlockMap(problem, A_bar, B_bar, seed).Next(x, trial, tau);
+}
+
+// ---- CSV ----
+CsvTrajectoryWriter::CsvTrajectoryWriter(std::ostream& out, int n, int m) : out_(out), n_(n), m_(m) {
+  out_ << "t";
+  for (int i = 1; i <= n; ++i) out_ << ",x" << i;
+  for (int i = 1; i <= m; ++i) out_ << ",u" << i;
+  for (int i = 1; i <= n; ++i) out_ << ",w" << i;
+  for (int i = 1; i <= m; ++i) out_ << ",v" << i;
+  out_ << ",norm_x\n";
+}
+
+void CsvTrajectoryWriter::OnStep(const StepRecord& s) {
+  std::string line = fmt::format("{}", s.t);
+  for (int i = 0; i < n_; ++i) line += fmt::format(",{:.17g}", s.x(i));
+  for (int i = 0; i < m_; ++i) line += fmt::format(",{:.17g}", s.u(i));
+  for (int i = 0; i < n_; ++i) line += fmt::format(",{:.17g}", s.w(i));
+  for (int i = 0; i < m_; ++i) line += s.v.size() ? fmt::format(",{:.17g}", s.v(i)) : std::string(",");
+  line += fmt::format(",{:.17g}\n", s.x.norm());
+  out_ << line;
+  last_ = s.x_next;
+  last_t_ = s.t + 1;
+}
+
+void CsvTrajectoryWriter::Finish() {
+  if (last_.size() == 0) return;
+  std::string line = fmt::format("{}", last_t_);
+  for (int i = 0; i < n_; ++i) line += fmt::format(",{:.17g}", last_(i));
+  line += std::string(static_cast<std::size_t>(2 * m_ + n_), ',');
+  line += fmt::format(",{:.17g}\n", last_.norm());
+  out_ << line;
+}
+
+}  // namespace boundcheck::sim

@@ -1,0 +1,227 @@
+#pragma once
+// Monte Carlo engine for the closed loop of Algorithm 1 (alg:control-algorithm).
+//
+// One trial (mode kAlgorithm1), for t = 0, 1, ..., T-1 with X_0 = x0:
+//   at t = kappa tau (a block start):
+//     thetabar_tau = [Abar_tau, Bbar_tau] = (A0, B0) if tau = 0, thetahat_{kappa tau} otherwise
+//                    (eqn:parameter-estimate; minimum-norm while G is singular, lib/sim/estimator.h)
+//     ubar_tau     = sat_D(-g(Abar_tau, Bbar_tau) X_{kappa tau}),  D = u_max - C,
+//                    g(A', B') = R_kappa(A', B')^+ A'^kappa        (eqn:control-strategy)
+//                    sat_D on the Euclidean norm of the whole kappa m-vector
+//   U_{kappa tau + k} = ubar_tau[(kappa-1-k) m .. (kappa-k) m) + V_{kappa tau + k}, k = 0..kappa-1
+//                    (the stacked vector is [U_{kappa(tau+1)-1}; ...; U_{kappa tau}]: its LAST
+//                     m entries drive U_{kappa tau})
+//   X_{t+1} = A X_t + B U_t + W_t                                  (eqn:open-system)
+// so that Xbar_tau = X_{kappa tau} follows eqn:closed-loop-system. If T is not a
+// multiple of kappa the last block is cut at T.
+// Modes: kUncontrolled: U_t = 0 (no V drawn). kFrozenEstimate: thetabar_tau =
+// (frozen_A, frozen_B) for every tau, no learning: the system of
+// lemma:stability-deterministic-param (eqn:parameterized-closed-loop-system)
+// written step by step.
+//
+// Random streams, reproducibility: lib/sim/random_stream.h. Every number in a
+// Result is a function of (problem, options without threads/progress/kernel
+// choice, trial index) only: bit-identical for any thread count and any split
+// of [0, trials) into shards [trials_from, trials_to). Paths: a fixed-size
+// (templated on n, m, kappa) kernel running 8 trials in lockstep (SIMD), used for
+// the sizes it is instantiated for and Gaussian or Student-t W; otherwise a
+// general dynamic-size kernel, one trial at a time. Both give the same
+// trajectories from the same stream up to rounding (tested); each is
+// bit-reproducible on its own. Kernel::kAuto picks by problem only.
+//
+// Statistics (streaming: memory is O(trials x grid), not O(horizon)): on the
+// t-grid, |X_t| and ||thetahat_t - theta_*|| (spectral norm; NaN at t = 0); on the
+// tau-grid, |Xbar_tau|; per trial, max_t |U_t| and the first violation time of
+// each bound curve (lib/sim/bound_curve.h), checked at every step.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "lib/problem.h"
+#include "lib/sim/bound_curve.h"
+
+namespace boundcheck::sim {
+
+enum class Mode { kAlgorithm1, kUncontrolled, kFrozenEstimate };
+enum class Kernel { kAuto, kGeneral, kFixedSize };
+
+const char* ToString(Mode mode);
+const char* ToString(Kernel kernel);
+
+struct Options {
+  Mode mode = Mode::kAlgorithm1;
+  // kFrozenEstimate: the fixed (Abar, Bbar); default (A0, B0) of the problem.
+  std::optional<Eigen::MatrixXd> frozen_A;
+  std::optional<Eigen::MatrixXd> frozen_B;
+
+  std::int64_t trials = -1;            // -1: problem.simulation.trials
+  std::int64_t horizon = -1;           // T; -1: problem.simulation.horizon
+  std::optional<std::uint64_t> seed;   // default problem.simulation.seed
+  std::int64_t trials_from = 0;        // this run's shard [trials_from, trials_to)
+  std::int64_t trials_to = -1;         // -1: trials
+  int threads = 1;                     // 0: std::thread::hardware_concurrency()
+
+  // t-grid: round(10^(k / grid_points_per_decade)) in [1, T], plus 0, T and `times`.
+  // tau-grid: the same rule on [1, floor(T/kappa)], plus 0, floor(T/kappa) and `block_times`.
+  int grid_points_per_decade = 10;
+  std::vector<std::int64_t> times;
+  std::vector<std::int64_t> block_times;
+  bool estimation_error = true;        // record ||thetahat_t - theta_*|| on the t-grid
+
+  std::vector<BoundCurve> bounds;
+
+  // For tests of the deterministic structure (deadbeat): W = 0 and/or V = 0.
+  bool disable_disturbance = false;
+  bool disable_excitation = false;
+
+  Kernel kernel = Kernel::kAuto;
+  // Called on the calling thread about every 0.1 s with the fraction done.
+  std::function<void(double)> progress;
+};
+
+struct ViolationRecord {
+  std::string name;
+  BoundQuantity quantity = BoundQuantity::kStateNorm;
+  std::int64_t start = 0;
+  std::vector<std::int64_t> first_violation;   // per trial of the shard; -1: none
+  std::vector<std::int64_t> violating_trials;  // absolute trial indices, ascending
+};
+
+struct Result {
+  std::string problem_name;
+  Mode mode = Mode::kAlgorithm1;
+  int n = 0, m = 0, kappa = 0;
+  std::uint64_t seed = 0;
+  std::int64_t trials = 0;       // of the whole run
+  std::int64_t trials_from = 0;  // this shard
+  std::int64_t trials_to = 0;
+  std::int64_t horizon = 0;
+  bool outside_assumption_1 = false;  // W is Student-t: not sub-Gaussian (assump:disturbance)
+  std::string disturbance_law;
+
+  std::vector<std::int64_t> t_grid;
+  std::vector<std::int64_t> tau_grid;
+  // Grid-major: value of trial i at grid point g is [g * count() + (i - trials_from)].
+  std::vector<double> state_norm;       // |X_t|, t in t_grid
+  std::vector<double> subsampled_norm;  // |X_{kappa tau}|, tau in tau_grid
+  std::vector<double> estimation_error; // ||thetahat_t - theta_*||, t in t_grid (empty if off)
+  std::vector<double> max_control_norm; // per trial: max_{t < T} |U_t|
+  std::vector<ViolationRecord> violations;  // one per Options::bounds, same order
+
+  // Diagnostics (deterministic): lanes of the fixed kernel that took the exact
+  // fallback (rank-deficient or ill-conditioned G or R) at block starts.
+  std::int64_t fallback_solves = 0;
+  std::string kernel;  // "fixed<n,m,kappa>x8" or "general"
+  int threads = 1;
+  double seconds = 0.0;
+  double steps_per_second = 0.0;  // plant steps (trials x horizon) per wall second
+
+  std::int64_t count() const { return trials_to - trials_from; }
+  std::span<const double> StateNormAt(std::size_t g) const;
+  std::span<const double> SubsampledNormAt(std::size_t g) const;
+  std::span<const double> EstimationErrorAt(std::size_t g) const;
+};
+
+// Runs trials [trials_from, trials_to) of the Monte Carlo. Throws InputError for
+// bad options (message names the option and the value), NumericalError if a
+// numerical step fails.
+Result Simulate(const Problem& problem, const Options& options);
+
+// Concatenates shards that tile [a, b) in order (same problem and options);
+// equal to one run over [a, b). Throws InputError if they do not fit.
+Result MergeShards(const std::vector<Result>& shards);
+
+// ---- One trial, replayed alone, with its trajectory ----
+struct StepRecord {
+  std::int64_t t = 0;
+  Eigen::VectorXd x;       // X_t
+  Eigen::VectorXd u;       // U_t
+  Eigen::VectorXd w;       // W_t
+  Eigen::VectorXd v;       // V_t (empty when uncontrolled)
+  Eigen::VectorXd x_next;  // X_{t+1}
+};
+struct BlockRecord {
+  std::int64_t tau = 0;
+  Eigen::VectorXd x;       // Xbar_tau = X_{kappa tau}
+  Eigen::MatrixXd A_bar;   // thetabar_tau (empty when uncontrolled)
+  Eigen::MatrixXd B_bar;
+  Eigen::VectorXd u_bar;   // sat_D(-g X), stacked [U_{kappa(tau+1)-1}; ...; U_{kappa tau}] - V
+};
+class TrajectorySink {
+ public:
+  virtual ~TrajectorySink() = default;
+  virtual void OnBlock(const BlockRecord& block) {}
+  virtual void OnStep(const StepRecord& step) {}
+};
+// Keeps everything (memory O(T): for tests and short replays).
+class TrajectoryRecorder : public TrajectorySink {
+ public:
+  void OnBlock(const BlockRecord& block) override { blocks.push_back(block); }
+  void OnStep(const StepRecord& step) override { steps.push_back(step); }
+  std::vector<BlockRecord> blocks;
+  std::vector<StepRecord> steps;
+};
+// Streams "t,x1..xn,u1..um,w1..wn,v1..vm,norm_x" lines (X_t, U_t, W_t, V_t, |X_t|;
+// the last line t = T has empty u, w, v).
+class CsvTrajectoryWriter : public TrajectorySink {
+ public:
+  explicit CsvTrajectoryWriter(std::ostream& out, int n, int m);
+  void OnStep(const StepRecord& step) override;
+  void Finish();  // writes the final state X_T
+ private:
+  std::ostream& out_;
+  int n_, m_;
+  Eigen::VectorXd last_;
+  std::int64_t last_t_ = 0;
+};
+
+// Replays trial `trial` (0 <= trial < trials) with the same kernel and
+// arithmetic as inside a batch: the returned one-trial Result equals the batch's
+// values for that trial bit for bit, and `sink` (may be null) receives its
+// trajectory.
+Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t trial,
+                   TrajectorySink* sink);
+
+// ---- One block with a fixed estimate (for checks of
+// lemma:stability-deterministic-param and eqn:closed-loop-system) ----
+// X_{kappa(tau+1)} from X_{kappa tau} = x, with thetabar fixed to (A_bar, B_bar),
+// using the draws of steps kappa tau .. kappa tau + kappa - 1 of trial `trial`'s
+// stream (the same draws the full simulation uses there): kappa steps of
+// eqn:open-system with U = ubar-part + V. Same arithmetic as the general kernel,
+// so chaining it equals the general kernel's kFrozenEstimate run bit for bit.
+class BlockMap {
+ public:
+  BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixXd>& A_bar,
+           const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
+           bool disable_disturbance = false, bool disable_excitation = false);
+  Eigen::VectorXd Next(const Eigen::Ref<const Eigen::VectorXd>& x, std::int64_t trial,
+                       std::int64_t tau) const;
+  const Eigen::MatrixXd& gain() const { return gain_; }  // g(A_bar, B_bar), kappa m x n
+
+ private:
+  Eigen::MatrixXd A_, B_, L_W_, gain_;
+  int kappa_;
+  double D_, C_, dof_;
+  bool student_t_;
+  std::uint64_t seed_;
+  bool no_w_, no_v_;
+};
+
+Eigen::VectorXd SimulateBlock(const Problem& problem, const Eigen::Ref<const Eigen::VectorXd>& x,
+                              const Eigen::Ref<const Eigen::MatrixXd>& A_bar,
+                              const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
+                              std::int64_t trial, std::int64_t tau);
+
+// The default log-spaced grid on [0, last] (see Options), merged with `extra`
+// (entries outside [0, last] throw InputError), sorted, unique.
+std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
+                                   const std::vector<std::int64_t>& extra, const char* what);
+
+}  // namespace boundcheck::sim
