@@ -1,0 +1,103 @@
+// The least-squares estimate of eqn:parameter-estimate from streamed sums.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "lib/linalg.h"
+#include "lib/sim/estimator.h"
+#include "lib/sim/quantile.h"
+
+namespace boundcheck::sim {
+namespace {
+
+// Normal-equation residuals of well-conditioned 3x3 and 2x3 problems.
+constexpr double kResidualRelTol = 1e-12;
+// Agreement of two min-norm solutions of a well-conditioned rank-2 system.
+constexpr double kMinNormRelTol = 1e-10;
+
+TEST_CASE("EstimateSatisfiesTheNormalEquations", "[sim][eqn:parameter-estimate]") {
+  Eigen::MatrixXd Z(3, 6), X(2, 6);
+  Z << 1.0, -0.3, 0.7, 2.0, -1.1, 0.4, 0.2, 0.9, -1.5, 0.3, 0.8, -0.6, 0.5, 0.1, 0.3, -0.9, 0.2, 1.3;
+  X << 0.3, -0.2, 1.1, 0.7, -0.4, 0.9, -1.0, 0.5, 0.2, 0.1, 0.6, -0.3;
+  const Eigen::MatrixXd G = Z * Z.transpose(), S = X * Z.transpose();
+  const ThetaEstimate e = EstimateTheta(G, S, 6);
+  CHECK(e.rank == 3);
+  CHECK(e.certified_fast);
+  CHECK((e.theta * G - S).norm() <= kResidualRelTol * e.theta.norm() * G.norm());
+  // Same as the eigendecomposition path.
+  CHECK((e.theta - MinNormEstimate(G, S, GramRankTolerance(G.trace(), 3, 6))).norm() <=
+        kMinNormRelTol * e.theta.norm());
+  CHECK(e.lambda_min_lower <= SymmetricEigenvalues(G)(0) * (1 + 1e-12));
+  CHECK(e.lambda_min_lower > 0.0);
+}
+
+TEST_CASE("AtTimeTwoTheEstimateIsTheMinimumNormSolutionOfTheRankTwoSystem",
+          "[sim][eqn:parameter-estimate]") {
+  // Two samples Z_1, Z_2 in R^3: G has rank 2, its computed third eigenvalue is
+  // rounding noise (~1e-17 lambda_max).
+  Eigen::MatrixXd Z(3, 2), X(2, 2);
+  Z << 0.0, 0.83, 0.0, -1.27, 0.31, 0.12;
+  X << -0.41, 1.9, 0.77, 0.05;
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(3, 3), S = Eigen::MatrixXd::Zero(2, 3);
+  for (int s = 0; s < 2; ++s) {  // streamed, as in the simulator
+    G += Z.col(s) * Z.col(s).transpose();
+    S += X.col(s) * Z.col(s).transpose();
+  }
+  const Eigen::MatrixXd min_norm = X * PseudoInverse(Z);  // X Z^+, Z of full column rank
+  const ThetaEstimate e = EstimateTheta(G, S, 2);
+  CHECK(e.rank == 2);
+  CHECK(!e.certified_fast);
+  CHECK((e.theta - min_norm).norm() <= kMinNormRelTol * min_norm.norm());
+  CHECK((e.theta * G - S).norm() <= kResidualRelTol * e.theta.norm() * G.norm());
+  // Negative control: inverting every nonzero eigenvalue (no tolerance) returns
+  // a wildly different matrix whenever the noise eigenvalue is positive, and in
+  // any case the tolerance exceeds the noise eigenvalue.
+  const double noise = SymmetricEigenvalues(G)(0);
+  CHECK(std::abs(noise) < GramRankTolerance(G.trace(), 3, 2));
+  if (noise > 0.0) {
+    const Eigen::MatrixXd naive = MinNormEstimate(G, S, -1.0);
+    CHECK((naive - min_norm).norm() > 1e3 * min_norm.norm());
+  }
+}
+
+TEST_CASE("RankToleranceGrowsWithTheNumberOfSamples", "[sim][eqn:parameter-estimate]") {
+  CHECK(GramRankTolerance(1.0, 3, 2) == GramRankTolerance(1.0, 3, 3));
+  CHECK(GramRankTolerance(1.0, 3, 300) == Approx(100.0 * GramRankTolerance(1.0, 3, 3)));
+  CHECK(GramRankTolerance(2.0, 3, 10) == Approx(2.0 * GramRankTolerance(1.0, 3, 10)));
+  CHECK(FastGramConditionBound(3, 10) == kFastGramConditionLimit);
+  CHECK(FastGramConditionBound(3, 100000000) < kFastGramConditionLimit);
+}
+
+TEST_CASE("SingularGramGivesMinimumNormEstimateOfZeroBlock", "[sim][eqn:parameter-estimate]") {
+  // Uncontrolled: Z = (X, 0), the B-block of the min-norm estimate is 0.
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(2, 2), S = Eigen::MatrixXd::Zero(1, 2);
+  const double xs[] = {0.3, -1.2, 0.8, 2.0};
+  for (int s = 0; s + 1 < 4; ++s) {
+    G(0, 0) += xs[s] * xs[s];
+    S(0, 0) += xs[s + 1] * xs[s];
+  }
+  const ThetaEstimate e = EstimateTheta(G, S, 3);
+  CHECK(e.rank == 1);
+  CHECK(e.theta(0, 1) == 0.0);
+  CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)));
+}
+
+TEST_CASE("QuantilesFollowTheirDefinitions", "[sim][quantile]") {
+  const std::vector<double> x = {5.0, 1.0, 4.0, 2.0, 3.0, 6.0};
+  CHECK(Quantile(x, 0.5) == 3.0);   // x_(3), k = ceil(6 * 0.5) = 3
+  CHECK(Quantile(x, 0.9) == 6.0);   // k = ceil(5.4) = 6
+  CHECK(Quantile(x, 0.0) == 1.0);   // k = max(1, 0)
+  CHECK(Quantile(x, 1.0) == 6.0);
+  CHECK(Quantile(x, 0.5, QuantileDefinition::kLinear) == 3.5);
+  CHECK(Quantile(x, 0.9, QuantileDefinition::kLinear) == Approx(5.5));
+  const std::vector<double> with_nan = {1.0, NAN, 2.0};
+  CHECK(std::isnan(Quantile(with_nan, 1.0)));
+  CHECK(Quantile(with_nan, 0.5) == 2.0);
+  const double ps[] = {0.5, 0.9};
+  CHECK(Quantiles(x, ps) == std::vector<double>{3.0, 6.0});
+  CHECK_THROWS_WITH(Quantile(x, 1.5), "Quantile: p is 1.500000, but must be in [0, 1]");
+  CHECK_THROWS_WITH(Quantile(std::vector<double>{}, 0.5), "Quantile: the sample is empty");
+}
+
+}  // namespace
+}  // namespace boundcheck::sim
