@@ -1,0 +1,79 @@
+// `boundcheck simulate`: JSON output, independence of --threads and shards,
+// nothing but results on a pipe.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct Run {
+  int rc = -1;
+  std::string out;
+  std::string err;
+};
+
+Run Execute(const std::string& args) {
+  const std::string err_path = std::string("/tmp/boundcheck_sim_cli_test_") + std::to_string(::getpid()) + ".err";
+  const std::string cmd = std::string(BOUNDCHECK_BINARY) + " simulate " + args + " 2>" + err_path;
+  Run r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buf[4096];
+  std::size_t k;
+  while ((k = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, k);
+  const int status = ::pclose(pipe);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_path);
+  std::stringstream ss;
+  ss << e.rdbuf();
+  r.err = ss.str();
+  std::remove(err_path.c_str());
+  return r;
+}
+
+TEST_CASE("SimulateJsonGridDoesNotDependOnThreads", "[sim][cli]") {
+  const std::string base = "--example plant1 --trials 40 --horizon 300 --json --times 7,77";
+  const Run one = Execute(base + " --threads 1");
+  const Run two = Execute(base + " --threads 2");
+  REQUIRE(one.rc == 0);
+  REQUIRE(two.rc == 0);
+  CHECK(one.err.empty());  // no progress bar on a pipe
+  const auto a = nlohmann::json::parse(one.out), b = nlohmann::json::parse(two.out);
+  CHECK(a["grid"] == b["grid"]);
+  CHECK(a["steps_per_second"].get<double>() > 0.0);
+  bool has7 = false;
+  for (const auto& g : a["grid"]) has7 |= g["t"] == 7;
+  CHECK(has7);
+  CHECK(a["grid"].back()["t"] == 300);
+  CHECK(a["grid"].back()["p90"].get<double>() >= a["grid"].back()["median"].get<double>());
+}
+
+TEST_CASE("SimulateReportsAMissingPlantFileAsBadInput", "[sim][cli]") {
+  const Run r = Execute("/nonexistent/plant.toml");
+  CHECK(r.rc == 2);
+  CHECK(!r.err.empty());
+}
+
+TEST_CASE("SimulateReplayWritesTheTrajectory", "[sim][cli]") {
+  const std::string path = std::string("/tmp/boundcheck_sim_cli_traj_") + std::to_string(::getpid()) + ".csv";
+  const Run r = Execute("--example plant1 --trials 10 --horizon 6 --replay 4 --trajectory " + path);
+  REQUIRE(r.rc == 0);
+  std::ifstream f(path);
+  std::string line;
+  int lines = 0;
+  std::getline(f, line);
+  CHECK(line == "t,x1,x2,u1,w1,w2,v1,norm_x");
+  while (std::getline(f, line)) ++lines;
+  CHECK(lines == 7);  // t = 0..6
+  std::remove(path.c_str());
+}
+
+}  // namespace
