@@ -1,0 +1,246 @@
+// Throughput of the Monte Carlo engine (lib/sim) in plant steps per second,
+// for the paper's plant 1 (n = 2, m = 1, kappa = 2) and a larger case (n = 4,
+// m = 2, kappa = 2): fixed-size lane kernel on 1 and 2 threads, the general
+// dynamic kernel, a straightforward one-trial-at-a-time reference loop written
+// here with plain dynamic Eigen, and random-number generation alone. The
+// machine is shared, so the figures to read are the RATIOS measured in one run;
+// each timing is also given per CPU-second of the process (less sensitive to
+// other load than wall time, but not immune to it).
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "lib/linalg.h"
+#include "lib/sim/example_plants.h"
+#include "lib/sim/philox.h"
+#include "lib/sim/quantile.h"
+#include "lib/sim/random_stream.h"
+#include "lib/sim/simulator.h"
+#include "lib/sim/variates.h"
+
+using namespace boundcheck;
+using namespace boundcheck::sim;
+
+namespace {
+
+struct Timing {
+  double wall = 0.0, cpu = 0.0;
+};
+
+double CpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+Timing Time(const std::function<void()>& f) {
+  const double c0 = CpuSeconds();
+  const auto w0 = std::chrono::steady_clock::now();
+  f();
+  Timing t;
+  t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  t.cpu = CpuSeconds() - c0;
+  return t;
+}
+
+struct Row {
+  std::string what;
+  double steps;
+  Timing t;
+  double wall_rate() const { return steps / t.wall; }
+  double cpu_rate() const { return steps / t.cpu; }
+};
+
+void Print(const Row& r) {
+  std::printf("  %-44s %10.3g steps/s wall   %10.3g steps/cpu-s   (%.2f s)\n", r.what.c_str(),
+              r.wall_rate(), r.cpu_rate(), r.t.wall);
+}
+
+// Statistics on: |X_t| and ||thetahat - theta*|| on the grid, plus one curve
+// of each kind checked every step (loose, as the paper's bounds are).
+Options EngineOptions(std::int64_t trials, std::int64_t horizon, int threads, Kernel kernel) {
+  Options o;
+  o.trials = trials;
+  o.horizon = horizon;
+  o.threads = threads;
+  o.kernel = kernel;
+  o.estimation_error = true;
+  o.bounds = {BoundCurve::Constant("x", BoundQuantity::kStateNorm, 0, 1e3),
+              BoundCurve::Constant("xbar", BoundQuantity::kSubsampledStateNorm, 0, 1e3),
+              BoundCurve::FromFunction("theta", BoundQuantity::kEstimationError, 100,
+                                       [](std::int64_t t) { return 1e3 / std::sqrt(double(t)); })};
+  return o;
+}
+
+Row Engine(const Problem& p, const std::string& what, std::int64_t trials, std::int64_t horizon,
+           int threads, Kernel kernel) {
+  const Options o = EngineOptions(trials, horizon, threads, kernel);
+  Result r;
+  const Timing t = Time([&] { r = Simulate(p, o); });
+  volatile double sink = Quantile(r.StateNormAt(r.t_grid.size() - 1), 0.5);
+  (void)sink;
+  return {what + " [" + r.kernel + ", " + std::to_string(r.threads) + "T]",
+          double(trials) * double(horizon), t};
+}
+
+// The straightforward loop: one trial at a time, dynamic Eigen, the same random
+// stream, OLS by LDLT (pseudo-inverse while t < d), gain by linalg's SVD.
+Row Reference(const Problem& p, std::int64_t trials, std::int64_t horizon) {
+  const int n = p.n(), m = p.m(), d = n + m, kappa = p.kappa;
+  const StepLayout layout = StepLayout::For(n, m, true);
+  const Eigen::MatrixXd L = p.Sigma_W.llt().matrixL();
+  const std::vector<std::int64_t> grid = MakeGrid(horizon, 10, {}, "times");
+  std::vector<double> stats(grid.size() * trials);
+  const Timing t = Time([&] {
+    for (std::int64_t i = 0; i < trials; ++i) {
+      const TrialStream stream(p.simulation.seed, i);
+      Eigen::VectorXd x = p.x0, z(d), w(n), v(m), u(m), zn(n);
+      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(d, d), S = Eigen::MatrixXd::Zero(n, d), g;
+      Eigen::VectorXd ubar;
+      std::vector<std::uint32_t> words(4 * layout.blocks);
+      std::size_t gi = 1;
+      stats[i] = x.norm();
+      for (std::int64_t s = 0; s < horizon; ++s) {
+        if (s % kappa == 0) {
+          if (s == 0) {
+            g = DeadbeatGain(p.A0, p.B0, kappa);
+          } else {
+            const Eigen::MatrixXd theta = s >= d ? Eigen::MatrixXd(G.ldlt().solve(S.transpose()).transpose())
+                                                 : Eigen::MatrixXd(S * PseudoInverse(G));
+            g = DeadbeatGain(theta.leftCols(n), theta.rightCols(m), kappa);
+          }
+          ubar = Sat(-g * x, p.D());
+        }
+        stream.MainWords(s, layout.blocks, words.data());
+        StandardNormalsFromWords(words.data(), n, zn.data());
+        w = L * zn;
+        ExcitationFromWords(words.data(), layout, p.C, v.data());
+        u = ubar.segment((kappa - 1 - s % kappa) * m, m) + v;
+        z << x, u;
+        x = p.A * x + p.B * u + w;
+        G += z * z.transpose();
+        S += x * z.transpose();
+        if (gi < grid.size() && grid[gi] == s + 1) stats[gi++ * trials + i] = x.norm();
+      }
+    }
+  });
+  return {"reference loop (dynamic Eigen, 1 trial at a time)", double(trials) * double(horizon), t};
+}
+
+// Random numbers alone, as the lane kernel draws them (8 trials in lockstep).
+template <int kPairs, int kM>
+Row RngOnly(std::int64_t trials, std::int64_t horizon) {
+  constexpr int L = 8;
+  constexpr int kWords = 3 * kPairs + kM;
+  constexpr int kBlocks = (kWords + 3) / 4;
+  double acc = 0.0;
+  const Timing t = Time([&] {
+    for (std::int64_t g = 0; g < trials; g += L) {
+      std::uint32_t lo[L], hi[L];
+      for (int l = 0; l < L; ++l) lo[l] = static_cast<std::uint32_t>(g + l), hi[l] = 0;
+      alignas(64) double sum[L] = {};
+      for (std::int64_t s = 0; s < horizon; ++s) {
+        alignas(64) std::uint32_t words[4 * kBlocks][L];
+        for (int j = 0; j < kBlocks; ++j) {
+          PhiloxLanes<L>(CounterWord0(s), CounterWord1(s, j), lo, hi, 1, 0, &words[4 * j]);
+        }
+        for (int q = 0; q < kPairs; ++q) {
+#pragma GCC ivdep
+          for (int l = 0; l < L; ++l) {
+            double z0, z1;
+            BoxMuller(words[3 * q][l], words[3 * q + 1][l], words[3 * q + 2][l], &z0, &z1);
+            sum[l] += z0 + z1;
+          }
+        }
+        if constexpr (kM == 1) {
+#pragma GCC ivdep
+          for (int l = 0; l < L; ++l) sum[l] += ExcitationM1(words[3 * kPairs][l], 0.4);
+        } else {
+#pragma GCC ivdep
+          for (int l = 0; l < L; ++l) {
+            double v0, v1;
+            ExcitationM2(words[3 * kPairs][l], words[3 * kPairs + 1][l], 0.4, &v0, &v1);
+            sum[l] += v0 + v1;
+          }
+        }
+      }
+      for (int l = 0; l < L; ++l) acc += sum[l];
+    }
+  });
+  volatile double keep = acc;
+  (void)keep;
+  return {"random numbers only (Philox + Box-Muller + V)", double(trials) * double(horizon), t};
+}
+
+void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t horizon,
+          std::int64_t slow_trials, std::int64_t slow_horizon, bool plant1) {
+  std::printf("\n%s: n = %d, m = %d, kappa = %d\n", title, p.n(), p.m(), p.kappa);
+  const Row rng = plant1 ? RngOnly<1, 1>(trials, horizon) : RngOnly<2, 2>(trials, horizon);
+  const Row f1 = Engine(p, "engine", trials, horizon, 1, Kernel::kAuto);
+  const Row f2 = Engine(p, "engine", trials, horizon, 2, Kernel::kAuto);
+  const Row gen = Engine(p, "engine", slow_trials, slow_horizon, 1, Kernel::kGeneral);
+  const Row ref = Reference(p, slow_trials, slow_horizon);
+  for (const Row* r : {&rng, &f1, &f2, &gen, &ref}) Print(*r);
+  std::printf("  ratios (same run):\n");
+  std::printf("    fixed 1T / reference          %8.1fx (wall)  %8.1fx (cpu)\n",
+              f1.wall_rate() / ref.wall_rate(), f1.cpu_rate() / ref.cpu_rate());
+  std::printf("    fixed 1T / general 1T         %8.1fx (wall)  %8.1fx (cpu)\n",
+              f1.wall_rate() / gen.wall_rate(), f1.cpu_rate() / gen.cpu_rate());
+  std::printf("    fixed 2T / fixed 1T           %8.2fx (wall)\n", f2.wall_rate() / f1.wall_rate());
+  std::printf("    share of RNG in a fixed step  %8.0f%%  (cpu)\n", 100.0 * f1.cpu_rate() / rng.cpu_rate());
+}
+
+// The machine's available parallelism in the same run: a trivially parallel
+// spin loop on 1 and 2 threads (1.0x: no second core free for us right now).
+double SpinScaling() {
+  auto spin = [](int threads) {
+    return Time([&] {
+      std::vector<std::thread> pool;
+      for (int k = 0; k < threads; ++k) {
+        pool.emplace_back([] {
+          volatile double x = 0.0;
+          for (long j = 0; j < 100000000; ++j) x = x + 1.0;
+        });
+      }
+      for (auto& t : pool) t.join();
+    }).wall;
+  };
+  const double one = spin(1), two = spin(2);
+  return 2.0 * one / two;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double scale = argc > 1 ? std::atof(argv[1]) : 1.0;  // shorter runs: bench_sim 0.2
+  const auto S = [&](double v) { return static_cast<std::int64_t>(std::max(8.0, v * scale)); };
+  std::printf("bench_sim: plant steps per second (statistics on: grid |X_t|, ||thetahat - theta*||,\n"
+              "one bound curve of each kind checked every step)\n");
+  std::printf("load average at start: %s", [] {
+    static char buf[128] = "?\n";
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+      if (!std::fgets(buf, sizeof buf, f)) buf[0] = 0;
+      std::fclose(f);
+    }
+    return buf;
+  }());
+  std::printf("parallel capacity: a trivially parallel loop runs %.2fx faster on 2 threads than on 1\n",
+              SpinScaling());
+  Case("plant 1 of sec:sim", Plant1Problem(), S(1024), S(20000), S(64), S(4000), true);
+  Case("larger case", LargerProblem(), S(512), S(20000), S(32), S(4000), false);
+  // Linearity in trials x horizon.
+  std::printf("\nlinearity (plant 1, fixed kernel, 1 thread):\n");
+  const Problem p = Plant1Problem();
+  for (auto [tr, h] : {std::pair{S(256), S(20000)}, std::pair{S(1024), S(20000)}, std::pair{S(256), S(80000)}}) {
+    Print(Engine(p, fmt::format("trials {} x horizon {}", tr, h), tr, h, 1, Kernel::kAuto));
+  }
+  return 0;
+}
