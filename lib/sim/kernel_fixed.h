@@ -28,7 +28,11 @@ namespace boundcheck::sim::detail {
 // gain (MGS loses orthogonality ~ cond eps; 1e8 keeps the gain to ~1e-8).
 inline constexpr double kFastReachConditionLimit = 1e8;
 
-#define BC_LANES _Pragma("GCC ivdep") for (int l = 0; l < L; ++l)
+// BC_LANES: a loop over lanes, kept rolled so that GCC's loop vectoriser (not
+// the straight-line SLP one, which shuffles a lot here) vectorises it; the small
+// constant loops inside are fully unrolled (BC_UNROLL).
+#define BC_LANES _Pragma("GCC ivdep") _Pragma("GCC unroll 1") for (int l = 0; l < L; ++l)
+#define BC_LANES_LOOP _Pragma("GCC ivdep") _Pragma("GCC unroll 1") for (int l = 0; l < L; ++l)
 #define BC_UNROLL _Pragma("GCC unroll 64")
 
 template <int N, int M, int K>
@@ -320,9 +324,9 @@ class FixedKernel {
     alignas(64) double Lf[D][D][L] = {};
     alignas(64) double piv[D][L], rinv[D][L];
     alignas(64) bool ok[L];
-    BC_LANES { ok[l] = true; }
+    BC_LANES_LOOP { ok[l] = true; }
     BC_UNROLL for (int j = 0; j < D; ++j) {
-      BC_LANES {
+      BC_LANES_LOOP {
         double p = g.G[Gi(j, j)][l];
         BC_UNROLL for (int k = 0; k < j; ++k) p -= Lf[j][k][l] * Lf[j][k][l] * piv[k][l];
         piv[j][l] = p;
@@ -330,7 +334,7 @@ class FixedKernel {
         rinv[j][l] = 1.0 / p;
       }
       BC_UNROLL for (int i = j + 1; i < D; ++i) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double q = g.G[Gi(j, i)][l];
           BC_UNROLL for (int k = 0; k < j; ++k) q -= Lf[i][k][l] * Lf[j][k][l] * piv[k][l];
           Lf[i][j][l] = q * rinv[j][l];
@@ -341,7 +345,7 @@ class FixedKernel {
     alignas(64) double Mi[D][D][L];
     BC_UNROLL for (int i = 1; i < D; ++i) {
       BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = -Lf[i][j][l];
           BC_UNROLL for (int k = j + 1; k < i; ++k) s -= Lf[i][k][l] * Mi[k][j][l];
           Mi[i][j][l] = s;
@@ -350,7 +354,7 @@ class FixedKernel {
     }
     const double cond_bound = FastGramConditionBound(D, t);
     alignas(64) double trace_inv[L];
-    BC_LANES {
+    BC_LANES_LOOP {
       double trace = 0.0;
       BC_UNROLL for (int i = 0; i < D; ++i) trace += g.G[Gi(i, i)][l];
       double ti = 0.0;
@@ -367,14 +371,14 @@ class FixedKernel {
     BC_UNROLL for (int r = 0; r < N; ++r) {
       alignas(64) double y[D][L];
       BC_UNROLL for (int k = 0; k < D; ++k) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = g.S[r][k][l];
           BC_UNROLL for (int j = 0; j < k; ++j) s += Mi[k][j][l] * g.S[r][j][l];
           y[k][l] = s * rinv[k][l];
         }
       }
       BC_UNROLL for (int c = 0; c < D; ++c) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = y[c][l];
           BC_UNROLL for (int k = c + 1; k < D; ++k) s += Mi[k][c][l] * y[k][l];
           th[r][c][l] = s;
@@ -384,12 +388,12 @@ class FixedKernel {
     // R = [Bbar, Abar Bbar, ..., Abar^{K-1} Bbar] (N x P), Ak = Abar^K.
     alignas(64) double R[N][P][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int c = 0; c < M; ++c) BC_LANES { R[i][c][l] = th[i][N + c][l]; }
+      BC_UNROLL for (int c = 0; c < M; ++c) BC_LANES_LOOP { R[i][c][l] = th[i][N + c][l]; }
     }
     BC_UNROLL for (int q = 1; q < K; ++q) {
       BC_UNROLL for (int i = 0; i < N; ++i) {
         BC_UNROLL for (int c = 0; c < M; ++c) {
-          BC_LANES {
+          BC_LANES_LOOP {
             double s = 0.0;
             BC_UNROLL for (int j = 0; j < N; ++j) s += th[i][j][l] * R[j][(q - 1) * M + c][l];
             R[i][q * M + c][l] = s;
@@ -399,13 +403,13 @@ class FixedKernel {
     }
     alignas(64) double Ak[N][N][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES { Ak[i][j][l] = th[i][j][l]; }
+      BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES_LOOP { Ak[i][j][l] = th[i][j][l]; }
     }
     BC_UNROLL for (int q = 1; q < K; ++q) {
       alignas(64) double tmp[N][N][L];
       BC_UNROLL for (int i = 0; i < N; ++i) {
         BC_UNROLL for (int j = 0; j < N; ++j) {
-          BC_LANES {
+          BC_LANES_LOOP {
             double s = 0.0;
             BC_UNROLL for (int k = 0; k < N; ++k) s += Ak[i][k][l] * th[k][j][l];
             tmp[i][j][l] = s;
@@ -413,23 +417,23 @@ class FixedKernel {
         }
       }
       BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES { Ak[i][j][l] = tmp[i][j][l]; }
+        BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES_LOOP { Ak[i][j][l] = tmp[i][j][l]; }
       }
     }
     // Modified Gram-Schmidt on the rows of R: R = T Q, T lower triangular, Q Q^T = I.
     alignas(64) double Q[N][P][L];
     alignas(64) double T[N][N][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int p = 0; p < P; ++p) BC_LANES { Q[i][p][l] = R[i][p][l]; }
+      BC_UNROLL for (int p = 0; p < P; ++p) BC_LANES_LOOP { Q[i][p][l] = R[i][p][l]; }
       BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double c = 0.0;
           BC_UNROLL for (int p = 0; p < P; ++p) c += Q[j][p][l] * Q[i][p][l];
           T[i][j][l] = c;
           BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p][l] -= c * Q[j][p][l];
         }
       }
-      BC_LANES {
+      BC_LANES_LOOP {
         double s = 0.0;
         BC_UNROLL for (int p = 0; p < P; ++p) s += Q[i][p][l] * Q[i][p][l];
         const double nrm = std::sqrt(s);
@@ -442,9 +446,9 @@ class FixedKernel {
     // Ti = T^{-1} (lower), certificate ||R||_F ||T^{-1}||_F < bound.
     alignas(64) double Ti[N][N][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_LANES { Ti[i][i][l] = 1.0 / T[i][i][l]; }
+      BC_LANES_LOOP { Ti[i][i][l] = 1.0 / T[i][i][l]; }
       BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = 0.0;
           BC_UNROLL for (int k = j; k < i; ++k) s += T[i][k][l] * Ti[k][j][l];
           Ti[i][j][l] = -s * Ti[i][i][l];
@@ -454,7 +458,7 @@ class FixedKernel {
     const double reach_bound =
         std::min(kFastReachConditionLimit,
                  1.0 / (2.0 * std::max(N, P) * std::numeric_limits<double>::epsilon()));
-    BC_LANES {
+    BC_LANES_LOOP {
       double rf = 0.0, tf = 0.0;
       BC_UNROLL for (int i = 0; i < N; ++i) {
         BC_UNROLL for (int p = 0; p < P; ++p) rf += R[i][p][l] * R[i][p][l];
@@ -466,7 +470,7 @@ class FixedKernel {
     alignas(64) double Y[N][N][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
       BC_UNROLL for (int j = 0; j < N; ++j) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = 0.0;
           BC_UNROLL for (int k = 0; k <= i; ++k) s += Ti[i][k][l] * Ak[k][j][l];
           Y[i][j][l] = s;
@@ -475,14 +479,14 @@ class FixedKernel {
     }
     BC_UNROLL for (int p = 0; p < P; ++p) {
       BC_UNROLL for (int j = 0; j < N; ++j) {
-        BC_LANES {
+        BC_LANES_LOOP {
           double s = 0.0;
           BC_UNROLL for (int i = 0; i < N; ++i) s += Q[i][p][l] * Y[i][j][l];
           g.gain[p][j][l] = s;
         }
       }
     }
-    BC_LANES {
+    BC_LANES_LOOP {
       if (ok[l]) g.lam_low[l] = std::max(g.lam_low[l], 1.0 / trace_inv[l]);
     }
     bool lane0_exact = false;
@@ -576,6 +580,7 @@ class FixedKernel {
 };
 
 #undef BC_LANES
+#undef BC_LANES_LOOP
 #undef BC_UNROLL
 
 }  // namespace boundcheck::sim::detail
