@@ -135,10 +135,10 @@ Row Reference(const Problem& p, std::int64_t trials, std::int64_t horizon) {
   return {"reference loop (dynamic Eigen, 1 trial at a time)", double(trials) * double(horizon), t};
 }
 
-// Random numbers alone, as the lane kernel draws them (8 trials in lockstep).
+// Random numbers alone, as the lane kernel draws them (16 trials in lockstep).
 template <int kPairs, int kM>
 Row RngOnly(std::int64_t trials, std::int64_t horizon) {
-  constexpr int L = 8;
+  constexpr int L = 16;
   constexpr int kWords = 3 * kPairs + kM;
   constexpr int kBlocks = (kWords + 3) / 4;
   double acc = 0.0;

@@ -59,6 +59,8 @@ struct Sinks {
 // Steps per time chunk (rounded up to a multiple of kappa) and trials per batch
 // sharing one set of bound tables.
 inline constexpr std::int64_t kChunkSteps = 1024;
+// Trials in lockstep in the fixed-size kernel.
+inline constexpr int kFixedLanes = 16;
 inline constexpr std::int64_t kBatchTrials = 256;
 // Relative margin of the cheap upper bound on the estimation error.
 inline constexpr double kCertificateMargin = 1.0 - 1e-9;

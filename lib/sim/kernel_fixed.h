@@ -1,5 +1,5 @@
 #pragma once
-// The fixed-size kernel: templated on (n, m, kappa), 8 trials ("lanes") in
+// The fixed-size kernel: templated on (n, m, kappa), 16 trials ("lanes") in
 // lockstep, every per-trial quantity stored lane-innermost ([...][lane]) so the
 // loops over lanes vectorise. The arithmetic of one lane is the arithmetic of
 // the general kernel (same variates, same fma order for the plant step, the
@@ -38,7 +38,7 @@ inline constexpr double kFastReachConditionLimit = 1e8;
 template <int N, int M, int K>
 class FixedKernel {
  public:
-  static constexpr int kLanes = 8;
+  static constexpr int kLanes = kFixedLanes;
   static constexpr int L = kLanes;
   static constexpr int D = N + M;
   static constexpr int P = K * M;
@@ -423,6 +423,7 @@ class FixedKernel {
     // Modified Gram-Schmidt on the rows of R: R = T Q, T lower triangular, Q Q^T = I.
     alignas(64) double Q[N][P][L];
     alignas(64) double T[N][N][L];
+    alignas(64) double Ti[N][N][L];  // T^{-1} (lower), diagonal set during MGS
     BC_UNROLL for (int i = 0; i < N; ++i) {
       BC_UNROLL for (int p = 0; p < P; ++p) BC_LANES_LOOP { Q[i][p][l] = R[i][p][l]; }
       BC_UNROLL for (int j = 0; j < i; ++j) {
@@ -440,13 +441,12 @@ class FixedKernel {
         T[i][i][l] = nrm;
         ok[l] = ok[l] && (nrm > 0.0);
         const double inv = 1.0 / nrm;
+        Ti[i][i][l] = inv;
         BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p][l] *= inv;
       }
     }
     // Ti = T^{-1} (lower), certificate ||R||_F ||T^{-1}||_F < bound.
-    alignas(64) double Ti[N][N][L];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_LANES_LOOP { Ti[i][i][l] = 1.0 / T[i][i][l]; }
       BC_UNROLL for (int j = 0; j < i; ++j) {
         BC_LANES_LOOP {
           double s = 0.0;
@@ -486,8 +486,10 @@ class FixedKernel {
         }
       }
     }
-    BC_LANES_LOOP {
-      if (ok[l]) g.lam_low[l] = std::max(g.lam_low[l], 1.0 / trace_inv[l]);
+    if (plan_.need_noise_corr) {  // lambda_low is used only by estimation-error curves
+      BC_LANES_LOOP {
+        if (ok[l]) g.lam_low[l] = std::max(g.lam_low[l], 1.0 / trace_inv[l]);
+      }
     }
     bool lane0_exact = false;
     for (int l = 0; l < L; ++l) {

@@ -251,7 +251,7 @@ Result Simulate(const Problem& problem, const Options& options) {
   int threads = options.threads;
   if (threads < 0) throw InputError(fmt::format("Simulate: threads is {}, but must be >= 0", threads));
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const int lanes = s.fixed ? 8 : 1;
+  const int lanes = s.fixed ? detail::kFixedLanes : 1;
   const std::int64_t count = r.count();
   const std::int64_t groups = (count + lanes - 1) / lanes;
   threads = static_cast<int>(std::min<std::int64_t>(threads, groups));

@@ -23,7 +23,7 @@
 // Result is a function of (problem, options without threads/progress/kernel
 // choice, trial index) only: bit-identical for any thread count and any split
 // of [0, trials) into shards [trials_from, trials_to). Paths: a fixed-size
-// (templated on n, m, kappa) kernel running 8 trials in lockstep (SIMD), used for
+// (templated on n, m, kappa) kernel running 16 trials in lockstep (SIMD), used for
 // the sizes it is instantiated for and Gaussian or Student-t W; otherwise a
 // general dynamic-size kernel, one trial at a time. Both give the same
 // trajectories from the same stream up to rounding (tested); each is
@@ -118,7 +118,7 @@ struct Result {
   // Diagnostics (deterministic): lanes of the fixed kernel that took the exact
   // fallback (rank-deficient or ill-conditioned G or R) at block starts.
   std::int64_t fallback_solves = 0;
-  std::string kernel;  // "fixed<n,m,kappa>x8" or "general"
+  std::string kernel;  // "fixed<n,m,kappa>x16" or "general"
   int threads = 1;
   double seconds = 0.0;
   double steps_per_second = 0.0;  // plant steps (trials x horizon) per wall second
