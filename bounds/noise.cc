@@ -1,18 +1,18 @@
 #include "bounds/noise.h"
 
+#include <Random123/philox.h>
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <boost/math/quadrature/gauss_kronrod.hpp>
+#include <boost/math/special_functions/erf.hpp>
+#include <boost/math/special_functions/gamma.hpp>
+#include <boost/random/sobol.hpp>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
 #include <vector>
-
-#include <Random123/philox.h>
-#include <boost/math/quadrature/gauss_kronrod.hpp>
-#include <boost/math/special_functions/erf.hpp>
-#include <boost/math/special_functions/gamma.hpp>
-#include <boost/random/sobol.hpp>
-#include <fmt/format.h>
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -60,8 +60,8 @@ std::string Shape(const Eigen::MatrixXd& M) { return fmt::format("{}x{}", M.rows
 void RequireFinite(const char* where, const char* name, const Eigen::MatrixXd& M,
                    const char* label) {
   if (!M.allFinite()) {
-    ThrowInput(fmt::format("{}: {} has a non-finite entry, but must be finite ({})", where, name,
-                           label));
+    ThrowInput(
+        fmt::format("{}: {} has a non-finite entry, but must be finite ({})", where, name, label));
   }
 }
 
@@ -199,13 +199,12 @@ LogExpectation SphereLogAverage(const Eigen::VectorXd& lambda, LogF&& logf,
         return F(st * st * (l0 * c * c + l1 * s * s) + l2 * ct * ct);
       };
       double inner_error = 0.0;
-      const double inner =
-          Integrate(g, 0.0, kPi / 2, &inner_error, tol, AbsoluteFloor(mode, tol));
+      const double inner = Integrate(g, 0.0, kPi / 2, &inner_error, tol, AbsoluteFloor(mode, tol));
       inner_max_error = std::max(inner_max_error, inner_error);
       return st * inner;
     };
-    average = (2.0 / kPi) *
-              Integrate(outer, 0.0, kPi / 2, &error, 10.0 * tol, AbsoluteFloor(mode, tol));
+    average =
+        (2.0 / kPi) * Integrate(outer, 0.0, kPi / 2, &error, 10.0 * tol, AbsoluteFloor(mode, tol));
     // int_0^{pi/2} sin t dt = 1 bounds the weight of the inner errors.
     error = (2.0 / kPi) * (error + inner_max_error);
   }
@@ -248,8 +247,8 @@ MeanAndError Rqmc(int dim, const NoiseMethodOptions& options, F&& f) {
   std::vector<std::uint64_t> shift(dim);
   for (int r = 0; r < shifts; ++r) {
     for (int d = 0; d < dim; ++d) {
-      shift[d] = PhiloxBits(options.seed, static_cast<std::uint32_t>(r),
-                            static_cast<std::uint32_t>(d));
+      shift[d] =
+          PhiloxBits(options.seed, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(d));
     }
     double sum = 0.0;
     for (int i = 0; i < points; ++i) {
@@ -282,7 +281,8 @@ void ValidateRqmcOptions(const char* where, const NoiseMethodOptions& options) {
 
 std::string RqmcName(const NoiseMethodOptions& options, const std::string& what) {
   return fmt::format(
-      "randomized QMC ({}): Sobol, {} random digital shifts x {} points, seed {}; error = 1 standard error",
+      "randomized QMC ({}): Sobol, {} random digital shifts x {} points, seed {}; error = 1 "
+      "standard error",
       what, options.rqmc_shifts, options.rqmc_points, options.seed);
 }
 
@@ -357,8 +357,8 @@ LogExpectation LogMgfChi(int n, double a) {
     return std::exp((nd - 1.0) * std::log1p(ratio) + d * (a - r_star) - 0.5 * d * d);
   };
   double err = 0.0;
-  const double integral = Integrate<GK31>(integrand, std::max(-r_star, -kChiWindow), kChiWindow,
-                                          &err, kQuadratureTol);
+  const double integral =
+      Integrate<GK31>(integrand, std::max(-r_star, -kChiWindow), kChiWindow, &err, kQuadratureTol);
   const double log_norm = (nd / 2.0 - 1.0) * std::numbers::ln2 + std::lgamma(nd / 2.0);
   const double value = g_star + std::log(integral) - log_norm;
   const double error =
@@ -426,8 +426,8 @@ Eigen::MatrixXd SubsampledDisturbanceCovariance(const Eigen::MatrixXd& A,
                            kWhere, Shape(Sigma_W), A.rows(), A.rows()));
   }
   if (kappa < 1) {
-    ThrowInput(fmt::format("{}: kappa is {}, but must be >= 1 (eqn:closed-loop-system)", kWhere,
-                           kappa));
+    ThrowInput(
+        fmt::format("{}: kappa is {}, but must be >= 1 (eqn:closed-loop-system)", kWhere, kappa));
   }
   RequireFinite(kWhere, "A", A, "eqn:closed-loop-system");
   RequireFinite(kWhere, "Sigma_W", Sigma_W, "eqn:closed-loop-system");
@@ -450,8 +450,8 @@ Eigen::MatrixXd PrintedSubsampledDisturbanceCovariance(const Eigen::MatrixXd& R_
                            Shape(Sigma_W), n, n));
   }
   if (kappa < 1) {
-    ThrowInput(fmt::format("{}: kappa is {}, but must be >= 1 (eqn:closed-loop-system)", kWhere,
-                           kappa));
+    ThrowInput(
+        fmt::format("{}: kappa is {}, but must be >= 1 (eqn:closed-loop-system)", kWhere, kappa));
   }
   if (R_star.cols() != static_cast<Eigen::Index>(kappa) * n) {
     ThrowInput(fmt::format(
@@ -477,25 +477,28 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma) {
 LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMethodOptions& options) {
   constexpr const char* kWhere = "LogExpNormGaussian";
   if (Sigma.rows() != Sigma.cols() || Sigma.rows() == 0) {
-    ThrowInput(fmt::format("{}: Sigma is {}, but must be square and nonempty "
-                           "(eqn:closed-loop-system)",
-                           kWhere, Shape(Sigma)));
+    ThrowInput(
+        fmt::format("{}: Sigma is {}, but must be square and nonempty "
+                    "(eqn:closed-loop-system)",
+                    kWhere, Shape(Sigma)));
   }
   RequireFinite(kWhere, "Sigma", Sigma, "eqn:closed-loop-system");
   const double scale = Sigma.cwiseAbs().maxCoeff();
   const double asymmetry = (Sigma - Sigma.transpose()).cwiseAbs().maxCoeff();
   if (asymmetry > kSymmetryRelative * scale) {
-    ThrowInput(fmt::format("{}: Sigma has asymmetry {:.3g}, but must be symmetric "
-                           "(eqn:closed-loop-system)",
-                           kWhere, asymmetry));
+    ThrowInput(
+        fmt::format("{}: Sigma has asymmetry {:.3g}, but must be symmetric "
+                    "(eqn:closed-loop-system)",
+                    kWhere, asymmetry));
   }
   const Eigen::MatrixXd S = 0.5 * (Sigma + Sigma.transpose());
   Eigen::VectorXd eig = SymmetricEigenvalues(S).reverse();  // descending
   const double lambda_max = eig(0);
   if (eig(eig.size() - 1) < -kPsdRelative * std::max(lambda_max, 0.0) || lambda_max < 0.0) {
-    ThrowInput(fmt::format("{}: Sigma has eigenvalue {:.6g}, but must be positive semidefinite "
-                           "(eqn:closed-loop-system)",
-                           kWhere, eig(eig.size() - 1)));
+    ThrowInput(
+        fmt::format("{}: Sigma has eigenvalue {:.6g}, but must be positive semidefinite "
+                    "(eqn:closed-loop-system)",
+                    kWhere, eig(eig.size() - 1)));
   }
   if (lambda_max == 0.0) return {0.0, 0.0, "exact (Sigma = 0)"};
   // Solve on the range of Sigma: keep the eigenvalues above the rounding level.
@@ -510,10 +513,9 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
     }
   }
   const Eigen::VectorXd lambda = eig.head(k);
-  const double drop_error =
-      dropped_max > 0.0 ? dropped_sum / (2.0 * std::sqrt(lambda_max)) *
-                              (1.0 + std::log(lambda_max / dropped_max))
-                        : 0.0;
+  const double drop_error = dropped_max > 0.0 ? dropped_sum / (2.0 * std::sqrt(lambda_max)) *
+                                                    (1.0 + std::log(lambda_max / dropped_max))
+                                              : 0.0;
   const int kk = static_cast<int>(k);
   auto logf = [kk](double a) { return LogMgfChi(kk, a).value; };
   const std::string rank_note =
@@ -535,9 +537,9 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
       const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(lambda(0));
       return mode.Integrand(logf(a));
     });
-    result = mode.Finish(me.mean, me.standard_error,
-                         RqmcName(options, fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk,
-                                                       rank_note)));
+    result = mode.Finish(
+        me.mean, me.standard_error,
+        RqmcName(options, fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
     result.error_estimate += drop_error;
     return result;
   }
@@ -554,9 +556,10 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
                     "orthant of S^{} of M_{}(|D u|){}",
                     k - 1, k, rank_note));
   } else if (options.method == NoiseMethod::kQuadrature) {
-    ThrowInput(fmt::format("{}: quadrature requested, but Sigma has rank {} > 3; use RQMC "
-                           "(eqn:closed-loop-system)",
-                           kWhere, k));
+    ThrowInput(
+        fmt::format("{}: quadrature requested, but Sigma has rank {} > 3; use RQMC "
+                    "(eqn:closed-loop-system)",
+                    kWhere, k));
   } else {
     NoiseMethodOptions rqmc = options;
     rqmc.method = NoiseMethod::kRandomizedQmc;
@@ -587,8 +590,7 @@ class CubeIntegrator {
     split_rows_.resize(kappa);
     for (int j = 1; j < kappa; ++j) {
       // y* = -pinv(M_{:, j:}) M_{:, :j} x_prefix minimises |M x| over the trailing block.
-      split_rows_[j] =
-          -(PseudoInverse(M.rightCols(kappa - j)) * M.leftCols(j)).row(0).transpose();
+      split_rows_[j] = -(PseudoInverse(M.rightCols(kappa - j)) * M.leftCols(j)).row(0).transpose();
     }
   }
 
@@ -666,14 +668,17 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C,
                                           const NoiseMethodOptions& options) {
   constexpr const char* kWhere = "LogExpNormUniformBallImage";
-  if (m < 1) ThrowInput(fmt::format("{}: m is {}, but must be >= 1 (assump:exciting-noise)", kWhere, m));
+  if (m < 1)
+    ThrowInput(fmt::format("{}: m is {}, but must be >= 1 (assump:exciting-noise)", kWhere, m));
   if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
-    ThrowInput(fmt::format("{}: R is {}, but must be n x (kappa m) with m = {} and kappa >= 1 "
-                           "(eqn:closed-loop-system)",
-                           kWhere, Shape(R), m));
+    ThrowInput(
+        fmt::format("{}: R is {}, but must be n x (kappa m) with m = {} and kappa >= 1 "
+                    "(eqn:closed-loop-system)",
+                    kWhere, Shape(R), m));
   }
   if (!(C > 0.0) || !std::isfinite(C)) {
-    ThrowInput(fmt::format("{}: C is {}, but must be finite and > 0 (assump:exciting-noise)", kWhere, C));
+    ThrowInput(
+        fmt::format("{}: C is {}, but must be finite and > 0 (assump:exciting-noise)", kWhere, C));
   }
   RequireFinite(kWhere, "R", R, "eqn:closed-loop-system");
   const int kappa = static_cast<int>(R.cols() / m);
@@ -685,9 +690,10 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
   const bool use_rqmc = options.method == NoiseMethod::kRandomizedQmc ||
                         (options.method == NoiseMethod::kAuto && !deterministic_possible);
   if (!use_rqmc && !deterministic_possible) {
-    ThrowInput(fmt::format("{}: quadrature requested, but kappa m = {} > 3 (kappa = {}, m = {}); "
-                           "use RQMC (eqn:closed-loop-system)",
-                           kWhere, km, kappa, m));
+    ThrowInput(
+        fmt::format("{}: quadrature requested, but kappa m = {} > 3 (kappa = {}, m = {}); "
+                    "use RQMC (eqn:closed-loop-system)",
+                    kWhere, km, kappa, m));
   }
 
   if (use_rqmc) {
@@ -753,22 +759,25 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
     CubeIntegrator cube(M, mode);
     double error = 0.0;
     const double average = cube.Integrate(&error);
-    result = mode.Finish(
-        average, error,
-        fmt::format("cube quadrature: nested adaptive Gauss-Kronrod (21-point) over "
-                    "[-C, C]^{}, split where |R s| is smallest",
-                    kappa));
+    result =
+        mode.Finish(average, error,
+                    fmt::format("cube quadrature: nested adaptive Gauss-Kronrod (21-point) over "
+                                "[-C, C]^{}, split where |R s| is smallest",
+                                kappa));
   }
   CheckContract(kWhere, result);
   return result;
 }
 
 double TraceSigmaVUniformBall(int m, double C) {
-  if (m < 1) ThrowInput(fmt::format("TraceSigmaVUniformBall: m is {}, but must be >= 1 (assump:exciting-noise)", m));
+  if (m < 1)
+    ThrowInput(fmt::format(
+        "TraceSigmaVUniformBall: m is {}, but must be >= 1 (assump:exciting-noise)", m));
   if (!(C >= 0.0) || !std::isfinite(C)) {
-    ThrowInput(fmt::format("TraceSigmaVUniformBall: C is {}, but must be finite and >= 0 "
-                           "(assump:exciting-noise)",
-                           C));
+    ThrowInput(
+        fmt::format("TraceSigmaVUniformBall: C is {}, but must be finite and >= 0 "
+                    "(assump:exciting-noise)",
+                    C));
   }
   // E|V|^2 = C^2 E rho^2 with rho density m r^{m-1}: E rho^2 = m/(m+2).
   return static_cast<double>(m) * C * C / (m + 2.0);
@@ -780,9 +789,10 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
   constexpr const char* kWhere = "ComputeNoiseConstants";
   const int n = problem.n(), m = problem.m();
   if (R_star.rows() != n || R_star.cols() != static_cast<Eigen::Index>(problem.kappa) * m) {
-    ThrowInput(fmt::format("{}: R_star is {}, but must be {}x{} = n x (kappa m) "
-                           "(assump:reachable)",
-                           kWhere, Shape(R_star), n, problem.kappa * m));
+    ThrowInput(
+        fmt::format("{}: R_star is {}, but must be {}x{} = n x (kappa m) "
+                    "(assump:reachable)",
+                    kWhere, Shape(R_star), n, problem.kappa * m));
   }
   NoiseConstants out;
   out.Sigma_Wbar = SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
@@ -791,13 +801,15 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
     case DisturbanceLaw::kGaussian: {
       out.w_detail = LogExpNormGaussian(out.Sigma_Wbar);
       out.M_Wbar = out.w_detail.value;
-      const double lambda_max = SymmetricEigenvalues(0.5 * (problem.Sigma_W + problem.Sigma_W.transpose())).maxCoeff();
+      const double lambda_max =
+          SymmetricEigenvalues(0.5 * (problem.Sigma_W + problem.Sigma_W.transpose())).maxCoeff();
       if (problem.w_subgaussian_proxy.has_value()) {
         const double given = *problem.w_subgaussian_proxy;
         if (!(given >= lambda_max * (1.0 - 1e-12))) {
-          ThrowInput(fmt::format("{}: subgaussian_proxy is {}, but must be >= lambda_max(Sigma_W) "
-                                 "= {} for Gaussian W (ERRATA E4)",
-                                 kWhere, given, lambda_max));
+          ThrowInput(
+              fmt::format("{}: subgaussian_proxy is {}, but must be >= lambda_max(Sigma_W) "
+                          "= {} for Gaussian W (ERRATA E4)",
+                          kWhere, given, lambda_max));
         }
         out.subgaussian_proxy = given;
       } else {

@@ -20,11 +20,10 @@
 //     random shifts from a fixed seed): error_estimate is ONE standard error of
 //     the returned logarithm, estimated from the spread of the shifts.
 
+#include <Eigen/Dense>
 #include <cstdint>
 #include <optional>
 #include <string>
-
-#include <Eigen/Dense>
 
 #include "lib/problem.h"
 
@@ -46,9 +45,9 @@ enum class NoiseMethod { kAuto, kQuadrature, kRandomizedQmc };
 
 struct NoiseMethodOptions {
   NoiseMethod method = NoiseMethod::kAuto;
-  int rqmc_points = 8192;    // Sobol points per random shift, >= 16
-  int rqmc_shifts = 16;      // independent random shifts (replicates), >= 2
-  std::uint64_t seed = 1;    // seed of the shifts (Philox counter-based: replayable)
+  int rqmc_points = 8192;  // Sobol points per random shift, >= 16
+  int rqmc_shifts = 16;    // independent random shifts (replicates), >= 2
+  std::uint64_t seed = 1;  // seed of the shifts (Philox counter-based: replayable)
 };
 
 // ---------------------------------------------------------------------------
@@ -110,7 +109,8 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
 //   both:              rel. <= 1e-8 (target 1e-12);
 //   kappa m > 3:       RQMC over the product of balls (one s.e.).
 // Throws InputError for m < 1, R.cols() not a positive multiple of m, C <= 0,
-// non-finite entries.
+// non-finite entries, or kQuadrature with kappa m > 3; NumericalError when the
+// quadrature misses its contract.
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C);
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C,
                                           const NoiseMethodOptions& options);

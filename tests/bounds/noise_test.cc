@@ -1,15 +1,14 @@
-#include <catch2/catch.hpp>
+#include "bounds/noise.h"
 
+#include <boost/math/quadrature/tanh_sinh.hpp>
+#include <boost/math/special_functions/binomial.hpp>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <string>
 
-#include <boost/math/quadrature/tanh_sinh.hpp>
-#include <boost/math/special_functions/binomial.hpp>
-
-#include "bounds/noise.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/problem.h"
@@ -76,7 +75,8 @@ double LogMgfChi3(double a) {
 
 // Any n, by the moments J_j(a) = int_{-a}^inf t^j e^{-t^2/2} dt (J_0 = sqrt(2pi) Phi(a),
 // J_1 = e^{-a^2/2}, J_j = (j-1) J_{j-2} + (-a)^{j-1} e^{-a^2/2}) and the binomial expansion
-// of (t + a)^{n-1}: E e^{a chi_n} = e^{a^2/2} sum_j C(n-1, j) a^{n-1-j} J_j / (2^{n/2-1} Gamma(n/2)).
+// of (t + a)^{n-1}: E e^{a chi_n} = e^{a^2/2} sum_j C(n-1, j) a^{n-1-j} J_j / (2^{n/2-1}
+// Gamma(n/2)).
 double LogMgfChiByMoments(int n, double a) {
   std::vector<double> J(n, 0.0);
   const double g = std::exp(-0.5 * a * a);
@@ -223,7 +223,8 @@ Problem PaperProblem(int which) {
 // ============================================================================
 // Building blocks
 
-TEST_CASE("LogMgfChiMatchesClosedFormsForOneTwoAndThreeDegreesOfFreedom", "[noise][eqn:closed-loop-system]") {
+TEST_CASE("LogMgfChiMatchesClosedFormsForOneTwoAndThreeDegreesOfFreedom",
+          "[noise][eqn:closed-loop-system]") {
   for (double a : {1e-9, 1e-4, 0.1, 0.5, 1.0, 2.0, 3.7, 7.999, 8.001, 12.0, 30.0, 100.0, 1e3}) {
     INFO("a = " << a);
     CHECK(RelativeError(LogMgfChi(1, a).value, LogMgfChi1(a)) < kClosedFormRel);
@@ -270,7 +271,8 @@ TEST_CASE("BuildingBlocksRejectBadArguments", "[noise]") {
 // ============================================================================
 // Sigma_Wbar (ERRATA E1)
 
-TEST_CASE("SubsampledDisturbanceCovarianceSumsThePropagatedCovariances", "[noise][eqn:closed-loop-system]") {
+TEST_CASE("SubsampledDisturbanceCovarianceSumsThePropagatedCovariances",
+          "[noise][eqn:closed-loop-system]") {
   Eigen::MatrixXd A(2, 2), S(2, 2);
   A << 0.5, 1.0, -0.2, 0.3;
   S << 2.0, 0.3, 0.3, 1.0;
@@ -304,10 +306,11 @@ TEST_CASE("PrintedFormOfWbarIsComputableOnlyWhenMEqualsN", "[noise][eqn:closed-l
   const Eigen::MatrixXd R = ReachabilityMatrix(A, B, 2);
   CHECK(PrintedSubsampledDisturbanceCovariance(R, S, 2)(0, 0) == Approx(4.0 * 1.25 * 1.5));
   CHECK(SubsampledDisturbanceCovariance(A, S, 2)(0, 0) == Approx(1.25 * 1.5));
-  CHECK_THROWS_WITH(PrintedSubsampledDisturbanceCovariance(
-                        ReachabilityMatrix(Plant(1).A, Plant(1).B, 2), Eigen::MatrixXd::Identity(2, 2), 2),
-                    "PrintedSubsampledDisturbanceCovariance: R_star is 2x2, but the printed Wbar = "
-                    "R_* [W; ...; W] type-checks only when m = n, i.e. R_* is 2x4 (ERRATA E1)");
+  CHECK_THROWS_WITH(
+      PrintedSubsampledDisturbanceCovariance(ReachabilityMatrix(Plant(1).A, Plant(1).B, 2),
+                                             Eigen::MatrixXd::Identity(2, 2), 2),
+      "PrintedSubsampledDisturbanceCovariance: R_star is 2x2, but the printed Wbar = "
+      "R_* [W; ...; W] type-checks only when m = n, i.e. R_* is 2x4 (ERRATA E1)");
 }
 
 // ============================================================================
@@ -328,7 +331,8 @@ TEST_CASE("IsotropicGaussianMatchesClosedForms", "[noise][eqn:closed-loop-system
                       LogMgfChi1(std::sqrt(0.7))) < kIsotropicContractRel);
 }
 
-TEST_CASE("GeneralGaussianPathAgreesWithIsotropicPathOnRotatedIsotropicCovariance", "[noise][eqn:closed-loop-system]") {
+TEST_CASE("GeneralGaussianPathAgreesWithIsotropicPathOnRotatedIsotropicCovariance",
+          "[noise][eqn:closed-loop-system]") {
   const NoiseMethodOptions quadrature = Forced(NoiseMethod::kQuadrature);
   for (double s : {1e-6, 0.5, 1.4, 4.0}) {
     INFO("s = " << s);
@@ -344,7 +348,8 @@ TEST_CASE("GeneralGaussianPathAgreesWithIsotropicPathOnRotatedIsotropicCovarianc
   }
 }
 
-TEST_CASE("AnisotropicGaussianMatchesIndependentCartesianReference", "[noise][eqn:closed-loop-system]") {
+TEST_CASE("AnisotropicGaussianMatchesIndependentCartesianReference",
+          "[noise][eqn:closed-loop-system]") {
   // mpmath: ln(4 int_0^inf int_0^inf phi(z1) phi(z2) e^{sqrt(2 z1^2 + z2^2/2)} dz2 dz1).
   const double reference = 1.7790863154832163;
   Eigen::MatrixXd S = Eigen::MatrixXd::Zero(2, 2);
@@ -360,12 +365,16 @@ TEST_CASE("ThreeDimensionalGaussianMatchesArchimedesReduction", "[noise][eqn:clo
   // a 1-D integral of the closed-form M_3: independent of the 2-D orthant quadrature.
   for (auto [l, mu] : {std::pair{2.0, 0.3}, std::pair{0.2, 3.0}, std::pair{1.0, 1e-9}}) {
     INFO("l = " << l << ", mu = " << mu);
-    auto f = [&](double t) { return std::exp(LogMgfChi3(std::sqrt(l * (1 - t * t) + mu * t * t))); };
-    const double reference = std::log(boost::math::quadrature::tanh_sinh<double>().integrate(f, 0.0, 1.0));
+    auto f = [&](double t) {
+      return std::exp(LogMgfChi3(std::sqrt(l * (1 - t * t) + mu * t * t)));
+    };
+    const double reference =
+        std::log(boost::math::quadrature::tanh_sinh<double>().integrate(f, 0.0, 1.0));
     const Eigen::MatrixXd Q = Rotation3(0.9, -0.5, 2.0);
     Eigen::MatrixXd D = Eigen::MatrixXd::Zero(3, 3);
     D.diagonal() << l, l, mu;
-    const LogExpectation r = LogExpNormGaussian(Q * D * Q.transpose(), Forced(NoiseMethod::kQuadrature));
+    const LogExpectation r =
+        LogExpNormGaussian(Q * D * Q.transpose(), Forced(NoiseMethod::kQuadrature));
     CHECK(RelativeError(r.value, reference) < kQuadratureAgreementRel);
   }
 }
@@ -382,19 +391,21 @@ TEST_CASE("RankDeficientCovarianceReducesToItsRange", "[noise][eqn:closed-loop-s
   D3.diagonal() << 3.0, 0.4, 0.0;
   D2.diagonal() << 3.0, 0.4;
   const Eigen::MatrixXd Q = Rotation3(0.2, 0.7, 1.3);
-  CHECK(RelativeError(LogExpNormGaussian(Q * D3 * Q.transpose()).value, LogExpNormGaussian(D2).value) <
-        kQuadratureAgreementRel);
+  CHECK(RelativeError(LogExpNormGaussian(Q * D3 * Q.transpose()).value,
+                      LogExpNormGaussian(D2).value) < kQuadratureAgreementRel);
   // Nearly singular (eigenvalue 1e-13 of the largest, kept): continuous in Sigma, the
   // change is ~ delta/(2 sqrt(lambda_max)) ln(lambda_max/delta) ~ 1e-12.
   D3(2, 2) = 3e-13;
-  const LogExpectation near = LogExpNormGaussian(Q * D3 * Q.transpose(), Forced(NoiseMethod::kQuadrature));
+  const LogExpectation near =
+      LogExpNormGaussian(Q * D3 * Q.transpose(), Forced(NoiseMethod::kQuadrature));
   CHECK_THAT(near.method, Catch::Contains("S^2"));
   CHECK(RelativeError(near.value, LogExpNormGaussian(D2).value) < kQuadratureAgreementRel);
   // Sigma = 0.
   CHECK(LogExpNormGaussian(Eigen::MatrixXd::Zero(2, 2)).value == 0.0);
 }
 
-TEST_CASE("GaussianLiesBetweenTheBoundsFromItsExtremeEigenvalues", "[noise][eqn:closed-loop-system]") {
+TEST_CASE("GaussianLiesBetweenTheBoundsFromItsExtremeEigenvalues",
+          "[noise][eqn:closed-loop-system]") {
   // sqrt(l_min) chi_n <= |X| <= sqrt(l_max) chi_n and |X| >= sqrt(l_max) |Z_1|.
   Eigen::MatrixXd S(3, 3);
   S << 2.0, 0.4, -0.3, 0.4, 1.0, 0.2, -0.3, 0.2, 0.5;
@@ -431,7 +442,8 @@ TEST_CASE("GaussianAgreesWithSeededMonteCarlo", "[noise][eqn:closed-loop-system]
   // (plus the quadrature's error estimate).
   const LogExpectation rqmc = LogExpNormGaussian(S, Forced(NoiseMethod::kRandomizedQmc));
   CHECK_THAT(rqmc.method, Catch::Contains("standard error"));
-  CHECK(std::abs(rqmc.value - quad.value) < kMonteCarloSigmas * rqmc.error_estimate + quad.error_estimate);
+  CHECK(std::abs(rqmc.value - quad.value) <
+        kMonteCarloSigmas * rqmc.error_estimate + quad.error_estimate);
 }
 
 TEST_CASE("HighRankGaussianUsesSeededRqmcWithAStandardError", "[noise][eqn:closed-loop-system]") {
@@ -452,7 +464,8 @@ TEST_CASE("HighRankGaussianUsesSeededRqmcWithAStandardError", "[noise][eqn:close
   other.seed = 99;
   const LogExpectation r2 = LogExpNormGaussian(S, other);
   CHECK(r2.value != r.value);
-  CHECK(std::abs(r2.value - r.value) < kMonteCarloSigmas * std::hypot(r.error_estimate, r2.error_estimate));
+  CHECK(std::abs(r2.value - r.value) <
+        kMonteCarloSigmas * std::hypot(r.error_estimate, r2.error_estimate));
   // Rank 3 in R^5 stays deterministic.
   Eigen::MatrixXd V = Eigen::MatrixXd::Zero(5, 3);
   V.topRows(3) = Eigen::MatrixXd::Identity(3, 3);
@@ -489,15 +502,17 @@ TEST_CASE("UniformIntervalImageMatchesClosedForm", "[noise][assump:exciting-nois
       const double x = std::abs(b) * C;
       // (e^x - 1)/x - 1 = ExpTail(x, 2)/x for small x.
       const double reference = x < 1.0 ? std::log1p(ExpTail(x, 2) / x) : LogG1(x);
-      CHECK(RelativeError(LogExpNormUniformBallImage(Eigen::MatrixXd::Constant(1, 1, b), 1, C).value,
-                          reference) < kClosedFormRel);
+      CHECK(
+          RelativeError(LogExpNormUniformBallImage(Eigen::MatrixXd::Constant(1, 1, b), 1, C).value,
+                        reference) < kClosedFormRel);
     }
   }
   // A column in R^3 acts through its norm.
   Eigen::MatrixXd r(3, 1);
   r << 1.0, -2.0, 2.0;
-  CHECK(RelativeError(LogExpNormUniformBallImage(r, 1, 0.5).value,
-                      LogExpNormUniformBallImage(Eigen::MatrixXd::Constant(1, 1, 3.0), 1, 0.5).value) <
+  CHECK(RelativeError(
+            LogExpNormUniformBallImage(r, 1, 0.5).value,
+            LogExpNormUniformBallImage(Eigen::MatrixXd::Constant(1, 1, 3.0), 1, 0.5).value) <
         kClosedFormRel);
 }
 
@@ -505,11 +520,14 @@ TEST_CASE("SumOfTwoUniformsMatchesTrapezoidalClosedForm", "[noise][assump:exciti
   // n = 1, kappa = 2: Z = r1 V1 + r2 V2 has the trapezoidal density of
   // U(-a, a) + U(-b, b), a = |r1| C >= b = |r2| C; integrating e^{|z|} against it,
   //   E e^{|Z|} = (e^{a-b} - 1)/a + e^{a-b} (e^{2b} - 1 - 2b)/(2ab).
-  for (auto [r1, r2] : {std::pair{1.0, 0.5}, std::pair{0.3, -0.3}, std::pair{-3.0, 0.01}, std::pair{0.2, 4.0}}) {
+  for (auto [r1, r2] :
+       {std::pair{1.0, 0.5}, std::pair{0.3, -0.3}, std::pair{-3.0, 0.01}, std::pair{0.2, 4.0}}) {
     for (double C : {0.4, 2.0}) {
       INFO("r = (" << r1 << ", " << r2 << "), C = " << C);
-      const double a = std::max(std::abs(r1), std::abs(r2)) * C, b = std::min(std::abs(r1), std::abs(r2)) * C;
-      const double E = std::expm1(a - b) / a + std::exp(a - b) * (std::expm1(2 * b) - 2 * b) / (2 * a * b);
+      const double a = std::max(std::abs(r1), std::abs(r2)) * C,
+                   b = std::min(std::abs(r1), std::abs(r2)) * C;
+      const double E =
+          std::expm1(a - b) / a + std::exp(a - b) * (std::expm1(2 * b) - 2 * b) / (2 * a * b);
       Eigen::MatrixXd R(1, 2);
       R << r1, r2;
       const LogExpectation r = LogExpNormUniformBallImage(R, 1, C);
@@ -518,7 +536,8 @@ TEST_CASE("SumOfTwoUniformsMatchesTrapezoidalClosedForm", "[noise][assump:exciti
       // A zero third column (kappa = 3) changes nothing.
       Eigen::MatrixXd R3(1, 3);
       R3 << r1, 0.0, r2;
-      CHECK(RelativeError(LogExpNormUniformBallImage(R3, 1, C).value, std::log(E)) < kQuadratureAgreementRel);
+      CHECK(RelativeError(LogExpNormUniformBallImage(R3, 1, C).value, std::log(E)) <
+            kQuadratureAgreementRel);
     }
   }
 }
@@ -531,8 +550,10 @@ TEST_CASE("UniformDiscAndBallImagesMatchRadialClosedForms", "[noise][assump:exci
     INFO("x = " << x);
     const double g2 = LogG2(x), g3 = LogG3(x);
     const double C = 0.4, rho = x / C;
-    CHECK(RelativeError(LogExpNormUniformBallImage(rho * Q3.leftCols(2), 2, C).value, g2) < kQuadratureAgreementRel);
-    CHECK(RelativeError(LogExpNormUniformBallImage(rho * Q3, 3, C).value, g3) < kQuadratureAgreementRel);
+    CHECK(RelativeError(LogExpNormUniformBallImage(rho * Q3.leftCols(2), 2, C).value, g2) <
+          kQuadratureAgreementRel);
+    CHECK(RelativeError(LogExpNormUniformBallImage(rho * Q3, 3, C).value, g3) <
+          kQuadratureAgreementRel);
   }
 }
 
@@ -544,17 +565,21 @@ TEST_CASE("RankDeficientBallImageMatchesOneDimensionalMarginal", "[noise][assump
     INFO("b = " << b);
     auto f2 = [&](double y) { return (4.0 / kPi) * std::sqrt(1.0 - y * y) * std::exp(b * y); };
     const double E2 = boost::math::quadrature::tanh_sinh<double>().integrate(f2, 0.0, 1.0);
-    const double I2 = std::exp(b) * (1.0 / b - 2.0 / (b * b) + 2.0 / (b * b * b)) - 2.0 / (b * b * b);
+    const double I2 =
+        std::exp(b) * (1.0 / b - 2.0 / (b * b) + 2.0 / (b * b * b)) - 2.0 / (b * b * b);
     const double E3 = 1.5 * (std::expm1(b) / b - I2);
     Eigen::MatrixXd r2(1, 2), r3(1, 3);
     r2 << 0.6, 0.8;  // unit norm
     r3 << 2.0 / 3, -1.0 / 3, 2.0 / 3;
-    CHECK(RelativeError(LogExpNormUniformBallImage(b * r2, 2, 1.0).value, std::log(E2)) < kQuadratureAgreementRel);
-    CHECK(RelativeError(LogExpNormUniformBallImage(b * r3, 3, 1.0).value, std::log(E3)) < kQuadratureAgreementRel);
+    CHECK(RelativeError(LogExpNormUniformBallImage(b * r2, 2, 1.0).value, std::log(E2)) <
+          kQuadratureAgreementRel);
+    CHECK(RelativeError(LogExpNormUniformBallImage(b * r3, 3, 1.0).value, std::log(E3)) <
+          kQuadratureAgreementRel);
   }
 }
 
-TEST_CASE("PaperPlantsExcitationMatchesIndependentReference", "[noise][assump:exciting-noise][assump:large-sat-level]") {
+TEST_CASE("PaperPlantsExcitationMatchesIndependentReference",
+          "[noise][assump:exciting-noise][assump:large-sat-level]") {
   // mpmath: ln((1/2) int_0^1 int_{-1}^1 e^{|R_* 0.4 x|} dx2 dx1), inner split at the
   // minimiser, 25 digits.
   const double reference[3] = {0.30336408289840573, 0.18066433768711608, 0.13452405148941494};
@@ -583,8 +608,10 @@ TEST_CASE("BallImageAgreesWithSeededMonteCarloAndRqmc", "[noise][assump:exciting
     const LogExpectation quad = LogExpNormUniformBallImage(c.R, c.m, c.C);
     const auto [mc, se] = MonteCarloBall(c.R, c.m, c.C, 200000, 31337);
     CHECK(std::abs(quad.value - mc) < kMonteCarloSigmas * se);
-    const LogExpectation rqmc = LogExpNormUniformBallImage(c.R, c.m, c.C, Forced(NoiseMethod::kRandomizedQmc));
-    CHECK(std::abs(rqmc.value - quad.value) < kMonteCarloSigmas * rqmc.error_estimate + quad.error_estimate);
+    const LogExpectation rqmc =
+        LogExpNormUniformBallImage(c.R, c.m, c.C, Forced(NoiseMethod::kRandomizedQmc));
+    CHECK(std::abs(rqmc.value - quad.value) <
+          kMonteCarloSigmas * rqmc.error_estimate + quad.error_estimate);
   }
 }
 
@@ -598,9 +625,10 @@ TEST_CASE("LargeBallImagesUseRqmcAndAgreeWithMonteCarlo", "[noise][assump:exciti
     const auto [mc, se] = MonteCarloBall(R, m, 0.5, 100000, 5);
     CHECK(std::abs(r.value - mc) < kMonteCarloSigmas * std::hypot(se, r.error_estimate));
   }
-  CHECK_THROWS_WITH(LogExpNormUniformBallImage(R, 2, 0.5, Forced(NoiseMethod::kQuadrature)),
-                    "LogExpNormUniformBallImage: quadrature requested, but kappa m = 4 > 3 (kappa = "
-                    "2, m = 2); use RQMC (eqn:closed-loop-system)");
+  CHECK_THROWS_WITH(
+      LogExpNormUniformBallImage(R, 2, 0.5, Forced(NoiseMethod::kQuadrature)),
+      "LogExpNormUniformBallImage: quadrature requested, but kappa m = 4 > 3 (kappa = "
+      "2, m = 2); use RQMC (eqn:closed-loop-system)");
 }
 
 TEST_CASE("BallImageIncreasesWithTheExcitationBound", "[noise][assump:exciting-noise]") {
@@ -615,9 +643,10 @@ TEST_CASE("BallImageIncreasesWithTheExcitationBound", "[noise][assump:exciting-n
 
 TEST_CASE("BallImageRejectsBadArguments", "[noise][assump:exciting-noise]") {
   const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(2, 3);
-  CHECK_THROWS_WITH(LogExpNormUniformBallImage(R, 2, 0.4),
-                    "LogExpNormUniformBallImage: R is 2x3, but must be n x (kappa m) with m = 2 and "
-                    "kappa >= 1 (eqn:closed-loop-system)");
+  CHECK_THROWS_WITH(
+      LogExpNormUniformBallImage(R, 2, 0.4),
+      "LogExpNormUniformBallImage: R is 2x3, but must be n x (kappa m) with m = 2 and "
+      "kappa >= 1 (eqn:closed-loop-system)");
   CHECK_THROWS_WITH(LogExpNormUniformBallImage(R, 1, 0.0),
                     "LogExpNormUniformBallImage: C is 0, but must be finite and > 0 "
                     "(assump:exciting-noise)");
@@ -660,7 +689,8 @@ TEST_CASE("PaperPlantsViolateAssumptionLargeSatLevel", "[noise][assump:large-sat
   const double expected_margin[3] = {-2.27, -2.12, -2.01};
   constexpr double kMarginRounding = 0.005;  // the errata quote two decimals
   // M_Wbar: Sigma_Wbar = 2 I (plants 1, 2) and 1.64 I (plant 3), chi_2 closed form.
-  const double expected_w[3] = {LogMgfChi2(std::sqrt(2.0)), LogMgfChi2(std::sqrt(2.0)), LogMgfChi2(std::sqrt(1.64))};
+  const double expected_w[3] = {LogMgfChi2(std::sqrt(2.0)), LogMgfChi2(std::sqrt(2.0)),
+                                LogMgfChi2(std::sqrt(1.64))};
   for (int p = 1; p <= 3; ++p) {
     INFO("plant " << p);
     const Problem problem = PaperProblem(p);
@@ -681,7 +711,8 @@ TEST_CASE("StudentTDisturbanceHasInfiniteMWbarAndNoProxy", "[noise][assump:distu
   Problem problem = PaperProblem(1);
   problem.w_law = DisturbanceLaw::kStudentT;
   problem.w_dof = 5.0;
-  const NoiseConstants nc = ComputeNoiseConstants(problem, ReachabilityMatrix(problem.A, problem.B, 2));
+  const NoiseConstants nc =
+      ComputeNoiseConstants(problem, ReachabilityMatrix(problem.A, problem.B, 2));
   CHECK(std::isinf(nc.M_Wbar));
   CHECK(nc.M_Wbar > 0.0);
   CHECK_FALSE(nc.subgaussian_proxy.has_value());
