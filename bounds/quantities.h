@@ -65,8 +65,9 @@ struct Quantities {
 
   // Stability (theorem:stability-bound-all-epsilon, lemma:bound-time-stable,
   // theorem:simplified-bound-v3), all at (eps, delta/2, x0) as the theorem uses them.
-  std::optional<std::uint64_t> tau0_prime;
-  std::optional<double> log_K, bound_limit;
+  std::optional<std::uint64_t> tau0_prime;  // exact; nullopt beyond 2^64 - 1
+  std::optional<double> tau0_prime_approx;  // the same as a double (always, when defined)
+  std::optional<double> log_K, bound_limit, bound_sup;  // bound_sup: its value at tau = 0
   std::optional<double> L1, L2, N1, log_N2;                         // corrected (E5, F2, F3)
   std::optional<double> L1_printed, L2_printed, N1_printed, log_N2_printed;  // as printed
   std::optional<bool> lemma_bound_time_stable_holds;          // L2 + L1 ln(1/delta) >= tau0'

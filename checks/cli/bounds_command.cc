@@ -1,7 +1,9 @@
-// `boundcheck bounds PLANT.toml [--json]`: assumptions and explicit constants.
+// `boundcheck bounds PLANT.toml [--json]`: the assumptions with their margins
+// and every explicit constant of the paper (bounds/quantities.h).
 #include <iostream>
 #include <string>
 
+#include "bounds/quantities.h"
 #include "checks/cli/commands.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -9,16 +11,22 @@
 namespace boundcheck::cli {
 
 void RegisterBounds(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand("bounds", "Print the assumptions and every explicit constant");
+  auto* cmd = app.add_subcommand(
+      "bounds", "Print the assumptions (with margins) and every explicit constant of the paper");
   static std::string plant_path;
   static bool json = false;
-  cmd->add_option("plant", plant_path, "plant file (TOML)")->required();
-  cmd->add_flag("--json", json, "print one JSON object");
+  cmd->add_option("plant", plant_path, "plant file (TOML; keys in docs/plant-file.md)")
+      ->required();
+  cmd->add_flag("--json", json, "print one JSON object instead of a table");
   cmd->callback([&action]() {
     action = []() {
       const Problem problem = LoadPlantFile(plant_path);
-      std::cout << "plant " << problem.name << " (n = " << problem.n() << ", m = " << problem.m()
-                << ")\n";
+      const bounds::Quantities q = bounds::ComputeQuantities(problem);
+      if (json) {
+        std::cout << bounds::ToJson(q, problem).dump(2) << "\n";
+      } else {
+        std::cout << bounds::ToTable(q, problem);
+      }
       return static_cast<int>(kExitOk);
     };
   });
