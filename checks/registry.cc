@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "checks/deterministic_checks.h"
+#include "checks/expectation_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "lib/errors.h"
 
@@ -25,6 +27,8 @@ void RegisterBuiltinChecks() {
   if (started) return;
   started = true;
   RegisterMatrixLemmaChecks();
+  RegisterDeterministicChecks();
+  RegisterExpectationChecks();
   // The lead adds further modules here (probability and expectation claims,
   // the power lemmas once bounds/perturbation.h exists, ...).
 }

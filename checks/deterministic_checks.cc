@@ -1,0 +1,723 @@
+#include "checks/deterministic_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <random>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "bounds/estimation.h"
+#include "bounds/perturbation.h"
+#include "bounds/quantities.h"
+#include "bounds/stability.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/linalg.h"
+
+namespace boundcheck::checks {
+namespace {
+
+// Below this norm a search direction is treated as absent (the point is skipped).
+constexpr double kMinDirectionNorm = 1e-9;
+// 2^64 as a double: tau_0' values at or beyond it only exist as approximations.
+constexpr double kTwoTo64 = 18446744073709551616.0;
+// A relative margin (bound - tau_0')/tau_0' above this is resolved by the
+// double evaluation with room to spare (10 times the tolerance).
+constexpr double kResolvableMargin = 10.0 * kBoundTimeRelativeTolerance;
+
+// Portable random draws (mt19937_64 is bit-exact across standard libraries;
+// the standard distributions are not).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double Uniform01() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
+  double Normal() {
+    const double u1 = Uniform01(), u2 = Uniform01();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  }
+  Eigen::MatrixXd Gaussian(int rows, int cols) {
+    Eigen::MatrixXd M(rows, cols);
+    for (int j = 0; j < cols; ++j) {
+      for (int i = 0; i < rows; ++i) M(i, j) = Normal();
+    }
+    return M;
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
+  return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
+}
+
+// center + radius D/||D|| (center itself when D vanishes): a point ON the sphere.
+Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radius,
+                                      const Eigen::Ref<const Eigen::VectorXd>& z) {
+  const Eigen::MatrixXd D = Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
+  const double norm = SpectralNorm(D);
+  if (!(norm > kMinDirectionNorm)) return center;
+  return center + (radius / norm) * D;
+}
+
+void RequireNonnegativeFinite(const char* function, const char* name, double v) {
+  if (!(v >= 0.0 && std::isfinite(v))) {
+    throw InputError(fmt::format("{}: {} is {}, but must be finite and >= 0", function, name, v));
+  }
+}
+
+// A random plant with ||A|| = norm_A (generic, hence reachable in kappa = ceil(n/m)
+// steps and nonsingular with probability one; resampled until both hold).
+struct RandomPlant {
+  Eigen::MatrixXd A, B;
+  int kappa = 1;
+  double D = 1.0;
+};
+RandomPlant MakeRandomPlant(Rng& rng, int n, int m, int kappa, double norm_A, double D) {
+  for (;;) {
+    RandomPlant p;
+    p.A = rng.Gaussian(n, n);
+    p.A *= norm_A / SpectralNorm(p.A);
+    p.B = rng.Gaussian(n, m);
+    p.kappa = kappa;
+    p.D = D;
+    const Eigen::MatrixXd R = ReachabilityMatrix(p.A, p.B, kappa);
+    if (SigmaMin(p.A) > 0.05 && NumericalRank(R) == n && SigmaMin(R) > 0.05) return p;
+  }
+}
+
+// The seeded random plants of the control-error checks (fixed per label).
+std::vector<RandomPlant> ControlErrorRandomPlants(const CheckContext& ctx, const char* label) {
+  Rng rng(StreamSeed(ctx.seed, label, 1000));
+  std::vector<RandomPlant> out;
+  out.push_back(MakeRandomPlant(rng, 2, 1, 2, 0.9, 1.0));
+  out.push_back(MakeRandomPlant(rng, 3, 2, 2, 0.9, 0.5));
+  RandomPlant scalar;
+  scalar.A = Eigen::MatrixXd::Constant(1, 1, 0.8);
+  scalar.B = Eigen::MatrixXd::Constant(1, 1, 1.3);
+  scalar.kappa = 1;
+  scalar.D = 2.0;
+  out.push_back(scalar);
+  return out;
+}
+
+// Applicability of the control-error lemmas for the plant.
+struct PlantStatus {
+  bool reachable = false;
+  bool norm_ok = false;  // ||A|| <= 1 (part of assump:reachable)
+  std::optional<bounds::PerturbationBounds> pb;
+  std::string reason;
+};
+PlantStatus ControlErrorPlantStatus(const Problem& p) {
+  PlantStatus s;
+  const bounds::Reachability r = bounds::ComputeReachability(p.A, p.B, p.kappa);
+  s.reachable = r.reachable && p.kappa >= 1 && p.kappa <= p.n();
+  s.norm_ok = r.norm_A <= 1.0 + 1e-12;  // the tolerance of bounds/quantities.cc
+  if (!s.reachable) {
+    s.reason = fmt::format("(A, B) is not kappa-step reachable with kappa = {} <= n (rank R = {})",
+                           p.kappa, r.rank);
+    return s;
+  }
+  s.pb.emplace(p.A, p.B, p.kappa);
+  if (!s.pb->defined()) s.reason = "q_1, m_q, M_q undefined: " + s.pb->reason();
+  return s;
+}
+
+CheckResult MarkNotApplicable(CheckResult r, const std::string& why) {
+  const bool violated = r.verdict == Verdict::kFail;
+  r.applicable = false;
+  r.verdict = Verdict::kNotApplicable;
+  r.notes = fmt::format("NOT-APPLICABLE: {}. Outside the claim the search found {}.\n{}", why,
+                        violated ? fmt::format("{} violating points (not counterexamples)",
+                                               r.violations)
+                                 : std::string("no violating point"),
+                        r.notes);
+  return r;
+}
+
+CheckResult EmptyNotApplicable(const char* label, const char* title, const std::string& why) {
+  CheckResult r;
+  r.claim = label;
+  r.title = title;
+  r.kind = ClaimKind::kDeterministic;
+  r.applicable = false;
+  r.verdict = Verdict::kNotApplicable;
+  r.notes = fmt::format("NOT-APPLICABLE: {}; nothing was evaluated", why);
+  return r;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Instances
+// ---------------------------------------------------------------------------
+
+AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd& A,
+                                         const Eigen::MatrixXd& B, int kappa, double D,
+                                         double eps, double rhs, bool on_sphere) {
+  RequireNonnegativeFinite("ControlErrorInstance", "eps", eps);
+  if (!(D > 0.0 && std::isfinite(D))) {
+    throw InputError(fmt::format(
+        "ControlErrorInstance: D is {}, but must be finite and > 0 (lemma:control-error)", D));
+  }
+  const int n = static_cast<int>(A.rows()), m = static_cast<int>(B.cols());
+  const Eigen::MatrixXd g = DeadbeatGain(A, B, kappa);
+  if (!(g.rows() >= g.cols() && NumericalRank(g) == n)) {
+    throw InputError(fmt::format(
+        "ControlErrorInstance: g(A, B) ({}x{}) does not have full column rank, but must "
+        "(sigma_min(g) > 0, ERRATA F5)",
+        g.rows(), g.cols()));
+  }
+  const int na = n * n + (on_sphere ? 0 : 1), nb = n * m + (on_sphere ? 0 : 1);
+  const double log_range = std::log(kSaturationRadiusRange);
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = na + nb + n + 1;
+  inst.scale = D;
+  const auto decode = [=](const Eigen::VectorXd& z) {
+    Eigen::MatrixXd Abar, Bbar;
+    if (on_sphere) {
+      Abar = PointOnSpectralSphere(A, eps, z.head(na));
+      Bbar = PointOnSpectralSphere(B, eps, z.segment(na, nb));
+    } else {
+      Abar = PointInSpectralBall(A, eps, z.head(na));
+      Bbar = PointInSpectralBall(B, eps, z.segment(na, nb));
+    }
+    const Eigen::VectorXd dir = z.segment(na + nb, n);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    const double dn = dir.norm();
+    if (dn > kMinDirectionNorm) {
+      const Eigen::VectorXd u = dir / dn;
+      const double rho = D / (g * u).norm();  // > 0: g has full column rank
+      x = rho * std::exp(std::clamp(z(z.size() - 1), -1.0, 1.0) * log_range) * u;
+    }
+    return std::tuple<Eigen::MatrixXd, Eigen::MatrixXd, Eigen::VectorXd>(Abar, Bbar, x);
+  };
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const auto [Abar, Bbar, x] = decode(z);
+    if (x.norm() == 0.0) return LemmaSides{0.0, rhs};
+    const Eigen::MatrixXd gbar = DeadbeatGain(Abar, Bbar, kappa);
+    const Eigen::VectorXd ubar = -(gbar * x), u = -(g * x);
+    return LemmaSides{(Sat(ubar, D) - Sat(u, D)).norm(), rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) {
+    const auto [Abar, Bbar, x] = decode(z);
+    Eigen::VectorXd p(Abar.size() + Bbar.size() + x.size());
+    p << Vec(Abar), Vec(Bbar), x;
+    return p;
+  };
+  inst.point_note = fmt::format("[vec(Abar) ({}x{}); vec(Bbar) ({}x{}); x], column-major", n, n, n, m);
+  return inst;
+}
+
+AdversarialInstance MatrixPowerInstance(std::string name, const Eigen::MatrixXd& M1, double delta,
+                                        int i) {
+  // bounds::Q10 validates M1, delta and i (InputError citing def:q_10).
+  const double rhs = bounds::Q10(delta, i, M1);
+  const Eigen::MatrixXd P1 = MatrixPower(M1, i);
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = static_cast<int>(M1.size() + 1);
+  inst.scale = std::pow(SpectralNorm(M1) + delta, i);
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const Eigen::MatrixXd M2 = PointInSpectralBall(M1, delta, z);
+    return LemmaSides{SpectralNorm(MatrixPower(M2, i) - P1), rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) { return Vec(PointInSpectralBall(M1, delta, z)); };
+  inst.point_note = fmt::format("vec(M2), column-major, {}x{}", M1.rows(), M1.cols());
+  return inst;
+}
+
+AdversarialInstance MatrixPowerProductInstance(std::string name, const Eigen::MatrixXd& M1,
+                                               const Eigen::MatrixXd& N1, double delta, int i) {
+  const double rhs = bounds::Q9(delta, i, M1, N1);  // validates (def:q_9)
+  const Eigen::MatrixXd P1 = MatrixPower(M1, i) * N1;
+  const Eigen::Index pm = M1.size() + 1, pn = N1.size() + 1;
+  AdversarialInstance inst;
+  inst.name = std::move(name);
+  inst.dimension = static_cast<int>(pm + pn);
+  inst.scale = std::pow(SpectralNorm(M1) + delta, i) * (SpectralNorm(N1) + delta);
+  const auto decode = [=](const Eigen::VectorXd& z) {
+    return std::pair<Eigen::MatrixXd, Eigen::MatrixXd>(PointInSpectralBall(M1, delta, z.head(pm)),
+                                                       PointInSpectralBall(N1, delta, z.tail(pn)));
+  };
+  inst.evaluate = [=](const Eigen::VectorXd& z) {
+    const auto [M2, N2] = decode(z);
+    return LemmaSides{SpectralNorm(MatrixPower(M2, i) * N2 - P1), rhs};
+  };
+  inst.point = [=](const Eigen::VectorXd& z) {
+    const auto [M2, N2] = decode(z);
+    Eigen::VectorXd p(M2.size() + N2.size());
+    p << Vec(M2), Vec(N2);
+    return p;
+  };
+  inst.point_note = fmt::format("[vec(M2); vec(N2)], column-major, M2 {}x{}, N2 {}x{}", M1.rows(),
+                                M1.cols(), N1.rows(), N1.cols());
+  return inst;
+}
+
+std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
+                                const Eigen::MatrixXd& B, int kappa, double D,
+                                const bounds::PerturbationBounds& pb) {
+    const bounds::PerturbationConstants c =
+        bounds::ComputePerturbationConstants(A, B, kappa, pb.form());
+    const double m_q = c.m_q;
+    for (double f : {1.0, 0.25, 0.0625}) {
+      const double eps = f * m_q;
+      out.push_back(ControlErrorInstance(
+          fmt::format("{}: eps = {:g} m_q = {:.6g}, perturbations on the sphere", who, f, eps), A, B,
+          kappa, D, eps, bounds::ControlErrorBoundSimplified(c, D, eps), true));
+    }
+    out.push_back(ControlErrorInstance(
+        fmt::format("{}: eps = m_q = {:.6g}, perturbations in the ball", who, m_q), A, B, kappa, D,
+        m_q, bounds::ControlErrorBoundSimplified(c, D, m_q), false));
+  };
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    const PlantStatus s = ControlErrorPlantStatus(p);
+    if (s.pb && s.pb->defined() && p.D() > 0.0) {
+      add_plant(fmt::format("plant (D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
+    }
+  }
+  int k = 0;
+  for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorSimplifiedLabel)) {
+    const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
+    if (!pb.defined()) continue;
+    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, ||A|| = {:.3g}, D = {:g})",
+                          k++, rp.A.rows(), rp.B.cols(), rp.kappa, SpectralNorm(rp.A), rp.D),
+              rp.A, rp.B, rp.kappa, rp.D, pb);
+  }
+  return out;
+}
+
+std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
+                                const Eigen::MatrixXd& B, int kappa, double D,
+                                const bounds::PerturbationBounds& pb) {
+    const double q1 = *pb.q1();
+    for (double f : {0.0625, 0.25, 0.5, 0.9}) {
+      const double eps = f * q1;
+      out.push_back(ControlErrorInstance(
+          fmt::format("{}: eps = {:g} q_1 = {:.6g}, perturbations on the sphere", who, f, eps), A, B,
+          kappa, D, eps, pb.Q2(eps, D), true));
+    }
+  };
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    const PlantStatus s = ControlErrorPlantStatus(p);
+    if (s.pb && s.pb->defined() && p.D() > 0.0) {
+      add_plant(fmt::format("plant (r = D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
+    }
+  }
+  int k = 0;
+  for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorLabel)) {
+    const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
+    if (!pb.defined()) continue;
+    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, r = {:g})", k++, rp.A.rows(),
+                          rp.B.cols(), rp.kappa, rp.D),
+              rp.A, rp.B, rp.kappa, rp.D, pb);
+  }
+  return out;
+}
+
+std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    out.push_back(MatrixPowerInstance(fmt::format("M1 = A (plant), delta = 0.01, i = kappa = {}",
+                                                  p.kappa),
+                                      p.A, 0.01, std::max(1, p.kappa)));
+    out.push_back(MatrixPowerInstance("M1 = A (plant), delta = 0.3, i = 3", p.A, 0.3, 3));
+  }
+  Rng rng(StreamSeed(ctx.seed, kMatrixPowerLabel, 1000));
+  out.push_back(MatrixPowerInstance("M1 = 0.8 (1x1), delta = 0.3, i = 4 (attained by M2 = M1 + delta)",
+                                    Eigen::MatrixXd::Constant(1, 1, 0.8), 0.3, 4));
+  Eigen::MatrixXd diag = Eigen::MatrixXd::Zero(2, 2);
+  diag.diagonal() << 1.0, 0.5;
+  out.push_back(MatrixPowerInstance("M1 = diag(1, 0.5), delta = 0.25, i = 2", diag, 0.25, 2));
+  out.push_back(MatrixPowerInstance("random 2x2, delta = 0.2, i = 3", rng.Gaussian(2, 2), 0.2, 3));
+  Eigen::MatrixXd M3 = rng.Gaussian(3, 3);
+  M3 /= SpectralNorm(M3);
+  out.push_back(MatrixPowerInstance("random 3x3 with ||M1|| = 1, delta = 0.1, i = 5", M3, 0.1, 5));
+  return out;
+}
+
+std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext& ctx) {
+  std::vector<AdversarialInstance> out;
+  if (ctx.problem != nullptr) {
+    const Problem& p = *ctx.problem;
+    // The uses in eqn:lemma-control-error-2: M1 = A, N1 = B, i = 0..kappa-1.
+    out.push_back(MatrixPowerProductInstance("M1 = A, N1 = B (plant), delta = 0.1, i = 0", p.A, p.B,
+                                             0.1, 0));
+    out.push_back(MatrixPowerProductInstance("M1 = A, N1 = B (plant), delta = 0.01, i = 1", p.A,
+                                             p.B, 0.01, 1));
+    out.push_back(MatrixPowerProductInstance(
+        fmt::format("M1 = A, N1 = B (plant), delta = 0.3, i = {}", std::max(2, p.kappa - 1)), p.A,
+        p.B, 0.3, std::max(2, p.kappa - 1)));
+  }
+  Rng rng(StreamSeed(ctx.seed, kMatrixPowerProductLabel, 1000));
+  out.push_back(MatrixPowerProductInstance(
+      "M1 = 0.8, N1 = 1.2 (1x1), delta = 0.3, i = 3 (attained by M2 = M1 + delta, N2 = N1 + delta)",
+      Eigen::MatrixXd::Constant(1, 1, 0.8), Eigen::MatrixXd::Constant(1, 1, 1.2), 0.3, 3));
+  out.push_back(MatrixPowerProductInstance("random 2x2 and 2x1, delta = 0.2, i = 2",
+                                           rng.Gaussian(2, 2), rng.Gaussian(2, 1), 0.2, 2));
+  Eigen::MatrixXd M3 = rng.Gaussian(3, 3);
+  M3 /= SpectralNorm(M3);
+  out.push_back(MatrixPowerProductInstance("random 3x3 (||M1|| = 1) and 3x2, delta = 0.1, i = 4", M3,
+                                           rng.Gaussian(3, 2), 0.1, 4));
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// The adversarial checks
+// ---------------------------------------------------------------------------
+
+CheckResult CheckControlErrorSimplified(const CheckContext& ctx) {
+  const char* title = "Uniform bound M_q D eps on the certainty-equivalent control error";
+  CheckResult r = RunAdversarialCheck(ctx, kControlErrorSimplifiedLabel, title,
+                                      ControlErrorSimplifiedInstances(ctx),
+                                      DefaultAdversarialBudget(ctx.size_scale));
+  r.notes += "\nERRATA F1 applied (the chain |sat - sat| <= q_2(eps) <= M_q D eps)";
+  if (ctx.problem != nullptr) {
+    const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
+    if (!s.reason.empty()) return MarkNotApplicable(r, s.reason + " (plant instances skipped)");
+    if (!s.norm_ok) {
+      return MarkNotApplicable(
+          r, fmt::format("||A|| = {:.6g} > 1 (assump:reachable)", SpectralNorm(ctx.problem->A)));
+    }
+  }
+  return r;
+}
+
+CheckResult CheckControlError(const CheckContext& ctx) {
+  const char* title = "Bound q_2(eps, r) on the certainty-equivalent control error";
+  CheckResult r = RunAdversarialCheck(ctx, kControlErrorLabel, title, ControlErrorInstances(ctx),
+                                      DefaultAdversarialBudget(ctx.size_scale));
+  r.notes += "\nERRATA E2 (q_7 with ||(R R^T)^{-1}||), E3, F4 applied";
+  if (ctx.problem != nullptr) {
+    const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
+    if (!s.reason.empty()) return MarkNotApplicable(r, s.reason + " (plant instances skipped)");
+  }
+  return r;
+}
+
+CheckResult CheckMatrixPowerLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kMatrixPowerLabel, "Perturbation bound q_10 for a matrix power",
+                             MatrixPowerInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+}
+
+CheckResult CheckMatrixPowerProductLemma(const CheckContext& ctx) {
+  return RunAdversarialCheck(ctx, kMatrixPowerProductLabel,
+                             "Perturbation bound q_9 for M^i N", MatrixPowerProductInstances(ctx),
+                             DefaultAdversarialBudget(ctx.size_scale));
+}
+
+// ---------------------------------------------------------------------------
+// lemma:bound-time-stable
+// ---------------------------------------------------------------------------
+
+BoundTimeSweep DefaultBoundTimeSweep(const Problem& problem, double size_scale) {
+  BoundTimeSweep s;
+  const int ppd = std::max(2, static_cast<int>(std::lround(4.0 * size_scale)));
+  for (int k = -2 * ppd; k <= 12 * ppd; ++k) {
+    s.log_inv_delta.push_back(std::pow(10.0, static_cast<double>(k) / ppd));
+  }
+  s.log_inv_delta.push_back(-std::log(problem.delta));
+  s.log_inv_delta.push_back(-std::log(problem.delta / 2.0));
+  std::sort(s.log_inv_delta.begin(), s.log_inv_delta.end());
+  const double x0 = problem.x0.norm();
+  s.norm_x0 = {x0, 0.0, 10.0 * (1.0 + x0)};
+  return s;
+}
+
+namespace {
+
+struct TimePoint {
+  double log_inv_delta = 0.0;
+  double norm_x0 = 0.0;
+  bounds::ExactCount tau;
+  double rhs = 0.0;  // unperturbed L_2 + L_1 ln(1/delta)
+};
+
+enum class PointStatus { kHolds, kUndecided, kViolates };
+
+// tau_0' against factor * rhs with the tolerance of kBoundTimeRelativeTolerance.
+PointStatus Judge(const TimePoint& p, double factor) {
+  const double bound = factor * p.rhs;
+  bool above;  // tau_0' > bound, decided exactly where possible
+  if (p.tau.fits_uint64 && bound < kTwoTo64) {
+    above = bound < 0.0 || p.tau.value > static_cast<std::uint64_t>(std::floor(bound));
+  } else {
+    above = p.tau.approx > bound;
+  }
+  if (!above) return PointStatus::kHolds;
+  return p.tau.approx > bound * (1.0 + kBoundTimeRelativeTolerance) ? PointStatus::kViolates
+                                                                   : PointStatus::kUndecided;
+}
+
+std::string FormatCount(const bounds::ExactCount& c) {
+  return c.fits_uint64 ? fmt::format("{}", c.value) : fmt::format("~{:.17g}", c.approx);
+}
+
+CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const char* title,
+                               bounds::ErrataForm form) {
+  if (ctx.problem == nullptr) return EmptyNotApplicable(label, title, "needs a plant");
+  const Problem& problem = *ctx.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+
+  // Assumptions of the lemma: disturbance, reachable, exciting-noise, bmsb.
+  std::vector<std::string> failed;
+  for (const bounds::AssumptionStatus& a : q.assumptions) {
+    const bool needed = a.id == "assump:disturbance" || a.id.rfind("assump:reachable", 0) == 0 ||
+                        a.id == "assump:exciting-noise" || a.id == "assump:bmsb";
+    if (needed && !a.holds) failed.push_back(a.id);
+  }
+  if (!q.subgaussian_proxy || !q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
+    return EmptyNotApplicable(label, title,
+                              !q.subgaussian_proxy ? "W has no sub-Gaussian proxy (assump:disturbance)"
+                                                   : "no BMSB constants (assump:bmsb)");
+  }
+  // eps: the theorem's eps of the plant; the lemma holds for every eps > 0, so
+  // without one (Assumption 3 fails) m_q/2 is used, else 1e-3.
+  double eps = 0.0;
+  std::string eps_note;
+  if (q.epsilon) {
+    eps = *q.epsilon;
+    eps_note = fmt::format("eps = {:.6g} (the plant's, theorem:stability-bound-all-epsilon)", eps);
+  } else if (problem.epsilon) {
+    eps = *problem.epsilon;
+    eps_note = fmt::format("eps = {:.6g} (bound.epsilon of the plant file)", eps);
+  } else if (q.m_q) {
+    eps = 0.5 * *q.m_q;
+    eps_note = fmt::format(
+        "eps = m_q/2 = {:.6g} (the plant has no theorem eps: assump:large-sat-level fails; the "
+        "lemma holds for every eps > 0)",
+        eps);
+  } else {
+    eps = 1e-3;
+    eps_note = "eps = 1e-3 (m_q undefined; the lemma holds for every eps > 0)";
+  }
+
+  bounds::EstimationInputs est;
+  est.n = q.n;
+  est.m = q.m;
+  est.k = *q.bmsb_k;
+  est.p = *q.bmsb_p;
+  est.Gamma_sb = *q.Gamma_sb;
+  est.sigma2 = *q.subgaussian_proxy;
+  est.tr_Sigma_V = q.tr_Sigma_V;
+  est.tr_Sigma_W = q.tr_Sigma_W;
+  est.norm_B = SpectralNorm(problem.B);
+  est.D = problem.D();
+  est.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
+                   problem.estim_profile.c_p};
+
+  CheckResult r;
+  r.claim = label;
+  r.title = title;
+  r.kind = ClaimKind::kDeterministic;
+  r.perturb_factor = ctx.PerturbFactor(label);
+  const double factor = r.perturb_factor;
+
+  const BoundTimeSweep sweep = DefaultBoundTimeSweep(problem, ctx.size_scale);
+  std::vector<TimePoint> points;
+  std::int64_t numerical_failures = 0, undecided = 0;
+  std::optional<TimePoint> worst, worst_violating;
+  double worst_ratio = -1.0, worst_violating_ratio = -1.0;
+  // Per |x0|: the smallest ln(1/delta) that violates, and the largest below it that holds.
+  std::vector<std::string> finding_lines;
+  for (double x0 : sweep.norm_x0) {
+    est.norm_x0 = x0;
+    std::optional<double> last_hold, first_violation;
+    double min_margin = std::numeric_limits<double>::infinity();
+    double min_margin_at = 0.0;
+    // The last two points whose margin bound - tau_0' is resolvable (relative
+    // margin above kResolvableMargin), for extrapolating where it vanishes.
+    std::vector<std::pair<double, double>> resolvable;  // (ln(1/delta), absolute margin)
+    double last_tau = 0.0;  // tau_0' at the last resolvable point
+    for (double l : sweep.log_inv_delta) {
+      TimePoint pt;
+      pt.log_inv_delta = l;
+      pt.norm_x0 = x0;
+      try {
+        const bounds::BoundTimeStableCheck c = bounds::CheckBoundTimeStable(
+            eps, bounds::FailureProbability::FromLogInvDelta(l), problem.kappa, est, form);
+        pt.tau = c.tau0_prime;
+        pt.rhs = c.bound;
+      } catch (const NumericalError&) {
+        ++numerical_failures;
+        continue;
+      }
+      const std::int64_t index = r.trials++;
+      const PointStatus status = Judge(pt, factor);
+      const double ratio = pt.tau.approx / (factor * pt.rhs);
+      if (ratio > worst_ratio) {
+        worst_ratio = ratio;
+        worst = pt;
+      }
+      const double margin = (factor * pt.rhs - pt.tau.approx) / pt.tau.approx;
+      if (margin < min_margin) {
+        min_margin = margin;
+        min_margin_at = l;
+      }
+      if (margin > kResolvableMargin) {
+        resolvable.emplace_back(l, margin * pt.tau.approx);
+        last_tau = pt.tau.approx;
+      }
+      if (status == PointStatus::kViolates) {
+        ++r.violations;
+        if (r.violation_trials.size() < kMaxRecordedViolations) r.violation_trials.push_back(index);
+        if (!first_violation) first_violation = l;
+        if (ratio > worst_violating_ratio) {
+          worst_violating_ratio = ratio;
+          worst_violating = pt;
+        }
+      } else if (status == PointStatus::kUndecided) {
+        ++undecided;
+      } else if (!first_violation) {
+        last_hold = l;
+      }
+    }
+    std::string line = fmt::format("|x0| = {:.6g}: smallest relative margin (bound - tau_0')/tau_0' "
+                                   "= {:.3e} at ln(1/delta) = {:.4g}",
+                                   x0, min_margin, min_margin_at);
+    if (first_violation) {
+      // Locate the first crossing between the last holding and the first
+      // violating grid point by bisection in ln ln(1/delta).
+      double lo = last_hold.value_or(*first_violation), hi = *first_violation;
+      if (last_hold) {
+        for (int it = 0; it < 40 && hi / lo > 1.0 + 1e-6; ++it) {
+          const double mid = std::sqrt(lo * hi);
+          TimePoint pt;
+          try {
+            const bounds::BoundTimeStableCheck c = bounds::CheckBoundTimeStable(
+                eps, bounds::FailureProbability::FromLogInvDelta(mid), problem.kappa, est, form);
+            pt.tau = c.tau0_prime;
+            pt.rhs = c.bound;
+          } catch (const NumericalError&) {
+            break;
+          }
+          (Judge(pt, factor) == PointStatus::kViolates ? hi : lo) = mid;
+        }
+      }
+      line += fmt::format(
+          "; VIOLATED from ln(1/delta) = {:.6g} on the grid (log10 delta = {:.6g}); first "
+          "crossing in [{:.6g}, {:.6g}]",
+          *first_violation, -*first_violation / std::log(10.0), lo, hi);
+    }
+    if (!first_violation && resolvable.size() >= 2) {
+      // Once L_1 ln(1/delta) matches the leading growth of tau_0', the margin
+      // bound - tau_0' = L_2 - (tau_0' - L_1 ln(1/delta)) decreases like
+      // a - b ln(ln(1/delta)) (the ln T terms of def:T_0 and def:e): extrapolate
+      // it linearly in ln(ln(1/delta)) from the last two resolvable points.
+      const auto [l1, m1] = resolvable[resolvable.size() - 2];
+      const auto [l2, m2] = resolvable.back();
+      const double b = (m1 - m2) / std::log(l2 / l1);
+      if (b > 0.0) {
+        const double crossing = l2 * std::exp(m2 / b);
+        // tau_0' grows ~ linearly in ln(1/delta) there; the deficit one decade
+        // beyond the crossing, relative to tau_0':
+        const double tau_at_crossing = last_tau * crossing / l2;
+        line += fmt::format(
+            "; the margin shrinks as delta -> 0: extrapolated (linear in ln ln(1/delta)) to vanish "
+            "near ln(1/delta) ~ {:.3g} (log10 delta ~ {:.3g}); a decade beyond, the deficit would be "
+            "~{:.1e} of tau_0', below what this check resolves ({:g})",
+            crossing, -crossing / std::log(10.0), b * std::log(10.0) / tau_at_crossing,
+            kBoundTimeRelativeTolerance);
+      }
+    }
+    finding_lines.push_back(line);
+  }
+
+  if (worst) {
+    r.observed = worst->tau.approx;
+    r.bound = factor * worst->rhs;
+  }
+  r.slack = Slack(r.bound, r.observed);
+  r.interval_lo = r.interval_hi = r.observed;
+  if (worst_violating) {
+    Eigen::VectorXd point(2);
+    point << worst_violating->log_inv_delta, worst_violating->norm_x0;
+    r.violating_point = point;
+    r.violating_point_note = fmt::format(
+        "[ln(1/delta); |x0|] with eps = {:.17g}: tau_0' = {} > bound {:.17g}", eps,
+        FormatCount(worst_violating->tau), factor * worst_violating->rhs);
+  }
+  r.verdict = r.violations > 0 ? Verdict::kFail
+                               : (undecided > 0 ? Verdict::kInconclusive : Verdict::kPass);
+  std::string notes = fmt::format(
+      "sweep: {} values of ln(1/delta) in [{:.3g}, {:.3g}] x {} values of |x0|; {}; form: {}; "
+      "violation iff tau_0' > bound (1 + {:g}); tau_0' exact below 2^64, a double above",
+      sweep.log_inv_delta.size(), sweep.log_inv_delta.front(), sweep.log_inv_delta.back(),
+      sweep.norm_x0.size(), eps_note,
+      form == bounds::ErrataForm::kPrinted ? "as printed (no E5/F2/F3)" : "corrected (E5, F2, F3)",
+      kBoundTimeRelativeTolerance);
+  if (factor != 1.0) notes += fmt::format("; bound multiplied by {:g} (--perturb)", factor);
+  if (worst) {
+    notes += fmt::format("\nworst point: ln(1/delta) = {:.6g}, |x0| = {:.6g}: tau_0' = {}, bound {:.6g}",
+                         worst->log_inv_delta, worst->norm_x0, FormatCount(worst->tau),
+                         factor * worst->rhs);
+  }
+  if (undecided > 0) {
+    notes += fmt::format("\n{} points undecided (tau_0' above the bound by less than the tolerance)",
+                         undecided);
+  }
+  if (numerical_failures > 0) {
+    notes += fmt::format("\n{} points skipped: tau_0' not decidable in quad precision", numerical_failures);
+  }
+  for (const std::string& line : finding_lines) notes += "\n" + line;
+  if (form == bounds::ErrataForm::kPrinted && r.violations > 0 && factor == 1.0) {
+    notes += "\nFINDING (ERRATA E5): the lemma with its printed constants is false for these "
+             "delta; the corrected constants (lemma:bound-time-stable) hold";
+  }
+  r.notes = notes;
+  if (!failed.empty()) {
+    std::string ids;
+    for (const std::string& id : failed) ids += (ids.empty() ? "" : ", ") + id;
+    r.applicable = false;
+    r.verdict = Verdict::kNotApplicable;
+    r.notes = fmt::format("NOT-APPLICABLE: {} fails; {} violations found outside the lemma\n{}", ids,
+                          r.violations, r.notes);
+  }
+  return r;
+}
+
+}  // namespace
+
+CheckResult CheckBoundTimeStableLemma(const CheckContext& ctx) {
+  return RunBoundTimeStable(ctx, kBoundTimeStableLabel,
+                            "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
+                            bounds::ErrataForm::kCorrected);
+}
+
+CheckResult CheckBoundTimeStablePrintedLemma(const CheckContext& ctx) {
+  return RunBoundTimeStable(ctx, kBoundTimeStablePrintedLabel,
+                            "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
+                            bounds::ErrataForm::kPrinted);
+}
+
+void RegisterDeterministicChecks() {
+  RegisterCheck({kControlErrorSimplifiedLabel,
+                 "Uniform bound M_q D eps on the certainty-equivalent control error",
+                 ClaimKind::kDeterministic, CheckControlErrorSimplified});
+  RegisterCheck({kControlErrorLabel, "Bound q_2(eps, r) on the certainty-equivalent control error",
+                 ClaimKind::kDeterministic, CheckControlError});
+  RegisterCheck({kMatrixPowerLabel, "Perturbation bound q_10 for a matrix power",
+                 ClaimKind::kDeterministic, CheckMatrixPowerLemma});
+  RegisterCheck({kMatrixPowerProductLabel, "Perturbation bound q_9 for M^i N",
+                 ClaimKind::kDeterministic, CheckMatrixPowerProductLemma});
+  RegisterCheck({kBoundTimeStableLabel,
+                 "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
+                 ClaimKind::kDeterministic, CheckBoundTimeStableLemma});
+  RegisterCheck({kBoundTimeStablePrintedLabel,
+                 "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
+                 ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma});
+}
+
+}  // namespace boundcheck::checks

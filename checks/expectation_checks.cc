@@ -1,0 +1,568 @@
+#include "checks/expectation_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+#include <thread>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlopt.hpp>
+
+#include "bounds/noise.h"
+#include "bounds/perturbation.h"
+#include "bounds/reachability.h"
+#include "bounds/stability.h"
+#include "checks/matrix_lemma_checks.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/linalg.h"
+#include "lib/sim/simulator.h"
+#include "lib/stats.h"
+
+namespace boundcheck::checks {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Below this norm a search direction is treated as absent.
+constexpr double kMinDirectionNorm = 1e-9;
+// z "just outside" K: |g z| = kJustOutside D.
+constexpr double kJustOutside = 1.001;
+// Sample sizes at size_scale 1 (and their floors).
+constexpr double kDriftSamples = 100000.0;
+constexpr std::int64_t kMinDriftSamples = 1000;
+constexpr double kMultiStepSamples = 20000.0;
+constexpr std::int64_t kMinMultiStepSamples = 500;
+// The adversarial search over (Abar, Bbar, z) at size_scale 1.
+constexpr double kSearchSamples = 2000.0;
+constexpr int kSearchStarts = 3;
+constexpr int kSearchLocalEvaluations = 600;
+
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double Uniform(double lo, double hi) {
+    return lo + (hi - lo) * ((static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53);
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+// Maximises f over the box [-1, 1]^dim: seeded uniform samples, then Subplex
+// from the best few. Deterministic for a given seed.
+Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)>& f, int dim,
+                              std::uint64_t seed, double size_scale) {
+  Rng rng(seed);
+  const std::int64_t samples = std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
+  const int local = std::max(100, static_cast<int>(std::lround(kSearchLocalEvaluations * std::min(1.0, size_scale))));
+  std::vector<std::pair<double, Eigen::VectorXd>> best;
+  for (std::int64_t s = 0; s < samples; ++s) {
+    Eigen::VectorXd z(dim);
+    for (int i = 0; i < dim; ++i) z(i) = rng.Uniform(-1.0, 1.0);
+    const double v = f(z);
+    if (static_cast<int>(best.size()) < kSearchStarts) {
+      best.emplace_back(v, z);
+    } else {
+      auto low = std::min_element(best.begin(), best.end(),
+                                  [](const auto& a, const auto& b) { return a.first < b.first; });
+      if (v > low->first) *low = {v, z};
+    }
+  }
+  double best_value = -kInf;
+  Eigen::VectorXd best_z = best.front().second;
+  for (const auto& [v, z] : best) {
+    if (v > best_value) {
+      best_value = v;
+      best_z = z;
+    }
+  }
+  struct Data {
+    const std::function<double(const Eigen::VectorXd&)>* f;
+    double* best_value;
+    Eigen::VectorXd* best_z;
+  } data{&f, &best_value, &best_z};
+  const auto objective = [](unsigned n, const double* x, double*, void* p) {
+    auto* d = static_cast<Data*>(p);
+    const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(x, n);
+    const double v = (*d->f)(z);
+    if (v > *d->best_value) {
+      *d->best_value = v;
+      *d->best_z = z;
+    }
+    return std::isfinite(v) ? v : -1e300;
+  };
+  for (const auto& start : best) {
+    nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(dim));
+    opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(dim), -1.0));
+    opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(dim), 1.0));
+    opt.set_max_objective(objective, &data);
+    opt.set_maxeval(local);
+    opt.set_xtol_rel(1e-10);
+    opt.set_initial_step(0.1);
+    std::vector<double> x(start.second.data(), start.second.data() + dim);
+    double value = 0.0;
+    try {
+      opt.optimize(x, value);
+    } catch (const std::exception&) {
+      // roundoff-limited: the best point seen is kept in `data`
+    }
+  }
+  return best_z;
+}
+
+Eigen::MatrixXd PointOnSphere(const Eigen::MatrixXd& center, double radius,
+                              const Eigen::Ref<const Eigen::VectorXd>& w) {
+  const Eigen::MatrixXd D = Eigen::Map<const Eigen::MatrixXd>(w.data(), center.rows(), center.cols());
+  const double norm = SpectralNorm(D);
+  if (!(norm > kMinDirectionNorm)) return center;
+  return center + (radius / norm) * D;
+}
+
+// ln sum_{j<count} e^{j log_x} (-inf for count <= 0).
+double LogGeometricSum(double log_x, int count) {
+  double s = -kInf;
+  for (int j = 0; j < count; ++j) s = bounds::LogSumExp(s, j * log_x);
+  return s;
+}
+
+// Runs fn(begin, end) over [0, count) split into `threads` contiguous ranges.
+void ParallelRanges(std::int64_t count, int threads,
+                    const std::function<void(std::int64_t, std::int64_t)>& fn) {
+  const int t = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::int64_t>(1, count / 256))));
+  if (t == 1) {
+    fn(0, count);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (int k = 0; k < t; ++k) {
+    const std::int64_t b = count * k / t, e = count * (k + 1) / t;
+    pool.emplace_back([&fn, b, e] { fn(b, e); });
+  }
+  for (std::thread& th : pool) th.join();
+}
+
+// One claim "E[Y] <= bound" inside a check.
+struct Piece {
+  std::string name;
+  double bound = 0.0;   // perturbed
+  double mean = 0.0;
+  double lo = 0.0;      // truncated-mean lower bound at alpha / G
+  double hi = kInf;     // Cantelli upper bound at alpha (inf without a variance bound)
+  double p_fail = 1.0;
+  double p_pass = 1.0;
+  std::int64_t n = 0;
+  double log_variance_bound = kInf;
+};
+
+Piece EvaluatePiece(std::string name, const std::vector<double>& y, double bound,
+                    double log_variance_bound, double alpha, int family) {
+  Piece p;
+  p.name = std::move(name);
+  p.bound = bound;
+  p.n = static_cast<std::int64_t>(y.size());
+  p.log_variance_bound = log_variance_bound;
+  const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
+  p.mean = finite ? stats::SampleMeanAndVariance(y).mean : kInf;
+  if (!(bound < kInf)) return p;  // an infinite bound cannot be refuted or supported
+  const std::vector<double> levels = stats::TruncationLevelsForBound(bound);
+  p.p_fail = stats::MeanExceedsBoundPValue(y, levels, bound);
+  p.lo = stats::TruncatedMeanLowerBound(y, levels, alpha / family).value;
+  if (finite && log_variance_bound < std::log(std::numeric_limits<double>::max())) {
+    const double v = std::exp(log_variance_bound);
+    p.p_pass = stats::MeanBelowBoundPValue(y, v, bound);
+    p.hi = stats::CantelliMeanUpperBound(y, v, alpha);
+  }
+  return p;
+}
+
+// Fills an expectation result from its pieces (see the header).
+void CombinePieces(CheckResult& r, const std::vector<Piece>& pieces, double alpha) {
+  r.kind = ClaimKind::kExpectation;
+  r.alpha = alpha;
+  r.violations = 0;
+  r.trials = 0;
+  const int G = static_cast<int>(pieces.size());
+  double min_p_fail = 1.0, max_p_pass = 0.0, worst_ratio = -kInf;
+  const Piece* worst = nullptr;
+  for (const Piece& p : pieces) {
+    r.trials += p.n;
+    min_p_fail = std::min(min_p_fail, p.p_fail);
+    max_p_pass = std::max(max_p_pass, p.p_pass);
+    const double ratio = p.mean / p.bound;
+    if (worst == nullptr || ratio > worst_ratio) {
+      worst_ratio = ratio;
+      worst = &p;
+    }
+  }
+  r.p_fail = G > 0 ? std::min(1.0, G * min_p_fail) : 1.0;
+  r.p_pass = G > 0 ? max_p_pass : 1.0;
+  if (worst != nullptr) {
+    r.bound = worst->bound;
+    r.observed = worst->mean;
+    r.interval_lo = worst->lo;
+    r.interval_hi = worst->hi;
+  }
+  r.slack = Slack(r.bound, r.observed);
+  if (!r.applicable) {
+    r.verdict = Verdict::kNotApplicable;
+  } else if (r.p_pass <= alpha) {
+    r.verdict = Verdict::kPass;
+  } else if (r.p_fail < alpha) {
+    r.verdict = Verdict::kFail;
+  } else {
+    r.verdict = Verdict::kInconclusive;
+  }
+}
+
+std::string PieceLine(const Piece& p) {
+  return fmt::format(
+      "  {}: mean {:.6g}, bound {:.6g} (slack {:.4g}), [lo, hi] = [{:.6g}, {:.6g}], p_fail {:.3g}, "
+      "p_pass {:.3g}, ln(variance bound) {:.4g}, N = {}",
+      p.name, p.mean, p.bound, Slack(p.bound, p.mean), p.lo, p.hi, p.p_fail, p.p_pass,
+      p.log_variance_bound, p.n);
+}
+
+CheckResult NothingToSimulate(const char* label, const char* title, const std::string& why) {
+  CheckResult r;
+  r.claim = label;
+  r.title = title;
+  r.kind = ClaimKind::kExpectation;
+  r.applicable = false;
+  r.verdict = Verdict::kNotApplicable;
+  r.notes = fmt::format("NOT-APPLICABLE: {}; nothing was simulated", why);
+  return r;
+}
+
+std::string Describe(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += fmt::format("{}{:.6g}", i ? ", " : "", v(i));
+  return s + "]";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// The model
+// ---------------------------------------------------------------------------
+
+DriftModel BuildDriftModel(const Problem& problem) {
+  DriftModel m;
+  m.A = problem.A;
+  m.B = problem.B;
+  m.kappa = problem.kappa;
+  m.D = problem.D();
+  m.C = problem.C;
+  const bounds::Reachability r = bounds::ComputeReachability(problem.A, problem.B, problem.kappa);
+  m.R = r.R;
+  m.g = r.g;
+  m.A_kappa = r.A_kappa;
+  m.sigma_min_g = r.sigma_min_g;
+  std::vector<std::string> failed;
+  const bool gaussian = problem.w_law == DisturbanceLaw::kGaussian;
+  if (!gaussian) failed.push_back(fmt::format("assump:disturbance ({} W)", ToString(problem.w_law)));
+  const bool norm_ok = r.norm_A <= 1.0 + 1e-12;  // the tolerance of bounds/quantities.cc
+  if (!norm_ok) failed.push_back(fmt::format("assump:reachable (||A|| = {:.6g} > 1)", r.norm_A));
+  const bool reachable = r.reachable && problem.kappa <= problem.n();
+  if (!reachable) {
+    m.reason = fmt::format("(A, B) is not kappa-step reachable (rank R_* = {}, n = {}, kappa = {})",
+                           r.rank, problem.n(), problem.kappa);
+    return m;
+  }
+  const bounds::PerturbationConstants pc =
+      bounds::ComputePerturbationConstants(problem.A, problem.B, problem.kappa);
+  if (!pc.defined) {
+    m.reason = "m_q, M_q undefined: " + pc.reason;
+    return m;
+  }
+  const bounds::NoiseConstants nc = bounds::ComputeNoiseConstants(problem, r.R);
+  m.drift = {r.norm_R, r.norm_R_pinv, pc.M_q, pc.m_q, m.D, nc.M_Vbar, nc.M_Wbar};
+  const bounds::LogExpectation v2 = bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
+  m.log_E_exp_2V = v2.value + kNoiseErrorMargin * v2.error_estimate;
+  if (gaussian) {
+    const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * nc.Sigma_Wbar);
+    m.log_E_exp_2W = w2.value + kNoiseErrorMargin * w2.error_estimate;
+  } else {
+    m.log_E_exp_2W = kInf;
+  }
+  // eps: the theorem's eps when the plant has one, else m_q/2; and m_q itself.
+  const double margin = std::isfinite(nc.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
+  if (margin > 0.0) {
+    const double eps_max = bounds::EpsilonMax(m.drift);
+    const double eps = problem.epsilon.value_or(0.5 * eps_max);
+    m.epsilons.push_back(std::min(eps, pc.m_q));
+    m.eps_note = fmt::format("eps = {:.6g} (the plant's theorem eps) and m_q = {:.6g}",
+                             m.epsilons[0], pc.m_q);
+  } else {
+    m.epsilons.push_back(0.5 * pc.m_q);
+    m.eps_note = fmt::format(
+        "eps = m_q/2 = {:.6g} and m_q = {:.6g} (assump:large-sat-level fails, margin {:.4g}: "
+        "not needed by these claims, but lambda(eps) > 1)",
+        0.5 * pc.m_q, pc.m_q, margin);
+  }
+  if (m.epsilons[0] < pc.m_q) m.epsilons.push_back(pc.m_q);
+  m.defined = true;
+  m.variance_bounds = norm_ok && gaussian;
+  m.applicable = failed.empty();
+  for (const std::string& f : failed) m.reason += (m.reason.empty() ? "" : "; ") + f + " fails";
+  return m;
+}
+
+Eigen::VectorXd DeterministicPart(const DriftModel& model, const Eigen::MatrixXd& gbar,
+                                  const Eigen::VectorXd& z) {
+  return model.A_kappa * z + model.R * Sat(-(gbar * z), model.D);
+}
+
+double ControlErrorSupBound(const DriftModel& model, const Eigen::MatrixXd& gbar) {
+  const double dg = SpectralNorm(gbar - model.g);
+  const double trivial = 2.0 * model.D;
+  if (!(dg < model.sigma_min_g)) return trivial;
+  return std::min(trivial, 2.0 * model.D * dg / (model.sigma_min_g - dg));
+}
+
+double LogSecondMomentBound(const DriftModel& model, const Eigen::MatrixXd& gbar,
+                            const Eigen::VectorXd& z, int tau, double shift) {
+  BOUNDCHECK_ASSERT(tau >= 1, "LogSecondMomentBound needs tau >= 1");
+  const double L = model.log_E_exp_2V + model.log_E_exp_2W;
+  const double c = DeterministicPart(model, gbar, z).norm();
+  const double first = 2.0 * c + L - 2.0 * shift;
+  if (tau == 1) return first;
+  if (!model.variance_bounds) return kInf;
+  const double delta = ControlErrorSupBound(model, gbar);
+  const double log_lambda2 =
+      2.0 * (-model.D / model.drift.norm_R_pinv + model.drift.norm_R * delta) + L;
+  const double log_beta2 = 2.0 * model.drift.norm_R * delta + L;
+  return bounds::LogSumExp((tau - 1) * log_lambda2 + first,
+                           log_beta2 - 2.0 * shift + LogGeometricSum(log_lambda2, tau - 1));
+}
+
+double LogMultiStepBound(const DriftModel& model, double eps, double norm_z, int tau, double shift) {
+  const double log_lambda = bounds::LogLambda(model.drift, eps);
+  const double log_beta = bounds::LogBeta(model.drift, eps);
+  return bounds::LogSumExp(tau * log_lambda + norm_z - shift,
+                           log_beta - shift + LogGeometricSum(log_lambda, tau));
+}
+
+// ---------------------------------------------------------------------------
+// Instances
+// ---------------------------------------------------------------------------
+
+std::vector<FrozenInstance> DriftInstances(const CheckContext& ctx, const DriftModel& model) {
+  BOUNDCHECK_ASSERT(model.defined, "DriftInstances needs a defined model");
+  const int n = static_cast<int>(model.A.rows()), m = static_cast<int>(model.B.cols());
+  const int na = n * n, nb = n * m;
+  // w = [dA; dB; direction of z; (t for K)]
+  struct Decoded {
+    Eigen::MatrixXd Abar, Bbar, gbar;
+    Eigen::VectorXd z;
+  };
+  const auto decode = [&](const Eigen::VectorXd& w, double eps, bool on_K, double t_off) {
+    Decoded d;
+    d.Abar = PointOnSphere(model.A, eps, w.head(na));
+    d.Bbar = PointOnSphere(model.B, eps, w.segment(na, nb));
+    d.gbar = DeadbeatGain(d.Abar, d.Bbar, model.kappa);
+    Eigen::VectorXd dir = w.segment(na + nb, n);
+    if (!(dir.norm() > kMinDirectionNorm)) dir = Eigen::VectorXd::Unit(n, 0);
+    const Eigen::VectorXd u = dir / dir.norm();
+    const double rho = model.D / (model.g * u).norm();
+    const double t = on_K ? (std::clamp(w(w.size() - 1), -1.0, 1.0) + 1.0) / 2.0 : t_off;
+    d.z = t * rho * u;
+    return d;
+  };
+  std::vector<FrozenInstance> out;
+  std::uint64_t stream = 0;
+  const auto search = [&](double eps, bool on_K, double t_off, const std::string& what) {
+    const int dim = na + nb + n + (on_K ? 1 : 0);
+    const auto objective = [&](const Eigen::VectorXd& w) {
+      const Decoded d = decode(w, eps, on_K, t_off);
+      const double c = DeterministicPart(model, d.gbar, d.z).norm();
+      return on_K ? c : c - d.z.norm();
+    };
+    const Eigen::VectorXd w =
+        MaximiseInBox(objective, dim, StreamSeed(ctx.seed, kDriftConditionsLabel, 100 + stream++),
+                      ctx.size_scale);
+    const Decoded d = decode(w, eps, on_K, t_off);
+    FrozenInstance inst;
+    inst.name = fmt::format("{}, eps = {:.6g}", what, eps);
+    inst.A_bar = d.Abar;
+    inst.B_bar = d.Bbar;
+    inst.z = d.z;
+    inst.eps = eps;
+    inst.on_K = on_K;
+    out.push_back(inst);
+    return inst;
+  };
+  for (std::size_t k = 0; k < model.epsilons.size(); ++k) {
+    const double eps = model.epsilons[k];
+    search(eps, false, kJustOutside, fmt::format("off K, z just outside (|g z| = {:g} D)", kJustOutside));
+    if (k == 0) {
+      search(eps, false, 10.0, "off K, far (|g z| = 10 D)");
+      search(eps, false, 100.0, "off K, far (|g z| = 100 D)");
+    }
+    const FrozenInstance on = search(eps, true, 0.0, "on K, adversarial z");
+    if (k == 0) {
+      FrozenInstance zero = on;
+      zero.name = fmt::format("on K, z = 0, eps = {:.6g}", eps);
+      zero.z = Eigen::VectorXd::Zero(n);
+      out.push_back(zero);
+    }
+  }
+  return out;
+}
+
+std::vector<double> SampleFrozenNorms(const Problem& problem, const FrozenInstance& instance,
+                                      std::uint64_t seed, std::int64_t count, int taus,
+                                      int threads) {
+  BOUNDCHECK_ASSERT(count >= 0 && taus >= 1, "SampleFrozenNorms: bad sizes");
+  const sim::BlockMap map(problem, instance.A_bar, instance.B_bar, seed);
+  std::vector<double> out(static_cast<std::size_t>(count * taus));
+  ParallelRanges(count, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      Eigen::VectorXd x = instance.z;
+      for (int tau = 0; tau < taus; ++tau) {
+        x = map.Next(x, i, tau);
+        out[static_cast<std::size_t>(i * taus + tau)] = x.norm();
+      }
+    }
+  });
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// The checks
+// ---------------------------------------------------------------------------
+
+CheckResult CheckDriftConditions(const CheckContext& ctx) {
+  const char* title = "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K";
+  if (ctx.problem == nullptr) return NothingToSimulate(kDriftConditionsLabel, title, "needs a plant");
+  const Problem& problem = *ctx.problem;
+  const DriftModel model = BuildDriftModel(problem);
+  if (!model.defined) return NothingToSimulate(kDriftConditionsLabel, title, model.reason);
+  CheckResult r;
+  r.claim = kDriftConditionsLabel;
+  r.title = title;
+  r.perturb_factor = ctx.PerturbFactor(kDriftConditionsLabel);
+  r.applicable = model.applicable;
+  const double factor = r.perturb_factor;
+  const std::vector<FrozenInstance> instances = DriftInstances(ctx, model);
+  const std::int64_t N =
+      std::max(kMinDriftSamples, static_cast<std::int64_t>(std::llround(kDriftSamples * ctx.size_scale)));
+  const int G = static_cast<int>(instances.size());
+  std::vector<Piece> pieces;
+  std::vector<std::string> lines;
+  for (int k = 0; k < G; ++k) {
+    const FrozenInstance& inst = instances[static_cast<std::size_t>(k)];
+    const std::vector<double> norms = SampleFrozenNorms(
+        problem, inst, StreamSeed(ctx.seed, kDriftConditionsLabel, static_cast<std::uint64_t>(k)), N,
+        1, ctx.threads);
+    const double shift = inst.on_K ? 0.0 : inst.z.norm();
+    std::vector<double> y(norms.size());
+    for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::exp(norms[i] - shift);
+    double bound = kInf;
+    if (std::isfinite(model.drift.M_Wbar)) {
+      bound = factor * (inst.on_K ? bounds::Beta(model.drift, inst.eps)
+                                  : bounds::Lambda(model.drift, inst.eps));
+    }
+    const Eigen::MatrixXd gbar = DeadbeatGain(inst.A_bar, inst.B_bar, model.kappa);
+    const double log_v = LogSecondMomentBound(model, gbar, inst.z, 1, shift);
+    const Eigen::VectorXd c = DeterministicPart(model, gbar, inst.z);
+    pieces.push_back(EvaluatePiece(inst.name, y, bound, log_v, ctx.alpha, G));
+    lines.push_back(fmt::format(
+        "{}\n    z = {}, |z| = {:.6g}, |g z|/D = {:.6g}, |c(z)| = {:.6g}, |c| - |z| = {:.6g} "
+        "(-D/||R^+|| = {:.6g}), ||Abar - A|| = {:.3g}, ||Bbar - B|| = {:.3g}; Y = e^{{|Z_1| - {}}}",
+        PieceLine(pieces.back()), Describe(inst.z), inst.z.norm(), (model.g * inst.z).norm() / model.D,
+        c.norm(), c.norm() - inst.z.norm(), -model.D / model.drift.norm_R_pinv,
+        SpectralNorm(inst.A_bar - model.A), SpectralNorm(inst.B_bar - model.B),
+        inst.on_K ? "0" : "|z|"));
+  }
+  CombinePieces(r, pieces, ctx.alpha);
+  const bool finite_noise = std::isfinite(model.drift.M_Wbar);
+  std::string notes = fmt::format(
+      "{} instances x {} one-block samples (sim::BlockMap, frozen estimate); {}; lambda(eps) = "
+      "{:.6g}, beta(eps) = {:.6g} at the first eps; p_fail: Bonferroni over the {} instances, "
+      "p_pass: the largest (intersection-union); off-K bounds in units of e^{{|z|}}",
+      G, N, model.eps_note, finite_noise ? bounds::Lambda(model.drift, model.epsilons[0]) : kInf,
+      finite_noise ? bounds::Beta(model.drift, model.epsilons[0]) : kInf, G);
+  if (factor != 1.0) notes += fmt::format("; bounds multiplied by {:g} (--perturb)", factor);
+  if (!model.applicable) notes = fmt::format("NOT-APPLICABLE: {}\n{}", model.reason, notes);
+  for (const std::string& line : lines) notes += "\n" + line;
+  r.notes = notes;
+  return r;
+}
+
+CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
+  const char* title =
+      "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen estimate)";
+  if (ctx.problem == nullptr) return NothingToSimulate(kMultiStepDriftLabel, title, "needs a plant");
+  const Problem& problem = *ctx.problem;
+  const DriftModel model = BuildDriftModel(problem);
+  if (!model.defined) return NothingToSimulate(kMultiStepDriftLabel, title, model.reason);
+  CheckResult r;
+  r.claim = kMultiStepDriftLabel;
+  r.title = title;
+  r.perturb_factor = ctx.PerturbFactor(kMultiStepDriftLabel);
+  r.applicable = model.applicable;
+  const double factor = r.perturb_factor;
+  // Three of the drift instances at the first eps: z just outside K, far, and 0.
+  // DriftInstances lists, at the first eps: just outside, t = 10, t = 100, on K, z = 0.
+  const std::vector<FrozenInstance> all = DriftInstances(ctx, model);
+  BOUNDCHECK_ASSERT(all.size() >= 5 && all[4].z.norm() == 0.0, "unexpected drift instance order");
+  const std::vector<FrozenInstance> instances = {all[0], all[1], all[4]};
+  const std::int64_t N = std::max(kMinMultiStepSamples, static_cast<std::int64_t>(std::llround(
+                                                            kMultiStepSamples * ctx.size_scale)));
+  const int T = kMultiStepHorizon;
+  const int G = static_cast<int>(instances.size()) * T;
+  std::vector<Piece> pieces;
+  std::vector<std::string> lines;
+  for (std::size_t k = 0; k < instances.size(); ++k) {
+    const FrozenInstance& inst = instances[k];
+    const std::vector<double> norms =
+        SampleFrozenNorms(problem, inst, StreamSeed(ctx.seed, kMultiStepDriftLabel, k), N, T, ctx.threads);
+    const double shift = inst.z.norm();
+    const Eigen::MatrixXd gbar = DeadbeatGain(inst.A_bar, inst.B_bar, model.kappa);
+    lines.push_back(fmt::format("{}: z = {}, |z| = {:.6g}; Y = e^{{|Z_tau| - |z|}}", inst.name,
+                                Describe(inst.z), shift));
+    for (int tau = 1; tau <= T; ++tau) {
+      std::vector<double> y(static_cast<std::size_t>(N));
+      for (std::int64_t i = 0; i < N; ++i) {
+        y[static_cast<std::size_t>(i)] = std::exp(norms[static_cast<std::size_t>(i * T + tau - 1)] - shift);
+      }
+      const double bound =
+          std::isfinite(model.drift.M_Wbar)
+              ? factor * std::exp(LogMultiStepBound(model, inst.eps, shift, tau, shift))
+              : kInf;
+      const double log_v = LogSecondMomentBound(model, gbar, inst.z, tau, shift);
+      pieces.push_back(
+          EvaluatePiece(fmt::format("instance {}, tau = {}", k, tau), y, bound, log_v, ctx.alpha, G));
+      if (tau == 1 || tau == 2 || tau == 5 || tau == 10 || tau == T) {
+        lines.push_back(PieceLine(pieces.back()));
+      }
+    }
+  }
+  CombinePieces(r, pieces, ctx.alpha);
+  std::string notes = fmt::format(
+      "{} instances x tau = 1..{} ({} claims), {} trajectories each (sim::BlockMap chained, frozen "
+      "estimate); {}; p_fail: Bonferroni over the {} claims, p_pass: the largest "
+      "(intersection-union); bounds in units of e^{{|z|}}",
+      instances.size(), T, G, N, model.eps_note, G);
+  if (factor != 1.0) notes += fmt::format("; bounds multiplied by {:g} (--perturb)", factor);
+  if (!model.variance_bounds) notes += "; no multi-step variance bound (||A|| > 1 or non-Gaussian W): cannot PASS beyond tau = 1";
+  if (!model.applicable) notes = fmt::format("NOT-APPLICABLE: {}\n{}", model.reason, notes);
+  for (const std::string& line : lines) notes += "\n" + line;
+  r.notes = notes;
+  return r;
+}
+
+void RegisterExpectationChecks() {
+  RegisterCheck({kDriftConditionsLabel,
+                 "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K",
+                 ClaimKind::kExpectation, CheckDriftConditions});
+  RegisterCheck({kMultiStepDriftLabel,
+                 "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen "
+                 "estimate)",
+                 ClaimKind::kExpectation, CheckMultiStepDriftBound});
+}
+
+}  // namespace boundcheck::checks
