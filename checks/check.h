@@ -33,6 +33,7 @@
 // A non-positive observed value gives slack +inf (bound > 0) or NaN.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
@@ -119,6 +120,9 @@ struct CheckContext {
   // the negative control: a check must FAIL once its bound is scaled below
   // what is observed.
   std::map<std::string, double> perturb;
+  // Optional: a long-running check may report the fraction of it done (called
+  // on the calling thread; may be empty). Never changes a result.
+  std::function<void(double)> progress;
 
   // The factor for `label` (1 when absent).
   double PerturbFactor(const std::string& label) const;

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "checks/matrix_lemma_checks.h"
+#include "checks/probability_checks.h"
 #include "lib/errors.h"
 
 namespace boundcheck::checks {
@@ -25,6 +26,7 @@ void RegisterBuiltinChecks() {
   if (started) return;
   started = true;
   RegisterMatrixLemmaChecks();
+  RegisterProbabilityChecks();
   // The lead adds further modules here (probability and expectation claims,
   // the power lemmas once bounds/perturbation.h exists, ...).
 }

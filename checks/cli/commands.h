@@ -12,5 +12,7 @@ using Action = std::function<int()>;
 
 void RegisterBounds(CLI::App& app, Action& action);
 void RegisterSimulate(CLI::App& app, Action& action);
+// `boundcheck check` (named so as not to clash with checks::RegisterCheck).
+void RegisterCheckCommand(CLI::App& app, Action& action);
 
 }  // namespace boundcheck::cli

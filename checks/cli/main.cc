@@ -1,6 +1,7 @@
 // boundcheck: certify a plant against the paper's bounds.
 //   boundcheck bounds PLANT.toml [--json]
 //   boundcheck simulate PLANT.toml [...]
+//   boundcheck check PLANT.toml [--claims ...] [--perturb LABEL=FACTOR] [--json] [...]
 // Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
 // failure, 4 the theorem does not apply).
 
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   boundcheck::cli::Action action;
   boundcheck::cli::RegisterBounds(app, action);
   boundcheck::cli::RegisterSimulate(app, action);
+  boundcheck::cli::RegisterCheckCommand(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

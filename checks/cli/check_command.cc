@@ -1,0 +1,231 @@
+// `boundcheck check PLANT.toml [--claims LABEL,...] [--alpha A] [--perturb LABEL=FACTOR]...
+//  [--json] [--notes] [--seed S] [--threads K] [--scale X]`: runs the registered checks
+// (checks/registry.h) on one plant and reports a verdict per claim of the paper.
+// Exit codes (lib/errors.h): 0 nothing FAILed, 1 some check FAILed, 2 bad input
+// (plant file, unknown claim, bad --perturb / --alpha / --scale / --threads),
+// 3 a numerical failure (inside a check, or outside one) and nothing FAILed.
+// Progress goes to stderr only when stderr is a terminal.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "checks/check.h"
+#include "checks/cli/commands.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+
+namespace boundcheck::cli {
+namespace {
+
+struct CheckArgs {
+  std::string plant_path;
+  std::vector<std::string> claims;
+  double alpha = 0.05;
+  std::vector<std::string> perturb;
+  bool json = false;
+  bool notes = false;
+  std::optional<std::uint64_t> seed;
+  int threads = 0;
+  double scale = 1.0;
+};
+
+std::string KnownClaims() {
+  std::string out;
+  for (const checks::CheckSpec& s : checks::AllChecks()) out += "\n  " + s.label;
+  return out;
+}
+
+void RequireRegistered(const std::string& label, const char* what) {
+  if (checks::FindCheck(label) == nullptr) {
+    throw InputError(fmt::format("check: {} '{}' is not a registered check; known claims:{}", what,
+                                 label, KnownClaims()));
+  }
+}
+
+// One status line per check on stderr, with a bar for long checks; nothing
+// when stderr is not a terminal.
+class Progress {
+ public:
+  Progress() : enabled_(isatty(fileno(stderr)) != 0) {}
+  void Start(std::size_t index, std::size_t count, const std::string& label) {
+    if (!enabled_) return;
+    prefix_ = fmt::format("[{}/{}] {}", index + 1, count, label);
+    start_ = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "\r\033[K%s ...", prefix_.c_str());
+    std::fflush(stderr);
+  }
+  void Update(double fraction) {
+    if (!enabled_) return;
+    const double elapsed = Elapsed();
+    const int width = 30;
+    const int filled = std::clamp(static_cast<int>(fraction * width), 0, width);
+    const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
+    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%% eta %.0fs", prefix_.c_str(),
+                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                 static_cast<int>(100 * fraction), eta);
+    std::fflush(stderr);
+  }
+  void Done(const checks::CheckResult& r) {
+    if (!enabled_) return;
+    std::fprintf(stderr, "\r\033[K%s: %s (%.1f s)\n", prefix_.c_str(), checks::ToString(r.verdict),
+                 Elapsed());
+    std::fflush(stderr);
+  }
+
+ private:
+  double Elapsed() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  bool enabled_;
+  std::string prefix_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+std::string Num(double v) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return fmt::format("{:.4g}", v);
+}
+
+bool IsNumericalFailure(const checks::CheckResult& r) {
+  return r.notes.rfind("numerical failure:", 0) == 0;
+}
+
+void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
+                const std::vector<checks::CheckResult>& results,
+                const checks::FamilywiseSummary& fw, bool notes, double seconds) {
+  std::cout << fmt::format("plant {} ({}), seed {}, alpha {}, scale {}, {} thread{}\n",
+                           problem.name, problem.source_path, ctx.seed, ctx.alpha, ctx.size_scale,
+                           ctx.threads, ctx.threads == 1 ? "" : "s");
+  std::size_t w = 5;
+  for (const auto& r : results) w = std::max(w, r.claim.size());
+  std::cout << fmt::format("{:<{}}  {:<14}  {:>10}  {:>10}  {:>8}  {:>6}  {:<21}  {:>10}\n", "claim",
+                           w, "verdict", "bound", "observed", "N", "k", "interval", "slack");
+  for (const auto& r : results) {
+    std::string verdict = checks::ToString(r.verdict);
+    if (r.verdict_unadjusted) verdict += "*";
+    const std::string interval = fmt::format("[{}, {}]", Num(r.interval_lo), Num(r.interval_hi));
+    std::cout << fmt::format("{:<{}}  {:<14}  {:>10}  {:>10}  {:>8}  {:>6}  {:<21}  {:>10}\n",
+                             r.claim, w, verdict, Num(r.bound), Num(r.observed), r.trials,
+                             r.violations, interval, Num(r.slack));
+  }
+  std::cout << fmt::format(
+      "family-wise control: {} over {} statistical checks at alpha {} ({} FAIL and {} PASS "
+      "downgraded to INCONCLUSIVE, marked *)\n",
+      fw.method, fw.family_size, fw.alpha, fw.downgraded_fail, fw.downgraded_pass);
+  for (const auto& r : results) {
+    if (r.perturb_factor != 1.0) {
+      std::cout << fmt::format("perturbed: {} bound x {}\n", r.claim, r.perturb_factor);
+    }
+  }
+  if (notes) {
+    for (const auto& r : results) {
+      std::cout << "\n== " << r.claim << ": " << r.title << "\n" << r.notes << "\n";
+      if (!r.familywise.empty()) std::cout << r.familywise << "\n";
+    }
+  }
+  std::cout << fmt::format("total {:.1f} s\n", seconds);
+}
+
+int RunCheck(const CheckArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  checks::CheckContext ctx;
+  for (const std::string& p : a.perturb) {
+    const auto [label, factor] = checks::ParsePerturbation(p);
+    RequireRegistered(label, "--perturb claim");
+    ctx.perturb[label] = factor;
+  }
+  for (const std::string& label : a.claims) RequireRegistered(label, "claim");
+  if (a.threads < 0) {
+    throw InputError(fmt::format("check: --threads is {}, but must be >= 0 (0: all cores)", a.threads));
+  }
+  ctx.alpha = a.alpha;
+  ctx.size_scale = a.scale;
+  ctx.threads = a.threads > 0 ? a.threads
+                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
+  if (a.plant_path.empty()) throw InputError("check: a plant file is required");
+  const Problem problem = LoadPlantFile(a.plant_path);
+  ctx.problem = &problem;
+  ctx.seed = a.seed.value_or(problem.simulation.seed);
+
+  std::vector<const checks::CheckSpec*> selected;
+  for (const checks::CheckSpec& s : checks::AllChecks()) {
+    if (a.claims.empty() ||
+        std::find(a.claims.begin(), a.claims.end(), s.label) != a.claims.end()) {
+      selected.push_back(&s);
+    }
+  }
+  // One check at a time (for the progress lines), then the family-wise control
+  // over all of them: ApplyFamilywiseControl is idempotent, so this equals one
+  // RunChecks call over the selection.
+  Progress progress;
+  std::vector<checks::CheckResult> results;
+  for (std::size_t i = 0; i < selected.size(); ++i) {
+    progress.Start(i, selected.size(), selected[i]->label);
+    ctx.progress = [&progress](double f) { progress.Update(f); };
+    checks::RunReport one = checks::RunChecks(ctx, {selected[i]->label});
+    progress.Done(one.results.at(0));
+    results.push_back(std::move(one.results.at(0)));
+  }
+  const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (a.json) {
+    nlohmann::json j = checks::ReportToJson(results, fw);
+    j["plant"] = problem.name;
+    j["source"] = problem.source_path;
+    j["seed"] = ctx.seed;
+    j["alpha"] = ctx.alpha;
+    j["scale"] = ctx.size_scale;
+    j["threads"] = ctx.threads;
+    j["seconds"] = seconds;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    PrintTable(problem, ctx, results, fw, a.notes, seconds);
+  }
+  const bool any_fail = std::any_of(results.begin(), results.end(), [](const auto& r) {
+    return r.verdict == checks::Verdict::kFail;
+  });
+  if (any_fail) return kExitCheckFailed;
+  const bool any_numerical = std::any_of(results.begin(), results.end(), IsNumericalFailure);
+  return any_numerical ? kExitNumerical : kExitOk;
+}
+
+}  // namespace
+
+void RegisterCheckCommand(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand("check", "Monte Carlo / adversarial checks of the paper's claims");
+  static CheckArgs args;
+  cmd->add_option("plant", args.plant_path, "plant file (TOML)")->required();
+  cmd->add_option("--claims", args.claims, "only these claims (the paper's labels), comma-separated")
+      ->delimiter(',');
+  cmd->add_option("--alpha", args.alpha, "per-check and family-wise error level, in (0, 0.5)")
+      ->capture_default_str();
+  cmd->add_option("--perturb", args.perturb,
+                  "LABEL=FACTOR: multiply that claim's bound by FACTOR (negative control); "
+                  "repeatable");
+  cmd->add_flag("--json", args.json, "print one JSON object");
+  cmd->add_flag("--notes", args.notes, "print each check's notes after the table");
+  cmd->add_option("--seed", args.seed, "seed (default: [simulation] seed of the plant)");
+  cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
+      ->capture_default_str();
+  cmd->callback([&action]() {
+    action = []() { return RunCheck(args); };
+  });
+}
+
+}  // namespace boundcheck::cli

@@ -1,0 +1,796 @@
+#include "checks/probability_checks.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "bounds/quantities.h"
+#include "bounds/stability.h"
+#include "checks/matrix_lemma_checks.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/linalg.h"
+#include "lib/sim/simulator.h"
+#include "lib/stats.h"
+
+namespace boundcheck::checks {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Portable standard normal draws (mt19937_64 is bit-exact across standard
+// libraries; std::normal_distribution is not): Box-Muller on 53-bit uniforms.
+class NormalDraws {
+ public:
+  explicit NormalDraws(std::uint64_t seed) : engine_(seed) {}
+  double Next() {
+    const double u1 = Uniform(), u2 = Uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  }
+
+ private:
+  double Uniform() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
+  std::mt19937_64 engine_;
+};
+
+// c = 3(pi^2/6 - 1), the union-bound constant of prop:estim-bound-all-time.
+double UnionConstant() { return 3.0 * (M_PI * M_PI / 6.0 - 1.0); }
+
+// The spectrum-dependent parts of p(T, delta') and the sample-size condition.
+struct EstimTerms {
+  int n = 0, N = 0;
+  double lambda_min = 0, lambda_max = 0, log_det = 0;
+  double a = 0, b = 0;  // C_1(T) = a T^2 + b
+  double log_cp_over_p = 0;
+  double noise_factor = 0;    // (c_err sqrt(sigma2)/p)^2
+  double burn_in_factor = 0;  // c_T k / p^2
+};
+
+EstimTerms TermsOf(const bounds::EstimationInputs& in) {
+  const bounds::GammaSpectrum g = bounds::GammaSbSpectrum(in);  // validates `in`
+  EstimTerms t;
+  t.n = in.n;
+  t.N = in.n + in.m;
+  t.lambda_min = g.lambda_min;
+  t.lambda_max = g.lambda_max;
+  t.log_det = g.log_det;
+  const double u2 = in.D * in.D + in.tr_Sigma_V;
+  t.a = 4.0 * (in.norm_B * in.norm_B * u2 + in.tr_Sigma_W);
+  t.b = 4.0 * in.norm_x0 * in.norm_x0 + 2.0 * u2 + g.lambda_max;
+  t.log_cp_over_p = std::log(in.constants.c_p / in.p);
+  t.noise_factor = std::pow(in.constants.c_err * std::sqrt(in.sigma2) / in.p, 2);
+  t.burn_in_factor = in.constants.c_T * in.k / (in.p * in.p);
+  return t;
+}
+
+void RequireArgs(const char* function, double T, double log_inv_delta_prime) {
+  if (!(T >= 1.0) || !std::isfinite(T)) {
+    throw InputError(fmt::format("{}: T is {}, but must be finite and >= 1 (prop:estim-bound)",
+                                 function, T));
+  }
+  if (!(log_inv_delta_prime > 0.0) || !std::isfinite(log_inv_delta_prime)) {
+    throw InputError(fmt::format(
+        "{}: ln(1/delta') is {}, but must be finite and > 0 (prop:estim-bound)", function,
+        log_inv_delta_prime));
+  }
+}
+
+double PFromTerms(double T, double L, const EstimTerms& t) {
+  const double log_c1 = std::log(t.a * T * T + t.b);
+  const double bracket = t.n + t.N * t.log_cp_over_p + t.N * (log_c1 + L) - t.log_det + L;
+  return std::sqrt(t.noise_factor * bracket / (T * t.lambda_min));
+}
+
+double RhsFromTerms(double T, double L, const EstimTerms& t) {
+  const double log_c1 = std::log(t.a * T * T + t.b);
+  return t.burn_in_factor * (L + 2.0 * t.N * t.log_cp_over_p + t.N * (log_c1 + L) - t.log_det);
+}
+
+// ln(1/delta) for e(T, delta) = p(T, delta/(c (T+1)^2)).
+double AllTimeLogInvDeltaPrime(double T, double log_inv_delta) {
+  return log_inv_delta + std::log(UnionConstant()) + 2.0 * std::log1p(T);
+}
+
+std::optional<const bounds::AssumptionStatus*> FindAssumption(const bounds::Quantities& q,
+                                                              const std::string& id) {
+  for (const auto& a : q.assumptions) {
+    if (a.id == id) return &a;
+  }
+  return std::nullopt;
+}
+
+// Checks that the listed assumptions hold; returns the failing ones as text.
+std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
+                                            const std::vector<std::string>& ids) {
+  std::vector<std::string> failing;
+  for (const std::string& id : ids) {
+    const auto a = FindAssumption(q, id);
+    if (!a) {
+      failing.push_back(id + " (not evaluated)");
+    } else if (!(*a)->holds) {
+      failing.push_back(fmt::format("{} ({})", id, (*a)->detail));
+    }
+  }
+  return failing;
+}
+
+std::string Join(const std::vector<std::string>& parts, const char* sep) {
+  std::string out;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (i > 0) out += sep;
+    out += parts[i];
+  }
+  return out;
+}
+
+const std::vector<std::string> kEstimationAssumptions = {
+    "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
+    "assump:exciting-noise", "assump:bmsb"};
+const std::vector<std::string> kFrozenAssumptions = {
+    "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
+    "assump:exciting-noise", "F5:nonsingular-A"};
+
+struct Common {
+  CheckResult result;
+  const Problem* problem = nullptr;
+  double factor = 1.0;
+  std::uint64_t seed = 0;
+  std::vector<std::string> notes;
+};
+
+// The start of every check: claim, title, kind, factor, seed; nullopt (and a
+// finished NOT-APPLICABLE result in `c`) without a plant.
+bool Begin(const CheckContext& ctx, const char* label, const char* title, Common& c) {
+  c.result.claim = label;
+  c.result.title = title;
+  c.result.kind = ClaimKind::kProbability;
+  c.result.alpha = ctx.alpha;
+  c.factor = ctx.PerturbFactor(label);
+  c.result.perturb_factor = c.factor;
+  c.seed = StreamSeed(ctx.seed, label, 0);
+  c.problem = ctx.problem;
+  if (c.problem == nullptr) {
+    c.result.applicable = false;
+    c.result.verdict = Verdict::kNotApplicable;
+    c.result.notes = "no plant given (ctx.problem is null): this claim is about a plant";
+    return false;
+  }
+  return true;
+}
+
+void Finish(Common& c, double seconds) {
+  c.notes.push_back(fmt::format("run time {:.2f} s", seconds));
+  c.result.notes = Join(c.notes, "\n");
+}
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string ReplayCommand(const Problem& problem, std::uint64_t seed, std::int64_t horizon,
+                          std::int64_t trials, const char* extra = "") {
+  return fmt::format("replay a violating trial I: boundcheck simulate {} --seed {} --horizon {} "
+                     "--trials {}{} --replay I --trajectory FILE.csv",
+                     problem.source_path.empty() ? "PLANT.toml" : problem.source_path, seed,
+                     horizon, trials, extra);
+}
+
+sim::Options BaseOptions(const CheckContext& ctx, std::uint64_t seed, std::int64_t trials,
+                         std::int64_t horizon) {
+  sim::Options o;
+  o.trials = trials;
+  o.horizon = horizon;
+  o.seed = seed;
+  o.threads = ctx.threads;
+  o.progress = ctx.progress;
+  return o;
+}
+
+std::size_t GridIndex(const std::vector<std::int64_t>& grid, std::int64_t value) {
+  const auto it = std::lower_bound(grid.begin(), grid.end(), value);
+  BOUNDCHECK_ASSERT(it != grid.end() && *it == value, "grid time missing from the simulation");
+  return static_cast<std::size_t>(it - grid.begin());
+}
+
+// The per-tau family from a simulation's tau grid (tau >= 1).
+template <typename BoundFn>
+std::vector<TauClaim> TauFamily(const sim::Result& r, BoundFn bound_at) {
+  std::vector<TauClaim> family;
+  for (std::size_t g = 0; g < r.tau_grid.size(); ++g) {
+    if (r.tau_grid[g] < 1) continue;
+    TauClaim c;
+    c.tau = r.tau_grid[g];
+    const auto s = r.SubsampledNormAt(g);
+    c.statistic.assign(s.begin(), s.end());
+    c.bound = bound_at(static_cast<double>(c.tau));
+    family.push_back(std::move(c));
+  }
+  return family;
+}
+
+std::string FamilyNote(std::size_t G) {
+  return fmt::format(
+      "per-tau claim (each fixed tau, ERRATA F14) on a grid of G = {} block times tau >= 1 "
+      "(tau = 0 is trivial): FAIL via Bonferroni, p_fail = min(1, G min_tau p_fail(tau)); PASS "
+      "only if every tau passes (intersection-union), p_pass = max_tau p_pass(tau); the "
+      "reported row is the tau with the smallest slack, its interval one-sided at alpha/G",
+      G);
+}
+
+}  // namespace
+
+std::int64_t ScaledTrials(std::int64_t base, double size_scale) {
+  return std::max<std::int64_t>(kMinTrials,
+                                std::llround(static_cast<double>(base) * size_scale));
+}
+
+double EstimBoundP(double T, double log_inv_delta_prime, const bounds::EstimationInputs& in) {
+  RequireArgs("EstimBoundP", T, log_inv_delta_prime);
+  return PFromTerms(T, log_inv_delta_prime, TermsOf(in));
+}
+
+double EstimBoundConditionRhs(double T, double log_inv_delta_prime,
+                              const bounds::EstimationInputs& in) {
+  RequireArgs("EstimBoundConditionRhs", T, log_inv_delta_prime);
+  return RhsFromTerms(T, log_inv_delta_prime, TermsOf(in));
+}
+
+std::int64_t EstimBoundRequiredT(double log_inv_delta_prime, const bounds::EstimationInputs& in) {
+  RequireArgs("EstimBoundRequiredT", 1.0, log_inv_delta_prime);
+  const EstimTerms t = TermsOf(in);
+  double T = 1.0;
+  for (int iter = 0; iter < 10000; ++iter) {
+    const double next = std::max(1.0, std::ceil(RhsFromTerms(T, log_inv_delta_prime, t)));
+    if (!(next < 9.0e18)) {
+      throw NumericalError("EstimBoundRequiredT: the required T exceeds 9e18 (prop:estim-bound)",
+                           next);
+    }
+    if (next <= T) return static_cast<std::int64_t>(T);
+    T = next;
+  }
+  throw NumericalError("EstimBoundRequiredT: the fixed-point iteration did not settle", T);
+}
+
+double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
+                            double log_beta) {
+  if (!(tau >= 0.0)) {
+    throw InputError(fmt::format(
+        "FrozenStabilityBound: tau is {}, but must be >= 0 (prop:stability-random-varying-param)",
+        tau));
+  }
+  // ln sum_{k=0}^{tau-1} lambda^k, stable for lambda on either side of 1.
+  double log_sum = -kInf;
+  if (tau >= 1.0) {
+    if (log_lambda == 0.0) {
+      log_sum = std::log(tau);
+    } else if (log_lambda < 0.0) {
+      log_sum = std::log(-std::expm1(tau * log_lambda)) - std::log(-std::expm1(log_lambda));
+    } else {
+      // (lambda^tau - 1)/(lambda - 1): tau ln(lambda) + ln(1 - lambda^-tau) - ln(lambda - 1).
+      log_sum = tau * log_lambda + std::log(-std::expm1(-tau * log_lambda)) -
+                std::log(std::expm1(log_lambda));
+    }
+  }
+  return log_inv_gamma + bounds::LogSumExp(norm_x0 + tau * log_lambda, log_beta + log_sum);
+}
+
+PlantInputs PlantInputsOf(const Problem& problem) {
+  return PlantInputsOf(problem, bounds::ComputeQuantities(problem));
+}
+
+PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q) {
+  PlantInputs out;
+  if (!q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
+    out.estimation_reason = "no BMSB constants (assump:bmsb): e, T_0 and p are undefined";
+  } else if (!q.subgaussian_proxy) {
+    out.estimation_reason = "W has no sub-Gaussian variance proxy (assump:disturbance, ERRATA E4)";
+  } else {
+    out.estimation_ok = true;
+    bounds::EstimationInputs& e = out.estim;
+    e.n = q.n;
+    e.m = q.m;
+    e.k = *q.bmsb_k;
+    e.p = *q.bmsb_p;
+    e.Gamma_sb = *q.Gamma_sb;
+    e.sigma2 = *q.subgaussian_proxy;
+    e.tr_Sigma_V = q.tr_Sigma_V;
+    e.tr_Sigma_W = q.tr_Sigma_W;
+    e.norm_B = SpectralNorm(problem.B);
+    e.D = problem.D();
+    e.norm_x0 = problem.x0.norm();
+    e.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
+                   problem.estim_profile.c_p};
+  }
+  if (!q.M_q || !q.m_q) {
+    out.drift_reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
+  } else {
+    out.drift_ok = true;
+    out.drift = {q.norm_R, q.norm_R_pinv, *q.M_q, *q.m_q, problem.D(), q.M_Vbar, q.M_Wbar};
+  }
+  return out;
+}
+
+void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
+                       double alpha, ViolationRule rule) {
+  if (family.empty()) {
+    throw InputError(fmt::format("EvaluateTauFamily ({}): the tau grid is empty, but must have "
+                                 ">= 1 point",
+                                 result.claim));
+  }
+  const double G = static_cast<double>(family.size());
+  std::vector<CheckResult> per_tau(family.size());
+  double min_p_fail = 1.0, max_p_pass = 0.0;
+  std::size_t star = family.size() - 1;
+  double best_slack = kInf;
+  std::vector<std::string> lines;
+  for (std::size_t g = 0; g < family.size(); ++g) {
+    CheckResult& r = per_tau[g];
+    r.claim = result.claim;
+    r.applicable = result.applicable;
+    EvaluateProbabilityClaim(r, family[g].statistic, family[g].bound, delta, alpha / G, rule);
+    min_p_fail = std::min(min_p_fail, r.p_fail);
+    max_p_pass = std::max(max_p_pass, r.p_pass);
+    if (!std::isnan(r.slack) && r.slack < best_slack) {
+      best_slack = r.slack;
+      star = g;
+    }
+    lines.push_back(fmt::format("  tau = {}: bound {:.6g}, (1-delta)-quantile {:.6g}, k/N = {}/{}, "
+                                "slack {:.4g}, p_fail {:.3g}, p_pass {:.3g}",
+                                family[g].tau, r.bound, r.observed, r.violations, r.trials,
+                                r.slack, r.p_fail, r.p_pass));
+  }
+  const CheckResult& s = per_tau[star];
+  result.kind = ClaimKind::kProbability;
+  result.bound = s.bound;
+  result.observed = s.observed;
+  result.trials = s.trials;
+  result.violations = s.violations;
+  result.violation_trials = s.violation_trials;
+  result.interval_lo = s.interval_lo;
+  result.interval_hi = s.interval_hi;
+  result.slack = s.slack;
+  result.delta = delta;
+  result.alpha = alpha;
+  result.p_fail = std::min(1.0, G * min_p_fail);
+  result.p_pass = max_p_pass;
+  if (!result.applicable) {
+    result.verdict = Verdict::kNotApplicable;
+  } else if (result.p_fail < alpha) {
+    result.verdict = Verdict::kFail;
+  } else if (result.p_pass <= alpha) {
+    result.verdict = Verdict::kPass;
+  } else {
+    result.verdict = Verdict::kInconclusive;
+  }
+  std::string text = fmt::format("reported tau = {}; per tau:", family[star].tau);
+  for (const std::string& l : lines) text += "\n" + l;
+  result.notes += (result.notes.empty() ? "" : "\n") + text;
+}
+
+// ---------------------------------------------------------------------------
+// prop:estim-bound at one fixed T
+// ---------------------------------------------------------------------------
+CheckResult CheckEstimBound(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kEstimBoundLabel,
+             "P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta' at one T (delta' = delta/3)",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const PlantInputs in = PlantInputsOf(problem, q);
+  const double delta = problem.delta;
+  const double delta_prime = delta / 3.0;
+  const double L = std::log(1.0 / delta_prime);
+  std::vector<std::string> failing = FailingAssumptions(q, kEstimationAssumptions);
+  std::int64_t T = problem.simulation.horizon;
+  double bound = kNaN;
+  if (in.estimation_ok) {
+    const std::int64_t required = EstimBoundRequiredT(L, in.estim);
+    c.notes.push_back(fmt::format(
+        "sample-size condition of prop:estim-bound at delta' = {:.6g}: T >= {} (the smallest T "
+        "with T >= (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + ln det(C_1(T)/delta' Gamma^-1)))",
+        delta_prime, required));
+    if (required <= kEstimBoundMaxT) {
+      T = std::max<std::int64_t>(T, required);
+    } else {
+      failing.push_back(fmt::format(
+          "sample-size condition: needs T >= {}, above the simulable cap {}; checked at the "
+          "plant's horizon T = {} instead",
+          required, kEstimBoundMaxT, T));
+    }
+    bound = c.factor * EstimBoundP(static_cast<double>(T), L, in.estim);
+  } else {
+    failing.push_back(in.estimation_reason);
+  }
+  c.result.applicable = failing.empty();
+  const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
+  sim::Options o = BaseOptions(ctx, c.seed, trials, T);
+  o.times = {T};
+  o.grid_points_per_decade = 1;
+  const sim::Result r = sim::Simulate(problem, o);
+  const auto err = r.EstimationErrorAt(GridIndex(r.t_grid, T));
+  EvaluateProbabilityClaim(c.result, err, bound, 3.0 * delta_prime, ctx.alpha,
+                           ViolationRule::kAbove);
+  c.notes.insert(c.notes.begin(),
+                 fmt::format("statistic ||thetahat_T - theta_*|| (spectral norm) at T = {}, "
+                             "Algorithm 1 from x0; bound p(T, delta', x0) = {:.6g} x factor {} "
+                             "(eqn:prop-estim-bound-all-time-12; ERRATA E4: sigma^2 = the "
+                             "sub-Gaussian proxy, where the proof writes lambda_min(Sigma_W)); "
+                             "claimed failure probability 3 delta' = {:.6g}",
+                             T, c.factor > 0 ? bound / c.factor : kNaN, c.factor,
+                             3.0 * delta_prime));
+  if (!failing.empty()) {
+    c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  }
+  c.notes.push_back(ReplayCommand(problem, c.seed, T, trials));
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+// ---------------------------------------------------------------------------
+// prop:estim-bound-all-time
+// ---------------------------------------------------------------------------
+CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kEstimBoundAllTimeLabel,
+             "P(||thetahat_T - theta_*|| <= e(T, delta, x0) for all T >= T_0(delta, x0)) >= 1 - delta",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const PlantInputs in = PlantInputsOf(problem, q);
+  const double delta = problem.delta;
+  std::vector<std::string> failing = FailingAssumptions(q, kEstimationAssumptions);
+  c.result.delta = delta;
+  c.result.bound = c.factor;
+  if (!in.estimation_ok) {
+    failing.push_back(in.estimation_reason);
+    c.result.applicable = false;
+    c.result.verdict = Verdict::kNotApplicable;
+    c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; ") + "; nothing simulated");
+    Finish(c, Seconds(start));
+    return c.result;
+  }
+  c.result.applicable = failing.empty();
+  const bounds::ExactCount t0c =
+      bounds::T0Count(bounds::FailureProbability::FromDelta(delta), in.estim);
+  const double T0d = t0c.approx;
+  c.notes.push_back(fmt::format(
+      "statistic S = max over T in [T_0, H] of ||thetahat_T - theta_*|| / e(T, delta, x0), "
+      "bound = factor {} (the claim: S <= 1); T_0(delta = {}, x0) = {:.0f}, e(T_0) = {:.6g}",
+      c.factor, delta, T0d,
+      t0c.fits_uint64 && T0d < 9e15 ? bounds::E(T0d, delta, in.estim) : kNaN));
+  if (!t0c.fits_uint64 || T0d > static_cast<double>(kAllTimeMaxHorizon)) {
+    c.result.verdict = c.result.applicable ? Verdict::kInconclusive : Verdict::kNotApplicable;
+    c.notes.push_back(fmt::format(
+        "T_0 = {:.6g} exceeds the simulable horizon cap {}: no T >= T_0 can be observed; "
+        "nothing checked (INCONCLUSIVE)",
+        T0d, kAllTimeMaxHorizon));
+    if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+    Finish(c, Seconds(start));
+    return c.result;
+  }
+  const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
+  const std::int64_t H = std::min<std::int64_t>(2 * T0, kAllTimeMaxHorizon);
+  const std::int64_t trials = ScaledTrials(kAllTimeTrials, ctx.size_scale);
+  const EstimTerms terms = TermsOf(in.estim);
+  const double log_inv_delta = std::log(1.0 / delta);
+  const auto e_of = [terms, log_inv_delta](double T) {
+    return PFromTerms(T, AllTimeLogInvDeltaPrime(T, log_inv_delta), terms);
+  };
+  const double factor = c.factor;
+  sim::Options o = BaseOptions(ctx, c.seed, trials, H);
+  o.bounds.push_back(sim::BoundCurve::FromFunction(
+      "e(T, delta, x0)", sim::BoundQuantity::kEstimationError, T0,
+      [e_of, factor](std::int64_t t) { return factor * e_of(static_cast<double>(t)); }));
+  for (int k = 0; k < kAllTimeGridTimes; ++k) {
+    o.times.push_back(T0 + (H - T0) * k / (kAllTimeGridTimes - 1));
+  }
+  o.grid_points_per_decade = 1;
+  const sim::Result r = sim::Simulate(problem, o);
+  // Grid lower bound on S (exact solves at the grid times), made exact with
+  // respect to the threshold by the every-step curve.
+  const std::int64_t N = r.count();
+  std::vector<double> S(static_cast<std::size_t>(N), 0.0);
+  for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
+    if (r.t_grid[g] < T0) continue;
+    const double e = e_of(static_cast<double>(r.t_grid[g]));
+    const auto err = r.EstimationErrorAt(g);
+    for (std::int64_t i = 0; i < N; ++i) {
+      const double v = err[static_cast<std::size_t>(i)] / e;
+      S[static_cast<std::size_t>(i)] =
+          std::isnan(v) ? kInf : std::max(S[static_cast<std::size_t>(i)], v);
+    }
+  }
+  const sim::ViolationRecord& vr = r.violations.at(0);
+  for (std::int64_t i = 0; i < N; ++i) {
+    double& s = S[static_cast<std::size_t>(i)];
+    if (vr.first_violation[static_cast<std::size_t>(i)] >= 0) {
+      s = std::max(s, std::nextafter(factor, kInf));
+    } else {
+      s = std::min(s, factor);
+    }
+  }
+  EvaluateProbabilityClaim(c.result, S, factor, delta, ctx.alpha, ViolationRule::kAbove);
+  std::int64_t first = -1;
+  for (std::int64_t t : vr.first_violation) {
+    if (t >= 0 && (first < 0 || t < first)) first = t;
+  }
+  c.notes.push_back(fmt::format(
+      "Algorithm 1 from x0, horizon H = {} = min(2 T_0, {}): the bound curve factor x e(T) is "
+      "checked at EVERY step T in [T_0, H] (exact 'for all T >= T_0' within the horizon; beyond "
+      "H nothing is observed); S itself is evaluated exactly at {} grid times in [T_0, H] (a "
+      "lower bound on the every-step maximum, raised just above the bound in trials whose "
+      "every-step check failed), so observed and slack are grid values{}",
+      H, kAllTimeMaxHorizon, kAllTimeGridTimes,
+      first >= 0 ? fmt::format("; earliest violation at T = {}", first) : std::string()));
+  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+// ---------------------------------------------------------------------------
+// prop:stability-random-varying-param with a frozen estimate
+// ---------------------------------------------------------------------------
+CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kStabilityVaryingParamLabel,
+             "frozen thetabar on the h-ball boundary: P(|Xbar_tau| >= ln(1/gamma) + ln(e^|x0| "
+             "lambda(h)^tau + beta(h) sum lambda(h)^k)) <= gamma",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const PlantInputs in = PlantInputsOf(problem, q);
+  const double gamma = problem.delta;
+  std::vector<std::string> failing = FailingAssumptions(q, kFrozenAssumptions);
+  const int n = problem.n(), m = problem.m();
+  Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
+  double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
+  if (in.drift_ok) {
+    h = q.epsilon.value_or(0.5 * in.drift.m_q);
+    log_lambda = bounds::LogLambda(in.drift, h);
+    log_beta = bounds::LogBeta(in.drift, h);
+    // The most damaging of kFrozenDirections seeded directions on the sphere of
+    // radius h around theta_* = [A, B] (spectral norm of the n x (n+m) matrix).
+    NormalDraws rng(StreamSeed(ctx.seed, kStabilityVaryingParamLabel, 1));
+    const Eigen::MatrixXd g_star = DeadbeatGain(problem.A, problem.B, problem.kappa);
+    double worst = -1.0;
+    for (int d = 0; d < kFrozenDirections; ++d) {
+      Eigen::MatrixXd delta_theta(n, n + m);
+      for (Eigen::Index k = 0; k < delta_theta.size(); ++k) delta_theta(k) = rng.Next();
+      delta_theta *= h / SpectralNorm(delta_theta);
+      const Eigen::MatrixXd Ab = problem.A + delta_theta.leftCols(n);
+      const Eigen::MatrixXd Bb = problem.B + delta_theta.rightCols(m);
+      const double dg = SpectralNorm(DeadbeatGain(Ab, Bb, problem.kappa) - g_star);
+      if (dg > worst) {
+        worst = dg;
+        A_bar = Ab;
+        B_bar = Bb;
+      }
+    }
+    c.notes.push_back(fmt::format(
+        "frozen thetabar = theta_* + Delta, ||Delta|| = h = {:.6g} ({}; m_q = {:.6g}), the most "
+        "damaging of {} seeded directions (||g(thetabar) - g(theta_*)|| = {:.4g}); tau_0 = 0, "
+        "Xbar_0 = x0, so E e^|Xbar_0| = e^|x0| and P(thetabar leaves the ball) = 0; "
+        "lambda(h) = {:.6g}{}, beta(h) = {:.6g}; gamma = delta = {}",
+        h, q.epsilon ? "the plant's epsilon" : "m_q/2 (no epsilon: assump:large-sat-level fails)",
+        in.drift.m_q, kFrozenDirections, worst, std::exp(log_lambda),
+        log_lambda < 0 ? " < 1" : " >= 1 (the bound grows with tau; still a valid claim)",
+        std::exp(log_beta), gamma));
+    c.notes.push_back(fmt::format("Abar = {}, Bbar = {} (row-major)",
+                                  fmt::join(std::vector<double>(A_bar.transpose().data(),
+                                                                A_bar.transpose().data() + n * n),
+                                            ", "),
+                                  fmt::join(std::vector<double>(B_bar.transpose().data(),
+                                                                B_bar.transpose().data() + n * m),
+                                            ", ")));
+  } else {
+    failing.push_back(in.drift_reason);
+  }
+  c.result.applicable = failing.empty();
+  const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
+  const std::int64_t H = problem.simulation.horizon;
+  sim::Options o = BaseOptions(ctx, c.seed, trials, H);
+  o.mode = sim::Mode::kFrozenEstimate;
+  o.frozen_A = A_bar;
+  o.frozen_B = B_bar;
+  o.estimation_error = false;
+  o.grid_points_per_decade = kTauGridPointsPerDecade;
+  const sim::Result r = sim::Simulate(problem, o);
+  const double factor = c.factor;
+  const double log_inv_gamma = std::log(1.0 / gamma);
+  const double norm_x0 = problem.x0.norm();
+  const auto family = TauFamily(r, [&](double tau) {
+    return in.drift_ok ? factor * FrozenStabilityBound(tau, log_inv_gamma, norm_x0, log_lambda,
+                                                       log_beta)
+                       : kNaN;
+  });
+  c.notes.push_back(FamilyNote(family.size()));
+  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  c.notes.push_back(
+      "replay: sim::ReplayTrial with mode kFrozenEstimate, frozen_A/B = Abar/Bbar above, seed " +
+      std::to_string(c.seed) + ", horizon " + std::to_string(H) +
+      " (`simulate --frozen` freezes (A0, B0) instead)");
+  c.result.notes = Join(c.notes, "\n");
+  c.notes.clear();
+  EvaluateTauFamily(c.result, family, gamma, ctx.alpha, ViolationRule::kAtOrAbove);
+  c.notes.push_back(c.result.notes);
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+// ---------------------------------------------------------------------------
+// The three per-tau claims on Algorithm 1 with learning
+// ---------------------------------------------------------------------------
+namespace {
+
+// Simulates Algorithm 1 from x0 on the plant's [simulation] sizes and evaluates
+// the per-tau family with bound_at (already perturbed; NaN when undefined).
+template <typename BoundFn>
+void RunAlgorithm1Family(const CheckContext& ctx, Common& c, double claimed_delta,
+                         ViolationRule rule, BoundFn bound_at) {
+  const Problem& problem = *c.problem;
+  const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
+  const std::int64_t H = problem.simulation.horizon;
+  sim::Options o = BaseOptions(ctx, c.seed, trials, H);
+  o.estimation_error = false;
+  o.grid_points_per_decade = kTauGridPointsPerDecade;
+  const sim::Result r = sim::Simulate(problem, o);
+  const auto family = TauFamily(r, bound_at);
+  c.notes.push_back(FamilyNote(family.size()));
+  c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
+  c.result.notes = Join(c.notes, "\n");
+  c.notes.clear();
+  EvaluateTauFamily(c.result, family, claimed_delta, ctx.alpha, rule);
+  c.notes.push_back(c.result.notes);
+}
+
+std::vector<std::string> TheoremFailing(const bounds::Quantities& q) {
+  std::vector<std::string> failing;
+  for (const auto& a : q.assumptions) {
+    if (a.required_by_theorem && !a.holds) failing.push_back(fmt::format("{} ({})", a.id, a.detail));
+  }
+  if (!q.epsilon) failing.push_back("no admissible epsilon");
+  return failing;
+}
+
+}  // namespace
+
+CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kStabilityAllEpsilonLabel,
+             "P(|Xbar_tau| >= ln(2/delta) + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) "
+             "<= delta, per tau",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const PlantInputs in = PlantInputsOf(problem, q);
+  const double delta = problem.delta;
+  std::vector<std::string> failing = TheoremFailing(q);
+  std::optional<bounds::StabilityBoundParts> parts;
+  if (q.epsilon && in.drift_ok && in.estimation_ok) {
+    parts = bounds::TheoremBoundParts(*q.epsilon, bounds::FailureProbability::FromDelta(delta),
+                                      problem.kappa, in.drift, in.estim);
+    c.notes.push_back(fmt::format(
+        "bound eqn:cor-stability-bound-all-epsilon-main-bound at eps = {:.6g}: tau_0'(eps, "
+        "delta/2, x0) = {:.6g}, ln K = {:.6g}, lambda = {:.6g}, limit ln(2/delta) + ln N3 = "
+        "{:.6g} (ERRATA E6); x factor {}",
+        *q.epsilon, parts->tau0_prime.approx, parts->log_K, std::exp(parts->log_lambda),
+        parts->Limit(), c.factor));
+  }
+  c.result.applicable = failing.empty() && parts.has_value();
+  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  const double factor = c.factor;
+  RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAtOrAbove, [&](double tau) {
+    return parts ? factor * parts->At(tau) : kNaN;
+  });
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kSimplifiedBoundLabel,
+             "P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3) + ln(2/delta)) <= delta, per tau",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const PlantInputs in = PlantInputsOf(problem, q);
+  const double delta = problem.delta;
+  std::vector<std::string> failing = TheoremFailing(q);
+  std::optional<bounds::SimplifiedBoundConstants> sb;
+  if (q.epsilon && in.drift_ok && in.estimation_ok) {
+    sb = bounds::SimplifiedBound(*q.epsilon, problem.kappa, in.drift, in.estim,
+                                 bounds::ErrataForm::kCorrected);
+    c.notes.push_back(fmt::format(
+        "bound eqn:theorem-simplified-bound with corrected constants (ERRATA E5, F2, F3) at eps "
+        "= {:.6g}: N1 = {:.6g}, ln N2 = {:.6g}, lambda = {:.6g}, ln N3 = {:.6g}; x factor {}",
+        *q.epsilon, sb->N1, sb->log_N2, std::exp(sb->log_lambda), sb->log_N3, c.factor));
+  }
+  c.result.applicable = failing.empty() && sb.has_value();
+  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  const double factor = c.factor;
+  const auto fp = bounds::FailureProbability::FromDelta(delta);
+  RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAbove, [&](double tau) {
+    return sb ? factor * sb->LogBound(tau, fp) : kNaN;
+  });
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
+  const auto start = std::chrono::steady_clock::now();
+  Common c;
+  if (!Begin(ctx, kCombinedMainResultLabel,
+             "P(|Xbar_tau| >= ln(1/gamma) + |x0| + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, "
+             "gamma = delta/2, per tau",
+             c)) {
+    return c.result;
+  }
+  const Problem& problem = *c.problem;
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const double gamma = problem.delta / 2.0;
+  std::vector<std::string> failing =
+      FailingAssumptions(q, {"assump:reachable/norm", "assump:exciting-noise"});
+  const double growth = q.norm_R * problem.D() + q.M_Vbar + q.M_Wbar;
+  const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
+  if (!defined) failing.push_back(fmt::format("||R_*|| D + M_Vbar + M_Wbar = {} is not finite", growth));
+  c.result.applicable = failing.empty();
+  c.notes.push_back(fmt::format(
+      "the Markov step the theorems share (from eqn:theorem-stability-final-5): needs ||A|| <= 1, "
+      "bounded controls and finite M_Vbar, M_Wbar only (not assump:large-sat-level or "
+      "assump:bmsb); growth ||R_*|| D + M_Vbar + M_Wbar = {:.6g} per block; gamma = delta/2 = "
+      "{}; x factor {}",
+      growth, gamma, c.factor));
+  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
+  const double factor = c.factor;
+  const double base = std::log(1.0 / gamma) + problem.x0.norm();
+  RunAlgorithm1Family(ctx, c, gamma, ViolationRule::kAtOrAbove, [&](double tau) {
+    return defined ? factor * (base + tau * growth) : kNaN;
+  });
+  Finish(c, Seconds(start));
+  return c.result;
+}
+
+void RegisterProbabilityChecks() {
+  const auto add = [](const char* label, const char* title, CheckResult (*fn)(const CheckContext&)) {
+    RegisterCheck(CheckSpec{label, title, ClaimKind::kProbability, fn});
+  };
+  add(kEstimBoundLabel, "estimation error at one fixed T (prop:estim-bound as applied)",
+      CheckEstimBound);
+  add(kEstimBoundAllTimeLabel, "estimation error for all T >= T_0 (every step)",
+      CheckEstimBoundAllTime);
+  add(kStabilityVaryingParamLabel, "stability bound with a frozen estimate on the h-ball boundary",
+      CheckStabilityVaryingParam);
+  add(kStabilityAllEpsilonLabel, "Theorem 2 stability bound, per tau", CheckStabilityAllEpsilon);
+  add(kSimplifiedBoundLabel, "Theorem 1 (simplified) stability bound, per tau",
+      CheckSimplifiedBound);
+  add(kCombinedMainResultLabel, "worst-case Markov bound shared by the theorems, per tau",
+      CheckCombinedMainResult);
+}
+
+}  // namespace boundcheck::checks

@@ -1,0 +1,167 @@
+#pragma once
+// Monte Carlo checks of the paper's PROBABILITY claims (kind kProbability):
+//
+//   prop:estim-bound                     at one fixed T, as the proof of
+//       prop:estim-bound-all-time applies it (eqn:prop-estim-bound-all-time-12):
+//       P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta', delta' = delta/3,
+//       valid when T >= (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + ln det(C_1(T)/delta' Gamma^{-1})).
+//   prop:estim-bound-all-time            P(exists T in [T_0(delta, x0), H]:
+//       ||thetahat_T - theta_*|| > e(T, delta, x0)) <= delta, every step checked
+//       (bound curve); beyond the horizon H nothing is observed.
+//   prop:stability-random-varying-param  with a FROZEN estimate thetabar on the
+//       boundary of the h-ball around theta_* (h <= m_q constant, tau_0 = 0,
+//       Xbar_0 = x0): P(|Xbar_tau| >= ln(1/gamma) + ln(e^{|x0|} lambda(h)^tau
+//       + beta(h) sum_{k<tau} lambda(h)^k)) <= gamma, gamma = delta, per tau.
+//   theorem:stability-bound-all-epsilon  P(|Xbar_tau| >= ln(2/delta)
+//       + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) <= delta, per tau.
+//   theorem:simplified-bound-v3          P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3)
+//       + ln(2/delta)) <= delta, per tau (corrected constants, ERRATA E5, F2, F3).
+//   eqn:combined-main-result-2           P(|Xbar_tau| >= ln(1/gamma) + |x0|
+//       + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, gamma = delta/2, per tau.
+// (N = n + m; C_1(T) = f2(T) of bounds/estimation.h; delta = [bound] delta.)
+//
+// Common rules (docs/checker.md, "Probability claims of the theorems"):
+// * The claim's BOUND (the threshold, not the probability) is multiplied by
+//   ctx.PerturbFactor(label): the negative control.
+// * Applicability is decided from the plant (bounds::ComputeQuantities), never
+//   from the data; a check whose assumption fails still simulates and reports
+//   (NOT-APPLICABLE), and the notes say which assumption and why.
+// * Per-tau claims (the theorems hold for each fixed tau, ERRATA F14) are
+//   checked on a grid of G block times tau >= 1 inside ONE result: per tau an
+//   exact binomial test at level alpha/G (Bonferroni) for the FAIL direction,
+//   so p_fail = min(1, G min_tau p_fail(tau)); PASS needs every tau to pass
+//   (an intersection-union test, valid without correction): p_pass =
+//   max_tau p_pass(tau). The result's bound/observed/trials/violations/
+//   interval/slack are those of the tau with the smallest slack; the notes
+//   list every tau.
+// * Violating trial indices are those of the check's simulation seed
+//   (StreamSeed(ctx.seed, label, 0)), given in the notes with a replay command.
+// * Sizes: trial counts are multiplied by ctx.size_scale; horizons are not
+//   (they are part of the claim being tested).
+//
+// All checks throw only InputError (bad context or plant); a plant that
+// lacks what a claim needs gives NOT-APPLICABLE.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "bounds/drift.h"
+#include "bounds/estimation.h"
+#include "bounds/quantities.h"
+#include "checks/check.h"
+#include "lib/problem.h"
+
+namespace boundcheck::checks {
+
+inline constexpr const char* kEstimBoundLabel = "prop:estim-bound";
+inline constexpr const char* kEstimBoundAllTimeLabel = "prop:estim-bound-all-time";
+inline constexpr const char* kStabilityVaryingParamLabel = "prop:stability-random-varying-param";
+inline constexpr const char* kStabilityAllEpsilonLabel = "theorem:stability-bound-all-epsilon";
+inline constexpr const char* kSimplifiedBoundLabel = "theorem:simplified-bound-v3";
+inline constexpr const char* kCombinedMainResultLabel = "eqn:combined-main-result-2";
+
+// ---------------------------------------------------------------------------
+// Sizes (before ctx.size_scale; every trial count is max(kMinTrials, round(base x scale)))
+// ---------------------------------------------------------------------------
+inline constexpr std::int64_t kMinTrials = 5;
+// prop:estim-bound: trials at the fixed T; T is the smallest T meeting the
+// sample-size condition when that is at most kEstimBoundMaxT, else the plant's
+// [simulation] horizon (then NOT-APPLICABLE).
+inline constexpr std::int64_t kEstimBoundTrials = 200;
+inline constexpr std::int64_t kEstimBoundMaxT = 20'000'000;
+// prop:estim-bound-all-time: horizon H = min(2 T_0, kAllTimeMaxHorizon);
+// cost H x trials plant steps: 4.3e6 x 1000 = 4.3e9 for example.toml, about a
+// minute on 2 free cores (the engine does ~4e7 steps/s/core with the curve).
+inline constexpr std::int64_t kAllTimeTrials = 1000;
+inline constexpr std::int64_t kAllTimeMaxHorizon = 20'000'000;
+inline constexpr int kAllTimeGridTimes = 64;  // extra exact evaluations in [T_0, H]
+// Per-tau checks: trials and horizon from the plant's [simulation] section;
+// the tau grid has this many log-spaced points per decade (tau >= 1).
+inline constexpr int kTauGridPointsPerDecade = 4;
+// prop:stability-random-varying-param: the frozen estimate is the most
+// damaging (largest ||g(thetabar) - g(theta_*)||) of this many seeded random
+// directions on the sphere of radius h.
+inline constexpr int kFrozenDirections = 64;
+
+std::int64_t ScaledTrials(std::int64_t base, double size_scale);
+
+// ---------------------------------------------------------------------------
+// The bounds (exposed for tests)
+// ---------------------------------------------------------------------------
+
+// p(T, delta', x0) of the proof of prop:estim-bound-all-time (before
+// eqn:prop-estim-bound-all-time-12), ERRATA E4 applied (sigma^2 = the
+// sub-Gaussian proxy in.sigma2, where the proof writes lambda_min(Sigma_W)):
+//   (c_err sqrt(sigma2)/p) sqrt( (T lambda_min(Gamma))^{-1} ( n + N ln(c_p/p)
+//       + N ln(C_1(T)/delta') - ln det Gamma + ln(1/delta') ) ),
+// C_1(T) = 4|x0|^2 + 2(D^2 + tr Sigma_V) + 4(||B||^2 (D^2 + tr Sigma_V) + tr Sigma_W) T^2
+//          + lambda_max(Gamma).
+// Identity (tested): p(T, delta/(c (T+1)^2)) = e(T, delta) with c = 3(pi^2/6 - 1).
+// T >= 1, log_inv_delta_prime = ln(1/delta') > 0.
+double EstimBoundP(double T, double log_inv_delta_prime, const bounds::EstimationInputs& in);
+
+// The right side of the sample-size condition of prop:estim-bound at delta':
+//   (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + N ln(C_1(T)/delta') - ln det Gamma).
+double EstimBoundConditionRhs(double T, double log_inv_delta_prime,
+                              const bounds::EstimationInputs& in);
+
+// The smallest integer T >= 1 with T >= EstimBoundConditionRhs(T) (fixed-point
+// iteration T <- ceil(rhs(T)) from T = 1, which increases to it because rhs is
+// increasing in T). Beyond it the condition holds for every larger T, since
+// rhs'(T) <= 2N c_T k/(p^2 T) < 1 there (tested). In double precision: a tie
+// within rounding may move it by one.
+std::int64_t EstimBoundRequiredT(double log_inv_delta_prime, const bounds::EstimationInputs& in);
+
+// prop:stability-random-varying-param with constant h and tau_0 = 0 from a
+// deterministic x0 (E e^{|Xbar_0|} = e^{|x0|}):
+//   ln(1/gamma) + ln( e^{|x0|} lambda^tau + beta sum_{k=0}^{tau-1} lambda^k ),
+// in logs (log_lambda = ln lambda(h), log_beta = ln beta(h); any sign of
+// log_lambda). tau >= 0.
+double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
+                            double log_beta);
+
+// The plant's inputs of bounds/ (as ComputeQuantities builds them, but with the
+// plant's [bound.constants] profile). ok = false (with the reason) when the
+// plant lacks what they need (BMSB constants, a sub-Gaussian proxy, m_q).
+struct PlantInputs {
+  bool estimation_ok = false;
+  std::string estimation_reason;
+  bounds::EstimationInputs estim;
+  bool drift_ok = false;
+  std::string drift_reason;
+  bounds::DriftInputs drift;
+};
+PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q);
+PlantInputs PlantInputsOf(const Problem& problem);  // computes the quantities
+
+// ---------------------------------------------------------------------------
+// A family of per-tau probability claims in one result (see the top)
+// ---------------------------------------------------------------------------
+struct TauClaim {
+  std::int64_t tau = 0;
+  std::vector<double> statistic;  // one value per trial (trial index = position)
+  double bound = 0.0;             // already perturbed
+};
+// Fills `result` (kind, bound, observed, trials, violations, violation_trials,
+// interval, slack, delta, alpha, p_fail, p_pass, verdict) from the tau claims
+// as described at the top; appends one notes line per tau. Honours
+// result.applicable. Requires a non-empty family.
+void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
+                       double alpha, ViolationRule rule);
+
+// ---------------------------------------------------------------------------
+// The checks
+// ---------------------------------------------------------------------------
+CheckResult CheckEstimBound(const CheckContext& ctx);
+CheckResult CheckEstimBoundAllTime(const CheckContext& ctx);
+CheckResult CheckStabilityVaryingParam(const CheckContext& ctx);
+CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx);
+CheckResult CheckSimplifiedBound(const CheckContext& ctx);
+CheckResult CheckCombinedMainResult(const CheckContext& ctx);
+
+// Registers the six checks above (called by RegisterBuiltinChecks).
+void RegisterProbabilityChecks();
+
+}  // namespace boundcheck::checks
