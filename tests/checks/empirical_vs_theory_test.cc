@@ -13,6 +13,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -99,8 +100,10 @@ TEST_CASE("CertifiablePlantsHaveTheTheoremsAssumptions", "[checks][empirical]") 
   }
 }
 
-void RunOnPlant(const Problem& problem, bool example) {
+// Runs the listed claims at factor 1 (must not FAIL) and scaled down (must FAIL).
+void RunOnPlant(const Problem& problem, bool example, const std::vector<std::string>& labels) {
   for (const ClaimCase& c : kCases) {
+    if (std::find(labels.begin(), labels.end(), c.label) == labels.end()) continue;
     INFO(problem.name << ": " << c.label);
     const double scale = example ? c.scale_example : c.scale_scalar;
     const CheckSpec* spec = FindCheck(c.label);
@@ -125,18 +128,37 @@ void RunOnPlant(const Problem& problem, bool example) {
   }
 }
 
-TEST_CASE("NoProbabilityClaimFailsOnExampleTomlAndEachFailsWhenScaledDown",
-          "[checks][empirical][prop:estim-bound][prop:estim-bound-all-time]"
-          "[prop:stability-random-varying-param][theorem:stability-bound-all-epsilon]"
-          "[theorem:simplified-bound-v3][eqn:combined-main-result-2]") {
-  RunOnPlant(Example(), true);
+const std::vector<std::string> kStabilityLabels = {kStabilityVaryingParamLabel,
+                                                   kStabilityAllEpsilonLabel, kSimplifiedBoundLabel,
+                                                   kCombinedMainResultLabel};
+
+TEST_CASE("EstimBoundDoesNotFailOnExampleTomlAndFailsWhenScaledDown",
+          "[checks][empirical][prop:estim-bound]") {
+  RunOnPlant(Example(), true, {kEstimBoundLabel});
 }
 
-TEST_CASE("NoProbabilityClaimFailsOnACertifiedScalarPlantAndEachFailsWhenScaledDown",
-          "[checks][empirical][prop:estim-bound][prop:estim-bound-all-time]"
-          "[prop:stability-random-varying-param][theorem:stability-bound-all-epsilon]"
-          "[theorem:simplified-bound-v3][eqn:combined-main-result-2]") {
-  RunOnPlant(ScalarPlant(), false);
+TEST_CASE("EstimBoundAllTimeDoesNotFailOnExampleTomlAndFailsWhenScaledDown",
+          "[checks][empirical][prop:estim-bound-all-time]") {
+  RunOnPlant(Example(), true, {kEstimBoundAllTimeLabel});
+}
+
+TEST_CASE("StabilityClaimsDoNotFailOnExampleTomlAndFailWhenScaledDown",
+          "[checks][empirical][prop:stability-random-varying-param]"
+          "[theorem:stability-bound-all-epsilon][theorem:simplified-bound-v3]"
+          "[eqn:combined-main-result-2]") {
+  RunOnPlant(Example(), true, kStabilityLabels);
+}
+
+TEST_CASE("EstimationClaimsDoNotFailOnACertifiedScalarPlantAndFailWhenScaledDown",
+          "[checks][empirical][prop:estim-bound][prop:estim-bound-all-time]") {
+  RunOnPlant(ScalarPlant(), false, {kEstimBoundLabel, kEstimBoundAllTimeLabel});
+}
+
+TEST_CASE("StabilityClaimsDoNotFailOnACertifiedScalarPlantAndFailWhenScaledDown",
+          "[checks][empirical][prop:stability-random-varying-param]"
+          "[theorem:stability-bound-all-epsilon][theorem:simplified-bound-v3]"
+          "[eqn:combined-main-result-2]") {
+  RunOnPlant(ScalarPlant(), false, kStabilityLabels);
 }
 
 TEST_CASE("AllTimeCheckSeesEveryStepBetweenT0AndTheHorizon", "[checks][prop:estim-bound-all-time]") {
