@@ -8,6 +8,7 @@
 #include "checks/deterministic_checks.h"
 #include "checks/expectation_checks.h"
 #include "checks/matrix_lemma_checks.h"
+#include "checks/probability_checks.h"
 #include "lib/errors.h"
 
 namespace boundcheck::checks {
@@ -29,6 +30,7 @@ void RegisterBuiltinChecks() {
   RegisterMatrixLemmaChecks();
   RegisterDeterministicChecks();
   RegisterExpectationChecks();
+  RegisterProbabilityChecks();
   // The lead adds further modules here (probability and expectation claims,
   // the power lemmas once bounds/perturbation.h exists, ...).
 }
