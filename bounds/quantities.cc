@@ -235,7 +235,62 @@ Quantities ComputeQuantities(const Problem& problem) {
   }
 
   // --- BMSB constants (assump:bmsb) -------------------------------------------
-  if (problem.bmsb.given()) {
+  // certify = true wins over constants given in the same [bmsb] table
+  // (docs/bmsb-certificate.md, "Wiring into the product").
+  if (problem.bmsb.certify) {
+    BmsbPlantOf(problem);  // refuses W not Gaussian / V not uniform on a ball (InputError)
+    BmsbTargetContext ctx;
+    ctx.base.n = q.n;
+    ctx.base.m = q.m;
+    ctx.base.sigma2 = *nc.subgaussian_proxy;  // Gaussian W: lambda_max(Sigma_W) (E4)
+    ctx.base.tr_Sigma_V = nc.tr_Sigma_V;
+    ctx.base.tr_Sigma_W = nc.tr_Sigma_W;
+    ctx.base.norm_B = SpectralNorm(problem.B);
+    ctx.base.D = D;
+    ctx.base.norm_x0 = problem.x0.norm();
+    ctx.base.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
+                          problem.estim_profile.c_p};
+    ctx.delta = problem.delta;
+    ctx.kappa = problem.kappa;
+    if (q.M_q && q.m_q && large_sat) {
+      // The eps the downstream quantities use (below): [bound] epsilon, or half of
+      // EpsilonMax, which does not depend on the BMSB constants.
+      const DriftInputs drift{r.norm_R, r.norm_R_pinv, *q.M_q, *q.m_q, D, nc.M_Vbar, nc.M_Wbar};
+      const double eps_max = EpsilonMax(drift);
+      const double eps = problem.epsilon.value_or(0.5 * eps_max);
+      if (eps > 0.0 && eps < eps_max) {
+        ctx.drift = drift;
+        ctx.epsilon = eps;
+      }
+    }
+    BmsbSelection sel = SelectBmsb(problem, ctx);
+    const BmsbCertificate& c = sel.certificate;
+    q.bmsb_k = c.k;
+    q.Gamma_sb = c.GammaSb(q.n);
+    q.bmsb_p = c.p;
+    q.bmsb_source = "certified";
+    q.assumptions.push_back(
+        {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
+         fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
+                     "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
+                     "minimise {} = {:.6g}",
+                     c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
+                     sel.target_value),
+         true});
+    if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
+      q.notes.push_back(
+          "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
+          "(the certificate wins)");
+    }
+    if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
+    q.notes.push_back(fmt::format(
+        "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
+        "default form of docs/bmsb-certificate.md (factor {}, {} block starts)",
+        sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
+        sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
+        c.block_starts));
+    q.bmsb_selection = std::move(sel);
+  } else if (problem.bmsb.given()) {
     q.bmsb_k = *problem.bmsb.k;
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
     q.bmsb_p = *problem.bmsb.p;
@@ -292,6 +347,8 @@ Quantities ComputeQuantities(const Problem& problem) {
   est.norm_B = SpectralNorm(problem.B);
   est.D = D;
   est.norm_x0 = problem.x0.norm();
+  est.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
+                   problem.estim_profile.c_p};  // [bound.constants]
   q.T0 = T0(problem.delta, est);
   q.T0_half_delta = T0(problem.delta / 2.0, est);
   q.e_at_T0 = E(static_cast<double>(*q.T0), problem.delta, est);
@@ -456,6 +513,38 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
     j["bmsb"]["p"] = Num(q.bmsb_p);
     j["bmsb"]["Gamma_sb"] = Matrix(*q.Gamma_sb);
   }
+  if (q.bmsb_selection) {
+    const BmsbSelection& s = *q.bmsb_selection;
+    const BmsbCertificate& c = s.certificate;
+    auto& b = j["bmsb"];
+    b["gamma_x"] = Num(c.gamma_x);
+    b["gamma_u"] = Num(c.gamma_u);
+    b["target"] = ToString(s.target);
+    b["target_value"] = Num(s.target_value);
+    b["requested_target"] = ToString(s.requested);
+    b["target_fallback"] = s.fallback_note.empty() ? nlohmann::json() : nlohmann::json(s.fallback_note);
+    b["target_tau"] = Num(s.target_tau);
+    b["epsilon"] = Num(s.epsilon);
+    b["p_upper"] = Num(c.p_upper);
+    b["cells"] = c.cells;
+    b["converged"] = c.converged;
+    b["b_cell"] = {Num(c.b_lo), Num(c.b_hi)};
+    b["error_accounted"] = Num(c.error_accounted);
+    b["shift_factor"] = Num(c.shift_factor);
+    b["block_starts"] = c.block_starts;
+    b["note"] = c.note;
+    nlohmann::json per_k = nlohmann::json::array();
+    for (const auto& row : s.search.per_k) {
+      per_k.push_back({{"k", row.k},
+                       {"gamma_x", Num(row.gamma_x)},
+                       {"gamma_u", Num(row.gamma_u)},
+                       {"p", Num(row.p)},
+                       {"target_value", Num(row.target_value)}});
+    }
+    b["search"] = {{"evaluations", s.search.evaluations},
+                   {"finite_evaluations", s.search.finite_evaluations},
+                   {"per_k", per_k}};
+  }
   j["assumptions"] = nlohmann::json::array();
   for (const auto& a : q.assumptions) {
     j["assumptions"].push_back({{"id", a.id},
@@ -516,6 +605,14 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
   row("N3", "theorem:simplified-bound-v3", Fmt(q.N3));
   row("BMSB (k, p)", "assump:bmsb (" + q.bmsb_source + ")",
       q.bmsb_k ? fmt::format("k = {}, p = {}", *q.bmsb_k, Fmt(q.bmsb_p)) : "—");
+  if (q.bmsb_selection) {
+    const BmsbSelection& s = *q.bmsb_selection;
+    row("BMSB gamma_x, gamma_u", "assump:bmsb (certified)",
+        fmt::format("{}, {} (p <= p* <= {})", Fmt(s.certificate.gamma_x),
+                    Fmt(s.certificate.gamma_u), Fmt(s.certificate.p_upper)));
+    row("BMSB target", "bounds/bmsb_select.h",
+        fmt::format("{} = {}", ToString(s.target), Fmt(s.target_value)));
+  }
   row("T_0(delta)", "def:T_0", Fmt(q.T0));
   row("T_0(delta/2)", "def:T_0", Fmt(q.T0_half_delta));
   row("tau_0'(eps,delta/2)", "def:tau_0'",

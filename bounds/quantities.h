@@ -12,6 +12,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "bounds/bmsb_select.h"
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
@@ -58,6 +59,10 @@ struct Quantities {
   std::optional<Eigen::MatrixXd> Gamma_sb;
   std::optional<double> bmsb_p;
   std::string bmsb_source;  // "given" | "certified" | "absent"
+  // bmsb_source == "certified" ([bmsb] certify = true; it wins over constants given in
+  // the same table, which are then ignored with a note): the chosen certificate, the
+  // target it minimised and a summary of the search (bounds/bmsb_select.h).
+  std::optional<BmsbSelection> bmsb_selection;
 
   // Estimation (prop:estim-bound-all-time): T_0(delta, x0) and T_0(delta/2, x0).
   std::optional<std::uint64_t> T0, T0_half_delta;

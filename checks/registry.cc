@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "checks/bmsb_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "lib/errors.h"
 
@@ -25,6 +26,7 @@ void RegisterBuiltinChecks() {
   if (started) return;
   started = true;
   RegisterMatrixLemmaChecks();
+  RegisterBmsbChecks();
   // The lead adds further modules here (probability and expectation claims,
   // the power lemmas once bounds/perturbation.h exists, ...).
 }

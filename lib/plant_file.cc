@@ -454,12 +454,17 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
 
 void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "bmsb");
-  r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target"});
+  r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau"});
   BmsbSpec& b = p.bmsb;
   b.certify = r.OptionalBoolean(t, "certify", "a boolean").value_or(false);
   const std::vector<std::string_view> targets = {"T0", "tau0_prime", "bound"};
   const auto target = r.OptionalString(t, "target", "one of " + Reader::QuotedList(targets));
   if (target) b.target = targets[r.Choice(t.Key("target"), *target, targets)];
+  const auto target_tau = r.OptionalNumber(t, "target_tau", "a number >= 0");
+  if (target_tau) {
+    if (*target_tau < 0.0) r.Fail(t.Key("target_tau"), Num(*target_tau), ">= 0");
+    b.target_tau = *target_tau;
+  }
   // Without a certificate the three constants are the user's (assump:bmsb).
   const std::string unless = b.certify ? "" : " (or set bmsb.certify = true)";
 

@@ -35,6 +35,8 @@ const char* ToString(ExcitationLaw law);
 struct BmsbSpec {
   bool certify = false;          // [bmsb] certify = true
   std::string target = "T0";     // "T0" | "tau0_prime" | "bound"
+  double target_tau = 0.0;       // target "bound": the sub-sampled time tau >= 0 at which
+                                 // the Theorem 2 bound is minimised (0: its sup over tau)
   std::optional<int> k;
   std::optional<Eigen::MatrixXd> Gamma_sb;  // (n+m)x(n+m), symmetric positive definite
   std::optional<double> p;

@@ -189,6 +189,15 @@ TEST_CASE("CertifiedBmsbMayOmitTheConstants", "[plant-file][assump:bmsb]") {
         "plant.toml: key 'bmsb.k' is 0, but must be >= 1");
 }
 
+TEST_CASE("TargetTauIsANonNegativeNumberDefaultingToZero", "[plant-file][assump:bmsb]") {
+  CHECK(ParsePlantToml(Edit("k = 2\n", "k = 2\n"), "plant.toml").bmsb.target_tau == 0.0);
+  const Problem p = ParsePlantToml(
+      Edit("k = 2\n", "certify = true\ntarget = \"bound\"\ntarget_tau = 12.5\n"), "plant.toml");
+  CHECK(p.bmsb.target_tau == 12.5);
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ntarget_tau = -1\n")) ==
+        "plant.toml: key 'bmsb.target_tau' is -1, but must be >= 0");
+}
+
 TEST_CASE("GammaSbIsAScalarTimesIdentityOrAMatrix", "[plant-file][assump:bmsb]") {
   const Problem scalar = ParsePlantToml(Edit("gamma_sb = 0.01", "gamma_sb = 2"), "plant.toml");
   CHECK(*scalar.bmsb.Gamma_sb == 2.0 * Eigen::Matrix3d::Identity());
@@ -525,7 +534,7 @@ TEST_CASE("RejectsUnknownKeysSuggestingTheNearest", "[plant-file]") {
         "dof, subgaussian_proxy (did you mean 'covariance'?)");
   CHECK(ErrorOf(Edit("k = 2", "k = 2\ncertfy = true")) ==
         "plant.toml: key 'bmsb.certfy' is unknown, but must be one of k, gamma_sb, p, certify, "
-        "target (did you mean 'certify'?)");
+        "target, target_tau (did you mean 'certify'?)");
   CHECK(ErrorOf(Edit("seed = 1", "seed = 1\ntrails = 3")) ==
         "plant.toml: key 'simulation.trails' is unknown, but must be one of trials, horizon, seed "
         "(did you mean 'trials'?)");
@@ -577,11 +586,16 @@ TEST_CASE("EveryCommittedPlantFileParsesWithTheRightShapes", "[plant-file]") {
     CHECK(p.A0.cols() == 2);
     CHECK(p.B0.rows() == 2);
     CHECK(p.B0.cols() == 1);
-    REQUIRE(p.bmsb.given());
-    CHECK(p.bmsb.Gamma_sb->rows() == 3);
-    CHECK(*p.bmsb.k == 2);
-    CHECK(*p.bmsb.p == 0.05);
-    CHECK(*p.bmsb.Gamma_sb == 0.01 * Eigen::Matrix3d::Identity());
+    if (p.bmsb.certify) {  // example-certified.toml: the constants are certified, not given
+      CHECK_FALSE(p.bmsb.given());
+      CHECK(p.bmsb.target == "T0");
+    } else {
+      REQUIRE(p.bmsb.given());
+      CHECK(p.bmsb.Gamma_sb->rows() == 3);
+      CHECK(*p.bmsb.k == 2);
+      CHECK(*p.bmsb.p == 0.05);
+      CHECK(*p.bmsb.Gamma_sb == 0.01 * Eigen::Matrix3d::Identity());
+    }
     CHECK(p.kappa == 2);
     CHECK(p.delta == 0.05);
     CHECK(p.C == 0.4);

@@ -1,0 +1,455 @@
+#include "checks/bmsb_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlopt.hpp>
+
+#include "bounds/quantities.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/linalg.h"
+#include "lib/sim/estimator.h"
+#include "lib/sim/simulator.h"
+#include "lib/stats.h"
+
+namespace boundcheck::checks {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Bandwidth of the smoothed frequency the local search follows, relative to the
+// threshold s: wide enough to give Nelder-Mead a slope over a few samples, narrow
+// enough that its minimiser is near the exact one (the exact frequency is what is kept).
+constexpr double kSmoothingBandwidth = 0.2;
+// Directions y with |y| below this are not normalised (Nelder-Mead strayed to 0).
+constexpr double kTinyDirection = 1e-12;
+// Distinct random streams for the parts of the check (mixed into ctx.seed).
+constexpr std::uint64_t kHistoryTag = 0x6273'6d62'6869'7374ull;   // "bsmbhist"
+constexpr std::uint64_t kSearchTag = 0x6273'6d62'7365'6172ull;    // "bsmbsear"
+constexpr std::uint64_t kTestTag = 0x6273'6d62'7465'7374ull;      // "bsmbtest"
+constexpr std::uint64_t kDirectionTag = 0x6273'6d62'6469'7273ull; // "bsmbdirs"
+
+// SplitMix64 finaliser: decorrelates seeds that differ in a few bits.
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+std::uint64_t DeriveSeed(std::uint64_t seed, std::uint64_t tag, std::uint64_t index = 0) {
+  return Mix(Mix(seed ^ tag) + index);
+}
+
+// Keeps the last block's u-bar and rebuilds the estimator's sums from the steps.
+class HistorySink : public sim::TrajectorySink {
+ public:
+  explicit HistorySink(ClosedLoopState& state) : state_(state) {}
+  void OnBlock(const sim::BlockRecord& block) override { state_.u_bar = block.u_bar; }
+  void OnStep(const sim::StepRecord& step) override {
+    const Eigen::Index n = step.x.size(), m = step.u.size();
+    Eigen::VectorXd z(n + m);
+    z << step.x, step.u;
+    state_.G.noalias() += z * z.transpose();
+    state_.S.noalias() += step.x_next * z.transpose();
+    state_.x = step.x_next;
+    state_.t = step.t + 1;
+  }
+
+ private:
+  ClosedLoopState& state_;
+};
+
+struct ClosedLoopConstants {
+  Eigen::MatrixXd L_W;  // lower Cholesky factor of Sigma_W
+  sim::StepLayout layout;
+};
+
+ClosedLoopConstants ConstantsOf(const Problem& problem) {
+  ClosedLoopConstants c;
+  const Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
+  if (llt.info() != Eigen::Success) {
+    throw InputError("RunBmsbCheck: Sigma_W is not symmetric positive definite");
+  }
+  c.L_W = llt.matrixL();
+  c.layout = sim::StepLayout::For(problem.n(), problem.m(), true);
+  return c;
+}
+
+Eigen::VectorXd Step(const Problem& problem, const ClosedLoopConstants& c, ClosedLoopState& s,
+                     const sim::TrialStream& stream) {
+  const int n = problem.n(), m = problem.m(), kappa = problem.kappa;
+  const std::int64_t t = s.t;
+  if (t % kappa == 0) {  // block start (eqn:parameter-estimate, eqn:control-strategy)
+    Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
+    if (t > 0) {
+      const sim::ThetaEstimate est = sim::EstimateTheta(s.G, s.S, t);
+      A_bar = est.theta.leftCols(n);
+      B_bar = est.theta.rightCols(m);
+    }
+    s.u_bar = Sat(-DeadbeatGain(A_bar, B_bar, kappa) * s.x, problem.D());
+  }
+  std::vector<std::uint32_t> words(4 * static_cast<std::size_t>(c.layout.blocks));
+  stream.MainWords(t, c.layout.blocks, words.data());
+  Eigen::VectorXd z(n), w(n), v(m);
+  sim::StandardNormalsFromWords(words.data(), n, z.data());
+  w = c.L_W * z;
+  if (problem.w_law == DisturbanceLaw::kStudentT) w *= sim::StudentTFactor(stream, t, problem.w_dof);
+  sim::ExcitationFromWords(words.data(), c.layout, problem.C, v.data());
+  const int offset = static_cast<int>(t % kappa);
+  const Eigen::VectorXd u = s.u_bar.segment(static_cast<Eigen::Index>(kappa - 1 - offset) * m, m) + v;
+  Eigen::VectorXd zt(n + m);
+  zt << s.x, u;
+  const Eigen::VectorXd x_next = problem.A * s.x + problem.B * u + w;
+  s.G.noalias() += zt * zt.transpose();
+  s.S.noalias() += x_next * zt.transpose();
+  s.x = x_next;
+  s.t = t + 1;
+  return zt;
+}
+
+// Empirical small-ball frequency of the columns of Zs and its smoothed version.
+struct Frequencies {
+  double exact = 0.0;
+  double smooth = 0.0;
+};
+Frequencies FrequencyAt(const Eigen::MatrixXd& Zs, const Eigen::VectorXd& zeta,
+                        const Eigen::MatrixXd& Gamma) {
+  const double s = std::sqrt(std::max(0.0, zeta.dot(Gamma * zeta)));
+  const Eigen::ArrayXd proj = (zeta.transpose() * Zs).transpose().array().abs();
+  Frequencies f;
+  f.exact = (proj >= s).cast<double>().mean();
+  const double h = kSmoothingBandwidth * s;
+  f.smooth = (1.0 / (1.0 + (-(proj - s) / h).exp())).mean();
+  return f;
+}
+
+// Stage 1: the zeta with the smallest exact frequency found for one history.
+std::pair<Eigen::VectorXd, double> SearchWorstDirection(const Eigen::MatrixXd& Zs, int k,
+                                                        const Eigen::MatrixXd& Gamma,
+                                                        const BmsbCheckOptions& options,
+                                                        std::uint64_t seed) {
+  const Eigen::Index d = Zs.rows();
+  struct Candidate {
+    Eigen::VectorXd zeta;
+    double exact;
+  };
+  std::vector<Candidate> candidates;
+  Eigen::VectorXd best;
+  double best_exact = kInf;
+  auto consider = [&](Eigen::VectorXd zeta) {
+    const double norm = zeta.norm();
+    if (!(norm > kTinyDirection) || !std::isfinite(norm)) return Frequencies{kInf, kInf};
+    zeta /= norm;
+    const Frequencies f = FrequencyAt(Zs, zeta, Gamma);
+    if (f.exact < best_exact) {
+      best_exact = f.exact;
+      best = zeta;
+    }
+    return f;
+  };
+  auto add = [&](const Eigen::VectorXd& zeta) {
+    const Frequencies f = consider(zeta);
+    if (std::isfinite(f.exact)) candidates.push_back({zeta.normalized(), f.exact});
+  };
+  for (Eigen::Index i = 0; i < d; ++i) add(Eigen::VectorXd::Unit(d, i));
+  // Generalised eigenvectors of (E[Z_{j+i} Z_{j+i}^T], Gamma) for each i and for all i.
+  const Eigen::Index M = Zs.cols() / k;
+  for (int i = 0; i <= k; ++i) {
+    Eigen::MatrixXd second = Eigen::MatrixXd::Zero(d, d);
+    for (Eigen::Index c = 0; c < M; ++c) {
+      for (int ii = 0; ii < k; ++ii) {
+        if (i < k && ii != i) continue;
+        const auto z = Zs.col(c * k + ii);
+        second.noalias() += z * z.transpose();
+      }
+    }
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ges(second, Gamma);
+    if (ges.info() != Eigen::Success) continue;
+    for (Eigen::Index e = 0; e < d; ++e) add(ges.eigenvectors().col(e));
+  }
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int r = 0; r < options.random_directions; ++r) {
+    Eigen::VectorXd y(d);
+    for (Eigen::Index i = 0; i < d; ++i) y(i) = normal(rng);
+    add(y);
+  }
+  // Local search from the best starts.
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.exact < b.exact; });
+  const int starts = std::min<int>(options.local_starts, static_cast<int>(candidates.size()));
+  for (int st = 0; st < starts && options.local_evaluations >= 2; ++st) {
+    nlopt::opt opt(nlopt::LN_NELDERMEAD, static_cast<unsigned>(d));
+    opt.set_maxeval(options.local_evaluations);
+    opt.set_xtol_rel(1e-6);
+    opt.set_initial_step(0.15);
+    auto objective = [&](const std::vector<double>& y) {
+      const Eigen::VectorXd zeta = Eigen::Map<const Eigen::VectorXd>(y.data(), d);
+      const Frequencies f = consider(zeta);
+      return std::isfinite(f.smooth) ? f.smooth : 2.0;
+    };
+    using Objective = decltype(objective);
+    opt.set_min_objective(
+        [](const std::vector<double>& y, std::vector<double>& /*grad*/, void* data) {
+          return (*static_cast<Objective*>(data))(y);
+        },
+        &objective);
+    std::vector<double> x(candidates[st].zeta.data(), candidates[st].zeta.data() + d);
+    double value = 0.0;
+    try {
+      opt.optimize(x, value);
+    } catch (const std::runtime_error&) {
+      // NLopt gave up (roundoff): the points evaluated so far are kept.
+    }
+  }
+  return {best, best_exact};
+}
+
+void Validate(const BmsbCheckOptions& o) {
+  if (o.histories < 1 || o.max_history_time < 1 || o.search_continuations < 1 ||
+      o.test_continuations < 1 || o.random_directions < 0 || o.local_starts < 0 ||
+      o.local_evaluations < 0) {
+    throw InputError(fmt::format(
+        "RunBmsbCheck: options (histories {}, max_history_time {}, search_continuations {}, "
+        "test_continuations {}, random_directions {}, local_starts {}, local_evaluations {}) "
+        "must be >= 1 (the first four) and >= 0 (the others)",
+        o.histories, o.max_history_time, o.search_continuations, o.test_continuations,
+        o.random_directions, o.local_starts, o.local_evaluations));
+  }
+}
+
+std::string FormatVector(const Eigen::VectorXd& v) {
+  std::string s = "(";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += fmt::format("{}{:.4g}", i ? ", " : "", v(i));
+  return s + ")";
+}
+
+}  // namespace
+
+BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale) {
+  if (!(size_scale > 0.0) || !std::isfinite(size_scale)) {
+    throw InputError(fmt::format("ScaledBmsbCheckOptions: size_scale is {}, but must be > 0",
+                                 size_scale));
+  }
+  BmsbCheckOptions o;
+  auto scale = [&](int v) { return std::max(1, static_cast<int>(std::lround(v * size_scale))); };
+  o.histories = std::max(4, static_cast<int>(std::lround(o.histories * std::sqrt(size_scale))));
+  o.search_continuations = scale(o.search_continuations);
+  o.test_continuations = scale(o.test_continuations);
+  o.random_directions = scale(o.random_directions);
+  o.local_evaluations = scale(o.local_evaluations);
+  return o;
+}
+
+ClosedLoopState InitialClosedLoopState(const Problem& problem) {
+  const int n = problem.n(), d = problem.n() + problem.m();
+  ClosedLoopState s;
+  s.t = 0;
+  s.x = problem.x0;
+  s.G = Eigen::MatrixXd::Zero(d, d);
+  s.S = Eigen::MatrixXd::Zero(n, d);
+  s.u_bar = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(problem.kappa) * problem.m());
+  return s;
+}
+
+ClosedLoopState HistoryState(const Problem& problem, std::uint64_t seed, std::int64_t trial,
+                             std::int64_t j) {
+  if (j < 0) throw InputError(fmt::format("HistoryState: j is {}, but must be >= 0", j));
+  ClosedLoopState s = InitialClosedLoopState(problem);
+  if (j == 0) return s;
+  sim::Options o;
+  o.mode = sim::Mode::kAlgorithm1;
+  o.trials = trial + 1;
+  o.horizon = j;
+  o.seed = seed;
+  o.estimation_error = false;
+  o.grid_points_per_decade = 1;
+  HistorySink sink(s);
+  sim::ReplayTrial(problem, o, trial, &sink);
+  BOUNDCHECK_ASSERT(s.t == j, "the replayed history must end at time j");
+  return s;
+}
+
+Eigen::VectorXd ContinueClosedLoop(const Problem& problem, ClosedLoopState& state,
+                                   const sim::TrialStream& stream) {
+  return Step(problem, ConstantsOf(problem), state, stream);
+}
+
+CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& options,
+                         BmsbCheckDetail* detail) {
+  if (ctx.problem == nullptr) {
+    throw InputError("RunBmsbCheck: no plant (assump:bmsb is about a plant's closed loop)");
+  }
+  Validate(options);
+  const Problem& problem = *ctx.problem;
+  CheckResult result;
+  result.claim = kBmsbLabel;
+  result.title = "BMSB of Z_t for the closed loop of Algorithm 1";
+  result.kind = ClaimKind::kProbability;
+  result.alpha = ctx.alpha;
+  const double factor = ctx.PerturbFactor(kBmsbLabel);
+  result.perturb_factor = factor;
+
+  BmsbConstants constants;
+  if (options.constants) {
+    constants = *options.constants;
+  } else {
+    const bounds::Quantities q = bounds::ComputeQuantities(problem);
+    if (!q.bmsb_k || !q.Gamma_sb || !q.bmsb_p) {
+      result.applicable = false;
+      result.verdict = Verdict::kNotApplicable;
+      result.notes = q.bmsb_source == "absent"
+                         ? "no BMSB constants for this plant (give them in [bmsb] or set certify = true)"
+                         : "the plant is not kappa-step reachable: no BMSB constants computed";
+      return result;
+    }
+    constants = {*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, q.bmsb_source};
+  }
+  const int n = problem.n(), m = problem.m(), d = n + m, k = constants.k;
+  if (k < 1 || constants.Gamma_sb.rows() != d || constants.Gamma_sb.cols() != d ||
+      !(constants.p > 0.0)) {
+    throw InputError(fmt::format(
+        "RunBmsbCheck: constants (k = {}, Gamma_sb {}x{}, p = {}) must have k >= 1, Gamma_sb "
+        "(n+m) x (n+m) = {} x {}, p > 0 (def:bmsb)",
+        k, constants.Gamma_sb.rows(), constants.Gamma_sb.cols(), constants.p, d, d));
+  }
+  const double p_claim = constants.p * factor;
+  result.bound = p_claim;
+  const ClosedLoopConstants cl = ConstantsOf(problem);
+  const int H = options.histories;
+  const double alpha_fail = ctx.alpha / H;
+
+  // Histories: j_0 = 0, the others log-uniform on [1, max_history_time].
+  const std::uint64_t history_seed = DeriveSeed(ctx.seed, kHistoryTag);
+  std::mt19937_64 time_rng(DeriveSeed(ctx.seed, kHistoryTag, 1));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double log_max = std::log(static_cast<double>(options.max_history_time) + 1.0);
+
+  BmsbCheckDetail det;
+  det.constants = constants;
+  det.p_claim = p_claim;
+  for (int h = 0; h < H; ++h) {
+    std::int64_t j = 0;
+    if (h > 0) {
+      j = static_cast<std::int64_t>(std::floor(std::exp(unit(time_rng) * log_max)));
+      j = std::clamp<std::int64_t>(j, 1, options.max_history_time);
+    }
+    const ClosedLoopState start = HistoryState(problem, history_seed, h, j);
+
+    // Stage 1: continuations for the search.
+    const std::uint64_t search_seed = DeriveSeed(ctx.seed, kSearchTag, static_cast<std::uint64_t>(h));
+    const int M1 = options.search_continuations;
+    Eigen::MatrixXd Zs(d, static_cast<Eigen::Index>(M1) * k);
+    for (int c = 0; c < M1; ++c) {
+      ClosedLoopState s = start;
+      const sim::TrialStream stream(search_seed, c);
+      for (int i = 0; i < k; ++i) Zs.col(static_cast<Eigen::Index>(c) * k + i) = Step(problem, cl, s, stream);
+    }
+    auto [zeta, search_frequency] = SearchWorstDirection(
+        Zs, k, constants.Gamma_sb, options, DeriveSeed(ctx.seed, kDirectionTag, static_cast<std::uint64_t>(h)));
+
+    // Stage 2: fresh continuations at (j, zeta), one random index I per continuation.
+    const std::uint64_t test_seed = DeriveSeed(ctx.seed, kTestTag, static_cast<std::uint64_t>(h));
+    std::mt19937_64 index_rng(DeriveSeed(test_seed, kTestTag));
+    std::uniform_int_distribution<int> index(1, k);
+    const double s_threshold = std::sqrt(std::max(0.0, zeta.dot(constants.Gamma_sb * zeta)));
+    const int M2 = options.test_continuations;
+    std::int64_t hits = 0;
+    for (int c = 0; c < M2; ++c) {
+      const int I = index(index_rng);
+      ClosedLoopState s = start;
+      const sim::TrialStream stream(test_seed, c);
+      Eigen::VectorXd z;
+      for (int i = 0; i < I; ++i) z = Step(problem, cl, s, stream);
+      if (std::abs(zeta.dot(z)) >= s_threshold) ++hits;
+    }
+    BmsbPair pair;
+    pair.history = h;
+    pair.j = j;
+    pair.zeta = zeta;
+    pair.search_frequency = search_frequency;
+    pair.hits = hits;
+    pair.trials = M2;
+    pair.lower = stats::ClopperPearsonLower(M2, hits, ctx.alpha);
+    pair.upper = stats::ClopperPearsonUpper(M2, hits, alpha_fail);
+    det.pairs.push_back(std::move(pair));
+  }
+
+  // Verdict.
+  int worst = 0;
+  for (int h = 1; h < H; ++h) {
+    if (det.pairs[h].hits < det.pairs[worst].hits) worst = h;
+  }
+  det.worst = worst;
+  const BmsbPair& w = det.pairs[worst];
+  const std::int64_t M2 = options.test_continuations;
+  double min_cdf = 1.0, max_survival = 0.0;
+  if (p_claim <= 1.0) {
+    for (const BmsbPair& pr : det.pairs) {
+      min_cdf = std::min(min_cdf, stats::BinomialCdf(M2, pr.hits, p_claim));
+      max_survival = std::max(max_survival, stats::BinomialSurvivalAtLeast(M2, pr.hits, p_claim));
+    }
+    result.p_fail = std::min(1.0, H * min_cdf);
+    result.p_pass = max_survival;
+  } else {
+    result.p_fail = 0.0;  // no probability is >= p > 1
+    result.p_pass = 1.0;
+  }
+  result.trials = static_cast<std::int64_t>(H) * M2;
+  for (const BmsbPair& pr : det.pairs) {
+    if (pr.upper < p_claim) {
+      ++result.violations;
+      if (result.violation_trials.size() < kMaxRecordedViolations) {
+        result.violation_trials.push_back(pr.history);
+      }
+    }
+  }
+  result.observed = static_cast<double>(w.hits) / static_cast<double>(M2);
+  result.interval_lo = w.lower;
+  result.interval_hi = w.upper;
+  result.slack = p_claim > 0.0 ? result.observed / p_claim : kInf;
+  if (result.p_fail < ctx.alpha) {
+    result.verdict = Verdict::kFail;
+    result.violating_point = w.zeta;
+    result.violating_point_note = fmt::format(
+        "zeta (unit, in R^(n+m)) of the worst pair: history trial {} of seed {} at j = {}",
+        w.history, history_seed, w.j);
+  } else if (result.p_pass < ctx.alpha) {
+    result.verdict = Verdict::kPass;
+  } else {
+    result.verdict = Verdict::kInconclusive;
+  }
+  result.notes = fmt::format(
+      "(k = {}, p = {:.6g} {}{}); {} histories j in [0, {}], {} search continuations each "
+      "(stage 1, search), {} fresh continuations per selected (j, zeta) (stage 2, test, one "
+      "uniform index i per continuation: exact binomial); FAIL: Clopper-Pearson upper at "
+      "alpha/{} (Bonferroni over the pairs) < p; PASS: every lower at alpha > p "
+      "(intersection-union). Worst pair: j = {}, zeta = {}, stage-1 frequency {:.4g}, stage-2 "
+      "{} / {} = {:.4g} in [{:.4g}, {:.4g}]",
+      k, p_claim, constants.source, factor != 1.0 ? fmt::format(", x {} perturbed", factor) : "",
+      H, options.max_history_time, options.search_continuations, M2, H, w.j,
+      FormatVector(w.zeta), w.search_frequency, w.hits, M2, result.observed, w.lower, w.upper);
+  if (detail != nullptr) *detail = std::move(det);
+  return result;
+}
+
+void RegisterBmsbChecks() {
+  RegisterCheck({kBmsbLabel, "BMSB of Z_t for the closed loop of Algorithm 1 (def:bmsb)",
+                 ClaimKind::kProbability, [](const CheckContext& ctx) {
+                   if (ctx.problem == nullptr) {
+                     CheckResult r;
+                     r.applicable = false;
+                     r.verdict = Verdict::kNotApplicable;
+                     r.notes = "no plant given: assump:bmsb is about a plant's closed loop";
+                     return r;
+                   }
+                   return RunBmsbCheck(ctx, ScaledBmsbCheckOptions(ctx.size_scale));
+                 }});
+}
+
+}  // namespace boundcheck::checks

@@ -1,0 +1,271 @@
+// The BMSB certificate wired into the product: [bmsb] certify = true chooses
+// (k, Gamma_sb, p) by bounds/bmsb_select.h and every downstream quantity uses them.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bounds/bmsb.h"
+#include "bounds/bmsb_select.h"
+#include "bounds/quantities.h"
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+
+namespace boundcheck::bounds {
+namespace {
+
+const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The text of a committed plant file with one exact substring replaced.
+std::string Edited(const std::string& file, const std::string& from, const std::string& to) {
+  std::string text = ReadText(kPlants + file);
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+Problem Parse(const std::string& text, const std::string& name) {
+  return ParsePlantToml(text, name + ".toml");
+}
+
+// The BMSB table of a committed plant file replaced by `table`.
+std::string WithBmsb(const std::string& file, const std::string& table) {
+  std::string text = ReadText(kPlants + file);
+  const auto from = text.find("\n[bmsb]\n");
+  const auto to = text.find("\n[bound]\n");
+  REQUIRE(from != std::string::npos);
+  REQUIRE(to != std::string::npos);
+  return text.replace(from + 1, to - from, "[bmsb]\n" + table + "\n");
+}
+
+const AssumptionStatus& Assumption(const Quantities& q, const std::string& id) {
+  for (const auto& a : q.assumptions) {
+    if (a.id == id) return a;
+  }
+  FAIL("no assumption " << id);
+  return q.assumptions.front();
+}
+
+BmsbTargetContext ContextOf(const Problem& problem, const Quantities& q) {
+  BmsbTargetContext ctx;
+  ctx.base = q.bmsb_selection->estimation;
+  ctx.delta = problem.delta;
+  ctx.kappa = problem.kappa;
+  return ctx;
+}
+
+TEST_CASE("CertifiedPlantUsesTheCertificateAtTheChosenConstants", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const Quantities q = ComputeQuantities(problem);
+  REQUIRE(q.bmsb_source == "certified");
+  REQUIRE(q.bmsb_selection.has_value());
+  const BmsbSelection& sel = *q.bmsb_selection;
+  const BmsbCertificate& c = sel.certificate;
+  CHECK(sel.target == BmsbTarget::kT0);
+  CHECK(sel.fallback_note.empty());
+
+  // The product's p is the certificate's p at the chosen (k, gamma), recomputed alone.
+  const BmsbCertificate again = CertifyBmsbForProblem(problem, c.k, c.gamma_x, c.gamma_u);
+  CHECK(again.p == *q.bmsb_p);
+  CHECK(*q.bmsb_k == c.k);
+  CHECK(c.k >= 2);
+  CHECK(c.p > 0.0);
+  CHECK(c.p <= c.p_upper);
+  CHECK(c.p <= (c.k - 1.0) / (2.0 * c.k));  // the gamma -> 0 limit of p* (default form)
+  Eigen::VectorXd diag(3);
+  diag << c.gamma_x * c.gamma_x, c.gamma_x * c.gamma_x, c.gamma_u * c.gamma_u;
+  CHECK(*q.Gamma_sb == Eigen::MatrixXd(diag.asDiagonal()));
+
+  // The downstream T_0 is the minimised target, and it is built from the same inputs.
+  REQUIRE(q.T0.has_value());
+  CHECK(static_cast<double>(*q.T0) == sel.target_value);
+  CHECK(sel.estimation.p == c.p);
+  CHECK(sel.estimation.Gamma_sb == *q.Gamma_sb);
+  REQUIRE(q.tau0_prime_approx.has_value());
+
+  const AssumptionStatus& a = Assumption(q, "assump:bmsb");
+  CHECK(a.holds);
+  CHECK(a.detail.rfind(fmt::format("certified (k = {}, gamma_x = ", c.k), 0) == 0);
+  CHECK(q.TheoremApplies());
+}
+
+TEST_CASE("SelectionImprovesTheTargetOverFixedChoices", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const Quantities q = ComputeQuantities(problem);
+  REQUIRE(q.bmsb_selection.has_value());
+  const BmsbTargetContext ctx = ContextOf(problem, q);
+  const double chosen = q.bmsb_selection->target_value;
+  // Fixed choices: the design note's example, small gammas, and the hand-given
+  // example.toml constants' Gamma_sb = 0.01 I (gamma = 0.1).
+  struct Fixed {
+    int k;
+    double gamma_x, gamma_u;
+  };
+  for (const Fixed f : {Fixed{2, 0.1, 0.1}, Fixed{2, 0.01, 0.01}, Fixed{3, 0.01, 0.01},
+                        Fixed{4, 0.02, 0.1}, Fixed{3, 0.001, 0.2}}) {
+    INFO("k = " << f.k << ", gamma = (" << f.gamma_x << ", " << f.gamma_u << ")");
+    const BmsbCertificate c = CertifyBmsbForProblem(problem, f.k, f.gamma_x, f.gamma_u);
+    const double value = BmsbTargetValue(c, ctx, BmsbTarget::kT0);
+    CHECK(chosen <= value);
+  }
+  // The value is T_0 itself: recomputing at the chosen constants gives it back.
+  CHECK(BmsbTargetValue(q.bmsb_selection->certificate, ctx, BmsbTarget::kT0) == chosen);
+}
+
+TEST_CASE("TargetValueIsInfiniteWhereTheCertificateGivesNothing", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  BmsbTargetContext ctx;
+  ctx.base.n = 2;
+  ctx.base.m = 1;
+  ctx.base.sigma2 = 0.01;
+  ctx.base.tr_Sigma_V = 0.04;
+  ctx.base.tr_Sigma_W = 0.02;
+  ctx.base.norm_B = 0.5;
+  ctx.base.D = problem.D();
+  ctx.base.norm_x0 = std::sqrt(2.0);
+  ctx.kappa = 2;
+  // gamma_u >= C: p = 0, so T_0 is undefined: +inf, not an exception.
+  const BmsbCertificate zero = CertifyBmsbForProblem(problem, 2, 0.01, 0.5);
+  REQUIRE(zero.p == 0.0);
+  CHECK(BmsbTargetValue(zero, ctx, BmsbTarget::kT0) == std::numeric_limits<double>::infinity());
+  // Targets that need eps refuse a context without it.
+  const BmsbCertificate good = CertifyBmsbForProblem(problem, 2, 0.01, 0.01);
+  CHECK_THROWS_AS(BmsbTargetValue(good, ctx, BmsbTarget::kTau0Prime), InputError);
+  CHECK(BmsbTargetFromString("bound") == BmsbTarget::kBound);
+  CHECK_THROWS_WITH(BmsbTargetFromString("T_0"),
+                    "BmsbTargetFromString: the target is \"T_0\", but must be one of \"T0\", "
+                    "\"tau0_prime\", \"bound\" (assump:bmsb)");
+}
+
+TEST_CASE("Tau0PrimeAndBoundTargetsAreTheDownstreamValues", "[assump:bmsb]") {
+  {
+    const Problem problem = Parse(
+        WithBmsb("example.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "tau0");
+    const Quantities q = ComputeQuantities(problem);
+    REQUIRE(q.bmsb_selection.has_value());
+    CHECK(q.bmsb_selection->target == BmsbTarget::kTau0Prime);
+    REQUIRE(q.tau0_prime_approx.has_value());
+    CHECK(q.bmsb_selection->target_value == *q.tau0_prime_approx);
+    CHECK(*q.bmsb_selection->epsilon == *q.epsilon);
+  }
+  {
+    const Problem problem = Parse(
+        WithBmsb("example.toml", "certify = true\ntarget = \"bound\"\n"), "bound");
+    const Quantities q = ComputeQuantities(problem);
+    REQUIRE(q.bmsb_selection.has_value());
+    CHECK(q.bmsb_selection->target == BmsbTarget::kBound);
+    REQUIRE(q.bound_sup.has_value());
+    CHECK(q.bmsb_selection->target_value == *q.bound_sup);  // tau = 0: the supremum
+  }
+}
+
+TEST_CASE("TargetsNeedingEpsilonFallBackToT0WhenAssumption3Fails", "[assump:bmsb]") {
+  const Problem problem = Parse(
+      WithBmsb("paper-plant-1.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "p1");
+  const Quantities q = ComputeQuantities(problem);
+  REQUIRE(q.bmsb_selection.has_value());
+  CHECK(q.bmsb_selection->requested == BmsbTarget::kTau0Prime);
+  CHECK(q.bmsb_selection->target == BmsbTarget::kT0);
+  CHECK_FALSE(q.bmsb_selection->fallback_note.empty());
+  CHECK_FALSE(q.epsilon.has_value());
+  REQUIRE(q.T0.has_value());
+  CHECK(static_cast<double>(*q.T0) == q.bmsb_selection->target_value);
+  CHECK(Assumption(q, "assump:bmsb").holds);
+  CHECK_FALSE(Assumption(q, "assump:large-sat-level").holds);
+}
+
+TEST_CASE("CertifyWinsOverConstantsGivenInTheSameTable", "[assump:bmsb]") {
+  const Problem problem = Parse(
+      WithBmsb("example.toml", "certify = true\nk = 2\ngamma_sb = 0.01\np = 0.05\n"), "both");
+  REQUIRE(problem.bmsb.given());
+  const Quantities q = ComputeQuantities(problem);
+  CHECK(q.bmsb_source == "certified");
+  CHECK(*q.bmsb_p != 0.05);
+  bool noted = false;
+  for (const auto& note : q.notes) noted = noted || note.find("are ignored") != std::string::npos;
+  CHECK(noted);
+}
+
+TEST_CASE("RefusesToCertifyAStudentTPlant", "[assump:bmsb]") {
+  const Problem problem =
+      Parse(Edited("example-certified.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5"),
+            "t");
+  CHECK_THROWS_WITH(
+      ComputeQuantities(problem),
+      "CertifyBmsb: the disturbance law is student-t, but must be gaussian (the certificate uses "
+      "W symmetric and unimodal along every direction, assump:bmsb); give k, Gamma_sb and p by "
+      "hand in [bmsb] instead");
+  // Given by hand, the same plant is accepted (its other assumptions are its own business).
+  const Problem given = Parse(
+      Edited("example.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5"), "t-given");
+  CHECK(ComputeQuantities(given).bmsb_source == "given");
+}
+
+struct Run {
+  int rc = -1;
+  std::string out, err;
+};
+
+Run Execute(const std::string& args) {
+  const std::string err_path =
+      std::string("/tmp/boundcheck_bmsb_select_test_") + std::to_string(::getpid()) + ".err";
+  const std::string cmd = std::string(BOUNDCHECK_BINARY) + " " + args + " 2>" + err_path;
+  Run r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = ReadText(err_path);
+  std::remove(err_path.c_str());
+  return r;
+}
+
+TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
+  const Run run = Execute("bounds --json " + kPlants + "example-certified.toml");
+  REQUIRE(run.rc == 0);
+  const auto j = nlohmann::json::parse(run.out);
+  const auto& b = j.at("bmsb");
+  CHECK(b.at("source") == "certified");
+  for (const char* key : {"k", "gamma_x", "gamma_u", "p", "target", "target_value", "Gamma_sb",
+                          "p_upper", "cells", "search"}) {
+    INFO(key);
+    CHECK(b.contains(key));
+  }
+  CHECK(b.at("target") == "T0");
+  CHECK(b.at("target_value").get<double>() == j.at("quantities").at("T0").get<double>());
+  CHECK(b.at("p").get<double>() > 0.0);
+  CHECK(b.at("search").at("evaluations").get<int>() > 0);
+
+  // The refusal is a bad input: exit code 2 with the certificate's message.
+  const std::string path = "/tmp/boundcheck_bmsb_select_test_t_" + std::to_string(::getpid()) + ".toml";
+  {
+    std::ofstream out(path);
+    out << Edited("example-certified.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5");
+  }
+  const Run refused = Execute("bounds --json " + path);
+  std::remove(path.c_str());
+  CHECK(refused.rc == 2);
+  CHECK(refused.err.find("CertifyBmsb: the disturbance law is student-t, but must be gaussian") !=
+        std::string::npos);
+}
+
+}  // namespace
+}  // namespace boundcheck::bounds

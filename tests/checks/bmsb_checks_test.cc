@@ -1,0 +1,150 @@
+// The empirical check of assump:bmsb (checks/bmsb_checks.h).
+#include <cmath>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "bounds/quantities.h"
+#include "checks/bmsb_checks.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+#include "lib/sim/simulator.h"
+
+namespace boundcheck::checks {
+namespace {
+
+const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
+
+// The continuation and the simulator compute the same arithmetic in a different
+// order (Eigen products vs explicit fma loops, possibly the fixed-size kernel's
+// estimator path); over a few dozen steps of a contracting loop the rounding
+// differences stay far below this.
+constexpr double kTrajectoryTolerance = 1e-9;
+
+// CI-sized options: a few histories, small samples (each test case a few seconds).
+BmsbCheckOptions SmallOptions() {
+  BmsbCheckOptions o;
+  o.histories = 6;
+  o.max_history_time = 200;
+  o.search_continuations = 300;
+  o.test_continuations = 1500;
+  o.random_directions = 100;
+  o.local_starts = 2;
+  o.local_evaluations = 100;
+  return o;
+}
+
+TEST_CASE("ContinuationReproducesTheSimulatorsTrajectory", "[assump:bmsb][alg:control-algorithm]") {
+  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  constexpr std::uint64_t kSeed = 7;
+  constexpr std::int64_t kTrial = 3;
+  constexpr int kSteps = 5;
+  for (std::int64_t j : {0, 1, 5, 6, 40}) {
+    INFO("j = " << j);
+    // The simulator's own trajectory up to j + kSteps.
+    sim::Options o;
+    o.trials = kTrial + 1;
+    o.horizon = j + kSteps;
+    o.seed = kSeed;
+    o.estimation_error = false;
+    sim::TrajectoryRecorder recorder;
+    sim::ReplayTrial(problem, o, kTrial, &recorder);
+    REQUIRE(recorder.steps.size() == static_cast<std::size_t>(j + kSteps));
+
+    ClosedLoopState state = HistoryState(problem, kSeed, kTrial, j);
+    CHECK(state.t == j);
+    if (j > 0) CHECK((state.x - recorder.steps[j - 1].x_next).norm() <= kTrajectoryTolerance);
+    // Continued with the same draws, the re-implemented Algorithm 1 follows it.
+    const sim::TrialStream stream(kSeed, kTrial);
+    for (int i = 0; i < kSteps; ++i) {
+      const Eigen::VectorXd z = ContinueClosedLoop(problem, state, stream);
+      const sim::StepRecord& r = recorder.steps[static_cast<std::size_t>(j + i)];
+      CHECK((z.head(2) - r.x).norm() <= kTrajectoryTolerance);
+      CHECK((z.tail(1) - r.u).norm() <= kTrajectoryTolerance);
+    }
+    CHECK((state.x - recorder.steps.back().x_next).norm() <= kTrajectoryTolerance);
+  }
+}
+
+TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 11;
+  BmsbCheckDetail detail;
+  const CheckResult r = RunBmsbCheck(ctx, SmallOptions(), &detail);
+  INFO(r.notes);
+  CHECK(r.claim == "assump:bmsb");
+  CHECK(r.kind == ClaimKind::kProbability);
+  CHECK(detail.constants.source == "certified");
+  CHECK(r.bound == detail.constants.p);
+  CHECK(r.verdict == Verdict::kPass);
+  CHECK(r.violations == 0);
+  CHECK(r.p_pass < ctx.alpha);
+  CHECK(r.interval_lo > r.bound);
+  CHECK(r.slack > 1.0);
+  REQUIRE(detail.pairs.size() == 6);
+  CHECK(detail.pairs.front().j == 0);
+  for (const BmsbPair& pair : detail.pairs) {
+    CHECK(std::abs(pair.zeta.norm() - 1.0) < 1e-12);
+    CHECK(pair.trials == 1500);
+    CHECK(pair.lower <= static_cast<double>(pair.hits) / pair.trials);
+    CHECK(pair.upper >= static_cast<double>(pair.hits) / pair.trials);
+  }
+  // The search found directions much worse than a typical one: the worst stage-1
+  // frequency is well below 1 (the i = 1 term can be made 0 by zeta_x orthogonal to X_j).
+  CHECK(detail.pairs[detail.worst].search_frequency < 0.9);
+}
+
+TEST_CASE("InflatedPFailsTheEmpiricalCheck", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  BmsbCheckOptions options = SmallOptions();
+  options.constants = BmsbConstants{*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, q.bmsb_source};
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 12;
+  // Factor 2.5 lifts p above the true worst small-ball probability (about (k-1)/k
+  // times the Gaussian tail, found by the search) while keeping it below 1.
+  constexpr double kFactor = 2.5;
+  REQUIRE(kFactor * *q.bmsb_p < 1.0);
+  ctx.perturb[kBmsbLabel] = kFactor;
+  const CheckResult r = RunBmsbCheck(ctx, options);
+  INFO(r.notes);
+  CHECK(r.verdict == Verdict::kFail);
+  CHECK(r.bound == kFactor * *q.bmsb_p);
+  CHECK(r.p_fail < ctx.alpha);
+  CHECK(r.interval_hi < r.bound);
+  CHECK(r.violations >= 1);
+  REQUIRE(r.violating_point.has_value());
+  CHECK(r.violating_point->size() == 3);
+  CHECK(r.slack < 1.0);
+
+  // p above 1 is a claim no probability satisfies.
+  ctx.perturb[kBmsbLabel] = 1.5 / *q.bmsb_p;
+  const CheckResult impossible = RunBmsbCheck(ctx, options);
+  CHECK(impossible.verdict == Verdict::kFail);
+  CHECK(impossible.p_fail == 0.0);
+}
+
+TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
+  const CheckSpec* spec = FindCheck(kBmsbLabel);
+  REQUIRE(spec != nullptr);
+  CHECK(spec->kind == ClaimKind::kProbability);
+  CheckContext ctx;  // no plant
+  const RunReport run = RunChecks(ctx, {kBmsbLabel});
+  REQUIRE(run.results.size() == 1);
+  CHECK(run.results[0].verdict == Verdict::kNotApplicable);
+  CHECK_THROWS_AS(RunBmsbCheck(ctx, SmallOptions()), InputError);
+  BmsbCheckOptions bad = SmallOptions();
+  bad.histories = 0;
+  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  ctx.problem = &problem;
+  CHECK_THROWS_AS(RunBmsbCheck(ctx, bad), InputError);
+  CHECK_THROWS_AS(ScaledBmsbCheckOptions(0.0), InputError);
+  CHECK(ScaledBmsbCheckOptions(0.01).histories == 4);
+}
+
+}  // namespace
+}  // namespace boundcheck::checks
