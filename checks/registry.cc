@@ -7,6 +7,7 @@
 
 #include "checks/deterministic_checks.h"
 #include "checks/expectation_checks.h"
+#include "checks/bmsb_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/probability_checks.h"
 #include "lib/errors.h"
@@ -31,8 +32,7 @@ void RegisterBuiltinChecks() {
   RegisterDeterministicChecks();
   RegisterExpectationChecks();
   RegisterProbabilityChecks();
-  // The lead adds further modules here (probability and expectation claims,
-  // the power lemmas once bounds/perturbation.h exists, ...).
+  RegisterBmsbChecks();
 }
 
 void RegisterCheck(CheckSpec spec) {
