@@ -57,7 +57,8 @@ Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
 // center + radius D/||D|| (center itself when D vanishes): a point ON the sphere.
 Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radius,
                                       const Eigen::Ref<const Eigen::VectorXd>& z) {
-  const Eigen::MatrixXd D = Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
+  const Eigen::MatrixXd D =
+      Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
   const double norm = SpectralNorm(D);
   if (!(norm > kMinDirectionNorm)) return center;
   return center + (radius / norm) * D;
@@ -130,11 +131,11 @@ CheckResult MarkNotApplicable(CheckResult r, const std::string& why) {
   const bool violated = r.verdict == Verdict::kFail;
   r.applicable = false;
   r.verdict = Verdict::kNotApplicable;
-  r.notes = fmt::format("NOT-APPLICABLE: {}. Outside the claim the search found {}.\n{}", why,
-                        violated ? fmt::format("{} violating points (not counterexamples)",
-                                               r.violations)
-                                 : std::string("no violating point"),
-                        r.notes);
+  r.notes =
+      fmt::format("NOT-APPLICABLE: {}. Outside the claim the search found {}.\n{}", why,
+                  violated ? fmt::format("{} violating points (not counterexamples)", r.violations)
+                           : std::string("no violating point"),
+                  r.notes);
   return r;
 }
 
@@ -156,8 +157,8 @@ CheckResult EmptyNotApplicable(const char* label, const char* title, const std::
 // ---------------------------------------------------------------------------
 
 AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd& A,
-                                         const Eigen::MatrixXd& B, int kappa, double D,
-                                         double eps, double rhs, bool on_sphere) {
+                                         const Eigen::MatrixXd& B, int kappa, double D, double eps,
+                                         double rhs, bool on_sphere) {
   RequireNonnegativeFinite("ControlErrorInstance", "eps", eps);
   if (!(D > 0.0 && std::isfinite(D))) {
     throw InputError(fmt::format(
@@ -209,7 +210,8 @@ AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd
     p << Vec(Abar), Vec(Bbar), x;
     return p;
   };
-  inst.point_note = fmt::format("[vec(Abar) ({}x{}); vec(Bbar) ({}x{}); x], column-major", n, n, n, m);
+  inst.point_note =
+      fmt::format("[vec(Abar) ({}x{}); vec(Bbar) ({}x{}); x], column-major", n, n, n, m);
   return inst;
 }
 
@@ -259,7 +261,8 @@ AdversarialInstance MatrixPowerProductInstance(std::string name, const Eigen::Ma
   return inst;
 }
 
-std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx) {
+std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx,
+                                                                 InstanceSet set) {
   std::vector<AdversarialInstance> out;
   const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
                                 const Eigen::MatrixXd& B, int kappa, double D,
@@ -270,20 +273,21 @@ std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckCont
     for (double f : {1.0, 0.25, 0.0625}) {
       const double eps = f * m_q;
       out.push_back(ControlErrorInstance(
-          fmt::format("{}: eps = {:g} m_q = {:.6g}, perturbations on the sphere", who, f, eps), A, B,
-          kappa, D, eps, bounds::ControlErrorBoundSimplified(c, D, eps), true));
+          fmt::format("{}: eps = {:g} m_q = {:.6g}, perturbations on the sphere", who, f, eps), A,
+          B, kappa, D, eps, bounds::ControlErrorBoundSimplified(c, D, eps), true));
     }
     out.push_back(ControlErrorInstance(
         fmt::format("{}: eps = m_q = {:.6g}, perturbations in the ball", who, m_q), A, B, kappa, D,
         m_q, bounds::ControlErrorBoundSimplified(c, D, m_q), false));
   };
-  if (ctx.problem != nullptr) {
+  if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
     const PlantStatus s = ControlErrorPlantStatus(p);
     if (s.pb && s.pb->defined() && p.D() > 0.0) {
       add_plant(fmt::format("plant (D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
     }
   }
+  if (set == InstanceSet::kPlant) return out;
   int k = 0;
   for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorSimplifiedLabel)) {
     const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
@@ -295,7 +299,7 @@ std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckCont
   return out;
 }
 
-std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx) {
+std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx, InstanceSet set) {
   std::vector<AdversarialInstance> out;
   const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
                                 const Eigen::MatrixXd& B, int kappa, double D,
@@ -304,40 +308,43 @@ std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx) 
     for (double f : {0.0625, 0.25, 0.5, 0.9}) {
       const double eps = f * q1;
       out.push_back(ControlErrorInstance(
-          fmt::format("{}: eps = {:g} q_1 = {:.6g}, perturbations on the sphere", who, f, eps), A, B,
-          kappa, D, eps, pb.Q2(eps, D), true));
+          fmt::format("{}: eps = {:g} q_1 = {:.6g}, perturbations on the sphere", who, f, eps), A,
+          B, kappa, D, eps, pb.Q2(eps, D), true));
     }
   };
-  if (ctx.problem != nullptr) {
+  if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
     const PlantStatus s = ControlErrorPlantStatus(p);
     if (s.pb && s.pb->defined() && p.D() > 0.0) {
       add_plant(fmt::format("plant (r = D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
     }
   }
+  if (set == InstanceSet::kPlant) return out;
   int k = 0;
   for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorLabel)) {
     const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
     if (!pb.defined()) continue;
-    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, r = {:g})", k++, rp.A.rows(),
-                          rp.B.cols(), rp.kappa, rp.D),
+    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, r = {:g})", k++,
+                          rp.A.rows(), rp.B.cols(), rp.kappa, rp.D),
               rp.A, rp.B, rp.kappa, rp.D, pb);
   }
   return out;
 }
 
-std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx) {
+std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx, InstanceSet set) {
   std::vector<AdversarialInstance> out;
-  if (ctx.problem != nullptr) {
+  if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
-    out.push_back(MatrixPowerInstance(fmt::format("M1 = A (plant), delta = 0.01, i = kappa = {}",
-                                                  p.kappa),
-                                      p.A, 0.01, std::max(1, p.kappa)));
+    out.push_back(
+        MatrixPowerInstance(fmt::format("M1 = A (plant), delta = 0.01, i = kappa = {}", p.kappa),
+                            p.A, 0.01, std::max(1, p.kappa)));
     out.push_back(MatrixPowerInstance("M1 = A (plant), delta = 0.3, i = 3", p.A, 0.3, 3));
   }
+  if (set == InstanceSet::kPlant) return out;
   Rng rng(StreamSeed(ctx.seed, kMatrixPowerLabel, 1000));
-  out.push_back(MatrixPowerInstance("M1 = 0.8 (1x1), delta = 0.3, i = 4 (attained by M2 = M1 + delta)",
-                                    Eigen::MatrixXd::Constant(1, 1, 0.8), 0.3, 4));
+  out.push_back(
+      MatrixPowerInstance("M1 = 0.8 (1x1), delta = 0.3, i = 4 (attained by M2 = M1 + delta)",
+                          Eigen::MatrixXd::Constant(1, 1, 0.8), 0.3, 4));
   Eigen::MatrixXd diag = Eigen::MatrixXd::Zero(2, 2);
   diag.diagonal() << 1.0, 0.5;
   out.push_back(MatrixPowerInstance("M1 = diag(1, 0.5), delta = 0.25, i = 2", diag, 0.25, 2));
@@ -348,19 +355,21 @@ std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx) {
   return out;
 }
 
-std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext& ctx) {
+std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext& ctx,
+                                                             InstanceSet set) {
   std::vector<AdversarialInstance> out;
-  if (ctx.problem != nullptr) {
+  if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
     // The uses in eqn:lemma-control-error-2: M1 = A, N1 = B, i = 0..kappa-1.
-    out.push_back(MatrixPowerProductInstance("M1 = A, N1 = B (plant), delta = 0.1, i = 0", p.A, p.B,
-                                             0.1, 0));
+    out.push_back(
+        MatrixPowerProductInstance("M1 = A, N1 = B (plant), delta = 0.1, i = 0", p.A, p.B, 0.1, 0));
     out.push_back(MatrixPowerProductInstance("M1 = A, N1 = B (plant), delta = 0.01, i = 1", p.A,
                                              p.B, 0.01, 1));
     out.push_back(MatrixPowerProductInstance(
         fmt::format("M1 = A, N1 = B (plant), delta = 0.3, i = {}", std::max(2, p.kappa - 1)), p.A,
         p.B, 0.3, std::max(2, p.kappa - 1)));
   }
+  if (set == InstanceSet::kPlant) return out;
   Rng rng(StreamSeed(ctx.seed, kMatrixPowerProductLabel, 1000));
   out.push_back(MatrixPowerProductInstance(
       "M1 = 0.8, N1 = 1.2 (1x1), delta = 0.3, i = 3 (attained by M2 = M1 + delta, N2 = N1 + delta)",
@@ -369,8 +378,8 @@ std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext&
                                            rng.Gaussian(2, 2), rng.Gaussian(2, 1), 0.2, 2));
   Eigen::MatrixXd M3 = rng.Gaussian(3, 3);
   M3 /= SpectralNorm(M3);
-  out.push_back(MatrixPowerProductInstance("random 3x3 (||M1|| = 1) and 3x2, delta = 0.1, i = 4", M3,
-                                           rng.Gaussian(3, 2), 0.1, 4));
+  out.push_back(MatrixPowerProductInstance("random 3x3 (||M1|| = 1) and 3x2, delta = 0.1, i = 4",
+                                           M3, rng.Gaussian(3, 2), 0.1, 4));
   return out;
 }
 
@@ -378,11 +387,53 @@ std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext&
 // The adversarial checks
 // ---------------------------------------------------------------------------
 
+namespace {
+
+// Runs the plant's instances and the reference (plant-free) instances as two
+// searches and merges them: counts and verdict from both; the headline
+// (observed, bound, slack) is the plant's, unless only the reference
+// instances violate (then theirs, with their violating point).
+CheckResult RunPlantAndReference(const CheckContext& ctx, const char* label, const char* title,
+                                 const std::vector<AdversarialInstance>& plant,
+                                 const std::vector<AdversarialInstance>& reference) {
+  const AdversarialBudget budget = DefaultAdversarialBudget(ctx.size_scale);
+  if (plant.empty() || reference.empty()) {
+    return RunAdversarialCheck(ctx, label, title, plant.empty() ? reference : plant, budget);
+  }
+  CheckResult out = RunAdversarialCheck(ctx, label, title, plant, budget);
+  const CheckResult ref = RunAdversarialCheck(ctx, label, title, reference, budget);
+  for (std::int64_t index : ref.violation_trials) {
+    if (out.violation_trials.size() >= kMaxRecordedViolations) break;
+    out.violation_trials.push_back(out.trials + index);
+  }
+  if (out.violations == 0 && ref.violations > 0) {
+    out.observed = ref.observed;
+    out.bound = ref.bound;
+    out.slack = ref.slack;
+    out.interval_lo = ref.interval_lo;
+    out.interval_hi = ref.interval_hi;
+    out.violating_point = ref.violating_point;
+    out.violating_point_note = ref.violating_point_note;
+  }
+  out.trials += ref.trials;
+  out.violations += ref.violations;
+  out.verdict = out.violations > 0 ? Verdict::kFail : Verdict::kPass;
+  out.notes += fmt::format(
+      "\nreference instances (plant-free; evidence about the lemma itself; the headline above is "
+      "the plant's unless only these violate): worst LHS/RHS {:.6g} (slack {:.6g}), {} points, {} "
+      "violations\n{}",
+      ref.observed / ref.bound, ref.slack, ref.trials, ref.violations, ref.notes);
+  return out;
+}
+
+}  // namespace
+
 CheckResult CheckControlErrorSimplified(const CheckContext& ctx) {
   const char* title = "Uniform bound M_q D eps on the certainty-equivalent control error";
-  CheckResult r = RunAdversarialCheck(ctx, kControlErrorSimplifiedLabel, title,
-                                      ControlErrorSimplifiedInstances(ctx),
-                                      DefaultAdversarialBudget(ctx.size_scale));
+  CheckResult r =
+      RunPlantAndReference(ctx, kControlErrorSimplifiedLabel, title,
+                           ControlErrorSimplifiedInstances(ctx, InstanceSet::kPlant),
+                           ControlErrorSimplifiedInstances(ctx, InstanceSet::kReference));
   r.notes += "\nERRATA F1 applied (the chain |sat - sat| <= q_2(eps) <= M_q D eps)";
   if (ctx.problem != nullptr) {
     const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
@@ -397,8 +448,9 @@ CheckResult CheckControlErrorSimplified(const CheckContext& ctx) {
 
 CheckResult CheckControlError(const CheckContext& ctx) {
   const char* title = "Bound q_2(eps, r) on the certainty-equivalent control error";
-  CheckResult r = RunAdversarialCheck(ctx, kControlErrorLabel, title, ControlErrorInstances(ctx),
-                                      DefaultAdversarialBudget(ctx.size_scale));
+  CheckResult r = RunPlantAndReference(ctx, kControlErrorLabel, title,
+                                       ControlErrorInstances(ctx, InstanceSet::kPlant),
+                                       ControlErrorInstances(ctx, InstanceSet::kReference));
   r.notes += "\nERRATA E2 (q_7 with ||(R R^T)^{-1}||), E3, F4 applied";
   if (ctx.problem != nullptr) {
     const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
@@ -408,14 +460,15 @@ CheckResult CheckControlError(const CheckContext& ctx) {
 }
 
 CheckResult CheckMatrixPowerLemma(const CheckContext& ctx) {
-  return RunAdversarialCheck(ctx, kMatrixPowerLabel, "Perturbation bound q_10 for a matrix power",
-                             MatrixPowerInstances(ctx), DefaultAdversarialBudget(ctx.size_scale));
+  return RunPlantAndReference(ctx, kMatrixPowerLabel, "Perturbation bound q_10 for a matrix power",
+                              MatrixPowerInstances(ctx, InstanceSet::kPlant),
+                              MatrixPowerInstances(ctx, InstanceSet::kReference));
 }
 
 CheckResult CheckMatrixPowerProductLemma(const CheckContext& ctx) {
-  return RunAdversarialCheck(ctx, kMatrixPowerProductLabel,
-                             "Perturbation bound q_9 for M^i N", MatrixPowerProductInstances(ctx),
-                             DefaultAdversarialBudget(ctx.size_scale));
+  return RunPlantAndReference(ctx, kMatrixPowerProductLabel, "Perturbation bound q_9 for M^i N",
+                              MatrixPowerProductInstances(ctx, InstanceSet::kPlant),
+                              MatrixPowerProductInstances(ctx, InstanceSet::kReference));
 }
 
 // ---------------------------------------------------------------------------
@@ -458,7 +511,7 @@ PointStatus Judge(const TimePoint& p, double factor) {
   }
   if (!above) return PointStatus::kHolds;
   return p.tau.approx > bound * (1.0 + kBoundTimeRelativeTolerance) ? PointStatus::kViolates
-                                                                   : PointStatus::kUndecided;
+                                                                    : PointStatus::kUndecided;
 }
 
 std::string FormatCount(const bounds::ExactCount& c) {
@@ -480,8 +533,9 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
   }
   if (!q.subgaussian_proxy || !q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
     return EmptyNotApplicable(label, title,
-                              !q.subgaussian_proxy ? "W has no sub-Gaussian proxy (assump:disturbance)"
-                                                   : "no BMSB constants (assump:bmsb)");
+                              !q.subgaussian_proxy
+                                  ? "W has no sub-Gaussian proxy (assump:disturbance)"
+                                  : "no BMSB constants (assump:bmsb)");
   }
   // eps: the theorem's eps of the plant; the lemma holds for every eps > 0, so
   // without one (Assumption 3 fails) m_q/2 is used, else 1e-3.
@@ -540,7 +594,7 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
     // The last two points whose margin bound - tau_0' is resolvable (relative
     // margin above kResolvableMargin), for extrapolating where it vanishes.
     std::vector<std::pair<double, double>> resolvable;  // (ln(1/delta), absolute margin)
-    double last_tau = 0.0;  // tau_0' at the last resolvable point
+    double last_tau = 0.0;                              // tau_0' at the last resolvable point
     for (double l : sweep.log_inv_delta) {
       TimePoint pt;
       pt.log_inv_delta = l;
@@ -584,9 +638,10 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
         last_hold = l;
       }
     }
-    std::string line = fmt::format("|x0| = {:.6g}: smallest relative margin (bound - tau_0')/tau_0' "
-                                   "= {:.3e} at ln(1/delta) = {:.4g}",
-                                   x0, min_margin, min_margin_at);
+    std::string line = fmt::format(
+        "|x0| = {:.6g}: smallest relative margin (bound - tau_0')/tau_0' "
+        "= {:.3e} at ln(1/delta) = {:.4g}",
+        x0, min_margin, min_margin_at);
     if (first_violation) {
       // Locate the first crossing between the last holding and the first
       // violating grid point by bisection in ln ln(1/delta).
@@ -626,7 +681,8 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
         const double tau_at_crossing = last_tau * crossing / l2;
         line += fmt::format(
             "; the margin shrinks as delta -> 0: extrapolated (linear in ln ln(1/delta)) to vanish "
-            "near ln(1/delta) ~ {:.3g} (log10 delta ~ {:.3g}); a decade beyond, the deficit would be "
+            "near ln(1/delta) ~ {:.3g} (log10 delta ~ {:.3g}); a decade beyond, the deficit would "
+            "be "
             "~{:.1e} of tau_0', below what this check resolves ({:g})",
             crossing, -crossing / std::log(10.0), b * std::log(10.0) / tau_at_crossing,
             kBoundTimeRelativeTolerance);
@@ -645,12 +701,12 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
     Eigen::VectorXd point(2);
     point << worst_violating->log_inv_delta, worst_violating->norm_x0;
     r.violating_point = point;
-    r.violating_point_note = fmt::format(
-        "[ln(1/delta); |x0|] with eps = {:.17g}: tau_0' = {} > bound {:.17g}", eps,
-        FormatCount(worst_violating->tau), factor * worst_violating->rhs);
+    r.violating_point_note =
+        fmt::format("[ln(1/delta); |x0|] with eps = {:.17g}: tau_0' = {} > bound {:.17g}", eps,
+                    FormatCount(worst_violating->tau), factor * worst_violating->rhs);
   }
-  r.verdict = r.violations > 0 ? Verdict::kFail
-                               : (undecided > 0 ? Verdict::kInconclusive : Verdict::kPass);
+  r.verdict =
+      r.violations > 0 ? Verdict::kFail : (undecided > 0 ? Verdict::kInconclusive : Verdict::kPass);
   std::string notes = fmt::format(
       "sweep: {} values of ln(1/delta) in [{:.3g}, {:.3g}] x {} values of |x0|; {}; form: {}; "
       "violation iff tau_0' > bound (1 + {:g}); tau_0' exact below 2^64, a double above",
@@ -660,21 +716,23 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
       kBoundTimeRelativeTolerance);
   if (factor != 1.0) notes += fmt::format("; bound multiplied by {:g} (--perturb)", factor);
   if (worst) {
-    notes += fmt::format("\nworst point: ln(1/delta) = {:.6g}, |x0| = {:.6g}: tau_0' = {}, bound {:.6g}",
-                         worst->log_inv_delta, worst->norm_x0, FormatCount(worst->tau),
-                         factor * worst->rhs);
+    notes += fmt::format(
+        "\nworst point: ln(1/delta) = {:.6g}, |x0| = {:.6g}: tau_0' = {}, bound {:.6g}",
+        worst->log_inv_delta, worst->norm_x0, FormatCount(worst->tau), factor * worst->rhs);
   }
   if (undecided > 0) {
-    notes += fmt::format("\n{} points undecided (tau_0' above the bound by less than the tolerance)",
-                         undecided);
+    notes += fmt::format(
+        "\n{} points undecided (tau_0' above the bound by less than the tolerance)", undecided);
   }
   if (numerical_failures > 0) {
-    notes += fmt::format("\n{} points skipped: tau_0' not decidable in quad precision", numerical_failures);
+    notes += fmt::format("\n{} points skipped: tau_0' not decidable in quad precision",
+                         numerical_failures);
   }
   for (const std::string& line : finding_lines) notes += "\n" + line;
   if (form == bounds::ErrataForm::kPrinted && r.violations > 0 && factor == 1.0) {
-    notes += "\nFINDING (ERRATA E5): the lemma with its printed constants is false for these "
-             "delta; the corrected constants (lemma:bound-time-stable) hold";
+    notes +=
+        "\nFINDING (ERRATA E5): the lemma with its printed constants is false for these "
+        "delta; the corrected constants (lemma:bound-time-stable) hold";
   }
   r.notes = notes;
   if (!failed.empty()) {
@@ -682,8 +740,8 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
     for (const std::string& id : failed) ids += (ids.empty() ? "" : ", ") + id;
     r.applicable = false;
     r.verdict = Verdict::kNotApplicable;
-    r.notes = fmt::format("NOT-APPLICABLE: {} fails; {} violations found outside the lemma\n{}", ids,
-                          r.violations, r.notes);
+    r.notes = fmt::format("NOT-APPLICABLE: {} fails; {} violations found outside the lemma\n{}",
+                          ids, r.violations, r.notes);
   }
   return r;
 }

@@ -62,8 +62,8 @@ inline constexpr double kSaturationRadiusRange = 16.0;
 // (column-major). Throws InputError when eps < 0, D <= 0, or g(A, B) does not
 // have full column rank (sigma_min(g) = 0, ERRATA F5).
 AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd& A,
-                                         const Eigen::MatrixXd& B, int kappa, double D,
-                                         double eps, double rhs, bool on_sphere);
+                                         const Eigen::MatrixXd& B, int kappa, double D, double eps,
+                                         double rhs, bool on_sphere);
 
 // lemma:perturb-bound-matrix-power: M1 square, delta >= 0, i >= 1; M2 in the
 // closed delta-ball around M1. Point: vec(M2).
@@ -74,18 +74,30 @@ AdversarialInstance MatrixPowerInstance(std::string name, const Eigen::MatrixXd&
 AdversarialInstance MatrixPowerProductInstance(std::string name, const Eigen::MatrixXd& M1,
                                                const Eigen::MatrixXd& N1, double delta, int i);
 
+// Which instances an instance-list function returns: the plant's (empty
+// without a plant), the plant-free reference ones, or both.
+enum class InstanceSet { kAll, kPlant, kReference };
+
 // The instances of the registered checks. With a plant whose constants are
 // defined: eps in {m_q, m_q/4, m_q/16} on the sphere plus eps = m_q in the
 // ball (simplified); eps in {q_1/16, q_1/4, q_1/2, 0.9 q_1} on the sphere
 // (lemma:control-error); plus, always, two seeded random plants (n = 2, m = 1,
 // kappa = 2 and n = 3, m = 2, kappa = 2, with ||A|| = 0.9) and a scalar one.
-std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx);
-std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx);
+std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(
+    const CheckContext& ctx, InstanceSet set = InstanceSet::kAll);
+std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx,
+                                                       InstanceSet set = InstanceSet::kAll);
 // The plant's A (and B) at a few delta and powers, plus seeded random and
 // scalar instances (the scalar ones attain the bound: M2 = M1 + delta).
-std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx);
-std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext& ctx);
+std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx,
+                                                      InstanceSet set = InstanceSet::kAll);
+std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext& ctx,
+                                                             InstanceSet set = InstanceSet::kAll);
 
+// The checks run the plant's and the reference instances as two searches:
+// verdict and counts from both; observed, bound and slack are the plant's
+// worst instance (the claim about this plant), unless only a reference
+// instance violates. Without a plant: the reference instances alone.
 CheckResult CheckControlErrorSimplified(const CheckContext& ctx);
 CheckResult CheckControlError(const CheckContext& ctx);
 CheckResult CheckMatrixPowerLemma(const CheckContext& ctx);

@@ -56,8 +56,10 @@ class Rng {
 Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)>& f, int dim,
                               std::uint64_t seed, double size_scale) {
   Rng rng(seed);
-  const std::int64_t samples = std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
-  const int local = std::max(100, static_cast<int>(std::lround(kSearchLocalEvaluations * std::min(1.0, size_scale))));
+  const std::int64_t samples =
+      std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
+  const int local = std::max(
+      100, static_cast<int>(std::lround(kSearchLocalEvaluations * std::min(1.0, size_scale))));
   std::vector<std::pair<double, Eigen::VectorXd>> best;
   for (std::int64_t s = 0; s < samples; ++s) {
     Eigen::VectorXd z(dim);
@@ -115,7 +117,8 @@ Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)
 
 Eigen::MatrixXd PointOnSphere(const Eigen::MatrixXd& center, double radius,
                               const Eigen::Ref<const Eigen::VectorXd>& w) {
-  const Eigen::MatrixXd D = Eigen::Map<const Eigen::MatrixXd>(w.data(), center.rows(), center.cols());
+  const Eigen::MatrixXd D =
+      Eigen::Map<const Eigen::MatrixXd>(w.data(), center.rows(), center.cols());
   const double norm = SpectralNorm(D);
   if (!(norm > kMinDirectionNorm)) return center;
   return center + (radius / norm) * D;
@@ -131,7 +134,8 @@ double LogGeometricSum(double log_x, int count) {
 // Runs fn(begin, end) over [0, count) split into `threads` contiguous ranges.
 void ParallelRanges(std::int64_t count, int threads,
                     const std::function<void(std::int64_t, std::int64_t)>& fn) {
-  const int t = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::int64_t>(1, count / 256))));
+  const int t =
+      std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::int64_t>(1, count / 256))));
   if (t == 1) {
     fn(0, count);
     return;
@@ -147,10 +151,10 @@ void ParallelRanges(std::int64_t count, int threads,
 // One claim "E[Y] <= bound" inside a check.
 struct Piece {
   std::string name;
-  double bound = 0.0;   // perturbed
+  double bound = 0.0;  // perturbed
   double mean = 0.0;
-  double lo = 0.0;      // truncated-mean lower bound at alpha / G
-  double hi = kInf;     // Cantelli upper bound at alpha (inf without a variance bound)
+  double lo = 0.0;   // truncated-mean lower bound at alpha / G
+  double hi = kInf;  // Cantelli upper bound at alpha (inf without a variance bound)
   double p_fail = 1.0;
   double p_pass = 1.0;
   std::int64_t n = 0;
@@ -262,7 +266,8 @@ DriftModel BuildDriftModel(const Problem& problem) {
   m.sigma_min_g = r.sigma_min_g;
   std::vector<std::string> failed;
   const bool gaussian = problem.w_law == DisturbanceLaw::kGaussian;
-  if (!gaussian) failed.push_back(fmt::format("assump:disturbance ({} W)", ToString(problem.w_law)));
+  if (!gaussian)
+    failed.push_back(fmt::format("assump:disturbance ({} W)", ToString(problem.w_law)));
   const bool norm_ok = r.norm_A <= 1.0 + 1e-12;  // the tolerance of bounds/quantities.cc
   if (!norm_ok) failed.push_back(fmt::format("assump:reachable (||A|| = {:.6g} > 1)", r.norm_A));
   const bool reachable = r.reachable && problem.kappa <= problem.n();
@@ -279,7 +284,8 @@ DriftModel BuildDriftModel(const Problem& problem) {
   }
   const bounds::NoiseConstants nc = bounds::ComputeNoiseConstants(problem, r.R);
   m.drift = {r.norm_R, r.norm_R_pinv, pc.M_q, pc.m_q, m.D, nc.M_Vbar, nc.M_Wbar};
-  const bounds::LogExpectation v2 = bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
+  const bounds::LogExpectation v2 =
+      bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
   m.log_E_exp_2V = v2.value + kNoiseErrorMargin * v2.error_estimate;
   if (gaussian) {
     const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * nc.Sigma_Wbar);
@@ -338,7 +344,8 @@ double LogSecondMomentBound(const DriftModel& model, const Eigen::MatrixXd& gbar
                            log_beta2 - 2.0 * shift + LogGeometricSum(log_lambda2, tau - 1));
 }
 
-double LogMultiStepBound(const DriftModel& model, double eps, double norm_z, int tau, double shift) {
+double LogMultiStepBound(const DriftModel& model, double eps, double norm_z, int tau,
+                         double shift) {
   const double log_lambda = bounds::LogLambda(model.drift, eps);
   const double log_beta = bounds::LogBeta(model.drift, eps);
   return bounds::LogSumExp(tau * log_lambda + norm_z - shift,
@@ -396,7 +403,8 @@ std::vector<FrozenInstance> DriftInstances(const CheckContext& ctx, const DriftM
   };
   for (std::size_t k = 0; k < model.epsilons.size(); ++k) {
     const double eps = model.epsilons[k];
-    search(eps, false, kJustOutside, fmt::format("off K, z just outside (|g z| = {:g} D)", kJustOutside));
+    search(eps, false, kJustOutside,
+           fmt::format("off K, z just outside (|g z| = {:g} D)", kJustOutside));
     if (k == 0) {
       search(eps, false, 10.0, "off K, far (|g z| = 10 D)");
       search(eps, false, 100.0, "off K, far (|g z| = 100 D)");
@@ -436,7 +444,8 @@ std::vector<double> SampleFrozenNorms(const Problem& problem, const FrozenInstan
 
 CheckResult CheckDriftConditions(const CheckContext& ctx) {
   const char* title = "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K";
-  if (ctx.problem == nullptr) return NothingToSimulate(kDriftConditionsLabel, title, "needs a plant");
+  if (ctx.problem == nullptr)
+    return NothingToSimulate(kDriftConditionsLabel, title, "needs a plant");
   const Problem& problem = *ctx.problem;
   const DriftModel model = BuildDriftModel(problem);
   if (!model.defined) return NothingToSimulate(kDriftConditionsLabel, title, model.reason);
@@ -447,16 +456,16 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
   r.applicable = model.applicable;
   const double factor = r.perturb_factor;
   const std::vector<FrozenInstance> instances = DriftInstances(ctx, model);
-  const std::int64_t N =
-      std::max(kMinDriftSamples, static_cast<std::int64_t>(std::llround(kDriftSamples * ctx.size_scale)));
+  const std::int64_t N = std::max(
+      kMinDriftSamples, static_cast<std::int64_t>(std::llround(kDriftSamples * ctx.size_scale)));
   const int G = static_cast<int>(instances.size());
   std::vector<Piece> pieces;
   std::vector<std::string> lines;
   for (int k = 0; k < G; ++k) {
     const FrozenInstance& inst = instances[static_cast<std::size_t>(k)];
     const std::vector<double> norms = SampleFrozenNorms(
-        problem, inst, StreamSeed(ctx.seed, kDriftConditionsLabel, static_cast<std::uint64_t>(k)), N,
-        1, ctx.threads);
+        problem, inst, StreamSeed(ctx.seed, kDriftConditionsLabel, static_cast<std::uint64_t>(k)),
+        N, 1, ctx.threads);
     const double shift = inst.on_K ? 0.0 : inst.z.norm();
     std::vector<double> y(norms.size());
     for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::exp(norms[i] - shift);
@@ -472,10 +481,10 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
     lines.push_back(fmt::format(
         "{}\n    z = {}, |z| = {:.6g}, |g z|/D = {:.6g}, |c(z)| = {:.6g}, |c| - |z| = {:.6g} "
         "(-D/||R^+|| = {:.6g}), ||Abar - A|| = {:.3g}, ||Bbar - B|| = {:.3g}; Y = e^{{|Z_1| - {}}}",
-        PieceLine(pieces.back()), Describe(inst.z), inst.z.norm(), (model.g * inst.z).norm() / model.D,
-        c.norm(), c.norm() - inst.z.norm(), -model.D / model.drift.norm_R_pinv,
-        SpectralNorm(inst.A_bar - model.A), SpectralNorm(inst.B_bar - model.B),
-        inst.on_K ? "0" : "|z|"));
+        PieceLine(pieces.back()), Describe(inst.z), inst.z.norm(),
+        (model.g * inst.z).norm() / model.D, c.norm(), c.norm() - inst.z.norm(),
+        -model.D / model.drift.norm_R_pinv, SpectralNorm(inst.A_bar - model.A),
+        SpectralNorm(inst.B_bar - model.B), inst.on_K ? "0" : "|z|"));
   }
   CombinePieces(r, pieces, ctx.alpha);
   const bool finite_noise = std::isfinite(model.drift.M_Wbar);
@@ -495,7 +504,8 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
 CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   const char* title =
       "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen estimate)";
-  if (ctx.problem == nullptr) return NothingToSimulate(kMultiStepDriftLabel, title, "needs a plant");
+  if (ctx.problem == nullptr)
+    return NothingToSimulate(kMultiStepDriftLabel, title, "needs a plant");
   const Problem& problem = *ctx.problem;
   const DriftModel model = BuildDriftModel(problem);
   if (!model.defined) return NothingToSimulate(kMultiStepDriftLabel, title, model.reason);
@@ -510,16 +520,17 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   const std::vector<FrozenInstance> all = DriftInstances(ctx, model);
   BOUNDCHECK_ASSERT(all.size() >= 5 && all[4].z.norm() == 0.0, "unexpected drift instance order");
   const std::vector<FrozenInstance> instances = {all[0], all[1], all[4]};
-  const std::int64_t N = std::max(kMinMultiStepSamples, static_cast<std::int64_t>(std::llround(
-                                                            kMultiStepSamples * ctx.size_scale)));
+  const std::int64_t N =
+      std::max(kMinMultiStepSamples,
+               static_cast<std::int64_t>(std::llround(kMultiStepSamples * ctx.size_scale)));
   const int T = kMultiStepHorizon;
   const int G = static_cast<int>(instances.size()) * T;
   std::vector<Piece> pieces;
   std::vector<std::string> lines;
   for (std::size_t k = 0; k < instances.size(); ++k) {
     const FrozenInstance& inst = instances[k];
-    const std::vector<double> norms =
-        SampleFrozenNorms(problem, inst, StreamSeed(ctx.seed, kMultiStepDriftLabel, k), N, T, ctx.threads);
+    const std::vector<double> norms = SampleFrozenNorms(
+        problem, inst, StreamSeed(ctx.seed, kMultiStepDriftLabel, k), N, T, ctx.threads);
     const double shift = inst.z.norm();
     const Eigen::MatrixXd gbar = DeadbeatGain(inst.A_bar, inst.B_bar, model.kappa);
     lines.push_back(fmt::format("{}: z = {}, |z| = {:.6g}; Y = e^{{|Z_tau| - |z|}}", inst.name,
@@ -527,15 +538,16 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
     for (int tau = 1; tau <= T; ++tau) {
       std::vector<double> y(static_cast<std::size_t>(N));
       for (std::int64_t i = 0; i < N; ++i) {
-        y[static_cast<std::size_t>(i)] = std::exp(norms[static_cast<std::size_t>(i * T + tau - 1)] - shift);
+        y[static_cast<std::size_t>(i)] =
+            std::exp(norms[static_cast<std::size_t>(i * T + tau - 1)] - shift);
       }
       const double bound =
           std::isfinite(model.drift.M_Wbar)
               ? factor * std::exp(LogMultiStepBound(model, inst.eps, shift, tau, shift))
               : kInf;
       const double log_v = LogSecondMomentBound(model, gbar, inst.z, tau, shift);
-      pieces.push_back(
-          EvaluatePiece(fmt::format("instance {}, tau = {}", k, tau), y, bound, log_v, ctx.alpha, G));
+      pieces.push_back(EvaluatePiece(fmt::format("instance {}, tau = {}", k, tau), y, bound, log_v,
+                                     ctx.alpha, G));
       if (tau == 1 || tau == 2 || tau == 5 || tau == 10 || tau == T) {
         lines.push_back(PieceLine(pieces.back()));
       }
@@ -548,7 +560,9 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
       "(intersection-union); bounds in units of e^{{|z|}}",
       instances.size(), T, G, N, model.eps_note, G);
   if (factor != 1.0) notes += fmt::format("; bounds multiplied by {:g} (--perturb)", factor);
-  if (!model.variance_bounds) notes += "; no multi-step variance bound (||A|| > 1 or non-Gaussian W): cannot PASS beyond tau = 1";
+  if (!model.variance_bounds)
+    notes +=
+        "; no multi-step variance bound (||A|| > 1 or non-Gaussian W): cannot PASS beyond tau = 1";
   if (!model.applicable) notes = fmt::format("NOT-APPLICABLE: {}\n{}", model.reason, notes);
   for (const std::string& line : lines) notes += "\n" + line;
   r.notes = notes;

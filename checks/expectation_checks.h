@@ -9,7 +9,7 @@
 //
 //   lemma:stability-deterministic-param   the drift conditions of its proof
 //       (eqn:geometric-condition-1/-2 with V = e^{|.|}):
-//       off K = {z : |g(A, B) z| <= D}:  E[e^{|Z_1|} | Z_0 = z] <= lambda(eps) e^{|z|}  (def:lambda)
+//       off K = {z : |g(A, B) z| <= D}:  E[e^{|Z_1|} | Z_0 = z] <= lambda(eps) e^{|z|} (def:lambda)
 //       on K:                            E[e^{|Z_1|} | Z_0 = z] <= beta(eps)            (def:beta)
 //   eqn:deterministic-param-bounds        E[e^{|Z_tau|} | Z_0 = z]
 //       <= lambda^tau e^{|z|} + beta sum_{k<tau} lambda^{tau-1-k},   tau = 1..kMultiStepHorizon
@@ -80,15 +80,15 @@ struct DriftModel {
   int kappa = 0;
   double D = 0.0, C = 0.0;
   double sigma_min_g = 0.0;
-  bounds::DriftInputs drift;        // ||R_*||, ||R_*^dagger||, M_q, m_q, D, M_Vbar, M_Wbar
-  double log_E_exp_2V = 0.0;        // ln E e^{2|Vbar|} (+ margin)
-  double log_E_exp_2W = 0.0;        // ln E e^{2|Wbar|} (+ margin); +inf for Student-t W
-  std::vector<double> epsilons;     // the eps values checked (see the top of this file)
+  bounds::DriftInputs drift;     // ||R_*||, ||R_*^dagger||, M_q, m_q, D, M_Vbar, M_Wbar
+  double log_E_exp_2V = 0.0;     // ln E e^{2|Vbar|} (+ margin)
+  double log_E_exp_2W = 0.0;     // ln E e^{2|Wbar|} (+ margin); +inf for Student-t W
+  std::vector<double> epsilons;  // the eps values checked (see the top of this file)
   std::string eps_note;
-  bool defined = false;             // false: nothing can be simulated (see `reason`)
-  bool applicable = false;          // the lemma's assumptions hold for the plant
-  bool variance_bounds = false;     // multi-step variance bound available (||A|| <= 1, rank n)
-  std::string reason;               // why !defined or !applicable
+  bool defined = false;          // false: nothing can be simulated (see `reason`)
+  bool applicable = false;       // the lemma's assumptions hold for the plant
+  bool variance_bounds = false;  // multi-step variance bound available (||A|| <= 1, rank n)
+  std::string reason;            // why !defined or !applicable
 };
 // Never throws for a plant that fails an assumption (that is recorded);
 // InputError for invalid input as bounds/ throws it.

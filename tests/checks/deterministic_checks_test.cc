@@ -123,7 +123,8 @@ TEST_CASE("AdversarialChecksFailWhenTheirBoundIsScaledBelowTheWorstCase",
 //   D max(1 - g/gmax, 1 - gmin/g),  gmax = (A + eps)/(B - eps), gmin = (A - eps)/(B + eps).
 TEST_CASE("ControlErrorSearchFindsTheExactScalarSupremum", "[checks][lemma:control-error]") {
   const double A = 0.8, B = 1.3, D = 2.0, eps = 0.05;
-  const Eigen::MatrixXd Am = Eigen::MatrixXd::Constant(1, 1, A), Bm = Eigen::MatrixXd::Constant(1, 1, B);
+  const Eigen::MatrixXd Am = Eigen::MatrixXd::Constant(1, 1, A),
+                        Bm = Eigen::MatrixXd::Constant(1, 1, B);
   const double g = A / B, gmax = (A + eps) / (B - eps), gmin = (A - eps) / (B + eps);
   const double sup = D * std::max(1.0 - g / gmax, 1.0 - gmin / g);
   const bounds::PerturbationBounds pb(Am, Bm, 1);
@@ -145,7 +146,8 @@ TEST_CASE("ControlErrorCounterexampleIsAdmissibleAndViolatesTheScaledBound",
   const bounds::PerturbationConstants c = bounds::ComputePerturbationConstants(p.A, p.B, p.kappa);
   REQUIRE(c.defined);
   const double eps = c.m_q, rhs = bounds::ControlErrorBoundSimplified(c, p.D(), eps);
-  const AdversarialInstance inst = ControlErrorInstance("example", p.A, p.B, p.kappa, p.D(), eps, rhs, true);
+  const AdversarialInstance inst =
+      ControlErrorInstance("example", p.A, p.B, p.kappa, p.D(), eps, rhs, true);
   CheckContext ctx = TestContext(nullptr);
   constexpr double kFactor = 1e-3;  // the bound is loose by ~130 on this plant
   ctx.perturb[kControlErrorSimplifiedLabel] = kFactor;
@@ -160,9 +162,9 @@ TEST_CASE("ControlErrorCounterexampleIsAdmissibleAndViolatesTheScaledBound",
   const Eigen::VectorXd x = v.tail(2);
   CHECK(SpectralNorm(Abar - p.A) <= eps * (1.0 + kBallTol));
   CHECK(SpectralNorm(Bbar - p.B) <= eps * (1.0 + kBallTol));
-  const double lhs =
-      (Sat(-(DeadbeatGain(Abar, Bbar, p.kappa) * x), p.D()) - Sat(-(DeadbeatGain(p.A, p.B, p.kappa) * x), p.D()))
-          .norm();
+  const double lhs = (Sat(-(DeadbeatGain(Abar, Bbar, p.kappa) * x), p.D()) -
+                      Sat(-(DeadbeatGain(p.A, p.B, p.kappa) * x), p.D()))
+                         .norm();
   CHECK(lhs > kFactor * rhs);
   CHECK(lhs <= rhs);  // ... and the unscaled lemma holds there
 }
@@ -268,13 +270,14 @@ TEST_CASE("PrintedBoundTimeStableFailsForTinyDeltaOnAScalarPlant",
   est.norm_B = 1.0;
   est.D = p.D();
   est.norm_x0 = (*r.violating_point)(1);
-  const bounds::BoundTimeStableCheck c = bounds::CheckBoundTimeStable(
-      eps, bounds::FailureProbability::FromLogInvDelta(log_inv_delta), 1, est,
-      bounds::ErrataForm::kPrinted);
+  const bounds::BoundTimeStableCheck c =
+      bounds::CheckBoundTimeStable(eps, bounds::FailureProbability::FromLogInvDelta(log_inv_delta),
+                                   1, est, bounds::ErrataForm::kPrinted);
   CHECK(c.tau0_prime.approx > c.bound);
   // ... while the corrected constants hold at the same point.
-  CHECK(bounds::CheckBoundTimeStable(eps, bounds::FailureProbability::FromLogInvDelta(log_inv_delta),
-                                     1, est, bounds::ErrataForm::kCorrected)
+  CHECK(bounds::CheckBoundTimeStable(eps,
+                                     bounds::FailureProbability::FromLogInvDelta(log_inv_delta), 1,
+                                     est, bounds::ErrataForm::kCorrected)
             .holds);
 }
 
@@ -305,9 +308,9 @@ TEST_CASE("BoundTimeStableIsNotApplicableWithoutAPlantOrBmsbConstants",
 }
 
 TEST_CASE("DeterministicChecksAreRegisteredUnderThePapersLabels", "[checks]") {
-  for (const char* label : {kControlErrorSimplifiedLabel, kControlErrorLabel, kMatrixPowerLabel,
-                            kMatrixPowerProductLabel, kBoundTimeStableLabel,
-                            kBoundTimeStablePrintedLabel}) {
+  for (const char* label :
+       {kControlErrorSimplifiedLabel, kControlErrorLabel, kMatrixPowerLabel,
+        kMatrixPowerProductLabel, kBoundTimeStableLabel, kBoundTimeStablePrintedLabel}) {
     INFO(label);
     const CheckSpec* spec = FindCheck(label);
     REQUIRE(spec != nullptr);

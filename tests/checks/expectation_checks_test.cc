@@ -76,13 +76,16 @@ TEST_CASE("FrozenDeterministicPartIsTheNoiseFreeBlockMap",
   Eigen::MatrixXd Abar = p.A, Bbar = p.B;
   Abar(0, 1) += 1e-3;
   Bbar(1, 0) -= 2e-3;
-  const sim::BlockMap map(p, Abar, Bbar, 5, /*disable_disturbance=*/true, /*disable_excitation=*/true);
+  const sim::BlockMap map(p, Abar, Bbar, 5, /*disable_disturbance=*/true,
+                          /*disable_excitation=*/true);
   const Eigen::MatrixXd gbar = DeadbeatGain(Abar, Bbar, p.kappa);
   constexpr double kRoundingTol = 1e-12;  // kappa = 2 plant steps vs one matrix product
   for (const Eigen::VectorXd& x : {Vec2(0.1, -0.2), Vec2(3.0, 1.0), Vec2(-40.0, 25.0)}) {
-    CHECK((map.Next(x, 0, 0) - DeterministicPart(model, gbar, x)).norm() <= kRoundingTol * (1.0 + x.norm()));
+    CHECK((map.Next(x, 0, 0) - DeterministicPart(model, gbar, x)).norm() <=
+          kRoundingTol * (1.0 + x.norm()));
   }
-  // On K with the true parameter the deadbeat control cancels the state (eqn:lemma-stability-deterministic-param-5).
+  // On K with the true parameter the deadbeat control cancels the state
+  // (eqn:lemma-stability-deterministic-param-5).
   const Eigen::VectorXd e1 = Vec2(1.0, 0.0);
   const Eigen::VectorXd inside = 0.5 * model.D / (model.g * e1).norm() * e1;
   CHECK(DeterministicPart(model, model.g, inside).norm() <= kRoundingTol);
@@ -139,7 +142,8 @@ TEST_CASE("SecondMomentBoundsDominateMonteCarloEstimates",
   }
 }
 
-TEST_CASE("MultiStepBoundIsTheGeometricDriftRecursion", "[checks][eqn:deterministic-param-bounds]") {
+TEST_CASE("MultiStepBoundIsTheGeometricDriftRecursion",
+          "[checks][eqn:deterministic-param-bounds]") {
   const Problem p = ExamplePlant();
   const DriftModel model = BuildDriftModel(p);
   const double eps = model.epsilons.at(0);
