@@ -127,6 +127,14 @@ struct BoundTimeSweep {
 };
 BoundTimeSweep DefaultBoundTimeSweep(const Problem& problem, double size_scale);
 
+// eps: the plant's theorem eps (bounds::ComputeQuantities); without one (the
+// paper's plants fail assump:large-sat-level, which this lemma does not need;
+// it holds for every eps > 0) bound.epsilon of the file, else m_q/2, else
+// 1e-3, as the notes say. NOT-APPLICABLE when assump:disturbance,
+// assump:reachable, assump:exciting-noise or assump:bmsb fails (given BMSB
+// constants count as holding); with no trials when W has no sub-Gaussian
+// proxy or no BMSB constants are given. The estimation constants are the
+// plant's [bound.constants] profile.
 CheckResult CheckBoundTimeStableLemma(const CheckContext& ctx);
 CheckResult CheckBoundTimeStablePrintedLemma(const CheckContext& ctx);
 
