@@ -73,8 +73,8 @@ struct ClaimCase {
 };
 
 const ClaimCase kCases[] = {
-    {kEstimBoundLabel, 0.1, 0.5, 1e-6},
-    {kEstimBoundAllTimeLabel, 0.01, 0.1, 1e-7},
+    {kEstimBoundLabel, 0.1, 0.25, 1e-6},
+    {kEstimBoundAllTimeLabel, 0.01, 0.05, 1e-7},
     {kStabilityVaryingParamLabel, 0.2, 0.2, 1e-2},
     {kStabilityAllEpsilonLabel, 0.2, 0.2, 1e-19},
     {kSimplifiedBoundLabel, 0.2, 0.2, 1e-19},

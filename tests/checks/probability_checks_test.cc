@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "bounds/estimation.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
@@ -263,6 +265,33 @@ TEST_CASE("ProbabilityCheckResultsDependOnlyOnTheSeed", "[checks][eqn:combined-m
   CHECK(a.p_pass == b.p_pass);
   two.seed = 12;
   CHECK(CheckCombinedMainResult(two).observed != a.observed);
+}
+
+}  // namespace
+}  // namespace boundcheck::checks
+
+namespace boundcheck::checks {
+namespace {
+
+TEST_CASE("EstimationChecksReportHonestlyWhenTheRequiredTIsNotSimulable",
+          "[checks][prop:estim-bound][prop:estim-bound-all-time]") {
+  // p = 0.002: c_T k/p^2 = 5e6, so the sample-size condition and T_0 need
+  // T ~ 1e9 steps, far above the caps.
+  Problem problem = Example();
+  problem.bmsb.p = 0.002;
+  const CheckContext ctx = SmallContext(&problem, 0.05);
+  const CheckResult fixed = CheckEstimBound(ctx);
+  CHECK(fixed.verdict == Verdict::kNotApplicable);
+  CHECK(fixed.notes.find("sample-size condition: needs T >=") != std::string::npos);
+  CHECK(fixed.notes.find(fmt::format("at T = {},", problem.simulation.horizon)) != std::string::npos);
+  CHECK(fixed.trials == ScaledTrials(kEstimBoundTrials, 0.05));  // simulated at the horizon
+  CHECK(std::isfinite(fixed.observed));
+  CHECK(fixed.slack > 0.0);
+  const CheckResult all = CheckEstimBoundAllTime(ctx);
+  CHECK(all.verdict == Verdict::kInconclusive);
+  CHECK(all.applicable);
+  CHECK(all.trials == 0);
+  CHECK(all.notes.find("exceeds the simulable horizon cap") != std::string::npos);
 }
 
 }  // namespace
