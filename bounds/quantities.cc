@@ -285,7 +285,7 @@ Quantities ComputeQuantities(const Problem& problem) {
     if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
     q.notes.push_back(fmt::format(
         "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
-        "default form of docs/bmsb-certificate.md (factor {}, {} block starts)",
+        "default form of docs/bmsb-certificate.md (f = {}, n_b = {})",
         sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
         sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
         c.block_starts));

@@ -174,6 +174,24 @@ TEST_CASE("Tau0PrimeAndBoundTargetsAreTheDownstreamValues", "[assump:bmsb]") {
   }
 }
 
+TEST_CASE("BoundTargetIsTakenAtTheRequestedTau", "[assump:bmsb]") {
+  // Where K lambda^tau and N3 are of similar size (ln K ~ 4e18, ln lambda ~ -0.1).
+  constexpr double kTau = 1e19;
+  // The selection evaluates the bound from StabilityBoundParts, TheoremBoundAt from
+  // the rounded ln lambda of Quantities: equal up to a few ulp of tau ln lambda.
+  constexpr double kRoundingTolerance = 1e-12;
+  const Problem problem = Parse(
+      WithBmsb("example.toml", "certify = true\ntarget = \"bound\"\ntarget_tau = 1e19\n"),
+      "bound-tau");
+  const Quantities q = ComputeQuantities(problem);
+  REQUIRE(q.bmsb_selection.has_value());
+  CHECK(q.bmsb_selection->target_tau == kTau);
+  const auto at = TheoremBoundAt(q, problem.delta, kTau);
+  REQUIRE(at.has_value());
+  CHECK(q.bmsb_selection->target_value == Approx(*at).epsilon(kRoundingTolerance));
+  CHECK(*at < *q.bound_sup);  // the bound decreases in tau
+}
+
 TEST_CASE("TargetsNeedingEpsilonFallBackToT0WhenAssumption3Fails", "[assump:bmsb]") {
   const Problem problem = Parse(
       WithBmsb("paper-plant-1.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "p1");

@@ -1,5 +1,7 @@
 // The empirical check of assump:bmsb (checks/bmsb_checks.h).
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <catch2/catch.hpp>
@@ -64,6 +66,33 @@ TEST_CASE("ContinuationReproducesTheSimulatorsTrajectory", "[assump:bmsb][alg:co
       CHECK((z.tail(1) - r.u).norm() <= kTrajectoryTolerance);
     }
     CHECK((state.x - recorder.steps.back().x_next).norm() <= kTrajectoryTolerance);
+  }
+}
+
+TEST_CASE("ContinuationDrawsStudentTDisturbancesLikeTheSimulator", "[assump:bmsb]") {
+  std::ifstream in(kPlants + "example.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string from = "law = \"gaussian\"";
+  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
+  const Problem problem = ParsePlantToml(text, "t.toml");
+  constexpr std::uint64_t kSeed = 9;
+  constexpr std::int64_t kTrial = 1;
+  constexpr std::int64_t kJ = 9;
+  sim::Options o;
+  o.trials = kTrial + 1;
+  o.horizon = kJ + 4;
+  o.seed = kSeed;
+  o.estimation_error = false;
+  sim::TrajectoryRecorder recorder;
+  sim::ReplayTrial(problem, o, kTrial, &recorder);
+  ClosedLoopState state = HistoryState(problem, kSeed, kTrial, kJ);
+  const sim::TrialStream stream(kSeed, kTrial);
+  for (int i = 0; i < 4; ++i) {
+    ContinueClosedLoop(problem, state, stream);
+    CHECK((state.x - recorder.steps[static_cast<std::size_t>(kJ + i)].x_next).norm() <=
+          kTrajectoryTolerance);
   }
 }
 
