@@ -152,7 +152,7 @@ TEST_CASE("TargetValueIsInfiniteWhereTheCertificateGivesNothing", "[assump:bmsb]
                     "\"tau0_prime\", \"bound\" (assump:bmsb)");
 }
 
-TEST_CASE("Tau0PrimeAndBoundTargetsAreTheDownstreamValues", "[assump:bmsb]") {
+TEST_CASE("Tau0PrimeTargetIsTheDownstreamValue", "[assump:bmsb]") {
   {
     const Problem problem = Parse(
         WithBmsb("example.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "tau0");
@@ -163,6 +163,9 @@ TEST_CASE("Tau0PrimeAndBoundTargetsAreTheDownstreamValues", "[assump:bmsb]") {
     CHECK(q.bmsb_selection->target_value == *q.tau0_prime_approx);
     CHECK(*q.bmsb_selection->epsilon == *q.epsilon);
   }
+}
+
+TEST_CASE("BoundTargetAtTauZeroIsTheDownstreamSupremum", "[assump:bmsb]") {
   {
     const Problem problem = Parse(
         WithBmsb("example.toml", "certify = true\ntarget = \"bound\"\n"), "bound");

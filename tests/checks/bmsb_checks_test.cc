@@ -23,6 +23,8 @@ const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plant
 // estimator path); over a few dozen steps of a contracting loop the rounding
 // differences stay far below this.
 constexpr double kTrajectoryTolerance = 1e-9;
+// The search normalises its directions by one division: a few ulp off 1.
+constexpr double kUnitNormTolerance = 1e-12;
 
 // CI-sized options: a few histories, small samples (each test case a few seconds).
 BmsbCheckOptions SmallOptions() {
@@ -116,7 +118,7 @@ TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:b
   REQUIRE(detail.pairs.size() == 6);
   CHECK(detail.pairs.front().j == 0);
   for (const BmsbPair& pair : detail.pairs) {
-    CHECK(std::abs(pair.zeta.norm() - 1.0) < 1e-12);
+    CHECK(std::abs(pair.zeta.norm() - 1.0) < kUnitNormTolerance);
     CHECK(pair.trials == 1500);
     CHECK(pair.lower <= static_cast<double>(pair.hits) / pair.trials);
     CHECK(pair.upper >= static_cast<double>(pair.hits) / pair.trials);
