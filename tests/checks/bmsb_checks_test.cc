@@ -1,5 +1,7 @@
 // The empirical check of assump:bmsb (checks/bmsb_checks.h).
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <catch2/catch.hpp>
@@ -21,6 +23,8 @@ const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plant
 // estimator path); over a few dozen steps of a contracting loop the rounding
 // differences stay far below this.
 constexpr double kTrajectoryTolerance = 1e-9;
+// The search normalises its directions by one division: a few ulp off 1.
+constexpr double kUnitNormTolerance = 1e-12;
 
 // CI-sized options: a few histories, small samples (each test case a few seconds).
 BmsbCheckOptions SmallOptions() {
@@ -67,6 +71,33 @@ TEST_CASE("ContinuationReproducesTheSimulatorsTrajectory", "[assump:bmsb][alg:co
   }
 }
 
+TEST_CASE("ContinuationDrawsStudentTDisturbancesLikeTheSimulator", "[assump:bmsb]") {
+  std::ifstream in(kPlants + "example.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string from = "law = \"gaussian\"";
+  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
+  const Problem problem = ParsePlantToml(text, "t.toml");
+  constexpr std::uint64_t kSeed = 9;
+  constexpr std::int64_t kTrial = 1;
+  constexpr std::int64_t kJ = 9;
+  sim::Options o;
+  o.trials = kTrial + 1;
+  o.horizon = kJ + 4;
+  o.seed = kSeed;
+  o.estimation_error = false;
+  sim::TrajectoryRecorder recorder;
+  sim::ReplayTrial(problem, o, kTrial, &recorder);
+  ClosedLoopState state = HistoryState(problem, kSeed, kTrial, kJ);
+  const sim::TrialStream stream(kSeed, kTrial);
+  for (int i = 0; i < 4; ++i) {
+    ContinueClosedLoop(problem, state, stream);
+    CHECK((state.x - recorder.steps[static_cast<std::size_t>(kJ + i)].x_next).norm() <=
+          kTrajectoryTolerance);
+  }
+}
+
 TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:bmsb]") {
   const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
   CheckContext ctx;
@@ -87,7 +118,7 @@ TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:b
   REQUIRE(detail.pairs.size() == 6);
   CHECK(detail.pairs.front().j == 0);
   for (const BmsbPair& pair : detail.pairs) {
-    CHECK(std::abs(pair.zeta.norm() - 1.0) < 1e-12);
+    CHECK(std::abs(pair.zeta.norm() - 1.0) < kUnitNormTolerance);
     CHECK(pair.trials == 1500);
     CHECK(pair.lower <= static_cast<double>(pair.hits) / pair.trials);
     CHECK(pair.upper >= static_cast<double>(pair.hits) / pair.trials);
