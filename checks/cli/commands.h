@@ -12,5 +12,7 @@ using Action = std::function<int()>;
 
 void RegisterBounds(CLI::App& app, Action& action);
 void RegisterSimulate(CLI::App& app, Action& action);
+void RegisterCertify(CLI::App& app, Action& action);
+void RegisterSummary(CLI::App& app, Action& action);
 
 }  // namespace boundcheck::cli

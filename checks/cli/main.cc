@@ -1,6 +1,8 @@
 // boundcheck: certify a plant against the paper's bounds.
 //   boundcheck bounds PLANT.toml [--json]
 //   boundcheck simulate PLANT.toml [...]
+//   boundcheck certify PLANT.toml [--out DIR] [...]
+//   boundcheck summary --out DIR --figure NAME|TITLE|DIR,DIR,... [...]
 // Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
 // failure, 4 the theorem does not apply).
 
@@ -20,6 +22,8 @@ int main(int argc, char** argv) {
   boundcheck::cli::Action action;
   boundcheck::cli::RegisterBounds(app, action);
   boundcheck::cli::RegisterSimulate(app, action);
+  boundcheck::cli::RegisterCertify(app, action);
+  boundcheck::cli::RegisterSummary(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

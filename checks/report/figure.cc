@@ -42,17 +42,22 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
   result.path = svg_path;
   namespace fs = std::filesystem;
   const fs::path svg(svg_path);
-  const fs::path data = fs::path(svg_path).replace_extension(".dat");
-  const fs::path script = fs::path(svg_path).replace_extension(".gp");
+  fs::path folder = svg.parent_path();
+  if (folder.empty()) folder = ".";
+  const std::string stem = svg.stem().string();
+  const std::string svg_name = svg.filename().string();
+  const std::string data_name = stem + ".dat";
+  const std::string script_name = stem + ".gp";
 
-  std::ofstream dat(data);
+  std::ofstream dat(folder / data_name);
   if (!dat) {
-    result.error = "cannot write " + data.string();
+    result.error = "cannot write " + (folder / data_name).string();
     return result;
   }
   std::vector<bool> has_points;
   for (const Series& s : figure.series) {
     std::size_t kept = 0;
+    dat << "# " << s.title << "\n";
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       const double x = s.x[i], y = s.y[i];
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
@@ -65,16 +70,11 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
     has_points.push_back(kept > 0);
   }
   dat.close();
+  if (!dat) {
+    result.error = "cannot write " + (folder / data_name).string();
+    return result;
+  }
 
-  std::ofstream gp(script);
-  gp << "set terminal svg size 800,500 dynamic enhanced font 'Helvetica,12' background '#ffffff'\n";
-  gp << "set output " << Quote(svg.string()) << "\n";
-  gp << "set title " << Quote(figure.title) << " noenhanced\n";
-  gp << "set xlabel " << Quote(figure.xlabel) << " noenhanced\n";
-  gp << "set ylabel " << Quote(figure.ylabel) << " noenhanced\n";
-  gp << "set key outside right top noenhanced\nset grid\n";
-  if (figure.log_x) gp << "set logscale x\nset format x '10^{%L}'\n";
-  if (figure.log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
   std::string plot;
   int plotted = 0;
   std::string missing;
@@ -84,20 +84,42 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
       continue;
     }
     const Series& s = figure.series[i];
-    plot += fmt::format("{}{} index {} using 1:2 with {} dashtype {} linewidth 2 title {}",
-                        plotted == 0 ? "plot " : ", ", Quote(data.string()), i, s.style,
-                        s.dash, Quote(s.title));
+    const std::string color =
+        s.color >= 1 && s.color <= 8 ? fmt::format(" linecolor rgb {}", Quote(kPalette[s.color - 1]))
+                                     : "";
+    plot += fmt::format("{}{} index {} using 1:2 with {} dashtype {}{} linewidth 2 title {}",
+                        plotted == 0 ? "plot " : ", \\\n     ", Quote(data_name), i, s.style,
+                        s.dash, color, Quote(s.title));
     ++plotted;
   }
   if (plotted == 0) {
-    result.error = "no series has a point to draw";
+    result.error = "no series has a point to draw" +
+                   (missing.empty() ? std::string() : " (empty: " + missing + ")");
     return result;
   }
+
+  std::ofstream gp(folder / script_name);
+  gp << "# Redraw with: gnuplot " << script_name << " (in this folder)\n";
+  gp << "set encoding utf8\n";
+  gp << "set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'\n";
+  gp << "set output " << Quote(svg_name) << "\n";
+  gp << "set title " << Quote(figure.title) << " noenhanced\n";
+  gp << "set xlabel " << Quote(figure.xlabel) << " noenhanced\n";
+  gp << "set ylabel " << Quote(figure.ylabel) << " noenhanced\n";
+  gp << "set key below noenhanced\nset grid\n";
+  if (figure.log_x) gp << "set logscale x\nset format x '10^{%L}'\n";
+  if (figure.log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
   gp << plot << "\n";
   gp.close();
+  if (!gp) {
+    result.error = "cannot write " + (folder / script_name).string();
+    return result;
+  }
 
-  const std::string command =
-      fmt::format("{} {} 2>&1", ShellQuote(GnuplotExecutable()), ShellQuote(script.string()));
+  std::error_code ec;
+  fs::remove(svg, ec);  // a stale SVG must not pass for a new one
+  const std::string command = fmt::format("cd {} && {} {} 2>&1", ShellQuote(folder.string()),
+                                          ShellQuote(GnuplotExecutable()), ShellQuote(script_name));
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) {
     result.error = "cannot start gnuplot";
@@ -107,8 +129,11 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
   char buffer[512];
   while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
   const int status = pclose(pipe);
+  while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
   if (status != 0 || !fs::exists(svg) || fs::file_size(svg) == 0) {
-    result.error = fmt::format("gnuplot failed (status {}): {}", status, output);
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.error = fmt::format("gnuplot ('{}') failed with exit status {}{}", GnuplotExecutable(),
+                               code, output.empty() ? "" : ": " + output);
     return result;
   }
   result.ok = true;

@@ -2,6 +2,17 @@
 // Figures for reports, drawn by gnuplot (Debian package gnuplot-nox) as SVG.
 // A figure that cannot be made is reported (FigureResult::ok = false with the
 // reason), never silently skipped.
+//
+// DrawSvg(figure, "DIR/name.svg") writes three files into DIR:
+//   name.dat  the points drawn, one gnuplot data block per series ("x y" lines,
+//             10 significant digits; a series without drawable points is the
+//             single line "nan nan", so the block index of later series holds);
+//   name.gp   the gnuplot script; it names name.dat and name.svg relative to
+//             DIR, so `cd DIR && gnuplot name.gp` redraws the figure, and the
+//             script does not depend on where DIR is;
+//   name.svg  the figure (gnuplot's svg terminal, 800 x 500, UTF-8 text).
+// The three are deterministic functions of `figure` (for a given gnuplot
+// version), so a regenerated report diffs only where results changed.
 
 #include <string>
 #include <vector>
@@ -13,7 +24,12 @@ struct Series {
   std::vector<double> x, y;
   std::string style = "lines";  // gnuplot style: "lines", "points", "linespoints"
   int dash = 1;                 // gnuplot dashtype
+  int color = 0;                // 1..8: a fixed colour of kPalette; 0: gnuplot's next default
 };
+
+// Eight distinguishable colours (index 1..8 of Series::color).
+inline constexpr const char* kPalette[8] = {"#0072b2", "#d55e00", "#009e73", "#cc79a7",
+                                            "#e69f00", "#56b4e9", "#000000", "#999999"};
 
 struct Figure {
   std::string title;
@@ -25,12 +41,13 @@ struct Figure {
 struct FigureResult {
   bool ok = false;
   std::string path;   // the SVG written
-  std::string error;  // why it could not be made
+  std::string error;  // why it could not be made (or, when ok, a warning: series without points)
 };
 
-// Writes `svg_path` with gnuplot. Points with non-finite coordinates, or with
-// non-positive ones on a log axis, are dropped (and counted in the error text
-// when a whole series is empty).
+// Writes `svg_path` (and the .dat and .gp beside it, see above) with gnuplot.
+// Points with non-finite coordinates, or with non-positive ones on a log axis,
+// are dropped; a series left without points is named in `error` (the figure is
+// still made when some other series has points).
 FigureResult DrawSvg(const Figure& figure, const std::string& svg_path);
 
 // The gnuplot executable used (BOUNDCHECK_GNUPLOT overrides "gnuplot").

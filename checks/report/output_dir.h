@@ -1,7 +1,10 @@
 #pragma once
 // Writing a report folder so that an existing report is never half-overwritten:
-// everything goes into a temporary folder beside the target, which replaces the
-// target only once complete (rename), and is removed on failure.
+// everything goes into a temporary folder beside the target
+// (".<name>.tmp-XXXXXXXX"), which replaces the target only once complete
+// (rename), and is removed on failure, together with any parent folder the
+// staging had to create. A failed run thus leaves the old report (or nothing)
+// behind.
 
 #include <filesystem>
 #include <string>
@@ -26,6 +29,7 @@ class StagedDirectory {
 
  private:
   std::filesystem::path target_, staging_;
+  std::filesystem::path created_parent_;  // the topmost parent folder created here, if any
   bool committed_ = false;
 };
 

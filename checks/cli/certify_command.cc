@@ -1,0 +1,188 @@
+// `boundcheck certify PLANT.toml [--out DIR] [...]`: the main job. Computes
+// every quantity of the paper for the plant, checks its assumptions, simulates
+// Algorithm 1, runs the registered checks and writes a report folder
+// (checks/report/report_writer.h, docs/report.md). Bad input writes nothing;
+// an existing report is replaced only once the new one is complete.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "checks/cli/commands.h"
+#include "checks/report/output_dir.h"
+#include "checks/report/report_writer.h"
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+
+namespace boundcheck::cli {
+
+namespace {
+
+struct CertifyArgs {
+  std::string plant_path;
+  std::string out;
+  report::CertifyOptions options;
+  std::string claims;  // comma-separated
+};
+
+// Progress on stderr, only when stderr is a terminal: the phase, and a bar
+// for the simulation once it has run for a second. Nothing at all on a pipe.
+class Progress {
+ public:
+  Progress() : enabled_(isatty(fileno(stderr)) != 0) {}
+  void Phase(const std::string& what) {
+    if (!enabled_) return;
+    Clear();
+    std::fprintf(stderr, "boundcheck certify: %s ...", what.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+    phase_ = what;
+    start_ = std::chrono::steady_clock::now();
+  }
+  void Fraction(double f) {
+    if (!enabled_) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (elapsed < 1.0) return;
+    const int width = 30;
+    const int filled = static_cast<int>(f * width);
+    Clear();
+    std::fprintf(stderr, "boundcheck certify: %s [%s%s] %3d%%", phase_.c_str(),
+                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                 static_cast<int>(100 * f));
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void Done() { Clear(); }
+
+ private:
+  void Clear() {
+    if (shown_) std::fprintf(stderr, "\r%s\r", std::string(79, ' ').c_str());
+    shown_ = false;
+  }
+  bool enabled_;
+  bool shown_ = false;
+  std::string phase_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == ',') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+int RunCertifyCommand(CertifyArgs& a) {
+  // 1. Validate everything before doing any work: the plant file, the
+  //    options, the output folder. Any problem: exit 2, nothing written.
+  const Problem problem = LoadPlantFile(a.plant_path);
+  std::string plant_text = report::ReadTextFile(a.plant_path);
+  a.options.claims = SplitCommas(a.claims);
+  report::ValidateCertifyOptions(a.options);
+  const std::filesystem::path target =
+      a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
+  report::CheckOutputFolderUsable(target);
+
+  // 2. The work, in memory.
+  Progress progress;
+  report::Progress hooks;
+  hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
+  hooks.simulation = [&progress](double f) { progress.Fraction(f); };
+  const report::CertifyData data =
+      report::RunCertify(problem, std::move(plant_text), a.options, hooks);
+
+  // 3. The report, staged beside the target and renamed into place.
+  progress.Phase("figures and report");
+  report::StagedDirectory staged(target);
+  const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
+  staged.Commit();
+  progress.Done();
+
+  std::cout << report::VerdictLine(data) << "\n";
+  for (const auto& f : figures) {
+    if (!f.ok) std::cout << fmt::format("figure {} not made: {}\n", f.name, f.error);
+  }
+  std::cout << fmt::format("report: {}\n", (target / "report.md").string());
+  return report::ExitCodeOf(data);
+}
+
+// The command line as typed, from /proc/self/cmdline (Linux); "" elsewhere.
+std::string CommandLineAsTyped() {
+  std::FILE* f = std::fopen("/proc/self/cmdline", "rb");
+  if (!f) return "";
+  std::string raw;
+  char buffer[4096];
+  std::size_t k;
+  while ((k = std::fread(buffer, 1, sizeof buffer, f)) > 0) raw.append(buffer, k);
+  std::fclose(f);
+  std::vector<std::string> words;
+  std::string cur;
+  for (char c : raw) {
+    if (c == '\0') {
+      words.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  std::string s;
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    const std::string& w = i == 0 ? std::string("boundcheck") : words[i];
+    const bool plain = !w.empty() && w.find_first_of(" \t'\"$`\\*?;&|<>()") == std::string::npos;
+    s += (i ? " " : "") + (plain ? w : "'" + w + "'");
+  }
+  return s;
+}
+
+}  // namespace
+
+void RegisterCertify(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "certify",
+      "Certify a plant: assumptions, constants, bound curves against simulation, every "
+      "registered check; writes a report folder (report.md, figures, results.json)");
+  static CertifyArgs args;
+#ifdef BOUNDCHECK_SOURCE_DIR
+  args.options.source_dir = BOUNDCHECK_SOURCE_DIR;
+#endif
+  cmd->add_option("plant", args.plant_path, "plant file (TOML; keys in docs/plant-file.md)")->required();
+  cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
+  cmd->add_option("--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)");
+  cmd->add_option("--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)");
+  cmd->add_option("--seed", args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
+  cmd->add_option("--threads", args.options.threads, "worker threads (0: all cores; results do not depend on it)")
+      ->capture_default_str();
+  cmd->add_option("--scale", args.options.scale, "multiplies the checks' trial counts and search budgets")
+      ->capture_default_str();
+  cmd->add_option("--alpha", args.options.alpha, "per-check and family-wise error level, in (0, 0.5)")
+      ->capture_default_str();
+  cmd->add_option("--claims", args.claims, "comma-separated labels of the checks to run (default: all)");
+  cmd->add_option("--perturb", args.options.perturb,
+                  "LABEL=FACTOR: multiply that claim's bound by FACTOR (negative control); repeatable");
+  cmd->add_flag("--no-checks", args.options.no_checks, "skip the checks");
+  cmd->add_flag("--uncontrolled", args.options.uncontrolled,
+                "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
+  cmd->add_flag("--deterministic", args.options.deterministic,
+                "omit the run-specific section (command line, commit, machine, run time)");
+  cmd->callback([&action]() {
+    args.options.command_line = CommandLineAsTyped();
+    action = []() { return RunCertifyCommand(args); };
+  });
+}
+
+}  // namespace boundcheck::cli

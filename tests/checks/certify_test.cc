@@ -1,0 +1,435 @@
+// `boundcheck certify`: exit codes, bad input (exit 2, a message, nothing
+// written), an existing report never half-overwritten, figures rendered,
+// deterministic report text. Runs the real binary on small plants
+// (tens of trials, short horizons, a tiny check budget): each case takes
+// about a second.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "checks/report/report_writer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int rc = -1;
+  std::string out;
+  std::string err;
+};
+
+// A fresh folder under /tmp, removed with everything in it at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    static int counter = 0;
+    path_ = fs::temp_directory_path() /
+            ("boundcheck_certify_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+  fs::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  fs::path path_;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void WriteFile(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+// Runs `boundcheck certify ARGS` (with an optional environment prefix), stderr to a file.
+Run Certify(const std::string& args, const std::string& env = "") {
+  static int counter = 0;
+  const fs::path err_path = fs::temp_directory_path() / ("boundcheck_certify_test_" +
+                                                         std::to_string(::getpid()) + "_" +
+                                                         std::to_string(counter++) + ".err");
+  const std::string cmd =
+      env + " " + std::string(BOUNDCHECK_BINARY) + " certify " + args + " 2>" + err_path.string();
+  Run r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buf[4096];
+  std::size_t k;
+  while ((k = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, k);
+  const int status = ::pclose(pipe);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = Slurp(err_path);
+  fs::remove(err_path);
+  return r;
+}
+
+// The certifiable example plant (reports/plants/example.toml) with a small simulation.
+const std::string kPlant = R"(name = "small"
+[plant]
+A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
+B  = [[0.5], [0.0]]
+x0 = [1.0, 1.0]
+[disturbance]
+law = "gaussian"
+covariance = [[0.01, 0.0], [0.0, 0.01]]
+[controller]
+u_max = 2.48
+excitation = 0.4
+kappa = 2
+excitation_law = "uniform-ball"
+A0 = [[1.03, 1.64], [-0.97, -1.39]]
+B0 = [[1.15], [0.07]]
+[bmsb]
+k = 2
+gamma_sb = 0.01
+p = 0.05
+[bound]
+delta = 0.05
+epsilon = 5.98e-5
+[simulation]
+trials = 32
+horizon = 200
+seed = 3
+)";
+
+// One cheap deterministic check (the others of the registry may be slow or
+// land later); its negative control is a factor 0.5 (docs/checker.md).
+const std::string kCheap = " --claims lemma:sat-func-bound --scale 0.02 ";
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+// Every entry of `folder`'s parent whose name starts with "." + name: staging
+// folders left behind.
+std::vector<std::string> Leftovers(const fs::path& folder) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(folder.parent_path())) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("." + folder.filename().string() + ".", 0) == 0) out.push_back(n);
+  }
+  return out;
+}
+
+nlohmann::json WithoutRun(nlohmann::json j) {
+  j.erase("run");
+  return j;
+}
+
+TEST_CASE("CertifiesTheExamplePlantWithExitCodeZero", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap);
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 0);
+  CHECK(r.err.empty());  // no progress on a pipe
+  CHECK(r.out.find("CERTIFIED") == 0);
+  for (const char* f : {"report.md", "results.json", "plant.toml", "fig-subsampled-state.svg",
+                        "fig-estimation-error.svg", "fig-state-norm.svg", "fig-state-norm.dat",
+                        "fig-state-norm.gp"}) {
+    INFO(f);
+    CHECK(fs::is_regular_file(out / f));
+  }
+  CHECK(Slurp(out / "plant.toml") == kPlant);  // the plant file as used, byte for byte
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("**CERTIFIED") != std::string::npos);
+  CHECK(md.find("| lemma:sat-func-bound | deterministic | PASS |") != std::string::npos);
+  CHECK(md.find("assump:large-sat-level holds with margin 0.196208") != std::string::npos);
+  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
+  CHECK(j["status"]["exit_code"] == 0);
+  CHECK(j["status"]["theorem_applies"] == true);
+  CHECK(j["simulation"]["trials"] == 32);
+  CHECK(j["checks"]["checks"].size() == 1);
+  CHECK(j["bounds"]["quantities"]["T0"] == 2150822);  // docs: T0 ~ 2.15e6 for example.toml
+  CHECK(!j["theorem_bound_curve"].is_null());
+  CHECK(Leftovers(out).empty());
+}
+
+TEST_CASE("AFailingCheckGivesExitCodeOne", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap +
+                        " --perturb lemma:sat-func-bound=0.5");
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 1);
+  CHECK(r.out.find("CHECK FAILED") == 0);
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("| **FAIL** |") != std::string::npos);
+  CHECK(md.find("(×0.5)") != std::string::npos);
+  CHECK(md.find("violating point") != std::string::npos);
+}
+
+TEST_CASE("APlantOutsideTheTheoremGivesExitCodeFourAndAReportSayingWhy", "[certify][cli][assump:large-sat-level]") {
+  TempDir tmp;
+  const fs::path out = tmp / "p1";
+  const Run r = Certify(std::string(BOUNDCHECK_SOURCE_DIR) +
+                        "/reports/plants/paper-plant-1.toml --trials 20 --horizon 100 --no-checks --out " +
+                        out.string());
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 4);
+  CHECK(r.out.find("NOT CERTIFIED: the theorem does not apply to this plant: "
+                   "assump:large-sat-level fails (margin -2.26898)") == 0);
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("**does not apply**") != std::string::npos);
+  // What would satisfy it: the smallest u_max with C fixed (bounds::Quantities::min_u_max_fixed_C).
+  CHECK(md.find("With C = 0.4 fixed it holds for u_max > 5.19252 (this plant: u_max = 1)") !=
+        std::string::npos);
+  CHECK(md.find("The bound is undefined for this plant") != std::string::npos);
+  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
+  CHECK(j["status"]["failing_assumptions"] == nlohmann::json::array({"assump:large-sat-level"}));
+  CHECK(j["theorem_bound_curve"].is_null());
+}
+
+TEST_CASE("UncontrolledRunSkipsChecksAndTheBoundFiguresButSaysSo", "[certify][cli]") {
+  TempDir tmp;
+  const fs::path out = tmp / "p1u";
+  const Run r = Certify(std::string(BOUNDCHECK_SOURCE_DIR) +
+                        "/reports/plants/paper-plant-1.toml --trials 20 --horizon 300 --uncontrolled --out " +
+                        out.string());
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 4);
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("No checks were run: --uncontrolled") != std::string::npos);
+  CHECK(md.find("**Figure `fig-subsampled-state.svg` could not be made:** not drawn for an "
+                "uncontrolled run") != std::string::npos);
+  CHECK(fs::is_regular_file(out / "fig-state-norm.svg"));
+  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
+  CHECK(j["settings"]["mode"] == "uncontrolled");
+  CHECK(j["simulation"]["max_control_norm"] == 0.0);  // U_t = 0
+  // An uncontrolled random walk with a rotation grows: median |X_T| far above |x0|.
+  CHECK(j["simulation"]["state_norm"]["median"].back().get<double>() > 5.0);
+}
+
+struct BadInput {
+  const char* what;
+  std::string plant;      // plant file text
+  const char* expect;     // a part of the message
+};
+
+TEST_CASE("BadInputExitsTwoWithAMessageAndWritesNothing", "[certify][cli]") {
+  const std::vector<BadInput> cases = {
+      {"malformed TOML", Replace(kPlant, "[plant]", "[plant"), "malformed TOML"},
+      {"wrong shape", Replace(kPlant, "B  = [[0.5], [0.0]]", "B  = [[0.5], [0.0], [1.0]]"), "plant.B"},
+      {"NaN", Replace(kPlant, "u_max = 2.48", "u_max = nan"), "controller.u_max"},
+      {"inf", Replace(kPlant, "x0 = [1.0, 1.0]", "x0 = [1.0, inf]"), "plant.x0"},
+      {"covariance not positive definite",
+       Replace(kPlant, "covariance = [[0.01, 0.0], [0.0, 0.01]]", "covariance = [[0.01, 0.0], [0.0, -0.01]]"),
+       "disturbance.covariance"},
+      {"covariance not symmetric",
+       Replace(kPlant, "covariance = [[0.01, 0.0], [0.0, 0.01]]", "covariance = [[0.01, 0.005], [0.0, 0.01]]"),
+       "disturbance.covariance"},
+      {"C >= u_max", Replace(kPlant, "excitation = 0.4", "excitation = 2.48"), "controller.excitation"},
+      {"delta = 1", Replace(kPlant, "delta = 0.05", "delta = 1.0"), "bound.delta"},
+      {"p = 0", Replace(kPlant, "p = 0.05", "p = 0.0"), "bmsb.p"},
+      {"kappa = 0", Replace(kPlant, "kappa = 2", "kappa = 0"), "controller.kappa"},
+      {"unknown law", Replace(kPlant, "law = \"gaussian\"", "law = \"cauchy\""), "disturbance.law"},
+      {"mistyped key", Replace(kPlant, "u_max = 2.48", "u_mx = 2.48"), "did you mean"},
+      {"missing section", Replace(kPlant, "[bound]\ndelta = 0.05\nepsilon = 5.98e-5\n", ""), "bound"},
+      {"empty file", "", "empty"},
+      // Found only while computing the bounds (epsilon above epsilon_max):
+      // still nothing written.
+      {"epsilon too large", Replace(kPlant, "epsilon = 5.98e-5", "epsilon = 0.5"), "bound.epsilon"},
+  };
+  for (const BadInput& c : cases) {
+    DYNAMIC_SECTION(c.what) {
+      TempDir tmp;
+      WriteFile(tmp / "bad.toml", c.plant);
+      const fs::path out = tmp / "nested" / "report";
+      const Run r = Certify((tmp / "bad.toml").string() + " --out " + out.string() + kCheap);
+      INFO(r.out << r.err);
+      CHECK(r.rc == 2);
+      CHECK(r.err.find("boundcheck: error: ") == 0);
+      CHECK(r.err.find(c.expect) != std::string::npos);
+      CHECK(r.out.empty());
+      CHECK(!fs::exists(tmp / "nested"));  // not even the parent folder
+    }
+  }
+}
+
+TEST_CASE("BadOptionsAndUnusableOutputFoldersExitTwoAndWriteNothing", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  WriteFile(tmp / "a-file", "x");
+  const std::string plant = (tmp / "small.toml").string();
+  const std::string out = " --out " + (tmp / "nested" / "report").string();
+  struct Case {
+    std::string args, expect;  // the section is named by `expect` (fixed across reruns)
+  };
+  const std::vector<Case> cases = {
+      {plant + " --out " + (tmp / "a-file" / "report").string(), "cannot be created"},
+      {plant + " --out " + (tmp / "a-file").string(), "is not a folder"},
+      {plant + out + " --alpha 0.7", "--alpha is 0.7"},
+      {plant + out + " --trials 0", "--trials is 0"},
+      {plant + out + " --claims lemma:nope", "'lemma:nope' is not a registered check"},
+      {plant + out + " --perturb lemma:sat-func-bound=abc", "must be LABEL=FACTOR"},
+      {plant + out + " --perturb lemma:nope=0.5", "--perturb 'lemma:nope=0.5': 'lemma:nope' is not"},
+      {(tmp / "missing.toml").string() + out, "cannot read the plant file"},
+  };
+  for (const Case& c : cases) {
+    DYNAMIC_SECTION(c.expect) {
+      const Run r = Certify(c.args);
+      INFO(r.out << r.err);
+      CHECK(r.rc == 2);
+      CHECK(r.err.find(c.expect) != std::string::npos);
+      CHECK(!fs::exists(tmp / "nested"));
+      CHECK(Slurp(tmp / "a-file") == "x");
+    }
+  }
+}
+
+TEST_CASE("AFailedRunLeavesTheExistingReportIntact", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  REQUIRE(Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap).rc == 0);
+  const std::string before = Slurp(out / "report.md");
+  const std::string json_before = Slurp(out / "results.json");
+
+  // Fails on validation (bad plant), then during the work (epsilon found too
+  // large by the bounds layer): the old report stays as it was.
+  WriteFile(tmp / "bad.toml", Replace(kPlant, "delta = 0.05", "delta = 1.0"));
+  CHECK(Certify((tmp / "bad.toml").string() + " --out " + out.string() + kCheap).rc == 2);
+  WriteFile(tmp / "bad2.toml", Replace(kPlant, "epsilon = 5.98e-5", "epsilon = 0.5"));
+  CHECK(Certify((tmp / "bad2.toml").string() + " --out " + out.string() + kCheap).rc == 2);
+  CHECK(Slurp(out / "report.md") == before);
+  CHECK(Slurp(out / "results.json") == json_before);
+  CHECK(Leftovers(out).empty());
+
+  // A successful run replaces it whole (no file of the old one survives).
+  WriteFile(out / "stale.txt", "old");
+  REQUIRE(Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap + " --seed 9").rc == 0);
+  CHECK(!fs::exists(out / "stale.txt"));
+  CHECK(Slurp(out / "report.md") != before);
+  CHECK(Leftovers(out).empty());
+}
+
+TEST_CASE("AFigureThatCannotBeMadeIsReportedNotSkipped", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + " --no-checks",
+                        "BOUNDCHECK_GNUPLOT=/bin/false");
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 0);  // figures are part of the report, not of the verdict
+  CHECK(r.out.find("figure fig-state-norm not made: gnuplot ('/bin/false') failed") != std::string::npos);
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("**Figure `fig-state-norm.svg` could not be made:** gnuplot ('/bin/false') failed "
+                "with exit status 1") != std::string::npos);
+  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
+  for (const auto& f : j["figures"]) CHECK(f["ok"] == false);
+}
+
+TEST_CASE("ReportFiguresRenderWithTheirSeriesTitles", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  REQUIRE(Certify((tmp / "small.toml").string() + " --out " + out.string() + " --no-checks").rc == 0);
+  struct Expect {
+    const char* file;
+    std::vector<std::string> titles;
+  };
+  const std::vector<Expect> figures = {
+      {"fig-subsampled-state.svg", {"bound (holds w.p. ≥ 1-δ at each τ)", "median", "90th percentile", "0.95-quantile"}},
+      {"fig-estimation-error.svg", {"e(T, δ, x_0) (claimed for T ≥ T_0)", "T_0(δ, x_0)", "0.95-quantile"}},
+      {"fig-state-norm.svg", {"median", "90th percentile"}},
+  };
+  for (const Expect& e : figures) {
+    INFO(e.file);
+    const std::string svg = Slurp(out / e.file);
+    REQUIRE(svg.size() > 1000);
+    CHECK(svg.find("<svg") != std::string::npos);
+    CHECK(svg.find("</svg>") != std::string::npos);
+    for (const std::string& t : e.titles) {
+      INFO(t);
+      CHECK(svg.find(t) != std::string::npos);
+    }
+  }
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("![small: |X_t| over 32 trials (Algorithm 1)](fig-state-norm.svg)") != std::string::npos);
+}
+
+TEST_CASE("TwoRunsWithTheSameSeedGiveTheSameReportApartFromTheMarkedSection", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path out = tmp / "report";
+  const std::string base = (tmp / "small.toml").string() + " --out " + out.string() + kCheap;
+  REQUIRE(Certify(base + " --threads 1").rc == 0);
+  const std::string md1 = Slurp(out / "report.md");
+  const std::string json1 = Slurp(out / "results.json");
+  const std::string dat1 = Slurp(out / "fig-subsampled-state.dat");
+  const std::string gp1 = Slurp(out / "fig-subsampled-state.gp");
+  REQUIRE(Certify(base + " --threads 2").rc == 0);
+  const std::string md2 = Slurp(out / "report.md");
+  CHECK(md1 != md2);  // the marked section differs (threads, run time)
+  CHECK(boundcheck::report::StripRunSection(md1) == boundcheck::report::StripRunSection(md2));
+  CHECK(WithoutRun(nlohmann::json::parse(json1)) ==
+        WithoutRun(nlohmann::json::parse(Slurp(out / "results.json"))));
+  CHECK(dat1 == Slurp(out / "fig-subsampled-state.dat"));
+  CHECK(gp1 == Slurp(out / "fig-subsampled-state.gp"));
+  CHECK(gp1.find(tmp.path().string()) == std::string::npos);  // no absolute paths in scripts
+  // The marked section is there, once, at the end.
+  CHECK(md1.find(boundcheck::report::kRunSectionBegin) != std::string::npos);
+  CHECK(md1.find("- git commit: ") != std::string::npos);
+
+  // --deterministic: the whole report is identical, and the section says it was omitted.
+  REQUIRE(Certify(base + " --threads 1 --deterministic").rc == 0);
+  const std::string d1 = Slurp(out / "report.md");
+  const std::string j1 = Slurp(out / "results.json");
+  REQUIRE(Certify(base + " --threads 2 --deterministic").rc == 0);
+  CHECK(d1 == Slurp(out / "report.md"));
+  CHECK(j1 == Slurp(out / "results.json"));
+  CHECK(d1.find("Omitted (--deterministic)") != std::string::npos);
+  CHECK(boundcheck::report::StripRunSection(d1) == boundcheck::report::StripRunSection(md1));
+  CHECK(nlohmann::json::parse(j1)["run"].is_null());
+
+  // A different seed changes the results (the test can fail).
+  REQUIRE(Certify(base + " --deterministic --seed 4").rc == 0);
+  CHECK(d1 != Slurp(out / "report.md"));
+}
+
+TEST_CASE("DefaultOutputFolderIsReportsSlashName", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const Run r = Certify((tmp / "small.toml").string() + " --no-checks --trials 8 --horizon 50",
+                        "cd " + tmp.path().string() + " &&");
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == 0);
+  CHECK(fs::is_regular_file(tmp / "reports" / "small" / "report.md"));
+}
+
+// The committed reports (reports/) regenerate to the same text: the script's
+// --check mode. Minutes, so hidden from the default run:
+//   ./build/test_checks "[.slow]"
+TEST_CASE("CommittedReportsMatchARegeneration", "[.slow][certify]") {
+  const std::string cmd = "BOUNDCHECK=" + std::string(BOUNDCHECK_BINARY) + " bash " +
+                          std::string(BOUNDCHECK_SOURCE_DIR) + "/scripts/regenerate-reports.sh --check";
+  CHECK(std::system(cmd.c_str()) == 0);
+}
+
+}  // namespace
