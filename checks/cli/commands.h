@@ -14,5 +14,7 @@ void RegisterBounds(CLI::App& app, Action& action);
 void RegisterSimulate(CLI::App& app, Action& action);
 // `boundcheck check` (named so as not to clash with checks::RegisterCheck).
 void RegisterCheckCommand(CLI::App& app, Action& action);
+void RegisterCertify(CLI::App& app, Action& action);
+void RegisterSummary(CLI::App& app, Action& action);
 
 }  // namespace boundcheck::cli

@@ -2,6 +2,8 @@
 //   boundcheck bounds PLANT.toml [--json]
 //   boundcheck simulate PLANT.toml [...]
 //   boundcheck check PLANT.toml [--claims ...] [--perturb LABEL=FACTOR] [--json] [...]
+//   boundcheck certify PLANT.toml [--out DIR] [...]
+//   boundcheck summary --out DIR --figure NAME|TITLE|DIR,DIR,... [...]
 // Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
 // failure, 4 the theorem does not apply).
 
@@ -22,6 +24,8 @@ int main(int argc, char** argv) {
   boundcheck::cli::RegisterBounds(app, action);
   boundcheck::cli::RegisterSimulate(app, action);
   boundcheck::cli::RegisterCheckCommand(app, action);
+  boundcheck::cli::RegisterCertify(app, action);
+  boundcheck::cli::RegisterSummary(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
