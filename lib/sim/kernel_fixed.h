@@ -1,14 +1,19 @@
 #pragma once
 // The fixed-size kernel: templated on (n, m, kappa), 16 trials ("lanes") in
-// lockstep, every per-trial quantity stored lane-innermost ([...][lane]) so the
-// loops over lanes vectorise. The arithmetic of one lane is the arithmetic of
-// the general kernel (same variates, same fma order for the plant step, the
-// Gram sums and the saturation); the estimate and gain at block starts use
-// certified fast formulas (LDL^T of G, modified Gram-Schmidt on the rows of R)
-// and fall back, per lane, to the general exact routines when a certificate
-// fails (rank-deficient or ill-conditioned G or R; see lib/sim/estimator.h).
-// Lanes never interact, so a trial's numbers do not depend on which group or
-// lane it runs in: results are bit-identical across thread counts and shards.
+// lockstep, every per-trial quantity a pack of 16 lanes (lib/sim/lanes.h,
+// explicit AVX-512 when available). The arithmetic of one lane is the arithmetic
+// of the general kernel (same variates bit for bit, same fma order for the plant
+// step, the Gram sums and the saturation); the estimate and gain at block starts
+// use certified fast formulas and fall back, per lane, to the general exact
+// routines when a certificate fails (rank-deficient or ill-conditioned G or R):
+//   estimate, d <= 3: adjugate of G with Kahan 2x2 minors, one division;
+//             d >= 4: unpivoted LDL^T of G;
+//   gain, n = kappa m <= 2 (R square): adjugate of R, one division;
+//         otherwise: modified Gram-Schmidt on the rows of R.
+// (Certificates: lib/sim/estimator.h and docs/simulator.md.) Lanes never
+// interact: a lane's numbers depend only on its own data, never on which other
+// lanes share the group or take a fallback, so results are bit-identical across
+// thread counts and shards.
 
 #include <algorithm>
 #include <cmath>
@@ -19,27 +24,34 @@
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
 #include "lib/sim/estimator.h"
+#include "lib/sim/lanes.h"
 #include "lib/sim/philox.h"
 #include "lib/sim/variates.h"
+#include "lib/sim/variates_lanes.h"
 
 namespace boundcheck::sim::detail {
 
-// Largest certified bound ||R||_F ||T^{-1}||_F on cond(R) for the Gram-Schmidt
-// gain (MGS loses orthogonality ~ cond eps; 1e8 keeps the gain to ~1e-8).
+// Largest certified bound ||R||_F ||R^+||_F on cond(R) for the fast gain
+// (MGS loses orthogonality ~ cond eps; 1e8 keeps the gain to ~1e-8).
 inline constexpr double kFastReachConditionLimit = 1e8;
 
-// BC_LANES: a loop over lanes, kept rolled so that GCC's loop vectoriser (not
-// the straight-line SLP one, which shuffles a lot here) vectorises it; the small
-// constant loops inside are fully unrolled (BC_UNROLL).
-#define BC_LANES _Pragma("GCC ivdep") _Pragma("GCC unroll 1") for (int l = 0; l < L; ++l)
-#define BC_LANES_LOOP _Pragma("GCC ivdep") _Pragma("GCC unroll 1") for (int l = 0; l < L; ++l)
 #define BC_UNROLL _Pragma("GCC unroll 64")
+
+// a d - b c with one rounding error of the products compensated (Kahan): the
+// result is within a few ulp of the exact value even under cancellation.
+BC_PACK_INLINE Pd KahanDet(Pd a, Pd b, Pd c, Pd d) {
+  const Pd w = b * c;
+  const Pd e = Fma(-b, c, w);  // w - b c, exactly
+  const Pd f = Fma(a, d, -w);
+  return f + e;
+}
 
 template <int N, int M, int K>
 class FixedKernel {
  public:
   static constexpr int kLanes = kFixedLanes;
   static constexpr int L = kLanes;
+  static_assert(L == kPackLanes, "fixed kernel: one pack per group");
   static constexpr int D = N + M;
   static constexpr int P = K * M;
   static constexpr int NG = D * (D + 1) / 2;
@@ -52,20 +64,21 @@ class FixedKernel {
   static constexpr int Gi(int i, int j) { return i * D - i * (i - 1) / 2 + (j - i); }
 
   struct alignas(64) Group {
-    double x[N][L];
-    double G[NG][L];
-    double S[N][D][L];
-    double E[N][D][L];
-    double gain[P][N][L];
-    double ubar[P][L];
-    double lam_low[L];
-    double max_u2[L];
-    std::uint32_t tlo[L], thi[L];
+    Pd x[N];
+    Pd G[NG];
+    Pd S[N][D];
+    Pd E[N][D];
+    Pd gain[P][N];
+    Pd ubar[P];
+    Pd lam_low;
+    Pd max_u2;
+    PackPhilox rng;
     std::int64_t first_trial = 0;
     int active = 0;
     std::int64_t t = 0;
     std::size_t grid_next = 0, tau_next = 0;
     std::vector<std::int64_t> first;  // [curve * L + lane]
+    std::vector<LaneMask> open;       // per curve: lanes without a violation so far
   };
 
   FixedKernel(const Plan& plan, Sinks& sinks, TrajectorySink* trajectory)
@@ -74,6 +87,7 @@ class FixedKernel {
     BC_UNROLL for (int i = 0; i < N; ++i) {
       BC_UNROLL for (int j = 0; j < N; ++j) A_[i][j] = plan.A(i, j), LW_[i][j] = plan.L_W(i, j);
       BC_UNROLL for (int j = 0; j < M; ++j) B_[i][j] = plan.B(i, j);
+      BC_UNROLL for (int j = 0; j < D; ++j) theta_star_[i][j] = plan.theta_star(i, j);
     }
     BC_UNROLL for (int r = 0; r < P; ++r) {
       BC_UNROLL for (int j = 0; j < N; ++j) gfix_[r][j] = plan.g_fixed.size() ? plan.g_fixed(r, j) : 0.0;
@@ -86,30 +100,32 @@ class FixedKernel {
   void Start(Group& g, std::int64_t first_trial, std::int64_t lanes, const ChunkTables& tables) {
     g.first_trial = first_trial;
     g.active = static_cast<int>(lanes);
+    alignas(64) std::uint64_t tlo[L], thi[L];
     for (int l = 0; l < L; ++l) {
       const std::uint64_t trial = static_cast<std::uint64_t>(first_trial + l);
-      g.tlo[l] = static_cast<std::uint32_t>(trial);
-      g.thi[l] = static_cast<std::uint32_t>(trial >> 32);
-      BC_UNROLL for (int i = 0; i < N; ++i) g.x[i][l] = plan_.x0(i);
-      BC_UNROLL for (int i = 0; i < NG; ++i) g.G[i][l] = 0.0;
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j][l] = 0.0, g.E[i][j][l] = 0.0;
-      }
-      BC_UNROLL for (int r = 0; r < P; ++r) {
-        g.ubar[r][l] = 0.0;
-        BC_UNROLL for (int j = 0; j < N; ++j) g.gain[r][j][l] = gfix_[r][j];
-      }
-      g.lam_low[l] = 0.0;
-      g.max_u2[l] = 0.0;
+      tlo[l] = static_cast<std::uint32_t>(trial);
+      thi[l] = static_cast<std::uint32_t>(trial >> 32);
     }
+    g.rng = PackPhilox(key0_, key1_, tlo, thi);
+    BC_UNROLL for (int i = 0; i < N; ++i) g.x[i] = Splat(plan_.x0(i));
+    BC_UNROLL for (int i = 0; i < NG; ++i) g.G[i] = Zero();
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j] = Zero(), g.E[i][j] = Zero();
+    }
+    BC_UNROLL for (int r = 0; r < P; ++r) {
+      g.ubar[r] = Zero();
+      BC_UNROLL for (int j = 0; j < N; ++j) g.gain[r][j] = Splat(gfix_[r][j]);
+    }
+    g.lam_low = Zero();
+    g.max_u2 = Zero();
     g.t = 0;
     g.grid_next = 0;
     g.tau_next = 0;
     g.first.assign(ncurves_ * L, -1);
-    double x2[L];
-    SquaredNorms(g, x2);
-    BC_UNROLL for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.Initial(c), 0);
-    BC_UNROLL for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.Initial(c), 0);
+    g.open.assign(ncurves_, kAllLanes);
+    const Pd x2 = SquaredNorm(g);
+    for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.Initial(c), 0);
+    for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.Initial(c), 0);
     RecordTime(g, x2);
     RecordTau(g, 0, x2);
   }
@@ -123,197 +139,452 @@ class FixedKernel {
   }
 
   void Finish(Group& g) {
+    const double* mu = Lanes(g.max_u2);
     for (int l = 0; l < g.active; ++l) {
       const std::size_t i = static_cast<std::size_t>(g.first_trial + l - sinks_.from);
-      sinks_.max_control[i] = std::sqrt(g.max_u2[l]);
+      sinks_.max_control[i] = std::sqrt(mu[l]);
       for (std::size_t c = 0; c < ncurves_; ++c) sinks_.first_violation[c][i] = g.first[c * L + l];
     }
   }
 
  private:
-  void SquaredNorms(const Group& g, double* x2) const {
-    BC_LANES {
-      double s = 0.0;
-      BC_UNROLL for (int i = 0; i < N; ++i) s = std::fma(g.x[i][l], g.x[i][l], s);
-      x2[l] = s;
+  static Pd SquaredNorm(const Group& g) {
+    Pd s = Zero();
+    BC_UNROLL for (int i = 0; i < N; ++i) s = Fma(g.x[i], g.x[i], s);
+    return s;
+  }
+
+  // Marks lanes still open whose squared value exceeds bsq (or is NaN).
+  static void Violate(Group& g, int c, LaneMask viol, std::int64_t when) {
+    viol &= g.open[c];
+    if (viol == 0) return;
+    g.open[c] &= ~viol;
+    for (int l = 0; l < L; ++l) {
+      if ((viol >> l) & 1u) g.first[static_cast<std::size_t>(c) * L + l] = when;
     }
   }
 
-  void CheckSquared(Group& g, int c, const double* x2, double bsq, std::int64_t when) {
-    std::int64_t* first = g.first.data() + static_cast<std::size_t>(c) * L;
-    bool any = false;
-    BC_LANES { any |= !(x2[l] <= bsq); }
-    if (!any) return;
-    for (int l = 0; l < L; ++l) {
-      if (first[l] < 0 && !(x2[l] <= bsq)) first[l] = when;
-    }
+  static void CheckSquared(Group& g, int c, Pd x2, double bsq, std::int64_t when) {
+    Violate(g, c, NotLessEq(x2, Splat(bsq)), when);
   }
 
   void Step(Group& g, std::int64_t t, int k, const ChunkTables& tables) {
-    alignas(64) std::uint32_t words[4 * kBlocks][L];
-    const int nb = plan_.controlled ? kBlocks : kBlocksW;
+    Pu words[4 * kBlocks];
     const std::uint32_t c0 = CounterWord0(t);
-    BC_UNROLL for (int j = 0; j < nb; ++j) {
-      PhiloxLanes<L>(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), g.tlo, g.thi, key0_, key1_,
-                     &words[4 * j]);
-    }
-    alignas(64) double w[N][L];
-    if (plan_.no_w) {
-      BC_UNROLL for (int i = 0; i < N; ++i) BC_LANES { w[i][l] = 0.0; }
+    if (plan_.controlled) {
+      BC_UNROLL for (int j = 0; j < kBlocks; ++j) {
+        g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
+      }
     } else {
-      alignas(64) double z[2 * kPairs][L];
+      BC_UNROLL for (int j = 0; j < kBlocksW; ++j) {
+        g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
+      }
+    }
+    Pd w[N];
+    if (plan_.no_w) {
+      BC_UNROLL for (int i = 0; i < N; ++i) w[i] = Zero();
+    } else {
+      Pd z[2 * kPairs];
       BC_UNROLL for (int p = 0; p < kPairs; ++p) {
-        BC_LANES {
-          double z0, z1;
-          BoxMuller(words[3 * p][l], words[3 * p + 1][l], words[3 * p + 2][l], &z0, &z1);
-          z[2 * p][l] = z0;
-          z[2 * p + 1][l] = z1;
-        }
+        PackBoxMuller(words[3 * p], words[3 * p + 1], words[3 * p + 2], &z[2 * p], &z[2 * p + 1]);
       }
       BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_LANES {
-          double acc = 0.0;
-          BC_UNROLL for (int j = 0; j <= i; ++j) acc = std::fma(LW_[i][j], z[j][l], acc);
-          w[i][l] = acc;
-        }
+        Pd acc = Zero();
+        BC_UNROLL for (int j = 0; j <= i; ++j) acc = Fma(LW_[i][j], z[j], acc);
+        w[i] = acc;
       }
       if (plan_.student_t) {
         for (int l = 0; l < L; ++l) {
           const double f = StudentTFactor(TrialStream(plan_.seed, g.first_trial + l), t, plan_.dof);
-          BC_UNROLL for (int i = 0; i < N; ++i) w[i][l] *= f;
+          BC_UNROLL for (int i = 0; i < N; ++i) Lanes(w[i])[l] *= f;
         }
       }
     }
-    alignas(64) double u[M][L];
+    Pd u[M];
+    Pd v[M];
     if (plan_.controlled) {
-      alignas(64) double v[M][L];
       if (plan_.no_v) {
-        BC_UNROLL for (int i = 0; i < M; ++i) BC_LANES { v[i][l] = 0.0; }
+        BC_UNROLL for (int i = 0; i < M; ++i) v[i] = Zero();
       } else if constexpr (M == 1) {
-        BC_LANES { v[0][l] = ExcitationM1(words[kWWords][l], plan_.C); }
+        v[0] = PackExcitationM1(words[kWWords], plan_.C);
       } else {
-        BC_LANES {
-          double v0, v1;
-          ExcitationM2(words[kWWords][l], words[kWWords + 1][l], plan_.C, &v0, &v1);
-          v[0][l] = v0;
-          v[1][l] = v1;
-        }
+        PackExcitationM2(words[kWWords], words[kWWords + 1], plan_.C, &v[0], &v[1]);
       }
       const int off = (K - 1 - k) * M;
-      BC_UNROLL for (int i = 0; i < M; ++i) BC_LANES { u[i][l] = g.ubar[off + i][l] + v[i][l]; }
-      if (trajectory_ != nullptr) EmitV(v);
+      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = g.ubar[off + i] + v[i];
     } else {
-      BC_UNROLL for (int i = 0; i < M; ++i) BC_LANES { u[i][l] = 0.0; }
+      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = Zero();
     }
-    BC_LANES {
-      double s = 0.0;
-      BC_UNROLL for (int i = 0; i < M; ++i) s = std::fma(u[i][l], u[i][l], s);
-      g.max_u2[l] = std::max(g.max_u2[l], s);
+    {
+      Pd s = Zero();
+      BC_UNROLL for (int i = 0; i < M; ++i) s = Fma(u[i], u[i], s);
+      g.max_u2 = Max(g.max_u2, s);
     }
-    alignas(64) double xn[N][L];
+    Pd xn[N];
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_LANES {
-        double acc = w[i][l];
-        BC_UNROLL for (int j = 0; j < N; ++j) acc = std::fma(A_[i][j], g.x[j][l], acc);
-        BC_UNROLL for (int j = 0; j < M; ++j) acc = std::fma(B_[i][j], u[j][l], acc);
-        xn[i][l] = acc;
-      }
+      Pd acc = w[i];
+      BC_UNROLL for (int j = 0; j < N; ++j) acc = Fma(A_[i][j], g.x[j], acc);
+      BC_UNROLL for (int j = 0; j < M; ++j) acc = Fma(B_[i][j], u[j], acc);
+      xn[i] = acc;
     }
     if (plan_.need_gram) {
+      Pd z[D];
+      BC_UNROLL for (int i = 0; i < N; ++i) z[i] = g.x[i];
+      BC_UNROLL for (int i = 0; i < M; ++i) z[N + i] = u[i];
       BC_UNROLL for (int j = 0; j < D; ++j) {
-        BC_UNROLL for (int i = 0; i <= j; ++i) {
-          const double* zi = i < N ? g.x[i] : u[i - N];
-          const double* zj = j < N ? g.x[j] : u[j - N];
-          double* Gij = g.G[Gi(i, j)];
-          BC_LANES { Gij[l] = std::fma(zi[l], zj[l], Gij[l]); }
-        }
+        BC_UNROLL for (int i = 0; i <= j; ++i) g.G[Gi(i, j)] = Fma(z[i], z[j], g.G[Gi(i, j)]);
       }
       BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < D; ++j) {
-          const double* zj = j < N ? g.x[j] : u[j - N];
-          BC_LANES { g.S[i][j][l] = std::fma(xn[i][l], zj[l], g.S[i][j][l]); }
-        }
+        BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j] = Fma(xn[i], z[j], g.S[i][j]);
       }
       if (plan_.need_noise_corr) {
         BC_UNROLL for (int i = 0; i < N; ++i) {
-          BC_UNROLL for (int j = 0; j < D; ++j) {
-            const double* zj = j < N ? g.x[j] : u[j - N];
-            BC_LANES { g.E[i][j][l] = std::fma(w[i][l], zj[l], g.E[i][j][l]); }
-          }
+          BC_UNROLL for (int j = 0; j < D; ++j) g.E[i][j] = Fma(w[i], z[j], g.E[i][j]);
         }
       }
     }
-    if (trajectory_ != nullptr) EmitStep(g, t, u, w, xn);
-    BC_UNROLL for (int i = 0; i < N; ++i) BC_LANES { g.x[i][l] = xn[i][l]; }
+    if (trajectory_ != nullptr) EmitStep(g, t, u, v, w, xn);
+    BC_UNROLL for (int i = 0; i < N; ++i) g.x[i] = xn[i];
     g.t = t + 1;
-    alignas(64) double x2[L];
-    SquaredNorms(g, x2);
-    BC_UNROLL for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.AtTime(c, g.t), g.t);
-    BC_UNROLL for (int c : plan_.theta_curves) CheckTheta(g, c, tables.AtTime(c, g.t));
+    const Pd x2 = SquaredNorm(g);
+    for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.AtTime(c, g.t), g.t);
+    for (int c : plan_.theta_curves) CheckTheta(g, c, tables.AtTime(c, g.t));
     RecordTime(g, x2);
     if (g.t % K == 0) {
       const std::int64_t tau = g.t / K;
-      BC_UNROLL for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.AtTau(c, tau), tau);
+      for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.AtTau(c, tau), tau);
       RecordTau(g, tau, x2);
     }
   }
 
   void CheckTheta(Group& g, int c, double b) {
     if (b == std::numeric_limits<double>::infinity()) return;
-    std::int64_t* first = g.first.data() + static_cast<std::size_t>(c) * L;
-    alignas(64) double ef2[L];
-    BC_LANES {
-      double s = 0.0;
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < D; ++j) s = std::fma(g.E[i][j][l], g.E[i][j][l], s);
+    const LaneMask open = g.open[c];
+    if (open == 0) return;
+    Pd ef2 = Zero();
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int j = 0; j < D; ++j) ef2 = Fma(g.E[i][j], g.E[i][j], ef2);
+    }
+    // Certified: ||thetahat - theta*|| <= ||E||_F / lambda_low <= b (1 - 1e-9).
+    const Pd lim = Splat(b) * g.lam_low * kCertificateMargin;
+    const LaneMask cert = b >= 0.0 ? (Greater(g.lam_low, Zero()) & LessEq(ef2, lim * lim)) : 0u;
+    const LaneMask need = open & ~cert & kAllLanes;
+    if (need == 0) return;
+    Pd err, lam;
+    ExactErrors(g, need, &err, &lam);
+    g.lam_low = Select(need, Max(g.lam_low, lam), g.lam_low);
+    Violate(g, c, need & NotLessEq(err, Splat(b)), g.t);
+  }
+
+  // thetahat_t (eqn:parameter-estimate) for every lane by the certified fast
+  // formula; returns the lanes where the certificate holds (others: garbage).
+  // lam: a lower bound on lambda_min(G) (1 / tr(G^{-1})) on those lanes.
+  LaneMask FastEstimate(const Group& g, std::int64_t t, Pd (&th)[N][D], Pd* lam) const {
+    if (t < D) {  // G is singular: the exact routine decides
+      BC_UNROLL for (int r = 0; r < N; ++r) {
+        BC_UNROLL for (int c = 0; c < D; ++c) th[r][c] = Zero();
       }
-      ef2[l] = s;
+      if (lam != nullptr) *lam = Zero();
+      return 0u;
     }
+    const double cond_bound = FastGramConditionBound(D, t);
+    constexpr double kMax = std::numeric_limits<double>::max();
+    if constexpr (D == 2 || D == 3) {
+      Pd adj[D][D], det, tradj, trace;
+      LaneMask ok;
+      if constexpr (D == 2) {
+        const Pd a = g.G[Gi(0, 0)], b = g.G[Gi(0, 1)], c = g.G[Gi(1, 1)];
+        adj[0][0] = c;
+        adj[0][1] = adj[1][0] = -b;
+        adj[1][1] = a;
+        det = KahanDet(a, b, b, c);
+        trace = a + c;
+        tradj = trace;
+        ok = Greater(a, Zero());
+      } else {
+        const Pd a = g.G[Gi(0, 0)], b = g.G[Gi(0, 1)], c = g.G[Gi(0, 2)];
+        const Pd d = g.G[Gi(1, 1)], e = g.G[Gi(1, 2)], f = g.G[Gi(2, 2)];
+        adj[0][0] = KahanDet(d, e, e, f);
+        adj[0][1] = adj[1][0] = KahanDet(c, b, f, e);
+        adj[0][2] = adj[2][0] = KahanDet(b, c, d, e);
+        adj[1][1] = KahanDet(a, c, c, f);
+        adj[1][2] = adj[2][1] = KahanDet(b, a, e, c);
+        adj[2][2] = KahanDet(a, b, b, d);
+        det = Fma(a, adj[0][0], Fma(b, adj[0][1], c * adj[0][2]));
+        trace = a + d + f;
+        tradj = adj[0][0] + adj[1][1] + adj[2][2];
+        // Leading principal minors > 0 (Sylvester): G positive definite.
+        ok = Greater(a, Zero()) & Greater(adj[2][2], Zero());
+      }
+      const Pd rdet = Splat(1.0) / det;
+      // tr(G) tr(G^{-1}) = tr(G) tr(adj G) / det G.
+      ok &= Greater(det, Zero()) & LessEq(det, Splat(kMax)) & LessEq(tradj, Splat(kMax)) &
+            Less(trace * tradj * rdet, Splat(cond_bound));
+      BC_UNROLL for (int r = 0; r < N; ++r) {
+        BC_UNROLL for (int col = 0; col < D; ++col) {
+          Pd s = g.S[r][0] * adj[0][col];
+          BC_UNROLL for (int k = 1; k < D; ++k) s = Fma(g.S[r][k], adj[k][col], s);
+          th[r][col] = s * rdet;
+        }
+      }
+      if (lam != nullptr) *lam = det / tradj;
+      return ok;
+    } else {
+      // Unpivoted LDL^T, M = L^{-1} (unit lower), theta^T = M^T D^{-1} M S^T.
+      Pd Lf[D][D], piv[D], rinv[D];
+      LaneMask ok = kAllLanes;
+      BC_UNROLL for (int j = 0; j < D; ++j) {
+        Pd p = g.G[Gi(j, j)];
+        BC_UNROLL for (int k = 0; k < j; ++k) p = p - Lf[j][k] * Lf[j][k] * piv[k];
+        piv[j] = p;
+        ok &= Greater(p, Zero());
+        rinv[j] = Splat(1.0) / p;
+        BC_UNROLL for (int i = j + 1; i < D; ++i) {
+          Pd q = g.G[Gi(j, i)];
+          BC_UNROLL for (int k = 0; k < j; ++k) q = q - Lf[i][k] * Lf[j][k] * piv[k];
+          Lf[i][j] = q * rinv[j];
+        }
+      }
+      Pd Mi[D][D];
+      BC_UNROLL for (int i = 1; i < D; ++i) {
+        BC_UNROLL for (int j = 0; j < i; ++j) {
+          Pd s = -Lf[i][j];
+          BC_UNROLL for (int k = j + 1; k < i; ++k) s = s - Lf[i][k] * Mi[k][j];
+          Mi[i][j] = s;
+        }
+      }
+      Pd trace = Zero(), ti = Zero();
+      BC_UNROLL for (int i = 0; i < D; ++i) trace = trace + g.G[Gi(i, i)];
+      BC_UNROLL for (int k = 0; k < D; ++k) {
+        Pd row = Splat(1.0);
+        BC_UNROLL for (int j = 0; j < k; ++j) row = row + Mi[k][j] * Mi[k][j];
+        ti = ti + row * rinv[k];
+      }
+      ok &= Less(trace * ti, Splat(cond_bound));
+      BC_UNROLL for (int r = 0; r < N; ++r) {
+        Pd y[D];
+        BC_UNROLL for (int k = 0; k < D; ++k) {
+          Pd s = g.S[r][k];
+          BC_UNROLL for (int j = 0; j < k; ++j) s = s + Mi[k][j] * g.S[r][j];
+          y[k] = s * rinv[k];
+        }
+        BC_UNROLL for (int c = 0; c < D; ++c) {
+          Pd s = y[c];
+          BC_UNROLL for (int k = c + 1; k < D; ++k) s = s + Mi[k][c] * y[k];
+          th[r][c] = s;
+        }
+      }
+      if (lam != nullptr) *lam = Splat(1.0) / ti;
+      return ok;
+    }
+  }
+
+  // g(Abar, Bbar) = R^+ Abar^K from theta = [Abar, Bbar] for every lane;
+  // returns the lanes where the certificate ||R||_F ||R^+||_F < bound holds.
+  static LaneMask FastGain(const Pd (&th)[N][D], Pd (&gain)[P][N]) {
+    // R = [Bbar, Abar Bbar, ..., Abar^{K-1} Bbar] (N x P), Ak = Abar^K.
+    Pd R[N][P];
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int c = 0; c < M; ++c) R[i][c] = th[i][N + c];
+    }
+    BC_UNROLL for (int q = 1; q < K; ++q) {
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int c = 0; c < M; ++c) {
+          Pd s = th[i][0] * R[0][(q - 1) * M + c];
+          BC_UNROLL for (int j = 1; j < N; ++j) s = Fma(th[i][j], R[j][(q - 1) * M + c], s);
+          R[i][q * M + c] = s;
+        }
+      }
+    }
+    Pd Ak[N][N];
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int j = 0; j < N; ++j) Ak[i][j] = th[i][j];
+    }
+    BC_UNROLL for (int q = 1; q < K; ++q) {
+      Pd tmp[N][N];
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j < N; ++j) {
+          Pd s = Ak[i][0] * th[0][j];
+          BC_UNROLL for (int k = 1; k < N; ++k) s = Fma(Ak[i][k], th[k][j], s);
+          tmp[i][j] = s;
+        }
+      }
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j < N; ++j) Ak[i][j] = tmp[i][j];
+      }
+    }
+    const double reach_bound =
+        std::min(kFastReachConditionLimit,
+                 1.0 / (2.0 * std::max(N, P) * std::numeric_limits<double>::epsilon()));
+    constexpr double kMax = std::numeric_limits<double>::max();
+    if constexpr (N == P && N == 1) {
+      const Pd rinv = Splat(1.0) / R[0][0];
+      gain[0][0] = Ak[0][0] * rinv;
+      // ||R||_F ||R^{-1}||_F = 1: only R != 0 and finite are needed.
+      return Less(Abs(R[0][0]) * Abs(rinv), Splat(reach_bound));
+    } else if constexpr (N == P && N == 2) {
+      const Pd det = KahanDet(R[0][0], R[0][1], R[1][0], R[1][1]);
+      const Pd rdet = Splat(1.0) / det;
+      const Pd adj[2][2] = {{R[1][1], -R[0][1]}, {-R[1][0], R[0][0]}};
+      BC_UNROLL for (int p = 0; p < 2; ++p) {
+        BC_UNROLL for (int j = 0; j < 2; ++j) {
+          gain[p][j] = Fma(adj[p][0], Ak[0][j], adj[p][1] * Ak[1][j]) * rdet;
+        }
+      }
+      // ||R^{-1}||_F = ||adj R||_F / |det R| = ||R||_F / |det R|.
+      Pd rf = Zero();
+      BC_UNROLL for (int i = 0; i < 2; ++i) {
+        BC_UNROLL for (int j = 0; j < 2; ++j) rf = Fma(R[i][j], R[i][j], rf);
+      }
+      return LessEq(Abs(det), Splat(kMax)) & Less(rf * Abs(rdet), Splat(reach_bound));
+    } else {
+      // Modified Gram-Schmidt on the rows of R: R = T Q, T lower triangular,
+      // Q Q^T = I, R^+ = Q^T T^{-1}.
+      Pd Q[N][P], T[N][N], Ti[N][N];
+      LaneMask ok = kAllLanes;
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p] = R[i][p];
+        BC_UNROLL for (int j = 0; j < i; ++j) {
+          Pd c = Q[j][0] * Q[i][0];
+          BC_UNROLL for (int p = 1; p < P; ++p) c = Fma(Q[j][p], Q[i][p], c);
+          T[i][j] = c;
+          BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p] = Q[i][p] - c * Q[j][p];
+        }
+        Pd s = Q[i][0] * Q[i][0];
+        BC_UNROLL for (int p = 1; p < P; ++p) s = Fma(Q[i][p], Q[i][p], s);
+        const Pd nrm = Sqrt(s);
+        T[i][i] = nrm;
+        ok &= Greater(nrm, Zero());
+        const Pd inv = Splat(1.0) / nrm;
+        Ti[i][i] = inv;
+        BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p] = Q[i][p] * inv;
+      }
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j < i; ++j) {
+          Pd s = T[i][j] * Ti[j][j];
+          BC_UNROLL for (int k = j + 1; k < i; ++k) s = Fma(T[i][k], Ti[k][j], s);
+          Ti[i][j] = -s * Ti[i][i];
+        }
+      }
+      Pd rf = Zero(), tf = Zero();
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int p = 0; p < P; ++p) rf = Fma(R[i][p], R[i][p], rf);
+        BC_UNROLL for (int j = 0; j <= i; ++j) tf = Fma(Ti[i][j], Ti[i][j], tf);
+      }
+      ok &= Less(rf * tf, Splat(reach_bound * reach_bound));
+      // gain = Q^T (T^{-1} Ak).
+      Pd Y[N][N];
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j < N; ++j) {
+          Pd s = Ti[i][0] * Ak[0][j];
+          BC_UNROLL for (int k = 1; k <= i; ++k) s = Fma(Ti[i][k], Ak[k][j], s);
+          Y[i][j] = s;
+        }
+      }
+      BC_UNROLL for (int p = 0; p < P; ++p) {
+        BC_UNROLL for (int j = 0; j < N; ++j) {
+          Pd s = Q[0][p] * Y[0][j];
+          BC_UNROLL for (int i = 1; i < N; ++i) s = Fma(Q[i][p], Y[i][j], s);
+          gain[p][j] = s;
+        }
+      }
+      (void)kMax;
+      return ok;
+    }
+  }
+
+  // ||thetahat_t - theta_*|| (spectral norm) and a lower bound on lambda_min(G_t)
+  // for the lanes in `want` (others: unspecified): the fast estimate where
+  // certified, EstimateTheta otherwise.
+  void ExactErrors(const Group& g, LaneMask want, Pd* err, Pd* lam) const {
+    Pd th[N][D];
+    LaneMask ok = FastEstimate(g, g.t, th, lam);
+    Pd dm[N][D];
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int j = 0; j < D; ++j) dm[i][j] = th[i][j] - Splat(theta_star_[i][j]);
+    }
+    if constexpr (N == 1) {
+      Pd s = Zero();
+      BC_UNROLL for (int j = 0; j < D; ++j) s = Fma(dm[0][j], dm[0][j], s);
+      *err = Sqrt(s);
+    } else if constexpr (N == 2) {
+      // lambda_max of the 2x2 matrix dm dm^T in closed form.
+      Pd p00 = Zero(), p01 = Zero(), p11 = Zero();
+      BC_UNROLL for (int j = 0; j < D; ++j) {
+        p00 = Fma(dm[0][j], dm[0][j], p00);
+        p01 = Fma(dm[0][j], dm[1][j], p01);
+        p11 = Fma(dm[1][j], dm[1][j], p11);
+      }
+      const Pd h = (p00 + p11) * 0.5, dd = (p00 - p11) * 0.5;
+      *err = Sqrt(h + Sqrt(Fma(dd, dd, p01 * p01)));
+    } else {
+      *err = Zero();
+      // sqrt(lambda_max(dm dm^T)) per lane (the eigenvalue is backward stable:
+      // relative error ~ eps, as the SVD's).
+      Pd P2[N][N];
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j <= i; ++j) {
+          Pd s = dm[i][0] * dm[j][0];
+          BC_UNROLL for (int k = 1; k < D; ++k) s = Fma(dm[i][k], dm[j][k], s);
+          P2[i][j] = s;
+        }
+      }
+      for (int l = 0; l < L; ++l) {
+        if (!((ok & want) >> l & 1u)) continue;
+        Eigen::Matrix<double, N, N> Pl;
+        BC_UNROLL for (int i = 0; i < N; ++i) {
+          BC_UNROLL for (int j = 0; j <= i; ++j) Pl(i, j) = Pl(j, i) = Lanes(P2[i][j])[l];
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(Pl, Eigen::EigenvaluesOnly);
+        Lanes(*err)[l] = std::sqrt(std::max(0.0, es.eigenvalues()(N - 1)));
+      }
+    }
+    ok &= LessEq(*err, Splat(std::numeric_limits<double>::max()));  // overflow: exact routine
+    const LaneMask exact = want & ~ok;
     for (int l = 0; l < L; ++l) {
-      if (first[l] >= 0) continue;
-      const double lim = b * g.lam_low[l] * kCertificateMargin;
-      if (b >= 0.0 && g.lam_low[l] > 0.0 && ef2[l] <= lim * lim) continue;
-      double lam = 0.0;
-      const double err = ExactError(g, l, &lam);
-      g.lam_low[l] = std::max(g.lam_low[l], lam);
-      if (!(err <= b)) first[l] = g.t;
+      if (!((exact >> l) & 1u)) continue;
+      Eigen::MatrixXd Gd(D, D), Sd(N, D);
+      LaneGram(g, l, Gd, Sd);
+      double lam_l = 0.0;
+      Lanes(*err)[l] = EstimationError(Gd, Sd, g.t, plan_.theta_star, &lam_l);
+      Lanes(*lam)[l] = lam_l;
     }
   }
 
-  double ExactError(const Group& g, int l, double* lam) const {
-    Eigen::MatrixXd G(D, D), S(N, D);
-    LaneGram(g, l, G, S);
-    return EstimationError(G, S, g.t, plan_.theta_star, lam);
-  }
-
-  void LaneGram(const Group& g, int l, Eigen::MatrixXd& G, Eigen::MatrixXd& S) const {
+  static void LaneGram(const Group& g, int l, Eigen::MatrixXd& G, Eigen::MatrixXd& S) {
     BC_UNROLL for (int i = 0; i < D; ++i) {
-      BC_UNROLL for (int j = i; j < D; ++j) G(i, j) = G(j, i) = g.G[Gi(i, j)][l];
+      BC_UNROLL for (int j = i; j < D; ++j) G(i, j) = G(j, i) = Lanes(g.G[Gi(i, j)])[l];
     }
     BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < D; ++j) S(i, j) = g.S[i][j][l];
+      BC_UNROLL for (int j = 0; j < D; ++j) S(i, j) = Lanes(g.S[i][j])[l];
     }
   }
 
-  void RecordTime(Group& g, const double* x2) {
+  void RecordTime(Group& g, Pd x2) {
     if (g.grid_next >= plan_.t_grid.size() || plan_.t_grid[g.grid_next] != g.t) return;
+    const Pd xn = Sqrt(x2);
+    Pd err = Splat(std::numeric_limits<double>::quiet_NaN());
+    if (sinks_.estimation_error != nullptr && g.t > 0) {
+      // The active lanes (padding lanes are dropped; the grid is common to all
+      // trials, so the update below does not depend on the group's make-up).
+      const LaneMask active = g.active >= L ? kAllLanes : ((1u << g.active) - 1u);
+      Pd lam;
+      ExactErrors(g, active, &err, &lam);
+      g.lam_low = Select(active, Max(g.lam_low, lam), g.lam_low);
+    }
     for (int l = 0; l < g.active; ++l) {
       const std::size_t slot = sinks_.GridSlot(g.grid_next, g.first_trial + l);
-      sinks_.state_norm[slot] = std::sqrt(x2[l]);
-      if (sinks_.estimation_error != nullptr) {
-        double lam = 0.0;
-        sinks_.estimation_error[slot] = g.t == 0 ? std::numeric_limits<double>::quiet_NaN()
-                                                 : ExactError(g, l, &lam);
-        g.lam_low[l] = std::max(g.lam_low[l], lam);
-      }
+      sinks_.state_norm[slot] = Lanes(xn)[l];
+      if (sinks_.estimation_error != nullptr) sinks_.estimation_error[slot] = Lanes(err)[l];
     }
     ++g.grid_next;
   }
 
-  void RecordTau(Group& g, std::int64_t tau, const double* x2) {
+  void RecordTau(Group& g, std::int64_t tau, Pd x2) {
     if (g.tau_next >= plan_.tau_grid.size() || plan_.tau_grid[g.tau_next] != tau) return;
+    const Pd xn = Sqrt(x2);
     for (int l = 0; l < g.active; ++l) {
-      sinks_.subsampled_norm[sinks_.GridSlot(g.tau_next, g.first_trial + l)] = std::sqrt(x2[l]);
+      sinks_.subsampled_norm[sinks_.GridSlot(g.tau_next, g.first_trial + l)] = Lanes(xn)[l];
     }
     ++g.tau_next;
   }
@@ -321,197 +592,36 @@ class FixedKernel {
   // thetabar_tau = thetahat_t and g(Abar, Bbar) for every lane (t = g.t = kappa tau >= kappa).
   void LearnGain(Group& g) {
     const std::int64_t t = g.t;
-    alignas(64) double Lf[D][D][L] = {};
-    alignas(64) double piv[D][L], rinv[D][L];
-    alignas(64) bool ok[L];
-    BC_LANES_LOOP { ok[l] = true; }
-    BC_UNROLL for (int j = 0; j < D; ++j) {
-      BC_LANES_LOOP {
-        double p = g.G[Gi(j, j)][l];
-        BC_UNROLL for (int k = 0; k < j; ++k) p -= Lf[j][k][l] * Lf[j][k][l] * piv[k][l];
-        piv[j][l] = p;
-        ok[l] = ok[l] && (p > 0.0);
-        rinv[j][l] = 1.0 / p;
-      }
-      BC_UNROLL for (int i = j + 1; i < D; ++i) {
-        BC_LANES_LOOP {
-          double q = g.G[Gi(j, i)][l];
-          BC_UNROLL for (int k = 0; k < j; ++k) q -= Lf[i][k][l] * Lf[j][k][l] * piv[k][l];
-          Lf[i][j][l] = q * rinv[j][l];
-        }
-      }
-    }
-    // Mi = L^{-1} (unit lower), stored for i > j.
-    alignas(64) double Mi[D][D][L];
-    BC_UNROLL for (int i = 1; i < D; ++i) {
-      BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES_LOOP {
-          double s = -Lf[i][j][l];
-          BC_UNROLL for (int k = j + 1; k < i; ++k) s -= Lf[i][k][l] * Mi[k][j][l];
-          Mi[i][j][l] = s;
-        }
-      }
-    }
-    const double cond_bound = FastGramConditionBound(D, t);
-    alignas(64) double trace_inv[L];
-    BC_LANES_LOOP {
-      double trace = 0.0;
-      BC_UNROLL for (int i = 0; i < D; ++i) trace += g.G[Gi(i, i)][l];
-      double ti = 0.0;
-      BC_UNROLL for (int k = 0; k < D; ++k) {
-        double row = 1.0;  // Mi[k][k] = 1
-        BC_UNROLL for (int j = 0; j < k; ++j) row += Mi[k][j][l] * Mi[k][j][l];
-        ti += row * rinv[k][l];
-      }
-      trace_inv[l] = ti;
-      ok[l] = ok[l] && (trace * ti < cond_bound);
-    }
-    // theta^T = Mi^T D^{-1} Mi S^T, row r of theta at a time.
-    alignas(64) double th[N][D][L];
-    BC_UNROLL for (int r = 0; r < N; ++r) {
-      alignas(64) double y[D][L];
-      BC_UNROLL for (int k = 0; k < D; ++k) {
-        BC_LANES_LOOP {
-          double s = g.S[r][k][l];
-          BC_UNROLL for (int j = 0; j < k; ++j) s += Mi[k][j][l] * g.S[r][j][l];
-          y[k][l] = s * rinv[k][l];
-        }
-      }
-      BC_UNROLL for (int c = 0; c < D; ++c) {
-        BC_LANES_LOOP {
-          double s = y[c][l];
-          BC_UNROLL for (int k = c + 1; k < D; ++k) s += Mi[k][c][l] * y[k][l];
-          th[r][c][l] = s;
-        }
-      }
-    }
-    // R = [Bbar, Abar Bbar, ..., Abar^{K-1} Bbar] (N x P), Ak = Abar^K.
-    alignas(64) double R[N][P][L];
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int c = 0; c < M; ++c) BC_LANES_LOOP { R[i][c][l] = th[i][N + c][l]; }
-    }
-    BC_UNROLL for (int q = 1; q < K; ++q) {
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int c = 0; c < M; ++c) {
-          BC_LANES_LOOP {
-            double s = 0.0;
-            BC_UNROLL for (int j = 0; j < N; ++j) s += th[i][j][l] * R[j][(q - 1) * M + c][l];
-            R[i][q * M + c][l] = s;
-          }
-        }
-      }
-    }
-    alignas(64) double Ak[N][N][L];
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES_LOOP { Ak[i][j][l] = th[i][j][l]; }
-    }
-    BC_UNROLL for (int q = 1; q < K; ++q) {
-      alignas(64) double tmp[N][N][L];
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < N; ++j) {
-          BC_LANES_LOOP {
-            double s = 0.0;
-            BC_UNROLL for (int k = 0; k < N; ++k) s += Ak[i][k][l] * th[k][j][l];
-            tmp[i][j][l] = s;
-          }
-        }
-      }
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < N; ++j) BC_LANES_LOOP { Ak[i][j][l] = tmp[i][j][l]; }
-      }
-    }
-    // Modified Gram-Schmidt on the rows of R: R = T Q, T lower triangular, Q Q^T = I.
-    alignas(64) double Q[N][P][L];
-    alignas(64) double T[N][N][L];
-    alignas(64) double Ti[N][N][L];  // T^{-1} (lower), diagonal set during MGS
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int p = 0; p < P; ++p) BC_LANES_LOOP { Q[i][p][l] = R[i][p][l]; }
-      BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES_LOOP {
-          double c = 0.0;
-          BC_UNROLL for (int p = 0; p < P; ++p) c += Q[j][p][l] * Q[i][p][l];
-          T[i][j][l] = c;
-          BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p][l] -= c * Q[j][p][l];
-        }
-      }
-      BC_LANES_LOOP {
-        double s = 0.0;
-        BC_UNROLL for (int p = 0; p < P; ++p) s += Q[i][p][l] * Q[i][p][l];
-        const double nrm = std::sqrt(s);
-        T[i][i][l] = nrm;
-        ok[l] = ok[l] && (nrm > 0.0);
-        const double inv = 1.0 / nrm;
-        Ti[i][i][l] = inv;
-        BC_UNROLL for (int p = 0; p < P; ++p) Q[i][p][l] *= inv;
-      }
-    }
-    // Ti = T^{-1} (lower), certificate ||R||_F ||T^{-1}||_F < bound.
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < i; ++j) {
-        BC_LANES_LOOP {
-          double s = 0.0;
-          BC_UNROLL for (int k = j; k < i; ++k) s += T[i][k][l] * Ti[k][j][l];
-          Ti[i][j][l] = -s * Ti[i][i][l];
-        }
-      }
-    }
-    const double reach_bound =
-        std::min(kFastReachConditionLimit,
-                 1.0 / (2.0 * std::max(N, P) * std::numeric_limits<double>::epsilon()));
-    BC_LANES_LOOP {
-      double rf = 0.0, tf = 0.0;
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int p = 0; p < P; ++p) rf += R[i][p][l] * R[i][p][l];
-        BC_UNROLL for (int j = 0; j <= i; ++j) tf += Ti[i][j][l] * Ti[i][j][l];
-      }
-      ok[l] = ok[l] && (rf * tf < reach_bound * reach_bound);
-    }
-    // gain = Q^T (T^{-1} Ak).
-    alignas(64) double Y[N][N][L];
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < N; ++j) {
-        BC_LANES_LOOP {
-          double s = 0.0;
-          BC_UNROLL for (int k = 0; k <= i; ++k) s += Ti[i][k][l] * Ak[k][j][l];
-          Y[i][j][l] = s;
-        }
-      }
-    }
-    BC_UNROLL for (int p = 0; p < P; ++p) {
-      BC_UNROLL for (int j = 0; j < N; ++j) {
-        BC_LANES_LOOP {
-          double s = 0.0;
-          BC_UNROLL for (int i = 0; i < N; ++i) s += Q[i][p][l] * Y[i][j][l];
-          g.gain[p][j][l] = s;
-        }
-      }
-    }
-    if (plan_.need_noise_corr) {  // lambda_low is used only by estimation-error curves
-      BC_LANES_LOOP {
-        if (ok[l]) g.lam_low[l] = std::max(g.lam_low[l], 1.0 / trace_inv[l]);
-      }
-    }
+    Pd th[N][D];
+    Pd lam;
+    const bool want_lam = plan_.need_noise_corr;  // lambda_low is used only by estimation-error curves
+    LaneMask ok = FastEstimate(g, t, th, want_lam ? &lam : nullptr);
+    ok &= FastGain(th, g.gain);
+    if (want_lam) g.lam_low = Select(ok, Max(g.lam_low, lam), g.lam_low);
     bool lane0_exact = false;
-    for (int l = 0; l < L; ++l) {
-      if (ok[l]) continue;
-      Eigen::MatrixXd Gd(D, D), Sd(N, D);
-      LaneGram(g, l, Gd, Sd);
-      const ThetaEstimate est = EstimateTheta(Gd, Sd, t);
-      g.lam_low[l] = std::max(g.lam_low[l], est.lambda_min_lower);
-      const Eigen::MatrixXd gain = DeadbeatGain(est.theta.leftCols(N), est.theta.rightCols(M), K);
-      BC_UNROLL for (int p = 0; p < P; ++p) {
-        BC_UNROLL for (int j = 0; j < N; ++j) g.gain[p][j][l] = gain(p, j);
-      }
-      if (l < g.active && sinks_.fallbacks != nullptr) sinks_.fallbacks->fetch_add(1);
-      if (l == 0) {
-        lane0_exact = true;
-        theta0_ = est.theta;
+    const LaneMask bad = ~ok & kAllLanes;
+    if (bad != 0) {
+      for (int l = 0; l < L; ++l) {
+        if (!((bad >> l) & 1u)) continue;
+        Eigen::MatrixXd Gd(D, D), Sd(N, D);
+        LaneGram(g, l, Gd, Sd);
+        const ThetaEstimate est = EstimateTheta(Gd, Sd, t);
+        Lanes(g.lam_low)[l] = std::max(Lanes(g.lam_low)[l], est.lambda_min_lower);
+        const Eigen::MatrixXd gain = DeadbeatGain(est.theta.leftCols(N), est.theta.rightCols(M), K);
+        BC_UNROLL for (int p = 0; p < P; ++p) {
+          BC_UNROLL for (int j = 0; j < N; ++j) Lanes(g.gain[p][j])[l] = gain(p, j);
+        }
+        if (l < g.active && sinks_.fallbacks != nullptr) sinks_.fallbacks->fetch_add(1);
+        if (l == 0) {
+          lane0_exact = true;
+          theta0_ = est.theta;
+        }
       }
     }
     if (trajectory_ != nullptr && !lane0_exact) {
       theta0_.resize(N, D);
       BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < D; ++j) theta0_(i, j) = th[i][j][0];
+        BC_UNROLL for (int j = 0; j < D; ++j) theta0_(i, j) = Lanes(th[i][j])[0];
       }
     }
   }
@@ -519,26 +629,23 @@ class FixedKernel {
   void BlockStart(Group& g, std::int64_t tau) {
     const bool learn = plan_.learning && tau >= 1;
     if (learn) LearnGain(g);
-    const double D2 = plan_.D * plan_.D;
-    alignas(64) double n2[L];
-    BC_LANES { n2[l] = 0.0; }
+    Pd n2 = Zero();
     BC_UNROLL for (int r = 0; r < P; ++r) {
-      BC_LANES {
-        double acc = 0.0;
-        BC_UNROLL for (int j = 0; j < N; ++j) acc = std::fma(g.gain[r][j][l], g.x[j][l], acc);
-        g.ubar[r][l] = -acc;
-        n2[l] = std::fma(g.ubar[r][l], g.ubar[r][l], n2[l]);
-      }
+      Pd acc = Zero();
+      BC_UNROLL for (int j = 0; j < N; ++j) acc = Fma(g.gain[r][j], g.x[j], acc);
+      g.ubar[r] = -acc;
+      n2 = Fma(g.ubar[r], g.ubar[r], n2);
     }
-    BC_LANES {
-      const double s = n2[l] > D2 ? plan_.D / std::sqrt(n2[l]) : 1.0;
-      BC_UNROLL for (int r = 0; r < P; ++r) g.ubar[r][l] *= s;
+    const LaneMask sat = Greater(n2, Splat(plan_.D * plan_.D));
+    if (sat != 0) {
+      const Pd s = Select(sat, Splat(plan_.D) / Sqrt(n2), Splat(1.0));
+      BC_UNROLL for (int r = 0; r < P; ++r) g.ubar[r] = Select(sat, g.ubar[r] * s, g.ubar[r]);
     }
     if (trajectory_ != nullptr) {
       BlockRecord rec;
       rec.tau = tau;
       rec.x.resize(N);
-      BC_UNROLL for (int i = 0; i < N; ++i) rec.x(i) = g.x[i][0];
+      BC_UNROLL for (int i = 0; i < N; ++i) rec.x(i) = Lanes(g.x[i])[0];
       if (learn) {
         rec.A_bar = theta0_.leftCols(N);
         rec.B_bar = theta0_.rightCols(M);
@@ -547,42 +654,39 @@ class FixedKernel {
         rec.B_bar = plan_.B_first;
       }
       rec.u_bar.resize(P);
-      BC_UNROLL for (int r = 0; r < P; ++r) rec.u_bar(r) = g.ubar[r][0];
+      BC_UNROLL for (int r = 0; r < P; ++r) rec.u_bar(r) = Lanes(g.ubar[r])[0];
       trajectory_->OnBlock(rec);
     }
   }
 
-  void EmitV(const double (&v)[M][L]) {
-    vlane0_.resize(M);
-    BC_UNROLL for (int i = 0; i < M; ++i) vlane0_(i) = v[i][0];
-  }
-
-  void EmitStep(const Group& g, std::int64_t t, const double (&u)[M][L], const double (&w)[N][L],
-                const double (&xn)[N][L]) {
+  void EmitStep(const Group& g, std::int64_t t, const Pd (&u)[M], const Pd (&v)[M], const Pd (&w)[N],
+                const Pd (&xn)[N]) {
     StepRecord r;
     r.t = t;
     r.x.resize(N);
     r.w.resize(N);
     r.x_next.resize(N);
     r.u.resize(M);
-    BC_UNROLL for (int i = 0; i < N; ++i) r.x(i) = g.x[i][0], r.w(i) = w[i][0], r.x_next(i) = xn[i][0];
-    BC_UNROLL for (int i = 0; i < M; ++i) r.u(i) = u[i][0];
-    if (plan_.controlled) r.v = vlane0_;
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      r.x(i) = Lanes(g.x[i])[0], r.w(i) = Lanes(w[i])[0], r.x_next(i) = Lanes(xn[i])[0];
+    }
+    BC_UNROLL for (int i = 0; i < M; ++i) r.u(i) = Lanes(u[i])[0];
+    if (plan_.controlled) {
+      r.v.resize(M);
+      BC_UNROLL for (int i = 0; i < M; ++i) r.v(i) = Lanes(v[i])[0];
+    }
     trajectory_->OnStep(r);
   }
 
   const Plan& plan_;
   Sinks& sinks_;
   TrajectorySink* trajectory_;
-  double A_[N][N], B_[N][M], LW_[N][N], gfix_[P][N];
+  double A_[N][N], B_[N][M], LW_[N][N], gfix_[P][N], theta_star_[N][D];
   std::uint32_t key0_ = 0, key1_ = 0;
   std::size_t ncurves_ = 0;
   Eigen::MatrixXd theta0_;
-  Eigen::VectorXd vlane0_;
 };
 
-#undef BC_LANES
-#undef BC_LANES_LOOP
 #undef BC_UNROLL
 
 }  // namespace boundcheck::sim::detail
