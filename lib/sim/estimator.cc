@@ -9,20 +9,6 @@
 
 namespace boundcheck::sim {
 
-namespace {
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-}
-
-double GramRankTolerance(double trace_G, int d, std::int64_t t) {
-  return kGramToleranceSafety * static_cast<double>(std::max<std::int64_t>(d, t)) * kEps * trace_G;
-}
-
-double FastGramConditionBound(int d, std::int64_t t) {
-  const double rule = 1.0 / (2.0 * kGramToleranceSafety *
-                             static_cast<double>(std::max<std::int64_t>(d, t)) * kEps);
-  return std::min(kFastGramConditionLimit, rule);
-}
-
 Eigen::MatrixXd MinNormEstimate(const Eigen::Ref<const Eigen::MatrixXd>& G,
                                 const Eigen::Ref<const Eigen::MatrixXd>& S, double tolerance,
                                 int* rank) {

@@ -31,7 +31,9 @@
 // S G^{-1} is computed from the factorisation; otherwise from the symmetric
 // eigendecomposition with the tolerance. The two agree to rounding (cond(G) eps).
 
+#include <algorithm>
 #include <cstdint>
+#include <limits>
 
 #include <Eigen/Dense>
 
@@ -43,10 +45,17 @@ inline constexpr double kGramToleranceSafety = 4.0;
 inline constexpr double kFastGramConditionLimit = 1e10;
 
 // kGramToleranceSafety * max(d, t) * eps * trace_G (see top).
-double GramRankTolerance(double trace_G, int d, std::int64_t t);
+inline double GramRankTolerance(double trace_G, int d, std::int64_t t) {
+  return kGramToleranceSafety * static_cast<double>(std::max<std::int64_t>(d, t)) *
+         std::numeric_limits<double>::epsilon() * trace_G;
+}
 
-// Largest tr(G) tr(G^{-1}) accepted by the certified LDL^T path at time t.
-double FastGramConditionBound(int d, std::int64_t t);
+// Largest tr(G) tr(G^{-1}) accepted by the certified fast path at time t.
+inline double FastGramConditionBound(int d, std::int64_t t) {
+  const double rule = 1.0 / (2.0 * kGramToleranceSafety * static_cast<double>(std::max<std::int64_t>(d, t)) *
+                             std::numeric_limits<double>::epsilon());
+  return std::min(kFastGramConditionLimit, rule);
+}
 
 struct ThetaEstimate {
   Eigen::MatrixXd theta;      // n x d, [Abar, Bbar]

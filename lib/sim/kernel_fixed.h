@@ -130,11 +130,25 @@ class FixedKernel {
     RecordTau(g, 0, x2);
   }
 
+  // The random numbers of kDrawAhead steps are drawn first (independent work
+  // that the CPU overlaps: the Box-Muller chains are long), then the steps run.
+  static constexpr int kDrawAhead = 8;
+
   void Run(Group& g, std::int64_t t0, std::int64_t t1, const ChunkTables& tables) {
-    for (std::int64_t t = t0; t < t1; ++t) {
-      const int k = static_cast<int>(t % K);
-      if (k == 0 && plan_.controlled) BlockStart(g, t / K);
-      Step(g, t, k, tables);
+    Pd w[kDrawAhead][N], v[kDrawAhead][M];
+    for (std::int64_t tb = t0; tb < t1; tb += kDrawAhead) {
+      const int nb = static_cast<int>(std::min<std::int64_t>(kDrawAhead, t1 - tb));
+      if (nb == kDrawAhead) {
+        BC_UNROLL for (int b = 0; b < kDrawAhead; ++b) Draw(g, tb + b, w[b], v[b]);
+      } else {
+        for (int b = 0; b < nb; ++b) Draw(g, tb + b, w[b], v[b]);
+      }
+      for (int b = 0; b < nb; ++b) {
+        const std::int64_t t = tb + b;
+        const int k = static_cast<int>(t % K);
+        if (k == 0 && plan_.controlled) BlockStart(g, t / K);
+        Step(g, t, k, w[b], v[b], tables);
+      }
     }
   }
 
@@ -168,19 +182,14 @@ class FixedKernel {
     Violate(g, c, NotLessEq(x2, Splat(bsq)), when);
   }
 
-  void Step(Group& g, std::int64_t t, int k, const ChunkTables& tables) {
+  // W_t and V_t of step t for every lane (V only when controlled).
+  BC_PACK_INLINE void Draw(const Group& g, std::int64_t t, Pd* w, Pd* v) const {
     Pu words[4 * kBlocks];
     const std::uint32_t c0 = CounterWord0(t);
-    if (plan_.controlled) {
-      BC_UNROLL for (int j = 0; j < kBlocks; ++j) {
-        g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
-      }
-    } else {
-      BC_UNROLL for (int j = 0; j < kBlocksW; ++j) {
-        g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
-      }
+    const int nb = plan_.controlled ? kBlocks : kBlocksW;
+    BC_UNROLL for (int j = 0; j < kBlocks; ++j) {
+      if (j < nb) g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
     }
-    Pd w[N];
     if (plan_.no_w) {
       BC_UNROLL for (int i = 0; i < N; ++i) w[i] = Zero();
     } else {
@@ -200,16 +209,20 @@ class FixedKernel {
         }
       }
     }
+    if (!plan_.controlled) return;
+    if (plan_.no_v) {
+      BC_UNROLL for (int i = 0; i < M; ++i) v[i] = Zero();
+    } else if constexpr (M == 1) {
+      v[0] = PackExcitationM1(words[kWWords], plan_.C);
+    } else {
+      PackExcitationM2(words[kWWords], words[kWWords + 1], plan_.C, &v[0], &v[1]);
+    }
+  }
+
+  // One plant step from X_t to X_{t+1} with the drawn W_t, V_t, then the checks.
+  void Step(Group& g, std::int64_t t, int k, const Pd (&w)[N], const Pd (&v)[M], const ChunkTables& tables) {
     Pd u[M];
-    Pd v[M];
     if (plan_.controlled) {
-      if (plan_.no_v) {
-        BC_UNROLL for (int i = 0; i < M; ++i) v[i] = Zero();
-      } else if constexpr (M == 1) {
-        v[0] = PackExcitationM1(words[kWWords], plan_.C);
-      } else {
-        PackExcitationM2(words[kWWords], words[kWWords + 1], plan_.C, &v[0], &v[1]);
-      }
       const int off = (K - 1 - k) * M;
       BC_UNROLL for (int i = 0; i < M; ++i) u[i] = g.ubar[off + i] + v[i];
     } else {
