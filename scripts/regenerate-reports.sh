@@ -55,6 +55,7 @@ certify() {
 }
 
 certify 0 example               "$plants/example.toml"
+certify 0 example-certified     "$plants/example-certified.toml"
 certify 4 paper-plant-1         "$plants/paper-plant-1.toml"
 certify 4 paper-plant-2         "$plants/paper-plant-2.toml"
 certify 4 paper-plant-3         "$plants/paper-plant-3.toml"

@@ -6,4 +6,4 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$(nproc)" --target boundcheck
-./build/boundcheck bounds reports/plants/example.toml
+./build/boundcheck certify reports/plants/example-certified.toml --out out/example-certified
