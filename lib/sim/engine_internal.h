@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include "lib/errors.h"
+#include "lib/sim/lanes.h"
 #include "lib/sim/random_stream.h"
 #include "lib/sim/simulator.h"
 
@@ -60,7 +61,7 @@ struct Sinks {
 // sharing one set of bound tables.
 inline constexpr std::int64_t kChunkSteps = 1024;
 // Trials in lockstep in the fixed-size kernel.
-inline constexpr int kFixedLanes = 16;
+inline constexpr int kFixedLanes = kPackLanes;  // lib/sim/lanes.h
 inline constexpr std::int64_t kBatchTrials = 256;
 // Relative margin of the cheap upper bound on the estimation error.
 inline constexpr double kCertificateMargin = 1.0 - 1e-9;

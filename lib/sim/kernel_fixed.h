@@ -284,7 +284,7 @@ class FixedKernel {
     const LaneMask need = open & ~cert & kAllLanes;
     if (need == 0) return;
     Pd err, lam;
-    ExactErrors(g, need, &err, &lam);
+    ExactErrors(g, need, &err, &lam, &b);
     g.lam_low = Select(need, Max(g.lam_low, lam), g.lam_low);
     Violate(g, c, need & NotLessEq(err, Splat(b)), g.t);
   }
@@ -508,8 +508,11 @@ class FixedKernel {
 
   // ||thetahat_t - theta_*|| (spectral norm) and a lower bound on lambda_min(G_t)
   // for the lanes in `want` (others: unspecified): the fast estimate where
-  // certified, EstimateTheta otherwise.
-  void ExactErrors(const Group& g, LaneMask want, Pd* err, Pd* lam) const {
+  // certified, EstimateTheta otherwise. With `decide` (n >= 3 only): a lane whose
+  // Frobenius norm F decides the comparison with *decide (F (1 + 1e-12) <= b, or
+  // F / sqrt(min(n, d)) (1 - 1e-12) > b; ||.||_F / sqrt(rank) <= ||.||_2 <= ||.||_F)
+  // gets that bound instead of the spectral norm: a value on the same side of b.
+  void ExactErrors(const Group& g, LaneMask want, Pd* err, Pd* lam, const double* decide = nullptr) const {
     Pd th[N][D];
     LaneMask ok = FastEstimate(g, g.t, th, lam);
     Pd dm[N][D];
@@ -542,8 +545,20 @@ class FixedKernel {
           P2[i][j] = s;
         }
       }
+      LaneMask spectral = ok & want;
+      if (decide != nullptr) {
+        constexpr double kRel = 1e-12;  // >> the rounding of F (~d eps)
+        Pd f2 = Zero();
+        BC_UNROLL for (int i = 0; i < N; ++i) f2 = f2 + P2[i][i];
+        const double b2 = *decide * *decide;
+        const LaneMask below = LessEq(f2 * ((1.0 + kRel) * (1.0 + kRel)), Splat(b2));
+        const LaneMask above =
+            Greater(f2 * ((1.0 - kRel) * (1.0 - kRel) / std::min(N, D)), Splat(b2)) & ~below;
+        *err = Select(below, Sqrt(f2), Select(above, Sqrt(f2 * (1.0 / std::min(N, D))), *err));
+        if (*decide >= 0.0) spectral &= ~(below | above);
+      }
       for (int l = 0; l < L; ++l) {
-        if (!((ok & want) >> l & 1u)) continue;
+        if (!(spectral >> l & 1u)) continue;
         Eigen::Matrix<double, N, N> Pl;
         BC_UNROLL for (int i = 0; i < N; ++i) {
           BC_UNROLL for (int j = 0; j <= i; ++j) Pl(i, j) = Pl(j, i) = Lanes(P2[i][j])[l];
