@@ -161,138 +161,12 @@ class FixedKernel {
     }
   }
 
- private:
-  static Pd SquaredNorm(const Group& g) {
-    Pd s = Zero();
-    BC_UNROLL for (int i = 0; i < N; ++i) s = Fma(g.x[i], g.x[i], s);
-    return s;
-  }
-
-  // Marks lanes still open whose squared value exceeds bsq (or is NaN).
-  static void Violate(Group& g, int c, LaneMask viol, std::int64_t when) {
-    viol &= g.open[c];
-    if (viol == 0) return;
-    g.open[c] &= ~viol;
-    for (int l = 0; l < L; ++l) {
-      if ((viol >> l) & 1u) g.first[static_cast<std::size_t>(c) * L + l] = when;
-    }
-  }
-
-  static void CheckSquared(Group& g, int c, Pd x2, double bsq, std::int64_t when) {
-    Violate(g, c, NotLessEq(x2, Splat(bsq)), when);
-  }
-
-  // W_t and V_t of step t for every lane (V only when controlled).
-  BC_PACK_INLINE void Draw(const Group& g, std::int64_t t, Pd* w, Pd* v) const {
-    Pu words[4 * kBlocks];
-    const std::uint32_t c0 = CounterWord0(t);
-    const int nb = plan_.controlled ? kBlocks : kBlocksW;
-    BC_UNROLL for (int j = 0; j < kBlocks; ++j) {
-      if (j < nb) g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
-    }
-    if (plan_.no_w) {
-      BC_UNROLL for (int i = 0; i < N; ++i) w[i] = Zero();
-    } else {
-      Pd z[2 * kPairs];
-      BC_UNROLL for (int p = 0; p < kPairs; ++p) {
-        PackBoxMuller(words[3 * p], words[3 * p + 1], words[3 * p + 2], &z[2 * p], &z[2 * p + 1]);
-      }
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        Pd acc = Zero();
-        BC_UNROLL for (int j = 0; j <= i; ++j) acc = Fma(LW_[i][j], z[j], acc);
-        w[i] = acc;
-      }
-      if (plan_.student_t) {
-        for (int l = 0; l < L; ++l) {
-          const double f = StudentTFactor(TrialStream(plan_.seed, g.first_trial + l), t, plan_.dof);
-          BC_UNROLL for (int i = 0; i < N; ++i) Lanes(w[i])[l] *= f;
-        }
-      }
-    }
-    if (!plan_.controlled) return;
-    if (plan_.no_v) {
-      BC_UNROLL for (int i = 0; i < M; ++i) v[i] = Zero();
-    } else if constexpr (M == 1) {
-      v[0] = PackExcitationM1(words[kWWords], plan_.C);
-    } else {
-      PackExcitationM2(words[kWWords], words[kWWords + 1], plan_.C, &v[0], &v[1]);
-    }
-  }
-
-  // One plant step from X_t to X_{t+1} with the drawn W_t, V_t, then the checks.
-  void Step(Group& g, std::int64_t t, int k, const Pd (&w)[N], const Pd (&v)[M], const ChunkTables& tables) {
-    Pd u[M];
-    if (plan_.controlled) {
-      const int off = (K - 1 - k) * M;
-      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = g.ubar[off + i] + v[i];
-    } else {
-      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = Zero();
-    }
-    {
-      Pd s = Zero();
-      BC_UNROLL for (int i = 0; i < M; ++i) s = Fma(u[i], u[i], s);
-      g.max_u2 = Max(g.max_u2, s);
-    }
-    Pd xn[N];
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      Pd acc = w[i];
-      BC_UNROLL for (int j = 0; j < N; ++j) acc = Fma(A_[i][j], g.x[j], acc);
-      BC_UNROLL for (int j = 0; j < M; ++j) acc = Fma(B_[i][j], u[j], acc);
-      xn[i] = acc;
-    }
-    if (plan_.need_gram) {
-      Pd z[D];
-      BC_UNROLL for (int i = 0; i < N; ++i) z[i] = g.x[i];
-      BC_UNROLL for (int i = 0; i < M; ++i) z[N + i] = u[i];
-      BC_UNROLL for (int j = 0; j < D; ++j) {
-        BC_UNROLL for (int i = 0; i <= j; ++i) g.G[Gi(i, j)] = Fma(z[i], z[j], g.G[Gi(i, j)]);
-      }
-      BC_UNROLL for (int i = 0; i < N; ++i) {
-        BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j] = Fma(xn[i], z[j], g.S[i][j]);
-      }
-      if (plan_.need_noise_corr) {
-        BC_UNROLL for (int i = 0; i < N; ++i) {
-          BC_UNROLL for (int j = 0; j < D; ++j) g.E[i][j] = Fma(w[i], z[j], g.E[i][j]);
-        }
-      }
-    }
-    if (trajectory_ != nullptr) EmitStep(g, t, u, v, w, xn);
-    BC_UNROLL for (int i = 0; i < N; ++i) g.x[i] = xn[i];
-    g.t = t + 1;
-    const Pd x2 = SquaredNorm(g);
-    for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.AtTime(c, g.t), g.t);
-    for (int c : plan_.theta_curves) CheckTheta(g, c, tables.AtTime(c, g.t));
-    RecordTime(g, x2);
-    if (g.t % K == 0) {
-      const std::int64_t tau = g.t / K;
-      for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.AtTau(c, tau), tau);
-      RecordTau(g, tau, x2);
-    }
-  }
-
-  void CheckTheta(Group& g, int c, double b) {
-    if (b == std::numeric_limits<double>::infinity()) return;
-    const LaneMask open = g.open[c];
-    if (open == 0) return;
-    Pd ef2 = Zero();
-    BC_UNROLL for (int i = 0; i < N; ++i) {
-      BC_UNROLL for (int j = 0; j < D; ++j) ef2 = Fma(g.E[i][j], g.E[i][j], ef2);
-    }
-    // Certified: ||thetahat - theta*|| <= ||E||_F / lambda_low <= b (1 - 1e-9).
-    const Pd lim = Splat(b) * g.lam_low * kCertificateMargin;
-    const LaneMask cert = b >= 0.0 ? (Greater(g.lam_low, Zero()) & LessEq(ef2, lim * lim)) : 0u;
-    const LaneMask need = open & ~cert & kAllLanes;
-    if (need == 0) return;
-    Pd err, lam;
-    ExactErrors(g, need, &err, &lam, &b);
-    g.lam_low = Select(need, Max(g.lam_low, lam), g.lam_low);
-    Violate(g, c, need & NotLessEq(err, Splat(b)), g.t);
-  }
+  // ---- The certified fast formulas (public for tests) ----
 
   // thetahat_t (eqn:parameter-estimate) for every lane by the certified fast
   // formula; returns the lanes where the certificate holds (others: garbage).
   // lam: a lower bound on lambda_min(G) (1 / tr(G^{-1})) on those lanes.
-  LaneMask FastEstimate(const Group& g, std::int64_t t, Pd (&th)[N][D], Pd* lam) const {
+  static LaneMask FastEstimate(const Group& g, std::int64_t t, Pd (&th)[N][D], Pd* lam) {
     if (t < D) {  // G is singular: the exact routine decides
       BC_UNROLL for (int r = 0; r < N; ++r) {
         BC_UNROLL for (int c = 0; c < D; ++c) th[r][c] = Zero();
@@ -504,6 +378,134 @@ class FixedKernel {
       (void)kMax;
       return ok;
     }
+  }
+
+ private:
+  static Pd SquaredNorm(const Group& g) {
+    Pd s = Zero();
+    BC_UNROLL for (int i = 0; i < N; ++i) s = Fma(g.x[i], g.x[i], s);
+    return s;
+  }
+
+  // Marks lanes still open whose squared value exceeds bsq (or is NaN).
+  static void Violate(Group& g, int c, LaneMask viol, std::int64_t when) {
+    viol &= g.open[c];
+    if (viol == 0) return;
+    g.open[c] &= ~viol;
+    for (int l = 0; l < L; ++l) {
+      if ((viol >> l) & 1u) g.first[static_cast<std::size_t>(c) * L + l] = when;
+    }
+  }
+
+  static void CheckSquared(Group& g, int c, Pd x2, double bsq, std::int64_t when) {
+    Violate(g, c, NotLessEq(x2, Splat(bsq)), when);
+  }
+
+  // W_t and V_t of step t for every lane (V only when controlled).
+  BC_PACK_INLINE void Draw(const Group& g, std::int64_t t, Pd* w, Pd* v) const {
+    Pu words[4 * kBlocks];
+    const std::uint32_t c0 = CounterWord0(t);
+    const int nb = plan_.controlled ? kBlocks : kBlocksW;
+    BC_UNROLL for (int j = 0; j < kBlocks; ++j) {
+      if (j < nb) g.rng.Block(c0, CounterWord1(t, static_cast<std::uint32_t>(j)), &words[4 * j]);
+    }
+    if (plan_.no_w) {
+      BC_UNROLL for (int i = 0; i < N; ++i) w[i] = Zero();
+    } else {
+      Pd z[2 * kPairs];
+      BC_UNROLL for (int p = 0; p < kPairs; ++p) {
+        PackBoxMuller(words[3 * p], words[3 * p + 1], words[3 * p + 2], &z[2 * p], &z[2 * p + 1]);
+      }
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        Pd acc = Zero();
+        BC_UNROLL for (int j = 0; j <= i; ++j) acc = Fma(LW_[i][j], z[j], acc);
+        w[i] = acc;
+      }
+      if (plan_.student_t) {
+        for (int l = 0; l < L; ++l) {
+          const double f = StudentTFactor(TrialStream(plan_.seed, g.first_trial + l), t, plan_.dof);
+          BC_UNROLL for (int i = 0; i < N; ++i) Lanes(w[i])[l] *= f;
+        }
+      }
+    }
+    if (!plan_.controlled) return;
+    if (plan_.no_v) {
+      BC_UNROLL for (int i = 0; i < M; ++i) v[i] = Zero();
+    } else if constexpr (M == 1) {
+      v[0] = PackExcitationM1(words[kWWords], plan_.C);
+    } else {
+      PackExcitationM2(words[kWWords], words[kWWords + 1], plan_.C, &v[0], &v[1]);
+    }
+  }
+
+  // One plant step from X_t to X_{t+1} with the drawn W_t, V_t, then the checks.
+  void Step(Group& g, std::int64_t t, int k, const Pd (&w)[N], const Pd (&v)[M], const ChunkTables& tables) {
+    Pd u[M];
+    if (plan_.controlled) {
+      const int off = (K - 1 - k) * M;
+      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = g.ubar[off + i] + v[i];
+    } else {
+      BC_UNROLL for (int i = 0; i < M; ++i) u[i] = Zero();
+    }
+    {
+      Pd s = Zero();
+      BC_UNROLL for (int i = 0; i < M; ++i) s = Fma(u[i], u[i], s);
+      g.max_u2 = Max(g.max_u2, s);
+    }
+    Pd xn[N];
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      Pd acc = w[i];
+      BC_UNROLL for (int j = 0; j < N; ++j) acc = Fma(A_[i][j], g.x[j], acc);
+      BC_UNROLL for (int j = 0; j < M; ++j) acc = Fma(B_[i][j], u[j], acc);
+      xn[i] = acc;
+    }
+    if (plan_.need_gram) {
+      Pd z[D];
+      BC_UNROLL for (int i = 0; i < N; ++i) z[i] = g.x[i];
+      BC_UNROLL for (int i = 0; i < M; ++i) z[N + i] = u[i];
+      BC_UNROLL for (int j = 0; j < D; ++j) {
+        BC_UNROLL for (int i = 0; i <= j; ++i) g.G[Gi(i, j)] = Fma(z[i], z[j], g.G[Gi(i, j)]);
+      }
+      BC_UNROLL for (int i = 0; i < N; ++i) {
+        BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j] = Fma(xn[i], z[j], g.S[i][j]);
+      }
+      if (plan_.need_noise_corr) {
+        BC_UNROLL for (int i = 0; i < N; ++i) {
+          BC_UNROLL for (int j = 0; j < D; ++j) g.E[i][j] = Fma(w[i], z[j], g.E[i][j]);
+        }
+      }
+    }
+    if (trajectory_ != nullptr) EmitStep(g, t, u, v, w, xn);
+    BC_UNROLL for (int i = 0; i < N; ++i) g.x[i] = xn[i];
+    g.t = t + 1;
+    const Pd x2 = SquaredNorm(g);
+    for (int c : plan_.state_curves) CheckSquared(g, c, x2, tables.AtTime(c, g.t), g.t);
+    for (int c : plan_.theta_curves) CheckTheta(g, c, tables.AtTime(c, g.t));
+    RecordTime(g, x2);
+    if (g.t % K == 0) {
+      const std::int64_t tau = g.t / K;
+      for (int c : plan_.tau_curves) CheckSquared(g, c, x2, tables.AtTau(c, tau), tau);
+      RecordTau(g, tau, x2);
+    }
+  }
+
+  void CheckTheta(Group& g, int c, double b) {
+    if (b == std::numeric_limits<double>::infinity()) return;
+    const LaneMask open = g.open[c];
+    if (open == 0) return;
+    Pd ef2 = Zero();
+    BC_UNROLL for (int i = 0; i < N; ++i) {
+      BC_UNROLL for (int j = 0; j < D; ++j) ef2 = Fma(g.E[i][j], g.E[i][j], ef2);
+    }
+    // Certified: ||thetahat - theta*|| <= ||E||_F / lambda_low <= b (1 - 1e-9).
+    const Pd lim = Splat(b) * g.lam_low * kCertificateMargin;
+    const LaneMask cert = b >= 0.0 ? (Greater(g.lam_low, Zero()) & LessEq(ef2, lim * lim)) : 0u;
+    const LaneMask need = open & ~cert & kAllLanes;
+    if (need == 0) return;
+    Pd err, lam;
+    ExactErrors(g, need, &err, &lam, &b);
+    g.lam_low = Select(need, Max(g.lam_low, lam), g.lam_low);
+    Violate(g, c, need & NotLessEq(err, Splat(b)), g.t);
   }
 
   // ||thetahat_t - theta_*|| (spectral norm) and a lower bound on lambda_min(G_t)

@@ -61,8 +61,9 @@ BC_PACK_INLINE Pd operator-(Pd a) {
 BC_PACK_INLINE Pd Fma(Pd a, Pd b, Pd c) {
   return {_mm512_fmadd_pd(a.lo, b.lo, c.lo), _mm512_fmadd_pd(a.hi, b.hi, c.hi)};
 }
-// (maskz forms here and in Max: GCC 12 warns about the _mm512_undefined_pd inside
-// _mm512_sqrt_pd / _mm512_max_pd, PR 105593; same instruction)
+// (maskz forms with a full mask here and in Max, MulLow32, Shr, Shl: GCC 12 warns
+// about the _mm512_undefined_* inside the plain intrinsics, PR 105593; same
+// instructions)
 BC_PACK_INLINE Pd Sqrt(Pd a) { return {_mm512_maskz_sqrt_pd(0xFF, a.lo), _mm512_maskz_sqrt_pd(0xFF, a.hi)}; }
 // std::max(a, b) = (a < b) ? b : a, also for NaN and signed zeros (MAXPD(x, y)
 // returns y unless x > y).
@@ -107,14 +108,16 @@ BC_PACK_INLINE Pu Xor3(Pu a, Pu b, Pu c) {
 }
 template <int S>
 BC_PACK_INLINE Pu Shr(Pu a) {
-  return {_mm512_srli_epi64(a.lo, S), _mm512_srli_epi64(a.hi, S)};
+  return {_mm512_maskz_srli_epi64(0xFF, a.lo, S), _mm512_maskz_srli_epi64(0xFF, a.hi, S)};
 }
 template <int S>
 BC_PACK_INLINE Pu Shl(Pu a) {
-  return {_mm512_slli_epi64(a.lo, S), _mm512_slli_epi64(a.hi, S)};
+  return {_mm512_maskz_slli_epi64(0xFF, a.lo, S), _mm512_maskz_slli_epi64(0xFF, a.hi, S)};
 }
 // (a mod 2^32) (b mod 2^32), the full 64-bit product.
-BC_PACK_INLINE Pu MulLow32(Pu a, Pu b) { return {_mm512_mul_epu32(a.lo, b.lo), _mm512_mul_epu32(a.hi, b.hi)}; }
+BC_PACK_INLINE Pu MulLow32(Pu a, Pu b) {
+  return {_mm512_maskz_mul_epu32(0xFF, a.lo, b.lo), _mm512_maskz_mul_epu32(0xFF, a.hi, b.hi)};
+}
 // a > b as unsigned 64-bit integers.
 BC_PACK_INLINE LaneMask GreaterU(Pu a, Pu b) {
   return static_cast<LaneMask>(_mm512_cmpgt_epu64_mask(a.lo, b.lo)) |

@@ -1,0 +1,312 @@
+// The 16-lane packs of the fixed-size kernel (lib/sim/lanes.h,
+// lib/sim/variates_lanes.h) against their scalar twins, bit for bit, and the
+// kernel's certified fast estimate and gain (lib/sim/kernel_fixed.h) against
+// the exact routines, with their certificates rejecting ill-conditioned cases.
+#include <catch2/catch.hpp>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "lib/linalg.h"
+#include "lib/sim/estimator.h"
+#include "lib/sim/example_plants.h"
+#include "lib/sim/kernel_fixed.h"
+#include "lib/sim/lanes.h"
+#include "lib/sim/philox.h"
+#include "lib/sim/random_stream.h"
+#include "lib/sim/simulator.h"
+#include "lib/sim/variates.h"
+#include "lib/sim/variates_lanes.h"
+
+namespace boundcheck::sim::detail {
+namespace {
+
+constexpr int L = kPackLanes;
+// Relative agreement of the fast and the exact estimate / gain per unit of the
+// certified condition bound: both are backward-stable-like solves whose forward
+// errors are a few cond * eps (eps = 2.2e-16); 1e-13 leaves a factor ~500.
+constexpr double kSolveRelTolPerCond = 1e-13;
+
+// Absolute accuracy of a computed eigenvalue of a symmetric matrix, per unit
+// of lambda_max: a small multiple of d eps (d <= 6).
+constexpr double kEigenAbsTolPerLambdaMax = 1e-14;
+
+bool SameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+// Words a stream would produce, plus the corner cases of the conversions:
+// 0, all ones, quadrant boundaries of the angle, the sqrt(2) mantissa split.
+std::vector<std::uint32_t> TestWords(int count) {
+  std::vector<std::uint32_t> w = {0u,          1u,          0x1FFFFFFFu, 0x20000000u, 0x3FFFFFFFu,
+                                  0x40000000u, 0x5FFFFFFFu, 0x60000000u, 0x7FFFFFFFu, 0x80000000u,
+                                  0xBFFFFFFFu, 0xC0000000u, 0xDFFFFFFFu, 0xE0000000u, 0xFFFFFFFEu,
+                                  0xFFFFFFFFu, 0x6A09E667u, 0x6A09E668u, 0x3504F333u, 0xB504F334u};
+  const TrialStream s(77, 3);
+  for (int k = 0; static_cast<int>(w.size()) < count; ++k) {
+    std::uint32_t b[4];
+    s.Block(k, 0, b);
+    w.insert(w.end(), b, b + 4);
+  }
+  w.resize(static_cast<std::size_t>(count));
+  return w;
+}
+
+Pu PackOfWords(const std::vector<std::uint32_t>& w, std::size_t first) {
+  alignas(64) std::uint64_t v[L];
+  for (int l = 0; l < L; ++l) v[l] = w[(first + static_cast<std::size_t>(l)) % w.size()];
+  return LoadU(v);
+}
+
+TEST_CASE("PackedPhiloxEqualsScalarPhiloxInEveryLane", "[sim][random]") {
+  const std::uint64_t seeds[] = {0u, 1u, 0xDEADBEEF12345678ull};
+  const std::int64_t first_trials[] = {0, 5, (std::int64_t{1} << 32) - 3, (std::int64_t{1} << 40) + 7};
+  const std::int64_t steps[] = {0, 1, 12345, (std::int64_t{1} << 32) + 5, std::int64_t{1} << 44};
+  const std::uint32_t blocks[] = {0u, 1u, kAuxBlockBegin, kBlocksPerStep - 1};
+  int compared = 0;
+  for (std::uint64_t seed : seeds) {
+    for (std::int64_t first : first_trials) {
+      alignas(64) std::uint64_t lo[L], hi[L];
+      for (int l = 0; l < L; ++l) {
+        const std::uint64_t trial = static_cast<std::uint64_t>(first + l);
+        lo[l] = static_cast<std::uint32_t>(trial);
+        hi[l] = static_cast<std::uint32_t>(trial >> 32);
+      }
+      const PackPhilox pack(static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32), lo, hi);
+      for (std::int64_t t : steps) {
+        for (std::uint32_t j : blocks) {
+          Pu out[4];
+          pack.Block(CounterWord0(t), CounterWord1(t, j), out);
+          for (int l = 0; l < L; ++l) {
+            std::uint32_t ref[4];
+            TrialStream(seed, first + l).Block(t, j, ref);
+            for (int r = 0; r < 4; ++r) {
+              CHECK(LanesU(out[r])[l] == ref[r]);  // upper 32 bits must be 0 too
+              ++compared;
+            }
+          }
+        }
+      }
+    }
+  }
+  CHECK(compared == 3 * 4 * 5 * 4 * L * 4);
+}
+
+TEST_CASE("PackedVariatesEqualScalarVariatesBitForBit", "[sim][random]") {
+  const std::vector<std::uint32_t> w = TestWords(4096);
+  const double C = 0.4;
+  long mismatches = 0, compared = 0;
+  for (std::size_t i = 0; i < w.size(); i += L) {
+    const Pu a = PackOfWords(w, i), b = PackOfWords(w, i + 1000), c = PackOfWords(w, i + 2000);
+    Pd z0, z1, v0, v1;
+    PackBoxMuller(a, b, c, &z0, &z1);
+    PackExcitationM2(a, c, C, &v0, &v1);
+    const Pd v = PackExcitationM1(b, C);
+    const Pd u = PackUniform53(a, b);
+    const Pd lg = PackLogPositive(u);
+    for (int l = 0; l < L; ++l) {
+      const std::uint32_t wa = static_cast<std::uint32_t>(LanesU(a)[l]), wb = static_cast<std::uint32_t>(LanesU(b)[l]),
+                          wc = static_cast<std::uint32_t>(LanesU(c)[l]);
+      double s0, s1, e0, e1;
+      BoxMuller(wa, wb, wc, &s0, &s1);
+      ExcitationM2(wa, wc, C, &e0, &e1);
+      const double refs[] = {s0, s1, e0, e1, ExcitationM1(wb, C), Uniform53(wa, wb), LogPositive(Uniform53(wa, wb))};
+      const double got[] = {Lanes(z0)[l], Lanes(z1)[l], Lanes(v0)[l], Lanes(v1)[l], Lanes(v)[l], Lanes(u)[l], Lanes(lg)[l]};
+      for (int k = 0; k < 7; ++k) {
+        mismatches += SameBits(refs[k], got[k]) ? 0 : 1;
+        ++compared;
+      }
+    }
+  }
+  CHECK(compared == 7 * 4096);
+  CHECK(mismatches == 0);
+  // The log over the whole range of its use (and beyond: exponents -1022..1023).
+  const TrialStream s(5, 9);
+  for (int k = 0; k < 256; ++k) {
+    alignas(64) double x[L];
+    for (int l = 0; l < L; ++l) {
+      std::uint32_t b4[4];
+      s.Block(k * L + l, 0, b4);
+      x[l] = std::ldexp(Uniform53(b4[0], b4[1]), static_cast<int>(b4[2] % 2045) - 1021);
+    }
+    const Pd lg = PackLogPositive(Load(x));
+    for (int l = 0; l < L; ++l) CHECK(SameBits(Lanes(lg)[l], LogPositive(x[l])));
+  }
+}
+
+TEST_CASE("PackOperationsKeepScalarSemanticsForNanAndSignedZero", "[sim]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double as[] = {1.0, nan, 2.0, nan, 0.0, -0.0, 3.0, -1.0};
+  const double bs[] = {2.0, 1.0, nan, nan, -0.0, 0.0, 3.0, -2.0};
+  alignas(64) double a[L], b[L];
+  for (int l = 0; l < L; ++l) a[l] = as[l % 8], b[l] = bs[l % 8];
+  const Pd pa = Load(a), pb = Load(b);
+  const Pd mx = Max(pa, pb);
+  const LaneMask nle = NotLessEq(pa, pb), le = LessEq(pa, pb), lt = Less(pa, pb), gt = Greater(pa, pb);
+  const Pd sel = Select(lt, pa, pb);
+  for (int l = 0; l < L; ++l) {
+    CHECK(SameBits(Lanes(mx)[l], std::max(a[l], b[l])));
+    CHECK(((nle >> l) & 1u) == static_cast<LaneMask>(!(a[l] <= b[l])));
+    CHECK(((le >> l) & 1u) == static_cast<LaneMask>(a[l] <= b[l]));
+    CHECK(((lt >> l) & 1u) == static_cast<LaneMask>(a[l] < b[l]));
+    CHECK(((gt >> l) & 1u) == static_cast<LaneMask>(a[l] > b[l]));
+    CHECK(SameBits(Lanes(sel)[l], a[l] < b[l] ? a[l] : b[l]));
+  }
+  // Fma is fused: (1 + 2^-30)^2 - (1 + 2^-29) = 2^-60 exactly.
+  const Pd x = Splat(1.0 + 0x1p-30);
+  CHECK(Lanes(Fma(x, x, Splat(-(1.0 + 0x1p-29))))[3] == 0x1p-60);
+}
+
+// Random orthogonal d x d matrix (QR of a Gaussian matrix from a fixed stream).
+Eigen::MatrixXd RandomOrthogonal(int d, std::int64_t trial) {
+  const TrialStream s(2718, trial);
+  Eigen::MatrixXd M(d, d);
+  for (int i = 0; i < d * d; ++i) {
+    std::uint32_t b[4];
+    s.Block(i, 0, b);
+    double z0, z1;
+    BoxMuller(b[0], b[1], b[2], &z0, &z1);
+    M(i / d, i % d) = z0;
+  }
+  return Eigen::HouseholderQR<Eigen::MatrixXd>(M).householderQ();
+}
+
+// Lane l: G = Q diag(lambda) Q^T with lambda from 1 down to 10^(-l * step),
+// S = theta G + a small residual; then the fast estimate against EstimateTheta.
+template <int N, int M, int K>
+void CheckFastEstimate(double decades_per_lane) {
+  using Kern = FixedKernel<N, M, K>;
+  constexpr int D = N + M;
+  const std::int64_t t = 1000;  // FastGramConditionBound(D, 1000) = 1e10
+  typename Kern::Group g;
+  std::vector<Eigen::MatrixXd> Gs, Ss;
+  for (int l = 0; l < L; ++l) {
+    const Eigen::MatrixXd Q = RandomOrthogonal(D, l);
+    Eigen::VectorXd lam(D);
+    for (int i = 0; i < D; ++i) lam(i) = std::pow(10.0, -decades_per_lane * l * i / (D - 1.0)) * 1e3;
+    const Eigen::MatrixXd G = Q * lam.asDiagonal() * Q.transpose();
+    Eigen::MatrixXd theta = RandomOrthogonal(std::max(N, D), 100 + l).topLeftCorner(N, D);
+    const Eigen::MatrixXd S = theta * G + 1e-3 * RandomOrthogonal(std::max(N, D), 200 + l).topLeftCorner(N, D);
+    for (int i = 0; i < D; ++i) {
+      for (int j = i; j < D; ++j) Lanes(g.G[Kern::Gi(i, j)])[l] = G(i, j);
+    }
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < D; ++j) Lanes(g.S[i][j])[l] = S(i, j);
+    }
+    Gs.push_back(G.template selfadjointView<Eigen::Upper>());
+    Ss.push_back(S);
+  }
+  Pd th[N][D], lam;
+  const LaneMask ok = Kern::FastEstimate(g, t, th, &lam);
+  int accepted = 0, rejected = 0;
+  for (int l = 0; l < L; ++l) {
+    const double cond_bound = Gs[l].trace() * Gs[l].inverse().trace();
+    const bool fast = (ok >> l) & 1u;
+    if (cond_bound < 0.5 * FastGramConditionBound(D, t)) CHECK(fast);
+    if (cond_bound > 2.0 * FastGramConditionBound(D, t)) CHECK(!fast);
+    if (!fast) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    const ThetaEstimate exact = EstimateTheta(Gs[l], Ss[l], t);
+    Eigen::MatrixXd mine(N, D);
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < D; ++j) mine(i, j) = Lanes(th[i][j])[l];
+    }
+    CHECK((mine - exact.theta).norm() <= kSolveRelTolPerCond * cond_bound * exact.theta.norm());
+    // lambda_min(G) >= lam = 1 / tr(G^{-1}) >= lambda_min(G) / d, up to the
+    // eigen-solver's absolute error (a few eps lambda_max) and the relative
+    // error of lam (cond eps).
+    const Eigen::VectorXd ev = SymmetricEigenvalues(Gs[l]);
+    const double slack = kEigenAbsTolPerLambdaMax * ev(D - 1) + kSolveRelTolPerCond * cond_bound * ev(0);
+    CHECK(Lanes(lam)[l] <= ev(0) + slack);
+    CHECK(Lanes(lam)[l] >= ev(0) / D - slack);
+  }
+  CHECK(accepted >= 4);  // the test covers both outcomes
+  CHECK(rejected >= 2);
+}
+
+TEST_CASE("FastEstimateAgreesWithEstimateThetaAndRejectsIllConditionedGram", "[sim][eqn:parameter-estimate]") {
+  SECTION("adjugate, d = 3") { CheckFastEstimate<2, 1, 2>(0.9); }
+  SECTION("LDL^T, d = 6") { CheckFastEstimate<4, 2, 2>(0.9); }
+  SECTION("adjugate, d = 2") { CheckFastEstimate<1, 1, 1>(0.9); }
+}
+
+// Lane l: Abar = block rotations by phi_l (||Abar|| = 1), Bbar = [e1, e3, ...]
+// columns; R = [Bbar, Abar Bbar] has cond ~ 1/|sin phi_l|, phi_l = 10^(-l step).
+template <int N, int M, int K>
+void CheckFastGain(double decades_per_lane) {
+  using Kern = FixedKernel<N, M, K>;
+  constexpr int D = N + M, P = K * M;
+  Pd th[N][D], gain[P][N];
+  std::vector<Eigen::MatrixXd> As, Bs;
+  for (int l = 0; l < L; ++l) {
+    const double phi = std::pow(10.0, -decades_per_lane * l);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N), B = Eigen::MatrixXd::Zero(N, M);
+    for (int b = 0; b + 1 < N; b += 2) {
+      const double c = std::cos(phi * (1 + b)), s = std::sin(phi * (1 + b));
+      A.block(b, b, 2, 2) << c, s, -s, c;
+      B(b, b / 2) = 1.0;
+    }
+    if (N == 1) A(0, 0) = 0.5, B(0, 0) = phi;
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) Lanes(th[i][j])[l] = A(i, j);
+      for (int j = 0; j < M; ++j) Lanes(th[i][N + j])[l] = B(i, j);
+    }
+    As.push_back(A);
+    Bs.push_back(B);
+  }
+  const LaneMask ok = Kern::FastGain(th, gain);
+  int accepted = 0, rejected = 0;
+  for (int l = 0; l < L; ++l) {
+    const Eigen::MatrixXd R = ReachabilityMatrix(As[l], Bs[l], K);
+    const double cond_bound = R.norm() * PseudoInverse(R).norm();  // Frobenius norms
+    const bool fast = (ok >> l) & 1u;
+    if (cond_bound < 0.5 * kFastReachConditionLimit) CHECK(fast);
+    if (cond_bound > 2.0 * kFastReachConditionLimit) CHECK(!fast);
+    if (!fast) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    const Eigen::MatrixXd exact = DeadbeatGain(As[l], Bs[l], K);
+    Eigen::MatrixXd mine(P, N);
+    for (int p = 0; p < P; ++p) {
+      for (int j = 0; j < N; ++j) mine(p, j) = Lanes(gain[p][j])[l];
+    }
+    CHECK((mine - exact).norm() <= kSolveRelTolPerCond * cond_bound * exact.norm());
+  }
+  CHECK(accepted >= 4);
+  if (N > 1) CHECK(rejected >= 2);
+}
+
+TEST_CASE("FastGainAgreesWithDeadbeatGainAndRejectsNearlyUncontrollablePairs", "[sim][eqn:control-strategy]") {
+  SECTION("adjugate, n = 2, m = 1, kappa = 2") { CheckFastGain<2, 1, 2>(0.8); }
+  SECTION("Gram-Schmidt, n = 4, m = 2, kappa = 2") { CheckFastGain<4, 2, 2>(0.8); }
+  SECTION("n = m = kappa = 1") { CheckFastGain<1, 1, 1>(0.8); }
+}
+
+TEST_CASE("FixedKernelTakesTheExactRoutineWhileTheGramMatrixIsSingular", "[sim][eqn:parameter-estimate]") {
+  const Problem p = Plant1Problem();  // x0 = 0
+  Options o;
+  o.trials = 20;
+  o.horizon = 40;
+  o.kernel = Kernel::kFixedSize;
+  const Result normal = Simulate(p, o);
+  const std::int64_t learning_blocks = o.horizon / p.kappa - 1;  // tau = 1 .. T/kappa - 1
+  // tau = 1 (t = 2 < d = 3 samples) always falls back; later blocks rarely.
+  CHECK(normal.fallback_solves >= o.trials);
+  CHECK(normal.fallback_solves < o.trials * learning_blocks / 4);
+  // No noise, no excitation, x0 = 0: Z_t = 0, G_t = 0 for every t, so every
+  // lane takes the exact (minimum-norm) routine at every block start.
+  o.disable_disturbance = true;
+  o.disable_excitation = true;
+  const Result singular = Simulate(p, o);
+  CHECK(singular.fallback_solves == o.trials * learning_blocks);
+  CHECK(singular.StateNormAt(singular.t_grid.size() - 1)[0] == 0.0);
+}
+
+}  // namespace
+}  // namespace boundcheck::sim::detail
