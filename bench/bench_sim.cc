@@ -4,8 +4,9 @@
 // dynamic kernel, a straightforward one-trial-at-a-time reference loop written
 // here with plain dynamic Eigen, and random-number generation alone. The
 // machine is shared, so the figures to read are the RATIOS measured in one run;
-// each timing is also given per CPU-second of the process (less sensitive to
-// other load than wall time, but not immune to it).
+// each timing is the best of 3 runs and is also given per CPU-second of the
+// process (less sensitive to other load than wall time, but not immune to it).
+// `bench_sim 0.25` runs everything 4x shorter.
 #include <time.h>
 
 #include <chrono>
@@ -25,6 +26,7 @@
 #include "lib/sim/random_stream.h"
 #include "lib/sim/simulator.h"
 #include "lib/sim/variates.h"
+#include "lib/sim/variates_lanes.h"
 
 using namespace boundcheck;
 using namespace boundcheck::sim;
@@ -41,14 +43,19 @@ double CpuSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-Timing Time(const std::function<void()>& f) {
-  const double c0 = CpuSeconds();
-  const auto w0 = std::chrono::steady_clock::now();
-  f();
-  Timing t;
-  t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-  t.cpu = CpuSeconds() - c0;
-  return t;
+// Best (smallest) wall and CPU time of `reps` runs: other engineers' jobs only
+// ever slow a run down.
+constexpr int kReps = 3;
+Timing Time(const std::function<void()>& f, int reps = kReps) {
+  Timing best{1e300, 1e300};
+  for (int r = 0; r < reps; ++r) {
+    const double c0 = CpuSeconds();
+    const auto w0 = std::chrono::steady_clock::now();
+    f();
+    best.wall = std::min(best.wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    best.cpu = std::min(best.cpu, CpuSeconds() - c0);
+  }
+  return best;
 }
 
 struct Row {
@@ -60,8 +67,8 @@ struct Row {
 };
 
 void Print(const Row& r) {
-  std::printf("  %-44s %10.3g steps/s wall   %10.3g steps/cpu-s   (%.2f s)\n", r.what.c_str(),
-              r.wall_rate(), r.cpu_rate(), r.t.wall);
+  std::printf("  %-44s %10.3g steps/s wall   %10.3g steps/cpu-s   (best of %d: %.2f s)\n", r.what.c_str(),
+              r.wall_rate(), r.cpu_rate(), kReps, r.t.wall);
 }
 
 // Statistics on: |X_t| and ||thetahat - theta*|| on the grid, plus one curve
@@ -135,44 +142,40 @@ Row Reference(const Problem& p, std::int64_t trials, std::int64_t horizon) {
   return {"reference loop (dynamic Eigen, 1 trial at a time)", double(trials) * double(horizon), t};
 }
 
-// Random numbers alone, as the lane kernel draws them (16 trials in lockstep).
+// Random numbers alone, as the fixed kernel draws them (16 trials per pack:
+// packed Philox, Box-Muller, V; lib/sim/variates_lanes.h).
 template <int kPairs, int kM>
 Row RngOnly(std::int64_t trials, std::int64_t horizon) {
-  constexpr int L = 16;
+  using namespace boundcheck::sim::detail;
+  constexpr int L = kPackLanes;
   constexpr int kWords = 3 * kPairs + kM;
   constexpr int kBlocks = (kWords + 3) / 4;
   double acc = 0.0;
   const Timing t = Time([&] {
     for (std::int64_t g = 0; g < trials; g += L) {
-      std::uint32_t lo[L], hi[L];
-      for (int l = 0; l < L; ++l) lo[l] = static_cast<std::uint32_t>(g + l), hi[l] = 0;
-      alignas(64) double sum[L] = {};
+      alignas(64) std::uint64_t lo[L], hi[L];
+      for (int l = 0; l < L; ++l) lo[l] = static_cast<std::uint64_t>(g + l), hi[l] = 0;
+      const PackPhilox philox(1, 0, lo, hi);
+      Pd sum = Zero();
       for (std::int64_t s = 0; s < horizon; ++s) {
-        alignas(64) std::uint32_t words[4 * kBlocks][L];
+        Pu words[4 * kBlocks];
         for (int j = 0; j < kBlocks; ++j) {
-          PhiloxLanes<L>(CounterWord0(s), CounterWord1(s, j), lo, hi, 1, 0, &words[4 * j]);
+          philox.Block(CounterWord0(s), CounterWord1(s, static_cast<std::uint32_t>(j)), &words[4 * j]);
         }
         for (int q = 0; q < kPairs; ++q) {
-#pragma GCC ivdep
-          for (int l = 0; l < L; ++l) {
-            double z0, z1;
-            BoxMuller(words[3 * q][l], words[3 * q + 1][l], words[3 * q + 2][l], &z0, &z1);
-            sum[l] += z0 + z1;
-          }
+          Pd z0, z1;
+          PackBoxMuller(words[3 * q], words[3 * q + 1], words[3 * q + 2], &z0, &z1);
+          sum = sum + z0 + z1;
         }
         if constexpr (kM == 1) {
-#pragma GCC ivdep
-          for (int l = 0; l < L; ++l) sum[l] += ExcitationM1(words[3 * kPairs][l], 0.4);
+          sum = sum + PackExcitationM1(words[3 * kPairs], 0.4);
         } else {
-#pragma GCC ivdep
-          for (int l = 0; l < L; ++l) {
-            double v0, v1;
-            ExcitationM2(words[3 * kPairs][l], words[3 * kPairs + 1][l], 0.4, &v0, &v1);
-            sum[l] += v0 + v1;
-          }
+          Pd v0, v1;
+          PackExcitationM2(words[3 * kPairs], words[3 * kPairs + 1], 0.4, &v0, &v1);
+          sum = sum + v0 + v1;
         }
       }
-      for (int l = 0; l < L; ++l) acc += sum[l];
+      for (int l = 0; l < L; ++l) acc += Lanes(sum)[l];
     }
   });
   volatile double keep = acc;
@@ -196,6 +199,10 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
               f1.wall_rate() / gen.wall_rate(), f1.cpu_rate() / gen.cpu_rate());
   std::printf("    fixed 2T / fixed 1T           %8.2fx (wall)\n", f2.wall_rate() / f1.wall_rate());
   std::printf("    share of RNG in a fixed step  %8.0f%%  (cpu)\n", 100.0 * f1.cpu_rate() / rng.cpu_rate());
+  if (plant1) {
+    std::printf("  target >= 1e8 plant steps/s per core: %.3g steps/cpu-s on 1 thread, %.3g on 2 (%s)\n",
+                f1.cpu_rate(), f2.cpu_rate(), f1.cpu_rate() >= 1e8 ? "met" : "NOT met");
+  }
 }
 
 // The machine's available parallelism in the same run: a trivially parallel
@@ -234,7 +241,7 @@ int main(int argc, char** argv) {
   }());
   std::printf("parallel capacity: a trivially parallel loop runs %.2fx faster on 2 threads than on 1\n",
               SpinScaling());
-  Case("plant 1 of sec:sim", Plant1Problem(), S(1024), S(20000), S(64), S(4000), true);
+  Case("plant 1 of sec:sim", Plant1Problem(), S(2048), S(20000), S(64), S(4000), true);
   Case("larger case", LargerProblem(), S(512), S(20000), S(32), S(4000), false);
   // Linearity in trials x horizon.
   std::printf("\nlinearity (plant 1, fixed kernel, 1 thread):\n");
