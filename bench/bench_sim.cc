@@ -21,6 +21,7 @@
 
 #include "lib/linalg.h"
 #include "lib/sim/example_plants.h"
+#include "lib/sim/lanes.h"
 #include "lib/sim/philox.h"
 #include "lib/sim/quantile.h"
 #include "lib/sim/random_stream.h"
@@ -183,6 +184,40 @@ Row RngOnly(std::int64_t trials, std::int64_t horizon) {
   return {"random numbers only (Philox + Box-Muller + V)", double(trials) * double(horizon), t};
 }
 
+// The machine's available parallelism in the same run: a trivially parallel
+// loop on 1 and 2 threads, wall-time ratio. `fp` = false: a latency-bound spin
+// (a dependent add through memory); true: FP-throughput-bound (8 independent
+// chains of 512-bit FMAs, like the kernel). If the two vCPUs share one core's
+// FP units (SMT) or another job runs, the FP loop shows it: 2.0x means two free
+// cores for the kernel, ~1.3x a shared core.
+double ParallelCapacity(bool fp) {
+  using namespace boundcheck::sim::detail;
+  auto run = [fp](int threads) {
+    return Time([&] {
+      std::vector<std::thread> pool;
+      for (int k = 0; k < threads; ++k) {
+        pool.emplace_back([fp] {
+          if (fp) {
+            Pd a[4] = {Splat(1.0), Splat(1.1), Splat(1.2), Splat(1.3)};
+            const Pd m = Splat(0.999999999), c = Splat(1e-9);
+            for (long j = 0; j < 50000000; ++j) {
+              for (Pd& x : a) x = Fma(x, m, c);
+            }
+            volatile double keep = Lanes(a[0])[0] + Lanes(a[3])[15];
+            (void)keep;
+          } else {
+            volatile double x = 0.0;
+            for (long j = 0; j < 100000000; ++j) x = x + 1.0;
+          }
+        });
+      }
+      for (auto& t : pool) t.join();
+    }).wall;
+  };
+  const double one = run(1), two = run(2);
+  return 2.0 * one / two;
+}
+
 void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t horizon,
           std::int64_t slow_trials, std::int64_t slow_horizon, bool plant1) {
   std::printf("\n%s: n = %d, m = %d, kappa = %d\n", title, p.n(), p.m(), p.kappa);
@@ -197,31 +232,16 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
               f1.wall_rate() / ref.wall_rate(), f1.cpu_rate() / ref.cpu_rate());
   std::printf("    fixed 1T / general 1T         %8.1fx (wall)  %8.1fx (cpu)\n",
               f1.wall_rate() / gen.wall_rate(), f1.cpu_rate() / gen.cpu_rate());
-  std::printf("    fixed 2T / fixed 1T           %8.2fx (wall)\n", f2.wall_rate() / f1.wall_rate());
+  const double fp_capacity = ParallelCapacity(true);
+  std::printf("    fixed 2T / fixed 1T           %8.2fx (wall); FP-throughput loop now: %.2fx\n",
+              f2.wall_rate() / f1.wall_rate(), fp_capacity);
+  std::printf("    steps per CPU-second, 2T / 1T %8.2f  (parallel efficiency per thread)\n",
+              f2.cpu_rate() / f1.cpu_rate());
   std::printf("    share of RNG in a fixed step  %8.0f%%  (cpu)\n", 100.0 * f1.cpu_rate() / rng.cpu_rate());
   if (plant1) {
     std::printf("  target >= 1e8 plant steps/s per core: %.3g steps/cpu-s on 1 thread, %.3g on 2 (%s)\n",
                 f1.cpu_rate(), f2.cpu_rate(), f1.cpu_rate() >= 1e8 ? "met" : "NOT met");
   }
-}
-
-// The machine's available parallelism in the same run: a trivially parallel
-// spin loop on 1 and 2 threads (1.0x: no second core free for us right now).
-double SpinScaling() {
-  auto spin = [](int threads) {
-    return Time([&] {
-      std::vector<std::thread> pool;
-      for (int k = 0; k < threads; ++k) {
-        pool.emplace_back([] {
-          volatile double x = 0.0;
-          for (long j = 0; j < 100000000; ++j) x = x + 1.0;
-        });
-      }
-      for (auto& t : pool) t.join();
-    }).wall;
-  };
-  const double one = spin(1), two = spin(2);
-  return 2.0 * one / two;
 }
 
 }  // namespace
@@ -239,8 +259,9 @@ int main(int argc, char** argv) {
     }
     return buf;
   }());
-  std::printf("parallel capacity: a trivially parallel loop runs %.2fx faster on 2 threads than on 1\n",
-              SpinScaling());
+  std::printf("parallel capacity: a trivially parallel loop runs %.2fx (latency-bound) / %.2fx\n"
+              "(FP-throughput-bound) faster on 2 threads than on 1\n",
+              ParallelCapacity(false), ParallelCapacity(true));
   Case("plant 1 of sec:sim", Plant1Problem(), S(2048), S(20000), S(64), S(4000), true);
   Case("larger case", LargerProblem(), S(512), S(20000), S(32), S(4000), false);
   // Linearity in trials x horizon.

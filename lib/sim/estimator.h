@@ -30,6 +30,10 @@
 // > 2 GramRankTolerance, G is of full rank by the rule above, and thetahat =
 // S G^{-1} is computed from the factorisation; otherwise from the symmetric
 // eigendecomposition with the tolerance. The two agree to rounding (cond(G) eps).
+// The fixed-size kernel (lib/sim/kernel_fixed.h) evaluates the same certificate
+// for 16 trials at once, for d <= 3 from the adjugate (pivots > 0 as leading
+// principal minors > 0, tr(G^{-1}) = tr(adj G) / det G), and calls EstimateTheta
+// for the trials where it fails.
 
 #include <algorithm>
 #include <cstdint>
