@@ -122,7 +122,52 @@ bool Quantities::TheoremApplies() const {
   return true;
 }
 
-Quantities ComputeQuantities(const Problem& problem) {
+namespace {
+
+// Hand-given BMSB constants: the certificate at the given (k, Gamma_sb) and the
+// certified alternative (quantities.h, bmsb_at_given / bmsb_certified).
+void CertifyGivenBmsb(const Problem& problem, bool alternative_too, Quantities& q) {
+  try {
+    BmsbPlantOf(problem);
+  } catch (const InputError& e) {
+    q.bmsb_certificate_refused = e.what();
+    return;
+  }
+  const int n = problem.n(), m = problem.m();
+  const Eigen::MatrixXd& G = *q.Gamma_sb;
+  // The certificate's form diag(gamma_x^2 I_n, gamma_u^2 I_m), exactly?
+  const double gx2 = G(0, 0), gu2 = G(n, n);
+  bool exact = true;
+  for (int i = 0; i < n + m; ++i) {
+    for (int j = 0; j < n + m; ++j) {
+      const double want = i != j ? 0.0 : (i < n ? gx2 : gu2);
+      if (G(i, j) != want) exact = false;
+    }
+  }
+  double gamma_x = std::sqrt(gx2), gamma_u = std::sqrt(gu2);
+  if (!exact) {
+    const double lmax = SymmetricEigenvalues(G)(n + m - 1);
+    gamma_x = gamma_u = std::sqrt(lmax);
+  }
+  Quantities::BmsbAtGiven at;
+  at.certificate = CertifyBmsbForProblem(problem, *q.bmsb_k, gamma_x, gamma_u);
+  at.exact_form = exact;
+  at.covers_given = *q.bmsb_p <= at.certificate.p;
+  q.bmsb_at_given = std::move(at);
+  if (!alternative_too) return;
+
+  Problem alternative = problem;
+  alternative.bmsb.certify = true;
+  try {
+    q.bmsb_certified = std::make_shared<const Quantities>(ComputeQuantities(alternative));
+  } catch (const NumericalError& e) {
+    q.bmsb_certificate_refused = std::string("no certified alternative: ") + e.what();
+  }
+}
+
+}  // namespace
+
+Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& options) {
   Quantities q;
   AddErrata(q);
   q.n = problem.n();
@@ -295,11 +340,25 @@ Quantities ComputeQuantities(const Problem& problem) {
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
     q.bmsb_p = *problem.bmsb.p;
     q.bmsb_source = "given";
+    CertifyGivenBmsb(problem, options.certified_alternative, q);
+    std::string proof = "not proven by boundcheck";
+    if (q.bmsb_at_given) {
+      const Quantities::BmsbAtGiven& g = *q.bmsb_at_given;
+      proof = fmt::format(
+          "{}: the certificate at k = {}{} gives p ≥ {:.6g} ({} the given p)",
+          g.covers_given ? "proven by the certificate" : "NOT proven: the certificate does not cover it",
+          g.certificate.k,
+          g.exact_form ? ", the given Γ_sb"
+                       : fmt::format(", Γ_sb' = {:.6g} I ≥ Γ_sb", g.certificate.gamma_x * g.certificate.gamma_x),
+          g.certificate.p, g.covers_given ? "≥" : "<");
+    } else if (!q.bmsb_certificate_refused.empty()) {
+      proof = "not proven by boundcheck (" + q.bmsb_certificate_refused + ")";
+    }
     q.assumptions.push_back({"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
                              fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = "
-                                         "{:.6g}); not proven by boundcheck",
+                                         "{:.6g}); {}",
                                          *q.bmsb_k, *q.bmsb_p,
-                                         SymmetricEigenvalues(*q.Gamma_sb)(0)),
+                                         SymmetricEigenvalues(*q.Gamma_sb)(0), proof),
                              true});
   } else {
     q.bmsb_source = "absent";
@@ -438,6 +497,47 @@ std::string Fmt(const std::optional<std::uint64_t>& v) {
 
 }  // namespace
 
+namespace {
+
+// The certificate and search fields of `bmsb` (bounds/bmsb_select.h).
+void WriteCertificate(nlohmann::json& b, const BmsbCertificate& c) {
+  b["k"] = c.k;
+  b["gamma_x"] = Num(c.gamma_x);
+  b["gamma_u"] = Num(c.gamma_u);
+  b["p"] = Num(c.p);
+  b["p_upper"] = Num(c.p_upper);
+  b["cells"] = c.cells;
+  b["converged"] = c.converged;
+  b["b_cell"] = {Num(c.b_lo), Num(c.b_hi)};
+  b["error_accounted"] = Num(c.error_accounted);
+  b["shift_factor"] = Num(c.shift_factor);
+  b["block_starts"] = c.block_starts;
+  b["note"] = c.note;
+}
+
+void WriteSelection(nlohmann::json& b, const BmsbSelection& s) {
+  WriteCertificate(b, s.certificate);
+  b["target"] = ToString(s.target);
+  b["target_value"] = Num(s.target_value);
+  b["requested_target"] = ToString(s.requested);
+  b["target_fallback"] = s.fallback_note.empty() ? nlohmann::json() : nlohmann::json(s.fallback_note);
+  b["target_tau"] = Num(s.target_tau);
+  b["epsilon"] = Num(s.epsilon);
+  nlohmann::json per_k = nlohmann::json::array();
+  for (const auto& row : s.search.per_k) {
+    per_k.push_back({{"k", row.k},
+                     {"gamma_x", Num(row.gamma_x)},
+                     {"gamma_u", Num(row.gamma_u)},
+                     {"p", Num(row.p)},
+                     {"target_value", Num(row.target_value)}});
+  }
+  b["search"] = {{"evaluations", s.search.evaluations},
+                 {"finite_evaluations", s.search.finite_evaluations},
+                 {"per_k", per_k}};
+}
+
+}  // namespace
+
 nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
   nlohmann::json j;
   j["name"] = problem.name;
@@ -513,38 +613,30 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
     j["bmsb"]["p"] = Num(q.bmsb_p);
     j["bmsb"]["Gamma_sb"] = Matrix(*q.Gamma_sb);
   }
-  if (q.bmsb_selection) {
-    const BmsbSelection& s = *q.bmsb_selection;
-    const BmsbCertificate& c = s.certificate;
-    auto& b = j["bmsb"];
-    b["gamma_x"] = Num(c.gamma_x);
-    b["gamma_u"] = Num(c.gamma_u);
-    b["target"] = ToString(s.target);
-    b["target_value"] = Num(s.target_value);
-    b["requested_target"] = ToString(s.requested);
-    b["target_fallback"] = s.fallback_note.empty() ? nlohmann::json() : nlohmann::json(s.fallback_note);
-    b["target_tau"] = Num(s.target_tau);
-    b["epsilon"] = Num(s.epsilon);
-    b["p_upper"] = Num(c.p_upper);
-    b["cells"] = c.cells;
-    b["converged"] = c.converged;
-    b["b_cell"] = {Num(c.b_lo), Num(c.b_hi)};
-    b["error_accounted"] = Num(c.error_accounted);
-    b["shift_factor"] = Num(c.shift_factor);
-    b["block_starts"] = c.block_starts;
-    b["note"] = c.note;
-    nlohmann::json per_k = nlohmann::json::array();
-    for (const auto& row : s.search.per_k) {
-      per_k.push_back({{"k", row.k},
-                       {"gamma_x", Num(row.gamma_x)},
-                       {"gamma_u", Num(row.gamma_u)},
-                       {"p", Num(row.p)},
-                       {"target_value", Num(row.target_value)}});
-    }
-    b["search"] = {{"evaluations", s.search.evaluations},
-                   {"finite_evaluations", s.search.finite_evaluations},
-                   {"per_k", per_k}};
+  if (q.bmsb_selection) WriteSelection(j["bmsb"], *q.bmsb_selection);
+  if (q.bmsb_at_given) {
+    auto& g = j["bmsb"]["at_given"];
+    WriteCertificate(g, q.bmsb_at_given->certificate);
+    g["exact_form"] = q.bmsb_at_given->exact_form;
+    g["covers_given"] = q.bmsb_at_given->covers_given;
   }
+  if (q.bmsb_certified && q.bmsb_certified->bmsb_selection) {
+    const Quantities& a = *q.bmsb_certified;
+    auto& c = j["bmsb"]["certified_alternative"];
+    WriteSelection(c, *a.bmsb_selection);
+    c["Gamma_sb"] = Matrix(*a.Gamma_sb);
+    c["T0"] = Int(a.T0);
+    c["T0_half_delta"] = Int(a.T0_half_delta);
+    c["e_at_T0"] = Num(a.e_at_T0);
+    c["tau0_prime"] = Int(a.tau0_prime);
+    c["tau0_prime_decimal"] = a.tau0_prime ? nlohmann::json(std::to_string(*a.tau0_prime))
+                                           : nlohmann::json();
+    c["tau0_prime_approx"] = Num(a.tau0_prime_approx);
+    c["log_K"] = Num(a.log_K);
+    c["bound_sup"] = Num(a.bound_sup);
+    c["bound_limit"] = Num(a.bound_limit);
+  }
+  if (!q.bmsb_certificate_refused.empty()) j["bmsb"]["certificate_refused"] = q.bmsb_certificate_refused;
   j["assumptions"] = nlohmann::json::array();
   for (const auto& a : q.assumptions) {
     j["assumptions"].push_back({{"id", a.id},
@@ -632,6 +724,32 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
     row("L2 + L1 ln(2/d) >= tau0'", "lemma:bound-time-stable",
         std::string(*q.lemma_bound_time_stable_holds ? "holds" : "FAILS") + " (printed: " +
             (*q.lemma_bound_time_stable_printed_holds ? "holds" : "FAILS") + ")");
+  }
+  if (q.bmsb_at_given || q.bmsb_certified || !q.bmsb_certificate_refused.empty()) {
+    out += "\nBMSB certificate (assump:bmsb; the constants above are the given ones)\n";
+    if (q.bmsb_at_given) {
+      const BmsbCertificate& c = q.bmsb_at_given->certificate;
+      row("at the given k, Gamma_sb", "docs/bmsb-certificate.md",
+          fmt::format("p >= {} (k = {}, gamma_x = {}, gamma_u = {}{}): given p = {} {}", Fmt(c.p),
+                      c.k, Fmt(c.gamma_x), Fmt(c.gamma_u),
+                      q.bmsb_at_given->exact_form ? "" : ", dominating Gamma_sb", Fmt(q.bmsb_p),
+                      q.bmsb_at_given->covers_given ? "PROVEN" : "NOT PROVEN"));
+    }
+    if (q.bmsb_certified && q.bmsb_certified->bmsb_selection) {
+      const Quantities& a = *q.bmsb_certified;
+      const BmsbSelection& s = *a.bmsb_selection;
+      row("certified alternative", "assump:bmsb (certify = true)",
+          fmt::format("k = {}, gamma_x = {}, gamma_u = {}, p = {} (minimises {})",
+                      s.certificate.k, Fmt(s.certificate.gamma_x), Fmt(s.certificate.gamma_u),
+                      Fmt(s.certificate.p), ToString(s.target)));
+      row("  T_0(delta)", "def:T_0", Fmt(a.T0));
+      row("  T_0(delta/2)", "def:T_0", Fmt(a.T0_half_delta));
+      row("  tau_0'(eps,delta/2)", "def:tau_0'",
+          a.tau0_prime ? Fmt(a.tau0_prime)
+                       : (a.tau0_prime_approx ? "~" + Fmt(a.tau0_prime_approx) : "—"));
+      row("  ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(a.log_K));
+    }
+    if (!q.bmsb_certificate_refused.empty()) row("refused", "bounds/bmsb.h", q.bmsb_certificate_refused);
   }
   out += "\nDesign queries\n";
   row("smallest u_max, C fixed", "assump:large-sat-level", Fmt(q.min_u_max_fixed_C));

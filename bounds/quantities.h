@@ -5,6 +5,7 @@
 // undefined for a plant are std::nullopt, with the reason recorded.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,6 +64,28 @@ struct Quantities {
   // the same table, which are then ignored with a note): the chosen certificate, the
   // target it minimised and a summary of the search (bounds/bmsb_select.h).
   std::optional<BmsbSelection> bmsb_selection;
+  // bmsb_source == "given" and the laws are ones the certificate handles (Gaussian W,
+  // V uniform on a ball; bounds/bmsb.h): what boundcheck can PROVE beside what was given
+  // (docs/bmsb-certificate.md, "Hand-given constants").
+  //  - bmsb_at_given: the certificate at the given k and a Gamma_sb' >= the given Gamma_sb
+  //    of the certificate's form diag(gamma_x^2 I_n, gamma_u^2 I_m): Gamma_sb itself when it
+  //    has that form, else gamma_x^2 = gamma_u^2 = lambda_max(Gamma_sb). A (k, Gamma_sb', p')
+  //    certificate implies (k, Gamma_sb, p') (the threshold sqrt(zeta^T Gamma zeta) only
+  //    shrinks), so the given p is proven when p <= bmsb_at_given->p.
+  //  - bmsb_certified (only with QuantitiesOptions::certified_alternative): every
+  //    quantity again with [bmsb] certify = true (same target): the certified
+  //    alternative, with its own T_0, tau_0', K and bound. The downstream quantities
+  //    above still use the GIVEN constants.
+  //  - bmsb_certificate_refused: why neither exists (law not handled, or no candidate
+  //    with a finite target); empty otherwise.
+  struct BmsbAtGiven {
+    BmsbCertificate certificate;
+    bool exact_form = false;  // Gamma_sb' == the given Gamma_sb
+    bool covers_given = false;  // given p <= certificate.p
+  };
+  std::optional<BmsbAtGiven> bmsb_at_given;
+  std::shared_ptr<const Quantities> bmsb_certified;
+  std::string bmsb_certificate_refused;
 
   // Estimation (prop:estim-bound-all-time): T_0(delta, x0) and T_0(delta/2, x0).
   std::optional<std::uint64_t> T0, T0_half_delta;
@@ -91,9 +114,17 @@ struct Quantities {
   bool TheoremApplies() const;  // every assumption the theorem needs holds
 };
 
+struct QuantitiesOptions {
+  // Hand-given BMSB constants: also compute the certified alternative
+  // (Quantities::bmsb_certified: a full BMSB search, ~1200 certificates, a fraction of
+  // a second). `bounds`, `certify` and the assump:bmsb/certificate check ask for it;
+  // the certificate at the given constants (bmsb_at_given) is always computed.
+  bool certified_alternative = false;
+};
+
 // Computes everything; never throws for a plant that fails an assumption
 // (that is a result), only for invalid input or a numerical failure.
-Quantities ComputeQuantities(const Problem& problem);
+Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& options = {});
 
 // The Theorem 2 bound ln(2/delta) + ln(K(eps,delta/2,x0) lambda^tau + N3)
 // (eqn:cor-stability-bound-all-epsilon-main-bound) at sub-sampled time tau;

@@ -288,11 +288,13 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   Validate(options);
   const Problem& problem = *ctx.problem;
   CheckResult result;
-  result.claim = kBmsbLabel;
-  result.title = "BMSB of Z_t for the closed loop of Algorithm 1";
+  result.claim = options.label;
+  result.title = options.label == kBmsbLabel
+                     ? "BMSB of Z_t for the closed loop of Algorithm 1"
+                     : "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
   result.kind = ClaimKind::kProbability;
   result.alpha = ctx.alpha;
-  const double factor = ctx.PerturbFactor(kBmsbLabel);
+  const double factor = ctx.PerturbFactor(options.label);
   result.perturb_factor = factor;
 
   BmsbConstants constants;
@@ -449,6 +451,39 @@ void RegisterBmsbChecks() {
                      return r;
                    }
                    return RunBmsbCheck(ctx, ScaledBmsbCheckOptions(ctx.size_scale));
+                 }});
+  RegisterCheck({kBmsbCertificateLabel,
+                 "BMSB of Z_t with the certified constants, for a plant whose constants are "
+                 "given by hand (docs/bmsb-certificate.md)",
+                 ClaimKind::kProbability, [](const CheckContext& ctx) {
+                   CheckResult r;
+                   r.claim = kBmsbCertificateLabel;
+                   r.title = "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
+                   r.kind = ClaimKind::kProbability;
+                   r.applicable = false;
+                   r.verdict = Verdict::kNotApplicable;
+                   if (ctx.problem == nullptr) {
+                     r.notes = "no plant given: assump:bmsb is about a plant's closed loop";
+                     return r;
+                   }
+                   const bounds::Quantities q = bounds::ComputeQuantities(*ctx.problem, {.certified_alternative = true});
+                   if (q.bmsb_source == "certified") {
+                     r.notes = "the plant uses the certificate itself ([bmsb] certify = true): "
+                               "assump:bmsb tests it";
+                     return r;
+                   }
+                   if (!q.bmsb_certified || !q.bmsb_certified->bmsb_selection) {
+                     r.notes = q.bmsb_certificate_refused.empty()
+                                   ? "no certified alternative for this plant"
+                                   : "no certified alternative: " + q.bmsb_certificate_refused;
+                     return r;
+                   }
+                   const bounds::Quantities& a = *q.bmsb_certified;
+                   BmsbCheckOptions options = ScaledBmsbCheckOptions(ctx.size_scale);
+                   options.constants = BmsbConstants{*a.bmsb_k, *a.Gamma_sb, *a.bmsb_p,
+                                                     "certified alternative"};
+                   options.label = kBmsbCertificateLabel;
+                   return RunBmsbCheck(ctx, options);
                  }});
 }
 

@@ -71,6 +71,11 @@
 namespace boundcheck::checks {
 
 inline constexpr const char* kBmsbLabel = "assump:bmsb";
+// The same check on the certified alternative of a plant whose BMSB constants are
+// given by hand (bounds::Quantities::bmsb_certified): the certificate boundcheck
+// offers must hold too. NOT-APPLICABLE when the plant uses the certificate itself
+// (assump:bmsb tests it) or the certificate is refused.
+inline constexpr const char* kBmsbCertificateLabel = "assump:bmsb/certificate";
 
 // The constants under test.
 struct BmsbConstants {
@@ -89,6 +94,7 @@ struct BmsbCheckOptions {
   int local_starts = 3;                  // Nelder-Mead starts per history
   int local_evaluations = 200;           // evaluations per start
   std::optional<BmsbConstants> constants;  // default: bounds::ComputeQuantities(problem)
+  std::string label = kBmsbLabel;          // the claim reported (and perturbed by --perturb)
 };
 
 // The defaults with the sample sizes and budgets multiplied by size_scale (> 0; H by

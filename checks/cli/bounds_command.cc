@@ -21,7 +21,7 @@ void RegisterBounds(CLI::App& app, Action& action) {
   cmd->callback([&action]() {
     action = []() {
       const Problem problem = LoadPlantFile(plant_path);
-      const bounds::Quantities q = bounds::ComputeQuantities(problem);
+      const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
       if (json) {
         std::cout << bounds::ToJson(q, problem).dump(2) << "\n";
       } else {

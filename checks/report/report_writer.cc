@@ -544,7 +544,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text, const Cer
 
   phase("bounds");
   auto t0 = std::chrono::steady_clock::now();
-  d.quantities = bounds::ComputeQuantities(d.problem);
+  d.quantities = bounds::ComputeQuantities(d.problem, {.certified_alternative = true});
   d.theorem_bound = TheoremBoundCurve(d.quantities, d.problem.delta);
   d.estimation_bound = EstimationBoundCurve(d.problem, d.quantities, d.problem.simulation.horizon,
                                             &d.estimation_bound_missing);
@@ -625,9 +625,17 @@ std::string VerdictLine(const CertifyData& d) {
       return fmt::format("NOT CERTIFIED: the theorem does not apply to this plant: {} ({})",
                          FailingAssumptionsSentence(d), checks_text);
     default:
+    {
+      const bounds::Quantities& q = d.quantities;
+      std::string caveat;
+      if (q.bmsb_source == "given" && !(q.bmsb_at_given && q.bmsb_at_given->covers_given)) {
+        caveat = "; assump:bmsb rests on constants given by hand that boundcheck does not prove "
+                 "(section 3.1)";
+      }
       return fmt::format("CERTIFIED: every assumption of theorem:simplified-bound-v3 holds and no "
-                         "check failed ({})",
-                         checks_text);
+                         "check failed ({}){}",
+                         checks_text, caveat);
+    }
   }
 }
 
@@ -854,6 +862,118 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
 // report.md
 // ---------------------------------------------------------------------------
 
+namespace {
+
+// tau_0' as the report prints it: exact when it fits in 64 bits, else ~double.
+std::string Tau0Text(const bounds::Quantities& q) {
+  if (q.tau0_prime) return fmt::format("{}", *q.tau0_prime);
+  return q.tau0_prime_approx ? "~" + FormatNumber(*q.tau0_prime_approx) : "—";
+}
+
+// Section 3.1: the BMSB certificate (docs/bmsb-certificate.md) — the one the plant
+// uses (certify = true) or, for hand-given constants, what boundcheck can prove
+// beside them: the certificate at the given (k, Gamma_sb) and the certified
+// alternative with the T_0, tau_0' that follow from it.
+void RenderBmsbCertificate(const bounds::Quantities& q, const std::function<void(const std::string&)>& line) {
+  const bounds::Quantities* used = q.bmsb_selection ? &q : q.bmsb_certified.get();
+  line("### 3.1 BMSB certificate (assump:bmsb)");
+  line("");
+  if (used == nullptr || !used->bmsb_selection) {
+    line(q.bmsb_certificate_refused.empty()
+             ? "No certificate: the plant gives no BMSB constants and does not ask for one."
+             : "No certificate for this plant: " + Cell(q.bmsb_certificate_refused) + ".");
+    line("");
+    return;
+  }
+  const bounds::BmsbSelection& s = *used->bmsb_selection;
+  const bounds::BmsbCertificate& c = s.certificate;
+  if (q.bmsb_source == "certified") {
+    line("The constants the plant uses are **certified** (`[bmsb] certify = true`): p is a "
+         "rigorous lower bound of the infimum over directions ζ of the block small-ball "
+         "probability of Z_t (docs/bmsb-certificate.md).");
+  } else {
+    line("The constants the plant uses are **given by hand** (not used below for anything but "
+         "the comparison). boundcheck proves what it can for this plant with the certificate "
+         "(docs/bmsb-certificate.md): first at the given (k, Γ_sb), then with (k, γ_x, γ_u) "
+         "chosen by the certificate itself (the *certified alternative*, what `[bmsb] certify = "
+         "true` would use).");
+    line("");
+    if (q.bmsb_at_given) {
+      const bounds::BmsbCertificate& g = q.bmsb_at_given->certificate;
+      line(fmt::format(
+          "- At the given k = {} and {}: certified p ≥ {}; the given p = {} is **{}**.", g.k,
+          q.bmsb_at_given->exact_form
+              ? fmt::format("Γ_sb = diag({}² I_n, {}² I_m)", FormatNumber(g.gamma_x), FormatNumber(g.gamma_u))
+              : fmt::format("Γ_sb' = {} I ≥ Γ_sb (the given Γ_sb is not of the form diag(γ_x² I_n, "
+                            "γ_u² I_m); a certificate for Γ_sb' holds for Γ_sb)",
+                            FormatNumber(g.gamma_x * g.gamma_x)),
+          FormatNumber(g.p), FormatNumber(*q.bmsb_p),
+          q.bmsb_at_given->covers_given ? "proven" : "not proven by the certificate"));
+      if (!q.bmsb_at_given->covers_given) {
+        line("  (The certificate is a sufficient condition: a p above it is not refuted by it; "
+             "the empirical check assump:bmsb in section 5 tests the given constants.)");
+      }
+    }
+  }
+  line("");
+  line("| certificate input / result | value |");
+  line("| --- | --- |");
+  line(fmt::format("| λ_min(Σ_W) (Gaussian W) | {} |", FormatNumber(c.lambda_min_Sigma_W)));
+  line(fmt::format("| V: uniform on the ball of radius C in R^m | C = {}, m = {} |", FormatNumber(c.C), c.m));
+  line(fmt::format("| D = u_max − C, κ | {}, {} |", FormatNumber(c.D), c.kappa));
+  line(fmt::format("| form | shift factor f = {}, later terms with + b D: n_b = {} of k − 1 |",
+                   FormatNumber(c.shift_factor), c.block_starts));
+  line(fmt::format("| k, γ_x, γ_u | {}, {}, {} |", c.k, FormatNumber(c.gamma_x), FormatNumber(c.gamma_u)));
+  line(fmt::format("| Γ_sb = diag(γ_x² I_n, γ_u² I_m) | {} |", FormatMatrix(*used->Gamma_sb)));
+  line(fmt::format("| certified p ≤ p* ≤ p_upper | {} ≤ p* ≤ {} |", FormatNumber(c.p), FormatNumber(c.p_upper)));
+  line(fmt::format("| minimising cell of b = \\|ζ_u\\| | [{}, {}] ({} cells, {}) |", FormatNumber(c.b_lo),
+                   FormatNumber(c.b_hi), c.cells, c.converged ? "converged" : "NOT converged: p still valid"));
+  line(fmt::format("| error given away in that cell (quadrature, rounding) | {} |", FormatNumber(c.error_accounted)));
+  line(fmt::format("| optimisation (NLopt, bounds/bmsb_select.h) | minimise {} = {}{}; {} certificates evaluated |",
+                   ToString(s.target), FormatNumber(s.target_value),
+                   s.fallback_note.empty() ? "" : " (" + Cell(s.fallback_note) + ")", s.search.evaluations));
+  line("");
+  line("Best candidate for each k (the search):");
+  line("");
+  line(fmt::format("| k | γ_x | γ_u | p | {} |", ToString(s.target)));
+  line("| --- | --- | --- | --- | --- |");
+  for (const auto& row : s.search.per_k) {
+    line(fmt::format("| {}{} | {} | {} | {} | {} |", row.k, row.k == c.k ? " (chosen)" : "",
+                     FormatNumber(row.gamma_x), FormatNumber(row.gamma_u), FormatNumber(row.p),
+                     FormatNumber(row.target_value)));
+  }
+  line("");
+  if (q.bmsb_source == "given") {
+    const bounds::Quantities& a = *used;
+    line("What follows from each set of constants (everything else equal):");
+    line("");
+    line("| quantity | given constants (used in this report) | certified alternative |");
+    line("| --- | --- | --- |");
+    line(fmt::format("| k, p | {}, {} | {}, {} |", *q.bmsb_k, FormatNumber(*q.bmsb_p), *a.bmsb_k,
+                     FormatNumber(*a.bmsb_p)));
+    line(fmt::format("| λ_min(Γ_sb) | {} | {} |", FormatNumber(SymmetricEigenvalues(*q.Gamma_sb)(0)),
+                     FormatNumber(SymmetricEigenvalues(*a.Gamma_sb)(0))));
+    line(fmt::format("| proven by boundcheck | {} | yes |",
+                     q.bmsb_at_given ? (q.bmsb_at_given->covers_given ? "yes" : "no") : "no"));
+    line(fmt::format("| T_0(δ, x_0) (def:T_0) | {} | {} |", Opt(q.T0), Opt(a.T0)));
+    line(fmt::format("| T_0(δ/2, x_0) (def:T_0) | {} | {} |", Opt(q.T0_half_delta), Opt(a.T0_half_delta)));
+    line(fmt::format("| τ_0'(ε, δ/2, x_0) (def:tau_0') | {} | {} |", Tau0Text(q), Tau0Text(a)));
+    line(fmt::format("| ln K(ε, δ/2, x_0) (theorem:stability-bound-all-epsilon) | {} | {} |", Opt(q.log_K),
+                     Opt(a.log_K)));
+    line(fmt::format("| bound at τ = 0 (eqn:cor-stability-bound-all-epsilon-main-bound) | {} | {} |",
+                     Opt(q.bound_sup), Opt(a.bound_sup)));
+    line("");
+    line("The empirical check of the certified alternative is `assump:bmsb/certificate` in section 5.");
+  } else {
+    line(fmt::format("What follows from it: T_0(δ, x_0) = {}, T_0(δ/2, x_0) = {}, τ_0'(ε, δ/2, x_0) = {} "
+                     "(section 3). The empirical check of the certificate is `assump:bmsb` in section 5.",
+                     Opt(q.T0), Opt(q.T0_half_delta), Tau0Text(q)));
+  }
+  line("");
+}
+
+}  // namespace
+
 std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const Problem& p = d.problem;
   const bounds::Quantities& q = d.quantities;
@@ -908,8 +1028,11 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   if (q.bmsb_k && q.Gamma_sb && q.bmsb_p) {
     line(fmt::format("| BMSB (assump:bmsb) | k = {}, p = {}, Γ_sb = {} ({}) |", *q.bmsb_k,
                      FormatNumber(*q.bmsb_p), FormatMatrix(*q.Gamma_sb),
-                     q.bmsb_source == "given" ? "given in the plant file, not proven"
-                                              : q.bmsb_source));
+                     q.bmsb_source != "given"
+                         ? q.bmsb_source + ", section 3.1"
+                         : (q.bmsb_at_given && q.bmsb_at_given->covers_given
+                                ? "given in the plant file; proven by the certificate, section 3.1"
+                                : "given in the plant file, not proven; the certificate: section 3.1")));
   } else {
     line(fmt::format("| BMSB (assump:bmsb) | {} |", q.bmsb_source));
   }
@@ -1012,6 +1135,7 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
     for (const std::string& n : q.notes) line("- " + n);
     line();
   }
+  RenderBmsbCertificate(q, line);
 
   // 4. Bound curves.
   const SimulationSummary* s = d.simulation ? &*d.simulation : nullptr;

@@ -177,5 +177,59 @@ TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
   CHECK(ScaledBmsbCheckOptions(0.01).histories == 4);
 }
 
+
+TEST_CASE("CertifiedAlternativeOfAHandGivenPlantIsCheckedAndItsNegativeControlFails", "[assump:bmsb]") {
+  // example.toml gives (k, Gamma_sb, p) by hand; assump:bmsb/certificate tests the
+  // certificate boundcheck offers beside them (bounds::Quantities::bmsb_certified).
+  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+  REQUIRE(q.bmsb_source == "given");
+  REQUIRE(q.bmsb_certified != nullptr);
+  const bounds::Quantities& a = *q.bmsb_certified;
+  BmsbCheckOptions options = SmallOptions();
+  options.constants = BmsbConstants{*a.bmsb_k, *a.Gamma_sb, *a.bmsb_p, "certified alternative"};
+  options.label = kBmsbCertificateLabel;
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 13;
+  const CheckResult r = RunBmsbCheck(ctx, options);
+  INFO(r.notes);
+  CHECK(r.claim == kBmsbCertificateLabel);
+  CHECK(r.bound == *a.bmsb_p);
+  CHECK(r.verdict == Verdict::kPass);
+  // Negative control: --perturb assump:bmsb/certificate=2.5 (not assump:bmsb) must FAIL.
+  ctx.perturb[kBmsbLabel] = 2.5;
+  CHECK(RunBmsbCheck(ctx, options).verdict == Verdict::kPass);
+  ctx.perturb[kBmsbCertificateLabel] = 2.5;
+  REQUIRE(2.5 * *a.bmsb_p < 1.0);
+  const CheckResult inflated = RunBmsbCheck(ctx, options);
+  CHECK(inflated.verdict == Verdict::kFail);
+  CHECK(inflated.bound == 2.5 * *a.bmsb_p);
+}
+
+TEST_CASE("CertificateCheckIsNotApplicableWhenThePlantCertifiesItself", "[assump:bmsb]") {
+  const CheckSpec* spec = FindCheck(kBmsbCertificateLabel);
+  REQUIRE(spec != nullptr);
+  CHECK(spec->kind == ClaimKind::kProbability);
+  CheckContext ctx;
+  const RunReport none = RunChecks(ctx, {kBmsbCertificateLabel});
+  REQUIRE(none.results.size() == 1);
+  CHECK(none.results[0].verdict == Verdict::kNotApplicable);
+  const Problem certified = LoadPlantFile(kPlants + "example-certified.toml");
+  ctx.problem = &certified;
+  const RunReport self = RunChecks(ctx, {kBmsbCertificateLabel});
+  REQUIRE(self.results.size() == 1);
+  CHECK(self.results[0].verdict == Verdict::kNotApplicable);
+  CHECK(self.results[0].notes.find("certify = true") != std::string::npos);
+  Problem student = LoadPlantFile(kPlants + "example.toml");
+  student.w_law = DisturbanceLaw::kStudentT;
+  student.w_dof = 5.0;
+  ctx.problem = &student;
+  const RunReport refused = RunChecks(ctx, {kBmsbCertificateLabel});
+  REQUIRE(refused.results.size() == 1);
+  CHECK(refused.results[0].verdict == Verdict::kNotApplicable);
+  CHECK(refused.results[0].notes.find("no certified alternative") != std::string::npos);
+}
+
 }  // namespace
 }  // namespace boundcheck::checks
