@@ -63,13 +63,14 @@ struct Row {
   std::string what;
   double steps;
   Timing t;
+  int reps = kReps;
   double wall_rate() const { return steps / t.wall; }
   double cpu_rate() const { return steps / t.cpu; }
 };
 
 void Print(const Row& r) {
   std::printf("  %-44s %10.3g steps/s wall   %10.3g steps/cpu-s   (best of %d: %.2f s)\n", r.what.c_str(),
-              r.wall_rate(), r.cpu_rate(), kReps, r.t.wall);
+              r.wall_rate(), r.cpu_rate(), r.reps, r.t.wall);
 }
 
 // Statistics on: |X_t| and ||thetahat - theta*|| on the grid, plus one curve
@@ -218,12 +219,47 @@ double ParallelCapacity(bool fp) {
   return 2.0 * one / two;
 }
 
+// The 1- and 2-thread engine runs alternate (1T, 2T, 1T, 2T, ...), so that load from
+// other jobs on this shared machine hits both alike; each row keeps its best run.
+constexpr int kPairReps = 5;
+struct ThreadPair {
+  Row one, two;
+  double ratio_min = 0.0, ratio_max = 0.0;  // 2T/1T wall rate within each back-to-back pair
+};
+ThreadPair EngineOneAndTwoThreads(const Problem& p, std::int64_t trials, std::int64_t horizon) {
+  ThreadPair out;
+  std::string name[2];
+  Timing best[2] = {{1e300, 1e300}, {1e300, 1e300}};
+  out.ratio_min = 1e300;
+  for (int r = 0; r < kPairReps; ++r) {
+    double wall[2];
+    for (int k = 0; k < 2; ++k) {
+      const Options o = EngineOptions(trials, horizon, k + 1, Kernel::kAuto);
+      Result res;
+      const Timing t = Time([&] { res = Simulate(p, o); }, 1);
+      volatile double sink = Quantile(res.StateNormAt(res.t_grid.size() - 1), 0.5);
+      (void)sink;
+      name[k] = "engine [" + res.kernel + ", " + std::to_string(res.threads) + "T]";
+      best[k].wall = std::min(best[k].wall, t.wall);
+      best[k].cpu = std::min(best[k].cpu, t.cpu);
+      wall[k] = t.wall;
+    }
+    out.ratio_min = std::min(out.ratio_min, wall[0] / wall[1]);
+    out.ratio_max = std::max(out.ratio_max, wall[0] / wall[1]);
+  }
+  const double steps = double(trials) * double(horizon);
+  out.one = {name[0], steps, best[0], kPairReps};
+  out.two = {name[1], steps, best[1], kPairReps};
+  return out;
+}
+
 void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t horizon,
           std::int64_t slow_trials, std::int64_t slow_horizon, bool plant1) {
   std::printf("\n%s: n = %d, m = %d, kappa = %d\n", title, p.n(), p.m(), p.kappa);
   const Row rng = plant1 ? RngOnly<1, 1>(trials, horizon) : RngOnly<2, 2>(trials, horizon);
-  const Row f1 = Engine(p, "engine", trials, horizon, 1, Kernel::kAuto);
-  const Row f2 = Engine(p, "engine", trials, horizon, 2, Kernel::kAuto);
+  const ThreadPair pair = EngineOneAndTwoThreads(p, trials, horizon);
+  const Row& f1 = pair.one;
+  const Row& f2 = pair.two;
   const Row gen = Engine(p, "engine", slow_trials, slow_horizon, 1, Kernel::kGeneral);
   const Row ref = Reference(p, slow_trials, slow_horizon);
   for (const Row* r : {&rng, &f1, &f2, &gen, &ref}) Print(*r);
@@ -237,6 +273,10 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
               f2.wall_rate() / f1.wall_rate(), fp_capacity);
   std::printf("    steps per CPU-second, 2T / 1T %8.2f  (parallel efficiency per thread)\n",
               f2.cpu_rate() / f1.cpu_rate());
+  std::printf("    2T / 1T of each of the %d back-to-back pairs: %.2fx to %.2fx\n", kPairReps,
+              pair.ratio_min, pair.ratio_max);
+  std::printf("  target >= 1.8x from 1 to 2 threads: %.2fx (%s)\n", f2.wall_rate() / f1.wall_rate(),
+              f2.wall_rate() / f1.wall_rate() >= 1.8 ? "met" : "NOT met");
   std::printf("    share of RNG in a fixed step  %8.0f%%  (cpu)\n", 100.0 * f1.cpu_rate() / rng.cpu_rate());
   if (plant1) {
     std::printf("  target >= 1e8 plant steps/s per core: %.3g steps/cpu-s on 1 thread, %.3g on 2 (%s)\n",
@@ -262,8 +302,8 @@ int main(int argc, char** argv) {
   std::printf("parallel capacity: a trivially parallel loop runs %.2fx (latency-bound) / %.2fx\n"
               "(FP-throughput-bound) faster on 2 threads than on 1\n",
               ParallelCapacity(false), ParallelCapacity(true));
-  Case("plant 1 of sec:sim", Plant1Problem(), S(2048), S(20000), S(64), S(4000), true);
-  Case("larger case", LargerProblem(), S(512), S(20000), S(32), S(4000), false);
+  Case("plant 1 of sec:sim", Plant1Problem(), S(4096), S(20000), S(64), S(4000), true);
+  Case("larger case", LargerProblem(), S(1024), S(20000), S(32), S(4000), false);
   // Linearity in trials x horizon.
   std::printf("\nlinearity (plant 1, fixed kernel, 1 thread):\n");
   const Problem p = Plant1Problem();

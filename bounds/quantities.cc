@@ -412,6 +412,14 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   q.T0_half_delta = T0(problem.delta / 2.0, est);
   q.e_at_T0 = E(static_cast<double>(*q.T0), problem.delta, est);
 
+  if (!q.epsilon && q.m_q) {
+    q.tau0_prime_outside_eps = 0.5 * *q.m_q;
+    const ExactCount c = Tau0PrimeCount(*q.tau0_prime_outside_eps,
+                                        FailureProbability::FromDelta(problem.delta).Halved(),
+                                        problem.kappa, est);
+    q.tau0_prime_outside_approx = c.approx;
+    if (c.fits_uint64) q.tau0_prime_outside = c.value;
+  }
   if (!q.epsilon) return q;
   // theorem:stability-bound-all-epsilon at (eps, delta/2, x0) (ERRATA E6).
   const FailureProbability delta = FailureProbability::FromDelta(problem.delta);
@@ -581,6 +589,9 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
   Q["T0_half_delta"] = Int(q.T0_half_delta);
   Q["e_at_T0"] = Num(q.e_at_T0);
   Q["tau0_prime"] = Int(q.tau0_prime);
+  Q["tau0_prime_outside_eps"] = Num(q.tau0_prime_outside_eps);
+  Q["tau0_prime_outside"] = Int(q.tau0_prime_outside);
+  Q["tau0_prime_outside_approx"] = Num(q.tau0_prime_outside_approx);
   Q["tau0_prime_decimal"] = q.tau0_prime ? nlohmann::json(std::to_string(*q.tau0_prime))
                                          : nlohmann::json();
   Q["tau0_prime_approx"] = Num(q.tau0_prime_approx);
@@ -632,6 +643,9 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
     c["tau0_prime_decimal"] = a.tau0_prime ? nlohmann::json(std::to_string(*a.tau0_prime))
                                            : nlohmann::json();
     c["tau0_prime_approx"] = Num(a.tau0_prime_approx);
+    c["tau0_prime_outside_eps"] = Num(a.tau0_prime_outside_eps);
+    c["tau0_prime_outside"] = Int(a.tau0_prime_outside);
+    c["tau0_prime_outside_approx"] = Num(a.tau0_prime_outside_approx);
     c["log_K"] = Num(a.log_K);
     c["bound_sup"] = Num(a.bound_sup);
     c["bound_limit"] = Num(a.bound_limit);
@@ -710,6 +724,11 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
   row("tau_0'(eps,delta/2)", "def:tau_0'",
       q.tau0_prime ? Fmt(q.tau0_prime)
                    : (q.tau0_prime_approx ? "~" + Fmt(q.tau0_prime_approx) : "—"));
+  if (q.tau0_prime_outside_eps) {
+    row("tau_0'(m_q/2,delta/2)", "def:tau_0' (outside the theorem)",
+        (q.tau0_prime_outside ? Fmt(q.tau0_prime_outside) : "~" + Fmt(q.tau0_prime_outside_approx)) +
+            fmt::format(" at eps = m_q/2 = {}", Fmt(q.tau0_prime_outside_eps)));
+  }
   row("ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(q.log_K));
   row("bound at tau = 0", "eqn:cor-stability-bound-all-epsilon-main-bound", Fmt(q.bound_sup));
   row("bound limit", "ln(2/delta) + ln N3", Fmt(q.bound_limit));

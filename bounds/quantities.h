@@ -96,6 +96,14 @@ struct Quantities {
   std::optional<std::uint64_t> tau0_prime;  // exact; nullopt beyond 2^64 - 1
   std::optional<double> tau0_prime_approx;  // the same as a double (always, when defined)
   std::optional<double> log_K, bound_limit, bound_sup;  // bound_sup: its value at tau = 0
+  // Outside the theorem: when its eps is undefined (assump:large-sat-level fails) but
+  // m_q and the estimation inputs are defined, tau_0'(eps, delta/2, x0) of def:tau_0'
+  // (defined for every eps > 0) at eps = m_q/2, the eps the lemma:bound-time-stable and
+  // drift checks use then: how long learning takes until the estimate stays inside the
+  // domain of lemma:control-error-simplified. Not an input of any bound.
+  std::optional<double> tau0_prime_outside_eps;
+  std::optional<std::uint64_t> tau0_prime_outside;  // exact; nullopt beyond 2^64 - 1
+  std::optional<double> tau0_prime_outside_approx;
   std::optional<double> L1, L2, N1, log_N2;                         // corrected (E5, F2, F3)
   std::optional<double> L1_printed, L2_printed, N1_printed, log_N2_printed;  // as printed
   std::optional<bool> lemma_bound_time_stable_holds;          // L2 + L1 ln(1/delta) >= tau0'

@@ -353,6 +353,9 @@ constexpr QuantityLabel kQuantityLabels[] = {
     {"tau0_prime", "τ_0'(ε, δ/2, x_0)", "def:tau_0' (F3)"},
     {"tau0_prime_decimal", "τ_0' (exact, decimal)", "def:tau_0'"},
     {"tau0_prime_approx", "τ_0' (as a double)", "def:tau_0'"},
+    {"tau0_prime_outside_eps", "ε = m_q/2 used outside the theorem (its ε is undefined)", "def:tau_0'"},
+    {"tau0_prime_outside", "τ_0'(m_q/2, δ/2, x_0), outside the theorem", "def:tau_0'"},
+    {"tau0_prime_outside_approx", "τ_0'(m_q/2, δ/2, x_0) (as a double)", "def:tau_0'"},
     {"log_K", "ln K(ε, δ/2, x_0)", "theorem:stability-bound-all-epsilon (E6)"},
     {"bound_sup", "bound at τ = 0 (its supremum)", "eqn:cor-stability-bound-all-epsilon-main-bound"},
     {"bound_limit", "bound as τ → ∞: ln(2/δ) + ln N_3", "eqn:cor-stability-bound-all-epsilon-main-bound"},
@@ -867,7 +870,13 @@ namespace {
 // tau_0' as the report prints it: exact when it fits in 64 bits, else ~double.
 std::string Tau0Text(const bounds::Quantities& q) {
   if (q.tau0_prime) return fmt::format("{}", *q.tau0_prime);
-  return q.tau0_prime_approx ? "~" + FormatNumber(*q.tau0_prime_approx) : "—";
+  if (q.tau0_prime_approx) return "~" + FormatNumber(*q.tau0_prime_approx);
+  if (q.tau0_prime_outside_approx) {
+    return fmt::format("— (no theorem ε); at ε = m_q/2 = {}: {}", FormatNumber(*q.tau0_prime_outside_eps),
+                       q.tau0_prime_outside ? fmt::format("{}", *q.tau0_prime_outside)
+                                            : "~" + FormatNumber(*q.tau0_prime_outside_approx));
+  }
+  return "—";
 }
 
 // Section 3.1: the BMSB certificate (docs/bmsb-certificate.md) — the one the plant
