@@ -133,3 +133,29 @@ TEST_CASE("LawsTheCertificateCannotHandleAreRecordedNotCertified", "[assump:bmsb
 
 }  // namespace
 }  // namespace boundcheck::bounds
+
+namespace boundcheck::bounds {
+namespace {
+
+TEST_CASE("Tau0PrimeOutsideTheTheoremIsGivenOnlyWhenTheTheoremsEpsilonIsUndefined", "[def:tau_0']") {
+  const Problem paper = LoadPlantFile(PlantPath("paper-plant-1"));
+  const Quantities q = ComputeQuantities(paper);
+  REQUIRE_FALSE(q.epsilon.has_value());  // assump:large-sat-level fails
+  REQUIRE(q.tau0_prime_outside_eps.has_value());
+  CHECK(*q.tau0_prime_outside_eps == 0.5 * *q.m_q);
+  REQUIRE(q.tau0_prime_outside.has_value());
+  // def:tau_0': kappa tau >= T_0(delta/2) and e(kappa i, delta/2) <= eps for all i >= tau.
+  CHECK(paper.kappa * *q.tau0_prime_outside >= *q.T0_half_delta);
+  CHECK(static_cast<double>(*q.tau0_prime_outside) == *q.tau0_prime_outside_approx);
+  const nlohmann::json j = ToJson(q, paper);
+  CHECK(j["quantities"]["tau0_prime_outside"].get<std::uint64_t>() == *q.tau0_prime_outside);
+  CHECK(j["quantities"]["tau0_prime"].is_null());
+
+  const Quantities inside = ComputeQuantities(LoadPlantFile(PlantPath("example")));
+  CHECK(inside.epsilon.has_value());
+  CHECK_FALSE(inside.tau0_prime_outside_eps.has_value());
+  CHECK(ToJson(inside, LoadPlantFile(PlantPath("example")))["quantities"]["tau0_prime_outside"].is_null());
+}
+
+}  // namespace
+}  // namespace boundcheck::bounds
