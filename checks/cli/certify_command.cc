@@ -115,7 +115,9 @@ int RunCertifyCommand(CertifyArgs& a) {
 
   std::cout << report::VerdictLine(data) << "\n";
   for (const auto& f : figures) {
-    if (!f.ok) std::cout << fmt::format("figure {} not made: {}\n", f.name, f.error);
+    if (!f.ok) {
+      std::cout << fmt::format("figure {} {}: {}\n", f.name, f.skipped ? "not drawn" : "not made", f.error);
+    }
   }
   std::cout << fmt::format("report: {}\n", (target / "report.md").string());
   return report::ExitCodeOf(data);

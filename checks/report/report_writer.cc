@@ -614,7 +614,7 @@ std::string VerdictLine(const CertifyData& d) {
   if (d.checks) {
     checks_text = fmt::format("checks: {}", CountsText(CountVerdicts(*d.checks)));
   } else {
-    checks_text = "no checks run (" + d.checks_skipped + ")";
+    checks_text = "no checks run: " + d.checks_skipped;
   }
   switch (ExitCodeOf(d)) {
     case kExitCheckFailed:
@@ -658,6 +658,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     o.name = name;
     o.title = fig.title;
     if (!skip.empty()) {
+      o.skipped = true;
       o.error = skip;
     } else {
       const FigureResult r = DrawSvg(fig, (folder / (name + ".svg")).string());
@@ -689,7 +690,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     }
     std::string skip;
     if (d.options.uncontrolled) {
-      skip = "not drawn for an uncontrolled run: the bound is about Algorithm 1";
+      skip = "an uncontrolled run (U_t = 0): the bound is about Algorithm 1";
     } else if (s) {
       f.series.push_back({"median", s->tau, s->subsampled_median, "lines", 1, 1});
       f.series.push_back({"90th percentile", s->tau, s->subsampled_p90, "lines", 2, 2});
@@ -722,7 +723,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     }
     std::string skip;
     if (d.options.uncontrolled) {
-      skip = "not drawn for an uncontrolled run: the bound is about Algorithm 1";
+      skip = "an uncontrolled run (U_t = 0): the bound is about Algorithm 1";
     } else if (s) {
       f.series.push_back({qlabel + "-quantile (1-δ) of ‖θ̂_T − θ_*‖", s->estimation_t,
                           s->estimation_q, "lines", 1, 3});
@@ -831,6 +832,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                             {"file", f.name + ".svg"},
                             {"title", f.title},
                             {"ok", f.ok},
+                            {"skipped", f.skipped},
                             {"error", f.error}});
   }
   if (d.options.deterministic) {
@@ -868,6 +870,8 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
         line();
         line(fmt::format("Data: [`{0}.dat`]({0}.dat), script: [`{0}.gp`]({0}.gp).{1}", f.name,
                          f.error.empty() ? "" : " Note: " + f.error + "."));
+      } else if (f.skipped) {
+        line(fmt::format("*Figure `{}.svg` not drawn:* {}.", f.name, f.error));
       } else {
         line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, f.error));
       }

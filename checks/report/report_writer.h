@@ -132,7 +132,8 @@ struct FigureOutcome {
   std::string name;   // file stem, e.g. "fig-subsampled-state"
   std::string title;  // the figure's title
   bool ok = false;
-  std::string error;  // why it was not made (ok = false), or a warning
+  bool skipped = false;  // not drawn on purpose (e.g. bound figures of an uncontrolled run)
+  std::string error;     // why it was not made or skipped (ok = false), or a warning
 };
 
 // Draws the three figures into `folder` (see docs/report.md):

@@ -216,8 +216,9 @@ TEST_CASE("UncontrolledRunSkipsChecksAndTheBoundFiguresButSaysSo", "[certify][cl
   REQUIRE(r.rc == 4);
   const std::string md = Slurp(out / "report.md");
   CHECK(md.find("No checks were run: --uncontrolled") != std::string::npos);
-  CHECK(md.find("**Figure `fig-subsampled-state.svg` could not be made:** not drawn for an "
-                "uncontrolled run") != std::string::npos);
+  CHECK(md.find("*Figure `fig-subsampled-state.svg` not drawn:* an uncontrolled run (U_t = 0): "
+                "the bound is about Algorithm 1.") != std::string::npos);
+  CHECK(r.out.find("figure fig-estimation-error not drawn: ") != std::string::npos);
   CHECK(fs::is_regular_file(out / "fig-state-norm.svg"));
   const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
   CHECK(j["settings"]["mode"] == "uncontrolled");
