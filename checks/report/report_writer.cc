@@ -687,6 +687,13 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
                             {d.theorem_bound.x.front(), d.theorem_bound.x.back()},
                             {*d.quantities.bound_limit, *d.quantities.bound_limit}, "lines", 3, 8});
       }
+      if (d.quantities.tau0_prime_approx) {
+        const double t0 = *d.quantities.tau0_prime_approx;
+        f.series.push_back({"τ_0'(ε, δ/2, x_0)", {t0, t0},
+                            {*std::min_element(d.theorem_bound.y.begin(), d.theorem_bound.y.end()),
+                             d.theorem_bound.y.front()},
+                            "lines", 5, 5});
+      }
     }
     std::string skip;
     if (d.options.uncontrolled) {
