@@ -617,7 +617,7 @@ std::string VerdictLine(const CertifyData& d) {
   if (d.checks) {
     checks_text = fmt::format("checks: {}", CountsText(CountVerdicts(*d.checks)));
   } else {
-    checks_text = "no checks run (" + d.checks_skipped + ")";
+    checks_text = "no checks run: " + d.checks_skipped;
   }
   switch (ExitCodeOf(d)) {
     case kExitCheckFailed:
@@ -669,6 +669,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     o.name = name;
     o.title = fig.title;
     if (!skip.empty()) {
+      o.skipped = true;
       o.error = skip;
     } else {
       const FigureResult r = DrawSvg(fig, (folder / (name + ".svg")).string());
@@ -697,10 +698,17 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
                             {d.theorem_bound.x.front(), d.theorem_bound.x.back()},
                             {*d.quantities.bound_limit, *d.quantities.bound_limit}, "lines", 3, 8});
       }
+      if (d.quantities.tau0_prime_approx) {
+        const double t0 = *d.quantities.tau0_prime_approx;
+        f.series.push_back({"τ_0'(ε, δ/2, x_0)", {t0, t0},
+                            {*std::min_element(d.theorem_bound.y.begin(), d.theorem_bound.y.end()),
+                             d.theorem_bound.y.front()},
+                            "lines", 5, 5});
+      }
     }
     std::string skip;
     if (d.options.uncontrolled) {
-      skip = "not drawn for an uncontrolled run: the bound is about Algorithm 1";
+      skip = "an uncontrolled run (U_t = 0): the bound is about Algorithm 1";
     } else if (s) {
       f.series.push_back({"median", s->tau, s->subsampled_median, "lines", 1, 1});
       f.series.push_back({"90th percentile", s->tau, s->subsampled_p90, "lines", 2, 2});
@@ -733,7 +741,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     }
     std::string skip;
     if (d.options.uncontrolled) {
-      skip = "not drawn for an uncontrolled run: the bound is about Algorithm 1";
+      skip = "an uncontrolled run (U_t = 0): the bound is about Algorithm 1";
     } else if (s) {
       f.series.push_back({qlabel + "-quantile (1-δ) of ‖θ̂_T − θ_*‖", s->estimation_t,
                           s->estimation_q, "lines", 1, 3});
@@ -842,6 +850,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                             {"file", f.name + ".svg"},
                             {"title", f.title},
                             {"ok", f.ok},
+                            {"skipped", f.skipped},
                             {"error", f.error}});
   }
   if (d.options.deterministic) {
@@ -997,6 +1006,8 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
         line();
         line(fmt::format("Data: [`{0}.dat`]({0}.dat), script: [`{0}.gp`]({0}.gp).{1}", f.name,
                          f.error.empty() ? "" : " Note: " + f.error + "."));
+      } else if (f.skipped) {
+        line(fmt::format("*Figure `{}.svg` not drawn:* {}.", f.name, f.error));
       } else {
         line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, f.error));
       }
