@@ -13,6 +13,7 @@ set logscale y
 set format y '10^{%L}'
 plot "fig-subsampled-state.dat" index 0 using 1:2 with lines dashtype 1 linecolor rgb "#000000" linewidth 2 title "bound (holds w.p. ≥ 1-δ at each τ)", \
      "fig-subsampled-state.dat" index 1 using 1:2 with lines dashtype 3 linecolor rgb "#999999" linewidth 2 title "limit ln(2/δ) + ln N_3", \
-     "fig-subsampled-state.dat" index 2 using 1:2 with lines dashtype 1 linecolor rgb "#0072b2" linewidth 2 title "median", \
-     "fig-subsampled-state.dat" index 3 using 1:2 with lines dashtype 2 linecolor rgb "#d55e00" linewidth 2 title "90th percentile", \
-     "fig-subsampled-state.dat" index 4 using 1:2 with lines dashtype 4 linecolor rgb "#009e73" linewidth 2 title "0.95-quantile (1-δ)"
+     "fig-subsampled-state.dat" index 2 using 1:2 with lines dashtype 5 linecolor rgb "#e69f00" linewidth 2 title "τ_0'(ε, δ/2, x_0)", \
+     "fig-subsampled-state.dat" index 3 using 1:2 with lines dashtype 1 linecolor rgb "#0072b2" linewidth 2 title "median", \
+     "fig-subsampled-state.dat" index 4 using 1:2 with lines dashtype 2 linecolor rgb "#d55e00" linewidth 2 title "90th percentile", \
+     "fig-subsampled-state.dat" index 5 using 1:2 with lines dashtype 4 linecolor rgb "#009e73" linewidth 2 title "0.95-quantile (1-δ)"
