@@ -285,16 +285,8 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   if (problem.bmsb.certify) {
     BmsbPlantOf(problem);  // refuses W not Gaussian / V not uniform on a ball (InputError)
     BmsbTargetContext ctx;
-    ctx.base.n = q.n;
-    ctx.base.m = q.m;
-    ctx.base.sigma2 = *nc.subgaussian_proxy;  // Gaussian W: lambda_max(Sigma_W) (E4)
-    ctx.base.tr_Sigma_V = nc.tr_Sigma_V;
-    ctx.base.tr_Sigma_W = nc.tr_Sigma_W;
-    ctx.base.norm_B = SpectralNorm(problem.B);
-    ctx.base.D = D;
-    ctx.base.norm_x0 = problem.x0.norm();
-    ctx.base.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
-                          problem.estim_profile.c_p};
+    // Gaussian W: sigma2 = lambda_max(Sigma_W) (E4).
+    ctx.base = EstimationInputsBase(problem, *nc.subgaussian_proxy, nc.tr_Sigma_V, nc.tr_Sigma_W);
     ctx.delta = problem.delta;
     ctx.kappa = problem.kappa;
     if (q.M_q && q.m_q && large_sat) {
@@ -394,20 +386,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
     if (!nc.subgaussian_proxy) q.notes.push_back("e, T_0 undefined: W has no sub-Gaussian proxy");
     return q;
   }
-  EstimationInputs est;
-  est.n = q.n;
-  est.m = q.m;
-  est.k = *q.bmsb_k;
-  est.p = *q.bmsb_p;
-  est.Gamma_sb = *q.Gamma_sb;
-  est.sigma2 = *nc.subgaussian_proxy;
-  est.tr_Sigma_V = nc.tr_Sigma_V;
-  est.tr_Sigma_W = nc.tr_Sigma_W;
-  est.norm_B = SpectralNorm(problem.B);
-  est.D = D;
-  est.norm_x0 = problem.x0.norm();
-  est.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
-                   problem.estim_profile.c_p};  // [bound.constants]
+  const EstimationInputs est = *EstimationInputsOf(problem, q);
   q.T0 = T0(problem.delta, est);
   q.T0_half_delta = T0(problem.delta / 2.0, est);
   q.e_at_T0 = E(static_cast<double>(*q.T0), problem.delta, est);
@@ -461,6 +440,32 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
           .holds;
   q.epsilon_min_sup_bound = EpsilonMinimisingSupBound(problem.delta, problem.kappa, drift, est);
   return q;
+}
+
+EstimationInputs EstimationInputsBase(const Problem& problem, double sigma2, double tr_Sigma_V,
+                                      double tr_Sigma_W) {
+  EstimationInputs in;
+  in.n = problem.n();
+  in.m = problem.m();
+  in.sigma2 = sigma2;
+  in.tr_Sigma_V = tr_Sigma_V;
+  in.tr_Sigma_W = tr_Sigma_W;
+  in.norm_B = SpectralNorm(problem.B);
+  in.D = problem.D();
+  in.norm_x0 = problem.x0.norm();
+  in.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
+                  problem.estim_profile.c_p};  // [bound.constants]
+  return in;
+}
+
+std::optional<EstimationInputs> EstimationInputsOf(const Problem& problem, const Quantities& q) {
+  if (!q.bmsb_k || !q.bmsb_p || !q.Gamma_sb || !q.subgaussian_proxy) return std::nullopt;
+  EstimationInputs in =
+      EstimationInputsBase(problem, *q.subgaussian_proxy, q.tr_Sigma_V, q.tr_Sigma_W);
+  in.k = *q.bmsb_k;
+  in.p = *q.bmsb_p;
+  in.Gamma_sb = *q.Gamma_sb;
+  return in;
 }
 
 std::optional<double> TheoremBoundAt(const Quantities& q, double delta, double tau) {

@@ -134,6 +134,16 @@ struct QuantitiesOptions {
 // (that is a result), only for invalid input or a numerical failure.
 Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& options = {});
 
+// The inputs of def:e / def:T_0 (bounds/estimation.h) for `problem`: n, m, the
+// noise numbers (sub-Gaussian proxy sigma2, tr Sigma_V, tr Sigma_W), ||B||, D, |x0| and
+// [bound.constants]; k, p, Gamma_sb are left unset (the BMSB search fills them).
+EstimationInputs EstimationInputsBase(const Problem& problem, double sigma2, double tr_Sigma_V,
+                                      double tr_Sigma_W);
+// The same with the BMSB constants and noise numbers of `q`: the inputs every
+// downstream quantity of `q` uses. nullopt when q has no BMSB constants or W has no
+// sub-Gaussian variance proxy (assump:disturbance, E4).
+std::optional<EstimationInputs> EstimationInputsOf(const Problem& problem, const Quantities& q);
+
 // The Theorem 2 bound ln(2/delta) + ln(K(eps,delta/2,x0) lambda^tau + N3)
 // (eqn:cor-stability-bound-all-epsilon-main-bound) at sub-sampled time tau;
 // nullopt when undefined for this plant.

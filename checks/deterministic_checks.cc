@@ -558,19 +558,8 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
     eps_note = "eps = 1e-3 (m_q undefined; the lemma holds for every eps > 0)";
   }
 
-  bounds::EstimationInputs est;
-  est.n = q.n;
-  est.m = q.m;
-  est.k = *q.bmsb_k;
-  est.p = *q.bmsb_p;
-  est.Gamma_sb = *q.Gamma_sb;
-  est.sigma2 = *q.subgaussian_proxy;
-  est.tr_Sigma_V = q.tr_Sigma_V;
-  est.tr_Sigma_W = q.tr_Sigma_W;
-  est.norm_B = SpectralNorm(problem.B);
-  est.D = problem.D();
-  est.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
-                   problem.estim_profile.c_p};
+  // norm_x0 is swept below.
+  bounds::EstimationInputs est = *bounds::EstimationInputsOf(problem, q);
 
   CheckResult r;
   r.claim = label;

@@ -1,7 +1,6 @@
 #include "checks/probability_checks.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -167,14 +166,9 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
   return true;
 }
 
-void Finish(Common& c, double seconds) {
-  c.notes.push_back(fmt::format("run time {:.2f} s", seconds));
-  c.result.notes = Join(c.notes, "\n");
-}
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+// No wall time in the notes: a check's result is a function of its inputs only
+// (reports made with --deterministic must not change between runs).
+void Finish(Common& c) { c.result.notes = Join(c.notes, "\n"); }
 
 std::string ReplayCommand(const Problem& problem, std::uint64_t seed, std::int64_t horizon,
                           std::int64_t trials, const char* extra = "") {
@@ -295,20 +289,7 @@ PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q) {
     out.estimation_reason = "W has no sub-Gaussian variance proxy (assump:disturbance, ERRATA E4)";
   } else {
     out.estimation_ok = true;
-    bounds::EstimationInputs& e = out.estim;
-    e.n = q.n;
-    e.m = q.m;
-    e.k = *q.bmsb_k;
-    e.p = *q.bmsb_p;
-    e.Gamma_sb = *q.Gamma_sb;
-    e.sigma2 = *q.subgaussian_proxy;
-    e.tr_Sigma_V = q.tr_Sigma_V;
-    e.tr_Sigma_W = q.tr_Sigma_W;
-    e.norm_B = SpectralNorm(problem.B);
-    e.D = problem.D();
-    e.norm_x0 = problem.x0.norm();
-    e.constants = {problem.estim_profile.c_err, problem.estim_profile.c_T,
-                   problem.estim_profile.c_p};
+    out.estim = *bounds::EstimationInputsOf(problem, q);
   }
   if (!q.M_q || !q.m_q) {
     out.drift_reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
@@ -380,7 +361,6 @@ void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family,
 // prop:estim-bound at one fixed T
 // ---------------------------------------------------------------------------
 CheckResult CheckEstimBound(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kEstimBoundLabel,
              "P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta' at one T (delta' = delta/3)",
@@ -435,7 +415,7 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
     c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
   }
   c.notes.push_back(ReplayCommand(problem, c.seed, T, trials));
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 
@@ -443,7 +423,6 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
 // prop:estim-bound-all-time
 // ---------------------------------------------------------------------------
 CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kEstimBoundAllTimeLabel,
              "P(||thetahat_T - theta_*|| <= e(T, delta, x0) for all T >= T_0(delta, x0)) >= 1 - delta",
@@ -462,7 +441,7 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
     c.result.applicable = false;
     c.result.verdict = Verdict::kNotApplicable;
     c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; ") + "; nothing simulated");
-    Finish(c, Seconds(start));
+    Finish(c);
     return c.result;
   }
   c.result.applicable = failing.empty();
@@ -481,7 +460,7 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
         "nothing checked (INCONCLUSIVE)",
         T0d, kAllTimeMaxHorizon));
     if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-    Finish(c, Seconds(start));
+    Finish(c);
     return c.result;
   }
   const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
@@ -540,7 +519,7 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
       first >= 0 ? fmt::format("; earliest violation at T = {}", first) : std::string()));
   if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
   c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 
@@ -548,7 +527,6 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
 // prop:stability-random-varying-param with a frozen estimate
 // ---------------------------------------------------------------------------
 CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kStabilityVaryingParamLabel,
              "frozen thetabar on the h-ball boundary: P(|Xbar_tau| >= ln(1/gamma) + ln(e^|x0| "
@@ -633,7 +611,7 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
   c.notes.clear();
   EvaluateTauFamily(c.result, family, gamma, ctx.alpha, ViolationRule::kAtOrAbove);
   c.notes.push_back(c.result.notes);
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 
@@ -675,7 +653,6 @@ std::vector<std::string> TheoremFailing(const bounds::Quantities& q) {
 }  // namespace
 
 CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kStabilityAllEpsilonLabel,
              "P(|Xbar_tau| >= ln(2/delta) + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) "
@@ -705,12 +682,11 @@ CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
   RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAtOrAbove, [&](double tau) {
     return parts ? factor * parts->At(tau) : kNaN;
   });
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 
 CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kSimplifiedBoundLabel,
              "P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3) + ln(2/delta)) <= delta, per tau",
@@ -738,12 +714,11 @@ CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
   RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAbove, [&](double tau) {
     return sb ? factor * sb->LogBound(tau, fp) : kNaN;
   });
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 
 CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
-  const auto start = std::chrono::steady_clock::now();
   Common c;
   if (!Begin(ctx, kCombinedMainResultLabel,
              "P(|Xbar_tau| >= ln(1/gamma) + |x0| + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, "
@@ -772,7 +747,7 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
   RunAlgorithm1Family(ctx, c, gamma, ViolationRule::kAtOrAbove, [&](double tau) {
     return defined ? factor * (base + tau * growth) : kNaN;
   });
-  Finish(c, Seconds(start));
+  Finish(c);
   return c.result;
 }
 

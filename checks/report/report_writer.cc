@@ -162,21 +162,7 @@ Curve EstimationBoundCurve(const Problem& p, const bounds::Quantities& q, std::i
     *missing = "W has no sub-Gaussian variance proxy (assump:disturbance): e(T, δ, x0) is undefined";
     return c;
   }
-  bounds::EstimationInputs in;
-  in.n = q.n;
-  in.m = q.m;
-  in.k = *q.bmsb_k;
-  in.p = *q.bmsb_p;
-  in.Gamma_sb = *q.Gamma_sb;
-  in.sigma2 = *q.subgaussian_proxy;
-  in.tr_Sigma_V = q.tr_Sigma_V;
-  in.tr_Sigma_W = q.tr_Sigma_W;
-  in.norm_B = SpectralNorm(p.B);
-  in.D = p.D();
-  in.norm_x0 = p.x0.norm();
-  in.constants.c_err = p.estim_profile.c_err;
-  in.constants.c_T = p.estim_profile.c_T;
-  in.constants.c_p = p.estim_profile.c_p;
+  const bounds::EstimationInputs in = *bounds::EstimationInputsOf(p, q);
   double t_max = static_cast<double>(std::max<std::int64_t>(horizon, 10));
   if (q.T0) t_max = std::max(t_max, kEstimationCurveT0Factor * static_cast<double>(*q.T0));
   std::vector<double> ts = LogGrid(1.0, t_max, kBoundGridPointsPerDecade);
