@@ -528,6 +528,24 @@ void WriteCertificate(nlohmann::json& b, const BmsbCertificate& c) {
   b["note"] = c.note;
 }
 
+// What follows from the BMSB constants: T_0, e(T_0), tau_0' (exact, decimal, double;
+// and outside the theorem), ln K and the Theorem 2 bound.
+void WriteDownstream(nlohmann::json& out, const Quantities& q) {
+  out["T0"] = Int(q.T0);
+  out["T0_half_delta"] = Int(q.T0_half_delta);
+  out["e_at_T0"] = Num(q.e_at_T0);
+  out["tau0_prime"] = Int(q.tau0_prime);
+  out["tau0_prime_decimal"] = q.tau0_prime ? nlohmann::json(std::to_string(*q.tau0_prime))
+                                           : nlohmann::json();
+  out["tau0_prime_approx"] = Num(q.tau0_prime_approx);
+  out["tau0_prime_outside_eps"] = Num(q.tau0_prime_outside_eps);
+  out["tau0_prime_outside"] = Int(q.tau0_prime_outside);
+  out["tau0_prime_outside_approx"] = Num(q.tau0_prime_outside_approx);
+  out["log_K"] = Num(q.log_K);
+  out["bound_limit"] = Num(q.bound_limit);
+  out["bound_sup"] = Num(q.bound_sup);
+}
+
 void WriteSelection(nlohmann::json& b, const BmsbSelection& s) {
   WriteCertificate(b, s.certificate);
   b["target"] = ToString(s.target);
@@ -590,19 +608,7 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
   Q["beta"] = Num(q.beta);
   Q["N3"] = Num(q.N3);
   Q["log_N3"] = Num(q.log_N3);
-  Q["T0"] = Int(q.T0);
-  Q["T0_half_delta"] = Int(q.T0_half_delta);
-  Q["e_at_T0"] = Num(q.e_at_T0);
-  Q["tau0_prime"] = Int(q.tau0_prime);
-  Q["tau0_prime_outside_eps"] = Num(q.tau0_prime_outside_eps);
-  Q["tau0_prime_outside"] = Int(q.tau0_prime_outside);
-  Q["tau0_prime_outside_approx"] = Num(q.tau0_prime_outside_approx);
-  Q["tau0_prime_decimal"] = q.tau0_prime ? nlohmann::json(std::to_string(*q.tau0_prime))
-                                         : nlohmann::json();
-  Q["tau0_prime_approx"] = Num(q.tau0_prime_approx);
-  Q["log_K"] = Num(q.log_K);
-  Q["bound_limit"] = Num(q.bound_limit);
-  Q["bound_sup"] = Num(q.bound_sup);
+  WriteDownstream(Q, q);
   Q["L1"] = Num(q.L1);
   Q["L2"] = Num(q.L2);
   Q["N1"] = Num(q.N1);
@@ -641,19 +647,7 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
     auto& c = j["bmsb"]["certified_alternative"];
     WriteSelection(c, *a.bmsb_selection);
     c["Gamma_sb"] = Matrix(*a.Gamma_sb);
-    c["T0"] = Int(a.T0);
-    c["T0_half_delta"] = Int(a.T0_half_delta);
-    c["e_at_T0"] = Num(a.e_at_T0);
-    c["tau0_prime"] = Int(a.tau0_prime);
-    c["tau0_prime_decimal"] = a.tau0_prime ? nlohmann::json(std::to_string(*a.tau0_prime))
-                                           : nlohmann::json();
-    c["tau0_prime_approx"] = Num(a.tau0_prime_approx);
-    c["tau0_prime_outside_eps"] = Num(a.tau0_prime_outside_eps);
-    c["tau0_prime_outside"] = Int(a.tau0_prime_outside);
-    c["tau0_prime_outside_approx"] = Num(a.tau0_prime_outside_approx);
-    c["log_K"] = Num(a.log_K);
-    c["bound_sup"] = Num(a.bound_sup);
-    c["bound_limit"] = Num(a.bound_limit);
+    WriteDownstream(c, a);
   }
   if (!q.bmsb_certificate_refused.empty()) j["bmsb"]["certificate_refused"] = q.bmsb_certificate_refused;
   j["assumptions"] = nlohmann::json::array();

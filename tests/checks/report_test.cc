@@ -303,6 +303,39 @@ TEST_CASE("TheTheoremBoundCurveReachesItsLimitBeyondTau0Prime", "[report][theore
   CHECK(at_T0);
 }
 
+TEST_CASE("EveryCertifiableReportShowsTheCertificateAndWhatFollowsFromIt", "[report][assump:bmsb]") {
+  CertifyOptions o;
+  o.no_checks = true;
+  // Hand-given, not proven: the verdict says so; section 3.1 has both columns.
+  const CertifyData given = RunCertify(SmallPlant("example.toml"), "", o);
+  REQUIRE(given.quantities.bmsb_certified != nullptr);
+  const bounds::Quantities& alt = *given.quantities.bmsb_certified;
+  const std::string md = RenderMarkdown(given, {});
+  CHECK(md.find("### 3.1 BMSB certificate (assump:bmsb)") != std::string::npos);
+  CHECK(md.find("the given p = 0.05 is **not proven by the certificate**") != std::string::npos);
+  CHECK(md.find("| T_0(δ, x_0) (def:T_0) | 2150822 | " + std::to_string(*alt.T0) + " |") != std::string::npos);
+  CHECK(md.find("| certified p ≤ p* ≤ p_upper | " + FormatNumber(*alt.bmsb_p)) != std::string::npos);
+  CHECK(VerdictLine(given).find("rests on constants given by hand that boundcheck does not prove") !=
+        std::string::npos);
+  // Hand-given and proven (paper plant): no caveat would be needed; tau_0' outside the theorem.
+  const CertifyData paper = RunCertify(SmallPlant("paper-plant-1.toml"), "", o);
+  const std::string pmd = RenderMarkdown(paper, {});
+  CHECK(pmd.find("the given p = 0.05 is **proven**") != std::string::npos);
+  CHECK(pmd.find("— (no theorem ε); at ε = m_q/2") != std::string::npos);
+  // Certified: the certificate in use, no comparison table, no caveat.
+  const CertifyData certified = RunCertify(SmallPlant("example-certified.toml"), "", o);
+  const std::string cmd = RenderMarkdown(certified, {});
+  CHECK(cmd.find("**certified** (`[bmsb] certify = true`)") != std::string::npos);
+  CHECK(cmd.find("certified alternative |") == std::string::npos);
+  CHECK(VerdictLine(certified).find("given by hand") == std::string::npos);
+  // Student-t W: the reason, no certificate.
+  Problem student = SmallPlant("example.toml");
+  student.w_law = DisturbanceLaw::kStudentT;
+  student.w_dof = 5.0;
+  const std::string smd = RenderMarkdown(RunCertify(student, "", o), {});
+  CHECK(smd.find("No certificate for this plant:") != std::string::npos);
+}
+
 TEST_CASE("SummaryCombinesReportsAndSaysWhichFailTheAssumption", "[report][summary][assump:large-sat-level]") {
   TempDir tmp;
   CertifyOptions o;
