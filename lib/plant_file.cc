@@ -373,6 +373,10 @@ void ReadPlant(const Reader& r, const Table& root, Problem& p) {
     r.Fail(t.Key("B"), fmt::format("a {} x {} matrix", p.B.rows(), p.B.cols()),
            fmt::format("n x m with n = {} rows ({})", n, n_from_A));
   p.x0 = r.Vector(t, "x0", n, n_from_A);
+  // |x0| enters every bound (def:e, def:T_0, K); finite entries can still overflow it.
+  if (!std::isfinite(p.x0.norm()))
+    r.Fail(t.Key("x0"), fmt::format("a vector of Euclidean norm {:.6g}", p.x0.stableNorm()),
+           "a vector whose Euclidean norm |x0| is representable (below ~1.3e154 per entry)");
 }
 
 void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {

@@ -375,6 +375,10 @@ TEST_CASE("RejectsNonFiniteNumbers", "[plant-file]") {
         "plant.toml: key 'plant.x0[1]' is nan, but must be finite");
   CHECK(ErrorOf(Edit("gamma_sb = 0.01", "gamma_sb = +inf")) ==
         "plant.toml: key 'bmsb.gamma_sb' is inf, but must be finite");
+  // Finite entries whose norm overflows: |x0| enters every bound.
+  CHECK(ErrorOf(Edit("x0 = [1.0, 1.0]", "x0 = [1e300, 1e300]")) ==
+        "plant.toml: key 'plant.x0' is a vector of Euclidean norm 1.41421e+300, but must be a "
+        "vector whose Euclidean norm |x0| is representable (below ~1.3e154 per entry)");
 }
 
 // ------------------------------------------------------------- values
