@@ -11,6 +11,7 @@
 #include <nlopt.hpp>
 
 #include "bounds/quantities.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -34,15 +35,8 @@ constexpr std::uint64_t kSearchTag = 0x6273'6d62'7365'6172ull;    // "bsmbsear"
 constexpr std::uint64_t kTestTag = 0x6273'6d62'7465'7374ull;      // "bsmbtest"
 constexpr std::uint64_t kDirectionTag = 0x6273'6d62'6469'7273ull; // "bsmbdirs"
 
-// SplitMix64 finaliser: decorrelates seeds that differ in a few bits.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 std::uint64_t DeriveSeed(std::uint64_t seed, std::uint64_t tag, std::uint64_t index = 0) {
-  return Mix(Mix(seed ^ tag) + index);
+  return SplitMix64(SplitMix64(seed ^ tag) + index);
 }
 
 // Keeps the last block's u-bar and rebuilds the estimator's sums from the steps.

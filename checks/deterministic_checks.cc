@@ -13,6 +13,7 @@
 #include "bounds/perturbation.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -27,28 +28,6 @@ constexpr double kTwoTo64 = 18446744073709551616.0;
 // A relative margin (bound - tau_0')/tau_0' above this is resolved by the
 // double evaluation with room to spare (10 times the tolerance).
 constexpr double kResolvableMargin = 10.0 * kBoundTimeRelativeTolerance;
-
-// Portable random draws (mt19937_64 is bit-exact across standard libraries;
-// the standard distributions are not).
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double Uniform01() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
-  double Normal() {
-    const double u1 = Uniform01(), u2 = Uniform01();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-  }
-  Eigen::MatrixXd Gaussian(int rows, int cols) {
-    Eigen::MatrixXd M(rows, cols);
-    for (int j = 0; j < cols; ++j) {
-      for (int i = 0; i < rows; ++i) M(i, j) = Normal();
-    }
-    return M;
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
   return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
@@ -77,7 +56,7 @@ struct RandomPlant {
   int kappa = 1;
   double D = 1.0;
 };
-RandomPlant MakeRandomPlant(Rng& rng, int n, int m, int kappa, double norm_A, double D) {
+RandomPlant MakeRandomPlant(PortableRng& rng, int n, int m, int kappa, double norm_A, double D) {
   for (;;) {
     RandomPlant p;
     p.A = rng.Gaussian(n, n);
@@ -92,7 +71,7 @@ RandomPlant MakeRandomPlant(Rng& rng, int n, int m, int kappa, double norm_A, do
 
 // The seeded random plants of the control-error checks (fixed per label).
 std::vector<RandomPlant> ControlErrorRandomPlants(const CheckContext& ctx, const char* label) {
-  Rng rng(StreamSeed(ctx.seed, label, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, label, 1000));
   std::vector<RandomPlant> out;
   out.push_back(MakeRandomPlant(rng, 2, 1, 2, 0.9, 1.0));
   out.push_back(MakeRandomPlant(rng, 3, 2, 2, 0.9, 0.5));
@@ -341,7 +320,7 @@ std::vector<AdversarialInstance> MatrixPowerInstances(const CheckContext& ctx, I
     out.push_back(MatrixPowerInstance("M1 = A (plant), delta = 0.3, i = 3", p.A, 0.3, 3));
   }
   if (set == InstanceSet::kPlant) return out;
-  Rng rng(StreamSeed(ctx.seed, kMatrixPowerLabel, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, kMatrixPowerLabel, 1000));
   out.push_back(
       MatrixPowerInstance("M1 = 0.8 (1x1), delta = 0.3, i = 4 (attained by M2 = M1 + delta)",
                           Eigen::MatrixXd::Constant(1, 1, 0.8), 0.3, 4));
@@ -370,7 +349,7 @@ std::vector<AdversarialInstance> MatrixPowerProductInstances(const CheckContext&
         p.B, 0.3, std::max(2, p.kappa - 1)));
   }
   if (set == InstanceSet::kPlant) return out;
-  Rng rng(StreamSeed(ctx.seed, kMatrixPowerProductLabel, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, kMatrixPowerProductLabel, 1000));
   out.push_back(MatrixPowerProductInstance(
       "M1 = 0.8, N1 = 1.2 (1x1), delta = 0.3, i = 3 (attained by M2 = M1 + delta, N2 = N1 + delta)",
       Eigen::MatrixXd::Constant(1, 1, 0.8), Eigen::MatrixXd::Constant(1, 1, 1.2), 0.3, 3));

@@ -16,6 +16,7 @@
 #include "bounds/reachability.h"
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -40,22 +41,11 @@ constexpr double kSearchSamples = 2000.0;
 constexpr int kSearchStarts = 3;
 constexpr int kSearchLocalEvaluations = 600;
 
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double Uniform(double lo, double hi) {
-    return lo + (hi - lo) * ((static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53);
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
-
 // Maximises f over the box [-1, 1]^dim: seeded uniform samples, then Subplex
 // from the best few. Deterministic for a given seed.
 Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)>& f, int dim,
                               std::uint64_t seed, double size_scale) {
-  Rng rng(seed);
+  PortableRng rng(seed);
   const std::int64_t samples =
       std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
   const int local = std::max(

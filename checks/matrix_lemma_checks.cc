@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -23,36 +24,6 @@ constexpr double kHugeRatio = 1e300;
 // Below this |x| the direction x/|x| of lemma:unit-ball-error is not
 // meaningful in floating point; such points are skipped (LHS := 0).
 constexpr double kMinDirectionNorm = 1e-6;
-
-// Portable random draws: mt19937_64 is bit-exact across standard libraries,
-// std::uniform_real_distribution / normal_distribution are not.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double Uniform01() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
-  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform01(); }
-  double Normal() {
-    const double u1 = Uniform01(), u2 = Uniform01();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-  }
-  Eigen::MatrixXd Gaussian(int rows, int cols) {
-    Eigen::MatrixXd M(rows, cols);
-    for (int j = 0; j < cols; ++j) {
-      for (int i = 0; i < rows; ++i) M(i, j) = Normal();
-    }
-    return M;
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
-
-std::uint64_t SplitMix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
   return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
@@ -184,7 +155,7 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
     const AdversarialInstance& inst = instances[k];
     BOUNDCHECK_ASSERT(inst.dimension > 0, "an adversarial instance needs search variables");
     Evaluator eval(inst, factor, &trials, &result);
-    Rng rng(StreamSeed(ctx.seed, label, k));
+    PortableRng rng(StreamSeed(ctx.seed, label, k));
 
     // Random phase: uniform in the box; keep the best `starts` points.
     std::vector<std::pair<double, Eigen::VectorXd>> best;
@@ -398,7 +369,7 @@ AdversarialInstance UnitBallInstance(std::string name, const Eigen::MatrixXd& M1
 namespace {
 
 // A random square matrix with sigma_min >= floor (resampled until it is).
-Eigen::MatrixXd WellConditioned(Rng& rng, int rows, int cols, double floor) {
+Eigen::MatrixXd WellConditioned(PortableRng& rng, int rows, int cols, double floor) {
   for (;;) {
     Eigen::MatrixXd M = rng.Gaussian(rows, cols);
     if (SigmaMin(M) >= floor) return M;
@@ -434,7 +405,7 @@ std::vector<AdversarialInstance> MatrixProductInstances(const CheckContext& ctx)
       }
     }
   }
-  Rng rng(StreamSeed(ctx.seed, kMatrixProductLabel, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, kMatrixProductLabel, 1000));
   Eigen::MatrixXd m11(1, 1), n11(1, 1);
   m11 << rng.Uniform(0.5, 2.0);
   n11 << -rng.Uniform(0.5, 2.0);
@@ -468,7 +439,7 @@ std::vector<AdversarialInstance> MatrixInverseInstances(const CheckContext& ctx)
       out.push_back(MatrixInverseInstance("M1 = A (plant), delta = 0.5 sigma_min(A)", p.A, 0.5 * sa));
     }
   }
-  Rng rng(StreamSeed(ctx.seed, kMatrixInverseLabel, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, kMatrixInverseLabel, 1000));
   const Eigen::MatrixXd M2x2 = WellConditioned(rng, 2, 2, 0.2);
   const Eigen::MatrixXd M3x3 = WellConditioned(rng, 3, 3, 0.2);
   out.push_back(MatrixInverseInstance("random 2x2, delta = 0.5 sigma_min", M2x2, 0.5 * SigmaMin(M2x2)));
@@ -508,7 +479,7 @@ std::vector<AdversarialInstance> UnitBallInstances(const CheckContext& ctx) {
       }
     }
   }
-  Rng rng(StreamSeed(ctx.seed, kUnitBallLabel, 1000));
+  PortableRng rng(StreamSeed(ctx.seed, kUnitBallLabel, 1000));
   const Eigen::MatrixXd M2x2 = WellConditioned(rng, 2, 2, 0.2);
   const Eigen::MatrixXd M3x2 = WellConditioned(rng, 3, 2, 0.2);
   const Eigen::MatrixXd M3x3 = WellConditioned(rng, 3, 3, 0.2);

@@ -31,6 +31,7 @@
 #include <Eigen/Dense>
 
 #include "checks/check.h"
+#include "checks/random.h"
 
 namespace boundcheck::checks {
 
@@ -94,8 +95,7 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
 Eigen::MatrixXd PointInSpectralBall(const Eigen::Ref<const Eigen::MatrixXd>& center, double radius,
                                     const Eigen::Ref<const Eigen::VectorXd>& z);
 
-// A seed for one random stream of one check: a fixed mix of (seed, label, index).
-std::uint64_t StreamSeed(std::uint64_t seed, std::string_view label, std::uint64_t index);
+// StreamSeed (the seed of one random stream of one check): checks/random.h.
 
 // Instance builders (throw InputError when the lemma's hypotheses on the
 // fixed data fail, e.g. delta >= sigma_min(M1)).
