@@ -19,6 +19,8 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 
+#include "tests/test_support.h"
+
 namespace boundcheck::bounds {
 namespace {
 
@@ -237,27 +239,9 @@ TEST_CASE("RefusesToCertifyAStudentTPlant", "[assump:bmsb]") {
   CHECK(ComputeQuantities(given).bmsb_source == "given");
 }
 
-struct Run {
-  int rc = -1;
-  std::string out, err;
-};
+using testing::Run;
 
-Run Execute(const std::string& args) {
-  const std::string err_path =
-      std::string("/tmp/boundcheck_bmsb_select_test_") + std::to_string(::getpid()) + ".err";
-  const std::string cmd = std::string(BOUNDCHECK_BINARY) + " " + args + " 2>" + err_path;
-  Run r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = ReadText(err_path);
-  std::remove(err_path.c_str());
-  return r;
-}
+Run Execute(const std::string& args) { return testing::RunBoundcheck(args); }
 
 TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
   const Run run = Execute("bounds --json " + kPlants + "example-certified.toml");

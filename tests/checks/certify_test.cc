@@ -20,69 +20,23 @@
 #include <nlohmann/json.hpp>
 
 #include "checks/report/report_writer.h"
+#include "tests/test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
-  int rc = -1;
-  std::string out;
-  std::string err;
+using boundcheck::testing::Run;
+using boundcheck::testing::Slurp;
+using boundcheck::testing::WriteFile;
+// A temporary folder named after this test file.
+struct TempDir : boundcheck::testing::TempDir {
+  TempDir() : boundcheck::testing::TempDir("boundcheck_certify_test") {}
 };
 
-// A fresh folder under /tmp, removed with everything in it at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    path_ = fs::temp_directory_path() /
-            ("boundcheck_certify_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void WriteFile(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-}
-
-// Runs `boundcheck certify ARGS` (with an optional environment prefix), stderr to a file.
+// Runs `boundcheck certify ARGS` (with an optional environment prefix).
 Run Certify(const std::string& args, const std::string& env = "") {
-  static int counter = 0;
-  const fs::path err_path = fs::temp_directory_path() / ("boundcheck_certify_test_" +
-                                                         std::to_string(::getpid()) + "_" +
-                                                         std::to_string(counter++) + ".err");
-  const std::string cmd =
-      env + " " + std::string(BOUNDCHECK_BINARY) + " certify " + args + " 2>" + err_path.string();
-  Run r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buf[4096];
-  std::size_t k;
-  while ((k = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, k);
-  const int status = ::pclose(pipe);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = Slurp(err_path);
-  fs::remove(err_path);
-  return r;
+  return boundcheck::testing::RunBoundcheck("certify " + args, env);
 }
 
 // The certifiable example plant (reports/plants/example.toml) with a small simulation.

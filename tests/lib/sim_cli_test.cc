@@ -12,31 +12,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/test_support.h"
+
 namespace {
 
-struct Run {
-  int rc = -1;
-  std::string out;
-  std::string err;
-};
+using boundcheck::testing::Run;
 
 Run Execute(const std::string& args) {
-  const std::string err_path = std::string("/tmp/boundcheck_sim_cli_test_") + std::to_string(::getpid()) + ".err";
-  const std::string cmd = std::string(BOUNDCHECK_BINARY) + " simulate " + args + " 2>" + err_path;
-  Run r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buf[4096];
-  std::size_t k;
-  while ((k = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, k);
-  const int status = ::pclose(pipe);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_path);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  r.err = ss.str();
-  std::remove(err_path.c_str());
-  return r;
+  return boundcheck::testing::RunBoundcheck("simulate " + args);
 }
 
 TEST_CASE("SimulateJsonGridDoesNotDependOnThreads", "[sim][cli]") {

@@ -1,0 +1,82 @@
+#pragma once
+// Helpers shared by the test files: temporary folders, whole-file reads and
+// writes, and running the `boundcheck` binary (BOUNDCHECK_BINARY) as a user would.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace boundcheck::testing {
+
+// A fresh folder under the system temporary folder, removed with everything in
+// it when the object goes out of scope.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& prefix = "boundcheck_test") {
+    static int counter = 0;
+    path_ = std::filesystem::temp_directory_path() /
+            (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// The whole file, byte for byte ("" when it cannot be read).
+inline std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline void WriteFile(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+struct Run {
+  int rc = -1;      // exit code (-1: killed by a signal)
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// Runs `[env] boundcheck ARGS` through the shell: stdout captured by a pipe (so
+// the command sees no terminal), stderr through a temporary file.
+inline Run RunBoundcheck(const std::string& args, const std::string& env = "") {
+  static int counter = 0;
+  const std::filesystem::path err_path =
+      std::filesystem::temp_directory_path() /
+      ("boundcheck_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
+  const std::string cmd =
+      env + " " + std::string(BOUNDCHECK_BINARY) + " " + args + " 2>" + err_path.string();
+  Run r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buf[4096];
+  std::size_t k;
+  while ((k = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, k);
+  const int status = ::pclose(pipe);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = Slurp(err_path);
+  std::filesystem::remove(err_path);
+  return r;
+}
+
+}  // namespace boundcheck::testing
