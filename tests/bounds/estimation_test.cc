@@ -5,52 +5,19 @@
 #include <string>
 
 #include "bounds/estimation.h"
+#include "tests/bounds/estimation_fixtures.h"
 #include "lib/errors.h"
 
 namespace boundcheck::bounds {
 namespace {
 
+using fixtures::RealisticPlant;
+using fixtures::ScalarPlant;
+
 // A quad result rounded to double, against 50-digit decimal arithmetic.
 constexpr double kQuadToDoubleRelTol = 1e-15;
 // Independent long-double evaluation vs the library's quad one.
 constexpr double kLongDoubleRelTol = 1e-13;
-
-// A scalar plant (n = m = 1) with moderate constants: K1 = 10/0.25 = 40, so
-// T_0 ~ 5e3, and a non-diagonal Gamma_sb (det 0.0175, lambda_min 0.0793).
-EstimationInputs ScalarPlant() {
-  EstimationInputs in;
-  in.n = 1;
-  in.m = 1;
-  in.k = 1;
-  in.p = 0.5;
-  in.Gamma_sb.resize(2, 2);
-  in.Gamma_sb << 0.2, 0.05, 0.05, 0.1;
-  in.sigma2 = 0.01;
-  in.tr_Sigma_V = 0.03;
-  in.tr_Sigma_W = 0.01;
-  in.norm_B = 1.0;
-  in.D = 0.7;
-  in.norm_x0 = 1.0;
-  return in;
-}
-
-// The realistic case of the task: n = 2, m = 1, k = 2, p = 0.05,
-// Gamma_sb = 0.01 I, W ~ N(0, 0.01 I), V ~ Uniform(-0.4, 0.4), ||B|| = 0.5, D = 2.08.
-EstimationInputs RealisticPlant() {
-  EstimationInputs in;
-  in.n = 2;
-  in.m = 1;
-  in.k = 2;
-  in.p = 0.05;
-  in.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(3, 3);
-  in.sigma2 = 0.01;
-  in.tr_Sigma_W = 0.02;
-  in.tr_Sigma_V = 0.4 * 0.4 / 3.0;
-  in.norm_B = 0.5;
-  in.D = 2.08;
-  in.norm_x0 = std::sqrt(2.0);
-  return in;
-}
 
 // ---- An independent implementation, written from def:e and def:T_0 directly,
 // for a 2x2 Gamma_sb, in long double: det(alpha Gamma^{-1}) = alpha^2 / det Gamma.

@@ -8,33 +8,19 @@
 
 #include "bounds/stability.h"
 #include "lib/errors.h"
+#include "tests/bounds/estimation_fixtures.h"
 
 namespace boundcheck::bounds {
 namespace {
 
+using fixtures::RealisticPlant;
+using fixtures::ScalarPlant;
+
 // Sums and products of a few doubles: agreement to a few ulps.
 constexpr double kRoundingRelTol = 1e-14;
 
-// The realistic case of the task (see estimation_test.cc): plant 3 of Section 5
-// scaled (A = 0.8 rot(pi/4), B = [0.5; 0], kappa = 2) with Sigma_W = 0.01 I,
-// V ~ Uniform(-0.4, 0.4), D = 2.08.
-EstimationInputs RealisticPlant() {
-  EstimationInputs in;
-  in.n = 2;
-  in.m = 1;
-  in.k = 2;
-  in.p = 0.05;
-  in.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(3, 3);
-  in.sigma2 = 0.01;
-  in.tr_Sigma_W = 0.02;
-  in.tr_Sigma_V = 0.4 * 0.4 / 3.0;
-  in.norm_B = 0.5;
-  in.D = 2.08;
-  in.norm_x0 = std::sqrt(2.0);
-  return in;
-}
-
-// Its drift numbers: ||R_*||, ||R_*^dagger|| from the singular values of
+// The drift numbers of RealisticPlant (tests/bounds/estimation_fixtures.h):
+// ||R_*||, ||R_*^dagger|| from the singular values of
 // R_2(A, B) = [0.5 0.2828; 0 -0.2828]; M_Vbar by a 2000^2 midpoint rule over
 // Uniform([-0.4, 0.4]^2); M_Wbar = ln of the Rayleigh MGF at 1 for
 // Wbar ~ N(0, 0.0164 I) (ERRATA E1). M_q = 1000 and m_q = 0.01 are
@@ -47,24 +33,6 @@ DriftInputs RealisticDrift() {
 
 constexpr double kRealisticEps = 6e-5;
 constexpr int kRealisticKappa = 2;
-
-// The scalar plant of estimation_test.cc (kappa = 1).
-EstimationInputs ScalarPlant() {
-  EstimationInputs in;
-  in.n = 1;
-  in.m = 1;
-  in.k = 1;
-  in.p = 0.5;
-  in.Gamma_sb.resize(2, 2);
-  in.Gamma_sb << 0.2, 0.05, 0.05, 0.1;
-  in.sigma2 = 0.01;
-  in.tr_Sigma_V = 0.03;
-  in.tr_Sigma_W = 0.01;
-  in.norm_B = 1.0;
-  in.D = 0.7;
-  in.norm_x0 = 1.0;
-  return in;
-}
 
 // A small n = 2, m = 1 plant with a diagonal Gamma_sb, for brute force with kappa = 2.
 EstimationInputs SmallPlant() {
