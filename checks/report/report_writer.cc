@@ -1262,15 +1262,17 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
     line();
     line("| claim | label | kind | verdict | bound | observed | N | k | interval | slack |");
     line("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    // Undefined entries (NaN: e.g. a NOT-APPLICABLE check has no bound) as "—".
+    const auto num = [](double v) { return std::isnan(v) ? std::string("—") : FormatNumber(v); };
     for (const auto& c : r.results) {
       const std::string verdict = c.verdict == checks::Verdict::kFail
                                       ? "**FAIL**"
                                       : std::string(checks::ToString(c.verdict));
       line(fmt::format("| {} | {} | {} | {} | {}{} | {} | {} | {} | [{}, {}] | {} |", Cell(c.title),
-                       c.claim, checks::ToString(c.kind), verdict, FormatNumber(c.bound),
+                       c.claim, checks::ToString(c.kind), verdict, num(c.bound),
                        c.perturb_factor != 1.0 ? fmt::format(" (×{})", FormatNumber(c.perturb_factor)) : "",
-                       FormatNumber(c.observed), c.trials, c.violations, FormatNumber(c.interval_lo),
-                       FormatNumber(c.interval_hi), FormatNumber(c.slack)));
+                       num(c.observed), c.trials, c.violations, num(c.interval_lo),
+                       num(c.interval_hi), num(c.slack)));
     }
     line();
     line("N: trials (or evaluated points), k: violations; interval: Clopper–Pearson bounds on the "
