@@ -507,10 +507,11 @@ std::string Fmt(double v) { return Fmt(std::optional<double>(v)); }
 std::string Fmt(const std::optional<std::uint64_t>& v) {
   return v ? fmt::format("{}", *v) : "—";
 }
-
-}  // namespace
-
-namespace {
+// A count given exactly when it fits in 64 bits, else as "~double" ("—": undefined).
+std::string FmtCount(const std::optional<std::uint64_t>& exact, const std::optional<double>& approx) {
+  if (exact) return Fmt(exact);
+  return approx ? "~" + Fmt(approx) : "—";
+}
 
 // The certificate and search fields of `bmsb` (bounds/bmsb_select.h).
 void WriteCertificate(nlohmann::json& b, const BmsbCertificate& c) {
@@ -721,11 +722,10 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
   row("T_0(delta)", "def:T_0", Fmt(q.T0));
   row("T_0(delta/2)", "def:T_0", Fmt(q.T0_half_delta));
   row("tau_0'(eps,delta/2)", "def:tau_0'",
-      q.tau0_prime ? Fmt(q.tau0_prime)
-                   : (q.tau0_prime_approx ? "~" + Fmt(q.tau0_prime_approx) : "—"));
+      FmtCount(q.tau0_prime, q.tau0_prime_approx));
   if (q.tau0_prime_outside_eps) {
     row("tau_0'(m_q/2,delta/2)", "def:tau_0' (outside the theorem)",
-        (q.tau0_prime_outside ? Fmt(q.tau0_prime_outside) : "~" + Fmt(q.tau0_prime_outside_approx)) +
+        FmtCount(q.tau0_prime_outside, q.tau0_prime_outside_approx) +
             fmt::format(" at eps = m_q/2 = {}", Fmt(q.tau0_prime_outside_eps)));
   }
   row("ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(q.log_K));
@@ -763,8 +763,7 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
       row("  T_0(delta)", "def:T_0", Fmt(a.T0));
       row("  T_0(delta/2)", "def:T_0", Fmt(a.T0_half_delta));
       row("  tau_0'(eps,delta/2)", "def:tau_0'",
-          a.tau0_prime ? Fmt(a.tau0_prime)
-                       : (a.tau0_prime_approx ? "~" + Fmt(a.tau0_prime_approx) : "—"));
+          FmtCount(a.tau0_prime, a.tau0_prime_approx));
       row("  ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(a.log_K));
     }
     if (!q.bmsb_certificate_refused.empty()) row("refused", "bounds/bmsb.h", q.bmsb_certificate_refused);

@@ -23,6 +23,8 @@ namespace boundcheck::checks {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr const char* kCertificateTitle =
+    "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
 // Bandwidth of the smoothed frequency the local search follows, relative to the
 // threshold s: wide enough to give Nelder-Mead a slope over a few samples, narrow
 // enough that its minimiser is near the exact one (the exact frequency is what is kept).
@@ -285,7 +287,7 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   result.claim = options.label;
   result.title = options.label == kBmsbLabel
                      ? "BMSB of Z_t for the closed loop of Algorithm 1"
-                     : "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
+                     : kCertificateTitle;
   result.kind = ClaimKind::kProbability;
   result.alpha = ctx.alpha;
   const double factor = ctx.PerturbFactor(options.label);
@@ -450,27 +452,27 @@ void RegisterBmsbChecks() {
                  "BMSB of Z_t with the certified constants, for a plant whose constants are "
                  "given by hand (docs/bmsb-certificate.md)",
                  ClaimKind::kProbability, [](const CheckContext& ctx) {
-                   CheckResult r;
-                   r.claim = kBmsbCertificateLabel;
-                   r.title = "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
-                   r.kind = ClaimKind::kProbability;
-                   r.applicable = false;
-                   r.verdict = Verdict::kNotApplicable;
+                   const auto not_applicable = [](std::string why) {
+                     return NotApplicableResult(
+                         kBmsbCertificateLabel,
+                         kCertificateTitle,
+                         ClaimKind::kProbability, std::move(why));
+                   };
                    if (ctx.problem == nullptr) {
-                     r.notes = "no plant given: assump:bmsb is about a plant's closed loop";
-                     return r;
+                     return not_applicable("no plant given: assump:bmsb is about a plant's closed loop");
                    }
-                   const bounds::Quantities q = bounds::ComputeQuantities(*ctx.problem, {.certified_alternative = true});
+                   const bounds::Quantities q =
+                       bounds::ComputeQuantities(*ctx.problem, {.certified_alternative = true});
                    if (q.bmsb_source == "certified") {
-                     r.notes = "the plant uses the certificate itself ([bmsb] certify = true): "
-                               "assump:bmsb tests it";
-                     return r;
+                     return not_applicable(
+                         "the plant uses the certificate itself ([bmsb] certify = true): "
+                         "assump:bmsb tests it");
                    }
                    if (!q.bmsb_certified || !q.bmsb_certified->bmsb_selection) {
-                     r.notes = q.bmsb_certificate_refused.empty()
-                                   ? "no certified alternative for this plant"
-                                   : "no certified alternative: " + q.bmsb_certificate_refused;
-                     return r;
+                     return not_applicable(q.bmsb_certificate_refused.empty()
+                                               ? "no certified alternative for this plant"
+                                               : "no certified alternative: " +
+                                                     q.bmsb_certificate_refused);
                    }
                    const bounds::Quantities& a = *q.bmsb_certified;
                    BmsbCheckOptions options = ScaledBmsbCheckOptions(ctx.size_scale);

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -99,6 +100,18 @@ void ValidateContext(const CheckContext& ctx) {
           factor));
     }
   }
+}
+
+CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
+                                std::string notes) {
+  CheckResult r;
+  r.claim = std::move(claim);
+  r.title = std::move(title);
+  r.kind = kind;
+  r.applicable = false;
+  r.verdict = Verdict::kNotApplicable;
+  r.notes = std::move(notes);
+  return r;
 }
 
 double Slack(double bound, double observed) {

@@ -108,6 +108,11 @@ struct CheckResult {
   std::string familywise;                     // what family-wise control did, in words
 };
 
+// A NOT-APPLICABLE result in which nothing was evaluated (applicable = false):
+// claim, title, kind and notes as given, every number at its default.
+CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
+                                std::string notes);
+
 // Everything a check may use. ctx.problem may be null for checks that need no
 // plant (the matrix lemmas then use seeded random instances only).
 struct CheckContext {

@@ -119,14 +119,8 @@ CheckResult MarkNotApplicable(CheckResult r, const std::string& why) {
 }
 
 CheckResult EmptyNotApplicable(const char* label, const char* title, const std::string& why) {
-  CheckResult r;
-  r.claim = label;
-  r.title = title;
-  r.kind = ClaimKind::kDeterministic;
-  r.applicable = false;
-  r.verdict = Verdict::kNotApplicable;
-  r.notes = fmt::format("NOT-APPLICABLE: {}; nothing was evaluated", why);
-  return r;
+  return NotApplicableResult(label, title, ClaimKind::kDeterministic,
+                             fmt::format("NOT-APPLICABLE: {}; nothing was evaluated", why));
 }
 
 }  // namespace

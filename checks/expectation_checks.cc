@@ -220,14 +220,8 @@ std::string PieceLine(const Piece& p) {
 }
 
 CheckResult NothingToSimulate(const char* label, const char* title, const std::string& why) {
-  CheckResult r;
-  r.claim = label;
-  r.title = title;
-  r.kind = ClaimKind::kExpectation;
-  r.applicable = false;
-  r.verdict = Verdict::kNotApplicable;
-  r.notes = fmt::format("NOT-APPLICABLE: {}; nothing was simulated", why);
-  return r;
+  return NotApplicableResult(label, title, ClaimKind::kExpectation,
+                             fmt::format("NOT-APPLICABLE: {}; nothing was simulated", why));
 }
 
 std::string Describe(const Eigen::VectorXd& v) {

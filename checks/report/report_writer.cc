@@ -1162,7 +1162,7 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   figure("fig-subsampled-state");
   if (!d.theorem_bound.x.empty()) {
     line(fmt::format("- bound at τ = 0: {}; limit: {}; τ_0' = {}", Opt(q.bound_sup), Opt(q.bound_limit),
-                     q.tau0_prime ? fmt::format("{}", *q.tau0_prime) : "~" + Opt(q.tau0_prime_approx)));
+                     Tau0Text(q)));
     if (q.log_K && q.log_N3 && q.lambda) {
       const double tau_near = (*q.log_K - *q.log_N3 - std::log(std::exp(1.0) - 1.0)) / -std::log(*q.lambda);
       line(fmt::format("- the bound is within 1 of its limit for τ ≥ {} (= {} τ_0')", FormatNumber(tau_near),
