@@ -51,14 +51,19 @@ add_library(boundcheck_bounds STATIC ${BOUNDCHECK_BOUNDS_SOURCES})
 target_link_libraries(boundcheck_bounds PUBLIC boundcheck_lib NLopt::nlopt_cxx)
 
 file(GLOB_RECURSE BOUNDCHECK_CHECKS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/checks/*.cc)
-list(FILTER BOUNDCHECK_CHECKS_SOURCES EXCLUDE REGEX "/checks/cli/")
 add_library(boundcheck_checks STATIC ${BOUNDCHECK_CHECKS_SOURCES})
 target_link_libraries(boundcheck_checks PUBLIC boundcheck_bounds)
 
-file(GLOB_RECURSE BOUNDCHECK_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/checks/cli/*.cc)
-add_executable(boundcheck ${BOUNDCHECK_CLI_SOURCES})
-target_link_libraries(boundcheck PRIVATE boundcheck_checks CLI11::CLI11)
-target_compile_definitions(boundcheck PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The top floor (app/): the certify run, the report renderers and the
+# command's subcommands; app/cli/main.cc is the `boundcheck` executable.
+file(GLOB_RECURSE BOUNDCHECK_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cc)
+list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/cli/main\\.cc$")
+add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
+target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11)
+target_compile_definitions(boundcheck_app PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(boundcheck ${PROJECT_SOURCE_DIR}/app/cli/main.cc)
+target_link_libraries(boundcheck PRIVATE boundcheck_app)
 
 # Benchmarks: each bench/*.cc is an executable; `cmake --build build --target bench` runs them all.
 file(GLOB BOUNDCHECK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cc)
@@ -76,11 +81,16 @@ enable_testing()
 include(Catch)
 add_library(boundcheck_catch_main OBJECT ${PROJECT_SOURCE_DIR}/tests/catch_main.cc)
 target_link_libraries(boundcheck_catch_main PUBLIC Catch2::Catch2 boundcheck_warnings)
-foreach(layer lib bounds checks)
+# Each layer's tests link that layer's library (tests/app also runs the built command).
+set(BOUNDCHECK_TEST_LIBRARY_lib boundcheck_lib)
+set(BOUNDCHECK_TEST_LIBRARY_bounds boundcheck_bounds)
+set(BOUNDCHECK_TEST_LIBRARY_checks boundcheck_checks)
+set(BOUNDCHECK_TEST_LIBRARY_app boundcheck_app)
+foreach(layer lib bounds checks app)
   file(GLOB_RECURSE layer_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${layer}/*_test.cc)
   if(layer_tests)
     add_executable(test_${layer} ${layer_tests} $<TARGET_OBJECTS:boundcheck_catch_main>)
-    target_link_libraries(test_${layer} PRIVATE boundcheck_checks Catch2::Catch2)
+    target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)

@@ -15,6 +15,13 @@ packages=(
   nlohmann-json3-dev     # nlohmann-json
   librandom123-dev       # Random123 (Philox counter-based generator)
   gnuplot-nox            # figures (SVG terminal)
+  clang libclang-rt-14-dev   # libFuzzer target and sanitizer runtimes
+  libopenmpi-dev openmpi-bin # boundcheck-mpi
+  libhdf5-dev            # shard files and simulate --dump
+  pybind11-dev python3-dev   # the Python module
+  python3-pytest python3-numpy python3-h5py python3-jsonschema python3-matplotlib
+  cmark-gfm              # GFM validation of report.md in the tests
+  pandoc chromium        # certify --html and its rendering test
 )
 
 missing=()

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "bounds/quantities.h"
-#include "checks/cli/commands.h"
+#include "app/cli/commands.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 

@@ -1,7 +1,7 @@
 // `boundcheck certify PLANT.toml [--out DIR] [...]`: the main job. Computes
 // every quantity of the paper for the plant, checks its assumptions, simulates
 // Algorithm 1, runs the registered checks and writes a report folder
-// (checks/report/report_writer.h, docs/report.md). Bad input writes nothing;
+// (app/report/report_writer.h, docs/report.md). Bad input writes nothing;
 // an existing report is replaced only once the new one is complete.
 #include <unistd.h>
 
@@ -15,9 +15,9 @@
 
 #include <fmt/format.h>
 
-#include "checks/cli/commands.h"
-#include "checks/report/output_dir.h"
-#include "checks/report/report_writer.h"
+#include "app/cli/commands.h"
+#include "app/report/output_dir.h"
+#include "app/report/report_writer.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 

@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "checks/check.h"
-#include "checks/cli/commands.h"
+#include "app/cli/commands.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"

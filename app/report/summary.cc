@@ -1,12 +1,12 @@
-#include "checks/report/summary.h"
+#include "app/report/summary.h"
 
 #include <cmath>
 #include <map>
 
 #include <fmt/format.h>
 
-#include "checks/report/figure.h"
-#include "checks/report/report_writer.h"
+#include "app/report/figure.h"
+#include "app/report/report_writer.h"
 #include "lib/errors.h"
 
 namespace boundcheck::report {

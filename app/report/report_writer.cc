@@ -1,4 +1,4 @@
-#include "checks/report/report_writer.h"
+#include "app/report/report_writer.h"
 
 #include <sys/utsname.h>
 
@@ -15,7 +15,7 @@
 #include <fmt/format.h>
 
 #include "bounds/estimation.h"
-#include "checks/report/figure.h"
+#include "app/report/figure.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/quantile.h"

@@ -1,4 +1,4 @@
-#include "checks/report/output_dir.h"
+#include "app/report/output_dir.h"
 
 #include <unistd.h>
 

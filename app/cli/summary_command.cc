@@ -1,13 +1,13 @@
 // `boundcheck summary --out DIR --figure 'NAME|TITLE|DIR,DIR,...' [...]`: one
 // page over several certify reports, with combined |X_t| figures
-// (checks/report/summary.h). Used for reports/paper-section5/.
+// (app/report/summary.h). Used for reports/paper-section5/.
 #include <iostream>
 #include <string>
 #include <vector>
 
-#include "checks/cli/commands.h"
-#include "checks/report/output_dir.h"
-#include "checks/report/summary.h"
+#include "app/cli/commands.h"
+#include "app/report/output_dir.h"
+#include "app/report/summary.h"
 #include "lib/errors.h"
 
 namespace boundcheck::cli {

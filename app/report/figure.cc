@@ -1,4 +1,4 @@
-#include "checks/report/figure.h"
+#include "app/report/figure.h"
 
 #include <sys/wait.h>
 

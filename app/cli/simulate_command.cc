@@ -16,7 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "checks/cli/commands.h"
+#include "app/cli/commands.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/sim/example_plants.h"

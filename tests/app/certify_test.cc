@@ -19,7 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "checks/report/report_writer.h"
+#include "app/report/report_writer.h"
 #include "tests/test_support.h"
 
 namespace {

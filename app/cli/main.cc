@@ -12,7 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "checks/cli/commands.h"
+#include "app/cli/commands.h"
 #include "lib/errors.h"
 
 int main(int argc, char** argv) {
