@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(boundcheck VERSION 0.1.0 LANGUAGES CXX)
+project(boundcheck VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 compiles a C probe
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -23,6 +23,10 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+# Shard files and simulate --dump (app/shard/); Debian's libhdf5-dev (serial).
+find_package(HDF5 REQUIRED COMPONENTS C)
+# boundcheck-mpi (app/mpi/) is built when MPI is found (Debian: libopenmpi-dev).
+find_package(MPI COMPONENTS CXX)
 
 add_library(boundcheck_warnings INTERFACE)
 target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter
@@ -58,12 +62,22 @@ target_link_libraries(boundcheck_checks PUBLIC boundcheck_bounds)
 # command's subcommands; app/cli/main.cc is the `boundcheck` executable.
 file(GLOB_RECURSE BOUNDCHECK_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cc)
 list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/cli/main\\.cc$")
+list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/mpi/")
 add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
-target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11)
+target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11 ${HDF5_LIBRARIES})
+target_include_directories(boundcheck_app PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(boundcheck_app PUBLIC ${HDF5_DEFINITIONS})
 target_compile_definitions(boundcheck_app PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(boundcheck ${PROJECT_SOURCE_DIR}/app/cli/main.cc)
 target_link_libraries(boundcheck PRIVATE boundcheck_app)
+
+# The same subcommands over MPI ranks (docs/cluster.md).
+if(MPI_CXX_FOUND)
+  file(GLOB BOUNDCHECK_MPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/mpi/*.cc)
+  add_executable(boundcheck-mpi ${BOUNDCHECK_MPI_SOURCES})
+  target_link_libraries(boundcheck-mpi PRIVATE boundcheck_app MPI::MPI_CXX)
+endif()
 
 # Benchmarks: each bench/*.cc is an executable; `cmake --build build --target bench` runs them all.
 file(GLOB BOUNDCHECK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cc)
@@ -75,6 +89,14 @@ foreach(src ${BOUNDCHECK_BENCH_SOURCES})
   add_custom_command(TARGET bench POST_BUILD COMMAND $<TARGET_FILE:${name}> VERBATIM)
   add_dependencies(bench ${name})
 endforeach()
+# bench_mpi runs the commands themselves.
+target_compile_definitions(bench_mpi PRIVATE BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
+add_dependencies(bench_mpi boundcheck)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(bench_mpi PRIVATE BOUNDCHECK_MPI_BINARY="$<TARGET_FILE:boundcheck-mpi>"
+    MPIEXEC_BINARY="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(bench_mpi boundcheck-mpi)
+endif()
 
 # Tests: one Catch2 executable per layer, each test case registered with ctest.
 enable_testing()
@@ -97,3 +119,22 @@ foreach(layer lib bounds checks app)
     catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+
+# Tests that run other tools (shard files, dump, MPI; docs/cluster.md). A
+# missing tool makes the test fail, never skip.
+add_test(NAME "app: simulate --dump read with h5py"
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/app/dump_h5py_test.py)
+set_tests_properties("app: simulate --dump read with h5py" PROPERTIES
+  ENVIRONMENT "BOUNDCHECK_BINARY=$<TARGET_FILE:boundcheck>" TIMEOUT 300)
+if(MPI_CXX_FOUND)
+  add_test(NAME "app: mpirun -np 2 boundcheck-mpi equals boundcheck"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/app/mpi_test.sh $<TARGET_FILE:boundcheck>
+      $<TARGET_FILE:boundcheck-mpi> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties("app: mpirun -np 2 boundcheck-mpi equals boundcheck" PROPERTIES TIMEOUT 600)
+else()
+  add_test(NAME "app: mpirun -np 2 boundcheck-mpi equals boundcheck"
+    COMMAND sh -c "echo 'MPI was not found at configure time, so boundcheck-mpi was not built (scripts/install-deps.sh installs libopenmpi-dev openmpi-bin)'; exit 1")
+endif()
+add_test(NAME "app: docs/cluster.md example runs as written"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/app/cluster_doc_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties("app: docs/cluster.md example runs as written" PROPERTIES TIMEOUT 600)

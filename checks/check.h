@@ -113,6 +113,8 @@ struct CheckResult {
 CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
                                 std::string notes);
 
+class TrialSplit;  // checks/trial_split.h
+
 // Everything a check may use. ctx.problem may be null for checks that need no
 // plant (the matrix lemmas then use seeded random instances only).
 struct CheckContext {
@@ -128,6 +130,9 @@ struct CheckContext {
   // Optional: a long-running check may report the fraction of it done (called
   // on the calling thread; may be empty). Never changes a result.
   std::function<void(double)> progress;
+  // Optional: splits the Monte Carlo ranges over shards or MPI ranks
+  // (checks/trial_split.h); null runs everything here. Never changes a result.
+  TrialSplit* split = nullptr;
 
   // The factor for `label` (1 when absent).
   double PerturbFactor(const std::string& label) const;

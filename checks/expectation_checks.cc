@@ -18,6 +18,7 @@
 #include "checks/matrix_lemma_checks.h"
 #include "checks/random.h"
 #include "checks/registry.h"
+#include "checks/trial_split.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
@@ -404,21 +405,43 @@ std::vector<FrozenInstance> DriftInstances(const CheckContext& ctx, const DriftM
   return out;
 }
 
+namespace {
+
+// Rows [first, last) of SampleFrozenNorms into out (row `first` at out[0]).
+void FillFrozenNorms(const sim::BlockMap& map, const FrozenInstance& instance, int taus,
+                     int threads, std::int64_t first, std::int64_t last, double* out) {
+  ParallelRanges(last - first, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      Eigen::VectorXd x = instance.z;
+      for (int tau = 0; tau < taus; ++tau) {
+        x = map.Next(x, first + i, tau);
+        out[static_cast<std::size_t>(i * taus + tau)] = x.norm();
+      }
+    }
+  });
+}
+
+// SampleFrozenNorms through ctx.split (checks/trial_split.h), range key `label`.
+std::vector<double> SplitFrozenNorms(const CheckContext& ctx, const char* label,
+                                     const FrozenInstance& instance, std::uint64_t seed,
+                                     std::int64_t count, int taus) {
+  BOUNDCHECK_ASSERT(count >= 0 && taus >= 1, "SampleFrozenNorms: bad sizes");
+  const sim::BlockMap map(*ctx.problem, instance.A_bar, instance.B_bar, seed);
+  return SampleTrials(ctx.split, label, count, taus,
+                      [&](std::int64_t first, std::int64_t last, double* out) {
+                        FillFrozenNorms(map, instance, taus, ctx.threads, first, last, out);
+                      });
+}
+
+}  // namespace
+
 std::vector<double> SampleFrozenNorms(const Problem& problem, const FrozenInstance& instance,
                                       std::uint64_t seed, std::int64_t count, int taus,
                                       int threads) {
   BOUNDCHECK_ASSERT(count >= 0 && taus >= 1, "SampleFrozenNorms: bad sizes");
   const sim::BlockMap map(problem, instance.A_bar, instance.B_bar, seed);
   std::vector<double> out(static_cast<std::size_t>(count * taus));
-  ParallelRanges(count, threads, [&](std::int64_t b, std::int64_t e) {
-    for (std::int64_t i = b; i < e; ++i) {
-      Eigen::VectorXd x = instance.z;
-      for (int tau = 0; tau < taus; ++tau) {
-        x = map.Next(x, i, tau);
-        out[static_cast<std::size_t>(i * taus + tau)] = x.norm();
-      }
-    }
-  });
+  FillFrozenNorms(map, instance, taus, threads, 0, count, out.data());
   return out;
 }
 
@@ -447,9 +470,9 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
   std::vector<std::string> lines;
   for (int k = 0; k < G; ++k) {
     const FrozenInstance& inst = instances[static_cast<std::size_t>(k)];
-    const std::vector<double> norms = SampleFrozenNorms(
-        problem, inst, StreamSeed(ctx.seed, kDriftConditionsLabel, static_cast<std::uint64_t>(k)),
-        N, 1, ctx.threads);
+    const std::vector<double> norms = SplitFrozenNorms(
+        ctx, kDriftConditionsLabel, inst,
+        StreamSeed(ctx.seed, kDriftConditionsLabel, static_cast<std::uint64_t>(k)), N, 1);
     const double shift = inst.on_K ? 0.0 : inst.z.norm();
     std::vector<double> y(norms.size());
     for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::exp(norms[i] - shift);
@@ -513,8 +536,8 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   std::vector<std::string> lines;
   for (std::size_t k = 0; k < instances.size(); ++k) {
     const FrozenInstance& inst = instances[k];
-    const std::vector<double> norms = SampleFrozenNorms(
-        problem, inst, StreamSeed(ctx.seed, kMultiStepDriftLabel, k), N, T, ctx.threads);
+    const std::vector<double> norms = SplitFrozenNorms(
+        ctx, kMultiStepDriftLabel, inst, StreamSeed(ctx.seed, kMultiStepDriftLabel, k), N, T);
     const double shift = inst.z.norm();
     const Eigen::MatrixXd gbar = DeadbeatGain(inst.A_bar, inst.B_bar, model.kappa);
     lines.push_back(fmt::format("{}: z = {}, |z| = {:.6g}; Y = e^{{|Z_tau| - |z|}}", inst.name,
@@ -556,11 +579,11 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
 void RegisterExpectationChecks() {
   RegisterCheck({kDriftConditionsLabel,
                  "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K",
-                 ClaimKind::kExpectation, CheckDriftConditions});
+                 ClaimKind::kExpectation, CheckDriftConditions, /*splits_trials=*/true});
   RegisterCheck({kMultiStepDriftLabel,
                  "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen "
                  "estimate)",
-                 ClaimKind::kExpectation, CheckMultiStepDriftBound});
+                 ClaimKind::kExpectation, CheckMultiStepDriftBound, /*splits_trials=*/true});
 }
 
 }  // namespace boundcheck::checks

@@ -15,6 +15,7 @@
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/registry.h"
+#include "checks/trial_split.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
@@ -399,7 +400,7 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
   sim::Options o = BaseOptions(ctx, c.seed, trials, T);
   o.times = {T};
   o.grid_points_per_decade = 1;
-  const sim::Result r = sim::Simulate(problem, o);
+  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
   const auto err = r.EstimationErrorAt(GridIndex(r.t_grid, T));
   EvaluateProbabilityClaim(c.result, err, bound, 3.0 * delta_prime, ctx.alpha,
                            ViolationRule::kAbove);
@@ -480,7 +481,7 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
     o.times.push_back(T0 + (H - T0) * k / (kAllTimeGridTimes - 1));
   }
   o.grid_points_per_decade = 1;
-  const sim::Result r = sim::Simulate(problem, o);
+  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
   // Grid lower bound on S (exact solves at the grid times), made exact with
   // respect to the threshold by the every-step curve.
   const std::int64_t N = r.count();
@@ -592,7 +593,7 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
   o.frozen_B = B_bar;
   o.estimation_error = false;
   o.grid_points_per_decade = kTauGridPointsPerDecade;
-  const sim::Result r = sim::Simulate(problem, o);
+  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
   const double factor = c.factor;
   const double log_inv_gamma = std::log(1.0 / gamma);
   const double norm_x0 = problem.x0.norm();
@@ -631,7 +632,7 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, double claimed_delt
   sim::Options o = BaseOptions(ctx, c.seed, trials, H);
   o.estimation_error = false;
   o.grid_points_per_decade = kTauGridPointsPerDecade;
-  const sim::Result r = sim::Simulate(problem, o);
+  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
   const auto family = TauFamily(r, bound_at);
   c.notes.push_back(FamilyNote(family.size()));
   c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
@@ -753,7 +754,7 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
 
 void RegisterProbabilityChecks() {
   const auto add = [](const char* label, const char* title, CheckResult (*fn)(const CheckContext&)) {
-    RegisterCheck(CheckSpec{label, title, ClaimKind::kProbability, fn});
+    RegisterCheck(CheckSpec{label, title, ClaimKind::kProbability, fn, /*splits_trials=*/true});
   };
   add(kEstimBoundLabel, "estimation error at one fixed T (prop:estim-bound as applied)",
       CheckEstimBound);

@@ -10,6 +10,7 @@
 #include "checks/bmsb_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/probability_checks.h"
+#include "checks/trial_split.h"
 #include "lib/errors.h"
 
 namespace boundcheck::checks {
@@ -81,20 +82,24 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
   }
   RunReport report;
   for (const CheckSpec* spec : selected) {
-    CheckResult r;
-    try {
-      r = spec->run(ctx);
-    } catch (const NumericalError& e) {
-      r = CheckResult{};
+    const auto run = [&] {
+      CheckResult r;
+      try {
+        r = spec->run(ctx);
+      } catch (const NumericalError& e) {
+        r = CheckResult{};
+        r.kind = spec->kind;
+        r.verdict = Verdict::kInconclusive;
+        r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
+      }
+      if (r.claim.empty()) r.claim = spec->label;
+      if (r.title.empty()) r.title = spec->title;
       r.kind = spec->kind;
-      r.verdict = Verdict::kInconclusive;
-      r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
-    }
-    if (r.claim.empty()) r.claim = spec->label;
-    if (r.title.empty()) r.title = spec->title;
-    r.kind = spec->kind;
-    r.perturb_factor = ctx.PerturbFactor(spec->label);
-    report.results.push_back(std::move(r));
+      r.perturb_factor = ctx.PerturbFactor(spec->label);
+      return r;
+    };
+    const bool whole = ctx.split != nullptr && !spec->splits_trials;
+    report.results.push_back(whole ? ctx.split->Whole(spec->label, run) : run());
   }
   report.familywise = ApplyFamilywiseControl(report.results, ctx.alpha);
   return report;

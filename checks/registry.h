@@ -27,6 +27,10 @@ struct CheckSpec {
   // RunChecks fills them from the spec. A violated bound is a result, not an
   // exception; InputError means the context or problem cannot be used.
   std::function<CheckResult(const CheckContext&)> run;
+  // True when every Monte Carlo range of `run` goes through SimulateTrials /
+  // SampleTrials (checks/trial_split.h), so that a split run cuts its trials;
+  // false: a split run has one part compute the whole check.
+  bool splits_trials = false;
 };
 
 // Adds a check. A duplicate or empty label, or an empty `run`, is a

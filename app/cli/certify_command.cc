@@ -15,7 +15,13 @@
 
 #include <fmt/format.h>
 
+#include <functional>
+
+#include <nlohmann/json.hpp>
+
 #include "app/cli/commands.h"
+#include "app/cli/merge_command.h"
+#include "app/shard/trial_split_impl.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
@@ -30,7 +36,37 @@ struct CertifyArgs {
   std::string out;
   report::CertifyOptions options;
   std::string claims;  // comma-separated
+  std::string shard;   // "K/N"
+  std::string save;    // shard file
 };
+
+// The options a merge must agree on (and re-runs with), as JSON.
+nlohmann::json OptionsJson(const report::CertifyOptions& o, const std::string& source,
+                           const std::string& out) {
+  return {{"source", source},        {"out", out},
+          {"trials", o.trials ? nlohmann::json(*o.trials) : nlohmann::json()},
+          {"horizon", o.horizon ? nlohmann::json(*o.horizon) : nlohmann::json()},
+          {"seed", o.seed ? nlohmann::json(*o.seed) : nlohmann::json()},
+          {"scale", o.scale},        {"alpha", o.alpha},
+          {"claims", o.claims},      {"perturb", o.perturb},
+          {"no_checks", o.no_checks}, {"uncontrolled", o.uncontrolled},
+          {"deterministic", o.deterministic}};
+}
+
+report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
+  report::CertifyOptions o;
+  if (!j.at("trials").is_null()) o.trials = j.at("trials").get<std::int64_t>();
+  if (!j.at("horizon").is_null()) o.horizon = j.at("horizon").get<std::int64_t>();
+  if (!j.at("seed").is_null()) o.seed = j.at("seed").get<std::uint64_t>();
+  o.scale = j.at("scale").get<double>();
+  o.alpha = j.at("alpha").get<double>();
+  o.claims = j.at("claims").get<std::vector<std::string>>();
+  o.perturb = j.at("perturb").get<std::vector<std::string>>();
+  o.no_checks = j.at("no_checks").get<bool>();
+  o.uncontrolled = j.at("uncontrolled").get<bool>();
+  o.deterministic = j.at("deterministic").get<bool>();
+  return o;
+}
 
 // Progress on stderr, only when stderr is a terminal: the phase, and a bar
 // for the simulation once it has run for a second. Nothing at all on a pipe.
@@ -87,32 +123,26 @@ std::vector<std::string> SplitCommas(const std::string& s) {
   return out;
 }
 
-int RunCertifyCommand(CertifyArgs& a) {
-  // 1. Validate everything before doing any work: the plant file, the
-  //    options, the output folder. Any problem: exit 2, nothing written.
-  const Problem problem = LoadPlantFile(a.plant_path);
-  std::string plant_text = report::ReadTextFile(a.plant_path);
-  a.options.claims = SplitCommas(a.claims);
-  report::ValidateCertifyOptions(a.options);
-  const std::filesystem::path target =
-      a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
-  report::CheckOutputFolderUsable(target);
-
-  // 2. The work, in memory.
+// Steps 2 and 3 of the flow: the work in memory, then the report staged
+// beside the target and renamed into place (rank 0 only under MPI).
+int CertifyInto(const Problem& problem, std::string plant_text, const report::CertifyOptions& options,
+                const std::filesystem::path& target, bool write,
+                const std::function<void()>& before_writing = {}) {
   Progress progress;
   report::Progress hooks;
   hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
   hooks.simulation = [&progress](double f) { progress.Fraction(f); };
-  const report::CertifyData data =
-      report::RunCertify(problem, std::move(plant_text), a.options, hooks);
-
-  // 3. The report, staged beside the target and renamed into place.
+  const report::CertifyData data = report::RunCertify(problem, std::move(plant_text), options, hooks);
+  if (before_writing) before_writing();
+  if (!write) {
+    progress.Done();
+    return kExitOk;
+  }
   progress.Phase("figures and report");
   report::StagedDirectory staged(target);
   const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
   staged.Commit();
   progress.Done();
-
   std::cout << report::VerdictLine(data) << "\n";
   for (const auto& f : figures) {
     if (!f.ok) {
@@ -121,6 +151,49 @@ int RunCertifyCommand(CertifyArgs& a) {
   }
   std::cout << fmt::format("report: {}\n", (target / "report.md").string());
   return report::ExitCodeOf(data);
+}
+
+int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
+  // 1. Validate everything before doing any work: the plant file, the
+  //    options, the output folder. Any problem: exit 2, nothing written.
+  const Problem problem = LoadPlantFile(a.plant_path);
+  std::string plant_text = report::ReadTextFile(a.plant_path);
+  a.options.claims = SplitCommas(a.claims);
+  report::ValidateCertifyOptions(a.options);
+  if (a.shard.empty() != a.save.empty()) {
+    throw InputError("certify: --shard K/N and --save FILE.h5 go together");
+  }
+  if (exchange != nullptr && !a.shard.empty()) {
+    throw InputError("certify: --shard is for separate processes; boundcheck-mpi splits over its ranks");
+  }
+  const std::filesystem::path target =
+      a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
+  if (!a.shard.empty()) {
+    shard::RunHeader header;
+    header.command = "certify";
+    header.plant_name = problem.name;
+    header.plant = plant_text;
+    header.seed = a.options.seed.value_or(problem.simulation.seed);
+    header.options = OptionsJson(a.options, problem.source_path, a.out).dump();
+    header.shard = shard::ParseShard(a.shard);
+    shard::ShardSplit split(header.shard);
+    report::CertifyOptions options = a.options;
+    options.split = &split;
+    CertifyInto(problem, std::move(plant_text), options, target, false);
+    shard::SaveShardFile(a.save, header, split.parts());
+    std::cout << fmt::format("certify shard {}/{} of plant {}: {} parts saved to {}; `boundcheck "
+                             "merge` the {} shard files for the report\n",
+                             header.shard.k, header.shard.n, problem.name, split.parts().size(),
+                             a.save, header.shard.n);
+    return kExitOk;
+  }
+  const bool write = exchange == nullptr || exchange->rank() == 0;
+  if (write) report::CheckOutputFolderUsable(target);
+  if (exchange == nullptr) return CertifyInto(problem, std::move(plant_text), a.options, target, true);
+  shard::ExchangeSplit split(*exchange);
+  report::CertifyOptions options = a.options;
+  options.split = &split;
+  return CertifyInto(problem, std::move(plant_text), options, target, write);
 }
 
 // The command line as typed, from /proc/self/cmdline (Linux); "" elsewhere.
@@ -153,7 +226,35 @@ std::string CommandLineAsTyped() {
 
 }  // namespace
 
-void RegisterCertify(CLI::App& app, Action& action) {
+int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& out) {
+  const shard::RunHeader& h = files.front().header;
+  nlohmann::json j;
+  report::CertifyOptions options;
+  try {
+    j = nlohmann::json::parse(h.options);
+    options = OptionsFromJson(j);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the certify shards are not readable");
+  }
+  const std::string source = j.value("source", "");
+  Problem problem = ParsePlantToml(h.plant, source.empty() ? h.plant_name : source);
+  problem.source_path = source;
+  options.command_line = CommandLineAsTyped();
+#ifdef BOUNDCHECK_SOURCE_DIR
+  options.source_dir = BOUNDCHECK_SOURCE_DIR;
+#endif
+  report::ValidateCertifyOptions(options);
+  const std::string run_out = out.empty() ? j.value("out", "") : out;
+  const std::filesystem::path target = run_out.empty()
+                                           ? std::filesystem::path("reports") / problem.name
+                                           : std::filesystem::path(run_out);
+  report::CheckOutputFolderUsable(target);
+  shard::MergeSplit split(std::move(files));
+  options.split = &split;
+  return CertifyInto(problem, h.plant, options, target, true, [&split] { split.RequireAllUsed(); });
+}
+
+void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand(
       "certify",
       "Certify a plant: assumptions, constants, bound curves against simulation, every "
@@ -181,9 +282,11 @@ void RegisterCertify(CLI::App& app, Action& action) {
                 "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
-  cmd->callback([&action]() {
+  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
+  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->callback([&action, exchange]() {
     args.options.command_line = CommandLineAsTyped();
-    action = []() { return RunCertifyCommand(args); };
+    action = [exchange]() { return RunCertifyCommand(args, exchange); };
   });
 }
 

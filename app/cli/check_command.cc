@@ -22,6 +22,9 @@
 
 #include "checks/check.h"
 #include "app/cli/commands.h"
+#include "app/cli/merge_command.h"
+#include "app/report/report_writer.h"
+#include "app/shard/trial_split_impl.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -39,7 +42,16 @@ struct CheckArgs {
   std::optional<std::uint64_t> seed;
   int threads = 0;
   double scale = 1.0;
+  std::string shard;  // "K/N"
+  std::string save;   // shard file
 };
+
+// The options a merge must agree on (and re-runs with), as JSON.
+nlohmann::json ArgsJson(const CheckArgs& a, const Problem& problem, std::uint64_t seed) {
+  return {{"source", problem.source_path}, {"claims", a.claims}, {"alpha", a.alpha},
+          {"perturb", a.perturb},          {"notes", a.notes},   {"seed", seed},
+          {"scale", a.scale}};
+}
 
 std::string KnownClaims() {
   std::string out;
@@ -139,8 +151,15 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
   std::cout << fmt::format("total {:.1f} s\n", seconds);
 }
 
-int RunCheck(const CheckArgs& a) {
-  const auto start = std::chrono::steady_clock::now();
+struct CheckRun {
+  checks::CheckContext ctx;
+  std::vector<checks::CheckResult> results;
+  checks::FamilywiseSummary fw;
+};
+
+// Validates the options (before the plant is read: the context's numbers,
+// then the labels) and resolves the threads.
+checks::CheckContext ContextOf(const CheckArgs& a) {
   checks::CheckContext ctx;
   for (const std::string& p : a.perturb) {
     const auto [label, factor] = checks::ParsePerturbation(p);
@@ -156,11 +175,17 @@ int RunCheck(const CheckArgs& a) {
   ctx.threads = a.threads > 0 ? a.threads
                               : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
-  if (a.plant_path.empty()) throw InputError("check: a plant file is required");
-  const Problem problem = LoadPlantFile(a.plant_path);
+  return ctx;
+}
+
+// The selected checks, one at a time (for the progress lines), then the
+// family-wise control over all of them: ApplyFamilywiseControl is idempotent,
+// so this equals one RunChecks call over the selection.
+CheckRun ExecuteChecks(const CheckArgs& a, checks::CheckContext ctx, const Problem& problem,
+                       checks::TrialSplit* split) {
   ctx.problem = &problem;
   ctx.seed = a.seed.value_or(problem.simulation.seed);
-
+  ctx.split = split;
   std::vector<const checks::CheckSpec*> selected;
   for (const checks::CheckSpec& s : checks::AllChecks()) {
     if (a.claims.empty() ||
@@ -168,23 +193,27 @@ int RunCheck(const CheckArgs& a) {
       selected.push_back(&s);
     }
   }
-  // One check at a time (for the progress lines), then the family-wise control
-  // over all of them: ApplyFamilywiseControl is idempotent, so this equals one
-  // RunChecks call over the selection.
   Progress progress;
-  std::vector<checks::CheckResult> results;
+  CheckRun run;
   for (std::size_t i = 0; i < selected.size(); ++i) {
     progress.Start(i, selected.size(), selected[i]->label);
     ctx.progress = [&progress](double f) { progress.Update(f); };
     checks::RunReport one = checks::RunChecks(ctx, {selected[i]->label});
     progress.Done(one.results.at(0));
-    results.push_back(std::move(one.results.at(0)));
+    run.results.push_back(std::move(one.results.at(0)));
   }
-  const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.fw = checks::ApplyFamilywiseControl(run.results, ctx.alpha);
+  ctx.progress = nullptr;
+  ctx.split = nullptr;
+  run.ctx = std::move(ctx);
+  return run;
+}
+
+int ReportChecks(const CheckArgs& a, const Problem& problem, const CheckRun& run, double seconds) {
+  const checks::CheckContext& ctx = run.ctx;
+  const std::vector<checks::CheckResult>& results = run.results;
   if (a.json) {
-    nlohmann::json j = checks::ReportToJson(results, fw);
+    nlohmann::json j = checks::ReportToJson(results, run.fw);
     j["plant"] = problem.name;
     j["source"] = problem.source_path;
     j["seed"] = ctx.seed;
@@ -194,7 +223,7 @@ int RunCheck(const CheckArgs& a) {
     j["seconds"] = seconds;
     std::cout << j.dump(2) << "\n";
   } else {
-    PrintTable(problem, ctx, results, fw, a.notes, seconds);
+    PrintTable(problem, ctx, results, run.fw, a.notes, seconds);
   }
   const bool any_fail = std::any_of(results.begin(), results.end(), [](const auto& r) {
     return r.verdict == checks::Verdict::kFail;
@@ -204,9 +233,78 @@ int RunCheck(const CheckArgs& a) {
   return any_numerical ? kExitNumerical : kExitOk;
 }
 
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
+  const auto start = std::chrono::steady_clock::now();
+  const checks::CheckContext ctx = ContextOf(a);
+  if (!a.save.empty() && a.shard.empty()) {
+    throw InputError("check: --save FILE.h5 needs --shard K/N");
+  }
+  if (!a.shard.empty() && a.save.empty()) {
+    throw InputError("check: --shard K/N needs --save FILE.h5 (the part is only useful merged)");
+  }
+  if (exchange != nullptr && !a.shard.empty()) {
+    throw InputError("check: --shard is for separate processes; boundcheck-mpi splits over its ranks");
+  }
+  if (a.plant_path.empty()) throw InputError("check: a plant file is required");
+  const Problem problem = LoadPlantFile(a.plant_path);
+  if (exchange != nullptr) {
+    shard::ExchangeSplit split(*exchange);
+    const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
+    if (exchange->rank() != 0) return kExitOk;
+    return ReportChecks(a, problem, run, SecondsSince(start));
+  }
+  if (a.shard.empty()) return ReportChecks(a, problem, ExecuteChecks(a, ctx, problem, nullptr),
+                                           SecondsSince(start));
+  shard::RunHeader header;
+  header.command = "check";
+  header.plant_name = problem.name;
+  header.plant = report::ReadTextFile(a.plant_path);
+  header.seed = a.seed.value_or(problem.simulation.seed);
+  header.options = ArgsJson(a, problem, header.seed).dump();
+  header.shard = shard::ParseShard(a.shard);
+  shard::ShardSplit split(header.shard);
+  ExecuteChecks(a, ctx, problem, &split);
+  shard::SaveShardFile(a.save, header, split.parts());
+  std::cout << fmt::format("check shard {}/{} of plant {}: {} parts saved to {} ({:.1f} s); "
+                           "`boundcheck merge` the {} shard files for the verdicts\n",
+                           header.shard.k, header.shard.n, problem.name, split.parts().size(),
+                           a.save, SecondsSince(start), header.shard.n);
+  return kExitOk;
+}
+
 }  // namespace
 
-void RegisterCheckCommand(CLI::App& app, Action& action) {
+int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
+  const auto start = std::chrono::steady_clock::now();
+  const shard::RunHeader& h = files.front().header;
+  nlohmann::json o;
+  try {
+    o = nlohmann::json::parse(h.options);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the check shards are not JSON");
+  }
+  CheckArgs a;
+  a.claims = o.value("claims", std::vector<std::string>{});
+  a.alpha = o.value("alpha", 0.05);
+  a.perturb = o.value("perturb", std::vector<std::string>{});
+  a.notes = o.value("notes", false);
+  a.seed = o.value("seed", std::uint64_t{1});
+  a.scale = o.value("scale", 1.0);
+  a.json = json;
+  Problem problem = ParsePlantToml(h.plant, o.value("source", h.plant_name));
+  problem.source_path = o.value("source", "");
+  const checks::CheckContext ctx = ContextOf(a);
+  shard::MergeSplit split(std::move(files));
+  const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
+  split.RequireAllUsed();
+  return ReportChecks(a, problem, run, SecondsSince(start));
+}
+
+void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("check", "Monte Carlo / adversarial checks of the paper's claims");
   static CheckArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML)")->required();
@@ -223,8 +321,10 @@ void RegisterCheckCommand(CLI::App& app, Action& action) {
   cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
-  cmd->callback([&action]() {
-    action = []() { return RunCheck(args); };
+  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
+  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->callback([&action, exchange]() {
+    action = [exchange]() { return RunCheck(args, exchange); };
   });
 }
 

@@ -3,10 +3,12 @@
 // 90th percentile of |X_t| across trials (the statistics of sec:sim) and the
 // throughput; --json prints one JSON object. The numbers do not depend on
 // --threads or on the shard split; only the timing does.
-#include <unistd.h>
-
+// --shard K/N --save FILE.h5: part K of N, saved for `boundcheck merge`;
+// --dump FILE.h5: every trial's statistics (app/shard/result_h5.h); both in
+// chunks of trials (app/shard/simulate_run.h), memory independent of --trials.
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -17,7 +19,14 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/progress_line.h"
+#include "app/cli/simulate_command.h"
+#include "app/shard/result_h5.h"
+#include "app/shard/shard_file.h"
+#include "app/shard/simulate_run.h"
+#include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
+#include "app/report/report_writer.h"
 #include "lib/plant_file.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
@@ -39,34 +48,9 @@ struct SimulateArgs {
   bool frozen = false;
   bool json = false;
   std::string trajectory;
-};
-
-// A progress bar on stderr, only when stderr is a terminal and the run has
-// lasted 2 s; nothing at all on a pipe.
-class ProgressBar {
- public:
-  ProgressBar() : enabled_(isatty(fileno(stderr)) != 0), start_(std::chrono::steady_clock::now()) {}
-  void Update(double fraction) {
-    if (!enabled_) return;
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    if (elapsed < 2.0) return;
-    const int width = 40;
-    const int filled = static_cast<int>(fraction * width);
-    const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    std::fprintf(stderr, "\r[%s%s] %3d%%  eta %.0fs ", std::string(filled, '#').c_str(),
-                 std::string(width - filled, ' ').c_str(), static_cast<int>(100 * fraction), eta);
-    std::fflush(stderr);
-    shown_ = true;
-  }
-  void Done() {
-    if (shown_) std::fprintf(stderr, "\r%s\r", std::string(64, ' ').c_str());
-  }
-
- private:
-  bool enabled_;
-  bool shown_ = false;
-  std::chrono::steady_clock::time_point start_;
+  std::string shard;  // "K/N"
+  std::string save;   // shard file
+  std::string dump;   // per-trial HDF5 export
 };
 
 Problem LoadProblem(const SimulateArgs& a) {
@@ -92,7 +76,8 @@ sim::Options MakeOptions(const SimulateArgs& a) {
   o.threads = a.threads;
   o.times = a.times;
   o.grid_points_per_decade = a.points_per_decade;
-  o.estimation_error = false;  // not printed; saves the exact solves on the grid
+  // Not printed; saves the exact solves on the grid unless the dump holds it.
+  o.estimation_error = !a.dump.empty();
   return o;
 }
 
@@ -115,22 +100,170 @@ int RunReplay(const Problem& problem, const sim::Options& options, const Simulat
   return kExitOk;
 }
 
-int RunSimulate(const SimulateArgs& a) {
+// What a merge must agree on: every option that changes a number.
+std::string OptionsText(const SimulateArgs& a, const Problem& problem, const sim::Options& o) {
+  nlohmann::json j;
+  j["example"] = a.example;
+  j["source"] = problem.source_path;
+  j["mode"] = sim::ToString(o.mode);
+  j["trials"] = o.trials >= 0 ? o.trials : problem.simulation.trials;
+  j["horizon"] = o.horizon >= 0 ? o.horizon : problem.simulation.horizon;
+  j["times"] = o.times;
+  j["points_per_decade"] = o.grid_points_per_decade;
+  return j.dump();
+}
+
+// The trials this process runs and the shard it is (1/1 when not split).
+struct Range {
+  std::int64_t from = 0, to = 0;
+  shard::ShardSpec spec;
+};
+
+Range ResolveRange(const SimulateArgs& a, const Problem& problem, const sim::Options& o,
+                   shard::Exchange* exchange) {
+  const std::int64_t total = o.trials >= 0 ? o.trials : problem.simulation.trials;
+  const bool explicit_range = a.trials_from || a.trials_to;
+  if (explicit_range && (!a.shard.empty() || exchange != nullptr)) {
+    throw InputError("simulate: --trials-from/--trials-to and --shard (or MPI ranks) exclude each other");
+  }
+  if (!a.save.empty() && a.shard.empty()) {
+    throw InputError("simulate: --save FILE.h5 needs --shard K/N (use --shard 1/1 for one part)");
+  }
+  if (exchange != nullptr && !a.shard.empty()) {
+    throw InputError("simulate: --shard is for separate processes; boundcheck-mpi splits over its ranks");
+  }
+  if (total < 1) throw InputError(fmt::format("simulate: --trials is {}, but must be >= 1", total));
+  Range r;
+  if (exchange != nullptr) {
+    r.spec = {exchange->rank() + 1, exchange->size()};
+  } else if (!a.shard.empty()) {
+    r.spec = shard::ParseShard(a.shard);
+  } else {
+    r.from = o.trials_from;
+    r.to = o.trials_to >= 0 ? o.trials_to : total;
+    return r;
+  }
+  std::tie(r.from, r.to) = shard::RequirePart("simulate", total, r.spec);
+  return r;
+}
+
+// One open output file: its writer of the trials' rows.
+struct OutputFile {
+  explicit OutputFile(shard::H5File f) : file(std::move(f)), root(file.Root()) {}
+  shard::H5File file;
+  shard::H5Group root;
+  std::optional<shard::H5Group> part;  // the group the rows go to (root for the dump)
+  std::unique_ptr<shard::ResultWriter> writer;
+};
+
+std::unique_ptr<OutputFile> OpenShardOutput(shard::H5File file, const shard::RunHeader& header,
+                                            std::int64_t total, const Range& range) {
+  auto out = std::make_unique<OutputFile>(std::move(file));
+  shard::WriteRunHeader(out->root, header);
+  out->part.emplace(shard::PartsGroup(out->root).CreateGroup("0"));
+  shard::Part p;
+  p.key = "simulate";
+  p.from = range.from;
+  p.to = range.to;
+  p.total = total;
+  shard::WritePartAttributes(*out->part, p);
+  return out;
+}
+
+int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   const Problem problem = LoadProblem(a);
   sim::Options options = MakeOptions(a);
   if (a.replay) return RunReplay(problem, options, a);
-  ProgressBar bar;
-  options.progress = [&bar](double f) { bar.Update(f); };
-  const sim::Result r = sim::Simulate(problem, options);
-  bar.Done();
-  const sim::QuantileDefinition def = sim::QuantileDefinition::kInverseEcdf;
-  const double ps[2] = {0.5, 0.9};
-  std::vector<std::array<double, 2>> q;
-  for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
-    const std::vector<double> v = sim::Quantiles(r.StateNormAt(g), ps, def);
-    q.push_back({v[0], v[1]});
+  const Range range = ResolveRange(a, problem, options, exchange);
+  if (!a.dump.empty() && !a.save.empty() &&
+      std::filesystem::path(a.dump).lexically_normal() == std::filesystem::path(a.save).lexically_normal()) {
+    throw InputError("simulate: --dump and --save name the same file " + a.dump);
   }
-  if (a.json) {
+  const std::int64_t total = options.trials >= 0 ? options.trials : problem.simulation.trials;
+  shard::RunHeader header;
+  header.command = "simulate";
+  header.plant_name = problem.name;
+  header.plant = a.example.empty() ? report::ReadTextFile(a.plant_path) : "";
+  header.options = OptionsText(a, problem, options);
+  header.seed = options.seed.value_or(problem.simulation.seed);
+  header.shard = range.spec;
+
+  // Files first, so that an unwritable path fails before any work.
+  std::unique_ptr<OutputFile> dump, save, image;
+  if (!a.dump.empty()) dump = std::make_unique<OutputFile>(shard::H5File::Create(a.dump));
+  if (!a.save.empty()) save = OpenShardOutput(shard::H5File::Create(a.save), header, total, range);
+  if (exchange != nullptr) {
+    image = OpenShardOutput(shard::H5File::CreateInMemory("simulate part"), header, total, range);
+  }
+  // Without a file, the |X_t| columns stay in memory for the quantiles.
+  const bool keep_columns = !dump && !save && !image;
+  std::vector<std::vector<double>> columns;
+  const auto sink = [&](const sim::Result& chunk) {
+    for (OutputFile* f : {dump.get(), save.get(), image.get()}) {
+      if (f == nullptr) continue;
+      if (!f->writer) {
+        f->writer = std::make_unique<shard::ResultWriter>(f->part ? *f->part : f->root, chunk,
+                                                          range.from, range.to);
+      }
+      f->writer->Append(chunk);
+    }
+    if (keep_columns) {
+      columns.resize(chunk.t_grid.size());
+      for (std::size_t g = 0; g < chunk.t_grid.size(); ++g) {
+        const auto c = chunk.StateNormAt(g);
+        columns[g].insert(columns[g].end(), c.begin(), c.end());
+      }
+    }
+  };
+  ProgressLine progress("boundcheck simulate");
+  sim::Result r = shard::RunInChunks(problem, options, range.from, range.to, sink,
+                                     [&progress](double f) { progress.Update(f); });
+  progress.Done();
+  for (OutputFile* f : {dump.get(), save.get(), image.get()}) {
+    if (f != nullptr) f->writer->Finish(r.threads, r.seconds, r.fallback_solves);
+  }
+
+  shard::GridQuantiles q;
+  if (exchange != nullptr) {
+    // Every rank's part as an HDF5 image to rank 0, merged as `merge` merges files.
+    const std::vector<char> mine = image->file.Image();
+    image.reset();
+    const std::vector<std::vector<char>> images = exchange->Gather(mine);
+    if (exchange->rank() != 0) return kExitOk;
+    std::vector<shard::H5File> files;
+    std::vector<shard::H5Group> groups;
+    std::vector<std::unique_ptr<shard::ResultColumns>> parts;
+    std::vector<const shard::ResultColumns*> views;
+    for (std::size_t k = 0; k < images.size(); ++k) {
+      files.push_back(shard::H5File::OpenImage(images[k], fmt::format("rank {}", k)));
+      groups.push_back(shard::PartsGroup(files.back().Root()).OpenGroup("0"));
+      parts.push_back(std::make_unique<shard::ResultColumns>(groups.back()));
+      views.push_back(parts.back().get());
+    }
+    shard::MergedSimulation merged = shard::MergeSimulationParts(views);
+    merged.header.threads = r.threads;
+    r = std::move(merged.header);
+    q = std::move(merged.quantiles);
+  } else if (keep_columns) {
+    q = shard::QuantilesOfColumns(r.t_grid.size(), [&](std::size_t g) { return std::move(columns[g]); });
+  } else {
+    // Read back one grid column at a time from the file just written.
+    OutputFile* f = dump ? dump.get() : save.get();
+    const shard::ResultColumns read(f->part ? *f->part : f->root);
+    q = shard::QuantilesOfColumns(r.t_grid.size(), [&](std::size_t g) { return read.StateNorm(g); });
+  }
+  dump.reset();
+  save.reset();
+  PrintSimulation(problem, r, q, a.json);
+  return kExitOk;
+}
+
+}  // namespace
+
+void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::GridQuantiles& q,
+                     bool json) {
+  const sim::QuantileDefinition def = sim::QuantileDefinition::kInverseEcdf;
+  if (json) {
     nlohmann::json j;
     j["plant"] = problem.name;
     j["source"] = problem.source_path;
@@ -156,7 +289,7 @@ int RunSimulate(const SimulateArgs& a) {
     j["seconds"] = r.seconds;
     j["steps_per_second"] = r.steps_per_second;
     std::cout << j.dump(2) << "\n";
-    return kExitOk;
+    return;
   }
   std::cout << fmt::format("plant {} (n = {}, m = {}, kappa = {}), mode {}, W {}\n", problem.name, r.n,
                            r.m, r.kappa, sim::ToString(r.mode), r.disturbance_law);
@@ -175,12 +308,24 @@ int RunSimulate(const SimulateArgs& a) {
   std::cout << fmt::format("throughput: {:.3g} plant steps/s ({:.3g} s, {} thread{}, kernel {})\n",
                            r.steps_per_second, r.seconds, r.threads, r.threads == 1 ? "" : "s",
                            r.kernel);
-  return kExitOk;
 }
 
-}  // namespace
+Problem SimulateProblemOf(const shard::RunHeader& header) {
+  nlohmann::json o;
+  try {
+    o = nlohmann::json::parse(header.options);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the simulate shards are not JSON");
+  }
+  SimulateArgs a;
+  a.example = o.value("example", "");
+  if (!a.example.empty()) return LoadProblem(a);
+  Problem p = ParsePlantToml(header.plant, o.value("source", header.plant_name));
+  p.source_path = o.value("source", "");
+  return p;
+}
 
-void RegisterSimulate(CLI::App& app, Action& action) {
+void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("simulate", "Monte Carlo of the closed loop of Algorithm 1");
   static SimulateArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML)");
@@ -199,8 +344,11 @@ void RegisterSimulate(CLI::App& app, Action& action) {
   cmd->add_option("--trials-to", args.trials_to, "one past the last trial of this shard");
   cmd->add_option("--replay", args.replay, "replay trial I alone and write its trajectory");
   cmd->add_option("--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
-  cmd->callback([&action]() {
-    action = []() { return RunSimulate(args); };
+  cmd->add_option("--shard", args.shard, "run part K of N equal parts of the trials (K/N)");
+  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->add_option("--dump", args.dump, "every trial's statistics to an HDF5 file");
+  cmd->callback([&action, exchange]() {
+    action = [exchange]() { return RunSimulate(args, exchange); };
   });
 }
 

@@ -529,6 +529,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text, const Cer
   if (options.seed) d.problem.simulation.seed = *options.seed;
   d.plant_text = std::move(plant_text);
   d.options = options;
+  d.options.split = nullptr;  // used by this call only
   const int threads = ResolvedThreads(options.threads);
 
   phase("bounds");
@@ -559,7 +560,8 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text, const Cer
   std::sort(so.block_times.begin(), so.block_times.end());
   so.block_times.erase(std::unique(so.block_times.begin(), so.block_times.end()), so.block_times.end());
   if (progress.simulation) so.progress = progress.simulation;
-  d.simulation = Summarise(sim::Simulate(d.problem, so), d.problem.delta);
+  d.simulation = Summarise(checks::SimulateTrials(options.split, "certify:simulation", d.problem, so),
+                           d.problem.delta);
   const double seconds_simulation = Seconds(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -575,6 +577,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text, const Cer
     ctx.seed = d.problem.simulation.seed;
     ctx.threads = threads;
     ctx.size_scale = options.scale;
+    ctx.split = options.split;
     for (const std::string& text : options.perturb) {
       const auto [label, factor] = checks::ParsePerturbation(text);
       ctx.perturb[label] = factor;

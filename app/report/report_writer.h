@@ -44,6 +44,7 @@
 
 #include "bounds/quantities.h"
 #include "checks/registry.h"
+#include "checks/trial_split.h"
 #include "lib/problem.h"
 #include "lib/sim/simulator.h"
 
@@ -64,6 +65,9 @@ struct CertifyOptions {
   // For the run-specific section only.
   std::string command_line;  // as typed
   std::string source_dir;    // where `git rev-parse HEAD` is asked ("" : commit "unknown")
+  // Splits the Monte Carlo over shards or MPI ranks (checks/trial_split.h);
+  // null: all here. Never changes a result.
+  checks::TrialSplit* split = nullptr;
 };
 
 // Throws InputError (naming the option and the value) for trials or horizon

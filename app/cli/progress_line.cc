@@ -1,0 +1,74 @@
+#include "app/cli/progress_line.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace boundcheck::cli {
+
+namespace {
+
+// Delay before the first line and interval between plain lines.
+constexpr double kDelaySeconds = 2.0;
+constexpr double kPlainIntervalSeconds = 10.0;
+
+std::string Seconds(double s) {
+  return s < 100.0 ? fmt::format("{:.0f} s", s)
+                   : (s < 7200.0 ? fmt::format("{:.0f} min", s / 60.0)
+                                 : fmt::format("{:.1f} h", s / 3600.0));
+}
+
+}  // namespace
+
+ProgressLine::ProgressLine(std::string what)
+    : what_(std::move(what)),
+      terminal_(isatty(fileno(stderr)) != 0),
+      delay_(kDelaySeconds),
+      interval_(kPlainIntervalSeconds),
+      start_(std::chrono::steady_clock::now()) {
+  if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
+    delay_ = interval_ = std::numeric_limits<double>::infinity();
+  } else if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
+    char* end = nullptr;
+    const double s = std::strtod(env, &end);
+    if (end != env && s >= 0.0) delay_ = interval_ = s;
+  }
+}
+
+double ProgressLine::Elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void ProgressLine::Update(double fraction) {
+  const double elapsed = Elapsed();
+  if (elapsed < delay_) return;
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  const std::string eta =
+      fraction > 0.0 ? Seconds(elapsed * (1.0 - fraction) / fraction) : std::string("unknown");
+  if (terminal_) {
+    const int width = 30;
+    const int filled = static_cast<int>(fraction * width);
+    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%%  eta %s", what_.c_str(),
+                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                 static_cast<int>(100 * fraction), eta.c_str());
+    shown_ = true;
+  } else {
+    if (last_ >= 0.0 && elapsed - last_ < interval_) return;
+    last_ = elapsed;
+    std::fprintf(stderr, "%s: %d%% done, %s elapsed, eta %s\n", what_.c_str(),
+                 static_cast<int>(100 * fraction), Seconds(elapsed).c_str(), eta.c_str());
+  }
+  std::fflush(stderr);
+}
+
+void ProgressLine::Done() {
+  if (shown_) std::fprintf(stderr, "\r\033[K");
+  shown_ = false;
+}
+
+}  // namespace boundcheck::cli

@@ -1,0 +1,317 @@
+#include "app/shard/shard_file.h"
+
+#include <algorithm>
+#include <charconv>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "app/shard/result_h5.h"
+#include "lib/errors.h"
+
+namespace boundcheck::shard {
+
+namespace {
+
+constexpr const char* kFormat = "boundcheck-shard";
+
+const char* ToString(PartKind kind) {
+  switch (kind) {
+    case PartKind::kSimulation: return "simulation";
+    case PartKind::kSamples: return "samples";
+    case PartKind::kWhole: return "whole";
+  }
+  return "?";
+}
+
+PartKind PartKindFromString(const std::string& text, const std::string& where) {
+  for (PartKind k : {PartKind::kSimulation, PartKind::kSamples, PartKind::kWhole}) {
+    if (text == ToString(k)) return k;
+  }
+  throw InputError(fmt::format("{}: part kind '{}' is unknown", where, text));
+}
+
+int ParseInt(std::string_view text) {
+  int value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || text.empty()) return -1;
+  return value;
+}
+
+}  // namespace
+
+ShardSpec ParseShard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  ShardSpec s;
+  if (slash != std::string::npos) {
+    s.k = ParseInt(std::string_view(text).substr(0, slash));
+    s.n = ParseInt(std::string_view(text).substr(slash + 1));
+  }
+  if (slash == std::string::npos || s.k < 1 || s.n < 1 || s.k > s.n) {
+    throw InputError(fmt::format("--shard: '{}' must be K/N with 1 <= K <= N", text));
+  }
+  return s;
+}
+
+std::pair<std::int64_t, std::int64_t> PartRange(std::int64_t total, int k, int n) {
+  // total * k fits in int64 for every trial count the simulator accepts (< 2^56 steps).
+  return {total * (k - 1) / n, total * k / n};
+}
+
+std::string BuildIsa() {
+  std::string isa;
+#if defined(__AVX512F__)
+  isa = "avx512f";
+#elif defined(__AVX2__)
+  isa = "avx2";
+#elif defined(__AVX__)
+  isa = "avx";
+#else
+  isa = "sse2";
+#endif
+#if defined(__FMA__)
+  isa += " fma";
+#endif
+  return isa;
+}
+
+void WriteRunHeader(const H5Group& root, const RunHeader& h) {
+  root.SetString("format", kFormat);
+  root.SetString("command", h.command);
+  root.SetString("version", h.version);
+  root.SetString("build", h.build);
+  root.SetString("plant_name", h.plant_name);
+  root.SetString("plant", h.plant);
+  root.SetString("options", h.options);
+  root.SetUint("seed", h.seed);
+  root.SetInt("shard_k", h.shard.k);
+  root.SetInt("shard_n", h.shard.n);
+  root.CreateGroup("parts");
+}
+
+RunHeader ReadRunHeader(const H5Group& root) {
+  if (!root.HasAttribute("format") || root.GetString("format") != kFormat) {
+    throw InputError(root.where() + " is not a boundcheck shard file (no format = '" + kFormat +
+                     "'; write one with --shard K/N --save FILE.h5)");
+  }
+  RunHeader h;
+  h.command = root.GetString("command");
+  h.version = root.GetString("version");
+  h.build = root.GetString("build");
+  h.plant_name = root.GetString("plant_name");
+  h.plant = root.GetString("plant");
+  h.options = root.GetString("options");
+  h.seed = root.GetUint("seed");
+  h.shard.k = static_cast<int>(root.GetInt("shard_k"));
+  h.shard.n = static_cast<int>(root.GetInt("shard_n"));
+  if (h.shard.k < 1 || h.shard.k > h.shard.n) {
+    throw InputError(fmt::format("{}: shard {}/{} is not K/N with 1 <= K <= N", root.where(),
+                                 h.shard.k, h.shard.n));
+  }
+  return h;
+}
+
+H5Group PartsGroup(const H5Group& root) { return root.OpenGroup("parts"); }
+
+void WritePartAttributes(const H5Group& g, const Part& part) {
+  g.SetString("key", part.key);
+  g.SetString("kind", ToString(part.kind));
+  g.SetInt("from", part.from);
+  g.SetInt("to", part.to);
+  g.SetInt("total", part.total);
+}
+
+void WritePart(const H5Group& parts, std::size_t index, const Part& part) {
+  const H5Group g = parts.CreateGroup(std::to_string(index));
+  WritePartAttributes(g, part);
+  switch (part.kind) {
+    case PartKind::kSimulation: {
+      ResultWriter writer(g, part.result, part.from, part.to);
+      writer.Append(part.result);
+      writer.Finish(part.result.threads, part.result.seconds, part.result.fallback_solves);
+      break;
+    }
+    case PartKind::kSamples: {
+      g.SetInt("width", part.width);
+      const H5Matrix m = H5Matrix::Create(g, "samples", part.to - part.from, part.width);
+      std::vector<double> column(static_cast<std::size_t>(part.to - part.from));
+      for (int c = 0; c < part.width; ++c) {
+        for (std::size_t i = 0; i < column.size(); ++i) {
+          column[i] = part.samples[i * static_cast<std::size_t>(part.width) + c];
+        }
+        m.WriteColumn(c, 0, std::span<const double>(column));
+      }
+      break;
+    }
+    case PartKind::kWhole: g.SetString("result", part.whole); break;
+  }
+}
+
+Part ReadPart(const H5Group& g) {
+  Part p;
+  p.key = g.GetString("key");
+  p.kind = PartKindFromString(g.GetString("kind"), g.where());
+  p.from = g.GetInt("from");
+  p.to = g.GetInt("to");
+  p.total = g.GetInt("total");
+  if (p.from < 0 || p.to < p.from || p.to > p.total) {
+    throw InputError(fmt::format("{}: part [{}, {}) of {} is not a range", g.where(), p.from,
+                                 p.to, p.total));
+  }
+  switch (p.kind) {
+    case PartKind::kSimulation:
+      p.result = ReadResult(g);
+      if (p.result.trials_from != p.from || p.result.trials_to != p.to) {
+        throw InputError(g.where() + ": the simulation's trial range differs from the part's");
+      }
+      break;
+    case PartKind::kSamples: {
+      p.width = static_cast<int>(g.GetInt("width"));
+      const H5Matrix m = H5Matrix::Open(g, "samples");
+      if (m.rows() != p.to - p.from || m.cols() != p.width) {
+        throw InputError(g.where() + ": dataset samples does not match the part's range");
+      }
+      p.samples.resize(static_cast<std::size_t>(m.rows() * p.width));
+      for (int c = 0; c < p.width; ++c) {
+        const std::vector<double> column = m.ReadColumn(c, 0, m.rows());
+        for (std::size_t i = 0; i < column.size(); ++i) {
+          p.samples[i * static_cast<std::size_t>(p.width) + c] = column[i];
+        }
+      }
+      break;
+    }
+    case PartKind::kWhole: p.whole = g.GetString("result"); break;
+  }
+  return p;
+}
+
+void SaveShardFile(const std::string& path, const RunHeader& header,
+                   const std::vector<Part>& parts) {
+  const H5File file = H5File::Create(path);
+  const H5Group root = file.Root();
+  WriteRunHeader(root, header);
+  const H5Group group = PartsGroup(root);
+  for (std::size_t i = 0; i < parts.size(); ++i) WritePart(group, i, parts[i]);
+}
+
+ShardFile LoadShardFile(const std::string& path) {
+  const H5File file = H5File::OpenReadOnly(path);
+  const H5Group root = file.Root();
+  ShardFile out;
+  out.path = path;
+  out.header = ReadRunHeader(root);
+  const H5Group parts = PartsGroup(root);
+  for (std::size_t i = 0; parts.Has(std::to_string(i)); ++i) {
+    out.parts.push_back(ReadPart(parts.OpenGroup(std::to_string(i))));
+  }
+  return out;
+}
+
+void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunHeader>& headers) {
+  if (headers.empty()) throw InputError("merge: no shard files given");
+  const RunHeader& f = headers.front();
+  const auto differ = [&](std::size_t i, const char* what, const std::string& a,
+                          const std::string& b) {
+    throw InputError(fmt::format("merge: {} and {} are not shards of one run: their {} differ "
+                                 "('{}' against '{}')",
+                                 paths[0], paths[i], what, a.size() > 200 ? a.substr(0, 200) + "..." : a,
+                                 b.size() > 200 ? b.substr(0, 200) + "..." : b));
+  };
+  std::map<int, std::size_t> seen;
+  for (std::size_t i = 0; i < headers.size(); ++i) {
+    const RunHeader& h = headers[i];
+    if (h.command != f.command) differ(i, "commands", f.command, h.command);
+    if (h.version != f.version) differ(i, "boundcheck versions", f.version, h.version);
+    if (h.build != f.build) {
+      differ(i, "builds (instruction sets; build every shard's binary alike, docs/cluster.md)",
+             f.build, h.build);
+    }
+    if (h.plant_name != f.plant_name || h.plant != f.plant) {
+      differ(i, "plants", f.plant_name, h.plant_name);
+    }
+    if (h.options != f.options) differ(i, "options", f.options, h.options);
+    if (h.seed != f.seed) differ(i, "seeds", std::to_string(f.seed), std::to_string(h.seed));
+    if (h.shard.n != f.shard.n) {
+      differ(i, "shard counts N", std::to_string(f.shard.n), std::to_string(h.shard.n));
+    }
+    const auto [it, fresh] = seen.emplace(h.shard.k, i);
+    if (!fresh) {
+      throw InputError(fmt::format("merge: shard {}/{} is given twice ({} and {})", h.shard.k,
+                                   h.shard.n, paths[it->second], paths[i]));
+    }
+  }
+  std::vector<std::string> missing;
+  for (int k = 1; k <= f.shard.n; ++k) {
+    if (seen.count(k) == 0) missing.push_back(fmt::format("{}/{}", k, f.shard.n));
+  }
+  if (!missing.empty()) {
+    throw InputError(fmt::format("merge: shard{} {} missing (the run has {} shards)",
+                                 missing.size() == 1 ? " is" : "s are", fmt::join(missing, ", "),
+                                 f.shard.n));
+  }
+}
+
+Part MergeParts(std::vector<Part> parts) {
+  if (parts.empty()) throw InputError("merge: no parts");
+  std::sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) {
+    return a.from != b.from ? a.from < b.from : a.to < b.to;
+  });
+  const Part& f = parts.front();
+  std::int64_t next = 0;
+  for (const Part& p : parts) {
+    if (p.key != f.key || p.kind != f.kind || p.total != f.total || p.width != f.width) {
+      throw InputError(fmt::format("merge: parts of '{}' and '{}' do not belong together", f.key,
+                                   p.key));
+    }
+    if (p.from != next) {
+      throw InputError(fmt::format("merge: range '{}' has {} [{}, {}) (of {}): a part is {}",
+                                   f.key, p.from > next ? "no trials in" : "trials twice in",
+                                   std::min(next, p.from), std::max(next, p.from), f.total,
+                                   p.from > next ? "missing" : "duplicated"));
+    }
+    next = p.to;
+  }
+  if (next != f.total) {
+    throw InputError(fmt::format("merge: range '{}' has no trials in [{}, {}): a part is missing",
+                                 f.key, next, f.total));
+  }
+  if (parts.size() == 1) return std::move(parts.front());
+  Part out;
+  out.key = f.key;
+  out.kind = f.kind;
+  out.from = 0;
+  out.to = f.total;
+  out.total = f.total;
+  out.width = f.width;
+  switch (f.kind) {
+    case PartKind::kSimulation: {
+      std::vector<sim::Result> results;
+      for (Part& p : parts) {
+        if (p.to > p.from) results.push_back(std::move(p.result));
+      }
+      out.result = sim::MergeShards(results);
+      break;
+    }
+    case PartKind::kSamples:
+      for (const Part& p : parts) out.samples.insert(out.samples.end(), p.samples.begin(), p.samples.end());
+      break;
+    case PartKind::kWhole:
+      throw InputError(fmt::format("merge: the result of '{}' is given twice", f.key));
+  }
+  return out;
+}
+
+std::vector<char> PartImage(const Part& part) {
+  const H5File file = H5File::CreateInMemory("part:" + part.key);
+  const H5Group root = file.Root();
+  root.SetString("format", "boundcheck-part");
+  WritePart(root, 0, part);
+  return file.Image();
+}
+
+Part PartFromImage(std::span<const char> image, const std::string& name) {
+  const H5File file = H5File::OpenImage(image, name);
+  return ReadPart(file.Root().OpenGroup("0"));
+}
+
+}  // namespace boundcheck::shard

@@ -1,0 +1,113 @@
+#include "app/shard/simulate_run.h"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+#include "lib/sim/quantile.h"
+
+namespace boundcheck::shard {
+
+sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std::int64_t from,
+                        std::int64_t to, const std::function<void(const sim::Result&)>& sink,
+                        const std::function<void(double)>& progress) {
+  sim::Result header;
+  double seconds = 0.0;
+  std::int64_t fallbacks = 0;
+  const double total = static_cast<double>(to - from);
+  for (std::int64_t begin = from; begin < to; begin += kTrialsPerChunk) {
+    const std::int64_t end = std::min(to, begin + kTrialsPerChunk);
+    sim::Options o = options;
+    o.trials_from = begin;
+    o.trials_to = end;
+    if (progress) {
+      o.progress = [&progress, begin, end, from, total](double f) {
+        progress((static_cast<double>(begin - from) + f * static_cast<double>(end - begin)) / total);
+      };
+    }
+    sim::Result r = sim::Simulate(problem, o);
+    seconds += r.seconds;
+    fallbacks += r.fallback_solves;
+    if (sink) sink(r);
+    if (begin == from) {
+      header = std::move(r);
+      header.state_norm.clear();
+      header.subsampled_norm.clear();
+      header.estimation_error.clear();
+      header.max_control_norm.clear();
+      for (sim::ViolationRecord& v : header.violations) {
+        v.first_violation.clear();
+        v.violating_trials.clear();
+      }
+    }
+  }
+  if (progress) progress(1.0);
+  header.trials_from = from;
+  header.trials_to = to;
+  header.seconds = seconds;
+  header.fallback_solves = fallbacks;
+  header.steps_per_second =
+      seconds > 0.0 ? total * static_cast<double>(header.horizon) / seconds : 0.0;
+  return header;
+}
+
+GridQuantiles QuantilesOfColumns(std::size_t times,
+                                 const std::function<std::vector<double>(std::size_t)>& column) {
+  const double ps[2] = {0.5, 0.9};
+  GridQuantiles q;
+  q.reserve(times);
+  for (std::size_t g = 0; g < times; ++g) {
+    const std::vector<double> values = column(g);
+    const std::vector<double> v =
+        sim::Quantiles(values, ps, sim::QuantileDefinition::kInverseEcdf);
+    q.push_back({v[0], v[1]});
+  }
+  return q;
+}
+
+MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts) {
+  if (parts.empty()) throw InputError("merge: no simulation parts");
+  std::sort(parts.begin(), parts.end(), [](const ResultColumns* a, const ResultColumns* b) {
+    return a->header().trials_from < b->header().trials_from;
+  });
+  const sim::Result& f = parts.front()->header();
+  MergedSimulation out;
+  out.header = f;
+  out.header.seconds = 0.0;
+  out.header.fallback_solves = 0;
+  std::int64_t next = f.trials_from;
+  for (const ResultColumns* p : parts) {
+    const sim::Result& h = p->header();
+    if (h.trials_from != next) {
+      throw InputError(fmt::format("merge: trials [{}, {}) are {} the simulate shards",
+                                   std::min(next, h.trials_from), std::max(next, h.trials_from),
+                                   h.trials_from > next ? "missing from" : "twice in"));
+    }
+    if (h.t_grid != f.t_grid || h.tau_grid != f.tau_grid || h.seed != f.seed ||
+        h.horizon != f.horizon || h.mode != f.mode || h.trials != f.trials) {
+      throw InputError("merge: the simulate shards come from different runs (grid, seed, "
+                       "horizon, mode or trial count differ)");
+    }
+    next = h.trials_to;
+    out.header.seconds += h.seconds;
+    out.header.fallback_solves += h.fallback_solves;
+  }
+  out.header.trials_to = next;
+  out.header.steps_per_second =
+      out.header.seconds > 0.0 ? static_cast<double>(out.header.count()) *
+                                     static_cast<double>(out.header.horizon) / out.header.seconds
+                               : 0.0;
+  out.quantiles = QuantilesOfColumns(f.t_grid.size(), [&](std::size_t g) {
+    std::vector<double> column;
+    column.reserve(static_cast<std::size_t>(out.header.count()));
+    for (const ResultColumns* p : parts) {
+      const std::vector<double> c = p->StateNorm(g);
+      column.insert(column.end(), c.begin(), c.end());
+    }
+    return column;
+  });
+  return out;
+}
+
+}  // namespace boundcheck::shard

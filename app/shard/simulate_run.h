@@ -1,0 +1,53 @@
+#pragma once
+// The simulate command's run in bounded memory, and its output statistics
+// from any set of parts (one process, shard files, MPI images): one path, so
+// `merge` and boundcheck-mpi print what the unsplit run prints.
+//
+// RunInChunks runs trials [from, to) as consecutive sim::Simulate calls of at
+// most kTrialsPerChunk trials and hands each chunk's Result to a sink (the
+// dump / shard file writers): memory is one chunk, whatever the trial count.
+// The printed quantiles of |X_t| need every trial's value at one grid time at
+// once: with a file they are read back one grid column at a time (8 bytes per
+// trial); without one, the |X_t| columns are kept (8 bytes per trial and grid
+// time).
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "app/shard/result_h5.h"
+#include "lib/problem.h"
+#include "lib/sim/simulator.h"
+
+namespace boundcheck::shard {
+
+// Trials per sim::Simulate call of a long run (~24 MB of statistics at the
+// default grids of a 10^4-step horizon).
+inline constexpr std::int64_t kTrialsPerChunk = 16384;
+
+// Runs trials [from, to) of (problem, options) chunk by chunk; `sink` gets each
+// chunk in trial order; `progress` the fraction of [from, to) done. Returns the
+// run's Result without per-trial arrays (grids, metadata, trials [from, to),
+// summed seconds and fallbacks, steps per second).
+sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std::int64_t from,
+                        std::int64_t to, const std::function<void(const sim::Result&)>& sink,
+                        const std::function<void(double)>& progress);
+
+// The median and 90th percentile of |X_t| per t-grid point (sec:sim), exact
+// (lib/sim/quantile.h, inverse empirical CDF).
+using GridQuantiles = std::vector<std::array<double, 2>>;
+GridQuantiles QuantilesOfColumns(std::size_t times,
+                                 const std::function<std::vector<double>(std::size_t)>& column);
+
+// Parts of one simulate run (any order): their merged header (trials [first
+// from, last to), summed seconds) and the quantiles over all their trials, one
+// grid column at a time. Throws InputError unless they tile one range of one
+// run exactly.
+struct MergedSimulation {
+  sim::Result header;
+  GridQuantiles quantiles;
+};
+MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts);
+
+}  // namespace boundcheck::shard

@@ -1,0 +1,215 @@
+#include "app/shard/trial_split_impl.h"
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+
+namespace boundcheck::shard {
+
+namespace {
+
+std::int64_t TotalTrials(const Problem& problem, const sim::Options& options,
+                         const std::string& key) {
+  if (options.trials_from != 0 || options.trials_to != -1) {
+    throw InputError(fmt::format("range '{}': a split range must be the whole [0, trials)", key));
+  }
+  return options.trials >= 0 ? options.trials : problem.simulation.trials;
+}
+
+Part SimulationPart(const std::string& key, const Problem& problem, const sim::Options& options,
+                    ShardSpec spec) {
+  Part p;
+  p.key = key;
+  p.kind = PartKind::kSimulation;
+  p.total = TotalTrials(problem, options, key);
+  std::tie(p.from, p.to) = RequirePart(key, p.total, spec);
+  sim::Options o = options;
+  o.trials_from = p.from;
+  o.trials_to = p.to;
+  p.result = sim::Simulate(problem, o);
+  return p;
+}
+
+Part SamplePart(const std::string& key, std::int64_t count, int width,
+                const checks::SampleFill& fill, ShardSpec spec) {
+  Part p;
+  p.key = key;
+  p.kind = PartKind::kSamples;
+  p.total = count;
+  p.width = width;
+  std::tie(p.from, p.to) = RequirePart(key, count, spec);
+  p.samples.resize(static_cast<std::size_t>((p.to - p.from) * width));
+  fill(p.from, p.to, p.samples.data());
+  return p;
+}
+
+Part WholePart(const std::string& key, const checks::CheckResult& result) {
+  Part p;
+  p.key = key;
+  p.kind = PartKind::kWhole;
+  p.from = 0;
+  p.to = p.total = 1;
+  p.whole = checks::ToJson(result).dump();
+  return p;
+}
+
+checks::CheckResult ResultOf(const Part& p) {
+  try {
+    return checks::CheckResultFromJson(nlohmann::json::parse(p.whole));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("merge: the stored result of '{}' is not a check result: {}", p.key,
+                                 e.what()));
+  }
+}
+
+// The result a shard that does not own a whole check returns (never reported:
+// a shard run prints no verdicts).
+checks::CheckResult NotHere(const std::string& label, int owner, int n) {
+  return checks::NotApplicableResult(label, "", checks::ClaimKind::kDeterministic,
+                                     fmt::format("run by shard {}/{}", owner, n));
+}
+
+}  // namespace
+
+std::pair<std::int64_t, std::int64_t> RequirePart(const std::string& key, std::int64_t total,
+                                                  ShardSpec spec) {
+  const auto range = PartRange(total, spec.k, spec.n);
+  if (range.first == range.second) {
+    throw InputError(fmt::format(
+        "range '{}' has {} trials: too few to split into {} parts (part {} would be empty); use "
+        "fewer parts or more trials",
+        key, total, spec.n, spec.k));
+  }
+  return range;
+}
+
+// ---- ShardSplit ----
+
+sim::Result ShardSplit::Simulate(const std::string& key, const Problem& problem,
+                                 const sim::Options& options) {
+  parts_.push_back(SimulationPart(NextKey(key), problem, options, spec_));
+  return parts_.back().result;
+}
+
+std::vector<double> ShardSplit::Sample(const std::string& key, std::int64_t count, int width,
+                                       const checks::SampleFill& fill) {
+  parts_.push_back(SamplePart(NextKey(key), count, width, fill, spec_));
+  return parts_.back().samples;
+}
+
+checks::CheckResult ShardSplit::Whole(const std::string& label,
+                                      const std::function<checks::CheckResult()>& run) {
+  int index = 0;
+  const std::string key = NextWholeKey(label, &index);
+  const int owner = index % spec_.n + 1;
+  if (owner != spec_.k) return NotHere(label, owner, spec_.n);
+  const checks::CheckResult r = run();
+  parts_.push_back(WholePart(key, r));
+  return r;
+}
+
+// ---- MergeSplit ----
+
+MergeSplit::MergeSplit(std::vector<ShardFile> files) {
+  for (ShardFile& f : files) {
+    for (Part& p : f.parts) parts_[p.key].push_back(std::move(p));
+  }
+}
+
+Part MergeSplit::Take(const std::string& key, PartKind kind) {
+  const auto it = parts_.find(key);
+  if (it == parts_.end() || it->second.empty()) {
+    throw InputError(fmt::format("merge: the shard files hold no part of range '{}' (shards of "
+                                 "another run, or of other options?)",
+                                 key));
+  }
+  Part merged = MergeParts(std::move(it->second));
+  parts_.erase(it);
+  if (merged.kind != kind) {
+    throw InputError(fmt::format("merge: range '{}' holds data of another kind", key));
+  }
+  return merged;
+}
+
+sim::Result MergeSplit::Simulate(const std::string& key, const Problem& problem,
+                                 const sim::Options& options) {
+  const std::string k = NextKey(key);
+  const std::int64_t total = TotalTrials(problem, options, k);
+  Part p = Take(k, PartKind::kSimulation);
+  const sim::Result& r = p.result;
+  const std::int64_t horizon = options.horizon >= 0 ? options.horizon : problem.simulation.horizon;
+  const std::uint64_t seed = options.seed.value_or(problem.simulation.seed);
+  const std::vector<std::int64_t> grid =
+      sim::MakeGrid(horizon, options.grid_points_per_decade, options.times, "times");
+  if (r.trials != total || r.horizon != horizon || r.seed != seed || r.mode != options.mode ||
+      r.t_grid != grid || r.violations.size() != options.bounds.size() ||
+      r.estimation_error.empty() == options.estimation_error) {
+    throw InputError(fmt::format(
+        "merge: range '{}' was simulated with other settings (stored: {} trials, horizon {}, seed "
+        "{}; now: {} trials, horizon {}, seed {})",
+        k, r.trials, r.horizon, r.seed, total, horizon, seed));
+  }
+  return std::move(p.result);
+}
+
+std::vector<double> MergeSplit::Sample(const std::string& key, std::int64_t count, int width,
+                                       const checks::SampleFill& fill) {
+  const std::string k = NextKey(key);
+  Part p = Take(k, PartKind::kSamples);
+  if (p.total != count || p.width != width) {
+    throw InputError(fmt::format("merge: range '{}' holds {} x {} samples, the run needs {} x {}",
+                                 k, p.total, p.width, count, width));
+  }
+  return std::move(p.samples);
+}
+
+checks::CheckResult MergeSplit::Whole(const std::string& label,
+                                      const std::function<checks::CheckResult()>& run) {
+  int index = 0;
+  return ResultOf(Take(NextWholeKey(label, &index), PartKind::kWhole));
+}
+
+void MergeSplit::RequireAllUsed() const {
+  for (const auto& [key, parts] : parts_) {
+    if (!parts.empty()) {
+      throw InputError(fmt::format(
+          "merge: the shard files hold range '{}', which this run does not have (shards of "
+          "another run?)",
+          key));
+    }
+  }
+}
+
+// ---- ExchangeSplit ----
+
+Part ExchangeSplit::Reduce(const Part& mine) {
+  const std::vector<std::vector<char>> images = exchange_.AllGather(PartImage(mine));
+  std::vector<Part> parts;
+  for (std::size_t r = 0; r < images.size(); ++r) {
+    parts.push_back(PartFromImage(images[r], fmt::format("{} from rank {}", mine.key, r)));
+  }
+  return MergeParts(std::move(parts));
+}
+
+sim::Result ExchangeSplit::Simulate(const std::string& key, const Problem& problem,
+                                    const sim::Options& options) {
+  return Reduce(SimulationPart(NextKey(key), problem, options, spec())).result;
+}
+
+std::vector<double> ExchangeSplit::Sample(const std::string& key, std::int64_t count, int width,
+                                          const checks::SampleFill& fill) {
+  return Reduce(SamplePart(NextKey(key), count, width, fill, spec())).samples;
+}
+
+checks::CheckResult ExchangeSplit::Whole(const std::string& label,
+                                         const std::function<checks::CheckResult()>& run) {
+  int index = 0;
+  const std::string key = NextWholeKey(label, &index);
+  const int owner = index % exchange_.size();
+  std::vector<char> mine;
+  if (owner == exchange_.rank()) mine = PartImage(WholePart(key, run()));
+  const std::vector<std::vector<char>> images = exchange_.AllGather(mine);
+  return ResultOf(PartFromImage(images[static_cast<std::size_t>(owner)], key));
+}
+
+}  // namespace boundcheck::shard

@@ -1,0 +1,90 @@
+// Scale-out figures (docs/cluster.md), as ratios measured in one run:
+//   1. the same simulate run as 2 MPI ranks x 1 thread (boundcheck-mpi) against
+//      1 process x 2 threads (boundcheck): rate ratio, target >= 0.9;
+//   2. `boundcheck merge` of 2 simulate shards against the time of the run
+//      the shards make up.
+// Wall time of the whole commands, as a user sees them (process start, MPI
+// start-up, the exchange of the parts and the output included). 1-process and
+// 2-rank runs alternate (5 pairs, best of each), so load from other jobs hits
+// both alike. `bench_mpi 0.25` runs everything 4x shorter.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace {
+
+#ifndef BOUNDCHECK_MPI_BINARY
+#define BOUNDCHECK_MPI_BINARY ""
+#define MPIEXEC_BINARY ""
+#endif
+
+// Wall seconds of `command` (stdout and stderr discarded); exits on failure.
+double TimeCommand(const std::string& command) {
+  const auto start = std::chrono::steady_clock::now();
+  const int rc = std::system((command + " > /dev/null 2>&1").c_str());
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (rc != 0) {
+    std::fprintf(stderr, "bench_mpi: failed (%d): %s\n", rc, command.c_str());
+    std::exit(1);
+  }
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double scale = argc > 1 ? std::atof(argv[1]) : 1.0;
+  const std::string bc = BOUNDCHECK_BINARY;
+  const std::string mpi = BOUNDCHECK_MPI_BINARY;
+  const auto trials = static_cast<long long>(std::max(64.0, 8192 * scale));
+  const long long horizon = 20000;
+  const std::string sim = fmt::format("simulate --example plant1 --trials {} --horizon {} --json",
+                                      trials, horizon);
+  const double steps = static_cast<double>(trials) * horizon;
+  std::printf("bench_mpi: plant 1 (n = 2, m = 1, kappa = 2), %lld trials x %lld steps per run\n",
+              trials, horizon);
+
+  if (mpi.empty()) {
+    std::printf("2 ranks x 1 thread vs 1 process x 2 threads: not measured (boundcheck-mpi was not "
+                "built: MPI not found)\n");
+  } else {
+    const std::string mpirun = fmt::format(
+        "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 {}",
+        MPIEXEC_BINARY, mpi);
+    double one = 1e300, two = 1e300, lo = 1e300, hi = 0.0;
+    for (int pair = 0; pair < 5; ++pair) {
+      const double a = TimeCommand(bc + " " + sim + " --threads 2");
+      const double b = TimeCommand(mpirun + " " + sim + " --threads 1");
+      one = std::min(one, a);
+      two = std::min(two, b);
+      lo = std::min(lo, a / b);
+      hi = std::max(hi, a / b);
+    }
+    std::printf("1 process x 2 threads: %.3g steps/s (%.2f s)\n", steps / one, one);
+    std::printf("2 MPI ranks x 1 thread: %.3g steps/s (%.2f s)\n", steps / two, two);
+    std::printf("ratio (2 ranks / 2 threads): %.2f (pairs %.2f-%.2f); target >= 0.9: %s\n",
+                one / two, lo, hi, one / two >= 0.9 ? "met" : "NOT met");
+  }
+
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / fmt::format("bench_mpi_{}", ::getpid());
+  std::filesystem::create_directories(dir);
+  double run = 0.0;
+  for (int k = 1; k <= 2; ++k) {
+    run += TimeCommand(fmt::format("{} {} --threads 1 --shard {}/2 --save {}", bc, sim, k,
+                                   (dir / fmt::format("s{}.h5", k)).string()));
+  }
+  const double merge = TimeCommand(fmt::format("{} merge {} {} --json", bc, (dir / "s2.h5").string(),
+                                               (dir / "s1.h5").string()));
+  std::filesystem::remove_all(dir);
+  std::printf("merge of 2 simulate shards: %.3f s against %.2f s of running them (%.2f%%)\n", merge,
+              run, 100.0 * merge / run);
+  return 0;
+}

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# boundcheck-mpi on 2 ranks (1 thread each) against boundcheck: simulate and
+# check print the same results, certify --deterministic writes byte-identical
+# report.md and results.json. Usage: mpi_test.sh BOUNDCHECK BOUNDCHECK_MPI MPIRUN
+# (ctest; as root OpenMPI needs the two OMPI_ALLOW_RUN_AS_ROOT variables).
+set -euo pipefail
+bc="$1"; bcmpi="$2"; mpirun="$3"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+run2() { "$mpirun" --oversubscribe -np 2 "$bcmpi" "$@"; }
+# Drop the timing fields (and the threads, which are per rank).
+strip() { /usr/bin/python3 -c '
+import json, sys
+j = json.load(sys.stdin)
+for k in ("seconds", "steps_per_second", "threads"): j.pop(k, None)
+print(json.dumps(j, sort_keys=True))'; }
+fail() { echo "FAIL: $*"; exit 1; }
+
+sim=(simulate --example plant1 --trials 70 --horizon 400 --times 3,33 --threads 1 --json)
+"$bc" "${sim[@]}" | strip > "$tmp/sim1"
+run2 "${sim[@]}" | strip > "$tmp/sim2"
+cmp -s "$tmp/sim1" "$tmp/sim2" || { diff "$tmp/sim1" "$tmp/sim2" | head; fail "simulate differs"; }
+grep -q '"trials_to": 70' "$tmp/sim2" || fail "simulate: not all trials"
+
+plant="$(dirname "$0")/../../reports/plants/example.toml"
+claims=(--claims lemma:sat-func-bound,prop:stability-random-varying-param,lemma:stability-deterministic-param --scale 0.02 --threads 1)
+"$bc" check "$plant" "${claims[@]}" --json | strip > "$tmp/check1"
+run2 check "$plant" "${claims[@]}" --json | strip > "$tmp/check2"
+cmp -s "$tmp/check1" "$tmp/check2" || { diff "$tmp/check1" "$tmp/check2" | head; fail "check differs"; }
+
+cert=(--trials 40 --horizon 300 "${claims[@]}" --deterministic)
+"$bc" certify "$plant" "${cert[@]}" --out "$tmp/r1" > /dev/null
+run2 certify "$plant" "${cert[@]}" --out "$tmp/r2" > "$tmp/out2"
+for f in report.md results.json; do
+  cmp -s "$tmp/r1/$f" "$tmp/r2/$f" || { diff "$tmp/r1/$f" "$tmp/r2/$f" | head; fail "certify $f differs"; }
+done
+grep -q "^report: " "$tmp/out2" || fail "certify: rank 0 printed no report line"
+[ "$(grep -c '^report: ' "$tmp/out2")" = 1 ] || fail "certify: more than one rank printed"
+
+# Bad input on every rank: exit 2 with the parser's message.
+set +e
+run2 simulate --example nope > "$tmp/bad" 2>&1
+rc=$?
+set -e
+[ "$rc" = 2 ] || { cat "$tmp/bad"; fail "bad input gave exit $rc, not 2"; }
+grep -q "example" "$tmp/bad" || fail "bad input: no message"
+echo "boundcheck-mpi: simulate, check and certify on 2 ranks equal boundcheck"
