@@ -7,6 +7,7 @@
 // start-up, the exchange of the parts and the output included). 1-process and
 // 2-rank runs alternate (5 pairs, best of each), so load from other jobs hits
 // both alike. `bench_mpi 0.25` runs everything 4x shorter.
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,8 +16,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-
-#include <fmt/format.h>
 
 namespace {
 
@@ -45,15 +44,16 @@ int main(int argc, char** argv) {
   const std::string mpi = BOUNDCHECK_MPI_BINARY;
   const auto trials = static_cast<long long>(std::max(64.0, 8192 * scale));
   const long long horizon = 20000;
-  const std::string sim = fmt::format("simulate --example plant1 --trials {} --horizon {} --json",
-                                      trials, horizon);
+  const std::string sim =
+      fmt::format("simulate --example plant1 --trials {} --horizon {} --json", trials, horizon);
   const double steps = static_cast<double>(trials) * horizon;
   std::printf("bench_mpi: plant 1 (n = 2, m = 1, kappa = 2), %lld trials x %lld steps per run\n",
               trials, horizon);
 
   if (mpi.empty()) {
-    std::printf("2 ranks x 1 thread vs 1 process x 2 threads: not measured (boundcheck-mpi was not "
-                "built: MPI not found)\n");
+    std::printf(
+        "2 ranks x 1 thread vs 1 process x 2 threads: not measured (boundcheck-mpi was not "
+        "built: MPI not found)\n");
   } else {
     const std::string mpirun = fmt::format(
         "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 {}",
@@ -81,8 +81,8 @@ int main(int argc, char** argv) {
     run += TimeCommand(fmt::format("{} {} --threads 1 --shard {}/2 --save {}", bc, sim, k,
                                    (dir / fmt::format("s{}.h5", k)).string()));
   }
-  const double merge = TimeCommand(fmt::format("{} merge {} {} --json", bc, (dir / "s2.h5").string(),
-                                               (dir / "s1.h5").string()));
+  const double merge = TimeCommand(
+      fmt::format("{} merge {} {} --json", bc, (dir / "s2.h5").string(), (dir / "s1.h5").string()));
   std::filesystem::remove_all(dir);
   std::printf("merge of 2 simulate shards: %.3f s against %.2f s of running them (%.2f%%)\n", merge,
               run, 100.0 * merge / run);

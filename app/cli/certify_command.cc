@@ -227,7 +227,7 @@ std::string CommandLineAsTyped() {
 }  // namespace
 
 int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& out) {
-  const shard::RunHeader& h = files.front().header;
+  const shard::RunHeader h = files.front().header;  // a copy: files move below
   nlohmann::json j;
   report::CertifyOptions options;
   try {

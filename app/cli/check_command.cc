@@ -280,7 +280,7 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
 
 int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   const auto start = std::chrono::steady_clock::now();
-  const shard::RunHeader& h = files.front().header;
+  const shard::RunHeader h = files.front().header;  // a copy: files move below
   nlohmann::json o;
   try {
     o = nlohmann::json::parse(h.options);

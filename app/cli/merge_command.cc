@@ -4,15 +4,16 @@
 // report folder it writes). Refuses (exit 2, naming the files and what
 // differs) shards of different plants, options, seeds or versions, and
 // missing or duplicated parts.
+#include "app/cli/merge_command.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "app/cli/commands.h"
-#include "app/cli/merge_command.h"
 #include "app/cli/simulate_command.h"
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
@@ -30,8 +31,8 @@ struct MergeArgs {
 };
 
 // Simulate shards are merged one grid column at a time (they may be large).
-int MergeSimulate(const std::vector<std::string>& paths, const std::vector<shard::RunHeader>& headers,
-                  bool json) {
+int MergeSimulate(const std::vector<std::string>& paths,
+                  const std::vector<shard::RunHeader>& headers, bool json) {
   std::vector<shard::H5File> files;
   std::vector<shard::H5Group> groups;
   std::vector<std::unique_ptr<shard::ResultColumns>> parts;
@@ -62,14 +63,17 @@ int RunMerge(const MergeArgs& a) {
   shard::CheckShardSet(a.files, headers);
   const std::string& command = headers.front().command;
   if (command != "certify" && !a.out.empty()) {
-    throw InputError(fmt::format("merge: --out is for certify shards; these are {} shards", command));
+    throw InputError(
+        fmt::format("merge: --out is for certify shards; these are {} shards", command));
   }
   if (command == "simulate") return MergeSimulate(a.files, headers, a.json);
   std::vector<shard::ShardFile> files;
   for (const std::string& path : a.files) files.push_back(shard::LoadShardFile(path));
   if (command == "check") return MergeCheckShards(std::move(files), a.json);
   if (command == "certify") {
-    if (a.json) throw InputError("merge: --json is for simulate and check shards (certify writes results.json)");
+    if (a.json)
+      throw InputError(
+          "merge: --json is for simulate and check shards (certify writes results.json)");
     return MergeCertifyShards(std::move(files), a.out);
   }
   throw InputError(fmt::format("merge: {} holds shards of '{}', not of simulate, check or certify",
@@ -85,9 +89,7 @@ void RegisterMerge(CLI::App& app, Action& action) {
   cmd->add_option("files", args.files, "the shard files (HDF5), any order")->required();
   cmd->add_flag("--json", args.json, "print one JSON object (simulate, check)");
   cmd->add_option("--out", args.out, "report folder (certify; default: the run's)");
-  cmd->callback([&action]() {
-    action = []() { return RunMerge(args); };
-  });
+  cmd->callback([&action]() { action = []() { return RunMerge(args); }; });
 }
 
 }  // namespace boundcheck::cli

@@ -1,13 +1,12 @@
 #include "app/cli/progress_line.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-
-#include <fmt/format.h>
 
 namespace boundcheck::cli {
 

@@ -9,12 +9,11 @@
 // rank aborts the job with the command's exit code (lib/errors.h).
 #include <mpi.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
 #include "app/mpi/mpi_exchange.h"
@@ -23,8 +22,8 @@
 namespace {
 
 [[noreturn]] void Fail(int rank, const std::string& message, int code) {
-  std::cerr << "boundcheck-mpi" << (rank > 0 ? " (rank " + std::to_string(rank) + ")" : "")
-            << ": " << message << "\n";
+  std::cerr << "boundcheck-mpi" << (rank > 0 ? " (rank " + std::to_string(rank) + ")" : "") << ": "
+            << message << "\n";
   std::cerr.flush();
   MPI_Abort(MPI_COMM_WORLD, code);
   std::exit(code);
@@ -38,8 +37,9 @@ int main(int argc, char** argv) {
   const int rank = exchange.rank();
   // One progress report per job: rank 0's.
   if (rank != 0) setenv("BOUNDCHECK_PROGRESS", "off", 1);
-  CLI::App app{"boundcheck-mpi: the boundcheck subcommands with every Monte Carlo range split "
-               "over the MPI ranks"};
+  CLI::App app{
+      "boundcheck-mpi: the boundcheck subcommands with every Monte Carlo range split "
+      "over the MPI ranks"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(BOUNDCHECK_VERSION));
   boundcheck::cli::Action action;

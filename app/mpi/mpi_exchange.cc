@@ -1,8 +1,8 @@
 #include "app/mpi/mpi_exchange.h"
 
-#include <limits>
-
 #include <fmt/format.h>
+
+#include <limits>
 
 #include "lib/errors.h"
 
@@ -17,9 +17,10 @@ std::vector<std::vector<char>> MpiExchange::Collect(std::span<const char> mine, 
   // MPI counts are int: one part must stay below 2 GiB (a simulate part of
   // ~10^6 trials at the default grids is ~1 GB; split further with more ranks).
   if (mine.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
-    throw InputError(fmt::format("boundcheck-mpi: a part of {} bytes exceeds MPI's 2 GiB message "
-                                 "limit; use more ranks",
-                                 mine.size()));
+    throw InputError(
+        fmt::format("boundcheck-mpi: a part of {} bytes exceeds MPI's 2 GiB message "
+                    "limit; use more ranks",
+                    mine.size()));
   }
   const int count = static_cast<int>(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size_));
@@ -36,9 +37,10 @@ std::vector<std::vector<char>> MpiExchange::Collect(std::span<const char> mine, 
   }
   const bool receives = everywhere || rank_ == 0;
   if (receives && total > std::numeric_limits<int>::max()) {
-    throw InputError(fmt::format("boundcheck-mpi: the parts total {} bytes, above MPI's 2 GiB "
-                                 "limit for one exchange",
-                                 total));
+    throw InputError(
+        fmt::format("boundcheck-mpi: the parts total {} bytes, above MPI's 2 GiB "
+                    "limit for one exchange",
+                    total));
   }
   std::vector<char> all(receives ? static_cast<std::size_t>(total) : 0);
   if (everywhere) {

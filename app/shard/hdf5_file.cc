@@ -1,8 +1,8 @@
 #include "app/shard/hdf5_file.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
+
+#include <algorithm>
 
 #include "lib/errors.h"
 
@@ -71,9 +71,9 @@ template <typename T>
 void Write1d(const H5Group& g, const std::string& name, hid_t type, std::span<const T> values) {
   const hsize_t dims[1] = {values.size()};
   H5Id space(H5Screate_simple(1, dims, nullptr));
-  H5Id set(Check(H5Dcreate2(g.id(), name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
-                            H5P_DEFAULT),
-                 fmt::format("cannot create dataset '{}' in {}", name, g.where())));
+  H5Id set(Check(
+      H5Dcreate2(g.id(), name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      fmt::format("cannot create dataset '{}' in {}", name, g.where())));
   if (!values.empty()) {
     CheckStatus(H5Dwrite(set.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
                 fmt::format("cannot write dataset '{}' in {}", name, g.where()));
@@ -110,14 +110,29 @@ H5Id& H5Id::operator=(H5Id&& other) noexcept {
 void H5Id::Reset() {
   if (id_ < 0) return;
   switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
-    default: break;
+    case H5I_FILE:
+      H5Fclose(id_);
+      break;
+    case H5I_GROUP:
+      H5Gclose(id_);
+      break;
+    case H5I_DATASET:
+      H5Dclose(id_);
+      break;
+    case H5I_DATASPACE:
+      H5Sclose(id_);
+      break;
+    case H5I_ATTR:
+      H5Aclose(id_);
+      break;
+    case H5I_DATATYPE:
+      H5Tclose(id_);
+      break;
+    case H5I_GENPROP_LST:
+      H5Pclose(id_);
+      break;
+    default:
+      break;
   }
   id_ = -1;
 }
@@ -159,9 +174,9 @@ void H5Group::SetInts(const std::string& name, std::span<const std::int64_t> val
   if (H5Aexists(id(), name.c_str()) > 0) H5Adelete(id(), name.c_str());
   const hsize_t dims[1] = {values.size()};
   H5Id space(values.empty() ? H5Screate(H5S_NULL) : H5Screate_simple(1, dims, nullptr));
-  H5Id attr(Check(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.get(), H5P_DEFAULT,
-                             H5P_DEFAULT),
-                  fmt::format("cannot write attribute '{}' of {}", name, where_)));
+  H5Id attr(
+      Check(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            fmt::format("cannot write attribute '{}' of {}", name, where_)));
   if (!values.empty()) {
     CheckStatus(H5Awrite(attr.get(), H5T_NATIVE_INT64, values.data()),
                 fmt::format("cannot write attribute '{}' of {}", name, where_));
@@ -309,7 +324,7 @@ H5File H5File::Create(const std::string& path) {
 
 H5File H5File::OpenReadOnly(const std::string& path) {
   Quiet();
-  if (H5Fis_accessible(path.c_str(), H5P_DEFAULT) <= 0) {
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw InputError(path + " is not a readable HDF5 file");
   }
   return H5File(H5Id(Check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),

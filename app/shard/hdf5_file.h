@@ -9,12 +9,12 @@
 // attribute 'seed' of /parts/0 in a.h5"), so a bad shard file is bad input
 // (exit 2).
 
+#include <hdf5.h>
+
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <hdf5.h>
 
 namespace boundcheck::shard {
 
@@ -94,8 +94,8 @@ class H5Matrix {
  private:
   H5Matrix(H5Id id, std::string where, std::int64_t rows, std::int64_t cols, bool one_d)
       : id_(std::move(id)), where_(std::move(where)), rows_(rows), cols_(cols), one_d_(one_d) {}
-  void Transfer(bool write, hid_t mem_type, std::int64_t col, std::int64_t row,
-                std::int64_t count, void* data) const;
+  void Transfer(bool write, hid_t mem_type, std::int64_t col, std::int64_t row, std::int64_t count,
+                void* data) const;
   H5Id id_;
   std::string where_;
   std::int64_t rows_ = 0, cols_ = 0;

@@ -1,6 +1,7 @@
 #include "app/shard/result_h5.h"
 
 #include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
 #include "lib/errors.h"
@@ -11,7 +12,8 @@ namespace boundcheck::shard {
 namespace {
 
 sim::Mode ModeFromString(const std::string& text, const std::string& where) {
-  for (sim::Mode m : {sim::Mode::kAlgorithm1, sim::Mode::kUncontrolled, sim::Mode::kFrozenEstimate}) {
+  for (sim::Mode m :
+       {sim::Mode::kAlgorithm1, sim::Mode::kUncontrolled, sim::Mode::kFrozenEstimate}) {
     if (text == sim::ToString(m)) return m;
   }
   throw InputError(fmt::format("{}: mode is '{}', not a simulation mode", where, text));
@@ -130,10 +132,9 @@ ResultWriter::ResultWriter(const H5Group& group, const sim::Result& layout, std:
   max_u_ = std::make_unique<H5Matrix>(
       H5Matrix::Create(group, "max_abs_u", rows, 1, H5Matrix::Type::kDouble, true));
   if (!layout.violations.empty()) {
-    first_violation_ = std::make_unique<H5Matrix>(
-        H5Matrix::Create(group, "first_violation", rows,
-                         static_cast<std::int64_t>(layout.violations.size()),
-                         H5Matrix::Type::kInt64));
+    first_violation_ = std::make_unique<H5Matrix>(H5Matrix::Create(
+        group, "first_violation", rows, static_cast<std::int64_t>(layout.violations.size()),
+        H5Matrix::Type::kInt64));
   }
 }
 
@@ -154,16 +155,17 @@ void ResultWriter::Append(const sim::Result& chunk) {
   }
   max_u_->WriteColumn(0, row, std::span<const double>(chunk.max_control_norm));
   for (std::size_t c = 0; c < chunk.violations.size(); ++c) {
-    first_violation_->WriteColumn(static_cast<std::int64_t>(c), row,
-                                  std::span<const std::int64_t>(chunk.violations[c].first_violation));
+    first_violation_->WriteColumn(
+        static_cast<std::int64_t>(c), row,
+        std::span<const std::int64_t>(chunk.violations[c].first_violation));
   }
   next_ = chunk.trials_to;
 }
 
 void ResultWriter::Finish(int threads, double seconds, std::int64_t fallback_solves) {
   if (next_ != to_) {
-    throw InputError(fmt::format("ResultWriter: rows [{}, {}) written of [{}, {})", from_, next_,
-                                 from_, to_));
+    throw InputError(
+        fmt::format("ResultWriter: rows [{}, {}) written of [{}, {})", from_, next_, from_, to_));
   }
   group_.SetInt("threads", threads);
   group_.SetDouble("seconds", seconds);
@@ -188,7 +190,8 @@ sim::Result ReadResult(const H5Group& group) {
   };
   r.state_norm = read_grid_major("state_norm", times);
   r.subsampled_norm = read_grid_major("subsampled_state_norm", taus);
-  if (group.Has("estimation_error")) r.estimation_error = read_grid_major("estimation_error", times);
+  if (group.Has("estimation_error"))
+    r.estimation_error = read_grid_major("estimation_error", times);
   r.max_control_norm = read_grid_major("max_abs_u", 1);
   if (!r.violations.empty()) {
     const H5Matrix m = H5Matrix::Open(group, "first_violation");

@@ -36,8 +36,7 @@ class ResultWriter {
  public:
   // `layout`: a Result of the run whose rows [from, to) this group will hold
   // (grids, flags, curves; its per-trial arrays are not read).
-  ResultWriter(const H5Group& group, const sim::Result& layout, std::int64_t from,
-               std::int64_t to);
+  ResultWriter(const H5Group& group, const sim::Result& layout, std::int64_t from, std::int64_t to);
   // The next rows: chunk.trials_from must equal the end of what was written.
   void Append(const sim::Result& chunk);
   // After the last chunk: the run's timing and diagnostics attributes.

@@ -1,10 +1,11 @@
 #include "app/shard/shard_file.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <charconv>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "app/shard/result_h5.h"
 #include "lib/errors.h"
@@ -17,9 +18,12 @@ constexpr const char* kFormat = "boundcheck-shard";
 
 const char* ToString(PartKind kind) {
   switch (kind) {
-    case PartKind::kSimulation: return "simulation";
-    case PartKind::kSamples: return "samples";
-    case PartKind::kWhole: return "whole";
+    case PartKind::kSimulation:
+      return "simulation";
+    case PartKind::kSamples:
+      return "samples";
+    case PartKind::kWhole:
+      return "whole";
   }
   return "?";
 }
@@ -143,7 +147,9 @@ void WritePart(const H5Group& parts, std::size_t index, const Part& part) {
       }
       break;
     }
-    case PartKind::kWhole: g.SetString("result", part.whole); break;
+    case PartKind::kWhole:
+      g.SetString("result", part.whole);
+      break;
   }
 }
 
@@ -155,8 +161,8 @@ Part ReadPart(const H5Group& g) {
   p.to = g.GetInt("to");
   p.total = g.GetInt("total");
   if (p.from < 0 || p.to < p.from || p.to > p.total) {
-    throw InputError(fmt::format("{}: part [{}, {}) of {} is not a range", g.where(), p.from,
-                                 p.to, p.total));
+    throw InputError(
+        fmt::format("{}: part [{}, {}) of {} is not a range", g.where(), p.from, p.to, p.total));
   }
   switch (p.kind) {
     case PartKind::kSimulation:
@@ -180,7 +186,9 @@ Part ReadPart(const H5Group& g) {
       }
       break;
     }
-    case PartKind::kWhole: p.whole = g.GetString("result"); break;
+    case PartKind::kWhole:
+      p.whole = g.GetString("result");
+      break;
   }
   return p;
 }
@@ -212,10 +220,11 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
   const RunHeader& f = headers.front();
   const auto differ = [&](std::size_t i, const char* what, const std::string& a,
                           const std::string& b) {
-    throw InputError(fmt::format("merge: {} and {} are not shards of one run: their {} differ "
-                                 "('{}' against '{}')",
-                                 paths[0], paths[i], what, a.size() > 200 ? a.substr(0, 200) + "..." : a,
-                                 b.size() > 200 ? b.substr(0, 200) + "..." : b));
+    throw InputError(
+        fmt::format("merge: {} and {} are not shards of one run: their {} differ "
+                    "('{}' against '{}')",
+                    paths[0], paths[i], what, a.size() > 200 ? a.substr(0, 200) + "..." : a,
+                    b.size() > 200 ? b.substr(0, 200) + "..." : b));
   };
   std::map<int, std::size_t> seen;
   for (std::size_t i = 0; i < headers.size(); ++i) {
@@ -245,8 +254,8 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
     if (seen.count(k) == 0) missing.push_back(fmt::format("{}/{}", k, f.shard.n));
   }
   if (!missing.empty()) {
-    throw InputError(fmt::format("merge: shard{} {} missing (the run has {} shards)",
-                                 missing.size() == 1 ? " is" : "s are", fmt::join(missing, ", "),
+    throw InputError(fmt::format("merge: missing shard{} {} (the run has {} shards)",
+                                 missing.size() == 1 ? "" : "s", fmt::join(missing, ", "),
                                  f.shard.n));
   }
 }
@@ -260,12 +269,12 @@ Part MergeParts(std::vector<Part> parts) {
   std::int64_t next = 0;
   for (const Part& p : parts) {
     if (p.key != f.key || p.kind != f.kind || p.total != f.total || p.width != f.width) {
-      throw InputError(fmt::format("merge: parts of '{}' and '{}' do not belong together", f.key,
-                                   p.key));
+      throw InputError(
+          fmt::format("merge: parts of '{}' and '{}' do not belong together", f.key, p.key));
     }
     if (p.from != next) {
-      throw InputError(fmt::format("merge: range '{}' has {} [{}, {}) (of {}): a part is {}",
-                                   f.key, p.from > next ? "no trials in" : "trials twice in",
+      throw InputError(fmt::format("merge: range '{}' has {} [{}, {}) (of {}): a part is {}", f.key,
+                                   p.from > next ? "no trials in" : "trials twice in",
                                    std::min(next, p.from), std::max(next, p.from), f.total,
                                    p.from > next ? "missing" : "duplicated"));
     }
@@ -293,7 +302,8 @@ Part MergeParts(std::vector<Part> parts) {
       break;
     }
     case PartKind::kSamples:
-      for (const Part& p : parts) out.samples.insert(out.samples.end(), p.samples.begin(), p.samples.end());
+      for (const Part& p : parts)
+        out.samples.insert(out.samples.end(), p.samples.begin(), p.samples.end());
       break;
     case PartKind::kWhole:
       throw InputError(fmt::format("merge: the result of '{}' is given twice", f.key));

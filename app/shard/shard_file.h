@@ -65,10 +65,10 @@ struct Part {
   std::string key;
   PartKind kind = PartKind::kSimulation;
   std::int64_t from = 0, to = 0, total = 0;
-  sim::Result result;            // kSimulation: trials [from, to)
-  std::vector<double> samples;   // kSamples: rows [from, to), width values each
+  sim::Result result;           // kSimulation: trials [from, to)
+  std::vector<double> samples;  // kSamples: rows [from, to), width values each
   int width = 0;
-  std::string whole;             // kWhole: the CheckResult as JSON text
+  std::string whole;  // kWhole: the CheckResult as JSON text
 };
 
 void WriteRunHeader(const H5Group& root, const RunHeader& header);
@@ -85,7 +85,8 @@ struct ShardFile {
   RunHeader header;
   std::vector<Part> parts;
 };
-void SaveShardFile(const std::string& path, const RunHeader& header, const std::vector<Part>& parts);
+void SaveShardFile(const std::string& path, const RunHeader& header,
+                   const std::vector<Part>& parts);
 // Header and parts (whole: for check and certify, whose parts are small).
 ShardFile LoadShardFile(const std::string& path);
 

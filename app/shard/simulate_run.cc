@@ -1,13 +1,18 @@
 #include "app/shard/simulate_run.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
+
+#include <algorithm>
 
 #include "lib/errors.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::shard {
+
+namespace {
+// Plant steps of a chunk above which it reports progress from inside (~1 s).
+constexpr double kStepsForInnerProgress = 1e8;
+}  // namespace
 
 sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std::int64_t from,
                         std::int64_t to, const std::function<void(const sim::Result&)>& sink,
@@ -21,12 +26,21 @@ sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std
     sim::Options o = options;
     o.trials_from = begin;
     o.trials_to = end;
-    if (progress) {
+    // sim::Simulate polls its progress every 0.1 s (and waits that long at
+    // least): only long chunks report from inside; every chunk reports at its end.
+    const bool long_chunk =
+        static_cast<double>(end - begin) * static_cast<double>(options.horizon >= 0
+                                                                   ? options.horizon
+                                                                   : problem.simulation.horizon) >=
+        kStepsForInnerProgress;
+    if (progress && long_chunk) {
       o.progress = [&progress, begin, end, from, total](double f) {
-        progress((static_cast<double>(begin - from) + f * static_cast<double>(end - begin)) / total);
+        progress((static_cast<double>(begin - from) + f * static_cast<double>(end - begin)) /
+                 total);
       };
     }
     sim::Result r = sim::Simulate(problem, o);
+    if (progress) progress(static_cast<double>(end - from) / total);
     seconds += r.seconds;
     fallbacks += r.fallback_solves;
     if (sink) sink(r);
@@ -42,7 +56,6 @@ sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std
       }
     }
   }
-  if (progress) progress(1.0);
   header.trials_from = from;
   header.trials_to = to;
   header.seconds = seconds;
@@ -59,8 +72,7 @@ GridQuantiles QuantilesOfColumns(std::size_t times,
   q.reserve(times);
   for (std::size_t g = 0; g < times; ++g) {
     const std::vector<double> values = column(g);
-    const std::vector<double> v =
-        sim::Quantiles(values, ps, sim::QuantileDefinition::kInverseEcdf);
+    const std::vector<double> v = sim::Quantiles(values, ps, sim::QuantileDefinition::kInverseEcdf);
     q.push_back({v[0], v[1]});
   }
   return q;
@@ -86,8 +98,9 @@ MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts) {
     }
     if (h.t_grid != f.t_grid || h.tau_grid != f.tau_grid || h.seed != f.seed ||
         h.horizon != f.horizon || h.mode != f.mode || h.trials != f.trials) {
-      throw InputError("merge: the simulate shards come from different runs (grid, seed, "
-                       "horizon, mode or trial count differ)");
+      throw InputError(
+          "merge: the simulate shards come from different runs (grid, seed, "
+          "horizon, mode or trial count differ)");
     }
     next = h.trials_to;
     out.header.seconds += h.seconds;

@@ -57,8 +57,8 @@ checks::CheckResult ResultOf(const Part& p) {
   try {
     return checks::CheckResultFromJson(nlohmann::json::parse(p.whole));
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("merge: the stored result of '{}' is not a check result: {}", p.key,
-                                 e.what()));
+    throw InputError(
+        fmt::format("merge: the stored result of '{}' is not a check result: {}", p.key, e.what()));
   }
 }
 
@@ -119,9 +119,10 @@ MergeSplit::MergeSplit(std::vector<ShardFile> files) {
 Part MergeSplit::Take(const std::string& key, PartKind kind) {
   const auto it = parts_.find(key);
   if (it == parts_.end() || it->second.empty()) {
-    throw InputError(fmt::format("merge: the shard files hold no part of range '{}' (shards of "
-                                 "another run, or of other options?)",
-                                 key));
+    throw InputError(
+        fmt::format("merge: the shard files hold no part of range '{}' (shards of "
+                    "another run, or of other options?)",
+                    key));
   }
   Part merged = MergeParts(std::move(it->second));
   parts_.erase(it);

@@ -27,25 +27,25 @@ def inverse_ecdf(values, p):
 
 def test_dump_matches_json_grid(tmp_path):
     dump = tmp_path / "trials.h5"
-    args = ["simulate", "--example", "plant1", "--trials", "41", "--horizon", "300",
+    args = ["simulate", "--example", "plant1", "--trials", "40", "--horizon", "300",
             "--seed", "7", "--times", "5,55", "--json"]
     grid = json.loads(run(args + ["--dump", str(dump)]))["grid"]
     with h5py.File(dump, "r") as f:
-        assert f.attrs["plant_name"] == "paper-plant-1"
+        assert f.attrs["plant_name"] == "plant1"
         assert int(f.attrs["seed"]) == 7
         assert f.attrs["version"]
-        assert int(f.attrs["trials_from"]) == 0 and int(f.attrs["trials_to"]) == 41
-        assert f.attrs["quantile_definition"] == "inverse-ecdf"
+        assert int(f.attrs["trials_from"]) == 0 and int(f.attrs["trials_to"]) == 40
+        assert f.attrs["quantile_definition"] == "inverse-ecdf (type 1)"
         t = f["t"][:]
         state = f["state_norm"][:]
-        assert state.shape == (41, len(t))
+        assert state.shape == (40, len(t))
         assert f["tau"].shape[0] == f["subsampled_state_norm"].shape[1]
-        assert f["subsampled_state_norm"].shape[0] == 41
+        assert f["subsampled_state_norm"].shape[0] == 40
         err = f["estimation_error"][:]
         assert err.shape == state.shape
         assert np.all(np.isnan(err[:, 0]))  # no estimate at t = 0
         assert np.all(np.isfinite(err[:, 1:]))
-        assert f["max_abs_u"].shape == (41,)
+        assert f["max_abs_u"].shape == (40,)
         assert np.all(f["max_abs_u"][:] > 0)
         assert np.all(state[:, 0] == state[0, 0])  # every trial starts at x0
     assert [g["t"] for g in grid] == list(t)

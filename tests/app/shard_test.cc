@@ -159,8 +159,11 @@ TEST_CASE("PartsRoundTripThroughHdf5AndMergeToTheWholeRunBitForBit", "[shard]") 
 TEST_CASE("SimulateShardsMergeToTheUnshardedOutput", "[shard][cli]") {
   TempDir tmp;
   WriteFile(tmp / "small.toml", kPlant);
-  const std::string base = "simulate " + (tmp / "small.toml").string() +
-                           " --trials 45 --horizon 150 --times 7,77 --threads 1";
+  const auto run = [&](const std::string& trials, const std::string& horizon) {
+    return "simulate " + (tmp / "small.toml").string() + " --trials " + trials + " --horizon " +
+           horizon + " --times 7,77 --threads 1";
+  };
+  const std::string base = run("45", "150");
   const Run whole_text = RunBoundcheck(base);
   const Run whole_json = RunBoundcheck(base + " --json");
   REQUIRE(whole_text.rc == 0);
@@ -188,7 +191,7 @@ TEST_CASE("SimulateShardsMergeToTheUnshardedOutput", "[shard][cli]") {
   SECTION("missing, duplicated and foreign shards are refused, exit 2") {
     const Run missing = RunBoundcheck("merge " + files[0] + " " + files[2]);
     CHECK(missing.rc == 2);
-    CHECK(missing.err.find("shard is missing") != std::string::npos);
+    CHECK(missing.err.find("missing shard 2/3") != std::string::npos);
     CHECK(missing.err.find("2/3") != std::string::npos);
     const Run twice = RunBoundcheck("merge " + files[0] + " " + files[1] + " " + files[1]);
     CHECK(twice.rc == 2);
@@ -198,7 +201,7 @@ TEST_CASE("SimulateShardsMergeToTheUnshardedOutput", "[shard][cli]") {
     const Run seed = RunBoundcheck("merge " + files[0] + " " + other + " " + files[2]);
     CHECK(seed.rc == 2);
     CHECK(seed.err.find("seeds differ") != std::string::npos);
-    REQUIRE(RunBoundcheck(base + " --horizon 151 --shard 2/3 --save " + other).rc == 0);
+    REQUIRE(RunBoundcheck(run("45", "151") + " --shard 2/3 --save " + other).rc == 0);
     const Run options = RunBoundcheck("merge " + files[0] + " " + other + " " + files[2]);
     CHECK(options.rc == 2);
     CHECK(options.err.find("options differ") != std::string::npos);
@@ -222,7 +225,7 @@ TEST_CASE("SimulateShardsMergeToTheUnshardedOutput", "[shard][cli]") {
       CHECK(r.err.find("--shard") != std::string::npos);
       CHECK(!fs::exists(f));
     }
-    const Run few = RunBoundcheck(base + " --trials 2 --shard 3/3 --save " + f);
+    const Run few = RunBoundcheck(run("2", "150") + " --shard 1/3 --save " + f);
     CHECK(few.rc == 2);
     CHECK(few.err.find("too few") != std::string::npos);
     CHECK(!fs::exists(f));
@@ -306,7 +309,7 @@ TEST_CASE("DumpHoldsEveryTrialAndItsQuantilesEqualTheJsonGrid", "[shard][cli]") 
   CHECK(WithoutTiming(nlohmann::json::parse(r.out)) == WithoutTiming(nlohmann::json::parse(json.out)));
   const shard::H5File file = shard::H5File::OpenReadOnly(dump);
   const shard::H5Group root = file.Root();
-  CHECK(root.GetString("plant_name") == "paper-plant-1");
+  CHECK(root.GetString("plant_name") == "plant1");
   CHECK(root.GetUint("seed") == 5);
   CHECK(root.GetString("version") == BOUNDCHECK_VERSION);
   CHECK(root.GetInt("trials_from") == 0);
