@@ -1,0 +1,224 @@
+#include "app/report/certify_run.h"
+
+#include <fmt/format.h>
+#include <sys/utsname.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "app/report/format.h"
+#include "lib/errors.h"
+#include "lib/sim/quantile.h"
+
+namespace boundcheck::report {
+
+namespace {
+
+// Linear grid points added to the simulator's log grid, so that the |X_t|
+// figure (linear axes, as in sec:sim) is drawn from enough points.
+constexpr int kLinearGridPoints = 200;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::string RunCommand(const std::string& command) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return "";
+  std::string out;
+  char buffer[256];
+  while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
+  if (pclose(pipe) != 0) return "";
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+// The provenance of the run: the git commit of the source folder (with a mark
+// when the tree is dirty), uname and the hardware threads.
+RunInfo MachineInfo(const CertifyOptions& options, int threads) {
+  RunInfo info;
+  if (!options.source_dir.empty()) {
+    const std::string dir = ShellWord(options.source_dir);
+    const std::string head = RunCommand("git -C " + dir + " rev-parse HEAD 2>/dev/null");
+    if (!head.empty()) {
+      const std::string dirty =
+          RunCommand("git -C " + dir + " status --porcelain --untracked-files=no 2>/dev/null");
+      info.git_commit = head + (dirty.empty() ? "" : " (with uncommitted changes)");
+    }
+  }
+  struct utsname u {};
+  if (uname(&u) == 0) info.machine = fmt::format("{} {} {}", u.sysname, u.release, u.machine);
+  info.nproc = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  info.threads = threads;
+  return info;
+}
+
+SimulationSummary Summarise(sim::Result r, double delta) {
+  SimulationSummary s;
+  const double ps[3] = {0.5, 0.9, 1.0 - delta};
+  for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
+    const std::vector<double> v = sim::Quantiles(r.StateNormAt(g), std::span<const double>(ps, 2));
+    s.t.push_back(static_cast<double>(r.t_grid[g]));
+    s.state_median.push_back(v[0]);
+    s.state_p90.push_back(v[1]);
+    if (!r.estimation_error.empty() && r.t_grid[g] >= 1) {
+      s.estimation_t.push_back(static_cast<double>(r.t_grid[g]));
+      s.estimation_q.push_back(sim::Quantile(r.EstimationErrorAt(g), 1.0 - delta));
+    }
+  }
+  for (std::size_t g = 0; g < r.tau_grid.size(); ++g) {
+    const std::vector<double> v = sim::Quantiles(r.SubsampledNormAt(g), ps);
+    s.tau.push_back(static_cast<double>(r.tau_grid[g]));
+    s.subsampled_median.push_back(v[0]);
+    s.subsampled_p90.push_back(v[1]);
+    s.subsampled_q.push_back(v[2]);
+  }
+  for (double u : r.max_control_norm) s.max_control_norm = std::max(s.max_control_norm, u);
+  s.result = std::move(r);
+  return s;
+}
+
+int ResolvedThreads(int threads) {
+  return threads > 0 ? threads
+                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+void SortUnique(std::vector<std::int64_t>& v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+}  // namespace
+
+void ValidateCertifyOptions(const CertifyOptions& o) {
+  if (o.trials && *o.trials < 1) {
+    throw InputError(fmt::format("certify: --trials is {}, but must be >= 1", *o.trials));
+  }
+  if (o.horizon && *o.horizon < 1) {
+    throw InputError(fmt::format("certify: --horizon is {}, but must be >= 1", *o.horizon));
+  }
+  if (o.threads < 0) {
+    throw InputError(
+        fmt::format("certify: --threads is {}, but must be >= 0 (0: all cores)", o.threads));
+  }
+  if (!(o.scale > 0.0) || !std::isfinite(o.scale)) {
+    throw InputError(fmt::format("certify: --scale is {}, but must be finite and > 0", o.scale));
+  }
+  if (!(o.alpha > 0.0 && o.alpha < 0.5)) {
+    throw InputError(fmt::format("certify: --alpha is {}, but must be in (0, 0.5)", o.alpha));
+  }
+  for (const std::string& label : o.claims) {
+    if (!checks::FindCheck(label)) {
+      std::vector<std::string> known;
+      for (const auto& spec : checks::AllChecks()) known.push_back(spec.label);
+      throw InputError(
+          fmt::format("certify: --claims '{}' is not a registered check (registered: {})", label,
+                      Join(known, ", ")));
+    }
+  }
+  for (const std::string& text : o.perturb) {
+    const auto [label, factor] = checks::ParsePerturbation(text);
+    (void)factor;
+    if (!checks::FindCheck(label)) {
+      throw InputError(
+          fmt::format("certify: --perturb '{}': '{}' is not a registered check", text, label));
+    }
+  }
+}
+
+CertifyData RunCertify(const Problem& problem, std::string plant_text,
+                       const CertifyOptions& options, const Progress& progress) {
+  ValidateCertifyOptions(options);
+  const auto start = std::chrono::steady_clock::now();
+  const auto phase = [&](const std::string& what) {
+    if (progress.phase) progress.phase(what);
+  };
+  CertifyData d;
+  d.problem = problem;
+  if (options.trials) d.problem.simulation.trials = *options.trials;
+  if (options.horizon) d.problem.simulation.horizon = *options.horizon;
+  if (options.seed) d.problem.simulation.seed = *options.seed;
+  d.plant_text = std::move(plant_text);
+  d.options = options;
+  const int threads = ResolvedThreads(options.threads);
+
+  phase("bounds");
+  auto t0 = std::chrono::steady_clock::now();
+  d.quantities = bounds::ComputeQuantities(d.problem, {.certified_alternative = true});
+  d.theorem_bound = TheoremBoundCurve(d.quantities, d.problem.delta);
+  d.estimation_bound = EstimationBoundCurve(d.problem, d.quantities, d.problem.simulation.horizon,
+                                            &d.estimation_bound_missing);
+  const double seconds_bounds = Seconds(t0);
+
+  phase("simulation");
+  t0 = std::chrono::steady_clock::now();
+  sim::Options so;
+  so.mode = options.uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
+  so.trials = d.problem.simulation.trials;
+  so.horizon = d.problem.simulation.horizon;
+  so.seed = d.problem.simulation.seed;
+  so.threads = threads;
+  so.estimation_error = true;
+  const std::int64_t T = d.problem.simulation.horizon;
+  const std::int64_t blocks = T / d.problem.kappa;
+  for (int k = 1; k < kLinearGridPoints; ++k) {
+    so.times.push_back(T * k / kLinearGridPoints);
+    if (blocks > 0) so.block_times.push_back(blocks * k / kLinearGridPoints);
+  }
+  SortUnique(so.times);
+  SortUnique(so.block_times);
+  if (progress.simulation) so.progress = progress.simulation;
+  d.simulation = Summarise(sim::Simulate(d.problem, so), d.problem.delta);
+  const double seconds_simulation = Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  if (options.no_checks) {
+    d.checks_skipped = "--no-checks was given";
+  } else if (options.uncontrolled) {
+    d.checks_skipped = "--uncontrolled: the claims are about Algorithm 1, not about U_t = 0";
+  } else {
+    phase("checks");
+    checks::CheckContext ctx;
+    ctx.problem = &d.problem;
+    ctx.alpha = options.alpha;
+    ctx.seed = d.problem.simulation.seed;
+    ctx.threads = threads;
+    ctx.size_scale = options.scale;
+    for (const std::string& text : options.perturb) {
+      const auto [label, factor] = checks::ParsePerturbation(text);
+      ctx.perturb[label] = factor;
+    }
+    d.checks = checks::RunChecks(ctx, options.claims);
+  }
+  const double seconds_checks = Seconds(t0);
+
+  d.run = MachineInfo(options, threads);
+  d.run.seconds_bounds = seconds_bounds;
+  d.run.seconds_simulation = seconds_simulation;
+  d.run.seconds_checks = seconds_checks;
+  d.run.seconds_total = Seconds(start);
+  return d;
+}
+
+std::string CanonicalCommand(const CertifyData& d) {
+  std::vector<std::string> w = {"boundcheck", "certify", "plant.toml"};
+  w.push_back(fmt::format("--trials {}", d.problem.simulation.trials));
+  w.push_back(fmt::format("--horizon {}", d.problem.simulation.horizon));
+  w.push_back(fmt::format("--seed {}", d.problem.simulation.seed));
+  if (d.options.uncontrolled) w.push_back("--uncontrolled");
+  if (d.options.no_checks) w.push_back("--no-checks");
+  if (!d.options.no_checks && !d.options.uncontrolled) {
+    w.push_back("--scale " + fmt::format("{:g}", d.options.scale));
+    w.push_back("--alpha " + fmt::format("{:g}", d.options.alpha));
+    if (!d.options.claims.empty()) {
+      w.push_back("--claims " + ShellWord(Join(d.options.claims, ",")));
+    }
+    for (const std::string& p : d.options.perturb) w.push_back("--perturb " + ShellWord(p));
+  }
+  return Join(w, " ");
+}
+
+}  // namespace boundcheck::report

@@ -1,0 +1,106 @@
+#pragma once
+// The certify run (`boundcheck certify PLANT.toml`, docs/report.md): the
+// application service that gathers everything a report shows, in memory,
+// before anything is written.
+//
+//   1. ValidateCertifyOptions  options and check labels, before any work;
+//   2. RunCertify              bounds (bounds::ComputeQuantities), the bound
+//                              curves (curves.h), the Monte Carlo of
+//                              Algorithm 1 (sim::Simulate), the registered
+//                              checks (checks::RunChecks) and the provenance
+//                              of the run (git commit, machine, run time).
+//
+// The renderers (markdown.h, results_json.h, figures.h) only read CertifyData;
+// none of them computes a bound or asks the machine anything.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/report/curves.h"
+#include "bounds/quantities.h"
+#include "checks/registry.h"
+#include "lib/problem.h"
+#include "lib/sim/simulator.h"
+
+namespace boundcheck::report {
+
+struct CertifyOptions {
+  std::optional<std::int64_t> trials;   // default [simulation] trials
+  std::optional<std::int64_t> horizon;  // default [simulation] horizon
+  std::optional<std::uint64_t> seed;    // default [simulation] seed
+  int threads = 0;                      // 0: all cores (never changes a result)
+  double scale = 1.0;                   // check sizes (checks::CheckContext::size_scale)
+  double alpha = 0.05;                  // per-check and family-wise level
+  std::vector<std::string> claims;      // labels to check (empty: every registered check)
+  std::vector<std::string> perturb;     // "LABEL=FACTOR", as given (checks::ParsePerturbation)
+  bool no_checks = false;               // skip the checks
+  bool uncontrolled = false;   // simulate with U = 0 (no checks: they are about Algorithm 1)
+  bool deterministic = false;  // omit the run-specific section
+  // For the run-specific section only.
+  std::string command_line;  // as typed
+  std::string source_dir;    // where `git rev-parse HEAD` is asked ("" : commit "unknown")
+};
+
+// Throws InputError (naming the option and the value) for trials or horizon
+// < 1, threads < 0, scale not finite and > 0, alpha outside (0, 0.5), a claim
+// or --perturb label that is not a registered check, or a malformed --perturb.
+void ValidateCertifyOptions(const CertifyOptions& options);
+
+// What the simulation showed, per grid point (quantiles across trials, the
+// inverse empirical CDF of lib/sim/quantile.h).
+struct SimulationSummary {
+  sim::Result result;  // the raw run (kept for results.json and the tests)
+  std::vector<double> t, state_median, state_p90;  // |X_t|
+  std::vector<double> tau, subsampled_median, subsampled_p90,
+      subsampled_q;  // |Xbar_tau|; q: 1 - delta
+  std::vector<double> estimation_t,
+      estimation_q;               // ||thetahat_T - theta_*||, (1 - delta)-q, T >= 1
+  double max_control_norm = 0.0;  // max over trials and t of |U_t|
+};
+
+// The provenance of the run (the run-specific section; not in the committed
+// reports): gathered by RunCertify, printed by the renderers.
+struct RunInfo {
+  std::string git_commit = "unknown";
+  std::string machine;  // uname: system, release, machine
+  int nproc = 0;
+  int threads = 0;
+  double seconds_bounds = 0, seconds_simulation = 0, seconds_checks = 0, seconds_total = 0;
+};
+
+struct CertifyData {
+  Problem problem;         // as run: [simulation] trials, horizon, seed resolved from the options
+  std::string plant_text;  // the plant file, byte for byte (written as plant.toml)
+  CertifyOptions options;
+  bounds::Quantities quantities;
+  std::optional<SimulationSummary> simulation;
+  // The Theorem 2 bound (TheoremBoundCurve); empty when undefined for this plant.
+  Curve theorem_bound;
+  // e(T, delta, x0) (EstimationBoundCurve); empty when undefined.
+  Curve estimation_bound;
+  std::string estimation_bound_missing;  // why it is empty
+  std::optional<checks::RunReport> checks;
+  std::string checks_skipped;  // why no checks ran ("" when they did)
+  RunInfo run;
+};
+
+// Progress reporting (certify_command.cc shows it on a terminal only).
+struct Progress {
+  std::function<void(const std::string& phase)> phase;
+  std::function<void(double fraction)> simulation;
+};
+
+// Step 2 of the flow above. Throws InputError / NumericalError (nothing is
+// written by it in any case).
+CertifyData RunCertify(const Problem& problem, std::string plant_text,
+                       const CertifyOptions& options, const Progress& progress = {});
+
+// The command that reproduces the results from inside the report folder:
+// "boundcheck certify plant.toml --trials N --horizon T --seed S ..." with
+// every setting explicit (not --threads, --out or --deterministic).
+std::string CanonicalCommand(const CertifyData& data);
+
+}  // namespace boundcheck::report

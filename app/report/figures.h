@@ -1,0 +1,30 @@
+#pragma once
+// The figures of a certify report (docs/report.md), drawn with gnuplot
+// (figure.h) from CertifyData.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/report/certify_run.h"
+
+namespace boundcheck::report {
+
+struct FigureOutcome {
+  std::string name;   // file stem, e.g. "fig-subsampled-state"
+  std::string title;  // the figure's title
+  bool ok = false;
+  bool skipped = false;  // not drawn on purpose (e.g. bound figures of an uncontrolled run)
+  std::string error;     // why it was not made or skipped (ok = false), or a warning
+};
+
+// Draws the three figures into `folder` (see docs/report.md):
+//   fig-subsampled-state    theorem bound vs quantiles of |Xbar_tau|;
+//   fig-estimation-error    e(T, delta, x0) vs the (1 - delta)-quantile of
+//                           ||thetahat_T - theta_*||;
+//   fig-state-norm          median and 90th percentile of |X_t| (sec:sim).
+// A figure that cannot be made has ok = false and the reason.
+std::vector<FigureOutcome> DrawReportFigures(const CertifyData& data,
+                                             const std::filesystem::path& folder);
+
+}  // namespace boundcheck::report

@@ -1,0 +1,49 @@
+#pragma once
+// Shared formatting of the report renderers (report.md, checks.md, results.json,
+// the summary page): fixed number formats, Markdown table cells, JSON helpers
+// and whole-file text I/O.
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace boundcheck::report {
+
+// Fixed number formats of the report: 6 significant digits ("{:.6g}"),
+// "+inf", "-inf", "nan".
+std::string FormatNumber(double value);
+// A matrix as [[a, b], [c, d]] (FormatNumber entries); a vector as [a, b].
+std::string FormatMatrix(const Eigen::MatrixXd& M);
+std::string FormatVector(const Eigen::VectorXd& v);
+// FormatNumber of the value, or "—" when there is none.
+std::string Opt(const std::optional<double>& v);
+std::string Opt(const std::optional<std::uint64_t>& v);
+
+// `s` made safe for one cell of a GFM table: `|` escaped as `\|` (GFM splits
+// rows at every unescaped `|`, inside code spans too), newlines as spaces.
+std::string Cell(const std::string& s);
+std::string Join(const std::vector<std::string>& parts, const std::string& sep);
+// `s` as one word of a POSIX shell command (quoted only when needed).
+std::string ShellWord(const std::string& s);
+
+// A JSON value as the report's tables print it: null as "—", booleans as
+// yes/no, numbers with FormatNumber, strings as they are.
+std::string JsonValueText(const nlohmann::json& v);
+// Non-finite entries as null.
+nlohmann::json JsonArray(const std::vector<double>& v);
+nlohmann::json JsonMatrix(const Eigen::MatrixXd& M);
+// `json` with every floating-point number rounded to `digits` significant
+// digits and every non-finite one as null (integers, strings and the rest
+// unchanged).
+nlohmann::json RoundNumbers(const nlohmann::json& json, int digits = 10);
+
+// Reads a text file whole (InputError naming it when it cannot be read).
+std::string ReadTextFile(const std::filesystem::path& path);
+// Writes a text file (InputError naming it when it cannot be written).
+void WriteTextFile(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace boundcheck::report

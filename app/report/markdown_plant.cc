@@ -1,0 +1,397 @@
+// Sections "Plant and settings", "Assumptions", "Constants" and "BMSB
+// certificate" of report.md (sections.h).
+#include <fmt/format.h>
+
+#include <set>
+
+#include "app/report/format.h"
+#include "app/report/sections.h"
+#include "app/report/verdict.h"
+#include "lib/linalg.h"
+
+namespace boundcheck::report {
+
+namespace {
+
+// What would make a failing assumption hold, in words.
+std::string WhatWouldSatisfy(const bounds::AssumptionStatus& a, const bounds::Quantities& q,
+                             const Problem& p) {
+  if (a.id == "assump:large-sat-level") {
+    std::string s =
+        fmt::format("D/‖R_*^†‖ must exceed M_V̄ + M_W̄ = {}. ", FormatNumber(q.M_Vbar + q.M_Wbar));
+    if (q.min_u_max_fixed_C) {
+      s +=
+          fmt::format("With C = {} fixed it holds for u_max > {} (this plant: u_max = {}). ",
+                      FormatNumber(p.C), FormatNumber(*q.min_u_max_fixed_C), FormatNumber(p.u_max));
+    }
+    if (q.min_u_max_fixed_ratio) {
+      s += fmt::format("With C/u_max = {} fixed it holds for u_max > {}.",
+                       FormatNumber(p.C / p.u_max), FormatNumber(*q.min_u_max_fixed_ratio));
+    } else if (!q.min_u_max_fixed_ratio_note.empty()) {
+      s += fmt::format("With C/u_max = {} fixed: {}.", FormatNumber(p.C / p.u_max),
+                       q.min_u_max_fixed_ratio_note);
+    }
+    return s;
+  }
+  if (a.id == "assump:reachable/norm") {
+    return fmt::format(
+        "the theorem needs ‖A‖ ≤ 1 (here ‖A‖ = {}); no setting of Algorithm 1 "
+        "changes this",
+        FormatNumber(q.norm_A));
+  }
+  if (a.id == "assump:reachable/rank") {
+    return fmt::format(
+        "R_κ(A, B) must have rank n = {}: choose κ ≥ the controllability index "
+        "({}), or a controllable (A, B)",
+        q.n, q.controllability_index);
+  }
+  if (a.id == "assump:disturbance") return "W must be sub-Gaussian, e.g. law = \"gaussian\"";
+  if (a.id == "assump:bmsb") {
+    return "give the BMSB constants ([bmsb] k, gamma_sb, p) or set [bmsb] certify = true";
+  }
+  if (a.id == "F5:nonsingular-A") return "A must be nonsingular (ERRATA F5)";
+  return "see the numbers above";
+}
+
+// Labels of the quantities of bounds::ToJson (key -> symbol, paper label), in
+// the order of the report. Keys not listed are appended in JSON order.
+struct QuantityLabel {
+  const char* key;
+  const char* symbol;
+  const char* label;
+};
+constexpr QuantityLabel kQuantityLabels[] = {
+    {"norm_A", "‖A‖", "assump:reachable"},
+    {"spectral_radius_A", "ρ(A)", "assump:reachable"},
+    {"controllability_index", "controllability index of (A, B)", "assump:reachable"},
+    {"rank_R", "rank R_κ(A, B)", "assump:reachable"},
+    {"rank_tolerance", "SVD rank tolerance", "assump:reachable"},
+    {"norm_R", "‖R_*‖, R_* = R_κ(A, B)", "assump:reachable"},
+    {"norm_R_pinv", "‖R_*^†‖", "assump:large-sat-level"},
+    {"sigma_min_RRt", "σ_min(R_* R_*ᵀ)", "def:q_7 (E2)"},
+    {"sigma_min_g", "σ_min(g(A, B))", "def:q_1 (F5)"},
+    {"q3", "q_3", "def:q_1 (lemma:control-error)"},
+    {"q4", "q_4", "def:q_1 (lemma:control-error)"},
+    {"q1", "q_1", "def:q_1 (F4)"},
+    {"m_q", "m_q", "def:m_q (lemma:control-error-simplified, F1)"},
+    {"M_q", "M_q", "def:M_q (lemma:control-error-simplified)"},
+    {"M_Wbar", "M_W̄ = ln E e^{|W̄_τ|}", "eqn:closed-loop-system (E1)"},
+    {"M_Wbar_method", "M_W̄: method", "eqn:closed-loop-system"},
+    {"M_Wbar_error", "M_W̄: error estimate", "eqn:closed-loop-system"},
+    {"M_Vbar", "M_V̄ = ln E e^{|V̄_τ|}", "eqn:closed-loop-system (F10)"},
+    {"M_Vbar_method", "M_V̄: method", "eqn:closed-loop-system"},
+    {"M_Vbar_error", "M_V̄: error estimate", "eqn:closed-loop-system"},
+    {"tr_Sigma_V", "tr Σ_V", "def:e"},
+    {"tr_Sigma_W", "tr Σ_W", "def:e"},
+    {"subgaussian_proxy", "sub-Gaussian variance proxy σ² of W", "def:e (E4)"},
+    {"assumption3_margin", "D/‖R_*^†‖ − M_V̄ − M_W̄", "assump:large-sat-level"},
+    {"epsilon", "ε", "theorem:stability-bound-all-epsilon"},
+    {"epsilon_defaulted", "ε defaulted (half of ε_max)", "theorem:stability-bound-all-epsilon"},
+    {"epsilon_max", "ε_max = min(m_q, (‖R_*‖ M_q D)^{-1}(D/‖R_*^†‖ − M_V̄ − M_W̄))",
+     "theorem:stability-bound-all-epsilon"},
+    {"lambda", "λ(ε)", "def:lambda"},
+    {"beta", "β(ε)", "def:beta"},
+    {"N3", "N_3 = β(ε)/(1 − λ(ε))", "theorem:simplified-bound-v3"},
+    {"log_N3", "ln N_3", "theorem:simplified-bound-v3"},
+    {"T0", "T_0(δ, x_0)", "def:T_0 (F3)"},
+    {"T0_half_delta", "T_0(δ/2, x_0)", "def:T_0 (F3)"},
+    {"e_at_T0", "e(T_0, δ, x_0)", "def:e"},
+    {"tau0_prime", "τ_0'(ε, δ/2, x_0)", "def:tau_0' (F3)"},
+    {"tau0_prime_decimal", "τ_0' (exact, decimal)", "def:tau_0'"},
+    {"tau0_prime_approx", "τ_0' (as a double)", "def:tau_0'"},
+    {"tau0_prime_outside_eps", "ε = m_q/2 used outside the theorem (its ε is undefined)",
+     "def:tau_0'"},
+    {"tau0_prime_outside", "τ_0'(m_q/2, δ/2, x_0), outside the theorem", "def:tau_0'"},
+    {"tau0_prime_outside_approx", "τ_0'(m_q/2, δ/2, x_0) (as a double)", "def:tau_0'"},
+    {"log_K", "ln K(ε, δ/2, x_0)", "theorem:stability-bound-all-epsilon (E6)"},
+    {"bound_sup", "bound at τ = 0 (its supremum)",
+     "eqn:cor-stability-bound-all-epsilon-main-bound"},
+    {"bound_limit", "bound as τ → ∞: ln(2/δ) + ln N_3",
+     "eqn:cor-stability-bound-all-epsilon-main-bound"},
+    {"L1", "L_1", "lemma:bound-time-stable (E5, F2, F3)"},
+    {"L2", "L_2", "lemma:bound-time-stable (E5, F2, F3)"},
+    {"lemma_bound_time_stable_holds", "τ_0' ≤ L_2 + L_1 ln(2/δ)", "lemma:bound-time-stable"},
+    {"N1", "N_1", "theorem:simplified-bound-v3"},
+    {"log_N2", "ln N_2(x_0)", "theorem:simplified-bound-v3"},
+    {"min_u_max_fixed_C", "smallest u_max for assump:large-sat-level, C fixed",
+     "assump:large-sat-level"},
+    {"min_u_max_fixed_ratio", "smallest u_max for assump:large-sat-level, C/u_max fixed",
+     "assump:large-sat-level"},
+    {"epsilon_min_sup_bound", "ε minimising the bound's supremum",
+     "theorem:stability-bound-all-epsilon"},
+};
+
+// The constants table: every quantity of bounds::ToJson with its symbol and
+// paper label (kQuantityLabels order; keys not listed are appended in JSON
+// order under their key). The one place that renders it.
+void RenderConstantsTable(const nlohmann::json& quantities, MarkdownOut& out) {
+  out.Line("| quantity | paper label | value |");
+  out.Line("| --- | --- | --- |");
+  std::set<std::string> shown;
+  for (const QuantityLabel& ql : kQuantityLabels) {
+    if (!quantities.contains(ql.key)) continue;
+    shown.insert(ql.key);
+    out.Line(fmt::format("| {} | {} | {} |", ql.symbol, ql.label,
+                         Cell(JsonValueText(quantities.at(ql.key)))));
+  }
+  for (auto it = quantities.begin(); it != quantities.end(); ++it) {
+    if (shown.count(it.key())) continue;
+    out.Line(fmt::format("| `{}` | — | {} |", it.key(), Cell(JsonValueText(it.value()))));
+  }
+}
+
+}  // namespace
+
+void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
+  const CertifyData& d = in.data;
+  const Problem& p = d.problem;
+  const bounds::Quantities& q = d.quantities;
+  out.Line("| item | value |");
+  out.Line("| --- | --- |");
+  out.Line(fmt::format("| n, m | {}, {} |", p.n(), p.m()));
+  out.Line(fmt::format("| A | {} |", FormatMatrix(p.A)));
+  out.Line(fmt::format("| B | {} |", FormatMatrix(p.B)));
+  out.Line(
+      fmt::format("| x_0 (\\|x_0\\| = {}) | {} |", FormatNumber(p.x0.norm()), FormatVector(p.x0)));
+  std::string w_law = ToString(p.w_law);
+  if (p.w_law == DisturbanceLaw::kStudentT)
+    w_law += fmt::format(" (dof {})", FormatNumber(p.w_dof));
+  out.Line(
+      fmt::format("| W_t (assump:disturbance) | {}, Σ_W = {} |", w_law, FormatMatrix(p.Sigma_W)));
+  out.Line(fmt::format("| u_max, C, D = u_max − C | {}, {}, {} |", FormatNumber(p.u_max),
+                       FormatNumber(p.C), FormatNumber(p.D())));
+  out.Line(fmt::format("| κ | {}{} |", p.kappa,
+                       p.kappa_given ? "" : " (defaulted: the controllability index)"));
+  out.Line(fmt::format("| V_t (assump:exciting-noise) | {} of radius C |", ToString(p.v_law)));
+  out.Line(fmt::format("| Ā_0, B̄_0 | {}, {} |", FormatMatrix(p.A0), FormatMatrix(p.B0)));
+  if (q.bmsb_k && q.Gamma_sb && q.bmsb_p) {
+    const std::string bmsb_ref = SectionRef(kBmsbSection);
+    out.Line(fmt::format(
+        "| BMSB (assump:bmsb) | k = {}, p = {}, Γ_sb = {} ({}) |", *q.bmsb_k,
+        FormatNumber(*q.bmsb_p), FormatMatrix(*q.Gamma_sb),
+        q.bmsb_source != "given"
+            ? q.bmsb_source + ", " + bmsb_ref
+            : (q.bmsb_at_given && q.bmsb_at_given->covers_given
+                   ? "given in the plant file; proven by the certificate, " + bmsb_ref
+                   : "given in the plant file, not proven; the certificate: " + bmsb_ref)));
+  } else {
+    out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", q.bmsb_source));
+  }
+  out.Line(fmt::format("| δ, ε | {}, {}{} |", FormatNumber(p.delta), Opt(q.epsilon),
+                       q.epsilon_defaulted ? " (defaulted: ε_max / 2)" : ""));
+  const EstimProfile defaults;
+  if (p.estim_profile.c_err != defaults.c_err || p.estim_profile.c_T != defaults.c_T ||
+      p.estim_profile.c_p != defaults.c_p) {
+    out.Line(
+        fmt::format("| constants of prop:estim-bound | c_err = {}, c_T = {}, c_p = {} (not the "
+                    "printed 90, 10, 10) |",
+                    FormatNumber(p.estim_profile.c_err), FormatNumber(p.estim_profile.c_T),
+                    FormatNumber(p.estim_profile.c_p)));
+  }
+  out.Line();
+  out.Line("| setting | value |");
+  out.Line("| --- | --- |");
+  out.Line(fmt::format("| simulation | {}, {} trials, horizon T = {} (τ ≤ {}), seed {} |",
+                       ModeName(d), p.simulation.trials, p.simulation.horizon,
+                       p.simulation.horizon / p.kappa, p.simulation.seed));
+  if (d.checks) {
+    out.Line(fmt::format(
+        "| checks | {} (size scale {}, α = {}) |",
+        d.options.claims.empty() ? "every registered check" : Join(d.options.claims, ", "),
+        FormatNumber(d.options.scale), FormatNumber(d.options.alpha)));
+  } else {
+    out.Line(fmt::format("| checks | none: {} |", d.checks_skipped));
+  }
+  if (!d.options.perturb.empty()) {
+    out.Line(fmt::format("| negative controls (--perturb) | {} |", Join(d.options.perturb, ", ")));
+  }
+  out.Line();
+}
+
+void RenderAssumptions(const SectionInput& in, MarkdownOut& out) {
+  const Problem& p = in.data.problem;
+  const bounds::Quantities& q = in.data.quantities;
+  out.Line(
+      fmt::format("The theorem (theorem:simplified-bound-v3, theorem:stability-bound-all-epsilon) "
+                  "**{}** to this plant.",
+                  q.TheoremApplies() ? "applies" : "does not apply"));
+  out.Line();
+  out.Line("| assumption | what | status | margin | the numbers behind it |");
+  out.Line("| --- | --- | --- | --- | --- |");
+  for (const auto& a : q.assumptions) {
+    out.Line(fmt::format("| {} | {} | {} | {} | {} |", a.id, Cell(a.title),
+                         a.holds ? "holds" : "**FAILS**", Opt(a.margin), Cell(a.detail)));
+  }
+  out.Line();
+  const auto failing = FailingAssumptions(q);
+  if (!failing.empty()) {
+    for (const auto* a : failing) {
+      out.Line(fmt::format("- **{} fails**{}. What would satisfy it: {}", a->id,
+                           a->margin ? " (margin " + FormatNumber(*a->margin) + ")" : "",
+                           WhatWouldSatisfy(*a, q, p)));
+    }
+    out.Line();
+    out.Line(
+        "The bound curves below are then undefined or outside the theorem; the simulation "
+        "and the checks still run and report what happened (a violation there is not a "
+        "counterexample to the paper: checks say NOT-APPLICABLE).");
+    out.Line();
+  }
+  if (const auto* a3 = FindAssumption(q, "assump:large-sat-level"); a3 && a3->holds) {
+    out.Line(fmt::format(
+        "assump:large-sat-level holds with margin {} (D/‖R_*^†‖ = {} > M_V̄ + M_W̄ = {}).",
+        Opt(a3->margin), FormatNumber(p.D() / q.norm_R_pinv), FormatNumber(q.M_Vbar + q.M_Wbar)));
+    out.Line();
+  }
+}
+
+void RenderConstants(const SectionInput& in, MarkdownOut& out) {
+  const bounds::Quantities& q = in.data.quantities;
+  out.Line(
+      "Every quantity of `boundcheck bounds --json` (errata applied; \"—\" = undefined for this "
+      "plant, see the notes).");
+  out.Line();
+  RenderConstantsTable(bounds::ToJson(q, in.data.problem).at("quantities"), out);
+  out.Line();
+  out.Line("As printed in the paper (before errata E5, F2, F3), for comparison:");
+  out.Line();
+  out.Line("| quantity | corrected | printed |");
+  out.Line("| --- | --- | --- |");
+  out.Line(fmt::format("| L_1 | {} | {} |", Opt(q.L1), Opt(q.L1_printed)));
+  out.Line(fmt::format("| L_2 | {} | {} |", Opt(q.L2), Opt(q.L2_printed)));
+  out.Line(fmt::format("| N_1 | {} | {} |", Opt(q.N1), Opt(q.N1_printed)));
+  out.Line(fmt::format("| ln N_2(x_0) | {} | {} |", Opt(q.log_N2), Opt(q.log_N2_printed)));
+  const auto yes_no = [](const std::optional<bool>& b) {
+    return b ? (*b ? "holds" : "FAILS") : "—";
+  };
+  out.Line(fmt::format("| τ_0' ≤ L_2 + L_1 ln(2/δ) (lemma:bound-time-stable) | {} | {} |",
+                       yes_no(q.lemma_bound_time_stable_holds),
+                       yes_no(q.lemma_bound_time_stable_printed_holds)));
+  out.Line();
+  if (!q.notes.empty()) {
+    out.Line("Notes:");
+    out.Line();
+    for (const std::string& n : q.notes) out.Line("- " + n);
+    out.Line();
+  }
+}
+
+// For a plant that certifies itself (certify = true), the certificate in use;
+// for hand-given constants, what boundcheck can prove beside them: the
+// certificate at the given (k, Gamma_sb) and the certified alternative with the
+// T_0, tau_0' that follow from it (docs/bmsb-certificate.md).
+void RenderBmsbCertificate(const SectionInput& in, MarkdownOut& out) {
+  const bounds::Quantities& q = in.data.quantities;
+  const std::string checks_ref = SectionRef(kChecksSection);
+  const bounds::Quantities* used = q.bmsb_selection ? &q : q.bmsb_certified.get();
+  if (used == nullptr || !used->bmsb_selection) {
+    out.Line(q.bmsb_certificate_refused.empty()
+                 ? "No certificate: the plant gives no BMSB constants and does not ask for one."
+                 : "No certificate for this plant: " + Cell(q.bmsb_certificate_refused) + ".");
+    out.Line("");
+    return;
+  }
+  const bounds::BmsbSelection& s = *used->bmsb_selection;
+  const bounds::BmsbCertificate& c = s.certificate;
+  if (q.bmsb_source == "certified") {
+    out.Line(
+        "The constants the plant uses are **certified** (`[bmsb] certify = true`): p is a "
+        "rigorous lower bound of the infimum over directions ζ of the block small-ball "
+        "probability of Z_t (docs/bmsb-certificate.md).");
+  } else {
+    out.Line(
+        "The constants the plant uses are **given by hand** (not used below for anything but "
+        "the comparison). boundcheck proves what it can for this plant with the certificate "
+        "(docs/bmsb-certificate.md): first at the given (k, Γ_sb), then with (k, γ_x, γ_u) "
+        "chosen by the certificate itself (the *certified alternative*, what `[bmsb] certify = "
+        "true` would use).");
+    out.Line("");
+    if (q.bmsb_at_given) {
+      const bounds::BmsbCertificate& g = q.bmsb_at_given->certificate;
+      out.Line(fmt::format(
+          "- At the given k = {} and {}: certified p ≥ {}; the given p = {} is **{}**.", g.k,
+          q.bmsb_at_given->exact_form
+              ? fmt::format("Γ_sb = diag({}² I_n, {}² I_m)", FormatNumber(g.gamma_x),
+                            FormatNumber(g.gamma_u))
+              : fmt::format("Γ_sb' = {} I ≥ Γ_sb (the given Γ_sb is not of the form diag(γ_x² I_n, "
+                            "γ_u² I_m); a certificate for Γ_sb' holds for Γ_sb)",
+                            FormatNumber(g.gamma_x * g.gamma_x)),
+          FormatNumber(g.p), FormatNumber(*q.bmsb_p),
+          q.bmsb_at_given->covers_given ? "proven" : "not proven by the certificate"));
+      if (!q.bmsb_at_given->covers_given) {
+        out.Line(
+            "  (The certificate is a sufficient condition: a p above it is not refuted by it; "
+            "the empirical check assump:bmsb in " +
+            checks_ref + " tests the given constants.)");
+      }
+    }
+  }
+  out.Line("");
+  out.Line("| certificate input / result | value |");
+  out.Line("| --- | --- |");
+  out.Line(fmt::format("| λ_min(Σ_W) (Gaussian W) | {} |", FormatNumber(c.lambda_min_Sigma_W)));
+  out.Line(fmt::format("| V: uniform on the ball of radius C in R^m | C = {}, m = {} |",
+                       FormatNumber(c.C), c.m));
+  out.Line(fmt::format("| D = u_max − C, κ | {}, {} |", FormatNumber(c.D), c.kappa));
+  out.Line(fmt::format("| form | shift factor f = {}, later terms with + b D: n_b = {} of k − 1 |",
+                       FormatNumber(c.shift_factor), c.block_starts));
+  out.Line(fmt::format("| k, γ_x, γ_u | {}, {}, {} |", c.k, FormatNumber(c.gamma_x),
+                       FormatNumber(c.gamma_u)));
+  out.Line(fmt::format("| Γ_sb = diag(γ_x² I_n, γ_u² I_m) | {} |", FormatMatrix(*used->Gamma_sb)));
+  out.Line(fmt::format("| certified p ≤ p* ≤ p_upper | {} ≤ p* ≤ {} |", FormatNumber(c.p),
+                       FormatNumber(c.p_upper)));
+  out.Line(fmt::format("| minimising cell of b = \\|ζ_u\\| | [{}, {}] ({} cells, {}) |",
+                       FormatNumber(c.b_lo), FormatNumber(c.b_hi), c.cells,
+                       c.converged ? "converged" : "NOT converged: p still valid"));
+  out.Line(fmt::format("| error given away in that cell (quadrature, rounding) | {} |",
+                       FormatNumber(c.error_accounted)));
+  out.Line(fmt::format(
+      "| optimisation (NLopt, bounds/bmsb_select.h) | minimise {} = {}{}; {} certificates "
+      "evaluated |",
+      ToString(s.target), FormatNumber(s.target_value),
+      s.fallback_note.empty() ? "" : " (" + Cell(s.fallback_note) + ")", s.search.evaluations));
+  out.Line("");
+  out.Line("Best candidate for each k (the search):");
+  out.Line("");
+  out.Line(fmt::format("| k | γ_x | γ_u | p | {} |", ToString(s.target)));
+  out.Line("| --- | --- | --- | --- | --- |");
+  for (const auto& row : s.search.per_k) {
+    out.Line(fmt::format("| {}{} | {} | {} | {} | {} |", row.k, row.k == c.k ? " (chosen)" : "",
+                         FormatNumber(row.gamma_x), FormatNumber(row.gamma_u), FormatNumber(row.p),
+                         FormatNumber(row.target_value)));
+  }
+  out.Line("");
+  if (q.bmsb_source == "given") {
+    const bounds::Quantities& a = *used;
+    out.Line("What follows from each set of constants (everything else equal):");
+    out.Line("");
+    out.Line("| quantity | given constants (used in this report) | certified alternative |");
+    out.Line("| --- | --- | --- |");
+    out.Line(fmt::format("| k, p | {}, {} | {}, {} |", *q.bmsb_k, FormatNumber(*q.bmsb_p),
+                         *a.bmsb_k, FormatNumber(*a.bmsb_p)));
+    out.Line(fmt::format("| λ_min(Γ_sb) | {} | {} |",
+                         FormatNumber(SymmetricEigenvalues(*q.Gamma_sb)(0)),
+                         FormatNumber(SymmetricEigenvalues(*a.Gamma_sb)(0))));
+    out.Line(fmt::format("| proven by boundcheck | {} | yes |",
+                         q.bmsb_at_given ? (q.bmsb_at_given->covers_given ? "yes" : "no") : "no"));
+    out.Line(fmt::format("| T_0(δ, x_0) (def:T_0) | {} | {} |", Opt(q.T0), Opt(a.T0)));
+    out.Line(fmt::format("| T_0(δ/2, x_0) (def:T_0) | {} | {} |", Opt(q.T0_half_delta),
+                         Opt(a.T0_half_delta)));
+    out.Line(fmt::format("| τ_0'(ε, δ/2, x_0) (def:tau_0') | {} | {} |", Tau0Text(q), Tau0Text(a)));
+    out.Line(fmt::format("| ln K(ε, δ/2, x_0) (theorem:stability-bound-all-epsilon) | {} | {} |",
+                         Opt(q.log_K), Opt(a.log_K)));
+    out.Line(
+        fmt::format("| bound at τ = 0 (eqn:cor-stability-bound-all-epsilon-main-bound) | {} | {} |",
+                    Opt(q.bound_sup), Opt(a.bound_sup)));
+    out.Line("");
+    out.Line("The empirical check of the certified alternative is `assump:bmsb/certificate` in " +
+             checks_ref + ".");
+  } else {
+    out.Line(fmt::format(
+        "What follows from it: T_0(δ, x_0) = {}, T_0(δ/2, x_0) = {}, τ_0'(ε, δ/2, x_0) = {} "
+        "({}). The empirical check of the certificate is `assump:bmsb` in {}.",
+        Opt(q.T0), Opt(q.T0_half_delta), Tau0Text(q), SectionRef(kConstantsSection), checks_ref));
+  }
+  out.Line("");
+}
+}  // namespace boundcheck::report

@@ -1,0 +1,115 @@
+#include "app/report/results_json.h"
+
+#include "app/report/format.h"
+#include "app/report/verdict.h"
+#include "lib/sim/quantile.h"
+
+namespace boundcheck::report {
+
+nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
+  const Problem& p = d.problem;
+  nlohmann::json j;
+  j["format"] = "boundcheck-certify/1";
+  j["version"] = BOUNDCHECK_VERSION;
+  j["plant"] = {{"name", p.name},
+                {"n", p.n()},
+                {"m", p.m()},
+                {"kappa", p.kappa},
+                {"kappa_given", p.kappa_given},
+                {"A", JsonMatrix(p.A)},
+                {"B", JsonMatrix(p.B)},
+                {"x0", JsonArray(std::vector<double>(p.x0.data(), p.x0.data() + p.x0.size()))},
+                {"disturbance_law", ToString(p.w_law)},
+                {"Sigma_W", JsonMatrix(p.Sigma_W)},
+                {"u_max", p.u_max},
+                {"C", p.C},
+                {"D", p.D()},
+                {"excitation_law", ToString(p.v_law)},
+                {"A0", JsonMatrix(p.A0)},
+                {"B0", JsonMatrix(p.B0)},
+                {"delta", p.delta}};
+  j["settings"] = {{"mode", d.options.uncontrolled ? "uncontrolled" : "algorithm1"},
+                   {"trials", p.simulation.trials},
+                   {"horizon", p.simulation.horizon},
+                   {"seed", p.simulation.seed},
+                   {"scale", d.options.scale},
+                   {"alpha", d.options.alpha},
+                   {"claims", d.options.claims},
+                   {"perturb", d.options.perturb},
+                   {"no_checks", d.options.no_checks},
+                   {"command", CanonicalCommand(d)}};
+  std::vector<std::string> failing;
+  for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
+  j["status"] = {{"exit_code", ExitCodeOf(d)},
+                 {"verdict", VerdictLine(d)},
+                 {"theorem_applies", d.quantities.TheoremApplies()},
+                 {"failing_assumptions", failing}};
+  j["bounds"] = bounds::ToJson(d.quantities, p);
+  if (d.simulation) {
+    const SimulationSummary& s = *d.simulation;
+    j["simulation"] = {
+        {"mode", sim::ToString(s.result.mode)},
+        {"trials", s.result.trials},
+        {"horizon", s.result.horizon},
+        {"seed", s.result.seed},
+        {"kernel", s.result.kernel},
+        {"disturbance_law", s.result.disturbance_law},
+        {"quantile_definition", sim::ToString(sim::QuantileDefinition::kInverseEcdf)},
+        {"max_control_norm", s.max_control_norm},
+        {"state_norm",
+         {{"t", JsonArray(s.t)},
+          {"median", JsonArray(s.state_median)},
+          {"p90", JsonArray(s.state_p90)}}},
+        {"subsampled_norm",
+         {{"tau", JsonArray(s.tau)},
+          {"median", JsonArray(s.subsampled_median)},
+          {"p90", JsonArray(s.subsampled_p90)},
+          {"quantile_1_minus_delta", JsonArray(s.subsampled_q)}}},
+        {"estimation_error",
+         {{"t", JsonArray(s.estimation_t)},
+          {"quantile_1_minus_delta", JsonArray(s.estimation_q)}}}};
+  } else {
+    j["simulation"] = nullptr;
+  }
+  j["theorem_bound_curve"] =
+      d.theorem_bound.x.empty()
+          ? nlohmann::json()
+          : nlohmann::json{{"tau", JsonArray(d.theorem_bound.x)},
+                           {"bound", JsonArray(d.theorem_bound.y)},
+                           {"note", "the first point is tau = 0, drawn at tau = 1"}};
+  j["estimation_bound_curve"] = d.estimation_bound.x.empty()
+                                    ? nlohmann::json{{"missing", d.estimation_bound_missing}}
+                                    : nlohmann::json{{"T", JsonArray(d.estimation_bound.x)},
+                                                     {"e", JsonArray(d.estimation_bound.y)}};
+  if (d.checks) {
+    j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
+  } else {
+    j["checks"] = {{"skipped", d.checks_skipped}};
+  }
+  j["figures"] = nlohmann::json::array();
+  for (const FigureOutcome& f : figures) {
+    j["figures"].push_back({{"name", f.name},
+                            {"file", f.name + ".svg"},
+                            {"title", f.title},
+                            {"ok", f.ok},
+                            {"skipped", f.skipped},
+                            {"error", f.error}});
+  }
+  if (d.options.deterministic) {
+    j["run"] = nullptr;
+  } else {
+    j["run"] = {{"command_line", d.options.command_line},
+                {"git_commit", d.run.git_commit},
+                {"machine", d.run.machine},
+                {"nproc", d.run.nproc},
+                {"threads", d.run.threads},
+                {"seconds",
+                 {{"bounds", d.run.seconds_bounds},
+                  {"simulation", d.run.seconds_simulation},
+                  {"checks", d.run.seconds_checks},
+                  {"total", d.run.seconds_total}}}};
+  }
+  return RoundNumbers(j);
+}
+
+}  // namespace boundcheck::report

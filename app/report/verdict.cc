@@ -1,0 +1,100 @@
+#include "app/report/verdict.h"
+
+#include <fmt/format.h>
+
+#include "app/report/format.h"
+#include "app/report/sections.h"
+#include "lib/errors.h"
+
+namespace boundcheck::report {
+
+const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, const std::string& id) {
+  for (const auto& a : q.assumptions) {
+    if (a.id == id) return &a;
+  }
+  return nullptr;
+}
+
+std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Quantities& q) {
+  std::vector<const bounds::AssumptionStatus*> out;
+  for (const auto& a : q.assumptions) {
+    if (a.required_by_theorem && !a.holds) out.push_back(&a);
+  }
+  return out;
+}
+
+std::string FailingAssumptionsSentence(const bounds::Quantities& q) {
+  std::vector<std::string> parts;
+  for (const auto* a : FailingAssumptions(q)) {
+    parts.push_back(a->margin ? fmt::format("{} fails (margin {})", a->id, FormatNumber(*a->margin))
+                              : fmt::format("{} fails", a->id));
+  }
+  return Join(parts, "; ");
+}
+
+CheckCounts CountVerdicts(const checks::RunReport& r) {
+  CheckCounts c;
+  for (const auto& x : r.results) {
+    switch (x.verdict) {
+      case checks::Verdict::kPass:
+        ++c.pass;
+        break;
+      case checks::Verdict::kFail:
+        ++c.fail;
+        break;
+      case checks::Verdict::kInconclusive:
+        ++c.inconclusive;
+        break;
+      case checks::Verdict::kNotApplicable:
+        ++c.not_applicable;
+        break;
+    }
+  }
+  return c;
+}
+
+std::string CountsText(const CheckCounts& c) {
+  return fmt::format("{} PASS, {} FAIL, {} INCONCLUSIVE, {} NOT-APPLICABLE", c.pass, c.fail,
+                     c.inconclusive, c.not_applicable);
+}
+
+int ExitCodeOf(const CertifyData& d) {
+  if (d.checks && CountVerdicts(*d.checks).fail > 0) return kExitCheckFailed;
+  if (!d.quantities.TheoremApplies()) return kExitNotApplicable;
+  return kExitOk;
+}
+
+std::string VerdictLine(const CertifyData& d) {
+  const bool applies = d.quantities.TheoremApplies();
+  std::string checks_text;
+  if (d.checks) {
+    checks_text = fmt::format("checks: {}", CountsText(CountVerdicts(*d.checks)));
+  } else {
+    checks_text = "no checks run: " + d.checks_skipped;
+  }
+  switch (ExitCodeOf(d)) {
+    case kExitCheckFailed:
+      return fmt::format("CHECK FAILED: at least one claim was refuted ({}){}", checks_text,
+                         applies ? ""
+                                 : "; the theorem does not apply to this plant either (" +
+                                       FailingAssumptionsSentence(d.quantities) + ")");
+    case kExitNotApplicable:
+      return fmt::format("NOT CERTIFIED: the theorem does not apply to this plant: {} ({})",
+                         FailingAssumptionsSentence(d.quantities), checks_text);
+    default: {
+      const bounds::Quantities& q = d.quantities;
+      std::string caveat;
+      if (q.bmsb_source == "given" && !(q.bmsb_at_given && q.bmsb_at_given->covers_given)) {
+        caveat = fmt::format(
+            "; assump:bmsb rests on constants given by hand that boundcheck does not prove ({})",
+            SectionRef(kBmsbSection));
+      }
+      return fmt::format(
+          "CERTIFIED: every assumption of theorem:simplified-bound-v3 holds and no "
+          "check failed ({}){}",
+          checks_text, caveat);
+    }
+  }
+}
+
+}  // namespace boundcheck::report

@@ -1,0 +1,36 @@
+#pragma once
+// The verdict of a certify run and its exit code (lib/errors.h), shared by
+// every renderer and the command.
+//
+// Exit code (ExitCodeOf): 1 if any check FAILed; otherwise 4 if the theorem
+// does not apply (bounds::Quantities::TheoremApplies() is false: an
+// assumption of theorem:simplified-bound-v3 fails); otherwise 0. A refuted
+// claim outranks an inapplicable theorem because a FAIL is a finding about
+// the paper (or a negative control that worked), whatever the plant.
+// InputError (2) and NumericalError (3) are thrown before anything is written.
+
+#include <string>
+#include <vector>
+
+#include "app/report/certify_run.h"
+
+namespace boundcheck::report {
+
+int ExitCodeOf(const CertifyData& data);
+// One line: "CERTIFIED: ...", "CHECK FAILED: ..." or "NOT CERTIFIED: ...".
+std::string VerdictLine(const CertifyData& data);
+
+const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, const std::string& id);
+// The assumptions of the theorem that fail for this plant.
+std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Quantities& q);
+// "ID fails (margin M); ..." over FailingAssumptions.
+std::string FailingAssumptionsSentence(const bounds::Quantities& q);
+
+struct CheckCounts {
+  int pass = 0, fail = 0, inconclusive = 0, not_applicable = 0;
+};
+CheckCounts CountVerdicts(const checks::RunReport& r);
+// "P PASS, F FAIL, I INCONCLUSIVE, N NOT-APPLICABLE".
+std::string CountsText(const CheckCounts& c);
+
+}  // namespace boundcheck::report
