@@ -265,7 +265,12 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
   Quad j1 = 1;
   while (Phi(c, c.stride * j1) < threshold) {
     j1 += 1;
-    BOUNDCHECK_ASSERT(c.stride * j1 <= 5, "LastCrossing: phi(5) < 4N+2 contradicts Claim 3");
+    if (c.stride * j1 > 5) {  // NaN or overflowed constants (Claim 3 holds for finite ones)
+      throw NumericalError(fmt::format("{} ({}): phi(5) < 4N + 2 contradicts Claim 3; the constants "
+                                       "are not finite for this plant",
+                                       function, label),
+                           std::nan(""));
+    }
   }
   if (Holds(c, j1, function, label)) {
     // Holds on all of [j1, oo); look for the last failure below j1 (<= 4 checks).

@@ -76,7 +76,14 @@ double Q9FromNorms(double delta, int i, const Eigen::VectorXd& power_norms, doub
 // toms748 interpolates through f values.
 double IncreasingRoot(const std::function<double(double)>& f, double lo, double hi, double f_lo,
                       double f_hi, const char* what) {
-  BOUNDCHECK_ASSERT(lo < hi && f_lo < 0.0 && f_hi > 0.0, "IncreasingRoot: bad bracket");
+  // Reachable from extreme but valid plant files (B = [[1e-300], [0]]: every
+  // value underflows or overflows), so a typed error, not an assertion.
+  if (!(lo < hi && f_lo < 0.0 && f_hi > 0.0)) {
+    throw NumericalError(fmt::format("{}: no root bracket, f({}) = {} and f({}) = {} (must be < 0 "
+                                     "and > 0: the values under- or overflow for this plant)",
+                                     what, Num(lo), Num(f_lo), Num(hi), Num(f_hi)),
+                         lo);
+  }
   for (int step = 0; !std::isfinite(f_hi); ++step) {
     if (step == kMaxBracketSteps) {
       throw NumericalError(fmt::format("{}: could not find a bracket with a finite upper value "

@@ -372,6 +372,16 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
           problem.source_path, *q.epsilon, *q.epsilon_max));
     }
     q.lambda = Lambda(drift, *q.epsilon);
+    // Just below epsilon_max, lambda(epsilon) = exp(ln lambda) rounds to 1 and
+    // every later use of ln lambda (the Theorem 2 bound, tau_0') is 0: refuse
+    // here, so that what `bounds` accepts `certify` can compute.
+    if (!(*q.lambda < 1.0)) {
+      throw InputError(fmt::format(
+          "{}: key 'bound.epsilon' is {:.17g}, but must be < epsilon_max = {:.17g} by enough "
+          "that lambda(epsilon) < 1 in double precision (here lambda = {:.17g}; "
+          "theorem:stability-bound-all-epsilon)",
+          problem.source_path, *q.epsilon, *q.epsilon_max, *q.lambda));
+    }
     q.beta = Beta(drift, *q.epsilon);
     q.log_N3 = LogN3(drift, *q.epsilon);
     q.N3 = std::exp(*q.log_N3);

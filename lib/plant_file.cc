@@ -55,6 +55,12 @@ constexpr Eigen::Index kMaxQuotedEntries = 36;
 
 // ---------------------------------------------------------------- formatting
 
+// The characters of a safe `name` (lib/plant_file.h): ASCII letters, digits, '.', '_', '-'.
+bool IsSafeNameChar(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+         c == '_' || c == '-';
+}
+
 // A double as the user would write it: shortest text that reads back exactly
 // (fmt's default), e.g. 2.5, 5.98e-05, 1, inf, nan.
 std::string Num(double v) { return fmt::format("{}", v); }
@@ -67,7 +73,8 @@ std::string FloatText(double v) {
   return s;
 }
 
-std::string Quote(std::string_view s) { return fmt::format("\"{}\"", s); }
+// Quoted for a message; PrintableText keeps control sequences off the terminal.
+std::string Quote(std::string_view s) { return fmt::format("\"{}\"", PrintableText(s)); }
 
 std::string MatrixText(const Eigen::MatrixXd& M) {
   if (M.size() > kMaxQuotedEntries) return fmt::format("a {} x {} matrix", M.rows(), M.cols());
@@ -140,7 +147,8 @@ class Reader {
 
   [[noreturn]] void Fail(const std::string& key, const std::string& found,
                          const std::string& expected) const {
-    throw InputError(fmt::format("{}: key '{}' is {}, but must be {}", source_, key, found, expected));
+    throw InputError(fmt::format("{}: key '{}' is {}, but must be {}", source_, PrintableText(key),
+                                 found, expected));
   }
 
   // Rejects keys of `t` not in `known`, the first in document order, naming
@@ -190,6 +198,11 @@ class Reader {
       Fail(key, Describe(node), expected);
     }
     if (!std::isfinite(v)) Fail(key, Num(v), "finite");
+    if (v != 0.0 && !(std::abs(v) >= kMinMagnitude && std::abs(v) <= kMaxMagnitude))
+      Fail(key, Num(v),
+           fmt::format("0 or of magnitude in [{}, {}] (beyond it the paper's constants under- "
+                       "or overflow in double precision; docs/plant-file.md)",
+                       Num(kMinMagnitude), Num(kMaxMagnitude)));
     return v;
   }
 
@@ -366,12 +379,22 @@ void ReadPlant(const Reader& r, const Table& root, Problem& p) {
   if (p.A.rows() != p.A.cols())
     r.Fail(t.Key("A"), fmt::format("a {} x {} matrix", p.A.rows(), p.A.cols()), "square (n x n)");
   const Eigen::Index n = p.A.rows();
+  if (n > static_cast<Eigen::Index>(kMaxDimension))
+    r.Fail(t.Key("A"), fmt::format("a {} x {} matrix", n, n),
+           fmt::format("at most {0} x {0} (the largest state dimension boundcheck supports; "
+                       "docs/plant-file.md)",
+                       kMaxDimension));
   const std::string n_from_A = "n is the size of plant.A";
   p.B = r.RequiredMatrix(
       t, "B", fmt::format("an n x m matrix with n = {} rows ({})", n, n_from_A));
   if (p.B.rows() != n)
     r.Fail(t.Key("B"), fmt::format("a {} x {} matrix", p.B.rows(), p.B.cols()),
            fmt::format("n x m with n = {} rows ({})", n, n_from_A));
+  if (p.B.cols() > static_cast<Eigen::Index>(kMaxDimension))
+    r.Fail(t.Key("B"), fmt::format("a {} x {} matrix", p.B.rows(), p.B.cols()),
+           fmt::format("of at most {} columns (the largest input dimension boundcheck supports; "
+                       "docs/plant-file.md)",
+                       kMaxDimension));
   p.x0 = r.Vector(t, "x0", n, n_from_A);
   // |x0| enters every bound (def:e, def:T_0, K); finite entries can still overflow it.
   if (!std::isfinite(p.x0.norm()))
@@ -558,20 +581,45 @@ void ReadSimulation(const Reader& r, const Table& root, Problem& p) {
 }
 
 void ReadName(const Reader& r, const Table& root, const std::string& source_name, Problem& p) {
-  const std::string expected = "a non-empty string without '/', '\\' or control characters";
+  const std::string expected = fmt::format(
+      "a string of 1 to {} letters, digits, '.', '_' or '-', not starting with '.' (it names "
+      "the report folder and appears in figure titles)",
+      kMaxNameLength);
   const auto name = r.OptionalString(root, "name", expected);
   if (!name) {
-    p.name = std::filesystem::path(source_name).stem().string();
+    p.name = DefaultPlantName(source_name);
     return;
   }
-  const bool bad = name->empty() || std::any_of(name->begin(), name->end(), [](char c) {
-    return c == '/' || c == '\\' || std::iscntrl(static_cast<unsigned char>(c));
-  });
-  if (bad) r.Fail("name", Quote(*name), expected);
+  if (!IsSafePlantName(*name)) r.Fail("name", Quote(*name), expected);
   p.name = *name;
 }
 
 }  // namespace
+
+bool IsSafePlantName(std::string_view name) {
+  if (name.empty() || name.size() > kMaxNameLength || name.front() == '.') return false;
+  return std::all_of(name.begin(), name.end(), IsSafeNameChar);
+}
+
+std::string DefaultPlantName(const std::string& source_name) {
+  std::string name = std::filesystem::path(source_name).stem().string();
+  for (char& c : name) {
+    if (!IsSafeNameChar(c)) c = '_';
+  }
+  name.erase(0, name.find_first_not_of('.'));
+  if (name.size() > kMaxNameLength) name.resize(kMaxNameLength);
+  return name.empty() ? "plant" : name;
+}
+
+std::string PrintableText(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  for (char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    out += u >= 0x20 && u < 0x7f ? std::string(1, c) : fmt::format("\\x{:02x}", u);
+    if (out.size() >= max_chars) return out + "...";
+  }
+  return out;
+}
 
 Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
   toml::table root;

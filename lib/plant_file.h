@@ -24,11 +24,42 @@
 // and kappa-step reachability, assump:large-sat-level, ...) are not checked
 // here; bounds:: reports them with margins.
 
+#include <cstddef>
 #include <string>
+#include <string_view>
 
 #include "lib/problem.h"
 
 namespace boundcheck {
+
+// `name` names the default report folder (reports/<name>/) and appears in
+// figure titles and report text, so it is restricted to a safe set: 1 to
+// kMaxNameLength letters, digits, '.', '_' or '-', not starting with '.'
+// (so never "", ".", ".." or a hidden file, never a path, a quote, a
+// backquote or a shell/gnuplot metacharacter).
+inline constexpr std::size_t kMaxNameLength = 100;
+bool IsSafePlantName(std::string_view name);
+
+// Every number of a plant file is 0 or of magnitude in [kMinMagnitude,
+// kMaxMagnitude]: beyond, the paper's constants (products of norms, powers,
+// logarithms of tiny probabilities) under- or overflow in double precision
+// and no bound is meaningful (docs/plant-file.md, "Admissible ranges").
+inline constexpr double kMinMagnitude = 1e-100;
+inline constexpr double kMaxMagnitude = 1e100;
+// The largest state dimension n (rows of plant.A) and input dimension m
+// (columns of plant.B): `bounds` grows like n^3 per certificate and takes
+// about a minute at n = 100 (docs/plant-file.md).
+inline constexpr int kMaxDimension = 100;
+
+// The default `name`: the stem of `source_name` ("dir/foo.toml" -> "foo"),
+// with every character outside the safe set replaced by '_', leading '.'
+// dropped and cut to kMaxNameLength; "plant" when nothing is left.
+std::string DefaultPlantName(const std::string& source_name);
+
+// `text` for an error message: printable ASCII as is, any other byte as
+// \xNN (no terminal control sequence reaches the user's screen), cut to
+// `max_chars` characters with "..." appended.
+std::string PrintableText(std::string_view text, std::size_t max_chars = 120);
 
 // Parses and validates the plant file at `path` (messages name it as given);
 // Problem::source_path = path. Throws InputError; nothing is written anywhere.

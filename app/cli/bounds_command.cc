@@ -5,6 +5,7 @@
 
 #include "bounds/quantities.h"
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 
@@ -21,7 +22,11 @@ void RegisterBounds(CLI::App& app, Action& action) {
   cmd->callback([&action]() {
     action = []() {
       const Problem problem = LoadPlantFile(plant_path);
-      const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+      bounds::Quantities q;
+      GuardPlantCommand(plant_path, "", [&] {
+        q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+        return 0;
+      });
       if (json) {
         std::cout << bounds::ToJson(q, problem).dump(2) << "\n";
       } else {

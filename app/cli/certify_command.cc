@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
@@ -87,6 +88,13 @@ std::vector<std::string> SplitCommas(const std::string& s) {
   return out;
 }
 
+// Bytes per trial that the certify run keeps besides the simulator's Result
+// (its summary copies the per-trial columns it takes quantiles of).
+constexpr double kSummaryBytesPerTrial = 16.0;
+
+int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
+           const std::filesystem::path& target);
+
 int RunCertifyCommand(CertifyArgs& a) {
   // 1. Validate everything before doing any work: the plant file, the
   //    options, the output folder. Any problem: exit 2, nothing written.
@@ -94,25 +102,53 @@ int RunCertifyCommand(CertifyArgs& a) {
   std::string plant_text = report::ReadTextFile(a.plant_path);
   a.options.claims = SplitCommas(a.claims);
   report::ValidateCertifyOptions(a.options);
+  // The default folder is always a child of reports/: the parser admits only
+  // safe names (lib/plant_file.h), checked here again because it decides
+  // what is replaced.
+  if (a.out.empty() && !IsSafePlantName(problem.name))
+    throw InputError("certify: the plant name '" + PrintableText(problem.name) +
+                     "' cannot name a report folder; give --out");
   const std::filesystem::path target =
       a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
   report::CheckOutputFolderUsable(target);
+  const report::CertifyOptions& o = a.options;
+  const std::string no_checks_run = "an uncontrolled run has no checks: they are about Algorithm 1";
+  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.claims.empty(), "--claims", no_checks_run);
+  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.perturb.empty(), "--perturb", no_checks_run);
+  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.claims.empty(), "--claims", "--no-checks runs no check");
+  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.perturb.empty(), "--perturb", "--no-checks runs no check");
+  {
+    sim::Options so;
+    so.trials = o.trials.value_or(problem.simulation.trials);
+    so.horizon = o.horizon.value_or(problem.simulation.horizon);
+    RequireSimulationMemory(problem, so, o.trials ? "--trials" : "key 'simulation.trials'",
+                            kSummaryBytesPerTrial);
+  }
 
-  // 2. The work, in memory.
-  Progress progress;
-  report::Progress hooks;
-  hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
-  hooks.simulation = [&progress](double f) { progress.Fraction(f); };
-  const report::CertifyData data =
-      report::RunCertify(problem, std::move(plant_text), a.options, hooks);
+  return GuardPlantCommand(
+      a.plant_path, ReplayCommand(a.plant_path, o.trials, o.horizon, o.seed, o.uncontrolled, false),
+      [&]() {
+        // 2. The work, in memory.
+        Progress progress;
+        report::Progress hooks;
+        hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
+        hooks.simulation = [&progress](double f) { progress.Fraction(f); };
+        const report::CertifyData data =
+            report::RunCertify(problem, std::move(plant_text), a.options, hooks);
 
-  // 3. The report, staged beside the target and renamed into place.
-  progress.Phase("figures and report");
-  report::StagedDirectory staged(target);
-  const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
-  staged.Commit();
-  progress.Done();
+        // 3. The report, staged beside the target and renamed into place.
+        progress.Phase("figures and report");
+        report::StagedDirectory staged(target);
+        const std::vector<report::FigureOutcome> figures =
+            report::WriteReportFiles(data, staged.path());
+        staged.Commit();
+        progress.Done();
+        return Finish(data, figures, target);
+      });
+}
 
+int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
+           const std::filesystem::path& target) {
   std::cout << report::VerdictLine(data) << "\n";
   for (const auto& f : figures) {
     if (!f.ok) {
@@ -164,11 +200,11 @@ void RegisterCertify(CLI::App& app, Action& action) {
 #endif
   cmd->add_option("plant", args.plant_path, "plant file (TOML; keys in docs/plant-file.md)")->required();
   cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
-  cmd->add_option("--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)");
-  cmd->add_option("--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)");
-  cmd->add_option("--seed", args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
-  cmd->add_option("--threads", args.options.threads, "worker threads (0: all cores; results do not depend on it)")
-      ->capture_default_str();
+  AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
+  AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
+  AddSeed(cmd, args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
+  AddInteger(cmd, "--threads", args.options.threads,
+             "worker threads (0: all cores; results do not depend on it)", 0);
   cmd->add_option("--scale", args.options.scale, "multiplies the checks' trial counts and search budgets")
       ->capture_default_str();
   cmd->add_option("--alpha", args.options.alpha, "per-check and family-wise error level, in (0, 0.5)")

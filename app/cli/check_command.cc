@@ -22,6 +22,7 @@
 
 #include "checks/check.h"
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -219,12 +220,15 @@ void RegisterCheckCommand(CLI::App& app, Action& action) {
                   "repeatable");
   cmd->add_flag("--json", args.json, "print one JSON object");
   cmd->add_flag("--notes", args.notes, "print each check's notes after the table");
-  cmd->add_option("--seed", args.seed, "seed (default: [simulation] seed of the plant)");
-  cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
+  AddSeed(cmd, args.seed, "seed (default: [simulation] seed of the plant)");
+  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
   cmd->callback([&action]() {
-    action = []() { return RunCheck(args); };
+    action = []() {
+      return GuardPlantCommand(args.plant_path, ReplayCommand(args.plant_path, {}, {}, args.seed, false, false),
+                               [] { return RunCheck(args); });
+    };
   });
 }
 

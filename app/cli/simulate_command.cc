@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/sim/example_plants.h"
@@ -116,12 +117,28 @@ int RunReplay(const Problem& problem, const sim::Options& options, const Simulat
 }
 
 int RunSimulate(const SimulateArgs& a) {
+  RequireNotBoth("simulate", !a.example.empty(), "--example", !a.plant_path.empty(), "a plant file",
+                 "--example is the plant");
+  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.trials_from || a.trials_to,
+                 "--trials-from/--trials-to", "a replay is one trial");
+  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.json, "--json",
+                 "a replay writes a CSV trajectory");
+  if (!a.trajectory.empty() && !a.replay)
+    throw InputError("simulate: --trajectory is given without --replay (it is the replay's CSV file)");
   const Problem problem = LoadProblem(a);
   sim::Options options = MakeOptions(a);
   if (a.replay) return RunReplay(problem, options, a);
+  RequireSimulationMemory(problem, options, a.trials ? "--trials" : "key 'simulation.trials'");
+  const std::string source = a.example.empty() ? a.plant_path : "--example " + a.example;
   ProgressBar bar;
   options.progress = [&bar](double f) { bar.Update(f); };
-  const sim::Result r = sim::Simulate(problem, options);
+  sim::Result r;
+  GuardPlantCommand(source,
+                    ReplayCommand(source, a.trials, a.horizon, a.seed, a.uncontrolled, a.frozen),
+                    [&]() {
+                      r = sim::Simulate(problem, options);
+                      return 0;
+                    });
   bar.Done();
   const sim::QuantileDefinition def = sim::QuantileDefinition::kInverseEcdf;
   const double ps[2] = {0.5, 0.9};
@@ -185,19 +202,18 @@ void RegisterSimulate(CLI::App& app, Action& action) {
   static SimulateArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML)");
   cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
-  cmd->add_option("--trials", args.trials, "number of trials (default: [simulation] trials)");
-  cmd->add_option("--horizon", args.horizon, "horizon T (default: [simulation] horizon)");
-  cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--seed", args.seed, "seed (default: [simulation] seed)");
+  AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
+  AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);
+  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
+  AddSeed(cmd, args.seed, "seed (default: [simulation] seed)");
   cmd->add_option("--times", args.times, "extra grid times t1,t2,...")->delimiter(',');
-  cmd->add_option("--points-per-decade", args.points_per_decade, "log-spaced grid density")
-      ->capture_default_str();
+  AddInteger(cmd, "--points-per-decade", args.points_per_decade, "log-spaced grid density", 0, 1000);
   cmd->add_flag("--uncontrolled", args.uncontrolled, "U_t = 0 (no control, no excitation)");
   cmd->add_flag("--frozen", args.frozen, "thetabar fixed to (A0, B0): no learning");
   cmd->add_flag("--json", args.json, "print one JSON object");
-  cmd->add_option("--trials-from", args.trials_from, "first trial of this shard");
-  cmd->add_option("--trials-to", args.trials_to, "one past the last trial of this shard");
-  cmd->add_option("--replay", args.replay, "replay trial I alone and write its trajectory");
+  AddInteger(cmd, "--trials-from", args.trials_from, "first trial of this shard", 0);
+  AddInteger(cmd, "--trials-to", args.trials_to, "one past the last trial of this shard", 1);
+  AddInteger(cmd, "--replay", args.replay, "replay trial I alone and write its trajectory", 0);
   cmd->add_option("--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
   cmd->callback([&action]() {
     action = []() { return RunSimulate(args); };

@@ -29,6 +29,7 @@ void RegisterSummary(CLI::App& app, Action& action) {
       ->required();
   cmd->callback([&action]() {
     action = []() {
+      report::CheckOutputFolderUsable(out);  // before reading anything
       report::SummaryOptions options;
       options.title = title;
       options.intro = intro;

@@ -1,6 +1,10 @@
 #include "app/report/figure.h"
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 
 #include <cmath>
 #include <cstdio>
@@ -10,24 +14,54 @@
 
 #include <fmt/format.h>
 
+#include "app/report/gnuplot_text.h"
+
 namespace boundcheck::report {
 namespace {
 
-std::string Quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
 
-std::string ShellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "'\\''"; else out += c;
+// Runs `program script` in `folder` without a shell (fork and exec: no word
+// of the command is ever interpreted), stdout and stderr captured in
+// `output`; returns the wait status, or -1 if it could not be started.
+int RunInFolder(const std::string& folder, const std::string& program, const std::string& script,
+                std::string& output) {
+  int fds[2];
+  if (pipe(fds) != 0) return -1;
+  std::vector<char*> argv = {const_cast<char*>(program.c_str()), const_cast<char*>(script.c_str()),
+                             nullptr};
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return -1;
   }
-  return out + "'";
+  if (pid == 0) {
+    close(fds[0]);
+    dup2(fds[1], STDOUT_FILENO);
+    dup2(fds[1], STDERR_FILENO);
+    close(fds[1]);
+    const int devnull = open("/dev/null", O_RDONLY);
+    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
+    if (chdir(folder.c_str()) != 0) _exit(126);
+    execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  char buffer[512];
+  ssize_t k;
+  while ((k = read(fds[0], buffer, sizeof buffer)) != 0) {
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    output.append(buffer, static_cast<std::size_t>(k));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return status;
 }
 
 }  // namespace
@@ -57,7 +91,7 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
   std::vector<bool> has_points;
   for (const Series& s : figure.series) {
     std::size_t kept = 0;
-    dat << "# " << s.title << "\n";
+    dat << "# " << GnuplotCommentText(s.title) << "\n";
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       const double x = s.x[i], y = s.y[i];
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
@@ -85,11 +119,11 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
     }
     const Series& s = figure.series[i];
     const std::string color =
-        s.color >= 1 && s.color <= 8 ? fmt::format(" linecolor rgb {}", Quote(kPalette[s.color - 1]))
+        s.color >= 1 && s.color <= 8 ? fmt::format(" linecolor rgb {}", GnuplotString(kPalette[s.color - 1]))
                                      : "";
     plot += fmt::format("{}{} index {} using 1:2 with {} dashtype {}{} linewidth 2 title {}",
-                        plotted == 0 ? "plot " : ", \\\n     ", Quote(data_name), i, s.style,
-                        s.dash, color, Quote(s.title));
+                        plotted == 0 ? "plot " : ", \\\n     ", GnuplotString(data_name), i, s.style,
+                        s.dash, color, GnuplotString(s.title));
     ++plotted;
   }
   if (plotted == 0) {
@@ -102,10 +136,10 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
   gp << "# Redraw with: gnuplot " << script_name << " (in this folder)\n";
   gp << "set encoding utf8\n";
   gp << "set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'\n";
-  gp << "set output " << Quote(svg_name) << "\n";
-  gp << "set title " << Quote(figure.title) << " noenhanced\n";
-  gp << "set xlabel " << Quote(figure.xlabel) << " noenhanced\n";
-  gp << "set ylabel " << Quote(figure.ylabel) << " noenhanced\n";
+  gp << "set output " << GnuplotString(svg_name) << "\n";
+  gp << "set title " << GnuplotString(figure.title) << " noenhanced\n";
+  gp << "set xlabel " << GnuplotString(figure.xlabel) << " noenhanced\n";
+  gp << "set ylabel " << GnuplotString(figure.ylabel) << " noenhanced\n";
   gp << "set key below noenhanced\nset grid\n";
   if (figure.log_x) gp << "set logscale x\nset format x '10^{%L}'\n";
   if (figure.log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
@@ -118,20 +152,15 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
 
   std::error_code ec;
   fs::remove(svg, ec);  // a stale SVG must not pass for a new one
-  const std::string command = fmt::format("cd {} && {} {} 2>&1", ShellQuote(folder.string()),
-                                          ShellQuote(GnuplotExecutable()), ShellQuote(script_name));
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) {
+  std::string output;
+  const int status = RunInFolder(folder.string(), GnuplotExecutable(), script_name, output);
+  if (status == -1) {
     result.error = "cannot start gnuplot";
     return result;
   }
-  std::string output;
-  char buffer[512];
-  while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
-  const int status = pclose(pipe);
   while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
   if (status != 0 || !fs::exists(svg) || fs::file_size(svg) == 0) {
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;  // 127: not found
     result.error = fmt::format("gnuplot ('{}') failed with exit status {}{}", GnuplotExecutable(),
                                code, output.empty() ? "" : ": " + output);
     return result;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -436,7 +437,8 @@ nlohmann::json RoundNumbers(const nlohmann::json& json, int digits) {
   if (json.is_number_float()) {
     const double v = json.get<double>();
     if (!std::isfinite(v)) return nullptr;
-    return std::stod(fmt::format("{:.{}g}", v, digits));
+    // strtod, not stod: stod throws out_of_range on subnormal values (ERANGE).
+    return std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
   }
   if (json.is_array()) {
     nlohmann::json out = nlohmann::json::array();

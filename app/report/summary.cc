@@ -7,7 +7,9 @@
 
 #include "app/report/figure.h"
 #include "app/report/report_writer.h"
+#include "app/report/summary_input.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 
 namespace boundcheck::report {
 namespace fs = std::filesystem;
@@ -77,7 +79,11 @@ SummaryFigure ParseSummaryFigure(const std::string& text) {
   SummaryFigure f;
   f.name = text.substr(0, a);
   f.title = text.substr(a + 1, b - a - 1);
-  if (f.name.find_first_of("/\\ ") != std::string::npos) return fail();
+  if (!IsSafePlantName(f.name)) {  // it names files and reaches the figure script
+    throw InputError(fmt::format("--figure: NAME '{}' must be 1 to {} letters, digits, '.', '_' or "
+                                 "'-', not starting with '.'",
+                                 PrintableText(f.name), kMaxNameLength));
+  }
   std::string cur;
   for (char c : text.substr(b + 1) + ",") {
     if (c == ',') {
@@ -121,6 +127,7 @@ std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options) {
                                      "simulation",
                                      file.string()));
       }
+      ValidateSummaryInput(r.results, file.string());
       out.push_back(std::move(r));
     }
   }

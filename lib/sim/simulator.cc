@@ -15,6 +15,7 @@
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
+#include "lib/sim/finite_check.h"
 
 namespace boundcheck::sim {
 
@@ -295,6 +296,7 @@ Result Simulate(const Problem& problem, const Options& options) {
   r.steps_per_second = seconds > 0.0 ? static_cast<double>(count) * static_cast<double>(s.plan.T) / seconds : 0.0;
   r.fallback_solves = fallbacks.load();
   Finalize(r);
+  RequireFinite(r);  // lib/sim/finite_check.h: a NaN run is a failure, never a result
   return r;
 }
 

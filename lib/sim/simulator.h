@@ -131,7 +131,9 @@ struct Result {
 
 // Runs trials [trials_from, trials_to) of the Monte Carlo. Throws InputError for
 // bad options (message names the option and the value), NumericalError if a
-// numerical step fails.
+// numerical step fails, and sim::NonFiniteError (lib/sim/finite_check.h) when
+// a statistic of some trial is NaN or infinite (ReplayTrial does not: it is
+// how such a trial is inspected).
 Result Simulate(const Problem& problem, const Options& options);
 
 // Concatenates shards that tile [a, b) in order (same problem and options);

@@ -173,8 +173,11 @@ TEST_CASE("DrawSvgReportsWhyAFigureCannotBeMade", "[report][figure]") {
 TEST_CASE("StagedDirectoryReplacesTheTargetOnlyOnCommit", "[report][output]") {
   TempDir tmp;
   const fs::path target = tmp / "out";
-  fs::create_directories(target);
-  std::ofstream(target / "old.txt") << "old";
+  {  // a report folder made by boundcheck (it carries the marker)
+    StagedDirectory first(target);
+    std::ofstream(first.path() / "old.txt") << "old";
+    first.Commit();
+  }
   {
     StagedDirectory staged(target);
     std::ofstream(staged.path() / "new.txt") << "new";

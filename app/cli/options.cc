@@ -1,0 +1,192 @@
+#include "app/cli/options.h"
+
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <new>
+
+#include <fmt/format.h>
+
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+#include "lib/sim/finite_check.h"
+
+namespace boundcheck::cli {
+namespace {
+
+std::string RangeText(std::int64_t min, std::int64_t max) {
+  const auto bound = [](std::int64_t v) {
+    if (v == std::numeric_limits<std::int64_t>::max()) return std::string("2^63 - 1");
+    if (v == std::numeric_limits<std::int64_t>::min()) return std::string("-2^63");
+    if (v == std::numeric_limits<int>::max()) return std::string("2^31 - 1");
+    return fmt::format("{}", v);
+  };
+  return fmt::format("[{}, {}]", bound(min), bound(max));
+}
+
+// Decimal digits with an optional leading '-', nothing else.
+bool IsDecimal(const std::string& text) {
+  const std::size_t start = !text.empty() && text[0] == '-' ? 1 : 0;
+  if (text.size() == start || text.size() > 40) return false;
+  for (std::size_t i = start; i < text.size(); ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+  }
+  return true;
+}
+
+[[noreturn]] void Refuse(const std::string& option, const std::string& text, const std::string& expected) {
+  throw CLI::ValidationError(option, fmt::format("'{}' is not {}", PrintableText(text, 60), expected));
+}
+
+std::string HumanBytes(double bytes) {
+  const char* units[] = {"bytes", "KB", "MB", "GB", "TB", "PB", "EB"};
+  int u = 0;
+  while (bytes >= 1000.0 && u < 6) {
+    bytes /= 1000.0;
+    ++u;
+  }
+  return fmt::format("{:.3g} {}", bytes, units[u]);
+}
+
+double PhysicalMemoryBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return 8e9;  // unknown: assume a small machine
+  return static_cast<double>(pages) * static_cast<double>(page);
+}
+
+// `message`, led by the plant file unless it names it already.
+std::string WithPlant(const std::string& plant_path, const std::string& message) {
+  if (plant_path.empty() || message.find(plant_path) != std::string::npos) return message;
+  return plant_path + ": " + message;
+}
+
+}  // namespace
+
+std::int64_t ParseInteger(const std::string& option, const std::string& text, std::int64_t min,
+                          std::int64_t max) {
+  const std::string expected = "an integer in " + RangeText(min, max);
+  if (!IsDecimal(text)) Refuse(option, text, expected);
+  std::int64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v < min || v > max)
+    Refuse(option, text, expected);
+  return v;
+}
+
+std::uint64_t ParseUnsigned(const std::string& option, const std::string& text) {
+  const std::string expected = "an integer in [0, 2^64 - 1]";
+  if (!IsDecimal(text) || text[0] == '-') Refuse(option, text, expected);
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size()) Refuse(option, text, expected);
+  return v;
+}
+
+CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, std::optional<std::int64_t>& value,
+                        const std::string& help, std::int64_t min, std::int64_t max) {
+  return cmd
+      ->add_option_function<std::string>(
+          name, [&value, name, min, max](const std::string& text) { value = ParseInteger(name, text, min, max); },
+          help)
+      ->type_name("INT");
+}
+
+CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, int& value, const std::string& help,
+                        int min, int max) {
+  return cmd
+      ->add_option_function<std::string>(
+          name,
+          [&value, name, min, max](const std::string& text) {
+            value = static_cast<int>(ParseInteger(name, text, min, max));
+          },
+          fmt::format("{} (default: {})", help, value))
+      ->type_name("INT");
+}
+
+CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const std::string& help) {
+  return cmd
+      ->add_option_function<std::string>(
+          "--seed", [&seed](const std::string& text) { seed = ParseUnsigned("--seed", text); }, help)
+      ->type_name("UINT64");
+}
+
+void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
+                    const std::string& b_name, const std::string& reason) {
+  if (a && b) {
+    throw InputError(fmt::format("{}: {} and {} exclude each other ({})", command, a_name, b_name,
+                                 reason));
+  }
+}
+
+void RequireSimulationMemory(const Problem& problem, const sim::Options& options,
+                             const std::string& trials_key, double extra_per_trial) {
+  const std::int64_t trials = options.trials >= 0 ? options.trials : problem.simulation.trials;
+  const std::int64_t from = options.trials_from;
+  const std::int64_t to = options.trials_to >= 0 ? options.trials_to : trials;
+  const std::int64_t horizon = options.horizon >= 0 ? options.horizon : problem.simulation.horizon;
+  if (trials < 1 || horizon < 1 || to <= from || problem.kappa < 1) return;  // Simulate says why
+  // The grids are logarithmic: a few hundred points at most.
+  const double t_points = static_cast<double>(
+      sim::MakeGrid(horizon, options.grid_points_per_decade, options.times, "times").size());
+  const double tau_points = static_cast<double>(
+      sim::MakeGrid(horizon / problem.kappa, options.grid_points_per_decade, options.block_times,
+                    "block_times")
+          .size());
+  const double per_trial = 8.0 * (t_points * (options.estimation_error ? 2.0 : 1.0) + tau_points +
+                                  1.0 + static_cast<double>(options.bounds.size())) +
+                           extra_per_trial;
+  const double count = static_cast<double>(to - from);
+  const double needed = per_trial * count;
+  const double limit = kMemoryFraction * PhysicalMemoryBytes();
+  if (needed <= limit) return;
+  const auto max_trials = static_cast<std::int64_t>(std::floor(limit / per_trial));
+  throw InputError(fmt::format(
+      "{}: {} is {}, but must be at most {} on this machine: the Monte Carlo keeps {:.0f} bytes "
+      "per trial ({} + {} grid points), so {} trials need {}, more than {:.0f}% of this machine's "
+      "memory ({})",
+      problem.source_path.empty() ? problem.name : problem.source_path, trials_key, to - from,
+      max_trials, per_trial, t_points, tau_points, to - from, HumanBytes(needed),
+      100 * kMemoryFraction, HumanBytes(PhysicalMemoryBytes())));
+}
+
+std::string ReplayCommand(const std::string& plant_path, std::optional<std::int64_t> trials,
+                          std::optional<std::int64_t> horizon, std::optional<std::uint64_t> seed,
+                          bool uncontrolled, bool frozen) {
+  std::string s = "boundcheck simulate " + plant_path + " --replay TRIAL --trajectory trial-TRIAL.csv";
+  if (trials) s += fmt::format(" --trials {}", *trials);
+  if (horizon) s += fmt::format(" --horizon {}", *horizon);
+  if (seed) s += fmt::format(" --seed {}", *seed);
+  if (uncontrolled) s += " --uncontrolled";
+  if (frozen) s += " --frozen";
+  return s;
+}
+
+int GuardPlantCommand(const std::string& plant_path, const std::string& replay,
+                      const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const sim::NonFiniteError& e) {
+    std::string command = replay;
+    const std::string trial = fmt::format("{}", e.trial());
+    for (std::size_t at; (at = command.find("TRIAL")) != std::string::npos;)
+      command.replace(at, 5, trial);
+    throw NumericalError(WithPlant(plant_path, fmt::format("the simulation is not finite: {}",
+                                                           e.what())) +
+                             fmt::format("; nothing is written. Its trajectory: {}", command),
+                         e.best_value());
+  } catch (const InputError&) {
+    throw;  // names its file or option already
+  } catch (const NumericalError& e) {
+    throw NumericalError(WithPlant(plant_path, e.what()), e.best_value());
+  } catch (const std::bad_alloc&) {
+    throw NumericalError(WithPlant(plant_path, "out of memory (fewer trials, a shorter horizon or "
+                                               "a smaller --scale need less)"),
+                         std::nan(""));
+  } catch (const std::exception& e) {
+    throw NumericalError(WithPlant(plant_path, fmt::format("internal numerical failure: {}", e.what())),
+                         std::nan(""));
+  }
+}
+
+}  // namespace boundcheck::cli
