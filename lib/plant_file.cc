@@ -396,10 +396,6 @@ void ReadPlant(const Reader& r, const Table& root, Problem& p) {
                        "docs/plant-file.md)",
                        kMaxDimension));
   p.x0 = r.Vector(t, "x0", n, n_from_A);
-  // |x0| enters every bound (def:e, def:T_0, K); finite entries can still overflow it.
-  if (!std::isfinite(p.x0.norm()))
-    r.Fail(t.Key("x0"), fmt::format("a vector of Euclidean norm {:.6g}", p.x0.stableNorm()),
-           "a vector whose Euclidean norm |x0| is representable (below ~1.3e154 per entry)");
 }
 
 void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {

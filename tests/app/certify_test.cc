@@ -240,7 +240,7 @@ TEST_CASE("BadOptionsAndUnusableOutputFoldersExitTwoAndWriteNothing", "[certify]
       {plant + " --out " + (tmp / "a-file" / "report").string(), "cannot be created"},
       {plant + " --out " + (tmp / "a-file").string(), "is not a folder"},
       {plant + out + " --alpha 0.7", "--alpha is 0.7"},
-      {plant + out + " --trials 0", "--trials is 0"},
+      {plant + out + " --trials 0", "--trials: '0' is not an integer in [1, "},
       {plant + out + " --claims lemma:nope", "'lemma:nope' is not a registered check"},
       {plant + out + " --perturb lemma:sat-func-bound=abc", "must be LABEL=FACTOR"},
       {plant + out + " --perturb lemma:nope=0.5", "--perturb 'lemma:nope=0.5': 'lemma:nope' is not"},
@@ -276,10 +276,13 @@ TEST_CASE("AFailedRunLeavesTheExistingReportIntact", "[certify][cli]") {
   CHECK(Slurp(out / "results.json") == json_before);
   CHECK(Leftovers(out).empty());
 
-  // A successful run replaces it whole (no file of the old one survives).
+  // A file of the user's in it makes it the user's folder: refused, kept
+  // (app/report/output_dir.h); without it a successful run replaces it whole.
   WriteFile(out / "stale.txt", "old");
+  CHECK(Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap + " --seed 9").rc == 2);
+  CHECK(Slurp(out / "stale.txt") == "old");
+  fs::remove(out / "stale.txt");
   REQUIRE(Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap + " --seed 9").rc == 0);
-  CHECK(!fs::exists(out / "stale.txt"));
   CHECK(Slurp(out / "report.md") != before);
   CHECK(Leftovers(out).empty());
 }

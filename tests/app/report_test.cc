@@ -123,7 +123,7 @@ TEST_CASE("DrawSvgRendersAFigureWithItsSeriesTitles", "[report][figure]") {
   CHECK(svg.find("A title") != std::string::npos);
   // The script names its files relative to its folder (redraws anywhere).
   const std::string gp = Slurp(tmp / "fig.gp");
-  CHECK(gp.find("set output \"fig.svg\"") != std::string::npos);
+  CHECK(gp.find("set output 'fig.svg'") != std::string::npos);
   CHECK(gp.find(tmp.path().string()) == std::string::npos);
   const std::string dat = Slurp(tmp / "fig.dat");
   CHECK(dat.find("# first series\n1 1\n10 0.1\n100 0.01\n") == 0);

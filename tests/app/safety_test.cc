@@ -425,3 +425,101 @@ TEST_CASE("SummaryOverAHostileReportFolderRunsNothingAndNamesTheKey", "[safety][
   CHECK(title.rc == 0);
   CHECK(!fs::exists(canary));
 }
+
+// -------------------------------------------------- failure is not success
+
+TEST_CASE("ANonFiniteSimulationExitsThreeNamingTrialTimeAndReplay", "[safety][nonfinite]") {
+  TempDir tmp;
+  // An unstable uncontrolled plant: |X_t| overflows to inf after ~800 steps.
+  std::string plant = Plant("name = \"blowup\"");
+  plant.replace(plant.find("[[0.5657, 0.5657], [-0.5657, 0.5657]]"), 37, "[[1.5, 0.5657], [-0.5657, 1.5]]");
+  WriteFile(tmp / "p.toml", plant);
+  const std::string p = (tmp / "p.toml").string();
+  for (const std::string& command :
+       {"simulate " + p + " --uncontrolled --horizon 3000", "simulate " + p + " --uncontrolled --horizon 3000 --json",
+        "certify " + p + " --uncontrolled --horizon 3000 --out " + (tmp / "rep").string()}) {
+    INFO(command);
+    const Run r = Boundcheck(command);
+    INFO(r.out << r.err);
+    CHECK(r.rc == 3);
+    CHECK(r.err.find(p + ": the simulation is not finite: ") != std::string::npos);
+    CHECK(r.err.find(" of trial 0 is inf at t = ") != std::string::npos);
+    CHECK(r.err.find("boundcheck simulate " + p + " --replay 0 --trajectory trial-0.csv --horizon 3000 "
+                     "--uncontrolled") != std::string::npos);
+    CHECK(r.out.find("CERTIFIED") == std::string::npos);
+    CHECK(r.out.find("nan") == std::string::npos);
+    CHECK(!fs::exists(tmp / "rep"));
+  }
+  // The replay command it names works and shows the trajectory going non-finite.
+  const Run replay = Boundcheck("simulate " + p + " --replay 0 --trajectory " + (tmp / "t.csv").string() +
+                                " --horizon 3000 --uncontrolled");
+  CHECK(replay.rc == 0);
+  CHECK(Slurp(tmp / "t.csv").find("nan") != std::string::npos);
+}
+
+// ------------------------------------------------------------ command line
+
+TEST_CASE("OutOfRangeAndContradictoryOptionsExitTwoWithTheReason", "[safety][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "p.toml", Plant("name = \"p\""));
+  const std::string p = (tmp / "p.toml").string();
+  const std::string out = " --out " + (tmp / "rep").string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"simulate " + p + " --seed -1", "--seed: '-1' is not an integer in [0, 2^64 - 1]"},
+      {"simulate " + p + " --seed 18446744073709551616", "--seed: '18446744073709551616' is not"},
+      {"simulate " + p + " --seed 99999999999999999999", "--seed: '99999999999999999999' is not"},
+      {"simulate " + p + " --seed 0x10", "--seed: '0x10' is not"},
+      {"simulate " + p + " --seed 1e3", "--seed: '1e3' is not"},
+      {"certify " + p + out + " --seed -5", "--seed: '-5' is not"},
+      {"check " + p + " --seed +3", "--seed: '+3' is not"},
+      {"simulate " + p + " --trials 0", "--trials: '0' is not an integer in [1, 2^63 - 1]"},
+      {"simulate " + p + " --trials 99999999999999999999", "--trials: '99999999999999999999' is not"},
+      {"simulate " + p + " --horizon -4", "--horizon: '-4' is not"},
+      {"simulate " + p + " --threads -1", "--threads: '-1' is not an integer in [0, 2^31 - 1]"},
+      {"simulate " + p + " --threads 4294967297", "--threads: '4294967297' is not"},
+      {"certify " + p + out + " --trials 1e12", "--trials: '1e12' is not"},
+      {"simulate " + p + " --replay -1", "--replay: '-1' is not"},
+      {"certify " + p + out + " --uncontrolled --claims lemma:sat-func-bound",
+       "--uncontrolled and --claims exclude each other"},
+      {"certify " + p + out + " --uncontrolled --perturb lemma:sat-func-bound=0.5",
+       "--uncontrolled and --perturb exclude each other"},
+      {"certify " + p + out + " --no-checks --claims lemma:sat-func-bound",
+       "--no-checks and --claims exclude each other (--no-checks runs no check)"},
+      {"certify " + p + out + " --no-checks --perturb lemma:sat-func-bound=0.5",
+       "--no-checks and --perturb exclude each other"},
+      {"simulate " + p + " --trajectory " + (tmp / "t.csv").string(), "--trajectory is given without --replay"},
+      {"simulate " + p + " --example plant1", "--example and a plant file exclude each other"},
+      {"simulate " + p + " --replay 0 --trials-from 2", "--replay and --trials-from/--trials-to exclude"},
+  };
+  for (const auto& [args, expect] : cases) {
+    INFO(args);
+    const Run r = Boundcheck(args);
+    INFO(r.out << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(expect) != std::string::npos);
+    CHECK(!fs::exists(tmp / "rep"));
+    CHECK(!fs::exists(tmp / "t.csv"));
+  }
+  // The edges of the ranges pass.
+  CHECK(Boundcheck("simulate " + p + " --seed 18446744073709551615 --trials 1 --horizon 5").rc == 0);
+  CHECK(Boundcheck("simulate " + p + " --seed 0 --trials 1 --horizon 1").rc == 0);
+}
+
+TEST_CASE("TooMuchMemoryIsRefusedUpFrontNamingTheKey", "[safety][limits]") {
+  TempDir tmp;
+  std::string plant = Plant("name = \"p\"");
+  plant.replace(plant.find("trials = 16"), 11, "trials = 1000000000000");
+  WriteFile(tmp / "p.toml", plant);
+  const std::string p = (tmp / "p.toml").string();
+  for (const std::string& command : {"simulate " + p, "certify " + p + " --no-checks --out " + (tmp / "rep").string()}) {
+    const Run r = Boundcheck(command);
+    INFO(command << ": " << r.out << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(p + ": key 'simulation.trials' is 1000000000000, but must be at most ") != std::string::npos);
+    CHECK(r.err.find(" trials need ") != std::string::npos);
+  }
+  const Run r = Boundcheck("simulate " + (tmp / "p.toml").string() + " --trials 999999999999");
+  CHECK(r.rc == 2);
+  CHECK(r.err.find("--trials is 999999999999, but must be at most ") != std::string::npos);
+  CHECK(!fs::exists(tmp / "rep"));
+}

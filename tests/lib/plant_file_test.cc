@@ -14,6 +14,11 @@ namespace {
 
 // A complete, valid plant file (the example plant); the bad-input tests change
 // one thing in it.
+// What a `name` must be (lib/plant_file.h: the safe set).
+const std::string kNameRule =
+    "a string of 1 to 100 letters, digits, '.', '_' or '-', not starting with '.' (it names the "
+    "report folder and appears in figure titles)";
+
 const std::string kValid = R"(name = "example"
 [plant]
 A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
@@ -296,8 +301,7 @@ TEST_CASE("RejectsWrongTypes", "[plant-file]") {
   CHECK(ErrorOf("bound = 3\n" + Edit("[bound]\ndelta = 0.05\nepsilon = 5.98e-5\n", "")) ==
         "plant.toml: key 'bound' is the integer 3, but must be a table");
   CHECK(ErrorOf(Edit("name = \"example\"", "name = 7")) ==
-        "plant.toml: key 'name' is the integer 7, but must be a non-empty string without '/', '\\' "
-        "or control characters");
+        "plant.toml: key 'name' is the integer 7, but must be " + kNameRule);
   CHECK(ErrorOf(Edit("law = \"gaussian\"", "law = true")) ==
         "plant.toml: key 'disturbance.law' is the boolean true, but must be one of \"gaussian\", "
         "\"student-t\"");
@@ -375,10 +379,15 @@ TEST_CASE("RejectsNonFiniteNumbers", "[plant-file]") {
         "plant.toml: key 'plant.x0[1]' is nan, but must be finite");
   CHECK(ErrorOf(Edit("gamma_sb = 0.01", "gamma_sb = +inf")) ==
         "plant.toml: key 'bmsb.gamma_sb' is inf, but must be finite");
-  // Finite entries whose norm overflows: |x0| enters every bound.
+  // Finite entries beyond the admissible magnitudes (their norms and products overflow).
   CHECK(ErrorOf(Edit("x0 = [1.0, 1.0]", "x0 = [1e300, 1e300]")) ==
-        "plant.toml: key 'plant.x0' is a vector of Euclidean norm 1.41421e+300, but must be a "
-        "vector whose Euclidean norm |x0| is representable (below ~1.3e154 per entry)");
+        "plant.toml: key 'plant.x0[0]' is 1e+300, but must be 0 or of magnitude in [1e-100, "
+        "1e+100] (beyond it the paper's constants under- or overflow in double precision; "
+        "docs/plant-file.md)");
+  CHECK(ErrorOf(Edit("excitation = 0.4", "excitation = 5e-324")) ==
+        "plant.toml: key 'controller.excitation' is 5e-324, but must be 0 or of magnitude in "
+        "[1e-100, 1e+100] (beyond it the paper's constants under- or overflow in double precision; "
+        "docs/plant-file.md)");
 }
 
 // ------------------------------------------------------------- values
@@ -511,11 +520,11 @@ TEST_CASE("RejectsSimulationSettingsOutOfRange", "[plant-file]") {
   CHECK(ErrorOf(Edit("seed = 1", "seed = -1")) ==
         "plant.toml: key 'simulation.seed' is -1, but must be >= 0");
   CHECK(ErrorOf(Edit("name = \"example\"", "name = \"\"")) ==
-        "plant.toml: key 'name' is \"\", but must be a non-empty string without '/', '\\' or "
-        "control characters");
+        "plant.toml: key 'name' is \"\", but must be " + kNameRule);
   CHECK(ErrorOf(Edit("name = \"example\"", "name = \"a/b\"")) ==
-        "plant.toml: key 'name' is \"a/b\", but must be a non-empty string without '/', '\\' or "
-        "control characters");
+        "plant.toml: key 'name' is \"a/b\", but must be " + kNameRule);
+  CHECK(ErrorOf(Edit("name = \"example\"", "name = \"..\"")) ==
+        "plant.toml: key 'name' is \"..\", but must be " + kNameRule);
 }
 
 TEST_CASE("RejectsUnknownKeysSuggestingTheNearest", "[plant-file]") {
