@@ -1,19 +1,19 @@
 # Redraw with: gnuplot fig-subsampled-state.gp (in this folder)
 set encoding utf8
 set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'
-set output "fig-subsampled-state.svg"
-set title "example-certified: bound on |X̄_τ| (theorem:stability-bound-all-epsilon) vs simulation" noenhanced
-set xlabel "τ (sub-sampled time; τ = 0 drawn at τ = 1)" noenhanced
-set ylabel "|X̄_τ|" noenhanced
+set output 'fig-subsampled-state.svg'
+set title 'example-certified: bound on |X̄_τ| (theorem:stability-bound-all-epsilon) vs simulation' noenhanced
+set xlabel 'τ (sub-sampled time; τ = 0 drawn at τ = 1)' noenhanced
+set ylabel '|X̄_τ|' noenhanced
 set key below noenhanced
 set grid
 set logscale x
 set format x '10^{%L}'
 set logscale y
 set format y '10^{%L}'
-plot "fig-subsampled-state.dat" index 0 using 1:2 with lines dashtype 1 linecolor rgb "#000000" linewidth 2 title "bound (holds w.p. ≥ 1-δ at each τ)", \
-     "fig-subsampled-state.dat" index 1 using 1:2 with lines dashtype 3 linecolor rgb "#999999" linewidth 2 title "limit ln(2/δ) + ln N_3", \
-     "fig-subsampled-state.dat" index 2 using 1:2 with lines dashtype 5 linecolor rgb "#e69f00" linewidth 2 title "τ_0'(ε, δ/2, x_0)", \
-     "fig-subsampled-state.dat" index 3 using 1:2 with lines dashtype 1 linecolor rgb "#0072b2" linewidth 2 title "median", \
-     "fig-subsampled-state.dat" index 4 using 1:2 with lines dashtype 2 linecolor rgb "#d55e00" linewidth 2 title "90th percentile", \
-     "fig-subsampled-state.dat" index 5 using 1:2 with lines dashtype 4 linecolor rgb "#009e73" linewidth 2 title "0.95-quantile (1-δ)"
+plot 'fig-subsampled-state.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#000000' linewidth 2 title 'bound (holds w.p. ≥ 1-δ at each τ)', \
+     'fig-subsampled-state.dat' index 1 using 1:2 with lines dashtype 3 linecolor rgb '#999999' linewidth 2 title 'limit ln(2/δ) + ln N_3', \
+     'fig-subsampled-state.dat' index 2 using 1:2 with lines dashtype 5 linecolor rgb '#e69f00' linewidth 2 title 'τ_0''(ε, δ/2, x_0)', \
+     'fig-subsampled-state.dat' index 3 using 1:2 with lines dashtype 1 linecolor rgb '#0072b2' linewidth 2 title 'median', \
+     'fig-subsampled-state.dat' index 4 using 1:2 with lines dashtype 2 linecolor rgb '#d55e00' linewidth 2 title '90th percentile', \
+     'fig-subsampled-state.dat' index 5 using 1:2 with lines dashtype 4 linecolor rgb '#009e73' linewidth 2 title '0.95-quantile (1-δ)'

@@ -1,11 +1,11 @@
 # Redraw with: gnuplot fig-state-norm.gp (in this folder)
 set encoding utf8
 set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'
-set output "fig-state-norm.svg"
-set title "paper-plant-1-x0-5: |X_t| over 100 trials (Algorithm 1)" noenhanced
-set xlabel "t" noenhanced
-set ylabel "|X_t|" noenhanced
+set output 'fig-state-norm.svg'
+set title 'paper-plant-1-x0-5: |X_t| over 100 trials (Algorithm 1)' noenhanced
+set xlabel 't' noenhanced
+set ylabel '|X_t|' noenhanced
 set key below noenhanced
 set grid
-plot "fig-state-norm.dat" index 0 using 1:2 with lines dashtype 1 linecolor rgb "#0072b2" linewidth 2 title "median", \
-     "fig-state-norm.dat" index 1 using 1:2 with lines dashtype 2 linecolor rgb "#d55e00" linewidth 2 title "90th percentile"
+plot 'fig-state-norm.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#0072b2' linewidth 2 title 'median', \
+     'fig-state-norm.dat' index 1 using 1:2 with lines dashtype 2 linecolor rgb '#d55e00' linewidth 2 title '90th percentile'

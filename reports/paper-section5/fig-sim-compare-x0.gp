@@ -1,17 +1,17 @@
 # Redraw with: gnuplot fig-sim-compare-x0.gp (in this folder)
 set encoding utf8
 set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'
-set output "fig-sim-compare-x0.svg"
-set title "fig:sim-compare-x0: plant 1 with Sigma_W = 0.1 I from x0 = 0, [5, 5], [10, 10], [20, 20]" noenhanced
-set xlabel "t" noenhanced
-set ylabel "|X_t|" noenhanced
+set output 'fig-sim-compare-x0.svg'
+set title 'fig:sim-compare-x0: plant 1 with Sigma_W = 0.1 I from x0 = 0, [5, 5], [10, 10], [20, 20]' noenhanced
+set xlabel 't' noenhanced
+set ylabel '|X_t|' noenhanced
 set key below noenhanced
 set grid
-plot "fig-sim-compare-x0.dat" index 0 using 1:2 with lines dashtype 1 linecolor rgb "#0072b2" linewidth 2 title "paper-plant-1-x0-0 median", \
-     "fig-sim-compare-x0.dat" index 1 using 1:2 with lines dashtype 2 linecolor rgb "#0072b2" linewidth 2 title "paper-plant-1-x0-0 90th pct", \
-     "fig-sim-compare-x0.dat" index 2 using 1:2 with lines dashtype 1 linecolor rgb "#d55e00" linewidth 2 title "paper-plant-1-x0-5 median", \
-     "fig-sim-compare-x0.dat" index 3 using 1:2 with lines dashtype 2 linecolor rgb "#d55e00" linewidth 2 title "paper-plant-1-x0-5 90th pct", \
-     "fig-sim-compare-x0.dat" index 4 using 1:2 with lines dashtype 1 linecolor rgb "#009e73" linewidth 2 title "paper-plant-1-x0-10 median", \
-     "fig-sim-compare-x0.dat" index 5 using 1:2 with lines dashtype 2 linecolor rgb "#009e73" linewidth 2 title "paper-plant-1-x0-10 90th pct", \
-     "fig-sim-compare-x0.dat" index 6 using 1:2 with lines dashtype 1 linecolor rgb "#cc79a7" linewidth 2 title "paper-plant-1-x0-20 median", \
-     "fig-sim-compare-x0.dat" index 7 using 1:2 with lines dashtype 2 linecolor rgb "#cc79a7" linewidth 2 title "paper-plant-1-x0-20 90th pct"
+plot 'fig-sim-compare-x0.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1-x0-0 median', \
+     'fig-sim-compare-x0.dat' index 1 using 1:2 with lines dashtype 2 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1-x0-0 90th pct', \
+     'fig-sim-compare-x0.dat' index 2 using 1:2 with lines dashtype 1 linecolor rgb '#d55e00' linewidth 2 title 'paper-plant-1-x0-5 median', \
+     'fig-sim-compare-x0.dat' index 3 using 1:2 with lines dashtype 2 linecolor rgb '#d55e00' linewidth 2 title 'paper-plant-1-x0-5 90th pct', \
+     'fig-sim-compare-x0.dat' index 4 using 1:2 with lines dashtype 1 linecolor rgb '#009e73' linewidth 2 title 'paper-plant-1-x0-10 median', \
+     'fig-sim-compare-x0.dat' index 5 using 1:2 with lines dashtype 2 linecolor rgb '#009e73' linewidth 2 title 'paper-plant-1-x0-10 90th pct', \
+     'fig-sim-compare-x0.dat' index 6 using 1:2 with lines dashtype 1 linecolor rgb '#cc79a7' linewidth 2 title 'paper-plant-1-x0-20 median', \
+     'fig-sim-compare-x0.dat' index 7 using 1:2 with lines dashtype 2 linecolor rgb '#cc79a7' linewidth 2 title 'paper-plant-1-x0-20 90th pct'
