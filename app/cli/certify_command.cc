@@ -21,6 +21,7 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/merge_command.h"
+#include "app/cli/options.h"
 #include "app/shard/trial_split_impl.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
@@ -123,6 +124,10 @@ std::vector<std::string> SplitCommas(const std::string& s) {
   return out;
 }
 
+// Bytes per trial that the certify run keeps besides the simulator's Result
+// (its summary copies the per-trial columns it takes quantiles of).
+constexpr double kSummaryBytesPerTrial = 16.0;
+
 // Steps 2 and 3 of the flow: the work in memory, then the report staged
 // beside the target and renamed into place (rank 0 only under MPI).
 int CertifyInto(const Problem& problem, std::string plant_text, const report::CertifyOptions& options,
@@ -160,6 +165,27 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   std::string plant_text = report::ReadTextFile(a.plant_path);
   a.options.claims = SplitCommas(a.claims);
   report::ValidateCertifyOptions(a.options);
+  // The default folder is always a child of reports/: the parser admits only
+  // safe names (lib/plant_file.h), checked here again because it decides
+  // what is replaced.
+  if (a.out.empty() && !IsSafePlantName(problem.name))
+    throw InputError("certify: the plant name '" + PrintableText(problem.name) +
+                     "' cannot name a report folder; give --out");
+  const report::CertifyOptions& o = a.options;
+  const std::string no_checks_run = "an uncontrolled run has no checks: they are about Algorithm 1";
+  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.claims.empty(), "--claims", no_checks_run);
+  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.perturb.empty(), "--perturb", no_checks_run);
+  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.claims.empty(), "--claims", "--no-checks runs no check");
+  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.perturb.empty(), "--perturb", "--no-checks runs no check");
+  {
+    sim::Options so;
+    so.trials = o.trials.value_or(problem.simulation.trials);
+    so.horizon = o.horizon.value_or(problem.simulation.horizon);
+    RequireSimulationMemory(problem, so, o.trials ? "--trials" : "key 'simulation.trials'",
+                            kSummaryBytesPerTrial);
+  }
+  const std::string replay =
+      ReplayCommand(a.plant_path, o.trials, o.horizon, o.seed, o.uncontrolled, false);
   if (a.shard.empty() != a.save.empty()) {
     throw InputError("certify: --shard K/N and --save FILE.h5 go together");
   }
@@ -179,7 +205,9 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
     shard::ShardSplit split(header.shard);
     report::CertifyOptions options = a.options;
     options.split = &split;
-    CertifyInto(problem, std::move(plant_text), options, target, false);
+    GuardPlantCommand(a.plant_path, replay, [&] {
+      return CertifyInto(problem, std::move(plant_text), options, target, false);
+    });
     shard::SaveShardFile(a.save, header, split.parts());
     std::cout << fmt::format("certify shard {}/{} of plant {}: {} parts saved to {}; `boundcheck "
                              "merge` the {} shard files for the report\n",
@@ -189,11 +217,17 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   }
   const bool write = exchange == nullptr || exchange->rank() == 0;
   if (write) report::CheckOutputFolderUsable(target);
-  if (exchange == nullptr) return CertifyInto(problem, std::move(plant_text), a.options, target, true);
+  if (exchange == nullptr) {
+    return GuardPlantCommand(a.plant_path, replay, [&] {
+      return CertifyInto(problem, std::move(plant_text), a.options, target, true);
+    });
+  }
   shard::ExchangeSplit split(*exchange);
   report::CertifyOptions options = a.options;
   options.split = &split;
-  return CertifyInto(problem, std::move(plant_text), options, target, write);
+  return GuardPlantCommand(a.plant_path, replay, [&] {
+    return CertifyInto(problem, std::move(plant_text), options, target, write);
+  });
 }
 
 // The command line as typed, from /proc/self/cmdline (Linux); "" elsewhere.
@@ -265,11 +299,11 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
 #endif
   cmd->add_option("plant", args.plant_path, "plant file (TOML; keys in docs/plant-file.md)")->required();
   cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
-  cmd->add_option("--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)");
-  cmd->add_option("--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)");
-  cmd->add_option("--seed", args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
-  cmd->add_option("--threads", args.options.threads, "worker threads (0: all cores; results do not depend on it)")
-      ->capture_default_str();
+  AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
+  AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
+  AddSeed(cmd, args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
+  AddInteger(cmd, "--threads", args.options.threads,
+             "worker threads (0: all cores; results do not depend on it)", 0);
   cmd->add_option("--scale", args.options.scale, "multiplies the checks' trial counts and search budgets")
       ->capture_default_str();
   cmd->add_option("--alpha", args.options.alpha, "per-check and family-wise error level, in (0, 0.5)")

@@ -23,6 +23,7 @@
 #include "checks/check.h"
 #include "app/cli/commands.h"
 #include "app/cli/merge_command.h"
+#include "app/cli/options.h"
 #include "app/report/report_writer.h"
 #include "app/shard/trial_split_impl.h"
 #include "checks/registry.h"
@@ -317,14 +318,18 @@ void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchan
                   "repeatable");
   cmd->add_flag("--json", args.json, "print one JSON object");
   cmd->add_flag("--notes", args.notes, "print each check's notes after the table");
-  cmd->add_option("--seed", args.seed, "seed (default: [simulation] seed of the plant)");
-  cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
+  AddSeed(cmd, args.seed, "seed (default: [simulation] seed of the plant)");
+  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
   cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
   cmd->callback([&action, exchange]() {
-    action = [exchange]() { return RunCheck(args, exchange); };
+    action = [exchange]() {
+      return GuardPlantCommand(args.plant_path,
+                               ReplayCommand(args.plant_path, {}, {}, args.seed, false, false),
+                               [exchange] { return RunCheck(args, exchange); });
+    };
   });
 }
 

@@ -19,14 +19,15 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/cli/simulate_command.h"
+#include "app/report/report_writer.h"
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
 #include "app/shard/simulate_run.h"
 #include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
-#include "app/report/report_writer.h"
 #include "lib/plant_file.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
@@ -171,10 +172,29 @@ std::unique_ptr<OutputFile> OpenShardOutput(shard::H5File file, const shard::Run
 }
 
 int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
+  RequireNotBoth("simulate", !a.example.empty(), "--example", !a.plant_path.empty(), "a plant file",
+                 "--example is the plant");
+  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.trials_from || a.trials_to,
+                 "--trials-from/--trials-to", "a replay is one trial");
+  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.json, "--json",
+                 "a replay writes a CSV trajectory");
+  if (!a.trajectory.empty() && !a.replay)
+    throw InputError("simulate: --trajectory is given without --replay (it is the replay's CSV file)");
   const Problem problem = LoadProblem(a);
   sim::Options options = MakeOptions(a);
   if (a.replay) return RunReplay(problem, options, a);
   const Range range = ResolveRange(a, problem, options, exchange);
+  {
+    // Memory: one chunk of trials, plus the |X_t| columns when no file holds them.
+    sim::Options chunk = options;
+    const bool to_file = !a.dump.empty() || !a.save.empty() || exchange != nullptr;
+    chunk.trials = to_file ? std::min<std::int64_t>(range.to - range.from, shard::kTrialsPerChunk)
+                           : range.to - range.from;
+    chunk.trials_from = 0;
+    chunk.trials_to = -1;
+    RequireSimulationMemory(problem, chunk, a.trials ? "--trials" : "key 'simulation.trials'");
+  }
+  const std::string source = a.example.empty() ? a.plant_path : "--example " + a.example;
   if (!a.dump.empty() && !a.save.empty() &&
       std::filesystem::path(a.dump).lexically_normal() == std::filesystem::path(a.save).lexically_normal()) {
     throw InputError("simulate: --dump and --save name the same file " + a.dump);
@@ -216,8 +236,14 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     }
   };
   ProgressLine progress("boundcheck simulate");
-  sim::Result r = shard::RunInChunks(problem, options, range.from, range.to, sink,
-                                     [&progress](double f) { progress.Update(f); });
+  sim::Result r;
+  GuardPlantCommand(source,
+                    ReplayCommand(source, a.trials, a.horizon, a.seed, a.uncontrolled, a.frozen),
+                    [&]() {
+                      r = shard::RunInChunks(problem, options, range.from, range.to, sink,
+                                             [&progress](double f) { progress.Update(f); });
+                      return 0;
+                    });
   progress.Done();
   for (OutputFile* f : {dump.get(), save.get(), image.get()}) {
     if (f != nullptr) f->writer->Finish(r.threads, r.seconds, r.fallback_solves);
@@ -330,19 +356,18 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   static SimulateArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML)");
   cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
-  cmd->add_option("--trials", args.trials, "number of trials (default: [simulation] trials)");
-  cmd->add_option("--horizon", args.horizon, "horizon T (default: [simulation] horizon)");
-  cmd->add_option("--threads", args.threads, "worker threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--seed", args.seed, "seed (default: [simulation] seed)");
+  AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
+  AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);
+  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
+  AddSeed(cmd, args.seed, "seed (default: [simulation] seed)");
   cmd->add_option("--times", args.times, "extra grid times t1,t2,...")->delimiter(',');
-  cmd->add_option("--points-per-decade", args.points_per_decade, "log-spaced grid density")
-      ->capture_default_str();
+  AddInteger(cmd, "--points-per-decade", args.points_per_decade, "log-spaced grid density", 0, 1000);
   cmd->add_flag("--uncontrolled", args.uncontrolled, "U_t = 0 (no control, no excitation)");
   cmd->add_flag("--frozen", args.frozen, "thetabar fixed to (A0, B0): no learning");
   cmd->add_flag("--json", args.json, "print one JSON object");
-  cmd->add_option("--trials-from", args.trials_from, "first trial of this shard");
-  cmd->add_option("--trials-to", args.trials_to, "one past the last trial of this shard");
-  cmd->add_option("--replay", args.replay, "replay trial I alone and write its trajectory");
+  AddInteger(cmd, "--trials-from", args.trials_from, "first trial of this shard", 0);
+  AddInteger(cmd, "--trials-to", args.trials_to, "one past the last trial of this shard", 1);
+  AddInteger(cmd, "--replay", args.replay, "replay trial I alone and write its trajectory", 0);
   cmd->add_option("--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
   cmd->add_option("--shard", args.shard, "run part K of N equal parts of the trials (K/N)");
   cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
