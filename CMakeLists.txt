@@ -24,6 +24,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 
+include(GNUInstallDirs)
+include(cmake/BoundcheckEigenAlignment.cmake)
+
 add_library(boundcheck_warnings INTERFACE)
 target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter
   -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen AVX-512 kernels
@@ -37,14 +40,40 @@ if(BOUNDCHECK_SANITIZE)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
+# The Python module links the static libraries into a shared object. Debian's
+# interpreter by default: its dist-packages hold numpy, pytest and jsonschema.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG QUIET)
+if(Python3_FOUND AND pybind11_FOUND)
+  set(BOUNDCHECK_PYTHON_DEFAULT ON)
+else()
+  set(BOUNDCHECK_PYTHON_DEFAULT OFF)
+endif()
+option(BOUNDCHECK_PYTHON "Build the Python module boundcheck (python/)" ${BOUNDCHECK_PYTHON_DEFAULT})
+
 # Every layer is one library, built from the .cc files of its folder; a layer
 # links only the layer below it (lib <- bounds <- checks <- the command).
+# The warnings and -march=native (boundcheck_warnings) are for this build only
+# ($<BUILD_INTERFACE:...>): an installed consumer gets neither, but it does get
+# the Eigen alignment the libraries were built with (BOUNDCHECK_EIGEN_ALIGN_BYTES,
+# cmake/BoundcheckEigenAlignment.cmake), since Eigen objects cross the boundary.
+add_library(boundcheck_random123 INTERFACE)
+target_include_directories(boundcheck_random123 INTERFACE $<BUILD_INTERFACE:${RANDOM123_INCLUDE_DIR}>)
+
 file(GLOB_RECURSE BOUNDCHECK_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/*.cc)
 add_library(boundcheck_lib STATIC ${BOUNDCHECK_LIB_SOURCES})
-target_include_directories(boundcheck_lib PUBLIC ${PROJECT_SOURCE_DIR} ${RANDOM123_INCLUDE_DIR})
+target_include_directories(boundcheck_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/boundcheck>)
 target_link_libraries(boundcheck_lib PUBLIC Eigen3::Eigen Boost::boost fmt::fmt tomlplusplus::tomlplusplus
-  nlohmann_json::nlohmann_json Threads::Threads boundcheck_warnings)
-target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_VERSION="${PROJECT_VERSION}")
+  nlohmann_json::nlohmann_json Threads::Threads $<BUILD_INTERFACE:boundcheck_random123>
+  $<INSTALL_INTERFACE:boundcheck::random123> $<BUILD_INTERFACE:boundcheck_warnings>)
+target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_VERSION="${PROJECT_VERSION}"
+  EIGEN_MAX_ALIGN_BYTES=${BOUNDCHECK_EIGEN_ALIGN_BYTES}
+  EIGEN_MAX_STATIC_ALIGN_BYTES=${BOUNDCHECK_EIGEN_ALIGN_BYTES})
 
 file(GLOB_RECURSE BOUNDCHECK_BOUNDS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bounds/*.cc)
 add_library(boundcheck_bounds STATIC ${BOUNDCHECK_BOUNDS_SOURCES})
@@ -54,6 +83,18 @@ file(GLOB_RECURSE BOUNDCHECK_CHECKS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_D
 add_library(boundcheck_checks STATIC ${BOUNDCHECK_CHECKS_SOURCES})
 target_link_libraries(boundcheck_checks PUBLIC boundcheck_bounds)
 
+# boundcheck::boundcheck: what a consumer links (cmake/boundcheckConfig.cmake.in).
+add_library(boundcheck_all INTERFACE)
+target_link_libraries(boundcheck_all INTERFACE boundcheck_checks)
+set_target_properties(boundcheck_lib PROPERTIES EXPORT_NAME lib)
+set_target_properties(boundcheck_bounds PROPERTIES EXPORT_NAME bounds)
+set_target_properties(boundcheck_checks PROPERTIES EXPORT_NAME checks)
+set_target_properties(boundcheck_all PROPERTIES EXPORT_NAME boundcheck)
+if(BOUNDCHECK_PYTHON)
+  set_target_properties(boundcheck_lib boundcheck_bounds boundcheck_checks PROPERTIES
+    POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # The top floor (app/): the certify run, the report renderers and the
 # command's subcommands; app/cli/main.cc is the `boundcheck` executable.
 file(GLOB_RECURSE BOUNDCHECK_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/*.cc)
@@ -62,8 +103,17 @@ add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
 target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11)
 target_compile_definitions(boundcheck_app PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+if(BOUNDCHECK_PYTHON)
+  set_target_properties(boundcheck_app PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_executable(boundcheck ${PROJECT_SOURCE_DIR}/app/cli/main.cc)
 target_link_libraries(boundcheck PRIVATE boundcheck_app)
+
+include(cmake/BoundcheckInstall.cmake)
+if(BOUNDCHECK_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # Benchmarks: each bench/*.cc is an executable; `cmake --build build --target bench` runs them all.
 file(GLOB BOUNDCHECK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cc)
@@ -97,3 +147,31 @@ foreach(layer lib bounds checks app)
     catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+
+# The installed package, used by a project of its own (tests/consumer/).
+add_test(NAME "consumer: find_package(boundcheck) against a fresh install"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties("consumer: find_package(boundcheck) against a fresh install" PROPERTIES TIMEOUT 600)
+
+# Python tests (pytest under Debian's interpreter; a missing pytest, numpy or
+# jsonschema fails them): the module (tests/python/test_module.py) and the
+# command's JSON outputs against docs/schema/, --set, JSON plant files and sweep
+# (tests/python/test_cli_json.py).
+if(NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+set(BOUNDCHECK_PYTEST ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider)
+set(BOUNDCHECK_PYTEST_ENV "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1"
+  "BOUNDCHECK_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "BOUNDCHECK_BINARY=$<TARGET_FILE:boundcheck>")
+if(BOUNDCHECK_PYTHON)
+  add_test(NAME "python: the module boundcheck"
+    COMMAND ${BOUNDCHECK_PYTEST} ${PROJECT_SOURCE_DIR}/tests/python/test_module.py)
+else()
+  add_test(NAME "python: the module boundcheck"
+    COMMAND sh -c "echo 'the Python module was not built: Python3 development files or pybind11 missing' >&2; exit 1")
+endif()
+add_test(NAME "python: JSON outputs and schemas, --set, JSON plant files, sweep"
+  COMMAND ${BOUNDCHECK_PYTEST} ${PROJECT_SOURCE_DIR}/tests/python/test_cli_json.py)
+set_tests_properties("python: the module boundcheck"
+  "python: JSON outputs and schemas, --set, JSON plant files, sweep"
+  PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)

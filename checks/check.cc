@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/json_output.h"
 #include "lib/stats.h"
 
 namespace boundcheck::checks {
@@ -270,83 +271,94 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
   return summary;
 }
 
-nlohmann::json JsonNumber(double value) {
-  if (std::isnan(value)) return "nan";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return value;
-}
+nlohmann::json JsonNumber(double value) { return FiniteOrNull(value); }
 
 double NumberFromJson(const nlohmann::json& value) {
   if (value.is_number()) return value.get<double>();
-  if (value.is_string()) {
+  if (value.is_null()) return kNaN;
+  if (value.is_string()) {  // the strings of earlier versions, and the names of "non_finite"
     const std::string s = value.get<std::string>();
     if (s == "nan") return kNaN;
-    if (s == "inf") return kInf;
+    if (s == "inf" || s == "+inf") return kInf;
     if (s == "-inf") return -kInf;
   }
-  throw InputError(fmt::format("NumberFromJson: value is {}, but must be a number, \"inf\", "
+  throw InputError(fmt::format("NumberFromJson: value is {}, but must be a number, null, \"inf\", "
                                "\"-inf\" or \"nan\"",
                                value.dump()));
 }
 
 nlohmann::json ToJson(const CheckResult& r) {
   nlohmann::json j;
+  // Non-finite numbers are null; "non_finite" names what each one was.
+  nlohmann::json non_finite = nlohmann::json::object();
+  const auto Number = [&non_finite](double value, const std::string& key) {
+    if (!std::isfinite(value)) non_finite[key] = NonFiniteName(value);
+    return FiniteOrNull(value);
+  };
   j["claim"] = r.claim;
   j["verdict"] = ToString(r.verdict);
-  j["bound"] = JsonNumber(r.bound);
-  j["observed"] = JsonNumber(r.observed);
+  j["bound"] = Number(r.bound, "bound");
+  j["observed"] = Number(r.observed, "observed");
   j["trials"] = r.trials;
   j["violations"] = r.violations;
-  j["interval"] = nlohmann::json::array({JsonNumber(r.interval_lo), JsonNumber(r.interval_hi)});
-  j["slack"] = JsonNumber(r.slack);
+  j["interval"] = nlohmann::json::array(
+      {Number(r.interval_lo, "interval[0]"), Number(r.interval_hi, "interval[1]")});
+  j["slack"] = Number(r.slack, "slack");
   j["violation_trials"] = r.violation_trials;
   // Extras.
   j["title"] = r.title;
   j["kind"] = ToString(r.kind);
   j["applicable"] = r.applicable;
   j["notes"] = r.notes;
-  j["perturb_factor"] = JsonNumber(r.perturb_factor);
-  j["alpha"] = JsonNumber(r.alpha);
-  j["delta"] = JsonNumber(r.delta);
-  j["p_fail"] = JsonNumber(r.p_fail);
-  j["p_pass"] = JsonNumber(r.p_pass);
-  j["p_fail_holm"] = JsonNumber(r.p_fail_holm);
-  j["p_pass_holm"] = JsonNumber(r.p_pass_holm);
+  j["perturb_factor"] = Number(r.perturb_factor, "perturb_factor");
+  j["alpha"] = Number(r.alpha, "alpha");
+  j["delta"] = Number(r.delta, "delta");
+  j["p_fail"] = Number(r.p_fail, "p_fail");
+  j["p_pass"] = Number(r.p_pass, "p_pass");
+  j["p_fail_holm"] = Number(r.p_fail_holm, "p_fail_holm");
+  j["p_pass_holm"] = Number(r.p_pass_holm, "p_pass_holm");
   j["verdict_unadjusted"] =
       r.verdict_unadjusted ? nlohmann::json(ToString(*r.verdict_unadjusted)) : nlohmann::json();
   j["familywise"] = r.familywise;
   if (r.violating_point) {
     nlohmann::json point = nlohmann::json::array();
     for (Eigen::Index i = 0; i < r.violating_point->size(); ++i) {
-      point.push_back(JsonNumber((*r.violating_point)(i)));
+      point.push_back(Number((*r.violating_point)(i), fmt::format("violating_point[{}]", i)));
     }
     j["violating_point"] = point;
   } else {
     j["violating_point"] = nullptr;
   }
   j["violating_point_note"] = r.violating_point_note;
+  j["non_finite"] = non_finite;
   return j;
 }
 
 CheckResult CheckResultFromJson(const nlohmann::json& j) {
   try {
+    // A null number was non-finite when "non_finite" names it (else NaN).
+    const nlohmann::json non_finite = j.value("non_finite", nlohmann::json::object());
+    const auto Read = [&non_finite](const nlohmann::json& value, const std::string& key) {
+      if (value.is_null() && non_finite.contains(key)) return checks::NumberFromJson(non_finite[key]);
+      return checks::NumberFromJson(value);
+    };
     CheckResult r;
     r.claim = j.at("claim").get<std::string>();
     r.verdict = VerdictFromString(j.at("verdict").get<std::string>());
-    r.bound = NumberFromJson(j.at("bound"));
-    r.observed = NumberFromJson(j.at("observed"));
+    r.bound = Read(j.at("bound"), "bound");
+    r.observed = Read(j.at("observed"), "observed");
     r.trials = j.at("trials").get<std::int64_t>();
     r.violations = j.at("violations").get<std::int64_t>();
-    r.interval_lo = NumberFromJson(j.at("interval").at(0));
-    r.interval_hi = NumberFromJson(j.at("interval").at(1));
-    r.slack = NumberFromJson(j.at("slack"));
+    r.interval_lo = Read(j.at("interval").at(0), "interval[0]");
+    r.interval_hi = Read(j.at("interval").at(1), "interval[1]");
+    r.slack = Read(j.at("slack"), "slack");
     r.violation_trials = j.at("violation_trials").get<std::vector<std::int64_t>>();
     r.title = j.value("title", "");
     if (j.contains("kind")) r.kind = ClaimKindFromString(j.at("kind").get<std::string>());
     r.applicable = j.value("applicable", true);
     r.notes = j.value("notes", "");
     const auto number = [&](const char* key, double fallback) {
-      return j.contains(key) ? NumberFromJson(j.at(key)) : fallback;
+      return j.contains(key) ? Read(j.at(key), key) : fallback;
     };
     r.perturb_factor = number("perturb_factor", 1.0);
     r.alpha = number("alpha", kNaN);
@@ -362,7 +374,8 @@ CheckResult CheckResultFromJson(const nlohmann::json& j) {
     if (j.contains("violating_point") && j.at("violating_point").is_array()) {
       const nlohmann::json& p = j.at("violating_point");
       Eigen::VectorXd v(static_cast<Eigen::Index>(p.size()));
-      for (std::size_t i = 0; i < p.size(); ++i) v(static_cast<Eigen::Index>(i)) = NumberFromJson(p[i]);
+      for (std::size_t i = 0; i < p.size(); ++i)
+        v(static_cast<Eigen::Index>(i)) = Read(p[i], fmt::format("violating_point[{}]", i));
       r.violating_point = v;
     }
     r.violating_point_note = j.value("violating_point_note", "");
@@ -381,7 +394,15 @@ nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
                      {"downgraded_fail", familywise.downgraded_fail},
                      {"downgraded_pass", familywise.downgraded_pass}};
   j["checks"] = nlohmann::json::array();
-  for (const CheckResult& r : results) j["checks"].push_back(ToJson(r));
+  j["notes"] = nlohmann::json::array();  // why a number of a check is null
+  for (const CheckResult& r : results) {
+    nlohmann::json c = ToJson(r);
+    for (const auto& [key, what] : c["non_finite"].items()) {
+      j["notes"].push_back(fmt::format("checks[{}] ({}): {} is {} (not a JSON number): null",
+                                       j["checks"].size(), r.claim, key, what.get<std::string>()));
+    }
+    j["checks"].push_back(std::move(c));
+  }
   return j;
 }
 

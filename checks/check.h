@@ -214,19 +214,23 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
 // title, kind, applicable, notes, perturb_factor, alpha, delta, p_fail,
 // p_pass, p_fail_holm, p_pass_holm, verdict_unadjusted (string or null),
 // familywise, violating_point (array or null), violating_point_note.
-// Non-finite numbers are written as the strings "inf", "-inf", "nan" (JSON
-// has no such numbers); CheckResultFromJson reads them back.
+// Non-finite numbers are null (JSON has no such numbers), and the key
+// non_finite ({"bound": "+inf", "interval[1]": "+inf", ...}) names what each was;
+// CheckResultFromJson reads them back (and the strings "inf", "-inf", "nan" of
+// earlier versions).
 nlohmann::json ToJson(const CheckResult& result);
 CheckResult CheckResultFromJson(const nlohmann::json& json);
 
 // {"familywise": {method, alpha, family_size, downgraded_fail,
-//  downgraded_pass}, "checks": [ToJson(result)...]} in the given order.
+//  downgraded_pass}, "checks": [ToJson(result)...], "notes": [...]} in the
+// given order; notes: one line per null number, "checks[3] (lemma:x): bound is
+// +inf (not a JSON number): null".
 nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
                             const FamilywiseSummary& familywise);
 
-// A finite double as a JSON number, otherwise "inf" / "-inf" / "nan".
+// A finite double as a JSON number, otherwise null.
 nlohmann::json JsonNumber(double value);
-// The inverse (accepts numbers and those three strings).
+// A JSON number as a double; null is NaN; "inf", "+inf", "-inf", "nan" are read too.
 double NumberFromJson(const nlohmann::json& value);
 
 }  // namespace boundcheck::checks

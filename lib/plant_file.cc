@@ -34,6 +34,8 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/plant_source.h"
+#include "lib/plant_table.h"
 
 namespace boundcheck {
 namespace {
@@ -573,14 +575,20 @@ void ReadName(const Reader& r, const Table& root, const std::string& source_name
 
 }  // namespace
 
-Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
-  toml::table root;
+toml::table ParseTomlTable(const std::string& toml_text, const std::string& source_name) {
   try {
-    root = toml::parse(toml_text, source_name);
+    return toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {
     throw InputError(fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name,
                                  e.source().begin.line, e.source().begin.column, e.description()));
   }
+}
+
+Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
+  return ParsePlantTable(ParseTomlTable(toml_text, source_name), source_name);
+}
+
+Problem ParsePlantTable(const toml::table& root, const std::string& source_name) {
   if (root.empty())
     throw InputError(source_name +
                      ": the plant file is empty, but must have the tables [plant], [disturbance], "
@@ -602,8 +610,8 @@ Problem ParsePlantToml(const std::string& toml_text, const std::string& source_n
   return p;
 }
 
-Problem LoadPlantFile(const std::string& path) {
-  const auto fail = [&](const std::string& why) -> Problem {
+std::string ReadPlantFileText(const std::string& path) {
+  const auto fail = [&](const std::string& why) -> std::string {
     throw InputError(path + ": cannot read the plant file: " + why);
   };
   std::error_code ec;
@@ -615,7 +623,13 @@ Problem LoadPlantFile(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) return fail("reading it failed");
-  Problem p = ParsePlantToml(text.str(), path);
+  return text.str();
+}
+
+Problem LoadPlantFile(const std::string& path) {
+  // A JSON plant file goes through its front-end (lib/plant_source.h) to the same checks.
+  const std::string text = ReadPlantFileText(path);
+  Problem p = IsJsonPlantName(path) ? ParsePlantJson(text, path) : ParsePlantToml(text, path);
   p.source_path = path;
   return p;
 }

@@ -30,8 +30,10 @@
 
 namespace boundcheck {
 
-// Parses and validates the plant file at `path` (messages name it as given);
-// Problem::source_path = path. Throws InputError; nothing is written anywhere.
+// Parses and validates the plant file at `path` (messages name it as given):
+// TOML, or JSON when the name ends in ".json" (lib/plant_source.h: the same
+// tables, keys and messages). Problem::source_path = path. Throws InputError;
+// nothing is written anywhere. Overrides (--set): ReadPlantSource.
 Problem LoadPlantFile(const std::string& path);
 
 // Same, from TOML text; `source_name` stands for the file name in messages and

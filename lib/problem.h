@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -61,6 +62,9 @@ struct SimulationSpec {
 struct Problem {
   std::string name;         // name = "..."
   std::string source_path;  // the plant file it came from ("" when built in code)
+  // The --set TABLE.KEY=VALUE overrides applied to it, as given, in order
+  // (lib/plant_source.h); empty when none.
+  std::vector<std::string> overrides;
 
   // [plant]
   Eigen::MatrixXd A;   // n x n

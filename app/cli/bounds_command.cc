@@ -2,11 +2,13 @@
 // and every explicit constant of the paper (bounds/quantities.h).
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "bounds/quantities.h"
 #include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
 #include "lib/errors.h"
-#include "lib/plant_file.h"
+#include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 
@@ -15,15 +17,17 @@ void RegisterBounds(CLI::App& app, Action& action) {
       "bounds", "Print the assumptions (with margins) and every explicit constant of the paper");
   static std::string plant_path;
   static bool json = false;
-  cmd->add_option("plant", plant_path, "plant file (TOML; keys in docs/plant-file.md)")
+  static std::vector<std::string> sets;
+  cmd->add_option("plant", plant_path, "plant file (TOML or JSON; keys in docs/plant-file.md)")
       ->required();
+  AddSetOption(cmd, sets);
   cmd->add_flag("--json", json, "print one JSON object instead of a table");
   cmd->callback([&action]() {
     action = []() {
-      const Problem problem = LoadPlantFile(plant_path);
+      const Problem problem = LoadPlant(plant_path, sets);
       const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
       if (json) {
-        std::cout << bounds::ToJson(q, problem).dump(2) << "\n";
+        std::cout << BoundsJson(problem, q).dump(2) << "\n";
       } else {
         std::cout << bounds::ToTable(q, problem);
       }

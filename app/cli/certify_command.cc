@@ -16,10 +16,11 @@
 #include <fmt/format.h>
 
 #include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
-#include "lib/plant_file.h"
+#include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 
@@ -30,6 +31,7 @@ struct CertifyArgs {
   std::string out;
   report::CertifyOptions options;
   std::string claims;  // comma-separated
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
 // Progress on stderr, only when stderr is a terminal: the phase, and a bar
@@ -90,8 +92,9 @@ std::vector<std::string> SplitCommas(const std::string& s) {
 int RunCertifyCommand(CertifyArgs& a) {
   // 1. Validate everything before doing any work: the plant file, the
   //    options, the output folder. Any problem: exit 2, nothing written.
-  const Problem problem = LoadPlantFile(a.plant_path);
-  std::string plant_text = report::ReadTextFile(a.plant_path);
+  PlantSource source = ReadPlantSource(a.plant_path, a.sets);
+  const Problem problem = std::move(source.problem);
+  std::string plant_text = std::move(source.toml_text);  // plant.toml: the file as used
   a.options.claims = SplitCommas(a.claims);
   report::ValidateCertifyOptions(a.options);
   const std::filesystem::path target =
@@ -162,7 +165,8 @@ void RegisterCertify(CLI::App& app, Action& action) {
 #ifdef BOUNDCHECK_SOURCE_DIR
   args.options.source_dir = BOUNDCHECK_SOURCE_DIR;
 #endif
-  cmd->add_option("plant", args.plant_path, "plant file (TOML; keys in docs/plant-file.md)")->required();
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON; keys in docs/plant-file.md)")->required();
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
   cmd->add_option("--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)");
   cmd->add_option("--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)");

@@ -22,9 +22,10 @@
 
 #include "checks/check.h"
 #include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
-#include "lib/plant_file.h"
+#include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 namespace {
@@ -39,6 +40,7 @@ struct CheckArgs {
   std::optional<std::uint64_t> seed;
   int threads = 0;
   double scale = 1.0;
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
 std::string KnownClaims() {
@@ -157,7 +159,7 @@ int RunCheck(const CheckArgs& a) {
                               : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
   if (a.plant_path.empty()) throw InputError("check: a plant file is required");
-  const Problem problem = LoadPlantFile(a.plant_path);
+  const Problem problem = LoadPlant(a.plant_path, a.sets);
   ctx.problem = &problem;
   ctx.seed = a.seed.value_or(problem.simulation.seed);
 
@@ -184,15 +186,7 @@ int RunCheck(const CheckArgs& a) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (a.json) {
-    nlohmann::json j = checks::ReportToJson(results, fw);
-    j["plant"] = problem.name;
-    j["source"] = problem.source_path;
-    j["seed"] = ctx.seed;
-    j["alpha"] = ctx.alpha;
-    j["scale"] = ctx.size_scale;
-    j["threads"] = ctx.threads;
-    j["seconds"] = seconds;
-    std::cout << j.dump(2) << "\n";
+    std::cout << CheckJson(problem, ctx, results, fw, seconds).dump(2) << "\n";
   } else {
     PrintTable(problem, ctx, results, fw, a.notes, seconds);
   }
@@ -209,7 +203,8 @@ int RunCheck(const CheckArgs& a) {
 void RegisterCheckCommand(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("check", "Monte Carlo / adversarial checks of the paper's claims");
   static CheckArgs args;
-  cmd->add_option("plant", args.plant_path, "plant file (TOML)")->required();
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)")->required();
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--claims", args.claims, "only these claims (the paper's labels), comma-separated")
       ->delimiter(',');
   cmd->add_option("--alpha", args.alpha, "per-check and family-wise error level, in (0, 0.5)")

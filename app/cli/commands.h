@@ -16,5 +16,6 @@ void RegisterSimulate(CLI::App& app, Action& action);
 void RegisterCheckCommand(CLI::App& app, Action& action);
 void RegisterCertify(CLI::App& app, Action& action);
 void RegisterSummary(CLI::App& app, Action& action);
+void RegisterSweep(CLI::App& app, Action& action);
 
 }  // namespace boundcheck::cli

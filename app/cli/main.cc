@@ -4,6 +4,7 @@
 //   boundcheck check PLANT.toml [--claims ...] [--perturb LABEL=FACTOR] [--json] [...]
 //   boundcheck certify PLANT.toml [--out DIR] [...]
 //   boundcheck summary --out DIR --figure NAME|TITLE|DIR,DIR,... [...]
+//   boundcheck sweep PLANT.toml --set KEY=LO:STEP:HI --set KEY=V1,V2,... [--csv|--json] [...]
 // Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
 // failure, 4 the theorem does not apply).
 
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   boundcheck::cli::RegisterCheckCommand(app, action);
   boundcheck::cli::RegisterCertify(app, action);
   boundcheck::cli::RegisterSummary(app, action);
+  boundcheck::cli::RegisterSweep(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

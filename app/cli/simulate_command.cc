@@ -17,8 +17,9 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
 #include "lib/errors.h"
-#include "lib/plant_file.h"
+#include "lib/plant_source.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
 #include "lib/sim/simulator.h"
@@ -39,6 +40,7 @@ struct SimulateArgs {
   bool frozen = false;
   bool json = false;
   std::string trajectory;
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
 // A progress bar on stderr, only when stderr is a terminal and the run has
@@ -76,7 +78,7 @@ Problem LoadProblem(const SimulateArgs& a) {
     throw InputError("simulate: --example is '" + a.example + "', but must be plant1 or n4m2");
   }
   if (a.plant_path.empty()) throw InputError("simulate: a plant file (or --example) is required");
-  return LoadPlantFile(a.plant_path);
+  return LoadPlant(a.plant_path, a.sets);
 }
 
 sim::Options MakeOptions(const SimulateArgs& a) {
@@ -123,40 +125,16 @@ int RunSimulate(const SimulateArgs& a) {
   options.progress = [&bar](double f) { bar.Update(f); };
   const sim::Result r = sim::Simulate(problem, options);
   bar.Done();
+  if (a.json) {
+    std::cout << SimulateJson(problem, r).dump(2) << "\n";
+    return kExitOk;
+  }
   const sim::QuantileDefinition def = sim::QuantileDefinition::kInverseEcdf;
   const double ps[2] = {0.5, 0.9};
   std::vector<std::array<double, 2>> q;
   for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
     const std::vector<double> v = sim::Quantiles(r.StateNormAt(g), ps, def);
     q.push_back({v[0], v[1]});
-  }
-  if (a.json) {
-    nlohmann::json j;
-    j["plant"] = problem.name;
-    j["source"] = problem.source_path;
-    j["mode"] = sim::ToString(r.mode);
-    j["n"] = r.n;
-    j["m"] = r.m;
-    j["kappa"] = r.kappa;
-    j["seed"] = r.seed;
-    j["trials"] = r.trials;
-    j["trials_from"] = r.trials_from;
-    j["trials_to"] = r.trials_to;
-    j["horizon"] = r.horizon;
-    j["disturbance_law"] = r.disturbance_law;
-    j["outside_assumption_1"] = r.outside_assumption_1;
-    j["quantile_definition"] = sim::ToString(def);
-    nlohmann::json grid = nlohmann::json::array();
-    for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
-      grid.push_back({{"t", r.t_grid[g]}, {"median", q[g][0]}, {"p90", q[g][1]}});
-    }
-    j["grid"] = grid;
-    j["kernel"] = r.kernel;
-    j["threads"] = r.threads;
-    j["seconds"] = r.seconds;
-    j["steps_per_second"] = r.steps_per_second;
-    std::cout << j.dump(2) << "\n";
-    return kExitOk;
   }
   std::cout << fmt::format("plant {} (n = {}, m = {}, kappa = {}), mode {}, W {}\n", problem.name, r.n,
                            r.m, r.kappa, sim::ToString(r.mode), r.disturbance_law);
@@ -183,7 +161,8 @@ int RunSimulate(const SimulateArgs& a) {
 void RegisterSimulate(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("simulate", "Monte Carlo of the closed loop of Algorithm 1");
   static SimulateArgs args;
-  cmd->add_option("plant", args.plant_path, "plant file (TOML)");
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)");
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
   cmd->add_option("--trials", args.trials, "number of trials (default: [simulation] trials)");
   cmd->add_option("--horizon", args.horizon, "horizon T (default: [simulation] horizon)");

@@ -17,6 +17,7 @@
 #include "bounds/estimation.h"
 #include "app/report/figure.h"
 #include "lib/errors.h"
+#include "lib/json_output.h"
 #include "lib/linalg.h"
 #include "lib/sim/quantile.h"
 
@@ -758,8 +759,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
 nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const Problem& p = d.problem;
   nlohmann::json j;
-  j["format"] = "boundcheck-certify/1";
-  j["version"] = BOUNDCHECK_VERSION;
+  // "format", "version" (and "notes", "boundcheck_version"): VersionedJson below.
   j["plant"] = {{"name", p.name},
                 {"n", p.n()},
                 {"m", p.m()},
@@ -786,7 +786,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"claims", d.options.claims},
                    {"perturb", d.options.perturb},
                    {"no_checks", d.options.no_checks},
-                   {"command", CanonicalCommand(d)}};
+                   {"command", CanonicalCommand(d)},
+                   {"overrides", p.overrides}};
   std::vector<std::string> failing;
   for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
   j["status"] = {{"exit_code", ExitCodeOf(d)},
@@ -853,7 +854,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                   {"checks", d.run.seconds_checks},
                   {"total", d.run.seconds_total}}}};
   }
-  return RoundNumbers(j);
+  return VersionedJson("results", RoundNumbers(j));
 }
 
 // ---------------------------------------------------------------------------
@@ -1326,6 +1327,11 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   line(fmt::format("- seed: {} (every number depends only on the plant file, the seed and the "
                    "settings; not on --threads)",
                    p.simulation.seed));
+  if (!p.overrides.empty()) {
+    std::string sets;
+    for (const std::string& o : p.overrides) sets += " --set " + o;
+    line(fmt::format("- overrides:{} (applied in `plant.toml`, the plant file as used)", sets));
+  }
   line(fmt::format("- to reproduce, in this folder: `{}`", CanonicalCommand(d)));
   if (s) line(fmt::format("- simulation kernel: {}", s->result.kernel));
   line("- files: `report.md`, `results.json` (every number of this report), `plant.toml` (the "

@@ -115,9 +115,14 @@ std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options) {
       } catch (const nlohmann::json::exception& e) {
         throw InputError(fmt::format("summary: '{}' is not valid JSON: {}", file.string(), e.what()));
       }
-      if (!r.results.is_object() || r.results.value("format", "") != "boundcheck-certify/1" ||
+      // "boundcheck.results" version 1 (lib/json_output.h), or the format of earlier reports.
+      const bool known_format =
+          r.results.is_object() &&
+          ((r.results.value("format", "") == "boundcheck.results" && r.results.value("version", 0) == 1) ||
+           r.results.value("format", "") == "boundcheck-certify/1");
+      if (!known_format ||
           !r.results.contains("simulation") || !r.results.at("simulation").is_object()) {
-        throw InputError(fmt::format("summary: '{}' is not a boundcheck-certify/1 report with a "
+        throw InputError(fmt::format("summary: '{}' is not a boundcheck.results report with a "
                                      "simulation",
                                      file.string()));
       }

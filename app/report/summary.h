@@ -38,7 +38,8 @@ struct LoadedReport {
 
 // Reads results.json of every report folder named by the figures (once per
 // folder, in order of first mention). Throws InputError naming a folder
-// without a readable results.json of format "boundcheck-certify/1".
+// without a readable results.json of format "boundcheck.results" (version 1) or
+// "boundcheck-certify/1" (earlier reports).
 std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options);
 
 // Draws the figures into `folder` and writes report.md there; links to the

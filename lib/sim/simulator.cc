@@ -245,6 +245,9 @@ void Finalize(Result& r) {
 
 }  // namespace
 
+// Trial groups per chunk between two looks at the stop flag (progress runs only).
+constexpr std::int64_t kStopCheckGroups = 4;
+
 Result Simulate(const Problem& problem, const Options& options) {
   Setup s = Prepare(problem, options);
   Result& r = s.result;
@@ -260,14 +263,23 @@ Result Simulate(const Problem& problem, const Options& options) {
   detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
   std::atomic<int> finished{0};
+  // Set when the progress callback throws (e.g. the Python module on Ctrl-C): the
+  // workers stop at their next chunk and Simulate rethrows the callback's exception.
+  std::atomic<bool> stop{false};
+  std::exception_ptr progress_error;
   const auto start = std::chrono::steady_clock::now();
   auto work = [&](int k) {
     // Static partition of the trial groups: thread k runs groups [k G/K, (k+1) G/K).
     const std::int64_t g0 = groups * k / threads, g1 = groups * (k + 1) / threads;
     const std::int64_t b = r.trials_from + g0 * lanes;
     const std::int64_t e = std::min(r.trials_to, r.trials_from + g1 * lanes);
+    // With a progress callback, in chunks of whole trial groups (results depend on
+    // the trial index only, not on how the range is cut), so that a stop is prompt.
+    const std::int64_t chunk = options.progress ? kStopCheckGroups * lanes : e - b;
     try {
-      if (b < e) RunRange(s, b, e, sinks, nullptr);
+      for (std::int64_t c = b; c < e && !stop.load(); c += chunk) {
+        RunRange(s, c, std::min(e, c + chunk), sinks, nullptr);
+      }
     } catch (...) {
       errors[static_cast<std::size_t>(k)] = std::current_exception();
     }
@@ -280,13 +292,20 @@ Result Simulate(const Problem& problem, const Options& options) {
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
     while (finished.load() < threads) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
+      if (stop.load()) continue;
+      try {
+        options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
+      } catch (...) {
+        progress_error = std::current_exception();
+        stop.store(true);
+      }
     }
     first.join();
   } else {
     work(0);
   }
   for (std::thread& t : pool) t.join();
+  if (progress_error) std::rethrow_exception(progress_error);
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }

@@ -82,7 +82,9 @@ struct Options {
   bool disable_excitation = false;
 
   Kernel kernel = Kernel::kAuto;
-  // Called on the calling thread about every 0.1 s with the fraction done.
+  // Called on the calling thread about every 0.1 s with the fraction done. If it
+  // throws, the run stops after the trials in progress and Simulate rethrows that
+  // exception (how the Python module stops a run on Ctrl-C).
   std::function<void(double)> progress;
 };
 

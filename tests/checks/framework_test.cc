@@ -46,7 +46,7 @@ TEST_CASE("JsonOfACheckHasThePinnedKeys", "[checks][json]") {
       "title",       "kind",        "applicable",         "notes",      "perturb_factor",
       "alpha",       "delta",       "p_fail",             "p_pass",     "p_fail_holm",
       "p_pass_holm", "verdict_unadjusted", "familywise",  "violating_point",
-      "violating_point_note"};
+      "violating_point_note", "non_finite"};
   std::set<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.insert(it.key());
   for (const std::string& k : required) CHECK(keys.count(k) == 1);
@@ -57,8 +57,11 @@ TEST_CASE("JsonOfACheckHasThePinnedKeys", "[checks][json]") {
   CHECK(j["interval"].is_array());
   CHECK(j["interval"].size() == 2);
   CHECK(j["interval"][0] == 0.1);
-  CHECK(j["interval"][1] == "inf");  // JSON has no infinity
-  CHECK(j["alpha"] == "nan");
+  CHECK(j["interval"][1].is_null());  // JSON has no infinity: null, named in non_finite
+  CHECK(j["non_finite"]["interval[1]"] == "+inf");
+  CHECK(j["alpha"].is_null());
+  CHECK(j["non_finite"]["alpha"] == "nan");
+  CHECK(!j["non_finite"].contains("bound"));
   CHECK(j["violation_trials"] == nlohmann::json::array({3}));
   CHECK(j["violating_point"] == nlohmann::json::array({1.0, -2.0}));
   CHECK(j["verdict_unadjusted"].is_null());
@@ -100,6 +103,12 @@ TEST_CASE("CheckResultSurvivesAJsonRoundTrip", "[checks][json]") {
   CHECK(ToJson(back) == ToJson(r));
   CHECK(back.verdict_unadjusted == Verdict::kFail);
   CHECK(std::isinf((*back.violating_point)(1)));
+  CHECK((*back.violating_point)(1) < 0);
+  // The strings of earlier versions still read.
+  nlohmann::json old = ToJson(r);
+  old.erase("non_finite");
+  old["violating_point"][1] = "-inf";
+  CHECK(std::isinf((*CheckResultFromJson(old).violating_point)(1)));
   CHECK_THROWS_AS(CheckResultFromJson(nlohmann::json::object()), InputError);
 }
 

@@ -1,0 +1,77 @@
+// The JSON outputs of the subcommands (app/cli/json_outputs.h).
+#include "app/cli/json_outputs.h"
+
+#include <array>
+
+#include "lib/json_output.h"
+#include "lib/sim/quantile.h"
+
+namespace boundcheck::cli {
+
+void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets) {
+  cmd->add_option("--set", sets,
+                  "TABLE.KEY=VALUE: override a key of the plant file (validated as the file is); "
+                  "repeatable")
+      ->take_all()
+      ->allow_extra_args(false);
+}
+
+nlohmann::json BoundsJson(const Problem& problem, const bounds::Quantities& q) {
+  nlohmann::json j = bounds::ToJson(q, problem);
+  j["source"] = problem.source_path;
+  j["overrides"] = problem.overrides;
+  return VersionedJson("bounds", std::move(j));
+}
+
+nlohmann::json SimulateGrid(const sim::Result& r) {
+  const double ps[2] = {0.5, 0.9};
+  nlohmann::json grid = nlohmann::json::array();
+  for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
+    const std::vector<double> v =
+        sim::Quantiles(r.StateNormAt(g), ps, sim::QuantileDefinition::kInverseEcdf);
+    grid.push_back({{"t", r.t_grid[g]}, {"median", v[0]}, {"p90", v[1]}});
+  }
+  return grid;
+}
+
+nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r) {
+  nlohmann::json j;
+  j["plant"] = problem.name;
+  j["source"] = problem.source_path;
+  j["overrides"] = problem.overrides;
+  j["mode"] = sim::ToString(r.mode);
+  j["n"] = r.n;
+  j["m"] = r.m;
+  j["kappa"] = r.kappa;
+  j["seed"] = r.seed;
+  j["trials"] = r.trials;
+  j["trials_from"] = r.trials_from;
+  j["trials_to"] = r.trials_to;
+  j["horizon"] = r.horizon;
+  j["disturbance_law"] = r.disturbance_law;
+  j["outside_assumption_1"] = r.outside_assumption_1;
+  j["quantile_definition"] = sim::ToString(sim::QuantileDefinition::kInverseEcdf);
+  j["grid"] = SimulateGrid(r);
+  j["kernel"] = r.kernel;
+  j["threads"] = r.threads;
+  j["seconds"] = r.seconds;
+  j["steps_per_second"] = r.steps_per_second;
+  return VersionedJson("simulate", std::move(j));
+}
+
+nlohmann::json CheckJson(const Problem& problem, const checks::CheckContext& ctx,
+                         const std::vector<checks::CheckResult>& results,
+                         const checks::FamilywiseSummary& familywise, double seconds) {
+  nlohmann::json j = checks::ReportToJson(results, familywise);
+  j["plant"] = problem.name;
+  j["source"] = problem.source_path;
+  j["overrides"] = problem.overrides;
+  j["seed"] = ctx.seed;
+  j["alpha"] = ctx.alpha;
+  j["scale"] = ctx.size_scale;
+  j["threads"] = ctx.threads;
+  j["seconds"] = seconds;
+  return VersionedJson("check", std::move(j));
+}
+
+}  // namespace boundcheck::cli

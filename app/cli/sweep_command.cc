@@ -1,0 +1,378 @@
+// `boundcheck sweep PLANT --set KEY=LO:STEP:HI --set KEY=V1,V2,... [--csv|--json]
+//  [--quantities K1,K2,...] [--plot X:Y --out FILE.svg] [--threads K]`: the
+// explicit quantities of the paper over a grid of design points.
+//
+// The points are the product of the --set grids (the first --set varies
+// slowest); each is the plant file with those overrides (lib/plant_source.h),
+// and its quantities are those of `boundcheck bounds PLANT --set ... --json` at
+// that point (the same computation, the same JSON numbers). One row per point,
+// in grid order whatever --threads: the swept keys (named as given), the
+// quantities (default: every key of `quantities` holding a number at some
+// point), theorem_applies and reason. A point where an assumption fails, or
+// whose plant is invalid (e.g. controller.excitation >= controller.u_max), or
+// where a numerical method fails keeps its row, with nulls and the reason.
+// Only when every point is invalid does the sweep exit 2 (with the first
+// point's message). Progress goes to stderr when it is a terminal.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
+#include "app/report/figure.h"
+#include "bounds/quantities.h"
+#include "lib/errors.h"
+#include "lib/json_output.h"
+#include "lib/plant_source.h"
+
+namespace boundcheck::cli {
+namespace {
+
+// At most this many points (a typo in a STEP should not start a week of work).
+constexpr std::size_t kMaxSweepPoints = 100000;
+// A range LO:STEP:HI includes HI when it is within this fraction of STEP of a
+// grid point (decimal steps such as 0.1 are not exact in binary).
+constexpr double kRangeEndSlack = 1e-9;
+
+struct SweepArgs {
+  std::string plant_path;
+  std::vector<std::string> sets;
+  bool csv = false;
+  bool json = false;
+  std::vector<std::string> quantities;
+  std::string plot;
+  std::string out;
+  int threads = 0;
+};
+
+// One swept key and its values (as TOML value texts).
+struct Axis {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+struct PointResult {
+  std::vector<std::string> overrides;  // KEY=VALUE per axis
+  std::optional<nlohmann::json> bounds;  // BoundsJson at the point
+  bool invalid = false;                  // the plant file rejected the point
+  bool theorem_applies = false;
+  std::string reason;  // why the theorem does not apply / why there are no numbers
+};
+
+// Splits at the separator outside brackets and quotes.
+std::vector<std::string> SplitTopLevel(const std::string& s, char separator) {
+  std::vector<std::string> parts(1);
+  int depth = 0;
+  char quote = 0;
+  for (char c : s) {
+    if (quote) {
+      if (c == quote) quote = 0;
+    } else if (c == '"' || c == '\'') {
+      quote = c;
+    } else if (c == '[' || c == '{') {
+      ++depth;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    } else if (c == separator && depth == 0) {
+      parts.emplace_back();
+      continue;
+    }
+    parts.back() += c;
+  }
+  return parts;
+}
+
+bool ParseDouble(const std::string& text, double& v) {
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  return r.ec == std::errc() && r.ptr == text.data() + text.size() && std::isfinite(v);
+}
+
+// Digits after the decimal point of a number as written ("0.25" -> 2).
+int Decimals(const std::string& text) {
+  const auto dot = text.find('.');
+  return dot == std::string::npos ? 0 : static_cast<int>(text.size() - dot - 1);
+}
+
+std::vector<std::string> RangeValues(const std::string& assignment, const std::string& lo_text,
+                                     const std::string& step_text, const std::string& hi_text) {
+  const auto fail = [&](const std::string& why) -> std::vector<std::string> {
+    throw InputError(fmt::format("sweep: --set '{}': {}", assignment, why));
+  };
+  double lo = 0, step = 0, hi = 0;
+  if (!ParseDouble(lo_text, lo) || !ParseDouble(step_text, step) || !ParseDouble(hi_text, hi))
+    return fail("LO:STEP:HI must be three finite numbers");
+  if (step <= 0) return fail(fmt::format("STEP is {}, but must be > 0", step_text));
+  if (hi < lo) return fail(fmt::format("HI = {} is below LO = {}", hi_text, lo_text));
+  const double count = std::floor((hi - lo) / step + kRangeEndSlack) + 1;
+  if (count > static_cast<double>(kMaxSweepPoints))
+    return fail(fmt::format("{:.0f} values, but at most {} are allowed", count, kMaxSweepPoints));
+  static const std::regex integer("-?[0-9]+");
+  const bool integers = std::regex_match(lo_text, integer) && std::regex_match(step_text, integer) &&
+                        std::regex_match(hi_text, integer);
+  const bool exponent = (lo_text + step_text).find_first_of("eE") != std::string::npos;
+  const int decimals = std::max({Decimals(lo_text), Decimals(step_text), 1});
+  std::vector<std::string> values;
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(count); ++i) {
+    const double v = lo + static_cast<double>(i) * step;
+    if (integers) {
+      values.push_back(fmt::format("{}", static_cast<std::int64_t>(std::llround(v))));
+    } else if (exponent) {
+      std::string t = fmt::format("{:.15g}", v);
+      if (t.find_first_of(".eE") == std::string::npos) t += ".0";
+      values.push_back(t);
+    } else {
+      values.push_back(fmt::format("{:.{}f}", v, decimals));
+    }
+  }
+  return values;
+}
+
+Axis ParseAxis(const std::string& assignment) {
+  const auto [key, spec] = SplitOverride(assignment);
+  Axis axis{key, {}};
+  const std::vector<std::string> range = SplitTopLevel(spec, ':');
+  if (range.size() == 3) {
+    axis.values = RangeValues(assignment, range[0], range[1], range[2]);
+  } else if (range.size() == 1) {
+    for (const std::string& v : SplitTopLevel(spec, ',')) {
+      if (v.empty()) throw InputError(fmt::format("sweep: --set '{}': an empty value", assignment));
+      OverrideValueJson(v);  // a malformed value is an error before any work
+      axis.values.push_back(v);
+    }
+  } else {
+    throw InputError(fmt::format("sweep: --set '{}': must be KEY=LO:STEP:HI or KEY=V1,V2,...",
+                                 assignment));
+  }
+  return axis;
+}
+
+PointResult Evaluate(const std::string& plant_path, std::vector<std::string> overrides) {
+  PointResult p;
+  p.overrides = std::move(overrides);
+  try {
+    const Problem problem = LoadPlant(plant_path, p.overrides);
+    const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+    p.bounds = BoundsJson(problem, q);
+    p.theorem_applies = q.TheoremApplies();
+    for (const bounds::AssumptionStatus& a : q.assumptions) {
+      if (a.required_by_theorem && !a.holds)
+        p.reason += (p.reason.empty() ? "" : "; ") + a.id + " fails: " + a.detail;
+    }
+  } catch (const InputError& e) {
+    p.invalid = true;
+    p.reason = std::string("invalid plant: ") + e.what();
+  } catch (const NumericalError& e) {
+    p.reason = std::string("numerical failure: ") + e.what();
+  }
+  return p;
+}
+
+// The overrides of point `index` of the product grid (first axis slowest).
+std::vector<std::string> PointOverrides(const std::vector<Axis>& axes, std::size_t index) {
+  std::vector<std::string> out(axes.size());
+  for (std::size_t a = axes.size(); a-- > 0;) {
+    const std::size_t size = axes[a].values.size();
+    out[a] = axes[a].key + "=" + axes[a].values[index % size];
+    index /= size;
+  }
+  return out;
+}
+
+std::string CsvField(const nlohmann::json& v) {
+  if (v.is_null()) return "";
+  std::string s = v.is_string() ? v.get<std::string>() : v.dump();
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string quoted = "\"";
+  for (char c : s) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann::json& rows,
+              const std::vector<std::string>& columns) {
+  const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
+  const auto known = [&](const std::string& c) {
+    return std::find(columns.begin(), columns.end(), c) != columns.end();
+  };
+  if (xy.size() != 2 || !known(xy[0]) || !known(xy[1]))
+    throw InputError(fmt::format("sweep: --plot '{}': must be X:Y with X and Y columns of the "
+                                 "sweep (swept keys or quantities)",
+                                 a.plot));
+  // One series per combination of the other swept keys.
+  report::Figure figure;
+  figure.title = fmt::format("{} over {}", xy[1], xy[0]);
+  figure.xlabel = xy[0];
+  figure.ylabel = xy[1];
+  std::vector<std::string> titles;
+  for (const nlohmann::json& row : rows) {
+    std::string title;
+    for (const Axis& axis : axes) {
+      if (axis.key != xy[0]) title += (title.empty() ? "" : ", ") + axis.key + " = " + CsvField(row[axis.key]);
+    }
+    auto it = std::find(titles.begin(), titles.end(), title);
+    if (it == titles.end()) {
+      titles.push_back(title);
+      report::Series s;
+      s.title = title.empty() ? xy[1] : title;
+      s.style = "linespoints";
+      s.color = static_cast<int>((titles.size() - 1) % 8) + 1;
+      figure.series.push_back(s);
+      it = titles.end() - 1;
+    }
+    report::Series& s = figure.series[static_cast<std::size_t>(it - titles.begin())];
+    const nlohmann::json& x = row[xy[0]];
+    const nlohmann::json& y = row[xy[1]];
+    s.x.push_back(x.is_number() ? x.get<double>() : NAN);
+    s.y.push_back(y.is_number() ? y.get<double>() : NAN);
+  }
+  const report::FigureResult r = report::DrawSvg(figure, a.out);
+  if (!r.ok) throw InputError(fmt::format("sweep: --out '{}' was not drawn: {}", a.out, r.error));
+  std::cerr << "sweep: figure " << r.path << (r.error.empty() ? "" : " (" + r.error + ")") << "\n";
+}
+
+int RunSweep(const SweepArgs& a) {
+  if (a.csv && a.json) throw InputError("sweep: --csv and --json exclude each other");
+  if (a.plot.empty() != a.out.empty())
+    throw InputError("sweep: --plot X:Y and --out FILE.svg go together");
+  if (!a.out.empty() && (a.out.size() < 4 || a.out.substr(a.out.size() - 4) != ".svg"))
+    throw InputError(fmt::format("sweep: --out is '{}', but must name an .svg file", a.out));
+  if (a.threads < 0) throw InputError(fmt::format("sweep: --threads is {}, but must be >= 0", a.threads));
+  if (a.sets.empty()) throw InputError("sweep: at least one --set KEY=LO:STEP:HI or KEY=V1,V2,... is required");
+  std::vector<Axis> axes;
+  std::size_t points = 1;
+  for (const std::string& s : a.sets) {
+    axes.push_back(ParseAxis(s));
+    points *= axes.back().values.size();
+    if (points > kMaxSweepPoints)
+      throw InputError(fmt::format("sweep: the grid has more than {} points", kMaxSweepPoints));
+  }
+  // The first point alone (for --quantities' names), then the rest in parallel.
+  std::vector<PointResult> results(points);
+  results[0] = Evaluate(a.plant_path, PointOverrides(axes, 0));
+  if (results[0].bounds) {
+    const nlohmann::json& q = (*results[0].bounds)["quantities"];
+    for (const std::string& k : a.quantities) {
+      if (!q.contains(k)) {
+        std::string known;
+        for (const auto& [name, v] : q.items()) known += (known.empty() ? "" : ", ") + name;
+        throw InputError(fmt::format("sweep: --quantities '{}' is not a key of bounds --json's "
+                                     "quantities; known: {}",
+                                     k, known));
+      }
+    }
+  }
+  const bool tty = isatty(fileno(stderr)) != 0;
+  std::atomic<std::size_t> next{1}, done{1};
+  std::mutex progress_mutex;
+  auto work = [&]() {
+    for (std::size_t i = next++; i < points; i = next++) {
+      results[i] = Evaluate(a.plant_path, PointOverrides(axes, i));
+      const std::size_t d = ++done;
+      if (tty) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        std::fprintf(stderr, "\rsweep: %zu / %zu points", d, points);
+        std::fflush(stderr);
+      }
+    }
+  };
+  const int threads = std::max(1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int k = 1; k < threads; ++k) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (tty) std::fprintf(stderr, "\r%s\r", std::string(40, ' ').c_str());
+  if (std::all_of(results.begin(), results.end(), [](const PointResult& p) { return p.invalid; }))
+    throw InputError(results[0].reason.substr(std::string("invalid plant: ").size()));
+
+  // Columns: the swept keys, the quantities, theorem_applies, reason.
+  std::vector<std::string> quantities = a.quantities;
+  if (quantities.empty()) {
+    for (const PointResult& p : results) {
+      if (!p.bounds) continue;
+      for (const auto& [name, v] : (*p.bounds)["quantities"].items()) {
+        if (v.is_number() && std::find(quantities.begin(), quantities.end(), name) == quantities.end())
+          quantities.push_back(name);
+      }
+    }
+    std::sort(quantities.begin(), quantities.end());
+  }
+  std::vector<std::string> columns;
+  for (const Axis& axis : axes) columns.push_back(axis.key);
+  columns.insert(columns.end(), quantities.begin(), quantities.end());
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t i = 0; i < points; ++i) {
+    const PointResult& p = results[i];
+    nlohmann::json row = nlohmann::json::object();
+    for (std::size_t k = 0; k < axes.size(); ++k)
+      row[axes[k].key] = OverrideValueJson(p.overrides[k].substr(axes[k].key.size() + 1));
+    for (const std::string& name : quantities)
+      row[name] = p.bounds ? (*p.bounds)["quantities"].value(name, nlohmann::json()) : nlohmann::json();
+    row["theorem_applies"] = p.theorem_applies;
+    row["reason"] = p.reason;
+    rows.push_back(row);
+  }
+  if (a.json) {
+    nlohmann::json j;
+    j["source"] = a.plant_path;
+    j["swept"] = nlohmann::json::array();
+    for (const Axis& axis : axes) j["swept"].push_back({{"key", axis.key}, {"values", axis.values}});
+    j["quantities"] = quantities;
+    j["columns"] = columns;
+    j["rows"] = rows;
+    std::cout << VersionedJson("sweep", std::move(j)).dump(2) << "\n";
+  } else {
+    std::string header;
+    for (const std::string& c : columns) header += c + ",";
+    std::cout << header << "theorem_applies,reason\n";
+    for (const nlohmann::json& row : rows) {
+      std::string line;
+      for (const std::string& c : columns) line += CsvField(row[c]) + ",";
+      std::cout << line << (row["theorem_applies"].get<bool>() ? "true" : "false") << ","
+                << CsvField(row["reason"]) << "\n";
+    }
+  }
+  columns.push_back("theorem_applies");
+  if (!a.plot.empty()) DrawPlot(a, axes, rows, columns);
+  return kExitOk;
+}
+
+}  // namespace
+
+void RegisterSweep(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "sweep", "The explicit quantities over a grid of design points (one row per point)");
+  static SweepArgs args;
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)")->required();
+  cmd->add_option("--set", args.sets,
+                  "KEY=LO:STEP:HI or KEY=V1,V2,...: a swept key of the plant file (one value: "
+                  "fixed); repeatable, the grid is their product")
+      ->take_all()
+      ->allow_extra_args(false);
+  cmd->add_flag("--csv", args.csv, "print CSV (the default)");
+  cmd->add_flag("--json", args.json, "print one JSON object");
+  cmd->add_option("--quantities", args.quantities,
+                  "K1,K2,...: keys of bounds --json's quantities (default: every number)")
+      ->delimiter(',');
+  cmd->add_option("--plot", args.plot, "X:Y: draw column Y over column X (with --out)");
+  cmd->add_option("--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
+  cmd->add_option("--threads", args.threads, "points computed at once (0: all cores)")
+      ->capture_default_str();
+  cmd->callback([&action]() {
+    action = []() { return RunSweep(args); };
+  });
+}
+
+}  // namespace boundcheck::cli

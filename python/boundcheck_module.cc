@@ -1,0 +1,325 @@
+// The Python module `boundcheck` (docs/python.md): the plant file, the bounds,
+// the simulation, the checks and the certify run, returning what the command's
+// JSON outputs hold (app/cli/json_outputs.h, results.json) with numpy arrays
+// for the simulated quantities.
+//
+// Errors: bad input raises boundcheck.InputError (a ValueError, its message the
+// plant file's: it names the key), a numerical failure boundcheck.NumericalError
+// (an ArithmeticError). Long calls release the GIL; Ctrl-C is seen within about
+// 0.1 s of simulation (the engine's progress callback re-acquires the GIL and
+// asks Python for pending signals; a pending KeyboardInterrupt stops the run),
+// and between two checks.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/cli/json_outputs.h"
+#include "app/report/output_dir.h"
+#include "app/report/report_writer.h"
+#include "bounds/quantities.h"
+#include "checks/check.h"
+#include "checks/registry.h"
+#include "lib/errors.h"
+#include "lib/plant_source.h"
+#include "lib/sim/simulator.h"
+
+namespace py = pybind11;
+
+namespace boundcheck::python {
+namespace {
+
+// Thrown from a progress callback when Python has a pending signal; the Python
+// error (KeyboardInterrupt) stays set and is raised once the GIL is back.
+struct Interrupted {};
+
+// A validated plant and the plant file as used (for certify's plant.toml).
+struct Plant {
+  PlantSource source;
+};
+
+// Python value -> JSON value (dicts keep their order; numpy arrays and scalars
+// through tolist()/item()). Unsupported types name the key.
+nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key) {
+  if (v.is_none()) return nullptr;
+  if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
+  if (py::isinstance<py::int_>(v)) return v.cast<std::int64_t>();
+  if (py::isinstance<py::float_>(v)) return v.cast<double>();
+  if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  if (py::isinstance<py::dict>(v)) {
+    nlohmann::ordered_json out = nlohmann::ordered_json::object();
+    for (const auto& [k, value] : v.cast<py::dict>()) {
+      const std::string name = py::str(k);
+      out[name] = ToJson(value, key.empty() ? name : key + "." + name);
+    }
+    return out;
+  }
+  if (py::hasattr(v, "tolist")) return ToJson(v.attr("tolist")(), key);  // numpy array / scalar
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    nlohmann::ordered_json out = nlohmann::ordered_json::array();
+    std::size_t i = 0;
+    for (const auto& item : v) out.push_back(ToJson(item, key + "[" + std::to_string(i++) + "]"));
+    return out;
+  }
+  throw InputError("plant: key '" + key + "' is a Python " +
+                   std::string(py::str(v.get_type().attr("__name__"))) +
+                   ", but must be a number, string, boolean, list, numpy array or dict");
+}
+
+Plant LoadPlantObject(const py::object& path_or_dict) {
+  if (py::isinstance<Plant>(path_or_dict)) return path_or_dict.cast<Plant>();
+  if (py::isinstance<py::dict>(path_or_dict)) {
+    const nlohmann::ordered_json j = ToJson(path_or_dict, "");
+    py::gil_scoped_release release;
+    return Plant{PlantFromJson(j, "plant")};
+  }
+  if (py::isinstance<py::str>(path_or_dict) || py::hasattr(path_or_dict, "__fspath__")) {
+    const std::string path = py::str(py::module_::import("os").attr("fspath")(path_or_dict));
+    py::gil_scoped_release release;
+    return Plant{ReadPlantSource(path)};
+  }
+  throw py::type_error("plant must be a path (TOML or JSON plant file), a dict or a boundcheck.Plant");
+}
+
+// JSON -> Python (through the json module: the same numbers, null as None).
+py::object ToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+// A progress callback that raises Interrupted when Python has a pending signal.
+std::function<void(double)> SignalCheck() {
+  return [](double) {
+    py::gil_scoped_acquire acquire;
+    if (PyErr_CheckSignals() != 0) throw Interrupted{};
+  };
+}
+
+// Runs `f` without the GIL; a Python signal seen meanwhile is raised.
+template <typename F>
+auto WithoutGil(F&& f) {
+  try {
+    py::gil_scoped_release release;
+    return f();
+  } catch (const Interrupted&) {
+    throw py::error_already_set();
+  }
+}
+
+int Threads(int threads) {
+  if (threads < 0) throw InputError("threads is " + std::to_string(threads) + ", but must be >= 0 (0: all cores)");
+  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+py::dict Bounds(const py::object& plant_object) {
+  const Plant plant = LoadPlantObject(plant_object);
+  const Problem& problem = plant.source.problem;
+  const nlohmann::json j = WithoutGil([&] {
+    return cli::BoundsJson(problem, bounds::ComputeQuantities(problem, {.certified_alternative = true}));
+  });
+  return ToPython(j);
+}
+
+py::dict Simulate(const py::object& plant_object, std::optional<std::int64_t> trials,
+                  std::optional<std::int64_t> horizon, std::optional<std::uint64_t> seed, int threads,
+                  std::optional<std::vector<std::int64_t>> times, bool uncontrolled) {
+  const Plant plant = LoadPlantObject(plant_object);
+  const Problem& problem = plant.source.problem;
+  sim::Options o;
+  o.mode = uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
+  if (trials) o.trials = *trials;
+  if (horizon) o.horizon = *horizon;
+  o.seed = seed;
+  o.threads = threads;
+  if (times) o.times = *times;
+  o.progress = SignalCheck();
+  const sim::Result r = WithoutGil([&] { return sim::Simulate(problem, o); });
+  py::dict out = ToPython(cli::SimulateJson(problem, r));
+  const auto count = static_cast<Eigen::Index>(r.count());
+  const auto points = static_cast<Eigen::Index>(r.t_grid.size());
+  // Grid-major storage: value of trial i at grid point g is [g * count + i].
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+  out["t"] = Eigen::Map<const Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>>(r.t_grid.data(), points).eval();
+  out["state_norm"] = Eigen::Map<const Matrix>(r.state_norm.data(), count, points).eval();
+  out["estimation_error"] = Eigen::Map<const Matrix>(r.estimation_error.data(), count,
+                                                     r.estimation_error.empty() ? 0 : points).eval();
+  out["max_abs_u"] = Eigen::Map<const Eigen::VectorXd>(r.max_control_norm.data(), count).eval();
+  // The sub-sampled states Xbar_tau = X_{kappa tau} (eqn:closed-loop-system) on the tau-grid.
+  const auto blocks = static_cast<Eigen::Index>(r.tau_grid.size());
+  out["tau"] = Eigen::Map<const Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>>(r.tau_grid.data(), blocks).eval();
+  out["subsampled_norm"] = Eigen::Map<const Matrix>(r.subsampled_norm.data(), count, blocks).eval();
+  return out;
+}
+
+// The Theorem 2 bound on |Xbar_tau| at each tau (bounds::TheoremBoundAt; NaN where undefined).
+Eigen::VectorXd TheoremBound(const py::object& plant_object, const Eigen::VectorXd& tau) {
+  const Plant plant = LoadPlantObject(plant_object);
+  const Problem& problem = plant.source.problem;
+  const bounds::Quantities q = WithoutGil([&] { return bounds::ComputeQuantities(problem); });
+  Eigen::VectorXd out(tau.size());
+  for (Eigen::Index i = 0; i < tau.size(); ++i)
+    out(i) = bounds::TheoremBoundAt(q, problem.delta, tau(i)).value_or(std::nan(""));
+  return out;
+}
+
+std::vector<std::string> PerturbList(const py::object& perturb) {
+  std::vector<std::string> out;
+  if (perturb.is_none()) return out;
+  if (py::isinstance<py::dict>(perturb)) {
+    for (const auto& [label, factor] : perturb.cast<py::dict>())
+      out.push_back(std::string(py::str(label)) + "=" + std::string(py::repr(factor)));
+    return out;
+  }
+  return perturb.cast<std::vector<std::string>>();
+}
+
+py::list Check(const py::object& plant_object, std::optional<std::vector<std::string>> claims,
+               double alpha, double scale, std::optional<std::uint64_t> seed, int threads,
+               const py::object& perturb) {
+  const Plant plant = LoadPlantObject(plant_object);
+  const Problem& problem = plant.source.problem;
+  checks::CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.alpha = alpha;
+  ctx.size_scale = scale;
+  ctx.threads = Threads(threads);
+  ctx.seed = seed.value_or(problem.simulation.seed);
+  for (const std::string& p : PerturbList(perturb)) ctx.perturb.insert(checks::ParsePerturbation(p));
+  checks::ValidateContext(ctx);
+  std::vector<std::string> labels = claims.value_or(std::vector<std::string>{});
+  if (labels.empty()) {
+    for (const checks::CheckSpec& s : checks::AllChecks()) labels.push_back(s.label);
+  }
+  for (const std::string& label : labels) {
+    if (checks::FindCheck(label) == nullptr)
+      throw InputError("check: claim '" + label + "' is not a registered check");
+  }
+  ctx.progress = SignalCheck();
+  // One check at a time (Ctrl-C is seen between them), then the family-wise
+  // control over all: as `boundcheck check` does.
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<checks::CheckResult> results;
+  for (const std::string& label : labels) {
+    checks::RunReport one = WithoutGil([&] { return checks::RunChecks(ctx, {label}); });
+    results.push_back(std::move(one.results.at(0)));
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  }
+  const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return ToPython(cli::CheckJson(problem, ctx, results, fw, seconds)["checks"]);
+}
+
+py::dict Certify(const py::object& plant_object, const py::object& out, const py::kwargs& kwargs) {
+  Plant plant = LoadPlantObject(plant_object);
+  report::CertifyOptions o;
+  for (const auto& [key_object, value] : kwargs) {
+    const std::string key = py::str(key_object);
+    if (key == "trials") o.trials = value.cast<std::int64_t>();
+    else if (key == "horizon") o.horizon = value.cast<std::int64_t>();
+    else if (key == "seed") o.seed = value.cast<std::uint64_t>();
+    else if (key == "threads") o.threads = value.cast<int>();
+    else if (key == "scale") o.scale = value.cast<double>();
+    else if (key == "alpha") o.alpha = value.cast<double>();
+    else if (key == "claims") o.claims = value.cast<std::vector<std::string>>();
+    else if (key == "perturb") o.perturb = PerturbList(py::reinterpret_borrow<py::object>(value));
+    else if (key == "no_checks") o.no_checks = value.cast<bool>();
+    else if (key == "uncontrolled") o.uncontrolled = value.cast<bool>();
+    else if (key == "deterministic") o.deterministic = value.cast<bool>();
+    else
+      throw InputError("certify: option '" + key +
+                       "' is unknown, but must be one of trials, horizon, seed, threads, scale, "
+                       "alpha, claims, perturb, no_checks, uncontrolled, deterministic");
+  }
+  o.command_line = "boundcheck.certify (Python)";
+  report::ValidateCertifyOptions(o);
+  const std::filesystem::path target = std::string(py::str(py::module_::import("os").attr("fspath")(out)));
+  report::CheckOutputFolderUsable(target);
+  report::Progress hooks;
+  hooks.simulation = SignalCheck();
+  WithoutGil([&] {
+    const report::CertifyData data =
+        report::RunCertify(plant.source.problem, plant.source.toml_text, o, hooks);
+    report::StagedDirectory staged(target);
+    report::WriteReportFiles(data, staged.path());
+    staged.Commit();
+    return 0;
+  });
+  std::ifstream in(target / "results.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  return py::module_::import("json").attr("loads")(text.str());
+}
+
+}  // namespace
+}  // namespace boundcheck::python
+
+PYBIND11_MODULE(boundcheck, m) {
+  using namespace boundcheck::python;
+  namespace bc = boundcheck;
+  m.doc() = "boundcheck: the explicit bounds of the paper, the Monte Carlo of Algorithm 1 and "
+            "the checks of its claims (docs/python.md)";
+  m.attr("__version__") = BOUNDCHECK_VERSION;
+  static py::exception<bc::InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<bc::NumericalError> numerical_error(m, "NumericalError", PyExc_ArithmeticError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const bc::InputError& e) {
+      PyErr_SetString(input_error.ptr(), e.what());
+    } catch (const bc::NumericalError& e) {
+      PyErr_SetString(numerical_error.ptr(), e.what());
+    }
+  });
+
+  py::class_<Plant>(m, "Plant", "A validated plant (boundcheck.load_plant)")
+      .def_property_readonly("name", [](const Plant& p) { return p.source.problem.name; })
+      .def_property_readonly("n", [](const Plant& p) { return p.source.problem.n(); })
+      .def_property_readonly("m", [](const Plant& p) { return p.source.problem.m(); })
+      .def_property_readonly("kappa", [](const Plant& p) { return p.source.problem.kappa; })
+      .def_property_readonly("A", [](const Plant& p) { return p.source.problem.A; })
+      .def_property_readonly("B", [](const Plant& p) { return p.source.problem.B; })
+      .def_property_readonly("x0", [](const Plant& p) { return p.source.problem.x0; })
+      .def_property_readonly("u_max", [](const Plant& p) { return p.source.problem.u_max; })
+      .def_property_readonly("delta", [](const Plant& p) { return p.source.problem.delta; })
+      .def_property_readonly("source", [](const Plant& p) { return p.source.problem.source_path; })
+      .def_property_readonly("toml", [](const Plant& p) { return p.source.toml_text; },
+                             "the plant file as used, as TOML")
+      .def("__repr__", [](const Plant& p) {
+        return "<boundcheck.Plant '" + p.source.problem.name + "' n=" +
+               std::to_string(p.source.problem.n()) + " m=" + std::to_string(p.source.problem.m()) + ">";
+      });
+
+  m.def("load_plant", &LoadPlantObject, py::arg("path_or_dict"),
+        "A plant from a TOML or JSON plant file, or from a dict with the plant file's tables and "
+        "keys (matrices may be numpy arrays). Raises InputError (a ValueError) naming the key.");
+  m.def("bounds", &Bounds, py::arg("plant"),
+        "Every explicit quantity of the paper: what `boundcheck bounds --json` prints.");
+  m.def("simulate", &Simulate, py::arg("plant"), py::arg("trials") = py::none(),
+        py::arg("horizon") = py::none(), py::arg("seed") = py::none(), py::arg("threads") = 0,
+        py::arg("times") = py::none(), py::arg("uncontrolled") = false,
+        "The Monte Carlo of Algorithm 1: what `simulate --json` prints, plus numpy arrays t, "
+        "state_norm (trials x len(t)), estimation_error (the same shape), max_abs_u (trials).");
+  m.def("theorem_bound", &TheoremBound, py::arg("plant"), py::arg("tau"),
+        "The Theorem 2 bound on |Xbar_tau| (eqn:cor-stability-bound-all-epsilon-main-bound) at "
+        "each tau of the array; NaN where undefined for this plant.");
+  m.def("check", &Check, py::arg("plant"), py::arg("claims") = py::none(), py::arg("alpha") = 0.05,
+        py::arg("scale") = 1.0, py::arg("seed") = py::none(), py::arg("threads") = 0,
+        py::arg("perturb") = py::none(),
+        "The checks of the paper's claims: the `checks` of `check --json` (perturb: a dict "
+        "{label: factor} or a list of 'LABEL=FACTOR').");
+  m.def("certify", &Certify, py::arg("plant"), py::arg("out"),
+        "The certify run: writes the report folder `out` and returns what its results.json "
+        "holds. Options: trials, horizon, seed, threads, scale, alpha, claims, perturb, "
+        "no_checks, uncontrolled, deterministic.");
+}

@@ -1,0 +1,238 @@
+"""The command's JSON outputs against their schemas (docs/schema/), --set
+overrides, JSON plant files and `boundcheck sweep`."""
+import csv
+import io
+import json
+import os
+import tomllib
+
+import pytest
+
+from conftest import BINARY, PLANTS, plant_path, run, run_json, validate
+
+EXAMPLE = plant_path("example")
+ALL_PLANTS = sorted(f[:-5] for f in os.listdir(PLANTS) if f.endswith(".toml"))
+
+
+@pytest.mark.parametrize("name", ALL_PLANTS)
+def test_bounds_json_of_every_plant_matches_its_schema(name, schemas):
+    j = run_json("bounds", plant_path(name), "--json")
+    validate(j, schemas["bounds"])
+    assert (j["format"], j["version"]) == ("boundcheck.bounds", 1)
+
+
+def test_simulate_json_matches_its_schema(schemas):
+    j = run_json("simulate", EXAMPLE, "--trials", "20", "--horizon", "100", "--json")
+    validate(j, schemas["simulate"])
+    assert (j["format"], j["version"]) == ("boundcheck.simulate", 1)
+
+
+def test_check_json_has_null_for_non_finite_numbers_with_notes(schemas):
+    j = run_json("check", EXAMPLE, "--claims", "lemma:sat-func-bound,lemma:unit-ball-error", "--scale", "0.2",
+                 "--json")
+    validate(j, schemas["check"])
+    assert (j["format"], j["version"]) == ("boundcheck.check", 1)
+    text = json.dumps(j)
+    assert '"nan"' not in text and '"inf"' not in text
+    # Deterministic checks have no p-values: null, named in non_finite and in notes.
+    first = j["checks"][0]
+    assert first["p_fail"] is None and first["non_finite"]["p_fail"] == "nan"
+    assert any("checks[0]" in n and "p_fail is nan" in n for n in j["notes"])
+
+
+def test_results_json_of_a_certify_matches_its_schema(tmp_path, schemas):
+    out = tmp_path / "r"
+    run("certify", EXAMPLE, "--out", str(out), "--trials", "20", "--horizon", "200", "--claims",
+        "lemma:sat-func-bound", "--deterministic")
+    with open(out / "results.json") as f:
+        j = json.load(f)
+    validate(j, schemas["results"])
+    assert (j["format"], j["version"]) == ("boundcheck.results", 1)
+    assert '"nan"' not in json.dumps(j)
+
+
+def test_committed_reports_match_the_results_schema(schemas):
+    reports = os.path.join(os.path.dirname(PLANTS))
+    found = 0
+    for name in sorted(os.listdir(reports)):
+        path = os.path.join(reports, name, "results.json")
+        if os.path.exists(path):
+            with open(path) as f:
+                validate(json.load(f), schemas["results"])
+            found += 1
+    assert found >= 5
+
+
+def test_a_schema_rejects_what_it_must():
+    """Negative control: the schemas are not vacuous."""
+    import jsonschema
+
+    j = run_json("bounds", EXAMPLE, "--json")
+    with open(os.path.join(os.path.dirname(PLANTS), "..", "docs", "schema", "bounds.schema.json")) as f:
+        schema = json.load(f)
+    for broken in ({**j, "version": 2}, {**j, "quantities": {**j["quantities"], "T0": "12"}},
+                   {k: v for k, v in j.items() if k != "format"}):
+        with pytest.raises(jsonschema.ValidationError):
+            validate(broken, schema)
+
+
+# ---------------------------------------------------------------- --set
+
+
+def test_set_overrides_a_key_and_is_recorded():
+    base = run_json("bounds", EXAMPLE, "--json")
+    j = run_json("bounds", EXAMPLE, "--json", "--set", "controller.u_max=3", "--set",
+                 "bound.delta=0.1")
+    assert j["overrides"] == ["controller.u_max=3", "bound.delta=0.1"]
+    assert j["delta"] == 0.1 and base["delta"] == 0.05
+    assert j["quantities"]["assumption3_margin"] > base["quantities"]["assumption3_margin"]
+    sim = run_json("simulate", EXAMPLE, "--trials", "5", "--horizon", "20", "--json", "--set",
+                   "plant.x0=[2.0, 0.0]")
+    assert sim["grid"][0]["median"] == 2.0 and sim["overrides"] == ["plant.x0=[2.0, 0.0]"]
+
+
+def test_set_goes_through_the_plant_file_validation():
+    _, err = run("bounds", EXAMPLE, "--set", "controller.excitation=2.5", expect=2)
+    assert "key 'controller.excitation' is 2.5, but must be < controller.u_max = 2.48" in err
+    _, err = run("bounds", EXAMPLE, "--set", "controller.umax=3", expect=2)
+    assert "key 'controller.umax' is unknown" in err and "did you mean 'u_max'" in err
+    _, err = run("bounds", EXAMPLE, "--set", "bmsb.k=2.0", expect=2)
+    assert "key 'bmsb.k' is the float 2.0" in err
+    _, err = run("check", EXAMPLE, "--set", "u_max", expect=2)
+    assert "must be TABLE.KEY=VALUE" in err
+    _, err = run("simulate", EXAMPLE, "--set", "disturbance.law=cauchy", expect=2)
+    assert "key 'disturbance.law' is \"cauchy\"" in err
+
+
+def test_certify_with_set_writes_the_plant_file_as_used(tmp_path):
+    out = tmp_path / "r"
+    run("certify", EXAMPLE, "--out", str(out), "--trials", "10", "--horizon", "100", "--no-checks",
+        "--deterministic", "--set", "controller.u_max=3.0")
+    with open(out / "plant.toml", "rb") as f:
+        used = tomllib.load(f)
+    assert used["controller"]["u_max"] == 3.0
+    with open(out / "results.json") as f:
+        results = json.load(f)
+    assert results["settings"]["overrides"] == ["controller.u_max=3.0"]
+    assert results["plant"]["u_max"] == 3.0
+    with open(out / "report.md") as f:
+        assert "--set controller.u_max=3.0" in f.read()
+    # The plant file as used reproduces the run without --set.
+    again = run_json("bounds", str(out / "plant.toml"), "--json")
+    assert again["quantities"] == results["bounds"]["quantities"]
+
+
+# ---------------------------------------------------------------- JSON plant files
+
+
+def write_json_plant(tmp_path, edit=None, name="example.json"):
+    with open(EXAMPLE, "rb") as f:
+        d = tomllib.load(f)
+    if edit:
+        edit(d)
+    p = tmp_path / name
+    p.write_text(json.dumps(d, indent=1))
+    return str(p)
+
+
+def test_json_plant_files_are_accepted_everywhere(tmp_path):
+    path = write_json_plant(tmp_path)
+    toml_bounds = run_json("bounds", EXAMPLE, "--json")
+    json_bounds = run_json("bounds", path, "--json")
+    assert {k: v for k, v in json_bounds.items() if k != "source"} == \
+        {k: v for k, v in toml_bounds.items() if k != "source"}
+    sim = ["--trials", "10", "--horizon", "50", "--json"]
+    assert run_json("simulate", path, *sim)["grid"] == run_json("simulate", EXAMPLE, *sim)["grid"]
+    chk = ["--claims", "lemma:sat-func-bound", "--scale", "0.2", "--json"]
+    assert run_json("check", path, *chk)["checks"] == run_json("check", EXAMPLE, *chk)["checks"]
+    out = tmp_path / "r"
+    run("certify", path, "--out", str(out), "--trials", "10", "--horizon", "100", "--no-checks",
+        "--deterministic")
+    with open(out / "plant.toml", "rb") as f:
+        assert tomllib.load(f)["controller"]["u_max"] == 2.48  # written as TOML
+
+
+def test_json_plant_file_errors_name_the_key_in_toml_form(tmp_path):
+    def bad_entry(d):
+        d["plant"]["A"][1][0] = "x"
+
+    _, err = run("bounds", write_json_plant(tmp_path, bad_entry), expect=2)
+    assert "key 'plant.A[1][0]' is the string \"x\", but must be a number" in err
+
+    def null_p(d):
+        d["bmsb"]["p"] = None
+
+    _, err = run("bounds", write_json_plant(tmp_path, null_p), expect=2)
+    assert "key 'bmsb.p' is null" in err
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"plant": {"A": [[1, 0],\n [0, 1]]},\n "x": }')
+    _, err = run("bounds", str(broken), expect=2)
+    assert "broken.json: malformed JSON at line 3, column" in err
+
+
+# ---------------------------------------------------------------- sweep
+
+
+def sweep_rows(*args):
+    out, _ = run("sweep", EXAMPLE, *args)
+    return list(csv.DictReader(io.StringIO(out)))
+
+
+def test_sweep_rows_equal_bounds_with_set_at_each_point(schemas):
+    args = ["--set", "controller.u_max=2.2:0.4:3.0", "--set", "bound.delta=0.05,0.1"]
+    j = run_json("sweep", EXAMPLE, *args, "--json")
+    validate(j, schemas["sweep"])
+    rows = j["rows"]
+    assert [(r["controller.u_max"], r["bound.delta"]) for r in rows] == \
+        [(u, d) for u in (2.2, 2.6, 3.0) for d in (0.05, 0.1)]
+    assert j["columns"][:2] == ["controller.u_max", "bound.delta"]
+    for row in rows:
+        b = run_json("bounds", EXAMPLE, "--json", "--set", f"controller.u_max={row['controller.u_max']}",
+                     "--set", f"bound.delta={row['bound.delta']}")
+        for key in j["quantities"]:
+            assert row[key] == b["quantities"][key], key
+        assert row["theorem_applies"] == b["theorem_applies"]
+    # Every number of `quantities` is a column by default.
+    numbers = {k for k, v in b["quantities"].items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    assert numbers <= set(j["quantities"])
+    # CSV: the same rows and numbers.
+    table = sweep_rows(*args, "--csv")
+    assert len(table) == len(rows)
+    assert float(table[3]["T0"]) == rows[3]["T0"]
+
+
+def test_sweep_keeps_failing_points_with_nulls_and_reason():
+    rows = sweep_rows("--set", "controller.u_max=1.0,2.48,0.3", "--quantities", "epsilon,norm_A")
+    assert list(rows[0].keys()) == ["controller.u_max", "epsilon", "norm_A", "theorem_applies", "reason"]
+    small, ok, invalid = rows
+    assert small["theorem_applies"] == "false" and small["epsilon"] == ""
+    assert "assump:large-sat-level fails" in small["reason"] and small["norm_A"] != ""
+    assert ok["theorem_applies"] == "true" and ok["epsilon"] != "" and ok["reason"] == ""
+    # u_max = 0.3 is below controller.excitation = 0.4: an invalid point keeps its row.
+    assert invalid["norm_A"] == "" and "key 'controller.excitation'" in invalid["reason"]
+
+
+def test_sweep_rows_do_not_depend_on_threads():
+    args = ["--set", "controller.u_max=2.0:0.25:3.0", "--quantities", "T0,bound_limit,epsilon", "--csv"]
+    one, _ = run("sweep", EXAMPLE, *args, "--threads", "1")
+    two, _ = run("sweep", EXAMPLE, *args, "--threads", "3")
+    assert one == two and len(one.splitlines()) == 6
+
+
+def test_sweep_bad_input_exits_2():
+    _, err = run("sweep", EXAMPLE, "--set", "controller.u_max=2:0:3", expect=2)
+    assert "STEP is 0" in err
+    _, err = run("sweep", EXAMPLE, "--set", "controller.u_max=2.5", "--quantities", "T_0", expect=2)
+    assert "'T_0' is not a key" in err
+    _, err = run("sweep", EXAMPLE, "--set", "controller.nope=1,2", expect=2)
+    assert "key 'controller.nope' is unknown" in err
+    run("sweep", EXAMPLE, "--set", "controller.u_max=2.5", "--plot", "a:b", expect=2)
+
+
+def test_sweep_plot_draws_an_svg(tmp_path):
+    svg = tmp_path / "fig.svg"
+    run("sweep", EXAMPLE, "--set", "controller.u_max=2.2:0.2:3.0", "--set", "bound.delta=0.05,0.1",
+        "--quantities", "bound_limit", "--plot", "controller.u_max:bound_limit", "--out", str(svg))
+    text = svg.read_text()
+    assert "<svg" in text and "bound.delta = 0.1" in text
+    assert (tmp_path / "fig.dat").exists()

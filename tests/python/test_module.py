@@ -1,0 +1,152 @@
+"""The Python module boundcheck (python/, docs/python.md): each call returns what
+the command's JSON output holds, for the same plant and settings."""
+import _thread
+import json
+import os
+import threading
+import time
+import tomllib
+
+import numpy as np
+import pytest
+
+import boundcheck
+from conftest import plant_path, run_json
+
+EXAMPLE = plant_path("example")
+
+
+def example_dict(numpy_matrices=True):
+    """example.toml as a dict, its matrices as numpy arrays."""
+    with open(EXAMPLE, "rb") as f:
+        d = tomllib.load(f)
+    if numpy_matrices:
+        for table, key in [("plant", "A"), ("plant", "B"), ("plant", "x0"),
+                           ("disturbance", "covariance"), ("controller", "A0"),
+                           ("controller", "B0")]:
+            d[table][key] = np.array(d[table][key])
+    return d
+
+
+def without_source(bounds_json):
+    """A bounds dict without the keys that name where the plant came from."""
+    return {k: v for k, v in bounds_json.items() if k not in ("source",)}
+
+
+def test_load_plant_from_path_dict_and_json_file(tmp_path):
+    from_path = boundcheck.load_plant(EXAMPLE)
+    assert (from_path.name, from_path.n, from_path.m, from_path.kappa) == ("example", 2, 1, 2)
+    np.testing.assert_array_equal(from_path.A, [[0.5657, 0.5657], [-0.5657, 0.5657]])
+    from_dict = boundcheck.load_plant(example_dict())
+    json_file = tmp_path / "example.json"
+    json_file.write_text(json.dumps(example_dict(numpy_matrices=False)))
+    from_json = boundcheck.load_plant(str(json_file))
+    reference = without_source(boundcheck.bounds(from_path))
+    assert without_source(boundcheck.bounds(from_dict)) == reference
+    assert without_source(boundcheck.bounds(from_json)) == reference
+    # A path-like object works as well.
+    assert boundcheck.load_plant(json_file).name == "example"
+
+
+def test_bad_input_is_a_value_error_naming_the_key():
+    d = example_dict()
+    d["controller"]["u_max"] = -1.0
+    with pytest.raises(ValueError, match=r"key 'controller\.u_max' is -1, but must be > 0"):
+        boundcheck.load_plant(d)
+    with pytest.raises(boundcheck.InputError):
+        boundcheck.load_plant(d)
+    d = example_dict()
+    d["plant"]["A"] = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"key 'plant\.A' is a 2 x 3 matrix, but must be square"):
+        boundcheck.load_plant(d)
+    d = example_dict()
+    d["controller"]["umax"] = 2.0
+    with pytest.raises(ValueError, match=r"did you mean 'u_max'"):
+        boundcheck.load_plant(d)
+    with pytest.raises(ValueError, match="does not exist"):
+        boundcheck.load_plant("no/such/plant.toml")
+    assert issubclass(boundcheck.InputError, ValueError)
+
+
+def test_bounds_equals_bounds_json():
+    assert boundcheck.bounds(EXAMPLE) == run_json("bounds", EXAMPLE, "--json")
+
+
+def test_simulate_equals_simulate_json():
+    r = boundcheck.simulate(EXAMPLE, trials=40, horizon=300, seed=7, threads=2, times=[17])
+    cli = run_json("simulate", EXAMPLE, "--trials", "40", "--horizon", "300", "--seed", "7",
+                   "--times", "17", "--json")
+    assert r["grid"] == cli["grid"]
+    for key in ("seed", "trials", "horizon", "mode", "kernel", "format", "version"):
+        assert r[key] == cli[key]
+    t = r["t"]
+    assert list(t) == [row["t"] for row in cli["grid"]] and 17 in t
+    assert r["state_norm"].shape == (40, len(t))
+    assert r["estimation_error"].shape == (40, len(t))
+    assert r["max_abs_u"].shape == (40,)
+    assert np.all(r["max_abs_u"] <= boundcheck.load_plant(EXAMPLE).u_max * (1 + 1e-12))
+    # The grid's quantiles are those of the arrays (inverse empirical CDF).
+    for g, row in enumerate(cli["grid"]):
+        column = r["state_norm"][:, g]
+        assert np.quantile(column, 0.5, method="inverted_cdf") == row["median"]
+        assert np.quantile(column, 0.9, method="inverted_cdf") == row["p90"]
+    assert np.all(r["state_norm"][:, 0] == np.linalg.norm([1.0, 1.0]))
+    # Results do not depend on the thread count.
+    one = boundcheck.simulate(EXAMPLE, trials=40, horizon=300, seed=7, threads=1, times=[17])
+    np.testing.assert_array_equal(one["state_norm"], r["state_norm"])
+    unc = boundcheck.simulate(EXAMPLE, trials=3, horizon=50, uncontrolled=True)
+    assert unc["mode"] == "uncontrolled" and np.all(unc["max_abs_u"] == 0.0)
+
+
+def test_check_equals_check_json():
+    claims = ["lemma:sat-func-bound", "lemma:unit-ball-error"]
+    r = boundcheck.check(EXAMPLE, claims=claims, seed=3, scale=0.2)
+    cli = run_json("check", EXAMPLE, "--claims", ",".join(claims), "--seed", "3", "--scale",
+                   "0.2", "--json")
+    assert [c["claim"] for c in r] == claims
+    assert r == cli["checks"]
+    # A negative control through perturb fails the claim.
+    low = boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], perturb={"lemma:sat-func-bound": 0.5},
+                           seed=3, scale=0.2)
+    assert low[0]["verdict"] == "FAIL"
+    with pytest.raises(ValueError, match="lemma:nope"):
+        boundcheck.check(EXAMPLE, claims=["lemma:nope"])
+
+
+def test_certify_returns_results_json(tmp_path, schemas):
+    from conftest import validate
+
+    out = tmp_path / "report"
+    r = boundcheck.certify(EXAMPLE, str(out), trials=20, horizon=200, no_checks=True,
+                           deterministic=True)
+    with open(out / "results.json") as f:
+        assert r == json.load(f)
+    assert r["format"] == "boundcheck.results" and r["version"] == 1
+    validate(r, schemas["results"])
+    assert (out / "report.md").exists() and (out / "plant.toml").exists()
+    with pytest.raises(ValueError, match="unknown"):
+        boundcheck.certify(EXAMPLE, str(tmp_path / "x"), trails=3)
+
+
+def test_long_calls_release_the_gil_and_stop_on_ctrl_c():
+    ticks = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.01)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    boundcheck.simulate(EXAMPLE, trials=4000, horizon=5000, threads=1)
+    stop.set()
+    t.join()
+    assert len(ticks) > 5  # the ticker ran while the simulation held no GIL
+
+    # Ctrl-C (SIGINT to the main thread) during a long simulation stops it.
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        boundcheck.simulate(EXAMPLE, trials=20000, horizon=1000000, threads=1)
+    timer.join()
