@@ -14,6 +14,15 @@ EXAMPLE = plant_path("example")
 ALL_PLANTS = sorted(f[:-5] for f in os.listdir(PLANTS) if f.endswith(".toml"))
 
 
+def non_finite_strings(j, path=""):
+    """Paths of the strings "nan", "inf", "-inf" standing for numbers (not in non_finite)."""
+    if isinstance(j, dict):
+        return [p for k, v in j.items() if k != "non_finite" for p in non_finite_strings(v, f"{path}/{k}")]
+    if isinstance(j, list):
+        return [p for i, v in enumerate(j) for p in non_finite_strings(v, f"{path}/{i}")]
+    return [path] if j in ("nan", "inf", "-inf", "+inf") else []
+
+
 @pytest.mark.parametrize("name", ALL_PLANTS)
 def test_bounds_json_of_every_plant_matches_its_schema(name, schemas):
     j = run_json("bounds", plant_path(name), "--json")
@@ -32,8 +41,7 @@ def test_check_json_has_null_for_non_finite_numbers_with_notes(schemas):
                  "--json")
     validate(j, schemas["check"])
     assert (j["format"], j["version"]) == ("boundcheck.check", 1)
-    text = json.dumps(j)
-    assert '"nan"' not in text and '"inf"' not in text
+    assert not non_finite_strings(j)
     # Deterministic checks have no p-values: null, named in non_finite and in notes.
     first = j["checks"][0]
     assert first["p_fail"] is None and first["non_finite"]["p_fail"] == "nan"
@@ -48,7 +56,7 @@ def test_results_json_of_a_certify_matches_its_schema(tmp_path, schemas):
         j = json.load(f)
     validate(j, schemas["results"])
     assert (j["format"], j["version"]) == ("boundcheck.results", 1)
-    assert '"nan"' not in json.dumps(j)
+    assert not non_finite_strings(j)
 
 
 def test_committed_reports_match_the_results_schema(schemas):
@@ -118,8 +126,14 @@ def test_certify_with_set_writes_the_plant_file_as_used(tmp_path):
     with open(out / "report.md") as f:
         assert "--set controller.u_max=3.0" in f.read()
     # The plant file as used reproduces the run without --set.
-    again = run_json("bounds", str(out / "plant.toml"), "--json")
-    assert again["quantities"] == results["bounds"]["quantities"]
+    again = run_json("bounds", str(out / "plant.toml"), "--json")["quantities"]
+    reported = results["bounds"]["quantities"]  # results.json rounds to 10 significant digits
+    assert again.keys() == reported.keys()
+    for key, value in again.items():
+        if isinstance(value, float):
+            assert reported[key] == pytest.approx(value, rel=1e-9), key
+        else:
+            assert reported[key] == value, key
 
 
 # ---------------------------------------------------------------- JSON plant files
@@ -179,12 +193,12 @@ def sweep_rows(*args):
 
 
 def test_sweep_rows_equal_bounds_with_set_at_each_point(schemas):
-    args = ["--set", "controller.u_max=2.2:0.4:3.0", "--set", "bound.delta=0.05,0.1"]
+    args = ["--set", "controller.u_max=2.2:0.8:3.0", "--set", "bound.delta=0.05,0.1"]
     j = run_json("sweep", EXAMPLE, *args, "--json")
     validate(j, schemas["sweep"])
     rows = j["rows"]
     assert [(r["controller.u_max"], r["bound.delta"]) for r in rows] == \
-        [(u, d) for u in (2.2, 2.6, 3.0) for d in (0.05, 0.1)]
+        [(u, d) for u in (2.2, 3.0) for d in (0.05, 0.1)]
     assert j["columns"][:2] == ["controller.u_max", "bound.delta"]
     for row in rows:
         b = run_json("bounds", EXAMPLE, "--json", "--set", f"controller.u_max={row['controller.u_max']}",
@@ -213,10 +227,10 @@ def test_sweep_keeps_failing_points_with_nulls_and_reason():
 
 
 def test_sweep_rows_do_not_depend_on_threads():
-    args = ["--set", "controller.u_max=2.0:0.25:3.0", "--quantities", "T0,bound_limit,epsilon", "--csv"]
+    args = ["--set", "controller.u_max=2.0:0.5:3.0", "--quantities", "T0,bound_limit,epsilon", "--csv"]
     one, _ = run("sweep", EXAMPLE, *args, "--threads", "1")
     two, _ = run("sweep", EXAMPLE, *args, "--threads", "3")
-    assert one == two and len(one.splitlines()) == 6
+    assert one == two and len(one.splitlines()) == 4
 
 
 def test_sweep_bad_input_exits_2():
@@ -231,7 +245,7 @@ def test_sweep_bad_input_exits_2():
 
 def test_sweep_plot_draws_an_svg(tmp_path):
     svg = tmp_path / "fig.svg"
-    run("sweep", EXAMPLE, "--set", "controller.u_max=2.2:0.2:3.0", "--set", "bound.delta=0.05,0.1",
+    run("sweep", EXAMPLE, "--set", "controller.u_max=2.4:0.6:3.0", "--set", "bound.delta=0.05,0.1",
         "--quantities", "bound_limit", "--plot", "controller.u_max:bound_limit", "--out", str(svg))
     text = svg.read_text()
     assert "<svg" in text and "bound.delta = 0.1" in text

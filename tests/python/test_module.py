@@ -69,7 +69,14 @@ def test_bad_input_is_a_value_error_naming_the_key():
 
 
 def test_bounds_equals_bounds_json():
-    assert boundcheck.bounds(EXAMPLE) == run_json("bounds", EXAMPLE, "--json")
+    b = boundcheck.bounds(EXAMPLE)
+    assert b == run_json("bounds", EXAMPLE, "--json")
+    # theorem_bound: eqn:cor-stability-bound-all-epsilon-main-bound from the same quantities.
+    q = b["quantities"]
+    tau = np.array([0.0, 1.0, 1e3, 1e18])
+    expected = np.log(2 / b["delta"]) + np.logaddexp(q["log_K"] + tau * np.log(q["lambda"]),
+                                                     np.log(q["N3"]))
+    np.testing.assert_allclose(boundcheck.theorem_bound(EXAMPLE, tau), expected, rtol=1e-12)
 
 
 def test_simulate_equals_simulate_json():
