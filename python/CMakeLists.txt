@@ -1,7 +1,8 @@
 # The Python module `boundcheck` (pybind11; numpy through pybind11/eigen.h).
 # From the build tree: PYTHONPATH=build/python /usr/bin/python3 -c "import boundcheck".
 # `cmake --install` puts it in P/${BOUNDCHECK_PYTHON_INSTALL_DIR}.
-pybind11_add_module(boundcheck_python MODULE boundcheck_module.cc)
+# NO_EXTRAS: no LTO (a serial LTO link of the static libraries costs minutes in CI).
+pybind11_add_module(boundcheck_python MODULE NO_EXTRAS boundcheck_module.cc)
 set_target_properties(boundcheck_python PROPERTIES OUTPUT_NAME boundcheck
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(boundcheck_python PRIVATE boundcheck_app)

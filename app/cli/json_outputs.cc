@@ -7,6 +7,14 @@
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::cli {
+namespace {
+
+// Which plant: its name, the file it came from and the --set overrides applied.
+nlohmann::json PlantKeys(const Problem& problem) {
+  return {{"plant", problem.name}, {"source", problem.source_path}, {"overrides", problem.overrides}};
+}
+
+}  // namespace
 
 void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets) {
   cmd->add_option("--set", sets,
@@ -35,10 +43,7 @@ nlohmann::json SimulateGrid(const sim::Result& r) {
 }
 
 nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r) {
-  nlohmann::json j;
-  j["plant"] = problem.name;
-  j["source"] = problem.source_path;
-  j["overrides"] = problem.overrides;
+  nlohmann::json j = PlantKeys(problem);
   j["mode"] = sim::ToString(r.mode);
   j["n"] = r.n;
   j["m"] = r.m;
@@ -63,9 +68,7 @@ nlohmann::json CheckJson(const Problem& problem, const checks::CheckContext& ctx
                          const std::vector<checks::CheckResult>& results,
                          const checks::FamilywiseSummary& familywise, double seconds) {
   nlohmann::json j = checks::ReportToJson(results, familywise);
-  j["plant"] = problem.name;
-  j["source"] = problem.source_path;
-  j["overrides"] = problem.overrides;
+  j.update(PlantKeys(problem));
   j["seed"] = ctx.seed;
   j["alpha"] = ctx.alpha;
   j["scale"] = ctx.size_scale;

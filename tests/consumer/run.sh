@@ -2,7 +2,8 @@
 # The consumer-project test (ctest "consumer"): installs the build folder into a
 # fresh temporary prefix, builds tests/consumer against it with nothing but
 # find_package(boundcheck), and checks that the consumer's T_0 for a plant file
-# equals `boundcheck bounds --json` of the same file.
+# equals `boundcheck bounds --json` of the same file; the installed Python
+# module (when built) imports from the prefix.
 # Usage: run.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$1
@@ -33,4 +34,9 @@ fi
 if ! echo "$out" | grep -Eq '^checks [1-9][0-9]*$'; then
   echo "consumer: no registered checks" >&2
   exit 1
+fi
+# The Python module, when built, is installed too and imports from the prefix.
+if compgen -G "$build/python/boundcheck*.so" >/dev/null; then
+  pydir=$(echo "$work"/prefix/lib/python3*/dist-packages)
+  PYTHONPATH="$pydir" /usr/bin/python3 -c "import boundcheck, sys; sys.exit(boundcheck.bounds('$plant')['quantities']['T0'] != $expected)"
 fi

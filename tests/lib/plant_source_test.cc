@@ -87,7 +87,7 @@ TEST_CASE("JsonPlantErrorsHaveThePlantFileShapeAndTomlKeys", "[plant-file][json]
             .find("p.json: key 'controller.umax' is unknown") == 0);
   CHECK(ErrorOf([&] { ParsePlantJson("[1, 2]", "p.json"); }).find("p.json: the JSON plant file is not an object") == 0);
   CHECK(ErrorOf([&] { ParsePlantJson("{\"plant\": {\n\"A\": [1,, 2]}}", "p.json"); })
-            .find("p.json: malformed JSON at line 2, column 10: ") == 0);
+            .find("p.json: malformed JSON at line 2, column 9: syntax error while parsing value - unexpected ") == 0);
   CHECK(ErrorOf([&] { ParsePlantJson("{}", "p.json"); }).find("p.json: the plant file is empty") == 0);
 }
 
