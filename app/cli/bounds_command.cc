@@ -7,6 +7,7 @@
 #include "bounds/quantities.h"
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
+#include "app/cli/options.h"
 #include "lib/errors.h"
 #include "lib/plant_source.h"
 
@@ -25,7 +26,11 @@ void RegisterBounds(CLI::App& app, Action& action) {
   cmd->callback([&action]() {
     action = []() {
       const Problem problem = LoadPlant(plant_path, sets);
-      const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+      bounds::Quantities q;
+      GuardPlantCommand(plant_path, "", [&] {
+        q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+        return 0;
+      });
       if (json) {
         std::cout << BoundsJson(problem, q).dump(2) << "\n";
       } else {

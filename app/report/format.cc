@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -102,7 +103,8 @@ nlohmann::json RoundNumbers(const nlohmann::json& json, int digits) {
   if (json.is_number_float()) {
     const double v = json.get<double>();
     if (!std::isfinite(v)) return nullptr;
-    return std::stod(fmt::format("{:.{}g}", v, digits));
+    // strtod, not stod: stod throws out_of_range on subnormal values (ERANGE).
+    return std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
   }
   if (json.is_array()) {
     nlohmann::json out = nlohmann::json::array();
