@@ -124,7 +124,7 @@ std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options) {
       // "boundcheck.results" version 1 (lib/json_output.h), or the format of earlier reports.
       const bool known_format =
           r.results.is_object() &&
-          ((r.results.value("format", "") == "boundcheck.results" && r.results.value("version", 0) == 1) ||
+          ((r.results.value("format", "") == "boundcheck.results" && r.results.value("version", nlohmann::json()) == 1) ||
            r.results.value("format", "") == "boundcheck-certify/1");
       if (!known_format ||
           !r.results.contains("simulation") || !r.results.at("simulation").is_object()) {
