@@ -21,6 +21,7 @@
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 #include "lib/plant_source.h"
 
 namespace boundcheck::cli {

@@ -26,6 +26,7 @@
 #include "app/cli/options.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 #include "lib/plant_source.h"
 
 namespace boundcheck::cli {

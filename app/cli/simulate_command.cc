@@ -20,6 +20,7 @@
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 #include "lib/plant_source.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
