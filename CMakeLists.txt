@@ -97,3 +97,12 @@ foreach(layer lib bounds checks app)
     catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+
+# The reports as readers see them (issue 14): every committed report.md and
+# checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and
+# `certify --html` loaded in headless Chromium (figures inline and drawn).
+# A missing cmark-gfm, chromium or PIL fails the test. ~20 s.
+add_test(NAME "app: ReportsRenderAsGfmAndHtml"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/app/render_check.py
+          $<TARGET_FILE:boundcheck> ${PROJECT_SOURCE_DIR})
+set_tests_properties("app: ReportsRenderAsGfmAndHtml" PROPERTIES TIMEOUT 600)

@@ -735,9 +735,11 @@ void RegisterDeterministicChecks() {
   RegisterCheck({kBoundTimeStableLabel,
                  "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
                  ClaimKind::kDeterministic, CheckBoundTimeStableLemma});
-  RegisterCheck({kBoundTimeStablePrintedLabel,
-                 "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
-                 ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma});
+  CheckSpec printed{kBoundTimeStablePrintedLabel,
+                    "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
+                    ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma};
+  printed.printed_form = true;  // a FAIL is ERRATA E5 confirmed, a finding about the paper
+  RegisterCheck(std::move(printed));
 }
 
 }  // namespace boundcheck::checks

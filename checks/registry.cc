@@ -57,6 +57,11 @@ const CheckSpec* FindCheck(std::string_view label) {
   return nullptr;
 }
 
+bool IsPrintedFormCheck(std::string_view label) {
+  const CheckSpec* spec = FindCheck(label);
+  return spec != nullptr && spec->printed_form;
+}
+
 RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels) {
   ValidateContext(ctx);
   for (const auto& [label, factor] : ctx.perturb) {

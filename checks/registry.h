@@ -27,6 +27,11 @@ struct CheckSpec {
   // RunChecks fills them from the spec. A violated bound is a result, not an
   // exception; InputError means the context or problem cannot be used.
   std::function<CheckResult(const CheckContext&)> run;
+  // True for a check of a form as printed in the paper, before the errata
+  // (e.g. lemma:bound-time-stable/printed, ERRATA E5): its FAIL is a finding
+  // about the paper, not about the plant, so it never decides a plant's
+  // verdict or an exit code (docs/checker.md, docs/report.md).
+  bool printed_form = false;
 };
 
 // Adds a check. A duplicate or empty label, or an empty `run`, is a
@@ -38,6 +43,9 @@ const std::vector<CheckSpec>& AllChecks();
 
 // The check with this label, or nullptr.
 const CheckSpec* FindCheck(std::string_view label);
+
+// Whether `label` is a registered check of a printed form (CheckSpec::printed_form).
+bool IsPrintedFormCheck(std::string_view label);
 
 // Calls every checks module's Register*Checks(); idempotent. Called by
 // RegisterCheck, AllChecks and FindCheck, so callers need not.

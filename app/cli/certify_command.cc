@@ -109,7 +109,9 @@ int RunCertifyCommand(CertifyArgs& a) {
   // 3. The report, staged beside the target and renamed into place.
   progress.Phase("figures and report");
   report::StagedDirectory staged(target);
-  const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
+  std::string html_error;
+  const std::vector<report::FigureOutcome> figures =
+      report::WriteReportFiles(data, staged.path(), &html_error);
   staged.Commit();
   progress.Done();
 
@@ -119,7 +121,11 @@ int RunCertifyCommand(CertifyArgs& a) {
       std::cout << fmt::format("figure {} {}: {}\n", f.name, f.skipped ? "not drawn" : "not made", f.error);
     }
   }
+  if (!html_error.empty()) std::cout << "report.html not made: " << html_error << "\n";
   std::cout << fmt::format("report: {}\n", (target / "report.md").string());
+  if (a.options.html && html_error.empty()) {
+    std::cout << fmt::format("html: {}\n", (target / "report.html").string());
+  }
   return report::ExitCodeOf(data);
 }
 
@@ -179,6 +185,8 @@ void RegisterCertify(CLI::App& app, Action& action) {
   cmd->add_flag("--no-checks", args.options.no_checks, "skip the checks");
   cmd->add_flag("--uncontrolled", args.options.uncontrolled,
                 "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
+  cmd->add_flag("--html", args.options.html,
+                "also write report.html beside report.md, with the figures inline (pandoc)");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
   cmd->callback([&action]() {

@@ -1,9 +1,13 @@
 // `boundcheck check PLANT.toml [--claims LABEL,...] [--alpha A] [--perturb LABEL=FACTOR]...
 //  [--json] [--notes] [--seed S] [--threads K] [--scale X]`: runs the registered checks
 // (checks/registry.h) on one plant and reports a verdict per claim of the paper.
-// Exit codes (lib/errors.h): 0 nothing FAILed, 1 some check FAILed, 2 bad input
-// (plant file, unknown claim, bad --perturb / --alpha / --scale / --threads),
-// 3 a numerical failure (inside a check, or outside one) and nothing FAILed.
+// Checks of the paper's printed forms (CheckSpec::printed_form, e.g.
+// lemma:bound-time-stable/printed, ERRATA E5) are listed marked FINDING: a
+// finding about the paper, which never changes the exit code.
+// Exit codes (lib/errors.h): 0 no check of a corrected claim FAILed, 1 some
+// check of a corrected claim FAILed, 2 bad input (plant file, unknown claim,
+// bad --perturb / --alpha / --scale / --threads), 3 a numerical failure
+// (inside a check of a corrected claim, or outside one) and nothing FAILed.
 // Progress goes to stderr only when stderr is a terminal.
 #include <unistd.h>
 
@@ -116,6 +120,7 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
   for (const auto& r : results) {
     std::string verdict = checks::ToString(r.verdict);
     if (r.verdict_unadjusted) verdict += "*";
+    if (checks::IsPrintedFormCheck(r.claim)) verdict += " FINDING";
     const std::string interval = fmt::format("[{}, {}]", Num(r.interval_lo), Num(r.interval_hi));
     std::cout << fmt::format("{:<{}}  {:<14}  {:>10}  {:>10}  {:>8}  {:>6}  {:<21}  {:>10}\n",
                              r.claim, w, verdict, Num(r.bound), Num(r.observed), r.trials,
@@ -125,6 +130,11 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
       "family-wise control: {} over {} statistical checks at alpha {} ({} FAIL and {} PASS "
       "downgraded to INCONCLUSIVE, marked *)\n",
       fw.method, fw.family_size, fw.alpha, fw.downgraded_fail, fw.downgraded_pass);
+  if (std::any_of(results.begin(), results.end(),
+                  [](const auto& r) { return checks::IsPrintedFormCheck(r.claim); })) {
+    std::cout << "FINDING: a check of a form as printed in the paper (before the errata); its "
+                 "verdict is a finding about the paper and does not change the exit code\n";
+  }
   for (const auto& r : results) {
     if (r.perturb_factor != 1.0) {
       std::cout << fmt::format("perturbed: {} bound x {}\n", r.claim, r.perturb_factor);
@@ -185,6 +195,9 @@ int RunCheck(const CheckArgs& a) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (a.json) {
     nlohmann::json j = checks::ReportToJson(results, fw);
+    for (nlohmann::json& r : j.at("checks")) {
+      r["finding"] = checks::IsPrintedFormCheck(r.at("claim").get<std::string>());
+    }
     j["plant"] = problem.name;
     j["source"] = problem.source_path;
     j["seed"] = ctx.seed;
@@ -196,11 +209,17 @@ int RunCheck(const CheckArgs& a) {
   } else {
     PrintTable(problem, ctx, results, fw, a.notes, seconds);
   }
-  const bool any_fail = std::any_of(results.begin(), results.end(), [](const auto& r) {
-    return r.verdict == checks::Verdict::kFail;
+  // The exit code follows the corrected claims only (paper findings apart).
+  const auto claim = [](const checks::CheckResult& r) {
+    return !checks::IsPrintedFormCheck(r.claim);
+  };
+  const bool any_fail = std::any_of(results.begin(), results.end(), [&](const auto& r) {
+    return claim(r) && r.verdict == checks::Verdict::kFail;
   });
   if (any_fail) return kExitCheckFailed;
-  const bool any_numerical = std::any_of(results.begin(), results.end(), IsNumericalFailure);
+  const bool any_numerical = std::any_of(results.begin(), results.end(), [&](const auto& r) {
+    return claim(r) && IsNumericalFailure(r);
+  });
   return any_numerical ? kExitNumerical : kExitOk;
 }
 

@@ -4,9 +4,12 @@
 #include <sys/utsname.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <mutex>
 #include <thread>
 
 #include "app/report/format.h"
@@ -79,6 +82,66 @@ SimulationSummary Summarise(sim::Result r, double delta) {
   for (double u : r.max_control_norm) s.max_control_norm = std::max(s.max_control_norm, u);
   s.result = std::move(r);
   return s;
+}
+
+// Records |U_t| at the times of `grid` (sorted) for one trial.
+class ControlNormSink : public sim::TrajectorySink {
+ public:
+  ControlNormSink(const std::vector<std::int64_t>& grid, double* row) : grid_(grid), row_(row) {}
+  void OnStep(const sim::StepRecord& step) override {
+    while (next_ < grid_.size() && grid_[next_] < step.t) ++next_;
+    if (next_ < grid_.size() && grid_[next_] == step.t) row_[next_] = step.u.norm();
+  }
+
+ private:
+  const std::vector<std::int64_t>& grid_;
+  double* row_;
+  std::size_t next_ = 0;
+};
+
+// The max and 90th percentile of |U_t| across trials at the block starts of
+// `t_grid` below the horizon, from a replay of every trial (each trial on one
+// thread, so the result does not depend on the thread count).
+void SummariseControl(const Problem& problem, const sim::Options& options,
+                      const std::vector<std::int64_t>& t_grid, SimulationSummary& s) {
+  std::vector<std::int64_t> grid;
+  for (std::int64_t t : t_grid) {
+    if (t < options.horizon && t % problem.kappa == 0) grid.push_back(t);
+  }
+  const std::int64_t trials = options.trials;
+  const std::size_t G = grid.size();
+  std::vector<double> norms(static_cast<std::size_t>(trials) * G, 0.0);  // trial-major
+  sim::Options one = options;
+  one.progress = nullptr;
+  one.threads = 1;
+  std::atomic<std::int64_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&]() {
+    for (std::int64_t i; (i = next++) < trials;) {
+      try {
+        ControlNormSink sink(grid, &norms[static_cast<std::size_t>(i) * G]);
+        sim::ReplayTrial(problem, one, i, &sink);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < std::max(1, options.threads); ++k) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  std::vector<double> column(static_cast<std::size_t>(trials));
+  for (std::size_t g = 0; g < G; ++g) {
+    for (std::int64_t i = 0; i < trials; ++i) {
+      column[static_cast<std::size_t>(i)] = norms[static_cast<std::size_t>(i) * G + g];
+    }
+    s.control_t.push_back(static_cast<double>(grid[g]));
+    s.control_max.push_back(*std::max_element(column.begin(), column.end()));
+    s.control_p90.push_back(sim::Quantile(column, 0.9));
+  }
 }
 
 int ResolvedThreads(int threads) {
@@ -164,14 +227,21 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   so.estimation_error = true;
   const std::int64_t T = d.problem.simulation.horizon;
   const std::int64_t blocks = T / d.problem.kappa;
+  // The linear grid at block starts t = kappa tau: |X_t| mixes the phases of
+  // a kappa-step control block otherwise (the figure would zigzag).
+  const std::int64_t kappa = d.problem.kappa;
   for (int k = 1; k < kLinearGridPoints; ++k) {
-    so.times.push_back(T * k / kLinearGridPoints);
+    so.times.push_back(T * k / kLinearGridPoints / kappa * kappa);
     if (blocks > 0) so.block_times.push_back(blocks * k / kLinearGridPoints);
   }
   SortUnique(so.times);
   SortUnique(so.block_times);
   if (progress.simulation) so.progress = progress.simulation;
   d.simulation = Summarise(sim::Simulate(d.problem, so), d.problem.delta);
+  if (!options.uncontrolled) {
+    phase("control norms");
+    SummariseControl(d.problem, so, d.simulation->result.t_grid, *d.simulation);
+  }
   const double seconds_simulation = Seconds(t0);
 
   t0 = std::chrono::steady_clock::now();

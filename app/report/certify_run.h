@@ -39,6 +39,7 @@ struct CertifyOptions {
   bool no_checks = false;               // skip the checks
   bool uncontrolled = false;   // simulate with U = 0 (no checks: they are about Algorithm 1)
   bool deterministic = false;  // omit the run-specific section
+  bool html = false;           // also write report.html (figures inline; pandoc)
   // For the run-specific section only.
   std::string command_line;  // as typed
   std::string source_dir;    // where `git rev-parse HEAD` is asked ("" : commit "unknown")
@@ -59,6 +60,10 @@ struct SimulationSummary {
   std::vector<double> estimation_t,
       estimation_q;               // ||thetahat_T - theta_*||, (1 - delta)-q, T >= 1
   double max_control_norm = 0.0;  // max over trials and t of |U_t|
+  // |U_t| across trials at the block starts t = kappa tau < T of the grid: the
+  // largest and the 90th percentile. Replayed trial by trial (sim::ReplayTrial,
+  // bit for bit the batch's trials); empty when uncontrolled.
+  std::vector<double> control_t, control_max, control_p90;
 };
 
 // The provenance of the run (the run-specific section; not in the committed

@@ -54,20 +54,26 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
     result.error = "cannot write " + (folder / data_name).string();
     return result;
   }
+  // The panels: this figure, then figure.panels (one data block per series
+  // of each, in order).
+  std::vector<const Figure*> panels{&figure};
+  for (const Figure& p : figure.panels) panels.push_back(&p);
   std::vector<bool> has_points;
-  for (const Series& s : figure.series) {
-    std::size_t kept = 0;
-    dat << "# " << s.title << "\n";
-    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-      const double x = s.x[i], y = s.y[i];
-      if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      if ((figure.log_x && x <= 0) || (figure.log_y && y <= 0)) continue;
-      dat << fmt::format("{:.10g} {:.10g}\n", x, y);
-      ++kept;
+  for (const Figure* panel : panels) {
+    for (const Series& s : panel->series) {
+      std::size_t kept = 0;
+      dat << "# " << s.title << "\n";
+      for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+        const double x = s.x[i], y = s.y[i];
+        if (!std::isfinite(x) || !std::isfinite(y)) continue;
+        if ((panel->log_x && x <= 0) || (panel->log_y && y <= 0)) continue;
+        dat << fmt::format("{:.10g} {:.10g}\n", x, y);
+        ++kept;
+      }
+      if (kept == 0) dat << "nan nan\n";  // keeps the block index of later series
+      dat << "\n\n";
+      has_points.push_back(kept > 0);
     }
-    if (kept == 0) dat << "nan nan\n";  // keeps the block index of later series
-    dat << "\n\n";
-    has_points.push_back(kept > 0);
   }
   dat.close();
   if (!dat) {
@@ -75,22 +81,30 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
     return result;
   }
 
-  std::string plot;
+  std::vector<std::string> plots;  // one plot command per panel
   int plotted = 0;
   std::string missing;
-  for (std::size_t i = 0; i < figure.series.size(); ++i) {
-    if (!has_points[i]) {
-      missing += (missing.empty() ? "" : ", ") + figure.series[i].title;
-      continue;
+  std::size_t index = 0;
+  for (const Figure* panel : panels) {
+    std::string plot;
+    int in_panel = 0;
+    for (const Series& s : panel->series) {
+      const std::size_t i = index++;
+      if (!has_points[i]) {
+        missing += (missing.empty() ? "" : ", ") + s.title;
+        continue;
+      }
+      const std::string color =
+          s.color >= 1 && s.color <= 8
+              ? fmt::format(" linecolor rgb {}", Quote(kPalette[s.color - 1]))
+              : "";
+      plot += fmt::format("{}{} index {} using 1:2 with {} dashtype {}{} linewidth 2 {}",
+                          in_panel == 0 ? "plot " : ", \\\n     ", Quote(data_name), i,
+                          s.style, s.dash, color, s.title.empty() ? "notitle" : "title " + Quote(s.title));
+      ++in_panel;
+      ++plotted;
     }
-    const Series& s = figure.series[i];
-    const std::string color =
-        s.color >= 1 && s.color <= 8 ? fmt::format(" linecolor rgb {}", Quote(kPalette[s.color - 1]))
-                                     : "";
-    plot += fmt::format("{}{} index {} using 1:2 with {} dashtype {}{} linewidth 2 title {}",
-                        plotted == 0 ? "plot " : ", \\\n     ", Quote(data_name), i, s.style,
-                        s.dash, color, Quote(s.title));
-    ++plotted;
+    plots.push_back(plot);
   }
   if (plotted == 0) {
     result.error = "no series has a point to draw" +
@@ -101,15 +115,26 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path) {
   std::ofstream gp(folder / script_name);
   gp << "# Redraw with: gnuplot " << script_name << " (in this folder)\n";
   gp << "set encoding utf8\n";
-  gp << "set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'\n";
+  const int height = panels.size() == 1 ? 500 : 460 * static_cast<int>(panels.size());
+  gp << "set terminal svg size 800," << height
+     << " fixed enhanced font 'Helvetica,12' background '#ffffff'\n";
   gp << "set output " << Quote(svg_name) << "\n";
-  gp << "set title " << Quote(figure.title) << " noenhanced\n";
-  gp << "set xlabel " << Quote(figure.xlabel) << " noenhanced\n";
-  gp << "set ylabel " << Quote(figure.ylabel) << " noenhanced\n";
-  gp << "set key below noenhanced\nset grid\n";
-  if (figure.log_x) gp << "set logscale x\nset format x '10^{%L}'\n";
-  if (figure.log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
-  gp << plot << "\n";
+  if (panels.size() > 1) gp << "set multiplot layout " << panels.size() << ",1\n";
+  for (std::size_t k = 0; k < panels.size(); ++k) {
+    const Figure& panel = *panels[k];
+    if (k > 0) gp << "unset logscale\nset format x '% h'\nset format y '% h'\nset autoscale\n";
+    gp << "set title " << Quote(panel.title) << " noenhanced\n";
+    gp << "set xlabel " << Quote(panel.xlabel) << " noenhanced\n";
+    gp << "set ylabel " << Quote(panel.ylabel) << " noenhanced\n";
+    if (k == 0) gp << "set key below noenhanced\nset grid\n";
+    if (panel.log_x) gp << "set logscale x\nset format x '10^{%L}'\n";
+    if (panel.log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
+    if (panel.x_hi > panel.x_lo) {
+      gp << fmt::format("set xrange [{:.10g}:{:.10g}]\n", panel.x_lo, panel.x_hi);
+    }
+    gp << (plots[k].empty() ? "plot NaN notitle" : plots[k]) << "\n";
+  }
+  if (panels.size() > 1) gp << "unset multiplot\n";
   gp.close();
   if (!gp) {
     result.error = "cannot write " + (folder / script_name).string();

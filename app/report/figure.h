@@ -10,7 +10,8 @@
 //   name.gp   the gnuplot script; it names name.dat and name.svg relative to
 //             DIR, so `cd DIR && gnuplot name.gp` redraws the figure, and the
 //             script does not depend on where DIR is;
-//   name.svg  the figure (gnuplot's svg terminal, 800 x 500, UTF-8 text).
+//   name.svg  the figure (gnuplot's svg terminal, 800 x 500, UTF-8 text; a
+//             figure with panels: 800 x 460 per panel).
 // The three are deterministic functions of `figure` (for a given gnuplot
 // version), so a regenerated report diffs only where results changed.
 
@@ -36,6 +37,12 @@ struct Figure {
   std::string xlabel, ylabel;
   bool log_x = false, log_y = false;
   std::vector<Series> series;
+  // Optional x range of this panel (both set: "set xrange [lo:hi]").
+  double x_lo = 0.0, x_hi = 0.0;
+  // More panels, drawn below this one in one SVG (gnuplot multiplot, each
+  // with its own title, axes and series; 800 x 460 per panel). Their series
+  // follow this figure's in name.dat; the panels' own `panels` are ignored.
+  std::vector<Figure> panels;
 };
 
 struct FigureResult {

@@ -6,10 +6,34 @@
 #include <cmath>
 
 #include "app/report/figure.h"
+#include "app/report/format.h"
+#include "bounds/quantities.h"
 
 namespace boundcheck::report {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// The points of curves on a t grid at block starts t mod kappa = 0 (|X_t|
+// mixes the phases of the kappa-step control block otherwise, and zigzags).
+struct BlockStarts {
+  std::vector<double> t;
+  std::vector<std::vector<double>> y;
+};
+BlockStarts AtBlockStarts(const std::vector<double>& t,
+                          const std::vector<const std::vector<double>*>& ys, int kappa) {
+  BlockStarts out;
+  out.y.resize(ys.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (static_cast<std::int64_t>(t[i]) % kappa != 0) continue;
+    out.t.push_back(t[i]);
+    for (std::size_t k = 0; k < ys.size(); ++k) out.y[k].push_back((*ys[k])[i]);
+  }
+  return out;
+}
+
+}  // namespace
 
 std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::path& folder) {
   std::vector<FigureOutcome> out;
@@ -68,6 +92,32 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
       f.series.push_back({"median", s->tau, s->subsampled_median, "lines", 1, 1});
       f.series.push_back({"90th percentile", s->tau, s->subsampled_p90, "lines", 2, 2});
       f.series.push_back({qlabel + "-quantile (1-δ)", s->tau, s->subsampled_q, "lines", 4, 3});
+      // The panel over the simulated range, linear axes: the simulation is
+      // readable there, with the bound's value and limit named (the bound
+      // itself is ~ln K there, far above this scale).
+      Figure zoom;
+      const double tau_h = s->tau.empty() ? 0.0 : s->tau.back();
+      const std::optional<double> bound_h = bounds::TheoremBoundAt(d.quantities, delta, tau_h);
+      zoom.title = fmt::format(
+          "the simulated range τ ≤ {} (linear axes){}", FormatNumber(tau_h),
+          bound_h ? fmt::format(": the bound is {} here, off this scale", FormatNumber(*bound_h))
+                  : std::string());
+      zoom.xlabel = "τ";
+      zoom.ylabel = "|X̄_τ|";
+      zoom.x_lo = 0.0;
+      zoom.x_hi = tau_h;
+      zoom.series.push_back({"", s->tau, s->subsampled_median, "lines", 1, 1});
+      zoom.series.push_back({"", s->tau, s->subsampled_p90, "lines", 2, 2});
+      zoom.series.push_back({"", s->tau, s->subsampled_q, "lines", 4, 3});
+      if (d.quantities.bound_limit) {
+        zoom.series.push_back({"",
+                               {0.0, tau_h},
+                               {*d.quantities.bound_limit, *d.quantities.bound_limit},
+                               "lines",
+                               3,
+                               8});
+      }
+      f.panels.push_back(std::move(zoom));
     }
     draw("fig-subsampled-state", f, skip);
   }
@@ -107,16 +157,42 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
   // (3) |X_t|, as in sec:sim.
   {
     Figure f;
-    f.title =
-        fmt::format("{}: |X_t| over {} trials ({})", d.problem.name, d.problem.simulation.trials,
-                    d.options.uncontrolled ? "uncontrolled, U_t = 0" : "Algorithm 1");
-    f.xlabel = "t";
+    f.title = fmt::format("{}: |X_t| at block starts t = κτ over {} trials ({})", d.problem.name,
+                          d.problem.simulation.trials,
+                          d.options.uncontrolled ? "uncontrolled, U_t = 0" : "Algorithm 1");
+    f.xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa);
     f.ylabel = "|X_t|";
     if (s) {
-      f.series.push_back({"median", s->t, s->state_median, "lines", 1, 1});
-      f.series.push_back({"90th percentile", s->t, s->state_p90, "lines", 2, 2});
+      const BlockStarts b = AtBlockStarts(s->t, {&s->state_median, &s->state_p90}, d.problem.kappa);
+      f.series.push_back({"median", b.t, b.y[0], "lines", 1, 1});
+      f.series.push_back({"90th percentile", b.t, b.y[1], "lines", 2, 2});
     }
     draw("fig-state-norm", f, s ? "" : "no simulation");
+  }
+  // (4) |U_t| against u_max.
+  {
+    Figure f;
+    f.title =
+        fmt::format("{}: |U_t| at block starts over {} trials, against u_max = {}", d.problem.name,
+                    d.problem.simulation.trials, FormatNumber(d.problem.u_max));
+    f.xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa);
+    f.ylabel = "|U_t|";
+    std::string skip;
+    if (d.options.uncontrolled) {
+      skip = "an uncontrolled run (U_t = 0)";
+    } else if (s) {
+      f.series.push_back({"largest over the trials", s->control_t, s->control_max, "lines", 1, 2});
+      f.series.push_back({"90th percentile", s->control_t, s->control_p90, "lines", 2, 1});
+      if (!s->control_t.empty()) {
+        f.series.push_back({"u_max",
+                            {s->control_t.front(), s->control_t.back()},
+                            {d.problem.u_max, d.problem.u_max},
+                            "lines",
+                            3,
+                            7});
+      }
+    }
+    draw("fig-control-norm", f, s ? skip : "no simulation");
   }
   return out;
 }

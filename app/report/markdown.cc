@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
 #include <sstream>
 #include <stdexcept>
 
@@ -13,6 +14,7 @@ namespace boundcheck::report {
 
 const std::vector<Section>& ReportSections() {
   static const std::vector<Section> kSections = {
+      {kSummarySection, 2, "Summary", RenderSummary, false, /*numbered=*/false},
       {kPlantSection, 2, "Plant and settings", RenderPlantAndSettings},
       {kAssumptionsSection, 2, "Assumptions", RenderAssumptions},
       {kConstantsSection, 2, "Constants", RenderConstants},
@@ -22,6 +24,7 @@ const std::vector<Section>& ReportSections() {
       {kEstimationBoundSection, 3, "The estimation error bound", RenderEstimationBound},
       {kStateNormSection, 3, "|X_t| (as in sec:sim)", RenderStateNorm},
       {kChecksSection, 2, "Checks", RenderChecks},
+      {kFindingsSection, 2, "Paper findings", RenderPaperFindings},
       {kErrataSection, 2, "Errata applied", RenderErrata},
       {kReproducibilitySection, 2, "Reproducibility", RenderReproducibility},
       {kRunSection, 2, "This run (varies between runs)", RenderThisRun, /*run_specific=*/true},
@@ -36,7 +39,9 @@ std::vector<std::string> SectionNumbers() {
   std::vector<std::string> out;
   int major = 0, minor = 0;
   for (const Section& s : ReportSections()) {
-    if (s.level == 2) {
+    if (!s.numbered) {
+      out.push_back("");
+    } else if (s.level == 2) {
       ++major;
       minor = 0;
       out.push_back(fmt::format("{}", major));
@@ -60,6 +65,101 @@ std::string SectionNumber(std::string_view anchor) {
 }
 
 std::string SectionRef(std::string_view anchor) { return "section " + SectionNumber(anchor); }
+
+std::string SectionHeadingText(std::string_view anchor) {
+  for (const Section& s : ReportSections()) {
+    if (s.anchor != anchor) continue;
+    const std::string number = SectionNumber(anchor);
+    if (number.empty()) return std::string(s.title);
+    return s.level == 2 ? fmt::format("{}. {}", number, s.title)
+                        : fmt::format("{} {}", number, s.title);
+  }
+  throw std::logic_error(fmt::format("report: no section with anchor '{}'", anchor));
+}
+
+std::string GfmSlug(std::string_view heading) {
+  std::string out;
+  for (const char c : heading) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x80 || std::isalnum(u) || c == '-' || c == '_') {
+      out += static_cast<char>(u < 0x80 ? std::tolower(u) : u);
+    } else if (c == ' ') {
+      out += '-';
+    }
+  }
+  return out;
+}
+
+std::string SectionLink(std::string_view anchor) {
+  return fmt::format("[{}](#{})", SectionRef(anchor), GfmSlug(SectionHeadingText(anchor)));
+}
+
+namespace {
+
+// A byte of a "word" for emphasis: ASCII alphanumeric or part of a non-ASCII
+// character (the report's Greek letters and combining marks).
+bool IsWordByte(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return u >= 0x80 || std::isalnum(u);
+}
+
+// GfmEscape of one line.
+std::string EscapeLine(const std::string& line) {
+  if (line.rfind("<!--", 0) == 0) return line;
+  std::string out;
+  std::size_t i = 0;
+  const std::size_t n = line.size();
+  while (i < n) {
+    const char c = line[i];
+    if (c == '\\' && i + 1 < n) {  // an escape already made
+      out += line.substr(i, 2);
+      i += 2;
+    } else if (c == '`') {  // a code span: up to the same run of backticks
+      std::size_t run = 0;
+      while (i + run < n && line[i + run] == '`') ++run;
+      const std::string fence(run, '`');
+      const std::size_t end = line.find(fence, i + run);
+      const std::size_t stop = end == std::string::npos ? n : end + run;
+      out += line.substr(i, stop - i);
+      i = stop;
+    } else if (c == ']' && i + 1 < n && line[i + 1] == '(') {  // a link target
+      const std::size_t end = line.find(')', i);
+      const std::size_t stop = end == std::string::npos ? n : end + 1;
+      out += line.substr(i, stop - i);
+      i = stop;
+    } else if (c == '*') {
+      std::size_t run = 0;
+      while (i + run < n && line[i + run] == '*') ++run;
+      if (run == 2) {
+        out += "**";
+      } else {
+        for (std::size_t k = 0; k < run; ++k) out += "\\*";
+      }
+      i += run;
+    } else if (c == '_' && i > 0 && i + 1 < n && IsWordByte(line[i - 1]) &&
+               IsWordByte(line[i + 1])) {  // intraword (x_0, X̄_τ): never emphasis
+      out += c;
+      ++i;
+    } else if (c == '_' || c == '~') {
+      out += '\\';
+      out += c;
+      ++i;
+    } else {
+      out += c;
+      ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string GfmEscape(const std::string& markdown) {
+  std::istringstream in(markdown);
+  std::string line, out;
+  while (std::getline(in, line)) out += EscapeLine(line) + "\n";
+  return out;
+}
 
 std::string ModeName(const CertifyData& d) {
   return d.options.uncontrolled ? "uncontrolled (U_t = 0)" : "Algorithm 1 (alg:control-algorithm)";
@@ -86,7 +186,7 @@ void RenderFigure(const SectionInput& in, const std::string& name, MarkdownOut& 
       out.Line(fmt::format("Data: [`{0}.dat`]({0}.dat), script: [`{0}.gp`]({0}.gp).{1}", f.name,
                            f.error.empty() ? "" : " Note: " + f.error + "."));
     } else if (f.skipped) {
-      out.Line(fmt::format("*Figure `{}.svg` not drawn:* {}.", f.name, f.error));
+      out.Line(fmt::format("Figure `{}.svg` not drawn: {}.", f.name, f.error));
     } else {
       out.Line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, f.error));
     }
@@ -104,23 +204,24 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   out.Line();
   out.Line(fmt::format("**{}** (exit code {})", VerdictLine(d), ExitCodeOf(d)));
   out.Line();
-  out.Line(fmt::format(
-      "Paper: *Stability Bounds for Learning-Based Adaptive Control of Discrete-Time "
-      "Multi-Dimensional Stochastic Linear Systems with Input Constraints* (Siriya, Zhu, Nešić, "
-      "Pu). Claims are cited by their LaTeX labels; the errata applied are listed in {}. "
-      "Generated by `boundcheck certify` (docs/report.md explains every section).",
-      SectionRef(kErrataSection)));
-  out.Line();
   for (const Section& s : ReportSections()) {
     if (s.run_specific) out.Line(kRunSectionBegin);
-    const std::string number = SectionNumber(s.anchor);
-    out.Line(s.level == 2 ? fmt::format("## {}. {}", number, s.title)
-                          : fmt::format("### {} {}", number, s.title));
+    out.Line(std::string(s.level, '#') + " " + SectionHeadingText(s.anchor));
     out.Line();
     s.render(in, out);
+    if (s.anchor == kSummarySection) {
+      out.Line(fmt::format(
+          "Paper: \"Stability Bounds for Learning-Based Adaptive Control of Discrete-Time "
+          "Multi-Dimensional Stochastic Linear Systems with Input Constraints\" (Siriya, Zhu, "
+          "Nešić, Pu). Claims are cited by their LaTeX labels; the errata applied are listed in "
+          "{}. Generated by `boundcheck certify` (docs/report.md explains every section); the "
+          "details of every check are in [checks.md](checks.md).",
+          SectionLink(kErrataSection)));
+      out.Line();
+    }
     if (s.run_specific) out.Line(kRunSectionEnd);
   }
-  return out.text();
+  return GfmEscape(out.text());
 }
 
 std::string StripRunSection(const std::string& markdown) {

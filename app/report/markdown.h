@@ -15,6 +15,10 @@ inline constexpr const char* kRunSectionEnd = "<!-- run-specific section: end --
 
 std::string RenderMarkdown(const CertifyData& data, const std::vector<FigureOutcome>& figures);
 
+// checks.md, beside report.md: each check's notes, family-wise decision,
+// violating trials and points (the table of verdicts stays in report.md).
+std::string RenderChecksMarkdown(const CertifyData& data);
+
 // `markdown` without the lines from kRunSectionBegin to kRunSectionEnd.
 std::string StripRunSection(const std::string& markdown);
 

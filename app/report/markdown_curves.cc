@@ -118,8 +118,11 @@ void RenderStateNorm(const SectionInput& in, MarkdownOut& out) {
   const SimulationSummary* s = d.simulation ? &*d.simulation : nullptr;
   out.Line(
       fmt::format("The median and 90th percentile of |X_t| over {} trials, {} — the statistics of "
-                  "the paper's fig:median-90-plots.",
-                  p.simulation.trials, ModeName(d)));
+                  "the paper's fig:median-90-plots. The figure samples block starts only "
+                  "(t mod κ = 0, κ = {}): within a κ-step control block |X_t| depends on the "
+                  "phase, and mixing phases draws a zigzag. The second figure is |U_t| at block "
+                  "starts (largest over the trials and 90th percentile) against u_max.",
+                  p.simulation.trials, ModeName(d), p.kappa));
   out.Line();
   RenderFigure(in, "fig-state-norm", out);
   if (s) {
@@ -138,6 +141,7 @@ void RenderStateNorm(const SectionInput& in, MarkdownOut& out) {
     out.Line(fmt::format("The largest |U_t| over all trials and times was {} (u_max = {}).",
                          FormatNumber(s->max_control_norm), FormatNumber(p.u_max)));
     out.Line();
+    RenderFigure(in, "fig-control-norm", out);
   }
 }
 

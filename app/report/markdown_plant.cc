@@ -253,20 +253,8 @@ void RenderConstants(const SectionInput& in, MarkdownOut& out) {
   out.Line();
   RenderConstantsTable(bounds::ToJson(q, in.data.problem).at("quantities"), out);
   out.Line();
-  out.Line("As printed in the paper (before errata E5, F2, F3), for comparison:");
-  out.Line();
-  out.Line("| quantity | corrected | printed |");
-  out.Line("| --- | --- | --- |");
-  out.Line(fmt::format("| L_1 | {} | {} |", Opt(q.L1), Opt(q.L1_printed)));
-  out.Line(fmt::format("| L_2 | {} | {} |", Opt(q.L2), Opt(q.L2_printed)));
-  out.Line(fmt::format("| N_1 | {} | {} |", Opt(q.N1), Opt(q.N1_printed)));
-  out.Line(fmt::format("| ln N_2(x_0) | {} | {} |", Opt(q.log_N2), Opt(q.log_N2_printed)));
-  const auto yes_no = [](const std::optional<bool>& b) {
-    return b ? (*b ? "holds" : "FAILS") : "—";
-  };
-  out.Line(fmt::format("| τ_0' ≤ L_2 + L_1 ln(2/δ) (lemma:bound-time-stable) | {} | {} |",
-                       yes_no(q.lemma_bound_time_stable_holds),
-                       yes_no(q.lemma_bound_time_stable_printed_holds)));
+  out.Line(fmt::format("The printed (uncorrected) forms of L_1, L_2, N_1 and ln N_2: {}.",
+                       SectionLink(kFindingsSection)));
   out.Line();
   if (!q.notes.empty()) {
     out.Line("Notes:");
@@ -303,7 +291,7 @@ void RenderBmsbCertificate(const SectionInput& in, MarkdownOut& out) {
         "The constants the plant uses are **given by hand** (not used below for anything but "
         "the comparison). boundcheck proves what it can for this plant with the certificate "
         "(docs/bmsb-certificate.md): first at the given (k, Γ_sb), then with (k, γ_x, γ_u) "
-        "chosen by the certificate itself (the *certified alternative*, what `[bmsb] certify = "
+        "chosen by the certificate itself (the certified alternative, what `[bmsb] certify = "
         "true` would use).");
     out.Line("");
     if (q.bmsb_at_given) {

@@ -29,6 +29,7 @@
 // The verdict and exit code: verdict.h.
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "app/report/certify_run.h"
@@ -40,9 +41,18 @@
 
 namespace boundcheck::report {
 
-// Step 3: figures, report.md, results.json and plant.toml into `folder`.
-// Throws InputError when a file cannot be written.
+// Step 3: figures, report.md, checks.md, results.json and plant.toml into
+// `folder`, and with CertifyOptions::html report.html (figures inline).
+// Throws InputError when a file cannot be written. report.html that cannot be
+// made (pandoc missing or failing) is not an error of the run: the reason is
+// put in `*html_error` (when given), like a figure that could not be made.
 std::vector<FigureOutcome> WriteReportFiles(const CertifyData& data,
-                                            const std::filesystem::path& folder);
+                                            const std::filesystem::path& folder,
+                                            std::string* html_error = nullptr);
+
+// Converts `folder`/report.md to `folder`/report.html with pandoc (Debian's;
+// BOUNDCHECK_PANDOC selects the executable): GFM in, standalone HTML out, the
+// figures embedded as data URIs. Returns "" or why it failed.
+std::string WriteHtml(const std::filesystem::path& folder, const std::string& title);
 
 }  // namespace boundcheck::report

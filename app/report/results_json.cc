@@ -40,10 +40,19 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"command", CanonicalCommand(d)}};
   std::vector<std::string> failing;
   for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
+  nlohmann::json findings = nlohmann::json::array();
+  if (d.checks) {
+    for (const auto& c : d.checks->results) {
+      if (IsPaperFinding(c)) {
+        findings.push_back({{"claim", c.claim}, {"verdict", checks::ToString(c.verdict)}});
+      }
+    }
+  }
   j["status"] = {{"exit_code", ExitCodeOf(d)},
                  {"verdict", VerdictLine(d)},
                  {"theorem_applies", d.quantities.TheoremApplies()},
-                 {"failing_assumptions", failing}};
+                 {"failing_assumptions", failing},
+                 {"paper_findings", findings}};
   j["bounds"] = bounds::ToJson(d.quantities, p);
   if (d.simulation) {
     const SimulationSummary& s = *d.simulation;
@@ -83,6 +92,10 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                                                      {"e", JsonArray(d.estimation_bound.y)}};
   if (d.checks) {
     j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
+    // A check of a printed form is a paper finding (verdict.h): never the plant's verdict.
+    for (nlohmann::json& c : j["checks"].at("checks")) {
+      c["finding"] = checks::IsPrintedFormCheck(c.at("claim").get<std::string>());
+    }
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};
   }

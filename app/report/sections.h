@@ -15,6 +15,7 @@
 namespace boundcheck::report {
 
 // Anchors of the sections that other text refers to.
+inline constexpr std::string_view kSummarySection = "summary";
 inline constexpr std::string_view kPlantSection = "plant-and-settings";
 inline constexpr std::string_view kAssumptionsSection = "assumptions";
 inline constexpr std::string_view kConstantsSection = "constants";
@@ -24,6 +25,7 @@ inline constexpr std::string_view kStabilityBoundSection = "stability-bound";
 inline constexpr std::string_view kEstimationBoundSection = "estimation-bound";
 inline constexpr std::string_view kStateNormSection = "state-norm";
 inline constexpr std::string_view kChecksSection = "checks";
+inline constexpr std::string_view kFindingsSection = "paper-findings";
 inline constexpr std::string_view kErrataSection = "errata";
 inline constexpr std::string_view kReproducibilitySection = "reproducibility";
 inline constexpr std::string_view kRunSection = "this-run";
@@ -50,6 +52,7 @@ struct Section {
   std::string_view title;
   void (*render)(const SectionInput&, MarkdownOut&);  // the body (after the heading)
   bool run_specific = false;                          // between kRunSectionBegin and kRunSectionEnd
+  bool numbered = true;                               // false: "## Title" (the summary)
 };
 
 // The sections of report.md, in order.
@@ -58,8 +61,23 @@ const std::vector<Section>& ReportSections();
 // "3.1" for the section with this anchor (throws std::logic_error for an
 // anchor that is not in ReportSections()).
 std::string SectionNumber(std::string_view anchor);
-// "section 3.1".
+// "section 3.1" (plain text: the verdict line, which also goes to stdout).
 std::string SectionRef(std::string_view anchor);
+// "[section 3.1](#31-bmsb-certificate-assumpbmsb)": a link to the heading's
+// GFM identifier (GitHub's and pandoc's gfm_auto_identifiers), for report.md.
+std::string SectionLink(std::string_view anchor);
+// The heading text of a section as rendered ("3.1 BMSB certificate (...)").
+std::string SectionHeadingText(std::string_view anchor);
+// GFM identifier of a heading text: lower case, spaces as '-', ASCII
+// punctuation other than '-' and '_' dropped.
+std::string GfmSlug(std::string_view heading);
+
+// GFM-safe Markdown: outside code spans and link targets, escapes every '_',
+// '~' and every '*' that is not part of a "**" bold marker, so that formulas
+// (R_*, θ̂_T − θ_*) never turn into emphasis or strikethrough. The report
+// writes no single-'*' italics for this reason. Table cells are escaped for
+// '|' by Cell() (format.h).
+std::string GfmEscape(const std::string& markdown);
 
 // The section bodies (markdown_*.cc).
 void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out);
@@ -70,7 +88,9 @@ void RenderBoundCurves(const SectionInput& in, MarkdownOut& out);
 void RenderStabilityBound(const SectionInput& in, MarkdownOut& out);
 void RenderEstimationBound(const SectionInput& in, MarkdownOut& out);
 void RenderStateNorm(const SectionInput& in, MarkdownOut& out);
+void RenderSummary(const SectionInput& in, MarkdownOut& out);
 void RenderChecks(const SectionInput& in, MarkdownOut& out);
+void RenderPaperFindings(const SectionInput& in, MarkdownOut& out);
 void RenderErrata(const SectionInput& in, MarkdownOut& out);
 void RenderReproducibility(const SectionInput& in, MarkdownOut& out);
 void RenderThisRun(const SectionInput& in, MarkdownOut& out);

@@ -32,9 +32,14 @@ std::string FailingAssumptionsSentence(const bounds::Quantities& q) {
   return Join(parts, "; ");
 }
 
-CheckCounts CountVerdicts(const checks::RunReport& r) {
+bool IsPaperFinding(const checks::CheckResult& r) { return checks::IsPrintedFormCheck(r.claim); }
+
+namespace {
+
+CheckCounts Count(const checks::RunReport& r, bool findings) {
   CheckCounts c;
   for (const auto& x : r.results) {
+    if (IsPaperFinding(x) != findings) continue;
     switch (x.verdict) {
       case checks::Verdict::kPass:
         ++c.pass;
@@ -53,6 +58,11 @@ CheckCounts CountVerdicts(const checks::RunReport& r) {
   return c;
 }
 
+}  // namespace
+
+CheckCounts CountVerdicts(const checks::RunReport& r) { return Count(r, false); }
+CheckCounts CountFindings(const checks::RunReport& r) { return Count(r, true); }
+
 std::string CountsText(const CheckCounts& c) {
   return fmt::format("{} PASS, {} FAIL, {} INCONCLUSIVE, {} NOT-APPLICABLE", c.pass, c.fail,
                      c.inconclusive, c.not_applicable);
@@ -68,13 +78,22 @@ std::string VerdictLine(const CertifyData& d) {
   const bool applies = d.quantities.TheoremApplies();
   std::string checks_text;
   if (d.checks) {
-    checks_text = fmt::format("checks: {}", CountsText(CountVerdicts(*d.checks)));
+    checks_text =
+        fmt::format("checks of the corrected claims: {}", CountsText(CountVerdicts(*d.checks)));
+    const CheckCounts f = CountFindings(*d.checks);
+    if (f.total() > 0) {
+      checks_text += fmt::format(
+          "; paper findings, which do not decide the verdict: {} of {} checks of printed forms "
+          "FAIL",
+          f.fail, f.total());
+    }
   } else {
     checks_text = "no checks run: " + d.checks_skipped;
   }
   switch (ExitCodeOf(d)) {
     case kExitCheckFailed:
-      return fmt::format("CHECK FAILED: at least one claim was refuted ({}){}", checks_text,
+      return fmt::format("CHECK FAILED: at least one corrected claim was refuted ({}){}",
+                         checks_text,
                          applies ? ""
                                  : "; the theorem does not apply to this plant either (" +
                                        FailingAssumptionsSentence(d.quantities) + ")");
@@ -91,7 +110,7 @@ std::string VerdictLine(const CertifyData& d) {
       }
       return fmt::format(
           "CERTIFIED: every assumption of theorem:simplified-bound-v3 holds and no "
-          "check failed ({}){}",
+          "check of a corrected claim failed ({}){}",
           checks_text, caveat);
     }
   }

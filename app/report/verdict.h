@@ -2,12 +2,19 @@
 // The verdict of a certify run and its exit code (lib/errors.h), shared by
 // every renderer and the command.
 //
-// Exit code (ExitCodeOf): 1 if any check FAILed; otherwise 4 if the theorem
-// does not apply (bounds::Quantities::TheoremApplies() is false: an
-// assumption of theorem:simplified-bound-v3 fails); otherwise 0. A refuted
-// claim outranks an inapplicable theorem because a FAIL is a finding about
-// the paper (or a negative control that worked), whatever the plant.
-// InputError (2) and NumericalError (3) are thrown before anything is written.
+// The verdict is about the plant: it is decided by the claims as corrected by
+// the applied errata, at the plant's own delta and epsilon. Checks of the
+// paper's printed forms (checks::CheckSpec::printed_form, e.g.
+// lemma:bound-time-stable/printed, ERRATA E5) are *paper findings*: the report
+// shows them apart and they never change the verdict or the exit code.
+//
+// Exit code (ExitCodeOf): 1 if a check of a corrected claim FAILed; otherwise
+// 4 if the theorem does not apply (bounds::Quantities::TheoremApplies() is
+// false: an assumption of theorem:simplified-bound-v3 fails); otherwise 0. A
+// refuted claim outranks an inapplicable theorem because a FAIL is a finding
+// about a corrected claim (or a negative control that worked), whatever the
+// plant. InputError (2) and NumericalError (3) are thrown before anything is
+// written.
 
 #include <string>
 #include <vector>
@@ -26,10 +33,17 @@ std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Qu
 // "ID fails (margin M); ..." over FailingAssumptions.
 std::string FailingAssumptionsSentence(const bounds::Quantities& q);
 
+// Whether a result is a paper finding (a check of a printed form).
+bool IsPaperFinding(const checks::CheckResult& r);
+
 struct CheckCounts {
   int pass = 0, fail = 0, inconclusive = 0, not_applicable = 0;
+  int total() const { return pass + fail + inconclusive + not_applicable; }
 };
+// Verdicts of the checks of the corrected claims (paper findings left out),
+// and of the paper findings alone.
 CheckCounts CountVerdicts(const checks::RunReport& r);
+CheckCounts CountFindings(const checks::RunReport& r);
 // "P PASS, F FAIL, I INCONCLUSIVE, N NOT-APPLICABLE".
 std::string CountsText(const CheckCounts& c);
 

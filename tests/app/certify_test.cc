@@ -136,7 +136,47 @@ TEST_CASE("AFailingCheckGivesExitCodeOne", "[certify][cli]") {
   const std::string md = Slurp(out / "report.md");
   CHECK(md.find("| **FAIL** |") != std::string::npos);
   CHECK(md.find("(×0.5)") != std::string::npos);
-  CHECK(md.find("violating point") != std::string::npos);
+  CHECK(Slurp(out / "checks.md").find("violating point") != std::string::npos);
+}
+
+// issue 14: the verdict is about the plant. A check of the paper's printed
+// constants that FAILs (here made to, by a negative control) is a paper
+// finding: shown apart, marked FINDING, and the exit code stays that of the
+// corrected claims.
+TEST_CASE("APaperFindingIsShownApartAndNeverChangesTheExitCode", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const fs::path base = tmp / "base", out = tmp / "report";
+  const Run plain = Certify((tmp / "small.toml").string() + " --out " + base.string() + kCheap);
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() +
+                        " --claims lemma:sat-func-bound,lemma:bound-time-stable/printed --scale 0.02"
+                        " --perturb lemma:bound-time-stable/printed=1e-30");
+  INFO(r.out << r.err);
+  REQUIRE(r.rc == plain.rc);
+  CHECK(r.rc != 1);
+  const std::string md = Slurp(out / "report.md");
+  CHECK(md.find("| **FAIL** (FINDING) |") != std::string::npos);
+  CHECK(md.find("## 6. Paper findings") != std::string::npos);
+  CHECK(md.find("FAILs on this plant: the erratum is confirmed here") != std::string::npos);
+  CHECK(r.out.find("paper findings, which do not decide the verdict: 1 of 1") != std::string::npos);
+  // The summary opens the report, within its first 40 lines.
+  std::istringstream lines(md);
+  std::string line;
+  int at = 0;
+  for (int i = 1; std::getline(lines, line) && i <= 40; ++i) {
+    if (line == "## Summary") at = i;
+  }
+  CHECK(at > 0);
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out / "results.json"));
+  CHECK(j.at("status").at("paper_findings").at(0).at("verdict") == "FAIL");
+  // `check` lists it marked FINDING; its exit code follows the corrected claims.
+  const Run c = boundcheck::testing::RunBoundcheck(
+      "check " + (tmp / "small.toml").string() +
+      " --claims lemma:bound-time-stable/printed --scale 0.02"
+      " --perturb lemma:bound-time-stable/printed=1e-30");
+  INFO(c.out << c.err);
+  CHECK(c.rc == 0);
+  CHECK(c.out.find("FAIL FINDING") != std::string::npos);
 }
 
 TEST_CASE("APlantOutsideTheTheoremGivesExitCodeFourAndAReportSayingWhy", "[certify][cli][assump:large-sat-level]") {
@@ -170,7 +210,7 @@ TEST_CASE("UncontrolledRunSkipsChecksAndTheBoundFiguresButSaysSo", "[certify][cl
   REQUIRE(r.rc == 4);
   const std::string md = Slurp(out / "report.md");
   CHECK(md.find("No checks were run: --uncontrolled") != std::string::npos);
-  CHECK(md.find("*Figure `fig-subsampled-state.svg` not drawn:* an uncontrolled run (U_t = 0): "
+  CHECK(md.find("Figure `fig-subsampled-state.svg` not drawn: an uncontrolled run (U_t = 0): "
                 "the bound is about Algorithm 1.") != std::string::npos);
   CHECK(r.out.find("figure fig-estimation-error not drawn: ") != std::string::npos);
   CHECK(fs::is_regular_file(out / "fig-state-norm.svg"));
@@ -326,7 +366,8 @@ TEST_CASE("ReportFiguresRenderWithTheirSeriesTitles", "[certify][cli]") {
     }
   }
   const std::string md = Slurp(out / "report.md");
-  CHECK(md.find("![small: |X_t| over 32 trials (Algorithm 1)](fig-state-norm.svg)") != std::string::npos);
+  CHECK(md.find("![small: |X_t| at block starts t = κτ over 32 trials (Algorithm 1)](fig-state-norm.svg)") !=
+        std::string::npos);
 }
 
 TEST_CASE("TwoRunsWithTheSameSeedGiveTheSameReportApartFromTheMarkedSection", "[certify][cli]") {

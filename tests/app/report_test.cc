@@ -294,7 +294,7 @@ TEST_CASE("EveryCertifiableReportShowsTheCertificateAndWhatFollowsFromIt", "[rep
   CHECK(md.find("### 3.1 BMSB certificate (assump:bmsb)") != std::string::npos);
   CHECK(md.find("the given p = 0.05 is **not proven by the certificate**") != std::string::npos);
   CHECK(md.find("| T_0(δ, x_0) (def:T_0) | 2150822 | " + std::to_string(*alt.T0) + " |") != std::string::npos);
-  CHECK(md.find("| certified p ≤ p* ≤ p_upper | " + FormatNumber(*alt.bmsb_p)) != std::string::npos);
+  CHECK(md.find("| certified p ≤ p\\* ≤ p_upper | " + FormatNumber(*alt.bmsb_p)) != std::string::npos);
   CHECK(VerdictLine(given).find("rests on constants given by hand that boundcheck does not prove") !=
         std::string::npos);
   // Hand-given and proven (paper plant): no caveat would be needed; tau_0' outside the theorem.
