@@ -123,7 +123,7 @@ TEST_CASE("DrawSvgRendersAFigureWithItsSeriesTitles", "[report][figure]") {
   CHECK(svg.find("A title") != std::string::npos);
   // The script names its files relative to its folder (redraws anywhere).
   const std::string gp = Slurp(tmp / "fig.gp");
-  CHECK(gp.find("set output \"fig.svg\"") != std::string::npos);
+  CHECK(gp.find("set output 'fig.svg'") != std::string::npos);
   CHECK(gp.find(tmp.path().string()) == std::string::npos);
   const std::string dat = Slurp(tmp / "fig.dat");
   CHECK(dat.find("# first series\n1 1\n10 0.1\n100 0.01\n") == 0);
@@ -173,8 +173,11 @@ TEST_CASE("DrawSvgReportsWhyAFigureCannotBeMade", "[report][figure]") {
 TEST_CASE("StagedDirectoryReplacesTheTargetOnlyOnCommit", "[report][output]") {
   TempDir tmp;
   const fs::path target = tmp / "out";
-  fs::create_directories(target);
-  std::ofstream(target / "old.txt") << "old";
+  {  // a report folder made by boundcheck (it carries the marker)
+    StagedDirectory first(target);
+    std::ofstream(first.path() / "old.txt") << "old";
+    first.Commit();
+  }
   {
     StagedDirectory staged(target);
     std::ofstream(staged.path() / "new.txt") << "new";
