@@ -167,7 +167,8 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
           "Paper findings (checks of the paper's printed constants, which do not decide this "
           "verdict): {} of {} FAIL; see {}.",
           f.fail, f.total(), SectionLink(kFindingsSection)));
-      out.Line();
+      // No blank line: the paper's reference below continues this paragraph
+      // (report.md stays within 300 lines).
     }
   }
 }

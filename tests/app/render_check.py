@@ -21,6 +21,8 @@ import sys
 import tempfile
 
 failures = []
+# issue 14: report.md is at most 300 lines; the per-check details are in checks.md.
+MAX_REPORT_LINES = 300
 
 
 def fail(msg):
@@ -83,6 +85,13 @@ def check_gfm(path):
         fail("cmark-gfm is not installed (Debian package cmark-gfm)")
         return
     md = open(path, encoding="utf-8").read()
+    if os.path.basename(path) == "report.md" and "# boundcheck certificate" in md:
+        lines = md.count("\n")
+        if lines > MAX_REPORT_LINES:
+            fail(f"{path}: {lines} lines, more than {MAX_REPORT_LINES} (details go to checks.md)")
+        head = md.split("\n")[:40]
+        if "## Summary" not in head:
+            fail(f"{path}: no '## Summary' within the first 40 lines")
     out = subprocess.run([cmark, "-e", "table", "-e", "strikethrough", "-e", "autolink"],
                          input=md, capture_output=True, text=True, check=True).stdout
     p = TableParser()
