@@ -10,18 +10,6 @@ namespace boundcheck::report {
 
 namespace {
 
-std::string ShellQuoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
-
 std::string PandocExecutable() {
   const char* env = std::getenv("BOUNDCHECK_PANDOC");
   return env && *env ? env : "pandoc";
@@ -36,7 +24,7 @@ std::string WriteHtml(const std::filesystem::path& folder, const std::string& ti
   const std::string command = fmt::format(
       "cd {} && {} --from gfm --to html5 --standalone --self-contained --metadata pagetitle={} "
       "--variable maxwidth=62em --output report.html report.md 2>&1",
-      ShellQuoted(folder.string()), ShellQuoted(PandocExecutable()), ShellQuoted(title));
+      ShellWord(folder.string()), ShellWord(PandocExecutable()), ShellWord(title));
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return "cannot start pandoc";
   std::string output;

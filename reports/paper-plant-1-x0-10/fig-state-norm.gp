@@ -2,8 +2,8 @@
 set encoding utf8
 set terminal svg size 800,500 fixed enhanced font 'Helvetica,12' background '#ffffff'
 set output 'fig-state-norm.svg'
-set title 'paper-plant-1-x0-10: |X_t| over 100 trials (Algorithm 1)' noenhanced
-set xlabel 't' noenhanced
+set title 'paper-plant-1-x0-10: |X_t| at block starts t = κτ over 100 trials (Algorithm 1)' noenhanced
+set xlabel 't (block starts only: t mod κ = 0, κ = 2)' noenhanced
 set ylabel '|X_t|' noenhanced
 set key below noenhanced
 set grid
