@@ -33,7 +33,9 @@ if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
   target_compile_options(boundcheck_warnings INTERFACE -march=native)
 endif()
 if(BOUNDCHECK_SANITIZE)
-  target_compile_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1, no -march=native: at -O3 the instrumented lib/sim/kernel_fixed.cc alone
+  # takes 17+ minutes and 3.4 GB to compile (the last -O on the line wins).
+  target_compile_options(boundcheck_warnings INTERFACE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -97,3 +99,4 @@ foreach(layer lib bounds checks app)
     catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+

@@ -50,6 +50,10 @@ constexpr double kSymmetryRelTol = 1e-9;
 // singular and ln det, Sigma^{-1}, Cholesky factors are meaningless.
 constexpr double kMachineEpsilon = std::numeric_limits<double>::epsilon();
 
+// The largest plant file read (a 100 x 100 matrix with 17 digits an entry is
+// ~0.2 MB): bigger files are refused before reading.
+constexpr std::uintmax_t kMaxPlantFileBytes = 64u << 20;
+
 // Up to this many entries a matrix is quoted in full in messages.
 constexpr Eigen::Index kMaxQuotedEntries = 36;
 
@@ -654,6 +658,12 @@ Problem LoadPlantFile(const std::string& path) {
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) return fail("it does not exist");
   if (std::filesystem::is_directory(status)) return fail("it is a directory");
+  // A device or a pipe (/dev/zero, a FIFO) would be read forever.
+  if (!std::filesystem::is_regular_file(status)) return fail("it is not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxPlantFileBytes)
+    return fail(fmt::format("it has {} bytes, but a plant file has at most {}", size,
+                            kMaxPlantFileBytes));
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail("it cannot be opened");
   std::ostringstream text;

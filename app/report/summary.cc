@@ -108,6 +108,8 @@ std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options) {
       const fs::path file = abs / "results.json";
       std::string text;
       try {
+        std::error_code ec;
+        if (!fs::is_regular_file(file, ec)) throw InputError("not a regular file");  // a FIFO blocks
         text = ReadTextFile(file);
       } catch (const InputError&) {
         throw InputError(fmt::format("summary: report folder '{}' has no readable results.json "

@@ -5,6 +5,7 @@
 // would, on small plants (each case about a second).
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -522,4 +523,15 @@ TEST_CASE("TooMuchMemoryIsRefusedUpFrontNamingTheKey", "[safety][limits]") {
   CHECK(r.rc == 2);
   CHECK(r.err.find("--trials is 999999999999, but must be at most ") != std::string::npos);
   CHECK(!fs::exists(tmp / "rep"));
+}
+
+TEST_CASE("APlantFileThatIsADeviceOrAPipeIsRefusedNotReadForever", "[safety][limits]") {
+  TempDir tmp;
+  REQUIRE(mkfifo((tmp / "fifo.toml").c_str(), 0600) == 0);
+  for (const std::string& path : {std::string("/dev/zero"), (tmp / "fifo.toml").string()}) {
+    const Run r = Boundcheck("bounds " + path);
+    INFO(r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(path + ": cannot read the plant file: it is not a regular file") != std::string::npos);
+  }
 }

@@ -1,0 +1,27 @@
+# The libFuzzer target (fuzz/plant_fuzzer.cc), a project of its own because it
+# needs clang: cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++.
+# scripts/fuzz.sh configures, builds and runs it. It compiles the sources it
+# needs (lib/ without the simulator, bounds/) with -O1 and the sanitizers,
+# toml++ and fmt header-only so that the reader is instrumented too.
+cmake_minimum_required(VERSION 3.20)
+project(boundcheck_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzzer needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+endif()
+set(ROOT ${PROJECT_SOURCE_DIR}/..)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(NLopt CONFIG REQUIRED NAMES NLopt PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+find_package(nlohmann_json 3 REQUIRED)
+file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc)
+add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES})
+target_include_directories(plant_fuzzer PRIVATE ${ROOT})
+target_compile_definitions(plant_fuzzer PRIVATE TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
+  BOUNDCHECK_VERSION="fuzz")
+target_compile_options(plant_fuzzer PRIVATE -O1 -g -fno-omit-frame-pointer
+  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-math-errno)
+target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(plant_fuzzer PRIVATE Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
+  nlohmann_json::nlohmann_json)

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer target fuzz/plant_fuzzer.cc with clang (AddressSanitizer,
+# UndefinedBehaviorSanitizer, -O1) and fuzzes the plant-file reader and the
+# bounds for a bounded time, seeded with reports/plants/. Exits non-zero on a
+# finding (the crashing input is kept in BUILD_DIR/findings/) or when clang
+# or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
+# Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS]]   (default build-fuzz, 60)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir="${1:-build-fuzz}"
+seconds="${2:-60}"
+cxx="${FUZZ_CXX:-clang++}"
+if ! command -v "$cxx" >/dev/null; then
+  echo "fuzz: $cxx not found (scripts/install-deps.sh installs clang)" >&2
+  exit 1
+fi
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Debug "${launcher[@]}" >/dev/null
+cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
+corpus="$build_dir/corpus"
+findings="$build_dir/findings"
+mkdir -p "$corpus" "$findings"
+cp reports/plants/*.toml "$corpus/"
+start=$(date +%s)
+# -timeout: one input slower than this is a finding (a hang); -rss_limit_mb: memory.
+"$build_dir/plant_fuzzer" "$corpus" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 \
+  -max_len=16384 -artifact_prefix="$findings/" -print_final_stats=1 2>"$build_dir/fuzz.log" || {
+  tail -n 40 "$build_dir/fuzz.log" >&2
+  echo "fuzz: FINDING: the input is in $findings/" >&2
+  exit 1
+}
+grep -E "^stat::number_of_executed_units|^#[0-9]+ +DONE" "$build_dir/fuzz.log" | tail -n 2
+echo "fuzz: no finding in $(( $(date +%s) - start )) s"
