@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "bounds/design_queries.h"
 #include "bounds/drift.h"
 #include "bounds/estimation.h"
 #include "bounds/noise.h"
@@ -18,77 +19,6 @@
 namespace boundcheck::bounds {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Smallest u_max satisfying assump:large-sat-level when C/u_max = ratio is
-// fixed. margin(u) = u (1 - ratio)/||R^dagger|| - M_Vbar(ratio u) - M_Wbar is
-// concave in u (M_Vbar(C) = ln E e^{C |R S_1|} is a log-moment-generating
-// function of C, hence convex, and the first term is linear), so {margin > 0}
-// is an interval: find the maximiser by golden section and the left root by
-// bisection.
-struct RatioQuery {
-  std::optional<double> u_min;
-  double sup_margin = -kInf;
-  std::string note;
-};
-
-RatioQuery SmallestUmaxAtFixedRatio(const Eigen::MatrixXd& R, int m, double ratio,
-                                    double norm_R_pinv, double M_Wbar) {
-  RatioQuery out;
-  if (!std::isfinite(M_Wbar)) {
-    out.note = "none exists: M_Wbar is infinite";
-    return out;
-  }
-  // rho_V >= max |R s| over the product of unit balls (sum of the block norms):
-  // M_Vbar(C) <= C rho_V. The search is capped where C rho_V = 100, beyond which
-  // e^{|Vbar|} spans more than 40 decades and the quadrature of M_Vbar is not
-  // trusted; the asymptotic slope (1 - ratio)/||R^dagger|| - ratio rho_V (a lower
-  // bound on the slope of the margin for large u, since M_Vbar(C) <= C rho_V)
-  // says whether the margin can still become positive beyond the cap.
-  double rho_V = 0.0;
-  for (Eigen::Index i = 0; i + m <= R.cols(); i += m) rho_V += SpectralNorm(R.middleCols(i, m));
-  const double u_cap = 100.0 / (ratio * rho_V);
-  auto margin = [&](double u) {
-    return u * (1.0 - ratio) / norm_R_pinv -
-           LogExpNormUniformBallImage(R, m, ratio * u).value - M_Wbar;
-  };
-  // Golden section for the maximiser of the concave margin on (0, u_cap].
-  double a = 1e-9 * u_cap, b = u_cap;
-  const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - phi * (b - a), d = a + phi * (b - a);
-  double fc = margin(c), fd = margin(d);
-  for (int it = 0; it < 120 && (b - a) > 1e-9 * b; ++it) {
-    if (fc < fd) {
-      a = c; c = d; fc = fd; d = a + phi * (b - a); fd = margin(d);
-    } else {
-      b = d; d = c; fd = fc; c = b - phi * (b - a); fc = margin(c);
-    }
-  }
-  const double u_star = 0.5 * (a + b);
-  const double best = margin(u_star);
-  out.sup_margin = best;
-  if (best <= 0.0) {
-    const double slope = (1.0 - ratio) / norm_R_pinv - ratio * rho_V;
-    if (u_star > 0.99 * u_cap && slope > 0.0) {
-      out.note = fmt::format("holds beyond u_max = {:.6g} (outside the range where M_Vbar is "
-                             "computed; the margin grows at least like {:.3g} u_max)",
-                             u_cap, slope);
-    } else {
-      out.note = fmt::format("none exists: the supremum of the margin over u_max is {:.6g} "
-                             "(at u_max = {:.6g})",
-                             best, u_star);
-    }
-    return out;
-  }
-  // margin(0+) = -M_Wbar <= 0 < margin(u_star): bisect for the left root.
-  double left = 0.0, right = u_star;
-  for (int it = 0; it < 200 && (right - left) > 1e-12 * right; ++it) {
-    const double mid = 0.5 * (left + right);
-    if (mid > 0.0 && margin(mid) > 0.0) right = mid; else left = mid;
-  }
-  out.u_min = right;
-  return out;
-}
 
 void AddErrata(Quantities& q) {
   q.errata = {
@@ -195,7 +125,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
            ? "Gaussian W: sub-Gaussian with variance proxy λ_max(Σ_W)"
            : fmt::format("{} W is not sub-Gaussian: outside the theorem", ToString(problem.w_law)),
        true});
-  q.assumptions.push_back({"assump:reachable/norm", "‖A‖ ≤ 1", r.norm_A <= 1.0 + 1e-12,
+  q.assumptions.push_back({"assump:reachable/norm", "‖A‖ ≤ 1", NormAtMostOne(r.norm_A),
                            1.0 - r.norm_A,
                            fmt::format("‖A‖ = {:.6g}, ρ(A) = {:.6g}", r.norm_A,
                                        r.spectral_radius_A),
@@ -250,10 +180,10 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   // --- Assumption 3 of the issue = assump:large-sat-level ----------------------
   q.assumption3_margin = D / r.norm_R_pinv - nc.M_Vbar - nc.M_Wbar;
   const bool large_sat = q.assumption3_margin > 0.0;
-  q.min_u_max_fixed_C = problem.C + r.norm_R_pinv * (nc.M_Vbar + nc.M_Wbar);
-  if (!std::isfinite(*q.min_u_max_fixed_C)) q.min_u_max_fixed_C.reset();
-  const RatioQuery rq = SmallestUmaxAtFixedRatio(r.R, problem.m(), problem.C / problem.u_max,
-                                                 r.norm_R_pinv, nc.M_Wbar);
+  q.min_u_max_fixed_C = SmallestUmaxAtFixedC(problem.C, r.norm_R_pinv, nc.M_Vbar, nc.M_Wbar);
+  const UmaxAtFixedRatio rq = SmallestUmaxAtFixedRatio(
+      r.R, problem.m(), problem.C / problem.u_max, r.norm_R_pinv, nc.M_Wbar);
+  if (!rq.converged) q.notes.push_back("design query (C/u_max fixed): " + rq.note);
   q.min_u_max_fixed_ratio = rq.u_min;
   q.min_u_max_fixed_ratio_note = rq.note;
   {
@@ -292,7 +222,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
     if (q.M_q && q.m_q && large_sat) {
       // The eps the downstream quantities use (below): [bound] epsilon, or half of
       // EpsilonMax, which does not depend on the BMSB constants.
-      const DriftInputs drift{r.norm_R, r.norm_R_pinv, *q.M_q, *q.m_q, D, nc.M_Vbar, nc.M_Wbar};
+      const DriftInputs drift = *DriftInputsOf(problem, q);
       const double eps_max = EpsilonMax(drift);
       const double eps = problem.epsilon.value_or(0.5 * eps_max);
       if (eps > 0.0 && eps < eps_max) {
@@ -360,7 +290,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
 
   // --- Drift -------------------------------------------------------------------
   if (!q.M_q) return q;
-  const DriftInputs drift{r.norm_R, r.norm_R_pinv, *q.M_q, *q.m_q, D, nc.M_Vbar, nc.M_Wbar};
+  const DriftInputs drift = *DriftInputsOf(problem, q);
   if (large_sat) {
     q.epsilon_max = EpsilonMax(drift);
     q.epsilon_defaulted = !problem.epsilon.has_value();
@@ -468,317 +398,23 @@ std::optional<EstimationInputs> EstimationInputsOf(const Problem& problem, const
   return in;
 }
 
+std::optional<DriftInputs> DriftInputsOf(const Problem& problem, const Quantities& q) {
+  if (!q.M_q || !q.m_q) return std::nullopt;
+  DriftInputs in;
+  in.norm_R = q.norm_R;
+  in.norm_R_pinv = q.norm_R_pinv;
+  in.M_q = *q.M_q;
+  in.m_q = *q.m_q;
+  in.D = problem.D();
+  in.M_Vbar = q.M_Vbar;
+  in.M_Wbar = q.M_Wbar;
+  return in;
+}
+
 std::optional<double> TheoremBoundAt(const Quantities& q, double delta, double tau) {
   if (!q.log_K || !q.lambda || !q.log_N3) return std::nullopt;
   return LogTheoremBoundFromParts(tau, std::log(2.0 / delta), *q.log_K, std::log(*q.lambda),
                                   *q.log_N3);
-}
-
-}  // namespace boundcheck::bounds
-
-namespace boundcheck::bounds {
-namespace {
-
-nlohmann::json Num(const std::optional<double>& v) {
-  if (!v || !std::isfinite(*v)) return nullptr;
-  return *v;
-}
-nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-nlohmann::json Int(const std::optional<std::uint64_t>& v) {
-  if (!v) return nullptr;
-  return *v;
-}
-nlohmann::json Matrix(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-std::string Fmt(const std::optional<double>& v) {
-  if (!v) return "—";
-  if (std::isinf(*v)) return *v > 0 ? "+inf" : "-inf";
-  return fmt::format("{:.8g}", *v);
-}
-std::string Fmt(double v) { return Fmt(std::optional<double>(v)); }
-std::string Fmt(const std::optional<std::uint64_t>& v) {
-  return v ? fmt::format("{}", *v) : "—";
-}
-// A count given exactly when it fits in 64 bits, else as "~double" ("—": undefined).
-std::string FmtCount(const std::optional<std::uint64_t>& exact, const std::optional<double>& approx) {
-  if (exact) return Fmt(exact);
-  return approx ? "~" + Fmt(approx) : "—";
-}
-
-// The certificate and search fields of `bmsb` (bounds/bmsb_select.h).
-void WriteCertificate(nlohmann::json& b, const BmsbCertificate& c) {
-  b["k"] = c.k;
-  b["gamma_x"] = Num(c.gamma_x);
-  b["gamma_u"] = Num(c.gamma_u);
-  b["p"] = Num(c.p);
-  b["p_upper"] = Num(c.p_upper);
-  b["cells"] = c.cells;
-  b["converged"] = c.converged;
-  b["b_cell"] = {Num(c.b_lo), Num(c.b_hi)};
-  b["error_accounted"] = Num(c.error_accounted);
-  b["shift_factor"] = Num(c.shift_factor);
-  b["block_starts"] = c.block_starts;
-  b["note"] = c.note;
-}
-
-// What follows from the BMSB constants: T_0, e(T_0), tau_0' (exact, decimal, double;
-// and outside the theorem), ln K and the Theorem 2 bound.
-void WriteDownstream(nlohmann::json& out, const Quantities& q) {
-  out["T0"] = Int(q.T0);
-  out["T0_half_delta"] = Int(q.T0_half_delta);
-  out["e_at_T0"] = Num(q.e_at_T0);
-  out["tau0_prime"] = Int(q.tau0_prime);
-  out["tau0_prime_decimal"] = q.tau0_prime ? nlohmann::json(std::to_string(*q.tau0_prime))
-                                           : nlohmann::json();
-  out["tau0_prime_approx"] = Num(q.tau0_prime_approx);
-  out["tau0_prime_outside_eps"] = Num(q.tau0_prime_outside_eps);
-  out["tau0_prime_outside"] = Int(q.tau0_prime_outside);
-  out["tau0_prime_outside_approx"] = Num(q.tau0_prime_outside_approx);
-  out["log_K"] = Num(q.log_K);
-  out["bound_limit"] = Num(q.bound_limit);
-  out["bound_sup"] = Num(q.bound_sup);
-}
-
-void WriteSelection(nlohmann::json& b, const BmsbSelection& s) {
-  WriteCertificate(b, s.certificate);
-  b["target"] = ToString(s.target);
-  b["target_value"] = Num(s.target_value);
-  b["requested_target"] = ToString(s.requested);
-  b["target_fallback"] = s.fallback_note.empty() ? nlohmann::json() : nlohmann::json(s.fallback_note);
-  b["target_tau"] = Num(s.target_tau);
-  b["epsilon"] = Num(s.epsilon);
-  nlohmann::json per_k = nlohmann::json::array();
-  for (const auto& row : s.search.per_k) {
-    per_k.push_back({{"k", row.k},
-                     {"gamma_x", Num(row.gamma_x)},
-                     {"gamma_u", Num(row.gamma_u)},
-                     {"p", Num(row.p)},
-                     {"target_value", Num(row.target_value)}});
-  }
-  b["search"] = {{"evaluations", s.search.evaluations},
-                 {"finite_evaluations", s.search.finite_evaluations},
-                 {"per_k", per_k}};
-}
-
-}  // namespace
-
-nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
-  nlohmann::json j;
-  j["name"] = problem.name;
-  j["n"] = q.n;
-  j["m"] = q.m;
-  j["kappa"] = q.kappa;
-  j["delta"] = problem.delta;
-  auto& Q = j["quantities"];
-  Q["norm_A"] = Num(q.norm_A);
-  Q["spectral_radius_A"] = Num(q.spectral_radius_A);
-  Q["rank_R"] = q.rank_R;
-  Q["rank_tolerance"] = Num(q.rank_tolerance);
-  Q["controllability_index"] = q.controllability_index;
-  Q["norm_R"] = Num(q.norm_R);
-  Q["norm_R_pinv"] = Num(q.norm_R_pinv);
-  Q["sigma_min_RRt"] = Num(q.sigma_min_RRt);
-  Q["sigma_min_g"] = Num(q.sigma_min_g);
-  Q["q3"] = Num(q.q3);
-  Q["q4"] = Num(q.q4);
-  Q["q1"] = Num(q.q1);
-  Q["m_q"] = Num(q.m_q);
-  Q["M_q"] = Num(q.M_q);
-  Q["M_Wbar"] = Num(q.M_Wbar);
-  Q["M_Vbar"] = Num(q.M_Vbar);
-  Q["M_Wbar_method"] = q.M_Wbar_method;
-  Q["M_Vbar_method"] = q.M_Vbar_method;
-  Q["M_Wbar_error"] = Num(q.M_Wbar_error);
-  Q["M_Vbar_error"] = Num(q.M_Vbar_error);
-  Q["tr_Sigma_V"] = Num(q.tr_Sigma_V);
-  Q["tr_Sigma_W"] = Num(q.tr_Sigma_W);
-  Q["subgaussian_proxy"] = Num(q.subgaussian_proxy);
-  Q["assumption3_margin"] = Num(q.assumption3_margin);
-  Q["epsilon"] = Num(q.epsilon);
-  Q["epsilon_defaulted"] = q.epsilon_defaulted;
-  Q["epsilon_max"] = Num(q.epsilon_max);
-  Q["lambda"] = Num(q.lambda);
-  Q["beta"] = Num(q.beta);
-  Q["N3"] = Num(q.N3);
-  Q["log_N3"] = Num(q.log_N3);
-  WriteDownstream(Q, q);
-  Q["L1"] = Num(q.L1);
-  Q["L2"] = Num(q.L2);
-  Q["N1"] = Num(q.N1);
-  Q["log_N2"] = Num(q.log_N2);
-  Q["lemma_bound_time_stable_holds"] =
-      q.lemma_bound_time_stable_holds ? nlohmann::json(*q.lemma_bound_time_stable_holds)
-                                      : nlohmann::json();
-  Q["min_u_max_fixed_C"] = Num(q.min_u_max_fixed_C);
-  Q["min_u_max_fixed_ratio"] = Num(q.min_u_max_fixed_ratio);
-  Q["epsilon_min_sup_bound"] = Num(q.epsilon_min_sup_bound);
-  auto& P = j["printed"];
-  P["L1"] = Num(q.L1_printed);
-  P["L2"] = Num(q.L2_printed);
-  P["N1"] = Num(q.N1_printed);
-  P["log_N2"] = Num(q.log_N2_printed);
-  P["lemma_bound_time_stable_holds"] =
-      q.lemma_bound_time_stable_printed_holds
-          ? nlohmann::json(*q.lemma_bound_time_stable_printed_holds)
-          : nlohmann::json();
-  j["bmsb"] = nlohmann::json::object();
-  j["bmsb"]["source"] = q.bmsb_source;
-  if (q.bmsb_k) {
-    j["bmsb"]["k"] = *q.bmsb_k;
-    j["bmsb"]["p"] = Num(q.bmsb_p);
-    j["bmsb"]["Gamma_sb"] = Matrix(*q.Gamma_sb);
-  }
-  if (q.bmsb_selection) WriteSelection(j["bmsb"], *q.bmsb_selection);
-  if (q.bmsb_at_given) {
-    auto& g = j["bmsb"]["at_given"];
-    WriteCertificate(g, q.bmsb_at_given->certificate);
-    g["exact_form"] = q.bmsb_at_given->exact_form;
-    g["covers_given"] = q.bmsb_at_given->covers_given;
-  }
-  if (q.bmsb_certified && q.bmsb_certified->bmsb_selection) {
-    const Quantities& a = *q.bmsb_certified;
-    auto& c = j["bmsb"]["certified_alternative"];
-    WriteSelection(c, *a.bmsb_selection);
-    c["Gamma_sb"] = Matrix(*a.Gamma_sb);
-    WriteDownstream(c, a);
-  }
-  if (!q.bmsb_certificate_refused.empty()) j["bmsb"]["certificate_refused"] = q.bmsb_certificate_refused;
-  j["assumptions"] = nlohmann::json::array();
-  for (const auto& a : q.assumptions) {
-    j["assumptions"].push_back({{"id", a.id},
-                                {"title", a.title},
-                                {"holds", a.holds},
-                                {"margin", Num(a.margin)},
-                                {"detail", a.detail}});
-  }
-  j["theorem_applies"] = q.TheoremApplies();
-  j["errata"] = nlohmann::json::array();
-  for (const auto& e : q.errata) j["errata"].push_back(e.id);
-  j["errata_detail"] = nlohmann::json::array();
-  for (const auto& e : q.errata) j["errata_detail"].push_back({{"id", e.id}, {"summary", e.summary}});
-  j["notes"] = q.notes;
-  j["representation"] =
-      "integers (T0, T0_half_delta, tau0_prime) are exact JSON integers (unsigned 64-bit); "
-      "tau0_prime may exceed 2^53, so readers that parse JSON numbers as doubles should use "
-      "tau0_prime_decimal (exact, a string); tau0_prime is null beyond 2^64-1, with "
-      "tau0_prime_approx giving its value as a double";
-  return j;
-}
-
-std::string ToTable(const Quantities& q, const Problem& problem) {
-  std::string out;
-  auto row = [&out](const std::string& name, const std::string& label, const std::string& value) {
-    out += fmt::format("  {:<22} {:<42} {}\n", name, label, value);
-  };
-  out += fmt::format("boundcheck bounds: {} (n = {}, m = {}, kappa = {}, delta = {:g})\n\n",
-                     problem.name, q.n, q.m, q.kappa, problem.delta);
-  out += "Assumptions\n";
-  for (const auto& a : q.assumptions) {
-    out += fmt::format("  {:<24} {:<6} margin {:<12} {}\n", a.id, a.holds ? "holds" : "FAILS",
-                       Fmt(a.margin), a.detail);
-  }
-  out += fmt::format("  theorem applies: {}\n\nConstants (errata applied)\n",
-                     q.TheoremApplies() ? "yes" : "no");
-  row("||R_*||", "assump:reachable", Fmt(q.norm_R));
-  row("||R_*^+||", "assump:reachable", Fmt(q.norm_R_pinv));
-  row("sigma_min(R R^T)", "def:q_3", Fmt(q.sigma_min_RRt));
-  row("sigma_min(g)", "def:q_4", Fmt(q.sigma_min_g));
-  row("q_3", "def:q_1 (lemma:control-error)", Fmt(q.q3));
-  row("q_4", "def:q_1 (lemma:control-error)", Fmt(q.q4));
-  row("q_1", "def:q_1", Fmt(q.q1));
-  row("m_q", "def:m_q", Fmt(q.m_q));
-  row("M_q", "def:M_q", Fmt(q.M_q));
-  row("M_Wbar", "assump:large-sat-level (E1)", Fmt(q.M_Wbar));
-  row("M_Vbar", "assump:large-sat-level", Fmt(q.M_Vbar));
-  row("tr Sigma_V", "def:e", Fmt(q.tr_Sigma_V));
-  row("tr Sigma_W", "def:e", Fmt(q.tr_Sigma_W));
-  row("sub-Gaussian proxy", "def:e (E4)", Fmt(q.subgaussian_proxy));
-  row("Assumption 3 margin", "assump:large-sat-level", Fmt(q.assumption3_margin));
-  row("epsilon", q.epsilon_defaulted ? "theorem:stability-bound-all-epsilon (default)"
-                                     : "theorem:stability-bound-all-epsilon",
-      Fmt(q.epsilon));
-  row("epsilon_max", "theorem:stability-bound-all-epsilon", Fmt(q.epsilon_max));
-  row("lambda(eps)", "def:lambda", Fmt(q.lambda));
-  row("beta(eps)", "def:beta", Fmt(q.beta));
-  row("N3", "theorem:simplified-bound-v3", Fmt(q.N3));
-  row("BMSB (k, p)", "assump:bmsb (" + q.bmsb_source + ")",
-      q.bmsb_k ? fmt::format("k = {}, p = {}", *q.bmsb_k, Fmt(q.bmsb_p)) : "—");
-  if (q.bmsb_selection) {
-    const BmsbSelection& s = *q.bmsb_selection;
-    row("BMSB gamma_x, gamma_u", "assump:bmsb (certified)",
-        fmt::format("{}, {} (p <= p* <= {})", Fmt(s.certificate.gamma_x),
-                    Fmt(s.certificate.gamma_u), Fmt(s.certificate.p_upper)));
-    row("BMSB target", "bounds/bmsb_select.h",
-        fmt::format("{} = {}", ToString(s.target), Fmt(s.target_value)));
-  }
-  row("T_0(delta)", "def:T_0", Fmt(q.T0));
-  row("T_0(delta/2)", "def:T_0", Fmt(q.T0_half_delta));
-  row("tau_0'(eps,delta/2)", "def:tau_0'",
-      FmtCount(q.tau0_prime, q.tau0_prime_approx));
-  if (q.tau0_prime_outside_eps) {
-    row("tau_0'(m_q/2,delta/2)", "def:tau_0' (outside the theorem)",
-        FmtCount(q.tau0_prime_outside, q.tau0_prime_outside_approx) +
-            fmt::format(" at eps = m_q/2 = {}", Fmt(q.tau0_prime_outside_eps)));
-  }
-  row("ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(q.log_K));
-  row("bound at tau = 0", "eqn:cor-stability-bound-all-epsilon-main-bound", Fmt(q.bound_sup));
-  row("bound limit", "ln(2/delta) + ln N3", Fmt(q.bound_limit));
-  row("L1 / printed", "lemma:bound-time-stable (E5, F2, F3)",
-      Fmt(q.L1) + " / " + Fmt(q.L1_printed));
-  row("L2 / printed", "lemma:bound-time-stable (E5, F2, F3)",
-      Fmt(q.L2) + " / " + Fmt(q.L2_printed));
-  row("N1 / printed", "theorem:simplified-bound-v3", Fmt(q.N1) + " / " + Fmt(q.N1_printed));
-  row("ln N2 / printed", "theorem:simplified-bound-v3",
-      Fmt(q.log_N2) + " / " + Fmt(q.log_N2_printed));
-  if (q.lemma_bound_time_stable_holds) {
-    row("L2 + L1 ln(2/d) >= tau0'", "lemma:bound-time-stable",
-        std::string(*q.lemma_bound_time_stable_holds ? "holds" : "FAILS") + " (printed: " +
-            (*q.lemma_bound_time_stable_printed_holds ? "holds" : "FAILS") + ")");
-  }
-  if (q.bmsb_at_given || q.bmsb_certified || !q.bmsb_certificate_refused.empty()) {
-    out += "\nBMSB certificate (assump:bmsb; the constants above are the given ones)\n";
-    if (q.bmsb_at_given) {
-      const BmsbCertificate& c = q.bmsb_at_given->certificate;
-      row("at the given k, Gamma_sb", "docs/bmsb-certificate.md",
-          fmt::format("p >= {} (k = {}, gamma_x = {}, gamma_u = {}{}): given p = {} {}", Fmt(c.p),
-                      c.k, Fmt(c.gamma_x), Fmt(c.gamma_u),
-                      q.bmsb_at_given->exact_form ? "" : ", dominating Gamma_sb", Fmt(q.bmsb_p),
-                      q.bmsb_at_given->covers_given ? "PROVEN" : "NOT PROVEN"));
-    }
-    if (q.bmsb_certified && q.bmsb_certified->bmsb_selection) {
-      const Quantities& a = *q.bmsb_certified;
-      const BmsbSelection& s = *a.bmsb_selection;
-      row("certified alternative", "assump:bmsb (certify = true)",
-          fmt::format("k = {}, gamma_x = {}, gamma_u = {}, p = {} (minimises {})",
-                      s.certificate.k, Fmt(s.certificate.gamma_x), Fmt(s.certificate.gamma_u),
-                      Fmt(s.certificate.p), ToString(s.target)));
-      row("  T_0(delta)", "def:T_0", Fmt(a.T0));
-      row("  T_0(delta/2)", "def:T_0", Fmt(a.T0_half_delta));
-      row("  tau_0'(eps,delta/2)", "def:tau_0'",
-          FmtCount(a.tau0_prime, a.tau0_prime_approx));
-      row("  ln K(eps,delta/2)", "theorem:stability-bound-all-epsilon (E6)", Fmt(a.log_K));
-    }
-    if (!q.bmsb_certificate_refused.empty()) row("refused", "bounds/bmsb.h", q.bmsb_certificate_refused);
-  }
-  out += "\nDesign queries\n";
-  row("smallest u_max, C fixed", "assump:large-sat-level", Fmt(q.min_u_max_fixed_C));
-  row("smallest u_max, C/u_max", "assump:large-sat-level",
-      q.min_u_max_fixed_ratio ? Fmt(q.min_u_max_fixed_ratio) : q.min_u_max_fixed_ratio_note);
-  row("eps minimising sup bound", "theorem:stability-bound-all-epsilon",
-      Fmt(q.epsilon_min_sup_bound));
-  out += "\nErrata applied: ";
-  for (std::size_t i = 0; i < q.errata.size(); ++i) out += (i ? ", " : "") + q.errata[i].id;
-  out += "\n";
-  for (const auto& note : q.notes) out += "Note: " + note + "\n";
-  return out;
 }
 
 }  // namespace boundcheck::bounds

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include <Eigen/Dense>
-#include <nlohmann/json.hpp>
 
 #include "bounds/bmsb_select.h"
+#include "bounds/drift.h"
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
@@ -144,16 +144,17 @@ EstimationInputs EstimationInputsBase(const Problem& problem, double sigma2, dou
 // sub-Gaussian variance proxy (assump:disturbance, E4).
 std::optional<EstimationInputs> EstimationInputsOf(const Problem& problem, const Quantities& q);
 
+// The inputs of lemma:stability-deterministic-param (def:lambda, def:beta; bounds/drift.h)
+// for `problem` from `q`: ||R_*||, ||R_*^dagger||, M_q, m_q, D, M_Vbar, M_Wbar, built here
+// only. nullopt when m_q or M_q is undefined (lemma:control-error-simplified, ERRATA F5).
+std::optional<DriftInputs> DriftInputsOf(const Problem& problem, const Quantities& q);
+
 // The Theorem 2 bound ln(2/delta) + ln(K(eps,delta/2,x0) lambda^tau + N3)
 // (eqn:cor-stability-bound-all-epsilon-main-bound) at sub-sampled time tau;
 // nullopt when undefined for this plant.
 std::optional<double> TheoremBoundAt(const Quantities& q, double delta, double tau);
 
-// `boundcheck bounds --json`: keys `quantities`, `printed`, `assumptions`,
-// `errata` (a contract, see README).
-nlohmann::json ToJson(const Quantities& q, const Problem& problem);
-
-// A readable table of the same.
-std::string ToTable(const Quantities& q, const Problem& problem);
+// Presentation (ToJson, ToTable, the descriptor of each quantity): bounds/quantities_io.h.
+// Design queries (min_u_max_*): bounds/design_queries.h.
 
 }  // namespace boundcheck::bounds

@@ -12,6 +12,11 @@
 
 namespace boundcheck::bounds {
 
+// assump:reachable/norm is ||A|| <= 1; a computed spectral norm this close above 1 counts
+// as 1 (rounding of the SVD of an orthogonal or contractive A).
+inline constexpr double kNormAOneTolerance = 1e-12;
+inline bool NormAtMostOne(double norm_A) { return norm_A <= 1.0 + kNormAOneTolerance; }
+
 struct Reachability {
   int n = 0;      // states (A is n x n)
   int m = 0;      // inputs (B is n x m)

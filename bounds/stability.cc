@@ -386,4 +386,27 @@ double EpsilonMinimisingSupBound(double delta, int kappa, const DriftInputs& dri
   return EpsilonMinimising("EpsilonMinimisingSupBound", 0.0, delta, kappa, drift, estim);
 }
 
+double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
+                            double log_beta) {
+  if (!(tau >= 0.0)) {
+    throw InputError(fmt::format(
+        "FrozenStabilityBound: tau is {}, but must be >= 0 (prop:stability-random-varying-param)",
+        tau));
+  }
+  // ln sum_{k=0}^{tau-1} lambda^k, stable for lambda on either side of 1.
+  double log_sum = -std::numeric_limits<double>::infinity();
+  if (tau >= 1.0) {
+    if (log_lambda == 0.0) {
+      log_sum = std::log(tau);
+    } else if (log_lambda < 0.0) {
+      log_sum = std::log(-std::expm1(tau * log_lambda)) - std::log(-std::expm1(log_lambda));
+    } else {
+      // (lambda^tau - 1)/(lambda - 1): tau ln(lambda) + ln(1 - lambda^-tau) - ln(lambda - 1).
+      log_sum = tau * log_lambda + std::log(-std::expm1(-tau * log_lambda)) -
+                std::log(std::expm1(log_lambda));
+    }
+  }
+  return log_inv_gamma + LogSumExp(norm_x0 + tau * log_lambda, log_beta + log_sum);
+}
+
 }  // namespace boundcheck::bounds

@@ -212,4 +212,12 @@ double EpsilonMinimisingBoundAt(double tau, double delta, int kappa, const Drift
 double EpsilonMinimisingSupBound(double delta, int kappa, const DriftInputs& drift,
                                  const EstimationInputs& estim);
 
+// prop:stability-random-varying-param with constant h and tau_0 = 0 from a
+// deterministic x0 (E e^{|Xbar_0|} = e^{|x0|}):
+//   ln(1/gamma) + ln( e^{|x0|} lambda^tau + beta sum_{k=0}^{tau-1} lambda^k ),
+// in logs (log_lambda = ln lambda(h), log_beta = ln beta(h); any sign of
+// log_lambda). tau >= 0, else InputError.
+double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
+                            double log_beta);
+
 }  // namespace boundcheck::bounds

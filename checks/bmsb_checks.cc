@@ -297,7 +297,8 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   if (options.constants) {
     constants = *options.constants;
   } else {
-    const bounds::Quantities q = bounds::ComputeQuantities(problem);
+    const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+    const bounds::Quantities& q = *quantities;
     if (!q.bmsb_k || !q.Gamma_sb || !q.bmsb_p) {
       result.applicable = false;
       result.verdict = Verdict::kNotApplicable;
@@ -461,8 +462,9 @@ void RegisterBmsbChecks() {
                    if (ctx.problem == nullptr) {
                      return not_applicable("no plant given: assump:bmsb is about a plant's closed loop");
                    }
-                   const bounds::Quantities q =
-                       bounds::ComputeQuantities(*ctx.problem, {.certified_alternative = true});
+                   const std::shared_ptr<const bounds::Quantities> quantities =
+                       ctx.PlantQuantities();
+                   const bounds::Quantities& q = *quantities;
                    if (q.bmsb_source == "certified") {
                      return not_applicable(
                          "the plant uses the certificate itself ([bmsb] certify = true): "

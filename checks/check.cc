@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <charconv>
+#include <exception>
 #include <cmath>
 #include <string>
 #include <utility>
 
 #include <fmt/format.h>
 
+#include "bounds/quantities.h"
 #include "lib/errors.h"
 #include "lib/stats.h"
 
@@ -55,6 +57,53 @@ Verdict VerdictFromString(std::string_view text) {
   throw InputError(fmt::format(
       "VerdictFromString: verdict is '{}', but must be PASS, FAIL, INCONCLUSIVE or NOT-APPLICABLE",
       text));
+}
+
+struct QuantitiesOnce {
+  std::shared_ptr<const bounds::Quantities> value;
+  std::exception_ptr error;
+  bool done = false;
+};
+
+std::shared_ptr<QuantitiesOnce> MakeQuantitiesOnce() { return std::make_shared<QuantitiesOnce>(); }
+
+std::shared_ptr<const bounds::Quantities> CheckContext::PlantQuantities() const {
+  BOUNDCHECK_ASSERT(problem != nullptr, "PlantQuantities needs a plant");
+  if (quantities != nullptr) {
+    return std::shared_ptr<const bounds::Quantities>(std::shared_ptr<const bounds::Quantities>(),
+                                                     quantities);  // not owned
+  }
+  const auto compute = [this] {
+    return std::make_shared<const bounds::Quantities>(
+        bounds::ComputeQuantities(*problem, {.certified_alternative = true}));
+  };
+  if (!quantities_once) return compute();
+  QuantitiesOnce& once = *quantities_once;
+  if (!once.done) {
+    once.done = true;
+    try {
+      once.value = compute();
+    } catch (...) {
+      once.error = std::current_exception();
+    }
+  }
+  if (once.error) std::rethrow_exception(once.error);
+  return once.value;
+}
+
+std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
+                                            std::span<const std::string> ids) {
+  std::vector<std::string> failing;
+  for (const std::string& id : ids) {
+    const auto it = std::find_if(q.assumptions.begin(), q.assumptions.end(),
+                                 [&](const bounds::AssumptionStatus& a) { return a.id == id; });
+    if (it == q.assumptions.end()) {
+      failing.push_back(id + " (not evaluated)");
+    } else if (!it->holds) {
+      failing.push_back(fmt::format("{} ({})", id, it->detail));
+    }
+  }
+  return failing;
 }
 
 double CheckContext::PerturbFactor(const std::string& label) const {

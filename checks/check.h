@@ -36,6 +36,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -47,7 +48,15 @@
 
 #include "lib/problem.h"
 
+namespace boundcheck::bounds {
+struct Quantities;
+}  // namespace boundcheck::bounds
+
 namespace boundcheck::checks {
+
+// The quantities of one run, computed on first use (CheckContext::quantities_once).
+struct QuantitiesOnce;
+std::shared_ptr<QuantitiesOnce> MakeQuantitiesOnce();
 
 enum class ClaimKind { kDeterministic, kProbability, kExpectation };
 enum class Verdict {
@@ -128,10 +137,26 @@ struct CheckContext {
   // Optional: a long-running check may report the fraction of it done (called
   // on the calling thread; may be empty). Never changes a result.
   std::function<void(double)> progress;
+  // The plant's quantities (bounds::ComputeQuantities with the certified alternative),
+  // when the caller already has them (certify does): never recomputed by a check.
+  const bounds::Quantities* quantities = nullptr;
+  // Set by RunChecks when `quantities` is null: computes them on the first use and keeps
+  // them (or the exception they threw) for the rest of the run.
+  std::shared_ptr<QuantitiesOnce> quantities_once;
 
   // The factor for `label` (1 when absent).
   double PerturbFactor(const std::string& label) const;
+  // The plant's quantities: `quantities`, else the run's (quantities_once), else
+  // computed now (a check called on its own, e.g. by a test). Requires problem.
+  // Throws what bounds::ComputeQuantities throws.
+  std::shared_ptr<const bounds::Quantities> PlantQuantities() const;
 };
+
+// The assumptions among `ids` (bounds::AssumptionStatus::id) that fail for q, each as
+// "id (detail)", or "id (not evaluated)" when q has no status for it: the one rule
+// behind every NOT-APPLICABLE verdict (CheckSpec::required_assumptions).
+std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
+                                            std::span<const std::string> ids);
 
 // Parses "LABEL=FACTOR" (one --perturb argument). Throws InputError, e.g.
 //   "--perturb: 'lemma:x=abc' must be LABEL=FACTOR with FACTOR a number > 0".

@@ -95,7 +95,7 @@ PlantStatus ControlErrorPlantStatus(const Problem& p) {
   PlantStatus s;
   const bounds::Reachability r = bounds::ComputeReachability(p.A, p.B, p.kappa);
   s.reachable = r.reachable && p.kappa >= 1 && p.kappa <= p.n();
-  s.norm_ok = r.norm_A <= 1.0 + 1e-12;  // the tolerance of bounds/quantities.cc
+  s.norm_ok = bounds::NormAtMostOne(r.norm_A);
   if (!s.reachable) {
     s.reason = fmt::format("(A, B) is not kappa-step reachable with kappa = {} <= n (rank R = {})",
                            p.kappa, r.rank);
@@ -495,15 +495,10 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
                                bounds::ErrataForm form) {
   if (ctx.problem == nullptr) return EmptyNotApplicable(label, title, "needs a plant");
   const Problem& problem = *ctx.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
-
-  // Assumptions of the lemma: disturbance, reachable, exciting-noise, bmsb.
-  std::vector<std::string> failed;
-  for (const bounds::AssumptionStatus& a : q.assumptions) {
-    const bool needed = a.id == "assump:disturbance" || a.id.rfind("assump:reachable", 0) == 0 ||
-                        a.id == "assump:exciting-noise" || a.id == "assump:bmsb";
-    if (needed && !a.holds) failed.push_back(a.id);
-  }
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
+  // Assumptions of the lemma: disturbance, reachable, exciting-noise, bmsb (its spec).
+  const std::vector<std::string> failed = FailingRequiredAssumptions(ctx, label);
   if (!q.subgaussian_proxy || !q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
     return EmptyNotApplicable(label, title,
                               !q.subgaussian_proxy
@@ -699,7 +694,7 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
   r.notes = notes;
   if (!failed.empty()) {
     std::string ids;
-    for (const std::string& id : failed) ids += (ids.empty() ? "" : ", ") + id;
+    for (const std::string& id : failed) ids += (ids.empty() ? "" : "; ") + id;
     r.applicable = false;
     r.verdict = Verdict::kNotApplicable;
     r.notes = fmt::format("NOT-APPLICABLE: {} fails; {} violations found outside the lemma\n{}",
@@ -734,10 +729,11 @@ void RegisterDeterministicChecks() {
                  ClaimKind::kDeterministic, CheckMatrixPowerProductLemma});
   RegisterCheck({kBoundTimeStableLabel,
                  "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
-                 ClaimKind::kDeterministic, CheckBoundTimeStableLemma});
+                 ClaimKind::kDeterministic, CheckBoundTimeStableLemma, EstimationAssumptions()});
   RegisterCheck({kBoundTimeStablePrintedLabel,
                  "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
-                 ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma});
+                 ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma,
+                 EstimationAssumptions()});
 }
 
 }  // namespace boundcheck::checks

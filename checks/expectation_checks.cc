@@ -13,6 +13,7 @@
 
 #include "bounds/noise.h"
 #include "bounds/perturbation.h"
+#include "bounds/quantities.h"
 #include "bounds/reachability.h"
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
@@ -236,7 +237,16 @@ std::string Describe(const Eigen::VectorXd& v) {
 // The model
 // ---------------------------------------------------------------------------
 
+// The assumptions of lemma:stability-deterministic-param the checks need: W sub-Gaussian
+// and ||A|| <= 1 (not assump:large-sat-level: lambda(eps) > 1 is allowed).
+const std::vector<std::string> kDriftAssumptions = {"assump:disturbance",
+                                                    "assump:reachable/norm"};
+
 DriftModel BuildDriftModel(const Problem& problem) {
+  return BuildDriftModel(problem, bounds::ComputeQuantities(problem));
+}
+
+DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) {
   DriftModel m;
   m.A = problem.A;
   m.B = problem.B;
@@ -248,51 +258,49 @@ DriftModel BuildDriftModel(const Problem& problem) {
   m.g = r.g;
   m.A_kappa = r.A_kappa;
   m.sigma_min_g = r.sigma_min_g;
-  std::vector<std::string> failed;
+  const std::vector<std::string> failed = FailingAssumptions(q, kDriftAssumptions);
   const bool gaussian = problem.w_law == DisturbanceLaw::kGaussian;
-  if (!gaussian)
-    failed.push_back(fmt::format("assump:disturbance ({} W)", ToString(problem.w_law)));
-  const bool norm_ok = r.norm_A <= 1.0 + 1e-12;  // the tolerance of bounds/quantities.cc
-  if (!norm_ok) failed.push_back(fmt::format("assump:reachable (||A|| = {:.6g} > 1)", r.norm_A));
+  const bool norm_ok = bounds::NormAtMostOne(r.norm_A);
   const bool reachable = r.reachable && problem.kappa <= problem.n();
   if (!reachable) {
     m.reason = fmt::format("(A, B) is not kappa-step reachable (rank R_* = {}, n = {}, kappa = {})",
                            r.rank, problem.n(), problem.kappa);
     return m;
   }
-  const bounds::PerturbationConstants pc =
-      bounds::ComputePerturbationConstants(problem.A, problem.B, problem.kappa);
-  if (!pc.defined) {
-    m.reason = "m_q, M_q undefined: " + pc.reason;
+  const std::optional<bounds::DriftInputs> drift = bounds::DriftInputsOf(problem, q);
+  if (!drift) {
+    m.reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
     return m;
   }
-  const bounds::NoiseConstants nc = bounds::ComputeNoiseConstants(problem, r.R);
-  m.drift = {r.norm_R, r.norm_R_pinv, pc.M_q, pc.m_q, m.D, nc.M_Vbar, nc.M_Wbar};
+  m.drift = *drift;
+  const double m_q = drift->m_q;
   const bounds::LogExpectation v2 =
       bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
   m.log_E_exp_2V = v2.value + kNoiseErrorMargin * v2.error_estimate;
   if (gaussian) {
-    const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * nc.Sigma_Wbar);
+    const Eigen::MatrixXd Sigma_Wbar =
+        bounds::SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
+    const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * Sigma_Wbar);
     m.log_E_exp_2W = w2.value + kNoiseErrorMargin * w2.error_estimate;
   } else {
     m.log_E_exp_2W = kInf;
   }
   // eps: the theorem's eps when the plant has one, else m_q/2; and m_q itself.
-  const double margin = std::isfinite(nc.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
+  const double margin = std::isfinite(m.drift.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
   if (margin > 0.0) {
     const double eps_max = bounds::EpsilonMax(m.drift);
     const double eps = problem.epsilon.value_or(0.5 * eps_max);
-    m.epsilons.push_back(std::min(eps, pc.m_q));
+    m.epsilons.push_back(std::min(eps, m_q));
     m.eps_note = fmt::format("eps = {:.6g} (the plant's theorem eps) and m_q = {:.6g}",
-                             m.epsilons[0], pc.m_q);
+                             m.epsilons[0], m_q);
   } else {
-    m.epsilons.push_back(0.5 * pc.m_q);
+    m.epsilons.push_back(0.5 * m_q);
     m.eps_note = fmt::format(
         "eps = m_q/2 = {:.6g} and m_q = {:.6g} (assump:large-sat-level fails, margin {:.4g}: "
         "not needed by these claims, but lambda(eps) > 1)",
-        0.5 * pc.m_q, pc.m_q, margin);
+        0.5 * m_q, m_q, margin);
   }
-  if (m.epsilons[0] < pc.m_q) m.epsilons.push_back(pc.m_q);
+  if (m.epsilons[0] < m_q) m.epsilons.push_back(m_q);
   m.defined = true;
   m.variance_bounds = norm_ok && gaussian;
   m.applicable = failed.empty();
@@ -431,7 +439,7 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
   if (ctx.problem == nullptr)
     return NothingToSimulate(kDriftConditionsLabel, title, "needs a plant");
   const Problem& problem = *ctx.problem;
-  const DriftModel model = BuildDriftModel(problem);
+  const DriftModel model = BuildDriftModel(problem, *ctx.PlantQuantities());
   if (!model.defined) return NothingToSimulate(kDriftConditionsLabel, title, model.reason);
   CheckResult r;
   r.claim = kDriftConditionsLabel;
@@ -491,7 +499,7 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   if (ctx.problem == nullptr)
     return NothingToSimulate(kMultiStepDriftLabel, title, "needs a plant");
   const Problem& problem = *ctx.problem;
-  const DriftModel model = BuildDriftModel(problem);
+  const DriftModel model = BuildDriftModel(problem, *ctx.PlantQuantities());
   if (!model.defined) return NothingToSimulate(kMultiStepDriftLabel, title, model.reason);
   CheckResult r;
   r.claim = kMultiStepDriftLabel;
@@ -556,11 +564,11 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
 void RegisterExpectationChecks() {
   RegisterCheck({kDriftConditionsLabel,
                  "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K",
-                 ClaimKind::kExpectation, CheckDriftConditions});
+                 ClaimKind::kExpectation, CheckDriftConditions, kDriftAssumptions});
   RegisterCheck({kMultiStepDriftLabel,
                  "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen "
                  "estimate)",
-                 ClaimKind::kExpectation, CheckMultiStepDriftBound});
+                 ClaimKind::kExpectation, CheckMultiStepDriftBound, kDriftAssumptions});
 }
 
 }  // namespace boundcheck::checks

@@ -59,6 +59,7 @@
 #include <Eigen/Dense>
 
 #include "bounds/drift.h"
+#include "bounds/quantities.h"
 #include "checks/check.h"
 #include "lib/problem.h"
 
@@ -92,7 +93,8 @@ struct DriftModel {
 };
 // Never throws for a plant that fails an assumption (that is recorded);
 // InputError for invalid input as bounds/ throws it.
-DriftModel BuildDriftModel(const Problem& problem);
+DriftModel BuildDriftModel(const Problem& problem);  // computes the quantities
+DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q);
 
 // c(z) = A^kappa z + R_* sat_D(-gbar z) for the gain gbar = g(Abar, Bbar).
 Eigen::VectorXd DeterministicPart(const DriftModel& model, const Eigen::MatrixXd& gbar,

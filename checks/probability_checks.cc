@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "bounds/estim_bound.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
@@ -41,87 +42,6 @@ class NormalDraws {
   std::mt19937_64 engine_;
 };
 
-// c = 3(pi^2/6 - 1), the union-bound constant of prop:estim-bound-all-time.
-double UnionConstant() { return 3.0 * (M_PI * M_PI / 6.0 - 1.0); }
-
-// The spectrum-dependent parts of p(T, delta') and the sample-size condition.
-struct EstimTerms {
-  int n = 0, N = 0;
-  double lambda_min = 0, lambda_max = 0, log_det = 0;
-  double a = 0, b = 0;  // C_1(T) = a T^2 + b
-  double log_cp_over_p = 0;
-  double noise_factor = 0;    // (c_err sqrt(sigma2)/p)^2
-  double burn_in_factor = 0;  // c_T k / p^2
-};
-
-EstimTerms TermsOf(const bounds::EstimationInputs& in) {
-  const bounds::GammaSpectrum g = bounds::GammaSbSpectrum(in);  // validates `in`
-  EstimTerms t;
-  t.n = in.n;
-  t.N = in.n + in.m;
-  t.lambda_min = g.lambda_min;
-  t.lambda_max = g.lambda_max;
-  t.log_det = g.log_det;
-  const double u2 = in.D * in.D + in.tr_Sigma_V;
-  t.a = 4.0 * (in.norm_B * in.norm_B * u2 + in.tr_Sigma_W);
-  t.b = 4.0 * in.norm_x0 * in.norm_x0 + 2.0 * u2 + g.lambda_max;
-  t.log_cp_over_p = std::log(in.constants.c_p / in.p);
-  t.noise_factor = std::pow(in.constants.c_err * std::sqrt(in.sigma2) / in.p, 2);
-  t.burn_in_factor = in.constants.c_T * in.k / (in.p * in.p);
-  return t;
-}
-
-void RequireArgs(const char* function, double T, double log_inv_delta_prime) {
-  if (!(T >= 1.0) || !std::isfinite(T)) {
-    throw InputError(fmt::format("{}: T is {}, but must be finite and >= 1 (prop:estim-bound)",
-                                 function, T));
-  }
-  if (!(log_inv_delta_prime > 0.0) || !std::isfinite(log_inv_delta_prime)) {
-    throw InputError(fmt::format(
-        "{}: ln(1/delta') is {}, but must be finite and > 0 (prop:estim-bound)", function,
-        log_inv_delta_prime));
-  }
-}
-
-double PFromTerms(double T, double L, const EstimTerms& t) {
-  const double log_c1 = std::log(t.a * T * T + t.b);
-  const double bracket = t.n + t.N * t.log_cp_over_p + t.N * (log_c1 + L) - t.log_det + L;
-  return std::sqrt(t.noise_factor * bracket / (T * t.lambda_min));
-}
-
-double RhsFromTerms(double T, double L, const EstimTerms& t) {
-  const double log_c1 = std::log(t.a * T * T + t.b);
-  return t.burn_in_factor * (L + 2.0 * t.N * t.log_cp_over_p + t.N * (log_c1 + L) - t.log_det);
-}
-
-// ln(1/delta) for e(T, delta) = p(T, delta/(c (T+1)^2)).
-double AllTimeLogInvDeltaPrime(double T, double log_inv_delta) {
-  return log_inv_delta + std::log(UnionConstant()) + 2.0 * std::log1p(T);
-}
-
-std::optional<const bounds::AssumptionStatus*> FindAssumption(const bounds::Quantities& q,
-                                                              const std::string& id) {
-  for (const auto& a : q.assumptions) {
-    if (a.id == id) return &a;
-  }
-  return std::nullopt;
-}
-
-// Checks that the listed assumptions hold; returns the failing ones as text.
-std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
-                                            const std::vector<std::string>& ids) {
-  std::vector<std::string> failing;
-  for (const std::string& id : ids) {
-    const auto a = FindAssumption(q, id);
-    if (!a) {
-      failing.push_back(id + " (not evaluated)");
-    } else if (!(*a)->holds) {
-      failing.push_back(fmt::format("{} ({})", id, (*a)->detail));
-    }
-  }
-  return failing;
-}
-
 std::string Join(const std::vector<std::string>& parts, const char* sep) {
   std::string out;
   for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -130,13 +50,6 @@ std::string Join(const std::vector<std::string>& parts, const char* sep) {
   }
   return out;
 }
-
-const std::vector<std::string> kEstimationAssumptions = {
-    "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
-    "assump:exciting-noise", "assump:bmsb"};
-const std::vector<std::string> kFrozenAssumptions = {
-    "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
-    "assump:exciting-noise", "F5:nonsingular-A"};
 
 struct Common {
   CheckResult result;
@@ -227,58 +140,12 @@ std::int64_t ScaledTrials(std::int64_t base, double size_scale) {
                                 std::llround(static_cast<double>(base) * size_scale));
 }
 
-double EstimBoundP(double T, double log_inv_delta_prime, const bounds::EstimationInputs& in) {
-  RequireArgs("EstimBoundP", T, log_inv_delta_prime);
-  return PFromTerms(T, log_inv_delta_prime, TermsOf(in));
-}
-
-double EstimBoundConditionRhs(double T, double log_inv_delta_prime,
-                              const bounds::EstimationInputs& in) {
-  RequireArgs("EstimBoundConditionRhs", T, log_inv_delta_prime);
-  return RhsFromTerms(T, log_inv_delta_prime, TermsOf(in));
-}
-
-std::int64_t EstimBoundRequiredT(double log_inv_delta_prime, const bounds::EstimationInputs& in) {
-  RequireArgs("EstimBoundRequiredT", 1.0, log_inv_delta_prime);
-  const EstimTerms t = TermsOf(in);
-  double T = 1.0;
-  for (int iter = 0; iter < 10000; ++iter) {
-    const double next = std::max(1.0, std::ceil(RhsFromTerms(T, log_inv_delta_prime, t)));
-    if (!(next < 9.0e18)) {
-      throw NumericalError("EstimBoundRequiredT: the required T exceeds 9e18 (prop:estim-bound)",
-                           next);
-    }
-    if (next <= T) return static_cast<std::int64_t>(T);
-    T = next;
-  }
-  throw NumericalError("EstimBoundRequiredT: the fixed-point iteration did not settle", T);
-}
-
-double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
-                            double log_beta) {
-  if (!(tau >= 0.0)) {
-    throw InputError(fmt::format(
-        "FrozenStabilityBound: tau is {}, but must be >= 0 (prop:stability-random-varying-param)",
-        tau));
-  }
-  // ln sum_{k=0}^{tau-1} lambda^k, stable for lambda on either side of 1.
-  double log_sum = -kInf;
-  if (tau >= 1.0) {
-    if (log_lambda == 0.0) {
-      log_sum = std::log(tau);
-    } else if (log_lambda < 0.0) {
-      log_sum = std::log(-std::expm1(tau * log_lambda)) - std::log(-std::expm1(log_lambda));
-    } else {
-      // (lambda^tau - 1)/(lambda - 1): tau ln(lambda) + ln(1 - lambda^-tau) - ln(lambda - 1).
-      log_sum = tau * log_lambda + std::log(-std::expm1(-tau * log_lambda)) -
-                std::log(std::expm1(log_lambda));
-    }
-  }
-  return log_inv_gamma + bounds::LogSumExp(norm_x0 + tau * log_lambda, log_beta + log_sum);
-}
-
 PlantInputs PlantInputsOf(const Problem& problem) {
   return PlantInputsOf(problem, bounds::ComputeQuantities(problem));
+}
+
+PlantInputs PlantInputsOf(const CheckContext& ctx) {
+  return PlantInputsOf(*ctx.problem, *ctx.PlantQuantities());
 }
 
 PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q) {
@@ -291,11 +158,11 @@ PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q) {
     out.estimation_ok = true;
     out.estim = *bounds::EstimationInputsOf(problem, q);
   }
-  if (!q.M_q || !q.m_q) {
-    out.drift_reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
-  } else {
+  if (const std::optional<bounds::DriftInputs> drift = bounds::DriftInputsOf(problem, q)) {
     out.drift_ok = true;
-    out.drift = {q.norm_R, q.norm_R_pinv, *q.M_q, *q.m_q, problem.D(), q.M_Vbar, q.M_Wbar};
+    out.drift = *drift;
+  } else {
+    out.drift_reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
   }
   return out;
 }
@@ -368,16 +235,17 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const PlantInputs in = PlantInputsOf(problem, q);
   const double delta = problem.delta;
   const double delta_prime = delta / 3.0;
   const double L = std::log(1.0 / delta_prime);
-  std::vector<std::string> failing = FailingAssumptions(q, kEstimationAssumptions);
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kEstimBoundLabel);
   std::int64_t T = problem.simulation.horizon;
   double bound = kNaN;
   if (in.estimation_ok) {
-    const std::int64_t required = EstimBoundRequiredT(L, in.estim);
+    const std::int64_t required = bounds::EstimBoundRequiredT(L, in.estim);
     c.notes.push_back(fmt::format(
         "sample-size condition of prop:estim-bound at delta' = {:.6g}: T >= {} (the smallest T "
         "with T >= (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + ln det(C_1(T)/delta' Gamma^-1)))",
@@ -390,7 +258,7 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
           "plant's horizon T = {} instead",
           required, kEstimBoundMaxT, T));
     }
-    bound = c.factor * EstimBoundP(static_cast<double>(T), L, in.estim);
+    bound = c.factor * bounds::EstimBoundP(static_cast<double>(T), L, in.estim);
   } else {
     failing.push_back(in.estimation_reason);
   }
@@ -430,10 +298,11 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const PlantInputs in = PlantInputsOf(problem, q);
   const double delta = problem.delta;
-  std::vector<std::string> failing = FailingAssumptions(q, kEstimationAssumptions);
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kEstimBoundAllTimeLabel);
   c.result.delta = delta;
   c.result.bound = c.factor;
   if (!in.estimation_ok) {
@@ -466,11 +335,9 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
   const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
   const std::int64_t H = std::min<std::int64_t>(2 * T0, kAllTimeMaxHorizon);
   const std::int64_t trials = ScaledTrials(kAllTimeTrials, ctx.size_scale);
-  const EstimTerms terms = TermsOf(in.estim);
+  const bounds::EstimBoundTerms terms(in.estim);
   const double log_inv_delta = std::log(1.0 / delta);
-  const auto e_of = [terms, log_inv_delta](double T) {
-    return PFromTerms(T, AllTimeLogInvDeltaPrime(T, log_inv_delta), terms);
-  };
+  const auto e_of = [terms, log_inv_delta](double T) { return terms.AllTimeE(T, log_inv_delta); };
   const double factor = c.factor;
   sim::Options o = BaseOptions(ctx, c.seed, trials, H);
   o.bounds.push_back(sim::BoundCurve::FromFunction(
@@ -535,10 +402,11 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const PlantInputs in = PlantInputsOf(problem, q);
   const double gamma = problem.delta;
-  std::vector<std::string> failing = FailingAssumptions(q, kFrozenAssumptions);
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kStabilityVaryingParamLabel);
   const int n = problem.n(), m = problem.m();
   Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
   double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
@@ -597,7 +465,7 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
   const double log_inv_gamma = std::log(1.0 / gamma);
   const double norm_x0 = problem.x0.norm();
   const auto family = TauFamily(r, [&](double tau) {
-    return in.drift_ok ? factor * FrozenStabilityBound(tau, log_inv_gamma, norm_x0, log_lambda,
+    return in.drift_ok ? factor * bounds::FrozenStabilityBound(tau, log_inv_gamma, norm_x0, log_lambda,
                                                        log_beta)
                        : kNaN;
   });
@@ -641,15 +509,6 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, double claimed_delt
   c.notes.push_back(c.result.notes);
 }
 
-std::vector<std::string> TheoremFailing(const bounds::Quantities& q) {
-  std::vector<std::string> failing;
-  for (const auto& a : q.assumptions) {
-    if (a.required_by_theorem && !a.holds) failing.push_back(fmt::format("{} ({})", a.id, a.detail));
-  }
-  if (!q.epsilon) failing.push_back("no admissible epsilon");
-  return failing;
-}
-
 }  // namespace
 
 CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
@@ -661,10 +520,12 @@ CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const PlantInputs in = PlantInputsOf(problem, q);
   const double delta = problem.delta;
-  std::vector<std::string> failing = TheoremFailing(q);
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kStabilityAllEpsilonLabel);
+  if (!q.epsilon) failing.push_back("no admissible epsilon");
   std::optional<bounds::StabilityBoundParts> parts;
   if (q.epsilon && in.drift_ok && in.estimation_ok) {
     parts = bounds::TheoremBoundParts(*q.epsilon, bounds::FailureProbability::FromDelta(delta),
@@ -694,10 +555,12 @@ CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const PlantInputs in = PlantInputsOf(problem, q);
   const double delta = problem.delta;
-  std::vector<std::string> failing = TheoremFailing(q);
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kSimplifiedBoundLabel);
+  if (!q.epsilon) failing.push_back("no admissible epsilon");
   std::optional<bounds::SimplifiedBoundConstants> sb;
   if (q.epsilon && in.drift_ok && in.estimation_ok) {
     sb = bounds::SimplifiedBound(*q.epsilon, problem.kappa, in.drift, in.estim,
@@ -727,10 +590,10 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const bounds::Quantities q = bounds::ComputeQuantities(problem);
+  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
+  const bounds::Quantities& q = *quantities;
   const double gamma = problem.delta / 2.0;
-  std::vector<std::string> failing =
-      FailingAssumptions(q, {"assump:reachable/norm", "assump:exciting-noise"});
+  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kCombinedMainResultLabel);
   const double growth = q.norm_R * problem.D() + q.M_Vbar + q.M_Wbar;
   const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
   if (!defined) failing.push_back(fmt::format("||R_*|| D + M_Vbar + M_Wbar = {} is not finite", growth));
@@ -752,20 +615,24 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
 }
 
 void RegisterProbabilityChecks() {
-  const auto add = [](const char* label, const char* title, CheckResult (*fn)(const CheckContext&)) {
-    RegisterCheck(CheckSpec{label, title, ClaimKind::kProbability, fn});
+  const auto add = [](const char* label, const char* title, CheckResult (*fn)(const CheckContext&),
+                      std::vector<std::string> required) {
+    RegisterCheck(CheckSpec{label, title, ClaimKind::kProbability, fn, std::move(required)});
   };
   add(kEstimBoundLabel, "estimation error at one fixed T (prop:estim-bound as applied)",
-      CheckEstimBound);
+      CheckEstimBound, EstimationAssumptions());
   add(kEstimBoundAllTimeLabel, "estimation error for all T >= T_0 (every step)",
-      CheckEstimBoundAllTime);
+      CheckEstimBoundAllTime, EstimationAssumptions());
   add(kStabilityVaryingParamLabel, "stability bound with a frozen estimate on the h-ball boundary",
-      CheckStabilityVaryingParam);
-  add(kStabilityAllEpsilonLabel, "Theorem 2 stability bound, per tau", CheckStabilityAllEpsilon);
+      CheckStabilityVaryingParam,
+      {"assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
+       "assump:exciting-noise", "F5:nonsingular-A"});
+  add(kStabilityAllEpsilonLabel, "Theorem 2 stability bound, per tau", CheckStabilityAllEpsilon,
+      TheoremAssumptions());
   add(kSimplifiedBoundLabel, "Theorem 1 (simplified) stability bound, per tau",
-      CheckSimplifiedBound);
+      CheckSimplifiedBound, TheoremAssumptions());
   add(kCombinedMainResultLabel, "worst-case Markov bound shared by the theorems, per tau",
-      CheckCombinedMainResult);
+      CheckCombinedMainResult, {"assump:reachable/norm", "assump:exciting-noise"});
 }
 
 }  // namespace boundcheck::checks

@@ -23,7 +23,7 @@
 // Common rules (docs/checker.md, "Probability claims of the theorems"):
 // * The claim's BOUND (the threshold, not the probability) is multiplied by
 //   ctx.PerturbFactor(label): the negative control.
-// * Applicability is decided from the plant (bounds::ComputeQuantities), never
+// * Applicability is decided from the plant (CheckSpec::required_assumptions), never
 //   from the data; a check whose assumption fails still simulates and reports
 //   (NOT-APPLICABLE), and the notes say which assumption and why.
 // * Per-tau claims (the theorems hold for each fixed tau, ERRATA F14) are
@@ -48,7 +48,9 @@
 #include <vector>
 
 #include "bounds/drift.h"
+#include "bounds/estim_bound.h"
 #include "bounds/estimation.h"
+#include "bounds/stability.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
 #include "lib/problem.h"
@@ -91,36 +93,13 @@ std::int64_t ScaledTrials(std::int64_t base, double size_scale);
 // The bounds (exposed for tests)
 // ---------------------------------------------------------------------------
 
-// p(T, delta', x0) of the proof of prop:estim-bound-all-time (before
-// eqn:prop-estim-bound-all-time-12), ERRATA E4 applied (sigma^2 = the
-// sub-Gaussian proxy in.sigma2, where the proof writes lambda_min(Sigma_W)):
-//   (c_err sqrt(sigma2)/p) sqrt( (T lambda_min(Gamma))^{-1} ( n + N ln(c_p/p)
-//       + N ln(C_1(T)/delta') - ln det Gamma + ln(1/delta') ) ),
-// C_1(T) = 4|x0|^2 + 2(D^2 + tr Sigma_V) + 4(||B||^2 (D^2 + tr Sigma_V) + tr Sigma_W) T^2
-//          + lambda_max(Gamma).
-// Identity (tested): p(T, delta/(c (T+1)^2)) = e(T, delta) with c = 3(pi^2/6 - 1).
-// T >= 1, log_inv_delta_prime = ln(1/delta') > 0.
-double EstimBoundP(double T, double log_inv_delta_prime, const bounds::EstimationInputs& in);
-
-// The right side of the sample-size condition of prop:estim-bound at delta':
-//   (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + N ln(C_1(T)/delta') - ln det Gamma).
-double EstimBoundConditionRhs(double T, double log_inv_delta_prime,
-                              const bounds::EstimationInputs& in);
-
-// The smallest integer T >= 1 with T >= EstimBoundConditionRhs(T) (fixed-point
-// iteration T <- ceil(rhs(T)) from T = 1, which increases to it because rhs is
-// increasing in T). Beyond it the condition holds for every larger T, since
-// rhs'(T) <= 2N c_T k/(p^2 T) < 1 there (tested). In double precision: a tie
-// within rounding may move it by one.
-std::int64_t EstimBoundRequiredT(double log_inv_delta_prime, const bounds::EstimationInputs& in);
-
-// prop:stability-random-varying-param with constant h and tau_0 = 0 from a
-// deterministic x0 (E e^{|Xbar_0|} = e^{|x0|}):
-//   ln(1/gamma) + ln( e^{|x0|} lambda^tau + beta sum_{k=0}^{tau-1} lambda^k ),
-// in logs (log_lambda = ln lambda(h), log_beta = ln beta(h); any sign of
-// log_lambda). tau >= 0.
-double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
-                            double log_beta);
+// The paper quantities these checks evaluate live in bounds/ (estim_bound.h:
+// p(T, delta'), the sample-size condition and the required T of prop:estim-bound;
+// stability.h: FrozenStabilityBound of prop:stability-random-varying-param).
+using bounds::EstimBoundConditionRhs;
+using bounds::EstimBoundP;
+using bounds::EstimBoundRequiredT;
+using bounds::FrozenStabilityBound;
 
 // The plant's inputs of bounds/ (as ComputeQuantities builds them, but with the
 // plant's [bound.constants] profile). ok = false (with the reason) when the
@@ -135,6 +114,7 @@ struct PlantInputs {
 };
 PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q);
 PlantInputs PlantInputsOf(const Problem& problem);  // computes the quantities
+PlantInputs PlantInputsOf(const CheckContext& ctx);  // ctx.PlantQuantities()
 
 // ---------------------------------------------------------------------------
 // A family of per-tau probability claims in one result (see the top)

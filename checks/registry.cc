@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "bounds/quantities.h"
 #include "checks/deterministic_checks.h"
 #include "checks/expectation_checks.h"
 #include "checks/bmsb_checks.h"
@@ -21,6 +22,28 @@ std::vector<CheckSpec>& Storage() {
 }
 
 }  // namespace
+
+const std::vector<std::string>& TheoremAssumptions() {
+  static const std::vector<std::string> ids = {
+      "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
+      "assump:exciting-noise", "F5:nonsingular-A", "assump:large-sat-level", "assump:bmsb"};
+  return ids;
+}
+
+const std::vector<std::string>& EstimationAssumptions() {
+  static const std::vector<std::string> ids = {"assump:disturbance", "assump:reachable/norm",
+                                               "assump:reachable/rank", "assump:exciting-noise",
+                                               "assump:bmsb"};
+  return ids;
+}
+
+std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
+                                                    std::string_view label) {
+  const CheckSpec* spec = FindCheck(label);
+  BOUNDCHECK_ASSERT(spec != nullptr, "FailingRequiredAssumptions: unregistered label");
+  if (ctx.problem == nullptr || spec->required_assumptions.empty()) return {};
+  return FailingAssumptions(*ctx.PlantQuantities(), spec->required_assumptions);
+}
 
 void RegisterBuiltinChecks() {
   // Set before the calls: each Register*Checks() calls RegisterCheck, which
@@ -79,11 +102,28 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
       if (wanted.count(s.label) != 0) selected.push_back(&s);
     }
   }
+  // The plant's quantities are computed once for the whole run (on first use).
+  CheckContext run_ctx = ctx;
+  if (run_ctx.quantities == nullptr && !run_ctx.quantities_once) {
+    run_ctx.quantities_once = MakeQuantitiesOnce();
+  }
   RunReport report;
   for (const CheckSpec* spec : selected) {
     CheckResult r;
     try {
-      r = spec->run(ctx);
+      r = spec->run(run_ctx);
+      // The one applicability rule: a failing required assumption makes the result
+      // NOT-APPLICABLE, whatever the check concluded.
+      const std::vector<std::string> failing = FailingRequiredAssumptions(run_ctx, spec->label);
+      if (!failing.empty() && (r.applicable || r.verdict != Verdict::kNotApplicable)) {
+        r.applicable = false;
+        r.verdict = Verdict::kNotApplicable;
+        if (r.notes.find("NOT-APPLICABLE") == std::string::npos) {
+          std::string why;
+          for (const std::string& f : failing) why += (why.empty() ? "" : "; ") + f;
+          r.notes += (r.notes.empty() ? "" : "\n") + ("NOT-APPLICABLE: " + why);
+        }
+      }
     } catch (const NumericalError& e) {
       r = CheckResult{};
       r.kind = spec->kind;

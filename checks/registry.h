@@ -27,7 +27,23 @@ struct CheckSpec {
   // RunChecks fills them from the spec. A violated bound is a result, not an
   // exception; InputError means the context or problem cannot be used.
   std::function<CheckResult(const CheckContext&)> run;
+  // The assumptions the claim needs (bounds::AssumptionStatus::id, e.g.
+  // "assump:bmsb"): when one fails for the plant the result is NOT-APPLICABLE. The check
+  // still runs and reports what happened; it places the note (FailingRequiredAssumptions)
+  // and RunChecks enforces the verdict. Empty: the claim needs no plant assumption.
+  std::vector<std::string> required_assumptions = {};
 };
+
+// The required assumptions of theorem:stability-bound-all-epsilon, in the order of
+// bounds::Quantities::assumptions (the theorem's hypotheses and ERRATA F5).
+const std::vector<std::string>& TheoremAssumptions();
+// The assumptions of prop:estim-bound-all-time (and of lemma:bound-time-stable).
+const std::vector<std::string>& EstimationAssumptions();
+
+// The failing required assumptions of the registered check `label` for ctx's plant,
+// each as "id (detail)" (FailingAssumptions); empty without a plant.
+std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
+                                                    std::string_view label);
 
 // Adds a check. A duplicate or empty label, or an empty `run`, is a
 // programming error (BOUNDCHECK_ASSERT aborts).

@@ -87,11 +87,13 @@ ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violation
 
 // Group-sequential version for stopping a Monte Carlo run early: at most
 // max_looks interim analyses of the cumulative counts, each the test above at
-// level alpha / max_looks (Bonferroni over the looks). Stopping at the first
-// decisive look keeps P(false FAIL) <= alpha and P(false PASS) <= alpha,
-// whatever the look times (they may depend on the data seen so far), because
-// the error event at the stopping look is contained in "an error at some
-// look". Counts must be cumulative and nondecreasing; a look after a decisive
+// level alpha / max_looks (Bonferroni over the looks). The look times (the trial
+// counts n_1 < ... < n_K) must be fixed before any data is seen: then stopping at the
+// first decisive look keeps P(false FAIL) <= alpha and P(false PASS) <= alpha, because
+// the error event at the stopping look is contained in "an error at one of the K
+// planned looks". Choosing when to look from the data does not keep alpha (looking
+// whenever a PASS would be reached gives P(false PASS) ~ 0.1-0.3 at alpha = 0.05).
+// No check uses it: every check runs a fixed, pre-planned number of trials. Counts must be cumulative and nondecreasing; a look after a decisive
 // one, or beyond max_looks, throws InputError. The p-values reported for the
 // family-wise control are the current look's, times max_looks (capped at 1).
 class SequentialProbabilityTest {

@@ -3,7 +3,7 @@
 #include <iostream>
 #include <string>
 
-#include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "app/cli/commands.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "bounds/estimation.h"
+#include "bounds/quantities_io.h"
 #include "app/report/figure.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -293,69 +294,6 @@ std::string CountsText(const CheckCounts& c) {
                      c.inconclusive, c.not_applicable);
 }
 
-// Labels of the quantities of bounds::ToJson (key -> symbol, paper label), in
-// the order of the report. Keys not listed are appended in JSON order.
-struct QuantityLabel {
-  const char* key;
-  const char* symbol;
-  const char* label;
-};
-constexpr QuantityLabel kQuantityLabels[] = {
-    {"norm_A", "‖A‖", "assump:reachable"},
-    {"spectral_radius_A", "ρ(A)", "assump:reachable"},
-    {"controllability_index", "controllability index of (A, B)", "assump:reachable"},
-    {"rank_R", "rank R_κ(A, B)", "assump:reachable"},
-    {"rank_tolerance", "SVD rank tolerance", "assump:reachable"},
-    {"norm_R", "‖R_*‖, R_* = R_κ(A, B)", "assump:reachable"},
-    {"norm_R_pinv", "‖R_*^†‖", "assump:large-sat-level"},
-    {"sigma_min_RRt", "σ_min(R_* R_*ᵀ)", "def:q_7 (E2)"},
-    {"sigma_min_g", "σ_min(g(A, B))", "def:q_1 (F5)"},
-    {"q3", "q_3", "def:q_1 (lemma:control-error)"},
-    {"q4", "q_4", "def:q_1 (lemma:control-error)"},
-    {"q1", "q_1", "def:q_1 (F4)"},
-    {"m_q", "m_q", "def:m_q (lemma:control-error-simplified, F1)"},
-    {"M_q", "M_q", "def:M_q (lemma:control-error-simplified)"},
-    {"M_Wbar", "M_W̄ = ln E e^{|W̄_τ|}", "eqn:closed-loop-system (E1)"},
-    {"M_Wbar_method", "M_W̄: method", "eqn:closed-loop-system"},
-    {"M_Wbar_error", "M_W̄: error estimate", "eqn:closed-loop-system"},
-    {"M_Vbar", "M_V̄ = ln E e^{|V̄_τ|}", "eqn:closed-loop-system (F10)"},
-    {"M_Vbar_method", "M_V̄: method", "eqn:closed-loop-system"},
-    {"M_Vbar_error", "M_V̄: error estimate", "eqn:closed-loop-system"},
-    {"tr_Sigma_V", "tr Σ_V", "def:e"},
-    {"tr_Sigma_W", "tr Σ_W", "def:e"},
-    {"subgaussian_proxy", "sub-Gaussian variance proxy σ² of W", "def:e (E4)"},
-    {"assumption3_margin", "D/‖R_*^†‖ − M_V̄ − M_W̄", "assump:large-sat-level"},
-    {"epsilon", "ε", "theorem:stability-bound-all-epsilon"},
-    {"epsilon_defaulted", "ε defaulted (half of ε_max)", "theorem:stability-bound-all-epsilon"},
-    {"epsilon_max", "ε_max = min(m_q, (‖R_*‖ M_q D)^{-1}(D/‖R_*^†‖ − M_V̄ − M_W̄))",
-     "theorem:stability-bound-all-epsilon"},
-    {"lambda", "λ(ε)", "def:lambda"},
-    {"beta", "β(ε)", "def:beta"},
-    {"N3", "N_3 = β(ε)/(1 − λ(ε))", "theorem:simplified-bound-v3"},
-    {"log_N3", "ln N_3", "theorem:simplified-bound-v3"},
-    {"T0", "T_0(δ, x_0)", "def:T_0 (F3)"},
-    {"T0_half_delta", "T_0(δ/2, x_0)", "def:T_0 (F3)"},
-    {"e_at_T0", "e(T_0, δ, x_0)", "def:e"},
-    {"tau0_prime", "τ_0'(ε, δ/2, x_0)", "def:tau_0' (F3)"},
-    {"tau0_prime_decimal", "τ_0' (exact, decimal)", "def:tau_0'"},
-    {"tau0_prime_approx", "τ_0' (as a double)", "def:tau_0'"},
-    {"tau0_prime_outside_eps", "ε = m_q/2 used outside the theorem (its ε is undefined)", "def:tau_0'"},
-    {"tau0_prime_outside", "τ_0'(m_q/2, δ/2, x_0), outside the theorem", "def:tau_0'"},
-    {"tau0_prime_outside_approx", "τ_0'(m_q/2, δ/2, x_0) (as a double)", "def:tau_0'"},
-    {"log_K", "ln K(ε, δ/2, x_0)", "theorem:stability-bound-all-epsilon (E6)"},
-    {"bound_sup", "bound at τ = 0 (its supremum)", "eqn:cor-stability-bound-all-epsilon-main-bound"},
-    {"bound_limit", "bound as τ → ∞: ln(2/δ) + ln N_3", "eqn:cor-stability-bound-all-epsilon-main-bound"},
-    {"L1", "L_1", "lemma:bound-time-stable (E5, F2, F3)"},
-    {"L2", "L_2", "lemma:bound-time-stable (E5, F2, F3)"},
-    {"lemma_bound_time_stable_holds", "τ_0' ≤ L_2 + L_1 ln(2/δ)", "lemma:bound-time-stable"},
-    {"N1", "N_1", "theorem:simplified-bound-v3"},
-    {"log_N2", "ln N_2(x_0)", "theorem:simplified-bound-v3"},
-    {"min_u_max_fixed_C", "smallest u_max for assump:large-sat-level, C fixed", "assump:large-sat-level"},
-    {"min_u_max_fixed_ratio", "smallest u_max for assump:large-sat-level, C/u_max fixed",
-     "assump:large-sat-level"},
-    {"epsilon_min_sup_bound", "ε minimising the bound's supremum", "theorem:stability-bound-all-epsilon"},
-};
-
 std::string JsonValueText(const nlohmann::json& v) {
   if (v.is_null()) return "—";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
@@ -370,16 +308,6 @@ nlohmann::json JsonArray(const std::vector<double>& v) {
   nlohmann::json a = nlohmann::json::array();
   for (double x : v) a.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json());
   return a;
-}
-
-nlohmann::json JsonMatrix(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
 }
 
 // Index of the largest ratio a[i] / b(x[i]) (for "closest approach" lines).
@@ -571,6 +499,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text, const Cer
     phase("checks");
     checks::CheckContext ctx;
     ctx.problem = &d.problem;
+    ctx.quantities = &d.quantities;  // computed once above
     ctx.alpha = options.alpha;
     ctx.seed = d.problem.simulation.seed;
     ctx.threads = threads;
@@ -765,17 +694,17 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                 {"m", p.m()},
                 {"kappa", p.kappa},
                 {"kappa_given", p.kappa_given},
-                {"A", JsonMatrix(p.A)},
-                {"B", JsonMatrix(p.B)},
+                {"A", bounds::MatrixToJson(p.A)},
+                {"B", bounds::MatrixToJson(p.B)},
                 {"x0", JsonArray(std::vector<double>(p.x0.data(), p.x0.data() + p.x0.size()))},
                 {"disturbance_law", ToString(p.w_law)},
-                {"Sigma_W", JsonMatrix(p.Sigma_W)},
+                {"Sigma_W", bounds::MatrixToJson(p.Sigma_W)},
                 {"u_max", p.u_max},
                 {"C", p.C},
                 {"D", p.D()},
                 {"excitation_law", ToString(p.v_law)},
-                {"A0", JsonMatrix(p.A0)},
-                {"B0", JsonMatrix(p.B0)},
+                {"A0", bounds::MatrixToJson(p.A0)},
+                {"B0", bounds::MatrixToJson(p.B0)},
                 {"delta", p.delta}};
   j["settings"] = {{"mode", d.options.uncontrolled ? "uncontrolled" : "algorithm1"},
                    {"trials", p.simulation.trials},
@@ -981,7 +910,6 @@ void RenderBmsbCertificate(const bounds::Quantities& q, const std::function<void
 std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const Problem& p = d.problem;
   const bounds::Quantities& q = d.quantities;
-  const nlohmann::json qj = bounds::ToJson(q, p);
   std::string md;
   const auto line = [&md](const std::string& s = "") { md += s + "\n"; };
   const auto figure = [&](const std::string& name) {
@@ -1111,16 +1039,9 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   line();
   line("| quantity | paper label | value |");
   line("| --- | --- | --- |");
-  std::set<std::string> shown;
-  const nlohmann::json& Q = qj.at("quantities");
-  for (const QuantityLabel& ql : kQuantityLabels) {
-    if (!Q.contains(ql.key)) continue;
-    shown.insert(ql.key);
-    line(fmt::format("| {} | {} | {} |", ql.symbol, ql.label, Cell(JsonValueText(Q.at(ql.key)))));
-  }
-  for (auto it = Q.begin(); it != Q.end(); ++it) {
-    if (shown.count(it.key())) continue;
-    line(fmt::format("| `{}` | — | {} |", it.key(), Cell(JsonValueText(it.value()))));
+  for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) {
+    line(fmt::format("| {} | {} | {} |", d.symbol, d.label,
+                     Cell(JsonValueText(bounds::ToJson(d.value(q))))));
   }
   line();
   line("As printed in the paper (before errata E5, F2, F3), for comparison:");

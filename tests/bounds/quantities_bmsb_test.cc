@@ -6,7 +6,7 @@
 #include <string>
 
 #include "bounds/bmsb.h"
-#include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "lib/linalg.h"
 #include "lib/plant_file.h"
 

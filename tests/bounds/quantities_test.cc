@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "lib/plant_file.h"
 
 namespace boundcheck::bounds {
