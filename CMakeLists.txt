@@ -97,3 +97,11 @@ foreach(layer lib bounds checks app)
     catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+
+# The committed reports under reports/ regenerate byte for byte (text files; SVGs by
+# name): scripts/regenerate-reports.sh --check, 10 certify runs at their committed sizes,
+# about 160 s of CPU (2-3 minutes on two free cores). It needs gnuplot like the reports.
+add_test(NAME "reports: committed reports regenerate"
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regenerate-reports.sh --check)
+set_tests_properties("reports: committed reports regenerate" PROPERTIES
+  ENVIRONMENT "BOUNDCHECK=$<TARGET_FILE:boundcheck>;THREADS=2" PROCESSORS 2 TIMEOUT 1800)

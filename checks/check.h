@@ -31,6 +31,18 @@
 //                   threshold statistic: slack = delta / (k/N).
 //   kExpectation    slack = bound / sample mean.
 // A non-positive observed value gives slack +inf (bound > 0) or NaN.
+//
+// The BMSB checks (assump:bmsb, assump:bmsb/certificate; checks/bmsb_checks.h) test a
+// LOWER bound, "P(|zeta^T Z_{j+I}| >= sqrt(zeta^T Gamma_sb zeta)) >= p" for every
+// history j and direction zeta, over H histories, and fill the fields so:
+//   trials      H x the stage-2 continuations per history (Bernoulli draws in all);
+//   violations  the HISTORIES whose Clopper-Pearson upper bound (at alpha/H) is < p
+//               (violation_trials: their history indices);
+//   observed    the worst history's stage-2 frequency; bound = p (x factor);
+//   interval    [lower at alpha, upper at alpha/H] of that history (the two one-sided
+//               bounds the verdict uses: PASS needs every lower > p, FAIL one upper < p);
+//   slack       observed / bound (>= 1: the lower bound held where observed), the
+//               inverse of the upper-bound claims' convention.
 
 #include <cstdint>
 #include <functional>

@@ -160,6 +160,8 @@ int RunCheck(const CheckArgs& a) {
   const Problem problem = LoadPlantFile(a.plant_path);
   ctx.problem = &problem;
   ctx.seed = a.seed.value_or(problem.simulation.seed);
+  // The plant's quantities once for every RunChecks call below (computed on first use).
+  ctx.quantities_once = checks::MakeQuantitiesOnce();
 
   std::vector<const checks::CheckSpec*> selected;
   for (const checks::CheckSpec& s : checks::AllChecks()) {

@@ -94,6 +94,13 @@ Setup Prepare(const Problem& problem, const Options& options) {
   Setup s;
   detail::Plan& p = s.plan;
   const int n = problem.n(), m = problem.m();
+  // The draws below are those of V uniform on the ball (random_stream.cc, variates_lanes.h):
+  // refuse any other excitation law rather than simulate it as this one.
+  if (problem.v_law != ExcitationLaw::kUniformBall) {
+    throw InputError(fmt::format("Simulate: excitation law '{}' is not simulated (only "
+                                 "uniform-ball)",
+                                 ToString(problem.v_law)));
+  }
   if (n < 1 || m < 1) throw InputError("Simulate: the plant has n = " + std::to_string(n) + ", m = " + std::to_string(m) + ", but both must be >= 1");
   CheckShape(problem.B, n, m, "B");
   if (problem.x0.size() != n) throw InputError(fmt::format("Simulate: x0 has {} entries, but must have n = {}", problem.x0.size(), n));

@@ -378,13 +378,7 @@ TEST_CASE("DefaultOutputFolderIsReportsSlashName", "[certify][cli]") {
   CHECK(fs::is_regular_file(tmp / "reports" / "small" / "report.md"));
 }
 
-// The committed reports (reports/) regenerate to the same text: the script's
-// --check mode. Minutes, so hidden from the default run:
-//   ./build/test_checks "[.slow]"
-TEST_CASE("CommittedReportsMatchARegeneration", "[.slow][certify]") {
-  const std::string cmd = "BOUNDCHECK=" + std::string(BOUNDCHECK_BINARY) + " bash " +
-                          std::string(BOUNDCHECK_SOURCE_DIR) + "/scripts/regenerate-reports.sh --check";
-  CHECK(std::system(cmd.c_str()) == 0);
-}
+// The committed reports (reports/) regenerating to the same text is the ctest test
+// "reports: committed reports regenerate" (CMakeLists.txt).
 
 }  // namespace
