@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <random>
 #include <utility>
 
 #include <fmt/format.h>
@@ -31,14 +30,15 @@ constexpr const char* kCertificateTitle =
 constexpr double kSmoothingBandwidth = 0.2;
 // Directions y with |y| below this are not normalised (Nelder-Mead strayed to 0).
 constexpr double kTinyDirection = 1e-12;
-// Distinct random streams for the parts of the check (mixed into ctx.seed).
-constexpr std::uint64_t kHistoryTag = 0x6273'6d62'6869'7374ull;   // "bsmbhist"
-constexpr std::uint64_t kSearchTag = 0x6273'6d62'7365'6172ull;    // "bsmbsear"
-constexpr std::uint64_t kTestTag = 0x6273'6d62'7465'7374ull;      // "bsmbtest"
-constexpr std::uint64_t kDirectionTag = 0x6273'6d62'6469'7273ull; // "bsmbdirs"
-
-std::uint64_t DeriveSeed(std::uint64_t seed, std::uint64_t tag, std::uint64_t index = 0) {
-  return SplitMix64(SplitMix64(seed ^ tag) + index);
+// The random streams of the check, StreamSeed(ctx.seed, label, index) (docs/checker.md):
+// index 0 seeds the simulated histories (trial h is history h), 1 the history times,
+// and history h uses 2 + 4h (stage-1 continuations), 3 + 4h (search directions),
+// 4 + 4h (stage-2 continuations) and 5 + 4h (their indices I).
+constexpr std::uint64_t kHistoryStream = 0;
+constexpr std::uint64_t kHistoryTimeStream = 1;
+constexpr std::uint64_t kPerHistoryStreams = 4;
+std::uint64_t HistoryStream(int h, std::uint64_t part) {
+  return 2 + kPerHistoryStreams * static_cast<std::uint64_t>(h) + part;
 }
 
 // Keeps the last block's u-bar and rebuilds the estimator's sums from the steps.
@@ -168,11 +168,10 @@ std::pair<Eigen::VectorXd, double> SearchWorstDirection(const Eigen::MatrixXd& Z
     if (ges.info() != Eigen::Success) continue;
     for (Eigen::Index e = 0; e < d; ++e) add(ges.eigenvectors().col(e));
   }
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  PhiloxRng rng(seed);
   for (int r = 0; r < options.random_directions; ++r) {
     Eigen::VectorXd y(d);
-    for (Eigen::Index i = 0; i < d; ++i) y(i) = normal(rng);
+    for (Eigen::Index i = 0; i < d; ++i) y(i) = rng.Normal();
     add(y);
   }
   // Local search from the best starts.
@@ -324,9 +323,8 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   const double alpha_fail = ctx.alpha / H;
 
   // Histories: j_0 = 0, the others log-uniform on [1, max_history_time].
-  const std::uint64_t history_seed = DeriveSeed(ctx.seed, kHistoryTag);
-  std::mt19937_64 time_rng(DeriveSeed(ctx.seed, kHistoryTag, 1));
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::uint64_t history_seed = StreamSeed(ctx.seed, options.label, kHistoryStream);
+  PhiloxRng time_rng(StreamSeed(ctx.seed, options.label, kHistoryTimeStream));
   const double log_max = std::log(static_cast<double>(options.max_history_time) + 1.0);
 
   BmsbCheckDetail det;
@@ -335,13 +333,13 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   for (int h = 0; h < H; ++h) {
     std::int64_t j = 0;
     if (h > 0) {
-      j = static_cast<std::int64_t>(std::floor(std::exp(unit(time_rng) * log_max)));
+      j = static_cast<std::int64_t>(std::floor(std::exp(time_rng.Uniform01() * log_max)));
       j = std::clamp<std::int64_t>(j, 1, options.max_history_time);
     }
     const ClosedLoopState start = HistoryState(problem, history_seed, h, j);
 
     // Stage 1: continuations for the search.
-    const std::uint64_t search_seed = DeriveSeed(ctx.seed, kSearchTag, static_cast<std::uint64_t>(h));
+    const std::uint64_t search_seed = StreamSeed(ctx.seed, options.label, HistoryStream(h, 0));
     const int M1 = options.search_continuations;
     Eigen::MatrixXd Zs(d, static_cast<Eigen::Index>(M1) * k);
     for (int c = 0; c < M1; ++c) {
@@ -350,17 +348,16 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
       for (int i = 0; i < k; ++i) Zs.col(static_cast<Eigen::Index>(c) * k + i) = Step(problem, cl, s, stream);
     }
     auto [zeta, search_frequency] = SearchWorstDirection(
-        Zs, k, constants.Gamma_sb, options, DeriveSeed(ctx.seed, kDirectionTag, static_cast<std::uint64_t>(h)));
+        Zs, k, constants.Gamma_sb, options, StreamSeed(ctx.seed, options.label, HistoryStream(h, 1)));
 
     // Stage 2: fresh continuations at (j, zeta), one random index I per continuation.
-    const std::uint64_t test_seed = DeriveSeed(ctx.seed, kTestTag, static_cast<std::uint64_t>(h));
-    std::mt19937_64 index_rng(DeriveSeed(test_seed, kTestTag));
-    std::uniform_int_distribution<int> index(1, k);
+    const std::uint64_t test_seed = StreamSeed(ctx.seed, options.label, HistoryStream(h, 2));
+    PhiloxRng index_rng(StreamSeed(ctx.seed, options.label, HistoryStream(h, 3)));
     const double s_threshold = std::sqrt(std::max(0.0, zeta.dot(constants.Gamma_sb * zeta)));
     const int M2 = options.test_continuations;
     std::int64_t hits = 0;
     for (int c = 0; c < M2; ++c) {
-      const int I = index(index_rng);
+      const int I = static_cast<int>(index_rng.UniformInt(1, k));
       ClosedLoopState s = start;
       const sim::TrialStream stream(test_seed, c);
       Eigen::VectorXd z;

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -15,6 +14,7 @@
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -26,21 +26,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Portable standard normal draws (mt19937_64 is bit-exact across standard
-// libraries; std::normal_distribution is not): Box-Muller on 53-bit uniforms.
-class NormalDraws {
- public:
-  explicit NormalDraws(std::uint64_t seed) : engine_(seed) {}
-  double Next() {
-    const double u1 = Uniform(), u2 = Uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-  }
-
- private:
-  double Uniform() { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1.0p-53; }
-  std::mt19937_64 engine_;
-};
 
 std::string Join(const std::vector<std::string>& parts, const char* sep) {
   std::string out;
@@ -416,12 +401,12 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
     log_beta = bounds::LogBeta(in.drift, h);
     // The most damaging of kFrozenDirections seeded directions on the sphere of
     // radius h around theta_* = [A, B] (spectral norm of the n x (n+m) matrix).
-    NormalDraws rng(StreamSeed(ctx.seed, kStabilityVaryingParamLabel, 1));
+    PhiloxRng rng(StreamSeed(ctx.seed, kStabilityVaryingParamLabel, 1));
     const Eigen::MatrixXd g_star = DeadbeatGain(problem.A, problem.B, problem.kappa);
     double worst = -1.0;
     for (int d = 0; d < kFrozenDirections; ++d) {
       Eigen::MatrixXd delta_theta(n, n + m);
-      for (Eigen::Index k = 0; k < delta_theta.size(); ++k) delta_theta(k) = rng.Next();
+      for (Eigen::Index k = 0; k < delta_theta.size(); ++k) delta_theta(k) = rng.Normal();
       delta_theta *= h / SpectralNorm(delta_theta);
       const Eigen::MatrixXd Ab = problem.A + delta_theta.leftCols(n);
       const Eigen::MatrixXd Bb = problem.B + delta_theta.rightCols(m);
