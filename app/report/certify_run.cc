@@ -183,6 +183,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     phase("checks");
     checks::CheckContext ctx;
     ctx.problem = &d.problem;
+    ctx.quantities = &d.quantities;  // computed once above
     ctx.alpha = options.alpha;
     ctx.seed = d.problem.simulation.seed;
     ctx.threads = threads;

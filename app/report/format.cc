@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "bounds/quantities_io.h"
 #include "lib/errors.h"
 
 namespace boundcheck::report {
@@ -89,15 +90,7 @@ nlohmann::json JsonArray(const std::vector<double>& v) {
   return a;
 }
 
-nlohmann::json JsonMatrix(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
-}
+nlohmann::json JsonMatrix(const Eigen::MatrixXd& M) { return bounds::MatrixToJson(M); }
 
 nlohmann::json RoundNumbers(const nlohmann::json& json, int digits) {
   if (json.is_number_float()) {

@@ -2,6 +2,7 @@
 
 #include "app/report/format.h"
 #include "app/report/verdict.h"
+#include "bounds/quantities_io.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::report {
