@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -284,6 +285,75 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
   }
 }
 
+// Lanes for every size (issue targets): one thread, the engine options above, each
+// size against plant 1 in the same run.
+void EverySize(double scale) {
+  const auto S = [&](double v) { return static_cast<std::int64_t>(std::max(16.0, v * scale)); };
+  std::printf("\nlane kernels for every size (1 thread, steps/cpu-s; ratios to plant 1 in this run):\n");
+  const Row plant1 = Engine(Plant1Problem(), "plant 1 (2,1,2)", S(2048), S(20000), 1, Kernel::kAuto);
+  Print(plant1);
+  struct Target {
+    int n, m, kappa;
+    double target;  // minimum ratio to plant 1 (0: none)
+  };
+  for (const Target& c : {Target{3, 2, 2, 0.25}, Target{5, 2, 3, 0.1}, Target{2, 1, 1, 0.0},
+                          Target{3, 1, 2, 0.0}, Target{4, 1, 4, 0.0}, Target{6, 3, 2, 0.0},
+                          Target{8, 2, 4, 0.0}}) {
+    const Problem p = SizedProblem(c.n, c.m, c.kappa);
+    const Row r = Engine(p, fmt::format("{}x{} kappa={}", c.n, c.m, c.kappa), S(1024), S(10000), 1,
+                         Kernel::kAuto);
+    Print(r);
+    const double ratio = r.cpu_rate() / plant1.cpu_rate();
+    if (c.target > 0.0) {
+      std::printf("    target >= %.2fx plant 1: %.3fx (%s)\n", c.target, ratio,
+                  ratio >= c.target ? "met" : "NOT met");
+    } else {
+      std::printf("    %.3fx plant 1\n", ratio);
+    }
+  }
+  std::printf("  the same source with run-time sizes where a fixed-size instantiation exists:\n");
+  for (const Problem& p : {Plant1Problem(), LargerProblem()}) {
+    const Row fixed = Engine(p, "fixed-size", S(1024), S(20000), 1, Kernel::kFixedSize);
+    const Row runtime = Engine(p, "run-time sizes", S(1024), S(20000), 1, Kernel::kRuntimeLanes);
+    Print(fixed);
+    Print(runtime);
+    std::printf("    fixed-size / run-time-sized: %.2fx\n", fixed.cpu_rate() / runtime.cpu_rate());
+  }
+}
+
+// Short horizons (issue target): the whole `boundcheck simulate` process for plant 1,
+// 200 000 trials x 1000 steps on one thread, against the engine's steady-state rate
+// (same options as the command: no estimation error, no bound curves) on long trials.
+void ShortHorizon(double scale) {
+  const std::int64_t trials = static_cast<std::int64_t>(std::max(1000.0, 200000 * scale));
+  const std::string cmd = fmt::format("{} simulate --example plant1 --trials {} --horizon 1000 --threads 1 "
+                                      "--json > /dev/null",
+                                      BOUNDCHECK_BINARY, trials);
+  std::printf("\nshort horizons: `boundcheck simulate --example plant1 --trials %lld --horizon 1000 "
+              "--threads 1`\n", static_cast<long long>(trials));
+  Options o;
+  o.trials = static_cast<std::int64_t>(std::max(64.0, 2048 * scale));
+  o.horizon = 100000;
+  o.threads = 1;
+  o.estimation_error = false;
+  const Problem p = Plant1Problem();
+  const Timing steady = Time([&] { Simulate(p, o); });
+  int rc = 0;
+  const Timing whole = Time([&] { rc = std::system(cmd.c_str()); });
+  if (rc != 0) {
+    std::printf("  the command failed (exit %d): %s\n", rc, cmd.c_str());
+    return;
+  }
+  const double steady_rate = double(o.trials) * double(o.horizon) / steady.wall;
+  const double whole_rate = double(trials) * 1000.0 / whole.wall;
+  std::printf("  steady state (%lld trials x %lld steps, in process) %10.3g steps/s wall\n",
+              static_cast<long long>(o.trials), static_cast<long long>(o.horizon), steady_rate);
+  std::printf("  whole process, 1000 steps per trial             %10.3g steps/s wall (%.2f s)\n",
+              whole_rate, whole.wall);
+  std::printf("  target >= 0.9x of the steady state: %.3fx (%s)\n", whole_rate / steady_rate,
+              whole_rate / steady_rate >= 0.9 ? "met" : "NOT met");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -310,5 +380,7 @@ int main(int argc, char** argv) {
   for (auto [tr, h] : {std::pair{S(256), S(20000)}, std::pair{S(1024), S(20000)}, std::pair{S(256), S(80000)}}) {
     Print(Engine(p, fmt::format("trials {} x horizon {}", tr, h), tr, h, 1, Kernel::kAuto));
   }
+  EverySize(scale);
+  ShortHorizon(scale);
   return 0;
 }

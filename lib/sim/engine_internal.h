@@ -163,15 +163,24 @@ void DriveRange(KernelT& kernel, const Plan& plan, std::int64_t begin, std::int6
   }
 }
 
-// Kernels. RunGeneral always works; RunFixed returns false when no fixed-size
-// instantiation exists for (n, m, kappa). `trajectory` (may be null) receives the
-// trajectory of trial `begin` (lane 0).
+// Kernels (`trajectory`, may be null, receives the trajectory of trial `begin`,
+// lane 0). RunGeneral always works. The lane kernels (lib/sim/lane_kernel.inc): a
+// fixed-size instantiation where HasFixedKernel, the run-time-sized one where
+// HasRuntimeKernel (n <= 8, m <= 8); RunLanes(plan, fixed, ...) runs one of them.
 void RunGeneral(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks,
                 TrajectorySink* trajectory);
 bool HasFixedKernel(int n, int m, int kappa);
-std::string FixedKernelName(int n, int m, int kappa);
-bool RunFixed(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks,
+bool HasRuntimeKernel(int n, int m);
+std::string LaneKernelName(int n, int m, int kappa, bool fixed);
+void RunLanes(const Plan& plan, bool fixed, std::int64_t begin, std::int64_t end, Sinks& sinks,
               TrajectorySink* trajectory);
+using LaneRunner = void (*)(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed111(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed212(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed221(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed313(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed422(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunRuntimeLanes(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
 
 // The steps shared by the general kernel and BlockMap (explicit fma order).
 struct StepContext {

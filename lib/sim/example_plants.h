@@ -5,8 +5,14 @@
 //     V ~ Uniform(-C, C), x0 = 0; (A0, B0) fixed "randomly selected" values.
 //   LargerProblem: n = 4, m = 2, kappa = 2: a block-diagonal pair of rotations
 //     scaled to ||A|| = 1 with a coupling input matrix, W ~ N(0, I).
+//   SizedProblem(n, m, kappa): any size; A a fixed dense pattern scaled to
+//     ||A|| = 0.98, B a dense pattern (controllable in kappa >= n/m steps),
+//     (A0, B0) = (A, B) plus a perturbation of relative size ~0.1, W ~ N(0, I).
 
 #include <cmath>
+#include <string>
+
+#include <Eigen/SVD>
 
 #include "lib/problem.h"
 
@@ -55,6 +61,38 @@ inline Problem LargerProblem() {
   p.B0 = Eigen::MatrixXd::Zero(4, 2);
   p.B0(0, 0) = 1.0;
   p.B0(2, 1) = 1.0;
+  p.simulation.trials = 100;
+  p.simulation.horizon = 1000;
+  p.simulation.seed = 1;
+  return p;
+}
+
+inline Problem SizedProblem(int n, int m, int kappa) {
+  Problem p;
+  p.name = "sized" + std::to_string(n) + "x" + std::to_string(m) + "k" + std::to_string(kappa);
+  p.A.resize(n, n);
+  p.B.resize(n, m);
+  p.A0.resize(n, n);
+  p.B0.resize(n, m);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      p.A(i, j) = std::sin(1.0 + 7.0 * i + 3.0 * j);
+      p.A0(i, j) = 0.1 * std::cos(2.0 + 5.0 * i + 2.0 * j);
+    }
+    for (int j = 0; j < m; ++j) {
+      p.B(i, j) = std::cos(2.0 + 5.0 * i + 11.0 * j);
+      p.B0(i, j) = 0.1 * std::sin(3.0 + 2.0 * i + 7.0 * j);
+    }
+  }
+  p.A *= 0.98 / p.A.jacobiSvd().singularValues()(0);
+  p.A0 += p.A;
+  p.B0 += p.B;
+  p.x0 = Eigen::VectorXd::Zero(n);
+  p.Sigma_W = Eigen::MatrixXd::Identity(n, n);
+  p.u_max = 1.0;
+  p.C = 0.4;
+  p.kappa = kappa;
+  p.kappa_given = true;
   p.simulation.trials = 100;
   p.simulation.horizon = 1000;
   p.simulation.seed = 1;

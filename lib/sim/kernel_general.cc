@@ -1,13 +1,19 @@
 // The general (dynamic-size) kernel: one trial at a time, plain loops with an
-// explicit fma order (shared with BlockMap), exact estimator of
-// lib/sim/estimator.h and the SVD deadbeat gain of lib/linalg.h.
+// explicit fma order (shared with BlockMap). For n <= 8 and m <= 8 the estimate
+// and the gain at block starts and the estimation errors are those of the lane
+// kernels (their certified fast formulas with the exact fallback, evaluated on a
+// group whose 16 lanes all hold this trial), so every lane kernel reproduces this
+// one bit for bit; for larger sizes the exact estimator of lib/sim/estimator.h and
+// the SVD deadbeat gain of lib/linalg.h.
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
 #include "lib/sim/estimator.h"
+#include "lib/sim/kernel_runtime.h"
 
 namespace boundcheck::sim::detail {
 
@@ -98,6 +104,14 @@ class GeneralKernel {
     ctx_.dof = plan.dof;
     ctx_.no_w = plan.no_w;
     ctx_.no_v = plan.no_v;
+    if (HasRuntimeKernel(plan.n, plan.m)) {
+      lanes_ = std::make_unique<RuntimeKernel>(plan, sinks, trajectory);
+      scratch_ = std::make_unique<RuntimeKernel::Group>();
+      scratch_->active = 1;
+      const std::size_t nc = plan.curves ? plan.curves->size() : 0;
+      scratch_->first.assign(nc * RuntimeKernel::kLanes, -1);
+      scratch_->open.assign(nc, 0u);
+    }
   }
 
   void Start(Group& g, std::int64_t first_trial, std::int64_t lanes, const ChunkTables& tables) {
@@ -185,6 +199,14 @@ class GeneralKernel {
         if (g.first[c] >= 0) continue;
         const double b = tables.AtTime(c, g.t);
         if (b == std::numeric_limits<double>::infinity()) continue;
+        if (lanes_ != nullptr) {
+          RuntimeKernel::Group& s = LoadLanes(g);
+          s.open[c] = 1u;
+          lanes_->CheckTheta(s, c, b);
+          g.lam_low = Lanes(s.lam_low)[0];
+          if (s.open[c] == 0u) g.first[c] = s.first[static_cast<std::size_t>(c) * RuntimeKernel::kLanes];
+          continue;
+        }
         const double lim = b * g.lam_low * kCertificateMargin;
         if (b >= 0.0 && g.lam_low > 0.0 && g.E.squaredNorm() <= lim * lim) continue;  // certified
         double lam = 0.0;
@@ -211,8 +233,45 @@ class GeneralKernel {
   }
 
  private:
+  // The lanes of *scratch_ all set to this trial's state, sums and gain.
+  RuntimeKernel::Group& LoadLanes(const Group& g) {
+    const int n = plan_.n, d = plan_.d;
+    RuntimeKernel::Group& s = *scratch_;
+    s.t = g.t;
+    s.first_trial = g.trial;
+    for (int i = 0; i < n; ++i) s.x[i] = Splat(g.x[i]);
+    if (plan_.need_gram) {
+      for (int i = 0; i < d; ++i) {
+        for (int j = i; j < d; ++j) s.G[RuntimeKernel::Gi(lanes_->dims(), i, j)] = Splat(g.G(i, j));
+      }
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < d; ++j) s.S[i][j] = Splat(g.S(i, j));
+      }
+    }
+    if (plan_.need_noise_corr) {
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < d; ++j) s.E[i][j] = Splat(g.E(i, j));
+      }
+    }
+    for (int r = 0; r < plan_.P; ++r) {
+      for (int j = 0; j < n; ++j) s.gain[r][j] = Splat(g.gain(r, j));
+    }
+    s.lam_low = Splat(g.lam_low);
+    return s;
+  }
+
   void BlockStart(Group& g, std::int64_t tau) {
     const int n = plan_.n;
+    if (lanes_ != nullptr) {
+      RuntimeKernel::Group& s = LoadLanes(g);
+      lanes_->BlockStart(s, tau);  // emits the block record
+      for (int r = 0; r < plan_.P; ++r) {
+        g.ubar[r] = Lanes(s.ubar[r])[0];
+        for (int j = 0; j < n; ++j) g.gain(r, j) = Lanes(s.gain[r][j])[0];
+      }
+      g.lam_low = Lanes(s.lam_low)[0];
+      return;
+    }
     if (plan_.learning && tau >= 1) {
       const ThetaEstimate est = EstimateTheta(g.G, g.S, g.t);
       g.lam_low = std::max(g.lam_low, est.lambda_min_lower);
@@ -244,11 +303,19 @@ class GeneralKernel {
       const std::size_t slot = sinks_.GridSlot(g.grid_next, g.trial);
       sinks_.state_norm[slot] = std::sqrt(x2);
       if (sinks_.estimation_error != nullptr) {
-        double lam = 0.0;
-        sinks_.estimation_error[slot] =
-            g.t == 0 ? std::numeric_limits<double>::quiet_NaN()
-                     : EstimationError(g.G, g.S, g.t, plan_.theta_star, &lam);
-        g.lam_low = std::max(g.lam_low, lam);
+        if (lanes_ != nullptr) {
+          RuntimeKernel::Group& s = LoadLanes(g);
+          Pd err;
+          lanes_->GridErrors(s, &err);
+          sinks_.estimation_error[slot] = Lanes(err)[0];
+          g.lam_low = Lanes(s.lam_low)[0];
+        } else {
+          double lam = 0.0;
+          sinks_.estimation_error[slot] =
+              g.t == 0 ? std::numeric_limits<double>::quiet_NaN()
+                       : EstimationError(g.G, g.S, g.t, plan_.theta_star, &lam);
+          g.lam_low = std::max(g.lam_low, lam);
+        }
       }
     }
     ++g.grid_next;
@@ -264,6 +331,8 @@ class GeneralKernel {
   Sinks& sinks_;
   TrajectorySink* trajectory_;
   StepContext ctx_;
+  std::unique_ptr<RuntimeKernel> lanes_;          // n <= 8, m <= 8
+  std::unique_ptr<RuntimeKernel::Group> scratch_;
 };
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
+#include "lib/sim/lane_dims.h"
 
 namespace boundcheck::sim {
 
@@ -32,6 +33,7 @@ const char* ToString(Kernel kernel) {
     case Kernel::kAuto: return "auto";
     case Kernel::kGeneral: return "general";
     case Kernel::kFixedSize: return "fixed-size";
+    case Kernel::kRuntimeLanes: return "runtime-lanes";
   }
   return "?";
 }
@@ -87,7 +89,8 @@ void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, 
 struct Setup {
   detail::Plan plan;
   Result result;  // metadata and sized arrays
-  bool fixed = false;
+  bool lanes = false;  // a lane kernel (else the general one)
+  bool fixed = false;  // the lane kernel is a fixed-size instantiation
 };
 
 Setup Prepare(const Problem& problem, const Options& options) {
@@ -168,13 +171,18 @@ Setup Prepare(const Problem& problem, const Options& options) {
     throw InputError(fmt::format("Simulate: trials_from = {}, trials_to = {}, but must satisfy 0 <= from < to <= trials = {}", options.trials_from, to, trials));
   }
   switch (options.kernel) {
-    case Kernel::kGeneral: s.fixed = false; break;
-    case Kernel::kAuto: s.fixed = detail::HasFixedKernel(n, m, p.kappa); break;
+    case Kernel::kGeneral: break;
+    case Kernel::kAuto:
+      s.fixed = detail::HasFixedKernel(n, m, p.kappa);
+      s.lanes = s.fixed || detail::HasRuntimeKernel(n, m);
+      break;
     case Kernel::kFixedSize:
-      if (!detail::HasFixedKernel(n, m, p.kappa)) {
-        throw InputError(fmt::format("Simulate: no fixed-size kernel for n = {}, m = {}, kappa = {}", n, m, p.kappa));
+    case Kernel::kRuntimeLanes:
+      if (!detail::HasRuntimeKernel(n, m)) {
+        throw InputError(fmt::format("Simulate: no lane kernel for n = {}, m = {} (n and m must be <= {})", n, m, detail::kLaneMaxN));
       }
-      s.fixed = true;
+      s.lanes = true;
+      s.fixed = options.kernel == Kernel::kFixedSize && detail::HasFixedKernel(n, m, p.kappa);
       break;
   }
 
@@ -206,7 +214,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
     v.first_violation.assign(count, -1);
     r.violations.push_back(std::move(v));
   }
-  r.kernel = s.fixed ? detail::FixedKernelName(n, m, p.kappa) : "general";
+  r.kernel = s.lanes ? detail::LaneKernelName(n, m, p.kappa, s.fixed) : "general";
   return s;
 }
 
@@ -226,9 +234,8 @@ detail::Sinks MakeSinks(Result& r, std::atomic<std::int64_t>* steps, std::atomic
 
 void RunRange(const Setup& s, std::int64_t begin, std::int64_t end, detail::Sinks& sinks,
               TrajectorySink* trajectory) {
-  if (s.fixed) {
-    const bool ran = detail::RunFixed(s.plan, begin, end, sinks, trajectory);
-    BOUNDCHECK_ASSERT(ran, "RunRange: fixed kernel missing");
+  if (s.lanes) {
+    detail::RunLanes(s.plan, s.fixed, begin, end, sinks, trajectory);
   } else {
     detail::RunGeneral(s.plan, begin, end, sinks, trajectory);
   }
@@ -251,7 +258,7 @@ Result Simulate(const Problem& problem, const Options& options) {
   int threads = options.threads;
   if (threads < 0) throw InputError(fmt::format("Simulate: threads is {}, but must be >= 0", threads));
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const int lanes = s.fixed ? detail::kFixedLanes : 1;
+  const int lanes = s.lanes ? detail::kFixedLanes : 1;
   const std::int64_t count = r.count();
   const std::int64_t groups = (count + lanes - 1) / lanes;
   threads = static_cast<int>(std::min<std::int64_t>(threads, groups));

@@ -50,7 +50,12 @@
 namespace boundcheck::sim {
 
 enum class Mode { kAlgorithm1, kUncontrolled, kFrozenEstimate };
-enum class Kernel { kAuto, kGeneral, kFixedSize };
+// kAuto: a lane kernel when n <= 8 and m <= 8 (the fixed-size instantiation where
+// one exists, else the run-time-sized one), else the general kernel. kFixedSize: a
+// lane kernel (throws InputError if n > 8 or m > 8). kRuntimeLanes: the
+// run-time-sized lane kernel even where a fixed-size one exists (for tests and
+// benchmarks). All give the same bits (docs/simulator.md).
+enum class Kernel { kAuto, kGeneral, kFixedSize, kRuntimeLanes };
 
 const char* ToString(Mode mode);
 const char* ToString(Kernel kernel);

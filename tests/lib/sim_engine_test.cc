@@ -16,48 +16,20 @@
 #include "lib/sim/estimator.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/simulator.h"
+#include "tests/lib/sim_test_support.h"
 
 namespace boundcheck::sim {
 namespace {
+using testing::RequireIdentical;
+using testing::SomeBounds;
 
 // Deadbeat: X_{kappa(tau+1)} = 0 up to rounding of R R^+ = I for |x0| ~ 1.
 constexpr double kDeadbeatTol = 1e-12;
 // |U_t| <= u_max: |sat_D| = D to a few ulp, |V| < C exactly.
 constexpr double kConstraintRelTol = 1e-14;
-// Fixed and general paths: gains via Gram-Schmidt vs SVD differ by ~cond(R) eps,
-// estimates by ~cond(G) eps; the closed loop (||A|| <= 1, sat 1-Lipschitz) does
-// not amplify them over these horizons.
-constexpr double kPathAgreementRelTol = 1e-7;
 // KS critical value coefficient at alpha = 1e-3 (asymptotic).
 constexpr double kKsCoefficientAlpha1e3 = 1.9495;
 
-bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
-}
-
-void RequireIdentical(const Result& a, const Result& b) {
-  REQUIRE(a.trials_from == b.trials_from);
-  REQUIRE(a.trials_to == b.trials_to);
-  CHECK(a.t_grid == b.t_grid);
-  CHECK(a.tau_grid == b.tau_grid);
-  CHECK(SameBits(a.state_norm, b.state_norm));
-  CHECK(SameBits(a.subsampled_norm, b.subsampled_norm));
-  CHECK(SameBits(a.estimation_error, b.estimation_error));
-  CHECK(SameBits(a.max_control_norm, b.max_control_norm));
-  REQUIRE(a.violations.size() == b.violations.size());
-  for (std::size_t c = 0; c < a.violations.size(); ++c) {
-    CHECK(a.violations[c].first_violation == b.violations[c].first_violation);
-    CHECK(a.violations[c].violating_trials == b.violations[c].violating_trials);
-  }
-}
-
-std::vector<BoundCurve> SomeBounds() {
-  return {BoundCurve::Constant("x<=3.5", BoundQuantity::kStateNorm, 5, 3.5),
-          BoundCurve::FromFunction("xbar<=2+log", BoundQuantity::kSubsampledStateNorm, 2,
-                                   [](std::int64_t tau) { return 2.0 + std::log(1.0 + tau); }),
-          BoundCurve::FromFunction("theta<=2/sqrt(t)", BoundQuantity::kEstimationError, 3,
-                                   [](std::int64_t t) { return 2.0 / std::sqrt(double(t)); })};
-}
 
 TEST_CASE("DeadbeatWithTrueParametersReachesZeroAfterOneBlock",
           "[sim][eqn:control-strategy][alg:control-algorithm]") {
@@ -280,31 +252,6 @@ TEST_CASE("UncontrolledScalarRandomWalkHasTheNormalLaw", "[sim][eqn:open-system]
   }
 }
 
-TEST_CASE("FastAndGeneralPathsGiveTheSameTrajectories", "[sim][kernels]") {
-  for (const Problem& p : {Plant1Problem(), LargerProblem()}) {
-    for (Mode mode : {Mode::kAlgorithm1, Mode::kFrozenEstimate, Mode::kUncontrolled}) {
-      Options o;
-      o.mode = mode;
-      o.trials = 12;
-      o.horizon = 400;
-      TrajectoryRecorder fast, general;
-      o.kernel = Kernel::kFixedSize;
-      ReplayTrial(p, o, 5, &fast);
-      o.kernel = Kernel::kGeneral;
-      ReplayTrial(p, o, 5, &general);
-      REQUIRE(fast.steps.size() == general.steps.size());
-      double worst = 0.0;
-      for (std::size_t k = 0; k < fast.steps.size(); ++k) {
-        // Same random stream: W_t identical to the bit.
-        CHECK((fast.steps[k].w - general.steps[k].w).norm() == 0.0);
-        const double scale = 1.0 + general.steps[k].x_next.norm();
-        worst = std::max(worst, (fast.steps[k].x_next - general.steps[k].x_next).norm() / scale);
-      }
-      CHECK(worst < kPathAgreementRelTol);
-    }
-  }
-}
-
 TEST_CASE("FrozenModeIsTheChainOfBlockMaps", "[sim][lemma:stability-deterministic-param]") {
   const Problem p = Plant1Problem();
   Eigen::MatrixXd Ab(2, 2), Bb(2, 1);
@@ -340,9 +287,8 @@ TEST_CASE("StudentTDisturbanceIsFlaggedOutsideAssumption1", "[sim][assump:distur
   CHECK(fast.outside_assumption_1);
   o.kernel = Kernel::kGeneral;
   const Result general = Simulate(p, o);
-  for (std::size_t i = 0; i < fast.state_norm.size(); ++i) {
-    CHECK(fast.state_norm[i] == Approx(general.state_norm[i]).epsilon(kPathAgreementRelTol).margin(1e-12));
-  }
+  CHECK(general.outside_assumption_1);
+  RequireIdentical(fast, general);
 }
 
 TEST_CASE("RejectsBadOptionsWithMessages", "[sim]") {
@@ -358,9 +304,8 @@ TEST_CASE("RejectsBadOptionsWithMessages", "[sim]") {
   CHECK_THROWS_WITH(Simulate(p, o), "Simulate: times contains 11, but entries must be in [0, 10]");
   o = Options();
   o.kernel = Kernel::kFixedSize;
-  Problem q = Plant1Problem();
-  q.kappa = 1;
-  CHECK_THROWS_WITH(Simulate(q, o), "Simulate: no fixed-size kernel for n = 2, m = 1, kappa = 1");
+  CHECK_THROWS_WITH(Simulate(SizedProblem(9, 2, 5), o),
+                    "Simulate: no lane kernel for n = 9, m = 2 (n and m must be <= 8)");
   o = Options();
   o.horizon = 10;
   o.bounds = {BoundCurve::Constant("nan", BoundQuantity::kStateNorm, 0, NAN)};

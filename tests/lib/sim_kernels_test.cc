@@ -1,0 +1,127 @@
+// Every lane kernel (the fixed-size instantiations and the run-time-sized one)
+// reproduces the general kernel bit for bit: statistics, first violations and
+// replayed trajectories, for sizes with and without a fixed-size instantiation,
+// every mode, Gaussian and Student-t W, any thread count and shard split.
+#include <catch2/catch.hpp>
+
+#include <bit>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lib/sim/example_plants.h"
+#include "lib/sim/simulator.h"
+#include "tests/lib/sim_test_support.h"
+
+namespace boundcheck::sim {
+namespace {
+using testing::RequireIdentical;
+using testing::SomeBounds;
+
+bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    if (std::bit_cast<std::uint64_t>(a.data()[i]) != std::bit_cast<std::uint64_t>(b.data()[i])) return false;
+  }
+  return true;
+}
+
+std::vector<Problem> Sizes() {
+  return {Plant1Problem(),       LargerProblem(),       SizedProblem(1, 1, 1), SizedProblem(2, 1, 1),
+          SizedProblem(2, 2, 1), SizedProblem(3, 1, 3), SizedProblem(3, 2, 2), SizedProblem(5, 2, 3),
+          SizedProblem(4, 3, 2), SizedProblem(2, 4, 1), SizedProblem(8, 1, 8), SizedProblem(8, 8, 1)};
+}
+
+Options SomeOptions(Mode mode) {
+  Options o;
+  o.mode = mode;
+  o.trials = 21;  // a partial group of 16 lanes
+  o.horizon = 90;
+  o.bounds = SomeBounds();
+  o.times = {7, 33};
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("EveryLaneKernelReproducesTheGeneralKernelBitForBit", "[sim][kernels]") {
+  for (const Problem& p : Sizes()) {
+    for (Mode mode : {Mode::kAlgorithm1, Mode::kFrozenEstimate, Mode::kUncontrolled}) {
+      CAPTURE(p.name, ToString(mode));
+      Options o = SomeOptions(mode);
+      o.kernel = Kernel::kGeneral;
+      const Result general = Simulate(p, o);
+      CHECK(general.kernel == "general");
+      for (Kernel kernel : {Kernel::kAuto, Kernel::kRuntimeLanes}) {
+        o.kernel = kernel;
+        o.threads = 2;
+        const Result lanes = Simulate(p, o);
+        CAPTURE(lanes.kernel);
+        CHECK(lanes.kernel.rfind(kernel == Kernel::kRuntimeLanes ? "lanes<" : "", 0) == 0);
+        CHECK(lanes.kernel != "general");
+        RequireIdentical(general, lanes);
+        CHECK(lanes.fallback_solves == general.fallback_solves);
+        o.threads = 1;
+        o.trials_from = 5;
+        o.trials_to = 19;
+        const Result shard = Simulate(p, o);
+        o.kernel = Kernel::kGeneral;
+        RequireIdentical(Simulate(p, o), shard);
+        o.trials_from = 0;
+        o.trials_to = -1;
+      }
+      if (mode == Mode::kAlgorithm1) {
+        // Both certificate outcomes occur: the exact routine at t < d, the fast one later.
+        CHECK(general.fallback_solves > 0);
+        CHECK(general.fallback_solves < general.trials * (general.horizon / general.kappa));
+      }
+    }
+  }
+}
+
+TEST_CASE("LaneKernelTrajectoriesEqualTheGeneralKernelsToTheBit", "[sim][kernels]") {
+  for (const Problem& p : Sizes()) {
+    CAPTURE(p.name);
+    Options o = SomeOptions(Mode::kAlgorithm1);
+    TrajectoryRecorder general, runtime, fixed;
+    o.kernel = Kernel::kGeneral;
+    ReplayTrial(p, o, 9, &general);
+    o.kernel = Kernel::kRuntimeLanes;
+    ReplayTrial(p, o, 9, &runtime);
+    o.kernel = Kernel::kAuto;
+    ReplayTrial(p, o, 9, &fixed);
+    for (const TrajectoryRecorder* r : {&runtime, &fixed}) {
+      REQUIRE(r->steps.size() == general.steps.size());
+      REQUIRE(r->blocks.size() == general.blocks.size());
+      for (std::size_t k = 0; k < general.steps.size(); ++k) {
+        CHECK(SameBits(r->steps[k].x_next, general.steps[k].x_next));
+        CHECK(SameBits(r->steps[k].u, general.steps[k].u));
+      }
+      for (std::size_t k = 0; k < general.blocks.size(); ++k) {
+        CHECK(SameBits(r->blocks[k].A_bar, general.blocks[k].A_bar));
+        CHECK(SameBits(r->blocks[k].B_bar, general.blocks[k].B_bar));
+        CHECK(SameBits(r->blocks[k].u_bar, general.blocks[k].u_bar));
+      }
+    }
+  }
+}
+
+TEST_CASE("StudentTLanesReproduceTheGeneralKernel", "[sim][kernels][assump:disturbance]") {
+  for (Problem p : {SizedProblem(3, 2, 2), SizedProblem(5, 3, 2)}) {
+    p.w_law = DisturbanceLaw::kStudentT;
+    p.w_dof = 5.0;
+    Options o = SomeOptions(Mode::kAlgorithm1);
+    o.kernel = Kernel::kGeneral;
+    const Result general = Simulate(p, o);
+    o.kernel = Kernel::kRuntimeLanes;
+    RequireIdentical(general, Simulate(p, o));
+  }
+}
+
+TEST_CASE("LaneKernelsCoverEverySizeUpToEightStates", "[sim][kernels]") {
+  CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<3,2,2>x16");
+  CHECK(Simulate(Plant1Problem(), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<2,1,2>x16");
+  CHECK(Simulate(SizedProblem(9, 1, 9), SomeOptions(Mode::kAlgorithm1)).kernel == "general");
+}
+
+}  // namespace boundcheck::sim
