@@ -285,6 +285,53 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
   }
 }
 
+// The cost model of one plant step (docs/simulator.md, "Cost model"), with the
+// bench's statistics (one estimation-error curve: the E sums are on).
+struct StepCost {
+  double fma = 0.0;      // multiply-adds per step (block-start work divided by kappa)
+  double divsqrt = 0.0;  // divisions and square roots per step outside the variates
+  int philox = 0;        // Philox4x32-10 blocks per step
+  int pairs = 0;         // Box-Muller pairs per step (W, and V for m >= 3)
+};
+StepCost ModelCost(int n, int m, int kappa) {
+  const int d = n + m, P = kappa * m;
+  StepCost c;
+  const int v_words = m == 1 ? 1 : m == 2 ? 2 : 3 * ((m + 1) / 2) + 1;
+  c.philox = (3 * ((n + 1) / 2) + v_words + 3) / 4;
+  c.pairs = (n + 1) / 2 + (m >= 3 ? (m + 1) / 2 : 0);
+  // W = L z, the plant step, |U|^2, the Gram sums G, S, E, |X|^2.
+  const double step = n * (n + 1) / 2.0 + n * (n + m) + m + d * (d + 1) / 2.0 + 2.0 * n * d + n;
+  // Block start: ubar = -g X; the estimate (adjugate for d <= 3, else LDL^T, L^{-1} and
+  // the solve); the gain (R, A^kappa, then the 2x2 adjugate or Gram-Schmidt and T^{-1}).
+  double block = P * n;
+  double block_div = 1.0;  // the saturation's D / |ubar| (when saturated)
+  if (d <= 3) {
+    block += 3.0 * d * d + n * d * d;
+    block_div += 1;
+  } else {
+    block += d * d * d / 3.0 + n * d * d;
+    block_div += d;
+  }
+  block += (kappa - 1) * (n * m * n + n * n * n);
+  if (n == P && n <= 2) {
+    block += 3.0 * n * n;
+    block_div += 1;
+  } else {
+    block += n * n * P + n * n * n / 6.0 + n * n * n / 2.0 + P * n * n;
+    block_div += 2.0 * n;
+  }
+  c.fma = step + block / kappa;
+  c.divsqrt = block_div / kappa;
+  return c;
+}
+
+void PrintCost(int n, int m, int kappa, const Row& r) {
+  const StepCost c = ModelCost(n, m, kappa);
+  std::printf("    model per step: %.0f fma + %.1f div/sqrt + %d Philox blocks + %d Box-Muller pairs;"
+              " achieved %.2g fma/cpu-s\n",
+              c.fma, c.divsqrt, c.philox, c.pairs, c.fma * r.cpu_rate());
+}
+
 // Lanes for every size (issue targets): one thread, the engine options above, each
 // size against plant 1 in the same run.
 void EverySize(double scale) {
@@ -292,17 +339,20 @@ void EverySize(double scale) {
   std::printf("\nlane kernels for every size (1 thread, steps/cpu-s; ratios to plant 1 in this run):\n");
   const Row plant1 = Engine(Plant1Problem(), "plant 1 (2,1,2)", S(2048), S(20000), 1, Kernel::kAuto);
   Print(plant1);
+  PrintCost(2, 1, 2, plant1);
   struct Target {
     int n, m, kappa;
     double target;  // minimum ratio to plant 1 (0: none)
   };
-  for (const Target& c : {Target{3, 2, 2, 0.25}, Target{5, 2, 3, 0.1}, Target{2, 1, 1, 0.0},
-                          Target{3, 1, 2, 0.0}, Target{4, 1, 4, 0.0}, Target{6, 3, 2, 0.0},
-                          Target{8, 2, 4, 0.0}}) {
+  // The targets of the issue, then sizes without a fixed-size instantiation (each with
+  // kappa m >= n: R_kappa of full row rank, so the certified fast gain applies).
+  for (const Target& c : {Target{3, 2, 2, 0.25}, Target{5, 2, 3, 0.1}, Target{3, 3, 1, 0.0},
+                          Target{4, 1, 4, 0.0}, Target{6, 3, 2, 0.0}, Target{8, 2, 4, 0.0}}) {
     const Problem p = SizedProblem(c.n, c.m, c.kappa);
     const Row r = Engine(p, fmt::format("{}x{} kappa={}", c.n, c.m, c.kappa), S(1024), S(10000), 1,
                          Kernel::kAuto);
     Print(r);
+    PrintCost(c.n, c.m, c.kappa, r);
     const double ratio = r.cpu_rate() / plant1.cpu_rate();
     if (c.target > 0.0) {
       std::printf("    target >= %.2fx plant 1: %.3fx (%s)\n", c.target, ratio,
@@ -312,7 +362,7 @@ void EverySize(double scale) {
     }
   }
   std::printf("  the same source with run-time sizes where a fixed-size instantiation exists:\n");
-  for (const Problem& p : {Plant1Problem(), LargerProblem()}) {
+  for (const Problem& p : {Plant1Problem(), LargerProblem(), SizedProblem(3, 2, 2)}) {
     const Row fixed = Engine(p, "fixed-size", S(1024), S(20000), 1, Kernel::kFixedSize);
     const Row runtime = Engine(p, "run-time sizes", S(1024), S(20000), 1, Kernel::kRuntimeLanes);
     Print(fixed);

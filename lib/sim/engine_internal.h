@@ -180,6 +180,8 @@ void RunFixed212(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink
 void RunFixed221(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
 void RunFixed313(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
 void RunFixed422(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed322(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+void RunFixed523(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
 void RunRuntimeLanes(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
 
 // The steps shared by the general kernel and BlockMap (explicit fma order).

@@ -16,11 +16,13 @@ struct FixedEntry {
   LaneRunner run;
 };
 
-// The instantiations, one translation unit per line of the list (so that a
-// parallel build compiles them side by side).
+// The instantiations (lib/sim/kernel_fixed_small.cc, _large.cc, _3x2.cc, _5x2.cc:
+// several translation units, so that a parallel build compiles them side by side):
+// the paper's plants (2, 1, 2), the smallest sizes, and a few multi-input ones.
 const FixedEntry kFixed[] = {
     {1, 1, 1, &RunFixed111}, {2, 1, 2, &RunFixed212}, {2, 2, 1, &RunFixed221},
-    {3, 1, 3, &RunFixed313}, {4, 2, 2, &RunFixed422},
+    {3, 1, 3, &RunFixed313}, {4, 2, 2, &RunFixed422}, {3, 2, 2, &RunFixed322},
+    {5, 2, 3, &RunFixed523},
 };
 
 LaneRunner FindFixed(int n, int m, int kappa) {

@@ -38,8 +38,27 @@ std::vector<double> Quantiles(std::span<const double> values, std::span<const do
   if (values.empty()) throw InputError("Quantile: the sample is empty");
   for (double p : ps) CheckP(p);
   std::vector<double> x(values.begin(), values.end());
-  std::sort(x.begin(), x.end(), NanLast);
   const std::size_t n = x.size();
+  // Only the order statistics asked for are placed (selection, O(n) each, instead
+  // of a full sort): x[k] for every needed rank k equals the sorted sample's.
+  std::vector<std::size_t> ranks;
+  for (double p : ps) {
+    if (definition == QuantileDefinition::kInverseEcdf) {
+      ranks.push_back(InverseEcdfIndex(n, p));
+    } else {
+      const std::size_t lo = static_cast<std::size_t>(std::floor(static_cast<double>(n - 1) * p));
+      ranks.push_back(lo);
+      ranks.push_back(std::min(lo + 1, n - 1));
+    }
+  }
+  std::sort(ranks.begin(), ranks.end());
+  ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+  auto first = x.begin();
+  for (std::size_t k : ranks) {
+    const auto kth = x.begin() + static_cast<std::ptrdiff_t>(k);
+    std::nth_element(first, kth, x.end(), NanLast);
+    first = kth + 1;
+  }
   std::vector<double> out;
   out.reserve(ps.size());
   for (double p : ps) {

@@ -3,12 +3,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <limits>
 #include <mutex>
 #include <ostream>
 #include <string>
 #include <thread>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include <fmt/format.h>
 
@@ -78,6 +83,20 @@ std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
 }
 
 namespace {
+
+// v = size copies of value. Large result arrays first get transparent huge pages
+// (Linux madvise; no effect on any value): on virtual machines the first-touch
+// page faults of 4 KiB pages dominate filling the ~100 MB of a 200 000-trial run.
+void AssignLarge(std::vector<double>& v, std::size_t size, double value) {
+  v.reserve(size);
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t e = reinterpret_cast<std::uintptr_t>(v.data() + size) & ~(kHuge - 1);
+  if (e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#endif
+  v.assign(size, value);
+}
 
 void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
   if (M.rows() != rows || M.cols() != cols) {
@@ -202,9 +221,10 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
   const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
-  r.state_norm.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
-  r.subsampled_norm.assign(p.tau_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
-  if (p.estimation_error) r.estimation_error.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
+  AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);
+  if (p.estimation_error) AssignLarge(r.estimation_error, p.t_grid.size() * count, kNaN);
   r.max_control_norm.assign(count, 0.0);
   for (const BoundCurve& curve : options.bounds) {
     ViolationRecord v;

@@ -1,7 +1,11 @@
 // The least-squares estimate of eqn:parameter-estimate from streamed sums.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <limits>
+#include <vector>
 
 #include "lib/linalg.h"
 #include "lib/sim/estimator.h"
@@ -80,6 +84,33 @@ TEST_CASE("SingularGramGivesMinimumNormEstimateOfZeroBlock", "[sim][eqn:paramete
   CHECK(e.rank == 1);
   CHECK(e.theta(0, 1) == 0.0);
   CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)));
+}
+
+TEST_CASE("QuantilesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]") {
+  // Selection places exactly the ranks asked for: compare with a full sort, NaN
+  // ranked above +inf, several p at once, both definitions.
+  std::vector<double> x;
+  for (int i = 0; i < 1001; ++i) x.push_back(std::fmod(37.0 * i * i + 11.0 * i, 101.0) - 50.0);
+  x[17] = std::numeric_limits<double>::quiet_NaN();
+  x[400] = std::numeric_limits<double>::infinity();
+  std::vector<double> sorted = x;
+  std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
+    return !std::isnan(a) && (std::isnan(b) || a < b);
+  });
+  const double ps[] = {0.9, 0.0, 0.5, 0.123, 1.0, 0.5};
+  const std::vector<double> type1 = Quantiles(x, ps, QuantileDefinition::kInverseEcdf);
+  const std::vector<double> type7 = Quantiles(x, ps, QuantileDefinition::kLinear);
+  const std::size_t n = sorted.size();
+  for (std::size_t i = 0; i < std::size(ps); ++i) {
+    const double k = std::ceil(n * ps[i]);
+    const double e1 = sorted[std::min<std::size_t>(n, k < 1.0 ? 1 : static_cast<std::size_t>(k)) - 1];
+    CHECK((std::isnan(e1) ? std::isnan(type1[i]) : type1[i] == e1));
+    const double h = (n - 1) * ps[i];
+    const std::size_t lo = static_cast<std::size_t>(std::floor(h)), hi = std::min(lo + 1, n - 1);
+    const double e7 = h == lo ? sorted[lo] : sorted[lo] + (h - lo) * (sorted[hi] - sorted[lo]);
+    CHECK((std::isnan(e7) ? std::isnan(type7[i]) : type7[i] == e7));
+  }
+  CHECK(std::isnan(Quantiles(x, std::vector<double>{1.0}, QuantileDefinition::kInverseEcdf)[0]));
 }
 
 TEST_CASE("QuantilesFollowTheirDefinitions", "[sim][quantile]") {

@@ -1,0 +1,67 @@
+// Wall time of `boundcheck bounds` (bounds::ComputeQuantities with the BMSB
+// certified alternative, as the command calls it) per plant size, with the
+// targets of the issue beside each: < 50 ms for n <= 5, < 5 s for n <= 50. The
+// plants are lib/sim/example_plants.h's SizedProblem (dense A scaled to ||A|| =
+// 0.9, dense B, kappa m >= n), Sigma_W = 0.01 I, u_max = 2, C = 0.4, BMSB
+// constants given (k = 2, Gamma_sb = 0.01 I, p = 0.05). The machine may be shared:
+// each time is the best of `reps` runs (one for the large sizes), and the cost per
+// part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+
+#include "bounds/quantities.h"
+#include "lib/sim/example_plants.h"
+
+using namespace boundcheck;
+
+namespace {
+
+Problem BoundsPlant(int n, int m, int kappa) {
+  Problem p = sim::SizedProblem(n, m, kappa);
+  p.A *= 0.9 / 0.98;
+  p.Sigma_W = 0.01 * Eigen::MatrixXd::Identity(n, n);
+  p.u_max = 2.0;
+  p.C = 0.4;
+  p.bmsb.k = 2;
+  p.bmsb.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(n + m, n + m);
+  p.bmsb.p = 0.05;
+  p.delta = 0.05;
+  p.epsilon = 1e-4;
+  return p;
+}
+
+double BestSeconds(const std::function<void()>& f, int reps) {
+  double best = 1e300;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return best;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool large = argc > 1 ? std::atof(argv[1]) != 0.0 : true;
+  std::printf("bench_bounds: ComputeQuantities with the certified BMSB alternative (the `bounds` command)\n");
+  struct Size {
+    int n, m, kappa;
+    double target_seconds;
+  };
+  const Size sizes[] = {{1, 1, 1, 0.05}, {2, 1, 2, 0.05}, {3, 2, 2, 0.05}, {4, 2, 2, 0.05},
+                        {5, 2, 3, 0.05}, {10, 3, 4, 5.0}, {20, 5, 4, 5.0},  {50, 10, 5, 5.0}};
+  for (const Size& s : sizes) {
+    if (!large && s.n > 5) continue;
+    const Problem p = BoundsPlant(s.n, s.m, s.kappa);
+    bounds::Quantities q;
+    const double sec = BestSeconds([&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); },
+                                   s.n <= 5 ? 3 : 1);
+    std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s   target < %g s: %.2fx of the target (%s)\n", s.n,
+                s.m, s.kappa, sec, s.target_seconds, sec / s.target_seconds,
+                sec < s.target_seconds ? "met" : "NOT met");
+  }
+  return 0;
+}
