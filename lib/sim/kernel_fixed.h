@@ -31,4 +31,12 @@ namespace unrolled {
 template <int N, int M, int K>
 using FixedKernel = unrolled::LaneKernel<FixedDims<N, M, K>>;
 
+// Defines RunFixedNMK of lib/sim/engine_internal.h for one instantiation.
+#define BC_DEFINE_FIXED_RUNNER(N, M, K)                                                        \
+  void RunFixed##N##M##K(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks, \
+                         TrajectorySink* trajectory) {                                         \
+    FixedKernel<N, M, K> kernel(plan, sinks, trajectory);                                      \
+    DriveRange(kernel, plan, begin, end, sinks);                                               \
+  }
+
 }  // namespace boundcheck::sim::detail

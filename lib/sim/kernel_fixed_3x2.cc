@@ -5,10 +5,6 @@
 
 namespace boundcheck::sim::detail {
 
-void RunFixed322(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks,
-                  TrajectorySink* trajectory) {
-  FixedKernel<3, 2, 2> kernel(plan, sinks, trajectory);
-  DriveRange(kernel, plan, begin, end, sinks);
-}
+BC_DEFINE_FIXED_RUNNER(3, 2, 2)
 
 }  // namespace boundcheck::sim::detail

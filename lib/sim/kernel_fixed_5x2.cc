@@ -5,10 +5,6 @@
 
 namespace boundcheck::sim::detail {
 
-void RunFixed523(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks,
-                  TrajectorySink* trajectory) {
-  FixedKernel<5, 2, 3> kernel(plan, sinks, trajectory);
-  DriveRange(kernel, plan, begin, end, sinks);
-}
+BC_DEFINE_FIXED_RUNNER(5, 2, 3)
 
 }  // namespace boundcheck::sim::detail

@@ -4,15 +4,8 @@
 
 namespace boundcheck::sim::detail {
 
-#define BC_FIXED_RUNNER(N, M, K)                                                              \
-  void RunFixed##N##M##K(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks, \
-                         TrajectorySink* trajectory) {                                        \
-    FixedKernel<N, M, K> kernel(plan, sinks, trajectory);                                     \
-    DriveRange(kernel, plan, begin, end, sinks);                                              \
-  }
-BC_FIXED_RUNNER(1, 1, 1)
-BC_FIXED_RUNNER(2, 1, 2)
-BC_FIXED_RUNNER(2, 2, 1)
-#undef BC_FIXED_RUNNER
+BC_DEFINE_FIXED_RUNNER(1, 1, 1)
+BC_DEFINE_FIXED_RUNNER(2, 1, 2)
+BC_DEFINE_FIXED_RUNNER(2, 2, 1)
 
 }  // namespace boundcheck::sim::detail

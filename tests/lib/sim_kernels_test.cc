@@ -119,7 +119,8 @@ TEST_CASE("StudentTLanesReproduceTheGeneralKernel", "[sim][kernels][assump:distu
 }
 
 TEST_CASE("LaneKernelsCoverEverySizeUpToEightStates", "[sim][kernels]") {
-  CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<3,2,2>x16");
+  CHECK(Simulate(SizedProblem(3, 3, 1), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<3,3,1>x16");
+  CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<3,2,2>x16");
   CHECK(Simulate(Plant1Problem(), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<2,1,2>x16");
   CHECK(Simulate(SizedProblem(9, 1, 9), SomeOptions(Mode::kAlgorithm1)).kernel == "general");
 }
