@@ -84,9 +84,13 @@ TEST_CASE("SmallestUmaxAtFixedRatioIsARootOfTheMargin", "[assump:large-sat-level
   CHECK(margin(*q.u_min) >= 0.0);
   CHECK(margin(*q.u_min) < kRootMarginTol);
   CHECK(margin(*q.u_min * (1.0 - 1e-6)) < 0.0);
-  // The maximiser found is no worse than nearby points (concave margin).
+  // The maximiser found is no worse than the points below it. On paper plant 2 the
+  // margin still grows at the top of the searched range (where M_Vbar is computed), so
+  // the maximiser is that end and points above it are outside the search: compare
+  // only with points inside it.
   CHECK(q.sup_margin >= margin(0.9 * q.u_at_sup));
-  CHECK(q.sup_margin >= margin(1.1 * q.u_at_sup));
+  CHECK(q.sup_margin >= margin(0.99 * q.u_at_sup));
+  CHECK(q.sup_margin >= margin(*q.u_min));
 }
 
 TEST_CASE("SmallestUmaxAtFixedRatioSaysWhyNoneExists", "[assump:large-sat-level]") {
