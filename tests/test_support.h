@@ -39,6 +39,35 @@ class TempDir {
 };
 
 // The whole file, byte for byte ("" when it cannot be read).
+// The certifiable example plant (reports/plants/example.toml) with a small
+// simulation: NAME_LINE first, then every table, then SIMULATION (the keys of
+// [simulation]). Shared by the command's tests.
+inline std::string SmallExamplePlant(const std::string& name_line, const std::string& simulation) {
+  return name_line + "\n" + R"([plant]
+A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
+B  = [[0.5], [0.0]]
+x0 = [1.0, 1.0]
+[disturbance]
+law = "gaussian"
+covariance = [[0.01, 0.0], [0.0, 0.01]]
+[controller]
+u_max = 2.48
+excitation = 0.4
+kappa = 2
+excitation_law = "uniform-ball"
+A0 = [[1.03, 1.64], [-0.97, -1.39]]
+B0 = [[1.15], [0.07]]
+[bmsb]
+k = 2
+gamma_sb = 0.01
+p = 0.05
+[bound]
+delta = 0.05
+epsilon = 5.98e-5
+[simulation]
+)" + simulation;
+}
+
 inline std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream ss;

@@ -28,6 +28,7 @@ namespace fs = std::filesystem;
 
 using boundcheck::testing::Run;
 using boundcheck::testing::Slurp;
+using boundcheck::testing::SmallExamplePlant;
 using boundcheck::testing::WriteFile;
 // A temporary folder named after this test file.
 struct TempDir : boundcheck::testing::TempDir {
@@ -40,33 +41,8 @@ Run Certify(const std::string& args, const std::string& env = "") {
 }
 
 // The certifiable example plant (reports/plants/example.toml) with a small simulation.
-const std::string kPlant = R"(name = "small"
-[plant]
-A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
-B  = [[0.5], [0.0]]
-x0 = [1.0, 1.0]
-[disturbance]
-law = "gaussian"
-covariance = [[0.01, 0.0], [0.0, 0.01]]
-[controller]
-u_max = 2.48
-excitation = 0.4
-kappa = 2
-excitation_law = "uniform-ball"
-A0 = [[1.03, 1.64], [-0.97, -1.39]]
-B0 = [[1.15], [0.07]]
-[bmsb]
-k = 2
-gamma_sb = 0.01
-p = 0.05
-[bound]
-delta = 0.05
-epsilon = 5.98e-5
-[simulation]
-trials = 32
-horizon = 200
-seed = 3
-)";
+const std::string kPlant =
+    SmallExamplePlant(R"(name = "small")", "trials = 32\nhorizon = 200\nseed = 3\n");
 
 // One cheap deterministic check (the others of the registry may be slow or
 // land later); its negative control is a factor 0.5 (docs/checker.md).

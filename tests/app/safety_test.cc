@@ -33,6 +33,7 @@ namespace fs = std::filesystem;
 using boundcheck::InputError;
 using boundcheck::testing::Run;
 using boundcheck::testing::Slurp;
+using boundcheck::testing::SmallExamplePlant;
 using boundcheck::testing::WriteFile;
 
 struct TempDir : boundcheck::testing::TempDir {
@@ -45,32 +46,7 @@ Run Boundcheck(const std::string& args, const std::string& env = "") {
 
 // A small plant that the theorem covers; NAME_LINE is its first line.
 std::string Plant(const std::string& name_line) {
-  return name_line + R"(
-[plant]
-A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
-B  = [[0.5], [0.0]]
-x0 = [1.0, 1.0]
-[disturbance]
-law = "gaussian"
-covariance = [[0.01, 0.0], [0.0, 0.01]]
-[controller]
-u_max = 2.48
-excitation = 0.4
-kappa = 2
-A0 = [[1.03, 1.64], [-0.97, -1.39]]
-B0 = [[1.15], [0.07]]
-[bmsb]
-k = 2
-gamma_sb = 0.01
-p = 0.05
-[bound]
-delta = 0.05
-epsilon = 5.98e-5
-[simulation]
-trials = 16
-horizon = 100
-seed = 3
-)";
+  return SmallExamplePlant(name_line, "trials = 16\nhorizon = 100\nseed = 3\n");
 }
 
 const std::string kFast = " --no-checks --threads 1 ";
