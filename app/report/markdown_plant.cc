@@ -2,11 +2,10 @@
 // certificate" of report.md (sections.h).
 #include <fmt/format.h>
 
-#include <set>
-
 #include "app/report/format.h"
 #include "app/report/sections.h"
 #include "app/report/verdict.h"
+#include "bounds/quantities_io.h"
 #include "lib/linalg.h"
 
 namespace boundcheck::report {
@@ -53,90 +52,15 @@ std::string WhatWouldSatisfy(const bounds::AssumptionStatus& a, const bounds::Qu
   return "see the numbers above";
 }
 
-// Labels of the quantities of bounds::ToJson (key -> symbol, paper label), in
-// the order of the report. Keys not listed are appended in JSON order.
-struct QuantityLabel {
-  const char* key;
-  const char* symbol;
-  const char* label;
-};
-constexpr QuantityLabel kQuantityLabels[] = {
-    {"norm_A", "‖A‖", "assump:reachable"},
-    {"spectral_radius_A", "ρ(A)", "assump:reachable"},
-    {"controllability_index", "controllability index of (A, B)", "assump:reachable"},
-    {"rank_R", "rank R_κ(A, B)", "assump:reachable"},
-    {"rank_tolerance", "SVD rank tolerance", "assump:reachable"},
-    {"norm_R", "‖R_*‖, R_* = R_κ(A, B)", "assump:reachable"},
-    {"norm_R_pinv", "‖R_*^†‖", "assump:large-sat-level"},
-    {"sigma_min_RRt", "σ_min(R_* R_*ᵀ)", "def:q_7 (E2)"},
-    {"sigma_min_g", "σ_min(g(A, B))", "def:q_1 (F5)"},
-    {"q3", "q_3", "def:q_1 (lemma:control-error)"},
-    {"q4", "q_4", "def:q_1 (lemma:control-error)"},
-    {"q1", "q_1", "def:q_1 (F4)"},
-    {"m_q", "m_q", "def:m_q (lemma:control-error-simplified, F1)"},
-    {"M_q", "M_q", "def:M_q (lemma:control-error-simplified)"},
-    {"M_Wbar", "M_W̄ = ln E e^{|W̄_τ|}", "eqn:closed-loop-system (E1)"},
-    {"M_Wbar_method", "M_W̄: method", "eqn:closed-loop-system"},
-    {"M_Wbar_error", "M_W̄: error estimate", "eqn:closed-loop-system"},
-    {"M_Vbar", "M_V̄ = ln E e^{|V̄_τ|}", "eqn:closed-loop-system (F10)"},
-    {"M_Vbar_method", "M_V̄: method", "eqn:closed-loop-system"},
-    {"M_Vbar_error", "M_V̄: error estimate", "eqn:closed-loop-system"},
-    {"tr_Sigma_V", "tr Σ_V", "def:e"},
-    {"tr_Sigma_W", "tr Σ_W", "def:e"},
-    {"subgaussian_proxy", "sub-Gaussian variance proxy σ² of W", "def:e (E4)"},
-    {"assumption3_margin", "D/‖R_*^†‖ − M_V̄ − M_W̄", "assump:large-sat-level"},
-    {"epsilon", "ε", "theorem:stability-bound-all-epsilon"},
-    {"epsilon_defaulted", "ε defaulted (half of ε_max)", "theorem:stability-bound-all-epsilon"},
-    {"epsilon_max", "ε_max = min(m_q, (‖R_*‖ M_q D)^{-1}(D/‖R_*^†‖ − M_V̄ − M_W̄))",
-     "theorem:stability-bound-all-epsilon"},
-    {"lambda", "λ(ε)", "def:lambda"},
-    {"beta", "β(ε)", "def:beta"},
-    {"N3", "N_3 = β(ε)/(1 − λ(ε))", "theorem:simplified-bound-v3"},
-    {"log_N3", "ln N_3", "theorem:simplified-bound-v3"},
-    {"T0", "T_0(δ, x_0)", "def:T_0 (F3)"},
-    {"T0_half_delta", "T_0(δ/2, x_0)", "def:T_0 (F3)"},
-    {"e_at_T0", "e(T_0, δ, x_0)", "def:e"},
-    {"tau0_prime", "τ_0'(ε, δ/2, x_0)", "def:tau_0' (F3)"},
-    {"tau0_prime_decimal", "τ_0' (exact, decimal)", "def:tau_0'"},
-    {"tau0_prime_approx", "τ_0' (as a double)", "def:tau_0'"},
-    {"tau0_prime_outside_eps", "ε = m_q/2 used outside the theorem (its ε is undefined)",
-     "def:tau_0'"},
-    {"tau0_prime_outside", "τ_0'(m_q/2, δ/2, x_0), outside the theorem", "def:tau_0'"},
-    {"tau0_prime_outside_approx", "τ_0'(m_q/2, δ/2, x_0) (as a double)", "def:tau_0'"},
-    {"log_K", "ln K(ε, δ/2, x_0)", "theorem:stability-bound-all-epsilon (E6)"},
-    {"bound_sup", "bound at τ = 0 (its supremum)",
-     "eqn:cor-stability-bound-all-epsilon-main-bound"},
-    {"bound_limit", "bound as τ → ∞: ln(2/δ) + ln N_3",
-     "eqn:cor-stability-bound-all-epsilon-main-bound"},
-    {"L1", "L_1", "lemma:bound-time-stable (E5, F2, F3)"},
-    {"L2", "L_2", "lemma:bound-time-stable (E5, F2, F3)"},
-    {"lemma_bound_time_stable_holds", "τ_0' ≤ L_2 + L_1 ln(2/δ)", "lemma:bound-time-stable"},
-    {"N1", "N_1", "theorem:simplified-bound-v3"},
-    {"log_N2", "ln N_2(x_0)", "theorem:simplified-bound-v3"},
-    {"min_u_max_fixed_C", "smallest u_max for assump:large-sat-level, C fixed",
-     "assump:large-sat-level"},
-    {"min_u_max_fixed_ratio", "smallest u_max for assump:large-sat-level, C/u_max fixed",
-     "assump:large-sat-level"},
-    {"epsilon_min_sup_bound", "ε minimising the bound's supremum",
-     "theorem:stability-bound-all-epsilon"},
-};
-
-// The constants table: every quantity of bounds::ToJson with its symbol and
-// paper label (kQuantityLabels order; keys not listed are appended in JSON
-// order under their key). The one place that renders it.
-void RenderConstantsTable(const nlohmann::json& quantities, MarkdownOut& out) {
+// The constants table: every quantity of bounds::ToJson with its symbol and paper
+// label, from the one descriptor table (bounds/quantities_io.h). The one place that
+// renders it.
+void RenderConstantsTable(const bounds::Quantities& q, MarkdownOut& out) {
   out.Line("| quantity | paper label | value |");
   out.Line("| --- | --- | --- |");
-  std::set<std::string> shown;
-  for (const QuantityLabel& ql : kQuantityLabels) {
-    if (!quantities.contains(ql.key)) continue;
-    shown.insert(ql.key);
-    out.Line(fmt::format("| {} | {} | {} |", ql.symbol, ql.label,
-                         Cell(JsonValueText(quantities.at(ql.key)))));
-  }
-  for (auto it = quantities.begin(); it != quantities.end(); ++it) {
-    if (shown.count(it.key())) continue;
-    out.Line(fmt::format("| `{}` | — | {} |", it.key(), Cell(JsonValueText(it.value()))));
+  for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) {
+    out.Line(fmt::format("| {} | {} | {} |", d.symbol, d.label,
+                         Cell(JsonValueText(bounds::ToJson(d.value(q))))));
   }
 }
 
@@ -251,7 +175,7 @@ void RenderConstants(const SectionInput& in, MarkdownOut& out) {
       "Every quantity of `boundcheck bounds --json` (errata applied; \"—\" = undefined for this "
       "plant, see the notes).");
   out.Line();
-  RenderConstantsTable(bounds::ToJson(q, in.data.problem).at("quantities"), out);
+  RenderConstantsTable(q, out);
   out.Line();
   out.Line(fmt::format("The printed (uncorrected) forms of L_1, L_2, N_1 and ln N_2: {}.",
                        SectionLink(kFindingsSection)));

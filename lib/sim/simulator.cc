@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -10,12 +11,17 @@
 #include <string>
 #include <thread>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <fmt/format.h>
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
 #include "lib/sim/finite_check.h"
+#include "lib/sim/lane_dims.h"
 
 namespace boundcheck::sim {
 
@@ -33,6 +39,7 @@ const char* ToString(Kernel kernel) {
     case Kernel::kAuto: return "auto";
     case Kernel::kGeneral: return "general";
     case Kernel::kFixedSize: return "fixed-size";
+    case Kernel::kRuntimeLanes: return "runtime-lanes";
   }
   return "?";
 }
@@ -78,6 +85,20 @@ std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
 
 namespace {
 
+// v = size copies of value. Large result arrays first get transparent huge pages
+// (Linux madvise; no effect on any value): on virtual machines the first-touch
+// page faults of 4 KiB pages dominate filling the ~100 MB of a 200 000-trial run.
+void AssignLarge(std::vector<double>& v, std::size_t size, double value) {
+  v.reserve(size);
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t e = reinterpret_cast<std::uintptr_t>(v.data() + size) & ~(kHuge - 1);
+  if (e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#endif
+  v.assign(size, value);
+}
+
 void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
   if (M.rows() != rows || M.cols() != cols) {
     throw InputError(fmt::format("Simulate: {} is {}x{}, but must be {}x{}", name, M.rows(),
@@ -88,13 +109,21 @@ void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, 
 struct Setup {
   detail::Plan plan;
   Result result;  // metadata and sized arrays
-  bool fixed = false;
+  bool lanes = false;  // a lane kernel (else the general one)
+  bool fixed = false;  // the lane kernel is a fixed-size instantiation
 };
 
 Setup Prepare(const Problem& problem, const Options& options) {
   Setup s;
   detail::Plan& p = s.plan;
   const int n = problem.n(), m = problem.m();
+  // The draws below are those of V uniform on the ball (random_stream.cc, variates_lanes.h):
+  // refuse any other excitation law rather than simulate it as this one.
+  if (problem.v_law != ExcitationLaw::kUniformBall) {
+    throw InputError(fmt::format("Simulate: excitation law '{}' is not simulated (only "
+                                 "uniform-ball)",
+                                 ToString(problem.v_law)));
+  }
   if (n < 1 || m < 1) throw InputError("Simulate: the plant has n = " + std::to_string(n) + ", m = " + std::to_string(m) + ", but both must be >= 1");
   CheckShape(problem.B, n, m, "B");
   if (problem.x0.size() != n) throw InputError(fmt::format("Simulate: x0 has {} entries, but must have n = {}", problem.x0.size(), n));
@@ -169,13 +198,18 @@ Setup Prepare(const Problem& problem, const Options& options) {
     throw InputError(fmt::format("Simulate: trials_from = {}, trials_to = {}, but must satisfy 0 <= from < to <= trials = {}", options.trials_from, to, trials));
   }
   switch (options.kernel) {
-    case Kernel::kGeneral: s.fixed = false; break;
-    case Kernel::kAuto: s.fixed = detail::HasFixedKernel(n, m, p.kappa); break;
+    case Kernel::kGeneral: break;
+    case Kernel::kAuto:
+      s.fixed = detail::HasFixedKernel(n, m, p.kappa);
+      s.lanes = s.fixed || detail::HasRuntimeKernel(n, m);
+      break;
     case Kernel::kFixedSize:
-      if (!detail::HasFixedKernel(n, m, p.kappa)) {
-        throw InputError(fmt::format("Simulate: no fixed-size kernel for n = {}, m = {}, kappa = {}", n, m, p.kappa));
+    case Kernel::kRuntimeLanes:
+      if (!detail::HasRuntimeKernel(n, m)) {
+        throw InputError(fmt::format("Simulate: no lane kernel for n = {}, m = {} (n and m must be <= {})", n, m, detail::kLaneMaxN));
       }
-      s.fixed = true;
+      s.lanes = true;
+      s.fixed = options.kernel == Kernel::kFixedSize && detail::HasFixedKernel(n, m, p.kappa);
       break;
   }
 
@@ -195,9 +229,10 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
   const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
-  r.state_norm.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
-  r.subsampled_norm.assign(p.tau_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
-  if (p.estimation_error) r.estimation_error.assign(p.t_grid.size() * count, std::numeric_limits<double>::quiet_NaN());
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
+  AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);
+  if (p.estimation_error) AssignLarge(r.estimation_error, p.t_grid.size() * count, kNaN);
   r.max_control_norm.assign(count, 0.0);
   for (const BoundCurve& curve : options.bounds) {
     ViolationRecord v;
@@ -207,7 +242,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
     v.first_violation.assign(count, -1);
     r.violations.push_back(std::move(v));
   }
-  r.kernel = s.fixed ? detail::FixedKernelName(n, m, p.kappa) : "general";
+  r.kernel = s.lanes ? detail::LaneKernelName(n, m, p.kappa, s.fixed) : "general";
   return s;
 }
 
@@ -227,9 +262,8 @@ detail::Sinks MakeSinks(Result& r, std::atomic<std::int64_t>* steps, std::atomic
 
 void RunRange(const Setup& s, std::int64_t begin, std::int64_t end, detail::Sinks& sinks,
               TrajectorySink* trajectory) {
-  if (s.fixed) {
-    const bool ran = detail::RunFixed(s.plan, begin, end, sinks, trajectory);
-    BOUNDCHECK_ASSERT(ran, "RunRange: fixed kernel missing");
+  if (s.lanes) {
+    detail::RunLanes(s.plan, s.fixed, begin, end, sinks, trajectory);
   } else {
     detail::RunGeneral(s.plan, begin, end, sinks, trajectory);
   }
@@ -252,7 +286,7 @@ Result Simulate(const Problem& problem, const Options& options) {
   int threads = options.threads;
   if (threads < 0) throw InputError(fmt::format("Simulate: threads is {}, but must be >= 0", threads));
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const int lanes = s.fixed ? detail::kFixedLanes : 1;
+  const int lanes = s.lanes ? detail::kFixedLanes : 1;
   const std::int64_t count = r.count();
   const std::int64_t groups = (count + lanes - 1) / lanes;
   threads = static_cast<int>(std::min<std::int64_t>(threads, groups));
