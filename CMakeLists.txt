@@ -36,7 +36,9 @@ if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
   target_compile_options(boundcheck_warnings INTERFACE -march=native)
 endif()
 if(BOUNDCHECK_SANITIZE)
-  target_compile_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1, no -march=native: at -O3 the instrumented lib/sim/kernel_fixed.cc alone
+  # takes 17+ minutes and 3.4 GB to compile (the last -O on the line wins).
+  target_compile_options(boundcheck_warnings INTERFACE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -122,6 +124,8 @@ foreach(src ${BOUNDCHECK_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE boundcheck_checks)
+  target_compile_definitions(${name} PRIVATE BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
+  add_dependencies(${name} boundcheck)
   add_custom_command(TARGET bench POST_BUILD COMMAND $<TARGET_FILE:${name}> VERBATIM)
   add_dependencies(bench ${name})
 endforeach()
@@ -175,3 +179,20 @@ add_test(NAME "python: JSON outputs and schemas, --set, JSON plant files, sweep"
 set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
+
+# The reports as readers see them (issue 14): every committed report.md and
+# checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and
+# `certify --html` loaded in headless Chromium (figures inline and drawn).
+# A missing cmark-gfm, chromium or PIL fails the test. ~20 s.
+add_test(NAME "app: ReportsRenderAsGfmAndHtml"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/app/render_check.py
+          $<TARGET_FILE:boundcheck> ${PROJECT_SOURCE_DIR})
+set_tests_properties("app: ReportsRenderAsGfmAndHtml" PROPERTIES TIMEOUT 600)
+
+# The committed reports under reports/ regenerate byte for byte (text files; SVGs by
+# name): scripts/regenerate-reports.sh --check, 10 certify runs at their committed sizes,
+# about 160 s of CPU (2-3 minutes on two free cores). It needs gnuplot like the reports.
+add_test(NAME "reports: committed reports regenerate"
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regenerate-reports.sh --check)
+set_tests_properties("reports: committed reports regenerate" PROPERTIES
+  ENVIRONMENT "BOUNDCHECK=$<TARGET_FILE:boundcheck>;THREADS=2" PROCESSORS 2 TIMEOUT 1800)

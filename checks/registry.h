@@ -27,7 +27,28 @@ struct CheckSpec {
   // RunChecks fills them from the spec. A violated bound is a result, not an
   // exception; InputError means the context or problem cannot be used.
   std::function<CheckResult(const CheckContext&)> run;
+  // The assumptions the claim needs (bounds::AssumptionStatus::id, e.g.
+  // "assump:bmsb"): when one fails for the plant the result is NOT-APPLICABLE. The check
+  // still runs and reports what happened; it places the note (FailingRequiredAssumptions)
+  // and RunChecks enforces the verdict. Empty: the claim needs no plant assumption.
+  std::vector<std::string> required_assumptions = {};
+  // True for a check of a form as printed in the paper, before the errata
+  // (e.g. lemma:bound-time-stable/printed, ERRATA E5): its FAIL is a finding
+  // about the paper, not about the plant, so it never decides a plant's
+  // verdict or an exit code (docs/checker.md, docs/report.md).
+  bool printed_form = false;
 };
+
+// The required assumptions of theorem:stability-bound-all-epsilon, in the order of
+// bounds::Quantities::assumptions (the theorem's hypotheses and ERRATA F5).
+const std::vector<std::string>& TheoremAssumptions();
+// The assumptions of prop:estim-bound-all-time (and of lemma:bound-time-stable).
+const std::vector<std::string>& EstimationAssumptions();
+
+// The failing required assumptions of the registered check `label` for ctx's plant,
+// each as "id (detail)" (FailingAssumptions); empty without a plant.
+std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
+                                                    std::string_view label);
 
 // Adds a check. A duplicate or empty label, or an empty `run`, is a
 // programming error (BOUNDCHECK_ASSERT aborts).
@@ -38,6 +59,9 @@ const std::vector<CheckSpec>& AllChecks();
 
 // The check with this label, or nullptr.
 const CheckSpec* FindCheck(std::string_view label);
+
+// Whether `label` is a registered check of a printed form (CheckSpec::printed_form).
+bool IsPrintedFormCheck(std::string_view label);
 
 // Calls every checks module's Register*Checks(); idempotent. Called by
 // RegisterCheck, AllChecks and FindCheck, so callers need not.

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"

@@ -3,6 +3,7 @@
 
 #include <array>
 
+#include "bounds/quantities_io.h"
 #include "lib/json_output.h"
 #include "lib/sim/quantile.h"
 

@@ -2,6 +2,7 @@
 
 #include "app/report/format.h"
 #include "app/report/verdict.h"
+#include "bounds/quantities_io.h"
 #include "lib/json_output.h"
 #include "lib/sim/quantile.h"
 
@@ -41,10 +42,19 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"overrides", p.overrides}};
   std::vector<std::string> failing;
   for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
+  nlohmann::json findings = nlohmann::json::array();
+  if (d.checks) {
+    for (const auto& c : d.checks->results) {
+      if (IsPaperFinding(c)) {
+        findings.push_back({{"claim", c.claim}, {"verdict", checks::ToString(c.verdict)}});
+      }
+    }
+  }
   j["status"] = {{"exit_code", ExitCodeOf(d)},
                  {"verdict", VerdictLine(d)},
                  {"theorem_applies", d.quantities.TheoremApplies()},
-                 {"failing_assumptions", failing}};
+                 {"failing_assumptions", failing},
+                 {"paper_findings", findings}};
   j["bounds"] = bounds::ToJson(d.quantities, p);
   if (d.simulation) {
     const SimulationSummary& s = *d.simulation;
@@ -57,6 +67,10 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
         {"disturbance_law", s.result.disturbance_law},
         {"quantile_definition", sim::ToString(sim::QuantileDefinition::kInverseEcdf)},
         {"max_control_norm", s.max_control_norm},
+        {"control_norm",
+         {{"t", JsonArray(s.control_t)},
+          {"max", JsonArray(s.control_max)},
+          {"p90", JsonArray(s.control_p90)}}},
         {"state_norm",
          {{"t", JsonArray(s.t)},
           {"median", JsonArray(s.state_median)},
@@ -83,6 +97,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                                     : nlohmann::json{{"T", JsonArray(d.estimation_bound.x)},
                                                      {"e", JsonArray(d.estimation_bound.y)}};
   if (d.checks) {
+    // Each entry's `finding`: a check of a printed form (verdict.h), never the plant's verdict.
     j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};

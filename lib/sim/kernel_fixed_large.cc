@@ -1,0 +1,10 @@
+// Fixed-size lane kernels for three and four states (its own translation unit:
+// these are the slowest to compile).
+#include "lib/sim/kernel_fixed.h"
+
+namespace boundcheck::sim::detail {
+
+BC_DEFINE_FIXED_RUNNER(3, 1, 3)
+BC_DEFINE_FIXED_RUNNER(4, 2, 2)
+
+}  // namespace boundcheck::sim::detail
