@@ -46,7 +46,7 @@ TEST_CASE("JsonOfACheckHasThePinnedKeys", "[checks][json]") {
       "title",       "kind",        "applicable",         "notes",      "perturb_factor",
       "alpha",       "delta",       "p_fail",             "p_pass",     "p_fail_holm",
       "p_pass_holm", "verdict_unadjusted", "familywise",  "violating_point",
-      "violating_point_note", "non_finite"};
+      "violating_point_note", "non_finite", "finding"};
   std::set<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.insert(it.key());
   for (const std::string& k : required) CHECK(keys.count(k) == 1);
