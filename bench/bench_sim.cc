@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -284,6 +285,125 @@ void Case(const char* title, const Problem& p, std::int64_t trials, std::int64_t
   }
 }
 
+// The cost model of one plant step (docs/simulator.md, "Cost model"), with the
+// bench's statistics (one estimation-error curve: the E sums are on).
+struct StepCost {
+  double fma = 0.0;      // multiply-adds per step (block-start work divided by kappa)
+  double divsqrt = 0.0;  // divisions and square roots per step outside the variates
+  int philox = 0;        // Philox4x32-10 blocks per step
+  int pairs = 0;         // Box-Muller pairs per step (W, and V for m >= 3)
+};
+StepCost ModelCost(int n, int m, int kappa) {
+  const int d = n + m, P = kappa * m;
+  StepCost c;
+  const int v_words = m == 1 ? 1 : m == 2 ? 2 : 3 * ((m + 1) / 2) + 1;
+  c.philox = (3 * ((n + 1) / 2) + v_words + 3) / 4;
+  c.pairs = (n + 1) / 2 + (m >= 3 ? (m + 1) / 2 : 0);
+  // W = L z, the plant step, |U|^2, the Gram sums G, S, E, |X|^2.
+  const double step = n * (n + 1) / 2.0 + n * (n + m) + m + d * (d + 1) / 2.0 + 2.0 * n * d + n;
+  // Block start: ubar = -g X; the estimate (adjugate for d <= 3, else LDL^T, L^{-1} and
+  // the solve); the gain (R, A^kappa, then the 2x2 adjugate or Gram-Schmidt and T^{-1}).
+  double block = P * n;
+  double block_div = 1.0;  // the saturation's D / |ubar| (when saturated)
+  if (d <= 3) {
+    block += 3.0 * d * d + n * d * d;
+    block_div += 1;
+  } else {
+    block += d * d * d / 3.0 + n * d * d;
+    block_div += d;
+  }
+  block += (kappa - 1) * (n * m * n + n * n * n);
+  if (n == P && n <= 2) {
+    block += 3.0 * n * n;
+    block_div += 1;
+  } else {
+    block += n * n * P + n * n * n / 6.0 + n * n * n / 2.0 + P * n * n;
+    block_div += 2.0 * n;
+  }
+  c.fma = step + block / kappa;
+  c.divsqrt = block_div / kappa;
+  return c;
+}
+
+void PrintCost(int n, int m, int kappa, const Row& r) {
+  const StepCost c = ModelCost(n, m, kappa);
+  std::printf("    model per step: %.0f fma + %.1f div/sqrt + %d Philox blocks + %d Box-Muller pairs;"
+              " achieved %.2g fma/cpu-s\n",
+              c.fma, c.divsqrt, c.philox, c.pairs, c.fma * r.cpu_rate());
+}
+
+// Lanes for every size (issue targets): one thread, the engine options above, each
+// size against plant 1 in the same run.
+void EverySize(double scale) {
+  const auto S = [&](double v) { return static_cast<std::int64_t>(std::max(16.0, v * scale)); };
+  std::printf("\nlane kernels for every size (1 thread, steps/cpu-s; ratios to plant 1 in this run):\n");
+  const Row plant1 = Engine(Plant1Problem(), "plant 1 (2,1,2)", S(2048), S(20000), 1, Kernel::kAuto);
+  Print(plant1);
+  PrintCost(2, 1, 2, plant1);
+  struct Target {
+    int n, m, kappa;
+    double target;  // minimum ratio to plant 1 (0: none)
+  };
+  // The targets of the issue, then sizes without a fixed-size instantiation (each with
+  // kappa m >= n: R_kappa of full row rank, so the certified fast gain applies).
+  for (const Target& c : {Target{3, 2, 2, 0.25}, Target{5, 2, 3, 0.1}, Target{3, 3, 1, 0.0},
+                          Target{4, 1, 4, 0.0}, Target{6, 3, 2, 0.0}, Target{8, 2, 4, 0.0}}) {
+    const Problem p = SizedProblem(c.n, c.m, c.kappa);
+    const Row r = Engine(p, fmt::format("{}x{} kappa={}", c.n, c.m, c.kappa), S(1024), S(10000), 1,
+                         Kernel::kAuto);
+    Print(r);
+    PrintCost(c.n, c.m, c.kappa, r);
+    const double ratio = r.cpu_rate() / plant1.cpu_rate();
+    if (c.target > 0.0) {
+      std::printf("    target >= %.2fx plant 1: %.3fx (%s)\n", c.target, ratio,
+                  ratio >= c.target ? "met" : "NOT met");
+    } else {
+      std::printf("    %.3fx plant 1\n", ratio);
+    }
+  }
+  std::printf("  the same source with run-time sizes where a fixed-size instantiation exists:\n");
+  for (const Problem& p : {Plant1Problem(), LargerProblem(), SizedProblem(3, 2, 2)}) {
+    const Row fixed = Engine(p, "fixed-size", S(1024), S(20000), 1, Kernel::kFixedSize);
+    const Row runtime = Engine(p, "run-time sizes", S(1024), S(20000), 1, Kernel::kRuntimeLanes);
+    Print(fixed);
+    Print(runtime);
+    std::printf("    fixed-size / run-time-sized: %.2fx\n", fixed.cpu_rate() / runtime.cpu_rate());
+  }
+}
+
+// Short horizons (issue target): the whole `boundcheck simulate` process for plant 1,
+// 200 000 trials x 1000 steps on one thread, against the engine's steady-state rate
+// (same options as the command: no estimation error, no bound curves) on long trials.
+void ShortHorizon(double scale) {
+  const std::int64_t trials = static_cast<std::int64_t>(std::max(1000.0, 200000 * scale));
+  const std::string cmd = fmt::format("{} simulate --example plant1 --trials {} --horizon 1000 --threads 1 "
+                                      "--json > /dev/null",
+                                      BOUNDCHECK_BINARY, trials);
+  std::printf("\nshort horizons: `boundcheck simulate --example plant1 --trials %lld --horizon 1000 "
+              "--threads 1`\n", static_cast<long long>(trials));
+  Options o;
+  o.trials = static_cast<std::int64_t>(std::max(64.0, 2048 * scale));
+  o.horizon = 100000;
+  o.threads = 1;
+  o.estimation_error = false;
+  const Problem p = Plant1Problem();
+  const Timing steady = Time([&] { Simulate(p, o); });
+  int rc = 0;
+  const Timing whole = Time([&] { rc = std::system(cmd.c_str()); });
+  if (rc != 0) {
+    std::printf("  the command failed (exit %d): %s\n", rc, cmd.c_str());
+    return;
+  }
+  const double steady_rate = double(o.trials) * double(o.horizon) / steady.wall;
+  const double whole_rate = double(trials) * 1000.0 / whole.wall;
+  std::printf("  steady state (%lld trials x %lld steps, in process) %10.3g steps/s wall\n",
+              static_cast<long long>(o.trials), static_cast<long long>(o.horizon), steady_rate);
+  std::printf("  whole process, 1000 steps per trial             %10.3g steps/s wall (%.2f s)\n",
+              whole_rate, whole.wall);
+  std::printf("  target >= 0.9x of the steady state: %.3fx (%s)\n", whole_rate / steady_rate,
+              whole_rate / steady_rate >= 0.9 ? "met" : "NOT met");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -310,5 +430,7 @@ int main(int argc, char** argv) {
   for (auto [tr, h] : {std::pair{S(256), S(20000)}, std::pair{S(1024), S(20000)}, std::pair{S(256), S(80000)}}) {
     Print(Engine(p, fmt::format("trials {} x horizon {}", tr, h), tr, h, 1, Kernel::kAuto));
   }
+  EverySize(scale);
+  ShortHorizon(scale);
   return 0;
 }

@@ -34,6 +34,8 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/plant_source.h"
+#include "lib/plant_table.h"
 
 namespace boundcheck {
 namespace {
@@ -49,6 +51,10 @@ constexpr double kSymmetryRelTol = 1e-9;
 // (as RankTolerance in lib/linalg.h): below it the matrix is numerically
 // singular and ln det, Sigma^{-1}, Cholesky factors are meaningless.
 constexpr double kMachineEpsilon = std::numeric_limits<double>::epsilon();
+
+// The largest plant file read (a 100 x 100 matrix with 17 digits an entry is
+// ~0.2 MB): bigger files are refused before reading.
+constexpr std::uintmax_t kMaxPlantFileBytes = 64u << 20;
 
 // Up to this many entries a matrix is quoted in full in messages.
 constexpr Eigen::Index kMaxQuotedEntries = 36;
@@ -617,14 +623,20 @@ std::string PrintableText(std::string_view text, std::size_t max_chars) {
   return out;
 }
 
-Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
-  toml::table root;
+toml::table ParseTomlTable(const std::string& toml_text, const std::string& source_name) {
   try {
-    root = toml::parse(toml_text, source_name);
+    return toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {
     throw InputError(fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name,
                                  e.source().begin.line, e.source().begin.column, e.description()));
   }
+}
+
+Problem ParsePlantToml(const std::string& toml_text, const std::string& source_name) {
+  return ParsePlantTable(ParseTomlTable(toml_text, source_name), source_name);
+}
+
+Problem ParsePlantTable(const toml::table& root, const std::string& source_name) {
   if (root.empty())
     throw InputError(source_name +
                      ": the plant file is empty, but must have the tables [plant], [disturbance], "
@@ -646,20 +658,32 @@ Problem ParsePlantToml(const std::string& toml_text, const std::string& source_n
   return p;
 }
 
-Problem LoadPlantFile(const std::string& path) {
-  const auto fail = [&](const std::string& why) -> Problem {
+std::string ReadPlantFileText(const std::string& path) {
+  const auto fail = [&](const std::string& why) -> std::string {
     throw InputError(path + ": cannot read the plant file: " + why);
   };
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) return fail("it does not exist");
   if (std::filesystem::is_directory(status)) return fail("it is a directory");
+  // A device or a pipe (/dev/zero, a FIFO) would be read forever.
+  if (!std::filesystem::is_regular_file(status)) return fail("it is not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxPlantFileBytes)
+    return fail(fmt::format("it has {} bytes, but a plant file has at most {}", size,
+                            kMaxPlantFileBytes));
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail("it cannot be opened");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) return fail("reading it failed");
-  Problem p = ParsePlantToml(text.str(), path);
+  return text.str();
+}
+
+Problem LoadPlantFile(const std::string& path) {
+  // A JSON plant file goes through its front-end (lib/plant_source.h) to the same checks.
+  const std::string text = ReadPlantFileText(path);
+  Problem p = IsJsonPlantName(path) ? ParsePlantJson(text, path) : ParsePlantToml(text, path);
   p.source_path = path;
   return p;
 }

@@ -21,12 +21,14 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/merge_command.h"
+#include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
 #include "app/shard/trial_split_impl.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 
@@ -39,12 +41,14 @@ struct CertifyArgs {
   std::string claims;  // comma-separated
   std::string shard;   // "K/N"
   std::string save;    // shard file
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
 // The options a merge must agree on (and re-runs with), as JSON.
-nlohmann::json OptionsJson(const report::CertifyOptions& o, const std::string& source,
+nlohmann::json OptionsJson(const report::CertifyOptions& o, const Problem& problem,
                            const std::string& out) {
-  return {{"source", source},        {"out", out},
+  return {{"source", problem.source_path}, {"out", out}, {"overrides", problem.overrides},
+          {"html", o.html},
           {"trials", o.trials ? nlohmann::json(*o.trials) : nlohmann::json()},
           {"horizon", o.horizon ? nlohmann::json(*o.horizon) : nlohmann::json()},
           {"seed", o.seed ? nlohmann::json(*o.seed) : nlohmann::json()},
@@ -66,6 +70,7 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
   o.no_checks = j.at("no_checks").get<bool>();
   o.uncontrolled = j.at("uncontrolled").get<bool>();
   o.deterministic = j.at("deterministic").get<bool>();
+  o.html = j.value("html", false);
   return o;
 }
 
@@ -128,6 +133,9 @@ std::vector<std::string> SplitCommas(const std::string& s) {
 // (its summary copies the per-trial columns it takes quantiles of).
 constexpr double kSummaryBytesPerTrial = 16.0;
 
+int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
+           const std::filesystem::path& target, const std::string& html_error);
+
 // Steps 2 and 3 of the flow: the work in memory, then the report staged
 // beside the target and renamed into place (rank 0 only under MPI).
 int CertifyInto(const Problem& problem, std::string plant_text, const report::CertifyOptions& options,
@@ -145,24 +153,20 @@ int CertifyInto(const Problem& problem, std::string plant_text, const report::Ce
   }
   progress.Phase("figures and report");
   report::StagedDirectory staged(target);
-  const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
+  std::string html_error;
+  const std::vector<report::FigureOutcome> figures =
+      report::WriteReportFiles(data, staged.path(), &html_error);
   staged.Commit();
   progress.Done();
-  std::cout << report::VerdictLine(data) << "\n";
-  for (const auto& f : figures) {
-    if (!f.ok) {
-      std::cout << fmt::format("figure {} {}: {}\n", f.name, f.skipped ? "not drawn" : "not made", f.error);
-    }
-  }
-  std::cout << fmt::format("report: {}\n", (target / "report.md").string());
-  return report::ExitCodeOf(data);
+  return Finish(data, figures, target, html_error);
 }
 
 int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   // 1. Validate everything before doing any work: the plant file, the
   //    options, the output folder. Any problem: exit 2, nothing written.
-  const Problem problem = LoadPlantFile(a.plant_path);
-  std::string plant_text = report::ReadTextFile(a.plant_path);
+  PlantSource source = ReadPlantSource(a.plant_path, a.sets);
+  const Problem problem = std::move(source.problem);
+  std::string plant_text = std::move(source.toml_text);  // plant.toml: the file as used
   a.options.claims = SplitCommas(a.claims);
   report::ValidateCertifyOptions(a.options);
   // The default folder is always a child of reports/: the parser admits only
@@ -200,7 +204,7 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
     header.plant_name = problem.name;
     header.plant = plant_text;
     header.seed = a.options.seed.value_or(problem.simulation.seed);
-    header.options = OptionsJson(a.options, problem.source_path, a.out).dump();
+    header.options = OptionsJson(a.options, problem, a.out).dump();
     header.shard = shard::ParseShard(a.shard);
     shard::ShardSplit split(header.shard);
     report::CertifyOptions options = a.options;
@@ -228,6 +232,22 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   return GuardPlantCommand(a.plant_path, replay, [&] {
     return CertifyInto(problem, std::move(plant_text), options, target, write);
   });
+}
+
+int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
+           const std::filesystem::path& target, const std::string& html_error) {
+  std::cout << report::VerdictLine(data) << "\n";
+  for (const auto& f : figures) {
+    if (!f.ok) {
+      std::cout << fmt::format("figure {} {}: {}\n", f.name, f.skipped ? "not drawn" : "not made", f.error);
+    }
+  }
+  if (!html_error.empty()) std::cout << "report.html not made: " << html_error << "\n";
+  std::cout << fmt::format("report: {}\n", (target / "report.md").string());
+  if (data.options.html && html_error.empty()) {
+    std::cout << fmt::format("html: {}\n", (target / "report.html").string());
+  }
+  return report::ExitCodeOf(data);
 }
 
 // The command line as typed, from /proc/self/cmdline (Linux); "" elsewhere.
@@ -273,6 +293,7 @@ int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& o
   const std::string source = j.value("source", "");
   Problem problem = ParsePlantToml(h.plant, source.empty() ? h.plant_name : source);
   problem.source_path = source;
+  problem.overrides = j.value("overrides", std::vector<std::string>{});
   options.command_line = CommandLineAsTyped();
 #ifdef BOUNDCHECK_SOURCE_DIR
   options.source_dir = BOUNDCHECK_SOURCE_DIR;
@@ -297,7 +318,8 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
 #ifdef BOUNDCHECK_SOURCE_DIR
   args.options.source_dir = BOUNDCHECK_SOURCE_DIR;
 #endif
-  cmd->add_option("plant", args.plant_path, "plant file (TOML; keys in docs/plant-file.md)")->required();
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON; keys in docs/plant-file.md)")->required();
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
   AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
@@ -314,6 +336,8 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   cmd->add_flag("--no-checks", args.options.no_checks, "skip the checks");
   cmd->add_flag("--uncontrolled", args.options.uncontrolled,
                 "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
+  cmd->add_flag("--html", args.options.html,
+                "also write report.html beside report.md, with the figures inline (pandoc)");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");

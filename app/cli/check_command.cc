@@ -1,9 +1,13 @@
 // `boundcheck check PLANT.toml [--claims LABEL,...] [--alpha A] [--perturb LABEL=FACTOR]...
 //  [--json] [--notes] [--seed S] [--threads K] [--scale X]`: runs the registered checks
 // (checks/registry.h) on one plant and reports a verdict per claim of the paper.
-// Exit codes (lib/errors.h): 0 nothing FAILed, 1 some check FAILed, 2 bad input
-// (plant file, unknown claim, bad --perturb / --alpha / --scale / --threads),
-// 3 a numerical failure (inside a check, or outside one) and nothing FAILed.
+// Checks of the paper's printed forms (CheckSpec::printed_form, e.g.
+// lemma:bound-time-stable/printed, ERRATA E5) are listed marked FINDING: a
+// finding about the paper, which never changes the exit code.
+// Exit codes (lib/errors.h): 0 no check of a corrected claim FAILed, 1 some
+// check of a corrected claim FAILed, 2 bad input (plant file, unknown claim,
+// bad --perturb / --alpha / --scale / --threads), 3 a numerical failure
+// (inside a check of a corrected claim, or outside one) and nothing FAILed.
 // Progress goes to stderr only when stderr is a terminal.
 #include <unistd.h>
 
@@ -23,12 +27,14 @@
 #include "checks/check.h"
 #include "app/cli/commands.h"
 #include "app/cli/merge_command.h"
+#include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
 #include "app/report/report_writer.h"
 #include "app/shard/trial_split_impl.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 namespace {
@@ -45,13 +51,14 @@ struct CheckArgs {
   double scale = 1.0;
   std::string shard;  // "K/N"
   std::string save;   // shard file
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
 // The options a merge must agree on (and re-runs with), as JSON.
 nlohmann::json ArgsJson(const CheckArgs& a, const Problem& problem, std::uint64_t seed) {
   return {{"source", problem.source_path}, {"claims", a.claims}, {"alpha", a.alpha},
           {"perturb", a.perturb},          {"notes", a.notes},   {"seed", seed},
-          {"scale", a.scale}};
+          {"scale", a.scale},              {"overrides", problem.overrides}};
 }
 
 std::string KnownClaims() {
@@ -129,6 +136,7 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
   for (const auto& r : results) {
     std::string verdict = checks::ToString(r.verdict);
     if (r.verdict_unadjusted) verdict += "*";
+    if (checks::IsPrintedFormCheck(r.claim)) verdict += " FINDING";
     const std::string interval = fmt::format("[{}, {}]", Num(r.interval_lo), Num(r.interval_hi));
     std::cout << fmt::format("{:<{}}  {:<14}  {:>10}  {:>10}  {:>8}  {:>6}  {:<21}  {:>10}\n",
                              r.claim, w, verdict, Num(r.bound), Num(r.observed), r.trials,
@@ -138,6 +146,11 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
       "family-wise control: {} over {} statistical checks at alpha {} ({} FAIL and {} PASS "
       "downgraded to INCONCLUSIVE, marked *)\n",
       fw.method, fw.family_size, fw.alpha, fw.downgraded_fail, fw.downgraded_pass);
+  if (std::any_of(results.begin(), results.end(),
+                  [](const auto& r) { return checks::IsPrintedFormCheck(r.claim); })) {
+    std::cout << "FINDING: a check of a form as printed in the paper (before the errata); its "
+                 "verdict is a finding about the paper and does not change the exit code\n";
+  }
   for (const auto& r : results) {
     if (r.perturb_factor != 1.0) {
       std::cout << fmt::format("perturbed: {} bound x {}\n", r.claim, r.perturb_factor);
@@ -187,6 +200,8 @@ CheckRun ExecuteChecks(const CheckArgs& a, checks::CheckContext ctx, const Probl
   ctx.problem = &problem;
   ctx.seed = a.seed.value_or(problem.simulation.seed);
   ctx.split = split;
+  // The plant's quantities once for every RunChecks call below (computed on first use).
+  ctx.quantities_once = checks::MakeQuantitiesOnce();
   std::vector<const checks::CheckSpec*> selected;
   for (const checks::CheckSpec& s : checks::AllChecks()) {
     if (a.claims.empty() ||
@@ -214,23 +229,21 @@ int ReportChecks(const CheckArgs& a, const Problem& problem, const CheckRun& run
   const checks::CheckContext& ctx = run.ctx;
   const std::vector<checks::CheckResult>& results = run.results;
   if (a.json) {
-    nlohmann::json j = checks::ReportToJson(results, run.fw);
-    j["plant"] = problem.name;
-    j["source"] = problem.source_path;
-    j["seed"] = ctx.seed;
-    j["alpha"] = ctx.alpha;
-    j["scale"] = ctx.size_scale;
-    j["threads"] = ctx.threads;
-    j["seconds"] = seconds;
-    std::cout << j.dump(2) << "\n";
+    std::cout << CheckJson(problem, ctx, results, run.fw, seconds).dump(2) << "\n";
   } else {
     PrintTable(problem, ctx, results, run.fw, a.notes, seconds);
   }
-  const bool any_fail = std::any_of(results.begin(), results.end(), [](const auto& r) {
-    return r.verdict == checks::Verdict::kFail;
+  // The exit code follows the corrected claims only (paper findings apart).
+  const auto claim = [](const checks::CheckResult& r) {
+    return !checks::IsPrintedFormCheck(r.claim);
+  };
+  const bool any_fail = std::any_of(results.begin(), results.end(), [&](const auto& r) {
+    return claim(r) && r.verdict == checks::Verdict::kFail;
   });
   if (any_fail) return kExitCheckFailed;
-  const bool any_numerical = std::any_of(results.begin(), results.end(), IsNumericalFailure);
+  const bool any_numerical = std::any_of(results.begin(), results.end(), [&](const auto& r) {
+    return claim(r) && IsNumericalFailure(r);
+  });
   return any_numerical ? kExitNumerical : kExitOk;
 }
 
@@ -251,7 +264,9 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
     throw InputError("check: --shard is for separate processes; boundcheck-mpi splits over its ranks");
   }
   if (a.plant_path.empty()) throw InputError("check: a plant file is required");
-  const Problem problem = LoadPlantFile(a.plant_path);
+  // The plant as used (--set applied): a shard file holds its text, the merge reads it back.
+  const PlantSource source = ReadPlantSource(a.plant_path, a.sets);
+  const Problem& problem = source.problem;
   if (exchange != nullptr) {
     shard::ExchangeSplit split(*exchange);
     const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
@@ -263,7 +278,7 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
   shard::RunHeader header;
   header.command = "check";
   header.plant_name = problem.name;
-  header.plant = report::ReadTextFile(a.plant_path);
+  header.plant = source.toml_text;
   header.seed = a.seed.value_or(problem.simulation.seed);
   header.options = ArgsJson(a, problem, header.seed).dump();
   header.shard = shard::ParseShard(a.shard);
@@ -298,6 +313,7 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   a.json = json;
   Problem problem = ParsePlantToml(h.plant, o.value("source", h.plant_name));
   problem.source_path = o.value("source", "");
+  problem.overrides = o.value("overrides", std::vector<std::string>{});
   const checks::CheckContext ctx = ContextOf(a);
   shard::MergeSplit split(std::move(files));
   const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
@@ -308,7 +324,8 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
 void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("check", "Monte Carlo / adversarial checks of the paper's claims");
   static CheckArgs args;
-  cmd->add_option("plant", args.plant_path, "plant file (TOML)")->required();
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)")->required();
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--claims", args.claims, "only these claims (the paper's labels), comma-separated")
       ->delimiter(',');
   cmd->add_option("--alpha", args.alpha, "per-check and family-wise error level, in (0, 0.5)")

@@ -24,5 +24,6 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange = 
 void RegisterSummary(CLI::App& app, Action& action);
 // `boundcheck merge FILE.h5... [--json] [--out DIR]`: shard files into the unsplit output.
 void RegisterMerge(CLI::App& app, Action& action);
+void RegisterSweep(CLI::App& app, Action& action);
 
 }  // namespace boundcheck::cli

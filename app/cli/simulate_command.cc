@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/cli/simulate_command.h"
@@ -29,6 +30,7 @@
 #include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/plant_source.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
 #include "lib/sim/simulator.h"
@@ -52,17 +54,21 @@ struct SimulateArgs {
   std::string shard;  // "K/N"
   std::string save;   // shard file
   std::string dump;   // per-trial HDF5 export
+  std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
-Problem LoadProblem(const SimulateArgs& a) {
+// The problem and, for a plant file, its text as used (--set applied; a shard file keeps it).
+PlantSource LoadSource(const SimulateArgs& a) {
   if (!a.example.empty()) {
-    if (a.example == "plant1") return sim::Plant1Problem();
-    if (a.example == "n4m2") return sim::LargerProblem();
+    if (a.example == "plant1") return {sim::Plant1Problem(), ""};
+    if (a.example == "n4m2") return {sim::LargerProblem(), ""};
     throw InputError("simulate: --example is '" + a.example + "', but must be plant1 or n4m2");
   }
   if (a.plant_path.empty()) throw InputError("simulate: a plant file (or --example) is required");
-  return LoadPlantFile(a.plant_path);
+  return ReadPlantSource(a.plant_path, a.sets);
 }
+
+Problem LoadProblem(const SimulateArgs& a) { return LoadSource(a).problem; }
 
 sim::Options MakeOptions(const SimulateArgs& a) {
   sim::Options o;
@@ -106,6 +112,7 @@ std::string OptionsText(const SimulateArgs& a, const Problem& problem, const sim
   nlohmann::json j;
   j["example"] = a.example;
   j["source"] = problem.source_path;
+  j["overrides"] = problem.overrides;
   j["mode"] = sim::ToString(o.mode);
   j["trials"] = o.trials >= 0 ? o.trials : problem.simulation.trials;
   j["horizon"] = o.horizon >= 0 ? o.horizon : problem.simulation.horizon;
@@ -180,7 +187,8 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
                  "a replay writes a CSV trajectory");
   if (!a.trajectory.empty() && !a.replay)
     throw InputError("simulate: --trajectory is given without --replay (it is the replay's CSV file)");
-  const Problem problem = LoadProblem(a);
+  const PlantSource plant = LoadSource(a);
+  const Problem& problem = plant.problem;
   sim::Options options = MakeOptions(a);
   if (a.replay) return RunReplay(problem, options, a);
   const Range range = ResolveRange(a, problem, options, exchange);
@@ -203,7 +211,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   shard::RunHeader header;
   header.command = "simulate";
   header.plant_name = problem.name;
-  header.plant = a.example.empty() ? report::ReadTextFile(a.plant_path) : "";
+  header.plant = plant.toml_text;
   header.options = OptionsText(a, problem, options);
   header.seed = options.seed.value_or(problem.simulation.seed);
   header.shard = range.spec;
@@ -290,31 +298,7 @@ void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::
                      bool json) {
   const sim::QuantileDefinition def = sim::QuantileDefinition::kInverseEcdf;
   if (json) {
-    nlohmann::json j;
-    j["plant"] = problem.name;
-    j["source"] = problem.source_path;
-    j["mode"] = sim::ToString(r.mode);
-    j["n"] = r.n;
-    j["m"] = r.m;
-    j["kappa"] = r.kappa;
-    j["seed"] = r.seed;
-    j["trials"] = r.trials;
-    j["trials_from"] = r.trials_from;
-    j["trials_to"] = r.trials_to;
-    j["horizon"] = r.horizon;
-    j["disturbance_law"] = r.disturbance_law;
-    j["outside_assumption_1"] = r.outside_assumption_1;
-    j["quantile_definition"] = sim::ToString(def);
-    nlohmann::json grid = nlohmann::json::array();
-    for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
-      grid.push_back({{"t", r.t_grid[g]}, {"median", q[g][0]}, {"p90", q[g][1]}});
-    }
-    j["grid"] = grid;
-    j["kernel"] = r.kernel;
-    j["threads"] = r.threads;
-    j["seconds"] = r.seconds;
-    j["steps_per_second"] = r.steps_per_second;
-    std::cout << j.dump(2) << "\n";
+    std::cout << SimulateJson(problem, r, q).dump(2) << "\n";
     return;
   }
   std::cout << fmt::format("plant {} (n = {}, m = {}, kappa = {}), mode {}, W {}\n", problem.name, r.n,
@@ -348,13 +332,15 @@ Problem SimulateProblemOf(const shard::RunHeader& header) {
   if (!a.example.empty()) return LoadProblem(a);
   Problem p = ParsePlantToml(header.plant, o.value("source", header.plant_name));
   p.source_path = o.value("source", "");
+  p.overrides = o.value("overrides", std::vector<std::string>{});
   return p;
 }
 
 void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("simulate", "Monte Carlo of the closed loop of Algorithm 1");
   static SimulateArgs args;
-  cmd->add_option("plant", args.plant_path, "plant file (TOML)");
+  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)");
+  AddSetOption(cmd, args.sets);
   cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
   AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);

@@ -2,6 +2,8 @@
 
 #include "app/report/format.h"
 #include "app/report/verdict.h"
+#include "bounds/quantities_io.h"
+#include "lib/json_output.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::report {
@@ -9,8 +11,7 @@ namespace boundcheck::report {
 nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const Problem& p = d.problem;
   nlohmann::json j;
-  j["format"] = "boundcheck-certify/1";
-  j["version"] = BOUNDCHECK_VERSION;
+  // "format", "version" (and "notes", "boundcheck_version"): VersionedJson below.
   j["plant"] = {{"name", p.name},
                 {"n", p.n()},
                 {"m", p.m()},
@@ -37,13 +38,23 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"claims", d.options.claims},
                    {"perturb", d.options.perturb},
                    {"no_checks", d.options.no_checks},
-                   {"command", CanonicalCommand(d)}};
+                   {"command", CanonicalCommand(d)},
+                   {"overrides", p.overrides}};
   std::vector<std::string> failing;
   for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
+  nlohmann::json findings = nlohmann::json::array();
+  if (d.checks) {
+    for (const auto& c : d.checks->results) {
+      if (IsPaperFinding(c)) {
+        findings.push_back({{"claim", c.claim}, {"verdict", checks::ToString(c.verdict)}});
+      }
+    }
+  }
   j["status"] = {{"exit_code", ExitCodeOf(d)},
                  {"verdict", VerdictLine(d)},
                  {"theorem_applies", d.quantities.TheoremApplies()},
-                 {"failing_assumptions", failing}};
+                 {"failing_assumptions", failing},
+                 {"paper_findings", findings}};
   j["bounds"] = bounds::ToJson(d.quantities, p);
   if (d.simulation) {
     const SimulationSummary& s = *d.simulation;
@@ -56,6 +67,10 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
         {"disturbance_law", s.result.disturbance_law},
         {"quantile_definition", sim::ToString(sim::QuantileDefinition::kInverseEcdf)},
         {"max_control_norm", s.max_control_norm},
+        {"control_norm",
+         {{"t", JsonArray(s.control_t)},
+          {"max", JsonArray(s.control_max)},
+          {"p90", JsonArray(s.control_p90)}}},
         {"state_norm",
          {{"t", JsonArray(s.t)},
           {"median", JsonArray(s.state_median)},
@@ -82,6 +97,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                                     : nlohmann::json{{"T", JsonArray(d.estimation_bound.x)},
                                                      {"e", JsonArray(d.estimation_bound.y)}};
   if (d.checks) {
+    // Each entry's `finding`: a check of a printed form (verdict.h), never the plant's verdict.
     j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};
@@ -109,7 +125,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                   {"checks", d.run.seconds_checks},
                   {"total", d.run.seconds_total}}}};
   }
-  return RoundNumbers(j);
+  return VersionedJson("results", RoundNumbers(j));
 }
 
 }  // namespace boundcheck::report
