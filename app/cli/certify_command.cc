@@ -23,6 +23,7 @@
 #include "app/cli/merge_command.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
+#include "app/cli/progress_line.h"
 #include "app/shard/trial_split_impl.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
@@ -74,22 +75,31 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
   return o;
 }
 
-// Progress on stderr, only when stderr is a terminal: the phase, and a bar
-// for the simulation once it has run for a second. Nothing at all on a pipe.
+// Progress on stderr. On a terminal: the phase, and a bar for the simulation once
+// it has run for a second. Off a terminal (a batch job's log), after 2 s: a plain
+// line per phase and, during the simulation, one every 10 s with an ETA
+// (app/cli/progress_line.h, whose variables apply). Never on stdout.
 class Progress {
  public:
-  Progress() : enabled_(isatty(fileno(stderr)) != 0) {}
+  Progress() : run_("boundcheck certify") {}
   void Phase(const std::string& what) {
-    if (!enabled_) return;
+    phase_ = what;
+    start_ = std::chrono::steady_clock::now();
+    if (!run_.terminal()) {
+      run_.Note(what);
+      plain_.emplace("boundcheck certify: " + what);
+      return;
+    }
     Clear();
     std::fprintf(stderr, "boundcheck certify: %s ...", what.c_str());
     std::fflush(stderr);
     shown_ = true;
-    phase_ = what;
-    start_ = std::chrono::steady_clock::now();
   }
   void Fraction(double f) {
-    if (!enabled_) return;
+    if (!run_.terminal()) {
+      if (plain_) plain_->Update(f);
+      return;
+    }
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (elapsed < 1.0) return;
     const int width = 30;
@@ -108,7 +118,8 @@ class Progress {
     if (shown_) std::fprintf(stderr, "\r%s\r", std::string(79, ' ').c_str());
     shown_ = false;
   }
-  bool enabled_;
+  ProgressLine run_;                  // the whole run: its clock, terminal or not
+  std::optional<ProgressLine> plain_;  // off a terminal: the current phase's lines
   bool shown_ = false;
   std::string phase_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();

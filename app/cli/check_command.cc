@@ -29,6 +29,7 @@
 #include "app/cli/merge_command.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
+#include "app/cli/progress_line.h"
 #include "app/report/report_writer.h"
 #include "app/shard/trial_split_impl.h"
 #include "checks/registry.h"
@@ -74,20 +75,27 @@ void RequireRegistered(const std::string& label, const char* what) {
   }
 }
 
-// One status line per check on stderr, with a bar for long checks; nothing
-// when stderr is not a terminal.
+// One status line per check on stderr, with a bar for long checks. Off a terminal
+// (a batch job's log), once a check has run for 2 s: plain lines every 10 s with an
+// ETA, and its verdict when it ends (app/cli/progress_line.h, whose variables apply).
 class Progress {
  public:
   Progress() : enabled_(isatty(fileno(stderr)) != 0) {}
   void Start(std::size_t index, std::size_t count, const std::string& label) {
-    if (!enabled_) return;
     prefix_ = fmt::format("[{}/{}] {}", index + 1, count, label);
     start_ = std::chrono::steady_clock::now();
+    if (!enabled_) {
+      plain_.emplace("boundcheck check " + prefix_);
+      return;
+    }
     std::fprintf(stderr, "\r\033[K%s ...", prefix_.c_str());
     std::fflush(stderr);
   }
   void Update(double fraction) {
-    if (!enabled_) return;
+    if (!enabled_) {
+      if (plain_) plain_->Update(fraction);
+      return;
+    }
     const double elapsed = Elapsed();
     const int width = 30;
     const int filled = std::clamp(static_cast<int>(fraction * width), 0, width);
@@ -98,9 +106,12 @@ class Progress {
     std::fflush(stderr);
   }
   void Done(const checks::CheckResult& r) {
-    if (!enabled_) return;
-    std::fprintf(stderr, "\r\033[K%s: %s (%.1f s)\n", prefix_.c_str(), checks::ToString(r.verdict),
-                 Elapsed());
+    const std::string verdict = fmt::format("{} ({:.1f} s)", checks::ToString(r.verdict), Elapsed());
+    if (!enabled_) {
+      if (plain_) plain_->Note(verdict);
+      return;
+    }
+    std::fprintf(stderr, "\r\033[K%s: %s\n", prefix_.c_str(), verdict.c_str());
     std::fflush(stderr);
   }
 
@@ -108,7 +119,8 @@ class Progress {
   double Elapsed() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
-  bool enabled_;
+  bool enabled_;  // stderr is a terminal
+  std::optional<ProgressLine> plain_;
   std::string prefix_;
   std::chrono::steady_clock::time_point start_;
 };

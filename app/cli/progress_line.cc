@@ -65,6 +65,12 @@ void ProgressLine::Update(double fraction) {
   std::fflush(stderr);
 }
 
+void ProgressLine::Note(const std::string& text) {
+  if (terminal_ || Elapsed() < delay_) return;
+  std::fprintf(stderr, "%s: %s\n", what_.c_str(), text.c_str());
+  std::fflush(stderr);
+}
+
 void ProgressLine::Done() {
   if (shown_) std::fprintf(stderr, "\r\033[K");
   shown_ = false;

@@ -17,6 +17,10 @@ class ProgressLine {
   explicit ProgressLine(std::string what);
   void Update(double fraction);
   void Done();  // clears the terminal line
+  // Off a terminal, after the delay: writes "WHAT: TEXT" as one plain line (a phase
+  // begun, a check finished); nothing on a terminal or before the delay.
+  void Note(const std::string& text);
+  bool terminal() const { return terminal_; }
 
  private:
   double Elapsed() const;

@@ -74,10 +74,11 @@ TEST_CASE("CertifiesTheExamplePlantWithExitCodeZero", "[certify][cli]") {
   TempDir tmp;
   WriteFile(tmp / "small.toml", kPlant);
   const fs::path out = tmp / "report";
-  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap);
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + kCheap,
+                        "BOUNDCHECK_PROGRESS=off");
   INFO(r.out << r.err);
   REQUIRE(r.rc == 0);
-  CHECK(r.err.empty());  // no progress on a pipe
+  CHECK(r.err.empty());  // nothing on stderr with the progress off
   CHECK(r.out.find("CERTIFIED") == 0);
   for (const char* f : {"report.md", "results.json", "plant.toml", "fig-subsampled-state.svg",
                         "fig-estimation-error.svg", "fig-state-norm.svg", "fig-state-norm.dat",
@@ -402,3 +403,22 @@ TEST_CASE("DefaultOutputFolderIsReportsSlashName", "[certify][cli]") {
 // "reports: committed reports regenerate" (CMakeLists.txt).
 
 }  // namespace
+
+TEST_CASE("CertifyProgressOffATerminalIsPlainLinesPerPhase", "[certify][cli]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const Run r = Certify((tmp / "small.toml").string() + " --out " +
+                            (tmp / "report").string() + kCheap,
+                        "BOUNDCHECK_PROGRESS_SECONDS=0");
+  INFO(r.err);
+  REQUIRE(r.rc == 0);
+  // One line per phase (the simulation's "% done, ... eta" lines come from the
+  // simulator's progress calls, which a run this short may not make; the same
+  // ProgressLine is tested by ProgressLinesArePlainTextWithAnEtaOffATerminal).
+  CHECK(r.err.find("boundcheck certify: bounds\n") != std::string::npos);
+  CHECK(r.err.find("boundcheck certify: simulation") != std::string::npos);
+  CHECK(r.err.find("boundcheck certify: checks\n") != std::string::npos);
+  CHECK(r.err.find("boundcheck certify: figures and report") != std::string::npos);
+  CHECK(r.err.find('\r') == std::string::npos);
+  CHECK(r.err.find("\033") == std::string::npos);
+}

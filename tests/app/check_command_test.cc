@@ -19,7 +19,11 @@ namespace {
 
 using boundcheck::testing::Run;
 
-Run Execute(const std::string& args) { return boundcheck::testing::RunBoundcheck("check " + args); }
+// Runs `boundcheck check ARGS`; progress off unless `env` says otherwise (a loaded
+// machine may take over the 2 s after which plain progress lines begin).
+Run Execute(const std::string& args, const std::string& env = "BOUNDCHECK_PROGRESS=off") {
+  return boundcheck::testing::RunBoundcheck("check " + args, env);
+}
 
 const std::string kPlant = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml";
 // Two cheap checks: a deterministic lemma and a per-tau probability claim.
@@ -56,7 +60,7 @@ TEST_CASE("CheckRejectsBadPerturbAlphaScaleAndPlant", "[checks][cli]") {
 TEST_CASE("CheckJsonHasOneObjectWithThePinnedKeysPerCheck", "[checks][cli][json]") {
   const Run r = Execute(kPlant + kCheap + " --json --threads 2");
   REQUIRE(r.rc == 0);
-  CHECK(r.err.empty());  // no progress on a pipe
+  CHECK(r.err.empty());  // nothing on stderr with the progress off
   const nlohmann::json j = nlohmann::json::parse(r.out);
   REQUIRE(j.contains("checks"));
   REQUIRE(j["checks"].size() == 2);
@@ -99,3 +103,15 @@ TEST_CASE("CheckTablePrintsOneRowPerClaimAndMarksPerturbations", "[checks][cli]"
 }
 
 }  // namespace
+
+TEST_CASE("CheckProgressOffATerminalIsPlainLinesWithEachVerdict", "[checks][cli]") {
+  const Run r = Execute(kPlant + " --claims lemma:sat-func-bound,prop:estim-bound --scale 0.05",
+                        "BOUNDCHECK_PROGRESS_SECONDS=0");
+  INFO(r.err);
+  REQUIRE(r.rc == 0);
+  CHECK(r.err.find("boundcheck check [1/2] lemma:sat-func-bound: PASS (") != std::string::npos);
+  CHECK(r.err.find("boundcheck check [2/2] prop:estim-bound: ") != std::string::npos);
+  CHECK(r.err.find('\r') == std::string::npos);  // plain lines, no terminal redraw
+  CHECK(r.err.find("\033") == std::string::npos);
+  CHECK(r.out.find("lemma:sat-func-bound") != std::string::npos);  // the table stays on stdout
+}
