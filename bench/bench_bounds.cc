@@ -5,11 +5,13 @@
 // 0.9, dense B, kappa m >= n), Sigma_W = 0.01 I, u_max = 2, C = 0.4, BMSB
 // constants given (k = 2, Gamma_sb = 0.01 I, p = 0.05). The machine may be shared:
 // each time is the best of `reps` runs (one for the large sizes), and the cost per
-// part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5.
+// part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5;
+// `bench_bounds N M KAPPA [REPS]` runs one size (for a profiler).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <string>
 
 #include "bounds/quantities.h"
 #include "lib/sim/example_plants.h"
@@ -42,10 +44,31 @@ double BestSeconds(const std::function<void()>& f, int reps) {
   return best;
 }
 
+// What was computed (a size that stops early is not a fair timing).
+std::string Computed(const bounds::Quantities& q) {
+  std::string s = "rank R = " + std::to_string(q.rank_R);
+  s += q.T0 ? ", T_0 = " + std::to_string(*q.T0) : ", no T_0";
+  s += q.tau0_prime_approx ? ", tau_0' defined" : ", no tau_0'";
+  s += q.bmsb_certified ? ", certified alternative" : ", no certified alternative";
+  for (const auto& note : q.notes) s += "; " + note.substr(0, 80);
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool large = argc > 1 ? std::atof(argv[1]) != 0.0 : true;
+  if (argc >= 4) {
+    const int n = std::atoi(argv[1]), m = std::atoi(argv[2]), kappa = std::atoi(argv[3]);
+    const int reps = argc > 4 ? std::atoi(argv[4]) : 1;
+    const Problem p = BoundsPlant(n, m, kappa);
+    bounds::Quantities q;
+    const double sec =
+        BestSeconds([&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); }, reps);
+    std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s  (%s)\n", n, m, kappa, sec,
+                Computed(q).c_str());
+    return 0;
+  }
   std::printf("bench_bounds: ComputeQuantities with the certified BMSB alternative (the `bounds` command)\n");
   struct Size {
     int n, m, kappa;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include <boost/math/constants/constants.hpp>
 #include <boost/multiprecision/cpp_bin_float.hpp>
@@ -60,6 +62,11 @@ struct FailureProbabilityAccess {
     const Quad base = d.from_delta_ ? Quad(-log(Quad(d.delta_))) : Quad(d.log_inv_delta_);
     return base + Quad(d.halvings_) * ln2;
   }
+  // The same in double (the fast path of LastCrossing; its error bound covers this).
+  static double LogInvDeltaDouble(const FailureProbability& d) {
+    const double base = d.from_delta_ ? -std::log(d.delta_) : d.log_inv_delta_;
+    return base + d.halvings_ * 0.69314718055994530942;
+  }
 };
 
 namespace {
@@ -112,7 +119,10 @@ void RequireFinite(const char* function, const char* label, const char* name, do
   }
 }
 
-Prepared Prepare(const char* function, const char* label, const EstimationInputs& in) {
+// Validates `in` and returns the eigenvalues of Gamma_sb (ascending), as every
+// evaluation uses them.
+Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
+                                  const EstimationInputs& in) {
   if (in.n < 1) Fail(function, fmt::format("n is {}, but must be >= 1", in.n), label);
   if (in.m < 1) Fail(function, fmt::format("m is {}, but must be >= 1", in.m), label);
   if (in.k < 1) Fail(function, fmt::format("k is {}, but must be >= 1", in.k), label);
@@ -155,11 +165,16 @@ Prepared Prepare(const char* function, const char* label, const EstimationInputs
                                      label),
                          0.0);
   }
-  const Eigen::VectorXd ev = solver.eigenvalues();  // ascending
+  Eigen::VectorXd ev = solver.eigenvalues();  // ascending
   if (!(ev(0) > 0.0)) {
     Fail(function, fmt::format("Gamma_sb has eigenvalue {}, but must be positive definite", ev(0)),
          label);
   }
+  return ev;
+}
+
+Prepared PrepareQuad(const EstimationInputs& in, const Eigen::VectorXd& ev) {
+  const int N = in.n + in.m;
   Prepared out;
   out.n = in.n;
   out.N = N;
@@ -180,6 +195,10 @@ Prepared Prepare(const char* function, const char* label, const EstimationInputs
   return out;
 }
 
+Prepared Prepare(const char* function, const char* label, const EstimationInputs& in) {
+  return PrepareQuad(in, ValidatedSpectrum(function, label, in));
+}
+
 // The shared shape T >= K phi(T), phi(T) = c0 + 2(N+1) ln(T+1) + N ln(a T^2 + b).
 struct Crossing {
   Quad K;
@@ -194,15 +213,46 @@ Quad Phi(const Crossing& c, const Quad& T) {
   return c.c0 + 2 * (c.N + 1) * log(T + 1) + c.N * log(c.a * T * T + c.b);
 }
 
+// The constants of a crossing in double, as the root estimate reads them.
+struct CrossingEstimateInputs {
+  double K, c0, a, b;
+  int N;
+  double stride;
+};
+
 // ln phi(e^x) in double, overflow-free for any x >= 0 (T = e^x >= 1).
-double LogPhiAtLogT(const Crossing& c, double x) {
-  const double a = static_cast<double>(c.a), b = static_cast<double>(c.b);
+double LogPhiAtLogT(const CrossingEstimateInputs& c, double x) {
   const double log_t_plus_1 = x + std::log1p(std::exp(-x));
-  const double log_f2 = a > 0.0 ? 2.0 * x + std::log(a) + std::log1p(b / a * std::exp(-2.0 * x))
-                                : std::log(b);
-  const double phi =
-      static_cast<double>(c.c0) + 2.0 * (c.N + 1) * log_t_plus_1 + c.N * log_f2;
+  const double log_f2 = c.a > 0.0
+                            ? 2.0 * x + std::log(c.a) + std::log1p(c.b / c.a * std::exp(-2.0 * x))
+                            : std::log(c.b);
+  const double phi = c.c0 + 2.0 * (c.N + 1) * log_t_plus_1 + c.N * log_f2;
   return std::log(phi);
+}
+
+// The real crossing t* past T_1 = stride j1 where the condition fails: ln t* to ~1e-15
+// relative (an upper end of a bisection bracket in ln T).
+// psi(x) = x - ln K - ln phi(e^x) is strictly increasing for x >= ln T_1 (Claim 1) and
+// psi(ln T_1) < 0.
+double LogCrossingEstimate(const CrossingEstimateInputs& c, double j1, const char* function,
+                           const char* label) {
+  const double log_K = std::log(c.K);
+  auto psi = [&](double x) { return x - log_K - LogPhiAtLogT(c, x); };
+  const double x_lo0 = std::log(c.stride * j1);
+  double x_lo = x_lo0, x_hi = x_lo0 + 1.0;
+  while (psi(x_hi) <= 0.0) {
+    x_lo = x_hi;
+    x_hi = x_lo0 + 2.0 * (x_hi - x_lo0);
+    if (!(x_hi < 1e6)) {
+      throw NumericalError(fmt::format("{}: no crossing below T = exp(1e6) ({})", function, label),
+                           std::numeric_limits<double>::infinity());
+    }
+  }
+  for (int it = 0; it < 200 && x_hi - x_lo > 4e-16 * x_hi; ++it) {
+    const double mid = 0.5 * (x_lo + x_hi);
+    (psi(mid) > 0.0 ? x_hi : x_lo) = mid;
+  }
+  return x_hi;
 }
 
 Crossing T0Crossing(const Prepared& P, const Quad& log_inv_delta) {
@@ -280,24 +330,10 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
     return ToCount(Quad(1));
   }
   // Fails at j1: the answer is the unique first success on (j1, oo).
-  // Double-precision estimate of the real crossing t*: psi(x) = x - ln K - ln phi(e^x)
-  // is strictly increasing for x >= ln T_1 (Claim 1) and psi(ln T_1) < 0.
-  const double log_K = std::log(static_cast<double>(c.K));
-  auto psi = [&](double x) { return x - log_K - LogPhiAtLogT(c, x); };
-  const double x_lo0 = std::log(static_cast<double>(c.stride * j1));
-  double x_lo = x_lo0, x_hi = x_lo0 + 1.0;
-  while (psi(x_hi) <= 0.0) {
-    x_lo = x_hi;
-    x_hi = x_lo0 + 2.0 * (x_hi - x_lo0);
-    if (!(x_hi < 1e6)) {
-      throw NumericalError(fmt::format("{}: no crossing below T = exp(1e6) ({})", function, label),
-                           std::numeric_limits<double>::infinity());
-    }
-  }
-  for (int it = 0; it < 200 && x_hi - x_lo > 4e-16 * x_hi; ++it) {
-    const double mid = 0.5 * (x_lo + x_hi);
-    (psi(mid) > 0.0 ? x_hi : x_lo) = mid;
-  }
+  const double x_hi = LogCrossingEstimate(
+      {static_cast<double>(c.K), static_cast<double>(c.c0), static_cast<double>(c.a),
+       static_cast<double>(c.b), c.N, static_cast<double>(c.stride)},
+      static_cast<double>(j1), function, label);
   const double j_est = std::exp(x_hi) / static_cast<double>(c.stride);
   if (!(std::exp(x_hi) < kExactTimeLimit)) {
     ExactCount out;
@@ -325,6 +361,180 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
     (Holds(c, mid, function, label) ? hi : lo) = mid;
   }
   return ToCount(hi);
+}
+
+// ---- The double-precision fast path -------------------------------------------
+//
+// LastCrossing decides every "condition holds at T" in quad. Almost every decision is
+// far from its threshold, so the fast path below decides it in double first, with a
+// bound on the double rounding error, and evaluates that one decision in quad (the
+// code above, constants prepared on first need) only when the double margin is within
+// the bound of 0. A decision taken in double is then the one quad takes, and quad
+// never throws on it: the true margin is farther from 0 than the double bound
+// (~1e-13 scale), hence than the quad tolerance (1e-31 scale). The answer, the search
+// path aside, is unique (the last crossing), so T_0 and the accuracy counts are the
+// same integers, bit for bit (tests/bounds/estimation_test.cc compares both paths).
+// Integers j and times T = stride j are held in double, exact below kFastMaxTime; a
+// search that would leave that range (crossings beyond 2^52, and the approximate
+// counts beyond 2^80) runs the quad path from the start, as before.
+
+// Rounding error of the double margin. Each of the terms (T, K c0, K 2(N+1) ln(T+1),
+// K N ln f2) is formed through at most N + 12 roundings of relative size u = 2^-53
+// (the ln det sum has N terms; the rest is at most a dozen operations deep; every log
+// is good to one ulp and turns the relative error of its argument, at most ~12u for
+// f2 = a T^2 + b, into an absolute one, hence the + 1 beside |ln f2|). So the error is
+// below (N + 12) u times the sum of the absolute values of the terms; the tolerance is
+// 8 times that.
+constexpr double kUnitRoundoff = 0x1p-53;
+constexpr double kFastSafetyFactor = 8.0;
+// Largest time the fast path handles: T + 1, stride j and (lo + hi) stay exact.
+constexpr double kFastMaxTime = 0x1p52;
+
+// The constants of one crossing in double (FastPrepared holds those of the inputs).
+struct FastPrepared {
+  int n = 0, N = 0;
+  double lambda_min = 0, lambda_max = 0, log_det = 0, sum_abs_log_ev = 0;
+  double a = 0, b = 0, log_cp_over_p = 0, log_c = 0, noise_factor = 0, burn_in_factor = 0;
+};
+
+FastPrepared PrepareDouble(const EstimationInputs& in, const Eigen::VectorXd& ev) {
+  static const double log_c = static_cast<double>(log(UnionBoundConstant()));
+  FastPrepared out;
+  out.n = in.n;
+  out.N = in.n + in.m;
+  out.lambda_min = ev(0);
+  out.lambda_max = ev(out.N - 1);
+  for (int i = 0; i < out.N; ++i) {
+    const double l = std::log(ev(i));
+    out.log_det += l;
+    out.sum_abs_log_ev += std::abs(l);
+  }
+  const double D2 = in.D * in.D, B2 = in.norm_B * in.norm_B, x2 = in.norm_x0 * in.norm_x0;
+  out.a = 4.0 * (B2 * (D2 + in.tr_Sigma_V) + in.tr_Sigma_W);
+  out.b = 4.0 * x2 + 2.0 * (D2 + in.tr_Sigma_V) + out.lambda_max;
+  out.log_cp_over_p = std::log(in.constants.c_p / in.p);
+  out.log_c = log_c;
+  const double p2 = in.p * in.p;
+  out.noise_factor = in.constants.c_err * in.constants.c_err * in.sigma2 / p2;
+  out.burn_in_factor = in.constants.c_T * in.k / p2;
+  return out;
+}
+
+double FastLogInvDelta(const FailureProbability& delta) {
+  return FailureProbabilityAccess::LogInvDeltaDouble(delta);
+}
+
+// ToCount for an integer j < 2^53 held in double.
+ExactCount ToCountFast(double j) {
+  ExactCount out;
+  out.approx = j;
+  out.value = static_cast<std::uint64_t>(j);
+  return out;
+}
+
+struct FastCrossing {
+  CrossingEstimateInputs c;
+  double c0_abs = 0;  // sum of the absolute values of the parts of c0, + 1 (the error bound)
+  double tol = 0;     // (N + 12) u kFastSafetyFactor
+};
+
+FastCrossing FastT0Crossing(const FastPrepared& P, double log_inv_delta) {
+  FastCrossing f;
+  const double log_c_delta = P.log_c + log_inv_delta;
+  f.c = {P.burn_in_factor, 2.0 * P.N * P.log_cp_over_p - P.log_det + (P.N + 1) * log_c_delta,
+         P.a, P.b, P.N, 1.0};
+  f.c0_abs = 2.0 * P.N * P.log_cp_over_p + P.sum_abs_log_ev + (P.N + 1) * std::abs(log_c_delta) + 1;
+  f.tol = (P.N + 12) * kUnitRoundoff * kFastSafetyFactor;
+  return f;
+}
+
+FastCrossing FastAccuracyCrossing(const FastPrepared& P, double log_inv_delta, double eps,
+                                  int stride) {
+  FastCrossing f;
+  const double log_c_delta = P.log_c + log_inv_delta;
+  f.c = {P.noise_factor / (P.lambda_min * eps * eps),
+         P.n + P.N * P.log_cp_over_p - P.log_det + (P.N + 1) * log_c_delta,
+         P.a,
+         P.b,
+         P.N,
+         static_cast<double>(stride)};
+  f.c0_abs = P.n + P.N * P.log_cp_over_p + P.sum_abs_log_ev + (P.N + 1) * std::abs(log_c_delta) + 1;
+  f.tol = (P.N + 12) * kUnitRoundoff * kFastSafetyFactor;
+  return f;
+}
+
+// The condition at T = stride j decided in double, or nullopt when the margin is
+// within the rounding bound (j integer, stride j <= kFastMaxTime).
+std::optional<bool> FastHolds(const FastCrossing& f, double j) {
+  const CrossingEstimateInputs& c = f.c;
+  const double T = c.stride * j;
+  const double log_t1 = std::log(T + 1.0);
+  const double log_f2 = std::log(c.a * T * T + c.b);
+  const double margin = T - c.K * (c.c0 + 2.0 * (c.N + 1) * log_t1 + c.N * log_f2);
+  const double scale = T + c.K * (f.c0_abs + 2.0 * (c.N + 1) * log_t1 + c.N * (std::abs(log_f2) + 1));
+  if (!(std::abs(margin) > f.tol * scale)) return std::nullopt;
+  return margin >= 0.0;
+}
+
+// phi(stride j) < 4N + 2 decided in double, or nullopt (as FastHolds).
+std::optional<bool> FastPhiBelow(const FastCrossing& f, double j, double threshold) {
+  const CrossingEstimateInputs& c = f.c;
+  const double T = c.stride * j;
+  const double log_t1 = std::log(T + 1.0);
+  const double log_f2 = std::log(c.a * T * T + c.b);
+  const double phi = c.c0 + 2.0 * (c.N + 1) * log_t1 + c.N * log_f2;
+  const double scale = f.c0_abs + 2.0 * (c.N + 1) * log_t1 + c.N * (std::abs(log_f2) + 1);
+  if (!(std::abs(phi - threshold) > f.tol * scale)) return std::nullopt;
+  return phi < threshold;
+}
+
+// LastCrossing with the decisions of the fast path; `quad` gives the quad crossing
+// (prepared on first call). nullopt: the search leaves the fast range (run LastCrossing).
+thread_local std::uint64_t quad_fallback_decisions = 0;
+
+template <class QuadCrossing>
+std::optional<ExactCount> FastLastCrossing(const FastCrossing& f, QuadCrossing& quad,
+                                           const char* function, const char* label) {
+  const double stride = f.c.stride;
+  const double j_max = std::floor(kFastMaxTime / stride);
+  auto holds = [&](double j) {
+    if (const std::optional<bool> d = FastHolds(f, j)) return *d;
+    ++quad_fallback_decisions;
+    return Holds(quad(), Quad(j), function, label);
+  };
+  const double threshold = 4.0 * f.c.N + 2.0;
+  double j1 = 1;
+  for (;;) {
+    const std::optional<bool> below = FastPhiBelow(f, j1, threshold);
+    if (!below) ++quad_fallback_decisions;
+    if (below ? !*below : !(Phi(quad(), quad().stride * Quad(j1)) < Quad(threshold))) break;
+    j1 += 1;
+    if (stride * j1 > 5) return std::nullopt;  // LastCrossing throws the Claim 3 error
+  }
+  if (holds(j1)) {
+    for (double j = j1 - 1; j >= 1; j -= 1) {
+      if (!holds(j)) return ToCountFast(j + 1);
+    }
+    return ToCountFast(1);
+  }
+  const double x_hi = LogCrossingEstimate(f.c, j1, function, label);
+  const double j_est = std::exp(x_hi) / stride;
+  if (!(j_est * (1 + kBracketRelWidth) + 2 < 0.25 * j_max)) return std::nullopt;
+  double lo = std::floor(j_est * (1 - kBracketRelWidth)) - 2;
+  if (lo < j1) lo = j1;
+  while (lo > j1 && holds(lo)) lo = j1 + std::floor((lo - j1) / 2);
+  double hi = std::ceil(j_est * (1 + kBracketRelWidth)) + 2;
+  if (hi < lo + 1) hi = lo + 1;
+  while (!holds(hi)) {
+    lo = hi;
+    hi = 2 * hi;
+    if (!(hi <= j_max)) return std::nullopt;
+  }
+  while (hi - lo > 1) {
+    const double mid = std::floor((lo + hi) / 2);
+    (holds(mid) ? hi : lo) = mid;
+  }
+  return ToCountFast(hi);
 }
 
 std::uint64_t RequireFits(const ExactCount& count, const char* function, const char* label) {
@@ -428,11 +638,53 @@ double T0ConditionRhs(double T, FailureProbability delta, const EstimationInputs
   return static_cast<double>(P.burn_in_factor * bracket);
 }
 
-ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
-  const Prepared P = Prepare("T0", "def:T_0", in);
-  const Crossing c = T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta));
-  return LastCrossing(c, "T0", "def:T_0");
+namespace {
+
+// The quad crossing of the reference path, made on first need.
+template <class Make>
+class LazyQuadCrossing {
+ public:
+  explicit LazyQuadCrossing(Make make) : make_(std::move(make)) {}
+  const Crossing& operator()() {
+    if (!crossing_) crossing_ = make_();
+    return *crossing_;
+  }
+
+ private:
+  Make make_;
+  std::optional<Crossing> crossing_;
+};
+
+// The count by the fast path, else by the quad path (LastCrossing).
+template <class MakeFast, class MakeQuad>
+ExactCount CrossingCount(const MakeFast& make_fast, MakeQuad make_quad, const char* function,
+                         const char* label) {
+  LazyQuadCrossing<MakeQuad> quad(std::move(make_quad));
+  if (const std::optional<ExactCount> fast = FastLastCrossing(make_fast(), quad, function, label)) {
+    return *fast;
+  }
+  return LastCrossing(quad(), function, label);
 }
+
+}  // namespace
+
+ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
+  const Eigen::VectorXd ev = ValidatedSpectrum("T0", "def:T_0", in);
+  return CrossingCount(
+      [&] { return FastT0Crossing(PrepareDouble(in, ev), FastLogInvDelta(delta)); },
+      [&] { return T0Crossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta)); },
+      "T0", "def:T_0");
+}
+
+namespace detail {
+std::uint64_t QuadFallbackDecisions() { return quad_fallback_decisions; }
+
+ExactCount T0CountQuad(FailureProbability delta, const EstimationInputs& in) {
+  const Prepared P = Prepare("T0", "def:T_0", in);
+  return LastCrossing(T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta)), "T0",
+                      "def:T_0");
+}
+}  // namespace detail
 
 std::uint64_t T0(FailureProbability delta, const EstimationInputs& in) {
   return RequireFits(T0Count(delta, in), "T0", "def:T_0");
@@ -444,7 +696,7 @@ std::uint64_t T0(double delta, const EstimationInputs& in) {
 
 ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
                                const EstimationInputs& in) {
-  const Prepared P = Prepare("AccuracyBlocksCount", "def:tau_0'", in);
+  const Eigen::VectorXd ev = ValidatedSpectrum("AccuracyBlocksCount", "def:tau_0'", in);
   if (!(std::isfinite(eps) && eps > 0.0)) {
     Fail("AccuracyBlocksCount", fmt::format("epsilon is {}, but must be finite and > 0", eps),
          "def:tau_0'");
@@ -453,9 +705,24 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
     Fail("AccuracyBlocksCount", fmt::format("stride is {}, but must be >= 1", stride),
          "def:tau_0'");
   }
-  const Crossing c = AccuracyCrossing(P, FailureProbabilityAccess::LogInvDelta(delta), eps, stride);
-  return LastCrossing(c, "AccuracyBlocksCount", "def:tau_0'");
+  return CrossingCount(
+      [&] { return FastAccuracyCrossing(PrepareDouble(in, ev), FastLogInvDelta(delta), eps, stride); },
+      [&] {
+        return AccuracyCrossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta),
+                                eps, stride);
+      },
+      "AccuracyBlocksCount", "def:tau_0'");
 }
+
+namespace detail {
+ExactCount AccuracyBlocksCountQuad(double eps, FailureProbability delta, int stride,
+                                   const EstimationInputs& in) {
+  const Prepared P = Prepare("AccuracyBlocksCount", "def:tau_0'", in);
+  return LastCrossing(
+      AccuracyCrossing(P, FailureProbabilityAccess::LogInvDelta(delta), eps, stride),
+      "AccuracyBlocksCount", "def:tau_0'");
+}
+}  // namespace detail
 
 std::uint64_t AccuracyTime(double eps, double delta, const EstimationInputs& in) {
   return RequireFits(AccuracyBlocksCount(eps, FailureProbability::FromDelta(delta), 1, in),

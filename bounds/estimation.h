@@ -20,7 +20,10 @@
 // below ~1e-32 T, i.e. below 1e-12 for every T < 2^64, so the integer is right
 // unless a margin is that close to 0 (then NumericalError is thrown). long
 // double (64-bit significand on x86, plain double elsewhere) would leave an
-// error ~0.1 at T ~ 1e17 and is not enough. Note the sensitivity this implies:
+// error ~0.1 at T ~ 1e17 and is not enough. Speed: each decision is first taken in
+// double with a bound on its rounding error, and in quad only when the double margin
+// is inside that bound (estimation.cc, "fast path"); the integers are the same, bit
+// for bit (detail::T0CountQuad is the quad-only reference). Note the sensitivity this implies:
 // a one-ulp change of eps moves tau_0' = 2.8e17 by ~ 2 tau_0' 2^-53 = 65 blocks.
 
 #include <cstdint>
@@ -132,6 +135,17 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
                                const EstimationInputs& in);
 // stride = 1, as uint64 (throws NumericalError beyond 2^64 - 1).
 std::uint64_t AccuracyTime(double eps, double delta, const EstimationInputs& in);
+
+// The same counts with every decision taken in quad precision: the reference the
+// fast path of T0Count / AccuracyBlocksCount (double first, quad only near a
+// threshold; estimation.cc) must match bit for bit. For tests.
+namespace detail {
+ExactCount T0CountQuad(FailureProbability delta, const EstimationInputs& in);
+ExactCount AccuracyBlocksCountQuad(double eps, FailureProbability delta, int stride,
+                                   const EstimationInputs& in);
+// How many decisions of the fast path this thread has taken in quad so far.
+std::uint64_t QuadFallbackDecisions();
+}  // namespace detail
 
 // lambda_min, lambda_max and ln det of Gamma_sb as used above (validates in).
 struct GammaSpectrum {

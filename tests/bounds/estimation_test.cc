@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 
 #include "bounds/estimation.h"
@@ -238,6 +239,106 @@ TEST_CASE("VeryLongAccuracyTimesAreReportedApproximatelyNotWrapped", "[def:tau_0
   // The approximation is the real crossing: e is <= eps just above it and > eps just below.
   CHECK(E(blocks.approx * (1 + 1e-12), 0.05, in) <= 1e-8);
   CHECK(E(blocks.approx * (1 - 1e-12), 0.05, in) > 1e-8);
+}
+
+
+// ---- The double fast path of T0Count / AccuracyBlocksCount against the quad path.
+
+// splitmix64: a fixed stream of test inputs (no std distributions).
+struct TestStream {
+  std::uint64_t state;
+  double Uniform() {  // in [0, 1)
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1p-53;
+  }
+  double LogUniform(double lo, double hi) {
+    return std::exp(std::log(lo) + (std::log(hi) - std::log(lo)) * Uniform());
+  }
+};
+
+// Both paths give the same count, or both throw NumericalError.
+template <typename Fast, typename Quad>
+void CheckSameCount(const Fast& fast, const Quad& quad) {
+  bool fast_threw = false, quad_threw = false;
+  ExactCount f, q;
+  try {
+    f = fast();
+  } catch (const NumericalError&) {
+    fast_threw = true;
+  }
+  try {
+    q = quad();
+  } catch (const NumericalError&) {
+    quad_threw = true;
+  }
+  REQUIRE(fast_threw == quad_threw);
+  if (fast_threw) return;
+  CHECK(f.fits_uint64 == q.fits_uint64);
+  CHECK(f.value == q.value);
+  // Bit for bit, also the approximation (the same double or both NaN-free equal).
+  CHECK(std::memcmp(&f.approx, &q.approx, sizeof(double)) == 0);
+}
+
+TEST_CASE("TheDoubleFastPathGivesTheQuadCountsBitForBit", "[def:T_0][def:tau_0']") {
+  TestStream rng{12345};
+  // Crossings from T ~ 1 to beyond 2^80: the fast path, its quad fallback near the
+  // answer (T ~ 1e13..4e15, where the double tolerance exceeds the margin steps), and
+  // the quad path from the start (beyond 2^52).
+  for (int trial = 0; trial < 400; ++trial) {
+    EstimationInputs in;
+    in.n = 1 + static_cast<int>(rng.Uniform() * 6);
+    in.m = 1 + static_cast<int>(rng.Uniform() * 3);
+    if (trial % 10 == 0) in.n = 40 + static_cast<int>(rng.Uniform() * 20);
+    const int N = in.n + in.m;
+    in.k = 1 + static_cast<int>(rng.Uniform() * 8);
+    in.p = rng.LogUniform(1e-4, 1.0);
+    const double gx = rng.LogUniform(1e-4, 10.0), gu = rng.LogUniform(1e-4, 10.0);
+    in.Gamma_sb = Eigen::MatrixXd::Zero(N, N);
+    in.Gamma_sb.diagonal().head(in.n).setConstant(gx * gx);
+    in.Gamma_sb.diagonal().tail(in.m).setConstant(gu * gu);
+    if (trial % 7 == 0) {  // a full symmetric positive definite matrix
+      Eigen::MatrixXd L = Eigen::MatrixXd::Zero(N, N);
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j <= i; ++j) L(i, j) = rng.Uniform() - 0.5;
+        L(i, i) += 1.0;
+      }
+      in.Gamma_sb = L * L.transpose();
+    }
+    in.sigma2 = rng.LogUniform(1e-4, 10.0);
+    in.tr_Sigma_V = rng.LogUniform(1e-4, 1.0);
+    in.tr_Sigma_W = trial % 5 == 0 ? 0.0 : rng.LogUniform(1e-4, 100.0);
+    in.norm_B = trial % 11 == 0 ? 0.0 : rng.LogUniform(1e-3, 10.0);
+    in.D = rng.LogUniform(1e-2, 10.0);
+    in.norm_x0 = trial % 3 == 0 ? 0.0 : rng.LogUniform(1e-3, 100.0);
+    const FailureProbability delta =
+        trial % 13 == 0 ? FailureProbability::FromLogInvDelta(rng.LogUniform(1.0, 1e6))
+                        : FailureProbability::FromDelta(rng.LogUniform(1e-12, 0.5));
+    const FailureProbability d = trial % 2 == 0 ? delta : delta.Halved();
+    CheckSameCount([&] { return T0Count(d, in); }, [&] { return detail::T0CountQuad(d, in); });
+    const double eps = rng.LogUniform(1e-12, 10.0);
+    const int stride = 1 + static_cast<int>(rng.Uniform() * 4);
+    CheckSameCount([&] { return AccuracyBlocksCount(eps, d, stride, in); },
+                   [&] { return detail::AccuracyBlocksCountQuad(eps, d, stride, in); });
+  }
+}
+
+TEST_CASE("TheFastPathGivesTheCrossCheckedCountsOfTheRealisticCase", "[def:T_0][def:tau_0']") {
+  const EstimationInputs in = RealisticPlant();
+  const FailureProbability delta = FailureProbability::FromDelta(0.05);
+  // The values cross-checked by 60-digit decimal arithmetic above, on both paths.
+  CHECK(detail::T0CountQuad(delta, in).value == 2150822);
+  CHECK(T0Count(delta, in).value == 2150822);
+  CHECK(detail::AccuracyBlocksCountQuad(6e-5, delta.Halved(), 2, in).value ==
+        281612541642157876ULL);
+  // A crossing near 4e14, inside the fast range, where the double tolerance (~10)
+  // exceeds the margin steps near the answer: those decisions fall back to quad.
+  const std::uint64_t before = detail::QuadFallbackDecisions();
+  CheckSameCount([&] { return AccuracyBlocksCount(2e-3, delta, 1, in); },
+                 [&] { return detail::AccuracyBlocksCountQuad(2e-3, delta, 1, in); });
+  CHECK(AccuracyBlocksCount(2e-3, delta, 1, in).approx > 1e14);
+  CHECK(detail::QuadFallbackDecisions() > before);
 }
 
 }  // namespace
