@@ -20,11 +20,12 @@
 // below ~1e-32 T, i.e. below 1e-12 for every T < 2^64, so the integer is right
 // unless a margin is that close to 0 (then NumericalError is thrown). long
 // double (64-bit significand on x86, plain double elsewhere) would leave an
-// error ~0.1 at T ~ 1e17 and is not enough. Speed: each decision is first taken in
-// double with a bound on its rounding error, and in quad only when the double margin
-// is inside that bound (estimation.cc, "fast path"); the integers are the same, bit
-// for bit (detail::T0CountQuad is the quad-only reference). Note the sensitivity this implies:
+// error ~0.1 at T ~ 1e17 and is not enough. Note the sensitivity this implies:
 // a one-ulp change of eps moves tau_0' = 2.8e17 by ~ 2 tau_0' 2^-53 = 65 blocks.
+// Speed: each decision is first taken in double with a bound on its rounding error,
+// and in quad only when the double margin is inside that bound (estimation.cc, "fast
+// path"); the integers are the same, bit for bit (detail::T0CountQuad is the
+// quad-only reference).
 
 #include <cstdint>
 
