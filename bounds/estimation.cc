@@ -62,10 +62,14 @@ struct FailureProbabilityAccess {
     const Quad base = d.from_delta_ ? Quad(-log(Quad(d.delta_))) : Quad(d.log_inv_delta_);
     return base + Quad(d.halvings_) * ln2;
   }
-  // The same in double (the fast path of LastCrossing; its error bound covers this).
-  static double LogInvDeltaDouble(const FailureProbability& d) {
-    const double base = d.from_delta_ ? -std::log(d.delta_) : d.log_inv_delta_;
-    return base + d.halvings_ * 0.69314718055994530942;
+  // The parts, for the fast path of LastCrossing.
+  struct Parts {
+    bool from_delta;
+    double delta, log_inv_delta;
+    int halvings;
+  };
+  static Parts PartsOf(const FailureProbability& d) {
+    return {d.from_delta_, d.delta_, d.log_inv_delta_, d.halvings_};
   }
 };
 
@@ -363,178 +367,188 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
   return ToCount(hi);
 }
 
-// ---- The double-precision fast path -------------------------------------------
+// ---- The fast path -------------------------------------------------------------
 //
 // LastCrossing decides every "condition holds at T" in quad. Almost every decision is
-// far from its threshold, so the fast path below decides it in double first, with a
-// bound on the double rounding error, and evaluates that one decision in quad (the
-// code above, constants prepared on first need) only when the double margin is within
-// the bound of 0. A decision taken in double is then the one quad takes, and quad
-// never throws on it: the true margin is farther from 0 than the double bound
-// (~1e-13 scale), hence than the quad tolerance (1e-31 scale). The answer, the search
-// path aside, is unique (the last crossing), so T_0 and the accuracy counts are the
-// same integers, bit for bit (tests/bounds/estimation_test.cc compares both paths).
-// Integers j and times T = stride j are held in double, exact below kFastMaxTime; a
-// search that would leave that range (crossings beyond 2^52, and the approximate
+// far from its threshold, so the fast path below decides it in hardware floating point
+// first (double; long double, 64-bit significand on x86, for the bisection of
+// crossings beyond kLongDoubleTime), with a bound on the rounding error, and evaluates
+// that one decision in quad (the code above, constants prepared on first need) only
+// when the margin is within the bound of 0. A decision taken in hardware precision is
+// then the one quad takes, and quad never throws on it: the true margin is farther from
+// 0 than the hardware bound (~1e-13 scale in double), hence than the quad tolerance
+// (1e-31 scale). The answer, the search path aside, is unique (the last crossing), so
+// T_0 and the accuracy counts are the same integers, bit for bit
+// (tests/bounds/estimation_test.cc compares both paths). Integers j are uint64; a
+// search that would leave kFastMaxTime (crossings beyond 2^60, and the approximate
 // counts beyond 2^80) runs the quad path from the start, as before.
 
-// Rounding error of the double margin. Each of the terms (T, K c0, K 2(N+1) ln(T+1),
-// K N ln f2) is formed through at most N + 12 roundings of relative size u = 2^-53
-// (the ln det sum has N terms; the rest is at most a dozen operations deep; every log
-// is good to one ulp and turns the relative error of its argument, at most ~12u for
-// f2 = a T^2 + b, into an absolute one, hence the + 1 beside |ln f2|). So the error is
-// below (N + 12) u times the sum of the absolute values of the terms; the tolerance is
-// 8 times that.
-constexpr double kUnitRoundoff = 0x1p-53;
+// Rounding error of the margin. Each of the terms (T, K c0, K 2(N+1) ln(T+1),
+// K N ln f2) is formed through at most N + 16 roundings of relative size u (the
+// unit roundoff of the type): the ln det sum has N terms, the rest (including the
+// rounding of T = stride j itself) is at most a dozen operations deep, and every log
+// is good to one ulp and turns the relative error of its argument, at most ~16u for
+// f2 = a T^2 + b, into an absolute one (hence the + 1 beside |ln f2|). So the error is
+// below (N + 16) u times the sum of the absolute values of the terms; the tolerance is
+// kFastSafetyFactor times that.
 constexpr double kFastSafetyFactor = 8.0;
-// Largest time the fast path handles: T + 1, stride j and (lo + hi) stay exact.
-constexpr double kFastMaxTime = 0x1p52;
+constexpr double kFastMaxTime = 0x1p60;
+// Crossings beyond this are bisected in long double (in double the last ~10 steps
+// would fall back to quad).
+constexpr double kLongDoubleTime = 0x1p40;
 
-// The constants of one crossing in double (FastPrepared holds those of the inputs).
-struct FastPrepared {
-  int n = 0, N = 0;
-  double lambda_min = 0, lambda_max = 0, log_det = 0, sum_abs_log_ev = 0;
-  double a = 0, b = 0, log_cp_over_p = 0, log_c = 0, noise_factor = 0, burn_in_factor = 0;
-};
-
-FastPrepared PrepareDouble(const EstimationInputs& in, const Eigen::VectorXd& ev) {
-  static const double log_c = static_cast<double>(log(UnionBoundConstant()));
-  FastPrepared out;
-  out.n = in.n;
-  out.N = in.n + in.m;
-  out.lambda_min = ev(0);
-  out.lambda_max = ev(out.N - 1);
-  for (int i = 0; i < out.N; ++i) {
-    const double l = std::log(ev(i));
-    out.log_det += l;
-    out.sum_abs_log_ev += std::abs(l);
-  }
-  const double D2 = in.D * in.D, B2 = in.norm_B * in.norm_B, x2 = in.norm_x0 * in.norm_x0;
-  out.a = 4.0 * (B2 * (D2 + in.tr_Sigma_V) + in.tr_Sigma_W);
-  out.b = 4.0 * x2 + 2.0 * (D2 + in.tr_Sigma_V) + out.lambda_max;
-  out.log_cp_over_p = std::log(in.constants.c_p / in.p);
-  out.log_c = log_c;
-  const double p2 = in.p * in.p;
-  out.noise_factor = in.constants.c_err * in.constants.c_err * in.sigma2 / p2;
-  out.burn_in_factor = in.constants.c_T * in.k / p2;
-  return out;
-}
-
-double FastLogInvDelta(const FailureProbability& delta) {
-  return FailureProbabilityAccess::LogInvDeltaDouble(delta);
-}
-
-// ToCount for an integer j < 2^53 held in double.
-ExactCount ToCountFast(double j) {
-  ExactCount out;
-  out.approx = j;
-  out.value = static_cast<std::uint64_t>(j);
-  return out;
-}
-
+template <class F>
 struct FastCrossing {
-  CrossingEstimateInputs c;
-  double c0_abs = 0;  // sum of the absolute values of the parts of c0, + 1 (the error bound)
-  double tol = 0;     // (N + 12) u kFastSafetyFactor
+  F K, c0, a, b, stride;
+  int N = 0;
+  F c0_abs;  // sum of the absolute values of the parts of c0, + 1 (the error bound)
+  F tol;     // (N + 16) u kFastSafetyFactor
 };
 
-FastCrossing FastT0Crossing(const FastPrepared& P, double log_inv_delta) {
-  FastCrossing f;
-  const double log_c_delta = P.log_c + log_inv_delta;
-  f.c = {P.burn_in_factor, 2.0 * P.N * P.log_cp_over_p - P.log_det + (P.N + 1) * log_c_delta,
-         P.a, P.b, P.N, 1.0};
-  f.c0_abs = 2.0 * P.N * P.log_cp_over_p + P.sum_abs_log_ev + (P.N + 1) * std::abs(log_c_delta) + 1;
-  f.tol = (P.N + 12) * kUnitRoundoff * kFastSafetyFactor;
+// ln(1/delta) in F: -ln(delta) (or ln(1/delta) as given) + halvings ln 2.
+template <class F>
+FastCrossing<F> MakeFastCrossing(const EstimationInputs& in, const Eigen::VectorXd& ev,
+                                 const FailureProbability& delta, bool burn_in, double eps,
+                                 int stride) {
+  using std::abs;
+  using std::log;
+  static const F log_c = static_cast<F>(log(UnionBoundConstant()));
+  static const F ln2 = static_cast<F>(boost::math::constants::ln_two<Quad>());
+  const int n = in.n, N = in.n + in.m;
+  F log_det = 0, sum_abs_log_ev = 0;
+  for (int i = 0; i < N; ++i) {
+    const F l = log(F(ev(i)));
+    log_det += l;
+    sum_abs_log_ev += abs(l);
+  }
+  const F D2 = F(in.D) * F(in.D), B2 = F(in.norm_B) * F(in.norm_B);
+  const F x2 = F(in.norm_x0) * F(in.norm_x0);
+  const F log_cp_over_p = log(F(in.constants.c_p) / F(in.p));
+  const F p2 = F(in.p) * F(in.p);
+  const FailureProbabilityAccess::Parts parts = FailureProbabilityAccess::PartsOf(delta);
+  const F log_inv_delta = (parts.from_delta ? -log(F(parts.delta)) : F(parts.log_inv_delta)) +
+                          F(parts.halvings) * ln2;
+  const F log_c_delta = log_c + log_inv_delta;
+  FastCrossing<F> f;
+  f.N = N;
+  f.a = 4 * (B2 * (D2 + F(in.tr_Sigma_V)) + F(in.tr_Sigma_W));
+  f.b = 4 * x2 + 2 * (D2 + F(in.tr_Sigma_V)) + F(ev(N - 1));
+  if (burn_in) {
+    f.K = F(in.constants.c_T) * F(in.k) / p2;
+    f.c0 = 2 * N * log_cp_over_p - log_det + (N + 1) * log_c_delta;
+    f.c0_abs = 2 * N * log_cp_over_p + sum_abs_log_ev + (N + 1) * abs(log_c_delta) + 1;
+    f.stride = 1;
+  } else {
+    const F noise_factor = F(in.constants.c_err) * F(in.constants.c_err) * F(in.sigma2) / p2;
+    f.K = noise_factor / (F(ev(0)) * F(eps) * F(eps));
+    f.c0 = n + N * log_cp_over_p - log_det + (N + 1) * log_c_delta;
+    f.c0_abs = n + N * log_cp_over_p + sum_abs_log_ev + (N + 1) * abs(log_c_delta) + 1;
+    f.stride = stride;
+  }
+  f.tol = (N + 16) * (std::numeric_limits<F>::epsilon() / 2) * F(kFastSafetyFactor);
   return f;
 }
 
-FastCrossing FastAccuracyCrossing(const FastPrepared& P, double log_inv_delta, double eps,
-                                  int stride) {
-  FastCrossing f;
-  const double log_c_delta = P.log_c + log_inv_delta;
-  f.c = {P.noise_factor / (P.lambda_min * eps * eps),
-         P.n + P.N * P.log_cp_over_p - P.log_det + (P.N + 1) * log_c_delta,
-         P.a,
-         P.b,
-         P.N,
-         static_cast<double>(stride)};
-  f.c0_abs = P.n + P.N * P.log_cp_over_p + P.sum_abs_log_ev + (P.N + 1) * std::abs(log_c_delta) + 1;
-  f.tol = (P.N + 12) * kUnitRoundoff * kFastSafetyFactor;
-  return f;
+// The condition at T = stride j decided in F, or nullopt when the margin is within
+// the rounding bound (stride j <= kFastMaxTime).
+template <class F>
+std::optional<bool> FastHolds(const FastCrossing<F>& f, std::uint64_t j) {
+  using std::abs;
+  using std::log;
+  const F T = F(static_cast<std::uint64_t>(f.stride) * j);
+  const F log_t1 = log(T + 1);
+  const F log_f2 = log(f.a * T * T + f.b);
+  const F margin = T - f.K * (f.c0 + 2 * (f.N + 1) * log_t1 + f.N * log_f2);
+  const F scale = T + f.K * (f.c0_abs + 2 * (f.N + 1) * log_t1 + f.N * (abs(log_f2) + 1));
+  if (!(abs(margin) > f.tol * scale)) return std::nullopt;
+  return margin >= 0;
 }
 
-// The condition at T = stride j decided in double, or nullopt when the margin is
-// within the rounding bound (j integer, stride j <= kFastMaxTime).
-std::optional<bool> FastHolds(const FastCrossing& f, double j) {
-  const CrossingEstimateInputs& c = f.c;
-  const double T = c.stride * j;
+// phi(stride j) < threshold decided in double, or nullopt (as FastHolds).
+std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, std::uint64_t j,
+                                 double threshold) {
+  const double T = f.stride * static_cast<double>(j);
   const double log_t1 = std::log(T + 1.0);
-  const double log_f2 = std::log(c.a * T * T + c.b);
-  const double margin = T - c.K * (c.c0 + 2.0 * (c.N + 1) * log_t1 + c.N * log_f2);
-  const double scale = T + c.K * (f.c0_abs + 2.0 * (c.N + 1) * log_t1 + c.N * (std::abs(log_f2) + 1));
-  if (!(std::abs(margin) > f.tol * scale)) return std::nullopt;
-  return margin >= 0.0;
-}
-
-// phi(stride j) < 4N + 2 decided in double, or nullopt (as FastHolds).
-std::optional<bool> FastPhiBelow(const FastCrossing& f, double j, double threshold) {
-  const CrossingEstimateInputs& c = f.c;
-  const double T = c.stride * j;
-  const double log_t1 = std::log(T + 1.0);
-  const double log_f2 = std::log(c.a * T * T + c.b);
-  const double phi = c.c0 + 2.0 * (c.N + 1) * log_t1 + c.N * log_f2;
-  const double scale = f.c0_abs + 2.0 * (c.N + 1) * log_t1 + c.N * (std::abs(log_f2) + 1);
+  const double log_f2 = std::log(f.a * T * T + f.b);
+  const double phi = f.c0 + 2.0 * (f.N + 1) * log_t1 + f.N * log_f2;
+  const double scale = f.c0_abs + 2.0 * (f.N + 1) * log_t1 + f.N * (std::abs(log_f2) + 1);
   if (!(std::abs(phi - threshold) > f.tol * scale)) return std::nullopt;
   return phi < threshold;
 }
 
-// LastCrossing with the decisions of the fast path; `quad` gives the quad crossing
-// (prepared on first call). nullopt: the search leaves the fast range (run LastCrossing).
 thread_local std::uint64_t quad_fallback_decisions = 0;
 
-template <class QuadCrossing>
-std::optional<ExactCount> FastLastCrossing(const FastCrossing& f, QuadCrossing& quad,
+ExactCount ToCountFast(std::uint64_t j) {
+  ExactCount out;
+  out.approx = static_cast<double>(j);  // round to nearest, as the quad conversion
+  out.value = j;
+  return out;
+}
+
+// LastCrossing with the decisions of the fast path: `fd` in double, `make_ld` the
+// crossing in long double, `quad` the quad crossing (both made on first call).
+// nullopt: the search leaves the fast range (run LastCrossing).
+template <class MakeLongDouble, class QuadCrossing>
+std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
+                                           const MakeLongDouble& make_ld, QuadCrossing& quad,
                                            const char* function, const char* label) {
-  const double stride = f.c.stride;
-  const double j_max = std::floor(kFastMaxTime / stride);
-  auto holds = [&](double j) {
-    if (const std::optional<bool> d = FastHolds(f, j)) return *d;
+  const auto stride = static_cast<std::uint64_t>(fd.stride);
+  const std::uint64_t j_max = static_cast<std::uint64_t>(kFastMaxTime) / stride;
+  auto quad_holds = [&](std::uint64_t j) {
     ++quad_fallback_decisions;
     return Holds(quad(), Quad(j), function, label);
   };
-  const double threshold = 4.0 * f.c.N + 2.0;
-  double j1 = 1;
+  auto holds_d = [&](std::uint64_t j) {
+    if (const std::optional<bool> d = FastHolds(fd, j)) return *d;
+    return quad_holds(j);
+  };
+  const double threshold = 4.0 * fd.N + 2.0;
+  std::uint64_t j1 = 1;
   for (;;) {
-    const std::optional<bool> below = FastPhiBelow(f, j1, threshold);
+    const std::optional<bool> below = FastPhiBelow(fd, j1, threshold);
     if (!below) ++quad_fallback_decisions;
     if (below ? !*below : !(Phi(quad(), quad().stride * Quad(j1)) < Quad(threshold))) break;
     j1 += 1;
     if (stride * j1 > 5) return std::nullopt;  // LastCrossing throws the Claim 3 error
   }
-  if (holds(j1)) {
-    for (double j = j1 - 1; j >= 1; j -= 1) {
-      if (!holds(j)) return ToCountFast(j + 1);
+  if (holds_d(j1)) {
+    for (std::uint64_t j = j1 - 1; j >= 1; j -= 1) {
+      if (!holds_d(j)) return ToCountFast(j + 1);
     }
     return ToCountFast(1);
   }
-  const double x_hi = LogCrossingEstimate(f.c, j1, function, label);
-  const double j_est = std::exp(x_hi) / stride;
-  if (!(j_est * (1 + kBracketRelWidth) + 2 < 0.25 * j_max)) return std::nullopt;
-  double lo = std::floor(j_est * (1 - kBracketRelWidth)) - 2;
-  if (lo < j1) lo = j1;
-  while (lo > j1 && holds(lo)) lo = j1 + std::floor((lo - j1) / 2);
-  double hi = std::ceil(j_est * (1 + kBracketRelWidth)) + 2;
-  if (hi < lo + 1) hi = lo + 1;
-  while (!holds(hi)) {
-    lo = hi;
-    hi = 2 * hi;
-    if (!(hi <= j_max)) return std::nullopt;
+  const double x_hi =
+      LogCrossingEstimate({fd.K, fd.c0, fd.a, fd.b, fd.N, fd.stride}, static_cast<double>(j1),
+                          function, label);
+  const double j_est = std::exp(x_hi) / fd.stride;
+  if (!(j_est * (1 + kBracketRelWidth) + 2 < 0.25 * static_cast<double>(j_max))) {
+    return std::nullopt;
   }
-  while (hi - lo > 1) {
-    const double mid = std::floor((lo + hi) / 2);
-    (holds(mid) ? hi : lo) = mid;
-  }
-  return ToCountFast(hi);
+  // The bisection, in double or long double (see kLongDoubleTime).
+  auto bisect = [&](const auto& holds) {
+    std::uint64_t lo = static_cast<std::uint64_t>(
+        std::max(0.0, std::floor(j_est * (1 - kBracketRelWidth)) - 2));
+    if (lo < j1) lo = j1;
+    while (lo > j1 && holds(lo)) lo = j1 + (lo - j1) / 2;
+    std::uint64_t hi = static_cast<std::uint64_t>(std::ceil(j_est * (1 + kBracketRelWidth))) + 2;
+    if (hi < lo + 1) hi = lo + 1;
+    while (!holds(hi)) {
+      lo = hi;
+      hi = 2 * hi;
+      if (hi > j_max) return std::optional<ExactCount>();
+    }
+    while (hi - lo > 1) {
+      const std::uint64_t mid = lo + (hi - lo) / 2;
+      (holds(mid) ? hi : lo) = mid;
+    }
+    return std::optional<ExactCount>(ToCountFast(hi));
+  };
+  if (j_est * fd.stride < kLongDoubleTime) return bisect(holds_d);
+  const FastCrossing<long double> fld = make_ld();
+  return bisect([&](std::uint64_t j) {
+    if (const std::optional<bool> d = FastHolds(fld, j)) return *d;
+    return quad_holds(j);
+  });
 }
 
 std::uint64_t RequireFits(const ExactCount& count, const char* function, const char* label) {
@@ -655,12 +669,15 @@ class LazyQuadCrossing {
   std::optional<Crossing> crossing_;
 };
 
-// The count by the fast path, else by the quad path (LastCrossing).
+// The count by the fast path, else by the quad path (LastCrossing). make_fast(tag)
+// makes the crossing in the tag's type.
 template <class MakeFast, class MakeQuad>
 ExactCount CrossingCount(const MakeFast& make_fast, MakeQuad make_quad, const char* function,
                          const char* label) {
   LazyQuadCrossing<MakeQuad> quad(std::move(make_quad));
-  if (const std::optional<ExactCount> fast = FastLastCrossing(make_fast(), quad, function, label)) {
+  const auto make_ld = [&] { return make_fast(static_cast<long double>(0)); };
+  if (const std::optional<ExactCount> fast =
+          FastLastCrossing(make_fast(0.0), make_ld, quad, function, label)) {
     return *fast;
   }
   return LastCrossing(quad(), function, label);
@@ -671,7 +688,7 @@ ExactCount CrossingCount(const MakeFast& make_fast, MakeQuad make_quad, const ch
 ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
   const Eigen::VectorXd ev = ValidatedSpectrum("T0", "def:T_0", in);
   return CrossingCount(
-      [&] { return FastT0Crossing(PrepareDouble(in, ev), FastLogInvDelta(delta)); },
+      [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, true, 0.0, 1); },
       [&] { return T0Crossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta)); },
       "T0", "def:T_0");
 }
@@ -706,7 +723,9 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
          "def:tau_0'");
   }
   return CrossingCount(
-      [&] { return FastAccuracyCrossing(PrepareDouble(in, ev), FastLogInvDelta(delta), eps, stride); },
+      [&](auto tag) {
+        return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride);
+      },
       [&] {
         return AccuracyCrossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta),
                                 eps, stride);

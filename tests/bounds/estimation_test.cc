@@ -332,12 +332,12 @@ TEST_CASE("TheFastPathGivesTheCrossCheckedCountsOfTheRealisticCase", "[def:T_0][
   CHECK(T0Count(delta, in).value == 2150822);
   CHECK(detail::AccuracyBlocksCountQuad(6e-5, delta.Halved(), 2, in).value ==
         281612541642157876ULL);
-  // A crossing near 4e14, inside the fast range, where the double tolerance (~10)
+  // A crossing near 1.4e17, inside the fast range, where the long double tolerance (~1)
   // exceeds the margin steps near the answer: those decisions fall back to quad.
   const std::uint64_t before = detail::QuadFallbackDecisions();
-  CheckSameCount([&] { return AccuracyBlocksCount(2e-3, delta, 1, in); },
-                 [&] { return detail::AccuracyBlocksCountQuad(2e-3, delta, 1, in); });
-  CHECK(AccuracyBlocksCount(2e-3, delta, 1, in).approx > 1e14);
+  CheckSameCount([&] { return AccuracyBlocksCount(1.2e-4, delta, 1, in); },
+                 [&] { return detail::AccuracyBlocksCountQuad(1.2e-4, delta, 1, in); });
+  CHECK(AccuracyBlocksCount(1.2e-4, delta, 1, in).approx > 1e17);
   CHECK(detail::QuadFallbackDecisions() > before);
 }
 
