@@ -54,9 +54,15 @@ bool Quantities::TheoremApplies() const {
 
 namespace {
 
+void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
+                              const Quantities* plant_part, Quantities& q);
+
 // Hand-given BMSB constants: the certificate at the given (k, Gamma_sb) and the
-// certified alternative (quantities.h, bmsb_at_given / bmsb_certified).
-void CertifyGivenBmsb(const Problem& problem, bool alternative_too, Quantities& q) {
+// certified alternative (quantities.h, bmsb_at_given / bmsb_certified). `plant_part`:
+// q as it was before the BMSB constants, which the alternative shares (it differs
+// from `problem` only in [bmsb] certify).
+void CertifyGivenBmsb(const Problem& problem, bool alternative_too, const Quantities* plant_part,
+                      Quantities& q) {
   try {
     BmsbPlantOf(problem);
   } catch (const InputError& e) {
@@ -84,12 +90,16 @@ void CertifyGivenBmsb(const Problem& problem, bool alternative_too, Quantities& 
   at.exact_form = exact;
   at.covers_given = *q.bmsb_p <= at.certificate.p;
   q.bmsb_at_given = std::move(at);
-  if (!alternative_too) return;
+  if (!alternative_too || plant_part == nullptr) return;
 
   Problem alternative = problem;
   alternative.bmsb.certify = true;
   try {
-    q.bmsb_certified = std::make_shared<const Quantities>(ComputeQuantities(alternative));
+    // What ComputeQuantities(alternative) computes, without recomputing the plant part
+    // (reachability, perturbation, noise constants, design queries): the same numbers.
+    Quantities alt = *plant_part;
+    ComputeBmsbAndDownstream(alternative, {}, nullptr, alt);
+    q.bmsb_certified = std::make_shared<const Quantities>(std::move(alt));
   } catch (const NumericalError& e) {
     q.bmsb_certificate_refused = std::string("no certified alternative: ") + e.what();
   }
@@ -209,6 +219,18 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
                              detail, true});
   }
 
+  const Quantities plant_part = q;
+  ComputeBmsbAndDownstream(problem, options, &plant_part, q);
+  return q;
+}
+
+namespace {
+
+// Everything from the BMSB constants on, into q holding the plant part (everything
+// above); plant_part: a copy of that (the certified alternative starts from it).
+void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
+                              const Quantities* plant_part, Quantities& q) {
+  const bool large_sat = q.assumption3_margin > 0.0;
   // --- BMSB constants (assump:bmsb) -------------------------------------------
   // certify = true wins over constants given in the same [bmsb] table
   // (docs/bmsb-certificate.md, "Wiring into the product").
@@ -216,7 +238,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
     BmsbPlantOf(problem);  // refuses W not Gaussian / V not uniform on a ball (InputError)
     BmsbTargetContext ctx;
     // Gaussian W: sigma2 = lambda_max(Sigma_W) (E4).
-    ctx.base = EstimationInputsBase(problem, *nc.subgaussian_proxy, nc.tr_Sigma_V, nc.tr_Sigma_W);
+    ctx.base = EstimationInputsBase(problem, *q.subgaussian_proxy, q.tr_Sigma_V, q.tr_Sigma_W);
     ctx.delta = problem.delta;
     ctx.kappa = problem.kappa;
     if (q.M_q && q.m_q && large_sat) {
@@ -262,7 +284,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
     q.bmsb_p = *problem.bmsb.p;
     q.bmsb_source = "given";
-    CertifyGivenBmsb(problem, options.certified_alternative, q);
+    CertifyGivenBmsb(problem, options.certified_alternative, plant_part, q);
     std::string proof = "not proven by boundcheck";
     if (q.bmsb_at_given) {
       const Quantities::BmsbAtGiven& g = *q.bmsb_at_given;
@@ -289,7 +311,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   }
 
   // --- Drift -------------------------------------------------------------------
-  if (!q.M_q) return q;
+  if (!q.M_q) return;
   const DriftInputs drift = *DriftInputsOf(problem, q);
   if (large_sat) {
     q.epsilon_max = EpsilonMax(drift);
@@ -322,9 +344,9 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   }
 
   // --- Estimation (prop:estim-bound-all-time) ----------------------------------
-  if (!q.bmsb_p || !nc.subgaussian_proxy) {
-    if (!nc.subgaussian_proxy) q.notes.push_back("e, T_0 undefined: W has no sub-Gaussian proxy");
-    return q;
+  if (!q.bmsb_p || !q.subgaussian_proxy) {
+    if (!q.subgaussian_proxy) q.notes.push_back("e, T_0 undefined: W has no sub-Gaussian proxy");
+    return;
   }
   const EstimationInputs est = *EstimationInputsOf(problem, q);
   q.T0 = T0(problem.delta, est);
@@ -339,7 +361,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
     q.tau0_prime_outside_approx = c.approx;
     if (c.fits_uint64) q.tau0_prime_outside = c.value;
   }
-  if (!q.epsilon) return q;
+  if (!q.epsilon) return;
   // theorem:stability-bound-all-epsilon at (eps, delta/2, x0) (ERRATA E6).
   const FailureProbability delta = FailureProbability::FromDelta(problem.delta);
   const StabilityBoundParts parts =
@@ -379,8 +401,9 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
       CheckBoundTimeStable(*q.epsilon, delta.Halved(), problem.kappa, est, ErrataForm::kPrinted)
           .holds;
   q.epsilon_min_sup_bound = EpsilonMinimisingSupBound(problem.delta, problem.kappa, drift, est);
-  return q;
 }
+
+}  // namespace
 
 EstimationInputs EstimationInputsBase(const Problem& problem, double sigma2, double tr_Sigma_V,
                                       double tr_Sigma_W) {

@@ -57,6 +57,10 @@ TEST_CASE("GivenBmsbConstantsComeWithTheCertificateAtThemAndACertifiedAlternativ
   CHECK(*q.bmsb_certified->T0 == *c.T0);
   CHECK(*q.bmsb_certified->tau0_prime_approx == *c.tau0_prime_approx);
   CHECK(q.bmsb_certified->bmsb_certified == nullptr);  // no recursion
+  // Every quantity, not only these: it shares the plant part (noise constants, design
+  // queries) with q instead of recomputing it, and must not differ in any bit.
+  CHECK(ToJson(*q.bmsb_certified, certified).dump() == ToJson(c, certified).dump());
+  CHECK(q.bmsb_certified->notes == c.notes);
   CHECK(q.bmsb_certificate_refused.empty());
   // A plant that certifies has no alternative to itself.
   CHECK_FALSE(c.bmsb_at_given.has_value());
