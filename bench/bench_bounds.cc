@@ -1,14 +1,17 @@
 // Wall time of `boundcheck bounds` (bounds::ComputeQuantities with the BMSB
 // certified alternative, as the command calls it) per plant size, with the
 // targets of the issue beside each: < 50 ms for n <= 5, < 5 s for n <= 50. The
-// plants are lib/sim/example_plants.h's SizedProblem (dense A scaled to ||A|| =
-// 0.9, dense B, kappa m >= n), Sigma_W = 0.01 I, u_max = 2, C = 0.4, BMSB
+// plants are lib/sim/example_plants.h's SizedProblem (kappa m >= n) with dense
+// non-separable A(i, j) = sin(1 + 7i + 3j + 0.37 ij) scaled to ||A|| = 0.9 and
+// B(i, j) = cos(2 + 5i + 11j + 0.53 ij),
+// Sigma_W = 0.01 I, u_max = 10, C = 0.4, epsilon = epsilon_max/2, BMSB
 // constants given (k = 2, Gamma_sb = 0.01 I, p = 0.05). The machine may be shared:
 // each time is the best of `reps` runs (one for the large sizes), and the cost per
 // part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5;
 // `bench_bounds N M KAPPA [REPS]` runs one size (for a profiler).
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <string>
@@ -22,15 +25,23 @@ namespace {
 
 Problem BoundsPlant(int n, int m, int kappa) {
   Problem p = sim::SizedProblem(n, m, kappa);
-  p.A *= 0.9 / 0.98;
+  // SizedProblem's A has rank 2 (sin(a + b) is separable), so (A, B) is not reachable
+  // for n > m + 2: a dense non-separable A instead, ||A|| = 0.9.
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) p.A(i, j) = std::sin(1.0 + 7.0 * i + 3.0 * j + 0.37 * i * j);
+  }
+  p.A *= 0.9 / p.A.jacobiSvd().singularValues()(0);
+  // Likewise B (rank 2): B(i, j) = cos(2 + 5i + 11j + 0.53 ij).
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) p.B(i, j) = std::cos(2.0 + 5.0 * i + 11.0 * j + 0.53 * i * j);
+  }
   p.Sigma_W = 0.01 * Eigen::MatrixXd::Identity(n, n);
-  p.u_max = 2.0;
+  p.u_max = 10.0;  // large enough for assump:large-sat-level at every size
   p.C = 0.4;
   p.bmsb.k = 2;
   p.bmsb.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(n + m, n + m);
   p.bmsb.p = 0.05;
-  p.delta = 0.05;
-  p.epsilon = 1e-4;
+  p.delta = 0.05;  // epsilon: the default, half of epsilon_max
   return p;
 }
 
@@ -85,6 +96,7 @@ int main(int argc, char** argv) {
     std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s   target < %g s: %.2fx of the target (%s)\n", s.n,
                 s.m, s.kappa, sec, s.target_seconds, sec / s.target_seconds,
                 sec < s.target_seconds ? "met" : "NOT met");
+    std::printf("      %s\n", Computed(q).c_str());
   }
   return 0;
 }
