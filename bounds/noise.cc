@@ -221,6 +221,7 @@ LogExpectation SphereLogAverage(const Eigen::VectorXd& lambda, LogF&& logf,
 struct MeanAndError {
   double mean;
   double standard_error;
+  int points = 0;  // per shift
 };
 
 std::uint64_t PhiloxBits(std::uint64_t seed, std::uint32_t shift, std::uint32_t coordinate) {
@@ -233,8 +234,22 @@ std::uint64_t PhiloxBits(std::uint64_t seed, std::uint32_t shift, std::uint32_t 
   return (static_cast<std::uint64_t>(out[0]) << 32) | out[1];
 }
 
-template <class F>
-MeanAndError Rqmc(int dim, const NoiseMethodOptions& options, F&& f) {
+// RQMC stops at the first doubling of the points per shift (from kRqmcFirstPoints)
+// where the error estimate of ln E (one standard error over the shifts) is below
+// kRqmcTargetRel |ln E|, or at options.rqmc_points. The target is 4 times below the
+// accuracy the tests ask of RQMC (1e-4 relative, tests/bounds/noise_test.cc); the
+// plants of bench_bounds reach 1e-5..7e-5 at the full 8192 points, so the small ones
+// stop after 2048..4096 and the large ones use the whole budget, as before.
+constexpr double kRqmcTargetRel = 2.5e-5;
+constexpr int kRqmcFirstPoints = 1024;
+
+// mean, standard error over the shifts and points per shift of f over the randomly
+// shifted Sobol net; `finish` maps (mean, standard error) to the LogExpectation whose
+// error decides when to stop (above). The first 2^j points of the net form a digital
+// net, so every stage is a proper RQMC estimate; each shift's sum runs over its points
+// in order, so a run to options.rqmc_points gives the bits of one without stages.
+template <class F, class Finish>
+MeanAndError Rqmc(int dim, const NoiseMethodOptions& options, F&& f, const Finish& finish) {
   const int points = options.rqmc_points, shifts = options.rqmc_shifts;
   // The Sobol points as 64-bit integers, computed once; point 0 is the origin
   // (the engine starts after it), so the first 2^j points form a digital net.
@@ -243,31 +258,43 @@ MeanAndError Rqmc(int dim, const NoiseMethodOptions& options, F&& f) {
   for (int i = 1; i < points; ++i) {
     for (int d = 0; d < dim; ++d) base[static_cast<std::size_t>(i) * dim + d] = engine();
   }
-  std::vector<double> shift_means(shifts, 0.0), x(dim);
-  std::vector<std::uint64_t> shift(dim);
+  std::vector<double> sums(shifts, 0.0), x(dim);
+  std::vector<std::uint64_t> shift(static_cast<std::size_t>(shifts) * dim);
   for (int r = 0; r < shifts; ++r) {
     for (int d = 0; d < dim; ++d) {
-      shift[d] =
+      shift[static_cast<std::size_t>(r) * dim + d] =
           PhiloxBits(options.seed, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(d));
     }
-    double sum = 0.0;
-    for (int i = 0; i < points; ++i) {
-      for (int d = 0; d < dim; ++d) {
-        const std::uint64_t bits = base[static_cast<std::size_t>(i) * dim + d] ^ shift[d];
-        // midpoint of the 2^-53 cell: never exactly 0 or 1
-        x[d] = (static_cast<double>(bits >> 11) + 0.5) * 0x1p-53;
-      }
-      sum += f(x.data());
-    }
-    shift_means[r] = sum / points;
   }
-  double mean = 0.0;
-  for (double v : shift_means) mean += v;
-  mean /= shifts;
-  double var = 0.0;
-  for (double v : shift_means) var += (v - mean) * (v - mean);
-  var /= (shifts - 1);
-  return {mean, std::sqrt(var / shifts)};
+  int evaluated = 0;
+  int next = std::min(points, kRqmcFirstPoints);
+  for (;;) {
+    for (int r = 0; r < shifts; ++r) {
+      const std::uint64_t* sh = shift.data() + static_cast<std::size_t>(r) * dim;
+      double sum = sums[r];
+      for (int i = evaluated; i < next; ++i) {
+        for (int d = 0; d < dim; ++d) {
+          const std::uint64_t bits = base[static_cast<std::size_t>(i) * dim + d] ^ sh[d];
+          // midpoint of the 2^-53 cell: never exactly 0 or 1
+          x[d] = (static_cast<double>(bits >> 11) + 0.5) * 0x1p-53;
+        }
+        sum += f(x.data());
+      }
+      sums[r] = sum;
+    }
+    evaluated = next;
+    double mean = 0.0;
+    for (double v : sums) mean += v / evaluated;
+    mean /= shifts;
+    double var = 0.0;
+    for (double v : sums) var += (v / evaluated - mean) * (v / evaluated - mean);
+    var /= (shifts - 1);
+    const MeanAndError out{mean, std::sqrt(var / shifts), evaluated};
+    if (evaluated == points) return out;
+    const LogExpectation e = finish(out.mean, out.standard_error);
+    if (std::isfinite(e.value) && e.error_estimate <= kRqmcTargetRel * std::abs(e.value)) return out;
+    next = std::min(points, 2 * evaluated);
+  }
 }
 
 void ValidateRqmcOptions(const char* where, const NoiseMethodOptions& options) {
@@ -279,11 +306,11 @@ void ValidateRqmcOptions(const char* where, const NoiseMethodOptions& options) {
   }
 }
 
-std::string RqmcName(const NoiseMethodOptions& options, const std::string& what) {
+std::string RqmcName(const NoiseMethodOptions& options, int points, const std::string& what) {
   return fmt::format(
       "randomized QMC ({}): Sobol, {} random digital shifts x {} points, seed {}; error = 1 "
       "standard error",
-      what, options.rqmc_shifts, options.rqmc_points, options.seed);
+      what, options.rqmc_shifts, points, options.seed);
 }
 
 // Standard normal quantile, used to map Sobol coordinates to Gaussians.
@@ -536,10 +563,14 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
       }
       const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(lambda(0));
       return mode.Integrand(logf(a));
+    }, [&](double mean, double se) {
+      LogExpectation e = mode.Finish(mean, se, std::string());
+      e.error_estimate += drop_error;
+      return e;
     });
-    result = mode.Finish(
-        me.mean, me.standard_error,
-        RqmcName(options, fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
+    result = mode.Finish(me.mean, me.standard_error,
+                         RqmcName(options, me.points,
+                                  fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
     result.error_estimate += drop_error;
     return result;
   }
@@ -727,9 +758,10 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
         }
       }
       return mode.Integrand((M * s).norm());
-    });
-    return mode.Finish(me.mean, me.standard_error,
-                       RqmcName(options, fmt::format("product of {} uniform {}-balls", kappa, m)));
+    }, [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
+    return mode.Finish(
+        me.mean, me.standard_error,
+        RqmcName(options, me.points, fmt::format("product of {} uniform {}-balls", kappa, m)));
   }
 
   LogExpectation result;
