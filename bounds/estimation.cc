@@ -379,8 +379,8 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
 // 0 than the hardware bound (~1e-13 scale in double), hence than the quad tolerance
 // (1e-31 scale). The answer, the search path aside, is unique (the last crossing), so
 // T_0 and the accuracy counts are the same integers, bit for bit
-// (tests/bounds/estimation_test.cc compares both paths). Integers j are uint64; a
-// search that would leave kFastMaxTime (crossings beyond 2^60, and the approximate
+// (tests/bounds/estimation_test.cc compares both paths). Integers j are 128-bit; a
+// search that would leave kFastMaxTime (crossings beyond 2^78, and the approximate
 // counts beyond 2^80) runs the quad path from the start, as before.
 
 // Rounding error of the margin. Each of the terms (T, K c0, K 2(N+1) ln(T+1),
@@ -392,7 +392,9 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
 // below (N + 16) u times the sum of the absolute values of the terms; the tolerance is
 // kFastSafetyFactor times that.
 constexpr double kFastSafetyFactor = 8.0;
-constexpr double kFastMaxTime = 0x1p60;
+constexpr double kFastMaxTime = 0x1p80;
+// Integers j of the fast path (GCC and Clang; __extension__: no -Wpedantic warning).
+__extension__ typedef unsigned __int128 Index;
 // Crossings beyond this are bisected in long double (in double the last ~10 steps
 // would fall back to quad).
 constexpr double kLongDoubleTime = 0x1p40;
@@ -452,10 +454,10 @@ FastCrossing<F> MakeFastCrossing(const EstimationInputs& in, const Eigen::Vector
 // The condition at T = stride j decided in F, or nullopt when the margin is within
 // the rounding bound (stride j <= kFastMaxTime).
 template <class F>
-std::optional<bool> FastHolds(const FastCrossing<F>& f, std::uint64_t j) {
+std::optional<bool> FastHolds(const FastCrossing<F>& f, Index j) {
   using std::abs;
   using std::log;
-  const F T = F(static_cast<std::uint64_t>(f.stride) * j);
+  const F T = F(static_cast<Index>(f.stride) * j);
   const F log_t1 = log(T + 1);
   const F log_f2 = log(f.a * T * T + f.b);
   const F margin = T - f.K * (f.c0 + 2 * (f.N + 1) * log_t1 + f.N * log_f2);
@@ -465,7 +467,7 @@ std::optional<bool> FastHolds(const FastCrossing<F>& f, std::uint64_t j) {
 }
 
 // phi(stride j) < threshold decided in double, or nullopt (as FastHolds).
-std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, std::uint64_t j,
+std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, Index j,
                                  double threshold) {
   const double T = f.stride * static_cast<double>(j);
   const double log_t1 = std::log(T + 1.0);
@@ -478,10 +480,18 @@ std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, std::uint64_t j,
 
 thread_local std::uint64_t quad_fallback_decisions = 0;
 
-ExactCount ToCountFast(std::uint64_t j) {
+// j exactly as a Quad.
+Quad ToQuad(Index j) {
+  return Quad(static_cast<std::uint64_t>(j >> 64)) * Quad(0x1p64) +
+         Quad(static_cast<std::uint64_t>(j));
+}
+
+// ToCount(ToQuad(j)): both conversions to double round to nearest.
+ExactCount ToCountFast(Index j) {
   ExactCount out;
-  out.approx = static_cast<double>(j);  // round to nearest, as the quad conversion
-  out.value = j;
+  out.approx = static_cast<double>(j);
+  out.fits_uint64 = j <= std::numeric_limits<std::uint64_t>::max();
+  out.value = out.fits_uint64 ? static_cast<std::uint64_t>(j) : 0;
   return out;
 }
 
@@ -492,27 +502,27 @@ template <class MakeLongDouble, class QuadCrossing>
 std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
                                            const MakeLongDouble& make_ld, QuadCrossing& quad,
                                            const char* function, const char* label) {
-  const auto stride = static_cast<std::uint64_t>(fd.stride);
-  const std::uint64_t j_max = static_cast<std::uint64_t>(kFastMaxTime) / stride;
-  auto quad_holds = [&](std::uint64_t j) {
+  const auto stride = static_cast<Index>(fd.stride);
+  const Index j_max = static_cast<Index>(kFastMaxTime) / stride;
+  auto quad_holds = [&](Index j) {
     ++quad_fallback_decisions;
-    return Holds(quad(), Quad(j), function, label);
+    return Holds(quad(), ToQuad(j), function, label);
   };
-  auto holds_d = [&](std::uint64_t j) {
+  auto holds_d = [&](Index j) {
     if (const std::optional<bool> d = FastHolds(fd, j)) return *d;
     return quad_holds(j);
   };
   const double threshold = 4.0 * fd.N + 2.0;
-  std::uint64_t j1 = 1;
+  Index j1 = 1;
   for (;;) {
     const std::optional<bool> below = FastPhiBelow(fd, j1, threshold);
     if (!below) ++quad_fallback_decisions;
-    if (below ? !*below : !(Phi(quad(), quad().stride * Quad(j1)) < Quad(threshold))) break;
+    if (below ? !*below : !(Phi(quad(), quad().stride * ToQuad(j1)) < Quad(threshold))) break;
     j1 += 1;
     if (stride * j1 > 5) return std::nullopt;  // LastCrossing throws the Claim 3 error
   }
   if (holds_d(j1)) {
-    for (std::uint64_t j = j1 - 1; j >= 1; j -= 1) {
+    for (Index j = j1 - 1; j >= 1; j -= 1) {
       if (!holds_d(j)) return ToCountFast(j + 1);
     }
     return ToCountFast(1);
@@ -526,11 +536,10 @@ std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
   }
   // The bisection, in double or long double (see kLongDoubleTime).
   auto bisect = [&](const auto& holds) {
-    std::uint64_t lo = static_cast<std::uint64_t>(
-        std::max(0.0, std::floor(j_est * (1 - kBracketRelWidth)) - 2));
+    Index lo = static_cast<Index>(std::max(0.0, std::floor(j_est * (1 - kBracketRelWidth)) - 2));
     if (lo < j1) lo = j1;
     while (lo > j1 && holds(lo)) lo = j1 + (lo - j1) / 2;
-    std::uint64_t hi = static_cast<std::uint64_t>(std::ceil(j_est * (1 + kBracketRelWidth))) + 2;
+    Index hi = static_cast<Index>(std::ceil(j_est * (1 + kBracketRelWidth))) + 2;
     if (hi < lo + 1) hi = lo + 1;
     while (!holds(hi)) {
       lo = hi;
@@ -538,14 +547,14 @@ std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
       if (hi > j_max) return std::optional<ExactCount>();
     }
     while (hi - lo > 1) {
-      const std::uint64_t mid = lo + (hi - lo) / 2;
+      const Index mid = lo + (hi - lo) / 2;
       (holds(mid) ? hi : lo) = mid;
     }
     return std::optional<ExactCount>(ToCountFast(hi));
   };
   if (j_est * fd.stride < kLongDoubleTime) return bisect(holds_d);
   const FastCrossing<long double> fld = make_ld();
-  return bisect([&](std::uint64_t j) {
+  return bisect([&](Index j) {
     if (const std::optional<bool> d = FastHolds(fld, j)) return *d;
     return quad_holds(j);
   });

@@ -339,6 +339,10 @@ TEST_CASE("TheFastPathGivesTheCrossCheckedCountsOfTheRealisticCase", "[def:T_0][
                  [&] { return detail::AccuracyBlocksCountQuad(1.2e-4, delta, 1, in); });
   CHECK(AccuracyBlocksCount(1.2e-4, delta, 1, in).approx > 1e17);
   CHECK(detail::QuadFallbackDecisions() > before);
+  // Beyond 2^64 (to 2^78 the fast path bisects with 128-bit integers in long double).
+  CheckSameCount([&] { return AccuracyBlocksCount(1.5e-6, delta, 1, in); },
+                 [&] { return detail::AccuracyBlocksCountQuad(1.5e-6, delta, 1, in); });
+  CHECK(AccuracyBlocksCount(1.5e-6, delta, 1, in).approx > 1e20);
 }
 
 }  // namespace
