@@ -139,6 +139,7 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
     if (r.title.empty()) r.title = spec->title;
     r.kind = spec->kind;
     r.perturb_factor = ctx.PerturbFactor(spec->label);
+    r.finding = spec->printed_form;
     report.results.push_back(std::move(r));
   }
   report.familywise = ApplyFamilywiseControl(report.results, ctx.alpha);
