@@ -10,8 +10,8 @@
 // part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5;
 // `bench_bounds N M KAPPA [REPS]` runs one size (for a profiler).
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <string>
@@ -74,8 +74,8 @@ int main(int argc, char** argv) {
     const int reps = argc > 4 ? std::atoi(argv[4]) : 1;
     const Problem p = BoundsPlant(n, m, kappa);
     bounds::Quantities q;
-    const double sec =
-        BestSeconds([&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); }, reps);
+    const double sec = BestSeconds(
+        [&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); }, reps);
     std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s  (%s)\n", n, m, kappa, sec,
                 Computed(q).c_str());
     return 0;

@@ -428,8 +428,8 @@ FastCrossing<F> MakeFastCrossing(const EstimationInputs& in, const Eigen::Vector
   const F log_cp_over_p = log(F(in.constants.c_p) / F(in.p));
   const F p2 = F(in.p) * F(in.p);
   const FailureProbabilityAccess::Parts parts = FailureProbabilityAccess::PartsOf(delta);
-  const F log_inv_delta = (parts.from_delta ? -log(F(parts.delta)) : F(parts.log_inv_delta)) +
-                          F(parts.halvings) * ln2;
+  const F log_inv_delta =
+      (parts.from_delta ? -log(F(parts.delta)) : F(parts.log_inv_delta)) + F(parts.halvings) * ln2;
   const F log_c_delta = log_c + log_inv_delta;
   FastCrossing<F> f;
   f.N = N;
@@ -467,8 +467,7 @@ std::optional<bool> FastHolds(const FastCrossing<F>& f, Index j) {
 }
 
 // phi(stride j) < threshold decided in double, or nullopt (as FastHolds).
-std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, Index j,
-                                 double threshold) {
+std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, Index j, double threshold) {
   const double T = f.stride * static_cast<double>(j);
   const double log_t1 = std::log(T + 1.0);
   const double log_f2 = std::log(f.a * T * T + f.b);
@@ -527,9 +526,8 @@ std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
     }
     return ToCountFast(1);
   }
-  const double x_hi =
-      LogCrossingEstimate({fd.K, fd.c0, fd.a, fd.b, fd.N, fd.stride}, static_cast<double>(j1),
-                          function, label);
+  const double x_hi = LogCrossingEstimate({fd.K, fd.c0, fd.a, fd.b, fd.N, fd.stride},
+                                          static_cast<double>(j1), function, label);
   const double j_est = std::exp(x_hi) / fd.stride;
   if (!(j_est * (1 + kBracketRelWidth) + 2 < 0.25 * static_cast<double>(j_max))) {
     return std::nullopt;
@@ -707,8 +705,7 @@ std::uint64_t QuadFallbackDecisions() { return quad_fallback_decisions; }
 
 ExactCount T0CountQuad(FailureProbability delta, const EstimationInputs& in) {
   const Prepared P = Prepare("T0", "def:T_0", in);
-  return LastCrossing(T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta)), "T0",
-                      "def:T_0");
+  return LastCrossing(T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta)), "T0", "def:T_0");
 }
 }  // namespace detail
 
@@ -732,9 +729,7 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
          "def:tau_0'");
   }
   return CrossingCount(
-      [&](auto tag) {
-        return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride);
-      },
+      [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride); },
       [&] {
         return AccuracyCrossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta),
                                 eps, stride);

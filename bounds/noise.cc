@@ -292,7 +292,8 @@ MeanAndError Rqmc(int dim, const NoiseMethodOptions& options, F&& f, const Finis
     const MeanAndError out{mean, std::sqrt(var / shifts), evaluated};
     if (evaluated == points) return out;
     const LogExpectation e = finish(out.mean, out.standard_error);
-    if (std::isfinite(e.value) && e.error_estimate <= kRqmcTargetRel * std::abs(e.value)) return out;
+    if (std::isfinite(e.value) && e.error_estimate <= kRqmcTargetRel * std::abs(e.value))
+      return out;
     next = std::min(points, 2 * evaluated);
   }
 }
@@ -554,23 +555,27 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
     ValidateRqmcOptions(kWhere, options);
     // u = z/|z| with z_i = Phi^{-1}(x_i) is uniform on S^{k-1}.
     const LogMode mode = MakeLogMode(logf(std::sqrt(lambda(0))));
-    const MeanAndError me = Rqmc(kk, options, [&](const double* x) {
-      double z2 = 0.0, q = 0.0;
-      for (int i = 0; i < kk; ++i) {
-        const double z = NormalQuantile(x[i]);
-        z2 += z * z;
-        q += lambda(i) * z * z;
-      }
-      const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(lambda(0));
-      return mode.Integrand(logf(a));
-    }, [&](double mean, double se) {
-      LogExpectation e = mode.Finish(mean, se, std::string());
-      e.error_estimate += drop_error;
-      return e;
-    });
-    result = mode.Finish(me.mean, me.standard_error,
-                         RqmcName(options, me.points,
-                                  fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
+    const MeanAndError me = Rqmc(
+        kk, options,
+        [&](const double* x) {
+          double z2 = 0.0, q = 0.0;
+          for (int i = 0; i < kk; ++i) {
+            const double z = NormalQuantile(x[i]);
+            z2 += z * z;
+            q += lambda(i) * z * z;
+          }
+          const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(lambda(0));
+          return mode.Integrand(logf(a));
+        },
+        [&](double mean, double se) {
+          LogExpectation e = mode.Finish(mean, se, std::string());
+          e.error_estimate += drop_error;
+          return e;
+        });
+    result =
+        mode.Finish(me.mean, me.standard_error,
+                    RqmcName(options, me.points,
+                             fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
     result.error_estimate += drop_error;
     return result;
   }
@@ -737,28 +742,31 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
     // angle 2 pi x2); m >= 3: direction of m normals and r = x_{m+1}^{1/m}.
     const int per_ball = m == 1 ? 1 : (m == 2 ? 2 : m + 1);
     Eigen::VectorXd s(km);
-    const MeanAndError me = Rqmc(kappa * per_ball, options, [&](const double* x) {
-      for (int j = 0; j < kappa; ++j) {
-        const double* xb = x + j * per_ball;
-        if (m == 1) {
-          s(j) = 2.0 * xb[0] - 1.0;
-        } else if (m == 2) {
-          const double r = std::sqrt(xb[0]), phi = 2.0 * kPi * xb[1];
-          s(2 * j) = r * std::cos(phi);
-          s(2 * j + 1) = r * std::sin(phi);
-        } else {
-          double z2 = 0.0;
-          for (int i = 0; i < m; ++i) {
-            const double z = NormalQuantile(xb[i]);
-            s(j * m + i) = z;
-            z2 += z * z;
+    const MeanAndError me = Rqmc(
+        kappa * per_ball, options,
+        [&](const double* x) {
+          for (int j = 0; j < kappa; ++j) {
+            const double* xb = x + j * per_ball;
+            if (m == 1) {
+              s(j) = 2.0 * xb[0] - 1.0;
+            } else if (m == 2) {
+              const double r = std::sqrt(xb[0]), phi = 2.0 * kPi * xb[1];
+              s(2 * j) = r * std::cos(phi);
+              s(2 * j + 1) = r * std::sin(phi);
+            } else {
+              double z2 = 0.0;
+              for (int i = 0; i < m; ++i) {
+                const double z = NormalQuantile(xb[i]);
+                s(j * m + i) = z;
+                z2 += z * z;
+              }
+              const double r = std::pow(xb[m], 1.0 / m);
+              s.segment(j * m, m) *= z2 > 0.0 ? r / std::sqrt(z2) : 0.0;
+            }
           }
-          const double r = std::pow(xb[m], 1.0 / m);
-          s.segment(j * m, m) *= z2 > 0.0 ? r / std::sqrt(z2) : 0.0;
-        }
-      }
-      return mode.Integrand((M * s).norm());
-    }, [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
+          return mode.Integrand((M * s).norm());
+        },
+        [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
     return mode.Finish(
         me.mean, me.standard_error,
         RqmcName(options, me.points, fmt::format("product of {} uniform {}-balls", kappa, m)));

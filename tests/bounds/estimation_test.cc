@@ -241,7 +241,6 @@ TEST_CASE("VeryLongAccuracyTimesAreReportedApproximatelyNotWrapped", "[def:tau_0
   CHECK(E(blocks.approx * (1 - 1e-12), 0.05, in) > 1e-8);
 }
 
-
 // ---- The double fast path of T0Count / AccuracyBlocksCount against the quad path.
 
 // splitmix64: a fixed stream of test inputs (no std distributions).
