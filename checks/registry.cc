@@ -11,6 +11,7 @@
 #include "checks/bmsb_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/probability_checks.h"
+#include "checks/trial_split.h"
 #include "lib/errors.h"
 
 namespace boundcheck::checks {
@@ -114,33 +115,37 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
   }
   RunReport report;
   for (const CheckSpec* spec : selected) {
-    CheckResult r;
-    try {
-      r = spec->run(run_ctx);
-      // The one applicability rule: a failing required assumption makes the result
-      // NOT-APPLICABLE, whatever the check concluded.
-      const std::vector<std::string> failing = FailingRequiredAssumptions(run_ctx, spec->label);
-      if (!failing.empty() && (r.applicable || r.verdict != Verdict::kNotApplicable)) {
-        r.applicable = false;
-        r.verdict = Verdict::kNotApplicable;
-        if (r.notes.find("NOT-APPLICABLE") == std::string::npos) {
-          std::string why;
-          for (const std::string& f : failing) why += (why.empty() ? "" : "; ") + f;
-          r.notes += (r.notes.empty() ? "" : "\n") + ("NOT-APPLICABLE: " + why);
+    const auto run = [&] {
+      CheckResult r;
+      try {
+        r = spec->run(run_ctx);
+        // The one applicability rule: a failing required assumption makes the result
+        // NOT-APPLICABLE, whatever the check concluded.
+        const std::vector<std::string> failing = FailingRequiredAssumptions(run_ctx, spec->label);
+        if (!failing.empty() && (r.applicable || r.verdict != Verdict::kNotApplicable)) {
+          r.applicable = false;
+          r.verdict = Verdict::kNotApplicable;
+          if (r.notes.find("NOT-APPLICABLE") == std::string::npos) {
+            std::string why;
+            for (const std::string& f : failing) why += (why.empty() ? "" : "; ") + f;
+            r.notes += (r.notes.empty() ? "" : "\n") + ("NOT-APPLICABLE: " + why);
+          }
         }
+      } catch (const NumericalError& e) {
+        r = CheckResult{};
+        r.kind = spec->kind;
+        r.verdict = Verdict::kInconclusive;
+        r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
       }
-    } catch (const NumericalError& e) {
-      r = CheckResult{};
+      if (r.claim.empty()) r.claim = spec->label;
+      if (r.title.empty()) r.title = spec->title;
       r.kind = spec->kind;
-      r.verdict = Verdict::kInconclusive;
-      r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
-    }
-    if (r.claim.empty()) r.claim = spec->label;
-    if (r.title.empty()) r.title = spec->title;
-    r.kind = spec->kind;
-    r.perturb_factor = ctx.PerturbFactor(spec->label);
-    r.finding = spec->printed_form;
-    report.results.push_back(std::move(r));
+      r.perturb_factor = ctx.PerturbFactor(spec->label);
+      r.finding = spec->printed_form;
+      return r;
+    };
+    const bool whole = ctx.split != nullptr && !spec->splits_trials;
+    report.results.push_back(whole ? ctx.split->Whole(spec->label, run) : run());
   }
   report.familywise = ApplyFamilywiseControl(report.results, ctx.alpha);
   return report;

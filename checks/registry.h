@@ -37,6 +37,10 @@ struct CheckSpec {
   // about the paper, not about the plant, so it never decides a plant's
   // verdict or an exit code (docs/checker.md, docs/report.md).
   bool printed_form = false;
+  // True when every Monte Carlo range of `run` goes through SimulateTrials /
+  // SampleTrials (checks/trial_split.h), so that a split run cuts its trials;
+  // false: a split run has one part compute the whole check.
+  bool splits_trials = false;
 };
 
 // The required assumptions of theorem:stability-bound-all-epsilon, in the order of

@@ -16,6 +16,9 @@ install(TARGETS boundcheck_lib boundcheck_bounds boundcheck_checks boundcheck_al
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS boundcheck RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET boundcheck-mpi)
+  install(TARGETS boundcheck-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 foreach(layer lib bounds checks)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${layer}/
     DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/boundcheck/${layer}
