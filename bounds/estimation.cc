@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include <boost/math/constants/constants.hpp>
 #include <boost/multiprecision/cpp_bin_float.hpp>
@@ -60,6 +62,15 @@ struct FailureProbabilityAccess {
     const Quad base = d.from_delta_ ? Quad(-log(Quad(d.delta_))) : Quad(d.log_inv_delta_);
     return base + Quad(d.halvings_) * ln2;
   }
+  // The parts, for the fast path of LastCrossing.
+  struct Parts {
+    bool from_delta;
+    double delta, log_inv_delta;
+    int halvings;
+  };
+  static Parts PartsOf(const FailureProbability& d) {
+    return {d.from_delta_, d.delta_, d.log_inv_delta_, d.halvings_};
+  }
 };
 
 namespace {
@@ -112,7 +123,10 @@ void RequireFinite(const char* function, const char* label, const char* name, do
   }
 }
 
-Prepared Prepare(const char* function, const char* label, const EstimationInputs& in) {
+// Validates `in` and returns the eigenvalues of Gamma_sb (ascending), as every
+// evaluation uses them.
+Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
+                                  const EstimationInputs& in) {
   if (in.n < 1) Fail(function, fmt::format("n is {}, but must be >= 1", in.n), label);
   if (in.m < 1) Fail(function, fmt::format("m is {}, but must be >= 1", in.m), label);
   if (in.k < 1) Fail(function, fmt::format("k is {}, but must be >= 1", in.k), label);
@@ -155,11 +169,16 @@ Prepared Prepare(const char* function, const char* label, const EstimationInputs
                                      label),
                          0.0);
   }
-  const Eigen::VectorXd ev = solver.eigenvalues();  // ascending
+  Eigen::VectorXd ev = solver.eigenvalues();  // ascending
   if (!(ev(0) > 0.0)) {
     Fail(function, fmt::format("Gamma_sb has eigenvalue {}, but must be positive definite", ev(0)),
          label);
   }
+  return ev;
+}
+
+Prepared PrepareQuad(const EstimationInputs& in, const Eigen::VectorXd& ev) {
+  const int N = in.n + in.m;
   Prepared out;
   out.n = in.n;
   out.N = N;
@@ -180,6 +199,10 @@ Prepared Prepare(const char* function, const char* label, const EstimationInputs
   return out;
 }
 
+Prepared Prepare(const char* function, const char* label, const EstimationInputs& in) {
+  return PrepareQuad(in, ValidatedSpectrum(function, label, in));
+}
+
 // The shared shape T >= K phi(T), phi(T) = c0 + 2(N+1) ln(T+1) + N ln(a T^2 + b).
 struct Crossing {
   Quad K;
@@ -194,15 +217,46 @@ Quad Phi(const Crossing& c, const Quad& T) {
   return c.c0 + 2 * (c.N + 1) * log(T + 1) + c.N * log(c.a * T * T + c.b);
 }
 
+// The constants of a crossing in double, as the root estimate reads them.
+struct CrossingEstimateInputs {
+  double K, c0, a, b;
+  int N;
+  double stride;
+};
+
 // ln phi(e^x) in double, overflow-free for any x >= 0 (T = e^x >= 1).
-double LogPhiAtLogT(const Crossing& c, double x) {
-  const double a = static_cast<double>(c.a), b = static_cast<double>(c.b);
+double LogPhiAtLogT(const CrossingEstimateInputs& c, double x) {
   const double log_t_plus_1 = x + std::log1p(std::exp(-x));
-  const double log_f2 = a > 0.0 ? 2.0 * x + std::log(a) + std::log1p(b / a * std::exp(-2.0 * x))
-                                : std::log(b);
-  const double phi =
-      static_cast<double>(c.c0) + 2.0 * (c.N + 1) * log_t_plus_1 + c.N * log_f2;
+  const double log_f2 = c.a > 0.0
+                            ? 2.0 * x + std::log(c.a) + std::log1p(c.b / c.a * std::exp(-2.0 * x))
+                            : std::log(c.b);
+  const double phi = c.c0 + 2.0 * (c.N + 1) * log_t_plus_1 + c.N * log_f2;
   return std::log(phi);
+}
+
+// The real crossing t* past T_1 = stride j1 where the condition fails: ln t* to ~1e-15
+// relative (an upper end of a bisection bracket in ln T).
+// psi(x) = x - ln K - ln phi(e^x) is strictly increasing for x >= ln T_1 (Claim 1) and
+// psi(ln T_1) < 0.
+double LogCrossingEstimate(const CrossingEstimateInputs& c, double j1, const char* function,
+                           const char* label) {
+  const double log_K = std::log(c.K);
+  auto psi = [&](double x) { return x - log_K - LogPhiAtLogT(c, x); };
+  const double x_lo0 = std::log(c.stride * j1);
+  double x_lo = x_lo0, x_hi = x_lo0 + 1.0;
+  while (psi(x_hi) <= 0.0) {
+    x_lo = x_hi;
+    x_hi = x_lo0 + 2.0 * (x_hi - x_lo0);
+    if (!(x_hi < 1e6)) {
+      throw NumericalError(fmt::format("{}: no crossing below T = exp(1e6) ({})", function, label),
+                           std::numeric_limits<double>::infinity());
+    }
+  }
+  for (int it = 0; it < 200 && x_hi - x_lo > 4e-16 * x_hi; ++it) {
+    const double mid = 0.5 * (x_lo + x_hi);
+    (psi(mid) > 0.0 ? x_hi : x_lo) = mid;
+  }
+  return x_hi;
 }
 
 Crossing T0Crossing(const Prepared& P, const Quad& log_inv_delta) {
@@ -280,24 +334,10 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
     return ToCount(Quad(1));
   }
   // Fails at j1: the answer is the unique first success on (j1, oo).
-  // Double-precision estimate of the real crossing t*: psi(x) = x - ln K - ln phi(e^x)
-  // is strictly increasing for x >= ln T_1 (Claim 1) and psi(ln T_1) < 0.
-  const double log_K = std::log(static_cast<double>(c.K));
-  auto psi = [&](double x) { return x - log_K - LogPhiAtLogT(c, x); };
-  const double x_lo0 = std::log(static_cast<double>(c.stride * j1));
-  double x_lo = x_lo0, x_hi = x_lo0 + 1.0;
-  while (psi(x_hi) <= 0.0) {
-    x_lo = x_hi;
-    x_hi = x_lo0 + 2.0 * (x_hi - x_lo0);
-    if (!(x_hi < 1e6)) {
-      throw NumericalError(fmt::format("{}: no crossing below T = exp(1e6) ({})", function, label),
-                           std::numeric_limits<double>::infinity());
-    }
-  }
-  for (int it = 0; it < 200 && x_hi - x_lo > 4e-16 * x_hi; ++it) {
-    const double mid = 0.5 * (x_lo + x_hi);
-    (psi(mid) > 0.0 ? x_hi : x_lo) = mid;
-  }
+  const double x_hi = LogCrossingEstimate(
+      {static_cast<double>(c.K), static_cast<double>(c.c0), static_cast<double>(c.a),
+       static_cast<double>(c.b), c.N, static_cast<double>(c.stride)},
+      static_cast<double>(j1), function, label);
   const double j_est = std::exp(x_hi) / static_cast<double>(c.stride);
   if (!(std::exp(x_hi) < kExactTimeLimit)) {
     ExactCount out;
@@ -325,6 +365,197 @@ ExactCount LastCrossing(const Crossing& c, const char* function, const char* lab
     (Holds(c, mid, function, label) ? hi : lo) = mid;
   }
   return ToCount(hi);
+}
+
+// ---- The fast path -------------------------------------------------------------
+//
+// LastCrossing decides every "condition holds at T" in quad. Almost every decision is
+// far from its threshold, so the fast path below decides it in hardware floating point
+// first (double; long double, 64-bit significand on x86, for the bisection of
+// crossings beyond kLongDoubleTime), with a bound on the rounding error, and evaluates
+// that one decision in quad (the code above, constants prepared on first need) only
+// when the margin is within the bound of 0. A decision taken in hardware precision is
+// then the one quad takes, and quad never throws on it: the true margin is farther from
+// 0 than the hardware bound (~1e-13 scale in double), hence than the quad tolerance
+// (1e-31 scale). The answer, the search path aside, is unique (the last crossing), so
+// T_0 and the accuracy counts are the same integers, bit for bit
+// (tests/bounds/estimation_test.cc compares both paths). Integers j are 128-bit; a
+// search that would leave kFastMaxTime (crossings beyond 2^78, and the approximate
+// counts beyond 2^80) runs the quad path from the start, as before.
+
+// Rounding error of the margin. Each of the terms (T, K c0, K 2(N+1) ln(T+1),
+// K N ln f2) is formed through at most N + 16 roundings of relative size u (the
+// unit roundoff of the type): the ln det sum has N terms, the rest (including the
+// rounding of T = stride j itself) is at most a dozen operations deep, and every log
+// is good to one ulp and turns the relative error of its argument, at most ~16u for
+// f2 = a T^2 + b, into an absolute one (hence the + 1 beside |ln f2|). So the error is
+// below (N + 16) u times the sum of the absolute values of the terms; the tolerance is
+// kFastSafetyFactor times that.
+constexpr double kFastSafetyFactor = 8.0;
+constexpr double kFastMaxTime = 0x1p80;
+// Integers j of the fast path (GCC and Clang; __extension__: no -Wpedantic warning).
+__extension__ typedef unsigned __int128 Index;
+// Crossings beyond this are bisected in long double (in double the last ~10 steps
+// would fall back to quad).
+constexpr double kLongDoubleTime = 0x1p40;
+
+template <class F>
+struct FastCrossing {
+  F K, c0, a, b, stride;
+  int N = 0;
+  F c0_abs;  // sum of the absolute values of the parts of c0, + 1 (the error bound)
+  F tol;     // (N + 16) u kFastSafetyFactor
+};
+
+// ln(1/delta) in F: -ln(delta) (or ln(1/delta) as given) + halvings ln 2.
+template <class F>
+FastCrossing<F> MakeFastCrossing(const EstimationInputs& in, const Eigen::VectorXd& ev,
+                                 const FailureProbability& delta, bool burn_in, double eps,
+                                 int stride) {
+  using std::abs;
+  using std::log;
+  static const F log_c = static_cast<F>(log(UnionBoundConstant()));
+  static const F ln2 = static_cast<F>(boost::math::constants::ln_two<Quad>());
+  const int n = in.n, N = in.n + in.m;
+  F log_det = 0, sum_abs_log_ev = 0;
+  for (int i = 0; i < N; ++i) {
+    const F l = log(F(ev(i)));
+    log_det += l;
+    sum_abs_log_ev += abs(l);
+  }
+  const F D2 = F(in.D) * F(in.D), B2 = F(in.norm_B) * F(in.norm_B);
+  const F x2 = F(in.norm_x0) * F(in.norm_x0);
+  const F log_cp_over_p = log(F(in.constants.c_p) / F(in.p));
+  const F p2 = F(in.p) * F(in.p);
+  const FailureProbabilityAccess::Parts parts = FailureProbabilityAccess::PartsOf(delta);
+  const F log_inv_delta =
+      (parts.from_delta ? -log(F(parts.delta)) : F(parts.log_inv_delta)) + F(parts.halvings) * ln2;
+  const F log_c_delta = log_c + log_inv_delta;
+  FastCrossing<F> f;
+  f.N = N;
+  f.a = 4 * (B2 * (D2 + F(in.tr_Sigma_V)) + F(in.tr_Sigma_W));
+  f.b = 4 * x2 + 2 * (D2 + F(in.tr_Sigma_V)) + F(ev(N - 1));
+  if (burn_in) {
+    f.K = F(in.constants.c_T) * F(in.k) / p2;
+    f.c0 = 2 * N * log_cp_over_p - log_det + (N + 1) * log_c_delta;
+    f.c0_abs = 2 * N * log_cp_over_p + sum_abs_log_ev + (N + 1) * abs(log_c_delta) + 1;
+    f.stride = 1;
+  } else {
+    const F noise_factor = F(in.constants.c_err) * F(in.constants.c_err) * F(in.sigma2) / p2;
+    f.K = noise_factor / (F(ev(0)) * F(eps) * F(eps));
+    f.c0 = n + N * log_cp_over_p - log_det + (N + 1) * log_c_delta;
+    f.c0_abs = n + N * log_cp_over_p + sum_abs_log_ev + (N + 1) * abs(log_c_delta) + 1;
+    f.stride = stride;
+  }
+  f.tol = (N + 16) * (std::numeric_limits<F>::epsilon() / 2) * F(kFastSafetyFactor);
+  return f;
+}
+
+// The condition at T = stride j decided in F, or nullopt when the margin is within
+// the rounding bound (stride j <= kFastMaxTime).
+template <class F>
+std::optional<bool> FastHolds(const FastCrossing<F>& f, Index j) {
+  using std::abs;
+  using std::log;
+  const F T = F(static_cast<Index>(f.stride) * j);
+  const F log_t1 = log(T + 1);
+  const F log_f2 = log(f.a * T * T + f.b);
+  const F margin = T - f.K * (f.c0 + 2 * (f.N + 1) * log_t1 + f.N * log_f2);
+  const F scale = T + f.K * (f.c0_abs + 2 * (f.N + 1) * log_t1 + f.N * (abs(log_f2) + 1));
+  if (!(abs(margin) > f.tol * scale)) return std::nullopt;
+  return margin >= 0;
+}
+
+// phi(stride j) < threshold decided in double, or nullopt (as FastHolds).
+std::optional<bool> FastPhiBelow(const FastCrossing<double>& f, Index j, double threshold) {
+  const double T = f.stride * static_cast<double>(j);
+  const double log_t1 = std::log(T + 1.0);
+  const double log_f2 = std::log(f.a * T * T + f.b);
+  const double phi = f.c0 + 2.0 * (f.N + 1) * log_t1 + f.N * log_f2;
+  const double scale = f.c0_abs + 2.0 * (f.N + 1) * log_t1 + f.N * (std::abs(log_f2) + 1);
+  if (!(std::abs(phi - threshold) > f.tol * scale)) return std::nullopt;
+  return phi < threshold;
+}
+
+thread_local std::uint64_t quad_fallback_decisions = 0;
+
+// j exactly as a Quad.
+Quad ToQuad(Index j) {
+  return Quad(static_cast<std::uint64_t>(j >> 64)) * Quad(0x1p64) +
+         Quad(static_cast<std::uint64_t>(j));
+}
+
+// ToCount(ToQuad(j)): both conversions to double round to nearest.
+ExactCount ToCountFast(Index j) {
+  ExactCount out;
+  out.approx = static_cast<double>(j);
+  out.fits_uint64 = j <= std::numeric_limits<std::uint64_t>::max();
+  out.value = out.fits_uint64 ? static_cast<std::uint64_t>(j) : 0;
+  return out;
+}
+
+// LastCrossing with the decisions of the fast path: `fd` in double, `make_ld` the
+// crossing in long double, `quad` the quad crossing (both made on first call).
+// nullopt: the search leaves the fast range (run LastCrossing).
+template <class MakeLongDouble, class QuadCrossing>
+std::optional<ExactCount> FastLastCrossing(const FastCrossing<double>& fd,
+                                           const MakeLongDouble& make_ld, QuadCrossing& quad,
+                                           const char* function, const char* label) {
+  const auto stride = static_cast<Index>(fd.stride);
+  const Index j_max = static_cast<Index>(kFastMaxTime) / stride;
+  auto quad_holds = [&](Index j) {
+    ++quad_fallback_decisions;
+    return Holds(quad(), ToQuad(j), function, label);
+  };
+  auto holds_d = [&](Index j) {
+    if (const std::optional<bool> d = FastHolds(fd, j)) return *d;
+    return quad_holds(j);
+  };
+  const double threshold = 4.0 * fd.N + 2.0;
+  Index j1 = 1;
+  for (;;) {
+    const std::optional<bool> below = FastPhiBelow(fd, j1, threshold);
+    if (!below) ++quad_fallback_decisions;
+    if (below ? !*below : !(Phi(quad(), quad().stride * ToQuad(j1)) < Quad(threshold))) break;
+    j1 += 1;
+    if (stride * j1 > 5) return std::nullopt;  // LastCrossing throws the Claim 3 error
+  }
+  if (holds_d(j1)) {
+    for (Index j = j1 - 1; j >= 1; j -= 1) {
+      if (!holds_d(j)) return ToCountFast(j + 1);
+    }
+    return ToCountFast(1);
+  }
+  const double x_hi = LogCrossingEstimate({fd.K, fd.c0, fd.a, fd.b, fd.N, fd.stride},
+                                          static_cast<double>(j1), function, label);
+  const double j_est = std::exp(x_hi) / fd.stride;
+  if (!(j_est * (1 + kBracketRelWidth) + 2 < 0.25 * static_cast<double>(j_max))) {
+    return std::nullopt;
+  }
+  // The bisection, in double or long double (see kLongDoubleTime).
+  auto bisect = [&](const auto& holds) {
+    Index lo = static_cast<Index>(std::max(0.0, std::floor(j_est * (1 - kBracketRelWidth)) - 2));
+    if (lo < j1) lo = j1;
+    while (lo > j1 && holds(lo)) lo = j1 + (lo - j1) / 2;
+    Index hi = static_cast<Index>(std::ceil(j_est * (1 + kBracketRelWidth))) + 2;
+    if (hi < lo + 1) hi = lo + 1;
+    while (!holds(hi)) {
+      lo = hi;
+      hi = 2 * hi;
+      if (hi > j_max) return std::optional<ExactCount>();
+    }
+    while (hi - lo > 1) {
+      const Index mid = lo + (hi - lo) / 2;
+      (holds(mid) ? hi : lo) = mid;
+    }
+    return std::optional<ExactCount>(ToCountFast(hi));
+  };
+  if (j_est * fd.stride < kLongDoubleTime) return bisect(holds_d);
+  const FastCrossing<long double> fld = make_ld();
+  return bisect([&](Index j) {
+    if (const std::optional<bool> d = FastHolds(fld, j)) return *d;
+    return quad_holds(j);
+  });
 }
 
 std::uint64_t RequireFits(const ExactCount& count, const char* function, const char* label) {
@@ -428,11 +659,55 @@ double T0ConditionRhs(double T, FailureProbability delta, const EstimationInputs
   return static_cast<double>(P.burn_in_factor * bracket);
 }
 
-ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
-  const Prepared P = Prepare("T0", "def:T_0", in);
-  const Crossing c = T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta));
-  return LastCrossing(c, "T0", "def:T_0");
+namespace {
+
+// The quad crossing of the reference path, made on first need.
+template <class Make>
+class LazyQuadCrossing {
+ public:
+  explicit LazyQuadCrossing(Make make) : make_(std::move(make)) {}
+  const Crossing& operator()() {
+    if (!crossing_) crossing_ = make_();
+    return *crossing_;
+  }
+
+ private:
+  Make make_;
+  std::optional<Crossing> crossing_;
+};
+
+// The count by the fast path, else by the quad path (LastCrossing). make_fast(tag)
+// makes the crossing in the tag's type.
+template <class MakeFast, class MakeQuad>
+ExactCount CrossingCount(const MakeFast& make_fast, MakeQuad make_quad, const char* function,
+                         const char* label) {
+  LazyQuadCrossing<MakeQuad> quad(std::move(make_quad));
+  const auto make_ld = [&] { return make_fast(static_cast<long double>(0)); };
+  if (const std::optional<ExactCount> fast =
+          FastLastCrossing(make_fast(0.0), make_ld, quad, function, label)) {
+    return *fast;
+  }
+  return LastCrossing(quad(), function, label);
 }
+
+}  // namespace
+
+ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
+  const Eigen::VectorXd ev = ValidatedSpectrum("T0", "def:T_0", in);
+  return CrossingCount(
+      [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, true, 0.0, 1); },
+      [&] { return T0Crossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta)); },
+      "T0", "def:T_0");
+}
+
+namespace detail {
+std::uint64_t QuadFallbackDecisions() { return quad_fallback_decisions; }
+
+ExactCount T0CountQuad(FailureProbability delta, const EstimationInputs& in) {
+  const Prepared P = Prepare("T0", "def:T_0", in);
+  return LastCrossing(T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta)), "T0", "def:T_0");
+}
+}  // namespace detail
 
 std::uint64_t T0(FailureProbability delta, const EstimationInputs& in) {
   return RequireFits(T0Count(delta, in), "T0", "def:T_0");
@@ -444,7 +719,7 @@ std::uint64_t T0(double delta, const EstimationInputs& in) {
 
 ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
                                const EstimationInputs& in) {
-  const Prepared P = Prepare("AccuracyBlocksCount", "def:tau_0'", in);
+  const Eigen::VectorXd ev = ValidatedSpectrum("AccuracyBlocksCount", "def:tau_0'", in);
   if (!(std::isfinite(eps) && eps > 0.0)) {
     Fail("AccuracyBlocksCount", fmt::format("epsilon is {}, but must be finite and > 0", eps),
          "def:tau_0'");
@@ -453,9 +728,24 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
     Fail("AccuracyBlocksCount", fmt::format("stride is {}, but must be >= 1", stride),
          "def:tau_0'");
   }
-  const Crossing c = AccuracyCrossing(P, FailureProbabilityAccess::LogInvDelta(delta), eps, stride);
-  return LastCrossing(c, "AccuracyBlocksCount", "def:tau_0'");
+  return CrossingCount(
+      [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride); },
+      [&] {
+        return AccuracyCrossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta),
+                                eps, stride);
+      },
+      "AccuracyBlocksCount", "def:tau_0'");
 }
+
+namespace detail {
+ExactCount AccuracyBlocksCountQuad(double eps, FailureProbability delta, int stride,
+                                   const EstimationInputs& in) {
+  const Prepared P = Prepare("AccuracyBlocksCount", "def:tau_0'", in);
+  return LastCrossing(
+      AccuracyCrossing(P, FailureProbabilityAccess::LogInvDelta(delta), eps, stride),
+      "AccuracyBlocksCount", "def:tau_0'");
+}
+}  // namespace detail
 
 std::uint64_t AccuracyTime(double eps, double delta, const EstimationInputs& in) {
   return RequireFits(AccuracyBlocksCount(eps, FailureProbability::FromDelta(delta), 1, in),
