@@ -6,7 +6,9 @@
 // machine is shared, so the figures to read are the RATIOS measured in one run;
 // each timing is the best of 3 runs and is also given per CPU-second of the
 // process (less sensitive to other load than wall time, but not immune to it).
-// `bench_sim 0.25` runs everything 4x shorter.
+// `bench_sim 0.25` runs everything 4x shorter; `bench_sim 1 short` only the
+// short-horizon part.
+#include <sys/resource.h>
 #include <time.h>
 
 #include <chrono>
@@ -371,9 +373,18 @@ void EverySize(double scale) {
   }
 }
 
+// CPU seconds (user + system) of the children this process has waited for.
+double ChildCpuSeconds() {
+  rusage ru;
+  getrusage(RUSAGE_CHILDREN, &ru);
+  return ru.ru_utime.tv_sec + 1e-6 * ru.ru_utime.tv_usec + ru.ru_stime.tv_sec + 1e-6 * ru.ru_stime.tv_usec;
+}
+
 // Short horizons (issue target): the whole `boundcheck simulate` process for plant 1,
 // 200 000 trials x 1000 steps on one thread, against the engine's steady-state rate
 // (same options as the command: no estimation error, no bound curves) on long trials.
+// Also, in this process, the parts of the whole: Simulate itself on the short trials,
+// and the grid quantiles the command takes (median and p90 of |X_t| per grid time).
 void ShortHorizon(double scale) {
   const std::int64_t trials = static_cast<std::int64_t>(std::max(1000.0, 200000 * scale));
   const std::string cmd = fmt::format("{} simulate --example plant1 --trials {} --horizon 1000 --threads 1 "
@@ -388,26 +399,58 @@ void ShortHorizon(double scale) {
   o.estimation_error = false;
   const Problem p = Plant1Problem();
   const Timing steady = Time([&] { Simulate(p, o); });
+  Options short_o = o;
+  short_o.trials = trials;
+  short_o.horizon = 1000;
+  Result short_r;
+  const Timing engine = Time([&] { short_r = Simulate(p, short_o); });
+  const double ps[2] = {0.5, 0.9};
+  double keep = 0.0;
+  const Timing quantiles = Time([&] {
+    for (std::size_t g = 0; g < short_r.t_grid.size(); ++g) keep += Quantiles(short_r.StateNormAt(g), ps)[1];
+  });
+  volatile double sink = keep;
+  (void)sink;
   int rc = 0;
-  const Timing whole = Time([&] { rc = std::system(cmd.c_str()); });
+  Timing whole{1e300, 1e300};
+  for (int r = 0; r < kReps; ++r) {
+    const double c0 = ChildCpuSeconds();
+    const auto w0 = std::chrono::steady_clock::now();
+    rc = std::system(cmd.c_str());
+    if (rc != 0) break;
+    whole.wall = std::min(whole.wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    whole.cpu = std::min(whole.cpu, ChildCpuSeconds() - c0);
+  }
   if (rc != 0) {
     std::printf("  the command failed (exit %d): %s\n", rc, cmd.c_str());
     return;
   }
-  const double steady_rate = double(o.trials) * double(o.horizon) / steady.wall;
-  const double whole_rate = double(trials) * 1000.0 / whole.wall;
-  std::printf("  steady state (%lld trials x %lld steps, in process) %10.3g steps/s wall\n",
-              static_cast<long long>(o.trials), static_cast<long long>(o.horizon), steady_rate);
-  std::printf("  whole process, 1000 steps per trial             %10.3g steps/s wall (%.2f s)\n",
-              whole_rate, whole.wall);
-  std::printf("  target >= 0.9x of the steady state: %.3fx (%s)\n", whole_rate / steady_rate,
-              whole_rate / steady_rate >= 0.9 ? "met" : "NOT met");
+  const double steps = double(trials) * 1000.0;
+  const double steady_steps = double(o.trials) * double(o.horizon);
+  const double steady_rate = steady_steps / steady.wall, steady_cpu = steady_steps / steady.cpu;
+  std::printf("  steady state (%lld trials x %lld steps, in process) %10.3g steps/s wall %10.3g steps/cpu-s\n",
+              static_cast<long long>(o.trials), static_cast<long long>(o.horizon), steady_rate, steady_cpu);
+  std::printf("  Simulate alone, 1000 steps per trial (in process)  %10.3g steps/s wall %10.3g steps/cpu-s (%.3fx)\n",
+              steps / engine.wall, steps / engine.cpu, steps / engine.cpu / steady_cpu);
+  std::printf("  grid quantiles (%zu times x %lld trials, in process): %.3f cpu-s (%.1f%% of the steady-state time)\n",
+              short_r.t_grid.size(), static_cast<long long>(trials), quantiles.cpu,
+              100.0 * quantiles.cpu * steady_cpu / steps);
+  std::printf("  whole process, 1000 steps per trial                %10.3g steps/s wall %10.3g steps/cpu-s (%.2f s)\n",
+              steps / whole.wall, steps / whole.cpu, whole.wall);
+  const double ratio = steps / whole.wall / steady_rate, ratio_cpu = steps / whole.cpu / steady_cpu;
+  std::printf("  target >= 0.9x of the steady state: %.3fx wall, %.3fx cpu (%s)\n", ratio, ratio_cpu,
+              ratio >= 0.9 ? "met" : "NOT met");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   const double scale = argc > 1 ? std::atof(argv[1]) : 1.0;  // shorter runs: bench_sim 0.2
+  // `bench_sim SCALE short` runs the short-horizon part alone.
+  if (argc > 2 && std::string(argv[2]) == "short") {
+    ShortHorizon(scale);
+    return 0;
+  }
   const auto S = [&](double v) { return static_cast<std::int64_t>(std::max(8.0, v * scale)); };
   std::printf("bench_sim: plant steps per second (statistics on: grid |X_t|, ||thetahat - theta*||,\n"
               "one bound curve of each kind checked every step)\n");

@@ -5,6 +5,7 @@
 // group whose 16 lanes all hold this trial), so every lane kernel reproduces this
 // one bit for bit; for larger sizes the exact estimator of lib/sim/estimator.h and
 // the SVD deadbeat gain of lib/linalg.h.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -88,6 +89,7 @@ class GeneralKernel {
     std::vector<double> x, x_next, u, w, v, ubar, z;
     std::vector<std::uint32_t> words;
     Eigen::MatrixXd G, S, E, gain;
+    std::vector<double> zs, xs;  // the first d - 1 samples Z_s, X_s (row s - 1)
     double lam_low = 0.0;
     double max_u2 = 0.0;
     std::vector<std::int64_t> first;
@@ -129,6 +131,8 @@ class GeneralKernel {
     if (plan_.need_gram) {
       g.G = Eigen::MatrixXd::Zero(d, d);
       g.S = Eigen::MatrixXd::Zero(n, d);
+      g.zs.assign(static_cast<std::size_t>((d - 1) * d), 0.0);
+      g.xs.assign(static_cast<std::size_t>((d - 1) * n), 0.0);
     }
     if (plan_.need_noise_corr) g.E = Eigen::MatrixXd::Zero(n, d);
     g.gain = plan_.g_fixed;
@@ -172,6 +176,10 @@ class GeneralKernel {
         }
         for (int i = 0; i < n; ++i) {
           for (int j = 0; j < d; ++j) g.S(i, j) = std::fma(g.x_next[i], z[j], g.S(i, j));
+        }
+        if (t < d - 1) {
+          std::copy_n(z, d, g.zs.data() + t * d);
+          std::copy_n(g.x_next.data(), n, g.xs.data() + t * n);
         }
         if (plan_.need_noise_corr) {
           for (int i = 0; i < n; ++i) {
@@ -246,6 +254,10 @@ class GeneralKernel {
       }
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < d; ++j) s.S[i][j] = Splat(g.S(i, j));
+      }
+      for (std::int64_t k = 0; k < std::min<std::int64_t>(g.t, d - 1); ++k) {
+        for (int j = 0; j < d; ++j) s.zs[k][j] = Splat(g.zs[k * d + j]);
+        for (int i = 0; i < n; ++i) s.xs[k][i] = Splat(g.xs[k * n + i]);
       }
     }
     if (plan_.need_noise_corr) {

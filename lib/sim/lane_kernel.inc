@@ -36,6 +36,7 @@ class LaneKernel {
   static constexpr int kN = Dims::kN, kM = Dims::kM, kD = Dims::kD, kP = Dims::kP;
   static constexpr int kNG = Dims::kNG;
   static constexpr int kBlocks = Dims::kBlocks;
+  static constexpr int kS = kD - 1;  // samples kept while G is singular (t < d)
 
   static int Gi(const Dims& dims, int i, int j) { return i * dims.d - i * (i - 1) / 2 + (j - i); }
   static constexpr int Gi(int i, int j)
@@ -60,6 +61,11 @@ class LaneKernel {
     std::size_t grid_next = 0, tau_next = 0;
     std::vector<std::int64_t> first;  // [curve * L + lane]
     std::vector<LaneMask> open;       // per curve: lanes without a violation so far
+    // The first d - 1 samples (zs[s - 1] = Z_s = (X_{s-1}, U_{s-1}), xs[s - 1] = X_s):
+    // while t < d, G_t is singular and the estimate is computed from them
+    // (FastEstimate). Written by Step for t < d - 1, read only at such times.
+    Pd zs[kS][kD];
+    Pd xs[kS][kN];
   };
 
   LaneKernel(const Plan& plan, Sinks& sinks, TrajectorySink* trajectory)
@@ -152,19 +158,111 @@ class LaneKernel {
 
   // ---- The certified fast formulas (public for tests and the general kernel) ----
 
+  // Unpivoted LDL^T of the symmetric q x q matrix a(i, j) (read for i <= j):
+  // rinv = 1 / the pivots, M = L^{-1} (unit lower triangular, Mi[i][j] for j < i),
+  // *ti = tr(a^{-1}) = sum_k (M^T M)_kk / pivot_k. Returns the lanes whose pivots
+  // are all > 0 (the others: garbage).
+  template <class At>
+  static LaneMask Ldl(int q, const At& a, Pd (&rinv)[kD], Pd (&Mi)[kD][kD], Pd* ti) {
+    Pd Lf[kD][kD], piv[kD];
+    LaneMask ok = kAllLanes;
+    BC_UNROLL for (int j = 0; j < kD; ++j) {
+      if (j >= q) break;
+      Pd p = a(j, j);
+      BC_UNROLL for (int k = 0; k < j; ++k) p = Fma(-(Lf[j][k] * Lf[j][k]), piv[k], p);
+      piv[j] = p;
+      ok &= Greater(p, Zero());
+      rinv[j] = Splat(1.0) / p;
+      BC_UNROLL for (int i = j + 1; i < kD; ++i) {
+        if (i >= q) break;
+        Pd r = a(j, i);
+        BC_UNROLL for (int k = 0; k < j; ++k) r = Fma(-(Lf[i][k] * Lf[j][k]), piv[k], r);
+        Lf[i][j] = r * rinv[j];
+      }
+    }
+    BC_UNROLL for (int i = 1; i < kD; ++i) {
+      if (i >= q) break;
+      BC_UNROLL for (int j = 0; j < i; ++j) {
+        Pd s = -Lf[i][j];
+        BC_UNROLL for (int k = j + 1; k < i; ++k) s = Fma(-Lf[i][k], Mi[k][j], s);
+        Mi[i][j] = s;
+      }
+    }
+    *ti = Zero();
+    BC_UNROLL for (int k = 0; k < kD; ++k) {
+      if (k >= q) break;
+      Pd row = Splat(1.0);
+      BC_UNROLL for (int j = 0; j < k; ++j) row = Fma(Mi[k][j], Mi[k][j], row);
+      *ti = Fma(row, rinv[k], *ti);
+    }
+    return ok;
+  }
+
+  // thetahat_t for 1 <= t < d, where G_t = Z^T Z (Z the t x d matrix of the samples
+  // Z_s^T) is singular: with K = Z Z^T (t x t) nonsingular, G_t has rank t, its
+  // nonzero eigenvalues are those of K, and the minimum-norm solution is
+  // S G^+ = Xs^T K^{-1} Z (Xs the t x n matrix of the X_s^T). Certified as the
+  // estimate for t >= d: pivots of K > 0 and tr(K) tr(K^{-1}) <
+  // FastGramConditionBound(d, t), so that lambda_t(G) >= 1 / tr(K^{-1}) > 2
+  // GramRankTolerance (tr K = tr G): the rank tolerance's rule gives rank t, and
+  // this is the estimate EstimateTheta defines, up to rounding. Other lanes:
+  // garbage (the exact routine decides). lam: 0 (G is singular).
+  static LaneMask FewSamplesEstimate(const Dims& dims, const Group& g, std::int64_t t,
+                                     Pd (&th)[kN][kD], Pd* lam) {
+    BC_LANE_DIMS(dims);
+    const int q = static_cast<int>(t);
+    BOUNDCHECK_ASSERT(q >= 1 && q <= kS, "FewSamplesEstimate: 1 <= t < d");
+    Pd ks[kD][kD];  // K = Z Z^T, upper triangle (capacity kD: Ldl's bound)
+    Pd trace = Zero();
+    BC_UNROLL for (int i = 0; i < kS; ++i) {
+      if (i >= q) break;
+      BC_UNROLL for (int j = i; j < kS; ++j) {
+        if (j >= q) break;
+        Pd s = g.zs[i][0] * g.zs[j][0];
+        BC_UNROLL for (int c = 1; c < D; ++c) s = Fma(g.zs[i][c], g.zs[j][c], s);
+        ks[i][j] = s;
+      }
+      trace = trace + ks[i][i];
+    }
+    Pd rinv[kD], Mi[kD][kD], ti;
+    LaneMask ok = Ldl(q, [&](int i, int j) { return ks[i][j]; }, rinv, Mi, &ti);
+    ok &= Less(trace * ti, Splat(FastGramConditionBound(D, t)));
+    // theta = (M Xs)^T D^{-1} (M Z).
+    Pd y[kS][kN], zt[kS][kD];
+    BC_UNROLL for (int k = 0; k < kS; ++k) {
+      if (k >= q) break;
+      BC_UNROLL for (int r = 0; r < N; ++r) {
+        Pd s = g.xs[k][r];
+        BC_UNROLL for (int j = 0; j < k; ++j) s = Fma(Mi[k][j], g.xs[j][r], s);
+        y[k][r] = s * rinv[k];
+      }
+      BC_UNROLL for (int c = 0; c < D; ++c) {
+        Pd s = g.zs[k][c];
+        BC_UNROLL for (int j = 0; j < k; ++j) s = Fma(Mi[k][j], g.zs[j][c], s);
+        zt[k][c] = s;
+      }
+    }
+    BC_UNROLL for (int r = 0; r < N; ++r) {
+      BC_UNROLL for (int c = 0; c < D; ++c) {
+        Pd s = y[0][r] * zt[0][c];
+        BC_UNROLL for (int k = 1; k < kS; ++k) {
+          if (k >= q) break;
+          s = Fma(y[k][r], zt[k][c], s);
+        }
+        th[r][c] = s;
+      }
+    }
+    if (lam != nullptr) *lam = Zero();
+    return ok;
+  }
+
   // thetahat_t (eqn:parameter-estimate) for every lane by the certified fast
   // formula; returns the lanes where the certificate holds (others: garbage).
   // lam: a lower bound on lambda_min(G) (1 / tr(G^{-1})) on those lanes.
   static LaneMask FastEstimate(const Dims& dims, const Group& g, std::int64_t t, Pd (&th)[kN][kD],
                                Pd* lam) {
     BC_LANE_DIMS(dims);
-    if (t < D) {  // G is singular: the exact routine decides
-      BC_UNROLL for (int r = 0; r < N; ++r) {
-        BC_UNROLL for (int c = 0; c < D; ++c) th[r][c] = Zero();
-      }
-      if (lam != nullptr) *lam = Zero();
-      return 0u;
-    }
+    if (t < D) return FewSamplesEstimate(dims, g, t, th, lam);
     const double cond_bound = FastGramConditionBound(D, t);
     constexpr double kMax = std::numeric_limits<double>::max();
     if (D == 2 || D == 3) {
@@ -209,35 +307,10 @@ class LaneKernel {
       return ok;
     }
     // Unpivoted LDL^T, M = L^{-1} (unit lower), theta^T = M^T D^{-1} M S^T.
-    Pd Lf[kD][kD], piv[kD], rinv[kD];
-    LaneMask ok = kAllLanes;
-    BC_UNROLL for (int j = 0; j < D; ++j) {
-      Pd p = g.G[Gi(dims, j, j)];
-      BC_UNROLL for (int k = 0; k < j; ++k) p = Fma(-(Lf[j][k] * Lf[j][k]), piv[k], p);
-      piv[j] = p;
-      ok &= Greater(p, Zero());
-      rinv[j] = Splat(1.0) / p;
-      BC_UNROLL for (int i = j + 1; i < D; ++i) {
-        Pd q = g.G[Gi(dims, j, i)];
-        BC_UNROLL for (int k = 0; k < j; ++k) q = Fma(-(Lf[i][k] * Lf[j][k]), piv[k], q);
-        Lf[i][j] = q * rinv[j];
-      }
-    }
-    Pd Mi[kD][kD];
-    BC_UNROLL for (int i = 1; i < D; ++i) {
-      BC_UNROLL for (int j = 0; j < i; ++j) {
-        Pd s = -Lf[i][j];
-        BC_UNROLL for (int k = j + 1; k < i; ++k) s = Fma(-Lf[i][k], Mi[k][j], s);
-        Mi[i][j] = s;
-      }
-    }
-    Pd trace = Zero(), ti = Zero();
+    Pd rinv[kD], Mi[kD][kD], ti;
+    LaneMask ok = Ldl(D, [&](int i, int j) { return g.G[Gi(dims, i, j)]; }, rinv, Mi, &ti);
+    Pd trace = Zero();
     BC_UNROLL for (int i = 0; i < D; ++i) trace = trace + g.G[Gi(dims, i, i)];
-    BC_UNROLL for (int k = 0; k < D; ++k) {
-      Pd row = Splat(1.0);
-      BC_UNROLL for (int j = 0; j < k; ++j) row = Fma(Mi[k][j], Mi[k][j], row);
-      ti = Fma(row, rinv[k], ti);
-    }
     ok &= Less(trace * ti, Splat(cond_bound));
     BC_UNROLL for (int r = 0; r < N; ++r) {
       Pd y[kD];
@@ -639,6 +712,10 @@ class LaneKernel {
       }
       BC_UNROLL for (int i = 0; i < N; ++i) {
         BC_UNROLL for (int j = 0; j < D; ++j) g.S[i][j] = Fma(xn[i], z[j], g.S[i][j]);
+      }
+      if (t < D - 1) [[unlikely]] {
+        BC_UNROLL for (int j = 0; j < D; ++j) g.zs[t][j] = z[j];
+        BC_UNROLL for (int i = 0; i < N; ++i) g.xs[t][i] = xn[i];
       }
       if (plan_.need_noise_corr) {
         BC_UNROLL for (int i = 0; i < N; ++i) {

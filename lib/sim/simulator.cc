@@ -10,6 +10,7 @@
 #include <ostream>
 #include <string>
 #include <thread>
+#include <utility>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -331,7 +332,9 @@ Result Simulate(const Problem& problem, const Options& options) {
   r.fallback_solves = fallbacks.load();
   Finalize(r);
   RequireFinite(r);  // lib/sim/finite_check.h: a NaN run is a failure, never a result
-  return r;
+  // Moved, not copied: r names a member of s, and a copy of the ~100 MB of a
+  // 200 000-trial run (fresh pages, first-touch faults) cost ~10% of such a run.
+  return std::move(r);
 }
 
 Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t trial,
@@ -351,7 +354,7 @@ Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t 
   r.steps_per_second = r.seconds > 0.0 ? static_cast<double>(s.plan.T) / r.seconds : 0.0;
   r.fallback_solves = fallbacks.load();
   Finalize(r);
-  return r;
+  return std::move(r);
 }
 
 Result MergeShards(const std::vector<Result>& shards) {

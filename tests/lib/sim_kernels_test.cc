@@ -46,9 +46,16 @@ Options SomeOptions(Mode mode) {
 
 TEST_CASE("EveryLaneKernelReproducesTheGeneralKernelBitForBit", "[sim][kernels]") {
   for (const Problem& p : Sizes()) {
-    for (Mode mode : {Mode::kAlgorithm1, Mode::kFrozenEstimate, Mode::kUncontrolled}) {
-      CAPTURE(p.name, ToString(mode));
+    // The last variant: Algorithm 1 without excitation (x0 = 0, so Z_1 = 0 and the
+    // first learning block takes the exact routine in every lane).
+    for (int variant = 0; variant < 4; ++variant) {
+      const Mode mode = variant == 1 ? Mode::kFrozenEstimate
+                        : variant == 2 ? Mode::kUncontrolled
+                                       : Mode::kAlgorithm1;
+      const bool no_v = variant == 3;
+      CAPTURE(p.name, ToString(mode), no_v);
       Options o = SomeOptions(mode);
+      o.disable_excitation = no_v;
       o.kernel = Kernel::kGeneral;
       const Result general = Simulate(p, o);
       CHECK(general.kernel == "general");
@@ -71,9 +78,13 @@ TEST_CASE("EveryLaneKernelReproducesTheGeneralKernelBitForBit", "[sim][kernels]"
         o.trials_to = -1;
       }
       if (mode == Mode::kAlgorithm1) {
-        // Both certificate outcomes occur: the exact routine at t < d, the fast one later.
-        CHECK(general.fallback_solves > 0);
-        CHECK(general.fallback_solves < general.trials * (general.horizon / general.kappa));
+        // Both certificate outcomes occur: the exact routine when the first samples are
+        // dependent (no excitation), the certified formulas otherwise.
+        if (no_v) {
+          CHECK(general.fallback_solves >= general.trials);
+        } else {
+          CHECK(general.fallback_solves < general.trials * (general.horizon / general.kappa));
+        }
       }
     }
   }

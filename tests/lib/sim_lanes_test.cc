@@ -288,21 +288,112 @@ TEST_CASE("FastGainAgreesWithDeadbeatGainAndRejectsNearlyUncontrollablePairs", "
   SECTION("n = m = kappa = 1") { CheckFastGain<1, 1, 1>(0.8); }
 }
 
-TEST_CASE("FixedKernelTakesTheExactRoutineWhileTheGramMatrixIsSingular", "[sim][eqn:parameter-estimate]") {
+// While t < d the Gram matrix is singular and the estimate comes from the samples
+// (FewSamplesEstimate: K = Z Z^T, t x t). Lane l has t samples Z = U diag(sigma) V^T
+// with singular values 10^(-l step i / (t - 1)) (cond K = 10^(2 l step)); lane 14 repeats
+// its first sample (rank t - 1 when t >= 2), lane 15 has Z = 0. Compared with
+// EstimateTheta (the eigendecomposition with the rank tolerance) on the same sums.
+template <int N, int M, int K>
+void CheckFewSamplesEstimate(double decades_per_lane) {
+  using Kern = FixedKernel<N, M, K>;
+  constexpr int D = N + M;
+  for (int t = 1; t < D; ++t) {
+    CAPTURE(t);
+    typename Kern::Group g;
+    for (int i = 0; i < D * (D + 1) / 2; ++i) g.G[i] = Zero();
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < D; ++j) g.S[i][j] = Zero();
+    }
+    std::vector<Eigen::MatrixXd> Gs, Ss;
+    std::vector<double> conds;
+    for (int l = 0; l < L; ++l) {
+      const Eigen::MatrixXd U = RandomOrthogonal(t, 300 + l);
+      const Eigen::MatrixXd V = RandomOrthogonal(D, 400 + l).leftCols(t);
+      Eigen::VectorXd sigma(t);
+      for (int i = 0; i < t; ++i) sigma(i) = 3.0 * std::pow(10.0, -decades_per_lane * l * i / std::max(1, t - 1));
+      Eigen::MatrixXd Z = U * sigma.asDiagonal() * V.transpose();  // t x d, row s - 1 = Z_s^T
+      if (l == L - 2) Z.row(t - 1) = Z.row(0);
+      if (l == L - 1) Z.setZero();
+      const Eigen::MatrixXd theta = RandomOrthogonal(std::max(N, D), 500 + l).topLeftCorner(N, D);
+      const Eigen::MatrixXd X = Z * theta.transpose() + 0.1 * RandomOrthogonal(std::max(t, N), 600 + l).topLeftCorner(t, N);
+      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(D, D), S = Eigen::MatrixXd::Zero(N, D);
+      for (int s = 0; s < t; ++s) {
+        for (int j = 0; j < D; ++j) Lanes(g.zs[s][j])[l] = Z(s, j);
+        for (int i = 0; i < N; ++i) Lanes(g.xs[s][i])[l] = X(s, i);
+        G += Z.row(s).transpose() * Z.row(s);
+        S += X.row(s).transpose() * Z.row(s);
+      }
+      for (int i = 0; i < D; ++i) {
+        for (int j = i; j < D; ++j) Lanes(g.G[Kern::Gi(i, j)])[l] = G(i, j);
+      }
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < D; ++j) Lanes(g.S[i][j])[l] = S(i, j);
+      }
+      const Eigen::MatrixXd Kt = Z * Z.transpose();
+      const Eigen::FullPivLU<Eigen::MatrixXd> lu(Kt);
+      conds.push_back(lu.isInvertible() ? Kt.trace() * Kt.inverse().trace()
+                                        : std::numeric_limits<double>::infinity());
+      Gs.push_back(G);
+      Ss.push_back(S);
+    }
+    Pd th[N][D], lam;
+    const LaneMask ok = Kern::FastEstimate(g, t, th, &lam);
+    int accepted = 0, rejected = 0;
+    for (int l = 0; l < L; ++l) {
+      CAPTURE(l, conds[l]);
+      const bool fast = (ok >> l) & 1u;
+      if (conds[l] < 0.5 * FastGramConditionBound(D, t)) CHECK(fast);
+      if (conds[l] > 2.0 * FastGramConditionBound(D, t)) CHECK(!fast);
+      const ThetaEstimate exact = EstimateTheta(Gs[l], Ss[l], t);
+      if (l == L - 1 || (l == L - 2 && t >= 2)) {
+        CHECK(!fast);  // dependent samples: the exact routine decides
+        CHECK(exact.rank < t);
+      }
+      if (!fast) {
+        ++rejected;
+        continue;
+      }
+      ++accepted;
+      CHECK(exact.rank == t);  // the rank tolerance's rule agrees with the certificate
+      Eigen::MatrixXd mine(N, D);
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < D; ++j) mine(i, j) = Lanes(th[i][j])[l];
+      }
+      CHECK((mine - exact.theta).norm() <= kSolveRelTolPerCond * conds[l] * exact.theta.norm());
+      CHECK(Lanes(lam)[l] == 0.0);  // G_t is singular
+    }
+    CHECK(accepted >= 4);  // the test covers both outcomes
+    CHECK(rejected >= (t >= 2 ? 2 : 1));
+  }
+}
+
+TEST_CASE("FewSamplesEstimateAgreesWithEstimateThetaWhileTheGramMatrixIsSingular", "[sim][eqn:parameter-estimate]") {
+  SECTION("d = 3 (plant 1's size), t = 1, 2") { CheckFewSamplesEstimate<2, 1, 2>(0.8); }
+  SECTION("d = 6, t = 1 .. 5") { CheckFewSamplesEstimate<4, 2, 2>(0.8); }
+  SECTION("d = 2, t = 1") { CheckFewSamplesEstimate<1, 1, 1>(0.8); }
+}
+
+TEST_CASE("FirstLearningBlockUsesTheSamplesAndDependentSamplesTakeTheExactRoutine", "[sim][eqn:parameter-estimate]") {
   const Problem p = Plant1Problem();  // x0 = 0
   Options o;
   o.trials = 20;
-  o.horizon = 40;
   o.kernel = Kernel::kFixedSize;
+  // tau = 1 (t = 2 < d = 3 samples): certified from the two samples in every lane.
+  o.horizon = 2 * p.kappa;
+  CHECK(Simulate(p, o).fallback_solves == 0);
+  o.horizon = 40;
   const Result normal = Simulate(p, o);
   const std::int64_t learning_blocks = o.horizon / p.kappa - 1;  // tau = 1 .. T/kappa - 1
-  // tau = 1 (t = 2 < d = 3 samples) always falls back; later blocks rarely.
-  CHECK(normal.fallback_solves >= o.trials);
   CHECK(normal.fallback_solves < o.trials * learning_blocks / 4);
-  // No noise, no excitation, x0 = 0: Z_t = 0, G_t = 0 for every t, so every
-  // lane takes the exact (minimum-norm) routine at every block start.
-  o.disable_disturbance = true;
+  // No excitation and x0 = 0: Z_1 = (X_0, U_0) = 0, so K is singular at tau = 1 and
+  // every lane takes the exact routine there.
   o.disable_excitation = true;
+  o.horizon = 2 * p.kappa;
+  CHECK(Simulate(p, o).fallback_solves == o.trials);
+  // No noise either: Z_t = 0, G_t = 0 for every t, so every lane takes the exact
+  // (minimum-norm) routine at every block start.
+  o.horizon = 40;
+  o.disable_disturbance = true;
   const Result singular = Simulate(p, o);
   CHECK(singular.fallback_solves == o.trials * learning_blocks);
   CHECK(singular.StateNormAt(singular.t_grid.size() - 1)[0] == 0.0);
