@@ -9,7 +9,10 @@
 // for the true quantile q_p. Median = Q(0.5) = x_(N/2) for even N (the lower median).
 // kLinear (type 7, NumPy/R default): h = (N - 1) p, Q = x_(floor h + 1) + (h - floor h)
 // (x_(floor h + 2) - x_(floor h + 1)).
-// NaN (a diverged trajectory) ranks above +inf. Cost O(N) (nth_element).
+// NaN (a diverged trajectory) ranks above +inf. Cost O(N): for N >= 2^14 one read
+// pass that brackets each rank by a sorted subsample and selects among the values
+// in the bracket (no copy of the sample), else (or when a bracket misses, or with
+// NaN) nth_element on a copy; either way the exact order statistics.
 // Throws InputError for an empty sample or p outside [0, 1].
 
 #include <span>

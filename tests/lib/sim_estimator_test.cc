@@ -86,6 +86,44 @@ TEST_CASE("SingularGramGivesMinimumNormEstimateOfZeroBlock", "[sim][eqn:paramete
   CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)));
 }
 
+TEST_CASE("QuantilesOfLargeSamplesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]") {
+  // Large samples take the bracketing pass (lib/sim/quantile.cc); every case must equal
+  // the full sort: smooth data, heavy ties, sorted and reversed input (subsample bias),
+  // extreme ranks, and a NaN (the copy-and-select path).
+  const std::size_t n = 50001;
+  std::vector<std::vector<double>> samples(5);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = std::fmod(0.6180339887498949 * static_cast<double>(i * i % 99991), 1.0);
+    samples[0].push_back(-std::log1p(-u));  // exponential-like
+    samples[1].push_back(std::floor(4.0 * u));  // four values, many ties
+    samples[2].push_back(static_cast<double>(i));
+    samples[3].push_back(static_cast<double>(n - i));
+    samples[4].push_back(u);
+  }
+  samples[0][123] = std::numeric_limits<double>::infinity();
+  samples[4][40000] = std::numeric_limits<double>::quiet_NaN();
+  const double ps[] = {0.0, 1e-5, 0.1, 0.5, 0.9, 0.99999, 1.0};
+  for (std::size_t c = 0; c < samples.size(); ++c) {
+    CAPTURE(c);
+    std::vector<double> sorted = samples[c];
+    std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
+      return !std::isnan(a) && (std::isnan(b) || a < b);
+    });
+    const std::vector<double> q1 = Quantiles(samples[c], ps, QuantileDefinition::kInverseEcdf);
+    const std::vector<double> q7 = Quantiles(samples[c], ps, QuantileDefinition::kLinear);
+    for (std::size_t i = 0; i < std::size(ps); ++i) {
+      CAPTURE(ps[i]);
+      const double k = std::ceil(n * ps[i]);
+      const double e1 = sorted[std::min<std::size_t>(n, k < 1.0 ? 1 : static_cast<std::size_t>(k)) - 1];
+      CHECK((std::isnan(e1) ? std::isnan(q1[i]) : q1[i] == e1));
+      const double h = (n - 1) * ps[i];
+      const std::size_t lo = static_cast<std::size_t>(std::floor(h)), hi = std::min(lo + 1, n - 1);
+      const double e7 = h == lo ? sorted[lo] : sorted[lo] + (h - lo) * (sorted[hi] - sorted[lo]);
+      CHECK((std::isnan(e7) ? std::isnan(q7[i]) : q7[i] == e7));
+    }
+  }
+}
+
 TEST_CASE("QuantilesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]") {
   // Selection places exactly the ranks asked for: compare with a full sort, NaN
   // ranked above +inf, several p at once, both definitions.
