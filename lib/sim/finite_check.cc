@@ -24,6 +24,13 @@ void RequireFinite(const Result& r) {
   const auto scan = [&](const std::vector<double>& values, const std::vector<std::int64_t>& grid,
                         std::int64_t step, std::size_t from_g, const char* quantity) {
     if (values.empty()) return;
+    // First one linear pass over the grid-major array (the common all-finite case
+    // costs a read of it); the trial-major search below only if it finds something.
+    bool all_finite = true;
+    for (std::size_t k = from_g * static_cast<std::size_t>(count); k < values.size(); ++k) {
+      all_finite &= std::isfinite(values[k]);
+    }
+    if (all_finite) return;
     for (std::int64_t i = 0; i < count; ++i) {
       for (std::size_t g = from_g; g < grid.size(); ++g) {
         const double v = values[g * static_cast<std::size_t>(count) + static_cast<std::size_t>(i)];

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <exception>
 #include <limits>
@@ -295,7 +296,11 @@ Result Simulate(const Problem& problem, const Options& options) {
   std::atomic<std::int64_t> steps{0}, fallbacks{0};
   detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-  std::atomic<int> finished{0};
+  // Threads done; the progress loop waits on `done` so that it returns as soon as
+  // the last one finishes (a plain 0.1 s sleep idled ~0.05 s at the end of every run).
+  int finished = 0;
+  std::mutex done_mutex;
+  std::condition_variable done;
   const auto start = std::chrono::steady_clock::now();
   auto work = [&](int k) {
     // Static partition of the trial groups: thread k runs groups [k G/K, (k+1) G/K).
@@ -307,17 +312,25 @@ Result Simulate(const Problem& problem, const Options& options) {
     } catch (...) {
       errors[static_cast<std::size_t>(k)] = std::current_exception();
     }
-    finished.fetch_add(1);
+    {
+      const std::lock_guard<std::mutex> lock(done_mutex);
+      ++finished;
+    }
+    done.notify_all();
   };
   std::vector<std::thread> pool;
   for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
   if (options.progress) {
     std::thread first(work, 0);
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
-    while (finished.load() < threads) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::unique_lock<std::mutex> lock(done_mutex);
+    while (finished < threads) {
+      done.wait_for(lock, std::chrono::milliseconds(100));
+      lock.unlock();
       options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
+      lock.lock();
     }
+    lock.unlock();
     first.join();
   } else {
     work(0);
