@@ -398,7 +398,6 @@ void ShortHorizon(double scale) {
   o.threads = 1;
   o.estimation_error = false;
   const Problem p = Plant1Problem();
-  const Timing steady = Time([&] { Simulate(p, o); });
   Options short_o = o;
   short_o.trials = trials;
   short_o.horizon = 1000;
@@ -411,19 +410,26 @@ void ShortHorizon(double scale) {
   });
   volatile double sink = keep;
   (void)sink;
+  // The steady-state run and the whole process alternate (as the 1- and 2-thread
+  // runs above), so that other jobs' load hits both alike; best of each, and the
+  // range of the ratio within each back-to-back pair.
   int rc = 0;
-  Timing whole{1e300, 1e300};
-  for (int r = 0; r < kReps; ++r) {
+  Timing steady{1e300, 1e300}, whole{1e300, 1e300};
+  double pair_min = 1e300, pair_max = 0.0;
+  for (int r = 0; r < kPairReps && rc == 0; ++r) {
+    const Timing st = Time([&] { Simulate(p, o); }, 1);
     const double c0 = ChildCpuSeconds();
     const auto w0 = std::chrono::steady_clock::now();
     rc = std::system(cmd.c_str());
-    if (rc != 0) break;
-    whole.wall = std::min(whole.wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
-    whole.cpu = std::min(whole.cpu, ChildCpuSeconds() - c0);
-  }
-  if (rc != 0) {
-    std::printf("  the command failed (exit %d): %s\n", rc, cmd.c_str());
-    return;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double cpu = ChildCpuSeconds() - c0;
+    steady.wall = std::min(steady.wall, st.wall);
+    steady.cpu = std::min(steady.cpu, st.cpu);
+    whole.wall = std::min(whole.wall, wall);
+    whole.cpu = std::min(whole.cpu, cpu);
+    const double ratio = (double(trials) * 1000.0 / wall) / (double(o.trials) * double(o.horizon) / st.wall);
+    pair_min = std::min(pair_min, ratio);
+    pair_max = std::max(pair_max, ratio);
   }
   const double steps = double(trials) * 1000.0;
   const double steady_steps = double(o.trials) * double(o.horizon);
@@ -438,6 +444,8 @@ void ShortHorizon(double scale) {
   std::printf("  whole process, 1000 steps per trial                %10.3g steps/s wall %10.3g steps/cpu-s (%.2f s)\n",
               steps / whole.wall, steps / whole.cpu, whole.wall);
   const double ratio = steps / whole.wall / steady_rate, ratio_cpu = steps / whole.cpu / steady_cpu;
+  std::printf("  whole / steady of each of the %d back-to-back pairs: %.3fx to %.3fx (wall)\n", kPairReps,
+              pair_min, pair_max);
   std::printf("  target >= 0.9x of the steady state: %.3fx wall, %.3fx cpu (%s)\n", ratio, ratio_cpu,
               ratio >= 0.9 ? "met" : "NOT met");
 }

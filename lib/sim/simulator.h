@@ -19,15 +19,19 @@
 // lemma:stability-deterministic-param (eqn:parameterized-closed-loop-system)
 // written step by step.
 //
-// Random streams, reproducibility: lib/sim/random_stream.h. Every number in a
+// Random streams: lib/sim/random_stream.h. Reproducibility: every number in a
 // Result is a function of (problem, options without threads/progress/kernel
-// choice, trial index) only: bit-identical for any thread count and any split
-// of [0, trials) into shards [trials_from, trials_to). Paths: a fixed-size
-// (templated on n, m, kappa) kernel running 16 trials in lockstep (SIMD), used for
-// the sizes it is instantiated for and Gaussian or Student-t W; otherwise a
-// general dynamic-size kernel, one trial at a time. Both give the same
-// trajectories from the same stream up to rounding (tested); each is
-// bit-reproducible on its own. Kernel::kAuto picks by problem only.
+// choice, trial index) only: bit-identical for any thread count, any split of
+// [0, trials) into shards [trials_from, trials_to), and any kernel. Kernels
+// (docs/simulator.md): for n <= 8 and m <= 8 a lane kernel runs 16 trials in
+// lockstep (SIMD; lib/sim/lane_kernel.inc), as a fixed-size instantiation for a
+// few (n, m, kappa) (lib/sim/kernel_dispatch.cc) or run-time-sized for the others;
+// the general kernel runs one trial at a time (any size) and, for n, m <= 8,
+// evaluates the lane kernels' block-start formulas on that trial, so that every
+// kernel gives the same bits (tested). The estimate and the gain at block starts
+// are certified fast formulas (for t < d, while G is singular, from the first
+// samples), with the exact routines of lib/sim/estimator.h and lib/linalg.h for
+// a trial whose certificate fails. Kernel::kAuto picks by problem only.
 //
 // Statistics (streaming: memory is O(trials x grid), not O(horizon)): on the
 // t-grid, |X_t| and ||thetahat_t - theta_*|| (spectral norm; NaN at t = 0); on the
@@ -120,10 +124,11 @@ struct Result {
   std::vector<double> max_control_norm; // per trial: max_{t < T} |U_t|
   std::vector<ViolationRecord> violations;  // one per Options::bounds, same order
 
-  // Diagnostics (deterministic): lanes of the fixed kernel that took the exact
-  // fallback (rank-deficient or ill-conditioned G or R) at block starts.
+  // Diagnostics (deterministic, the same for every kernel when n, m <= 8): trials
+  // that took the exact routines at a block start because a certificate failed
+  // (dependent samples, ill-conditioned G or R), counted per block.
   std::int64_t fallback_solves = 0;
-  std::string kernel;  // "fixed<n,m,kappa>x16" or "general"
+  std::string kernel;  // "fixed<n,m,kappa>x16", "lanes<n,m,kappa>x16" or "general"
   int threads = 1;
   double seconds = 0.0;
   double steps_per_second = 0.0;  // plant steps (trials x horizon) per wall second
