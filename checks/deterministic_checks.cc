@@ -730,10 +730,12 @@ void RegisterDeterministicChecks() {
   RegisterCheck({kBoundTimeStableLabel,
                  "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
                  ClaimKind::kDeterministic, CheckBoundTimeStableLemma, EstimationAssumptions()});
-  RegisterCheck({kBoundTimeStablePrintedLabel,
-                 "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
-                 ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma,
-                 EstimationAssumptions()});
+  CheckSpec printed{kBoundTimeStablePrintedLabel,
+                    "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
+                    ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma,
+                    EstimationAssumptions()};
+  printed.printed_form = true;  // a FAIL is ERRATA E5 confirmed, a finding about the paper
+  RegisterCheck(std::move(printed));
 }
 
 }  // namespace boundcheck::checks

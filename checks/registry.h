@@ -32,6 +32,11 @@ struct CheckSpec {
   // still runs and reports what happened; it places the note (FailingRequiredAssumptions)
   // and RunChecks enforces the verdict. Empty: the claim needs no plant assumption.
   std::vector<std::string> required_assumptions = {};
+  // True for a check of a form as printed in the paper, before the errata
+  // (e.g. lemma:bound-time-stable/printed, ERRATA E5): its FAIL is a finding
+  // about the paper, not about the plant, so it never decides a plant's
+  // verdict or an exit code (docs/checker.md, docs/report.md).
+  bool printed_form = false;
 };
 
 // The required assumptions of theorem:stability-bound-all-epsilon, in the order of
@@ -54,6 +59,9 @@ const std::vector<CheckSpec>& AllChecks();
 
 // The check with this label, or nullptr.
 const CheckSpec* FindCheck(std::string_view label);
+
+// Whether `label` is a registered check of a printed form (CheckSpec::printed_form).
+bool IsPrintedFormCheck(std::string_view label);
 
 // Calls every checks module's Register*Checks(); idempotent. Called by
 // RegisterCheck, AllChecks and FindCheck, so callers need not.
