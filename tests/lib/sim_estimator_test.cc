@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "lib/linalg.h"
@@ -86,6 +87,28 @@ TEST_CASE("SingularGramGivesMinimumNormEstimateOfZeroBlock", "[sim][eqn:paramete
   CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)));
 }
 
+// Quantiles of x at ps, both definitions, against those of the fully sorted sample
+// (NaN ranked above +inf).
+void CheckQuantilesAgainstSort(const std::vector<double>& x, std::span<const double> ps) {
+  std::vector<double> sorted = x;
+  std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
+    return !std::isnan(a) && (std::isnan(b) || a < b);
+  });
+  const std::vector<double> type1 = Quantiles(x, ps, QuantileDefinition::kInverseEcdf);
+  const std::vector<double> type7 = Quantiles(x, ps, QuantileDefinition::kLinear);
+  const std::size_t n = sorted.size();
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    CAPTURE(ps[i]);
+    const double k = std::ceil(n * ps[i]);
+    const double e1 = sorted[std::min<std::size_t>(n, k < 1.0 ? 1 : static_cast<std::size_t>(k)) - 1];
+    CHECK((std::isnan(e1) ? std::isnan(type1[i]) : type1[i] == e1));
+    const double h = (n - 1) * ps[i];
+    const std::size_t lo = static_cast<std::size_t>(std::floor(h)), hi = std::min(lo + 1, n - 1);
+    const double e7 = h == lo ? sorted[lo] : sorted[lo] + (h - lo) * (sorted[hi] - sorted[lo]);
+    CHECK((std::isnan(e7) ? std::isnan(type7[i]) : type7[i] == e7));
+  }
+}
+
 TEST_CASE("QuantilesOfLargeSamplesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]") {
   // Large samples take the bracketing pass (lib/sim/quantile.cc); every case must equal
   // the full sort: smooth data, heavy ties, sorted and reversed input (subsample bias),
@@ -105,22 +128,7 @@ TEST_CASE("QuantilesOfLargeSamplesEqualTheOrderStatisticsOfTheSortedSample", "[s
   const double ps[] = {0.0, 1e-5, 0.1, 0.5, 0.9, 0.99999, 1.0};
   for (std::size_t c = 0; c < samples.size(); ++c) {
     CAPTURE(c);
-    std::vector<double> sorted = samples[c];
-    std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
-      return !std::isnan(a) && (std::isnan(b) || a < b);
-    });
-    const std::vector<double> q1 = Quantiles(samples[c], ps, QuantileDefinition::kInverseEcdf);
-    const std::vector<double> q7 = Quantiles(samples[c], ps, QuantileDefinition::kLinear);
-    for (std::size_t i = 0; i < std::size(ps); ++i) {
-      CAPTURE(ps[i]);
-      const double k = std::ceil(n * ps[i]);
-      const double e1 = sorted[std::min<std::size_t>(n, k < 1.0 ? 1 : static_cast<std::size_t>(k)) - 1];
-      CHECK((std::isnan(e1) ? std::isnan(q1[i]) : q1[i] == e1));
-      const double h = (n - 1) * ps[i];
-      const std::size_t lo = static_cast<std::size_t>(std::floor(h)), hi = std::min(lo + 1, n - 1);
-      const double e7 = h == lo ? sorted[lo] : sorted[lo] + (h - lo) * (sorted[hi] - sorted[lo]);
-      CHECK((std::isnan(e7) ? std::isnan(q7[i]) : q7[i] == e7));
-    }
+    CheckQuantilesAgainstSort(samples[c], ps);
   }
 }
 
@@ -131,23 +139,8 @@ TEST_CASE("QuantilesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]"
   for (int i = 0; i < 1001; ++i) x.push_back(std::fmod(37.0 * i * i + 11.0 * i, 101.0) - 50.0);
   x[17] = std::numeric_limits<double>::quiet_NaN();
   x[400] = std::numeric_limits<double>::infinity();
-  std::vector<double> sorted = x;
-  std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
-    return !std::isnan(a) && (std::isnan(b) || a < b);
-  });
   const double ps[] = {0.9, 0.0, 0.5, 0.123, 1.0, 0.5};
-  const std::vector<double> type1 = Quantiles(x, ps, QuantileDefinition::kInverseEcdf);
-  const std::vector<double> type7 = Quantiles(x, ps, QuantileDefinition::kLinear);
-  const std::size_t n = sorted.size();
-  for (std::size_t i = 0; i < std::size(ps); ++i) {
-    const double k = std::ceil(n * ps[i]);
-    const double e1 = sorted[std::min<std::size_t>(n, k < 1.0 ? 1 : static_cast<std::size_t>(k)) - 1];
-    CHECK((std::isnan(e1) ? std::isnan(type1[i]) : type1[i] == e1));
-    const double h = (n - 1) * ps[i];
-    const std::size_t lo = static_cast<std::size_t>(std::floor(h)), hi = std::min(lo + 1, n - 1);
-    const double e7 = h == lo ? sorted[lo] : sorted[lo] + (h - lo) * (sorted[hi] - sorted[lo]);
-    CHECK((std::isnan(e7) ? std::isnan(type7[i]) : type7[i] == e7));
-  }
+  CheckQuantilesAgainstSort(x, ps);
   CHECK(std::isnan(Quantiles(x, std::vector<double>{1.0}, QuantileDefinition::kInverseEcdf)[0]));
 }
 
