@@ -401,8 +401,7 @@ void ShortHorizon(double scale) {
   Options short_o = o;
   short_o.trials = trials;
   short_o.horizon = 1000;
-  Result short_r;
-  const Timing engine = Time([&] { short_r = Simulate(p, short_o); });
+  Result short_r = Simulate(p, short_o);
   const double ps[2] = {0.5, 0.9};
   double keep = 0.0;
   const Timing quantiles = Time([&] {
@@ -410,14 +409,19 @@ void ShortHorizon(double scale) {
   });
   volatile double sink = keep;
   (void)sink;
-  // The steady-state run and the whole process alternate (as the 1- and 2-thread
-  // runs above), so that other jobs' load hits both alike; best of each, and the
-  // range of the ratio within each back-to-back pair.
+  // The steady-state run, Simulate on the short trials and the whole process
+  // alternate (as the 1- and 2-thread runs above), so that other jobs' load hits
+  // them alike; best of each, and the range of the whole / steady ratio within each
+  // back-to-back pair.
   int rc = 0;
-  Timing steady{1e300, 1e300}, whole{1e300, 1e300};
+  Timing steady{1e300, 1e300}, engine{1e300, 1e300}, whole{1e300, 1e300};
   double pair_min = 1e300, pair_max = 0.0;
   for (int r = 0; r < kPairReps && rc == 0; ++r) {
     const Timing st = Time([&] { Simulate(p, o); }, 1);
+    short_r = Result();  // its memory is returned first, as in a fresh process
+    const Timing en = Time([&] { short_r = Simulate(p, short_o); }, 1);
+    engine.wall = std::min(engine.wall, en.wall);
+    engine.cpu = std::min(engine.cpu, en.cpu);
     const double c0 = ChildCpuSeconds();
     const auto w0 = std::chrono::steady_clock::now();
     rc = std::system(cmd.c_str());
@@ -436,7 +440,7 @@ void ShortHorizon(double scale) {
   const double steady_rate = steady_steps / steady.wall, steady_cpu = steady_steps / steady.cpu;
   std::printf("  steady state (%lld trials x %lld steps, in process) %10.3g steps/s wall %10.3g steps/cpu-s\n",
               static_cast<long long>(o.trials), static_cast<long long>(o.horizon), steady_rate, steady_cpu);
-  std::printf("  Simulate alone, 1000 steps per trial (in process)  %10.3g steps/s wall %10.3g steps/cpu-s (%.3fx)\n",
+  std::printf("  Simulate alone, 1000 steps per trial (in process)  %10.3g steps/s wall %10.3g steps/cpu-s (%.3fx cpu)\n",
               steps / engine.wall, steps / engine.cpu, steps / engine.cpu / steady_cpu);
   std::printf("  grid quantiles (%zu times x %lld trials, in process): %.3f cpu-s (%.1f%% of the steady-state time)\n",
               short_r.t_grid.size(), static_cast<long long>(trials), quantiles.cpu,
