@@ -131,8 +131,10 @@ class GeneralKernel {
     if (plan_.need_gram) {
       g.G = Eigen::MatrixXd::Zero(d, d);
       g.S = Eigen::MatrixXd::Zero(n, d);
-      g.zs.assign(static_cast<std::size_t>((d - 1) * d), 0.0);
-      g.xs.assign(static_cast<std::size_t>((d - 1) * n), 0.0);
+      if (lanes_ != nullptr) {  // the lane kernels' estimate while t < d reads them
+        g.zs.assign(static_cast<std::size_t>((d - 1) * d), 0.0);
+        g.xs.assign(static_cast<std::size_t>((d - 1) * n), 0.0);
+      }
     }
     if (plan_.need_noise_corr) g.E = Eigen::MatrixXd::Zero(n, d);
     g.gain = plan_.g_fixed;
@@ -177,7 +179,7 @@ class GeneralKernel {
         for (int i = 0; i < n; ++i) {
           for (int j = 0; j < d; ++j) g.S(i, j) = std::fma(g.x_next[i], z[j], g.S(i, j));
         }
-        if (t < d - 1) {
+        if (t < d - 1 && !g.zs.empty()) {
           std::copy_n(z, d, g.zs.data() + t * d);
           std::copy_n(g.x_next.data(), n, g.xs.data() + t * n);
         }

@@ -14,6 +14,7 @@
 // certificate fails: rank-deficient or ill-conditioned G or R):
 //   estimate, d <= 3: adjugate of G with Kahan 2x2 minors, one division;
 //             d >= 4: unpivoted LDL^T of G;
+//             t < d (G singular): unpivoted LDL^T of K = Z Z^T from the t kept samples;
 //   gain, n = kappa m <= 2 (R square): adjugate of R, one division;
 //         otherwise: modified Gram-Schmidt on the rows of R.
 // (Certificates: lib/sim/estimator.h and docs/simulator.md.) Lanes never
