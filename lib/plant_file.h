@@ -61,8 +61,10 @@ std::string DefaultPlantName(const std::string& source_name);
 // `max_chars` characters with "..." appended.
 std::string PrintableText(std::string_view text, std::size_t max_chars = 120);
 
-// Parses and validates the plant file at `path` (messages name it as given);
-// Problem::source_path = path. Throws InputError; nothing is written anywhere.
+// Parses and validates the plant file at `path` (messages name it as given):
+// TOML, or JSON when the name ends in ".json" (lib/plant_source.h: the same
+// tables, keys and messages). Problem::source_path = path. Throws InputError;
+// nothing is written anywhere. Overrides (--set): ReadPlantSource.
 Problem LoadPlantFile(const std::string& path);
 
 // Same, from TOML text; `source_name` stands for the file name in messages and

@@ -252,6 +252,11 @@ void RenderReproducibility(const SectionInput& in, MarkdownOut& out) {
       fmt::format("- seed: {} (every number depends only on the plant file, the seed and the "
                   "settings; not on --threads)",
                   d.problem.simulation.seed));
+  if (!d.problem.overrides.empty()) {
+    std::string sets;
+    for (const std::string& o : d.problem.overrides) sets += " --set " + o;
+    out.Line(fmt::format("- overrides:{} (applied in `plant.toml`, the plant file as used)", sets));
+  }
   out.Line(fmt::format("- to reproduce, in this folder: `{}`", CanonicalCommand(d)));
   if (d.simulation) out.Line(fmt::format("- simulation kernel: {}", d.simulation->result.kernel));
   out.Line(

@@ -3,6 +3,7 @@
 #include "app/report/format.h"
 #include "app/report/verdict.h"
 #include "bounds/quantities_io.h"
+#include "lib/json_output.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::report {
@@ -10,8 +11,7 @@ namespace boundcheck::report {
 nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const Problem& p = d.problem;
   nlohmann::json j;
-  j["format"] = "boundcheck-certify/1";
-  j["version"] = BOUNDCHECK_VERSION;
+  // "format", "version" (and "notes", "boundcheck_version"): VersionedJson below.
   j["plant"] = {{"name", p.name},
                 {"n", p.n()},
                 {"m", p.m()},
@@ -38,7 +38,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"claims", d.options.claims},
                    {"perturb", d.options.perturb},
                    {"no_checks", d.options.no_checks},
-                   {"command", CanonicalCommand(d)}};
+                   {"command", CanonicalCommand(d)},
+                   {"overrides", p.overrides}};
   std::vector<std::string> failing;
   for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
   nlohmann::json findings = nlohmann::json::array();
@@ -96,11 +97,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                                     : nlohmann::json{{"T", JsonArray(d.estimation_bound.x)},
                                                      {"e", JsonArray(d.estimation_bound.y)}};
   if (d.checks) {
+    // Each entry's `finding`: a check of a printed form (verdict.h), never the plant's verdict.
     j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
-    // A check of a printed form is a paper finding (verdict.h): never the plant's verdict.
-    for (nlohmann::json& c : j["checks"].at("checks")) {
-      c["finding"] = checks::IsPrintedFormCheck(c.at("claim").get<std::string>());
-    }
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};
   }
@@ -127,7 +125,7 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                   {"checks", d.run.seconds_checks},
                   {"total", d.run.seconds_total}}}};
   }
-  return RoundNumbers(j);
+  return VersionedJson("results", RoundNumbers(j));
 }
 
 }  // namespace boundcheck::report
