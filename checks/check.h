@@ -137,6 +137,8 @@ struct CheckResult {
 CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
                                 std::string notes);
 
+class TrialSplit;  // checks/trial_split.h
+
 // Everything a check may use. ctx.problem may be null for checks that need no
 // plant (the matrix lemmas then use seeded random instances only).
 struct CheckContext {
@@ -158,6 +160,9 @@ struct CheckContext {
   // Set by RunChecks when `quantities` is null: computes them on the first use and keeps
   // them (or the exception they threw) for the rest of the run.
   std::shared_ptr<QuantitiesOnce> quantities_once;
+  // Optional: splits the Monte Carlo ranges over shards or MPI ranks
+  // (checks/trial_split.h); null runs everything here. Never changes a result.
+  TrialSplit* split = nullptr;
 
   // The factor for `label` (1 when absent).
   double PerturbFactor(const std::string& label) const;

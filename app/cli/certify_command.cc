@@ -15,9 +15,15 @@
 
 #include <fmt/format.h>
 
+#include <functional>
+
+#include <nlohmann/json.hpp>
+
 #include "app/cli/commands.h"
+#include "app/cli/merge_command.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
+#include "app/shard/trial_split_impl.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
@@ -33,8 +39,40 @@ struct CertifyArgs {
   std::string out;
   report::CertifyOptions options;
   std::string claims;  // comma-separated
+  std::string shard;   // "K/N"
+  std::string save;    // shard file
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
+
+// The options a merge must agree on (and re-runs with), as JSON.
+nlohmann::json OptionsJson(const report::CertifyOptions& o, const Problem& problem,
+                           const std::string& out) {
+  return {{"source", problem.source_path}, {"out", out}, {"overrides", problem.overrides},
+          {"html", o.html},
+          {"trials", o.trials ? nlohmann::json(*o.trials) : nlohmann::json()},
+          {"horizon", o.horizon ? nlohmann::json(*o.horizon) : nlohmann::json()},
+          {"seed", o.seed ? nlohmann::json(*o.seed) : nlohmann::json()},
+          {"scale", o.scale},        {"alpha", o.alpha},
+          {"claims", o.claims},      {"perturb", o.perturb},
+          {"no_checks", o.no_checks}, {"uncontrolled", o.uncontrolled},
+          {"deterministic", o.deterministic}};
+}
+
+report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
+  report::CertifyOptions o;
+  if (!j.at("trials").is_null()) o.trials = j.at("trials").get<std::int64_t>();
+  if (!j.at("horizon").is_null()) o.horizon = j.at("horizon").get<std::int64_t>();
+  if (!j.at("seed").is_null()) o.seed = j.at("seed").get<std::uint64_t>();
+  o.scale = j.at("scale").get<double>();
+  o.alpha = j.at("alpha").get<double>();
+  o.claims = j.at("claims").get<std::vector<std::string>>();
+  o.perturb = j.at("perturb").get<std::vector<std::string>>();
+  o.no_checks = j.at("no_checks").get<bool>();
+  o.uncontrolled = j.at("uncontrolled").get<bool>();
+  o.deterministic = j.at("deterministic").get<bool>();
+  o.html = j.value("html", false);
+  return o;
+}
 
 // Progress on stderr, only when stderr is a terminal: the phase, and a bar
 // for the simulation once it has run for a second. Nothing at all on a pipe.
@@ -98,7 +136,32 @@ constexpr double kSummaryBytesPerTrial = 16.0;
 int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
            const std::filesystem::path& target, const std::string& html_error);
 
-int RunCertifyCommand(CertifyArgs& a) {
+// Steps 2 and 3 of the flow: the work in memory, then the report staged
+// beside the target and renamed into place (rank 0 only under MPI).
+int CertifyInto(const Problem& problem, std::string plant_text, const report::CertifyOptions& options,
+                const std::filesystem::path& target, bool write,
+                const std::function<void()>& before_writing = {}) {
+  Progress progress;
+  report::Progress hooks;
+  hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
+  hooks.simulation = [&progress](double f) { progress.Fraction(f); };
+  const report::CertifyData data = report::RunCertify(problem, std::move(plant_text), options, hooks);
+  if (before_writing) before_writing();
+  if (!write) {
+    progress.Done();
+    return kExitOk;
+  }
+  progress.Phase("figures and report");
+  report::StagedDirectory staged(target);
+  std::string html_error;
+  const std::vector<report::FigureOutcome> figures =
+      report::WriteReportFiles(data, staged.path(), &html_error);
+  staged.Commit();
+  progress.Done();
+  return Finish(data, figures, target, html_error);
+}
+
+int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   // 1. Validate everything before doing any work: the plant file, the
   //    options, the output folder. Any problem: exit 2, nothing written.
   PlantSource source = ReadPlantSource(a.plant_path, a.sets);
@@ -112,9 +175,6 @@ int RunCertifyCommand(CertifyArgs& a) {
   if (a.out.empty() && !IsSafePlantName(problem.name))
     throw InputError("certify: the plant name '" + PrintableText(problem.name) +
                      "' cannot name a report folder; give --out");
-  const std::filesystem::path target =
-      a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
-  report::CheckOutputFolderUsable(target);
   const report::CertifyOptions& o = a.options;
   const std::string no_checks_run = "an uncontrolled run has no checks: they are about Algorithm 1";
   RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.claims.empty(), "--claims", no_checks_run);
@@ -128,28 +188,50 @@ int RunCertifyCommand(CertifyArgs& a) {
     RequireSimulationMemory(problem, so, o.trials ? "--trials" : "key 'simulation.trials'",
                             kSummaryBytesPerTrial);
   }
-
-  return GuardPlantCommand(
-      a.plant_path, ReplayCommand(a.plant_path, o.trials, o.horizon, o.seed, o.uncontrolled, false),
-      [&]() {
-        // 2. The work, in memory.
-        Progress progress;
-        report::Progress hooks;
-        hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
-        hooks.simulation = [&progress](double f) { progress.Fraction(f); };
-        const report::CertifyData data =
-            report::RunCertify(problem, std::move(plant_text), a.options, hooks);
-
-        // 3. The report, staged beside the target and renamed into place.
-        progress.Phase("figures and report");
-        report::StagedDirectory staged(target);
-        std::string html_error;
-        const std::vector<report::FigureOutcome> figures =
-            report::WriteReportFiles(data, staged.path(), &html_error);
-        staged.Commit();
-        progress.Done();
-        return Finish(data, figures, target, html_error);
-      });
+  const std::string replay =
+      ReplayCommand(a.plant_path, o.trials, o.horizon, o.seed, o.uncontrolled, false);
+  if (a.shard.empty() != a.save.empty()) {
+    throw InputError("certify: --shard K/N and --save FILE.h5 go together");
+  }
+  if (exchange != nullptr && !a.shard.empty()) {
+    throw InputError("certify: --shard is for separate processes; boundcheck-mpi splits over its ranks");
+  }
+  const std::filesystem::path target =
+      a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
+  if (!a.shard.empty()) {
+    shard::RunHeader header;
+    header.command = "certify";
+    header.plant_name = problem.name;
+    header.plant = plant_text;
+    header.seed = a.options.seed.value_or(problem.simulation.seed);
+    header.options = OptionsJson(a.options, problem, a.out).dump();
+    header.shard = shard::ParseShard(a.shard);
+    shard::ShardSplit split(header.shard);
+    report::CertifyOptions options = a.options;
+    options.split = &split;
+    GuardPlantCommand(a.plant_path, replay, [&] {
+      return CertifyInto(problem, std::move(plant_text), options, target, false);
+    });
+    shard::SaveShardFile(a.save, header, split.parts());
+    std::cout << fmt::format("certify shard {}/{} of plant {}: {} parts saved to {}; `boundcheck "
+                             "merge` the {} shard files for the report\n",
+                             header.shard.k, header.shard.n, problem.name, split.parts().size(),
+                             a.save, header.shard.n);
+    return kExitOk;
+  }
+  const bool write = exchange == nullptr || exchange->rank() == 0;
+  if (write) report::CheckOutputFolderUsable(target);
+  if (exchange == nullptr) {
+    return GuardPlantCommand(a.plant_path, replay, [&] {
+      return CertifyInto(problem, std::move(plant_text), a.options, target, true);
+    });
+  }
+  shard::ExchangeSplit split(*exchange);
+  report::CertifyOptions options = a.options;
+  options.split = &split;
+  return GuardPlantCommand(a.plant_path, replay, [&] {
+    return CertifyInto(problem, std::move(plant_text), options, target, write);
+  });
 }
 
 int Finish(const report::CertifyData& data, const std::vector<report::FigureOutcome>& figures,
@@ -198,7 +280,36 @@ std::string CommandLineAsTyped() {
 
 }  // namespace
 
-void RegisterCertify(CLI::App& app, Action& action) {
+int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& out) {
+  const shard::RunHeader h = files.front().header;  // a copy: files move below
+  nlohmann::json j;
+  report::CertifyOptions options;
+  try {
+    j = nlohmann::json::parse(h.options);
+    options = OptionsFromJson(j);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the certify shards are not readable");
+  }
+  const std::string source = j.value("source", "");
+  Problem problem = ParsePlantToml(h.plant, source.empty() ? h.plant_name : source);
+  problem.source_path = source;
+  problem.overrides = j.value("overrides", std::vector<std::string>{});
+  options.command_line = CommandLineAsTyped();
+#ifdef BOUNDCHECK_SOURCE_DIR
+  options.source_dir = BOUNDCHECK_SOURCE_DIR;
+#endif
+  report::ValidateCertifyOptions(options);
+  const std::string run_out = out.empty() ? j.value("out", "") : out;
+  const std::filesystem::path target = run_out.empty()
+                                           ? std::filesystem::path("reports") / problem.name
+                                           : std::filesystem::path(run_out);
+  report::CheckOutputFolderUsable(target);
+  shard::MergeSplit split(std::move(files));
+  options.split = &split;
+  return CertifyInto(problem, h.plant, options, target, true, [&split] { split.RequireAllUsed(); });
+}
+
+void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand(
       "certify",
       "Certify a plant: assumptions, constants, bound curves against simulation, every "
@@ -229,9 +340,11 @@ void RegisterCertify(CLI::App& app, Action& action) {
                 "also write report.html beside report.md, with the figures inline (pandoc)");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
-  cmd->callback([&action]() {
+  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
+  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->callback([&action, exchange]() {
     args.options.command_line = CommandLineAsTyped();
-    action = []() { return RunCertifyCommand(args); };
+    action = [exchange]() { return RunCertifyCommand(args, exchange); };
   });
 }
 

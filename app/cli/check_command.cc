@@ -26,8 +26,11 @@
 
 #include "checks/check.h"
 #include "app/cli/commands.h"
+#include "app/cli/merge_command.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
+#include "app/report/report_writer.h"
+#include "app/shard/trial_split_impl.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -46,8 +49,17 @@ struct CheckArgs {
   std::optional<std::uint64_t> seed;
   int threads = 0;
   double scale = 1.0;
+  std::string shard;  // "K/N"
+  std::string save;   // shard file
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
+
+// The options a merge must agree on (and re-runs with), as JSON.
+nlohmann::json ArgsJson(const CheckArgs& a, const Problem& problem, std::uint64_t seed) {
+  return {{"source", problem.source_path}, {"claims", a.claims}, {"alpha", a.alpha},
+          {"perturb", a.perturb},          {"notes", a.notes},   {"seed", seed},
+          {"scale", a.scale},              {"overrides", problem.overrides}};
+}
 
 std::string KnownClaims() {
   std::string out;
@@ -153,8 +165,15 @@ void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
   std::cout << fmt::format("total {:.1f} s\n", seconds);
 }
 
-int RunCheck(const CheckArgs& a) {
-  const auto start = std::chrono::steady_clock::now();
+struct CheckRun {
+  checks::CheckContext ctx;
+  std::vector<checks::CheckResult> results;
+  checks::FamilywiseSummary fw;
+};
+
+// Validates the options (before the plant is read: the context's numbers,
+// then the labels) and resolves the threads.
+checks::CheckContext ContextOf(const CheckArgs& a) {
   checks::CheckContext ctx;
   for (const std::string& p : a.perturb) {
     const auto [label, factor] = checks::ParsePerturbation(p);
@@ -170,13 +189,19 @@ int RunCheck(const CheckArgs& a) {
   ctx.threads = a.threads > 0 ? a.threads
                               : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
-  if (a.plant_path.empty()) throw InputError("check: a plant file is required");
-  const Problem problem = LoadPlant(a.plant_path, a.sets);
+  return ctx;
+}
+
+// The selected checks, one at a time (for the progress lines), then the
+// family-wise control over all of them: ApplyFamilywiseControl is idempotent,
+// so this equals one RunChecks call over the selection.
+CheckRun ExecuteChecks(const CheckArgs& a, checks::CheckContext ctx, const Problem& problem,
+                       checks::TrialSplit* split) {
   ctx.problem = &problem;
   ctx.seed = a.seed.value_or(problem.simulation.seed);
+  ctx.split = split;
   // The plant's quantities once for every RunChecks call below (computed on first use).
   ctx.quantities_once = checks::MakeQuantitiesOnce();
-
   std::vector<const checks::CheckSpec*> selected;
   for (const checks::CheckSpec& s : checks::AllChecks()) {
     if (a.claims.empty() ||
@@ -184,25 +209,29 @@ int RunCheck(const CheckArgs& a) {
       selected.push_back(&s);
     }
   }
-  // One check at a time (for the progress lines), then the family-wise control
-  // over all of them: ApplyFamilywiseControl is idempotent, so this equals one
-  // RunChecks call over the selection.
   Progress progress;
-  std::vector<checks::CheckResult> results;
+  CheckRun run;
   for (std::size_t i = 0; i < selected.size(); ++i) {
     progress.Start(i, selected.size(), selected[i]->label);
     ctx.progress = [&progress](double f) { progress.Update(f); };
     checks::RunReport one = checks::RunChecks(ctx, {selected[i]->label});
     progress.Done(one.results.at(0));
-    results.push_back(std::move(one.results.at(0)));
+    run.results.push_back(std::move(one.results.at(0)));
   }
-  const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.fw = checks::ApplyFamilywiseControl(run.results, ctx.alpha);
+  ctx.progress = nullptr;
+  ctx.split = nullptr;
+  run.ctx = std::move(ctx);
+  return run;
+}
+
+int ReportChecks(const CheckArgs& a, const Problem& problem, const CheckRun& run, double seconds) {
+  const checks::CheckContext& ctx = run.ctx;
+  const std::vector<checks::CheckResult>& results = run.results;
   if (a.json) {
-    std::cout << CheckJson(problem, ctx, results, fw, seconds).dump(2) << "\n";
+    std::cout << CheckJson(problem, ctx, results, run.fw, seconds).dump(2) << "\n";
   } else {
-    PrintTable(problem, ctx, results, fw, a.notes, seconds);
+    PrintTable(problem, ctx, results, run.fw, a.notes, seconds);
   }
   // The exit code follows the corrected claims only (paper findings apart).
   const auto claim = [](const checks::CheckResult& r) {
@@ -218,9 +247,81 @@ int RunCheck(const CheckArgs& a) {
   return any_numerical ? kExitNumerical : kExitOk;
 }
 
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
+  const auto start = std::chrono::steady_clock::now();
+  const checks::CheckContext ctx = ContextOf(a);
+  if (!a.save.empty() && a.shard.empty()) {
+    throw InputError("check: --save FILE.h5 needs --shard K/N");
+  }
+  if (!a.shard.empty() && a.save.empty()) {
+    throw InputError("check: --shard K/N needs --save FILE.h5 (the part is only useful merged)");
+  }
+  if (exchange != nullptr && !a.shard.empty()) {
+    throw InputError("check: --shard is for separate processes; boundcheck-mpi splits over its ranks");
+  }
+  if (a.plant_path.empty()) throw InputError("check: a plant file is required");
+  // The plant as used (--set applied): a shard file holds its text, the merge reads it back.
+  const PlantSource source = ReadPlantSource(a.plant_path, a.sets);
+  const Problem& problem = source.problem;
+  if (exchange != nullptr) {
+    shard::ExchangeSplit split(*exchange);
+    const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
+    if (exchange->rank() != 0) return kExitOk;
+    return ReportChecks(a, problem, run, SecondsSince(start));
+  }
+  if (a.shard.empty()) return ReportChecks(a, problem, ExecuteChecks(a, ctx, problem, nullptr),
+                                           SecondsSince(start));
+  shard::RunHeader header;
+  header.command = "check";
+  header.plant_name = problem.name;
+  header.plant = source.toml_text;
+  header.seed = a.seed.value_or(problem.simulation.seed);
+  header.options = ArgsJson(a, problem, header.seed).dump();
+  header.shard = shard::ParseShard(a.shard);
+  shard::ShardSplit split(header.shard);
+  ExecuteChecks(a, ctx, problem, &split);
+  shard::SaveShardFile(a.save, header, split.parts());
+  std::cout << fmt::format("check shard {}/{} of plant {}: {} parts saved to {} ({:.1f} s); "
+                           "`boundcheck merge` the {} shard files for the verdicts\n",
+                           header.shard.k, header.shard.n, problem.name, split.parts().size(),
+                           a.save, SecondsSince(start), header.shard.n);
+  return kExitOk;
+}
+
 }  // namespace
 
-void RegisterCheckCommand(CLI::App& app, Action& action) {
+int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
+  const auto start = std::chrono::steady_clock::now();
+  const shard::RunHeader h = files.front().header;  // a copy: files move below
+  nlohmann::json o;
+  try {
+    o = nlohmann::json::parse(h.options);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the check shards are not JSON");
+  }
+  CheckArgs a;
+  a.claims = o.value("claims", std::vector<std::string>{});
+  a.alpha = o.value("alpha", 0.05);
+  a.perturb = o.value("perturb", std::vector<std::string>{});
+  a.notes = o.value("notes", false);
+  a.seed = o.value("seed", std::uint64_t{1});
+  a.scale = o.value("scale", 1.0);
+  a.json = json;
+  Problem problem = ParsePlantToml(h.plant, o.value("source", h.plant_name));
+  problem.source_path = o.value("source", "");
+  problem.overrides = o.value("overrides", std::vector<std::string>{});
+  const checks::CheckContext ctx = ContextOf(a);
+  shard::MergeSplit split(std::move(files));
+  const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
+  split.RequireAllUsed();
+  return ReportChecks(a, problem, run, SecondsSince(start));
+}
+
+void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("check", "Monte Carlo / adversarial checks of the paper's claims");
   static CheckArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)")->required();
@@ -238,10 +339,13 @@ void RegisterCheckCommand(CLI::App& app, Action& action) {
   AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
-  cmd->callback([&action]() {
-    action = []() {
-      return GuardPlantCommand(args.plant_path, ReplayCommand(args.plant_path, {}, {}, args.seed, false, false),
-                               [] { return RunCheck(args); });
+  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
+  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->callback([&action, exchange]() {
+    action = [exchange]() {
+      return GuardPlantCommand(args.plant_path,
+                               ReplayCommand(args.plant_path, {}, {}, args.seed, false, false),
+                               [exchange] { return RunCheck(args, exchange); });
     };
   });
 }

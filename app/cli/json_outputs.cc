@@ -32,18 +32,36 @@ nlohmann::json BoundsJson(const Problem& problem, const bounds::Quantities& q) {
   return VersionedJson("bounds", std::move(j));
 }
 
-nlohmann::json SimulateGrid(const sim::Result& r) {
+std::vector<std::array<double, 2>> SimulateGridQuantiles(const sim::Result& r) {
   const double ps[2] = {0.5, 0.9};
-  nlohmann::json grid = nlohmann::json::array();
+  std::vector<std::array<double, 2>> q;
   for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
     const std::vector<double> v =
         sim::Quantiles(r.StateNormAt(g), ps, sim::QuantileDefinition::kInverseEcdf);
-    grid.push_back({{"t", r.t_grid[g]}, {"median", v[0]}, {"p90", v[1]}});
+    q.push_back({v[0], v[1]});
+  }
+  return q;
+}
+
+nlohmann::json SimulateGrid(const sim::Result& r) {
+  return SimulateGrid(r.t_grid, SimulateGridQuantiles(r));
+}
+
+nlohmann::json SimulateGrid(const std::vector<std::int64_t>& t_grid,
+                            const std::vector<std::array<double, 2>>& quantiles) {
+  nlohmann::json grid = nlohmann::json::array();
+  for (std::size_t g = 0; g < t_grid.size(); ++g) {
+    grid.push_back({{"t", t_grid[g]}, {"median", quantiles.at(g)[0]}, {"p90", quantiles.at(g)[1]}});
   }
   return grid;
 }
 
 nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r) {
+  return SimulateJson(problem, r, SimulateGridQuantiles(r));
+}
+
+nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r,
+                            const std::vector<std::array<double, 2>>& quantiles) {
   nlohmann::json j = PlantKeys(problem);
   j["mode"] = sim::ToString(r.mode);
   j["n"] = r.n;
@@ -57,7 +75,7 @@ nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r) {
   j["disturbance_law"] = r.disturbance_law;
   j["outside_assumption_1"] = r.outside_assumption_1;
   j["quantile_definition"] = sim::ToString(sim::QuantileDefinition::kInverseEcdf);
-  j["grid"] = SimulateGrid(r);
+  j["grid"] = SimulateGrid(r.t_grid, quantiles);
   j["kernel"] = r.kernel;
   j["threads"] = r.threads;
   j["seconds"] = r.seconds;

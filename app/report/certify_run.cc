@@ -102,40 +102,49 @@ class ControlNormSink : public sim::TrajectorySink {
 // The max and 90th percentile of |U_t| across trials at the block starts of
 // `t_grid` below the horizon, from a replay of every trial (each trial on one
 // thread, so the result does not depend on the thread count).
-void SummariseControl(const Problem& problem, const sim::Options& options,
-                      const std::vector<std::int64_t>& t_grid, SimulationSummary& s) {
+void SummariseControl(checks::TrialSplit* split, const Problem& problem,
+                      const sim::Options& options, const std::vector<std::int64_t>& t_grid,
+                      SimulationSummary& s) {
   std::vector<std::int64_t> grid;
   for (std::int64_t t : t_grid) {
     if (t < options.horizon && t % problem.kappa == 0) grid.push_back(t);
   }
   const std::int64_t trials = options.trials;
   const std::size_t G = grid.size();
-  std::vector<double> norms(static_cast<std::size_t>(trials) * G, 0.0);  // trial-major
+  if (G == 0 || trials <= 0) return;
   sim::Options one = options;
   one.progress = nullptr;
   one.threads = 1;
-  std::atomic<std::int64_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto work = [&]() {
-    for (std::int64_t i; (i = next++) < trials;) {
-      try {
-        ControlNormSink sink(grid, &norms[static_cast<std::size_t>(i) * G]);
-        sim::ReplayTrial(problem, one, i, &sink);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
+  // Row i (|U_t| of trial i at the block starts) is a function of trial i only, so the
+  // rows split over shards and ranks like every Monte Carlo range (checks/trial_split.h).
+  const checks::SampleFill fill = [&](std::int64_t begin, std::int64_t end, double* out) {
+    std::atomic<std::int64_t> next{begin};
+    std::exception_ptr error;
+    std::mutex error_mutex;
+    const auto work = [&]() {
+      for (std::int64_t i; (i = next++) < end;) {
+        try {
+          ControlNormSink sink(grid, out + static_cast<std::size_t>(i - begin) * G);
+          sim::ReplayTrial(problem, one, i, &sink);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(error_mutex);
+          if (!error) error = std::current_exception();
+        }
       }
-    }
+    };
+    std::vector<std::thread> pool;
+    for (int k = 1; k < std::max(1, options.threads); ++k) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
   };
-  std::vector<std::thread> pool;
-  for (int k = 1; k < std::max(1, options.threads); ++k) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  std::vector<double> column(static_cast<std::size_t>(trials));
+  const std::vector<double> norms =  // trial-major
+      checks::SampleTrials(split, "certify:control", trials, static_cast<int>(G), fill);
+  // All the rows, or this shard's part only (a shard run writes no report).
+  const std::int64_t rows = static_cast<std::int64_t>(norms.size() / G);
+  std::vector<double> column(static_cast<std::size_t>(rows));
   for (std::size_t g = 0; g < G; ++g) {
-    for (std::int64_t i = 0; i < trials; ++i) {
+    for (std::int64_t i = 0; i < rows; ++i) {
       column[static_cast<std::size_t>(i)] = norms[static_cast<std::size_t>(i) * G + g];
     }
     s.control_t.push_back(static_cast<double>(grid[g]));
@@ -206,6 +215,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   if (options.seed) d.problem.simulation.seed = *options.seed;
   d.plant_text = std::move(plant_text);
   d.options = options;
+  d.options.split = nullptr;  // used by this call only
   const int threads = ResolvedThreads(options.threads);
 
   phase("bounds");
@@ -237,10 +247,11 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   SortUnique(so.times);
   SortUnique(so.block_times);
   if (progress.simulation) so.progress = progress.simulation;
-  d.simulation = Summarise(sim::Simulate(d.problem, so), d.problem.delta);
+  d.simulation = Summarise(
+      checks::SimulateTrials(options.split, "certify:simulation", d.problem, so), d.problem.delta);
   if (!options.uncontrolled) {
     phase("control norms");
-    SummariseControl(d.problem, so, d.simulation->result.t_grid, *d.simulation);
+    SummariseControl(options.split, d.problem, so, d.simulation->result.t_grid, *d.simulation);
   }
   const double seconds_simulation = Seconds(t0);
 
@@ -258,6 +269,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     ctx.seed = d.problem.simulation.seed;
     ctx.threads = threads;
     ctx.size_scale = options.scale;
+    ctx.split = options.split;
     for (const std::string& text : options.perturb) {
       const auto [label, factor] = checks::ParsePerturbation(text);
       ctx.perturb[label] = factor;
