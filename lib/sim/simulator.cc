@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <exception>
 #include <limits>
@@ -10,6 +11,7 @@
 #include <ostream>
 #include <string>
 #include <thread>
+#include <utility>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -297,7 +299,11 @@ Result Simulate(const Problem& problem, const Options& options) {
   std::atomic<std::int64_t> steps{0}, fallbacks{0};
   detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-  std::atomic<int> finished{0};
+  // Threads done; the progress loop waits on `done` so that it returns as soon as
+  // the last one finishes (a plain 0.1 s sleep idled ~0.05 s at the end of every run).
+  int finished = 0;
+  std::mutex done_mutex;
+  std::condition_variable done;
   // Set when the progress callback throws (e.g. the Python module on Ctrl-C): the
   // workers stop at their next chunk and Simulate rethrows the callback's exception.
   std::atomic<bool> stop{false};
@@ -318,23 +324,31 @@ Result Simulate(const Problem& problem, const Options& options) {
     } catch (...) {
       errors[static_cast<std::size_t>(k)] = std::current_exception();
     }
-    finished.fetch_add(1);
+    {
+      const std::lock_guard<std::mutex> lock(done_mutex);
+      ++finished;
+    }
+    done.notify_all();
   };
   std::vector<std::thread> pool;
   for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
   if (options.progress) {
     std::thread first(work, 0);
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
-    while (finished.load() < threads) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::unique_lock<std::mutex> lock(done_mutex);
+    while (finished < threads) {
+      done.wait_for(lock, std::chrono::milliseconds(100));
       if (stop.load()) continue;
+      lock.unlock();
       try {
         options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
       } catch (...) {
         progress_error = std::current_exception();
         stop.store(true);
       }
+      lock.lock();
     }
+    lock.unlock();
     first.join();
   } else {
     work(0);
@@ -350,7 +364,9 @@ Result Simulate(const Problem& problem, const Options& options) {
   r.fallback_solves = fallbacks.load();
   Finalize(r);
   RequireFinite(r);  // lib/sim/finite_check.h: a NaN run is a failure, never a result
-  return r;
+  // Moved, not copied: r names a member of s, and a copy of the ~100 MB of a
+  // 200 000-trial run (fresh pages, first-touch faults) cost ~10% of such a run.
+  return std::move(r);
 }
 
 Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t trial,
@@ -370,7 +386,7 @@ Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t 
   r.steps_per_second = r.seconds > 0.0 ? static_cast<double>(s.plan.T) / r.seconds : 0.0;
   r.fallback_solves = fallbacks.load();
   Finalize(r);
-  return r;
+  return std::move(r);
 }
 
 Result MergeShards(const std::vector<Result>& shards) {
