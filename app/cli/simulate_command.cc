@@ -223,9 +223,8 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   if (exchange != nullptr) {
     image = OpenShardOutput(shard::H5File::CreateInMemory("simulate part"), header, total, range);
   }
-  // Without a file, the |X_t| columns stay in memory for the quantiles.
+  // Without a file, the run stays in memory and the quantiles are taken from it.
   const bool keep_columns = !dump && !save && !image;
-  std::vector<std::vector<double>> columns;
   const auto sink = [&](const sim::Result& chunk) {
     for (OutputFile* f : {dump.get(), save.get(), image.get()}) {
       if (f == nullptr) continue;
@@ -235,21 +234,26 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
       }
       f->writer->Append(chunk);
     }
-    if (keep_columns) {
-      columns.resize(chunk.t_grid.size());
-      for (std::size_t g = 0; g < chunk.t_grid.size(); ++g) {
-        const auto c = chunk.StateNormAt(g);
-        columns[g].insert(columns[g].end(), c.begin(), c.end());
-      }
-    }
   };
   ProgressLine progress("boundcheck simulate");
   sim::Result r;
   GuardPlantCommand(source,
                     ReplayCommand(source, a.trials, a.horizon, a.seed, a.uncontrolled, a.frozen),
                     [&]() {
-                      r = shard::RunInChunks(problem, options, range.from, range.to, sink,
-                                             [&progress](double f) { progress.Update(f); });
+                      const auto update = [&progress](double f) { progress.Update(f); };
+                      if (keep_columns) {
+                        // Nothing goes to a file: one run over the whole range, its
+                        // columns read in place (chunks would only add copies and
+                        // per-chunk start-up; the memory check above counted all trials).
+                        sim::Options whole = options;
+                        whole.trials_from = range.from;
+                        whole.trials_to = range.to;
+                        whole.progress = update;
+                        whole.subsampled_norm = false;  // the command prints |X_t| only
+                        r = sim::Simulate(problem, whole);
+                      } else {
+                        r = shard::RunInChunks(problem, options, range.from, range.to, sink, update);
+                      }
                       return 0;
                     });
   progress.Done();
@@ -279,7 +283,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     r = std::move(merged.header);
     q = std::move(merged.quantiles);
   } else if (keep_columns) {
-    q = shard::QuantilesOfColumns(r.t_grid.size(), [&](std::size_t g) { return std::move(columns[g]); });
+    q = SimulateGridQuantiles(r);
   } else {
     // Read back one grid column at a time from the file just written.
     OutputFile* f = dump ? dump.get() : save.get();

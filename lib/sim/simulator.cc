@@ -176,8 +176,10 @@ Setup Prepare(const Problem& problem, const Options& options) {
     p.g_fixed = Eigen::MatrixXd::Zero(p.P, n);
   }
   p.t_grid = MakeGrid(p.T, options.grid_points_per_decade, options.times, "times");
-  p.tau_grid = MakeGrid(p.T / p.kappa, options.grid_points_per_decade, options.block_times,
-                        "block_times");
+  if (options.subsampled_norm) {
+    p.tau_grid = MakeGrid(p.T / p.kappa, options.grid_points_per_decade, options.block_times,
+                          "block_times");
+  }
   p.estimation_error = options.estimation_error;
   p.curves = &options.bounds;
   for (std::size_t c = 0; c < options.bounds.size(); ++c) {

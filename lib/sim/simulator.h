@@ -83,6 +83,9 @@ struct Options {
   std::vector<std::int64_t> times;
   std::vector<std::int64_t> block_times;
   bool estimation_error = true;        // record ||thetahat_t - theta_*|| on the t-grid
+  // Record |Xbar_tau| on the tau-grid; false: tau_grid and subsampled_norm stay empty
+  // (and block_times is ignored), which saves their memory and its first touch.
+  bool subsampled_norm = true;
 
   std::vector<BoundCurve> bounds;
 

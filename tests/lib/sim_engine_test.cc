@@ -319,3 +319,29 @@ TEST_CASE("GridIsLogSpacedWithUserTimes", "[sim]") {
 
 }  // namespace
 }  // namespace boundcheck::sim
+
+TEST_CASE("WithoutTheSubsampledNormTheOtherRecordsAreUnchanged", "[sim][reproducibility]") {
+  for (boundcheck::sim::Kernel kernel :
+       {boundcheck::sim::Kernel::kFixedSize, boundcheck::sim::Kernel::kGeneral}) {
+    const boundcheck::Problem p = boundcheck::sim::Plant1Problem();
+    boundcheck::sim::Options o;
+    o.trials = 21;
+    o.horizon = 300;
+    o.kernel = kernel;
+    const boundcheck::sim::Result with = boundcheck::sim::Simulate(p, o);
+    o.subsampled_norm = false;
+    const boundcheck::sim::Result without = boundcheck::sim::Simulate(p, o);
+    REQUIRE(!with.tau_grid.empty());
+    CHECK(without.tau_grid.empty());
+    CHECK(without.subsampled_norm.empty());
+    CHECK(without.t_grid == with.t_grid);
+    // Bit for bit (NaN marks an undefined estimate, e.g. before the first learning block).
+    const auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
+      return x.size() == y.size() &&
+             std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+    };
+    CHECK(same(without.state_norm, with.state_norm));
+    CHECK(same(without.estimation_error, with.estimation_error));
+    CHECK(same(without.max_control_norm, with.max_control_norm));
+  }
+}
