@@ -59,6 +59,29 @@ def test_results_json_of_a_certify_matches_its_schema(tmp_path, schemas):
     assert not non_finite_strings(j)
 
 
+@pytest.mark.parametrize("command,extra", [
+    ("simulate", ["--trials", "20", "--horizon", "100"]),
+    ("check", ["--claims", "lemma:sat-func-bound,prop:estim-bound", "--scale", "0.05"]),
+])
+def test_merge_json_equals_the_unsharded_run_and_matches_its_schema(tmp_path, schemas, command, extra):
+    """`merge --json` of shards (given out of order, with a --set override) prints the
+    unsharded run's JSON, versioned and valid; only timing fields may differ."""
+    args = [EXAMPLE, "--set", "controller.u_max=2.6", *extra]
+    whole = run_json(command, *args, "--json")
+    parts = []
+    for k in (1, 2):
+        part = tmp_path / f"part-{k}.h5"
+        run(command, *args, "--shard", f"{k}/2", "--save", str(part))
+        parts.append(str(part))
+    merged = run_json("merge", parts[1], parts[0], "--json")
+    validate(merged, schemas[command])
+    assert (merged["format"], merged["version"]) == (f"boundcheck.{command}", 1)
+    assert merged["overrides"] == ["controller.u_max=2.6"]
+    timing = {"seconds", "steps_per_second", "threads"}
+    strip = lambda j: {k: v for k, v in j.items() if k not in timing}
+    assert strip(merged) == strip(whole)
+
+
 def test_committed_reports_match_the_results_schema(schemas):
     reports = os.path.join(os.path.dirname(PLANTS))
     found = 0
