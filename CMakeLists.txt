@@ -221,6 +221,15 @@ set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
 
+# The plant-file reader and the bounds under AddressSanitizer and UBSan (libFuzzer,
+# clang, -O1: its own light flags, fuzz/CMakeLists.txt), 60 s seeded with
+# reports/plants/; a finding (crash, sanitizer report, hang) or a missing clang fails.
+# ~3 min of build on two cores, then the 60 s.
+add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
+set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
+  PROPERTIES PROCESSORS 2 TIMEOUT 1800)
+
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and
 # `certify --html` loaded in headless Chromium (figures inline and drawn).

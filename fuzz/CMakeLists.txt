@@ -20,6 +20,8 @@ add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES})
 target_include_directories(plant_fuzzer PRIVATE ${ROOT})
 target_compile_definitions(plant_fuzzer PRIVATE TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
   BOUNDCHECK_VERSION="fuzz")
+# toml++'s own assertions off as in the release build (fuzz/toml_assert_off.h says why).
+target_compile_options(plant_fuzzer PRIVATE -include ${PROJECT_SOURCE_DIR}/toml_assert_off.h)
 target_compile_options(plant_fuzzer PRIVATE -O1 -g -fno-omit-frame-pointer
   -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-math-errno)
 target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -7,8 +7,8 @@
 // (AddressSanitizer, UndefinedBehaviorSanitizer), a hang (-timeout) or an
 // escaped non-standard exception is a finding.
 //
-// Built and run by scripts/fuzz.sh, seeded with reports/plants/ (not yet part
-// of the ctest suite: its clang build under the sanitizers costs minutes).
+// Built and run by scripts/fuzz.sh, seeded with reports/plants/; the ctest suite
+// runs it for 60 s ("fuzz: ..." in CMakeLists.txt; ~3 min of clang build first).
 #include <cstddef>
 #include <cstdint>
 #include <exception>

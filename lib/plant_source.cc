@@ -41,7 +41,9 @@ toml::table ToTomlTable(const nlohmann::ordered_json& j, const std::string& path
   toml::table t;
   for (const auto& [name, value] : j.items()) {
     const std::string key = path.empty() ? name : path + "." + name;
-    InsertValue(value, key, source, [&](auto&& node) { t.insert_or_assign(name, std::move(node)); });
+    // A named copy: clang before 16 cannot capture a structured binding (the fuzzer's build).
+    const std::string& entry = name;
+    InsertValue(value, key, source, [&](auto&& node) { t.insert_or_assign(entry, std::move(node)); });
   }
   return t;
 }
