@@ -33,34 +33,9 @@ struct TempDir : boundcheck::testing::TempDir {
   TempDir() : boundcheck::testing::TempDir("boundcheck_shard_test") {}
 };
 
-// The certifiable example plant with a small simulation (as in certify_test.cc).
-const std::string kPlant = R"(name = "small"
-[plant]
-A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
-B  = [[0.5], [0.0]]
-x0 = [1.0, 1.0]
-[disturbance]
-law = "gaussian"
-covariance = [[0.01, 0.0], [0.0, 0.01]]
-[controller]
-u_max = 2.48
-excitation = 0.4
-kappa = 2
-excitation_law = "uniform-ball"
-A0 = [[1.03, 1.64], [-0.97, -1.39]]
-B0 = [[1.15], [0.07]]
-[bmsb]
-k = 2
-gamma_sb = 0.01
-p = 0.05
-[bound]
-delta = 0.05
-epsilon = 5.98e-5
-[simulation]
-trials = 32
-horizon = 200
-seed = 3
-)";
+// The certifiable example plant with a small simulation (tests/test_support.h).
+const std::string kPlant = boundcheck::testing::SmallExamplePlant(R"(name = "small")",
+                                                                  "trials = 32\nhorizon = 200\nseed = 3\n");
 
 // A Monte Carlo probability check, a sample-based expectation check and a
 // deterministic search: the three kinds of part (simulation, samples, whole).
