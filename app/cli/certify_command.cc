@@ -301,10 +301,7 @@ int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& o
   } catch (const nlohmann::json::exception&) {
     throw InputError("merge: the options of the certify shards are not readable");
   }
-  const std::string source = j.value("source", "");
-  Problem problem = ParsePlantToml(h.plant, source.empty() ? h.plant_name : source);
-  problem.source_path = source;
-  problem.overrides = j.value("overrides", std::vector<std::string>{});
+  const Problem problem = ShardPlant(h, j);
   options.command_line = CommandLineAsTyped();
 #ifdef BOUNDCHECK_SOURCE_DIR
   options.source_dir = BOUNDCHECK_SOURCE_DIR;

@@ -309,12 +309,7 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
 int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   const auto start = std::chrono::steady_clock::now();
   const shard::RunHeader h = files.front().header;  // a copy: files move below
-  nlohmann::json o;
-  try {
-    o = nlohmann::json::parse(h.options);
-  } catch (const nlohmann::json::exception&) {
-    throw InputError("merge: the options of the check shards are not JSON");
-  }
+  const nlohmann::json o = ShardOptions(h, "check");
   CheckArgs a;
   a.claims = o.value("claims", std::vector<std::string>{});
   a.alpha = o.value("alpha", 0.05);
@@ -323,9 +318,7 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   a.seed = o.value("seed", std::uint64_t{1});
   a.scale = o.value("scale", 1.0);
   a.json = json;
-  Problem problem = ParsePlantToml(h.plant, o.value("source", h.plant_name));
-  problem.source_path = o.value("source", "");
-  problem.overrides = o.value("overrides", std::vector<std::string>{});
+  const Problem problem = ShardPlant(h, o);
   const checks::CheckContext ctx = ContextOf(a);
   shard::MergeSplit split(std::move(files));
   const CheckRun run = ExecuteChecks(a, ctx, problem, &split);

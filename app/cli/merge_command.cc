@@ -19,6 +19,7 @@
 #include "app/shard/shard_file.h"
 #include "app/shard/simulate_run.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 
 namespace boundcheck::cli {
 
@@ -90,6 +91,22 @@ void RegisterMerge(CLI::App& app, Action& action) {
   cmd->add_flag("--json", args.json, "print one JSON object (simulate, check)");
   cmd->add_option("--out", args.out, "report folder (certify; default: the run's)");
   cmd->callback([&action]() { action = []() { return RunMerge(args); }; });
+}
+
+nlohmann::json ShardOptions(const shard::RunHeader& h, const std::string& command) {
+  try {
+    return nlohmann::json::parse(h.options);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError("merge: the options of the " + command + " shards are not JSON");
+  }
+}
+
+Problem ShardPlant(const shard::RunHeader& h, const nlohmann::json& options) {
+  const std::string source = options.value("source", "");
+  Problem p = ParsePlantToml(h.plant, source.empty() ? h.plant_name : source);
+  p.source_path = source;
+  p.overrides = options.value("overrides", std::vector<std::string>{});
+  return p;
 }
 
 }  // namespace boundcheck::cli

@@ -7,7 +7,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "app/shard/shard_file.h"
+#include "lib/problem.h"
 
 namespace boundcheck::cli {
 
@@ -16,5 +19,12 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json);
 // certify_command.cc: the report folder of the shards' run into `out` ("":
 // the folder the run would have used); its exit code.
 int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& out);
+
+// The options the shards' `command` run recorded (RunHeader::options), as JSON;
+// InputError "merge: the options of the COMMAND shards are not JSON" otherwise.
+nlohmann::json ShardOptions(const shard::RunHeader& h, const std::string& command);
+// The plant as the shards' run used it: the stored text (--set already applied),
+// with the run's `source` path and `overrides` from its options.
+Problem ShardPlant(const shard::RunHeader& h, const nlohmann::json& options);
 
 }  // namespace boundcheck::cli

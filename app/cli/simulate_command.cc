@@ -20,6 +20,7 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
+#include "app/cli/merge_command.h"
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/cli/simulate_command.h"
@@ -325,19 +326,11 @@ void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::
 }
 
 Problem SimulateProblemOf(const shard::RunHeader& header) {
-  nlohmann::json o;
-  try {
-    o = nlohmann::json::parse(header.options);
-  } catch (const nlohmann::json::exception&) {
-    throw InputError("merge: the options of the simulate shards are not JSON");
-  }
+  const nlohmann::json o = ShardOptions(header, "simulate");
   SimulateArgs a;
   a.example = o.value("example", "");
   if (!a.example.empty()) return LoadProblem(a);
-  Problem p = ParsePlantToml(header.plant, o.value("source", header.plant_name));
-  p.source_path = o.value("source", "");
-  p.overrides = o.value("overrides", std::vector<std::string>{});
-  return p;
+  return ShardPlant(header, o);
 }
 
 void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) {
