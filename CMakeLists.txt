@@ -40,8 +40,10 @@ if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
   target_compile_options(boundcheck_warnings INTERFACE -march=native)
 endif()
 if(BOUNDCHECK_SANITIZE)
-  # -O1, no -march=native: at -O3 the instrumented lib/sim/kernel_fixed.cc alone
-  # takes 17+ minutes and 3.4 GB to compile (the last -O on the line wins).
+  # -O1, no -march=native: the sanitizer build's own light flags (at -O3 the
+  # instrumented fixed-size kernels took 17+ minutes and 3.4 GB each; at -O1 about a
+  # minute). The last -O on the line wins. scripts/sanitize.sh builds and runs the
+  # Catch2 tests this way (the ctest test "sanitize: ..." below).
   target_compile_options(boundcheck_warnings INTERFACE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
@@ -170,7 +172,7 @@ foreach(layer lib bounds checks app)
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)
-    catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900)
+    catch_discover_tests(test_${layer} TEST_PREFIX "${layer}: " PROPERTIES TIMEOUT 900 LABELS catch2)
   endif()
 endforeach()
 
@@ -229,6 +231,15 @@ add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   PROPERTIES PROCESSORS 2 TIMEOUT 1800)
+
+# The Catch2 tests of the four layers once more under AddressSanitizer and UBSan
+# (scripts/sanitize.sh: a build of its own in build/sanitize with the sanitizer
+# build's light flags, then `ctest -L catch2` there); a sanitizer report or a failing
+# test fails it. Its build and run take most of the CI time it adds (docs/architecture.md).
+add_test(NAME "sanitize: the Catch2 tests under ASan+UBSan (-O1 build of their own)"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/sanitize.sh ${PROJECT_BINARY_DIR}/sanitize)
+set_tests_properties("sanitize: the Catch2 tests under ASan+UBSan (-O1 build of their own)"
+  PROPERTIES PROCESSORS 2 TIMEOUT 3000)
 
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and

@@ -4,9 +4,11 @@
 //   2. `boundcheck merge` of 2 simulate shards against the time of the run
 //      the shards make up.
 // Wall time of the whole commands, as a user sees them (process start, MPI
-// start-up, the exchange of the parts and the output included). 1-process and
-// 2-rank runs alternate (5 pairs, best of each), so load from other jobs hits
-// both alike. `bench_mpi 0.25` runs everything 4x shorter.
+// start-up, the exchange of the parts and the output included); beside it the
+// start-up alone (`mpirun -np 2 boundcheck-mpi --version` against `boundcheck
+// --version`), which a longer run pays once. 1-process and 2-rank runs alternate
+// (5 pairs, best of each), so load from other jobs hits both alike. The run is
+// about 5 s per command at 2.4e8 steps/s; `bench_mpi 0.1` runs everything 10x shorter.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -42,7 +44,7 @@ int main(int argc, char** argv) {
   const double scale = argc > 1 ? std::atof(argv[1]) : 1.0;
   const std::string bc = BOUNDCHECK_BINARY;
   const std::string mpi = BOUNDCHECK_MPI_BINARY;
-  const auto trials = static_cast<long long>(std::max(64.0, 8192 * scale));
+  const auto trials = static_cast<long long>(std::max(64.0, 65536 * scale));
   const long long horizon = 20000;
   const std::string sim =
       fmt::format("simulate --example plant1 --trials {} --horizon {} --json", trials, horizon);
@@ -58,6 +60,13 @@ int main(int argc, char** argv) {
     const std::string mpirun = fmt::format(
         "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 {} --oversubscribe -np 2 {}",
         MPIEXEC_BINARY, mpi);
+    double start_one = 1e300, start_two = 1e300;
+    for (int pair = 0; pair < 5; ++pair) {
+      start_one = std::min(start_one, TimeCommand(bc + " --version"));
+      start_two = std::min(start_two, TimeCommand(mpirun + " --version"));
+    }
+    std::printf("start-up alone: boundcheck %.3f s, mpirun -np 2 boundcheck-mpi %.3f s\n",
+                start_one, start_two);
     double one = 1e300, two = 1e300, lo = 1e300, hi = 0.0;
     for (int pair = 0; pair < 5; ++pair) {
       const double a = TimeCommand(bc + " " + sim + " --threads 2");
@@ -71,6 +80,8 @@ int main(int argc, char** argv) {
     std::printf("2 MPI ranks x 1 thread: %.3g steps/s (%.2f s)\n", steps / two, two);
     std::printf("ratio (2 ranks / 2 threads): %.2f (pairs %.2f-%.2f); target >= 0.9: %s\n",
                 one / two, lo, hi, one / two >= 0.9 ? "met" : "NOT met");
+    std::printf("the same ratio without the start-up of each (the work, exchange and output): %.2f\n",
+                (one - start_one) / (two - start_two));
   }
 
   const std::filesystem::path dir =

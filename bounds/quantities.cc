@@ -57,6 +57,14 @@ namespace {
 void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
                               const Quantities* plant_part, Quantities& q);
 
+// The note ComputeBmsbAndDownstream leaves when the certificate search finds nothing.
+constexpr const char* kNoUsableCertificate = "BMSB certificate: none usable: ";
+
+// QuantitiesOptions::on_phase, when set.
+void Phase(const QuantitiesOptions& options, int phase, std::string_view what) {
+  if (options.on_phase) options.on_phase(phase, what);
+}
+
 // Hand-given BMSB constants: the certificate at the given (k, Gamma_sb) and the
 // certified alternative (quantities.h, bmsb_at_given / bmsb_certified). `plant_part`:
 // q as it was before the BMSB constants, which the alternative shares (it differs
@@ -99,6 +107,13 @@ void CertifyGivenBmsb(const Problem& problem, bool alternative_too, const Quanti
     // (reachability, perturbation, noise constants, design queries): the same numbers.
     Quantities alt = *plant_part;
     ComputeBmsbAndDownstream(alternative, {}, nullptr, alt);
+    if (!alt.bmsb_p) {  // the search found no usable certificate (its note says why)
+      q.bmsb_certificate_refused = "no certified alternative";
+      for (const std::string& note : alt.notes) {
+        if (note.rfind(kNoUsableCertificate, 0) == 0) q.bmsb_certificate_refused += ": " + note;
+      }
+      return;
+    }
     q.bmsb_certified = std::make_shared<const Quantities>(std::move(alt));
   } catch (const NumericalError& e) {
     q.bmsb_certificate_refused = std::string("no certified alternative: ") + e.what();
@@ -107,7 +122,52 @@ void CertifyGivenBmsb(const Problem& problem, bool alternative_too, const Quanti
 
 }  // namespace
 
+namespace {
+
+// The plant-file keys each part of ComputeQuantities reads (the parts of
+// QuantitiesOptions::on_phase, 1-based): a numerical failure inside a part names them.
+constexpr const char* kPhaseKeys[kQuantityPhases + 1] = {
+    "'plant.A', 'plant.B', 'controller.kappa'",
+    "'plant.A', 'plant.B', 'controller.kappa'",
+    "'plant.A', 'plant.B', 'controller.kappa'",
+    "'plant.A', 'plant.B', 'controller.kappa', 'controller.excitation', 'disturbance.covariance'",
+    "'controller.u_max', 'controller.excitation', 'plant.A', 'plant.B', 'disturbance.covariance'",
+    "'plant.A', 'plant.B', 'plant.x0', 'controller.u_max', 'controller.excitation', "
+    "'disturbance.covariance', 'bound.delta', 'bound.epsilon', [bmsb]",
+    "'plant.A', 'plant.B', 'plant.x0', 'controller.u_max', 'controller.excitation', "
+    "'disturbance.covariance', 'bound.delta', 'bound.epsilon', [bound.constants]"};
+
+Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOptions& options);
+
+}  // namespace
+
 Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& options) {
+  int phase = 0;
+  std::string what;
+  QuantitiesOptions tracked = options;
+  tracked.on_phase = [&](int p, std::string_view w) {
+    phase = p;
+    what = w;
+    if (options.on_phase) options.on_phase(p, w);
+  };
+  try {
+    return ComputeQuantitiesParts(problem, tracked);
+  } catch (const NumericalError& e) {
+    // In the parser's shape (the command prefixes the plant file): the keys involved,
+    // what could not be computed, and why.
+    throw NumericalError(
+        fmt::format("keys {}: {} could not be computed: {}. Values this far from the unit "
+                    "scale are outside what boundcheck computes (docs/plant-file.md, "
+                    "\"Admissible ranges\")",
+                    kPhaseKeys[phase], phase == 0 ? std::string("the quantities") : what,
+                    e.what()),
+        e.best_value());
+  }
+}
+
+namespace {
+
+Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOptions& options) {
   Quantities q;
   AddErrata(q);
   q.n = problem.n();
@@ -116,6 +176,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   const double D = problem.D();
 
   // --- Reachability (assump:reachable) -------------------------------------
+  Phase(options, 1, "reachability (R_κ, its SVD)");
   const Reachability r = ComputeReachability(problem.A, problem.B, problem.kappa);
   q.controllability_index = r.controllability_index;
   q.rank_R = r.rank;
@@ -164,6 +225,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   }
 
   // --- Perturbation (lemma:control-error) ----------------------------------
+  Phase(options, 2, "perturbation constants (q-functions, m_q, M_q)");
   const PerturbationConstants pc = ComputePerturbationConstants(problem.A, problem.B, problem.kappa);
   if (pc.defined) {
     q.q3 = pc.q3;
@@ -176,6 +238,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   }
 
   // --- Noise ------------------------------------------------------------------
+  Phase(options, 3, "noise constants (M_W̄, M_V̄)");
   const NoiseConstants nc = ComputeNoiseConstants(problem, r.R);
   q.M_Wbar = nc.M_Wbar;
   q.M_Vbar = nc.M_Vbar;
@@ -188,6 +251,7 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   q.M_Vbar_error = nc.v_detail.error_estimate;
 
   // --- Assumption 3 of the issue = assump:large-sat-level ----------------------
+  Phase(options, 4, "assump:large-sat-level and the smallest admissible u_max");
   q.assumption3_margin = D / r.norm_R_pinv - nc.M_Vbar - nc.M_Wbar;
   const bool large_sat = q.assumption3_margin > 0.0;
   q.min_u_max_fixed_C = SmallestUmaxAtFixedC(problem.C, r.norm_R_pinv, nc.M_Vbar, nc.M_Wbar);
@@ -224,14 +288,16 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   return q;
 }
 
-namespace {
-
 // Everything from the BMSB constants on, into q holding the plant part (everything
 // above); plant_part: a copy of that (the certified alternative starts from it).
 void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
                               const Quantities* plant_part, Quantities& q) {
   const bool large_sat = q.assumption3_margin > 0.0;
   // --- BMSB constants (assump:bmsb) -------------------------------------------
+  Phase(options, 5,
+        problem.bmsb.certify || options.certified_alternative
+            ? "BMSB constants (assump:bmsb: the certificate search)"
+            : "BMSB constants (assump:bmsb)");
   // certify = true wins over constants given in the same [bmsb] table
   // (docs/bmsb-certificate.md, "Wiring into the product").
   if (problem.bmsb.certify) {
@@ -252,33 +318,54 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
         ctx.epsilon = eps;
       }
     }
-    BmsbSelection sel = SelectBmsb(problem, ctx);
-    const BmsbCertificate& c = sel.certificate;
-    q.bmsb_k = c.k;
-    q.Gamma_sb = c.GammaSb(q.n);
-    q.bmsb_p = c.p;
-    q.bmsb_source = "certified";
-    q.assumptions.push_back(
-        {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
-         fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
-                     "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
-                     "minimise {} = {:.6g}",
-                     c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
-                     sel.target_value),
-         true});
-    if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
-      q.notes.push_back(
-          "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
-          "(the certificate wins)");
+    BmsbSelection sel;
+    bool certified = true;
+    try {
+      sel = SelectBmsb(problem, ctx);
+    } catch (const NumericalError& e) {
+      certified = false;
+      // No candidate had a finite target: every certified p gives a T_0 (or the target
+      // asked for) beyond what is representable, e.g. an excitation C far below the
+      // noise or a u_max far above it. A result, not a failure: assump:bmsb is not
+      // certified, so e, T_0 and the bound are undefined and the theorem does not apply.
+      q.bmsb_source = "certified";
+      q.assumptions.push_back(
+          {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", false, std::nullopt,
+           fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
+                       "{} ({}); the keys it depends on: controller.excitation, "
+                       "controller.u_max, disturbance.covariance, plant.A, plant.B, bound.delta",
+                       problem.bmsb.target, e.what()),
+           true});
+      q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
     }
-    if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
-    q.notes.push_back(fmt::format(
-        "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
-        "default form of docs/bmsb-certificate.md (f = {}, n_b = {})",
-        sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
-        sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
-        c.block_starts));
-    q.bmsb_selection = std::move(sel);
+    if (certified) {
+      const BmsbCertificate& c = sel.certificate;
+      q.bmsb_k = c.k;
+      q.Gamma_sb = c.GammaSb(q.n);
+      q.bmsb_p = c.p;
+      q.bmsb_source = "certified";
+      q.assumptions.push_back(
+          {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
+           fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
+                       "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
+                       "minimise {} = {:.6g}",
+                       c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
+                       sel.target_value),
+           true});
+      if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
+        q.notes.push_back(
+            "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
+            "(the certificate wins)");
+      }
+      if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
+      q.notes.push_back(fmt::format(
+          "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
+          "default form of docs/bmsb-certificate.md (f = {}, n_b = {})",
+          sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
+          sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
+          c.block_starts));
+      q.bmsb_selection = std::move(sel);
+    }
   } else if (problem.bmsb.given()) {
     q.bmsb_k = *problem.bmsb.k;
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
@@ -311,6 +398,7 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
   }
 
   // --- Drift -------------------------------------------------------------------
+  Phase(options, 6, "drift and estimation constants (λ(ε), β(ε), T_0, τ_0', K, N_1..N_3)");
   if (!q.M_q) return;
   const DriftInputs drift = *DriftInputsOf(problem, q);
   if (large_sat) {

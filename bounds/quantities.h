@@ -6,8 +6,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -128,7 +130,14 @@ struct QuantitiesOptions {
   // a second). `bounds`, `certify` and the assump:bmsb/certificate check ask for it;
   // the certificate at the given constants (bmsb_at_given) is always computed.
   bool certified_alternative = false;
+  // Called as each part of the computation begins, with its 1-based position among
+  // kQuantityPhases parts and what it computes ("noise constants (M_W̄, M_V̄)"); the
+  // command shows it as progress on large plants. Never changes a result.
+  std::function<void(int phase, std::string_view what)> on_phase = nullptr;
 };
+
+// The number of parts ComputeQuantities reports through QuantitiesOptions::on_phase.
+inline constexpr int kQuantityPhases = 6;
 
 // Computes everything; never throws for a plant that fails an assumption
 // (that is a result), only for invalid input or a numerical failure.

@@ -8,6 +8,7 @@
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
+#include "app/cli/progress_line.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
@@ -29,7 +30,13 @@ void RegisterBounds(CLI::App& app, Action& action) {
       const Problem problem = LoadPlant(plant_path, sets);
       bounds::Quantities q;
       GuardPlantCommand(plant_path, "", [&] {
-        q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+        // Large plants take minutes (docs/bounds-cost.md): say which part runs.
+        PhaseProgress progress("boundcheck bounds");
+        bounds::QuantitiesOptions options{.certified_alternative = true};
+        options.on_phase = [&progress](int phase, std::string_view what) {
+          progress.Phase(phase, bounds::kQuantityPhases, std::string(what));
+        };
+        q = bounds::ComputeQuantities(problem, options);
         return 0;
       });
       if (json) {

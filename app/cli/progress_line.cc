@@ -76,4 +76,73 @@ void ProgressLine::Done() {
   shown_ = false;
 }
 
+PhaseProgress::PhaseProgress(std::string what)
+    : what_(std::move(what)),
+      terminal_(isatty(fileno(stderr)) != 0),
+      delay_(kDelaySeconds),
+      interval_(kPlainIntervalSeconds),
+      start_(std::chrono::steady_clock::now()) {
+  if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
+    return;  // no thread, nothing printed
+  }
+  if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
+    char* end = nullptr;
+    const double s = std::strtod(env, &end);
+    if (end != env && s >= 0.0) delay_ = interval_ = s;
+  }
+  thread_ = std::thread([this] { Run(); });
+}
+
+PhaseProgress::~PhaseProgress() {
+  {
+    const std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  if (shown_) {
+    std::fprintf(stderr, "\r\033[K");
+    std::fflush(stderr);
+  }
+}
+
+double PhaseProgress::Elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void PhaseProgress::Phase(int index, int count, std::string text) {
+  const std::lock_guard lock(mutex_);
+  index_ = index;
+  count_ = count;
+  text_ = std::move(text);
+  printed_phase_ = false;
+  if (thread_.joinable()) PrintLocked();
+}
+
+void PhaseProgress::Run() {
+  std::unique_lock lock(mutex_);
+  while (!stop_) {
+    wake_.wait_for(lock, std::chrono::milliseconds(250));
+    if (!stop_) PrintLocked();
+  }
+}
+
+void PhaseProgress::PrintLocked() {
+  const double elapsed = Elapsed();
+  if (elapsed < delay_ || index_ == 0) return;
+  if (terminal_) {
+    std::fprintf(stderr, "\r\033[K%s: part %d of %d, %s, %s", what_.c_str(), index_, count_,
+                 text_.c_str(), Seconds(elapsed).c_str());
+    shown_ = true;
+  } else {
+    const bool due = !printed_phase_ || last_ < 0.0 || elapsed - last_ >= interval_;
+    if (!due) return;
+    std::fprintf(stderr, "%s: part %d of %d%s: %s, %s elapsed\n", what_.c_str(), index_, count_,
+                 printed_phase_ ? " still running" : "", text_.c_str(), Seconds(elapsed).c_str());
+    printed_phase_ = true;
+    last_ = elapsed;
+  }
+  std::fflush(stderr);
+}
+
 }  // namespace boundcheck::cli

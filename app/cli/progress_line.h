@@ -8,7 +8,10 @@
 // never changes a result.
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 
 namespace boundcheck::cli {
 
@@ -30,6 +33,37 @@ class ProgressLine {
   double last_ = -1.0;
   bool shown_ = false;
   std::chrono::steady_clock::time_point start_;
+};
+
+// Progress of a computation made of parts of unknown length (`bounds`: the parts of
+// bounds::ComputeQuantities). After the same delay as ProgressLine: on a terminal one line
+// redrawn in place, "WHAT: part 3 of 6, noise constants (M_W̄, M_V̄), 14 s"; off a terminal
+// a plain line when a part begins and every interval while it runs (same environment
+// variables as ProgressLine). A thread of its own keeps the elapsed time moving while a
+// part runs; Phase may be called from any one thread.
+class PhaseProgress {
+ public:
+  explicit PhaseProgress(std::string what);
+  ~PhaseProgress();  // stops the thread and clears the terminal line
+  PhaseProgress(const PhaseProgress&) = delete;
+  PhaseProgress& operator=(const PhaseProgress&) = delete;
+  void Phase(int index, int count, std::string text);
+
+ private:
+  void Run();
+  void PrintLocked();
+  double Elapsed() const;
+  std::string what_;
+  bool terminal_;
+  double delay_, interval_;
+  std::chrono::steady_clock::time_point start_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false, shown_ = false, printed_phase_ = true;
+  int index_ = 0, count_ = 0;
+  std::string text_;
+  double last_ = -1.0;
+  std::thread thread_;
 };
 
 }  // namespace boundcheck::cli

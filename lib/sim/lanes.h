@@ -10,8 +10,12 @@
 // tests/lib/sim_lanes_test.cc).
 //
 // Backends: AVX-512 F+DQ intrinsics (two 512-bit registers per pack) when the
-// compiler targets them, otherwise plain 16-iteration loops (vectorised by the
-// compiler as far as the target allows). Both give the same bits.
+// compiler targets them; AVX2+FMA intrinsics (four 256-bit registers) when it
+// targets those; otherwise plain 16-iteration loops (vectorised by the compiler as
+// far as the target allows). All give the same bits. The AVX2 backend exists for
+// build time as much as for speed: with the loops, GCC 12 spends over 10 minutes
+// of -O3 on each fully unrolled fixed-size kernel for an AVX2 target
+// (lib/sim/kernel_fixed_5x2.cc), vectorising what the intrinsics state directly.
 
 #include <bit>
 #include <cmath>
@@ -21,8 +25,14 @@
 #if defined(__AVX512F__) && defined(__AVX512DQ__)
 #include <immintrin.h>
 #define BOUNDCHECK_SIM_AVX512 1
+#define BOUNDCHECK_SIM_AVX2 0
+#elif defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define BOUNDCHECK_SIM_AVX512 0
+#define BOUNDCHECK_SIM_AVX2 1
 #else
 #define BOUNDCHECK_SIM_AVX512 0
+#define BOUNDCHECK_SIM_AVX2 0
 #endif
 
 #define BC_PACK_INLINE [[gnu::always_inline]] inline
@@ -131,6 +141,141 @@ BC_PACK_INLINE Pu SelectU(LaneMask m, Pu a, Pu b) {
 BC_PACK_INLINE Pd ToDouble(Pu a) { return {_mm512_cvtepi64_pd(a.lo), _mm512_cvtepi64_pd(a.hi)}; }
 BC_PACK_INLINE Pu AsBits(Pd a) { return {_mm512_castpd_si512(a.lo), _mm512_castpd_si512(a.hi)}; }
 BC_PACK_INLINE Pd FromBits(Pu a) { return {_mm512_castsi512_pd(a.lo), _mm512_castsi512_pd(a.hi)}; }
+
+#elif BOUNDCHECK_SIM_AVX2  // four 256-bit registers per pack; lane l is element l % 4 of r[l / 4]
+
+struct Pd {
+  __m256d r[4];
+};
+struct Pu {
+  __m256i r[4];
+};
+
+// Applies `expr` (in terms of the register index k) to each of the four registers.
+#define BC_PACK4(T, expr)                         \
+  T out;                                          \
+  for (int k = 0; k < 4; ++k) out.r[k] = (expr); \
+  return out
+
+BC_PACK_INLINE Pd Splat(double x) {
+  const __m256d v = _mm256_set1_pd(x);
+  return {{v, v, v, v}};
+}
+BC_PACK_INLINE Pd Load(const double* p) { BC_PACK4(Pd, _mm256_loadu_pd(p + 4 * k)); }
+BC_PACK_INLINE void Store(double* p, Pd a) {
+  for (int k = 0; k < 4; ++k) _mm256_storeu_pd(p + 4 * k, a.r[k]);
+}
+BC_PACK_INLINE Pd operator+(Pd a, Pd b) { BC_PACK4(Pd, _mm256_add_pd(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pd operator-(Pd a, Pd b) { BC_PACK4(Pd, _mm256_sub_pd(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pd operator*(Pd a, Pd b) { BC_PACK4(Pd, _mm256_mul_pd(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pd operator/(Pd a, Pd b) { BC_PACK4(Pd, _mm256_div_pd(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pd operator-(Pd a) {
+  const __m256d s = _mm256_castsi256_pd(_mm256_set1_epi64x(static_cast<long long>(0x8000000000000000ull)));
+  BC_PACK4(Pd, _mm256_xor_pd(a.r[k], s));
+}
+// fma(a, b, c) = a b + c rounded once (std::fma).
+BC_PACK_INLINE Pd Fma(Pd a, Pd b, Pd c) { BC_PACK4(Pd, _mm256_fmadd_pd(a.r[k], b.r[k], c.r[k])); }
+BC_PACK_INLINE Pd Sqrt(Pd a) { BC_PACK4(Pd, _mm256_sqrt_pd(a.r[k])); }
+// std::max(a, b) = (a < b) ? b : a, also for NaN and signed zeros (MAXPD(x, y)
+// returns y unless x > y).
+BC_PACK_INLINE Pd Max(Pd a, Pd b) { BC_PACK4(Pd, _mm256_max_pd(b.r[k], a.r[k])); }
+BC_PACK_INLINE Pd Abs(Pd a) {
+  const __m256d m = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7FFFFFFFFFFFFFFFll));
+  BC_PACK4(Pd, _mm256_and_pd(a.r[k], m));
+}
+
+#define BC_PACK_CMP(name, pred)                                                              \
+  BC_PACK_INLINE LaneMask name(Pd a, Pd b) {                                                 \
+    LaneMask m = 0;                                                                          \
+    for (int k = 0; k < 4; ++k)                                                              \
+      m |= static_cast<LaneMask>(_mm256_movemask_pd(_mm256_cmp_pd(a.r[k], b.r[k], pred)))    \
+           << (4 * k);                                                                       \
+    return m;                                                                                \
+  }
+BC_PACK_CMP(Less, _CMP_LT_OQ)        // a < b (false for NaN)
+BC_PACK_CMP(LessEq, _CMP_LE_OQ)      // a <= b
+BC_PACK_CMP(Greater, _CMP_GT_OQ)     // a > b
+BC_PACK_CMP(NotLessEq, _CMP_NLE_UQ)  // !(a <= b) (true for NaN)
+#undef BC_PACK_CMP
+
+// All-ones in the 64-bit elements of register k whose lane bit is set in m.
+BC_PACK_INLINE __m256i MaskVector(LaneMask m, int k) {
+  const __m256i bits = _mm256_setr_epi64x(1, 2, 4, 8);
+  const __m256i v = _mm256_set1_epi64x(static_cast<long long>((m >> (4 * k)) & 0xFu));
+  return _mm256_cmpeq_epi64(_mm256_and_si256(v, bits), bits);
+}
+// m ? a : b per lane.
+BC_PACK_INLINE Pd Select(LaneMask m, Pd a, Pd b) {
+  BC_PACK4(Pd, _mm256_blendv_pd(b.r[k], a.r[k], _mm256_castsi256_pd(MaskVector(m, k))));
+}
+
+BC_PACK_INLINE Pu SplatU(std::uint64_t x) {
+  const __m256i v = _mm256_set1_epi64x(static_cast<long long>(x));
+  return {{v, v, v, v}};
+}
+BC_PACK_INLINE Pu LoadU(const std::uint64_t* p) {
+  BC_PACK4(Pu, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 4 * k)));
+}
+BC_PACK_INLINE void StoreU(std::uint64_t* p, Pu a) {
+  for (int k = 0; k < 4; ++k) _mm256_storeu_si256(reinterpret_cast<__m256i*>(p + 4 * k), a.r[k]);
+}
+BC_PACK_INLINE Pu operator+(Pu a, Pu b) { BC_PACK4(Pu, _mm256_add_epi64(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pu operator-(Pu a, Pu b) { BC_PACK4(Pu, _mm256_sub_epi64(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pu operator^(Pu a, Pu b) { BC_PACK4(Pu, _mm256_xor_si256(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pu operator&(Pu a, Pu b) { BC_PACK4(Pu, _mm256_and_si256(a.r[k], b.r[k])); }
+BC_PACK_INLINE Pu operator|(Pu a, Pu b) { BC_PACK4(Pu, _mm256_or_si256(a.r[k], b.r[k])); }
+// a ^ b ^ c
+BC_PACK_INLINE Pu Xor3(Pu a, Pu b, Pu c) { return a ^ b ^ c; }
+template <int S>
+BC_PACK_INLINE Pu Shr(Pu a) {
+  BC_PACK4(Pu, _mm256_srli_epi64(a.r[k], S));
+}
+template <int S>
+BC_PACK_INLINE Pu Shl(Pu a) {
+  BC_PACK4(Pu, _mm256_slli_epi64(a.r[k], S));
+}
+// (a mod 2^32) (b mod 2^32), the full 64-bit product.
+BC_PACK_INLINE Pu MulLow32(Pu a, Pu b) { BC_PACK4(Pu, _mm256_mul_epu32(a.r[k], b.r[k])); }
+// a > b as unsigned 64-bit integers (signed compare after flipping the sign bits).
+BC_PACK_INLINE LaneMask GreaterU(Pu a, Pu b) {
+  const __m256i s = _mm256_set1_epi64x(static_cast<long long>(0x8000000000000000ull));
+  LaneMask m = 0;
+  for (int k = 0; k < 4; ++k) {
+    const __m256i gt = _mm256_cmpgt_epi64(_mm256_xor_si256(a.r[k], s), _mm256_xor_si256(b.r[k], s));
+    m |= static_cast<LaneMask>(_mm256_movemask_pd(_mm256_castsi256_pd(gt))) << (4 * k);
+  }
+  return m;
+}
+BC_PACK_INLINE Pu SelectU(LaneMask m, Pu a, Pu b) {
+  BC_PACK4(Pu, _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(b.r[k]),
+                                                    _mm256_castsi256_pd(a.r[k]),
+                                                    _mm256_castsi256_pd(MaskVector(m, k)))));
+}
+// static_cast<double>(static_cast<std::int64_t>(a)) per lane, which AVX2 has no
+// instruction for: a = h 2^32 + l with h the signed high half and l the unsigned low
+// half; both convert exactly (2^52 + l and 2^52 + 2^31 + h are doubles whose low bits
+// are l and h + 2^31), h 2^32 is exact, and the fma rounds h 2^32 + l once, to nearest
+// even as the scalar conversion does (tested against it in tests/lib/sim_lanes_test.cc).
+BC_PACK_INLINE Pd ToDouble(Pu a) {
+  const __m256i magic = _mm256_set1_epi64x(0x4330000000000000ll);  // the bits of 2^52
+  const __m256i low32 = _mm256_set1_epi64x(0xFFFFFFFFll);
+  const __m256i bit31 = _mm256_set1_epi64x(0x80000000ll);
+  const __m256d two52 = _mm256_set1_pd(4503599627370496.0);            // 2^52
+  const __m256d two52_31 = _mm256_set1_pd(4503599627370496.0 + 2147483648.0);  // 2^52 + 2^31
+  const __m256d two32 = _mm256_set1_pd(4294967296.0);
+  Pd out;
+  for (int k = 0; k < 4; ++k) {
+    const __m256d l = _mm256_sub_pd(
+        _mm256_castsi256_pd(_mm256_or_si256(_mm256_and_si256(a.r[k], low32), magic)), two52);
+    const __m256i h_biased = _mm256_xor_si256(_mm256_srli_epi64(a.r[k], 32), bit31);
+    const __m256d h = _mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(h_biased, magic)), two52_31);
+    out.r[k] = _mm256_fmadd_pd(h, two32, l);
+  }
+  return out;
+}
+BC_PACK_INLINE Pu AsBits(Pd a) { BC_PACK4(Pu, _mm256_castpd_si256(a.r[k])); }
+BC_PACK_INLINE Pd FromBits(Pu a) { BC_PACK4(Pd, _mm256_castsi256_pd(a.r[k])); }
+#undef BC_PACK4
 
 #else  // portable backend: loops over the 16 lanes
 

@@ -511,3 +511,62 @@ TEST_CASE("APlantFileThatIsADeviceOrAPipeIsRefusedNotReadForever", "[safety][lim
     CHECK(r.err.find(path + ": cannot read the plant file: it is not a regular file") != std::string::npos);
   }
 }
+
+TEST_CASE("BoundsShowsWhichPartRunsOffATerminalAndNothingOnStdout", "[safety][limits][progress]") {
+  TempDir tmp;
+  WriteFile(tmp / "p.toml", Plant("name = \"p\""));
+  const std::string p = (tmp / "p.toml").string();
+  const Run quiet = Boundcheck("bounds " + p + " --json", "BOUNDCHECK_PROGRESS=off");
+  const Run shown = Boundcheck("bounds " + p + " --json", "BOUNDCHECK_PROGRESS_SECONDS=0");
+  INFO(shown.err);
+  REQUIRE(quiet.rc == 0);
+  REQUIRE(shown.rc == 0);
+  CHECK(quiet.err.empty());
+  // One plain line per part, in order, on stderr only; stdout is the same.
+  std::size_t at = 0;
+  for (int part = 1; part <= 6; ++part) {
+    const std::size_t next = shown.err.find(fmt::format("boundcheck bounds: part {} of 6: ", part), at);
+    CHECK(next != std::string::npos);
+    if (next != std::string::npos) at = next;
+  }
+  CHECK(shown.err.find("part 3 of 6: noise constants") != std::string::npos);
+  CHECK(shown.err.find('\r') == std::string::npos);
+  CHECK(quiet.out == shown.out);
+}
+
+// Representable values far from the unit scale: the BMSB certificate finding nothing
+// usable is a result (assump:bmsb not certified, exit 4 for certify), and what the
+// bounds cannot compute is exit 3 naming the file and the keys involved.
+TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safety][ranges]") {
+  TempDir tmp;
+  const std::string p = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example-certified.toml";
+  {
+    const Run r = Boundcheck("bounds " + p + " --json --set controller.u_max=2.48e6");
+    INFO(r.err);
+    REQUIRE(r.rc == 0);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    bool seen = false;
+    for (const auto& a : j["assumptions"]) {
+      if (a["id"] != "assump:bmsb") continue;
+      seen = true;
+      CHECK(a["holds"] == false);
+      CHECK(a["detail"].get<std::string>().find("NOT certified") != std::string::npos);
+    }
+    CHECK(seen);
+    const Run c = Boundcheck("certify " + p + " --set controller.u_max=2.48e6 --no-checks --trials 8 "
+                             "--horizon 50 --out " + (tmp / "rep").string());
+    INFO(c.err);
+    CHECK(c.rc == 4);
+  }
+  const std::vector<std::pair<std::string, std::string>> named = {
+      {"plant.B=[[1e4],[0]]", "noise constants (M_W̄, M_V̄) could not be computed"},
+      {"plant.B=[[1e-99],[0]]", "perturbation constants (q-functions, m_q, M_q) could not be computed"}};
+  for (const auto& [set, what] : named) {
+    const Run r = Boundcheck("bounds " + p + " --set '" + set + "'");
+    INFO(set << ": " << r.err);
+    CHECK(r.rc == 3);
+    CHECK(r.err.find(p + ": keys 'plant.A', 'plant.B', 'controller.kappa'") != std::string::npos);
+    CHECK(r.err.find(what) != std::string::npos);
+    CHECK(r.err.find("docs/plant-file.md") != std::string::npos);
+  }
+}

@@ -4,6 +4,7 @@
 // the exact routines, with their certificates rejecting ill-conditioned cases.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -156,6 +157,47 @@ TEST_CASE("PackOperationsKeepScalarSemanticsForNanAndSignedZero", "[sim]") {
   // Fma is fused: (1 + 2^-30)^2 - (1 + 2^-29) = 2^-60 exactly.
   const Pd x = Splat(1.0 + 0x1p-30);
   CHECK(Lanes(Fma(x, x, Splat(-(1.0 + 0x1p-29))))[3] == 0x1p-60);
+}
+
+// The integer operations and the int64 -> double conversion on every backend
+// (AVX-512, AVX2, loops) equal the scalar operations, including the conversions
+// that round (|a| > 2^53, ties to even) and the ends of the range.
+TEST_CASE("PackIntegerOperationsAndConversionEqualTheScalarOnes", "[sim]") {
+  std::vector<std::uint64_t> values = {0u, 1u, 0xFFFFFFFFu, 0x100000000u, (1ull << 53) + 1u,
+                                       (1ull << 53) + 3u, (1ull << 54) + 2u, (1ull << 63) - 1u,
+                                       1ull << 63, (1ull << 63) + 1u, ~0ull, ~0ull - 0x7FFu,
+                                       0x8000000080000000ull, 0x7FFFFFFF80000000ull};
+  std::uint64_t x = 0x9E3779B97F4A7C15ull;  // and a splitmix-style sequence
+  while (values.size() < 8 * L) {
+    x += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    values.push_back((z ^ (z >> 31)) >> (z % 40));  // magnitudes from 2^24 to 2^64
+  }
+  for (std::size_t base = 0; base + 2 * L <= values.size(); base += L) {
+    alignas(64) std::uint64_t a[L], b[L];
+    for (int l = 0; l < L; ++l) a[l] = values[base + l], b[l] = values[base + L + l];
+    const Pu pa = LoadU(a), pb = LoadU(b);
+    const Pd conv = ToDouble(pa);
+    const Pu prod = MulLow32(pa, pb), sum = pa + pb, diff = pa - pb, x3 = Xor3(pa, pb, sum);
+    const Pu shifted = Shr<11>(pa) | Shl<7>(pb);
+    const LaneMask gt = GreaterU(pa, pb);
+    const Pu sel = SelectU(gt, pa, pb);
+    const Pu neg = AsBits(-FromBits(pa)), ab = AsBits(Abs(FromBits(pb)));
+    for (int l = 0; l < L; ++l) {
+      INFO("a = " << a[l] << ", b = " << b[l]);
+      CHECK(SameBits(Lanes(conv)[l], static_cast<double>(static_cast<std::int64_t>(a[l]))));
+      CHECK(LanesU(prod)[l] == (a[l] & 0xFFFFFFFFu) * (b[l] & 0xFFFFFFFFu));
+      CHECK(LanesU(sum)[l] == a[l] + b[l]);
+      CHECK(LanesU(diff)[l] == a[l] - b[l]);
+      CHECK(LanesU(x3)[l] == (a[l] ^ b[l] ^ (a[l] + b[l])));
+      CHECK(LanesU(shifted)[l] == ((a[l] >> 11) | (b[l] << 7)));
+      CHECK(((gt >> l) & 1u) == static_cast<LaneMask>(a[l] > b[l]));
+      CHECK(LanesU(sel)[l] == std::max(a[l], b[l]));
+      CHECK(LanesU(neg)[l] == (a[l] ^ (1ull << 63)));
+      CHECK(LanesU(ab)[l] == (b[l] & ~(1ull << 63)));
+    }
+  }
 }
 
 // Random orthogonal d x d matrix (QR of a Gaussian matrix from a fixed stream).
