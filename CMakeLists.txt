@@ -33,6 +33,7 @@ include(cmake/BoundcheckEigenAlignment.cmake)
 
 add_library(boundcheck_warnings INTERFACE)
 target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter
+  -Werror=switch            # a switch over an enum (a noise law, lib/noise_law.h) misses a case
   -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen AVX-512 kernels
   -Wno-restrict             # GCC 12 false positive on std::string concatenation (PR 105329)
   -fno-math-errno)          # no errno from sqrt/log: lets loops calling std::sqrt vectorise (lib/sim)

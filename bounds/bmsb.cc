@@ -497,19 +497,21 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
 }
 
 BmsbPlant BmsbPlantOf(const Problem& problem) {
-  if (problem.w_law != DisturbanceLaw::kGaussian) {
+  // The laws the certificate handles: DisturbanceLawInfo / ExcitationLawInfo
+  // ::bmsb_certificate (lib/noise_law.h).
+  if (!Describe(problem.w_law).bmsb_certificate) {
     throw InputError(fmt::format(
-        "CertifyBmsb: the disturbance law is {}, but must be gaussian (the certificate uses W "
+        "CertifyBmsb: the disturbance law is {}, but must be {} (the certificate uses W "
         "symmetric and unimodal along every direction, assump:bmsb); give k, Gamma_sb and p by "
         "hand in [bmsb] instead",
-        ToString(problem.w_law)));
+        ToString(problem.w_law), BmsbCertificateDisturbanceLaws()));
   }
-  if (problem.v_law != ExcitationLaw::kUniformBall) {
+  if (!Describe(problem.v_law).bmsb_certificate) {
     throw InputError(fmt::format(
-        "CertifyBmsb: the excitation law is {}, but must be uniform-ball (the certificate uses V "
+        "CertifyBmsb: the excitation law is {}, but must be {} (the certificate uses V "
         "symmetric, unimodal and uniform on a ball, assump:bmsb); give k, Gamma_sb and p by hand "
         "in [bmsb] instead",
-        ToString(problem.v_law)));
+        ToString(problem.v_law), BmsbCertificateExcitationLaws()));
   }
   BmsbPlant plant;
   if (problem.Sigma_W.rows() == 0 || problem.Sigma_W.rows() != problem.Sigma_W.cols()) {

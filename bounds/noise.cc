@@ -837,8 +837,12 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
   NoiseConstants out;
   out.Sigma_Wbar = SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
   out.tr_Sigma_W = problem.Sigma_W.trace();
+  // One case per law of lib/noise_law.h, no default: a new law does not compile
+  // until its constants are here; a value outside the enums is refused below.
+  bool w_known = false, v_known = false;
   switch (problem.w_law) {
     case DisturbanceLaw::kGaussian: {
+      w_known = true;
       out.w_detail = LogExpNormGaussian(out.Sigma_Wbar);
       out.M_Wbar = out.w_detail.value;
       const double lambda_max =
@@ -858,6 +862,7 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
       break;
     }
     case DisturbanceLaw::kStudentT:
+      w_known = true;
       out.M_Wbar = kInf;
       out.w_detail = {kInf, 0.0,
                       "none: Student-t W has no moment generating function, so M_Wbar = +inf "
@@ -867,10 +872,16 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
   }
   switch (problem.v_law) {
     case ExcitationLaw::kUniformBall:
+      v_known = true;
       out.v_detail = LogExpNormUniformBallImage(R_star, m, problem.C);
       out.M_Vbar = out.v_detail.value;
       out.tr_Sigma_V = TraceSigmaVUniformBall(m, problem.C);
       break;
+  }
+  if (!w_known || !v_known) {
+    ThrowInput(fmt::format("{}: the {} law is '{}', which has no constants (lib/noise_law.h)",
+                           kWhere, w_known ? "excitation" : "disturbance",
+                           w_known ? ToString(problem.v_law) : ToString(problem.w_law)));
   }
   return out;
 }

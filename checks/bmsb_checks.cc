@@ -13,9 +13,7 @@
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
-#include "lib/linalg.h"
-#include "lib/sim/estimator.h"
-#include "lib/sim/simulator.h"
+#include "lib/sim/closed_loop.h"
 #include "lib/stats.h"
 
 namespace boundcheck::checks {
@@ -39,73 +37,6 @@ constexpr std::uint64_t kHistoryTimeStream = 1;
 constexpr std::uint64_t kPerHistoryStreams = 4;
 std::uint64_t HistoryStream(int h, std::uint64_t part) {
   return 2 + kPerHistoryStreams * static_cast<std::uint64_t>(h) + part;
-}
-
-// Keeps the last block's u-bar and rebuilds the estimator's sums from the steps.
-class HistorySink : public sim::TrajectorySink {
- public:
-  explicit HistorySink(ClosedLoopState& state) : state_(state) {}
-  void OnBlock(const sim::BlockRecord& block) override { state_.u_bar = block.u_bar; }
-  void OnStep(const sim::StepRecord& step) override {
-    const Eigen::Index n = step.x.size(), m = step.u.size();
-    Eigen::VectorXd z(n + m);
-    z << step.x, step.u;
-    state_.G.noalias() += z * z.transpose();
-    state_.S.noalias() += step.x_next * z.transpose();
-    state_.x = step.x_next;
-    state_.t = step.t + 1;
-  }
-
- private:
-  ClosedLoopState& state_;
-};
-
-struct ClosedLoopConstants {
-  Eigen::MatrixXd L_W;  // lower Cholesky factor of Sigma_W
-  sim::StepLayout layout;
-};
-
-ClosedLoopConstants ConstantsOf(const Problem& problem) {
-  ClosedLoopConstants c;
-  const Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
-  if (llt.info() != Eigen::Success) {
-    throw InputError("RunBmsbCheck: Sigma_W is not symmetric positive definite");
-  }
-  c.L_W = llt.matrixL();
-  c.layout = sim::StepLayout::For(problem.n(), problem.m(), true);
-  return c;
-}
-
-Eigen::VectorXd Step(const Problem& problem, const ClosedLoopConstants& c, ClosedLoopState& s,
-                     const sim::TrialStream& stream) {
-  const int n = problem.n(), m = problem.m(), kappa = problem.kappa;
-  const std::int64_t t = s.t;
-  if (t % kappa == 0) {  // block start (eqn:parameter-estimate, eqn:control-strategy)
-    Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
-    if (t > 0) {
-      const sim::ThetaEstimate est = sim::EstimateTheta(s.G, s.S, t);
-      A_bar = est.theta.leftCols(n);
-      B_bar = est.theta.rightCols(m);
-    }
-    s.u_bar = Sat(-DeadbeatGain(A_bar, B_bar, kappa) * s.x, problem.D());
-  }
-  std::vector<std::uint32_t> words(4 * static_cast<std::size_t>(c.layout.blocks));
-  stream.MainWords(t, c.layout.blocks, words.data());
-  Eigen::VectorXd z(n), w(n), v(m);
-  sim::StandardNormalsFromWords(words.data(), n, z.data());
-  w = c.L_W * z;
-  if (problem.w_law == DisturbanceLaw::kStudentT) w *= sim::StudentTFactor(stream, t, problem.w_dof);
-  sim::ExcitationFromWords(words.data(), c.layout, problem.C, v.data());
-  const int offset = static_cast<int>(t % kappa);
-  const Eigen::VectorXd u = s.u_bar.segment(static_cast<Eigen::Index>(kappa - 1 - offset) * m, m) + v;
-  Eigen::VectorXd zt(n + m);
-  zt << s.x, u;
-  const Eigen::VectorXd x_next = problem.A * s.x + problem.B * u + w;
-  s.G.noalias() += zt * zt.transpose();
-  s.S.noalias() += x_next * zt.transpose();
-  s.x = x_next;
-  s.t = t + 1;
-  return zt;
 }
 
 // Empirical small-ball frequency of the columns of Zs and its smoothed version.
@@ -241,40 +172,6 @@ BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale) {
   return o;
 }
 
-ClosedLoopState InitialClosedLoopState(const Problem& problem) {
-  const int n = problem.n(), d = problem.n() + problem.m();
-  ClosedLoopState s;
-  s.t = 0;
-  s.x = problem.x0;
-  s.G = Eigen::MatrixXd::Zero(d, d);
-  s.S = Eigen::MatrixXd::Zero(n, d);
-  s.u_bar = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(problem.kappa) * problem.m());
-  return s;
-}
-
-ClosedLoopState HistoryState(const Problem& problem, std::uint64_t seed, std::int64_t trial,
-                             std::int64_t j) {
-  if (j < 0) throw InputError(fmt::format("HistoryState: j is {}, but must be >= 0", j));
-  ClosedLoopState s = InitialClosedLoopState(problem);
-  if (j == 0) return s;
-  sim::Options o;
-  o.mode = sim::Mode::kAlgorithm1;
-  o.trials = trial + 1;
-  o.horizon = j;
-  o.seed = seed;
-  o.estimation_error = false;
-  o.grid_points_per_decade = 1;
-  HistorySink sink(s);
-  sim::ReplayTrial(problem, o, trial, &sink);
-  BOUNDCHECK_ASSERT(s.t == j, "the replayed history must end at time j");
-  return s;
-}
-
-Eigen::VectorXd ContinueClosedLoop(const Problem& problem, ClosedLoopState& state,
-                                   const sim::TrialStream& stream) {
-  return Step(problem, ConstantsOf(problem), state, stream);
-}
-
 CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& options,
                          BmsbCheckDetail* detail) {
   if (ctx.problem == nullptr) {
@@ -318,7 +215,8 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   }
   const double p_claim = constants.p * factor;
   result.bound = p_claim;
-  const ClosedLoopConstants cl = ConstantsOf(problem);
+  // Algorithm 1 continued from each history's state (lib/sim/closed_loop.h).
+  const sim::ClosedLoop loop(problem);
   const int H = options.histories;
   const double alpha_fail = ctx.alpha / H;
 
@@ -336,16 +234,16 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
       j = static_cast<std::int64_t>(std::floor(std::exp(time_rng.Uniform01() * log_max)));
       j = std::clamp<std::int64_t>(j, 1, options.max_history_time);
     }
-    const ClosedLoopState start = HistoryState(problem, history_seed, h, j);
+    const sim::ClosedLoopState start = sim::ClosedLoopStateAt(problem, history_seed, h, j);
 
     // Stage 1: continuations for the search.
     const std::uint64_t search_seed = StreamSeed(ctx.seed, options.label, HistoryStream(h, 0));
     const int M1 = options.search_continuations;
     Eigen::MatrixXd Zs(d, static_cast<Eigen::Index>(M1) * k);
     for (int c = 0; c < M1; ++c) {
-      ClosedLoopState s = start;
+      sim::ClosedLoopState s = start;
       const sim::TrialStream stream(search_seed, c);
-      for (int i = 0; i < k; ++i) Zs.col(static_cast<Eigen::Index>(c) * k + i) = Step(problem, cl, s, stream);
+      for (int i = 0; i < k; ++i) Zs.col(static_cast<Eigen::Index>(c) * k + i) = loop.Step(s, stream);
     }
     auto [zeta, search_frequency] = SearchWorstDirection(
         Zs, k, constants.Gamma_sb, options, StreamSeed(ctx.seed, options.label, HistoryStream(h, 1)));
@@ -358,10 +256,10 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
     std::int64_t hits = 0;
     for (int c = 0; c < M2; ++c) {
       const int I = static_cast<int>(index_rng.UniformInt(1, k));
-      ClosedLoopState s = start;
+      sim::ClosedLoopState s = start;
       const sim::TrialStream stream(test_seed, c);
       Eigen::VectorXd z;
-      for (int i = 0; i < I; ++i) z = Step(problem, cl, s, stream);
+      for (int i = 0; i < I; ++i) z = loop.Step(s, stream);
       if (std::abs(zeta.dot(z)) >= s_threshold) ++hits;
     }
     BmsbPair pair;

@@ -9,17 +9,15 @@
 //
 // Method (docs/bmsb-certificate.md, "The empirical check"):
 //  1. Histories. H histories, history h a closed-loop run of the product's simulator
-//     (sim::ReplayTrial of trial h, mode kAlgorithm1, the plant's controller) up to a
-//     time j_h: j_0 = 0, the others log-uniform on [1, max_history_time]. From its
-//     trajectory the state at j is rebuilt: X_j, the sums G_j = sum Z Z^T and
-//     S_j = sum X Z^T of the estimator, and the current block's certainty-equivalent
-//     vector sat_D(-g(thetabar_tau) X_{kappa tau}) (BlockRecord::u_bar).
+//     (trial h, mode kAlgorithm1, the plant's controller) up to a time j_h: j_0 = 0,
+//     the others log-uniform on [1, max_history_time]. The state at j is rebuilt from
+//     the replayed trajectory (sim::ClosedLoopStateAt, lib/sim/closed_loop.h): X_j, the
+//     sums G_j = sum Z Z^T and S_j = sum X Z^T of the estimator, and the current
+//     block's certainty-equivalent vector sat_D(-g(thetabar_tau) X_{kappa tau}).
 //  2. Continuations. From that state, Algorithm 1 is continued for k steps with fresh
-//     W, V (a separate random stream; same variates as the simulator,
-//     lib/sim/random_stream.h): ContinueClosedLoop below re-implements one step of
-//     Algorithm 1 (block start: thetabar = (A0, B0) at tau = 0, else
-//     sim::EstimateTheta(G, S, t); u-bar = Sat(-DeadbeatGain(thetabar) X, D)); it is
-//     tested to reproduce the simulator's trajectory from the same draws.
+//     W, V (a separate random stream; the simulator's draws and laws):
+//     sim::ClosedLoop::Step, tested to reproduce the simulator's trajectory from the
+//     same draws (tests/lib/sim_closed_loop_test.cc).
 //     Continuations from one history are i.i.d. given F_j, so their frequencies
 //     estimate the conditional probabilities.
 //  3. Search (stage 1, M1 continuations per history, data used only to choose zeta):
@@ -66,7 +64,6 @@
 
 #include "checks/check.h"
 #include "lib/problem.h"
-#include "lib/sim/random_stream.h"
 
 namespace boundcheck::checks {
 
@@ -100,28 +97,6 @@ struct BmsbCheckOptions {
 // The defaults with the sample sizes and budgets multiplied by size_scale (> 0; H by
 // sqrt(size_scale), at least 4), as CheckContext::size_scale asks.
 BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale);
-
-// What the continuation needs of F_j (for Algorithm 1 with the plant's A0, B0).
-struct ClosedLoopState {
-  std::int64_t t = 0;     // the time j
-  Eigen::VectorXd x;      // X_t
-  Eigen::MatrixXd G;      // sum_{s=1}^t Z_s Z_s^T, (n+m) x (n+m)
-  Eigen::MatrixXd S;      // sum_{s=1}^t X_s Z_s^T, n x (n+m)
-  Eigen::VectorXd u_bar;  // current block's sat_D(-g X_{kappa tau}) (kappa m); rebuilt at block starts
-};
-
-// X_0 = x0, empty sums (t = 0).
-ClosedLoopState InitialClosedLoopState(const Problem& problem);
-
-// The state at time j of trial `trial` of the product's simulator (seed `seed`,
-// mode kAlgorithm1), rebuilt from its replayed trajectory. j >= 0.
-ClosedLoopState HistoryState(const Problem& problem, std::uint64_t seed, std::int64_t trial,
-                             std::int64_t j);
-
-// One step of Algorithm 1 from `state` (advanced in place) with the draws of step
-// state.t of `stream` (lib/sim/random_stream.h layout). Returns Z_{t+1} = (X_t, U_t).
-Eigen::VectorXd ContinueClosedLoop(const Problem& problem, ClosedLoopState& state,
-                                   const sim::TrialStream& stream);
 
 // Per searched / tested pair.
 struct BmsbPair {

@@ -260,7 +260,6 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   m.A_kappa = r.A_kappa;
   m.sigma_min_g = r.sigma_min_g;
   const std::vector<std::string> failed = FailingAssumptions(q, kDriftAssumptions);
-  const bool gaussian = problem.w_law == DisturbanceLaw::kGaussian;
   const bool norm_ok = bounds::NormAtMostOne(r.norm_A);
   const bool reachable = r.reachable && problem.kappa <= problem.n();
   if (!reachable) {
@@ -275,16 +274,37 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   }
   m.drift = *drift;
   const double m_q = drift->m_q;
-  const bounds::LogExpectation v2 =
-      bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
-  m.log_E_exp_2V = v2.value + kNoiseErrorMargin * v2.error_estimate;
-  if (gaussian) {
-    const Eigen::MatrixXd Sigma_Wbar =
-        bounds::SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
-    const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * Sigma_Wbar);
-    m.log_E_exp_2W = w2.value + kNoiseErrorMargin * w2.error_estimate;
-  } else {
-    m.log_E_exp_2W = kInf;
+  // The moments of the laws (lib/noise_law.h): one case per law, no default, so a
+  // new law does not compile until it is handled here.
+  bool v_known = false, w_known = false;
+  switch (problem.v_law) {
+    case ExcitationLaw::kUniformBall: {
+      v_known = true;
+      const bounds::LogExpectation v2 =
+          bounds::LogExpNormUniformBallImage(2.0 * r.R, problem.m(), problem.C);
+      m.log_E_exp_2V = v2.value + kNoiseErrorMargin * v2.error_estimate;
+      break;
+    }
+  }
+  bool w_moments = false;  // ln E e^{2|Wbar|} computed (finite)
+  switch (problem.w_law) {
+    case DisturbanceLaw::kGaussian: {
+      w_known = w_moments = true;
+      const Eigen::MatrixXd Sigma_Wbar =
+          bounds::SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
+      const bounds::LogExpectation w2 = bounds::LogExpNormGaussian(4.0 * Sigma_Wbar);
+      m.log_E_exp_2W = w2.value + kNoiseErrorMargin * w2.error_estimate;
+      break;
+    }
+    case DisturbanceLaw::kStudentT:  // no moment generating function
+      w_known = true;
+      m.log_E_exp_2W = kInf;
+      break;
+  }
+  if (!v_known || !w_known) {
+    throw InputError(fmt::format("BuildDriftModel: the {} law is '{}', which has no moments here",
+                                 w_known ? "excitation" : "disturbance",
+                                 w_known ? ToString(problem.v_law) : ToString(problem.w_law)));
   }
   // eps: the theorem's eps when the plant has one, else m_q/2; and m_q itself.
   const double margin = std::isfinite(m.drift.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
@@ -303,7 +323,7 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   }
   if (m.epsilons[0] < m_q) m.epsilons.push_back(m_q);
   m.defined = true;
-  m.variance_bounds = norm_ok && gaussian;
+  m.variance_bounds = norm_ok && w_moments;
   m.applicable = failed.empty();
   for (const std::string& f : failed) m.reason += (m.reason.empty() ? "" : "; ") + f + " fails";
   return m;

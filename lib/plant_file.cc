@@ -375,9 +375,6 @@ class Reader {
 
 // ---------------------------------------------------------------- sections
 
-constexpr std::string_view kGaussian = "gaussian";
-constexpr std::string_view kStudentT = "student-t";
-
 void ReadPlant(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "plant");
   r.CheckKnownKeys(t, {"A", "B", "x0"});
@@ -407,12 +404,13 @@ void ReadPlant(const Reader& r, const Table& root, Problem& p) {
 void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "disturbance");
   r.CheckKnownKeys(t, {"law", "covariance", "dof", "subgaussian_proxy"});
-  const std::vector<std::string_view> laws = {kGaussian, kStudentT};
+  // The names and parameters of the laws: lib/noise_law.h (kDisturbanceLaws).
+  const std::vector<std::string_view> laws = DisturbanceLawNames();
   const std::string law_expected = "one of " + Reader::QuotedList(laws);
   const auto law = r.OptionalString(t, "law", law_expected);
   if (!law) r.Fail(t.Key("law"), "missing", law_expected);
-  p.w_law = r.Choice(t.Key("law"), *law, laws) == 0 ? DisturbanceLaw::kGaussian
-                                                     : DisturbanceLaw::kStudentT;
+  const DisturbanceLawInfo& info = kDisturbanceLaws[r.Choice(t.Key("law"), *law, laws)];
+  p.w_law = info.law;
   const Eigen::Index n = p.n();
   const Eigen::MatrixXd cov = r.ShapedMatrix(
       t, "covariance", n, n, "n x n",
@@ -421,7 +419,7 @@ void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {
 
   const std::string law_text = "disturbance.law = " + Quote(*law);
   const auto dof = r.OptionalNumber(t, "dof", "a number > 2");
-  if (p.w_law == DisturbanceLaw::kStudentT) {
+  if (info.has_dof) {
     if (!dof) r.Fail(t.Key("dof"), "missing", "a number > 2 when " + law_text);
     if (*dof <= 2.0) r.Fail(t.Key("dof"), Num(*dof), "> 2");
     p.w_dof = *dof;
@@ -431,9 +429,9 @@ void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {
 
   const auto proxy = r.OptionalNumber(t, "subgaussian_proxy", "a number > 0");
   if (proxy) {
-    if (p.w_law == DisturbanceLaw::kStudentT)
+    if (!info.sub_gaussian)
       r.Fail(t.Key("subgaussian_proxy"), Num(*proxy),
-             "absent when " + law_text + " (a Student-t law is not sub-Gaussian)");
+             fmt::format("absent when {} (a {} law is not sub-Gaussian)", law_text, info.display));
     if (*proxy <= 0.0) r.Fail(t.Key("subgaussian_proxy"), Num(*proxy), "> 0");
     // A variance proxy sigma^2 bounds the variance in every direction, so
     // sigma^2 >= lambda_max(Sigma_W) (ERRATA E4).
@@ -471,10 +469,11 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
              "controllability index)");
   }
 
-  const std::vector<std::string_view> v_laws = {"uniform-ball"};
+  // The names of the laws: lib/noise_law.h (kExcitationLaws).
+  const std::vector<std::string_view> v_laws = ExcitationLawNames();
   const auto v_law = r.OptionalString(t, "excitation_law", "one of " + Reader::QuotedList(v_laws));
-  p.v_law = ExcitationLaw::kUniformBall;
-  if (v_law) r.Choice(t.Key("excitation_law"), *v_law, v_laws);
+  p.v_law = v_law ? kExcitationLaws[r.Choice(t.Key("excitation_law"), *v_law, v_laws)].law
+                  : kDefaultExcitationLaw;
 
   p.A0 = r.ShapedMatrix(t, "A0", n, n, "n x n", "n is the size of plant.A");
   p.B0 = r.ShapedMatrix(t, "B0", n, p.m(), "n x m", "the shape of plant.B");

@@ -11,25 +11,12 @@
 
 #include <Eigen/Dense>
 
+#include "lib/noise_law.h"
+
 namespace boundcheck {
 
-// Law of the disturbance W_t (assump:disturbance).
-enum class DisturbanceLaw {
-  kGaussian,  // N(0, Sigma_W): satisfies Assumption 1
-  kStudentT,  // multivariate t with `dof` degrees of freedom, scaled to covariance
-              // Sigma_W (dof > 2). NOT sub-Gaussian: outside Assumption 1, for
-              // studying what happens when the theorem does not apply.
-};
-
-// Law of the excitation V_t (assump:exciting-noise; ERRATA F10: the paper fixes
-// only |V_t| <= C, so the plant file must say which law).
-enum class ExcitationLaw {
-  kUniformBall,  // uniform on the closed Euclidean ball of radius C in R^m
-                 // (m = 1: Uniform(-C, C), as in the paper's Section 5)
-};
-
-const char* ToString(DisturbanceLaw law);
-const char* ToString(ExcitationLaw law);
+// The laws of W_t and V_t (DisturbanceLaw, ExcitationLaw) and their descriptors:
+// lib/noise_law.h.
 
 // Assumption 5 (assump:bmsb): the (k, Gamma_sb, p) block martingale small-ball
 // constants, either given by the user or certified (issue: BMSB certificate).

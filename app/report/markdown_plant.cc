@@ -78,8 +78,7 @@ void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
   out.Line(
       fmt::format("| x_0 (\\|x_0\\| = {}) | {} |", FormatNumber(p.x0.norm()), FormatVector(p.x0)));
   std::string w_law = ToString(p.w_law);
-  if (p.w_law == DisturbanceLaw::kStudentT)
-    w_law += fmt::format(" (dof {})", FormatNumber(p.w_dof));
+  if (Describe(p.w_law).has_dof) w_law += fmt::format(" (dof {})", FormatNumber(p.w_dof));
   out.Line(
       fmt::format("| W_t (assump:disturbance) | {}, Σ_W = {} |", w_law, FormatMatrix(p.Sigma_W)));
   out.Line(fmt::format("| u_max, C, D = u_max − C | {}, {}, {} |", FormatNumber(p.u_max),

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "lib/errors.h"
 #include "lib/sim/variates.h"
 
@@ -30,6 +32,43 @@ StepLayout StepLayout::For(int n, int m, bool draw_v) {
                      std::to_string(kAuxBlockBegin) + " are available");
   }
   return s;
+}
+
+NoiseDraws NoiseDrawsOf(const Problem& problem, const char* where) {
+  NoiseDraws draws;
+  bool w_drawn = false, v_drawn = false;
+  switch (problem.w_law) {
+    case DisturbanceLaw::kGaussian:
+      w_drawn = true;
+      break;
+    case DisturbanceLaw::kStudentT:
+      w_drawn = true;
+      draws.student_t = true;
+      draws.dof = problem.w_dof;
+      if (!(draws.dof > 2.0)) {
+        throw InputError(fmt::format("{}: w_dof is {}, but must be > 2 for Student-t W", where,
+                                     draws.dof));
+      }
+      break;
+  }
+  switch (problem.v_law) {
+    case ExcitationLaw::kUniformBall:
+      v_drawn = true;
+      break;
+  }
+  // Only a value outside the enums (a cast) gets here undrawn: refuse it rather than
+  // simulate it as another law.
+  if (!v_drawn) {
+    std::string drawn;
+    for (const ExcitationLawInfo& law : kExcitationLaws) drawn += (drawn.empty() ? "" : ", ") + std::string(law.name);
+    throw InputError(fmt::format("{}: excitation law '{}' is not simulated (only {})", where,
+                                 ToString(problem.v_law), drawn));
+  }
+  if (!w_drawn) {
+    throw InputError(fmt::format("{}: disturbance law '{}' is not simulated", where,
+                                 ToString(problem.w_law)));
+  }
+  return draws;
 }
 
 TrialStream::TrialStream(std::uint64_t seed, std::int64_t trial) : seed_(seed), trial_(trial) {

@@ -25,6 +25,7 @@
 
 #include <Eigen/Dense>
 
+#include "lib/problem.h"
 #include "lib/sim/philox.h"
 
 namespace boundcheck::sim {
@@ -64,6 +65,20 @@ class TrialStream {
   std::uint64_t seed_;
   std::int64_t trial_;
 };
+
+// How the laws of W and V (lib/noise_law.h) are drawn from a step's words (the
+// layout above): the one place lib/sim reads problem.w_law and problem.v_law, by a
+// switch over each enum with no `default:` (a law added to the enum and not drawn
+// here does not compile). Used by sim::Simulate, sim::BlockMap and sim::ClosedLoop.
+struct NoiseDraws {
+  bool student_t = false;  // W = L_W z StudentTFactor(nu): DisturbanceLaw::kStudentT
+  double dof = 0.0;        // nu (> 2) when student_t
+  // V is always drawn uniform on the C-ball (ExcitationLaw::kUniformBall), the only
+  // excitation law there is.
+};
+// Throws InputError "WHERE: ..." for a law outside the enums (never simulated as
+// another) and for Student-t W with dof <= 2.
+NoiseDraws NoiseDrawsOf(const Problem& problem, const char* where);
 
 // z_0..z_{n-1} (standard normals) from the words of a step (layout above).
 void StandardNormalsFromWords(const std::uint32_t* words, int n, double* z);

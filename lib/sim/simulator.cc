@@ -119,13 +119,9 @@ Setup Prepare(const Problem& problem, const Options& options) {
   Setup s;
   detail::Plan& p = s.plan;
   const int n = problem.n(), m = problem.m();
-  // The draws below are those of V uniform on the ball (random_stream.cc, variates_lanes.h):
-  // refuse any other excitation law rather than simulate it as this one.
-  if (problem.v_law != ExcitationLaw::kUniformBall) {
-    throw InputError(fmt::format("Simulate: excitation law '{}' is not simulated (only "
-                                 "uniform-ball)",
-                                 ToString(problem.v_law)));
-  }
+  // The laws of W and V as the kernels draw them (lib/sim/random_stream.h): a law
+  // the draws do not know is refused, never simulated as another.
+  const NoiseDraws draws = NoiseDrawsOf(problem, "Simulate");
   if (n < 1 || m < 1) throw InputError("Simulate: the plant has n = " + std::to_string(n) + ", m = " + std::to_string(m) + ", but both must be >= 1");
   CheckShape(problem.B, n, m, "B");
   if (problem.x0.size() != n) throw InputError(fmt::format("Simulate: x0 has {} entries, but must have n = {}", problem.x0.size(), n));
@@ -141,9 +137,8 @@ Setup Prepare(const Problem& problem, const Options& options) {
   p.mode = options.mode;
   p.learning = options.mode == Mode::kAlgorithm1;
   p.controlled = options.mode != Mode::kUncontrolled;
-  p.student_t = problem.w_law == DisturbanceLaw::kStudentT;
+  p.student_t = draws.student_t;
   p.dof = problem.w_dof;
-  if (p.student_t && !(p.dof > 2.0)) throw InputError(fmt::format("Simulate: w_dof is {}, but must be > 2 for Student-t W", p.dof));
   p.no_w = options.disable_disturbance;
   p.no_v = options.disable_excitation;
   p.C = problem.C;
@@ -228,7 +223,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.trials_from = options.trials_from;
   r.trials_to = to;
   r.horizon = p.T;
-  r.outside_assumption_1 = p.student_t;
+  r.outside_assumption_1 = !Describe(problem.w_law).sub_gaussian;  // assump:disturbance
   r.disturbance_law = ToString(problem.w_law);
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
@@ -449,7 +444,7 @@ BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixX
                    const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
                    bool disable_disturbance, bool disable_excitation)
     : A_(problem.A), B_(problem.B), kappa_(problem.kappa), D_(problem.D()), C_(problem.C),
-      dof_(problem.w_dof), student_t_(problem.w_law == DisturbanceLaw::kStudentT), seed_(seed),
+      dof_(problem.w_dof), student_t_(NoiseDrawsOf(problem, "BlockMap").student_t), seed_(seed),
       no_w_(disable_disturbance), no_v_(disable_excitation) {
   const int n = problem.n(), m = problem.m();
   CheckShape(A_bar, n, n, "A_bar");

@@ -8,9 +8,11 @@
 
 #include "bounds/quantities.h"
 #include "checks/bmsb_checks.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/sim/closed_loop.h"
 #include "lib/sim/simulator.h"
 
 namespace boundcheck::checks {
@@ -18,10 +20,10 @@ namespace {
 
 const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
 
-// The continuation and the simulator compute the same arithmetic in a different
-// order (Eigen products vs explicit fma loops, possibly the fixed-size kernel's
-// estimator path); over a few dozen steps of a contracting loop the rounding
-// differences stay far below this.
+// The continuation (sim::ClosedLoop) and the simulator compute the same arithmetic
+// in a different order (Eigen products vs explicit fma loops, possibly the
+// fixed-size kernel's estimator path); over a few dozen steps of a contracting loop
+// the rounding differences stay far below this.
 constexpr double kTrajectoryTolerance = 1e-9;
 // The search normalises its directions by one division: a few ulp off 1.
 constexpr double kUnitNormTolerance = 1e-12;
@@ -39,62 +41,63 @@ BmsbCheckOptions SmallOptions() {
   return o;
 }
 
-TEST_CASE("ContinuationReproducesTheSimulatorsTrajectory", "[assump:bmsb][alg:control-algorithm]") {
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
-  constexpr std::uint64_t kSeed = 7;
-  constexpr std::int64_t kTrial = 3;
-  constexpr int kSteps = 5;
-  for (std::int64_t j : {0, 1, 5, 6, 40}) {
-    INFO("j = " << j);
-    // The simulator's own trajectory up to j + kSteps.
+TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[assump:bmsb]") {
+  // The check takes its histories and continuations from lib/sim (sim::ClosedLoopStateAt,
+  // sim::ClosedLoop): history h is trial h of the seed StreamSeed(seed, label, 0), so its
+  // stage-2 continuation c replays (to rounding) the simulator's trajectory when given
+  // the history's own stream. Here: the state at j of history 2 continued on trial 2's
+  // stream is the simulator's X_{j+i} (Student-t W, outside assump:disturbance, too).
+  for (const bool student_t : {false, true}) {
+    INFO("student-t: " << student_t);
+    std::ifstream in(kPlants + "example.toml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    if (student_t) {
+      const std::string from = "law = \"gaussian\"";
+      text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
+    }
+    const Problem problem = ParsePlantToml(text, "plant.toml");
+    const std::uint64_t seed = StreamSeed(11, kBmsbLabel, 0);
+    constexpr std::int64_t kHistory = 2, kJ = 9;
+    constexpr int kSteps = 4;
     sim::Options o;
-    o.trials = kTrial + 1;
-    o.horizon = j + kSteps;
-    o.seed = kSeed;
+    o.trials = kHistory + 1;
+    o.horizon = kJ + kSteps;
+    o.seed = seed;
     o.estimation_error = false;
     sim::TrajectoryRecorder recorder;
-    sim::ReplayTrial(problem, o, kTrial, &recorder);
-    REQUIRE(recorder.steps.size() == static_cast<std::size_t>(j + kSteps));
-
-    ClosedLoopState state = HistoryState(problem, kSeed, kTrial, j);
-    CHECK(state.t == j);
-    if (j > 0) CHECK((state.x - recorder.steps[j - 1].x_next).norm() <= kTrajectoryTolerance);
-    // Continued with the same draws, the re-implemented Algorithm 1 follows it.
-    const sim::TrialStream stream(kSeed, kTrial);
+    sim::ReplayTrial(problem, o, kHistory, &recorder);
+    sim::ClosedLoopState state = sim::ClosedLoopStateAt(problem, seed, kHistory, kJ);
+    const sim::ClosedLoop loop(problem);
+    const sim::TrialStream stream(seed, kHistory);
     for (int i = 0; i < kSteps; ++i) {
-      const Eigen::VectorXd z = ContinueClosedLoop(problem, state, stream);
-      const sim::StepRecord& r = recorder.steps[static_cast<std::size_t>(j + i)];
+      const Eigen::VectorXd z = loop.Step(state, stream);
+      const sim::StepRecord& r = recorder.steps[static_cast<std::size_t>(kJ + i)];
       CHECK((z.head(2) - r.x).norm() <= kTrajectoryTolerance);
       CHECK((z.tail(1) - r.u).norm() <= kTrajectoryTolerance);
     }
-    CHECK((state.x - recorder.steps.back().x_next).norm() <= kTrajectoryTolerance);
   }
 }
 
-TEST_CASE("ContinuationDrawsStudentTDisturbancesLikeTheSimulator", "[assump:bmsb]") {
-  std::ifstream in(kPlants + "example.toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  const std::string from = "law = \"gaussian\"";
-  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
-  const Problem problem = ParsePlantToml(text, "t.toml");
-  constexpr std::uint64_t kSeed = 9;
-  constexpr std::int64_t kTrial = 1;
-  constexpr std::int64_t kJ = 9;
-  sim::Options o;
-  o.trials = kTrial + 1;
-  o.horizon = kJ + 4;
-  o.seed = kSeed;
-  o.estimation_error = false;
-  sim::TrajectoryRecorder recorder;
-  sim::ReplayTrial(problem, o, kTrial, &recorder);
-  ClosedLoopState state = HistoryState(problem, kSeed, kTrial, kJ);
-  const sim::TrialStream stream(kSeed, kTrial);
-  for (int i = 0; i < 4; ++i) {
-    ContinueClosedLoop(problem, state, stream);
-    CHECK((state.x - recorder.steps[static_cast<std::size_t>(kJ + i)].x_next).norm() <=
-          kTrajectoryTolerance);
+TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
+  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  BmsbCheckOptions o = SmallOptions();
+  o.histories = 3;
+  o.test_continuations = 200;
+  o.search_continuations = 50;
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 4;
+  BmsbCheckDetail a, b;
+  RunBmsbCheck(ctx, o, &a);
+  RunBmsbCheck(ctx, o, &b);
+  REQUIRE(a.pairs.size() == b.pairs.size());
+  for (std::size_t h = 0; h < a.pairs.size(); ++h) {
+    CHECK(a.pairs[h].j == b.pairs[h].j);
+    CHECK(a.pairs[h].hits == b.pairs[h].hits);
+    CHECK(a.pairs[h].zeta == b.pairs[h].zeta);
+    CHECK(a.pairs[h].search_frequency == b.pairs[h].search_frequency);
   }
 }
 
