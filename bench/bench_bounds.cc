@@ -1,6 +1,7 @@
-// Wall time of `boundcheck bounds` (bounds::ComputeQuantities with the BMSB
-// certified alternative, as the command calls it) per plant size, with the
-// targets of the issue beside each: < 50 ms for n <= 5, < 5 s for n <= 50. The
+// Wall time of `boundcheck bounds` (bounds::ComputeQuantities as the command calls it:
+// without the certified BMSB alternative and the design queries, which are opt-in) per
+// plant size, with the targets of the issue beside each: < 50 ms for n <= 5, < 5 s for
+// n <= 50; and beside it `bounds --all` (what certify computes). The
 // plants are lib/sim/example_plants.h's SizedProblem (kappa m >= n) with dense
 // non-separable A(i, j) = sin(1 + 7i + 3j + 0.37 ij) scaled to ||A|| = 0.9 and
 // B(i, j) = cos(2 + 5i + 11j + 0.53 ij),
@@ -8,7 +9,8 @@
 // constants given (k = 2, Gamma_sb = 0.01 I, p = 0.05). The machine may be shared:
 // each time is the best of `reps` runs (one for the large sizes), and the cost per
 // part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5;
-// `bench_bounds N M KAPPA [REPS]` runs one size (for a profiler).
+// `bench_bounds N M KAPPA [REPS] [all]` runs one size (for a profiler; `all`: as
+// `bounds --all`).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -65,6 +67,11 @@ std::string Computed(const bounds::Quantities& q) {
   return s;
 }
 
+// What `boundcheck bounds` computes (no certified alternative, no design queries) and
+// what `bounds --all` / `certify` compute.
+const bounds::QuantitiesOptions kDefault{.certified_alternative = false, .design_queries = false};
+const bounds::QuantitiesOptions kAll{.certified_alternative = true, .design_queries = true};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -72,15 +79,18 @@ int main(int argc, char** argv) {
   if (argc >= 4) {
     const int n = std::atoi(argv[1]), m = std::atoi(argv[2]), kappa = std::atoi(argv[3]);
     const int reps = argc > 4 ? std::atoi(argv[4]) : 1;
+    const bool all = argc > 5 && std::string(argv[5]) == "all";
     const Problem p = BoundsPlant(n, m, kappa);
     bounds::Quantities q;
-    const double sec = BestSeconds(
-        [&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); }, reps);
-    std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s  (%s)\n", n, m, kappa, sec,
-                Computed(q).c_str());
+    const double sec =
+        BestSeconds([&] { q = bounds::ComputeQuantities(p, all ? kAll : kDefault); }, reps);
+    std::printf("  n = %2d, m = %2d, kappa = %d (%s): %9.4f s  (%s)\n", n, m, kappa,
+                all ? "bounds --all" : "bounds", sec, Computed(q).c_str());
     return 0;
   }
-  std::printf("bench_bounds: ComputeQuantities with the certified BMSB alternative (the `bounds` command)\n");
+  std::printf("bench_bounds: ComputeQuantities as `bounds` computes it (the target is for it), "
+              "and as `bounds --all` / certify (with the certified BMSB alternative and the "
+              "design queries)\n");
   struct Size {
     int n, m, kappa;
     double target_seconds;
@@ -90,13 +100,16 @@ int main(int argc, char** argv) {
   for (const Size& s : sizes) {
     if (!large && s.n > 5) continue;
     const Problem p = BoundsPlant(s.n, s.m, s.kappa);
-    bounds::Quantities q;
-    const double sec = BestSeconds([&] { q = bounds::ComputeQuantities(p, {.certified_alternative = true}); },
-                                   s.n <= 5 ? 3 : 1);
-    std::printf("  n = %2d, m = %2d, kappa = %d: %9.3f s   target < %g s: %.2fx of the target (%s)\n", s.n,
-                s.m, s.kappa, sec, s.target_seconds, sec / s.target_seconds,
-                sec < s.target_seconds ? "met" : "NOT met");
-    std::printf("      %s\n", Computed(q).c_str());
+    bounds::Quantities q, q_all;
+    const int reps = s.n <= 5 ? 5 : 1;
+    const double sec = BestSeconds([&] { q = bounds::ComputeQuantities(p, kDefault); }, reps);
+    const double sec_all =
+        BestSeconds([&] { q_all = bounds::ComputeQuantities(p, kAll); }, s.n <= 5 ? 3 : 1);
+    std::printf("  n = %2d, m = %2d, kappa = %d: bounds %9.4f s   target < %g s: %.2fx of the "
+                "target (%s);   bounds --all %9.3f s\n",
+                s.n, s.m, s.kappa, sec, s.target_seconds, sec / s.target_seconds,
+                sec < s.target_seconds ? "met" : "NOT met", sec_all);
+    std::printf("      %s\n", Computed(q_all).c_str());
   }
   return 0;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -18,6 +20,10 @@
 
 namespace boundcheck::bounds {
 namespace {
+
+// Why the design queries are absent when QuantitiesOptions::design_queries is false.
+constexpr std::string_view kDesignQueriesNotAsked =
+    "not asked for (QuantitiesOptions::design_queries; `boundcheck bounds --design`)";
 
 
 void AddErrata(Quantities& q) {
@@ -61,8 +67,8 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
 // certified alternative (quantities.h, bmsb_at_given / bmsb_certified). `plant_part`:
 // q as it was before the BMSB constants, which the alternative shares (it differs
 // from `problem` only in [bmsb] certify).
-void CertifyGivenBmsb(const Problem& problem, bool alternative_too, const Quantities* plant_part,
-                      Quantities& q) {
+void CertifyGivenBmsb(const Problem& problem, const QuantitiesOptions& options,
+                      const Quantities* plant_part, Quantities& q) {
   try {
     BmsbPlantOf(problem);
   } catch (const InputError& e) {
@@ -90,15 +96,21 @@ void CertifyGivenBmsb(const Problem& problem, bool alternative_too, const Quanti
   at.exact_form = exact;
   at.covers_given = *q.bmsb_p <= at.certificate.p;
   q.bmsb_at_given = std::move(at);
-  if (!alternative_too || plant_part == nullptr) return;
+  if (plant_part == nullptr) return;
+  if (!options.certified_alternative) {
+    q.not_computed.push_back("certified_alternative");
+    return;
+  }
 
   Problem alternative = problem;
   alternative.bmsb.certify = true;
   try {
     // What ComputeQuantities(alternative) computes, without recomputing the plant part
     // (reachability, perturbation, noise constants, design queries): the same numbers.
+    // The design queries as asked for q (the JSON of the alternative has none of them).
     Quantities alt = *plant_part;
-    ComputeBmsbAndDownstream(alternative, {}, nullptr, alt);
+    ComputeBmsbAndDownstream(alternative, {.design_queries = options.design_queries}, nullptr,
+                             alt);
     q.bmsb_certified = std::make_shared<const Quantities>(std::move(alt));
   } catch (const NumericalError& e) {
     q.bmsb_certificate_refused = std::string("no certified alternative: ") + e.what();
@@ -191,9 +203,18 @@ Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& op
   q.assumption3_margin = D / r.norm_R_pinv - nc.M_Vbar - nc.M_Wbar;
   const bool large_sat = q.assumption3_margin > 0.0;
   q.min_u_max_fixed_C = SmallestUmaxAtFixedC(problem.C, r.norm_R_pinv, nc.M_Vbar, nc.M_Wbar);
-  const UmaxAtFixedRatio rq = SmallestUmaxAtFixedRatio(
-      r.R, problem.m(), problem.C / problem.u_max, r.norm_R_pinv, nc.M_Wbar);
-  if (!rq.converged) q.notes.push_back("design query (C/u_max fixed): " + rq.note);
+  UmaxAtFixedRatio rq;
+  if (options.design_queries) {
+    rq = SmallestUmaxAtFixedRatio(r.R, problem.m(), problem.C / problem.u_max, r.norm_R_pinv,
+                                  nc.M_Wbar);
+    if (!rq.converged) q.notes.push_back("design query (C/u_max fixed): " + rq.note);
+  } else {
+    rq.note = std::string(kDesignQueriesNotAsked);
+    q.not_computed.push_back("design_queries");
+    q.notes.push_back(
+        "design queries min_u_max_fixed_ratio and epsilon_min_sup_bound not computed: " +
+        std::string(kDesignQueriesNotAsked));
+  }
   q.min_u_max_fixed_ratio = rq.u_min;
   q.min_u_max_fixed_ratio_note = rq.note;
   {
@@ -284,7 +305,7 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
     q.bmsb_p = *problem.bmsb.p;
     q.bmsb_source = "given";
-    CertifyGivenBmsb(problem, options.certified_alternative, plant_part, q);
+    CertifyGivenBmsb(problem, options, plant_part, q);
     std::string proof = "not proven by boundcheck";
     if (q.bmsb_at_given) {
       const Quantities::BmsbAtGiven& g = *q.bmsb_at_given;
@@ -400,7 +421,9 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
   q.lemma_bound_time_stable_printed_holds =
       CheckBoundTimeStable(*q.epsilon, delta.Halved(), problem.kappa, est, ErrataForm::kPrinted)
           .holds;
-  q.epsilon_min_sup_bound = EpsilonMinimisingSupBound(problem.delta, problem.kappa, drift, est);
+  if (options.design_queries) {
+    q.epsilon_min_sup_bound = EpsilonMinimisingSupBound(problem.delta, problem.kappa, drift, est);
+  }
 }
 
 }  // namespace

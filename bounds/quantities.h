@@ -115,6 +115,12 @@ struct Quantities {
   std::string min_u_max_fixed_ratio_note;       // "none exists: sup of the margin is ..."
   std::optional<double> epsilon_min_sup_bound;  // eps minimising sup_tau of the Theorem 2 bound
 
+  // What was not computed because QuantitiesOptions did not ask for it (those values are
+  // nullopt / nullptr): "design_queries" (min_u_max_fixed_ratio, epsilon_min_sup_bound)
+  // and "certified_alternative" (bmsb_certified, for hand-given constants the
+  // certificate handles). ToJson names each under "not_computed".
+  std::vector<std::string> not_computed;
+
   std::vector<AssumptionStatus> assumptions;
   std::vector<Erratum> errata;
   std::vector<std::string> notes;  // why a quantity is null, methods used, ...
@@ -124,10 +130,17 @@ struct Quantities {
 
 struct QuantitiesOptions {
   // Hand-given BMSB constants: also compute the certified alternative
-  // (Quantities::bmsb_certified: a full BMSB search, ~1200 certificates, a fraction of
-  // a second). `bounds`, `certify` and the assump:bmsb/certificate check ask for it;
+  // (Quantities::bmsb_certified: a full BMSB search, ~1200 certificates, 0.05 s for
+  // m = 1 and ~1.5 s for m >= 2; docs/bounds-cost.md). `certify` and the
+  // assump:bmsb/certificate check ask for it, `bounds` only with --certified-alternative;
   // the certificate at the given constants (bmsb_at_given) is always computed.
   bool certified_alternative = false;
+  // The design queries that cost a search (Quantities::min_u_max_fixed_ratio: Brent and
+  // toms748 over u_max, each step a quadrature of M_Vbar; epsilon_min_sup_bound: ~100
+  // evaluations of tau_0'). false: both are nullopt, named in Quantities::not_computed.
+  // min_u_max_fixed_C (a closed form) is always computed. `certify` asks for them,
+  // `bounds` and `sweep` only with --design (docs/bounds-cost.md).
+  bool design_queries = true;
 };
 
 // Computes everything; never throws for a plant that fails an assumption

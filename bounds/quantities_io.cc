@@ -1,5 +1,6 @@
 #include "bounds/quantities_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -176,6 +177,39 @@ const PrintedRow kPrinted[] = {
      [](const Quantities& q) { return Flag(q.lemma_bound_time_stable_printed_holds); }},
 };
 
+// The values each entry of Quantities::not_computed leaves null: JSON pointers into
+// ToJson, and why.
+struct NotComputedPart {
+  std::string_view part;  // an entry of Quantities::not_computed
+  std::string_view pointers[2];
+  std::string_view why;
+};
+const NotComputedPart kNotComputed[] = {
+    {"design_queries",
+     {"/quantities/min_u_max_fixed_ratio", "/quantities/epsilon_min_sup_bound"},
+     "design query not asked for (QuantitiesOptions::design_queries; `boundcheck bounds "
+     "--design`)"},
+    {"certified_alternative",
+     {"/bmsb/certified_alternative", ""},
+     "certified BMSB alternative not asked for (QuantitiesOptions::certified_alternative; "
+     "`boundcheck bounds --certified-alternative`)"},
+};
+
+bool Skipped(const Quantities& q, std::string_view part) {
+  return std::find(q.not_computed.begin(), q.not_computed.end(), part) != q.not_computed.end();
+}
+
+// Why the value at JSON pointer `pointer` was not computed; empty when it was.
+std::string_view NotComputedWhy(const Quantities& q, std::string_view pointer) {
+  for (const NotComputedPart& n : kNotComputed) {
+    if (!Skipped(q, n.part)) continue;
+    for (std::string_view p : n.pointers) {
+      if (p == pointer) return n.why;
+    }
+  }
+  return {};
+}
+
 nlohmann::json Num(double v) { return ToJson(QuantityValue(v)); }
 nlohmann::json Num(const std::optional<double>& v) { return ToJson(Real(v)); }
 
@@ -310,6 +344,17 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
   if (!q.bmsb_certificate_refused.empty()) {
     j["bmsb"]["certificate_refused"] = q.bmsb_certificate_refused;
   }
+  // What was not asked for: its keys stay, null, each named here with why (only when
+  // something was skipped, so that a full computation's JSON is as before).
+  if (Skipped(q, "certified_alternative")) j["bmsb"]["certified_alternative"] = nullptr;
+  nlohmann::json not_computed = nlohmann::json::object();
+  for (const NotComputedPart& n : kNotComputed) {
+    if (!Skipped(q, n.part)) continue;
+    for (std::string_view p : n.pointers) {
+      if (!p.empty()) not_computed[std::string(p)] = n.why;
+    }
+  }
+  if (!not_computed.empty()) j["not_computed"] = std::move(not_computed);
   j["assumptions"] = nlohmann::json::array();
   for (const auto& a : q.assumptions) {
     j["assumptions"].push_back({{"id", a.id},
@@ -344,7 +389,12 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
       if (d.group != group) continue;
       const QuantityValue v = d.value(q);
       std::string text = Render(v);
-      if (ToJson(v).is_null() && !d.when_null.empty()) text += fmt::format(" ({})", d.when_null);
+      const std::string_view skipped = NotComputedWhy(q, "/quantities/" + std::string(d.key));
+      if (ToJson(v).is_null() && !skipped.empty()) {
+        text += fmt::format(" ({})", skipped);
+      } else if (ToJson(v).is_null() && !d.when_null.empty()) {
+        text += fmt::format(" ({})", d.when_null);
+      }
       row(d.symbol, d.label, text);
     }
   };
@@ -393,6 +443,10 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
       row("  T_0(δ/2, x_0)", "def:T_0 (F3)", FmtCount(a.T0_half_delta, std::nullopt));
       row("  τ_0'(ε, δ/2, x_0)", "def:tau_0' (F3)", FmtCount(a.tau0_prime, a.tau0_prime_approx));
       row("  ln K(ε, δ/2, x_0)", "theorem:stability-bound-all-epsilon (E6)", Fmt(a.log_K));
+    }
+    if (Skipped(q, "certified_alternative")) {
+      row("certified alternative", "assump:bmsb (certify = true)",
+          "— (" + std::string(NotComputedWhy(q, "/bmsb/certified_alternative")) + ")");
     }
     if (!q.bmsb_certificate_refused.empty()) {
       row("refused", "bounds/bmsb.h", q.bmsb_certificate_refused);

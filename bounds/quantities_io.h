@@ -50,7 +50,11 @@ std::span<const QuantityDescriptor> QuantityDescriptors();
 nlohmann::json ToJson(const QuantityValue& value);
 
 // `boundcheck bounds --json`: keys `quantities`, `printed`, `bmsb`, `assumptions`,
-// `errata`, ... (a contract, see README). Does not throw.
+// `errata`, ... (a contract, see README). What QuantitiesOptions did not ask for
+// (Quantities::not_computed) keeps its keys with null values, and `not_computed` maps
+// the JSON pointer of each ("/quantities/epsilon_min_sup_bound",
+// "/bmsb/certified_alternative") to why; that key is absent when everything was
+// computed. Does not throw.
 nlohmann::json ToJson(const Quantities& q, const Problem& problem);
 
 // A readable table of the same: every descriptor with its symbol, label and value

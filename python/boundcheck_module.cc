@@ -122,11 +122,13 @@ int Threads(int threads) {
   return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
-py::dict Bounds(const py::object& plant_object) {
+py::dict Bounds(const py::object& plant_object, bool certified_alternative, bool design) {
   const Plant plant = LoadPlantObject(plant_object);
   const Problem& problem = plant.source.problem;
   const nlohmann::json j = WithoutGil([&] {
-    return cli::BoundsJson(problem, bounds::ComputeQuantities(problem, {.certified_alternative = true}));
+    return cli::BoundsJson(problem, bounds::ComputeQuantities(
+                                        problem, {.certified_alternative = certified_alternative,
+                                                  .design_queries = design}));
   });
   return ToPython(j);
 }
@@ -303,8 +305,10 @@ PYBIND11_MODULE(boundcheck, m) {
   m.def("load_plant", &LoadPlantObject, py::arg("path_or_dict"),
         "A plant from a TOML or JSON plant file, or from a dict with the plant file's tables and "
         "keys (matrices may be numpy arrays). Raises InputError (a ValueError) naming the key.");
-  m.def("bounds", &Bounds, py::arg("plant"),
-        "Every explicit quantity of the paper: what `boundcheck bounds --json` prints.");
+  m.def("bounds", &Bounds, py::arg("plant"), py::arg("certified_alternative") = false,
+        py::arg("design") = false,
+        "Every explicit quantity of the paper: what `boundcheck bounds --json` prints "
+        "(certified_alternative=True, design=True: with --certified-alternative, --design).");
   m.def("simulate", &Simulate, py::arg("plant"), py::arg("trials") = py::none(),
         py::arg("horizon") = py::none(), py::arg("seed") = py::none(), py::arg("threads") = 0,
         py::arg("times") = py::none(), py::arg("uncontrolled") = false,

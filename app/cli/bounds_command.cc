@@ -1,5 +1,8 @@
-// `boundcheck bounds PLANT.toml [--json]`: the assumptions with their margins
-// and every explicit constant of the paper (bounds/quantities.h).
+// `boundcheck bounds PLANT.toml [--json] [--certified-alternative] [--design] [--all]`:
+// the assumptions with their margins and every explicit constant of the paper
+// (bounds/quantities.h). The certified BMSB alternative and the design queries that
+// cost a search are opt-in (null, named in `not_computed`, without them): what each
+// part costs is in docs/bounds-cost.md.
 #include <iostream>
 #include <string>
 #include <vector>
@@ -24,12 +27,20 @@ void RegisterBounds(CLI::App& app, Action& action) {
       ->required();
   AddSetOption(cmd, sets);
   cmd->add_flag("--json", json, "print one JSON object instead of a table");
+  static bool certified_alternative = false, design = false, all = false;
+  cmd->add_flag("--certified-alternative", certified_alternative,
+                "with hand-given BMSB constants, also the certified alternative (a BMSB "
+                "certificate search: ~1.5 s for m >= 2; docs/bounds-cost.md)");
+  cmd->add_flag("--design", design,
+                "also the design queries min_u_max_fixed_ratio and epsilon_min_sup_bound");
+  cmd->add_flag("--all", all, "everything certify computes: --certified-alternative --design");
   cmd->callback([&action]() {
     action = []() {
       const Problem problem = LoadPlant(plant_path, sets);
       bounds::Quantities q;
       GuardPlantCommand(plant_path, "", [&] {
-        q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+        q = bounds::ComputeQuantities(problem, {.certified_alternative = certified_alternative || all,
+                                                .design_queries = design || all});
         return 0;
       });
       if (json) {

@@ -27,6 +27,8 @@ void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets) {
 
 nlohmann::json BoundsJson(const Problem& problem, const bounds::Quantities& q) {
   nlohmann::json j = bounds::ToJson(q, problem);
+  // Always present in `bounds --json` (empty when everything was computed).
+  if (!j.contains("not_computed")) j["not_computed"] = nlohmann::json::object();
   j["source"] = problem.source_path;
   j["overrides"] = problem.overrides;
   return VersionedJson("bounds", std::move(j));

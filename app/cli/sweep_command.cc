@@ -1,10 +1,10 @@
 // `boundcheck sweep PLANT --set KEY=LO:STEP:HI --set KEY=V1,V2,... [--csv|--json]
-//  [--quantities K1,K2,...] [--plot X:Y --out FILE.svg] [--threads K]`: the
+//  [--quantities K1,K2,...] [--plot X:Y --out FILE.svg] [--threads K] [--design]`: the
 // explicit quantities of the paper over a grid of design points.
 //
 // The points are the product of the --set grids (the first --set varies
 // slowest); each is the plant file with those overrides (lib/plant_source.h),
-// and its quantities are those of `boundcheck bounds PLANT --set ... --json` at
+// and its quantities are those of `boundcheck bounds PLANT --set ... --json [--design]` at
 // that point (the same computation, the same JSON numbers). One row per point,
 // in grid order whatever --threads: the swept keys (named as given), the
 // quantities (default: every key of `quantities` holding a number at some
@@ -57,6 +57,7 @@ struct SweepArgs {
   std::string plot;
   std::string out;
   int threads = 0;
+  bool design = false;
 };
 
 // One swept key and its values (as TOML value texts).
@@ -160,12 +161,15 @@ Axis ParseAxis(const std::string& assignment) {
   return axis;
 }
 
-PointResult Evaluate(const std::string& plant_path, std::vector<std::string> overrides) {
+PointResult Evaluate(const std::string& plant_path, std::vector<std::string> overrides,
+                     bool design) {
   PointResult p;
   p.overrides = std::move(overrides);
   try {
     const Problem problem = LoadPlant(plant_path, p.overrides);
-    const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
+    // As `bounds [--design]`: the certified BMSB alternative is no column, so not computed.
+    const bounds::Quantities q = bounds::ComputeQuantities(
+        problem, {.certified_alternative = false, .design_queries = design});
     p.bounds = BoundsJson(problem, q);
     p.theorem_applies = q.TheoremApplies();
     for (const bounds::AssumptionStatus& a : q.assumptions) {
@@ -261,7 +265,7 @@ int RunSweep(const SweepArgs& a) {
   }
   // The first point alone (for --quantities' names), then the rest in parallel.
   std::vector<PointResult> results(points);
-  results[0] = Evaluate(a.plant_path, PointOverrides(axes, 0));
+  results[0] = Evaluate(a.plant_path, PointOverrides(axes, 0), a.design);
   if (results[0].bounds) {
     const nlohmann::json& q = (*results[0].bounds)["quantities"];
     for (const std::string& k : a.quantities) {
@@ -279,7 +283,7 @@ int RunSweep(const SweepArgs& a) {
   std::mutex progress_mutex;
   auto work = [&]() {
     for (std::size_t i = next++; i < points; i = next++) {
-      results[i] = Evaluate(a.plant_path, PointOverrides(axes, i));
+      results[i] = Evaluate(a.plant_path, PointOverrides(axes, i), a.design);
       const std::size_t d = ++done;
       if (tty) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -370,6 +374,9 @@ void RegisterSweep(CLI::App& app, Action& action) {
   cmd->add_option("--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
   cmd->add_option("--threads", args.threads, "points computed at once (0: all cores)")
       ->capture_default_str();
+  cmd->add_flag("--design", args.design,
+                "also the design queries min_u_max_fixed_ratio and epsilon_min_sup_bound (as "
+                "bounds --design)");
   cmd->callback([&action]() {
     action = []() { return RunSweep(args); };
   });

@@ -5,6 +5,7 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "bounds/design_queries.h"
 #include "bounds/noise.h"
@@ -111,6 +112,79 @@ TEST_CASE("SmallestUmaxAtFixedRatioSaysWhyNoneExists", "[assump:large-sat-level]
                     "(assump:large-sat-level)");
   CHECK(SmallestUmaxAtFixedC(0.4, 2.0, 0.5, 1.0) == 0.4 + 2.0 * 1.5);
   CHECK_FALSE(SmallestUmaxAtFixedC(0.4, 2.0, 0.5, std::numeric_limits<double>::infinity()));
+}
+
+}  // namespace
+}  // namespace boundcheck::bounds
+
+namespace boundcheck::bounds {
+namespace {
+
+// What QuantitiesOptions leaves out (the design queries that are searches, the certified
+// alternative) is null, named in not_computed; nothing else changes by a bit.
+TEST_CASE("OptInPartsAreNullNamedInNotComputedAndTheRestIsTheSameBits", "[quantities]") {
+  for (const char* name : {"example", "paper-plant-2", "example-certified"}) {
+    INFO(name);
+    const Problem problem = LoadPlantFile(PlantPath(name));
+    const Quantities full =
+        ComputeQuantities(problem, {.certified_alternative = true, .design_queries = true});
+    const Quantities lean =
+        ComputeQuantities(problem, {.certified_alternative = false, .design_queries = false});
+    CHECK(full.not_computed.empty());
+    const bool given = problem.bmsb.given() && !problem.bmsb.certify;
+    CHECK(lean.not_computed ==
+          (given ? std::vector<std::string>{"design_queries", "certified_alternative"}
+                 : std::vector<std::string>{"design_queries"}));
+    CHECK_FALSE(lean.min_u_max_fixed_ratio.has_value());
+    CHECK_FALSE(lean.epsilon_min_sup_bound.has_value());
+    CHECK(lean.bmsb_certified == nullptr);
+    CHECK(lean.min_u_max_fixed_C == full.min_u_max_fixed_C);  // a closed form: always
+
+    nlohmann::json jl = ToJson(lean, problem), jf = ToJson(full, problem);
+    CHECK_FALSE(jf.contains("not_computed"));
+    REQUIRE(jl.contains("not_computed"));
+    CHECK(jl["not_computed"].contains("/quantities/min_u_max_fixed_ratio"));
+    CHECK(jl["not_computed"].contains("/quantities/epsilon_min_sup_bound"));
+    CHECK(jl["not_computed"].contains("/bmsb/certified_alternative") == given);
+    CHECK(jl["quantities"]["min_u_max_fixed_ratio"].is_null());
+    CHECK(jl["quantities"]["epsilon_min_sup_bound"].is_null());
+    if (given) {
+      CHECK(jl["bmsb"].contains("certified_alternative"));
+      CHECK(jl["bmsb"]["certified_alternative"].is_null());
+      CHECK(jf["bmsb"]["certified_alternative"].is_object());
+    }
+    // The rest: the same JSON.
+    for (nlohmann::json* j : {&jl, &jf}) {
+      j->erase("not_computed");
+      (*j)["quantities"].erase("min_u_max_fixed_ratio");
+      (*j)["quantities"].erase("epsilon_min_sup_bound");
+      (*j)["bmsb"].erase("certified_alternative");
+      nlohmann::json notes = nlohmann::json::array();
+      for (const auto& n : (*j)["notes"]) {
+        if (n.get<std::string>().find("not computed") == std::string::npos) notes.push_back(n);
+      }
+      (*j)["notes"] = notes;
+      for (auto& a : (*j)["assumptions"]) {
+        const std::string d = a["detail"];
+        a["detail"] = d.substr(0, d.find("; with C/u_max"));
+      }
+    }
+    CHECK(jl.dump() == jf.dump());
+
+    // Each part alone equals the full computation's.
+    const Quantities design = ComputeQuantities(problem, {.design_queries = true});
+    CHECK(design.min_u_max_fixed_ratio == full.min_u_max_fixed_ratio);
+    CHECK(design.epsilon_min_sup_bound == full.epsilon_min_sup_bound);
+    if (given) {
+      const Quantities alt =
+          ComputeQuantities(problem, {.certified_alternative = true, .design_queries = false});
+      REQUIRE(alt.bmsb_certified != nullptr);
+      const nlohmann::json a = ToJson(alt, problem)["bmsb"]["certified_alternative"];
+      CHECK(a.dump() == ToJson(full, problem)["bmsb"]["certified_alternative"].dump());
+    }
+    const std::string table = ToTable(lean, problem);
+    CHECK(table.find("not asked for") != std::string::npos);
+  }
 }
 
 }  // namespace

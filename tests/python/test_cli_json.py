@@ -30,6 +30,68 @@ def test_bounds_json_of_every_plant_matches_its_schema(name, schemas):
     assert (j["format"], j["version"]) == ("boundcheck.bounds", 1)
 
 
+OPT_IN = {"/quantities/min_u_max_fixed_ratio": "--design",
+          "/quantities/epsilon_min_sup_bound": "--design",
+          "/bmsb/certified_alternative": "--certified-alternative"}
+
+
+def at_pointer(j, pointer):
+    for part in pointer.strip("/").split("/"):
+        j = j[part]
+    return j
+
+
+def without_opt_in(j):
+    """j without the values the opt-in flags add (and without what names them)."""
+    j = json.loads(json.dumps(j))
+    j["quantities"].pop("min_u_max_fixed_ratio")
+    j["quantities"].pop("epsilon_min_sup_bound")
+    j["bmsb"].pop("certified_alternative", None)
+    j.pop("not_computed")
+    j["notes"] = [n for n in j["notes"] if "not computed" not in n]
+    # assump:large-sat-level's detail names the design query's answer when it fails.
+    for a in j["assumptions"]:
+        a["detail"] = a["detail"].split("; with C/u_max")[0]
+    return j
+
+
+@pytest.mark.parametrize("name", ["example", "paper-plant-2", "example-certified"])
+def test_bounds_opt_in_parts_are_null_with_a_reason_unless_asked_and_equal_the_full_computation(
+        name, schemas):
+    """`bounds` computes the certified BMSB alternative and the design queries that are
+    searches only with --certified-alternative / --design / --all: without them the keys
+    stay, null, each named in not_computed; with them they are computed (--all equals
+    both flags; the certify test above compares --all with results.json) and every
+    other value is the same bits."""
+    path = plant_path(name)
+    default = run_json("bounds", path, "--json")
+    full = run_json("bounds", path, "--json", "--all")
+    both = run_json("bounds", path, "--json", "--certified-alternative", "--design")
+    for j in (default, full, both):
+        validate(j, schemas["bounds"])
+    assert both == full
+    assert full["not_computed"] == {}
+    given = default["bmsb"]["source"] == "given" and "at_given" in default["bmsb"]
+    expected = {p: f for p, f in OPT_IN.items() if given or f == "--design"}
+    assert set(default["not_computed"]) == set(expected)
+    for pointer, flag in expected.items():
+        assert at_pointer(default, pointer) is None, pointer
+        assert flag in default["not_computed"][pointer]
+        only = run_json("bounds", path, "--json", flag)
+        assert pointer not in only["not_computed"]
+        assert at_pointer(only, pointer) == at_pointer(full, pointer), pointer
+    assert any("not computed" in n for n in default["notes"])
+    assert set(default["quantities"]) == set(full["quantities"])
+    assert without_opt_in(default) == without_opt_in(full)
+    table, _ = run("bounds", path)
+    assert "not asked for" in table and "--design" in table
+    if given:
+        assert "--certified-alternative" in table
+        assert full["bmsb"]["certified_alternative"]["T0"] > 0
+    if name == "paper-plant-2":  # the design query answers there (quantities_test.cc)
+        assert full["quantities"]["min_u_max_fixed_ratio"] == pytest.approx(16.3, abs=0.05)
+
+
 def test_simulate_json_matches_its_schema(schemas):
     j = run_json("simulate", EXAMPLE, "--trials", "20", "--horizon", "100", "--json")
     validate(j, schemas["simulate"])
@@ -149,7 +211,7 @@ def test_certify_with_set_writes_the_plant_file_as_used(tmp_path):
     with open(out / "report.md") as f:
         assert "--set controller.u_max=3.0" in f.read()
     # The plant file as used reproduces the run without --set.
-    again = run_json("bounds", str(out / "plant.toml"), "--json")["quantities"]
+    again = run_json("bounds", str(out / "plant.toml"), "--json", "--all")["quantities"]
     reported = results["bounds"]["quantities"]  # results.json rounds to 10 significant digits
     assert again.keys() == reported.keys()
     for key, value in again.items():

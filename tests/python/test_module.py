@@ -71,6 +71,9 @@ def test_bad_input_is_a_value_error_naming_the_key():
 def test_bounds_equals_bounds_json():
     b = boundcheck.bounds(EXAMPLE)
     assert b == run_json("bounds", EXAMPLE, "--json")
+    full = boundcheck.bounds(EXAMPLE, certified_alternative=True, design=True)
+    assert full == run_json("bounds", EXAMPLE, "--json", "--all")
+    assert full["not_computed"] == {} and b["not_computed"]
     # theorem_bound: eqn:cor-stability-bound-all-epsilon-main-bound from the same quantities.
     q = b["quantities"]
     tau = np.array([0.0, 1.0, 1e3, 1e18])
