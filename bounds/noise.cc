@@ -314,8 +314,14 @@ std::string RqmcName(const NoiseMethodOptions& options, int points, const std::s
       what, options.rqmc_shifts, points, options.seed);
 }
 
-// Standard normal quantile, used to map Sobol coordinates to Gaussians.
-double NormalQuantile(double p) { return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * p); }
+// Standard normal quantile, used to map Sobol coordinates to Gaussians. In double
+// (Boost's default promotes to long double: ~60% of `bounds` at n = 50,
+// docs/bounds-cost.md); its error is a few ulp of each coordinate, far below the
+// RQMC standard error the estimates carry (~1e-5 relative).
+double NormalQuantile(double p) {
+  using DoublePolicy = boost::math::policies::policy<boost::math::policies::promote_double<false>>;
+  return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * p, DoublePolicy());
+}
 
 void CheckContract(const char* where, const LogExpectation& result) {
   if (!std::isfinite(result.value) ||

@@ -165,7 +165,7 @@ TEST_CASE("OptInPartsAreNullNamedInNotComputedAndTheRestIsTheSameBits", "[quanti
       }
       (*j)["notes"] = notes;
       for (auto& a : (*j)["assumptions"]) {
-        const std::string d = a["detail"];
+        const std::string d = a["detail"].get<std::string>();
         a["detail"] = d.substr(0, d.find("; with C/u_max"));
       }
     }
