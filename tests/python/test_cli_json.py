@@ -48,7 +48,7 @@ def without_opt_in(j):
     j["quantities"].pop("epsilon_min_sup_bound")
     j["bmsb"].pop("certified_alternative", None)
     j.pop("not_computed")
-    j["notes"] = [n for n in j["notes"] if "not computed" not in n]
+    j["notes"] = [n for n in j["notes"] if "not computed" not in n and "certified_alternative" not in n]
     # assump:large-sat-level's detail names the design query's answer when it fails.
     for a in j["assumptions"]:
         a["detail"] = a["detail"].split("; with C/u_max")[0]
