@@ -30,7 +30,7 @@ void RegisterBounds(CLI::App& app, Action& action) {
   static bool certified_alternative = false, design = false, all = false;
   cmd->add_flag("--certified-alternative", certified_alternative,
                 "with hand-given BMSB constants, also the certified alternative (a BMSB "
-                "certificate search: ~1.5 s for m >= 2; docs/bounds-cost.md)");
+                "certificate search: seconds for m >= 2; docs/bounds-cost.md)");
   cmd->add_flag("--design", design,
                 "also the design queries min_u_max_fixed_ratio and epsilon_min_sup_bound");
   cmd->add_flag("--all", all, "everything certify computes: --certified-alternative --design");
