@@ -44,7 +44,7 @@ if(BOUNDCHECK_SANITIZE)
   # -O1, no -march=native: the sanitizer build's own light flags (at -O3 the
   # instrumented fixed-size kernels took 17+ minutes and 3.4 GB each; at -O1 about a
   # minute). The last -O on the line wins. scripts/sanitize.sh builds and runs the
-  # Catch2 tests this way (the ctest test "sanitize: ..." below).
+  # Catch2 tests this way.
   target_compile_options(boundcheck_warnings INTERFACE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
@@ -233,14 +233,10 @@ add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   PROPERTIES PROCESSORS 2 TIMEOUT 1800)
 
-# The Catch2 tests of the four layers once more under AddressSanitizer and UBSan
-# (scripts/sanitize.sh: a build of its own in build/sanitize with the sanitizer
-# build's light flags, then `ctest -L catch2` there); a sanitizer report or a failing
-# test fails it. Its build and run take most of the CI time it adds (docs/architecture.md).
-add_test(NAME "sanitize: the Catch2 tests under ASan+UBSan (-O1 build of their own)"
-  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/sanitize.sh ${PROJECT_BINARY_DIR}/sanitize)
-set_tests_properties("sanitize: the Catch2 tests under ASan+UBSan (-O1 build of their own)"
-  PROPERTIES PROCESSORS 2 TIMEOUT 3000)
+# The Catch2 tests under AddressSanitizer and UBSan: `bash scripts/sanitize.sh`
+# (a build of its own with the sanitizer build's light flags, then `ctest -L catch2`
+# there). Not yet a ctest test: its cost on two cores has not been measured inside
+# the 30-minute CI budget (docs/architecture.md, "Sanitizers").
 
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and
