@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -22,6 +23,20 @@ std::string Seconds(double s) {
                                  : fmt::format("{:.1f} h", s / 3600.0));
 }
 
+// The delay before the first line and the interval between plain lines, from the
+// environment (progress_line.h); both infinite when BOUNDCHECK_PROGRESS=off.
+void ReadProgressTiming(double& delay, double& interval) {
+  delay = kDelaySeconds;
+  interval = kPlainIntervalSeconds;
+  if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
+    delay = interval = std::numeric_limits<double>::infinity();
+  } else if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
+    char* end = nullptr;
+    const double s = std::strtod(env, &end);
+    if (end != env && s >= 0.0) delay = interval = s;
+  }
+}
+
 }  // namespace
 
 ProgressLine::ProgressLine(std::string what)
@@ -30,13 +45,7 @@ ProgressLine::ProgressLine(std::string what)
       delay_(kDelaySeconds),
       interval_(kPlainIntervalSeconds),
       start_(std::chrono::steady_clock::now()) {
-  if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
-    delay_ = interval_ = std::numeric_limits<double>::infinity();
-  } else if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
-    char* end = nullptr;
-    const double s = std::strtod(env, &end);
-    if (end != env && s >= 0.0) delay_ = interval_ = s;
-  }
+  ReadProgressTiming(delay_, interval_);
 }
 
 double ProgressLine::Elapsed() const {
@@ -82,14 +91,8 @@ PhaseProgress::PhaseProgress(std::string what)
       delay_(kDelaySeconds),
       interval_(kPlainIntervalSeconds),
       start_(std::chrono::steady_clock::now()) {
-  if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
-    return;  // no thread, nothing printed
-  }
-  if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
-    char* end = nullptr;
-    const double s = std::strtod(env, &end);
-    if (end != env && s >= 0.0) delay_ = interval_ = s;
-  }
+  ReadProgressTiming(delay_, interval_);
+  if (!std::isfinite(delay_)) return;  // BOUNDCHECK_PROGRESS=off: no thread, nothing printed
   thread_ = std::thread([this] { Run(); });
 }
 
