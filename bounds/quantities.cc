@@ -353,9 +353,8 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
       q.assumptions.push_back(
           {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", false, std::nullopt,
            fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
-                       "{} ({}); the keys it depends on: controller.excitation, "
-                       "controller.u_max, disturbance.covariance, plant.A, plant.B, bound.delta",
-                       problem.bmsb.target, e.what()),
+                       "{} ({}); the keys it depends on: {}",
+                       problem.bmsb.target, e.what(), kPhaseKeys[5]),
            true});
       q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
     }

@@ -12,6 +12,9 @@
 #include <sstream>
 #include <string>
 
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+
 namespace boundcheck::testing {
 
 // A fresh folder under the system temporary folder, removed with everything in
@@ -106,6 +109,17 @@ inline Run RunBoundcheck(const std::string& args, const std::string& env = "") {
   r.err = Slurp(err_path);
   std::filesystem::remove(err_path);
   return r;
+}
+
+// The message of the InputError that parsing the plant-file text `text` throws ("" if
+// it parses), with "plant.toml" as its path.
+inline std::string PlantParseError(const std::string& text) {
+  try {
+    ParsePlantToml(text, "plant.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace boundcheck::testing

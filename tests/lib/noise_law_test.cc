@@ -24,14 +24,8 @@ std::string Edit(const std::string& from, const std::string& to) {
   return text.replace(at, from.size(), to);
 }
 
-std::string ErrorOf(const std::string& text) {
-  try {
-    ParsePlantToml(text, "plant.toml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+// The message of the InputError that parsing `text` throws ("" if none).
+constexpr auto ErrorOf = &testing::PlantParseError;
 
 std::string QuotedList(const std::vector<std::string_view>& names) {
   std::string out;

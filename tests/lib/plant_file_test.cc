@@ -8,6 +8,7 @@
 
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "tests/test_support.h"
 
 namespace boundcheck {
 namespace {
@@ -56,14 +57,7 @@ std::string Edit(const std::string& from, const std::string& to, std::string tex
 }
 
 // The message of the InputError that parsing `text` throws ("" if none).
-std::string ErrorOf(const std::string& text) {
-  try {
-    ParsePlantToml(text, "plant.toml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+constexpr auto ErrorOf = &testing::PlantParseError;
 
 std::string LoadErrorOf(const std::string& path) {
   try {
