@@ -10,7 +10,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(BOUNDCHECK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(BOUNDCHECK_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+# The instruction set the libraries are compiled for. Results follow it: Eigen's
+# reductions and products sum in an order set by the vector width, so the
+# adversarial searches' last digits differ between an AVX2 and an AVX-512 build
+# (docs/architecture.md, "Reproducible across CPUs"). By default every CPU that
+# runs x86-64-v3 (AVX2, FMA) gets the same bits, the committed reports included;
+# BOUNDCHECK_NATIVE=ON trades that for -march=native (the AVX-512 lane backend).
+option(BOUNDCHECK_NATIVE "Optimise for the build machine's CPU (-march=native); results then follow its vector width" OFF)
+set(BOUNDCHECK_ARCH "auto" CACHE STRING
+  "-march level when BOUNDCHECK_NATIVE is OFF: auto (x86-64-v3 if the build machine runs it, else the compiler's default), a level such as x86-64-v3, or none")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -29,6 +37,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(MPI COMPONENTS CXX)
 
 include(GNUInstallDirs)
+include(cmake/BoundcheckArch.cmake)
 include(cmake/BoundcheckEigenAlignment.cmake)
 
 add_library(boundcheck_warnings INTERFACE)
@@ -36,9 +45,11 @@ target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -W
   -Werror=switch            # a switch over an enum (a noise law, lib/noise_law.h) misses a case
   -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen AVX-512 kernels
   -Wno-restrict             # GCC 12 false positive on std::string concatenation (PR 105329)
+  -Wno-array-bounds -Wno-stringop-overflow  # the same family of GCC 12 false positives inside
+                            # std::string's memcpy (bounds/quantities.cc under -march=x86-64-v3)
   -fno-math-errno)          # no errno from sqrt/log: lets loops calling std::sqrt vectorise (lib/sim)
-if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
-  target_compile_options(boundcheck_warnings INTERFACE -march=native)
+if(NOT BOUNDCHECK_SANITIZE AND BOUNDCHECK_ARCH_FLAGS)
+  target_compile_options(boundcheck_warnings INTERFACE ${BOUNDCHECK_ARCH_FLAGS})
 endif()
 if(BOUNDCHECK_SANITIZE)
   # -O1, no -march=native: the sanitizer build's own light flags (at -O3 the
@@ -48,6 +59,21 @@ if(BOUNDCHECK_SANITIZE)
   target_compile_options(boundcheck_warnings INTERFACE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
+
+# Build time (CI has two cores and no compiler cache): most of the compiler's time
+# in a file is parsing and instantiating the same third-party headers. Each
+# library and test executable precompiles them once (boundcheck_precompile below), and
+# the test files and the command layer (app/), which call the numerical libraries,
+# are compiled at -O1 (about a third less than -O3; lib, bounds and checks keep the
+# build type's flags).
+option(BOUNDCHECK_PCH "Precompile the heavy third-party headers (Eigen, fmt, nlohmann-json, Catch2)" ON)
+set(BOUNDCHECK_PCH_HEADERS <algorithm> <cmath> <cstdint> <functional> <map> <memory> <optional>
+  <stdexcept> <string> <string_view> <vector> <Eigen/Dense> <fmt/format.h> <nlohmann/json.hpp>)
+function(boundcheck_precompile target)
+  if(BOUNDCHECK_PCH)
+    target_precompile_headers(${target} PRIVATE ${BOUNDCHECK_PCH_HEADERS} ${ARGN})
+  endif()
+endfunction()
 
 # The Python module links the static libraries into a shared object. Debian's
 # interpreter by default: its dist-packages hold numpy, pytest and jsonschema.
@@ -74,6 +100,7 @@ target_include_directories(boundcheck_random123 INTERFACE $<BUILD_INTERFACE:${RA
 
 file(GLOB_RECURSE BOUNDCHECK_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/*.cc)
 add_library(boundcheck_lib STATIC ${BOUNDCHECK_LIB_SOURCES})
+boundcheck_precompile(boundcheck_lib)
 target_include_directories(boundcheck_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/boundcheck>)
@@ -86,10 +113,12 @@ target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_VERSION="${PROJECT_V
 
 file(GLOB_RECURSE BOUNDCHECK_BOUNDS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bounds/*.cc)
 add_library(boundcheck_bounds STATIC ${BOUNDCHECK_BOUNDS_SOURCES})
+boundcheck_precompile(boundcheck_bounds)
 target_link_libraries(boundcheck_bounds PUBLIC boundcheck_lib NLopt::nlopt_cxx)
 
 file(GLOB_RECURSE BOUNDCHECK_CHECKS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/checks/*.cc)
 add_library(boundcheck_checks STATIC ${BOUNDCHECK_CHECKS_SOURCES})
+boundcheck_precompile(boundcheck_checks)
 target_link_libraries(boundcheck_checks PUBLIC boundcheck_bounds)
 
 # boundcheck::boundcheck: what a consumer links (cmake/boundcheckConfig.cmake.in).
@@ -110,6 +139,13 @@ file(GLOB_RECURSE BOUNDCHECK_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}
 list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/cli/main\\.cc$")
 list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/mpi/")
 add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
+boundcheck_precompile(boundcheck_app <CLI/CLI.hpp>)
+# The command layer parses options, reads and writes files and renders reports; the
+# numerics it calls live in the libraries below, so -O1 (after the build type's
+# -O3) costs little at run time and about a third of its compile time.
+if(NOT BOUNDCHECK_SANITIZE)
+  target_compile_options(boundcheck_app PRIVATE -O1)
+endif()
 target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11 ${HDF5_LIBRARIES})
 target_include_directories(boundcheck_app PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(boundcheck_app PUBLIC ${HDF5_DEFINITIONS})
@@ -160,6 +196,7 @@ enable_testing()
 include(Catch)
 add_library(boundcheck_catch_main OBJECT ${PROJECT_SOURCE_DIR}/tests/catch_main.cc)
 target_link_libraries(boundcheck_catch_main PUBLIC Catch2::Catch2 boundcheck_warnings)
+target_compile_options(boundcheck_catch_main PRIVATE -O0)  # Catch2's runner: 50 s at -O3, 36 s at -O1
 # Each layer's tests link that layer's library (tests/app also runs the built command).
 set(BOUNDCHECK_TEST_LIBRARY_lib boundcheck_lib)
 set(BOUNDCHECK_TEST_LIBRARY_bounds boundcheck_bounds)
@@ -170,6 +207,10 @@ foreach(layer lib bounds checks app)
   if(layer_tests)
     add_executable(test_${layer} ${layer_tests} $<TARGET_OBJECTS:boundcheck_catch_main>)
     target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
+    boundcheck_precompile(test_${layer} <catch2/catch.hpp>)
+    if(NOT BOUNDCHECK_SANITIZE)
+      target_compile_options(test_${layer} PRIVATE -O1)  # after the build type's -O3: the last -O wins
+    endif()
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)

@@ -1,12 +1,12 @@
 # BOUNDCHECK_EIGEN_ALIGN_BYTES: the alignment Eigen uses for its heap and
-# fixed-size objects under this build's flags (-march=native: 64 with AVX-512,
+# fixed-size objects under this build's flags (BOUNDCHECK_ARCH_FLAGS: 64 with AVX-512,
 # 32 with AVX, else 16).
 #
 # Eigen objects (Problem's matrices, Quantities) are created inside the
 # libraries and destroyed in the caller's code; the two must agree on how Eigen
 # allocates (with an alignment above 16 Eigen uses its own aligned allocator,
 # not malloc). The value is made PUBLIC on boundcheck_lib, so a consumer
-# compiled without -march=native still uses the libraries' alignment. Defining
+# compiled without the -march flag still uses the libraries' alignment. Defining
 # it to the value Eigen would choose anyway leaves this build unchanged.
 set(_probe_dir ${CMAKE_BINARY_DIR}/eigen-alignment-probe)
 file(WRITE ${_probe_dir}/probe.cc [=[
@@ -14,10 +14,7 @@ file(WRITE ${_probe_dir}/probe.cc [=[
 #include <Eigen/Core>
 int main() { std::printf("%d;%d", int(EIGEN_MAX_ALIGN_BYTES), int(EIGEN_MAX_STATIC_ALIGN_BYTES)); }
 ]=])
-set(_probe_flags "")
-if(BOUNDCHECK_NATIVE AND NOT BOUNDCHECK_SANITIZE)
-  set(_probe_flags -march=native)
-endif()
+set(_probe_flags ${BOUNDCHECK_ARCH_FLAGS})  # cmake/BoundcheckArch.cmake
 try_run(_probe_run _probe_compiled ${_probe_dir}/build ${_probe_dir}/probe.cc
   COMPILE_DEFINITIONS ${_probe_flags}
   CMAKE_FLAGS "-DINCLUDE_DIRECTORIES=${EIGEN3_INCLUDE_DIRS}"

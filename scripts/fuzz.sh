@@ -16,7 +16,7 @@ if ! command -v "$cxx" >/dev/null; then
 fi
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Debug "${launcher[@]}" >/dev/null
+cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
 cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
 corpus="$build_dir/corpus"
 findings="$build_dir/findings"

@@ -56,9 +56,21 @@ certify() {
 
 certify 0 example               "$plants/example.toml"
 certify 0 example-certified     "$plants/example-certified.toml"
-certify 4 paper-plant-1         "$plants/paper-plant-1.toml"
-certify 4 paper-plant-2         "$plants/paper-plant-2.toml"
-certify 4 paper-plant-3         "$plants/paper-plant-3.toml"
+# The paper's plants run every registered check but prop:estim-bound-all-time, at
+# the default sizes. That one check simulates 1000 trials to 2 T_0 (~4.3e9 steps)
+# per plant, about 2 minutes on two AVX2 cores, and the CI runs this script within
+# its budget (docs/report.md, "The committed reports"); reports/example/ has it.
+# The list is the registry as the example's run records it, so a new check is
+# included without editing this script.
+paper_claims="$(python3 -c '
+import json, sys
+claims = [c["claim"] for c in json.load(open(sys.argv[1]))["checks"]["checks"]]
+assert "prop:estim-bound-all-time" in claims, "the registry has no prop:estim-bound-all-time"
+print(",".join(c for c in claims if c != "prop:estim-bound-all-time"))
+' "$root/example/results.json")"
+certify 4 paper-plant-1         "$plants/paper-plant-1.toml" --claims "$paper_claims"
+certify 4 paper-plant-2         "$plants/paper-plant-2.toml" --claims "$paper_claims"
+certify 4 paper-plant-3         "$plants/paper-plant-3.toml" --claims "$paper_claims"
 certify 4 paper-plant-1-uncontrolled "$plants/paper-plant-1.toml" --uncontrolled
 for x0 in 0 5 10 20; do
   certify 4 "paper-plant-1-x0-$x0" "$plants/paper-plant-1-x0-$x0.toml" --no-checks

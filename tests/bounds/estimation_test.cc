@@ -86,7 +86,7 @@ TEST_CASE("EDecreasesInTimeAndIncreasesAsDeltaShrinks", "[def:e]") {
     previous = current;
   }
   CHECK(E(1e4, 0.01, in) > E(1e4, 0.05, in));
-  CHECK(E(1e4, FailureProbability::FromDelta(0.05).Halved(), in) == Approx(E(1e4, 0.025, in)));
+  CHECK(E(1e4, FailureProbability::FromDelta(0.05).Halved(), in) == Approx(E(1e4, 0.025, in)).epsilon(1e-12));
 }
 
 TEST_CASE("T0IsTheLastCrossingByBruteForceOnAScalarPlant", "[def:T_0]") {

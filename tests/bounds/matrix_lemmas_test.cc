@@ -239,7 +239,7 @@ TEST_CASE("SatIsNonexpansiveAndExactOutsideTheBall", "[lemma:sat-func-bound]") {
   Eigen::VectorXd a(3), b(3);
   a << 0.1, 0.2, -0.1;
   b << -0.2, 0.1, 0.3;
-  CHECK((Sat(a, 1.0) - Sat(b, 1.0)).norm() == Approx((a - b).norm()));
+  CHECK((Sat(a, 1.0) - Sat(b, 1.0)).norm() == Approx((a - b).norm()).epsilon(1e-12));
 }
 
 TEST_CASE("NormalisedImagesMoveLessThanTwoDeltaOverSigmaMinMinusDelta",

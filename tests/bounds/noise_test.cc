@@ -304,8 +304,8 @@ TEST_CASE("PrintedFormOfWbarIsComputableOnlyWhenMEqualsN", "[noise][eqn:closed-l
   B << 2.0;
   S << 1.5;
   const Eigen::MatrixXd R = ReachabilityMatrix(A, B, 2);
-  CHECK(PrintedSubsampledDisturbanceCovariance(R, S, 2)(0, 0) == Approx(4.0 * 1.25 * 1.5));
-  CHECK(SubsampledDisturbanceCovariance(A, S, 2)(0, 0) == Approx(1.25 * 1.5));
+  CHECK(PrintedSubsampledDisturbanceCovariance(R, S, 2)(0, 0) == Approx(4.0 * 1.25 * 1.5).epsilon(1e-12));
+  CHECK(SubsampledDisturbanceCovariance(A, S, 2)(0, 0) == Approx(1.25 * 1.5).epsilon(1e-12));
   CHECK_THROWS_WITH(
       PrintedSubsampledDisturbanceCovariance(ReachabilityMatrix(Plant(1).A, Plant(1).B, 2),
                                              Eigen::MatrixXd::Identity(2, 2), 2),
@@ -697,10 +697,10 @@ TEST_CASE("PaperPlantsViolateAssumptionLargeSatLevel", "[noise][assump:large-sat
     const Eigen::MatrixXd R = ReachabilityMatrix(problem.A, problem.B, problem.kappa);
     const NoiseConstants nc = ComputeNoiseConstants(problem, R);
     CHECK(RelativeError(nc.M_Wbar, expected_w[p - 1]) < kIsotropicContractRel);
-    CHECK(nc.tr_Sigma_W == Approx(2.0));
-    CHECK(nc.tr_Sigma_V == Approx(0.16 / 3.0));
+    CHECK(nc.tr_Sigma_W == Approx(2.0).epsilon(1e-12));
+    CHECK(nc.tr_Sigma_V == Approx(0.16 / 3.0).epsilon(1e-12));
     REQUIRE(nc.subgaussian_proxy.has_value());
-    CHECK(*nc.subgaussian_proxy == Approx(1.0));
+    CHECK(*nc.subgaussian_proxy == Approx(1.0).epsilon(1e-12));
     const double margin = problem.D() / SpectralNorm(PseudoInverse(R)) - nc.M_Vbar - nc.M_Wbar;
     CHECK(std::abs(margin - expected_margin[p - 1]) < kMarginRounding);
     CHECK(margin < 0.0);
@@ -725,7 +725,7 @@ TEST_CASE("GivenSubGaussianProxyIsUsedAndChecked", "[noise][assump:disturbance]"
   Problem problem = PaperProblem(2);
   problem.Sigma_W << 2.0, 0.0, 0.0, 0.5;
   const Eigen::MatrixXd R = ReachabilityMatrix(problem.A, problem.B, 2);
-  CHECK(*ComputeNoiseConstants(problem, R).subgaussian_proxy == Approx(2.0));
+  CHECK(*ComputeNoiseConstants(problem, R).subgaussian_proxy == Approx(2.0).epsilon(1e-12));
   problem.w_subgaussian_proxy = 3.0;
   CHECK(*ComputeNoiseConstants(problem, R).subgaussian_proxy == 3.0);
   problem.w_subgaussian_proxy = 1.0;

@@ -40,7 +40,7 @@ TEST_CASE("ScalarPlantHasClosedFormReachabilityQuantities",
   CHECK(r.R_pinv(0, 0) == Approx(1.0 / b).epsilon(kRoundingTol));
   CHECK(r.g(0, 0) == Approx(a / b).epsilon(kRoundingTol));
   CHECK(r.rank == 1);
-  CHECK(r.rank_tolerance == Approx(std::numeric_limits<double>::epsilon() * 2.0));
+  CHECK(r.rank_tolerance == Approx(std::numeric_limits<double>::epsilon() * 2.0).epsilon(1e-12));
   CHECK(r.controllability_index == 1);
   CHECK(r.reachable);
   CHECK(r.norm_R == Approx(2.0).epsilon(kRoundingTol));

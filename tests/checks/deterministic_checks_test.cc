@@ -137,7 +137,7 @@ TEST_CASE("ControlErrorSearchFindsTheExactScalarSupremum", "[checks][lemma:contr
   constexpr double kSearchTol = 1e-6;  // Subplex converges on a 1-D kink to far better than this
   CHECK(r.observed == Approx(sup).epsilon(kSearchTol));
   CHECK(r.observed <= sup * (1.0 + 1e-12));
-  CHECK(r.bound == Approx(pb.Q2(eps, D)));
+  CHECK(r.bound == Approx(pb.Q2(eps, D)).epsilon(1e-12));
 }
 
 TEST_CASE("ControlErrorCounterexampleIsAdmissibleAndViolatesTheScaledBound",
@@ -199,14 +199,14 @@ TEST_CASE("PowerLemmasAreAttainedByScalarInstances",
       {MatrixPowerInstance("0.8", Eigen::MatrixXd::Constant(1, 1, 0.8), 0.3, 4)},
       DefaultAdversarialBudget(kTestSizeScale));
   // q_10 = (s + delta)^i - s^i for M1 = s.
-  CHECK(power.bound == Approx(std::pow(1.1, 4) - std::pow(0.8, 4)));
+  CHECK(power.bound == Approx(std::pow(1.1, 4) - std::pow(0.8, 4)).epsilon(1e-12));
   CHECK(power.slack == Approx(1.0).margin(kTightnessTol));
   const CheckResult product = RunAdversarialCheck(
       TestContext(nullptr), kMatrixPowerProductLabel, "product",
       {MatrixPowerProductInstance("0.8, 1.2", Eigen::MatrixXd::Constant(1, 1, 0.8),
                                   Eigen::MatrixXd::Constant(1, 1, 1.2), 0.3, 3)},
       DefaultAdversarialBudget(kTestSizeScale));
-  CHECK(product.bound == Approx(std::pow(1.1, 3) * 1.5 - std::pow(0.8, 3) * 1.2));
+  CHECK(product.bound == Approx(std::pow(1.1, 3) * 1.5 - std::pow(0.8, 3) * 1.2).epsilon(1e-12));
   CHECK(product.slack == Approx(1.0).margin(kTightnessTol));
 }
 

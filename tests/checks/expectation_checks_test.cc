@@ -210,7 +210,7 @@ TEST_CASE("ExpectationChecksFailWhenTheirBoundIsScaledBelowTheMean",
       CHECK(fail.perturb_factor == factor);
       CHECK(fail.p_fail < fail.alpha);
       CHECK(fail.interval_lo > fail.bound);
-      CHECK(fail.slack == Approx(0.5));
+      CHECK(fail.slack == Approx(0.5).epsilon(1e-12));
     }
   }
 }

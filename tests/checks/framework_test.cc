@@ -124,7 +124,7 @@ TEST_CASE("ProbabilityClaimHelperCountsViolationsAndComputesQuantileSlack", "[ch
   CHECK(r.violation_trials.front() == 990);
   CHECK(r.verdict == Verdict::kPass);  // 1% observed vs delta = 5%
   CHECK(r.observed == 949.0);          // x_(ceil(0.95 * 1000)) = x_(950) = 949
-  CHECK(r.slack == Approx(990.0 / 949.0));
+  CHECK(r.slack == Approx(990.0 / 949.0).epsilon(1e-12));
   CHECK(r.interval_lo < 0.01);
   CHECK(r.interval_hi > 0.01);
   CHECK(r.interval_hi < 0.05);
@@ -152,8 +152,8 @@ TEST_CASE("ExpectationClaimHelperNeedsAVarianceBoundToPass", "[checks]") {
   CheckResult r;
   EvaluateExpectationClaim(r, y, 3.0, 0.05, with_variance);
   CHECK(r.verdict == Verdict::kPass);
-  CHECK(r.observed == Approx(2.5));
-  CHECK(r.slack == Approx(3.0 / 2.5));
+  CHECK(r.observed == Approx(2.5).epsilon(1e-12));
+  CHECK(r.slack == Approx(3.0 / 2.5).epsilon(1e-12));
   CHECK(r.interval_hi < 3.0);
   CHECK(r.interval_lo < 2.5);
   EvaluateExpectationClaim(r, y, 3.0, 0.05);  // no tail assumption: cannot pass
@@ -182,14 +182,14 @@ TEST_CASE("FamilywiseControlDowngradesVerdictsHolmDoesNotConfirm", "[checks][fam
   const FamilywiseSummary s = ApplyFamilywiseControl(results, 0.05);
   CHECK(s.family_size == 3);
   // FAIL family {0.04, 0.001, 0.98}: adjusted {0.08, 0.003, 0.98}.
-  CHECK(results[0].p_fail_holm == Approx(0.08));
+  CHECK(results[0].p_fail_holm == Approx(0.08).epsilon(1e-12));
   CHECK(results[0].verdict == Verdict::kInconclusive);
   CHECK(results[0].verdict_unadjusted == Verdict::kFail);
   CHECK(results[0].familywise.find("not after Holm over 3") != std::string::npos);
   CHECK(results[1].verdict == Verdict::kFail);
   CHECK(!results[1].verdict_unadjusted.has_value());
   // PASS family {0.99, 0.999, 0.02}: 3 x 0.02 = 0.06 > 0.05.
-  CHECK(results[2].p_pass_holm == Approx(0.06));
+  CHECK(results[2].p_pass_holm == Approx(0.06).epsilon(1e-12));
   CHECK(results[2].verdict == Verdict::kInconclusive);
   CHECK(results[2].verdict_unadjusted == Verdict::kPass);
   CHECK(s.downgraded_fail == 1);

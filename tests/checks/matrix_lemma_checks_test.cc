@@ -160,7 +160,7 @@ TEST_CASE("UnitBallLemmaFailsForAFatMatrixOutsideThePapersUse", "[checks][lemma:
                                             {UnitBallInstance("fat 1x2", M1, 0.2)},
                                             DefaultAdversarialBudget(kTestSizeScale));
   CHECK(r.verdict == Verdict::kFail);
-  CHECK(r.observed == Approx(2.0));
+  CHECK(r.observed == Approx(2.0).epsilon(1e-12));
 }
 
 TEST_CASE("InstanceBuildersRejectDataOutsideTheLemmas", "[checks]") {
@@ -181,7 +181,7 @@ TEST_CASE("PointInSpectralBallStaysInTheBall", "[checks]") {
   Eigen::VectorXd z(7);
   z << 0.3, -0.2, 0.9, 0.1, -0.7, 0.4, 1.0;  // s = 1: on the boundary
   const Eigen::MatrixXd P = PointInSpectralBall(C, 0.25, z);
-  CHECK(SpectralNorm(P - C) == Approx(0.25));
+  CHECK(SpectralNorm(P - C) == Approx(0.25).epsilon(1e-12));
   z(6) = -1.0;  // s = -1: the centre
   CHECK((PointInSpectralBall(C, 0.25, z) - C).norm() == 0.0);
 }

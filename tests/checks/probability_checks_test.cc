@@ -95,7 +95,7 @@ TEST_CASE("RequiredTIsTheSmallestTMeetingTheSampleSizeCondition", "[checks][prop
 TEST_CASE("FrozenStabilityBoundMatchesTheDirectSum", "[checks][prop:stability-random-varying-param]") {
   const double L = std::log(20.0), x0 = 1.3, log_beta = 0.4;
   // tau = 0: ln(1/gamma) + |x0|.
-  CHECK(FrozenStabilityBound(0, L, x0, -0.1, log_beta) == Approx(L + x0));
+  CHECK(FrozenStabilityBound(0, L, x0, -0.1, log_beta) == Approx(L + x0).epsilon(1e-12));
   for (double log_lambda : {-0.7, -1e-9, 0.0, 1e-9, 0.3}) {
     for (int tau : {1, 2, 5, 40}) {
       INFO("ln lambda = " << log_lambda << ", tau = " << tau);
@@ -130,9 +130,9 @@ TEST_CASE("TauFamilyCombinesByBonferroniAndIntersectionUnion", "[checks][familyw
     EvaluateTauFamily(r, {Claim(1, low, 2.0), Claim(2, low, 4.0), Claim(3, low, 8.0)}, delta,
                       alpha, ViolationRule::kAtOrAbove);
     CHECK(r.verdict == Verdict::kPass);
-    CHECK(r.p_pass == Approx(std::pow(0.95, 200)));
+    CHECK(r.p_pass == Approx(std::pow(0.95, 200)).epsilon(1e-12));
     CHECK(r.p_fail == 1.0);
-    CHECK(r.slack == Approx(2.0));  // the tau with the smallest slack
+    CHECK(r.slack == Approx(2.0).epsilon(1e-12));  // the tau with the smallest slack
     CHECK(r.bound == 2.0);
     CHECK(ReportedTau(r) == 1);
   }
@@ -164,7 +164,7 @@ TEST_CASE("TauFamilyCombinesByBonferroniAndIntersectionUnion", "[checks][familyw
     CheckResult r;
     r.claim = "test";
     EvaluateTauFamily(r, family, delta, alpha, ViolationRule::kAtOrAbove);
-    CHECK(r.p_fail == Approx(std::min(1.0, 40.0 * single.p_fail)));
+    CHECK(r.p_fail == Approx(std::min(1.0, 40.0 * single.p_fail)).epsilon(1e-12));
     CHECK(r.verdict == Verdict::kInconclusive);
   }
   SECTION("not applicable stays NOT-APPLICABLE whatever was seen") {

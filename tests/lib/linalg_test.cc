@@ -97,7 +97,7 @@ TEST_CASE("SingularValuesOfADiagonalMatrix", "[linalg]") {
   // ||M x|| <= ||M|| |x| for a few x.
   Eigen::MatrixXd M(2, 2);
   M << 1.0, 2.0, 3.0, 4.0;
-  for (const Eigen::Vector2d x : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0.3, -0.7)}) {
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0.3, -0.7)}) {
     CHECK((M * x).norm() <= SpectralNorm(M) * x.norm() * (1.0 + kRoundingTol));
   }
 }

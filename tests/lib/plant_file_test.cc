@@ -20,33 +20,8 @@ const std::string kNameRule =
     "a string of 1 to 100 letters, digits, '.', '_' or '-', not starting with '.' (it names the "
     "report folder and appears in figure titles)";
 
-const std::string kValid = R"(name = "example"
-[plant]
-A  = [[0.5657, 0.5657], [-0.5657, 0.5657]]
-B  = [[0.5], [0.0]]
-x0 = [1.0, 1.0]
-[disturbance]
-law = "gaussian"
-covariance = [[0.01, 0.0], [0.0, 0.01]]
-[controller]
-u_max = 2.48
-excitation = 0.4
-kappa = 2
-excitation_law = "uniform-ball"
-A0 = [[1.03, 1.64], [-0.97, -1.39]]
-B0 = [[1.15], [0.07]]
-[bmsb]
-k = 2
-gamma_sb = 0.01
-p = 0.05
-[bound]
-delta = 0.05
-epsilon = 5.98e-5
-[simulation]
-trials = 1000
-horizon = 10000
-seed = 1
-)";
+const std::string kValid =
+    testing::SmallExamplePlant(R"(name = "example")", "trials = 1000\nhorizon = 10000\nseed = 1\n");
 
 // kValid with the single occurrence of `from` replaced by `to`.
 std::string Edit(const std::string& from, const std::string& to, std::string text = kValid) {

@@ -67,8 +67,8 @@ TEST_CASE("AtTimeTwoTheEstimateIsTheMinimumNormSolutionOfTheRankTwoSystem",
 
 TEST_CASE("RankToleranceGrowsWithTheNumberOfSamples", "[sim][eqn:parameter-estimate]") {
   CHECK(GramRankTolerance(1.0, 3, 2) == GramRankTolerance(1.0, 3, 3));
-  CHECK(GramRankTolerance(1.0, 3, 300) == Approx(100.0 * GramRankTolerance(1.0, 3, 3)));
-  CHECK(GramRankTolerance(2.0, 3, 10) == Approx(2.0 * GramRankTolerance(1.0, 3, 10)));
+  CHECK(GramRankTolerance(1.0, 3, 300) == Approx(100.0 * GramRankTolerance(1.0, 3, 3)).epsilon(1e-12));
+  CHECK(GramRankTolerance(2.0, 3, 10) == Approx(2.0 * GramRankTolerance(1.0, 3, 10)).epsilon(1e-12));
   CHECK(FastGramConditionBound(3, 10) == kFastGramConditionLimit);
   CHECK(FastGramConditionBound(3, 100000000) < kFastGramConditionLimit);
 }
@@ -84,7 +84,7 @@ TEST_CASE("SingularGramGivesMinimumNormEstimateOfZeroBlock", "[sim][eqn:paramete
   const ThetaEstimate e = EstimateTheta(G, S, 3);
   CHECK(e.rank == 1);
   CHECK(e.theta(0, 1) == 0.0);
-  CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)));
+  CHECK(e.theta(0, 0) == Approx(S(0, 0) / G(0, 0)).epsilon(1e-12));
 }
 
 // Quantiles of x at ps, both definitions, against those of the fully sorted sample
@@ -151,7 +151,7 @@ TEST_CASE("QuantilesFollowTheirDefinitions", "[sim][quantile]") {
   CHECK(Quantile(x, 0.0) == 1.0);   // k = max(1, 0)
   CHECK(Quantile(x, 1.0) == 6.0);
   CHECK(Quantile(x, 0.5, QuantileDefinition::kLinear) == 3.5);
-  CHECK(Quantile(x, 0.9, QuantileDefinition::kLinear) == Approx(5.5));
+  CHECK(Quantile(x, 0.9, QuantileDefinition::kLinear) == Approx(5.5).epsilon(1e-12));
   const std::vector<double> with_nan = {1.0, NAN, 2.0};
   CHECK(std::isnan(Quantile(with_nan, 1.0)));
   CHECK(Quantile(with_nan, 0.5) == 2.0);

@@ -112,7 +112,7 @@ TEST_CASE("ProbabilityClaimVerdictsFollowTheConfidenceBounds", "[stats]") {
     const ProbabilityTest t = TestProbabilityClaim(1000, 0, delta, alpha);
     CHECK(t.outcome == TestOutcome::kPass);
     CHECK(t.upper < delta);
-    CHECK(t.p_pass == Approx(std::pow(1.0 - delta, 1000.0)));
+    CHECK(t.p_pass == Approx(std::pow(1.0 - delta, 1000.0)).epsilon(1e-12));
   }
   SECTION("a rate far above delta fails") {
     const ProbabilityTest t = TestProbabilityClaim(100, 20, delta, alpha);
@@ -150,12 +150,12 @@ TEST_CASE("SequentialTestStopsEarlyWhenTheEvidenceIsClear", "[stats]") {
   // delta = 0.05, alpha = 0.05, 4 looks at alpha/4 each: with no violations
   // PASS needs N >= ln(0.0125)/ln(0.95) = 85.4 trials.
   SequentialProbabilityTest t(0.05, 0.05, 4);
-  CHECK(t.alpha_per_look() == Approx(0.0125));
+  CHECK(t.alpha_per_look() == Approx(0.0125).epsilon(1e-12));
   CHECK(t.Look(50, 0) == TestOutcome::kInconclusive);
   CHECK(t.Look(86, 0) == TestOutcome::kPass);
   CHECK(t.decided());
   CHECK(t.looks_made() == 2);
-  CHECK(t.p_pass() == Approx(4.0 * std::pow(0.95, 86.0)));
+  CHECK(t.p_pass() == Approx(4.0 * std::pow(0.95, 86.0)).epsilon(1e-12));
   CHECK_THROWS_WITH(t.Look(200, 0),
                     "SequentialProbabilityTest::Look: look 3 follows a decisive look, but the test "
                     "has stopped");
@@ -194,10 +194,10 @@ TEST_CASE("HolmMatchesTheTextbookExample", "[stats]") {
   // 0.03 > 0.05/2 stops: H1 and H4 are rejected, H2 and H3 are not.
   const std::vector<double> p = {0.01, 0.04, 0.03, 0.005};
   const std::vector<double> adjusted = HolmAdjustedPValues(p);
-  CHECK(adjusted[3] == Approx(0.02));
-  CHECK(adjusted[0] == Approx(0.03));
-  CHECK(adjusted[2] == Approx(0.06));
-  CHECK(adjusted[1] == Approx(0.06));  // max(0.06, 1 * 0.04): monotone step-down
+  CHECK(adjusted[3] == Approx(0.02).epsilon(1e-12));
+  CHECK(adjusted[0] == Approx(0.03).epsilon(1e-12));
+  CHECK(adjusted[2] == Approx(0.06).epsilon(1e-12));
+  CHECK(adjusted[1] == Approx(0.06).epsilon(1e-12));  // max(0.06, 1 * 0.04): monotone step-down
   const std::vector<bool> reject = HolmReject(p, 0.05);
   CHECK(reject == std::vector<bool>{true, false, false, true});
   // Holm is uniformly more powerful than Bonferroni (0.05/4 = 0.0125).
@@ -235,8 +235,8 @@ TEST_CASE("EmpiricalQuantilesFollowTheirDefinitions", "[stats]") {
   CHECK(EmpiricalQuantileLower(x, 0.95) == 10.0);  // x_(ceil 9.5)
   CHECK(EmpiricalQuantileLower(x, 0.0) == 1.0);    // x_(1) by convention
   CHECK(EmpiricalQuantileLower(x, 1.0) == 10.0);
-  CHECK(EmpiricalQuantileType7(x, 0.5) == Approx(5.5));
-  CHECK(EmpiricalQuantileType7(x, 0.25) == Approx(3.25));  // h = 2.25
+  CHECK(EmpiricalQuantileType7(x, 0.5) == Approx(5.5).epsilon(1e-12));
+  CHECK(EmpiricalQuantileType7(x, 0.25) == Approx(3.25).epsilon(1e-12));  // h = 2.25
   CHECK(EmpiricalQuantileType7(x, 1.0) == 10.0);
   std::vector<double> hundred(100);
   for (int i = 0; i < 100; ++i) hundred[static_cast<std::size_t>(i)] = i + 1;
@@ -257,7 +257,7 @@ TEST_CASE("QuantileConfidenceBoundsUseTheBinomialOrderStatistics", "[stats]") {
   const QuantileBound up = QuantileUpperConfidenceBound(x, 0.5, 0.05);
   CHECK(up.order == 9);
   CHECK(up.value == 90.0);
-  CHECK(up.coverage == Approx(1013.0 / 1024.0));
+  CHECK(up.coverage == Approx(1013.0 / 1024.0).epsilon(1e-12));
   const QuantileBound lo = QuantileLowerConfidenceBound(x, 0.5, 0.05);
   CHECK(lo.order == 2);
   CHECK(lo.value == 20.0);
@@ -268,7 +268,7 @@ TEST_CASE("QuantileConfidenceBoundsUseTheBinomialOrderStatistics", "[stats]") {
   const QuantileInterval iv = QuantileConfidenceInterval(x, 0.5, 0.1);
   CHECK(iv.lo == 20.0);
   CHECK(iv.hi == 90.0);
-  CHECK(iv.coverage == Approx(1.0 - 2.0 * 11.0 / 1024.0));  // P(2 <= Bin <= 8)
+  CHECK(iv.coverage == Approx(1.0 - 2.0 * 11.0 / 1024.0).epsilon(1e-12));  // P(2 <= Bin <= 8)
 }
 
 TEST_CASE("QuantileIntervalCoversTheTrueQuantileOnSimulatedData", "[stats]") {
@@ -290,8 +290,8 @@ TEST_CASE("QuantileIntervalCoversTheTrueQuantileOnSimulatedData", "[stats]") {
 TEST_CASE("SampleMeanAndVarianceAreTheUnbiasedEstimates", "[stats]") {
   const std::vector<double> y = {1.0, 2.0, 3.0, 6.0};
   const MeanAndVariance mv = SampleMeanAndVariance(y);
-  CHECK(mv.mean == Approx(3.0));
-  CHECK(mv.variance == Approx((4.0 + 1.0 + 0.0 + 9.0) / 3.0));
+  CHECK(mv.mean == Approx(3.0).epsilon(1e-12));
+  CHECK(mv.variance == Approx((4.0 + 1.0 + 0.0 + 9.0) / 3.0).epsilon(1e-12));
   CHECK(mv.count == 4);
 }
 
@@ -317,7 +317,7 @@ TEST_CASE("TruncatedMeanLowerBoundCoversTheMeanOfHeavyTailedData", "[stats]") {
     const MeanLowerBound b = TruncatedMeanLowerBound(y, levels, alpha);
     if (!(b.value <= truth)) ++misses;
     sum_bounds += b.value;
-    CHECK(b.alpha_per_level == Approx(alpha / 3.0));
+    CHECK(b.alpha_per_level == Approx(alpha / 3.0).epsilon(1e-12));
   }
   CHECK(misses <= AllowedMisses(reps, alpha));
   // Informative, not just valid: the average bound is a sizeable part of the mean.
