@@ -13,7 +13,7 @@ option(BOUNDCHECK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSan
 # The instruction set the libraries are compiled for. Results follow it: Eigen's
 # reductions and products sum in an order set by the vector width, so the
 # adversarial searches' last digits differ between an AVX2 and an AVX-512 build
-# (docs/architecture.md, "Reproducible across CPUs"). By default every CPU that
+# (docs/report.md, "Reproducible across CPUs"). By default every CPU that
 # runs x86-64-v3 (AVX2, FMA) gets the same bits, the committed reports included;
 # BOUNDCHECK_NATIVE=ON trades that for -march=native (the AVX-512 lane backend).
 option(BOUNDCHECK_NATIVE "Optimise for the build machine's CPU (-march=native); results then follow its vector width" OFF)
@@ -48,7 +48,7 @@ target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -W
   -Wno-array-bounds -Wno-stringop-overflow  # the same family of GCC 12 false positives inside
                             # std::string's memcpy (bounds/quantities.cc under -march=x86-64-v3)
   -fno-math-errno)          # no errno from sqrt/log: lets loops calling std::sqrt vectorise (lib/sim)
-if(NOT BOUNDCHECK_SANITIZE AND BOUNDCHECK_ARCH_FLAGS)
+if(BOUNDCHECK_ARCH_FLAGS)  # empty in the sanitizer build (cmake/BoundcheckArch.cmake)
   target_compile_options(boundcheck_warnings INTERFACE ${BOUNDCHECK_ARCH_FLAGS})
 endif()
 if(BOUNDCHECK_SANITIZE)
@@ -60,20 +60,13 @@ if(BOUNDCHECK_SANITIZE)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Build time (CI has two cores and no compiler cache): most of the compiler's time
-# in a file is parsing and instantiating the same third-party headers. Each
-# library and test executable precompiles them once (boundcheck_precompile below), and
-# the test files and the command layer (app/), which call the numerical libraries,
-# are compiled at -O1 (about a third less than -O3; lib, bounds and checks keep the
-# build type's flags).
-option(BOUNDCHECK_PCH "Precompile the heavy third-party headers (Eigen, fmt, nlohmann-json, Catch2)" ON)
-set(BOUNDCHECK_PCH_HEADERS <algorithm> <cmath> <cstdint> <functional> <map> <memory> <optional>
-  <stdexcept> <string> <string_view> <vector> <Eigen/Dense> <fmt/format.h> <nlohmann/json.hpp>)
-function(boundcheck_precompile target)
-  if(BOUNDCHECK_PCH)
-    target_precompile_headers(${target} PRIVATE ${BOUNDCHECK_PCH_HEADERS} ${ARGN})
-  endif()
-endfunction()
+# Build time (CI has two cores and no compiler cache): each library and test
+# executable precompiles the heavy third-party headers once
+# (cmake/BoundcheckPrecompile.cmake), and the test files and the command layer
+# (app/), which call the numerical libraries, are compiled at -O1 (about a third
+# less than -O3; lib, bounds and checks keep the build type's flags; the sanitizer
+# build is -O1 throughout).
+include(cmake/BoundcheckPrecompile.cmake)
 
 # The Python module links the static libraries into a shared object. Debian's
 # interpreter by default: its dist-packages hold numpy, pytest and jsonschema.
@@ -143,9 +136,7 @@ boundcheck_precompile(boundcheck_app <CLI/CLI.hpp>)
 # The command layer parses options, reads and writes files and renders reports; the
 # numerics it calls live in the libraries below, so -O1 (after the build type's
 # -O3) costs little at run time and about a third of its compile time.
-if(NOT BOUNDCHECK_SANITIZE)
-  target_compile_options(boundcheck_app PRIVATE -O1)
-endif()
+target_compile_options(boundcheck_app PRIVATE -O1)
 target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11 ${HDF5_LIBRARIES})
 target_include_directories(boundcheck_app PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(boundcheck_app PUBLIC ${HDF5_DEFINITIONS})
@@ -208,9 +199,7 @@ foreach(layer lib bounds checks app)
     add_executable(test_${layer} ${layer_tests} $<TARGET_OBJECTS:boundcheck_catch_main>)
     target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
     boundcheck_precompile(test_${layer} <catch2/catch.hpp>)
-    if(NOT BOUNDCHECK_SANITIZE)
-      target_compile_options(test_${layer} PRIVATE -O1)  # after the build type's -O3: the last -O wins
-    endif()
+    target_compile_options(test_${layer} PRIVATE -O1)  # after the build type's -O3: the last -O wins
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)

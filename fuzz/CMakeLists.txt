@@ -27,8 +27,7 @@ target_compile_options(plant_fuzzer PRIVATE -include ${PROJECT_SOURCE_DIR}/toml_
 target_compile_options(plant_fuzzer PRIVATE -O1 -gline-tables-only -fno-omit-frame-pointer
   -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-math-errno)
 target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-# The heavy headers parsed once, not once per source file (build time in CI).
-target_precompile_headers(plant_fuzzer PRIVATE <vector> <string> <Eigen/Dense> <fmt/format.h>
-  <nlohmann/json.hpp>)
+include(${ROOT}/cmake/BoundcheckPrecompile.cmake)
+boundcheck_precompile(plant_fuzzer)
 target_link_libraries(plant_fuzzer PRIVATE Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
   nlohmann_json::nlohmann_json)

@@ -65,9 +65,9 @@ certify 0 example-certified     "$plants/example-certified.toml"
 paper_claims="$(python3 -c '
 import json, sys
 claims = [c["claim"] for c in json.load(open(sys.argv[1]))["checks"]["checks"]]
-assert "prop:estim-bound-all-time" in claims, "the registry has no prop:estim-bound-all-time"
-print(",".join(c for c in claims if c != "prop:estim-bound-all-time"))
-' "$root/example/results.json")"
+assert sys.argv[2] in claims, "the registry has no " + sys.argv[2]
+print(",".join(c for c in claims if c != sys.argv[2]))
+' "$root/example/results.json" prop:estim-bound-all-time)"
 certify 4 paper-plant-1         "$plants/paper-plant-1.toml" --claims "$paper_claims"
 certify 4 paper-plant-2         "$plants/paper-plant-2.toml" --claims "$paper_claims"
 certify 4 paper-plant-3         "$plants/paper-plant-3.toml" --claims "$paper_claims"
