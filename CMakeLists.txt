@@ -62,10 +62,12 @@ endif()
 
 # Build time (CI has two cores and no compiler cache): each library and test
 # executable precompiles the heavy third-party headers once
-# (cmake/BoundcheckPrecompile.cmake), and the test files and the command layer
-# (app/), which call the numerical libraries, are compiled at -O1 (about a third
-# less than -O3; lib, bounds and checks keep the build type's flags; the sanitizer
-# build is -O1 throughout).
+# (cmake/BoundcheckPrecompile.cmake); the command layer (app/), which calls the
+# numerical libraries, is compiled at -O1 (about a third less than -O3) and the test
+# files at -O0; lib, bounds and checks keep the build type's flags (-O2 instead of
+# -O3 saves nothing on the lane kernels); the sanitizer build is -O1 throughout. The
+# benches are not part of `all`. scripts/test.sh builds the fuzzer beside the main
+# build.
 include(cmake/BoundcheckPrecompile.cmake)
 
 # The Python module links the static libraries into a shared object. Debian's
@@ -148,12 +150,14 @@ endif()
 
 add_executable(boundcheck ${PROJECT_SOURCE_DIR}/app/cli/main.cc)
 target_link_libraries(boundcheck PRIVATE boundcheck_app)
+target_compile_options(boundcheck PRIVATE -O1)  # the command layer's flags (above)
 
 # The same subcommands over MPI ranks (docs/cluster.md).
 if(MPI_CXX_FOUND)
   file(GLOB BOUNDCHECK_MPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/mpi/*.cc)
   add_executable(boundcheck-mpi ${BOUNDCHECK_MPI_SOURCES})
   target_link_libraries(boundcheck-mpi PRIVATE boundcheck_app MPI::MPI_CXX)
+  target_compile_options(boundcheck-mpi PRIVATE -O1)
 endif()
 
 include(cmake/BoundcheckInstall.cmake)
@@ -161,12 +165,15 @@ if(BOUNDCHECK_PYTHON)
   add_subdirectory(python)
 endif()
 
-# Benchmarks: each bench/*.cc is an executable; `cmake --build build --target bench` runs them all.
+# Benchmarks: each bench/*.cc is an executable, built on demand (not by `all`, which
+# CI builds: they are about 1.5 CPU-minutes of compiling that no test runs):
+# `cmake --build build --target bench_sim` builds one, `--target bench` builds and
+# runs them all.
 file(GLOB BOUNDCHECK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cc)
 add_custom_target(bench)
 foreach(src ${BOUNDCHECK_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
+  add_executable(${name} EXCLUDE_FROM_ALL ${src})
   target_link_libraries(${name} PRIVATE boundcheck_checks)
   target_compile_definitions(${name} PRIVATE BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
   add_dependencies(${name} boundcheck)
@@ -199,7 +206,9 @@ foreach(layer lib bounds checks app)
     add_executable(test_${layer} ${layer_tests} $<TARGET_OBJECTS:boundcheck_catch_main>)
     target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
     boundcheck_precompile(test_${layer} <catch2/catch.hpp>)
-    target_compile_options(test_${layer} PRIVATE -O1)  # after the build type's -O3: the last -O wins
+    # -O0 after the build type's -O3 (the last -O wins): a fifth less compile time than
+    # -O1 and no slower in all (the work the tests wait for runs in the libraries).
+    target_compile_options(test_${layer} PRIVATE -O0)
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)
@@ -257,11 +266,12 @@ set_tests_properties("python: the module boundcheck"
 # The plant-file reader and the bounds under AddressSanitizer and UBSan (libFuzzer,
 # clang, -O1: its own light flags, fuzz/CMakeLists.txt), 60 s seeded with
 # reports/plants/; a finding (crash, sanitizer report, hang) or a missing clang fails.
-# ~3 min of build on two cores, then the 60 s.
+# The fuzzer runs on one core for 60 s. Its build (~10 CPU-minutes) is done here when
+# it is missing; scripts/test.sh builds it beside the main build instead.
 add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
-  PROPERTIES PROCESSORS 2 TIMEOUT 1800)
+  PROPERTIES PROCESSORS 1 TIMEOUT 1800)
 
 # The Catch2 tests under AddressSanitizer and UBSan: `bash scripts/sanitize.sh`
 # (a build of its own with the sanitizer build's light flags, then `ctest -L catch2`

@@ -5,8 +5,15 @@
 # finding (the crashing input is kept in BUILD_DIR/findings/) or when clang
 # or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
 # Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS]]   (default build-fuzz, 60)
+#        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, do not fuzz
+#        (scripts/test.sh builds the fuzzer this way beside the main build)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+build_only=0
+if [ "${1:-}" = "--build-only" ]; then
+  build_only=1
+  shift
+fi
 build_dir="${1:-build-fuzz}"
 seconds="${2:-60}"
 cxx="${FUZZ_CXX:-clang++}"
@@ -18,6 +25,9 @@ launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
 cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
+if [ "$build_only" = 1 ]; then
+  exit 0
+fi
 corpus="$build_dir/corpus"
 findings="$build_dir/findings"
 mkdir -p "$corpus" "$findings"

@@ -33,7 +33,6 @@ threads="${THREADS:-0}"
 
 if [ "$check" = 1 ]; then
   root="$(mktemp -d "${TMPDIR:-/tmp}/boundcheck-reports.XXXXXX")"
-  trap 'rm -rf "$root"' EXIT
 else
   root=reports
 fi
@@ -54,20 +53,42 @@ certify() {
   echo "regenerate-reports: $name (exit $rc, $(( $(date +%s) - t0 )) s)"
 }
 
-certify 0 example               "$plants/example.toml"
+# reports/example/ is the long one (its prop:estim-bound-all-time simulates to 2 T_0 on
+# every core); the other runs are mostly serial (bounds, adversarial searches), so they
+# run beside it instead of after it. Results depend on neither threads nor order.
+certify 0 example "$plants/example.toml" &
+example_pid=$!
+wait_example() {
+  if [ -n "${example_pid:-}" ]; then
+    local pid="$example_pid"
+    example_pid=""
+    wait "$pid" || exit 1
+  fi
+}
+# On any exit: a failing run below must not leave the example (the subshell and its
+# boundcheck) running, and --check removes its folder.
+cleanup() {
+  if [ -n "${example_pid:-}" ]; then
+    pkill -P "$example_pid" 2>/dev/null || true
+    kill "$example_pid" 2>/dev/null || true
+    wait "$example_pid" 2>/dev/null || true
+  fi
+  if [ "$check" = 1 ]; then rm -rf "$root"; fi
+}
+trap cleanup EXIT
 certify 0 example-certified     "$plants/example-certified.toml"
 # The paper's plants run every registered check but prop:estim-bound-all-time, at
 # the default sizes. That one check simulates 1000 trials to 2 T_0 (~4.3e9 steps)
 # per plant, about 2 minutes on two AVX2 cores, and the CI runs this script within
 # its budget (docs/report.md, "The committed reports"); reports/example/ has it.
-# The list is the registry as the example's run records it, so a new check is
-# included without editing this script.
+# The list is the registry as the certified example's run records it (every check
+# runs there), so a new check is included without editing this script.
 paper_claims="$(python3 -c '
 import json, sys
 claims = [c["claim"] for c in json.load(open(sys.argv[1]))["checks"]["checks"]]
 assert sys.argv[2] in claims, "the registry has no " + sys.argv[2]
 print(",".join(c for c in claims if c != sys.argv[2]))
-' "$root/example/results.json" prop:estim-bound-all-time)"
+' "$root/example-certified/results.json" prop:estim-bound-all-time)"
 certify 4 paper-plant-1         "$plants/paper-plant-1.toml" --claims "$paper_claims"
 certify 4 paper-plant-2         "$plants/paper-plant-2.toml" --claims "$paper_claims"
 certify 4 paper-plant-3         "$plants/paper-plant-3.toml" --claims "$paper_claims"
@@ -84,6 +105,7 @@ done
   --figure "fig-sim-compare-x0|fig:sim-compare-x0: plant 1 with Sigma_W = 0.1 I from x0 = 0, [5, 5], [10, 10], [20, 20]|$root/paper-plant-1-x0-0,$root/paper-plant-1-x0-5,$root/paper-plant-1-x0-10,$root/paper-plant-1-x0-20" \
   >/dev/null
 echo "regenerate-reports: paper-section5"
+wait_example
 echo "regenerate-reports: done in $(( $(date +%s) - start )) s"
 
 if [ "$check" = 1 ]; then
