@@ -14,6 +14,7 @@
 #include "lib/linalg.h"
 #include "lib/plant_file.h"
 #include "lib/problem.h"
+#include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -25,25 +26,12 @@ constexpr double kTestSizeScale = 0.1;
 // are built with one division, so admissibility holds to this relative tolerance.
 constexpr double kBallTol = 1e-12;
 
-Problem ExamplePlant() {
-  return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml");
-}
+Problem ExamplePlant() { return testing::ExamplePlantFile(); }
 
 // A scalar plant where every assumption holds (Assumption 3 with margin 0.31):
 // A = 0.9, B = 1, W ~ N(0, 0.01), u_max = 1, C = 0.4, kappa = 1, BMSB given.
 Problem ScalarPlant() {
-  Problem p;
-  p.name = "scalar";
-  p.A = Eigen::MatrixXd::Constant(1, 1, 0.9);
-  p.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
-  p.x0 = Eigen::VectorXd::Constant(1, 1.0);
-  p.Sigma_W = Eigen::MatrixXd::Constant(1, 1, 0.01);
-  p.u_max = 1.0;
-  p.C = 0.4;
-  p.kappa = 1;
-  p.kappa_given = true;
-  p.A0 = Eigen::MatrixXd::Constant(1, 1, 0.5);
-  p.B0 = Eigen::MatrixXd::Constant(1, 1, 0.5);
+  Problem p = testing::ScalarTestPlant();
   p.bmsb.k = 1;
   p.bmsb.Gamma_sb = 0.01 * Eigen::MatrixXd::Identity(2, 2);
   p.bmsb.p = 0.1;
@@ -52,11 +40,7 @@ Problem ScalarPlant() {
 }
 
 CheckContext TestContext(const Problem* problem) {
-  CheckContext ctx;
-  ctx.problem = problem;
-  ctx.seed = 23;
-  ctx.size_scale = kTestSizeScale;
-  return ctx;
+  return testing::TestContext(problem, 23, kTestSizeScale);
 }
 
 using CheckFn = CheckResult (*)(const CheckContext&);

@@ -26,30 +26,21 @@
 #include "checks/probability_checks.h"
 #include "checks/registry.h"
 #include "lib/plant_file.h"
+#include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
 namespace {
 
-Problem Example() {
-  return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml");
-}
+Problem Example() { return testing::ExamplePlantFile(); }
 
 // A scalar plant where every assumption of the theorem holds: |a| <= 1,
 // Assumption 3 with margin 0.46 (D |b| = 0.7 > M_Vbar + M_Wbar = 0.235), and
 // BMSB constants CERTIFIED by bounds::CertifyBmsbForProblem (k = 3,
 // Gamma_sb = diag(0.02^2, 0.05^2), p ~ 0.167), so T_0 ~ 1.8e5.
 Problem ScalarPlant() {
-  Problem p;
+  Problem p = testing::ScalarTestPlant();
   p.name = "scalar-test";
-  p.A = Eigen::MatrixXd::Constant(1, 1, 0.9);
-  p.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
-  p.x0 = Eigen::VectorXd::Constant(1, 1.0);
-  p.Sigma_W = Eigen::MatrixXd::Constant(1, 1, 0.01);
-  p.u_max = 1.0;
   p.C = 0.3;
-  p.kappa = 1;
-  p.kappa_given = true;
-  p.A0 = Eigen::MatrixXd::Constant(1, 1, 0.5);
   p.B0 = Eigen::MatrixXd::Constant(1, 1, 0.8);
   p.delta = 0.05;
   p.simulation.trials = 1000;

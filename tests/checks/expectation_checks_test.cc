@@ -13,6 +13,7 @@
 #include "lib/sim/example_plants.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
+#include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -22,27 +23,11 @@ namespace {
 // instance), enough for PASS on these plants, and fast.
 constexpr double kTestSizeScale = 0.05;
 
-Problem ExamplePlant() {
-  return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml");
-}
+Problem ExamplePlant() { return testing::ExamplePlantFile(); }
 
 // A scalar plant where every assumption holds: A = 0.9, B = 1, W ~ N(0, 0.01),
 // u_max = 1, C = 0.4, kappa = 1.
-Problem ScalarPlant() {
-  Problem p;
-  p.name = "scalar";
-  p.A = Eigen::MatrixXd::Constant(1, 1, 0.9);
-  p.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
-  p.x0 = Eigen::VectorXd::Constant(1, 1.0);
-  p.Sigma_W = Eigen::MatrixXd::Constant(1, 1, 0.01);
-  p.u_max = 1.0;
-  p.C = 0.4;
-  p.kappa = 1;
-  p.kappa_given = true;
-  p.A0 = Eigen::MatrixXd::Constant(1, 1, 0.5);
-  p.B0 = Eigen::MatrixXd::Constant(1, 1, 0.5);
-  return p;
-}
+Problem ScalarPlant() { return testing::ScalarTestPlant(); }
 
 Eigen::VectorXd Vec2(double a, double b) {
   Eigen::VectorXd v(2);
@@ -51,11 +36,7 @@ Eigen::VectorXd Vec2(double a, double b) {
 }
 
 CheckContext TestContext(const Problem* problem) {
-  CheckContext ctx;
-  ctx.problem = problem;
-  ctx.seed = 29;
-  ctx.size_scale = kTestSizeScale;
-  return ctx;
+  return testing::TestContext(problem, 29, kTestSizeScale);
 }
 
 using CheckFn = CheckResult (*)(const CheckContext&);

@@ -9,6 +9,7 @@
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/problem.h"
+#include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -41,11 +42,7 @@ Problem TestPlant() {
 }
 
 CheckContext TestContext(const Problem* problem) {
-  CheckContext ctx;
-  ctx.problem = problem;
-  ctx.seed = 17;
-  ctx.size_scale = kTestSizeScale;
-  return ctx;
+  return testing::TestContext(problem, 17, kTestSizeScale);
 }
 
 using CheckFn = CheckResult (*)(const CheckContext&);

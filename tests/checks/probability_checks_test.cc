@@ -20,6 +20,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/sim/simulator.h"
+#include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -28,9 +29,7 @@ namespace {
 // two agree to a few ulp of the terms (~1e-15 relative); 1e-12 leaves room.
 constexpr double kFormulaRelTol = 1e-12;
 
-Problem Example() {
-  return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml");
-}
+Problem Example() { return testing::ExamplePlantFile(); }
 Problem PaperPlant1() {
   return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/paper-plant-1.toml");
 }
