@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/special_functions/erf.hpp>
 #include <boost/math/special_functions/gamma.hpp>
@@ -14,6 +15,7 @@
 #include <numbers>
 #include <vector>
 
+#include "bounds/noise_rqmc.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 
@@ -323,6 +325,21 @@ double NormalQuantile(double p) {
   return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * p, DoublePolicy());
 }
 
+// The table of SinCosTwoPi (bounds/noise.h): sin and cos of 2 pi j/256, computed in
+// long double and rounded once.
+struct TwoPiTable {
+  static constexpr int kSize = 256;
+  std::array<double, kSize> sin, cos;
+  TwoPiTable() {
+    for (int j = 0; j < kSize; ++j) {
+      const long double t = 2.0L * std::numbers::pi_v<long double> * j / kSize;
+      sin[j] = static_cast<double>(std::sin(t));
+      cos[j] = static_cast<double>(std::cos(t));
+    }
+  }
+};
+const TwoPiTable kTwoPiTable;
+
 void CheckContract(const char* where, const LogExpectation& result) {
   if (!std::isfinite(result.value) ||
       !(result.error_estimate <= kDeterministicContract * std::abs(result.value))) {
@@ -399,6 +416,106 @@ LogExpectation LogMgfChi(int n, double a) {
       err / integral + 4.0 * kEps * (std::abs(g_star) + std::abs(log_norm) + std::abs(value));
   return {value, error,
           fmt::format("Gauss-Kronrod (31-point, adaptive) of the chi_{} density in log space", n)};
+}
+
+// x = (j + f)/256 with j integer and f in [0, 1) (both exact: scaling by a power of
+// 2), sin and cos of 2 pi j/256 from the table, those of d = 2 pi f/256 < 0.0246 from
+// their Taylor polynomials (the first term left out is below d^9/9! ~ 1e-20), combined
+// by the addition theorem.
+void SinCosTwoPi(double x, double* sin_out, double* cos_out) {
+  const TwoPiTable& table = kTwoPiTable;
+  const double u = x * TwoPiTable::kSize;
+  const int j = std::clamp(static_cast<int>(u), 0, TwoPiTable::kSize - 1);
+  const double d = (u - j) * (2.0 * kPi / TwoPiTable::kSize);
+  const double d2 = d * d;
+  const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+  const double cos_d_m1 = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+  const double S = table.sin[j], C = table.cos[j];
+  *sin_out = S + (S * cos_d_m1 + C * sin_d);
+  *cos_out = C + (C * cos_d_m1 - S * sin_d);
+}
+
+// The interpolant of LogMgfChi for the RQMC of M_Wbar (bounds/noise.h). On a piece
+// with x = (a - mid)/half in [-1, 1], g interpolated at the Chebyshev-Lobatto nodes
+// x_j = cos(pi j/N) has the coefficients c_k = (2/N) sum''_j g(x_j) cos(pi j k/N)
+// (first and last terms halved, and c_0, c_N halved), p = sum_k c_k T_k(x).
+LogMgfChiInterpolant::LogMgfChiInterpolant(int n, double lo, double hi) : n_(n) {
+  if (n < 1) ThrowInput(fmt::format("LogMgfChiInterpolant: n is {}, but must be >= 1", n));
+  if (!(lo > 0.0) || !std::isfinite(lo) || !(hi >= lo) || !std::isfinite(hi)) {
+    ThrowInput(fmt::format(
+        "LogMgfChiInterpolant: [lo, hi] is [{}, {}], but must be finite with 0 < lo <= hi", lo,
+        hi));
+  }
+  // A (nearly) single point: a width of 1e-8 relative keeps the pieces well-posed.
+  const double width = std::max(hi - lo, 1e-8 * hi);
+  if (!Build(lo, lo + width, 0)) {
+    exact_ = true;
+    pieces_.clear();
+    edges_.clear();
+    checked_error_ = 0.0;
+  }
+}
+
+int LogMgfChiInterpolant::max_degree() const {
+  int degree = 0;
+  for (const Piece& piece : pieces_) degree = std::max(degree, piece.degree);
+  return degree;
+}
+
+bool LogMgfChiInterpolant::Build(double lo, double hi, int depth) {
+  constexpr int N = kNodes;
+  const double tol = kRelativeTolerance;
+  Piece piece;
+  piece.mid = 0.5 * (lo + hi);
+  piece.inv_half = 2.0 / (hi - lo);
+  const double half = 0.5 * (hi - lo);
+  auto at = [&](double x) { return x == -1.0 ? lo : (x == 1.0 ? hi : piece.mid + half * x); };
+  std::array<double, N + 1> g{};
+  double g_min = kInf;
+  for (int j = 0; j <= N; ++j) {
+    const double x = j == 0 ? 1.0 : (j == N ? -1.0 : std::cos(kPi * j / N));
+    const double a = at(x);
+    g[j] = LogMgfChi(n_, a).value / a;
+    g_min = std::min(g_min, g[j]);
+  }
+  for (int k = 0; k <= N; ++k) {
+    double sum = 0.0;
+    for (int j = 0; j <= N; ++j) {
+      const double term = g[j] * std::cos(kPi * ((j * k) % (2 * N)) / N);
+      sum += (j == 0 || j == N) ? 0.5 * term : term;
+    }
+    piece.c[k] = (k == 0 || k == N ? 1.0 : 2.0) * sum / N;
+  }
+  // Truncate: drop the trailing coefficients while their sum stays below tol/4 of min g.
+  int degree = N;
+  double dropped = 0.0;
+  while (degree > 0 && dropped + std::abs(piece.c[degree]) <= 0.25 * tol * g_min) {
+    dropped += std::abs(piece.c[degree]);
+    --degree;
+  }
+  piece.degree = degree;
+  bool ok = degree <= N - 4;
+  double worst = 0.0;
+  if (ok) {
+    // The ends and the points halfway in angle between the nodes.
+    for (int j = -1; j <= N && ok; ++j) {
+      const double x = j == -1 ? -1.0 : (j == N ? 1.0 : std::cos(kPi * (j + 0.5) / N));
+      const double a = at(x);
+      const double exact = LogMgfChi(n_, a).value;
+      const double error = std::abs(Evaluate(piece, a) - exact) / exact;
+      worst = std::max(worst, error);
+      ok = error <= tol;
+    }
+  }
+  if (ok) {
+    if (!pieces_.empty()) edges_.push_back(lo);
+    pieces_.push_back(piece);
+    checked_error_ = std::max(checked_error_, worst);
+    return true;
+  }
+  if (depth >= kMaxDepth) return false;
+  const double mid = 0.5 * (lo + hi);
+  return Build(lo, mid, depth + 1) && Build(mid, hi, depth + 1);
 }
 
 LogExpectation LogMgfBallRadius(int m, double x) {
@@ -559,8 +676,18 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
   const bool isotropic = lambda(0) - lambda(k - 1) <= kIsotropicRelative * lambda(0);
   if (options.method == NoiseMethod::kRandomizedQmc) {
     ValidateRqmcOptions(kWhere, options);
-    // u = z/|z| with z_i = Phi^{-1}(x_i) is uniform on S^{k-1}.
-    const LogMode mode = MakeLogMode(logf(std::sqrt(lambda(0))));
+    // u = z/|z| with z_i = Phi^{-1}(x_i) is uniform on S^{k-1}, and
+    // a = |D u| = sqrt(sum lambda_i z_i^2 / |z|^2) in [sqrt(lambda_min), sqrt(lambda_max)]:
+    // ln M_k(a) there from the Chebyshev interpolant (relative error <= 1e-14 at its
+    // check points), not the series per point. Each point's log-integrand is then off
+    // by at most 1e-14 ln M_k(sqrt(lambda_max)) = 1e-14 top, and so is ln E: added to
+    // the error.
+    const double top = logf(std::sqrt(lambda(0)));
+    const LogMode mode = MakeLogMode(top);
+    const LogMgfChiInterpolant chi(kk, std::sqrt(lambda(k - 1)), std::sqrt(lambda(0)));
+    const double interpolation_error =
+        chi.exact() ? 0.0 : LogMgfChiInterpolant::kRelativeTolerance * std::abs(top);
+    const double* l = lambda.data();
     const MeanAndError me = Rqmc(
         kk, options,
         [&](const double* x) {
@@ -568,21 +695,25 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
           for (int i = 0; i < kk; ++i) {
             const double z = NormalQuantile(x[i]);
             z2 += z * z;
-            q += lambda(i) * z * z;
+            q += l[i] * z * z;
           }
-          const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(lambda(0));
-          return mode.Integrand(logf(a));
+          const double a = z2 > 0.0 ? std::sqrt(q / z2) : std::sqrt(l[0]);
+          return mode.Integrand(chi(a));
         },
         [&](double mean, double se) {
           LogExpectation e = mode.Finish(mean, se, std::string());
-          e.error_estimate += drop_error;
+          e.error_estimate += drop_error + interpolation_error;
           return e;
         });
-    result =
-        mode.Finish(me.mean, me.standard_error,
-                    RqmcName(options, me.points,
-                             fmt::format("sphere S^{} of M_{}(|D u|){}", kk - 1, kk, rank_note)));
-    result.error_estimate += drop_error;
+    result = mode.Finish(
+        me.mean, me.standard_error,
+        RqmcName(options, me.points,
+                 fmt::format("sphere S^{} of M_{}(|D u|){}; M_{} {}", kk - 1, kk, rank_note, kk,
+                             chi.exact() ? std::string("by its series")
+                                         : fmt::format("by a Chebyshev interpolant, {} piece(s) "
+                                                       "of degree <= {}",
+                                                       chi.pieces(), chi.max_degree()))));
+    result.error_estimate += drop_error + interpolation_error;
     return result;
   }
   if (options.method == NoiseMethod::kAuto && isotropic) {
@@ -746,31 +877,45 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
     const LogMode mode = MakeLogMode(top);
     // Coordinates per ball: m = 1: s = 2x - 1; m = 2: polar (r = sqrt(x1),
     // angle 2 pi x2); m >= 3: direction of m normals and r = x_{m+1}^{1/m}.
+    // Per point no allocation: s and R s in buffers, M column by column.
     const int per_ball = m == 1 ? 1 : (m == 2 ? 2 : m + 1);
-    Eigen::VectorXd s(km);
+    const Eigen::Index n = M.rows();
+    std::vector<double> s(km), y(n);
+    const double* Md = M.data();  // column-major, n x km
     const MeanAndError me = Rqmc(
         kappa * per_ball, options,
         [&](const double* x) {
           for (int j = 0; j < kappa; ++j) {
             const double* xb = x + j * per_ball;
             if (m == 1) {
-              s(j) = 2.0 * xb[0] - 1.0;
+              s[j] = 2.0 * xb[0] - 1.0;
             } else if (m == 2) {
-              const double r = std::sqrt(xb[0]), phi = 2.0 * kPi * xb[1];
-              s(2 * j) = r * std::cos(phi);
-              s(2 * j + 1) = r * std::sin(phi);
+              const double r = std::sqrt(xb[0]);
+              double sin_phi, cos_phi;
+              SinCosTwoPi(xb[1], &sin_phi, &cos_phi);
+              s[2 * j] = r * cos_phi;
+              s[2 * j + 1] = r * sin_phi;
             } else {
               double z2 = 0.0;
               for (int i = 0; i < m; ++i) {
                 const double z = NormalQuantile(xb[i]);
-                s(j * m + i) = z;
+                s[j * m + i] = z;
                 z2 += z * z;
               }
               const double r = std::pow(xb[m], 1.0 / m);
-              s.segment(j * m, m) *= z2 > 0.0 ? r / std::sqrt(z2) : 0.0;
+              const double scale = z2 > 0.0 ? r / std::sqrt(z2) : 0.0;
+              for (int i = 0; i < m; ++i) s[j * m + i] *= scale;
             }
           }
-          return mode.Integrand((M * s).norm());
+          std::fill(y.begin(), y.end(), 0.0);
+          for (int c = 0; c < km; ++c) {
+            const double* col = Md + static_cast<std::size_t>(c) * n;
+            const double sc = s[c];
+            for (Eigen::Index r = 0; r < n; ++r) y[r] += col[r] * sc;
+          }
+          double norm2 = 0.0;
+          for (Eigen::Index r = 0; r < n; ++r) norm2 += y[r] * y[r];
+          return mode.Integrand(std::sqrt(norm2));
         },
         [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
     return mode.Finish(

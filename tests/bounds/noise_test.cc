@@ -2,13 +2,16 @@
 
 #include <boost/math/quadrature/tanh_sinh.hpp>
 #include <boost/math/special_functions/binomial.hpp>
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <string>
+#include <vector>
 
+#include "bounds/noise_rqmc.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/problem.h"
@@ -247,6 +250,78 @@ TEST_CASE("LogMgfChiHasTheMeanOfChiAsSlopeAtZero", "[noise]") {
   // ln E e^{a chi} = a E chi + O(a^2): E chi_2 = sqrt(pi/2).
   const double a = 1e-12;
   CHECK(RelativeError(LogMgfChi(2, a).value / a, std::sqrt(kPi / 2)) < 1e-11);
+}
+
+TEST_CASE("LogMgfChiInterpolantMatchesTheSeriesAcrossItsInterval",
+          "[noise][eqn:closed-loop-system]") {
+  // The interpolant that the RQMC of M_Wbar uses instead of the per-point series:
+  // against LogMgfChi at both ends, 400 uniform and 400 log-uniform points of the
+  // interval, and just outside its ends (the rounding of a = |D u|), for small and
+  // large degrees of freedom and intervals from a near-point to a in [1e-3, 1e3]
+  // (across the series / quadrature switch at a = 8).
+  constexpr double kRel = LogMgfChiInterpolant::kRelativeTolerance;
+  struct Interval {
+    double lo, hi;
+  };
+  const Interval intervals[] = {{0.1, 0.17},  {1.0, 1.0},    {0.3, 0.3 + 1e-12}, {1e-7, 1.0},
+                                {0.05, 8.0},  {7.9, 8.1},    {0.3, 30.0},        {2.0, 3.0},
+                                {40.0, 45.0}, {1e-3, 1e3}};
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int n : {1, 2, 4, 5, 7, 10, 50}) {
+    for (const Interval& iv : intervals) {
+      INFO("n = " << n << ", [" << iv.lo << ", " << iv.hi << "]");
+      const LogMgfChiInterpolant chi(n, iv.lo, iv.hi);
+      REQUIRE_FALSE(chi.exact());
+      CHECK(chi.checked_relative_error() <= kRel);
+      std::vector<double> points = {iv.lo, iv.hi, iv.lo * (1.0 - 4e-16), iv.hi * (1.0 + 4e-16)};
+      for (int i = 0; i < 400; ++i) {
+        points.push_back(iv.lo + (iv.hi - iv.lo) * unit(rng));
+        points.push_back(iv.lo * std::pow(iv.hi / iv.lo, unit(rng)));
+      }
+      double worst = 0.0;
+      for (double a : points) {
+        worst = std::max(worst, RelativeError(chi(a), LogMgfChi(n, a).value));
+      }
+      INFO("pieces " << chi.pieces() << ", degree <= " << chi.max_degree() << ", worst "
+                     << worst);
+      CHECK(worst <= kRel);
+    }
+  }
+  // A near-point interval is one low-degree piece; a in [1e-3, 1e3] needs several.
+  CHECK(LogMgfChiInterpolant(5, 0.1, 0.17).pieces() == 1);
+  CHECK(LogMgfChiInterpolant(5, 1e-3, 1e3).pieces() > 1);
+  CHECK_THROWS_WITH(LogMgfChiInterpolant(0, 1.0, 2.0),
+                    "LogMgfChiInterpolant: n is 0, but must be >= 1");
+  CHECK_THROWS_WITH(LogMgfChiInterpolant(3, 0.0, 2.0),
+                    "LogMgfChiInterpolant: [lo, hi] is [0, 2], but must be finite with 0 < lo "
+                    "<= hi");
+  CHECK_THROWS_AS(LogMgfChiInterpolant(3, 2.0, 1.0), InputError);
+}
+
+TEST_CASE("SinCosTwoPiMatchesTheLibraryToAFewUlp", "[noise][assump:exciting-noise]") {
+  // The angle of the RQMC of M_Vbar over 2-balls: against sin, cos of 2 pi x in long
+  // double, at the ends, at and just below every table angle j/256, and at 20000
+  // uniform points. The absolute error is what moves the point s = r (cos, sin).
+  constexpr double kAbs = 4.0 * std::numeric_limits<double>::epsilon();
+  std::vector<double> xs = {0.0, 0x1p-53, 0.25, 0.5, 0.75, 1.0 - 0x1p-53};
+  for (int j = 0; j <= 256; ++j) {
+    if (j < 256) xs.push_back(j / 256.0);
+    if (j > 0) xs.push_back(std::nextafter(j / 256.0, 0.0));
+  }
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 20000; ++i) xs.push_back(unit(rng));
+  double worst = 0.0;
+  for (double x : xs) {
+    double s = 0.0, c = 0.0;
+    SinCosTwoPi(x, &s, &c);
+    const long double t = 2.0L * std::numbers::pi_v<long double> * x;
+    worst = std::max({worst, static_cast<double>(std::abs(s - std::sin(t))),
+                      static_cast<double>(std::abs(c - std::cos(t)))});
+  }
+  INFO("worst absolute error " << worst);
+  CHECK(worst <= kAbs);
 }
 
 TEST_CASE("LogMgfBallRadiusMatchesClosedForms", "[noise][assump:exciting-noise]") {
