@@ -325,7 +325,7 @@ double NormalQuantile(double p) {
   return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * p, DoublePolicy());
 }
 
-// The table of SinCosTwoPi (bounds/noise.h): sin and cos of 2 pi j/256, computed in
+// The table of SinCosTwoPi (bounds/noise_rqmc.h): sin and cos of 2 pi j/256, computed in
 // long double and rounded once.
 struct TwoPiTable {
   static constexpr int kSize = 256;
@@ -339,6 +339,23 @@ struct TwoPiTable {
   }
 };
 const TwoPiTable kTwoPiTable;
+
+// x = (j + f)/256 with j integer and f in [0, 1) (both exact: scaling by a power of
+// 2), sin and cos of 2 pi j/256 from the table, those of d = 2 pi f/256 < 0.0246 from
+// their Taylor polynomials (the first term left out is below d^9/9! ~ 1e-20), combined
+// by the addition theorem. Inline: the RQMC of M_Vbar calls it per point.
+inline void SinCosTwoPiInline(double x, double* sin_out, double* cos_out) {
+  const TwoPiTable& table = kTwoPiTable;
+  const double u = x * TwoPiTable::kSize;
+  const int j = std::clamp(static_cast<int>(u), 0, TwoPiTable::kSize - 1);
+  const double d = (u - j) * (2.0 * kPi / TwoPiTable::kSize);
+  const double d2 = d * d;
+  const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+  const double cos_d_m1 = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+  const double S = table.sin[j], C = table.cos[j];
+  *sin_out = S + (S * cos_d_m1 + C * sin_d);
+  *cos_out = C + (C * cos_d_m1 - S * sin_d);
+}
 
 void CheckContract(const char* where, const LogExpectation& result) {
   if (!std::isfinite(result.value) ||
@@ -418,24 +435,11 @@ LogExpectation LogMgfChi(int n, double a) {
           fmt::format("Gauss-Kronrod (31-point, adaptive) of the chi_{} density in log space", n)};
 }
 
-// x = (j + f)/256 with j integer and f in [0, 1) (both exact: scaling by a power of
-// 2), sin and cos of 2 pi j/256 from the table, those of d = 2 pi f/256 < 0.0246 from
-// their Taylor polynomials (the first term left out is below d^9/9! ~ 1e-20), combined
-// by the addition theorem.
 void SinCosTwoPi(double x, double* sin_out, double* cos_out) {
-  const TwoPiTable& table = kTwoPiTable;
-  const double u = x * TwoPiTable::kSize;
-  const int j = std::clamp(static_cast<int>(u), 0, TwoPiTable::kSize - 1);
-  const double d = (u - j) * (2.0 * kPi / TwoPiTable::kSize);
-  const double d2 = d * d;
-  const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-  const double cos_d_m1 = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
-  const double S = table.sin[j], C = table.cos[j];
-  *sin_out = S + (S * cos_d_m1 + C * sin_d);
-  *cos_out = C + (C * cos_d_m1 - S * sin_d);
+  SinCosTwoPiInline(x, sin_out, cos_out);
 }
 
-// The interpolant of LogMgfChi for the RQMC of M_Wbar (bounds/noise.h). On a piece
+// The interpolant of LogMgfChi for the RQMC of M_Wbar (bounds/noise_rqmc.h). On a piece
 // with x = (a - mid)/half in [-1, 1], g interpolated at the Chebyshev-Lobatto nodes
 // x_j = cos(pi j/N) has the coefficients c_k = (2/N) sum''_j g(x_j) cos(pi j k/N)
 // (first and last terms halved, and c_0, c_N halved), p = sum_k c_k T_k(x).
@@ -892,7 +896,7 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
             } else if (m == 2) {
               const double r = std::sqrt(xb[0]);
               double sin_phi, cos_phi;
-              SinCosTwoPi(xb[1], &sin_phi, &cos_phi);
+              SinCosTwoPiInline(xb[1], &sin_phi, &cos_phi);
               s[2 * j] = r * cos_phi;
               s[2 * j + 1] = r * sin_phi;
             } else {
