@@ -293,4 +293,8 @@ set_tests_properties("app: ReportsRenderAsGfmAndHtml" PROPERTIES TIMEOUT 600)
 add_test(NAME "reports: committed reports regenerate"
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regenerate-reports.sh --check)
 set_tests_properties("reports: committed reports regenerate" PROPERTIES
-  ENVIRONMENT "BOUNDCHECK=$<TARGET_FILE:boundcheck>;THREADS=2" PROCESSORS 2 TIMEOUT 1800)
+  ENVIRONMENT "BOUNDCHECK=$<TARGET_FILE:boundcheck>;THREADS=2" PROCESSORS 2 TIMEOUT 1800
+  # The longest test (~200 s on two cores) starts first: a fresh build tree has no
+  # timing history, and ctest would otherwise start it last, after the fuzzer's
+  # 60 s on one core, which little else runs beside.
+  COST 1000)
