@@ -137,8 +137,10 @@ add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
 boundcheck_precompile(boundcheck_app <CLI/CLI.hpp>)
 # The command layer parses options, reads and writes files and renders reports; the
 # numerics it calls live in the libraries below, so -O1 (after the build type's
-# -O3) costs little at run time and about a third of its compile time.
-target_compile_options(boundcheck_app PRIVATE -O1)
+# -O3) costs little at run time and about a third of its compile time. The same
+# flags for everything built on it: the executables and the Python bindings.
+set(BOUNDCHECK_COMMAND_LAYER_OPT -O1)
+target_compile_options(boundcheck_app PRIVATE ${BOUNDCHECK_COMMAND_LAYER_OPT})
 target_link_libraries(boundcheck_app PUBLIC boundcheck_checks CLI11::CLI11 ${HDF5_LIBRARIES})
 target_include_directories(boundcheck_app PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(boundcheck_app PUBLIC ${HDF5_DEFINITIONS})
@@ -150,14 +152,14 @@ endif()
 
 add_executable(boundcheck ${PROJECT_SOURCE_DIR}/app/cli/main.cc)
 target_link_libraries(boundcheck PRIVATE boundcheck_app)
-target_compile_options(boundcheck PRIVATE -O1)  # the command layer's flags (above)
+target_compile_options(boundcheck PRIVATE ${BOUNDCHECK_COMMAND_LAYER_OPT})
 
 # The same subcommands over MPI ranks (docs/cluster.md).
 if(MPI_CXX_FOUND)
   file(GLOB BOUNDCHECK_MPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/app/mpi/*.cc)
   add_executable(boundcheck-mpi ${BOUNDCHECK_MPI_SOURCES})
   target_link_libraries(boundcheck-mpi PRIVATE boundcheck_app MPI::MPI_CXX)
-  target_compile_options(boundcheck-mpi PRIVATE -O1)
+  target_compile_options(boundcheck-mpi PRIVATE ${BOUNDCHECK_COMMAND_LAYER_OPT})
 endif()
 
 include(cmake/BoundcheckInstall.cmake)
@@ -207,7 +209,7 @@ foreach(layer lib bounds checks app)
     target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
     boundcheck_precompile(test_${layer} <catch2/catch.hpp>)
     # -O0 after the build type's -O3 (the last -O wins): a fifth less compile time than
-    # -O1 and no slower in all (the work the tests wait for runs in the libraries).
+    # -O1; the suite ran no slower (the work the tests wait for runs in the libraries).
     target_compile_options(test_${layer} PRIVATE -O0)
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")

@@ -6,8 +6,8 @@ pybind11_add_module(boundcheck_python MODULE NO_EXTRAS boundcheck_module.cc)
 set_target_properties(boundcheck_python PROPERTIES OUTPUT_NAME boundcheck
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(boundcheck_python PRIVATE boundcheck_app)
-# The bindings convert arguments and call the libraries: the command layer's -O1.
-target_compile_options(boundcheck_python PRIVATE -O1)
+# The bindings convert arguments and call the libraries: the command layer's flags.
+target_compile_options(boundcheck_python PRIVATE ${BOUNDCHECK_COMMAND_LAYER_OPT})
 set(BOUNDCHECK_PYTHON_INSTALL_DIR
   lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
   CACHE STRING "where cmake --install puts the Python module (relative to the prefix)")

@@ -58,13 +58,6 @@ certify() {
 # run beside it instead of after it. Results depend on neither threads nor order.
 certify 0 example "$plants/example.toml" &
 example_pid=$!
-wait_example() {
-  if [ -n "${example_pid:-}" ]; then
-    local pid="$example_pid"
-    example_pid=""
-    wait "$pid" || exit 1
-  fi
-}
 # On any exit: a failing run below must not leave the example (the subshell and its
 # boundcheck) running, and --check removes its folder.
 cleanup() {
@@ -105,7 +98,8 @@ done
   --figure "fig-sim-compare-x0|fig:sim-compare-x0: plant 1 with Sigma_W = 0.1 I from x0 = 0, [5, 5], [10, 10], [20, 20]|$root/paper-plant-1-x0-0,$root/paper-plant-1-x0-5,$root/paper-plant-1-x0-10,$root/paper-plant-1-x0-20" \
   >/dev/null
 echo "regenerate-reports: paper-section5"
-wait_example
+wait "$example_pid" || exit 1
+example_pid=""
 echo "regenerate-reports: done in $(( $(date +%s) - start )) s"
 
 if [ "$check" = 1 ]; then
