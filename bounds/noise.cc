@@ -69,12 +69,26 @@ void RequireFinite(const char* where, const char* name, const Eigen::MatrixXd& M
 
 // Globally adaptive Gauss-Kronrod (the QUADPACK QAG strategy): keep a heap of
 // panels, bisect the one with the largest |Gauss - Kronrod| estimate until the
-// summed estimate is below tol * |integral| or kMaxPanels panels exist. The
-// work is bounded (unlike depth-first recursion with a halving absolute
+// summed estimate is below tol * |integral| or kMaxPanels bisections are done.
+// The work is bounded (unlike depth-first recursion with a halving absolute
 // tolerance, which never stops on an integrand computed to finite accuracy),
 // and the summed |G - K| is a conservative error estimate for the smooth
 // pieces. Adds the error estimate to *error.
+//
+// `efolds` is an upper bound on how many e-folds the integrand falls over
+// [a, b] from its peak (the range of its logarithm), and `peak` says at which
+// end the peak is: every caller integrates the exponential of a function that
+// is monotone there, or convex with its minimum at a split point. When
+// efolds is large, a peak of width ~(b - a) / efolds at an end would fall
+// between the 21 nodes of one panel (at efolds ~ 1e4 the rule sees a smooth
+// near-zero function, and at ~1e6 exactly zero, so that ln E = -inf), so the
+// first panels are graded geometrically, by factors of 4, towards the peak's
+// end(s), down to a width of about (b - a) / efolds, before the adaptive
+// bisection starts. Below kGradeFromEfolds nothing changes: one first panel.
+enum class Peak { kLow, kHigh, kBoth };
 constexpr int kMaxPanels = 200;
+constexpr double kGradeFromEfolds = 16.0;
+constexpr int kMaxGradeLevels = 26;  // widths down to 4^-26 ~ 2e-16 of (b - a): no finer nodes
 
 struct Panel {
   double lo, hi, value, error;
@@ -82,19 +96,59 @@ struct Panel {
 };
 
 template <class Rule = GK, class F>
-double Integrate(F&& f, double a, double b, double* error, double tol, double abs_floor = 0.0) {
+double Integrate(F&& f, double a, double b, double* error, double tol, double abs_floor = 0.0,
+                 double efolds = 0.0, Peak peak = Peak::kBoth) {
   if (!(b > a)) return 0.0;
+  // Boost 1.74's gauss_kronrod<...>::integrate returns as its error the
+  // |Kronrod - Gauss| of the integral mapped to [-1, 1], without the factor
+  // (hi - lo) / 2 that it applies to the value (gauss_kronrod.hpp,
+  // recursive_adaptive_integrate), so the panel's own estimate is that times
+  // the half-width. Unscaled, a narrow panel's error stays at the size of its
+  // integrand, however narrow, and a sharp peak can never be resolved.
   auto eval = [&](double lo, double hi) {
     double e = 0.0;
     const double v = Rule::integrate(f, lo, hi, 0, 0.0, &e);
-    return Panel{lo, hi, v, e};
+    return Panel{lo, hi, v, e * (0.5 * (hi - lo))};
   };
   std::vector<Panel> heap;
-  heap.reserve(kMaxPanels + 1);
-  heap.push_back(eval(a, b));
-  double total = heap[0].value, total_error = heap[0].error;
-  while (total_error > std::max(tol * std::abs(total), abs_floor) &&
-         static_cast<int>(heap.size()) < kMaxPanels) {
+  if (efolds > kGradeFromEfolds) {
+    const int levels = std::min(kMaxGradeLevels, static_cast<int>(std::ceil(0.5 * std::log2(efolds))));
+    heap.reserve(2 * levels + 2 + kMaxPanels);
+    // Graded ends: [a, a + L 4^-levels], [a + L 4^-levels, a + L 4^{1-levels}], ...
+    // up to a + L/4 (L the length that end covers), mirrored at b.
+    const bool low = peak != Peak::kHigh, high = peak != Peak::kLow;
+    const double length = (low && high) ? 0.5 * (b - a) : (b - a);
+    double inner_lo = a, inner_hi = b;
+    for (int k = levels; k >= 1; --k) {
+      const double w = std::ldexp(length, -2 * k);
+      if (low) {
+        heap.push_back(eval(inner_lo, a + w));
+        inner_lo = a + w;
+      }
+      if (high) {
+        heap.push_back(eval(b - w, inner_hi));
+        inner_hi = b - w;
+      }
+    }
+    if (low && high) {
+      const double mid = a + length;
+      heap.push_back(eval(inner_lo, mid));
+      heap.push_back(eval(mid, inner_hi));
+    } else {
+      heap.push_back(eval(inner_lo, inner_hi));
+    }
+    std::make_heap(heap.begin(), heap.end());
+  } else {
+    heap.reserve(kMaxPanels + 1);
+    heap.push_back(eval(a, b));
+  }
+  const std::size_t max_panels = heap.size() + kMaxPanels - 1;
+  double total = 0.0, total_error = 0.0;
+  for (const Panel& p : heap) {
+    total += p.value;
+    total_error += p.error;
+  }
+  while (total_error > std::max(tol * std::abs(total), abs_floor) && heap.size() < max_panels) {
     std::pop_heap(heap.begin(), heap.end());
     const Panel worst = heap.back();
     const double mid = 0.5 * (worst.lo + worst.hi);
@@ -163,6 +217,33 @@ double ReachableTol(const LogMode& mode) {
 // need no relative accuracy of their own.
 double AbsoluteFloor(const LogMode& mode, double tol) { return mode.small ? 0.0 : 1e-100 * tol; }
 
+// Error that the inner integrals of a nested quadrature carry into the outer
+// one. The outer rule's weights are positive (Gauss-Kronrod), so if every
+// inner value v_i has |error| <= rel v_i + abs, the outer sum carries at most
+// rel |outer value| + abs (total weight). Inner integrals resolved to a
+// relative accuracy go into `rel`; those that are not (zero or tiny values,
+// errors at the absolute floor) into `abs`. Bounded by the plain
+// (worst error) x (total weight) as well, and the smaller of the two is used:
+// for a peaked integrand the worst inner error sits where the inner values
+// are largest, and x (total weight) overstates it by the peak's width.
+class InnerErrors {
+ public:
+  void Add(double value, double error) {
+    worst_ = std::max(worst_, error);
+    if (value > 0.0 && error <= 1e-3 * value) {
+      rel_ = std::max(rel_, error / value);
+    } else {
+      abs_ = std::max(abs_, error);
+    }
+  }
+  double Bound(double outer_value, double total_weight) const {
+    return std::min(worst_ * total_weight, rel_ * std::abs(outer_value) + abs_ * total_weight);
+  }
+
+ private:
+  double worst_ = 0.0, rel_ = 0.0, abs_ = 0.0;
+};
+
 // ---------------------------------------------------------------------------
 // Average over the unit sphere S^{k-1} (k = lambda.size() in 1..3) of
 // exp(logf(sqrt(sum_i lambda_i u_i^2))), lambda descending and >= 0, logf
@@ -180,6 +261,11 @@ LogExpectation SphereLogAverage(const Eigen::VectorXd& lambda, LogF&& logf,
   const LogMode mode = MakeLogMode(logf(std::sqrt(lambda(0))));
   const double tol = ReachableTol(mode);
   auto F = [&](double a2) { return mode.Integrand(logf(std::sqrt(std::max(a2, 0.0)))); };
+  // The radius a(u) is monotone along each coordinate of the orthant (the
+  // eigenvalues descend): largest at phi = 0 (and p = 0) and at t = pi/2, so
+  // the log-integrand falls from a peak there by at most ln E's range over
+  // the sphere: the grading of Integrate.
+  const double efolds = mode.small ? 0.0 : mode.top - logf(std::sqrt(lambda(k - 1)));
   double average = 0.0, error = 0.0;
   if (k == 1) {
     average = F(lambda(0));
@@ -189,11 +275,12 @@ LogExpectation SphereLogAverage(const Eigen::VectorXd& lambda, LogF&& logf,
       const double c = std::cos(phi), s = std::sin(phi);
       return F(l0 * c * c + l1 * s * s);
     };
-    average = (2.0 / kPi) * Integrate(g, 0.0, kPi / 2, &error, tol, AbsoluteFloor(mode, tol));
+    average = (2.0 / kPi) *
+              Integrate(g, 0.0, kPi / 2, &error, tol, AbsoluteFloor(mode, tol), efolds, Peak::kLow);
     error *= 2.0 / kPi;
   } else {
     const double l0 = lambda(0), l1 = lambda(1), l2 = lambda(2);
-    double inner_max_error = 0.0;  // worst absolute error of the inner integrals
+    InnerErrors inner_errors;
     auto outer = [&](double t) {
       const double st = std::sin(t), ct = std::cos(t);
       auto g = [&](double p) {
@@ -201,14 +288,18 @@ LogExpectation SphereLogAverage(const Eigen::VectorXd& lambda, LogF&& logf,
         return F(st * st * (l0 * c * c + l1 * s * s) + l2 * ct * ct);
       };
       double inner_error = 0.0;
-      const double inner = Integrate(g, 0.0, kPi / 2, &inner_error, tol, AbsoluteFloor(mode, tol));
-      inner_max_error = std::max(inner_max_error, inner_error);
+      const double inner =
+          Integrate(g, 0.0, kPi / 2, &inner_error, tol, AbsoluteFloor(mode, tol), efolds,
+                    Peak::kLow);
+      inner_errors.Add(inner, inner_error);
       return st * inner;
     };
     average =
-        (2.0 / kPi) * Integrate(outer, 0.0, kPi / 2, &error, 10.0 * tol, AbsoluteFloor(mode, tol));
-    // int_0^{pi/2} sin t dt = 1 bounds the weight of the inner errors.
-    error = (2.0 / kPi) * (error + inner_max_error);
+        (2.0 / kPi) *
+        Integrate(outer, 0.0, kPi / 2, &error, 10.0 * tol, AbsoluteFloor(mode, tol), efolds,
+                  Peak::kHigh);
+    // The inner errors enter with the weights sin t: int_0^{pi/2} sin t dt = 1.
+    error = (2.0 / kPi) * (error + inner_errors.Bound(average * kPi / 2, 1.0));
   }
   return mode.Finish(average, error, method);
 }
@@ -367,6 +458,21 @@ void CheckContract(const char* where, const LogExpectation& result) {
                     kDeterministicContract),
         result.value);
   }
+}
+
+// An RQMC estimate is an average of e^(log-integrand - shift) over the
+// points; for an integrand peaked far more sharply than the points are
+// spaced (a scale of ~1e4 in |R s|, or a noise standard deviation of ~1e5,
+// far from the unit scale) every point can underflow and ln E come out -inf.
+// That is refused, never returned.
+void RequireFiniteRqmc(const char* where, const LogExpectation& result, const char* integrand,
+                       double scale) {
+  if (std::isfinite(result.value) && std::isfinite(result.error_estimate)) return;
+  throw NumericalError(
+      fmt::format("{}: {} gave {:.17g} (error estimate {:.3g}): the integrand {} is too sharply "
+                  "peaked at this scale ({:.6g}) for the points to resolve",
+                  where, result.method, result.value, result.error_estimate, integrand, scale),
+      result.value);
 }
 
 }  // namespace
@@ -718,6 +824,7 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
                                                        "of degree <= {}",
                                                        chi.pieces(), chi.max_degree()))));
     result.error_estimate += drop_error + interpolation_error;
+    RequireFiniteRqmc(kWhere, result, "e^(|X|)", std::sqrt(lambda(0)));
     return result;
   }
   if (options.method == NoiseMethod::kAuto && isotropic) {
@@ -751,6 +858,45 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
 // Uniform excitation
 
 namespace {
+
+// How far the shift of the RQMC log mode may sit above the largest |R s|
+// before e^{|R s| - shift} underflows everywhere (e^-700 ~ 1e-304).
+constexpr double kRqmcShiftSlack = 600.0;
+
+// max |M x| over x = [x_1; ...; x_kappa] in the product of unit m-balls, from
+// below: block coordinate ascent from the top right singular vector. |M x| is
+// convex, so replacing every block by the unit vector along its gradient
+// block M_j^T M x never decreases it (the linearisation at x is a lower
+// bound); it stops when an iteration gains nothing. A local maximum, which is
+// all the RQMC shift needs (it only has to be within the exponent range).
+double LargestImageNormByAscent(const Eigen::MatrixXd& M, int m) {
+  const Eigen::Index kappa = M.cols() / m;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(M, Eigen::ComputeThinV);
+  Eigen::VectorXd x = svd.matrixV().col(0);
+  auto normalise_blocks = [&](Eigen::VectorXd& v) {
+    for (Eigen::Index j = 0; j < kappa; ++j) {
+      auto block = v.segment(j * m, m);
+      const double norm = block.norm();
+      if (norm > 0.0) {
+        block /= norm;
+      } else {
+        block.setZero();
+        block(0) = 1.0;
+      }
+    }
+  };
+  normalise_blocks(x);
+  double best = (M * x).norm();
+  for (int iteration = 0; iteration < 1000; ++iteration) {
+    Eigen::VectorXd g = M.transpose() * (M * x);
+    normalise_blocks(g);
+    const double value = (M * g).norm();
+    if (!(value > best)) break;
+    best = value;
+    x = g;
+  }
+  return best;
+}
 
 // m = 1, kappa in {2, 3}: E = 2^{-kappa} int_{[-1,1]^kappa} F(|M x|) dx with
 // M = C R (n x kappa). The integrand is even, so x_0 in [0, 1] (factor 2).
@@ -801,39 +947,48 @@ class CubeIntegrator {
         }
         return mode_.Integrand(std::sqrt(norm2));
       };
-      return Split(f, lo, split, error, ReachableTol(mode_));
+      return Split(f, j, lo, split, error, ReachableTol(mode_));
     }
     std::vector<double> next(n);
-    double inner_max_error = 0.0;
+    InnerErrors inner_errors;
     auto f = [&](double t) {
       x[j] = t;
       for (Eigen::Index r = 0; r < n; ++r) next[r] = prefix[r] + M_(r, j) * t;
       double inner_error = 0.0;
       const double inner = Level(j + 1, x, next, &inner_error);
-      inner_max_error = std::max(inner_max_error, inner_error);
+      inner_errors.Add(inner, inner_error);
       x[j] = 0.0;
       return inner;
     };
     const double value =
-        Split(f, lo, split, error, ReachableTol(mode_) * std::pow(10.0, kappa - 1 - j));
-    *error += inner_max_error * (1.0 - lo);
+        Split(f, j, lo, split, error, ReachableTol(mode_) * std::pow(10.0, kappa - 1 - j));
+    *error += inner_errors.Bound(value, 1.0 - lo);
     return value;
   }
 
+  // The log-integrand |M x| (and, at the outer levels, the log of the inner
+  // integral) is |M_j|-Lipschitz and convex in x_j, smallest near the split,
+  // so it falls at most |M_j| (hi - lo) e-folds over [lo, hi] from a peak at
+  // the end away from the split: the grading of Integrate.
   template <class F>
-  double Split(F&& f, double lo, double split, double* error, double tol) {
+  double Split(F&& f, int j, double lo, double split, double* error, double tol) {
     const double hi = 1.0;
     const double floor = AbsoluteFloor(mode_, tol);
+    const double slope = mode_.small ? 0.0 : column_norms_(j);
     if (split > lo + 1e-12 && split < hi - 1e-12) {
-      return bounds::Integrate(f, lo, split, error, tol, floor) +
-             bounds::Integrate(f, split, hi, error, tol, floor);
+      return bounds::Integrate(f, lo, split, error, tol, floor, slope * (split - lo), Peak::kLow) +
+             bounds::Integrate(f, split, hi, error, tol, floor, slope * (hi - split), Peak::kHigh);
     }
-    return bounds::Integrate(f, lo, hi, error, tol, floor);
+    // x_0 on [0, 1]: even and log-convex, so smallest at 0 and peaked at 1.
+    // A split outside (lo, hi): monotone, the peak at either end.
+    return bounds::Integrate(f, lo, hi, error, tol, floor, slope * (hi - lo),
+                             j == 0 ? Peak::kHigh : Peak::kBoth);
   }
 
   Eigen::MatrixXd M_;
   LogMode mode_;
   std::vector<Eigen::VectorXd> split_rows_;
+  Eigen::VectorXd column_norms_ = M_.colwise().norm().transpose();
 };
 
 }  // namespace
@@ -875,9 +1030,18 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
 
   if (use_rqmc) {
     ValidateRqmcOptions(kWhere, options);
-    // |R S| <= C sum_j ||R_j||: the shift of the log mode.
+    // |R S| <= C sum_j ||R_j||: the shift of the log mode, unless that bound
+    // is so far above the largest |R S| that e^{|R S| - shift} would underflow
+    // at every point (the triangle inequality's slack grows with the scale:
+    // B = 2e4 I on a 3x2 plant gave ln E = -inf). Then the shift is the
+    // largest |R S| found by ascent, and a point above it by more than the
+    // exponent range makes the estimate infinite, which is refused below.
     double top = 0.0;
     for (int j = 0; j < kappa; ++j) top += C * SpectralNorm(R.middleCols(j * m, m));
+    if (top > kRqmcShiftSlack) {
+      const double ascent = LargestImageNormByAscent(M, m);
+      if (top - ascent > kRqmcShiftSlack) top = ascent;
+    }
     const LogMode mode = MakeLogMode(top);
     // Coordinates per ball: m = 1: s = 2x - 1; m = 2: polar (r = sqrt(x1),
     // angle 2 pi x2); m >= 3: direction of m normals and r = x_{m+1}^{1/m}.
@@ -922,9 +1086,11 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
           return mode.Integrand(std::sqrt(norm2));
         },
         [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
-    return mode.Finish(
+    LogExpectation rqmc = mode.Finish(
         me.mean, me.standard_error,
         RqmcName(options, me.points, fmt::format("product of {} uniform {}-balls", kappa, m)));
+    RequireFiniteRqmc(kWhere, rqmc, "e^(|R s|)", top);
+    return rqmc;
   }
 
   LogExpectation result;

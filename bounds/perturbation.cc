@@ -28,6 +28,11 @@ constexpr std::uintmax_t kRootMaxIterations = 200;
 // Steps b_k = q_3 (1 - 2^-k) towards q_3 when bracketing q_4 from above; q_5 ->
 // inf as eps -> q_3 (F4) so some k works, long before 2^-k reaches machine epsilon.
 constexpr int kMaxBracketSteps = 60;
+// Geometric shrinking of a bracket that spans many decades (IncreasingRoot):
+// 4 decades a step, at most 160 steps (from 1e308 down to the subnormals and
+// back up by bisection of the exponent).
+constexpr double kDecadeStep = 1e-4;
+constexpr int kMaxDecadeSteps = 160;
 
 std::string Num(double x) { return fmt::format("{:.6g}", x); }
 
@@ -75,7 +80,7 @@ double Q9FromNorms(double delta, int i, const Eigen::VectorXd& power_norms, doub
 // to q_3): bisection first shrinks the bracket until f(hi) is finite, because
 // toms748 interpolates through f values.
 double IncreasingRoot(const std::function<double(double)>& f, double lo, double hi, double f_lo,
-                      double f_hi, const char* what) {
+                      double f_hi, const char* what, bool wide_bracket = false) {
   // Reachable from extreme but valid plant files (B = [[1e-300], [0]]: every
   // value underflows or overflows), so a typed error, not an assertion.
   if (!(lo < hi && f_lo < 0.0 && f_hi > 0.0)) {
@@ -84,14 +89,20 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
                                      what, Num(lo), Num(f_lo), Num(hi), Num(f_hi)),
                          lo);
   }
-  for (int step = 0; !std::isfinite(f_hi); ++step) {
-    if (step == kMaxBracketSteps) {
+  // With wide_bracket (q_3's [0, sigma_n(R)]; q_4's bracket is already
+  // within a factor 2 of q_3), from lo = 0 the first steps go down
+  // kDecadeStep at a time: f(hi) overflows there only for plants of extreme
+  // scale (B = [[1e100], [0]]: hi ~ 1e100), whose root is many decades lower.
+  for (int step = 0, decades = 0; !std::isfinite(f_hi);) {
+    const bool geometric = wide_bracket && lo == 0.0 && decades < kMaxDecadeSteps;
+    if (!geometric && step == kMaxBracketSteps) {
       throw NumericalError(fmt::format("{}: could not find a bracket with a finite upper value "
                                        "after {} bisections",
                                        what, kMaxBracketSteps),
                            lo);
     }
-    const double mid = lo + 0.5 * (hi - lo);
+    const double mid = geometric ? hi * kDecadeStep : lo + 0.5 * (hi - lo);
+    ++(geometric ? decades : step);
     const double f_mid = f(mid);
     if (f_mid <= 0.0) {
       lo = mid;
@@ -100,6 +111,27 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
     } else {
       hi = mid;
       f_hi = f_mid;
+    }
+  }
+  // With wide_bracket, a root many decades below hi (B = [[1e50], [0]]: q_3 ~
+  // 0.09 in [0, 1e50])
+  // is beyond toms748, whose steps are linear in eps: first shrink the bracket
+  // geometrically, kDecadesPerStep decades at a time, until it spans fewer.
+  // A bracket whose root lies within kDecadesPerStep decades of hi (every
+  // plant of ordinary scale) is left exactly as it was.
+  for (int step = 0; wide_bracket && step < kMaxDecadeSteps; ++step) {
+    const double mid = lo > 0.0 ? std::sqrt(lo) * std::sqrt(hi) : hi * kDecadeStep;
+    if (!(mid > lo && mid < hi && hi > lo / kDecadeStep)) break;
+    const double f_mid = f(mid);
+    if (!std::isfinite(f_mid)) break;
+    if (f_mid > 0.0) {
+      hi = mid;
+      f_hi = f_mid;
+    } else {
+      if (f_mid == 0.0) return mid;
+      if (lo == 0.0 && step == 0) break;  // the root is within reach of toms748
+      lo = mid;
+      f_lo = f_mid;
     }
   }
   boost::math::tools::eps_tolerance<double> tolerance(kRootBits);
@@ -181,7 +213,8 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
   const double sigma_RRt = reach_.sigma_min_RRt;
   const auto f3 = [this, sigma_RRt](double eps) { return Q6(eps) - sigma_RRt; };
   const double hi3 = std::sqrt(sigma_RRt);
-  q3_ = IncreasingRoot(f3, 0.0, hi3, -sigma_RRt, f3(hi3), "PerturbationBounds: q_3");
+  q3_ = IncreasingRoot(f3, 0.0, hi3, -sigma_RRt, f3(hi3), "PerturbationBounds: q_3",
+                       /*wide_bracket=*/true);
 
   // --- q_4, q_1, m_q, M_q ------------------------------------------------------
   const double sigma_g = reach_.sigma_min_g;
@@ -297,7 +330,10 @@ double PerturbationBounds::Q8(double eps) const {
   // only rounding within ulps of q_3 could break that, and then no finite bound
   // is claimed.
   if (!(denominator > 0.0)) return kInf;
-  return N * N * q6 / denominator;
+  // N (N q_6) rather than N^2 q_6: N q_6 < 1 here, so the product stays below
+  // N and is finite whenever N is (N^2 overflows from N ~ 1e154 on, e.g.
+  // B = [[1e-99], [0]], where q_8 is finite all the same).
+  return N * (N * q6) / denominator;
 }
 
 double PerturbationBounds::Q7(double eps) const {

@@ -558,9 +558,29 @@ TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safet
     INFO(c.err);
     CHECK(c.rc == 4);
   }
+  // Handled: the extreme scales of B that once failed inside the M_V̄ cube
+  // quadrature (a peak narrower than its nodes) or q_4 (N^2 overflowing) now
+  // compute, and M_V̄ grows with B as ln E e^{|R V|} must (about C |R_*| each).
+  double previous_M_Vbar = 0.0;
+  for (const char* b : {"1e-99", "1e4", "1e8", "1e100"}) {
+    const Run r = Boundcheck("bounds " + p + " --json --set 'plant.B=[[" + std::string(b) +
+                             "],[0]]'");
+    INFO(b << ": " << r.err);
+    REQUIRE(r.rc == 0);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    const double M_Vbar = j["quantities"]["M_Vbar"].get<double>();
+    CHECK(std::isfinite(M_Vbar));
+    CHECK(M_Vbar > previous_M_Vbar);
+    previous_M_Vbar = M_Vbar;
+  }
+  // Named failures: a cube peak narrower than the spacing of doubles next to
+  // its vertex (B = 1e15), and RQMC points too sparse for the peak of a
+  // 2-input plant (B = 1e6 I), which once came out as ln E = -inf and an
+  // internal message naming no key.
   const std::vector<std::pair<std::string, std::string>> named = {
-      {"plant.B=[[1e4],[0]]", "noise constants (M_W̄, M_V̄) could not be computed"},
-      {"plant.B=[[1e-99],[0]]", "perturbation constants (q-functions, m_q, M_q) could not be computed"}};
+      {"plant.B=[[1e15],[0]]", "noise constants (M_W̄, M_V̄) could not be computed"},
+      {"plant.B=[[1e6,0],[0,1e6]]' --set 'controller.B0=[[1,0],[0,1]]",
+       "too sharply peaked at this scale"}};
   for (const auto& [set, what] : named) {
     const Run r = Boundcheck("bounds " + p + " --set '" + set + "'");
     INFO(set << ": " << r.err);

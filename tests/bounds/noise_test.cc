@@ -816,5 +816,53 @@ TEST_CASE("ComputeNoiseConstantsRejectsWrongReachabilityShape", "[noise][assump:
                     "(assump:reachable)");
 }
 
+// ---------------------------------------------------------------------------
+// Sharp peaks (issue 10). For R = b R_0 with b large, e^{|R s|} over the cube
+// is one peak of width ~1/b at the vertex v maximising |R_0 v|, and Laplace's
+// method gives ln E e^{|R S|} = b |R_0 v| - kappa ln b + c + O(1/b) for m = 1:
+// so value - b top_0 + kappa ln b must settle to a constant. Before the
+// quadrature graded its panels towards the peak (and scaled Boost's error
+// estimate by the panel's half-width), b = 1e4 missed its contract and
+// b = 1e6 returned -inf.
+TEST_CASE("UniformImageSharpPeakFollowsLaplaceAsymptotics", "[eqn:closed-loop-system][issue-10]") {
+  const double C = 0.4;
+  Eigen::MatrixXd A(2, 2);
+  A << 0.5657, 0.5657, -0.5657, 0.5657;
+  const Eigen::Vector2d B0(1.0, 0.0);
+  Eigen::MatrixXd R0(2, 2);
+  R0.col(0) = A * B0;
+  R0.col(1) = B0;
+  double top0 = 0.0;
+  for (double s0 : {-1.0, 1.0}) {
+    for (double s1 : {-1.0, 1.0}) top0 = std::max(top0, C * (R0 * Eigen::Vector2d(s0, s1)).norm());
+  }
+  std::vector<double> remainders;
+  for (double b : {1e4, 1e6, 1e8, 1e12}) {
+    INFO("b = " << b);
+    const LogExpectation e = LogExpNormUniformBallImage(b * R0, 1, C);
+    REQUIRE(std::isfinite(e.value));
+    CHECK(e.error_estimate <= 1e-8 * e.value);
+    remainders.push_back(e.value - b * top0 + 2.0 * std::log(b));
+  }
+  // The O(1/b) term is below 1e-3 from b = 1e4 on; what is left is rounding
+  // of b top0 (~eps b top0: 1e-4 at b = 1e12).
+  for (double r : remainders) CHECK(r == Approx(remainders[1]).margin(2e-3));
+}
+
+// The RQMC paths refuse a peak their points cannot resolve (every point
+// underflowing), instead of returning ln E = -inf.
+TEST_CASE("RqmcRefusesAnUnresolvablePeak", "[eqn:closed-loop-system][issue-10]") {
+  Eigen::MatrixXd R(2, 4);
+  R << 0.8, 0.0, 1.0, 0.0,  //
+      0.0, 0.3, 0.0, 1.0;
+  CHECK(std::isfinite(LogExpNormUniformBallImage(R, 2, 0.4).value));
+  CHECK_THROWS_AS(LogExpNormUniformBallImage(1e7 * R, 2, 0.4), NumericalError);
+  Eigen::MatrixXd Sigma = Eigen::MatrixXd::Identity(4, 4) * 0.01;
+  Sigma(0, 0) = 1e10;
+  CHECK_THROWS_WITH(LogExpNormGaussian(Sigma), Catch::Contains("too sharply peaked"));
+  Sigma(0, 0) = 1.0;
+  CHECK(std::isfinite(LogExpNormGaussian(Sigma).value));
+}
+
 }  // namespace
 }  // namespace boundcheck::bounds

@@ -476,5 +476,37 @@ TEST_CASE("SaturatedCertaintyEquivalentErrorStaysBelowQ2AndMqDEpsilon",
   }
 }
 
+// ---------------------------------------------------------------------------
+// Extreme scales of B (issue 10). For small B every q scales like B: the
+// q-functions are polynomials in eps whose coefficients carry ||B||, and
+// N = 1/sigma_min(R R^T) ~ 1/B^2, whose square once overflowed in q_8 (so that
+// q_5 was +inf for every eps and q_4 had no bracket). For large B, q_3 tends
+// to a constant, but the bracket [0, sigma_n(R)] is then ~B wide: the root is
+// found by first shrinking it decades at a time.
+PerturbationBounds PlantThreeWithB(double b) {
+  return PerturbationBounds(0.8 * Rotation(M_PI / 4), Column(b, 0.0), 2);
+}
+
+TEST_CASE("QFunctionsAtExtremeScalesOfB", "[lemma:control-error][def:q_8][issue-10]") {
+  const PerturbationBounds unit = PlantThreeWithB(1e-10);
+  REQUIRE(unit.defined());
+  for (double b : {1e-61, 1e-80, 1e-99, 1e-100}) {
+    INFO("b = " << b);
+    const PerturbationBounds pb = PlantThreeWithB(b);
+    REQUIRE(pb.defined());
+    CHECK(pb.q3() / b == Approx(unit.q3() / 1e-10).epsilon(1e-9));
+    CHECK(*pb.q4() / b == Approx(*unit.q4() / 1e-10).epsilon(1e-9));
+    CHECK(*pb.M_q() * b == Approx(*unit.M_q() * 1e-10).epsilon(1e-9));
+  }
+  const PerturbationBounds large = PlantThreeWithB(1e13);
+  for (double b : {1e30, 1e50, 1e80, 1e100}) {
+    INFO("b = " << b);
+    const PerturbationBounds pb = PlantThreeWithB(b);
+    REQUIRE(pb.defined());
+    CHECK(pb.q3() == Approx(large.q3()).epsilon(1e-9));
+    CHECK(*pb.q4() == Approx(*large.q4()).epsilon(1e-9));
+  }
+}
+
 }  // namespace
 }  // namespace boundcheck::bounds
