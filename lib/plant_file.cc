@@ -480,6 +480,48 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
   if ((p.B0.array() == 0.0).all()) r.Fail(t.Key("B0"), MatrixText(p.B0), "nonzero");
 }
 
+// The scales of e^{|Vbar|} and e^{|Wbar|} (kMaxExcitationReach and
+// kMaxSubsampledNoiseVariance in lib/plant_file.h): after [controller], when
+// kappa is known.
+void CheckExponentiatedScales(const Reader& r, const Table& root, const Problem& p) {
+  const Eigen::Index n = p.A.rows();
+  Eigen::MatrixXd power = Eigen::MatrixXd::Identity(n, n);  // A^i
+  double image = 0.0;                                        // sum_{i<kappa} ||A^i B||
+  Eigen::MatrixXd Sigma_Wbar = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < p.kappa; ++i) {
+    image += SpectralNorm(power * p.B);
+    Sigma_Wbar += power * p.Sigma_W * power.transpose();
+    power = power * p.A;
+  }
+  const bool rqmc = p.kappa * p.m() > 3;
+  const double limit = rqmc ? kMaxExcitationReachRqmc : kMaxExcitationReach;
+  const double reach = p.C * image;
+  if (!(reach <= limit)) {
+    const Table t = r.RequiredTable(root, "controller");
+    r.Fail(t.Key("excitation"), Num(p.C),
+           fmt::format("at most {:.6g} here: C sum_{{i<kappa}} ||A^i B|| = {:.6g} x {:.6g} = "
+                       "{:.6g} must be <= {:.0e} {}, since M_Vbar = ln E e^(|Vbar|) "
+                       "exponentiates it (rescale the units of plant.B or the input; "
+                       "docs/plant-file.md, \"Admissible ranges\")",
+                       limit / image, p.C, image, reach, limit,
+                       rqmc ? "when kappa m > 3 (randomized QMC)"
+                            : "when kappa m <= 3 (quadrature)"));
+  }
+  if (n > 3) {
+    const double lambda_max = SymmetricEigenvalues(Sigma_Wbar).maxCoeff();
+    if (!(lambda_max <= kMaxSubsampledNoiseVariance)) {
+      const Table t = r.RequiredTable(root, "disturbance");
+      r.Fail(t.Key("covariance"), MatrixText(p.Sigma_W),
+             fmt::format("smaller: the largest eigenvalue of Sigma_Wbar = sum_{{i<kappa}} A^i "
+                         "Sigma_W A^i^T is {:.6g}, but must be <= {:.0e} when n > 3, since "
+                         "M_Wbar = ln E e^(|Wbar|) (randomized QMC) exponentiates |Wbar| "
+                         "(rescale the units of the state; docs/plant-file.md, "
+                         "\"Admissible ranges\")",
+                         lambda_max, kMaxSubsampledNoiseVariance));
+    }
+  }
+}
+
 void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "bmsb");
   r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau"});
@@ -650,6 +692,7 @@ Problem ParsePlantTable(const toml::table& root, const std::string& source_name)
   ReadPlant(r, top, p);
   ReadDisturbance(r, top, p);
   ReadController(r, top, p);
+  CheckExponentiatedScales(r, top, p);
   ReadBmsb(r, top, p);
   ReadBound(r, top, p);
   ReadSimulation(r, top, p);

@@ -50,6 +50,18 @@ inline constexpr double kMaxMagnitude = 1e100;
 // (columns of plant.B): `bounds` grows like n^3 per certificate and takes
 // about a minute at n = 100 (docs/plant-file.md).
 inline constexpr int kMaxDimension = 100;
+// The scale of the excitation's image, C sum_{i<kappa} ||A^i B|| (an upper
+// bound on |Vbar_tau| = |R_* V|): M_Vbar = ln E e^{|Vbar|} exponentiates it,
+// and its integrand is then one peak ~1/scale wide, which the deterministic
+// quadrature (kappa m <= 3) resolves up to kMaxExcitationReach and the
+// randomized QMC of kappa m > 3 only up to kMaxExcitationReachRqmc. Beyond,
+// the reader refuses the file (docs/plant-file.md, "Admissible ranges").
+inline constexpr double kMaxExcitationReach = 1e13;
+inline constexpr double kMaxExcitationReachRqmc = 1e3;
+// Likewise the noise for n > 3, where M_Wbar = ln E e^{|Wbar|} is computed by
+// randomized QMC: the largest eigenvalue of Sigma_Wbar = sum_{i<kappa} A^i
+// Sigma_W A^i^T is at most kMaxSubsampledNoiseVariance.
+inline constexpr double kMaxSubsampledNoiseVariance = 1e6;
 
 // The default `name`: the stem of `source_name` ("dir/foo.toml" -> "foo"),
 // with every character outside the safe set replaced by '_', leading '.'

@@ -562,7 +562,7 @@ TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safet
   // quadrature (a peak narrower than its nodes) or q_4 (N^2 overflowing) now
   // compute, and M_V̄ grows with B as ln E e^{|R V|} must (about C |R_*| each).
   double previous_M_Vbar = 0.0;
-  for (const char* b : {"1e-99", "1e4", "1e8", "1e100"}) {
+  for (const char* b : {"1e-99", "1e4", "1e8", "1e12"}) {
     const Run r = Boundcheck("bounds " + p + " --json --set 'plant.B=[[" + std::string(b) +
                              "],[0]]'");
     INFO(b << ": " << r.err);
@@ -573,20 +573,19 @@ TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safet
     CHECK(M_Vbar > previous_M_Vbar);
     previous_M_Vbar = M_Vbar;
   }
-  // Named failures: a cube peak narrower than the spacing of doubles next to
-  // its vertex (B = 1e15), and RQMC points too sparse for the peak of a
-  // 2-input plant (B = 1e6 I), which once came out as ln E = -inf and an
-  // internal message naming no key.
-  const std::vector<std::pair<std::string, std::string>> named = {
-      {"plant.B=[[1e15],[0]]", "noise constants (M_W̄, M_V̄) could not be computed"},
-      {"plant.B=[[1e6,0],[0,1e6]]' --set 'controller.B0=[[1,0],[0,1]]",
-       "too sharply peaked at this scale"}};
-  for (const auto& [set, what] : named) {
+  // Refused by the reader (exit 2, the key named): a cube peak narrower than
+  // the spacing of doubles next to its vertex (B = 1e15, which failed inside
+  // the quadrature), and a 2-input plant whose RQMC points could not resolve
+  // the peak (B = 1e6 I, which once came out as ln E = -inf and an internal
+  // message naming no key).
+  for (const std::string set : {std::string("plant.B=[[1e15],[0]]"),
+                                std::string("plant.B=[[1e6,0],[0,1e6]]' --set "
+                                            "'controller.B0=[[1,0],[0,1]]")}) {
     const Run r = Boundcheck("bounds " + p + " --set '" + set + "'");
     INFO(set << ": " << r.err);
-    CHECK(r.rc == 3);
-    CHECK(r.err.find(p + ": keys 'plant.A', 'plant.B', 'controller.kappa'") != std::string::npos);
-    CHECK(r.err.find(what) != std::string::npos);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(p + ": key 'controller.excitation' is 0.4, but must be at most") !=
+          std::string::npos);
     CHECK(r.err.find("docs/plant-file.md") != std::string::npos);
   }
 }

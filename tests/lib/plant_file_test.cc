@@ -627,5 +627,58 @@ TEST_CASE("PaperPlantFilesHoldTheSection5Plants", "[plant-file][sec:sim]") {
   CHECK(example.simulation.horizon == 10000);
 }
 
+// The exponentiated scales (lib/plant_file.h: kMaxExcitationReach,
+// kMaxExcitationReachRqmc, kMaxSubsampledNoiseVariance). The example plant:
+// C sum_{i<2} ||A^i B|| = 0.4 (0.5 + 0.8 x 0.5) = 0.36 for B = [[0.5], [0]],
+// so B = [[b], [0]] gives 0.72 b (0.8 b = ||A B|| since A = 0.8 rotation).
+TEST_CASE("RefusesExponentiatedScalesBeyondWhatIsComputed", "[plant-file][issue-10]") {
+  CHECK(ErrorOf(Edit("B  = [[0.5], [0.0]]", "B  = [[1e13], [0.0]]")).empty());  // 7.2e12
+  const std::string refused = ErrorOf(Edit("B  = [[0.5], [0.0]]", "B  = [[1.5e13], [0.0]]"));
+  CHECK_THAT(refused, Catch::Contains("key 'controller.excitation' is 0.4, but must be at most") &&
+                          Catch::Contains("must be <= 1e+13 when kappa m <= 3") &&
+                          Catch::Contains("Admissible ranges"));
+  // Two inputs, kappa = 2: kappa m = 4, the randomized-QMC limit 1e3.
+  auto two_inputs = [](const std::string& b) {
+    return Edit("B0 = [[1.15], [0.07]]", "B0 = [[1.0, 0.0], [0.0, 1.0]]",
+                Edit("B  = [[0.5], [0.0]]", "B  = [[" + b + ", 0.0], [0.0, " + b + "]]"));
+  };
+  CHECK(ErrorOf(two_inputs("1e3")).empty());  // 0.4 (1e3 + 0.80002e3) = 720.01
+  CHECK_THAT(ErrorOf(two_inputs("2e3")),
+             Catch::Contains("key 'controller.excitation'") &&
+                 Catch::Contains("= 1440.02 must be <= 1e+03 when kappa m > 3"));
+}
+
+TEST_CASE("RefusesANoiseTooLargeForItsRandomizedQmc", "[plant-file][issue-10]") {
+  // n = 4, A = I/2, kappa = 1: Sigma_Wbar = Sigma_W.
+  auto plant = [](const std::string& first_variance) {
+    return std::string(R"(name = "four"
+[plant]
+A  = [[0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 0.5, 0], [0, 0, 0, 0.5]]
+B  = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+x0 = [1, 1, 1, 1]
+[disturbance]
+law = "gaussian"
+covariance = [[)") + first_variance + R"(, 0, 0, 0], [0, 0.01, 0, 0], [0, 0, 0.01, 0], [0, 0, 0, 0.01]]
+[controller]
+u_max = 2
+excitation = 0.1
+kappa = 1
+A0 = [[0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 0.5, 0], [0, 0, 0, 0.5]]
+B0 = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+[bmsb]
+k = 1
+gamma_sb = 0.01
+p = 0.05
+[bound]
+delta = 0.05
+)";
+  };
+  CHECK(ErrorOf(plant("1e6")).empty());
+  CHECK_THAT(ErrorOf(plant("1.5e6")),
+             Catch::Contains("key 'disturbance.covariance'") &&
+                 Catch::Contains("the largest eigenvalue of Sigma_Wbar") &&
+                 Catch::Contains("must be <= 1e+06 when n > 3"));
+}
+
 }  // namespace
 }  // namespace boundcheck
