@@ -15,7 +15,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
 find_package(NLopt CONFIG REQUIRED NAMES NLopt PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
 find_package(nlohmann_json 3 REQUIRED)
-file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc)
+# lib/sim/quantile.cc: lib/stats.cc takes its quantiles from there (one definition).
+file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc ${ROOT}/lib/sim/quantile.cc)
 add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES})
 target_include_directories(plant_fuzzer PRIVATE ${ROOT})
 target_compile_definitions(plant_fuzzer PRIVATE TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/sim/quantile.h"
 
 namespace boundcheck::stats {
 namespace {
@@ -50,19 +51,16 @@ void RequireNoNaN(const char* function, std::span<const double> x) {
   }
 }
 
-std::vector<double> SortedSample(const char* function, std::vector<double> x) {
+// A sample the quantile functions accept: nonempty, no NaN.
+void RequireSample(const char* function, std::span<const double> x) {
   if (x.empty()) Reject(function, "the sample size", "0", ">= 1");
   RequireNoNaN(function, x);
-  std::sort(x.begin(), x.end());
-  return x;
 }
 
-// ceil(q N) with values within kQuantileIndexSlack of an integer snapped to it.
-std::int64_t CeilIndex(double q, std::int64_t n) {
-  const double qn = q * static_cast<double>(n);
-  const double nearest = std::round(qn);
-  if (std::abs(qn - nearest) <= kQuantileIndexSlack) return static_cast<std::int64_t>(nearest);
-  return static_cast<std::int64_t>(std::ceil(qn));
+std::vector<double> SortedSample(const char* function, std::vector<double> x) {
+  RequireSample(function, x);
+  std::sort(x.begin(), x.end());
+  return x;
 }
 
 }  // namespace
@@ -220,23 +218,16 @@ double EmpiricalQuantileLower(std::vector<double> x, double q) {
   if (!(q >= 0.0 && q <= 1.0)) {
     Reject("EmpiricalQuantileLower", "q", fmt::format("{}", q), "in [0, 1]");
   }
-  x = SortedSample("EmpiricalQuantileLower", std::move(x));
-  const auto n = static_cast<std::int64_t>(x.size());
-  const std::int64_t index = std::clamp<std::int64_t>(CeilIndex(q, n), 1, n);
-  return x[static_cast<std::size_t>(index - 1)];
+  RequireSample("EmpiricalQuantileLower", x);
+  return sim::Quantile(x, q, sim::QuantileDefinition::kInverseEcdf);
 }
 
 double EmpiricalQuantileType7(std::vector<double> x, double q) {
   if (!(q >= 0.0 && q <= 1.0)) {
     Reject("EmpiricalQuantileType7", "q", fmt::format("{}", q), "in [0, 1]");
   }
-  x = SortedSample("EmpiricalQuantileType7", std::move(x));
-  const double h = static_cast<double>(x.size() - 1) * q;
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  if (lo + 1 >= x.size()) return x.back();
-  const double frac = h - static_cast<double>(lo);
-  if (frac == 0.0) return x[lo];  // avoids inf - inf when x[lo + 1] is infinite
-  return x[lo] + frac * (x[lo + 1] - x[lo]);
+  RequireSample("EmpiricalQuantileType7", x);
+  return sim::Quantile(x, q, sim::QuantileDefinition::kLinear);
 }
 
 namespace {

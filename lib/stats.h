@@ -20,6 +20,8 @@
 #include <span>
 #include <vector>
 
+#include "lib/sim/quantile.h"
+
 namespace boundcheck::stats {
 
 // ---------------------------------------------------------------------------
@@ -143,10 +145,11 @@ std::vector<bool> HolmReject(std::span<const double> p_values, double alpha);
 // Empirical quantiles and distribution-free confidence bounds
 // ---------------------------------------------------------------------------
 // x_(1) <= ... <= x_(N) are the order statistics of the sample. Every function
-// copies and sorts its input; NaN samples throw InputError. For q given as a
-// decimal (0.95), q N is rounded to an integer when it is within
-// kQuantileIndexSlack of one, so that 0.07 * 100 counts as 7, not 7.000000001.
-inline constexpr double kQuantileIndexSlack = 1e-9;
+// copies its input; NaN samples throw InputError. For q given as a decimal
+// (0.95), q N is rounded to an integer when it is within kQuantileIndexSlack
+// of one, so that 0.07 * 100 counts as 7, not 7.000000001. The two empirical
+// quantiles are lib/sim/quantile.h's, the project's one definition of each.
+using sim::kQuantileIndexSlack;
 
 // Lower empirical quantile (the inverse of the empirical CDF, Hyndman-Fan
 // type 1): x_(max(1, ceil(q N))), q in [0, 1], N >= 1. It is the smallest

@@ -76,12 +76,16 @@ bool SelectByBracket(std::span<const double> values, const std::vector<std::size
 }
 
 // 0-based index k-1 of the type-1 quantile.
-std::size_t InverseEcdfIndex(std::size_t n, double p) {
-  const double k = std::ceil(static_cast<double>(n) * p);
-  const std::size_t ki = k < 1.0 ? 1 : static_cast<std::size_t>(k);
-  return std::min(ki, n) - 1;
-}
+std::size_t InverseEcdfIndex(std::size_t n, double p) { return InverseEcdfRank(n, p) - 1; }
 }  // namespace
+
+std::size_t InverseEcdfRank(std::size_t n, double p) {
+  const double np = static_cast<double>(n) * p;
+  const double nearest = std::round(np);
+  const double k = std::abs(np - nearest) <= kQuantileIndexSlack ? nearest : std::ceil(np);
+  const std::size_t ki = k < 1.0 ? 1 : static_cast<std::size_t>(k);
+  return std::min(ki, n);
+}
 
 const char* ToString(QuantileDefinition d) {
   switch (d) {

@@ -243,6 +243,24 @@ TEST_CASE("EmpiricalQuantilesFollowTheirDefinitions", "[stats]") {
   // 0.07 * 100 is 7.000000000000001 in floating point; it still means x_(7).
   CHECK(EmpiricalQuantileLower(hundred, 0.07) == 7.0);
   CHECK(EmpiricalQuantileLower(hundred, 0.95) == 95.0);
+  // One definition (issue 15): the simulator's quantiles (curves, report
+  // tables, shards) pick the same order statistic, at every (N, p), including
+  // those where N p lands just above an integer in floating point.
+  for (std::size_t n : {10u, 100u, 1000u, 10000u, 20000u}) {
+    std::vector<double> sample(n);
+    for (std::size_t i = 0; i < n; ++i) sample[i] = static_cast<double>((i * 7919) % n);
+    for (double p : {0.0, 0.01, 0.05, 0.07, 0.1, 0.29, 0.5, 0.57, 0.9, 0.95, 0.99, 1.0}) {
+      INFO("n = " << n << ", p = " << p);
+      CHECK(sim::Quantile(sample, p) == EmpiricalQuantileLower(sample, p));
+      CHECK(sim::Quantile(sample, p, sim::QuantileDefinition::kLinear) ==
+            EmpiricalQuantileType7(sample, p));
+      const double ps[1] = {p};
+      CHECK(sim::Quantiles(sample, ps)[0] == EmpiricalQuantileLower(sample, p));
+    }
+  }
+  CHECK(sim::InverseEcdfRank(100, 0.07) == 7);
+  CHECK(sim::InverseEcdfRank(10000, 0.07) == 700);
+  CHECK(sim::InverseEcdfRank(100, 0.071) == 8);
   CHECK_THROWS_WITH(EmpiricalQuantileLower({}, 0.5),
                     "EmpiricalQuantileLower: the sample size is 0, but must be >= 1");
   CHECK_THROWS_WITH(EmpiricalQuantileLower({1.0, NAN}, 0.5),
