@@ -664,7 +664,92 @@ std::string PrintableText(std::string_view text, std::size_t max_chars) {
   return out;
 }
 
+void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::string& source_name) {
+  enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
+  In in = In::kCode;
+  std::size_t line = 1, column = 1;
+  std::size_t i = 0;
+  const auto at = [&](std::size_t j, char c) { return j < text.size() && text[j] == c; };
+  // Moves i to the last of a run of `quote`s starting at i.
+  const auto skip_run = [&](char quote) {
+    while (at(i + 1, quote)) {
+      ++i;
+      ++column;
+    }
+  };
+  for (; i < text.size(); ++i, ++column) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      column = 0;
+      if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kCode;
+      continue;
+    }
+    const auto u = static_cast<unsigned char>(c);
+    // Columns count characters: UTF-8 continuation bytes do not advance them.
+    if ((u & 0xC0) == 0x80) --column;
+    if (u >= 0x80 && (in == In::kCode || in == In::kMultiBasic)) {
+      std::size_t end = i + 1;
+      while (end < text.size() && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) ++end;
+      throw InputError(fmt::format(
+          "{}: malformed TOML at line {}, column {}: a non-ASCII character ('{}') {}; TOML "
+          "allows one only in a comment or a string, and boundcheck only in a comment, a "
+          "one-line string or a '''literal''' string",
+          source_name, line, column, PrintableText(text.substr(i, end - i)),
+          in == In::kCode ? "outside a string or a comment" : "in a \"\"\"multi-line\"\"\" string"));
+    }
+    switch (in) {
+      case In::kCode:
+        if (c == '#') {
+          in = In::kComment;
+        } else if (c == '"') {
+          if (at(i + 1, '"') && at(i + 2, '"')) {
+            in = In::kMultiBasic;
+            i += 2;
+            column += 2;
+          } else {
+            in = In::kBasic;
+          }
+        } else if (c == '\'') {
+          if (at(i + 1, '\'') && at(i + 2, '\'')) {
+            in = In::kMultiLiteral;
+            i += 2;
+            column += 2;
+          } else {
+            in = In::kLiteral;
+          }
+        }
+        break;
+      case In::kComment:
+        break;
+      case In::kBasic:
+      case In::kMultiBasic:
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n' &&
+            static_cast<unsigned char>(text[i + 1]) < 0x80) {
+          ++i;  // an escaped ASCII character; a non-ASCII one is checked above
+          ++column;
+        } else if (c == '"' && in == In::kBasic) {
+          in = In::kCode;
+        } else if (c == '"' && at(i + 1, '"') && at(i + 2, '"')) {
+          skip_run('"');  // the closing delimiter (after up to two quotes of content)
+          in = In::kCode;
+        }
+        break;
+      case In::kLiteral:
+        if (c == '\'') in = In::kCode;
+        break;
+      case In::kMultiLiteral:
+        if (c == '\'' && at(i + 1, '\'') && at(i + 2, '\'')) {
+          skip_run('\'');
+          in = In::kCode;
+        }
+        break;
+    }
+  }
+}
+
 toml::table ParseTomlTable(const std::string& toml_text, const std::string& source_name) {
+  RequireAsciiOutsideStringsAndComments(toml_text, source_name);
   try {
     return toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {

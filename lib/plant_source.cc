@@ -118,8 +118,11 @@ bool IsKeyWord(const std::string& word) {
 toml::table ParseValue(const std::string& value_text, const std::string& assignment) {
   toml::table parsed;
   try {
-    parsed = toml::parse("value = " + value_text);
-  } catch (const toml::parse_error&) {
+    const std::string text = "value = " + value_text;
+    // Not valid TOML either way, and toml++ must never see it (lib/plant_table.h).
+    RequireAsciiOutsideStringsAndComments(text, "--set");
+    parsed = toml::parse(text);
+  } catch (const std::exception&) {  // toml::parse_error or the InputError above
     // A bare word (gaussian, student-t) is a string; anything else is malformed.
     const bool bare = !value_text.empty() &&
                       value_text.find_first_of("[]{}\"'=#\n") == std::string::npos;
