@@ -702,21 +702,14 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
       case In::kCode:
         if (c == '#') {
           in = In::kComment;
-        } else if (c == '"') {
-          if (at(i + 1, '"') && at(i + 2, '"')) {
-            in = In::kMultiBasic;
+        } else if (c == '"' || c == '\'') {
+          const bool basic = c == '"';
+          const bool multi = at(i + 1, c) && at(i + 2, c);
+          in = basic ? (multi ? In::kMultiBasic : In::kBasic)
+                     : (multi ? In::kMultiLiteral : In::kLiteral);
+          if (multi) {  // past the opening delimiter's other two quotes
             i += 2;
             column += 2;
-          } else {
-            in = In::kBasic;
-          }
-        } else if (c == '\'') {
-          if (at(i + 1, '\'') && at(i + 2, '\'')) {
-            in = In::kMultiLiteral;
-            i += 2;
-            column += 2;
-          } else {
-            in = In::kLiteral;
           }
         }
         break;
