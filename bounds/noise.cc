@@ -18,6 +18,7 @@
 #include "bounds/noise_rqmc.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/noise_law.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -112,7 +113,8 @@ double Integrate(F&& f, double a, double b, double* error, double tol, double ab
   };
   std::vector<Panel> heap;
   if (efolds > kGradeFromEfolds) {
-    const int levels = std::min(kMaxGradeLevels, static_cast<int>(std::ceil(0.5 * std::log2(efolds))));
+    const int levels =
+        std::min(kMaxGradeLevels, static_cast<int>(std::ceil(0.5 * std::log2(efolds))));
     heap.reserve(2 * levels + 2 + kMaxPanels);
     // Graded ends: [a, a + L 4^-levels], [a + L 4^-levels, a + L 4^{1-levels}], ...
     // up to a + L/4 (L the length that end covers), mirrored at b.
@@ -833,7 +835,7 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
     result.method = fmt::format("isotropic: ln E e^(s chi_{}), s^2 = {:.17g}{}, by {}", kk, s2,
                                 rank_note, result.method);
     result.error_estimate += (lambda(0) - lambda(k - 1)) / lambda(0) * std::abs(result.value);
-  } else if (k <= 3) {
+  } else if (GaussianNormHasQuadrature(static_cast<int>(k))) {
     result = SphereLogAverage(
         lambda, logf,
         fmt::format("sphere quadrature: adaptive Gauss-Kronrod (21-point) over the positive "
@@ -1018,7 +1020,7 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
   if (R.cwiseAbs().maxCoeff() == 0.0) return {0.0, 0.0, "exact (R = 0)"};
   const Eigen::MatrixXd M = C * R;  // |R s| = |M x| for s = C x, x in the unit balls
 
-  const bool deterministic_possible = (kappa == 1 && m <= 3) || (m == 1 && kappa <= 3);
+  const bool deterministic_possible = UniformImageHasQuadrature(kappa, m);
   const bool use_rqmc = options.method == NoiseMethod::kRandomizedQmc ||
                         (options.method == NoiseMethod::kAuto && !deterministic_possible);
   if (!use_rqmc && !deterministic_possible) {

@@ -114,10 +114,9 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
     }
   }
   // With wide_bracket, a root many decades below hi (B = [[1e50], [0]]: q_3 ~
-  // 0.09 in [0, 1e50])
-  // is beyond toms748, whose steps are linear in eps: first shrink the bracket
-  // geometrically, kDecadesPerStep decades at a time, until it spans fewer.
-  // A bracket whose root lies within kDecadesPerStep decades of hi (every
+  // 0.09 in [0, 1e50]) is beyond toms748, whose steps are linear in eps: first
+  // shrink the bracket geometrically, 4 decades (kDecadeStep) at a time, until
+  // it spans fewer. A bracket whose root lies within 4 decades of hi (every
   // plant of ordinary scale) is left exactly as it was.
   for (int step = 0; wide_bracket && step < kMaxDecadeSteps; ++step) {
     const double mid = lo > 0.0 ? std::sqrt(lo) * std::sqrt(hi) : hi * kDecadeStep;

@@ -63,6 +63,17 @@ struct ExcitationLawInfo {
   bool bmsb_certificate;  // bounds::CertifyBmsb handles it (V uniform on a ball)
 };
 
+// Which method bounds/noise.cc uses by default for the noise constants, and
+// so which scale the reader admits (lib/plant_file.h): M_Vbar = ln E e^{|R_* V|}
+// over kappa uniform m-balls has a deterministic quadrature for kappa = 1,
+// m <= 3 (the sphere) or m = 1, kappa <= 3 (the cube), i.e. kappa m <= 3, and
+// needs randomized QMC otherwise; M_Wbar = ln E e^{|Wbar|} has one for
+// Sigma_Wbar of rank <= 3 (or isotropic: exact) and needs RQMC otherwise.
+constexpr bool UniformImageHasQuadrature(int kappa, int m) {
+  return (kappa == 1 && m <= 3) || (m == 1 && kappa <= 3);
+}
+constexpr bool GaussianNormHasQuadrature(int rank) { return rank <= 3; }
+
 // In enum order (checked below).
 inline constexpr std::array<DisturbanceLawInfo, 2> kDisturbanceLaws = {{
     {DisturbanceLaw::kGaussian, "gaussian", "Gaussian", true, false, true},

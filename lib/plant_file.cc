@@ -34,6 +34,7 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/noise_law.h"
 #include "lib/plant_source.h"
 #include "lib/plant_table.h"
 
@@ -485,15 +486,17 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
 // kappa is known.
 void CheckExponentiatedScales(const Reader& r, const Table& root, const Problem& p) {
   const Eigen::Index n = p.A.rows();
+  // Sigma_Wbar (of rank n) matters only where M_Wbar needs randomized QMC.
+  const bool noise_rqmc = !GaussianNormHasQuadrature(static_cast<int>(n));
   Eigen::MatrixXd power = Eigen::MatrixXd::Identity(n, n);  // A^i
   double image = 0.0;                                        // sum_{i<kappa} ||A^i B||
   Eigen::MatrixXd Sigma_Wbar = Eigen::MatrixXd::Zero(n, n);
   for (int i = 0; i < p.kappa; ++i) {
     image += SpectralNorm(power * p.B);
-    Sigma_Wbar += power * p.Sigma_W * power.transpose();
+    if (noise_rqmc) Sigma_Wbar += power * p.Sigma_W * power.transpose();
     power = power * p.A;
   }
-  const bool rqmc = p.kappa * p.m() > 3;
+  const bool rqmc = !UniformImageHasQuadrature(p.kappa, p.m());
   const double limit = rqmc ? kMaxExcitationReachRqmc : kMaxExcitationReach;
   const double reach = p.C * image;
   if (!(reach <= limit)) {
@@ -507,7 +510,7 @@ void CheckExponentiatedScales(const Reader& r, const Table& root, const Problem&
                        rqmc ? "when kappa m > 3 (randomized QMC)"
                             : "when kappa m <= 3 (quadrature)"));
   }
-  if (n > 3) {
+  if (noise_rqmc) {
     const double lambda_max = SymmetricEigenvalues(Sigma_Wbar).maxCoeff();
     if (!(lambda_max <= kMaxSubsampledNoiseVariance)) {
       const Table t = r.RequiredTable(root, "disturbance");

@@ -117,12 +117,17 @@ bool IsKeyWord(const std::string& word) {
 // {value = VALUE} for an override's value text (a bare word is a string).
 toml::table ParseValue(const std::string& value_text, const std::string& assignment) {
   toml::table parsed;
+  bool is_toml = false;
   try {
     const std::string text = "value = " + value_text;
     // Not valid TOML either way, and toml++ must never see it (lib/plant_table.h).
     RequireAsciiOutsideStringsAndComments(text, "--set");
     parsed = toml::parse(text);
-  } catch (const std::exception&) {  // toml::parse_error or the InputError above
+    is_toml = true;
+  } catch (const InputError&) {  // not TOML (non-ASCII outside a string): the rule below
+  } catch (const toml::parse_error&) {  // not TOML: the rule below
+  }
+  if (!is_toml) {
     // A bare word (gaussian, student-t) is a string; anything else is malformed.
     const bool bare = !value_text.empty() &&
                       value_text.find_first_of("[]{}\"'=#\n") == std::string::npos;

@@ -578,7 +578,7 @@ TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safet
   // the quadrature), and a 2-input plant whose RQMC points could not resolve
   // the peak (B = 1e6 I, which once came out as ln E = -inf and an internal
   // message naming no key).
-  for (const std::string set : {std::string("plant.B=[[1e15],[0]]"),
+  for (const std::string& set : {std::string("plant.B=[[1e15],[0]]"),
                                 std::string("plant.B=[[1e6,0],[0,1e6]]' --set "
                                             "'controller.B0=[[1,0],[0,1]]")}) {
     const Run r = Boundcheck("bounds " + p + " --set '" + set + "'");
