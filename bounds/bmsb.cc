@@ -13,6 +13,7 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -241,25 +242,13 @@ ProbabilityEnclosure JensenChordTail(double alpha, double beta, double r, int m,
   return {std::clamp(2.0 * lower - margin, 0.0, 1.0), std::clamp(2.0 * upper + margin, 0.0, 1.0)};
 }
 
-void RequirePositiveFinite(const char* who, const char* name, double value, const char* label) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    throw InputError(fmt::format("{}: {} is {}, but must be > 0 and finite ({})", who, name, value,
-                                 label));
-  }
-}
-
 void ValidatePlantNumbers(const char* who, double lambda_min_Sigma_W, int m, double C, double D,
                           int kappa) {
-  RequirePositiveFinite(who, "lambda_min(Sigma_W)", lambda_min_Sigma_W, "assump:disturbance");
-  if (m < 1) throw InputError(fmt::format("{}: m is {}, but must be >= 1 (eqn:open-system)", who, m));
-  RequirePositiveFinite(who, "C", C, "assump:exciting-noise");
-  if (!(D >= 0.0) || !std::isfinite(D)) {
-    throw InputError(
-        fmt::format("{}: D is {}, but must be >= 0 and finite (alg:control-algorithm)", who, D));
-  }
-  if (kappa < 1) {
-    throw InputError(fmt::format("{}: kappa is {}, but must be >= 1 (assump:reachable)", who, kappa));
-  }
+  RequireFinitePositive(who, "lambda_min(Sigma_W)", lambda_min_Sigma_W, "assump:disturbance");
+  RequireAtLeast(who, "m", m, 1, "eqn:open-system");
+  RequireFinitePositive(who, "C", C, "assump:exciting-noise");
+  RequireFiniteNonnegative(who, "D", D, "alg:control-algorithm");
+  RequireAtLeast(who, "kappa", kappa, 1, "assump:reachable");
 }
 
 // The formula of the header, evaluated on cells of theta = asin(b).
@@ -396,13 +385,11 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
                             int m, double C, double D, int kappa,
                             const BmsbCertifyOptions& options) {
   constexpr const char* kWho = "CertifyBmsb";
-  if (k < 1) throw InputError(fmt::format("CertifyBmsb: k is {}, but must be >= 1 (def:bmsb)", k));
-  RequirePositiveFinite(kWho, "gamma_x", gamma_x, "def:bmsb");
-  RequirePositiveFinite(kWho, "gamma_u", gamma_u, "def:bmsb");
+  RequireAtLeast(kWho, "k", k, 1, "def:bmsb");
+  RequireFinitePositive(kWho, "gamma_x", gamma_x, "def:bmsb");
+  RequireFinitePositive(kWho, "gamma_u", gamma_u, "def:bmsb");
   ValidatePlantNumbers(kWho, lambda_min_Sigma_W, m, C, D, kappa);
-  if (!(options.rel_tol > 0.0 && options.rel_tol < 1.0)) {
-    throw InputError(fmt::format("CertifyBmsb: rel_tol is {}, but must be in (0, 1)", options.rel_tol));
-  }
+  RequireInInterval(kWho, "rel_tol", options.rel_tol, {0.0, 1.0, true, true});
   if (options.initial_cells < 1 || options.max_cells < options.initial_cells) {
     throw InputError(fmt::format(
         "CertifyBmsb: (initial_cells, max_cells) is ({}, {}), but must have 1 <= initial_cells <= "

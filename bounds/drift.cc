@@ -7,42 +7,26 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
 
-void RequirePositive(const char* function, const char* name, double value) {
-  if (!(std::isfinite(value) && value > 0.0)) {
-    throw InputError(fmt::format("{}: {} is {}, but must be finite and > 0 "
-                                 "(lemma:stability-deterministic-param)",
-                                 function, name, value));
-  }
-}
-
-void RequireNonnegative(const char* function, const char* name, double value) {
-  if (!(std::isfinite(value) && value >= 0.0)) {
-    throw InputError(fmt::format("{}: {} is {}, but must be finite and >= 0 "
-                                 "(lemma:stability-deterministic-param)",
-                                 function, name, value));
-  }
-}
+constexpr const char* kParamLabel = "lemma:stability-deterministic-param";
 
 void Validate(const char* function, const DriftInputs& in) {
-  RequirePositive(function, "norm_R", in.norm_R);
-  RequirePositive(function, "norm_R_pinv", in.norm_R_pinv);
-  RequirePositive(function, "M_q", in.M_q);
-  RequirePositive(function, "m_q", in.m_q);
-  RequirePositive(function, "D", in.D);
-  RequireNonnegative(function, "M_Vbar", in.M_Vbar);
-  RequireNonnegative(function, "M_Wbar", in.M_Wbar);
+  RequireFinitePositive(function, "norm_R", in.norm_R, kParamLabel);
+  RequireFinitePositive(function, "norm_R_pinv", in.norm_R_pinv, kParamLabel);
+  RequireFinitePositive(function, "M_q", in.M_q, kParamLabel);
+  RequireFinitePositive(function, "m_q", in.m_q, kParamLabel);
+  RequireFinitePositive(function, "D", in.D, kParamLabel);
+  RequireFiniteNonnegative(function, "M_Vbar", in.M_Vbar, kParamLabel);
+  RequireFiniteNonnegative(function, "M_Wbar", in.M_Wbar, kParamLabel);
 }
 
 void RequireEpsilonInLemmaRange(const char* function, const char* label, const DriftInputs& in,
                                 double eps) {
-  if (!(eps >= 0.0 && eps <= in.m_q)) {
-    throw InputError(
-        fmt::format("{}: epsilon is {}, but must be in [0, {}] ({})", function, eps, in.m_q, label));
-  }
+  RequireInInterval(function, "epsilon", eps, {0.0, in.m_q}, label);
 }
 
 // The eps-dependent part ||R_*|| M_q D eps shared by lambda and beta.

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -17,15 +18,8 @@ constexpr int kRequiredTMaxIterations = 10000;
 constexpr double kRequiredTLimit = 9.0e18;
 
 void RequireArgs(const char* function, double T, double log_inv_delta_prime) {
-  if (!(T >= 1.0) || !std::isfinite(T)) {
-    throw InputError(fmt::format("{}: T is {}, but must be finite and >= 1 (prop:estim-bound)",
-                                 function, T));
-  }
-  if (!(log_inv_delta_prime > 0.0) || !std::isfinite(log_inv_delta_prime)) {
-    throw InputError(fmt::format(
-        "{}: ln(1/delta') is {}, but must be finite and > 0 (prop:estim-bound)", function,
-        log_inv_delta_prime));
-  }
+  RequireFiniteAtLeast(function, "T", T, 1.0, "prop:estim-bound");
+  RequireFinitePositive(function, "ln(1/delta')", log_inv_delta_prime, "prop:estim-bound");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 
 // How T_0 (def:T_0) and the accuracy times of def:tau_0' are found exactly.
 //
@@ -109,58 +110,39 @@ struct Prepared {
   Quad burn_in_factor;     // c_T k / p^2
 };
 
-[[noreturn]] void Fail(const char* function, const std::string& what, const char* label) {
-  throw InputError(fmt::format("{}: {} ({})", function, what, label));
-}
-
-void RequireFinite(const char* function, const char* label, const char* name, double v,
-                   double lo, bool lo_open) {
-  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo);
-  if (!ok) {
-    Fail(function, fmt::format("{} is {}, but must be finite and {} {}", name, v,
-                               lo_open ? ">" : ">=", lo),
-         label);
-  }
-}
-
 // Validates `in` and returns the eigenvalues of Gamma_sb (ascending), as every
 // evaluation uses them.
 Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
                                   const EstimationInputs& in) {
-  if (in.n < 1) Fail(function, fmt::format("n is {}, but must be >= 1", in.n), label);
-  if (in.m < 1) Fail(function, fmt::format("m is {}, but must be >= 1", in.m), label);
-  if (in.k < 1) Fail(function, fmt::format("k is {}, but must be >= 1", in.k), label);
-  if (!(in.p > 0.0 && in.p <= 1.0)) {
-    Fail(function, fmt::format("p is {}, but must be in (0, 1]", in.p), label);
-  }
-  RequireFinite(function, label, "sigma2", in.sigma2, 0.0, true);
-  RequireFinite(function, label, "tr_Sigma_V", in.tr_Sigma_V, 0.0, false);
-  RequireFinite(function, label, "tr_Sigma_W", in.tr_Sigma_W, 0.0, false);
-  RequireFinite(function, label, "norm_B", in.norm_B, 0.0, false);
-  RequireFinite(function, label, "D", in.D, 0.0, true);
-  RequireFinite(function, label, "norm_x0", in.norm_x0, 0.0, false);
-  RequireFinite(function, label, "constants.c_err", in.constants.c_err, 0.0, true);
-  RequireFinite(function, label, "constants.c_T", in.constants.c_T, 0.0, true);
+  RequireAtLeast(function, "n", in.n, 1, label);
+  RequireAtLeast(function, "m", in.m, 1, label);
+  RequireAtLeast(function, "k", in.k, 1, label);
+  RequireInInterval(function, "p", in.p, {0.0, 1.0, true, false}, label);
+  RequireFinitePositive(function, "sigma2", in.sigma2, label);
+  RequireFiniteNonnegative(function, "tr_Sigma_V", in.tr_Sigma_V, label);
+  RequireFiniteNonnegative(function, "tr_Sigma_W", in.tr_Sigma_W, label);
+  RequireFiniteNonnegative(function, "norm_B", in.norm_B, label);
+  RequireFinitePositive(function, "D", in.D, label);
+  RequireFiniteNonnegative(function, "norm_x0", in.norm_x0, label);
+  RequireFinitePositive(function, "constants.c_err", in.constants.c_err, label);
+  RequireFinitePositive(function, "constants.c_T", in.constants.c_T, label);
   if (!(std::isfinite(in.constants.c_p) && in.constants.c_p >= in.p)) {
-    Fail(function,
-         fmt::format("constants.c_p is {}, but must be finite and >= p = {}", in.constants.c_p,
-                     in.p),
-         label);
+    RejectValue(function, "constants.c_p", in.constants.c_p,
+                fmt::format("finite and >= p = {}", in.p), label);
   }
   const int N = in.n + in.m;
   const Eigen::MatrixXd& G = in.Gamma_sb;
   if (G.rows() != N || G.cols() != N) {
-    Fail(function,
-         fmt::format("Gamma_sb is {}x{}, but must be (n+m)x(n+m) = {}x{}", G.rows(), G.cols(), N,
-                     N),
-         label);
+    RejectArgument(function, "Gamma_sb", fmt::format("{}x{}", G.rows(), G.cols()),
+                   fmt::format("(n+m)x(n+m) = {}x{}", N, N), label);
   }
-  if (!G.allFinite()) Fail(function, "Gamma_sb has a non-finite entry", label);
+  if (!G.allFinite()) RejectArguments(function, "Gamma_sb has a non-finite entry", label);
   const double asym = (G - G.transpose()).cwiseAbs().maxCoeff();
   const double scale = G.cwiseAbs().maxCoeff();
   // Symmetric up to rounding of whoever formed it (16 ulps of the largest entry).
   if (asym > 16.0 * std::numeric_limits<double>::epsilon() * scale) {
-    Fail(function, fmt::format("Gamma_sb is not symmetric (max |G - G^T| = {})", asym), label);
+    RejectArguments(function, fmt::format("Gamma_sb is not symmetric (max |G - G^T| = {})", asym),
+                    label);
   }
   const Eigen::MatrixXd S = 0.5 * (G + G.transpose());
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(S, Eigen::EigenvaluesOnly);
@@ -171,8 +153,9 @@ Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
   }
   Eigen::VectorXd ev = solver.eigenvalues();  // ascending
   if (!(ev(0) > 0.0)) {
-    Fail(function, fmt::format("Gamma_sb has eigenvalue {}, but must be positive definite", ev(0)),
-         label);
+    RejectArguments(function,
+                    fmt::format("Gamma_sb has eigenvalue {}, but must be positive definite", ev(0)),
+                    label);
   }
   return ev;
 }
@@ -580,19 +563,14 @@ Quad LogS(const Prepared& P, const Quad& T, const Quad& log_inv_delta) {
 }
 
 void RequireT(const char* function, const char* label, double T) {
-  if (!(std::isfinite(T) && T >= 1.0)) {
-    Fail(function, fmt::format("T is {}, but must be finite and >= 1", T), label);
-  }
+  RequireFiniteAtLeast(function, "T", T, 1.0, label);
 }
 
 }  // namespace
 
 FailureProbability FailureProbability::FromDelta(double delta) {
-  if (!(delta > 0.0 && delta < 1.0)) {
-    throw InputError(fmt::format(
-        "FailureProbability: delta is {}, but must be in (0, 1) (prop:estim-bound-all-time)",
-        delta));
-  }
+  RequireInInterval("FailureProbability", "delta", delta, {0.0, 1.0, true, true},
+                    "prop:estim-bound-all-time");
   FailureProbability out;
   out.from_delta_ = true;
   out.delta_ = delta;
@@ -600,11 +578,8 @@ FailureProbability FailureProbability::FromDelta(double delta) {
 }
 
 FailureProbability FailureProbability::FromLogInvDelta(double log_inv_delta) {
-  if (!(std::isfinite(log_inv_delta) && log_inv_delta > 0.0)) {
-    throw InputError(fmt::format("FailureProbability: ln(1/delta) is {}, but must be finite and "
-                                 "> 0 (prop:estim-bound-all-time)",
-                                 log_inv_delta));
-  }
+  RequireFinitePositive("FailureProbability", "ln(1/delta)", log_inv_delta,
+                        "prop:estim-bound-all-time");
   FailureProbability out;
   out.from_delta_ = false;
   out.log_inv_delta_ = log_inv_delta;
@@ -720,14 +695,8 @@ std::uint64_t T0(double delta, const EstimationInputs& in) {
 ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
                                const EstimationInputs& in) {
   const Eigen::VectorXd ev = ValidatedSpectrum("AccuracyBlocksCount", "def:tau_0'", in);
-  if (!(std::isfinite(eps) && eps > 0.0)) {
-    Fail("AccuracyBlocksCount", fmt::format("epsilon is {}, but must be finite and > 0", eps),
-         "def:tau_0'");
-  }
-  if (stride < 1) {
-    Fail("AccuracyBlocksCount", fmt::format("stride is {}, but must be >= 1", stride),
-         "def:tau_0'");
-  }
+  RequireFinitePositive("AccuracyBlocksCount", "epsilon", eps, "def:tau_0'");
+  RequireAtLeast("AccuracyBlocksCount", "stride", stride, 1, "def:tau_0'");
   return CrossingCount(
       [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride); },
       [&] {

@@ -12,6 +12,7 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -40,11 +41,11 @@ std::string Num(double x) { return fmt::format("{:.6g}", x); }
 // for "no finite bound" but the other factor is an exact zero, e.g. eps = 0).
 double MulNonneg(double a, double b) { return (a == 0.0 || b == 0.0) ? 0.0 : a * b; }
 
+// [0, inf): a finite, nonnegative epsilon or delta.
+constexpr Interval kNonnegative{0.0, std::numeric_limits<double>::infinity(), false, true};
+
 void CheckDelta(const char* name, const char* label, double delta) {
-  if (!(delta >= 0.0) || !std::isfinite(delta)) {
-    throw InputError(fmt::format("{}: delta is {}, but must be in [0, inf) ({})", name,
-                                 Num(delta), label));
-  }
+  RequireInInterval(name, "delta", delta, kNonnegative, label);
 }
 
 // ||M^k|| for k = 0..i_max.
@@ -163,7 +164,7 @@ const char* ToString(Q7Form form) {
 
 double Q10(double delta, int i, const Eigen::MatrixXd& M1) {
   CheckDelta("Q10", "def:q_10", delta);
-  if (i < 1) throw InputError(fmt::format("Q10: i is {}, but must be >= 1 (def:q_10)", i));
+  RequireAtLeast("Q10", "i", i, 1, "def:q_10");
   if (M1.rows() != M1.cols() || M1.size() == 0) {
     throw InputError(fmt::format("Q10: M1 is {} x {}, but must be square and nonempty (def:q_10)",
                                  M1.rows(), M1.cols()));
@@ -173,7 +174,7 @@ double Q10(double delta, int i, const Eigen::MatrixXd& M1) {
 
 double Q9(double delta, int i, const Eigen::MatrixXd& M1, const Eigen::MatrixXd& N1) {
   CheckDelta("Q9", "def:q_9", delta);
-  if (i < 0) throw InputError(fmt::format("Q9: i is {}, but must be >= 0 (def:q_9)", i));
+  RequireAtLeast("Q9", "i", i, 0, "def:q_9");
   if (M1.rows() != M1.cols() || M1.size() == 0) {
     throw InputError(fmt::format("Q9: M1 is {} x {}, but must be square and nonempty (def:q_9)",
                                  M1.rows(), M1.cols()));
@@ -287,34 +288,24 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
 
 void PerturbationBounds::CheckBelowQ3(const char* name, const char* label, double eps) const {
   if (!(eps >= 0.0 && eps < q3_)) {
-    throw InputError(fmt::format("{}: epsilon is {}, but must be in [0, {}) ({})", name, Num(eps),
-                                 Num(q3_), label));
+    RejectArgument(name, "epsilon", Num(eps), fmt::format("in [0, {})", Num(q3_)), label);
   }
 }
 
 double PerturbationBounds::SumQ9(double eps) const {
-  if (!(eps >= 0.0) || !std::isfinite(eps)) {
-    throw InputError(fmt::format(
-        "SumQ9: epsilon is {}, but must be in [0, inf) (eqn:lemma-control-error-2)", Num(eps)));
-  }
+  RequireInInterval("SumQ9", "epsilon", eps, kNonnegative, "eqn:lemma-control-error-2");
   double sum = 0.0;
   for (int i = 0; i < reach_.kappa; ++i) sum += Q9FromNorms(eps, i, norm_A_powers_, norm_B_);
   return sum;
 }
 
 double PerturbationBounds::Q10Kappa(double eps) const {
-  if (!(eps >= 0.0) || !std::isfinite(eps)) {
-    throw InputError(
-        fmt::format("Q10Kappa: epsilon is {}, but must be in [0, inf) (def:q_10)", Num(eps)));
-  }
+  RequireInInterval("Q10Kappa", "epsilon", eps, kNonnegative, "def:q_10");
   return Q10FromNorms(eps, reach_.kappa, norm_A_powers_);
 }
 
 double PerturbationBounds::Q6(double eps) const {
-  if (!(eps >= 0.0) || !std::isfinite(eps)) {
-    throw InputError(
-        fmt::format("Q6: epsilon is {}, but must be in [0, inf) (def:q_6)", Num(eps)));
-  }
+  RequireInInterval("Q6", "epsilon", eps, kNonnegative, "def:q_6");
   const double s9 = SumQ9(eps);
   return s9 * s9 + 2.0 * reach_.norm_R * s9;
 }
@@ -357,12 +348,10 @@ double PerturbationBounds::Q2(double eps, double r) const {
         "Q2: epsilon is {}, but the domain [0, q_1) is empty: {} (def:q_2)", Num(eps), reason_));
   }
   if (!(eps >= 0.0 && eps < *q1_)) {
-    throw InputError(fmt::format("Q2: epsilon is {}, but must be in [0, {}) (def:q_2)", Num(eps),
-                                 Num(*q1_)));
+    RejectArgument("Q2", "epsilon", Num(eps), fmt::format("in [0, {})", Num(*q1_)), "def:q_2");
   }
-  if (!(r > 0.0) || !std::isfinite(r)) {
-    throw InputError(fmt::format("Q2: r is {}, but must be in (0, inf) (def:q_2)", Num(r)));
-  }
+  RequireInInterval("Q2", "r", r, {0.0, std::numeric_limits<double>::infinity(), true, true},
+                    "def:q_2");
   const double q5 = Q5(eps);
   return 2.0 * r * q5 / (reach_.sigma_min_g - q5);
 }

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -19,42 +20,34 @@ constexpr double kUint64Max = 18446744073709551615.0;  // rounds to 2^64
 
 void RequireKappa(const char* function, const char* label, int kappa, const EstimationInputs& in) {
   if (!(kappa >= 1 && kappa <= in.n)) {
-    throw InputError(fmt::format("{}: kappa is {}, but must be in [1, n] = [1, {}] ({})", function,
-                                 kappa, in.n, label));
+    RejectValue(function, "kappa", kappa, fmt::format("in [1, n] = [1, {}]", in.n), label);
   }
 }
 
 void RequirePositiveEpsilon(const char* function, const char* label, double eps) {
-  if (!(std::isfinite(eps) && eps > 0.0)) {
-    throw InputError(
-        fmt::format("{}: epsilon is {}, but must be finite and > 0 ({})", function, eps, label));
-  }
+  RequireFinitePositive(function, "epsilon", eps, label);
 }
 
 void RequireConsistent(const char* function, const char* label, const DriftInputs& drift,
                        const EstimationInputs& estim) {
   if (drift.D != estim.D) {
-    throw InputError(fmt::format("{}: drift.D is {}, but estim.D is {}; they must agree ({})",
-                                 function, drift.D, estim.D, label));
+    RejectArguments(
+        function,
+        fmt::format("drift.D is {}, but estim.D is {}; they must agree", drift.D, estim.D), label);
   }
 }
 
 void RequireAdmissibleEpsilon(const char* function, const DriftInputs& drift, double eps) {
   const double eps_max = EpsilonMax(drift);
   if (!(eps > 0.0 && eps < eps_max)) {
-    throw InputError(fmt::format(
-        "{}: epsilon is {}, but must be in (0, {}) (theorem:stability-bound-all-epsilon; "
-        "Assumption 3 margin {})",
-        function, eps, eps_max, Assumption3Margin(drift)));
+    RejectValue(function, "epsilon", eps, fmt::format("in (0, {})", eps_max),
+                fmt::format("theorem:stability-bound-all-epsilon; Assumption 3 margin {}",
+                            Assumption3Margin(drift)));
   }
 }
 
 void RequireTau(const char* function, double tau) {
-  if (!(std::isfinite(tau) && tau >= 0.0)) {
-    throw InputError(fmt::format(
-        "{}: tau is {}, but must be finite and >= 0 (eqn:cor-stability-bound-all-epsilon-main-bound)",
-        function, tau));
-  }
+  RequireFiniteNonnegative(function, "tau", tau, "eqn:cor-stability-bound-all-epsilon-main-bound");
 }
 
 // ceil(value / kappa) for an exact count (value >= 1).

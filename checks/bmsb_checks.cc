@@ -7,9 +7,9 @@
 #include <utility>
 
 #include <fmt/format.h>
-#include <nlopt.hpp>
 
 #include "bounds/quantities.h"
+#include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
@@ -28,6 +28,11 @@ constexpr const char* kCertificateTitle =
 constexpr double kSmoothingBandwidth = 0.2;
 // Directions y with |y| below this are not normalised (Nelder-Mead strayed to 0).
 constexpr double kTinyDirection = 1e-12;
+// Nelder-Mead's stopping rule and first step on the directions, and the value it
+// is given where the smoothed frequency is not finite (worse than any frequency).
+constexpr double kDirectionStepTolerance = 1e-6;
+constexpr double kDirectionInitialStep = 0.15;
+constexpr double kWorstSmoothFrequency = 2.0;
 // The random streams of the check, StreamSeed(ctx.seed, label, index) (docs/checker.md):
 // index 0 seeds the simulated histories (trial h is history h), 1 the history times,
 // and history h uses 2 + 4h (stage-1 continuations), 3 + 4h (search directions),
@@ -109,30 +114,19 @@ std::pair<Eigen::VectorXd, double> SearchWorstDirection(const Eigen::MatrixXd& Z
   std::sort(candidates.begin(), candidates.end(),
             [](const Candidate& a, const Candidate& b) { return a.exact < b.exact; });
   const int starts = std::min<int>(options.local_starts, static_cast<int>(candidates.size()));
-  for (int st = 0; st < starts && options.local_evaluations >= 2; ++st) {
-    nlopt::opt opt(nlopt::LN_NELDERMEAD, static_cast<unsigned>(d));
-    opt.set_maxeval(options.local_evaluations);
-    opt.set_xtol_rel(1e-6);
-    opt.set_initial_step(0.15);
-    auto objective = [&](const std::vector<double>& y) {
-      const Eigen::VectorXd zeta = Eigen::Map<const Eigen::VectorXd>(y.data(), d);
-      const Frequencies f = consider(zeta);
-      return std::isfinite(f.smooth) ? f.smooth : 2.0;
-    };
-    using Objective = decltype(objective);
-    opt.set_min_objective(
-        [](const std::vector<double>& y, std::vector<double>& /*grad*/, void* data) {
-          return (*static_cast<Objective*>(data))(y);
-        },
-        &objective);
-    std::vector<double> x(candidates[st].zeta.data(), candidates[st].zeta.data() + d);
-    double value = 0.0;
-    try {
-      opt.optimize(x, value);
-    } catch (const std::runtime_error&) {
-      // NLopt gave up (roundoff): the points evaluated so far are kept.
-    }
+  std::vector<Eigen::VectorXd> from;
+  if (options.local_evaluations >= 2) {
+    for (int st = 0; st < starts; ++st) from.push_back(candidates[st].zeta);
   }
+  // Nelder-Mead on the smoothed frequency (unbounded: only the direction counts).
+  RefineFromStarts([&](const Eigen::VectorXd& zeta) { return consider(zeta).smooth; }, from,
+                   {.method = LocalSearchOptions::Method::kNelderMead,
+                    .max_evaluations = options.local_evaluations,
+                    .xtol_rel = kDirectionStepTolerance,
+                    .initial_step = kDirectionInitialStep,
+                    .unit_box = false,
+                    .maximise = false,
+                    .non_finite_value = kWorstSmoothFrequency});
   return {best, best_exact};
 }
 

@@ -17,6 +17,7 @@
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -28,6 +29,10 @@ constexpr double kTwoTo64 = 18446744073709551616.0;
 // A relative margin (bound - tau_0')/tau_0' above this is resolved by the
 // double evaluation with room to spare (10 times the tolerance).
 constexpr double kResolvableMargin = 10.0 * kBoundTimeRelativeTolerance;
+// The first crossing of the bound in ln(1/delta) is located by bisection (in ln ln)
+// to this relative width, in at most this many halvings.
+constexpr int kCrossingBisections = 40;
+constexpr double kCrossingRelativeWidth = 1e-6;
 
 Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
   return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
@@ -41,12 +46,6 @@ Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radi
   const double norm = SpectralNorm(D);
   if (!(norm > kMinDirectionNorm)) return center;
   return center + (radius / norm) * D;
-}
-
-void RequireNonnegativeFinite(const char* function, const char* name, double v) {
-  if (!(v >= 0.0 && std::isfinite(v))) {
-    throw InputError(fmt::format("{}: {} is {}, but must be finite and >= 0", function, name, v));
-  }
 }
 
 // A random plant with ||A|| = norm_A (generic, hence reachable in kappa = ceil(n/m)
@@ -132,7 +131,7 @@ CheckResult EmptyNotApplicable(const char* label, const char* title, const std::
 AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd& A,
                                          const Eigen::MatrixXd& B, int kappa, double D, double eps,
                                          double rhs, bool on_sphere) {
-  RequireNonnegativeFinite("ControlErrorInstance", "eps", eps);
+  RequireFiniteNonnegative("ControlErrorInstance", "eps", eps);
   if (!(D > 0.0 && std::isfinite(D))) {
     throw InputError(fmt::format(
         "ControlErrorInstance: D is {}, but must be finite and > 0 (lemma:control-error)", D));
@@ -210,27 +209,17 @@ AdversarialInstance MatrixPowerProductInstance(std::string name, const Eigen::Ma
                                                const Eigen::MatrixXd& N1, double delta, int i) {
   const double rhs = bounds::Q9(delta, i, M1, N1);  // validates (def:q_9)
   const Eigen::MatrixXd P1 = MatrixPower(M1, i) * N1;
-  const Eigen::Index pm = M1.size() + 1, pn = N1.size() + 1;
+  const SpectralBallPair ball{M1, N1, delta, delta};
   AdversarialInstance inst;
   inst.name = std::move(name);
-  inst.dimension = static_cast<int>(pm + pn);
+  inst.dimension = ball.dimension();
   inst.scale = std::pow(SpectralNorm(M1) + delta, i) * (SpectralNorm(N1) + delta);
-  const auto decode = [=](const Eigen::VectorXd& z) {
-    return std::pair<Eigen::MatrixXd, Eigen::MatrixXd>(PointInSpectralBall(M1, delta, z.head(pm)),
-                                                       PointInSpectralBall(N1, delta, z.tail(pn)));
-  };
   inst.evaluate = [=](const Eigen::VectorXd& z) {
-    const auto [M2, N2] = decode(z);
+    const auto [M2, N2] = ball.Decode(z);
     return LemmaSides{SpectralNorm(MatrixPower(M2, i) * N2 - P1), rhs};
   };
-  inst.point = [=](const Eigen::VectorXd& z) {
-    const auto [M2, N2] = decode(z);
-    Eigen::VectorXd p(M2.size() + N2.size());
-    p << Vec(M2), Vec(N2);
-    return p;
-  };
-  inst.point_note = fmt::format("[vec(M2); vec(N2)], column-major, M2 {}x{}, N2 {}x{}", M1.rows(),
-                                M1.cols(), N1.rows(), N1.cols());
+  inst.point = [=](const Eigen::VectorXd& z) { return ball.Point(z); };
+  inst.point_note = ball.PointNote();
   return inst;
 }
 
@@ -604,7 +593,7 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
       // violating grid point by bisection in ln ln(1/delta).
       double lo = last_hold.value_or(*first_violation), hi = *first_violation;
       if (last_hold) {
-        for (int it = 0; it < 40 && hi / lo > 1.0 + 1e-6; ++it) {
+        for (int it = 0; it < kCrossingBisections && hi / lo > 1.0 + kCrossingRelativeWidth; ++it) {
           const double mid = std::sqrt(lo * hi);
           TimePoint pt;
           try {

@@ -9,13 +9,13 @@
 #include <utility>
 
 #include <fmt/format.h>
-#include <nlopt.hpp>
 
 #include "bounds/noise.h"
 #include "bounds/perturbation.h"
 #include "bounds/quantities.h"
 #include "bounds/reachability.h"
 #include "bounds/stability.h"
+#include "checks/adversarial_search.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/random.h"
 #include "checks/registry.h"
@@ -42,9 +42,14 @@ constexpr std::int64_t kMinMultiStepSamples = 500;
 constexpr double kSearchSamples = 2000.0;
 constexpr int kSearchStarts = 3;
 constexpr int kSearchLocalEvaluations = 600;
+// Subplex's stopping rule and first step in the box, and the value it is given for
+// a non-finite objective (a poor one: the search looks for large finite values).
+constexpr double kSearchStepTolerance = 1e-10;
+constexpr double kSearchInitialStep = 0.1;
+constexpr double kSearchHuge = 1e300;
 
 // Maximises f over the box [-1, 1]^dim: seeded uniform samples, then Subplex
-// from the best few. Deterministic for a given seed.
+// from the best few (checks/adversarial_search.h). Deterministic for a given seed.
 Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)>& f, int dim,
                               std::uint64_t seed, double size_scale) {
   PortableRng rng(seed);
@@ -52,58 +57,32 @@ Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)
       std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
   const int local = std::max(
       100, static_cast<int>(std::lround(kSearchLocalEvaluations * std::min(1.0, size_scale))));
-  std::vector<std::pair<double, Eigen::VectorXd>> best;
-  for (std::int64_t s = 0; s < samples; ++s) {
-    Eigen::VectorXd z(dim);
-    for (int i = 0; i < dim; ++i) z(i) = rng.Uniform(-1.0, 1.0);
-    const double v = f(z);
-    if (static_cast<int>(best.size()) < kSearchStarts) {
-      best.emplace_back(v, z);
-    } else {
-      auto low = std::min_element(best.begin(), best.end(),
-                                  [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (v > low->first) *low = {v, z};
+  std::vector<SearchPoint> best = BestUniformSamples(f, dim, rng, samples, kSearchStarts);
+  // The best point seen, from the kept samples and then every local step.
+  double best_value = -kInf;
+  Eigen::VectorXd best_z = best.front().z;
+  for (const SearchPoint& p : best) {
+    if (p.value > best_value) {
+      best_value = p.value;
+      best_z = p.z;
     }
   }
-  double best_value = -kInf;
-  Eigen::VectorXd best_z = best.front().second;
-  for (const auto& [v, z] : best) {
+  const SearchObjective tracked = [&](const Eigen::VectorXd& z) {
+    const double v = f(z);
     if (v > best_value) {
       best_value = v;
       best_z = z;
     }
-  }
-  struct Data {
-    const std::function<double(const Eigen::VectorXd&)>* f;
-    double* best_value;
-    Eigen::VectorXd* best_z;
-  } data{&f, &best_value, &best_z};
-  const auto objective = [](unsigned n, const double* x, double*, void* p) {
-    auto* d = static_cast<Data*>(p);
-    const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(x, n);
-    const double v = (*d->f)(z);
-    if (v > *d->best_value) {
-      *d->best_value = v;
-      *d->best_z = z;
-    }
-    return std::isfinite(v) ? v : -1e300;
+    return v;
   };
-  for (const auto& start : best) {
-    nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(dim));
-    opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(dim), -1.0));
-    opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(dim), 1.0));
-    opt.set_max_objective(objective, &data);
-    opt.set_maxeval(local);
-    opt.set_xtol_rel(1e-10);
-    opt.set_initial_step(0.1);
-    std::vector<double> x(start.second.data(), start.second.data() + dim);
-    double value = 0.0;
-    try {
-      opt.optimize(x, value);
-    } catch (const std::exception&) {
-      // roundoff-limited: the best point seen is kept in `data`
-    }
-  }
+  std::vector<Eigen::VectorXd> starts;
+  for (SearchPoint& p : best) starts.push_back(std::move(p.z));
+  RefineFromStarts(tracked, starts,
+                   {.method = LocalSearchOptions::Method::kSubplex,
+                    .max_evaluations = local,
+                    .xtol_rel = kSearchStepTolerance,
+                    .initial_step = kSearchInitialStep,
+                    .non_finite_value = -kSearchHuge});
   return best_z;
 }
 

@@ -8,12 +8,13 @@
 #include <utility>
 
 #include <fmt/format.h>
-#include <nlopt.hpp>
 
+#include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -91,18 +92,19 @@ class Evaluator {
   std::int64_t non_finite_ = 0;
 };
 
-double NloptObjective(unsigned n, const double* x, double* grad, void* data) {
-  (void)grad;  // derivative-free algorithm
-  auto* evaluator = static_cast<Evaluator*>(data);
-  const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(x, n);
-  const double r = (*evaluator)(z);
-  return std::isfinite(r) ? r : kHugeRatio;
-}
+// The local phase of RunAdversarialCheck: Subplex in the box, stopped at the
+// budget's evaluations or where steps and values no longer change relatively.
+constexpr double kLocalStepTolerance = 1e-12;
+constexpr double kLocalValueTolerance = 1e-15;
+constexpr double kLocalInitialStep = 0.1;
 
-void RequireFinitePositive(const char* function, const char* name, double v) {
-  if (!(v > 0.0 && std::isfinite(v))) {
-    throw InputError(fmt::format("{}: {} is {}, but must be finite and > 0", function, name, v));
-  }
+LocalSearchOptions LocalSearch(const AdversarialBudget& budget) {
+  return {.method = LocalSearchOptions::Method::kSubplex,
+          .max_evaluations = budget.local_evaluations,
+          .xtol_rel = kLocalStepTolerance,
+          .ftol_rel = kLocalValueTolerance,
+          .initial_step = kLocalInitialStep,
+          .non_finite_value = kHugeRatio};
 }
 
 }  // namespace
@@ -124,6 +126,25 @@ Eigen::MatrixXd PointInSpectralBall(const Eigen::Ref<const Eigen::MatrixXd>& cen
   if (!(norm > 0.0)) return center;
   const double s = std::clamp(z(z.size() - 1), -1.0, 1.0);
   return center + (radius * (s + 1.0) / 2.0 / norm) * D;
+}
+
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> SpectralBallPair::Decode(
+    const Eigen::VectorXd& z) const {
+  const Eigen::Index pm = M1.size() + 1, pn = N1.size() + 1;
+  return {PointInSpectralBall(M1, radius_m, z.head(pm)),
+          PointInSpectralBall(N1, radius_n, z.tail(pn))};
+}
+
+Eigen::VectorXd SpectralBallPair::Point(const Eigen::VectorXd& z) const {
+  const auto [M2, N2] = Decode(z);
+  Eigen::VectorXd p(M2.size() + N2.size());
+  p << Vec(M2), Vec(N2);
+  return p;
+}
+
+std::string SpectralBallPair::PointNote() const {
+  return fmt::format("[vec(M2); vec(N2)], column-major, M2 {}x{}, N2 {}x{}", M1.rows(), M1.cols(),
+                     N1.rows(), N1.cols());
 }
 
 CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& label,
@@ -148,41 +169,15 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
     Evaluator eval(inst, factor, &trials, &result);
     PortableRng rng(StreamSeed(ctx.seed, label, k));
 
-    // Random phase: uniform in the box; keep the best `starts` points.
-    std::vector<std::pair<double, Eigen::VectorXd>> best;
-    for (std::int64_t s = 0; s < budget.random_samples; ++s) {
-      Eigen::VectorXd z(inst.dimension);
-      for (int i = 0; i < inst.dimension; ++i) z(i) = rng.Uniform(-1.0, 1.0);
-      const double r = eval(z);
-      if (static_cast<int>(best.size()) < budget.starts) {
-        best.emplace_back(r, z);
-      } else {
-        auto low = std::min_element(best.begin(), best.end(),
-                                    [](const auto& a, const auto& b) { return a.first < b.first; });
-        if (r > low->first) *low = {r, z};
-      }
+    // Random phase: uniform in the box, the best `starts` points kept; then the
+    // local phase: Subplex from each, maximising LHS/RHS in the box.
+    const SearchObjective ratio = [&eval](const Eigen::VectorXd& z) { return eval(z); };
+    std::vector<Eigen::VectorXd> starts;
+    for (SearchPoint& p :
+         BestUniformSamples(ratio, inst.dimension, rng, budget.random_samples, budget.starts)) {
+      starts.push_back(std::move(p.z));
     }
-    std::stable_sort(best.begin(), best.end(),
-                     [](const auto& a, const auto& b) { return a.first > b.first; });
-
-    // Local phase: Subplex from each start, maximising LHS/RHS in the box.
-    for (const auto& start : best) {
-      nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(inst.dimension));
-      opt.set_lower_bounds(std::vector<double>(static_cast<std::size_t>(inst.dimension), -1.0));
-      opt.set_upper_bounds(std::vector<double>(static_cast<std::size_t>(inst.dimension), 1.0));
-      opt.set_max_objective(NloptObjective, &eval);
-      opt.set_maxeval(budget.local_evaluations);
-      opt.set_xtol_rel(1e-12);
-      opt.set_ftol_rel(1e-15);
-      opt.set_initial_step(0.1);
-      std::vector<double> x(start.second.data(), start.second.data() + start.second.size());
-      double value = 0.0;
-      try {
-        opt.optimize(x, value);
-      } catch (const std::exception&) {
-        // Roundoff-limited or stopped early: the evaluator has kept every point.
-      }
-    }
+    RefineFromStarts(ratio, starts, LocalSearch(budget));
 
     lines.push_back(fmt::format("{}: worst LHS/RHS = {:.9g} (LHS {:.6g}, RHS {:.6g})", inst.name,
                                 eval.best_ratio(), eval.best_sides().lhs, eval.best_sides().rhs));
@@ -232,29 +227,19 @@ AdversarialInstance MatrixProductInstance(std::string name, const Eigen::MatrixX
   }
   RequireFinitePositive("MatrixProductInstance", "radius_m", radius_m);
   RequireFinitePositive("MatrixProductInstance", "radius_n", radius_n);
-  const Eigen::Index pm = M1.size() + 1, pn = N1.size() + 1;
+  const SpectralBallPair ball{M1, N1, radius_m, radius_n};
   const double norm_m1 = SpectralNorm(M1), norm_n1 = SpectralNorm(N1);
   AdversarialInstance inst;
   inst.name = std::move(name);
-  inst.dimension = static_cast<int>(pm + pn);
+  inst.dimension = ball.dimension();
   inst.scale = (norm_m1 + radius_m) * (norm_n1 + radius_n);
-  const auto decode = [=](const Eigen::VectorXd& z) {
-    return std::pair<Eigen::MatrixXd, Eigen::MatrixXd>(
-        PointInSpectralBall(M1, radius_m, z.head(pm)), PointInSpectralBall(N1, radius_n, z.tail(pn)));
-  };
   inst.evaluate = [=](const Eigen::VectorXd& z) {
-    const auto [M2, N2] = decode(z);
+    const auto [M2, N2] = ball.Decode(z);
     const double dm = SpectralNorm(M2 - M1), dn = SpectralNorm(N2 - N1);
     return LemmaSides{SpectralNorm(M2 * N2 - M1 * N1), dm * dn + norm_m1 * dn + norm_n1 * dm};
   };
-  inst.point = [=](const Eigen::VectorXd& z) {
-    const auto [M2, N2] = decode(z);
-    Eigen::VectorXd p(M2.size() + N2.size());
-    p << Vec(M2), Vec(N2);
-    return p;
-  };
-  inst.point_note = fmt::format("[vec(M2); vec(N2)], column-major, M2 {}x{}, N2 {}x{}", M1.rows(),
-                                M1.cols(), N1.rows(), N1.cols());
+  inst.point = [=](const Eigen::VectorXd& z) { return ball.Point(z); };
+  inst.point_note = ball.PointNote();
   return inst;
 }
 

@@ -26,6 +26,7 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -94,6 +95,21 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
 //   center + radius ((s + 1)/2) D / ||D||   (center itself when D = 0).
 Eigen::MatrixXd PointInSpectralBall(const Eigen::Ref<const Eigen::MatrixXd>& center, double radius,
                                     const Eigen::Ref<const Eigen::VectorXd>& z);
+
+// A pair (M2, N2) in the product of the spectral balls of radius_m around M1 and
+// radius_n around N1, encoded by a z of M1.size() + 1 + N1.size() + 1 entries
+// (PointInSpectralBall on the head and on the tail): the search space of the
+// product lemmas (lemma:perturb-bound-matrix-product, -power-product).
+struct SpectralBallPair {
+  Eigen::MatrixXd M1, N1;
+  double radius_m = 0.0, radius_n = 0.0;
+
+  int dimension() const { return static_cast<int>(M1.size() + 1 + N1.size() + 1); }
+  std::pair<Eigen::MatrixXd, Eigen::MatrixXd> Decode(const Eigen::VectorXd& z) const;
+  // The reported point [vec(M2); vec(N2)] (column-major) and what it is.
+  Eigen::VectorXd Point(const Eigen::VectorXd& z) const;
+  std::string PointNote() const;
+};
 
 // StreamSeed (the seed of one random stream of one check): checks/random.h.
 

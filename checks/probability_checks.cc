@@ -43,6 +43,11 @@ struct Common {
   double factor = 1.0;
   std::uint64_t seed = 0;
   std::vector<std::string> notes;
+  // The plant's quantities (computed once per run, ctx.PlantQuantities), the
+  // inputs of the bounds built from them, and the required assumptions that fail.
+  std::shared_ptr<const bounds::Quantities> quantities;
+  PlantInputs in;
+  std::vector<std::string> failing;
 };
 
 // The start of every check: claim, title, kind, factor, seed; nullopt (and a
@@ -62,6 +67,9 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
     c.result.notes = "no plant given (ctx.problem is null): this claim is about a plant";
     return false;
   }
+  c.quantities = ctx.PlantQuantities();
+  c.in = PlantInputsOf(*c.problem, *c.quantities);
+  c.failing = FailingRequiredAssumptions(ctx, label);
   return true;
 }
 
@@ -221,13 +229,11 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
-  const PlantInputs in = PlantInputsOf(problem, q);
+  const PlantInputs& in = c.in;
   const double delta = problem.delta;
   const double delta_prime = delta / 3.0;
   const double L = std::log(1.0 / delta_prime);
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kEstimBoundLabel);
+  std::vector<std::string>& failing = c.failing;
   std::int64_t T = problem.simulation.horizon;
   double bound = kNaN;
   if (in.estimation_ok) {
@@ -284,11 +290,9 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
-  const PlantInputs in = PlantInputsOf(problem, q);
+  const PlantInputs& in = c.in;
   const double delta = problem.delta;
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kEstimBoundAllTimeLabel);
+  std::vector<std::string>& failing = c.failing;
   c.result.delta = delta;
   c.result.bound = c.factor;
   if (!in.estimation_ok) {
@@ -388,11 +392,10 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
-  const PlantInputs in = PlantInputsOf(problem, q);
+  const bounds::Quantities& q = *c.quantities;
+  const PlantInputs& in = c.in;
   const double gamma = problem.delta;
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kStabilityVaryingParamLabel);
+  std::vector<std::string>& failing = c.failing;
   const int n = problem.n(), m = problem.m();
   Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
   double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
@@ -506,11 +509,10 @@ CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
-  const PlantInputs in = PlantInputsOf(problem, q);
+  const bounds::Quantities& q = *c.quantities;
+  const PlantInputs& in = c.in;
   const double delta = problem.delta;
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kStabilityAllEpsilonLabel);
+  std::vector<std::string>& failing = c.failing;
   if (!q.epsilon) failing.push_back("no admissible epsilon");
   std::optional<bounds::StabilityBoundParts> parts;
   if (q.epsilon && in.drift_ok && in.estimation_ok) {
@@ -541,11 +543,10 @@ CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
-  const PlantInputs in = PlantInputsOf(problem, q);
+  const bounds::Quantities& q = *c.quantities;
+  const PlantInputs& in = c.in;
   const double delta = problem.delta;
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kSimplifiedBoundLabel);
+  std::vector<std::string>& failing = c.failing;
   if (!q.epsilon) failing.push_back("no admissible epsilon");
   std::optional<bounds::SimplifiedBoundConstants> sb;
   if (q.epsilon && in.drift_ok && in.estimation_ok) {
@@ -576,10 +577,9 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
     return c.result;
   }
   const Problem& problem = *c.problem;
-  const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
-  const bounds::Quantities& q = *quantities;
+  const bounds::Quantities& q = *c.quantities;
   const double gamma = problem.delta / 2.0;
-  std::vector<std::string> failing = FailingRequiredAssumptions(ctx, kCombinedMainResultLabel);
+  std::vector<std::string>& failing = c.failing;
   const double growth = q.norm_R * problem.D() + q.M_Vbar + q.M_Wbar;
   const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
   if (!defined) failing.push_back(fmt::format("||R_*|| D + M_Vbar + M_Wbar = {} is not finite", growth));

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::stats {
@@ -19,41 +20,34 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using Binomial = boost::math::binomial_distribution<double>;
 
-// Error messages follow "Function: name is value, but must be ...".
-[[noreturn]] void Reject(const char* function, const char* name, const std::string& value,
-                         const char* requirement) {
-  throw InputError(fmt::format("{}: {} is {}, but must be {}", function, name, value,
-                               requirement));
-}
+// Error messages: RejectArgument's one shape (lib/require.h).
 
 void RequireAlpha(const char* function, double alpha, double upper = 1.0) {
-  if (!(alpha > 0.0 && alpha < upper)) {
-    Reject(function, "alpha", fmt::format("{}", alpha),
-           upper == 1.0 ? "in (0, 1)" : "in (0, 0.5)");
-  }
+  RequireInInterval(function, "alpha", alpha, {0.0, upper, true, true});
 }
 
 void RequireCounts(const char* function, std::int64_t trials, std::int64_t violations) {
-  if (trials < 1) Reject(function, "trials", std::to_string(trials), ">= 1");
+  RequireAtLeast(function, "trials", trials, 1);
   if (violations < 0 || violations > trials) {
-    Reject(function, "violations", std::to_string(violations),
-           fmt::format("in [0, {}]", trials).c_str());
+    RejectArgument(function, "violations", std::to_string(violations),
+                   fmt::format("in [0, {}]", trials).c_str());
   }
 }
 
 void RequireProbability(const char* function, const char* name, double p) {
-  if (!(p >= 0.0 && p <= 1.0)) Reject(function, name, fmt::format("{}", p), "in [0, 1]");
+  RequireInInterval(function, name, p, {0.0, 1.0});
 }
 
 void RequireNoNaN(const char* function, std::span<const double> x) {
   for (std::size_t i = 0; i < x.size(); ++i) {
-    if (std::isnan(x[i])) Reject(function, fmt::format("sample {}", i).c_str(), "NaN", "a number");
+    if (std::isnan(x[i]))
+      RejectArgument(function, fmt::format("sample {}", i).c_str(), "NaN", "a number");
   }
 }
 
 // A sample the quantile functions accept: nonempty, no NaN.
 void RequireSample(const char* function, std::span<const double> x) {
-  if (x.empty()) Reject(function, "the sample size", "0", ">= 1");
+  if (x.empty()) RejectArgument(function, "the sample size", "0", ">= 1");
   RequireNoNaN(function, x);
 }
 
@@ -66,7 +60,7 @@ std::vector<double> SortedSample(const char* function, std::vector<double> x) {
 }  // namespace
 
 double BinomialCdf(std::int64_t trials, std::int64_t k, double p) {
-  if (trials < 0) Reject("BinomialCdf", "trials", std::to_string(trials), ">= 0");
+  RequireAtLeast("BinomialCdf", "trials", trials, 0);
   RequireProbability("BinomialCdf", "p", p);
   if (k < 0) return 0.0;
   if (k >= trials) return 1.0;
@@ -74,7 +68,7 @@ double BinomialCdf(std::int64_t trials, std::int64_t k, double p) {
 }
 
 double BinomialSurvivalAtLeast(std::int64_t trials, std::int64_t k, double p) {
-  if (trials < 0) Reject("BinomialSurvivalAtLeast", "trials", std::to_string(trials), ">= 0");
+  RequireAtLeast("BinomialSurvivalAtLeast", "trials", trials, 0);
   RequireProbability("BinomialSurvivalAtLeast", "p", p);
   if (k <= 0) return 1.0;
   if (k > trials) return 0.0;
@@ -121,9 +115,7 @@ const char* ToString(TestOutcome outcome) {
 ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violations, double delta,
                                      double alpha) {
   RequireCounts("TestProbabilityClaim", trials, violations);
-  if (!(delta > 0.0 && delta < 1.0)) {
-    Reject("TestProbabilityClaim", "delta", fmt::format("{}", delta), "in (0, 1)");
-  }
+  RequireInInterval("TestProbabilityClaim", "delta", delta, {0.0, 1.0, true, true});
   RequireAlpha("TestProbabilityClaim", alpha, 0.5);
   ProbabilityTest t;
   t.trials = trials;
@@ -148,9 +140,9 @@ ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violation
 SequentialProbabilityTest::SequentialProbabilityTest(double delta, double alpha, int max_looks)
     : delta_(delta), alpha_(alpha), max_looks_(max_looks) {
   constexpr const char* kFn = "SequentialProbabilityTest";
-  if (!(delta > 0.0 && delta < 1.0)) Reject(kFn, "delta", fmt::format("{}", delta), "in (0, 1)");
+  RequireInInterval(kFn, "delta", delta, {0.0, 1.0, true, true});
   RequireAlpha(kFn, alpha, 0.5);
-  if (max_looks < 1) Reject(kFn, "max_looks", std::to_string(max_looks), ">= 1");
+  RequireAtLeast(kFn, "max_looks", max_looks, 1);
   last_.delta = delta;
   last_.alpha = alpha / max_looks;
 }
@@ -162,8 +154,8 @@ TestOutcome SequentialProbabilityTest::Look(std::int64_t trials, std::int64_t vi
                                  kFn, looks_made_ + 1));
   }
   if (looks_made_ >= max_looks_) {
-    Reject(kFn, "the number of looks", std::to_string(looks_made_ + 1),
-           fmt::format("<= {}", max_looks_).c_str());
+    RejectArgument(kFn, "the number of looks", std::to_string(looks_made_ + 1),
+                   fmt::format("<= {}", max_looks_).c_str());
   }
   if (trials < last_trials_ || violations < last_violations_ ||
       trials - violations < last_trials_ - last_violations_) {
@@ -215,17 +207,13 @@ std::vector<bool> HolmReject(std::span<const double> p_values, double alpha) {
 }
 
 double EmpiricalQuantileLower(std::vector<double> x, double q) {
-  if (!(q >= 0.0 && q <= 1.0)) {
-    Reject("EmpiricalQuantileLower", "q", fmt::format("{}", q), "in [0, 1]");
-  }
+  RequireInInterval("EmpiricalQuantileLower", "q", q, {0.0, 1.0});
   RequireSample("EmpiricalQuantileLower", x);
   return sim::Quantile(x, q, sim::QuantileDefinition::kInverseEcdf);
 }
 
 double EmpiricalQuantileType7(std::vector<double> x, double q) {
-  if (!(q >= 0.0 && q <= 1.0)) {
-    Reject("EmpiricalQuantileType7", "q", fmt::format("{}", q), "in [0, 1]");
-  }
+  RequireInInterval("EmpiricalQuantileType7", "q", q, {0.0, 1.0});
   RequireSample("EmpiricalQuantileType7", x);
   return sim::Quantile(x, q, sim::QuantileDefinition::kLinear);
 }
@@ -233,7 +221,7 @@ double EmpiricalQuantileType7(std::vector<double> x, double q) {
 namespace {
 
 void RequireQuantileArgs(const char* function, double q, double alpha) {
-  if (!(q > 0.0 && q < 1.0)) Reject(function, "q", fmt::format("{}", q), "in (0, 1)");
+  RequireInInterval(function, "q", q, {0.0, 1.0, true, true});
   RequireAlpha(function, alpha);
 }
 
@@ -268,26 +256,35 @@ std::int64_t UpperOrder(std::int64_t n, double q, double alpha) {
 
 }  // namespace
 
+namespace {
+
+// The order statistics x_(l) and x_(u) of a sorted sample (-inf for l = 0, +inf for
+// u = n + 1).
+double LowerOrderValue(const std::vector<double>& sorted, std::int64_t order) {
+  return order == 0 ? -kInf : sorted[static_cast<std::size_t>(order - 1)];
+}
+double UpperOrderValue(const std::vector<double>& sorted, std::int64_t order) {
+  return order == static_cast<std::int64_t>(sorted.size()) + 1
+             ? kInf
+             : sorted[static_cast<std::size_t>(order - 1)];
+}
+
+}  // namespace
+
 QuantileBound QuantileLowerConfidenceBound(std::vector<double> x, double q, double alpha) {
   RequireQuantileArgs("QuantileLowerConfidenceBound", q, alpha);
   x = SortedSample("QuantileLowerConfidenceBound", std::move(x));
   const auto n = static_cast<std::int64_t>(x.size());
-  QuantileBound b;
-  b.order = LowerOrder(n, q, alpha);
-  b.value = b.order == 0 ? -kInf : x[static_cast<std::size_t>(b.order - 1)];
-  b.coverage = BinomialSurvivalAtLeast(n, b.order, q);
-  return b;
+  const std::int64_t order = LowerOrder(n, q, alpha);
+  return {LowerOrderValue(x, order), order, BinomialSurvivalAtLeast(n, order, q)};
 }
 
 QuantileBound QuantileUpperConfidenceBound(std::vector<double> x, double q, double alpha) {
   RequireQuantileArgs("QuantileUpperConfidenceBound", q, alpha);
   x = SortedSample("QuantileUpperConfidenceBound", std::move(x));
   const auto n = static_cast<std::int64_t>(x.size());
-  QuantileBound b;
-  b.order = UpperOrder(n, q, alpha);
-  b.value = b.order == n + 1 ? kInf : x[static_cast<std::size_t>(b.order - 1)];
-  b.coverage = BinomialCdf(n, b.order - 1, q);
-  return b;
+  const std::int64_t order = UpperOrder(n, q, alpha);
+  return {UpperOrderValue(x, order), order, BinomialCdf(n, order - 1, q)};
 }
 
 QuantileInterval QuantileConfidenceInterval(std::vector<double> x, double q, double alpha) {
@@ -297,17 +294,18 @@ QuantileInterval QuantileConfidenceInterval(std::vector<double> x, double q, dou
   QuantileInterval iv;
   iv.lo_order = LowerOrder(n, q, alpha / 2.0);
   iv.hi_order = UpperOrder(n, q, alpha / 2.0);
-  iv.lo = iv.lo_order == 0 ? -kInf : x[static_cast<std::size_t>(iv.lo_order - 1)];
-  iv.hi = iv.hi_order == n + 1 ? kInf : x[static_cast<std::size_t>(iv.hi_order - 1)];
+  iv.lo = LowerOrderValue(x, iv.lo_order);
+  iv.hi = UpperOrderValue(x, iv.hi_order);
   // P(l <= Bin <= u - 1) = P(Bin <= u - 1) - P(Bin <= l - 1).
-  iv.coverage = std::max(0.0, BinomialCdf(n, iv.hi_order - 1, q) - BinomialCdf(n, iv.lo_order - 1, q));
+  iv.coverage =
+      std::max(0.0, BinomialCdf(n, iv.hi_order - 1, q) - BinomialCdf(n, iv.lo_order - 1, q));
   return iv;
 }
 
 MeanAndVariance SampleMeanAndVariance(std::span<const double> y) {
   MeanAndVariance mv;
   mv.count = static_cast<std::int64_t>(y.size());
-  if (y.empty()) Reject("SampleMeanAndVariance", "the sample size", "0", ">= 1");
+  if (y.empty()) RejectArgument("SampleMeanAndVariance", "the sample size", "0", ">= 1");
   // Welford's update: stable for large N and widely spread values.
   double mean = 0.0, m2 = 0.0;
   std::int64_t k = 0;
@@ -328,8 +326,8 @@ void RequireNonnegativeSample(const char* function, std::span<const double> y, b
   for (std::size_t i = 0; i < y.size(); ++i) {
     const double v = y[i];
     if (std::isnan(v) || v < 0.0 || (!allow_inf && std::isinf(v))) {
-      Reject(function, fmt::format("sample {}", i).c_str(), fmt::format("{}", v),
-             allow_inf ? ">= 0" : "finite and >= 0");
+      RejectArgument(function, fmt::format("sample {}", i).c_str(), fmt::format("{}", v),
+                     allow_inf ? ">= 0" : "finite and >= 0");
     }
   }
 }
@@ -350,9 +348,7 @@ BernsteinTerms Terms(const MeanAndVariance& mv, double c) {
 }
 
 void RequireLevel(const char* function, double c) {
-  if (!(c > 0.0 && std::isfinite(c))) {
-    Reject(function, "truncation level", fmt::format("{}", c), "finite and > 0");
-  }
+  RequireFinitePositive(function, "truncation level", c);
 }
 
 }  // namespace
@@ -365,8 +361,8 @@ MeanLowerBound TruncatedMeanLowerBound(std::span<const double> y, double truncat
 MeanLowerBound TruncatedMeanLowerBound(std::span<const double> y, std::span<const double> levels,
                                        double alpha) {
   constexpr const char* kFn = "TruncatedMeanLowerBound";
-  if (y.size() < 2) Reject(kFn, "the sample size", std::to_string(y.size()), ">= 2");
-  if (levels.empty()) Reject(kFn, "the number of truncation levels", "0", ">= 1");
+  if (y.size() < 2) RejectArgument(kFn, "the sample size", std::to_string(y.size()), ">= 2");
+  if (levels.empty()) RejectArgument(kFn, "the number of truncation levels", "0", ">= 1");
   RequireAlpha(kFn, alpha);
   RequireNonnegativeSample(kFn, y, /*allow_inf=*/true);
   for (double c : levels) RequireLevel(kFn, c);
@@ -390,10 +386,8 @@ MeanLowerBound TruncatedMeanLowerBound(std::span<const double> y, std::span<cons
 }
 
 std::vector<double> TruncationLevelsForBound(double bound, int count) {
-  if (!(bound > 0.0 && std::isfinite(bound))) {
-    Reject("TruncationLevelsForBound", "bound", fmt::format("{}", bound), "finite and > 0");
-  }
-  if (count < 1) Reject("TruncationLevelsForBound", "count", std::to_string(count), ">= 1");
+  RequireFinitePositive("TruncationLevelsForBound", "bound", bound);
+  RequireAtLeast("TruncationLevelsForBound", "count", count, 1);
   std::vector<double> levels;
   double c = bound;
   for (int j = 1; j <= count; ++j) {
@@ -406,9 +400,9 @@ std::vector<double> TruncationLevelsForBound(double bound, int count) {
 double MeanExceedsBoundPValue(std::span<const double> y, std::span<const double> levels,
                               double bound) {
   constexpr const char* kFn = "MeanExceedsBoundPValue";
-  if (y.size() < 2) Reject(kFn, "the sample size", std::to_string(y.size()), ">= 2");
-  if (levels.empty()) Reject(kFn, "the number of truncation levels", "0", ">= 1");
-  if (std::isnan(bound)) Reject(kFn, "bound", "NaN", "a number");
+  if (y.size() < 2) RejectArgument(kFn, "the sample size", std::to_string(y.size()), ">= 2");
+  if (levels.empty()) RejectArgument(kFn, "the number of truncation levels", "0", ">= 1");
+  if (std::isnan(bound)) RejectArgument(kFn, "bound", "NaN", "a number");
   RequireNonnegativeSample(kFn, y, /*allow_inf=*/true);
   for (double c : levels) RequireLevel(kFn, c);
   if (bound < 0.0) return 0.0;  // E[Y] >= 0 > bound: refuted with certainty
@@ -428,10 +422,8 @@ double MeanExceedsBoundPValue(std::span<const double> y, std::span<const double>
 
 double CantelliMeanUpperBound(std::span<const double> y, double variance_bound, double alpha) {
   constexpr const char* kFn = "CantelliMeanUpperBound";
-  if (y.empty()) Reject(kFn, "the sample size", "0", ">= 1");
-  if (!(variance_bound >= 0.0 && std::isfinite(variance_bound))) {
-    Reject(kFn, "variance_bound", fmt::format("{}", variance_bound), "finite and >= 0");
-  }
+  if (y.empty()) RejectArgument(kFn, "the sample size", "0", ">= 1");
+  RequireFiniteNonnegative(kFn, "variance_bound", variance_bound);
   RequireAlpha(kFn, alpha);
   RequireNonnegativeSample(kFn, y, /*allow_inf=*/false);
   const MeanAndVariance mv = SampleMeanAndVariance(y);
@@ -441,11 +433,9 @@ double CantelliMeanUpperBound(std::span<const double> y, double variance_bound, 
 
 double MeanBelowBoundPValue(std::span<const double> y, double variance_bound, double bound) {
   constexpr const char* kFn = "MeanBelowBoundPValue";
-  if (y.empty()) Reject(kFn, "the sample size", "0", ">= 1");
-  if (!(variance_bound >= 0.0 && std::isfinite(variance_bound))) {
-    Reject(kFn, "variance_bound", fmt::format("{}", variance_bound), "finite and >= 0");
-  }
-  if (std::isnan(bound)) Reject(kFn, "bound", "NaN", "a number");
+  if (y.empty()) RejectArgument(kFn, "the sample size", "0", ">= 1");
+  RequireFiniteNonnegative(kFn, "variance_bound", variance_bound);
+  if (std::isnan(bound)) RejectArgument(kFn, "bound", "NaN", "a number");
   RequireNonnegativeSample(kFn, y, /*allow_inf=*/false);
   const MeanAndVariance mv = SampleMeanAndVariance(y);
   if (!(mv.mean < bound)) return 1.0;

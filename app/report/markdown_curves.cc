@@ -131,7 +131,9 @@ void RenderStateNorm(const SectionInput& in, MarkdownOut& out) {
     for (std::size_t g = 0; g < s->t.size(); ++g) {
       const double t = s->t[g];
       const double l = t > 0 ? std::log10(t) : 0.0;
-      const bool decade = t == 0 || std::abs(l - std::round(l)) < 1e-12;
+      // A grid time is a power of ten up to the rounding of log10.
+      constexpr double kLog10Rounding = 1e-12;
+      const bool decade = t == 0 || std::abs(l - std::round(l)) < kLog10Rounding;
       if (decade || g + 1 == s->t.size()) {
         out.Line(fmt::format("| {} | {} | {} |", FormatNumber(t), FormatNumber(s->state_median[g]),
                              FormatNumber(s->state_p90[g])));

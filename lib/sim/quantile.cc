@@ -7,17 +7,14 @@
 #include <string>
 
 #include "lib/errors.h"
+#include "lib/require.h"
 
 namespace boundcheck::sim {
 
 namespace {
 bool NanLast(double a, double b) { return !std::isnan(a) && (std::isnan(b) || a < b); }
 
-void CheckP(double p) {
-  if (!(p >= 0.0 && p <= 1.0)) {
-    throw InputError("Quantile: p is " + std::to_string(p) + ", but must be in [0, 1]");
-  }
-}
+void CheckP(double p) { RequireInInterval("Quantile", "p", p, {0.0, 1.0}); }
 
 // Large samples: the order statistics x_(k) for the ranks k (0-based, ascending)
 // without copying or permuting the sample. A sorted deterministic subsample gives

@@ -509,15 +509,19 @@ TEST_CASE("RefusesAnExcitationThatIsNotUniformOnABall", "[assump:bmsb]") {
 TEST_CASE("RejectsBadCertificateInputs", "[assump:bmsb]") {
   CHECK_THROWS_MATCHES(CertifyBmsb(0, 0.1, 0.1, 1.0, 1, 0.4, 0.6, 2), InputError,
                        Catch::Message("CertifyBmsb: k is 0, but must be >= 1 (def:bmsb)"));
-  CHECK_THROWS_MATCHES(CertifyBmsb(2, -0.1, 0.1, 1.0, 1, 0.4, 0.6, 2), InputError,
-                       Catch::Message("CertifyBmsb: gamma_x is -0.1, but must be > 0 and finite (def:bmsb)"));
-  CHECK_THROWS_MATCHES(CertifyBmsb(2, 0.1, 0.0, 1.0, 1, 0.4, 0.6, 2), InputError,
-                       Catch::Message("CertifyBmsb: gamma_u is 0, but must be > 0 and finite (def:bmsb)"));
   CHECK_THROWS_MATCHES(
-      CertifyBmsb(2, 0.1, 0.1, 0.0, 1, 0.4, 0.6, 2), InputError,
-      Catch::Message("CertifyBmsb: lambda_min(Sigma_W) is 0, but must be > 0 and finite (assump:disturbance)"));
-  CHECK_THROWS_MATCHES(CertifyBmsb(2, 0.1, 0.1, 1.0, 1, 0.4, -0.6, 2), InputError,
-                       Catch::Message("CertifyBmsb: D is -0.6, but must be >= 0 and finite (alg:control-algorithm)"));
+      CertifyBmsb(2, -0.1, 0.1, 1.0, 1, 0.4, 0.6, 2), InputError,
+      Catch::Message("CertifyBmsb: gamma_x is -0.1, but must be finite and > 0 (def:bmsb)"));
+  CHECK_THROWS_MATCHES(
+      CertifyBmsb(2, 0.1, 0.0, 1.0, 1, 0.4, 0.6, 2), InputError,
+      Catch::Message("CertifyBmsb: gamma_u is 0, but must be finite and > 0 (def:bmsb)"));
+  CHECK_THROWS_MATCHES(CertifyBmsb(2, 0.1, 0.1, 0.0, 1, 0.4, 0.6, 2), InputError,
+                       Catch::Message("CertifyBmsb: lambda_min(Sigma_W) is 0, but must be finite "
+                                      "and > 0 (assump:disturbance)"));
+  CHECK_THROWS_MATCHES(
+      CertifyBmsb(2, 0.1, 0.1, 1.0, 1, 0.4, -0.6, 2), InputError,
+      Catch::Message(
+          "CertifyBmsb: D is -0.6, but must be finite and >= 0 (alg:control-algorithm)"));
   CHECK_THROWS_MATCHES(CertifyBmsb(2, 0.1, 0.1, 1.0, 1, 0.4, 0.6, 0), InputError,
                        Catch::Message("CertifyBmsb: kappa is 0, but must be >= 1 (assump:reachable)"));
   CHECK_THROWS_AS(CertifyBmsb(2, 0.1, 0.1, 1.0, 0, 0.4, 0.6, 2), InputError);
