@@ -256,16 +256,10 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
       for (int i = 0; i < I; ++i) z = loop.Step(s, stream);
       if (std::abs(zeta.dot(z)) >= s_threshold) ++hits;
     }
-    BmsbPair pair;
-    pair.history = h;
-    pair.j = j;
-    pair.zeta = zeta;
-    pair.search_frequency = search_frequency;
-    pair.hits = hits;
-    pair.trials = M2;
-    pair.lower = stats::ClopperPearsonLower(M2, hits, ctx.alpha);
-    pair.upper = stats::ClopperPearsonUpper(M2, hits, alpha_fail);
-    det.pairs.push_back(std::move(pair));
+    det.pairs.push_back({.history = h, .j = j, .zeta = zeta, .search_frequency = search_frequency,
+                         .hits = hits, .trials = M2,
+                         .lower = stats::ClopperPearsonLower(M2, hits, ctx.alpha),
+                         .upper = stats::ClopperPearsonUpper(M2, hits, alpha_fail)});
   }
 
   // Verdict.

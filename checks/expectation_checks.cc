@@ -211,6 +211,27 @@ std::string Describe(const Eigen::VectorXd& v) {
   return s + "]";
 }
 
+// The start of the two drift checks: the drift model of the plant and the result
+// with its claim, title, factor and applicability; false (and r the finished
+// NOT-APPLICABLE result) without a plant or where the model is undefined.
+bool BeginDriftCheck(const CheckContext& ctx, const char* label, const char* title,
+                     CheckResult& r, DriftModel& model) {
+  if (ctx.problem == nullptr) {
+    r = NothingToSimulate(label, title, "needs a plant");
+    return false;
+  }
+  model = BuildDriftModel(*ctx.problem, *ctx.PlantQuantities());
+  if (!model.defined) {
+    r = NothingToSimulate(label, title, model.reason);
+    return false;
+  }
+  r.claim = label;
+  r.title = title;
+  r.perturb_factor = ctx.PerturbFactor(label);
+  r.applicable = model.applicable;
+  return true;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -458,16 +479,9 @@ std::vector<double> SampleFrozenNorms(const Problem& problem, const FrozenInstan
 
 CheckResult CheckDriftConditions(const CheckContext& ctx) {
   const char* title = "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K";
-  if (ctx.problem == nullptr)
-    return NothingToSimulate(kDriftConditionsLabel, title, "needs a plant");
-  const Problem& problem = *ctx.problem;
-  const DriftModel model = BuildDriftModel(problem, *ctx.PlantQuantities());
-  if (!model.defined) return NothingToSimulate(kDriftConditionsLabel, title, model.reason);
   CheckResult r;
-  r.claim = kDriftConditionsLabel;
-  r.title = title;
-  r.perturb_factor = ctx.PerturbFactor(kDriftConditionsLabel);
-  r.applicable = model.applicable;
+  DriftModel model;
+  if (!BeginDriftCheck(ctx, kDriftConditionsLabel, title, r, model)) return r;
   const double factor = r.perturb_factor;
   const std::vector<FrozenInstance> instances = DriftInstances(ctx, model);
   const std::int64_t N = std::max(
@@ -518,16 +532,9 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
 CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   const char* title =
       "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen estimate)";
-  if (ctx.problem == nullptr)
-    return NothingToSimulate(kMultiStepDriftLabel, title, "needs a plant");
-  const Problem& problem = *ctx.problem;
-  const DriftModel model = BuildDriftModel(problem, *ctx.PlantQuantities());
-  if (!model.defined) return NothingToSimulate(kMultiStepDriftLabel, title, model.reason);
   CheckResult r;
-  r.claim = kMultiStepDriftLabel;
-  r.title = title;
-  r.perturb_factor = ctx.PerturbFactor(kMultiStepDriftLabel);
-  r.applicable = model.applicable;
+  DriftModel model;
+  if (!BeginDriftCheck(ctx, kMultiStepDriftLabel, title, r, model)) return r;
   const double factor = r.perturb_factor;
   // Three of the drift instances at the first eps: z just outside K, far, and 0.
   // DriftInstances lists, at the first eps: just outside, t = 10, t = 100, on K, z = 0.
