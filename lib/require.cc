@@ -38,9 +38,9 @@ void RequireFiniteNonnegative(std::string_view function, std::string_view name, 
 }
 
 void RequireFiniteAtLeast(std::string_view function, std::string_view name, double v, double lo,
-                          std::string_view label, bool open) {
-  if (!(std::isfinite(v) && (open ? v > lo : v >= lo))) {
-    RejectValue(function, name, v, fmt::format("finite and {} {}", open ? ">" : ">=", lo), label);
+                          std::string_view label) {
+  if (!(std::isfinite(v) && v >= lo)) {
+    RejectValue(function, name, v, fmt::format("finite and >= {}", lo), label);
   }
 }
 

@@ -49,9 +49,9 @@ void RequireFinitePositive(std::string_view function, std::string_view name, dou
 void RequireFiniteNonnegative(std::string_view function, std::string_view name, double v,
                               std::string_view label = {});
 
-// v is finite and >= lo (or > lo when open):  "... but must be finite and >= lo".
+// v is finite and >= lo:  "... but must be finite and >= lo (label)".
 void RequireFiniteAtLeast(std::string_view function, std::string_view name, double v, double lo,
-                          std::string_view label = {}, bool open = false);
+                          std::string_view label = {});
 
 // lo <= v <= hi, each end open when asked:  "... but must be in [lo, hi)". An
 // infinite end prints as "inf"; NaN is always outside.

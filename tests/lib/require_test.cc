@@ -53,8 +53,8 @@ TEST_CASE("RequireFiniteRefusesNaNInfinityAndTheWrongSide", "[require]") {
   CHECK(MessageOf([] { RequireFiniteAtLeast("F", "T", 1.0, 1.0); }).empty());
   CHECK(MessageOf([] { RequireFiniteAtLeast("F", "T", 0.5, 1.0, "prop:estim-bound"); }) ==
         "F: T is 0.5, but must be finite and >= 1 (prop:estim-bound)");
-  CHECK(MessageOf([] { RequireFiniteAtLeast("F", "T", 1.0, 1.0, "", true); }) ==
-        "F: T is 1, but must be finite and > 1");
+  CHECK(MessageOf([] { RequireFiniteAtLeast("F", "T", kInf, 1.0); }) ==
+        "F: T is inf, but must be finite and >= 1");
 }
 
 TEST_CASE("RequireInIntervalHonoursEachEndAndPrintsItsBrackets", "[require]") {
