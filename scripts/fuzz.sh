@@ -5,6 +5,7 @@
 # finding (the crashing input is kept in BUILD_DIR/findings/) or when clang
 # or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
 # Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS]]   (default build-fuzz, 60)
+#        FUZZ_SEED=N bash scripts/fuzz.sh ...   libFuzzer's seed (default: from the commit)
 #        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, do not fuzz
 #        (scripts/test.sh builds the fuzzer this way beside the main build)
 set -euo pipefail
@@ -33,11 +34,26 @@ findings="$build_dir/findings"
 mkdir -p "$corpus" "$findings"
 cp reports/plants/*.toml "$corpus/"
 start=$(date +%s)
+# The seed of libFuzzer's mutations: FUZZ_SEED, else one derived from the commit (the
+# first 8 hex digits of HEAD), so that a run tries the same inputs for a given commit
+# (as far as it gets in the time) and every new commit explores new ones; 1 outside a
+# git checkout. (Without -seed,
+# libFuzzer picks one from the clock, and a CI failure could not be replayed.)
+if [ -n "${FUZZ_SEED:-}" ]; then
+  seed="$FUZZ_SEED"
+elif head=$(git rev-parse --short=8 HEAD 2>/dev/null); then
+  seed=$(( 16#$head % 2147483647 + 1 ))
+else
+  seed=1
+fi
+echo "fuzz: seed $seed (FUZZ_SEED=$seed bash scripts/fuzz.sh $build_dir $seconds replays this run)"
 # -timeout: one input slower than this is a finding (a hang); -rss_limit_mb: memory.
-"$build_dir/plant_fuzzer" "$corpus" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 \
-  -max_len=16384 -artifact_prefix="$findings/" -print_final_stats=1 2>"$build_dir/fuzz.log" || {
+"$build_dir/plant_fuzzer" "$corpus" -seed="$seed" -max_total_time="$seconds" -timeout=30 \
+  -rss_limit_mb=2048 -max_len=16384 -artifact_prefix="$findings/" -print_final_stats=1 \
+  2>"$build_dir/fuzz.log" || {
   tail -n 40 "$build_dir/fuzz.log" >&2
-  echo "fuzz: FINDING: the input is in $findings/" >&2
+  echo "fuzz: FINDING (seed $seed): the input is in $findings/; replay it with" >&2
+  echo "  $build_dir/plant_fuzzer $findings/<file>" >&2
   exit 1
 }
 grep -E "^stat::number_of_executed_units|^#[0-9]+ +DONE" "$build_dir/fuzz.log" | tail -n 2
