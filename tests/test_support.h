@@ -1,6 +1,7 @@
 #pragma once
-// Helpers shared by the test files: temporary folders, whole-file reads and
-// writes, and running the `boundcheck` binary (BOUNDCHECK_BINARY) as a user would.
+// Helpers shared by the test files: temporary folders, the committed plant
+// files, whole-file reads and writes, and running the `boundcheck` binary
+// (BOUNDCHECK_BINARY) as a user would.
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
@@ -82,6 +83,27 @@ inline void WriteFile(const std::filesystem::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
   out << text;
 }
+
+// The path of a committed plant file, reports/plants/FILE.
+inline std::string CommittedPlant(const std::string& file) {
+  return std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/" + file;
+}
+
+// The text of reports/plants/example.toml with a Student-t W of 4 degrees of
+// freedom (outside assump:disturbance) in place of the Gaussian.
+inline std::string StudentTExampleText() {
+  std::string text = Slurp(CommittedPlant("example.toml"));
+  const std::string from = "law = \"gaussian\"";
+  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
+  return text;
+}
+
+// sim::ClosedLoop (lib/sim/closed_loop.h) continuing a trial and the simulator
+// compute the same arithmetic in a different order (Eigen products vs explicit
+// fma loops, the fixed-size kernel's certified block-start formulas vs the exact
+// estimator); over a few dozen steps of a contracting loop the rounding
+// differences stay far below this.
+inline constexpr double kClosedLoopTrajectoryTolerance = 1e-9;
 
 struct Run {
   int rc = -1;      // exit code (-1: killed by a signal)

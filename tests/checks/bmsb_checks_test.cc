@@ -1,7 +1,5 @@
 // The empirical check of assump:bmsb (checks/bmsb_checks.h).
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include <catch2/catch.hpp>
@@ -14,17 +12,14 @@
 #include "lib/plant_file.h"
 #include "lib/sim/closed_loop.h"
 #include "lib/sim/simulator.h"
+#include "tests/test_support.h"
 
 namespace boundcheck::checks {
 namespace {
 
-const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
-
-// The continuation (sim::ClosedLoop) and the simulator compute the same arithmetic
-// in a different order (Eigen products vs explicit fma loops, possibly the
-// fixed-size kernel's estimator path); over a few dozen steps of a contracting loop
-// the rounding differences stay far below this.
-constexpr double kTrajectoryTolerance = 1e-9;
+using testing::CommittedPlant;
+// The continuation (sim::ClosedLoop) against the simulator (tests/test_support.h).
+constexpr double kTrajectoryTolerance = testing::kClosedLoopTrajectoryTolerance;
 // The search normalises its directions by one division: a few ulp off 1.
 constexpr double kUnitNormTolerance = 1e-12;
 
@@ -49,14 +44,8 @@ TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[a
   // stream is the simulator's X_{j+i} (Student-t W, outside assump:disturbance, too).
   for (const bool student_t : {false, true}) {
     INFO("student-t: " << student_t);
-    std::ifstream in(kPlants + "example.toml");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    std::string text = ss.str();
-    if (student_t) {
-      const std::string from = "law = \"gaussian\"";
-      text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
-    }
+    const std::string text =
+        student_t ? testing::StudentTExampleText() : testing::Slurp(CommittedPlant("example.toml"));
     const Problem problem = ParsePlantToml(text, "plant.toml");
     const std::uint64_t seed = StreamSeed(11, kBmsbLabel, 0);
     constexpr std::int64_t kHistory = 2, kJ = 9;
@@ -81,7 +70,7 @@ TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[a
 }
 
 TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   BmsbCheckOptions o = SmallOptions();
   o.histories = 3;
   o.test_continuations = 200;
@@ -102,7 +91,7 @@ TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
 }
 
 TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
   CheckContext ctx;
   ctx.problem = &problem;
   ctx.seed = 11;
@@ -132,7 +121,7 @@ TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:b
 }
 
 TEST_CASE("InflatedPFailsTheEmpiricalCheck", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
   const bounds::Quantities q = bounds::ComputeQuantities(problem);
   BmsbCheckOptions options = SmallOptions();
   options.constants = BmsbConstants{*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, q.bmsb_source};
@@ -173,7 +162,7 @@ TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
   CHECK_THROWS_AS(RunBmsbCheck(ctx, SmallOptions()), InputError);
   BmsbCheckOptions bad = SmallOptions();
   bad.histories = 0;
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   ctx.problem = &problem;
   CHECK_THROWS_AS(RunBmsbCheck(ctx, bad), InputError);
   CHECK_THROWS_AS(ScaledBmsbCheckOptions(0.0), InputError);
@@ -184,7 +173,7 @@ TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
 TEST_CASE("CertifiedAlternativeOfAHandGivenPlantIsCheckedAndItsNegativeControlFails", "[assump:bmsb]") {
   // example.toml gives (k, Gamma_sb, p) by hand; assump:bmsb/certificate tests the
   // certificate boundcheck offers beside them (bounds::Quantities::bmsb_certified).
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
   REQUIRE(q.bmsb_source == "given");
   REQUIRE(q.bmsb_certified != nullptr);
@@ -218,13 +207,13 @@ TEST_CASE("CertificateCheckIsNotApplicableWhenThePlantCertifiesItself", "[assump
   const RunReport none = RunChecks(ctx, {kBmsbCertificateLabel});
   REQUIRE(none.results.size() == 1);
   CHECK(none.results[0].verdict == Verdict::kNotApplicable);
-  const Problem certified = LoadPlantFile(kPlants + "example-certified.toml");
+  const Problem certified = LoadPlantFile(CommittedPlant("example-certified.toml"));
   ctx.problem = &certified;
   const RunReport self = RunChecks(ctx, {kBmsbCertificateLabel});
   REQUIRE(self.results.size() == 1);
   CHECK(self.results[0].verdict == Verdict::kNotApplicable);
   CHECK(self.results[0].notes.find("certify = true") != std::string::npos);
-  Problem student = LoadPlantFile(kPlants + "example.toml");
+  Problem student = LoadPlantFile(CommittedPlant("example.toml"));
   student.w_law = DisturbanceLaw::kStudentT;
   student.w_dof = 5.0;
   ctx.problem = &student;

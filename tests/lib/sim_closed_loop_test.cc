@@ -14,21 +14,14 @@
 namespace boundcheck::sim {
 namespace {
 
-const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
-
-// ClosedLoop and the simulator compute the same arithmetic in a different order
-// (Eigen products vs explicit fma loops, the kernels' certified block-start formulas
-// vs the exact estimator); over a few dozen steps of a contracting loop the rounding
-// differences stay far below this.
-constexpr double kTrajectoryTolerance = 1e-9;
+using testing::CommittedPlant;
+// ClosedLoop against the simulator (tests/test_support.h).
+constexpr double kTrajectoryTolerance = testing::kClosedLoopTrajectoryTolerance;
 // G and S are sums of t terms of size |Z|^2: compared relative to their norm.
 constexpr double kSumRelTolerance = 1e-9;
 
 Problem StudentTExample() {
-  std::string text = testing::Slurp(kPlants + "example.toml");
-  const std::string from = "law = \"gaussian\"";
-  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
-  return ParsePlantToml(text, "student-t.toml");
+  return ParsePlantToml(testing::StudentTExampleText(), "student-t.toml");
 }
 
 // The simulator's trajectory of `trial` up to `horizon`.
@@ -52,7 +45,7 @@ bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 
 TEST_CASE("ContinuedFromAReplayedStateItFollowsTheSimulatorsTrajectory",
           "[alg:control-algorithm][eqn:parameter-estimate]") {
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   constexpr std::uint64_t kSeed = 7;
   constexpr std::int64_t kTrial = 3;
   constexpr int kSteps = 5;
@@ -82,7 +75,7 @@ TEST_CASE("SteppedFromTheStartItRebuildsTheReplayedState", "[alg:control-algorit
   // From X_0 on trial 2's own stream, 40 steps give (to rounding) the state
   // ClosedLoopStateAt rebuilds from the simulator's trajectory: X, the sums G and S
   // and the current block's u-bar.
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   constexpr std::uint64_t kSeed = 5;
   constexpr std::int64_t kTrial = 2;
   constexpr std::int64_t kT = 40;
@@ -115,7 +108,7 @@ TEST_CASE("StudentTDisturbancesAreDrawnAsTheSimulatorDrawsThem", "[assump:distur
 }
 
 TEST_CASE("TheSameStateAndStreamGiveTheSameBits", "[alg:control-algorithm]") {
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   const ClosedLoopState start = ClosedLoopStateAt(problem, 3, 0, 17);
   const ClosedLoop a(problem), b(problem);
   ClosedLoopState sa = start, sb = start;
@@ -129,7 +122,7 @@ TEST_CASE("TheSameStateAndStreamGiveTheSameBits", "[alg:control-algorithm]") {
 TEST_CASE("RefusesALawItDoesNotDrawInsteadOfDrawingAnother", "[assump:exciting-noise]") {
   // Only a cast makes a value outside the enums (lib/noise_law.h); the simulator's
   // draws (sim::NoiseDrawsOf) refuse it in every entry point.
-  Problem problem = LoadPlantFile(kPlants + "example.toml");
+  Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   problem.v_law = static_cast<ExcitationLaw>(7);
   CHECK_THROWS_MATCHES(ClosedLoop(problem), InputError,
                        Catch::Message("ClosedLoop: excitation law '?' is not simulated (only "
@@ -140,7 +133,7 @@ TEST_CASE("RefusesALawItDoesNotDrawInsteadOfDrawingAnother", "[assump:exciting-n
   CHECK_THROWS_MATCHES(Simulate(problem, o), InputError,
                        Catch::Message("Simulate: excitation law '?' is not simulated (only "
                                       "uniform-ball)"));
-  problem = LoadPlantFile(kPlants + "example.toml");
+  problem = LoadPlantFile(CommittedPlant("example.toml"));
   problem.w_law = static_cast<DisturbanceLaw>(7);
   CHECK_THROWS_MATCHES(Simulate(problem, o), InputError,
                        Catch::Message("Simulate: disturbance law '?' is not simulated"));
