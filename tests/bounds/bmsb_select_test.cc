@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
+#include <optional>
 #include <string>
 
 #include <catch2/catch.hpp>
@@ -24,18 +24,11 @@
 namespace boundcheck::bounds {
 namespace {
 
-const std::string kPlants = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/";
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::CommittedPlant;
 
 // The text of a committed plant file with one exact substring replaced.
 std::string Edited(const std::string& file, const std::string& from, const std::string& to) {
-  std::string text = ReadText(kPlants + file);
+  std::string text = testing::Slurp(CommittedPlant(file));
   const auto at = text.find(from);
   REQUIRE(at != std::string::npos);
   return text.replace(at, from.size(), to);
@@ -47,12 +40,34 @@ Problem Parse(const std::string& text, const std::string& name) {
 
 // The BMSB table of a committed plant file replaced by `table`.
 std::string WithBmsb(const std::string& file, const std::string& table) {
-  std::string text = ReadText(kPlants + file);
+  std::string text = testing::Slurp(CommittedPlant(file));
   const auto from = text.find("\n[bmsb]\n");
   const auto to = text.find("\n[bound]\n");
   REQUIRE(from != std::string::npos);
   REQUIRE(to != std::string::npos);
   return text.replace(from + 1, to - from, "[bmsb]\n" + table + "\n");
+}
+
+// A committed plant file that certifies its own BMSB constants: its [bmsb] table
+// is `certify = true` and KEYS (the target and its tau), parsed as NAME.toml.
+Problem CertifyingPlant(const std::string& file, const std::string& keys, const std::string& name) {
+  return Parse(WithBmsb(file, "certify = true\n" + keys), name);
+}
+
+// The quantities of PROBLEM, whose BMSB constants the selection chose.
+Quantities SelectedQuantities(const Problem& problem) {
+  Quantities q = ComputeQuantities(problem);
+  REQUIRE(q.bmsb_selection.has_value());
+  return q;
+}
+
+// The selection minimised TARGET, and its value is DOWNSTREAM, the quantity the
+// rest of the product reads, to the bit.
+void CheckSelectedTargetIs(const Quantities& q, BmsbTarget target,
+                           const std::optional<double>& downstream) {
+  CHECK(q.bmsb_selection->target == target);
+  REQUIRE(downstream.has_value());
+  CHECK(q.bmsb_selection->target_value == *downstream);
 }
 
 const AssumptionStatus& Assumption(const Quantities& q, const std::string& id) {
@@ -72,7 +87,7 @@ BmsbTargetContext ContextOf(const Problem& problem, const Quantities& q) {
 }
 
 TEST_CASE("CertifiedPlantUsesTheCertificateAtTheChosenConstants", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
   const Quantities q = ComputeQuantities(problem);
   REQUIRE(q.bmsb_source == "certified");
   REQUIRE(q.bmsb_selection.has_value());
@@ -107,9 +122,8 @@ TEST_CASE("CertifiedPlantUsesTheCertificateAtTheChosenConstants", "[assump:bmsb]
 }
 
 TEST_CASE("SelectionImprovesTheTargetOverFixedChoices", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example-certified.toml");
-  const Quantities q = ComputeQuantities(problem);
-  REQUIRE(q.bmsb_selection.has_value());
+  const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
+  const Quantities q = SelectedQuantities(problem);
   const BmsbTargetContext ctx = ContextOf(problem, q);
   const double chosen = q.bmsb_selection->target_value;
   // Fixed choices: the design note's example, small gammas, and the hand-given
@@ -130,7 +144,7 @@ TEST_CASE("SelectionImprovesTheTargetOverFixedChoices", "[assump:bmsb]") {
 }
 
 TEST_CASE("TargetValueIsInfiniteWhereTheCertificateGivesNothing", "[assump:bmsb]") {
-  const Problem problem = LoadPlantFile(kPlants + "example.toml");
+  const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   BmsbTargetContext ctx;
   ctx.base.n = 2;
   ctx.base.m = 1;
@@ -155,28 +169,16 @@ TEST_CASE("TargetValueIsInfiniteWhereTheCertificateGivesNothing", "[assump:bmsb]
 }
 
 TEST_CASE("Tau0PrimeTargetIsTheDownstreamValue", "[assump:bmsb]") {
-  {
-    const Problem problem = Parse(
-        WithBmsb("example.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "tau0");
-    const Quantities q = ComputeQuantities(problem);
-    REQUIRE(q.bmsb_selection.has_value());
-    CHECK(q.bmsb_selection->target == BmsbTarget::kTau0Prime);
-    REQUIRE(q.tau0_prime_approx.has_value());
-    CHECK(q.bmsb_selection->target_value == *q.tau0_prime_approx);
-    CHECK(*q.bmsb_selection->epsilon == *q.epsilon);
-  }
+  const Quantities q =
+      SelectedQuantities(CertifyingPlant("example.toml", "target = \"tau0_prime\"\n", "tau0"));
+  CheckSelectedTargetIs(q, BmsbTarget::kTau0Prime, q.tau0_prime_approx);
+  CHECK(*q.bmsb_selection->epsilon == *q.epsilon);
 }
 
 TEST_CASE("BoundTargetAtTauZeroIsTheDownstreamSupremum", "[assump:bmsb]") {
-  {
-    const Problem problem = Parse(
-        WithBmsb("example.toml", "certify = true\ntarget = \"bound\"\n"), "bound");
-    const Quantities q = ComputeQuantities(problem);
-    REQUIRE(q.bmsb_selection.has_value());
-    CHECK(q.bmsb_selection->target == BmsbTarget::kBound);
-    REQUIRE(q.bound_sup.has_value());
-    CHECK(q.bmsb_selection->target_value == *q.bound_sup);  // tau = 0: the supremum
-  }
+  const Quantities q =
+      SelectedQuantities(CertifyingPlant("example.toml", "target = \"bound\"\n", "bound"));
+  CheckSelectedTargetIs(q, BmsbTarget::kBound, q.bound_sup);  // tau = 0: the supremum
 }
 
 TEST_CASE("BoundTargetIsTakenAtTheRequestedTau", "[assump:bmsb]") {
@@ -185,11 +187,9 @@ TEST_CASE("BoundTargetIsTakenAtTheRequestedTau", "[assump:bmsb]") {
   // The selection evaluates the bound from StabilityBoundParts, TheoremBoundAt from
   // the rounded ln lambda of Quantities: equal up to a few ulp of tau ln lambda.
   constexpr double kRoundingTolerance = 1e-12;
-  const Problem problem = Parse(
-      WithBmsb("example.toml", "certify = true\ntarget = \"bound\"\ntarget_tau = 1e19\n"),
-      "bound-tau");
-  const Quantities q = ComputeQuantities(problem);
-  REQUIRE(q.bmsb_selection.has_value());
+  const Problem problem =
+      CertifyingPlant("example.toml", "target = \"bound\"\ntarget_tau = 1e19\n", "bound-tau");
+  const Quantities q = SelectedQuantities(problem);
   CHECK(q.bmsb_selection->target_tau == kTau);
   const auto at = TheoremBoundAt(q, problem.delta, kTau);
   REQUIRE(at.has_value());
@@ -198,10 +198,8 @@ TEST_CASE("BoundTargetIsTakenAtTheRequestedTau", "[assump:bmsb]") {
 }
 
 TEST_CASE("TargetsNeedingEpsilonFallBackToT0WhenAssumption3Fails", "[assump:bmsb]") {
-  const Problem problem = Parse(
-      WithBmsb("paper-plant-1.toml", "certify = true\ntarget = \"tau0_prime\"\n"), "p1");
-  const Quantities q = ComputeQuantities(problem);
-  REQUIRE(q.bmsb_selection.has_value());
+  const Quantities q =
+      SelectedQuantities(CertifyingPlant("paper-plant-1.toml", "target = \"tau0_prime\"\n", "p1"));
   CHECK(q.bmsb_selection->requested == BmsbTarget::kTau0Prime);
   CHECK(q.bmsb_selection->target == BmsbTarget::kT0);
   CHECK_FALSE(q.bmsb_selection->fallback_note.empty());
@@ -244,7 +242,7 @@ using testing::Run;
 Run Execute(const std::string& args) { return testing::RunBoundcheck(args); }
 
 TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
-  const Run run = Execute("bounds --json " + kPlants + "example-certified.toml");
+  const Run run = Execute("bounds --json " + CommittedPlant("example-certified.toml"));
   REQUIRE(run.rc == 0);
   const auto j = nlohmann::json::parse(run.out);
   const auto& b = j.at("bmsb");
