@@ -1,12 +1,16 @@
 #pragma once
 // Helpers shared by the check tests (tests/checks/): the plants they run the
-// checks on and the context that sets each test file's seed and effort.
+// checks on, the context that sets each test file's seed and effort, the rows
+// of their tables of checks and what a deterministic check's verdict must say.
+#include <catch2/catch.hpp>
+
 #include <cstdint>
 #include <string>
 
 #include <Eigen/Dense>
 
 #include "checks/check.h"
+#include "checks/matrix_lemma_checks.h"
 #include "lib/plant_file.h"
 #include "lib/problem.h"
 
@@ -45,6 +49,44 @@ inline checks::CheckContext TestContext(const Problem* problem, std::uint64_t se
   ctx.seed = seed;
   ctx.size_scale = size_scale;
   return ctx;
+}
+
+// A check as the test tables hold it (the registry's checks/registry.h keeps a
+// std::function; the tests name the check functions themselves).
+using CheckFn = checks::CheckResult (*)(const checks::CheckContext&);
+
+// A row of a test's table of checks: the paper label a check reports as its
+// claim, and the check.
+struct LabelledCheck {
+  const char* label;
+  CheckFn run;
+};
+
+// The verdict of a deterministic (adversarial-search) check that found no
+// violation: PASS under LABEL, with no violating point, after more than 1000
+// evaluations. Several bounds are attained: slack 1 up to rounding.
+inline void CheckDeterministicPass(const checks::CheckResult& r, const std::string& label) {
+  CHECK(r.claim == label);
+  CHECK(r.kind == checks::ClaimKind::kDeterministic);
+  CHECK(r.verdict == checks::Verdict::kPass);
+  CHECK(r.violations == 0);
+  CHECK(r.slack >= 1.0 - checks::kDeterministicRelativeTolerance);
+  CHECK(r.trials > 1000);
+  CHECK(!r.violating_point.has_value());
+}
+
+// The verdict of a deterministic check whose bound was scaled by FACTOR below
+// the worst case its search finds: FAIL, with the violating point, its note and
+// the violating trials.
+inline void CheckDeterministicFailure(const checks::CheckResult& r, double factor) {
+  CHECK(r.verdict == checks::Verdict::kFail);
+  CHECK(r.violations > 0);
+  CHECK(r.perturb_factor == factor);
+  CHECK(r.slack < 1.0);
+  CHECK(r.observed > r.bound);
+  REQUIRE(r.violating_point.has_value());
+  CHECK(!r.violating_point_note.empty());
+  CHECK(!r.violation_trials.empty());
 }
 
 }  // namespace boundcheck::testing

@@ -43,13 +43,10 @@ CheckContext TestContext(const Problem* problem) {
   return testing::TestContext(problem, 23, kTestSizeScale);
 }
 
-using CheckFn = CheckResult (*)(const CheckContext&);
+using testing::CheckFn;
+using testing::LabelledCheck;
 
-struct AdversarialCase {
-  const char* label;
-  CheckFn run;
-};
-const AdversarialCase kAdversarialCases[] = {
+const LabelledCheck kAdversarialCases[] = {
     {kControlErrorSimplifiedLabel, CheckControlErrorSimplified},
     {kControlErrorLabel, CheckControlError},
     {kMatrixPowerLabel, CheckMatrixPowerLemma},
@@ -60,19 +57,13 @@ TEST_CASE("AdversarialChecksPassOnTheExamplePlantAScalarPlantAndWithoutAPlant",
           "[checks][lemma:control-error-simplified][lemma:control-error]"
           "[lemma:perturb-bound-matrix-power][lemma:perturb-matrix-power-product]") {
   const Problem example = ExamplePlant(), scalar = ScalarPlant();
-  for (const AdversarialCase& c : kAdversarialCases) {
+  for (const LabelledCheck& c : kAdversarialCases) {
     for (const Problem* problem : {&example, &scalar, static_cast<const Problem*>(nullptr)}) {
       INFO(c.label << " on " << (problem ? problem->name : "no plant"));
       const CheckResult r = c.run(TestContext(problem));
-      CHECK(r.claim == c.label);
-      CHECK(r.kind == ClaimKind::kDeterministic);
+      testing::CheckDeterministicPass(r, c.label);
       CHECK(r.applicable);
-      CHECK(r.verdict == Verdict::kPass);
-      CHECK(r.violations == 0);
-      CHECK(r.slack >= 1.0 - kDeterministicRelativeTolerance);
-      CHECK(r.trials > 1000);
       CHECK(r.perturb_factor == 1.0);
-      CHECK(!r.violating_point.has_value());
     }
   }
 }
@@ -81,7 +72,7 @@ TEST_CASE("AdversarialChecksFailWhenTheirBoundIsScaledBelowTheWorstCase",
           "[checks][lemma:control-error-simplified][lemma:control-error]"
           "[lemma:perturb-bound-matrix-power][lemma:perturb-matrix-power-product]") {
   const Problem example = ExamplePlant();
-  for (const AdversarialCase& c : kAdversarialCases) {
+  for (const LabelledCheck& c : kAdversarialCases) {
     INFO(c.label);
     CheckContext ctx = TestContext(&example);
     const CheckResult pass = c.run(ctx);
@@ -89,15 +80,7 @@ TEST_CASE("AdversarialChecksFailWhenTheirBoundIsScaledBelowTheWorstCase",
     // Half of the worst LHS/RHS found: the same (seeded) search finds that point again.
     const double factor = 0.5 / pass.slack;
     ctx.perturb[c.label] = factor;
-    const CheckResult fail = c.run(ctx);
-    CHECK(fail.verdict == Verdict::kFail);
-    CHECK(fail.violations > 0);
-    CHECK(fail.perturb_factor == factor);
-    CHECK(fail.slack < 1.0);
-    CHECK(fail.observed > fail.bound);
-    REQUIRE(fail.violating_point.has_value());
-    CHECK(!fail.violating_point_note.empty());
-    CHECK(!fail.violation_trials.empty());
+    testing::CheckDeterministicFailure(c.run(ctx), factor);
   }
 }
 

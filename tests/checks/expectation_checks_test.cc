@@ -39,12 +39,9 @@ CheckContext TestContext(const Problem* problem) {
   return testing::TestContext(problem, 29, kTestSizeScale);
 }
 
-using CheckFn = CheckResult (*)(const CheckContext&);
-struct ExpectationCase {
-  const char* label;
-  CheckFn run;
-};
-const ExpectationCase kCases[] = {
+using testing::LabelledCheck;
+
+const LabelledCheck kCases[] = {
     {kDriftConditionsLabel, CheckDriftConditions},
     {kMultiStepDriftLabel, CheckMultiStepDriftBound},
 };
@@ -141,25 +138,34 @@ TEST_CASE("MultiStepBoundIsTheGeometricDriftRecursion",
   }
 }
 
-TEST_CASE("ExpectationChecksPassOnTheExamplePlantAndAScalarPlant",
-          "[checks][lemma:stability-deterministic-param][eqn:deterministic-param-bounds]") {
+// Runs BODY(c, p) for every check c of kCases on each plant p, the example plant
+// and the scalar plant, with the check's label and the plant's name in the messages.
+template <class Body>
+void ForEachCheckOnBothPlants(const Body& body) {
   const Problem example = ExamplePlant(), scalar = ScalarPlant();
-  for (const ExpectationCase& c : kCases) {
+  for (const LabelledCheck& c : kCases) {
     for (const Problem* p : {&example, &scalar}) {
       INFO(c.label << " on " << p->name);
-      const CheckResult r = c.run(TestContext(p));
-      CHECK(r.claim == c.label);
-      CHECK(r.kind == ClaimKind::kExpectation);
-      CHECK(r.applicable);
-      CHECK(r.verdict == Verdict::kPass);
-      CHECK(r.p_pass <= r.alpha);
-      CHECK(r.p_fail == 1.0);  // no truncated mean is anywhere near the bound
-      CHECK(r.slack > 1.0);
-      CHECK(r.observed <= r.interval_hi);
-      CHECK(r.interval_lo <= r.observed);
-      CHECK(r.trials > 0);
+      body(c, p);
     }
   }
+}
+
+TEST_CASE("ExpectationChecksPassOnTheExamplePlantAndAScalarPlant",
+          "[checks][lemma:stability-deterministic-param][eqn:deterministic-param-bounds]") {
+  ForEachCheckOnBothPlants([](const LabelledCheck& c, const Problem* p) {
+    const CheckResult r = c.run(TestContext(p));
+    CHECK(r.claim == c.label);
+    CHECK(r.kind == ClaimKind::kExpectation);
+    CHECK(r.applicable);
+    CHECK(r.verdict == Verdict::kPass);
+    CHECK(r.p_pass <= r.alpha);
+    CHECK(r.p_fail == 1.0);  // no truncated mean is anywhere near the bound
+    CHECK(r.slack > 1.0);
+    CHECK(r.observed <= r.interval_hi);
+    CHECK(r.interval_lo <= r.observed);
+    CHECK(r.trials > 0);
+  });
 }
 
 // The paper's plant 1 fails assump:large-sat-level, which these claims do not
@@ -167,7 +173,7 @@ TEST_CASE("ExpectationChecksPassOnTheExamplePlantAndAScalarPlant",
 TEST_CASE("ExpectationChecksApplyToThePapersPlantOne",
           "[checks][lemma:stability-deterministic-param][eqn:deterministic-param-bounds]") {
   const Problem p = sim::Plant1Problem();
-  for (const ExpectationCase& c : kCases) {
+  for (const LabelledCheck& c : kCases) {
     INFO(c.label);
     const CheckResult r = c.run(TestContext(&p));
     CHECK(r.applicable);
@@ -178,22 +184,18 @@ TEST_CASE("ExpectationChecksApplyToThePapersPlantOne",
 
 TEST_CASE("ExpectationChecksFailWhenTheirBoundIsScaledBelowTheMean",
           "[checks][lemma:stability-deterministic-param][eqn:deterministic-param-bounds]") {
-  const Problem example = ExamplePlant(), scalar = ScalarPlant();
-  for (const ExpectationCase& c : kCases) {
-    for (const Problem* p : {&example, &scalar}) {
-      INFO(c.label << " on " << p->name);
-      CheckContext ctx = TestContext(p);
-      const CheckResult pass = c.run(ctx);
-      const double factor = 0.5 / pass.slack;  // half the largest observed mean/bound
-      ctx.perturb[c.label] = factor;
-      const CheckResult fail = c.run(ctx);
-      CHECK(fail.verdict == Verdict::kFail);
-      CHECK(fail.perturb_factor == factor);
-      CHECK(fail.p_fail < fail.alpha);
-      CHECK(fail.interval_lo > fail.bound);
-      CHECK(fail.slack == Approx(0.5).epsilon(1e-12));
-    }
-  }
+  ForEachCheckOnBothPlants([](const LabelledCheck& c, const Problem* p) {
+    CheckContext ctx = TestContext(p);
+    const CheckResult pass = c.run(ctx);
+    const double factor = 0.5 / pass.slack;  // half the largest observed mean/bound
+    ctx.perturb[c.label] = factor;
+    const CheckResult fail = c.run(ctx);
+    CHECK(fail.verdict == Verdict::kFail);
+    CHECK(fail.perturb_factor == factor);
+    CHECK(fail.p_fail < fail.alpha);
+    CHECK(fail.interval_lo > fail.bound);
+    CHECK(fail.slack == Approx(0.5).epsilon(1e-12));
+  });
 }
 
 TEST_CASE("ExpectationChecksAreNotApplicableOutsideTheirAssumptions",
@@ -203,7 +205,7 @@ TEST_CASE("ExpectationChecksAreNotApplicableOutsideTheirAssumptions",
   student.w_dof = 5.0;
   Problem big_A = ScalarPlant();
   big_A.A = Eigen::MatrixXd::Constant(1, 1, 1.1);  // ||A|| > 1 (assump:reachable)
-  for (const ExpectationCase& c : kCases) {
+  for (const LabelledCheck& c : kCases) {
     for (const Problem* p : {&student, &big_A}) {
       INFO(c.label << (p == &student ? " with Student-t W" : " with ||A|| > 1"));
       const CheckResult r = c.run(TestContext(p));
@@ -224,7 +226,7 @@ TEST_CASE("ExpectationChecksAreNotApplicableOutsideTheirAssumptions",
 TEST_CASE("ExpectationChecksAreReproducibleAndIndependentOfThreads",
           "[checks][lemma:stability-deterministic-param][eqn:deterministic-param-bounds]") {
   const Problem p = ExamplePlant();
-  for (const ExpectationCase& c : kCases) {
+  for (const LabelledCheck& c : kCases) {
     INFO(c.label);
     CheckContext ctx = TestContext(&p);
     const CheckResult one = c.run(ctx);
@@ -237,7 +239,7 @@ TEST_CASE("ExpectationChecksAreReproducibleAndIndependentOfThreads",
 }
 
 TEST_CASE("ExpectationChecksAreRegisteredUnderThePapersLabels", "[checks]") {
-  for (const ExpectationCase& c : kCases) {
+  for (const LabelledCheck& c : kCases) {
     const CheckSpec* spec = FindCheck(c.label);
     REQUIRE(spec != nullptr);
     CHECK(spec->kind == ClaimKind::kExpectation);

@@ -45,11 +45,9 @@ CheckContext TestContext(const Problem* problem) {
   return testing::TestContext(problem, 17, kTestSizeScale);
 }
 
-using CheckFn = CheckResult (*)(const CheckContext&);
-
 struct LemmaCase {
   const char* label;
-  CheckFn run;
+  testing::CheckFn run;
   double failing_factor;  // a factor below the lemma's worst LHS/RHS
 };
 
@@ -69,15 +67,7 @@ TEST_CASE("MatrixLemmaChecksPassWithThePapersBounds",
   for (const LemmaCase& c : kCases) {
     for (const Problem* problem : {static_cast<const Problem*>(nullptr), &plant}) {
       INFO(c.label << (problem ? " with the plant" : " without a plant"));
-      const CheckResult r = c.run(TestContext(problem));
-      CHECK(r.claim == c.label);
-      CHECK(r.kind == ClaimKind::kDeterministic);
-      CHECK(r.verdict == Verdict::kPass);
-      CHECK(r.violations == 0);
-      // Several bounds are attained: slack 1 up to rounding.
-      CHECK(r.slack >= 1.0 - kDeterministicRelativeTolerance);
-      CHECK(r.trials > 1000);
-      CHECK(!r.violating_point.has_value());
+      testing::CheckDeterministicPass(c.run(TestContext(problem)), c.label);
     }
   }
 }
@@ -89,15 +79,7 @@ TEST_CASE("MatrixLemmaChecksFailWhenTheirBoundIsScaledDown",
     INFO(c.label);
     CheckContext ctx = TestContext(nullptr);
     ctx.perturb[c.label] = c.failing_factor;
-    const CheckResult r = c.run(ctx);
-    CHECK(r.verdict == Verdict::kFail);
-    CHECK(r.violations > 0);
-    CHECK(r.perturb_factor == c.failing_factor);
-    CHECK(r.slack < 1.0);
-    CHECK(r.observed > r.bound);
-    REQUIRE(r.violating_point.has_value());
-    CHECK(!r.violating_point_note.empty());
-    CHECK(!r.violation_trials.empty());
+    testing::CheckDeterministicFailure(c.run(ctx), c.failing_factor);
   }
 }
 
