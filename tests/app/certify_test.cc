@@ -40,6 +40,13 @@ Run Certify(const std::string& args, const std::string& env = "") {
   return boundcheck::testing::RunBoundcheck("certify " + args, env);
 }
 
+// `certify` of the paper's plant 1 (reports/plants/paper-plant-1.toml, outside the
+// theorem) with OPTIONS, into OUT.
+Run CertifyPaperPlantOne(const std::string& options, const fs::path& out) {
+  return Certify(boundcheck::testing::CommittedPlant("paper-plant-1.toml") + " " + options +
+                 " --out " + out.string());
+}
+
 // The certifiable example plant (reports/plants/example.toml) with a small simulation.
 const std::string kPlant =
     SmallExamplePlant(R"(name = "small")", "trials = 32\nhorizon = 200\nseed = 3\n");
@@ -159,9 +166,7 @@ TEST_CASE("APaperFindingIsShownApartAndNeverChangesTheExitCode", "[certify][cli]
 TEST_CASE("APlantOutsideTheTheoremGivesExitCodeFourAndAReportSayingWhy", "[certify][cli][assump:large-sat-level]") {
   TempDir tmp;
   const fs::path out = tmp / "p1";
-  const Run r = Certify(std::string(BOUNDCHECK_SOURCE_DIR) +
-                        "/reports/plants/paper-plant-1.toml --trials 20 --horizon 100 --no-checks --out " +
-                        out.string());
+  const Run r = CertifyPaperPlantOne("--trials 20 --horizon 100 --no-checks", out);
   INFO(r.out << r.err);
   REQUIRE(r.rc == 4);
   CHECK(r.out.find("NOT CERTIFIED: the theorem does not apply to this plant: "
@@ -180,9 +185,7 @@ TEST_CASE("APlantOutsideTheTheoremGivesExitCodeFourAndAReportSayingWhy", "[certi
 TEST_CASE("UncontrolledRunSkipsChecksAndTheBoundFiguresButSaysSo", "[certify][cli]") {
   TempDir tmp;
   const fs::path out = tmp / "p1u";
-  const Run r = Certify(std::string(BOUNDCHECK_SOURCE_DIR) +
-                        "/reports/plants/paper-plant-1.toml --trials 20 --horizon 300 --uncontrolled --out " +
-                        out.string());
+  const Run r = CertifyPaperPlantOne("--trials 20 --horizon 300 --uncontrolled", out);
   INFO(r.out << r.err);
   REQUIRE(r.rc == 4);
   const std::string md = Slurp(out / "report.md");

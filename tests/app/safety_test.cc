@@ -51,6 +51,17 @@ std::string Plant(const std::string& name_line) {
 
 const std::string kFast = " --no-checks --threads 1 ";
 
+// TEXT with the first occurrence of FROM replaced by TO.
+std::string Replaced(std::string text, const std::string& from, const std::string& to) {
+  return text.replace(text.find(from), from.size(), to);
+}
+
+// Writes the plant-file text PLANT as p.toml in TMP and returns its path.
+std::string WritePlant(const TempDir& tmp, const std::string& plant) {
+  WriteFile(tmp / "p.toml", plant);
+  return (tmp / "p.toml").string();
+}
+
 // TOML basic-string text of `s` (backslashes and quotes escaped).
 std::string TomlString(const std::string& s) {
   std::string out = "\"";
@@ -408,10 +419,9 @@ TEST_CASE("SummaryOverAHostileReportFolderRunsNothingAndNamesTheKey", "[safety][
 TEST_CASE("ANonFiniteSimulationExitsThreeNamingTrialTimeAndReplay", "[safety][nonfinite]") {
   TempDir tmp;
   // An unstable uncontrolled plant: |X_t| overflows to inf after ~800 steps.
-  std::string plant = Plant("name = \"blowup\"");
-  plant.replace(plant.find("[[0.5657, 0.5657], [-0.5657, 0.5657]]"), 37, "[[1.5, 0.5657], [-0.5657, 1.5]]");
-  WriteFile(tmp / "p.toml", plant);
-  const std::string p = (tmp / "p.toml").string();
+  const std::string p =
+      WritePlant(tmp, Replaced(Plant("name = \"blowup\""), "[[0.5657, 0.5657], [-0.5657, 0.5657]]",
+                               "[[1.5, 0.5657], [-0.5657, 1.5]]"));
   for (const std::string& command :
        {"simulate " + p + " --uncontrolled --horizon 3000", "simulate " + p + " --uncontrolled --horizon 3000 --json",
         "certify " + p + " --uncontrolled --horizon 3000 --out " + (tmp / "rep").string()}) {
@@ -438,8 +448,7 @@ TEST_CASE("ANonFiniteSimulationExitsThreeNamingTrialTimeAndReplay", "[safety][no
 
 TEST_CASE("OutOfRangeAndContradictoryOptionsExitTwoWithTheReason", "[safety][cli]") {
   TempDir tmp;
-  WriteFile(tmp / "p.toml", Plant("name = \"p\""));
-  const std::string p = (tmp / "p.toml").string();
+  const std::string p = WritePlant(tmp, Plant("name = \"p\""));
   const std::string out = " --out " + (tmp / "rep").string();
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"simulate " + p + " --seed -1", "--seed: '-1' is not an integer in [0, 2^64 - 1]"},
@@ -484,10 +493,8 @@ TEST_CASE("OutOfRangeAndContradictoryOptionsExitTwoWithTheReason", "[safety][cli
 
 TEST_CASE("TooMuchMemoryIsRefusedUpFrontNamingTheKey", "[safety][limits]") {
   TempDir tmp;
-  std::string plant = Plant("name = \"p\"");
-  plant.replace(plant.find("trials = 16"), 11, "trials = 1000000000000");
-  WriteFile(tmp / "p.toml", plant);
-  const std::string p = (tmp / "p.toml").string();
+  const std::string p =
+      WritePlant(tmp, Replaced(Plant("name = \"p\""), "trials = 16", "trials = 1000000000000"));
   for (const std::string& command : {"simulate " + p, "certify " + p + " --no-checks --out " + (tmp / "rep").string()}) {
     const Run r = Boundcheck(command);
     INFO(command << ": " << r.out << r.err);
@@ -514,8 +521,7 @@ TEST_CASE("APlantFileThatIsADeviceOrAPipeIsRefusedNotReadForever", "[safety][lim
 
 TEST_CASE("BoundsShowsWhichPartRunsOffATerminalAndNothingOnStdout", "[safety][limits][progress]") {
   TempDir tmp;
-  WriteFile(tmp / "p.toml", Plant("name = \"p\""));
-  const std::string p = (tmp / "p.toml").string();
+  const std::string p = WritePlant(tmp, Plant("name = \"p\""));
   const Run quiet = Boundcheck("bounds " + p + " --json", "BOUNDCHECK_PROGRESS=off");
   const Run shown = Boundcheck("bounds " + p + " --json", "BOUNDCHECK_PROGRESS_SECONDS=0");
   INFO(shown.err);

@@ -140,22 +140,31 @@ NoiseMethodOptions Forced(NoiseMethod method) {
   return options;
 }
 
-// Plain Monte Carlo of ln E e^{|L Z|}, Z ~ N(0, I): (log of mean, standard error of the log).
-std::pair<double, double> MonteCarloGaussian(const Eigen::MatrixXd& L, int samples,
-                                             std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal;
+// Plain Monte Carlo of ln E e^{N} over SAMPLES draws N = draw() (each draw a fresh
+// norm): (log of mean, standard error of the log).
+template <class Draw>
+std::pair<double, double> MonteCarloLogMeanExp(int samples, Draw draw) {
   double sum = 0.0, sum2 = 0.0;
-  Eigen::VectorXd z(L.cols());
   for (int i = 0; i < samples; ++i) {
-    for (Eigen::Index j = 0; j < z.size(); ++j) z(j) = normal(rng);
-    const double v = std::exp((L * z).norm());
+    const double v = std::exp(draw());
     sum += v;
     sum2 += v * v;
   }
   const double mean = sum / samples;
   const double var = (sum2 / samples - mean * mean) * samples / (samples - 1.0);
   return {std::log(mean), std::sqrt(var / samples) / mean};
+}
+
+// Plain Monte Carlo of ln E e^{|L Z|}, Z ~ N(0, I): (log of mean, standard error of the log).
+std::pair<double, double> MonteCarloGaussian(const Eigen::MatrixXd& L, int samples,
+                                             std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd z(L.cols());
+  return MonteCarloLogMeanExp(samples, [&] {
+    for (Eigen::Index j = 0; j < z.size(); ++j) z(j) = normal(rng);
+    return (L * z).norm();
+  });
 }
 
 // Plain Monte Carlo of ln E e^{|R S|}, S stacked of kappa uniform m-balls of radius C
@@ -166,8 +175,7 @@ std::pair<double, double> MonteCarloBall(const Eigen::MatrixXd& R, int m, double
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   const int kappa = static_cast<int>(R.cols()) / m;
   Eigen::VectorXd s(R.cols());
-  double sum = 0.0, sum2 = 0.0;
-  for (int i = 0; i < samples; ++i) {
+  return MonteCarloLogMeanExp(samples, [&] {
     for (int j = 0; j < kappa; ++j) {
       Eigen::VectorXd b(m);
       do {
@@ -175,13 +183,8 @@ std::pair<double, double> MonteCarloBall(const Eigen::MatrixXd& R, int m, double
       } while (b.squaredNorm() > 1.0);
       s.segment(j * m, m) = C * b;
     }
-    const double v = std::exp((R * s).norm());
-    sum += v;
-    sum2 += v * v;
-  }
-  const double mean = sum / samples;
-  const double var = (sum2 / samples - mean * mean) * samples / (samples - 1.0);
-  return {std::log(mean), std::sqrt(var / samples) / mean};
+    return (R * s).norm();
+  });
 }
 
 // The paper's Section 5 plants (kappa = 2, W ~ N(0, I), C = 0.4, U_max = 1).

@@ -105,25 +105,28 @@ TEST_CASE("RotationPlantSatisfiesReachabilityIdentities",
   CHECK_FALSE(r.A_singular);
 }
 
+// What ComputeReachability reports for a reachable (A, B) with A singular
+// (ERRATA F5): A flagged, and g = R^dagger A^kappa singular with it.
+void CheckReachableWithSingularA(const Reachability& r) {
+  CHECK(r.reachable);
+  CHECK(r.A_singular);
+  CHECK(r.sigma_min_g == 0.0);
+}
+
 TEST_CASE("SingularAIsReportedWithZeroSigmaMinOfG", "[assump:reachable][eqn:control-strategy]") {
   // ERRATA F5: A nilpotent, (A, B) reachable in 2 steps, A^2 = 0 so g = 0.
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2, 2), B(2, 1);
   A(0, 1) = 1.0;
   B << 0.0, 1.0;
   const Reachability r = ComputeReachability(A, B, 2);
-  CHECK(r.reachable);
-  CHECK(r.A_singular);
+  CheckReachableWithSingularA(r);
   CHECK(r.sigma_min_A == 0.0);
-  CHECK(r.sigma_min_g == 0.0);
   // A singular but A^kappa nonzero: still sigma_min(g) = 0, and A nonsingular
   // nearby is not flagged.
   Eigen::MatrixXd A2 = Eigen::MatrixXd::Zero(2, 2), B2(2, 1);
   A2(0, 0) = 0.5;
   B2 << 1.0, 1.0;
-  const Reachability r2 = ComputeReachability(A2, B2, 2);
-  CHECK(r2.reachable);
-  CHECK(r2.A_singular);
-  CHECK(r2.sigma_min_g == 0.0);
+  CheckReachableWithSingularA(ComputeReachability(A2, B2, 2));
   A2(1, 1) = 1e-6;
   CHECK_FALSE(ComputeReachability(A2, B2, 2).A_singular);
   CHECK(ComputeReachability(A2, B2, 2).sigma_min_g > 0.0);

@@ -214,6 +214,25 @@ Eigen::MatrixXd RandomOrthogonal(int d, std::int64_t trial) {
   return Eigen::HouseholderQR<Eigen::MatrixXd>(M).householderQ();
 }
 
+// Lane l of an R x C matrix of packs, as a matrix.
+template <int R, int C>
+Eigen::MatrixXd LaneMatrix(const Pd (&packs)[R][C], int l) {
+  Eigen::MatrixXd out(R, C);
+  for (int i = 0; i < R; ++i) {
+    for (int j = 0; j < C; ++j) out(i, j) = Lanes(packs[i][j])[l];
+  }
+  return out;
+}
+
+// The verdict of a certificate (fast path taken or not) on a lane whose condition
+// bound is COND, against the certificate's LIMIT: a clearly good lane
+// (cond < limit / 2) is taken, a clearly bad one (cond > 2 limit) rejected; in
+// between, either.
+void CheckCertificateVerdict(bool fast, double cond, double limit) {
+  if (cond < 0.5 * limit) CHECK(fast);
+  if (cond > 2.0 * limit) CHECK(!fast);
+}
+
 // Lane l: G = Q diag(lambda) Q^T with lambda from 1 down to 10^(-l * step),
 // S = theta G + a small residual; then the fast estimate against EstimateTheta.
 template <int N, int M, int K>
@@ -245,18 +264,14 @@ void CheckFastEstimate(double decades_per_lane) {
   for (int l = 0; l < L; ++l) {
     const double cond_bound = Gs[l].trace() * Gs[l].inverse().trace();
     const bool fast = (ok >> l) & 1u;
-    if (cond_bound < 0.5 * FastGramConditionBound(D, t)) CHECK(fast);
-    if (cond_bound > 2.0 * FastGramConditionBound(D, t)) CHECK(!fast);
+    CheckCertificateVerdict(fast, cond_bound, FastGramConditionBound(D, t));
     if (!fast) {
       ++rejected;
       continue;
     }
     ++accepted;
     const ThetaEstimate exact = EstimateTheta(Gs[l], Ss[l], t);
-    Eigen::MatrixXd mine(N, D);
-    for (int i = 0; i < N; ++i) {
-      for (int j = 0; j < D; ++j) mine(i, j) = Lanes(th[i][j])[l];
-    }
+    const Eigen::MatrixXd mine = LaneMatrix(th, l);
     CHECK((mine - exact.theta).norm() <= kSolveRelTolPerCond * cond_bound * exact.theta.norm());
     // lambda_min(G) >= lam = 1 / tr(G^{-1}) >= lambda_min(G) / d, up to the
     // eigen-solver's absolute error (a few eps lambda_max) and the relative
@@ -306,18 +321,14 @@ void CheckFastGain(double decades_per_lane) {
     const Eigen::MatrixXd R = ReachabilityMatrix(As[l], Bs[l], K);
     const double cond_bound = R.norm() * PseudoInverse(R).norm();  // Frobenius norms
     const bool fast = (ok >> l) & 1u;
-    if (cond_bound < 0.5 * kFastReachConditionLimit) CHECK(fast);
-    if (cond_bound > 2.0 * kFastReachConditionLimit) CHECK(!fast);
+    CheckCertificateVerdict(fast, cond_bound, kFastReachConditionLimit);
     if (!fast) {
       ++rejected;
       continue;
     }
     ++accepted;
     const Eigen::MatrixXd exact = DeadbeatGain(As[l], Bs[l], K);
-    Eigen::MatrixXd mine(P, N);
-    for (int p = 0; p < P; ++p) {
-      for (int j = 0; j < N; ++j) mine(p, j) = Lanes(gain[p][j])[l];
-    }
+    const Eigen::MatrixXd mine = LaneMatrix(gain, l);
     CHECK((mine - exact).norm() <= kSolveRelTolPerCond * cond_bound * exact.norm());
   }
   CHECK(accepted >= 4);
@@ -384,8 +395,7 @@ void CheckFewSamplesEstimate(double decades_per_lane) {
     for (int l = 0; l < L; ++l) {
       CAPTURE(l, conds[l]);
       const bool fast = (ok >> l) & 1u;
-      if (conds[l] < 0.5 * FastGramConditionBound(D, t)) CHECK(fast);
-      if (conds[l] > 2.0 * FastGramConditionBound(D, t)) CHECK(!fast);
+      CheckCertificateVerdict(fast, conds[l], FastGramConditionBound(D, t));
       const ThetaEstimate exact = EstimateTheta(Gs[l], Ss[l], t);
       if (l == L - 1 || (l == L - 2 && t >= 2)) {
         CHECK(!fast);  // dependent samples: the exact routine decides
@@ -397,10 +407,7 @@ void CheckFewSamplesEstimate(double decades_per_lane) {
       }
       ++accepted;
       CHECK(exact.rank == t);  // the rank tolerance's rule agrees with the certificate
-      Eigen::MatrixXd mine(N, D);
-      for (int i = 0; i < N; ++i) {
-        for (int j = 0; j < D; ++j) mine(i, j) = Lanes(th[i][j])[l];
-      }
+      const Eigen::MatrixXd mine = LaneMatrix(th, l);
       CHECK((mine - exact.theta).norm() <= kSolveRelTolPerCond * conds[l] * exact.theta.norm());
       CHECK(Lanes(lam)[l] == 0.0);  // G_t is singular
     }
