@@ -18,8 +18,6 @@ namespace boundcheck::checks {
 namespace {
 
 using testing::CommittedPlant;
-// The continuation (sim::ClosedLoop) against the simulator (tests/test_support.h).
-constexpr double kTrajectoryTolerance = testing::kClosedLoopTrajectoryTolerance;
 // The search normalises its directions by one division: a few ulp off 1.
 constexpr double kUnitNormTolerance = 1e-12;
 
@@ -63,8 +61,8 @@ TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[a
     for (int i = 0; i < kSteps; ++i) {
       const Eigen::VectorXd z = loop.Step(state, stream);
       const sim::StepRecord& r = recorder.steps[static_cast<std::size_t>(kJ + i)];
-      CHECK((z.head(2) - r.x).norm() <= kTrajectoryTolerance);
-      CHECK((z.tail(1) - r.u).norm() <= kTrajectoryTolerance);
+      CHECK((z.head(2) - r.x).norm() <= testing::kClosedLoopTrajectoryTolerance);
+      CHECK((z.tail(1) - r.u).norm() <= testing::kClosedLoopTrajectoryTolerance);
     }
   }
 }
