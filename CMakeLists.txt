@@ -207,7 +207,15 @@ foreach(layer lib bounds checks app)
   if(layer_tests)
     add_executable(test_${layer} ${layer_tests} $<TARGET_OBJECTS:boundcheck_catch_main>)
     target_link_libraries(test_${layer} PRIVATE ${BOUNDCHECK_TEST_LIBRARY_${layer}} Catch2::Catch2)
-    boundcheck_precompile(test_${layer} <catch2/catch.hpp>)
+    # One precompiled header for the four test executables: test_lib makes it and the
+    # others reuse it (their flags differ only in macros and include paths the header
+    # does not use, -DNLOPT_DLL and HDF5's; GCC's -Winvalid-pch, on, would say if it
+    # were refused). A precompiled header costs 50-100 CPU-s; CI has two cores.
+    if(layer STREQUAL "lib")
+      boundcheck_precompile(test_lib <catch2/catch.hpp>)
+    elseif(BOUNDCHECK_PCH)
+      target_precompile_headers(test_${layer} REUSE_FROM test_lib)
+    endif()
     # -O0 after the build type's -O3 (the last -O wins): a fifth less compile time than
     # -O1; the suite ran no slower (the work the tests wait for runs in the libraries).
     target_compile_options(test_${layer} PRIVATE -O0)
