@@ -60,9 +60,9 @@ if(BOUNDCHECK_SANITIZE)
   target_link_options(boundcheck_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Build time (CI has two cores and no compiler cache): each library and test
-# executable precompiles the heavy third-party headers once
-# (cmake/BoundcheckPrecompile.cmake); the command layer (app/), which calls the
+# Build time (CI has two cores and no compiler cache): each library precompiles the
+# heavy third-party headers once (cmake/BoundcheckPrecompile.cmake), and the four test
+# executables share one precompiled header; the command layer (app/), which calls the
 # numerical libraries, is compiled at -O1 (about a third less than -O3) and the test
 # files at -O0; lib, bounds and checks keep the build type's flags (-O2 instead of
 # -O3 saves nothing on the lane kernels); the sanitizer build is -O1 throughout. The
