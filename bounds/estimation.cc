@@ -562,10 +562,6 @@ Quad LogS(const Prepared& P, const Quad& T, const Quad& log_inv_delta) {
   return P.log_c + log_inv_delta + 2 * log(T + 1);
 }
 
-void RequireT(const char* function, const char* label, double T) {
-  RequireFiniteAtLeast(function, "T", T, 1.0, label);
-}
-
 }  // namespace
 
 FailureProbability FailureProbability::FromDelta(double delta) {
@@ -616,7 +612,7 @@ double E(double T, double delta, const EstimationInputs& in) {
 
 double E(double T, FailureProbability delta, const EstimationInputs& in) {
   const Prepared P = Prepare("E", "def:e", in);
-  RequireT("E", "def:e", T);
+  RequireFiniteAtLeast("E", "T", T, 1.0, "def:e");
   const Quad L = FailureProbabilityAccess::LogInvDelta(delta);
   const Quad TQ(T);
   // Radicand of def:e: (T lambda_min)^{-1} (n + N ln(c_p/p) + ln det(s f2 Gamma^{-1}) + ln s).
@@ -627,7 +623,7 @@ double E(double T, FailureProbability delta, const EstimationInputs& in) {
 
 double T0ConditionRhs(double T, FailureProbability delta, const EstimationInputs& in) {
   const Prepared P = Prepare("T0ConditionRhs", "def:T_0", in);
-  RequireT("T0ConditionRhs", "def:T_0", T);
+  RequireFiniteAtLeast("T0ConditionRhs", "T", T, 1.0, "def:T_0");
   const Quad L = FailureProbabilityAccess::LogInvDelta(delta);
   const Quad TQ(T);
   const Quad bracket = 2 * P.N * P.log_cp_over_p + LogDetTerm(P, TQ, L) + LogS(P, TQ, L);

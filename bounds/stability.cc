@@ -24,10 +24,6 @@ void RequireKappa(const char* function, const char* label, int kappa, const Esti
   }
 }
 
-void RequirePositiveEpsilon(const char* function, const char* label, double eps) {
-  RequireFinitePositive(function, "epsilon", eps, label);
-}
-
 void RequireConsistent(const char* function, const char* label, const DriftInputs& drift,
                        const EstimationInputs& estim) {
   if (drift.D != estim.D) {
@@ -87,7 +83,7 @@ double CeilAtLeastOne(double x) { return std::max(1.0, std::ceil(x)); }
 
 ExactCount Tau0PrimeCount(double eps, FailureProbability delta, int kappa,
                           const EstimationInputs& in) {
-  RequirePositiveEpsilon("Tau0Prime", "def:tau_0'", eps);
+  RequireFinitePositive("Tau0Prime", "epsilon", eps, "def:tau_0'");
   RequireKappa("Tau0Prime", "def:tau_0'", kappa, in);
   // The first condition kappa tau >= T_0 is tau >= ceil(T_0/kappa). The second,
   // "e(kappa i) <= eps for all i >= tau", holds for tau exactly on
@@ -130,7 +126,7 @@ double LogK(double eps, FailureProbability delta, int kappa, double norm_x0,
                                  "(theorem:stability-bound-all-epsilon)",
                                  norm_x0, estim.norm_x0));
   }
-  RequirePositiveEpsilon("LogK", "theorem:stability-bound-all-epsilon", eps);
+  RequireFinitePositive("LogK", "epsilon", eps, "theorem:stability-bound-all-epsilon");
   // Per-block exponent of K: ||R|| D + M_Vbar + M_Wbar - ln lambda(eps) (E6).
   const double per_block = WorstCaseGrowthExponent(drift) - LogLambda(drift, eps);
   const ExactCount tau = Tau0PrimeCount(eps, delta, kappa, estim);
@@ -206,7 +202,7 @@ double BoundLimit(double eps, double delta, const DriftInputs& drift) {
 
 BoundTimeConstants BoundTimeStableConstants(double eps, int kappa, const EstimationInputs& in,
                                             ErrataForm form) {
-  RequirePositiveEpsilon("BoundTimeStableConstants", "lemma:bound-time-stable", eps);
+  RequireFinitePositive("BoundTimeStableConstants", "epsilon", eps, "lemma:bound-time-stable");
   RequireKappa("BoundTimeStableConstants", "lemma:bound-time-stable", kappa, in);
   const GammaSpectrum spectrum = GammaSbSpectrum(in);  // validates in
   BoundTimeConstants c;

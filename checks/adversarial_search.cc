@@ -45,38 +45,47 @@ double NloptObjective(unsigned n, const double* x, double* /*grad: derivative-fr
   return std::isfinite(v) ? v : d->non_finite_value;
 }
 
+// One local run from `start`.
+void RefineFrom(const SearchObjective& f, const Eigen::VectorXd& start,
+                const LocalSearchOptions& options) {
+  const auto dim = static_cast<unsigned>(start.size());
+  nlopt::opt opt(options.method == LocalSearchOptions::Method::kSubplex ? nlopt::LN_SBPLX
+                                                                        : nlopt::LN_NELDERMEAD,
+                 dim);
+  if (options.unit_box) {
+    opt.set_lower_bounds(std::vector<double>(dim, -1.0));
+    opt.set_upper_bounds(std::vector<double>(dim, 1.0));
+  }
+  ObjectiveData data{&f, options.non_finite_value};
+  if (options.maximise) {
+    opt.set_max_objective(NloptObjective, &data);
+  } else {
+    opt.set_min_objective(NloptObjective, &data);
+  }
+  opt.set_maxeval(options.max_evaluations);
+  if (options.xtol_rel > 0.0) opt.set_xtol_rel(options.xtol_rel);
+  if (options.ftol_rel > 0.0) opt.set_ftol_rel(options.ftol_rel);
+  opt.set_initial_step(options.initial_step);
+  std::vector<double> x(start.data(), start.data() + start.size());
+  double value = 0.0;
+  try {
+    opt.optimize(x, value);
+  } catch (const std::runtime_error&) {
+    // nlopt::roundoff_limited, nlopt::forced_stop or a failed evaluation: the
+    // objective has kept every point; the next start runs.
+  }
+}
+
 }  // namespace
 
 void RefineFromStarts(const SearchObjective& f, const std::vector<Eigen::VectorXd>& starts,
                       const LocalSearchOptions& options) {
-  for (const Eigen::VectorXd& start : starts) {
-    const auto dim = static_cast<unsigned>(start.size());
-    nlopt::opt opt(options.method == LocalSearchOptions::Method::kSubplex ? nlopt::LN_SBPLX
-                                                                          : nlopt::LN_NELDERMEAD,
-                   dim);
-    if (options.unit_box) {
-      opt.set_lower_bounds(std::vector<double>(dim, -1.0));
-      opt.set_upper_bounds(std::vector<double>(dim, 1.0));
-    }
-    ObjectiveData data{&f, options.non_finite_value};
-    if (options.maximise) {
-      opt.set_max_objective(NloptObjective, &data);
-    } else {
-      opt.set_min_objective(NloptObjective, &data);
-    }
-    opt.set_maxeval(options.max_evaluations);
-    if (options.xtol_rel > 0.0) opt.set_xtol_rel(options.xtol_rel);
-    if (options.ftol_rel > 0.0) opt.set_ftol_rel(options.ftol_rel);
-    opt.set_initial_step(options.initial_step);
-    std::vector<double> x(start.data(), start.data() + start.size());
-    double value = 0.0;
-    try {
-      opt.optimize(x, value);
-    } catch (const std::runtime_error&) {
-      // nlopt::roundoff_limited, nlopt::forced_stop or a failed evaluation: the
-      // objective has kept every point; the next start runs.
-    }
-  }
+  for (const Eigen::VectorXd& start : starts) RefineFrom(f, start, options);
+}
+
+void RefineFromStarts(const SearchObjective& f, const std::vector<SearchPoint>& starts,
+                      const LocalSearchOptions& options) {
+  for (const SearchPoint& start : starts) RefineFrom(f, start.z, options);
 }
 
 }  // namespace boundcheck::checks

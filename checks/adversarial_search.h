@@ -58,5 +58,8 @@ std::vector<SearchPoint> BestUniformSamples(const SearchObjective& f, int dim, P
 // evaluation) ends that run only.
 void RefineFromStarts(const SearchObjective& f, const std::vector<Eigen::VectorXd>& starts,
                       const LocalSearchOptions& options);
+// The same from the points BestUniformSamples kept, in their order.
+void RefineFromStarts(const SearchObjective& f, const std::vector<SearchPoint>& starts,
+                      const LocalSearchOptions& options);
 
 }  // namespace boundcheck::checks

@@ -75,9 +75,7 @@ Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)
     }
     return v;
   };
-  std::vector<Eigen::VectorXd> starts;
-  for (SearchPoint& p : best) starts.push_back(std::move(p.z));
-  RefineFromStarts(tracked, starts,
+  RefineFromStarts(tracked, best,
                    {.method = LocalSearchOptions::Method::kSubplex,
                     .max_evaluations = local,
                     .xtol_rel = kSearchStepTolerance,

@@ -172,12 +172,9 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
     // Random phase: uniform in the box, the best `starts` points kept; then the
     // local phase: Subplex from each, maximising LHS/RHS in the box.
     const SearchObjective ratio = [&eval](const Eigen::VectorXd& z) { return eval(z); };
-    std::vector<Eigen::VectorXd> starts;
-    for (SearchPoint& p :
-         BestUniformSamples(ratio, inst.dimension, rng, budget.random_samples, budget.starts)) {
-      starts.push_back(std::move(p.z));
-    }
-    RefineFromStarts(ratio, starts, LocalSearch(budget));
+    RefineFromStarts(
+        ratio, BestUniformSamples(ratio, inst.dimension, rng, budget.random_samples, budget.starts),
+        LocalSearch(budget));
 
     lines.push_back(fmt::format("{}: worst LHS/RHS = {:.9g} (LHS {:.6g}, RHS {:.6g})", inst.name,
                                 eval.best_ratio(), eval.best_sides().lhs, eval.best_sides().rhs));
