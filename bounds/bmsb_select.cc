@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "bounds/stability.h"
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 
 namespace boundcheck::bounds {
@@ -17,23 +18,18 @@ bool NeedsEpsilon(BmsbTarget target) { return target != BmsbTarget::kT0; }
 
 }  // namespace
 
-const char* ToString(BmsbTarget target) {
-  switch (target) {
-    case BmsbTarget::kT0: return "T0";
-    case BmsbTarget::kTau0Prime: return "tau0_prime";
-    case BmsbTarget::kBound: return "bound";
-  }
-  return "?";
-}
+constexpr auto kTargetNames = MakeEnumNames<BmsbTarget>({{BmsbTarget::kT0, "T0"},
+                                                         {BmsbTarget::kTau0Prime, "tau0_prime"},
+                                                         {BmsbTarget::kBound, "bound"}});
+static_assert(kTargetNames.InOrder());
+
+const char* ToString(BmsbTarget target) { return kTargetNames.Name(target); }
 
 BmsbTarget BmsbTargetFromString(std::string_view text) {
-  if (text == "T0") return BmsbTarget::kT0;
-  if (text == "tau0_prime") return BmsbTarget::kTau0Prime;
-  if (text == "bound") return BmsbTarget::kBound;
-  throw InputError(fmt::format(
-      "BmsbTargetFromString: the target is \"{}\", but must be one of \"T0\", \"tau0_prime\", "
-      "\"bound\" (assump:bmsb)",
-      text));
+  if (const auto target = kTargetNames.Find(text)) return *target;
+  throw InputError(
+      fmt::format("BmsbTargetFromString: the target is \"{}\", but must be one of {} (assump:bmsb)",
+                  text, kTargetNames.List("\"", ", ")));
 }
 
 EstimationInputs EstimationInputsFor(const EstimationInputs& base, int k, double gamma_x,

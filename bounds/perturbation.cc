@@ -10,6 +10,7 @@
 #include <boost/math/tools/toms748_solve.hpp>
 #include <fmt/format.h>
 
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/require.h"
@@ -152,15 +153,11 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
 
 }  // namespace
 
-const char* ToString(Q7Form form) {
-  switch (form) {
-    case Q7Form::kCorrected:
-      return "corrected";
-    case Q7Form::kPrinted:
-      return "printed";
-  }
-  return "unknown";
-}
+constexpr auto kQ7FormNames =
+    MakeEnumNames<Q7Form>({{Q7Form::kCorrected, "corrected"}, {Q7Form::kPrinted, "printed"}});
+static_assert(kQ7FormNames.InOrder());
+
+const char* ToString(Q7Form form) { return kQ7FormNames.Name(form); }
 
 double Q10(double delta, int i, const Eigen::MatrixXd& M1) {
   CheckDelta("Q10", "def:q_10", delta);

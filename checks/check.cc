@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "bounds/quantities.h"
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/json_output.h"
 #include "lib/stats.h"
@@ -20,44 +21,32 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+constexpr auto kKindNames = MakeEnumNames<ClaimKind>({{ClaimKind::kDeterministic, "deterministic"},
+                                                      {ClaimKind::kProbability, "probability"},
+                                                      {ClaimKind::kExpectation, "expectation"}});
+static_assert(kKindNames.InOrder());
+
+constexpr auto kVerdictNames = MakeEnumNames<Verdict>({{Verdict::kPass, "PASS"},
+                                                       {Verdict::kFail, "FAIL"},
+                                                       {Verdict::kInconclusive, "INCONCLUSIVE"},
+                                                       {Verdict::kNotApplicable, "NOT-APPLICABLE"}});
+static_assert(kVerdictNames.InOrder());
+
 }  // namespace
 
-const char* ToString(ClaimKind kind) {
-  switch (kind) {
-    case ClaimKind::kDeterministic: return "deterministic";
-    case ClaimKind::kProbability: return "probability";
-    case ClaimKind::kExpectation: return "expectation";
-  }
-  return "?";
-}
-
-const char* ToString(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kPass: return "PASS";
-    case Verdict::kFail: return "FAIL";
-    case Verdict::kInconclusive: return "INCONCLUSIVE";
-    case Verdict::kNotApplicable: return "NOT-APPLICABLE";
-  }
-  return "?";
-}
+const char* ToString(ClaimKind kind) { return kKindNames.Name(kind); }
+const char* ToString(Verdict verdict) { return kVerdictNames.Name(verdict); }
 
 ClaimKind ClaimKindFromString(std::string_view text) {
-  for (ClaimKind k : {ClaimKind::kDeterministic, ClaimKind::kProbability, ClaimKind::kExpectation}) {
-    if (text == ToString(k)) return k;
-  }
-  throw InputError(fmt::format(
-      "ClaimKindFromString: kind is '{}', but must be deterministic, probability or expectation",
-      text));
+  if (const auto kind = kKindNames.Find(text)) return *kind;
+  throw InputError(fmt::format("ClaimKindFromString: kind is '{}', but must be {}", text,
+                               kKindNames.List()));
 }
 
 Verdict VerdictFromString(std::string_view text) {
-  for (Verdict v : {Verdict::kPass, Verdict::kFail, Verdict::kInconclusive,
-                    Verdict::kNotApplicable}) {
-    if (text == ToString(v)) return v;
-  }
-  throw InputError(fmt::format(
-      "VerdictFromString: verdict is '{}', but must be PASS, FAIL, INCONCLUSIVE or NOT-APPLICABLE",
-      text));
+  if (const auto verdict = kVerdictNames.Find(text)) return *verdict;
+  throw InputError(fmt::format("VerdictFromString: verdict is '{}', but must be {}", text,
+                               kVerdictNames.List()));
 }
 
 struct QuantitiesOnce {

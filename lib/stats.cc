@@ -9,6 +9,7 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <fmt/format.h>
 
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/require.h"
 #include "lib/sim/quantile.h"
@@ -103,14 +104,12 @@ double ClopperPearsonLower(std::int64_t trials, std::int64_t violations, double 
                                          Binomial::clopper_pearson_exact_interval);
 }
 
-const char* ToString(TestOutcome outcome) {
-  switch (outcome) {
-    case TestOutcome::kPass: return "PASS";
-    case TestOutcome::kFail: return "FAIL";
-    case TestOutcome::kInconclusive: return "INCONCLUSIVE";
-  }
-  return "?";
-}
+constexpr auto kOutcomeNames = MakeEnumNames<TestOutcome>({{TestOutcome::kPass, "PASS"},
+                                                           {TestOutcome::kFail, "FAIL"},
+                                                           {TestOutcome::kInconclusive, "INCONCLUSIVE"}});
+static_assert(kOutcomeNames.InOrder());
+
+const char* ToString(TestOutcome outcome) { return kOutcomeNames.Name(outcome); }
 
 ProbabilityTest TestProbabilityClaim(std::int64_t trials, std::int64_t violations, double delta,
                                      double alpha) {

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "app/shard/result_h5.h"
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 
 namespace boundcheck::shard {
@@ -16,22 +17,15 @@ namespace {
 
 constexpr const char* kFormat = "boundcheck-shard";
 
-const char* ToString(PartKind kind) {
-  switch (kind) {
-    case PartKind::kSimulation:
-      return "simulation";
-    case PartKind::kSamples:
-      return "samples";
-    case PartKind::kWhole:
-      return "whole";
-  }
-  return "?";
-}
+constexpr auto kPartKindNames = MakeEnumNames<PartKind>({{PartKind::kSimulation, "simulation"},
+                                                         {PartKind::kSamples, "samples"},
+                                                         {PartKind::kWhole, "whole"}});
+static_assert(kPartKindNames.InOrder());
+
+const char* ToString(PartKind kind) { return kPartKindNames.Name(kind); }
 
 PartKind PartKindFromString(const std::string& text, const std::string& where) {
-  for (PartKind k : {PartKind::kSimulation, PartKind::kSamples, PartKind::kWhole}) {
-    if (text == ToString(k)) return k;
-  }
+  if (const auto kind = kPartKindNames.Find(text)) return *kind;
   throw InputError(fmt::format("{}: part kind '{}' is unknown", where, text));
 }
 

@@ -2,16 +2,21 @@
 
 #include <utility>
 
+#include "lib/enum_names.h"
+
 namespace boundcheck::sim {
 
-const char* ToString(BoundQuantity q) {
-  switch (q) {
-    case BoundQuantity::kStateNorm: return "state_norm";
-    case BoundQuantity::kSubsampledStateNorm: return "subsampled_state_norm";
-    case BoundQuantity::kEstimationError: return "estimation_error";
-  }
-  return "?";
-}
+namespace {
+
+constexpr auto kQuantityNames =
+    MakeEnumNames<BoundQuantity>({{BoundQuantity::kStateNorm, "state_norm"},
+                                  {BoundQuantity::kSubsampledStateNorm, "subsampled_state_norm"},
+                                  {BoundQuantity::kEstimationError, "estimation_error"}});
+static_assert(kQuantityNames.InOrder());
+
+}  // namespace
+
+const char* ToString(BoundQuantity q) { return kQuantityNames.Name(q); }
 
 BoundCurve BoundCurve::FromFunction(std::string name, BoundQuantity quantity, std::int64_t start,
                                     std::function<double(std::int64_t)> b) {

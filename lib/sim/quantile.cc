@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/require.h"
 
@@ -84,13 +85,12 @@ std::size_t InverseEcdfRank(std::size_t n, double p) {
   return std::min(ki, n);
 }
 
-const char* ToString(QuantileDefinition d) {
-  switch (d) {
-    case QuantileDefinition::kInverseEcdf: return "inverse-ecdf (type 1)";
-    case QuantileDefinition::kLinear: return "linear (type 7)";
-  }
-  return "?";
-}
+constexpr auto kDefinitionNames =
+    MakeEnumNames<QuantileDefinition>({{QuantileDefinition::kInverseEcdf, "inverse-ecdf (type 1)"},
+                                       {QuantileDefinition::kLinear, "linear (type 7)"}});
+static_assert(kDefinitionNames.InOrder());
+
+const char* ToString(QuantileDefinition d) { return kDefinitionNames.Name(d); }
 
 std::vector<double> Quantiles(std::span<const double> values, std::span<const double> ps,
                               QuantileDefinition definition) {

@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/engine_internal.h"
@@ -27,24 +28,23 @@
 
 namespace boundcheck::sim {
 
-const char* ToString(Mode mode) {
-  switch (mode) {
-    case Mode::kAlgorithm1: return "algorithm1";
-    case Mode::kUncontrolled: return "uncontrolled";
-    case Mode::kFrozenEstimate: return "frozen-estimate";
-  }
-  return "?";
-}
+namespace {
 
-const char* ToString(Kernel kernel) {
-  switch (kernel) {
-    case Kernel::kAuto: return "auto";
-    case Kernel::kGeneral: return "general";
-    case Kernel::kFixedSize: return "fixed-size";
-    case Kernel::kRuntimeLanes: return "runtime-lanes";
-  }
-  return "?";
-}
+constexpr auto kModeNames = MakeEnumNames<Mode>({{Mode::kAlgorithm1, "algorithm1"},
+                                                 {Mode::kUncontrolled, "uncontrolled"},
+                                                 {Mode::kFrozenEstimate, "frozen-estimate"}});
+static_assert(kModeNames.InOrder());
+
+constexpr auto kKernelNames = MakeEnumNames<Kernel>({{Kernel::kAuto, "auto"},
+                                                     {Kernel::kGeneral, "general"},
+                                                     {Kernel::kFixedSize, "fixed-size"},
+                                                     {Kernel::kRuntimeLanes, "runtime-lanes"}});
+static_assert(kKernelNames.InOrder());
+
+}  // namespace
+
+const char* ToString(Mode mode) { return kModeNames.Name(mode); }
+const char* ToString(Kernel kernel) { return kKernelNames.Name(kernel); }
 
 std::span<const double> Result::StateNormAt(std::size_t g) const {
   return {state_norm.data() + g * static_cast<std::size_t>(count()), static_cast<std::size_t>(count())};

@@ -4,6 +4,7 @@
 #include <limits>
 #include <string>
 
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/require.h"
 
@@ -86,6 +87,28 @@ TEST_CASE("RequireAtLeastAndInRangeForCounts", "[require]") {
   CHECK(MessageOf([] { RequireInRange("F", "kappa", 2, 1, 2); }).empty());
   CHECK(MessageOf([] { RequireInRange("F", "kappa", 3, 1, 2, "def:tau_0'"); }) ==
         "F: kappa is 3, but must be in [1, 2] (def:tau_0')");
+}
+
+enum class Colour { kRed, kGreen, kBlue };
+
+constexpr auto kColourNames = MakeEnumNames<Colour>(
+    {{Colour::kRed, "red"}, {Colour::kGreen, "green"}, {Colour::kBlue, "blue"}});
+static_assert(kColourNames.InOrder());
+static_assert(!MakeEnumNames<Colour>({{Colour::kGreen, "green"}, {Colour::kRed, "red"}}).InOrder());
+static_assert(!MakeEnumNames<Colour>({{Colour::kRed, "red"}, {Colour::kBlue, "blue"}}).InOrder());
+
+TEST_CASE("EnumNames: one table gives the name of a value and the value of a name", "[lib][enum]") {
+  for (const auto& row : kColourNames.rows) {
+    CHECK(std::string(kColourNames.Name(row.value)) == row.name);
+    CHECK(kColourNames.Find(row.name) == row.value);
+  }
+  CHECK(std::string(kColourNames.Name(static_cast<Colour>(3))) == "?");
+  CHECK(std::string(kColourNames.Name(static_cast<Colour>(-1))) == "?");
+  CHECK_FALSE(kColourNames.Find("Red").has_value());
+  CHECK_FALSE(kColourNames.Find("").has_value());
+  CHECK(kColourNames.List() == "red, green or blue");
+  CHECK(kColourNames.List("\"", ", ") == "\"red\", \"green\", \"blue\"");
+  CHECK(MakeEnumNames<Colour>({{Colour::kRed, "red"}}).List() == "red");
 }
 
 }  // namespace
