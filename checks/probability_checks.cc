@@ -77,12 +77,32 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
 // (reports made with --deterministic must not change between runs).
 void Finish(Common& c) { c.result.notes = Join(c.notes, "\n"); }
 
+// The frame of every check of this file: Begin, then body(c) when there is a
+// plant, then Finish. The body fills c.result and c.notes; it may return early.
+template <typename Body>
+CheckResult RunProbabilityClaim(const CheckContext& ctx, const char* label, const char* title,
+                                Body body) {
+  Common c;
+  if (!Begin(ctx, label, title, c)) return c.result;
+  body(c);
+  Finish(c);
+  return c.result;
+}
+
+// The note that lists the required assumptions that fail, when some do.
+void NoteFailing(Common& c, std::string_view suffix = {}) {
+  if (!c.failing.empty()) {
+    c.notes.push_back(fmt::format("NOT-APPLICABLE: {}{}", Join(c.failing, "; "), suffix));
+  }
+}
+
 std::string ReplayCommand(const Problem& problem, std::uint64_t seed, std::int64_t horizon,
                           std::int64_t trials, const char* extra = "") {
-  return fmt::format("replay a violating trial I: boundcheck simulate {} --seed {} --horizon {} "
-                     "--trials {}{} --replay I --trajectory FILE.csv",
-                     problem.source_path.empty() ? "PLANT.toml" : problem.source_path, seed,
-                     horizon, trials, extra);
+  return fmt::format(
+      "replay a violating trial I: boundcheck simulate {} --seed {} --horizon {} "
+      "--trials {}{} --replay I --trajectory FILE.csv",
+      problem.source_path.empty() ? "PLANT.toml" : problem.source_path, seed, horizon, trials,
+      extra);
 }
 
 sim::Options BaseOptions(const CheckContext& ctx, std::uint64_t seed, std::int64_t trials,
@@ -125,6 +145,16 @@ std::string FamilyNote(std::size_t G) {
       "only if every tau passes (intersection-union), p_pass = max_tau p_pass(tau); the "
       "reported row is the tau with the smallest slack, its interval one-sided at alpha/G",
       G);
+}
+
+// Evaluates the per-tau family into c.result; the notes gathered so far come
+// first in the result's notes, then EvaluateTauFamily's own.
+void EvaluateFamily(const CheckContext& ctx, Common& c, const std::vector<TauClaim>& family,
+                    double claimed_delta, ViolationRule rule) {
+  c.result.notes = Join(c.notes, "\n");
+  c.notes.clear();
+  EvaluateTauFamily(c.result, family, claimed_delta, ctx.alpha, rule);
+  c.notes.push_back(c.result.notes);
 }
 
 }  // namespace
@@ -222,254 +252,249 @@ void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family,
 // prop:estim-bound at one fixed T
 // ---------------------------------------------------------------------------
 CheckResult CheckEstimBound(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kEstimBoundLabel,
-             "P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta' at one T (delta' = delta/3)",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const PlantInputs& in = c.in;
-  const double delta = problem.delta;
-  const double delta_prime = delta / 3.0;
-  const double L = std::log(1.0 / delta_prime);
-  std::vector<std::string>& failing = c.failing;
-  std::int64_t T = problem.simulation.horizon;
-  double bound = kNaN;
-  if (in.estimation_ok) {
-    const std::int64_t required = bounds::EstimBoundRequiredT(L, in.estim);
-    c.notes.push_back(fmt::format(
-        "sample-size condition of prop:estim-bound at delta' = {:.6g}: T >= {} (the smallest T "
-        "with T >= (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + ln det(C_1(T)/delta' Gamma^-1)))",
-        delta_prime, required));
-    if (required <= kEstimBoundMaxT) {
-      T = std::max<std::int64_t>(T, required);
-    } else {
-      failing.push_back(fmt::format(
-          "sample-size condition: needs T >= {}, above the simulable cap {}; checked at the "
-          "plant's horizon T = {} instead",
-          required, kEstimBoundMaxT, T));
-    }
-    bound = c.factor * bounds::EstimBoundP(static_cast<double>(T), L, in.estim);
-  } else {
-    failing.push_back(in.estimation_reason);
-  }
-  c.result.applicable = failing.empty();
-  const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
-  sim::Options o = BaseOptions(ctx, c.seed, trials, T);
-  o.times = {T};
-  o.grid_points_per_decade = 1;
-  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
-  const auto err = r.EstimationErrorAt(GridIndex(r.t_grid, T));
-  EvaluateProbabilityClaim(c.result, err, bound, 3.0 * delta_prime, ctx.alpha,
-                           ViolationRule::kAbove);
-  c.notes.insert(c.notes.begin(),
-                 fmt::format("statistic ||thetahat_T - theta_*|| (spectral norm) at T = {}, "
-                             "Algorithm 1 from x0; bound p(T, delta', x0) = {:.6g} x factor {} "
-                             "(eqn:prop-estim-bound-all-time-12; ERRATA E4: sigma^2 = the "
-                             "sub-Gaussian proxy, where the proof writes lambda_min(Sigma_W)); "
-                             "claimed failure probability 3 delta' = {:.6g}",
-                             T, c.factor > 0 ? bound / c.factor : kNaN, c.factor,
-                             3.0 * delta_prime));
-  if (!failing.empty()) {
-    c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  }
-  c.notes.push_back(ReplayCommand(problem, c.seed, T, trials));
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kEstimBoundLabel,
+      "P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta' at one T (delta' = delta/3)",
+      [&](Common& c) {
+        const Problem& problem = *c.problem;
+        const PlantInputs& in = c.in;
+        const double delta = problem.delta;
+        const double delta_prime = delta / 3.0;
+        const double L = std::log(1.0 / delta_prime);
+        std::vector<std::string>& failing = c.failing;
+        std::int64_t T = problem.simulation.horizon;
+        double bound = kNaN;
+        if (in.estimation_ok) {
+          const std::int64_t required = bounds::EstimBoundRequiredT(L, in.estim);
+          c.notes.push_back(fmt::format(
+              "sample-size condition of prop:estim-bound at delta' = {:.6g}: T >= {} (the "
+              "smallest T with T >= (c_T k/p^2)(ln(1/delta') + 2N ln(c_p/p) + ln "
+              "det(C_1(T)/delta' Gamma^-1)))",
+              delta_prime, required));
+          if (required <= kEstimBoundMaxT) {
+            T = std::max<std::int64_t>(T, required);
+          } else {
+            failing.push_back(fmt::format(
+                "sample-size condition: needs T >= {}, above the simulable cap {}; checked at the "
+                "plant's horizon T = {} instead",
+                required, kEstimBoundMaxT, T));
+          }
+          bound = c.factor * bounds::EstimBoundP(static_cast<double>(T), L, in.estim);
+        } else {
+          failing.push_back(in.estimation_reason);
+        }
+        c.result.applicable = failing.empty();
+        const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
+        sim::Options o = BaseOptions(ctx, c.seed, trials, T);
+        o.times = {T};
+        o.grid_points_per_decade = 1;
+        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
+        const auto err = r.EstimationErrorAt(GridIndex(r.t_grid, T));
+        EvaluateProbabilityClaim(c.result, err, bound, 3.0 * delta_prime, ctx.alpha,
+                                 ViolationRule::kAbove);
+        c.notes.insert(
+            c.notes.begin(),
+            fmt::format("statistic ||thetahat_T - theta_*|| (spectral norm) at T = {}, "
+                        "Algorithm 1 from x0; bound p(T, delta', x0) = {:.6g} x factor {} "
+                        "(eqn:prop-estim-bound-all-time-12; ERRATA E4: sigma^2 = the "
+                        "sub-Gaussian proxy, where the proof writes lambda_min(Sigma_W)); "
+                        "claimed failure probability 3 delta' = {:.6g}",
+                        T, c.factor > 0 ? bound / c.factor : kNaN, c.factor, 3.0 * delta_prime));
+        NoteFailing(c);
+        c.notes.push_back(ReplayCommand(problem, c.seed, T, trials));
+      });
 }
 
 // ---------------------------------------------------------------------------
 // prop:estim-bound-all-time
 // ---------------------------------------------------------------------------
 CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kEstimBoundAllTimeLabel,
-             "P(||thetahat_T - theta_*|| <= e(T, delta, x0) for all T >= T_0(delta, x0)) >= 1 - delta",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const PlantInputs& in = c.in;
-  const double delta = problem.delta;
-  std::vector<std::string>& failing = c.failing;
-  c.result.delta = delta;
-  c.result.bound = c.factor;
-  if (!in.estimation_ok) {
-    failing.push_back(in.estimation_reason);
-    c.result.applicable = false;
-    c.result.verdict = Verdict::kNotApplicable;
-    c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; ") + "; nothing simulated");
-    Finish(c);
-    return c.result;
-  }
-  c.result.applicable = failing.empty();
-  const bounds::ExactCount t0c =
-      bounds::T0Count(bounds::FailureProbability::FromDelta(delta), in.estim);
-  const double T0d = t0c.approx;
-  c.notes.push_back(fmt::format(
-      "statistic S = max over T in [T_0, H] of ||thetahat_T - theta_*|| / e(T, delta, x0), "
-      "bound = factor {} (the claim: S <= 1); T_0(delta = {}, x0) = {:.0f}, e(T_0) = {:.6g}",
-      c.factor, delta, T0d,
-      t0c.fits_uint64 && T0d < 9e15 ? bounds::E(T0d, delta, in.estim) : kNaN));
-  if (!t0c.fits_uint64 || T0d > static_cast<double>(kAllTimeMaxHorizon)) {
-    c.result.verdict = c.result.applicable ? Verdict::kInconclusive : Verdict::kNotApplicable;
-    c.notes.push_back(fmt::format(
-        "T_0 = {:.6g} exceeds the simulable horizon cap {}: no T >= T_0 can be observed; "
-        "nothing checked (INCONCLUSIVE)",
-        T0d, kAllTimeMaxHorizon));
-    if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-    Finish(c);
-    return c.result;
-  }
-  const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
-  const std::int64_t H = std::min<std::int64_t>(2 * T0, kAllTimeMaxHorizon);
-  const std::int64_t trials = ScaledTrials(kAllTimeTrials, ctx.size_scale);
-  const bounds::EstimBoundTerms terms(in.estim);
-  const double log_inv_delta = std::log(1.0 / delta);
-  const auto e_of = [terms, log_inv_delta](double T) { return terms.AllTimeE(T, log_inv_delta); };
-  const double factor = c.factor;
-  sim::Options o = BaseOptions(ctx, c.seed, trials, H);
-  o.bounds.push_back(sim::BoundCurve::FromFunction(
-      "e(T, delta, x0)", sim::BoundQuantity::kEstimationError, T0,
-      [e_of, factor](std::int64_t t) { return factor * e_of(static_cast<double>(t)); }));
-  for (int k = 0; k < kAllTimeGridTimes; ++k) {
-    o.times.push_back(T0 + (H - T0) * k / (kAllTimeGridTimes - 1));
-  }
-  o.grid_points_per_decade = 1;
-  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
-  // Grid lower bound on S (exact solves at the grid times), made exact with
-  // respect to the threshold by the every-step curve.
-  const std::int64_t N = r.count();
-  std::vector<double> S(static_cast<std::size_t>(N), 0.0);
-  for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
-    if (r.t_grid[g] < T0) continue;
-    const double e = e_of(static_cast<double>(r.t_grid[g]));
-    const auto err = r.EstimationErrorAt(g);
-    for (std::int64_t i = 0; i < N; ++i) {
-      const double v = err[static_cast<std::size_t>(i)] / e;
-      S[static_cast<std::size_t>(i)] =
-          std::isnan(v) ? kInf : std::max(S[static_cast<std::size_t>(i)], v);
-    }
-  }
-  const sim::ViolationRecord& vr = r.violations.at(0);
-  for (std::int64_t i = 0; i < N; ++i) {
-    double& s = S[static_cast<std::size_t>(i)];
-    if (vr.first_violation[static_cast<std::size_t>(i)] >= 0) {
-      s = std::max(s, std::nextafter(factor, kInf));
-    } else {
-      s = std::min(s, factor);
-    }
-  }
-  EvaluateProbabilityClaim(c.result, S, factor, delta, ctx.alpha, ViolationRule::kAbove);
-  std::int64_t first = -1;
-  for (std::int64_t t : vr.first_violation) {
-    if (t >= 0 && (first < 0 || t < first)) first = t;
-  }
-  c.notes.push_back(fmt::format(
-      "Algorithm 1 from x0, horizon H = {} = min(2 T_0, {}): the bound curve factor x e(T) is "
-      "checked at EVERY step T in [T_0, H] (exact 'for all T >= T_0' within the horizon; beyond "
-      "H nothing is observed); S itself is evaluated exactly at {} grid times in [T_0, H] (a "
-      "lower bound on the every-step maximum, raised just above the bound in trials whose "
-      "every-step check failed), so observed and slack are grid values{}",
-      H, kAllTimeMaxHorizon, kAllTimeGridTimes,
-      first >= 0 ? fmt::format("; earliest violation at T = {}", first) : std::string()));
-  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kEstimBoundAllTimeLabel,
+      "P(||thetahat_T - theta_*|| <= e(T, delta, x0) for all T >= T_0(delta, x0)) >= 1 - delta",
+      [&](Common& c) {
+        const Problem& problem = *c.problem;
+        const PlantInputs& in = c.in;
+        const double delta = problem.delta;
+        std::vector<std::string>& failing = c.failing;
+        c.result.delta = delta;
+        c.result.bound = c.factor;
+        if (!in.estimation_ok) {
+          failing.push_back(in.estimation_reason);
+          c.result.applicable = false;
+          c.result.verdict = Verdict::kNotApplicable;
+          NoteFailing(c, "; nothing simulated");
+          return;
+        }
+        c.result.applicable = failing.empty();
+        const bounds::ExactCount t0c =
+            bounds::T0Count(bounds::FailureProbability::FromDelta(delta), in.estim);
+        const double T0d = t0c.approx;
+        c.notes.push_back(fmt::format(
+            "statistic S = max over T in [T_0, H] of ||thetahat_T - theta_*|| / e(T, delta, x0), "
+            "bound = factor {} (the claim: S <= 1); T_0(delta = {}, x0) = {:.0f}, e(T_0) = {:.6g}",
+            c.factor, delta, T0d,
+            t0c.fits_uint64 && T0d < 9e15 ? bounds::E(T0d, delta, in.estim) : kNaN));
+        if (!t0c.fits_uint64 || T0d > static_cast<double>(kAllTimeMaxHorizon)) {
+          c.result.verdict = c.result.applicable ? Verdict::kInconclusive : Verdict::kNotApplicable;
+          c.notes.push_back(fmt::format(
+              "T_0 = {:.6g} exceeds the simulable horizon cap {}: no T >= T_0 can be observed; "
+              "nothing checked (INCONCLUSIVE)",
+              T0d, kAllTimeMaxHorizon));
+          NoteFailing(c);
+          return;
+        }
+        const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
+        const std::int64_t H = std::min<std::int64_t>(2 * T0, kAllTimeMaxHorizon);
+        const std::int64_t trials = ScaledTrials(kAllTimeTrials, ctx.size_scale);
+        const bounds::EstimBoundTerms terms(in.estim);
+        const double log_inv_delta = std::log(1.0 / delta);
+        const auto e_of = [terms, log_inv_delta](double T) {
+          return terms.AllTimeE(T, log_inv_delta);
+        };
+        const double factor = c.factor;
+        sim::Options o = BaseOptions(ctx, c.seed, trials, H);
+        o.bounds.push_back(sim::BoundCurve::FromFunction(
+            "e(T, delta, x0)", sim::BoundQuantity::kEstimationError, T0,
+            [e_of, factor](std::int64_t t) { return factor * e_of(static_cast<double>(t)); }));
+        for (int k = 0; k < kAllTimeGridTimes; ++k) {
+          o.times.push_back(T0 + (H - T0) * k / (kAllTimeGridTimes - 1));
+        }
+        o.grid_points_per_decade = 1;
+        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
+        // Grid lower bound on S (exact solves at the grid times), made exact with
+        // respect to the threshold by the every-step curve.
+        const std::int64_t N = r.count();
+        std::vector<double> S(static_cast<std::size_t>(N), 0.0);
+        for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
+          if (r.t_grid[g] < T0) continue;
+          const double e = e_of(static_cast<double>(r.t_grid[g]));
+          const auto err = r.EstimationErrorAt(g);
+          for (std::int64_t i = 0; i < N; ++i) {
+            const double v = err[static_cast<std::size_t>(i)] / e;
+            S[static_cast<std::size_t>(i)] =
+                std::isnan(v) ? kInf : std::max(S[static_cast<std::size_t>(i)], v);
+          }
+        }
+        const sim::ViolationRecord& vr = r.violations.at(0);
+        for (std::int64_t i = 0; i < N; ++i) {
+          double& s = S[static_cast<std::size_t>(i)];
+          if (vr.first_violation[static_cast<std::size_t>(i)] >= 0) {
+            s = std::max(s, std::nextafter(factor, kInf));
+          } else {
+            s = std::min(s, factor);
+          }
+        }
+        EvaluateProbabilityClaim(c.result, S, factor, delta, ctx.alpha, ViolationRule::kAbove);
+        std::int64_t first = -1;
+        for (std::int64_t t : vr.first_violation) {
+          if (t >= 0 && (first < 0 || t < first)) first = t;
+        }
+        c.notes.push_back(fmt::format(
+            "Algorithm 1 from x0, horizon H = {} = min(2 T_0, {}): the bound curve factor x e(T) "
+            "is "
+            "checked at EVERY step T in [T_0, H] (exact 'for all T >= T_0' within the horizon; "
+            "beyond "
+            "H nothing is observed); S itself is evaluated exactly at {} grid times in [T_0, H] (a "
+            "lower bound on the every-step maximum, raised just above the bound in trials whose "
+            "every-step check failed), so observed and slack are grid values{}",
+            H, kAllTimeMaxHorizon, kAllTimeGridTimes,
+            first >= 0 ? fmt::format("; earliest violation at T = {}", first) : std::string()));
+        NoteFailing(c);
+        c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
+      });
 }
 
 // ---------------------------------------------------------------------------
 // prop:stability-random-varying-param with a frozen estimate
 // ---------------------------------------------------------------------------
 CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kStabilityVaryingParamLabel,
-             "frozen thetabar on the h-ball boundary: P(|Xbar_tau| >= ln(1/gamma) + ln(e^|x0| "
-             "lambda(h)^tau + beta(h) sum lambda(h)^k)) <= gamma",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const bounds::Quantities& q = *c.quantities;
-  const PlantInputs& in = c.in;
-  const double gamma = problem.delta;
-  std::vector<std::string>& failing = c.failing;
-  const int n = problem.n(), m = problem.m();
-  Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
-  double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
-  if (in.drift_ok) {
-    h = q.epsilon.value_or(0.5 * in.drift.m_q);
-    log_lambda = bounds::LogLambda(in.drift, h);
-    log_beta = bounds::LogBeta(in.drift, h);
-    // The most damaging of kFrozenDirections seeded directions on the sphere of
-    // radius h around theta_* = [A, B] (spectral norm of the n x (n+m) matrix).
-    PhiloxRng rng(StreamSeed(ctx.seed, kStabilityVaryingParamLabel, 1));
-    const Eigen::MatrixXd g_star = DeadbeatGain(problem.A, problem.B, problem.kappa);
-    double worst = -1.0;
-    for (int d = 0; d < kFrozenDirections; ++d) {
-      Eigen::MatrixXd delta_theta(n, n + m);
-      for (Eigen::Index k = 0; k < delta_theta.size(); ++k) delta_theta(k) = rng.Normal();
-      delta_theta *= h / SpectralNorm(delta_theta);
-      const Eigen::MatrixXd Ab = problem.A + delta_theta.leftCols(n);
-      const Eigen::MatrixXd Bb = problem.B + delta_theta.rightCols(m);
-      const double dg = SpectralNorm(DeadbeatGain(Ab, Bb, problem.kappa) - g_star);
-      if (dg > worst) {
-        worst = dg;
-        A_bar = Ab;
-        B_bar = Bb;
-      }
-    }
-    c.notes.push_back(fmt::format(
-        "frozen thetabar = theta_* + Delta, ||Delta|| = h = {:.6g} ({}; m_q = {:.6g}), the most "
-        "damaging of {} seeded directions (||g(thetabar) - g(theta_*)|| = {:.4g}); tau_0 = 0, "
-        "Xbar_0 = x0, so E e^|Xbar_0| = e^|x0| and P(thetabar leaves the ball) = 0; "
-        "lambda(h) = {:.6g}{}, beta(h) = {:.6g}; gamma = delta = {}",
-        h, q.epsilon ? "the plant's epsilon" : "m_q/2 (no epsilon: assump:large-sat-level fails)",
-        in.drift.m_q, kFrozenDirections, worst, std::exp(log_lambda),
-        log_lambda < 0 ? " < 1" : " >= 1 (the bound grows with tau; still a valid claim)",
-        std::exp(log_beta), gamma));
-    c.notes.push_back(fmt::format("Abar = {}, Bbar = {} (row-major)",
-                                  fmt::join(std::vector<double>(A_bar.transpose().data(),
-                                                                A_bar.transpose().data() + n * n),
-                                            ", "),
-                                  fmt::join(std::vector<double>(B_bar.transpose().data(),
-                                                                B_bar.transpose().data() + n * m),
-                                            ", ")));
-  } else {
-    failing.push_back(in.drift_reason);
-  }
-  c.result.applicable = failing.empty();
-  const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
-  const std::int64_t H = problem.simulation.horizon;
-  sim::Options o = BaseOptions(ctx, c.seed, trials, H);
-  o.mode = sim::Mode::kFrozenEstimate;
-  o.frozen_A = A_bar;
-  o.frozen_B = B_bar;
-  o.estimation_error = false;
-  o.grid_points_per_decade = kTauGridPointsPerDecade;
-  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
-  const double factor = c.factor;
-  const double log_inv_gamma = std::log(1.0 / gamma);
-  const double norm_x0 = problem.x0.norm();
-  const auto family = TauFamily(r, [&](double tau) {
-    return in.drift_ok ? factor * bounds::FrozenStabilityBound(tau, log_inv_gamma, norm_x0, log_lambda,
-                                                       log_beta)
-                       : kNaN;
-  });
-  c.notes.push_back(FamilyNote(family.size()));
-  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  c.notes.push_back(
-      "replay: sim::ReplayTrial with mode kFrozenEstimate, frozen_A/B = Abar/Bbar above, seed " +
-      std::to_string(c.seed) + ", horizon " + std::to_string(H) +
-      " (`simulate --frozen` freezes (A0, B0) instead)");
-  c.result.notes = Join(c.notes, "\n");
-  c.notes.clear();
-  EvaluateTauFamily(c.result, family, gamma, ctx.alpha, ViolationRule::kAtOrAbove);
-  c.notes.push_back(c.result.notes);
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kStabilityVaryingParamLabel,
+      "frozen thetabar on the h-ball boundary: P(|Xbar_tau| >= ln(1/gamma) + ln(e^|x0| "
+      "lambda(h)^tau + beta(h) sum lambda(h)^k)) <= gamma",
+      [&](Common& c) {
+        const Problem& problem = *c.problem;
+        const bounds::Quantities& q = *c.quantities;
+        const PlantInputs& in = c.in;
+        const double gamma = problem.delta;
+        std::vector<std::string>& failing = c.failing;
+        const int n = problem.n(), m = problem.m();
+        Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
+        double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
+        if (in.drift_ok) {
+          h = q.epsilon.value_or(0.5 * in.drift.m_q);
+          log_lambda = bounds::LogLambda(in.drift, h);
+          log_beta = bounds::LogBeta(in.drift, h);
+          // The most damaging of kFrozenDirections seeded directions on the sphere of
+          // radius h around theta_* = [A, B] (spectral norm of the n x (n+m) matrix).
+          PhiloxRng rng(StreamSeed(ctx.seed, kStabilityVaryingParamLabel, 1));
+          const Eigen::MatrixXd g_star = DeadbeatGain(problem.A, problem.B, problem.kappa);
+          double worst = -1.0;
+          for (int d = 0; d < kFrozenDirections; ++d) {
+            Eigen::MatrixXd delta_theta(n, n + m);
+            for (Eigen::Index k = 0; k < delta_theta.size(); ++k) delta_theta(k) = rng.Normal();
+            delta_theta *= h / SpectralNorm(delta_theta);
+            const Eigen::MatrixXd Ab = problem.A + delta_theta.leftCols(n);
+            const Eigen::MatrixXd Bb = problem.B + delta_theta.rightCols(m);
+            const double dg = SpectralNorm(DeadbeatGain(Ab, Bb, problem.kappa) - g_star);
+            if (dg > worst) {
+              worst = dg;
+              A_bar = Ab;
+              B_bar = Bb;
+            }
+          }
+          c.notes.push_back(fmt::format(
+              "frozen thetabar = theta_* + Delta, ||Delta|| = h = {:.6g} ({}; m_q = {:.6g}), the "
+              "most "
+              "damaging of {} seeded directions (||g(thetabar) - g(theta_*)|| = {:.4g}); tau_0 = "
+              "0, "
+              "Xbar_0 = x0, so E e^|Xbar_0| = e^|x0| and P(thetabar leaves the ball) = 0; "
+              "lambda(h) = {:.6g}{}, beta(h) = {:.6g}; gamma = delta = {}",
+              h,
+              q.epsilon ? "the plant's epsilon"
+                        : "m_q/2 (no epsilon: assump:large-sat-level fails)",
+              in.drift.m_q, kFrozenDirections, worst, std::exp(log_lambda),
+              log_lambda < 0 ? " < 1" : " >= 1 (the bound grows with tau; still a valid claim)",
+              std::exp(log_beta), gamma));
+          c.notes.push_back(fmt::format(
+              "Abar = {}, Bbar = {} (row-major)",
+              fmt::join(
+                  std::vector<double>(A_bar.transpose().data(), A_bar.transpose().data() + n * n),
+                  ", "),
+              fmt::join(
+                  std::vector<double>(B_bar.transpose().data(), B_bar.transpose().data() + n * m),
+                  ", ")));
+        } else {
+          failing.push_back(in.drift_reason);
+        }
+        c.result.applicable = failing.empty();
+        const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
+        const std::int64_t H = problem.simulation.horizon;
+        sim::Options o = BaseOptions(ctx, c.seed, trials, H);
+        o.mode = sim::Mode::kFrozenEstimate;
+        o.frozen_A = A_bar;
+        o.frozen_B = B_bar;
+        o.estimation_error = false;
+        o.grid_points_per_decade = kTauGridPointsPerDecade;
+        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
+        const double factor = c.factor;
+        const double log_inv_gamma = std::log(1.0 / gamma);
+        const double norm_x0 = problem.x0.norm();
+        const auto family = TauFamily(r, [&](double tau) {
+          return in.drift_ok ? factor * bounds::FrozenStabilityBound(tau, log_inv_gamma, norm_x0,
+                                                                     log_lambda, log_beta)
+                             : kNaN;
+        });
+        c.notes.push_back(FamilyNote(family.size()));
+        NoteFailing(c);
+        c.notes.push_back(
+            "replay: sim::ReplayTrial with mode kFrozenEstimate, frozen_A/B = Abar/Bbar above, "
+            "seed " +
+            std::to_string(c.seed) + ", horizon " + std::to_string(H) +
+            " (`simulate --frozen` freezes (A0, B0) instead)");
+        EvaluateFamily(ctx, c, family, gamma, ViolationRule::kAtOrAbove);
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -478,10 +503,13 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
 namespace {
 
 // Simulates Algorithm 1 from x0 on the plant's [simulation] sizes and evaluates
-// the per-tau family with bound_at (already perturbed; NaN when undefined).
+// the per-tau family with bound_at (already perturbed; NaN when undefined). The
+// claim applies when no required assumption fails and the bound is `defined`.
 template <typename BoundFn>
-void RunAlgorithm1Family(const CheckContext& ctx, Common& c, double claimed_delta,
+void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, double claimed_delta,
                          ViolationRule rule, BoundFn bound_at) {
+  c.result.applicable = c.failing.empty() && defined;
+  NoteFailing(c);
   const Problem& problem = *c.problem;
   const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
   const std::int64_t H = problem.simulation.horizon;
@@ -492,112 +520,92 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, double claimed_delt
   const auto family = TauFamily(r, bound_at);
   c.notes.push_back(FamilyNote(family.size()));
   c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
-  c.result.notes = Join(c.notes, "\n");
-  c.notes.clear();
-  EvaluateTauFamily(c.result, family, claimed_delta, ctx.alpha, rule);
-  c.notes.push_back(c.result.notes);
+  EvaluateFamily(ctx, c, family, claimed_delta, rule);
+}
+
+// The plant's epsilon, with "no admissible epsilon" among the failing
+// assumptions when it has none; nullopt also when the drift or estimation
+// inputs are undefined (the theorems' bounds need all three).
+std::optional<double> TheoremEpsilon(Common& c) {
+  if (!c.quantities->epsilon) c.failing.push_back("no admissible epsilon");
+  if (!c.quantities->epsilon || !c.in.drift_ok || !c.in.estimation_ok) return std::nullopt;
+  return c.quantities->epsilon;
 }
 
 }  // namespace
 
 CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kStabilityAllEpsilonLabel,
-             "P(|Xbar_tau| >= ln(2/delta) + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) "
-             "<= delta, per tau",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const bounds::Quantities& q = *c.quantities;
-  const PlantInputs& in = c.in;
-  const double delta = problem.delta;
-  std::vector<std::string>& failing = c.failing;
-  if (!q.epsilon) failing.push_back("no admissible epsilon");
-  std::optional<bounds::StabilityBoundParts> parts;
-  if (q.epsilon && in.drift_ok && in.estimation_ok) {
-    parts = bounds::TheoremBoundParts(*q.epsilon, bounds::FailureProbability::FromDelta(delta),
-                                      problem.kappa, in.drift, in.estim);
-    c.notes.push_back(fmt::format(
-        "bound eqn:cor-stability-bound-all-epsilon-main-bound at eps = {:.6g}: tau_0'(eps, "
-        "delta/2, x0) = {:.6g}, ln K = {:.6g}, lambda = {:.6g}, limit ln(2/delta) + ln N3 = "
-        "{:.6g} (ERRATA E6); x factor {}",
-        *q.epsilon, parts->tau0_prime.approx, parts->log_K, std::exp(parts->log_lambda),
-        parts->Limit(), c.factor));
-  }
-  c.result.applicable = failing.empty() && parts.has_value();
-  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  const double factor = c.factor;
-  RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAtOrAbove, [&](double tau) {
-    return parts ? factor * parts->At(tau) : kNaN;
-  });
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kStabilityAllEpsilonLabel,
+      "P(|Xbar_tau| >= ln(2/delta) + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) "
+      "<= delta, per tau",
+      [&](Common& c) {
+        const double delta = c.problem->delta;
+        std::optional<bounds::StabilityBoundParts> parts;
+        if (const auto eps = TheoremEpsilon(c)) {
+          parts = bounds::TheoremBoundParts(*eps, bounds::FailureProbability::FromDelta(delta),
+                                            c.problem->kappa, c.in.drift, c.in.estim);
+          c.notes.push_back(fmt::format(
+              "bound eqn:cor-stability-bound-all-epsilon-main-bound at eps = {:.6g}: tau_0'(eps, "
+              "delta/2, x0) = {:.6g}, ln K = {:.6g}, lambda = {:.6g}, limit ln(2/delta) + ln N3 = "
+              "{:.6g} (ERRATA E6); x factor {}",
+              *eps, parts->tau0_prime.approx, parts->log_K, std::exp(parts->log_lambda),
+              parts->Limit(), c.factor));
+        }
+        const double factor = c.factor;
+        RunAlgorithm1Family(ctx, c, parts.has_value(), delta, ViolationRule::kAtOrAbove,
+                            [&](double tau) { return parts ? factor * parts->At(tau) : kNaN; });
+      });
 }
 
 CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kSimplifiedBoundLabel,
-             "P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3) + ln(2/delta)) <= delta, per tau",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const bounds::Quantities& q = *c.quantities;
-  const PlantInputs& in = c.in;
-  const double delta = problem.delta;
-  std::vector<std::string>& failing = c.failing;
-  if (!q.epsilon) failing.push_back("no admissible epsilon");
-  std::optional<bounds::SimplifiedBoundConstants> sb;
-  if (q.epsilon && in.drift_ok && in.estimation_ok) {
-    sb = bounds::SimplifiedBound(*q.epsilon, problem.kappa, in.drift, in.estim,
-                                 bounds::ErrataForm::kCorrected);
-    c.notes.push_back(fmt::format(
-        "bound eqn:theorem-simplified-bound with corrected constants (ERRATA E5, F2, F3) at eps "
-        "= {:.6g}: N1 = {:.6g}, ln N2 = {:.6g}, lambda = {:.6g}, ln N3 = {:.6g}; x factor {}",
-        *q.epsilon, sb->N1, sb->log_N2, std::exp(sb->log_lambda), sb->log_N3, c.factor));
-  }
-  c.result.applicable = failing.empty() && sb.has_value();
-  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  const double factor = c.factor;
-  const auto fp = bounds::FailureProbability::FromDelta(delta);
-  RunAlgorithm1Family(ctx, c, delta, ViolationRule::kAbove, [&](double tau) {
-    return sb ? factor * sb->LogBound(tau, fp) : kNaN;
-  });
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kSimplifiedBoundLabel,
+      "P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3) + ln(2/delta)) <= delta, per tau",
+      [&](Common& c) {
+        std::optional<bounds::SimplifiedBoundConstants> sb;
+        if (const auto eps = TheoremEpsilon(c)) {
+          sb = bounds::SimplifiedBound(*eps, c.problem->kappa, c.in.drift, c.in.estim,
+                                       bounds::ErrataForm::kCorrected);
+          c.notes.push_back(fmt::format(
+              "bound eqn:theorem-simplified-bound with corrected constants (ERRATA E5, F2, F3) at "
+              "eps = {:.6g}: N1 = {:.6g}, ln N2 = {:.6g}, lambda = {:.6g}, ln N3 = {:.6g}; x "
+              "factor {}",
+              *eps, sb->N1, sb->log_N2, std::exp(sb->log_lambda), sb->log_N3, c.factor));
+        }
+        const double factor = c.factor;
+        const auto fp = bounds::FailureProbability::FromDelta(c.problem->delta);
+        RunAlgorithm1Family(ctx, c, sb.has_value(), c.problem->delta, ViolationRule::kAbove,
+                            [&](double tau) { return sb ? factor * sb->LogBound(tau, fp) : kNaN; });
+      });
 }
 
 CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
-  Common c;
-  if (!Begin(ctx, kCombinedMainResultLabel,
-             "P(|Xbar_tau| >= ln(1/gamma) + |x0| + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, "
-             "gamma = delta/2, per tau",
-             c)) {
-    return c.result;
-  }
-  const Problem& problem = *c.problem;
-  const bounds::Quantities& q = *c.quantities;
-  const double gamma = problem.delta / 2.0;
-  std::vector<std::string>& failing = c.failing;
-  const double growth = q.norm_R * problem.D() + q.M_Vbar + q.M_Wbar;
-  const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
-  if (!defined) failing.push_back(fmt::format("||R_*|| D + M_Vbar + M_Wbar = {} is not finite", growth));
-  c.result.applicable = failing.empty();
-  c.notes.push_back(fmt::format(
-      "the Markov step the theorems share (from eqn:theorem-stability-final-5): needs ||A|| <= 1, "
-      "bounded controls and finite M_Vbar, M_Wbar only (not assump:large-sat-level or "
-      "assump:bmsb); growth ||R_*|| D + M_Vbar + M_Wbar = {:.6g} per block; gamma = delta/2 = "
-      "{}; x factor {}",
-      growth, gamma, c.factor));
-  if (!failing.empty()) c.notes.push_back("NOT-APPLICABLE: " + Join(failing, "; "));
-  const double factor = c.factor;
-  const double base = std::log(1.0 / gamma) + problem.x0.norm();
-  RunAlgorithm1Family(ctx, c, gamma, ViolationRule::kAtOrAbove, [&](double tau) {
-    return defined ? factor * (base + tau * growth) : kNaN;
-  });
-  Finish(c);
-  return c.result;
+  return RunProbabilityClaim(
+      ctx, kCombinedMainResultLabel,
+      "P(|Xbar_tau| >= ln(1/gamma) + |x0| + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, "
+      "gamma = delta/2, per tau",
+      [&](Common& c) {
+        const bounds::Quantities& q = *c.quantities;
+        const double gamma = c.problem->delta / 2.0;
+        const double growth = q.norm_R * c.problem->D() + q.M_Vbar + q.M_Wbar;
+        const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
+        if (!defined) {
+          c.failing.push_back(
+              fmt::format("||R_*|| D + M_Vbar + M_Wbar = {} is not finite", growth));
+        }
+        c.notes.push_back(fmt::format(
+            "the Markov step the theorems share (from eqn:theorem-stability-final-5): needs ||A|| "
+            "<= 1, bounded controls and finite M_Vbar, M_Wbar only (not assump:large-sat-level or "
+            "assump:bmsb); growth ||R_*|| D + M_Vbar + M_Wbar = {:.6g} per block; gamma = delta/2 "
+            "= {}; x factor {}",
+            growth, gamma, c.factor));
+        const double factor = c.factor;
+        const double base = std::log(1.0 / gamma) + c.problem->x0.norm();
+        RunAlgorithm1Family(ctx, c, true, gamma, ViolationRule::kAtOrAbove, [&](double tau) {
+          return defined ? factor * (base + tau * growth) : kNaN;
+        });
+      });
 }
 
 void RegisterProbabilityChecks() {
