@@ -77,14 +77,14 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
 // (reports made with --deterministic must not change between runs).
 void Finish(Common& c) { c.result.notes = Join(c.notes, "\n"); }
 
-// The frame of every check of this file: Begin, then body(c) when there is a
-// plant, then Finish. The body fills c.result and c.notes; it may return early.
+// The frame of every check of this file: Begin, then body(c, plant, its
+// quantities, its inputs) when there is a plant, then Finish. The body fills c.result and c.notes; it may return early.
 template <typename Body>
 CheckResult RunProbabilityClaim(const CheckContext& ctx, const char* label, const char* title,
                                 Body body) {
   Common c;
   if (!Begin(ctx, label, title, c)) return c.result;
-  body(c);
+  body(c, *c.problem, *c.quantities, c.in);
   Finish(c);
   return c.result;
 }
@@ -255,13 +255,10 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
   return RunProbabilityClaim(
       ctx, kEstimBoundLabel,
       "P(||thetahat_T - theta_*|| > p(T, delta', x0)) <= 3 delta' at one T (delta' = delta/3)",
-      [&](Common& c) {
-        const Problem& problem = *c.problem;
-        const PlantInputs& in = c.in;
+      [&](Common& c, const Problem& problem, const bounds::Quantities&, const PlantInputs& in) {
         const double delta = problem.delta;
         const double delta_prime = delta / 3.0;
         const double L = std::log(1.0 / delta_prime);
-        std::vector<std::string>& failing = c.failing;
         std::int64_t T = problem.simulation.horizon;
         double bound = kNaN;
         if (in.estimation_ok) {
@@ -274,16 +271,16 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
           if (required <= kEstimBoundMaxT) {
             T = std::max<std::int64_t>(T, required);
           } else {
-            failing.push_back(fmt::format(
+            c.failing.push_back(fmt::format(
                 "sample-size condition: needs T >= {}, above the simulable cap {}; checked at the "
                 "plant's horizon T = {} instead",
                 required, kEstimBoundMaxT, T));
           }
           bound = c.factor * bounds::EstimBoundP(static_cast<double>(T), L, in.estim);
         } else {
-          failing.push_back(in.estimation_reason);
+          c.failing.push_back(in.estimation_reason);
         }
-        c.result.applicable = failing.empty();
+        c.result.applicable = c.failing.empty();
         const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
         sim::Options o = BaseOptions(ctx, c.seed, trials, T);
         o.times = {T};
@@ -312,21 +309,18 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
   return RunProbabilityClaim(
       ctx, kEstimBoundAllTimeLabel,
       "P(||thetahat_T - theta_*|| <= e(T, delta, x0) for all T >= T_0(delta, x0)) >= 1 - delta",
-      [&](Common& c) {
-        const Problem& problem = *c.problem;
-        const PlantInputs& in = c.in;
+      [&](Common& c, const Problem& problem, const bounds::Quantities&, const PlantInputs& in) {
         const double delta = problem.delta;
-        std::vector<std::string>& failing = c.failing;
         c.result.delta = delta;
         c.result.bound = c.factor;
         if (!in.estimation_ok) {
-          failing.push_back(in.estimation_reason);
+          c.failing.push_back(in.estimation_reason);
           c.result.applicable = false;
           c.result.verdict = Verdict::kNotApplicable;
           NoteFailing(c, "; nothing simulated");
           return;
         }
-        c.result.applicable = failing.empty();
+        c.result.applicable = c.failing.empty();
         const bounds::ExactCount t0c =
             bounds::T0Count(bounds::FailureProbability::FromDelta(delta), in.estim);
         const double T0d = t0c.approx;
@@ -413,12 +407,8 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
       ctx, kStabilityVaryingParamLabel,
       "frozen thetabar on the h-ball boundary: P(|Xbar_tau| >= ln(1/gamma) + ln(e^|x0| "
       "lambda(h)^tau + beta(h) sum lambda(h)^k)) <= gamma",
-      [&](Common& c) {
-        const Problem& problem = *c.problem;
-        const bounds::Quantities& q = *c.quantities;
-        const PlantInputs& in = c.in;
+      [&](Common& c, const Problem& problem, const bounds::Quantities& q, const PlantInputs& in) {
         const double gamma = problem.delta;
-        std::vector<std::string>& failing = c.failing;
         const int n = problem.n(), m = problem.m();
         Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
         double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
@@ -466,9 +456,9 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
                   std::vector<double>(B_bar.transpose().data(), B_bar.transpose().data() + n * m),
                   ", ")));
         } else {
-          failing.push_back(in.drift_reason);
+          c.failing.push_back(in.drift_reason);
         }
-        c.result.applicable = failing.empty();
+        c.result.applicable = c.failing.empty();
         const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
         const std::int64_t H = problem.simulation.horizon;
         sim::Options o = BaseOptions(ctx, c.seed, trials, H);
@@ -539,12 +529,12 @@ CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
       ctx, kStabilityAllEpsilonLabel,
       "P(|Xbar_tau| >= ln(2/delta) + ln(K(eps, delta/2, x0) lambda^tau + beta/(1-lambda))) "
       "<= delta, per tau",
-      [&](Common& c) {
-        const double delta = c.problem->delta;
+      [&](Common& c, const Problem& problem, const bounds::Quantities&, const PlantInputs& in) {
+        const double delta = problem.delta;
         std::optional<bounds::StabilityBoundParts> parts;
         if (const auto eps = TheoremEpsilon(c)) {
           parts = bounds::TheoremBoundParts(*eps, bounds::FailureProbability::FromDelta(delta),
-                                            c.problem->kappa, c.in.drift, c.in.estim);
+                                            problem.kappa, in.drift, in.estim);
           c.notes.push_back(fmt::format(
               "bound eqn:cor-stability-bound-all-epsilon-main-bound at eps = {:.6g}: tau_0'(eps, "
               "delta/2, x0) = {:.6g}, ln K = {:.6g}, lambda = {:.6g}, limit ln(2/delta) + ln N3 = "
@@ -562,10 +552,10 @@ CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
   return RunProbabilityClaim(
       ctx, kSimplifiedBoundLabel,
       "P(|Xbar_tau| > ln(N2 (2/delta)^N1 lambda^tau + N3) + ln(2/delta)) <= delta, per tau",
-      [&](Common& c) {
+      [&](Common& c, const Problem& problem, const bounds::Quantities&, const PlantInputs& in) {
         std::optional<bounds::SimplifiedBoundConstants> sb;
         if (const auto eps = TheoremEpsilon(c)) {
-          sb = bounds::SimplifiedBound(*eps, c.problem->kappa, c.in.drift, c.in.estim,
+          sb = bounds::SimplifiedBound(*eps, problem.kappa, in.drift, in.estim,
                                        bounds::ErrataForm::kCorrected);
           c.notes.push_back(fmt::format(
               "bound eqn:theorem-simplified-bound with corrected constants (ERRATA E5, F2, F3) at "
@@ -574,8 +564,8 @@ CheckResult CheckSimplifiedBound(const CheckContext& ctx) {
               *eps, sb->N1, sb->log_N2, std::exp(sb->log_lambda), sb->log_N3, c.factor));
         }
         const double factor = c.factor;
-        const auto fp = bounds::FailureProbability::FromDelta(c.problem->delta);
-        RunAlgorithm1Family(ctx, c, sb.has_value(), c.problem->delta, ViolationRule::kAbove,
+        const auto fp = bounds::FailureProbability::FromDelta(problem.delta);
+        RunAlgorithm1Family(ctx, c, sb.has_value(), problem.delta, ViolationRule::kAbove,
                             [&](double tau) { return sb ? factor * sb->LogBound(tau, fp) : kNaN; });
       });
 }
@@ -585,10 +575,9 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
       ctx, kCombinedMainResultLabel,
       "P(|Xbar_tau| >= ln(1/gamma) + |x0| + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, "
       "gamma = delta/2, per tau",
-      [&](Common& c) {
-        const bounds::Quantities& q = *c.quantities;
-        const double gamma = c.problem->delta / 2.0;
-        const double growth = q.norm_R * c.problem->D() + q.M_Vbar + q.M_Wbar;
+      [&](Common& c, const Problem& problem, const bounds::Quantities& q, const PlantInputs& in) {
+        const double gamma = problem.delta / 2.0;
+        const double growth = q.norm_R * problem.D() + q.M_Vbar + q.M_Wbar;
         const bool defined = std::isfinite(growth) && q.norm_R > 0.0;
         if (!defined) {
           c.failing.push_back(
@@ -601,7 +590,7 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
             "= {}; x factor {}",
             growth, gamma, c.factor));
         const double factor = c.factor;
-        const double base = std::log(1.0 / gamma) + c.problem->x0.norm();
+        const double base = std::log(1.0 / gamma) + problem.x0.norm();
         RunAlgorithm1Family(ctx, c, true, gamma, ViolationRule::kAtOrAbove, [&](double tau) {
           return defined ? factor * (base + tau * growth) : kNaN;
         });
