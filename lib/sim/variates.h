@@ -16,11 +16,57 @@
 // normal law conditioned on |z| <= 8.57 (mass cut 1e-17), up to the 2^-32 grid of
 // the angle.
 
+#include <array>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <utility>
 
 namespace boundcheck::sim {
+
+// The constants of LogPositive and SinCosAngle, shared with their lane twins in
+// lib/sim/variates_lanes.h (the same numbers, so the same bits). Polynomial
+// coefficients are listed from the highest degree down.
+namespace variates {
+inline constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2, upper 32 bits
+inline constexpr double kLn2Lo = 1.90821492927058770002e-10;  // ln 2 - kLn2Hi
+inline constexpr double kHalfPi = 1.5707963267948966;
+// p(z) = 1/3 + z/5 + ... + z^9/21: ln m = 2 s + 2 s^3 p(s^2), the atanh series.
+inline constexpr std::array<double, 10> kAtanhSeries = {
+    1.0 / 21.0, 1.0 / 19.0, 1.0 / 17.0, 1.0 / 15.0, 1.0 / 13.0,
+    1.0 / 11.0, 1.0 / 9.0,  1.0 / 7.0,  1.0 / 5.0,  1.0 / 3.0};
+// sin a = a + a^3 ps(a^2), ps(z) = -1/3! + z/5! - ... + z^7/17!.
+inline constexpr std::array<double, 8> kSinTaylor = {
+    1.0 / 355687428096000.0, -1.0 / 1307674368000.0, 1.0 / 6227020800.0, -1.0 / 39916800.0,
+    1.0 / 362880.0,          -1.0 / 5040.0,          1.0 / 120.0,        -1.0 / 6.0};
+// cos a = 1 - a^2 pc(a^2), pc(z) = 1/2! - z/4! + ... + z^8/18!.
+inline constexpr std::array<double, 9> kCosTaylor = {
+    1.0 / 6402373705728000.0, -1.0 / 20922789888000.0, 1.0 / 87178291200.0,
+    -1.0 / 479001600.0,       1.0 / 3628800.0,         -1.0 / 40320.0,
+    1.0 / 720.0,              -1.0 / 24.0,             0.5};
+
+template <typename T, std::size_t N, typename Arith, std::size_t... I>
+[[gnu::always_inline]] inline T HornerSteps(T x, const std::array<double, N>& c,
+                                            std::index_sequence<I...>) {
+  T acc = Arith::Splat(c[0]);
+  ((acc = Arith::Fma(acc, x, Arith::Splat(c[I + 1]))), ...);
+  return acc;
+}
+
+// Horner's rule with one fused multiply-add per coefficient,
+// fma(... fma(fma(c[0], x, c[1]), x, c[2]) ..., x, c[N-1]), in that order, for a
+// double or a pack of lanes: Arith supplies Fma(T, T, T) and Splat(double).
+template <typename Arith, typename T, std::size_t N>
+[[gnu::always_inline]] inline T Horner(T x, const std::array<double, N>& c) {
+  return HornerSteps<T, N, Arith>(x, c, std::make_index_sequence<N - 1>{});
+}
+
+struct ScalarArith {
+  [[gnu::always_inline]] static double Fma(double a, double b, double c) { return std::fma(a, b, c); }
+  [[gnu::always_inline]] static double Splat(double v) { return v; }
+};
+}  // namespace variates
 
 [[gnu::always_inline]] inline double Uniform53(std::uint32_t hi, std::uint32_t lo) {
   const std::uint64_t v = (static_cast<std::uint64_t>(hi) << 21) | (lo >> 11);
@@ -38,8 +84,7 @@ namespace boundcheck::sim {
 // (m - 1)/(m + 1), |s| <= 0.1716, by the atanh series to s^21 (truncation
 // below 2.3e-17 relative). Accuracy: a few ulp (tested against std::log).
 [[gnu::always_inline]] inline double LogPositive(double x) {
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2, upper 32 bits
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;  // ln 2 - kLn2Hi
+  using variates::kLn2Hi, variates::kLn2Lo;
   const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
   const std::int64_t e = static_cast<std::int64_t>(bits >> 52) - 1023;
   // Mantissa in [1, 2); if it exceeds sqrt(2) halve it (exponent field 1022) and
@@ -51,16 +96,7 @@ namespace boundcheck::sim {
   const double f = m - 1.0;  // exact (Sterbenz)
   const double s = f / (2.0 + f);
   const double s2 = s * s;
-  double p = 1.0 / 21.0;
-  p = std::fma(p, s2, 1.0 / 19.0);
-  p = std::fma(p, s2, 1.0 / 17.0);
-  p = std::fma(p, s2, 1.0 / 15.0);
-  p = std::fma(p, s2, 1.0 / 13.0);
-  p = std::fma(p, s2, 1.0 / 11.0);
-  p = std::fma(p, s2, 1.0 / 9.0);
-  p = std::fma(p, s2, 1.0 / 7.0);
-  p = std::fma(p, s2, 1.0 / 5.0);
-  p = std::fma(p, s2, 1.0 / 3.0);
+  const double p = variates::Horner<variates::ScalarArith>(s2, variates::kAtanhSeries);
   // ln m = 2 s + 2 s^3 p(s^2)
   const double two_s = 2.0 * s;
   const double log_m = std::fma(two_s * s2, p, two_s);
@@ -71,30 +107,15 @@ namespace boundcheck::sim {
 // 4 (w + 1/2) 2^-32 is taken in integers, the rest a in [-pi/4, pi/4] goes
 // through Taylor polynomials to a^17 (sin) and a^18 (cos), truncation < 1e-19.
 [[gnu::always_inline]] inline void SinCosAngle(std::uint32_t w, double* cos_out, double* sin_out) {
-  constexpr double kHalfPi = 1.5707963267948966;
+  using variates::kHalfPi;
   const std::uint64_t k = (static_cast<std::uint64_t>(w) + (std::uint64_t{1} << 29)) >> 30;  // 0..4
   const double f = (static_cast<double>(static_cast<std::int64_t>(w) -
                                         static_cast<std::int64_t>(k << 30)) + 0.5) * 0x1p-30;
   const double a = f * kHalfPi;
   const double a2 = a * a;
-  double ps = 1.0 / 355687428096000.0;  // 1/17!
-  ps = std::fma(ps, a2, -1.0 / 1307674368000.0);
-  ps = std::fma(ps, a2, 1.0 / 6227020800.0);
-  ps = std::fma(ps, a2, -1.0 / 39916800.0);
-  ps = std::fma(ps, a2, 1.0 / 362880.0);
-  ps = std::fma(ps, a2, -1.0 / 5040.0);
-  ps = std::fma(ps, a2, 1.0 / 120.0);
-  ps = std::fma(ps, a2, -1.0 / 6.0);
+  const double ps = variates::Horner<variates::ScalarArith>(a2, variates::kSinTaylor);
   const double s = std::fma(a * a2, ps, a);
-  double pc = 1.0 / 6402373705728000.0;  // 1/18!
-  pc = std::fma(pc, a2, -1.0 / 20922789888000.0);
-  pc = std::fma(pc, a2, 1.0 / 87178291200.0);
-  pc = std::fma(pc, a2, -1.0 / 479001600.0);
-  pc = std::fma(pc, a2, 1.0 / 3628800.0);
-  pc = std::fma(pc, a2, -1.0 / 40320.0);
-  pc = std::fma(pc, a2, 1.0 / 720.0);
-  pc = std::fma(pc, a2, -1.0 / 24.0);
-  pc = std::fma(pc, a2, 0.5);
+  const double pc = variates::Horner<variates::ScalarArith>(a2, variates::kCosTaylor);
   const double c = std::fma(-a2, pc, 1.0);
   // Rotate (c, s) by q quarter turns with integer selects (no branches, so the
   // lane loops vectorise): q = 0: (c, s); 1: (-s, c); 2: (-c, -s); 3: (s, -c).

@@ -11,6 +11,7 @@
 
 #include "lib/sim/lanes.h"
 #include "lib/sim/philox.h"
+#include "lib/sim/variates.h"
 
 namespace boundcheck::sim::detail {
 
@@ -71,6 +72,12 @@ class PackPhilox {
 };
 
 // Uniform53(hi, lo) of lib/sim/variates.h.
+// variates::Horner on packs: the polynomials of lib/sim/variates.h lane by lane.
+struct PackArith {
+  BC_PACK_INLINE static Pd Fma(Pd a, Pd b, Pd c) { return detail::Fma(a, b, c); }
+  BC_PACK_INLINE static Pd Splat(double v) { return detail::Splat(v); }
+};
+
 BC_PACK_INLINE Pd PackUniform53(Pu hi, Pu lo) {
   const Pu v = Shl<21>(hi) | Shr<11>(lo);
   return (ToDouble(v) + 1.0) * 0x1p-53;
@@ -80,8 +87,7 @@ BC_PACK_INLINE Pd PackUniformSigned32(Pu w) { return (ToDouble(w) + 0.5) * 0x1p-
 
 // LogPositive of lib/sim/variates.h.
 BC_PACK_INLINE Pd PackLogPositive(Pd x) {
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  using variates::kLn2Hi, variates::kLn2Lo;
   const Pu bits = AsBits(x);
   const Pu e = Shr<52>(bits) - SplatU(1023);
   const Pu mant = bits & SplatU(0x000FFFFFFFFFFFFFull);
@@ -92,16 +98,7 @@ BC_PACK_INLINE Pd PackLogPositive(Pd x) {
   const Pd f = m - 1.0;
   const Pd s = f / (f + 2.0);
   const Pd s2 = s * s;
-  Pd p = Splat(1.0 / 21.0);
-  p = Fma(p, s2, Splat(1.0 / 19.0));
-  p = Fma(p, s2, Splat(1.0 / 17.0));
-  p = Fma(p, s2, Splat(1.0 / 15.0));
-  p = Fma(p, s2, Splat(1.0 / 13.0));
-  p = Fma(p, s2, Splat(1.0 / 11.0));
-  p = Fma(p, s2, Splat(1.0 / 9.0));
-  p = Fma(p, s2, Splat(1.0 / 7.0));
-  p = Fma(p, s2, Splat(1.0 / 5.0));
-  p = Fma(p, s2, Splat(1.0 / 3.0));
+  const Pd p = variates::Horner<PackArith>(s2, variates::kAtanhSeries);
   const Pd two_s = s * 2.0;
   const Pd log_m = Fma(two_s * s2, p, two_s);
   return Fma(ed, Splat(kLn2Hi), Fma(ed, Splat(kLn2Lo), log_m));
@@ -109,29 +106,14 @@ BC_PACK_INLINE Pd PackLogPositive(Pd x) {
 
 // SinCosAngle of lib/sim/variates.h (w in the low 32 bits).
 BC_PACK_INLINE void PackSinCosAngle(Pu w, Pd* cos_out, Pd* sin_out) {
-  constexpr double kHalfPi = 1.5707963267948966;
+  using variates::kHalfPi;
   const Pu k = Shr<30>(w + SplatU(std::uint64_t{1} << 29));
   const Pd f = (ToDouble(w - Shl<30>(k)) + 0.5) * 0x1p-30;
   const Pd a = f * kHalfPi;
   const Pd a2 = a * a;
-  Pd ps = Splat(1.0 / 355687428096000.0);
-  ps = Fma(ps, a2, Splat(-1.0 / 1307674368000.0));
-  ps = Fma(ps, a2, Splat(1.0 / 6227020800.0));
-  ps = Fma(ps, a2, Splat(-1.0 / 39916800.0));
-  ps = Fma(ps, a2, Splat(1.0 / 362880.0));
-  ps = Fma(ps, a2, Splat(-1.0 / 5040.0));
-  ps = Fma(ps, a2, Splat(1.0 / 120.0));
-  ps = Fma(ps, a2, Splat(-1.0 / 6.0));
+  const Pd ps = variates::Horner<PackArith>(a2, variates::kSinTaylor);
   const Pd s = Fma(a * a2, ps, a);
-  Pd pc = Splat(1.0 / 6402373705728000.0);
-  pc = Fma(pc, a2, Splat(-1.0 / 20922789888000.0));
-  pc = Fma(pc, a2, Splat(1.0 / 87178291200.0));
-  pc = Fma(pc, a2, Splat(-1.0 / 479001600.0));
-  pc = Fma(pc, a2, Splat(1.0 / 3628800.0));
-  pc = Fma(pc, a2, Splat(-1.0 / 40320.0));
-  pc = Fma(pc, a2, Splat(1.0 / 720.0));
-  pc = Fma(pc, a2, Splat(-1.0 / 24.0));
-  pc = Fma(pc, a2, Splat(0.5));
+  const Pd pc = variates::Horner<PackArith>(a2, variates::kCosTaylor);
   const Pd c = Fma(-a2, pc, Splat(1.0));
   // q = k mod 4 quarter turns: 0: (c, s); 1: (-s, c); 2: (-c, -s); 3: (s, -c).
   const Pu q = k & SplatU(3);
