@@ -23,11 +23,16 @@ std::string Seconds(double s) {
                                  : fmt::format("{:.1f} h", s / 3600.0));
 }
 
-// The delay before the first line and the interval between plain lines, from the
-// environment (progress_line.h); both infinite when BOUNDCHECK_PROGRESS=off.
-void ReadProgressTiming(double& delay, double& interval) {
-  delay = kDelaySeconds;
-  interval = kPlainIntervalSeconds;
+}  // namespace
+
+// The delay and the interval from the environment (progress_line.h): both infinite
+// when BOUNDCHECK_PROGRESS=off.
+ProgressClock::ProgressClock(std::string what_in)
+    : what(std::move(what_in)),
+      terminal(isatty(fileno(stderr)) != 0),
+      delay(kDelaySeconds),
+      interval(kPlainIntervalSeconds),
+      start(std::chrono::steady_clock::now()) {
   if (const char* off = std::getenv("BOUNDCHECK_PROGRESS"); off && std::string(off) == "off") {
     delay = interval = std::numeric_limits<double>::infinity();
   } else if (const char* env = std::getenv("BOUNDCHECK_PROGRESS_SECONDS")) {
@@ -37,46 +42,37 @@ void ReadProgressTiming(double& delay, double& interval) {
   }
 }
 
-}  // namespace
-
-ProgressLine::ProgressLine(std::string what)
-    : what_(std::move(what)),
-      terminal_(isatty(fileno(stderr)) != 0),
-      delay_(kDelaySeconds),
-      interval_(kPlainIntervalSeconds),
-      start_(std::chrono::steady_clock::now()) {
-  ReadProgressTiming(delay_, interval_);
+double ProgressClock::Elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-double ProgressLine::Elapsed() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-}
+ProgressLine::ProgressLine(std::string what) : clock_(std::move(what)) {}
 
 void ProgressLine::Update(double fraction) {
-  const double elapsed = Elapsed();
-  if (elapsed < delay_) return;
+  const double elapsed = clock_.Elapsed();
+  if (elapsed < clock_.delay) return;
   fraction = std::clamp(fraction, 0.0, 1.0);
   const std::string eta =
       fraction > 0.0 ? Seconds(elapsed * (1.0 - fraction) / fraction) : std::string("unknown");
-  if (terminal_) {
+  if (clock_.terminal) {
     const int width = 30;
     const int filled = static_cast<int>(fraction * width);
-    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%%  eta %s", what_.c_str(),
+    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%%  eta %s", clock_.what.c_str(),
                  std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
                  static_cast<int>(100 * fraction), eta.c_str());
     shown_ = true;
   } else {
-    if (last_ >= 0.0 && elapsed - last_ < interval_) return;
+    if (last_ >= 0.0 && elapsed - last_ < clock_.interval) return;
     last_ = elapsed;
-    std::fprintf(stderr, "%s: %d%% done, %s elapsed, eta %s\n", what_.c_str(),
+    std::fprintf(stderr, "%s: %d%% done, %s elapsed, eta %s\n", clock_.what.c_str(),
                  static_cast<int>(100 * fraction), Seconds(elapsed).c_str(), eta.c_str());
   }
   std::fflush(stderr);
 }
 
 void ProgressLine::Note(const std::string& text) {
-  if (terminal_ || Elapsed() < delay_) return;
-  std::fprintf(stderr, "%s: %s\n", what_.c_str(), text.c_str());
+  if (clock_.terminal || clock_.Elapsed() < clock_.delay) return;
+  std::fprintf(stderr, "%s: %s\n", clock_.what.c_str(), text.c_str());
   std::fflush(stderr);
 }
 
@@ -85,14 +81,8 @@ void ProgressLine::Done() {
   shown_ = false;
 }
 
-PhaseProgress::PhaseProgress(std::string what)
-    : what_(std::move(what)),
-      terminal_(isatty(fileno(stderr)) != 0),
-      delay_(kDelaySeconds),
-      interval_(kPlainIntervalSeconds),
-      start_(std::chrono::steady_clock::now()) {
-  ReadProgressTiming(delay_, interval_);
-  if (!std::isfinite(delay_)) return;  // BOUNDCHECK_PROGRESS=off: no thread, nothing printed
+PhaseProgress::PhaseProgress(std::string what) : clock_(std::move(what)) {
+  if (!std::isfinite(clock_.delay)) return;  // BOUNDCHECK_PROGRESS=off: no thread, nothing printed
   thread_ = std::thread([this] { Run(); });
 }
 
@@ -107,10 +97,6 @@ PhaseProgress::~PhaseProgress() {
     std::fprintf(stderr, "\r\033[K");
     std::fflush(stderr);
   }
-}
-
-double PhaseProgress::Elapsed() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 void PhaseProgress::Phase(int index, int count, std::string text) {
@@ -131,17 +117,18 @@ void PhaseProgress::Run() {
 }
 
 void PhaseProgress::PrintLocked() {
-  const double elapsed = Elapsed();
-  if (elapsed < delay_ || index_ == 0) return;
-  if (terminal_) {
-    std::fprintf(stderr, "\r\033[K%s: part %d of %d, %s, %s", what_.c_str(), index_, count_,
+  const double elapsed = clock_.Elapsed();
+  if (elapsed < clock_.delay || index_ == 0) return;
+  if (clock_.terminal) {
+    std::fprintf(stderr, "\r\033[K%s: part %d of %d, %s, %s", clock_.what.c_str(), index_, count_,
                  text_.c_str(), Seconds(elapsed).c_str());
     shown_ = true;
   } else {
-    const bool due = !printed_phase_ || last_ < 0.0 || elapsed - last_ >= interval_;
+    const bool due = !printed_phase_ || last_ < 0.0 || elapsed - last_ >= clock_.interval;
     if (!due) return;
-    std::fprintf(stderr, "%s: part %d of %d%s: %s, %s elapsed\n", what_.c_str(), index_, count_,
-                 printed_phase_ ? " still running" : "", text_.c_str(), Seconds(elapsed).c_str());
+    std::fprintf(stderr, "%s: part %d of %d%s: %s, %s elapsed\n", clock_.what.c_str(), index_,
+                 count_, printed_phase_ ? " still running" : "", text_.c_str(),
+                 Seconds(elapsed).c_str());
     printed_phase_ = true;
     last_ = elapsed;
   }

@@ -15,6 +15,18 @@
 
 namespace boundcheck::cli {
 
+// What the two displays below share: the name, whether stderr is a terminal, the
+// delay before the first line and the interval between plain lines (from the
+// environment, as above) and the start time.
+struct ProgressClock {
+  explicit ProgressClock(std::string what);
+  double Elapsed() const;  // seconds since start
+  std::string what;
+  bool terminal;
+  double delay, interval;
+  std::chrono::steady_clock::time_point start;
+};
+
 class ProgressLine {
  public:
   explicit ProgressLine(std::string what);
@@ -23,16 +35,12 @@ class ProgressLine {
   // Off a terminal, after the delay: writes "WHAT: TEXT" as one plain line (a phase
   // begun, a check finished); nothing on a terminal or before the delay.
   void Note(const std::string& text);
-  bool terminal() const { return terminal_; }
+  bool terminal() const { return clock_.terminal; }
 
  private:
-  double Elapsed() const;
-  std::string what_;
-  bool terminal_;
-  double delay_, interval_;
+  ProgressClock clock_;
   double last_ = -1.0;
   bool shown_ = false;
-  std::chrono::steady_clock::time_point start_;
 };
 
 // Progress of a computation made of parts of unknown length (`bounds`: the parts of
@@ -52,11 +60,7 @@ class PhaseProgress {
  private:
   void Run();
   void PrintLocked();
-  double Elapsed() const;
-  std::string what_;
-  bool terminal_;
-  double delay_, interval_;
-  std::chrono::steady_clock::time_point start_;
+  ProgressClock clock_;
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false, shown_ = false, printed_phase_ = true;
