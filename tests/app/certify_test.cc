@@ -41,11 +41,23 @@ Run Certify(const std::string& args, const std::string& env = "") {
 }
 
 // `certify` of the paper's plant 1 (reports/plants/paper-plant-1.toml, outside the
-// theorem) with OPTIONS, into OUT.
-Run CertifyPaperPlantOne(const std::string& options, const fs::path& out) {
-  return Certify(boundcheck::testing::CommittedPlant("paper-plant-1.toml") + " " + options +
-                 " --out " + out.string());
-}
+// theorem) with OPTIONS into a temporary folder: exit code 4, and the report it
+// writes all the same.
+struct PaperPlantOneReport {
+  explicit PaperPlantOneReport(const std::string& options)
+      : run(Certify(boundcheck::testing::CommittedPlant("paper-plant-1.toml") + " " + options +
+                    " --out " + out.string())) {
+    INFO(run.out << run.err);
+    REQUIRE(run.rc == 4);
+    md = Slurp(out / "report.md");
+    results = nlohmann::json::parse(Slurp(out / "results.json"));
+  }
+  TempDir tmp;
+  const fs::path out = tmp / "report";
+  const Run run;
+  std::string md;          // report.md
+  nlohmann::json results;  // results.json
+};
 
 // The certifiable example plant (reports/plants/example.toml) with a small simulation.
 const std::string kPlant =
@@ -164,41 +176,32 @@ TEST_CASE("APaperFindingIsShownApartAndNeverChangesTheExitCode", "[certify][cli]
 }
 
 TEST_CASE("APlantOutsideTheTheoremGivesExitCodeFourAndAReportSayingWhy", "[certify][cli][assump:large-sat-level]") {
-  TempDir tmp;
-  const fs::path out = tmp / "p1";
-  const Run r = CertifyPaperPlantOne("--trials 20 --horizon 100 --no-checks", out);
-  INFO(r.out << r.err);
-  REQUIRE(r.rc == 4);
-  CHECK(r.out.find("NOT CERTIFIED: the theorem does not apply to this plant: "
-                   "assump:large-sat-level fails (margin -2.26898)") == 0);
-  const std::string md = Slurp(out / "report.md");
-  CHECK(md.find("**does not apply**") != std::string::npos);
+  PaperPlantOneReport p1("--trials 20 --horizon 100 --no-checks");
+  INFO(p1.run.out << p1.run.err);
+  CHECK(p1.run.out.find("NOT CERTIFIED: the theorem does not apply to this plant: "
+                        "assump:large-sat-level fails (margin -2.26898)") == 0);
+  CHECK(p1.md.find("**does not apply**") != std::string::npos);
   // What would satisfy it: the smallest u_max with C fixed (bounds::Quantities::min_u_max_fixed_C).
-  CHECK(md.find("With C = 0.4 fixed it holds for u_max > 5.19252 (this plant: u_max = 1)") !=
+  CHECK(p1.md.find("With C = 0.4 fixed it holds for u_max > 5.19252 (this plant: u_max = 1)") !=
         std::string::npos);
-  CHECK(md.find("The bound is undefined for this plant") != std::string::npos);
-  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
-  CHECK(j["status"]["failing_assumptions"] == nlohmann::json::array({"assump:large-sat-level"}));
-  CHECK(j["theorem_bound_curve"].is_null());
+  CHECK(p1.md.find("The bound is undefined for this plant") != std::string::npos);
+  CHECK(p1.results["status"]["failing_assumptions"] ==
+        nlohmann::json::array({"assump:large-sat-level"}));
+  CHECK(p1.results["theorem_bound_curve"].is_null());
 }
 
 TEST_CASE("UncontrolledRunSkipsChecksAndTheBoundFiguresButSaysSo", "[certify][cli]") {
-  TempDir tmp;
-  const fs::path out = tmp / "p1u";
-  const Run r = CertifyPaperPlantOne("--trials 20 --horizon 300 --uncontrolled", out);
-  INFO(r.out << r.err);
-  REQUIRE(r.rc == 4);
-  const std::string md = Slurp(out / "report.md");
-  CHECK(md.find("No checks were run: --uncontrolled") != std::string::npos);
-  CHECK(md.find("Figure `fig-subsampled-state.svg` not drawn: an uncontrolled run (U_t = 0): "
-                "the bound is about Algorithm 1.") != std::string::npos);
-  CHECK(r.out.find("figure fig-estimation-error not drawn: ") != std::string::npos);
-  CHECK(fs::is_regular_file(out / "fig-state-norm.svg"));
-  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
-  CHECK(j["settings"]["mode"] == "uncontrolled");
-  CHECK(j["simulation"]["max_control_norm"] == 0.0);  // U_t = 0
+  PaperPlantOneReport p1("--trials 20 --horizon 300 --uncontrolled");
+  INFO(p1.run.out << p1.run.err);
+  CHECK(p1.md.find("No checks were run: --uncontrolled") != std::string::npos);
+  CHECK(p1.md.find("Figure `fig-subsampled-state.svg` not drawn: an uncontrolled run (U_t = 0): "
+                   "the bound is about Algorithm 1.") != std::string::npos);
+  CHECK(p1.run.out.find("figure fig-estimation-error not drawn: ") != std::string::npos);
+  CHECK(fs::is_regular_file(p1.out / "fig-state-norm.svg"));
+  CHECK(p1.results["settings"]["mode"] == "uncontrolled");
+  CHECK(p1.results["simulation"]["max_control_norm"] == 0.0);  // U_t = 0
   // An uncontrolled random walk with a rotation grows: median |X_T| far above |x0|.
-  CHECK(j["simulation"]["state_norm"]["median"].back().get<double>() > 5.0);
+  CHECK(p1.results["simulation"]["state_norm"]["median"].back().get<double>() > 5.0);
 }
 
 struct BadInput {
