@@ -1,7 +1,8 @@
 #pragma once
 // Helpers shared by the check tests (tests/checks/): the plants they run the
 // checks on, the context that sets each test file's seed and effort, the rows
-// of their tables of checks and what a deterministic check's verdict must say.
+// of their tables of checks, what a deterministic check's verdict must say and
+// that a check's result does not depend on the number of threads.
 #include <catch2/catch.hpp>
 
 #include <cstdint>
@@ -61,6 +62,16 @@ struct LabelledCheck {
   const char* label;
   CheckFn run;
 };
+
+// Runs RUN in CTX and again with THREADS threads: the result does not depend on
+// the number of threads (the same JSON). Returns the first result.
+inline checks::CheckResult CheckSameResultOnThreads(CheckFn run, checks::CheckContext ctx,
+                                                    int threads) {
+  const checks::CheckResult first = run(ctx);
+  ctx.threads = threads;
+  CHECK(ToJson(first) == ToJson(run(ctx)));
+  return first;
+}
 
 // The verdict of a deterministic (adversarial-search) check that found no
 // violation: PASS under LABEL, with no violating point, after more than 1000

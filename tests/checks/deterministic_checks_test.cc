@@ -287,11 +287,7 @@ TEST_CASE("DeterministicChecksAreRegisteredUnderThePapersLabels", "[checks]") {
 
 TEST_CASE("DeterministicChecksAreReproducibleFromTheSeed", "[checks][lemma:control-error]") {
   const Problem p = ExamplePlant();
-  CheckContext ctx = TestContext(&p);
-  const CheckResult a = CheckControlError(ctx);
-  ctx.threads = 2;
-  const CheckResult b = CheckControlError(ctx);
-  CHECK(ToJson(a) == ToJson(b));
+  testing::CheckSameResultOnThreads(CheckControlError, TestContext(&p), 2);
 }
 
 }  // namespace

@@ -229,10 +229,7 @@ TEST_CASE("ExpectationChecksAreReproducibleAndIndependentOfThreads",
   for (const LabelledCheck& c : kCases) {
     INFO(c.label);
     CheckContext ctx = TestContext(&p);
-    const CheckResult one = c.run(ctx);
-    ctx.threads = 3;
-    const CheckResult three = c.run(ctx);
-    CHECK(ToJson(one) == ToJson(three));
+    const CheckResult one = testing::CheckSameResultOnThreads(c.run, ctx, 3);
     ctx.seed += 1;
     CHECK(c.run(ctx).observed != one.observed);
   }
