@@ -21,7 +21,6 @@ bool NeedsEpsilon(BmsbTarget target) { return target != BmsbTarget::kT0; }
 constexpr auto kTargetNames = MakeEnumNames<BmsbTarget>({{BmsbTarget::kT0, "T0"},
                                                          {BmsbTarget::kTau0Prime, "tau0_prime"},
                                                          {BmsbTarget::kBound, "bound"}});
-static_assert(kTargetNames.InOrder());
 
 const char* ToString(BmsbTarget target) { return kTargetNames.Name(target); }
 

@@ -155,7 +155,6 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
 
 constexpr auto kQ7FormNames =
     MakeEnumNames<Q7Form>({{Q7Form::kCorrected, "corrected"}, {Q7Form::kPrinted, "printed"}});
-static_assert(kQ7FormNames.InOrder());
 
 const char* ToString(Q7Form form) { return kQ7FormNames.Name(form); }
 

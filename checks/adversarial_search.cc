@@ -7,6 +7,7 @@
 #include <nlopt.hpp>
 
 #include "lib/errors.h"
+#include "lib/linalg.h"
 
 namespace boundcheck::checks {
 
@@ -86,6 +87,15 @@ void RefineFromStarts(const SearchObjective& f, const std::vector<Eigen::VectorX
 void RefineFromStarts(const SearchObjective& f, const std::vector<SearchPoint>& starts,
                       const LocalSearchOptions& options) {
   for (const SearchPoint& start : starts) RefineFrom(f, start.z, options);
+}
+
+Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radius,
+                                      const Eigen::Ref<const Eigen::VectorXd>& z) {
+  const Eigen::MatrixXd D =
+      Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
+  const double norm = SpectralNorm(D);
+  if (!(norm > kMinSearchDirectionNorm)) return center;
+  return center + (radius / norm) * D;
 }
 
 }  // namespace boundcheck::checks

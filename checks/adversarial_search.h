@@ -62,4 +62,14 @@ void RefineFromStarts(const SearchObjective& f, const std::vector<Eigen::VectorX
 void RefineFromStarts(const SearchObjective& f, const std::vector<SearchPoint>& starts,
                       const LocalSearchOptions& options);
 
+// Below this norm a search direction is treated as absent.
+inline constexpr double kMinSearchDirectionNorm = 1e-9;
+
+// The searches' map from a direction z to a perturbed matrix: center + radius
+// D / ||D||, where D is z read as a matrix of center's shape (column-major) and
+// ||.|| is the spectral norm, a point ON the sphere of that radius around center;
+// center itself when ||D|| <= kMinSearchDirectionNorm. z has center.size() entries.
+Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radius,
+                                      const Eigen::Ref<const Eigen::VectorXd>& z);
+
 }  // namespace boundcheck::checks

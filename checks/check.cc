@@ -24,13 +24,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr auto kKindNames = MakeEnumNames<ClaimKind>({{ClaimKind::kDeterministic, "deterministic"},
                                                       {ClaimKind::kProbability, "probability"},
                                                       {ClaimKind::kExpectation, "expectation"}});
-static_assert(kKindNames.InOrder());
 
 constexpr auto kVerdictNames = MakeEnumNames<Verdict>({{Verdict::kPass, "PASS"},
                                                        {Verdict::kFail, "FAIL"},
                                                        {Verdict::kInconclusive, "INCONCLUSIVE"},
                                                        {Verdict::kNotApplicable, "NOT-APPLICABLE"}});
-static_assert(kVerdictNames.InOrder());
 
 }  // namespace
 
@@ -243,6 +241,10 @@ void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, do
     result.interval_hi = kInf;
     result.p_pass = 1.0;
   }
+  SetExpectationVerdict(result, alpha);
+}
+
+void SetExpectationVerdict(CheckResult& result, double alpha) {
   if (!result.applicable) {
     result.verdict = Verdict::kNotApplicable;
   } else if (result.p_pass <= alpha) {

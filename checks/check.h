@@ -223,6 +223,13 @@ void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, do
 // Slack = bound / observed with the conventions above.
 double Slack(double bound, double observed);
 
+// The verdict of an expectation claim from its one-sided p-values (set
+// result.verdict from result.applicable, p_pass and p_fail): NOT-APPLICABLE when
+// !applicable, else PASS when p_pass <= alpha, else FAIL when p_fail < alpha,
+// else INCONCLUSIVE. Used by EvaluateExpectationClaim and by the drift claims,
+// which combine several expectations into one result.
+void SetExpectationVerdict(CheckResult& result, double alpha);
+
 // ---------------------------------------------------------------------------
 // Family-wise control across one run
 // ---------------------------------------------------------------------------

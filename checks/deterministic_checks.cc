@@ -13,6 +13,7 @@
 #include "bounds/perturbation.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
+#include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
@@ -22,8 +23,6 @@
 namespace boundcheck::checks {
 namespace {
 
-// Below this norm a search direction is treated as absent (the point is skipped).
-constexpr double kMinDirectionNorm = 1e-9;
 // 2^64 as a double: tau_0' values at or beyond it only exist as approximations.
 constexpr double kTwoTo64 = 18446744073709551616.0;
 // A relative margin (bound - tau_0')/tau_0' above this is resolved by the
@@ -38,15 +37,6 @@ Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
   return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
 }
 
-// center + radius D/||D|| (center itself when D vanishes): a point ON the sphere.
-Eigen::MatrixXd PointOnSpectralSphere(const Eigen::MatrixXd& center, double radius,
-                                      const Eigen::Ref<const Eigen::VectorXd>& z) {
-  const Eigen::MatrixXd D =
-      Eigen::Map<const Eigen::MatrixXd>(z.data(), center.rows(), center.cols());
-  const double norm = SpectralNorm(D);
-  if (!(norm > kMinDirectionNorm)) return center;
-  return center + (radius / norm) * D;
-}
 
 // A random plant with ||A|| = norm_A (generic, hence reachable in kappa = ceil(n/m)
 // steps and nonsingular with probability one; resampled until both hold).
@@ -162,7 +152,7 @@ AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd
     const Eigen::VectorXd dir = z.segment(na + nb, n);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
     const double dn = dir.norm();
-    if (dn > kMinDirectionNorm) {
+    if (dn > kMinSearchDirectionNorm) {
       const Eigen::VectorXd u = dir / dn;
       const double rho = D / (g * u).norm();  // > 0: g has full column rank
       x = rho * std::exp(std::clamp(z(z.size() - 1), -1.0, 1.0) * log_range) * u;
@@ -223,73 +213,73 @@ AdversarialInstance MatrixPowerProductInstance(std::string name, const Eigen::Ma
   return inst;
 }
 
-std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx,
-                                                                 InstanceSet set) {
-  std::vector<AdversarialInstance> out;
-  const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
-                                const Eigen::MatrixXd& B, int kappa, double D,
-                                const bounds::PerturbationBounds& pb) {
-    const bounds::PerturbationConstants c =
-        bounds::ComputePerturbationConstants(A, B, kappa, pb.form());
-    const double m_q = c.m_q;
-    for (double f : {1.0, 0.25, 0.0625}) {
-      const double eps = f * m_q;
-      out.push_back(ControlErrorInstance(
-          fmt::format("{}: eps = {:g} m_q = {:.6g}, perturbations on the sphere", who, f, eps), A,
-          B, kappa, D, eps, bounds::ControlErrorBoundSimplified(c, D, eps), true));
-    }
-    out.push_back(ControlErrorInstance(
-        fmt::format("{}: eps = m_q = {:.6g}, perturbations in the ball", who, m_q), A, B, kappa, D,
-        m_q, bounds::ControlErrorBoundSimplified(c, D, m_q), false));
-  };
+// Calls add(A, B, kappa, D, pb, index) for each plant a control-error claim is
+// checked on: the problem's plant (index -1; not for kReference; when its
+// perturbation bounds are defined and D > 0), then (not for kPlant) each of the
+// claim's seeded random plants whose bounds are defined (index 0, 1, ...).
+template <typename Add>
+void ForEachControlErrorPlant(const CheckContext& ctx, InstanceSet set, const char* label,
+                              Add add) {
   if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
     const PlantStatus s = ControlErrorPlantStatus(p);
-    if (s.pb && s.pb->defined() && p.D() > 0.0) {
-      add_plant(fmt::format("plant (D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
-    }
+    if (s.pb && s.pb->defined() && p.D() > 0.0) add(p.A, p.B, p.kappa, p.D(), *s.pb, -1);
   }
-  if (set == InstanceSet::kPlant) return out;
+  if (set == InstanceSet::kPlant) return;
   int k = 0;
-  for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorSimplifiedLabel)) {
+  for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, label)) {
     const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
     if (!pb.defined()) continue;
-    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, ||A|| = {:.3g}, D = {:g})",
-                          k++, rp.A.rows(), rp.B.cols(), rp.kappa, SpectralNorm(rp.A), rp.D),
-              rp.A, rp.B, rp.kappa, rp.D, pb);
+    add(rp.A, rp.B, rp.kappa, rp.D, pb, k++);
   }
+}
+
+std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckContext& ctx,
+                                                                 InstanceSet set) {
+  std::vector<AdversarialInstance> out;
+  ForEachControlErrorPlant(
+      ctx, set, kControlErrorSimplifiedLabel,
+      [&out](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int kappa, double D,
+             const bounds::PerturbationBounds& pb, int index) {
+        const std::string who =
+            index < 0 ? fmt::format("plant (D = {:g})", D)
+                      : fmt::format(
+                            "random plant {} (n = {}, m = {}, kappa = {}, ||A|| = {:.3g}, D = {:g})",
+                            index, A.rows(), B.cols(), kappa, SpectralNorm(A), D);
+        const bounds::PerturbationConstants c =
+            bounds::ComputePerturbationConstants(A, B, kappa, pb.form());
+        const double m_q = c.m_q;
+        for (double f : {1.0, 0.25, 0.0625}) {
+          const double eps = f * m_q;
+          out.push_back(ControlErrorInstance(
+              fmt::format("{}: eps = {:g} m_q = {:.6g}, perturbations on the sphere", who, f, eps),
+              A, B, kappa, D, eps, bounds::ControlErrorBoundSimplified(c, D, eps), true));
+        }
+        out.push_back(ControlErrorInstance(
+            fmt::format("{}: eps = m_q = {:.6g}, perturbations in the ball", who, m_q), A, B,
+            kappa, D, m_q, bounds::ControlErrorBoundSimplified(c, D, m_q), false));
+      });
   return out;
 }
 
 std::vector<AdversarialInstance> ControlErrorInstances(const CheckContext& ctx, InstanceSet set) {
   std::vector<AdversarialInstance> out;
-  const auto add_plant = [&out](const std::string& who, const Eigen::MatrixXd& A,
-                                const Eigen::MatrixXd& B, int kappa, double D,
-                                const bounds::PerturbationBounds& pb) {
-    const double q1 = *pb.q1();
-    for (double f : {0.0625, 0.25, 0.5, 0.9}) {
-      const double eps = f * q1;
-      out.push_back(ControlErrorInstance(
-          fmt::format("{}: eps = {:g} q_1 = {:.6g}, perturbations on the sphere", who, f, eps), A,
-          B, kappa, D, eps, pb.Q2(eps, D), true));
-    }
-  };
-  if (ctx.problem != nullptr && set != InstanceSet::kReference) {
-    const Problem& p = *ctx.problem;
-    const PlantStatus s = ControlErrorPlantStatus(p);
-    if (s.pb && s.pb->defined() && p.D() > 0.0) {
-      add_plant(fmt::format("plant (r = D = {:g})", p.D()), p.A, p.B, p.kappa, p.D(), *s.pb);
-    }
-  }
-  if (set == InstanceSet::kPlant) return out;
-  int k = 0;
-  for (const RandomPlant& rp : ControlErrorRandomPlants(ctx, kControlErrorLabel)) {
-    const bounds::PerturbationBounds pb(rp.A, rp.B, rp.kappa);
-    if (!pb.defined()) continue;
-    add_plant(fmt::format("random plant {} (n = {}, m = {}, kappa = {}, r = {:g})", k++,
-                          rp.A.rows(), rp.B.cols(), rp.kappa, rp.D),
-              rp.A, rp.B, rp.kappa, rp.D, pb);
-  }
+  ForEachControlErrorPlant(
+      ctx, set, kControlErrorLabel,
+      [&out](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int kappa, double D,
+             const bounds::PerturbationBounds& pb, int index) {
+        const std::string who =
+            index < 0 ? fmt::format("plant (r = D = {:g})", D)
+                      : fmt::format("random plant {} (n = {}, m = {}, kappa = {}, r = {:g})", index,
+                                    A.rows(), B.cols(), kappa, D);
+        const double q1 = *pb.q1();
+        for (double f : {0.0625, 0.25, 0.5, 0.9}) {
+          const double eps = f * q1;
+          out.push_back(ControlErrorInstance(
+              fmt::format("{}: eps = {:g} q_1 = {:.6g}, perturbations on the sphere", who, f, eps),
+              A, B, kappa, D, eps, pb.Q2(eps, D), true));
+        }
+      });
   return out;
 }
 

@@ -29,8 +29,6 @@ namespace boundcheck::checks {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Below this norm a search direction is treated as absent.
-constexpr double kMinDirectionNorm = 1e-9;
 // z "just outside" K: |g z| = kJustOutside D.
 constexpr double kJustOutside = 1.001;
 // Sample sizes at size_scale 1 (and their floors).
@@ -82,15 +80,6 @@ Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)
                     .initial_step = kSearchInitialStep,
                     .non_finite_value = -kSearchHuge});
   return best_z;
-}
-
-Eigen::MatrixXd PointOnSphere(const Eigen::MatrixXd& center, double radius,
-                              const Eigen::Ref<const Eigen::VectorXd>& w) {
-  const Eigen::MatrixXd D =
-      Eigen::Map<const Eigen::MatrixXd>(w.data(), center.rows(), center.cols());
-  const double norm = SpectralNorm(D);
-  if (!(norm > kMinDirectionNorm)) return center;
-  return center + (radius / norm) * D;
 }
 
 // ln sum_{j<count} e^{j log_x} (-inf for count <= 0).
@@ -179,15 +168,7 @@ void CombinePieces(CheckResult& r, const std::vector<Piece>& pieces, double alph
     r.interval_hi = worst->hi;
   }
   r.slack = Slack(r.bound, r.observed);
-  if (!r.applicable) {
-    r.verdict = Verdict::kNotApplicable;
-  } else if (r.p_pass <= alpha) {
-    r.verdict = Verdict::kPass;
-  } else if (r.p_fail < alpha) {
-    r.verdict = Verdict::kFail;
-  } else {
-    r.verdict = Verdict::kInconclusive;
-  }
+  SetExpectationVerdict(r, alpha);
 }
 
 std::string PieceLine(const Piece& p) {
@@ -378,11 +359,11 @@ std::vector<FrozenInstance> DriftInstances(const CheckContext& ctx, const DriftM
   };
   const auto decode = [&](const Eigen::VectorXd& w, double eps, bool on_K, double t_off) {
     Decoded d;
-    d.Abar = PointOnSphere(model.A, eps, w.head(na));
-    d.Bbar = PointOnSphere(model.B, eps, w.segment(na, nb));
+    d.Abar = PointOnSpectralSphere(model.A, eps, w.head(na));
+    d.Bbar = PointOnSpectralSphere(model.B, eps, w.segment(na, nb));
     d.gbar = DeadbeatGain(d.Abar, d.Bbar, model.kappa);
     Eigen::VectorXd dir = w.segment(na + nb, n);
-    if (!(dir.norm() > kMinDirectionNorm)) dir = Eigen::VectorXd::Unit(n, 0);
+    if (!(dir.norm() > kMinSearchDirectionNorm)) dir = Eigen::VectorXd::Unit(n, 0);
     const Eigen::VectorXd u = dir / dir.norm();
     const double rho = model.D / (model.g * u).norm();
     const double t = on_K ? (std::clamp(w(w.size() - 1), -1.0, 1.0) + 1.0) / 2.0 : t_off;

@@ -5,10 +5,9 @@
 //
 //   constexpr auto kModeNames = MakeEnumNames<Mode>(
 //       {{Mode::kAlgorithm1, "algorithm1"}, {Mode::kUncontrolled, "uncontrolled"}});
-//   static_assert(kModeNames.InOrder());
 //
 // A table lists every value of its enumeration in declaration order, row i
-// naming the value whose integer is i; InOrder() checks that at compile time.
+// naming the value whose integer is i; MakeEnumNames checks that at compile time.
 // The enumerations named this way are numbered 0, 1, ... without gaps. A value
 // outside the table (an integer cast to the enumeration) is named "?".
 
@@ -62,10 +61,13 @@ struct EnumNames {
   }
 };
 
+// The table of `rows`, at compile time only: rows out of the enumeration's order
+// (row i not naming the value with integer i) do not compile.
 template <typename E, std::size_t N>
-constexpr EnumNames<E, N> MakeEnumNames(const EnumName<E> (&rows)[N]) {
+consteval EnumNames<E, N> MakeEnumNames(const EnumName<E> (&rows)[N]) {
   EnumNames<E, N> table{};
   for (std::size_t i = 0; i < N; ++i) table.rows[i] = rows[i];
+  if (!table.InOrder()) throw "MakeEnumNames: row i must name the value whose integer is i";
   return table;
 }
 

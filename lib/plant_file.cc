@@ -226,14 +226,21 @@ class Reader {
     return Number(*node, t.Key(name), expected);
   }
 
-  // A TOML integer (a float, even 2.0, is rejected).
-  std::optional<std::int64_t> OptionalInteger(const Table& t, std::string_view name,
-                                              const std::string& expected) const {
+  // A value of TOML type T (std::int64_t, std::string or bool: an integer key
+  // rejects a float, even 2.0), nullopt when the key is absent.
+  template <typename T>
+  std::optional<T> Optional(const Table& t, std::string_view name,
+                            const std::string& expected) const {
     const toml::node* node = t.Get(name);
     if (!node) return std::nullopt;
-    const auto* i = node->as_integer();
-    if (!i) Fail(t.Key(name), Describe(*node), expected);
-    return i->get();
+    const auto* v = node->as<T>();
+    if (!v) Fail(t.Key(name), Describe(*node), expected);
+    return v->get();
+  }
+
+  std::optional<std::int64_t> OptionalInteger(const Table& t, std::string_view name,
+                                              const std::string& expected) const {
+    return Optional<std::int64_t>(t, name, expected);
   }
 
   std::int64_t RequiredInteger(const Table& t, std::string_view name,
@@ -245,20 +252,12 @@ class Reader {
 
   std::optional<std::string> OptionalString(const Table& t, std::string_view name,
                                             const std::string& expected) const {
-    const toml::node* node = t.Get(name);
-    if (!node) return std::nullopt;
-    const auto* s = node->as_string();
-    if (!s) Fail(t.Key(name), Describe(*node), expected);
-    return s->get();
+    return Optional<std::string>(t, name, expected);
   }
 
   std::optional<bool> OptionalBoolean(const Table& t, std::string_view name,
                                       const std::string& expected) const {
-    const toml::node* node = t.Get(name);
-    if (!node) return std::nullopt;
-    const auto* b = node->as_boolean();
-    if (!b) Fail(t.Key(name), Describe(*node), expected);
-    return b->get();
+    return Optional<bool>(t, name, expected);
   }
 
   // One of `choices`; returns its index.

@@ -107,7 +107,6 @@ double ClopperPearsonLower(std::int64_t trials, std::int64_t violations, double 
 constexpr auto kOutcomeNames = MakeEnumNames<TestOutcome>({{TestOutcome::kPass, "PASS"},
                                                            {TestOutcome::kFail, "FAIL"},
                                                            {TestOutcome::kInconclusive, "INCONCLUSIVE"}});
-static_assert(kOutcomeNames.InOrder());
 
 const char* ToString(TestOutcome outcome) { return kOutcomeNames.Name(outcome); }
 

@@ -20,7 +20,6 @@ constexpr const char* kFormat = "boundcheck-shard";
 constexpr auto kPartKindNames = MakeEnumNames<PartKind>({{PartKind::kSimulation, "simulation"},
                                                          {PartKind::kSamples, "samples"},
                                                          {PartKind::kWhole, "whole"}});
-static_assert(kPartKindNames.InOrder());
 
 const char* ToString(PartKind kind) { return kPartKindNames.Name(kind); }
 

@@ -12,7 +12,6 @@ constexpr auto kQuantityNames =
     MakeEnumNames<BoundQuantity>({{BoundQuantity::kStateNorm, "state_norm"},
                                   {BoundQuantity::kSubsampledStateNorm, "subsampled_state_norm"},
                                   {BoundQuantity::kEstimationError, "estimation_error"}});
-static_assert(kQuantityNames.InOrder());
 
 }  // namespace
 

@@ -299,17 +299,17 @@ BC_PACK_INLINE Pd Load(const double* p) {
   return r;
 }
 BC_PACK_INLINE void Store(double* p, Pd a) { std::memcpy(p, a.v, sizeof a.v); }
-#define BC_PACK_BIN(op)                             \
-  BC_PACK_INLINE Pd operator op(Pd a, Pd b) {       \
-    Pd r;                                           \
-    BC_PACK_FOR r.v[l] = a.v[l] op b.v[l];          \
-    return r;                                       \
+// Lane-wise binary operators of the pack types Pd and Pu.
+#define BC_PACK_BIN(T, op)                       \
+  BC_PACK_INLINE T operator op(T a, T b) {       \
+    T r;                                         \
+    BC_PACK_FOR r.v[l] = a.v[l] op b.v[l];       \
+    return r;                                    \
   }
-BC_PACK_BIN(+)
-BC_PACK_BIN(-)
-BC_PACK_BIN(*)
-BC_PACK_BIN(/)
-#undef BC_PACK_BIN
+BC_PACK_BIN(Pd, +)
+BC_PACK_BIN(Pd, -)
+BC_PACK_BIN(Pd, *)
+BC_PACK_BIN(Pd, /)
 BC_PACK_INLINE Pd operator-(Pd a) {
   Pd r;
   BC_PACK_FOR r.v[l] = -a.v[l];
@@ -366,18 +366,12 @@ BC_PACK_INLINE Pu LoadU(const std::uint64_t* p) {
   return r;
 }
 BC_PACK_INLINE void StoreU(std::uint64_t* p, Pu a) { std::memcpy(p, a.v, sizeof a.v); }
-#define BC_PACKU_BIN(op)                            \
-  BC_PACK_INLINE Pu operator op(Pu a, Pu b) {       \
-    Pu r;                                           \
-    BC_PACK_FOR r.v[l] = a.v[l] op b.v[l];          \
-    return r;                                       \
-  }
-BC_PACKU_BIN(+)
-BC_PACKU_BIN(-)
-BC_PACKU_BIN(^)
-BC_PACKU_BIN(&)
-BC_PACKU_BIN(|)
-#undef BC_PACKU_BIN
+BC_PACK_BIN(Pu, +)
+BC_PACK_BIN(Pu, -)
+BC_PACK_BIN(Pu, ^)
+BC_PACK_BIN(Pu, &)
+BC_PACK_BIN(Pu, |)
+#undef BC_PACK_BIN
 BC_PACK_INLINE Pu Xor3(Pu a, Pu b, Pu c) { return a ^ b ^ c; }
 template <int S>
 BC_PACK_INLINE Pu Shr(Pu a) {

@@ -88,7 +88,6 @@ std::size_t InverseEcdfRank(std::size_t n, double p) {
 constexpr auto kDefinitionNames =
     MakeEnumNames<QuantileDefinition>({{QuantileDefinition::kInverseEcdf, "inverse-ecdf (type 1)"},
                                        {QuantileDefinition::kLinear, "linear (type 7)"}});
-static_assert(kDefinitionNames.InOrder());
 
 const char* ToString(QuantileDefinition d) { return kDefinitionNames.Name(d); }
 

@@ -33,13 +33,11 @@ namespace {
 constexpr auto kModeNames = MakeEnumNames<Mode>({{Mode::kAlgorithm1, "algorithm1"},
                                                  {Mode::kUncontrolled, "uncontrolled"},
                                                  {Mode::kFrozenEstimate, "frozen-estimate"}});
-static_assert(kModeNames.InOrder());
 
 constexpr auto kKernelNames = MakeEnumNames<Kernel>({{Kernel::kAuto, "auto"},
                                                      {Kernel::kGeneral, "general"},
                                                      {Kernel::kFixedSize, "fixed-size"},
                                                      {Kernel::kRuntimeLanes, "runtime-lanes"}});
-static_assert(kKernelNames.InOrder());
 
 }  // namespace
 

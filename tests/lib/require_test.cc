@@ -94,8 +94,9 @@ enum class Colour { kRed, kGreen, kBlue };
 constexpr auto kColourNames = MakeEnumNames<Colour>(
     {{Colour::kRed, "red"}, {Colour::kGreen, "green"}, {Colour::kBlue, "blue"}});
 static_assert(kColourNames.InOrder());
-static_assert(!MakeEnumNames<Colour>({{Colour::kGreen, "green"}, {Colour::kRed, "red"}}).InOrder());
-static_assert(!MakeEnumNames<Colour>({{Colour::kRed, "red"}, {Colour::kBlue, "blue"}}).InOrder());
+// What MakeEnumNames refuses to compile: rows swapped, a row missing in between.
+static_assert(!EnumNames<Colour, 2>{{{{Colour::kGreen, "green"}, {Colour::kRed, "red"}}}}.InOrder());
+static_assert(!EnumNames<Colour, 2>{{{{Colour::kRed, "red"}, {Colour::kBlue, "blue"}}}}.InOrder());
 
 TEST_CASE("EnumNames: one table gives the name of a value and the value of a name", "[lib][enum]") {
   for (const auto& row : kColourNames.rows) {
