@@ -36,19 +36,18 @@ constexpr int kRealisticKappa = 2;
 
 // A small n = 2, m = 1 plant with a diagonal Gamma_sb, for brute force with kappa = 2.
 EstimationInputs SmallPlant() {
-  EstimationInputs in;
-  in.n = 2;
-  in.m = 1;
-  in.k = 1;
-  in.p = 0.5;
-  in.Gamma_sb = Eigen::Vector3d(0.2, 0.1, 0.15).asDiagonal();
-  in.sigma2 = 1e-4;
-  in.tr_Sigma_V = 0.03;
-  in.tr_Sigma_W = 0.02;
-  in.norm_B = 0.5;
-  in.D = 1.0;
-  in.norm_x0 = 1.0;
-  return in;
+  return {.n = 2,
+          .m = 1,
+          .k = 1,
+          .p = 0.5,
+          .Gamma_sb = Eigen::MatrixXd(Eigen::Vector3d(0.2, 0.1, 0.15).asDiagonal()),
+          .sigma2 = 1e-4,
+          .tr_Sigma_V = 0.03,
+          .tr_Sigma_W = 0.02,
+          .norm_B = 0.5,
+          .D = 1.0,
+          .norm_x0 = 1.0,
+          .constants = {}};
 }
 
 // def:e and def:T_0 written out independently in long double for a diagonal Gamma_sb.
