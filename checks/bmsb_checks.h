@@ -90,7 +90,7 @@ struct BmsbCheckOptions {
   int random_directions = 400;           // stage-1 random unit directions per history
   int local_starts = 3;                  // Nelder-Mead starts per history
   int local_evaluations = 200;           // evaluations per start
-  std::optional<BmsbConstants> constants;  // default: bounds::ComputeQuantities(problem)
+  std::optional<BmsbConstants> constants = {};  // default: bounds::ComputeQuantities(problem)
   std::string label = kBmsbLabel;          // the claim reported (and perturbed by --perturb)
 };
 

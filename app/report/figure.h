@@ -36,13 +36,13 @@ struct Figure {
   std::string title;
   std::string xlabel, ylabel;
   bool log_x = false, log_y = false;
-  std::vector<Series> series;
+  std::vector<Series> series = {};
   // Optional x range of this panel (both set: "set xrange [lo:hi]").
   double x_lo = 0.0, x_hi = 0.0;
   // More panels, drawn below this one in one SVG (gnuplot multiplot, each
   // with its own title, axes and series; 800 x 460 per panel). Their series
   // follow this figure's in name.dat; the panels' own `panels` are ignored.
-  std::vector<Figure> panels;
+  std::vector<Figure> panels = {};
 };
 
 struct FigureResult {

@@ -57,12 +57,13 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
 
   // (1) theorem bound vs |Xbar_tau|.
   {
-    Figure f;
-    f.title = fmt::format("{}: bound on |X̄_τ| (theorem:stability-bound-all-epsilon) vs simulation",
-                          d.problem.name);
-    f.xlabel = "τ (sub-sampled time; τ = 0 drawn at τ = 1)";
-    f.ylabel = "|X̄_τ|";
-    f.log_x = f.log_y = true;
+    Figure f{.title = fmt::format(
+                 "{}: bound on |X̄_τ| (theorem:stability-bound-all-epsilon) vs simulation",
+                 d.problem.name),
+             .xlabel = "τ (sub-sampled time; τ = 0 drawn at τ = 1)",
+             .ylabel = "|X̄_τ|",
+             .log_x = true,
+             .log_y = true};
     if (!d.theorem_bound.x.empty()) {
       f.series.push_back({"bound (holds w.p. ≥ 1-δ at each τ)", d.theorem_bound.x,
                           d.theorem_bound.y, "lines", 1, 7});
@@ -123,12 +124,12 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
   }
   // (2) e(T) vs the estimation error.
   {
-    Figure f;
-    f.title = fmt::format("{}: estimation error bound e(T, δ, x_0) (def:e) vs simulation",
-                          d.problem.name);
-    f.xlabel = "T";
-    f.ylabel = "‖θ̂_T − θ_*‖";
-    f.log_x = f.log_y = true;
+    Figure f{.title = fmt::format("{}: estimation error bound e(T, δ, x_0) (def:e) vs simulation",
+                                  d.problem.name),
+             .xlabel = "T",
+             .ylabel = "‖θ̂_T − θ_*‖",
+             .log_x = true,
+             .log_y = true};
     if (!d.estimation_bound.x.empty()) {
       f.series.push_back({"e(T, δ, x_0) (claimed for T ≥ T_0)", d.estimation_bound.x,
                           d.estimation_bound.y, "lines", 1, 7});
@@ -156,12 +157,11 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
   }
   // (3) |X_t|, as in sec:sim.
   {
-    Figure f;
-    f.title = fmt::format("{}: |X_t| at block starts t = κτ over {} trials ({})", d.problem.name,
-                          d.problem.simulation.trials,
-                          d.options.uncontrolled ? "uncontrolled, U_t = 0" : "Algorithm 1");
-    f.xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa);
-    f.ylabel = "|X_t|";
+    Figure f{.title = fmt::format("{}: |X_t| at block starts t = κτ over {} trials ({})",
+                                  d.problem.name, d.problem.simulation.trials,
+                                  d.options.uncontrolled ? "uncontrolled, U_t = 0" : "Algorithm 1"),
+             .xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa),
+             .ylabel = "|X_t|"};
     if (s) {
       const BlockStarts b = AtBlockStarts(s->t, {&s->state_median, &s->state_p90}, d.problem.kappa);
       f.series.push_back({"median", b.t, b.y[0], "lines", 1, 1});
@@ -171,12 +171,11 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
   }
   // (4) |U_t| against u_max.
   {
-    Figure f;
-    f.title =
-        fmt::format("{}: |U_t| at block starts over {} trials, against u_max = {}", d.problem.name,
-                    d.problem.simulation.trials, FormatNumber(d.problem.u_max));
-    f.xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa);
-    f.ylabel = "|U_t|";
+    Figure f{.title = fmt::format("{}: |U_t| at block starts over {} trials, against u_max = {}",
+                                  d.problem.name, d.problem.simulation.trials,
+                                  FormatNumber(d.problem.u_max)),
+             .xlabel = fmt::format("t (block starts only: t mod κ = 0, κ = {})", d.problem.kappa),
+             .ylabel = "|U_t|"};
     std::string skip;
     if (d.options.uncontrolled) {
       skip = "an uncontrolled run (U_t = 0)";

@@ -41,18 +41,10 @@ CheckCounts Count(const checks::RunReport& r, bool findings) {
   for (const auto& x : r.results) {
     if (IsPaperFinding(x) != findings) continue;
     switch (x.verdict) {
-      case checks::Verdict::kPass:
-        ++c.pass;
-        break;
-      case checks::Verdict::kFail:
-        ++c.fail;
-        break;
-      case checks::Verdict::kInconclusive:
-        ++c.inconclusive;
-        break;
-      case checks::Verdict::kNotApplicable:
-        ++c.not_applicable;
-        break;
+      case checks::Verdict::kPass: ++c.pass; break;
+      case checks::Verdict::kFail: ++c.fail; break;
+      case checks::Verdict::kInconclusive: ++c.inconclusive; break;
+      case checks::Verdict::kNotApplicable: ++c.not_applicable; break;
     }
   }
   return c;

@@ -23,15 +23,13 @@ constexpr double kUnitNormTolerance = 1e-12;
 
 // CI-sized options: a few histories, small samples (each test case a few seconds).
 BmsbCheckOptions SmallOptions() {
-  BmsbCheckOptions o;
-  o.histories = 6;
-  o.max_history_time = 200;
-  o.search_continuations = 300;
-  o.test_continuations = 1500;
-  o.random_directions = 100;
-  o.local_starts = 2;
-  o.local_evaluations = 100;
-  return o;
+  return {.histories = 6,
+          .max_history_time = 200,
+          .search_continuations = 300,
+          .test_continuations = 1500,
+          .random_directions = 100,
+          .local_starts = 2,
+          .local_evaluations = 100};
 }
 
 TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[assump:bmsb]") {
