@@ -17,7 +17,15 @@ find_package(NLopt CONFIG REQUIRED NAMES NLopt PATHS /usr/lib/${CMAKE_LIBRARY_AR
 find_package(nlohmann_json 3 REQUIRED)
 # lib/sim/quantile.cc: lib/stats.cc takes its quantiles from there (one definition).
 file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc ${ROOT}/lib/sim/quantile.cc)
-add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES})
+# bounds/noise.cc and bounds/noise_image.cc share their quadrature and RQMC code
+# (bounds/noise_detail.h, internal linkage, so each file compiles its own copy):
+# here they are one translation unit, which costs clang with these flags about
+# 130 CPU-s against 180 for the two apart. The release build keeps them apart.
+list(FILTER SOURCES EXCLUDE REGEX "/bounds/noise(_image)?\\.cc$")
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc
+  CONTENT "#include \"bounds/noise.cc\"\n#include \"bounds/noise_image.cc\"\n")
+add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES}
+  ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc)
 target_include_directories(plant_fuzzer PRIVATE ${ROOT})
 target_compile_definitions(plant_fuzzer PRIVATE TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
   BOUNDCHECK_VERSION="fuzz")
