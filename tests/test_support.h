@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <source_location>
 #include <sstream>
 #include <string>
 
@@ -19,10 +20,13 @@
 namespace boundcheck::testing {
 
 // A fresh folder under the system temporary folder, removed with everything in
-// it when the object goes out of scope.
+// it when the object goes out of scope. Its name is PREFIX_<pid>_<n>, PREFIX
+// being boundcheck_<the test file that makes it> unless given.
 class TempDir {
  public:
-  explicit TempDir(const std::string& prefix = "boundcheck_test") {
+  explicit TempDir(std::source_location where = std::source_location::current())
+      : TempDir("boundcheck_" + std::filesystem::path(where.file_name()).stem().string()) {}
+  explicit TempDir(const std::string& prefix) {
     static int counter = 0;
     path_ = std::filesystem::temp_directory_path() /
             (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
@@ -42,7 +46,6 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// The whole file, byte for byte ("" when it cannot be read).
 // The certifiable example plant (reports/plants/example.toml) with a small
 // simulation: NAME_LINE first, then every table, then SIMULATION (the keys of
 // [simulation]). Shared by the command's tests.
@@ -72,6 +75,7 @@ epsilon = 5.98e-5
 )" + simulation;
 }
 
+// The whole file, byte for byte ("" when it cannot be read).
 inline std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream ss;

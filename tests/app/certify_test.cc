@@ -29,12 +29,8 @@ namespace fs = std::filesystem;
 using boundcheck::testing::Run;
 using boundcheck::testing::Slurp;
 using boundcheck::testing::SmallExamplePlant;
+using boundcheck::testing::TempDir;
 using boundcheck::testing::WriteFile;
-// A temporary folder named after this test file.
-struct TempDir : boundcheck::testing::TempDir {
-  TempDir() : boundcheck::testing::TempDir("boundcheck_certify_test") {}
-};
-
 // Runs `boundcheck certify ARGS` (with an optional environment prefix).
 Run Certify(const std::string& args, const std::string& env = "") {
   return boundcheck::testing::RunBoundcheck("certify " + args, env);

@@ -26,11 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct TempDir : testing::TempDir {
-  TempDir() : testing::TempDir("boundcheck_report_test") {}
-};
-
 using testing::Slurp;
+using testing::TempDir;
 
 bool HaveTool(const std::string& name) {
   return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0;

@@ -34,11 +34,8 @@ using boundcheck::InputError;
 using boundcheck::testing::Run;
 using boundcheck::testing::Slurp;
 using boundcheck::testing::SmallExamplePlant;
+using boundcheck::testing::TempDir;
 using boundcheck::testing::WriteFile;
-
-struct TempDir : boundcheck::testing::TempDir {
-  TempDir() : boundcheck::testing::TempDir("boundcheck_safety_test") {}
-};
 
 Run Boundcheck(const std::string& args, const std::string& env = "") {
   return boundcheck::testing::RunBoundcheck(args, env);

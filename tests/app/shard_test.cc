@@ -25,13 +25,10 @@ namespace fs = std::filesystem;
 using boundcheck::testing::Run;
 using boundcheck::testing::RunBoundcheck;
 using boundcheck::testing::Slurp;
+using boundcheck::testing::TempDir;
 using boundcheck::testing::WriteFile;
 namespace shard = boundcheck::shard;
 namespace sim = boundcheck::sim;
-
-struct TempDir : boundcheck::testing::TempDir {
-  TempDir() : boundcheck::testing::TempDir("boundcheck_shard_test") {}
-};
 
 // The certifiable example plant with a small simulation (tests/test_support.h).
 const std::string kPlant = boundcheck::testing::SmallExamplePlant(R"(name = "small")",
