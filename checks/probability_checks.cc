@@ -78,7 +78,8 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
 void Finish(Common& c) { c.result.notes = Join(c.notes, "\n"); }
 
 // The frame of every check of this file: Begin, then body(c, plant, its
-// quantities, its inputs) when there is a plant, then Finish. The body fills c.result and c.notes; it may return early.
+// quantities, its inputs) when there is a plant, then Finish. The body fills
+// c.result and c.notes; it may return early.
 template <typename Body>
 CheckResult RunProbabilityClaim(const CheckContext& ctx, const char* label, const char* title,
                                 Body body) {
