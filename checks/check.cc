@@ -25,10 +25,11 @@ constexpr auto kKindNames = MakeEnumNames<ClaimKind>({{ClaimKind::kDeterministic
                                                       {ClaimKind::kProbability, "probability"},
                                                       {ClaimKind::kExpectation, "expectation"}});
 
-constexpr auto kVerdictNames = MakeEnumNames<Verdict>({{Verdict::kPass, "PASS"},
-                                                       {Verdict::kFail, "FAIL"},
-                                                       {Verdict::kInconclusive, "INCONCLUSIVE"},
-                                                       {Verdict::kNotApplicable, "NOT-APPLICABLE"}});
+constexpr auto kVerdictNames =
+    MakeEnumNames<Verdict>({{Verdict::kPass, "PASS"},
+                            {Verdict::kFail, "FAIL"},
+                            {Verdict::kInconclusive, "INCONCLUSIVE"},
+                            {Verdict::kNotApplicable, "NOT-APPLICABLE"}});
 
 }  // namespace
 

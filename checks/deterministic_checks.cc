@@ -242,10 +242,11 @@ std::vector<AdversarialInstance> ControlErrorSimplifiedInstances(const CheckCont
       [&out](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int kappa, double D,
              const bounds::PerturbationBounds& pb, int index) {
         const std::string who =
-            index < 0 ? fmt::format("plant (D = {:g})", D)
-                      : fmt::format(
-                            "random plant {} (n = {}, m = {}, kappa = {}, ||A|| = {:.3g}, D = {:g})",
-                            index, A.rows(), B.cols(), kappa, SpectralNorm(A), D);
+            index < 0
+                ? fmt::format("plant (D = {:g})", D)
+                : fmt::format(
+                      "random plant {} (n = {}, m = {}, kappa = {}, ||A|| = {:.3g}, D = {:g})",
+                      index, A.rows(), B.cols(), kappa, SpectralNorm(A), D);
         const bounds::PerturbationConstants c =
             bounds::ComputePerturbationConstants(A, B, kappa, pb.form());
         const double m_q = c.m_q;
