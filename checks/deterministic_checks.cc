@@ -37,7 +37,6 @@ Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
   return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
 }
 
-
 // A random plant with ||A|| = norm_A (generic, hence reachable in kappa = ceil(n/m)
 // steps and nonsingular with probability one; resampled until both hold).
 struct RandomPlant {

@@ -238,26 +238,11 @@ class Reader {
     return v->get();
   }
 
-  std::optional<std::int64_t> OptionalInteger(const Table& t, std::string_view name,
-                                              const std::string& expected) const {
-    return Optional<std::int64_t>(t, name, expected);
-  }
-
   std::int64_t RequiredInteger(const Table& t, std::string_view name,
                                const std::string& expected) const {
-    const auto v = OptionalInteger(t, name, expected);
+    const auto v = Optional<std::int64_t>(t, name, expected);
     if (!v) Fail(t.Key(name), "missing", expected);
     return *v;
-  }
-
-  std::optional<std::string> OptionalString(const Table& t, std::string_view name,
-                                            const std::string& expected) const {
-    return Optional<std::string>(t, name, expected);
-  }
-
-  std::optional<bool> OptionalBoolean(const Table& t, std::string_view name,
-                                      const std::string& expected) const {
-    return Optional<bool>(t, name, expected);
   }
 
   // One of `choices`; returns its index.
@@ -407,7 +392,7 @@ void ReadDisturbance(const Reader& r, const Table& root, Problem& p) {
   // The names and parameters of the laws: lib/noise_law.h (kDisturbanceLaws).
   const std::vector<std::string_view> laws = DisturbanceLawNames();
   const std::string law_expected = "one of " + Reader::QuotedList(laws);
-  const auto law = r.OptionalString(t, "law", law_expected);
+  const auto law = r.Optional<std::string>(t, "law", law_expected);
   if (!law) r.Fail(t.Key("law"), "missing", law_expected);
   const DisturbanceLawInfo& info = kDisturbanceLaws[r.Choice(t.Key("law"), *law, laws)];
   p.w_law = info.law;
@@ -455,7 +440,7 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
 
   const int n = p.n();
   const std::string kappa_range = fmt::format("in [1, n] = [1, {}]", n);
-  const auto kappa = r.OptionalInteger(t, "kappa", "an integer " + kappa_range);
+  const auto kappa = r.Optional<std::int64_t>(t, "kappa", "an integer " + kappa_range);
   if (kappa) {
     if (*kappa < 1 || *kappa > n) r.Fail(t.Key("kappa"), fmt::format("{}", *kappa), kappa_range);
     p.kappa = static_cast<int>(*kappa);
@@ -471,7 +456,8 @@ void ReadController(const Reader& r, const Table& root, Problem& p) {
 
   // The names of the laws: lib/noise_law.h (kExcitationLaws).
   const std::vector<std::string_view> v_laws = ExcitationLawNames();
-  const auto v_law = r.OptionalString(t, "excitation_law", "one of " + Reader::QuotedList(v_laws));
+  const auto v_law =
+      r.Optional<std::string>(t, "excitation_law", "one of " + Reader::QuotedList(v_laws));
   p.v_law = v_law ? kExcitationLaws[r.Choice(t.Key("excitation_law"), *v_law, v_laws)].law
                   : kDefaultExcitationLaw;
 
@@ -528,9 +514,9 @@ void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "bmsb");
   r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau"});
   BmsbSpec& b = p.bmsb;
-  b.certify = r.OptionalBoolean(t, "certify", "a boolean").value_or(false);
+  b.certify = r.Optional<bool>(t, "certify", "a boolean").value_or(false);
   const std::vector<std::string_view> targets = {"T0", "tau0_prime", "bound"};
-  const auto target = r.OptionalString(t, "target", "one of " + Reader::QuotedList(targets));
+  const auto target = r.Optional<std::string>(t, "target", "one of " + Reader::QuotedList(targets));
   if (target) b.target = targets[r.Choice(t.Key("target"), *target, targets)];
   const auto target_tau = r.OptionalNumber(t, "target_tau", "a number >= 0");
   if (target_tau) {
@@ -541,7 +527,7 @@ void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const std::string unless = b.certify ? "" : " (or set bmsb.certify = true)";
 
   const std::string k_expected = "an integer >= 1" + unless;
-  const auto k = r.OptionalInteger(t, "k", k_expected);
+  const auto k = r.Optional<std::int64_t>(t, "k", k_expected);
   if (!k && !b.certify) r.Fail(t.Key("k"), "missing", k_expected);
   if (k) {
     if (*k < 1) r.Fail(t.Key("k"), fmt::format("{}", *k), ">= 1");
@@ -611,15 +597,15 @@ void ReadSimulation(const Reader& r, const Table& root, Problem& p) {
   const auto t = r.OptionalTable(root, "simulation");
   if (!t) return;
   r.CheckKnownKeys(*t, {"trials", "horizon", "seed"});
-  if (const auto v = r.OptionalInteger(*t, "trials", "an integer >= 1")) {
+  if (const auto v = r.Optional<std::int64_t>(*t, "trials", "an integer >= 1")) {
     if (*v < 1) r.Fail(t->Key("trials"), fmt::format("{}", *v), ">= 1");
     p.simulation.trials = *v;
   }
-  if (const auto v = r.OptionalInteger(*t, "horizon", "an integer >= 1")) {
+  if (const auto v = r.Optional<std::int64_t>(*t, "horizon", "an integer >= 1")) {
     if (*v < 1) r.Fail(t->Key("horizon"), fmt::format("{}", *v), ">= 1");
     p.simulation.horizon = *v;
   }
-  if (const auto v = r.OptionalInteger(*t, "seed", "an integer >= 0")) {
+  if (const auto v = r.Optional<std::int64_t>(*t, "seed", "an integer >= 0")) {
     if (*v < 0) r.Fail(t->Key("seed"), fmt::format("{}", *v), ">= 0");
     p.simulation.seed = static_cast<std::uint64_t>(*v);
   }
@@ -630,7 +616,7 @@ void ReadName(const Reader& r, const Table& root, const std::string& source_name
       "a string of 1 to {} letters, digits, '.', '_' or '-', not starting with '.' (it names "
       "the report folder and appears in figure titles)",
       kMaxNameLength);
-  const auto name = r.OptionalString(root, "name", expected);
+  const auto name = r.Optional<std::string>(root, "name", expected);
   if (!name) {
     p.name = DefaultPlantName(source_name);
     return;

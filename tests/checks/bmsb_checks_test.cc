@@ -165,7 +165,6 @@ TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
   CHECK(ScaledBmsbCheckOptions(0.01).histories == 4);
 }
 
-
 TEST_CASE("CertifiedAlternativeOfAHandGivenPlantIsCheckedAndItsNegativeControlFails", "[assump:bmsb]") {
   // example.toml gives (k, Gamma_sb, p) by hand; assump:bmsb/certificate tests the
   // certificate boundcheck offers beside them (bounds::Quantities::bmsb_certified).
