@@ -65,10 +65,24 @@ endif()
 # executables share one precompiled header; the command layer (app/), which calls the
 # numerical libraries, is compiled at -O1 (about a third less than -O3) and the test
 # files at -O0; lib, bounds and checks keep the build type's flags (-O2 instead of
-# -O3 saves nothing on the lane kernels); the sanitizer build is -O1 throughout. The
+# -O3 saves nothing on the lane kernels); the sanitizer build is -O1 throughout; app/
+# and the tests compile in unity batches (BOUNDCHECK_UNITY, below). The
 # benches are not part of `all`. scripts/test.sh builds the fuzzer beside the main
 # build.
 include(cmake/BoundcheckPrecompile.cmake)
+
+# Unity batches (BOUNDCHECK_UNITY): the command layer, its executables and the test
+# files compile as a few larger translation units, each batch instantiating the
+# templates of fmt, nlohmann-json, CLI11, Eigen and Catch2 once instead of once per
+# file. These are the layers whose files are many and short and whose numerics live
+# below them; lib, bounds and checks stay one file per translation unit, so their
+# machine code (and every result) does not depend on this option.
+option(BOUNDCHECK_UNITY "Compile app/ and tests/ as unity batches (less compile time; off for quicker edits of one file)" ON)
+set(BOUNDCHECK_UNITY_BATCH 8)
+function(boundcheck_unity target)
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ${BOUNDCHECK_UNITY}
+    UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE ${BOUNDCHECK_UNITY_BATCH})
+endfunction()
 
 # The Python module links the static libraries into a shared object. Debian's
 # interpreter by default: its dist-packages hold numpy, pytest and jsonschema.
@@ -135,6 +149,7 @@ list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/cli/main\\.cc$")
 list(FILTER BOUNDCHECK_APP_SOURCES EXCLUDE REGEX "/app/mpi/")
 add_library(boundcheck_app STATIC ${BOUNDCHECK_APP_SOURCES})
 boundcheck_precompile(boundcheck_app <CLI/CLI.hpp>)
+boundcheck_unity(boundcheck_app)
 # The command layer parses options, reads and writes files and renders reports; the
 # numerics it calls live in the libraries below, so -O1 (after the build type's
 # -O3) costs little at run time and about a third of its compile time. The same
@@ -160,6 +175,7 @@ if(MPI_CXX_FOUND)
   add_executable(boundcheck-mpi ${BOUNDCHECK_MPI_SOURCES})
   target_link_libraries(boundcheck-mpi PRIVATE boundcheck_app MPI::MPI_CXX)
   target_compile_options(boundcheck-mpi PRIVATE ${BOUNDCHECK_COMMAND_LAYER_OPT})
+  boundcheck_unity(boundcheck-mpi)
 endif()
 
 include(cmake/BoundcheckInstall.cmake)
@@ -219,6 +235,7 @@ foreach(layer lib bounds checks app)
     # -O0 after the build type's -O3 (the last -O wins): a fifth less compile time than
     # -O1; the suite ran no slower (the work the tests wait for runs in the libraries).
     target_compile_options(test_${layer} PRIVATE -O0)
+    boundcheck_unity(test_${layer})
     target_compile_definitions(test_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       BOUNDCHECK_BINARY="$<TARGET_FILE:boundcheck>")
     add_dependencies(test_${layer} boundcheck)
@@ -280,8 +297,10 @@ set_tests_properties("python: the module boundcheck"
 # it is missing; scripts/test.sh builds it beside the main build instead.
 add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
+# COST: it starts right after the reports test, so that its minute on one core runs
+# beside the short tests instead of alone at the end.
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
-  PROPERTIES PROCESSORS 1 TIMEOUT 1800)
+  PROPERTIES PROCESSORS 1 TIMEOUT 1800 COST 500)
 
 # The Catch2 tests under AddressSanitizer and UBSan: `bash scripts/sanitize.sh`
 # (a build of its own with the sanitizer build's light flags, then `ctest -L catch2`

@@ -79,9 +79,9 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
 // it has run for a second. Off a terminal (a batch job's log), after 2 s: a plain
 // line per phase and, during the simulation, one every 10 s with an ETA
 // (app/cli/progress_line.h, whose variables apply). Never on stdout.
-class Progress {
+class CertifyProgress {
  public:
-  Progress() : run_("boundcheck certify") {}
+  CertifyProgress() : run_("boundcheck certify") {}
   void Phase(const std::string& what) {
     phase_ = what;
     start_ = std::chrono::steady_clock::now();
@@ -152,7 +152,7 @@ int Finish(const report::CertifyData& data, const std::vector<report::FigureOutc
 int CertifyInto(const Problem& problem, std::string plant_text, const report::CertifyOptions& options,
                 const std::filesystem::path& target, bool write,
                 const std::function<void()>& before_writing = {}) {
-  Progress progress;
+  CertifyProgress progress;
   report::Progress hooks;
   hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
   hooks.simulation = [&progress](double f) { progress.Fraction(f); };

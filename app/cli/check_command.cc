@@ -78,9 +78,9 @@ void RequireRegistered(const std::string& label, const char* what) {
 // One status line per check on stderr, with a bar for long checks. Off a terminal
 // (a batch job's log), once a check has run for 2 s: plain lines every 10 s with an
 // ETA, and its verdict when it ends (app/cli/progress_line.h, whose variables apply).
-class Progress {
+class CheckProgress {
  public:
-  Progress() : enabled_(isatty(fileno(stderr)) != 0) {}
+  CheckProgress() : enabled_(isatty(fileno(stderr)) != 0) {}
   void Start(std::size_t index, std::size_t count, const std::string& label) {
     prefix_ = fmt::format("[{}/{}] {}", index + 1, count, label);
     start_ = std::chrono::steady_clock::now();
@@ -221,7 +221,7 @@ CheckRun ExecuteChecks(const CheckArgs& a, checks::CheckContext ctx, const Probl
       selected.push_back(&s);
     }
   }
-  Progress progress;
+  CheckProgress progress;
   CheckRun run;
   for (std::size_t i = 0; i < selected.size(); ++i) {
     progress.Start(i, selected.size(), selected[i]->label);

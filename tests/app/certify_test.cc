@@ -22,6 +22,7 @@
 #include "app/report/report_writer.h"
 #include "tests/test_support.h"
 
+namespace certify_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -404,8 +405,6 @@ TEST_CASE("DefaultOutputFolderIsReportsSlashName", "[certify][cli]") {
 // The committed reports (reports/) regenerating to the same text is the ctest test
 // "reports: committed reports regenerate" (CMakeLists.txt).
 
-}  // namespace
-
 TEST_CASE("CertifyProgressOffATerminalIsPlainLinesPerPhase", "[certify][cli]") {
   TempDir tmp;
   WriteFile(tmp / "small.toml", kPlant);
@@ -424,3 +423,6 @@ TEST_CASE("CertifyProgressOffATerminalIsPlainLinesPerPhase", "[certify][cli]") {
   CHECK(r.err.find('\r') == std::string::npos);
   CHECK(r.err.find("\033") == std::string::npos);
 }
+
+}  // namespace
+}  // namespace certify_test

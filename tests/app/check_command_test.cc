@@ -15,6 +15,7 @@
 
 #include "tests/test_support.h"
 
+namespace check_command_test {
 namespace {
 
 using boundcheck::testing::Run;
@@ -102,8 +103,6 @@ TEST_CASE("CheckTablePrintsOneRowPerClaimAndMarksPerturbations", "[checks][cli]"
   CHECK(r.out.find("perturbed: eqn:combined-main-result-2 bound x 0.001") != std::string::npos);
 }
 
-}  // namespace
-
 TEST_CASE("CheckProgressOffATerminalIsPlainLinesWithEachVerdict", "[checks][cli]") {
   const Run r = Execute(kPlant + " --claims lemma:sat-func-bound,prop:estim-bound --scale 0.05",
                         "BOUNDCHECK_PROGRESS_SECONDS=0");
@@ -115,3 +114,6 @@ TEST_CASE("CheckProgressOffATerminalIsPlainLinesWithEachVerdict", "[checks][cli]
   CHECK(r.err.find("\033") == std::string::npos);
   CHECK(r.out.find("lemma:sat-func-bound") != std::string::npos);  // the table stays on stdout
 }
+
+}  // namespace
+}  // namespace check_command_test

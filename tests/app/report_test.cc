@@ -22,6 +22,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck::report {
+namespace report_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -353,4 +354,5 @@ TEST_CASE("SummaryCombinesReportsAndSaysWhichFailTheAssumption", "[report][summa
 }
 
 }  // namespace
+}  // namespace report_test
 }  // namespace boundcheck::report

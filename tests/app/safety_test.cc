@@ -27,6 +27,7 @@
 #include "lib/plant_file.h"
 #include "tests/test_support.h"
 
+namespace safety_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -100,8 +101,6 @@ void CheckUserFolderIntact(const fs::path& dir) {
   CHECK(Slurp(dir / "sub" / "data.csv") == "1,2\n");
   CHECK(Entries(dir) == std::vector<std::string>{"sub", "thesis.tex"});
 }
-
-}  // namespace
 
 // ------------------------------------------------------------ no command runs
 
@@ -592,3 +591,6 @@ TEST_CASE("HopelessScalesAreAResultOrNameTheKeysNeverAnInternalMessage", "[safet
     CHECK(r.err.find("docs/plant-file.md") != std::string::npos);
   }
 }
+
+}  // namespace
+}  // namespace safety_test

@@ -19,6 +19,7 @@
 #include "lib/sim/quantile.h"
 #include "tests/test_support.h"
 
+namespace shard_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -316,3 +317,4 @@ TEST_CASE("ProgressLinesArePlainTextWithAnEtaOffATerminal", "[shard][cli]") {
 }
 
 }  // namespace
+}  // namespace shard_test

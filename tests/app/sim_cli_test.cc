@@ -14,6 +14,7 @@
 
 #include "tests/test_support.h"
 
+namespace sim_cli_test {
 namespace {
 
 using boundcheck::testing::Run;
@@ -60,3 +61,4 @@ TEST_CASE("SimulateReplayWritesTheTrajectory", "[sim][cli]") {
 }
 
 }  // namespace
+}  // namespace sim_cli_test

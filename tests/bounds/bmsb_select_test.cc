@@ -22,6 +22,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck::bounds {
+namespace bmsb_select_test {
 namespace {
 
 using testing::CommittedPlant;
@@ -271,4 +272,5 @@ TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
 }
 
 }  // namespace
+}  // namespace bmsb_select_test
 }  // namespace boundcheck::bounds

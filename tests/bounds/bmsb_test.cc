@@ -25,6 +25,7 @@
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
+namespace bmsb_test {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -719,4 +720,5 @@ TEST_CASE("ClosedLoopSmallBallFrequenciesAreAboveTheCertificate", "[assump:bmsb]
 }
 
 }  // namespace
+}  // namespace bmsb_test
 }  // namespace boundcheck::bounds

@@ -7,6 +7,7 @@
 #include "lib/errors.h"
 
 namespace boundcheck::bounds {
+namespace drift_test {
 namespace {
 
 // Closed-form expressions of a few doubles: agreement to a few ulps.
@@ -114,4 +115,5 @@ TEST_CASE("RejectsInvalidDriftInputs", "[lemma:stability-deterministic-param]") 
 }
 
 }  // namespace
+}  // namespace drift_test
 }  // namespace boundcheck::bounds

@@ -10,6 +10,7 @@
 #include "lib/errors.h"
 
 namespace boundcheck::bounds {
+namespace estimation_test {
 namespace {
 
 using fixtures::RealisticPlant;
@@ -345,4 +346,5 @@ TEST_CASE("TheFastPathGivesTheCrossCheckedCountsOfTheRealisticCase", "[def:T_0][
 }
 
 }  // namespace
+}  // namespace estimation_test
 }  // namespace boundcheck::bounds

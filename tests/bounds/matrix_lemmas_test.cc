@@ -15,6 +15,7 @@
 #include "lib/linalg.h"
 
 namespace boundcheck::bounds {
+namespace matrix_lemmas_test {
 namespace {
 
 // Both sides of each inequality are a few products / SVDs of matrices of size
@@ -269,4 +270,5 @@ TEST_CASE("NormalisedImagesMoveLessThanTwoDeltaOverSigmaMinMinusDelta",
 }
 
 }  // namespace
+}  // namespace matrix_lemmas_test
 }  // namespace boundcheck::bounds

@@ -17,6 +17,7 @@
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
+namespace noise_test {
 namespace {
 
 // --- Tolerances -------------------------------------------------------------
@@ -868,4 +869,5 @@ TEST_CASE("RqmcRefusesAnUnresolvablePeak", "[eqn:closed-loop-system][issue-10]")
 }
 
 }  // namespace
+}  // namespace noise_test
 }  // namespace boundcheck::bounds

@@ -12,6 +12,7 @@
 #include "lib/linalg.h"
 
 namespace boundcheck::bounds {
+namespace perturbation_test {
 namespace {
 
 // The q-chain is a few dozen flops on norms of order 0.1-10: library and
@@ -509,4 +510,5 @@ TEST_CASE("QFunctionsAtExtremeScalesOfB", "[lemma:control-error][def:q_8][issue-
 }
 
 }  // namespace
+}  // namespace perturbation_test
 }  // namespace boundcheck::bounds

@@ -11,6 +11,7 @@
 #include "lib/plant_file.h"
 
 namespace boundcheck::bounds {
+namespace quantities_bmsb_test {
 namespace {
 
 std::string PlantPath(const std::string& name) {
@@ -136,9 +137,11 @@ TEST_CASE("LawsTheCertificateCannotHandleAreRecordedNotCertified", "[assump:bmsb
 }
 
 }  // namespace
+}  // namespace quantities_bmsb_test
 }  // namespace boundcheck::bounds
 
 namespace boundcheck::bounds {
+namespace quantities_bmsb_test {
 namespace {
 
 TEST_CASE("Tau0PrimeOutsideTheTheoremIsGivenOnlyWhenTheTheoremsEpsilonIsUndefined", "[def:tau_0']") {
@@ -162,4 +165,5 @@ TEST_CASE("Tau0PrimeOutsideTheTheoremIsGivenOnlyWhenTheTheoremsEpsilonIsUndefine
 }
 
 }  // namespace
+}  // namespace quantities_bmsb_test
 }  // namespace boundcheck::bounds

@@ -14,6 +14,7 @@
 #include "lib/plant_file.h"
 
 namespace boundcheck::bounds {
+namespace quantities_io_test {
 namespace {
 
 std::string PlantPath(const std::string& name) {
@@ -115,9 +116,11 @@ TEST_CASE("SmallestUmaxAtFixedRatioSaysWhyNoneExists", "[assump:large-sat-level]
 }
 
 }  // namespace
+}  // namespace quantities_io_test
 }  // namespace boundcheck::bounds
 
 namespace boundcheck::bounds {
+namespace quantities_io_test {
 namespace {
 
 // What QuantitiesOptions leaves out (the design queries that are searches, the certified
@@ -188,4 +191,5 @@ TEST_CASE("OptInPartsAreNullNamedInNotComputedAndTheRestIsTheSameBits", "[quanti
 }
 
 }  // namespace
+}  // namespace quantities_io_test
 }  // namespace boundcheck::bounds

@@ -8,6 +8,7 @@
 #include "lib/plant_file.h"
 
 namespace boundcheck::bounds {
+namespace quantities_test {
 namespace {
 
 std::string PlantPath(const std::string& name) {
@@ -141,4 +142,5 @@ TEST_CASE("SingularAIsReportedNotCrashedOn", "[F5]") {
 }
 
 }  // namespace
+}  // namespace quantities_test
 }  // namespace boundcheck::bounds

@@ -8,6 +8,7 @@
 #include "lib/linalg.h"
 
 namespace boundcheck::bounds {
+namespace reachability_test {
 namespace {
 
 // Closed forms and the computed quantities agree to rounding: every quantity
@@ -181,4 +182,5 @@ TEST_CASE("ComputeReachabilityRejectsMalformedInput", "[assump:reachable]") {
 }
 
 }  // namespace
+}  // namespace reachability_test
 }  // namespace boundcheck::bounds

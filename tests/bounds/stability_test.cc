@@ -11,6 +11,7 @@
 #include "tests/bounds/estimation_fixtures.h"
 
 namespace boundcheck::bounds {
+namespace stability_test {
 namespace {
 
 using fixtures::RealisticPlant;
@@ -349,4 +350,5 @@ TEST_CASE("RejectsInconsistentOrInadmissibleStabilityInputs",
 }
 
 }  // namespace
+}  // namespace stability_test
 }  // namespace boundcheck::bounds

@@ -13,6 +13,7 @@
 #include "checks/random.h"
 
 namespace boundcheck::checks {
+namespace adversarial_search_test {
 namespace {
 
 // A concave objective on [-1, 1]^2 with its maximum 1 inside the box, at (0.3, -0.6).
@@ -146,4 +147,5 @@ TEST_CASE("RefineFromStartsGivesNloptTheStatedValueForANonFiniteObjective",
 }
 
 }  // namespace
+}  // namespace adversarial_search_test
 }  // namespace boundcheck::checks

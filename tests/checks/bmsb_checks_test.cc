@@ -15,6 +15,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck::checks {
+namespace bmsb_checks_test {
 namespace {
 
 using testing::CommittedPlant;
@@ -219,4 +220,5 @@ TEST_CASE("CertificateCheckIsNotApplicableWhenThePlantCertifiesItself", "[assump
 }
 
 }  // namespace
+}  // namespace bmsb_checks_test
 }  // namespace boundcheck::checks

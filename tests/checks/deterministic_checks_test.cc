@@ -17,6 +17,7 @@
 #include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
+namespace deterministic_checks_test {
 namespace {
 
 // Search effort of these tests (the defaults are for size_scale 1): a tenth
@@ -291,4 +292,5 @@ TEST_CASE("DeterministicChecksAreReproducibleFromTheSeed", "[checks][lemma:contr
 }
 
 }  // namespace
+}  // namespace deterministic_checks_test
 }  // namespace boundcheck::checks

@@ -29,6 +29,7 @@
 #include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
+namespace empirical_vs_theory_test {
 namespace {
 
 Problem Example() { return testing::ExamplePlantFile(); }
@@ -180,4 +181,5 @@ TEST_CASE("CheckCommandExitsOneWithAPerturbedClaimAndZeroWithout", "[checks][cli
 }
 
 }  // namespace
+}  // namespace empirical_vs_theory_test
 }  // namespace boundcheck::checks

@@ -16,6 +16,7 @@
 #include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
+namespace expectation_checks_test {
 namespace {
 
 // Monte Carlo and search effort of these tests: 5% of the defaults (5000
@@ -244,4 +245,5 @@ TEST_CASE("ExpectationChecksAreRegisteredUnderThePapersLabels", "[checks]") {
 }
 
 }  // namespace
+}  // namespace expectation_checks_test
 }  // namespace boundcheck::checks

@@ -11,6 +11,7 @@
 #include "lib/errors.h"
 
 namespace boundcheck::checks {
+namespace framework_test {
 namespace {
 
 CheckResult StatisticalResult(const std::string& claim, Verdict verdict, double p_fail,
@@ -292,4 +293,5 @@ TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry
 }
 
 }  // namespace
+}  // namespace framework_test
 }  // namespace boundcheck::checks

@@ -12,6 +12,7 @@
 #include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
+namespace matrix_lemma_checks_test {
 namespace {
 
 // Search effort of these tests: half the default, to keep each case fast.
@@ -189,4 +190,5 @@ TEST_CASE("MatrixLemmaChecksRunThroughTheRegistry", "[checks][registry]") {
 }
 
 }  // namespace
+}  // namespace matrix_lemma_checks_test
 }  // namespace boundcheck::checks

@@ -23,6 +23,7 @@
 #include "tests/checks/check_test_support.h"
 
 namespace boundcheck::checks {
+namespace probability_checks_test {
 namespace {
 
 // Double-precision evaluation of p against the quad-precision bounds::E: the
@@ -267,9 +268,11 @@ TEST_CASE("ProbabilityCheckResultsDependOnlyOnTheSeed", "[checks][eqn:combined-m
 }
 
 }  // namespace
+}  // namespace probability_checks_test
 }  // namespace boundcheck::checks
 
 namespace boundcheck::checks {
+namespace probability_checks_test {
 namespace {
 
 TEST_CASE("EstimationChecksReportHonestlyWhenTheRequiredTIsNotSimulable",
@@ -294,4 +297,5 @@ TEST_CASE("EstimationChecksReportHonestlyWhenTheRequiredTIsNotSimulable",
 }
 
 }  // namespace
+}  // namespace probability_checks_test
 }  // namespace boundcheck::checks

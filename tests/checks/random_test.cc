@@ -8,6 +8,7 @@
 #include "lib/sim/philox.h"
 
 namespace boundcheck::checks {
+namespace random_test {
 namespace {
 
 TEST_CASE("PhiloxEngineIsPhiloxAtCounterBlockZeroZeroTag", "[random]") {
@@ -69,4 +70,5 @@ TEST_CASE("NormalDrawsHaveUnitVariance", "[random]") {
 }
 
 }  // namespace
+}  // namespace random_test
 }  // namespace boundcheck::checks

@@ -7,6 +7,7 @@
 #include "lib/linalg.h"
 
 namespace boundcheck {
+namespace linalg_test {
 namespace {
 
 // Rounding-level agreement for well-conditioned 2x2 and 3x3 products.
@@ -157,4 +158,5 @@ TEST_CASE("SymmetricEigenvaluesAreAscending", "[linalg]") {
 }
 
 }  // namespace
+}  // namespace linalg_test
 }  // namespace boundcheck

@@ -12,6 +12,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck {
+namespace noise_law_test {
 namespace {
 
 const std::string kPlant = testing::SmallExamplePlant("name = \"laws\"", "trials = 10\n");
@@ -82,4 +83,5 @@ TEST_CASE("AValueOutsideTheEnumsIsDescribedAsUnknown", "[assump:disturbance]") {
 }
 
 }  // namespace
+}  // namespace noise_law_test
 }  // namespace boundcheck

@@ -11,6 +11,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck {
+namespace plant_file_test {
 namespace {
 
 // A complete, valid plant file (the example plant); the bad-input tests change
@@ -715,4 +716,5 @@ TEST_CASE("NonAsciiOutsideCommentsAndStringsIsRefusedBeforeTheTomlLibrary",
 }
 
 }  // namespace
+}  // namespace plant_file_test
 }  // namespace boundcheck

@@ -14,6 +14,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck {
+namespace plant_source_test {
 namespace {
 
 const std::string kExample = std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml";
@@ -139,4 +140,5 @@ TEST_CASE("OverrideValuesAsJson", "[plant-file][set]") {
 }
 
 }  // namespace
+}  // namespace plant_source_test
 }  // namespace boundcheck

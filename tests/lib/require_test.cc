@@ -9,6 +9,7 @@
 #include "lib/require.h"
 
 namespace boundcheck {
+namespace require_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -113,4 +114,5 @@ TEST_CASE("EnumNames: one table gives the name of a value and the value of a nam
 }
 
 }  // namespace
+}  // namespace require_test
 }  // namespace boundcheck

@@ -12,6 +12,7 @@
 #include "tests/test_support.h"
 
 namespace boundcheck::sim {
+namespace sim_closed_loop_test {
 namespace {
 
 using testing::CommittedPlant;
@@ -143,4 +144,5 @@ TEST_CASE("RefusesALawItDoesNotDrawInsteadOfDrawingAnother", "[assump:exciting-n
 }
 
 }  // namespace
+}  // namespace sim_closed_loop_test
 }  // namespace boundcheck::sim

@@ -19,6 +19,7 @@
 #include "tests/lib/sim_test_support.h"
 
 namespace boundcheck::sim {
+namespace sim_engine_test {
 namespace {
 using testing::RequireIdentical;
 using testing::SomeBounds;
@@ -318,6 +319,7 @@ TEST_CASE("GridIsLogSpacedWithUserTimes", "[sim]") {
 }
 
 }  // namespace
+}  // namespace sim_engine_test
 }  // namespace boundcheck::sim
 
 TEST_CASE("WithoutTheSubsampledNormTheOtherRecordsAreUnchanged", "[sim][reproducibility]") {

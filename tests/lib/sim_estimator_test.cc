@@ -13,6 +13,7 @@
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::sim {
+namespace sim_estimator_test {
 namespace {
 
 // Normal-equation residuals of well-conditioned 3x3 and 2x3 problems.
@@ -162,4 +163,5 @@ TEST_CASE("QuantilesFollowTheirDefinitions", "[sim][quantile]") {
 }
 
 }  // namespace
+}  // namespace sim_estimator_test
 }  // namespace boundcheck::sim

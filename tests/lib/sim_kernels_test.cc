@@ -14,6 +14,7 @@
 #include "tests/lib/sim_test_support.h"
 
 namespace boundcheck::sim {
+namespace sim_kernels_test {
 namespace {
 using testing::RequireIdentical;
 using testing::SomeBounds;
@@ -41,8 +42,6 @@ Options SomeOptions(Mode mode) {
   o.times = {7, 33};
   return o;
 }
-
-}  // namespace
 
 TEST_CASE("EveryLaneKernelReproducesTheGeneralKernelBitForBit", "[sim][kernels]") {
   for (const Problem& p : Sizes()) {
@@ -136,4 +135,6 @@ TEST_CASE("LaneKernelsCoverEverySizeUpToEightStates", "[sim][kernels]") {
   CHECK(Simulate(SizedProblem(9, 1, 9), SomeOptions(Mode::kAlgorithm1)).kernel == "general");
 }
 
+}  // namespace
+}  // namespace sim_kernels_test
 }  // namespace boundcheck::sim

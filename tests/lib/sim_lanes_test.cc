@@ -23,6 +23,7 @@
 #include "lib/sim/variates_lanes.h"
 
 namespace boundcheck::sim::detail {
+namespace sim_lanes_test {
 namespace {
 
 constexpr int L = kPackLanes;
@@ -449,4 +450,5 @@ TEST_CASE("FirstLearningBlockUsesTheSamplesAndDependentSamplesTakeTheExactRoutin
 }
 
 }  // namespace
+}  // namespace sim_lanes_test
 }  // namespace boundcheck::sim::detail

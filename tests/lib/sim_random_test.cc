@@ -17,6 +17,7 @@
 #include "lib/sim/variates.h"
 
 namespace boundcheck::sim {
+namespace sim_random_test {
 namespace {
 
 // Asymptotic Kolmogorov-Smirnov critical value at alpha = 1e-3:
@@ -180,4 +181,5 @@ TEST_CASE("StudentTFactorGivesScaledStudentTMarginal", "[sim][random][assump:dis
 }
 
 }  // namespace
+}  // namespace sim_random_test
 }  // namespace boundcheck::sim

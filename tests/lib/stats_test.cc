@@ -11,6 +11,7 @@
 #include "lib/stats.h"
 
 namespace boundcheck::stats {
+namespace stats_test {
 namespace {
 
 // Closed forms and Boost's incomplete-beta inversion agree to a few ulps; the
@@ -401,4 +402,5 @@ TEST_CASE("ExpectationBoundsRejectNegativeSamples", "[stats]") {
 }
 
 }  // namespace
+}  // namespace stats_test
 }  // namespace boundcheck::stats
