@@ -11,16 +11,13 @@
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Floating-point margins. They are conservative statements, not interval
 // arithmetic: Boost's erfc/ibeta and std::exp are accurate to a few ulp, and every

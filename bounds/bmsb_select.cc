@@ -6,13 +6,12 @@
 #include <fmt/format.h>
 
 #include "bounds/stability.h"
+#include "lib/constants.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 
 namespace boundcheck::bounds {
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool NeedsEpsilon(BmsbTarget target) { return target != BmsbTarget::kT0; }
 

@@ -9,13 +9,13 @@
 #include <fmt/format.h>
 
 #include "bounds/noise.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 
 namespace boundcheck::bounds {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // The search stops where C rho_V = kCapExponent: e^{|Vbar|} then spans more than 40
 // decades and the quadrature of M_Vbar is not trusted (bounds/noise.h).
 constexpr double kCapExponent = 100.0;

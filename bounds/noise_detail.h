@@ -27,16 +27,13 @@
 
 #include "bounds/noise.h"
 #include "bounds/noise_rqmc.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
-
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPi = std::numbers::pi;
 
 // Target relative tolerance of the innermost adaptive Gauss-Kronrod integrals;
 // each enclosing level of a nested integral uses 10x the tolerance of the level

@@ -10,6 +10,7 @@
 #include <boost/math/tools/toms748_solve.hpp>
 #include <fmt/format.h>
 
+#include "lib/constants.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -17,9 +18,6 @@
 
 namespace boundcheck::bounds {
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Root finding: toms748 stops when the bracket is this many bits narrow
 // (relative), i.e. about 4 ulps of double; well within any use of q_3, q_4.

@@ -6,13 +6,12 @@
 
 #include <fmt/format.h>
 
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 
 namespace boundcheck::bounds {
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void ValidatePlant(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int kappa) {
   if (A.rows() == 0 || A.rows() != A.cols()) {

@@ -12,6 +12,7 @@
 #include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/sim/closed_loop.h"
 #include "lib/stats.h"
@@ -19,7 +20,6 @@
 namespace boundcheck::checks {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr const char* kCertificateTitle =
     "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
 // Bandwidth of the smoothed frequency the local search follows, relative to the

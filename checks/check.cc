@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "bounds/quantities.h"
+#include "lib/constants.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/json_output.h"
@@ -17,9 +18,6 @@
 
 namespace boundcheck::checks {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 constexpr auto kKindNames = MakeEnumNames<ClaimKind>({{ClaimKind::kDeterministic, "deterministic"},
                                                       {ClaimKind::kProbability, "probability"},

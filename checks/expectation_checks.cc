@@ -20,6 +20,7 @@
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
@@ -28,7 +29,6 @@
 namespace boundcheck::checks {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // z "just outside" K: |g z| = kJustOutside D.
 constexpr double kJustOutside = 1.001;
 // Sample sizes at size_scale 1 (and their floors).

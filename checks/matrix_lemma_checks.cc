@@ -12,6 +12,7 @@
 #include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/require.h"
@@ -19,7 +20,6 @@
 namespace boundcheck::checks {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // Objective value standing in for +inf (NLopt wants finite values).
 constexpr double kHugeRatio = 1e300;
 // Below this |x| the direction x/|x| of lemma:unit-ball-error is not

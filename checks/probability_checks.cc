@@ -17,6 +17,7 @@
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
+#include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
@@ -24,9 +25,6 @@
 
 namespace boundcheck::checks {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string Join(const std::vector<std::string>& parts, const char* sep) {
   std::string out;

@@ -9,6 +9,7 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <fmt/format.h>
 
+#include "lib/constants.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/require.h"
@@ -16,8 +17,6 @@
 
 namespace boundcheck::stats {
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using Binomial = boost::math::binomial_distribution<double>;
 
