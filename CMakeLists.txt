@@ -71,18 +71,10 @@ endif()
 # build.
 include(cmake/BoundcheckPrecompile.cmake)
 
-# Unity batches (BOUNDCHECK_UNITY): the command layer, its executables and the test
-# files compile as a few larger translation units, each batch instantiating the
-# templates of fmt, nlohmann-json, CLI11, Eigen and Catch2 once instead of once per
-# file. These are the layers whose files are many and short and whose numerics live
-# below them; lib, bounds and checks stay one file per translation unit, so their
-# machine code (and every result) does not depend on this option.
-option(BOUNDCHECK_UNITY "Compile app/ and tests/ as unity batches (less compile time; off for quicker edits of one file)" ON)
-set(BOUNDCHECK_UNITY_BATCH 8)
-function(boundcheck_unity target)
-  set_target_properties(${target} PROPERTIES UNITY_BUILD ${BOUNDCHECK_UNITY}
-    UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE ${BOUNDCHECK_UNITY_BATCH})
-endfunction()
+# Unity batches for app/, its executables and the tests (boundcheck_unity,
+# cmake/BoundcheckUnity.cmake); lib, bounds and checks stay one file per
+# translation unit, so their machine code (and every result) does not depend on it.
+include(cmake/BoundcheckUnity.cmake)
 
 # The Python module links the static libraries into a shared object. Debian's
 # interpreter by default: its dist-packages hold numpy, pytest and jsonschema.

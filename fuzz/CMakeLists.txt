@@ -41,7 +41,7 @@ boundcheck_precompile(plant_fuzzer)
 # Unity batches: the fuzzer's sources compile as a few larger translation units
 # (its machine code is never compared with the release build's, so nothing here
 # depends on how the files are batched).
-set_target_properties(plant_fuzzer PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH
-  UNITY_BUILD_BATCH_SIZE 8)
+include(${ROOT}/cmake/BoundcheckUnity.cmake)
+boundcheck_unity(plant_fuzzer)
 target_link_libraries(plant_fuzzer PRIVATE Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
   nlohmann_json::nlohmann_json)
