@@ -400,19 +400,20 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
     throw InputError(fmt::format("CertifyBmsb: quad_tol is {}, but must be > 0", options.quad_tol));
   }
 
-  BmsbCertificate cert;
-  cert.k = k;
-  cert.gamma_x = gamma_x;
-  cert.gamma_u = gamma_u;
-  cert.lambda_min_Sigma_W = lambda_min_Sigma_W;
-  cert.m = m;
-  cert.C = C;
-  cert.D = D;
-  cert.kappa = kappa;
-  cert.options = options;
-  // Number of the times t-1 = j+1..j+k-1 that can be block starts (multiples of kappa).
-  cert.block_starts = options.count_block_starts ? (k - 1 + kappa - 1) / kappa : k - 1;
-  cert.shift_factor = options.unimodal_shift ? 1.0 : 0.5;
+  BmsbCertificate cert{
+      .k = k,
+      .gamma_x = gamma_x,
+      .gamma_u = gamma_u,
+      .lambda_min_Sigma_W = lambda_min_Sigma_W,
+      .m = m,
+      .C = C,
+      .D = D,
+      .kappa = kappa,
+      .options = options,
+      // Number of the times t-1 = j+1..j+k-1 that can be block starts (multiples of kappa).
+      .block_starts = options.count_block_starts ? (k - 1 + kappa - 1) / kappa : k - 1,
+      .shift_factor = options.unimodal_shift ? 1.0 : 0.5,
+  };
 
   const Formula formula(k, gamma_x, gamma_u, std::sqrt(lambda_min_Sigma_W), m, C, D,
                         cert.block_starts, cert.shift_factor, options.quad_tol);

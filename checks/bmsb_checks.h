@@ -63,16 +63,10 @@
 #include <Eigen/Dense>
 
 #include "checks/check.h"
+#include "checks/claim_labels.h"
 #include "lib/problem.h"
 
 namespace boundcheck::checks {
-
-inline constexpr const char* kBmsbLabel = "assump:bmsb";
-// The same check on the certified alternative of a plant whose BMSB constants are
-// given by hand (bounds::Quantities::bmsb_certified): the certificate boundcheck
-// offers must hold too. NOT-APPLICABLE when the plant uses the certificate itself
-// (assump:bmsb tests it) or the certificate is refused.
-inline constexpr const char* kBmsbCertificateLabel = "assump:bmsb/certificate";
 
 // The constants under test.
 struct BmsbConstants {

@@ -35,16 +35,10 @@
 #include <Eigen/Dense>
 
 #include "checks/check.h"
+#include "checks/claim_labels.h"
 #include "checks/matrix_lemma_checks.h"
 
 namespace boundcheck::checks {
-
-inline constexpr const char* kControlErrorSimplifiedLabel = "lemma:control-error-simplified";
-inline constexpr const char* kControlErrorLabel = "lemma:control-error";
-inline constexpr const char* kMatrixPowerLabel = "lemma:perturb-bound-matrix-power";
-inline constexpr const char* kMatrixPowerProductLabel = "lemma:perturb-matrix-power-product";
-inline constexpr const char* kBoundTimeStableLabel = "lemma:bound-time-stable";
-inline constexpr const char* kBoundTimeStablePrintedLabel = "lemma:bound-time-stable/printed";
 
 // The magnitude of x in the control-error searches: |x| = rho(x^) t with
 // rho(x^) = D / |g(A,B) x^| the radius at which the true control saturates in

@@ -61,12 +61,10 @@
 #include "bounds/drift.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
+#include "checks/claim_labels.h"
 #include "lib/problem.h"
 
 namespace boundcheck::checks {
-
-inline constexpr const char* kDriftConditionsLabel = "lemma:stability-deterministic-param";
-inline constexpr const char* kMultiStepDriftLabel = "eqn:deterministic-param-bounds";
 
 // tau = 1..kMultiStepHorizon for eqn:deterministic-param-bounds.
 inline constexpr int kMultiStepHorizon = 20;

@@ -32,14 +32,10 @@
 #include <Eigen/Dense>
 
 #include "checks/check.h"
+#include "checks/claim_labels.h"
 #include "checks/random.h"
 
 namespace boundcheck::checks {
-
-inline constexpr const char* kMatrixProductLabel = "lemma:perturb-bound-matrix-product";
-inline constexpr const char* kMatrixInverseLabel = "lemma:perturb-bound-matrix-inverse";
-inline constexpr const char* kSatFuncLabel = "lemma:sat-func-bound";
-inline constexpr const char* kUnitBallLabel = "lemma:unit-ball-error";
 
 // A point violates the bound iff
 //   lhs > bound (1 + kDeterministicRelativeTolerance) + kDeterministicAbsoluteTolerance * scale.

@@ -53,16 +53,10 @@
 #include "bounds/stability.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
+#include "checks/claim_labels.h"
 #include "lib/problem.h"
 
 namespace boundcheck::checks {
-
-inline constexpr const char* kEstimBoundLabel = "prop:estim-bound";
-inline constexpr const char* kEstimBoundAllTimeLabel = "prop:estim-bound-all-time";
-inline constexpr const char* kStabilityVaryingParamLabel = "prop:stability-random-varying-param";
-inline constexpr const char* kStabilityAllEpsilonLabel = "theorem:stability-bound-all-epsilon";
-inline constexpr const char* kSimplifiedBoundLabel = "theorem:simplified-bound-v3";
-inline constexpr const char* kCombinedMainResultLabel = "eqn:combined-main-result-2";
 
 // ---------------------------------------------------------------------------
 // Sizes (before ctx.size_scale; every trial count is max(kMinTrials, round(base x scale)))

@@ -27,11 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-using boundcheck::testing::Run;
-using boundcheck::testing::Slurp;
-using boundcheck::testing::SmallExamplePlant;
-using boundcheck::testing::TempDir;
-using boundcheck::testing::WriteFile;
+using namespace boundcheck::testing;  // tests/test_support.h
 // Runs `boundcheck certify ARGS` (with an optional environment prefix).
 Run Certify(const std::string& args, const std::string& env = "") {
   return boundcheck::testing::RunBoundcheck("certify " + args, env);

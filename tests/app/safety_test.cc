@@ -32,11 +32,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using boundcheck::InputError;
-using boundcheck::testing::Run;
-using boundcheck::testing::Slurp;
-using boundcheck::testing::SmallExamplePlant;
-using boundcheck::testing::TempDir;
-using boundcheck::testing::WriteFile;
+using namespace boundcheck::testing;  // tests/test_support.h
 
 Run Boundcheck(const std::string& args, const std::string& env = "") {
   return boundcheck::testing::RunBoundcheck(args, env);

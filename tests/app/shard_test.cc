@@ -23,11 +23,7 @@ namespace shard_test {
 namespace {
 
 namespace fs = std::filesystem;
-using boundcheck::testing::Run;
-using boundcheck::testing::RunBoundcheck;
-using boundcheck::testing::Slurp;
-using boundcheck::testing::TempDir;
-using boundcheck::testing::WriteFile;
+using namespace boundcheck::testing;  // tests/test_support.h
 namespace shard = boundcheck::shard;
 namespace sim = boundcheck::sim;
 
