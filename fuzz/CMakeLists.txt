@@ -1,8 +1,9 @@
-# The libFuzzer target (fuzz/plant_fuzzer.cc), a project of its own because it
-# needs clang: cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++.
-# scripts/fuzz.sh configures, builds and runs it. It compiles the sources it
-# needs (lib/ without the simulator, bounds/) with -O1 and the sanitizers,
-# toml++ and fmt header-only so that the reader is instrumented too.
+# The libFuzzer target (fuzz/plant_fuzzer.cc) and the sanitized Catch2 tests of the
+# code it fuzzes (test_sanitized), a project of its own because it needs clang:
+# cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++. scripts/fuzz.sh
+# configures, builds and runs them. It compiles the sources they need (lib/ without
+# the simulator, bounds/) once, with -O1 and the sanitizers, toml++ and fmt
+# header-only so that the reader is instrumented too.
 cmake_minimum_required(VERSION 3.20)
 project(boundcheck_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -24,24 +25,52 @@ file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc ${ROOT}/lib/sim/quantile.
 list(FILTER SOURCES EXCLUDE REGEX "/bounds/noise(_image)?\\.cc$")
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc
   CONTENT "#include \"bounds/noise.cc\"\n#include \"bounds/noise_image.cc\"\n")
-add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc ${SOURCES}
-  ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc)
-target_include_directories(plant_fuzzer PRIVATE ${ROOT})
-target_compile_definitions(plant_fuzzer PRIVATE TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
+# The instrumented code, one static library for the fuzzer and the sanitized tests:
+# -fsanitize=fuzzer-no-link adds libFuzzer's coverage counters (the tests pay a few
+# per cent for them) without libFuzzer's main.
+add_library(boundcheck_sanitized STATIC ${SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc)
+target_include_directories(boundcheck_sanitized PUBLIC ${ROOT})
+target_compile_definitions(boundcheck_sanitized PUBLIC TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
   BOUNDCHECK_VERSION="fuzz")
 # toml++'s own assertions off as in the release build (fuzz/toml_assert_off.h says why).
-target_compile_options(plant_fuzzer PRIVATE -include ${PROJECT_SOURCE_DIR}/toml_assert_off.h)
+target_compile_options(boundcheck_sanitized PUBLIC -include ${PROJECT_SOURCE_DIR}/toml_assert_off.h)
 # -gline-tables-only: file and line in the sanitizers' reports at a fifth less build
 # time than -g (bounds/noise.cc: 172 s against 215 s of clang on two cores).
-target_compile_options(plant_fuzzer PRIVATE -O1 -gline-tables-only -fno-omit-frame-pointer
-  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-math-errno)
-target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-include(${ROOT}/cmake/BoundcheckPrecompile.cmake)
-boundcheck_precompile(plant_fuzzer)
-# Unity batches: the fuzzer's sources compile as a few larger translation units
-# (its machine code is never compared with the release build's, so nothing here
-# depends on how the files are batched).
-include(${ROOT}/cmake/BoundcheckUnity.cmake)
-boundcheck_unity(plant_fuzzer)
-target_link_libraries(plant_fuzzer PRIVATE Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
+set(SANITIZE_FLAGS -gline-tables-only -fno-omit-frame-pointer -fsanitize=address,undefined
+  -fno-sanitize-recover=undefined -fno-math-errno)
+target_compile_options(boundcheck_sanitized PRIVATE -O1 ${SANITIZE_FLAGS} -fsanitize=fuzzer-no-link)
+target_link_options(boundcheck_sanitized PUBLIC -fsanitize=address,undefined)
+target_link_libraries(boundcheck_sanitized PUBLIC Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
   nlohmann_json::nlohmann_json)
+include(${ROOT}/cmake/BoundcheckPrecompile.cmake)
+boundcheck_precompile(boundcheck_sanitized)
+# Unity batches: the sources compile as a few larger translation units (this machine
+# code is never compared with the release build's, so nothing here depends on how
+# the files are batched).
+include(${ROOT}/cmake/BoundcheckUnity.cmake)
+boundcheck_unity(boundcheck_sanitized)
+
+add_executable(plant_fuzzer ${PROJECT_SOURCE_DIR}/plant_fuzzer.cc)
+target_compile_options(plant_fuzzer PRIVATE -O1 ${SANITIZE_FLAGS} -fsanitize=fuzzer)
+target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer)
+target_link_libraries(plant_fuzzer PRIVATE boundcheck_sanitized)
+
+# The Catch2 tests of the code above under the same sanitizers (scripts/fuzz.sh
+# --tests; ctest's "sanitize: ..." test): bounds/ and lib/ without the simulator.
+# The test files themselves at -O0, as in the release build.
+find_package(Catch2 2 REQUIRED)
+file(GLOB SANITIZED_TESTS ${ROOT}/tests/bounds/*_test.cc ${ROOT}/tests/lib/*_test.cc)
+list(FILTER SANITIZED_TESTS EXCLUDE REGEX "/tests/lib/sim_[a-z_]*_test\\.cc$")
+# Catch2's runner apart from the batches and the precompiled header: it defines
+# CATCH_CONFIG_MAIN before including catch.hpp, which neither would keep.
+add_library(sanitized_catch_main OBJECT ${ROOT}/tests/catch_main.cc)
+target_compile_options(sanitized_catch_main PRIVATE -O0 ${SANITIZE_FLAGS})
+target_link_libraries(sanitized_catch_main PRIVATE Catch2::Catch2)
+add_executable(test_sanitized ${SANITIZED_TESTS} $<TARGET_OBJECTS:sanitized_catch_main>)
+target_compile_options(test_sanitized PRIVATE -O0 ${SANITIZE_FLAGS})
+# No test of these layers runs the command; an accidental use fails.
+target_compile_definitions(test_sanitized PRIVATE BOUNDCHECK_SOURCE_DIR="${ROOT}"
+  BOUNDCHECK_BINARY="false")
+target_link_libraries(test_sanitized PRIVATE boundcheck_sanitized Catch2::Catch2)
+boundcheck_precompile(test_sanitized <catch2/catch.hpp>)
+boundcheck_unity(test_sanitized)

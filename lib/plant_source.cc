@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <ostream>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -195,6 +198,92 @@ Problem Validate(const toml::table& root, const std::string& source,
   return p;
 }
 
+// The TOML writer of TomlText. It is ours rather than toml++'s `operator<<`:
+// toml++ 3's formatter converts log10 of a float below 0.1 in magnitude to size_t
+// when it measures an array (toml_formatter.inl, toml_formatter_count_inline_columns),
+// which is undefined behaviour (the sanitized tests stop there), and the layout it
+// chooses then depends on the compiler. Arrays are written inline, tables as
+// [dotted.headers] after their keys' values, keys in toml++'s (sorted) order.
+// A TOML basic string: quoted, with '"', '\\' and control characters escaped.
+std::string TomlString(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7F) {
+      out += fmt::format("\\u{:04X}", u);
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string TomlKey(std::string_view key) {
+  const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
+  });
+  return bare ? std::string(key) : TomlString(key);
+}
+
+void WriteTomlValue(std::ostream& out, const toml::node& node) {
+  if (const auto* a = node.as_array()) {
+    out << "[";
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      if (i > 0) out << ", ";
+      WriteTomlValue(out, *a->get(i));
+    }
+    out << "]";
+  } else if (const auto* t = node.as_table()) {
+    out << "{";
+    bool first = true;
+    for (const auto& [k, v] : *t) {
+      out << (first ? " " : ", ") << TomlKey(k.str()) << " = ";
+      WriteTomlValue(out, v);
+      first = false;
+    }
+    out << (first ? "}" : " }");
+  } else if (const auto* str = node.as_string()) {
+    out << TomlString(str->get());
+  } else if (const auto* i = node.as_integer()) {
+    out << i->get();
+  } else if (const auto* d = node.as_floating_point()) {
+    // The shortest text that reads back as the same double, kept a float for TOML
+    // ("3" would read back as an integer).
+    const double v = d->get();
+    std::string text = std::isnan(v)   ? std::string("nan")
+                       : std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf")
+                                       : fmt::format("{}", v);
+    if (text.find_first_of(".eni") == std::string::npos) text += ".0";
+    out << text;
+  } else if (const auto* b = node.as_boolean()) {
+    out << (b->get() ? "true" : "false");
+  } else if (const auto* date = node.as_date()) {
+    out << date->get();
+  } else if (const auto* time = node.as_time()) {
+    out << time->get();
+  } else if (const auto* date_time = node.as_date_time()) {
+    out << date_time->get();
+  }
+}
+
+void WriteTomlTable(std::ostream& out, const toml::table& table, const std::string& header) {
+  for (const auto& [k, v] : table) {
+    if (v.is_table()) continue;
+    out << TomlKey(k.str()) << " = ";
+    WriteTomlValue(out, v);
+    out << "\n";
+  }
+  for (const auto& [k, v] : table) {
+    if (!v.is_table()) continue;
+    const std::string name = header.empty() ? TomlKey(k.str()) : header + "." + TomlKey(k.str());
+    out << "\n[" << name << "]\n";
+    WriteTomlTable(out, *v.as_table(), name);
+  }
+}
+
 std::string TomlText(const toml::table& root, const std::string& path,
                      const std::vector<std::string>& overrides) {
   std::ostringstream out;
@@ -203,7 +292,8 @@ std::string TomlText(const toml::table& root, const std::string& path,
     out << ", with";
     for (const std::string& o : overrides) out << " --set " << o;
   }
-  out << "\n" << root << "\n";
+  out << "\n";
+  WriteTomlTable(out, root, "");
   return out.str();
 }
 

@@ -1,20 +1,26 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer target fuzz/plant_fuzzer.cc with clang (AddressSanitizer,
-# UndefinedBehaviorSanitizer, -O1) and fuzzes the plant-file reader and the
-# bounds for a bounded time, seeded with reports/plants/. Exits non-zero on a
-# finding (the crashing input is kept in BUILD_DIR/findings/) or when clang
-# or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
+# The clang build under AddressSanitizer and UndefinedBehaviorSanitizer (-O1,
+# fuzz/CMakeLists.txt): the libFuzzer target fuzz/plant_fuzzer.cc over the
+# plant-file reader and the bounds, and test_sanitized, the Catch2 tests of the same
+# code (tests/bounds/, tests/lib/ without the simulator's).
+# Default: build, then fuzz for a bounded time seeded with reports/plants/. Exits
+# non-zero on a finding (the crashing input is kept in BUILD_DIR/findings/) or when
+# clang or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
 # Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS]]   (default build-fuzz, 60)
 #        FUZZ_SEED=N bash scripts/fuzz.sh ...   libFuzzer's seed (default: from the commit)
-#        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, do not fuzz
-#        (scripts/test.sh builds the fuzzer this way beside the main build)
+#        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, run nothing
+#        (scripts/test.sh builds this way beside the main build)
+#        bash scripts/fuzz.sh --tests [BUILD_DIR]   build, then run test_sanitized: any
+#        sanitizer report or failed assertion fails
+#        FUZZ_NO_BUILD=1 bash scripts/fuzz.sh ...   use the build as it is (ctest: the
+#        build is its own test, so the fuzz run and the tests do not build at once)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build_only=0
-if [ "${1:-}" = "--build-only" ]; then
-  build_only=1
-  shift
-fi
+mode=fuzz
+case "${1:-}" in
+  --build-only) mode=build; shift ;;
+  --tests) mode=tests; shift ;;
+esac
 build_dir="${1:-build-fuzz}"
 seconds="${2:-60}"
 cxx="${FUZZ_CXX:-clang++}"
@@ -24,10 +30,37 @@ if ! command -v "$cxx" >/dev/null; then
 fi
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
-cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
-if [ "$build_only" = 1 ]; then
+if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
+  cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
+  cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
+fi
+if [ "$mode" = build ]; then
   exit 0
+fi
+if [ "$mode" = tests ]; then
+  if [ ! -x "$build_dir/test_sanitized" ]; then
+    echo "fuzz: $build_dir/test_sanitized was not built (see the build's output above)" >&2
+    exit 1
+  fi
+  # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
+  # abort_on_error / halt_on_error: the first report ends the run with a failure.
+  # ~[cli]: leaves out the few tests that run the release build's command.
+  start=$(date +%s)
+  ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}" \
+  UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}" \
+    "$build_dir/test_sanitized" --reporter compact "~[cli]" \
+      >"$build_dir/tests.log" 2>&1 || {
+    tail -n 60 "$build_dir/tests.log" >&2
+    echo "fuzz: test_sanitized FAILED under ASan+UBSan; the whole log is $build_dir/tests.log" >&2
+    exit 1
+  }
+  tail -n 3 "$build_dir/tests.log"
+  echo "fuzz: the sanitized tests passed in $(( $(date +%s) - start )) s"
+  exit 0
+fi
+if [ ! -x "$build_dir/plant_fuzzer" ]; then
+  echo "fuzz: $build_dir/plant_fuzzer was not built (see the build's output above)" >&2
+  exit 1
 fi
 corpus="$build_dir/corpus"
 findings="$build_dir/findings"

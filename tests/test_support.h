@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <source_location>
 #include <sstream>
 #include <string>
 
@@ -20,14 +19,16 @@
 namespace boundcheck::testing {
 
 // A fresh folder under the system temporary folder, removed with everything in
-// it when the object goes out of scope. Its name is PREFIX_<pid>_<n>, PREFIX
-// being boundcheck_<the test file that makes it> unless given.
+// it when the object goes out of scope. Its name is boundcheck_<stem>_<pid>_<n>,
+// <stem> naming the test file that makes it (the default argument is the file of
+// the call; __builtin_FILE rather than std::source_location, which Debian's clang
+// 14, the fuzzer's compiler, cannot build with libstdc++ 12).
 class TempDir {
  public:
-  explicit TempDir(std::source_location where = std::source_location::current())
-      : TempDir("boundcheck_" + std::filesystem::path(where.file_name()).stem().string()) {}
-  explicit TempDir(const std::string& prefix) {
+  explicit TempDir(const char* caller_file = __builtin_FILE()) {
     static int counter = 0;
+    const std::string prefix =
+        "boundcheck_" + std::filesystem::path(caller_file).stem().string();
     path_ = std::filesystem::temp_directory_path() /
             (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     std::filesystem::remove_all(path_);

@@ -442,7 +442,10 @@ TEST_CASE("ThreeDimensionalGaussianMatchesArchimedesReduction", "[noise][eqn:clo
   // Sigma = diag(l, l, mu): on the sphere u_3 = t is uniform on [-1, 1] (Archimedes),
   // |D u|^2 = l (1 - t^2) + mu t^2, so E e^{|X|} = int_0^1 M_3(sqrt(l(1-t^2) + mu t^2)) dt,
   // a 1-D integral of the closed-form M_3: independent of the 2-D orthant quadrature.
-  for (auto [l, mu] : {std::pair{2.0, 0.3}, std::pair{0.2, 3.0}, std::pair{1.0, 1e-9}}) {
+  for (const auto& l_mu : {std::pair{2.0, 0.3}, std::pair{0.2, 3.0}, std::pair{1.0, 1e-9}}) {
+    // Named copies, not a structured binding: the lambda below captures them, which
+    // clang 14 (the sanitized build's compiler) refuses for bindings.
+    const double l = l_mu.first, mu = l_mu.second;
     INFO("l = " << l << ", mu = " << mu);
     auto f = [&](double t) {
       return std::exp(LogMgfChi3(std::sqrt(l * (1 - t * t) + mu * t * t)));

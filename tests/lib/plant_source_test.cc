@@ -109,6 +109,26 @@ TEST_CASE("OverridesSetKeysBeforeValidation", "[plant-file][set]") {
   CHECK(ReadPlantSource(kExample).toml_text == testing::Slurp(kExample));
 }
 
+// The plant as used is written by boundcheck's own TOML writer (lib/plant_source.cc
+// says why not toml++'s): arrays inline, small and integral floats kept floats, every
+// double read back to the bit, strings escaped.
+TEST_CASE("ThePlantAsUsedIsWrittenAsTomlThatReadsBackToTheBit", "[plant-file][set]") {
+  const PlantSource s = ReadPlantSource(
+      kExample, {"controller.u_max=3.0", "bound.epsilon=1.2345678901234567e-17",
+                 "controller.B0=[[1.15], [0.07]]"});
+  const std::string& t = s.toml_text;
+  CHECK(t.find("\ncovariance = [[0.01, 0.0], [0.0, 0.01]]\n") != std::string::npos);
+  CHECK(t.find("\nB0 = [[1.15], [0.07]]\n") != std::string::npos);
+  CHECK(t.find("\nu_max = 3.0\n") != std::string::npos);
+  CHECK(t.find("\nepsilon = 1.2345678901234567e-17\n") != std::string::npos);
+  CHECK(t.find("\nname = \"example\"\n") != std::string::npos);
+  CHECK(t.find("\n[bound]\n") != std::string::npos);
+  const Problem back = ParsePlantToml(t, "example.toml");
+  CheckSame(back, s.problem);
+  CHECK(back.epsilon == s.problem.epsilon);  // bit for bit
+  CHECK(back.B0(1, 0) == 0.07);
+}
+
 TEST_CASE("BadOverridesAreInputErrorsNamingTheKey", "[plant-file][set]") {
   CHECK(ErrorOf([] { LoadPlant(kExample, {"controller.excitation=2.5"}); }) ==
         kExample + ": key 'controller.excitation' is 2.5, but must be < controller.u_max = 2.48");
