@@ -282,22 +282,34 @@ set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
 
-# The plant-file reader and the bounds under AddressSanitizer and UBSan (libFuzzer,
-# clang, -O1: its own light flags, fuzz/CMakeLists.txt), 60 s seeded with
-# reports/plants/; a finding (crash, sanitizer report, hang) or a missing clang fails.
-# The fuzzer runs on one core for 60 s. Its build (~10 CPU-minutes) is done here when
-# it is missing; scripts/test.sh builds it beside the main build instead.
+# The clang build under AddressSanitizer and UBSan (-O1, its own light flags:
+# fuzz/CMakeLists.txt, scripts/fuzz.sh), three tests:
+# - its build (~9 CPU-minutes), a fixture of the other two; scripts/test.sh builds it
+#   beside the main build, and then this test finds it up to date;
+# - the fuzzer over the plant-file reader and the bounds, 60 s on one core, seeded
+#   with reports/plants/; a finding (crash, sanitizer report, hang) fails;
+# - the Catch2 tests of lib/ without the simulator (the plant-file reader, its JSON
+#   and --set front-ends, noise laws, linalg, stats) on the same instrumented code.
+# A missing clang fails them. The other layers' tests under the sanitizers:
+# `bash scripts/fuzz.sh --tests build-fuzz bounds` (bounds/, same build) and
+# `bash scripts/sanitize.sh` (GCC, all four layers); neither fits in the 30-minute
+# CI budget (docs/architecture.md, "Sanitizers").
+add_test(NAME "fuzz: build the clang ASan+UBSan targets"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --build-only ${PROJECT_BINARY_DIR}/fuzz)
+set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
+  FIXTURES_SETUP boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 1800)
 add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
 # COST: it starts right after the reports test, so that its minute on one core runs
 # beside the short tests instead of alone at the end.
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
-  PROPERTIES PROCESSORS 1 TIMEOUT 1800 COST 500)
-
-# The Catch2 tests under AddressSanitizer and UBSan: `bash scripts/sanitize.sh`
-# (a build of its own with the sanitizer build's light flags, then `ctest -L catch2`
-# there). Not yet a ctest test: its cost on two cores has not been measured inside
-# the 30-minute CI budget (docs/architecture.md, "Sanitizers").
+  PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1" FIXTURES_REQUIRED boundcheck_fuzz_build
+  PROCESSORS 1 TIMEOUT 1800 COST 500)
+add_test(NAME "sanitize: lib tests under ASan+UBSan (clang, the fuzzer's build)"
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz lib)
+set_tests_properties("sanitize: lib tests under ASan+UBSan (clang, the fuzzer's build)"
+  PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1" FIXTURES_REQUIRED boundcheck_fuzz_build
+  PROCESSORS 1 TIMEOUT 900)
 
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and
@@ -310,12 +322,13 @@ set_tests_properties("app: ReportsRenderAsGfmAndHtml" PROPERTIES TIMEOUT 600)
 
 # The committed reports under reports/ regenerate byte for byte (text files; SVGs by
 # name): scripts/regenerate-reports.sh --check, 10 certify runs at their committed sizes,
-# about 160 s of CPU (2-3 minutes on two free cores). It needs gnuplot like the reports.
+# about 540 s of CPU, most of it reports/example/'s prop:estim-bound-all-time (4-5
+# minutes on two free cores). It needs gnuplot like the reports.
 add_test(NAME "reports: committed reports regenerate"
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regenerate-reports.sh --check)
 set_tests_properties("reports: committed reports regenerate" PROPERTIES
   ENVIRONMENT "BOUNDCHECK=$<TARGET_FILE:boundcheck>;THREADS=2" PROCESSORS 2 TIMEOUT 1800
-  # The longest test (~200 s on two cores) starts first: a fresh build tree has no
+  # The longest test (~250 s on two cores) starts first: a fresh build tree has no
   # timing history, and ctest would otherwise start it last, after the fuzzer's
   # 60 s on one core, which little else runs beside.
   COST 1000)

@@ -56,21 +56,35 @@ target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer)
 target_link_libraries(plant_fuzzer PRIVATE boundcheck_sanitized)
 
 # The Catch2 tests of the code above under the same sanitizers (scripts/fuzz.sh
-# --tests; ctest's "sanitize: ..." test): bounds/ and lib/ without the simulator.
-# The test files themselves at -O0, as in the release build.
+# --tests): test_sanitized_lib, lib/ without the simulator (the plant-file reader, its
+# JSON and --set front-ends, the noise laws, linalg, stats), built by default and run
+# by ctest's "sanitize: ..." test; test_sanitized_bounds, bounds/, built on request
+# (EXCLUDE_FROM_ALL: about 150 CPU-s to build and 200 CPU-s to run, more than the CI
+# budget has left; docs/architecture.md, "Sanitizers"). The test files themselves at
+# -O0, as in the release build.
 find_package(Catch2 2 REQUIRED)
-file(GLOB SANITIZED_TESTS ${ROOT}/tests/bounds/*_test.cc ${ROOT}/tests/lib/*_test.cc)
-list(FILTER SANITIZED_TESTS EXCLUDE REGEX "/tests/lib/sim_[a-z_]*_test\\.cc$")
 # Catch2's runner apart from the batches and the precompiled header: it defines
-# CATCH_CONFIG_MAIN before including catch.hpp, which neither would keep.
+# CATCH_CONFIG_MAIN before including catch.hpp, which neither would keep. It is
+# not instrumented (not our code; half the compile time): ASan and UBSan check the
+# code compiled with them, and libstdc++'s container annotations, which would have
+# to agree across objects, are off unless _GLIBCXX_SANITIZE_VECTOR is defined.
 add_library(sanitized_catch_main OBJECT ${ROOT}/tests/catch_main.cc)
-target_compile_options(sanitized_catch_main PRIVATE -O0 ${SANITIZE_FLAGS})
+target_compile_options(sanitized_catch_main PRIVATE -O0)
 target_link_libraries(sanitized_catch_main PRIVATE Catch2::Catch2)
-add_executable(test_sanitized ${SANITIZED_TESTS} $<TARGET_OBJECTS:sanitized_catch_main>)
-target_compile_options(test_sanitized PRIVATE -O0 ${SANITIZE_FLAGS})
-# No test of these layers runs the command; an accidental use fails.
-target_compile_definitions(test_sanitized PRIVATE BOUNDCHECK_SOURCE_DIR="${ROOT}"
-  BOUNDCHECK_BINARY="false")
-target_link_libraries(test_sanitized PRIVATE boundcheck_sanitized Catch2::Catch2)
-boundcheck_precompile(test_sanitized <catch2/catch.hpp>)
-boundcheck_unity(test_sanitized)
+file(GLOB SANITIZED_LIB_TESTS ${ROOT}/tests/lib/*_test.cc)
+list(FILTER SANITIZED_LIB_TESTS EXCLUDE REGEX "/tests/lib/sim_[a-z_]*_test\\.cc$")
+file(GLOB SANITIZED_BOUNDS_TESTS ${ROOT}/tests/bounds/*_test.cc)
+foreach(layer lib bounds)
+  string(TOUPPER ${layer} LAYER)
+  add_executable(test_sanitized_${layer} ${SANITIZED_${LAYER}_TESTS}
+    $<TARGET_OBJECTS:sanitized_catch_main>)
+  target_compile_options(test_sanitized_${layer} PRIVATE -O0 ${SANITIZE_FLAGS})
+  # The [cli] tests run the release build's command; scripts/fuzz.sh leaves them out,
+  # and a use of the command from any other test fails ("false").
+  target_compile_definitions(test_sanitized_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${ROOT}"
+    BOUNDCHECK_BINARY="false")
+  target_link_libraries(test_sanitized_${layer} PRIVATE boundcheck_sanitized Catch2::Catch2)
+  boundcheck_precompile(test_sanitized_${layer} <catch2/catch.hpp>)
+  boundcheck_unity(test_sanitized_${layer})
+endforeach()
+set_target_properties(test_sanitized_bounds PROPERTIES EXCLUDE_FROM_ALL ON)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The clang build under AddressSanitizer and UndefinedBehaviorSanitizer (-O1,
 # fuzz/CMakeLists.txt): the libFuzzer target fuzz/plant_fuzzer.cc over the
-# plant-file reader and the bounds, and test_sanitized, the Catch2 tests of the same
-# code (tests/bounds/, tests/lib/ without the simulator's).
+# plant-file reader and the bounds, and the Catch2 tests of the same code
+# (test_sanitized_lib: tests/lib/ without the simulator's; test_sanitized_bounds:
+# tests/bounds/, built on request).
 # Default: build, then fuzz for a bounded time seeded with reports/plants/. Exits
 # non-zero on a finding (the crashing input is kept in BUILD_DIR/findings/) or when
 # clang or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
@@ -10,7 +11,8 @@
 #        FUZZ_SEED=N bash scripts/fuzz.sh ...   libFuzzer's seed (default: from the commit)
 #        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, run nothing
 #        (scripts/test.sh builds this way beside the main build)
-#        bash scripts/fuzz.sh --tests [BUILD_DIR]   build, then run test_sanitized: any
+#        bash scripts/fuzz.sh --tests [BUILD_DIR [lib|bounds|all]]   build, then run the
+#        sanitized Catch2 tests of those layers (default lib, as ctest does); any
 #        sanitizer report or failed assertion fails
 #        FUZZ_NO_BUILD=1 bash scripts/fuzz.sh ...   use the build as it is (ctest: the
 #        build is its own test, so the fuzz run and the tests do not build at once)
@@ -23,6 +25,7 @@ case "${1:-}" in
 esac
 build_dir="${1:-build-fuzz}"
 seconds="${2:-60}"
+layers="${2:-lib}"
 cxx="${FUZZ_CXX:-clang++}"
 if ! command -v "$cxx" >/dev/null; then
   echo "fuzz: $cxx not found (scripts/install-deps.sh installs clang)" >&2
@@ -38,24 +41,34 @@ if [ "$mode" = build ]; then
   exit 0
 fi
 if [ "$mode" = tests ]; then
-  if [ ! -x "$build_dir/test_sanitized" ]; then
-    echo "fuzz: $build_dir/test_sanitized was not built (see the build's output above)" >&2
-    exit 1
+  case "$layers" in
+    lib) targets=(test_sanitized_lib) ;;
+    bounds) targets=(test_sanitized_bounds) ;;
+    all) targets=(test_sanitized_lib test_sanitized_bounds) ;;
+    *) echo "fuzz: --tests takes lib, bounds or all, not '$layers'" >&2; exit 2 ;;
+  esac
+  if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
+    cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" --target "${targets[@]}" >/dev/null
   fi
   # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
   # abort_on_error / halt_on_error: the first report ends the run with a failure.
   # ~[cli]: leaves out the few tests that run the release build's command.
-  start=$(date +%s)
-  ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}" \
-  UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}" \
-    "$build_dir/test_sanitized" --reporter compact "~[cli]" \
-      >"$build_dir/tests.log" 2>&1 || {
-    tail -n 60 "$build_dir/tests.log" >&2
-    echo "fuzz: test_sanitized FAILED under ASan+UBSan; the whole log is $build_dir/tests.log" >&2
-    exit 1
-  }
-  tail -n 3 "$build_dir/tests.log"
-  echo "fuzz: the sanitized tests passed in $(( $(date +%s) - start )) s"
+  export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
+  export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+  for t in "${targets[@]}"; do
+    if [ ! -x "$build_dir/$t" ]; then
+      echo "fuzz: $build_dir/$t was not built (see the build's output above)" >&2
+      exit 1
+    fi
+    start=$(date +%s)
+    "$build_dir/$t" --reporter compact "~[cli]" >"$build_dir/$t.log" 2>&1 || {
+      tail -n 60 "$build_dir/$t.log" >&2
+      echo "fuzz: $t FAILED under ASan+UBSan; the whole log is $build_dir/$t.log" >&2
+      exit 1
+    }
+    tail -n 2 "$build_dir/$t.log"
+    echo "fuzz: $t passed under ASan+UBSan in $(( $(date +%s) - start )) s"
+  done
   exit 0
 fi
 if [ ! -x "$build_dir/plant_fuzzer" ]; then

@@ -7,10 +7,11 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 build_dir="${BUILD_DIR:-build}"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DBOUNDCHECK_SANITIZE="${BOUNDCHECK_SANITIZE:-OFF}"
-# The fuzzer's own clang build (ctest's "fuzz: ..." test, scripts/fuzz.sh) runs beside
-# the main build rather than inside ctest: the main build leaves a core idle at its
-# links and its last long files, and this fills it. Its failure is not fatal here:
-# the fuzz test builds again and says why.
+# The clang ASan+UBSan build (the fuzzer and the sanitized lib tests: ctest's
+# "fuzz: ..." and "sanitize: ..." tests, scripts/fuzz.sh) runs beside the main build
+# rather than inside ctest: the main build leaves a core idle at its links and its
+# last long files, and this fills it. Its failure is not fatal here: ctest's
+# "fuzz: build ..." test builds again and says why, and the two tests fail with it.
 fuzz_pid=""
 if [ "${BOUNDCHECK_SANITIZE:-OFF}" = "OFF" ]; then
   bash scripts/fuzz.sh --build-only "$build_dir/fuzz" &
@@ -21,7 +22,7 @@ fi
 cmake --build "$build_dir" -j "$(nproc)"
 if [ -n "$fuzz_pid" ]; then
   if ! wait "$fuzz_pid"; then
-    echo "test.sh: the fuzzer's build failed; the fuzz test will build it again and report" >&2
+    echo "test.sh: the clang ASan+UBSan build failed; ctest's 'fuzz: build' test will build it again and report" >&2
   fi
   fuzz_pid=""
 fi
