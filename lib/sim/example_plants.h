@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <Eigen/SVD>
 
@@ -18,58 +19,55 @@
 
 namespace boundcheck::sim {
 
-inline Problem Plant1Problem() {
+// The settings of sec:sim that the problems below share: x0 = 0, W ~ N(0, I),
+// u_max = 1, C = 0.4, kappa given; 100 trials of 1000 steps, seed 1.
+inline Problem SectionFiveSettings(std::string name, int n, int kappa) {
   Problem p;
-  p.name = "plant1";
-  const double c = std::cos(M_PI / 4.0), s = std::sin(M_PI / 4.0);
-  p.A.resize(2, 2);
-  p.A << c, s, -s, c;
-  p.B.resize(2, 1);
-  p.B << 0.0, 1.0;
-  p.x0 = Eigen::VectorXd::Zero(2);
-  p.Sigma_W = Eigen::MatrixXd::Identity(2, 2);
+  p.name = std::move(name);
+  p.x0 = Eigen::VectorXd::Zero(n);
+  p.Sigma_W = Eigen::MatrixXd::Identity(n, n);
   p.u_max = 1.0;
   p.C = 0.4;
-  p.kappa = 2;
+  p.kappa = kappa;
   p.kappa_given = true;
-  p.A0.resize(2, 2);
-  p.A0 << 0.3, -0.2, 0.5, 0.9;
-  p.B0.resize(2, 1);
-  p.B0 << 0.4, -0.7;
   p.simulation.trials = 100;
   p.simulation.horizon = 1000;
   p.simulation.seed = 1;
   return p;
 }
 
+inline Problem Plant1Problem() {
+  Problem p = SectionFiveSettings("plant1", 2, 2);
+  const double c = std::cos(M_PI / 4.0), s = std::sin(M_PI / 4.0);
+  p.A.resize(2, 2);
+  p.A << c, s, -s, c;
+  p.B.resize(2, 1);
+  p.B << 0.0, 1.0;
+  p.A0.resize(2, 2);
+  p.A0 << 0.3, -0.2, 0.5, 0.9;
+  p.B0.resize(2, 1);
+  p.B0 << 0.4, -0.7;
+  return p;
+}
+
 inline Problem LargerProblem() {
-  Problem p;
-  p.name = "n4m2";
+  Problem p = SectionFiveSettings("n4m2", 4, 2);
   const double c1 = std::cos(0.3), s1 = std::sin(0.3), c2 = std::cos(1.1), s2 = std::sin(1.1);
   p.A = Eigen::MatrixXd::Zero(4, 4);
   p.A.block(0, 0, 2, 2) << c1, s1, -s1, c1;
   p.A.block(2, 2, 2, 2) << c2, s2, -s2, c2;
   p.B.resize(4, 2);
   p.B << 1.0, 0.0, 0.0, 0.5, 0.3, 1.0, 0.0, -0.4;
-  p.x0 = Eigen::VectorXd::Zero(4);
-  p.Sigma_W = Eigen::MatrixXd::Identity(4, 4);
-  p.u_max = 1.0;
-  p.C = 0.4;
-  p.kappa = 2;
-  p.kappa_given = true;
   p.A0 = 0.5 * Eigen::MatrixXd::Identity(4, 4);
   p.B0 = Eigen::MatrixXd::Zero(4, 2);
   p.B0(0, 0) = 1.0;
   p.B0(2, 1) = 1.0;
-  p.simulation.trials = 100;
-  p.simulation.horizon = 1000;
-  p.simulation.seed = 1;
   return p;
 }
 
 inline Problem SizedProblem(int n, int m, int kappa) {
-  Problem p;
-  p.name = "sized" + std::to_string(n) + "x" + std::to_string(m) + "k" + std::to_string(kappa);
+  Problem p = SectionFiveSettings(
+      "sized" + std::to_string(n) + "x" + std::to_string(m) + "k" + std::to_string(kappa), n, kappa);
   p.A.resize(n, n);
   p.B.resize(n, m);
   p.A0.resize(n, n);
@@ -87,15 +85,6 @@ inline Problem SizedProblem(int n, int m, int kappa) {
   p.A *= 0.98 / p.A.jacobiSvd().singularValues()(0);
   p.A0 += p.A;
   p.B0 += p.B;
-  p.x0 = Eigen::VectorXd::Zero(n);
-  p.Sigma_W = Eigen::MatrixXd::Identity(n, n);
-  p.u_max = 1.0;
-  p.C = 0.4;
-  p.kappa = kappa;
-  p.kappa_given = true;
-  p.simulation.trials = 100;
-  p.simulation.horizon = 1000;
-  p.simulation.seed = 1;
   return p;
 }
 
