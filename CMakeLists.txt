@@ -296,8 +296,11 @@ set_tests_properties("python: the module boundcheck"
 # CI budget (docs/architecture.md, "Sanitizers").
 add_test(NAME "fuzz: build the clang ASan+UBSan targets"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --build-only ${PROJECT_BINARY_DIR}/fuzz)
+# PROCESSORS 2: when it builds, it builds with two jobs. It also lets the reports test
+# (COST 1000) start right after it: with one, the fuzzer would take the other core at
+# once, and the reports test, which needs two, would wait until every other test ended.
 set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
-  FIXTURES_SETUP boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 1800)
+  FIXTURES_SETUP boundcheck_fuzz_build PROCESSORS 2 TIMEOUT 1800)
 add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
 # COST: it starts right after the reports test, so that its minute on one core runs
