@@ -283,17 +283,17 @@ set_tests_properties("python: the module boundcheck"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
 
 # The clang build under AddressSanitizer and UBSan (-O1, its own light flags:
-# fuzz/CMakeLists.txt, scripts/fuzz.sh), three tests:
-# - its build (~9 CPU-minutes), a fixture of the other two; scripts/test.sh builds it
-#   beside the main build, and then this test finds it up to date;
+# fuzz/CMakeLists.txt, scripts/fuzz.sh), four tests:
+# - its build (~10 CPU-minutes), a fixture of the other three; scripts/test.sh builds
+#   it beside the main build, and then this test finds it up to date;
 # - the fuzzer over the plant-file reader and the bounds, 60 s on one core, seeded
 #   with reports/plants/; a finding (crash, sanitizer report, hang) fails;
 # - the Catch2 tests of lib/ without the simulator (the plant-file reader, its JSON
-#   and --set front-ends, noise laws, linalg, stats) on the same instrumented code.
-# A missing clang fails them. The other layers' tests under the sanitizers:
-# `bash scripts/fuzz.sh --tests build-fuzz bounds` (bounds/, same build) and
-# `bash scripts/sanitize.sh` (GCC, all four layers); neither fits in the 30-minute
-# CI budget (docs/architecture.md, "Sanitizers").
+#   and --set front-ends, noise laws, linalg, stats) and those of bounds/, on the same
+#   instrumented code (about 1 s and 65-140 s on one core).
+# A missing clang fails them. The tests of lib/sim, checks/ and app/ under the
+# sanitizers: `bash scripts/sanitize.sh` (GCC, all four layers), which does not fit in
+# the 30-minute CI budget (docs/architecture.md, "Sanitizers").
 add_test(NAME "fuzz: build the clang ASan+UBSan targets"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --build-only ${PROJECT_BINARY_DIR}/fuzz)
 # PROCESSORS 2: when it builds, it builds with two jobs. It also lets the reports test
@@ -308,11 +308,17 @@ add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
 set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
   PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1" FIXTURES_REQUIRED boundcheck_fuzz_build
   PROCESSORS 1 TIMEOUT 1800 COST 500)
-add_test(NAME "sanitize: lib tests under ASan+UBSan (clang, the fuzzer's build)"
-  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz lib)
-set_tests_properties("sanitize: lib tests under ASan+UBSan (clang, the fuzzer's build)"
-  PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1" FIXTURES_REQUIRED boundcheck_fuzz_build
-  PROCESSORS 1 TIMEOUT 900)
+# COST of the bounds tests: they start right after the reports test, beside the
+# fuzzer's minute, so that neither of the two runs alone at the end.
+foreach(layer lib bounds)
+  set(_name "sanitize: ${layer} tests under ASan+UBSan (clang, the fuzzer's build)")
+  add_test(NAME "${_name}"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz ${layer})
+  set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1"
+    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 900)
+endforeach()
+set_tests_properties("sanitize: bounds tests under ASan+UBSan (clang, the fuzzer's build)"
+  PROPERTIES COST 400)
 
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and

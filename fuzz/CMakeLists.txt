@@ -1,5 +1,5 @@
 # The libFuzzer target (fuzz/plant_fuzzer.cc) and the sanitized Catch2 tests of the
-# code it fuzzes (test_sanitized), a project of its own because it needs clang:
+# code it fuzzes (test_sanitized_lib, test_sanitized_bounds), a project of its own because it needs clang:
 # cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++. scripts/fuzz.sh
 # configures, builds and runs them. It compiles the sources they need (lib/ without
 # the simulator, bounds/) once, with -O1 and the sanitizers, toml++ and fmt
@@ -56,12 +56,11 @@ target_link_options(plant_fuzzer PRIVATE -fsanitize=fuzzer)
 target_link_libraries(plant_fuzzer PRIVATE boundcheck_sanitized)
 
 # The Catch2 tests of the code above under the same sanitizers (scripts/fuzz.sh
-# --tests): test_sanitized_lib, lib/ without the simulator (the plant-file reader, its
-# JSON and --set front-ends, the noise laws, linalg, stats), built by default and run
-# by ctest's "sanitize: ..." test; test_sanitized_bounds, bounds/, built on request
-# (EXCLUDE_FROM_ALL: about 150 CPU-s to build and 200 CPU-s to run, more than the CI
-# budget has left; docs/architecture.md, "Sanitizers"). The test files themselves at
-# -O0, as in the release build.
+# --tests), each run by a ctest test "sanitize: ...": test_sanitized_lib, lib/ without
+# the simulator (the plant-file reader, its JSON and --set front-ends, the noise laws,
+# linalg, stats), and test_sanitized_bounds, bounds/ (docs/architecture.md,
+# "Sanitizers", gives what each costs). The test files themselves at -O0, as in the
+# release build.
 find_package(Catch2 2 REQUIRED)
 # Catch2's runner apart from the batches and the precompiled header: it defines
 # CATCH_CONFIG_MAIN before including catch.hpp, which neither would keep. It is
@@ -87,4 +86,3 @@ foreach(layer lib bounds)
   boundcheck_precompile(test_sanitized_${layer} <catch2/catch.hpp>)
   boundcheck_unity(test_sanitized_${layer})
 endforeach()
-set_target_properties(test_sanitized_bounds PROPERTIES EXCLUDE_FROM_ALL ON)

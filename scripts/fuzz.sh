@@ -3,7 +3,7 @@
 # fuzz/CMakeLists.txt): the libFuzzer target fuzz/plant_fuzzer.cc over the
 # plant-file reader and the bounds, and the Catch2 tests of the same code
 # (test_sanitized_lib: tests/lib/ without the simulator's; test_sanitized_bounds:
-# tests/bounds/, built on request).
+# tests/bounds/).
 # Default: build, then fuzz for a bounded time seeded with reports/plants/. Exits
 # non-zero on a finding (the crashing input is kept in BUILD_DIR/findings/) or when
 # clang or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
@@ -12,8 +12,8 @@
 #        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, run nothing
 #        (scripts/test.sh builds this way beside the main build)
 #        bash scripts/fuzz.sh --tests [BUILD_DIR [lib|bounds|all]]   build, then run the
-#        sanitized Catch2 tests of those layers (default lib, as ctest does); any
-#        sanitizer report or failed assertion fails
+#        sanitized Catch2 tests of those layers (default lib; ctest runs lib and bounds
+#        as two tests); any sanitizer report or failed assertion fails
 #        FUZZ_NO_BUILD=1 bash scripts/fuzz.sh ...   use the build as it is (ctest: the
 #        build is its own test, so the fuzz run and the tests do not build at once)
 set -euo pipefail

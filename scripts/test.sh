@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 build_dir="${BUILD_DIR:-build}"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DBOUNDCHECK_SANITIZE="${BOUNDCHECK_SANITIZE:-OFF}"
-# The clang ASan+UBSan build (the fuzzer and the sanitized lib tests: ctest's
+# The clang ASan+UBSan build (the fuzzer, the sanitized lib and bounds tests: ctest's
 # "fuzz: ..." and "sanitize: ..." tests, scripts/fuzz.sh) runs beside the main build
 # rather than inside ctest: the main build leaves a core idle at its links and its
 # last long files, and this fills it. Its failure is not fatal here: ctest's
