@@ -78,8 +78,8 @@ foreach(layer lib bounds)
   add_executable(test_sanitized_${layer} ${SANITIZED_${LAYER}_TESTS}
     $<TARGET_OBJECTS:sanitized_catch_main>)
   target_compile_options(test_sanitized_${layer} PRIVATE -O0 ${SANITIZE_FLAGS})
-  # The [cli] tests run the release build's command; scripts/fuzz.sh leaves them out,
-  # and a use of the command from any other test fails ("false").
+  # Every test case runs: none of tests/lib and tests/bounds runs the command (the
+  # tests that do live in tests/app), and one that did would fail here ("false").
   target_compile_definitions(test_sanitized_${layer} PRIVATE BOUNDCHECK_SOURCE_DIR="${ROOT}"
     BOUNDCHECK_BINARY="false")
   target_link_libraries(test_sanitized_${layer} PRIVATE boundcheck_sanitized Catch2::Catch2)

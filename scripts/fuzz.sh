@@ -52,7 +52,6 @@ if [ "$mode" = tests ]; then
   fi
   # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
   # abort_on_error / halt_on_error: the first report ends the run with a failure.
-  # ~[cli]: leaves out the few tests that run the release build's command.
   export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
   export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
   for t in "${targets[@]}"; do
@@ -61,7 +60,7 @@ if [ "$mode" = tests ]; then
       exit 1
     fi
     start=$(date +%s)
-    "$build_dir/$t" --reporter compact "~[cli]" >"$build_dir/$t.log" 2>&1 || {
+    "$build_dir/$t" --reporter compact >"$build_dir/$t.log" 2>&1 || {
       tail -n 60 "$build_dir/$t.log" >&2
       echo "fuzz: $t FAILED under ASan+UBSan; the whole log is $build_dir/$t.log" >&2
       exit 1

@@ -94,13 +94,20 @@ inline std::string CommittedPlant(const std::string& file) {
   return std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/" + file;
 }
 
+// TEXT with the first occurrence of FROM replaced by TO; a FROM that TEXT does not
+// hold fails the test (an edit of a plant file that no longer applies).
+inline std::string Replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  INFO("replacing '" << from << "'");
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
 // The text of reports/plants/example.toml with a Student-t W of 4 degrees of
 // freedom (outside assump:disturbance) in place of the Gaussian.
 inline std::string StudentTExampleText() {
-  std::string text = Slurp(CommittedPlant("example.toml"));
-  const std::string from = "law = \"gaussian\"";
-  text.replace(text.find(from), from.size(), "law = \"student-t\"\ndof = 4");
-  return text;
+  return Replaced(Slurp(CommittedPlant("example.toml")), "law = \"gaussian\"",
+                  "law = \"student-t\"\ndof = 4");
 }
 
 // sim::ClosedLoop (lib/sim/closed_loop.h) continuing a trial and the simulator

@@ -45,11 +45,6 @@ std::string Plant(const std::string& name_line) {
 
 const std::string kFast = " --no-checks --threads 1 ";
 
-// TEXT with the first occurrence of FROM replaced by TO.
-std::string Replaced(std::string text, const std::string& from, const std::string& to) {
-  return text.replace(text.find(from), from.size(), to);
-}
-
 // Writes the plant-file text PLANT as p.toml in TMP and returns its path.
 std::string WritePlant(const TempDir& tmp, const std::string& plant) {
   WriteFile(tmp / "p.toml", plant);

@@ -1,17 +1,11 @@
 // The BMSB certificate wired into the product: [bmsb] certify = true chooses
 // (k, Gamma_sb, p) by bounds/bmsb_select.h and every downstream quantity uses them.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <optional>
 #include <string>
 
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "bounds/bmsb.h"
 #include "bounds/bmsb_select.h"
@@ -29,10 +23,7 @@ using testing::CommittedPlant;
 
 // The text of a committed plant file with one exact substring replaced.
 std::string Edited(const std::string& file, const std::string& from, const std::string& to) {
-  std::string text = testing::Slurp(CommittedPlant(file));
-  const auto at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
+  return testing::Replaced(testing::Slurp(CommittedPlant(file)), from, to);
 }
 
 Problem Parse(const std::string& text, const std::string& name) {
@@ -236,39 +227,6 @@ TEST_CASE("RefusesToCertifyAStudentTPlant", "[assump:bmsb]") {
   const Problem given = Parse(
       Edited("example.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5"), "t-given");
   CHECK(ComputeQuantities(given).bmsb_source == "given");
-}
-
-using testing::Run;
-
-Run Execute(const std::string& args) { return testing::RunBoundcheck(args); }
-
-TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
-  const Run run = Execute("bounds --json " + CommittedPlant("example-certified.toml"));
-  REQUIRE(run.rc == 0);
-  const auto j = nlohmann::json::parse(run.out);
-  const auto& b = j.at("bmsb");
-  CHECK(b.at("source") == "certified");
-  for (const char* key : {"k", "gamma_x", "gamma_u", "p", "target", "target_value", "Gamma_sb",
-                          "p_upper", "cells", "search"}) {
-    INFO(key);
-    CHECK(b.contains(key));
-  }
-  CHECK(b.at("target") == "T0");
-  CHECK(b.at("target_value").get<double>() == j.at("quantities").at("T0").get<double>());
-  CHECK(b.at("p").get<double>() > 0.0);
-  CHECK(b.at("search").at("evaluations").get<int>() > 0);
-
-  // The refusal is a bad input: exit code 2 with the certificate's message.
-  const std::string path = "/tmp/boundcheck_bmsb_select_test_t_" + std::to_string(::getpid()) + ".toml";
-  {
-    std::ofstream out(path);
-    out << Edited("example-certified.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5");
-  }
-  const Run refused = Execute("bounds --json " + path);
-  std::remove(path.c_str());
-  CHECK(refused.rc == 2);
-  CHECK(refused.err.find("CertifyBmsb: the disturbance law is student-t, but must be gaussian") !=
-        std::string::npos);
 }
 
 }  // namespace
