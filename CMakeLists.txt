@@ -45,8 +45,10 @@ target_compile_options(boundcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -W
   -Werror=switch            # a switch over an enum (a noise law, lib/noise_law.h) misses a case
   -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen AVX-512 kernels
   -Wno-restrict             # GCC 12 false positive on std::string concatenation (PR 105329)
-  -Wno-array-bounds -Wno-stringop-overflow  # the same family of GCC 12 false positives inside
-                            # std::string's memcpy (bounds/quantities.cc under -march=x86-64-v3)
+  -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread  # the same family of GCC 12
+                            # false positives inside std::string's memcpy (bounds/quantities.cc
+                            # under -march=x86-64-v3: push_back of a string literal "reads 22
+                            # bytes from a region of size 16")
   -fno-math-errno)          # no errno from sqrt/log: lets loops calling std::sqrt vectorise (lib/sim)
 if(BOUNDCHECK_ARCH_FLAGS)  # empty in the sanitizer build (cmake/BoundcheckArch.cmake)
   target_compile_options(boundcheck_warnings INTERFACE ${BOUNDCHECK_ARCH_FLAGS})

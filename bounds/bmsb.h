@@ -105,7 +105,7 @@ struct BmsbCertificate {
   int block_starts = 0;       // n_b: how many of the k-1 later terms carry + b D
   double shift_factor = 0.5;  // f
   bool converged = false;     // rel_tol/abs_tol reached (else max_cells or a minimum width hit)
-  std::string note;           // why p = 0, when it is
+  std::string note = {};      // why p = 0, when it is
 
   // Gamma_sb = diag(gamma_x^2 I_n, gamma_u^2 I_m).
   Eigen::MatrixXd GammaSb(int n) const;
