@@ -204,23 +204,6 @@ Problem Validate(const toml::table& root, const std::string& source,
 // which is undefined behaviour (the sanitized tests stop there), and the layout it
 // chooses then depends on the compiler. Arrays are written inline, tables as
 // [dotted.headers] after their keys' values, keys in toml++'s (sorted) order.
-// A TOML basic string: quoted, with '"', '\\' and control characters escaped.
-std::string TomlString(std::string_view text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20 || u == 0x7F) {
-      out += fmt::format("\\u{:04X}", u);
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
 std::string TomlKey(std::string_view key) {
   const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
@@ -298,6 +281,22 @@ std::string TomlText(const toml::table& root, const std::string& path,
 }
 
 }  // namespace
+
+std::string TomlString(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7F) {
+      out += fmt::format("\\u{:04X}", u);
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
 
 bool IsJsonPlantName(const std::string& path) {
   return std::filesystem::path(path).extension() == ".json";

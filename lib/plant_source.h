@@ -20,6 +20,7 @@
 //   "--set 'controller.u_max': must be TABLE.KEY=VALUE ...".
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -58,6 +59,11 @@ PlantSource PlantFromJson(const nlohmann::ordered_json& plant, const std::string
 // "2.5" -> 2.5, "3" -> 3, "gaussian" -> "gaussian", "[1, 2]" -> [1, 2]. Throws
 // InputError as an override with this value would.
 nlohmann::json OverrideValueJson(const std::string& value_text);
+
+// TEXT as a TOML basic string: quoted, with '"', '\\' and the control characters
+// (U+0000-U+001F, U+007F) escaped. The plant as used (PlantSource::toml_text) is
+// written with it.
+std::string TomlString(std::string_view text);
 
 // Splits "TABLE.KEY=VALUE" into its key and value text; throws InputError
 // ("--set '...': must be TABLE.KEY=VALUE ...") when there is no '=' or the

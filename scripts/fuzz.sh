@@ -47,9 +47,6 @@ if [ "$mode" = tests ]; then
     all) targets=(test_sanitized_lib test_sanitized_bounds) ;;
     *) echo "fuzz: --tests takes lib, bounds or all, not '$layers'" >&2; exit 2 ;;
   esac
-  if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
-    cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" --target "${targets[@]}" >/dev/null
-  fi
   # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
   # abort_on_error / halt_on_error: the first report ends the run with a failure.
   export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"

@@ -25,6 +25,7 @@
 #include "app/report/output_dir.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/plant_source.h"
 #include "tests/test_support.h"
 
 namespace safety_test {
@@ -49,22 +50,6 @@ const std::string kFast = " --no-checks --threads 1 ";
 std::string WritePlant(const TempDir& tmp, const std::string& plant) {
   WriteFile(tmp / "p.toml", plant);
   return (tmp / "p.toml").string();
-}
-
-// TOML basic-string text of `s` (backslashes and quotes escaped).
-std::string TomlString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", static_cast<int>(c));
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
 }
 
 std::string ShellWord(const std::string& s) {
@@ -118,7 +103,7 @@ TEST_CASE("UnsafePlantNamesAreRejectedNamingTheKey", "[safety][name]") {
   };
   for (const std::string& name : names) {
     INFO("name = " << name);
-    WriteFile(tmp / "p.toml", Plant("name = " + TomlString(name)));
+    WriteFile(tmp / "p.toml", Plant("name = " + boundcheck::TomlString(name)));
     for (const char* command : {"bounds", "certify"}) {
       const Run r = Boundcheck(std::string(command) + " " + (tmp / "p.toml").string() +
                                    (command == std::string("certify") ? kFast : ""),
