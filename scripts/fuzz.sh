@@ -26,6 +26,15 @@ esac
 build_dir="${1:-build-fuzz}"
 seconds="${2:-60}"
 layers="${2:-lib}"
+# A bad layer is refused before anything is built.
+if [ "$mode" = tests ]; then
+  case "$layers" in
+    lib) targets=(test_sanitized_lib) ;;
+    bounds) targets=(test_sanitized_bounds) ;;
+    all) targets=(test_sanitized_lib test_sanitized_bounds) ;;
+    *) echo "fuzz: --tests takes lib, bounds or all, not '$layers'" >&2; exit 2 ;;
+  esac
+fi
 cxx="${FUZZ_CXX:-clang++}"
 if ! command -v "$cxx" >/dev/null; then
   echo "fuzz: $cxx not found (scripts/install-deps.sh installs clang)" >&2
@@ -41,12 +50,6 @@ if [ "$mode" = build ]; then
   exit 0
 fi
 if [ "$mode" = tests ]; then
-  case "$layers" in
-    lib) targets=(test_sanitized_lib) ;;
-    bounds) targets=(test_sanitized_bounds) ;;
-    all) targets=(test_sanitized_lib test_sanitized_bounds) ;;
-    *) echo "fuzz: --tests takes lib, bounds or all, not '$layers'" >&2; exit 2 ;;
-  esac
   # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
   # abort_on_error / halt_on_error: the first report ends the run with a failure.
   export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
