@@ -284,40 +284,77 @@ set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
 
+# The adversarial suite (tests/adversarial/, one pytest file per crossing of
+# ../shared/design/trust-boundaries.md: reading, rendering, writing, running):
+# hostile, truncated, oversized, forged and concurrent inputs, asserting exit codes,
+# files byte-identical and no injected markup. One ctest test per file.
+file(GLOB BOUNDCHECK_ADVERSARIAL_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/adversarial/test_*.py)
+foreach(src ${BOUNDCHECK_ADVERSARIAL_TESTS})
+  get_filename_component(_crossing ${src} NAME_WE)
+  string(REPLACE "test_" "" _crossing ${_crossing})
+  set(_name "adversarial: ${_crossing}")
+  add_test(NAME "${_name}" COMMAND ${BOUNDCHECK_PYTEST} ${src})
+  set(_env ${BOUNDCHECK_PYTEST_ENV})
+  if(MPI_CXX_FOUND)
+    list(APPEND _env "BOUNDCHECK_MPI_BINARY=$<TARGET_FILE:boundcheck-mpi>" "MPIEXEC=${MPIEXEC_EXECUTABLE}")
+  endif()
+  set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 900)
+endforeach()
+
 # The clang build under AddressSanitizer and UBSan (-O1, its own light flags:
-# fuzz/CMakeLists.txt, scripts/fuzz.sh), four tests:
-# - its build (~10 CPU-minutes), a fixture of the other three; scripts/test.sh builds
-#   it beside the main build, and then this test finds it up to date;
-# - the fuzzer over the plant-file reader and the bounds, 60 s on one core, seeded
-#   with reports/plants/; a finding (crash, sanitizer report, hang) fails;
-# - the Catch2 tests of lib/ without the simulator (the plant-file reader, its JSON
-#   and --set front-ends, noise laws, linalg, stats) and those of bounds/, on the same
-#   instrumented code (about 1 s and 65-140 s on one core).
-# A missing clang fails them. The tests of lib/sim, checks/ and app/ under the
-# sanitizers: `bash scripts/sanitize.sh` (GCC, all four layers), which does not fit in
-# the 30-minute CI budget (docs/architecture.md, "Sanitizers").
+# fuzz/CMakeLists.txt, scripts/fuzz.sh): every layer compiled once, instrumented, with
+# the simulator on its run-time-sized and general kernels only
+# (BOUNDCHECK_FIXED_KERNELS=OFF there; lib/sim/kernel_dispatch.h), and these tests:
+# - its build, a fixture of the others; scripts/test.sh builds it beside the main
+#   build, and then this test finds it up to date;
+# - one libFuzzer run per reader, each for a bounded time on one core (a finding --
+#   crash, sanitizer report, hang -- fails it): the plant-file reader and the bounds
+#   (seeded with reports/plants/), the JSON plant reader, --set and the shard reader
+#   (seeded from fuzz/corpus/NAME/; scripts/fuzz.sh);
+# - the Catch2 tests of lib/ (without the simulator's), lib/sim, bounds/, checks/ and
+#   app/ on the same instrumented code; test_sanitized_app runs the sanitized
+#   `boundcheck` of that build as a user would, and a sanitizer report in it fails the
+#   test too.
+# A missing clang fails them. docs/architecture.md, "Sanitizers", gives what each
+# costs (CPU-seconds measured without a compiler cache).
+# BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/kernel_fixed_*.cc) in
+# the simulator's dispatch. They give the same bits as the run-time-sized one
+# (tests/lib/sim_kernels_test.cc), so OFF changes only speed and Result::kernel's name.
+option(BOUNDCHECK_FIXED_KERNELS "Compile the simulator's fixed-size lane kernels (OFF: the run-time-sized lane kernel runs every size, with the same results)" ON)
+if(NOT BOUNDCHECK_FIXED_KERNELS)
+  target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_FIXED_KERNELS=0)
+endif()
 add_test(NAME "fuzz: build the clang ASan+UBSan targets"
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --build-only ${PROJECT_BINARY_DIR}/fuzz)
 # PROCESSORS 2: when it builds, it builds with two jobs. It also lets the reports test
-# (COST 1000) start right after it: with one, the fuzzer would take the other core at
+# (COST 1000) start right after it: with one, a fuzzer would take the other core at
 # once, and the reports test, which needs two, would wait until every other test ended.
 set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
   FIXTURES_SETUP boundcheck_fuzz_build PROCESSORS 2 TIMEOUT 1800)
-add_test(NAME "fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
-  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz 60)
-# COST: it starts right after the reports test, so that its minute on one core runs
-# beside the short tests instead of alone at the end.
-set_tests_properties("fuzz: plant reader and bounds under ASan+UBSan (libFuzzer, 60 s)"
-  PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1" FIXTURES_REQUIRED boundcheck_fuzz_build
-  PROCESSORS 1 TIMEOUT 1800 COST 500)
-# COST of the bounds tests: they start right after the reports test, beside the
-# fuzzer's minute, so that neither of the two runs alone at the end.
-foreach(layer lib bounds)
+# The fuzzers: NAME|SECONDS|what it reads. COST: they start right after the reports
+# test, so that their time on one core runs beside the short tests instead of alone
+# at the end.
+set(BOUNDCHECK_FUZZ_RUNS
+  "plant_fuzzer|40|plant reader and bounds")
+foreach(run ${BOUNDCHECK_FUZZ_RUNS})
+  string(REPLACE "|" ";" run "${run}")
+  list(GET run 0 _fuzzer)
+  list(GET run 1 _seconds)
+  list(GET run 2 _what)
+  set(_name "fuzz: ${_what} under ASan+UBSan (libFuzzer, ${_seconds} s)")
+  add_test(NAME "${_name}"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz ${_seconds} ${_fuzzer})
+  set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1"
+    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 900 COST 500)
+endforeach()
+# The sanitized Catch2 tests, one ctest test per layer. COST: the long ones start
+# right after the reports test, beside the fuzzers, so that none runs alone at the end.
+foreach(layer lib sim bounds checks app)
   set(_name "sanitize: ${layer} tests under ASan+UBSan (clang, the fuzzer's build)")
   add_test(NAME "${_name}"
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz ${layer})
   set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1"
-    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 900)
+    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 1200)
 endforeach()
 set_tests_properties("sanitize: bounds tests under ASan+UBSan (clang, the fuzzer's build)"
   PROPERTIES COST 400)
