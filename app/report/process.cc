@@ -28,7 +28,8 @@ std::string SafeFileArgument(const std::filesystem::path& p) {
   return s;
 }
 
-ProgramResult RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& cwd) {
+ProgramResult RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& cwd,
+                         StandardError standard_error) {
   BOUNDCHECK_ASSERT(!argv.empty(), "RunProgram needs a program");
   ProgramResult result;
   int fds[2];
@@ -40,7 +41,11 @@ ProgramResult RunProgram(const std::vector<std::string>& argv, const std::filesy
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  if (standard_error == StandardError::kMerged) {
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  }
   if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
 
   std::vector<char*> args;

@@ -40,6 +40,13 @@ TEST_CASE("RunProgramReportsExitStatusSignalAndMissingProgram", "[process]") {
   CHECK_FALSE(missing.error.empty());
 }
 
+TEST_CASE("RunProgramCanDiscardStandardError", "[process]") {
+  const auto r = RunProgram({"sh", "-c", "echo out; echo err >&2"}, {},
+                            boundcheck::report::StandardError::kDiscarded);
+  REQUIRE(r.ok());
+  CHECK(r.output == "out\n");
+}
+
 TEST_CASE("RunProgramRunsInTheGivenFolderWithStdinClosed", "[process]") {
   TempDir tmp;
   const auto r = RunProgram({"sh", "-c", "pwd; cat"}, tmp.path());
