@@ -18,16 +18,20 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
@@ -52,10 +56,6 @@ constexpr double kSymmetryRelTol = 1e-9;
 // (as RankTolerance in lib/linalg.h): below it the matrix is numerically
 // singular and ln det, Sigma^{-1}, Cholesky factors are meaningless.
 constexpr double kMachineEpsilon = std::numeric_limits<double>::epsilon();
-
-// The largest plant file read (a 100 x 100 matrix with 17 digits an entry is
-// ~0.2 MB): bigger files are refused before reading.
-constexpr std::uintmax_t kMaxPlantFileBytes = 64u << 20;
 
 // Up to this many entries a matrix is quoted in full in messages.
 constexpr Eigen::Index kMaxQuotedEntries = 36;
@@ -625,7 +625,267 @@ void ReadName(const Reader& r, const Table& root, const std::string& source_name
   p.name = *name;
 }
 
+// ---------------------------------------------------------------- limits before toml++
+
+// What a number token of TOML text violates when no double or 64-bit integer
+// holds it ("" when it is in range, or is no number at all: toml++ then says
+// what it is). A float beyond a double (1e400) or below its smallest subnormal
+// with a nonzero mantissa (1e-400, which strtod rounds to 0 and would silently
+// become 0) breaks the plant-file rule of Reader::Number; an integer beyond 64
+// bits breaks the rule of a TOML integer.
+std::string NumberRangeProblem(std::string_view token) {
+  const std::string integer_rule =
+      "an integer in [-9223372036854775808, 9223372036854775807] (64 bits)";
+  const std::string float_rule = fmt::format(
+      "0 or of magnitude in [{}, {}] (it is beyond the range of a double; docs/plant-file.md)",
+      Num(kMinMagnitude), Num(kMaxMagnitude));
+  std::string_view t = token;
+  bool negative = false;
+  if (!t.empty() && (t[0] == '+' || t[0] == '-')) {
+    negative = t[0] == '-';
+    t.remove_prefix(1);
+  }
+  if (t.empty() || std::isdigit(static_cast<unsigned char>(t[0])) == 0) return "";  // inf, nan, words
+  constexpr std::uint64_t kMaxU64 = std::numeric_limits<std::uint64_t>::max();
+  constexpr std::uint64_t kMaxI64 = std::numeric_limits<std::int64_t>::max();
+  if (t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'o' || t[1] == 'b')) {
+    const unsigned base = t[1] == 'x' ? 16 : t[1] == 'o' ? 8 : 2;
+    std::uint64_t v = 0;
+    for (const char c : t.substr(2)) {
+      if (c == '_') continue;
+      const auto u = static_cast<unsigned char>(std::tolower(static_cast<unsigned char>(c)));
+      const unsigned d = u >= '0' && u <= '9' ? u - '0' : u >= 'a' && u <= 'f' ? u - 'a' + 10 : 99;
+      if (d >= base) return "";
+      if (v > (kMaxU64 - d) / base) return integer_rule;
+      v = v * base + d;
+    }
+    return v > kMaxI64 ? integer_rule : "";
+  }
+  std::string plain;  // without the '_' separators
+  for (const char c : t) {
+    if (c == '_') continue;
+    if (std::isdigit(static_cast<unsigned char>(c)) == 0 && c != '.' && c != 'e' && c != 'E' &&
+        c != '+' && c != '-')
+      return "";  // a date, a time, a word
+    plain += c;
+  }
+  if (plain.find_first_of(".eE") == std::string::npos) {
+    if (plain.find_first_not_of("0123456789") != std::string::npos) return "";  // 1979-05-27
+    std::uint64_t v = 0;
+    for (const char c : plain) {
+      const auto d = static_cast<std::uint64_t>(c - '0');
+      if (v > (kMaxU64 - d) / 10) return integer_rule;
+      v = v * 10 + d;
+    }
+    return v > (negative ? kMaxI64 + 1 : kMaxI64) ? integer_rule : "";
+  }
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(plain.data(), plain.data() + plain.size(), v);
+  if (end != plain.data() + plain.size()) return "";  // malformed: toml++'s message
+  const std::size_t exponent = plain.find_first_of("eE");
+  const bool nonzero = plain.substr(0, exponent).find_first_of("123456789") != std::string::npos;
+  if (ec == std::errc::result_out_of_range || std::isinf(v) || (v == 0.0 && nonzero))
+    return float_rule;
+  return "";
+}
+
 }  // namespace
+
+bool RequireTomlWithinLimits(std::string_view text, const std::string& source_name) {
+  // A light reading of the TOML grammar, enough to know for each character
+  // whether it is in a comment, a string, a key or a value, and how deep the
+  // value being read sits: tables from [headers] and dotted keys, one level per
+  // array and per inline table. It never decides validity (toml++ does); on
+  // invalid text its depth can only be overestimated, which is harmless.
+  struct Frame {
+    bool inline_table;  // else an array
+    int depth;          // of the elements (array) or of the table itself (inline)
+    std::string path;
+    std::size_t index = 0;  // of the array element being read
+  };
+  std::vector<Frame> stack;
+  std::string table_path;     // of the last [header]
+  int table_depth = 0;
+  bool key_mode = true;       // reading a key (else a value)
+  bool header = false;        // inside [header] or [[header]]
+  bool array_header = false;
+  std::vector<std::string> parts;  // of the dotted key being read
+  std::string part;
+  std::string value_path;  // of the value being read, for messages
+  int value_depth = 0;
+  bool comment = false;
+  std::size_t line = 1, column = 1;
+  const auto at = [&](std::size_t j, char c) { return j < text.size() && text[j] == c; };
+  const auto too_deep = [&](int depth) {
+    if (depth <= kMaxPlantNesting) return;
+    throw InputError(fmt::format(
+        "{}: malformed TOML at line {}, column {}: the nesting of tables, dotted keys, arrays "
+        "and inline tables is {} deep, but must be at most {} deep (docs/plant-file.md, "
+        "\"Limits\")",
+        source_name, line, column, depth, kMaxPlantNesting));
+  };
+  const auto key_base = [&]() -> std::pair<std::string, int> {
+    if (header) return {"", array_header ? 1 : 0};
+    if (!stack.empty() && stack.back().inline_table) return {stack.back().path, stack.back().depth};
+    return {table_path, table_depth};
+  };
+  const auto join = [](const std::string& prefix, const std::vector<std::string>& names) {
+    std::string path = prefix;
+    for (const std::string& n : names) path += (path.empty() ? "" : ".") + n;
+    return path;
+  };
+  const auto element = [&]() {
+    Frame& f = stack.back();
+    value_path = fmt::format("{}[{}]", f.path, f.index);
+    value_depth = f.depth;
+  };
+  for (std::size_t i = 0; i < text.size(); ++i, ++column) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      column = 0;
+      if (stack.empty()) {  // a new line: a new key, outside any [header]
+        key_mode = true;
+        header = false;
+        parts.clear();
+        part.clear();
+      }
+      continue;
+    }
+    if (c == '#') {  // a comment, to the end of the line
+      comment = true;
+      while (i + 1 < text.size() && text[i + 1] != '\n') {
+        ++i;
+        ++column;
+      }
+      continue;
+    }
+    if (c == '"' || c == '\'') {  // a string, kept as a key part when in a key
+      const bool basic = c == '"';
+      const bool multi = at(i + 1, c) && at(i + 2, c);
+      std::string content;
+      i += multi ? 3 : 1;
+      column += multi ? 3 : 1;
+      for (; i < text.size(); ++i, ++column) {
+        const char s = text[i];
+        if (s == '\n') {
+          ++line;
+          column = 0;
+          if (!multi) break;  // unterminated: toml++ says so
+        }
+        if (basic && s == '\\' && i + 1 < text.size()) {
+          content += s;
+          content += text[++i];
+          ++column;
+          continue;
+        }
+        if (s == c && (!multi || (at(i + 1, c) && at(i + 2, c)))) {
+          if (multi) {
+            i += 2;
+            column += 2;
+            while (at(i + 1, c)) {  // up to two quotes of content before the delimiter
+              ++i;
+              ++column;
+            }
+          }
+          break;
+        }
+        content += s;
+      }
+      if (key_mode) part += content;
+      continue;
+    }
+    if (key_mode) {
+      if (c == '[' && stack.empty() && !header && parts.empty() && part.empty()) {
+        header = true;
+        array_header = at(i + 1, '[');
+        if (array_header) {
+          ++i;
+          ++column;
+        }
+      } else if (c == ']' && header) {
+        parts.push_back(part);
+        table_path = join("", parts);
+        table_depth = static_cast<int>(parts.size()) + (array_header ? 1 : 0);
+        too_deep(table_depth);
+        if (array_header && at(i + 1, ']')) {
+          ++i;
+          ++column;
+        }
+        header = false;
+        parts.clear();
+        part.clear();
+      } else if (c == '.') {
+        parts.push_back(part);
+        part.clear();
+        too_deep(key_base().second + static_cast<int>(parts.size()) + 1);
+      } else if (c == '=' && !header) {
+        parts.push_back(part);
+        const auto [base, depth] = key_base();
+        value_path = join(base, parts);
+        value_depth = depth + static_cast<int>(parts.size());
+        too_deep(value_depth);
+        key_mode = false;
+        parts.clear();
+        part.clear();
+      } else if (c == '}' && !stack.empty() && stack.back().inline_table) {
+        stack.pop_back();  // {} or a trailing ',': toml++ judges
+        key_mode = false;
+      } else if (c != ' ' && c != '\t' && c != '\r') {
+        part += c;
+      }
+      continue;
+    }
+    // A value.
+    if (c == '[') {
+      too_deep(value_depth + 1);
+      stack.push_back(Frame{false, value_depth + 1, value_path});
+      element();
+    } else if (c == '{') {
+      stack.push_back(Frame{true, value_depth, value_path});
+      key_mode = true;
+      parts.clear();
+      part.clear();
+    } else if (c == ',') {
+      if (!stack.empty() && stack.back().inline_table) {
+        key_mode = true;
+        parts.clear();
+        part.clear();
+      } else if (!stack.empty()) {
+        ++stack.back().index;
+        element();
+      }
+    } else if (c == ']' || c == '}') {
+      if (!stack.empty() && stack.back().inline_table == (c == '}')) stack.pop_back();
+    } else if (c != ' ' && c != '\t' && c != '\r') {
+      std::size_t end = i + 1;
+      while (end < text.size() && std::string_view(" \t\r\n,[]{}#=\"'").find(text[end]) ==
+                                      std::string_view::npos)
+        ++end;
+      const std::string_view token = text.substr(i, end - i);
+      const std::string problem = NumberRangeProblem(token);
+      if (!problem.empty())
+        throw InputError(fmt::format("{}: key '{}' is {}, but must be {}", source_name,
+                                     PrintableText(value_path), PrintableText(token, 40), problem));
+      column += end - i - 1;
+      i = end - 1;
+    }
+  }
+  return comment;
+}
+
+std::string_view WithoutByteOrderMark(std::string_view text) {
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  if (text.substr(0, kBom.size()) == kBom) text.remove_prefix(kBom.size());
+  return text;
+}
+
+void RequirePlantTextSize(std::string_view text, const std::string& source_name) {
+  if (text.size() > kMaxPlantFileBytes)
+    throw InputError(fmt::format("{}: the plant file has {} bytes, but must have at most {} "
+                                 "(docs/plant-file.md, \"Limits\")",
+                                 source_name, text.size(), kMaxPlantFileBytes));
+}
 
 bool IsSafePlantName(std::string_view name) {
   if (name.empty() || name.size() > kMaxNameLength || name.front() == '.') return false;
@@ -730,9 +990,12 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
 }
 
 toml::table ParseTomlTable(const std::string& toml_text, const std::string& source_name) {
-  RequireAsciiOutsideStringsAndComments(toml_text, source_name);
+  RequirePlantTextSize(toml_text, source_name);
+  const std::string_view text = WithoutByteOrderMark(toml_text);
+  RequireAsciiOutsideStringsAndComments(text, source_name);
+  RequireTomlWithinLimits(text, source_name);
   try {
-    return toml::parse(toml_text, source_name);
+    return toml::parse(text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {
     throw InputError(fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name,
                                  e.source().begin.line, e.source().begin.column, e.description()));
@@ -770,22 +1033,45 @@ std::string ReadPlantFileText(const std::string& path) {
   const auto fail = [&](const std::string& why) -> std::string {
     throw InputError(path + ": cannot read the plant file: " + why);
   };
+  const auto too_big = [&](const std::string& size) {
+    return fail(fmt::format("it has {} bytes, but a plant file has at most {} (docs/plant-file.md, "
+                            "\"Limits\")",
+                            size, kMaxPlantFileBytes));
+  };
+  // By name first, so that a device is never opened (opening one can have effects).
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) return fail("it does not exist");
   if (std::filesystem::is_directory(status)) return fail("it is a directory");
   // A device or a pipe (/dev/zero, a FIFO) would be read forever.
   if (!std::filesystem::is_regular_file(status)) return fail("it is not a regular file");
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxPlantFileBytes)
-    return fail(fmt::format("it has {} bytes, but a plant file has at most {}", size,
-                            kMaxPlantFileBytes));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("it cannot be opened");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return fail("reading it failed");
-  return text.str();
+  // Then what was opened: non-blocking, so that a FIFO put there meanwhile cannot
+  // block the open, and checked again by its descriptor.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return fail("it cannot be opened");
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close_fd{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return fail("reading it failed");
+  if (S_ISDIR(st.st_mode)) return fail("it is a directory");
+  if (!S_ISREG(st.st_mode)) return fail("it is not a regular file");
+  if (static_cast<std::uintmax_t>(st.st_size) > kMaxPlantFileBytes)
+    return too_big(fmt::format("{}", st.st_size));
+  std::string text;
+  text.reserve(static_cast<std::size_t>(st.st_size));
+  std::vector<char> buffer(1 << 16);
+  for (;;) {
+    const ssize_t got = ::read(fd, buffer.data(), buffer.size());
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) return fail("reading it failed");
+    if (got == 0) break;
+    if (text.size() + static_cast<std::size_t>(got) > kMaxPlantFileBytes)  // it grew
+      return too_big(fmt::format("more than {}", kMaxPlantFileBytes));
+    text.append(buffer.data(), static_cast<std::size_t>(got));
+  }
+  return text;
 }
 
 Problem LoadPlantFile(const std::string& path) {

@@ -63,6 +63,15 @@ inline constexpr double kMaxExcitationReachRqmc = 1e3;
 // Sigma_W A^i^T is at most kMaxSubsampledNoiseVariance.
 inline constexpr double kMaxSubsampledNoiseVariance = 1e6;
 
+// Limits of every plant-input reader (TOML and JSON plant files, the tables of
+// the Python module, --set values), checked before anything is allocated or
+// recursed into (docs/plant-file.md, "Limits"): a plant file has at most
+// kMaxPlantFileBytes bytes (a 100 x 100 plant with 17 digits an entry has
+// ~0.5 MB) and its tables, dotted keys, arrays and inline tables nest at most
+// kMaxPlantNesting deep (a plant file needs 4: the root, [plant], A, a row).
+inline constexpr std::size_t kMaxPlantFileBytes = std::size_t{16} << 20;
+inline constexpr int kMaxPlantNesting = 64;
+
 // The default `name`: the stem of `source_name` ("dir/foo.toml" -> "foo"),
 // with every character outside the safe set replaced by '_', leading '.'
 // dropped and cut to kMaxNameLength; "plant" when nothing is left.
@@ -75,8 +84,11 @@ std::string PrintableText(std::string_view text, std::size_t max_chars = 120);
 
 // Parses and validates the plant file at `path` (messages name it as given):
 // TOML, or JSON when the name ends in ".json" (lib/plant_source.h: the same
-// tables, keys and messages). Problem::source_path = path. Throws InputError;
-// nothing is written anywhere. Overrides (--set): ReadPlantSource.
+// tables, keys and messages). Only a regular file is read (a FIFO, a device or a
+// directory is refused without opening it for long), and at most
+// kMaxPlantFileBytes of it. One leading UTF-8 byte-order mark is ignored, in
+// both formats. Problem::source_path = path. Throws InputError; nothing is
+// written anywhere. Overrides (--set): ReadPlantSource.
 Problem LoadPlantFile(const std::string& path);
 
 // Same, from TOML text; `source_name` stands for the file name in messages and

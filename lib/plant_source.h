@@ -61,9 +61,16 @@ PlantSource PlantFromJson(const nlohmann::ordered_json& plant, const std::string
 nlohmann::json OverrideValueJson(const std::string& value_text);
 
 // TEXT as a TOML basic string: quoted, with '"', '\\' and the control characters
-// (U+0000-U+001F, U+007F) escaped. The plant as used (PlantSource::toml_text) is
-// written with it.
+// (U+0000-U+001F, U+007F) escaped, and every non-ASCII character of well-formed
+// UTF-8 as \uXXXX / \UXXXXXXXX (a byte of no UTF-8 sequence as \uFFFD), so that
+// the text is ASCII. The plant as used (PlantSource::toml_text) is written with it.
 std::string TomlString(std::string_view text);
+
+// Refuses (InputError "--set '...': key '...' is set a second time ...") two
+// assignments of one key, or of a table and a key inside it. ReadPlantSource
+// applies the same rule, with the keys inside TABLE={...} values; `sweep`
+// calls this on its axes before any work.
+void RequireDistinctOverrideKeys(const std::vector<std::string>& assignments);
 
 // Splits "TABLE.KEY=VALUE" into its key and value text; throws InputError
 // ("--set '...': must be TABLE.KEY=VALUE ...") when there is no '=' or the

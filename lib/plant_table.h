@@ -34,8 +34,32 @@ toml::table ParseTomlTable(const std::string& toml_text, const std::string& sour
 void RequireAsciiOutsideStringsAndComments(std::string_view toml_text,
                                            const std::string& source_name);
 
+// Refuses, before toml++ sees it, TOML text that nests deeper than
+// kMaxPlantNesting (lib/plant_file.h; headers, dotted keys, arrays and inline
+// tables counted together: toml++ 3 recurses over them and a 50 000-deep dotted
+// key overflows the stack) and a number that no double or 64-bit integer holds
+// (1e400, 1e-400, 2^63: toml++ names no key for them). Messages:
+//   "<source>: malformed TOML at line L, column C: the nesting is N deep, but must
+//    be at most 64 deep ...",
+//   "<source>: key 'plant.A[0][1]' is 1e400, but must be 0 or of magnitude in
+//    [1e-100, 1e100] (...)".
+// Expects RequireAsciiOutsideStringsAndComments to have passed. Returns whether
+// the text has a comment (a --set value must have none).
+bool RequireTomlWithinLimits(std::string_view toml_text, const std::string& source_name);
+
+// `text` without one leading UTF-8 byte-order mark (EF BB BF): the rule of both
+// plant-file formats (docs/plant-file.md, "Limits").
+std::string_view WithoutByteOrderMark(std::string_view text);
+
+// Refuses text longer than kMaxPlantFileBytes (InputError "<source>: the plant
+// file has N bytes, but must have at most M").
+void RequirePlantTextSize(std::string_view text, const std::string& source_name);
+
 // The bytes of the plant file at `path`; throws InputError
 //   "<file>: cannot read the plant file: <reason>".
+// Only a regular file is opened (stat before, fstat after a non-blocking open, so
+// that a FIFO swapped in between cannot block), and at most kMaxPlantFileBytes
+// are read.
 std::string ReadPlantFileText(const std::string& path);
 
 // A plant file whose name ends in ".json" is JSON (lib/plant_source.h).

@@ -20,6 +20,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -33,10 +34,14 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
+#include "app/cli/options.h"
 #include "app/report/figure.h"
+#include "app/report/output_file.h"
 #include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "lib/errors.h"
 #include "lib/json_output.h"
+#include "lib/parallel.h"
 #include "lib/plant_source.h"
 
 namespace boundcheck::cli {
@@ -56,6 +61,7 @@ struct SweepArgs {
   std::vector<std::string> quantities;
   std::string plot;
   std::string out;
+  bool force = false;  // --out may replace FILE.svg/.dat/.gp that boundcheck did not write
   int threads = 0;
   bool design = false;
 };
@@ -206,7 +212,7 @@ std::string CsvField(const nlohmann::json& v) {
 }
 
 void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann::json& rows,
-              const std::vector<std::string>& columns) {
+              const std::vector<std::string>& columns, bool replace) {
   const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
   const auto known = [&](const std::string& c) {
     return std::find(columns.begin(), columns.end(), c) != columns.end();
@@ -242,7 +248,7 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
     s.x.push_back(x.is_number() ? x.get<double>() : NAN);
     s.y.push_back(y.is_number() ? y.get<double>() : NAN);
   }
-  const report::FigureResult r = report::DrawSvg(figure, a.out);
+  const report::FigureResult r = report::DrawSvg(figure, a.out, replace);
   if (!r.ok) throw InputError(fmt::format("sweep: --out '{}' was not drawn: {}", a.out, r.error));
   std::cerr << "sweep: figure " << r.path << (r.error.empty() ? "" : " (" + r.error + ")") << "\n";
 }
@@ -253,8 +259,9 @@ int RunSweep(const SweepArgs& a) {
     throw InputError("sweep: --plot X:Y and --out FILE.svg go together");
   if (!a.out.empty() && (a.out.size() < 4 || a.out.substr(a.out.size() - 4) != ".svg"))
     throw InputError(fmt::format("sweep: --out is '{}', but must name an .svg file", a.out));
-  if (a.threads < 0) throw InputError(fmt::format("sweep: --threads is {}, but must be >= 0", a.threads));
+  RequireThreadCount("sweep: --threads", a.threads);
   if (a.sets.empty()) throw InputError("sweep: at least one --set KEY=LO:STEP:HI or KEY=V1,V2,... is required");
+  RequireDistinctOverrideKeys(a.sets);  // a key swept twice lost its first values (issue 26)
   std::vector<Axis> axes;
   std::size_t points = 1;
   for (const std::string& s : a.sets) {
@@ -262,6 +269,41 @@ int RunSweep(const SweepArgs& a) {
     points *= axes.back().values.size();
     if (points > kMaxSweepPoints)
       throw InputError(fmt::format("sweep: the grid has more than {} points", kMaxSweepPoints));
+  }
+  bool replace_figure = false;  // the plan allowed replacing an existing file of the figure
+  if (!a.plot.empty()) {
+    // --plot and --out before any point is computed (issue 26, class 11): X and
+    // Y must be columns the sweep can have, and the figure's three files must
+    // be writable without replacing anything of the user's or the plant file.
+    const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
+    std::vector<std::string> possible = {"theorem_applies"};
+    for (const Axis& axis : axes) possible.push_back(axis.key);
+    if (!a.quantities.empty()) {
+      possible.insert(possible.end(), a.quantities.begin(), a.quantities.end());
+    } else {
+      for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors())
+        possible.emplace_back(d.key);
+    }
+    const auto known = [&](const std::string& c) {
+      return std::find(possible.begin(), possible.end(), c) != possible.end();
+    };
+    if (xy.size() != 2 || !known(xy[0]) || !known(xy[1]))
+      throw InputError(fmt::format("sweep: --plot is '{}', but must be X:Y with X and Y columns "
+                                   "of the sweep (swept keys or quantities)",
+                                   a.plot));
+    const std::filesystem::path svg(a.out);
+    report::OutputPlan plan("sweep");
+    plan.AddInput(a.plant_path);
+    plan.AddFile(svg, "--out", a.force, report::FigureFilesMadeByBoundcheck);
+    plan.AddFile(std::filesystem::path(svg).replace_extension(".dat"), "--out (its .dat)", a.force,
+                 report::FigureFilesMadeByBoundcheck);
+    plan.AddFile(std::filesystem::path(svg).replace_extension(".gp"), "--out (its .gp)", a.force,
+                 report::FigureFilesMadeByBoundcheck);
+    plan.Check();
+    for (const char* ext : {".svg", ".dat", ".gp"})
+      replace_figure = replace_figure || plan.Replaces(ext == std::string(".svg")
+                                                           ? svg
+                                                           : std::filesystem::path(svg).replace_extension(ext));
   }
   // The first point alone (for --quantities' names), then the rest in parallel.
   std::vector<PointResult> results(points);
@@ -279,24 +321,23 @@ int RunSweep(const SweepArgs& a) {
     }
   }
   const bool tty = isatty(fileno(stderr)) != 0;
-  std::atomic<std::size_t> next{1}, done{1};
+  std::atomic<std::size_t> done{1};
   std::mutex progress_mutex;
-  auto work = [&]() {
-    for (std::size_t i = next++; i < points; i = next++) {
-      results[i] = Evaluate(a.plant_path, PointOverrides(axes, i), a.design);
-      const std::size_t d = ++done;
-      if (tty) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        std::fprintf(stderr, "\rsweep: %zu / %zu points", d, points);
-        std::fflush(stderr);
-      }
-    }
-  };
-  const int threads = std::max(1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int k = 1; k < threads; ++k) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  // Points 1.. on contiguous ranges (lib/parallel.h): a throw on any thread reaches
+  // the command boundary; each point depends on its index only.
+  ParallelFor(static_cast<std::int64_t>(points) - 1, ResolveThreads(a.threads),
+              [&](std::int64_t begin, std::int64_t end) {
+                for (std::int64_t k = begin; k < end; ++k) {
+                  const auto i = static_cast<std::size_t>(k) + 1;
+                  results[i] = Evaluate(a.plant_path, PointOverrides(axes, i), a.design);
+                  const std::size_t d = ++done;
+                  if (tty) {
+                    std::lock_guard<std::mutex> lock(progress_mutex);
+                    std::fprintf(stderr, "\rsweep: %zu / %zu points", d, points);
+                    std::fflush(stderr);
+                  }
+                }
+              });
   if (tty) std::fprintf(stderr, "\r%s\r", std::string(40, ' ').c_str());
   if (std::all_of(results.begin(), results.end(), [](const PointResult& p) { return p.invalid; }))
     throw InputError(results[0].reason.substr(std::string("invalid plant: ").size()));
@@ -349,7 +390,7 @@ int RunSweep(const SweepArgs& a) {
     }
   }
   columns.push_back("theorem_applies");
-  if (!a.plot.empty()) DrawPlot(a, axes, rows, columns);
+  if (!a.plot.empty()) DrawPlot(a, axes, rows, columns, replace_figure);
   return kExitOk;
 }
 
@@ -372,8 +413,10 @@ void RegisterSweep(CLI::App& app, Action& action) {
       ->delimiter(',');
   cmd->add_option("--plot", args.plot, "X:Y: draw column Y over column X (with --out)");
   cmd->add_option("--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
-  cmd->add_option("--threads", args.threads, "points computed at once (0: all cores)")
-      ->capture_default_str();
+  cmd->add_flag("--force", args.force,
+                "--out may replace FILE.svg, FILE.dat and FILE.gp that boundcheck did not write "
+                "(never the plant file)");
+  AddThreads(cmd, args.threads, "points computed at once (0: all cores)");
   cmd->add_flag("--design", args.design,
                 "also the design queries min_u_max_fixed_ratio and epsilon_min_sup_bound (as "
                 "bounds --design)");
