@@ -10,10 +10,12 @@
 #include <fmt/format.h>
 
 #include "bounds/quantities.h"
+#include "checks/registry.h"
 #include "lib/constants.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/json_output.h"
+#include "lib/parallel.h"
 #include "lib/stats.h"
 
 namespace boundcheck::checks {
@@ -118,17 +120,20 @@ std::pair<std::string, double> ParsePerturbation(std::string_view text) {
   return {std::string(label), factor};
 }
 
+void RequireSizeScale(const std::string& option, double scale) {
+  if (!(scale > 0.0 && scale <= kMaxSizeScale)) {
+    throw InputError(fmt::format("{} is {}, but must be finite, > 0 and <= {} (the documented "
+                                 "limit of the check budgets, kMaxSizeScale)",
+                                 option, scale, kMaxSizeScale));
+  }
+}
+
 void ValidateContext(const CheckContext& ctx) {
   if (!(ctx.alpha > 0.0 && ctx.alpha < 0.5)) {
     throw InputError(fmt::format("CheckContext: alpha is {}, but must be in (0, 0.5)", ctx.alpha));
   }
-  if (!(ctx.size_scale > 0.0 && std::isfinite(ctx.size_scale))) {
-    throw InputError(fmt::format("CheckContext: size_scale is {}, but must be finite and > 0",
-                                 ctx.size_scale));
-  }
-  if (ctx.threads < 1) {
-    throw InputError(fmt::format("CheckContext: threads is {}, but must be >= 1", ctx.threads));
-  }
+  RequireSizeScale("CheckContext: size_scale", ctx.size_scale);
+  RequireThreadCount("CheckContext: threads", ctx.threads, /*allow_zero=*/false);
   for (const auto& [label, factor] : ctx.perturb) {
     if (!(factor > 0.0 && std::isfinite(factor))) {
       throw InputError(fmt::format(
@@ -310,6 +315,24 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
   return summary;
 }
 
+int ExitCodeOf(std::span<const CheckResult> results, bool theorem_applies) {
+  const bool refuted = std::any_of(results.begin(), results.end(), [](const CheckResult& r) {
+    return !r.finding && !IsPrintedFormCheck(r.claim) && r.verdict == Verdict::kFail;
+  });
+  if (refuted) return kExitCheckFailed;
+  if (!NumericalFailures(results).empty()) return kExitNumerical;
+  if (!theorem_applies) return kExitNotApplicable;
+  return kExitOk;
+}
+
+std::vector<std::string> NumericalFailures(std::span<const CheckResult> results) {
+  std::vector<std::string> claims;
+  for (const CheckResult& r : results) {
+    if (r.numerical_failure) claims.push_back(r.claim);
+  }
+  return claims;
+}
+
 nlohmann::json JsonNumber(double value) { return FiniteOrNull(value); }
 
 double NumberFromJson(const nlohmann::json& value) {
@@ -371,6 +394,7 @@ nlohmann::json ToJson(const CheckResult& r) {
   }
   j["violating_point_note"] = r.violating_point_note;
   j["non_finite"] = non_finite;
+  if (r.numerical_failure) j["numerical_failure"] = true;  // absent: false (older outputs)
   return j;
 }
 
@@ -419,6 +443,7 @@ CheckResult CheckResultFromJson(const nlohmann::json& j) {
       r.violating_point = v;
     }
     r.violating_point_note = j.value("violating_point_note", "");
+    r.numerical_failure = j.value("numerical_failure", false);
     return r;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("CheckResultFromJson: {}", e.what()));

@@ -117,6 +117,10 @@ struct CheckResult {
   // A check of a form as printed in the paper (CheckSpec::printed_form, filled by
   // RunChecks): its verdict is a finding about the paper, never the plant's verdict.
   bool finding = false;
+  // A NumericalError ended the check (set by RunChecks, which keeps the message and the
+  // best value in notes): its verdict is INCONCLUSIVE because nothing was decided, and
+  // the run is never CERTIFIED and exits 3 (ExitCodeOf below).
+  bool numerical_failure = false;
 
   // Statistical claims (kProbability, kExpectation). p_fail is the p-value of
   // "the claim holds" (small: evidence of a violation), p_pass that of "the
@@ -182,8 +186,21 @@ std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
 //   "--perturb: 'lemma:x=abc' must be LABEL=FACTOR with FACTOR a number > 0".
 std::pair<std::string, double> ParsePerturbation(std::string_view text);
 
-// Throws InputError when alpha is outside (0, 0.5), size_scale <= 0,
-// threads < 1, or a perturbation factor is not finite and > 0.
+// The largest --scale (CheckContext::size_scale): every check's budget is
+// max(floor, round(base x scale)), and at this scale the largest base (the drift
+// checks' 10^5 samples) becomes 10^8 points while every budget still fits an int;
+// beyond it the products overflowed (--scale 1e20 ran the SMALLEST search while the
+// output said 1e20). Memory is checked apart, before a Monte Carlo allocates
+// (Simulate refuses statistics over half of the machine's memory, lib/sim/simulator.cc).
+inline constexpr double kMaxSizeScale = 1000.0;
+
+// Throws InputError "<option> is <scale>, but must be finite, > 0 and <= 1000 (the
+// documented limit, checks/check.h kMaxSizeScale)" unless 0 < scale <= kMaxSizeScale.
+void RequireSizeScale(const std::string& option, double scale);
+
+// Throws InputError when alpha is outside (0, 0.5), size_scale is not in
+// (0, kMaxSizeScale], threads is not in [1, MaxThreads()] (lib/parallel.h), or a
+// perturbation factor is not finite and > 0.
 void ValidateContext(const CheckContext& ctx);
 
 // ---------------------------------------------------------------------------
@@ -259,13 +276,33 @@ struct FamilywiseSummary {
 FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, double alpha);
 
 // ---------------------------------------------------------------------------
+// The exit code (lib/errors.h): one rule for check, certify, merge, boundcheck-mpi
+// ---------------------------------------------------------------------------
+// In this order:
+//   1 (kExitCheckFailed)   a check of a corrected claim FAILed (paper findings,
+//                          CheckSpec::printed_form, never decide it);
+//   3 (kExitNumerical)     a check ended in a numerical failure (any check, findings
+//                          included: that run is incomplete and never CERTIFIED);
+//   4 (kExitNotApplicable) the theorem does not apply (`theorem_applies` false;
+//                          `boundcheck check` does not evaluate it and passes true);
+//   0 (kExitOk)            otherwise.
+// A refuted claim outranks a numerical failure (it is a finding whatever else failed),
+// and an incomplete run outranks an inapplicable theorem (it was not fully examined).
+// Exceptions that reach the command boundary map by type (InputError 2,
+// NumericalError and every other exception 3; lib/errors.h ExitCodeOfException).
+int ExitCodeOf(std::span<const CheckResult> results, bool theorem_applies = true);
+// The claims among `results` whose checks ended in a numerical failure.
+std::vector<std::string> NumericalFailures(std::span<const CheckResult> results);
+
+// ---------------------------------------------------------------------------
 // JSON
 // ---------------------------------------------------------------------------
 // Keys of one check (pinned by a test): claim, verdict, bound, observed,
 // trials, violations, interval ([lo, hi]), slack, violation_trials; extras:
 // title, kind, applicable, notes, perturb_factor, alpha, delta, p_fail,
 // p_pass, p_fail_holm, p_pass_holm, verdict_unadjusted (string or null),
-// familywise, violating_point (array or null), violating_point_note.
+// familywise, violating_point (array or null), violating_point_note, and
+// numerical_failure (true; the key is present only when it is set).
 // Non-finite numbers are null (JSON has no such numbers), and the key
 // non_finite ({"bound": "+inf", "interval[1]": "+inf", ...}) names what each was;
 // CheckResultFromJson reads them back (and the strings "inf", "-inf", "nan" of

@@ -5,7 +5,6 @@
 #include <functional>
 #include <limits>
 #include <random>
-#include <thread>
 #include <utility>
 
 #include <fmt/format.h>
@@ -23,6 +22,7 @@
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/parallel.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
 
@@ -89,21 +89,14 @@ double LogGeometricSum(double log_x, int count) {
   return s;
 }
 
-// Runs fn(begin, end) over [0, count) split into `threads` contiguous ranges.
+// Runs fn(begin, end) over [0, count) in contiguous ranges of at least 256 rows
+// (ParallelFor, lib/parallel.h: an exception on any thread is rethrown here, after
+// every thread has joined; each row is seeded by its index).
 void ParallelRanges(std::int64_t count, int threads,
                     const std::function<void(std::int64_t, std::int64_t)>& fn) {
   const int t =
       std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::int64_t>(1, count / 256))));
-  if (t == 1) {
-    fn(0, count);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int k = 0; k < t; ++k) {
-    const std::int64_t b = count * k / t, e = count * (k + 1) / t;
-    pool.emplace_back([&fn, b, e] { fn(b, e); });
-  }
-  for (std::thread& th : pool) th.join();
+  ParallelFor(count, t, fn);
 }
 
 // One claim "E[Y] <= bound" inside a check.

@@ -1,7 +1,10 @@
 #include "checks/registry.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <limits>
 #include <set>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -20,6 +23,23 @@ namespace {
 std::vector<CheckSpec>& Storage() {
   static std::vector<CheckSpec> checks;
   return checks;
+}
+
+// TEST HOOK (docs/checker.md, "Exit codes"): BOUNDCHECK_TEST_NUMERICAL_FAILURE=LABEL[,LABEL...]
+// makes RunChecks treat those checks as if they had thrown a NumericalError, so that the
+// adversarial suite can reach the numerical-failure path of every command
+// (tests/adversarial/test_running.py). Read here only; unset in normal use.
+bool TestHookFails(std::string_view label) {
+  const char* env = std::getenv("BOUNDCHECK_TEST_NUMERICAL_FAILURE");
+  if (env == nullptr) return false;
+  std::string_view rest(env);
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    if (rest.substr(0, comma) == label) return true;
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
+  }
+  return false;
 }
 
 }  // namespace
@@ -118,6 +138,10 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
     const auto run = [&] {
       CheckResult r;
       try {
+        if (TestHookFails(spec->label)) {
+          throw NumericalError("test hook BOUNDCHECK_TEST_NUMERICAL_FAILURE",
+                               std::numeric_limits<double>::quiet_NaN());
+        }
         r = spec->run(run_ctx);
         // The one applicability rule: a failing required assumption makes the result
         // NOT-APPLICABLE, whatever the check concluded.
@@ -135,6 +159,7 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
         r = CheckResult{};
         r.kind = spec->kind;
         r.verdict = Verdict::kInconclusive;
+        r.numerical_failure = true;
         r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
       }
       if (r.claim.empty()) r.claim = spec->label;

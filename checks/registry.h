@@ -82,8 +82,9 @@ struct RunReport {
 // (before running anything) when ValidateContext fails, a label is not
 // registered ("RunChecks: claim 'lemma:nope' is not a registered check"), or
 // a --perturb label is not registered. A NumericalError inside a check
-// becomes an INCONCLUSIVE result whose notes say what failed and the best
-// value; InputError propagates.
+// becomes an INCONCLUSIVE result with numerical_failure set, whose notes say
+// what failed and the best value (the run then exits 3: ExitCodeOf in check.h);
+// InputError propagates.
 RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels = {});
 
 }  // namespace boundcheck::checks

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 namespace boundcheck {
 namespace {
 
@@ -64,6 +66,23 @@ void RequireAtLeast(std::string_view function, std::string_view name, std::int64
 void RequireInRange(std::string_view function, std::string_view name, std::int64_t v,
                     std::int64_t lo, std::int64_t hi, std::string_view label) {
   if (v < lo || v > hi) RejectValue(function, name, v, fmt::format("in [{}, {}]", lo, hi), label);
+}
+
+Eigen::MatrixXd RequireSymmetricPositiveDefinite(std::string_view function, std::string_view name,
+                                                 const Eigen::MatrixXd& M,
+                                                 std::string_view label) {
+  constexpr std::string_view kRule = "symmetric positive definite";
+  if (M.rows() != M.cols() || M.rows() == 0) {
+    RejectArgument(function, name, fmt::format("{} x {}", M.rows(), M.cols()), kRule, label);
+  }
+  if (!M.allFinite() || !M.isApprox(M.transpose())) {
+    RejectArgument(function, name, "not symmetric", kRule, label);
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  if (llt.info() != Eigen::Success) {
+    RejectArgument(function, name, "not positive definite", kRule, label);
+  }
+  return llt.matrixL();
 }
 
 }  // namespace boundcheck

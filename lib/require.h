@@ -18,6 +18,7 @@
 #include <string>
 #include <string_view>
 
+#include <Eigen/Core>
 #include <fmt/format.h>
 
 #include "lib/errors.h"
@@ -71,5 +72,15 @@ void RequireAtLeast(std::string_view function, std::string_view name, std::int64
 // A count or index: lo <= v <= hi:  "... is v, but must be in [lo, hi] (label)".
 void RequireInRange(std::string_view function, std::string_view name, std::int64_t v,
                     std::int64_t lo, std::int64_t hi, std::string_view label = {});
+
+// A covariance (e.g. Sigma_W): square, symmetric (M.isApprox(M^T), Eigen's relative
+// tolerance) and positive definite (its Cholesky factorisation succeeds), one rule for
+// every consumer (the plant reader validates the file's matrix apart, with its own
+// message naming the key). Returns the lower Cholesky factor L (M = L L^T). Otherwise
+// throws "<function>: <name> is not symmetric|not positive definite|R x C, but must be
+// symmetric positive definite (<label>)".
+Eigen::MatrixXd RequireSymmetricPositiveDefinite(std::string_view function, std::string_view name,
+                                                 const Eigen::MatrixXd& M,
+                                                 std::string_view label = {});
 
 }  // namespace boundcheck

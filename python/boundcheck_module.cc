@@ -3,10 +3,14 @@
 // JSON outputs hold (app/cli/json_outputs.h, results.json) with numpy arrays
 // for the simulated quantities.
 //
-// Errors: bad input raises boundcheck.InputError (a ValueError, its message the
-// plant file's: it names the key), a numerical failure boundcheck.NumericalError
-// (an ArithmeticError). Long calls release the GIL; Ctrl-C is seen within about
-// 0.1 s of simulation (the engine's progress callback re-acquires the GIL and
+// Errors (the exit-code rule of the commands, as exception types; docs/python.md):
+// bad input raises boundcheck.InputError (a ValueError, its message the plant
+// file's or the argument's: it names the key or the argument), an argument of the
+// wrong type a TypeError naming it, a numerical failure anywhere in a call (also
+// inside one check: CheckResult::numerical_failure) boundcheck.NumericalError (an
+// ArithmeticError). Counts are checked before any work: trials and horizon >= 1,
+// threads in [0, 1024] (lib/parallel.h), scale in (0, 1000] (checks/check.h).
+// Long calls release the GIL; Ctrl-C is seen within about 0.1 s of simulation (the engine's progress callback re-acquires the GIL and
 // asks Python for pending signals; a pending KeyboardInterrupt stops the run),
 // and between two checks.
 #include <pybind11/eigen.h>
@@ -33,6 +37,7 @@
 #include "checks/check.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
+#include "lib/parallel.h"
 #include "lib/plant_source.h"
 #include "lib/sim/simulator.h"
 
@@ -44,6 +49,52 @@ namespace {
 // Thrown from a progress callback when Python has a pending signal; the Python
 // error (KeyboardInterrupt) stays set and is raised once the GIL is back.
 struct Interrupted {};
+
+// The registered boundcheck.NumericalError (set in PYBIND11_MODULE; the module's static
+// py::exception owns the reference).
+PyObject*& NumericalErrorType() {
+  static PyObject* type = nullptr;
+  return type;
+}
+
+// `value` as a T, or a TypeError naming the argument (pybind11's own cast_error would
+// surface as "RuntimeError: Unable to cast ...").
+template <typename T>
+T Arg(const py::handle& value, const std::string& where, const char* expected) {
+  try {
+    return value.cast<T>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(where + " is a Python " +
+                         std::string(py::str(value.get_type().attr("__name__"))) +
+                         ", but must be " + expected);
+  }
+}
+
+// A count given by the caller (trials, horizon): InputError naming it unless >= 1. None
+// keeps the plant file's value.
+std::optional<std::int64_t> Count(std::optional<std::int64_t> value, const std::string& where) {
+  if (value && *value < 1) {
+    throw InputError(where + " is " + std::to_string(*value) +
+                     ", but must be >= 1 (None: the plant file's [simulation] value)");
+  }
+  return value;
+}
+
+// Raises boundcheck.NumericalError when a check ended in a numerical failure (exit 3 of
+// the commands); the results stay available as the exception's `results`.
+void RaiseOnNumericalFailure(const std::vector<checks::CheckResult>& results,
+                             const py::object& returned) {
+  const std::vector<std::string> failed = checks::NumericalFailures(results);
+  if (failed.empty()) return;
+  std::string claims;
+  for (const std::string& c : failed) claims += (claims.empty() ? "" : ", ") + c;
+  py::object error = py::reinterpret_borrow<py::object>(NumericalErrorType())(
+      "numerical failure in the check of " + claims +
+      ": its verdict is unknown (the exception's `results` hold every result)");
+  error.attr("results") = returned;
+  PyErr_SetObject(NumericalErrorType(), error.ptr());
+  throw py::error_already_set();
+}
 
 // A validated plant and the plant file as used (for certify's plant.toml).
 struct Plant {
@@ -117,9 +168,9 @@ auto WithoutGil(F&& f) {
   }
 }
 
-int Threads(int threads) {
-  if (threads < 0) throw InputError("threads is " + std::to_string(threads) + ", but must be >= 0 (0: all cores)");
-  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+int Threads(int threads, const std::string& where = "threads") {
+  RequireThreadCount(where, threads);
+  return ResolveThreads(threads);
 }
 
 py::dict Bounds(const py::object& plant_object, bool certified_alternative, bool design) {
@@ -140,10 +191,10 @@ py::dict Simulate(const py::object& plant_object, std::optional<std::int64_t> tr
   const Problem& problem = plant.source.problem;
   sim::Options o;
   o.mode = uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
-  if (trials) o.trials = *trials;
-  if (horizon) o.horizon = *horizon;
+  if (Count(trials, "simulate: trials")) o.trials = *trials;
+  if (Count(horizon, "simulate: horizon")) o.horizon = *horizon;
   o.seed = seed;
-  o.threads = threads;
+  o.threads = Threads(threads, "simulate: threads");
   if (times) o.times = *times;
   o.progress = SignalCheck();
   const sim::Result r = WithoutGil([&] { return sim::Simulate(problem, o); });
@@ -183,7 +234,8 @@ std::vector<std::string> PerturbList(const py::object& perturb) {
       out.push_back(std::string(py::str(label)) + "=" + std::string(py::repr(factor)));
     return out;
   }
-  return perturb.cast<std::vector<std::string>>();
+  return Arg<std::vector<std::string>>(perturb, "perturb",
+                                      "a dict {label: factor} or a list of 'LABEL=FACTOR'");
 }
 
 py::list Check(const py::object& plant_object, std::optional<std::vector<std::string>> claims,
@@ -195,7 +247,8 @@ py::list Check(const py::object& plant_object, std::optional<std::vector<std::st
   ctx.problem = &problem;
   ctx.alpha = alpha;
   ctx.size_scale = scale;
-  ctx.threads = Threads(threads);
+  ctx.threads = Threads(threads, "check: threads");
+  checks::RequireSizeScale("check: scale", scale);
   ctx.seed = seed.value_or(problem.simulation.seed);
   for (const std::string& p : PerturbList(perturb)) ctx.perturb.insert(checks::ParsePerturbation(p));
   checks::ValidateContext(ctx);
@@ -219,7 +272,9 @@ py::list Check(const py::object& plant_object, std::optional<std::vector<std::st
   }
   const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return ToPython(cli::CheckJson(problem, ctx, results, fw, seconds)["checks"]);
+  py::list out = ToPython(cli::CheckJson(problem, ctx, results, fw, seconds)["checks"]);
+  RaiseOnNumericalFailure(results, out);
+  return out;
 }
 
 py::dict Certify(const py::object& plant_object, const py::object& out, const py::kwargs& kwargs) {
@@ -227,17 +282,18 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
   report::CertifyOptions o;
   for (const auto& [key_object, value] : kwargs) {
     const std::string key = py::str(key_object);
-    if (key == "trials") o.trials = value.cast<std::int64_t>();
-    else if (key == "horizon") o.horizon = value.cast<std::int64_t>();
-    else if (key == "seed") o.seed = value.cast<std::uint64_t>();
-    else if (key == "threads") o.threads = value.cast<int>();
-    else if (key == "scale") o.scale = value.cast<double>();
-    else if (key == "alpha") o.alpha = value.cast<double>();
-    else if (key == "claims") o.claims = value.cast<std::vector<std::string>>();
+    const std::string where = "certify: option '" + key + "'";
+    if (key == "trials") o.trials = Arg<std::int64_t>(value, where, "an int");
+    else if (key == "horizon") o.horizon = Arg<std::int64_t>(value, where, "an int");
+    else if (key == "seed") o.seed = Arg<std::uint64_t>(value, where, "an int in [0, 2^64)");
+    else if (key == "threads") o.threads = Arg<int>(value, where, "an int");
+    else if (key == "scale") o.scale = Arg<double>(value, where, "a float");
+    else if (key == "alpha") o.alpha = Arg<double>(value, where, "a float");
+    else if (key == "claims") o.claims = Arg<std::vector<std::string>>(value, where, "a list of str");
     else if (key == "perturb") o.perturb = PerturbList(py::reinterpret_borrow<py::object>(value));
-    else if (key == "no_checks") o.no_checks = value.cast<bool>();
-    else if (key == "uncontrolled") o.uncontrolled = value.cast<bool>();
-    else if (key == "deterministic") o.deterministic = value.cast<bool>();
+    else if (key == "no_checks") o.no_checks = Arg<bool>(value, where, "a bool");
+    else if (key == "uncontrolled") o.uncontrolled = Arg<bool>(value, where, "a bool");
+    else if (key == "deterministic") o.deterministic = Arg<bool>(value, where, "a bool");
     else
       throw InputError("certify: option '" + key +
                        "' is unknown, but must be one of trials, horizon, seed, threads, scale, "
@@ -249,18 +305,23 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
   report::CheckOutputFolderUsable(target);
   report::Progress hooks;
   hooks.simulation = SignalCheck();
+  std::vector<checks::CheckResult> results;
   WithoutGil([&] {
     const report::CertifyData data =
         report::RunCertify(plant.source.problem, plant.source.toml_text, o, hooks);
     report::StagedDirectory staged(target);
     report::WriteReportFiles(data, staged.path());
     staged.Commit();
+    if (data.checks) results = data.checks->results;
     return 0;
   });
   std::ifstream in(target / "results.json");
   std::stringstream text;
   text << in.rdbuf();
-  return py::module_::import("json").attr("loads")(text.str());
+  py::dict returned = py::module_::import("json").attr("loads")(text.str());
+  // The report (NOT CERTIFIED, exit code 3 in its results.json) is written; the call raises.
+  RaiseOnNumericalFailure(results, returned);
+  return returned;
 }
 
 }  // namespace
@@ -274,6 +335,7 @@ PYBIND11_MODULE(boundcheck, m) {
   m.attr("__version__") = BOUNDCHECK_VERSION;
   static py::exception<bc::InputError> input_error(m, "InputError", PyExc_ValueError);
   static py::exception<bc::NumericalError> numerical_error(m, "NumericalError", PyExc_ArithmeticError);
+  NumericalErrorType() = numerical_error.ptr();
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);

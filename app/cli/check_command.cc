@@ -7,7 +7,8 @@
 // Exit codes (lib/errors.h): 0 no check of a corrected claim FAILed, 1 some
 // check of a corrected claim FAILed, 2 bad input (plant file, unknown claim,
 // bad --perturb / --alpha / --scale / --threads), 3 a numerical failure
-// (inside a check of a corrected claim, or outside one) and nothing FAILed.
+// (inside any check, or outside one) and nothing FAILed: checks::ExitCodeOf, the one
+// rule of every command (checks/check.h).
 // Progress goes to stderr only when stderr is a terminal.
 #include <unistd.h>
 
@@ -30,9 +31,13 @@
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
+#include "app/cli/simulate_command.h"
+#include "app/report/output_file.h"
 #include "app/report/report_writer.h"
 #include "app/shard/trial_split_impl.h"
+#include "checks/probability_checks.h"
 #include "checks/registry.h"
+#include "lib/parallel.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
@@ -52,6 +57,7 @@ struct CheckArgs {
   double scale = 1.0;
   std::string shard;  // "K/N"
   std::string save;   // shard file
+  bool force = false;  // --save may replace a file boundcheck did not write
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
@@ -131,10 +137,6 @@ std::string Num(double v) {
   return fmt::format("{:.4g}", v);
 }
 
-bool IsNumericalFailure(const checks::CheckResult& r) {
-  return r.notes.rfind("numerical failure:", 0) == 0;
-}
-
 void PrintTable(const Problem& problem, const checks::CheckContext& ctx,
                 const std::vector<checks::CheckResult>& results,
                 const checks::FamilywiseSummary& fw, bool notes, double seconds) {
@@ -193,15 +195,32 @@ checks::CheckContext ContextOf(const CheckArgs& a) {
     ctx.perturb[label] = factor;
   }
   for (const std::string& label : a.claims) RequireRegistered(label, "claim");
-  if (a.threads < 0) {
-    throw InputError(fmt::format("check: --threads is {}, but must be >= 0 (0: all cores)", a.threads));
-  }
+  RequireThreadCount("check: --threads", a.threads);
+  checks::RequireSizeScale("check: --scale", a.scale);
   ctx.alpha = a.alpha;
   ctx.size_scale = a.scale;
-  ctx.threads = a.threads > 0 ? a.threads
-                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  ctx.threads = ResolveThreads(a.threads);
   checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
   return ctx;
+}
+
+// Before any check runs: the Monte Carlo of the probability checks keeps the statistics
+// of ScaledTrials(simulation.trials, --scale) trials (checks/probability_checks.h), so
+// too many for this machine are refused now (exit 2), not by the first check that
+// allocates.
+void RequireCheckMemory(const CheckArgs& a, const Problem& problem) {
+  const bool probability = std::any_of(
+      checks::AllChecks().begin(), checks::AllChecks().end(), [&](const checks::CheckSpec& s) {
+        return s.kind == checks::ClaimKind::kProbability &&
+               (a.claims.empty() ||
+                std::find(a.claims.begin(), a.claims.end(), s.label) != a.claims.end());
+      });
+  if (!probability) return;
+  sim::Options so;
+  so.trials = checks::ScaledTrials(problem.simulation.trials, a.scale);
+  so.horizon = problem.simulation.horizon;
+  so.estimation_error = true;
+  RequireSimulationMemory(problem, so, "key 'simulation.trials' x --scale");
 }
 
 // The selected checks, one at a time (for the progress lines), then the
@@ -245,18 +264,15 @@ int ReportChecks(const CheckArgs& a, const Problem& problem, const CheckRun& run
   } else {
     PrintTable(problem, ctx, results, run.fw, a.notes, seconds);
   }
-  // The exit code follows the corrected claims only (paper findings apart).
-  const auto claim = [](const checks::CheckResult& r) {
-    return !checks::IsPrintedFormCheck(r.claim);
-  };
-  const bool any_fail = std::any_of(results.begin(), results.end(), [&](const auto& r) {
-    return claim(r) && r.verdict == checks::Verdict::kFail;
-  });
-  if (any_fail) return kExitCheckFailed;
-  const bool any_numerical = std::any_of(results.begin(), results.end(), [&](const auto& r) {
-    return claim(r) && IsNumericalFailure(r);
-  });
-  return any_numerical ? kExitNumerical : kExitOk;
+  // The one exit-code rule (checks/check.h ExitCodeOf): a refuted corrected claim 1,
+  // else a numerical failure in any check 3, else 0 (check does not decide the theorem).
+  const std::vector<std::string> failed = checks::NumericalFailures(results);
+  if (!failed.empty() && !a.json) {
+    std::string claims;
+    for (const std::string& c : failed) claims += (claims.empty() ? "" : ", ") + c;
+    std::cerr << "check: numerical failure in " << claims << ": verdict unknown (see --notes)\n";
+  }
+  return checks::ExitCodeOf(results);
 }
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
@@ -276,9 +292,15 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
     throw InputError("check: --shard is for separate processes; boundcheck-mpi splits over its ranks");
   }
   if (a.plant_path.empty()) throw InputError("check: a plant file is required");
+  // The --save file, checked before any work (app/report/output_file.h).
+  report::OutputPlan plan("check");
+  plan.AddInput(a.plant_path);
+  if (!a.save.empty()) plan.AddFile(a.save, "--save", a.force, MadeByBoundcheckHdf5);
+  plan.Check();
   // The plant as used (--set applied): a shard file holds its text, the merge reads it back.
   const PlantSource source = ReadPlantSource(a.plant_path, a.sets);
   const Problem& problem = source.problem;
+  RequireCheckMemory(a, problem);
   if (exchange != nullptr) {
     shard::ExchangeSplit split(*exchange);
     const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
@@ -296,7 +318,11 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
   header.shard = shard::ParseShard(a.shard);
   shard::ShardSplit split(header.shard);
   ExecuteChecks(a, ctx, problem, &split);
-  shard::SaveShardFile(a.save, header, split.parts());
+  {
+    report::AtomicFile file(a.save, plan.Replaces(a.save));
+    shard::SaveShardFile(file.path().string(), header, split.parts());
+    file.Commit();
+  }
   std::cout << fmt::format("check shard {}/{} of plant {}: {} parts saved to {} ({:.1f} s); "
                            "`boundcheck merge` the {} shard files for the verdicts\n",
                            header.shard.k, header.shard.n, problem.name, split.parts().size(),
@@ -341,11 +367,13 @@ void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchan
   cmd->add_flag("--json", args.json, "print one JSON object");
   cmd->add_flag("--notes", args.notes, "print each check's notes after the table");
   AddSeed(cmd, args.seed, "seed (default: [simulation] seed of the plant)");
-  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
+  AddThreads(cmd, args.threads, "worker threads (0: all cores)");
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
   cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->add_flag("--force", args.force,
+                "--save may replace an existing file that boundcheck did not write");
   cmd->callback([&action, exchange]() {
     action = [exchange]() {
       return GuardPlantCommand(args.plant_path,

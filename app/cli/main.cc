@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "lib/errors.h"
 
 int main(int argc, char** argv) {
@@ -38,15 +39,11 @@ int main(int argc, char** argv) {
   }
   try {
     return action ? action() : boundcheck::kExitBadInput;
-  } catch (const boundcheck::InputError& e) {
-    std::cerr << "boundcheck: error: " << e.what() << "\n";
-    return boundcheck::kExitBadInput;
-  } catch (const boundcheck::NumericalError& e) {
-    std::cerr << "boundcheck: numerical failure: " << e.what() << " (best value "
-              << e.best_value() << ")\n";
-    return boundcheck::kExitNumerical;
-  } catch (const std::exception& e) {
-    std::cerr << "boundcheck: numerical failure: " << e.what() << "\n";
-    return boundcheck::kExitNumerical;
+  } catch (...) {
+    // One rule for every exception (app/cli/options.h ExitCodeOfException).
+    std::string message;
+    const int code = boundcheck::cli::ExitCodeOfException(std::current_exception(), message);
+    std::cerr << "boundcheck: " << message << "\n";
+    return code;
   }
 }

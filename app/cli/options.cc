@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/parallel.h"
 #include "lib/plant_file.h"
 #include "lib/sim/finite_check.h"
 
@@ -111,6 +112,10 @@ CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const st
       ->type_name("UINT64");
 }
 
+CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help) {
+  return AddInteger(cmd, "--threads", value, help, 0, MaxThreads());
+}
+
 void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
                     const std::string& b_name, const std::string& reason) {
   if (a && b) {
@@ -148,6 +153,27 @@ void RequireSimulationMemory(const Problem& problem, const sim::Options& options
       problem.source_path.empty() ? problem.name : problem.source_path, trials_key, to - from,
       max_trials, per_trial, t_points, tau_points, to - from, HumanBytes(needed),
       100 * kMemoryFraction, HumanBytes(PhysicalMemoryBytes())));
+}
+
+int ExitCodeOfException(std::exception_ptr error, std::string& message) {
+  try {
+    std::rethrow_exception(error);
+  } catch (const InputError& e) {
+    message = fmt::format("error: {}", e.what());
+    return kExitBadInput;
+  } catch (const NumericalError& e) {
+    message = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
+    return kExitNumerical;
+  } catch (const std::bad_alloc&) {
+    message = "numerical failure: out of memory";
+    return kExitNumerical;
+  } catch (const std::exception& e) {
+    message = fmt::format("numerical failure: {}", e.what());
+    return kExitNumerical;
+  } catch (...) {
+    message = "numerical failure: an unknown exception";
+    return kExitNumerical;
+  }
 }
 
 std::string ReplayCommand(const std::string& plant_path, std::optional<std::int64_t> trials,

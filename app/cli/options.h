@@ -16,6 +16,7 @@
 //   standard library.
 
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -41,6 +42,10 @@ CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, std::optional<st
 CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, int& value, const std::string& help,
                         int min, int max = std::numeric_limits<int>::max());
 CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const std::string& help);
+// `--threads K` read strictly into `value`: an integer in [0, MaxThreads()] (lib/parallel.h;
+// 0: all hardware threads). Every subcommand's --threads goes through it, so that
+// "--threads 100000" is refused (exit 2, naming the option and the limit) before any work.
+CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help);
 
 // Throws InputError "COMMAND: A and B exclude each other (REASON)" when both are given.
 void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
@@ -65,6 +70,12 @@ void RequireSimulationMemory(const Problem& problem, const sim::Options& options
 // is named when the message does not name it.
 int GuardPlantCommand(const std::string& plant_path, const std::string& replay,
                       const std::function<int()>& body);
+
+// The exit code of an exception that reached a command's boundary (lib/errors.h, one
+// rule for boundcheck and boundcheck-mpi): InputError 2, NumericalError 3, any other
+// exception 3 (std::bad_alloc, a library's exception, one rethrown from a worker thread
+// by ParallelFor); `message` is what to print after "PROGRAM: ".
+int ExitCodeOfException(std::exception_ptr error, std::string& message);
 
 // The simulate command that replays trial TRIAL of a run ("boundcheck simulate
 // PLANT --replay TRIAL --trajectory trial-TRIAL.csv" with the run's trials,

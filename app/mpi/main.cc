@@ -16,6 +16,7 @@
 #include <string>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "app/mpi/mpi_exchange.h"
 #include "lib/errors.h"
 
@@ -61,15 +62,11 @@ int main(int argc, char** argv) {
   int rc = boundcheck::kExitOk;
   try {
     if (split || rank == 0) rc = action ? action() : boundcheck::kExitBadInput;
-  } catch (const boundcheck::InputError& e) {
-    Fail(rank, std::string("error: ") + e.what(), boundcheck::kExitBadInput);
-  } catch (const boundcheck::NumericalError& e) {
-    Fail(rank,
-         std::string("numerical failure: ") + e.what() + " (best value " +
-             std::to_string(e.best_value()) + ")",
-         boundcheck::kExitNumerical);
-  } catch (const std::exception& e) {
-    Fail(rank, std::string("numerical failure: ") + e.what(), boundcheck::kExitNumerical);
+  } catch (...) {
+    // The exit code of `boundcheck` for the same exception (app/cli/options.h).
+    std::string message;
+    const int code = boundcheck::cli::ExitCodeOfException(std::current_exception(), message);
+    Fail(rank, message, code);
   }
   // Every rank leaves with rank 0's exit code (mpirun reports a non-zero one).
   MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);

@@ -4,16 +4,16 @@
 #include <sys/utsname.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <mutex>
 #include <thread>
 
 #include "app/report/format.h"
+#include "app/report/process.h"
 #include "lib/errors.h"
+#include "lib/parallel.h"
 #include "lib/sim/quantile.h"
 
 namespace boundcheck::report {
@@ -28,13 +28,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-std::string RunCommand(const std::string& command) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return "";
-  std::string out;
-  char buffer[256];
-  while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
-  if (pclose(pipe) != 0) return "";
+// The trimmed standard output of a program that succeeded ("" otherwise), run
+// without a shell.
+std::string ProgramOutput(const std::vector<std::string>& argv) {
+  const ProgramResult r = RunProgram(argv, {}, StandardError::kDiscarded);
+  if (!r.ok()) return "";
+  std::string out = r.output;
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   return out;
 }
@@ -44,11 +43,11 @@ std::string RunCommand(const std::string& command) {
 RunInfo MachineInfo(const CertifyOptions& options, int threads) {
   RunInfo info;
   if (!options.source_dir.empty()) {
-    const std::string dir = ShellWord(options.source_dir);
-    const std::string head = RunCommand("git -C " + dir + " rev-parse HEAD 2>/dev/null");
+    const std::string dir = options.source_dir;
+    const std::string head = ProgramOutput({"git", "-C", dir, "rev-parse", "HEAD"});
     if (!head.empty()) {
       const std::string dirty =
-          RunCommand("git -C " + dir + " status --porcelain --untracked-files=no 2>/dev/null");
+          ProgramOutput({"git", "-C", dir, "status", "--porcelain", "--untracked-files=no"});
       info.git_commit = head + (dirty.empty() ? "" : " (with uncommitted changes)");
     }
   }
@@ -118,25 +117,13 @@ void SummariseControl(checks::TrialSplit* split, const Problem& problem,
   // Row i (|U_t| of trial i at the block starts) is a function of trial i only, so the
   // rows split over shards and ranks like every Monte Carlo range (checks/trial_split.h).
   const checks::SampleFill fill = [&](std::int64_t begin, std::int64_t end, double* out) {
-    std::atomic<std::int64_t> next{begin};
-    std::exception_ptr error;
-    std::mutex error_mutex;
-    const auto work = [&]() {
-      for (std::int64_t i; (i = next++) < end;) {
-        try {
-          ControlNormSink sink(grid, out + static_cast<std::size_t>(i - begin) * G);
-          sim::ReplayTrial(problem, one, i, &sink);
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(error_mutex);
-          if (!error) error = std::current_exception();
-        }
+    // Contiguous ranges of trials (lib/parallel.h): a throw on any thread is rethrown here.
+    ParallelFor(end - begin, options.threads, [&](std::int64_t b, std::int64_t e) {
+      for (std::int64_t i = begin + b; i < begin + e; ++i) {
+        ControlNormSink sink(grid, out + static_cast<std::size_t>(i - begin) * G);
+        sim::ReplayTrial(problem, one, i, &sink);
       }
-    };
-    std::vector<std::thread> pool;
-    for (int k = 1; k < std::max(1, options.threads); ++k) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
+    });
   };
   const std::vector<double> norms =  // trial-major
       checks::SampleTrials(split, "certify:control", trials, static_cast<int>(G), fill);
@@ -153,11 +140,6 @@ void SummariseControl(checks::TrialSplit* split, const Problem& problem,
   }
 }
 
-int ResolvedThreads(int threads) {
-  return threads > 0 ? threads
-                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 void SortUnique(std::vector<std::int64_t>& v) {
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
@@ -172,13 +154,8 @@ void ValidateCertifyOptions(const CertifyOptions& o) {
   if (o.horizon && *o.horizon < 1) {
     throw InputError(fmt::format("certify: --horizon is {}, but must be >= 1", *o.horizon));
   }
-  if (o.threads < 0) {
-    throw InputError(
-        fmt::format("certify: --threads is {}, but must be >= 0 (0: all cores)", o.threads));
-  }
-  if (!(o.scale > 0.0) || !std::isfinite(o.scale)) {
-    throw InputError(fmt::format("certify: --scale is {}, but must be finite and > 0", o.scale));
-  }
+  RequireThreadCount("certify: --threads", o.threads);
+  checks::RequireSizeScale("certify: --scale", o.scale);
   if (!(o.alpha > 0.0 && o.alpha < 0.5)) {
     throw InputError(fmt::format("certify: --alpha is {}, but must be in (0, 0.5)", o.alpha));
   }
@@ -216,7 +193,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   d.plant_text = std::move(plant_text);
   d.options = options;
   d.options.split = nullptr;  // used by this call only
-  const int threads = ResolvedThreads(options.threads);
+  const int threads = ResolveThreads(options.threads);
 
   phase("bounds");
   auto t0 = std::chrono::steady_clock::now();

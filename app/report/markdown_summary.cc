@@ -78,6 +78,11 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
         "refuted on this plant (or a negative control given with --perturb worked): see the "
         "table of " +
         SectionLink(kChecksSection) + ".");
+  } else if (code == kExitNumerical) {
+    out.Line(
+        "**Not certified: a numerical failure.** A check ended in a numerical failure, so its "
+        "verdict is unknown and the run is incomplete: see the table of " +
+        SectionLink(kChecksSection) + ".");
   } else {
     out.Line(fmt::format(
         "**Not certified: the theorem does not apply to this plant** ({}). The paper guarantees "

@@ -61,9 +61,9 @@ std::string CountsText(const CheckCounts& c) {
 }
 
 int ExitCodeOf(const CertifyData& d) {
-  if (d.checks && CountVerdicts(*d.checks).fail > 0) return kExitCheckFailed;
-  if (!d.quantities.TheoremApplies()) return kExitNotApplicable;
-  return kExitOk;
+  const bool applies = d.quantities.TheoremApplies();
+  if (!d.checks) return applies ? kExitOk : kExitNotApplicable;
+  return checks::ExitCodeOf(d.checks->results, applies);
 }
 
 std::string VerdictLine(const CertifyData& d) {
@@ -89,6 +89,19 @@ std::string VerdictLine(const CertifyData& d) {
                          applies ? ""
                                  : "; the theorem does not apply to this plant either (" +
                                        FailingAssumptionsSentence(d.quantities) + ")");
+    case kExitNumerical: {
+      std::string claims;
+      for (const std::string& c : checks::NumericalFailures(d.checks->results))
+        claims += (claims.empty() ? "" : ", ") + c;
+      return fmt::format(
+          "NOT CERTIFIED: a numerical failure in the check{} of {} left {} verdict unknown, so "
+          "the run is incomplete ({}){}",
+          claims.find(", ") == std::string::npos ? "" : "s", claims,
+          claims.find(", ") == std::string::npos ? "its" : "their", checks_text,
+          applies ? ""
+                  : "; the theorem does not apply to this plant either (" +
+                        FailingAssumptionsSentence(d.quantities) + ")");
+    }
     case kExitNotApplicable:
       return fmt::format("NOT CERTIFIED: the theorem does not apply to this plant: {} ({})",
                          FailingAssumptionsSentence(d.quantities), checks_text);

@@ -8,13 +8,15 @@
 // lemma:bound-time-stable/printed, ERRATA E5) are *paper findings*: the report
 // shows them apart and they never change the verdict or the exit code.
 //
-// Exit code (ExitCodeOf): 1 if a check of a corrected claim FAILed; otherwise
-// 4 if the theorem does not apply (bounds::Quantities::TheoremApplies() is
-// false: an assumption of theorem:simplified-bound-v3 fails); otherwise 0. A
-// refuted claim outranks an inapplicable theorem because a FAIL is a finding
-// about a corrected claim (or a negative control that worked), whatever the
-// plant. InputError (2) and NumericalError (3) are thrown before anything is
-// written.
+// Exit code (ExitCodeOf, the one rule of checks::ExitCodeOf in checks/check.h):
+// 1 if a check of a corrected claim FAILed; otherwise 3 if any check ended in a
+// numerical failure (CheckResult::numerical_failure: the run is incomplete, never
+// CERTIFIED); otherwise 4 if the theorem does not apply
+// (bounds::Quantities::TheoremApplies() is false: an assumption of
+// theorem:simplified-bound-v3 fails); otherwise 0. A refuted claim outranks the
+// rest because a FAIL is a finding about a corrected claim (or a negative control
+// that worked), whatever the plant. InputError (2) and NumericalError (3) outside
+// the checks are thrown before anything is written.
 
 #include <string>
 #include <vector>
@@ -24,7 +26,8 @@
 namespace boundcheck::report {
 
 int ExitCodeOf(const CertifyData& data);
-// One line: "CERTIFIED: ...", "CHECK FAILED: ..." or "NOT CERTIFIED: ...".
+// One line: "CERTIFIED: ...", "CHECK FAILED: ..." or "NOT CERTIFIED: ..." (the
+// theorem does not apply, or a numerical failure in a check: which one, and why).
 std::string VerdictLine(const CertifyData& data);
 
 const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, const std::string& id);

@@ -6,6 +6,7 @@
 
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 #include "lib/sim/estimator.h"
 #include "lib/sim/simulator.h"
 
@@ -65,11 +66,7 @@ ClosedLoopState ClosedLoopStateAt(const Problem& problem, std::uint64_t seed, st
 ClosedLoop::ClosedLoop(const Problem& problem)
     : A_(problem.A), B_(problem.B), A0_(problem.A0), B0_(problem.B0), kappa_(problem.kappa),
       D_(problem.D()), C_(problem.C), draws_(NoiseDrawsOf(problem, "ClosedLoop")) {
-  const Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
-  if (llt.info() != Eigen::Success) {
-    throw InputError("ClosedLoop: Sigma_W is not symmetric positive definite");
-  }
-  L_W_ = llt.matrixL();
+  L_W_ = RequireSymmetricPositiveDefinite("ClosedLoop", "Sigma_W", problem.Sigma_W);
   layout_ = StepLayout::For(problem.n(), problem.m(), true);
 }
 

@@ -57,7 +57,8 @@ ClosedLoopState ClosedLoopStateAt(const Problem& problem, std::uint64_t seed, st
 // laws' draws), so one ClosedLoop steps any number of states.
 class ClosedLoop {
  public:
-  // Throws InputError when Sigma_W is not symmetric positive definite or a law is
+  // Throws InputError when Sigma_W is not symmetric positive definite (one rule with
+  // Simulate and BlockMap: RequireSymmetricPositiveDefinite, lib/require.h) or a law is
   // not simulated (sim::NoiseDrawsOf).
   explicit ClosedLoop(const Problem& problem);
 

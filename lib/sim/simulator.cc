@@ -13,6 +13,7 @@
 #include <thread>
 #include <utility>
 
+#include <unistd.h>
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -22,6 +23,8 @@
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/parallel.h"
+#include "lib/require.h"
 #include "lib/sim/engine_internal.h"
 #include "lib/sim/finite_check.h"
 #include "lib/sim/lane_dims.h"
@@ -99,6 +102,44 @@ void AssignLarge(std::vector<double>& v, std::size_t size, double value) {
   v.assign(size, value);
 }
 
+// The bytes of a Result's statistics (Prepare's arrays), in floating point: no overflow.
+double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
+                   bool estimation_error, std::size_t bound_curves) {
+  const double per_trial =
+      8.0 * (static_cast<double>(t_points) * (estimation_error ? 2.0 : 1.0) +
+             static_cast<double>(tau_points) + 1.0 + static_cast<double>(bound_curves));
+  return per_trial * static_cast<double>(trials);  // in floating point: no overflow
+}
+
+double MaxResultBytes();
+
+// Refuses (InputError, before anything is allocated) a run whose statistics would need
+// more than MaxResultBytes(): every caller of Simulate (the commands, the checks at any
+// --scale, the Python module) meets the same limit as the command's
+// RequireSimulationMemory (app/cli/options.h), which names the option first.
+void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
+                         bool estimation_error, std::size_t bound_curves) {
+  const double bytes = ResultBytes(trials, t_points, tau_points, estimation_error, bound_curves);
+  const double limit = MaxResultBytes();
+  if (bytes <= limit) return;
+  const double per_trial = ResultBytes(1, t_points, tau_points, estimation_error, bound_curves);
+  throw InputError(fmt::format(
+      "Simulate: trials is {}, but must be at most {}: the statistics of a run keep {:.0f} bytes "
+      "per trial ({} + {} grid points), {:.3g} bytes in all, over the limit of {:.3g} bytes "
+      "(half of this machine's memory)",
+      trials, static_cast<std::int64_t>(limit / per_trial), per_trial, t_points, tau_points, bytes,
+      limit));
+}
+
+// Half of this machine's physical memory (the rest is the checks' and the OS's).
+double MaxResultBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  const double physical = pages > 0 && page > 0
+                              ? static_cast<double>(pages) * static_cast<double>(page)
+                              : 8e9;  // unknown: assume a small machine
+  return 0.5 * physical;
+}
+
 void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
   if (M.rows() != rows || M.cols() != cols) {
     throw InputError(fmt::format("Simulate: {} is {}x{}, but must be {}x{}", name, M.rows(),
@@ -143,11 +184,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
   p.D = problem.D();
   p.A = problem.A;
   p.B = problem.B;
-  Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
-  if (llt.info() != Eigen::Success || !problem.Sigma_W.isApprox(problem.Sigma_W.transpose())) {
-    throw InputError("Simulate: Sigma_W is not symmetric positive definite");
-  }
-  p.L_W = llt.matrixL();
+  p.L_W = RequireSymmetricPositiveDefinite("Simulate", "Sigma_W", problem.Sigma_W);
   p.theta_star.resize(n, n + m);
   p.theta_star << problem.A, problem.B;
   p.x0 = problem.x0;
@@ -226,6 +263,8 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
   const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
+  RequireResultMemory(static_cast<std::int64_t>(count), p.t_grid.size(), p.tau_grid.size(),
+                      p.estimation_error, options.bounds.size());
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
   AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);
@@ -283,9 +322,8 @@ constexpr std::int64_t kStopCheckGroups = 4;
 Result Simulate(const Problem& problem, const Options& options) {
   Setup s = Prepare(problem, options);
   Result& r = s.result;
-  int threads = options.threads;
-  if (threads < 0) throw InputError(fmt::format("Simulate: threads is {}, but must be >= 0", threads));
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  RequireThreadCount("Simulate: threads", options.threads);
+  int threads = ResolveThreads(options.threads);
   const int lanes = s.lanes ? detail::kFixedLanes : 1;
   const std::int64_t count = r.count();
   const std::int64_t groups = (count + lanes - 1) / lanes;
@@ -448,9 +486,7 @@ BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixX
   CheckShape(A_bar, n, n, "A_bar");
   CheckShape(B_bar, n, m, "B_bar");
   if (kappa_ < 1 || kappa_ > n) throw InputError(fmt::format("BlockMap: kappa is {}, but must be in [1, n = {}]", kappa_, n));
-  Eigen::LLT<Eigen::MatrixXd> llt(problem.Sigma_W);
-  if (llt.info() != Eigen::Success) throw InputError("BlockMap: Sigma_W is not symmetric positive definite");
-  L_W_ = llt.matrixL();
+  L_W_ = RequireSymmetricPositiveDefinite("BlockMap", "Sigma_W", problem.Sigma_W);
   gain_ = DeadbeatGain(A_bar, B_bar, kappa_);
 }
 
