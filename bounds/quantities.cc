@@ -425,11 +425,17 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     q.epsilon_max = EpsilonMax(drift);
     q.epsilon_defaulted = !problem.epsilon.has_value();
     q.epsilon = problem.epsilon.value_or(0.5 * *q.epsilon_max);
+    // Without the key, the default is to blame, not a key the file does not have
+    // (issue 26, class 10).
+    const std::string epsilon_what =
+        q.epsilon_defaulted
+            ? "the default epsilon = epsilon_max / 2 (the file has no bound.epsilon)"
+            : "key 'bound.epsilon'";
     if (*q.epsilon >= *q.epsilon_max) {
       throw InputError(fmt::format(
-          "{}: key 'bound.epsilon' is {:.6g}, but must be < epsilon_max = {:.6g} "
+          "{}: {} is {:.6g}, but must be < epsilon_max = {:.6g} "
           "(theorem:stability-bound-all-epsilon)",
-          problem.source_path, *q.epsilon, *q.epsilon_max));
+          problem.source_path, epsilon_what, *q.epsilon, *q.epsilon_max));
     }
     q.lambda = Lambda(drift, *q.epsilon);
     // Just below epsilon_max, lambda(epsilon) = exp(ln lambda) rounds to 1 and
@@ -437,10 +443,10 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     // here, so that what `bounds` accepts `certify` can compute.
     if (!(*q.lambda < 1.0)) {
       throw InputError(fmt::format(
-          "{}: key 'bound.epsilon' is {:.17g}, but must be < epsilon_max = {:.17g} by enough "
+          "{}: {} is {:.17g}, but must be < epsilon_max = {:.17g} by enough "
           "that lambda(epsilon) < 1 in double precision (here lambda = {:.17g}; "
           "theorem:stability-bound-all-epsilon)",
-          problem.source_path, *q.epsilon, *q.epsilon_max, *q.lambda));
+          problem.source_path, epsilon_what, *q.epsilon, *q.epsilon_max, *q.lambda));
     }
     q.beta = Beta(drift, *q.epsilon);
     q.log_N3 = LogN3(drift, *q.epsilon);

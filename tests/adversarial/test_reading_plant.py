@@ -386,12 +386,28 @@ def test_a_set_value_nested_deep_is_bad_input(tmp_path, small_plant):
 # ------------------------------------------------------------------ class 10
 
 def test_the_default_epsilon_is_not_blamed_on_an_absent_key(tmp_path):
-    """With bound.epsilon absent, no message may name a key 'bound.epsilon' the file lacks."""
+    """Without bound.epsilon, a refused default names no key 'bound.epsilon' the file lacks.
+
+    u_max one ulp above the smallest u_max of assump:large-sat-level: epsilon_max is
+    then ~1e-19 and lambda(epsilon_max / 2) rounds to 1, so the default is refused.
+    """
+    import math
     text = replace_once(SMALL_PLANT, "epsilon = 5.98e-5\n", "")
     write(tmp_path, "p.toml", text)
-    r = run("bounds", "p.toml", cwd=tmp_path, timeout=60)
-    assert not r.signalled
-    assert "key 'bound.epsilon' is" not in r.stderr, r
+    d = bounds_json("--design", "p.toml", cwd=tmp_path)
+    u = d["quantities"]["min_u_max_fixed_C"]
+    refused = None
+    for _ in range(8):
+        u = math.nextafter(u, math.inf)
+        write(tmp_path, "edge.toml", replace_once(text, "u_max = 2.48", "u_max = %r" % u))
+        r = run("bounds", "edge.toml", cwd=tmp_path, timeout=60)
+        assert not r.signalled, r
+        if r.returncode == BAD_INPUT:
+            refused = r
+            break
+    if refused is None:
+        pytest.skip("no u_max near the edge of assump:large-sat-level refuses the default here")
+    assert "key 'bound.epsilon' is" not in refused.stderr, refused
 
 
 # ------------------------------------------------------------------ class 6: the plant that ran
