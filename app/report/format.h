@@ -1,7 +1,8 @@
 #pragma once
 // Shared formatting of the report renderers (report.md, checks.md, results.json,
-// the summary page): fixed number formats, Markdown table cells, JSON helpers
-// and whole-file text I/O.
+// the summary page): fixed number formats, JSON helpers and whole-file text I/O.
+// The escapers of every output language (Markdown table cells, GFM text, shell
+// words, gnuplot strings, HTML) are in escape.h, included here.
 
 #include <Eigen/Dense>
 #include <cstdint>
@@ -10,6 +11,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "app/report/escape.h"
 
 namespace boundcheck::report {
 
@@ -23,12 +26,7 @@ std::string FormatVector(const Eigen::VectorXd& v);
 std::string Opt(const std::optional<double>& v);
 std::string Opt(const std::optional<std::uint64_t>& v);
 
-// `s` made safe for one cell of a GFM table: `|` escaped as `\|` (GFM splits
-// rows at every unescaped `|`, inside code spans too), newlines as spaces.
-std::string Cell(const std::string& s);
 std::string Join(const std::vector<std::string>& parts, const std::string& sep);
-// `s` as one word of a POSIX shell command (quoted only when needed).
-std::string ShellWord(const std::string& s);
 
 // A JSON value as the report's tables print it: null as "—", booleans as
 // yes/no, numbers with FormatNumber, strings as they are.

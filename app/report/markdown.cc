@@ -94,73 +94,6 @@ std::string SectionLink(std::string_view anchor) {
   return fmt::format("[{}](#{})", SectionRef(anchor), GfmSlug(SectionHeadingText(anchor)));
 }
 
-namespace {
-
-// A byte of a "word" for emphasis: ASCII alphanumeric or part of a non-ASCII
-// character (the report's Greek letters and combining marks).
-bool IsWordByte(char c) {
-  const auto u = static_cast<unsigned char>(c);
-  return u >= 0x80 || std::isalnum(u);
-}
-
-// GfmEscape of one line.
-std::string EscapeLine(const std::string& line) {
-  if (line.rfind("<!--", 0) == 0) return line;
-  std::string out;
-  std::size_t i = 0;
-  const std::size_t n = line.size();
-  while (i < n) {
-    const char c = line[i];
-    if (c == '\\' && i + 1 < n) {  // an escape already made
-      out += line.substr(i, 2);
-      i += 2;
-    } else if (c == '`') {  // a code span: up to the same run of backticks
-      std::size_t run = 0;
-      while (i + run < n && line[i + run] == '`') ++run;
-      const std::string fence(run, '`');
-      const std::size_t end = line.find(fence, i + run);
-      const std::size_t stop = end == std::string::npos ? n : end + run;
-      out += line.substr(i, stop - i);
-      i = stop;
-    } else if (c == ']' && i + 1 < n && line[i + 1] == '(') {  // a link target
-      const std::size_t end = line.find(')', i);
-      const std::size_t stop = end == std::string::npos ? n : end + 1;
-      out += line.substr(i, stop - i);
-      i = stop;
-    } else if (c == '*') {
-      std::size_t run = 0;
-      while (i + run < n && line[i + run] == '*') ++run;
-      if (run == 2) {
-        out += "**";
-      } else {
-        for (std::size_t k = 0; k < run; ++k) out += "\\*";
-      }
-      i += run;
-    } else if (c == '_' && i > 0 && i + 1 < n && IsWordByte(line[i - 1]) &&
-               IsWordByte(line[i + 1])) {  // intraword (x_0, X̄_τ): never emphasis
-      out += c;
-      ++i;
-    } else if (c == '_' || c == '~') {
-      out += '\\';
-      out += c;
-      ++i;
-    } else {
-      out += c;
-      ++i;
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
-std::string GfmEscape(const std::string& markdown) {
-  std::istringstream in(markdown);
-  std::string line, out;
-  while (std::getline(in, line)) out += EscapeLine(line) + "\n";
-  return out;
-}
-
 std::string ModeName(const CertifyData& d) {
   return d.options.uncontrolled ? "uncontrolled (U_t = 0)" : "Algorithm 1 (alg:control-algorithm)";
 }
@@ -181,14 +114,15 @@ void RenderFigure(const SectionInput& in, const std::string& name, MarkdownOut& 
   for (const FigureOutcome& f : in.figures) {
     if (f.name != name) continue;
     if (f.ok) {
-      out.Line(fmt::format("![{}]({}.svg)", f.title, f.name));
+      out.Line(fmt::format("![{}]({}.svg)", MarkdownLinkText(f.title), MarkdownLinkTarget(f.name)));
       out.Line();
       out.Line(fmt::format("Data: [`{0}.dat`]({0}.dat), script: [`{0}.gp`]({0}.gp).{1}", f.name,
-                           f.error.empty() ? "" : " Note: " + f.error + "."));
+                           f.error.empty() ? "" : " Note: " + MarkdownText(f.error) + "."));
     } else if (f.skipped) {
-      out.Line(fmt::format("Figure `{}.svg` not drawn: {}.", f.name, f.error));
+      out.Line(fmt::format("Figure `{}.svg` not drawn: {}.", f.name, MarkdownText(f.error)));
     } else {
-      out.Line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, f.error));
+      out.Line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name,
+                           MarkdownText(f.error)));
     }
     out.Line();
     return;
@@ -200,7 +134,7 @@ void RenderFigure(const SectionInput& in, const std::string& name, MarkdownOut& 
 std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome>& figures) {
   const SectionInput in{d, figures};
   MarkdownOut out;
-  out.Line(fmt::format("# boundcheck certificate: {}", d.problem.name));
+  out.Line(fmt::format("# boundcheck certificate: {}", MarkdownText(d.problem.name)));
   out.Line();
   out.Line(fmt::format("**{}** (exit code {})", VerdictLine(d), ExitCodeOf(d)));
   out.Line();
@@ -254,11 +188,13 @@ void RenderReproducibility(const SectionInput& in, MarkdownOut& out) {
                   d.problem.simulation.seed));
   if (!d.problem.overrides.empty()) {
     std::string sets;
-    for (const std::string& o : d.problem.overrides) sets += " --set " + o;
+    for (const std::string& o : d.problem.overrides) sets += " --set " + MarkdownText(o);
     out.Line(fmt::format("- overrides:{} (applied in `plant.toml`, the plant file as used)", sets));
   }
-  out.Line(fmt::format("- to reproduce, in this folder: `{}`", CanonicalCommand(d)));
-  if (d.simulation) out.Line(fmt::format("- simulation kernel: {}", d.simulation->result.kernel));
+  out.Line(fmt::format("- to reproduce, in this folder: {}", CodeSpan(CanonicalCommand(d))));
+  if (d.simulation) {
+    out.Line(fmt::format("- simulation kernel: {}", MarkdownText(d.simulation->result.kernel)));
+  }
   out.Line(
       "- files: `report.md`, `results.json` (every number of this report), `plant.toml` (the "
       "plant file as used), and per figure `.svg`, `.dat`, `.gp`");
@@ -274,10 +210,12 @@ void RenderThisRun(const SectionInput& in, MarkdownOut& out) {
         "results change.");
     return;
   }
-  out.Line(fmt::format("- command line: `{}`", d.options.command_line));
-  out.Line(fmt::format("- git commit: {}", d.run.git_commit));
-  out.Line(fmt::format("- machine: {}, {} hardware threads; {} threads used", d.run.machine,
-                       d.run.nproc, d.run.threads));
+  // The command line as typed may hold anything (a backtick, a newline): one code
+  // span that nothing in it can close (escape.h).
+  out.Line(fmt::format("- command line: {}", CodeSpan(d.options.command_line)));
+  out.Line(fmt::format("- git commit: {}", MarkdownText(d.run.git_commit)));
+  out.Line(fmt::format("- machine: {}, {} hardware threads; {} threads used",
+                       MarkdownText(d.run.machine), d.run.nproc, d.run.threads));
   out.Line(fmt::format(
       "- run time: {:.2f} s (bounds {:.2f} s, simulation {:.2f} s, checks {:.2f} s)",
       d.run.seconds_total, d.run.seconds_bounds, d.run.seconds_simulation, d.run.seconds_checks));

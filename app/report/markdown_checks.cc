@@ -16,6 +16,11 @@ namespace boundcheck::report {
 
 namespace {
 
+// The texts of a check result (claim, title, notes, family-wise decision, the note
+// on a violating point) come from the registry, or from a shard file another node
+// wrote (merge): they are text from outside, rendered through MarkdownText,
+// CodeSpan and Cell (escape.h).
+
 // Undefined entries (NaN: e.g. a NOT-APPLICABLE check has no bound) as "—".
 std::string Num(double v) { return std::isnan(v) ? std::string("—") : FormatNumber(v); }
 
@@ -29,7 +34,8 @@ void RenderVerdictTable(const checks::RunReport& r, bool findings, MarkdownOut& 
         c.verdict == checks::Verdict::kFail ? "**FAIL**" : std::string(checks::ToString(c.verdict));
     if (findings) verdict += " (FINDING)";
     out.Line(fmt::format(
-        "| {} | {} | {} | {} | {}{} | {} | {} | {} | [{}, {}] | {} |", Cell(c.title), c.claim,
+        "| {} | {} | {} | {} | {}{} | {} | {} | {} | [{}, {}] | {} |", Cell(MarkdownText(c.title)),
+        Cell(MarkdownText(c.claim)),
         checks::ToString(c.kind), verdict, Num(c.bound),
         c.perturb_factor != 1.0 ? fmt::format(" (×{})", FormatNumber(c.perturb_factor)) : "",
         Num(c.observed), c.trials, c.violations, Num(c.interval_lo), Num(c.interval_hi),
@@ -43,9 +49,9 @@ std::vector<std::string> DetailsOf(const checks::CheckResult& c) {
   std::vector<std::string> parts;
   std::istringstream notes(c.notes);
   for (std::string n; std::getline(notes, n);) {
-    if (!n.empty()) parts.push_back(n);
+    if (!n.empty()) parts.push_back(MarkdownTextWithCode(n));  // notes write code spans
   }
-  if (!c.familywise.empty()) parts.push_back(c.familywise);
+  if (!c.familywise.empty()) parts.push_back(MarkdownTextWithCode(c.familywise));
   if (!c.violation_trials.empty()) {
     std::vector<std::string> idx;
     for (std::size_t i = 0; i < std::min<std::size_t>(10, c.violation_trials.size()); ++i) {
@@ -56,7 +62,7 @@ std::vector<std::string> DetailsOf(const checks::CheckResult& c) {
   }
   if (c.violating_point) {
     parts.push_back(fmt::format("violating point {} ({})", FormatVector(*c.violating_point),
-                                c.violating_point_note));
+                                MarkdownText(c.violating_point_note)));
   }
   return parts;
 }
@@ -77,7 +83,7 @@ void RenderChecks(const SectionInput& in, MarkdownOut& out) {
       "{} statistical checks at level α = {} ({} FAIL and {} PASS downgraded to INCONCLUSIVE; "
       "docs/checker.md). Checks of the paper's printed forms are in {}. Each check's details "
       "(notes, per-τ results, seeds to replay a trial) are in [checks.md](checks.md).",
-      counts.total(), CountsText(counts), r.familywise.method, r.familywise.family_size,
+      counts.total(), CountsText(counts), MarkdownText(r.familywise.method), r.familywise.family_size,
       FormatNumber(r.familywise.alpha), r.familywise.downgraded_fail, r.familywise.downgraded_pass,
       SectionLink(kFindingsSection)));
   out.Line();
@@ -130,13 +136,13 @@ void RenderPaperFindings(const SectionInput& in, MarkdownOut& out) {
     if (!IsPaperFinding(c)) continue;
     if (c.verdict == checks::Verdict::kFail) {
       out.Line(fmt::format(
-          "- `{}` FAILs on this plant: the erratum is confirmed here{}.", c.claim,
-          c.violating_point
-              ? fmt::format(" at {} ({})", FormatVector(*c.violating_point), c.violating_point_note)
-              : ""));
+          "- {} FAILs on this plant: the erratum is confirmed here{}.", CodeSpan(c.claim),
+          c.violating_point ? fmt::format(" at {} ({})", FormatVector(*c.violating_point),
+                                          MarkdownText(c.violating_point_note))
+                            : ""));
     } else {
-      out.Line(fmt::format("- `{}`: {} on this plant's sweep (details in [checks.md](checks.md)).",
-                           c.claim, checks::ToString(c.verdict)));
+      out.Line(fmt::format("- {}: {} on this plant's sweep (details in [checks.md](checks.md)).",
+                           CodeSpan(c.claim), checks::ToString(c.verdict)));
     }
   }
   out.Line();
@@ -144,7 +150,7 @@ void RenderPaperFindings(const SectionInput& in, MarkdownOut& out) {
 
 std::string RenderChecksMarkdown(const CertifyData& d) {
   MarkdownOut out;
-  out.Line(fmt::format("# Check details: {}", d.problem.name));
+  out.Line(fmt::format("# Check details: {}", MarkdownText(d.problem.name)));
   out.Line();
   out.Line(fmt::format(
       "The details of every check of [report.md](report.md) (the verdict table is in its {}; "
@@ -156,9 +162,9 @@ std::string RenderChecksMarkdown(const CertifyData& d) {
     return GfmEscape(out.text());
   }
   for (const auto& c : d.checks->results) {
-    out.Line(fmt::format("## `{}`{}", c.claim, IsPaperFinding(c) ? " (FINDING)" : ""));
+    out.Line(fmt::format("## {}{}", CodeSpan(c.claim), IsPaperFinding(c) ? " (FINDING)" : ""));
     out.Line();
-    out.Line(fmt::format("{}: {}.", Cell(c.title), checks::ToString(c.verdict)));
+    out.Line(fmt::format("{}: {}.", Cell(MarkdownText(c.title)), checks::ToString(c.verdict)));
     out.Line();
     const std::vector<std::string> parts = DetailsOf(c);
     for (const std::string& part : parts) out.Line("- " + part);

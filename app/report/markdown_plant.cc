@@ -59,7 +59,9 @@ void RenderConstantsTable(const bounds::Quantities& q, MarkdownOut& out) {
   out.Line("| quantity | paper label | value |");
   out.Line("| --- | --- | --- |");
   for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) {
-    out.Line(fmt::format("| {} | {} | {} |", d.symbol, d.label,
+    // Symbols hold '|' (M_W̄ = ln E e^{|W̄_τ|}): every cell through Cell (class 2 of
+    // issue 26: that row had 5 cells under a 3-cell header, and GFM dropped its value).
+    out.Line(fmt::format("| {} | {} | {} |", Cell(d.symbol), Cell(d.label),
                          Cell(JsonValueText(bounds::ToJson(d.value(q))))));
   }
 }
@@ -98,7 +100,7 @@ void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
                    ? "given in the plant file; proven by the certificate, " + bmsb_ref
                    : "given in the plant file, not proven; the certificate: " + bmsb_ref)));
   } else {
-    out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", q.bmsb_source));
+    out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", Cell(q.bmsb_source)));
   }
   out.Line(fmt::format("| δ, ε | {}, {}{} |", FormatNumber(p.delta), Opt(q.epsilon),
                        q.epsilon_defaulted ? " (defaulted: ε_max / 2)" : ""));
@@ -120,13 +122,15 @@ void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
   if (d.checks) {
     out.Line(fmt::format(
         "| checks | {} (size scale {}, α = {}) |",
-        d.options.claims.empty() ? "every registered check" : Join(d.options.claims, ", "),
+        d.options.claims.empty() ? "every registered check"
+                                 : Cell(MarkdownText(Join(d.options.claims, ", "))),
         FormatNumber(d.options.scale), FormatNumber(d.options.alpha)));
   } else {
-    out.Line(fmt::format("| checks | none: {} |", d.checks_skipped));
+    out.Line(fmt::format("| checks | none: {} |", Cell(d.checks_skipped)));
   }
   if (!d.options.perturb.empty()) {
-    out.Line(fmt::format("| negative controls (--perturb) | {} |", Join(d.options.perturb, ", ")));
+    out.Line(fmt::format("| negative controls (--perturb) | {} |",
+                         Cell(MarkdownText(Join(d.options.perturb, ", ")))));
   }
   out.Line();
 }
@@ -142,7 +146,7 @@ void RenderAssumptions(const SectionInput& in, MarkdownOut& out) {
   out.Line("| assumption | what | status | margin | the numbers behind it |");
   out.Line("| --- | --- | --- | --- | --- |");
   for (const auto& a : q.assumptions) {
-    out.Line(fmt::format("| {} | {} | {} | {} | {} |", a.id, Cell(a.title),
+    out.Line(fmt::format("| {} | {} | {} | {} | {} |", Cell(a.id), Cell(a.title),
                          a.holds ? "holds" : "**FAILS**", Opt(a.margin), Cell(a.detail)));
   }
   out.Line();
@@ -264,7 +268,7 @@ void RenderBmsbCertificate(const SectionInput& in, MarkdownOut& out) {
   out.Line("");
   out.Line("Best candidate for each k (the search):");
   out.Line("");
-  out.Line(fmt::format("| k | γ_x | γ_u | p | {} |", ToString(s.target)));
+  out.Line(fmt::format("| k | γ_x | γ_u | p | {} |", Cell(ToString(s.target))));
   out.Line("| --- | --- | --- | --- | --- |");
   for (const auto& row : s.search.per_k) {
     out.Line(fmt::format("| {}{} | {} | {} | {} | {} |", row.k, row.k == c.k ? " (chosen)" : "",

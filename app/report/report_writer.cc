@@ -1,12 +1,19 @@
 #include "app/report/report_writer.h"
 
 #include <fmt/format.h>
-#include <sys/wait.h>
+#include <stdlib.h>
 
-#include <cstdio>
+#include <algorithm>
 #include <cstdlib>
+#include <system_error>
+
+#include "app/report/escape.h"
+#include "app/report/process.h"
+#include "lib/errors.h"
 
 namespace boundcheck::report {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -15,27 +22,93 @@ std::string PandocExecutable() {
   return env && *env ? env : "pandoc";
 }
 
+// A private temporary folder (mkdtemp), removed with what is in it when the
+// object goes: it holds only pandoc's intermediate files of this process.
+class TemporaryFolder {
+ public:
+  TemporaryFolder() {
+    std::error_code ec;
+    const fs::path base = fs::temp_directory_path(ec);
+    std::string pattern = ((ec ? fs::path("/tmp") : base) / "boundcheck-html.XXXXXX").string();
+    if (mkdtemp(pattern.data()) != nullptr) path_ = pattern;
+  }
+  ~TemporaryFolder() {
+    std::error_code ec;
+    if (!path_.empty()) fs::remove_all(path_, ec);
+  }
+  TemporaryFolder(const TemporaryFolder&) = delete;
+  TemporaryFolder& operator=(const TemporaryFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string PandocFailure(const ProgramResult& run) {
+  std::string output = run.output;
+  while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
+  return fmt::format("pandoc ('{}') failed with {}{}", PandocExecutable(), run.Describe(),
+                     output.empty() ? "" : ": " + output);
+}
+
 }  // namespace
 
-std::string WriteHtml(const std::filesystem::path& folder, const std::string& title) {
-  // --self-contained embeds the SVGs (data URIs), so report.html stands alone;
-  // gfm input gives the headings GitHub's identifiers, which the report's
-  // cross-references link to.
-  const std::string command = fmt::format(
-      "cd {} && {} --from gfm --to html5 --standalone --self-contained --metadata pagetitle={} "
-      "--variable maxwidth=62em --output report.html report.md 2>&1",
-      ShellWord(folder.string()), ShellWord(PandocExecutable()), ShellWord(title));
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return "cannot start pandoc";
-  std::string output;
-  char buffer[512];
-  while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
-  const int status = pclose(pipe);
-  while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
-  if (status != 0 || !std::filesystem::exists(folder / "report.html")) {
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return fmt::format("pandoc ('{}') failed with exit status {}{}", PandocExecutable(), code,
-                       output.empty() ? "" : ": " + output);
+std::string WriteHtml(const fs::path& folder, const std::string& title,
+                      const std::vector<std::string>& figure_files) {
+  const TemporaryFolder tmp;
+  if (tmp.path().empty()) return "cannot create a temporary folder for pandoc";
+  const fs::path markdown = fs::absolute(folder / "report.md");
+  const fs::path read = tmp.path() / "read.json";
+  const fs::path safe = tmp.path() / "safe.json";
+  const fs::path page = tmp.path() / "report.html";
+  // 1. GFM to pandoc's document. raw_html stays on in the reader so that raw HTML
+  //    becomes Raw elements, which step 2 removes whatever the pandoc version
+  //    (2.17's gfm reader ignores -raw_html); no YAML metadata block.
+  const ProgramResult parse =
+      RunProgram({PandocExecutable(), "--sandbox", "--from", "gfm-yaml_metadata_block", "--to",
+                  "json", "--output", SafeFileArgument(read), SafeFileArgument(markdown)},
+                 tmp.path());
+  if (!parse.ok()) return PandocFailure(parse);
+  // 2. The document made safe (escape.h); the figures embedded by us.
+  nlohmann::json document;
+  try {
+    document = nlohmann::json::parse(ReadTextFile(read));
+  } catch (const nlohmann::json::exception& e) {
+    return fmt::format("pandoc ('{}') wrote a document that is not JSON: {}", PandocExecutable(),
+                       e.what());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  const auto figure = [&](const std::string& target) -> std::optional<std::string> {
+    // Only a figure this report drew, by its bare file name, as a regular file.
+    if (std::find(figure_files.begin(), figure_files.end(), target) == figure_files.end()) {
+      return std::nullopt;
+    }
+    std::error_code ec;
+    const fs::path file = folder / target;
+    if (!fs::is_regular_file(fs::symlink_status(file, ec))) return std::nullopt;
+    try {
+      return "data:image/svg+xml;base64," + Base64(ReadTextFile(file));
+    } catch (const InputError&) {
+      return std::nullopt;
+    }
+  };
+  try {
+    WriteTextFile(safe, SafeHtmlDocument(document, title, figure).dump());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  // 3. The safe document to standalone HTML: pandoc reads nothing else (no
+  //    --self-contained: there is nothing left for it to embed or fetch).
+  const ProgramResult write = RunProgram(
+      {PandocExecutable(), "--sandbox", "--from", "json", "--to", "html5", "--standalone",
+       "--variable", "maxwidth=62em", "--output", SafeFileArgument(page), SafeFileArgument(safe)},
+      tmp.path());
+  if (!write.ok()) return PandocFailure(write);
+  try {
+    WriteTextFile(folder / "report.html", ReadTextFile(page));
+  } catch (const InputError& e) {
+    return e.what();
   }
   return "";
 }
@@ -49,7 +122,12 @@ std::vector<FigureOutcome> WriteReportFiles(const CertifyData& d,
   WriteTextFile(folder / "report.md", RenderMarkdown(d, figures));
   WriteTextFile(folder / "checks.md", RenderChecksMarkdown(d));
   if (d.options.html) {
-    const std::string error = WriteHtml(folder, "boundcheck certificate: " + d.problem.name);
+    std::vector<std::string> figure_files;
+    for (const FigureOutcome& f : figures) {
+      if (f.ok) figure_files.push_back(f.name + ".svg");
+    }
+    const std::string error =
+        WriteHtml(folder, "boundcheck certificate: " + d.problem.name, figure_files);
     if (html_error) *html_error = error;
   }
   return figures;

@@ -50,9 +50,18 @@ std::vector<FigureOutcome> WriteReportFiles(const CertifyData& data,
                                             const std::filesystem::path& folder,
                                             std::string* html_error = nullptr);
 
-// Converts `folder`/report.md to `folder`/report.html with pandoc (Debian's;
-// BOUNDCHECK_PANDOC selects the executable): GFM in, standalone HTML out, the
-// figures embedded as data URIs. Returns "" or why it failed.
-std::string WriteHtml(const std::filesystem::path& folder, const std::string& title);
+// Converts `folder`/report.md to `folder`/report.html with pandoc >= 2.15
+// (Debian's; BOUNDCHECK_PANDOC selects the executable): GFM in, standalone HTML
+// out. Sandboxed (docs/report.md, "report.html"): pandoc runs twice with
+// --sandbox and without a shell (RunProgram), GFM to its JSON document and
+// that document to HTML, in a private temporary folder; between the two,
+// SafeHtmlDocument (escape.h) removes every raw HTML element, every link to a
+// javascript:/data:/file: URL and every image but the report's figures, which
+// it embeds itself as data URIs (`figure_files`: the SVG files of `folder` the
+// report drew). pandoc therefore reads report.md and its own document only,
+// never an image or any other file a link names, and fetches nothing. Returns
+// "" or why it failed.
+std::string WriteHtml(const std::filesystem::path& folder, const std::string& title,
+                      const std::vector<std::string>& figure_files);
 
 }  // namespace boundcheck::report

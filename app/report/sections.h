@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/report/certify_run.h"
+#include "app/report/escape.h"
 #include "app/report/figures.h"
 
 namespace boundcheck::report {
@@ -71,13 +72,6 @@ std::string SectionHeadingText(std::string_view anchor);
 // GFM identifier of a heading text: lower case, spaces as '-', ASCII
 // punctuation other than '-' and '_' dropped.
 std::string GfmSlug(std::string_view heading);
-
-// GFM-safe Markdown: outside code spans and link targets, escapes every '_',
-// '~' and every '*' that is not part of a "**" bold marker, so that formulas
-// (R_*, θ̂_T − θ_*) never turn into emphasis or strikethrough. The report
-// writes no single-'*' italics for this reason. Table cells are escaped for
-// '|' by Cell() (format.h).
-std::string GfmEscape(const std::string& markdown);
 
 // The section bodies (markdown_*.cc).
 void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out);

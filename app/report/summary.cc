@@ -107,23 +107,16 @@ std::vector<LoadedReport> LoadSummaryReports(const SummaryOptions& options) {
       if (seen[abs.string()]) continue;
       seen[abs.string()] = true;
       const fs::path file = abs / "results.json";
-      std::string text;
-      try {
-        std::error_code ec;
-        if (!fs::is_regular_file(file, ec)) throw InputError("not a regular file");  // a FIFO blocks
-        text = ReadTextFile(file);
-      } catch (const InputError&) {
+      std::error_code ec;
+      if (!fs::exists(file, ec)) {
         throw InputError(fmt::format("summary: report folder '{}' has no readable results.json "
                                      "(run boundcheck certify first)",
                                      dir.string()));
       }
       LoadedReport r;
       r.folder = abs;
-      try {
-        r.results = nlohmann::json::parse(text);
-      } catch (const nlohmann::json::exception& e) {
-        throw InputError(fmt::format("summary: '{}' is not valid JSON: {}", file.string(), e.what()));
-      }
+      // A regular file, size-capped, strict JSON (summary_input.h).
+      r.results = ReadSummaryInput(file);
       // "boundcheck.results" version 1 (lib/json_output.h), or the format of earlier reports.
       const bool known_format =
           r.results.is_object() &&
@@ -149,15 +142,19 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
   const fs::path base = Absolute(link_base);
   const auto link = [&](const LoadedReport& r) {
     const fs::path rel = r.folder.lexically_relative(base);
-    return fmt::format("[{}]({})", Label(r.results), (rel / "report.md").generic_string());
+    // The folder names are the user's (anything but '/' and NUL): the link text and
+    // its destination through their escapers (escape.h).
+    return fmt::format("[{}]({})", MarkdownLinkText(Label(r.results)),
+                       MarkdownLinkTarget((rel / "report.md").generic_string()));
   };
 
   std::string md;
   const auto line = [&md](const std::string& s = "") { md += s + "\n"; };
-  line("# " + options.title);
+  // The title, the paragraphs and the figure titles are plain text (escape.h).
+  line("# " + MarkdownText(options.title));
   line();
   for (const std::string& p : options.intro) {
-    line(p);
+    line(MarkdownText(p));
     line();
   }
 
@@ -182,7 +179,7 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
     const double mw = Q.at("M_Wbar").is_number() ? Q.at("M_Wbar").get<double>() : std::nan("");
     const std::string ratio_text =
         Q.at("min_u_max_fixed_ratio").is_number() ? Num(Q.at("min_u_max_fixed_ratio")) : "none";
-    line(fmt::format("| {} | {} | {} | {}, {} | {} | {} | {} | {} | {} | {} |", link(r),
+    line(fmt::format("| {} | {} | {} | {}, {} | {} | {} | {} | {} | {} | {} |", Cell(link(r)),
                      VectorText(plant.at("x0")), MatrixText(plant.at("Sigma_W")), Num(plant.at("u_max")),
                      Num(plant.at("C")), j.at("status").at("theorem_applies").get<bool>() ? "yes" : "**no**",
                      a3 && a3->at("margin").is_number() ? Num(a3->at("margin")) : "—",
@@ -192,12 +189,13 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
     for (const auto& a : j.at("bounds").at("assumptions")) {
       if (!a.at("holds").get<bool>()) {
         fails.push_back(a.at("margin").is_number()
-                            ? fmt::format("{} (margin {})", a.at("id").get<std::string>(), Num(a.at("margin")))
-                            : a.at("id").get<std::string>());
+                            ? fmt::format("{} (margin {})", MarkdownText(a.at("id").get<std::string>()),
+                                          Num(a.at("margin")))
+                            : MarkdownText(a.at("id").get<std::string>()));
       }
     }
     if (!fails.empty()) {
-      std::string s = fmt::format("- {}: {}", Label(j), fmt::join(fails, "; "));
+      std::string s = fmt::format("- {}: {}", MarkdownText(Label(j)), fmt::join(fails, "; "));
       if (!a3_holds && Q.at("min_u_max_fixed_C").is_number()) {
         s += fmt::format(". assump:large-sat-level would hold for u_max > {} with C = {} fixed",
                          Num(Q.at("min_u_max_fixed_C")), Num(plant.at("C")));
@@ -236,18 +234,19 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
     const nlohmann::json none = nlohmann::json::array();
     const nlohmann::json& findings = status.contains("paper_findings") ? status.at("paper_findings") : none;
     if (findings.empty()) {
-      line(fmt::format("| {} | {} | none run | — |", link(r), Num(status.at("exit_code"))));
+      line(fmt::format("| {} | {} | none run | — |", Cell(link(r)), Num(status.at("exit_code"))));
     }
     for (const auto& f : findings) {
-      line(fmt::format("| {} | {} | {} | {} |", link(r), Num(status.at("exit_code")),
-                       f.at("claim").get<std::string>(), f.at("verdict").get<std::string>()));
+      line(fmt::format("| {} | {} | {} | {} |", Cell(link(r)), Num(status.at("exit_code")),
+                       Cell(MarkdownText(f.at("claim").get<std::string>())),
+                       Cell(MarkdownText(f.at("verdict").get<std::string>()))));
     }
   }
   line();
 
   // Figures.
   for (const SummaryFigure& f : options.figures) {
-    line("## " + f.title);
+    line("## " + MarkdownText(f.title));
     line();
     Figure fig;
     fig.title = f.title;
@@ -265,11 +264,11 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
     }
     const FigureResult fr = DrawSvg(fig, (folder / (f.name + ".svg")).string());
     if (fr.ok) {
-      line(fmt::format("![{}]({}.svg)", f.title, f.name));
+      line(fmt::format("![{}]({}.svg)", MarkdownLinkText(f.title), MarkdownLinkTarget(f.name)));
       line();
       line(fmt::format("Data: [`{0}.dat`]({0}.dat), script: [`{0}.gp`]({0}.gp).", f.name));
     } else {
-      line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, fr.error));
+      line(fmt::format("**Figure `{}.svg` could not be made:** {}.", f.name, MarkdownText(fr.error)));
     }
     line();
     line("Solid: median of |X_t| across trials; dashed: 90th percentile (exact order statistics).");
@@ -279,7 +278,8 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
     for (const LoadedReport* r : members) {
       const nlohmann::json& s = r->results.at("simulation");
       const nlohmann::json& sn = s.at("state_norm");
-      line(fmt::format("| {} | {} | {} | {} | {} | {} | {} |", link(*r), s.at("mode").get<std::string>(),
+      line(fmt::format("| {} | {} | {} | {} | {} | {} | {} |", Cell(link(*r)),
+                       Cell(MarkdownText(s.at("mode").get<std::string>())),
                        Num(s.at("trials")), Num(s.at("horizon")), Num(sn.at("median").back()),
                        Num(sn.at("p90").back()), Num(s.at("max_control_norm"))));
     }
