@@ -1,11 +1,21 @@
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cmath>
+#include <new>
+#include <span>
+#include <utility>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "checks/check.h"
+#include "lib/constants.h"
+#include "lib/parallel.h"
+#include "lib/require.h"
+#include "lib/sim/closed_loop.h"
+#include "lib/sim/example_plants.h"
+#include "lib/sim/simulator.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
@@ -284,12 +294,131 @@ TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry
   CHECK(run.results[1].verdict == Verdict::kInconclusive);
   CHECK(run.results[1].notes ==
         "numerical failure: toy root finder did not converge (best value 0.25)");
+  CHECK(run.results[1].numerical_failure);
+  CHECK_FALSE(run.results[0].numerical_failure);
+  // A FAIL outranks the numerical failure; without the FAIL the run exits 3.
+  CHECK(ExitCodeOf(run.results) == kExitCheckFailed);
+  CHECK(ExitCodeOf(std::span<const CheckResult>(&run.results[1], 1)) == kExitNumerical);
+  CHECK(NumericalFailures(run.results) == std::vector<std::string>{"test:toy-numerical"});
 
   CHECK_THROWS_WITH(RunChecks(ctx, {"lemma:nope"}),
                     "RunChecks: claim 'lemma:nope' is not a registered check");
   ctx.perturb["lemma:nope"] = 0.5;
   CHECK_THROWS_WITH(RunChecks(ctx, {"test:toy-probability"}),
                     "--perturb: claim 'lemma:nope' is not a registered check");
+}
+
+TEST_CASE("ExitCodeOfIsOneRuleForEveryCommand", "[checks][exit-code]") {
+  CheckResult pass;
+  pass.claim = "lemma:sat-func-bound";
+  pass.verdict = Verdict::kPass;
+  CheckResult fail = pass;
+  fail.verdict = Verdict::kFail;
+  CheckResult numerical = pass;
+  numerical.verdict = Verdict::kInconclusive;
+  numerical.numerical_failure = true;
+  CheckResult finding_fail = fail;
+  finding_fail.claim = "lemma:bound-time-stable/printed";  // a paper finding
+  using V = std::vector<CheckResult>;
+  CHECK(ExitCodeOf(V{pass}) == kExitOk);
+  CHECK(ExitCodeOf(V{pass}, /*theorem_applies=*/false) == kExitNotApplicable);
+  CHECK(ExitCodeOf(V{pass, finding_fail}) == kExitOk);  // a finding never decides it
+  CHECK(ExitCodeOf(V{numerical}) == kExitNumerical);
+  CHECK(ExitCodeOf(V{numerical}, false) == kExitNumerical);  // incomplete outranks 4
+  CHECK(ExitCodeOf(V{numerical, fail}) == kExitCheckFailed);
+  CHECK(ExitCodeOf(V{fail}, false) == kExitCheckFailed);
+  // The flag survives JSON (shard files, merge); absent it is false.
+  CHECK(CheckResultFromJson(ToJson(numerical)).numerical_failure);
+  CHECK_FALSE(ToJson(pass).contains("numerical_failure"));
+  CHECK_FALSE(CheckResultFromJson(ToJson(pass)).numerical_failure);
+}
+
+TEST_CASE("ValidateContextRefusesThreadsAndScalesBeyondTheLimits", "[checks][limits]") {
+  CheckContext ctx;
+  ctx.threads = MaxThreads();
+  CHECK_NOTHROW(ValidateContext(ctx));
+  for (int threads : {0, -1, MaxThreads() + 1, 100000}) {
+    ctx.threads = threads;
+    CHECK_THROWS_AS(ValidateContext(ctx), InputError);
+  }
+  ctx.threads = 1;
+  ctx.size_scale = kMaxSizeScale;
+  CHECK_NOTHROW(ValidateContext(ctx));
+  for (double scale : {1e20, 1e300, kMaxSizeScale * 1.0001, kInf, kNaN, 0.0, -1.0}) {
+    ctx.size_scale = scale;
+    CHECK_THROWS_AS(ValidateContext(ctx), InputError);
+  }
+}
+
+TEST_CASE("ParallelForCarriesAWorkersExceptionAfterJoiningEveryRange", "[checks][parallel]") {
+  constexpr std::int64_t kCount = 1000;
+  for (int threads : {1, 2, 4, 7}) {
+    std::vector<std::atomic<int>> seen(kCount);
+    const auto body = [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        if (i == 700) throw NumericalError("worker failed", 7.0);
+        seen[static_cast<std::size_t>(i)] = 1;
+      }
+    };
+    try {
+      ParallelFor(kCount, threads, body);
+      FAIL("ParallelFor must rethrow the worker's exception");
+    } catch (const NumericalError& e) {
+      CHECK(e.best_value() == 7.0);
+    }
+    // Every range other than the failing one ran to its end before the rethrow.
+    const std::int64_t t = threads;
+    const std::int64_t k_fail = [&] {
+      for (std::int64_t k = 0; k < t; ++k)
+        if (kCount * k / t <= 700 && 700 < kCount * (k + 1) / t) return k;
+      return t;
+    }();
+    for (std::int64_t k = 0; k < t; ++k) {
+      const std::int64_t begin = kCount * k / t, end = kCount * (k + 1) / t;
+      for (std::int64_t i = begin; i < end; ++i) {
+        const int expected = k != k_fail || i < 700 ? 1 : 0;
+        if (seen[static_cast<std::size_t>(i)] != expected) {
+          FAIL_CHECK("index " << i << " of range " << k << " with " << threads << " threads");
+          break;
+        }
+      }
+    }
+  }
+  // Ranges are contiguous and depend on (count, threads) only.
+  std::vector<std::pair<std::int64_t, std::int64_t>> ranges(3);
+  ParallelFor(10, 3, [&](std::int64_t b, std::int64_t e) { ranges[static_cast<std::size_t>(b == 0 ? 0 : b == 3 ? 1 : 2)] = {b, e}; });
+  CHECK(ranges == std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 3}, {3, 6}, {6, 10}});
+  // Any exception type, also one that is not a boundcheck error.
+  CHECK_THROWS_AS(ParallelFor(100, 4, [](std::int64_t b, std::int64_t) {
+                    if (b > 0) throw std::bad_alloc();
+                  }),
+                  std::bad_alloc);
+}
+
+TEST_CASE("BlockMapAndClosedLoopRefuseANonSymmetricSigmaWAsSimulateDoes", "[checks][sim]") {
+  Problem p = sim::Plant1Problem();
+  CHECK_NOTHROW(sim::ClosedLoop(p));
+  p.Sigma_W(0, 1) += 0.5 * p.Sigma_W(0, 0);  // the upper triangle only: LLT reads the lower
+  CHECK_THROWS_AS(sim::ClosedLoop(p), InputError);
+  CHECK_THROWS_AS(sim::BlockMap(p, p.A0, p.B0, 1), InputError);
+  sim::Options o;
+  o.trials = 4;
+  o.horizon = 10;
+  CHECK_THROWS_AS(sim::Simulate(p, o), InputError);
+  CHECK_THROWS_AS(RequireSymmetricPositiveDefinite("test", "M", p.Sigma_W), InputError);
+  const Eigen::MatrixXd L = RequireSymmetricPositiveDefinite("test", "M", sim::Plant1Problem().Sigma_W);
+  CHECK((L * L.transpose()).isApprox(sim::Plant1Problem().Sigma_W));
+}
+
+TEST_CASE("SimulateRefusesStatisticsBeyondTheMemoryLimitBeforeAllocating", "[checks][sim][limits]") {
+  const Problem p = sim::Plant1Problem();
+  sim::Options o;
+  o.trials = std::int64_t{1} << 50;  // petabytes of statistics
+  o.horizon = 10;
+  CHECK_THROWS_AS(sim::Simulate(p, o), InputError);
+  o.trials = 4;
+  o.threads = MaxThreads() + 1;
+  CHECK_THROWS_AS(sim::Simulate(p, o), InputError);
 }
 
 }  // namespace

@@ -160,3 +160,39 @@ def test_long_calls_release_the_gil_and_stop_on_ctrl_c():
     with pytest.raises(KeyboardInterrupt):
         boundcheck.simulate(EXAMPLE, trials=20000, horizon=1000000, threads=1)
     timer.join()
+
+
+def test_counts_and_threads_are_checked_before_any_work(tmp_path):
+    # simulate(trials=-5) used to run the plant file's trials.
+    for kwargs in ({"trials": -5}, {"trials": 0}, {"horizon": -1}, {"threads": -1},
+                   {"threads": 100000}, {"trials": 10**12, "horizon": 10}):
+        with pytest.raises(boundcheck.InputError):
+            boundcheck.simulate(EXAMPLE, **kwargs)
+    with pytest.raises(boundcheck.InputError):
+        boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], threads=100000)
+    with pytest.raises(boundcheck.InputError):
+        boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], scale=1e20)
+    with pytest.raises(boundcheck.InputError):
+        boundcheck.certify(EXAMPLE, str(tmp_path / "r"), no_checks=True, threads=100000)
+    assert not (tmp_path / "r").exists()
+
+
+def test_wrong_argument_types_are_type_errors_naming_the_argument(tmp_path):
+    with pytest.raises(TypeError, match="trials"):
+        boundcheck.certify(EXAMPLE, str(tmp_path / "r"), trials="many", no_checks=True)
+    with pytest.raises(TypeError, match="no_checks"):
+        boundcheck.certify(EXAMPLE, str(tmp_path / "r"), no_checks="yes")
+    with pytest.raises(TypeError):
+        boundcheck.simulate(EXAMPLE, trials="many")
+    with pytest.raises(TypeError, match="perturb"):
+        boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], perturb=3)
+
+
+def test_a_numerical_failure_in_a_check_raises_numerical_error(monkeypatch):
+    # The test hook of checks/registry.cc (docs/checker.md, "Exit codes").
+    assert issubclass(boundcheck.NumericalError, ArithmeticError)
+    monkeypatch.setenv("BOUNDCHECK_TEST_NUMERICAL_FAILURE", "lemma:sat-func-bound")
+    with pytest.raises(boundcheck.NumericalError) as info:
+        boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], scale=0.1)
+    [result] = info.value.results
+    assert result["numerical_failure"] is True and result["verdict"] == "INCONCLUSIVE"
