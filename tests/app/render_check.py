@@ -5,16 +5,29 @@
    cmark-gfm (table extension); every table row must have as many cells as
    its header, no text may turn into emphasis by accident (the report writes
    no italics at all), and the values of the constants table must survive.
+   Every row of the Markdown source must also split (at each '|' not escaped
+   by a backslash, as GFM splits it) into as many cells as its header: cmark-gfm
+   pads or cuts a row to the header, so a cell broken by an unescaped '|' shows
+   only there.
 2. HTML: `boundcheck certify --html` on a small run; report.html is loaded in
    headless Chromium: the DOM must hold the summary, the tables and every
    figure inline, and a screenshot must show the figures' curve colours.
+3. Injection (issue 26, class 2): report.html (as written and as Chromium's DOM)
+   and the HTML of every report.md must hold no script, iframe, object, embed
+   or other active element, no on* attribute, no javascript:/data: link, and no
+   image but the folder's own figures (a data URI must be one of its SVGs, byte
+   for byte); a second run has hostile text in its command line (section "This
+   run") and is checked the same way.
 
 A missing tool (cmark-gfm, chromium, PIL) is a failure, never a skip.
 Usage: render_check.py BOUNDCHECK SOURCE_DIR
 """
+import base64
 import glob
 import html.parser
 import os
+import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -68,6 +81,66 @@ class TableParser(html.parser.HTMLParser):
             self.ems[-1] += data
 
 
+BAD_TAGS = {"script", "iframe", "object", "embed", "frame", "frameset", "applet", "base",
+            "form", "input", "button", "textarea", "link", "video", "audio", "source"}
+BAD_SCHEMES = ("javascript:", "vbscript:", "data:", "file:")
+
+
+class ElementParser(html.parser.HTMLParser):
+    """Every element with its attributes."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.elements = []
+
+    def handle_starttag(self, tag, attrs):
+        self.elements.append((tag, {k: (v or "") for k, v in attrs}))
+
+    handle_startendtag = handle_starttag
+
+
+def check_injection(text, folder, where):
+    """No injected element or attribute in an HTML text made from the report in `folder`."""
+    p = ElementParser()
+    p.feed(text)
+    names = {n for n in os.listdir(folder) if n.endswith(".svg")}  # not glob: '[' in names
+    figures = set()
+    for name in names:
+        with open(os.path.join(folder, name), "rb") as f:
+            figures.add(f.read())
+    for tag, attrs in p.elements:
+        if tag in BAD_TAGS:
+            fail(f"{where}: an injected <{tag}> element {attrs}")
+        for k, v in attrs.items():
+            if k.startswith("on"):
+                fail(f"{where}: an injected attribute {k}={v!r} on <{tag}>")
+        for k in ("href", "src"):
+            v = attrs.get(k)
+            if v is None:
+                continue
+            low = v.strip().lower()
+            if tag == "img" and k == "src" and low.startswith("data:"):
+                head, _, payload = v.partition(",")
+                if head != "data:image/svg+xml;base64":
+                    fail(f"{where}: an embedded image of type {head}")
+                elif base64.b64decode(payload) not in figures:
+                    fail(f"{where}: an embedded image that is none of the folder's figures")
+            elif low.startswith(BAD_SCHEMES):
+                fail(f"{where}: <{tag} {k}={v[:60]!r}>")
+            elif tag == "img" and v not in names:
+                fail(f"{where}: an image {v!r} that is none of the folder's figures")
+
+
+def source_row_cells(line):
+    """Cells of a GFM table row as GFM splits it: at every '|' not escaped."""
+    s = line.strip()
+    if s.startswith("|"):
+        s = s[1:]
+    if s.endswith("|") and not s.endswith("\\|"):
+        s = s[:-1]
+    return len(re.split(r"(?<!\\)\|", s))
+
+
 def markdown_tables(md):
     """Header cell count of each GFM table in the source (by its delimiter row)."""
     counts = []
@@ -92,8 +165,19 @@ def check_gfm(path):
         head = md.split("\n")[:40]
         if "## Summary" not in head:
             fail(f"{path}: no '## Summary' within the first 40 lines")
+    lines = md.split("\n")
+    for i in range(1, len(lines)):
+        if lines[i].strip().startswith("| ---") and lines[i - 1].startswith("|"):
+            header = source_row_cells(lines[i - 1])
+            for row in lines[i + 1:]:
+                if not row.startswith("|"):
+                    break
+                if source_row_cells(row) != header:
+                    fail(f"{path}: a row of {source_row_cells(row)} cells under a {header}-cell "
+                         f"header (an unescaped |): {row}")
     out = subprocess.run([cmark, "-e", "table", "-e", "strikethrough", "-e", "autolink"],
                          input=md, capture_output=True, text=True, check=True).stdout
+    check_injection(out, os.path.dirname(path), path)
     p = TableParser()
     p.feed(out)
     expected = markdown_tables(md)
@@ -156,6 +240,9 @@ def check_html(boundcheck, source_dir):
         dom = subprocess.run([chromium] + chromium_flags(profile) +
                              ["--dump-dom", "file://" + page],
                              capture_output=True, text=True, timeout=120).stdout
+        with open(page, encoding="utf-8") as f:
+            check_injection(f.read(), out, page)
+        check_injection(dom, out, page + " (Chromium's DOM)")
         figures = sorted(glob.glob(os.path.join(out, "fig-*.svg")))
         if len(figures) < 4:
             fail(f"expected at least 4 figures, found {figures}")
@@ -172,6 +259,7 @@ def check_html(boundcheck, source_dir):
         if not os.path.exists(shot):
             fail("chromium wrote no screenshot")
             return
+        check_hostile_html(boundcheck, source_dir, tmp, chromium)
         img = Image.open(shot).convert("RGB")
         colours = {c for _, c in img.getcolors(maxcolors=1 << 24)}
         # Curve colours of the figures (figure.h kPalette #0072b2, #d55e00):
@@ -180,6 +268,33 @@ def check_html(boundcheck, source_dir):
             if rgb not in colours:
                 fail(f"screenshot of report.html: no pixel of the curve colour {name}: "
                      "the figures did not render")
+
+
+def check_hostile_html(boundcheck, source_dir, tmp, chromium):
+    """certify --html with markup, an image link to a system file and backticks in its
+    command line (the --out folder): nothing of it may become an element."""
+    out = os.path.join(tmp, "o`![x](/etc/hostname)`<img src=x onerror=alert(1)>`` "
+                            "[a](javascript:alert(1))\n<script>alert(1)<")
+    plant = os.path.join(source_dir, "reports", "plants", "example-certified.toml")
+    rc = subprocess.run([boundcheck, "certify", plant, "--out", out, "--trials", "20",
+                         "--horizon", "100", "--no-checks", "--threads", "1", "--html"],
+                        capture_output=True, text=True)
+    if rc.returncode not in (0, 4):
+        fail(f"certify --html (hostile command line): exit {rc.returncode}: {rc.stderr}")
+        return
+    page = os.path.join(out, "report.html")
+    if not os.path.exists(page):
+        fail("certify --html (hostile command line) wrote no report.html")
+        return
+    check_gfm(os.path.join(out, "report.md"))
+    with open(page, encoding="utf-8") as f:
+        check_injection(f.read(), out, page)
+    dom = subprocess.run([chromium] + chromium_flags(os.path.join(tmp, "profile2")) +
+                         ["--dump-dom", pathlib.Path(page).as_uri()],
+                         capture_output=True, text=True, timeout=120).stdout
+    if "<h2" not in dom:
+        fail(f"{page}: Chromium did not load it")
+    check_injection(dom, out, page + " (Chromium's DOM)")
 
 
 def main():
