@@ -2,6 +2,10 @@
 // for (n, m, kappa) (lib/sim/kernel_fixed_*.cc), otherwise the run-time-sized one
 // (lib/sim/kernel_runtime.cc) for n <= 8, m <= 8. Both run the same source
 // (lib/sim/lane_kernel.inc) and give the same bits; the fixed-size ones are faster.
+// A build with BOUNDCHECK_FIXED_KERNELS=0 (lib/sim/kernel_dispatch.h) has no
+// fixed-size instantiations: HasFixedKernel is false for every size.
+#include "lib/sim/kernel_dispatch.h"
+
 #include <string>
 
 #include "lib/sim/engine_internal.h"
@@ -11,6 +15,7 @@ namespace boundcheck::sim::detail {
 
 namespace {
 
+#if BOUNDCHECK_FIXED_KERNELS
 struct FixedEntry {
   int n, m, kappa;
   LaneRunner run;
@@ -31,8 +36,13 @@ LaneRunner FindFixed(int n, int m, int kappa) {
   }
   return nullptr;
 }
+#else
+LaneRunner FindFixed(int, int, int) { return nullptr; }
+#endif
 
 }  // namespace
+
+bool FixedKernelsBuilt() { return BOUNDCHECK_FIXED_KERNELS != 0; }
 
 bool HasFixedKernel(int n, int m, int kappa) { return FindFixed(n, m, kappa) != nullptr; }
 

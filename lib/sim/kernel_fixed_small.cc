@@ -1,5 +1,8 @@
 // Fixed-size lane kernels for the one- and two-state sizes (the paper's plants
 // are (2, 1, 2)).
+// Nothing when BOUNDCHECK_FIXED_KERNELS is 0 (lib/sim/kernel_dispatch.h).
+#include "lib/sim/kernel_dispatch.h"
+#if BOUNDCHECK_FIXED_KERNELS
 #include "lib/sim/kernel_fixed.h"
 
 namespace boundcheck::sim::detail {
@@ -9,3 +12,4 @@ BC_DEFINE_FIXED_RUNNER(2, 1, 2)
 BC_DEFINE_FIXED_RUNNER(2, 2, 1)
 
 }  // namespace boundcheck::sim::detail
+#endif  // BOUNDCHECK_FIXED_KERNELS

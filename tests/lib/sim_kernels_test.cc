@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "lib/sim/example_plants.h"
+#include "lib/sim/kernel_dispatch.h"
 #include "lib/sim/simulator.h"
 #include "tests/lib/sim_test_support.h"
 
@@ -59,6 +60,9 @@ TEST_CASE("EveryLaneKernelReproducesTheGeneralKernelBitForBit", "[sim][kernels]"
       const Result general = Simulate(p, o);
       CHECK(general.kernel == "general");
       for (Kernel kernel : {Kernel::kAuto, Kernel::kRuntimeLanes}) {
+        // Without the fixed-size kernels (BOUNDCHECK_FIXED_KERNELS=OFF) kAuto runs the
+        // run-time-sized one, which the next pass checks: once is enough there.
+        if (kernel == Kernel::kAuto && !detail::FixedKernelsBuilt()) continue;
         o.kernel = kernel;
         o.threads = 2;
         const Result lanes = Simulate(p, o);
@@ -130,9 +134,17 @@ TEST_CASE("StudentTLanesReproduceTheGeneralKernel", "[sim][kernels][assump:distu
 
 TEST_CASE("LaneKernelsCoverEverySizeUpToEightStates", "[sim][kernels]") {
   CHECK(Simulate(SizedProblem(3, 3, 1), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<3,3,1>x16");
-  CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<3,2,2>x16");
-  CHECK(Simulate(Plant1Problem(), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<2,1,2>x16");
   CHECK(Simulate(SizedProblem(9, 1, 9), SomeOptions(Mode::kAlgorithm1)).kernel == "general");
+  if (detail::FixedKernelsBuilt()) {
+    CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<3,2,2>x16");
+    CHECK(Simulate(Plant1Problem(), SomeOptions(Mode::kAlgorithm1)).kernel == "fixed<2,1,2>x16");
+  } else {
+    // BOUNDCHECK_FIXED_KERNELS=OFF (the clang ASan+UBSan build): the sizes that have a
+    // fixed-size instantiation elsewhere run the run-time-sized kernel here.
+    WARN("fixed-size kernels not built (BOUNDCHECK_FIXED_KERNELS=OFF): their names are not checked");
+    CHECK(Simulate(SizedProblem(3, 2, 2), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<3,2,2>x16");
+    CHECK(Simulate(Plant1Problem(), SomeOptions(Mode::kAlgorithm1)).kernel == "lanes<2,1,2>x16");
+  }
 }
 
 }  // namespace
