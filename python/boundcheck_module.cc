@@ -38,6 +38,7 @@
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/parallel.h"
+#include "lib/plant_file.h"
 #include "lib/plant_source.h"
 #include "lib/sim/simulator.h"
 
@@ -103,7 +104,13 @@ struct Plant {
 
 // Python value -> JSON value (dicts keep their order; numpy arrays and scalars
 // through tolist()/item()). Unsupported types name the key.
-nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key) {
+nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key, int depth = 1) {
+  // The plant readers' depth limit (lib/plant_file.h), before recursing: a list nested
+  // 50 000 deep, or one that contains itself, overflowed the stack (issue 26, class 3).
+  if (depth > kMaxPlantNesting)
+    throw InputError("plant: key '" + key + "' is nested more than " +
+                     std::to_string(kMaxPlantNesting) + " deep, but must be nested at most " +
+                     std::to_string(kMaxPlantNesting) + " deep (docs/plant-file.md, \"Limits\")");
   if (v.is_none()) return nullptr;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
   if (py::isinstance<py::int_>(v)) return v.cast<std::int64_t>();
@@ -113,15 +120,16 @@ nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key) {
     nlohmann::ordered_json out = nlohmann::ordered_json::object();
     for (const auto& [k, value] : v.cast<py::dict>()) {
       const std::string name = py::str(k);
-      out[name] = ToJson(value, key.empty() ? name : key + "." + name);
+      out[name] = ToJson(value, key.empty() ? name : key + "." + name, depth + 1);
     }
     return out;
   }
-  if (py::hasattr(v, "tolist")) return ToJson(v.attr("tolist")(), key);  // numpy array / scalar
+  if (py::hasattr(v, "tolist")) return ToJson(v.attr("tolist")(), key, depth);  // numpy array / scalar
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
     std::size_t i = 0;
-    for (const auto& item : v) out.push_back(ToJson(item, key + "[" + std::to_string(i++) + "]"));
+    for (const auto& item : v)
+      out.push_back(ToJson(item, key + "[" + std::to_string(i++) + "]", depth + 1));
     return out;
   }
   throw InputError("plant: key '" + key + "' is a Python " +

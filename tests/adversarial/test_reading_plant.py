@@ -95,6 +95,24 @@ def test_json_nested_deep_in_the_python_module_raises_not_crashes(tmp_path):
     assert p.returncode == 2, p.stderr[-2000:]
 
 
+@pytest.mark.parametrize("shape", ["nested", "self-containing"])
+def test_a_python_dict_nested_deep_raises_not_crashes(tmp_path, shape):
+    try:
+        import boundcheck  # noqa: F401
+    except ImportError:
+        pytest.skip("the Python module is not built")
+    make = {"nested": "a = []\nfor _ in range(50000):\n    a = [a]\n",
+            "self-containing": "a = []\na.append(a)\n"}[shape]
+    code = ("import boundcheck\n" + make +
+            "try:\n"
+            "    boundcheck.load_plant({'plant': {'A': a}})\n"
+            "except Exception:\n"
+            "    raise SystemExit(2)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       timeout=60)
+    assert p.returncode == 2, p.stderr[-2000:]
+
+
 def test_json_duplicate_key_is_refused(tmp_path):
     text = replace_once(SMALL_JSON, '"u_max": 2.48', '"u_max": 2.48, "u_max": 3.0')
     write(tmp_path, "dup.json", text)
