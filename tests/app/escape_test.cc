@@ -2,11 +2,19 @@
 // leaves ordinary text as it is and makes the syntax of its language inert.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "app/report/escape.h"
+#include "app/report/markdown.h"
+#include "app/report/process.h"
+#include "app/report/report_writer.h"
+#include "lib/plant_file.h"
+#include "tests/test_support.h"
 
 namespace boundcheck::report {
 namespace escape_test {
@@ -146,6 +154,96 @@ TEST_CASE("SafeHtmlDocumentRemovesRawHtmlForeignImagesAndScriptLinks", "[report]
   CHECK(inlines[6]["t"] == "Span");
   CHECK(safe["meta"] == Json{{"pagetitle", Json{{"t", "MetaString"}, {"c", "T"}}}});
   CHECK(safe["pandoc-api-version"] == ast["pandoc-api-version"]);
+}
+
+bool HaveTool(const std::string& name) {
+  return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0;
+}
+
+void WriteFile(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+// The HTML cmark-gfm makes of a Markdown text (tables on).
+std::string GfmHtml(const std::filesystem::path& folder, const std::string& markdown) {
+  WriteFile(folder / "in.md", markdown);
+  const ProgramResult r = RunProgram({"cmark-gfm", "-e", "table", (folder / "in.md").string()});
+  REQUIRE(r.ok());
+  return r.output;
+}
+
+// Hostile texts where a merged shard puts them: a check's claim, title, notes,
+// family-wise decision and the note on its violating point.
+TEST_CASE("CheckTextsFromAShardRenderAsText", "[report][escape]") {
+  if (!HaveTool("cmark-gfm")) {
+    WARN("cmark-gfm is not installed");
+    return;
+  }
+  CertifyOptions o;
+  o.no_checks = true;
+  Problem p = LoadPlantFile(testing::CommittedPlant("example.toml"));
+  p.simulation.trials = 16;
+  p.simulation.horizon = 100;
+  CertifyData d = RunCertify(p, "", o);
+  d.checks = checks::RunReport{};
+  checks::CheckResult c;
+  c.claim = "lemma:x`<script>alert(1)</script>";
+  c.title = "`<img src=x onerror=alert(1)>` | a | b |";
+  c.notes = "n\n# h\n<iframe src=x>\n[a](javascript:alert(1)) ![i](/etc/passwd)";
+  c.familywise = "<body onload=alert(1)>";
+  c.violating_point = Eigen::VectorXd::Zero(2);
+  c.violating_point_note = "]( <svg onload=alert(1)>";
+  c.verdict = checks::Verdict::kFail;
+  d.checks->results.push_back(c);
+  const testing::TempDir tmp;
+  for (const std::string& md : {RenderMarkdown(d, {}), RenderChecksMarkdown(d)}) {
+    const std::string html = GfmHtml(tmp.path(), md);
+    for (const char* injected : {"<script", "<img", "<iframe", "<body", "<svg", "href=\"javascript",
+                                 "<h1>h", "src=\"/etc"}) {
+      INFO(injected);
+      CHECK(html.find(injected) == std::string::npos);
+    }
+  }
+  // The verdict table keeps its 10 cells in the row of the hostile check.
+  const std::string html = GfmHtml(tmp.path(), RenderMarkdown(d, {}));
+  const std::size_t row = html.find("lemma:x");
+  REQUIRE(row != std::string::npos);
+  const std::size_t begin = html.rfind("<tr>", row), end = html.find("</tr>", row);
+  std::size_t cells = 0;
+  for (std::size_t at = begin; (at = html.find("<td", at + 1)) < end;) ++cells;
+  CHECK(cells == 10);
+}
+
+// report.html is made through the HTML filter whatever report.md holds: raw HTML,
+// an image naming a system file, a link to javascript:.
+TEST_CASE("WriteHtmlPassesNoRawHtmlAndEmbedsOnlyTheReportsFigures", "[report][escape]") {
+  if (!HaveTool("pandoc")) {
+    WARN("pandoc is not installed");
+    return;
+  }
+  const testing::TempDir tmp;
+  const std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"4\" height=\"4\"/>";
+  WriteFile(tmp.path() / "fig-a.svg", svg);
+  WriteFile(tmp.path() / "fig-b.svg", svg);  // in the folder, but not a figure of the report
+  WriteFile(tmp.path() / "report.md",
+            "# T\n\n<!-- marker -->\n\n![a](fig-a.svg)\n\n![b](fig-b.svg)\n\n![x](/etc/hostname)\n\n"
+            "<script>alert(1)</script>\n\nx <img src=x onerror=alert(1)> y\n\n"
+            "[a](javascript:alert(1)) [b](#t) [c](checks.md)\n");
+  REQUIRE(WriteHtml(tmp.path(), "boundcheck certificate: <x>", {"fig-a.svg"}).empty());
+  const std::string html = testing::Slurp(tmp.path() / "report.html");
+  CHECK(html.find("<script") == std::string::npos);
+  CHECK(html.find("onerror") == std::string::npos);
+  CHECK(html.find("javascript:") == std::string::npos);
+  CHECK(html.find("marker") == std::string::npos);
+  CHECK(html.find("/etc/hostname") == std::string::npos);
+  CHECK(html.find("data:application") == std::string::npos);
+  CHECK(html.find("fig-b.svg") == std::string::npos);
+  CHECK(html.find("data:image/svg+xml;base64," + Base64(svg)) != std::string::npos);
+  CHECK(html.find("href=\"#t\"") != std::string::npos);
+  CHECK(html.find("href=\"checks.md\"") != std::string::npos);
+  CHECK(html.find("<title>boundcheck certificate: &lt;x&gt;</title>") != std::string::npos);
+  CHECK(!std::filesystem::exists(tmp.path() / "read.json"));  // pandoc's files are elsewhere
 }
 
 }  // namespace
