@@ -25,7 +25,9 @@
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/shard/trial_split_impl.h"
+#include "app/cli/simulate_command.h"
 #include "app/report/output_dir.h"
+#include "app/report/output_file.h"
 #include "app/report/report_writer.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -42,6 +44,7 @@ struct CertifyArgs {
   std::string claims;  // comma-separated
   std::string shard;   // "K/N"
   std::string save;    // shard file
+  bool force = false;  // --save may replace a file boundcheck did not write
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
@@ -167,6 +170,17 @@ int CertifyInto(const Problem& problem, std::string plant_text, const report::Ce
   std::string html_error;
   const std::vector<report::FigureOutcome> figures =
       report::WriteReportFiles(data, staged.path(), &html_error);
+  // A figure whose files could not be written (gnuplot missing, failing or
+  // killed, an incomplete SVG) is a failed write: no report is committed (the
+  // staging folder goes, the old report stays) and nothing says CERTIFIED.
+  for (const report::FigureOutcome& f : figures) {
+    if (f.failed) {
+      progress.Done();
+      throw InputError(fmt::format("certify: figure {} could not be made ({}); no report was "
+                                   "written to '{}'",
+                                   f.name, f.error, target.string()));
+    }
+  }
   staged.Commit();
   progress.Done();
   return Finish(data, figures, target, html_error);
@@ -209,6 +223,17 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   }
   const std::filesystem::path target =
       a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
+  const bool write = exchange == nullptr || exchange->rank() == 0;
+  // Every output, checked before any work (app/report/output_file.h): a shard
+  // run writes its --save file, any other run its report folder (rank 0).
+  report::OutputPlan plan("certify");
+  plan.AddInput(a.plant_path);
+  if (!a.shard.empty()) {
+    plan.AddFile(a.save, "--save", a.force, MadeByBoundcheckHdf5);
+  } else if (write) {
+    plan.AddFolder(target, a.out.empty() ? "the report folder" : "--out");
+  }
+  plan.Check();
   if (!a.shard.empty()) {
     shard::RunHeader header;
     header.command = "certify";
@@ -223,15 +248,17 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
     GuardPlantCommand(a.plant_path, replay, [&] {
       return CertifyInto(problem, std::move(plant_text), options, target, false);
     });
-    shard::SaveShardFile(a.save, header, split.parts());
+    {
+      report::AtomicFile file(a.save, plan.Replaces(a.save));
+      shard::SaveShardFile(file.path().string(), header, split.parts());
+      file.Commit();
+    }
     std::cout << fmt::format("certify shard {}/{} of plant {}: {} parts saved to {}; `boundcheck "
                              "merge` the {} shard files for the report\n",
                              header.shard.k, header.shard.n, problem.name, split.parts().size(),
                              a.save, header.shard.n);
     return kExitOk;
   }
-  const bool write = exchange == nullptr || exchange->rank() == 0;
-  if (write) report::CheckOutputFolderUsable(target);
   if (exchange == nullptr) {
     return GuardPlantCommand(a.plant_path, replay, [&] {
       return CertifyInto(problem, std::move(plant_text), a.options, target, true);
@@ -307,11 +334,17 @@ int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& o
   options.source_dir = BOUNDCHECK_SOURCE_DIR;
 #endif
   report::ValidateCertifyOptions(options);
-  const std::string run_out = out.empty() ? j.value("out", "") : out;
-  const std::filesystem::path target = run_out.empty()
-                                           ? std::filesystem::path("reports") / problem.name
-                                           : std::filesystem::path(run_out);
-  report::CheckOutputFolderUsable(target);
+  // The report folder comes from this command line only: a folder named
+  // inside a shard file (which may come from anywhere) is never written.
+  if (out.empty()) {
+    throw InputError("merge: --out is not given, but must name the report folder of certify "
+                     "shards (the folder recorded in a shard is not used)");
+  }
+  const std::filesystem::path target(out);
+  report::OutputPlan plan("merge");
+  for (const shard::ShardFile& f : files) plan.AddInput(f.path);
+  plan.AddFolder(target, "--out");
+  plan.Check();
   shard::MergeSplit split(std::move(files));
   options.split = &split;
   return CertifyInto(problem, h.plant, options, target, true, [&split] { split.RequireAllUsed(); });
@@ -332,8 +365,7 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
   AddSeed(cmd, args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
-  AddInteger(cmd, "--threads", args.options.threads,
-             "worker threads (0: all cores; results do not depend on it)", 0);
+  AddThreads(cmd, args.options.threads, "worker threads (0: all cores; results do not depend on it)");
   cmd->add_option("--scale", args.options.scale, "multiplies the checks' trial counts and search budgets")
       ->capture_default_str();
   cmd->add_option("--alpha", args.options.alpha, "per-check and family-wise error level, in (0, 0.5)")
@@ -350,6 +382,9 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
                 "omit the run-specific section (command line, commit, machine, run time)");
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
   cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  cmd->add_flag("--force", args.force,
+                "--save may replace an existing file that boundcheck did not write (never the "
+                "plant file)");
   cmd->callback([&action, exchange]() {
     args.options.command_line = CommandLineAsTyped();
     action = [exchange]() { return RunCertifyCommand(args, exchange); };

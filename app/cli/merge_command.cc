@@ -20,6 +20,7 @@
 #include "app/shard/simulate_run.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/sim/philox.h"
 
 namespace boundcheck::cli {
 
@@ -31,26 +32,75 @@ struct MergeArgs {
   std::string out;
 };
 
-// Simulate shards are merged one grid column at a time (they may be large).
+// An integer of a simulate shard's options, in [lo, hi].
+std::int64_t OptionInt(const nlohmann::json& o, const char* key, std::int64_t lo, std::int64_t hi,
+                       const std::string& file) {
+  const nlohmann::json* v = o.contains(key) ? &o.at(key) : nullptr;
+  if (v == nullptr || !v->is_number_integer() || v->get<std::int64_t>() < lo ||
+      v->get<std::int64_t>() > hi) {
+    throw InputError(fmt::format("{}: option '{}' is {}, but must be an integer in [{}, {}]", file,
+                                 key, v ? PrintableText(v->dump(), 40) : "missing", lo, hi));
+  }
+  return v->get<std::int64_t>();
+}
+
+// What the run the simulate shards claim to be must have produced: from their
+// (equal) options and plant.
+shard::SimulateExpectation ExpectedSimulation(const shard::RunHeader& h, const Problem& problem,
+                                              const std::string& file) {
+  const nlohmann::json o = ShardOptions(h, "simulate");
+  shard::SimulateExpectation e;
+  e.trials = OptionInt(o, "trials", 1, shard::kMaxRangeTotal, file);
+  e.horizon = OptionInt(o, "horizon", 1, sim::kMaxStreamSteps, file);
+  const int ppd = static_cast<int>(OptionInt(o, "points_per_decade", 0, 1000, file));
+  std::vector<std::int64_t> times;
+  const nlohmann::json* t = o.contains("times") ? &o.at("times") : nullptr;
+  if (t == nullptr || !t->is_array() || t->size() > static_cast<std::size_t>(shard::kMaxListLength)) {
+    throw InputError(fmt::format("{}: option 'times' is {}, but must be a list of grid times",
+                                 file, t ? PrintableText(t->dump(), 40) : "missing"));
+  }
+  for (const nlohmann::json& v : *t) {
+    if (!v.is_number_integer()) {
+      throw InputError(fmt::format("{}: option 'times' holds {}, but must hold integers", file,
+                                   PrintableText(v.dump(), 40)));
+    }
+    times.push_back(v.get<std::int64_t>());
+  }
+  e.t_grid = sim::MakeGrid(e.horizon, ppd, times, "times");
+  const nlohmann::json* mode = o.contains("mode") ? &o.at("mode") : nullptr;
+  bool known = false;
+  for (sim::Mode m :
+       {sim::Mode::kAlgorithm1, sim::Mode::kUncontrolled, sim::Mode::kFrozenEstimate}) {
+    if (mode != nullptr && mode->is_string() && mode->get<std::string>() == sim::ToString(m)) {
+      e.mode = m;
+      known = true;
+    }
+  }
+  if (!known) {
+    throw InputError(fmt::format("{}: option 'mode' is {}, but must be a simulation mode", file,
+                                 mode ? PrintableText(mode->dump(), 40) : "missing"));
+  }
+  e.seed = h.seed;
+  e.n = problem.n();
+  e.m = problem.m();
+  e.kappa = problem.kappa;
+  return e;
+}
+
+// Simulate shards are merged one grid column at a time (they may be large),
+// each validated completely first (shard::SimulateShards).
 int MergeSimulate(const std::vector<std::string>& paths,
                   const std::vector<shard::RunHeader>& headers, bool json) {
-  std::vector<shard::H5File> files;
-  std::vector<shard::H5Group> groups;
-  std::vector<std::unique_ptr<shard::ResultColumns>> parts;
-  std::vector<const shard::ResultColumns*> views;
-  for (const std::string& path : paths) {
-    files.push_back(shard::H5File::OpenReadOnly(path));
-    groups.push_back(shard::PartsGroup(files.back().Root()).OpenGroup("0"));
-    parts.push_back(std::make_unique<shard::ResultColumns>(groups.back()));
-    views.push_back(parts.back().get());
-  }
-  const shard::MergedSimulation merged = shard::MergeSimulationParts(views);
+  const Problem problem = SimulateProblemOf(headers.front());
+  const shard::SimulateShards shards(
+      paths, headers, ExpectedSimulation(headers.front(), problem, paths.front()));
+  const shard::MergedSimulation merged = shards.Merge();
   if (merged.header.trials_from != 0 || merged.header.trials_to != merged.header.trials) {
     throw InputError(fmt::format("merge: the simulate shards hold trials [{}, {}), not all {}",
                                  merged.header.trials_from, merged.header.trials_to,
                                  merged.header.trials));
   }
-  PrintSimulation(SimulateProblemOf(headers.front()), merged.header, merged.quantiles, json);
+  PrintSimulation(problem, merged.header, merged.quantiles, json);
   return kExitOk;
 }
 
@@ -89,7 +139,8 @@ void RegisterMerge(CLI::App& app, Action& action) {
   static MergeArgs args;
   cmd->add_option("files", args.files, "the shard files (HDF5), any order")->required();
   cmd->add_flag("--json", args.json, "print one JSON object (simulate, check)");
-  cmd->add_option("--out", args.out, "report folder (certify; default: the run's)");
+  cmd->add_option("--out", args.out,
+                  "report folder (certify shards: required; never a folder named in a shard)");
   cmd->callback([&action]() { action = []() { return RunMerge(args); }; });
 }
 

@@ -6,12 +6,14 @@
 // --shard K/N --save FILE.h5: part K of N, saved for `boundcheck merge`;
 // --dump FILE.h5: every trial's statistics (app/shard/result_h5.h); both in
 // chunks of trials (app/shard/simulate_run.h), memory independent of --trials.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,7 @@
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/cli/simulate_command.h"
+#include "app/report/output_file.h"
 #include "app/report/report_writer.h"
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
@@ -55,6 +58,7 @@ struct SimulateArgs {
   std::string shard;  // "K/N"
   std::string save;   // shard file
   std::string dump;   // per-trial HDF5 export
+  bool force = false;  // --dump, --save, --trajectory may replace a file boundcheck did not write
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
 };
 
@@ -89,17 +93,27 @@ sim::Options MakeOptions(const SimulateArgs& a) {
   return o;
 }
 
-int RunReplay(const Problem& problem, const sim::Options& options, const SimulateArgs& a) {
+int RunReplay(const Problem& problem, const sim::Options& options, const SimulateArgs& a,
+              const report::OutputPlan& plan) {
+  // The CSV goes to a temporary file, renamed into place only once the replay
+  // succeeded: a refused or failed replay leaves the old file (or none).
+  std::optional<report::AtomicFile> atomic;
   std::ofstream file;
   std::ostream* out = &std::cout;
   if (!a.trajectory.empty() && a.trajectory != "-") {
-    file.open(a.trajectory);
+    atomic.emplace(a.trajectory, plan.Replaces(a.trajectory));
+    file.open(atomic->path(), std::ios::binary | std::ios::trunc);
     if (!file) throw InputError("simulate: cannot write --trajectory " + a.trajectory);
     out = &file;
   }
   sim::CsvTrajectoryWriter writer(*out, problem.n(), problem.m());
   const sim::Result r = sim::ReplayTrial(problem, options, *a.replay, &writer);
   writer.Finish();
+  if (atomic) {
+    file.close();
+    if (!file) throw InputError("simulate: cannot write --trajectory " + a.trajectory);
+    atomic->Commit();
+  }
   if (out != &std::cout) {
     std::cout << fmt::format("trial {} of seed {} ({}, horizon {}): |X_T| = {:.6g}, max |U_t| = {:.6g}; trajectory in {}\n",
                              *a.replay, r.seed, sim::ToString(r.mode), r.horizon,
@@ -179,6 +193,26 @@ std::unique_ptr<OutputFile> OpenShardOutput(shard::H5File file, const shard::Run
   return out;
 }
 
+// boundcheck-mpi: the dump of the whole run, written by rank 0 alone from the
+// gathered parts (one rank's rows at a time, in trial order).
+void WriteGatheredDump(const std::string& path, bool replace,
+                       const std::vector<shard::H5Group>& parts, const sim::Result& merged) {
+  report::AtomicFile atomic(path, replace);
+  {
+    OutputFile dump(shard::H5File::Create(atomic.path().string()));
+    std::vector<sim::Result> rows;
+    for (const shard::H5Group& g : parts) rows.push_back(shard::ReadResult(g));
+    std::sort(rows.begin(), rows.end(), [](const sim::Result& x, const sim::Result& y) {
+      return x.trials_from < y.trials_from;
+    });
+    dump.writer = std::make_unique<shard::ResultWriter>(dump.root, rows.front(), merged.trials_from,
+                                                        merged.trials_to);
+    for (const sim::Result& part : rows) dump.writer->Append(part);
+    dump.writer->Finish(merged.threads, merged.seconds, merged.fallback_solves);
+  }
+  atomic.Commit();
+}
+
 int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   RequireNotBoth("simulate", !a.example.empty(), "--example", !a.plant_path.empty(), "a plant file",
                  "--example is the plant");
@@ -188,10 +222,18 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
                  "a replay writes a CSV trajectory");
   if (!a.trajectory.empty() && !a.replay)
     throw InputError("simulate: --trajectory is given without --replay (it is the replay's CSV file)");
+  // Every file this run writes, checked before any work (app/report/output_file.h).
+  report::OutputPlan plan("simulate");
+  plan.AddInput(a.plant_path);
+  if (a.replay && !a.trajectory.empty() && a.trajectory != "-")
+    plan.AddFile(a.trajectory, "--trajectory", a.force, IsTrajectoryCsv);
+  if (!a.dump.empty()) plan.AddFile(a.dump, "--dump", a.force, MadeByBoundcheckHdf5);
+  if (!a.save.empty()) plan.AddFile(a.save, "--save", a.force, MadeByBoundcheckHdf5);
+  plan.Check();
   const PlantSource plant = LoadSource(a);
   const Problem& problem = plant.problem;
   sim::Options options = MakeOptions(a);
-  if (a.replay) return RunReplay(problem, options, a);
+  if (a.replay) return RunReplay(problem, options, a, plan);
   const Range range = ResolveRange(a, problem, options, exchange);
   {
     // Memory: one chunk of trials, plus the |X_t| columns when no file holds them.
@@ -204,10 +246,6 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     RequireSimulationMemory(problem, chunk, a.trials ? "--trials" : "key 'simulation.trials'");
   }
   const std::string source = a.example.empty() ? a.plant_path : "--example " + a.example;
-  if (!a.dump.empty() && !a.save.empty() &&
-      std::filesystem::path(a.dump).lexically_normal() == std::filesystem::path(a.save).lexically_normal()) {
-    throw InputError("simulate: --dump and --save name the same file " + a.dump);
-  }
   const std::int64_t total = options.trials >= 0 ? options.trials : problem.simulation.trials;
   shard::RunHeader header;
   header.command = "simulate";
@@ -217,10 +255,20 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   header.seed = options.seed.value_or(problem.simulation.seed);
   header.shard = range.spec;
 
-  // Files first, so that an unwritable path fails before any work.
+  // Files first, so that an unwritable path fails before any work; each under
+  // a temporary name, renamed into place only after the run succeeded (a
+  // non-finite run leaves nothing). Under MPI, rank 0 alone writes the dump,
+  // from every rank's part once gathered.
+  std::optional<report::AtomicFile> dump_file, save_file;
   std::unique_ptr<OutputFile> dump, save, image;
-  if (!a.dump.empty()) dump = std::make_unique<OutputFile>(shard::H5File::Create(a.dump));
-  if (!a.save.empty()) save = OpenShardOutput(shard::H5File::Create(a.save), header, total, range);
+  if (!a.dump.empty() && exchange == nullptr) {
+    dump_file.emplace(a.dump, plan.Replaces(a.dump));
+    dump = std::make_unique<OutputFile>(shard::H5File::Create(dump_file->path().string()));
+  }
+  if (!a.save.empty()) {
+    save_file.emplace(a.save, plan.Replaces(a.save));
+    save = OpenShardOutput(shard::H5File::Create(save_file->path().string()), header, total, range);
+  }
   if (exchange != nullptr) {
     image = OpenShardOutput(shard::H5File::CreateInMemory("simulate part"), header, total, range);
   }
@@ -283,6 +331,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     merged.header.threads = r.threads;
     r = std::move(merged.header);
     q = std::move(merged.quantiles);
+    if (!a.dump.empty()) WriteGatheredDump(a.dump, plan.Replaces(a.dump), groups, r);
   } else if (keep_columns) {
     q = SimulateGridQuantiles(r);
   } else {
@@ -291,13 +340,36 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     const shard::ResultColumns read(f->part ? *f->part : f->root);
     q = shard::QuantilesOfColumns(r.t_grid.size(), [&](std::size_t g) { return read.StateNorm(g); });
   }
-  dump.reset();
+  dump.reset();  // closes the files: then they are renamed into place
   save.reset();
+  if (dump_file) dump_file->Commit();
+  if (save_file) save_file->Commit();
   PrintSimulation(problem, r, q, a.json);
   return kExitOk;
 }
 
 }  // namespace
+
+bool MadeByBoundcheckHdf5(const std::filesystem::path& path) {
+  try {
+    const shard::H5File file = shard::H5File::OpenReadOnly(path.string());
+    const shard::H5Group root = file.Root();
+    if (root.HasAttribute("format")) return root.GetString("format") == "boundcheck-shard";
+    // A dump: the per-trial layout at the root (app/shard/result_h5.h).
+    return root.HasAttribute("quantile_definition") && root.HasAttribute("plant_name") &&
+           root.HasAttribute("trials_from") && root.Has("state_norm");
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+bool IsTrajectoryCsv(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line, '\n') || line.size() > 4096) return false;
+  static const std::regex header("t(,x[0-9]+)+(,u[0-9]+)+(,w[0-9]+)+(,v[0-9]+)+,norm_x");
+  return std::regex_match(line, header);
+}
 
 void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::GridQuantiles& q,
                      bool json) {
@@ -341,7 +413,7 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
   AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);
-  AddInteger(cmd, "--threads", args.threads, "worker threads (0: all cores)", 0);
+  AddThreads(cmd, args.threads, "worker threads (0: all cores)");
   AddSeed(cmd, args.seed, "seed (default: [simulation] seed)");
   cmd->add_option("--times", args.times, "extra grid times t1,t2,...")->delimiter(',');
   AddInteger(cmd, "--points-per-decade", args.points_per_decade, "log-spaced grid density", 0, 1000);
@@ -355,6 +427,9 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   cmd->add_option("--shard", args.shard, "run part K of N equal parts of the trials (K/N)");
   cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
   cmd->add_option("--dump", args.dump, "every trial's statistics to an HDF5 file");
+  cmd->add_flag("--force", args.force,
+                "--dump, --save and --trajectory may replace an existing file that boundcheck "
+                "did not write (never an input of the run)");
   cmd->callback([&action, exchange]() {
     action = [exchange]() { return RunSimulate(args, exchange); };
   });

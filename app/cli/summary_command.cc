@@ -1,12 +1,17 @@
 // `boundcheck summary --out DIR --figure 'NAME|TITLE|DIR,DIR,...' [...]`: one
 // page over several certify reports, with combined |X_t| figures
 // (app/report/summary.h). Used for reports/paper-section5/.
+#include <filesystem>
 #include <iostream>
+#include <set>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "app/cli/commands.h"
 #include "app/report/output_dir.h"
+#include "app/report/output_file.h"
 #include "app/report/summary.h"
 #include "lib/errors.h"
 
@@ -29,15 +34,38 @@ void RegisterSummary(CLI::App& app, Action& action) {
       ->required();
   cmd->callback([&action]() {
     action = []() {
-      report::CheckOutputFolderUsable(out);  // before reading anything
       report::SummaryOptions options;
       options.title = title;
       options.intro = intro;
-      for (const std::string& f : figures) options.figures.push_back(report::ParseSummaryFigure(f));
+      std::set<std::string> names;
+      for (const std::string& f : figures) {
+        options.figures.push_back(report::ParseSummaryFigure(f));
+        // Two figures of one name would write the same files.
+        if (!names.insert(options.figures.back().name).second) {
+          throw InputError(fmt::format("summary: --figure NAME is '{}' twice, but must be "
+                                       "different for every figure",
+                                       options.figures.back().name));
+        }
+      }
+      // Before reading anything: the folder written must be none of the
+      // report folders read, nor hold one (app/report/output_file.h).
+      report::OutputPlan plan("summary");
+      for (const report::SummaryFigure& f : options.figures) {
+        for (const std::filesystem::path& dir : f.reports) plan.AddInput(dir);
+      }
+      plan.AddFolder(out, "--out");
+      plan.Check();
       const std::vector<report::LoadedReport> reports = report::LoadSummaryReports(options);
-      report::CheckOutputFolderUsable(out);
       report::StagedDirectory staged(out);
       report::WriteSummary(options, reports, staged.path(), staged.target());
+      // A figure that could not be drawn is a failed write: nothing is committed.
+      for (const report::SummaryFigure& f : options.figures) {
+        if (!std::filesystem::is_regular_file(staged.path() / (f.name + ".svg"))) {
+          throw InputError(fmt::format("summary: figure {} could not be made (see report.md's "
+                                       "reason: gnuplot failed); no summary was written to '{}'",
+                                       f.name, staged.target().string()));
+        }
+      }
       staged.Commit();
       std::cout << "summary: " << (staged.target() / "report.md").string() << "\n";
       return static_cast<int>(kExitOk);

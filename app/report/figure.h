@@ -15,6 +15,7 @@
 // The three are deterministic functions of `figure` (for a given gnuplot
 // version), so a regenerated report diffs only where results changed.
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct Figure {
 
 struct FigureResult {
   bool ok = false;
+  // Its files could not be written or gnuplot failed (not started, an exit
+  // status, a signal, an incomplete SVG): a failed write of the run, unlike a
+  // figure without a drawable point. Nothing is left under the final names.
+  bool failed = false;
   std::string path;   // the SVG written
   std::string error;  // why it could not be made (or, when ok, a warning: series without points)
 };
@@ -55,7 +60,20 @@ struct FigureResult {
 // Points with non-finite coordinates, or with non-positive ones on a log axis,
 // are dropped; a series left without points is named in `error` (the figure is
 // still made when some other series has points).
-FigureResult DrawSvg(const Figure& figure, const std::string& svg_path);
+// The three files are written under temporary names (output_file.h) and renamed
+// into place together once gnuplot exited with status 0 and the SVG is complete
+// (ends with </svg>); otherwise none of them is, and the files of those names
+// are left as they were. `replace`: an existing file of those names may be
+// replaced (the caller's OutputPlan allowed it); otherwise one that appeared
+// meanwhile makes the figure fail. gnuplot gets the script as an absolute path,
+// never as a word starting with '-'.
+FigureResult DrawSvg(const Figure& figure, const std::string& svg_path, bool replace = true);
+
+// True when the existing file `path` (NAME.svg, NAME.dat or NAME.gp) is one
+// of a figure DrawSvg wrote: NAME.gp beside it begins with DrawSvg's header
+// line, and the file itself looks like DrawSvg's (the recogniser of
+// OutputPlan::AddFile: such files are replaced without --force).
+bool FigureFilesMadeByBoundcheck(const std::filesystem::path& path);
 
 // The gnuplot executable used (BOUNDCHECK_GNUPLOT overrides "gnuplot").
 std::string GnuplotExecutable();

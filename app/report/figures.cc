@@ -47,6 +47,7 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     } else {
       const FigureResult r = DrawSvg(fig, (folder / (name + ".svg")).string());
       o.ok = r.ok;
+      o.failed = r.failed;
       o.error = r.error;
     }
     out.push_back(o);

@@ -15,6 +15,8 @@ struct FigureOutcome {
   std::string title;  // the figure's title
   bool ok = false;
   bool skipped = false;  // not drawn on purpose (e.g. bound figures of an uncontrolled run)
+  bool failed = false;   // a failed write: gnuplot failed or its files could not be written
+                         // (FigureResult::failed); the report must not be committed
   std::string error;     // why it was not made or skipped (ok = false), or a warning
 };
 
@@ -23,7 +25,9 @@ struct FigureOutcome {
 //   fig-estimation-error    e(T, delta, x0) vs the (1 - delta)-quantile of
 //                           ||thetahat_T - theta_*||;
 //   fig-state-norm          median and 90th percentile of |X_t| (sec:sim).
-// A figure that cannot be made has ok = false and the reason.
+// A figure that cannot be made has ok = false and the reason; one whose files
+// could not be written (gnuplot missing, failing, killed, an incomplete SVG)
+// also has failed = true, and nothing of it is left in `folder`.
 std::vector<FigureOutcome> DrawReportFigures(const CertifyData& data,
                                              const std::filesystem::path& folder);
 

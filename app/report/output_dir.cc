@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "app/report/output_file.h"
 #include "lib/errors.h"
 
 namespace boundcheck::report {
@@ -31,18 +32,14 @@ constexpr const char* kMarkerHeader =
 // after this long: no report run takes a week.
 constexpr auto kForeignStagingAge = std::chrono::hours(24 * 7);
 
-std::string RandomSuffix() {
-  std::random_device rd;
-  return fmt::format("{:08x}", rd());
-}
-
-// An absolute path without "." / ".." parts or a trailing separator, so that
-// filename() names the folder itself ("out/" -> ".../out").
-fs::path Normalised(const fs::path& target) {
-  std::error_code ec;
-  fs::path p = fs::absolute(target, ec).lexically_normal();
-  if (p.filename().empty() && p.has_parent_path()) p = p.parent_path();
-  return p;
+// Removes the folders of `created` (outermost first) innermost first, each
+// only while it is empty (fs::remove is rmdir: it never removes content).
+void RemoveCreatedFolders(const std::vector<fs::path>& created) {
+  for (auto it = created.rbegin(); it != created.rend(); ++it) {
+    std::error_code ec;
+    fs::remove(*it, ec);
+    if (ec) return;  // not empty: another run or the user put something there
+  }
 }
 
 std::string ReadSmallFile(const fs::path& p) {
@@ -195,7 +192,7 @@ std::string StagedTargetName(const std::string& file_name, const char* kind) {
 fs::path CheckOutputFolderUsable(const fs::path& target) {
   std::error_code ec;
   if (target.empty()) throw InputError("output folder: the path is empty");
-  fs::path folder = Normalised(target);
+  fs::path folder = NormalisedPath(target);
   if (folder == folder.root_path() || folder.filename().empty())
     Refuse(target, "it is the root folder");
   const fs::file_status link = fs::symlink_status(folder, ec);
@@ -277,20 +274,29 @@ int SweepStaleStaging(const fs::path& parent) {
 
 StagedDirectory::StagedDirectory(const fs::path& target) : target_(CheckOutputFolderUsable(target)) {
   std::error_code ec;
-  // Remember the topmost missing parent: it is removed again on failure.
-  for (fs::path p = target_.parent_path(); !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
-    created_parent_ = p;
-    if (p == p.parent_path()) break;
-  }
   const auto fail = [&](const std::string& reason) {
-    if (!created_parent_.empty()) fs::remove_all(created_parent_, ec);
+    RemoveCreatedFolders(created_);
+    created_.clear();
     throw InputError(
         fmt::format("output folder '{}' cannot be created: {}", target.string(), reason));
   };
-  fs::create_directories(target_.parent_path(), ec);
-  if (ec) fail(ec.message());
+  // The missing parents, one at a time: a folder counts as created here only
+  // when this process made it (another run may make the same one meanwhile).
+  std::vector<fs::path> missing;
+  for (fs::path p = target_.parent_path(); !p.empty() && !fs::exists(fs::symlink_status(p, ec));
+       p = p.parent_path()) {
+    missing.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+    if (fs::create_directory(*it, ec)) {
+      created_.push_back(*it);
+    } else if (ec || !fs::is_directory(*it, ec)) {
+      fail(ec ? ec.message() : "'" + it->string() + "' is not a folder");
+    }
+  }
   SweepStaleStaging(target_.parent_path());
-  staging_ = target_.parent_path() / ("." + target_.filename().string() + ".tmp-" + RandomSuffix());
+  staging_ = TemporarySibling(target_, "tmp");
   fs::create_directory(staging_, ec);
   if (ec) fail(ec.message());
   WriteStagingMarker(staging_);
@@ -299,8 +305,8 @@ StagedDirectory::StagedDirectory(const fs::path& target) : target_(CheckOutputFo
 StagedDirectory::~StagedDirectory() {
   if (!committed_) {
     std::error_code ec;
-    if (!staging_.empty()) fs::remove_all(staging_, ec);
-    if (!created_parent_.empty()) fs::remove_all(created_parent_, ec);
+    if (!staging_.empty()) fs::remove_all(staging_, ec);  // made by this process alone
+    RemoveCreatedFolders(created_);
   }
 }
 
@@ -328,7 +334,7 @@ void StagedDirectory::Commit() {
   }
   fs::path aside;
   if (fs::exists(target_, ec)) {
-    aside = target_.parent_path() / ("." + target_.filename().string() + ".old-" + RandomSuffix());
+    aside = TemporarySibling(target_, "old");
     fs::rename(target_, aside, ec);
     if (ec) throw InputError(fmt::format("cannot replace '{}': {}", target_.string(), ec.message()));
     WriteStagingMarker(aside);  // a crash from here on: the next run sweeps it

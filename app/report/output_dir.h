@@ -20,13 +20,19 @@
 //   target (".<name>.tmp-XXXXXXXX", marked with kStagingMarker: process id,
 //   process start time, host), which replaces the target only once complete
 //   (rename; the old report is moved aside first and deleted after). A failed
-//   run removes its staging folder and any parent folder it had to create.
+//   run removes its staging folder and the parent folders it created itself,
+//   each only while it is empty: another run's report or a file of the user's
+//   put there meanwhile keeps its folder (issue 26, class 1).
+// - The rules are those of the one writer (output_file.h): the temporary
+//   names, the plan checked before any work, cleanup of only what this
+//   process made.
 // - Debris of interrupted runs (a killed process leaves its staging folder)
 //   is swept by the next run that writes into the same parent folder: only
 //   folders carrying kStagingMarker whose process is gone are removed.
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace boundcheck::report {
 
@@ -60,7 +66,9 @@ class StagedDirectory {
 
  private:
   std::filesystem::path target_, staging_;
-  std::filesystem::path created_parent_;  // the topmost parent folder created here, if any
+  // The parent folders this process created, outermost first (removed again
+  // on failure, innermost first, each only while empty).
+  std::vector<std::filesystem::path> created_;
   bool committed_ = false;
 };
 
