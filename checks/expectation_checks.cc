@@ -7,6 +7,8 @@
 #include <random>
 #include <utility>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include "bounds/noise.h"
@@ -97,6 +99,23 @@ void ParallelRanges(std::int64_t count, int threads,
   const int t =
       std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::int64_t>(1, count / 256))));
   ParallelFor(count, t, fn);
+}
+
+// Refuses (InputError, before anything is allocated) a Monte Carlo of `samples` x
+// `columns` doubles, kept `copies` times, that would need more than half of this
+// machine's memory: a large --scale (<= kMaxSizeScale) on a small machine.
+void RequireSampleMemory(const char* label, std::int64_t samples, int columns, int copies,
+                         double size_scale) {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  const double physical = pages > 0 && page > 0
+                              ? static_cast<double>(pages) * static_cast<double>(page)
+                              : 8e9;  // unknown: assume a small machine
+  const double bytes = 8.0 * static_cast<double>(samples) * columns * copies;
+  if (bytes <= 0.5 * physical) return;
+  throw InputError(fmt::format(
+      "{}: --scale is {}, but must be smaller on this machine: its {} samples x {} values "
+      "need {:.3g} bytes, more than half of this machine's memory ({:.3g} bytes)",
+      label, size_scale, samples, columns, bytes, physical));
 }
 
 // One claim "E[Y] <= bound" inside a check.
@@ -459,6 +478,7 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
   const std::int64_t N = std::max(
       kMinDriftSamples, static_cast<std::int64_t>(std::llround(kDriftSamples * ctx.size_scale)));
   const int G = static_cast<int>(instances.size());
+  RequireSampleMemory(kDriftConditionsLabel, N, 1, 3, ctx.size_scale);  // norms, y, a copy
   std::vector<Piece> pieces;
   std::vector<std::string> lines;
   for (int k = 0; k < G; ++k) {
@@ -518,6 +538,7 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
                static_cast<std::int64_t>(std::llround(kMultiStepSamples * ctx.size_scale)));
   const int T = kMultiStepHorizon;
   const int G = static_cast<int>(instances.size()) * T;
+  RequireSampleMemory(kMultiStepDriftLabel, N, T, 2, ctx.size_scale);
   std::vector<Piece> pieces;
   std::vector<std::string> lines;
   for (std::size_t k = 0; k < instances.size(); ++k) {

@@ -13,6 +13,12 @@
 namespace boundcheck {
 
 // Exit codes of the `boundcheck` command (a contract: CI scripts rely on them).
+// One rule for check, certify, merge, boundcheck-mpi and (as exception types) the
+// Python module (checks::ExitCodeOf, checks/check.h; docs/checker.md "Exit codes"):
+// a FAILed corrected claim 1, else a numerical failure anywhere in the run 3 (also
+// inside one check: a run with one is never CERTIFIED), else an inapplicable theorem
+// 4, else 0. An exception at a command's boundary maps by type: InputError 2,
+// NumericalError and any other exception 3 (cli::ExitCodeOfException).
 enum ExitCode : int {
   kExitOk = 0,             // certified / nothing failed
   kExitCheckFailed = 1,    // at least one check FAILed

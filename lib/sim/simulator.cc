@@ -10,6 +10,7 @@
 #include <mutex>
 #include <ostream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <utility>
 
@@ -364,9 +365,28 @@ Result Simulate(const Problem& problem, const Options& options) {
     done.notify_all();
   };
   std::vector<std::thread> pool;
-  for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
+  // A thread that cannot start (std::system_error: the process's limits) stops the run
+  // with an exception on this thread, after the started ones joined: never std::terminate.
+  const auto cannot_start = [&]() {
+    stop.store(true);
+    for (std::thread& t : pool) t.join();
+    return NumericalError(fmt::format("Simulate: cannot start {} threads (resources "
+                                      "exhausted); give fewer threads",
+                                      threads),
+                          static_cast<double>(pool.size()));
+  };
+  try {
+    for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
+  } catch (const std::system_error&) {
+    throw cannot_start();
+  }
   if (options.progress) {
-    std::thread first(work, 0);
+    std::thread first;
+    try {
+      first = std::thread(work, 0);
+    } catch (const std::system_error&) {
+      throw cannot_start();
+    }
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
     std::unique_lock<std::mutex> lock(done_mutex);
     while (finished < threads) {
