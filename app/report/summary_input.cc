@@ -1,11 +1,18 @@
 #include "app/report/summary_input.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "app/shard/strict_json.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 
@@ -67,9 +74,11 @@ class JsonReader {
 
   // An array of numbers (null allowed: non-finite values are written as null).
   std::size_t Numbers(const nlohmann::json& v, const std::string& key, bool non_empty) const {
-    const std::string expected =
-        std::string(non_empty ? "a non-empty " : "an ") + "array of numbers (or null)";
-    if (!v.is_array() || (non_empty && v.empty())) Fail(key, &v, expected);
+    const std::string expected = std::string(non_empty ? "a non-empty " : "an ") +
+                                 fmt::format("array of at most {} numbers (or null)",
+                                             kMaxSummaryArray);
+    if (!v.is_array() || (non_empty && v.empty()) || v.size() > kMaxSummaryArray)
+      Fail(key, &v, expected);
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (!v[i].is_number() && !v[i].is_null()) Fail(fmt::format("{}[{}]", key, i), &v[i], "a number or null");
     }
@@ -95,6 +104,50 @@ bool IsLabel(const std::string& s) {
 
 }  // namespace
 
+nlohmann::json ReadSummaryInput(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  const auto fail = [&](const std::string& what, const std::string& rule) {
+    throw InputError(fmt::format("{}: {}, but must be {}", name, what, rule));
+  };
+  struct stat st {};
+  if (::stat(name.c_str(), &st) != 0) fail(std::string("cannot be read: ") + std::strerror(errno), "a readable file");
+  if (!S_ISREG(st.st_mode)) fail("is not a regular file", "a regular file (a FIFO would block)");
+  if (static_cast<std::uintmax_t>(st.st_size) > kMaxSummaryInputBytes) {
+    fail(fmt::format("is {} bytes", st.st_size), fmt::format("at most {}", kMaxSummaryInputBytes));
+  }
+  // O_NONBLOCK: should the file have been replaced by a FIFO since the stat.
+  const int fd = ::open(name.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) fail(std::string("cannot be opened: ") + std::strerror(errno), "a readable file");
+  std::string text;
+  struct stat opened {};
+  if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) {
+    ::close(fd);
+    fail("is not a regular file", "a regular file");
+  }
+  char buffer[65536];
+  for (;;) {
+    const ssize_t k = ::read(fd, buffer, sizeof buffer);
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) {
+      ::close(fd);
+      fail(std::string("cannot be read: ") + std::strerror(errno), "a readable file");
+    }
+    if (k == 0) break;
+    text.append(buffer, static_cast<std::size_t>(k));
+    if (text.size() > kMaxSummaryInputBytes) {
+      ::close(fd);
+      fail("grew while read", fmt::format("at most {} bytes", kMaxSummaryInputBytes));
+    }
+  }
+  ::close(fd);
+  nlohmann::json j = shard::ParseUntrustedJson(text, name, kMaxSummaryInputBytes);
+  // The format is read first (summary.cc): an object whose "format" is a string.
+  if (!j.is_object() || (j.contains("format") && !j.at("format").is_string())) {
+    fail("is not a JSON object with a string \"format\"", "a boundcheck.results report");
+  }
+  return j;
+}
+
 void ValidateSummaryInput(const nlohmann::json& results, const std::string& file) {
   const JsonReader r(file);
   const nlohmann::json& plant = r.Object(results, "", "plant");
@@ -107,19 +160,42 @@ void ValidateSummaryInput(const nlohmann::json& results, const std::string& file
   for (const char* k : {"D", "u_max", "C"}) r.Number(plant, "plant", k, false);
   r.Numbers(r.At(plant, "plant", "x0", "an array of numbers"), "plant.x0", true);
   const nlohmann::json& sigma = r.At(plant, "plant", "Sigma_W", "a matrix");
-  if (!sigma.is_array() || sigma.empty()) r.Fail("plant.Sigma_W", &sigma, "a matrix (an array of rows)");
+  if (!sigma.is_array() || sigma.empty() || sigma.size() > 4096)
+    r.Fail("plant.Sigma_W", &sigma, "a matrix (an array of at most 4096 rows)");
   for (std::size_t i = 0; i < sigma.size(); ++i)
     r.Numbers(sigma[i], fmt::format("plant.Sigma_W[{}]", i), true);
 
   r.Choice(r.Object(results, "", "settings"), "settings", "mode", {"algorithm1", "uncontrolled"});
-  r.Boolean(r.Object(results, "", "status"), "status", "theorem_applies");
+  const nlohmann::json& status = r.Object(results, "", "status");
+  r.Boolean(status, "status", "theorem_applies");
+  const nlohmann::json& exit_code = r.At(status, "status", "exit_code", "an exit code");
+  if (!exit_code.is_number_integer() || exit_code.get<std::int64_t>() < 0 ||
+      exit_code.get<std::int64_t>() > 4)
+    r.Fail("status.exit_code", &exit_code, "an exit code (an integer in [0, 4])");
+  if (status.contains("paper_findings")) {
+    const nlohmann::json& findings = status.at("paper_findings");
+    if (!findings.is_array() || findings.size() > kMaxSummaryArray)
+      r.Fail("status.paper_findings", &findings, "an array of findings");
+    for (std::size_t i = 0; i < findings.size(); ++i) {
+      const std::string key = fmt::format("status.paper_findings[{}]", i);
+      const nlohmann::json& f = findings[i];
+      if (!f.is_object()) r.Fail(key, &f, "an object");
+      const nlohmann::json& claim = r.At(f, key, "claim", "a label");
+      if (!claim.is_string() || !IsLabel(claim.get<std::string>()))
+        r.Fail(key + ".claim", &claim, "a label of the paper (letters, digits, ':', '/', '-', '_', '.')");
+      r.Choice(f, key, "verdict", {"PASS", "FAIL", "INCONCLUSIVE", "NOT-APPLICABLE"});
+    }
+  }
 
   const nlohmann::json& bounds = r.Object(results, "", "bounds");
   const nlohmann::json& q = r.Object(bounds, "bounds", "quantities");
-  for (const char* k : {"norm_R_pinv", "M_Vbar", "M_Wbar", "min_u_max_fixed_ratio", "min_u_max_fixed_C"})
+  // norm_R_pinv divides D in the summary's table: a number (summary.cc reads it as one).
+  r.Number(q, "bounds.quantities", "norm_R_pinv", false);
+  for (const char* k : {"M_Vbar", "M_Wbar", "min_u_max_fixed_ratio", "min_u_max_fixed_C"})
     r.Number(q, "bounds.quantities", k, true);
   const nlohmann::json& assumptions = r.At(bounds, "bounds", "assumptions", "an array");
-  if (!assumptions.is_array()) r.Fail("bounds.assumptions", &assumptions, "an array");
+  if (!assumptions.is_array() || assumptions.size() > kMaxSummaryArray)
+    r.Fail("bounds.assumptions", &assumptions, "an array");
   for (std::size_t i = 0; i < assumptions.size(); ++i) {
     const std::string key = fmt::format("bounds.assumptions[{}]", i);
     const nlohmann::json& a = assumptions[i];

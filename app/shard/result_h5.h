@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,21 +50,49 @@ class ResultWriter {
   std::unique_ptr<H5Matrix> state_, subsampled_, estimation_, max_u_, first_violation_;
 };
 
-// The whole group as a Result (every array in memory).
+// Limits of a simulation part as read from a file (docs/cluster.md, "What
+// merge checks"): the state dimensions n, m (and kappa <= n); the values of one
+// part read whole (ReadResult: the check and certify parts) -- 2^27 doubles, 1 GiB.
+inline constexpr std::int64_t kMaxDimension = 4096;
+inline constexpr std::int64_t kMaxPartValues = std::int64_t{1} << 27;
+
+// The whole group as a Result (every array in memory), validated: attributes in
+// range (n, m, kappa, trials, the range, horizon, grids increasing within the
+// horizon, curves), every dataset of the shape its attributes give (and held
+// in full by the file, hdf5_file.h), norms >= 0, first-violation times -1 or
+// in [0, horizon]. NaN or inf values are left in: the run's finiteness check
+// (sim::RequireFinite) meets them as the unsharded run would (exit 3).
 sim::Result ReadResult(const H5Group& group);
+
+// The first non-finite value of a part (earliest time, then lowest trial).
+struct NonFinite {
+  std::string quantity;
+  std::int64_t trial = 0, t = 0;
+  double value = 0.0;
+};
+// Throws sim::NonFiniteError (a NumericalError: exit 3) for it, as Simulate would.
+[[noreturn]] void ThrowNonFinite(const NonFinite& first, const sim::Result& run);
 
 // The attributes and grids of a group, and its columns one at a time.
 class ResultColumns {
  public:
+  // Reads the attributes and checks every dataset's type, shape and storage.
   explicit ResultColumns(const H5Group& group);
   // The Result without per-trial arrays (count() = rows of the group).
   const sim::Result& header() const { return header_; }
   std::vector<double> StateNorm(std::size_t g) const;
   std::vector<double> SubsampledNorm(std::size_t g) const;
+  // Reads every value once, a column at a time: InputError for a value no run
+  // writes (a negative norm, a first-violation time outside [-1, horizon]);
+  // returns the first non-finite value, if any (the caller throws it with
+  // ThrowNonFinite once every part has been checked).
+  std::optional<NonFinite> CheckValues() const;
 
  private:
   sim::Result header_;
-  H5Matrix state_, subsampled_;
+  std::string where_;
+  H5Matrix state_, subsampled_, max_u_;
+  std::optional<H5Matrix> estimation_, first_violation_;
 };
 
 }  // namespace boundcheck::shard

@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <map>
 
 #include "app/shard/result_h5.h"
+#include "app/shard/strict_json.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
+#include "lib/plant_file.h"
 
 namespace boundcheck::shard {
 
@@ -26,6 +29,22 @@ const char* ToString(PartKind kind) { return kPartKindNames.Name(kind); }
 PartKind PartKindFromString(const std::string& text, const std::string& where) {
   if (const auto kind = kPartKindNames.Find(text)) return *kind;
   throw InputError(fmt::format("{}: part kind '{}' is unknown", where, text));
+}
+
+// The short texts of a shard (command, version, build, plant name, part key):
+// at most this long.
+constexpr std::size_t kMaxShortText = 256;
+
+// A short text of printable ASCII (it reaches messages and reports).
+std::string ShortText(const H5Group& g, const std::string& name) {
+  std::string value = g.GetString(name, kMaxShortText);
+  for (const char c : value) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) {
+      throw InputError(fmt::format("{}: attribute '{}' is \"{}\", but must be printable ASCII",
+                                   g.where(), name, PrintableText(value, 80)));
+    }
+  }
+  return value;
 }
 
 int ParseInt(std::string_view text) {
@@ -46,6 +65,10 @@ ShardSpec ParseShard(const std::string& text) {
   }
   if (slash == std::string::npos || s.k < 1 || s.n < 1 || s.k > s.n) {
     throw InputError(fmt::format("--shard: '{}' must be K/N with 1 <= K <= N", text));
+  }
+  if (s.n > kMaxShards) {
+    throw InputError(
+        fmt::format("--shard: N is {}, but must be at most {} (docs/cluster.md)", s.n, kMaxShards));
   }
   return s;
 }
@@ -92,19 +115,28 @@ RunHeader ReadRunHeader(const H5Group& root) {
                      "'; write one with --shard K/N --save FILE.h5)");
   }
   RunHeader h;
-  h.command = root.GetString("command");
-  h.version = root.GetString("version");
-  h.build = root.GetString("build");
-  h.plant_name = root.GetString("plant_name");
-  h.plant = root.GetString("plant");
-  h.options = root.GetString("options");
-  h.seed = root.GetUint("seed");
-  h.shard.k = static_cast<int>(root.GetInt("shard_k"));
-  h.shard.n = static_cast<int>(root.GetInt("shard_n"));
-  if (h.shard.k < 1 || h.shard.k > h.shard.n) {
-    throw InputError(fmt::format("{}: shard {}/{} is not K/N with 1 <= K <= N", root.where(),
-                                 h.shard.k, h.shard.n));
+  h.command = ShortText(root, "command");
+  if (h.command != "simulate" && h.command != "check" && h.command != "certify") {
+    throw InputError(fmt::format("{}: attribute 'command' is \"{}\", but must be simulate, check "
+                                 "or certify",
+                                 root.where(), h.command));
   }
+  h.version = ShortText(root, "version");
+  h.build = ShortText(root, "build");
+  h.plant_name = ShortText(root, "plant_name");
+  h.plant = root.GetString("plant");
+  h.options = root.GetString("options", kMaxOptionsBytes);
+  if (!ParseUntrustedJson(h.options, root.where() + " attribute 'options'").is_object()) {
+    throw InputError(root.where() + ": attribute 'options' is not a JSON object, but must be one");
+  }
+  h.seed = root.GetUint("seed");
+  const std::int64_t k = root.GetInt("shard_k"), n = root.GetInt("shard_n");
+  if (n < 1 || n > kMaxShards || k < 1 || k > n) {
+    throw InputError(fmt::format("{}: shard {}/{} is not K/N, but must be, with 1 <= K <= N <= {}",
+                                 root.where(), k, n, kMaxShards));
+  }
+  h.shard.k = static_cast<int>(k);
+  h.shard.n = static_cast<int>(n);
   return h;
 }
 
@@ -146,44 +178,125 @@ void WritePart(const H5Group& parts, std::size_t index, const Part& part) {
   }
 }
 
-Part ReadPart(const H5Group& g) {
+Part ReadPartRange(const H5Group& g) {
   Part p;
-  p.key = g.GetString("key");
-  p.kind = PartKindFromString(g.GetString("kind"), g.where());
+  p.key = ShortText(g, "key");
+  p.kind = PartKindFromString(ShortText(g, "kind"), g.where());
   p.from = g.GetInt("from");
   p.to = g.GetInt("to");
   p.total = g.GetInt("total");
-  if (p.from < 0 || p.to < p.from || p.to > p.total) {
-    throw InputError(
-        fmt::format("{}: part [{}, {}) of {} is not a range", g.where(), p.from, p.to, p.total));
+  if (p.total < 1 || p.total > kMaxRangeTotal || p.from < 0 || p.to < p.from || p.to > p.total) {
+    throw InputError(fmt::format("{}: part [{}, {}) of {} is not a range, but must be one with "
+                                 "0 <= from <= to <= total and 1 <= total <= {}",
+                                 g.where(), p.from, p.to, p.total, kMaxRangeTotal));
   }
+  return p;
+}
+
+Part ReadPart(const H5Group& g) {
+  Part p = ReadPartRange(g);
   switch (p.kind) {
     case PartKind::kSimulation:
       p.result = ReadResult(g);
-      if (p.result.trials_from != p.from || p.result.trials_to != p.to) {
-        throw InputError(g.where() + ": the simulation's trial range differs from the part's");
+      if (p.result.trials_from != p.from || p.result.trials_to != p.to ||
+          p.result.trials != p.total) {
+        throw InputError(fmt::format(
+            "{}: the simulation holds trials [{}, {}) of {}, but must hold the part's [{}, {}) of "
+            "{}",
+            g.where(), p.result.trials_from, p.result.trials_to, p.result.trials, p.from, p.to,
+            p.total));
       }
       break;
     case PartKind::kSamples: {
-      p.width = static_cast<int>(g.GetInt("width"));
+      const std::int64_t width = g.GetInt("width");
+      if (width < 1 || width > kMaxListLength) {
+        throw InputError(fmt::format("{}: attribute 'width' is {}, but must be in [1, {}]",
+                                     g.where(), width, kMaxListLength));
+      }
+      p.width = static_cast<int>(width);
       const H5Matrix m = H5Matrix::Open(g, "samples");
       if (m.rows() != p.to - p.from || m.cols() != p.width) {
-        throw InputError(g.where() + ": dataset samples does not match the part's range");
+        throw InputError(fmt::format("{}: dataset 'samples' is {} x {}, but must be {} x {} (the "
+                                     "part's rows x width)",
+                                     g.where(), m.rows(), m.cols(), p.to - p.from, p.width));
       }
+      // The file holds every value (H5Matrix::Open checked its storage), so
+      // this allocation is backed by as many bytes on disk.
       p.samples.resize(static_cast<std::size_t>(m.rows() * p.width));
       for (int c = 0; c < p.width; ++c) {
         const std::vector<double> column = m.ReadColumn(c, 0, m.rows());
         for (std::size_t i = 0; i < column.size(); ++i) {
+          // Every sample range holds norms (checks/expectation_checks.cc, the
+          // control norms of certify): never negative. NaN and +inf are what
+          // a run can produce and what the checks handle as the run does.
+          if (column[i] < 0.0) {
+            throw InputError(fmt::format("{}: samples[{}, {}] is {}, but must be >= 0 (a norm)",
+                                         g.where(), i, c, column[i]));
+          }
           p.samples[i * static_cast<std::size_t>(p.width) + c] = column[i];
         }
       }
       break;
     }
     case PartKind::kWhole:
-      p.whole = g.GetString("result");
+      if (p.from != 0 || p.to != 1 || p.total != 1) {
+        throw InputError(fmt::format("{}: a whole part is [{}, {}) of {}, but must be [0, 1) of 1",
+                                     g.where(), p.from, p.to, p.total));
+      }
+      p.whole = g.GetString("result", kMaxOptionsBytes);
+      WholeResultOf(p, g.where());  // validated now, used later
       break;
   }
   return p;
+}
+
+checks::CheckResult WholeResultOf(const Part& p, const std::string& where) {
+  const nlohmann::json j = ParseUntrustedJson(p.whole, where + " attribute 'result'");
+  checks::CheckResult r;
+  try {
+    r = checks::CheckResultFromJson(j);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: attribute 'result' is not a check result, but must be one "
+                                 "({})",
+                                 where, PrintableText(e.what(), 200)));
+  }
+  const auto fail = [&](const std::string& what, const std::string& value,
+                        const std::string& rule) {
+    throw InputError(fmt::format("{}: the result's {} is {}, but must be {}", where, what,
+                                 PrintableText(value, 80), rule));
+  };
+  const std::size_t hash = p.key.rfind('#');
+  if (hash == std::string::npos || r.claim != p.key.substr(0, hash)) {
+    fail("claim", r.claim, fmt::format("the claim of the part's key '{}'", p.key));
+  }
+  if (r.trials < 0 || r.trials > kMaxRangeTotal) {
+    fail("trials", std::to_string(r.trials), fmt::format("in [0, {}]", kMaxRangeTotal));
+  }
+  if (r.violations < 0 || r.violations > r.trials) {
+    fail("violations", std::to_string(r.violations),
+         fmt::format("in [0, trials = {}]", r.trials));
+  }
+  if (r.violation_trials.size() >
+      std::min<std::size_t>(static_cast<std::size_t>(r.violations), checks::kMaxRecordedViolations)) {
+    fail("violation_trials", fmt::format("a list of {}", r.violation_trials.size()),
+         fmt::format("at most min(violations = {}, {}) long", r.violations,
+                     checks::kMaxRecordedViolations));
+  }
+  for (std::size_t i = 0; i < r.violation_trials.size(); ++i) {
+    const std::int64_t t = r.violation_trials[i];
+    if (t < 0 || t >= r.trials || (i > 0 && t <= r.violation_trials[i - 1])) {
+      fail(fmt::format("violation_trials[{}]", i), std::to_string(t),
+           fmt::format("increasing and in [0, trials = {})", r.trials));
+    }
+  }
+  const auto probability = [&](const char* name, double v) {
+    if (!std::isnan(v) && !(v >= 0.0 && v <= 1.0)) fail(name, fmt::format("{}", v), "in [0, 1] (or none)");
+  };
+  probability("p_fail", r.p_fail);
+  probability("p_pass", r.p_pass);
+  probability("p_fail_holm", r.p_fail_holm);
+  probability("p_pass_holm", r.p_pass_holm);
+  return r;
 }
 
 void SaveShardFile(const std::string& path, const RunHeader& header,
@@ -195,6 +308,31 @@ void SaveShardFile(const std::string& path, const RunHeader& header,
   for (std::size_t i = 0; i < parts.size(); ++i) WritePart(group, i, parts[i]);
 }
 
+std::size_t CountParts(const H5Group& parts) {
+  const std::vector<std::string> names = parts.LinkNames();
+  std::vector<bool> seen(names.size(), false);
+  for (const std::string& name : names) {
+    const int i = ParseInt(name);
+    if (i < 0 || static_cast<std::size_t>(i) >= names.size() || std::to_string(i) != name ||
+        seen[static_cast<std::size_t>(i)]) {
+      throw InputError(fmt::format("{}: link '{}' is there, but the parts must be named 0 to {}",
+                                   parts.where(), PrintableText(name, 40), names.size() - 1));
+    }
+    seen[static_cast<std::size_t>(i)] = true;
+  }
+  return names.size();
+}
+
+void RequirePartOfShard(const Part& p, ShardSpec spec, const std::string& where) {
+  if (p.kind == PartKind::kWhole) return;
+  const auto [from, to] = PartRange(p.total, spec.k, spec.n);
+  if (p.from != from || p.to != to) {
+    throw InputError(fmt::format("{}: part '{}' holds [{}, {}) of {}, but shard {}/{} must hold "
+                                 "[{}, {})",
+                                 where, p.key, p.from, p.to, p.total, spec.k, spec.n, from, to));
+  }
+}
+
 ShardFile LoadShardFile(const std::string& path) {
   const H5File file = H5File::OpenReadOnly(path);
   const H5Group root = file.Root();
@@ -202,8 +340,11 @@ ShardFile LoadShardFile(const std::string& path) {
   out.path = path;
   out.header = ReadRunHeader(root);
   const H5Group parts = PartsGroup(root);
-  for (std::size_t i = 0; parts.Has(std::to_string(i)); ++i) {
-    out.parts.push_back(ReadPart(parts.OpenGroup(std::to_string(i))));
+  const std::size_t count = CountParts(parts);
+  for (std::size_t i = 0; i < count; ++i) {
+    const H5Group g = parts.OpenGroup(std::to_string(i));
+    out.parts.push_back(ReadPart(g));
+    RequirePartOfShard(out.parts.back(), out.header.shard, g.where());
   }
   return out;
 }
@@ -219,6 +360,13 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
                     paths[0], paths[i], what, a.size() > 200 ? a.substr(0, 200) + "..." : a,
                     b.size() > 200 ? b.substr(0, 200) + "..." : b));
   };
+  // N files at least for N shards: checked first (N comes from a file).
+  if (static_cast<std::size_t>(f.shard.n) > headers.size()) {
+    throw InputError(fmt::format("merge: {} is shard {}/{}, but {} shard file{} given: missing "
+                                 "shards (the run has {})",
+                                 paths[0], f.shard.k, f.shard.n, headers.size(),
+                                 headers.size() == 1 ? " is" : "s are", f.shard.n));
+  }
   std::map<int, std::size_t> seen;
   for (std::size_t i = 0; i < headers.size(); ++i) {
     const RunHeader& h = headers[i];

@@ -31,14 +31,24 @@
 #include <vector>
 
 #include "app/shard/hdf5_file.h"
+#include "checks/check.h"
 #include "lib/sim/simulator.h"
 
 namespace boundcheck::shard {
 
+// Limits of what a shard may declare (docs/cluster.md, "What merge checks").
+// The number of shards N of a run.
+inline constexpr int kMaxShards = 65536;
+// The trials (or samples) of one range: the simulator's bound on a stream's
+// steps (lib/sim/philox.h) caps trials x horizon far above this anyway.
+inline constexpr std::int64_t kMaxRangeTotal = std::int64_t{1} << 40;
+// The options (JSON text) of a shard and a check's stored result: 1 MiB.
+inline constexpr std::size_t kMaxOptionsBytes = std::size_t{1} << 20;
+
 struct ShardSpec {
   int k = 1, n = 1;  // the K-th (1-based) of N parts
 };
-// "K/N" with 1 <= K <= N; InputError ("--shard: '3/2' must be K/N with 1 <= K <= N").
+// "K/N" with 1 <= K <= N <= kMaxShards; InputError ("--shard: '3/2' must be K/N with 1 <= K <= N").
 ShardSpec ParseShard(const std::string& text);
 // [total (K-1) / N, total K / N).
 std::pair<std::int64_t, std::int64_t> PartRange(std::int64_t total, int k, int n);
@@ -78,7 +88,22 @@ H5Group PartsGroup(const H5Group& root);
 // Attributes key, kind, from, to, total of a part's group.
 void WritePartAttributes(const H5Group& group, const Part& part);
 void WritePart(const H5Group& parts, std::size_t index, const Part& part);
+// Reads and validates one part completely (InputError naming the group and
+// the attribute or dataset): its range, its data's types and shapes against
+// its attributes, counts against trials, every stored check result.
+// Non-finite simulation data are left to the run's own check (exit 3,
+// sim::RequireFinite), as the unsharded run meets them.
 Part ReadPart(const H5Group& group);
+// The attributes key, kind, from, to, total of a part's group, validated
+// (0 <= from <= to <= total, 1 <= total <= kMaxRangeTotal); no data read.
+Part ReadPartRange(const H5Group& group);
+// The number P of parts in /parts, whose links must be exactly "0" .. "P-1".
+std::size_t CountParts(const H5Group& parts);
+// A split part (simulation, samples) of shard K/N holds PartRange(total, K, N).
+void RequirePartOfShard(const Part& part, ShardSpec spec, const std::string& where);
+// The stored check result of a kWhole part, validated (claim of the key,
+// 0 <= violations <= trials, violation_trials in [0, trials), p-values in [0, 1]).
+checks::CheckResult WholeResultOf(const Part& part, const std::string& where);
 
 struct ShardFile {
   std::string path;
@@ -87,7 +112,9 @@ struct ShardFile {
 };
 void SaveShardFile(const std::string& path, const RunHeader& header,
                    const std::vector<Part>& parts);
-// Header and parts (whole: for check and certify, whose parts are small).
+// Header and parts (whole: for check and certify, whose parts are small), each
+// validated (ReadPart), the parts named 0..P-1, each split part holding the
+// range shard K/N must hold.
 ShardFile LoadShardFile(const std::string& path);
 
 // The shards of one run: equal headers but for shard.k, every K in 1..N

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 
 #include "lib/errors.h"
 #include "lib/sim/quantile.h"
@@ -76,6 +77,58 @@ GridQuantiles QuantilesOfColumns(std::size_t times,
     q.push_back({v[0], v[1]});
   }
   return q;
+}
+
+SimulateShards::SimulateShards(const std::vector<std::string>& paths,
+                               const std::vector<RunHeader>& headers,
+                               const SimulateExpectation& e) {
+  std::optional<NonFinite> first;
+  const sim::Result* first_of = nullptr;
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    files_.push_back(H5File::OpenReadOnly(paths[i]));
+    const H5Group parts = PartsGroup(files_.back().Root());
+    if (CountParts(parts) != 1) {
+      throw InputError(fmt::format("{}: a simulate shard holds {} parts, but must hold one",
+                                   parts.where(), CountParts(parts)));
+    }
+    groups_.push_back(parts.OpenGroup("0"));
+    const H5Group& g = groups_.back();
+    const Part p = ReadPartRange(g);
+    if (p.key != "simulate" || p.kind != PartKind::kSimulation) {
+      throw InputError(fmt::format("{}: the part is '{}', but a simulate shard's must be the "
+                                   "simulation 'simulate'",
+                                   g.where(), p.key));
+    }
+    RequirePartOfShard(p, headers[i].shard, g.where());
+    parts_.push_back(std::make_unique<ResultColumns>(g));
+    const sim::Result& h = parts_.back()->header();
+    if (h.trials != e.trials || h.trials_from != p.from || h.trials_to != p.to ||
+        p.total != e.trials || h.horizon != e.horizon || h.mode != e.mode || h.seed != e.seed ||
+        h.t_grid != e.t_grid || h.n != e.n || h.m != e.m || h.kappa != e.kappa) {
+      throw InputError(fmt::format(
+          "{}: the part holds trials [{}, {}) of {}, horizon {}, seed {}, mode {}, {} grid times, "
+          "n = {}, m = {}, kappa = {}, but its options and plant give {} trials, horizon {}, seed "
+          "{}, mode {}, {} grid times, n = {}, m = {}, kappa = {}",
+          g.where(), h.trials_from, h.trials_to, h.trials, h.horizon, h.seed, sim::ToString(h.mode),
+          h.t_grid.size(), h.n, h.m, h.kappa, e.trials, e.horizon, e.seed, sim::ToString(e.mode),
+          e.t_grid.size(), e.n, e.m, e.kappa));
+    }
+  }
+  // Every file's structure has passed: now every value, once.
+  for (const std::unique_ptr<ResultColumns>& p : parts_) {
+    const std::optional<NonFinite> f = p->CheckValues();
+    if (f && (!first || f->t < first->t || (f->t == first->t && f->trial < first->trial))) {
+      first = f;
+      first_of = &p->header();
+    }
+  }
+  if (first) ThrowNonFinite(*first, *first_of);
+}
+
+MergedSimulation SimulateShards::Merge() const {
+  std::vector<const ResultColumns*> views;
+  for (const std::unique_ptr<ResultColumns>& p : parts_) views.push_back(p.get());
+  return MergeSimulationParts(views);
 }
 
 MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts) {

@@ -14,9 +14,12 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "app/shard/result_h5.h"
+#include "app/shard/shard_file.h"
 #include "lib/problem.h"
 #include "lib/sim/simulator.h"
 
@@ -49,5 +52,35 @@ struct MergedSimulation {
   GridQuantiles quantiles;
 };
 MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts);
+
+// What the run that a set of simulate shards claims to be must have produced,
+// from their options and plant (app/cli/merge_command.cc).
+struct SimulateExpectation {
+  std::int64_t trials = 0, horizon = 0;
+  sim::Mode mode = sim::Mode::kAlgorithm1;
+  std::uint64_t seed = 0;
+  std::vector<std::int64_t> t_grid;
+  int n = 0, m = 0, kappa = 0;
+};
+
+// The simulate shard files of one run (CheckShardSet passed), open, each
+// validated completely before any of it is used: one part "0" of key
+// "simulate" holding the range its K/N must hold, attributes equal to the
+// expectation, datasets of the right types and shapes held in full by the
+// file, every value read once (a negative norm is InputError, exit 2). NaN or
+// inf data throw sim::NonFiniteError (exit 3, as the unsharded run ends), but
+// only once every file has passed everything else.
+class SimulateShards {
+ public:
+  SimulateShards(const std::vector<std::string>& paths, const std::vector<RunHeader>& headers,
+                 const SimulateExpectation& expected);
+  // The merged header and quantiles (MergeSimulationParts).
+  MergedSimulation Merge() const;
+
+ private:
+  std::vector<H5File> files_;
+  std::vector<H5Group> groups_;
+  std::vector<std::unique_ptr<ResultColumns>> parts_;
+};
 
 }  // namespace boundcheck::shard

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/sim/finite_check.h"
 
 namespace boundcheck::shard {
 
@@ -54,12 +55,7 @@ Part WholePart(const std::string& key, const checks::CheckResult& result) {
 }
 
 checks::CheckResult ResultOf(const Part& p) {
-  try {
-    return checks::CheckResultFromJson(nlohmann::json::parse(p.whole));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(
-        fmt::format("merge: the stored result of '{}' is not a check result: {}", p.key, e.what()));
-  }
+  return WholeResultOf(p, fmt::format("merge: the stored result of '{}'", p.key));
 }
 
 // The result a shard that does not own a whole check returns (never reported:
@@ -73,14 +69,15 @@ checks::CheckResult NotHere(const std::string& label, int owner, int n) {
 
 std::pair<std::int64_t, std::int64_t> RequirePart(const std::string& key, std::int64_t total,
                                                   ShardSpec spec) {
-  const auto range = PartRange(total, spec.k, spec.n);
-  if (range.first == range.second) {
+  // One rule for every K: N parts need N trials at least (then no part is
+  // empty). Testing only part K's range refused 1/21 of 20 trials but ran 21/21.
+  if (total < spec.n) {
     throw InputError(fmt::format(
-        "range '{}' has {} trials: too few to split into {} parts (part {} would be empty); use "
-        "fewer parts or more trials",
-        key, total, spec.n, spec.k));
+        "range '{}' has {} trials: too few to split into {} parts (some part would be empty), "
+        "but must have at least N = {}; use fewer parts or more trials",
+        key, total, spec.n, spec.n));
   }
-  return range;
+  return PartRange(total, spec.k, spec.n);
 }
 
 // ---- ShardSplit ----
@@ -142,14 +139,22 @@ sim::Result MergeSplit::Simulate(const std::string& key, const Problem& problem,
   const std::uint64_t seed = options.seed.value_or(problem.simulation.seed);
   const std::vector<std::int64_t> grid =
       sim::MakeGrid(horizon, options.grid_points_per_decade, options.times, "times");
+  bool curves_match = r.violations.size() == options.bounds.size();
+  for (std::size_t c = 0; curves_match && c < r.violations.size(); ++c) {
+    curves_match = r.violations[c].quantity == options.bounds[c].quantity &&
+                   r.violations[c].start == options.bounds[c].start;
+  }
   if (r.trials != total || r.horizon != horizon || r.seed != seed || r.mode != options.mode ||
-      r.t_grid != grid || r.violations.size() != options.bounds.size() ||
-      r.estimation_error.empty() == options.estimation_error) {
+      r.t_grid != grid || !curves_match || r.n != problem.n() || r.m != problem.m() ||
+      r.kappa != problem.kappa || r.estimation_error.empty() == options.estimation_error) {
     throw InputError(fmt::format(
         "merge: range '{}' was simulated with other settings (stored: {} trials, horizon {}, seed "
         "{}; now: {} trials, horizon {}, seed {})",
         k, r.trials, r.horizon, r.seed, total, horizon, seed));
   }
+  // The finiteness check of a run (sim::Simulate ends with it): NaN or inf in
+  // the merged data ends this range as it ends the unsharded one (exit 3).
+  sim::RequireFinite(r);
   return std::move(p.result);
 }
 

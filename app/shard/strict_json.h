@@ -1,0 +1,28 @@
+#pragma once
+// JSON text that boundcheck reads back from files it may not have written
+// itself (../shared/design/trust-boundaries.md, "Reading"): a shard file's
+// options and its checks' results (app/shard/shard_file.h), a report folder's
+// results.json read by `summary` (app/report/summary_input.h).
+//
+// The limits are checked before the parser allocates or recurses: the size (at
+// most max_bytes), the nesting depth (at most kMaxJsonDepth arrays or objects
+// inside each other, counted on the bytes, outside strings, before parsing);
+// then, while parsing, no key may appear twice in one object (nlohmann keeps
+// the last silently) and every number must be finite (1e400 is refused).
+// Every refusal is InputError "<where>: ... is ..., but must be ..." (exit 2).
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+namespace boundcheck::shard {
+
+inline constexpr int kMaxJsonDepth = 64;
+inline constexpr std::size_t kMaxJsonBytes = std::size_t{16} << 20;  // 16 MiB
+
+nlohmann::json ParseUntrustedJson(std::string_view text, const std::string& where,
+                                  std::size_t max_bytes = kMaxJsonBytes);
+
+}  // namespace boundcheck::shard
