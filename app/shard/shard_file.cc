@@ -360,13 +360,6 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
                     paths[0], paths[i], what, a.size() > 200 ? a.substr(0, 200) + "..." : a,
                     b.size() > 200 ? b.substr(0, 200) + "..." : b));
   };
-  // N files at least for N shards: checked first (N comes from a file).
-  if (static_cast<std::size_t>(f.shard.n) > headers.size()) {
-    throw InputError(fmt::format("merge: {} is shard {}/{}, but {} shard file{} given: missing "
-                                 "shards (the run has {})",
-                                 paths[0], f.shard.k, f.shard.n, headers.size(),
-                                 headers.size() == 1 ? " is" : "s are", f.shard.n));
-  }
   std::map<int, std::size_t> seen;
   for (std::size_t i = 0; i < headers.size(); ++i) {
     const RunHeader& h = headers[i];
@@ -390,14 +383,17 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
                                    h.shard.n, paths[it->second], paths[i]));
     }
   }
+  // N <= kMaxShards (ReadRunHeader): the loop is short; the list named is shorter.
   std::vector<std::string> missing;
+  int count = 0;
   for (int k = 1; k <= f.shard.n; ++k) {
-    if (seen.count(k) == 0) missing.push_back(fmt::format("{}/{}", k, f.shard.n));
+    if (seen.count(k) != 0) continue;
+    if (++count <= 20) missing.push_back(fmt::format("{}/{}", k, f.shard.n));
   }
-  if (!missing.empty()) {
+  if (count > 20) missing.push_back(fmt::format("and {} more", count - 20));
+  if (count > 0) {
     throw InputError(fmt::format("merge: missing shard{} {} (the run has {} shards)",
-                                 missing.size() == 1 ? "" : "s", fmt::join(missing, ", "),
-                                 f.shard.n));
+                                 count == 1 ? "" : "s", fmt::join(missing, ", "), f.shard.n));
   }
 }
 
