@@ -121,9 +121,12 @@ std::pair<std::string, double> ParsePerturbation(std::string_view text) {
 }
 
 void RequireSizeScale(const std::string& option, double scale) {
-  if (!(scale > 0.0 && scale <= kMaxSizeScale)) {
-    throw InputError(fmt::format("{} is {}, but must be finite, > 0 and <= {} (the documented "
-                                 "limit of the check budgets, kMaxSizeScale)",
+  if (!(scale > 0.0) || !std::isfinite(scale)) {
+    throw InputError(fmt::format("{} is {}, but must be finite and > 0", option, scale));
+  }
+  if (scale > kMaxSizeScale) {
+    throw InputError(fmt::format("{} is {}, but must be <= {} (the documented limit of the "
+                                 "check budgets, kMaxSizeScale in checks/check.h)",
                                  option, scale, kMaxSizeScale));
   }
 }

@@ -194,8 +194,8 @@ std::pair<std::string, double> ParsePerturbation(std::string_view text);
 // (Simulate refuses statistics over half of the machine's memory, lib/sim/simulator.cc).
 inline constexpr double kMaxSizeScale = 1000.0;
 
-// Throws InputError "<option> is <scale>, but must be finite, > 0 and <= 1000 (the
-// documented limit, checks/check.h kMaxSizeScale)" unless 0 < scale <= kMaxSizeScale.
+// Throws InputError "<option> is <scale>, but must be finite and > 0", or "..., but must
+// be <= 1000 (the documented limit ...)", unless 0 < scale <= kMaxSizeScale.
 void RequireSizeScale(const std::string& option, double scale);
 
 // Throws InputError when alpha is outside (0, 0.5), size_scale is not in

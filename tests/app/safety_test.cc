@@ -433,7 +433,7 @@ TEST_CASE("OutOfRangeAndContradictoryOptionsExitTwoWithTheReason", "[safety][cli
       {"simulate " + p + " --trials 0", "--trials: '0' is not an integer in [1, 2^63 - 1]"},
       {"simulate " + p + " --trials 99999999999999999999", "--trials: '99999999999999999999' is not"},
       {"simulate " + p + " --horizon -4", "--horizon: '-4' is not"},
-      {"simulate " + p + " --threads -1", "--threads: '-1' is not an integer in [0, 2^31 - 1]"},
+      {"simulate " + p + " --threads -1", "--threads: '-1' is not an integer in [0, 1024]"},
       {"simulate " + p + " --threads 4294967297", "--threads: '4294967297' is not"},
       {"certify " + p + out + " --trials 1e12", "--trials: '1e12' is not"},
       {"simulate " + p + " --replay -1", "--replay: '-1' is not"},
