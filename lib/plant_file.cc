@@ -645,7 +645,8 @@ std::string NumberRangeProblem(std::string_view token) {
     negative = t[0] == '-';
     t.remove_prefix(1);
   }
-  if (t.empty() || std::isdigit(static_cast<unsigned char>(t[0])) == 0) return "";  // inf, nan, words
+  // inf, nan (the reader says "finite") and words (toml++ says what they are)
+  if (t.empty() || std::isdigit(static_cast<unsigned char>(t[0])) == 0) return "";
   constexpr std::uint64_t kMaxU64 = std::numeric_limits<std::uint64_t>::max();
   constexpr std::uint64_t kMaxI64 = std::numeric_limits<std::int64_t>::max();
   if (t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'o' || t[1] == 'b')) {

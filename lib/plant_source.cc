@@ -57,7 +57,9 @@ class JsonPlantSax final : public nlohmann::json_sax<nlohmann::json> {
 
   toml::table Take() { return std::move(root_); }
 
-  bool null() override { FailKey(source_, ValueKey(), "null", "a value (leave the key out instead)"); }
+  bool null() override {
+    FailKey(source_, ValueKey(), "null", "a value (leave the key out instead)");
+  }
   bool boolean(bool v) override { return Insert(toml::value<bool>(v)); }
   bool number_integer(number_integer_t v) override {
     return Insert(toml::value<std::int64_t>(static_cast<std::int64_t>(v)));
@@ -79,7 +81,7 @@ class JsonPlantSax final : public nlohmann::json_sax<nlohmann::json> {
   }
   bool start_object(std::size_t) override {
     if (open_.empty()) {
-      open_.push_back(Open{&root_, ""});
+      open_.push_back(Open{&root_, "", ""});
       return true;
     }
     return Push(toml::table{});
@@ -172,7 +174,7 @@ class JsonPlantSax final : public nlohmann::json_sax<nlohmann::json> {
     const std::string key = ValueKey();
     if (depth > kMaxPlantNesting) FailTooDeep(source_, key, depth);
     toml::node* node = InsertNode(std::forward<Container>(c));
-    open_.push_back(Open{node, key});
+    open_.push_back(Open{node, key, ""});
     return true;
   }
 
@@ -220,8 +222,12 @@ template <typename Insert>
 void InsertValue(const nlohmann::ordered_json& v, const std::string& key, const std::string& source,
                  int depth, Insert&& insert) {
   switch (v.type()) {
-    case nlohmann::ordered_json::value_t::object: insert(ToTomlTable(v, key, source, depth)); return;
-    case nlohmann::ordered_json::value_t::array: insert(ToTomlArray(v, key, source, depth)); return;
+    case nlohmann::ordered_json::value_t::object:
+      insert(ToTomlTable(v, key, source, depth));
+      return;
+    case nlohmann::ordered_json::value_t::array:
+      insert(ToTomlArray(v, key, source, depth));
+      return;
     case nlohmann::ordered_json::value_t::string: insert(v.get<std::string>()); return;
     case nlohmann::ordered_json::value_t::boolean: insert(v.get<bool>()); return;
     case nlohmann::ordered_json::value_t::number_integer: insert(v.get<std::int64_t>()); return;
@@ -553,7 +559,10 @@ std::string TomlString(std::string_view text) {
       // Non-ASCII: the code point of one well-formed UTF-8 sequence as \uXXXX or
       // \UXXXXXXXX, so that the file is ASCII; a byte of no such sequence (which
       // no TOML or JSON reader lets through) as U+FFFD.
-      const int length = u >= 0xF0 && u <= 0xF4 ? 4 : u >= 0xE0 && u <= 0xEF ? 3 : u >= 0xC2 && u < 0xE0 ? 2 : 0;
+      const int length = u >= 0xF0 && u <= 0xF4   ? 4
+                         : u >= 0xE0 && u <= 0xEF ? 3
+                         : u >= 0xC2 && u < 0xE0  ? 2
+                                                  : 0;
       char32_t code = length == 4 ? u & 0x07u : length == 3 ? u & 0x0Fu : u & 0x1Fu;
       bool ok = length > 0 && i + static_cast<std::size_t>(length) <= text.size();
       for (int k = 1; ok && k < length; ++k) {
@@ -625,7 +634,18 @@ PlantSource ReadPlantSource(const std::string& path, const std::vector<std::stri
   ApplyOverrides(root, overrides, path);
   PlantSource s{Validate(root, path, overrides), ""};
   s.problem.source_path = path;
-  s.toml_text = (!json && overrides.empty()) ? text : TomlText(root, path, overrides);
+  if (json || !overrides.empty()) {
+    s.toml_text = TomlText(root, path, overrides);
+  } else if (root.contains("name")) {
+    s.toml_text = text;  // byte for byte
+  } else {
+    // The name came from the file name, which the copy beside a report does not
+    // have: it leads the copy (a top-level key before any table, after a BOM), so
+    // that the copy read back is the plant that ran, name included.
+    const std::size_t bom = text.size() - WithoutByteOrderMark(text).size();
+    s.toml_text = text.substr(0, bom) + "name = " + TomlString(s.problem.name) + "\n" +
+                  text.substr(bom);
+  }
   return s;
 }
 

@@ -13,10 +13,19 @@
 // JSON null is no plant-file value: "<file>: key 'bmsb.p' is null, but must be
 // a value (leave the key out instead)". Malformed JSON:
 //   "<file>: malformed JSON at line L, column C: <reason>".
+// The JSON reader is nlohmann's SAX parser, which does not recurse, building the
+// TOML table event by event with the limits of lib/plant_file.h checked first:
+// nesting at most kMaxPlantNesting, no key twice in an object ("<file>: key
+// 'controller.u_max' is given twice, ..."), no number beyond a double (1e400,
+// 1e-400: "<file>: key '...' is 1e400, but must be 0 or of magnitude in ...").
 //
 // An override "TABLE.KEY=VALUE" sets one key (creating its tables) before
-// validation. VALUE is a TOML value (2.5, 3, true, "gaussian", [[1, 0], [0, 1]]);
-// a bare word that is no TOML value is a string (law=gaussian). A bad override:
+// validation. VALUE is one TOML value (2.5, 3, true, "gaussian", [[1, 0], [0, 1]],
+// {delta = 0.05}) on one line: a control character or a comment is refused ("--set
+// '...': the value '...' is text with ..., but must be one TOML value ..."). A bare
+// word that is no TOML value is a string (law=gaussian). An inline table merges
+// into the table key by key (bound={delta = 0.05} keeps bound.epsilon). A key set
+// twice, or a table and a key inside it, is refused. A bad override:
 //   "--set 'controller.u_max': must be TABLE.KEY=VALUE ...".
 
 #include <string>
@@ -33,8 +42,10 @@ namespace boundcheck {
 struct PlantSource {
   Problem problem;  // problem.overrides: the --set assignments applied, in order
   // The plant file as used, as TOML: the file byte for byte when it is TOML and
-  // no override applies; otherwise the validated table written out as TOML,
-  // after a comment naming the file and the overrides.
+  // no override applies (after a `name = "..."` line when it has no name, which
+  // it took from the file name); otherwise the validated table written out as
+  // TOML, after a comment naming the file and the overrides. Read back, it is the
+  // same plant, every number to the bit.
   std::string toml_text;
 };
 

@@ -449,6 +449,22 @@ def test_the_report_plant_toml_reads_back_to_the_plant_that_ran(tmp_path):
         assert as_used["bound"]["constants"] == {"c_T": 10.000000000000002}
 
 
+@pytest.mark.parametrize("fmt", ["toml", "json"])
+def test_a_plant_named_by_its_file_reads_back_with_that_name(tmp_path, fmt):
+    """Without a name key the plant's name is the file's stem: plant.toml must keep it."""
+    if fmt == "toml":
+        write(tmp_path, "odd-name.toml", replace_once(SMALL_PLANT, 'name = "small"\n', ""))
+    else:
+        d = json.loads(SMALL_JSON)
+        del d["name"]
+        write(tmp_path, "odd-name.json", json.dumps(d))
+    out = tmp_path / "report"
+    expect(run("certify", "odd-name." + fmt, *FAST, "--out", out, cwd=tmp_path), OK)
+    back = bounds_json(str(out / "plant.toml"))
+    assert back["name"] == "odd-name"
+    assert back == bounds_json("odd-name." + fmt, cwd=tmp_path)
+
+
 def test_every_example_plant_reads_back_from_its_json_twin(tmp_path):
     if tomllib is None:
         pytest.skip("tomllib needs Python 3.11")

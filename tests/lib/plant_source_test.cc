@@ -329,6 +329,18 @@ TEST_CASE("AKeySetTwiceOnOneCommandLineIsRefused", "[plant-file][set]") {
   CHECK_NOTHROW(RequireDistinctOverrideKeys({"bound.delta=0.1,0.2", "bound.epsilon=0.3"}));
 }
 
+TEST_CASE("APlantFileWithoutANameIsKeptWithItsNameFirst", "[plant-file][set]") {
+  testing::TempDir dir;
+  std::string text = testing::Slurp(kExample);
+  text.replace(text.find("name = \"example\"\n"), 17, "");
+  testing::WriteFile(dir / "my-plant.toml", "\xEF\xBB\xBF" + text);
+  const PlantSource s = ReadPlantSource((dir / "my-plant.toml").string());
+  CHECK(s.problem.name == "my-plant");
+  CHECK(s.toml_text == "\xEF\xBB\xBFname = \"my-plant\"\n" + text);
+  const Problem back = ParsePlantToml(s.toml_text, "plant.toml");  // the copy's own name
+  CheckSame(back, s.problem);
+}
+
 TEST_CASE("TomlStringsAreAsciiAndReadBack", "[plant-file][set]") {
   CHECK(TomlString("a\"b\\c\n\x01") == "\"a\\\"b\\\\c\\u000A\\u0001\"");
   CHECK(TomlString("\xCE\xA3\xF0\x9F\x98\x80") == "\"\\u03A3\\U0001F600\"");
