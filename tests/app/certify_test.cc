@@ -304,19 +304,21 @@ TEST_CASE("AFailedRunLeavesTheExistingReportIntact", "[certify][cli]") {
 }
 
 TEST_CASE("AFigureThatCannotBeMadeIsReportedNotSkipped", "[certify][cli]") {
+  // A figure gnuplot could not draw is a failed write (issue 26, class 11;
+  // docs/report.md "Outputs"): exit 2 naming the figure and gnuplot's status,
+  // no report committed, nothing CERTIFIED.
   TempDir tmp;
   WriteFile(tmp / "small.toml", kPlant);
   const fs::path out = tmp / "report";
   const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + " --no-checks",
                         "BOUNDCHECK_GNUPLOT=/bin/false");
   INFO(r.out << r.err);
-  REQUIRE(r.rc == 0);  // figures are part of the report, not of the verdict
-  CHECK(r.out.find("figure fig-state-norm not made: gnuplot ('/bin/false') failed") != std::string::npos);
-  const std::string md = Slurp(out / "report.md");
-  CHECK(md.find("**Figure `fig-state-norm.svg` could not be made:** gnuplot ('/bin/false') failed "
-                "with exit status 1") != std::string::npos);
-  const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
-  for (const auto& f : j["figures"]) CHECK(f["ok"] == false);
+  REQUIRE(r.rc == 2);
+  CHECK(r.err.find("figure fig-subsampled-state could not be made (gnuplot ('/bin/false') failed "
+                   "with exit status 1)") != std::string::npos);
+  CHECK(r.out.find("CERTIFIED") == std::string::npos);
+  CHECK(!fs::exists(out));
+  CHECK(Leftovers(out).empty());
 }
 
 TEST_CASE("ReportFiguresRenderWithTheirSeriesTitles", "[certify][cli]") {

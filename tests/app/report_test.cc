@@ -152,7 +152,11 @@ TEST_CASE("DrawSvgReportsWhyAFigureCannotBeMade", "[report][figure]") {
     const FigureResult r = DrawSvg(f, (tmp / "fig.svg").string());
     CHECK(!r.ok);
     CHECK(r.error.find("gnuplot ('/nonexistent/gnuplot') failed with exit status 127") == 0);
-    CHECK(!fs::exists(tmp / "fig.svg"));  // a stale figure does not pass for a new one
+    // Nothing is renamed into place: the file of that name is left as it was,
+    // and no temporary file stays (app/report/output_file.h).
+    CHECK(Slurp(tmp / "fig.svg") == "stale");
+    CHECK(!fs::exists(tmp / "fig.dat"));
+    CHECK(!fs::exists(tmp / "fig.gp"));
   }
   SECTION("no drawable point") {
     f.log_y = true;
