@@ -15,10 +15,15 @@
 // e.g. "plant.toml: key 'controller.excitation' is 2.5, but must be
 // < controller.u_max = 2.48"; array entries are named 'plant.A[1][0]'
 // (0-based, row first); unknown keys name the nearest known key
-// ("... (did you mean 'u_max'?)"). Whole-file problems read
-//   "<file>: cannot read the plant file: <reason>",
+// ("... (did you mean 'u_max'?)"); a number no double or 64-bit integer holds
+// reads "<file>: key 'controller.u_max' is 1e400, but must be 0 or of magnitude
+// in [1e-100, 1e+100] (...)". Whole-file problems read
+//   "<file>: cannot read the plant file: <reason>" (it does not exist, it is a
+//     directory, it is not a regular file, it has N bytes, but a plant file has
+//     at most kMaxPlantFileBytes, ...),
 //   "<file>: the plant file is empty, but must have the tables ...",
-//   "<file>: malformed TOML at line L, column C: <toml++ description>".
+//   "<file>: malformed TOML at line L, column C: <toml++ description>" (also:
+//     "the nesting ... is N deep, but must be at most 64 deep").
 //
 // Domain checks only: the theorem's assumptions (assump:reachable's ||A|| <= 1
 // and kappa-step reachability, assump:large-sat-level, ...) are not checked
