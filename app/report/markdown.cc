@@ -136,7 +136,8 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   MarkdownOut out;
   out.Line(fmt::format("# boundcheck certificate: {}", MarkdownText(d.problem.name)));
   out.Line();
-  out.Line(fmt::format("**{}** (exit code {})", VerdictLine(d), ExitCodeOf(d)));
+  // The verdict line names check labels, which a merged shard carries: plain text.
+  out.Line(fmt::format("**{}** (exit code {})", MarkdownText(VerdictLine(d)), ExitCodeOf(d)));
   out.Line();
   for (const Section& s : ReportSections()) {
     if (s.run_specific) out.Line(kRunSectionBegin);
