@@ -79,7 +79,7 @@ class Inspector(html.parser.HTMLParser):
             self.row = None
 
 
-def check_html(text, folder, where, standalone=False):
+def check_html(text, folder, where):
     """Fails on any injected element or attribute of an HTML page of `folder`."""
     p = Inspector()
     p.feed(text)
@@ -89,8 +89,6 @@ def check_html(text, folder, where, standalone=False):
             with open(os.path.join(folder, name), "rb") as f:
                 figures[name] = f.read()
     for tag, attrs in p.elements:
-        if standalone and tag in ("meta", "style", "title", "html", "head", "body"):
-            pass
         assert tag not in BAD_TAGS, f"{where}: injected <{tag} {attrs}>"
         for k, v in attrs.items():
             assert not k.startswith("on"), f"{where}: injected attribute {k}={v!r} on <{tag}>"
@@ -169,7 +167,7 @@ def check_report(folder, html=False):
         page = os.path.join(folder, "report.html")
         assert os.path.exists(page), "certify --html wrote no report.html"
         with open(page, encoding="utf-8") as f:
-            check_html(f.read(), folder, page, standalone=True)
+            check_html(f.read(), folder, page)
 
 
 def check_svg(path):
@@ -349,3 +347,33 @@ def test_summary_texts_and_folder_names_reach_no_document(tmp_path, small_plant)
     with open(out / "report.md", encoding="utf-8") as f:
         md = f.read()
     assert "\n# heading" not in md and "\n[x]:" not in md
+
+
+@pytest.mark.parametrize("name", ["<script>", "a b", "x`y", "a\nb", "[a](javascript:x)"])
+def test_summary_figure_name_that_is_no_safe_name_is_refused(tmp_path, small_plant, name):
+    # The NAME names the SVG and reaches the figure script: letters, digits, '.', '_', '-'.
+    expect(run("certify", small_plant, "--out", tmp_path / "r", *FAST), OK)
+    r = run("summary", "--out", tmp_path / "s", "--figure", f"{name}|t|{tmp_path / 'r'}")
+    expect(r, BAD_INPUT)
+    assert not (tmp_path / "s").exists()
+
+
+def test_summary_of_a_forged_results_json_renders_its_texts_inert(tmp_path, small_plant):
+    # A report folder written by someone else: its results.json texts (check labels and
+    # verdicts of the paper findings, assumption ids, the mode) are text from outside.
+    expect(run("certify", small_plant, "--out", tmp_path / "r", *FAST), OK)
+    path = tmp_path / "r" / "results.json"
+    results = json.loads(path.read_text())
+    results["status"]["paper_findings"] = [{"claim": ALL_HOSTILE, "verdict": ALL_HOSTILE}]
+    for a in results["bounds"]["assumptions"]:
+        a["id"] = ALL_HOSTILE
+        a["holds"] = False
+    path.write_text(json.dumps(results))
+    out = tmp_path / "s"
+    r = run("summary", "--out", out, "--figure", f"fig-a|t|{tmp_path / 'r'}")
+    assert not r.signalled, r
+    if r.returncode == BAD_INPUT:  # refused by the summary's reader: nothing written
+        assert not out.exists()
+        return
+    expect(r, OK)
+    check_markdown(str(out / "report.md"), str(out))
