@@ -778,6 +778,10 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
           content += s;
           content += text[++i];
           ++column;
+          if (text[i] == '\n') {  // a line-ending backslash of a multi-line string
+            ++line;
+            column = 0;
+          }
           continue;
         }
         if (s == c && (!multi || (at(i + 1, c) && at(i + 2, c)))) {
