@@ -277,14 +277,16 @@ FILE_NAMES = [
 ]
 
 
+@pytest.mark.parametrize("sets", [["simulation.seed=3"], []], ids=["with --set", "verbatim"])
 @pytest.mark.parametrize("file_name", FILE_NAMES)
-def test_plant_file_name_with_a_newline_injects_nothing(tmp_path, file_name):
+def test_plant_file_name_with_a_newline_injects_nothing(tmp_path, file_name, sets):
     # --set makes boundcheck write plant.toml itself (with the header comment naming the
     # file and the --set); a newline there ended the comment and injected a table.
+    # Without --set the file is copied, with the name it took from the file name.
     plant = tmp_path / file_name
     plant.write_text(no_name_plant())
-    sets = ["simulation.seed=3"]
-    r = run("certify", plant, "--set", sets[0], "--out", tmp_path / "r", *FAST, *html_flag())
+    set_args = [a for s in sets for a in ("--set", s)]
+    r = run("certify", plant, *set_args, "--out", tmp_path / "r", *FAST, *html_flag())
     expect(r, OK)
     folder = str(tmp_path / "r")
     check_report(folder, html=bool(html_flag()))
