@@ -317,7 +317,7 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
   header.options = ArgsJson(a, problem, header.seed).dump();
   header.shard = shard::ParseShard(a.shard);
   shard::ShardSplit split(header.shard);
-  ExecuteChecks(a, ctx, problem, &split);
+  const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
   {
     report::AtomicFile file(a.save, plan.Replaces(a.save));
     shard::SaveShardFile(file.path().string(), header, split.parts());
@@ -327,7 +327,9 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
                            "`boundcheck merge` the {} shard files for the verdicts\n",
                            header.shard.k, header.shard.n, problem.name, split.parts().size(),
                            a.save, SecondsSince(start), header.shard.n);
-  return kExitOk;
+  // A check that failed numerically here makes this part exit 3, as the unsharded run
+  // would (its result is in the shard file: the merge exits 3 too).
+  return checks::NumericalFailures(run.results).empty() ? kExitOk : kExitNumerical;
 }
 
 }  // namespace

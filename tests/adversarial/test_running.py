@@ -180,12 +180,15 @@ def test_a_refuted_claim_outranks_a_numerical_failure(small_plant):
 @pytest.mark.parametrize("command", ["check", "certify"])
 def test_numerical_failure_in_shards_exits_3_from_merge(command, small_plant, tmp_path):
     extra = ["--claims", FAST_CLAIM, "--scale", "0.1", "--threads", "1"]
-    shards = []
+    shards, codes = [], []
     for k in (1, 2):
         save = tmp_path / f"part{k}.h5"
-        expect(run(command, small_plant, *extra, "--shard", f"{k}/2", "--save", save,
-                   env=hooked()), OK)
+        r = run(command, small_plant, *extra, "--shard", f"{k}/2", "--save", save, env=hooked())
+        assert not r.signalled and r.returncode in (OK, NUMERICAL), r
+        codes.append(r.returncode)
         shards.append(save)
+    if command == "check":  # the part that ran the check exits 3, as the unsharded run
+        assert NUMERICAL in codes
     out = tmp_path / "merged"
     args = ["merge", *shards] + (["--out", out] if command == "certify" else [])
     expect(run(*args), NUMERICAL)
