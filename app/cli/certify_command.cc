@@ -173,16 +173,9 @@ int CertifyInto(const Problem& problem, std::string plant_text, const report::Ce
   // A figure whose files could not be written (gnuplot missing, failing or
   // killed, an incomplete SVG) is a failed write: no report is committed (the
   // staging folder goes, the old report stays) and nothing says CERTIFIED.
-  for (const report::FigureOutcome& f : figures) {
-    if (f.failed) {
-      progress.Done();
-      throw InputError(fmt::format("certify: figure {} could not be made ({}); no report was "
-                                   "written to '{}'",
-                                   f.name, f.error, target.string()));
-    }
-  }
-  staged.Commit();
   progress.Done();
+  report::RequireFiguresMade(figures, target);
+  staged.Commit();
   return Finish(data, figures, target, html_error);
 }
 
@@ -310,8 +303,7 @@ std::string CommandLineAsTyped() {
   std::string s;
   for (std::size_t i = 0; i < words.size(); ++i) {
     const std::string& w = i == 0 ? std::string("boundcheck") : words[i];
-    const bool plain = !w.empty() && w.find_first_of(" \t'\"$`\\*?;&|<>()") == std::string::npos;
-    s += (i ? " " : "") + (plain ? w : "'" + w + "'");
+    s += (i ? " " : "") + report::ShellWord(w);  // escape.h: a quote or newline kept right
   }
   return s;
 }

@@ -8,6 +8,7 @@
 #include "app/report/figure.h"
 #include "app/report/format.h"
 #include "bounds/quantities.h"
+#include "lib/errors.h"
 
 namespace boundcheck::report {
 
@@ -195,6 +196,16 @@ std::vector<FigureOutcome> DrawReportFigures(const CertifyData& d, const fs::pat
     draw("fig-control-norm", f, s ? skip : "no simulation");
   }
   return out;
+}
+
+void RequireFiguresMade(const std::vector<FigureOutcome>& figures, const fs::path& target) {
+  for (const FigureOutcome& f : figures) {
+    if (f.failed) {
+      throw InputError(fmt::format("certify: figure {} could not be made ({}); no report was "
+                                   "written to '{}'",
+                                   f.name, f.error, target.string()));
+    }
+  }
 }
 
 }  // namespace boundcheck::report

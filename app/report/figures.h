@@ -31,4 +31,9 @@ struct FigureOutcome {
 std::vector<FigureOutcome> DrawReportFigures(const CertifyData& data,
                                              const std::filesystem::path& folder);
 
+// Throws InputError (exit 2) naming the first figure that failed (FigureOutcome::failed):
+// a report with such a figure is not committed into `target` (issue 26, class 11).
+void RequireFiguresMade(const std::vector<FigureOutcome>& figures,
+                        const std::filesystem::path& target);
+
 }  // namespace boundcheck::report

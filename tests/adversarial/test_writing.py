@@ -392,3 +392,20 @@ def test_mpi_dump_is_written_by_rank_0_alone(small_plant, tmp_path):
                      "estimation_error"):  # NaN at t = 0
             assert numpy.array_equal(a[name][()], b[name][()], equal_nan=True), name
         assert a.attrs["trials_from"] == 0 and a.attrs["trials_to"] == 8
+
+
+def test_python_certify_with_a_failing_gnuplot_writes_no_report(small_plant, tmp_path):
+    """The module's certify follows the same rule as the command (figures.h)."""
+    fake = fake_gnuplot(tmp_path / "fakebin", SVG_OF_SCRIPT + "printf '<svg' > \"$out\"\nexit 0\n")
+    code = ("import sys, boundcheck\n"
+            "try:\n"
+            f"    boundcheck.certify({str(small_plant)!r}, {str(tmp_path / 'rep')!r}, no_checks=True, threads=1)\n"
+            "except boundcheck.InputError:\n"
+            "    sys.exit(2)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, BOUNDCHECK_GNUPLOT=str(fake)))
+    if "No module named 'boundcheck'" in p.stderr:
+        pytest.skip("the Python module is not built")
+    assert p.returncode == BAD_INPUT, p.stderr
+    assert not (tmp_path / "rep").exists()
+    assert temporaries(tmp_path) == []
