@@ -633,12 +633,14 @@ void ReadName(const Reader& r, const Table& root, const std::string& source_name
 // with a nonzero mantissa (1e-400, which strtod rounds to 0 and would silently
 // become 0) breaks the plant-file rule of Reader::Number; an integer beyond 64
 // bits breaks the rule of a TOML integer.
-std::string NumberRangeProblem(std::string_view token) {
-  const std::string integer_rule =
+std::string_view NumberRangeProblem(std::string_view token) {
+  constexpr std::string_view integer_rule =
       "an integer in [-9223372036854775808, 9223372036854775807] (64 bits)";
-  const std::string float_rule = fmt::format(
-      "0 or of magnitude in [{}, {}] (it is beyond the range of a double; docs/plant-file.md)",
-      Num(kMinMagnitude), Num(kMaxMagnitude));
+  // Reader::Number's rule (kMinMagnitude, kMaxMagnitude), which such a number breaks.
+  constexpr std::string_view float_rule =
+      "0 or of magnitude in [1e-100, 1e+100] (it is beyond the range of a double; "
+      "docs/plant-file.md)";
+  static_assert(kMinMagnitude == 1e-100 && kMaxMagnitude == 1e100, "float_rule names them");
   std::string_view t = token;
   bool negative = false;
   if (!t.empty() && (t[0] == '+' || t[0] == '-')) {
@@ -735,10 +737,16 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
     for (const std::string& n : names) path += (path.empty() ? "" : ".") + n;
     return path;
   };
+  // The value read is an element of the innermost array (its path is made only
+  // when needed: a row can have millions of entries).
+  bool in_element = false;
   const auto element = [&]() {
-    Frame& f = stack.back();
-    value_path = fmt::format("{}[{}]", f.path, f.index);
-    value_depth = f.depth;
+    value_depth = stack.back().depth;
+    in_element = true;
+  };
+  const auto path_of_value = [&]() {
+    if (!in_element || stack.empty() || stack.back().inline_table) return value_path;
+    return fmt::format("{}[{}]", stack.back().path, stack.back().index);
   };
   for (std::size_t i = 0; i < text.size(); ++i, ++column) {
     const char c = text[i];
@@ -828,6 +836,7 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
         parts.push_back(part);
         const auto [base, depth] = key_base();
         value_path = join(base, parts);
+        in_element = false;
         value_depth = depth + static_cast<int>(parts.size());
         too_deep(value_depth);
         key_mode = false;
@@ -836,6 +845,8 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
       } else if (c == '}' && !stack.empty() && stack.back().inline_table) {
         stack.pop_back();  // {} or a trailing ',': toml++ judges
         key_mode = false;
+        in_element = !stack.empty() && !stack.back().inline_table;
+        if (in_element) value_depth = stack.back().depth;
       } else if (c != ' ' && c != '\t' && c != '\r') {
         part += c;
       }
@@ -844,10 +855,10 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
     // A value.
     if (c == '[') {
       too_deep(value_depth + 1);
-      stack.push_back(Frame{false, value_depth + 1, value_path});
+      stack.push_back(Frame{false, value_depth + 1, path_of_value()});
       element();
     } else if (c == '{') {
-      stack.push_back(Frame{true, value_depth, value_path});
+      stack.push_back(Frame{true, value_depth, path_of_value()});
       key_mode = true;
       parts.clear();
       part.clear();
@@ -861,17 +872,22 @@ bool RequireTomlWithinLimits(std::string_view text, const std::string& source_na
         element();
       }
     } else if (c == ']' || c == '}') {
-      if (!stack.empty() && stack.back().inline_table == (c == '}')) stack.pop_back();
+      if (!stack.empty() && stack.back().inline_table == (c == '}')) {
+        stack.pop_back();
+        in_element = !stack.empty() && !stack.back().inline_table;
+        if (in_element) value_depth = stack.back().depth;
+      }
     } else if (c != ' ' && c != '\t' && c != '\r') {
       std::size_t end = i + 1;
       while (end < text.size() && std::string_view(" \t\r\n,[]{}#=\"'").find(text[end]) ==
                                       std::string_view::npos)
         ++end;
       const std::string_view token = text.substr(i, end - i);
-      const std::string problem = NumberRangeProblem(token);
+      const std::string_view problem = NumberRangeProblem(token);
       if (!problem.empty())
         throw InputError(fmt::format("{}: key '{}' is {}, but must be {}", source_name,
-                                     PrintableText(value_path), PrintableText(token, 40), problem));
+                                     PrintableText(path_of_value()), PrintableText(token, 40),
+                                     problem));
       column += end - i - 1;
       i = end - 1;
     }
