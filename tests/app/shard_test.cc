@@ -3,8 +3,12 @@
 // the tests compare whole outputs, not a few numbers.
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,6 +18,8 @@
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
 #include "app/shard/simulate_run.h"
+#include "app/shard/strict_json.h"
+#include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
 #include "lib/sim/example_plants.h"
 #include "lib/sim/quantile.h"
@@ -310,6 +316,144 @@ TEST_CASE("ProgressLinesArePlainTextWithAnEtaOffATerminal", "[shard][cli]") {
   CHECK(r.err.find("\033") == std::string::npos);
   // Without the variable a short run shows nothing (the first line comes after 2 s).
   CHECK(RunBoundcheck("simulate --example plant1 --trials 8 --horizon 50").err.empty());
+}
+
+
+// ---- Reading untrusted shards (issue 26; docs/cluster.md, "What merge checks") ----
+
+TEST_CASE("ForgedAttributesAreCheckedBeforeTheyAreRead", "[shard][reading]") {
+  TempDir tmp;
+  const std::string path = (tmp / "a.h5").string();
+  {
+    const shard::H5File file = shard::H5File::Create(path);
+    const shard::H5Group root = file.Root();
+    // An array of 50 strings where one string is expected (it overwrote the stack).
+    {
+      const hsize_t dims[1] = {50};
+      shard::H5Id type(H5Tcopy(H5T_C_S1));
+      H5Tset_size(type.get(), H5T_VARIABLE);
+      shard::H5Id space(H5Screate_simple(1, dims, nullptr));
+      shard::H5Id attr(H5Acreate2(root.id(), "strings", type.get(), space.get(), H5P_DEFAULT,
+                                  H5P_DEFAULT));
+      std::vector<const char*> values(50, "a string");
+      REQUIRE(H5Awrite(attr.get(), type.get(), values.data()) >= 0);
+    }
+    root.SetInt("int", 5);
+    root.SetInt("negative", -1);
+    root.SetUint("huge", std::numeric_limits<std::uint64_t>::max());
+    root.SetString("text", "x");
+    root.SetDouble("half", 0.5);
+    const std::vector<std::int64_t> list = {1, 2, 3};
+    root.SetInts("list", list);
+    root.CreateGroup("group");
+    REQUIRE(H5Lcreate_soft("/group", root.id(), "soft", H5P_DEFAULT, H5P_DEFAULT) >= 0);
+    // 2^30 rows declared, nothing written: the file stays small.
+    (void)shard::H5Matrix::Create(root, "declared", std::int64_t{1} << 30, 19);
+    const shard::H5Matrix written = shard::H5Matrix::Create(root, "written", 3, 2);
+    const std::vector<double> column = {1.0, 2.0, 3.0};
+    written.WriteColumn(0, 0, std::span<const double>(column));
+    written.WriteColumn(1, 0, std::span<const double>(column));
+  }
+  CHECK(fs::file_size(path) < (std::uintmax_t{1} << 20));
+  const shard::H5File file = shard::H5File::OpenReadOnly(path);
+  const shard::H5Group root = file.Root();
+  using boundcheck::InputError;
+  CHECK_THROWS_AS(root.GetString("strings"), InputError);
+  CHECK_THROWS_AS(root.GetString("int"), InputError);
+  CHECK_THROWS_AS(root.GetInt("text"), InputError);
+  CHECK_THROWS_AS(root.GetInt("half"), InputError);      // no silent truncation
+  CHECK_THROWS_AS(root.GetUint("negative"), InputError);  // no silent clipping
+  CHECK_THROWS_AS(root.GetInt("huge"), InputError);
+  CHECK_THROWS_AS(root.GetInt("list"), InputError);
+  CHECK_THROWS_AS(root.GetInts("list", 2), InputError);
+  CHECK_THROWS_AS(root.GetString("missing"), InputError);
+  CHECK(root.GetInts("list") == std::vector<std::int64_t>{1, 2, 3});
+  CHECK(root.GetDouble("int") == 5.0);
+  CHECK(root.GetString("text", 1) == "x");
+  CHECK_THROWS_AS(root.GetString("text", 0), InputError);
+  CHECK_THROWS_AS(root.OpenGroup("soft"), InputError);  // links are never followed
+  CHECK_THROWS_AS(root.LinkNames(), InputError);
+  CHECK_THROWS_AS(root.OpenGroup("written"), InputError);  // a dataset is no group
+  CHECK_THROWS_AS(shard::H5Matrix::Open(root, "declared"), InputError);
+  CHECK_THROWS_AS(shard::H5Matrix::Open(root, "written", shard::H5Matrix::Type::kInt64),
+                  InputError);
+  const shard::H5Matrix m = shard::H5Matrix::Open(root, "written");
+  CHECK(m.rows() == 3);
+  CHECK(m.cols() == 2);
+  CHECK(m.ReadColumn(1, 0, 3) == std::vector<double>{1.0, 2.0, 3.0});
+}
+
+TEST_CASE("OnlyRegularFilesAreOpenedAsShards", "[shard][reading]") {
+  TempDir tmp;
+  const fs::path fifo = tmp / "fifo.h5";
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THROWS_AS(shard::H5File::OpenReadOnly(fifo.string()), boundcheck::InputError);  // no block
+  CHECK_THROWS_AS(shard::H5File::OpenReadOnly(tmp.path().string()), boundcheck::InputError);
+  CHECK_THROWS_AS(shard::H5File::OpenReadOnly((tmp / "none.h5").string()), boundcheck::InputError);
+  CHECK_THROWS_AS(shard::LoadShardFile("/dev/null"), boundcheck::InputError);
+}
+
+TEST_CASE("UntrustedJsonIsLimitedBeforeItIsParsed", "[shard][reading]") {
+  using boundcheck::InputError;
+  CHECK(shard::ParseUntrustedJson(R"({"a": [1, 2.5, "x"], "b": {"a": 1}})", "t")["b"]["a"] == 1);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": 1, "a": 1})", "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": {"b": 1, "b": 2}})", "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": 1e400})", "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": NaN})", "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson("[1, 2", "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson("[1, 2]", "t", 3), InputError);
+  const auto nested = [](int depth) {
+    return std::string(static_cast<std::size_t>(depth), '[') +
+           std::string(static_cast<std::size_t>(depth), ']');
+  };
+  CHECK_NOTHROW(shard::ParseUntrustedJson(nested(shard::kMaxJsonDepth), "t"));
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(nested(shard::kMaxJsonDepth + 1), "t"), InputError);
+  CHECK_THROWS_AS(shard::ParseUntrustedJson(nested(50000), "t"), InputError);
+  // Brackets inside strings do not count.
+  CHECK_NOTHROW(shard::ParseUntrustedJson("[\"" + nested(100) + "\\\"[[\"]", "t"));
+}
+
+TEST_CASE("OneRuleForEveryKOfASplit", "[shard][reading]") {
+  // 21 parts of 20 trials: refused for every K (21/21 ran while 1/21 was refused).
+  for (int k : {1, 11, 21}) {
+    INFO(k);
+    CHECK_THROWS_AS(shard::RequirePart("simulate", 20, {k, 21}), boundcheck::InputError);
+  }
+  for (int k = 1; k <= 20; ++k) {
+    const auto [a, b] = shard::RequirePart("simulate", 20, {k, 20});
+    CHECK(b - a == 1);
+  }
+  CHECK_THROWS_AS(shard::ParseShard("1/100000"), boundcheck::InputError);
+  CHECK(shard::ParseShard("1/65536").n == 65536);
+}
+
+TEST_CASE("AStoredCheckResultMustBeOneThatARunWrites", "[shard][reading]") {
+  shard::Part p;
+  p.key = "lemma:sat-func-bound#0";
+  p.kind = shard::PartKind::kWhole;
+  p.from = 0;
+  p.to = p.total = 1;
+  nlohmann::json r = {{"claim", "lemma:sat-func-bound"}, {"verdict", "PASS"}, {"bound", 4.0},
+                      {"observed", 4.0}, {"trials", 10}, {"violations", 0},
+                      {"interval", {4.0, 4.0}}, {"slack", 1.0},
+                      {"violation_trials", nlohmann::json::array()}};
+  p.whole = r.dump();
+  CHECK(shard::WholeResultOf(p, "t").trials == 10);
+  const auto refused = [&](const char* key, const nlohmann::json& value) {
+    nlohmann::json bad = r;
+    bad[key] = value;
+    shard::Part q = p;
+    q.whole = bad.dump();
+    INFO(key << " = " << value.dump());
+    CHECK_THROWS_AS(shard::WholeResultOf(q, "t"), boundcheck::InputError);
+  };
+  refused("violations", 1000);  // 1000 violations in 10 trials
+  refused("violations", -1);
+  refused("trials", -5);
+  refused("violation_trials", {3});  // more recorded than counted
+  refused("claim", "lemma:control-error");
+  refused("p_fail", 2.0);
+  refused("verdict", 7);
 }
 
 }  // namespace
