@@ -289,7 +289,7 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
 // A refuted claim outranks a numerical failure (it is a finding whatever else failed),
 // and an incomplete run outranks an inapplicable theorem (it was not fully examined).
 // Exceptions that reach the command boundary map by type (InputError 2,
-// NumericalError and every other exception 3; lib/errors.h ExitCodeOfException).
+// NumericalError and every other exception 3; cli::ExitCodeOfException, app/cli/options.h).
 int ExitCodeOf(std::span<const CheckResult> results, bool theorem_applies = true);
 // The claims among `results` whose checks ended in a numerical failure.
 std::vector<std::string> NumericalFailures(std::span<const CheckResult> results);

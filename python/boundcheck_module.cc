@@ -10,9 +10,9 @@
 // inside one check: CheckResult::numerical_failure) boundcheck.NumericalError (an
 // ArithmeticError). Counts are checked before any work: trials and horizon >= 1,
 // threads in [0, 1024] (lib/parallel.h), scale in (0, 1000] (checks/check.h).
-// Long calls release the GIL; Ctrl-C is seen within about 0.1 s of simulation (the engine's progress callback re-acquires the GIL and
-// asks Python for pending signals; a pending KeyboardInterrupt stops the run),
-// and between two checks.
+// Long calls release the GIL; Ctrl-C is seen within about 0.1 s of simulation
+// (the engine's progress callback re-acquires the GIL and asks Python for pending
+// signals; a pending KeyboardInterrupt stops the run), and between two checks.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -297,7 +297,8 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
     else if (key == "threads") o.threads = Arg<int>(value, where, "an int");
     else if (key == "scale") o.scale = Arg<double>(value, where, "a float");
     else if (key == "alpha") o.alpha = Arg<double>(value, where, "a float");
-    else if (key == "claims") o.claims = Arg<std::vector<std::string>>(value, where, "a list of str");
+    else if (key == "claims")
+      o.claims = Arg<std::vector<std::string>>(value, where, "a list of str");
     else if (key == "perturb") o.perturb = PerturbList(py::reinterpret_borrow<py::object>(value));
     else if (key == "no_checks") o.no_checks = Arg<bool>(value, where, "a bool");
     else if (key == "uncontrolled") o.uncontrolled = Arg<bool>(value, where, "a bool");

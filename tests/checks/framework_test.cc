@@ -386,7 +386,9 @@ TEST_CASE("ParallelForCarriesAWorkersExceptionAfterJoiningEveryRange", "[checks]
   }
   // Ranges are contiguous and depend on (count, threads) only.
   std::vector<std::pair<std::int64_t, std::int64_t>> ranges(3);
-  ParallelFor(10, 3, [&](std::int64_t b, std::int64_t e) { ranges[static_cast<std::size_t>(b == 0 ? 0 : b == 3 ? 1 : 2)] = {b, e}; });
+  ParallelFor(10, 3, [&](std::int64_t b, std::int64_t e) {
+    ranges[static_cast<std::size_t>(b == 0 ? 0 : b == 3 ? 1 : 2)] = {b, e};
+  });
   CHECK(ranges == std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 3}, {3, 6}, {6, 10}});
   // Any exception type, also one that is not a boundcheck error.
   CHECK_THROWS_AS(ParallelFor(100, 4, [](std::int64_t b, std::int64_t) {
@@ -406,11 +408,13 @@ TEST_CASE("BlockMapAndClosedLoopRefuseANonSymmetricSigmaWAsSimulateDoes", "[chec
   o.horizon = 10;
   CHECK_THROWS_AS(sim::Simulate(p, o), InputError);
   CHECK_THROWS_AS(RequireSymmetricPositiveDefinite("test", "M", p.Sigma_W), InputError);
-  const Eigen::MatrixXd L = RequireSymmetricPositiveDefinite("test", "M", sim::Plant1Problem().Sigma_W);
-  CHECK((L * L.transpose()).isApprox(sim::Plant1Problem().Sigma_W));
+  const Eigen::MatrixXd sigma = sim::Plant1Problem().Sigma_W;
+  const Eigen::MatrixXd L = RequireSymmetricPositiveDefinite("test", "M", sigma);
+  CHECK((L * L.transpose()).isApprox(sigma));
 }
 
-TEST_CASE("SimulateRefusesStatisticsBeyondTheMemoryLimitBeforeAllocating", "[checks][sim][limits]") {
+TEST_CASE("SimulateRefusesStatisticsBeyondTheMemoryLimitBeforeAllocating",
+          "[checks][sim][limits]") {
   const Problem p = sim::Plant1Problem();
   sim::Options o;
   o.trials = std::int64_t{1} << 50;  // petabytes of statistics
