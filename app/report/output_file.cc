@@ -149,6 +149,17 @@ void OutputPlan::Check() {
       if (!fs::is_directory(parent, ec) || ::access(parent.c_str(), W_OK | X_OK) != 0)
         refuse(fmt::format("be in a writable folder ('{}' is not one)", parent.string()));
     }
+    // Nothing is written inside a folder this run reads (a summary's report
+    // folders): it would change that input, or make it the user's folder.
+    {
+      fs::path existing = target.parent_path();
+      while (!existing.empty() && !fs::exists(existing, ec) && existing != existing.parent_path())
+        existing = existing.parent_path();
+      for (const fs::path& input : inputs_) {
+        if (fs::is_directory(input, ec) && IsWithin(existing, input))
+          refuse(fmt::format("not be inside '{}', a folder this run reads", input.string()));
+      }
+    }
     for (std::size_t k = 0; k < resolved.size(); ++k) {
       const Output& other = outputs_[k];
       const bool same = resolved[k] == target || SameFile(resolved[k], target);

@@ -9,7 +9,8 @@
 //    (InputError, exit 2, naming the path and the option) when an output
 //    - is an input of the same run, compared by filesystem identity
 //      (st_dev + st_ino: a hard link, a symbolic link or another spelling of
-//      an input is the input), or a folder that holds an input;
+//      an input is the input), a folder that holds an input, or an output
+//      inside a folder the run reads;
 //    - names the same file as another output of the run;
 //    - exists and boundcheck did not make it, unless the option's --force
 //      was given (a file: a recogniser of the caller says whether a previous

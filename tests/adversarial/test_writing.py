@@ -277,6 +277,8 @@ def test_summary_out_naming_one_of_its_inputs_keeps_that_report(small_plant, tmp
                "--figure", f"g|T|{tmp_path / 'r1'}"), OK)  # inputs by a link are fine
     expect(run("summary", "--out", tmp_path / "alias", "--figure", f"f|T|{tmp_path / 'r1'}"),
            BAD_INPUT)
+    for inside in (tmp_path / "r1" / "sub", tmp_path / "alias" / "new" / "sub"):
+        expect(run("summary", "--out", inside, "--figure", f"f|T|{tmp_path / 'r1'}"), BAD_INPUT)
     after = digest_tree(tmp_path)
     for k in ("r1", "r2"):
         assert {p: d for p, d in after.items() if p.startswith(k)} == \
