@@ -549,9 +549,12 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
     const Eigen::MatrixXd gbar = DeadbeatGain(inst.A_bar, inst.B_bar, model.kappa);
     lines.push_back(fmt::format("{}: z = {}, |z| = {:.6g}; Y = e^{{|Z_tau| - |z|}}", inst.name,
                                 Describe(inst.z), shift));
+    // A --shard K/N run gets its own part's rows only (checks/trial_split.h): N of
+    // them in any other run. Reading N rows of a part read past its end (SIGSEGV).
+    const std::int64_t rows = static_cast<std::int64_t>(norms.size()) / T;
     for (int tau = 1; tau <= T; ++tau) {
-      std::vector<double> y(static_cast<std::size_t>(N));
-      for (std::int64_t i = 0; i < N; ++i) {
+      std::vector<double> y(static_cast<std::size_t>(rows));
+      for (std::int64_t i = 0; i < rows; ++i) {
         y[static_cast<std::size_t>(i)] =
             std::exp(norms[static_cast<std::size_t>(i * T + tau - 1)] - shift);
       }

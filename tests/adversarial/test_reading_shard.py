@@ -525,3 +525,12 @@ def test_summary_input_that_is_a_fifo_is_refused_without_hanging(report, tmp_pat
     (folder / "results.json").unlink()
     os.mkfifo(folder / "results.json")
     summary(tmp_path, folder, BAD_INPUT)
+
+
+# ---- a shard run reads only its own part (class 3: a check read past its part) ----
+
+def test_a_shard_of_the_multi_step_drift_check_runs(tmp_path, small_plant):
+    """eqn:deterministic-param-bounds read N rows of a part that holds N/64: SIGSEGV."""
+    expect(run("check", small_plant, "--claims", "eqn:deterministic-param-bounds", "--scale", "0.2",
+               "--threads", 1, "--shard", "1/64", "--save", tmp_path / "s.h5", cwd=tmp_path,
+               timeout=60), OK)
