@@ -94,11 +94,11 @@ void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
     out.Line(fmt::format(
         "| BMSB (assump:bmsb) | k = {}, p = {}, Γ_sb = {} ({}) |", *q.bmsb_k,
         FormatNumber(*q.bmsb_p), FormatMatrix(*q.Gamma_sb),
-        q.bmsb_source != "given"
-            ? q.bmsb_source + ", " + bmsb_ref
-            : (q.bmsb_at_given && q.bmsb_at_given->covers_given
-                   ? "given in the plant file; proven by the certificate, " + bmsb_ref
-                   : "given in the plant file, not proven; the certificate: " + bmsb_ref)));
+        Cell(q.bmsb_source != "given"
+                 ? q.bmsb_source + ", " + bmsb_ref
+                 : (q.bmsb_at_given && q.bmsb_at_given->covers_given
+                        ? "given in the plant file; proven by the certificate, " + bmsb_ref
+                        : "given in the plant file, not proven; the certificate: " + bmsb_ref))));
   } else {
     out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", Cell(q.bmsb_source)));
   }

@@ -133,7 +133,7 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
   const Closest closest = ClosestToFailing(q);
   if (closest.assumption) {
     out.Line(fmt::format("| the assumption closest to failing | {} ({}): margin {} = {:.3g} % {} |",
-                         closest.assumption->id, Cell(closest.assumption->title),
+                         Cell(closest.assumption->id), Cell(closest.assumption->title),
                          FormatNumber(*closest.assumption->margin), 100.0 * closest.relative,
                          closest.threshold));
   }
