@@ -16,8 +16,9 @@ namespace boundcheck::cli {
 
 // check_command.cc: the check table (or JSON) of the shards' run; its exit code.
 int MergeCheckShards(std::vector<shard::ShardFile> files, bool json);
-// certify_command.cc: the report folder of the shards' run into `out` ("":
-// the folder the run would have used); its exit code.
+// certify_command.cc: the report folder of the shards' run into `out` (required:
+// the folder recorded in a shard is never written; InputError when empty); its
+// exit code.
 int MergeCertifyShards(std::vector<shard::ShardFile> files, const std::string& out);
 
 // The options the shards' `command` run recorded (RunHeader::options), as JSON;

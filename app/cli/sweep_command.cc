@@ -300,10 +300,11 @@ int RunSweep(const SweepArgs& a) {
     plan.AddFile(std::filesystem::path(svg).replace_extension(".gp"), "--out (its .gp)", a.force,
                  report::FigureFilesMadeByBoundcheck);
     plan.Check();
-    for (const char* ext : {".svg", ".dat", ".gp"})
-      replace_figure = replace_figure || plan.Replaces(ext == std::string(".svg")
-                                                           ? svg
-                                                           : std::filesystem::path(svg).replace_extension(ext));
+    for (const char* ext : {".svg", ".dat", ".gp"}) {
+      std::filesystem::path file = svg;
+      if (file.extension() != ext) file.replace_extension(ext);
+      replace_figure = replace_figure || plan.Replaces(file);
+    }
   }
   // The first point alone (for --quantities' names), then the rest in parallel.
   std::vector<PointResult> results(points);
