@@ -104,6 +104,86 @@ int MergeSimulate(const std::vector<std::string>& paths,
   return kExitOk;
 }
 
+// The options the merge of `command` reads (check_command.cc, certify_command.cc,
+// simulate_command.cc), of the types their writers give them: a forged type is
+// bad input naming the file and the key, not a library exception (issue 26,
+// class 10). Keys read with a default may be absent.
+void ValidateShardOptions(const shard::RunHeader& h, const std::string& file) {
+  const nlohmann::json o = ShardOptions(h, h.command);
+  enum class T { kString, kBool, kNumber, kInteger, kUnsigned, kStrings, kIntegers };
+  struct Key {
+    const char* name;
+    T type;
+    bool required, null_ok;
+  };
+  const auto is = [](const nlohmann::json& v, T t) {
+    const auto all = [&v](auto pred) {
+      return v.is_array() && v.size() <= static_cast<std::size_t>(shard::kMaxListLength) &&
+             std::all_of(v.begin(), v.end(), pred);
+    };
+    switch (t) {
+      case T::kString:
+        return v.is_string();
+      case T::kBool:
+        return v.is_boolean();
+      case T::kNumber:
+        return v.is_number();
+      case T::kInteger:
+        return v.is_number_integer();
+      case T::kUnsigned:
+        return v.is_number_unsigned() || (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+      case T::kStrings:
+        return all([](const nlohmann::json& e) { return e.is_string(); });
+      case T::kIntegers:
+        return all([](const nlohmann::json& e) { return e.is_number_integer(); });
+    }
+    return false;
+  };
+  static const char* const kTypeText[] = {"a string",          "true or false",
+                                          "a number",          "an integer",
+                                          "an integer >= 0",   "a list of strings",
+                                          "a list of integers"};
+  std::vector<Key> keys = {{"source", T::kString, false, false},
+                           {"overrides", T::kStrings, false, false}};
+  if (h.command == "simulate") {
+    keys.insert(keys.end(), {{"example", T::kString, false, false},
+                             {"mode", T::kString, true, false},
+                             {"trials", T::kInteger, true, false},
+                             {"horizon", T::kInteger, true, false},
+                             {"times", T::kIntegers, true, false},
+                             {"points_per_decade", T::kInteger, true, false}});
+  } else if (h.command == "check") {
+    keys.insert(keys.end(), {{"claims", T::kStrings, false, false},
+                             {"alpha", T::kNumber, false, false},
+                             {"perturb", T::kStrings, false, false},
+                             {"notes", T::kBool, false, false},
+                             {"seed", T::kUnsigned, false, false},
+                             {"scale", T::kNumber, false, false}});
+  } else if (h.command == "certify") {
+    keys.insert(keys.end(), {{"out", T::kString, false, false},
+                             {"html", T::kBool, false, false},
+                             {"trials", T::kInteger, true, true},
+                             {"horizon", T::kInteger, true, true},
+                             {"seed", T::kUnsigned, true, true},
+                             {"scale", T::kNumber, true, false},
+                             {"alpha", T::kNumber, true, false},
+                             {"claims", T::kStrings, true, false},
+                             {"perturb", T::kStrings, true, false},
+                             {"no_checks", T::kBool, true, false},
+                             {"uncontrolled", T::kBool, true, false},
+                             {"deterministic", T::kBool, true, false}});
+  }
+  for (const Key& k : keys) {
+    const bool present = o.contains(k.name);
+    if (!present && !k.required) continue;
+    const nlohmann::json* v = present ? &o.at(k.name) : nullptr;
+    if (v != nullptr && ((k.null_ok && v->is_null()) || is(*v, k.type))) continue;
+    throw InputError(fmt::format("{}: option '{}' of the shard is {}, but must be {}{}", file,
+                                 k.name, v ? PrintableText(v->dump(), 60) : "missing",
+                                 kTypeText[static_cast<int>(k.type)], k.null_ok ? " or null" : ""));
+  }
+}
+
 int RunMerge(const MergeArgs& a) {
   if (a.files.empty()) throw InputError("merge: no shard files given");
   std::vector<shard::RunHeader> headers;
@@ -112,6 +192,7 @@ int RunMerge(const MergeArgs& a) {
     headers.push_back(shard::ReadRunHeader(file.Root()));
   }
   shard::CheckShardSet(a.files, headers);
+  ValidateShardOptions(headers.front(), a.files.front());  // equal in every file
   const std::string& command = headers.front().command;
   if (command != "certify" && !a.out.empty()) {
     throw InputError(

@@ -173,6 +173,23 @@ def test_options_with_a_duplicate_key_are_refused(shards, tmp_path):
     merge(tmp_path, a, b, code=BAD_INPUT)
 
 
+@pytest.mark.parametrize("cmd,key,value", [("check", "claims", 5), ("check", "alpha", "x"),
+                                           ("certify", "source", [1]),
+                                           ("certify", "trials", "10"),
+                                           ("simulate", "example", 3),
+                                           ("simulate", "overrides", [1])])
+def test_options_of_another_type_are_refused(shards, tmp_path, cmd, key, value):
+    """A forged option type was a library exception's text and exit 3 (class 10)."""
+    def change(f):
+        options = json.loads(f.attrs["options"])
+        options[key] = value
+        f.attrs["options"] = json.dumps(options)
+    a = forge(tmp_path, shards[(cmd, 1)], "a.h5", change)
+    b = forge(tmp_path, shards[(cmd, 2)], "b.h5", change)
+    merge(tmp_path, a, b, code=BAD_INPUT,
+          extra=["--out", tmp_path / "merged"] if cmd == "certify" else [])
+
+
 def test_dataset_of_strings_where_numbers_are_expected_is_refused(shards, tmp_path):
     def change(f):
         g = part(f)
