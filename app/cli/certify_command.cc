@@ -163,7 +163,8 @@ int CertifyInto(const Problem& problem, std::string plant_text, const report::Ce
   if (before_writing) before_writing();
   if (!write) {
     progress.Done();
-    return kExitOk;
+    // A shard part in which a check failed numerically exits 3, as the unsharded run.
+    return report::ExitCodeOf(data) == kExitNumerical ? kExitNumerical : kExitOk;
   }
   progress.Phase("figures and report");
   report::StagedDirectory staged(target);
@@ -238,7 +239,7 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
     shard::ShardSplit split(header.shard);
     report::CertifyOptions options = a.options;
     options.split = &split;
-    GuardPlantCommand(a.plant_path, replay, [&] {
+    const int rc = GuardPlantCommand(a.plant_path, replay, [&] {
       return CertifyInto(problem, std::move(plant_text), options, target, false);
     });
     {
@@ -250,7 +251,7 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
                              "merge` the {} shard files for the report\n",
                              header.shard.k, header.shard.n, problem.name, split.parts().size(),
                              a.save, header.shard.n);
-    return kExitOk;
+    return rc;
   }
   if (exchange == nullptr) {
     return GuardPlantCommand(a.plant_path, replay, [&] {

@@ -388,21 +388,28 @@ Result Simulate(const Problem& problem, const Options& options) {
       throw cannot_start();
     }
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
+    const auto report = [&](double fraction) {
+      try {
+        options.progress(fraction);
+      } catch (...) {
+        progress_error = std::current_exception();
+        stop.store(true);
+      }
+    };
+    bool reported = false;
     std::unique_lock<std::mutex> lock(done_mutex);
     while (finished < threads) {
       done.wait_for(lock, std::chrono::milliseconds(100));
       if (stop.load()) continue;
       lock.unlock();
-      try {
-        options.progress(std::min(1.0, static_cast<double>(steps.load()) / total));
-      } catch (...) {
-        progress_error = std::current_exception();
-        stop.store(true);
-      }
+      report(std::min(1.0, static_cast<double>(steps.load()) / total));
+      reported = true;
       lock.lock();
     }
     lock.unlock();
     first.join();
+    // A run that ended before the first look still reports once (its end).
+    if (!reported && !stop.load()) report(1.0);
   } else {
     work(0);
   }

@@ -187,8 +187,7 @@ def test_numerical_failure_in_shards_exits_3_from_merge(command, small_plant, tm
         assert not r.signalled and r.returncode in (OK, NUMERICAL), r
         codes.append(r.returncode)
         shards.append(save)
-    if command == "check":  # the part that ran the check exits 3, as the unsharded run
-        assert NUMERICAL in codes
+    assert NUMERICAL in codes  # the part that ran the check exits 3, as the unsharded run
     out = tmp_path / "merged"
     args = ["merge", *shards] + (["--out", out] if command == "certify" else [])
     expect(run(*args), NUMERICAL)
