@@ -120,6 +120,10 @@ nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key, int d
     nlohmann::ordered_json out = nlohmann::ordered_json::object();
     for (const auto& [k, value] : v.cast<py::dict>()) {
       const std::string name = py::str(k);
+      // Keys that read the same (1 and "1") would be last-wins (issue 26, class 8).
+      if (out.contains(name))
+        throw InputError("plant: key '" + (key.empty() ? name : key + "." + name) +
+                         "' is given twice, but must be given once");
       out[name] = ToJson(value, key.empty() ? name : key + "." + name, depth + 1);
     }
     return out;

@@ -113,6 +113,26 @@ def test_a_python_dict_nested_deep_raises_not_crashes(tmp_path, shape):
     assert p.returncode == 2, p.stderr[-2000:]
 
 
+def test_a_python_dict_with_keys_that_read_the_same_raises(tmp_path):
+    try:
+        import boundcheck  # noqa: F401
+    except ImportError:
+        pytest.skip("the Python module is not built")
+    code = ("import boundcheck, json\n"
+            f"d = json.loads({SMALL_JSON!r})\n"
+            "class Key:\n"
+            "    def __str__(self):\n"
+            "        return 'delta'\n"
+            "d['bound'][Key()] = 0.9  # reads as a second 'delta'\n"
+            "try:\n"
+            "    boundcheck.load_plant(d)\n"
+            "except ValueError:\n"
+            "    raise SystemExit(2)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       timeout=60)
+    assert p.returncode == 2, p.stderr[-2000:]
+
+
 def test_json_duplicate_key_is_refused(tmp_path):
     text = replace_once(SMALL_JSON, '"u_max": 2.48', '"u_max": 2.48, "u_max": 3.0')
     write(tmp_path, "dup.json", text)
