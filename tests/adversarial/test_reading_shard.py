@@ -133,8 +133,8 @@ def test_valid_shards_of_each_command_merge(shards, tmp_path):
 def test_string_attribute_forged_as_an_array_is_refused(shards, tmp_path, cmd, where, name):
     def change(f):
         obj = f if where == "root" else part(f)
-        if name not in obj.attrs:
-            pytest.skip(f"no attribute {name} in this shard's first part")
+        if name not in obj.attrs:  # a check shard's first part is whole: its simulation's
+            obj = parts_of_kind(f, "simulation")[0]
         set_string_array(obj, name)
     bad = forge(tmp_path, shards[(cmd, 1)], "bad.h5", change)
     merge(tmp_path, bad, shards[(cmd, 2)], code=BAD_INPUT)
@@ -258,16 +258,15 @@ def test_negative_norms_are_refused(shards, tmp_path):
 
 def test_first_violation_outside_the_horizon_is_refused(shards, tmp_path):
     def change(f):
-        sims = [g for g in parts_of_kind(f, "simulation") if "first_violation" in g]
-        if not sims:
-            pytest.skip("no bound curve in these shards")
-        ds = sims[0]["first_violation"]
-        a = ds[...]
-        a[0, 0] = 10 ** 12
-        ds[...] = a
-    bad = forge(tmp_path, shards[("certify", 1)], "bad.h5", change)
-    merge(tmp_path, bad, shards[("certify", 2)], code=BAD_INPUT,
-          extra=["--out", tmp_path / "merged"])
+        g = part(f)  # a bound curve added to the simulate part, violated at t = 10^12
+        rows = g["max_abs_u"].shape[0]
+        g.attrs["curve_names"] = '["b"]'
+        g.attrs["curve_quantities"] = '["state_norm"]'
+        del g.attrs["curve_starts"]
+        g.attrs["curve_starts"] = np.array([1], dtype=np.int64)
+        g.create_dataset("first_violation", data=np.full((rows, 1), 10**12, dtype=np.int64))
+    bad = forge(tmp_path, shards[("simulate", 1)], "bad.h5", change)
+    merge(tmp_path, bad, shards[("simulate", 2)], code=BAD_INPUT)
 
 
 # ---- class 7: sizes checked against the options, the other shards and the file ----
