@@ -113,7 +113,14 @@ nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key, int d
                      std::to_string(kMaxPlantNesting) + " deep (docs/plant-file.md, \"Limits\")");
   if (v.is_none()) return nullptr;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
-  if (py::isinstance<py::int_>(v)) return v.cast<std::int64_t>();
+  if (py::isinstance<py::int_>(v)) {
+    try {
+      return v.cast<std::int64_t>();
+    } catch (const py::cast_error&) {  // beyond int64: pybind11 said "RuntimeError: Unable to cast"
+      throw InputError("plant: key '" + key + "' is " + std::string(py::str(v)).substr(0, 40) +
+                       ", but must be an integer in [-2^63, 2^63 - 1]");
+    }
+  }
   if (py::isinstance<py::float_>(v)) return v.cast<double>();
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
   if (py::isinstance<py::dict>(v)) {

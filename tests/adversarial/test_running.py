@@ -267,6 +267,14 @@ def test_python_wrong_types_raise_type_or_value_error(call, small_plant, tmp_pat
     assert name != "builtins.RuntimeError"
 
 
+def test_python_an_integer_beyond_int64_in_a_plant_dict_is_an_input_error(small_plant):
+    # It was "RuntimeError: Unable to cast Python instance to C++ type".
+    call = ("import tomllib; d = tomllib.load(open(plant, 'rb')); "
+            "d['simulation']['trials'] = 10**30; boundcheck.load_plant(d)")
+    name, mro = raised("exec(" + repr(call) + ")", small_plant)
+    assert name == "boundcheck.InputError" and "ValueError" in mro, (name, mro)
+
+
 def test_python_numerical_failure_in_a_check_raises_numerical_error(small_plant, monkeypatch):
     monkeypatch.setenv(HOOK, FAST_CLAIM)
     name, mro = raised("boundcheck.check(plant, claims=['lemma:sat-func-bound'], scale=0.1)",
