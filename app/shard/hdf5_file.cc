@@ -178,7 +178,8 @@ template <typename T>
 T GetInteger(const H5Group& g, const std::string& name) {
   const OpenedAttribute a = OpenAttribute(g, name);
   const char* rule = std::is_signed_v<T> ? "a scalar integer" : "a scalar integer >= 0";
-  if (H5Tget_class(a.type.get()) != H5T_INTEGER || !IsOneValue(a.space.get())) {
+  if (H5Tget_class(a.type.get()) != H5T_INTEGER || H5Tget_size(a.type.get()) > 8 ||
+      !IsOneValue(a.space.get())) {
     Refuse(a.what, Describe(a.type.get(), a.space.get()), rule);
   }
   const bool file_signed = H5Tget_sign(a.type.get()) != H5T_SGN_NONE;
