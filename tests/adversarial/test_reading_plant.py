@@ -286,7 +286,7 @@ def test_a_fifo_is_refused_without_hanging(tmp_path):
     assert os.listdir(tmp_path) == ["plant.json"]
 
 
-@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/stdin"])
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/null"])
 def test_a_device_is_refused(tmp_path, device):
     if not os.path.exists(device):
         pytest.skip(device + " is absent")
