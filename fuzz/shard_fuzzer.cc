@@ -288,7 +288,7 @@ H5Id PickSpace(FuzzedDataProvider& in, bool allow_huge, std::vector<hsize_t>* di
 // Fills n elements of `type` with fuzzed bytes/values and writes them with `write`.
 template <typename Write>
 void WriteValues(FuzzedDataProvider& in, hid_t type, std::size_t n, Write write) {
-  n = std::min<std::size_t>(n, 4096);
+  if (n > 4096) return;  // the element stays unwritten (the write takes all n elements)
   const H5T_class_t c = H5Tget_class(type);
   if (c == H5T_STRING && H5Tis_variable_str(type) > 0) {
     std::vector<std::string> texts(n);
