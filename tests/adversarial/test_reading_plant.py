@@ -147,8 +147,9 @@ def test_json_duplicate_table_is_refused(tmp_path):
 
 @pytest.mark.parametrize("number", ["1e400", "-1e400", "1e-400", "0.1e-330"])
 def test_json_number_beyond_a_double_is_bad_input(tmp_path, number):
-    # u_max: overflow was exit 3 with a library text; an entry of A: underflow read as 0.
-    text = replace_once(SMALL_JSON, "-0.5657, 0.5657", "-0.5657, " + number)
+    # u_max: overflow was exit 3 with a library text; B[1][0] (0 in the plant): underflow
+    # was read as 0 and the plant accepted.
+    text = replace_once(SMALL_JSON, "[[0.5], [0.0]]", "[[0.5], [" + number + "]]")
     write(tmp_path, "p.json", text)
     bad("p.json", cwd=tmp_path)
     write(tmp_path, "q.json", replace_once(SMALL_JSON, '"u_max": 2.48', '"u_max": ' + number))
