@@ -1,39 +1,65 @@
 #!/usr/bin/env bash
 # The clang build under AddressSanitizer and UndefinedBehaviorSanitizer (-O1,
-# fuzz/CMakeLists.txt): the libFuzzer target fuzz/plant_fuzzer.cc over the
-# plant-file reader and the bounds, and the Catch2 tests of the same code
-# (test_sanitized_lib: tests/lib/ without the simulator's; test_sanitized_bounds:
-# tests/bounds/).
-# Default: build, then fuzz for a bounded time seeded with reports/plants/. Exits
-# non-zero on a finding (the crashing input is kept in BUILD_DIR/findings/) or when
-# clang or libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
-# Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS]]   (default build-fuzz, 60)
+# fuzz/CMakeLists.txt): the libFuzzer targets, one per reader (plant_fuzzer: the
+# plant-file reader and the bounds; json_plant_fuzzer: the JSON plant reader;
+# set_fuzzer: --set; shard_fuzzer: the shard-file reader), and the Catch2 tests of
+# every layer on the same instrumented code (test_sanitized_lib: tests/lib/ without
+# the simulator's; test_sanitized_sim: tests/lib/sim_*; test_sanitized_bounds,
+# test_sanitized_checks, test_sanitized_app: tests/app/, which runs the sanitized
+# `boundcheck` of the same build). The simulator dispatches to its run-time-sized and
+# general kernels only there (BOUNDCHECK_FIXED_KERNELS=0, lib/sim/kernel_dispatch.h).
+# Default: build, then fuzz plant_fuzzer for a bounded time. Exits non-zero on a
+# finding (the crashing input is kept in BUILD_DIR/findings/FUZZER/) or when clang or
+# libFuzzer is missing: a fuzz run that cannot run fails, it never skips.
+# Usage: bash scripts/fuzz.sh [BUILD_DIR [SECONDS [FUZZER|all]]]
+#        (default build-fuzz, 60, plant_fuzzer; all: each fuzzer SECONDS in turn)
 #        FUZZ_SEED=N bash scripts/fuzz.sh ...   libFuzzer's seed (default: from the commit)
 #        bash scripts/fuzz.sh --build-only [BUILD_DIR]   configure and build, run nothing
 #        (scripts/test.sh builds this way beside the main build)
-#        bash scripts/fuzz.sh --tests [BUILD_DIR [lib|bounds|all]]   build, then run the
-#        sanitized Catch2 tests of those layers (default lib; ctest runs lib and bounds
-#        as two tests); any sanitizer report or failed assertion fails
+#        bash scripts/fuzz.sh --tests [BUILD_DIR [lib|sim|bounds|checks|app|all]]
+#        build, then run the sanitized Catch2 tests of those layers (default lib; ctest
+#        runs each layer as a test of its own); any sanitizer report, in the test
+#        program or in a `boundcheck` it runs, or a failed assertion fails
 #        FUZZ_NO_BUILD=1 bash scripts/fuzz.sh ...   use the build as it is (ctest: the
-#        build is its own test, so the fuzz run and the tests do not build at once)
+#        build is its own test, so the fuzz runs and the tests do not build at once)
+# Seeds: fuzz/corpus/NAME/ (FUZZER without _fuzzer: plant, json_plant, set, shard)
+# where it exists; plant_fuzzer also takes reports/plants/, shard_fuzzer a few fixed
+# pseudo-random byte strings (its input drives the forgery of a shard it writes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+fuzzers_all=(plant_fuzzer json_plant_fuzzer set_fuzzer shard_fuzzer)
+layers_all=(lib sim bounds checks app)
 mode=fuzz
 case "${1:-}" in
   --build-only) mode=build; shift ;;
   --tests) mode=tests; shift ;;
 esac
 build_dir="${1:-build-fuzz}"
-seconds="${2:-60}"
-layers="${2:-lib}"
-# A bad layer is refused before anything is built.
+# Bad arguments are refused before anything is configured or built.
 if [ "$mode" = tests ]; then
-  case "$layers" in
-    lib) targets=(test_sanitized_lib) ;;
-    bounds) targets=(test_sanitized_bounds) ;;
-    all) targets=(test_sanitized_lib test_sanitized_bounds) ;;
-    *) echo "fuzz: --tests takes lib, bounds or all, not '$layers'" >&2; exit 2 ;;
+  layer="${2:-lib}"
+  case "$layer" in
+    lib|sim|bounds|checks|app) layers=("$layer") ;;
+    all) layers=("${layers_all[@]}") ;;
+    *) echo "fuzz: --tests takes lib, sim, bounds, checks, app or all, not '$layer'" >&2; exit 2 ;;
   esac
+elif [ "$mode" = fuzz ]; then
+  seconds="${2:-60}"
+  if ! [[ "$seconds" =~ ^[1-9][0-9]*$ ]]; then
+    echo "fuzz: SECONDS is '$seconds', but must be a whole number >= 1" >&2
+    exit 2
+  fi
+  which="${3:-plant_fuzzer}"
+  if [ "$which" = all ]; then
+    fuzzers=("${fuzzers_all[@]}")
+  else
+    fuzzers=()
+    for f in "${fuzzers_all[@]}"; do [ "$f" = "$which" ] && fuzzers=("$f"); done
+    if [ "${#fuzzers[@]}" = 0 ]; then
+      echo "fuzz: FUZZER is '$which', but must be one of ${fuzzers_all[*]} or all" >&2
+      exit 2
+    fi
+  fi
 fi
 cxx="${FUZZ_CXX:-clang++}"
 if ! command -v "$cxx" >/dev/null; then
@@ -49,41 +75,63 @@ fi
 if [ "$mode" = build ]; then
   exit 0
 fi
+
+# detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
+# abort_on_error / halt_on_error: the first report ends the run with a failure.
+# log_path (tests): every sanitizer report, the test program's and those of the
+# `boundcheck` processes it starts (they inherit these options), also goes to a file
+# named PREFIX.PID; a test that expects the command to fail cannot mistake a report
+# for the failure it expected, since any such file fails the run.
+asan_options="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
+ubsan_options="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+sanitizer_options() {  # $1: log prefix, or empty
+  local log=""
+  if [ -n "$1" ]; then log=":log_path=$1"; fi
+  export ASAN_OPTIONS="$asan_options$log" UBSAN_OPTIONS="$ubsan_options$log"
+}
+
 if [ "$mode" = tests ]; then
-  # detect_leaks=0: LeakSanitizer needs ptrace, which containers often refuse.
-  # abort_on_error / halt_on_error: the first report ends the run with a failure.
-  export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
-  export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-  for t in "${targets[@]}"; do
+  for layer in "${layers[@]}"; do
+    t="test_sanitized_$layer"
     if [ ! -x "$build_dir/$t" ]; then
       echo "fuzz: $build_dir/$t was not built (see the build's output above)" >&2
       exit 1
     fi
+    reports="$build_dir/sanitizer-reports/$layer"
+    rm -rf "$reports"
+    mkdir -p "$reports"
+    sanitizer_options "$(cd "$reports" && pwd)/report"
     start=$(date +%s)
-    "$build_dir/$t" --reporter compact >"$build_dir/$t.log" 2>&1 || {
+    status=0
+    # The checks tests but the [empirical] ones (tests/checks/empirical_vs_theory_test.cc:
+    # each claim against its failure rate at honest sizes, up to 4.3e6 steps a trial,
+    # about 700 of the layer's 820 s under the sanitizers). The code they run, the
+    # checks over the simulator, is the same the other checks tests run at small
+    # sizes here; the release build runs them all.
+    filter=()
+    if [ "$layer" = checks ]; then filter=("~[empirical]"); fi
+    "$build_dir/$t" "${filter[@]}" --reporter compact >"$build_dir/$t.log" 2>&1 || status=$?
+    found=$(find "$reports" -type f | sort)
+    if [ "$status" != 0 ] || [ -n "$found" ]; then
       tail -n 60 "$build_dir/$t.log" >&2
-      echo "fuzz: $t FAILED under ASan+UBSan; the whole log is $build_dir/$t.log" >&2
+      for f in $found; do
+        echo "fuzz: sanitizer report $f:" >&2
+        head -n 60 "$f" >&2
+      done
+      echo "fuzz: $t FAILED under ASan+UBSan (exit $status); the whole log is $build_dir/$t.log" >&2
       exit 1
-    }
+    fi
     tail -n 2 "$build_dir/$t.log"
     echo "fuzz: $t passed under ASan+UBSan in $(( $(date +%s) - start )) s"
   done
   exit 0
 fi
-if [ ! -x "$build_dir/plant_fuzzer" ]; then
-  echo "fuzz: $build_dir/plant_fuzzer was not built (see the build's output above)" >&2
-  exit 1
-fi
-corpus="$build_dir/corpus"
-findings="$build_dir/findings"
-mkdir -p "$corpus" "$findings"
-cp reports/plants/*.toml "$corpus/"
-start=$(date +%s)
+
 # The seed of libFuzzer's mutations: FUZZ_SEED, else one derived from the commit (the
 # first 8 hex digits of HEAD), so that a run tries the same inputs for a given commit
 # (as far as it gets in the time) and every new commit explores new ones; 1 outside a
-# git checkout. (Without -seed,
-# libFuzzer picks one from the clock, and a CI failure could not be replayed.)
+# git checkout. (Without -seed, libFuzzer picks one from the clock, and a CI failure
+# could not be replayed.)
 if [ -n "${FUZZ_SEED:-}" ]; then
   seed="$FUZZ_SEED"
 elif head=$(git rev-parse --short=8 HEAD 2>/dev/null); then
@@ -91,15 +139,53 @@ elif head=$(git rev-parse --short=8 HEAD 2>/dev/null); then
 else
   seed=1
 fi
-echo "fuzz: seed $seed (FUZZ_SEED=$seed bash scripts/fuzz.sh $build_dir $seconds replays this run)"
-# -timeout: one input slower than this is a finding (a hang); -rss_limit_mb: memory.
-"$build_dir/plant_fuzzer" "$corpus" -seed="$seed" -max_total_time="$seconds" -timeout=30 \
-  -rss_limit_mb=2048 -max_len=16384 -artifact_prefix="$findings/" -print_final_stats=1 \
-  2>"$build_dir/fuzz.log" || {
-  tail -n 40 "$build_dir/fuzz.log" >&2
-  echo "fuzz: FINDING (seed $seed): the input is in $findings/; replay it with" >&2
-  echo "  $build_dir/plant_fuzzer $findings/<file>" >&2
-  exit 1
+
+# seed_corpus FUZZER DIR: the inputs a fuzz run starts from, copied into DIR (libFuzzer
+# adds the new inputs it finds there, so a later run in the same build starts further).
+seed_corpus() {
+  local name="$1" dir="$2" seeds="fuzz/corpus/${1%_fuzzer}"
+  if [ -d "$seeds" ]; then
+    find "$seeds" -maxdepth 1 -type f -exec cp {} "$dir/" \;
+  fi
+  case "$name" in
+    plant_fuzzer) cp reports/plants/*.toml "$dir/" ;;
+    shard_fuzzer)
+      # Its input is not a file but the bytes that drive the forgery of a valid shard
+      # (fuzz/shard_fuzzer.cc): a few fixed pseudo-random byte strings start it.
+      local i
+      for i in 1 2 3 4; do
+        LC_ALL=C awk -v s="$i" 'BEGIN { srand(s); for (k = 0; k < 512; k++) printf "%c", int(rand() * 256) }' \
+          >"$dir/seed-$i"
+      done
+      ;;
+  esac
+  if [ -z "$(ls -A "$dir")" ]; then
+    echo "fuzz: no seed inputs for $name ($seeds/ is missing or empty)" >&2
+    return 1
+  fi
 }
-grep -E "^stat::number_of_executed_units|^#[0-9]+ +DONE" "$build_dir/fuzz.log" | tail -n 2
-echo "fuzz: no finding in $(( $(date +%s) - start )) s"
+
+for name in "${fuzzers[@]}"; do
+  if [ ! -x "$build_dir/$name" ]; then
+    echo "fuzz: $build_dir/$name was not built (see the build's output above)" >&2
+    exit 1
+  fi
+  corpus="$build_dir/corpus/$name"
+  findings="$build_dir/findings/$name"
+  mkdir -p "$corpus" "$findings"
+  sanitizer_options ""
+  seed_corpus "$name" "$corpus"
+  start=$(date +%s)
+  echo "fuzz: $name, seed $seed (FUZZ_SEED=$seed bash scripts/fuzz.sh $build_dir $seconds $name replays this run)"
+  # -timeout: one input slower than this is a finding (a hang); -rss_limit_mb: memory.
+  "$build_dir/$name" "$corpus" -seed="$seed" -max_total_time="$seconds" -timeout=30 \
+    -rss_limit_mb=2048 -max_len=16384 -artifact_prefix="$findings/" -print_final_stats=1 \
+    2>"$build_dir/$name.log" || {
+    tail -n 40 "$build_dir/$name.log" >&2
+    echo "fuzz: FINDING in $name (seed $seed): the input is in $findings/; replay it with" >&2
+    echo "  $build_dir/$name $findings/<file>" >&2
+    exit 1
+  }
+  grep -E "^stat::number_of_executed_units|^#[0-9]+ +DONE" "$build_dir/$name.log" | tail -n 2
+  echo "fuzz: $name: no finding in $(( $(date +%s) - start )) s"
+done
