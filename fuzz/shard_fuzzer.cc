@@ -21,7 +21,7 @@
 //
 // Sources it needs (keep it small: the shard reader and validation, not the
 // app): app/shard/hdf5_file.cc, app/shard/shard_file.cc, app/shard/result_h5.cc,
-// app/shard/strict_json.cc, app/shard/simulate_run.cc; checks/check.cc (the
+// lib/untrusted_json.cc, app/shard/simulate_run.cc; checks/check.cc (the
 // stored check results: CheckResultFromJson); lib/ (plant_file.cc for
 // PrintableText, errors) and lib/sim/ (simulator.cc for MergeShards and
 // MakeGrid, finite_check.cc, quantile.cc and what they use); HDF5 (serial C

@@ -12,7 +12,7 @@
 
 #include <fmt/format.h>
 
-#include "app/shard/strict_json.h"
+#include "lib/untrusted_json.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 
@@ -140,7 +140,7 @@ nlohmann::json ReadSummaryInput(const std::filesystem::path& file) {
     }
   }
   ::close(fd);
-  nlohmann::json j = shard::ParseUntrustedJson(text, name, kMaxSummaryInputBytes);
+  nlohmann::json j = ParseUntrustedJson(text, name, kMaxSummaryInputBytes);
   // The format is read first (summary.cc): an object whose "format" is a string.
   if (!j.is_object() || (j.contains("format") && !j.at("format").is_string())) {
     fail("is not a JSON object with a string \"format\"", "a boundcheck.results report");

@@ -23,7 +23,7 @@ inline constexpr std::size_t kMaxSummaryArray = 100000;
 // file only (a FIFO or a device is refused before it is opened for reading;
 // opened without blocking), at most kMaxSummaryInputBytes (checked before
 // reading), nested at most 64 deep, no key twice in one object, every number
-// finite (app/shard/strict_json.h). InputError naming the file otherwise.
+// finite (lib/untrusted_json.h). InputError naming the file otherwise.
 nlohmann::json ReadSummaryInput(const std::filesystem::path& file);
 
 // Throws InputError in the plant file's message shape,

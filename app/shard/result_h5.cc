@@ -8,7 +8,7 @@
 #include <limits>
 #include <span>
 
-#include "app/shard/strict_json.h"
+#include "lib/untrusted_json.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/sim/finite_check.h"

@@ -9,7 +9,7 @@
 #include <map>
 
 #include "app/shard/result_h5.h"
-#include "app/shard/strict_json.h"
+#include "lib/untrusted_json.h"
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"

@@ -18,7 +18,7 @@
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
 #include "app/shard/simulate_run.h"
-#include "app/shard/strict_json.h"
+#include "lib/untrusted_json.h"
 #include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
 #include "lib/sim/example_plants.h"
@@ -395,22 +395,22 @@ TEST_CASE("OnlyRegularFilesAreOpenedAsShards", "[shard][reading]") {
 
 TEST_CASE("UntrustedJsonIsLimitedBeforeItIsParsed", "[shard][reading]") {
   using boundcheck::InputError;
-  CHECK(shard::ParseUntrustedJson(R"({"a": [1, 2.5, "x"], "b": {"a": 1}})", "t")["b"]["a"] == 1);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": 1, "a": 1})", "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": {"b": 1, "b": 2}})", "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": 1e400})", "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(R"({"a": NaN})", "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson("[1, 2", "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson("[1, 2]", "t", 3), InputError);
+  CHECK(boundcheck::ParseUntrustedJson(R"({"a": [1, 2.5, "x"], "b": {"a": 1}})", "t")["b"]["a"] == 1);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(R"({"a": 1, "a": 1})", "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(R"({"a": {"b": 1, "b": 2}})", "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(R"({"a": 1e400})", "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(R"({"a": NaN})", "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson("[1, 2", "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson("[1, 2]", "t", 3), InputError);
   const auto nested = [](int depth) {
     return std::string(static_cast<std::size_t>(depth), '[') +
            std::string(static_cast<std::size_t>(depth), ']');
   };
-  CHECK_NOTHROW(shard::ParseUntrustedJson(nested(shard::kMaxJsonDepth), "t"));
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(nested(shard::kMaxJsonDepth + 1), "t"), InputError);
-  CHECK_THROWS_AS(shard::ParseUntrustedJson(nested(50000), "t"), InputError);
+  CHECK_NOTHROW(boundcheck::ParseUntrustedJson(nested(boundcheck::kMaxJsonDepth), "t"));
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(nested(boundcheck::kMaxJsonDepth + 1), "t"), InputError);
+  CHECK_THROWS_AS(boundcheck::ParseUntrustedJson(nested(50000), "t"), InputError);
   // Brackets inside strings do not count.
-  CHECK_NOTHROW(shard::ParseUntrustedJson("[\"" + nested(100) + "\\\"[[\"]", "t"));
+  CHECK_NOTHROW(boundcheck::ParseUntrustedJson("[\"" + nested(100) + "\\\"[[\"]", "t"));
 }
 
 TEST_CASE("OneRuleForEveryKOfASplit", "[shard][reading]") {

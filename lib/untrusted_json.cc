@@ -1,4 +1,4 @@
-#include "app/shard/strict_json.h"
+#include "lib/untrusted_json.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 
-namespace boundcheck::shard {
+namespace boundcheck {
 
 namespace {
 
@@ -92,4 +92,4 @@ nlohmann::json ParseUntrustedJson(std::string_view text, const std::string& wher
   }
 }
 
-}  // namespace boundcheck::shard
+}  // namespace boundcheck

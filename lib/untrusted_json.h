@@ -2,7 +2,9 @@
 // JSON text that boundcheck reads back from files it may not have written
 // itself (../shared/design/trust-boundaries.md, "Reading"): a shard file's
 // options and its checks' results (app/shard/shard_file.h), a report folder's
-// results.json read by `summary` (app/report/summary_input.h).
+// results.json read by `summary` (app/report/summary_input.h). The JSON plant
+// reader (lib/plant_source.h) keeps the same limits (one depth, one size) but
+// builds the plant's TOML table as it reads, so that its messages name the key.
 //
 // The limits are checked before the parser allocates or recurses: the size (at
 // most max_bytes), the nesting depth (at most kMaxJsonDepth arrays or objects
@@ -17,12 +19,14 @@
 
 #include <nlohmann/json.hpp>
 
-namespace boundcheck::shard {
+#include "lib/plant_file.h"  // kMaxPlantNesting, kMaxPlantFileBytes
 
-inline constexpr int kMaxJsonDepth = 64;
-inline constexpr std::size_t kMaxJsonBytes = std::size_t{16} << 20;  // 16 MiB
+namespace boundcheck {
+
+inline constexpr int kMaxJsonDepth = kMaxPlantNesting;
+inline constexpr std::size_t kMaxJsonBytes = kMaxPlantFileBytes;  // 16 MiB
 
 nlohmann::json ParseUntrustedJson(std::string_view text, const std::string& where,
                                   std::size_t max_bytes = kMaxJsonBytes);
 
-}  // namespace boundcheck::shard
+}  // namespace boundcheck
