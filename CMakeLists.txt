@@ -315,8 +315,13 @@ endforeach()
 #   app/ on the same instrumented code; test_sanitized_app runs the sanitized
 #   `boundcheck` of that build as a user would, and a sanitizer report in it fails the
 #   test too.
-# A missing clang fails them. docs/architecture.md, "Sanitizers", gives what each
-# costs (CPU-seconds measured without a compiler cache).
+# A missing clang fails them. What each costs, in CPU-seconds without a compiler
+# cache on the faster machine (docs/architecture.md, "Sanitizers", says more): the
+# build about 650 (lib/ and bounds/ 125, lib/sim 125, checks/ 95, app/ 125, the
+# command 10, the five test programs 115, the fuzzers 20, links 30; about 450 of it
+# came with lib/sim, checks/ and app/); the runs, each on one core: the tests of
+# lib 1, sim 60, bounds 55, checks 90 (without [empirical]), app 100; the fuzzers
+# 40 + 3 x 25 s.
 # BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/kernel_fixed_*.cc) in
 # the simulator's dispatch. They give the same bits as the run-time-sized one
 # (tests/lib/sim_kernels_test.cc), so OFF changes only speed and Result::kernel's name.
@@ -331,33 +336,41 @@ add_test(NAME "fuzz: build the clang ASan+UBSan targets"
 # once, and the reports test, which needs two, would wait until every other test ended.
 set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
   FIXTURES_SETUP boundcheck_fuzz_build PROCESSORS 2 TIMEOUT 1800)
-# The fuzzers: NAME|SECONDS|what it reads. COST: they start right after the reports
-# test, so that their time on one core runs beside the short tests instead of alone
-# at the end.
+# The fuzzers: NAME|SECONDS|what it reads|COST. COST (here and for the sanitized
+# tests below): these start right after the reports test, longest first, so that
+# their time on one core runs beside the short tests instead of alone at the end;
+# it is about six times the seconds each takes on one core of the faster machine
+# (docs/architecture.md, "Sanitizers"), and ctest's own timings replace it once a
+# build tree has run them.
 set(BOUNDCHECK_FUZZ_RUNS
-  "plant_fuzzer|40|plant reader and bounds")
+  "plant_fuzzer|40|plant reader and bounds|240"
+  "json_plant_fuzzer|25|JSON plant reader|150"
+  "set_fuzzer|25|--set overrides|150"
+  "shard_fuzzer|25|shard reader and merge validation|150")
 foreach(run ${BOUNDCHECK_FUZZ_RUNS})
   string(REPLACE "|" ";" run "${run}")
   list(GET run 0 _fuzzer)
   list(GET run 1 _seconds)
   list(GET run 2 _what)
+  list(GET run 3 _cost)
   set(_name "fuzz: ${_what} under ASan+UBSan (libFuzzer, ${_seconds} s)")
   add_test(NAME "${_name}"
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${PROJECT_BINARY_DIR}/fuzz ${_seconds} ${_fuzzer})
   set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1"
-    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 900 COST 500)
+    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 900 COST ${_cost})
 endforeach()
-# The sanitized Catch2 tests, one ctest test per layer. COST: the long ones start
-# right after the reports test, beside the fuzzers, so that none runs alone at the end.
-foreach(layer lib sim bounds checks app)
-  set(_name "sanitize: ${layer} tests under ASan+UBSan (clang, the fuzzer's build)")
+# The sanitized Catch2 tests, one ctest test per layer (LAYER|COST; scripts/fuzz.sh
+# --tests runs the checks tests without the [empirical] ones and says why).
+foreach(run "lib|0" "sim|360" "bounds|340" "checks|530" "app|600")
+  string(REPLACE "|" ";" run "${run}")
+  list(GET run 0 _layer)
+  list(GET run 1 _cost)
+  set(_name "sanitize: ${_layer} tests under ASan+UBSan (clang, the fuzzer's build)")
   add_test(NAME "${_name}"
-    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz ${layer})
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --tests ${PROJECT_BINARY_DIR}/fuzz ${_layer})
   set_tests_properties("${_name}" PROPERTIES ENVIRONMENT "FUZZ_NO_BUILD=1"
-    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 1200)
+    FIXTURES_REQUIRED boundcheck_fuzz_build PROCESSORS 1 TIMEOUT 1200 COST ${_cost})
 endforeach()
-set_tests_properties("sanitize: bounds tests under ASan+UBSan (clang, the fuzzer's build)"
-  PROPERTIES COST 400)
 
 # The reports as readers see them (issue 14): every committed report.md and
 # checks.md rendered with cmark-gfm (GFM tables, no accidental emphasis), and

@@ -5,7 +5,10 @@
 # the four layers (lib, bounds, checks, app) there. Any sanitizer report fails
 # its test (UBSan does not recover; ASan aborts), as does a test that fails.
 # The Python module, the consumer project, MPI, the fuzzer and the committed
-# reports are the release build's tests and are not repeated here.
+# reports are the release build's tests and are not repeated here. CI runs the same
+# Catch2 tests in the clang build instead (scripts/fuzz.sh --tests, without the
+# fixed-size kernels and the [empirical] checks); this GCC build is the one that runs
+# the fixed-size kernels instrumented (docs/architecture.md, "Sanitizers").
 # Usage: bash scripts/sanitize.sh [BUILD_DIR]   (default build-asan)
 set -euo pipefail
 cd "$(dirname "$0")/.."
