@@ -320,7 +320,7 @@ endforeach()
 # build about 650 (lib/ and bounds/ 125, lib/sim 125, checks/ 95, app/ 125, the
 # command 10, the five test programs 115, the fuzzers 20, links 30; about 450 of it
 # came with lib/sim, checks/ and app/); the runs, each on one core: the tests of
-# lib 1, sim 60, bounds 55, checks 90 (without [empirical]), app 100; the fuzzers
+# lib 1, sim 60, bounds 55, checks 90 (without [empirical]), app 65; the fuzzers
 # 40 + 3 x 25 s.
 # BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/kernel_fixed_*.cc) in
 # the simulator's dispatch. They give the same bits as the run-time-sized one

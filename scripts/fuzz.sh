@@ -108,8 +108,16 @@ if [ "$mode" = tests ]; then
     # about 700 of the layer's 820 s under the sanitizers). The code they run, the
     # checks over the simulator, is the same the other checks tests run at small
     # sizes here; the release build runs them all.
+    # And the app tests but CheckProgressOffATerminalIsPlainLinesWithEachVerdict
+    # (tests/app/check_command_test.cc): its `check` of prop:estim-bound on the example
+    # plant is about 35 of the layer's 100 CPU-s there; the progress lines it checks are
+    # those the other check-command tests print, and that check runs in
+    # ProbabilityCheckResultsDependOnlyOnTheSeed (tests/checks) under the sanitizers.
     filter=()
-    if [ "$layer" = checks ]; then filter=("~[empirical]"); fi
+    case "$layer" in
+      checks) filter=("~[empirical]") ;;
+      app) filter=("~CheckProgressOffATerminalIsPlainLinesWithEachVerdict") ;;
+    esac
     "$build_dir/$t" "${filter[@]}" --reporter compact >"$build_dir/$t.log" 2>&1 || status=$?
     found=$(find "$reports" -type f | sort)
     if [ "$status" != 0 ] || [ -n "$found" ]; then
