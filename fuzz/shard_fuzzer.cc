@@ -402,7 +402,9 @@ void SetValue(FuzzedDataProvider& in, hid_t file) {
   hsize_t dims[3] = {}, start[3] = {}, one[3] = {1, 1, 1};
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
   for (int i = 0; i < rank; ++i) {
-    if (dims[i] == 0) return;
+    // Not into the huge chunked datasets ReplaceDataset declares: libhdf5 1.10's
+    // H5Dwrite of one element there crashed in the harness itself (H5B_find).
+    if (dims[i] == 0 || dims[i] > 4096) return;
     start[i] = in.ConsumeIntegralInRange<hsize_t>(0, std::min<hsize_t>(dims[i], 1 << 20) - 1);
   }
   H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, one, nullptr);
