@@ -32,6 +32,7 @@
 
 #include "app/cli/json_outputs.h"
 #include "app/report/output_dir.h"
+#include "app/report/output_file.h"
 #include "app/report/report_writer.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
@@ -100,6 +101,7 @@ void RaiseOnNumericalFailure(const std::vector<checks::CheckResult>& results,
 // A validated plant and the plant file as used (for certify's plant.toml).
 struct Plant {
   PlantSource source;
+  std::string path;  // the plant file it was read from ("" for a dict): an input of certify
 };
 
 // Python value -> JSON value (dicts keep their order; numpy arrays and scalars
@@ -135,7 +137,7 @@ nlohmann::ordered_json ToJson(const py::handle& v, const std::string& key, int d
     }
     return out;
   }
-  if (py::hasattr(v, "tolist")) return ToJson(v.attr("tolist")(), key, depth);  // numpy array / scalar
+  if (py::hasattr(v, "tolist")) return ToJson(v.attr("tolist")(), key, depth + 1);  // numpy array / scalar
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
     std::size_t i = 0;
@@ -153,12 +155,12 @@ Plant LoadPlantObject(const py::object& path_or_dict) {
   if (py::isinstance<py::dict>(path_or_dict)) {
     const nlohmann::ordered_json j = ToJson(path_or_dict, "");
     py::gil_scoped_release release;
-    return Plant{PlantFromJson(j, "plant")};
+    return Plant{PlantFromJson(j, "plant"), ""};
   }
   if (py::isinstance<py::str>(path_or_dict) || py::hasattr(path_or_dict, "__fspath__")) {
     const std::string path = py::str(py::module_::import("os").attr("fspath")(path_or_dict));
     py::gil_scoped_release release;
-    return Plant{ReadPlantSource(path)};
+    return Plant{ReadPlantSource(path), path};
   }
   throw py::type_error("plant must be a path (TOML or JSON plant file), a dict or a boundcheck.Plant");
 }
@@ -322,7 +324,12 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
   o.command_line = "boundcheck.certify (Python)";
   report::ValidateCertifyOptions(o);
   const std::filesystem::path target = std::string(py::str(py::module_::import("os").attr("fspath")(out)));
-  report::CheckOutputFolderUsable(target);
+  // The command's rules for its outputs (app/report/output_file.h): never a folder that
+  // holds the plant file read, never one boundcheck did not make.
+  report::OutputPlan plan("certify");
+  plan.AddInput(plant.path);
+  plan.AddFolder(target, "out");
+  plan.Check();
   report::Progress hooks;
   hooks.simulation = SignalCheck();
   std::vector<checks::CheckResult> results;

@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "lib/errors.h"
+#include "lib/plant_file.h"  // PrintableText
 
 namespace boundcheck::shard {
 
@@ -450,6 +451,17 @@ void H5Group::SetInts(const std::string& name, std::span<const std::int64_t> val
 
 bool H5Group::HasAttribute(const std::string& name) const {
   return H5Aexists(id(), name.c_str()) > 0;
+}
+
+std::string H5Group::GetShortText(const std::string& name) const {
+  std::string value = GetString(name, kMaxShortText);
+  for (const char c : value) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) {
+      throw InputError(fmt::format("{}: attribute '{}' is \"{}\", but must be printable ASCII",
+                                   where(), name, PrintableText(value, 80)));
+    }
+  }
+  return value;
 }
 
 std::string H5Group::GetString(const std::string& name, std::size_t max_bytes) const {

@@ -35,6 +35,7 @@ namespace boundcheck::shard {
 // A string attribute (the plant file, the options, a check's result): 16 MiB.
 inline constexpr std::size_t kMaxStringBytes = std::size_t{16} << 20;
 // A 1-D attribute or dataset read whole (grids, curve starts): 2^20 values.
+inline constexpr std::size_t kMaxShortText = 256;
 inline constexpr std::int64_t kMaxListLength = std::int64_t{1} << 20;
 // Links (parts) in one group: 2^20.
 inline constexpr std::int64_t kMaxLinks = std::int64_t{1} << 20;
@@ -83,6 +84,9 @@ class H5Group {
   // most max_bytes); an integer an integer type whose value fits; a double any
   // number. Anything else (an array, another type) is InputError.
   std::string GetString(const std::string& name, std::size_t max_bytes = kMaxStringBytes) const;
+  // A short text (a name, a version, a kind: at most kMaxShortText bytes) of printable
+  // ASCII, since it reaches messages, the terminal and reports as it is.
+  std::string GetShortText(const std::string& name) const;
   std::int64_t GetInt(const std::string& name) const;
   std::uint64_t GetUint(const std::string& name) const;
   double GetDouble(const std::string& name) const;

@@ -8,10 +8,12 @@
 #include <limits>
 #include <span>
 
-#include "lib/untrusted_json.h"
+#include "app/shard/shard_file.h"  // kMaxRangeTotal
 #include "lib/errors.h"
+#include "lib/parallel.h"  // kMaxThreads
 #include "lib/plant_file.h"
 #include "lib/sim/finite_check.h"
+#include "lib/untrusted_json.h"
 #include "lib/sim/philox.h"
 #include "lib/sim/quantile.h"
 
@@ -111,21 +113,21 @@ std::vector<std::string> StringList(const H5Group& g, const char* name) {
 
 sim::Result ReadHeader(const H5Group& g) {
   sim::Result r;
-  r.problem_name = g.GetString("plant_name", 256);
-  r.mode = ModeFromString(g.GetString("mode", 256), g.where());
+  r.problem_name = g.GetShortText("plant_name");
+  r.mode = ModeFromString(g.GetShortText("mode"), g.where());
   r.n = static_cast<int>(IntIn(g, "n", 1, kMaxDimension));
   r.m = static_cast<int>(IntIn(g, "m", 1, kMaxDimension));
   r.kappa = static_cast<int>(IntIn(g, "kappa", 1, r.n));
   r.seed = g.GetUint("seed");
-  r.trials = IntIn(g, "trials", 1, std::int64_t{1} << 40);
+  r.trials = IntIn(g, "trials", 1, kMaxRangeTotal);
   r.trials_from = g.GetInt("trials_from");
   r.trials_to = g.GetInt("trials_to");
   r.horizon = IntIn(g, "horizon", 1, sim::kMaxStreamSteps);
-  r.disturbance_law = g.GetString("disturbance_law", 256);
+  r.disturbance_law = g.GetShortText("disturbance_law");
   r.outside_assumption_1 = IntIn(g, "outside_assumption_1", 0, 1) != 0;
-  r.kernel = g.GetString("kernel", 256);
+  r.kernel = g.GetShortText("kernel");
   if (g.HasAttribute("threads")) {
-    r.threads = static_cast<int>(IntIn(g, "threads", 0, 1 << 20));
+    r.threads = static_cast<int>(IntIn(g, "threads", 0, kMaxThreads));
     r.seconds = g.GetDouble("seconds");
     r.fallback_solves = IntIn(g, "fallback_solves", 0, std::numeric_limits<std::int64_t>::max());
     if (!(r.seconds >= 0.0 && r.seconds < 1e12)) {

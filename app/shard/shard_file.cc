@@ -31,21 +31,8 @@ PartKind PartKindFromString(const std::string& text, const std::string& where) {
   throw InputError(fmt::format("{}: part kind '{}' is unknown", where, text));
 }
 
-// The short texts of a shard (command, version, build, plant name, part key):
-// at most this long.
-constexpr std::size_t kMaxShortText = 256;
-
 // A short text of printable ASCII (it reaches messages and reports).
-std::string ShortText(const H5Group& g, const std::string& name) {
-  std::string value = g.GetString(name, kMaxShortText);
-  for (const char c : value) {
-    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) {
-      throw InputError(fmt::format("{}: attribute '{}' is \"{}\", but must be printable ASCII",
-                                   g.where(), name, PrintableText(value, 80)));
-    }
-  }
-  return value;
-}
+std::string ShortText(const H5Group& g, const std::string& name) { return g.GetShortText(name); }
 
 int ParseInt(std::string_view text) {
   int value = 0;
@@ -74,7 +61,10 @@ ShardSpec ParseShard(const std::string& text) {
 }
 
 std::pair<std::int64_t, std::int64_t> PartRange(std::int64_t total, int k, int n) {
-  // total * k fits in int64 for every trial count the simulator accepts (< 2^56 steps).
+  // total <= kMaxRangeTotal (2^40) and k <= n <= kMaxShards, so total * k fits in int64;
+  // RequirePart and the reader refuse larger totals before calling this.
+  BOUNDCHECK_ASSERT(total >= 0 && total <= kMaxRangeTotal && k >= 1 && k <= n && n <= kMaxShards,
+                    "PartRange: range outside the shard limits");
   return {total * (k - 1) / n, total * k / n};
 }
 
@@ -220,8 +210,13 @@ Part ReadPart(const H5Group& g) {
                                      "part's rows x width)",
                                      g.where(), m.rows(), m.cols(), p.to - p.from, p.width));
       }
-      // The file holds every value (H5Matrix::Open checked its storage), so
-      // this allocation is backed by as many bytes on disk.
+      // The same cap as a simulation part's (result_h5.h): the storage sizes that
+      // H5Matrix::Open checked are declared by the file itself.
+      if (m.rows() * p.width > kMaxPartValues) {
+        throw InputError(fmt::format("{}: dataset 'samples' is {} x {}, but a part may hold at "
+                                     "most {} values",
+                                     g.where(), m.rows(), p.width, kMaxPartValues));
+      }
       p.samples.resize(static_cast<std::size_t>(m.rows() * p.width));
       for (int c = 0; c < p.width; ++c) {
         const std::vector<double> column = m.ReadColumn(c, 0, m.rows());

@@ -71,6 +71,13 @@ std::pair<std::int64_t, std::int64_t> RequirePart(const std::string& key, std::i
                                                   ShardSpec spec) {
   // One rule for every K: N parts need N trials at least (then no part is
   // empty). Testing only part K's range refused 1/21 of 20 trials but ran 21/21.
+  // The reader refuses a part of more than kMaxRangeTotal trials, so no shard is
+  // written that merge would refuse; it also keeps total * k (PartRange) inside int64.
+  if (total > kMaxRangeTotal) {
+    throw InputError(fmt::format(
+        "range '{}' has {} trials, but a sharded range must have at most {} (docs/cluster.md)",
+        key, total, kMaxRangeTotal));
+  }
   if (total < spec.n) {
     throw InputError(fmt::format(
         "range '{}' has {} trials: too few to split into {} parts (some part would be empty), "

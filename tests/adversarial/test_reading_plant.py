@@ -80,10 +80,7 @@ def test_json_nested_50000_deep_is_bad_input_not_a_crash(tmp_path, opening, clos
 
 
 def test_json_nested_deep_in_the_python_module_raises_not_crashes(tmp_path):
-    try:
-        import boundcheck  # noqa: F401
-    except ImportError:
-        pytest.skip("the Python module is not built")
+    import boundcheck  # noqa: F401  (CMake builds it; a missing module fails, as in tests/python)
     write(tmp_path, "deep.json", '{"plant": {"A": ' + "[" * DEEP + "]" * DEEP + "}}")
     code = ("import boundcheck\n"
             "try:\n"
@@ -97,10 +94,7 @@ def test_json_nested_deep_in_the_python_module_raises_not_crashes(tmp_path):
 
 @pytest.mark.parametrize("shape", ["nested", "self-containing"])
 def test_a_python_dict_nested_deep_raises_not_crashes(tmp_path, shape):
-    try:
-        import boundcheck  # noqa: F401
-    except ImportError:
-        pytest.skip("the Python module is not built")
+    import boundcheck  # noqa: F401  (CMake builds it; a missing module fails, as in tests/python)
     make = {"nested": "a = []\nfor _ in range(50000):\n    a = [a]\n",
             "self-containing": "a = []\na.append(a)\n"}[shape]
     code = ("import boundcheck\n" + make +
@@ -114,10 +108,7 @@ def test_a_python_dict_nested_deep_raises_not_crashes(tmp_path, shape):
 
 
 def test_a_python_dict_with_keys_that_read_the_same_raises(tmp_path):
-    try:
-        import boundcheck  # noqa: F401
-    except ImportError:
-        pytest.skip("the Python module is not built")
+    import boundcheck  # noqa: F401  (CMake builds it; a missing module fails, as in tests/python)
     code = ("import boundcheck, json\n"
             f"d = json.loads({SMALL_JSON!r})\n"
             "class Key:\n"

@@ -148,6 +148,18 @@ def test_trials_that_cannot_be_held_are_refused_at_once(command, args, small_pla
     expect_quick_bad_input([command, small_plant, *args, *extra, "--threads", "1"], tmp_path)
 
 
+@pytest.mark.parametrize("trials", ["9000000000000000000", "2000000000000"])
+@pytest.mark.parametrize("shard", ["1/2", "2/2", "1/1"])
+def test_sharded_trials_beyond_the_shard_limit_are_refused_at_once(trials, shard, small_plant,
+                                                                   tmp_path):
+    # total * K overflowed int64 in the part's range (SIGSEGV), and a part the reader
+    # refuses (more than 2^40 trials) was written after hours of work.
+    expect_quick_bad_input(["simulate", small_plant, "--trials", trials, "--horizon", "10",
+                            "--shard", shard, "--save", tmp_path / "s.h5", "--threads", "1"],
+                           tmp_path)
+    assert not (tmp_path / "s.h5").exists()
+
+
 # ---- one exit-code rule --------------------------------------------------------
 
 def hooked(label=FAST_CLAIM):
@@ -289,6 +301,7 @@ def test_python_numerical_failure_in_certify_raises_and_writes_no_certified_repo
     name, _ = raised(f"boundcheck.certify(plant, {str(out)!r}, claims=['lemma:sat-func-bound'], "
                      "scale=0.1, threads=1)", small_plant)
     assert name == "boundcheck.NumericalError"
-    if out.exists():
-        results = json.loads((out / "results.json").read_text())
-        assert results["status"]["exit_code"] == NUMERICAL
+    # As the command: the report is written, NOT CERTIFIED, with exit code 3 in results.json.
+    results = json.loads((out / "results.json").read_text())
+    assert results["status"]["exit_code"] == NUMERICAL
+    assert not results["status"]["verdict"].startswith("CERTIFIED")

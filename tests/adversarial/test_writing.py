@@ -406,8 +406,23 @@ def test_python_certify_with_a_failing_gnuplot_writes_no_report(small_plant, tmp
             "    sys.exit(2)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                        env=dict(os.environ, BOUNDCHECK_GNUPLOT=str(fake)))
-    if "No module named 'boundcheck'" in p.stderr:
-        pytest.skip("the Python module is not built")
     assert p.returncode == BAD_INPUT, p.stderr
     assert not (tmp_path / "rep").exists()
     assert temporaries(tmp_path) == []
+
+
+def test_python_certify_never_replaces_a_folder_holding_its_plant(tmp_path):
+    """The module's certify plans its outputs as the command does (output_file.h)."""
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    plant = rep / "plant.toml"
+    plant.write_text(SMALL_PLANT)
+    before = digest_tree(tmp_path)
+    code = ("import sys, boundcheck\n"
+            "try:\n"
+            f"    boundcheck.certify({str(plant)!r}, {str(rep)!r}, no_checks=True, threads=1)\n"
+            "except boundcheck.InputError:\n"
+            "    sys.exit(2)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == BAD_INPUT, p.stderr
+    assert digest_tree(tmp_path) == before
