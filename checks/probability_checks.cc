@@ -19,6 +19,7 @@
 #include "checks/trial_split.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
+#include "lib/shell_word.h"
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
@@ -95,13 +96,18 @@ void NoteFailing(Common& c, std::string_view suffix = {}) {
   }
 }
 
+// The command that replays a violating trial of this plant as it ran: the plant
+// file and its --set overrides, every word shell-quoted (lib/shell_word.h), so the
+// pasted line runs nothing but boundcheck and replays the same plant.
 std::string ReplayCommand(const Problem& problem, std::uint64_t seed, std::int64_t horizon,
                           std::int64_t trials, const char* extra = "") {
+  std::string overrides;
+  for (const std::string& o : problem.overrides) overrides += " --set " + ShellWord(o);
   return fmt::format(
-      "replay a violating trial I: boundcheck simulate {} --seed {} --horizon {} "
+      "replay a violating trial I: boundcheck simulate {}{} --seed {} --horizon {} "
       "--trials {}{} --replay I --trajectory FILE.csv",
-      problem.source_path.empty() ? "PLANT.toml" : problem.source_path, seed, horizon, trials,
-      extra);
+      problem.source_path.empty() ? "PLANT.toml" : ShellWord(problem.source_path), overrides,
+      seed, horizon, trials, extra);
 }
 
 sim::Options BaseOptions(const CheckContext& ctx, std::uint64_t seed, std::int64_t trials,

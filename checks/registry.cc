@@ -101,6 +101,30 @@ const CheckSpec* FindCheck(std::string_view label) {
   return nullptr;
 }
 
+std::map<std::string, double> ParsePerturbations(const std::vector<std::string>& texts,
+                                                 const std::vector<std::string>& claims,
+                                                 std::string_view command) {
+  std::map<std::string, double> out;
+  for (const std::string& text : texts) {
+    const auto [label, factor] = ParsePerturbation(text);
+    if (!FindCheck(label)) {
+      throw InputError(
+          fmt::format("{}: --perturb '{}': '{}' is not a registered check", command, text, label));
+    }
+    if (!claims.empty() && std::find(claims.begin(), claims.end(), label) == claims.end()) {
+      throw InputError(fmt::format(
+          "{}: --perturb '{}': '{}' is not among the claims run (--claims), but must be", command,
+          text, label));
+    }
+    if (!out.emplace(label, factor).second) {
+      throw InputError(fmt::format("{}: --perturb '{}': '{}' is perturbed twice, but must be "
+                                   "perturbed once",
+                                   command, text, label));
+    }
+  }
+  return out;
+}
+
 bool IsPrintedFormCheck(std::string_view label) {
   const CheckSpec* spec = FindCheck(label);
   return spec != nullptr && spec->printed_form;

@@ -9,6 +9,7 @@
 // adds its call there (registry.cc).
 
 #include <functional>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -63,6 +64,15 @@ const std::vector<CheckSpec>& AllChecks();
 
 // The check with this label, or nullptr.
 const CheckSpec* FindCheck(std::string_view label);
+
+// The --perturb arguments ("LABEL=FACTOR", ParsePerturbation) of one run as the
+// context's map, with one rule for check, certify and the Python module: every
+// label registered, none given twice (the second value would silently replace the
+// first), and each among `claims` when claims are named (a perturbation of a claim
+// that does not run changes nothing). Throws InputError starting with `command`.
+std::map<std::string, double> ParsePerturbations(const std::vector<std::string>& texts,
+                                                 const std::vector<std::string>& claims,
+                                                 std::string_view command);
 
 // Whether `label` is a registered check of a printed form (CheckSpec::printed_form).
 bool IsPrintedFormCheck(std::string_view label);

@@ -22,6 +22,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_table.h"
+#include "lib/untrusted_json.h"
 
 namespace boundcheck {
 namespace {
@@ -261,6 +262,7 @@ toml::table TableFromJson(const nlohmann::ordered_json& j, const std::string& so
 
 toml::table TableFromJsonText(const std::string& text, const std::string& source) {
   RequirePlantTextSize(text, source);
+  RequireNoNulByte(text, source);
   JsonPlantSax sax(text, source);
   // strict: nothing but whitespace after the value. nlohmann skips one leading
   // UTF-8 byte-order mark, the rule of TOML files too (WithoutByteOrderMark).

@@ -45,12 +45,21 @@ void RequireDepth(std::string_view text, const std::string& where) {
 
 }  // namespace
 
+void RequireNoNulByte(std::string_view text, const std::string& where) {
+  if (const std::size_t at = text.find('\0'); at != std::string_view::npos) {
+    throw InputError(fmt::format("{}: the JSON text holds a NUL byte at offset {}, but must hold "
+                                 "none (JSON writes one in a string as \\u0000)",
+                                 where, at));
+  }
+}
+
 nlohmann::json ParseUntrustedJson(std::string_view text, const std::string& where,
                                   std::size_t max_bytes) {
   if (text.size() > max_bytes) {
     throw InputError(fmt::format("{}: the JSON text is {} bytes, but must be at most {}", where,
                                  text.size(), max_bytes));
   }
+  RequireNoNulByte(text, where);
   RequireDepth(text, where);
   // The keys seen in each open object, innermost last.
   std::vector<std::set<std::string>> keys;

@@ -26,6 +26,12 @@ namespace boundcheck {
 inline constexpr int kMaxJsonDepth = kMaxPlantNesting;
 inline constexpr std::size_t kMaxJsonBytes = kMaxPlantFileBytes;  // 16 MiB
 
+// JSON allows no raw NUL byte (one in a string is written \u0000); nlohmann's reader
+// takes one for the end of the input and would ignore everything after it. Throws
+// InputError "<where>: the JSON text holds a NUL byte at offset N, ..." for the first.
+// ParseUntrustedJson and the JSON plant reader (lib/plant_source.cc) both call it.
+void RequireNoNulByte(std::string_view text, const std::string& where);
+
 nlohmann::json ParseUntrustedJson(std::string_view text, const std::string& where,
                                   std::size_t max_bytes = kMaxJsonBytes);
 

@@ -271,9 +271,9 @@ py::list Check(const py::object& plant_object, std::optional<std::vector<std::st
   ctx.threads = Threads(threads, "check: threads");
   checks::RequireSizeScale("check: scale", scale);
   ctx.seed = seed.value_or(problem.simulation.seed);
-  for (const std::string& p : PerturbList(perturb)) ctx.perturb.insert(checks::ParsePerturbation(p));
-  checks::ValidateContext(ctx);
   std::vector<std::string> labels = claims.value_or(std::vector<std::string>{});
+  ctx.perturb = checks::ParsePerturbations(PerturbList(perturb), labels, "check");
+  checks::ValidateContext(ctx);
   if (labels.empty()) {
     for (const checks::CheckSpec& s : checks::AllChecks()) labels.push_back(s.label);
   }

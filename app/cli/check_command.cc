@@ -189,12 +189,8 @@ struct CheckRun {
 // then the labels) and resolves the threads.
 checks::CheckContext ContextOf(const CheckArgs& a) {
   checks::CheckContext ctx;
-  for (const std::string& p : a.perturb) {
-    const auto [label, factor] = checks::ParsePerturbation(p);
-    RequireRegistered(label, "--perturb claim");
-    ctx.perturb[label] = factor;
-  }
   for (const std::string& label : a.claims) RequireRegistered(label, "claim");
+  ctx.perturb = checks::ParsePerturbations(a.perturb, a.claims, "check");
   RequireThreadCount("check: --threads", a.threads);
   checks::RequireSizeScale("check: --scale", a.scale);
   ctx.alpha = a.alpha;

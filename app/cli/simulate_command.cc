@@ -233,7 +233,11 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   const PlantSource plant = LoadSource(a);
   const Problem& problem = plant.problem;
   sim::Options options = MakeOptions(a);
-  if (a.replay) return RunReplay(problem, options, a, plan);
+  if (a.replay) {
+    // One trial: under MPI rank 0 replays it and writes (or prints) it alone.
+    if (exchange != nullptr && exchange->rank() != 0) return kExitOk;
+    return RunReplay(problem, options, a, plan);
+  }
   const Range range = ResolveRange(a, problem, options, exchange);
   {
     // Memory: one chunk of trials, plus the |X_t| columns when no file holds them.

@@ -168,14 +168,7 @@ void ValidateCertifyOptions(const CertifyOptions& o) {
                       Join(known, ", ")));
     }
   }
-  for (const std::string& text : o.perturb) {
-    const auto [label, factor] = checks::ParsePerturbation(text);
-    (void)factor;
-    if (!checks::FindCheck(label)) {
-      throw InputError(
-          fmt::format("certify: --perturb '{}': '{}' is not a registered check", text, label));
-    }
-  }
+  checks::ParsePerturbations(o.perturb, o.claims, "certify");
 }
 
 CertifyData RunCertify(const Problem& problem, std::string plant_text,
@@ -247,10 +240,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     ctx.threads = threads;
     ctx.size_scale = options.scale;
     ctx.split = options.split;
-    for (const std::string& text : options.perturb) {
-      const auto [label, factor] = checks::ParsePerturbation(text);
-      ctx.perturb[label] = factor;
-    }
+    ctx.perturb = checks::ParsePerturbations(options.perturb, options.claims, "certify");
     d.checks = checks::RunChecks(ctx, options.claims);
   }
   const double seconds_checks = Seconds(t0);

@@ -1,5 +1,7 @@
 #include "app/report/escape.h"
 
+#include "lib/shell_word.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -456,48 +458,14 @@ std::string GnuplotCommentText(std::string_view text) {
   for (char& c : out) {
     if (IsControl(c)) c = ' ';
   }
+  // A comment whose last character is a backslash continues on the next line, in a
+  // script as in a data file: that line would be swallowed.
+  if (!out.empty() && out.back() == '\\') out += ' ';
   return out;
 }
 
 // --- POSIX shell -----------------------------------------------------------------
 
-std::string ShellWord(std::string_view s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                        "0123456789-_=.,:/+") == std::string_view::npos) {
-    return std::string(s);
-  }
-  bool control = false;
-  for (char c : s) control = control || IsControl(c);
-  if (!control) {
-    std::string out = "'";
-    for (char c : s) {
-      if (c == '\'') {
-        out += "'\\''";
-      } else {
-        out += c;
-      }
-    }
-    return out + "'";
-  }
-  // bash's $'...': every control character as an escape, so the word is one line.
-  std::string out = "$'";
-  for (char c : s) {
-    if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (IsControl(c)) {
-      out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
-    } else if (c == '\'' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
+std::string ShellWord(std::string_view s) { return boundcheck::ShellWord(s); }
 
 }  // namespace boundcheck::report

@@ -116,8 +116,10 @@ std::string Base64(std::string_view bytes);
 //   GnuplotString("it's `x`") == "'it''s ''x'''".
 std::string GnuplotString(std::string_view text);
 
-// `text` for a one-line comment of a gnuplot data file ("# TEXT"): control
-// characters (a newline would start a data line) replaced by spaces.
+// `text` for a one-line comment of a gnuplot script or data file ("# TEXT"):
+// control characters (a newline would end the comment and start a command or a
+// data line) replaced by spaces, and a final backslash (a continuation) followed by
+// a space.
 std::string GnuplotCommentText(std::string_view text);
 
 // --- POSIX shell -------------------------------------------------------------

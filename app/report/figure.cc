@@ -45,7 +45,9 @@ std::string Head(const fs::path& p, std::size_t bytes) {
 }
 
 std::string ScriptHeader(const std::string& script_name) {
-  return "# Redraw with: gnuplot " + script_name + " (in this folder)\n";
+  // The name came from outside (--out): a newline in it would end the comment and
+  // the rest of the name would run as gnuplot commands.
+  return "# Redraw with: gnuplot " + GnuplotCommentText(script_name) + " (in this folder)\n";
 }
 
 }  // namespace

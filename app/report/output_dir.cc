@@ -349,7 +349,20 @@ void StagedDirectory::Commit() {
     throw InputError(fmt::format("cannot write '{}': {}", target_.string(), ec.message()));
   }
   committed_ = true;
-  if (!aside.empty()) fs::remove_all(aside, ec);
+  if (aside.empty()) return;
+  // The old report is deleted only if it still holds nothing but boundcheck's files:
+  // a file the user put there after the check above (it was checked, then moved) is
+  // kept, with the folder, under the name it was moved to.
+  fs::remove(aside / kStagingMarker, ec);
+  const std::string why = WhyNotReplaceable(aside);
+  if (why.empty()) {
+    fs::remove_all(aside, ec);
+  } else {
+    fmt::print(stderr,
+               "boundcheck: warning: the previous report in '{}' was replaced, but {}; it is kept "
+               "as '{}'\n",
+               target_.string(), why, aside.string());
+  }
 }
 
 }  // namespace boundcheck::report

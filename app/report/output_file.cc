@@ -206,6 +206,10 @@ void AtomicFile::Commit() {
   SyncToDisk(temp_, O_RDONLY);
   int rc = 0;
   if (replace_) {
+    // The replacement keeps the permissions of the file it replaces (a 0600 dump
+    // stays private), not those a new file gets from the umask.
+    struct stat old {};
+    if (::stat(target_.c_str(), &old) == 0) ::chmod(temp_.c_str(), old.st_mode & 07777);
     rc = std::rename(temp_.c_str(), target_.c_str());
   } else {
     rc = ::renameat2(AT_FDCWD, temp_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE);

@@ -78,6 +78,14 @@ def test_dump_is_replaced_when_boundcheck_wrote_it(small_plant, tmp_path):
     assert temporaries(tmp_path) == []
 
 
+def test_a_replaced_dump_keeps_the_permissions_of_the_file_it_replaces(small_plant, tmp_path):
+    dump = tmp_path / "d.h5"
+    expect(run("simulate", small_plant, *SIM, "--dump", dump), OK)
+    os.chmod(dump, 0o600)
+    expect(run("simulate", small_plant, *SIM, "--seed", "9", "--dump", dump), OK)
+    assert stat.S_IMODE(os.stat(dump).st_mode) == 0o600
+
+
 def test_save_through_a_symlink_to_a_user_file_is_refused(small_plant, tmp_path):
     user = tmp_path / "notes.txt"
     user.write_text("keep me\n")
