@@ -486,3 +486,16 @@ def test_every_example_plant_reads_back_from_its_json_twin(tmp_path):
             d = tomllib.load(f)
         write(tmp_path, "twin.json", json.dumps(d))
         assert bounds_json("twin.json", cwd=tmp_path) == bounds_json(src)
+
+
+def test_json_plant_with_a_nul_byte_is_refused(tmp_path):
+    """nlohmann's reader took a NUL for the end of the input: a valid plant, a NUL and
+    anything after it (a second plant) was read as the first plant alone."""
+    good = tmp_path / "good.json"
+    good.write_text(SMALL_JSON)
+    expect(run("bounds", good, "--json"), OK)
+    hostile = tmp_path / "nul.json"
+    hostile.write_bytes(SMALL_JSON.encode() + b"\0" + b'{"name": "other"}')
+    expect(run("bounds", hostile, "--json"), BAD_INPUT)
+    hostile.write_bytes(SMALL_JSON.encode().replace(b'"small"', b'"sm\0all"', 1))
+    expect(run("bounds", hostile, "--json"), BAD_INPUT)

@@ -26,7 +26,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from conftest import BAD_INPUT, FAST, NOT_APPLICABLE, OK, SMALL_PLANT, expect, run
+from conftest import BAD_INPUT, BINARY, FAST, NOT_APPLICABLE, OK, SMALL_PLANT, expect, run
 
 HOSTILE = [
     "<script>alert(1)</script>",
@@ -379,3 +379,46 @@ def test_summary_of_a_forged_results_json_renders_its_texts_inert(tmp_path, smal
         return
     expect(r, OK)
     check_markdown(str(out / "report.md"), str(out))
+
+
+# ---- found by the hostile pass after the first hardening ---------------------------
+
+def test_sweep_output_name_runs_no_gnuplot_command(small_plant, tmp_path):
+    """The .gp header names the script: a newline in --out ended its comment, and the
+    next line of the name ran as a gnuplot command (system(...) as the user)."""
+    canary = tmp_path / "PWNED"
+    name = 'c\nsystem("touch PWNED")\n.svg'  # no '/': the name's folder is tmp_path
+    run("sweep", small_plant, "--set", "controller.u_max=2.4,2.5", "--plot",
+        "controller.u_max:T0", "--out", name, cwd=tmp_path)
+    assert not canary.exists()
+    gp = [p for p in tmp_path.iterdir() if p.suffix == ".gp"]
+    for p in gp:
+        for line in p.read_text().splitlines():
+            assert "system(" not in line or line.lstrip().startswith("#"), line
+
+
+def test_replay_command_in_check_notes_is_one_safe_command_for_the_plant_that_ran(tmp_path):
+    """A pasted replay line runs nothing but boundcheck, on the same plant: the file
+    name quoted, the --set overrides carried."""
+    import shlex
+
+    plant = tmp_path / "p$(touch PWNED).toml"
+    plant.write_text(SMALL_PLANT)
+    r = expect(run("check", plant, "--claims", "eqn:combined-main-result-2", "--set",
+                   "controller.u_max=3", "--json", "--threads", "1", cwd=tmp_path), OK)
+    notes = json.loads(r.stdout)["checks"][0]["notes"]
+    line = next(l for l in notes.splitlines() if l.startswith("replay a violating trial I: "))
+    words = shlex.split(line.split(": ", 1)[1])
+    assert words[:3] == ["boundcheck", "simulate", str(plant)]
+    assert words[3:5] == ["--set", "controller.u_max=3"]
+    # The line as printed, pasted into a shell (the binary for "boundcheck", trial 0 for
+    # I): it replays, and nothing else runs.
+    command = line.split(": ", 1)[1]
+    assert command.startswith("boundcheck ") and " --replay I " in command
+    command = (shlex.quote(BINARY) + command[len("boundcheck"):]).replace(" --replay I ",
+                                                                          " --replay 0 ")
+    command = command.replace("FILE.csv", shlex.quote(str(tmp_path / "t.csv")))
+    p = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == OK, p.stderr
+    assert not (tmp_path / "PWNED").exists()

@@ -305,3 +305,28 @@ def test_python_numerical_failure_in_certify_raises_and_writes_no_certified_repo
     results = json.loads((out / "results.json").read_text())
     assert results["status"]["exit_code"] == NUMERICAL
     assert not results["status"]["verdict"].startswith("CERTIFIED")
+
+
+# ---- --perturb: one value per claim, for a claim that runs ------------------------
+
+@pytest.mark.parametrize("command", ["check", "certify"])
+@pytest.mark.parametrize("perturb", [
+    ["lemma:sat-func-bound=0.5", "lemma:sat-func-bound=2"],  # twice: one value was dropped
+    ["lemma:sat-func-bound=2", "lemma:sat-func-bound=0.5"],
+    ["eqn:combined-main-result-2=0.5"],                    # a claim that does not run
+])
+def test_a_perturbation_that_would_be_dropped_is_refused(command, perturb, small_plant, tmp_path):
+    args = [command, small_plant, "--claims", "lemma:sat-func-bound", "--threads", "1"]
+    for p in perturb:
+        args += ["--perturb", p]
+    if command == "certify":
+        args += ["--out", tmp_path / "report"]
+    expect(run(*args), BAD_INPUT)
+    assert not (tmp_path / "report").exists()
+
+
+def test_python_check_refuses_a_claim_perturbed_twice(small_plant):
+    name, _ = raised("boundcheck.check(plant, claims=['lemma:sat-func-bound'], "
+                     "perturb=['lemma:sat-func-bound=0.5', 'lemma:sat-func-bound=2'])",
+                     small_plant)
+    assert name == "boundcheck.InputError"

@@ -404,6 +404,24 @@ def test_mpi_dump_is_written_by_rank_0_alone(small_plant, tmp_path):
         assert a.attrs["trials_from"] == 0 and a.attrs["trials_to"] == 8
 
 
+@pytest.mark.skipif(not MPI_BINARY, reason="boundcheck-mpi is not built")
+@pytest.mark.parametrize("to_file", [True, False])
+def test_mpi_replay_is_written_by_rank_0_alone(small_plant, tmp_path, to_file):
+    """Every rank replayed: each wrote --trajectory (MPI_ABORT after the first) or printed it."""
+    args = ["simulate", str(small_plant), "--horizon", "20", "--threads", "1", "--replay", "3"]
+    csv = tmp_path / "t.csv"
+    extra = ["--trajectory", str(csv)] if to_file else []
+    p = subprocess.run([MPIEXEC, "--oversubscribe", "--allow-run-as-root", "-np", "3", MPI_BINARY,
+                        *args, *extra], capture_output=True, text=True, timeout=300)
+    assert p.returncode == OK, p.stderr
+    single = expect(run(*args), OK).stdout
+    if to_file:
+        assert csv.read_text() == single
+        assert temporaries(tmp_path) == []
+    else:
+        assert p.stdout == single
+
+
 def test_python_certify_with_a_failing_gnuplot_writes_no_report(small_plant, tmp_path):
     """The module's certify follows the same rule as the command (figures.h)."""
     fake = fake_gnuplot(tmp_path / "fakebin", SVG_OF_SCRIPT + "printf '<svg' > \"$out\"\nexit 0\n")
