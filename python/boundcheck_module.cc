@@ -25,6 +25,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <thread>
 #include <vector>
 
@@ -63,6 +64,12 @@ PyObject*& NumericalErrorType() {
 // surface as "RuntimeError: Unable to cast ...").
 template <typename T>
 T Arg(const py::handle& value, const std::string& where, const char* expected) {
+  // bool is an int to Python and to pybind11's casts: trials=True would run 1 trial.
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (py::isinstance<py::bool_>(value)) {
+      throw py::type_error(where + " is a Python bool, but must be " + expected);
+    }
+  }
   try {
     return value.cast<T>();
   } catch (const py::cast_error&) {

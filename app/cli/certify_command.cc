@@ -354,7 +354,7 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
 #endif
   cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON; keys in docs/plant-file.md)")->required();
   AddSetOption(cmd, args.sets);
-  cmd->add_option("--out", args.out, "report folder (default: reports/<name>/)");
+  AddOutputPath(cmd, "--out", args.out, "report folder (default: reports/<name>/)");
   AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
   AddSeed(cmd, args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
@@ -374,7 +374,7 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
-  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
   cmd->add_flag("--force", args.force,
                 "--save may replace an existing file that boundcheck did not write (never the "
                 "plant file)");

@@ -369,7 +369,7 @@ void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchan
   cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
       ->capture_default_str();
   cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
-  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
   cmd->add_flag("--force", args.force,
                 "--save may replace an existing file that boundcheck did not write");
   cmd->callback([&action, exchange]() {

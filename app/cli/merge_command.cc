@@ -220,7 +220,7 @@ void RegisterMerge(CLI::App& app, Action& action) {
   static MergeArgs args;
   cmd->add_option("files", args.files, "the shard files (HDF5), any order")->required();
   cmd->add_flag("--json", args.json, "print one JSON object (simulate, check)");
-  cmd->add_option("--out", args.out,
+  AddOutputPath(cmd, "--out", args.out,
                   "report folder (certify shards: required; never a folder named in a shard)");
   cmd->callback([&action]() { action = []() { return RunMerge(args); }; });
 }

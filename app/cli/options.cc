@@ -112,6 +112,17 @@ CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const st
       ->type_name("UINT64");
 }
 
+CLI::Option* AddOutputPath(CLI::App* cmd, const std::string& name, std::string& value,
+                           const std::string& help) {
+  return cmd->add_option(name, value, help)
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            return text.empty() ? std::string("is empty, but must name a file or folder")
+                                : std::string();
+          },
+          "PATH"));
+}
+
 CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help) {
   return AddInteger(cmd, "--threads", value, help, 0, MaxThreads());
 }

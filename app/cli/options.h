@@ -47,6 +47,12 @@ CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const st
 // "--threads 100000" is refused (exit 2, naming the option and the limit) before any work.
 CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help);
 
+// `name FILE` (a file or folder the command writes) into `value`: an empty value is
+// refused by the parser (exit 2) rather than read as "not given", so that a job script
+// whose $OUT is unset fails instead of writing nothing, or writing elsewhere.
+CLI::Option* AddOutputPath(CLI::App* cmd, const std::string& name, std::string& value,
+                           const std::string& help);
+
 // Throws InputError "COMMAND: A and B exclude each other (REASON)" when both are given.
 void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
                     const std::string& b_name, const std::string& reason);

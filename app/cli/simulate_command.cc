@@ -152,6 +152,10 @@ Range ResolveRange(const SimulateArgs& a, const Problem& problem, const sim::Opt
   if (!a.save.empty() && a.shard.empty()) {
     throw InputError("simulate: --save FILE.h5 needs --shard K/N (use --shard 1/1 for one part)");
   }
+  // As check and certify: a part saved nowhere is work lost.
+  if (!a.shard.empty() && a.save.empty()) {
+    throw InputError("simulate: --shard K/N needs --save FILE.h5 (the part is only useful merged)");
+  }
   if (exchange != nullptr && !a.shard.empty()) {
     throw InputError("simulate: --shard is for separate processes; boundcheck-mpi splits over its ranks");
   }
@@ -427,10 +431,10 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   AddInteger(cmd, "--trials-from", args.trials_from, "first trial of this shard", 0);
   AddInteger(cmd, "--trials-to", args.trials_to, "one past the last trial of this shard", 1);
   AddInteger(cmd, "--replay", args.replay, "replay trial I alone and write its trajectory", 0);
-  cmd->add_option("--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
+  AddOutputPath(cmd, "--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
   cmd->add_option("--shard", args.shard, "run part K of N equal parts of the trials (K/N)");
-  cmd->add_option("--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
-  cmd->add_option("--dump", args.dump, "every trial's statistics to an HDF5 file");
+  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  AddOutputPath(cmd, "--dump", args.dump, "every trial's statistics to an HDF5 file");
   cmd->add_flag("--force", args.force,
                 "--dump, --save and --trajectory may replace an existing file that boundcheck "
                 "did not write (never an input of the run)");

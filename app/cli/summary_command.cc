@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "app/cli/commands.h"
+#include "app/cli/options.h"
 #include "app/report/output_dir.h"
 #include "app/report/output_file.h"
 #include "app/report/summary.h"
@@ -25,7 +26,7 @@ void RegisterSummary(CLI::App& app, Action& action) {
   static std::string title = "Summary";
   static std::vector<std::string> intro;
   static std::vector<std::string> figures;
-  cmd->add_option("--out", out, "summary folder (replaced only once complete)")->required();
+  AddOutputPath(cmd, "--out", out, "summary folder (replaced only once complete)")->required();
   cmd->add_option("--title", title, "page title")->capture_default_str();
   cmd->add_option("--intro", intro, "a paragraph of text under the title; repeatable");
   cmd->add_option("--figure", figures,

@@ -413,7 +413,7 @@ void RegisterSweep(CLI::App& app, Action& action) {
                   "K1,K2,...: keys of bounds --json's quantities (default: every number)")
       ->delimiter(',');
   cmd->add_option("--plot", args.plot, "X:Y: draw column Y over column X (with --out)");
-  cmd->add_option("--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
+  AddOutputPath(cmd, "--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
   cmd->add_flag("--force", args.force,
                 "--out may replace FILE.svg, FILE.dat and FILE.gp that boundcheck did not write "
                 "(never the plant file)");

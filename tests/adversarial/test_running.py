@@ -330,3 +330,12 @@ def test_python_check_refuses_a_claim_perturbed_twice(small_plant):
                      "perturb=['lemma:sat-func-bound=0.5', 'lemma:sat-func-bound=2'])",
                      small_plant)
     assert name == "boundcheck.InputError"
+
+
+def test_python_certify_refuses_a_bool_for_an_integer_option(small_plant, tmp_path):
+    # bool is an int to Python: trials=True ran a 1-trial report, exit 0.
+    out = tmp_path / "report"
+    name, _ = raised(f"boundcheck.certify(plant, {str(out)!r}, trials=True, no_checks=True)",
+                     small_plant)
+    assert name == "builtins.TypeError"
+    assert not out.exists()

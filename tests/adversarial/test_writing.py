@@ -452,3 +452,21 @@ def test_python_certify_never_replaces_a_folder_holding_its_plant(tmp_path):
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == BAD_INPUT, p.stderr
     assert digest_tree(tmp_path) == before
+
+
+@pytest.mark.parametrize("args", [
+    ["simulate", "{plant}", "--shard", "1/2", "--save", ""],
+    ["simulate", "{plant}", "--shard", "1/2"],  # a part saved nowhere, as check and certify
+    ["simulate", "{plant}", "--dump", ""],
+    ["simulate", "{plant}", "--replay", "0", "--trajectory", ""],
+    ["certify", "{plant}", "--no-checks", "--out", ""],
+    ["check", "{plant}", "--shard", "1/2", "--save", ""],
+    ["sweep", "{plant}", "--set", "controller.u_max=2.4,2.5", "--plot", "controller.u_max:T0",
+     "--out", ""],
+])
+def test_an_empty_output_name_is_refused_not_read_as_none(args, small_plant, tmp_path):
+    """A job script whose $OUT is unset must fail, not write nothing (exit 0) or elsewhere."""
+    before = digest_tree(tmp_path)
+    expect(run(*[a.replace("{plant}", str(small_plant)) for a in args], "--threads", "1",
+               cwd=tmp_path), BAD_INPUT)
+    assert digest_tree(tmp_path) == before
