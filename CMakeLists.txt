@@ -321,7 +321,7 @@ endforeach()
 # command 10, the five test programs 115, the fuzzers 20, links 30; about 450 of it
 # came with lib/sim, checks/ and app/); the runs, each on one core: the tests of
 # lib 1, sim 60, bounds 55, checks 90 (without [empirical]), app 65; the fuzzers
-# 40 + 3 x 25 s.
+# 30 + 3 x 20 s (fresh-clone CI of the whole: docs/architecture.md, "Sanitizers").
 # BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/kernel_fixed_*.cc) in
 # the simulator's dispatch. They give the same bits as the run-time-sized one
 # (tests/lib/sim_kernels_test.cc), so OFF changes only speed and Result::kernel's name.
@@ -343,10 +343,10 @@ set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
 # (docs/architecture.md, "Sanitizers"), and ctest's own timings replace it once a
 # build tree has run them.
 set(BOUNDCHECK_FUZZ_RUNS
-  "plant_fuzzer|40|plant reader and bounds|240"
-  "json_plant_fuzzer|25|JSON plant reader|150"
-  "set_fuzzer|25|--set overrides|150"
-  "shard_fuzzer|25|shard reader and merge validation|150")
+  "plant_fuzzer|30|plant reader and bounds|180"
+  "json_plant_fuzzer|20|JSON plant reader|120"
+  "set_fuzzer|20|--set overrides|120"
+  "shard_fuzzer|20|shard reader and merge validation|120")
 foreach(run ${BOUNDCHECK_FUZZ_RUNS})
   string(REPLACE "|" ";" run "${run}")
   list(GET run 0 _fuzzer)

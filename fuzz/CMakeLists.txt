@@ -82,6 +82,11 @@ file(GLOB SIM_SOURCES ${ROOT}/lib/sim/*.cc)
 list(FILTER SIM_SOURCES EXCLUDE REGEX "/lib/sim/(quantile|kernel_fixed_[a-z0-9]+)\\.cc$")
 boundcheck_sanitized_layer(boundcheck_sanitized_sim SOURCES ${SIM_SOURCES})
 target_link_libraries(boundcheck_sanitized_sim PUBLIC boundcheck_sanitized)
+# The lane kernel's branches for N == P == 2 are compiled, dead, in its N == 1
+# instantiations (plain `if` on template constants: the run-time-sized kernel shares
+# the code), and clang's -Warray-bounds reads them as live; the release build turns
+# GCC's same warning off for the same reason (the root CMakeLists.txt).
+target_compile_options(boundcheck_sanitized_sim PRIVATE -Wno-array-bounds)
 
 # checks/ one file per translation unit, as in the release build: its files keep
 # file-local helpers of the same name (Vec), which one batch would not compile.
