@@ -79,6 +79,23 @@ T Arg(const py::handle& value, const std::string& where, const char* expected) {
   }
 }
 
+// The claims a call names, as the command reads --claims: None is every claim; an empty
+// list is refused (the command cannot say it, and "all" was a surprise); a label named
+// twice runs once, in the order first named (the command's one row per claim).
+std::vector<std::string> ClaimList(const std::optional<std::vector<std::string>>& claims,
+                                   const std::string& command) {
+  if (!claims) return {};
+  if (claims->empty()) {
+    throw InputError(command + ": claims is an empty list, but must name at least one claim "
+                               "(None: every claim)");
+  }
+  std::vector<std::string> out;
+  for (const std::string& c : *claims) {
+    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
+  }
+  return out;
+}
+
 // A count given by the caller (trials, horizon): InputError naming it unless >= 1. None
 // keeps the plant file's value.
 std::optional<std::int64_t> Count(std::optional<std::int64_t> value, const std::string& where) {
@@ -278,7 +295,7 @@ py::list Check(const py::object& plant_object, std::optional<std::vector<std::st
   ctx.threads = Threads(threads, "check: threads");
   checks::RequireSizeScale("check: scale", scale);
   ctx.seed = seed.value_or(problem.simulation.seed);
-  std::vector<std::string> labels = claims.value_or(std::vector<std::string>{});
+  std::vector<std::string> labels = ClaimList(claims, "check");
   ctx.perturb = checks::ParsePerturbations(PerturbList(perturb), labels, "check");
   checks::ValidateContext(ctx);
   if (labels.empty()) {
@@ -318,7 +335,7 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
     else if (key == "scale") o.scale = Arg<double>(value, where, "a float");
     else if (key == "alpha") o.alpha = Arg<double>(value, where, "a float");
     else if (key == "claims")
-      o.claims = Arg<std::vector<std::string>>(value, where, "a list of str");
+      o.claims = ClaimList(Arg<std::vector<std::string>>(value, where, "a list of str"), "certify");
     else if (key == "perturb") o.perturb = PerturbList(py::reinterpret_borrow<py::object>(value));
     else if (key == "no_checks") o.no_checks = Arg<bool>(value, where, "a bool");
     else if (key == "uncontrolled") o.uncontrolled = Arg<bool>(value, where, "a bool");

@@ -339,3 +339,24 @@ def test_python_certify_refuses_a_bool_for_an_integer_option(small_plant, tmp_pa
                      small_plant)
     assert name == "builtins.TypeError"
     assert not out.exists()
+
+
+@pytest.mark.parametrize("call", [
+    "boundcheck.check(plant, claims=[])",  # ran every claim; the command cannot say it
+    "boundcheck.certify(plant, {out!r}, claims=[], threads=1)",
+])
+def test_python_refuses_an_empty_claim_list(call, small_plant, tmp_path):
+    out = tmp_path / "report"
+    name, _ = raised(call.format(out=str(out)), small_plant)
+    assert name == "boundcheck.InputError"
+    assert not out.exists()
+
+
+def test_python_check_runs_a_claim_named_twice_once_as_the_command(small_plant):
+    code = ("import boundcheck, sys\n"
+            f"r = boundcheck.check({str(small_plant)!r}, claims=['lemma:sat-func-bound', "
+            "'lemma:sat-func-bound'], scale=0.1, threads=1)\n"
+            "print(len(r))\n")
+    rc, out = python(code)
+    assert rc == 0, out
+    assert out.strip().splitlines()[-1] == "1"
