@@ -104,8 +104,36 @@ std::size_t CodeSpanEnd(std::string_view text, std::size_t i, std::size_t run) {
   return std::string_view::npos;
 }
 
+// The invisible Unicode format characters that reorder or hide text where a reader
+// sees it (bidirectional embeddings, overrides and isolates, zero-width spaces and
+// marks, the byte-order mark) written visibly as "\uXXXX": a file name with U+202E
+// would otherwise display reversed in report.md and report.html.
+std::string VisibleFormatCharacters(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto b = [&](std::size_t k) { return static_cast<unsigned char>(text[i + k]); };
+    if (i + 2 < text.size()) {
+      const unsigned cp = b(0) == 0xE2 || b(0) == 0xEF
+                              ? ((b(0) & 0x0Fu) << 12) | ((b(1) & 0x3Fu) << 6) | (b(2) & 0x3Fu)
+                              : 0;
+      const bool hidden = (cp >= 0x200B && cp <= 0x200F) || (cp >= 0x202A && cp <= 0x202E) ||
+                          (cp >= 0x2066 && cp <= 0x2069) || cp == 0xFEFF;
+      if (hidden && (b(1) & 0xC0u) == 0x80 && (b(2) & 0xC0u) == 0x80) {
+        out += fmt::format("\\u{:04X}", cp);
+        i += 2;
+        continue;
+      }
+    }
+    out += text[i];
+  }
+  return out;
+}
+
 // MarkdownText and MarkdownTextWithCode.
-std::string EscapeInline(std::string_view text, bool keep_code_spans) {
+std::string EscapeInline(std::string_view original, bool keep_code_spans) {
+  const std::string visible = VisibleFormatCharacters(original);
+  const std::string_view text = visible;
   std::size_t begin = 0;
   while (begin < text.size() && (text[begin] == ' ' || IsControl(text[begin]))) ++begin;
   std::string out(begin, ' ');  // leading blanks kept (as spaces): the text's own indentation
@@ -225,7 +253,7 @@ std::string MarkdownLinkTarget(std::string_view path) {
 }
 
 std::string CodeSpan(std::string_view text) {
-  std::string content(text);
+  std::string content = VisibleFormatCharacters(text);
   std::size_t longest = 0, run = 0;
   for (char& c : content) {
     if (IsControl(c)) c = ' ';

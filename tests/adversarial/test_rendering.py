@@ -422,3 +422,21 @@ def test_replay_command_in_check_notes_is_one_safe_command_for_the_plant_that_ra
                        timeout=60)
     assert p.returncode == OK, p.stderr
     assert not (tmp_path / "PWNED").exists()
+
+
+def test_invisible_format_characters_of_a_file_name_are_shown_not_obeyed(tmp_path):
+    """U+202E (right-to-left override) and U+200B (zero-width space) in a plant file
+    name reached report.md and report.html raw: the line displayed reversed."""
+    hidden = ["\u202e", "\u200b", "\u2066", "\ufeff"]
+    plant = tmp_path / ("p" + "".join(hidden) + "lmot.toml")
+    plant.write_text(SMALL_PLANT)
+    out = tmp_path / "report"
+    args = ["certify", plant, *FAST, "--out", out]
+    if shutil.which("pandoc"):
+        args.append("--html")
+    expect(run(*args, cwd=tmp_path), OK)
+    for name in ("report.md", "report.html"):
+        if (out / name).exists():
+            text = (out / name).read_text()
+            for h in hidden:
+                assert h not in text, (name, hex(ord(h)))

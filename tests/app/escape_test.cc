@@ -246,6 +246,18 @@ TEST_CASE("WriteHtmlPassesNoRawHtmlAndEmbedsOnlyTheReportsFigures", "[report][es
   CHECK(!std::filesystem::exists(tmp.path() / "read.json"));  // pandoc's files are elsewhere
 }
 
+TEST_CASE("InvisibleFormatCharactersAreWrittenVisibly", "[report][escape]") {
+  // U+202E (right-to-left override) and U+200B (zero-width space) from a file name
+  // displayed the rest of the line reversed, or hid a character.
+  const std::string rlo = "\xE2\x80\xAE", zwsp = "\xE2\x80\x8B", bom = "\xEF\xBB\xBF";
+  CHECK(MarkdownText("a" + rlo + "b" + zwsp + "c") == "a\\u202Eb\\u200Bc");
+  CHECK(CodeSpan("p" + rlo + ".toml") == "`p\\u202E.toml`");
+  CHECK(MarkdownText(bom + "x") == "\\uFEFFx");
+  // Other non-ASCII text is left as it is (the report's formulas).
+  CHECK(MarkdownText("|X̄_τ| ≤ 2, M_W̄") == "|X̄_τ| ≤ 2, M_W̄");
+  CHECK(CodeSpan("x̄ — τ") == "`x̄ — τ`");
+}
+
 }  // namespace
 }  // namespace escape_test
 }  // namespace boundcheck::report
