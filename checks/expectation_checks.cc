@@ -24,6 +24,7 @@
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/memory_limit.h"
 #include "lib/parallel.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
@@ -106,12 +107,9 @@ void ParallelRanges(std::int64_t count, int threads,
 // machine's memory: a large --scale (<= kMaxSizeScale) on a small machine.
 void RequireSampleMemory(const char* label, std::int64_t samples, int columns, int copies,
                          double size_scale) {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-  const double physical = pages > 0 && page > 0
-                              ? static_cast<double>(pages) * static_cast<double>(page)
-                              : 8e9;  // unknown: assume a small machine
+  const double physical = PhysicalMemoryBytes();
   const double bytes = 8.0 * static_cast<double>(samples) * columns * copies;
-  if (bytes <= 0.5 * physical) return;
+  if (bytes <= MemoryLimitBytes()) return;
   throw InputError(fmt::format(
       "{}: --scale is {}, but must be smaller on this machine: its {} samples x {} values "
       "need {:.3g} bytes, more than half of this machine's memory ({:.3g} bytes)",

@@ -520,13 +520,9 @@ std::string TomlText(const toml::table& root, const std::string& path,
   // a newline there ended the comment and injected a table (issue 26, class 6), and
   // TOML allows no other control character in a comment. Those and every non-ASCII
   // byte (a file name need not be UTF-8) are written as \xNN.
+  // PrintableText (lib/plant_file.h), whole.
   const auto comment_text = [](std::string_view text) {
-    std::string s;
-    for (const char c : text) {
-      const auto u = static_cast<unsigned char>(c);
-      s += u >= 0x20 && u < 0x7f ? std::string(1, c) : fmt::format("\\x{:02x}", u);
-    }
-    return s;
+    return PrintableText(text, std::string::npos);
   };
   std::ostringstream out;
   out << "# The plant file " << comment_text(std::filesystem::path(path).filename().string())

@@ -50,12 +50,6 @@ std::string HumanBytes(double bytes) {
   return fmt::format("{:.3g} {}", bytes, units[u]);
 }
 
-double PhysicalMemoryBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-  if (pages <= 0 || page <= 0) return 8e9;  // unknown: assume a small machine
-  return static_cast<double>(pages) * static_cast<double>(page);
-}
-
 // `message`, led by the plant file unless it names it already.
 std::string WithPlant(const std::string& plant_path, const std::string& message) {
   if (plant_path.empty() || message.find(plant_path) != std::string::npos) return message;
@@ -149,12 +143,13 @@ void RequireSimulationMemory(const Problem& problem, const sim::Options& options
       sim::MakeGrid(horizon / problem.kappa, options.grid_points_per_decade, options.block_times,
                     "block_times")
           .size());
-  const double per_trial = 8.0 * (t_points * (options.estimation_error ? 2.0 : 1.0) + tau_points +
-                                  1.0 + static_cast<double>(options.bounds.size())) +
-                           extra_per_trial;
+  const double per_trial =
+      sim::ResultBytes(1, static_cast<std::size_t>(t_points), static_cast<std::size_t>(tau_points),
+                       options.estimation_error, options.bounds.size()) +
+      extra_per_trial;
   const double count = static_cast<double>(to - from);
   const double needed = per_trial * count;
-  const double limit = kMemoryFraction * PhysicalMemoryBytes();
+  const double limit = MemoryLimitBytes();
   if (needed <= limit) return;
   const auto max_trials = static_cast<std::int64_t>(std::floor(limit / per_trial));
   throw InputError(fmt::format(

@@ -24,6 +24,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lib/memory_limit.h"  // kMemoryFraction, PhysicalMemoryBytes
 #include "lib/problem.h"
 #include "lib/sim/simulator.h"
 
@@ -63,7 +64,6 @@ void RequireNotBoth(const std::string& command, bool a, const std::string& a_nam
 // than kMemoryFraction of this machine's: InputError naming `trials_key`
 // ("--trials" or "key 'simulation.trials'"), the number of trials and the
 // memory needed. `extra_per_trial` bytes are what the caller keeps besides.
-inline constexpr double kMemoryFraction = 0.5;  // leave the rest to the checks and the OS
 void RequireSimulationMemory(const Problem& problem, const sim::Options& options,
                              const std::string& trials_key, double extra_per_trial = 0.0);
 

@@ -31,9 +31,6 @@ PartKind PartKindFromString(const std::string& text, const std::string& where) {
   throw InputError(fmt::format("{}: part kind '{}' is unknown", where, text));
 }
 
-// A short text of printable ASCII (it reaches messages and reports).
-std::string ShortText(const H5Group& g, const std::string& name) { return g.GetShortText(name); }
-
 int ParseInt(std::string_view text) {
   int value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
@@ -105,15 +102,15 @@ RunHeader ReadRunHeader(const H5Group& root) {
                      "'; write one with --shard K/N --save FILE.h5)");
   }
   RunHeader h;
-  h.command = ShortText(root, "command");
+  h.command = root.GetShortText("command");
   if (h.command != "simulate" && h.command != "check" && h.command != "certify") {
     throw InputError(fmt::format("{}: attribute 'command' is \"{}\", but must be simulate, check "
                                  "or certify",
                                  root.where(), h.command));
   }
-  h.version = ShortText(root, "version");
-  h.build = ShortText(root, "build");
-  h.plant_name = ShortText(root, "plant_name");
+  h.version = root.GetShortText("version");
+  h.build = root.GetShortText("build");
+  h.plant_name = root.GetShortText("plant_name");
   h.plant = root.GetString("plant");
   h.options = root.GetString("options", kMaxOptionsBytes);
   if (!ParseUntrustedJson(h.options, root.where() + " attribute 'options'").is_object()) {
@@ -170,8 +167,8 @@ void WritePart(const H5Group& parts, std::size_t index, const Part& part) {
 
 Part ReadPartRange(const H5Group& g) {
   Part p;
-  p.key = ShortText(g, "key");
-  p.kind = PartKindFromString(ShortText(g, "kind"), g.where());
+  p.key = g.GetShortText("key");
+  p.kind = PartKindFromString(g.GetShortText("kind"), g.where());
   p.from = g.GetInt("from");
   p.to = g.GetInt("to");
   p.total = g.GetInt("total");

@@ -24,6 +24,7 @@
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/memory_limit.h"
 #include "lib/parallel.h"
 #include "lib/require.h"
 #include "lib/sim/engine_internal.h"
@@ -87,6 +88,14 @@ std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
   return grid;
 }
 
+double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
+                   bool estimation_error, std::size_t bound_curves) {
+  const double per_trial =
+      8.0 * (static_cast<double>(t_points) * (estimation_error ? 2.0 : 1.0) +
+             static_cast<double>(tau_points) + 1.0 + static_cast<double>(bound_curves));
+  return per_trial * static_cast<double>(trials);  // in floating point: no overflow
+}
+
 namespace {
 
 // v = size copies of value. Large result arrays first get transparent huge pages
@@ -103,25 +112,15 @@ void AssignLarge(std::vector<double>& v, std::size_t size, double value) {
   v.assign(size, value);
 }
 
-// The bytes of a Result's statistics (Prepare's arrays), in floating point: no overflow.
-double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
-                   bool estimation_error, std::size_t bound_curves) {
-  const double per_trial =
-      8.0 * (static_cast<double>(t_points) * (estimation_error ? 2.0 : 1.0) +
-             static_cast<double>(tau_points) + 1.0 + static_cast<double>(bound_curves));
-  return per_trial * static_cast<double>(trials);  // in floating point: no overflow
-}
-
-double MaxResultBytes();
 
 // Refuses (InputError, before anything is allocated) a run whose statistics would need
-// more than MaxResultBytes(): every caller of Simulate (the commands, the checks at any
-// --scale, the Python module) meets the same limit as the command's
-// RequireSimulationMemory (app/cli/options.h), which names the option first.
+// more than MemoryLimitBytes() (lib/memory_limit.h): every caller of Simulate (the
+// commands, the checks at any --scale, the Python module) meets the same limit as the
+// command's RequireSimulationMemory (app/cli/options.h), which names the option first.
 void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
                          bool estimation_error, std::size_t bound_curves) {
   const double bytes = ResultBytes(trials, t_points, tau_points, estimation_error, bound_curves);
-  const double limit = MaxResultBytes();
+  const double limit = MemoryLimitBytes();
   if (bytes <= limit) return;
   const double per_trial = ResultBytes(1, t_points, tau_points, estimation_error, bound_curves);
   throw InputError(fmt::format(
@@ -132,14 +131,6 @@ void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t 
       limit));
 }
 
-// Half of this machine's physical memory (the rest is the checks' and the OS's).
-double MaxResultBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-  const double physical = pages > 0 && page > 0
-                              ? static_cast<double>(pages) * static_cast<double>(page)
-                              : 8e9;  // unknown: assume a small machine
-  return 0.5 * physical;
-}
 
 void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
   if (M.rows() != rows || M.cols() != cols) {

@@ -236,6 +236,13 @@ Eigen::VectorXd SimulateBlock(const Problem& problem, const Eigen::Ref<const Eig
                               const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
                               std::int64_t trial, std::int64_t tau);
 
+// The bytes of the statistics a Result keeps for `trials` trials (|X_t| and, when asked,
+// the estimation error on t_points grid times, |Xbar_tau| on tau_points, max |U_t| and
+// one first-violation time per bound curve), in floating point: no overflow. Simulate
+// refuses more than MemoryLimitBytes() (lib/memory_limit.h) of them.
+double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
+                   bool estimation_error, std::size_t bound_curves);
+
 // The default log-spaced grid on [0, last] (see Options), merged with `extra`
 // (entries outside [0, last] throw InputError), sorted, unique.
 std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
