@@ -87,6 +87,7 @@ target_link_libraries(boundcheck_sanitized_sim PUBLIC boundcheck_sanitized)
 # the code), and clang's -Warray-bounds reads them as live; the release build turns
 # GCC's same warning off for the same reason (the root CMakeLists.txt).
 target_compile_options(boundcheck_sanitized_sim PRIVATE -Wno-array-bounds)
+set(BOUNDCHECK_SANITIZED_sim_TEST_FLAGS -Wno-array-bounds)  # its tests include the kernel too
 
 # checks/ one file per translation unit, as in the release build: its files keep
 # file-local helpers of the same name (Vec), which one batch would not compile.
@@ -161,7 +162,8 @@ foreach(layer lib sim bounds checks app)
   string(TOUPPER ${layer} LAYER)
   add_executable(test_sanitized_${layer} ${SANITIZED_${LAYER}_TESTS}
     $<TARGET_OBJECTS:sanitized_catch_main>)
-  target_compile_options(test_sanitized_${layer} PRIVATE -O0 ${SANITIZE_FLAGS})
+  target_compile_options(test_sanitized_${layer} PRIVATE -O0 ${SANITIZE_FLAGS}
+    ${BOUNDCHECK_SANITIZED_${layer}_TEST_FLAGS})
   target_link_libraries(test_sanitized_${layer} PRIVATE ${SANITIZED_LAYER_${layer}} Catch2::Catch2)
   boundcheck_precompile(test_sanitized_${layer} <catch2/catch.hpp>)
   boundcheck_unity(test_sanitized_${layer})
