@@ -304,7 +304,7 @@ endforeach()
 # The clang build under AddressSanitizer and UBSan (-O1, its own light flags:
 # fuzz/CMakeLists.txt, scripts/fuzz.sh): every layer compiled once, instrumented, with
 # the simulator on its run-time-sized and general kernels only
-# (BOUNDCHECK_FIXED_KERNELS=OFF there; lib/sim/kernel_dispatch.h), and these tests:
+# (BOUNDCHECK_FIXED_KERNELS=OFF there; lib/sim/detail/kernel_dispatch.h), and these tests:
 # - its build, a fixture of the others; scripts/test.sh builds it beside the main
 #   build, and then this test finds it up to date;
 # - one libFuzzer run per reader, each for a bounded time on one core (a finding --
@@ -322,7 +322,7 @@ endforeach()
 # came with lib/sim, checks/ and app/); the runs, each on one core: the tests of
 # lib 1, sim 60, bounds 55, checks 90 (without [empirical]), app 65; the fuzzers
 # 30 + 3 x 20 s (fresh-clone CI of the whole: docs/architecture.md, "Sanitizers").
-# BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/kernel_fixed_*.cc) in
+# BOUNDCHECK_FIXED_KERNELS: the fixed-size lane kernels (lib/sim/detail/kernel_fixed_*.cc) in
 # the simulator's dispatch. They give the same bits as the run-time-sized one
 # (tests/lib/sim_kernels_test.cc), so OFF changes only speed and Result::kernel's name.
 option(BOUNDCHECK_FIXED_KERNELS "Compile the simulator's fixed-size lane kernels (OFF: the run-time-sized lane kernel runs every size, with the same results)" ON)

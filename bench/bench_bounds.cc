@@ -2,7 +2,7 @@
 // without the certified BMSB alternative and the design queries, which are opt-in) per
 // plant size, with the targets of the issue beside each: < 50 ms for n <= 5, < 5 s for
 // n <= 50; and beside it `bounds --all` (what certify computes). The
-// plants are lib/sim/example_plants.h's SizedProblem (kappa m >= n) with dense
+// plants are tests/support/example_plants.h's SizedProblem (kappa m >= n) with dense
 // non-separable A(i, j) = sin(1 + 7i + 3j + 0.37 ij) scaled to ||A|| = 0.9 and
 // B(i, j) = cos(2 + 5i + 11j + 0.53 ij),
 // Sigma_W = 0.01 I, u_max = 10, C = 0.4, epsilon = epsilon_max/2, BMSB
@@ -19,7 +19,7 @@
 #include <string>
 
 #include "bounds/quantities.h"
-#include "lib/sim/example_plants.h"
+#include "tests/support/example_plants.h"
 
 using namespace boundcheck;
 

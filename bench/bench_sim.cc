@@ -23,14 +23,14 @@
 #include <fmt/format.h>
 
 #include "lib/linalg.h"
-#include "lib/sim/example_plants.h"
-#include "lib/sim/lanes.h"
+#include "tests/support/example_plants.h"
+#include "lib/sim/detail/lanes.h"
 #include "lib/sim/philox.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 #include "lib/sim/random_stream.h"
 #include "lib/sim/simulator.h"
 #include "lib/sim/variates.h"
-#include "lib/sim/variates_lanes.h"
+#include "lib/sim/detail/variates_lanes.h"
 
 using namespace boundcheck;
 using namespace boundcheck::sim;
@@ -148,7 +148,7 @@ Row Reference(const Problem& p, std::int64_t trials, std::int64_t horizon) {
 }
 
 // Random numbers alone, as the fixed kernel draws them (16 trials per pack:
-// packed Philox, Box-Muller, V; lib/sim/variates_lanes.h).
+// packed Philox, Box-Muller, V; lib/sim/detail/variates_lanes.h).
 template <int kPairs, int kM>
 Row RngOnly(std::int64_t trials, std::int64_t horizon) {
   using namespace boundcheck::sim::detail;

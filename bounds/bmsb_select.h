@@ -3,7 +3,7 @@
 // certificate of bounds/bmsb.h (docs/bmsb-certificate.md) evaluated by
 // OptimiseBmsb over (k, gamma_x, gamma_u), Gamma_sb = diag(gamma_x^2 I_n, gamma_u^2 I_m),
 // minimising one of the paper's downstream quantities (the "target"):
-//   "T0"          T_0(delta, x0) of def:T_0 (bounds/estimation.h), the burn-in of
+//   "T0"          T_0(delta, x0) of def:T_0 (bounds/estim_bound_all_time.h), the burn-in of
 //                 prop:estim-bound-all-time;
 //   "tau0_prime"  tau_0'(eps, delta/2, x0) of def:tau_0' (bounds/stability.h), the one
 //                 theorem:stability-bound-all-epsilon uses;
@@ -34,7 +34,7 @@
 
 #include "bounds/bmsb.h"
 #include "bounds/drift.h"
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
@@ -49,7 +49,7 @@ BmsbTarget BmsbTargetFromString(std::string_view text);
 // Everything the targets need that does not depend on the BMSB constants.
 struct BmsbTargetContext {
   // EstimationInputs without (k, p, Gamma_sb): n, m, sigma2, tr_Sigma_V, tr_Sigma_W,
-  // norm_B, D, norm_x0, constants (bounds/estimation.h).
+  // norm_B, D, norm_x0, constants (bounds/estim_bound_all_time.h).
   EstimationInputs base;
   double delta = 0.05;  // [bound] delta, in (0, 1)
   int kappa = 0;        // block length of Algorithm 1

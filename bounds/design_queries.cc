@@ -8,7 +8,7 @@
 #include <boost/math/tools/roots.hpp>
 #include <fmt/format.h>
 
-#include "bounds/noise.h"
+#include "bounds/noise_constants.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -17,7 +17,7 @@ namespace boundcheck::bounds {
 namespace {
 
 // The search stops where C rho_V = kCapExponent: e^{|Vbar|} then spans more than 40
-// decades and the quadrature of M_Vbar is not trusted (bounds/noise.h).
+// decades and the quadrature of M_Vbar is not trusted (bounds/noise_constants.h).
 constexpr double kCapExponent = 100.0;
 // The left end of the Brent interval, relative to u_cap (the margin is -M_Wbar at 0).
 constexpr double kLowRelative = 1e-9;

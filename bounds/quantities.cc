@@ -10,8 +10,8 @@
 
 #include "bounds/design_queries.h"
 #include "bounds/drift.h"
-#include "bounds/estimation.h"
-#include "bounds/noise.h"
+#include "bounds/estim_bound_all_time.h"
+#include "bounds/noise_constants.h"
 #include "bounds/perturbation.h"
 #include "bounds/reachability.h"
 #include "bounds/stability.h"

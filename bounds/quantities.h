@@ -156,7 +156,7 @@ inline constexpr int kQuantityPhases = 6;
 // (that is a result), only for invalid input or a numerical failure.
 Quantities ComputeQuantities(const Problem& problem, const QuantitiesOptions& options = {});
 
-// The inputs of def:e / def:T_0 (bounds/estimation.h) for `problem`: n, m, the
+// The inputs of def:e / def:T_0 (bounds/estim_bound_all_time.h) for `problem`: n, m, the
 // noise numbers (sub-Gaussian proxy sigma2, tr Sigma_V, tr Sigma_W), ||B||, D, |x0| and
 // [bound.constants]; k, p, Gamma_sb are left unset (the BMSB search fills them).
 EstimationInputs EstimationInputsBase(const Problem& problem, double sigma2, double tr_Sigma_V,

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/json_output.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -298,16 +299,6 @@ nlohmann::json ToJson(const QuantityValue& value) {
     nlohmann::json operator()(const std::string& x) const { return x; }
   };
   return std::visit(Visitor{}, value);
-}
-
-nlohmann::json MatrixToJson(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
 }
 
 nlohmann::json ToJson(const Quantities& q, const Problem& problem) {

@@ -61,7 +61,4 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem);
 // ("—" and the reason when undefined). Does not throw.
 std::string ToTable(const Quantities& q, const Problem& problem);
 
-// A matrix as JSON rows.
-nlohmann::json MatrixToJson(const Eigen::MatrixXd& M);
-
 }  // namespace boundcheck::bounds

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/numerics.h"
 #include "lib/require.h"
 
 namespace boundcheck::bounds {
@@ -88,7 +89,7 @@ ExactCount Tau0PrimeCount(double eps, FailureProbability delta, int kappa,
   // The first condition kappa tau >= T_0 is tau >= ceil(T_0/kappa). The second,
   // "e(kappa i) <= eps for all i >= tau", holds for tau exactly on
   // [AccuracyBlocksCount, oo) (an upward-closed set whose least element the
-  // last-crossing search of estimation.cc returns). Their intersection is
+  // last-crossing search of estim_bound_all_time.cc returns). Their intersection is
   // [max of the two, oo), and tau >= 1 holds since both are >= 1.
   const ExactCount burn_in = CeilDiv(T0Count(delta, in), kappa);
   const ExactCount accuracy = AccuracyBlocksCount(eps, delta, kappa, in);
@@ -144,12 +145,6 @@ double LogKAtHalfDelta(double eps, double delta, int kappa, double norm_x0,
 }
 
 // ------------------------------------------------------- the theorem bound ---
-
-double LogSumExp(double x, double y) {
-  const double hi = std::max(x, y), lo = std::min(x, y);
-  if (hi == -std::numeric_limits<double>::infinity()) return hi;
-  return hi + std::log1p(std::exp(lo - hi));
-}
 
 double LogTheoremBoundFromParts(double tau, double log_2_over_delta, double log_K,
                                 double log_lambda, double log_N3) {

@@ -5,7 +5,7 @@
 // theorem:simplified-bound-v3, and two design queries over epsilon.
 //
 // Overflowing quantities are logarithms (log_K ~ 1e12..1e17 in realistic
-// cases). Integers (tau_0') are exact; see estimation.h for what "exact" means
+// cases). Integers (tau_0') are exact; see estim_bound_all_time.h for what "exact" means
 // and for the precision used.
 //
 // Consistency: functions taking both DriftInputs and EstimationInputs require
@@ -15,7 +15,7 @@
 #include <cstdint>
 
 #include "bounds/drift.h"
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 
 namespace boundcheck::bounds {
 
@@ -25,7 +25,7 @@ namespace boundcheck::bounds {
 //   min{ tau in N, tau >= 1 : kappa tau >= T_0(delta, x0) and
 //        e(kappa i, delta, x0) <= eps for all integers i >= tau }
 // = max( ceil(T_0/kappa), AccuracyBlocksCount(eps, delta, kappa) ), because the
-// second condition's set of valid tau is upward closed (estimation.cc proves
+// second condition's set of valid tau is upward closed (estim_bound_all_time.cc proves
 // the last crossing). eps > 0, 1 <= kappa <= n (assump:reachable).
 // The count form is exact when fits_uint64 (and T_0 fits, always in practice);
 // beyond 2^64 - 1 only `approx` is set. Tau0Prime throws NumericalError (best
@@ -54,9 +54,6 @@ double LogKAtHalfDelta(double eps, double delta, int kappa, double norm_x0,
                        const DriftInputs& drift, const EstimationInputs& estim);
 
 // ------------------------------------------------------- the theorem bound ---
-
-// ln(e^x + e^y) without overflow (either may be -inf, not both +inf).
-double LogSumExp(double x, double y);
 
 // eqn:cor-stability-bound-all-epsilon-main-bound from its parts:
 //   ln(2/delta) + ln( K lambda^tau + N3 ) = log_2_over_delta

@@ -336,7 +336,6 @@ std::vector<std::string> NumericalFailures(std::span<const CheckResult> results)
   return claims;
 }
 
-nlohmann::json JsonNumber(double value) { return FiniteOrNull(value); }
 
 double NumberFromJson(const nlohmann::json& value) {
   if (value.is_number()) return value.get<double>();
@@ -457,7 +456,7 @@ nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
                             const FamilywiseSummary& familywise) {
   nlohmann::json j;
   j["familywise"] = {{"method", familywise.method},
-                     {"alpha", JsonNumber(familywise.alpha)},
+                     {"alpha", FiniteOrNull(familywise.alpha)},
                      {"family_size", familywise.family_size},
                      {"downgraded_fail", familywise.downgraded_fail},
                      {"downgraded_pass", familywise.downgraded_pass}};

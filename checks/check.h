@@ -316,9 +316,6 @@ CheckResult CheckResultFromJson(const nlohmann::json& json);
 // +inf (not a JSON number): null".
 nlohmann::json ReportToJson(const std::vector<CheckResult>& results,
                             const FamilywiseSummary& familywise);
-
-// A finite double as a JSON number, otherwise null.
-nlohmann::json JsonNumber(double value);
 // A JSON number as a double; null is NaN; "inf", "+inf", "-inf", "nan" are read too.
 double NumberFromJson(const nlohmann::json& value);
 

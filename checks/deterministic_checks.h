@@ -101,7 +101,7 @@ CheckResult CheckMatrixPowerProductLemma(const CheckContext& ctx);
 // lemma:bound-time-stable
 // ---------------------------------------------------------------------------
 
-// tau_0' is exact (an integer, bounds/estimation.h), but the bound
+// tau_0' is exact (an integer, bounds/estim_bound_all_time.h), but the bound
 // L_2 + L_1 ln(1/delta) is a double sum of products of doubles, and beyond
 // 2^64 only a double approximation of tau_0' exists. Evaluating both at
 // ln(1/delta) ~ 1e16..1e40 for example.toml gives spurious relative

@@ -11,7 +11,7 @@
 
 #include <fmt/format.h>
 
-#include "bounds/noise.h"
+#include "bounds/noise_constants.h"
 #include "bounds/perturbation.h"
 #include "bounds/quantities.h"
 #include "bounds/reachability.h"
@@ -25,6 +25,7 @@
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/memory_limit.h"
+#include "lib/numerics.h"
 #include "lib/parallel.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
@@ -88,7 +89,7 @@ Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)
 // ln sum_{j<count} e^{j log_x} (-inf for count <= 0).
 double LogGeometricSum(double log_x, int count) {
   double s = -kInf;
-  for (int j = 0; j < count; ++j) s = bounds::LogSumExp(s, j * log_x);
+  for (int j = 0; j < count; ++j) s = LogSumExp(s, j * log_x);
   return s;
 }
 
@@ -342,7 +343,7 @@ double LogSecondMomentBound(const DriftModel& model, const Eigen::MatrixXd& gbar
   const double log_lambda2 =
       2.0 * (-model.D / model.drift.norm_R_pinv + model.drift.norm_R * delta) + L;
   const double log_beta2 = 2.0 * model.drift.norm_R * delta + L;
-  return bounds::LogSumExp((tau - 1) * log_lambda2 + first,
+  return LogSumExp((tau - 1) * log_lambda2 + first,
                            log_beta2 - 2.0 * shift + LogGeometricSum(log_lambda2, tau - 1));
 }
 
@@ -350,7 +351,7 @@ double LogMultiStepBound(const DriftModel& model, double eps, double norm_z, int
                          double shift) {
   const double log_lambda = bounds::LogLambda(model.drift, eps);
   const double log_beta = bounds::LogBeta(model.drift, eps);
-  return bounds::LogSumExp(tau * log_lambda + norm_z - shift,
+  return LogSumExp(tau * log_lambda + norm_z - shift,
                            log_beta - shift + LogGeometricSum(log_lambda, tau));
 }
 

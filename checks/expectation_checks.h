@@ -31,7 +31,7 @@
 //     one block, exact c:  E e^{2|Z_1|} <= e^{2|c(z)|} E e^{2|Vbar|} E e^{2|Wbar|}
 //       (|Z_1| <= |c| + |Vbar| + |Wbar|, V and W independent), where
 //       E e^{2|Wbar|} = exp(LogExpNormGaussian(4 Sigma_Wbar)) and
-//       E e^{2|Vbar|} = exp(LogExpNormUniformBallImage(2 R_*, m, C)) (bounds/noise.h);
+//       E e^{2|Vbar|} = exp(LogExpNormUniformBallImage(2 R_*, m, C)) (bounds/noise_constants.h);
 //     tau blocks: the same drift argument for V2 = e^{2|.|}: with
 //       Delta = min(2D, 2D ||gbar - g|| / (sigma_min(g) - ||gbar - g||))
 //       (>= sup_x |sat_D(-gbar x) - sat_D(-g x)|, by lemma:sat-func-bound and

@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "bounds/estim_bound.h"
+#include "bounds/estim_bound_fixed_t.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
 #include "checks/matrix_lemma_checks.h"
@@ -23,18 +23,10 @@
 #include "lib/linalg.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
+#include "lib/strings.h"
 
 namespace boundcheck::checks {
 namespace {
-
-std::string Join(const std::vector<std::string>& parts, const char* sep) {
-  std::string out;
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    if (i > 0) out += sep;
-    out += parts[i];
-  }
-  return out;
-}
 
 struct Common {
   CheckResult result;

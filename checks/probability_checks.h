@@ -18,7 +18,7 @@
 //       + ln(2/delta)) <= delta, per tau (corrected constants, ERRATA E5, F2, F3).
 //   eqn:combined-main-result-2           P(|Xbar_tau| >= ln(1/gamma) + |x0|
 //       + tau (||R_*|| D + M_Vbar + M_Wbar)) <= gamma, gamma = delta/2, per tau.
-// (N = n + m; C_1(T) = f2(T) of bounds/estimation.h; delta = [bound] delta.)
+// (N = n + m; C_1(T) = f2(T) of bounds/estim_bound_all_time.h; delta = [bound] delta.)
 //
 // Common rules (docs/checker.md, "Probability claims of the theorems"):
 // * The claim's BOUND (the threshold, not the probability) is multiplied by
@@ -48,8 +48,8 @@
 #include <vector>
 
 #include "bounds/drift.h"
-#include "bounds/estim_bound.h"
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_fixed_t.h"
+#include "bounds/estim_bound_all_time.h"
 #include "bounds/stability.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
@@ -87,7 +87,7 @@ std::int64_t ScaledTrials(std::int64_t base, double size_scale);
 // The bounds (exposed for tests)
 // ---------------------------------------------------------------------------
 
-// The paper quantities these checks evaluate live in bounds/ (estim_bound.h:
+// The paper quantities these checks evaluate live in bounds/ (estim_bound_fixed_t.h:
 // p(T, delta'), the sample-size condition and the required T of prop:estim-bound;
 // stability.h: FrozenStabilityBound of prop:stability-random-varying-param).
 using bounds::EstimBoundConditionRhs;

@@ -5,7 +5,7 @@
 # configures, builds and runs them. It compiles every layer once, with -O1 and the
 # sanitizers, toml++ and fmt header-only so that the readers are instrumented too:
 # lib/ (with the simulator's run-time-sized and general kernels only:
-# BOUNDCHECK_FIXED_KERNELS=0, lib/sim/kernel_dispatch.h), bounds/, checks/ and app/
+# BOUNDCHECK_FIXED_KERNELS=0, lib/sim/detail/kernel_dispatch.h), bounds/, checks/ and app/
 # (the command's layer, HDF5 and CLI11; not MPI), and links a sanitized `boundcheck`.
 cmake_minimum_required(VERSION 3.20)
 project(boundcheck_fuzz LANGUAGES C CXX)  # C: FindHDF5 compiles a C probe
@@ -31,7 +31,7 @@ include(${ROOT}/cmake/BoundcheckPrecompile.cmake)
 include(${ROOT}/cmake/BoundcheckUnity.cmake)
 
 # -gline-tables-only: file and line in the sanitizers' reports at a fifth less build
-# time than -g (bounds/noise.cc: 172 s against 215 s of clang on two cores).
+# time than -g (bounds/noise_constants.cc: 172 s against 215 s of clang on two cores).
 set(SANITIZE_FLAGS -gline-tables-only -fno-omit-frame-pointer -fsanitize=address,undefined
   -fno-sanitize-recover=undefined -fno-math-errno)
 
@@ -54,20 +54,19 @@ function(boundcheck_sanitized_layer target)
 endfunction()
 
 # lib/ and bounds/: what plant_fuzzer, json_plant_fuzzer and set_fuzzer read through.
-# lib/sim/quantile.cc: lib/stats.cc takes its quantiles from there (one definition).
-file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc ${ROOT}/lib/sim/quantile.cc)
-# bounds/noise.cc and bounds/noise_image.cc share their quadrature and RQMC code
-# (bounds/noise_detail.h, internal linkage, so each file compiles its own copy):
+file(GLOB SOURCES ${ROOT}/lib/*.cc ${ROOT}/bounds/*.cc)
+# bounds/noise_constants.cc and bounds/noise_uniform_ball.cc share their quadrature and RQMC code
+# (bounds/detail/noise_detail.h, internal linkage, so each file compiles its own copy):
 # here they are one translation unit, which costs clang with these flags about
 # 130 CPU-s against 180 for the two apart. The release build keeps them apart.
-list(FILTER SOURCES EXCLUDE REGEX "/bounds/noise(_image)?\\.cc$")
+list(FILTER SOURCES EXCLUDE REGEX "/bounds/noise_(constants|uniform_ball)\\.cc$")
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc
-  CONTENT "#include \"bounds/noise.cc\"\n#include \"bounds/noise_image.cc\"\n")
+  CONTENT "#include \"bounds/noise_constants.cc\"\n#include \"bounds/noise_uniform_ball.cc\"\n")
 boundcheck_sanitized_layer(boundcheck_sanitized COVERAGE
   SOURCES ${SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/noise_both.cc)
 target_include_directories(boundcheck_sanitized PUBLIC ${ROOT} ${RANDOM123_INCLUDE_DIR})
 # BOUNDCHECK_FIXED_KERNELS=0: the simulator dispatches to its run-time-sized and
-# general kernels only (lib/sim/kernel_dispatch.h); the fixed-size instantiations,
+# general kernels only (lib/sim/detail/kernel_dispatch.h); the fixed-size instantiations,
 # about 250 CPU-s each here, are not compiled (their files are left out below).
 target_compile_definitions(boundcheck_sanitized PUBLIC TOML_HEADER_ONLY=1 FMT_HEADER_ONLY=1
   BOUNDCHECK_VERSION="fuzz" BOUNDCHECK_FIXED_KERNELS=0)
@@ -77,9 +76,9 @@ target_link_options(boundcheck_sanitized PUBLIC -fsanitize=address,undefined)
 target_link_libraries(boundcheck_sanitized PUBLIC Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
   nlohmann_json::nlohmann_json Threads::Threads)
 
-# The simulator (lib/sim/ but its quantiles, above, and the fixed-size kernels).
-file(GLOB SIM_SOURCES ${ROOT}/lib/sim/*.cc)
-list(FILTER SIM_SOURCES EXCLUDE REGEX "/lib/sim/(quantile|kernel_fixed_[a-z0-9]+)\\.cc$")
+# The simulator (lib/sim/ and lib/sim/detail/ but the fixed-size kernels).
+file(GLOB SIM_SOURCES ${ROOT}/lib/sim/*.cc ${ROOT}/lib/sim/detail/*.cc)
+list(FILTER SIM_SOURCES EXCLUDE REGEX "/lib/sim/detail/kernel_fixed_[a-z0-9]+\\.cc$")
 boundcheck_sanitized_layer(boundcheck_sanitized_sim SOURCES ${SIM_SOURCES})
 target_link_libraries(boundcheck_sanitized_sim PUBLIC boundcheck_sanitized)
 # The lane kernel's branches for N == P == 2 are compiled, dead, in its N == 1

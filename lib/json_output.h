@@ -12,6 +12,7 @@
 #include <string>
 #include <string_view>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 namespace boundcheck {
@@ -27,6 +28,9 @@ nlohmann::json VersionedJson(std::string_view kind, nlohmann::json body);
 // A double as JSON: the number, or null when it is not finite (the caller
 // records why, e.g. with VersionedJson's notes).
 nlohmann::json FiniteOrNull(double value);
+
+// A matrix as JSON rows (an array of arrays of numbers).
+nlohmann::json MatrixToJson(const Eigen::MatrixXd& M);
 
 // "+inf", "-inf" or "nan" for a non-finite value ("" for a finite one).
 std::string NonFiniteName(double value);

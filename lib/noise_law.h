@@ -15,7 +15,7 @@
 //       the simulator's draws       sim::NoiseDrawsOf (lib/sim/random_stream.h),
 //                                   used by sim::Simulate, sim::BlockMap and
 //                                   sim::ClosedLoop;
-//       the moment constants        bounds::ComputeNoiseConstants (bounds/noise.cc);
+//       the moment constants        bounds::ComputeNoiseConstants (bounds/noise_constants.cc);
 //       the drift checks' moments   checks::BuildDriftModel (checks/expectation_checks.cc);
 //   - the BMSB certificate (bounds::BmsbPlantOf, bounds/bmsb.cc) accepts the laws
 //     whose row says bmsb_certificate, and the report prints the row's name and,
@@ -63,7 +63,7 @@ struct ExcitationLawInfo {
   bool bmsb_certificate;  // bounds::CertifyBmsb handles it (V uniform on a ball)
 };
 
-// Which method bounds/noise.cc uses by default for the noise constants, and
+// Which method bounds/noise_constants.cc uses by default for the noise constants, and
 // so which scale the reader admits (lib/plant_file.h): M_Vbar = ln E e^{|R_* V|}
 // over kappa uniform m-balls has a deterministic quadrature for kappa = 1,
 // m <= 3 (the sphere) or m = 1, kappa <= 3 (the cube), i.e. kappa m <= 3, and

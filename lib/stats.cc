@@ -13,7 +13,7 @@
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/require.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::stats {
 namespace {

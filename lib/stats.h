@@ -20,7 +20,7 @@
 #include <span>
 #include <vector>
 
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::stats {
 
@@ -148,7 +148,7 @@ std::vector<bool> HolmReject(std::span<const double> p_values, double alpha);
 // copies its input; NaN samples throw InputError. For q given as a decimal
 // (0.95), q N is rounded to an integer when it is within kQuantileIndexSlack
 // of one, so that 0.07 * 100 counts as 7, not 7.000000001. The two empirical
-// quantiles are lib/sim/quantile.h's, the project's one definition of each.
+// quantiles are lib/quantile.h's, the project's one definition of each.
 using sim::kQuantileIndexSlack;
 
 // Lower empirical quantile (the inverse of the empirical CDF, Hyndman-Fan

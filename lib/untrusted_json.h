@@ -2,7 +2,7 @@
 // JSON text that boundcheck reads back from files it may not have written
 // itself (../shared/design/trust-boundaries.md, "Reading"): a shard file's
 // options and its checks' results (app/shard/shard_file.h), a report folder's
-// results.json read by `summary` (app/report/summary_input.h). The JSON plant
+// results.json read by `summary` (app/report/summary_page_input.h). The JSON plant
 // reader (lib/plant_source.h) keeps the same limits (one depth, one size) but
 // builds the plant's TOML table as it reads, so that its messages name the key.
 //

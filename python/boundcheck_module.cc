@@ -361,7 +361,7 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
     const report::CertifyData data =
         report::RunCertify(plant.source.problem, plant.source.toml_text, o, hooks);
     report::StagedDirectory staged(target);
-    // A figure gnuplot could not draw: no report is committed (app/report/figures.h).
+    // A figure gnuplot could not draw: no report is committed (app/report/report_figures.h).
     report::RequireFiguresMade(report::WriteReportFiles(data, staged.path()), target);
     staged.Commit();
     if (data.checks) results = data.checks->results;

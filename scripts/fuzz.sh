@@ -7,7 +7,7 @@
 # the simulator's; test_sanitized_sim: tests/lib/sim_*; test_sanitized_bounds,
 # test_sanitized_checks, test_sanitized_app: tests/app/, which runs the sanitized
 # `boundcheck` of the same build). The simulator dispatches to its run-time-sized and
-# general kernels only there (BOUNDCHECK_FIXED_KERNELS=0, lib/sim/kernel_dispatch.h).
+# general kernels only there (BOUNDCHECK_FIXED_KERNELS=0, lib/sim/detail/kernel_dispatch.h).
 # Default: build, then fuzz plant_fuzzer for a bounded time. Exits non-zero on a
 # finding (the crashing input is kept in BUILD_DIR/findings/FUZZER/) or when clang or
 # libFuzzer is missing: a fuzz run that cannot run fails, it never skips.

@@ -5,7 +5,7 @@
 
 #include "bounds/quantities_io.h"
 #include "lib/json_output.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::cli {
 namespace {

@@ -26,7 +26,7 @@ void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets);
 nlohmann::json BoundsJson(const Problem& problem, const bounds::Quantities& q);
 
 // The grid rows of `simulate --json`: {"t", "median", "p90"} of |X_t| across
-// trials (inverse empirical CDF, lib/sim/quantile.h).
+// trials (inverse empirical CDF, lib/quantile.h).
 nlohmann::json SimulateGrid(const sim::Result& r);
 // The same from quantiles already computed (a merge of shards, an MPI run, a dump read
 // back column by column): row g is {t_grid[g], quantiles[g][0], quantiles[g][1]}.

@@ -35,8 +35,8 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
-#include "lib/sim/example_plants.h"
-#include "lib/sim/quantile.h"
+#include "app/cli/builtin_plants.h"
+#include "lib/quantile.h"
 #include "lib/sim/simulator.h"
 
 namespace boundcheck::cli {
@@ -65,8 +65,8 @@ struct SimulateArgs {
 // The problem and, for a plant file, its text as used (--set applied; a shard file keeps it).
 PlantSource LoadSource(const SimulateArgs& a) {
   if (!a.example.empty()) {
-    if (a.example == "plant1") return {sim::Plant1Problem(), ""};
-    if (a.example == "n4m2") return {sim::LargerProblem(), ""};
+    if (a.example == "plant1") return {cli::Plant1Problem(), ""};
+    if (a.example == "n4m2") return {cli::LargerProblem(), ""};
     throw InputError("simulate: --example is '" + a.example + "', but must be plant1 or n4m2");
   }
   if (a.plant_path.empty()) throw InputError("simulate: a plant file (or --example) is required");

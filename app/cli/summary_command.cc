@@ -1,6 +1,6 @@
 // `boundcheck summary --out DIR --figure 'NAME|TITLE|DIR,DIR,...' [...]`: one
 // page over several certify reports, with combined |X_t| figures
-// (app/report/summary.h). Used for reports/paper-section5/.
+// (app/report/summary_page.h). Used for reports/paper-section5/.
 #include <filesystem>
 #include <iostream>
 #include <set>
@@ -13,7 +13,7 @@
 #include "app/cli/options.h"
 #include "app/report/output_dir.h"
 #include "app/report/output_file.h"
-#include "app/report/summary.h"
+#include "app/report/summary_page.h"
 #include "lib/errors.h"
 
 namespace boundcheck::cli {

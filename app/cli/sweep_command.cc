@@ -35,7 +35,7 @@
 #include "app/cli/commands.h"
 #include "app/cli/json_outputs.h"
 #include "app/cli/options.h"
-#include "app/report/figure.h"
+#include "app/report/gnuplot_figure.h"
 #include "app/report/output_file.h"
 #include "bounds/quantities.h"
 #include "bounds/quantities_io.h"

@@ -14,7 +14,8 @@
 #include "app/report/process.h"
 #include "lib/errors.h"
 #include "lib/parallel.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 

@@ -10,7 +10,7 @@
 //                              checks (checks::RunChecks) and the provenance
 //                              of the run (git commit, machine, run time).
 //
-// The renderers (markdown.h, results_json.h, figures.h) only read CertifyData;
+// The renderers (markdown.h, results_json.h, report_figures.h) only read CertifyData;
 // none of them computes a bound or asks the machine anything.
 
 #include <cstdint>
@@ -55,7 +55,7 @@ struct CertifyOptions {
 void ValidateCertifyOptions(const CertifyOptions& options);
 
 // What the simulation showed, per grid point (quantiles across trials, the
-// inverse empirical CDF of lib/sim/quantile.h).
+// inverse empirical CDF of lib/quantile.h).
 struct SimulationSummary {
   sim::Result result;  // the raw run (kept for results.json and the tests)
   std::vector<double> t, state_median, state_p90;  // |X_t|

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 
 namespace boundcheck::report {
 

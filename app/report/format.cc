@@ -9,6 +9,7 @@
 
 #include "bounds/quantities_io.h"
 #include "lib/errors.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 
@@ -38,12 +39,6 @@ std::string FormatVector(const Eigen::VectorXd& v) {
 std::string Opt(const std::optional<double>& v) { return v ? FormatNumber(*v) : "—"; }
 std::string Opt(const std::optional<std::uint64_t>& v) { return v ? fmt::format("{}", *v) : "—"; }
 
-std::string Join(const std::vector<std::string>& parts, const std::string& sep) {
-  std::string out;
-  for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? sep : "") + parts[i];
-  return out;
-}
-
 std::string JsonValueText(const nlohmann::json& v) {
   if (v.is_null()) return "—";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
@@ -60,7 +55,6 @@ nlohmann::json JsonArray(const std::vector<double>& v) {
   return a;
 }
 
-nlohmann::json JsonMatrix(const Eigen::MatrixXd& M) { return bounds::MatrixToJson(M); }
 
 nlohmann::json RoundNumbers(const nlohmann::json& json, int digits) {
   if (json.is_number_float()) {

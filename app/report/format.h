@@ -26,14 +26,12 @@ std::string FormatVector(const Eigen::VectorXd& v);
 std::string Opt(const std::optional<double>& v);
 std::string Opt(const std::optional<std::uint64_t>& v);
 
-std::string Join(const std::vector<std::string>& parts, const std::string& sep);
-
 // A JSON value as the report's tables print it: null as "—", booleans as
 // yes/no, numbers with FormatNumber, strings as they are.
 std::string JsonValueText(const nlohmann::json& v);
 // Non-finite entries as null.
 nlohmann::json JsonArray(const std::vector<double>& v);
-nlohmann::json JsonMatrix(const Eigen::MatrixXd& M);
+
 // `json` with every floating-point number rounded to `digits` significant
 // digits and every non-finite one as null (integers, strings and the rest
 // unchanged).

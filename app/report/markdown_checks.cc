@@ -11,6 +11,7 @@
 #include "app/report/markdown.h"
 #include "app/report/sections.h"
 #include "app/report/verdict.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 

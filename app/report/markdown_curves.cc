@@ -7,7 +7,7 @@
 #include "app/report/format.h"
 #include "app/report/sections.h"
 #include "app/report/verdict.h"
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 
 namespace boundcheck::report {
 
@@ -23,7 +23,7 @@ void RenderBoundCurves(const SectionInput& in, MarkdownOut& out) {
   const Problem& p = in.data.problem;
   out.Line(
       fmt::format("Quantiles are across the {} simulated trials (exact order statistics: the "
-                  "inverse empirical CDF, lib/sim/quantile.h); (1 − δ) = {}.",
+                  "inverse empirical CDF, lib/quantile.h); (1 − δ) = {}.",
                   p.simulation.trials, FormatNumber(1.0 - p.delta)));
   out.Line();
 }

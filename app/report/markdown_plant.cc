@@ -7,6 +7,7 @@
 #include "app/report/verdict.h"
 #include "bounds/quantities_io.h"
 #include "lib/linalg.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 

@@ -13,7 +13,7 @@
 //                                 report::StagedDirectory): report.md
 //                                 (markdown.h), results.json (results_json.h),
 //                                 plant.toml (the plant file as used, byte for
-//                                 byte) and the figures (figures.h: SVG, with
+//                                 byte) and the figures (report_figures.h: SVG, with
 //                                 the .dat and .gp they were drawn from).
 //
 // Determinism: report.md and results.json are functions of the plant file and
@@ -33,7 +33,7 @@
 #include <vector>
 
 #include "app/report/certify_run.h"
-#include "app/report/figures.h"
+#include "app/report/report_figures.h"
 #include "app/report/format.h"
 #include "app/report/markdown.h"
 #include "app/report/results_json.h"

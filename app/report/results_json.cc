@@ -4,7 +4,7 @@
 #include "app/report/verdict.h"
 #include "bounds/quantities_io.h"
 #include "lib/json_output.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::report {
 
@@ -17,17 +17,17 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                 {"m", p.m()},
                 {"kappa", p.kappa},
                 {"kappa_given", p.kappa_given},
-                {"A", JsonMatrix(p.A)},
-                {"B", JsonMatrix(p.B)},
+                {"A", MatrixToJson(p.A)},
+                {"B", MatrixToJson(p.B)},
                 {"x0", JsonArray(std::vector<double>(p.x0.data(), p.x0.data() + p.x0.size()))},
                 {"disturbance_law", ToString(p.w_law)},
-                {"Sigma_W", JsonMatrix(p.Sigma_W)},
+                {"Sigma_W", MatrixToJson(p.Sigma_W)},
                 {"u_max", p.u_max},
                 {"C", p.C},
                 {"D", p.D()},
                 {"excitation_law", ToString(p.v_law)},
-                {"A0", JsonMatrix(p.A0)},
-                {"B0", JsonMatrix(p.B0)},
+                {"A0", MatrixToJson(p.A0)},
+                {"B0", MatrixToJson(p.B0)},
                 {"delta", p.delta}};
   j["settings"] = {{"mode", d.options.uncontrolled ? "uncontrolled" : "algorithm1"},
                    {"trials", p.simulation.trials},

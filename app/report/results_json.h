@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "app/report/certify_run.h"
-#include "app/report/figures.h"
+#include "app/report/report_figures.h"
 
 namespace boundcheck::report {
 

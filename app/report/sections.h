@@ -11,7 +11,7 @@
 
 #include "app/report/certify_run.h"
 #include "app/report/escape.h"
-#include "app/report/figures.h"
+#include "app/report/report_figures.h"
 
 namespace boundcheck::report {
 

@@ -5,6 +5,7 @@
 #include "app/report/format.h"
 #include "app/report/sections.h"
 #include "lib/errors.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 

@@ -15,7 +15,7 @@
 #include "lib/sim/finite_check.h"
 #include "lib/untrusted_json.h"
 #include "lib/sim/philox.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::shard {
 

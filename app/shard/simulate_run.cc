@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "lib/errors.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::shard {
 

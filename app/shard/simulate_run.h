@@ -38,7 +38,7 @@ sim::Result RunInChunks(const Problem& problem, const sim::Options& options, std
                         const std::function<void(double)>& progress);
 
 // The median and 90th percentile of |X_t| per t-grid point (sec:sim), exact
-// (lib/sim/quantile.h, inverse empirical CDF).
+// (lib/quantile.h, inverse empirical CDF).
 using GridQuantiles = std::vector<std::array<double, 2>>;
 GridQuantiles QuantilesOfColumns(std::size_t times,
                                  const std::function<std::vector<double>(std::size_t)>& column);

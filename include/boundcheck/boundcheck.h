@@ -20,5 +20,5 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/problem.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 #include "lib/sim/simulator.h"

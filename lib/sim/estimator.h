@@ -30,7 +30,7 @@
 // > 2 GramRankTolerance, G is of full rank by the rule above, and thetahat =
 // S G^{-1} is computed from the factorisation; otherwise from the symmetric
 // eigendecomposition with the tolerance. The two agree to rounding (cond(G) eps).
-// The lane kernels (lib/sim/lane_kernel.inc) evaluate the same certificate for 16
+// The lane kernels (lib/sim/detail/lane_kernel.inc) evaluate the same certificate for 16
 // trials at once, for d <= 3 from the adjugate (pivots > 0 as leading principal
 // minors > 0, tr(G^{-1}) = tr(adj G) / det G); for t < d, where G is singular, they
 // keep the t samples and certify K = Z Z^T (t x t) the same way, which gives rank t

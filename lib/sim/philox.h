@@ -3,7 +3,7 @@
 // as 1, 2, 3", SC'11), written so that a loop over trials ("lanes") vectorises.
 // The result is bit-identical to Random123's r123::Philox4x32 (tested in
 // tests/lib/sim_random_test.cc). Random123 is that test's reference and the generator of
-// the random digital shifts of the RQMC estimates in bounds/noise.cc (PhiloxBits); the
+// the random digital shifts of the RQMC estimates in bounds/noise_constants.cc (PhiloxBits); the
 // simulator and the checks (checks/random.h, PhiloxEngine) use this copy.
 //
 // How a trial's random stream is laid out (docs/simulator.md, "Random streams"):

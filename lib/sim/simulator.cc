@@ -27,9 +27,9 @@
 #include "lib/memory_limit.h"
 #include "lib/parallel.h"
 #include "lib/require.h"
-#include "lib/sim/engine_internal.h"
+#include "lib/sim/detail/engine_internal.h"
 #include "lib/sim/finite_check.h"
-#include "lib/sim/lane_dims.h"
+#include "lib/sim/detail/lane_dims.h"
 
 namespace boundcheck::sim {
 

@@ -24,8 +24,8 @@
 // choice, trial index) only: bit-identical for any thread count, any split of
 // [0, trials) into shards [trials_from, trials_to), and any kernel. Kernels
 // (docs/simulator.md): for n <= 8 and m <= 8 a lane kernel runs 16 trials in
-// lockstep (SIMD; lib/sim/lane_kernel.inc), as a fixed-size instantiation for a
-// few (n, m, kappa) (lib/sim/kernel_dispatch.cc) or run-time-sized for the others;
+// lockstep (SIMD; lib/sim/detail/lane_kernel.inc), as a fixed-size instantiation for a
+// few (n, m, kappa) (lib/sim/detail/kernel_dispatch.cc) or run-time-sized for the others;
 // the general kernel runs one trial at a time (any size) and, for n, m <= 8,
 // evaluates the lane kernels' block-start formulas on that trial, so that every
 // kernel gives the same bits (tested). The estimate and the gain at block starts

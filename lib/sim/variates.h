@@ -26,7 +26,7 @@
 namespace boundcheck::sim {
 
 // The constants of LogPositive and SinCosAngle, shared with their lane twins in
-// lib/sim/variates_lanes.h (the same numbers, so the same bits). Polynomial
+// lib/sim/detail/variates_lanes.h (the same numbers, so the same bits). Polynomial
 // coefficients are listed from the highest degree down.
 namespace variates {
 inline constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2, upper 32 bits

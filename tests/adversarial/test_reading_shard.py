@@ -1,6 +1,6 @@
 """Crossing 1b, reading shard files and summary inputs: `boundcheck merge`
 (app/shard/, app/cli/merge_command.cc) and the results.json that `summary`
-reads (app/report/summary_input.cc); docs/cluster.md, "What merge checks".
+reads (app/report/summary_page_input.cc); docs/cluster.md, "What merge checks".
 Issue 26, classes 3, 4, 7, 8, 10 and 12 as they concern shards, merge and
 summary.
 

@@ -423,7 +423,7 @@ def test_mpi_replay_is_written_by_rank_0_alone(small_plant, tmp_path, to_file):
 
 
 def test_python_certify_with_a_failing_gnuplot_writes_no_report(small_plant, tmp_path):
-    """The module's certify follows the same rule as the command (figures.h)."""
+    """The module's certify follows the same rule as the command (report_figures.h)."""
     fake = fake_gnuplot(tmp_path / "fakebin", SVG_OF_SCRIPT + "printf '<svg' > \"$out\"\nexit 0\n")
     code = ("import sys, boundcheck\n"
             "try:\n"

@@ -1,6 +1,6 @@
 """simulate --dump read with h5py (Debian's python3-h5py): the datasets and
 attributes of the dump, and the quantiles recomputed from it equal --json's
-grid exactly (the inverse empirical CDF of lib/sim/quantile.h).
+grid exactly (the inverse empirical CDF of lib/quantile.h).
 
 Run by ctest with /usr/bin/python3; BOUNDCHECK_BINARY names the command."""
 import json

@@ -262,7 +262,7 @@ def check_html(boundcheck, source_dir):
         check_hostile_html(boundcheck, source_dir, tmp, chromium)
         img = Image.open(shot).convert("RGB")
         colours = {c for _, c in img.getcolors(maxcolors=1 << 24)}
-        # Curve colours of the figures (figure.h kPalette #0072b2, #d55e00):
+        # Curve colours of the figures (gnuplot_figure.h kPalette #0072b2, #d55e00):
         # only the drawn figures put them on the page.
         for name, rgb in (("#0072b2", (0x00, 0x72, 0xb2)), ("#d55e00", (0xd5, 0x5e, 0x00))):
             if rgb not in colours:

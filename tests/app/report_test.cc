@@ -13,10 +13,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "app/report/figure.h"
+#include "app/report/gnuplot_figure.h"
 #include "app/report/output_dir.h"
 #include "app/report/report_writer.h"
-#include "app/report/summary.h"
+#include "app/report/summary_page.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "tests/test_support.h"

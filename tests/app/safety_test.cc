@@ -20,7 +20,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "app/report/figure.h"
+#include "app/report/gnuplot_figure.h"
 #include "app/report/gnuplot_text.h"
 #include "app/report/output_dir.h"
 #include "lib/errors.h"

@@ -21,8 +21,8 @@
 #include "lib/untrusted_json.h"
 #include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
-#include "lib/sim/example_plants.h"
-#include "lib/sim/quantile.h"
+#include "tests/support/example_plants.h"
+#include "lib/quantile.h"
 #include "tests/test_support.h"
 
 namespace shard_test {

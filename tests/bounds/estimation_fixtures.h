@@ -1,10 +1,10 @@
 #pragma once
-// EstimationInputs (bounds/estimation.h) shared by the estimation and stability tests.
+// EstimationInputs (bounds/estim_bound_all_time.h) shared by the estimation and stability tests.
 #include <cmath>
 
 #include <Eigen/Dense>
 
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 
 namespace boundcheck::bounds::fixtures {
 

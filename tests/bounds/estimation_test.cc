@@ -5,7 +5,7 @@
 #include <cstring>
 #include <string>
 
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 #include "tests/bounds/estimation_fixtures.h"
 #include "lib/errors.h"
 

@@ -1,4 +1,4 @@
-#include "bounds/noise.h"
+#include "bounds/noise_constants.h"
 
 #include <boost/math/quadrature/tanh_sinh.hpp>
 #include <boost/math/special_functions/binomial.hpp>
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "bounds/noise_rqmc.h"
+#include "bounds/detail/noise_rqmc.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/problem.h"

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "bounds/design_queries.h"
-#include "bounds/noise.h"
+#include "bounds/noise_constants.h"
 #include "bounds/quantities_io.h"
 #include "bounds/reachability.h"
 #include "lib/plant_file.h"

@@ -8,6 +8,7 @@
 
 #include "bounds/stability.h"
 #include "lib/errors.h"
+#include "lib/numerics.h"
 #include "tests/bounds/estimation_fixtures.h"
 
 namespace boundcheck::bounds {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 #include "bounds/perturbation.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"

@@ -10,7 +10,7 @@
 #include "lib/linalg.h"
 #include "lib/plant_file.h"
 #include "lib/problem.h"
-#include "lib/sim/example_plants.h"
+#include "tests/support/example_plants.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
 #include "tests/checks/check_test_support.h"

@@ -14,7 +14,7 @@
 #include "lib/parallel.h"
 #include "lib/require.h"
 #include "lib/sim/closed_loop.h"
-#include "lib/sim/example_plants.h"
+#include "tests/support/example_plants.h"
 #include "lib/sim/simulator.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/registry.h"

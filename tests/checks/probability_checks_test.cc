@@ -10,7 +10,7 @@
 
 #include <fmt/format.h>
 
-#include "bounds/estimation.h"
+#include "bounds/estim_bound_all_time.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
 #include "checks/check.h"

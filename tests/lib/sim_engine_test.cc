@@ -14,7 +14,7 @@
 
 #include "lib/linalg.h"
 #include "lib/sim/estimator.h"
-#include "lib/sim/example_plants.h"
+#include "tests/support/example_plants.h"
 #include "lib/sim/simulator.h"
 #include "tests/lib/sim_test_support.h"
 

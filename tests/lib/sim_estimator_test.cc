@@ -10,7 +10,7 @@
 
 #include "lib/linalg.h"
 #include "lib/sim/estimator.h"
-#include "lib/sim/quantile.h"
+#include "lib/quantile.h"
 
 namespace boundcheck::sim {
 namespace sim_estimator_test {
@@ -111,7 +111,7 @@ void CheckQuantilesAgainstSort(const std::vector<double>& x, std::span<const dou
 }
 
 TEST_CASE("QuantilesOfLargeSamplesEqualTheOrderStatisticsOfTheSortedSample", "[sim][quantile]") {
-  // Large samples take the bracketing pass (lib/sim/quantile.cc); every case must equal
+  // Large samples take the bracketing pass (lib/quantile.cc); every case must equal
   // the full sort: smooth data, heavy ties, sorted and reversed input (subsample bias),
   // extreme ranks, and a NaN (the copy-and-select path).
   const std::size_t n = 50001;

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "lib/sim/example_plants.h"
-#include "lib/sim/kernel_dispatch.h"
+#include "tests/support/example_plants.h"
+#include "lib/sim/detail/kernel_dispatch.h"
 #include "lib/sim/simulator.h"
 #include "tests/lib/sim_test_support.h"
 

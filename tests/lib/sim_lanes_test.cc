@@ -1,6 +1,6 @@
-// The 16-lane packs of the fixed-size kernel (lib/sim/lanes.h,
-// lib/sim/variates_lanes.h) against their scalar twins, bit for bit, and the
-// kernel's certified fast estimate and gain (lib/sim/kernel_fixed.h) against
+// The 16-lane packs of the fixed-size kernel (lib/sim/detail/lanes.h,
+// lib/sim/detail/variates_lanes.h) against their scalar twins, bit for bit, and the
+// kernel's certified fast estimate and gain (lib/sim/detail/kernel_fixed.h) against
 // the exact routines, with their certificates rejecting ill-conditioned cases.
 #include <catch2/catch.hpp>
 
@@ -13,14 +13,14 @@
 
 #include "lib/linalg.h"
 #include "lib/sim/estimator.h"
-#include "lib/sim/example_plants.h"
-#include "lib/sim/kernel_fixed.h"
-#include "lib/sim/lanes.h"
+#include "tests/support/example_plants.h"
+#include "lib/sim/detail/kernel_fixed.h"
+#include "lib/sim/detail/lanes.h"
 #include "lib/sim/philox.h"
 #include "lib/sim/random_stream.h"
 #include "lib/sim/simulator.h"
 #include "lib/sim/variates.h"
-#include "lib/sim/variates_lanes.h"
+#include "lib/sim/detail/variates_lanes.h"
 
 namespace boundcheck::sim::detail {
 namespace sim_lanes_test {

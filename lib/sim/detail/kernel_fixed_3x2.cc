@@ -1,0 +1,14 @@
+// Fixed-size lane kernel for n = 3, m = 2, kappa = 2 (its own translation unit: the
+// larger instantiations are the slowest to compile, and a parallel build takes
+// them side by side).
+// Nothing when BOUNDCHECK_FIXED_KERNELS is 0 (lib/sim/detail/kernel_dispatch.h).
+#include "lib/sim/detail/kernel_dispatch.h"
+#if BOUNDCHECK_FIXED_KERNELS
+#include "lib/sim/detail/kernel_fixed.h"
+
+namespace boundcheck::sim::detail {
+
+BC_DEFINE_FIXED_RUNNER(3, 2, 2)
+
+}  // namespace boundcheck::sim::detail
+#endif  // BOUNDCHECK_FIXED_KERNELS

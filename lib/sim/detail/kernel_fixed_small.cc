@@ -1,0 +1,15 @@
+// Fixed-size lane kernels for the one- and two-state sizes (the paper's plants
+// are (2, 1, 2)).
+// Nothing when BOUNDCHECK_FIXED_KERNELS is 0 (lib/sim/detail/kernel_dispatch.h).
+#include "lib/sim/detail/kernel_dispatch.h"
+#if BOUNDCHECK_FIXED_KERNELS
+#include "lib/sim/detail/kernel_fixed.h"
+
+namespace boundcheck::sim::detail {
+
+BC_DEFINE_FIXED_RUNNER(1, 1, 1)
+BC_DEFINE_FIXED_RUNNER(2, 1, 2)
+BC_DEFINE_FIXED_RUNNER(2, 2, 1)
+
+}  // namespace boundcheck::sim::detail
+#endif  // BOUNDCHECK_FIXED_KERNELS
