@@ -15,7 +15,7 @@ elseif(BOUNDCHECK_NATIVE)
   set(BOUNDCHECK_ARCH_FLAGS -march=native)
   set(BOUNDCHECK_ARCH_USED native)
 elseif(BOUNDCHECK_ARCH STREQUAL "auto")
-  set(_arch_dir ${CMAKE_BINARY_DIR}/arch-probe)
+  set(_arch_dir ${PROJECT_BINARY_DIR}/arch-probe)
   file(WRITE ${_arch_dir}/probe.cc [=[
 int main() {
   __builtin_cpu_init();

@@ -8,7 +8,7 @@
 # not malloc). The value is made PUBLIC on boundcheck_lib, so a consumer
 # compiled without the -march flag still uses the libraries' alignment. Defining
 # it to the value Eigen would choose anyway leaves this build unchanged.
-set(_probe_dir ${CMAKE_BINARY_DIR}/eigen-alignment-probe)
+set(_probe_dir ${PROJECT_BINARY_DIR}/eigen-alignment-probe)
 file(WRITE ${_probe_dir}/probe.cc [=[
 #include <cstdio>
 #include <Eigen/Core>

@@ -1,7 +1,7 @@
-# `cmake --install BUILD --prefix P`: the libraries, their headers under
-# P/include/boundcheck/ (with their lib/, bounds/, checks/ sub-paths, so that
-# their own includes resolve), the executables and the CMake package
-# boundcheck (P/lib/cmake/boundcheck/). A consumer:
+# `cmake --install BUILD --prefix P`: the libraries, their public headers under
+# P/include/boundcheck/ (with their lib/, bounds/, checks/ sub-paths, so that their
+# own includes resolve; the list is cmake/BoundcheckHeaders.cmake), the executables
+# and the CMake package boundcheck (P/lib/cmake/boundcheck/). A consumer:
 #   find_package(boundcheck REQUIRED)
 #   target_link_libraries(app PRIVATE boundcheck::boundcheck)
 #   #include <boundcheck/boundcheck.h>
@@ -19,10 +19,10 @@ install(TARGETS boundcheck RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(TARGET boundcheck-mpi)
   install(TARGETS boundcheck-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
-foreach(layer lib bounds checks)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${layer}/
-    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/boundcheck/${layer}
-    FILES_MATCHING PATTERN "*.h")
+foreach(header IN LISTS BOUNDCHECK_PUBLIC_HEADERS)
+  get_filename_component(header_dir ${header} DIRECTORY)
+  install(FILES ${PROJECT_SOURCE_DIR}/${header}
+    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/boundcheck/${header_dir})
 endforeach()
 install(FILES ${PROJECT_SOURCE_DIR}/include/boundcheck/boundcheck.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/boundcheck)
@@ -32,4 +32,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/boundcheckConfig.cmake
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/boundcheckConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/boundcheckConfig.cmake
-  ${PROJECT_BINARY_DIR}/boundcheckConfigVersion.cmake DESTINATION ${BOUNDCHECK_INSTALL_CMAKEDIR})
+  ${PROJECT_BINARY_DIR}/boundcheckConfigVersion.cmake
+  ${PROJECT_SOURCE_DIR}/cmake/BoundcheckFindNLopt.cmake DESTINATION ${BOUNDCHECK_INSTALL_CMAKEDIR})

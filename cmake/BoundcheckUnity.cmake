@@ -3,7 +3,7 @@
 # nlohmann-json, CLI11, Eigen and Catch2 once instead of once per file. Used for
 # the layers whose files are many and short and whose numerics live below them
 # (CMakeLists.txt), and by the fuzzer's own build (fuzz/CMakeLists.txt).
-# docs/architecture.md, "Build time", gives the rule for file-local names.
+# docs/build-notes.md, "Build time", gives the rule for file-local names.
 option(BOUNDCHECK_UNITY "Compile app/, the tests and the fuzzer as unity batches (less compile time; off for quicker edits of one file)" ON)
 set(BOUNDCHECK_UNITY_BATCH 8)
 function(boundcheck_unity target)

@@ -17,7 +17,10 @@ endif()
 set(ROOT ${PROJECT_SOURCE_DIR}/..)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
-find_package(NLopt CONFIG REQUIRED NAMES NLopt PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+include(${ROOT}/cmake/BoundcheckFindNLopt.cmake)  # BOUNDCHECK_NLOPT_TARGET, as the main build
+if(NOT BOUNDCHECK_NLOPT_TARGET)
+  message(FATAL_ERROR "NLopt's C++ API not found (Debian: libnlopt-cxx-dev)")
+endif()
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
@@ -73,7 +76,7 @@ target_compile_definitions(boundcheck_sanitized PUBLIC TOML_HEADER_ONLY=1 FMT_HE
 # toml++'s own assertions off as in the release build (fuzz/toml_assert_off.h says why).
 target_compile_options(boundcheck_sanitized PUBLIC -include ${PROJECT_SOURCE_DIR}/toml_assert_off.h)
 target_link_options(boundcheck_sanitized PUBLIC -fsanitize=address,undefined)
-target_link_libraries(boundcheck_sanitized PUBLIC Eigen3::Eigen Boost::boost NLopt::nlopt_cxx
+target_link_libraries(boundcheck_sanitized PUBLIC Eigen3::Eigen Boost::boost ${BOUNDCHECK_NLOPT_TARGET}
   nlohmann_json::nlohmann_json Threads::Threads)
 
 # The simulator (lib/sim/ and lib/sim/detail/ but the fixed-size kernels).
@@ -111,7 +114,7 @@ add_executable(boundcheck ${ROOT}/app/cli/main.cc)
 target_compile_options(boundcheck PRIVATE -O1 ${SANITIZE_FLAGS})
 target_link_libraries(boundcheck PRIVATE boundcheck_sanitized_app)
 
-# The libFuzzer targets, one per reader (docs/architecture.md, "Sanitizers"): each
+# The libFuzzer targets, one per reader (docs/build-notes.md, "Sanitizers"): each
 # fuzz/NAME.cc defines LLVMFuzzerTestOneInput and links the layer it reads through.
 # scripts/fuzz.sh runs each for a bounded time (ctest: one test each), seeded with
 # fuzz/corpus/NAME/ where that folder exists (scripts/fuzz.sh says what else).
@@ -135,7 +138,7 @@ endforeach()
 # simulator: the plant-file reader, its JSON and --set front-ends, the noise laws,
 # linalg, stats), test_sanitized_sim (tests/lib/sim_*), test_sanitized_bounds,
 # test_sanitized_checks and test_sanitized_app (tests/app/, which runs the sanitized
-# `boundcheck` above through BOUNDCHECK_BINARY). docs/architecture.md, "Sanitizers",
+# `boundcheck` above through BOUNDCHECK_BINARY). docs/build-notes.md, "Sanitizers",
 # gives what each costs. The test files themselves at -O0, as in the release build.
 # Catch2's runner apart from the batches and the precompiled header: it defines
 # CATCH_CONFIG_MAIN before including catch.hpp, which neither would keep. It is

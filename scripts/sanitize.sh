@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Builds boundcheck and its Catch2 tests with AddressSanitizer and
 # UndefinedBehaviorSanitizer (BOUNDCHECK_SANITIZE=ON: -O1, the sanitizer build's
-# own light flags, CMakeLists.txt) in BUILD_DIR and runs every Catch2 test of
+# own light flags, cmake/BoundcheckWarnings.cmake) in BUILD_DIR and runs every Catch2 test of
 # the four layers (lib, bounds, checks, app) there. Any sanitizer report fails
 # its test (UBSan does not recover; ASan aborts), as does a test that fails.
 # The Python module, the consumer project, MPI, the fuzzer and the committed
 # reports are the release build's tests and are not repeated here. CI runs the same
 # Catch2 tests in the clang build instead (scripts/fuzz.sh --tests, without the
 # fixed-size kernels and the [empirical] checks); this GCC build is the one that runs
-# the fixed-size kernels instrumented (docs/architecture.md, "Sanitizers").
+# the fixed-size kernels instrumented (docs/build-notes.md, "Sanitizers").
 # Usage: bash scripts/sanitize.sh [BUILD_DIR]   (default build-asan)
 set -euo pipefail
 cd "$(dirname "$0")/.."

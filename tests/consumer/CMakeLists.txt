@@ -1,6 +1,11 @@
 # A project outside boundcheck that uses its installed CMake package: the
 # consumer test (tests/consumer/run.sh) configures it against a fresh
 # `cmake --install` and runs it on a plant file.
+#
+# BOUNDCHECK_INSTALLED_HEADERS_DIR (run.sh gives P/include/boundcheck): every header
+# installed there is compiled on its own, one generated file each
+# (consumer_headers), so an installed header that includes one that is not installed
+# fails this build. A precompiled header of the third-party headers keeps that quick.
 cmake_minimum_required(VERSION 3.20)
 project(boundcheck_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -14,3 +19,26 @@ endif()
 
 add_executable(consumer consumer.cc)
 target_link_libraries(consumer PRIVATE boundcheck::boundcheck)
+
+if(BOUNDCHECK_INSTALLED_HEADERS_DIR)
+  file(GLOB_RECURSE installed_headers RELATIVE ${BOUNDCHECK_INSTALLED_HEADERS_DIR}
+    ${BOUNDCHECK_INSTALLED_HEADERS_DIR}/*)
+  if(NOT installed_headers)
+    message(FATAL_ERROR "no headers installed in ${BOUNDCHECK_INSTALLED_HEADERS_DIR}")
+  endif()
+  set(header_sources "")
+  foreach(header IN LISTS installed_headers)
+    string(MAKE_C_IDENTIFIER ${header} stem)
+    set(source ${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cc)
+    file(CONFIGURE OUTPUT ${source} CONTENT "#include <boundcheck/${header}>\n")
+    list(APPEND header_sources ${source})
+  endforeach()
+  add_library(consumer_headers OBJECT ${header_sources})
+  target_link_libraries(consumer_headers PRIVATE boundcheck::boundcheck)
+  target_compile_options(consumer_headers PRIVATE -O0)
+  target_precompile_headers(consumer_headers PRIVATE <algorithm> <cmath> <cstdint>
+    <functional> <map> <memory> <optional> <stdexcept> <string> <string_view> <vector>
+    <Eigen/Dense> <fmt/format.h> <nlohmann/json.hpp>)
+  list(LENGTH installed_headers count)
+  message(STATUS "consumer: ${count} installed headers, each compiled on its own")
+endif()
