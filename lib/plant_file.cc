@@ -41,21 +41,15 @@
 #include "lib/noise_law.h"
 #include "lib/plant_source.h"
 #include "lib/plant_table.h"
+#include "lib/require.h"
 
 namespace boundcheck {
 namespace {
 
-// Symmetry of a covariance / Gamma_sb matrix: |S_ij - S_ji| <= kSymmetryRelTol
-// * max_ij |S_ij|. A matrix written out from a computation with ~10 significant
-// digits passes; a transposition typo (0.5 vs 0.4) does not. The matrix kept is
-// (S + S^T) / 2.
-constexpr double kSymmetryRelTol = 1e-9;
-
-// Positive definiteness: the smallest eigenvalue must exceed
-// n * machine epsilon * (largest eigenvalue), the LAPACK/NumPy rank convention
-// (as RankTolerance in lib/linalg.h): below it the matrix is numerically
-// singular and ln det, Sigma^{-1}, Cholesky factors are meaningless.
-constexpr double kMachineEpsilon = std::numeric_limits<double>::epsilon();
+// Symmetry and positive definiteness of a covariance / Gamma_sb matrix: the
+// library's one rule each (lib/require.h: AsymmetricPair with kSymmetryRelTol,
+// PositiveDefiniteFloor), here with messages that name the key. The matrix kept
+// is (S + S^T) / 2.
 
 // Up to this many entries a matrix is quoted in full in messages.
 constexpr Eigen::Index kMaxQuotedEntries = 36;
@@ -325,20 +319,16 @@ class Reader {
   // Symmetric (relative tolerance kSymmetryRelTol) and numerically positive
   // definite; returns the symmetrised matrix.
   Eigen::MatrixXd SymmetricPositiveDefinite(const Eigen::MatrixXd& M, const std::string& key) const {
-    const double largest = M.cwiseAbs().maxCoeff();
-    for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      for (Eigen::Index j = i + 1; j < M.cols(); ++j) {
-        if (std::abs(M(i, j) - M(j, i)) > kSymmetryRelTol * largest)
-          Fail(key, MatrixText(M),
-               fmt::format("symmetric (entries [{0}][{1}] = {2} and [{1}][{0}] = {3} differ by more "
-                           "than {4} x the largest |entry|)",
-                           i, j, Num(M(i, j)), Num(M(j, i)), Num(kSymmetryRelTol)));
-      }
+    if (const auto pair = AsymmetricPair(M)) {
+      const auto [i, j] = *pair;
+      Fail(key, MatrixText(M),
+           fmt::format("symmetric (entries [{0}][{1}] = {2} and [{1}][{0}] = {3} differ by more "
+                       "than {4} x the largest |entry|)",
+                       i, j, Num(M(i, j)), Num(M(j, i)), Num(kSymmetryRelTol)));
     }
     const Eigen::MatrixXd S = 0.5 * (M + M.transpose());
     const Eigen::VectorXd eig = SymmetricEigenvalues(S);  // ascending
-    const double threshold =
-        static_cast<double>(S.rows()) * kMachineEpsilon * std::max(eig(eig.size() - 1), 0.0);
+    const double threshold = PositiveDefiniteFloor(S.rows(), eig(eig.size() - 1));
     const Eigen::LLT<Eigen::MatrixXd> llt(S);
     if (eig(0) <= threshold || llt.info() != Eigen::Success)
       Fail(key, MatrixText(M),

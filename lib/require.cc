@@ -1,8 +1,12 @@
 #include "lib/require.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
+
+#include "lib/linalg.h"
 
 namespace boundcheck {
 namespace {
@@ -68,21 +72,102 @@ void RequireInRange(std::string_view function, std::string_view name, std::int64
   if (v < lo || v > hi) RejectValue(function, name, v, fmt::format("in [{}, {}]", lo, hi), label);
 }
 
+void RequireNumber(std::string_view function, std::string_view name, double v,
+                   std::string_view label) {
+  if (std::isnan(v)) RejectValue(function, name, v, "a number", label);
+}
+
+void RequireGreater(std::string_view function, std::string_view name, double v, double lo,
+                    std::string_view label) {
+  if (!(v > lo)) RejectValue(function, name, v, fmt::format("> {}", lo), label);
+}
+
+void RequireGreaterOrEqual(std::string_view function, std::string_view name, double v, double lo,
+                           std::string_view label) {
+  if (!(v >= lo)) RejectValue(function, name, v, fmt::format(">= {}", lo), label);
+}
+
+void RequireOpenProbability(std::string_view function, std::string_view name, double p,
+                            std::string_view label) {
+  RequireInInterval(function, name, p, Interval{0.0, 1.0, true, true}, label);
+}
+
+std::string ShapeText(Eigen::Index rows, Eigen::Index cols) {
+  return fmt::format("{}x{}", rows, cols);
+}
+
+void RejectShape(std::string_view function, std::string_view name, Eigen::Index rows,
+                 Eigen::Index cols, std::string_view requirement, std::string_view label) {
+  RejectArgument(function, name, ShapeText(rows, cols), requirement, label);
+}
+
+std::optional<std::pair<Eigen::Index, Eigen::Index>> AsymmetricPair(
+    const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const double largest = M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    for (Eigen::Index j = i + 1; j < M.cols(); ++j) {
+      if (std::abs(M(i, j) - M(j, i)) > kSymmetryRelTol * largest) return std::pair{i, j};
+    }
+  }
+  return std::nullopt;
+}
+
+double PositiveDefiniteFloor(Eigen::Index n, double lambda_max) {
+  return static_cast<double>(n) * std::numeric_limits<double>::epsilon() *
+         std::max(lambda_max, 0.0);
+}
+
+namespace {
+
+// Square, finite and symmetric by the one rule; returns (M + M^T) / 2.
+Eigen::MatrixXd RequireSymmetric(std::string_view function, std::string_view name,
+                                 const Eigen::MatrixXd& M, std::string_view label) {
+  RequireSquare(function, name, M, label);
+  RequireAllFinite(function, name, M, label);
+  if (AsymmetricPair(M)) {
+    RejectArguments(function,
+                    fmt::format("{} has asymmetry {:.3g}, but must be symmetric", name,
+                                (M - M.transpose()).cwiseAbs().maxCoeff()),
+                    label);
+  }
+  return 0.5 * (M + M.transpose());
+}
+
+[[noreturn]] void RejectEigenvalue(std::string_view function, std::string_view name,
+                                   double eigenvalue, std::string_view requirement,
+                                   std::string_view label) {
+  RejectArguments(function,
+                  fmt::format("{} has eigenvalue {:.6g}, but must be {}", name, eigenvalue,
+                              requirement),
+                  label);
+}
+
+}  // namespace
+
 Eigen::MatrixXd RequireSymmetricPositiveDefinite(std::string_view function, std::string_view name,
                                                  const Eigen::MatrixXd& M,
                                                  std::string_view label) {
-  constexpr std::string_view kRule = "symmetric positive definite";
-  if (M.rows() != M.cols() || M.rows() == 0) {
-    RejectArgument(function, name, fmt::format("{} x {}", M.rows(), M.cols()), kRule, label);
-  }
-  if (!M.allFinite() || !M.isApprox(M.transpose())) {
-    RejectArgument(function, name, "not symmetric", kRule, label);
-  }
-  const Eigen::LLT<Eigen::MatrixXd> llt(M);
-  if (llt.info() != Eigen::Success) {
-    RejectArgument(function, name, "not positive definite", kRule, label);
+  const Eigen::MatrixXd S = RequireSymmetric(function, name, M, label);
+  const Eigen::VectorXd eig = SymmetricEigenvalues(S);  // ascending
+  const Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (eig(0) <= PositiveDefiniteFloor(S.rows(), eig(eig.size() - 1)) ||
+      llt.info() != Eigen::Success) {
+    RejectEigenvalue(function, name, eig(0), "positive definite", label);
   }
   return llt.matrixL();
+}
+
+Eigen::VectorXd RequireSymmetricPositiveSemidefinite(std::string_view function,
+                                                     std::string_view name,
+                                                     const Eigen::MatrixXd& M,
+                                                     std::string_view label) {
+  const Eigen::MatrixXd S = RequireSymmetric(function, name, M, label);
+  Eigen::VectorXd eig = SymmetricEigenvalues(S);  // ascending
+  const double lambda_max = eig(eig.size() - 1);
+  if (eig(0) < -kPsdRelTol * std::max(lambda_max, 0.0) || lambda_max < 0.0) {
+    RejectEigenvalue(function, name, eig(0), "positive semidefinite", label);
+  }
+  return eig;
 }
 
 }  // namespace boundcheck

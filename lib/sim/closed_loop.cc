@@ -47,7 +47,7 @@ ClosedLoopState InitialClosedLoopState(const Problem& problem) {
 
 ClosedLoopState ClosedLoopStateAt(const Problem& problem, std::uint64_t seed, std::int64_t trial,
                                   std::int64_t t) {
-  if (t < 0) throw InputError(fmt::format("ClosedLoopStateAt: t is {}, but must be >= 0", t));
+  RequireAtLeast("ClosedLoopStateAt", "t", t, 0);
   ClosedLoopState s = InitialClosedLoopState(problem);
   if (t == 0) return s;
   Options o;

@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "lib/errors.h"
+#include "lib/require.h"
+#include "lib/strings.h"
 #include "lib/sim/variates.h"
 
 namespace boundcheck::sim {
@@ -27,9 +30,9 @@ StepLayout StepLayout::For(int n, int m, bool draw_v) {
   }
   s.blocks = (s.words() + 3) / 4;
   if (s.blocks > static_cast<int>(kAuxBlockBegin)) {
-    throw InputError("StepLayout: n = " + std::to_string(n) + ", m = " + std::to_string(m) +
-                     " need " + std::to_string(s.blocks) + " Philox blocks per step, but at most " +
-                     std::to_string(kAuxBlockBegin) + " are available");
+    RejectValue("StepLayout", fmt::format("the Philox blocks per step for n = {}, m = {}", n, m),
+                s.blocks, fmt::format("at most {} (the blocks before the auxiliary ones)",
+                                      kAuxBlockBegin));
   }
   return s;
 }
@@ -45,10 +48,7 @@ NoiseDraws NoiseDrawsOf(const Problem& problem, const char* where) {
       w_drawn = true;
       draws.student_t = true;
       draws.dof = problem.w_dof;
-      if (!(draws.dof > 2.0)) {
-        throw InputError(fmt::format("{}: w_dof is {}, but must be > 2 for Student-t W", where,
-                                     draws.dof));
-      }
+      if (!(draws.dof > 2.0)) RejectValue(where, "w_dof", draws.dof, "> 2 for Student-t W");
       break;
   }
   switch (problem.v_law) {
@@ -58,15 +58,18 @@ NoiseDraws NoiseDrawsOf(const Problem& problem, const char* where) {
   }
   // Only a value outside the enums (a cast) gets here undrawn: refuse it rather than
   // simulate it as another law.
+  const auto names = [](const auto& laws) {
+    std::vector<std::string> out;
+    for (const auto& law : laws) out.emplace_back(law.name);
+    return Join(out, ", ");
+  };
   if (!v_drawn) {
-    std::string drawn;
-    for (const ExcitationLawInfo& law : kExcitationLaws) drawn += (drawn.empty() ? "" : ", ") + std::string(law.name);
-    throw InputError(fmt::format("{}: excitation law '{}' is not simulated (only {})", where,
-                                 ToString(problem.v_law), drawn));
+    RejectArgument(where, "the excitation law", ToString(problem.v_law),
+                   fmt::format("one the simulator draws ({})", names(kExcitationLaws)));
   }
   if (!w_drawn) {
-    throw InputError(fmt::format("{}: disturbance law '{}' is not simulated", where,
-                                 ToString(problem.w_law)));
+    RejectArgument(where, "the disturbance law", ToString(problem.w_law),
+                   fmt::format("one the simulator draws ({})", names(kDisturbanceLaws)));
   }
   return draws;
 }

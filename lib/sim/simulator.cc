@@ -3,15 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdint>
-#include <exception>
 #include <limits>
-#include <mutex>
 #include <ostream>
 #include <string>
-#include <system_error>
-#include <thread>
 #include <utility>
 
 #include <unistd.h>
@@ -64,10 +59,7 @@ std::span<const double> Result::EstimationErrorAt(std::size_t g) const {
 
 std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
                                    const std::vector<std::int64_t>& extra, const char* what) {
-  if (points_per_decade < 0) {
-    throw InputError("MakeGrid: grid_points_per_decade is " + std::to_string(points_per_decade) +
-                     ", but must be >= 0");
-  }
+  RequireAtLeast("MakeGrid", "grid_points_per_decade", points_per_decade, 0);
   std::vector<std::int64_t> grid{0, last};
   if (points_per_decade > 0) {
     for (int k = 0;; ++k) {
@@ -76,12 +68,9 @@ std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
       grid.push_back(static_cast<std::int64_t>(v));
     }
   }
-  for (std::int64_t e : extra) {
-    if (e < 0 || e > last) {
-      throw InputError(std::string("Simulate: ") + what + " contains " + std::to_string(e) +
-                       ", but entries must be in [0, " + std::to_string(last) + "]");
-    }
-    grid.push_back(e);
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    RequireInRange("Simulate", fmt::format("{}[{}]", what, i), extra[i], 0, last);
+    grid.push_back(extra[i]);
   }
   std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
@@ -123,20 +112,12 @@ void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t 
   const double limit = MemoryLimitBytes();
   if (bytes <= limit) return;
   const double per_trial = ResultBytes(1, t_points, tau_points, estimation_error, bound_curves);
-  throw InputError(fmt::format(
-      "Simulate: trials is {}, but must be at most {}: the statistics of a run keep {:.0f} bytes "
-      "per trial ({} + {} grid points), {:.3g} bytes in all, over the limit of {:.3g} bytes "
-      "(half of this machine's memory)",
-      trials, static_cast<std::int64_t>(limit / per_trial), per_trial, t_points, tau_points, bytes,
-      limit));
-}
-
-
-void CheckShape(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols, const char* name) {
-  if (M.rows() != rows || M.cols() != cols) {
-    throw InputError(fmt::format("Simulate: {} is {}x{}, but must be {}x{}", name, M.rows(),
-                                 M.cols(), rows, cols));
-  }
+  RejectValue("Simulate", "trials", trials,
+              fmt::format("at most {}: the statistics of a run keep {:.0f} bytes per trial ({} + "
+                          "{} grid points), {:.3g} bytes in all, over the limit of {:.3g} bytes "
+                          "(half of this machine's memory)",
+                          static_cast<std::int64_t>(limit / per_trial), per_trial, t_points,
+                          tau_points, bytes, limit));
 }
 
 struct Setup {
@@ -153,13 +134,17 @@ Setup Prepare(const Problem& problem, const Options& options) {
   // The laws of W and V as the kernels draw them (lib/sim/random_stream.h): a law
   // the draws do not know is refused, never simulated as another.
   const NoiseDraws draws = NoiseDrawsOf(problem, "Simulate");
-  if (n < 1 || m < 1) throw InputError("Simulate: the plant has n = " + std::to_string(n) + ", m = " + std::to_string(m) + ", but both must be >= 1");
-  CheckShape(problem.B, n, m, "B");
-  if (problem.x0.size() != n) throw InputError(fmt::format("Simulate: x0 has {} entries, but must have n = {}", problem.x0.size(), n));
-  CheckShape(problem.Sigma_W, n, n, "Sigma_W");
-  if (!(problem.u_max > 0.0)) throw InputError(fmt::format("Simulate: u_max is {}, but must be > 0", problem.u_max));
-  if (!(problem.C > 0.0 && problem.C < problem.u_max)) throw InputError(fmt::format("Simulate: C is {}, but must be in (0, u_max = {})", problem.C, problem.u_max));
-  if (problem.kappa < 1 || problem.kappa > n) throw InputError(fmt::format("Simulate: kappa is {}, but must be in [1, n = {}]", problem.kappa, n));
+  constexpr const char* kWho = "Simulate";
+  RequireAtLeast(kWho, "n", n, 1);
+  RequireAtLeast(kWho, "m", m, 1);
+  RequireShape(kWho, "B", problem.B, n, m);
+  RequireShape(kWho, "x0", problem.x0, n, 1);
+  RequireShape(kWho, "Sigma_W", problem.Sigma_W, n, n);
+  RequireGreater(kWho, "u_max", problem.u_max, 0.0);
+  if (!(problem.C > 0.0 && problem.C < problem.u_max)) {
+    RejectValue(kWho, "C", problem.C, fmt::format("in (0, u_max = {})", problem.u_max));
+  }
+  RequireInRange(kWho, "kappa", problem.kappa, 1, n);
   p.n = n;
   p.m = m;
   p.kappa = problem.kappa;
@@ -176,21 +161,21 @@ Setup Prepare(const Problem& problem, const Options& options) {
   p.D = problem.D();
   p.A = problem.A;
   p.B = problem.B;
-  p.L_W = RequireSymmetricPositiveDefinite("Simulate", "Sigma_W", problem.Sigma_W);
+  p.L_W = RequireSymmetricPositiveDefinite(kWho, "Sigma_W", problem.Sigma_W);
   p.theta_star.resize(n, n + m);
   p.theta_star << problem.A, problem.B;
   p.x0 = problem.x0;
   p.seed = options.seed.value_or(problem.simulation.seed);
   p.T = options.horizon >= 0 ? options.horizon : problem.simulation.horizon;
-  if (p.T < 1 || p.T >= kMaxStreamSteps) throw InputError(fmt::format("Simulate: horizon is {}, but must be in [1, 2^56)", p.T));
+  if (p.T < 1 || p.T >= kMaxStreamSteps) RejectValue(kWho, "horizon", p.T, "in [1, 2^56)");
   if (p.controlled) {
     Eigen::MatrixXd Ab = problem.A0, Bb = problem.B0;
     if (options.mode == Mode::kFrozenEstimate) {
       if (options.frozen_A) Ab = *options.frozen_A;
       if (options.frozen_B) Bb = *options.frozen_B;
     }
-    CheckShape(Ab, n, n, options.mode == Mode::kFrozenEstimate ? "frozen_A" : "A0");
-    CheckShape(Bb, n, m, options.mode == Mode::kFrozenEstimate ? "frozen_B" : "B0");
+    RequireShape(kWho, options.mode == Mode::kFrozenEstimate ? "frozen_A" : "A0", Ab, n, n);
+    RequireShape(kWho, options.mode == Mode::kFrozenEstimate ? "frozen_B" : "B0", Bb, n, m);
     p.A_first = Ab;
     p.B_first = Bb;
     p.g_fixed = DeadbeatGain(Ab, Bb, p.kappa);
@@ -206,7 +191,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
   p.curves = &options.bounds;
   for (std::size_t c = 0; c < options.bounds.size(); ++c) {
     const BoundCurve& curve = options.bounds[c];
-    if (!curve.evaluate) throw InputError("Simulate: bound curve '" + curve.name + "' has no evaluate function");
+    BOUNDCHECK_ASSERT(curve.evaluate, "a bound curve of Simulate has an evaluate function");
     switch (curve.quantity) {
       case BoundQuantity::kStateNorm: p.state_curves.push_back(static_cast<int>(c)); break;
       case BoundQuantity::kSubsampledStateNorm: p.tau_curves.push_back(static_cast<int>(c)); break;
@@ -218,10 +203,12 @@ Setup Prepare(const Problem& problem, const Options& options) {
   p.layout = StepLayout::For(n, m, p.controlled);
 
   const std::int64_t trials = options.trials >= 0 ? options.trials : problem.simulation.trials;
-  if (trials < 1) throw InputError(fmt::format("Simulate: trials is {}, but must be >= 1", trials));
+  RequireAtLeast(kWho, "trials", trials, 1);
   const std::int64_t to = options.trials_to >= 0 ? options.trials_to : trials;
   if (options.trials_from < 0 || options.trials_from >= to || to > trials) {
-    throw InputError(fmt::format("Simulate: trials_from = {}, trials_to = {}, but must satisfy 0 <= from < to <= trials = {}", options.trials_from, to, trials));
+    RejectArgument(kWho, "[trials_from, trials_to)",
+                   fmt::format("[{}, {})", options.trials_from, to),
+                   fmt::format("a nonempty range inside [0, trials) = [0, {})", trials));
   }
   switch (options.kernel) {
     case Kernel::kGeneral: break;
@@ -232,7 +219,10 @@ Setup Prepare(const Problem& problem, const Options& options) {
     case Kernel::kFixedSize:
     case Kernel::kRuntimeLanes:
       if (!detail::HasRuntimeKernel(n, m)) {
-        throw InputError(fmt::format("Simulate: no lane kernel for n = {}, m = {} (n and m must be <= {})", n, m, detail::kLaneMaxN));
+        RejectArgument(kWho, "kernel", ToString(options.kernel),
+                       fmt::format("general or auto for n = {}, m = {} (the lane kernels need n "
+                                   "and m <= {})",
+                                   n, m, detail::kLaneMaxN));
       }
       s.lanes = true;
       s.fixed = options.kernel == Kernel::kFixedSize && detail::HasFixedKernel(n, m, p.kappa);
@@ -310,6 +300,8 @@ void Finalize(Result& r) {
 
 // Trial groups per chunk between two looks at the stop flag (progress runs only).
 constexpr std::int64_t kStopCheckGroups = 4;
+// The longest time between two calls of the progress callback.
+constexpr std::chrono::milliseconds kProgressPeriod{100};
 
 Result Simulate(const Problem& problem, const Options& options) {
   Setup s = Prepare(problem, options);
@@ -323,91 +315,44 @@ Result Simulate(const Problem& problem, const Options& options) {
   r.threads = threads;
   std::atomic<std::int64_t> steps{0}, fallbacks{0};
   detail::Sinks sinks = MakeSinks(r, &steps, &fallbacks);
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-  // Threads done; the progress loop waits on `done` so that it returns as soon as
-  // the last one finishes (a plain 0.1 s sleep idled ~0.05 s at the end of every run).
-  int finished = 0;
-  std::mutex done_mutex;
-  std::condition_variable done;
   // Set when the progress callback throws (e.g. the Python module on Ctrl-C): the
   // workers stop at their next chunk and Simulate rethrows the callback's exception.
   std::atomic<bool> stop{false};
-  std::exception_ptr progress_error;
   const auto start = std::chrono::steady_clock::now();
-  auto work = [&](int k) {
-    // Static partition of the trial groups: thread k runs groups [k G/K, (k+1) G/K).
-    const std::int64_t g0 = groups * k / threads, g1 = groups * (k + 1) / threads;
+  // ParallelFor's static partition of the trial groups (lib/parallel.h): thread k of K
+  // runs groups [k G/K, (k+1) G/K). With a progress callback, in chunks of whole trial
+  // groups (results depend on the trial index only, not on how the range is cut), so
+  // that a stop is prompt.
+  const auto run_groups = [&](std::int64_t g0, std::int64_t g1) {
     const std::int64_t b = r.trials_from + g0 * lanes;
     const std::int64_t e = std::min(r.trials_to, r.trials_from + g1 * lanes);
-    // With a progress callback, in chunks of whole trial groups (results depend on
-    // the trial index only, not on how the range is cut), so that a stop is prompt.
     const std::int64_t chunk = options.progress ? kStopCheckGroups * lanes : e - b;
-    try {
-      for (std::int64_t c = b; c < e && !stop.load(); c += chunk) {
-        RunRange(s, c, std::min(e, c + chunk), sinks, nullptr);
-      }
-    } catch (...) {
-      errors[static_cast<std::size_t>(k)] = std::current_exception();
+    for (std::int64_t c = b; c < e && !stop.load(); c += chunk) {
+      RunRange(s, c, std::min(e, c + chunk), sinks, nullptr);
     }
-    {
-      const std::lock_guard<std::mutex> lock(done_mutex);
-      ++finished;
-    }
-    done.notify_all();
   };
-  std::vector<std::thread> pool;
-  // A thread that cannot start (std::system_error: the process's limits) stops the run
-  // with an exception on this thread, after the started ones joined: never std::terminate.
-  const auto cannot_start = [&]() {
-    stop.store(true);
-    for (std::thread& t : pool) t.join();
-    return NumericalError(fmt::format("Simulate: cannot start {} threads (resources "
-                                      "exhausted); give fewer threads",
-                                      threads),
-                          static_cast<double>(pool.size()));
-  };
-  try {
-    for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
-  } catch (const std::system_error&) {
-    throw cannot_start();
-  }
   if (options.progress) {
-    std::thread first;
-    try {
-      first = std::thread(work, 0);
-    } catch (const std::system_error&) {
-      throw cannot_start();
-    }
+    // Every range on a worker; this thread reports each time one ends and every
+    // kProgressPeriod (a plain sleep idled ~0.05 s at the end of every run).
     const double total = static_cast<double>(count) * static_cast<double>(s.plan.T);
+    bool reported = false;
     const auto report = [&](double fraction) {
+      reported = true;
       try {
         options.progress(fraction);
       } catch (...) {
-        progress_error = std::current_exception();
         stop.store(true);
+        throw;
       }
     };
-    bool reported = false;
-    std::unique_lock<std::mutex> lock(done_mutex);
-    while (finished < threads) {
-      done.wait_for(lock, std::chrono::milliseconds(100));
-      if (stop.load()) continue;
-      lock.unlock();
-      report(std::min(1.0, static_cast<double>(steps.load()) / total));
-      reported = true;
-      lock.lock();
-    }
-    lock.unlock();
-    first.join();
+    ParallelForWithPoll(
+        groups, threads, run_groups,
+        [&] { report(std::min(1.0, static_cast<double>(steps.load()) / total)); },
+        kProgressPeriod);
     // A run that ended before the first look still reports once (its end).
-    if (!reported && !stop.load()) report(1.0);
+    if (!reported) report(1.0);
   } else {
-    work(0);
-  }
-  for (std::thread& t : pool) t.join();
-  if (progress_error) std::rethrow_exception(progress_error);
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
+    ParallelFor(groups, threads, run_groups);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.seconds = seconds;
@@ -426,7 +371,7 @@ Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t 
   o.trials_from = trial;
   o.trials_to = trial + 1;
   o.progress = nullptr;
-  if (trial < 0) throw InputError(fmt::format("ReplayTrial: trial is {}, but must be >= 0", trial));
+  RequireAtLeast("ReplayTrial", "trial", trial, 0);
   Setup s = Prepare(problem, o);
   Result& r = s.result;
   std::atomic<std::int64_t> steps{0}, fallbacks{0};
@@ -441,7 +386,7 @@ Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t 
 }
 
 Result MergeShards(const std::vector<Result>& shards) {
-  if (shards.empty()) throw InputError("MergeShards: no shards");
+  RequireAtLeast("MergeShards", "the number of shards", static_cast<std::int64_t>(shards.size()), 1);
   std::vector<const Result*> order;
   for (const Result& r : shards) order.push_back(&r);
   std::sort(order.begin(), order.end(), [](const Result* a, const Result* b) { return a->trials_from < b->trials_from; });
@@ -449,12 +394,17 @@ Result MergeShards(const std::vector<Result>& shards) {
   for (std::size_t k = 1; k < order.size(); ++k) {
     const Result& r = *order[k];
     if (r.trials_from != order[k - 1]->trials_to) {
-      throw InputError(fmt::format("MergeShards: shard [{}, {}) does not follow [{}, {})", r.trials_from, r.trials_to, order[k - 1]->trials_from, order[k - 1]->trials_to));
+      RejectArgument("MergeShards",
+                     fmt::format("the shard after [{}, {})", order[k - 1]->trials_from,
+                                 order[k - 1]->trials_to),
+                     fmt::format("[{}, {})", r.trials_from, r.trials_to),
+                     fmt::format("one that starts at {}", order[k - 1]->trials_to));
     }
     if (r.t_grid != f.t_grid || r.tau_grid != f.tau_grid || r.seed != f.seed || r.horizon != f.horizon ||
         r.mode != f.mode || r.violations.size() != f.violations.size() ||
         r.estimation_error.empty() != f.estimation_error.empty()) {
-      throw InputError("MergeShards: shards come from different runs (grid, seed, horizon, mode or bounds differ)");
+      RejectArguments("MergeShards",
+                      "shards come from different runs (grid, seed, horizon, mode or bounds differ)");
     }
   }
   Result out = f;
@@ -493,6 +443,17 @@ Result MergeShards(const std::vector<Result>& shards) {
   return out;
 }
 
+namespace detail {
+
+void RejectNaNBound(const BoundCurve& c, std::int64_t s) {
+  RejectArgument("Simulate",
+                 fmt::format("bound curve '{}' at {} = {}", c.name,
+                             c.quantity == BoundQuantity::kSubsampledStateNorm ? "tau" : "t", s),
+                 "nan", "a number");
+}
+
+}  // namespace detail
+
 // ---- BlockMap ----
 BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixXd>& A_bar,
                    const Eigen::Ref<const Eigen::MatrixXd>& B_bar, std::uint64_t seed,
@@ -501,9 +462,9 @@ BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixX
       dof_(problem.w_dof), student_t_(NoiseDrawsOf(problem, "BlockMap").student_t), seed_(seed),
       no_w_(disable_disturbance), no_v_(disable_excitation) {
   const int n = problem.n(), m = problem.m();
-  CheckShape(A_bar, n, n, "A_bar");
-  CheckShape(B_bar, n, m, "B_bar");
-  if (kappa_ < 1 || kappa_ > n) throw InputError(fmt::format("BlockMap: kappa is {}, but must be in [1, n = {}]", kappa_, n));
+  RequireShape("BlockMap", "A_bar", A_bar, n, n);
+  RequireShape("BlockMap", "B_bar", B_bar, n, m);
+  RequireInRange("BlockMap", "kappa", kappa_, 1, n);
   L_W_ = RequireSymmetricPositiveDefinite("BlockMap", "Sigma_W", problem.Sigma_W);
   gain_ = DeadbeatGain(A_bar, B_bar, kappa_);
 }

@@ -244,7 +244,7 @@ double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_po
                    bool estimation_error, std::size_t bound_curves);
 
 // The default log-spaced grid on [0, last] (see Options), merged with `extra`
-// (entries outside [0, last] throw InputError), sorted, unique.
+// (an entry outside [0, last] is refused: InputError), sorted, unique.
 std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
                                    const std::vector<std::int64_t>& extra, const char* what);
 

@@ -2,8 +2,14 @@
 // exception on any thread reaches the caller after every thread joined.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <mutex>
 #include <stdexcept>
+#include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "lib/errors.h"
@@ -48,6 +54,63 @@ TEST_CASE("ParallelForRethrowsTheFirstRangesExceptionInRangeOrder", "[parallel]"
   } catch (const std::runtime_error& e) {
     CHECK(std::string(e.what()) == "first");
   }
+}
+
+// Simulate's progress mode: the same ranges as ParallelFor, every one on a worker,
+// while the calling thread polls; a poll that throws is rethrown first, after the join.
+TEST_CASE("ParallelForWithPollRunsTheSameRangesOnWorkersWhileTheCallerPolls", "[parallel]") {
+  using boundcheck::ParallelForWithPoll;
+  for (int threads : {1, 3}) {
+    std::mutex mutex;
+    std::vector<std::pair<std::int64_t, std::int64_t>> plain, polled;
+    ParallelFor(100, threads, [&](std::int64_t b, std::int64_t e) {
+      const std::lock_guard<std::mutex> lock(mutex);
+      plain.emplace_back(b, e);
+    });
+    const std::thread::id caller = std::this_thread::get_id();
+    std::atomic<bool> on_caller{false};
+    std::atomic<int> polls{0};
+    ParallelForWithPoll(
+        100, threads,
+        [&](std::int64_t b, std::int64_t e) {
+          if (std::this_thread::get_id() == caller) on_caller = true;
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          const std::lock_guard<std::mutex> lock(mutex);
+          polled.emplace_back(b, e);
+        },
+        [&] { ++polls; }, std::chrono::milliseconds(1));
+    std::sort(plain.begin(), plain.end());
+    std::sort(polled.begin(), polled.end());
+    CHECK(plain == polled);
+    CHECK_FALSE(on_caller.load());
+    CHECK(polls.load() >= 1);
+  }
+}
+
+TEST_CASE("ParallelForWithPollRethrowsThePollsExceptionBeforeARangesAfterTheJoin", "[parallel]") {
+  std::atomic<int> finished{0};
+  std::atomic<bool> stop{false};
+  auto run = [&] {
+    boundcheck::ParallelForWithPoll(
+        4, 4,
+        [&](std::int64_t b, std::int64_t) {
+          while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          ++finished;
+          if (b == 3) throw boundcheck::NumericalError("range failed", 0.0);
+        },
+        [&] {
+          stop = true;
+          throw std::runtime_error("poll failed");
+        },
+        std::chrono::milliseconds(1));
+  };
+  try {
+    run();
+    FAIL("no exception");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()) == "poll failed");
+  }
+  CHECK(finished == 4);  // every range ended (at the flag the poll set) before the rethrow
 }
 
 TEST_CASE("RequireThreadCountRefusesCountsAboveTheLimitAndNegatives", "[parallel]") {

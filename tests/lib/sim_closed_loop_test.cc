@@ -126,20 +126,22 @@ TEST_CASE("RefusesALawItDoesNotDrawInsteadOfDrawingAnother", "[assump:exciting-n
   Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   problem.v_law = static_cast<ExcitationLaw>(7);
   CHECK_THROWS_MATCHES(ClosedLoop(problem), InputError,
-                       Catch::Message("ClosedLoop: excitation law '?' is not simulated (only "
-                                      "uniform-ball)"));
+                       Catch::Message("ClosedLoop: the excitation law is ?, but must be one the "
+                                      "simulator draws (uniform-ball)"));
   Options o;
   o.trials = 1;
   o.horizon = 3;
   CHECK_THROWS_MATCHES(Simulate(problem, o), InputError,
-                       Catch::Message("Simulate: excitation law '?' is not simulated (only "
-                                      "uniform-ball)"));
+                       Catch::Message("Simulate: the excitation law is ?, but must be one the "
+                                      "simulator draws (uniform-ball)"));
   problem = LoadPlantFile(CommittedPlant("example.toml"));
   problem.w_law = static_cast<DisturbanceLaw>(7);
   CHECK_THROWS_MATCHES(Simulate(problem, o), InputError,
-                       Catch::Message("Simulate: disturbance law '?' is not simulated"));
+                       Catch::Message("Simulate: the disturbance law is ?, but must be one the "
+                                      "simulator draws (gaussian, student-t)"));
   CHECK_THROWS_MATCHES(BlockMap(problem, problem.A0, problem.B0, 1), InputError,
-                       Catch::Message("BlockMap: disturbance law '?' is not simulated"));
+                       Catch::Message("BlockMap: the disturbance law is ?, but must be one the "
+                                      "simulator draws (gaussian, student-t)"));
   CHECK_THROWS_AS(ClosedLoopStateAt(problem, 1, 0, -1), InputError);
 }
 

@@ -298,19 +298,21 @@ TEST_CASE("RejectsBadOptionsWithMessages", "[sim]") {
   o.trials = 10;
   o.trials_from = 5;
   o.trials_to = 3;
-  CHECK_THROWS_WITH(Simulate(p, o), "Simulate: trials_from = 5, trials_to = 3, but must satisfy 0 <= from < to <= trials = 10");
+  CHECK_THROWS_WITH(Simulate(p, o), "Simulate: [trials_from, trials_to) is [5, 3), but must be a nonempty range inside "
+                    "[0, trials) = [0, 10)");
   o = Options();
   o.horizon = 10;
   o.times = {11};
-  CHECK_THROWS_WITH(Simulate(p, o), "Simulate: times contains 11, but entries must be in [0, 10]");
+  CHECK_THROWS_WITH(Simulate(p, o), "Simulate: times[0] is 11, but must be in [0, 10]");
   o = Options();
   o.kernel = Kernel::kFixedSize;
   CHECK_THROWS_WITH(Simulate(SizedProblem(9, 2, 5), o),
-                    "Simulate: no lane kernel for n = 9, m = 2 (n and m must be <= 8)");
+                    "Simulate: kernel is fixed-size, but must be general or auto for n = 9, m = 2 (the "
+                    "lane kernels need n and m <= 8)");
   o = Options();
   o.horizon = 10;
   o.bounds = {BoundCurve::Constant("nan", BoundQuantity::kStateNorm, 0, NAN)};
-  CHECK_THROWS_WITH(Simulate(p, o), "bound curve 'nan' is NaN at t = 0");
+  CHECK_THROWS_WITH(Simulate(p, o), "Simulate: bound curve 'nan' at t = 0 is nan, but must be a number");
 }
 
 TEST_CASE("GridIsLogSpacedWithUserTimes", "[sim]") {

@@ -66,12 +66,12 @@ inline constexpr std::int64_t kBatchTrials = 256;
 // Relative margin of the cheap upper bound on the estimation error.
 inline constexpr double kCertificateMargin = 1.0 - 1e-9;
 
+// Throws InputError("Simulate: bound curve '<name>' at t = <s> is nan, but must be a
+// number"), out of line (lib/sim/simulator.cc): a cold path of the bound tables.
+[[noreturn]] void RejectNaNBound(const BoundCurve& c, std::int64_t s);
+
 inline double SquaredBound(double b, const BoundCurve& c, std::int64_t s) {
-  if (std::isnan(b)) {
-    throw InputError("bound curve '" + c.name + "' is NaN at " +
-                     (c.quantity == BoundQuantity::kSubsampledStateNorm ? "tau = " : "t = ") +
-                     std::to_string(s));
-  }
+  if (std::isnan(b)) RejectNaNBound(c, s);
   if (b < 0.0) return -1.0;
   return b * b;  // +inf stays +inf
 }
