@@ -17,6 +17,7 @@
 #include "bounds/stability.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -51,12 +52,7 @@ struct SimplifiedBound2 {
 
 }  // namespace
 
-bool Quantities::TheoremApplies() const {
-  for (const auto& a : assumptions) {
-    if (a.required_by_theorem && !a.holds) return false;
-  }
-  return true;
-}
+bool Quantities::TheoremApplies() const { return FailingEvaluated(*this, kTheoremResult).empty(); }
 
 namespace {
 
@@ -65,6 +61,26 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
 
 // The note ComputeBmsbAndDownstream leaves when the certificate search finds nothing.
 constexpr const char* kNoUsableCertificate = "BMSB certificate: none usable: ";
+
+// Who to blame for an epsilon the theorem cannot use, in the shape of the plant reader
+// for a plant file ("plant.toml: key 'bound.epsilon' is ...") and of lib/require.h for a
+// Problem built in code ("ComputeQuantities: problem.epsilon is ..."). Without the key
+// the default is to blame, not a key the file does not have (issue 26, class 10).
+struct EpsilonSource {
+  std::string where, what;
+};
+EpsilonSource EpsilonSourceOf(const Problem& problem, bool defaulted) {
+  const bool from_file = !problem.source_path.empty();
+  EpsilonSource s;
+  s.where = from_file ? problem.source_path : std::string("ComputeQuantities");
+  if (defaulted) {
+    s.what = from_file ? "the default epsilon = epsilon_max / 2 (the file has no bound.epsilon)"
+                       : "the default epsilon = epsilon_max / 2 (problem.epsilon is not set)";
+  } else {
+    s.what = from_file ? "key 'bound.epsilon'" : "problem.epsilon";
+  }
+  return s;
+}
 
 // QuantitiesOptions::on_phase, when set.
 void Phase(const QuantitiesOptions& options, int phase, std::string_view what) {
@@ -201,36 +217,28 @@ Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOption
   q.sigma_min_g = r.sigma_min_g;
   q.A_singular = r.A_singular;
 
+  // The rows of bounds/assumptions.h, in its order.
+  q.assumptions.push_back(RowStatus(
+      "assump:disturbance", problem.w_law == DisturbanceLaw::kGaussian, std::nullopt,
+      problem.w_law == DisturbanceLaw::kGaussian
+          ? "Gaussian W: sub-Gaussian with variance proxy λ_max(Σ_W)"
+          : fmt::format("{} W is not sub-Gaussian: outside the theorem", ToString(problem.w_law))));
+  q.assumptions.push_back(RowStatus(
+      "assump:reachable/norm", NormAtMostOne(r.norm_A), 1.0 - r.norm_A,
+      fmt::format("‖A‖ = {:.6g}, ρ(A) = {:.6g}", r.norm_A, r.spectral_radius_A)));
+  q.assumptions.push_back(RowStatus(
+      "assump:reachable/rank", r.reachable, std::sqrt(std::max(0.0, r.sigma_min_RRt)),
+      fmt::format("rank R_κ = {} (n = {}, SVD tolerance {:.3g}), σ_min(R_κ) = {:.6g}, "
+                  "controllability index {}",
+                  r.rank, q.n, r.rank_tolerance, std::sqrt(std::max(0.0, r.sigma_min_RRt)),
+                  r.controllability_index)));
   q.assumptions.push_back(
-      {"assump:disturbance", "W_t i.i.d., unbounded support, mean-zero, sub-Gaussian",
-       problem.w_law == DisturbanceLaw::kGaussian, std::nullopt,
-       problem.w_law == DisturbanceLaw::kGaussian
-           ? "Gaussian W: sub-Gaussian with variance proxy λ_max(Σ_W)"
-           : fmt::format("{} W is not sub-Gaussian: outside the theorem", ToString(problem.w_law)),
-       true});
-  q.assumptions.push_back({"assump:reachable/norm", "‖A‖ ≤ 1", NormAtMostOne(r.norm_A),
-                           1.0 - r.norm_A,
-                           fmt::format("‖A‖ = {:.6g}, ρ(A) = {:.6g}", r.norm_A,
-                                       r.spectral_radius_A),
-                           true});
-  q.assumptions.push_back(
-      {"assump:reachable/rank", "(A, B) κ-step reachable, κ ≤ n", r.reachable,
-       std::sqrt(std::max(0.0, r.sigma_min_RRt)),
-       fmt::format("rank R_κ = {} (n = {}, SVD tolerance {:.3g}), σ_min(R_κ) = {:.6g}, "
-                   "controllability index {}",
-                   r.rank, q.n, r.rank_tolerance, std::sqrt(std::max(0.0, r.sigma_min_RRt)),
-                   r.controllability_index),
-       true});
-  q.assumptions.push_back(
-      {"assump:exciting-noise", "V_t i.i.d., |V_t| ≤ C, independent of W", true, 0.0,
-       fmt::format("{} V of radius C = {:.6g}: sup |V| = C (margin 0 by construction)",
-                   ToString(problem.v_law), problem.C),
-       true});
-  q.assumptions.push_back({"F5:nonsingular-A", "A nonsingular (hidden assumption, ERRATA F5)",
-                           !r.A_singular, SigmaMin(problem.A),
-                           fmt::format("σ_min(A) = {:.6g}, σ_min(g(A,B)) = {:.6g}",
-                                       SigmaMin(problem.A), r.sigma_min_g),
-                           true});
+      RowStatus("assump:exciting-noise", true, 0.0,
+                fmt::format("{} V of radius C = {:.6g}: sup |V| = C (margin 0 by construction)",
+                            ToString(problem.v_law), problem.C)));
+  q.assumptions.push_back(RowStatus("F5:nonsingular-A", !r.A_singular, SigmaMin(problem.A),
+                                    fmt::format("σ_min(A) = {:.6g}, σ_min(g(A,B)) = {:.6g}",
+                                                SigmaMin(problem.A), r.sigma_min_g)));
   if (!r.reachable) {
     q.notes.push_back("(A, B) is not κ-step reachable: no further quantity is defined");
     return q;
@@ -297,11 +305,11 @@ Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOption
                               rq.note);
       }
     }
-    q.assumptions.push_back({"assump:large-sat-level", "D/‖R_*^†‖ > M_V̄ + M_W̄", large_sat,
-                             std::isfinite(q.assumption3_margin)
-                                 ? std::optional<double>(q.assumption3_margin)
-                                 : std::nullopt,
-                             detail, true});
+    q.assumptions.push_back(RowStatus("assump:large-sat-level", large_sat,
+                                      std::isfinite(q.assumption3_margin)
+                                          ? std::optional<double>(q.assumption3_margin)
+                                          : std::nullopt,
+                                      detail));
   }
 
   const Quantities plant_part = q;
@@ -350,12 +358,11 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
       // noise or a u_max far above it. A result, not a failure: assump:bmsb is not
       // certified, so e, T_0 and the bound are undefined and the theorem does not apply.
       q.bmsb_source = "certified";
-      q.assumptions.push_back(
-          {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", false, std::nullopt,
-           fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
-                       "{} ({}); the keys it depends on: {}",
-                       problem.bmsb.target, e.what(), kPhaseKeys[5]),
-           true});
+      q.assumptions.push_back(RowStatus(
+          "assump:bmsb", false, std::nullopt,
+          fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
+                      "{} ({}); the keys it depends on: {}",
+                      problem.bmsb.target, e.what(), kPhaseKeys[5])));
       q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
     }
     if (certified) {
@@ -364,14 +371,13 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
       q.Gamma_sb = c.GammaSb(q.n);
       q.bmsb_p = c.p;
       q.bmsb_source = "certified";
-      q.assumptions.push_back(
-          {"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
-           fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
-                       "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
-                       "minimise {} = {:.6g}",
-                       c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
-                       sel.target_value),
-           true});
+      q.assumptions.push_back(RowStatus(
+          "assump:bmsb", true, std::nullopt,
+          fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
+                      "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
+                      "minimise {} = {:.6g}",
+                      c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
+                      sel.target_value)));
       if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
         q.notes.push_back(
             "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
@@ -405,16 +411,14 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     } else if (!q.bmsb_certificate_refused.empty()) {
       proof = "not proven by boundcheck (" + q.bmsb_certificate_refused + ")";
     }
-    q.assumptions.push_back({"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", true, std::nullopt,
-                             fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = "
-                                         "{:.6g}); {}",
-                                         *q.bmsb_k, *q.bmsb_p,
-                                         SymmetricEigenvalues(*q.Gamma_sb)(0), proof),
-                             true});
+    q.assumptions.push_back(RowStatus(
+        "assump:bmsb", true, std::nullopt,
+        fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = {:.6g}); {}", *q.bmsb_k,
+                    *q.bmsb_p, SymmetricEigenvalues(*q.Gamma_sb)(0), proof)));
   } else {
     q.bmsb_source = "absent";
-    q.assumptions.push_back({"assump:bmsb", "(k, Γ_sb, p)-BMSB of Z_t", false, std::nullopt,
-                             "no BMSB constants given", true});
+    q.assumptions.push_back(
+        RowStatus("assump:bmsb", false, std::nullopt, "no BMSB constants given"));
   }
 
   // --- Drift -------------------------------------------------------------------
@@ -425,28 +429,23 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     q.epsilon_max = EpsilonMax(drift);
     q.epsilon_defaulted = !problem.epsilon.has_value();
     q.epsilon = problem.epsilon.value_or(0.5 * *q.epsilon_max);
-    // Without the key, the default is to blame, not a key the file does not have
-    // (issue 26, class 10).
-    const std::string epsilon_what =
-        q.epsilon_defaulted
-            ? "the default epsilon = epsilon_max / 2 (the file has no bound.epsilon)"
-            : "key 'bound.epsilon'";
+    const EpsilonSource eps_source = EpsilonSourceOf(problem, q.epsilon_defaulted);
     if (*q.epsilon >= *q.epsilon_max) {
-      throw InputError(fmt::format(
-          "{}: {} is {:.6g}, but must be < epsilon_max = {:.6g} "
-          "(theorem:stability-bound-all-epsilon)",
-          problem.source_path, epsilon_what, *q.epsilon, *q.epsilon_max));
+      RejectArgument(eps_source.where, eps_source.what, fmt::format("{:.6g}", *q.epsilon),
+                     fmt::format("< epsilon_max = {:.6g}", *q.epsilon_max),
+                     "theorem:stability-bound-all-epsilon");
     }
     q.lambda = Lambda(drift, *q.epsilon);
     // Just below epsilon_max, lambda(epsilon) = exp(ln lambda) rounds to 1 and
     // every later use of ln lambda (the Theorem 2 bound, tau_0') is 0: refuse
     // here, so that what `bounds` accepts `certify` can compute.
     if (!(*q.lambda < 1.0)) {
-      throw InputError(fmt::format(
-          "{}: {} is {:.17g}, but must be < epsilon_max = {:.17g} by enough "
-          "that lambda(epsilon) < 1 in double precision (here lambda = {:.17g}; "
-          "theorem:stability-bound-all-epsilon)",
-          problem.source_path, epsilon_what, *q.epsilon, *q.epsilon_max, *q.lambda));
+      RejectArgument(eps_source.where, eps_source.what, fmt::format("{:.17g}", *q.epsilon),
+                     fmt::format("< epsilon_max = {:.17g} by enough that lambda(epsilon) < 1 in "
+                                 "double precision",
+                                 *q.epsilon_max),
+                     fmt::format("here lambda = {:.17g}; theorem:stability-bound-all-epsilon",
+                                 *q.lambda));
     }
     q.beta = Beta(drift, *q.epsilon);
     q.log_N3 = LogN3(drift, *q.epsilon);

@@ -14,20 +14,12 @@
 
 #include <Eigen/Dense>
 
+#include "bounds/assumptions.h"
 #include "bounds/bmsb_select.h"
 #include "bounds/drift.h"
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
-
-struct AssumptionStatus {
-  std::string id;      // the paper's label, e.g. "assump:large-sat-level"
-  std::string title;   // what is assumed, in words
-  bool holds = false;
-  std::optional<double> margin;  // > 0 when it holds strictly (convention per id)
-  std::string detail;            // the numbers behind it / why it fails / what would fix it
-  bool required_by_theorem = true;  // part of theorem:simplified-bound-v3's hypotheses
-};
 
 struct Erratum {
   std::string id;       // "E1", "E2", ... (../shared/paper/ERRATA.md)
@@ -127,7 +119,9 @@ struct Quantities {
   std::vector<Erratum> errata;
   std::vector<std::string> notes;  // why a quantity is null, methods used, ...
 
-  bool TheoremApplies() const;  // every assumption the theorem needs holds
+  // Every assumption the theorem needs (bounds/assumptions.h, kTheoremResult) that q
+  // evaluated holds.
+  bool TheoremApplies() const;
 };
 
 struct QuantitiesOptions {

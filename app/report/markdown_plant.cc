@@ -13,46 +13,6 @@ namespace boundcheck::report {
 
 namespace {
 
-// What would make a failing assumption hold, in words.
-std::string WhatWouldSatisfy(const bounds::AssumptionStatus& a, const bounds::Quantities& q,
-                             const Problem& p) {
-  if (a.id == "assump:large-sat-level") {
-    std::string s =
-        fmt::format("D/‖R_*^†‖ must exceed M_V̄ + M_W̄ = {}. ", FormatNumber(q.M_Vbar + q.M_Wbar));
-    if (q.min_u_max_fixed_C) {
-      s +=
-          fmt::format("With C = {} fixed it holds for u_max > {} (this plant: u_max = {}). ",
-                      FormatNumber(p.C), FormatNumber(*q.min_u_max_fixed_C), FormatNumber(p.u_max));
-    }
-    if (q.min_u_max_fixed_ratio) {
-      s += fmt::format("With C/u_max = {} fixed it holds for u_max > {}.",
-                       FormatNumber(p.C / p.u_max), FormatNumber(*q.min_u_max_fixed_ratio));
-    } else if (!q.min_u_max_fixed_ratio_note.empty()) {
-      s += fmt::format("With C/u_max = {} fixed: {}.", FormatNumber(p.C / p.u_max),
-                       q.min_u_max_fixed_ratio_note);
-    }
-    return s;
-  }
-  if (a.id == "assump:reachable/norm") {
-    return fmt::format(
-        "the theorem needs ‖A‖ ≤ 1 (here ‖A‖ = {}); no setting of Algorithm 1 "
-        "changes this",
-        FormatNumber(q.norm_A));
-  }
-  if (a.id == "assump:reachable/rank") {
-    return fmt::format(
-        "R_κ(A, B) must have rank n = {}: choose κ ≥ the controllability index "
-        "({}), or a controllable (A, B)",
-        q.n, q.controllability_index);
-  }
-  if (a.id == "assump:disturbance") return "W must be sub-Gaussian, e.g. law = \"gaussian\"";
-  if (a.id == "assump:bmsb") {
-    return "give the BMSB constants ([bmsb] k, gamma_sb, p) or set [bmsb] certify = true";
-  }
-  if (a.id == "F5:nonsingular-A") return "A must be nonsingular (ERRATA F5)";
-  return "see the numbers above";
-}
-
 // The constants table: every quantity of bounds::ToJson with its symbol and paper
 // label, from the one descriptor table (bounds/quantities_io.h). The one place that
 // renders it.
@@ -156,7 +116,7 @@ void RenderAssumptions(const SectionInput& in, MarkdownOut& out) {
     for (const auto* a : failing) {
       out.Line(fmt::format("- **{} fails**{}. What would satisfy it: {}", a->id,
                            a->margin ? " (margin " + FormatNumber(*a->margin) + ")" : "",
-                           WhatWouldSatisfy(*a, q, p)));
+                           bounds::FindAssumptionRow(a->id)->remedy(q, p, FormatNumber)));
     }
     out.Line();
     out.Line(

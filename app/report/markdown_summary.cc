@@ -24,34 +24,21 @@ struct Closest {
   std::string threshold;  // what the margin is relative to, in words
 };
 
-// The assumption closest to failing, by its margin relative to the quantity it
-// is measured against (margins of different assumptions have different units):
-// assump:reachable/norm 1 − ‖A‖ against 1; assump:reachable/rank σ_min(R_κ)
-// against ‖R_κ‖; assump:large-sat-level against M_V̄ + M_W̄; F5 σ_min(A) against
-// ‖A‖. Assumptions without a margin, or that hold by construction
-// (assump:exciting-noise: sup |V| = C), are not compared.
+// The assumption of the theorem closest to failing, by its margin relative to the
+// quantity it is measured against (margins of different assumptions have different
+// units): the row's scale (bounds/assumptions.h). Assumptions without a margin or a
+// scale (assump:exciting-noise holds by construction) are not compared.
 Closest ClosestToFailing(const bounds::Quantities& q) {
   Closest best;
   for (const auto& a : q.assumptions) {
-    if (!a.required_by_theorem || !a.margin) continue;
-    double scale = 0.0;
-    std::string what;
-    if (a.id == "assump:reachable/norm") {
-      scale = 1.0;
-      what = "of the bound 1 on ‖A‖";
-    } else if (a.id == "assump:reachable/rank") {
-      scale = q.norm_R;
-      what = "of ‖R_κ‖";
-    } else if (a.id == "assump:large-sat-level") {
-      scale = q.M_Vbar + q.M_Wbar;
-      what = "of M_V̄ + M_W̄";
-    } else if (a.id == "F5:nonsingular-A") {
-      scale = q.norm_A;
-      what = "of ‖A‖";
-    }
+    const bounds::Assumption* row = bounds::FindAssumptionRow(a.id);
+    if (!a.required_by_theorem || !a.margin || row == nullptr || row->scale == nullptr) continue;
+    const double scale = row->scale(q);
     if (!(scale > 0.0)) continue;
     const double r = *a.margin / scale;
-    if (best.assumption == nullptr || r < best.relative) best = {&a, r, what};
+    if (best.assumption == nullptr || r < best.relative) {
+      best = {&a, r, std::string(row->scale_text)};
+    }
   }
   return best;
 }

@@ -17,11 +17,7 @@ const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, cons
 }
 
 std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Quantities& q) {
-  std::vector<const bounds::AssumptionStatus*> out;
-  for (const auto& a : q.assumptions) {
-    if (a.required_by_theorem && !a.holds) out.push_back(&a);
-  }
-  return out;
+  return bounds::FailingEvaluated(q, bounds::kTheoremResult);
 }
 
 std::string FailingAssumptionsSentence(const bounds::Quantities& q) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "bounds/quantities_io.h"
 #include "lib/plant_file.h"
 
@@ -104,6 +106,22 @@ TEST_CASE("EpsilonDefaultsToHalfTheAdmissibleUpperEnd", "[theorem:stability-boun
   REQUIRE(q.epsilon_max.has_value());
   CHECK(q.epsilon_defaulted);
   CHECK(*q.epsilon == 0.5 * *q.epsilon_max);
+}
+
+TEST_CASE("AnEpsilonAboveItsMaximumNamesTheKeyOrTheField", "[theorem:stability-bound-all-epsilon]") {
+  Problem problem = LoadPlantFile(PlantPath("example"));
+  const double eps_max = *ComputeQuantities(problem, {.design_queries = false}).epsilon_max;
+  problem.epsilon = 2.0 * eps_max;
+  const std::string rule = fmt::format(
+      " is {:.6g}, but must be < epsilon_max = {:.6g} (theorem:stability-bound-all-epsilon)",
+      2.0 * eps_max, eps_max);
+  // From a plant file: the plant reader's shape, naming the file and the key.
+  CHECK_THROWS_WITH(ComputeQuantities(problem, {.design_queries = false}),
+                    problem.source_path + ": key 'bound.epsilon'" + rule);
+  // Built in code: lib/require.h's shape, naming the function and the field.
+  problem.source_path.clear();
+  CHECK_THROWS_WITH(ComputeQuantities(problem, {.design_queries = false}),
+                    "ComputeQuantities: problem.epsilon" + rule);
 }
 
 TEST_CASE("TheoremBoundDecreasesToItsLimit", "[eqn:cor-stability-bound-all-epsilon-main-bound]") {
