@@ -5,7 +5,7 @@
 # BOUNDCHECK_INSTALLED_HEADERS_DIR (run.sh gives P/include/boundcheck): every header
 # installed there is compiled on its own, one generated file each
 # (consumer_headers), so an installed header that includes one that is not installed
-# fails this build. A precompiled header of the third-party headers keeps that quick.
+# fails this build. A precompiled Eigen keeps that at about 30 CPU-s.
 cmake_minimum_required(VERSION 3.20)
 project(boundcheck_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -36,9 +36,9 @@ if(BOUNDCHECK_INSTALLED_HEADERS_DIR)
   add_library(consumer_headers OBJECT ${header_sources})
   target_link_libraries(consumer_headers PRIVATE boundcheck::boundcheck)
   target_compile_options(consumer_headers PRIVATE -O0)
-  target_precompile_headers(consumer_headers PRIVATE <algorithm> <cmath> <cstdint>
-    <functional> <map> <memory> <optional> <stdexcept> <string> <string_view> <vector>
-    <Eigen/Dense> <fmt/format.h> <nlohmann/json.hpp>)
+  # Eigen alone: a larger precompiled header (fmt, nlohmann-json) costs more to load
+  # in each file than it saves.
+  target_precompile_headers(consumer_headers PRIVATE <Eigen/Dense>)
   list(LENGTH installed_headers count)
   message(STATUS "consumer: ${count} installed headers, each compiled on its own")
 endif()
