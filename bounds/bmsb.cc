@@ -328,8 +328,8 @@ class Formula {
 }  // namespace
 
 double BallProjectionTail(double rho, int m) {
-  if (m < 1) throw InputError(fmt::format("BallProjectionTail: m is {}, but must be >= 1", m));
-  if (std::isnan(rho)) throw InputError("BallProjectionTail: rho is nan, but must be a number");
+  RequireAtLeast("BallProjectionTail", "m", m, 1);
+  RequireNumber("BallProjectionTail", "rho", rho);
   if (rho <= 0.0) return 1.0;
   if (rho >= 1.0) return 0.0;
   if (m == 1) return 1.0 - rho;
@@ -340,13 +340,12 @@ double BallProjectionTail(double rho, int m) {
 
 ProbabilityEnclosure GaussianPlusBallTail(double alpha, double beta, double r, int m,
                                           double quad_tol) {
-  if (!(alpha >= 0.0) || !std::isfinite(alpha) || !(beta >= 0.0) || !std::isfinite(beta) ||
-      !(r >= 0.0) || std::isnan(r) || m < 1 || !(quad_tol > 0.0)) {
-    throw InputError(fmt::format(
-        "GaussianPlusBallTail: (alpha, beta, r, m, quad_tol) is ({}, {}, {}, {}, {}), but must "
-        "have alpha, beta >= 0 finite, r >= 0, m >= 1, quad_tol > 0",
-        alpha, beta, r, m, quad_tol));
-  }
+  constexpr const char* kWho = "GaussianPlusBallTail";
+  RequireFiniteNonnegative(kWho, "alpha", alpha);
+  RequireFiniteNonnegative(kWho, "beta", beta);
+  RequireGreaterOrEqual(kWho, "r", r, 0.0);
+  RequireAtLeast(kWho, "m", m, 1);
+  RequireGreater(kWho, "quad_tol", quad_tol, 0.0);
   if (r == 0.0) return {1.0, 1.0};
   if (std::isinf(r)) return {0.0, 0.0};
   if (alpha == 0.0 && beta == 0.0) return {0.0, 0.0};
@@ -387,18 +386,10 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
   RequireFinitePositive(kWho, "gamma_u", gamma_u, "def:bmsb");
   ValidatePlantNumbers(kWho, lambda_min_Sigma_W, m, C, D, kappa);
   RequireInInterval(kWho, "rel_tol", options.rel_tol, {0.0, 1.0, true, true});
-  if (options.initial_cells < 1 || options.max_cells < options.initial_cells) {
-    throw InputError(fmt::format(
-        "CertifyBmsb: (initial_cells, max_cells) is ({}, {}), but must have 1 <= initial_cells <= "
-        "max_cells",
-        options.initial_cells, options.max_cells));
-  }
-  if (!(options.abs_tol >= 0.0)) {
-    throw InputError(fmt::format("CertifyBmsb: abs_tol is {}, but must be >= 0", options.abs_tol));
-  }
-  if (!(options.quad_tol > 0.0)) {
-    throw InputError(fmt::format("CertifyBmsb: quad_tol is {}, but must be > 0", options.quad_tol));
-  }
+  RequireAtLeast(kWho, "initial_cells", options.initial_cells, 1);
+  RequireAtLeast(kWho, "max_cells", options.max_cells, options.initial_cells);
+  RequireGreaterOrEqual(kWho, "abs_tol", options.abs_tol, 0.0);
+  RequireGreater(kWho, "quad_tol", options.quad_tol, 0.0);
 
   BmsbCertificate cert{
       .k = k,
@@ -484,30 +475,29 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
 BmsbPlant BmsbPlantOf(const Problem& problem) {
   // The laws the certificate handles: DisturbanceLawInfo / ExcitationLawInfo
   // ::bmsb_certificate (lib/noise_law.h).
+  constexpr const char* kWho = "CertifyBmsb";
   if (!Describe(problem.w_law).bmsb_certificate) {
-    throw InputError(fmt::format(
-        "CertifyBmsb: the disturbance law is {}, but must be {} (the certificate uses W "
-        "symmetric and unimodal along every direction, assump:bmsb); give k, Gamma_sb and p by "
-        "hand in [bmsb] instead",
-        ToString(problem.w_law), BmsbCertificateDisturbanceLaws()));
+    RejectArgument(kWho, "the disturbance law", ToString(problem.w_law),
+                   fmt::format("{} (the certificate uses W symmetric and unimodal along every "
+                               "direction, assump:bmsb); give k, Gamma_sb and p by hand in [bmsb] "
+                               "instead",
+                               BmsbCertificateDisturbanceLaws()));
   }
   if (!Describe(problem.v_law).bmsb_certificate) {
-    throw InputError(fmt::format(
-        "CertifyBmsb: the excitation law is {}, but must be {} (the certificate uses V "
-        "symmetric, unimodal and uniform on a ball, assump:bmsb); give k, Gamma_sb and p by hand "
-        "in [bmsb] instead",
-        ToString(problem.v_law), BmsbCertificateExcitationLaws()));
+    RejectArgument(kWho, "the excitation law", ToString(problem.v_law),
+                   fmt::format("{} (the certificate uses V symmetric, unimodal and uniform on a "
+                               "ball, assump:bmsb); give k, Gamma_sb and p by hand in [bmsb] "
+                               "instead",
+                               BmsbCertificateExcitationLaws()));
   }
   BmsbPlant plant;
-  if (problem.Sigma_W.rows() == 0 || problem.Sigma_W.rows() != problem.Sigma_W.cols()) {
-    throw InputError("CertifyBmsb: Sigma_W is empty or not square (assump:disturbance)");
-  }
+  RequireSquare(kWho, "Sigma_W", problem.Sigma_W, "assump:disturbance");
   plant.lambda_min_Sigma_W = SymmetricEigenvalues(problem.Sigma_W)(0);
   plant.m = problem.m();
   plant.C = problem.C;
   plant.D = problem.D();
   plant.kappa = problem.kappa;
-  ValidatePlantNumbers("CertifyBmsb", plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D,
+  ValidatePlantNumbers(kWho, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D,
                        plant.kappa);
   return plant;
 }
@@ -524,25 +514,22 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
                          const BmsbOptimiseOptions& options) {
   constexpr const char* kWho = "OptimiseBmsb";
   ValidatePlantNumbers(kWho, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D, plant.kappa);
-  if (k_min < 1 || k_max < k_min) {
-    throw InputError(fmt::format(
-        "OptimiseBmsb: (k_min, k_max) is ({}, {}), but must have 1 <= k_min <= k_max (def:bmsb)",
-        k_min, k_max));
-  }
-  if (!target) throw InputError("OptimiseBmsb: target is empty, but must be callable");
-  if (!(options.gamma_x_min_over_sigma > 0.0) ||
-      !(options.gamma_x_max_over_sigma > options.gamma_x_min_over_sigma) ||
-      !(options.logit_max > options.logit_min) || options.max_evaluations_per_k < 3) {
-    throw InputError("OptimiseBmsb: the search box or evaluation budget is empty");
-  }
+  RequireAtLeast(kWho, "k_min", k_min, 1, "def:bmsb");
+  RequireAtLeast(kWho, "k_max", k_max, k_min, "def:bmsb");
+  BOUNDCHECK_ASSERT(target, "OptimiseBmsb needs a callable target");
+  // The search box and the evaluation budget are nonempty.
+  RequireGreater(kWho, "gamma_x_min_over_sigma", options.gamma_x_min_over_sigma, 0.0);
+  RequireGreater(kWho, "gamma_x_max_over_sigma", options.gamma_x_max_over_sigma,
+                 options.gamma_x_min_over_sigma);
+  RequireGreater(kWho, "logit_max", options.logit_max, options.logit_min);
+  RequireAtLeast(kWho, "max_evaluations_per_k", options.max_evaluations_per_k, 3);
   nlopt::algorithm algorithm = nlopt::LN_NELDERMEAD;
   if (options.algorithm == 1) {
     algorithm = nlopt::LN_BOBYQA;
   } else if (options.algorithm == 2) {
     algorithm = nlopt::LN_SBPLX;
   } else if (options.algorithm != 0) {
-    throw InputError(fmt::format("OptimiseBmsb: algorithm is {}, but must be 0, 1 or 2",
-                                 options.algorithm));
+    RejectValue(kWho, "algorithm", options.algorithm, "0, 1 or 2");
   }
 
   const double sigma = std::sqrt(plant.lambda_min_Sigma_W);

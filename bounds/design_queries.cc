@@ -12,6 +12,7 @@
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -43,11 +44,8 @@ std::optional<double> SmallestUmaxAtFixedC(double C, double norm_R_pinv, double 
 
 UmaxAtFixedRatio SmallestUmaxAtFixedRatio(const Eigen::MatrixXd& R, int m, double ratio,
                                           double norm_R_pinv, double M_Wbar) {
-  if (!(ratio > 0.0 && ratio < 1.0)) {
-    throw InputError(fmt::format("SmallestUmaxAtFixedRatio: ratio is {}, but must be in (0, 1) "
-                                 "(assump:large-sat-level)",
-                                 ratio));
-  }
+  RequireInInterval("SmallestUmaxAtFixedRatio", "ratio", ratio, {0.0, 1.0, true, true},
+                    "assump:large-sat-level");
   UmaxAtFixedRatio out;
   if (!std::isfinite(M_Wbar)) {
     out.sup_margin = -kInf;

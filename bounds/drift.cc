@@ -68,10 +68,10 @@ double LogN3(const DriftInputs& in, double eps) {
   RequireEpsilonInLemmaRange("LogN3", "theorem:simplified-bound-v3", in, eps);
   const double log_lambda = LogLambda(in, eps);
   if (!(log_lambda < 0.0)) {
-    throw InputError(fmt::format(
-        "LogN3: epsilon is {}, but lambda(epsilon) = exp({}) must be < 1, i.e. epsilon < {} "
-        "(theorem:stability-bound-all-epsilon)",
-        eps, log_lambda, EpsilonMax(in)));
+    RejectValue("LogN3", "epsilon", eps,
+                fmt::format("< {}, where lambda(epsilon) < 1 (here lambda = exp({}))",
+                            EpsilonMax(in), log_lambda),
+                "theorem:stability-bound-all-epsilon");
   }
   // 1 - lambda = -expm1(ln lambda): no cancellation when lambda is close to 1.
   return LogBeta(in, eps) - std::log(-std::expm1(log_lambda));

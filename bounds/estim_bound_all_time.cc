@@ -132,19 +132,9 @@ Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
   }
   const int N = in.n + in.m;
   const Eigen::MatrixXd& G = in.Gamma_sb;
-  if (G.rows() != N || G.cols() != N) {
-    RejectArgument(function, "Gamma_sb", fmt::format("{}x{}", G.rows(), G.cols()),
-                   fmt::format("(n+m)x(n+m) = {}x{}", N, N), label);
-  }
-  if (!G.allFinite()) RejectArguments(function, "Gamma_sb has a non-finite entry", label);
-  const double asym = (G - G.transpose()).cwiseAbs().maxCoeff();
-  const double scale = G.cwiseAbs().maxCoeff();
-  // Symmetric up to rounding of whoever formed it (16 ulps of the largest entry).
-  if (asym > 16.0 * std::numeric_limits<double>::epsilon() * scale) {
-    RejectArguments(function, fmt::format("Gamma_sb is not symmetric (max |G - G^T| = {})", asym),
-                    label);
-  }
-  const Eigen::MatrixXd S = 0.5 * (G + G.transpose());
+  RequireShape(function, "Gamma_sb", G, N, N, label, " = (n+m)x(n+m)");
+  // The library's one symmetry rule (lib/require.h); S = (G + G^T) / 2.
+  const Eigen::MatrixXd S = RequireSymmetric(function, "Gamma_sb", G, label);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(S, Eigen::EigenvaluesOnly);
   if (solver.info() != Eigen::Success) {
     throw NumericalError(fmt::format("{}: eigenvalues of Gamma_sb did not converge ({})", function,

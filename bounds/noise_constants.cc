@@ -88,9 +88,8 @@ void SinCosTwoPi(double x, double* sin_out, double* cos_out) {
 LogMgfChiInterpolant::LogMgfChiInterpolant(int n, double lo, double hi) : n_(n) {
   RequireAtLeast("LogMgfChiInterpolant", "n", n, 1);
   if (!(lo > 0.0) || !std::isfinite(lo) || !(hi >= lo) || !std::isfinite(hi)) {
-    throw InputError(fmt::format(
-        "LogMgfChiInterpolant: [lo, hi] is [{}, {}], but must be finite with 0 < lo <= hi", lo,
-        hi));
+    RejectArgument("LogMgfChiInterpolant", "[lo, hi]", fmt::format("[{}, {}]", lo, hi),
+                   "finite with 0 < lo <= hi");
   }
   // A (nearly) single point: a width of kMinWidthRelative keeps the pieces well-posed.
   constexpr double kMinWidthRelative = 1e-8;
@@ -213,18 +212,12 @@ LogExpectation LogMgfBallRadius(int m, double x) {
 Eigen::MatrixXd SubsampledDisturbanceCovariance(const Eigen::MatrixXd& A,
                                                 const Eigen::MatrixXd& Sigma_W, int kappa) {
   constexpr const char* kWhere = "SubsampledDisturbanceCovariance";
-  if (A.rows() != A.cols() || A.rows() == 0) {
-    throw InputError(fmt::format(
-        "{}: A is {}, but must be square and nonempty (eqn:closed-loop-system)", kWhere, Shape(A)));
-  }
-  if (Sigma_W.rows() != A.rows() || Sigma_W.cols() != A.rows()) {
-    throw InputError(
-        fmt::format("{}: Sigma_W is {}, but must be {}x{} like A (eqn:closed-loop-system)", kWhere,
-                    Shape(Sigma_W), A.rows(), A.rows()));
-  }
-  RequireAtLeast(kWhere, "kappa", kappa, 1, "eqn:closed-loop-system");
-  RequireFinite(kWhere, "A", A, "eqn:closed-loop-system");
-  RequireFinite(kWhere, "Sigma_W", Sigma_W, "eqn:closed-loop-system");
+  constexpr const char* kLabel = "eqn:closed-loop-system";
+  RequireSquare(kWhere, "A", A, kLabel);
+  RequireShape(kWhere, "Sigma_W", Sigma_W, A.rows(), A.rows(), kLabel, " like A");
+  RequireAtLeast(kWhere, "kappa", kappa, 1, kLabel);
+  RequireAllFinite(kWhere, "A", A, kLabel);
+  RequireAllFinite(kWhere, "Sigma_W", Sigma_W, kLabel);
   // Wbar = sum_i A^i W_{kappa(tau+1)-1-i} with independent W (ERRATA E1).
   Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(A.rows(), A.cols());
   Eigen::MatrixXd power = Eigen::MatrixXd::Identity(A.rows(), A.cols());
@@ -239,17 +232,14 @@ Eigen::MatrixXd PrintedSubsampledDisturbanceCovariance(const Eigen::MatrixXd& R_
                                                        const Eigen::MatrixXd& Sigma_W, int kappa) {
   constexpr const char* kWhere = "PrintedSubsampledDisturbanceCovariance";
   const Eigen::Index n = R_star.rows();
-  if (Sigma_W.rows() != n || Sigma_W.cols() != n || n == 0) {
-    throw InputError(fmt::format("{}: Sigma_W is {}, but must be {}x{} (eqn:closed-loop-system)",
-                                 kWhere, Shape(Sigma_W), n, n));
+  if (n == 0) {
+    RejectShape(kWhere, "R_star", R_star.rows(), R_star.cols(), "nonempty",
+                "eqn:closed-loop-system");
   }
+  RequireShape(kWhere, "Sigma_W", Sigma_W, n, n, "eqn:closed-loop-system");
   RequireAtLeast(kWhere, "kappa", kappa, 1, "eqn:closed-loop-system");
-  if (R_star.cols() != static_cast<Eigen::Index>(kappa) * n) {
-    throw InputError(fmt::format(
-        "{}: R_star is {}, but the printed Wbar = R_* [W; ...; W] type-checks only when m = n, "
-        "i.e. R_* is {}x{} (ERRATA E1)",
-        kWhere, Shape(R_star), n, kappa * n));
-  }
+  RequireShape(kWhere, "R_star", R_star, n, static_cast<Eigen::Index>(kappa) * n, "ERRATA E1",
+               ": the printed Wbar = R_* [W; ...; W] type-checks only when m = n");
   Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index j = 0; j < kappa; ++j) {
     const Eigen::MatrixXd block = R_star.middleCols(j * n, n);
@@ -267,30 +257,11 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma) {
 
 LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMethodOptions& options) {
   constexpr const char* kWhere = "LogExpNormGaussian";
-  if (Sigma.rows() != Sigma.cols() || Sigma.rows() == 0) {
-    throw InputError(
-        fmt::format("{}: Sigma is {}, but must be square and nonempty "
-                    "(eqn:closed-loop-system)",
-                    kWhere, Shape(Sigma)));
-  }
-  RequireFinite(kWhere, "Sigma", Sigma, "eqn:closed-loop-system");
-  const double scale = Sigma.cwiseAbs().maxCoeff();
-  const double asymmetry = (Sigma - Sigma.transpose()).cwiseAbs().maxCoeff();
-  if (asymmetry > kSymmetryRelative * scale) {
-    throw InputError(
-        fmt::format("{}: Sigma has asymmetry {:.3g}, but must be symmetric "
-                    "(eqn:closed-loop-system)",
-                    kWhere, asymmetry));
-  }
-  const Eigen::MatrixXd S = 0.5 * (Sigma + Sigma.transpose());
-  Eigen::VectorXd eig = SymmetricEigenvalues(S).reverse();  // descending
+  // Square, finite, symmetric and PSD by the library's one rule each (lib/require.h).
+  const Eigen::VectorXd eig =
+      RequireSymmetricPositiveSemidefinite(kWhere, "Sigma", Sigma, "eqn:closed-loop-system")
+          .reverse();  // descending
   const double lambda_max = eig(0);
-  if (eig(eig.size() - 1) < -kPsdRelative * std::max(lambda_max, 0.0) || lambda_max < 0.0) {
-    throw InputError(
-        fmt::format("{}: Sigma has eigenvalue {:.6g}, but must be positive semidefinite "
-                    "(eqn:closed-loop-system)",
-                    kWhere, eig(eig.size() - 1)));
-  }
   if (lambda_max == 0.0) return {0.0, 0.0, "exact (Sigma = 0)"};
   // Solve on the range of Sigma: keep the eigenvalues above the rounding level.
   Eigen::Index k = 0;
@@ -370,10 +341,10 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
                     "orthant of S^{} of M_{}(|D u|){}",
                     k - 1, k, rank_note));
   } else if (options.method == NoiseMethod::kQuadrature) {
-    throw InputError(
-        fmt::format("{}: quadrature requested, but Sigma has rank {} > 3; use RQMC "
-                    "(eqn:closed-loop-system)",
-                    kWhere, k));
+    RejectArgument(kWhere, "the method", "quadrature",
+                   fmt::format("RQMC (or automatic) for Sigma of rank {} > 3",
+                               static_cast<int>(k)),
+                   "eqn:closed-loop-system");
   } else {
     NoiseMethodOptions rqmc = options;
     rqmc.method = NoiseMethod::kRandomizedQmc;
@@ -389,12 +360,8 @@ LogExpectation LogExpNormGaussian(const Eigen::MatrixXd& Sigma, const NoiseMetho
 NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::MatrixXd& R_star) {
   constexpr const char* kWhere = "ComputeNoiseConstants";
   const int n = problem.n(), m = problem.m();
-  if (R_star.rows() != n || R_star.cols() != static_cast<Eigen::Index>(problem.kappa) * m) {
-    throw InputError(
-        fmt::format("{}: R_star is {}, but must be {}x{} = n x (kappa m) "
-                    "(assump:reachable)",
-                    kWhere, Shape(R_star), n, problem.kappa * m));
-  }
+  RequireShape(kWhere, "R_star", R_star, n, static_cast<Eigen::Index>(problem.kappa) * m,
+               "assump:reachable", " = n x (kappa m)");
   NoiseConstants out;
   out.Sigma_Wbar = SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
   out.tr_Sigma_W = problem.Sigma_W.trace();
@@ -414,10 +381,9 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
         // eigensolver's rounding (~n eps relative): a proxy equal to it passes.
         constexpr double kEigenvalueRelativeSlack = 1e-12;
         if (!(given >= lambda_max * (1.0 - kEigenvalueRelativeSlack))) {
-          throw InputError(
-              fmt::format("{}: subgaussian_proxy is {}, but must be >= lambda_max(Sigma_W) "
-                          "= {} for Gaussian W (ERRATA E4)",
-                          kWhere, given, lambda_max));
+          RejectValue(kWhere, "subgaussian_proxy", given,
+                      fmt::format(">= lambda_max(Sigma_W) = {} for Gaussian W", lambda_max),
+                      "ERRATA E4");
         }
         out.subgaussian_proxy = given;
       } else {
@@ -443,9 +409,9 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
       break;
   }
   if (!w_known || !v_known) {
-    throw InputError(fmt::format("{}: the {} law is '{}', which has no constants (lib/noise_law.h)",
-                                 kWhere, w_known ? "excitation" : "disturbance",
-                                 w_known ? ToString(problem.v_law) : ToString(problem.w_law)));
+    RejectArgument(kWhere, w_known ? "the excitation law" : "the disturbance law",
+                   w_known ? ToString(problem.v_law) : ToString(problem.w_law),
+                   "a law of lib/noise_law.h with constants");
   }
   return out;
 }

@@ -166,13 +166,12 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
   constexpr const char* kWhere = "LogExpNormUniformBallImage";
   RequireAtLeast(kWhere, "m", m, 1, "assump:exciting-noise");
   if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
-    throw InputError(
-        fmt::format("{}: R is {}, but must be n x (kappa m) with m = {} and kappa >= 1 "
-                    "(eqn:closed-loop-system)",
-                    kWhere, Shape(R), m));
+    RejectShape(kWhere, "R", R.rows(), R.cols(),
+                fmt::format("n x (kappa m) with m = {} and kappa >= 1", m),
+                "eqn:closed-loop-system");
   }
   RequireFinitePositive(kWhere, "C", C, "assump:exciting-noise");
-  RequireFinite(kWhere, "R", R, "eqn:closed-loop-system");
+  RequireAllFinite(kWhere, "R", R, "eqn:closed-loop-system");
   const int kappa = static_cast<int>(R.cols() / m);
   const int km = kappa * m;
   if (R.cwiseAbs().maxCoeff() == 0.0) return {0.0, 0.0, "exact (R = 0)"};
@@ -182,10 +181,10 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
   const bool use_rqmc = options.method == NoiseMethod::kRandomizedQmc ||
                         (options.method == NoiseMethod::kAuto && !deterministic_possible);
   if (!use_rqmc && !deterministic_possible) {
-    throw InputError(
-        fmt::format("{}: quadrature requested, but kappa m = {} > 3 (kappa = {}, m = {}); "
-                    "use RQMC (eqn:closed-loop-system)",
-                    kWhere, km, kappa, m));
+    RejectArgument(kWhere, "the method", "quadrature",
+                   fmt::format("RQMC (or automatic) for kappa m = {} > 3 (kappa = {}, m = {})",
+                               km, kappa, m),
+                   "eqn:closed-loop-system");
   }
 
   if (use_rqmc) {

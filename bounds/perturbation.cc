@@ -159,24 +159,15 @@ const char* ToString(Q7Form form) { return kQ7FormNames.Name(form); }
 double Q10(double delta, int i, const Eigen::MatrixXd& M1) {
   CheckDelta("Q10", "def:q_10", delta);
   RequireAtLeast("Q10", "i", i, 1, "def:q_10");
-  if (M1.rows() != M1.cols() || M1.size() == 0) {
-    throw InputError(fmt::format("Q10: M1 is {} x {}, but must be square and nonempty (def:q_10)",
-                                 M1.rows(), M1.cols()));
-  }
+  RequireSquare("Q10", "M1", M1, "def:q_10");
   return Q10FromNorms(delta, i, PowerNorms(M1, std::max(i - 1, 1)));
 }
 
 double Q9(double delta, int i, const Eigen::MatrixXd& M1, const Eigen::MatrixXd& N1) {
   CheckDelta("Q9", "def:q_9", delta);
   RequireAtLeast("Q9", "i", i, 0, "def:q_9");
-  if (M1.rows() != M1.cols() || M1.size() == 0) {
-    throw InputError(fmt::format("Q9: M1 is {} x {}, but must be square and nonempty (def:q_9)",
-                                 M1.rows(), M1.cols()));
-  }
-  if (N1.rows() != M1.rows()) {
-    throw InputError(fmt::format("Q9: N1 has {} rows, but must have {} like M1 (def:q_9)",
-                                 N1.rows(), M1.rows()));
-  }
+  RequireSquare("Q9", "M1", M1, "def:q_9");
+  RequireRows("Q9", "N1", N1, M1.rows(), "def:q_9", " like M1");
   if (i == 0) return delta;
   return Q9FromNorms(delta, i, PowerNorms(M1, std::max(i, 1)), SpectralNorm(N1));
 }
@@ -185,10 +176,10 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
                                        int kappa, Q7Form form)
     : reach_(ComputeReachability(A, B, kappa)), form_(form) {
   if (!reach_.reachable) {
-    throw InputError(fmt::format(
-        "PerturbationBounds: rank R_kappa(A, B) is {}, but must be n = {} ((A, B) must be "
-        "kappa-step reachable, kappa = {}) (assump:reachable)",
-        reach_.rank, reach_.n, kappa));
+    RejectValue("PerturbationBounds", "rank R_kappa(A, B)", reach_.rank,
+                fmt::format("n = {} ((A, B) must be kappa-step reachable, kappa = {})", reach_.n,
+                            kappa),
+                "assump:reachable");
   }
   q7_norm_ = (form_ == Q7Form::kCorrected) ? reach_.norm_RRt_inv : reach_.norm_RtR_inv;
   norm_A_powers_ = PowerNorms(A, std::max(kappa, 1));
@@ -338,8 +329,9 @@ double PerturbationBounds::Q5(double eps) const {
 
 double PerturbationBounds::Q2(double eps, double r) const {
   if (!defined()) {
-    throw InputError(fmt::format(
-        "Q2: epsilon is {}, but the domain [0, q_1) is empty: {} (def:q_2)", Num(eps), reason_));
+    RejectArguments(
+        "Q2", fmt::format("epsilon is {}, but the domain [0, q_1) is empty: {}", Num(eps), reason_),
+        "def:q_2");
   }
   if (!(eps >= 0.0 && eps < *q1_)) {
     RejectArgument("Q2", "epsilon", Num(eps), fmt::format("in [0, {})", Num(*q1_)), "def:q_2");
@@ -367,23 +359,17 @@ PerturbationConstants ComputePerturbationConstants(const Eigen::MatrixXd& A,
 }
 
 double ControlErrorBoundSimplified(const PerturbationConstants& constants, double D, double eps) {
+  constexpr const char* kWho = "ControlErrorBoundSimplified";
+  constexpr const char* kLabel = "lemma:control-error-simplified";
   if (!constants.defined) {
-    throw InputError(fmt::format(
-        "ControlErrorBoundSimplified: m_q and M_q are undefined, but must be defined: {} "
-        "(lemma:control-error-simplified)",
-        constants.reason));
+    RejectArguments(
+        kWho, fmt::format("m_q and M_q are undefined, but must be defined: {}", constants.reason),
+        kLabel);
   }
-  if (!(D > 0.0) || !std::isfinite(D)) {
-    throw InputError(fmt::format(
-        "ControlErrorBoundSimplified: D is {}, but must be in (0, inf) "
-        "(lemma:control-error-simplified)",
-        Num(D)));
-  }
+  if (!(D > 0.0) || !std::isfinite(D)) RejectArgument(kWho, "D", Num(D), "in (0, inf)", kLabel);
   if (!(eps >= 0.0 && eps <= constants.m_q)) {
-    throw InputError(fmt::format(
-        "ControlErrorBoundSimplified: epsilon is {}, but must be in [0, {}] "
-        "(lemma:control-error-simplified)",
-        Num(eps), Num(constants.m_q)));
+    RejectArgument(kWho, "epsilon", Num(eps), fmt::format("in [0, {}]", Num(constants.m_q)),
+                   kLabel);
   }
   // ERRATA F1: q_2(eps, D) <= (2 q_2(q_1/2, D)/q_1) eps = M_q D eps on [0, q_1/2],
   // the chord of the convex q_2(., D) with q_2(0, D) = 0.

@@ -9,31 +9,22 @@
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
 
 void ValidatePlant(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int kappa) {
-  if (A.rows() == 0 || A.rows() != A.cols()) {
-    throw InputError(fmt::format(
-        "ComputeReachability: A is {} x {}, but must be square and nonempty (assump:reachable)",
-        A.rows(), A.cols()));
-  }
+  constexpr const char* kWho = "ComputeReachability";
+  constexpr const char* kLabel = "assump:reachable";
+  RequireSquare(kWho, "A", A, kLabel);
   if (B.rows() != A.rows() || B.cols() == 0) {
-    throw InputError(fmt::format(
-        "ComputeReachability: B is {} x {}, but must be n x m with n = {} and m >= 1 "
-        "(assump:reachable)",
-        B.rows(), B.cols(), A.rows()));
+    RejectShape(kWho, "B", B.rows(), B.cols(),
+                fmt::format("n x m with n = {} and m >= 1", A.rows()), kLabel);
   }
-  if (kappa < 1) {
-    throw InputError(fmt::format(
-        "ComputeReachability: kappa is {}, but must be >= 1 (assump:reachable)", kappa));
-  }
-  if (!A.allFinite() || !B.allFinite()) {
-    throw InputError(
-        "ComputeReachability: A or B has a non-finite entry, but all entries must be finite "
-        "(assump:reachable)");
-  }
+  RequireAtLeast(kWho, "kappa", kappa, 1, kLabel);
+  RequireAllFinite(kWho, "A", A, kLabel);
+  RequireAllFinite(kWho, "B", B, kLabel);
 }
 
 }  // namespace

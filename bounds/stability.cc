@@ -123,9 +123,10 @@ double LogK(double eps, FailureProbability delta, int kappa, double norm_x0,
             const DriftInputs& drift, const EstimationInputs& estim) {
   RequireConsistent("LogK", "theorem:stability-bound-all-epsilon", drift, estim);
   if (norm_x0 != estim.norm_x0) {
-    throw InputError(fmt::format("LogK: norm_x0 is {}, but estim.norm_x0 is {}; they must agree "
-                                 "(theorem:stability-bound-all-epsilon)",
-                                 norm_x0, estim.norm_x0));
+    RejectArguments("LogK",
+                    fmt::format("norm_x0 is {}, but estim.norm_x0 is {}; they must agree",
+                                norm_x0, estim.norm_x0),
+                    "theorem:stability-bound-all-epsilon");
   }
   RequireFinitePositive("LogK", "epsilon", eps, "theorem:stability-bound-all-epsilon");
   // Per-block exponent of K: ||R|| D + M_Vbar + M_Wbar - ln lambda(eps) (E6).
@@ -150,9 +151,8 @@ double LogTheoremBoundFromParts(double tau, double log_2_over_delta, double log_
                                 double log_lambda, double log_N3) {
   RequireTau("LogTheoremBoundFromParts", tau);
   if (!(log_lambda < 0.0)) {
-    throw InputError(fmt::format("LogTheoremBoundFromParts: ln lambda is {}, but must be < 0 "
-                                 "(theorem:stability-bound-all-epsilon)",
-                                 log_lambda));
+    RejectValue("LogTheoremBoundFromParts", "ln lambda", log_lambda, "< 0",
+                "theorem:stability-bound-all-epsilon");
   }
   // ln(K lambda^tau) = ln K + tau ln lambda: finite for tau up to ~1e300.
   return log_2_over_delta + LogSumExp(log_K + tau * log_lambda, log_N3);
@@ -328,9 +328,8 @@ double EpsilonMinimising(const char* function, double tau, double delta, int kap
   RequireConsistent(function, "theorem:stability-bound-all-epsilon", drift, estim);
   const double eps_max = EpsilonMax(drift);
   if (!(eps_max > 0.0)) {
-    throw InputError(fmt::format("{}: EpsilonMax is {}, but must be > 0 (assump:large-sat-level: "
-                                 "margin {})",
-                                 function, eps_max, Assumption3Margin(drift)));
+    RejectValue(function, "EpsilonMax", eps_max, "> 0",
+                fmt::format("assump:large-sat-level: margin {}", Assumption3Margin(drift)));
   }
   const FailureProbability fp = FailureProbability::FromDelta(delta);
   auto eps_of = [&](double w) { return eps_max / (1.0 + std::exp(-w)); };
@@ -372,11 +371,8 @@ double EpsilonMinimisingSupBound(double delta, int kappa, const DriftInputs& dri
 
 double FrozenStabilityBound(double tau, double log_inv_gamma, double norm_x0, double log_lambda,
                             double log_beta) {
-  if (!(tau >= 0.0)) {
-    throw InputError(fmt::format(
-        "FrozenStabilityBound: tau is {}, but must be >= 0 (prop:stability-random-varying-param)",
-        tau));
-  }
+  RequireGreaterOrEqual("FrozenStabilityBound", "tau", tau, 0.0,
+                        "prop:stability-random-varying-param");
   // ln sum_{k=0}^{tau-1} lambda^k, stable for lambda on either side of 1.
   double log_sum = -std::numeric_limits<double>::infinity();
   if (tau >= 1.0) {

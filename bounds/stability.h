@@ -10,7 +10,7 @@
 //
 // Consistency: functions taking both DriftInputs and EstimationInputs require
 // drift.D == estim.D (the same saturation level), and those taking norm_x0
-// require norm_x0 == estim.norm_x0; otherwise they throw InputError.
+// require norm_x0 == estim.norm_x0; otherwise InputError.
 
 #include <cstdint>
 

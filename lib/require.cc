@@ -117,9 +117,6 @@ double PositiveDefiniteFloor(Eigen::Index n, double lambda_max) {
          std::max(lambda_max, 0.0);
 }
 
-namespace {
-
-// Square, finite and symmetric by the one rule; returns (M + M^T) / 2.
 Eigen::MatrixXd RequireSymmetric(std::string_view function, std::string_view name,
                                  const Eigen::MatrixXd& M, std::string_view label) {
   RequireSquare(function, name, M, label);
@@ -132,6 +129,8 @@ Eigen::MatrixXd RequireSymmetric(std::string_view function, std::string_view nam
   }
   return 0.5 * (M + M.transpose());
 }
+
+namespace {
 
 [[noreturn]] void RejectEigenvalue(std::string_view function, std::string_view name,
                                    double eigenvalue, std::string_view requirement,

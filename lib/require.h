@@ -181,6 +181,13 @@ double PositiveDefiniteFloor(Eigen::Index n, double lambda_max);
 // 0): the smallest eigenvalue is >= -kPsdRelTol * max(lambda_max, 0), and lambda_max >= 0.
 inline constexpr double kPsdRelTol = 1e-10;
 
+// Square, finite and symmetric (kSymmetryRelTol); returns S = (M + M^T) / 2. Throws
+//   "<function>: <name> is RxC, but must be square and nonempty (<label>)",
+//   "<function>: <name> has a non-finite entry, but must be finite (<label>)" or
+//   "<function>: <name> has asymmetry a, but must be symmetric (<label>)".
+Eigen::MatrixXd RequireSymmetric(std::string_view function, std::string_view name,
+                                 const Eigen::MatrixXd& M, std::string_view label = {});
+
 // Square, finite, symmetric (kSymmetryRelTol) and positive definite; returns the lower
 // Cholesky factor L of S = (M + M^T) / 2 (S = L L^T). One rule for every consumer (the
 // simulator, BlockMap, ClosedLoop, bounds). Otherwise throws

@@ -57,9 +57,6 @@ constexpr double kSeriesTailRelative = 1e-18;
 // Pieces of a shifted-mode integral below this fraction of its tolerance need
 // no relative accuracy of their own (AbsoluteFloor).
 constexpr double kNegligibleRelative = 1e-100;
-// Tolerances of the input checks on covariances.
-constexpr double kSymmetryRelative = 1e-10;
-constexpr double kPsdRelative = 1e-10;
 // The chi power series is used up to this argument (terms peak at k ~ a^2).
 constexpr double kChiSeriesMaxA = 8.0;
 // Window half-width (in units of the <= 1 curvature width) of the log-space
@@ -69,18 +66,6 @@ constexpr double kChiWindow = 16.0;
 
 using GK = boost::math::quadrature::gauss_kronrod<double, 21>;
 using GK31 = boost::math::quadrature::gauss_kronrod<double, 31>;
-
-[[maybe_unused]] std::string Shape(const Eigen::MatrixXd& M) {
-  return fmt::format("{}x{}", M.rows(), M.cols());
-}
-
-[[maybe_unused]] void RequireFinite(const char* where, const char* name, const Eigen::MatrixXd& M,
-                                    const char* label) {
-  if (!M.allFinite()) {
-    throw InputError(
-        fmt::format("{}: {} has a non-finite entry, but must be finite ({})", where, name, label));
-  }
-}
 
 // Globally adaptive Gauss-Kronrod (the QUADPACK QAG strategy): keep a heap of
 // panels, bisect the one with the largest |Gauss - Kronrod| estimate until the

@@ -595,7 +595,7 @@ TEST_CASE("OptimiserPropagatesTargetErrorsAndReportsHopelessSearches", "[assump:
                   NumericalError);
   CHECK_THROWS_MATCHES(
       OptimiseBmsb([](const BmsbCertificate& c) { return -c.p; }, kOptPlant, 3, 2, options), InputError,
-      Catch::Message("OptimiseBmsb: (k_min, k_max) is (3, 2), but must have 1 <= k_min <= k_max (def:bmsb)"));
+      Catch::Message("OptimiseBmsb: k_max is 2, but must be >= 3 (def:bmsb)"));
 }
 
 // ---------------------------------------------------------------- closed loop

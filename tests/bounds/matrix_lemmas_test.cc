@@ -209,10 +209,10 @@ TEST_CASE("Q9AndQ10RejectOutOfDomainArguments", "[def:q_9][def:q_10]") {
   CHECK_THROWS_WITH(Q10(-0.5, 1, M), "Q10: delta is -0.5, but must be in [0, inf) (def:q_10)");
   CHECK_THROWS_WITH(Q10(0.1, 0, M), "Q10: i is 0, but must be >= 1 (def:q_10)");
   CHECK_THROWS_WITH(Q10(0.1, 2, Eigen::MatrixXd::Ones(2, 3)),
-                    "Q10: M1 is 2 x 3, but must be square and nonempty (def:q_10)");
+                    "Q10: M1 is 2x3, but must be square and nonempty (def:q_10)");
   CHECK_THROWS_WITH(Q9(0.1, -1, M, M), "Q9: i is -1, but must be >= 0 (def:q_9)");
   CHECK_THROWS_WITH(Q9(0.1, 1, M, Eigen::MatrixXd::Ones(3, 1)),
-                    "Q9: N1 has 3 rows, but must have 2 like M1 (def:q_9)");
+                    "Q9: N1 is 3x1, but must have 2 rows like M1 (def:q_9)");
   CHECK_THROWS_AS(Q9(std::nan(""), 1, M, M), InputError);
 }
 

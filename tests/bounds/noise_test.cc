@@ -388,8 +388,8 @@ TEST_CASE("PrintedFormOfWbarIsComputableOnlyWhenMEqualsN", "[noise][eqn:closed-l
   CHECK_THROWS_WITH(
       PrintedSubsampledDisturbanceCovariance(ReachabilityMatrix(Plant(1).A, Plant(1).B, 2),
                                              Eigen::MatrixXd::Identity(2, 2), 2),
-      "PrintedSubsampledDisturbanceCovariance: R_star is 2x2, but the printed Wbar = "
-      "R_* [W; ...; W] type-checks only when m = n, i.e. R_* is 2x4 (ERRATA E1)");
+      "PrintedSubsampledDisturbanceCovariance: R_star is 2x2, but must be 2x4: the printed "
+      "Wbar = R_* [W; ...; W] type-checks only when m = n (ERRATA E1)");
 }
 
 // ============================================================================
@@ -709,8 +709,8 @@ TEST_CASE("LargeBallImagesUseRqmcAndAgreeWithMonteCarlo", "[noise][assump:exciti
   }
   CHECK_THROWS_WITH(
       LogExpNormUniformBallImage(R, 2, 0.5, Forced(NoiseMethod::kQuadrature)),
-      "LogExpNormUniformBallImage: quadrature requested, but kappa m = 4 > 3 (kappa = "
-      "2, m = 2); use RQMC (eqn:closed-loop-system)");
+      "LogExpNormUniformBallImage: the method is quadrature, but must be RQMC (or automatic) "
+      "for kappa m = 4 > 3 (kappa = 2, m = 2) (eqn:closed-loop-system)");
 }
 
 TEST_CASE("BallImageIncreasesWithTheExcitationBound", "[noise][assump:exciting-noise]") {

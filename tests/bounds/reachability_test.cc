@@ -171,10 +171,10 @@ TEST_CASE("ComputeReachabilityRejectsMalformedInput", "[assump:reachable]") {
   CHECK_THROWS_WITH(ComputeReachability(A, B, 0),
                     "ComputeReachability: kappa is 0, but must be >= 1 (assump:reachable)");
   CHECK_THROWS_WITH(ComputeReachability(Eigen::MatrixXd::Ones(2, 3), B, 1),
-                    "ComputeReachability: A is 2 x 3, but must be square and nonempty "
+                    "ComputeReachability: A is 2x3, but must be square and nonempty "
                     "(assump:reachable)");
   CHECK_THROWS_WITH(ComputeReachability(A, Eigen::MatrixXd::Ones(3, 1), 1),
-                    "ComputeReachability: B is 3 x 1, but must be n x m with n = 2 and m >= 1 "
+                    "ComputeReachability: B is 3x1, but must be n x m with n = 2 and m >= 1 "
                     "(assump:reachable)");
   Eigen::MatrixXd bad = A;
   bad(0, 1) = std::numeric_limits<double>::quiet_NaN();
