@@ -17,9 +17,9 @@ cmake --install "$build" --prefix "$work/prefix" >/dev/null
 test -f "$work/prefix/include/boundcheck/boundcheck.h"
 test -f "$work/prefix/include/boundcheck/bounds/quantities.h"
 test -x "$work/prefix/bin/boundcheck"
-if find "$work/prefix/include" -path '*/detail/*' | grep -q .; then
-  echo "consumer: a detail/ header is installed:" >&2
-  find "$work/prefix/include" -path '*/detail/*' >&2
+installed_detail=$(find "$work/prefix/include" -path '*/detail/*')
+if [ -n "$installed_detail" ]; then
+  echo "consumer: a detail/ header is installed: $installed_detail" >&2
   exit 1
 fi
 # The consumer compiles without the project's warnings or -march=native.
@@ -33,7 +33,7 @@ cmake -S "$src/tests/consumer" -B "$work/build" -DCMAKE_BUILD_TYPE=Release \
 # The compiler's messages, if any, go to the test's output (a header that does not
 # compile on its own is named there).
 if ! cmake --build "$work/build" >"$work/build.log" 2>&1; then
-  grep -E "error|Error" "$work/build.log" | head -40 >&2
+  grep -E -m 40 "error|Error" "$work/build.log" >&2 || tail -40 "$work/build.log" >&2
   echo "consumer: the consumer project or an installed header does not compile" >&2
   exit 1
 fi
