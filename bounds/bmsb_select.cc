@@ -7,8 +7,8 @@
 
 #include "bounds/stability.h"
 #include "lib/constants.h"
-#include "lib/enum_names.h"
 #include "lib/errors.h"
+#include "lib/require.h"
 
 namespace boundcheck::bounds {
 namespace {
@@ -17,17 +17,10 @@ bool NeedsEpsilon(BmsbTarget target) { return target != BmsbTarget::kT0; }
 
 }  // namespace
 
-constexpr auto kTargetNames = MakeEnumNames<BmsbTarget>({{BmsbTarget::kT0, "T0"},
-                                                         {BmsbTarget::kTau0Prime, "tau0_prime"},
-                                                         {BmsbTarget::kBound, "bound"}});
-
-const char* ToString(BmsbTarget target) { return kTargetNames.Name(target); }
-
 BmsbTarget BmsbTargetFromString(std::string_view text) {
-  if (const auto target = kTargetNames.Find(text)) return *target;
-  throw InputError(
-      fmt::format("BmsbTargetFromString: the target is \"{}\", but must be one of {} (assump:bmsb)",
-                  text, kTargetNames.List("\"", ", ")));
+  if (const auto target = kBmsbTargetNames.Find(text)) return *target;
+  RejectArgument("BmsbTargetFromString", "the target", fmt::format("\"{}\"", text),
+                 fmt::format("one of {}", kBmsbTargetNames.List("\"", ", ")), "assump:bmsb");
 }
 
 EstimationInputs EstimationInputsFor(const EstimationInputs& base, int k, double gamma_x,
@@ -45,14 +38,13 @@ EstimationInputs EstimationInputsFor(const EstimationInputs& base, int k, double
 double BmsbTargetValue(const BmsbCertificate& cert, const BmsbTargetContext& context,
                        BmsbTarget target, double tau) {
   if (NeedsEpsilon(target) && (!context.drift || !context.epsilon)) {
-    throw InputError(fmt::format(
-        "BmsbTargetValue: target \"{}\" needs eps and the drift constants, but the context has "
-        "none (theorem:stability-bound-all-epsilon)",
-        ToString(target)));
+    RejectArguments("BmsbTargetValue",
+                    fmt::format("target \"{}\" needs eps and the drift constants, but the "
+                                "context has none",
+                                ToString(target)),
+                    "theorem:stability-bound-all-epsilon");
   }
-  if (!(tau >= 0.0)) {
-    throw InputError(fmt::format("BmsbTargetValue: tau is {}, but must be >= 0", tau));
-  }
+  RequireGreaterOrEqual("BmsbTargetValue", "tau", tau, 0.0);
   if (!(cert.p > 0.0) || cert.k < 1) return kInf;
   const EstimationInputs in =
       EstimationInputsFor(context.base, cert.k, cert.gamma_x, cert.gamma_u, cert.p);
@@ -84,13 +76,10 @@ BmsbSelection SelectBmsb(const Problem& problem, const BmsbTargetContext& contex
                          const BmsbSelectOptions& options) {
   const BmsbPlant plant = BmsbPlantOf(problem);  // refuses laws the certificate cannot handle
   BmsbSelection out;
-  out.requested = BmsbTargetFromString(problem.bmsb.target);
+  out.requested = problem.bmsb.target;
   out.target = out.requested;
   out.target_tau = problem.bmsb.target_tau;
-  if (!(out.target_tau >= 0.0) || !std::isfinite(out.target_tau)) {
-    throw InputError(fmt::format("SelectBmsb: bmsb.target_tau is {}, but must be finite and >= 0",
-                                 out.target_tau));
-  }
+  RequireFiniteNonnegative("SelectBmsb", "bmsb.target_tau", out.target_tau);
   if (NeedsEpsilon(out.requested) && (!context.drift || !context.epsilon)) {
     out.target = BmsbTarget::kT0;
     out.fallback_note = fmt::format(

@@ -39,11 +39,9 @@
 
 namespace boundcheck::bounds {
 
-enum class BmsbTarget { kT0, kTau0Prime, kBound };
-
-// "T0" | "tau0_prime" | "bound".
-const char* ToString(BmsbTarget target);
-// The inverse; throws InputError for any other string.
+// The target enumeration and its names (ToString) are the plant's: lib/problem.h.
+using ::boundcheck::BmsbTarget;
+// The inverse of ToString(BmsbTarget); throws InputError for any other string.
 BmsbTarget BmsbTargetFromString(std::string_view text);
 
 // Everything the targets need that does not depend on the BMSB constants.

@@ -15,6 +15,7 @@
 #include "bounds/perturbation.h"
 #include "bounds/reachability.h"
 #include "bounds/stability.h"
+#include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/require.h"
@@ -51,6 +52,19 @@ struct SimplifiedBound2 {
 };
 
 }  // namespace
+
+namespace {
+constexpr auto kBmsbSourceNames = MakeEnumNames<BmsbSource>({{BmsbSource::kNotEvaluated, ""},
+                                                             {BmsbSource::kGiven, "given"},
+                                                             {BmsbSource::kCertified, "certified"},
+                                                             {BmsbSource::kAbsent, "absent"}});
+}  // namespace
+
+const char* ToString(BmsbSource source) { return kBmsbSourceNames.Name(source); }
+
+std::optional<BmsbSource> BmsbSourceFromString(std::string_view name) {
+  return kBmsbSourceNames.Find(name);
+}
 
 bool Quantities::TheoremApplies() const { return FailingEvaluated(*this, kTheoremResult).empty(); }
 
@@ -357,12 +371,12 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
       // asked for) beyond what is representable, e.g. an excitation C far below the
       // noise or a u_max far above it. A result, not a failure: assump:bmsb is not
       // certified, so e, T_0 and the bound are undefined and the theorem does not apply.
-      q.bmsb_source = "certified";
+      q.bmsb_source = BmsbSource::kCertified;
       q.assumptions.push_back(RowStatus(
           "assump:bmsb", false, std::nullopt,
           fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
                       "{} ({}); the keys it depends on: {}",
-                      problem.bmsb.target, e.what(), kPhaseKeys[5])));
+                      ToString(problem.bmsb.target), e.what(), kPhaseKeys[5])));
       q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
     }
     if (certified) {
@@ -370,7 +384,7 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
       q.bmsb_k = c.k;
       q.Gamma_sb = c.GammaSb(q.n);
       q.bmsb_p = c.p;
-      q.bmsb_source = "certified";
+      q.bmsb_source = BmsbSource::kCertified;
       q.assumptions.push_back(RowStatus(
           "assump:bmsb", true, std::nullopt,
           fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
@@ -396,7 +410,7 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
     q.bmsb_k = *problem.bmsb.k;
     q.Gamma_sb = *problem.bmsb.Gamma_sb;
     q.bmsb_p = *problem.bmsb.p;
-    q.bmsb_source = "given";
+    q.bmsb_source = BmsbSource::kGiven;
     CertifyGivenBmsb(problem, options, plant_part, q);
     std::string proof = "not proven by boundcheck";
     if (q.bmsb_at_given) {
@@ -416,7 +430,7 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
         fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = {:.6g}); {}", *q.bmsb_k,
                     *q.bmsb_p, SymmetricEigenvalues(*q.Gamma_sb)(0), proof)));
   } else {
-    q.bmsb_source = "absent";
+    q.bmsb_source = BmsbSource::kAbsent;
     q.assumptions.push_back(
         RowStatus("assump:bmsb", false, std::nullopt, "no BMSB constants given"));
   }

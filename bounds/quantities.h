@@ -21,6 +21,15 @@
 
 namespace boundcheck::bounds {
 
+// Where the BMSB constants of a Quantities come from (Quantities::bmsb_source), named
+// "given", "certified" and "absent" in `bounds --json` ("bmsb"."source") and the reports.
+// kNotEvaluated (named ""): ComputeQuantities stopped before the BMSB part ((A, B) not
+// kappa-step reachable).
+enum class BmsbSource { kNotEvaluated, kGiven, kCertified, kAbsent };
+const char* ToString(BmsbSource source);
+// nullopt for a name that is none of them.
+std::optional<BmsbSource> BmsbSourceFromString(std::string_view name);
+
 struct Erratum {
   std::string id;       // "E1", "E2", ... (../shared/paper/ERRATA.md)
   std::string summary;  // what was corrected
@@ -53,12 +62,12 @@ struct Quantities {
   std::optional<int> bmsb_k;
   std::optional<Eigen::MatrixXd> Gamma_sb;
   std::optional<double> bmsb_p;
-  std::string bmsb_source;  // "given" | "certified" | "absent"
-  // bmsb_source == "certified" ([bmsb] certify = true; it wins over constants given in
+  BmsbSource bmsb_source = BmsbSource::kNotEvaluated;
+  // bmsb_source == kCertified ([bmsb] certify = true; it wins over constants given in
   // the same table, which are then ignored with a note): the chosen certificate, the
   // target it minimised and a summary of the search (bounds/bmsb_select.h).
   std::optional<BmsbSelection> bmsb_selection;
-  // bmsb_source == "given" and the laws are ones the certificate handles (Gaussian W,
+  // bmsb_source == kGiven and the laws are ones the certificate handles (Gaussian W,
   // V uniform on a ball; bounds/bmsb.h): what boundcheck can PROVE beside what was given
   // (docs/bmsb-certificate.md, "Hand-given constants").
   //  - bmsb_at_given: the certificate at the given k and a Gamma_sb' >= the given Gamma_sb

@@ -312,7 +312,7 @@ nlohmann::json ToJson(const Quantities& q, const Problem& problem) {
   auto& P = j["printed"];
   for (const PrintedRow& row : kPrinted) P[std::string(row.key)] = ToJson(row.value(q));
   j["bmsb"] = nlohmann::json::object();
-  j["bmsb"]["source"] = q.bmsb_source;
+  j["bmsb"]["source"] = ToString(q.bmsb_source);
   if (q.bmsb_k) {
     j["bmsb"]["k"] = *q.bmsb_k;
     j["bmsb"]["p"] = Num(q.bmsb_p);
@@ -399,7 +399,7 @@ std::string ToTable(const Quantities& q, const Problem& problem) {
   out += fmt::format("  theorem applies: {}\n\nConstants (errata applied)\n",
                      q.TheoremApplies() ? "yes" : "no");
   descriptors(QuantityGroup::kConstant);
-  row("BMSB (k, p)", "assump:bmsb (" + q.bmsb_source + ")",
+  row("BMSB (k, p)", fmt::format("assump:bmsb ({})", ToString(q.bmsb_source)),
       q.bmsb_k ? fmt::format("k = {}, p = {}", *q.bmsb_k, Fmt(q.bmsb_p)) : "—");
   if (q.bmsb_selection) {
     const BmsbSelection& s = *q.bmsb_selection;

@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace boundcheck {
 
@@ -47,6 +48,14 @@ struct EnumNames {
       if (name == row.name) return row.value;
     }
     return std::nullopt;
+  }
+
+  // The names in order (a reader's list of choices: row i of Names() names the value
+  // with integer i).
+  std::vector<std::string_view> Names() const {
+    std::vector<std::string_view> out;
+    for (const auto& row : rows) out.emplace_back(row.name);
+    return out;
   }
 
   // The names in order, each between `quote`s, joined by ", " and, before the

@@ -18,7 +18,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -29,13 +28,10 @@
 #include <string_view>
 #include <vector>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "lib/bounded_file.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/noise_law.h"
@@ -505,9 +501,9 @@ void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau"});
   BmsbSpec& b = p.bmsb;
   b.certify = r.Optional<bool>(t, "certify", "a boolean").value_or(false);
-  const std::vector<std::string_view> targets = {"T0", "tau0_prime", "bound"};
+  const std::vector<std::string_view> targets = kBmsbTargetNames.Names();
   const auto target = r.Optional<std::string>(t, "target", "one of " + Reader::QuotedList(targets));
-  if (target) b.target = targets[r.Choice(t.Key("target"), *target, targets)];
+  if (target) b.target = kBmsbTargetNames.rows[r.Choice(t.Key("target"), *target, targets)].value;
   const auto target_tau = r.OptionalNumber(t, "target_tau", "a number >= 0");
   if (target_tau) {
     if (*target_tau < 0.0) r.Fail(t.Key("target_tau"), Num(*target_tau), ">= 0");
@@ -1041,48 +1037,25 @@ Problem ParsePlantTable(const toml::table& root, const std::string& source_name)
 }
 
 std::string ReadPlantFileText(const std::string& path) {
-  const auto fail = [&](const std::string& why) -> std::string {
-    throw InputError(path + ": cannot read the plant file: " + why);
-  };
-  const auto too_big = [&](const std::string& size) {
-    return fail(fmt::format("it has {} bytes, but a plant file has at most {} (docs/plant-file.md, "
-                            "\"Limits\")",
-                            size, kMaxPlantFileBytes));
-  };
-  // By name first, so that a device is never opened (opening one can have effects).
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) return fail("it does not exist");
-  if (std::filesystem::is_directory(status)) return fail("it is a directory");
-  // A device or a pipe (/dev/zero, a FIFO) would be read forever.
-  if (!std::filesystem::is_regular_file(status)) return fail("it is not a regular file");
-  // Then what was opened: non-blocking, so that a FIFO put there meanwhile cannot
-  // block the open, and checked again by its descriptor.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) return fail("it cannot be opened");
-  struct Close {
-    int fd;
-    ~Close() { ::close(fd); }
-  } close_fd{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) return fail("reading it failed");
-  if (S_ISDIR(st.st_mode)) return fail("it is a directory");
-  if (!S_ISREG(st.st_mode)) return fail("it is not a regular file");
-  if (static_cast<std::uintmax_t>(st.st_size) > kMaxPlantFileBytes)
-    return too_big(fmt::format("{}", st.st_size));
-  std::string text;
-  text.reserve(static_cast<std::size_t>(st.st_size));
-  std::vector<char> buffer(1 << 16);
-  for (;;) {
-    const ssize_t got = ::read(fd, buffer.data(), buffer.size());
-    if (got < 0 && errno == EINTR) continue;
-    if (got < 0) return fail("reading it failed");
-    if (got == 0) break;
-    if (text.size() + static_cast<std::size_t>(got) > kMaxPlantFileBytes)  // it grew
-      return too_big(fmt::format("more than {}", kMaxPlantFileBytes));
-    text.append(buffer.data(), static_cast<std::size_t>(got));
+  BoundedFile file = ReadBoundedRegularFile(path, kMaxPlantFileBytes);
+  if (!file.problem) return std::move(file.text);
+  std::string why;
+  switch (*file.problem) {
+    case FileProblem::kMissing: why = "it does not exist"; break;
+    case FileProblem::kDirectory: why = "it is a directory"; break;
+    // A device or a pipe (/dev/zero, a FIFO) would be read forever.
+    case FileProblem::kNotRegular: why = "it is not a regular file"; break;
+    case FileProblem::kCannotOpen: why = "it cannot be opened"; break;
+    case FileProblem::kReadFailed: why = "reading it failed"; break;
+    case FileProblem::kTooLarge:
+    case FileProblem::kGrew:
+      why = fmt::format("it has {} bytes, but a plant file has at most {} (docs/plant-file.md, \"Limits\")",
+                        *file.problem == FileProblem::kTooLarge ? fmt::format("{}", file.size)
+                                                                 : fmt::format("more than {}", kMaxPlantFileBytes),
+                        kMaxPlantFileBytes);
+      break;
   }
-  return text;
+  throw InputError(path + ": cannot read the plant file: " + why);
 }
 
 Problem LoadPlantFile(const std::string& path) {

@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 
+#include "lib/enum_names.h"
 #include "lib/noise_law.h"
 
 namespace boundcheck {
@@ -18,11 +19,20 @@ namespace boundcheck {
 // The laws of W_t and V_t (DisturbanceLaw, ExcitationLaw) and their descriptors:
 // lib/noise_law.h.
 
+// What the BMSB certificate search minimises ([bmsb] target; bounds/bmsb_select.h):
+// T_0(delta, x0) (def:T_0), tau_0'(eps, delta/2, x0) (def:tau_0') or the Theorem 2 bound
+// at target_tau (eqn:cor-stability-bound-all-epsilon-main-bound).
+enum class BmsbTarget { kT0, kTau0Prime, kBound };
+// "T0" | "tau0_prime" | "bound": the plant file's names (and the reports').
+inline constexpr auto kBmsbTargetNames = MakeEnumNames<BmsbTarget>(
+    {{BmsbTarget::kT0, "T0"}, {BmsbTarget::kTau0Prime, "tau0_prime"}, {BmsbTarget::kBound, "bound"}});
+inline const char* ToString(BmsbTarget target) { return kBmsbTargetNames.Name(target); }
+
 // Assumption 5 (assump:bmsb): the (k, Gamma_sb, p) block martingale small-ball
 // constants, either given by the user or certified (issue: BMSB certificate).
 struct BmsbSpec {
   bool certify = false;          // [bmsb] certify = true
-  std::string target = "T0";     // "T0" | "tau0_prime" | "bound"
+  BmsbTarget target = BmsbTarget::kT0;  // [bmsb] target
   double target_tau = 0.0;       // target "bound": the sub-sampled time tau >= 0 at which
                                  // the Theorem 2 bound is minimised (0: its sup over tau)
   std::optional<int> k;

@@ -55,13 +55,13 @@ void RenderPlantAndSettings(const SectionInput& in, MarkdownOut& out) {
     out.Line(fmt::format(
         "| BMSB (assump:bmsb) | k = {}, p = {}, Γ_sb = {} ({}) |", *q.bmsb_k,
         FormatNumber(*q.bmsb_p), FormatMatrix(*q.Gamma_sb),
-        Cell(q.bmsb_source != "given"
-                 ? q.bmsb_source + ", " + bmsb_ref
+        Cell(q.bmsb_source != bounds::BmsbSource::kGiven
+                 ? std::string(ToString(q.bmsb_source)) + ", " + bmsb_ref
                  : (q.bmsb_at_given && q.bmsb_at_given->covers_given
                         ? "given in the plant file; proven by the certificate, " + bmsb_ref
                         : "given in the plant file, not proven; the certificate: " + bmsb_ref))));
   } else {
-    out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", Cell(q.bmsb_source)));
+    out.Line(fmt::format("| BMSB (assump:bmsb) | {} |", Cell(ToString(q.bmsb_source))));
   }
   out.Line(fmt::format("| δ, ε | {}, {}{} |", FormatNumber(p.delta), Opt(q.epsilon),
                        q.epsilon_defaulted ? " (defaulted: ε_max / 2)" : ""));
@@ -169,7 +169,7 @@ void RenderBmsbCertificate(const SectionInput& in, MarkdownOut& out) {
   }
   const bounds::BmsbSelection& s = *used->bmsb_selection;
   const bounds::BmsbCertificate& c = s.certificate;
-  if (q.bmsb_source == "certified") {
+  if (q.bmsb_source == bounds::BmsbSource::kCertified) {
     out.Line(
         "The constants the plant uses are **certified** (`[bmsb] certify = true`): p is a "
         "rigorous lower bound of the infimum over directions ζ of the block small-ball "
@@ -237,7 +237,7 @@ void RenderBmsbCertificate(const SectionInput& in, MarkdownOut& out) {
                          FormatNumber(row.target_value)));
   }
   out.Line("");
-  if (q.bmsb_source == "given") {
+  if (q.bmsb_source == bounds::BmsbSource::kGiven) {
     const bounds::Quantities& a = *used;
     out.Line("What follows from each set of constants (everything else equal):");
     out.Line("");

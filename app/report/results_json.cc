@@ -29,7 +29,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                 {"A0", MatrixToJson(p.A0)},
                 {"B0", MatrixToJson(p.B0)},
                 {"delta", p.delta}};
-  j["settings"] = {{"mode", d.options.uncontrolled ? "uncontrolled" : "algorithm1"},
+  j["settings"] = {{"mode", sim::ToString(d.options.uncontrolled ? sim::Mode::kUncontrolled
+                                                                          : sim::Mode::kAlgorithm1)},
                    {"trials", p.simulation.trials},
                    {"horizon", p.simulation.horizon},
                    {"seed", p.simulation.seed},

@@ -11,6 +11,7 @@
 #include "app/report/summary_page_input.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/sim/simulator.h"
 
 namespace boundcheck::report {
 namespace fs = std::filesystem;
@@ -63,7 +64,9 @@ const nlohmann::json* Assumption(const nlohmann::json& results, const std::strin
 
 std::string Label(const nlohmann::json& r) {
   std::string name = r.at("plant").at("name").get<std::string>();
-  if (r.at("settings").at("mode") == "uncontrolled") name += " (uncontrolled)";
+  if (r.at("settings").at("mode") == sim::ToString(sim::Mode::kUncontrolled)) {
+    name += " (uncontrolled)";
+  }
   return name;
 }
 

@@ -1,9 +1,5 @@
 #include "app/report/summary_page_input.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -12,9 +8,11 @@
 
 #include <fmt/format.h>
 
-#include "lib/untrusted_json.h"
+#include "lib/bounded_file.h"
 #include "lib/errors.h"
+#include "lib/untrusted_json.h"
 #include "lib/plant_file.h"
+#include "lib/sim/simulator.h"
 
 namespace boundcheck::report {
 namespace {
@@ -109,37 +107,22 @@ nlohmann::json ReadSummaryInput(const std::filesystem::path& file) {
   const auto fail = [&](const std::string& what, const std::string& rule) {
     throw InputError(fmt::format("{}: {}, but must be {}", name, what, rule));
   };
-  struct stat st {};
-  if (::stat(name.c_str(), &st) != 0) fail(std::string("cannot be read: ") + std::strerror(errno), "a readable file");
-  if (!S_ISREG(st.st_mode)) fail("is not a regular file", "a regular file (a FIFO would block)");
-  if (static_cast<std::uintmax_t>(st.st_size) > kMaxSummaryInputBytes) {
-    fail(fmt::format("is {} bytes", st.st_size), fmt::format("at most {}", kMaxSummaryInputBytes));
-  }
-  // O_NONBLOCK: should the file have been replaced by a FIFO since the stat.
-  const int fd = ::open(name.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) fail(std::string("cannot be opened: ") + std::strerror(errno), "a readable file");
-  std::string text;
-  struct stat opened {};
-  if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) {
-    ::close(fd);
-    fail("is not a regular file", "a regular file");
-  }
-  char buffer[65536];
-  for (;;) {
-    const ssize_t k = ::read(fd, buffer, sizeof buffer);
-    if (k < 0 && errno == EINTR) continue;
-    if (k < 0) {
-      ::close(fd);
-      fail(std::string("cannot be read: ") + std::strerror(errno), "a readable file");
-    }
-    if (k == 0) break;
-    text.append(buffer, static_cast<std::size_t>(k));
-    if (text.size() > kMaxSummaryInputBytes) {
-      ::close(fd);
-      fail("grew while read", fmt::format("at most {} bytes", kMaxSummaryInputBytes));
+  const BoundedFile read = ReadBoundedRegularFile(name, kMaxSummaryInputBytes);
+  if (read.problem) {
+    const std::string error = std::strerror(read.error);
+    switch (*read.problem) {
+      case FileProblem::kMissing:
+      case FileProblem::kReadFailed: fail("cannot be read: " + error, "a readable file"); break;
+      case FileProblem::kDirectory:
+      case FileProblem::kNotRegular: fail("is not a regular file", "a regular file (a FIFO would block)"); break;
+      case FileProblem::kCannotOpen: fail("cannot be opened: " + error, "a readable file"); break;
+      case FileProblem::kTooLarge:
+        fail(fmt::format("is {} bytes", read.size), fmt::format("at most {}", kMaxSummaryInputBytes));
+        break;
+      case FileProblem::kGrew: fail("grew while read", fmt::format("at most {} bytes", kMaxSummaryInputBytes)); break;
     }
   }
-  ::close(fd);
+  const std::string& text = read.text;
   nlohmann::json j = ParseUntrustedJson(text, name, kMaxSummaryInputBytes);
   // The format is read first (summary_page.cc): an object whose "format" is a string.
   if (!j.is_object() || (j.contains("format") && !j.at("format").is_string())) {
@@ -165,7 +148,9 @@ void ValidateSummaryInput(const nlohmann::json& results, const std::string& file
   for (std::size_t i = 0; i < sigma.size(); ++i)
     r.Numbers(sigma[i], fmt::format("plant.Sigma_W[{}]", i), true);
 
-  r.Choice(r.Object(results, "", "settings"), "settings", "mode", {"algorithm1", "uncontrolled"});
+  // A certify run simulates Algorithm 1 or, with --uncontrolled, U_t = 0 (results_json.cc).
+  r.Choice(r.Object(results, "", "settings"), "settings", "mode",
+           {sim::ToString(sim::Mode::kAlgorithm1), sim::ToString(sim::Mode::kUncontrolled)});
   const nlohmann::json& status = r.Object(results, "", "status");
   r.Boolean(status, "status", "theorem_applies");
   const nlohmann::json& exit_code = r.At(status, "status", "exit_code", "an exit code");
@@ -208,7 +193,8 @@ void ValidateSummaryInput(const nlohmann::json& results, const std::string& file
   }
 
   const nlohmann::json& sim = r.Object(results, "", "simulation");
-  r.Choice(sim, "simulation", "mode", {"algorithm1", "uncontrolled", "frozen-estimate"});
+  const std::vector<std::string_view> modes = boundcheck::sim::ModeNames();
+  r.Choice(sim, "simulation", "mode", std::vector<std::string>(modes.begin(), modes.end()));
   for (const char* k : {"trials", "horizon", "max_control_norm"}) r.Number(sim, "simulation", k, false);
   const nlohmann::json& sn = r.Object(sim, "simulation", "state_norm");
   const std::size_t nt = r.Numbers(r.At(sn, "simulation.state_norm", "t", "an array"),

@@ -105,7 +105,7 @@ std::string VerdictLine(const CertifyData& d) {
     default: {
       const bounds::Quantities& q = d.quantities;
       std::string caveat;
-      if (q.bmsb_source == "given" && !(q.bmsb_at_given && q.bmsb_at_given->covers_given)) {
+      if (q.bmsb_source == bounds::BmsbSource::kGiven && !(q.bmsb_at_given && q.bmsb_at_given->covers_given)) {
         caveat = fmt::format(
             "; assump:bmsb rests on constants given by hand that boundcheck does not prove ({})",
             SectionRef(kBmsbSection));

@@ -22,10 +22,7 @@ namespace boundcheck::shard {
 namespace {
 
 sim::Mode ModeFromString(const std::string& text, const std::string& where) {
-  for (sim::Mode m :
-       {sim::Mode::kAlgorithm1, sim::Mode::kUncontrolled, sim::Mode::kFrozenEstimate}) {
-    if (text == sim::ToString(m)) return m;
-  }
+  if (const std::optional<sim::Mode> mode = sim::ModeFromString(text)) return *mode;
   throw InputError(fmt::format("{}: mode is '{}', not a simulation mode", where, text));
 }
 

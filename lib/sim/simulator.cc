@@ -42,6 +42,8 @@ constexpr auto kKernelNames = MakeEnumNames<Kernel>({{Kernel::kAuto, "auto"},
 }  // namespace
 
 const char* ToString(Mode mode) { return kModeNames.Name(mode); }
+std::optional<Mode> ModeFromString(std::string_view name) { return kModeNames.Find(name); }
+std::vector<std::string_view> ModeNames() { return kModeNames.Names(); }
 const char* ToString(Kernel kernel) { return kKernelNames.Name(kernel); }
 
 std::span<const double> Result::StateNormAt(std::size_t g) const {

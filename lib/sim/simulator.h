@@ -44,6 +44,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -62,6 +63,10 @@ enum class Mode { kAlgorithm1, kUncontrolled, kFrozenEstimate };
 enum class Kernel { kAuto, kGeneral, kFixedSize, kRuntimeLanes };
 
 const char* ToString(Mode mode);
+// The inverse of ToString(Mode): "algorithm1", "uncontrolled", "frozen-estimate"
+// (ModeNames(), in declaration order); nullopt for any other name.
+std::optional<Mode> ModeFromString(std::string_view name);
+std::vector<std::string_view> ModeNames();
 const char* ToString(Kernel kernel);
 
 struct Options {

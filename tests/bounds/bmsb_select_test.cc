@@ -81,7 +81,7 @@ BmsbTargetContext ContextOf(const Problem& problem, const Quantities& q) {
 TEST_CASE("CertifiedPlantUsesTheCertificateAtTheChosenConstants", "[assump:bmsb]") {
   const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
   const Quantities q = ComputeQuantities(problem);
-  REQUIRE(q.bmsb_source == "certified");
+  REQUIRE(q.bmsb_source == BmsbSource::kCertified);
   REQUIRE(q.bmsb_selection.has_value());
   const BmsbSelection& sel = *q.bmsb_selection;
   const BmsbCertificate& c = sel.certificate;
@@ -207,7 +207,7 @@ TEST_CASE("CertifyWinsOverConstantsGivenInTheSameTable", "[assump:bmsb]") {
       WithBmsb("example.toml", "certify = true\nk = 2\ngamma_sb = 0.01\np = 0.05\n"), "both");
   REQUIRE(problem.bmsb.given());
   const Quantities q = ComputeQuantities(problem);
-  CHECK(q.bmsb_source == "certified");
+  CHECK(q.bmsb_source == BmsbSource::kCertified);
   CHECK(*q.bmsb_p != 0.05);
   bool noted = false;
   for (const auto& note : q.notes) noted = noted || note.find("are ignored") != std::string::npos;
@@ -226,7 +226,7 @@ TEST_CASE("RefusesToCertifyAStudentTPlant", "[assump:bmsb]") {
   // Given by hand, the same plant is accepted (its other assumptions are its own business).
   const Problem given = Parse(
       Edited("example.toml", "law = \"gaussian\"", "law = \"student-t\"\ndof = 5"), "t-given");
-  CHECK(ComputeQuantities(given).bmsb_source == "given");
+  CHECK(ComputeQuantities(given).bmsb_source == BmsbSource::kGiven);
 }
 
 }  // namespace

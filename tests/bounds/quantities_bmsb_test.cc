@@ -31,7 +31,7 @@ TEST_CASE("GivenBmsbConstantsComeWithTheCertificateAtThemAndACertifiedAlternativ
   REQUIRE(problem.bmsb.given());
   REQUIRE_FALSE(problem.bmsb.certify);
   const Quantities q = ComputeQuantities(problem, {.certified_alternative = true});
-  CHECK(q.bmsb_source == "given");
+  CHECK(q.bmsb_source == BmsbSource::kGiven);
   CHECK(ComputeQuantities(problem).bmsb_certified == nullptr);  // only on request
   // The downstream quantities use the given constants.
   CHECK(*q.bmsb_p == *problem.bmsb.p);
@@ -52,7 +52,7 @@ TEST_CASE("GivenBmsbConstantsComeWithTheCertificateAtThemAndACertifiedAlternativ
   Problem certified = problem;
   certified.bmsb.certify = true;
   const Quantities c = ComputeQuantities(certified);
-  CHECK(q.bmsb_certified->bmsb_source == "certified");
+  CHECK(q.bmsb_certified->bmsb_source == BmsbSource::kCertified);
   CHECK(*q.bmsb_certified->bmsb_k == *c.bmsb_k);
   CHECK(*q.bmsb_certified->bmsb_p == *c.bmsb_p);
   CHECK(*q.bmsb_certified->T0 == *c.T0);
@@ -126,7 +126,7 @@ TEST_CASE("LawsTheCertificateCannotHandleAreRecordedNotCertified", "[assump:bmsb
   problem.w_law = DisturbanceLaw::kStudentT;
   problem.w_dof = 5.0;
   const Quantities q = ComputeQuantities(problem, {.certified_alternative = true});
-  CHECK(q.bmsb_source == "given");
+  CHECK(q.bmsb_source == BmsbSource::kGiven);
   CHECK_FALSE(q.bmsb_at_given.has_value());
   CHECK(q.bmsb_certified == nullptr);
   CHECK_FALSE(q.bmsb_certificate_refused.empty());

@@ -108,7 +108,7 @@ TEST_CASE("AppliesTheDefaultsOfOptionalKeys", "[plant-file]") {
   CHECK(p.estim_profile.c_err == 90.0);
   CHECK(p.estim_profile.c_T == 10.0);
   CHECK(p.estim_profile.c_p == 10.0);
-  CHECK(p.bmsb.target == "T0");
+  CHECK(p.bmsb.target == BmsbTarget::kT0);
   CHECK(p.simulation.trials == 1000);
   CHECK(p.simulation.horizon == 10000);
   CHECK(p.simulation.seed == 1);
@@ -152,13 +152,13 @@ TEST_CASE("CertifiedBmsbMayOmitTheConstants", "[plant-file][assump:bmsb]") {
       Edit("k = 2\ngamma_sb = 0.01\np = 0.05\n", "certify = true\ntarget = \"tau0_prime\"\n");
   const Problem p = ParsePlantToml(text, "plant.toml");
   CHECK(p.bmsb.certify);
-  CHECK(p.bmsb.target == "tau0_prime");
+  CHECK(p.bmsb.target == BmsbTarget::kTau0Prime);
   CHECK_FALSE(p.bmsb.given());
   CHECK_FALSE(p.bmsb.k.has_value());
   // Constants given together with certify = true are still validated and kept.
   const Problem q = ParsePlantToml(Edit("k = 2\n", "certify = true\ntarget = \"bound\"\nk = 3\n"),
                                    "plant.toml");
-  CHECK(q.bmsb.target == "bound");
+  CHECK(q.bmsb.target == BmsbTarget::kBound);
   CHECK(*q.bmsb.k == 3);
   CHECK(ErrorOf(Edit("k = 2\n", "certify = true\nk = 0\n")) ==
         "plant.toml: key 'bmsb.k' is 0, but must be >= 1");
@@ -571,7 +571,7 @@ TEST_CASE("EveryCommittedPlantFileParsesWithTheRightShapes", "[plant-file]") {
     CHECK(p.B0.cols() == 1);
     if (p.bmsb.certify) {  // example-certified.toml: the constants are certified, not given
       CHECK_FALSE(p.bmsb.given());
-      CHECK(p.bmsb.target == "T0");
+      CHECK(p.bmsb.target == BmsbTarget::kT0);
     } else {
       REQUIRE(p.bmsb.given());
       CHECK(p.bmsb.Gamma_sb->rows() == 3);
