@@ -17,6 +17,10 @@ bool NanLast(double a, double b) { return !std::isnan(a) && (std::isnan(b) || a 
 
 void CheckP(double p) { RequireInInterval("Quantile", "p", p, {0.0, 1.0}); }
 
+void RequireNonemptySample(std::span<const double> values) {
+  RequireAtLeast("Quantile", "the sample size", static_cast<std::int64_t>(values.size()), 1);
+}
+
 // Large samples: the order statistics x_(k) for the ranks k (0-based, ascending)
 // without copying or permuting the sample. A sorted deterministic subsample gives
 // for each rank a bracket [lo, hi] that should hold it; one pass counts the values
@@ -93,7 +97,7 @@ const char* ToString(QuantileDefinition d) { return kDefinitionNames.Name(d); }
 
 std::vector<double> Quantiles(std::span<const double> values, std::span<const double> ps,
                               QuantileDefinition definition) {
-  if (values.empty()) throw InputError("Quantile: the sample is empty");
+  RequireNonemptySample(values);
   for (double p : ps) CheckP(p);
   const std::size_t n = values.size();
   // Only the order statistics asked for are placed (selection, O(n) each, instead
@@ -142,7 +146,7 @@ std::vector<double> Quantiles(std::span<const double> values, std::span<const do
 }
 
 double Quantile(std::span<const double> values, double p, QuantileDefinition definition) {
-  if (values.empty()) throw InputError("Quantile: the sample is empty");
+  RequireNonemptySample(values);
   CheckP(p);
   if (definition == QuantileDefinition::kInverseEcdf) {
     std::vector<double> x(values.begin(), values.end());

@@ -147,8 +147,9 @@ SequentialProbabilityTest::SequentialProbabilityTest(double delta, double alpha,
 TestOutcome SequentialProbabilityTest::Look(std::int64_t trials, std::int64_t violations) {
   constexpr const char* kFn = "SequentialProbabilityTest::Look";
   if (decided()) {
-    throw InputError(fmt::format("{}: look {} follows a decisive look, but the test has stopped",
-                                 kFn, looks_made_ + 1));
+    RejectArguments(
+        kFn, fmt::format("look {} follows a decisive look, but the test has stopped",
+                         looks_made_ + 1));
   }
   if (looks_made_ >= max_looks_) {
     RejectArgument(kFn, "the number of looks", std::to_string(looks_made_ + 1),
@@ -156,10 +157,9 @@ TestOutcome SequentialProbabilityTest::Look(std::int64_t trials, std::int64_t vi
   }
   if (trials < last_trials_ || violations < last_violations_ ||
       trials - violations < last_trials_ - last_violations_) {
-    throw InputError(fmt::format(
-        "{}: counts ({} trials, {} violations) are below the previous look's ({}, {}), but "
-        "must be cumulative",
-        kFn, trials, violations, last_trials_, last_violations_));
+    RejectArguments(kFn, fmt::format("counts ({} trials, {} violations) are below the previous "
+                                     "look's ({}, {}), but must be cumulative",
+                                     trials, violations, last_trials_, last_violations_));
   }
   last_ = TestProbabilityClaim(trials, violations, delta_, alpha_ / max_looks_);
   ++looks_made_;

@@ -159,7 +159,7 @@ TEST_CASE("QuantilesFollowTheirDefinitions", "[sim][quantile]") {
   const double ps[] = {0.5, 0.9};
   CHECK(Quantiles(x, ps) == std::vector<double>{3.0, 6.0});
   CHECK_THROWS_WITH(Quantile(x, 1.5), "Quantile: p is 1.5, but must be in [0, 1]");
-  CHECK_THROWS_WITH(Quantile(std::vector<double>{}, 0.5), "Quantile: the sample is empty");
+  CHECK_THROWS_WITH(Quantile(std::vector<double>{}, 0.5), "Quantile: the sample size is 0, but must be >= 1");
 }
 
 }  // namespace
