@@ -331,110 +331,107 @@ Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOption
   return q;
 }
 
-// Everything from the BMSB constants on, into q holding the plant part (everything
-// above); plant_part: a copy of that (the certified alternative starts from it).
-void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
-                              const Quantities* plant_part, Quantities& q) {
+// assump:bmsb from the BMSB certificate search ([bmsb] certify = true): the constants
+// chosen, or the failing row when no candidate has a finite target.
+void AddCertifiedBmsb(const Problem& problem, Quantities& q) {
   const bool large_sat = q.assumption3_margin > 0.0;
-  // --- BMSB constants (assump:bmsb) -------------------------------------------
-  Phase(options, 5,
-        problem.bmsb.certify || options.certified_alternative
-            ? "BMSB constants (assump:bmsb: the certificate search)"
-            : "BMSB constants (assump:bmsb)");
-  // certify = true wins over constants given in the same [bmsb] table
-  // (docs/bmsb-certificate.md, "Wiring into the product").
-  if (problem.bmsb.certify) {
-    BmsbPlantOf(problem);  // refuses W not Gaussian / V not uniform on a ball (InputError)
-    BmsbTargetContext ctx;
-    // Gaussian W: sigma2 = lambda_max(Sigma_W) (E4).
-    ctx.base = EstimationInputsBase(problem, *q.subgaussian_proxy, q.tr_Sigma_V, q.tr_Sigma_W);
-    ctx.delta = problem.delta;
-    ctx.kappa = problem.kappa;
-    if (q.M_q && q.m_q && large_sat) {
-      // The eps the downstream quantities use (below): [bound] epsilon, or half of
-      // EpsilonMax, which does not depend on the BMSB constants.
-      const DriftInputs drift = *DriftInputsOf(problem, q);
-      const double eps_max = EpsilonMax(drift);
-      const double eps = problem.epsilon.value_or(0.5 * eps_max);
-      if (eps > 0.0 && eps < eps_max) {
-        ctx.drift = drift;
-        ctx.epsilon = eps;
-      }
+  BmsbPlantOf(problem);  // refuses W not Gaussian / V not uniform on a ball (InputError)
+  BmsbTargetContext ctx;
+  // Gaussian W: sigma2 = lambda_max(Sigma_W) (E4).
+  ctx.base = EstimationInputsBase(problem, *q.subgaussian_proxy, q.tr_Sigma_V, q.tr_Sigma_W);
+  ctx.delta = problem.delta;
+  ctx.kappa = problem.kappa;
+  if (q.M_q && q.m_q && large_sat) {
+    // The eps ComputeDownstream uses: [bound] epsilon, or half of
+    // EpsilonMax, which does not depend on the BMSB constants.
+    const DriftInputs drift = *DriftInputsOf(problem, q);
+    const double eps_max = EpsilonMax(drift);
+    const double eps = problem.epsilon.value_or(0.5 * eps_max);
+    if (eps > 0.0 && eps < eps_max) {
+      ctx.drift = drift;
+      ctx.epsilon = eps;
     }
-    BmsbSelection sel;
-    bool certified = true;
-    try {
-      sel = SelectBmsb(problem, ctx);
-    } catch (const NumericalError& e) {
-      certified = false;
-      // No candidate had a finite target: every certified p gives a T_0 (or the target
-      // asked for) beyond what is representable, e.g. an excitation C far below the
-      // noise or a u_max far above it. A result, not a failure: assump:bmsb is not
-      // certified, so e, T_0 and the bound are undefined and the theorem does not apply.
-      q.bmsb_source = BmsbSource::kCertified;
-      q.assumptions.push_back(RowStatus(
-          "assump:bmsb", false, std::nullopt,
-          fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
-                      "{} ({}); the keys it depends on: {}",
-                      ToString(problem.bmsb.target), e.what(), kPhaseKeys[5])));
-      q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
-    }
-    if (certified) {
-      const BmsbCertificate& c = sel.certificate;
-      q.bmsb_k = c.k;
-      q.Gamma_sb = c.GammaSb(q.n);
-      q.bmsb_p = c.p;
-      q.bmsb_source = BmsbSource::kCertified;
-      q.assumptions.push_back(RowStatus(
-          "assump:bmsb", true, std::nullopt,
-          fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
-                      "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
-                      "minimise {} = {:.6g}",
-                      c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
-                      sel.target_value)));
-      if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
-        q.notes.push_back(
-            "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
-            "(the certificate wins)");
-      }
-      if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
-      q.notes.push_back(fmt::format(
-          "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
-          "default form of docs/bmsb-certificate.md (f = {}, n_b = {})",
-          sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
-          sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
-          c.block_starts));
-      q.bmsb_selection = std::move(sel);
-    }
-  } else if (problem.bmsb.given()) {
-    q.bmsb_k = *problem.bmsb.k;
-    q.Gamma_sb = *problem.bmsb.Gamma_sb;
-    q.bmsb_p = *problem.bmsb.p;
-    q.bmsb_source = BmsbSource::kGiven;
-    CertifyGivenBmsb(problem, options, plant_part, q);
-    std::string proof = "not proven by boundcheck";
-    if (q.bmsb_at_given) {
-      const Quantities::BmsbAtGiven& g = *q.bmsb_at_given;
-      proof = fmt::format(
-          "{}: the certificate at k = {}{} gives p ≥ {:.6g} ({} the given p)",
-          g.covers_given ? "proven by the certificate" : "NOT proven: the certificate does not cover it",
-          g.certificate.k,
-          g.exact_form ? ", the given Γ_sb"
-                       : fmt::format(", Γ_sb' = {:.6g} I ≥ Γ_sb", g.certificate.gamma_x * g.certificate.gamma_x),
-          g.certificate.p, g.covers_given ? "≥" : "<");
-    } else if (!q.bmsb_certificate_refused.empty()) {
-      proof = "not proven by boundcheck (" + q.bmsb_certificate_refused + ")";
-    }
+  }
+  BmsbSelection sel;
+  bool certified = true;
+  try {
+    sel = SelectBmsb(problem, ctx);
+  } catch (const NumericalError& e) {
+    certified = false;
+    // No candidate had a finite target: every certified p gives a T_0 (or the target
+    // asked for) beyond what is representable, e.g. an excitation C far below the
+    // noise or a u_max far above it. A result, not a failure: assump:bmsb is not
+    // certified, so e, T_0 and the bound are undefined and the theorem does not apply.
+    q.bmsb_source = BmsbSource::kCertified;
+    q.assumptions.push_back(RowStatus(
+        "assump:bmsb", false, std::nullopt,
+        fmt::format("NOT certified: no (k, Γ_sb, p) of the certificate search gives a finite "
+                    "{} ({}); the keys it depends on: {}",
+                    ToString(problem.bmsb.target), e.what(), kPhaseKeys[5])));
+    q.notes.push_back(std::string(kNoUsableCertificate) + e.what());
+  }
+  if (certified) {
+    const BmsbCertificate& c = sel.certificate;
+    q.bmsb_k = c.k;
+    q.Gamma_sb = c.GammaSb(q.n);
+    q.bmsb_p = c.p;
+    q.bmsb_source = BmsbSource::kCertified;
     q.assumptions.push_back(RowStatus(
         "assump:bmsb", true, std::nullopt,
-        fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = {:.6g}); {}", *q.bmsb_k,
-                    *q.bmsb_p, SymmetricEigenvalues(*q.Gamma_sb)(0), proof)));
-  } else {
-    q.bmsb_source = BmsbSource::kAbsent;
-    q.assumptions.push_back(
-        RowStatus("assump:bmsb", false, std::nullopt, "no BMSB constants given"));
+        fmt::format("certified (k = {}, gamma_x = {:.6g}, gamma_u = {:.6g}, p = {:.6g}); "
+                    "Γ_sb = diag(gamma_x² I_n, gamma_u² I_m), p ≤ p* ≤ {:.6g}, chosen to "
+                    "minimise {} = {:.6g}",
+                    c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, ToString(sel.target),
+                    sel.target_value)));
+    if (problem.bmsb.k || problem.bmsb.Gamma_sb || problem.bmsb.p) {
+      q.notes.push_back(
+          "[bmsb] certify = true: the k, gamma_sb, p given in the plant file are ignored "
+          "(the certificate wins)");
+    }
+    if (!sel.fallback_note.empty()) q.notes.push_back("BMSB certificate: " + sel.fallback_note);
+    q.notes.push_back(fmt::format(
+        "BMSB certificate: {} certificates evaluated over k in [{}, {}] (bounds/bmsb_select.h); "
+        "default form of docs/bmsb-certificate.md (f = {}, n_b = {})",
+        sel.search.evaluations, sel.search.per_k.empty() ? 0 : sel.search.per_k.front().k,
+        sel.search.per_k.empty() ? 0 : sel.search.per_k.back().k, c.shift_factor,
+        c.block_starts));
+    q.bmsb_selection = std::move(sel);
   }
+}
 
+// assump:bmsb from constants given by hand, with what the certificate proves of them
+// (CertifyGivenBmsb).
+void AddGivenBmsb(const Problem& problem, const QuantitiesOptions& options,
+                  const Quantities* plant_part, Quantities& q) {
+  q.bmsb_k = *problem.bmsb.k;
+  q.Gamma_sb = *problem.bmsb.Gamma_sb;
+  q.bmsb_p = *problem.bmsb.p;
+  q.bmsb_source = BmsbSource::kGiven;
+  CertifyGivenBmsb(problem, options, plant_part, q);
+  std::string proof = "not proven by boundcheck";
+  if (q.bmsb_at_given) {
+    const Quantities::BmsbAtGiven& g = *q.bmsb_at_given;
+    proof = fmt::format(
+        "{}: the certificate at k = {}{} gives p ≥ {:.6g} ({} the given p)",
+        g.covers_given ? "proven by the certificate" : "NOT proven: the certificate does not cover it",
+        g.certificate.k,
+        g.exact_form ? ", the given Γ_sb"
+                     : fmt::format(", Γ_sb' = {:.6g} I ≥ Γ_sb", g.certificate.gamma_x * g.certificate.gamma_x),
+        g.certificate.p, g.covers_given ? "≥" : "<");
+  } else if (!q.bmsb_certificate_refused.empty()) {
+    proof = "not proven by boundcheck (" + q.bmsb_certificate_refused + ")";
+  }
+  q.assumptions.push_back(RowStatus(
+      "assump:bmsb", true, std::nullopt,
+      fmt::format("given by the user (k = {}, p = {:.6g}, λ_min(Γ_sb) = {:.6g}); {}", *q.bmsb_k,
+                  *q.bmsb_p, SymmetricEigenvalues(*q.Gamma_sb)(0), proof)));
+}
+
+// Drift (lemma:stability-deterministic-param), estimation (prop:estim-bound-all-time) and
+// stability (theorem:stability-bound-all-epsilon, theorem:simplified-bound-v3) from the
+// BMSB constants q holds.
+void ComputeDownstream(const Problem& problem, const QuantitiesOptions& options, Quantities& q) {
+  const bool large_sat = q.assumption3_margin > 0.0;
   // --- Drift -------------------------------------------------------------------
   Phase(options, 6, "drift and estimation constants (λ(ε), β(ε), T_0, τ_0', K, N_1..N_3)");
   if (!q.M_q) return;
@@ -530,6 +527,29 @@ void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& o
   if (options.design_queries) {
     q.epsilon_min_sup_bound = EpsilonMinimisingSupBound(problem.delta, problem.kappa, drift, est);
   }
+}
+
+// Everything from the BMSB constants on, into q holding the plant part (everything
+// above); plant_part: a copy of that (the certified alternative starts from it).
+void ComputeBmsbAndDownstream(const Problem& problem, const QuantitiesOptions& options,
+                              const Quantities* plant_part, Quantities& q) {
+  // --- BMSB constants (assump:bmsb) -------------------------------------------
+  Phase(options, 5,
+        problem.bmsb.certify || options.certified_alternative
+            ? "BMSB constants (assump:bmsb: the certificate search)"
+            : "BMSB constants (assump:bmsb)");
+  // certify = true wins over constants given in the same [bmsb] table
+  // (docs/bmsb-certificate.md, "Wiring into the product").
+  if (problem.bmsb.certify) {
+    AddCertifiedBmsb(problem, q);
+  } else if (problem.bmsb.given()) {
+    AddGivenBmsb(problem, options, plant_part, q);
+  } else {
+    q.bmsb_source = BmsbSource::kAbsent;
+    q.assumptions.push_back(
+        RowStatus("assump:bmsb", false, std::nullopt, "no BMSB constants given"));
+  }
+  ComputeDownstream(problem, options, q);
 }
 
 }  // namespace
