@@ -1,7 +1,7 @@
 #pragma once
 // The one driver of the checks' adversarial searches: the deterministic claims'
-// search over a box parametrisation (checks/matrix_lemma_checks.h, used by
-// checks/deterministic_checks.h), the search over (Abar, Bbar, z) of the drift
+// search over a box parametrisation (checks/adversarial_check.h, used by
+// checks/matrix_lemma_checks.h and checks/deterministic_checks.h), the search over (Abar, Bbar, z) of the drift
 // claims (checks/expectation_checks.cc) and the search for the least-excited
 // direction of the BMSB check (checks/bmsb_checks.cc). Each search is a set of
 // starting points (seeded uniform samples in [-1, 1]^dim, or points the caller

@@ -14,6 +14,7 @@
 #include "checks/registry.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
+#include "lib/require.h"
 #include "lib/sim/closed_loop.h"
 #include "lib/stats.h"
 
@@ -131,16 +132,14 @@ std::pair<Eigen::VectorXd, double> SearchWorstDirection(const Eigen::MatrixXd& Z
 }
 
 void Validate(const BmsbCheckOptions& o) {
-  if (o.histories < 1 || o.max_history_time < 1 || o.search_continuations < 1 ||
-      o.test_continuations < 1 || o.random_directions < 0 || o.local_starts < 0 ||
-      o.local_evaluations < 0) {
-    throw InputError(fmt::format(
-        "RunBmsbCheck: options (histories {}, max_history_time {}, search_continuations {}, "
-        "test_continuations {}, random_directions {}, local_starts {}, local_evaluations {}) "
-        "must be >= 1 (the first four) and >= 0 (the others)",
-        o.histories, o.max_history_time, o.search_continuations, o.test_continuations,
-        o.random_directions, o.local_starts, o.local_evaluations));
-  }
+  constexpr const char* kWho = "RunBmsbCheck";
+  RequireAtLeast(kWho, "histories", o.histories, 1);
+  RequireAtLeast(kWho, "max_history_time", o.max_history_time, 1);
+  RequireAtLeast(kWho, "search_continuations", o.search_continuations, 1);
+  RequireAtLeast(kWho, "test_continuations", o.test_continuations, 1);
+  RequireAtLeast(kWho, "random_directions", o.random_directions, 0);
+  RequireAtLeast(kWho, "local_starts", o.local_starts, 0);
+  RequireAtLeast(kWho, "local_evaluations", o.local_evaluations, 0);
 }
 
 std::string FormatVector(const Eigen::VectorXd& v) {
@@ -152,10 +151,7 @@ std::string FormatVector(const Eigen::VectorXd& v) {
 }  // namespace
 
 BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale) {
-  if (!(size_scale > 0.0) || !std::isfinite(size_scale)) {
-    throw InputError(fmt::format("ScaledBmsbCheckOptions: size_scale is {}, but must be > 0",
-                                 size_scale));
-  }
+  RequireFinitePositive("ScaledBmsbCheckOptions", "size_scale", size_scale);
   BmsbCheckOptions o;
   auto scale = [&](int v) { return std::max(1, static_cast<int>(std::lround(v * size_scale))); };
   o.histories = std::max(4, static_cast<int>(std::lround(o.histories * std::sqrt(size_scale))));
@@ -169,7 +165,7 @@ BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale) {
 CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& options,
                          BmsbCheckDetail* detail) {
   if (ctx.problem == nullptr) {
-    throw InputError("RunBmsbCheck: no plant (assump:bmsb is about a plant's closed loop)");
+    RejectArguments("RunBmsbCheck", "no plant", "assump:bmsb is about a plant's closed loop");
   }
   Validate(options);
   const Problem& problem = *ctx.problem;
@@ -192,21 +188,19 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
     if (!q.bmsb_k || !q.Gamma_sb || !q.bmsb_p) {
       result.applicable = false;
       result.verdict = Verdict::kNotApplicable;
-      result.notes = q.bmsb_source == "absent"
-                         ? "no BMSB constants for this plant (give them in [bmsb] or set certify = true)"
-                         : "the plant is not kappa-step reachable: no BMSB constants computed";
+      result.notes =
+          q.bmsb_source == bounds::BmsbSource::kAbsent
+              ? "no BMSB constants for this plant (give them in [bmsb] or set certify = true)"
+              : "the plant is not kappa-step reachable: no BMSB constants computed";
       return result;
     }
-    constants = {*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, q.bmsb_source};
+    constants = {*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, bounds::ToString(q.bmsb_source)};
   }
   const int n = problem.n(), m = problem.m(), d = n + m, k = constants.k;
-  if (k < 1 || constants.Gamma_sb.rows() != d || constants.Gamma_sb.cols() != d ||
-      !(constants.p > 0.0)) {
-    throw InputError(fmt::format(
-        "RunBmsbCheck: constants (k = {}, Gamma_sb {}x{}, p = {}) must have k >= 1, Gamma_sb "
-        "(n+m) x (n+m) = {} x {}, p > 0 (def:bmsb)",
-        k, constants.Gamma_sb.rows(), constants.Gamma_sb.cols(), constants.p, d, d));
-  }
+  RequireAtLeast("RunBmsbCheck", "k", k, 1, "def:bmsb");
+  RequireShape("RunBmsbCheck", "Gamma_sb", constants.Gamma_sb, d, d, "def:bmsb",
+               " = (n+m) x (n+m)");
+  RequireGreater("RunBmsbCheck", "p", constants.p, 0.0, "def:bmsb");
   const double p_claim = constants.p * factor;
   result.bound = p_claim;
   // Algorithm 1 continued from each history's state (lib/sim/closed_loop.h).
@@ -295,16 +289,12 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   result.interval_lo = w.lower;
   result.interval_hi = w.upper;
   result.slack = p_claim > 0.0 ? result.observed / p_claim : kInf;
-  if (result.p_fail < ctx.alpha) {
-    result.verdict = Verdict::kFail;
+  SetStatisticalVerdict(result, ctx.alpha);  // checks/verdict.h
+  if (result.verdict == Verdict::kFail) {
     result.violating_point = w.zeta;
     result.violating_point_note = fmt::format(
         "zeta (unit, in R^(n+m)) of the worst pair: history trial {} of seed {} at j = {}",
         w.history, history_seed, w.j);
-  } else if (result.p_pass < ctx.alpha) {
-    result.verdict = Verdict::kPass;
-  } else {
-    result.verdict = Verdict::kInconclusive;
   }
   result.notes = fmt::format(
       "(k = {}, p = {:.6g} {}{}); {} histories j in [0, {}], {} search continuations each "
@@ -321,15 +311,9 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
 }
 
 void RegisterBmsbChecks() {
+  // Both need a plant (RunCheck writes the result without one).
   RegisterCheck({kBmsbLabel, "BMSB of Z_t for the closed loop of Algorithm 1 (def:bmsb)",
                  ClaimKind::kProbability, [](const CheckContext& ctx) {
-                   if (ctx.problem == nullptr) {
-                     CheckResult r;
-                     r.applicable = false;
-                     r.verdict = Verdict::kNotApplicable;
-                     r.notes = "no plant given: assump:bmsb is about a plant's closed loop";
-                     return r;
-                   }
                    return RunBmsbCheck(ctx, ScaledBmsbCheckOptions(ctx.size_scale));
                  }});
   RegisterCheck({kBmsbCertificateLabel,
@@ -337,18 +321,13 @@ void RegisterBmsbChecks() {
                  "given by hand (docs/bmsb-certificate.md)",
                  ClaimKind::kProbability, [](const CheckContext& ctx) {
                    const auto not_applicable = [](std::string why) {
-                     return NotApplicableResult(
-                         kBmsbCertificateLabel,
-                         kCertificateTitle,
-                         ClaimKind::kProbability, std::move(why));
+                     return NotApplicableResult(kBmsbCertificateLabel, kCertificateTitle,
+                                                ClaimKind::kProbability, std::move(why));
                    };
-                   if (ctx.problem == nullptr) {
-                     return not_applicable("no plant given: assump:bmsb is about a plant's closed loop");
-                   }
                    const std::shared_ptr<const bounds::Quantities> quantities =
                        ctx.PlantQuantities();
                    const bounds::Quantities& q = *quantities;
-                   if (q.bmsb_source == "certified") {
+                   if (q.bmsb_source == bounds::BmsbSource::kCertified) {
                      return not_applicable(
                          "the plant uses the certificate itself ([bmsb] certify = true): "
                          "assump:bmsb tests it");

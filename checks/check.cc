@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <exception>
 #include <cmath>
+#include <exception>
 #include <string>
 #include <utility>
 
@@ -16,6 +16,7 @@
 #include "lib/errors.h"
 #include "lib/json_output.h"
 #include "lib/parallel.h"
+#include "lib/require.h"
 #include "lib/stats.h"
 
 namespace boundcheck::checks {
@@ -38,14 +39,12 @@ const char* ToString(Verdict verdict) { return kVerdictNames.Name(verdict); }
 
 ClaimKind ClaimKindFromString(std::string_view text) {
   if (const auto kind = kKindNames.Find(text)) return *kind;
-  throw InputError(fmt::format("ClaimKindFromString: kind is '{}', but must be {}", text,
-                               kKindNames.List()));
+  RejectArgument("ClaimKindFromString", "kind", fmt::format("'{}'", text), kKindNames.List());
 }
 
 Verdict VerdictFromString(std::string_view text) {
   if (const auto verdict = kVerdictNames.Find(text)) return *verdict;
-  throw InputError(fmt::format("VerdictFromString: verdict is '{}', but must be {}", text,
-                               kVerdictNames.List()));
+  RejectArgument("VerdictFromString", "verdict", fmt::format("'{}'", text), kVerdictNames.List());
 }
 
 struct QuantitiesOnce {
@@ -95,6 +94,20 @@ std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
   return failing;
 }
 
+std::optional<ClaimEpsilon> EpsilonOf(EpsilonRule rule, const bounds::Quantities& q,
+                                      const Problem& problem) {
+  using Source = ClaimEpsilon::Source;
+  if (q.epsilon) return ClaimEpsilon{*q.epsilon, Source::kTheorem};
+  if (rule == EpsilonRule::kTheorem) return std::nullopt;
+  if (rule == EpsilonRule::kAnyPositive && problem.epsilon) {
+    return ClaimEpsilon{*problem.epsilon, Source::kPlantFile};
+  }
+  if (q.m_q) return ClaimEpsilon{0.5 * *q.m_q, Source::kHalfMq};
+  if (rule == EpsilonRule::kAnyPositive)
+    return ClaimEpsilon{kDefaultClaimEpsilon, Source::kDefault};
+  return std::nullopt;
+}
+
 double CheckContext::PerturbFactor(const std::string& label) const {
   const auto it = perturb.find(label);
   return it == perturb.end() ? 1.0 : it->second;
@@ -102,8 +115,8 @@ double CheckContext::PerturbFactor(const std::string& label) const {
 
 std::pair<std::string, double> ParsePerturbation(std::string_view text) {
   const auto fail = [&]() -> std::pair<std::string, double> {
-    throw InputError(fmt::format(
-        "--perturb: '{}' must be LABEL=FACTOR with FACTOR a number > 0", text));
+    RejectArguments("--perturb",
+                    fmt::format("'{}' must be LABEL=FACTOR with FACTOR a number > 0", text));
   };
   const std::size_t eq = text.rfind('=');
   if (eq == std::string_view::npos || eq == 0 || eq + 1 == text.size()) return fail();
@@ -131,18 +144,19 @@ void RequireSizeScale(const std::string& option, double scale) {
   }
 }
 
-void ValidateContext(const CheckContext& ctx) {
-  if (!(ctx.alpha > 0.0 && ctx.alpha < 0.5)) {
-    throw InputError(fmt::format("CheckContext: alpha is {}, but must be in (0, 0.5)", ctx.alpha));
+void RequireAlpha(const std::string& option, double alpha) {
+  if (!(alpha > 0.0 && alpha < 0.5)) {
+    throw InputError(fmt::format("{} is {}, but must be in (0, 0.5)", option, alpha));
   }
+}
+
+void ValidateContext(const CheckContext& ctx) {
+  RequireAlpha("CheckContext: alpha", ctx.alpha);
   RequireSizeScale("CheckContext: size_scale", ctx.size_scale);
   RequireThreadCount("CheckContext: threads", ctx.threads, /*allow_zero=*/false);
   for (const auto& [label, factor] : ctx.perturb) {
-    if (!(factor > 0.0 && std::isfinite(factor))) {
-      throw InputError(fmt::format(
-          "CheckContext: perturbation factor of '{}' is {}, but must be finite and > 0", label,
-          factor));
-    }
+    RequireFinitePositive("CheckContext", fmt::format("perturbation factor of '{}'", label),
+                          factor);
   }
 }
 
@@ -166,11 +180,8 @@ double Slack(double bound, double observed) {
 
 void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> statistic,
                               double bound, double delta, double alpha, ViolationRule rule) {
-  if (statistic.empty()) {
-    throw InputError(fmt::format("EvaluateProbabilityClaim ({}): the number of trials is 0, "
-                                 "but must be >= 1",
-                                 result.claim));
-  }
+  const std::string who = fmt::format("EvaluateProbabilityClaim ({})", result.claim);
+  RequireAtLeast(who, "the number of trials", static_cast<std::int64_t>(statistic.size()), 1);
   result.kind = ClaimKind::kProbability;
   result.bound = bound;
   result.delta = delta;
@@ -180,11 +191,8 @@ void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> stati
   result.violation_trials.clear();
   for (std::size_t i = 0; i < statistic.size(); ++i) {
     const double s = statistic[i];
-    if (std::isnan(s)) {
-      throw InputError(fmt::format(
-          "EvaluateProbabilityClaim ({}): statistic of trial {} is NaN, but must be a number",
-          result.claim, i));
-    }
+    if (std::isnan(s))
+      RejectArgument(who, fmt::format("statistic of trial {}", i), "NaN", "a number");
     const bool violated = rule == ViolationRule::kAtOrAbove ? s >= bound : s > bound;
     if (violated) {
       ++result.violations;
@@ -202,23 +210,12 @@ void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> stati
   result.observed = stats::EmpiricalQuantileLower(
       std::vector<double>(statistic.begin(), statistic.end()), 1.0 - delta);
   result.slack = Slack(bound, result.observed);
-  if (!result.applicable) {
-    result.verdict = Verdict::kNotApplicable;
-  } else {
-    switch (t.outcome) {
-      case stats::TestOutcome::kPass: result.verdict = Verdict::kPass; break;
-      case stats::TestOutcome::kFail: result.verdict = Verdict::kFail; break;
-      case stats::TestOutcome::kInconclusive: result.verdict = Verdict::kInconclusive; break;
-    }
-  }
+  SetStatisticalVerdict(result, alpha);
 }
 
 void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, double bound,
                               double alpha, const ExpectationOptions& options) {
-  if (!(bound > 0.0) || std::isnan(bound)) {
-    throw InputError(fmt::format("EvaluateExpectationClaim ({}): bound is {}, but must be > 0",
-                                 result.claim, bound));
-  }
+  RequireGreater(fmt::format("EvaluateExpectationClaim ({})", result.claim), "bound", bound, 0.0);
   result.kind = ClaimKind::kExpectation;
   result.bound = bound;
   result.alpha = alpha;
@@ -248,25 +245,63 @@ void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, do
     result.interval_hi = kInf;
     result.p_pass = 1.0;
   }
-  SetExpectationVerdict(result, alpha);
+  SetStatisticalVerdict(result, alpha);
 }
 
-void SetExpectationVerdict(CheckResult& result, double alpha) {
-  if (!result.applicable) {
-    result.verdict = Verdict::kNotApplicable;
-  } else if (result.p_pass <= alpha) {
-    result.verdict = Verdict::kPass;
-  } else if (result.p_fail < alpha) {
-    result.verdict = Verdict::kFail;
-  } else {
-    result.verdict = Verdict::kInconclusive;
+void SetStatisticalVerdict(CheckResult& result, double alpha) {
+  result.verdict = VerdictOf(result.applicable, result.p_fail, result.p_pass, alpha);
+}
+
+void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
+                       double alpha, ViolationRule rule) {
+  if (family.empty()) {
+    RejectArguments(fmt::format("EvaluateTauFamily ({})", result.claim),
+                    "the tau grid is empty, but must have >= 1 point");
   }
+  const double G = static_cast<double>(family.size());
+  std::vector<CheckResult> per_tau(family.size());
+  double min_p_fail = 1.0, max_p_pass = 0.0;
+  std::size_t star = family.size() - 1;
+  double best_slack = kInf;
+  std::vector<std::string> lines;
+  for (std::size_t g = 0; g < family.size(); ++g) {
+    CheckResult& r = per_tau[g];
+    r.claim = result.claim;
+    r.applicable = result.applicable;
+    EvaluateProbabilityClaim(r, family[g].statistic, family[g].bound, delta, alpha / G, rule);
+    min_p_fail = std::min(min_p_fail, r.p_fail);
+    max_p_pass = std::max(max_p_pass, r.p_pass);
+    if (!std::isnan(r.slack) && r.slack < best_slack) {
+      best_slack = r.slack;
+      star = g;
+    }
+    lines.push_back(fmt::format(
+        "  tau = {}: bound {:.6g}, (1-delta)-quantile {:.6g}, k/N = {}/{}, "
+        "slack {:.4g}, p_fail {:.3g}, p_pass {:.3g}",
+        family[g].tau, r.bound, r.observed, r.violations, r.trials, r.slack, r.p_fail, r.p_pass));
+  }
+  const CheckResult& s = per_tau[star];
+  result.kind = ClaimKind::kProbability;
+  result.bound = s.bound;
+  result.observed = s.observed;
+  result.trials = s.trials;
+  result.violations = s.violations;
+  result.violation_trials = s.violation_trials;
+  result.interval_lo = s.interval_lo;
+  result.interval_hi = s.interval_hi;
+  result.slack = s.slack;
+  result.delta = delta;
+  result.alpha = alpha;
+  result.p_fail = std::min(1.0, G * min_p_fail);
+  result.p_pass = max_p_pass;
+  SetStatisticalVerdict(result, alpha);
+  std::string text = fmt::format("reported tau = {}; per tau:", family[star].tau);
+  for (const std::string& l : lines) text += "\n" + l;
+  result.notes += (result.notes.empty() ? "" : "\n") + text;
 }
 
 FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, double alpha) {
-  if (!(alpha > 0.0 && alpha < 1.0)) {
-    throw InputError(fmt::format("ApplyFamilywiseControl: alpha is {}, but must be in (0, 1)", alpha));
-  }
+  RequireOpenProbability("ApplyFamilywiseControl", "alpha", alpha);
   FamilywiseSummary summary;
   summary.alpha = alpha;
   std::vector<std::size_t> members;
@@ -294,20 +329,22 @@ FamilywiseSummary ApplyFamilywiseControl(std::vector<CheckResult>& results, doub
     const Verdict before = r.verdict_unadjusted.value_or(r.verdict);
     r.verdict = before;
     r.verdict_unadjusted.reset();
-    if (before == Verdict::kFail && !(fail_adj[j] <= alpha)) {
+    // Holm rejects iff the per-check rule holds for the adjusted p-value (verdict.h).
+    if (before == Verdict::kFail && !FailDecided(fail_adj[j], alpha)) {
       r.verdict = Verdict::kInconclusive;
       ++summary.downgraded_fail;
-    } else if (before == Verdict::kPass && !(pass_adj[j] <= alpha)) {
+    } else if (before == Verdict::kPass && !PassDecided(pass_adj[j], alpha)) {
       r.verdict = Verdict::kInconclusive;
       ++summary.downgraded_pass;
     }
     if (r.verdict != before) {
       r.verdict_unadjusted = before;
+      const double adjusted = before == Verdict::kFail ? fail_adj[j] : pass_adj[j];
       r.familywise = fmt::format(
           "{} at level {} alone, but not after Holm over {} statistical checks "
-          "(Holm-adjusted p_{} = {:.4g} > {}): INCONCLUSIVE",
+          "(Holm-adjusted p_{} = {:.4g} {} {}): INCONCLUSIVE",
           ToString(before), alpha, members.size(), before == Verdict::kFail ? "fail" : "pass",
-          before == Verdict::kFail ? fail_adj[j] : pass_adj[j], alpha);
+          adjusted, adjusted > alpha ? ">" : ">=", alpha);
     } else {
       r.familywise = fmt::format(
           "Holm over {} statistical checks at family-wise level {}: verdict kept "
@@ -346,9 +383,8 @@ double NumberFromJson(const nlohmann::json& value) {
     if (s == "inf" || s == "+inf") return kInf;
     if (s == "-inf") return -kInf;
   }
-  throw InputError(fmt::format("NumberFromJson: value is {}, but must be a number, null, \"inf\", "
-                               "\"-inf\" or \"nan\"",
-                               value.dump()));
+  RejectArgument("NumberFromJson", "value", value.dump(),
+                 "a number, null, \"inf\", \"-inf\" or \"nan\"");
 }
 
 nlohmann::json ToJson(const CheckResult& r) {
@@ -448,7 +484,7 @@ CheckResult CheckResultFromJson(const nlohmann::json& j) {
     r.numerical_failure = j.value("numerical_failure", false);
     return r;
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("CheckResultFromJson: {}", e.what()));
+    RejectArguments("CheckResultFromJson", e.what());
   }
 }
 

@@ -58,6 +58,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "checks/verdict.h"
 #include "lib/problem.h"
 
 namespace boundcheck::bounds {
@@ -71,13 +72,7 @@ struct QuantitiesOnce;
 std::shared_ptr<QuantitiesOnce> MakeQuantitiesOnce();
 
 enum class ClaimKind { kDeterministic, kProbability, kExpectation };
-enum class Verdict {
-  kPass,
-  kFail,
-  kInconclusive,
-  kNotApplicable,  // an assumption of the claim fails for this problem: the check
-                   // still ran and reports what happened, outside the theorem
-};
+// enum class Verdict and the one verdict rule: checks/verdict.h.
 
 // "deterministic" | "probability" | "expectation".
 const char* ToString(ClaimKind kind);
@@ -112,6 +107,11 @@ struct CheckResult {
   std::optional<Eigen::VectorXd> violating_point;  // deterministic: a counterexample
   std::string violating_point_note;  // how to read violating_point
   bool applicable = true;            // false: an assumption fails (NOT-APPLICABLE)
+  // Why the claim does not apply to this plant beyond the assumptions its spec needs
+  // (e.g. "no admissible epsilon"): set by a check, read by RunCheck (checks/registry.h),
+  // which makes the result NOT-APPLICABLE and writes them into the one note line
+  // "NOT-APPLICABLE: ..." after the failing required assumptions. Not in the JSON.
+  std::vector<std::string> not_applicable_because;
   std::string notes;
   double perturb_factor = 1.0;  // the factor the bound was multiplied by (--perturb)
   // A check of a form as printed in the paper (CheckSpec::printed_form, filled by
@@ -137,7 +137,8 @@ struct CheckResult {
 };
 
 // A NOT-APPLICABLE result in which nothing was evaluated (applicable = false):
-// claim, title, kind and notes as given, every number at its default.
+// claim, title, kind and notes as given (claim and title may be empty inside a
+// registered check: RunCheck fills them), every number at its default.
 CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
                                 std::string notes);
 
@@ -182,6 +183,25 @@ struct CheckContext {
 std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
                                             std::span<const std::string> ids);
 
+// The eps a claim is evaluated at: one rule, and each check declares how far it may fall
+// back (the notes then say which source was used):
+//   kTheorem            the theorem's eps of the plant, bounds::Quantities::epsilon (the
+//                       plant's bound.epsilon, else epsilon_max/2; defined only when
+//                       assump:large-sat-level holds); else none (the theorems);
+//   kTheoremElseHalfMq  that, else m_q/2 (claims for every eps in [0, m_q]:
+//                       prop:stability-random-varying-param, the drift claims);
+//   kAnyPositive        that, else the plant's bound.epsilon, else m_q/2, else 1e-3
+//                       (lemma:bound-time-stable holds for every eps > 0).
+enum class EpsilonRule { kTheorem, kTheoremElseHalfMq, kAnyPositive };
+struct ClaimEpsilon {
+  enum class Source { kTheorem, kPlantFile, kHalfMq, kDefault };
+  double value = 0.0;
+  Source source = Source::kTheorem;
+};
+inline constexpr double kDefaultClaimEpsilon = 1e-3;  // kAnyPositive without m_q
+std::optional<ClaimEpsilon> EpsilonOf(EpsilonRule rule, const bounds::Quantities& q,
+                                      const Problem& problem);
+
 // Parses "LABEL=FACTOR" (one --perturb argument). Throws InputError, e.g.
 //   "--perturb: 'lemma:x=abc' must be LABEL=FACTOR with FACTOR a number > 0".
 std::pair<std::string, double> ParsePerturbation(std::string_view text);
@@ -197,6 +217,10 @@ inline constexpr double kMaxSizeScale = 1000.0;
 // Throws InputError "<option> is <scale>, but must be finite and > 0", or "..., but must
 // be <= 1000 (the documented limit ...)", unless 0 < scale <= kMaxSizeScale.
 void RequireSizeScale(const std::string& option, double scale);
+
+// Throws InputError "<option> is <alpha>, but must be in (0, 0.5)" unless 0 < alpha < 0.5:
+// the one alpha rule of check, certify, sweep and the Python module.
+void RequireAlpha(const std::string& option, double alpha);
 
 // Throws InputError when alpha is outside (0, 0.5), size_scale is not in
 // (0, kMaxSizeScale], threads is not in [1, MaxThreads()] (lib/parallel.h), or a
@@ -240,12 +264,29 @@ void EvaluateExpectationClaim(CheckResult& result, std::span<const double> y, do
 // Slack = bound / observed with the conventions above.
 double Slack(double bound, double observed);
 
-// The verdict of an expectation claim from its one-sided p-values (set
-// result.verdict from result.applicable, p_pass and p_fail): NOT-APPLICABLE when
-// !applicable, else PASS when p_pass <= alpha, else FAIL when p_fail < alpha,
-// else INCONCLUSIVE. Used by EvaluateExpectationClaim and by the drift claims,
-// which combine several expectations into one result.
-void SetExpectationVerdict(CheckResult& result, double alpha);
+// result.verdict = VerdictOf(result.applicable, p_fail, p_pass, alpha) (checks/verdict.h),
+// for a statistical result whose p-values are filled.
+void SetStatisticalVerdict(CheckResult& result, double alpha);
+
+// ---------------------------------------------------------------------------
+// A family of per-tau probability claims in one result
+// ---------------------------------------------------------------------------
+// The theorems hold for each fixed tau (ERRATA F14); a check of one is G claims
+// "P(S_tau violates bound_tau) <= delta" on a grid of block times tau >= 1, in ONE
+// result: per tau an exact binomial test at level alpha/G (Bonferroni) for the FAIL
+// direction, so p_fail = min(1, G min_tau p_fail(tau)); PASS needs every tau to pass (an
+// intersection-union test, valid without correction): p_pass = max_tau p_pass(tau).
+struct TauClaim {
+  std::int64_t tau = 0;
+  std::vector<double> statistic;  // one value per trial (trial index = position)
+  double bound = 0.0;             // already perturbed
+};
+// Fills `result` (kind, bound, observed, trials, violations, violation_trials, interval,
+// slack, delta, alpha, p_fail, p_pass, verdict) from the family: the numbers are those
+// of the tau with the smallest slack, and one notes line per tau is appended. Honours
+// result.applicable. Throws InputError for an empty family.
+void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
+                       double alpha, ViolationRule rule);
 
 // ---------------------------------------------------------------------------
 // Family-wise control across one run
@@ -258,6 +299,8 @@ void SetExpectationVerdict(CheckResult& result, double alpha);
 //     a false FAIL being one whose claim holds.
 //   PASS family: on the p_pass; a PASS stays PASS iff Holm rejects it, and
 //     otherwise becomes INCONCLUSIVE. Controls P(any false PASS) <= alpha.
+// "Holm rejects" is the per-check rule of checks/verdict.h on the adjusted p-value
+// (PassDecided / FailDecided), so a tie is judged the same way in both places.
 // Holm is valid under any dependence between checks, and its adjusted
 // p-values are >= the raw ones, so it only ever downgrades a verdict to
 // INCONCLUSIVE. A missing (NaN) p-value counts as 1. Deterministic and

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <random>
 #include <utility>
 
 #include <fmt/format.h>
@@ -32,10 +31,6 @@ constexpr double kResolvableMargin = 10.0 * kBoundTimeRelativeTolerance;
 // to this relative width, in at most this many halvings.
 constexpr int kCrossingBisections = 40;
 constexpr double kCrossingRelativeWidth = 1e-6;
-
-Eigen::VectorXd Vec(const Eigen::MatrixXd& M) {
-  return Eigen::Map<const Eigen::VectorXd>(M.data(), M.size());
-}
 
 // A random plant with ||A|| = norm_A (generic, hence reachable in kappa = ceil(n/m)
 // steps and nonsingular with probability one; resampled until both hold).
@@ -94,21 +89,15 @@ PlantStatus ControlErrorPlantStatus(const Problem& p) {
   return s;
 }
 
+// The result r of a control-error search outside the lemma for the plant (RunCheck makes
+// it NOT-APPLICABLE and writes the note): why, and what the search found there.
 CheckResult MarkNotApplicable(CheckResult r, const std::string& why) {
-  const bool violated = r.verdict == Verdict::kFail;
-  r.applicable = false;
-  r.verdict = Verdict::kNotApplicable;
-  r.notes =
-      fmt::format("NOT-APPLICABLE: {}. Outside the claim the search found {}.\n{}", why,
-                  violated ? fmt::format("{} violating points (not counterexamples)", r.violations)
-                           : std::string("no violating point"),
-                  r.notes);
+  r.not_applicable_because.push_back(
+      fmt::format("{}. Outside the claim the search found {}.", why,
+                  r.verdict == Verdict::kFail
+                      ? fmt::format("{} violating points (not counterexamples)", r.violations)
+                      : std::string("no violating point")));
   return r;
-}
-
-CheckResult EmptyNotApplicable(const char* label, const char* title, const std::string& why) {
-  return NotApplicableResult(label, title, ClaimKind::kDeterministic,
-                             fmt::format("NOT-APPLICABLE: {}; nothing was evaluated", why));
 }
 
 }  // namespace
@@ -121,17 +110,14 @@ AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd
                                          const Eigen::MatrixXd& B, int kappa, double D, double eps,
                                          double rhs, bool on_sphere) {
   RequireFiniteNonnegative("ControlErrorInstance", "eps", eps);
-  if (!(D > 0.0 && std::isfinite(D))) {
-    throw InputError(fmt::format(
-        "ControlErrorInstance: D is {}, but must be finite and > 0 (lemma:control-error)", D));
-  }
+  RequireFinitePositive("ControlErrorInstance", "D", D, "lemma:control-error");
   const int n = static_cast<int>(A.rows()), m = static_cast<int>(B.cols());
   const Eigen::MatrixXd g = DeadbeatGain(A, B, kappa);
   if (!(g.rows() >= g.cols() && NumericalRank(g) == n)) {
-    throw InputError(fmt::format(
-        "ControlErrorInstance: g(A, B) ({}x{}) does not have full column rank, but must "
-        "(sigma_min(g) > 0, ERRATA F5)",
-        g.rows(), g.cols()));
+    RejectArguments("ControlErrorInstance",
+                    fmt::format("g(A, B) ({}) does not have full column rank, but must",
+                                ShapeText(g.rows(), g.cols())),
+                    "sigma_min(g) > 0, ERRATA F5");
   }
   const int na = n * n + (on_sphere ? 0 : 1), nb = n * m + (on_sphere ? 0 : 1);
   const double log_range = std::log(kSaturationRadiusRange);
@@ -168,7 +154,7 @@ AdversarialInstance ControlErrorInstance(std::string name, const Eigen::MatrixXd
   inst.point = [=](const Eigen::VectorXd& z) {
     const auto [Abar, Bbar, x] = decode(z);
     Eigen::VectorXd p(Abar.size() + Bbar.size() + x.size());
-    p << Vec(Abar), Vec(Bbar), x;
+    p << Vectorize(Abar), Vectorize(Bbar), x;
     return p;
   };
   inst.point_note =
@@ -189,7 +175,9 @@ AdversarialInstance MatrixPowerInstance(std::string name, const Eigen::MatrixXd&
     const Eigen::MatrixXd M2 = PointInSpectralBall(M1, delta, z);
     return LemmaSides{SpectralNorm(MatrixPower(M2, i) - P1), rhs};
   };
-  inst.point = [=](const Eigen::VectorXd& z) { return Vec(PointInSpectralBall(M1, delta, z)); };
+  inst.point = [=](const Eigen::VectorXd& z) {
+    return Vectorize(PointInSpectralBall(M1, delta, z));
+  };
   inst.point_note = fmt::format("vec(M2), column-major, {}x{}", M1.rows(), M1.cols());
   return inst;
 }
@@ -369,7 +357,7 @@ CheckResult RunPlantAndReference(const CheckContext& ctx, const char* label, con
   }
   out.trials += ref.trials;
   out.violations += ref.violations;
-  out.verdict = out.violations > 0 ? Verdict::kFail : Verdict::kPass;
+  out.verdict = DeterministicVerdictOf(out.violations);
   out.notes += fmt::format(
       "\nreference instances (plant-free; evidence about the lemma itself; the headline above is "
       "the plant's unless only these violate): worst LHS/RHS {:.6g} (slack {:.6g}), {} points, {} "
@@ -472,37 +460,42 @@ std::string FormatCount(const bounds::ExactCount& c) {
 
 CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const char* title,
                                bounds::ErrataForm form) {
-  if (ctx.problem == nullptr) return EmptyNotApplicable(label, title, "needs a plant");
+  BOUNDCHECK_ASSERT(ctx.problem != nullptr, "lemma:bound-time-stable needs a plant (needs_plant)");
   const Problem& problem = *ctx.problem;
   const std::shared_ptr<const bounds::Quantities> quantities = ctx.PlantQuantities();
   const bounds::Quantities& q = *quantities;
-  // Assumptions of the lemma: disturbance, reachable, exciting-noise, bmsb (its spec).
-  const std::vector<std::string> failed = FailingRequiredAssumptions(ctx, label);
+  // The assumptions of the lemma (disturbance, reachable, exciting-noise, bmsb) are its
+  // spec's (RunCheck); without a sub-Gaussian proxy or BMSB constants nothing is defined.
   if (!q.subgaussian_proxy || !q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
-    return EmptyNotApplicable(label, title,
-                              !q.subgaussian_proxy
-                                  ? "W has no sub-Gaussian proxy (assump:disturbance)"
-                                  : "no BMSB constants (assump:bmsb)");
+    CheckResult none =
+        NotApplicableResult(label, title, ClaimKind::kDeterministic, "nothing was evaluated");
+    none.not_applicable_because = {!q.subgaussian_proxy
+                                       ? "W has no sub-Gaussian proxy (assump:disturbance)"
+                                       : "no BMSB constants (assump:bmsb)"};
+    return none;
   }
-  // eps: the theorem's eps of the plant; the lemma holds for every eps > 0, so
-  // without one (Assumption 3 fails) m_q/2 is used, else 1e-3.
-  double eps = 0.0;
+  // eps: the lemma holds for every eps > 0 (EpsilonRule::kAnyPositive, checks/check.h).
+  const ClaimEpsilon claim_eps = *EpsilonOf(EpsilonRule::kAnyPositive, q, problem);
+  const double eps = claim_eps.value;
   std::string eps_note;
-  if (q.epsilon) {
-    eps = *q.epsilon;
-    eps_note = fmt::format("eps = {:.6g} (the plant's, theorem:stability-bound-all-epsilon)", eps);
-  } else if (problem.epsilon) {
-    eps = *problem.epsilon;
-    eps_note = fmt::format("eps = {:.6g} (bound.epsilon of the plant file)", eps);
-  } else if (q.m_q) {
-    eps = 0.5 * *q.m_q;
-    eps_note = fmt::format(
-        "eps = m_q/2 = {:.6g} (the plant has no theorem eps: assump:large-sat-level fails; the "
-        "lemma holds for every eps > 0)",
-        eps);
-  } else {
-    eps = 1e-3;
-    eps_note = "eps = 1e-3 (m_q undefined; the lemma holds for every eps > 0)";
+  switch (claim_eps.source) {
+    case ClaimEpsilon::Source::kTheorem:
+      eps_note =
+          fmt::format("eps = {:.6g} (the plant's, theorem:stability-bound-all-epsilon)", eps);
+      break;
+    case ClaimEpsilon::Source::kPlantFile:
+      eps_note = fmt::format("eps = {:.6g} (bound.epsilon of the plant file)", eps);
+      break;
+    case ClaimEpsilon::Source::kHalfMq:
+      eps_note = fmt::format(
+          "eps = m_q/2 = {:.6g} (the plant has no theorem eps: assump:large-sat-level fails; the "
+          "lemma holds for every eps > 0)",
+          eps);
+      break;
+    case ClaimEpsilon::Source::kDefault:
+      eps_note =
+          "eps = 1e-3 (m_q undefined; the lemma holds for every eps > 0)";  // kDefaultClaimEpsilon
+      break;
   }
 
   // norm_x0 is swept below.
@@ -641,8 +634,7 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
         fmt::format("[ln(1/delta); |x0|] with eps = {:.17g}: tau_0' = {} > bound {:.17g}", eps,
                     FormatCount(worst_violating->tau), factor * worst_violating->rhs);
   }
-  r.verdict =
-      r.violations > 0 ? Verdict::kFail : (undecided > 0 ? Verdict::kInconclusive : Verdict::kPass);
+  r.verdict = DeterministicVerdictOf(r.violations, undecided);
   std::string notes = fmt::format(
       "sweep: {} values of ln(1/delta) in [{:.3g}, {:.3g}] x {} values of |x0|; {}; form: {}; "
       "violation iff tau_0' > bound (1 + {:g}); tau_0' exact below 2^64, a double above",
@@ -671,14 +663,6 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
         "delta; the corrected constants (lemma:bound-time-stable) hold";
   }
   r.notes = notes;
-  if (!failed.empty()) {
-    std::string ids;
-    for (const std::string& id : failed) ids += (ids.empty() ? "" : "; ") + id;
-    r.applicable = false;
-    r.verdict = Verdict::kNotApplicable;
-    r.notes = fmt::format("NOT-APPLICABLE: {} fails; {} violations found outside the lemma\n{}",
-                          ids, r.violations, r.notes);
-  }
   return r;
 }
 
@@ -697,22 +681,24 @@ CheckResult CheckBoundTimeStablePrintedLemma(const CheckContext& ctx) {
 }
 
 void RegisterDeterministicChecks() {
+  // Checked without a plant too (seeded random plants and matrices).
   RegisterCheck({kControlErrorSimplifiedLabel,
                  "Uniform bound M_q D eps on the certainty-equivalent control error",
-                 ClaimKind::kDeterministic, CheckControlErrorSimplified});
+                 ClaimKind::kDeterministic, CheckControlErrorSimplified, /*needs_plant=*/false});
   RegisterCheck({kControlErrorLabel, "Bound q_2(eps, r) on the certainty-equivalent control error",
-                 ClaimKind::kDeterministic, CheckControlError});
+                 ClaimKind::kDeterministic, CheckControlError, /*needs_plant=*/false});
   RegisterCheck({kMatrixPowerLabel, "Perturbation bound q_10 for a matrix power",
-                 ClaimKind::kDeterministic, CheckMatrixPowerLemma});
+                 ClaimKind::kDeterministic, CheckMatrixPowerLemma, /*needs_plant=*/false});
   RegisterCheck({kMatrixPowerProductLabel, "Perturbation bound q_9 for M^i N",
-                 ClaimKind::kDeterministic, CheckMatrixPowerProductLemma});
+                 ClaimKind::kDeterministic, CheckMatrixPowerProductLemma, /*needs_plant=*/false});
+  // The time bound needs a plant and the assumptions of lemma:bound-time-stable.
   RegisterCheck({kBoundTimeStableLabel,
                  "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (corrected constants)",
-                 ClaimKind::kDeterministic, CheckBoundTimeStableLemma, EstimationAssumptions()});
+                 ClaimKind::kDeterministic, CheckBoundTimeStableLemma});
   CheckSpec printed{kBoundTimeStablePrintedLabel,
                     "tau_0'(eps, delta) <= L_2 + L_1 ln(1/delta) (constants as printed)",
-                    ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma,
-                    EstimationAssumptions()};
+                    ClaimKind::kDeterministic, CheckBoundTimeStablePrintedLemma};
+  printed.assumptions_of = kBoundTimeStableLabel;
   printed.printed_form = true;  // a FAIL is ERRATA E5 confirmed, a finding about the paper
   RegisterCheck(std::move(printed));
 }

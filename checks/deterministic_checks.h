@@ -14,7 +14,7 @@
 //                                    small enough delta; a FAIL here is a finding about the
 //                                    paper, not a bug of boundcheck)
 //
-// The first four are adversarial searches (checks/matrix_lemma_checks.h:
+// The first four are adversarial searches (checks/adversarial_check.h:
 // seeded uniform sampling of a box parametrisation, then NLopt Subplex from
 // the best samples; RunAdversarialCheck). The time bound has a single
 // free variable per x0, delta, so it is a sweep over a fixed grid of
@@ -36,7 +36,7 @@
 
 #include "checks/check.h"
 #include "checks/claim_labels.h"
-#include "checks/matrix_lemma_checks.h"
+#include "checks/adversarial_check.h"
 
 namespace boundcheck::checks {
 

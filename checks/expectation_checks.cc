@@ -1,13 +1,12 @@
 #include "checks/expectation_checks.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <random>
 #include <utility>
-
-#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -17,7 +16,6 @@
 #include "bounds/reachability.h"
 #include "bounds/stability.h"
 #include "checks/adversarial_search.h"
-#include "checks/matrix_lemma_checks.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
@@ -27,6 +25,7 @@
 #include "lib/memory_limit.h"
 #include "lib/numerics.h"
 #include "lib/parallel.h"
+#include "lib/require.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
 
@@ -111,10 +110,10 @@ void RequireSampleMemory(const char* label, std::int64_t samples, int columns, i
   const double physical = PhysicalMemoryBytes();
   const double bytes = 8.0 * static_cast<double>(samples) * columns * copies;
   if (bytes <= MemoryLimitBytes()) return;
-  throw InputError(fmt::format(
-      "{}: --scale is {}, but must be smaller on this machine: its {} samples x {} values "
-      "need {:.3g} bytes, more than half of this machine's memory ({:.3g} bytes)",
-      label, size_scale, samples, columns, bytes, physical));
+  RejectValue(label, "--scale", size_scale,
+              fmt::format("smaller on this machine: its {} samples x {} values need {:.3g} "
+                          "bytes, more than half of this machine's memory ({:.3g} bytes)",
+                          samples, columns, bytes, physical));
 }
 
 // One claim "E[Y] <= bound" inside a check.
@@ -179,7 +178,7 @@ void CombinePieces(CheckResult& r, const std::vector<Piece>& pieces, double alph
     r.interval_hi = worst->hi;
   }
   r.slack = Slack(r.bound, r.observed);
-  SetExpectationVerdict(r, alpha);
+  SetStatisticalVerdict(r, alpha);
 }
 
 std::string PieceLine(const Piece& p) {
@@ -190,11 +189,6 @@ std::string PieceLine(const Piece& p) {
       p.log_variance_bound, p.n);
 }
 
-CheckResult NothingToSimulate(const char* label, const char* title, const std::string& why) {
-  return NotApplicableResult(label, title, ClaimKind::kExpectation,
-                             fmt::format("NOT-APPLICABLE: {}; nothing was simulated", why));
-}
-
 std::string Describe(const Eigen::VectorXd& v) {
   std::string s = "[";
   for (Eigen::Index i = 0; i < v.size(); ++i) s += fmt::format("{}{:.6g}", i ? ", " : "", v(i));
@@ -202,23 +196,21 @@ std::string Describe(const Eigen::VectorXd& v) {
 }
 
 // The start of the two drift checks: the drift model of the plant and the result
-// with its claim, title, factor and applicability; false (and r the finished
-// NOT-APPLICABLE result) without a plant or where the model is undefined.
+// with its claim, title and factor; false (and r the finished result, NOT-APPLICABLE for
+// model.reason) where the model is undefined. Applicability otherwise is the
+// framework's (the spec's assumptions, checks/registry.h).
 bool BeginDriftCheck(const CheckContext& ctx, const char* label, const char* title,
                      CheckResult& r, DriftModel& model) {
-  if (ctx.problem == nullptr) {
-    r = NothingToSimulate(label, title, "needs a plant");
-    return false;
-  }
+  BOUNDCHECK_ASSERT(ctx.problem != nullptr, "a drift claim needs a plant (needs_plant)");
   model = BuildDriftModel(*ctx.problem, *ctx.PlantQuantities());
   if (!model.defined) {
-    r = NothingToSimulate(label, title, model.reason);
+    r = NotApplicableResult(label, title, ClaimKind::kExpectation, "nothing was simulated");
+    r.not_applicable_because = {model.reason};
     return false;
   }
   r.claim = label;
   r.title = title;
   r.perturb_factor = ctx.PerturbFactor(label);
-  r.applicable = model.applicable;
   return true;
 }
 
@@ -227,11 +219,6 @@ bool BeginDriftCheck(const CheckContext& ctx, const char* label, const char* tit
 // ---------------------------------------------------------------------------
 // The model
 // ---------------------------------------------------------------------------
-
-// The assumptions of lemma:stability-deterministic-param the checks need: W sub-Gaussian
-// and ||A|| <= 1 (not assump:large-sat-level: lambda(eps) > 1 is allowed).
-const std::vector<std::string> kDriftAssumptions = {"assump:disturbance",
-                                                    "assump:reachable/norm"};
 
 DriftModel BuildDriftModel(const Problem& problem) {
   return BuildDriftModel(problem, bounds::ComputeQuantities(problem));
@@ -249,7 +236,6 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   m.g = r.g;
   m.A_kappa = r.A_kappa;
   m.sigma_min_g = r.sigma_min_g;
-  const std::vector<std::string> failed = FailingAssumptions(q, kDriftAssumptions);
   const bool norm_ok = bounds::NormAtMostOne(r.norm_A);
   const bool reachable = r.reachable && problem.kappa <= problem.n();
   if (!reachable) {
@@ -291,21 +277,18 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
       m.log_E_exp_2W = kInf;
       break;
   }
-  if (!v_known || !w_known) {
-    throw InputError(fmt::format("BuildDriftModel: the {} law is '{}', which has no moments here",
-                                 w_known ? "excitation" : "disturbance",
-                                 w_known ? ToString(problem.v_law) : ToString(problem.w_law)));
-  }
-  // eps: the theorem's eps when the plant has one, else m_q/2; and m_q itself.
+  // Each switch above covers every law (-Werror=switch): a law without a case is a bug.
+  BOUNDCHECK_ASSERT(v_known && w_known, "BuildDriftModel: a noise law without its moments");
+  // eps: the theorem's eps when the plant has one, else m_q/2
+  // (EpsilonRule::kTheoremElseHalfMq, checks/check.h); and m_q itself.
   const double margin = std::isfinite(m.drift.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
-  if (margin > 0.0) {
-    const double eps_max = bounds::EpsilonMax(m.drift);
-    const double eps = problem.epsilon.value_or(0.5 * eps_max);
-    m.epsilons.push_back(std::min(eps, m_q));
+  const ClaimEpsilon eps = *EpsilonOf(EpsilonRule::kTheoremElseHalfMq, q, problem);
+  if (eps.source == ClaimEpsilon::Source::kTheorem) {
+    m.epsilons.push_back(std::min(eps.value, m_q));
     m.eps_note = fmt::format("eps = {:.6g} (the plant's theorem eps) and m_q = {:.6g}",
                              m.epsilons[0], m_q);
   } else {
-    m.epsilons.push_back(0.5 * m_q);
+    m.epsilons.push_back(eps.value);
     m.eps_note = fmt::format(
         "eps = m_q/2 = {:.6g} and m_q = {:.6g} (assump:large-sat-level fails, margin {:.4g}: "
         "not needed by these claims, but lambda(eps) > 1)",
@@ -314,8 +297,6 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   if (m.epsilons[0] < m_q) m.epsilons.push_back(m_q);
   m.defined = true;
   m.variance_bounds = norm_ok && w_moments;
-  m.applicable = failed.empty();
-  for (const std::string& f : failed) m.reason += (m.reason.empty() ? "" : "; ") + f + " fails";
   return m;
 }
 
@@ -514,7 +495,6 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
       G, N, model.eps_note, finite_noise ? bounds::Lambda(model.drift, model.epsilons[0]) : kInf,
       finite_noise ? bounds::Beta(model.drift, model.epsilons[0]) : kInf, G);
   if (factor != 1.0) notes += fmt::format("; bounds multiplied by {:g} (--perturb)", factor);
-  if (!model.applicable) notes = fmt::format("NOT-APPLICABLE: {}\n{}", model.reason, notes);
   for (const std::string& line : lines) notes += "\n" + line;
   r.notes = notes;
   return r;
@@ -579,25 +559,27 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   if (!model.variance_bounds)
     notes +=
         "; no multi-step variance bound (||A|| > 1 or non-Gaussian W): cannot PASS beyond tau = 1";
-  if (!model.applicable) notes = fmt::format("NOT-APPLICABLE: {}\n{}", model.reason, notes);
   for (const std::string& line : lines) notes += "\n" + line;
   r.notes = notes;
   return r;
 }
 
 void RegisterExpectationChecks() {
-  // Both split their Monte Carlo trials over shards and ranks (checks/trial_split.h).
-  CheckSpec drift{kDriftConditionsLabel,
-                  "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K",
-                  ClaimKind::kExpectation, CheckDriftConditions, kDriftAssumptions};
-  drift.splits_trials = true;
-  RegisterCheck(std::move(drift));
-  CheckSpec multi{kMultiStepDriftLabel,
-                  "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen "
-                  "estimate)",
-                  ClaimKind::kExpectation, CheckMultiStepDriftBound, kDriftAssumptions};
-  multi.splits_trials = true;
-  RegisterCheck(std::move(multi));
+  // Both need a plant and the assumptions the table names for their labels (W
+  // sub-Gaussian, ||A|| <= 1; bounds/assumptions.h), and split their Monte Carlo
+  // trials over shards and ranks (checks/trial_split.h).
+  const auto add = [](const char* label, const char* title,
+                      CheckResult (*run)(const CheckContext&)) {
+    CheckSpec spec{label, title, ClaimKind::kExpectation, run};
+    spec.splits_trials = true;
+    RegisterCheck(std::move(spec));
+  };
+  add(kDriftConditionsLabel,
+      "Drift conditions E[e^{|Z_1|} | z] <= lambda e^{|z|} off K, <= beta on K",
+      CheckDriftConditions);
+  add(kMultiStepDriftLabel,
+      "E[e^{|Z_tau|} | z] <= lambda^tau e^{|z|} + beta sum_k lambda^{tau-1-k} (frozen estimate)",
+      CheckMultiStepDriftBound);
 }
 
 }  // namespace boundcheck::checks

@@ -85,12 +85,12 @@ struct DriftModel {
   std::vector<double> epsilons;  // the eps values checked (see the top of this file)
   std::string eps_note;
   bool defined = false;          // false: nothing can be simulated (see `reason`)
-  bool applicable = false;       // the lemma's assumptions hold for the plant
   bool variance_bounds = false;  // multi-step variance bound available (||A|| <= 1, rank n)
-  std::string reason;            // why !defined or !applicable
+  std::string reason;            // why !defined
 };
-// Never throws for a plant that fails an assumption (that is recorded);
-// InputError for invalid input as bounds/ throws it.
+// Never throws for a plant that fails an assumption (the checks' applicability is the
+// framework's: CheckSpec, checks/registry.h); InputError for invalid input as bounds/
+// throws it.
 DriftModel BuildDriftModel(const Problem& problem);  // computes the quantities
 DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q);
 

@@ -13,7 +13,6 @@
 #include "bounds/estim_bound_fixed_t.h"
 #include "bounds/quantities.h"
 #include "bounds/stability.h"
-#include "checks/matrix_lemma_checks.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
@@ -35,15 +34,15 @@ struct Common {
   std::uint64_t seed = 0;
   std::vector<std::string> notes;
   // The plant's quantities (computed once per run, ctx.PlantQuantities), the
-  // inputs of the bounds built from them, and the required assumptions that fail.
+  // inputs of the bounds built from them, and the claim's own reasons not to apply
+  // (CheckResult::not_applicable_because; RunCheck adds the failing required assumptions).
   std::shared_ptr<const bounds::Quantities> quantities;
   PlantInputs in;
   std::vector<std::string> failing;
 };
 
-// The start of every check: claim, title, kind, factor, seed; nullopt (and a
-// finished NOT-APPLICABLE result in `c`) without a plant.
-bool Begin(const CheckContext& ctx, const char* label, const char* title, Common& c) {
+// The start of every check: claim, title, kind, factor, seed, the plant's quantities.
+void Begin(const CheckContext& ctx, const char* label, const char* title, Common& c) {
   c.result.claim = label;
   c.result.title = title;
   c.result.kind = ClaimKind::kProbability;
@@ -52,21 +51,17 @@ bool Begin(const CheckContext& ctx, const char* label, const char* title, Common
   c.result.perturb_factor = c.factor;
   c.seed = StreamSeed(ctx.seed, label, 0);
   c.problem = ctx.problem;
-  if (c.problem == nullptr) {
-    c.result.applicable = false;
-    c.result.verdict = Verdict::kNotApplicable;
-    c.result.notes = "no plant given (ctx.problem is null): this claim is about a plant";
-    return false;
-  }
+  BOUNDCHECK_ASSERT(c.problem != nullptr, "a probability claim needs a plant (needs_plant)");
   c.quantities = ctx.PlantQuantities();
   c.in = PlantInputsOf(*c.problem, *c.quantities);
-  c.failing = FailingRequiredAssumptions(ctx, label);
-  return true;
 }
 
 // No wall time in the notes: a check's result is a function of its inputs only
 // (reports made with --deterministic must not change between runs).
-void Finish(Common& c) { c.result.notes = Join(c.notes, "\n"); }
+void Finish(Common& c) {
+  c.result.notes = Join(c.notes, "\n");
+  c.result.not_applicable_because = c.failing;
+}
 
 // The frame of every check of this file: Begin, then body(c, plant, its
 // quantities, its inputs) when there is a plant, then Finish. The body fills
@@ -75,17 +70,10 @@ template <typename Body>
 CheckResult RunProbabilityClaim(const CheckContext& ctx, const char* label, const char* title,
                                 Body body) {
   Common c;
-  if (!Begin(ctx, label, title, c)) return c.result;
+  Begin(ctx, label, title, c);
   body(c, *c.problem, *c.quantities, c.in);
   Finish(c);
   return c.result;
-}
-
-// The note that lists the required assumptions that fail, when some do.
-void NoteFailing(Common& c, std::string_view suffix = {}) {
-  if (!c.failing.empty()) {
-    c.notes.push_back(fmt::format("NOT-APPLICABLE: {}{}", Join(c.failing, "; "), suffix));
-  }
 }
 
 // The command that replays a violating trial of this plant as it ran: the plant
@@ -161,88 +149,8 @@ std::int64_t ScaledTrials(std::int64_t base, double size_scale) {
                                 std::llround(static_cast<double>(base) * size_scale));
 }
 
-PlantInputs PlantInputsOf(const Problem& problem) {
-  return PlantInputsOf(problem, bounds::ComputeQuantities(problem));
-}
-
 PlantInputs PlantInputsOf(const CheckContext& ctx) {
   return PlantInputsOf(*ctx.problem, *ctx.PlantQuantities());
-}
-
-PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q) {
-  PlantInputs out;
-  if (!q.bmsb_p || !q.Gamma_sb || !q.bmsb_k) {
-    out.estimation_reason = "no BMSB constants (assump:bmsb): e, T_0 and p are undefined";
-  } else if (!q.subgaussian_proxy) {
-    out.estimation_reason = "W has no sub-Gaussian variance proxy (assump:disturbance, ERRATA E4)";
-  } else {
-    out.estimation_ok = true;
-    out.estim = *bounds::EstimationInputsOf(problem, q);
-  }
-  if (const std::optional<bounds::DriftInputs> drift = bounds::DriftInputsOf(problem, q)) {
-    out.drift_ok = true;
-    out.drift = *drift;
-  } else {
-    out.drift_reason = "m_q, M_q undefined (lemma:control-error-simplified; ERRATA F5)";
-  }
-  return out;
-}
-
-void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
-                       double alpha, ViolationRule rule) {
-  if (family.empty()) {
-    throw InputError(fmt::format("EvaluateTauFamily ({}): the tau grid is empty, but must have "
-                                 ">= 1 point",
-                                 result.claim));
-  }
-  const double G = static_cast<double>(family.size());
-  std::vector<CheckResult> per_tau(family.size());
-  double min_p_fail = 1.0, max_p_pass = 0.0;
-  std::size_t star = family.size() - 1;
-  double best_slack = kInf;
-  std::vector<std::string> lines;
-  for (std::size_t g = 0; g < family.size(); ++g) {
-    CheckResult& r = per_tau[g];
-    r.claim = result.claim;
-    r.applicable = result.applicable;
-    EvaluateProbabilityClaim(r, family[g].statistic, family[g].bound, delta, alpha / G, rule);
-    min_p_fail = std::min(min_p_fail, r.p_fail);
-    max_p_pass = std::max(max_p_pass, r.p_pass);
-    if (!std::isnan(r.slack) && r.slack < best_slack) {
-      best_slack = r.slack;
-      star = g;
-    }
-    lines.push_back(fmt::format("  tau = {}: bound {:.6g}, (1-delta)-quantile {:.6g}, k/N = {}/{}, "
-                                "slack {:.4g}, p_fail {:.3g}, p_pass {:.3g}",
-                                family[g].tau, r.bound, r.observed, r.violations, r.trials,
-                                r.slack, r.p_fail, r.p_pass));
-  }
-  const CheckResult& s = per_tau[star];
-  result.kind = ClaimKind::kProbability;
-  result.bound = s.bound;
-  result.observed = s.observed;
-  result.trials = s.trials;
-  result.violations = s.violations;
-  result.violation_trials = s.violation_trials;
-  result.interval_lo = s.interval_lo;
-  result.interval_hi = s.interval_hi;
-  result.slack = s.slack;
-  result.delta = delta;
-  result.alpha = alpha;
-  result.p_fail = std::min(1.0, G * min_p_fail);
-  result.p_pass = max_p_pass;
-  if (!result.applicable) {
-    result.verdict = Verdict::kNotApplicable;
-  } else if (result.p_fail < alpha) {
-    result.verdict = Verdict::kFail;
-  } else if (result.p_pass <= alpha) {
-    result.verdict = Verdict::kPass;
-  } else {
-    result.verdict = Verdict::kInconclusive;
-  }
-  std::string text = fmt::format("reported tau = {}; per tau:", family[star].tau);
-  for (const std::string& l : lines) text += "\n" + l;
-  result.notes += (result.notes.empty() ? "" : "\n") + text;
 }
 
 // ---------------------------------------------------------------------------
@@ -277,7 +185,6 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
         } else {
           c.failing.push_back(in.estimation_reason);
         }
-        c.result.applicable = c.failing.empty();
         const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
         sim::Options o = BaseOptions(ctx, c.seed, trials, T);
         o.times = {T};
@@ -294,7 +201,6 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
                         "sub-Gaussian proxy, where the proof writes lambda_min(Sigma_W)); "
                         "claimed failure probability 3 delta' = {:.6g}",
                         T, c.factor > 0 ? bound / c.factor : kNaN, c.factor, 3.0 * delta_prime));
-        NoteFailing(c);
         c.notes.push_back(ReplayCommand(problem, c.seed, T, trials));
       });
 }
@@ -312,12 +218,9 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
         c.result.bound = c.factor;
         if (!in.estimation_ok) {
           c.failing.push_back(in.estimation_reason);
-          c.result.applicable = false;
-          c.result.verdict = Verdict::kNotApplicable;
-          NoteFailing(c, "; nothing simulated");
+          c.notes.push_back("nothing simulated");
           return;
         }
-        c.result.applicable = c.failing.empty();
         const bounds::ExactCount t0c =
             bounds::T0Count(bounds::FailureProbability::FromDelta(delta), in.estim);
         const double T0d = t0c.approx;
@@ -327,12 +230,11 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
             c.factor, delta, T0d,
             t0c.fits_uint64 && T0d < 9e15 ? bounds::E(T0d, delta, in.estim) : kNaN));
         if (!t0c.fits_uint64 || T0d > static_cast<double>(kAllTimeMaxHorizon)) {
-          c.result.verdict = c.result.applicable ? Verdict::kInconclusive : Verdict::kNotApplicable;
+          c.result.verdict = Verdict::kInconclusive;
           c.notes.push_back(fmt::format(
               "T_0 = {:.6g} exceeds the simulable horizon cap {}: no T >= T_0 can be observed; "
               "nothing checked (INCONCLUSIVE)",
               T0d, kAllTimeMaxHorizon));
-          NoteFailing(c);
           return;
         }
         const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
@@ -391,7 +293,6 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
             "every-step check failed), so observed and slack are grid values{}",
             H, kAllTimeMaxHorizon, kAllTimeGridTimes,
             first >= 0 ? fmt::format("; earliest violation at T = {}", first) : std::string()));
-        NoteFailing(c);
         c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
       });
 }
@@ -410,7 +311,7 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
         Eigen::MatrixXd A_bar = problem.A0, B_bar = problem.B0;
         double h = kNaN, log_lambda = kNaN, log_beta = kNaN;
         if (in.drift_ok) {
-          h = q.epsilon.value_or(0.5 * in.drift.m_q);
+          h = EpsilonOf(EpsilonRule::kTheoremElseHalfMq, q, problem)->value;
           log_lambda = bounds::LogLambda(in.drift, h);
           log_beta = bounds::LogBeta(in.drift, h);
           // The most damaging of kFrozenDirections seeded directions on the sphere of
@@ -455,7 +356,6 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
         } else {
           c.failing.push_back(in.drift_reason);
         }
-        c.result.applicable = c.failing.empty();
         const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
         const std::int64_t H = problem.simulation.horizon;
         sim::Options o = BaseOptions(ctx, c.seed, trials, H);
@@ -474,7 +374,6 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
                              : kNaN;
         });
         c.notes.push_back(FamilyNote(family.size()));
-        NoteFailing(c);
         c.notes.push_back(
             "replay: sim::ReplayTrial with mode kFrozenEstimate, frozen_A/B = Abar/Bbar above, "
             "seed " +
@@ -491,12 +390,11 @@ namespace {
 
 // Simulates Algorithm 1 from x0 on the plant's [simulation] sizes and evaluates
 // the per-tau family with bound_at (already perturbed; NaN when undefined). The
-// claim applies when no required assumption fails and the bound is `defined`.
+// claim does not apply where the bound is not `defined`.
 template <typename BoundFn>
 void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, double claimed_delta,
                          ViolationRule rule, BoundFn bound_at) {
-  c.result.applicable = c.failing.empty() && defined;
-  NoteFailing(c);
+  if (!defined) c.result.applicable = false;
   const Problem& problem = *c.problem;
   const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
   const std::int64_t H = problem.simulation.horizon;
@@ -514,9 +412,11 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, doubl
 // assumptions when it has none; nullopt also when the drift or estimation
 // inputs are undefined (the theorems' bounds need all three).
 std::optional<double> TheoremEpsilon(Common& c) {
-  if (!c.quantities->epsilon) c.failing.push_back("no admissible epsilon");
-  if (!c.quantities->epsilon || !c.in.drift_ok || !c.in.estimation_ok) return std::nullopt;
-  return c.quantities->epsilon;
+  const std::optional<ClaimEpsilon> eps =
+      EpsilonOf(EpsilonRule::kTheorem, *c.quantities, *c.problem);
+  if (!eps) c.failing.push_back("no admissible epsilon");
+  if (!eps || !c.in.drift_ok || !c.in.estimation_ok) return std::nullopt;
+  return eps->value;
 }
 
 }  // namespace
@@ -595,26 +495,25 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
 }
 
 void RegisterProbabilityChecks() {
-  const auto add = [](const char* label, const char* title, CheckResult (*fn)(const CheckContext&),
-                      std::vector<std::string> required) {
-    CheckSpec spec{label, title, ClaimKind::kProbability, fn, std::move(required)};
-    spec.splits_trials = true;  // every range goes through checks/trial_split.h
+  // Each needs a plant and the assumptions the table names for its label
+  // (bounds/assumptions.h); every range goes through checks/trial_split.h.
+  const auto add = [](const char* label, const char* title,
+                      CheckResult (*fn)(const CheckContext&)) {
+    CheckSpec spec{label, title, ClaimKind::kProbability, fn};
+    spec.splits_trials = true;
     RegisterCheck(std::move(spec));
   };
   add(kEstimBoundLabel, "estimation error at one fixed T (prop:estim-bound as applied)",
-      CheckEstimBound, EstimationAssumptions());
+      CheckEstimBound);
   add(kEstimBoundAllTimeLabel, "estimation error for all T >= T_0 (every step)",
-      CheckEstimBoundAllTime, EstimationAssumptions());
+      CheckEstimBoundAllTime);
   add(kStabilityVaryingParamLabel, "stability bound with a frozen estimate on the h-ball boundary",
-      CheckStabilityVaryingParam,
-      {"assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
-       "assump:exciting-noise", "F5:nonsingular-A"});
-  add(kStabilityAllEpsilonLabel, "Theorem 2 stability bound, per tau", CheckStabilityAllEpsilon,
-      TheoremAssumptions());
+      CheckStabilityVaryingParam);
+  add(kStabilityAllEpsilonLabel, "Theorem 2 stability bound, per tau", CheckStabilityAllEpsilon);
   add(kSimplifiedBoundLabel, "Theorem 1 (simplified) stability bound, per tau",
-      CheckSimplifiedBound, TheoremAssumptions());
+      CheckSimplifiedBound);
   add(kCombinedMainResultLabel, "worst-case Markov bound shared by the theorems, per tau",
-      CheckCombinedMainResult, {"assump:reachable/norm", "assump:exciting-noise"});
+      CheckCombinedMainResult);
 }
 
 }  // namespace boundcheck::checks

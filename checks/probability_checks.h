@@ -48,6 +48,7 @@
 #include <vector>
 
 #include "bounds/drift.h"
+#include "bounds/plant_inputs.h"
 #include "bounds/estim_bound_fixed_t.h"
 #include "bounds/estim_bound_all_time.h"
 #include "bounds/stability.h"
@@ -95,35 +96,12 @@ using bounds::EstimBoundP;
 using bounds::EstimBoundRequiredT;
 using bounds::FrozenStabilityBound;
 
-// The plant's inputs of bounds/ (as ComputeQuantities builds them, but with the
-// plant's [bound.constants] profile). ok = false (with the reason) when the
-// plant lacks what they need (BMSB constants, a sub-Gaussian proxy, m_q).
-struct PlantInputs {
-  bool estimation_ok = false;
-  std::string estimation_reason;
-  bounds::EstimationInputs estim;
-  bool drift_ok = false;
-  std::string drift_reason;
-  bounds::DriftInputs drift;
-};
-PlantInputs PlantInputsOf(const Problem& problem, const bounds::Quantities& q);
-PlantInputs PlantInputsOf(const Problem& problem);  // computes the quantities
+// The plant's inputs of bounds/ with the reason each is missing: bounds/plant_inputs.h.
+using bounds::PlantInputs;
+using bounds::PlantInputsOf;
 PlantInputs PlantInputsOf(const CheckContext& ctx);  // ctx.PlantQuantities()
 
-// ---------------------------------------------------------------------------
-// A family of per-tau probability claims in one result (see the top)
-// ---------------------------------------------------------------------------
-struct TauClaim {
-  std::int64_t tau = 0;
-  std::vector<double> statistic;  // one value per trial (trial index = position)
-  double bound = 0.0;             // already perturbed
-};
-// Fills `result` (kind, bound, observed, trials, violations, violation_trials,
-// interval, slack, delta, alpha, p_fail, p_pass, verdict) from the tau claims
-// as described at the top; appends one notes line per tau. Honours
-// result.applicable. Requires a non-empty family.
-void EvaluateTauFamily(CheckResult& result, const std::vector<TauClaim>& family, double delta,
-                       double alpha, ViolationRule rule);
+// TauClaim and EvaluateTauFamily (the per-tau family in one result): checks/check.h.
 
 // ---------------------------------------------------------------------------
 // The checks

@@ -8,14 +8,17 @@
 
 #include <fmt/format.h>
 
+#include "bounds/assumptions.h"
 #include "bounds/quantities.h"
+#include "checks/bmsb_checks.h"
 #include "checks/deterministic_checks.h"
 #include "checks/expectation_checks.h"
-#include "checks/bmsb_checks.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/probability_checks.h"
 #include "checks/trial_split.h"
 #include "lib/errors.h"
+#include "lib/require.h"
+#include "lib/strings.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -43,20 +46,6 @@ bool TestHookFails(std::string_view label) {
 }
 
 }  // namespace
-
-const std::vector<std::string>& TheoremAssumptions() {
-  static const std::vector<std::string> ids = {
-      "assump:disturbance", "assump:reachable/norm", "assump:reachable/rank",
-      "assump:exciting-noise", "F5:nonsingular-A", "assump:large-sat-level", "assump:bmsb"};
-  return ids;
-}
-
-const std::vector<std::string>& EstimationAssumptions() {
-  static const std::vector<std::string> ids = {"assump:disturbance", "assump:reachable/norm",
-                                               "assump:reachable/rank", "assump:exciting-noise",
-                                               "assump:bmsb"};
-  return ids;
-}
 
 std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
                                                     std::string_view label) {
@@ -86,6 +75,11 @@ void RegisterCheck(CheckSpec spec) {
   BOUNDCHECK_ASSERT(std::none_of(Storage().begin(), Storage().end(),
                                  [&](const CheckSpec& s) { return s.label == spec.label; }),
                     "check labels must be unique");
+  BOUNDCHECK_ASSERT(spec.required_assumptions.empty(),
+                    "required_assumptions come from the assumption table (assumptions_of)");
+  // The one declaration of what a claim needs: the assumption table (bounds/assumptions.h).
+  spec.required_assumptions =
+      bounds::AssumptionsNeededBy(spec.assumptions_of.empty() ? spec.label : spec.assumptions_of);
   Storage().push_back(std::move(spec));
 }
 
@@ -101,25 +95,29 @@ const CheckSpec* FindCheck(std::string_view label) {
   return nullptr;
 }
 
+void RequireRegisteredCheck(std::string_view where, std::string_view label) {
+  if (FindCheck(label) != nullptr) return;
+  std::vector<std::string> labels;
+  for (const CheckSpec& s : AllChecks()) labels.push_back(s.label);
+  throw InputError(fmt::format("{} '{}' is not a registered check (registered: {})", where, label,
+                               Join(labels, ", ")));
+}
+
 std::map<std::string, double> ParsePerturbations(const std::vector<std::string>& texts,
                                                  const std::vector<std::string>& claims,
                                                  std::string_view command) {
   std::map<std::string, double> out;
   for (const std::string& text : texts) {
     const auto [label, factor] = ParsePerturbation(text);
-    if (!FindCheck(label)) {
-      throw InputError(
-          fmt::format("{}: --perturb '{}': '{}' is not a registered check", command, text, label));
-    }
+    RequireRegisteredCheck(fmt::format("{}: --perturb '{}':", command, text), label);
     if (!claims.empty() && std::find(claims.begin(), claims.end(), label) == claims.end()) {
-      throw InputError(fmt::format(
-          "{}: --perturb '{}': '{}' is not among the claims run (--claims), but must be", command,
-          text, label));
+      RejectArguments(
+          fmt::format("{}: --perturb '{}'", command, text),
+          fmt::format("'{}' is not among the claims run (--claims), but must be", label));
     }
     if (!out.emplace(label, factor).second) {
-      throw InputError(fmt::format("{}: --perturb '{}': '{}' is perturbed twice, but must be "
-                                   "perturbed once",
-                                   command, text, label));
+      RejectArguments(fmt::format("{}: --perturb '{}'", command, text),
+                      fmt::format("'{}' is perturbed twice, but must be perturbed once", label));
     }
   }
   return out;
@@ -130,22 +128,73 @@ bool IsPrintedFormCheck(std::string_view label) {
   return spec != nullptr && spec->printed_form;
 }
 
-RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels) {
-  ValidateContext(ctx);
-  for (const auto& [label, factor] : ctx.perturb) {
-    if (FindCheck(label) == nullptr) {
-      throw InputError(fmt::format("--perturb: claim '{}' is not a registered check", label));
+namespace {
+
+// The one frame of every check (CheckSpec): ctx has the run's quantities.
+CheckResult RunSpec(const CheckContext& ctx, const CheckSpec& spec) {
+  CheckResult r;
+  if (spec.needs_plant && ctx.problem == nullptr) {
+    r = NotApplicableResult(spec.label, spec.title, spec.kind, std::string(kNoPlantNote));
+  } else {
+    try {
+      if (TestHookFails(spec.label)) {
+        throw NumericalError("test hook BOUNDCHECK_TEST_NUMERICAL_FAILURE",
+                             std::numeric_limits<double>::quiet_NaN());
+      }
+      r = spec.run(ctx);
+      // The one applicability rule: a failing required assumption, or a reason of the
+      // claim's own, makes the result NOT-APPLICABLE whatever the check concluded.
+      std::vector<std::string> reasons = FailingRequiredAssumptions(ctx, spec.label);
+      reasons.insert(reasons.end(), r.not_applicable_because.begin(),
+                     r.not_applicable_because.end());
+      if (!reasons.empty()) {
+        r.applicable = false;
+        r.notes =
+            "NOT-APPLICABLE: " + Join(reasons, "; ") + (r.notes.empty() ? "" : "\n") + r.notes;
+      }
+      if (!r.applicable) r.verdict = Verdict::kNotApplicable;
+    } catch (const NumericalError& e) {
+      r = CheckResult{};
+      r.verdict = Verdict::kInconclusive;
+      r.numerical_failure = true;
+      r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
     }
   }
+  if (r.claim.empty()) r.claim = spec.label;
+  if (r.title.empty()) r.title = spec.title;
+  r.kind = spec.kind;
+  r.perturb_factor = ctx.PerturbFactor(spec.label);
+  r.finding = spec.printed_form;
+  return r;
+}
+
+// ctx with the run's quantities computed once (on first use), unless it has them.
+CheckContext WithQuantitiesOnce(const CheckContext& ctx) {
+  CheckContext run_ctx = ctx;
+  if (run_ctx.quantities == nullptr && !run_ctx.quantities_once) {
+    run_ctx.quantities_once = MakeQuantitiesOnce();
+  }
+  return run_ctx;
+}
+
+}  // namespace
+
+CheckResult RunCheck(const CheckContext& ctx, std::string_view label) {
+  const CheckSpec* spec = FindCheck(label);
+  BOUNDCHECK_ASSERT(spec != nullptr, "RunCheck: unregistered label");
+  return RunSpec(WithQuantitiesOnce(ctx), *spec);
+}
+
+RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels) {
+  ValidateContext(ctx);
+  for (const auto& [label, factor] : ctx.perturb) RequireRegisteredCheck("--perturb: claim", label);
   std::vector<const CheckSpec*> selected;
   if (labels.empty()) {
     for (const CheckSpec& s : AllChecks()) selected.push_back(&s);
   } else {
     std::set<std::string> wanted;
     for (const std::string& label : labels) {
-      if (FindCheck(label) == nullptr) {
-        throw InputError(fmt::format("RunChecks: claim '{}' is not a registered check", label));
-      }
+      RequireRegisteredCheck("RunChecks: claim", label);
       wanted.insert(label);
     }
     for (const CheckSpec& s : AllChecks()) {
@@ -153,46 +202,10 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
     }
   }
   // The plant's quantities are computed once for the whole run (on first use).
-  CheckContext run_ctx = ctx;
-  if (run_ctx.quantities == nullptr && !run_ctx.quantities_once) {
-    run_ctx.quantities_once = MakeQuantitiesOnce();
-  }
+  const CheckContext run_ctx = WithQuantitiesOnce(ctx);
   RunReport report;
   for (const CheckSpec* spec : selected) {
-    const auto run = [&] {
-      CheckResult r;
-      try {
-        if (TestHookFails(spec->label)) {
-          throw NumericalError("test hook BOUNDCHECK_TEST_NUMERICAL_FAILURE",
-                               std::numeric_limits<double>::quiet_NaN());
-        }
-        r = spec->run(run_ctx);
-        // The one applicability rule: a failing required assumption makes the result
-        // NOT-APPLICABLE, whatever the check concluded.
-        const std::vector<std::string> failing = FailingRequiredAssumptions(run_ctx, spec->label);
-        if (!failing.empty() && (r.applicable || r.verdict != Verdict::kNotApplicable)) {
-          r.applicable = false;
-          r.verdict = Verdict::kNotApplicable;
-          if (r.notes.find("NOT-APPLICABLE") == std::string::npos) {
-            std::string why;
-            for (const std::string& f : failing) why += (why.empty() ? "" : "; ") + f;
-            r.notes += (r.notes.empty() ? "" : "\n") + ("NOT-APPLICABLE: " + why);
-          }
-        }
-      } catch (const NumericalError& e) {
-        r = CheckResult{};
-        r.kind = spec->kind;
-        r.verdict = Verdict::kInconclusive;
-        r.numerical_failure = true;
-        r.notes = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
-      }
-      if (r.claim.empty()) r.claim = spec->label;
-      if (r.title.empty()) r.title = spec->title;
-      r.kind = spec->kind;
-      r.perturb_factor = ctx.PerturbFactor(spec->label);
-      r.finding = spec->printed_form;
-      return r;
-    };
+    const auto run = [&] { return RunSpec(run_ctx, *spec); };
     const bool whole = ctx.split != nullptr && !spec->splits_trials;
     report.results.push_back(whole ? ctx.split->Whole(spec->label, run) : run());
   }

@@ -18,21 +18,34 @@
 
 namespace boundcheck::checks {
 
+// What a check declares; the framework (RunCheck) does the rest. Adding a claim is one
+// RegisterCheck({label, title, kind, run}) in its module's Register*Checks() plus the run
+// function (docs/architecture.md, "Add a claim"). RunCheck then, for every check:
+//   * without a plant (ctx.problem null) and needs_plant: writes the "no plant" result
+//     (NOT-APPLICABLE, nothing evaluated) and does not call run;
+//   * calls run; a NumericalError becomes INCONCLUSIVE with numerical_failure set;
+//   * makes the result NOT-APPLICABLE when an assumption the claim needs fails
+//     (required_assumptions, from the assumption table bounds/assumptions.h) or the check
+//     gave a claim-specific reason (CheckResult::not_applicable_because), and writes the
+//     one note line "NOT-APPLICABLE: reason; reason; ..." first in the notes;
+//   * fills claim, title, kind, perturb_factor and finding from the spec.
 struct CheckSpec {
   std::string label;  // the paper's label, e.g. "lemma:sat-func-bound"; unique
   std::string title;  // one line for reports
   ClaimKind kind = ClaimKind::kDeterministic;
-  // Runs the check. It honours ctx.PerturbFactor(label), sets the verdict at
-  // level ctx.alpha (before family-wise control) and, for statistical kinds,
-  // p_fail and p_pass. It may leave claim, title and kind empty / default:
-  // RunChecks fills them from the spec. A violated bound is a result, not an
-  // exception; InputError means the context or problem cannot be used.
+  // Runs the check. It honours ctx.PerturbFactor(label) and sets the verdict at level
+  // ctx.alpha (checks/verdict.h; before family-wise control) and, for statistical kinds,
+  // p_fail and p_pass. It may leave claim, title and kind empty / default. A violated
+  // bound is a result, not an exception; InputError means the context or problem cannot
+  // be used. ctx.problem is set when needs_plant.
   std::function<CheckResult(const CheckContext&)> run;
-  // The assumptions the claim needs (bounds::AssumptionStatus::id, e.g.
-  // "assump:bmsb"): when one fails for the plant the result is NOT-APPLICABLE. The check
-  // still runs and reports what happened; it places the note (FailingRequiredAssumptions)
-  // and RunChecks enforces the verdict. Empty: the claim needs no plant assumption.
-  std::vector<std::string> required_assumptions = {};
+  // False for a claim that is checked without a plant too (the matrix lemmas: seeded
+  // random instances only).
+  bool needs_plant = true;
+  // The paper result whose assumptions the claim needs (bounds::AssumptionsNeededBy);
+  // empty: `label` itself. E.g. lemma:bound-time-stable/printed needs those of
+  // lemma:bound-time-stable.
+  std::string assumptions_of = {};
   // True for a check of a form as printed in the paper, before the errata
   // (e.g. lemma:bound-time-stable/printed, ERRATA E5): its FAIL is a finding
   // about the paper, not about the plant, so it never decides a plant's
@@ -42,18 +55,19 @@ struct CheckSpec {
   // SampleTrials (checks/trial_split.h), so that a split run cuts its trials;
   // false: a split run has one part compute the whole check.
   bool splits_trials = false;
+  // Filled by RegisterCheck: bounds::AssumptionsNeededBy(assumptions_of or label), the
+  // ids (bounds::AssumptionStatus::id) in the table's order. Not set by hand.
+  std::vector<std::string> required_assumptions = {};
 };
-
-// The required assumptions of theorem:stability-bound-all-epsilon, in the order of
-// bounds::Quantities::assumptions (the theorem's hypotheses and ERRATA F5).
-const std::vector<std::string>& TheoremAssumptions();
-// The assumptions of prop:estim-bound-all-time (and of lemma:bound-time-stable).
-const std::vector<std::string>& EstimationAssumptions();
 
 // The failing required assumptions of the registered check `label` for ctx's plant,
 // each as "id (detail)" (FailingAssumptions); empty without a plant.
 std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
                                                     std::string_view label);
+
+// The notes of a result made NOT-APPLICABLE without a plant (CheckSpec::needs_plant).
+inline constexpr std::string_view kNoPlantNote =
+    "no plant given: this claim is about a plant; nothing was evaluated";
 
 // Adds a check. A duplicate or empty label, or an empty `run`, is a
 // programming error (BOUNDCHECK_ASSERT aborts).
@@ -77,6 +91,11 @@ std::map<std::string, double> ParsePerturbations(const std::vector<std::string>&
 // Whether `label` is a registered check of a printed form (CheckSpec::printed_form).
 bool IsPrintedFormCheck(std::string_view label);
 
+// Throws InputError "<where> '<label>' is not a registered check (registered: L1, L2, ...)"
+// unless `label` is registered (FindCheck): the one registered-claim check of RunChecks,
+// ParsePerturbations, the commands and the Python module.
+void RequireRegisteredCheck(std::string_view where, std::string_view label);
+
 // Calls every checks module's Register*Checks(); idempotent. Called by
 // RegisterCheck, AllChecks and FindCheck, so callers need not.
 void RegisterBuiltinChecks();
@@ -87,11 +106,17 @@ struct RunReport {
   FamilywiseSummary familywise;
 };
 
+// Runs the registered check `label` through the framework (see CheckSpec): the no-plant
+// result, the applicability rule and its note, the numerical-failure result, the fields
+// from the spec. No family-wise control (RunChecks applies it). Requires a registered
+// label (BOUNDCHECK_ASSERT); does not validate ctx (RunChecks does).
+CheckResult RunCheck(const CheckContext& ctx, std::string_view label);
+
 // Runs the checks with the given labels (empty: all), in registry order, then
 // applies ApplyFamilywiseControl(results, ctx.alpha). Throws InputError
 // (before running anything) when ValidateContext fails, a label is not
-// registered ("RunChecks: claim 'lemma:nope' is not a registered check"), or
-// a --perturb label is not registered. A NumericalError inside a check
+// registered ("RunChecks: claim 'lemma:nope' is not a registered check (registered:
+// ...)"), or a --perturb label is not registered. A NumericalError inside a check
 // becomes an INCONCLUSIVE result with numerical_failure set, whose notes say
 // what failed and the best value (the run then exits 3: ExitCodeOf in check.h);
 // InputError propagates.

@@ -121,7 +121,8 @@ TEST_CASE("InflatedPFailsTheEmpiricalCheck", "[assump:bmsb]") {
   const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
   const bounds::Quantities q = bounds::ComputeQuantities(problem);
   BmsbCheckOptions options = SmallOptions();
-  options.constants = BmsbConstants{*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, q.bmsb_source};
+  options.constants =
+      BmsbConstants{*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, bounds::ToString(q.bmsb_source)};
   CheckContext ctx;
   ctx.problem = &problem;
   ctx.seed = 12;
@@ -171,7 +172,7 @@ TEST_CASE("CertifiedAlternativeOfAHandGivenPlantIsCheckedAndItsNegativeControlFa
   // certificate boundcheck offers beside them (bounds::Quantities::bmsb_certified).
   const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   const bounds::Quantities q = bounds::ComputeQuantities(problem, {.certified_alternative = true});
-  REQUIRE(q.bmsb_source == "given");
+  REQUIRE(q.bmsb_source == bounds::BmsbSource::kGiven);
   REQUIRE(q.bmsb_certified != nullptr);
   const bounds::Quantities& a = *q.bmsb_certified;
   BmsbCheckOptions options = SmallOptions();

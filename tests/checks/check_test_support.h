@@ -17,6 +17,19 @@
 
 namespace boundcheck::testing {
 
+// A statistical (kProbability) result with the given verdict and p-values, for the
+// family-wise control and verdict tests.
+inline checks::CheckResult StatisticalResult(const std::string& claim, checks::Verdict verdict,
+                                             double p_fail, double p_pass) {
+  checks::CheckResult r;
+  r.claim = claim;
+  r.kind = checks::ClaimKind::kProbability;
+  r.verdict = verdict;
+  r.p_fail = p_fail;
+  r.p_pass = p_pass;
+  return r;
+}
+
 // The project's example plant, reports/plants/example.toml, as committed.
 inline Problem ExamplePlantFile() {
   return LoadPlantFile(std::string(BOUNDCHECK_SOURCE_DIR) + "/reports/plants/example.toml");

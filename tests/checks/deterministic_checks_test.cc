@@ -141,12 +141,12 @@ TEST_CASE("ControlErrorChecksAreNotApplicableForASingularA",
           "[checks][lemma:control-error][lemma:control-error-simplified]") {
   Problem p = ScalarPlant();
   p.A = Eigen::MatrixXd::Zero(1, 1);  // ERRATA F5: sigma_min(g) = 0
-  for (CheckFn run : {CheckControlError, CheckControlErrorSimplified}) {
-    const CheckResult r = run(TestContext(&p));
+  for (const char* label : {kControlErrorLabel, kControlErrorSimplifiedLabel}) {
+    const CheckResult r = RunCheck(TestContext(&p), label);
     CHECK(r.verdict == Verdict::kNotApplicable);
     CHECK(!r.applicable);
     CHECK(r.trials > 0);  // the plant-free instances still ran
-    CHECK(r.notes.find("NOT-APPLICABLE") != std::string::npos);
+    CHECK(r.notes.rfind("NOT-APPLICABLE: ", 0) == 0);
   }
 }
 
@@ -154,9 +154,9 @@ TEST_CASE("ControlErrorSimplifiedIsNotApplicableWhenTheNormOfAExceedsOne",
           "[checks][lemma:control-error-simplified][lemma:control-error]") {
   Problem p = ScalarPlant();
   p.A = Eigen::MatrixXd::Constant(1, 1, 1.2);  // assump:reachable asks ||A|| <= 1
-  CHECK(CheckControlErrorSimplified(TestContext(&p)).verdict == Verdict::kNotApplicable);
+  CHECK(RunCheck(TestContext(&p), kControlErrorSimplifiedLabel).verdict == Verdict::kNotApplicable);
   // lemma:control-error does not assume it.
-  CHECK(CheckControlError(TestContext(&p)).verdict == Verdict::kPass);
+  CHECK(RunCheck(TestContext(&p), kControlErrorLabel).verdict == Verdict::kPass);
 }
 
 TEST_CASE("PowerLemmasAreAttainedByScalarInstances",
@@ -265,12 +265,12 @@ TEST_CASE("PrintedBoundTimeStableHoldsOnTheExampleSweepButItsMarginVanishes",
 
 TEST_CASE("BoundTimeStableIsNotApplicableWithoutAPlantOrBmsbConstants",
           "[checks][lemma:bound-time-stable]") {
-  const CheckResult none = CheckBoundTimeStableLemma(TestContext(nullptr));
+  const CheckResult none = RunCheck(TestContext(nullptr), kBoundTimeStableLabel);
   CHECK(none.verdict == Verdict::kNotApplicable);
   CHECK(none.trials == 0);
   Problem p = ScalarPlant();
   p.bmsb = BmsbSpec{};
-  const CheckResult no_bmsb = CheckBoundTimeStableLemma(TestContext(&p));
+  const CheckResult no_bmsb = RunCheck(TestContext(&p), kBoundTimeStableLabel);
   CHECK(no_bmsb.verdict == Verdict::kNotApplicable);
   CHECK(no_bmsb.notes.find("assump:bmsb") != std::string::npos);
 }

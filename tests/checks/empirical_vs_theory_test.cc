@@ -101,7 +101,7 @@ void RunOnPlant(const Problem& problem, bool example, const std::vector<std::str
     const CheckSpec* spec = FindCheck(c.label);
     REQUIRE(spec != nullptr);
     // Factor 1: the empirical failure rate is not above the claimed one.
-    const CheckResult ok = spec->run(Context(problem, scale));
+    const CheckResult ok = RunCheck(Context(problem, scale), c.label);
     CHECK(ok.applicable);
     CHECK(ok.verdict != Verdict::kFail);
     CHECK(ok.verdict != Verdict::kNotApplicable);

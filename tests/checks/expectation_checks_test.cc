@@ -209,7 +209,7 @@ TEST_CASE("ExpectationChecksAreNotApplicableOutsideTheirAssumptions",
   for (const LabelledCheck& c : kCases) {
     for (const Problem* p : {&student, &big_A}) {
       INFO(c.label << (p == &student ? " with Student-t W" : " with ||A|| > 1"));
-      const CheckResult r = c.run(TestContext(p));
+      const CheckResult r = RunCheck(TestContext(p), c.label);  // the framework decides
       CHECK(r.verdict == Verdict::kNotApplicable);
       CHECK(!r.applicable);
       CHECK(r.trials > 0);  // it still ran
@@ -218,10 +218,11 @@ TEST_CASE("ExpectationChecksAreNotApplicableOutsideTheirAssumptions",
   }
   Problem singular = ScalarPlant();
   singular.A = Eigen::MatrixXd::Zero(1, 1);  // ERRATA F5: m_q undefined, nothing to simulate
-  const CheckResult r = CheckDriftConditions(TestContext(&singular));
+  const CheckResult r = RunCheck(TestContext(&singular), kDriftConditionsLabel);
   CHECK(r.verdict == Verdict::kNotApplicable);
   CHECK(r.trials == 0);
-  CHECK(CheckDriftConditions(TestContext(nullptr)).verdict == Verdict::kNotApplicable);
+  CHECK(r.notes.rfind("NOT-APPLICABLE: ", 0) == 0);
+  CHECK(RunCheck(TestContext(nullptr), kDriftConditionsLabel).verdict == Verdict::kNotApplicable);
 }
 
 TEST_CASE("ExpectationChecksAreReproducibleAndIndependentOfThreads",

@@ -3,37 +3,29 @@
 #include <atomic>
 #include <cmath>
 #include <new>
-#include <span>
-#include <utility>
 #include <set>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "checks/check.h"
+#include "checks/matrix_lemma_checks.h"
+#include "checks/registry.h"
 #include "lib/constants.h"
+#include "lib/errors.h"
 #include "lib/parallel.h"
 #include "lib/require.h"
 #include "lib/sim/closed_loop.h"
-#include "tests/support/example_plants.h"
 #include "lib/sim/simulator.h"
-#include "checks/matrix_lemma_checks.h"
-#include "checks/registry.h"
-#include "lib/errors.h"
+#include "tests/checks/check_test_support.h"
+#include "tests/support/example_plants.h"
 
 namespace boundcheck::checks {
 namespace framework_test {
 namespace {
 
-CheckResult StatisticalResult(const std::string& claim, Verdict verdict, double p_fail,
-                              double p_pass) {
-  CheckResult r;
-  r.claim = claim;
-  r.kind = ClaimKind::kProbability;
-  r.verdict = verdict;
-  r.p_fail = p_fail;
-  r.p_pass = p_pass;
-  return r;
-}
+using testing::StatisticalResult;
 
 TEST_CASE("JsonOfACheckHasThePinnedKeys", "[checks][json]") {
   CheckResult r;
@@ -268,11 +260,18 @@ CheckResult RunToyProbabilityCheck(const CheckContext& ctx) {
 
 TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry]") {
   if (FindCheck("test:toy-probability") == nullptr) {
-    RegisterCheck({"test:toy-probability", "toy", ClaimKind::kProbability, RunToyProbabilityCheck});
-    RegisterCheck({"test:toy-numerical", "numerical failure", ClaimKind::kProbability,
-                   [](const CheckContext&) -> CheckResult {
+    RegisterCheck({.label = "test:toy-probability",
+                   .title = "toy",
+                   .kind = ClaimKind::kProbability,
+                   .run = RunToyProbabilityCheck,
+                   .needs_plant = false});
+    RegisterCheck({.label = "test:toy-numerical",
+                   .title = "numerical failure",
+                   .kind = ClaimKind::kProbability,
+                   .run = [](const CheckContext&) -> CheckResult {
                      throw NumericalError("toy root finder did not converge", 0.25);
-                   }});
+                   },
+                   .needs_plant = false});
   }
   // The built-in checks are there without any explicit call.
   REQUIRE(FindCheck(kMatrixProductLabel) != nullptr);
@@ -302,10 +301,12 @@ TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry
   CHECK(NumericalFailures(run.results) == std::vector<std::string>{"test:toy-numerical"});
 
   CHECK_THROWS_WITH(RunChecks(ctx, {"lemma:nope"}),
-                    "RunChecks: claim 'lemma:nope' is not a registered check");
+                    Catch::StartsWith("RunChecks: claim 'lemma:nope' is not a registered check "
+                                      "(registered: lemma:perturb-bound-matrix-product, "));
   ctx.perturb["lemma:nope"] = 0.5;
   CHECK_THROWS_WITH(RunChecks(ctx, {"test:toy-probability"}),
-                    "--perturb: claim 'lemma:nope' is not a registered check");
+                    Catch::StartsWith("--perturb: claim 'lemma:nope' is not a registered check "
+                                      "(registered: "));
 }
 
 TEST_CASE("ExitCodeOfIsOneRuleForEveryCommand", "[checks][exit-code]") {

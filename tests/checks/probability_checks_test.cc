@@ -194,11 +194,14 @@ TEST_CASE("ProbabilityChecksAreRegisteredUnderThePapersLabels", "[checks][regist
 
 TEST_CASE("WithoutAPlantTheProbabilityChecksAreNotApplicable", "[checks]") {
   const CheckContext ctx = SmallContext(nullptr, 0.05);
-  for (auto fn : {CheckEstimBound, CheckEstimBoundAllTime, CheckStabilityVaryingParam,
-                  CheckStabilityAllEpsilon, CheckSimplifiedBound, CheckCombinedMainResult}) {
-    const CheckResult r = fn(ctx);
+  for (const char* label :
+       {kEstimBoundLabel, kEstimBoundAllTimeLabel, kStabilityVaryingParamLabel,
+        kStabilityAllEpsilonLabel, kSimplifiedBoundLabel, kCombinedMainResultLabel}) {
+    const CheckResult r = RunCheck(ctx, label);  // the framework's "no plant" result
     CHECK(r.verdict == Verdict::kNotApplicable);
     CHECK(!r.applicable);
+    CHECK(r.notes == kNoPlantNote);
+    CHECK(r.claim == label);
   }
 }
 
@@ -207,16 +210,19 @@ TEST_CASE("TheoremChecksAreNotApplicableOnThePapersPlantButStillReport",
   // Paper plant 1 fails assump:large-sat-level (margin -2.27, ERRATA): no eps.
   const Problem problem = PaperPlant1();
   const CheckContext ctx = SmallContext(&problem, 0.05);
-  for (auto fn : {CheckStabilityAllEpsilon, CheckSimplifiedBound}) {
-    const CheckResult r = fn(ctx);
+  for (const char* label : {kStabilityAllEpsilonLabel, kSimplifiedBoundLabel}) {
+    const CheckResult r = RunCheck(ctx, label);
     CHECK(r.verdict == Verdict::kNotApplicable);
-    CHECK(r.notes.find("assump:large-sat-level") != std::string::npos);
+    // The framework's one note line, first: the failing required assumption, then the
+    // claim's own reason.
+    CHECK(r.notes.rfind("NOT-APPLICABLE: assump:large-sat-level (", 0) == 0);
+    CHECK(r.notes.find("; no admissible epsilon\n") != std::string::npos);
     CHECK(r.trials == ScaledTrials(problem.simulation.trials, 0.05));  // simulated anyway
     CHECK(std::isnan(r.bound));
     CHECK(std::isfinite(r.observed));
   }
   // The Markov step needs neither Assumption 3 nor 5: it applies (||A|| = 1).
-  const CheckResult m = CheckCombinedMainResult(ctx);
+  const CheckResult m = RunCheck(ctx, kCombinedMainResultLabel);
   CHECK(m.applicable);
   CHECK(m.verdict != Verdict::kFail);
   CHECK(m.verdict != Verdict::kNotApplicable);
@@ -282,14 +288,14 @@ TEST_CASE("EstimationChecksReportHonestlyWhenTheRequiredTIsNotSimulable",
   Problem problem = Example();
   problem.bmsb.p = 0.002;
   const CheckContext ctx = SmallContext(&problem, 0.05);
-  const CheckResult fixed = CheckEstimBound(ctx);
+  const CheckResult fixed = RunCheck(ctx, kEstimBoundLabel);  // the framework decides
   CHECK(fixed.verdict == Verdict::kNotApplicable);
   CHECK(fixed.notes.find("sample-size condition: needs T >=") != std::string::npos);
   CHECK(fixed.notes.find(fmt::format("at T = {},", problem.simulation.horizon)) != std::string::npos);
   CHECK(fixed.trials == ScaledTrials(kEstimBoundTrials, 0.05));  // simulated at the horizon
   CHECK(std::isfinite(fixed.observed));
   CHECK(fixed.slack > 0.0);
-  const CheckResult all = CheckEstimBoundAllTime(ctx);
+  const CheckResult all = RunCheck(ctx, kEstimBoundAllTimeLabel);
   CHECK(all.verdict == Verdict::kInconclusive);
   CHECK(all.applicable);
   CHECK(all.trials == 0);
