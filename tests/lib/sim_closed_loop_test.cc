@@ -7,6 +7,7 @@
 
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/require.h"
 #include "lib/sim/closed_loop.h"
 #include "lib/sim/simulator.h"
 #include "tests/test_support.h"
@@ -143,6 +144,39 @@ TEST_CASE("RefusesALawItDoesNotDrawInsteadOfDrawingAnother", "[assump:exciting-n
                        Catch::Message("BlockMap: the disturbance law is ?, but must be one the "
                                       "simulator draws (gaussian, student-t)"));
   CHECK_THROWS_AS(ClosedLoopStateAt(problem, 1, 0, -1), InputError);
+}
+
+// One rule for Sigma_W in every entry point of the simulator (lib/require.h): BlockMap and
+// ClosedLoop once factored the lower triangle and accepted a Sigma_W that Simulate refused.
+TEST_CASE("EveryEntryPointDecidesTheSymmetryOfSigmaWTheSameWay", "[sim][assump:disturbance]") {
+  Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
+  const Eigen::MatrixXd symmetric = problem.Sigma_W;
+  REQUIRE(symmetric.rows() >= 2);
+  Options o;
+  o.trials = 1;
+  o.horizon = 3;
+  // Off by far more than kSymmetryRelTol: refused by all three, in the same words.
+  problem.Sigma_W(0, 1) += 0.25 * symmetric.cwiseAbs().maxCoeff();
+  const auto message = [](auto&& run) {
+    try {
+      run();
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      return what.substr(0, what.find(" has asymmetry ")) + " / " +
+             what.substr(what.rfind(", but must be"));
+    }
+    return std::string("accepted");
+  };
+  CHECK(message([&] { Simulate(problem, o); }) == "Simulate: Sigma_W / , but must be symmetric");
+  CHECK(message([&] { ClosedLoop{problem}; }) == "ClosedLoop: Sigma_W / , but must be symmetric");
+  CHECK(message([&] { BlockMap(problem, problem.A0, problem.B0, 1); }) ==
+        "BlockMap: Sigma_W / , but must be symmetric");
+  // Within the tolerance (rounding of whoever wrote it): accepted by all three.
+  problem.Sigma_W = symmetric;
+  problem.Sigma_W(0, 1) += 0.1 * kSymmetryRelTol * symmetric.cwiseAbs().maxCoeff();
+  CHECK_NOTHROW(Simulate(problem, o));
+  CHECK_NOTHROW(ClosedLoop(problem));
+  CHECK_NOTHROW(BlockMap(problem, problem.A0, problem.B0, 1));
 }
 
 }  // namespace
