@@ -9,14 +9,13 @@
 // Exit codes: lib/errors.h (0 ok, 1 a check failed, 2 bad input, 3 numerical
 // failure, 4 the theorem does not apply).
 
-#include <exception>
 #include <iostream>
+#include <optional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
-#include "app/cli/options.h"
-#include "lib/errors.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"boundcheck: explicit bounds, Monte Carlo and empirical checks for "
@@ -24,26 +23,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(BOUNDCHECK_VERSION));
   boundcheck::cli::Action action;
-  boundcheck::cli::RegisterBounds(app, action);
-  boundcheck::cli::RegisterSimulate(app, action);
-  boundcheck::cli::RegisterCheckCommand(app, action);
-  boundcheck::cli::RegisterCertify(app, action);
-  boundcheck::cli::RegisterSummary(app, action);
-  boundcheck::cli::RegisterMerge(app, action);
-  boundcheck::cli::RegisterSweep(app, action);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : boundcheck::kExitBadInput;
-  }
-  try {
-    return action ? action() : boundcheck::kExitBadInput;
-  } catch (...) {
-    // One rule for every exception (app/cli/options.h ExitCodeOfException).
-    std::string message;
-    const int code = boundcheck::cli::ExitCodeOfException(std::current_exception(), message);
+  boundcheck::cli::RegisterCommands(app, action);
+  if (const std::optional<int> rc = boundcheck::cli::ParseCommandLine(app, argc, argv)) return *rc;
+  return boundcheck::cli::RunAction(action, [](const std::string& message, int) {
     std::cerr << "boundcheck: " << message << "\n";
-    return code;
-  }
+  });
 }

@@ -11,12 +11,11 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdlib>
-#include <exception>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "app/cli/commands.h"
-#include "app/cli/options.h"
 #include "app/mpi/mpi_exchange.h"
 #include "lib/errors.h"
 
@@ -44,29 +43,18 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(BOUNDCHECK_VERSION));
   boundcheck::cli::Action action;
-  boundcheck::cli::RegisterBounds(app, action);
-  boundcheck::cli::RegisterSimulate(app, action, &exchange);
-  boundcheck::cli::RegisterCheckCommand(app, action, &exchange);
-  boundcheck::cli::RegisterCertify(app, action, &exchange);
-  boundcheck::cli::RegisterSummary(app, action);
-  boundcheck::cli::RegisterMerge(app, action);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = rank == 0 ? app.exit(e) : (e.get_exit_code() == 0 ? 0 : 1);
+  boundcheck::cli::RegisterCommands(app, action, &exchange);
+  // Only rank 0 prints a refused command line; every rank exits with its code.
+  if (const std::optional<int> rc = boundcheck::cli::ParseCommandLine(app, argc, argv, rank == 0)) {
     MPI_Finalize();
-    return rc == 0 ? 0 : boundcheck::kExitBadInput;
+    return *rc;
   }
   const std::string command = app.get_subcommands().front()->get_name();
-  const bool split = command == "simulate" || command == "check" || command == "certify";
   int rc = boundcheck::kExitOk;
-  try {
-    if (split || rank == 0) rc = action ? action() : boundcheck::kExitBadInput;
-  } catch (...) {
-    // The exit code of `boundcheck` for the same exception (app/cli/options.h).
-    std::string message;
-    const int code = boundcheck::cli::ExitCodeOfException(std::current_exception(), message);
-    Fail(rank, message, code);
+  if (boundcheck::cli::SplitsOverRanks(command) || rank == 0) {
+    rc = boundcheck::cli::RunAction(action, [rank](const std::string& message, int code) {
+      Fail(rank, message, code);
+    });
   }
   // Every rank leaves with rank 0's exit code (mpirun reports a non-zero one).
   MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
