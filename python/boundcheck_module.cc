@@ -21,20 +21,21 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <type_traits>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include <fmt/format.h>
+
 #include "app/cli/json_outputs.h"
+#include "app/report/check_run.h"
 #include "app/report/output_dir.h"
 #include "app/report/output_file.h"
 #include "app/report/report_writer.h"
+#include "app/report/results_json.h"
 #include "bounds/quantities.h"
 #include "checks/check.h"
 #include "checks/registry.h"
@@ -43,6 +44,7 @@
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
 #include "lib/sim/simulator.h"
+#include "lib/strings.h"
 
 namespace py = pybind11;
 
@@ -77,23 +79,6 @@ T Arg(const py::handle& value, const std::string& where, const char* expected) {
                          std::string(py::str(value.get_type().attr("__name__"))) +
                          ", but must be " + expected);
   }
-}
-
-// The claims a call names, as the command reads --claims: None is every claim; an empty
-// list is refused (the command cannot say it, and "all" was a surprise); a label named
-// twice runs once, in the order first named (the command's one row per claim).
-std::vector<std::string> ClaimList(const std::optional<std::vector<std::string>>& claims,
-                                   const std::string& command) {
-  if (!claims) return {};
-  if (claims->empty()) {
-    throw InputError(command + ": claims is an empty list, but must name at least one claim "
-                               "(None: every claim)");
-  }
-  std::vector<std::string> out;
-  for (const std::string& c : *claims) {
-    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
-  }
-  return out;
 }
 
 // A count given by the caller (trials, horizon): InputError naming it unless >= 1. None
@@ -213,11 +198,6 @@ auto WithoutGil(F&& f) {
   }
 }
 
-int Threads(int threads, const std::string& where = "threads") {
-  RequireThreadCount(where, threads);
-  return ResolveThreads(threads);
-}
-
 py::dict Bounds(const py::object& plant_object, bool certified_alternative, bool design) {
   const Plant plant = LoadPlantObject(plant_object);
   const Problem& problem = plant.source.problem;
@@ -239,7 +219,10 @@ py::dict Simulate(const py::object& plant_object, std::optional<std::int64_t> tr
   if (Count(trials, "simulate: trials")) o.trials = *trials;
   if (Count(horizon, "simulate: horizon")) o.horizon = *horizon;
   o.seed = seed;
-  o.threads = Threads(threads, "simulate: threads");
+  // Before any work (sim::Simulate resolves 0: every hardware thread).
+  RequireThreadCount(report::OptionWhere("simulate", report::kThreadsOption, report::OptionNames::kPython),
+                     threads);
+  o.threads = threads;
   if (times) o.times = *times;
   o.progress = SignalCheck();
   const sim::Result r = WithoutGil([&] { return sim::Simulate(problem, o); });
@@ -283,43 +266,103 @@ std::vector<std::string> PerturbList(const py::object& perturb) {
                                       "a dict {label: factor} or a list of 'LABEL=FACTOR'");
 }
 
+// The claims a call names (None: every claim), as the command reads --claims
+// (report::ClaimList: an empty list is refused, a label named twice runs once).
+std::vector<std::string> Claims(const std::optional<std::vector<std::string>>& claims,
+                                const std::string& command) {
+  if (!claims) return {};
+  return report::ClaimList(*claims, report::OptionWhere(command, report::kClaimsOption,
+                                                        report::OptionNames::kPython));
+}
+
 py::list Check(const py::object& plant_object, std::optional<std::vector<std::string>> claims,
                double alpha, double scale, std::optional<std::uint64_t> seed, int threads,
                const py::object& perturb) {
   const Plant plant = LoadPlantObject(plant_object);
   const Problem& problem = plant.source.problem;
-  checks::CheckContext ctx;
+  report::CheckOptions o;
+  o.claims = Claims(claims, "check");
+  o.alpha = alpha;
+  o.perturb = PerturbList(perturb);
+  o.scale = scale;
+  o.threads = threads;
+  o.seed = seed;
+  checks::CheckContext ctx = report::CheckContextOf(o, "check", report::OptionNames::kPython);
   ctx.problem = &problem;
-  ctx.alpha = alpha;
-  ctx.size_scale = scale;
-  ctx.threads = Threads(threads, "check: threads");
-  checks::RequireSizeScale("check: scale", scale);
   ctx.seed = seed.value_or(problem.simulation.seed);
-  std::vector<std::string> labels = ClaimList(claims, "check");
-  ctx.perturb = checks::ParsePerturbations(PerturbList(perturb), labels, "check");
-  checks::ValidateContext(ctx);
-  if (labels.empty()) {
-    for (const checks::CheckSpec& s : checks::AllChecks()) labels.push_back(s.label);
-  }
-  for (const std::string& label : labels) {
-    if (checks::FindCheck(label) == nullptr)
-      throw InputError("check: claim '" + label + "' is not a registered check");
-  }
   ctx.progress = SignalCheck();
-  // One check at a time (Ctrl-C is seen between them), then the family-wise
-  // control over all: as `boundcheck check` does.
+  // One check at a time (Ctrl-C is seen between them), then the family-wise control over
+  // all: as `boundcheck check` does (report::RunChecksInTurn).
+  report::CheckTurnHooks hooks;
+  hooks.after = [signal_check = SignalCheck()](const checks::CheckResult&) { signal_check(1.0); };
   const auto start = std::chrono::steady_clock::now();
-  std::vector<checks::CheckResult> results;
-  for (const std::string& label : labels) {
-    checks::RunReport one = WithoutGil([&] { return checks::RunChecks(ctx, {label}); });
-    results.push_back(std::move(one.results.at(0)));
-    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-  }
-  const checks::FamilywiseSummary fw = checks::ApplyFamilywiseControl(results, ctx.alpha);
+  const checks::RunReport run =
+      WithoutGil([&] { return report::RunChecksInTurn(ctx, o.claims, hooks); });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  py::list out = ToPython(cli::CheckJson(problem, ctx, results, fw, seconds)["checks"]);
-  RaiseOnNumericalFailure(results, out);
+  py::list out = ToPython(cli::CheckJson(problem, ctx, run.results, run.familywise, seconds)["checks"]);
+  RaiseOnNumericalFailure(run.results, out);
   return out;
+}
+
+// certify()'s keyword options: each read once here; the message for an unknown keyword
+// and the docstring list this table.
+struct CertifyKeyword {
+  std::string_view name;
+  void (*read)(const py::handle& value, const std::string& where, report::CertifyOptions& o);
+};
+
+const CertifyKeyword kCertifyKeywords[] = {
+    {"trials",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.trials = Arg<std::int64_t>(v, w, "an int");
+     }},
+    {"horizon",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.horizon = Arg<std::int64_t>(v, w, "an int");
+     }},
+    {report::kSeedOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.seed = Arg<std::uint64_t>(v, w, "an int in [0, 2^64)");
+     }},
+    {report::kThreadsOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.threads = Arg<int>(v, w, "an int");
+     }},
+    {report::kScaleOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.scale = Arg<double>(v, w, "a float");
+     }},
+    {report::kAlphaOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.alpha = Arg<double>(v, w, "a float");
+     }},
+    {report::kClaimsOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.claims = Claims(Arg<std::vector<std::string>>(v, w, "a list of str"), "certify");
+     }},
+    {report::kPerturbOption.keyword,
+     [](const py::handle& v, const std::string&, report::CertifyOptions& o) {
+       o.perturb = PerturbList(py::reinterpret_borrow<py::object>(v));
+     }},
+    {"no_checks",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.no_checks = Arg<bool>(v, w, "a bool");
+     }},
+    {"uncontrolled",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.uncontrolled = Arg<bool>(v, w, "a bool");
+     }},
+    {"deterministic",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.deterministic = Arg<bool>(v, w, "a bool");
+     }},
+};
+
+// "trials, horizon, ...": the keywords of certify().
+std::string CertifyKeywordList() {
+  std::vector<std::string> names;
+  for (const CertifyKeyword& k : kCertifyKeywords) names.emplace_back(k.name);
+  return Join(names, ", ");
 }
 
 py::dict Certify(const py::object& plant_object, const py::object& out, const py::kwargs& kwargs) {
@@ -327,26 +370,16 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
   report::CertifyOptions o;
   for (const auto& [key_object, value] : kwargs) {
     const std::string key = py::str(key_object);
-    const std::string where = "certify: option '" + key + "'";
-    if (key == "trials") o.trials = Arg<std::int64_t>(value, where, "an int");
-    else if (key == "horizon") o.horizon = Arg<std::int64_t>(value, where, "an int");
-    else if (key == "seed") o.seed = Arg<std::uint64_t>(value, where, "an int in [0, 2^64)");
-    else if (key == "threads") o.threads = Arg<int>(value, where, "an int");
-    else if (key == "scale") o.scale = Arg<double>(value, where, "a float");
-    else if (key == "alpha") o.alpha = Arg<double>(value, where, "a float");
-    else if (key == "claims")
-      o.claims = ClaimList(Arg<std::vector<std::string>>(value, where, "a list of str"), "certify");
-    else if (key == "perturb") o.perturb = PerturbList(py::reinterpret_borrow<py::object>(value));
-    else if (key == "no_checks") o.no_checks = Arg<bool>(value, where, "a bool");
-    else if (key == "uncontrolled") o.uncontrolled = Arg<bool>(value, where, "a bool");
-    else if (key == "deterministic") o.deterministic = Arg<bool>(value, where, "a bool");
-    else
-      throw InputError("certify: option '" + key +
-                       "' is unknown, but must be one of trials, horizon, seed, threads, scale, "
-                       "alpha, claims, perturb, no_checks, uncontrolled, deterministic");
+    const auto* keyword = std::find_if(std::begin(kCertifyKeywords), std::end(kCertifyKeywords),
+                                       [&](const CertifyKeyword& k) { return k.name == key; });
+    if (keyword == std::end(kCertifyKeywords)) {
+      throw InputError("certify: option '" + key + "' is unknown, but must be one of " +
+                       CertifyKeywordList());
+    }
+    keyword->read(value, "certify: option '" + key + "'", o);
   }
   o.command_line = "boundcheck.certify (Python)";
-  report::ValidateCertifyOptions(o);
+  report::ValidateCertifyOptions(o, report::OptionNames::kPython);
   const std::filesystem::path target = std::string(py::str(py::module_::import("os").attr("fspath")(out)));
   // The command's rules for its outputs (app/report/output_file.h): never a folder that
   // holds the plant file read, never one boundcheck did not make.
@@ -357,20 +390,19 @@ py::dict Certify(const py::object& plant_object, const py::object& out, const py
   report::Progress hooks;
   hooks.simulation = SignalCheck();
   std::vector<checks::CheckResult> results;
-  WithoutGil([&] {
+  // What results.json holds (report::ResultsJson, the one place it is built).
+  const nlohmann::json results_json = WithoutGil([&] {
     const report::CertifyData data =
         report::RunCertify(plant.source.problem, plant.source.toml_text, o, hooks);
     report::StagedDirectory staged(target);
+    const std::vector<report::FigureOutcome> figures = report::WriteReportFiles(data, staged.path());
     // A figure gnuplot could not draw: no report is committed (app/report/report_figures.h).
-    report::RequireFiguresMade(report::WriteReportFiles(data, staged.path()), target);
+    report::RequireFiguresMade(figures, target);
     staged.Commit();
     if (data.checks) results = data.checks->results;
-    return 0;
+    return report::ResultsJson(data, figures);
   });
-  std::ifstream in(target / "results.json");
-  std::stringstream text;
-  text << in.rdbuf();
-  py::dict returned = py::module_::import("json").attr("loads")(text.str());
+  py::dict returned = ToPython(results_json);
   // The report (NOT CERTIFIED, exit code 3 in its results.json) is written; the call raises.
   RaiseOnNumericalFailure(results, returned);
   return returned;
@@ -431,13 +463,30 @@ PYBIND11_MODULE(boundcheck, m) {
   m.def("theorem_bound", &TheoremBound, py::arg("plant"), py::arg("tau"),
         "The Theorem 2 bound on |Xbar_tau| (eqn:cor-stability-bound-all-epsilon-main-bound) at "
         "each tau of the array; NaN where undefined for this plant.");
-  m.def("check", &Check, py::arg("plant"), py::arg("claims") = py::none(), py::arg("alpha") = 0.05,
-        py::arg("scale") = 1.0, py::arg("seed") = py::none(), py::arg("threads") = 0,
-        py::arg("perturb") = py::none(),
-        "The checks of the paper's claims: the `checks` of `check --json` (perturb: a dict "
-        "{label: factor} or a list of 'LABEL=FACTOR').");
-  m.def("certify", &Certify, py::arg("plant"), py::arg("out"),
-        "The certify run: writes the report folder `out` and returns what its results.json "
-        "holds. Options: trials, horizon, seed, threads, scale, alpha, claims, perturb, "
-        "no_checks, uncontrolled, deterministic.");
+  // The options of the checks: their keywords, defaults and help are the command's
+  // (app/report/check_run.h).
+  namespace r = bc::report;
+  const r::CheckOptions defaults;
+  static const std::string check_doc =
+      "The checks of the paper's claims: the `checks` of `check --json`. " +
+      bc::Join(std::vector<std::string>{
+                   fmt::format("{}: {} (None: every claim)", r::kClaimsOption.keyword, r::kClaimsOption.help),
+                   fmt::format("{}: {}", r::kAlphaOption.keyword, r::kAlphaOption.help),
+                   fmt::format("{}: {}", r::kScaleOption.keyword, r::kScaleOption.help),
+                   fmt::format("{}: {}", r::kSeedOption.keyword, r::kSeedOption.help),
+                   fmt::format("{}: {}", r::kThreadsOption.keyword, r::kThreadsOption.help),
+                   fmt::format("{}: a dict {{label: factor}} or a list of 'LABEL=FACTOR' ({})",
+                               r::kPerturbOption.keyword, r::kPerturbOption.help)},
+               "; ") +
+      ".";
+  m.def("check", &Check, py::arg("plant"), py::arg(r::kClaimsOption.keyword.data()) = py::none(),
+        py::arg(r::kAlphaOption.keyword.data()) = defaults.alpha,
+        py::arg(r::kScaleOption.keyword.data()) = defaults.scale,
+        py::arg(r::kSeedOption.keyword.data()) = py::none(),
+        py::arg(r::kThreadsOption.keyword.data()) = defaults.threads,
+        py::arg(r::kPerturbOption.keyword.data()) = py::none(), check_doc.c_str());
+  static const std::string certify_doc =
+      "The certify run: writes the report folder `out` and returns what its results.json "
+      "holds. Options: " + CertifyKeywordList() + ".";
+  m.def("certify", &Certify, py::arg("plant"), py::arg("out"), certify_doc.c_str());
 }

@@ -41,7 +41,6 @@ struct CertifyArgs {
   std::string plant_path;
   std::string out;
   report::CertifyOptions options;
-  std::string claims;  // comma-separated
   std::string shard;   // "K/N"
   std::string save;    // shard file
   bool force = false;  // --save may replace a file boundcheck did not write
@@ -128,21 +127,6 @@ class CertifyProgress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-std::vector<std::string> SplitCommas(const std::string& s) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : s) {
-    if (c == ',') {
-      if (!cur.empty()) out.push_back(cur);
-      cur.clear();
-    } else if (c != ' ') {
-      cur += c;
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
-
 // Bytes per trial that the certify run keeps besides the simulator's Result
 // (its summary copies the per-trial columns it takes quantiles of).
 constexpr double kSummaryBytesPerTrial = 16.0;
@@ -186,7 +170,6 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   PlantSource source = ReadPlantSource(a.plant_path, a.sets);
   const Problem problem = std::move(source.problem);
   std::string plant_text = std::move(source.toml_text);  // plant.toml: the file as used
-  a.options.claims = SplitCommas(a.claims);
   report::ValidateCertifyOptions(a.options);
   // The default folder is always a child of reports/: the parser admits only
   // safe names (lib/plant_file.h), checked here again because it decides
@@ -195,11 +178,6 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
     throw InputError("certify: the plant name '" + PrintableText(problem.name) +
                      "' cannot name a report folder; give --out");
   const report::CertifyOptions& o = a.options;
-  const std::string no_checks_run = "an uncontrolled run has no checks: they are about Algorithm 1";
-  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.claims.empty(), "--claims", no_checks_run);
-  RequireNotBoth("certify", o.uncontrolled, "--uncontrolled", !o.perturb.empty(), "--perturb", no_checks_run);
-  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.claims.empty(), "--claims", "--no-checks runs no check");
-  RequireNotBoth("certify", o.no_checks, "--no-checks", !o.perturb.empty(), "--perturb", "--no-checks runs no check");
   {
     sim::Options so;
     so.trials = o.trials.value_or(problem.simulation.trials);
@@ -209,12 +187,6 @@ int RunCertifyCommand(CertifyArgs& a, shard::Exchange* exchange) {
   }
   const std::string replay =
       ReplayCommand(a.plant_path, o.trials, o.horizon, o.seed, o.uncontrolled, false);
-  if (a.shard.empty() != a.save.empty()) {
-    throw InputError("certify: --shard K/N and --save FILE.h5 go together");
-  }
-  if (exchange != nullptr && !a.shard.empty()) {
-    throw InputError("certify: --shard is for separate processes; boundcheck-mpi splits over its ranks");
-  }
   const std::filesystem::path target =
       a.out.empty() ? std::filesystem::path("reports") / problem.name : std::filesystem::path(a.out);
   const bool write = exchange == nullptr || exchange->rank() == 0;
@@ -357,24 +329,26 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   AddOutputPath(cmd, "--out", args.out, "report folder (default: reports/<name>/)");
   AddInteger(cmd, "--trials", args.options.trials, "Monte Carlo trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.options.horizon, "horizon T (default: [simulation] horizon)", 1);
-  AddSeed(cmd, args.options.seed, "seed of the simulation and the checks (default: [simulation] seed)");
-  AddThreads(cmd, args.options.threads, "worker threads (0: all cores; results do not depend on it)");
-  cmd->add_option("--scale", args.options.scale, "multiplies the checks' trial counts and search budgets")
-      ->capture_default_str();
-  cmd->add_option("--alpha", args.options.alpha, "per-check and family-wise error level, in (0, 0.5)")
-      ->capture_default_str();
-  cmd->add_option("--claims", args.claims, "comma-separated labels of the checks to run (default: all)");
-  cmd->add_option("--perturb", args.options.perturb,
-                  "LABEL=FACTOR: multiply that claim's bound by FACTOR (negative control); repeatable");
-  cmd->add_flag("--no-checks", args.options.no_checks, "skip the checks");
-  cmd->add_flag("--uncontrolled", args.options.uncontrolled,
-                "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
+  AddCheckOptions(cmd, args.options);
+  CLI::Option* no_checks = cmd->add_flag("--no-checks", args.options.no_checks, "skip the checks");
+  CLI::Option* uncontrolled =
+      cmd->add_flag("--uncontrolled", args.options.uncontrolled,
+                    "simulate with U_t = 0 (the paper's uncontrolled run); implies no checks");
+  // Options of the checks that a run without checks would silently drop.
+  const std::vector<CLI::Option*> of_checks = {cmd->get_option("--claims"),
+                                               cmd->get_option("--perturb")};
+  std::vector<OptionRule> rules;
+  for (CLI::Option* c : of_checks) {
+    rules.push_back({OptionRule::Kind::kExcludes, {uncontrolled}, {c},
+                     "an uncontrolled run has no checks: they are about Algorithm 1"});
+    rules.push_back({OptionRule::Kind::kExcludes, {no_checks}, {c}, "--no-checks runs no check"});
+  }
+  AddOptionRules(cmd, std::move(rules));
   cmd->add_flag("--html", args.options.html,
                 "also write report.html beside report.md, with the figures inline (pandoc)");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
-  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
-  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  AddShardOptions(cmd, args.shard, args.save, exchange);
   cmd->add_flag("--force", args.force,
                 "--save may replace an existing file that boundcheck did not write (never the "
                 "plant file)");

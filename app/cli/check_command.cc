@@ -19,7 +19,6 @@
 #include <iostream>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -32,12 +31,12 @@
 #include "app/cli/options.h"
 #include "app/cli/progress_line.h"
 #include "app/cli/simulate_command.h"
+#include "app/report/check_run.h"
 #include "app/report/output_file.h"
 #include "app/report/report_writer.h"
 #include "app/shard/trial_split_impl.h"
 #include "checks/probability_checks.h"
 #include "checks/registry.h"
-#include "lib/parallel.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
@@ -47,14 +46,9 @@ namespace {
 
 struct CheckArgs {
   std::string plant_path;
-  std::vector<std::string> claims;
-  double alpha = 0.05;
-  std::vector<std::string> perturb;
+  report::CheckOptions options;  // --claims, --alpha, --perturb, --scale, --threads, --seed
   bool json = false;
   bool notes = false;
-  std::optional<std::uint64_t> seed;
-  int threads = 0;
-  double scale = 1.0;
   std::string shard;  // "K/N"
   std::string save;   // shard file
   bool force = false;  // --save may replace a file boundcheck did not write
@@ -63,22 +57,10 @@ struct CheckArgs {
 
 // The options a merge must agree on (and re-runs with), as JSON.
 nlohmann::json ArgsJson(const CheckArgs& a, const Problem& problem, std::uint64_t seed) {
-  return {{"source", problem.source_path}, {"claims", a.claims}, {"alpha", a.alpha},
-          {"perturb", a.perturb},          {"notes", a.notes},   {"seed", seed},
-          {"scale", a.scale},              {"overrides", problem.overrides}};
-}
-
-std::string KnownClaims() {
-  std::string out;
-  for (const checks::CheckSpec& s : checks::AllChecks()) out += "\n  " + s.label;
-  return out;
-}
-
-void RequireRegistered(const std::string& label, const char* what) {
-  if (checks::FindCheck(label) == nullptr) {
-    throw InputError(fmt::format("check: {} '{}' is not a registered check; known claims:{}", what,
-                                 label, KnownClaims()));
-  }
+  const report::CheckOptions& o = a.options;
+  return {{"source", problem.source_path}, {"claims", o.claims}, {"alpha", o.alpha},
+          {"perturb", o.perturb},          {"notes", a.notes},   {"seed", seed},
+          {"scale", o.scale},              {"overrides", problem.overrides}};
 }
 
 // One status line per check on stderr, with a bar for long checks. Off a terminal
@@ -185,21 +167,6 @@ struct CheckRun {
   checks::FamilywiseSummary fw;
 };
 
-// Validates the options (before the plant is read: the context's numbers,
-// then the labels) and resolves the threads.
-checks::CheckContext ContextOf(const CheckArgs& a) {
-  checks::CheckContext ctx;
-  for (const std::string& label : a.claims) RequireRegistered(label, "claim");
-  ctx.perturb = checks::ParsePerturbations(a.perturb, a.claims, "check");
-  RequireThreadCount("check: --threads", a.threads);
-  checks::RequireSizeScale("check: --scale", a.scale);
-  ctx.alpha = a.alpha;
-  ctx.size_scale = a.scale;
-  ctx.threads = ResolveThreads(a.threads);
-  checks::ValidateContext(ctx);  // --alpha, --scale before the plant is read
-  return ctx;
-}
-
 // Before any check runs: the Monte Carlo of the probability checks keeps the statistics
 // of ScaledTrials(simulation.trials, --scale) trials (checks/probability_checks.h), so
 // too many for this machine are refused now (exit 2), not by the first check that
@@ -208,44 +175,36 @@ void RequireCheckMemory(const CheckArgs& a, const Problem& problem) {
   const bool probability = std::any_of(
       checks::AllChecks().begin(), checks::AllChecks().end(), [&](const checks::CheckSpec& s) {
         return s.kind == checks::ClaimKind::kProbability &&
-               (a.claims.empty() ||
-                std::find(a.claims.begin(), a.claims.end(), s.label) != a.claims.end());
+               (a.options.claims.empty() ||
+                std::find(a.options.claims.begin(), a.options.claims.end(), s.label) !=
+                    a.options.claims.end());
       });
   if (!probability) return;
   sim::Options so;
-  so.trials = checks::ScaledTrials(problem.simulation.trials, a.scale);
+  so.trials = checks::ScaledTrials(problem.simulation.trials, a.options.scale);
   so.horizon = problem.simulation.horizon;
   so.estimation_error = true;
   RequireSimulationMemory(problem, so, "key 'simulation.trials' x --scale");
 }
 
-// The selected checks, one at a time (for the progress lines), then the
-// family-wise control over all of them: ApplyFamilywiseControl is idempotent,
-// so this equals one RunChecks call over the selection.
+// The selected checks, one at a time with a progress line each, then the family-wise
+// control over all of them (report::RunChecksInTurn, as the Python module's check()).
 CheckRun ExecuteChecks(const CheckArgs& a, checks::CheckContext ctx, const Problem& problem,
                        checks::TrialSplit* split) {
   ctx.problem = &problem;
-  ctx.seed = a.seed.value_or(problem.simulation.seed);
+  ctx.seed = a.options.seed.value_or(problem.simulation.seed);
   ctx.split = split;
-  // The plant's quantities once for every RunChecks call below (computed on first use).
-  ctx.quantities_once = checks::MakeQuantitiesOnce();
-  std::vector<const checks::CheckSpec*> selected;
-  for (const checks::CheckSpec& s : checks::AllChecks()) {
-    if (a.claims.empty() ||
-        std::find(a.claims.begin(), a.claims.end(), s.label) != a.claims.end()) {
-      selected.push_back(&s);
-    }
-  }
   CheckProgress progress;
+  ctx.progress = [&progress](double f) { progress.Update(f); };
+  report::CheckTurnHooks hooks;
+  hooks.before = [&progress](std::size_t i, std::size_t n, const std::string& label) {
+    progress.Start(i, n, label);
+  };
+  hooks.after = [&progress](const checks::CheckResult& r) { progress.Done(r); };
+  checks::RunReport turn = report::RunChecksInTurn(ctx, a.options.claims, hooks);
   CheckRun run;
-  for (std::size_t i = 0; i < selected.size(); ++i) {
-    progress.Start(i, selected.size(), selected[i]->label);
-    ctx.progress = [&progress](double f) { progress.Update(f); };
-    checks::RunReport one = checks::RunChecks(ctx, {selected[i]->label});
-    progress.Done(one.results.at(0));
-    run.results.push_back(std::move(one.results.at(0)));
-  }
-  run.fw = checks::ApplyFamilywiseControl(run.results, ctx.alpha);
+  run.results = std::move(turn.results);
+  run.fw = turn.familywise;
   ctx.progress = nullptr;
   ctx.split = nullptr;
   run.ctx = std::move(ctx);
@@ -277,16 +236,8 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 
 int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
   const auto start = std::chrono::steady_clock::now();
-  const checks::CheckContext ctx = ContextOf(a);
-  if (!a.save.empty() && a.shard.empty()) {
-    throw InputError("check: --save FILE.h5 needs --shard K/N");
-  }
-  if (!a.shard.empty() && a.save.empty()) {
-    throw InputError("check: --shard K/N needs --save FILE.h5 (the part is only useful merged)");
-  }
-  if (exchange != nullptr && !a.shard.empty()) {
-    throw InputError("check: --shard is for separate processes; boundcheck-mpi splits over its ranks");
-  }
+  // The options, before the plant is read (--shard/--save: the parser, AddShardOptions).
+  const checks::CheckContext ctx = report::CheckContextOf(a.options, "check");
   if (a.plant_path.empty()) throw InputError("check: a plant file is required");
   // The --save file, checked before any work (app/report/output_file.h).
   report::OutputPlan plan("check");
@@ -309,7 +260,7 @@ int RunCheck(const CheckArgs& a, shard::Exchange* exchange) {
   header.command = "check";
   header.plant_name = problem.name;
   header.plant = source.toml_text;
-  header.seed = a.seed.value_or(problem.simulation.seed);
+  header.seed = a.options.seed.value_or(problem.simulation.seed);
   header.options = ArgsJson(a, problem, header.seed).dump();
   header.shard = shard::ParseShard(a.shard);
   shard::ShardSplit split(header.shard);
@@ -335,15 +286,15 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   const shard::RunHeader h = files.front().header;  // a copy: files move below
   const nlohmann::json o = ShardOptions(h, "check");
   CheckArgs a;
-  a.claims = o.value("claims", std::vector<std::string>{});
-  a.alpha = o.value("alpha", 0.05);
-  a.perturb = o.value("perturb", std::vector<std::string>{});
+  a.options.claims = o.value("claims", std::vector<std::string>{});
+  a.options.alpha = o.value("alpha", a.options.alpha);
+  a.options.perturb = o.value("perturb", std::vector<std::string>{});
   a.notes = o.value("notes", false);
-  a.seed = o.value("seed", std::uint64_t{1});
-  a.scale = o.value("scale", 1.0);
+  a.options.seed = o.value("seed", std::uint64_t{1});
+  a.options.scale = o.value("scale", a.options.scale);
   a.json = json;
   const Problem problem = ShardPlant(h, o);
-  const checks::CheckContext ctx = ContextOf(a);
+  const checks::CheckContext ctx = report::CheckContextOf(a.options, "check");
   shard::MergeSplit split(std::move(files));
   const CheckRun run = ExecuteChecks(a, ctx, problem, &split);
   split.RequireAllUsed();
@@ -355,27 +306,16 @@ void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchan
   static CheckArgs args;
   cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)")->required();
   AddSetOption(cmd, args.sets);
-  cmd->add_option("--claims", args.claims, "only these claims (the paper's labels), comma-separated")
-      ->delimiter(',');
-  cmd->add_option("--alpha", args.alpha, "per-check and family-wise error level, in (0, 0.5)")
-      ->capture_default_str();
-  cmd->add_option("--perturb", args.perturb,
-                  "LABEL=FACTOR: multiply that claim's bound by FACTOR (negative control); "
-                  "repeatable");
+  AddCheckOptions(cmd, args.options);
   cmd->add_flag("--json", args.json, "print one JSON object");
   cmd->add_flag("--notes", args.notes, "print each check's notes after the table");
-  AddSeed(cmd, args.seed, "seed (default: [simulation] seed of the plant)");
-  AddThreads(cmd, args.threads, "worker threads (0: all cores)");
-  cmd->add_option("--scale", args.scale, "multiplies trial counts and search budgets (> 0)")
-      ->capture_default_str();
-  cmd->add_option("--shard", args.shard, "run part K of N of every Monte Carlo range (K/N)");
-  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  AddShardOptions(cmd, args.shard, args.save, exchange);
   cmd->add_flag("--force", args.force,
                 "--save may replace an existing file that boundcheck did not write");
   cmd->callback([&action, exchange]() {
     action = [exchange]() {
       return GuardPlantCommand(args.plant_path,
-                               ReplayCommand(args.plant_path, {}, {}, args.seed, false, false),
+                               ReplayCommand(args.plant_path, {}, {}, args.options.seed, false, false),
                                [exchange] { return RunCheck(args, exchange); });
     };
   });

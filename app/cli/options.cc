@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <map>
 #include <new>
 
 #include <fmt/format.h>
@@ -12,6 +14,7 @@
 #include "lib/parallel.h"
 #include "lib/plant_file.h"
 #include "lib/sim/finite_check.h"
+#include "lib/strings.h"
 
 namespace boundcheck::cli {
 namespace {
@@ -99,10 +102,12 @@ CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, int& value, cons
       ->type_name("INT");
 }
 
-CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const std::string& help) {
+CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed) {
+  const std::string name(report::kSeedOption.flag);
   return cmd
       ->add_option_function<std::string>(
-          "--seed", [&seed](const std::string& text) { seed = ParseUnsigned("--seed", text); }, help)
+          name, [&seed, name](const std::string& text) { seed = ParseUnsigned(name, text); },
+          std::string(report::kSeedOption.help))
       ->type_name("UINT64");
 }
 
@@ -117,16 +122,112 @@ CLI::Option* AddOutputPath(CLI::App* cmd, const std::string& name, std::string& 
           "PATH"));
 }
 
-CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help) {
-  return AddInteger(cmd, "--threads", value, help, 0, MaxThreads());
+CLI::Option* AddThreads(CLI::App* cmd, int& value) {
+  return AddInteger(cmd, std::string(report::kThreadsOption.flag), value,
+                    std::string(report::kThreadsOption.help), 0, MaxThreads());
 }
 
-void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
-                    const std::string& b_name, const std::string& reason) {
-  if (a && b) {
-    throw InputError(fmt::format("{}: {} and {} exclude each other ({})", command, a_name, b_name,
-                                 reason));
+void AddCheckOptions(CLI::App* cmd, report::CheckOptions& o) {
+  const std::string claims(report::kClaimsOption.flag);
+  cmd->add_option_function<std::vector<std::string>>(
+         claims,
+         [&o, claims](const std::vector<std::string>& given) {
+           std::vector<std::string> labels;
+           for (std::string label : given) {  // CLI11 split the values at commas
+             label.erase(std::remove(label.begin(), label.end(), ' '), label.end());
+             if (!label.empty()) labels.push_back(label);
+           }
+           try {
+             o.claims = report::ClaimList(labels, claims);
+           } catch (const InputError& e) {
+             throw CLI::ValidationError(e.what());  // a parse error: exit 2
+           }
+         },
+         std::string(report::kClaimsOption.help))
+      ->allow_extra_args(false)  // one value per --claims: never the plant file after it
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->delimiter(',')
+      ->type_name("LABEL,...");
+  cmd->add_option(std::string(report::kAlphaOption.flag), o.alpha,
+                  std::string(report::kAlphaOption.help))
+      ->capture_default_str();
+  cmd->add_option(std::string(report::kPerturbOption.flag), o.perturb,
+                  std::string(report::kPerturbOption.help))
+      ->allow_extra_args(false)  // one LABEL=FACTOR per --perturb: never the plant file after it
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->type_name("LABEL=FACTOR");
+  cmd->add_option(std::string(report::kScaleOption.flag), o.scale,
+                  std::string(report::kScaleOption.help))
+      ->capture_default_str();
+  AddThreads(cmd, o.threads);
+  AddSeed(cmd, o.seed);
+}
+
+namespace {
+
+// What the rules of each subcommand are (AddOptionRules appends; the parser reads them).
+std::map<const CLI::App*, std::vector<OptionRule>>& RulesOf() {
+  static std::map<const CLI::App*, std::vector<OptionRule>> rules;
+  return rules;
+}
+
+bool Given(const std::vector<CLI::Option*>& side) {
+  return std::any_of(side.begin(), side.end(), [](const CLI::Option* o) { return o->count() > 0; });
+}
+
+std::string NameOf(const std::vector<CLI::Option*>& side) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : side) names.push_back(o->get_name());
+  return Join(names, "/");
+}
+
+void CheckRules(const CLI::App* cmd) {
+  for (const OptionRule& r : RulesOf()[cmd]) {
+    if (!Given(r.a) || (r.kind != OptionRule::Kind::kRefused && Given(r.b) == (r.kind == OptionRule::Kind::kNeeds)))
+      continue;
+    const std::string a = NameOf(r.a);
+    const std::string b = r.b_name.empty() ? NameOf(r.b) : r.b_name;
+    const std::string why = r.reason.empty() ? "" : " (" + r.reason + ")";
+    switch (r.kind) {
+      case OptionRule::Kind::kExcludes:
+        throw CLI::ValidationError(
+            fmt::format("{}: {} and {} exclude each other{}", cmd->get_name(), a, b, why));
+      case OptionRule::Kind::kNeeds:
+        throw CLI::ValidationError(fmt::format("{}: {} is given without {}{}", cmd->get_name(), a, b, why));
+      case OptionRule::Kind::kRefused:
+        throw CLI::ValidationError(fmt::format("{}: {} {}", cmd->get_name(), a, r.reason));
+    }
   }
+}
+
+}  // namespace
+
+void AddOptionRules(CLI::App* cmd, std::vector<OptionRule> rules) {
+  std::vector<OptionRule>& all = RulesOf()[cmd];
+  for (OptionRule& r : rules) {
+    BOUNDCHECK_ASSERT(!r.a.empty() && (r.kind == OptionRule::Kind::kRefused) == r.b.empty(),
+                      "an option rule needs its options");
+    all.push_back(std::move(r));
+  }
+  cmd->parse_complete_callback([cmd] { CheckRules(cmd); });
+}
+
+CLI::Option* AddShardOptions(CLI::App* cmd, std::string& shard, std::string& save,
+                             const shard::Exchange* exchange) {
+  CLI::Option* shard_option =
+      cmd->add_option("--shard", shard, "run part K of N of every Monte Carlo range (K/N)")
+          ->type_name("K/N");
+  CLI::Option* save_option =
+      AddOutputPath(cmd, "--save", save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  std::vector<OptionRule> rules = {
+      {OptionRule::Kind::kNeeds, {shard_option}, {save_option}, "the part is only useful merged"},
+      {OptionRule::Kind::kNeeds, {save_option}, {shard_option}, "use --shard 1/1 for one part"}};
+  if (exchange != nullptr) {
+    rules.push_back({OptionRule::Kind::kRefused, {shard_option}, {},
+                     "is for separate processes; boundcheck-mpi splits over its ranks"});
+  }
+  AddOptionRules(cmd, std::move(rules));
+  return shard_option;
 }
 
 void RequireSimulationMemory(const Problem& problem, const sim::Options& options,

@@ -6,7 +6,11 @@
 //   '-', no '+', no hex, no exponent, no spaces) and range-checked: CLI11
 //   itself saturates ("--seed -1" became 2^64 - 1, "--trials 1e30" the largest
 //   int64) instead of refusing.
-// - Contradictory options are refused with the reason (RequireNotBoth).
+// - The options of the checks (--claims, --alpha, --perturb, --scale, --threads,
+//   --seed) are defined once (app/report/check_run.h: name, help, default, rule) and
+//   added by AddCheckOptions; --threads and --seed alone by AddThreads and AddSeed.
+// - Contradictory options (pairs that exclude each other, one that needs another) are
+//   refused by the parser with the reason (AddOptionRules): exit 2, nothing done.
 // - Before a Monte Carlo allocates, the memory it keeps is estimated and too
 //   much is refused naming the key (RequireSimulationMemory).
 // - At the command boundary (GuardPlantCommand), failures reachable from a
@@ -21,12 +25,19 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "app/report/check_run.h"
 
 #include "lib/memory_limit.h"  // kMemoryFraction, PhysicalMemoryBytes
 #include "lib/problem.h"
 #include "lib/sim/simulator.h"
+
+namespace boundcheck::shard {
+class Exchange;
+}
 
 namespace boundcheck::cli {
 
@@ -42,21 +53,47 @@ CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, std::optional<st
                         std::int64_t max = std::numeric_limits<std::int64_t>::max());
 CLI::Option* AddInteger(CLI::App* cmd, const std::string& name, int& value, const std::string& help,
                         int min, int max = std::numeric_limits<int>::max());
-CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed, const std::string& help);
+// `--seed S` read strictly into `seed` (an integer in [0, 2^64)); help report::kSeedOption.
+CLI::Option* AddSeed(CLI::App* cmd, std::optional<std::uint64_t>& seed);
 // `--threads K` read strictly into `value`: an integer in [0, MaxThreads()] (lib/parallel.h;
 // 0: all hardware threads). Every subcommand's --threads goes through it, so that
 // "--threads 100000" is refused (exit 2, naming the option and the limit) before any work.
-CLI::Option* AddThreads(CLI::App* cmd, int& value, const std::string& help);
+CLI::Option* AddThreads(CLI::App* cmd, int& value);
+
+// The options of the checks into `options` (check and certify; names, help and defaults:
+// app/report/check_run.h): --claims L1,L2 (split at commas, spaces trimmed, read by
+// report::ClaimList), --alpha, --perturb LABEL=FACTOR (repeatable), --scale, --threads
+// (AddThreads), --seed (AddSeed). Their rules are report::CheckContextOf's, which the
+// command calls before any work.
+void AddCheckOptions(CLI::App* cmd, report::CheckOptions& options);
+
+// A rule between options of one subcommand, checked by the parser once the subcommand's
+// arguments are read (AddOptionRules): exit 2, nothing done. A side is given when any of
+// its options is. CLI11's own excludes()/needs() would say "--a excludes --b" and lose
+// the reason, so the rules print "COMMAND: A and B exclude each other (REASON)",
+// "COMMAND: A is given without B (REASON)" and "COMMAND: A REASON" (kRefused: an option
+// this program does not take, e.g. --shard under boundcheck-mpi).
+struct OptionRule {
+  enum class Kind { kExcludes, kNeeds, kRefused };
+  Kind kind;
+  std::vector<CLI::Option*> a;
+  std::vector<CLI::Option*> b;  // empty for kRefused
+  std::string reason;           // "" : none (kExcludes, kNeeds)
+  std::string b_name = "";      // how B is named ("": its options' names, joined by '/')
+};
+void AddOptionRules(CLI::App* cmd, std::vector<OptionRule> rules);
+
+// `--shard K/N` and `--save FILE.h5` (AddOutputPath) of simulate, check and certify, with
+// their one rule: each needs the other, and under boundcheck-mpi (`exchange` non-null)
+// --shard is refused (the ranks split the work). Returns the --shard option.
+CLI::Option* AddShardOptions(CLI::App* cmd, std::string& shard, std::string& save,
+                             const shard::Exchange* exchange);
 
 // `name FILE` (a file or folder the command writes) into `value`: an empty value is
 // refused by the parser (exit 2) rather than read as "not given", so that a job script
 // whose $OUT is unset fails instead of writing nothing, or writing elsewhere.
 CLI::Option* AddOutputPath(CLI::App* cmd, const std::string& name, std::string& value,
                            const std::string& help);
-
-// Throws InputError "COMMAND: A and B exclude each other (REASON)" when both are given.
-void RequireNotBoth(const std::string& command, bool a, const std::string& a_name, bool b,
-                    const std::string& b_name, const std::string& reason);
 
 // Refuses a Monte Carlo whose statistics (lib/sim/simulator.h: |X_t| and the
 // estimation error on the t-grid, |Xbar_tau| on the tau-grid, max |U_t| and one

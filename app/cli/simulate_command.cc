@@ -77,7 +77,6 @@ Problem LoadProblem(const SimulateArgs& a) { return LoadSource(a).problem; }
 
 sim::Options MakeOptions(const SimulateArgs& a) {
   sim::Options o;
-  if (a.uncontrolled && a.frozen) throw InputError("simulate: --uncontrolled and --frozen exclude each other");
   o.mode = a.uncontrolled ? sim::Mode::kUncontrolled
                           : (a.frozen ? sim::Mode::kFrozenEstimate : sim::Mode::kAlgorithm1);
   if (a.trials) o.trials = *a.trials;
@@ -145,20 +144,7 @@ struct Range {
 Range ResolveRange(const SimulateArgs& a, const Problem& problem, const sim::Options& o,
                    shard::Exchange* exchange) {
   const std::int64_t total = o.trials >= 0 ? o.trials : problem.simulation.trials;
-  const bool explicit_range = a.trials_from || a.trials_to;
-  if (explicit_range && (!a.shard.empty() || exchange != nullptr)) {
-    throw InputError("simulate: --trials-from/--trials-to and --shard (or MPI ranks) exclude each other");
-  }
-  if (!a.save.empty() && a.shard.empty()) {
-    throw InputError("simulate: --save FILE.h5 needs --shard K/N (use --shard 1/1 for one part)");
-  }
-  // As check and certify: a part saved nowhere is work lost.
-  if (!a.shard.empty() && a.save.empty()) {
-    throw InputError("simulate: --shard K/N needs --save FILE.h5 (the part is only useful merged)");
-  }
-  if (exchange != nullptr && !a.shard.empty()) {
-    throw InputError("simulate: --shard is for separate processes; boundcheck-mpi splits over its ranks");
-  }
+  // The pairs of options (--trials-from/--trials-to, --shard, --save, MPI): the parser's.
   if (total < 1) throw InputError(fmt::format("simulate: --trials is {}, but must be >= 1", total));
   Range r;
   if (exchange != nullptr) {
@@ -218,14 +204,7 @@ void WriteGatheredDump(const std::string& path, bool replace,
 }
 
 int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
-  RequireNotBoth("simulate", !a.example.empty(), "--example", !a.plant_path.empty(), "a plant file",
-                 "--example is the plant");
-  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.trials_from || a.trials_to,
-                 "--trials-from/--trials-to", "a replay is one trial");
-  RequireNotBoth("simulate", a.replay.has_value(), "--replay", a.json, "--json",
-                 "a replay writes a CSV trajectory");
-  if (!a.trajectory.empty() && !a.replay)
-    throw InputError("simulate: --trajectory is given without --replay (it is the replay's CSV file)");
+  // The pairs of options that exclude each other: the parser's (RegisterSimulate).
   // Every file this run writes, checked before any work (app/report/output_file.h).
   report::OutputPlan plan("simulate");
   plan.AddInput(a.plant_path);
@@ -416,24 +395,41 @@ Problem SimulateProblemOf(const shard::RunHeader& header) {
 void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) {
   auto* cmd = app.add_subcommand("simulate", "Monte Carlo of the closed loop of Algorithm 1");
   static SimulateArgs args;
-  cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)");
+  CLI::Option* plant = cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)");
   AddSetOption(cmd, args.sets);
-  cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
+  CLI::Option* example =
+      cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
   AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
   AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);
-  AddThreads(cmd, args.threads, "worker threads (0: all cores)");
-  AddSeed(cmd, args.seed, "seed (default: [simulation] seed)");
+  AddThreads(cmd, args.threads);
+  AddSeed(cmd, args.seed);
   cmd->add_option("--times", args.times, "extra grid times t1,t2,...")->delimiter(',');
   AddInteger(cmd, "--points-per-decade", args.points_per_decade, "log-spaced grid density", 0, 1000);
-  cmd->add_flag("--uncontrolled", args.uncontrolled, "U_t = 0 (no control, no excitation)");
-  cmd->add_flag("--frozen", args.frozen, "thetabar fixed to (A0, B0): no learning");
-  cmd->add_flag("--json", args.json, "print one JSON object");
-  AddInteger(cmd, "--trials-from", args.trials_from, "first trial of this shard", 0);
-  AddInteger(cmd, "--trials-to", args.trials_to, "one past the last trial of this shard", 1);
-  AddInteger(cmd, "--replay", args.replay, "replay trial I alone and write its trajectory", 0);
-  AddOutputPath(cmd, "--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
-  cmd->add_option("--shard", args.shard, "run part K of N equal parts of the trials (K/N)");
-  AddOutputPath(cmd, "--save", args.save, "with --shard: the shard file for `boundcheck merge` (HDF5)");
+  CLI::Option* uncontrolled =
+      cmd->add_flag("--uncontrolled", args.uncontrolled, "U_t = 0 (no control, no excitation)");
+  CLI::Option* frozen = cmd->add_flag("--frozen", args.frozen, "thetabar fixed to (A0, B0): no learning");
+  CLI::Option* json = cmd->add_flag("--json", args.json, "print one JSON object");
+  const std::vector<CLI::Option*> range = {
+      AddInteger(cmd, "--trials-from", args.trials_from, "first trial of this shard", 0),
+      AddInteger(cmd, "--trials-to", args.trials_to, "one past the last trial of this shard", 1)};
+  CLI::Option* replay =
+      AddInteger(cmd, "--replay", args.replay, "replay trial I alone and write its trajectory", 0);
+  CLI::Option* trajectory =
+      AddOutputPath(cmd, "--trajectory", args.trajectory, "CSV file for --replay (default: stdout)");
+  CLI::Option* shard_option = AddShardOptions(cmd, args.shard, args.save, exchange);
+  using Kind = OptionRule::Kind;
+  std::vector<OptionRule> rules = {
+      {Kind::kExcludes, {uncontrolled}, {frozen}, ""},
+      {Kind::kExcludes, {example}, {plant}, "--example is the plant", "a plant file"},
+      {Kind::kExcludes, {replay}, range, "a replay is one trial"},
+      {Kind::kExcludes, {replay}, {json}, "a replay writes a CSV trajectory"},
+      {Kind::kNeeds, {trajectory}, {replay}, "it is the replay's CSV file"},
+      {Kind::kExcludes, range, {shard_option}, "the shard is the range"}};
+  if (exchange != nullptr) {
+    rules.push_back({Kind::kRefused, range, {}, "is for one process; boundcheck-mpi splits the "
+                                                "trials over its ranks"});
+  }
+  AddOptionRules(cmd, std::move(rules));
   AddOutputPath(cmd, "--dump", args.dump, "every trial's statistics to an HDF5 file");
   cmd->add_flag("--force", args.force,
                 "--dump, --save and --trajectory may replace an existing file that boundcheck "

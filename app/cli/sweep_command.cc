@@ -178,10 +178,8 @@ PointResult Evaluate(const std::string& plant_path, std::vector<std::string> ove
         problem, {.certified_alternative = false, .design_queries = design});
     p.bounds = BoundsJson(problem, q);
     p.theorem_applies = q.TheoremApplies();
-    for (const bounds::AssumptionStatus& a : q.assumptions) {
-      if (a.required_by_theorem && !a.holds)
-        p.reason += (p.reason.empty() ? "" : "; ") + a.id + " fails: " + a.detail;
-    }
+    for (const bounds::AssumptionStatus* a : bounds::FailingEvaluated(q, bounds::kTheoremResult))
+      p.reason += (p.reason.empty() ? "" : "; ") + a->id + " fails: " + a->detail;
   } catch (const InputError& e) {
     p.invalid = true;
     p.reason = std::string("invalid plant: ") + e.what();
@@ -254,12 +252,9 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
 }
 
 int RunSweep(const SweepArgs& a) {
-  if (a.csv && a.json) throw InputError("sweep: --csv and --json exclude each other");
-  if (a.plot.empty() != a.out.empty())
-    throw InputError("sweep: --plot X:Y and --out FILE.svg go together");
+  // --csv/--json and --plot/--out: the parser's (RegisterSweep).
   if (!a.out.empty() && (a.out.size() < 4 || a.out.substr(a.out.size() - 4) != ".svg"))
     throw InputError(fmt::format("sweep: --out is '{}', but must name an .svg file", a.out));
-  RequireThreadCount("sweep: --threads", a.threads);
   if (a.sets.empty()) throw InputError("sweep: at least one --set KEY=LO:STEP:HI or KEY=V1,V2,... is required");
   RequireDistinctOverrideKeys(a.sets);  // a key swept twice lost its first values (issue 26)
   std::vector<Axis> axes;
@@ -407,17 +402,21 @@ void RegisterSweep(CLI::App& app, Action& action) {
                   "fixed); repeatable, the grid is their product")
       ->take_all()
       ->allow_extra_args(false);
-  cmd->add_flag("--csv", args.csv, "print CSV (the default)");
-  cmd->add_flag("--json", args.json, "print one JSON object");
+  CLI::Option* csv = cmd->add_flag("--csv", args.csv, "print CSV (the default)");
+  CLI::Option* json = cmd->add_flag("--json", args.json, "print one JSON object");
   cmd->add_option("--quantities", args.quantities,
                   "K1,K2,...: keys of bounds --json's quantities (default: every number)")
       ->delimiter(',');
-  cmd->add_option("--plot", args.plot, "X:Y: draw column Y over column X (with --out)");
-  AddOutputPath(cmd, "--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
+  CLI::Option* plot = cmd->add_option("--plot", args.plot, "X:Y: draw column Y over column X (with --out)");
+  CLI::Option* out =
+      AddOutputPath(cmd, "--out", args.out, "FILE.svg for --plot (gnuplot; .dat and .gp beside it)");
+  AddOptionRules(cmd, {{OptionRule::Kind::kExcludes, {csv}, {json}, ""},
+                       {OptionRule::Kind::kNeeds, {plot}, {out}, "the figure's FILE.svg"},
+                       {OptionRule::Kind::kNeeds, {out}, {plot}, "the columns it draws"}});
   cmd->add_flag("--force", args.force,
                 "--out may replace FILE.svg, FILE.dat and FILE.gp that boundcheck did not write "
                 "(never the plant file)");
-  AddThreads(cmd, args.threads, "points computed at once (0: all cores)");
+  AddThreads(cmd, args.threads);
   cmd->add_flag("--design", args.design,
                 "also the design queries min_u_max_fixed_ratio and epsilon_min_sup_bound (as "
                 "bounds --design)");

@@ -148,33 +148,22 @@ void SortUnique(std::vector<std::int64_t>& v) {
 
 }  // namespace
 
-void ValidateCertifyOptions(const CertifyOptions& o) {
+checks::CheckContext ValidateCertifyOptions(const CertifyOptions& o, OptionNames names) {
   if (o.trials && *o.trials < 1) {
-    throw InputError(fmt::format("certify: --trials is {}, but must be >= 1", *o.trials));
+    throw InputError(fmt::format("certify: {} is {}, but must be >= 1",
+                                 names == OptionNames::kPython ? "trials" : "--trials", *o.trials));
   }
   if (o.horizon && *o.horizon < 1) {
-    throw InputError(fmt::format("certify: --horizon is {}, but must be >= 1", *o.horizon));
+    throw InputError(fmt::format("certify: {} is {}, but must be >= 1",
+                                 names == OptionNames::kPython ? "horizon" : "--horizon", *o.horizon));
   }
-  RequireThreadCount("certify: --threads", o.threads);
-  checks::RequireSizeScale("certify: --scale", o.scale);
-  if (!(o.alpha > 0.0 && o.alpha < 0.5)) {
-    throw InputError(fmt::format("certify: --alpha is {}, but must be in (0, 0.5)", o.alpha));
-  }
-  for (const std::string& label : o.claims) {
-    if (!checks::FindCheck(label)) {
-      std::vector<std::string> known;
-      for (const auto& spec : checks::AllChecks()) known.push_back(spec.label);
-      throw InputError(
-          fmt::format("certify: --claims '{}' is not a registered check (registered: {})", label,
-                      Join(known, ", ")));
-    }
-  }
-  checks::ParsePerturbations(o.perturb, o.claims, "certify");
+  return CheckContextOf(o, "certify", names);
 }
 
 CertifyData RunCertify(const Problem& problem, std::string plant_text,
                        const CertifyOptions& options, const Progress& progress) {
-  ValidateCertifyOptions(options);
+  // The checks' context from the options (threads resolved: 0 is every hardware thread).
+  checks::CheckContext ctx = ValidateCertifyOptions(options);
   const auto start = std::chrono::steady_clock::now();
   const auto phase = [&](const std::string& what) {
     if (progress.phase) progress.phase(what);
@@ -187,7 +176,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   d.plant_text = std::move(plant_text);
   d.options = options;
   d.options.split = nullptr;  // used by this call only
-  const int threads = ResolveThreads(options.threads);
+  const int threads = ctx.threads;
 
   phase("bounds");
   auto t0 = std::chrono::steady_clock::now();
@@ -233,15 +222,10 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     d.checks_skipped = "--uncontrolled: the claims are about Algorithm 1, not about U_t = 0";
   } else {
     phase("checks");
-    checks::CheckContext ctx;
     ctx.problem = &d.problem;
     ctx.quantities = &d.quantities;  // computed once above
-    ctx.alpha = options.alpha;
     ctx.seed = d.problem.simulation.seed;
-    ctx.threads = threads;
-    ctx.size_scale = options.scale;
     ctx.split = options.split;
-    ctx.perturb = checks::ParsePerturbations(options.perturb, options.claims, "certify");
     d.checks = checks::RunChecks(ctx, options.claims);
   }
   const double seconds_checks = Seconds(t0);

@@ -3,7 +3,8 @@
 // application service that gathers everything a report shows, in memory,
 // before anything is written.
 //
-//   1. ValidateCertifyOptions  options and check labels, before any work;
+//   1. ValidateCertifyOptions  options and check labels, before any work
+//                              (the checks' options: check_run.h);
 //   2. RunCertify              bounds (bounds::ComputeQuantities), the bound
 //                              curves (curves.h), the Monte Carlo of
 //                              Algorithm 1 (sim::Simulate), the registered
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "app/report/check_run.h"
 #include "app/report/curves.h"
 #include "bounds/quantities.h"
 #include "checks/registry.h"
@@ -28,15 +30,11 @@
 
 namespace boundcheck::report {
 
-struct CertifyOptions {
+// The options of the checks (claims, alpha, perturb, scale, threads, seed: check_run.h,
+// shared with `check` and the Python module), and certify's own.
+struct CertifyOptions : CheckOptions {
   std::optional<std::int64_t> trials;   // default [simulation] trials
   std::optional<std::int64_t> horizon;  // default [simulation] horizon
-  std::optional<std::uint64_t> seed;    // default [simulation] seed
-  int threads = 0;                      // 0: all cores (never changes a result)
-  double scale = 1.0;                   // check sizes (checks::CheckContext::size_scale)
-  double alpha = 0.05;                  // per-check and family-wise level
-  std::vector<std::string> claims;      // labels to check (empty: every registered check)
-  std::vector<std::string> perturb;     // "LABEL=FACTOR", as given (checks::ParsePerturbation)
   bool no_checks = false;               // skip the checks
   bool uncontrolled = false;   // simulate with U = 0 (no checks: they are about Algorithm 1)
   bool deterministic = false;  // omit the run-specific section
@@ -49,10 +47,11 @@ struct CertifyOptions {
   checks::TrialSplit* split = nullptr;
 };
 
-// Throws InputError (naming the option and the value) for trials or horizon
-// < 1, threads < 0, scale not finite and > 0, alpha outside (0, 0.5), a claim
-// or --perturb label that is not a registered check, or a malformed --perturb.
-void ValidateCertifyOptions(const CertifyOptions& options);
+// Throws InputError (naming the option and the value, as `names` says) for trials or
+// horizon < 1, or options of the checks that CheckContextOf (check_run.h) refuses; returns
+// CheckContextOf's context.
+checks::CheckContext ValidateCertifyOptions(const CertifyOptions& options,
+                            OptionNames names = OptionNames::kCommandLine);
 
 // What the simulation showed, per grid point (quantiles across trials, the
 // inverse empirical CDF of lib/quantile.h).
