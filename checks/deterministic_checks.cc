@@ -67,37 +67,16 @@ std::vector<RandomPlant> ControlErrorRandomPlants(const CheckContext& ctx, const
   return out;
 }
 
-// Applicability of the control-error lemmas for the plant.
-struct PlantStatus {
-  bool reachable = false;
-  bool norm_ok = false;  // ||A|| <= 1 (part of assump:reachable)
-  std::optional<bounds::PerturbationBounds> pb;
-  std::string reason;
-};
-PlantStatus ControlErrorPlantStatus(const Problem& p) {
-  PlantStatus s;
+// The perturbation bounds of the plant's control-error instances: defined only for a
+// kappa-step reachable plant (kappa <= n) with q_1, m_q, M_q defined. Which plants the
+// lemmas apply to is the framework's (the assumption table: assump:reachable/rank,
+// F5:nonsingular-A, and assump:reachable/norm for lemma:control-error-simplified).
+std::optional<bounds::PerturbationBounds> PlantPerturbationBounds(const Problem& p) {
   const bounds::Reachability r = bounds::ComputeReachability(p.A, p.B, p.kappa);
-  s.reachable = r.reachable && p.kappa >= 1 && p.kappa <= p.n();
-  s.norm_ok = bounds::NormAtMostOne(r.norm_A);
-  if (!s.reachable) {
-    s.reason = fmt::format("(A, B) is not kappa-step reachable with kappa = {} <= n (rank R = {})",
-                           p.kappa, r.rank);
-    return s;
-  }
-  s.pb.emplace(p.A, p.B, p.kappa);
-  if (!s.pb->defined()) s.reason = "q_1, m_q, M_q undefined: " + s.pb->reason();
-  return s;
-}
-
-// The result r of a control-error search outside the lemma for the plant (RunCheck makes
-// it NOT-APPLICABLE and writes the note): why, and what the search found there.
-CheckResult MarkNotApplicable(CheckResult r, const std::string& why) {
-  r.not_applicable_because.push_back(
-      fmt::format("{}. Outside the claim the search found {}.", why,
-                  r.verdict == Verdict::kFail
-                      ? fmt::format("{} violating points (not counterexamples)", r.violations)
-                      : std::string("no violating point")));
-  return r;
+  if (!(r.reachable && p.kappa >= 1 && p.kappa <= p.n())) return std::nullopt;
+  bounds::PerturbationBounds pb(p.A, p.B, p.kappa);
+  if (!pb.defined()) return std::nullopt;
+  return pb;
 }
 
 }  // namespace
@@ -209,8 +188,8 @@ void ForEachControlErrorPlant(const CheckContext& ctx, InstanceSet set, const ch
                               Add add) {
   if (ctx.problem != nullptr && set != InstanceSet::kReference) {
     const Problem& p = *ctx.problem;
-    const PlantStatus s = ControlErrorPlantStatus(p);
-    if (s.pb && s.pb->defined() && p.D() > 0.0) add(p.A, p.B, p.kappa, p.D(), *s.pb, -1);
+    const std::optional<bounds::PerturbationBounds> pb = PlantPerturbationBounds(p);
+    if (pb && p.D() > 0.0) add(p.A, p.B, p.kappa, p.D(), *pb, -1);
   }
   if (set == InstanceSet::kPlant) return;
   int k = 0;
@@ -375,14 +354,6 @@ CheckResult CheckControlErrorSimplified(const CheckContext& ctx) {
                            ControlErrorSimplifiedInstances(ctx, InstanceSet::kPlant),
                            ControlErrorSimplifiedInstances(ctx, InstanceSet::kReference));
   r.notes += "\nERRATA F1 applied (the chain |sat - sat| <= q_2(eps) <= M_q D eps)";
-  if (ctx.problem != nullptr) {
-    const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
-    if (!s.reason.empty()) return MarkNotApplicable(r, s.reason + " (plant instances skipped)");
-    if (!s.norm_ok) {
-      return MarkNotApplicable(
-          r, fmt::format("||A|| = {:.6g} > 1 (assump:reachable)", SpectralNorm(ctx.problem->A)));
-    }
-  }
   return r;
 }
 
@@ -392,10 +363,6 @@ CheckResult CheckControlError(const CheckContext& ctx) {
                                        ControlErrorInstances(ctx, InstanceSet::kPlant),
                                        ControlErrorInstances(ctx, InstanceSet::kReference));
   r.notes += "\nERRATA E2 (q_7 with ||(R R^T)^{-1}||), E3, F4 applied";
-  if (ctx.problem != nullptr) {
-    const PlantStatus s = ControlErrorPlantStatus(*ctx.problem);
-    if (!s.reason.empty()) return MarkNotApplicable(r, s.reason + " (plant instances skipped)");
-  }
   return r;
 }
 
