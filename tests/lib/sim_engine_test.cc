@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <vector>
 
 #include <boost/math/distributions/normal.hpp>
@@ -290,6 +291,28 @@ TEST_CASE("StudentTDisturbanceIsFlaggedOutsideAssumption1", "[sim][assump:distur
   const Result general = Simulate(p, o);
   CHECK(general.outside_assumption_1);
   RequireIdentical(fast, general);
+}
+
+// The progress mode runs the same ranges (ParallelForWithPoll, lib/parallel.h) with the
+// calling thread reporting: the same bits as without a callback, fractions that only grow
+// and end at most 1, and a callback's exception stops the run and reaches the caller.
+TEST_CASE("ProgressModeGivesTheSameBitsAndCarriesTheCallbacksException", "[sim]") {
+  const Problem p = Plant1Problem();
+  Options o;
+  o.trials = 40;
+  o.horizon = 300;
+  o.threads = 3;
+  o.bounds = SomeBounds();
+  const Result plain = Simulate(p, o);
+  std::vector<double> fractions;
+  o.progress = [&fractions](double f) { fractions.push_back(f); };  // on the calling thread
+  const Result watched = Simulate(p, o);
+  RequireIdentical(plain, watched);
+  REQUIRE_FALSE(fractions.empty());
+  CHECK(std::is_sorted(fractions.begin(), fractions.end()));
+  CHECK(fractions.back() <= 1.0);
+  o.progress = [](double) { throw std::runtime_error("stopped by the callback"); };
+  CHECK_THROWS_WITH(Simulate(p, o), "stopped by the callback");
 }
 
 TEST_CASE("RejectsBadOptionsWithMessages", "[sim]") {
