@@ -297,12 +297,12 @@ TEST_CASE("StudentTDisturbanceIsFlaggedOutsideAssumption1", "[sim][assump:distur
 // calling thread reporting: the same bits as without a callback, fractions that only grow
 // and end at most 1, and a callback's exception stops the run and reaches the caller.
 TEST_CASE("ProgressModeGivesTheSameBitsAndCarriesTheCallbacksException", "[sim]") {
-  const Problem p = Plant1Problem();
   Options o;
+  o.bounds = SomeBounds();
   o.trials = 40;
   o.horizon = 300;
   o.threads = 3;
-  o.bounds = SomeBounds();
+  const Problem p = Plant1Problem();
   const Result plain = Simulate(p, o);
   std::vector<double> fractions;
   o.progress = [&fractions](double f) { fractions.push_back(f); };  // on the calling thread
