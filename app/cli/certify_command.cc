@@ -50,15 +50,15 @@ struct CertifyArgs {
 // The options a merge must agree on (and re-runs with), as JSON.
 nlohmann::json OptionsJson(const report::CertifyOptions& o, const Problem& problem,
                            const std::string& out) {
-  return {{"source", problem.source_path}, {"out", out}, {"overrides", problem.overrides},
-          {"html", o.html},
-          {"trials", o.trials ? nlohmann::json(*o.trials) : nlohmann::json()},
-          {"horizon", o.horizon ? nlohmann::json(*o.horizon) : nlohmann::json()},
-          {"seed", o.seed ? nlohmann::json(*o.seed) : nlohmann::json()},
-          {"scale", o.scale},        {"alpha", o.alpha},
-          {"claims", o.claims},      {"perturb", o.perturb},
-          {"no_checks", o.no_checks}, {"uncontrolled", o.uncontrolled},
-          {"deterministic", o.deterministic}};
+  nlohmann::json j = {{"source", problem.source_path}, {"out", out}, {"overrides", problem.overrides},
+                      {"html", o.html},
+                      {"trials", o.trials ? nlohmann::json(*o.trials) : nlohmann::json()},
+                      {"horizon", o.horizon ? nlohmann::json(*o.horizon) : nlohmann::json()},
+                      {"seed", o.seed ? nlohmann::json(*o.seed) : nlohmann::json()},
+                      {"no_checks", o.no_checks}, {"uncontrolled", o.uncontrolled},
+                      {"deterministic", o.deterministic}};
+  report::WriteCheckOptions(o, j);
+  return j;
 }
 
 report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
@@ -66,10 +66,7 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
   if (!j.at("trials").is_null()) o.trials = j.at("trials").get<std::int64_t>();
   if (!j.at("horizon").is_null()) o.horizon = j.at("horizon").get<std::int64_t>();
   if (!j.at("seed").is_null()) o.seed = j.at("seed").get<std::uint64_t>();
-  o.scale = j.at("scale").get<double>();
-  o.alpha = j.at("alpha").get<double>();
-  o.claims = j.at("claims").get<std::vector<std::string>>();
-  o.perturb = j.at("perturb").get<std::vector<std::string>>();
+  report::ReadCheckOptions(j, o);  // the keys are there: the merge checked them
   o.no_checks = j.at("no_checks").get<bool>();
   o.uncontrolled = j.at("uncontrolled").get<bool>();
   o.deterministic = j.at("deterministic").get<bool>();

@@ -57,10 +57,10 @@ struct CheckArgs {
 
 // The options a merge must agree on (and re-runs with), as JSON.
 nlohmann::json ArgsJson(const CheckArgs& a, const Problem& problem, std::uint64_t seed) {
-  const report::CheckOptions& o = a.options;
-  return {{"source", problem.source_path}, {"claims", o.claims}, {"alpha", o.alpha},
-          {"perturb", o.perturb},          {"notes", a.notes},   {"seed", seed},
-          {"scale", o.scale},              {"overrides", problem.overrides}};
+  nlohmann::json j = {{"source", problem.source_path}, {"notes", a.notes}, {"seed", seed},
+                      {"overrides", problem.overrides}};
+  report::WriteCheckOptions(a.options, j);
+  return j;
 }
 
 // One status line per check on stderr, with a bar for long checks. Off a terminal
@@ -286,12 +286,9 @@ int MergeCheckShards(std::vector<shard::ShardFile> files, bool json) {
   const shard::RunHeader h = files.front().header;  // a copy: files move below
   const nlohmann::json o = ShardOptions(h, "check");
   CheckArgs a;
-  a.options.claims = o.value("claims", std::vector<std::string>{});
-  a.options.alpha = o.value("alpha", a.options.alpha);
-  a.options.perturb = o.value("perturb", std::vector<std::string>{});
+  report::ReadCheckOptions(o, a.options);
   a.notes = o.value("notes", false);
   a.options.seed = o.value("seed", std::uint64_t{1});
-  a.options.scale = o.value("scale", a.options.scale);
   a.json = json;
   const Problem problem = ShardPlant(h, o);
   const checks::CheckContext ctx = report::CheckContextOf(a.options, "check");

@@ -13,6 +13,20 @@ std::string OptionWhere(std::string_view command, const OptionText& option, Opti
   return fmt::format("{}: {}", command, names == OptionNames::kPython ? option.keyword : option.flag);
 }
 
+void WriteCheckOptions(const CheckOptions& o, nlohmann::json& j) {
+  j["claims"] = o.claims;
+  j["alpha"] = o.alpha;
+  j["perturb"] = o.perturb;
+  j["scale"] = o.scale;
+}
+
+void ReadCheckOptions(const nlohmann::json& j, CheckOptions& o) {
+  o.claims = j.value("claims", o.claims);
+  o.alpha = j.value("alpha", o.alpha);
+  o.perturb = j.value("perturb", o.perturb);
+  o.scale = j.value("scale", o.scale);
+}
+
 std::vector<std::string> ClaimList(const std::vector<std::string>& claims, const std::string& where) {
   if (claims.empty()) {
     throw InputError(where + " is an empty list, but must name at least one claim");

@@ -9,6 +9,7 @@
 //                    line reads them through cli::AddCheckOptions (app/cli/options.h),
 //                    the Python module by keyword, and both print this help;
 //   ClaimList        the one reading of a list of claims;
+//   Write/ReadCheckOptions  the options as a shard file records them;
 //   CheckContextOf   the one validation of the options (before any work), whose rules
 //                    live in their floors: RequireThreadCount (lib/parallel.h),
 //                    RequireSizeScale and RequireAlpha (checks/check.h),
@@ -22,6 +23,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "checks/check.h"
 #include "checks/registry.h"
@@ -58,6 +61,13 @@ inline constexpr OptionText kThreadsOption{
     "--threads", "threads", "worker threads (0: all cores; results do not depend on it)"};
 inline constexpr OptionText kSeedOption{
     "--seed", "seed", "seed of every random choice (default: the plant's [simulation] seed)"};
+
+// The options of the checks that a shard run records and its merge re-runs with, as keys
+// "claims", "alpha", "perturb", "scale" of `j` (app/cli/merge_command.cc checks their
+// types when it reads a shard), and read back (a key that is absent keeps the default).
+// The seed is each command's: check records the seed it used, certify the one given.
+void WriteCheckOptions(const CheckOptions& options, nlohmann::json& j);
+void ReadCheckOptions(const nlohmann::json& j, CheckOptions& options);
 
 // How messages name an option: as typed on the command line, or as a Python keyword.
 enum class OptionNames { kCommandLine, kPython };
