@@ -360,3 +360,24 @@ def test_python_check_runs_a_claim_named_twice_once_as_the_command(small_plant):
     rc, out = python(code)
     assert rc == 0, out
     assert out.strip().splitlines()[-1] == "1"
+
+
+# ---- --claims: one reading for check and certify ---------------------------------
+
+@pytest.mark.parametrize("command", ["check", "certify"])
+@pytest.mark.parametrize("claims", ["", ",", " , "])
+def test_an_empty_claim_list_is_refused_before_any_work(command, claims, small_plant, tmp_path):
+    # certify --claims '' ran every claim (its own comma splitter read "none" as "all").
+    args = [command, small_plant, "--claims", claims, "--threads", "1"]
+    if command == "certify":
+        args += ["--out", tmp_path / "report"]
+    expect_quick_bad_input(args, tmp_path)
+
+
+@pytest.mark.parametrize("command", ["check", "certify"])
+def test_claims_before_the_plant_file_do_not_take_it(command, small_plant, tmp_path):
+    # check's --claims took every word after it, the plant file too ("plant is required").
+    args = [command, "--claims", FAST_CLAIM, small_plant, "--scale", "0.1", "--threads", "1"]
+    if command == "certify":
+        args += ["--out", tmp_path / "report"]
+    expect(run(*args), OK)

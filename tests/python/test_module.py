@@ -196,3 +196,19 @@ def test_a_numerical_failure_in_a_check_raises_numerical_error(monkeypatch):
         boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound"], scale=0.1)
     [result] = info.value.results
     assert result["numerical_failure"] is True and result["verdict"] == "INCONCLUSIVE"
+
+
+def test_the_options_of_the_checks_read_as_the_commands():
+    # One definition per option (app/report/check_run.h): the keyword's help is the
+    # command's --help line, and certify() lists every keyword it reads.
+    from conftest import run
+    out, _ = run("check", "--help")
+    for help_text in ["per-check and family-wise error level, in (0, 0.5)",
+                      "multiplies the checks' trial counts and search budgets, in (0, 1000]"]:
+        assert help_text in out
+        assert help_text in boundcheck.check.__doc__
+    for keyword in ["trials", "horizon", "seed", "threads", "scale", "alpha", "claims",
+                    "perturb", "no_checks", "uncontrolled", "deterministic"]:
+        assert keyword in boundcheck.certify.__doc__
+    with pytest.raises(ValueError, match="must be one of trials, horizon, seed"):
+        boundcheck.certify(EXAMPLE, "/nonexistent/r", budget=3)
