@@ -103,9 +103,9 @@ Eigen::VectorXd Vectorize(const Eigen::MatrixXd& M) {
 
 AdversarialBudget DefaultAdversarialBudget(double size_scale) {
   AdversarialBudget b;
-  b.random_samples = std::max<std::int64_t>(50, std::llround(4000.0 * size_scale));
-  b.starts = std::max(2, static_cast<int>(std::lround(8.0 * std::min(1.0, size_scale))));
-  b.local_evaluations = std::max(100, static_cast<int>(std::lround(2000.0 * size_scale)));
+  b.random_samples = ScaledCount(4000.0, size_scale, 50);
+  b.starts = static_cast<int>(ScaledCount(8.0, std::min(1.0, size_scale), 2));
+  b.local_evaluations = static_cast<int>(ScaledCount(2000.0, size_scale, 100));
   return b;
 }
 

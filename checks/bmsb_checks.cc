@@ -153,8 +153,8 @@ std::string FormatVector(const Eigen::VectorXd& v) {
 BmsbCheckOptions ScaledBmsbCheckOptions(double size_scale) {
   RequireFinitePositive("ScaledBmsbCheckOptions", "size_scale", size_scale);
   BmsbCheckOptions o;
-  auto scale = [&](int v) { return std::max(1, static_cast<int>(std::lround(v * size_scale))); };
-  o.histories = std::max(4, static_cast<int>(std::lround(o.histories * std::sqrt(size_scale))));
+  auto scale = [&](int v) { return static_cast<int>(ScaledCount(v, size_scale, 1)); };
+  o.histories = static_cast<int>(ScaledCount(o.histories, std::sqrt(size_scale), 4));
   o.search_continuations = scale(o.search_continuations);
   o.test_continuations = scale(o.test_continuations);
   o.random_directions = scale(o.random_directions);

@@ -38,7 +38,8 @@
 //            (Bonferroni over the H pairs) is < p;  p_fail = min(1, H min_h P(Bin(M2, p) <= x_h));
 //       PASS iff for every pair the LOWER bound at level alpha is > p (an
 //            intersection-union test: no multiplicity correction is needed);
-//            p_pass = max_h P(Bin(M2, p) >= x_h);
+//            p_pass = max_h P(Bin(M2, p) >= x_h); both by the one rule of
+//            checks/verdict.h (PASS iff p_pass <= alpha: at a tie the lower bound is p);
 //       INCONCLUSIVE otherwise.
 //     PASS is evidence about the searched pairs only: the claim is over all j, zeta and
 //     histories, which no finite search covers.

@@ -144,6 +144,10 @@ void RequireSizeScale(const std::string& option, double scale) {
   }
 }
 
+std::int64_t ScaledCount(double base, double factor, std::int64_t floor) {
+  return std::max<std::int64_t>(floor, std::llround(base * factor));
+}
+
 void RequireAlpha(const std::string& option, double alpha) {
   if (!(alpha > 0.0 && alpha < 0.5)) {
     throw InputError(fmt::format("{} is {}, but must be in (0, 0.5)", option, alpha));

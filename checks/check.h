@@ -214,6 +214,12 @@ std::pair<std::string, double> ParsePerturbation(std::string_view text);
 // (Simulate refuses statistics over half of the machine's memory, lib/sim/simulator.cc).
 inline constexpr double kMaxSizeScale = 1000.0;
 
+// The one budget rule of the checks: a count that is `base` at size_scale 1 is
+// max(floor, round(base x factor)), where factor is ctx.size_scale, or min(1, size_scale)
+// for a count that must not grow (local-search starts), or sqrt(size_scale) (the BMSB
+// histories). Each check names its base and floor beside its search or sample.
+std::int64_t ScaledCount(double base, double factor, std::int64_t floor);
+
 // Throws InputError "<option> is <scale>, but must be finite and > 0", or "..., but must
 // be <= 1000 (the documented limit ...)", unless 0 < scale <= kMaxSizeScale.
 void RequireSizeScale(const std::string& option, double scale);

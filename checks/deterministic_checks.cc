@@ -384,7 +384,7 @@ CheckResult CheckMatrixPowerProductLemma(const CheckContext& ctx) {
 
 BoundTimeSweep DefaultBoundTimeSweep(const Problem& problem, double size_scale) {
   BoundTimeSweep s;
-  const int ppd = std::max(2, static_cast<int>(std::lround(4.0 * size_scale)));
+  const int ppd = static_cast<int>(ScaledCount(4.0, size_scale, 2));
   for (int k = -2 * ppd; k <= 12 * ppd; ++k) {
     s.log_inv_delta.push_back(std::pow(10.0, static_cast<double>(k) / ppd));
   }

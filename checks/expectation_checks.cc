@@ -54,10 +54,9 @@ constexpr double kSearchHuge = 1e300;
 Eigen::VectorXd MaximiseInBox(const std::function<double(const Eigen::VectorXd&)>& f, int dim,
                               std::uint64_t seed, double size_scale) {
   PortableRng rng(seed);
-  const std::int64_t samples =
-      std::max<std::int64_t>(100, std::llround(kSearchSamples * size_scale));
-  const int local = std::max(
-      100, static_cast<int>(std::lround(kSearchLocalEvaluations * std::min(1.0, size_scale))));
+  const std::int64_t samples = ScaledCount(kSearchSamples, size_scale, 100);
+  const int local =
+      static_cast<int>(ScaledCount(kSearchLocalEvaluations, std::min(1.0, size_scale), 100));
   std::vector<SearchPoint> best = BestUniformSamples(f, dim, rng, samples, kSearchStarts);
   // The best point seen, from the kept samples and then every local step.
   double best_value = -kInf;
@@ -455,8 +454,7 @@ CheckResult CheckDriftConditions(const CheckContext& ctx) {
   if (!BeginDriftCheck(ctx, kDriftConditionsLabel, title, r, model)) return r;
   const double factor = r.perturb_factor;
   const std::vector<FrozenInstance> instances = DriftInstances(ctx, model);
-  const std::int64_t N = std::max(
-      kMinDriftSamples, static_cast<std::int64_t>(std::llround(kDriftSamples * ctx.size_scale)));
+  const std::int64_t N = ScaledCount(kDriftSamples, ctx.size_scale, kMinDriftSamples);
   const int G = static_cast<int>(instances.size());
   RequireSampleMemory(kDriftConditionsLabel, N, 1, 3, ctx.size_scale);  // norms, y, a copy
   std::vector<Piece> pieces;
@@ -512,9 +510,7 @@ CheckResult CheckMultiStepDriftBound(const CheckContext& ctx) {
   const std::vector<FrozenInstance> all = DriftInstances(ctx, model);
   BOUNDCHECK_ASSERT(all.size() >= 5 && all[4].z.norm() == 0.0, "unexpected drift instance order");
   const std::vector<FrozenInstance> instances = {all[0], all[1], all[4]};
-  const std::int64_t N =
-      std::max(kMinMultiStepSamples,
-               static_cast<std::int64_t>(std::llround(kMultiStepSamples * ctx.size_scale)));
+  const std::int64_t N = ScaledCount(kMultiStepSamples, ctx.size_scale, kMinMultiStepSamples);
   const int T = kMultiStepHorizon;
   const int G = static_cast<int>(instances.size()) * T;
   RequireSampleMemory(kMultiStepDriftLabel, N, T, 2, ctx.size_scale);

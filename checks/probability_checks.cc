@@ -145,8 +145,7 @@ void EvaluateFamily(const CheckContext& ctx, Common& c, const std::vector<TauCla
 }  // namespace
 
 std::int64_t ScaledTrials(std::int64_t base, double size_scale) {
-  return std::max<std::int64_t>(kMinTrials,
-                                std::llround(static_cast<double>(base) * size_scale));
+  return ScaledCount(static_cast<double>(base), size_scale, kMinTrials);
 }
 
 PlantInputs PlantInputsOf(const CheckContext& ctx) {

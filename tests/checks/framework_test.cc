@@ -12,6 +12,8 @@
 #include "checks/check.h"
 #include "checks/matrix_lemma_checks.h"
 #include "checks/registry.h"
+#include "checks/bmsb_checks.h"
+#include "checks/probability_checks.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/parallel.h"
@@ -307,6 +309,22 @@ TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry
   CHECK_THROWS_WITH(RunChecks(ctx, {"test:toy-probability"}),
                     Catch::StartsWith("--perturb: claim 'lemma:nope' is not a registered check "
                                       "(registered: "));
+}
+
+TEST_CASE("ScaledCountIsTheOneBudgetRule", "[checks][budget]") {
+  // max(floor, round(base x factor)).
+  CHECK(ScaledCount(4000.0, 1.0, 50) == 4000);
+  CHECK(ScaledCount(4000.0, 0.001, 50) == 50);
+  CHECK(ScaledCount(4000.0, 0.25, 50) == 1000);
+  CHECK(ScaledCount(2.5, 1.0, 0) == 3);  // rounds half away from zero
+  CHECK(ScaledTrials(200, 0.05) == 10);
+  CHECK(ScaledTrials(200, 0.001) == kMinTrials);
+  const AdversarialBudget b = DefaultAdversarialBudget(10.0);
+  CHECK(b.random_samples == 40000);
+  CHECK(b.starts == 8);  // min(1, scale): the starts do not grow
+  CHECK(b.local_evaluations == 20000);
+  CHECK(ScaledBmsbCheckOptions(0.01).histories == 4);
+  CHECK(ScaledBmsbCheckOptions(4.0).histories == 32);  // 16 sqrt(4)
 }
 
 TEST_CASE("ExitCodeOfIsOneRuleForEveryCommand", "[checks][exit-code]") {
