@@ -67,28 +67,18 @@ std::string LargeSatRemedy(const Quantities& q, const Problem& p, NumberText num
 const std::array<Assumption, 7> kRows = {{
     {.id = "assump:disturbance",
      .statement = "W_t i.i.d., unbounded support, mean-zero, sub-Gaussian",
-     .needed_by = kNeedDisturbance,
-     .margin = "",
-     .remedy = [](const Quantities&, const Problem&, NumberText) -> std::string {
-       return "W must be sub-Gaussian, e.g. law = \"gaussian\"";
-     }},
-    {.id = "assump:reachable/norm",
-     .statement = "‖A‖ ≤ 1",
-     .needed_by = kNeedNorm,
-     .margin = "1 − ‖A‖",
-     .scale = [](const Quantities&) { return 1.0; },
+     .needed_by = kNeedDisturbance, .remedy_text = "W must be sub-Gaussian, e.g. law = \"gaussian\""},
+    {.id = "assump:reachable/norm", .statement = "‖A‖ ≤ 1", .needed_by = kNeedNorm,
+     .margin = "1 − ‖A‖", .scale = [](const Quantities&) { return 1.0; },
      .scale_text = "of the bound 1 on ‖A‖",
      .remedy = [](const Quantities& q, const Problem&, NumberText number) {
        return fmt::format(
            "the theorem needs ‖A‖ ≤ 1 (here ‖A‖ = {}); no setting of Algorithm 1 changes this",
            number(q.norm_A));
      }},
-    {.id = "assump:reachable/rank",
-     .statement = "(A, B) κ-step reachable, κ ≤ n",
-     .needed_by = kNeedRank,
-     .margin = "σ_min(R_κ)",
-     .scale = [](const Quantities& q) { return q.norm_R; },
-     .scale_text = "of ‖R_κ‖",
+    {.id = "assump:reachable/rank", .statement = "(A, B) κ-step reachable, κ ≤ n",
+     .needed_by = kNeedRank, .margin = "σ_min(R_κ)",
+     .scale = [](const Quantities& q) { return q.norm_R; }, .scale_text = "of ‖R_κ‖",
      .remedy = [](const Quantities& q, const Problem&, NumberText) {
        return fmt::format(
            "R_κ(A, B) must have rank n = {}: choose κ ≥ the controllability index ({}), or a "
@@ -96,39 +86,27 @@ const std::array<Assumption, 7> kRows = {{
            q.n, q.controllability_index);
      }},
     // Holds by construction (V is drawn on the ball of radius C): margin 0, not compared.
-    {.id = "assump:exciting-noise",
-     .statement = "V_t i.i.d., |V_t| ≤ C, independent of W",
-     .needed_by = kNeedExciting,
-     .margin = "0 (sup |V| = C by construction)",
-     .remedy = [](const Quantities&, const Problem&, NumberText) -> std::string {
-       return "see the numbers above";
-     }},
-    {.id = "F5:nonsingular-A",
-     .statement = "A nonsingular (hidden assumption, ERRATA F5)",
-     .needed_by = kNeedNonsingular,
-     .margin = "σ_min(A)",
-     .scale = [](const Quantities& q) { return q.norm_A; },
-     .scale_text = "of ‖A‖",
-     .remedy = [](const Quantities&, const Problem&, NumberText) -> std::string {
-       return "A must be nonsingular (ERRATA F5)";
-     }},
-    {.id = "assump:large-sat-level",
-     .statement = "D/‖R_*^†‖ > M_V̄ + M_W̄",
-     .needed_by = kNeedLargeSat,
-     .margin = "D/‖R_*^†‖ − M_V̄ − M_W̄",
+    {.id = "assump:exciting-noise", .statement = "V_t i.i.d., |V_t| ≤ C, independent of W",
+     .needed_by = kNeedExciting, .margin = "0 (sup |V| = C by construction)",
+     .remedy_text = "see the numbers above"},
+    {.id = "F5:nonsingular-A", .statement = "A nonsingular (hidden assumption, ERRATA F5)",
+     .needed_by = kNeedNonsingular, .margin = "σ_min(A)",
+     .scale = [](const Quantities& q) { return q.norm_A; }, .scale_text = "of ‖A‖",
+     .remedy_text = "A must be nonsingular (ERRATA F5)"},
+    {.id = "assump:large-sat-level", .statement = "D/‖R_*^†‖ > M_V̄ + M_W̄",
+     .needed_by = kNeedLargeSat, .margin = "D/‖R_*^†‖ − M_V̄ − M_W̄",
      .scale = [](const Quantities& q) { return q.M_Vbar + q.M_Wbar; },
-     .scale_text = "of M_V̄ + M_W̄",
-     .remedy = LargeSatRemedy},
-    {.id = "assump:bmsb",
-     .statement = "(k, Γ_sb, p)-BMSB of Z_t",
-     .needed_by = kNeedBmsb,
-     .margin = "",
-     .remedy = [](const Quantities&, const Problem&, NumberText) -> std::string {
-       return "give the BMSB constants ([bmsb] k, gamma_sb, p) or set [bmsb] certify = true";
-     }},
+     .scale_text = "of M_V̄ + M_W̄", .remedy = LargeSatRemedy},
+    {.id = "assump:bmsb", .statement = "(k, Γ_sb, p)-BMSB of Z_t", .needed_by = kNeedBmsb,
+     .remedy_text = "give the BMSB constants ([bmsb] k, gamma_sb, p) or set [bmsb] certify = true"},
 }};
 
 }  // namespace
+
+std::string Assumption::Remedy(const Quantities& q, const Problem& problem,
+                               NumberText number) const {
+  return remedy != nullptr ? remedy(q, problem, number) : std::string(remedy_text);
+}
 
 std::span<const Assumption> AssumptionTable() { return kRows; }
 

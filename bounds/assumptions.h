@@ -54,8 +54,12 @@ struct Assumption {
   // margin / scale(q)), and that in words; nullptr: the margin is not compared.
   double (*scale)(const Quantities& q) = nullptr;
   std::string_view scale_text = "";
-  // What would make it hold, in words, with the numbers of q and the plant.
+  // What would make it hold, in words (Remedy): remedy_text, or when the words need the
+  // numbers of q and the plant, remedy.
+  std::string_view remedy_text = "";
   std::string (*remedy)(const Quantities& q, const Problem& problem, NumberText number) = nullptr;
+
+  std::string Remedy(const Quantities& q, const Problem& problem, NumberText number) const;
 };
 
 // Every row, in the order ComputeQuantities reports them.

@@ -116,7 +116,7 @@ void RenderAssumptions(const SectionInput& in, MarkdownOut& out) {
     for (const auto* a : failing) {
       out.Line(fmt::format("- **{} fails**{}. What would satisfy it: {}", a->id,
                            a->margin ? " (margin " + FormatNumber(*a->margin) + ")" : "",
-                           bounds::FindAssumptionRow(a->id)->remedy(q, p, FormatNumber)));
+                           bounds::FindAssumptionRow(a->id)->Remedy(q, p, FormatNumber)));
     }
     out.Line();
     out.Line(

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <set>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,7 @@ TEST_CASE("AssumptionTableIdsAreUniqueAndEachRowNamesAResult", "[assumptions]") 
     CHECK(ids.insert(a.id).second);
     CHECK_FALSE(a.statement.empty());
     CHECK_FALSE(a.needed_by.empty());
-    CHECK(a.remedy != nullptr);
+    CHECK((a.remedy != nullptr) != !a.remedy_text.empty());  // exactly one of them
     CHECK(FindAssumptionRow(a.id) == &a);
     // A margin compared against a scale has a convention to compare.
     if (a.scale != nullptr) CHECK_FALSE(a.margin.empty());
@@ -109,6 +110,24 @@ TEST_CASE("TheResultsNeedTheAssumptionsTheirChecksDeclare", "[assumptions]") {
   CHECK(AssumptionsNeededBy("lemma:perturb-bound-matrix-product").empty());
 }
 
+TEST_CASE("MarginsAreComparedAgainstTheirRowsScale", "[assumptions]") {
+  // The summary's "closest to failing" divides a margin by its row's scale: 1 − ‖A‖ by 1,
+  // σ_min(R_κ) by ‖R_κ‖, σ_min(A) by ‖A‖, the assump:large-sat-level margin by M_V̄ + M_W̄;
+  // assump:disturbance and assump:bmsb have no margin, assump:exciting-noise's is 0 by
+  // construction: none of them is compared.
+  const Quantities q = ComputeQuantities(LoadPlantFile(PlantPath("example")), {.design_queries = false});
+  std::vector<std::pair<std::string, double>> scales;
+  for (const Assumption& a : AssumptionTable()) {
+    if (a.scale != nullptr) scales.emplace_back(a.id, a.scale(q));
+  }
+  const std::vector<std::pair<std::string, double>> want = {
+      {"assump:reachable/norm", 1.0},
+      {"assump:reachable/rank", q.norm_R},
+      {"F5:nonsingular-A", q.norm_A},
+      {"assump:large-sat-level", q.M_Vbar + q.M_Wbar}};
+  CHECK(scales == want);
+}
+
 TEST_CASE("TheTheoremAppliesExactlyWhenNoEvaluatedRowItNeedsFails", "[assumptions]") {
   for (const Problem& p : VariedPlants()) {
     const Quantities q = ComputeQuantities(p, {.design_queries = false});
@@ -144,7 +163,7 @@ TEST_CASE("APlantFailingOneAssumptionGetsThatRowsRemedyWithItsNumbers", "[assump
     REQUIRE(failing.size() == 1);
     CHECK(failing[0].row->id == "assump:large-sat-level");
     REQUIRE(q.min_u_max_fixed_C.has_value());
-    const std::string remedy = failing[0].row->remedy(q, p, Number);
+    const std::string remedy = failing[0].row->Remedy(q, p, Number);
     CHECK(remedy.find(Number(*q.min_u_max_fixed_C)) != std::string::npos);
     CHECK(remedy.find(Number(p.u_max)) != std::string::npos);
   }
@@ -155,14 +174,14 @@ TEST_CASE("APlantFailingOneAssumptionGetsThatRowsRemedyWithItsNumbers", "[assump
     const auto failing = FailingEvaluated(q, kTheoremResult);
     REQUIRE_FALSE(failing.empty());
     CHECK(failing[0]->id == "assump:reachable/norm");
-    const std::string remedy = FindAssumptionRow(failing[0]->id)->remedy(q, p, Number);
+    const std::string remedy = FindAssumptionRow(failing[0]->id)->Remedy(q, p, Number);
     CHECK(remedy.find(Number(q.norm_A)) != std::string::npos);
   }
   SECTION("rows without numbers: each its own remedy") {
     std::set<std::string> remedies;
     const Problem p = LoadPlantFile(PlantPath("example"));
     const Quantities q = ComputeQuantities(p, {.design_queries = false});
-    for (const Assumption& a : AssumptionTable()) remedies.insert(a.remedy(q, p, Number));
+    for (const Assumption& a : AssumptionTable()) remedies.insert(a.Remedy(q, p, Number));
     CHECK(remedies.size() == AssumptionTable().size());
   }
 }
