@@ -101,12 +101,8 @@ class CertifyProgress {
     }
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (elapsed < 1.0) return;
-    const int width = 30;
-    const int filled = static_cast<int>(f * width);
     Clear();
-    std::fprintf(stderr, "boundcheck certify: %s [%s%s] %3d%%", phase_.c_str(),
-                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
-                 static_cast<int>(100 * f));
+    std::fprintf(stderr, "boundcheck certify: %s %s", phase_.c_str(), ProgressBar(f).c_str());
     std::fflush(stderr);
     shown_ = true;
   }
@@ -114,7 +110,7 @@ class CertifyProgress {
 
  private:
   void Clear() {
-    if (shown_) std::fprintf(stderr, "\r%s\r", std::string(79, ' ').c_str());
+    if (shown_) std::fprintf(stderr, "\r\033[K");
     shown_ = false;
   }
   ProgressLine run_;                  // the whole run: its clock, terminal or not

@@ -85,12 +85,9 @@ class CheckProgress {
       return;
     }
     const double elapsed = Elapsed();
-    const int width = 30;
-    const int filled = std::clamp(static_cast<int>(fraction * width), 0, width);
     const double eta = fraction > 0.0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%% eta %.0fs", prefix_.c_str(),
-                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
-                 static_cast<int>(100 * fraction), eta);
+    std::fprintf(stderr, "\r\033[K%s %s eta %.0fs", prefix_.c_str(), ProgressBar(fraction).c_str(),
+                 eta);
     std::fflush(stderr);
   }
   void Done(const checks::CheckResult& r) {

@@ -46,6 +46,14 @@ double ProgressClock::Elapsed() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+std::string ProgressBar(double fraction) {
+  constexpr int kWidth = 30;
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  const int filled = static_cast<int>(fraction * kWidth);
+  return fmt::format("[{}{}] {:3d}%", std::string(filled, '#'), std::string(kWidth - filled, ' '),
+                     static_cast<int>(100 * fraction));
+}
+
 ProgressLine::ProgressLine(std::string what) : clock_(std::move(what)) {}
 
 void ProgressLine::Update(double fraction) {
@@ -55,11 +63,8 @@ void ProgressLine::Update(double fraction) {
   const std::string eta =
       fraction > 0.0 ? Seconds(elapsed * (1.0 - fraction) / fraction) : std::string("unknown");
   if (clock_.terminal) {
-    const int width = 30;
-    const int filled = static_cast<int>(fraction * width);
-    std::fprintf(stderr, "\r\033[K%s [%s%s] %3d%%  eta %s", clock_.what.c_str(),
-                 std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
-                 static_cast<int>(100 * fraction), eta.c_str());
+    std::fprintf(stderr, "\r\033[K%s %s  eta %s", clock_.what.c_str(),
+                 ProgressBar(fraction).c_str(), eta.c_str());
     shown_ = true;
   } else {
     if (last_ >= 0.0 && elapsed - last_ < clock_.interval) return;

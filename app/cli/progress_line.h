@@ -27,6 +27,10 @@ struct ProgressClock {
   std::chrono::steady_clock::time_point start;
 };
 
+// "[#########                     ]  30%": the one bar of every terminal progress line
+// (ProgressLine, check's per-check line, certify's phases); `fraction` is clamped to [0, 1].
+std::string ProgressBar(double fraction);
+
 class ProgressLine {
  public:
   explicit ProgressLine(std::string what);
