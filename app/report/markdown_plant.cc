@@ -111,7 +111,7 @@ void RenderAssumptions(const SectionInput& in, MarkdownOut& out) {
                          a.holds ? "holds" : "**FAILS**", Opt(a.margin), Cell(a.detail)));
   }
   out.Line();
-  const auto failing = FailingAssumptions(q);
+  const auto failing = bounds::FailingEvaluated(q, bounds::kTheoremResult);
   if (!failing.empty()) {
     for (const auto* a : failing) {
       out.Line(fmt::format("- **{} fails**{}. What would satisfy it: {}", a->id,

@@ -32,7 +32,10 @@ Closest ClosestToFailing(const bounds::Quantities& q) {
   Closest best;
   for (const auto& a : q.assumptions) {
     const bounds::Assumption* row = bounds::FindAssumptionRow(a.id);
-    if (!a.required_by_theorem || !a.margin || row == nullptr || row->scale == nullptr) continue;
+    if (row == nullptr || !bounds::Needs(*row, bounds::kTheoremResult) || !a.margin ||
+        row->scale == nullptr) {
+      continue;
+    }
     const double scale = row->scale(q);
     if (!(scale > 0.0)) continue;
     const double r = *a.margin / scale;

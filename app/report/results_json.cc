@@ -42,7 +42,9 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
                    {"command", CanonicalCommand(d)},
                    {"overrides", p.overrides}};
   std::vector<std::string> failing;
-  for (const auto* a : FailingAssumptions(d.quantities)) failing.push_back(a->id);
+  for (const auto* a : bounds::FailingEvaluated(d.quantities, bounds::kTheoremResult)) {
+    failing.push_back(a->id);
+  }
   nlohmann::json findings = nlohmann::json::array();
   if (d.checks) {
     for (const auto& c : d.checks->results) {

@@ -16,13 +16,9 @@ const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, cons
   return nullptr;
 }
 
-std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Quantities& q) {
-  return bounds::FailingEvaluated(q, bounds::kTheoremResult);
-}
-
 std::string FailingAssumptionsSentence(const bounds::Quantities& q) {
   std::vector<std::string> parts;
-  for (const auto* a : FailingAssumptions(q)) {
+  for (const auto* a : bounds::FailingEvaluated(q, bounds::kTheoremResult)) {
     parts.push_back(a->margin ? fmt::format("{} fails (margin {})", a->id, FormatNumber(*a->margin))
                               : fmt::format("{} fails", a->id));
   }

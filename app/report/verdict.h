@@ -31,10 +31,8 @@ int ExitCodeOf(const CertifyData& data);
 std::string VerdictLine(const CertifyData& data);
 
 const bounds::AssumptionStatus* FindAssumption(const bounds::Quantities& q, const std::string& id);
-// The assumptions of the theorem that fail for this plant (bounds::FailingEvaluated of
-// bounds::kTheoremResult), in the table's order.
-std::vector<const bounds::AssumptionStatus*> FailingAssumptions(const bounds::Quantities& q);
-// "ID fails (margin M); ..." over FailingAssumptions.
+// "ID fails (margin M); ..." over the assumptions of the theorem that fail for this plant
+// (bounds::FailingEvaluated(q, bounds::kTheoremResult), in the table's order).
 std::string FailingAssumptionsSentence(const bounds::Quantities& q);
 
 // Whether a result is a paper finding (a check of a printed form).
