@@ -3,9 +3,11 @@
 // what simulation or adversarial search observed, and reports a verdict, how
 // loose the bound was (slack), and enough detail to replay a violation.
 // docs/checker.md is the user's account of verdicts, slack and family-wise
-// control; this header is the contract for whoever writes a check.
+// control; this header is the contract for whoever writes a check (with
+// checks/registry.h: what the framework does around every check).
 //
-// Kinds of claim and how each is decided (per check, at level ctx.alpha):
+// Kinds of claim and how each is decided (per check, at level ctx.alpha; the one rule
+// from the p-values, ties included, is checks/verdict.h):
 //   kDeterministic  an inequality for all admissible points (the matrix
 //                   lemmas, lemma:control-error, ...): adversarial search.
 //                   FAIL iff a violating point was found (a certificate, up

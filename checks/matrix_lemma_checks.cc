@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <utility>
 
 #include <fmt/format.h>
 
-#include "checks/adversarial_search.h"
 #include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/constants.h"
