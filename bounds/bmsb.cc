@@ -491,8 +491,10 @@ BmsbPlant BmsbPlantOf(const Problem& problem) {
                                BmsbCertificateExcitationLaws()));
   }
   BmsbPlant plant;
-  RequireSquare(kWho, "Sigma_W", problem.Sigma_W, "assump:disturbance");
-  plant.lambda_min_Sigma_W = SymmetricEigenvalues(problem.Sigma_W)(0);
+  // The library's one symmetry rule (lib/require.h), as the simulator applies it: the
+  // eigenvalues are those of the symmetrised matrix (Sigma_W itself when symmetric).
+  plant.lambda_min_Sigma_W = SymmetricEigenvalues(
+      RequireSymmetric(kWho, "Sigma_W", problem.Sigma_W, "assump:disturbance"))(0);
   plant.m = problem.m();
   plant.C = problem.C;
   plant.D = problem.D();

@@ -362,9 +362,13 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
   const int n = problem.n(), m = problem.m();
   RequireShape(kWhere, "R_star", R_star, n, static_cast<Eigen::Index>(problem.kappa) * m,
                "assump:reachable", " = n x (kappa m)");
+  // Sigma_W by the library's one symmetry rule (lib/require.h), as the simulator takes it;
+  // S = (Sigma_W + Sigma_W^T) / 2 is Sigma_W itself when it is symmetric.
+  const Eigen::MatrixXd Sigma_W =
+      RequireSymmetric(kWhere, "Sigma_W", problem.Sigma_W, "assump:disturbance");
   NoiseConstants out;
-  out.Sigma_Wbar = SubsampledDisturbanceCovariance(problem.A, problem.Sigma_W, problem.kappa);
-  out.tr_Sigma_W = problem.Sigma_W.trace();
+  out.Sigma_Wbar = SubsampledDisturbanceCovariance(problem.A, Sigma_W, problem.kappa);
+  out.tr_Sigma_W = Sigma_W.trace();
   // One case per law of lib/noise_law.h, no default: a new law does not compile
   // until its constants are here; a value outside the enums is refused below.
   bool w_known = false, v_known = false;
@@ -373,8 +377,7 @@ NoiseConstants ComputeNoiseConstants(const Problem& problem, const Eigen::Matrix
       w_known = true;
       out.w_detail = LogExpNormGaussian(out.Sigma_Wbar);
       out.M_Wbar = out.w_detail.value;
-      const double lambda_max =
-          SymmetricEigenvalues(0.5 * (problem.Sigma_W + problem.Sigma_W.transpose())).maxCoeff();
+      const double lambda_max = SymmetricEigenvalues(Sigma_W).maxCoeff();
       if (problem.w_subgaussian_proxy.has_value()) {
         const double given = *problem.w_subgaussian_proxy;
         // The proxy is compared with the computed lambda_max, which carries the

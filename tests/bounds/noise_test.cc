@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bounds/bmsb.h"
 #include "bounds/detail/noise_rqmc.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -814,6 +815,20 @@ TEST_CASE("GivenSubGaussianProxyIsUsedAndChecked", "[noise][assump:disturbance]"
   CHECK_THROWS_WITH(ComputeNoiseConstants(problem, R),
                     "ComputeNoiseConstants: subgaussian_proxy is 1, but must be >= "
                     "lambda_max(Sigma_W) = 2 for Gaussian W (ERRATA E4)");
+}
+
+// The bounds take Sigma_W by the simulator's one symmetry rule (lib/require.h): they once
+// symmetrised a Sigma_W that Simulate refuses.
+TEST_CASE("ComputeNoiseConstantsRefusesANonSymmetricSigmaW", "[noise][assump:disturbance]") {
+  Problem problem = PaperProblem(2);
+  problem.Sigma_W << 1.0, 0.5, 0.0, 1.0;
+  const Eigen::MatrixXd R = ReachabilityMatrix(problem.A, problem.B, 2);
+  CHECK_THROWS_WITH(ComputeNoiseConstants(problem, R),
+                    "ComputeNoiseConstants: Sigma_W has asymmetry 0.5, but must be symmetric "
+                    "(assump:disturbance)");
+  CHECK_THROWS_WITH(BmsbPlantOf(problem),
+                    "CertifyBmsb: Sigma_W has asymmetry 0.5, but must be symmetric "
+                    "(assump:disturbance)");
 }
 
 TEST_CASE("ComputeNoiseConstantsRejectsWrongReachabilityShape", "[noise][assump:reachable]") {
