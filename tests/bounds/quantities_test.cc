@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -122,6 +125,30 @@ TEST_CASE("AnEpsilonAboveItsMaximumNamesTheKeyOrTheField", "[theorem:stability-b
   problem.source_path.clear();
   CHECK_THROWS_WITH(ComputeQuantities(problem, {.design_queries = false}),
                     "ComputeQuantities: problem.epsilon" + rule);
+}
+
+TEST_CASE("TheBmsbSourceAndTargetAreNamedByOneTableEach", "[assump:bmsb]") {
+  // The names are contracts: bounds --json "bmsb"."source" and the plant file's [bmsb] target.
+  for (const auto& [source, name] : std::vector<std::pair<BmsbSource, std::string>>{
+           {BmsbSource::kNotEvaluated, ""},
+           {BmsbSource::kGiven, "given"},
+           {BmsbSource::kCertified, "certified"},
+           {BmsbSource::kAbsent, "absent"}}) {
+    CHECK(ToString(source) == name);
+    CHECK(BmsbSourceFromString(name) == source);
+  }
+  CHECK_FALSE(BmsbSourceFromString("hand-given").has_value());
+  CHECK(kBmsbTargetNames.Names() == std::vector<std::string_view>{"T0", "tau0_prime", "bound"});
+  for (const BmsbTarget t : {BmsbTarget::kT0, BmsbTarget::kTau0Prime, BmsbTarget::kBound}) {
+    CHECK(BmsbTargetFromString(ToString(t)) == t);
+  }
+  // What each kind of plant reports.
+  Problem absent = LoadPlantFile(PlantPath("example"));
+  absent.bmsb = {};
+  CHECK(ComputeQuantities(absent, {.design_queries = false}).bmsb_source == BmsbSource::kAbsent);
+  absent.kappa = 1;  // not 1-step reachable: ComputeQuantities stops before the BMSB part
+  CHECK(ComputeQuantities(absent, {.design_queries = false}).bmsb_source ==
+        BmsbSource::kNotEvaluated);
 }
 
 TEST_CASE("TheoremBoundDecreasesToItsLimit", "[eqn:cor-stability-bound-all-epsilon-main-bound]") {
