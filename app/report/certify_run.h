@@ -51,7 +51,7 @@ struct CertifyOptions : CheckOptions {
 // horizon < 1, or options of the checks that CheckContextOf (check_run.h) refuses; returns
 // CheckContextOf's context.
 checks::CheckContext ValidateCertifyOptions(const CertifyOptions& options,
-                            OptionNames names = OptionNames::kCommandLine);
+                                            OptionNames names = OptionNames::kCommandLine);
 
 // What the simulation showed, per grid point (quantiles across trials, the
 // inverse empirical CDF of lib/quantile.h).
