@@ -133,8 +133,7 @@ AssumptionStatus RowStatus(std::string_view id, bool holds, std::optional<double
                            std::string detail) {
   const Assumption* row = FindAssumptionRow(id);
   BOUNDCHECK_ASSERT(row != nullptr, "RowStatus: the id is not in the assumption table");
-  return {std::string(row->id), std::string(row->statement), holds, margin, std::move(detail),
-          Needs(*row, kTheoremResult)};
+  return {std::string(row->id), std::string(row->statement), holds, margin, std::move(detail)};
 }
 
 std::vector<FailingAssumption> FailingAssumptions(const Quantities& q, std::string_view result) {

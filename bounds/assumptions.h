@@ -31,8 +31,7 @@ struct AssumptionStatus {
   bool holds = false;
   std::optional<double> margin;  // > 0 when it holds strictly (Assumption::margin)
   std::string detail;            // the numbers behind it / why it fails / what would fix it
-  // Needs(row, kTheoremResult): part of theorem:simplified-bound-v3's hypotheses.
-  bool required_by_theorem = true;
+  // Which results need it: its row's (FindAssumptionRow(id), Needs).
 };
 
 // The theorem whose hypotheses decide whether a plant is certified
@@ -73,7 +72,7 @@ bool Needs(const Assumption& a, std::string_view result);
 std::vector<std::string> AssumptionsNeededBy(std::string_view result);
 
 // The status ComputeQuantities reports for row `id` (which must be in the table):
-// the statement and required_by_theorem from the row, the rest as given.
+// the statement from the row, the rest as given.
 AssumptionStatus RowStatus(std::string_view id, bool holds, std::optional<double> margin,
                            std::string detail);
 

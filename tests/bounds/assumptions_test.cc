@@ -71,7 +71,6 @@ TEST_CASE("EveryAssumptionQuantitiesReportsIsATableRowInTableOrder", "[assumptio
       const Assumption* row = FindAssumptionRow(s.id);
       REQUIRE(row != nullptr);
       CHECK(s.title == row->statement);
-      CHECK(s.required_by_theorem == Needs(*row, kTheoremResult));
       REQUIRE(next < table.size());
       CHECK(row == &table[next]);
       ++next;
