@@ -54,10 +54,9 @@ struct SimplifiedBound2 {
 }  // namespace
 
 namespace {
-constexpr auto kBmsbSourceNames = MakeEnumNames<BmsbSource>({{BmsbSource::kNotEvaluated, ""},
-                                                             {BmsbSource::kGiven, "given"},
-                                                             {BmsbSource::kCertified, "certified"},
-                                                             {BmsbSource::kAbsent, "absent"}});
+constexpr auto kBmsbSourceNames = MakeEnumNames<BmsbSource>(
+    {{BmsbSource::kNotEvaluated, ""}, {BmsbSource::kGiven, "given"},
+     {BmsbSource::kCertified, "certified"}, {BmsbSource::kAbsent, "absent"}});
 }  // namespace
 
 const char* ToString(BmsbSource source) { return kBmsbSourceNames.Name(source); }
