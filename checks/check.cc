@@ -79,21 +79,6 @@ std::shared_ptr<const bounds::Quantities> CheckContext::PlantQuantities() const 
   return once.value;
 }
 
-std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
-                                            std::span<const std::string> ids) {
-  std::vector<std::string> failing;
-  for (const std::string& id : ids) {
-    const auto it = std::find_if(q.assumptions.begin(), q.assumptions.end(),
-                                 [&](const bounds::AssumptionStatus& a) { return a.id == id; });
-    if (it == q.assumptions.end()) {
-      failing.push_back(id + " (not evaluated)");
-    } else if (!it->holds) {
-      failing.push_back(fmt::format("{} ({})", id, it->detail));
-    }
-  }
-  return failing;
-}
-
 std::optional<ClaimEpsilon> EpsilonOf(EpsilonRule rule, const bounds::Quantities& q,
                                       const Problem& problem) {
   using Source = ClaimEpsilon::Source;

@@ -179,12 +179,6 @@ struct CheckContext {
   std::shared_ptr<const bounds::Quantities> PlantQuantities() const;
 };
 
-// The assumptions among `ids` (bounds::AssumptionStatus::id) that fail for q, each as
-// "id (detail)", or "id (not evaluated)" when q has no status for it: the one rule
-// behind every NOT-APPLICABLE verdict (CheckSpec::required_assumptions).
-std::vector<std::string> FailingAssumptions(const bounds::Quantities& q,
-                                            std::span<const std::string> ids);
-
 // The eps a claim is evaluated at: one rule, and each check declares how far it may fall
 // back (the notes then say which source was used):
 //   kTheorem            the theorem's eps of the plant, bounds::Quantities::epsilon (the

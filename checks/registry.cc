@@ -52,7 +52,16 @@ std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
   const CheckSpec* spec = FindCheck(label);
   BOUNDCHECK_ASSERT(spec != nullptr, "FailingRequiredAssumptions: unregistered label");
   if (ctx.problem == nullptr || spec->required_assumptions.empty()) return {};
-  return FailingAssumptions(*ctx.PlantQuantities(), spec->required_assumptions);
+  // The table's one rule (bounds::FailingAssumptions), each as "id (detail)", or
+  // "id (not evaluated)" when the quantities have no status for it.
+  const std::shared_ptr<const bounds::Quantities> q = ctx.PlantQuantities();  // outlives f
+  std::vector<std::string> failing;
+  for (const bounds::FailingAssumption& f : bounds::FailingAssumptions(
+           *q, spec->assumptions_of.empty() ? spec->label : spec->assumptions_of)) {
+    failing.push_back(f.status != nullptr ? fmt::format("{} ({})", f.row->id, f.status->detail)
+                                          : fmt::format("{} (not evaluated)", f.row->id));
+  }
+  return failing;
 }
 
 void RegisterBuiltinChecks() {

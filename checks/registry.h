@@ -60,8 +60,10 @@ struct CheckSpec {
   std::vector<std::string> required_assumptions = {};
 };
 
-// The failing required assumptions of the registered check `label` for ctx's plant,
-// each as "id (detail)" (FailingAssumptions); empty without a plant.
+// The failing required assumptions of the registered check `label` for ctx's plant, in the
+// table's order (bounds::FailingAssumptions), each as "id (detail)", or "id (not
+// evaluated)" when the quantities have no status for it; empty without a plant. The one
+// rule behind every NOT-APPLICABLE verdict of an assumption.
 std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
                                                     std::string_view label);
 
