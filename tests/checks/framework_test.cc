@@ -311,6 +311,45 @@ TEST_CASE("RegistryRunsChecksByLabelAndHonoursPerturbations", "[checks][registry
                                       "(registered: "));
 }
 
+TEST_CASE("TheFrameworkWritesTheNoPlantAndNotApplicableResults", "[checks][registry]") {
+  static int runs = 0;
+  if (FindCheck("test:toy-needs-plant") == nullptr) {
+    RegisterCheck({"test:toy-needs-plant", "needs a plant", ClaimKind::kProbability,
+                   [](const CheckContext&) -> CheckResult {
+                     ++runs;
+                     return CheckResult{};
+                   }});
+    RegisterCheck({"test:toy-reason", "a claim-specific reason", ClaimKind::kDeterministic,
+                   [](const CheckContext&) {
+                     CheckResult r;
+                     r.verdict = Verdict::kPass;
+                     r.trials = 3;
+                     r.notes = "what the search saw";
+                     r.not_applicable_because = {"first reason", "second reason"};
+                     return r;
+                   },
+                   /*needs_plant=*/false});
+  }
+  const CheckContext ctx;  // no plant
+  const CheckResult none = RunCheck(ctx, "test:toy-needs-plant");
+  CHECK(runs == 0);  // not called without a plant
+  CHECK(none.verdict == Verdict::kNotApplicable);
+  CHECK_FALSE(none.applicable);
+  CHECK(none.notes == kNoPlantNote);
+  CHECK(none.claim == "test:toy-needs-plant");
+  CHECK(none.title == "needs a plant");
+  CHECK(none.kind == ClaimKind::kProbability);
+  // The check's own reasons: one note line, first, whatever the check concluded.
+  const CheckResult r = RunCheck(ctx, "test:toy-reason");
+  CHECK(r.verdict == Verdict::kNotApplicable);
+  CHECK_FALSE(r.applicable);
+  CHECK(r.trials == 3);  // what it evaluated is kept
+  CHECK(r.notes == "NOT-APPLICABLE: first reason; second reason\nwhat the search saw");
+  // Outside the family-wise control.
+  const RunReport run = RunChecks(ctx, {"test:toy-needs-plant", "test:toy-reason"});
+  CHECK(run.familywise.family_size == 0);
+}
+
 TEST_CASE("ScaledCountIsTheOneBudgetRule", "[checks][budget]") {
   // max(floor, round(base x factor)).
   CHECK(ScaledCount(4000.0, 1.0, 50) == 4000);
