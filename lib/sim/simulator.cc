@@ -122,6 +122,11 @@ void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t 
                           tau_points, bytes, limit));
 }
 
+// 1 <= kappa <= n in the words of the plant reader and the bounds: "in [1, n] = [1, 2]".
+void RequireKappa(const char* who, int kappa, int n) {
+  if (kappa < 1 || kappa > n) RejectValue(who, "kappa", kappa, fmt::format("in [1, n] = [1, {}]", n));
+}
+
 struct Setup {
   detail::Plan plan;
   Result result;  // metadata and sized arrays
@@ -146,7 +151,7 @@ Setup Prepare(const Problem& problem, const Options& options) {
   if (!(problem.C > 0.0 && problem.C < problem.u_max)) {
     RejectValue(kWho, "C", problem.C, fmt::format("in (0, u_max = {})", problem.u_max));
   }
-  RequireInRange(kWho, "kappa", problem.kappa, 1, n);
+  RequireKappa(kWho, problem.kappa, n);
   p.n = n;
   p.m = m;
   p.kappa = problem.kappa;
@@ -466,7 +471,7 @@ BlockMap::BlockMap(const Problem& problem, const Eigen::Ref<const Eigen::MatrixX
   const int n = problem.n(), m = problem.m();
   RequireShape("BlockMap", "A_bar", A_bar, n, n);
   RequireShape("BlockMap", "B_bar", B_bar, n, m);
-  RequireInRange("BlockMap", "kappa", kappa_, 1, n);
+  RequireKappa("BlockMap", kappa_, n);
   L_W_ = RequireSymmetricPositiveDefinite("BlockMap", "Sigma_W", problem.Sigma_W);
   gain_ = DeadbeatGain(A_bar, B_bar, kappa_);
 }

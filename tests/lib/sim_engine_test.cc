@@ -9,6 +9,7 @@
 #include <cstring>
 #include <functional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <boost/math/distributions/normal.hpp>
@@ -336,6 +337,14 @@ TEST_CASE("RejectsBadOptionsWithMessages", "[sim]") {
   o.horizon = 10;
   o.bounds = {BoundCurve::Constant("nan", BoundQuantity::kStateNorm, 0, NAN)};
   CHECK_THROWS_WITH(Simulate(p, o), "Simulate: bound curve 'nan' at t = 0 is nan, but must be a number");
+  Problem wide = Plant1Problem();
+  wide.kappa = wide.n() + 1;
+  const std::string n = std::to_string(wide.n());
+  CHECK_THROWS_WITH(Simulate(wide, Options()), "Simulate: kappa is " + std::to_string(wide.kappa) +
+                                                   ", but must be in [1, n] = [1, " + n + "]");
+  CHECK_THROWS_WITH(BlockMap(wide, wide.A0, wide.B0, 1),
+                    "BlockMap: kappa is " + std::to_string(wide.kappa) +
+                        ", but must be in [1, n] = [1, " + n + "]");
 }
 
 TEST_CASE("GridIsLogSpacedWithUserTimes", "[sim]") {
