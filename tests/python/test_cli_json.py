@@ -4,6 +4,7 @@ import csv
 import io
 import json
 import os
+import subprocess
 import tomllib
 
 import pytest
@@ -108,6 +109,21 @@ def test_check_json_has_null_for_non_finite_numbers_with_notes(schemas):
     first = j["checks"][0]
     assert first["p_fail"] is None and first["non_finite"]["p_fail"] == "nan"
     assert any("checks[0]" in n and "p_fail is nan" in n for n in j["notes"])
+
+
+def test_check_json_of_a_numerical_failure_matches_its_schema(schemas):
+    """A check whose numerical method failed is exit 3 and says so in a typed key."""
+    env = dict(os.environ, BOUNDCHECK_TEST_NUMERICAL_FAILURE="lemma:sat-func-bound")
+    p = subprocess.run([BINARY, "check", EXAMPLE, "--claims", "lemma:sat-func-bound", "--scale", "0.2",
+                        "--json"], capture_output=True, text=True, env=env)
+    assert p.returncode == 3, p.stderr
+    j = json.loads(p.stdout)
+    validate(j, schemas["check"])
+    assert j["checks"][0]["numerical_failure"] is True
+    # Negative control: the key is typed, so a string there is refused.
+    j["checks"][0]["numerical_failure"] = "yes"
+    with pytest.raises(Exception):
+        validate(j, schemas["check"])
 
 
 def test_results_json_of_a_certify_matches_its_schema(tmp_path, schemas):
