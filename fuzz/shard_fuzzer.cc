@@ -161,15 +161,50 @@ shard::RunHeader MakeHeader(bool simulate, int k) {
 }
 
 // The valid shard 2/2 of each command, written once.
+// The valid shard 2/2 of each kind, written once, and its bytes as written.
+struct ValidShard {
+  std::string path;
+  std::string bytes;
+};
+std::map<bool, ValidShard>& SecondShards() {
+  static std::map<bool, ValidShard> shards;
+  return shards;
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::string bytes;
+  if (FILE* f = std::fopen(path.c_str(), "rb")) {
+    char buffer[65536];
+    for (std::size_t got; (got = std::fread(buffer, 1, sizeof buffer, f)) > 0;) bytes.append(buffer, got);
+    std::fclose(f);
+  }
+  return bytes;
+}
+
 const std::string& SecondShard(bool simulate) {
-  static std::map<bool, std::string> paths;
-  auto it = paths.find(simulate);
-  if (it == paths.end()) {
+  auto& shards = SecondShards();
+  auto it = shards.find(simulate);
+  if (it == shards.end()) {
     const std::string path = Folder() + (simulate ? "/simulate2.h5" : "/check2.h5");
     shard::SaveShardFile(path, MakeHeader(simulate, 2), MakeParts(simulate, 2));
-    it = paths.emplace(simulate, path).first;
+    it = shards.emplace(simulate, ValidShard{path, ReadBytes(path)}).first;
   }
-  return it->second;
+  return it->second.path;
+}
+
+// A forged shard may hold an external link into a valid shard 2/2, and Forge opens the
+// forged file read-write, so an edit through that link can change the valid shard on
+// disk: every input starts from the valid shards as written, or a later input's
+// unforged merge would fail on the previous input's forgery (a harness finding, not
+// the reader's: the reader follows no link).
+void RestoreSecondShards() {
+  for (const auto& [simulate, shard] : SecondShards()) {
+    if (ReadBytes(shard.path) == shard.bytes) continue;
+    FILE* f = std::fopen(shard.path.c_str(), "wb");
+    if (f == nullptr) abort();
+    if (std::fwrite(shard.bytes.data(), 1, shard.bytes.size(), f) != shard.bytes.size()) abort();
+    if (std::fclose(f) != 0) abort();
+  }
 }
 
 // ---- forging through the HDF5 C API ----
@@ -508,6 +543,7 @@ void ReadAndMerge(const std::string& forged, bool simulate) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  RestoreSecondShards();
   FuzzedDataProvider in(data, size);
   const bool simulate = in.ConsumeBool();
   const std::string path = Folder() + "/forged.h5";
