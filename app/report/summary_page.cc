@@ -12,6 +12,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/sim/simulator.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 namespace fs = std::filesystem;
@@ -198,7 +199,7 @@ std::string WriteSummary(const SummaryOptions& options, const std::vector<Loaded
       }
     }
     if (!fails.empty()) {
-      std::string s = fmt::format("- {}: {}", MarkdownText(Label(j)), fmt::join(fails, "; "));
+      std::string s = fmt::format("- {}: {}", MarkdownText(Label(j)), Join(fails, "; "));
       if (!a3_holds && Q.at("min_u_max_fixed_C").is_number()) {
         s += fmt::format(". assump:large-sat-level would hold for u_max > {} with C = {} fixed",
                          Num(Q.at("min_u_max_fixed_C")), Num(plant.at("C")));

@@ -13,6 +13,7 @@
 #include "lib/enum_names.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/strings.h"
 
 namespace boundcheck::shard {
 
@@ -385,7 +386,7 @@ void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunH
   if (count > 20) missing.push_back(fmt::format("and {} more", count - 20));
   if (count > 0) {
     throw InputError(fmt::format("merge: missing shard{} {} (the run has {} shards)",
-                                 count == 1 ? "" : "s", fmt::join(missing, ", "), f.shard.n));
+                                 count == 1 ? "" : "s", Join(missing, ", "), f.shard.n));
   }
 }
 
