@@ -1,5 +1,5 @@
 // Named floating-point constants, one definition for every layer. Files that
-// the build compiles together (the fuzzer's unity batches, docs/architecture.md,
+// the build compiles together (the fuzzer's unity batches, docs/build-notes.md,
 // "Build time") must not each define their own at namespace scope.
 #pragma once
 

@@ -20,7 +20,7 @@
 //   - the BMSB certificate (bounds::BmsbPlantOf, bounds/bmsb.cc) accepts the laws
 //     whose row says bmsb_certificate, and the report prints the row's name and,
 //     where the row says so, its parameters (app/report/).
-// Adding a law: docs/architecture.md, "Adding a noise or excitation law".
+// Adding a law: docs/architecture.md, "A noise or excitation law".
 
 #include <array>
 #include <string>

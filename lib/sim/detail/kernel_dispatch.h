@@ -9,7 +9,7 @@
 // (tests/lib/sim_kernels_test.cc, in the build that has both), so only
 // Result::kernel's name changes ("lanes<2,1,2>x16" for "fixed<2,1,2>x16"). The clang
 // ASan+UBSan build (fuzz/CMakeLists.txt) turns it off: the instrumented fixed sizes
-// cost about 250 CPU-s each to compile (docs/architecture.md, "Sanitizers").
+// cost about 250 CPU-s each to compile (docs/build-notes.md, "Sanitizers").
 #ifndef BOUNDCHECK_FIXED_KERNELS
 #define BOUNDCHECK_FIXED_KERNELS 1
 #endif
