@@ -932,12 +932,23 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
       ++column;
     }
   };
+  // The last character of code before i other than a space or a tab ('\n' at the
+  // start of a line): a quote opens a string only after one of "=[,{." or at the
+  // start of a line, where TOML has a key or a value. Elsewhere (`0"...`) toml++ does
+  // not read a string where this scan would, and the scan must never see less code
+  // than toml++ does (the fuzzer's `[[0"x=[[1\u00A1]]`).
+  char previous = '\n';
+  const auto refuse = [&](const std::string& what) {
+    throw InputError(
+        fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name, line, column, what));
+  };
   for (; i < text.size(); ++i, ++column) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
       column = 0;
       if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kCode;
+      if (in == In::kCode) previous = '\n';
       continue;
     }
     const auto u = static_cast<unsigned char>(c);
@@ -958,6 +969,12 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
         if (c == '#') {
           in = In::kComment;
         } else if (c == '"' || c == '\'') {
+          if (std::string_view("\n=[,{.").find(previous) == std::string_view::npos) {
+            refuse(fmt::format("a quote after '{}' cannot open a string (a string starts a key or a "
+                               "value)",
+                               PrintableText(std::string_view(&previous, 1))));
+          }
+          previous = c;
           const bool basic = c == '"';
           const bool multi = at(i + 1, c) && at(i + 2, c);
           in = basic ? (multi ? In::kMultiBasic : In::kBasic)
@@ -966,15 +983,19 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
             i += 2;
             column += 2;
           }
+        } else if (c != ' ' && c != '\t' && c != '\r') {
+          previous = c;  // a closed string leaves its quote here
         }
         break;
       case In::kComment:
         break;
       case In::kBasic:
       case In::kMultiBasic:
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n' &&
-            static_cast<unsigned char>(text[i + 1]) < 0x80) {
-          ++i;  // an escaped ASCII character; a non-ASCII one is checked above
+        if (in == In::kBasic && c == '\\' && i + 1 < text.size() &&
+            static_cast<unsigned char>(text[i + 1]) >= 0x80) {
+          refuse("a backslash before a non-ASCII character is no TOML escape");
+        } else if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') {
+          ++i;  // an escaped ASCII character
           ++column;
         } else if (c == '"' && in == In::kBasic) {
           in = In::kCode;

@@ -715,6 +715,30 @@ TEST_CASE("NonAsciiOutsideCommentsAndStringsIsRefusedBeforeTheTomlLibrary",
              Catch::Contains("multi-line"));
 }
 
+// The scan above must never see less code than toml++ does: a quote opens a string
+// only where TOML has a key or a value (after = [ , { . or at the start of a line).
+// The fuzzer's `--set` value `[[0"x=[[1\u00A1]]` (2026-12-25, set_fuzzer) had the scan
+// read `"x=[[1\u00A1]]` as a string while toml++ read the array, reaching its undefined
+// behaviour on U+00A1; and an escape is ASCII.
+TEST_CASE("AQuoteOpensAStringOnlyWhereTomlHasAKeyOrAValue", "[plant-file][issue-26]") {
+  const std::string inverted_exclamation = "\xc2\xa1";  // U+00A1
+  CHECK_THAT(ErrorOf(Edit("x0 = [1.0, 1.0]", "x0 = [[0\"x = [[1" + inverted_exclamation + "02]]")),
+             Catch::StartsWith("plant.toml: malformed TOML at line ") &&
+                 Catch::Contains("a quote after '0' cannot open a string"));
+  CHECK_THAT(ErrorOf(Edit("u_max = 2.48", "u_max = 2.48'" + inverted_exclamation + "'")),
+             Catch::Contains("a quote after '8' cannot open a string"));
+  CHECK_THAT(ErrorOf(Edit(R"(name = "example")", "name = \"a\\" + inverted_exclamation + "\"")),
+             Catch::Contains("a backslash before a non-ASCII character is no TOML escape"));
+  // Where TOML has strings, they stay strings: values, array items, inline tables,
+  // quoted and dotted keys, table headers.
+  CHECK(ErrorOf(Edit(R"(name = "example")", "name = 'example'")).empty());
+  CHECK(ErrorOf(Edit(R"(law = "gaussian")", "\"law\" = \"gaussian\"")).empty());
+  // A quoted dotted key reads as the bare one (here both name the same unknown key).
+  const std::string bare = ErrorOf(Edit("u_max = 2.48", "u_max = 2.48\nbmsb.certify = false"));
+  CHECK_FALSE(bare.empty());
+  CHECK(ErrorOf(Edit("u_max = 2.48", "u_max = 2.48\n\"bmsb\" . \"certify\" = false")) == bare);
+}
+
 }  // namespace
 }  // namespace plant_file_test
 }  // namespace boundcheck
