@@ -143,11 +143,7 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
                                 const std::string& title,
                                 const std::vector<AdversarialInstance>& instances,
                                 const AdversarialBudget& budget) {
-  CheckResult result;
-  result.claim = label;
-  result.title = title;
-  result.kind = ClaimKind::kDeterministic;
-  result.perturb_factor = ctx.PerturbFactor(label);
+  CheckResult result = ResultFor(ctx, label, title, ClaimKind::kDeterministic);
   const double factor = result.perturb_factor;
   std::int64_t trials = 0;
 

@@ -149,6 +149,16 @@ void ValidateContext(const CheckContext& ctx) {
   }
 }
 
+CheckResult ResultFor(const CheckContext& ctx, const std::string& label, const std::string& title,
+                      ClaimKind kind) {
+  CheckResult r;
+  r.claim = label;
+  r.title = title;
+  r.kind = kind;
+  r.perturb_factor = ctx.PerturbFactor(label);
+  return r;
+}
+
 CheckResult NotApplicableResult(std::string claim, std::string title, ClaimKind kind,
                                 std::string notes) {
   CheckResult r;

@@ -179,6 +179,12 @@ struct CheckContext {
   std::shared_ptr<const bounds::Quantities> PlantQuantities() const;
 };
 
+// A result about to be filled by a check that reports directly (not only through
+// RunCheck, which sets the same fields): claim = label, title, kind and
+// perturb_factor = ctx.PerturbFactor(label); every other field at its default.
+CheckResult ResultFor(const CheckContext& ctx, const std::string& label, const std::string& title,
+                      ClaimKind kind);
+
 // The eps a claim is evaluated at: one rule, and each check declares how far it may fall
 // back (the notes then say which source was used):
 //   kTheorem            the theorem's eps of the plant, bounds::Quantities::epsilon (the

@@ -468,11 +468,7 @@ CheckResult RunBoundTimeStable(const CheckContext& ctx, const char* label, const
   // norm_x0 is swept below.
   bounds::EstimationInputs est = *bounds::EstimationInputsOf(problem, q);
 
-  CheckResult r;
-  r.claim = label;
-  r.title = title;
-  r.kind = ClaimKind::kDeterministic;
-  r.perturb_factor = ctx.PerturbFactor(label);
+  CheckResult r = ResultFor(ctx, label, title, ClaimKind::kDeterministic);
   const double factor = r.perturb_factor;
 
   const BoundTimeSweep sweep = DefaultBoundTimeSweep(problem, ctx.size_scale);
