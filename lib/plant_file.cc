@@ -38,6 +38,7 @@
 #include "lib/plant_source.h"
 #include "lib/plant_table.h"
 #include "lib/require.h"
+#include "lib/strings.h"
 
 namespace boundcheck {
 namespace {
@@ -919,25 +920,64 @@ std::string PrintableText(std::string_view text, std::size_t max_chars) {
   return out;
 }
 
-void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::string& source_name) {
+// A code point as TOML's basic-string escape: \uXXXX, or \UXXXXXXXX beyond U+FFFF.
+std::string TomlEscapeOf(char32_t code) {
+  return code > 0xFFFF ? fmt::format("\\U{:08X}", static_cast<std::uint32_t>(code))
+                       : fmt::format("\\u{:04X}", static_cast<std::uint32_t>(code));
+}
+
+std::string AsciiTomlText(std::string_view text, const std::string& source_name) {
   enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
   In in = In::kCode;
   std::size_t line = 1, column = 1;
   std::size_t i = 0;
+  std::string out;
+  out.reserve(text.size() + text.size() / 8);
   const auto at = [&](std::size_t j, char c) { return j < text.size() && text[j] == c; };
-  // Moves i to the last of a run of `quote`s starting at i.
-  const auto skip_run = [&](char quote) {
+  // Copies the rest of a run of `quote`s starting at i (copied already) and moves i
+  // to its last.
+  const auto copy_run = [&](char quote) {
     while (at(i + 1, quote)) {
       ++i;
       ++column;
+      out += quote;
     }
   };
   // The last character of code before i other than a space or a tab ('\n' at the
   // start of a line): a quote opens a string only after one of "=[,{." or at the
-  // start of a line, where TOML has a key or a value. Elsewhere (`0"...`) toml++ does
-  // not read a string where this scan would, and the scan must never see less code
-  // than toml++ does (the fuzzer's `[[0"x=[[1\u00A1]]`).
+  // start of a line, where TOML has a key or a value. Elsewhere (`0"...`) toml++
+  // does not read a string where this scan would (the fuzzer's `[[0"x=[[1\u00A1]]`).
   char previous = '\n';
+  // A literal string holding a non-ASCII character is written as the basic string of
+  // the same value: from `literal_at` (its opening delimiter in `out`) on, `out`
+  // holds its raw text until it closes.
+  std::size_t literal_at = 0;
+  std::size_t literal_quotes = 1;  // 1 or 3
+  bool literal_non_ascii = false;
+  const auto rewrite_literal = [&](bool closed) {
+    if (!literal_non_ascii) return;
+    literal_non_ascii = false;
+    const std::string raw = out.substr(literal_at + literal_quotes);
+    const std::string_view content =
+        std::string_view(raw).substr(0, raw.size() - (closed ? literal_quotes : 0));
+    const std::string delimiter(literal_quotes, '"');
+    out.resize(literal_at);
+    out += delimiter;
+    for (std::size_t k = 0; k < content.size(); ++k) {
+      const char c = content[k];
+      if (c == '"' || c == '\\') {
+        out += '\\';
+        out += c;
+      } else if (static_cast<unsigned char>(c) < 0x80) {
+        out += c;
+      } else {
+        const Utf8Char ch = *DecodeUtf8At(content, k);  // validated when copied
+        out += TomlEscapeOf(ch.code);
+        k += ch.length - 1;
+      }
+    }
+    if (closed) out += delimiter;
+  };
   const auto refuse = [&](const std::string& what) {
     throw InputError(
         fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name, line, column, what));
@@ -947,23 +987,41 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
     if (c == '\n') {
       ++line;
       column = 0;
+      if (in == In::kLiteral) rewrite_literal(false);  // unclosed: toml++ refuses it
       if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kCode;
       if (in == In::kCode) previous = '\n';
+      out += c;
       continue;
     }
     const auto u = static_cast<unsigned char>(c);
-    // Columns count characters: UTF-8 continuation bytes do not advance them.
-    if ((u & 0xC0) == 0x80) --column;
-    if (u >= 0x80 && (in == In::kCode || in == In::kMultiBasic)) {
+    if (u >= 0x80) {
       std::size_t end = i + 1;
       while (end < text.size() && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) ++end;
-      throw InputError(fmt::format(
-          "{}: malformed TOML at line {}, column {}: a non-ASCII character ('{}') {}; TOML "
-          "allows one only in a comment or a string, and boundcheck only in a comment, a "
-          "one-line string or a '''literal''' string",
-          source_name, line, column, PrintableText(text.substr(i, end - i)),
-          in == In::kCode ? "outside a string or a comment" : "in a \"\"\"multi-line\"\"\" string"));
+      const std::string shown = PrintableText(text.substr(i, end - i));
+      if (in == In::kCode || in == In::kMultiBasic) {
+        refuse(fmt::format(
+            "a non-ASCII character ('{}') {}; TOML allows one only in a comment or a string, "
+            "and boundcheck only in a comment, a one-line string or a '''literal''' string",
+            shown,
+            in == In::kCode ? "outside a string or a comment" : "in a \"\"\"multi-line\"\"\" string"));
+      }
+      const std::optional<Utf8Char> ch = DecodeUtf8At(text, i);
+      if (!ch) refuse(fmt::format("the bytes '{}' are not UTF-8 (TOML text is UTF-8)", shown));
+      // toml++ sees ASCII only: in a comment a '?' for each character (a comment is
+      // dropped), in a basic string the character's escape (the same value), in a
+      // literal string the character until the string is rewritten as a basic one.
+      if (in == In::kComment) {
+        out += '?';
+      } else if (in == In::kBasic) {
+        out += TomlEscapeOf(ch->code);
+      } else {
+        out.append(text.substr(i, ch->length));
+        literal_non_ascii = true;
+      }
+      i += ch->length - 1;  // a column is a character
+      continue;
     }
+    out += c;
     switch (in) {
       case In::kCode:
         if (c == '#') {
@@ -979,7 +1037,14 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
           const bool multi = at(i + 1, c) && at(i + 2, c);
           in = basic ? (multi ? In::kMultiBasic : In::kBasic)
                      : (multi ? In::kMultiLiteral : In::kLiteral);
+          if (!basic) {
+            literal_at = out.size() - 1;
+            literal_quotes = multi ? 3 : 1;
+            literal_non_ascii = false;
+          }
           if (multi) {  // past the opening delimiter's other two quotes
+            out += c;
+            out += c;
             i += 2;
             column += 2;
           }
@@ -995,35 +1060,52 @@ void RequireAsciiOutsideStringsAndComments(std::string_view text, const std::str
             static_cast<unsigned char>(text[i + 1]) >= 0x80) {
           refuse("a backslash before a non-ASCII character is no TOML escape");
         } else if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') {
-          ++i;  // an escaped ASCII character
-          ++column;
+          if (static_cast<unsigned char>(text[i + 1]) < 0x80) {  // an escaped ASCII character
+            ++i;
+            ++column;
+            out += text[i];
+          }
         } else if (c == '"' && in == In::kBasic) {
           in = In::kCode;
         } else if (c == '"' && at(i + 1, '"') && at(i + 2, '"')) {
-          skip_run('"');  // the closing delimiter (after up to two quotes of content)
+          copy_run('"');  // the closing delimiter (after up to two quotes of content)
           in = In::kCode;
         }
         break;
       case In::kLiteral:
-        if (c == '\'') in = In::kCode;
+        if (c == '\'') {
+          rewrite_literal(true);
+          in = In::kCode;
+        }
         break;
       case In::kMultiLiteral:
         if (c == '\'' && at(i + 1, '\'') && at(i + 2, '\'')) {
-          skip_run('\'');
+          copy_run('\'');  // up to two quotes of content, then the delimiter
+          rewrite_literal(true);
           in = In::kCode;
         }
         break;
     }
   }
+  if (in == In::kLiteral || in == In::kMultiLiteral) rewrite_literal(false);  // unclosed
+  return out;
+}
+
+toml::table ParseAsciiToml(std::string_view ascii_text, std::string_view source_name) {
+  // The one call of toml::parse. A byte above 0x7F here is a defect of
+  // AsciiTomlText, never input to toml++ (lib/plant_table.h).
+  BOUNDCHECK_ASSERT(std::none_of(ascii_text.begin(), ascii_text.end(),
+                                 [](char c) { return static_cast<unsigned char>(c) >= 0x80; }),
+                    "a non-ASCII byte would reach toml++ (AsciiTomlText, lib/plant_table.h)");
+  return toml::parse(ascii_text, source_name);
 }
 
 toml::table ParseTomlTable(const std::string& toml_text, const std::string& source_name) {
   RequirePlantTextSize(toml_text, source_name);
-  const std::string_view text = WithoutByteOrderMark(toml_text);
-  RequireAsciiOutsideStringsAndComments(text, source_name);
+  const std::string text = AsciiTomlText(WithoutByteOrderMark(toml_text), source_name);
   RequireTomlWithinLimits(text, source_name);
   try {
-    return toml::parse(text, std::string_view(source_name));
+    return ParseAsciiToml(text, source_name);
   } catch (const toml::parse_error& e) {
     throw InputError(fmt::format("{}: malformed TOML at line {}, column {}: {}", source_name,
                                  e.source().begin.line, e.source().begin.column, e.description()));

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -22,6 +23,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_table.h"
+#include "lib/strings.h"
 #include "lib/untrusted_json.h"
 
 namespace boundcheck {
@@ -294,20 +296,17 @@ toml::table ParseValue(const std::string& key, const std::string& value_text,
     const auto u = static_cast<unsigned char>(c);
     if (u < 0x20 || u == 0x7F) refuse(fmt::format("text with the control character \\x{:02x}", u));
   }
-  const std::string text = key + " = " + value_text;
   toml::table parsed;
   bool is_toml = false;
-  bool ascii = true;
+  std::string text;  // as toml++ sees it: ASCII (lib/plant_table.h)
   try {
-    // Not valid TOML either way, and toml++ must never see it (lib/plant_table.h).
-    RequireAsciiOutsideStringsAndComments(text, where);
+    text = AsciiTomlText(key + " = " + value_text, where);
   } catch (const InputError&) {  // not TOML (non-ASCII outside a string): the rule below
-    ascii = false;
   }
-  if (ascii) {
+  if (!text.empty()) {
     if (RequireTomlWithinLimits(text, where)) refuse("text with a comment ('#' outside a string)");
     try {
-      parsed = toml::parse(text);
+      parsed = ParseAsciiToml(text, "");
       is_toml = true;
     } catch (const toml::parse_error&) {  // not TOML: the rule below
     }
@@ -554,29 +553,12 @@ std::string TomlString(std::string_view text) {
     } else if (u < 0x80) {
       out += c;
     } else {
-      // Non-ASCII: the code point of one well-formed UTF-8 sequence as \uXXXX or
-      // \UXXXXXXXX, so that the file is ASCII; a byte of no such sequence (which
-      // no TOML or JSON reader lets through) as U+FFFD.
-      const int length = u >= 0xF0 && u <= 0xF4   ? 4
-                         : u >= 0xE0 && u <= 0xEF ? 3
-                         : u >= 0xC2 && u < 0xE0  ? 2
-                                                  : 0;
-      char32_t code = length == 4 ? u & 0x07u : length == 3 ? u & 0x0Fu : u & 0x1Fu;
-      bool ok = length > 0 && i + static_cast<std::size_t>(length) <= text.size();
-      for (int k = 1; ok && k < length; ++k) {
-        const auto cont = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
-        ok = (cont & 0xC0) == 0x80;
-        code = (code << 6) | (cont & 0x3Fu);
-      }
-      ok = ok && !(length == 3 && (code < 0x800 || (code >= 0xD800 && code <= 0xDFFF))) &&
-           !(length == 4 && (code < 0x10000 || code > 0x10FFFF));
-      if (!ok) {
-        out += "\\uFFFD";
-        continue;
-      }
-      out += code > 0xFFFF ? fmt::format("\\U{:08X}", static_cast<std::uint32_t>(code))
-                           : fmt::format("\\u{:04X}", static_cast<std::uint32_t>(code));
-      i += static_cast<std::size_t>(length) - 1;
+      // Non-ASCII: the code point of one well-formed UTF-8 sequence as its escape,
+      // so that the file is ASCII; a byte of no such sequence (which no TOML or JSON
+      // reader lets through) as U+FFFD.
+      const std::optional<Utf8Char> ch = DecodeUtf8At(text, i);
+      out += TomlEscapeOf(ch ? ch->code : 0xFFFD);
+      if (ch) i += ch->length - 1;
     }
   }
   return out + "\"";

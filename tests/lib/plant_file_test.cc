@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +9,8 @@
 
 #include "lib/errors.h"
 #include "lib/plant_file.h"
+#include "lib/plant_source.h"
+#include "lib/plant_table.h"
 #include "tests/test_support.h"
 
 namespace boundcheck {
@@ -737,6 +740,50 @@ TEST_CASE("AQuoteOpensAStringOnlyWhereTomlHasAKeyOrAValue", "[plant-file][issue-
   const std::string bare = ErrorOf(Edit("u_max = 2.48", "u_max = 2.48\nbmsb.certify = false"));
   CHECK_FALSE(bare.empty());
   CHECK(ErrorOf(Edit("u_max = 2.48", "u_max = 2.48\n\"bmsb\" . \"certify\" = false")) == bare);
+}
+
+// What toml++ reads is ASCII however it tokenises the text (lib/plant_table.h,
+// AsciiTomlText): the scan that let non-ASCII text through where it read a string
+// was twice read differently by toml++ (the fuzzer's `[[0"x=[[1\u00A1]]` and, with
+// FUZZ_SEED=1665076528, a --set value whose `[[1\u00A1` toml++ read inside an inline
+// table). Where both read the same TOML the value is the same.
+TEST_CASE("TheTextTomlPlusPlusReadsIsAsciiWithTheSameValues", "[plant-file][issue-26]") {
+  const auto is_ascii = [](const std::string& t) {
+    return std::all_of(t.begin(), t.end(), [](char c) { return static_cast<unsigned char>(c) < 0x80; });
+  };
+  const std::string sigma = "\xce\xa3", han = "\xe4\xb8\xad", smile = "\xf0\x9f\x98\x80";
+  struct Case {
+    std::string toml, value;
+  };
+  const std::vector<Case> cases = {
+      {"s = \"a" + sigma + "b\" # " + sigma, "a" + sigma + "b"},
+      {"s = \"\\\"" + han + "\\\\\"", "\"" + han + "\\"},
+      {"s = 'a\"\\" + smile + "'", "a\"\\" + smile},
+      {"s = '''x" + sigma + "'''''", "x" + sigma + "''"},
+      {"s = '''\n" + han + "\n\"\"\"'''", han + "\n\"\"\""},
+      {"s = 'plain' # " + smile + smile, "plain"},
+      {"s = \"\\U0001F600\"", smile},
+  };
+  for (const Case& c : cases) {
+    INFO(c.toml);
+    const std::string ascii = AsciiTomlText(c.toml, "t");
+    CHECK(is_ascii(ascii));
+    const toml::table t = ParseAsciiToml(ascii, "t");
+    CHECK(t["s"].value<std::string>() == c.value);
+  }
+  // Not UTF-8, in a comment or a string: refused with the line and column.
+  for (const std::string bad : {"# \xff", "s = \"\xc0\xaf\"", "s = '\xed\xa0\x80'", "# \xe4\xb8"}) {
+    CHECK_THAT(ErrorOf("name = \"x\"\n" + bad + "\n"),
+               Catch::Contains("line 2, column ") && Catch::Contains("are not UTF-8"));
+  }
+  // The fuzzer's inputs are refused as malformed TOML (the sanitized build stopped
+  // in toml++ on the second before this rule).
+  const std::string u00a1 = "\xc2\xa1";
+  for (const std::string& value :
+       {"[[0\"x=[[1" + u00a1 + "02]]", "[2.law=\"stu`ult-r.A0tu`ent-r.A0=.0[[1" + u00a1 + "srbcnae,0.0]",
+        "{a = \"x" + u00a1 + "\", b = 1." + u00a1 + "}"}) {
+    CHECK_THROWS_AS(OverrideValueJson(value), InputError);
+  }
 }
 
 }  // namespace
