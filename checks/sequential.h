@@ -1,0 +1,68 @@
+#pragma once
+// The stopping design of the probability claims (issue 28; docs/checker.md,
+// "Anytime-valid probability checks"): trials in fixed-size batches in index order,
+// each claim's e-processes (lib/anytime.h) updated batch by batch, and the stop
+// decided from batches 0..b only, so threads, shards and MPI ranks stop at the same
+// batch. `--stopping fixed` is the design before issue 28: one look at the budget.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lib/anytime.h"
+
+namespace boundcheck::checks {
+
+struct CheckContext;
+
+enum class Stopping { kAnytime, kFixed };
+// "anytime" | "fixed"; StoppingFromString throws InputError on anything else.
+const char* ToString(Stopping stopping);
+Stopping StoppingFromString(const std::string& text);
+
+inline constexpr std::int64_t kDefaultBatchSize = 50;
+
+// The design a probability claim runs under (what `boundcheck plan` prints).
+struct ClaimDesign {
+  std::string claim;   // the paper's label
+  double delta = 0.0;  // the claimed failure probability
+  std::int64_t budget = 0;
+  std::int64_t batch_size = kDefaultBatchSize;
+  int members = 1;  // G: the taus of a per-tau family
+  double alpha = 0.05;
+  int family_size = 1;  // m: statistical claims in the run
+  double alpha_stop = 0.05;  // alpha / m
+  Stopping stopping = Stopping::kAnytime;
+  std::string note;  // e.g. how the family is planned
+};
+
+// The designs of the probability claims among `claims` (registered labels) for the
+// plant of ctx, before any simulation. Throws what the claims' own setup throws
+// (InputError for a claim that is not registered).
+std::vector<ClaimDesign> ProbabilityDesigns(const CheckContext& ctx,
+                                            const std::vector<std::string>& claims);
+
+// Runs a claim's trials batch by batch: `run_batch(from, to, violations)` simulates
+// trials [from, to) (their values kept by the caller) and fills violations[g] with the
+// count of those trials that violate member g; it returns false when the bound is
+// undefined (nothing can be decided: the claim stops after the first batch). Returns
+// the number of trials used; under Stopping::kFixed one batch of the whole budget.
+struct SequentialRun {
+  std::int64_t trials_used = 0;
+  stats::StopReason reason = stats::StopReason::kNone;
+  std::optional<stats::AnytimeClaim> anytime;  // absent under kFixed
+};
+SequentialRun RunInBatches(
+    const ClaimDesign& design,
+    const std::function<bool(std::int64_t from, std::int64_t to, std::vector<std::int64_t>& violations)>&
+        run_batch);
+
+// The "sequential" JSON object of a claim (docs/checker.md; absent under kFixed).
+nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& run,
+                              const std::vector<std::int64_t>& members_tau);
+
+}  // namespace boundcheck::checks
