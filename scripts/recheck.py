@@ -496,18 +496,19 @@ def recheck_sequential(ar, c, q, n_statistical):
             for b in range(last):
                 if "continue" not in trace[b]["possible"]:
                     t = trace[b]
-                    dis.append(f"stopped at batch {last}, but batch {b} was already decisive "
-                               f"(p_pass {fmt(t['p_pass'])}, p_fail {fmt(t['p_fail'])}, "
-                               f"alpha_stop {alpha_stop:g}): stopped too late")
+                    dis.append(f"stopped after batch {last} ({c.trials_used} trials), but batch {b} "
+                               f"({t['n']} trials) was already decisive (p_pass {fmt(t['p_pass'])}, "
+                               f"p_fail {fmt(t['p_fail'])}, alpha_stop {alpha_stop:g}): stopped too late")
                     break
             if reason in ("pass", "fail") and reason not in here:
                 t = trace[last]
-                dis.append(f"reason {reason} at batch {last}, but p_pass {fmt(t['p_pass'])}, "
-                           f"p_fail {fmt(t['p_fail'])} against alpha_stop {alpha_stop:g} "
-                           f"do not decide it")
+                dis.append(f"reason {reason} after batch {last} ({c.trials_used} trials), but p_pass "
+                           f"{fmt(t['p_pass'])}, p_fail {fmt(t['p_fail'])} against alpha_stop "
+                           f"{alpha_stop:g} do not decide it: stopped too early")
             if reason == "budget":
                 if c.trials_used != N:
-                    dis.append(f"reason budget, but {c.trials_used} of the budget {N} trials were used")
+                    dis.append(f"reason budget, but {c.trials_used} of the budget {N} trials were "
+                               f"used: stopped too early")
                 if "continue" not in here:
                     dis.append(f"reason budget, but batch {last} decides {sorted(here)[0]}")
         if reason == "not-applicable":
@@ -515,7 +516,7 @@ def recheck_sequential(ar, c, q, n_statistical):
         elif stop is not None:
             c.stop_text += f" (recomputed: {stop[0] + 1} batches, {stop[1]})"
         elif reason != "not-applicable":
-            c.stop_text += " (recomputed: undecided through the last batch)"
+            c.stop_text += " (recomputed: undecided at every batch)"
         t = trace[last]
         p_pass, p_fail = t["p_pass"], t["p_fail"]
         # e_pass: max_s E_pass of the member with the largest p_pass; e_fail: of the member

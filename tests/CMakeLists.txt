@@ -59,6 +59,13 @@ foreach(layer lib bounds checks app)
   endif()
 endforeach()
 
+# The lane kernels' instruction sets (tests/lib/sim_isa_test.cc): the v3 / v4 comparison is
+# a hidden Catch2 case run here, so that a machine without x86-64-v4 reports it skipped.
+add_test(NAME "lib: the v3 and v4 lane kernels give the same bits" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND test_lib "TheV3AndV4LaneKernelsGiveTheSameBits")
+set_tests_properties("lib: the v3 and v4 lane kernels give the same bits" PROPERTIES
+  SKIP_REGULAR_EXPRESSION "SKIPPED: the v3 / v4 comparison did not run" TIMEOUT 300 LABELS catch2)
+
 # ---- Tests that run other tools (shard files, dump, MPI; docs/cluster.md) -------------
 add_test(NAME "app: simulate --dump read with h5py" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
   COMMAND ${BOUNDCHECK_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/app/dump_h5py_test.py)
@@ -109,6 +116,19 @@ add_test(NAME "python: JSON outputs and schemas, --set, JSON plant files, sweep"
 set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
+# scripts/recheck.py (issue 28 item 5; docs/checker.md, "Re-checking a verdict"): its
+# fixtures pass, hand-computed values, forgeries exit 1, malformed files exit 2
+# (tests/python/test_recheck.py; standard library and pytest, no build; about 5 s). Then
+# every committed results.json re-checked from its counts, exit 0 required (a file without
+# sequential records passes with a note; under 1 s).
+add_test(NAME "python: recheck.py re-checks verdicts from the counts" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND ${BOUNDCHECK_PYTEST} --noconftest ${CMAKE_CURRENT_SOURCE_DIR}/python/test_recheck.py)
+add_test(NAME "reports: recheck.py agrees with every committed results.json" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND sh -c "exec \"$0\" \"$1/scripts/recheck.py\" \"$1\"/reports/*/results.json"
+    ${BOUNDCHECK_TEST_PYTHON} ${PROJECT_SOURCE_DIR})
+set_tests_properties("python: recheck.py re-checks verdicts from the counts"
+  "reports: recheck.py agrees with every committed results.json"
+  PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1" TIMEOUT 120)
 
 # ---- The adversarial suite (tests/adversarial/): one pytest file per crossing of
 # ../shared/design/trust-boundaries.md (reading, rendering, writing, running), one
