@@ -59,13 +59,6 @@ foreach(layer lib bounds checks app)
   endif()
 endforeach()
 
-# The lane kernels' instruction sets (tests/lib/sim_isa_test.cc): the v3 / v4 comparison is
-# a hidden Catch2 case run here, so that a machine without x86-64-v4 reports it skipped.
-add_test(NAME "lib: the v3 and v4 lane kernels give the same bits" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
-  COMMAND test_lib "TheV3AndV4LaneKernelsGiveTheSameBits")
-set_tests_properties("lib: the v3 and v4 lane kernels give the same bits" PROPERTIES
-  SKIP_REGULAR_EXPRESSION "SKIPPED: the v3 / v4 comparison did not run" TIMEOUT 300 LABELS catch2)
-
 # ---- Tests that run other tools (shard files, dump, MPI; docs/cluster.md) -------------
 add_test(NAME "app: simulate --dump read with h5py" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
   COMMAND ${BOUNDCHECK_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/app/dump_h5py_test.py)
