@@ -48,6 +48,7 @@ RELATIVE_TOLERANCE = 1e-9
 VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE", "NOT-APPLICABLE")
 KINDS = ("deterministic", "probability", "expectation")
 REASONS = ("pass", "fail", "budget", "not-applicable", "fixed")
+STOP_OF = {"PASS": "pass", "FAIL": "fail", "INCONCLUSIVE": "continue"}
 TINY = 1e-300  # below this a double may have lost its digits (subnormal or underflow)
 
 
@@ -416,7 +417,7 @@ def read_sequential(rd, s, key):
     return q
 
 
-def recheck_sequential(ar, c, q, n_statistical):
+def recheck_sequential(ar, rd, c, q, n_statistical):
     """Recomputes one sequential record; sets c.p_pass_re / c.p_fail_re and c.options."""
     dis, ties = c.disagreements, c.ties
     alpha, alpha_stop, delta = q["alpha"], q["alpha_stop"], q["delta"]
@@ -431,7 +432,7 @@ def recheck_sequential(ar, c, q, n_statistical):
         dis.append(f"family_size is {q['family_size']}, but the file has {n_statistical} statistical claims")
     if not close(ar.num(alpha) / q["family_size"], alpha_stop):
         dis.append(f"alpha_stop {alpha_stop:g} is not alpha / family_size = {alpha / q['family_size']:g}")
-    for b, t in enumerate(tpb):
+    for b, t in enumerate(tpb if q["stopping"] == "anytime" else []):
         want = min(B, N - b * B)
         if want <= 0:
             dis.append(f"batch {b} lies beyond the budget {N} (batch size {B})")
@@ -458,8 +459,8 @@ def recheck_sequential(ar, c, q, n_statistical):
             dis.append(f"the fixed design looks once at the budget {N}, but the record has "
                        f"{len(tpb)} batches and {c.trials_used} trials")
         if c.trials_used > 10**6:
-            raise InputError(f"{c.key}.trials_per_batch: the fixed design's {c.trials_used} trials "
-                             f"are more than this script sums exactly (10^6)")
+            rd.fail(c.key + ".sequential.trials_used", c.trials_used,
+                    "at most 10^6 under the fixed design (its binomial sums run over every count)")
         tails = [binomial_tails(ar, delta, c.trials_used, k) for k in totals]
         p_pass = max(t[0] for t in tails)
         p_fail = min(ar.num(1), G * min(t[1] for t in tails))
@@ -470,16 +471,8 @@ def recheck_sequential(ar, c, q, n_statistical):
         trace = anytime_trace(ar, delta, tpb, vio)
         stop = None  # the first batch the rule must stop at, and why
         for b, t in enumerate(trace):
-            passed = decided(ar, t["p_pass"], alpha_stop, strict=False)
-            failed = decided(ar, t["p_fail"], alpha_stop, strict=True)
-            possible = set()
-            if passed != "no":
-                possible.add("pass")
-            if passed != "yes":
-                if failed != "no":
-                    possible.add("fail")
-                if failed != "yes":
-                    possible.add("continue")
+            # The stop rule is VerdictOf at alpha_stop, INCONCLUSIVE meaning "go on".
+            possible = {STOP_OF[v] for v in verdict_options(ar, True, t["p_fail"], t["p_pass"], alpha_stop)}
             if len(possible) > 1:
                 ties.append(f"batch {b}: p_pass {fmt(t['p_pass'])}, p_fail {fmt(t['p_fail'])} "
                             f"against alpha_stop {alpha_stop:g}: tie within 1e-9")
@@ -577,7 +570,7 @@ def recheck_file(ar, path, out):
     for c in sequential:
         q = read_sequential(rd, c.sequential, c.key + ".sequential")
         c.design = q
-        recheck_sequential(ar, c, q, n_statistical)
+        recheck_sequential(ar, rd, c, q, n_statistical)
         if not close(ar.num(q["alpha"]), family_alpha):
             c.disagreements.append(f"sequential.alpha {q['alpha']:g} is not the family's alpha {family_alpha:g}")
     # Holm over the family: applicable statistical results whose verdict is not NOT-APPLICABLE.

@@ -135,7 +135,7 @@ def test_fixed_design_binomial_by_hand(tmp_path):
     doc = fixture("pass_batch3")
     r = results(doc)[1]
     s = r["sequential"]
-    s.update(stopping="fixed", reason="fixed", budget=100, batch_size=100, trials_per_batch=[100],
+    s.update(stopping="fixed", reason="fixed", budget=100, batch_size=50, trials_per_batch=[100],
              violations_per_batch=[[1]], batches=1, trials_used=100, e_pass=None, e_fail=None)
     r["trials"], r["violations"] = 100, 1
     r["p_pass"] = s["p_pass"] = 0.95**100 + 100 * 0.05 * 0.95**99
@@ -276,6 +276,15 @@ def forge_reason(doc):
     results(doc)[0]["sequential"]["reason"] = "fail"
 
 
+def forge_batch_sizes(doc):  # batches of 60 and 40 trials, consistent p-values: not the design
+    results(doc)[1]["sequential"]["trials_per_batch"][:2] = [60, 40]
+    return refresh(doc)
+
+
+def forge_total(doc):
+    doc["stopping"]["trials_used"] = 50
+
+
 def forge_expectation_p(doc):  # an expectation claim's p changes Holm for the probability claim
     results(doc)[2]["p_pass"] = 1e-5
 
@@ -296,6 +305,8 @@ def forge_expectation_p(doc):  # an expectation claim's p changes Holm for the p
     ("pass_batch3", forge_trials_used, "trials_used is 100"),
     ("budget", forge_reason, "reason fail"),
     ("pass_batch3", forge_expectation_p, "p_pass_holm"),
+    ("pass_batch3", forge_batch_sizes, "batch 0 has 60 trials"),
+    ("pass_batch3", forge_total, "stopping.trials_used"),
 ])
 def test_a_forgery_disagrees(tmp_path, name, forge, says):
     doc = fixture(name)
