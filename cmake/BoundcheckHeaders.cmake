@@ -17,6 +17,7 @@
 # boundcheck_check_header_lists (below) and fails on a header in neither list, in both,
 # or listed but gone; a configure prints the same as a warning.
 set(BOUNDCHECK_PUBLIC_HEADERS
+  lib/anytime.h
   lib/enum_names.h
   lib/errors.h
   lib/linalg.h

@@ -52,9 +52,13 @@ class AnytimeClaim {
   double PPass() const;
   double PFail() const;
   // The largest E over the batches so far of the member that decides each p
-  // (pass: the member with the largest p_pass; fail: the smallest p_fail).
+  // (pass: the member with the largest p_pass; fail: the smallest p_fail; ties: the
+  // first); 1 (E at n = 0) before any batch. E can overflow a double (50 violations
+  // in a batch at delta = 1e-7 give E_fail ~ 1e350): the logs are always finite.
   double EPass() const;
   double EFail() const;
+  double LogOfEPass() const;
+  double LogOfEFail() const;
   // kPass iff PassDecided(PPass(), alpha_stop), else kFail iff FailDecided(PFail(),
   // alpha_stop) (checks/verdict.h's rule, ties included), else kNone.
   StopReason Decision() const;
@@ -90,6 +94,9 @@ struct AnytimeDesign {
   double alpha_stop = 0.05;
   std::int64_t batch_size = 50;
   std::int64_t budget = 1000;
+  // G: a family is planned as its deciding member with every other member at rate 0
+  // (they pass whenever it does and never fail), so FAIL needs G p_fail < alpha_stop.
+  int members = 1;
 };
 struct OperatingPoint {
   double rate = 0.0;
@@ -97,6 +104,9 @@ struct OperatingPoint {
   double expected_trials = 0.0;
   std::int64_t trials_q90 = 0;  // the 90th percentile of the trials used
 };
+// Throws InputError unless delta in (0, 1), alpha_stop in (0, 0.5), batch_size >= 1,
+// budget >= 1, members >= 1 and rate in [0, 1]. Cost: O(batches x window x batch_size),
+// the window being the k of the paths not yet stopped.
 OperatingPoint PlanAt(const AnytimeDesign& design, double rate);
 
 }  // namespace boundcheck::stats
