@@ -177,6 +177,10 @@ double Slack(double bound, double observed) {
   return bound > 0.0 ? kInf : kNaN;
 }
 
+bool Violates(double statistic, double bound, ViolationRule rule) {
+  return rule == ViolationRule::kAtOrAbove ? statistic >= bound : statistic > bound;
+}
+
 void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> statistic,
                               double bound, double delta, double alpha, ViolationRule rule) {
   const std::string who = fmt::format("EvaluateProbabilityClaim ({})", result.claim);
@@ -192,7 +196,7 @@ void EvaluateProbabilityClaim(CheckResult& result, std::span<const double> stati
     const double s = statistic[i];
     if (std::isnan(s))
       RejectArgument(who, fmt::format("statistic of trial {}", i), "NaN", "a number");
-    const bool violated = rule == ViolationRule::kAtOrAbove ? s >= bound : s > bound;
+    const bool violated = Violates(s, bound, rule);
     if (violated) {
       ++result.violations;
       if (result.violation_trials.size() < kMaxRecordedViolations) {
@@ -432,6 +436,7 @@ nlohmann::json ToJson(const CheckResult& r) {
   j["violating_point_note"] = r.violating_point_note;
   j["non_finite"] = non_finite;
   if (r.numerical_failure) j["numerical_failure"] = true;  // absent: false (older outputs)
+  if (!r.sequential.is_null()) j["sequential"] = r.sequential;  // absent: fixed design
   return j;
 }
 
@@ -481,6 +486,11 @@ CheckResult CheckResultFromJson(const nlohmann::json& j) {
     }
     r.violating_point_note = j.value("violating_point_note", "");
     r.numerical_failure = j.value("numerical_failure", false);
+    if (j.contains("sequential")) {
+      if (!j.at("sequential").is_object())
+        RejectArgument("CheckResultFromJson", "sequential", j.at("sequential").dump(), "an object");
+      r.sequential = j.at("sequential");
+    }
     return r;
   } catch (const nlohmann::json::exception& e) {
     RejectArguments("CheckResultFromJson", e.what());

@@ -60,6 +60,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "checks/sequential.h"
 #include "checks/verdict.h"
 #include "lib/problem.h"
 
@@ -136,6 +137,11 @@ struct CheckResult {
   double p_pass_holm = std::numeric_limits<double>::quiet_NaN();
   std::optional<Verdict> verdict_unadjusted;  // the per-check verdict, when Holm changed it
   std::string familywise;                     // what family-wise control did, in words
+  // A probability claim run under the anytime design (checks/sequential.h): its design,
+  // the trials it used, why it stopped and its per-batch counts, the JSON object
+  // "sequential" of docs/checker.md (scripts/recheck.py recomputes the verdict from it).
+  // Null under `--stopping fixed` and for every other claim (then absent from the JSON).
+  nlohmann::json sequential;
 };
 
 // A NOT-APPLICABLE result in which nothing was evaluated (applicable = false):
@@ -170,6 +176,15 @@ struct CheckContext {
   // Optional: splits the Monte Carlo ranges over shards or MPI ranks
   // (checks/trial_split.h); null runs everything here. Never changes a result.
   TrialSplit* split = nullptr;
+  // How the probability claims stop (checks/sequential.h): anytime-valid, at the first
+  // batch of batch_size trials where the verdict is decided at alpha / family_size, or
+  // at their budget; kFixed: one look at the budget (the design before issue 28).
+  Stopping stopping = Stopping::kAnytime;
+  std::int64_t batch_size = kDefaultBatchSize;
+  // m, the statistical claims of the run (their stopping level is alpha / m); 0: RunChecks
+  // counts them among the claims it runs (StatisticalFamilySize, checks/registry.h), and a
+  // check called on its own takes 1.
+  int family_size = 0;
 
   // The factor for `label` (1 when absent).
   double PerturbFactor(const std::string& label) const;
@@ -244,6 +259,11 @@ enum class ViolationRule {
   kAtOrAbove,  // claim "S < bound" (strict): violation iff S >= bound
   kAbove,      // claim "S <= bound": violation iff S > bound
 };
+
+// Whether one value of the statistic violates the bound under `rule` (false for a NaN
+// bound): the one rule of EvaluateProbabilityClaim, EvaluateTauFamily and the anytime
+// design's per-batch counts.
+bool Violates(double statistic, double bound, ViolationRule rule);
 
 // A probability claim "P(S violates bound) <= delta" from per-trial values of
 // the statistic S (trial index = position). Fills kind, bound, delta, alpha,

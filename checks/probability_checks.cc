@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -15,6 +16,7 @@
 #include "bounds/stability.h"
 #include "checks/random.h"
 #include "checks/registry.h"
+#include "checks/sequential.h"
 #include "checks/trial_split.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
@@ -39,6 +41,9 @@ struct Common {
   std::shared_ptr<const bounds::Quantities> quantities;
   PlantInputs in;
   std::vector<std::string> failing;
+  // The stopping design the claim ran under and where it stopped (checks/sequential.h).
+  ClaimDesign design;
+  SequentialRun run;
 };
 
 // The start of every check: claim, title, kind, factor, seed, the plant's quantities.
@@ -142,6 +147,120 @@ void EvaluateFamily(const CheckContext& ctx, Common& c, const std::vector<TauCla
   c.notes.push_back(c.result.notes);
 }
 
+
+// ---------------------------------------------------------------------------
+// The stopping design (checks/sequential.h): batches, the e-processes, the record
+// ---------------------------------------------------------------------------
+
+// The taus >= 1 of the tau grid of a simulation to horizon H (the members of a per-tau
+// family), as sim::Simulate builds it (lib/sim/simulator.h, Options::block_times).
+std::vector<std::int64_t> FamilyTaus(std::int64_t horizon, int kappa) {
+  std::vector<std::int64_t> taus;
+  for (std::int64_t tau : sim::MakeGrid(horizon / kappa, kTauGridPointsPerDecade, {}, "block_times")) {
+    if (tau >= 1) taus.push_back(tau);
+  }
+  return taus;
+}
+
+ClaimDesign DesignOf(const CheckContext& ctx, const char* label, double delta, std::int64_t budget,
+                     int members) {
+  ClaimDesign d;
+  d.claim = label;
+  d.delta = delta;
+  d.budget = budget;
+  d.batch_size = ctx.batch_size;
+  d.members = std::max(1, members);
+  d.alpha = ctx.alpha;
+  d.family_size = std::max(1, ctx.family_size);
+  d.alpha_stop = ctx.alpha / d.family_size;
+  d.stopping = ctx.stopping;
+  d.may_stop = ctx.split == nullptr || ctx.split->Decides();
+  if (members > 1) {
+    d.note = fmt::format(
+        "a family of G = {} taus: PASS needs every tau (max of the anytime p_pass), FAIL "
+        "one (Bonferroni, G x the smallest anytime p_fail); planned as its deciding tau with "
+        "every other tau at rate 0",
+        members);
+  }
+  return d;
+}
+
+// Counts one batch's violations of each member: false when a bound is undefined (NaN).
+using BatchCounter = std::function<bool(const sim::Result& batch, std::vector<std::int64_t>&)>;
+
+// Runs the claim's Monte Carlo `o` (o.trials = the budget) under design d through
+// ctx.split: batch by batch in index order until the verdict is decided (anytime), or
+// once over the budget (fixed). Returns the trials used, [0, n), as one result;
+// c.run and c.result.sequential hold the design's record. The progress callback sees
+// the fraction of the budget done.
+sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimDesign& d,
+                                const Problem& problem, const sim::Options& o,
+                                const BatchCounter& count,
+                                const std::vector<std::int64_t>& members_tau = {}) {
+  std::vector<sim::Result> batches;
+  c.design = d;
+  c.run = RunInBatches(d, [&](std::int64_t from, std::int64_t to, std::vector<std::int64_t>& v) {
+    sim::Options b = o;
+    b.trials = d.budget;
+    if (d.stopping == Stopping::kAnytime) {
+      b.trials_from = from;
+      b.trials_to = to;
+      if (ctx.progress) {
+        const double done = static_cast<double>(from), size = static_cast<double>(to - from),
+                     total = static_cast<double>(d.budget);
+        b.progress = [&ctx, done, size, total](double f) { ctx.progress((done + f * size) / total); };
+      }
+    }
+    batches.push_back(SimulateTrials(ctx.split, c.result.claim, problem, b));
+    return count(batches.back(), v);
+  });
+  if (ctx.split != nullptr && d.stopping == Stopping::kAnytime) {
+    ctx.split->Skip(c.result.claim, BatchesOf(d) - static_cast<std::int64_t>(batches.size()));
+  }
+  c.result.sequential = SequentialJson(d, c.run, members_tau);
+  if (batches.size() == 1) return std::move(batches.front());
+  return sim::MergeShards(batches);
+}
+
+// After the claim's evaluation over the trials used: under the anytime design its
+// p-values are the anytime ones at the stop (checks/sequential.h), and the verdict
+// follows from them (checks/verdict.h); the notes say where and why it stopped.
+void ApplyDesign(const CheckContext& ctx, Common& c) {
+  if (c.run.anytime) {
+    c.result.p_pass = c.run.anytime->PPass();
+    c.result.p_fail = c.run.anytime->PFail();
+    SetStatisticalVerdict(c.result, ctx.alpha);
+  }
+  c.notes.push_back(SequentialNote(c.design, c.run));
+}
+
+// A batch counter for a single claim whose statistic of trial i of the batch is
+// statistic_of(batch)[i].
+template <typename StatisticFn>
+BatchCounter SingleCounter(double bound, ViolationRule rule, StatisticFn statistic_of) {
+  return [bound, rule, statistic_of](const sim::Result& batch, std::vector<std::int64_t>& v) {
+    const std::vector<double> s = statistic_of(batch);
+    v.at(0) = std::count_if(s.begin(), s.end(), [&](double x) { return Violates(x, bound, rule); });
+    return !std::isnan(bound);
+  };
+}
+
+// A batch counter for a per-tau family (TauFamily of the batch).
+template <typename BoundFn>
+BatchCounter FamilyCounter(ViolationRule rule, BoundFn bound_at) {
+  return [rule, bound_at](const sim::Result& batch, std::vector<std::int64_t>& v) {
+    const std::vector<TauClaim> family = TauFamily(batch, bound_at);
+    bool defined = !family.empty();
+    for (std::size_t g = 0; g < family.size() && g < v.size(); ++g) {
+      const TauClaim& t = family[g];
+      v[g] = std::count_if(t.statistic.begin(), t.statistic.end(),
+                           [&](double x) { return Violates(x, t.bound, rule); });
+      defined = defined && !std::isnan(t.bound);
+    }
+    return defined;
+  };
+}
+
 }  // namespace
 
 std::int64_t ScaledTrials(std::int64_t base, double size_scale) {
@@ -184,14 +303,20 @@ CheckResult CheckEstimBound(const CheckContext& ctx) {
         } else {
           c.failing.push_back(in.estimation_reason);
         }
-        const std::int64_t trials = ScaledTrials(kEstimBoundTrials, ctx.size_scale);
+        const ClaimDesign d = *ProbabilityClaimDesign(ctx, kEstimBoundLabel);
+        const std::int64_t trials = d.budget;
         sim::Options o = BaseOptions(ctx, c.seed, trials, T);
         o.times = {T};
         o.grid_points_per_decade = 1;
-        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
-        const auto err = r.EstimationErrorAt(GridIndex(r.t_grid, T));
-        EvaluateProbabilityClaim(c.result, err, bound, 3.0 * delta_prime, ctx.alpha,
+        const auto error_at_T = [T](const sim::Result& r) {
+          const auto e = r.EstimationErrorAt(GridIndex(r.t_grid, T));
+          return std::vector<double>(e.begin(), e.end());
+        };
+        const sim::Result r = SimulateUnderDesign(
+            ctx, c, d, problem, o, SingleCounter(bound, ViolationRule::kAbove, error_at_T));
+        EvaluateProbabilityClaim(c.result, error_at_T(r), bound, d.delta, ctx.alpha,
                                  ViolationRule::kAbove);
+        ApplyDesign(ctx, c);
         c.notes.insert(
             c.notes.begin(),
             fmt::format("statistic ||thetahat_T - theta_*|| (spectral norm) at T = {}, "
@@ -238,7 +363,8 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
         }
         const std::int64_t T0 = static_cast<std::int64_t>(t0c.value);
         const std::int64_t H = std::min<std::int64_t>(2 * T0, kAllTimeMaxHorizon);
-        const std::int64_t trials = ScaledTrials(kAllTimeTrials, ctx.size_scale);
+        const ClaimDesign d = *ProbabilityClaimDesign(ctx, kEstimBoundAllTimeLabel);
+        const std::int64_t trials = d.budget;
         const bounds::EstimBoundTerms terms(in.estim);
         const double log_inv_delta = std::log(1.0 / delta);
         const auto e_of = [terms, log_inv_delta](double T) {
@@ -253,31 +379,38 @@ CheckResult CheckEstimBoundAllTime(const CheckContext& ctx) {
           o.times.push_back(T0 + (H - T0) * k / (kAllTimeGridTimes - 1));
         }
         o.grid_points_per_decade = 1;
-        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
         // Grid lower bound on S (exact solves at the grid times), made exact with
         // respect to the threshold by the every-step curve.
-        const std::int64_t N = r.count();
-        std::vector<double> S(static_cast<std::size_t>(N), 0.0);
-        for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
-          if (r.t_grid[g] < T0) continue;
-          const double e = e_of(static_cast<double>(r.t_grid[g]));
-          const auto err = r.EstimationErrorAt(g);
+        const auto statistic_of = [T0, e_of, factor](const sim::Result& r) {
+          const std::int64_t N = r.count();
+          std::vector<double> S(static_cast<std::size_t>(N), 0.0);
+          for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
+            if (r.t_grid[g] < T0) continue;
+            const double e = e_of(static_cast<double>(r.t_grid[g]));
+            const auto err = r.EstimationErrorAt(g);
+            for (std::int64_t i = 0; i < N; ++i) {
+              const double v = err[static_cast<std::size_t>(i)] / e;
+              S[static_cast<std::size_t>(i)] =
+                  std::isnan(v) ? kInf : std::max(S[static_cast<std::size_t>(i)], v);
+            }
+          }
+          const sim::ViolationRecord& vr = r.violations.at(0);
           for (std::int64_t i = 0; i < N; ++i) {
-            const double v = err[static_cast<std::size_t>(i)] / e;
-            S[static_cast<std::size_t>(i)] =
-                std::isnan(v) ? kInf : std::max(S[static_cast<std::size_t>(i)], v);
+            double& s = S[static_cast<std::size_t>(i)];
+            if (vr.first_violation[static_cast<std::size_t>(i)] >= 0) {
+              s = std::max(s, std::nextafter(factor, kInf));
+            } else {
+              s = std::min(s, factor);
+            }
           }
-        }
+          return S;
+        };
+        const sim::Result r = SimulateUnderDesign(
+            ctx, c, d, problem, o, SingleCounter(factor, ViolationRule::kAbove, statistic_of));
         const sim::ViolationRecord& vr = r.violations.at(0);
-        for (std::int64_t i = 0; i < N; ++i) {
-          double& s = S[static_cast<std::size_t>(i)];
-          if (vr.first_violation[static_cast<std::size_t>(i)] >= 0) {
-            s = std::max(s, std::nextafter(factor, kInf));
-          } else {
-            s = std::min(s, factor);
-          }
-        }
-        EvaluateProbabilityClaim(c.result, S, factor, delta, ctx.alpha, ViolationRule::kAbove);
+        EvaluateProbabilityClaim(c.result, statistic_of(r), factor, delta, ctx.alpha,
+                                 ViolationRule::kAbove);
+        ApplyDesign(ctx, c);
         std::int64_t first = -1;
         for (std::int64_t t : vr.first_violation) {
           if (t >= 0 && (first < 0 || t < first)) first = t;
@@ -355,7 +488,8 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
         } else {
           c.failing.push_back(in.drift_reason);
         }
-        const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
+        const ClaimDesign d = *ProbabilityClaimDesign(ctx, kStabilityVaryingParamLabel);
+        const std::int64_t trials = d.budget;
         const std::int64_t H = problem.simulation.horizon;
         sim::Options o = BaseOptions(ctx, c.seed, trials, H);
         o.mode = sim::Mode::kFrozenEstimate;
@@ -363,15 +497,19 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
         o.frozen_B = B_bar;
         o.estimation_error = false;
         o.grid_points_per_decade = kTauGridPointsPerDecade;
-        const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
         const double factor = c.factor;
         const double log_inv_gamma = std::log(1.0 / gamma);
         const double norm_x0 = problem.x0.norm();
-        const auto family = TauFamily(r, [&](double tau) {
-          return in.drift_ok ? factor * bounds::FrozenStabilityBound(tau, log_inv_gamma, norm_x0,
-                                                                     log_lambda, log_beta)
-                             : kNaN;
-        });
+        const bool drift_ok = in.drift_ok;
+        const auto bound_at = [=](double tau) {
+          return drift_ok ? factor * bounds::FrozenStabilityBound(tau, log_inv_gamma, norm_x0,
+                                                                  log_lambda, log_beta)
+                          : kNaN;
+        };
+        const sim::Result r =
+            SimulateUnderDesign(ctx, c, d, problem, o, FamilyCounter(ViolationRule::kAtOrAbove, bound_at),
+                                FamilyTaus(H, problem.kappa));
+        const auto family = TauFamily(r, bound_at);
         c.notes.push_back(FamilyNote(family.size()));
         c.notes.push_back(
             "replay: sim::ReplayTrial with mode kFrozenEstimate, frozen_A/B = Abar/Bbar above, "
@@ -379,6 +517,7 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx) {
             std::to_string(c.seed) + ", horizon " + std::to_string(H) +
             " (`simulate --frozen` freezes (A0, B0) instead)");
         EvaluateFamily(ctx, c, family, gamma, ViolationRule::kAtOrAbove);
+        ApplyDesign(ctx, c);
       });
 }
 
@@ -395,16 +534,20 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, doubl
                          ViolationRule rule, BoundFn bound_at) {
   if (!defined) c.result.applicable = false;
   const Problem& problem = *c.problem;
-  const std::int64_t trials = ScaledTrials(problem.simulation.trials, ctx.size_scale);
+  const ClaimDesign d = *ProbabilityClaimDesign(ctx, c.result.claim);
+  BOUNDCHECK_ASSERT(d.delta == claimed_delta, "the design's delta is the claim's");
+  const std::int64_t trials = d.budget;
   const std::int64_t H = problem.simulation.horizon;
   sim::Options o = BaseOptions(ctx, c.seed, trials, H);
   o.estimation_error = false;
   o.grid_points_per_decade = kTauGridPointsPerDecade;
-  const sim::Result r = SimulateTrials(ctx.split, c.result.claim, problem, o);
+  const sim::Result r = SimulateUnderDesign(ctx, c, d, problem, o, FamilyCounter(rule, bound_at),
+                                            FamilyTaus(H, problem.kappa));
   const auto family = TauFamily(r, bound_at);
   c.notes.push_back(FamilyNote(family.size()));
   c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
   EvaluateFamily(ctx, c, family, claimed_delta, rule);
+  ApplyDesign(ctx, c);
 }
 
 // The plant's epsilon, with "no admissible epsilon" among the failing
@@ -491,6 +634,36 @@ CheckResult CheckCombinedMainResult(const CheckContext& ctx) {
           return defined ? factor * (base + tau * growth) : kNaN;
         });
       });
+}
+
+std::optional<ClaimDesign> ProbabilityClaimDesign(const CheckContext& ctx, std::string_view label) {
+  if (ctx.problem == nullptr) return std::nullopt;
+  const Problem& p = *ctx.problem;
+  const double delta = p.delta;
+  const std::int64_t plant_trials = ScaledTrials(p.simulation.trials, ctx.size_scale);
+  const int taus = static_cast<int>(FamilyTaus(p.simulation.horizon, p.kappa).size());
+  // The claimed failure probability, the budget and the members of each claim.
+  if (label == kEstimBoundLabel) {  // 3 delta' = delta
+    return DesignOf(ctx, kEstimBoundLabel, 3.0 * (delta / 3.0),
+                    ScaledTrials(kEstimBoundTrials, ctx.size_scale), 1);
+  }
+  if (label == kEstimBoundAllTimeLabel) {
+    return DesignOf(ctx, kEstimBoundAllTimeLabel, delta,
+                    ScaledTrials(kAllTimeTrials, ctx.size_scale), 1);
+  }
+  if (label == kStabilityVaryingParamLabel) {  // gamma = delta
+    return DesignOf(ctx, kStabilityVaryingParamLabel, delta, plant_trials, taus);
+  }
+  if (label == kStabilityAllEpsilonLabel) {
+    return DesignOf(ctx, kStabilityAllEpsilonLabel, delta, plant_trials, taus);
+  }
+  if (label == kSimplifiedBoundLabel) {
+    return DesignOf(ctx, kSimplifiedBoundLabel, delta, plant_trials, taus);
+  }
+  if (label == kCombinedMainResultLabel) {  // gamma = delta / 2
+    return DesignOf(ctx, kCombinedMainResultLabel, delta / 2.0, plant_trials, taus);
+  }
+  return std::nullopt;
 }
 
 void RegisterProbabilityChecks() {

@@ -43,8 +43,10 @@
 // lacks what a claim needs gives NOT-APPLICABLE.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bounds/drift.h"
@@ -112,6 +114,12 @@ CheckResult CheckStabilityVaryingParam(const CheckContext& ctx);
 CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx);
 CheckResult CheckSimplifiedBound(const CheckContext& ctx);
 CheckResult CheckCombinedMainResult(const CheckContext& ctx);
+
+// The stopping design of the check `label` among the six above for ctx's plant (its
+// claimed failure probability, trial budget and members: the taus of a per-tau family;
+// checks/sequential.h), the one home of each claim's budget; nullopt for any other
+// label or without a plant.
+std::optional<ClaimDesign> ProbabilityClaimDesign(const CheckContext& ctx, std::string_view label);
 
 // Registers the six checks above (called by RegisterBuiltinChecks).
 void RegisterProbabilityChecks();

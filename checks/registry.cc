@@ -194,6 +194,15 @@ CheckResult RunCheck(const CheckContext& ctx, std::string_view label) {
   return RunSpec(WithQuantitiesOnce(ctx), *spec);
 }
 
+int StatisticalFamilySize(const std::vector<std::string>& labels) {
+  int m = 0;
+  for (const CheckSpec& s : AllChecks()) {
+    if (s.kind == ClaimKind::kDeterministic) continue;
+    if (labels.empty() || std::find(labels.begin(), labels.end(), s.label) != labels.end()) ++m;
+  }
+  return std::max(m, 1);
+}
+
 RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& labels) {
   ValidateContext(ctx);
   for (const auto& [label, factor] : ctx.perturb) RequireRegisteredCheck("--perturb: claim", label);
@@ -211,7 +220,8 @@ RunReport RunChecks(const CheckContext& ctx, const std::vector<std::string>& lab
     }
   }
   // The plant's quantities are computed once for the whole run (on first use).
-  const CheckContext run_ctx = WithQuantitiesOnce(ctx);
+  CheckContext run_ctx = WithQuantitiesOnce(ctx);
+  if (run_ctx.family_size <= 0) run_ctx.family_size = StatisticalFamilySize(labels);
   RunReport report;
   for (const CheckSpec* spec : selected) {
     const auto run = [&] { return RunSpec(run_ctx, *spec); };

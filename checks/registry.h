@@ -102,6 +102,11 @@ void RequireRegisteredCheck(std::string_view where, std::string_view label);
 // RegisterCheck, AllChecks and FindCheck, so callers need not.
 void RegisterBuiltinChecks();
 
+// m of the anytime design (CheckContext::family_size): the registered statistical checks
+// (kProbability, kExpectation) among `labels` (empty: all), at least 1. Counting every
+// requested one, applicable or not, keeps alpha / m on the safe side.
+int StatisticalFamilySize(const std::vector<std::string>& labels);
+
 // The result of one run: every check's result, after family-wise control.
 struct RunReport {
   std::vector<CheckResult> results;

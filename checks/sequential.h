@@ -18,6 +18,7 @@
 namespace boundcheck::checks {
 
 struct CheckContext;
+struct CheckResult;
 
 enum class Stopping { kAnytime, kFixed };
 // "anytime" | "fixed"; StoppingFromString throws InputError on anything else.
@@ -37,6 +38,7 @@ struct ClaimDesign {
   int family_size = 1;  // m: statistical claims in the run
   double alpha_stop = 0.05;  // alpha / m
   Stopping stopping = Stopping::kAnytime;
+  bool may_stop = true;  // false in a shard run (TrialSplit::Decides)
   std::string note;  // e.g. how the family is planned
 };
 
@@ -47,22 +49,36 @@ std::vector<ClaimDesign> ProbabilityDesigns(const CheckContext& ctx,
                                             const std::vector<std::string>& claims);
 
 // Runs a claim's trials batch by batch: `run_batch(from, to, violations)` simulates
-// trials [from, to) (their values kept by the caller) and fills violations[g] with the
+// trials [from, to) (the caller keeps their values) and fills violations[g] with the
 // count of those trials that violate member g; it returns false when the bound is
-// undefined (nothing can be decided: the claim stops after the first batch). Returns
-// the number of trials used; under Stopping::kFixed one batch of the whole budget.
+// undefined (nothing can be decided: the claim stops after that batch). Under
+// Stopping::kFixed one call over [0, budget) and no e-process. With
+// design.may_stop false (a shard run, which sees only its part of each batch) every
+// batch runs and `merge` decides.
 struct SequentialRun {
   std::int64_t trials_used = 0;
   stats::StopReason reason = stats::StopReason::kNone;
   std::optional<stats::AnytimeClaim> anytime;  // absent under kFixed
 };
-SequentialRun RunInBatches(
-    const ClaimDesign& design,
-    const std::function<bool(std::int64_t from, std::int64_t to, std::vector<std::int64_t>& violations)>&
-        run_batch);
+using BatchRunner = std::function<bool(std::int64_t from, std::int64_t to,
+                                       std::vector<std::int64_t>& violations)>;
+SequentialRun RunInBatches(const ClaimDesign& design, const BatchRunner& run_batch);
 
-// The "sequential" JSON object of a claim (docs/checker.md; absent under kFixed).
+// The number of batches of the design (1 under kFixed).
+std::int64_t BatchesOf(const ClaimDesign& design);
+
+// The "sequential" JSON object of a claim (spec in docs/checker.md; null under kFixed).
+// members_tau: the tau of each member (empty for a single claim).
 nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& run,
                               const std::vector<std::int64_t>& members_tau);
+
+// The run's summary of the anytime design (results.json, check JSON: "stopping"):
+// {"rule": "anytime", "batch_size": B, "trials_used": the sum over the claims with a
+// sequential record, "budget": the sum of their budgets, "claims": their number}.
+nlohmann::json StoppingJson(const std::vector<CheckResult>& results,
+                            std::int64_t batch_size);
+
+// One notes line: the design, where and why the claim stopped, its anytime p-values.
+std::string SequentialNote(const ClaimDesign& design, const SequentialRun& run);
 
 }  // namespace boundcheck::checks

@@ -34,7 +34,9 @@ using SampleFill = std::function<void(std::int64_t begin, std::int64_t end, doub
 class TrialSplit {
  public:
   virtual ~TrialSplit() = default;
-  // The Monte Carlo over options' trial range (options.trials_from/to unset).
+  // The Monte Carlo over options' trial range [trials_from, trials_to) of a run of
+  // options.trials trials (trials_to -1: the whole [0, trials); the anytime design asks
+  // for one batch at a time).
   virtual sim::Result Simulate(const std::string& key, const Problem& problem,
                                const sim::Options& options) = 0;
   // count x width samples, row i a function of i only (row-major).
@@ -42,6 +44,12 @@ class TrialSplit {
                                      const SampleFill& fill) = 0;
   // A check run whole by one part; `run` gives its result before family-wise control.
   virtual CheckResult Whole(const std::string& label, const std::function<CheckResult()>& run) = 0;
+  // Whether what Simulate returns is the whole range (so a check may stop on it: MPI,
+  // merge) or this process's part only (a shard run: every batch runs, merge decides).
+  virtual bool Decides() const { return true; }
+  // A check stopped early and makes no more calls with `key`: `count` ranges it ran in
+  // a shard run are not needed (merge takes and drops them).
+  virtual void Skip(const std::string& key, std::int64_t count) {}
 };
 
 // split == nullptr: sim::Simulate(problem, options).

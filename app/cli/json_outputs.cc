@@ -79,6 +79,7 @@ nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r,
   j["quantile_definition"] = sim::ToString(sim::QuantileDefinition::kInverseEcdf);
   j["grid"] = SimulateGrid(r.t_grid, quantiles);
   j["kernel"] = r.kernel;
+  if (!r.isa.empty()) j["isa"] = r.isa;  // the lane kernels' instruction set (sim::Result::isa)
   j["threads"] = r.threads;
   j["seconds"] = r.seconds;
   j["steps_per_second"] = r.steps_per_second;
@@ -95,6 +96,9 @@ nlohmann::json CheckJson(const Problem& problem, const checks::CheckContext& ctx
   j["scale"] = ctx.size_scale;
   j["threads"] = ctx.threads;
   j["seconds"] = seconds;
+  if (ctx.stopping == checks::Stopping::kAnytime) {
+    j["stopping"] = checks::StoppingJson(results, ctx.batch_size);
+  }
   return VersionedJson("check", std::move(j));
 }
 

@@ -158,7 +158,9 @@ void ValidateShardOptions(const shard::RunHeader& h, const std::string& file) {
                              {"perturb", T::kStrings, false, false},
                              {"notes", T::kBool, false, false},
                              {"seed", T::kUnsigned, false, false},
-                             {"scale", T::kNumber, false, false}});
+                             {"scale", T::kNumber, false, false},
+                             {"stopping", T::kString, false, false},
+                             {"batch_size", T::kInteger, false, false}});
   } else if (h.command == "certify") {
     keys.insert(keys.end(), {{"out", T::kString, false, false},
                              {"html", T::kBool, false, false},
@@ -169,6 +171,8 @@ void ValidateShardOptions(const shard::RunHeader& h, const std::string& file) {
                              {"alpha", T::kNumber, true, false},
                              {"claims", T::kStrings, true, false},
                              {"perturb", T::kStrings, true, false},
+                             {"stopping", T::kString, false, false},
+                             {"batch_size", T::kInteger, false, false},
                              {"no_checks", T::kBool, true, false},
                              {"uncontrolled", T::kBool, true, false},
                              {"deterministic", T::kBool, true, false}});

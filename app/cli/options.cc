@@ -159,6 +159,14 @@ void AddCheckOptions(CLI::App* cmd, report::CheckOptions& o) {
   cmd->add_option(std::string(report::kScaleOption.flag), o.scale,
                   std::string(report::kScaleOption.help))
       ->capture_default_str();
+  cmd->add_option(std::string(report::kStoppingOption.flag), o.stopping,
+                  std::string(report::kStoppingOption.help))
+      ->capture_default_str()
+      ->type_name("anytime|fixed");
+  cmd->add_option(std::string(report::kBatchSizeOption.flag), o.batch_size,
+                  std::string(report::kBatchSizeOption.help))
+      ->capture_default_str()
+      ->type_name("N");
   AddThreads(cmd, o.threads);
   AddSeed(cmd, o.seed);
 }

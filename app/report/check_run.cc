@@ -18,6 +18,8 @@ void WriteCheckOptions(const CheckOptions& o, nlohmann::json& j) {
   j["alpha"] = o.alpha;
   j["perturb"] = o.perturb;
   j["scale"] = o.scale;
+  j["stopping"] = o.stopping;
+  j["batch_size"] = o.batch_size;
 }
 
 void ReadCheckOptions(const nlohmann::json& j, CheckOptions& o) {
@@ -25,6 +27,8 @@ void ReadCheckOptions(const nlohmann::json& j, CheckOptions& o) {
   o.alpha = j.value("alpha", o.alpha);
   o.perturb = j.value("perturb", o.perturb);
   o.scale = j.value("scale", o.scale);
+  o.stopping = j.value("stopping", o.stopping);
+  o.batch_size = j.value("batch_size", o.batch_size);
 }
 
 std::vector<std::string> ClaimList(const std::vector<std::string>& claims, const std::string& where) {
@@ -51,6 +55,18 @@ checks::CheckContext CheckContextOf(const CheckOptions& o, std::string_view comm
   ctx.alpha = o.alpha;
   ctx.size_scale = o.scale;
   ctx.threads = ResolveThreads(o.threads);
+  try {
+    ctx.stopping = checks::StoppingFromString(o.stopping);
+  } catch (const InputError&) {
+    throw InputError(fmt::format("{} is '{}', but must be anytime or fixed",
+                                 OptionWhere(command, kStoppingOption, names), o.stopping));
+  }
+  if (o.batch_size < 1 || o.batch_size > kMaxBatchSize) {
+    throw InputError(fmt::format("{} is {}, but must be in [1, {}]",
+                                 OptionWhere(command, kBatchSizeOption, names), o.batch_size,
+                                 kMaxBatchSize));
+  }
+  ctx.batch_size = o.batch_size;
   checks::ValidateContext(ctx);  // the perturbation factors
   return ctx;
 }
@@ -66,6 +82,8 @@ checks::RunReport RunChecksInTurn(checks::CheckContext ctx, const std::vector<st
   if (ctx.quantities == nullptr && !ctx.quantities_once) {
     ctx.quantities_once = checks::MakeQuantitiesOnce();
   }
+  // One family for the whole run, though the checks run one at a time.
+  if (ctx.family_size <= 0) ctx.family_size = checks::StatisticalFamilySize(claims);
   checks::RunReport report;
   for (std::size_t i = 0; i < selected.size(); ++i) {
     if (hooks.before) hooks.before(i, selected.size(), selected[i]->label);

@@ -31,6 +31,8 @@
 
 namespace boundcheck::report {
 
+inline constexpr std::int64_t kMaxBatchSize = 1'000'000'000;
+
 struct CheckOptions {
   std::vector<std::string> claims;    // labels to check (empty: every registered check)
   double alpha = 0.05;                // per-check and family-wise level, in (0, 0.5)
@@ -38,6 +40,8 @@ struct CheckOptions {
   double scale = 1.0;                 // check sizes (checks::CheckContext::size_scale)
   int threads = 0;                    // 0: all cores (never changes a result)
   std::optional<std::uint64_t> seed;  // default [simulation] seed
+  std::string stopping = "anytime";   // checks::Stopping: "anytime" | "fixed"
+  std::int64_t batch_size = checks::kDefaultBatchSize;  // trials per batch (anytime)
 };
 
 // One shared option: what the user types and reads.
@@ -59,11 +63,20 @@ inline constexpr OptionText kScaleOption{
     "--scale", "scale", "multiplies the checks' trial counts and search budgets, in (0, 1000]"};
 inline constexpr OptionText kThreadsOption{
     "--threads", "threads", "worker threads (0: all cores; results do not depend on it)"};
+inline constexpr OptionText kStoppingOption{
+    "--stopping", "stopping",
+    "anytime: each probability claim stops at the first batch where its verdict is decided "
+    "(anytime-valid e-processes; --trials/--scale give the budget); fixed: one look at the "
+    "budget"};
+inline constexpr OptionText kBatchSizeOption{
+    "--batch-size", "batch_size",
+    "trials per batch of the anytime design, in [1, 1e9] (results do not depend on threads, "
+    "shards or ranks)"};
 inline constexpr OptionText kSeedOption{
     "--seed", "seed", "seed of every random choice (default: the plant's [simulation] seed)"};
 
 // The options of the checks that a shard run records and its merge re-runs with, as keys
-// "claims", "alpha", "perturb", "scale" of `j` (app/cli/merge_command.cc checks their
+// "claims", "alpha", "perturb", "scale", "stopping", "batch_size" of `j` (app/cli/merge_command.cc checks their
 // types when it reads a shard), and read back (a key that is absent keeps the default).
 // The seed is each command's: check records the seed it used, certify the one given.
 void WriteCheckOptions(const CheckOptions& options, nlohmann::json& j);
@@ -84,8 +97,10 @@ std::vector<std::string> ClaimList(const std::vector<std::string>& claims, const
 // Validates `options` before any work, with messages led by "COMMAND: " and the option's
 // name (`names`): every claim registered (checks::RequireRegisteredCheck), --perturb
 // (checks::ParsePerturbations), --threads (RequireThreadCount), --scale
-// (checks::RequireSizeScale), --alpha (checks::RequireAlpha). Returns the
-// context of the checks with alpha, size_scale, perturb and threads (resolved: 0 is every
+// (checks::RequireSizeScale), --alpha (checks::RequireAlpha), --stopping
+// (checks::StoppingFromString), --batch-size (in [1, kMaxBatchSize]). Returns the
+// context of the checks with alpha, size_scale, perturb, stopping, batch_size and threads
+// (resolved: 0 is every
 // hardware thread) set; the caller sets the plant, the seed, the split and the progress.
 checks::CheckContext CheckContextOf(const CheckOptions& options, std::string_view command,
                                     OptionNames names = OptionNames::kCommandLine);

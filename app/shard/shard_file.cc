@@ -136,6 +136,10 @@ void WritePartAttributes(const H5Group& g, const Part& part) {
   g.SetInt("from", part.from);
   g.SetInt("to", part.to);
   g.SetInt("total", part.total);
+  if (part.begin != 0 || part.RangeEnd() != part.total) {
+    g.SetInt("range_from", part.begin);
+    g.SetInt("range_to", part.RangeEnd());
+  }
 }
 
 void WritePart(const H5Group& parts, std::size_t index, const Part& part) {
@@ -177,6 +181,24 @@ Part ReadPartRange(const H5Group& g) {
     throw InputError(fmt::format("{}: part [{}, {}) of {} is not a range, but must be one with "
                                  "0 <= from <= to <= total and 1 <= total <= {}",
                                  g.where(), p.from, p.to, p.total, kMaxRangeTotal));
+  }
+  const bool has_from = g.HasAttribute("range_from"), has_to = g.HasAttribute("range_to");
+  if (has_from != has_to) {
+    throw InputError(fmt::format("{}: attribute '{}' is missing, but a batch range has both "
+                                 "range_from and range_to",
+                                 g.where(), has_from ? "range_to" : "range_from"));
+  }
+  if (has_from) {
+    p.begin = g.GetInt("range_from");
+    p.end = g.GetInt("range_to");
+    if (p.kind != PartKind::kSimulation || p.begin < 0 || p.begin >= p.end || p.end > p.total ||
+        p.from < p.begin || p.to > p.end) {
+      throw InputError(fmt::format(
+          "{}: part [{}, {}) of batch range [{}, {}) of {} is not a range, but must be a "
+          "simulation with 0 <= range_from <= from <= to <= range_to <= total, range_from < "
+          "range_to",
+          g.where(), p.from, p.to, p.begin, p.end, p.total));
+    }
   }
   return p;
 }
@@ -318,7 +340,8 @@ std::size_t CountParts(const H5Group& parts) {
 
 void RequirePartOfShard(const Part& p, ShardSpec spec, const std::string& where) {
   if (p.kind == PartKind::kWhole) return;
-  const auto [from, to] = PartRange(p.total, spec.k, spec.n);
+  const auto [offset, offset_to] = PartRange(p.RangeEnd() - p.begin, spec.k, spec.n);
+  const std::int64_t from = p.begin + offset, to = p.begin + offset_to;
   if (p.from != from || p.to != to) {
     throw InputError(fmt::format("{}: part '{}' holds [{}, {}) of {}, but shard {}/{} must hold "
                                  "[{}, {})",
@@ -396,9 +419,10 @@ Part MergeParts(std::vector<Part> parts) {
     return a.from != b.from ? a.from < b.from : a.to < b.to;
   });
   const Part& f = parts.front();
-  std::int64_t next = 0;
+  std::int64_t next = f.begin;
   for (const Part& p : parts) {
-    if (p.key != f.key || p.kind != f.kind || p.total != f.total || p.width != f.width) {
+    if (p.key != f.key || p.kind != f.kind || p.total != f.total || p.width != f.width ||
+        p.begin != f.begin || p.RangeEnd() != f.RangeEnd()) {
       throw InputError(
           fmt::format("merge: parts of '{}' and '{}' do not belong together", f.key, p.key));
     }
@@ -410,17 +434,19 @@ Part MergeParts(std::vector<Part> parts) {
     }
     next = p.to;
   }
-  if (next != f.total) {
+  if (next != f.RangeEnd()) {
     throw InputError(fmt::format("merge: range '{}' has no trials in [{}, {}): a part is missing",
-                                 f.key, next, f.total));
+                                 f.key, next, f.RangeEnd()));
   }
   if (parts.size() == 1) return std::move(parts.front());
   Part out;
   out.key = f.key;
   out.kind = f.kind;
-  out.from = 0;
-  out.to = f.total;
+  out.from = f.begin;
+  out.to = f.RangeEnd();
   out.total = f.total;
+  out.begin = f.begin;
+  out.end = f.end;
   out.width = f.width;
   switch (f.kind) {
     case PartKind::kSimulation: {

@@ -75,6 +75,11 @@ struct Part {
   std::string key;
   PartKind kind = PartKind::kSimulation;
   std::int64_t from = 0, to = 0, total = 0;
+  // The range [begin, end) of [0, total) that the parts of this key tile: the whole
+  // [0, total) (end -1), or one batch of the anytime design (checks/sequential.h),
+  // stored as the attributes range_from / range_to only then.
+  std::int64_t begin = 0, end = -1;
+  std::int64_t RangeEnd() const { return end < 0 ? total : end; }
   sim::Result result;           // kSimulation: trials [from, to)
   std::vector<double> samples;  // kSamples: rows [from, to), width values each
   int width = 0;
@@ -85,7 +90,8 @@ void WriteRunHeader(const H5Group& root, const RunHeader& header);
 RunHeader ReadRunHeader(const H5Group& root);
 // The group /parts (created by WriteRunHeader).
 H5Group PartsGroup(const H5Group& root);
-// Attributes key, kind, from, to, total of a part's group.
+// Attributes key, kind, from, to, total (and range_from, range_to for a batch) of a
+// part's group.
 void WritePartAttributes(const H5Group& group, const Part& part);
 void WritePart(const H5Group& parts, std::size_t index, const Part& part);
 // Reads and validates one part completely (InputError naming the group and
@@ -94,12 +100,14 @@ void WritePart(const H5Group& parts, std::size_t index, const Part& part);
 // Non-finite simulation data are left to the run's own check (exit 3,
 // sim::RequireFinite), as the unsharded run meets them.
 Part ReadPart(const H5Group& group);
-// The attributes key, kind, from, to, total of a part's group, validated
-// (0 <= from <= to <= total, 1 <= total <= kMaxRangeTotal); no data read.
+// The attributes key, kind, from, to, total (range_from, range_to) of a part's group,
+// validated (0 <= range_from <= from <= to <= range_to <= total, range_from < range_to,
+// 1 <= total <= kMaxRangeTotal); no data read.
 Part ReadPartRange(const H5Group& group);
 // The number P of parts in /parts, whose links must be exactly "0" .. "P-1".
 std::size_t CountParts(const H5Group& parts);
-// A split part (simulation, samples) of shard K/N holds PartRange(total, K, N).
+// A split part (simulation, samples) of shard K/N holds part K of N of its range
+// [begin, end): begin + PartRange(end - begin, K, N).
 void RequirePartOfShard(const Part& part, ShardSpec spec, const std::string& where);
 // The stored check result of a kWhole part, validated (claim of the key,
 // 0 <= violations <= trials, violation_trials in [0, trials), p-values in [0, 1]).
@@ -122,8 +130,8 @@ ShardFile LoadShardFile(const std::string& path);
 // missing parts or the duplicated one.
 void CheckShardSet(const std::vector<std::string>& paths, const std::vector<RunHeader>& headers);
 
-// The parts of one key, in any order, tiling [0, total) (empty parts allowed)
-// -> one part over [0, total) equal to the unsplit range. Throws InputError on
+// The parts of one key, in any order, tiling their range [begin, end) of [0, total)
+// (empty parts allowed) -> one part over that range equal to the unsplit range. Throws InputError on
 // gaps, overlaps or parts of different runs.
 Part MergeParts(std::vector<Part> parts);
 

@@ -9,12 +9,21 @@ namespace boundcheck::shard {
 
 namespace {
 
-std::int64_t TotalTrials(const Problem& problem, const sim::Options& options,
-                         const std::string& key) {
-  if (options.trials_from != 0 || options.trials_to != -1) {
-    throw InputError(fmt::format("range '{}': a split range must be the whole [0, trials)", key));
-  }
+std::int64_t TotalTrials(const Problem& problem, const sim::Options& options) {
   return options.trials >= 0 ? options.trials : problem.simulation.trials;
+}
+
+// The range [begin, end) of the run's [0, total) that options ask for: the whole, or
+// one batch of the anytime design (checks/sequential.h).
+std::pair<std::int64_t, std::int64_t> RangeOf(const std::string& key, std::int64_t total,
+                                              const sim::Options& options) {
+  const std::int64_t begin = options.trials_from;
+  const std::int64_t end = options.trials_to < 0 ? total : options.trials_to;
+  if (begin < 0 || begin >= end || end > total) {
+    throw InputError(fmt::format("range '{}': [{}, {}) is not a range of the run's {} trials",
+                                 key, begin, end, total));
+  }
+  return {begin, end};
 }
 
 Part SimulationPart(const std::string& key, const Problem& problem, const sim::Options& options,
@@ -22,8 +31,15 @@ Part SimulationPart(const std::string& key, const Problem& problem, const sim::O
   Part p;
   p.key = key;
   p.kind = PartKind::kSimulation;
-  p.total = TotalTrials(problem, options, key);
-  std::tie(p.from, p.to) = RequirePart(key, p.total, spec);
+  p.total = TotalTrials(problem, options);
+  const auto [begin, end] = RangeOf(key, p.total, options);
+  if (begin != 0 || end != p.total) {
+    p.begin = begin;
+    p.end = end;
+  }
+  std::tie(p.from, p.to) = RequirePart(key, end - begin, spec);
+  p.from += begin;
+  p.to += begin;
   sim::Options o = options;
   o.trials_from = p.from;
   o.trials_to = p.to;
@@ -139,8 +155,15 @@ Part MergeSplit::Take(const std::string& key, PartKind kind) {
 sim::Result MergeSplit::Simulate(const std::string& key, const Problem& problem,
                                  const sim::Options& options) {
   const std::string k = NextKey(key);
-  const std::int64_t total = TotalTrials(problem, options, k);
+  const std::int64_t total = TotalTrials(problem, options);
+  const auto [begin, end] = RangeOf(k, total, options);
   Part p = Take(k, PartKind::kSimulation);
+  if (p.begin != begin || p.RangeEnd() != end) {
+    throw InputError(fmt::format(
+        "merge: range '{}' holds trials [{}, {}), but this run asks for [{}, {}) (shards of "
+        "another run, or of other options?)",
+        k, p.begin, p.RangeEnd(), begin, end));
+  }
   const sim::Result& r = p.result;
   const std::int64_t horizon = options.horizon >= 0 ? options.horizon : problem.simulation.horizon;
   const std::uint64_t seed = options.seed.value_or(problem.simulation.seed);
@@ -174,6 +197,12 @@ std::vector<double> MergeSplit::Sample(const std::string& key, std::int64_t coun
                                  k, p.total, p.width, count, width));
   }
   return std::move(p.samples);
+}
+
+void MergeSplit::Skip(const std::string& key, std::int64_t count) {
+  // A shard run ran every batch (its Decides() is false); the batches after the stop
+  // are in the files, and are taken and dropped so that RequireAllUsed holds.
+  for (std::int64_t i = 0; i < count; ++i) (void)Take(NextKey(key), PartKind::kSimulation);
 }
 
 checks::CheckResult MergeSplit::Whole(const std::string& label,

@@ -62,6 +62,8 @@ class ShardSplit : public SplitBase {
                              const checks::SampleFill& fill) override;
   checks::CheckResult Whole(const std::string& label,
                             const std::function<checks::CheckResult()>& run) override;
+  // A shard sees only its part of each batch: it runs every batch, merge decides.
+  bool Decides() const override { return false; }
   const std::vector<Part>& parts() const { return parts_; }
 
  private:
@@ -79,6 +81,7 @@ class MergeSplit : public SplitBase {
                              const checks::SampleFill& fill) override;
   checks::CheckResult Whole(const std::string& label,
                             const std::function<checks::CheckResult()>& run) override;
+  void Skip(const std::string& key, std::int64_t count) override;
   // InputError if a stored range was never asked for (files of another run).
   void RequireAllUsed() const;
 
