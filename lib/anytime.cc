@@ -91,6 +91,41 @@ double BonferroniPFail(int members, double p_fail_min) {
   return std::min(1.0, static_cast<double>(members) * p_fail_min);
 }
 
+// The stopping regions at a batch boundary with n trials so far: PASS iff
+// k <= pass_max, else FAIL iff k >= fail_min (section 3's decision from one member's
+// E at (n, k), PASS first). E_pass falls and E_fail rises with k (each term's
+// log ratio changes by |log(x / delta) - log((1 - x) / (1 - delta))| >= log(10/9) per
+// violation, far above rounding), so each region is an interval found by bisection.
+struct Regions {
+  std::int64_t pass_max = -1;  // -1: no k passes
+  std::int64_t fail_min = 0;   // n + 1: no k fails
+};
+Regions RegionsAt(const AnytimeDesign& design, std::int64_t n) {
+  auto passes = [&](std::int64_t k) {
+    return PassRule(PValueOfLogE(LogEPass(design.delta, n, k)), design.alpha_stop);
+  };
+  auto fails = [&](std::int64_t k) {
+    return FailRule(BonferroniPFail(design.members, PValueOfLogE(LogEFail(design.delta, n, k))),
+                    design.alpha_stop);
+  };
+  Regions r;
+  // pass_max: the last k in [-1, n] that passes (passes(-1) taken true).
+  std::int64_t yes = -1, no = n + 1;
+  while (no - yes > 1) {
+    const std::int64_t mid = yes + (no - yes) / 2;
+    (passes(mid) ? yes : no) = mid;
+  }
+  r.pass_max = yes;
+  // fail_min: the first k in [pass_max + 1, n + 1] that fails (fails(n + 1) taken true).
+  std::int64_t before = r.pass_max, first = n + 1;
+  while (first - before > 1) {
+    const std::int64_t mid = before + (first - before) / 2;
+    (fails(mid) ? first : before) = mid;
+  }
+  r.fail_min = first;
+  return r;
+}
+
 }  // namespace
 
 // E_pass(n, k) = sum_j w_j (q_j/delta)^k ((1 - q_j)/(1 - delta))^(n - k). With
@@ -211,9 +246,9 @@ StopReason AnytimeClaim::Decision() const { return DecisionOf(PPass(), PFail(), 
 // E at b itself does (p = min(1, 1/E) is monotone, also in rounding): the decision at
 // a batch boundary is a function of (n_b, k) alone, the same function AnytimeClaim
 // applies (tests/lib/anytime_test.cc enumerates every path of small designs against
-// it). The alive paths' law of k is carried on a window [lo, lo + size) and convolved
-// with the batch's binomial increments; the PASS set {k <= k_pass(n)} and the FAIL set
-// {k >= k_fail(n)} leave a window.
+// it, and checks the regions are intervals). The alive paths' law of k is carried on a
+// window [lo, lo + size), convolved with the batch's binomial increments, and cut by
+// the PASS set {k <= pass_max(n)} below and the FAIL set {k >= fail_min(n)} above.
 //
 // A family of G members is planned as its deciding member with every other member at
 // rate 0 (k = 0 throughout): their PASS p-values are the smallest possible (E_pass is
@@ -273,17 +308,17 @@ OperatingPoint PlanAt(const AnytimeDesign& design, double rate) {
       if (a == 0.0) continue;
       for (std::int64_t j = 0; j <= m; ++j) next[i + j] += a * (*pmf)[j];
     }
+    const Regions regions = RegionsAt(design, n);
     double stopped_here = 0.0;
     for (std::size_t i = 0; i < next.size(); ++i) {
       if (next[i] == 0.0) continue;
       const std::int64_t k = lo + static_cast<std::int64_t>(i);
-      const double p_pass = PValueOfLogE(LogEPass(design.delta, n, k));
-      const double p_fail =
-          BonferroniPFail(design.members, PValueOfLogE(LogEFail(design.delta, n, k)));
-      switch (DecisionOf(p_pass, p_fail, design.alpha_stop)) {
-        case StopReason::kPass: out.p_pass += next[i]; break;
-        case StopReason::kFail: out.p_fail += next[i]; break;
-        default: continue;
+      if (k <= regions.pass_max) {
+        out.p_pass += next[i];
+      } else if (k >= regions.fail_min) {
+        out.p_fail += next[i];
+      } else {
+        continue;
       }
       stopped_here += next[i];
       next[i] = 0.0;

@@ -565,6 +565,25 @@ TEST_CASE("APlantedRateOfTwiceDeltaFailsWithinTheBudget", "[anytime]") {
     CHECK(PlanAt(d, delta).p_pass <= 0.0025);
     CHECK(PlanAt(d, delta).p_fail <= 0.0025);
   }
+  // docs/checker.md's table (values of an independent DP in Python, 4 digits).
+  const AnytimeDesign d05{.delta = 0.05, .alpha_stop = 0.0025, .batch_size = 50, .budget = 1000};
+  const OperatingPoint twice05 = PlanAt(d05, 0.1);
+  CHECK(twice05.p_fail == Approx(0.9875).epsilon(1e-4));
+  CHECK(twice05.expected_trials == Approx(425.6).epsilon(1e-4));
+  CHECK(twice05.trials_q90 == 700);
+  const OperatingPoint half05 = PlanAt(d05, 0.025);
+  CHECK(half05.p_pass == Approx(0.6030).epsilon(1e-4));
+  CHECK(half05.expected_trials == Approx(808.7).epsilon(1e-4));
+  CHECK(PlanAt(d05, 0.005).expected_trials == Approx(229.4).epsilon(1e-4));
+  const OperatingPoint at05 = PlanAt(d05, 0.05);
+  CHECK(at05.p_pass == Approx(7.636e-4).epsilon(1e-3));
+  CHECK(at05.p_fail == Approx(2.572e-4).epsilon(1e-3));
+  // A family of 12 taus planned as its deciding tau: FAIL at alpha_stop / 12.
+  AnytimeDesign family = d05;
+  family.members = 12;
+  CHECK(PlanAt(family, 0.1).p_fail == Approx(0.9533).epsilon(1e-4));
+  CHECK(PlanAt(family, 0.1).trials_q90 == 850);
+  CHECK(PlanAt(family, 0.1).p_pass == twice05.p_pass);
 }
 
 }  // namespace
