@@ -547,7 +547,7 @@ def recheck_sequential(ar, rd, c, q, n_statistical):
 
 
 def recheck_file(ar, path, out):
-    """Prints the file's lines; returns (disagreements, checked)."""
+    """Prints the file's lines; returns the number of disagreements."""
     name, doc, checks, familywise, prefix = load(path)
     rd = Reader(name)
     out(f"{name}:")

@@ -167,6 +167,29 @@ def test_exact_rationals_agree_on_every_fixture():
     assert code == 0, out + err
 
 
+def test_a_check_json_written_by_boundcheck_agrees(tmp_path):
+    # Written by the C++ implementation (issue 28 work in progress, 2026-12-25):
+    #   boundcheck check reports/plants/example.toml --claims prop:stability-random-varying-param,
+    #     eqn:combined-main-result-2,theorem:simplified-bound-v3,theorem:stability-bound-all-epsilon,
+    #     assump:bmsb,lemma:stability-deterministic-param --scale 0.2 --threads 1
+    #     --perturb eqn:combined-main-result-2=0.01 --json
+    # Families of G = 16 taus that PASS after 3 batches, a negative control that FAILs after
+    # one, a probability claim without a sequential record and an expectation claim.
+    path = os.path.join(FIXTURES, "boundcheck_check_example.json")
+    with open(path) as f:
+        doc = json.load(f)
+    checks = doc["checks"]  # a check JSON: the results at the top
+    assert [r["sequential"]["reason"] for r in checks if "sequential" in r] == ["pass", "pass", "pass", "fail"]
+    assert all(r["sequential"]["members"] == 16 for r in checks if "sequential" in r)
+    code, out, err = run(path)
+    assert code == 0 and "4 sequential records, Holm over 6 statistical results" in out, out + err
+    row = checks[4]["sequential"]["violations_per_batch"]
+    g = max(range(len(row)), key=lambda i: row[i][0])
+    row[g][0] -= 1  # one violation of the deciding tau forgotten
+    code, out, _ = run(write(tmp_path, doc))
+    assert code == 1 and "DISAGREE" in out, out
+
+
 def test_the_fixtures_cover_pass_fail_budget_family_and_downgrade():
     seq = lambda n, i: results(fixture(n))[i]["sequential"]
     assert seq("fail", 0)["reason"] == "fail" and results(fixture("fail"))[0]["verdict"] == "FAIL"
