@@ -183,11 +183,16 @@ def test_a_check_json_written_by_boundcheck_agrees(tmp_path):
     assert all(r["sequential"]["members"] == 16 for r in checks if "sequential" in r)
     code, out, err = run(path)
     assert code == 0 and "4 sequential records, Holm over 6 statistical results" in out, out + err
+    # The negative control: taus 1 and 2 both have 50 of 50 violations, so one count fewer at
+    # tau 1 changes no reported number (tau 2 still decides) and agrees; one fewer at both
+    # changes p_fail, e_fail and Holm.
     row = checks[4]["sequential"]["violations_per_batch"]
-    g = max(range(len(row)), key=lambda i: row[i][0])
-    row[g][0] -= 1  # one violation of the deciding tau forgotten
+    assert row[0] == row[1] == [50]
+    row[0][0] = 49
+    assert run(write(tmp_path, doc))[0] == 0
+    row[1][0] = 49
     code, out, _ = run(write(tmp_path, doc))
-    assert code == 1 and "DISAGREE" in out, out
+    assert code == 1 and "p_fail is" in out, out
 
 
 def test_the_fixtures_cover_pass_fail_budget_family_and_downgrade():
