@@ -72,12 +72,12 @@ double LogTerm(double log_weight, double log_ratio_hit, double log_ratio_miss, s
   return value;
 }
 
-constexpr auto kStopReasonNames = MakeEnumNames<StopReason>({{StopReason::kNone, "none"},
-                                                             {StopReason::kPass, "pass"},
-                                                             {StopReason::kFail, "fail"},
-                                                             {StopReason::kBudget, "budget"},
-                                                             {StopReason::kNotApplicable,
-                                                              "not-applicable"}});
+constexpr auto kStopReasonNames =
+    MakeEnumNames<StopReason>({{StopReason::kNone, "none"},
+                               {StopReason::kPass, "pass"},
+                               {StopReason::kFail, "fail"},
+                               {StopReason::kBudget, "budget"},
+                               {StopReason::kNotApplicable, "not-applicable"}});
 
 // The decision of section 3 from one member's running maxima of log E (G members in
 // the claim: the FAIL p-value is Bonferroni'd, the PASS one is this member's).
@@ -231,9 +231,7 @@ double AnytimeClaim::LogOfEFail() const {
 
 double AnytimeClaim::PPass() const { return PValueOfLogE(LogOfEPass()); }
 
-double AnytimeClaim::PFail() const {
-  return BonferroniPFail(members_, PValueOfLogE(LogOfEFail()));
-}
+double AnytimeClaim::PFail() const { return BonferroniPFail(members_, PValueOfLogE(LogOfEFail())); }
 
 double AnytimeClaim::EPass() const { return std::exp(LogOfEPass()); }
 
@@ -274,7 +272,8 @@ OperatingPoint PlanAt(const AnytimeDesign& design, double rate) {
     } else {
       const boost::math::binomial_distribution<double> bin(static_cast<double>(m), rate);
       double sum = 0.0;
-      for (std::int64_t j = 0; j <= m; ++j) sum += pmf[j] = boost::math::pdf(bin, static_cast<double>(j));
+      for (std::int64_t j = 0; j <= m; ++j)
+        sum += pmf[j] = boost::math::pdf(bin, static_cast<double>(j));
       for (double& x : pmf) x /= sum;
     }
     return pmf;

@@ -79,8 +79,8 @@ class AnytimeClaim {
   int members_;
   double alpha_stop_;
   std::int64_t n_ = 0;
-  std::vector<std::int64_t> k_;                // per member, cumulative
-  std::vector<double> max_log_e_pass_;         // per member, over the batches so far
+  std::vector<std::int64_t> k_;         // per member, cumulative
+  std::vector<double> max_log_e_pass_;  // per member, over the batches so far
   std::vector<double> max_log_e_fail_;
   std::vector<std::int64_t> trials_per_batch_;
   std::vector<std::vector<std::int64_t>> violations_per_batch_;

@@ -1,3 +1,5 @@
+#include "lib/anytime.h"
+
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 
 #include <boost/math/distributions/binomial.hpp>
 
-#include "lib/anytime.h"
 #include "lib/errors.h"
 #include "lib/stats.h"
 
@@ -19,15 +20,18 @@ namespace boundcheck::stats {
 namespace anytime_test {
 namespace {
 
-// log-sum-exp against a direct sum of ~10 terms in double: a few ulps of the largest.
+// log-sum-exp against a direct sum of ~10 terms in double: a few ulps of the largest,
+// relative; near log E = 0, where a relative tolerance means nothing, 1e-11 absolute.
 constexpr double kSumTol = 1e-13;
-// The planner's three probabilities sum to 1 up to the rounding of its sums (spec28 5).
+constexpr double kLogMargin = 1e-11;
+// The planner's three probabilities sum to 1 up to the rounding of its sums
+// (docs/checker.md, "Anytime-valid probability checks").
 constexpr double kMassTol = 1e-12;
 // The planner against the enumeration of every path (the same decisions, sums in
 // another order).
 constexpr double kEnumerationTol = 1e-13;
 
-// E_pass and E_fail summed directly (pow, no logs), from the grids as spec28 section 1
+// E_pass and E_fail summed directly (pow, no logs), from the grids as docs/checker.md
 // writes them.
 double DirectEPass(double delta, std::int64_t n, std::int64_t k) {
   double e = k == 0 ? 0.5 * std::pow(1.0 - delta, -static_cast<double>(n)) : 0.0;
@@ -122,9 +126,14 @@ Rule PeekingRule(double delta, double alpha) {
     const auto [it, fresh] = memo->try_emplace({n, k}, StopReason::kNone);
     if (fresh) {
       switch (TestProbabilityClaim(n, k, delta, alpha).outcome) {
-        case TestOutcome::kPass: it->second = StopReason::kPass; break;
-        case TestOutcome::kFail: it->second = StopReason::kFail; break;
-        default: break;
+        case TestOutcome::kPass:
+          it->second = StopReason::kPass;
+          break;
+        case TestOutcome::kFail:
+          it->second = StopReason::kFail;
+          break;
+        default:
+          break;
       }
     }
     return it->second;
@@ -167,10 +176,12 @@ TEST_CASE("LogEValuesAgreeWithTheDirectSumsOfTheContract", "[anytime]") {
       for (std::int64_t k = 0; k <= n; k += std::max<std::int64_t>(1, n / 7)) {
         const double direct_pass = DirectEPass(delta, n, k), direct_fail = DirectEFail(delta, n, k);
         if (direct_pass > 0 && std::isfinite(direct_pass)) {
-          CHECK(LogEPass(delta, n, k) == Approx(std::log(direct_pass)).margin(kSumTol * 100).epsilon(kSumTol));
+          CHECK(LogEPass(delta, n, k) ==
+                Approx(std::log(direct_pass)).margin(kLogMargin).epsilon(kSumTol));
         }
         if (direct_fail > 0 && std::isfinite(direct_fail)) {
-          CHECK(LogEFail(delta, n, k) == Approx(std::log(direct_fail)).margin(kSumTol * 100).epsilon(kSumTol));
+          CHECK(LogEFail(delta, n, k) ==
+                Approx(std::log(direct_fail)).margin(kLogMargin).epsilon(kSumTol));
         }
       }
     }
@@ -210,7 +221,8 @@ TEST_CASE("TheEValuesAreSupermartingalesUnderTheirNulls", "[anytime]") {
   auto next_mean = [](auto log_e, double delta, std::int64_t n, std::int64_t k, std::int64_t m,
                       double p) {
     double mean = 0.0;
-    for (std::int64_t j = 0; j <= m; ++j) mean += Pmf(m, j, p) * std::exp(log_e(delta, n + m, k + j));
+    for (std::int64_t j = 0; j <= m; ++j)
+      mean += Pmf(m, j, p) * std::exp(log_e(delta, n + m, k + j));
     return mean;
   };
   for (const double delta : {0.05, 0.1, 0.4, 0.75}) {
@@ -315,9 +327,8 @@ TEST_CASE("ZeroViolationsPassAfterAbout130TrialsAtAlphaOver20", "[anytime]") {
   while (TestProbabilityClaim(fixed_n, 0, 0.05, 0.0025).outcome != TestOutcome::kPass) ++fixed_n;
   CHECK(fixed_n == 117);
   // In batches of 50: the stop at 150 trials, 3 batches.
-  const OperatingPoint at_zero = PlanAt({.delta = 0.05, .alpha_stop = 0.0025, .batch_size = 50,
-                                         .budget = 1000},
-                                        0.0);
+  const OperatingPoint at_zero =
+      PlanAt({.delta = 0.05, .alpha_stop = 0.0025, .batch_size = 50, .budget = 1000}, 0.0);
   CHECK(at_zero.p_pass == 1.0);
   CHECK(at_zero.expected_trials == 150.0);
   CHECK(at_zero.trials_q90 == 150);
@@ -374,7 +385,7 @@ OperatingPoint EnumeratedPoint(const AnytimeDesign& d, double p) {
         break;
       }
     }
-    (reason == StopReason::kPass ? out.p_pass
+    (reason == StopReason::kPass   ? out.p_pass
      : reason == StopReason::kFail ? out.p_fail
                                    : out.p_inconclusive) += prob;
     out.expected_trials += prob * static_cast<double>(claim.trials());
@@ -407,8 +418,8 @@ TEST_CASE("ThePlannerIsTheEnumerationOfEveryPathOnTinyDesigns", "[anytime]") {
     for (const double p : {0.0, 0.1, 0.3, 0.5, 0.9, 1.0}) {
       const OperatingPoint planned = PlanAt(d, p);
       const OperatingPoint enumerated = EnumeratedPoint(d, p);
-      INFO("delta " << d.delta << " budget " << d.budget << " batch " << d.batch_size
-                    << " members " << d.members << " p " << p);
+      INFO("delta " << d.delta << " budget " << d.budget << " batch " << d.batch_size << " members "
+                    << d.members << " p " << p);
       CHECK(planned.rate == p);
       CHECK(planned.p_pass == Approx(enumerated.p_pass).margin(kEnumerationTol));
       CHECK(planned.p_fail == Approx(enumerated.p_fail).margin(kEnumerationTol));
@@ -471,19 +482,20 @@ constexpr double kDelta = 0.1, kAlpha = 0.05;
 constexpr std::int64_t kBatch = 10, kBudget = 500;
 
 TEST_CASE("FalsePassAndFalseFailStayBelowAlphaAtADataDependentStopExactly", "[anytime]") {
-  const AnytimeDesign d{.delta = kDelta, .alpha_stop = kAlpha, .batch_size = kBatch,
-                        .budget = kBudget};
+  const AnytimeDesign d{
+      .delta = kDelta, .alpha_stop = kAlpha, .batch_size = kBatch, .budget = kBudget};
   // False PASS at and above delta, false FAIL at and below it.
   for (const double p : {0.1, 0.105, 0.12}) CHECK(PlanAt(d, p).p_pass <= kAlpha);
   for (const double p : {0.0, 0.05, 0.095, 0.1}) CHECK(PlanAt(d, p).p_fail <= kAlpha);
   // Looking after every trial (500 looks) keeps it too.
-  const AnytimeDesign every{.delta = kDelta, .alpha_stop = kAlpha, .batch_size = 1,
-                            .budget = kBudget};
+  const AnytimeDesign every{
+      .delta = kDelta, .alpha_stop = kAlpha, .batch_size = 1, .budget = kBudget};
   CHECK(PlanAt(every, kDelta).p_pass <= kAlpha);
   CHECK(PlanAt(every, kDelta).p_fail <= kAlpha);
   CHECK(PlanAt(every, 0.095).p_fail <= kAlpha);
   // The planner's rates are the plain DP's of the same rule.
-  const Characteristic anytime = CharacteristicOf(AnytimeRule(kDelta, kAlpha), kBatch, kBudget, kDelta);
+  const Characteristic anytime =
+      CharacteristicOf(AnytimeRule(kDelta, kAlpha), kBatch, kBudget, kDelta);
   CHECK(PlanAt(d, kDelta).p_pass == Approx(anytime.pass).margin(1e-12));
   // The negative control: Clopper-Pearson peeking at the same 50 looks.
   const Rule peeking = PeekingRule(kDelta, kAlpha);
@@ -506,8 +518,8 @@ TEST_CASE("SimulatedRunsStopWithFewerErrorsThanAlphaAndPeekingDoesNot", "[anytim
   auto uniform = [&engine] { return (static_cast<double>(engine() >> 11) + 0.5) * 0x1.0p-53; };
   const Rule peeking = PeekingRule(kDelta, kAlpha);
   // The stop of a rule on one sequence of trials.
-  auto run = [](const std::vector<int>& trials, const std::function<StopReason(std::int64_t,
-                                                                             std::int64_t)>& rule) {
+  auto run = [](const std::vector<int>& trials,
+                const std::function<StopReason(std::int64_t, std::int64_t)>& rule) {
     std::int64_t n = 0, k = 0;
     while (n < kBudget) {
       for (std::int64_t t = 0; t < kBatch; ++t) k += trials[n + t];
@@ -535,14 +547,13 @@ TEST_CASE("SimulatedRunsStopWithFewerErrorsThanAlphaAndPeekingDoesNot", "[anytim
       anytime_errors += reason == error;
       peeking_errors += run(trials, peeking) == error;
     }
-    INFO("p " << p << ": anytime errors " << anytime_errors << ", peeking errors "
-              << peeking_errors << " of " << kRuns);
+    INFO("p " << p << ": anytime errors " << anytime_errors << ", peeking errors " << peeking_errors
+              << " of " << kRuns);
     // The anytime rule: the observed rate is consistent with <= alpha, and with the
     // planner's exact rate.
     CHECK(ClopperPearsonLower(kRuns, anytime_errors, kConfidence) <= kAlpha);
-    const OperatingPoint exact = PlanAt({.delta = kDelta, .alpha_stop = kAlpha,
-                                         .batch_size = kBatch, .budget = kBudget},
-                                        p);
+    const OperatingPoint exact =
+        PlanAt({.delta = kDelta, .alpha_stop = kAlpha, .batch_size = kBatch, .budget = kBudget}, p);
     const double exact_error = p == kDelta ? exact.p_pass : exact.p_fail;
     CHECK(ClopperPearsonLower(kRuns, anytime_errors, kConfidence / 2) <= exact_error);
     CHECK(ClopperPearsonUpper(kRuns, anytime_errors, kConfidence / 2) >= exact_error);
