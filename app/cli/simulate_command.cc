@@ -225,7 +225,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   {
     // Memory: one chunk of trials, plus the |X_t| columns when no file holds them.
     sim::Options chunk = options;
-    const bool to_file = !a.dump.empty() || !a.save.empty() || exchange != nullptr;
+    const bool to_file = !a.dump.empty() || !a.save.empty();
     chunk.trials = to_file ? std::min<std::int64_t>(range.to - range.from, shard::kTrialsPerChunk)
                            : range.to - range.from;
     chunk.trials_from = 0;
@@ -256,7 +256,8 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     save_file.emplace(a.save, plan.Replaces(a.save));
     save = OpenShardOutput(shard::H5File::Create(save_file->path().string()), header, total, range);
   }
-  if (exchange != nullptr) {
+  if (exchange != nullptr && !a.dump.empty()) {
+    // The dump needs every trial's row: the parts go to rank 0 whole.
     image = OpenShardOutput(shard::H5File::CreateInMemory("simulate part"), header, total, range);
   }
   // Without a file, the run stays in memory and the quantiles are taken from it.
@@ -298,7 +299,13 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   }
 
   shard::GridQuantiles q;
-  if (exchange != nullptr) {
+  if (exchange != nullptr && !image) {
+    // No dump: each rank keeps its columns; the quantiles by distributed selection.
+    shard::MergedSimulation merged = shard::ReduceSimulationOverRanks(std::move(r), *exchange);
+    if (exchange->rank() != 0) return kExitOk;
+    r = std::move(merged.header);
+    q = std::move(merged.quantiles);
+  } else if (exchange != nullptr) {
     // Every rank's part as an HDF5 image to rank 0, merged as `merge` merges files.
     const std::vector<char> mine = image->file.Image();
     image.reset();
@@ -314,7 +321,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
       parts.push_back(std::make_unique<shard::ResultColumns>(groups.back()));
       views.push_back(parts.back().get());
     }
-    shard::MergedSimulation merged = shard::MergeSimulationParts(views);
+    shard::MergedSimulation merged = shard::MergeSimulationParts(views, /*concurrent=*/true);
     merged.header.threads = r.threads;
     r = std::move(merged.header);
     q = std::move(merged.quantiles);

@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstring>
 #include <optional>
 
+#include "app/shard/trial_split_impl.h"
 #include "lib/errors.h"
 #include "lib/quantile.h"
 
@@ -79,6 +82,97 @@ GridQuantiles QuantilesOfColumns(std::size_t times,
   return q;
 }
 
+namespace {
+
+// Every rank's vector (rank order), through the Exchange's bytes.
+template <class T>
+std::vector<std::vector<T>> AllGatherOf(Exchange& exchange, const std::vector<T>& mine) {
+  const std::span<const char> bytes(reinterpret_cast<const char*>(mine.data()),
+                                    mine.size() * sizeof(T));
+  std::vector<std::vector<T>> out;
+  for (const std::vector<char>& image : exchange.AllGather(bytes)) {
+    BOUNDCHECK_ASSERT(image.size() % sizeof(T) == 0, "AllGatherOf: a partial element");
+    std::vector<T> v(image.size() / sizeof(T));
+    if (!v.empty()) std::memcpy(v.data(), image.data(), image.size());
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+}  // namespace
+
+sim::SelectionReduce SelectionReduceOver(Exchange& exchange) {
+  return {[&exchange](std::vector<std::int64_t> mine) {
+            const std::vector<std::vector<std::int64_t>> all = AllGatherOf(exchange, mine);
+            std::vector<std::int64_t> sum(mine.size(), 0);
+            for (const std::vector<std::int64_t>& v : all) {
+              BOUNDCHECK_ASSERT(v.size() == sum.size(), "SelectionReduceOver: ranks sum unlike vectors");
+              for (std::size_t i = 0; i < v.size(); ++i) sum[i] += v[i];
+            }
+            return sum;
+          },
+          [&exchange](std::vector<std::uint64_t> mine) {
+            std::vector<std::uint64_t> out;
+            for (const std::vector<std::uint64_t>& v : AllGatherOf(exchange, mine)) {
+              out.insert(out.end(), v.begin(), v.end());
+            }
+            return out;
+          }};
+}
+
+MergedSimulation ReduceSimulationOverRanks(sim::Result mine, Exchange& exchange) {
+  // simulate checks no bound curves: per-trial violation lists would need every rank's.
+  BOUNDCHECK_ASSERT(mine.violations.empty(), "ReduceSimulationOverRanks: a run with bound curves");
+  // Each rank's range, fallbacks and seconds (as bits), in rank order.
+  const std::vector<std::vector<std::uint64_t>> heads = AllGatherOf(
+      exchange, std::vector<std::uint64_t>{static_cast<std::uint64_t>(mine.trials_from),
+                                           static_cast<std::uint64_t>(mine.trials_to),
+                                           static_cast<std::uint64_t>(mine.fallback_solves),
+                                           std::bit_cast<std::uint64_t>(mine.seconds),
+                                           static_cast<std::uint64_t>(mine.t_grid.size())});
+  std::int64_t next = 0, fallbacks = 0;
+  double seconds = 0.0;
+  for (std::size_t r = 0; r < heads.size(); ++r) {
+    const std::vector<std::uint64_t>& h = heads[r];
+    const auto from = static_cast<std::int64_t>(h[0]), to = static_cast<std::int64_t>(h[1]);
+    if (from != next || to < from || h[4] != mine.t_grid.size()) {
+      throw InputError(fmt::format(
+          "boundcheck-mpi: rank {} ran trials [{}, {}) on {} grid times, but must run the part "
+          "starting at trial {} on {}",
+          r, from, to, h[4], next, mine.t_grid.size()));
+    }
+    next = to;
+    fallbacks += static_cast<std::int64_t>(h[2]);
+    seconds = std::max(seconds, std::bit_cast<double>(h[3]));
+  }
+  if (next != mine.trials) {
+    throw InputError(fmt::format("boundcheck-mpi: the ranks ran trials [0, {}), but must run [0, {})",
+                                 next, mine.trials));
+  }
+  // The quantiles of |X_t|: a few thousand values per grid time cross ranks.
+  std::vector<std::span<const double>> columns;
+  for (std::size_t g = 0; g < mine.t_grid.size(); ++g) columns.push_back(mine.StateNormAt(g));
+  const double ps[2] = {0.5, 0.9};
+  const std::vector<std::vector<double>> q =
+      sim::DistributedQuantiles(columns, ps, SelectionReduceOver(exchange));
+  MergedSimulation out;
+  for (const std::vector<double>& v : q) out.quantiles.push_back({v[0], v[1]});
+  columns.clear();
+  out.header = std::move(mine);
+  sim::Result& h = out.header;
+  h.state_norm = {};
+  h.subsampled_norm = {};
+  h.estimation_error = {};
+  h.max_control_norm = {};
+  h.trials_from = 0;
+  h.trials_to = next;
+  h.seconds = seconds;
+  h.fallback_solves = fallbacks;
+  h.steps_per_second = seconds > 0.0 ? static_cast<double>(next) * static_cast<double>(h.horizon) / seconds
+                                     : 0.0;
+  return out;
+}
+
 SimulateShards::SimulateShards(const std::vector<std::string>& paths,
                                const std::vector<RunHeader>& headers,
                                const SimulateExpectation& e) {
@@ -131,7 +225,7 @@ MergedSimulation SimulateShards::Merge() const {
   return MergeSimulationParts(views);
 }
 
-MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts) {
+MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts, bool concurrent) {
   if (parts.empty()) throw InputError("merge: no simulation parts");
   std::sort(parts.begin(), parts.end(), [](const ResultColumns* a, const ResultColumns* b) {
     return a->header().trials_from < b->header().trials_from;
@@ -156,7 +250,8 @@ MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts) {
           "horizon, mode or trial count differ)");
     }
     next = h.trials_to;
-    out.header.seconds += h.seconds;
+    out.header.seconds = concurrent ? std::max(out.header.seconds, h.seconds)
+                                    : out.header.seconds + h.seconds;
     out.header.fallback_solves += h.fallback_solves;
   }
   out.header.trials_to = next;

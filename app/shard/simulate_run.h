@@ -20,6 +20,7 @@
 
 #include "app/shard/result_h5.h"
 #include "app/shard/shard_file.h"
+#include "lib/distributed_quantile.h"
 #include "lib/problem.h"
 #include "lib/sim/simulator.h"
 
@@ -44,14 +45,32 @@ GridQuantiles QuantilesOfColumns(std::size_t times,
                                  const std::function<std::vector<double>(std::size_t)>& column);
 
 // Parts of one simulate run (any order): their merged header (trials [first
-// from, last to), summed seconds) and the quantiles over all their trials, one
-// grid column at a time. Throws InputError unless they tile one range of one
-// run exactly.
+// from, last to), summed seconds, or the longest part's when the parts ran
+// `concurrent`ly, as boundcheck-mpi's ranks do) and the quantiles over all
+// their trials, one grid column at a time. Throws InputError unless they tile
+// one range of one run exactly.
 struct MergedSimulation {
   sim::Result header;
   GridQuantiles quantiles;
 };
-MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts);
+MergedSimulation MergeSimulationParts(std::vector<const ResultColumns*> parts,
+                                      bool concurrent = false);
+
+class Exchange;  // app/shard/trial_split_impl.h
+
+// The collectives of lib/distributed_quantile.h over an Exchange (each an
+// AllGather of a few kilobytes; sums in rank order).
+sim::SelectionReduce SelectionReduceOver(Exchange& exchange);
+
+// boundcheck-mpi's simulate without --dump: every rank calls it with its own
+// in-memory Result of its part (the parts tile [0, trials) in rank order).
+// Only a few values per grid time cross ranks: the quantiles come from
+// distributed selection (exact, the same bits as Quantiles over every trial),
+// the header from a fixed-order reduction: trials [0, trials), fallbacks
+// summed, seconds the slowest rank's (the ranks run at once: the wall time
+// of the run, not the sum of the ranks'), threads rank 0's. Every rank gets
+// the same answer. InputError unless the parts tile one range.
+MergedSimulation ReduceSimulationOverRanks(sim::Result mine, Exchange& exchange);
 
 // What the run that a set of simulate shards claims to be must have produced,
 // from their options and plant (app/cli/merge_command.cc).

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# boundcheck-mpi on 2 ranks (1 thread each) against boundcheck: simulate and
-# check print the same results, certify --deterministic writes byte-identical
-# report.md and results.json. Usage: mpi_test.sh BOUNDCHECK BOUNDCHECK_MPI MPIRUN
+# boundcheck-mpi on 2 ranks (1 thread each) against boundcheck: simulate (also
+# on 3 ranks, with --dump, and with enough trials for the distributed selection's
+# sampled rounds) and check print the same results, certify --deterministic
+# writes byte-identical report.md and results.json. Usage: mpi_test.sh BOUNDCHECK BOUNDCHECK_MPI MPIRUN
 # (ctest; as root OpenMPI needs the two OMPI_ALLOW_RUN_AS_ROOT variables).
 set -euo pipefail
 bc="$1"; bcmpi="$2"; mpirun="$3"
@@ -22,6 +23,39 @@ sim=(simulate --example plant1 --trials 70 --horizon 400 --times 3,33 --threads 
 run2 "${sim[@]}" | strip > "$tmp/sim2"
 cmp -s "$tmp/sim1" "$tmp/sim2" || { diff "$tmp/sim1" "$tmp/sim2" | head; fail "simulate differs"; }
 grep -q '"trials_to": 70' "$tmp/sim2" || fail "simulate: not all trials"
+
+# The printed table, byte for byte but for the throughput line (timing); 3 ranks
+# split 70 trials unevenly (23/23/24). Without --dump only a few values per grid
+# time cross ranks (distributed selection, lib/distributed_quantile.h).
+txt=(simulate --example plant1 --trials 70 --horizon 400 --times 3,33 --threads 1)
+"$bc" "${txt[@]}" | grep -v '^throughput: ' > "$tmp/txt1"
+run2 "${txt[@]}" | grep -v '^throughput: ' > "$tmp/txt2"
+"$mpirun" --oversubscribe -np 3 "$bcmpi" "${txt[@]}" | grep -v '^throughput: ' > "$tmp/txt3"
+cmp -s "$tmp/txt1" "$tmp/txt2" || { diff "$tmp/txt1" "$tmp/txt2" | head; fail "simulate text differs"; }
+cmp -s "$tmp/txt1" "$tmp/txt3" || { diff "$tmp/txt1" "$tmp/txt3" | head; fail "simulate on 3 ranks differs"; }
+# More trials than one pooled bracket (kSelectionGatherLimit): the sampled rounds.
+big=(simulate --example plant1 --trials 40000 --horizon 30 --threads 1 --json)
+"$bc" "${big[@]}" | strip > "$tmp/big1"
+run2 "${big[@]}" | strip > "$tmp/big2"
+cmp -s "$tmp/big1" "$tmp/big2" || { diff "$tmp/big1" "$tmp/big2" | head; fail "simulate of 40000 trials differs"; }
+# --dump needs every trial's row: gathered to rank 0, the same file contents.
+"$bc" "${sim[@]}" --dump "$tmp/d1.h5" | strip > "$tmp/dump1"
+run2 "${sim[@]}" --dump "$tmp/d2.h5" | strip > "$tmp/dump2"
+cmp -s "$tmp/sim1" "$tmp/dump2" || { diff "$tmp/sim1" "$tmp/dump2" | head; fail "simulate --dump prints otherwise"; }
+/usr/bin/python3 - "$tmp/d1.h5" "$tmp/d2.h5" <<'PY' || fail "the 2-rank dump differs"
+import sys, h5py, numpy as np
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+assert sorted(a.keys()) == sorted(b.keys()), (list(a.keys()), list(b.keys()))
+for k in a.keys():
+    x, y = a[k][()], b[k][()]
+    assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), k
+timing = {"seconds", "steps_per_second", "threads"}
+for k in set(a.attrs) - timing:
+    assert np.array_equal(a.attrs[k], b.attrs[k]), k
+PY
+# One progress report (rank 0's), and it ends at 100 %.
+BOUNDCHECK_PROGRESS_SECONDS=0 run2 "${txt[@]}" > /dev/null 2> "$tmp/progress"
+grep -q '100% done' "$tmp/progress" || { cat "$tmp/progress"; fail "progress did not reach 100 %"; }
 
 plant="$(dirname "$0")/../../reports/plants/example.toml"
 claims=(--claims lemma:sat-func-bound,prop:stability-random-varying-param,lemma:stability-deterministic-param --scale 0.02 --threads 1)
@@ -45,4 +79,4 @@ rc=$?
 set -e
 [ "$rc" = 2 ] || { cat "$tmp/bad"; fail "bad input gave exit $rc, not 2"; }
 grep -q "example" "$tmp/bad" || fail "bad input: no message"
-echo "boundcheck-mpi: simulate, check and certify on 2 ranks equal boundcheck"
+echo "boundcheck-mpi: simulate (2 and 3 ranks, --dump), check and certify on 2 ranks equal boundcheck"
