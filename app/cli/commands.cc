@@ -18,6 +18,7 @@ struct SubcommandEntry {
 
 constexpr SubcommandEntry kSubcommands[] = {
     {"bounds", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterBounds(app, action); }},
+    {"plan", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterPlan(app, action); }},
     {"simulate", true,
      [](CLI::App& app, Action& action, shard::Exchange* e) { RegisterSimulate(app, action, e); }},
     {"check", true,

@@ -19,6 +19,9 @@ using Action = std::function<int()>;
 // simulate, check and certify take an optional Exchange: boundcheck-mpi's
 // processes (app/mpi/), over which every trial range is split (null: one process).
 void RegisterBounds(CLI::App& app, Action& action);
+// `boundcheck plan PLANT.toml [...]`: the probability claims' designs and their exact
+// operating characteristic, before any simulation (app/cli/plan_command.cc).
+void RegisterPlan(CLI::App& app, Action& action);
 void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange = nullptr);
 // `boundcheck check` (named so as not to clash with checks::RegisterCheck).
 void RegisterCheckCommand(CLI::App& app, Action& action, shard::Exchange* exchange = nullptr);

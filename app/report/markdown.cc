@@ -24,6 +24,8 @@ const std::vector<Section>& ReportSections() {
       {kEstimationBoundSection, 3, "The estimation error bound", RenderEstimationBound},
       {kStateNormSection, 3, "|X_t| (as in sec:sim)", RenderStateNorm},
       {kChecksSection, 2, "Checks", RenderChecks},
+      {kOperatingCharacteristicSection, 3, "Operating characteristic of the probability checks",
+       RenderOperatingCharacteristic, false, true, SectionHasAnytimeDesign},
       {kFindingsSection, 2, "Paper findings", RenderPaperFindings},
       {kErrataSection, 2, "Errata applied", RenderErrata},
       {kReproducibilitySection, 2, "Reproducibility", RenderReproducibility},
@@ -140,6 +142,7 @@ std::string RenderMarkdown(const CertifyData& d, const std::vector<FigureOutcome
   out.Line(fmt::format("**{}** (exit code {})", MarkdownText(VerdictLine(d)), ExitCodeOf(d)));
   out.Line();
   for (const Section& s : ReportSections()) {
+    if (s.present != nullptr && !s.present(d)) continue;
     if (s.run_specific) out.Line(kRunSectionBegin);
     out.Line(std::string(s.level, '#') + " " + SectionHeadingText(s.anchor));
     out.Line();

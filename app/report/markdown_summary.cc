@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "app/report/format.h"
+#include "app/report/plan.h"
 #include "app/report/sections.h"
 #include "app/report/verdict.h"
 #include "lib/errors.h"
@@ -154,6 +155,18 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
         FormatNumber(tau_h), FormatNumber(100.0 * (1.0 - p.delta)), p.simulation.trials,
         FormatNumber(*q_h)));
     out.Line();
+  }
+  if (d.checks) {
+    // What the anytime design took (app/report/plan.h); nothing under --stopping fixed.
+    const TrialTotals t = ProbabilityTrialTotals(d.checks->results);
+    if (t.anytime) {
+      out.Line(fmt::format(
+          "The probability verdicts took {} of {} budgeted trials (anytime design, stopping at "
+          "the first decisive batch{}); what the design promised before the run: {}.",
+          t.used, t.budget, t.batch_size > 0 ? fmt::format(" of {}", t.batch_size) : "",
+          SectionLink(kOperatingCharacteristicSection)));
+      out.Line();
+    }
   }
   if (d.checks) {
     const CheckCounts f = CountFindings(*d.checks);

@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "app/report/escape.h"
+#include "app/report/plan.h"
 #include "app/report/process.h"
 #include "lib/errors.h"
 
@@ -117,6 +118,8 @@ std::vector<FigureOutcome> WriteReportFiles(const CertifyData& d,
                                             const std::filesystem::path& folder,
                                             std::string* html_error) {
   std::vector<FigureOutcome> figures = DrawReportFigures(d, folder);
+  // The planner's figure, under the anytime design only (app/report/plan.h).
+  for (FigureOutcome& f : DrawPlanFigure(d, folder)) figures.push_back(std::move(f));
   WriteTextFile(folder / "plant.toml", d.plant_text);
   WriteTextFile(folder / "results.json", ResultsJson(d, figures).dump(1) + "\n");
   WriteTextFile(folder / "report.md", RenderMarkdown(d, figures));

@@ -26,6 +26,7 @@ inline constexpr std::string_view kStabilityBoundSection = "stability-bound";
 inline constexpr std::string_view kEstimationBoundSection = "estimation-bound";
 inline constexpr std::string_view kStateNormSection = "state-norm";
 inline constexpr std::string_view kChecksSection = "checks";
+inline constexpr std::string_view kOperatingCharacteristicSection = "operating-characteristic";
 inline constexpr std::string_view kFindingsSection = "paper-findings";
 inline constexpr std::string_view kErrataSection = "errata";
 inline constexpr std::string_view kReproducibilitySection = "reproducibility";
@@ -54,6 +55,9 @@ struct Section {
   void (*render)(const SectionInput&, MarkdownOut&);  // the body (after the heading)
   bool run_specific = false;                          // between kRunSectionBegin and kRunSectionEnd
   bool numbered = true;                               // false: "## Title" (the summary)
+  // Null: always in the report. Else the section is left out where it returns false (a
+  // level-3 section last in its level-2 section, so that no other number moves).
+  bool (*present)(const CertifyData&) = nullptr;
 };
 
 // The sections of report.md, in order.
@@ -84,6 +88,9 @@ void RenderEstimationBound(const SectionInput& in, MarkdownOut& out);
 void RenderStateNorm(const SectionInput& in, MarkdownOut& out);
 void RenderSummary(const SectionInput& in, MarkdownOut& out);
 void RenderChecks(const SectionInput& in, MarkdownOut& out);
+void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out);  // markdown_plan.cc
+// Whether the run used the anytime design (the operating-characteristic section's present).
+bool SectionHasAnytimeDesign(const CertifyData& d);
 void RenderPaperFindings(const SectionInput& in, MarkdownOut& out);
 void RenderErrata(const SectionInput& in, MarkdownOut& out);
 void RenderReproducibility(const SectionInput& in, MarkdownOut& out);
