@@ -146,6 +146,14 @@ struct BmsbOptimiseOptions {
   // Search box, relative to sigma = sqrt(lambda_min(Sigma_W)) and C.
   double gamma_x_min_over_sigma = 1e-6, gamma_x_max_over_sigma = 10.0;
   double logit_min = -15.0, logit_max = 15.0;  // logit(gamma_u / C)
+  // Set when the target reads only k, gamma_x, gamma_u and p of the certificate and is
+  // non-increasing in p (T_0 is: bounds/bmsb_select.cc). Each candidate is then first
+  // evaluated fast: an enclosure [lo, hi] of the p CertifyBmsb gives (same operations,
+  // std::erfc enclosed instead of Boost's long-double erfc; bounds/detail/bmsb_fast.h);
+  // when target(lo) == target(hi) that is the target at p, else CertifyBmsb runs. The
+  // search, its best certificates (computed exactly at the end of each k) and its targets
+  // are the same as without it; only the log's p of a fast step is the lower end lo.
+  bool target_monotone_in_p = false;
 };
 
 struct BmsbSearchStep {
@@ -159,6 +167,8 @@ struct BmsbOptimum {
   std::vector<BmsbCertificate> best_per_k;  // k_min..k_max
   std::vector<double> target_per_k;
   std::vector<BmsbSearchStep> log;          // every evaluation, in order
+  int fast_evaluations = 0;   // steps decided by the fast evaluation (target_monotone_in_p)
+  int exact_evaluations = 0;  // CertifyBmsb runs (fallbacks and best certificates included)
 };
 
 // Minimises target(CertifyBmsb(k, gamma_x, gamma_u, plant)) over k in [k_min, k_max] and,

@@ -91,9 +91,14 @@ BmsbSelection SelectBmsb(const Problem& problem, const BmsbTargetContext& contex
 
   const BmsbTarget target = out.target;
   const double tau = out.target_tau;
+  // T_0 reads k, gamma_x, gamma_u, p of the certificate and is non-increasing in p (the
+  // right-hand side of def:T_0's condition decreases in p: c_p >= p, every log term > 0):
+  // the search may evaluate candidates fast (bounds/bmsb.h), with the same result.
+  BmsbOptimiseOptions optimise = options.optimise;
+  if (target == BmsbTarget::kT0) optimise.target_monotone_in_p = true;
   const BmsbOptimum opt = OptimiseBmsb(
       [&](const BmsbCertificate& cert) { return BmsbTargetValue(cert, context, target, tau); },
-      plant, options.k_min, options.k_max, options.optimise);
+      plant, options.k_min, options.k_max, optimise);
 
   out.certificate = opt.best;
   out.target_value = opt.target;
