@@ -60,6 +60,7 @@ set(BOUNDCHECK_PUBLIC_HEADERS
   checks/probability_checks.h
   checks/random.h
   checks/registry.h
+  checks/sequential.h
   checks/trial_split.h
   checks/verdict.h)
 set(BOUNDCHECK_INTERNAL_HEADERS

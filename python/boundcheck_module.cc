@@ -277,7 +277,7 @@ std::vector<std::string> Claims(const std::optional<std::vector<std::string>>& c
 
 py::list Check(const py::object& plant_object, std::optional<std::vector<std::string>> claims,
                double alpha, double scale, std::optional<std::uint64_t> seed, int threads,
-               const py::object& perturb) {
+               const py::object& perturb, const std::string& stopping, std::int64_t batch_size) {
   const Plant plant = LoadPlantObject(plant_object);
   const Problem& problem = plant.source.problem;
   report::CheckOptions o;
@@ -287,6 +287,8 @@ py::list Check(const py::object& plant_object, std::optional<std::vector<std::st
   o.scale = scale;
   o.threads = threads;
   o.seed = seed;
+  o.stopping = stopping;
+  o.batch_size = batch_size;
   checks::CheckContext ctx = report::CheckContextOf(o, "check", report::OptionNames::kPython);
   ctx.problem = &problem;
   ctx.seed = seed.value_or(problem.simulation.seed);
@@ -343,6 +345,14 @@ const CertifyKeyword kCertifyKeywords[] = {
     {report::kPerturbOption.keyword,
      [](const py::handle& v, const std::string&, report::CertifyOptions& o) {
        o.perturb = PerturbList(py::reinterpret_borrow<py::object>(v));
+     }},
+    {report::kStoppingOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.stopping = Arg<std::string>(v, w, "a str");
+     }},
+    {report::kBatchSizeOption.keyword,
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.batch_size = Arg<std::int64_t>(v, w, "an int");
      }},
     {"no_checks",
      [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
@@ -475,6 +485,8 @@ PYBIND11_MODULE(boundcheck, m) {
                    fmt::format("{}: {}", r::kScaleOption.keyword, r::kScaleOption.help),
                    fmt::format("{}: {}", r::kSeedOption.keyword, r::kSeedOption.help),
                    fmt::format("{}: {}", r::kThreadsOption.keyword, r::kThreadsOption.help),
+                   fmt::format("{}: {}", r::kStoppingOption.keyword, r::kStoppingOption.help),
+                   fmt::format("{}: {}", r::kBatchSizeOption.keyword, r::kBatchSizeOption.help),
                    fmt::format("{}: a dict {{label: factor}} or a list of 'LABEL=FACTOR' ({})",
                                r::kPerturbOption.keyword, r::kPerturbOption.help)},
                "; ") +
@@ -484,7 +496,9 @@ PYBIND11_MODULE(boundcheck, m) {
         py::arg(r::kScaleOption.keyword.data()) = defaults.scale,
         py::arg(r::kSeedOption.keyword.data()) = py::none(),
         py::arg(r::kThreadsOption.keyword.data()) = defaults.threads,
-        py::arg(r::kPerturbOption.keyword.data()) = py::none(), check_doc.c_str());
+        py::arg(r::kPerturbOption.keyword.data()) = py::none(),
+        py::arg(r::kStoppingOption.keyword.data()) = defaults.stopping,
+        py::arg(r::kBatchSizeOption.keyword.data()) = defaults.batch_size, check_doc.c_str());
   static const std::string certify_doc =
       "The certify run: writes the report folder `out` and returns what its results.json "
       "holds. Options: " + CertifyKeywordList() + ".";

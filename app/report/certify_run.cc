@@ -252,6 +252,13 @@ std::string CanonicalCommand(const CertifyData& d) {
       w.push_back("--claims " + ShellWord(Join(d.options.claims, ",")));
     }
     for (const std::string& p : d.options.perturb) w.push_back("--perturb " + ShellWord(p));
+    // The stopping design, when it is not the default (so that a --stopping fixed report
+    // keeps the command it had before the anytime design).
+    if (d.options.stopping == checks::ToString(checks::Stopping::kFixed)) {
+      w.push_back("--stopping fixed");
+    } else if (d.options.batch_size != checks::kDefaultBatchSize) {
+      w.push_back(fmt::format("--batch-size {}", d.options.batch_size));
+    }
   }
   return Join(w, " ");
 }

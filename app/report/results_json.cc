@@ -102,6 +102,11 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
   if (d.checks) {
     // Each entry's `finding`: a check of a printed form (verdict.h), never the plant's verdict.
     j["checks"] = checks::ReportToJson(d.checks->results, d.checks->familywise);
+    // The anytime design's totals (checks/sequential.h); absent under --stopping fixed,
+    // whose results.json is the one-look design's as before.
+    if (d.options.stopping != checks::ToString(checks::Stopping::kFixed)) {
+      j["stopping"] = checks::StoppingJson(d.checks->results, d.options.batch_size);
+    }
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};
   }

@@ -1,0 +1,155 @@
+// The anytime design of the probability claims (checks/sequential.h, issue 28): where a
+// claim stops and why, its record, what does not depend on threads or the batch
+// boundaries' placement, and that --stopping fixed is the one-look design.
+#include <catch2/catch.hpp>
+
+#include <cstdint>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "checks/check.h"
+#include "checks/claim_labels.h"
+#include "checks/probability_checks.h"
+#include "checks/registry.h"
+#include "checks/sequential.h"
+#include "lib/errors.h"
+#include "lib/plant_file.h"
+#include "tests/checks/check_test_support.h"
+
+namespace boundcheck::checks {
+namespace sequential_test {
+namespace {
+
+CheckContext ContextFor(const Problem* problem, Stopping stopping) {
+  CheckContext ctx;
+  ctx.problem = problem;
+  ctx.seed = 11;
+  ctx.threads = 2;
+  ctx.size_scale = 0.5;
+  ctx.stopping = stopping;
+  ctx.family_size = 3;
+  return ctx;
+}
+
+std::int64_t Sum(const nlohmann::json& counts) {
+  std::int64_t s = 0;
+  for (const auto& v : counts) s += v.get<std::int64_t>();
+  return s;
+}
+
+TEST_CASE("AClaimThatHoldsStopsAtTheFirstDecisiveBatchWithItsRecord", "[sequential]") {
+  const Problem problem = testing::ExamplePlantFile();
+  const CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  const ClaimDesign d = *ProbabilityClaimDesign(ctx, kCombinedMainResultLabel);
+  CHECK(d.delta == problem.delta / 2.0);
+  CHECK(d.alpha_stop == ctx.alpha / 3);
+  CHECK(d.members > 1);  // a per-tau family
+  const CheckResult r = RunCheck(ctx, kCombinedMainResultLabel);
+  REQUIRE(r.sequential.is_object());
+  const nlohmann::json& s = r.sequential;
+  CHECK(r.verdict == Verdict::kPass);
+  CHECK(s.at("reason") == "pass");
+  CHECK(s.at("method") == "e-process-mixture-v1");
+  CHECK(s.at("budget") == d.budget);
+  CHECK(s.at("members") == d.members);
+  CHECK(s.at("members_tau").size() == static_cast<std::size_t>(d.members));
+  // The trials used are the batches run, all of them full here, and fewer than the budget.
+  const std::int64_t used = s.at("trials_used");
+  CHECK(used < d.budget);
+  CHECK(used == Sum(s.at("trials_per_batch")));
+  CHECK(used == r.trials);
+  CHECK(s.at("batches") == static_cast<std::int64_t>(s.at("trials_per_batch").size()));
+  // It stopped at the first batch where p_pass <= alpha / m, not later: one batch less
+  // would not have decided it.
+  CHECK(s.at("p_pass").get<double>() <= d.alpha_stop);
+  CHECK(r.p_pass == s.at("p_pass").get<double>());
+  stats::AnytimeClaim replay(d.delta, d.members, d.alpha_stop);
+  const std::size_t batches = s.at("trials_per_batch").size();
+  for (std::size_t b = 0; b + 1 < batches; ++b) {
+    std::vector<std::int64_t> v;
+    for (const auto& member : s.at("violations_per_batch")) v.push_back(member.at(b));
+    replay.AddBatch(s.at("trials_per_batch").at(b), v);
+    CHECK(replay.Decision() == stats::StopReason::kNone);
+  }
+}
+
+TEST_CASE("ANegativeControlFailsEarlyUnderTheAnytimeDesign", "[sequential]") {
+  const Problem problem = testing::ExamplePlantFile();
+  CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  ctx.perturb[std::string(kEstimBoundLabel)] = 1e-6;  // the bound far below what happens
+  const CheckResult r = RunCheck(ctx, kEstimBoundLabel);
+  CHECK(r.verdict == Verdict::kFail);
+  REQUIRE(r.sequential.is_object());
+  CHECK(r.sequential.at("reason") == "fail");
+  CHECK(r.sequential.at("batches") == 1);
+  CHECK(r.violations == r.trials);
+  CHECK(Sum(r.sequential.at("violations_per_batch").at(0)) == r.violations);
+}
+
+TEST_CASE("TheFixedDesignIsOneLookAtTheBudgetWithoutARecord", "[sequential]") {
+  const Problem problem = testing::ExamplePlantFile();
+  const CheckContext ctx = ContextFor(&problem, Stopping::kFixed);
+  const ClaimDesign d = *ProbabilityClaimDesign(ctx, kEstimBoundLabel);
+  const CheckResult r = RunCheck(ctx, kEstimBoundLabel);
+  CHECK(r.sequential.is_null());
+  CHECK(r.trials == d.budget);
+  CHECK_FALSE(ToJson(r).contains("sequential"));
+  // The anytime run of the same claim uses the first trials of the same streams: with
+  // one batch of the whole budget it is the fixed run's data, with the anytime p-values.
+  CheckContext one_batch = ContextFor(&problem, Stopping::kAnytime);
+  one_batch.batch_size = d.budget;
+  const CheckResult a = RunCheck(one_batch, kEstimBoundLabel);
+  CHECK(a.trials == r.trials);
+  CHECK(a.violations == r.violations);
+  CHECK(a.observed == r.observed);
+  CHECK(a.interval_lo == r.interval_lo);
+  CHECK(a.sequential.at("batches") == 1);
+}
+
+TEST_CASE("WhereAnAnytimeClaimStopsDoesNotDependOnThreads", "[sequential]") {
+  const Problem problem = testing::ExamplePlantFile();
+  CheckContext one = ContextFor(&problem, Stopping::kAnytime);
+  one.threads = 1;
+  one.batch_size = 7;  // uneven: the budget is no multiple of it
+  CheckContext two = one;
+  two.threads = 2;
+  const nlohmann::json a = ToJson(RunCheck(one, kStabilityVaryingParamLabel));
+  const nlohmann::json b = ToJson(RunCheck(two, kStabilityVaryingParamLabel));
+  CHECK(a == b);
+  REQUIRE(a.contains("sequential"));
+  const std::int64_t budget = a["sequential"]["budget"];
+  for (const auto& t : a["sequential"]["trials_per_batch"]) CHECK(t.get<std::int64_t>() <= 7);
+  CHECK(a["sequential"]["trials_used"].get<std::int64_t>() <= budget);
+}
+
+TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {
+  const int all = StatisticalFamilySize({});
+  CHECK(all >= 6);
+  CHECK(StatisticalFamilySize({std::string(kEstimBoundLabel)}) == 1);
+  CHECK(StatisticalFamilySize({"lemma:sat-func-bound"}) == 1);  // none: at least 1
+  CHECK(StatisticalFamilySize({std::string(kEstimBoundLabel), std::string(kEstimBoundAllTimeLabel),
+                               "lemma:sat-func-bound"}) == 2);
+  // RunChecks sets it for the claims it runs; the designs follow.
+  const Problem problem = testing::ExamplePlantFile();
+  CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  ctx.family_size = 0;
+  const auto designs = ProbabilityDesigns(ctx, {});
+  REQUIRE(designs.size() == 6);
+  for (const ClaimDesign& d : designs) {
+    CHECK(d.family_size == all);
+    CHECK(d.alpha_stop == ctx.alpha / all);
+  }
+}
+
+TEST_CASE("StoppingNamesAreAnytimeAndFixed", "[sequential]") {
+  CHECK(StoppingFromString("anytime") == Stopping::kAnytime);
+  CHECK(StoppingFromString("fixed") == Stopping::kFixed);
+  CHECK_THROWS_AS(StoppingFromString("Fixed"), InputError);
+  CHECK_THROWS_AS(StoppingFromString(""), InputError);
+  CHECK(std::string(ToString(Stopping::kFixed)) == "fixed");
+}
+
+}  // namespace
+}  // namespace sequential_test
+}  // namespace boundcheck::checks
