@@ -133,8 +133,12 @@ TEST_CASE("PlanWritesTheFigureAndTheOutputFile", "[plan][cli][figure]") {
   CHECK(refused.rc == 2);
   CHECK(Slurp(tmp / "mine.txt") == "my notes\n");
   CHECK(Plan(kPlant + kTwo + " --force --out " + (tmp / "mine.txt").string()).rc == 0);
-  // Never the plant file.
+  // Never the plant file, and never one file for two outputs.
   CHECK(Plan(kPlant + kTwo + " --force --out " + kPlant).rc == 2);
+  const Run same = Plan(kPlant + kTwo + " --out " + (tmp / "x.svg").string() + " --figure " +
+                        (tmp / "x.svg").string());
+  CHECK(same.rc == 2);
+  CHECK(!fs::exists(tmp / "x.svg"));
 }
 
 TEST_CASE("PlanRefusesBadInputWithExit2AndWritesNothing", "[plan][cli]") {
