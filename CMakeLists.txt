@@ -96,6 +96,9 @@ target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_VERSION="${PROJECT_V
 if(NOT BOUNDCHECK_FIXED_KERNELS)
   target_compile_definitions(boundcheck_lib PUBLIC BOUNDCHECK_FIXED_KERNELS=0)
 endif()
+# The simulator's lane kernels once more for x86-64-v4, picked at run time
+# (cmake/BoundcheckArch.cmake, BOUNDCHECK_DISPATCH); after every setting of the library.
+boundcheck_sim_isa_variants(boundcheck_lib)
 
 # bounds/: the paper's explicit quantities.
 file(GLOB_RECURSE BOUNDCHECK_BOUNDS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bounds/*.cc)

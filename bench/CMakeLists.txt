@@ -13,6 +13,14 @@ foreach(src ${BOUNDCHECK_BENCH_SOURCES})
   add_custom_command(TARGET bench POST_BUILD COMMAND $<TARGET_FILE:${name}> VERBATIM)
   add_dependencies(bench ${name})
 endforeach()
+# bench_sim's yardstick for run-time dispatch (issue 29 item 1): an independent 8-lane
+# kernel of plant 1 (bench/independent/), compiled for the build machine (-march=native,
+# not this build's instruction set) without the project's flags; -fno-weak keeps its
+# inline functions to itself (cmake/BoundcheckArch.cmake says why).
+add_library(bench_independent_native OBJECT EXCLUDE_FROM_ALL ${CMAKE_CURRENT_SOURCE_DIR}/independent/plant1_lanes8.cc)
+target_include_directories(bench_independent_native PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(bench_independent_native PRIVATE -march=native -fno-math-errno -fno-weak)
+target_link_libraries(bench_sim PRIVATE bench_independent_native)
 # bench_mpi runs the commands themselves, boundcheck-mpi under mpiexec when MPI is found.
 if(MPI_CXX_FOUND)
   target_compile_definitions(bench_mpi PRIVATE BOUNDCHECK_MPI_BINARY="$<TARGET_FILE:boundcheck-mpi>"

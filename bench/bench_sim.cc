@@ -7,21 +7,29 @@
 // each timing is the best of 3 runs and is also given per CPU-second of the
 // process (less sensitive to other load than wall time, but not immune to it).
 // `bench_sim 0.25` runs everything 4x shorter; `bench_sim 1 short` only the
-// short-horizon part.
+// short-horizon part; `bench_sim 1 native` only the native-speed part (run-time
+// dispatch against an independent 8-lane kernel built -march=native and against a
+// -DBOUNDCHECK_NATIVE=ON build named by BOUNDCHECK_NATIVE_BINARY; NativeSpeed below).
 #include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <functional>
+#include <span>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
+#include "bench/independent/plant1_lanes8.h"
 #include "lib/linalg.h"
 #include "tests/support/example_plants.h"
 #include "lib/sim/detail/lanes.h"
@@ -454,6 +462,112 @@ void ShortHorizon(double scale) {
               ratio >= 0.9 ? "met" : "NOT met");
 }
 
+// Issue 29, item 1 (native speed from the one build users install): the whole
+// `boundcheck simulate` process of plant 1, TRIALS x 1000 steps on one thread, from this
+// (default, dispatching) build against (a) the independent 8-lane kernel of
+// bench/independent/ (compiled -march=native, run in this process: no start-up, no
+// quantiles) and (b) the same command of a -DBOUNDCHECK_NATIVE=ON build at
+// $BOUNDCHECK_NATIVE_BINARY, if set; also this build with BOUNDCHECK_ISA=v3. The runs
+// alternate, best of kPairReps each. Targets: >= 1.0x (a), >= 0.9x (b).
+struct CommandRun {
+  Timing best{1e300, 1e300};
+  std::string isa, numbers;  // "isa" of its JSON; the JSON without the timing keys
+  int rc = 0;
+};
+void RunCommandOnce(const std::string& env, const std::string& binary, std::int64_t trials, CommandRun& out) {
+  const std::string json = "/tmp/bench_sim_native_" + std::to_string(::getpid()) + ".json";
+  const std::string cmd = fmt::format("{}{} simulate --example plant1 --trials {} --horizon 1000 --threads 1 "
+                                      "--json > {}", env, binary, trials, json);
+  const double c0 = ChildCpuSeconds();
+  const auto w0 = std::chrono::steady_clock::now();
+  out.rc = std::system(cmd.c_str());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  out.best.wall = std::min(out.best.wall, wall);
+  out.best.cpu = std::min(out.best.cpu, ChildCpuSeconds() - c0);
+  std::ifstream in(json);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::remove(json.c_str());
+  if (out.rc != 0) return;
+  nlohmann::json j = nlohmann::json::parse(text.str(), nullptr, false);
+  if (j.is_discarded()) {
+    out.rc = -1;
+    return;
+  }
+  out.isa = j.value("isa", "(no isa key)");
+  for (const char* key : {"seconds", "steps_per_second", "isa", "threads", "boundcheck_version"}) j.erase(key);
+  out.numbers = j.dump();
+}
+
+void NativeSpeed(double scale) {
+  const std::int64_t trials = static_cast<std::int64_t>(std::max(1024.0, 200000 * scale));
+  const std::int64_t horizon = 1000;
+  const double steps = double(trials) * double(horizon);
+  const char* native_env = std::getenv("BOUNDCHECK_NATIVE_BINARY");
+  const std::string native = native_env != nullptr ? native_env : "";
+  std::printf("\nnative speed (issue 29 item 1): `boundcheck simulate --example plant1 --trials %lld --horizon "
+              "1000 --threads 1`, whole process\n", static_cast<long long>(trials));
+  const Problem p = Plant1Problem();
+  bench_independent::Plant1 ip;
+  const Eigen::MatrixXd L = p.Sigma_W.llt().matrixL();
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) ip.A[i][j] = p.A(i, j), ip.A0[i][j] = p.A0(i, j), ip.L[i][j] = L(i, j);
+    ip.B[i] = p.B(i, 0), ip.B0[i] = p.B0(i, 0), ip.x0[i] = p.x0(i);
+  }
+  ip.C = p.C;
+  ip.D = p.D();
+  ip.seed = p.simulation.seed;
+  const std::vector<std::int64_t> grid = MakeGrid(horizon, 10, {}, "times");
+  std::vector<double> norms(grid.size() * static_cast<std::size_t>(trials)), max_u(static_cast<std::size_t>(trials));
+  CommandRun dflt, v3, nat;
+  Timing indep{1e300, 1e300};
+  for (int r = 0; r < kPairReps; ++r) {
+    RunCommandOnce("", BOUNDCHECK_BINARY, trials, dflt);
+    RunCommandOnce("BOUNDCHECK_ISA=v3 ", BOUNDCHECK_BINARY, trials, v3);
+    if (!native.empty()) RunCommandOnce("", native, trials, nat);
+    const Timing t = Time([&] {
+      bench_independent::RunPlant1Lanes8(ip, trials, horizon, grid.data(), static_cast<int>(grid.size()),
+                                         norms.data(), max_u.data());
+    }, 1);
+    indep.wall = std::min(indep.wall, t.wall);
+    indep.cpu = std::min(indep.cpu, t.cpu);
+    if (dflt.rc != 0 || v3.rc != 0 || nat.rc != 0) break;
+  }
+  if (dflt.rc != 0 || v3.rc != 0) {
+    std::printf("  the command failed (exit %d / %d)\n", dflt.rc, v3.rc);
+    return;
+  }
+  const std::span<const double> last(norms.data() + (grid.size() - 1) * static_cast<std::size_t>(trials),
+                                     static_cast<std::size_t>(trials));
+  const auto row = [&](const char* what, const Timing& t) {
+    std::printf("  %-58s %10.3g steps/s wall %10.3g steps/cpu-s (%.2f s)\n", what, steps / t.wall, steps / t.cpu,
+                t.wall);
+  };
+  row(fmt::format("this build, dispatched ({})", dflt.isa).c_str(), dflt.best);
+  row(fmt::format("this build, BOUNDCHECK_ISA=v3 ({})", v3.isa).c_str(), v3.best);
+  row(fmt::format("independent 8-lane kernel, -march=native ({}), in process", bench_independent::Plant1Lanes8Target()).c_str(), indep);
+  if (!native.empty()) row(fmt::format("-DBOUNDCHECK_NATIVE=ON build ({})", nat.isa).c_str(), nat.best);
+  std::printf("  median |X_T| of the independent kernel: %.4g (its own random numbers: a sanity check)\n",
+              Quantile(last, 0.5));
+  std::printf("  JSON without timings: dispatched %s v3%s\n", dflt.numbers == v3.numbers ? "==" : "DIFFERS FROM",
+              native.empty() ? "" : (nat.numbers == dflt.numbers ? " == native" : ", DIFFERS FROM native"));
+  const double vs_indep = indep.wall / dflt.best.wall;
+  std::printf("  ISA this machine ran: %s\n", dflt.isa.c_str());
+  std::printf("  dispatched / v3: %.2fx (wall)\n", v3.best.wall / dflt.best.wall);
+  std::printf("  target >= 1.0x the independent kernel: %.3fx wall, %.3fx cpu (%s)\n", vs_indep,
+              indep.cpu / dflt.best.cpu, vs_indep >= 1.0 ? "met" : "NOT met");
+  if (native.empty()) {
+    std::printf("  target >= 0.9x the -DBOUNDCHECK_NATIVE=ON build: not measured (set BOUNDCHECK_NATIVE_BINARY "
+                "to its boundcheck)\n");
+  } else if (nat.rc != 0) {
+    std::printf("  target >= 0.9x the -DBOUNDCHECK_NATIVE=ON build: its command failed (exit %d)\n", nat.rc);
+  } else {
+    const double vs_native = nat.best.wall / dflt.best.wall;
+    std::printf("  target >= 0.9x the -DBOUNDCHECK_NATIVE=ON build: %.3fx wall, %.3fx cpu (%s)\n", vs_native,
+                nat.best.cpu / dflt.best.cpu, vs_native >= 0.9 ? "met" : "NOT met");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -461,6 +575,10 @@ int main(int argc, char** argv) {
   // `bench_sim SCALE short` runs the short-horizon part alone.
   if (argc > 2 && std::string(argv[2]) == "short") {
     ShortHorizon(scale);
+    return 0;
+  }
+  if (argc > 2 && std::string(argv[2]) == "native") {
+    NativeSpeed(scale);
     return 0;
   }
   const auto S = [&](double v) { return static_cast<std::int64_t>(std::max(8.0, v * scale)); };
@@ -487,5 +605,6 @@ int main(int argc, char** argv) {
   }
   EverySize(scale);
   ShortHorizon(scale);
+  NativeSpeed(scale);
   return 0;
 }

@@ -59,6 +59,19 @@ foreach(layer lib bounds checks app)
   endif()
 endforeach()
 
+# The lane kernels' instruction sets (tests/lib/sim_isa_test.cc): the v3 / v4 comparison is
+# a hidden Catch2 case run here, so that a machine without x86-64-v4 reports it skipped.
+add_test(NAME "lib: the v3 and v4 lane kernels give the same bits" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND test_lib "TheV3AndV4LaneKernelsGiveTheSameBits")
+set_tests_properties("lib: the v3 and v4 lane kernels give the same bits" PROPERTIES
+  SKIP_REGULAR_EXPRESSION "SKIPPED: the v3 / v4 comparison did not run" TIMEOUT 300 LABELS catch2)
+if(TARGET boundcheck_lib_v4)  # only the x86-64-v4 code's own names reach the linker
+  add_test(NAME "lib: the x86-64-v4 objects define only their own symbols"
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<TARGET_OBJECTS:boundcheck_lib_v4>"
+      -P ${PROJECT_SOURCE_DIR}/cmake/BoundcheckIsaSymbols.cmake)
+  set_tests_properties("lib: the x86-64-v4 objects define only their own symbols" PROPERTIES TIMEOUT 60)
+endif()
+
 # ---- Tests that run other tools (shard files, dump, MPI; docs/cluster.md) -------------
 add_test(NAME "app: simulate --dump read with h5py" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
   COMMAND ${BOUNDCHECK_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/app/dump_h5py_test.py)

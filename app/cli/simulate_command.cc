@@ -60,6 +60,7 @@ struct SimulateArgs {
   std::string dump;   // per-trial HDF5 export
   bool force = false;  // --dump, --save, --trajectory may replace a file boundcheck did not write
   std::vector<std::string> sets;  // --set TABLE.KEY=VALUE
+  std::string isa = "auto";       // --isa: the lane kernels' instruction set (sim::Isa)
 };
 
 // The problem and, for a plant file, its text as used (--set applied; a shard file keeps it).
@@ -89,6 +90,9 @@ sim::Options MakeOptions(const SimulateArgs& a) {
   o.grid_points_per_decade = a.points_per_decade;
   // Not printed; saves the exact solves on the grid unless the dump holds it.
   o.estimation_error = !a.dump.empty();
+  const std::optional<sim::Isa> isa = sim::IsaFromString(a.isa);
+  if (!isa) throw InputError("simulate: --isa is '" + a.isa + "', but must be auto, v3 or v4");
+  o.isa = *isa;
   return o;
 }
 
@@ -301,7 +305,9 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   shard::GridQuantiles q;
   if (exchange != nullptr && !image) {
     // No dump: each rank keeps its columns; the quantiles by distributed selection.
+    const auto h6t0 = std::chrono::steady_clock::now();  // H6TEMP
     shard::MergedSimulation merged = shard::ReduceSimulationOverRanks(std::move(r), *exchange);
+    std::fprintf(stderr, "H6TEMP reduce %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - h6t0).count());  // H6TEMP
     if (exchange->rank() != 0) return kExitOk;
     r = std::move(merged.header);
     q = std::move(merged.quantiles);
@@ -323,6 +329,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
     }
     shard::MergedSimulation merged = shard::MergeSimulationParts(views, /*concurrent=*/true);
     merged.header.threads = r.threads;
+    merged.header.isa = r.isa;  // not in the parts' files: rank 0's, as without --dump
     r = std::move(merged.header);
     q = std::move(merged.quantiles);
     if (!a.dump.empty()) WriteGatheredDump(a.dump, plan.Replaces(a.dump), groups, r);
@@ -386,9 +393,9 @@ void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::
   for (std::size_t g = 0; g < r.t_grid.size(); ++g) {
     std::cout << fmt::format("{:>12}  {:>14.6g}  {:>14.6g}\n", r.t_grid[g], q[g][0], q[g][1]);
   }
-  std::cout << fmt::format("throughput: {:.3g} plant steps/s ({:.3g} s, {} thread{}, kernel {})\n",
+  std::cout << fmt::format("throughput: {:.3g} plant steps/s ({:.3g} s, {} thread{}, kernel {}{}{})\n",
                            r.steps_per_second, r.seconds, r.threads, r.threads == 1 ? "" : "s",
-                           r.kernel);
+                           r.kernel, r.isa.empty() ? "" : ", ", r.isa);
 }
 
 Problem SimulateProblemOf(const shard::RunHeader& header) {
@@ -410,6 +417,9 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   AddInteger(cmd, "--horizon", args.horizon, "horizon T (default: [simulation] horizon)", 1);
   AddThreads(cmd, args.threads);
   AddSeed(cmd, args.seed);
+  cmd->add_option("--isa", args.isa,
+                  "instruction set of the lane kernels: auto (default; BOUNDCHECK_ISA when set, else "
+                  "the best this CPU runs), v3 or v4; the same results with each");
   cmd->add_option("--times", args.times, "extra grid times t1,t2,...")->delimiter(',');
   AddInteger(cmd, "--points-per-decade", args.points_per_decade, "log-spaced grid density", 0, 1000);
   CLI::Option* uncontrolled =

@@ -23,6 +23,7 @@
 #include "lib/parallel.h"
 #include "lib/require.h"
 #include "lib/sim/detail/engine_internal.h"
+#include "lib/sim/detail/kernel_dispatch.h"
 #include "lib/sim/finite_check.h"
 #include "lib/sim/detail/lane_dims.h"
 
@@ -39,12 +40,17 @@ constexpr auto kKernelNames = MakeEnumNames<Kernel>({{Kernel::kAuto, "auto"},
                                                      {Kernel::kFixedSize, "fixed-size"},
                                                      {Kernel::kRuntimeLanes, "runtime-lanes"}});
 
+constexpr auto kIsaNames = MakeEnumNames<Isa>({{Isa::kAuto, "auto"}, {Isa::kV3, "v3"}, {Isa::kV4, "v4"}});
+
 }  // namespace
 
 const char* ToString(Mode mode) { return kModeNames.Name(mode); }
 std::optional<Mode> ModeFromString(std::string_view name) { return kModeNames.Find(name); }
 std::vector<std::string_view> ModeNames() { return kModeNames.Names(); }
 const char* ToString(Kernel kernel) { return kKernelNames.Name(kernel); }
+const char* ToString(Isa isa) { return kIsaNames.Name(isa); }
+std::optional<Isa> IsaFromString(std::string_view name) { return kIsaNames.Find(name); }
+std::vector<std::string_view> IsaNames() { return kIsaNames.Names(); }
 
 std::span<const double> Result::StateNormAt(std::size_t g) const {
   return {state_norm.data() + g * static_cast<std::size_t>(count()), static_cast<std::size_t>(count())};
@@ -132,6 +138,7 @@ struct Setup {
   Result result;  // metadata and sized arrays
   bool lanes = false;  // a lane kernel (else the general one)
   bool fixed = false;  // the lane kernel is a fixed-size instantiation
+  const detail::LaneKernels* kernels = nullptr;  // the instruction set's (lib/sim/detail/kernel_dispatch.h)
 };
 
 Setup Prepare(const Problem& problem, const Options& options) {
@@ -268,6 +275,8 @@ Setup Prepare(const Problem& problem, const Options& options) {
     r.violations.push_back(std::move(v));
   }
   r.kernel = s.lanes ? detail::LaneKernelName(n, m, p.kappa, s.fixed) : "general";
+  s.kernels = &detail::ChooseLaneKernels(options.isa);
+  r.isa = s.lanes ? detail::IsaName(*s.kernels) : detail::BuiltIsaNames().front();
   return s;
 }
 
@@ -288,7 +297,7 @@ detail::Sinks MakeSinks(Result& r, std::atomic<std::int64_t>* steps, std::atomic
 void RunRange(const Setup& s, std::int64_t begin, std::int64_t end, detail::Sinks& sinks,
               TrajectorySink* trajectory) {
   if (s.lanes) {
-    detail::RunLanes(s.plan, s.fixed, begin, end, sinks, trajectory);
+    detail::RunLanes(s.plan, *s.kernels, s.fixed, begin, end, sinks, trajectory);
   } else {
     detail::RunGeneral(s.plan, begin, end, sinks, trajectory);
   }
@@ -444,6 +453,7 @@ Result MergeShards(const std::vector<Result>& shards) {
   for (const Result* r : order) {
     out.seconds += r->seconds;
     out.fallback_solves += r->fallback_solves;
+    if (r->isa != out.isa) out.isa = "mixed";  // shards run on different instruction sets
   }
   out.steps_per_second = out.seconds > 0.0 ? static_cast<double>(count) * static_cast<double>(out.horizon) / out.seconds : 0.0;
   Finalize(out);

@@ -61,6 +61,13 @@ enum class Mode { kAlgorithm1, kUncontrolled, kFrozenEstimate };
 // run-time-sized lane kernel even where a fixed-size one exists (for tests and
 // benchmarks). All give the same bits (docs/simulator.md).
 enum class Kernel { kAuto, kGeneral, kFixedSize, kRuntimeLanes };
+// The instruction set the lane kernels run (docs/simulator.md, "Instruction sets"). The
+// default build has them for x86-64-v3 and x86-64-v4 and picks at run time; every
+// variant gives the same bits (tests/lib/sim_isa_test.cc). kAuto: the environment
+// variable BOUNDCHECK_ISA (v3, v4 or auto) when it is set, else the best this CPU
+// runs. kV3, kV4 force one: InputError when this build lacks it or this CPU does not
+// run it.
+enum class Isa { kAuto, kV3, kV4 };
 
 const char* ToString(Mode mode);
 // The inverse of ToString(Mode): "algorithm1", "uncontrolled", "frozen-estimate"
@@ -68,6 +75,11 @@ const char* ToString(Mode mode);
 std::optional<Mode> ModeFromString(std::string_view name);
 std::vector<std::string_view> ModeNames();
 const char* ToString(Kernel kernel);
+// "auto", "v3", "v4" (IsaNames(), in declaration order) and the inverse (nullopt for any
+// other name).
+const char* ToString(Isa isa);
+std::optional<Isa> IsaFromString(std::string_view name);
+std::vector<std::string_view> IsaNames();
 
 struct Options {
   Mode mode = Mode::kAlgorithm1;
@@ -99,6 +111,7 @@ struct Options {
   bool disable_excitation = false;
 
   Kernel kernel = Kernel::kAuto;
+  Isa isa = Isa::kAuto;
   // Called on the calling thread about every 0.1 s with the fraction done. If it
   // throws, the run stops after the trials in progress and Simulate rethrows that
   // exception (how the Python module stops a run on Ctrl-C).
@@ -139,6 +152,10 @@ struct Result {
   // (dependent samples, ill-conditioned G or R), counted per block.
   std::int64_t fallback_solves = 0;
   std::string kernel;  // "fixed<n,m,kappa>x16", "lanes<n,m,kappa>x16" or "general"
+  // The instruction set that ran it: "x86-64-v3" or "x86-64-v4" in the default build,
+  // the build's own (cmake/BoundcheckArch.cmake: "native", ...) without dispatch; the
+  // general kernel runs the build's own. Empty for a result read from a shard file.
+  std::string isa;
   int threads = 1;
   double seconds = 0.0;
   double steps_per_second = 0.0;  // plant steps (trials x horizon) per wall second

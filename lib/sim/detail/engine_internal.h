@@ -166,23 +166,28 @@ void DriveRange(KernelT& kernel, const Plan& plan, std::int64_t begin, std::int6
 // Kernels (`trajectory`, may be null, receives the trajectory of trial `begin`,
 // lane 0). RunGeneral always works. The lane kernels (lib/sim/detail/lane_kernel.inc): a
 // fixed-size instantiation where HasFixedKernel, the run-time-sized one where
-// HasRuntimeKernel (n <= 8, m <= 8); RunLanes(plan, fixed, ...) runs one of them.
+// HasRuntimeKernel (n <= 8, m <= 8); RunLanes(plan, kernels, fixed, ...) runs one of
+// them from the instruction set `kernels` (lib/sim/detail/kernel_dispatch.h).
 void RunGeneral(const Plan& plan, std::int64_t begin, std::int64_t end, Sinks& sinks,
                 TrajectorySink* trajectory);
 bool HasFixedKernel(int n, int m, int kappa);
 bool HasRuntimeKernel(int n, int m);
 std::string LaneKernelName(int n, int m, int kappa, bool fixed);
-void RunLanes(const Plan& plan, bool fixed, std::int64_t begin, std::int64_t end, Sinks& sinks,
-              TrajectorySink* trajectory);
+struct LaneKernels;
+void RunLanes(const Plan& plan, const LaneKernels& kernels, bool fixed, std::int64_t begin,
+              std::int64_t end, Sinks& sinks, TrajectorySink* trajectory);
 using LaneRunner = void (*)(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed111(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed212(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed221(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed313(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed422(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed322(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunFixed523(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
-void RunRuntimeLanes(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+// The runners of one instruction set, in its namespace (lib/sim/detail/lanes.h): this
+// translation unit's (BOUNDCHECK_SIM_ISA_NS); lib/sim/detail/kernel_dispatch.cc names
+// every variant's. X(name) for each runner.
+#define BC_LANE_RUNNERS(X) \
+  X(RunFixed111) X(RunFixed212) X(RunFixed221) X(RunFixed313) X(RunFixed422) X(RunFixed322) \
+  X(RunFixed523) X(RunRuntimeLanes)
+#define BC_DECLARE_LANE_RUNNER(name) \
+  void name(const Plan&, std::int64_t, std::int64_t, Sinks&, TrajectorySink*);
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
+BC_LANE_RUNNERS(BC_DECLARE_LANE_RUNNER)
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 
 // The steps shared by the general kernel and BlockMap (explicit fma order).
 struct StepContext {

@@ -22,6 +22,7 @@
 #include "lib/sim/detail/variates_lanes.h"
 
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 namespace unrolled {
 #define BC_UNROLL _Pragma("GCC unroll 64")
 #include "lib/sim/detail/lane_kernel.inc"
@@ -39,4 +40,5 @@ using FixedKernel = unrolled::LaneKernel<FixedDims<N, M, K>>;
     DriveRange(kernel, plan, begin, end, sinks);                                               \
   }
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail

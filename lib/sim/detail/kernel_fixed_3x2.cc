@@ -7,8 +7,10 @@
 #include "lib/sim/detail/kernel_fixed.h"
 
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 
 BC_DEFINE_FIXED_RUNNER(3, 2, 2)
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail
 #endif  // BOUNDCHECK_FIXED_KERNELS

@@ -6,10 +6,12 @@
 #include "lib/sim/detail/kernel_fixed.h"
 
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 
 BC_DEFINE_FIXED_RUNNER(1, 1, 1)
 BC_DEFINE_FIXED_RUNNER(2, 1, 2)
 BC_DEFINE_FIXED_RUNNER(2, 2, 1)
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail
 #endif  // BOUNDCHECK_FIXED_KERNELS

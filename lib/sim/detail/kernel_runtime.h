@@ -23,6 +23,7 @@
 #include "lib/sim/detail/variates_lanes.h"
 
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 namespace looped {
 #define BC_UNROLL
 #include "lib/sim/detail/lane_kernel.inc"
@@ -31,4 +32,5 @@ namespace looped {
 
 using RuntimeKernel = looped::LaneKernel<RuntimeDims>;
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail

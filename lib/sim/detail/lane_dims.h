@@ -41,6 +41,7 @@ struct RuntimeDims {
   RuntimeDims(int n_, int m_, int kappa_) : n(n_), m(m_), kappa(kappa_), d(n_ + m_), P(kappa_ * m_) {}
 };
 
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 // a d - b c with one rounding error of the products compensated (Kahan): the
 // result is within a few ulp of the exact value even under cancellation.
 BC_PACK_INLINE Pd KahanDet(Pd a, Pd b, Pd c, Pd d) {
@@ -49,10 +50,13 @@ BC_PACK_INLINE Pd KahanDet(Pd a, Pd b, Pd c, Pd d) {
   const Pd f = Fma(a, d, -w);
   return f + e;
 }
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 
 // sqrt(max(0, lambda_max(P))) of the symmetric n x n matrix P (row-major, n in
 // 3..8) by Eigen's fixed-size symmetric eigensolver; one out-of-line routine for
-// every lane kernel, so that all give the same bits.
+// every lane kernel and every instruction set (lib/sim/detail/lane_eigenvalue.cc,
+// compiled once with the build's flags: Eigen's reductions follow the vector
+// width), so that all give the same bits.
 double SqrtLargestEigenvalue(const double* P, int n);
 
 }  // namespace boundcheck::sim::detail

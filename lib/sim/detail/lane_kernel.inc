@@ -22,7 +22,10 @@
 // lanes share the group or take a fallback, so results are bit-identical across
 // thread counts and shards. Every multiply-add is an explicit Fma (or has no add
 // after the product), so the compiler's contraction choices (GCC contracts by
-// default in C++) cannot differ between the unrolled and the looped variant.
+// default in C++) cannot differ between the unrolled and the looped variant, nor
+// between the instruction sets (lib/sim/detail/lanes.h); the kernel files compile with
+// -ffp-contract=off besides (cmake/BoundcheckArch.cmake). (The one product it fused
+// elsewhere is PackUniformSigned32's scaling by 2^-31, exact: fused or not, the same.)
 
 #define BC_LANE_DIMS(dims)                                                           \
   const int N = (dims).n, M = (dims).m, K = (dims).kappa, D = (dims).d, P = (dims).P; \
@@ -506,8 +509,11 @@ class LaneKernel {
         p01 = Fma(dm[0][j], dm[1][j], p01);
         p11 = Fma(dm[1][j], dm[1][j], p11);
       }
-      const Pd h = (p00 + p11) * 0.5, dd = (p00 - p11) * 0.5;
-      *err = Sqrt(h + Sqrt(Fma(dd, dd, p01 * p01)));
+      // h + sqrt(dd^2 + p01^2) with h = (p00 + p11) / 2 in one fma (what GCC's
+      // contraction made of the written h + ...; explicit since the kernel files
+      // compile with -ffp-contract=off, cmake/BoundcheckArch.cmake).
+      const Pd dd = (p00 - p11) * 0.5;
+      *err = Sqrt(Fma(p00 + p11, Splat(0.5), Sqrt(Fma(dd, dd, p01 * p01))));
     } else {
       *err = Zero();
       // sqrt(lambda_max(dm dm^T)) per lane (the eigenvalue is backward stable:

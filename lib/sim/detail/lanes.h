@@ -37,7 +37,18 @@
 
 #define BC_PACK_INLINE [[gnu::always_inline]] inline
 
+// The namespace of this translation unit's instruction set (lib/sim/detail/isa.h): the
+// lane machinery is compiled once per variant (x86-64-v3 and x86-64-v4 in the default
+// build, cmake/BoundcheckArch.cmake), and each variant's packs, kernels and runners
+// live in an inline namespace of their own, so that the variants are distinct
+// entities (Pd is four 256-bit registers in one and two 512-bit ones in the other).
+// isa_base: the flags of the whole build; the others are set by CMake.
+#ifndef BOUNDCHECK_SIM_ISA_NS
+#define BOUNDCHECK_SIM_ISA_NS isa_base
+#endif
+
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {
 
 inline constexpr int kPackLanes = 16;
 using LaneMask = std::uint32_t;  // low 16 bits used
@@ -434,4 +445,5 @@ BC_PACK_INLINE std::uint64_t* LanesU(Pu& a) { return reinterpret_cast<std::uint6
 BC_PACK_INLINE const std::uint64_t* LanesU(const Pu& a) { return reinterpret_cast<const std::uint64_t*>(&a); }
 static_assert(sizeof(Pd) == kPackLanes * sizeof(double) && sizeof(Pu) == kPackLanes * sizeof(std::uint64_t));
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail

@@ -14,6 +14,7 @@
 #include "lib/sim/variates.h"
 
 namespace boundcheck::sim::detail {
+inline namespace BOUNDCHECK_SIM_ISA_NS {  // lib/sim/detail/lanes.h
 
 // Philox4x32-10 of (key, counter (w0, w1, trial_lo, trial_hi)) for 16 trials and
 // a common (w0, w1), i.e. one block of one step (lib/sim/philox.h). The trial
@@ -146,4 +147,5 @@ BC_PACK_INLINE void PackExcitationM2(Pu w_radius, Pu w_angle, double C, Pd* v0, 
   *v1 = r * s;
 }
 
+}  // inline namespace BOUNDCHECK_SIM_ISA_NS
 }  // namespace boundcheck::sim::detail
