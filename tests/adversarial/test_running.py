@@ -40,10 +40,12 @@ def command_args(command, plant, tmp_path):
         return ["simulate", plant, "--trials", "8", "--horizon", "20"]
     if command == "sweep":
         return ["sweep", plant, "--set", "controller.u_max=2.4,2.5"]
+    if command == "plan":
+        return ["plan", plant, "--out", tmp_path / "report"]
     raise AssertionError(command)
 
 
-COMMANDS = ["check", "certify", "simulate", "sweep"]
+COMMANDS = ["check", "certify", "simulate", "sweep", "plan"]
 
 
 def limited_run(args, address_space=1 << 30, timeout=60, env=None):
@@ -125,6 +127,15 @@ def test_check_scale_beyond_the_limit_is_refused(scale, small_plant, tmp_path):
 def test_certify_scale_beyond_the_limit_is_refused(scale, small_plant, tmp_path):
     expect_quick_bad_input(["certify", small_plant, "--claims", FAST_CLAIM, "--scale", scale,
                             "--threads", "1", "--out", tmp_path / "report"], tmp_path)
+
+
+@pytest.mark.parametrize("args", [["--scale", "1e20"], ["--trials", "1e30"],
+                                  ["--trials", "99999999999999999999"], ["--batch-size", "-1"],
+                                  ["--batch-size", "99999999999999999999"],
+                                  ["--scale", "1000", "--batch-size", "1"]])
+def test_plan_sizes_beyond_the_limits_are_refused(args, small_plant, tmp_path):
+    # The planner's programme grows with the budget and the batches: both capped before any work.
+    expect_quick_bad_input(["plan", small_plant, *args, "--out", tmp_path / "report"], tmp_path)
 
 
 def test_a_scale_within_the_limit_still_scales_the_search(small_plant):

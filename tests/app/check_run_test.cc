@@ -125,8 +125,8 @@ TEST_CASE("EverySubcommandIsInTheOneListAndOnlyTheMonteCarloOnesSplit", "[cli]")
   for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
     names.insert(sub->get_name());
   }
-  CHECK(names == std::set<std::string>{"bounds", "simulate", "check", "certify", "summary", "merge",
-                                       "sweep"});
+  CHECK(names == std::set<std::string>{"bounds", "plan", "simulate", "check", "certify", "summary",
+                                       "merge", "sweep"});
   for (const std::string& name : names) {
     INFO(name);
     CHECK(boundcheck::cli::SplitsOverRanks(name) ==
