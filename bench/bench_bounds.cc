@@ -10,15 +10,18 @@
 // each time is the best of `reps` runs (one for the large sizes), and the cost per
 // part is in docs/bounds-cost.md. `bench_bounds 0` runs only n <= 5;
 // `bench_bounds N M KAPPA [REPS] [all]` runs one size (for a profiler; `all`: as
-// `bounds --all`).
+// `bounds --all`). First line: `bounds` of bench/plants/plant3x2.toml with [bmsb]
+// certify = true (the certificate search, target < 0.2 s).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <string>
 
 #include "bounds/quantities.h"
+#include "lib/plant_source.h"
 #include "tests/support/example_plants.h"
 
 using namespace boundcheck;
@@ -72,6 +75,24 @@ std::string Computed(const bounds::Quantities& q) {
 const bounds::QuantitiesOptions kDefault{.certified_alternative = false, .design_queries = false};
 const bounds::QuantitiesOptions kAll{.certified_alternative = true, .design_queries = true};
 
+// `bounds` of bench/plants/plant3x2.toml (n = 3, m = 2) with [bmsb] certify = true: the
+// BMSB certificate search (issue 29, item 3; target < 0.2 s, 1.1 s before the fast
+// search of bounds/bmsb.h). Best of 3.
+void CertifiedBounds() {
+  // __FILE__ is relative to the build folder, where the bench binaries are.
+  std::filesystem::path source = __FILE__;
+  if (source.is_relative()) source = std::filesystem::read_symlink("/proc/self/exe").parent_path() / source;
+  const std::string path = (source.parent_path() / "plants" / "plant3x2.toml").string();
+  const Problem p = LoadPlant(path, {"bmsb.certify=true"});
+  bounds::Quantities q;
+  const double sec = BestSeconds([&] { q = bounds::ComputeQuantities(p, kDefault); }, 3);
+  constexpr double kTarget = 0.2;
+  std::printf("  n =  3, m =  2, kappa = 2, [bmsb] certify = true (plant3x2): bounds %9.4f s   "
+              "target < %g s: %.2fx of the target (%s); %s\n",
+              sec, kTarget, sec / kTarget, sec < kTarget ? "met" : "NOT met",
+              q.bmsb_selection ? "certified" : "NOT certified");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,6 +118,7 @@ int main(int argc, char** argv) {
   };
   const Size sizes[] = {{1, 1, 1, 0.05}, {2, 1, 2, 0.05}, {3, 2, 2, 0.05}, {4, 2, 2, 0.05},
                         {5, 2, 3, 0.05}, {10, 3, 4, 5.0}, {20, 5, 4, 5.0},  {50, 10, 5, 5.0}};
+  CertifiedBounds();
   for (const Size& s : sizes) {
     if (!large && s.n > 5) continue;
     const Problem p = BoundsPlant(s.n, s.m, s.kappa);

@@ -470,6 +470,26 @@ void ValidatePlantNumbers(const char* who, double lambda_min_Sigma_W, int m, dou
 }
 
 // The formula of the header, evaluated on cells of theta = asin(b).
+// The fast evaluation's quadratures of one OptimiseBmsb, by their arguments.
+struct TailKey {
+  double alpha, beta, r, quad_tol;
+  int m;
+  bool operator==(const TailKey&) const = default;
+};
+struct TailKeyHash {
+  std::size_t operator()(const TailKey& key) const {
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL ^ static_cast<std::uint64_t>(key.m);
+    for (double v : {key.alpha, key.beta, key.r, key.quad_tol}) {
+      h ^= std::bit_cast<std::uint64_t>(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+std::unordered_map<TailKey, ChordBounds<Encl>, TailKeyHash>& TailCache() {
+  thread_local std::unordered_map<TailKey, ChordBounds<Encl>, TailKeyHash> cache;
+  return cache;
+}
+
 class Formula {
  public:
   Formula(int k, double gamma_x, double gamma_u, double sigma, int m, double C, double D,
@@ -505,25 +525,12 @@ class Formula {
                             !(beta < kSmallBetaRatio * alpha) && quad_tol_ > 0.0;
     if (quadrature) {
       // A search meets the same (alpha, beta, r) again (the same gammas for another k,
-      // NLopt's repeated points): the enclosure is a function of them, kept per thread.
-      struct Key {
-        double alpha, beta, r, quad_tol;
-        int m;
-        bool operator==(const Key&) const = default;
-      };
-      struct KeyHash {
-        std::size_t operator()(const Key& key) const {
-          std::uint64_t h = 0x9e3779b97f4a7c15ULL ^ static_cast<std::uint64_t>(key.m);
-          for (double v : {key.alpha, key.beta, key.r, key.quad_tol}) {
-            h ^= std::bit_cast<std::uint64_t>(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-          }
-          return static_cast<std::size_t>(h);
-        }
-      };
-      thread_local std::unordered_map<Key, ChordBounds<Encl>, KeyHash> cache;
+      // NLopt's repeated points): the enclosure is a function of them, kept per thread
+      // for one OptimiseBmsb.
+      auto& cache = TailCache();
       if (cache.bucket_count() < 4096) cache.reserve(1 << 16);
       if (cache.size() > 400000) cache.clear();
-      const Key key{alpha, beta, r, quad_tol_, m_};
+      const TailKey key{alpha, beta, r, quad_tol_, m_};
       if (const auto it = cache.find(key); it != cache.end()) return it->second;
       ChordBounds<Encl> value;
       try {
@@ -966,6 +973,7 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
 
   BmsbOptimum result;
   result.target = kInf;
+  TailCache().clear();  // the fast evaluation's cache serves one search
   std::exception_ptr failure;
   std::vector<double> previous_best_x;
 
