@@ -1,0 +1,135 @@
+// What the anytime design saves (issue 28 item 7, docs/checker.md "Anytime-valid
+// probability checks"), as ratios measured in one run: the wall time of
+//   boundcheck certify PLANT --out DIR --force          (anytime, the default)
+// against the same with --stopping fixed (one look at each claim's budget), for
+// reports/plants/example.toml (target >= 5x) and bench/plants/plant3x2.toml, with the
+// verdict of every claim of both runs side by side (they must agree), the trials each
+// design used, the machine's load and its vector instruction set. The two designs
+// alternate (`bench_stopping [PAIRS]`, default 1 pair: a fixed certify of example.toml
+// takes about a minute on two free cores), and each figure is the best of its runs.
+#include <fmt/format.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+// Wall seconds of `command` (stdout and stderr discarded); exits on failure. Exit code
+// 1 or 4 (a FAILed claim, an inapplicable theorem) are results, not failures.
+double TimeCommand(const std::string& command) {
+  const std::string line = command + " > /dev/null 2>&1";
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system(line.c_str());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (code != 0 && code != 1 && code != 4) {
+    std::fprintf(stderr, "bench_stopping: failed (exit %d): %s\n", code, command.c_str());
+    std::exit(1);
+  }
+  return seconds;
+}
+
+struct Outcome {
+  std::map<std::string, std::string> verdicts;  // claim -> verdict
+  long long trials = 0;                         // of the probability claims
+};
+
+Outcome ReadOutcome(const std::filesystem::path& results) {
+  std::ifstream in(results);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  Outcome o;
+  for (const auto& c : j.at("checks").at("checks")) {
+    o.verdicts[c.at("claim").get<std::string>()] = c.at("verdict").get<std::string>();
+    if (c.value("kind", "") == "probability") o.trials += c.at("trials").get<long long>();
+  }
+  return o;
+}
+
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  return fmt::format("{} {} {}", one, five, fifteen);
+}
+
+std::string Isa() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("flags", 0) == 0) {
+      if (line.find(" avx512f") != std::string::npos) return "AVX-512 (avx512f) CPU";
+      if (line.find(" avx2") != std::string::npos) return "AVX2 CPU";
+      return "x86-64 CPU without AVX2";
+    }
+  }
+  return "unknown CPU";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int pairs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
+  const std::string bc = BOUNDCHECK_BINARY;
+  // The source tree: this file's folder's parent (CMake compiles it by its absolute path).
+  const std::string source = std::filesystem::path(__FILE__).parent_path().parent_path().string();
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / fmt::format("bench_stopping_{}", getpid());
+  std::filesystem::create_directories(dir);
+  std::printf("bench_stopping: certify at default settings, anytime against --stopping fixed; "
+              "%d pair(s), best of each; load before: %s; %s\n",
+              pairs, LoadAverage().c_str(), Isa().c_str());
+  bool all_agree = true;
+  struct Plant {
+    std::string name, path;
+    double target;
+  };
+  const std::vector<Plant> plants = {
+      {"example", source + "/reports/plants/example.toml", 5.0},
+      {"plant3x2", source + "/bench/plants/plant3x2.toml", 0.0}};
+  for (const Plant& p : plants) {
+    double anytime = std::numeric_limits<double>::infinity(), fixed = anytime;
+    const std::filesystem::path out_a = dir / (p.name + "-anytime"),
+                                out_f = dir / (p.name + "-fixed");
+    for (int i = 0; i < pairs; ++i) {
+      anytime = std::min(anytime, TimeCommand(fmt::format("{} certify {} --out {} --force", bc,
+                                                          p.path, out_a.string())));
+      fixed = std::min(fixed, TimeCommand(fmt::format("{} certify {} --out {} --force --stopping fixed",
+                                                      bc, p.path, out_f.string())));
+    }
+    const Outcome a = ReadOutcome(out_a / "results.json");
+    const Outcome f = ReadOutcome(out_f / "results.json");
+    int differ = 0;
+    for (const auto& [claim, verdict] : f.verdicts) {
+      const auto it = a.verdicts.find(claim);
+      if (it == a.verdicts.end() || it->second != verdict) {
+        ++differ;
+        std::printf("  %s: %s: fixed %s, anytime %s\n", p.name.c_str(), claim.c_str(),
+                    verdict.c_str(), it == a.verdicts.end() ? "missing" : it->second.c_str());
+      }
+    }
+    all_agree = all_agree && differ == 0 && a.verdicts.size() == f.verdicts.size();
+    std::printf("%-9s anytime %7.1f s, fixed %7.1f s: %5.2fx faster%s; probability-claim "
+                "trials %lld against %lld; verdicts %s\n",
+                p.name.c_str(), anytime, fixed, fixed / anytime,
+                p.target > 0 ? fmt::format(" (target >= {:g}x)", p.target).c_str() : "",
+                a.trials, f.trials,
+                differ == 0 ? fmt::format("all {} the same", f.verdicts.size()).c_str()
+                            : fmt::format("{} differ", differ).c_str());
+  }
+  std::printf("load after: %s\n", LoadAverage().c_str());
+  std::filesystem::remove_all(dir);
+  return all_agree ? 0 : 1;
+}
