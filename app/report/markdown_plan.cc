@@ -7,6 +7,7 @@
 #include "app/report/format.h"
 #include "app/report/plan.h"
 #include "app/report/sections.h"
+#include "lib/strings.h"
 
 namespace boundcheck::report {
 
@@ -14,8 +15,6 @@ bool SectionHasAnytimeDesign(const CertifyData& d) { return !UsedDesigns(d).empt
 
 void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out) {
   const std::vector<UsedDesign> used = UsedDesigns(in.data);
-  std::vector<checks::ClaimDesign> designs;
-  for (const UsedDesign& u : used) designs.push_back(u.design);
   out.Line(
       "Each probability claim ran under the anytime design (docs/checker.md): batches of trials "
       "in index order, a stop at the first batch where its verdict is decided at α_stop = α/m, "
@@ -26,13 +25,23 @@ void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out) {
       "per-τ family) is planned as its deciding τ with every other τ at rate 0.");
   out.Line();
   RenderFigure(in, kPlanFigureName, out);
-  const std::vector<ClaimPlan> plans = PlanClaims(designs);
+  // One row per planned design (as the figure's panels): the claims that share it, each with
+  // the trials it used here and why it stopped.
   out.Line(
-      "| claim | δ | budget | G | α_stop | E[trials] at p = 0 | P(PASS) at δ/10 | P(FAIL) at 2δ | "
-      "E[trials] at 2δ | used here |");
-  out.Line("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
-  for (std::size_t i = 0; i < plans.size(); ++i) {
-    const ClaimPlan& p = plans[i];
+      "| claims: trials used here (why) | δ | budget | G | α_stop | E[trials] at p = 0 | "
+      "P(PASS) at δ/10 | P(FAIL) at 2δ | E[trials] at 2δ |");
+  out.Line("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+  std::vector<bool> done(used.size(), false);
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    if (done[i]) continue;
+    std::vector<std::string> claims;
+    for (std::size_t j = i; j < used.size(); ++j) {
+      if (done[j] || !SamePlannedDesign(used[i].design, used[j].design)) continue;
+      done[j] = true;
+      claims.push_back(fmt::format("{}: {} ({})", MarkdownText(used[j].design.claim),
+                                   used[j].trials_used, MarkdownText(used[j].reason)));
+    }
+    const ClaimPlan p = PlanClaims({used[i].design}).front();
     const checks::ClaimDesign& d = p.design;
     // The point at multiple x δ (none for 2δ > 1).
     const auto at = [&p](double multiple) -> const stats::OperatingPoint* {
@@ -44,13 +53,12 @@ void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out) {
     const auto num = [](const stats::OperatingPoint* q, double stats::OperatingPoint::*field) {
       return q ? FormatNumber(q->*field) : std::string("—");
     };
-    out.Line(fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} ({}) |",
-                         Cell(MarkdownText(d.claim)), FormatNumber(d.delta), d.budget, d.members,
-                         FormatNumber(d.alpha_stop), num(at(0.0), &stats::OperatingPoint::expected_trials),
+    out.Line(fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |", Cell(Join(claims, "; ")),
+                         FormatNumber(d.delta), d.budget, d.members, FormatNumber(d.alpha_stop),
+                         num(at(0.0), &stats::OperatingPoint::expected_trials),
                          num(at(0.1), &stats::OperatingPoint::p_pass),
                          num(at(2.0), &stats::OperatingPoint::p_fail),
-                         num(at(2.0), &stats::OperatingPoint::expected_trials), used[i].trials_used,
-                         Cell(MarkdownText(used[i].reason))));
+                         num(at(2.0), &stats::OperatingPoint::expected_trials)));
   }
   out.Line();
 }

@@ -165,7 +165,8 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
           "the first decisive batch{}); what the design promised before the run: {}.",
           t.used, t.budget, t.batch_size > 0 ? fmt::format(" of {}", t.batch_size) : "",
           SectionLink(kOperatingCharacteristicSection)));
-      out.Line();
+      // No blank line: the next paragraph continues this one (report.md stays within 300
+      // lines, tests/app/render_check.py).
     }
   }
   if (d.checks) {

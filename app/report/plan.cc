@@ -63,6 +63,10 @@ stats::AnytimeDesign AnytimeDesignOf(const checks::ClaimDesign& d) {
       .members = d.members};
 }
 
+bool SamePlannedDesign(const checks::ClaimDesign& a, const checks::ClaimDesign& b) {
+  return SameDesign(AnytimeDesignOf(a), AnytimeDesignOf(b));
+}
+
 std::vector<ClaimPlan> PlanClaims(const std::vector<checks::ClaimDesign>& designs, int threads) {
   std::vector<std::pair<stats::AnytimeDesign, double>> pairs;
   for (const checks::ClaimDesign& d : designs) {

@@ -40,6 +40,10 @@ inline constexpr const char* kPlanFigureName = "fig-operating-characteristic";
 // The design stats::PlanAt plans for a claim (a family as its deciding member).
 stats::AnytimeDesign AnytimeDesignOf(const checks::ClaimDesign& design);
 
+// Whether two claims are planned as one design (the same AnytimeDesignOf: δ, α_stop,
+// batch, budget, G): they share a panel of the figure and a row of the report's table.
+bool SamePlannedDesign(const checks::ClaimDesign& a, const checks::ClaimDesign& b);
+
 // One claim: its design and its operating points at multiples[k] x delta, the
 // kPlanRateMultiples that give a probability (2 delta is left out for delta > 1/2).
 struct ClaimPlan {

@@ -55,12 +55,13 @@ TEST_CASE("TheReportPlansTheAnytimeDesignsAndCountsTheTrialsTheyTook", "[report]
   d.checks = checks::RunReport{};
   d.checks->results.push_back(AnytimeResult("prop:estim-bound-all-time", 150, 1000, "pass"));
   d.checks->results.push_back(AnytimeResult("eqn:combined-main-result-2", 100, 200, "pass"));
+  d.checks->results.push_back(AnytimeResult("theorem:simplified-bound-v3", 1000, 1000, "budget"));
   const TrialTotals t = ProbabilityTrialTotals(d.checks->results);
   CHECK(t.anytime);
-  CHECK(t.used == 250);
-  CHECK(t.budget == 1200);
+  CHECK(t.used == 1250);
+  CHECK(t.budget == 2200);
   CHECK(t.batch_size == 50);
-  REQUIRE(UsedDesigns(d).size() == 2);
+  REQUIRE(UsedDesigns(d).size() == 3);
   CHECK(UsedDesigns(d)[1].design.budget == 200);
 
   TempDir tmp;
@@ -76,12 +77,15 @@ TEST_CASE("TheReportPlansTheAnytimeDesignsAndCountsTheTrialsTheyTook", "[report]
 
   const std::string md = RenderMarkdown(d, figures);
   CHECK(md.find("### 5.1 Operating characteristic of the probability checks") != std::string::npos);
-  CHECK(md.find("The probability verdicts took 250 of 1200 budgeted trials (anytime design, "
+  CHECK(md.find("The probability verdicts took 1250 of 2200 budgeted trials (anytime design, "
                 "stopping at the first decisive batch of 50)") != std::string::npos);
   CHECK(md.find("![") != std::string::npos);
   CHECK(md.find(std::string(kPlanFigureName) + ".svg") != std::string::npos);
-  CHECK(md.find("| prop:estim-bound-all-time | 0.05 | 1000 | 1 | 0.025 |") != std::string::npos);
-  CHECK(md.find("| 150 (pass) |") != std::string::npos);
+  // Claims of one design share its row (and its panel).
+  CHECK(md.find("| prop:estim-bound-all-time: 150 (pass); theorem:simplified-bound-v3: 1000 "
+                "(budget) | 0.05 | 1000 | 1 | 0.025 |") != std::string::npos);
+  CHECK(md.find("| eqn:combined-main-result-2: 100 (pass) | 0.05 | 200 | 1 | 0.025 |") !=
+        std::string::npos);
   // The sections after it keep their numbers.
   CHECK(md.find("## 6. Paper findings") != std::string::npos);
 }
