@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include <boost/math/special_functions/erf.hpp>
 #include <catch2/catch.hpp>
@@ -22,17 +23,13 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // plant3x2 (bench/plants/): lambda_min(Sigma_W) = 0.01, m = 2, C = 0.4, D = 2.6, kappa = 2.
 const BmsbPlant kPlant{0.01, 2, 0.4, 2.6, 2};
 
+// Every number of a certificate, for a bit-for-bit comparison.
+auto NumbersOf(const BmsbCertificate& c) {
+  return std::make_tuple(c.k, c.gamma_x, c.gamma_u, c.p, c.p_upper, c.error_accounted,
+                         c.max_error_accounted, c.cells, c.b_lo, c.b_hi, c.min_cell_width);
+}
 void RequireSameCertificate(const BmsbCertificate& a, const BmsbCertificate& b) {
-  CHECK(a.k == b.k);
-  CHECK(a.gamma_x == b.gamma_x);
-  CHECK(a.gamma_u == b.gamma_u);
-  CHECK(a.p == b.p);
-  CHECK(a.p_upper == b.p_upper);
-  CHECK(a.error_accounted == b.error_accounted);
-  CHECK(a.max_error_accounted == b.max_error_accounted);
-  CHECK(a.cells == b.cells);
-  CHECK(a.b_lo == b.b_lo);
-  CHECK(a.b_hi == b.b_hi);
+  CHECK(NumbersOf(a) == NumbersOf(b));
 }
 
 void RequireSameOptimum(const BmsbOptimum& fast, const BmsbOptimum& exact) {
