@@ -40,18 +40,20 @@ bool SameDesign(const stats::AnytimeDesign& a, const stats::AnytimeDesign& b) {
          a.budget == b.budget && a.members == b.members;
 }
 
-// The panel title of claims sharing one design: their labels when short enough to read
-// in one line of the figure, else the first and how many more.
-constexpr std::size_t kPlanTitleLabelChars = 70;
+// The panel title of claims sharing one design: their labels when short enough for one
+// line of the 800-pixel figure beside the design (about 95 characters in all), else the
+// first and how many more (the table beside the figure lists them).
+constexpr std::size_t kPlanTitleLabelChars = 42;
 std::string PlanPanelLabels(const std::vector<std::string>& labels) {
   const std::string all = Join(labels, ", ");
   if (all.size() <= kPlanTitleLabelChars || labels.size() == 1) return all;
-  return fmt::format("{} and {} more", labels.front(), labels.size() - 1);
+  return fmt::format("{} (+{})", labels.front(), labels.size() - 1);
 }
 
+// The design in a panel's title (δ is on its x axis).
 std::string PlanPanelDesign(const stats::AnytimeDesign& d) {
-  return fmt::format("δ = {}, budget {}, batches of {}, α_stop = {}{}", FormatNumber(d.delta),
-                     d.budget, d.batch_size, FormatNumber(d.alpha_stop),
+  return fmt::format("budget {}, batches of {}, α_stop = {}{}", d.budget, d.batch_size,
+                     FormatNumber(d.alpha_stop),
                      d.members > 1 ? fmt::format(", G = {}", d.members) : std::string());
 }
 
