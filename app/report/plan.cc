@@ -35,6 +35,10 @@ std::vector<stats::OperatingPoint> PlanPairs(
   return out;
 }
 
+// A probability as the JSON gives it: the programme's sums of nonnegative terms can pass 1
+// by a rounding (1 + 2^-52); the schema's [0, 1] holds.
+double PlanProbability(double p) { return std::clamp(p, 0.0, 1.0); }
+
 bool SameDesign(const stats::AnytimeDesign& a, const stats::AnytimeDesign& b) {
   return a.delta == b.delta && a.alpha_stop == b.alpha_stop && a.batch_size == b.batch_size &&
          a.budget == b.budget && a.members == b.members;
@@ -158,9 +162,9 @@ nlohmann::json PlanJson(const std::vector<ClaimPlan>& plans) {
       const stats::OperatingPoint& p = plan.points[k];
       c["points"].push_back({{"rate", p.rate},
                              {"rate_over_delta", plan.multiples[k]},
-                             {"p_pass", p.p_pass},
-                             {"p_fail", p.p_fail},
-                             {"p_inconclusive", p.p_inconclusive},
+                             {"p_pass", PlanProbability(p.p_pass)},
+                             {"p_fail", PlanProbability(p.p_fail)},
+                             {"p_inconclusive", PlanProbability(p.p_inconclusive)},
                              {"expected_trials", p.expected_trials},
                              {"trials_q90", p.trials_q90}});
     }
