@@ -44,7 +44,8 @@ const std::string kClaims =
     "lemma:stability-deterministic-param --scale 0.02 ";
 
 nlohmann::json WithoutTiming(nlohmann::json j) {
-  for (const char* key : {"seconds", "steps_per_second", "threads"}) j.erase(key);
+  // (and the run's instruction set, "isa": a shard file does not keep it)
+  for (const char* key : {"seconds", "steps_per_second", "threads", "isa"}) j.erase(key);
   return j;
 }
 
@@ -240,6 +241,47 @@ TEST_CASE("CheckShardsMergeToTheUnshardedVerdicts", "[shard][cli]") {
   const Run mixed = RunBoundcheck("merge " + a + " " + d);
   CHECK(mixed.rc == 2);
   CHECK(mixed.err.find("options differ") != std::string::npos);
+}
+
+// The anytime design (checks/sequential.h): a shard runs every batch of the budget, and
+// merge replays the sequence, stops where the one-process run stops (here: a negative
+// control FAILs after batch 0 of 2) and drops the stored batch after it.
+TEST_CASE("AnytimeShardsMergeToTheRunThatStoppedEarly", "[shard][cli][sequential]") {
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const std::string base = "check " + (tmp / "small.toml").string() +
+                           " --claims prop:stability-random-varying-param --scale 0.25 "
+                           "--batch-size 4 --perturb prop:stability-random-varying-param=1e-6 "
+                           "--threads 1";
+  const Run whole = RunBoundcheck(base + " --json");
+  INFO(whole.err);
+  REQUIRE(whole.rc == 1);  // the negative control FAILs
+  const auto w = nlohmann::json::parse(whole.out);
+  const nlohmann::json& seq = w["checks"][0]["sequential"];
+  REQUIRE(seq.is_object());
+  CHECK(seq["budget"] == 8);
+  CHECK(seq["batches"] == 1);
+  CHECK(seq["reason"] == "fail");
+  const std::string a = (tmp / "a.h5").string(), b = (tmp / "b.h5").string();
+  REQUIRE(RunBoundcheck(base + " --shard 1/2 --save " + a).rc == 0);
+  REQUIRE(RunBoundcheck(base + " --shard 2/2 --save " + b).rc == 0);
+  const Run merged = RunBoundcheck("merge " + a + " " + b + " --json");
+  INFO(merged.err);
+  CHECK(merged.rc == 1);
+  CHECK(WithoutTiming(nlohmann::json::parse(merged.out)) == WithoutTiming(w));
+  // Another batch size is another run.
+  const std::string c = (tmp / "c.h5").string();
+  std::string other = base;
+  other.replace(other.find("--batch-size 4"), 14, "--batch-size 2");
+  REQUIRE(RunBoundcheck(other + " --shard 2/2 --save " + c).rc == 0);
+  const Run mixed = RunBoundcheck("merge " + a + " " + c);
+  CHECK(mixed.rc == 2);
+  // A batch of fewer trials than parts is refused, naming --batch-size.
+  std::string uneven = base;
+  uneven.replace(uneven.find("--batch-size 4"), 14, "--batch-size 7");
+  const Run few = RunBoundcheck(uneven + " --shard 1/2 --save " + (tmp / "d.h5").string());
+  CHECK(few.rc == 2);
+  CHECK(few.err.find("--batch-size") != std::string::npos);
 }
 
 TEST_CASE("CertifyShardsMergeToByteIdenticalDeterministicReports", "[shard][cli]") {

@@ -28,15 +28,9 @@ namespace boundcheck::sim {
 namespace sim_isa_test {
 namespace {
 using testing::RequireIdentical;
+using testing::SameBits;
 using testing::SomeBounds;
 
-bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    if (std::bit_cast<std::uint64_t>(a.data()[i]) != std::bit_cast<std::uint64_t>(b.data()[i])) return false;
-  }
-  return true;
-}
 
 // Sets (or, with nullopt, unsets) BOUNDCHECK_ISA and the CPU answer for one scope.
 class IsaEnvironment {

@@ -18,15 +18,9 @@ namespace boundcheck::sim {
 namespace sim_kernels_test {
 namespace {
 using testing::RequireIdentical;
+using testing::SameBits;
 using testing::SomeBounds;
 
-bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    if (std::bit_cast<std::uint64_t>(a.data()[i]) != std::bit_cast<std::uint64_t>(b.data()[i])) return false;
-  }
-  return true;
-}
 
 std::vector<Problem> Sizes() {
   return {Plant1Problem(),       LargerProblem(),       SizedProblem(1, 1, 1), SizedProblem(2, 1, 1),

@@ -155,7 +155,7 @@ def test_merge_json_equals_the_unsharded_run_and_matches_its_schema(tmp_path, sc
     validate(merged, schemas[command])
     assert (merged["format"], merged["version"]) == (f"boundcheck.{command}", 1)
     assert merged["overrides"] == ["controller.u_max=2.6"]
-    timing = {"seconds", "steps_per_second", "threads"}
+    timing = {"seconds", "steps_per_second", "threads", "isa"}  # isa: not kept in a shard file
     strip = lambda j: {k: v for k, v in j.items() if k not in timing}
     assert strip(merged) == strip(whole)
 
