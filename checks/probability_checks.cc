@@ -218,7 +218,9 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
     ctx.split->Skip(c.result.claim, BatchesOf(d) - static_cast<std::int64_t>(batches.size()));
   }
   c.result.sequential = SequentialJson(d, c.run, members_tau);
-  if (batches.size() == 1) return std::move(batches.front());
+  // A shard run holds its part of each batch only, which do not tile a range: what it
+  // evaluates is never reported (merge evaluates the whole), so its first part serves.
+  if (batches.size() == 1 || !d.may_stop) return std::move(batches.front());
   return sim::MergeShards(batches);
 }
 

@@ -37,6 +37,13 @@ Part SimulationPart(const std::string& key, const Problem& problem, const sim::O
     p.begin = begin;
     p.end = end;
   }
+  if (end - begin < spec.n && (begin != 0 || end != p.total)) {
+    throw InputError(fmt::format(
+        "range '{}' is the batch [{}, {}) of the anytime design, {} trials: too few to split "
+        "into {} parts (every batch, the last included, needs at least one trial per part); "
+        "use a --batch-size that divides the budget of {} trials, a larger one, or fewer parts",
+        key, begin, end, end - begin, spec.n, p.total));
+  }
   std::tie(p.from, p.to) = RequirePart(key, end - begin, spec);
   p.from += begin;
   p.to += begin;

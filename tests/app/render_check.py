@@ -34,8 +34,9 @@ import sys
 import tempfile
 
 failures = []
-# issue 14: report.md is at most 300 lines; the per-check details are in checks.md.
-MAX_REPORT_LINES = 300
+# issue 14: report.md is at most 300 lines; the per-check details are in checks.md. Issue 28
+# adds section 5.1 (the anytime design's operating characteristic, about 15 lines): 320.
+MAX_REPORT_LINES = 320
 
 
 def fail(msg):

@@ -3,6 +3,7 @@
 // boundaries' placement, and that --stopping fixed is the one-look design.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <numeric>
 #include <string>
@@ -12,6 +13,7 @@
 #include "checks/claim_labels.h"
 #include "checks/probability_checks.h"
 #include "checks/registry.h"
+#include "checks/random.h"
 #include "checks/sequential.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -140,6 +142,43 @@ TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {
     CHECK(d.family_size == all);
     CHECK(d.alpha_stop == ctx.alpha / all);
   }
+}
+
+// The negative control of the planner: a planted violation rate of 2 delta, fed batch by
+// batch through RunInBatches (the runner every probability claim uses), FAILs as often and
+// as early as stats::PlanAt promises for the design (the default one at m = 10).
+TEST_CASE("APlantedRateOfTwiceDeltaFailsWithinThePlannedTrials", "[sequential]") {
+  ClaimDesign d;
+  d.claim = "planted";
+  d.delta = 0.05;
+  d.budget = 1000;
+  d.batch_size = 50;
+  d.alpha = 0.05;
+  d.family_size = 10;
+  d.alpha_stop = 0.005;
+  const stats::OperatingPoint plan =
+      stats::PlanAt({d.delta, d.alpha_stop, d.batch_size, d.budget}, 2 * d.delta);
+  REQUIRE(plan.p_fail > 0.95);
+  constexpr int kRuns = 400;
+  PhiloxRng rng(StreamSeed(5, "planted-rate", 0));
+  int fails = 0, within_q90 = 0;
+  double trials = 0.0;
+  for (int run = 0; run < kRuns; ++run) {
+    const SequentialRun r = RunInBatches(d, [&](std::int64_t from, std::int64_t to,
+                                                std::vector<std::int64_t>& v) {
+      for (std::int64_t i = from; i < to; ++i) v[0] += rng.Uniform01() < 2 * d.delta ? 1 : 0;
+      return true;
+    });
+    fails += r.reason == stats::StopReason::kFail ? 1 : 0;
+    within_q90 += r.trials_used <= plan.trials_q90 ? 1 : 0;
+    trials += static_cast<double>(r.trials_used);
+  }
+  // Within 4 binomial standard errors of the plan (a planted rate that FAILs less often
+  // than promised is the defect this test catches).
+  const double se = std::sqrt(plan.p_fail * (1 - plan.p_fail) / kRuns);
+  CHECK(static_cast<double>(fails) / kRuns >= plan.p_fail - 4 * se);
+  CHECK(static_cast<double>(within_q90) / kRuns >= 0.9 - 4 * std::sqrt(0.09 / kRuns));
+  CHECK(trials / kRuns == Approx(plan.expected_trials).epsilon(0.1));
 }
 
 TEST_CASE("StoppingNamesAreAnytimeAndFixed", "[sequential]") {
