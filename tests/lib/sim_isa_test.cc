@@ -242,6 +242,10 @@ TEST_CASE("TheIsaFollowsTheRequestAndTheEnvironment", "[isa][sim]") {
 }
 
 TEST_CASE("SimulateIsaOptionSaysWhichRanAndRefusesWhatItCannotRun", "[isa][sim][cli]") {
+  if (std::string(BOUNDCHECK_BINARY) == "false") {  // fuzz/CMakeLists.txt: no command for this layer
+    WARN("the clang sanitizer build runs no command from tests/lib: simulate --isa is tested in the release build");
+    return;
+  }
   const IsaEnvironment env(std::nullopt);
   const Run v3 = RunCommand(kSimulate + " --json --isa v3");
   REQUIRE(v3.status == 0);
