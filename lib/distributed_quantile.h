@@ -14,7 +14,10 @@
 // them, which becomes the new bracket. Once a bracket holds at most
 // kSelectionGatherLimit values in all, they are pooled and the rank is
 // selected among them. Each round removes the pivots at least, so it ends;
-// typically 3 rounds for 10^6 values. The order is lib/quantile.h's: NaN above
+// typically 3 rounds (5 collective calls, ~5 MB for 64 order statistics) for
+// 10^6 values. Under MPI a collective call of oversubscribed ranks costs
+// ~20 ms and ~30 ms per MB pooled on a loaded machine: the first round's
+// sample of a column is sent once for all its order statistics. The order is lib/quantile.h's: NaN above
 // +inf (all NaNs tie), -0 ties +0. The result is the k-th smallest value of
 // the concatenated column; a value that ties others (the same number) comes
 // back as that number, -0 as +0 and NaN as the quiet NaN.
@@ -51,15 +54,18 @@ struct SelectionTarget {
 // The order statistic of each target over the concatenation of every part's
 // share of its column (`columns[c]`: this part's values of column c, possibly
 // none). Every part passes the same number of columns and the same targets.
-// Throws InputError when a target's rank is not below its column's total size.
+// `total`: every column's size over all parts when the caller knows it (it
+// saves a collective call), else -1. Throws InputError when a target's rank is
+// not below its column's total size.
 std::vector<double> SelectOrderStatistics(const std::vector<std::span<const double>>& columns,
                                           const std::vector<SelectionTarget>& targets,
-                                          const SelectionReduce& reduce);
+                                          const SelectionReduce& reduce, std::int64_t total = -1);
 
 // Quantiles(column, ps, kInverseEcdf) of every column over all parts: out[c][i]
-// for ps[i]. Throws InputError for an empty column (over all parts) or p outside [0, 1].
+// for ps[i]; `total` as above. Throws InputError for an empty column (over all
+// parts) or p outside [0, 1].
 std::vector<std::vector<double>> DistributedQuantiles(
     const std::vector<std::span<const double>>& columns, std::span<const double> ps,
-    const SelectionReduce& reduce);
+    const SelectionReduce& reduce, std::int64_t total = -1);
 
 }  // namespace boundcheck::sim

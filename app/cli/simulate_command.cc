@@ -305,9 +305,7 @@ int RunSimulate(const SimulateArgs& a, shard::Exchange* exchange) {
   shard::GridQuantiles q;
   if (exchange != nullptr && !image) {
     // No dump: each rank keeps its columns; the quantiles by distributed selection.
-    const auto h6t0 = std::chrono::steady_clock::now();  // H6TEMP
     shard::MergedSimulation merged = shard::ReduceSimulationOverRanks(std::move(r), *exchange);
-    std::fprintf(stderr, "H6TEMP reduce %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - h6t0).count());  // H6TEMP
     if (exchange->rank() != 0) return kExitOk;
     r = std::move(merged.header);
     q = std::move(merged.quantiles);

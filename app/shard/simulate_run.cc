@@ -154,7 +154,7 @@ MergedSimulation ReduceSimulationOverRanks(sim::Result mine, Exchange& exchange)
   for (std::size_t g = 0; g < mine.t_grid.size(); ++g) columns.push_back(mine.StateNormAt(g));
   const double ps[2] = {0.5, 0.9};
   const std::vector<std::vector<double>> q =
-      sim::DistributedQuantiles(columns, ps, SelectionReduceOver(exchange));
+      sim::DistributedQuantiles(columns, ps, SelectionReduceOver(exchange), next);
   MergedSimulation out;
   for (const std::vector<double>& v : q) out.quantiles.push_back({v[0], v[1]});
   columns.clear();

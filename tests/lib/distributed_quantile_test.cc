@@ -200,6 +200,13 @@ TEST_CASE("DistributedSelectionEqualsTheGatheredSortOnLargeColumnsOverSeveralRou
   INFO("collective calls: " << calls_even);
   // 1 + (concat, sum) per round: a few rounds, not one per halving.
   CHECK(calls_even <= 1 + 2 * 6);
+  // The sizes known: one call fewer, the same values (checked inside).
+  std::vector<std::span<const double>> whole;
+  for (const Column& c : columns) whole.emplace_back(c);
+  std::vector<SelectionTarget> targets;
+  for (std::size_t c = 0; c < columns.size(); ++c) targets.push_back({c, static_cast<std::int64_t>(n / 2)});
+  CHECK(SelectOrderStatistics(whole, targets, LocalReduce(), static_cast<std::int64_t>(n)) ==
+        SelectOrderStatistics(whole, targets, LocalReduce()));
   CheckSelection(columns, {0}, ranks);              // the first part empty
   CheckSelection(columns, {n}, ranks);              // the last part empty
   CheckSelection(columns, {17, 17, n - 3}, ranks);  // uneven, one empty, one tiny
