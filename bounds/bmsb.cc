@@ -120,8 +120,6 @@ Encl operator*(int c, Encl a) { return Times(static_cast<double>(c), a); }
 double Max(double a, double b) { return std::max(a, b); }
 double Min(double a, double b) { return std::min(a, b); }
 double Clamp01(double v) { return std::clamp(v, 0.0, 1.0); }
-double Lo(double v) { return v; }
-double Lo(Encl v) { return v.lo; }
 Encl Clamp01(Encl v) { return Clamp(v, 0.0, 1.0); }
 
 // Distance of std::erfc from Boost's erfc (long double, rounded to double): at most
@@ -595,6 +593,12 @@ class Formula {
             Encl{std::clamp(lo + margin, 0.0, 1.0), std::clamp(hi + margin, 0.0, 1.0)}};
   }
 
+  // A lower bound of CellLower(theta0, theta1).value: each of its k terms is >= psi.lower,
+  // so it is >= f psi.lower (up to the rounding of the sum, which the caller's slack covers).
+  double CellLowerFloor(double theta0, double theta1) const {
+    return f_ * PsiV(CellArgs(theta0, theta1), Encl{}).lower.lo;
+  }
+
   // Lower bound on the cell [theta0, theta1]: each occurrence at its worst case.
   //  - psi is non-decreasing in b (s(b)/b = sqrt(gamma_x^2 (1/b^2 - 1) + gamma_u^2)
   //    decreases): psi(b_lo).
@@ -661,15 +665,23 @@ struct CellSearch {
 template <class V>
 CellSearch<V> SearchCells(const Formula& formula, const BmsbCertifyOptions& options,
                           V* p_upper_so_far = nullptr) {
+  constexpr bool kFast = std::is_same_v<V, Encl>;
   struct Cell {
     double theta0, theta1;
     V lower, width;
+    bool far = false;  // fast evaluation: a cell that cannot be the minimum (see is_far)
   };
-  auto higher = [](const Cell& x, const Cell& y) { return Less(y.lower, x.lower); };  // min-heap
+  auto higher = [](const Cell& x, const Cell& y) {  // min-heap
+    if constexpr (kFast) {
+      // A far cell is above every other: the heap's front is the same cell as in the
+      // exact search (its layout below the front may differ; p is the front's bound).
+      if (x.far || y.far) return x.far && !y.far;
+    }
+    return Less(y.lower, x.lower);
+  };
   std::vector<Cell> heap;
   heap.reserve(static_cast<std::size_t>(options.initial_cells) * 4);
   const double half_pi = 0.5 * kPi;
-  constexpr bool kFast = std::is_same_v<V, Encl>;
   V p_upper = Min(formula.PointUpperT<V>(0.0), formula.PointUpperT<V>(half_pi));
   if (p_upper_so_far != nullptr) *p_upper_so_far = p_upper;
   // The fast evaluation skips the point bound of a cell whose lower bound is above
@@ -683,30 +695,51 @@ CellSearch<V> SearchCells(const Formula& formula, const BmsbCertifyOptions& opti
     p_upper = Min(p_upper, formula.PointUpperT<V>(theta_mid));
     if (p_upper_so_far != nullptr) *p_upper_so_far = p_upper;
   };
-  bool deferred = kFast;  // the first cells: their point bounds after all of them
+  // Fast evaluation: a cell whose lower bound is certainly above p_upper is never the
+  // minimum (the search ends with p <= p* <= p_upper, and p_upper only decreases), so
+  // neither its bound nor its point bound matter to p: CellLowerFloor (f psi, no
+  // quadrature) tells such cells.
+  auto is_far = [&](double theta0, double theta1) {
+    if constexpr (kFast) {
+      return formula.CellLowerFloor(theta0, theta1) * (1.0 - 1e-12) >
+             p_upper.hi * (1.0 + 1e-12) + 1e-300;
+    }
+    return false;
+  };
   auto add_cell = [&](double theta0, double theta1) {
+    if (is_far(theta0, theta1)) {
+      heap.push_back({theta0, theta1, V{}, V{}, true});
+      std::push_heap(heap.begin(), heap.end(), higher);
+      return;
+    }
     const ChordBounds<V> bound = formula.CellLowerT<V>(theta0, theta1);
     heap.push_back({theta0, theta1, bound.lower, bound.upper});
     std::push_heap(heap.begin(), heap.end(), higher);
-    if (!deferred) update_p_upper(0.5 * (theta0 + theta1), bound.lower);
+    update_p_upper(0.5 * (theta0 + theta1), bound.lower);
   };
+  std::vector<std::pair<double, double>> initial;
   for (int i = 0; i < options.initial_cells; ++i) {
     const double theta0 = half_pi * i / options.initial_cells;
     const double theta1 = i + 1 == options.initial_cells ? half_pi
                                                           : half_pi * (i + 1) / options.initial_cells;
-    add_cell(theta0, theta1);
+    initial.emplace_back(theta0, theta1);
   }
-  if (deferred) {
-    // p_upper is a minimum, the same in any order: lowest cells first, so that most
-    // point bounds are skipped.
-    std::vector<const Cell*> order;
-    order.reserve(heap.size());
-    for (const Cell& cell : heap) order.push_back(&cell);
-    std::sort(order.begin(), order.end(),
-              [](const Cell* x, const Cell* y) { return Lo(x->lower) < Lo(y->lower); });
-    for (const Cell* cell : order) update_p_upper(0.5 * (cell->theta0 + cell->theta1), cell->lower);
-    deferred = false;
+  if constexpr (kFast) {
+    // p_upper is a minimum, the same in any order, and the heap's front does not depend
+    // on the order of the pushes: the cells with the lowest floors first, so that
+    // p_upper is small early and most other cells are far.
+    std::vector<std::pair<double, std::size_t>> order;
+    order.reserve(initial.size());
+    for (std::size_t i = 0; i < initial.size(); ++i) {
+      order.emplace_back(formula.CellLowerFloor(initial[i].first, initial[i].second), i);
+    }
+    std::sort(order.begin(), order.end());
+    std::vector<std::pair<double, double>> sorted;
+    sorted.reserve(initial.size());
+    for (const auto& [floor, i] : order) sorted.push_back(initial[i]);
+    initial = std::move(sorted);
   }
+  for (const auto& [theta0, theta1] : initial) add_cell(theta0, theta1);
   CellSearch<V> out;
   // Branch and bound: bisect the cell with the smallest lower bound until it is within
   // rel_tol of the best certified upper bound.

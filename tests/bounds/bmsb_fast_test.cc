@@ -146,6 +146,20 @@ TEST_CASE("TheFastSearchFindsTheSameCertificates", "[assump:bmsb]") {
   CHECK(fast.exact_evaluations < static_cast<int>(fast.log.size()) / 4);
 }
 
+TEST_CASE("TheFastSearchFindsTheSameCertificatesForOtherForms", "[assump:bmsb]") {
+  // m = 3 and the sharper forms (n_b = ceil((k-1)/kappa): two tails per cell; f = 1).
+  BmsbOptimiseOptions options;
+  options.max_evaluations_per_k = 10;
+  options.certify.count_block_starts = true;
+  options.certify.unimodal_shift = true;
+  const BmsbPlant plant{0.01, 3, 0.4, 2.6, 2};
+  const BmsbOptimum exact = OptimiseBmsb(T0Like, plant, 3, 4, options);
+  options.target_monotone_in_p = true;
+  const BmsbOptimum fast = OptimiseBmsb(T0Like, plant, 3, 4, options);
+  RequireSameOptimum(fast, exact);
+  CHECK(fast.fast_evaluations > static_cast<int>(fast.log.size()) / 2);
+}
+
 TEST_CASE("TheFastSearchFallsBackAtTheTargetsSteps", "[assump:bmsb]") {
   // A target that steps exactly at the p of the first point of the search: its fast
   // enclosure [lo, hi] straddles the step (target(lo) != target(hi)), so that point is
