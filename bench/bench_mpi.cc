@@ -5,7 +5,7 @@
 //      1000 steps, where exchanging every trial's values cost as much as the
 //      simulation: the ranks now select the quantiles, lib/distributed_quantile.h),
 //      and there the peak memory (the largest process of the job: rank 0 or
-//      another) against the threaded run's, target <= 1.5;
+//      another) against the threaded run's, target <= 1.5 (issue 29 item 2);
 //   2. `boundcheck merge` of 2 simulate shards against the time of the run
 //      the shards make up.
 // Wall time of the whole commands, as a user sees them (process start, MPI
@@ -120,9 +120,12 @@ int main(int argc, char** argv) {
       if (memory) {
         std::printf("  memory ratio (largest rank / threaded run): %.2f; target <= 1.5: %s\n",
                     mem_two / mem_one, mem_two <= 1.5 * mem_one ? "met" : "NOT met");
+      } else {  // small runs: the MPI runtime's own ~30 MB per rank dominates
+        std::printf("  memory ratio (largest rank / threaded run): %.2f (no target here)\n",
+                    mem_two / mem_one);
       }
     };
-    compare(trials, horizon, 5, true);
+    compare(trials, horizon, 5, false);
     compare(static_cast<long long>(std::max(64.0, 1e6 * scale)), 1000, 3, true);
   }
 
