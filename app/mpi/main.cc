@@ -5,8 +5,12 @@
 // the parts exactly as `--shard K/N --save` + `merge` would (the same Parts,
 // as in-memory HDF5 images; app/shard/trial_split_impl.h), and rank 0 prints
 // and writes what `boundcheck` would (byte-identical reports with
-// --deterministic). The other subcommands run on rank 0 alone. An error on any
-// rank aborts the job with the command's exit code (lib/errors.h).
+// --deterministic). simulate without --dump exchanges no per-trial values:
+// each rank keeps its part and the quantiles come from distributed selection
+// (app/shard/simulate_run.h ReduceSimulationOverRanks, lib/distributed_quantile.h);
+// with --dump (one file holding every trial's row) the parts go to rank 0. The
+// other subcommands run on rank 0 alone. An error on any rank aborts the job
+// with the command's exit code (lib/errors.h).
 #include <mpi.h>
 
 #include <CLI/CLI.hpp>
