@@ -228,11 +228,10 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
 // p-values are the anytime ones at the stop (checks/sequential.h), and the verdict
 // follows from them (checks/verdict.h); the notes say where and why it stopped.
 void ApplyDesign(const CheckContext& ctx, Common& c) {
-  if (c.run.anytime) {
-    c.result.p_pass = c.run.anytime->PPass();
-    c.result.p_fail = c.run.anytime->PFail();
-    SetStatisticalVerdict(c.result, ctx.alpha);
-  }
+  if (!c.run.anytime) return;  // the fixed design: the one-look result, as before
+  c.result.p_pass = c.run.anytime->PPass();
+  c.result.p_fail = c.run.anytime->PFail();
+  SetStatisticalVerdict(c.result, ctx.alpha);
   c.notes.push_back(SequentialNote(c.design, c.run));
 }
 
