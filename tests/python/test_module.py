@@ -123,6 +123,22 @@ def test_check_equals_check_json():
         boundcheck.check(EXAMPLE, claims=["lemma:nope"])
 
 
+def test_check_takes_the_stopping_design_as_the_command_does():
+    claim = ["prop:stability-random-varying-param"]
+    anytime = boundcheck.check(EXAMPLE, claims=claim, seed=3, scale=0.2, batch_size=20)
+    cli = run_json("check", EXAMPLE, "--claims", claim[0], "--seed", "3", "--scale", "0.2",
+                   "--batch-size", "20", "--json")
+    assert anytime == cli["checks"]
+    seq = anytime[0]["sequential"]
+    assert seq["batch_size"] == 20 and seq["trials_used"] == sum(seq["trials_per_batch"])
+    fixed = boundcheck.check(EXAMPLE, claims=claim, seed=3, scale=0.2, stopping="fixed")
+    assert "sequential" not in fixed[0] and fixed[0]["trials"] == seq["budget"]
+    with pytest.raises(ValueError, match="stopping"):
+        boundcheck.check(EXAMPLE, claims=claim, stopping="sometimes")
+    with pytest.raises(ValueError, match="batch_size"):
+        boundcheck.check(EXAMPLE, claims=claim, batch_size=0)
+
+
 def test_certify_returns_results_json(tmp_path, schemas):
     from conftest import validate
 
