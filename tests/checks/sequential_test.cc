@@ -148,14 +148,8 @@ TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {
 // batch through RunInBatches (the runner every probability claim uses), FAILs as often and
 // as early as stats::PlanAt promises for the design (the default one at m = 10).
 TEST_CASE("APlantedRateOfTwiceDeltaFailsWithinThePlannedTrials", "[sequential]") {
-  ClaimDesign d;
-  d.claim = "planted";
-  d.delta = 0.05;
-  d.budget = 1000;
-  d.batch_size = 50;
-  d.alpha = 0.05;
-  d.family_size = 10;
-  d.alpha_stop = 0.005;
+  const ClaimDesign d{.claim = "planted", .delta = 0.05, .budget = 1000, .batch_size = 50,
+                      .alpha = 0.05, .family_size = 10, .alpha_stop = 0.005};
   const stats::OperatingPoint plan =
       stats::PlanAt({d.delta, d.alpha_stop, d.batch_size, d.budget}, 2 * d.delta);
   REQUIRE(plan.p_fail > 0.95);
