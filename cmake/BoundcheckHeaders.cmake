@@ -26,6 +26,7 @@ set(BOUNDCHECK_PUBLIC_HEADERS
   lib/plant_source.h
   lib/problem.h
   lib/quantile.h
+  lib/distributed_quantile.h
   lib/stats.h
   lib/sim/bound_curve.h
   lib/sim/closed_loop.h

@@ -23,12 +23,20 @@ namespace boundcheck::checks {
 namespace sequential_test {
 namespace {
 
+// The example plant at a short horizon: the design, not the plant, is under test (and the
+// sanitizer build runs these tests on the general kernel, scripts/fuzz.sh).
+Problem SmallExample() {
+  Problem p = testing::ExamplePlantFile();
+  p.simulation.horizon = 400;
+  return p;
+}
+
 CheckContext ContextFor(const Problem* problem, Stopping stopping) {
   CheckContext ctx;
   ctx.problem = problem;
   ctx.seed = 11;
   ctx.threads = 2;
-  ctx.size_scale = 0.5;
+  ctx.size_scale = 0.2;
   ctx.stopping = stopping;
   ctx.family_size = 3;
   return ctx;
@@ -41,8 +49,9 @@ std::int64_t Sum(const nlohmann::json& counts) {
 }
 
 TEST_CASE("AClaimThatHoldsStopsAtTheFirstDecisiveBatchWithItsRecord", "[sequential]") {
-  const Problem problem = testing::ExamplePlantFile();
-  const CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  const Problem problem = SmallExample();
+  CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  ctx.size_scale = 0.5;  // a budget of 500: room to stop before it
   const ClaimDesign d = *ProbabilityClaimDesign(ctx, kCombinedMainResultLabel);
   CHECK(d.delta == problem.delta / 2.0);
   CHECK(d.alpha_stop == ctx.alpha / 3);
@@ -77,23 +86,23 @@ TEST_CASE("AClaimThatHoldsStopsAtTheFirstDecisiveBatchWithItsRecord", "[sequenti
 }
 
 TEST_CASE("ANegativeControlFailsEarlyUnderTheAnytimeDesign", "[sequential]") {
-  const Problem problem = testing::ExamplePlantFile();
+  const Problem problem = SmallExample();
   CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
-  ctx.perturb[std::string(kEstimBoundLabel)] = 1e-6;  // the bound far below what happens
-  const CheckResult r = RunCheck(ctx, kEstimBoundLabel);
+  ctx.perturb[std::string(kStabilityVaryingParamLabel)] = 1e-6;  // far below what happens
+  const CheckResult r = RunCheck(ctx, kStabilityVaryingParamLabel);
   CHECK(r.verdict == Verdict::kFail);
   REQUIRE(r.sequential.is_object());
   CHECK(r.sequential.at("reason") == "fail");
   CHECK(r.sequential.at("batches") == 1);
-  CHECK(r.violations == r.trials);
-  CHECK(Sum(r.sequential.at("violations_per_batch").at(0)) == r.violations);
+  CHECK(r.violations == r.trials);  // of the reported (smallest-slack) tau
+  for (const auto& member : r.sequential.at("violations_per_batch")) CHECK(Sum(member) == r.trials);
 }
 
 TEST_CASE("TheFixedDesignIsOneLookAtTheBudgetWithoutARecord", "[sequential]") {
-  const Problem problem = testing::ExamplePlantFile();
+  const Problem problem = SmallExample();
   const CheckContext ctx = ContextFor(&problem, Stopping::kFixed);
-  const ClaimDesign d = *ProbabilityClaimDesign(ctx, kEstimBoundLabel);
-  const CheckResult r = RunCheck(ctx, kEstimBoundLabel);
+  const ClaimDesign d = *ProbabilityClaimDesign(ctx, kStabilityVaryingParamLabel);
+  const CheckResult r = RunCheck(ctx, kStabilityVaryingParamLabel);
   CHECK(r.sequential.is_null());
   CHECK(r.trials == d.budget);
   CHECK_FALSE(ToJson(r).contains("sequential"));
@@ -101,7 +110,7 @@ TEST_CASE("TheFixedDesignIsOneLookAtTheBudgetWithoutARecord", "[sequential]") {
   // one batch of the whole budget it is the fixed run's data, with the anytime p-values.
   CheckContext one_batch = ContextFor(&problem, Stopping::kAnytime);
   one_batch.batch_size = d.budget;
-  const CheckResult a = RunCheck(one_batch, kEstimBoundLabel);
+  const CheckResult a = RunCheck(one_batch, kStabilityVaryingParamLabel);
   CHECK(a.trials == r.trials);
   CHECK(a.violations == r.violations);
   CHECK(a.observed == r.observed);
@@ -110,7 +119,7 @@ TEST_CASE("TheFixedDesignIsOneLookAtTheBudgetWithoutARecord", "[sequential]") {
 }
 
 TEST_CASE("WhereAnAnytimeClaimStopsDoesNotDependOnThreads", "[sequential]") {
-  const Problem problem = testing::ExamplePlantFile();
+  const Problem problem = SmallExample();
   CheckContext one = ContextFor(&problem, Stopping::kAnytime);
   one.threads = 1;
   one.batch_size = 7;  // uneven: the budget is no multiple of it
@@ -133,7 +142,7 @@ TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {
   CHECK(StatisticalFamilySize({std::string(kEstimBoundLabel), std::string(kEstimBoundAllTimeLabel),
                                "lemma:sat-func-bound"}) == 2);
   // RunChecks sets it for the claims it runs; the designs follow.
-  const Problem problem = testing::ExamplePlantFile();
+  const Problem problem = SmallExample();
   CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
   ctx.family_size = 0;
   const auto designs = ProbabilityDesigns(ctx, {});
