@@ -141,7 +141,8 @@ std::uint64_t Mix(std::uint64_t h, double v) {
 // FMA contraction). The clang build under the sanitizers (scripts/fuzz.sh --tests) contracts
 // other products, so its floating-point results may differ in the last bits: there the
 // numbers are compared to a relative 1e-9 (a defect that changes a certificate moves it far
-// more) and the hash of every tail's bits is not compared.
+// more; the accounted error bounds within a factor 2, below) and the hash of every tail's
+// bits is not compared.
 #if defined(__clang__)
 constexpr bool kPinnedBits = false;
 #else
@@ -151,6 +152,15 @@ constexpr bool kPinnedBits = true;
 bool Pinned(double got, double want) {
   if (kPinnedBits) return got == want;
   return got == want || std::abs(got - want) <= 1e-9 * std::max(std::abs(got), std::abs(want));
+}
+
+// The rounding-error bounds a certificate accounts (about 1e-8 here) count the roundings of
+// the evaluation order itself, which the other compiler's contractions change: in the clang
+// build they must stay of the pinned size (within a factor 2), while p and its bracket,
+// which carry the certificate, are held to 1e-9 above.
+bool PinnedErrorBound(double got, double want) {
+  if (kPinnedBits || got == want) return got == want;
+  return got > 0.0 && want > 0.0 && got <= 2.0 * want && want <= 2.0 * got;
 }
 
 }  // namespace
@@ -166,8 +176,8 @@ TEST_CASE("BmsbCertificatesArePinnedBitForBit", "[assump:bmsb]") {
     INFO("k = " << c.k << ", gamma_x = " << c.gamma_x << ", gamma_u = " << c.gamma_u << ", m = " << c.m);
     CHECK(Pinned(r.p, pin.out.p));
     CHECK(Pinned(r.p_upper, pin.out.p_upper));
-    CHECK(Pinned(r.error_accounted, pin.out.error_accounted));
-    CHECK(Pinned(r.max_error_accounted, pin.out.max_error_accounted));
+    CHECK(PinnedErrorBound(r.error_accounted, pin.out.error_accounted));
+    CHECK(PinnedErrorBound(r.max_error_accounted, pin.out.max_error_accounted));
     CHECK(Pinned(r.b_lo, pin.out.b_lo));
     CHECK(Pinned(r.b_hi, pin.out.b_hi));
     CHECK(Pinned(r.min_cell_width, pin.out.min_cell_width));
