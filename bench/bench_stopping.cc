@@ -53,7 +53,11 @@ Outcome ReadOutcome(const std::filesystem::path& results) {
   Outcome o;
   for (const auto& c : j.at("checks").at("checks")) {
     o.verdicts[c.at("claim").get<std::string>()] = c.at("verdict").get<std::string>();
-    if (c.value("kind", "") == "probability") o.trials += c.at("trials").get<long long>();
+    // The claims that run under the stopping design (the BMSB tests keep their own).
+    const std::string claim = c.at("claim").get<std::string>();
+    if (c.value("kind", "") == "probability" && claim.rfind("assump:bmsb", 0) != 0) {
+      o.trials += c.at("trials").get<long long>();
+    }
   }
   return o;
 }
@@ -83,8 +87,7 @@ std::string Isa() {
 int main(int argc, char** argv) {
   const int pairs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
   const std::string bc = BOUNDCHECK_BINARY;
-  // The source tree: this file's folder's parent (CMake compiles it by its absolute path).
-  const std::string source = std::filesystem::path(__FILE__).parent_path().parent_path().string();
+  const std::string source = BOUNDCHECK_SOURCE_DIR;  // bench/CMakeLists.txt
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / fmt::format("bench_stopping_{}", getpid());
   std::filesystem::create_directories(dir);
