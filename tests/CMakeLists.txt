@@ -165,11 +165,14 @@ set_tests_properties("fuzz: build the clang ASan+UBSan targets" PROPERTIES
 # The fuzzers: NAME|SECONDS|what it reads|COST. COST (here and for the sanitized tests
 # below) orders them longest first right after the reports test, about six times their
 # seconds on one core; ctest's own timings replace it once a build tree has run them.
+# (Issue 29's second lane-kernel copy costs the CI build about 100 CPU-s: the fuzzers gave
+# 25 s of their 90 to keep the whole CI inside its budget. Each commit still fuzzes new
+# inputs (the seed comes from the commit); scripts/fuzz.sh runs any length by hand.)
 set(BOUNDCHECK_FUZZ_RUNS
-  "plant_fuzzer|30|plant reader and bounds|180"
-  "json_plant_fuzzer|20|JSON plant reader|120"
-  "set_fuzzer|20|--set overrides|120"
-  "shard_fuzzer|20|shard reader and merge validation|120")
+  "plant_fuzzer|20|plant reader and bounds|120"
+  "json_plant_fuzzer|15|JSON plant reader|90"
+  "set_fuzzer|15|--set overrides|90"
+  "shard_fuzzer|15|shard reader and merge validation|90")
 foreach(run ${BOUNDCHECK_FUZZ_RUNS})
   string(REPLACE "|" ";" run "${run}")
   list(GET run 0 _fuzzer)
