@@ -17,7 +17,7 @@
 // eps (targets "tau0_prime" and "bound"): the eps of [bound] epsilon when given,
 // otherwise half of EpsilonMax (bounds/drift.h), the same default as
 // ComputeQuantities; EpsilonMax does not depend on the BMSB constants. When eps is
-// undefined (Assumption 3, assump:large-sat-level, fails, or m_q / M_q are undefined)
+// undefined (Assumption 4, assump:large-sat-level, fails, or m_q / M_q are undefined)
 // these targets cannot be evaluated: SelectBmsb then minimises T0 instead and says so
 // in `fallback_note` (a plant that fails an assumption is a result, not an error).
 //

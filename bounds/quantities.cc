@@ -283,7 +283,7 @@ Quantities ComputeQuantitiesParts(const Problem& problem, const QuantitiesOption
   q.M_Wbar_error = nc.w_detail.error_estimate;
   q.M_Vbar_error = nc.v_detail.error_estimate;
 
-  // --- Assumption 3 of the issue = assump:large-sat-level ----------------------
+  // --- Assumption 4 of the paper = assump:large-sat-level ----------------------
   Phase(options, 4, "assump:large-sat-level and the smallest admissible u_max");
   q.assumption3_margin = D / r.norm_R_pinv - nc.M_Vbar - nc.M_Wbar;
   const bool large_sat = q.assumption3_margin > 0.0;

@@ -113,7 +113,7 @@ struct Quantities {
   std::optional<bool> lemma_bound_time_stable_printed_holds;  // the same with printed L's
 
   // Design queries.
-  std::optional<double> min_u_max_fixed_C;      // smallest u_max with Assumption 3, C fixed
+  std::optional<double> min_u_max_fixed_C;      // smallest u_max with Assumption 4, C fixed
   std::optional<double> min_u_max_fixed_ratio;  // same with C/u_max fixed
   std::string min_u_max_fixed_ratio_note;       // "none exists: sup of the margin is ..."
   std::optional<double> epsilon_min_sup_bound;  // eps minimising sup_tau of the Theorem 2 bound
