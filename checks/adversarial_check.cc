@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -11,6 +13,7 @@
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
+#include "lib/parallel.h"
 
 namespace boundcheck::checks {
 namespace {
@@ -18,16 +21,18 @@ namespace {
 // Objective value standing in for +inf (NLopt wants finite values).
 constexpr double kHugeRatio = 1e300;
 
-// Evaluation bookkeeping shared by the random phase and the local searches.
+// Evaluation bookkeeping of one instance, shared by its random phase and its local
+// searches. Indices and violations are the instance's own (from 0): RunAdversarialCheck
+// runs the instances on threads and joins their outcomes in instance order, so the
+// result does not depend on the thread count.
 class Evaluator {
  public:
-  Evaluator(const AdversarialInstance& instance, double factor, std::int64_t* trial_counter,
-            CheckResult* result)
-      : instance_(instance), factor_(factor), trials_(trial_counter), result_(result) {}
+  Evaluator(const AdversarialInstance& instance, double factor)
+      : instance_(instance), factor_(factor) {}
 
   // Returns LHS/RHS (the unperturbed ratio), recording the evaluation.
   double operator()(const Eigen::VectorXd& z) {
-    const std::int64_t index = (*trials_)++;
+    const std::int64_t index = evaluations_++;
     const LemmaSides s = instance_.evaluate(z);
     if (!std::isfinite(s.lhs) || !std::isfinite(s.rhs) || std::isnan(s.lhs)) {
       ++non_finite_;
@@ -42,10 +47,8 @@ class Evaluator {
     const double ratio = denominator > 0.0 ? s.lhs / denominator : (s.lhs > 0.0 ? kInf : 0.0);
     const bool violated = s.lhs > bound * (1.0 + kDeterministicRelativeTolerance) + abs_tol;
     if (violated) {
-      ++result_->violations;
-      if (result_->violation_trials.size() < kMaxRecordedViolations) {
-        result_->violation_trials.push_back(index);
-      }
+      ++violations_;
+      if (violation_indices_.size() < kMaxRecordedViolations) violation_indices_.push_back(index);
       if (ratio > worst_violating_ratio_) {
         worst_violating_ratio_ = ratio;
         worst_violating_z_ = z;
@@ -59,6 +62,9 @@ class Evaluator {
     return ratio;
   }
 
+  std::int64_t evaluations() const { return evaluations_; }
+  std::int64_t violations() const { return violations_; }
+  const std::vector<std::int64_t>& violation_indices() const { return violation_indices_; }
   double best_ratio() const { return best_ratio_; }
   const Eigen::VectorXd& best_z() const { return best_z_; }
   const LemmaSides& best_sides() const { return best_sides_; }
@@ -70,8 +76,9 @@ class Evaluator {
  private:
   const AdversarialInstance& instance_;
   double factor_;
-  std::int64_t* trials_;
-  CheckResult* result_;
+  std::int64_t evaluations_ = 0;
+  std::int64_t violations_ = 0;
+  std::vector<std::int64_t> violation_indices_;  // the first kMaxRecordedViolations
   double best_ratio_ = -1.0;
   Eigen::VectorXd best_z_;
   LemmaSides best_sides_;
@@ -145,25 +152,38 @@ CheckResult RunAdversarialCheck(const CheckContext& ctx, const std::string& labe
                                 const AdversarialBudget& budget) {
   CheckResult result = ResultFor(ctx, label, title, ClaimKind::kDeterministic);
   const double factor = result.perturb_factor;
-  std::int64_t trials = 0;
-
-  double worst_ratio = -1.0;
-  LemmaSides worst_sides;
-  double worst_violating_ratio = -1.0;
-  std::vector<std::string> lines;
-  for (std::size_t k = 0; k < instances.size(); ++k) {
-    const AdversarialInstance& inst = instances[k];
+  for (const AdversarialInstance& inst : instances) {
     BOUNDCHECK_ASSERT(inst.dimension > 0, "an adversarial instance needs search variables");
-    Evaluator eval(inst, factor, &trials, &result);
-    PortableRng rng(StreamSeed(ctx.seed, label, k));
-
+  }
+  // The instances are independent searches (each its own stream): they run on the
+  // context's threads, one instance per task, and are joined below in instance order.
+  std::vector<std::optional<Evaluator>> evals(instances.size());
+  ParallelForEach(static_cast<std::int64_t>(instances.size()), ctx.threads, [&](std::int64_t k) {
+    const AdversarialInstance& inst = instances[static_cast<std::size_t>(k)];
+    Evaluator& eval = evals[static_cast<std::size_t>(k)].emplace(inst, factor);
+    PortableRng rng(StreamSeed(ctx.seed, label, static_cast<std::uint64_t>(k)));
     // Random phase: uniform in the box, the best `starts` points kept; then the
     // local phase: Subplex from each, maximising LHS/RHS in the box.
     const SearchObjective ratio = [&eval](const Eigen::VectorXd& z) { return eval(z); };
     RefineFromStarts(
         ratio, BestUniformSamples(ratio, inst.dimension, rng, budget.random_samples, budget.starts),
         LocalSearch(budget));
+  });
 
+  std::int64_t trials = 0;  // evaluations so far: instance k's indices start there
+  double worst_ratio = -1.0;
+  LemmaSides worst_sides;
+  double worst_violating_ratio = -1.0;
+  std::vector<std::string> lines;
+  for (std::size_t k = 0; k < instances.size(); ++k) {
+    const AdversarialInstance& inst = instances[k];
+    const Evaluator& eval = *evals[k];
+    result.violations += eval.violations();
+    for (std::int64_t i : eval.violation_indices()) {
+      if (result.violation_trials.size() >= kMaxRecordedViolations) break;
+      result.violation_trials.push_back(trials + i);
+    }
+    trials += eval.evaluations();
     lines.push_back(fmt::format("{}: worst LHS/RHS = {:.9g} (LHS {:.6g}, RHS {:.6g})", inst.name,
                                 eval.best_ratio(), eval.best_sides().lhs, eval.best_sides().rhs));
     if (eval.non_finite() > 0) {

@@ -25,7 +25,13 @@ enum class Stopping { kAnytime, kFixed };
 const char* ToString(Stopping stopping);
 Stopping StoppingFromString(const std::string& text);
 
-inline constexpr std::int64_t kDefaultBatchSize = 50;
+// Trials per batch of the anytime design: two groups of the simulator's 16 lanes
+// (lib/sim/detail/lanes.h), so that no batch simulates padding lanes and a batch splits
+// evenly over 1 or 2 threads, with at most 31 trials beyond the deciding one (50 ran 4
+// groups for 3.1 groups of trials: a stop at 150 cost 12 groups, at 160 in batches of
+// 32 it costs 10, at 128 8). On more than 2 threads a batch keeps only 2 busy (the
+// batches run one after the other; docs/checker.md, "Cost").
+inline constexpr std::int64_t kDefaultBatchSize = 32;
 
 // The design a probability claim runs under (what `boundcheck plan` prints).
 struct ClaimDesign {

@@ -92,7 +92,7 @@ class AnytimeClaim {
 struct AnytimeDesign {
   double delta = 0.05;
   double alpha_stop = 0.05;
-  std::int64_t batch_size = 50;
+  std::int64_t batch_size = 32;  // checks::kDefaultBatchSize
   std::int64_t budget = 1000;
   // G: a family is planned as its deciding member with every other member at rate 0
   // (they pass whenever it does and never fail), so FAIL needs G p_fail < alpha_stop.

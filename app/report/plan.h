@@ -57,7 +57,7 @@ std::vector<ClaimPlan> PlanClaims(const std::vector<checks::ClaimDesign>& design
 // "0", "δ/10", "δ/2", "δ", "2δ" for the multiples above ("x δ" for another).
 std::string RateMultipleText(double multiple);
 
-// The claim's design in one line: "δ = 0.05, budget 1000, batches of 50, G = 12 members,
+// The claim's design in one line: "δ = 0.05, budget 1000, batches of 32, G = 12 members,
 // α_stop = α/m = 0.05/20 = 0.0025".
 std::string DesignText(const checks::ClaimDesign& design);
 

@@ -54,7 +54,7 @@ TEST_CASE("PlanPrintsEachProbabilityClaimsDesignAndItsOperatingPoints", "[plan][
     CHECK(r.out.find(column) != std::string::npos);
   }
   for (const char* rate : {"δ/10 = ", "δ/2 = ", "2δ = "}) CHECK(r.out.find(rate) != std::string::npos);
-  CHECK(r.out.find("budget 1000 trials in batches of 50") != std::string::npos);
+  CHECK(r.out.find("budget 1000 trials in batches of 32") != std::string::npos);
 }
 
 TEST_CASE("PlanJsonMatchesItsSchemaAndItsNumbersAreAnOperatingCharacteristic",
