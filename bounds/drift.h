@@ -6,6 +6,9 @@
 // elsewhere (||R_*||, ||R_*^dagger||, M_q, m_q, D, M_Vbar, M_Wbar). lambda and
 // beta are exponentials of O(1) exponents; the Log* forms are the primary ones.
 
+#include <optional>
+#include <vector>
+
 namespace boundcheck::bounds {
 
 // The numbers the drift constants depend on. All must be finite.
@@ -16,6 +19,42 @@ namespace boundcheck::bounds {
 //   D           > 0, the saturation level D = U_max - C
 //   M_Vbar      ln E[e^{|Vbar|}] >= 0
 //   M_Wbar      ln E[e^{|Wbar|}] >= 0 (ERRATA E1: Wbar = sum_i A^i W_.)
+//   hooks       the slack ledger's substitutes (bounds/counterfactual.h); the defaults
+//               are the paper's, bit for bit.
+//
+// A monotone upper bound Delta(eps) of the control error |Delta u| that replaces
+// M_q D eps of lemma:control-error-simplified (L6-L8 of the ledger). Two forms:
+//   linear (eps_grid empty): Delta(eps) = slope D eps on [0, domain], evaluated as
+//     ||R_*|| slope D eps in the operation order of the paper's ||R_*|| M_q D eps, so that
+//     {slope = M_q, domain = m_q} reproduces the paper bit for bit;
+//   piecewise linear: Delta interpolates (eps_grid[i], delta[i]), eps_grid[0] = 0,
+//     strictly increasing, delta[0] >= 0, non-decreasing; domain = eps_grid.back().
+struct ControlErrorCurve {
+  double slope = 0.0;
+  double domain = 0.0;
+  std::vector<double> eps_grid, delta;
+  // Delta(eps) of the piecewise-linear form for eps in [0, Domain()]; InputError outside
+  // and for the linear form.
+  double At(double eps) const;
+  // The domain; validates the curve (InputError quoting the offending point).
+  double Domain() const;
+};
+
+// The ledger's hooks into the drift constants (ledger links L9, L10, L15, L6-L8).
+//   nominal_drift   replaces D/||R_*^dagger|| (def:lambda, Assumption3Margin)
+//   noise_terms     replace (M_Vbar, M_Wbar), added in order (empty: the paper's two)
+//   control_error   replaces M_q D eps (def:lambda, def:beta, EpsilonMax; its domain
+//                   replaces m_q)
+//   growth_exponent replaces ||R_*|| D + noise of WorstCaseGrowthExponent
+//   growth_initial  replaces |x0| in ln K (bounds/stability.h) and Case 2
+struct DriftHooks {
+  std::optional<double> nominal_drift;
+  std::vector<double> noise_terms;
+  std::optional<ControlErrorCurve> control_error;
+  std::optional<double> growth_exponent;
+  std::optional<double> growth_initial;
+};
+
 struct DriftInputs {
   double norm_R = 0.0;
   double norm_R_pinv = 0.0;
@@ -24,6 +63,7 @@ struct DriftInputs {
   double D = 0.0;
   double M_Vbar = 0.0;
   double M_Wbar = 0.0;
+  DriftHooks hooks;
 };
 
 // ln lambda(eps) = ||R_*|| M_q D eps - D/||R_*^dagger|| + M_Vbar + M_Wbar (def:lambda).

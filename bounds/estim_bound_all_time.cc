@@ -126,6 +126,15 @@ Eigen::VectorXd ValidatedSpectrum(const char* function, const char* label,
   RequireFiniteNonnegative(function, "norm_x0", in.norm_x0, label);
   RequireFinitePositive(function, "constants.c_err", in.constants.c_err, label);
   RequireFinitePositive(function, "constants.c_T", in.constants.c_T, label);
+  // The ledger's hooks (bounds/counterfactual.h); the defaults are the paper's.
+  RequireFinitePositive(function, "hooks.envelope_scale", in.hooks.envelope_scale, label);
+  if (in.hooks.moment == MomentBound::kGeometric) {
+    RequireInInterval(function, "hooks.norm_A", in.hooks.norm_A, {0.0, 1.0, true, false},
+                      "eqn:prop-estim-bound-all-time-3 (the geometric moment bound needs ||A|| < 1)");
+  }
+  if (in.hooks.burn_in && *in.hooks.burn_in < 1) {
+    RejectValue(function, "hooks.burn_in", *in.hooks.burn_in, ">= 1", label);
+  }
   if (!(std::isfinite(in.constants.c_p) && in.constants.c_p >= in.p)) {
     RejectValue(function, "constants.c_p", in.constants.c_p,
                 fmt::format("finite and >= p = {}", in.p), label);
@@ -164,6 +173,13 @@ Prepared PrepareQuad(const EstimationInputs& in, const Eigen::VectorXd& ev) {
   const Quad x2 = Quad(in.norm_x0) * Quad(in.norm_x0);
   out.a = 4 * (B2 * (D2 + Quad(in.tr_Sigma_V)) + Quad(in.tr_Sigma_W));
   out.b = 4 * x2 + 2 * (D2 + Quad(in.tr_Sigma_V)) + out.lambda_max;
+  if (in.hooks.moment == MomentBound::kGeometric) {
+    // t^2 -> (1 - ||A||)^-2: f2 = a/(1 - ||A||)^2 + b, the same for every T (a = 0 keeps
+    // Claims 1-3 of the top of this file).
+    const Quad gap = 1 - Quad(in.hooks.norm_A);
+    out.b = out.b + out.a / (gap * gap);
+    out.a = 0;
+  }
   out.log_cp_over_p = log(Quad(in.constants.c_p) / Quad(in.p));
   out.log_c = log(UnionBoundConstant());
   const Quad p2 = Quad(in.p) * Quad(in.p);
@@ -408,6 +424,11 @@ FastCrossing<F> MakeFastCrossing(const EstimationInputs& in, const Eigen::Vector
   f.N = N;
   f.a = 4 * (B2 * (D2 + F(in.tr_Sigma_V)) + F(in.tr_Sigma_W));
   f.b = 4 * x2 + 2 * (D2 + F(in.tr_Sigma_V)) + F(ev(N - 1));
+  if (in.hooks.moment == MomentBound::kGeometric) {  // as PrepareQuad
+    const F gap = 1 - F(in.hooks.norm_A);
+    f.b = f.b + f.a / (gap * gap);
+    f.a = 0;
+  }
   if (burn_in) {
     f.K = F(in.constants.c_T) * F(in.k) / p2;
     f.c0 = 2 * N * log_cp_over_p - log_det + (N + 1) * log_c_delta;
@@ -608,7 +629,30 @@ double E(double T, FailureProbability delta, const EstimationInputs& in) {
   // Radicand of def:e: (T lambda_min)^{-1} (n + N ln(c_p/p) + ln det(s f2 Gamma^{-1}) + ln s).
   const Quad bracket = P.n + P.N * P.log_cp_over_p + LogDetTerm(P, TQ, L) + LogS(P, TQ, L);
   const Quad e2 = P.noise_factor * bracket / (TQ * P.lambda_min);
-  return static_cast<double>(sqrt(e2));
+  // The ledger's calibrated envelope e/S-hat (S-hat = 1: the paper, exactly).
+  return static_cast<double>(sqrt(e2) / Quad(in.hooks.envelope_scale));
+}
+
+EBracketParts EBracket(double T, FailureProbability delta, const EstimationInputs& in) {
+  const Prepared P = Prepare("EBracket", "def:e", in);
+  RequireFiniteAtLeast("EBracket", "T", T, 1.0, "def:e");
+  const Quad L = FailureProbabilityAccess::LogInvDelta(delta);
+  const Quad TQ(T);
+  // (N+1) ln s + N ln f2 - ln det Gamma + n + N ln(c_p/p), ln s = ln(c/delta) + 2 ln(T+1):
+  // the bracket of E, regrouped.
+  const Quad covering = P.n + P.N * P.log_cp_over_p;
+  const Quad union_T = (P.N + 1) * (2 * log(TQ + 1));
+  const Quad delta_part = (P.N + 1) * (P.log_c + L);
+  const Quad moment = P.N * log(P.a * TQ * TQ + P.b);
+  const Quad total = P.n + P.N * P.log_cp_over_p + LogDetTerm(P, TQ, L) + LogS(P, TQ, L);
+  EBracketParts out;
+  out.covering = static_cast<double>(covering);
+  out.union_T = static_cast<double>(union_T);
+  out.delta = static_cast<double>(delta_part);
+  out.moment_growth = static_cast<double>(moment);
+  out.log_det_Gamma_inv = static_cast<double>(-P.log_det);
+  out.total = static_cast<double>(total);
+  return out;
 }
 
 double T0ConditionRhs(double T, FailureProbability delta, const EstimationInputs& in) {
@@ -653,8 +697,19 @@ ExactCount CrossingCount(const MakeFast& make_fast, MakeQuad make_quad, const ch
 
 }  // namespace
 
+namespace {
+// The ledger's burn-in T_a in place of T_0 (EstimationHooks::burn_in).
+ExactCount BurnInCount(std::uint64_t t_a) {
+  ExactCount out;
+  out.value = t_a;
+  out.approx = static_cast<double>(t_a);
+  return out;
+}
+}  // namespace
+
 ExactCount T0Count(FailureProbability delta, const EstimationInputs& in) {
   const Eigen::VectorXd ev = ValidatedSpectrum("T0", "def:T_0", in);
+  if (in.hooks.burn_in) return BurnInCount(*in.hooks.burn_in);
   return CrossingCount(
       [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, true, 0.0, 1); },
       [&] { return T0Crossing(PrepareQuad(in, ev), FailureProbabilityAccess::LogInvDelta(delta)); },
@@ -666,6 +721,7 @@ std::uint64_t QuadFallbackDecisions() { return quad_fallback_decisions; }
 
 ExactCount T0CountQuad(FailureProbability delta, const EstimationInputs& in) {
   const Prepared P = Prepare("T0", "def:T_0", in);
+  if (in.hooks.burn_in) return BurnInCount(*in.hooks.burn_in);
   return LastCrossing(T0Crossing(P, FailureProbabilityAccess::LogInvDelta(delta)), "T0", "def:T_0");
 }
 }  // namespace detail
@@ -678,10 +734,12 @@ std::uint64_t T0(double delta, const EstimationInputs& in) {
   return T0(FailureProbability::FromDelta(delta), in);
 }
 
-ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
+ExactCount AccuracyBlocksCount(double eps_in, FailureProbability delta, int stride,
                                const EstimationInputs& in) {
   const Eigen::VectorXd ev = ValidatedSpectrum("AccuracyBlocksCount", "def:tau_0'", in);
-  RequireFinitePositive("AccuracyBlocksCount", "epsilon", eps, "def:tau_0'");
+  RequireFinitePositive("AccuracyBlocksCount", "epsilon", eps_in, "def:tau_0'");
+  // e(T)/S-hat <= eps  <=>  e(T) <= S-hat eps (S-hat = 1: eps itself, exactly).
+  const double eps = in.hooks.envelope_scale * eps_in;
   RequireAtLeast("AccuracyBlocksCount", "stride", stride, 1, "def:tau_0'");
   return CrossingCount(
       [&](auto tag) { return MakeFastCrossing<decltype(tag)>(in, ev, delta, false, eps, stride); },
@@ -693,9 +751,10 @@ ExactCount AccuracyBlocksCount(double eps, FailureProbability delta, int stride,
 }
 
 namespace detail {
-ExactCount AccuracyBlocksCountQuad(double eps, FailureProbability delta, int stride,
+ExactCount AccuracyBlocksCountQuad(double eps_in, FailureProbability delta, int stride,
                                    const EstimationInputs& in) {
   const Prepared P = Prepare("AccuracyBlocksCount", "def:tau_0'", in);
+  const double eps = in.hooks.envelope_scale * eps_in;
   return LastCrossing(
       AccuracyCrossing(P, FailureProbabilityAccess::LogInvDelta(delta), eps, stride),
       "AccuracyBlocksCount", "def:tau_0'");

@@ -28,6 +28,7 @@
 // quad-only reference).
 
 #include <cstdint>
+#include <optional>
 
 #include <Eigen/Dense>
 
@@ -53,6 +54,25 @@ struct EstimConstants {
 //             Gaussian W this is lambda_max(Sigma_W); for other sub-Gaussian
 //             W it is the proxy, not the covariance.
 //   tr_Sigma_V, tr_Sigma_W, norm_B (>= 0), D (> 0), norm_x0 = |x0| (>= 0)
+// The second-moment bound behind f2 (ledger link L2, L3; bounds/counterfactual.h):
+//   kPaperQuadratic: f2(T) = a T^2 + b (eqn:prop-estim-bound-all-time-5, the paper);
+//   kGeometric:      ||A|| < 1 only: the t^2 of the open-loop sum replaced by
+//                    (sum_s ||A||^s)^2 <= (1 - ||A||)^-2 (the chain of
+//                    eqn:prop-estim-bound-all-time-3), f2 = a/(1 - ||A||)^2 + b for every T.
+enum class MomentBound { kPaperQuadratic, kGeometric };
+
+// The ledger's hooks into e and T_0 (bounds/counterfactual.h); defaults are the paper's.
+//   moment, norm_A   the moment bound above (norm_A = ||A|| < 1 for kGeometric)
+//   envelope_scale   S-hat > 0: e(T) -> e(T)/S-hat, so the accuracy counts are taken at
+//                    eps' = S-hat eps (the calibrated envelope of L1-L5)
+//   burn_in          T_a >= 1: replaces T_0(delta, x0) in T0Count (and so def:tau_0')
+struct EstimationHooks {
+  MomentBound moment = MomentBound::kPaperQuadratic;
+  double norm_A = 0.0;
+  double envelope_scale = 1.0;
+  std::optional<std::uint64_t> burn_in;
+};
+
 struct EstimationInputs {
   int n = 0;
   int m = 0;
@@ -66,6 +86,7 @@ struct EstimationInputs {
   double D = 0.0;
   double norm_x0 = 0.0;
   EstimConstants constants;
+  EstimationHooks hooks;
 };
 
 // A failure probability delta in (0, 1), kept so that deltas far below the
@@ -115,6 +136,19 @@ struct ExactCount {
 // the whole domain (f2 >= lambda_max(Gamma_sb) and s > 1).
 double E(double T, double delta, const EstimationInputs& in);
 double E(double T, FailureProbability delta, const EstimationInputs& in);
+
+// The bracket of def:e, L(T, delta) = n + N ln(c_p/p) + ln det(s(T) f2(T) Gamma_sb^{-1})
+// + ln s(T), split into the parts the slack ledger's static table names (each in nats,
+// evaluated in quad and rounded): covering = n + N ln(c_p/p), union_T = 2(N+1) ln(T+1),
+// delta = (N+1) ln(c/delta), moment_growth = N ln f2(T), log_det_Gamma_inv =
+// -ln det Gamma_sb. e(T)^2 = c_err^2 sigma2 L / (p^2 T lambda_min) (before the ledger's
+// envelope_scale). Domain as E.
+struct EBracketParts {
+  double covering = 0, union_T = 0, delta = 0, moment_growth = 0, log_det_Gamma_inv = 0;
+  double total = 0;  // L itself, rounded once from quad
+  double Sum() const { return total; }
+};
+EBracketParts EBracket(double T, FailureProbability delta, const EstimationInputs& in);
 
 // The right-hand side of the condition of def:T_0 at T:
 //   (c_T k/p^2) ( 2N ln(c_p/p) + ln det(s(T) f2(T) Gamma_sb^{-1}) + ln s(T) ).

@@ -78,6 +78,11 @@ double TangentConstant(double K) { return 2.0 * K * std::log(2.0 * K) - 2.0 * K 
 
 double CeilAtLeastOne(double x) { return std::max(1.0, std::ceil(x)); }
 
+// The initial term of the worst-case growth, |x0| (or the ledger's hooked one).
+double InitialGrowthTerm(const DriftInputs& drift, double norm_x0) {
+  return drift.hooks.growth_initial ? *drift.hooks.growth_initial : norm_x0;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- tau_0' ---
@@ -132,7 +137,7 @@ double LogK(double eps, FailureProbability delta, int kappa, double norm_x0,
   // Per-block exponent of K: ||R|| D + M_Vbar + M_Wbar - ln lambda(eps) (E6).
   const double per_block = WorstCaseGrowthExponent(drift) - LogLambda(drift, eps);
   const ExactCount tau = Tau0PrimeCount(eps, delta, kappa, estim);
-  return norm_x0 + tau.approx * per_block;
+  return InitialGrowthTerm(drift, norm_x0) + tau.approx * per_block;
 }
 
 double LogK(double eps, double delta, int kappa, double norm_x0, const DriftInputs& drift,
@@ -166,6 +171,20 @@ double StabilityBoundParts::Limit() const { return log_2_over_delta + log_N3; }
 
 double StabilityBoundParts::Sup() const { return At(0.0); }
 
+double StabilityBoundParts::InformativeTime() const {
+  // At is decreasing in tau; At(tau) <= Limit() + 1  <=>  ln(K lambda^tau + N3) <= ln N3 + 1
+  //   <=>  ln K + tau ln lambda <= ln N3 + ln(e - 1).
+  const double log_e_minus_1 = std::log(std::expm1(1.0));
+  const double tau = (log_K - log_N3 - log_e_minus_1) / -log_lambda;
+  return std::max(0.0, tau);
+}
+
+double LogWorstCaseGrowthBound(double tau, double log_2_over_delta, const DriftInputs& drift,
+                               double norm_x0) {
+  RequireTau("LogWorstCaseGrowthBound", tau);
+  return log_2_over_delta + InitialGrowthTerm(drift, norm_x0) + WorstCaseGrowthExponent(drift) * tau;
+}
+
 StabilityBoundParts TheoremBoundParts(double eps, FailureProbability delta, int kappa,
                                       const DriftInputs& drift, const EstimationInputs& estim) {
   RequireConsistent("TheoremBoundParts", "theorem:stability-bound-all-epsilon", drift, estim);
@@ -176,8 +195,8 @@ StabilityBoundParts TheoremBoundParts(double eps, FailureProbability delta, int 
   out.log_2_over_delta = half.LogInvDelta();
   out.tau0_prime = Tau0PrimeCount(eps, half, kappa, estim);
   out.log_lambda = LogLambda(drift, eps);
-  out.log_K = estim.norm_x0 + out.tau0_prime.approx * (WorstCaseGrowthExponent(drift) -
-                                                       out.log_lambda);
+  out.log_K = InitialGrowthTerm(drift, estim.norm_x0) +
+              out.tau0_prime.approx * (WorstCaseGrowthExponent(drift) - out.log_lambda);
   out.log_N3 = LogN3(drift, eps);
   return out;
 }

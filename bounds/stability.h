@@ -44,6 +44,7 @@ std::uint64_t Tau0PrimeAtHalfDelta(double eps, double delta, int kappa,
 // ln K(eps, delta, x0) = |x0| + tau_0'(eps, delta, x0) (||R_*|| D + M_Vbar + M_Wbar
 //                        - ln lambda(eps))   (theorem:stability-bound-all-epsilon;
 // ERRATA E6: the lambda^{-1} inside K is lambda(eps)^{-1}). eps in (0, m_q].
+// |x0| and the growth exponent are drift.hooks' when hooked (the slack ledger).
 // Never overflows (tau_0' beyond 2^64 enters as a double).
 double LogK(double eps, double delta, int kappa, double norm_x0, const DriftInputs& drift,
             const EstimationInputs& estim);
@@ -77,7 +78,18 @@ struct StabilityBoundParts {
   // Its supremum over tau >= 0, attained at tau = 0 since lambda < 1:
   // ln(2/delta) + ln(K + N3).
   double Sup() const;
+  // The first informative block time (the slack ledger's tau_informative): the least
+  // real tau >= 0 with At(t) <= Limit() + 1 for every t >= tau,
+  //   max(0, (ln K - ln N3 - ln(e - 1)) / |ln lambda|)   (At is decreasing).
+  double InformativeTime() const;
 };
+
+// Case 2 of the proof of theorem:stability-bound-all-epsilon (eqn:combined-main-result-2 with
+// gamma = delta/2, eqn:theorem-stability-final-5): ln(2/delta) + |x0| + G tau, G =
+// WorstCaseGrowthExponent(drift) (|x0| and G as hooked: DriftHooks). Valid for every tau;
+// the slack ledger's min-of-cases assembly takes the smaller of it and At(tau).
+double LogWorstCaseGrowthBound(double tau, double log_2_over_delta, const DriftInputs& drift,
+                               double norm_x0);
 
 // Requires eps in (0, EpsilonMax(drift)) (so Assumption 3 must hold) and
 // delta in (0, 1); throws InputError otherwise.

@@ -22,6 +22,7 @@ set(BOUNDCHECK_PUBLIC_HEADERS
   lib/errors.h
   lib/linalg.h
   lib/noise_law.h
+  lib/paper_numbers.h
   lib/plant_file.h
   lib/plant_source.h
   lib/problem.h
@@ -39,6 +40,7 @@ set(BOUNDCHECK_PUBLIC_HEADERS
   bounds/assumptions.h
   bounds/bmsb.h
   bounds/bmsb_select.h
+  bounds/counterfactual.h
   bounds/design_queries.h
   bounds/drift.h
   bounds/estim_bound_all_time.h
@@ -57,6 +59,7 @@ set(BOUNDCHECK_PUBLIC_HEADERS
   checks/claim_labels.h
   checks/deterministic_checks.h
   checks/expectation_checks.h
+  checks/ledger_measurements.h
   checks/matrix_lemma_checks.h
   checks/probability_checks.h
   checks/random.h
