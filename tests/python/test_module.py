@@ -150,7 +150,8 @@ def test_certify_returns_results_json(tmp_path, schemas):
     assert r["format"] == "boundcheck.results" and r["version"] == 1
     validate(r, schemas["results"])
     assert (out / "report.md").exists() and (out / "plant.toml").exists()
-    with pytest.raises(ValueError, match="unknown"):
+    # A real signature (issue 30): an unknown keyword is Python's TypeError.
+    with pytest.raises(TypeError, match="trails"):
         boundcheck.certify(EXAMPLE, str(tmp_path / "x"), trails=3)
 
 
@@ -226,5 +227,5 @@ def test_the_options_of_the_checks_read_as_the_commands():
     for keyword in ["trials", "horizon", "seed", "threads", "scale", "alpha", "claims",
                     "perturb", "no_checks", "uncontrolled", "deterministic"]:
         assert keyword in boundcheck.certify.__doc__
-    with pytest.raises(ValueError, match="must be one of trials, horizon, seed"):
+    with pytest.raises(TypeError, match="budget"):
         boundcheck.certify(EXAMPLE, "/nonexistent/r", budget=3)
