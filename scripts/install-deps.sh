@@ -20,6 +20,7 @@ packages=(
   libhdf5-dev            # shard files and simulate --dump
   pybind11-dev python3-dev   # the Python module
   python3-pytest python3-numpy python3-h5py python3-jsonschema python3-matplotlib
+  python3-venv python3-pip python3-setuptools python3-wheel python3-pandas python3-tqdm  # docs/python.md: pip install into a venv, the walk-through
   cmark-gfm              # GFM validation of report.md in the tests
   pandoc chromium        # certify --html and its rendering test
 )

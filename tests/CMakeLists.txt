@@ -122,6 +122,14 @@ add_test(NAME "python: JSON outputs and schemas, --set, JSON plant files, sweep"
 set_tests_properties("python: the module boundcheck"
   "python: JSON outputs and schemas, --set, JSON plant files, sweep"
   PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
+# The package API of issue 30 (tests/python/test_api.py, about 5 s) and docs/python.md's
+# walk-through and a venv pip install (tests/python/test_docs.py, about 10 s; docs/python.md).
+add_test(NAME "python: the package API" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND ${BOUNDCHECK_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_api.py)
+add_test(NAME "python: docs/python.md walk-through and pip install" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND ${BOUNDCHECK_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_docs.py)
+set_tests_properties("python: the package API" "python: docs/python.md walk-through and pip install"
+  PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 900)
 # scripts/recheck.py (issue 28 item 5; docs/checker.md, "Re-checking a verdict"): its
 # fixtures pass, hand-computed values, forgeries exit 1, malformed files exit 2
 # (tests/python/test_recheck.py; standard library and pytest, no build; about 5 s). Then

@@ -26,8 +26,8 @@ print(f"{plant.name}: theorem applies: {b['theorem_applies']}, T0 = {q['T0']}, "
 # and their quantiles across trials (the inverse empirical CDF, as the command).
 sim = boundcheck.simulate(plant, trials=400, horizon=20000, seed=1)
 tau = sim["tau"]
-upper = np.quantile(sim["subsampled_norm"], 1 - delta, axis=0, method="inverted_cdf")
-median = np.quantile(sim["subsampled_norm"], 0.5, axis=0, method="inverted_cdf")
+upper = np.quantile(sim["subsampled_state_norm"], 1 - delta, axis=0, method="inverted_cdf")
+median = np.quantile(sim["subsampled_state_norm"], 0.5, axis=0, method="inverted_cdf")
 
 # theorem:stability-bound-all-epsilon: with probability >= 1 - delta, for all tau,
 # |Xbar_tau| < ln(2/delta) + ln(K lambda^tau + N3) (eqn:cor-stability-bound-all-epsilon-main-bound).
