@@ -618,10 +618,19 @@ std::vector<Substitute> SoundSubstitutes(const Problem& problem, const bounds::Q
 // ---------------------------------------------------------- static table ---
 
 StaticFactors StaticFactorsOf(const Problem& problem, const bounds::Quantities& q) {
+  return StaticFactorsOf(problem, q, ChainOverrides{});
+}
+
+StaticFactors StaticFactorsOf(const Problem& problem, const bounds::Quantities& q,
+                              const ChainOverrides& overrides) {
   RequireTheoremQuantities("StaticFactorsOf", q);
-  const bounds::EstimationInputs est = ChainEstimationInputs(problem, q, {});
+  bounds::EstimationInputs est = ChainEstimationInputs(problem, q, overrides);
   const bounds::FailureProbability half = bounds::FailureProbability::FromDelta(problem.delta).Halved();
-  const double eps = *q.epsilon;
+  // The envelope scale enters as eps' = S-hat eps (the crossing of e = eps'), the table
+  // is the paper's shape at eps'.
+  const double eps = ChainEpsilon(problem, q, overrides) * est.hooks.envelope_scale;
+  est.hooks.envelope_scale = 1.0;
+  const ChainState state = EvaluateChain(problem, q, overrides, 0.0);
   // The real crossing t_eps of e(t, delta/2) = eps: in (T' - 1, T'] with T' the exact
   // stride-1 count (e decreases there), bisected to a few ulps.
   const ExactCount count = bounds::AccuracyBlocksCount(eps, half, 1, est);
@@ -651,8 +660,8 @@ StaticFactors StaticFactorsOf(const Problem& problem, const bounds::Quantities& 
   f.terms.L = std::log10(f.L);
   f.terms.kappa_inv = -std::log10(static_cast<double>(problem.kappa));
   f.log10_tau0_prime = std::log10(f.t_eps) - std::log10(static_cast<double>(problem.kappa));
-  const double burn_in_blocks = std::ceil(static_cast<double>(*q.T0_half_delta) / problem.kappa);
-  f.T0_binds = burn_in_blocks >= *q.tau0_prime_approx;
+  const double burn_in_blocks = std::ceil(state.T0_half_delta.approx / problem.kappa);
+  f.T0_binds = burn_in_blocks >= state.tau0_prime_approx;
   return f;
 }
 

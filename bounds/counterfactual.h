@@ -301,5 +301,9 @@ struct StaticFactors {
   bool T0_binds = false;
 };
 StaticFactors StaticFactorsOf(const Problem& problem, const bounds::Quantities& q);
+// The same table for a chain state (its BMSB constants, estimation constants, moment bound,
+// envelope scale and eps; burn_in only decides T0_binds).
+StaticFactors StaticFactorsOf(const Problem& problem, const bounds::Quantities& q,
+                              const ChainOverrides& overrides);
 
 }  // namespace boundcheck::ledger
