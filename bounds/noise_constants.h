@@ -115,6 +115,18 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C,
                                           const NoiseMethodOptions& options);
 
+// ln E e^{|X + R S|}, X ~ N(0, Sigma) independent of S (S as in
+// LogExpNormUniformBallImage): with Sigma = Sigma_Wbar and R = R_* this is the joint
+// constant M_{Vbar+Wbar} = ln E e^{|Vbar + Wbar|} of the slack ledger (link L9,
+// checks/ledger_measurements.h), which needs no split of eqn:lemma-stability-
+// deterministic-param-1 into e^{M_Vbar} e^{M_Wbar}. Methods: n = 1, kappa = 1: the
+// closed form of E e^{|c + X|} for scalar Gaussian X, then adaptive Gauss-Kronrod over
+// the excitation's coordinate (rel. <= 1e-8); otherwise RQMC over (X, S) jointly (one
+// s.e.). Throws InputError for bad shapes, Sigma not symmetric or zero, C <= 0.
+LogExpectation LogExpNormGaussianPlusUniformBallImage(const Eigen::MatrixXd& Sigma,
+                                                      const Eigen::MatrixXd& R, int m, double C,
+                                                      const NoiseMethodOptions& options = {});
+
 // tr Sigma_V = E|V|^2 = m C^2 / (m + 2) for V uniform on the ball of radius C
 // in R^m (assump:exciting-noise; m = 1: C^2/3). Throws InputError for m < 1 or
 // C < 0.

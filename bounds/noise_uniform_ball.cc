@@ -296,4 +296,110 @@ double TraceSigmaVUniformBall(int m, double C) {
   return static_cast<double>(m) * C * C / (m + 2.0);
 }
 
+// ===========================================================================
+// The joint constant M_{Vbar+Wbar} = ln E e^{|Wbar + Vbar|} (slack ledger, link L9)
+
+namespace {
+
+// ln E e^{|c + X|} for X ~ N(0, s2) (s2 > 0), c >= 0, in closed form:
+//   E e^{|c+X|} = e^{s2/2} (e^{c} Phi((c + s2)/s) + e^{-c} Phi((s2 - c)/s)).
+double LogExpAbsShiftedNormal(double c, double s2) {
+  const double s = std::sqrt(s2);
+  const auto log_phi = [](double x) { return std::log(0.5 * std::erfc(-x / std::numbers::sqrt2)); };
+  const double first = c + log_phi((c + s2) / s);   // Phi >= 1/2 here: finite
+  const double second = -c + log_phi((s2 - c) / s);  // may be -inf (erfc underflow): no term
+  return 0.5 * s2 + first + std::log1p(std::exp(second - first));
+}
+
+}  // namespace
+
+LogExpectation LogExpNormGaussianPlusUniformBallImage(const Eigen::MatrixXd& Sigma,
+                                                      const Eigen::MatrixXd& R, int m, double C,
+                                                      const NoiseMethodOptions& options) {
+  constexpr const char* kWhere = "LogExpNormGaussianPlusUniformBallImage";
+  RequireAtLeast(kWhere, "m", m, 1, "assump:exciting-noise");
+  if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
+    RejectShape(kWhere, "R", R.rows(), R.cols(),
+                fmt::format("n x (kappa m) with m = {} and kappa >= 1", m),
+                "eqn:closed-loop-system");
+  }
+  RequireFinitePositive(kWhere, "C", C, "assump:exciting-noise");
+  RequireAllFinite(kWhere, "R", R, "eqn:closed-loop-system");
+  RequireShape(kWhere, "Sigma", Sigma, R.rows(), R.rows(), "eqn:closed-loop-system", " = n x n");
+  const Eigen::MatrixXd S = RequireSymmetric(kWhere, "Sigma", Sigma, "eqn:closed-loop-system");
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
+  const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
+  if (!(lambda.maxCoeff() > 0.0)) {
+    RejectArgument(kWhere, "Sigma", "zero", "positive semidefinite and nonzero",
+                   "eqn:closed-loop-system");
+  }
+  const int n = static_cast<int>(R.rows());
+  const int kappa = static_cast<int>(R.cols() / m);
+  double image_top = 0.0;  // |R s| <= C sum_j ||R_j|| on the product of balls
+  for (int j = 0; j < kappa; ++j) image_top += C * SpectralNorm(R.middleCols(j * m, m));
+
+  if (n == 1 && kappa == 1 && options.method != NoiseMethod::kRandomizedQmc) {
+    // Wbar + Vbar = X + a t with a = C |R|, t the first coordinate of a uniform point of
+    // the unit m-ball (density w(t) = c_m (1 - t^2)^{(m-1)/2} on [-1, 1]); by symmetry
+    // E e^{|X + a t|} = 2 int_0^1 w(t) Psi(a t) dt with Psi the closed form above.
+    const double s2 = lambda(0), a = C * R.norm();
+    const double log_cm = std::lgamma(0.5 * m + 1.0) - std::lgamma(0.5 * m + 0.5) -
+                          0.5 * std::log(kPi);
+    const LogMode mode = MakeLogMode(0.5 * s2 + a + std::log(2.0));
+    const double tol = ReachableTol(mode);
+    double error = 0.0;
+    const double average =
+        2.0 * Integrate(
+                  [&](double t) {
+                    const double log_w = log_cm + 0.5 * (m - 1) * std::log1p(-t * t);
+                    const double log_psi = LogExpAbsShiftedNormal(a * t, s2);
+                    // mode.Integrand(log_psi) weighted by w: expm1 form keeps sum(w) = 1
+                    return mode.small ? std::exp(log_w) * std::expm1(log_psi)
+                                      : std::exp(log_w + log_psi - mode.top);
+                  },
+                  0.0, 1.0, &error, tol, AbsoluteFloor(mode, tol), a, Peak::kHigh);
+    LogExpectation result = mode.Finish(
+        average, 2.0 * error,
+        fmt::format("closed form in Wbar (Gaussian, variance {:.17g}) and adaptive "
+                    "Gauss-Kronrod (21-point) over the excitation's coordinate (|R| C = {:.17g}, "
+                    "m = {})",
+                    s2, a, m));
+    CheckContract(kWhere, result);
+    return result;
+  }
+
+  ValidateRqmcOptions(kWhere, options);
+  const Eigen::MatrixXd root = eig.eigenvectors() * lambda.cwiseSqrt().asDiagonal();
+  const LogExpectation gaussian = LogExpNormGaussian(S);
+  const LogMode mode = MakeLogMode(gaussian.value + image_top);
+  const int per_ball = m == 1 ? 1 : m + 1;  // m = 1: s = 2x - 1; else direction and radius
+  const int dim = n + kappa * per_ball;
+  const MeanAndError me = Rqmc(
+      dim, options,
+      [&](const double* x) {
+        Eigen::VectorXd z(n), v(R.cols());
+        for (int i = 0; i < n; ++i) z(i) = NormalQuantile(x[i]);
+        for (int j = 0; j < kappa; ++j) {
+          const double* b = x + n + j * per_ball;
+          if (m == 1) {
+            v(j) = C * (2.0 * b[0] - 1.0);
+            continue;
+          }
+          Eigen::VectorXd d(m);
+          for (int i = 0; i < m; ++i) d(i) = NormalQuantile(b[i]);
+          const double dn = d.norm();
+          v.segment(j * m, m) = (dn > 0.0 ? C * std::pow(b[m], 1.0 / m) / dn : 0.0) * d;
+        }
+        return mode.Integrand((root * z + R * v).norm());
+      },
+      [&](double mean, double se) { return mode.Finish(mean, se, std::string()); });
+  LogExpectation result = mode.Finish(
+      me.mean, me.standard_error,
+      RqmcName(options, me.points,
+               fmt::format("Gaussian Wbar (n = {}) plus {} uniform {}-ball(s) through R", n,
+                           kappa, m)));
+  RequireFiniteRqmc(kWhere, result, "e^(|x + R s|)", mode.top);
+  return result;
+}
+
 }  // namespace boundcheck::bounds
