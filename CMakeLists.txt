@@ -86,7 +86,7 @@ add_library(boundcheck_lib STATIC ${BOUNDCHECK_LIB_SOURCES})
 boundcheck_precompile(boundcheck_lib)
 target_include_directories(boundcheck_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/boundcheck>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)  # consumers: <boundcheck/...> only
 target_link_libraries(boundcheck_lib PUBLIC Eigen3::Eigen Boost::boost fmt::fmt tomlplusplus::tomlplusplus
   nlohmann_json::nlohmann_json Threads::Threads $<BUILD_INTERFACE:boundcheck_random123>
   $<INSTALL_INTERFACE:boundcheck::random123> $<BUILD_INTERFACE:boundcheck_warnings>)

@@ -144,8 +144,9 @@ struct QuantitiesOptions {
   // toms748 over u_max, each step a quadrature of M_Vbar; epsilon_min_sup_bound: ~100
   // evaluations of tau_0'). false: both are nullopt, named in Quantities::not_computed.
   // min_u_max_fixed_C (a closed form) is always computed. `certify` asks for them,
-  // `bounds` and `sweep` only with --design (docs/bounds-cost.md).
-  bool design_queries = true;
+  // `bounds` and `sweep` only with --design (docs/bounds-cost.md), the Python module's
+  // bounds() with design=True: the default is theirs (about 2 ms against 30 ms).
+  bool design_queries = false;
   // Called as each part of the computation begins, with its 1-based position among
   // kQuantityPhases parts and what it computes ("noise constants (M_W̄, M_V̄)"); the
   // command shows it as progress on large plants. Never changes a result.

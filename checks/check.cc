@@ -63,7 +63,7 @@ std::shared_ptr<const bounds::Quantities> CheckContext::PlantQuantities() const 
   }
   const auto compute = [this] {
     return std::make_shared<const bounds::Quantities>(
-        bounds::ComputeQuantities(*problem, {.certified_alternative = true}));
+        bounds::ComputeQuantities(*problem, {.certified_alternative = true, .design_queries = true}));
   };
   if (!quantities_once) return compute();
   QuantitiesOnce& once = *quantities_once;

@@ -180,7 +180,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
 
   phase("bounds");
   auto t0 = std::chrono::steady_clock::now();
-  d.quantities = bounds::ComputeQuantities(d.problem, {.certified_alternative = true});
+  d.quantities = bounds::ComputeQuantities(d.problem, {.certified_alternative = true, .design_queries = true});
   d.theorem_bound = TheoremBoundCurve(d.quantities, d.problem.delta);
   d.estimation_bound = EstimationBoundCurve(d.problem, d.quantities, d.problem.simulation.horizon,
                                             &d.estimation_bound_missing);
@@ -212,6 +212,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   if (!options.uncontrolled) {
     phase("control norms");
     SummariseControl(options.split, d.problem, so, d.simulation->result.t_grid, *d.simulation);
+    d.trajectories = ReplaySampleTrajectories(d.problem, so, kSampleTrajectoryCount);
   }
   const double seconds_simulation = Seconds(t0);
 

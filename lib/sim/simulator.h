@@ -92,7 +92,8 @@ struct Options {
   std::optional<std::uint64_t> seed;   // default problem.simulation.seed
   std::int64_t trials_from = 0;        // this run's shard [trials_from, trials_to)
   std::int64_t trials_to = -1;         // -1: trials
-  int threads = 1;                     // 0: std::thread::hardware_concurrency()
+  int threads = 0;                     // 0 (the default, as the command's and Python's): every
+                                       // hardware thread; the Result never depends on it
 
   // t-grid: round(10^(k / grid_points_per_decade)) in [1, T], plus 0, T and `times`.
   // tau-grid: the same rule on [1, floor(T/kappa)], plus 0, floor(T/kappa) and `block_times`.

@@ -46,9 +46,12 @@ TEST_CASE("PaperPlantsFailAssumption3WithTheQuotedMargins", "[assump:large-sat-l
 TEST_CASE("WithCOverUmaxFixedOnlyPlant2CanSatisfyAssumption3", "[assump:large-sat-level]") {
   // ERRATA, findings: with C/U_max = 0.4 fixed it never holds for plants 1 and 3;
   // for plant 2 it holds for U_max > 16.3.
-  const Quantities q1 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-1")));
-  const Quantities q2 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-2")));
-  const Quantities q3 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-3")));
+  const QuantitiesOptions design{.design_queries = true};  // the searches are asked for
+  const Quantities q1 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-1")), design);
+  const Quantities q2 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-2")), design);
+  const Quantities q3 = ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-3")), design);
+  // Without asking, they are absent: the default of every layer (bounds, Python).
+  CHECK_FALSE(ComputeQuantities(LoadPlantFile(PlantPath("paper-plant-2"))).min_u_max_fixed_ratio);
   CHECK_FALSE(q1.min_u_max_fixed_ratio.has_value());
   CHECK_FALSE(q3.min_u_max_fixed_ratio.has_value());
   REQUIRE(q2.min_u_max_fixed_ratio.has_value());

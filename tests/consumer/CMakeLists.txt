@@ -5,7 +5,8 @@
 # BOUNDCHECK_INSTALLED_HEADERS_DIR (run.sh gives P/include/boundcheck): every header
 # installed there is compiled on its own, one generated file each
 # (consumer_headers), so an installed header that includes one that is not installed
-# fails this build. A precompiled Eigen keeps that at about 30 CPU-s.
+# fails this build. A precompiled Eigen keeps that at about 30 CPU-s. The consumer's own
+# headers of the same names (shadow/) come first on its path and must never be taken.
 cmake_minimum_required(VERSION 3.20)
 project(boundcheck_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -39,6 +40,15 @@ if(BOUNDCHECK_INSTALLED_HEADERS_DIR)
   # Eigen alone: a larger precompiled header (fmt, nlohmann-json) costs more to load
   # in each file than it saves.
   target_precompile_headers(consumer_headers PRIVATE <Eigen/Dense>)
+  # The consumer's own headers, named as boundcheck's are (lib/problem.h, bounds/...,
+  # each an #error), come FIRST on its include path: an installed header that includes
+  # another without the boundcheck/ prefix takes the consumer's and fails here.
+  foreach(header IN LISTS installed_headers)
+    file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/shadow/${header}
+      CONTENT "#error \"the consumer's own ${header} was taken for boundcheck's\"\n")
+  endforeach()
+  target_include_directories(consumer_headers BEFORE PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shadow)
+  target_include_directories(consumer BEFORE PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/shadow)
   list(LENGTH installed_headers count)
   message(STATUS "consumer: ${count} installed headers, each compiled on its own")
 endif()
