@@ -341,6 +341,20 @@ def test_progress_true_draws_a_bar_and_an_exception_from_progress_stops_the_run(
         boundcheck.simulate(EXAMPLE, trials=2, horizon=10, progress="yes")
 
 
+def test_progress_on_certify_and_an_interrupt_from_progress_stops_check(tmp_path):
+    seen = []
+    boundcheck.certify(EXAMPLE, tmp_path / "r", trials=2000, horizon=2000, no_checks=True,
+                       deterministic=True, threads=1, progress=seen.append)
+    assert seen[-1] == 1.0 and seen == sorted(seen)
+
+    def interrupt(fraction):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        boundcheck.check(EXAMPLE, claims=["lemma:sat-func-bound", "lemma:unit-ball-error"],
+                         scale=0.1, threads=1, progress=interrupt)
+
+
 def test_progress_true_without_tqdm_prints_a_line():
     code = ("import sys; sys.modules['tqdm'] = None\n"
             "import boundcheck\n"
@@ -383,7 +397,9 @@ def test_two_threads_first_simulate_calls_do_not_deadlock(load):
             "def simulate(path, **kw):\n"
             "    return core.simulate(plant, kw['trials'], kw['horizon'], None, kw['threads'], None, False, None)\n"
         ).replace("{plant!r}", repr(EXAMPLE)))
+    # Without the fix the "extension" case hung here every time (checked by building the
+    # extension without its numpy initialisation); each run takes about a second.
     for _ in range(3):
-        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
         assert p.returncode == 0, p.stderr
         assert p.stdout.strip() == "2"
