@@ -287,7 +287,7 @@ std::string ConstantName(LinkId id) {
     case LinkId::kEstimConstants: return "c_err";
     case LinkId::kUnionT: return "(T+1)^2 in s(T)";
     case LinkId::kEstimEnvelope: return "S-hat";
-    case LinkId::kCeError: return "M_q D";
+    case LinkId::kCeError: return "M_q (Delta'(0)/D)";
     case LinkId::kNoiseJoint: return "M_Vbar + M_Wbar";
     case LinkId::kNominalDrift: return "-D/||R_*^dagger||";
     case LinkId::kDriftCe: return "||R_*||";
@@ -315,7 +315,7 @@ double PaperValue(LinkId id, const Problem& problem, const bounds::Quantities& q
       return (t + 1.0) * (t + 1.0);
     }
     case LinkId::kEstimEnvelope: return 1.0;
-    case LinkId::kCeError: return drift.M_q * drift.D;
+    case LinkId::kCeError: return drift.M_q;
     case LinkId::kNoiseJoint: return q.M_Vbar + q.M_Wbar;
     case LinkId::kNominalDrift: return -(drift.D / drift.norm_R_pinv);
     case LinkId::kDriftCe: return q.norm_R;
@@ -408,9 +408,9 @@ void ApplyUserValue(LinkId id, double v, const Problem& problem, const bounds::Q
       o.envelope_scale = v;
       return;
     case LinkId::kCeError:
-      RequireFinitePositive(what, "the control-error slope M_q D", v,
+      RequireFinitePositive(what, "the control-error slope M_q (Delta = M_q D eps)", v,
                             "lemma:control-error-simplified");
-      o.ce_error = bounds::ControlErrorCurve{v / drift.D, drift.m_q, {}, {}};
+      o.ce_error = bounds::ControlErrorCurve{v, drift.m_q, {}, {}};
       return;
     case LinkId::kNoiseJoint:
       RequireFiniteNonnegative(what, "M_{V+W}", v, "eqn:lemma-stability-deterministic-param-1");

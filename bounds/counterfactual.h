@@ -263,8 +263,8 @@ std::optional<Substitute> GeometricGrowth(const Problem& problem, const bounds::
 Substitute MinOfCases(const Problem& problem, const bounds::Quantities& q);
 std::optional<Substitute> BoundTimeExact(const Problem& problem, const bounds::Quantities& q);
 
-// The paper's value of each link's scalar summary (Ŝ = 1, M_q, M_Vbar + M_Wbar,
-// D/||R_*^dagger||, G, p, ...), and the override that forces it explicitly (the
+// The paper's value of each link's scalar summary (S-hat = 1, M_q, M_Vbar + M_Wbar,
+// -D/||R_*^dagger||, G, p, ...), and the override that forces it explicitly (the
 // per-link identity: applying it reproduces the baseline bit for bit).
 double PaperValue(LinkId id, const Problem& problem, const bounds::Quantities& q);
 std::string ConstantName(LinkId id);  // "S-hat", "M_q D", "M_Vbar + M_Wbar", ...

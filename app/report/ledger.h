@@ -115,6 +115,12 @@ struct LedgerResult {
   bool validation_failed = false;  // a C substitute failed its fresh-trial validation (exit 1)
 };
 
+// The chain state of `base` with `substitutes` applied in the given order (their apply()
+// calls compose: the end state does not depend on the order).
+ChainState EvaluateSubstitutes(const Problem& problem, const bounds::Quantities& q,
+                               const ChainOverrides& base,
+                               const std::vector<const Substitute*>& substitutes, double tau_star);
+
 // Requires the theorem's quantities of q (InputError otherwise: exit 2).
 LedgerResult ComputeLedger(const Problem& problem, const bounds::Quantities& q,
                            const LedgerSettings& settings);
