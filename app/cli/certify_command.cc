@@ -339,6 +339,9 @@ void RegisterCertify(CLI::App& app, Action& action, shard::Exchange* exchange) {
   AddOptionRules(cmd, std::move(rules));
   cmd->add_flag("--html", args.options.html,
                 "also write report.html beside report.md, with the figures inline (pandoc)");
+  cmd->add_flag("--ledger", args.options.ledger,
+                "also the slack ledger of theorem:stability-bound-all-epsilon after the checks "
+                "(a section, ledger.md, two figures, results.json \"ledger\"; docs/ledger.md)");
   cmd->add_flag("--deterministic", args.options.deterministic,
                 "omit the run-specific section (command line, commit, machine, run time)");
   AddShardOptions(cmd, args.shard, args.save, exchange);

@@ -28,6 +28,7 @@ constexpr SubcommandEntry kSubcommands[] = {
     {"summary", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterSummary(app, action); }},
     {"merge", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterMerge(app, action); }},
     {"sweep", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterSweep(app, action); }},
+    {"ledger", false, [](CLI::App& app, Action& action, shard::Exchange*) { RegisterLedger(app, action); }},
 };
 
 }  // namespace

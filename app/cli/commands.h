@@ -30,6 +30,8 @@ void RegisterSummary(CLI::App& app, Action& action);
 // `boundcheck merge FILE.h5... [--json] [--out DIR]`: shard files into the unsplit output.
 void RegisterMerge(CLI::App& app, Action& action);
 void RegisterSweep(CLI::App& app, Action& action);
+// `boundcheck ledger PLANT.toml [...]`: the slack ledger of Theorem 2 (app/cli/ledger_command.cc).
+void RegisterLedger(CLI::App& app, Action& action);
 
 // Every subcommand above, in --help order: the one list of `boundcheck` and
 // `boundcheck-mpi` (app/mpi/main.cc). simulate, check and certify get `exchange`

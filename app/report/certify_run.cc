@@ -229,6 +229,27 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     ctx.split = options.split;
     d.checks = checks::RunChecks(ctx, options.claims);
   }
+  // certify --ledger (app/report/ledger.h): the ledger's own calibrations, seeded by the run's
+  // seed, beside the simulated (1 - delta)-quantile of |Xbar| at the horizon's block time.
+  if (options.ledger) {
+    if (!d.quantities.epsilon || !d.quantities.log_K) {
+      d.ledger_missing = "the theorem's quantities (epsilon, ln K) are undefined for this plant";
+    } else {
+      phase("slack ledger");
+      ledger::LedgerSettings ls;
+      ls.measure.seed = d.problem.simulation.seed;
+      ls.measure.threads = threads;
+      if (progress.simulation) ls.measure.progress = progress.simulation;
+      const double tau_star = static_cast<double>(d.problem.simulation.horizon) / d.problem.kappa;
+      if (d.simulation && !options.uncontrolled) {
+        for (std::size_t g = 0; g < d.simulation->tau.size(); ++g) {
+          if (d.simulation->tau[g] <= tau_star) ls.observed_quantile_at_tau = d.simulation->subsampled_q[g];
+        }
+      }
+      d.ledger = ledger::ComputeLedger(d.problem, d.quantities, ls);
+      if (!d.ledger->observed_quantile_at_tau) d.ledger->observed_quantile_at_tau = ls.observed_quantile_at_tau;
+    }
+  }
   const double seconds_checks = Seconds(t0);
 
   d.run = MachineInfo(options, threads);
@@ -246,6 +267,7 @@ std::string CanonicalCommand(const CertifyData& d) {
   w.push_back(fmt::format("--seed {}", d.problem.simulation.seed));
   if (d.options.uncontrolled) w.push_back("--uncontrolled");
   if (d.options.no_checks) w.push_back("--no-checks");
+  if (d.options.ledger) w.push_back("--ledger");
   if (!d.options.no_checks && !d.options.uncontrolled) {
     w.push_back("--scale " + fmt::format("{:g}", d.options.scale));
     w.push_back("--alpha " + fmt::format("{:g}", d.options.alpha));

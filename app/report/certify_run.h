@@ -22,6 +22,7 @@
 
 #include "app/report/check_run.h"
 #include "app/report/curves.h"
+#include "app/report/ledger.h"
 #include "bounds/quantities.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
@@ -39,6 +40,7 @@ struct CertifyOptions : CheckOptions {
   bool uncontrolled = false;   // simulate with U = 0 (no checks: they are about Algorithm 1)
   bool deterministic = false;  // omit the run-specific section
   bool html = false;           // also write report.html (figures inline; pandoc)
+  bool ledger = false;         // also the slack ledger (app/report/ledger.h; docs/ledger.md)
   // For the run-specific section only.
   std::string command_line;  // as typed
   std::string source_dir;    // where `git rev-parse HEAD` is asked ("" : commit "unknown")
@@ -92,6 +94,10 @@ struct CertifyData {
   std::string estimation_bound_missing;  // why it is empty
   std::optional<checks::RunReport> checks;
   std::string checks_skipped;  // why no checks ran ("" when they did)
+  // The slack ledger (certify --ledger), computed after the checks; ledger_missing says why
+  // there is none when --ledger was given and the theorem's quantities are undefined.
+  std::optional<ledger::LedgerResult> ledger;
+  std::string ledger_missing;
   RunInfo run;
 };
 

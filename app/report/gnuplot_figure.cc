@@ -44,6 +44,67 @@ std::string Head(const fs::path& p, std::size_t bytes) {
   return text;
 }
 
+// The range of the points drawn in one panel.
+struct Extent {
+  double x_lo = HUGE_VAL, x_hi = -HUGE_VAL, y_lo = HUGE_VAL, y_hi = -HUGE_VAL;
+  void Add(double x, double y) {
+    x_lo = std::min(x_lo, x);
+    x_hi = std::max(x_hi, x);
+    y_lo = std::min(y_lo, y);
+    y_hi = std::max(y_hi, y);
+  }
+  bool empty() const { return x_lo > x_hi; }
+};
+
+double Decades(double lo, double hi) { return lo > 0 && hi > lo ? std::log10(hi / lo) : 0.0; }
+
+// Tic text of a power of ten (enhanced text: the figure's tic labels are).
+std::string PowerOfTen(int e) { return e == 1 ? "10" : fmt::format("10^{{{}}}", e); }
+
+// The tics of a log_log_y axis over [lo, hi] (lo > 0) and its range: 1, 2, 5
+// times the powers of ten up to 10 (from the decade below lo), then 10^2, 10^4,
+// 10^8, ... (equally spaced on log10(log10(1 + y))) up to the first >= hi.
+std::string LogLogYAxis(double lo, double hi) {
+  std::vector<std::pair<double, std::string>> tics;
+  constexpr int kLowestDecade = -12;  // log10(1 + y) loses y below ~1e-16
+  const int e0 = std::max(kLowestDecade, static_cast<int>(std::floor(std::log10(lo))));
+  for (int e = std::min(e0, 0); e <= 0; ++e) {
+    for (int m : {1, 2, 5}) {
+      const double v = m * std::pow(10.0, e);
+      if (v >= std::pow(10.0, e0)) {
+        tics.emplace_back(v, e >= -4 ? fmt::format("{:g}", v) : fmt::format("{}·{}", m, PowerOfTen(e)));
+      }
+    }
+  }
+  tics.emplace_back(10.0, "10");
+  int top_exponent = 1;
+  for (int e = 2; e <= 256 && std::pow(10.0, top_exponent) < hi; e *= 2) {
+    tics.emplace_back(std::pow(10.0, e), PowerOfTen(e));
+    top_exponent = e;
+  }
+  // The top: the first 1-2-5 tic >= hi when hi <= 10, else hi^1.15 (a
+  // little room above it on this axis), the tics above it dropped.
+  double top = tics.back().first;
+  if (hi > 10.0) {
+    top = std::pow(10.0, 1.15 * std::log10(hi));
+  } else {
+    for (const auto& [v, text] : tics) {
+      if (v >= hi) {
+        top = v;
+        break;
+      }
+    }
+  }
+  std::string list;
+  for (const auto& [v, text] : tics) {
+    if (v > top) break;
+    list += fmt::format("{}{} {:.10g}", list.empty() ? "" : ", ", GnuplotString(text), v);
+  }
+  return "set nonlinear y via log10(log10(1+y)) inverse 10**(10**y)-1\n" +
+         fmt::format("set yrange [{:.10g}:{:.10g}]\n", std::pow(10.0, e0), top) +
+         "set ytics (" + list + ")\nset mytics 1\n";
+}
+
 std::string ScriptHeader(const std::string& script_name) {
   // The name came from outside (--out): a newline in it would end the comment and
   // the rest of the name would run as gnuplot commands.
@@ -51,6 +112,13 @@ std::string ScriptHeader(const std::string& script_name) {
 }
 
 }  // namespace
+
+double ZeroOnLogAxis(double t_hi) {
+  constexpr double kHalfDecade = 0.30103;  // log10(2)
+  constexpr double kAxisFraction = 1.0 / 15.0;
+  const double decades = t_hi > 1.0 ? std::log10(t_hi) : 0.0;
+  return std::pow(10.0, -std::max(kHalfDecade, kAxisFraction * decades));
+}
 
 bool FigureFilesMadeByBoundcheck(const fs::path& path) {
   fs::path gp = path;
@@ -88,16 +156,20 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path, bool rep
   std::vector<const Figure*> panels{&figure};
   for (const Figure& p : figure.panels) panels.push_back(&p);
   std::vector<bool> has_points;
+  std::vector<Extent> extents(panels.size());
   std::string dat;
-  for (const Figure* panel : panels) {
+  for (std::size_t k = 0; k < panels.size(); ++k) {
+    const Figure* panel = panels[k];
+    const bool positive_y = panel->log_y || panel->log_log_y;
     for (const Series& s : panel->series) {
       std::size_t kept = 0;
       dat += "# " + GnuplotCommentText(s.title) + "\n";
       for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
         const double x = s.x[i], y = s.y[i];
         if (!std::isfinite(x) || !std::isfinite(y)) continue;
-        if ((panel->log_x && x <= 0) || (panel->log_y && y <= 0)) continue;
+        if ((panel->log_x && x <= 0) || (positive_y && y <= 0)) continue;
         dat += fmt::format("{:.10g} {:.10g}\n", x, y);
+        extents[k].Add(x, y);
         ++kept;
       }
       if (kept == 0) dat += "nan nan\n";  // keeps the block index of later series
@@ -152,15 +224,50 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path, bool rep
     if (panels.size() > 1) gp += fmt::format("set multiplot layout {},1\n", panels.size());
     for (std::size_t k = 0; k < panels.size(); ++k) {
       const Figure& panel = *panels[k];
-      if (k > 0) gp += "unset logscale\nset format x '% h'\nset format y '% h'\nset autoscale\n";
+      const Extent& e = extents[k];
+      if (k > 0) {
+        gp += "unset logscale\nunset nonlinear y\nunset object\nunset label\n"
+              "set format x '% h'\nset format y '% h'\nset autoscale\n"
+              "set xtics autofreq\nset ytics autofreq\nset mxtics default\nset mytics default\n";
+      }
       gp += "set title " + GnuplotString(panel.title) + " noenhanced\n";
       gp += "set xlabel " + GnuplotString(panel.xlabel) + " noenhanced\n";
       gp += "set ylabel " + GnuplotString(panel.ylabel) + " noenhanced\n";
-      if (k == 0) gp += "set key below noenhanced\nset grid\n";
-      if (panel.log_x) gp += "set logscale x\nset format x '10^{%L}'\n";
-      if (panel.log_y) gp += "set logscale y\nset format y '10^{%L}'\n";
+      // Below the plot, at most two columns (a third ran off the right edge), and
+      // one line more than gnuplot reserves (its first row met the x label).
+      if (k == 0) gp += "set key below noenhanced maxcols 2 width 1 height 1\nset grid\n";
+      if (panel.log_x) {
+        gp += "set logscale x\nset format x '10^{%L}'\n";
+        if (Decades(e.x_lo, e.x_hi) > kMaxDecadesWithMinorTics || !panel.x_tics.empty())
+          gp += "set mxtics 1\n";
+      }
+      if (panel.log_y && !panel.log_log_y) {
+        gp += "set logscale y\nset format y '10^{%L}'\n";
+        if (Decades(e.y_lo, e.y_hi) > kMaxDecadesWithMinorTics) gp += "set mytics 1\n";
+      }
+      if (panel.log_log_y && !e.empty()) gp += LogLogYAxis(e.y_lo, e.y_hi);
       if (panel.x_hi > panel.x_lo) {
         gp += fmt::format("set xrange [{:.10g}:{:.10g}]\n", panel.x_lo, panel.x_hi);
+      }
+      if (panel.y_hi > panel.y_lo && !panel.log_log_y) {
+        gp += fmt::format("set yrange [{:.10g}:{:.10g}]\n", panel.y_lo, panel.y_hi);
+      }
+      for (const Tic& t : panel.x_tics) {
+        gp += fmt::format("set xtics add ({} {:.10g})\n", GnuplotString(t.text), t.at);
+      }
+      int band_id = 0;
+      for (const Band& b : panel.bands) {
+        if (!(b.x_hi > b.x_lo)) continue;
+        ++band_id;
+        gp += fmt::format(
+            "set object {} rect from first {:.10g}, graph 0 to first {:.10g}, graph 1 behind "
+            "fillcolor rgb '#ececec' fillstyle solid 1.0 noborder\n",
+            band_id, b.x_lo, b.x_hi);
+        if (!b.text.empty()) {
+          gp += fmt::format("set label {} {} at first {:.10g}, graph 0.62 left offset 0.5,0 front "
+                            "noenhanced\n",
+                            band_id, GnuplotString(b.text), b.x_lo);
+        }
       }
       gp += (plots[k].empty() ? "plot NaN notitle" : plots[k]) + "\n";
     }

@@ -11,7 +11,8 @@
 //             DIR, so `cd DIR && gnuplot name.gp` redraws the figure, and the
 //             script does not depend on where DIR is;
 //   name.svg  the figure (gnuplot's svg terminal, 800 x 500, UTF-8 text; a
-//             figure with panels: 800 x 460 per panel).
+//             figure with panels: 800 x 460 per panel). The legend is below
+//             the plot, in at most two columns, a line below the x label.
 // The three are deterministic functions of `figure` (for a given gnuplot
 // version), so a regenerated report diffs only where results changed.
 
@@ -33,13 +34,47 @@ struct Series {
 inline constexpr const char* kPalette[8] = {"#0072b2", "#d55e00", "#009e73", "#cc79a7",
                                             "#e69f00", "#56b4e9", "#000000", "#999999"};
 
+// A labelled tic added to the x axis ("set xtics add"), e.g. "0" where a log
+// axis draws t = 0 (ZeroOnLogAxis).
+struct Tic {
+  double at = 0.0;
+  std::string text;
+};
+
+// A shaded x interval of a panel, behind the curves, with a text at its left edge
+// (e.g. where a bound is vacuous).
+struct Band {
+  double x_lo = 0.0, x_hi = 0.0;
+  std::string text;
+};
+
+// Where a log time axis up to t_hi draws t = 0 (with a Tic "0" there): half a
+// decade below 1, or a fifteenth of the axis' decades when that is more, so that
+// the tic "0" keeps clear of the tic of 10^0.
+double ZeroOnLogAxis(double t_hi);
+
+// A log axis whose points span more than this many decades has no minor tics
+// (gnuplot's minor tics between majors 10^5 apart are drawn as blobs); nor has a
+// log x axis with an added tic (x_tics: the minor tics below 1 would crowd it).
+inline constexpr double kMaxDecadesWithMinorTics = 10.0;
+
 struct Figure {
   std::string title;
   std::string xlabel, ylabel;
   bool log_x = false, log_y = false;
+  // The y axis drawn as log10(log10(1 + y)) (gnuplot's `set nonlinear`; y > 0):
+  // below 10 it reads like a log axis, and 10^2, 10^4, 10^8, 10^16, ... are
+  // equally spaced above, so that a bound of 10^17 and values near 1 are both
+  // curves. Its tics (in y's units) and range come from the points drawn. Implies
+  // !log_y.
+  bool log_log_y = false;
   std::vector<Series> series = {};
   // Optional x range of this panel (both set: "set xrange [lo:hi]").
   double x_lo = 0.0, x_hi = 0.0;
+  // Optional y range of this panel (both set; not with log_log_y).
+  double y_lo = 0.0, y_hi = 0.0;
+  std::vector<Tic> x_tics = {};
+  std::vector<Band> bands = {};
   // More panels, drawn below this one in one SVG (gnuplot multiplot, each
   // with its own title, axes and series; 800 x 460 per panel). Their series
   // follow this figure's in name.dat; the panels' own `panels` are ignored.

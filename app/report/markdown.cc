@@ -26,6 +26,7 @@ const std::vector<Section>& ReportSections() {
       {kChecksSection, 2, "Checks", RenderChecks},
       {kOperatingCharacteristicSection, 3, "Operating characteristic of the probability checks",
        RenderOperatingCharacteristic, false, true, SectionHasAnytimeDesign},
+      {kLedgerSection, 2, "Slack ledger (theorem:stability-bound-all-epsilon)", RenderLedger},
       {kFindingsSection, 2, "Paper findings", RenderPaperFindings},
       {kErrataSection, 2, "Errata applied", RenderErrata},
       {kReproducibilitySection, 2, "Reproducibility", RenderReproducibility},

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "app/report/format.h"
+#include "app/report/markdown_ledger.h"
 #include "app/report/plan.h"
 #include "app/report/sections.h"
 #include "app/report/verdict.h"
@@ -168,6 +169,12 @@ void RenderSummary(const SectionInput& in, MarkdownOut& out) {
       // No blank line: the next paragraph continues this one (report.md stays within 300
       // lines, tests/app/render_check.py).
     }
+  }
+  if (d.ledger) {
+    // certify --ledger: which step of the proof costs most (markdown_ledger.h).
+    const std::string ledger = LedgerSummarySentence(*d.ledger);
+    if (!ledger.empty()) out.Line(MarkdownText(ledger) + " Details: " + SectionLink(kLedgerSection) + ".");
+    // No blank line: the paragraph goes on (report.md stays within its line budget).
   }
   if (d.checks) {
     const CheckCounts f = CountFindings(*d.checks);

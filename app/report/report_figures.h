@@ -20,11 +20,16 @@ struct FigureOutcome {
   std::string error;     // why it was not made or skipped (ok = false), or a warning
 };
 
-// Draws the three figures into `folder` (see docs/report.md):
+// Draws the figures into `folder` (see docs/report.md):
 //   fig-subsampled-state    theorem bound vs quantiles of |Xbar_tau|;
 //   fig-estimation-error    e(T, delta, x0) vs the (1 - delta)-quantile of
 //                           ||thetahat_T - theta_*||;
-//   fig-state-norm          median and 90th percentile of |X_t| (sec:sim).
+//   fig-state-norm          median and 90th percentile of |X_t| (sec:sim);
+//   fig-control-norm        |U_t| at block starts against u_max;
+//   fig-trajectories        X_t and U_t (against ±u_max) of the first trials
+//                           (trajectories.h) and their fraction of blocks saturated.
+// Time axes are logarithmic from t = 0 (drawn at ZeroOnLogAxis), so that the
+// transient of the first steps is as visible as the long run.
 // A figure that cannot be made has ok = false and the reason; one whose files
 // could not be written (gnuplot missing, failing, killed, an incomplete SVG)
 // also has failed = true, and nothing of it is left in `folder`.

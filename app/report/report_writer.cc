@@ -8,6 +8,8 @@
 #include <system_error>
 
 #include "app/report/escape.h"
+#include "app/report/ledger_figures.h"
+#include "app/report/markdown_ledger.h"
 #include "app/report/plan.h"
 #include "app/report/process.h"
 #include "lib/errors.h"
@@ -120,10 +122,17 @@ std::vector<FigureOutcome> WriteReportFiles(const CertifyData& d,
   std::vector<FigureOutcome> figures = DrawReportFigures(d, folder);
   // The planner's figure, under the anytime design only (app/report/plan.h).
   for (FigureOutcome& f : DrawPlanFigure(d, folder)) figures.push_back(std::move(f));
+  // certify --ledger: its two figures and the whole ledger as ledger.md (docs/ledger.md).
+  std::vector<FigureOutcome> ledger_figures;
+  if (d.ledger) ledger_figures = DrawLedgerFigures(d.problem, *d.ledger, folder);
+  for (const FigureOutcome& f : ledger_figures) figures.push_back(f);
   WriteTextFile(folder / "plant.toml", d.plant_text);
   WriteTextFile(folder / "results.json", ResultsJson(d, figures).dump(1) + "\n");
   WriteTextFile(folder / "report.md", RenderMarkdown(d, figures));
   WriteTextFile(folder / "checks.md", RenderChecksMarkdown(d));
+  if (d.ledger) {
+    WriteTextFile(folder / "ledger.md", LedgerMarkdownPage(d.problem, *d.ledger, ledger_figures));
+  }
   if (d.options.html) {
     std::vector<std::string> figure_files;
     for (const FigureOutcome& f : figures) {

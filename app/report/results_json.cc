@@ -1,6 +1,7 @@
 #include "app/report/results_json.h"
 
 #include "app/report/format.h"
+#include "app/report/ledger_json.h"
 #include "app/report/verdict.h"
 #include "bounds/quantities_io.h"
 #include "lib/json_output.h"
@@ -110,6 +111,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
   } else {
     j["checks"] = {{"skipped", d.checks_skipped}};
   }
+  // certify --ledger: the ledger without its plant and settings (app/report/ledger_json.h).
+  if (d.ledger) j["ledger"] = LedgerBody(*d.ledger);
   j["figures"] = nlohmann::json::array();
   for (const FigureOutcome& f : figures) {
     j["figures"].push_back({{"name", f.name},

@@ -27,6 +27,7 @@ inline constexpr std::string_view kEstimationBoundSection = "estimation-bound";
 inline constexpr std::string_view kStateNormSection = "state-norm";
 inline constexpr std::string_view kChecksSection = "checks";
 inline constexpr std::string_view kOperatingCharacteristicSection = "operating-characteristic";
+inline constexpr std::string_view kLedgerSection = "slack-ledger";
 inline constexpr std::string_view kFindingsSection = "paper-findings";
 inline constexpr std::string_view kErrataSection = "errata";
 inline constexpr std::string_view kReproducibilitySection = "reproducibility";
@@ -89,6 +90,7 @@ void RenderStateNorm(const SectionInput& in, MarkdownOut& out);
 void RenderSummary(const SectionInput& in, MarkdownOut& out);
 void RenderChecks(const SectionInput& in, MarkdownOut& out);
 void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out);  // markdown_plan.cc
+void RenderLedger(const SectionInput& in, MarkdownOut& out);  // markdown_ledger.cc (certify --ledger)
 // Whether the run used the anytime design (the operating-characteristic section's present).
 bool SectionHasAnytimeDesign(const CertifyData& d);
 void RenderPaperFindings(const SectionInput& in, MarkdownOut& out);
