@@ -33,9 +33,23 @@ namespace {
   std::exit(code);
 }
 
+// Open MPI's point-to-point layer for a job whose ranks share one node: ob1 (over shared
+// memory) instead of UCX, which spends about 0.2 s per rank probing network transports
+// at MPI_Init on these machines (a tenth of a short `simulate`; bench_mpi). Only when
+// mpirun says every rank is local (OMPI_COMM_WORLD_LOCAL_SIZE == OMPI_COMM_WORLD_SIZE)
+// and the user has not chosen a PML (OMPI_MCA_pml unset): a multi-node job, another MPI
+// or an explicit choice are left alone. It changes no result (docs/cluster.md).
+void PreferSharedMemoryOnOneNode() {
+  const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  const char* world = std::getenv("OMPI_COMM_WORLD_SIZE");
+  if (local == nullptr || world == nullptr || std::getenv("OMPI_MCA_pml") != nullptr) return;
+  if (std::string(local) == std::string(world)) setenv("OMPI_MCA_pml", "ob1", 0);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  PreferSharedMemoryOnOneNode();
   MPI_Init(&argc, &argv);
   boundcheck::mpi::MpiExchange exchange(MPI_COMM_WORLD);
   const int rank = exchange.rank();
