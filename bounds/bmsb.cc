@@ -354,6 +354,22 @@ Encl ChosenWidth(const ChordBounds<Encl>& psi, const ChordBounds<Encl>& q) {
   return {std::min(wq.lo, wpsi.lo), std::max(wq.hi, wpsi.hi)};
 }
 
+// The same with the propagated term qp (CellLowerT): qp's width when qp.lower is above
+// max(psi.lower, q.lower), else ChosenWidth(psi, q); the hull when the enclosures cannot tell.
+double ChosenWidth(const ChordBounds<double>& psi, const ChordBounds<double>& q,
+                   const ChordBounds<double>& qp) {
+  if (qp.lower > std::max(psi.lower, q.lower)) return qp.upper - qp.lower;
+  return ChosenWidth(psi, q);
+}
+Encl ChosenWidth(const ChordBounds<Encl>& psi, const ChordBounds<Encl>& q,
+                 const ChordBounds<Encl>& qp) {
+  const Encl best = Max(psi.lower, q.lower);
+  const Encl wqp = qp.upper - qp.lower, w = ChosenWidth(psi, q);
+  if (qp.lower.lo > best.hi) return wqp;
+  if (qp.lower.hi <= best.lo) return w;
+  return {std::min(wqp.lo, w.lo), std::max(wqp.hi, w.hi)};
+}
+
 template <class V>
 ChordBounds<V> JensenChordTailT(double alpha, double beta, double r, int m, double quad_tol) {
   const BaseNodes& base = BaseNodesFor(m);
@@ -490,10 +506,12 @@ std::unordered_map<TailKey, ChordBounds<Encl>, TailKeyHash>& TailCache() {
 
 class Formula {
  public:
+  // prop = sigma_B C: the scale per unit |zeta_x| of the propagated excitation term
+  // zeta_x^T B V_{t-2} (0: the noise directions, no such term).
   Formula(int k, double gamma_x, double gamma_u, double sigma, int m, double C, double D,
-          int n_b, double f, double quad_tol)
+          int n_b, double f, double quad_tol, double prop)
       : k_(k), gamma_x_(gamma_x), gamma_u_(gamma_u), sigma_(sigma), m_(m), C_(C), D_(D),
-        n_b_(n_b), f_(f), quad_tol_(quad_tol) {}
+        n_b_(n_b), f_(f), quad_tol_(quad_tol), prop_(prop) {}
 
   struct Bound {
     double value;  // the bound (lower for a cell, upper for a point)
@@ -547,21 +565,22 @@ class Formula {
 
   // The arguments of the terms on a cell / at a point (no erfc in them), computed by
   // one piece of code for both evaluations. psi = 0 when b <= 0, else P(|Y| >= rho).
+  // beta_prop: the scale of the propagated term (a_min sigma_B C on a cell).
   struct Args {
     bool psi_zero;
-    double rho, alpha, beta, r_block, r_plain;
+    double rho, alpha, beta, r_block, r_plain, beta_prop;
   };
   [[gnu::noinline]] Args CellArgs(double theta0, double theta1) const {
     const double b_lo = std::sin(theta0), b_hi = std::sin(theta1);
     const double a_at_lo = std::cos(theta0), a_min = std::cos(theta1);
     const double s_max = std::max(Threshold(a_at_lo, b_lo), Threshold(a_min, b_hi));
     return {b_lo <= 0.0, PsiRho(a_at_lo, b_lo), a_min * sigma_, b_lo * C_,
-            s_max + b_hi * D_, s_max};
+            s_max + b_hi * D_, s_max, a_min * prop_};
   }
   [[gnu::noinline]] Args PointArgs(double theta) const {
     const double b = std::sin(theta), a = std::cos(theta);
     const double s = Threshold(a, b);
-    return {b <= 0.0, PsiRho(a, b), a * sigma_, b * C_, s + b * D_, s};
+    return {b <= 0.0, PsiRho(a, b), a * sigma_, b * C_, s + b * D_, s, a * prop_};
   }
   double PsiRho(double a, double b) const {
     return b <= 0.0 ? 0.0 : Threshold(a, b) / (b * C_);
@@ -605,22 +624,28 @@ class Formula {
   //  - P(|a sigma Z + b C Y| >= r) is non-decreasing in a and in b and non-increasing in
   //    r: a_min = cos(theta1), b_lo = sin(theta0), r = max(s(b_lo), s(b_hi)) [+ b_hi D]
   //    (s^2 = gamma_x^2 + (gamma_u^2 - gamma_x^2) b^2 is monotone in b).
+  //  - propagated directions: also P(|a sigma Z + a sigma_B C Y'| >= r), non-decreasing
+  //    in a: a_min in both scales.
   template <class V>
   ChordBounds<V> CellLowerT(double theta0, double theta1) const {  // {value, width}
     const Args c = CellArgs(theta0, theta1);
     const ChordBounds<V> psi = PsiV(c, V{});
     V sum = psi.lower, width = psi.upper - psi.lower;
-    if (n_b_ > 0) {
-      const ChordBounds<V> q = TailV(c.alpha, c.beta, c.r_block, V{});
+    // One i >= 2 term at threshold r: max(psi, q[, qp]) and the width it gives away.
+    auto add_term = [&](int count, double r) {
+      const ChordBounds<V> q = TailV(c.alpha, c.beta, r, V{});
       // (use_q ? q.lower : psi.lower) is max(psi.lower, q.lower), also when undecided.
-      sum = sum + n_b_ * Max(psi.lower, q.lower);
-      width = width + n_b_ * ChosenWidth(psi, q);
-    }
-    if (k_ - 1 - n_b_ > 0) {
-      const ChordBounds<V> q = TailV(c.alpha, c.beta, c.r_plain, V{});
-      sum = sum + (k_ - 1 - n_b_) * Max(psi.lower, q.lower);
-      width = width + (k_ - 1 - n_b_) * ChosenWidth(psi, q);
-    }
+      if (prop_ > 0.0) {
+        const ChordBounds<V> qp = TailV(c.alpha, c.beta_prop, r, V{});
+        sum = sum + count * Max(Max(psi.lower, q.lower), qp.lower);
+        width = width + count * ChosenWidth(psi, q, qp);
+      } else {
+        sum = sum + count * Max(psi.lower, q.lower);
+        width = width + count * ChosenWidth(psi, q);
+      }
+    };
+    if (n_b_ > 0) add_term(n_b_, c.r_block);
+    if (k_ - 1 - n_b_ > 0) add_term(k_ - 1 - n_b_, c.r_plain);
     return {Max(0.0, f_ / k_ * sum), f_ / k_ * width};
   }
   Bound CellLower(double theta0, double theta1) const {
@@ -634,10 +659,12 @@ class Formula {
     const Args c = PointArgs(theta);
     const V psi = PsiV(c, V{}).upper;
     V sum = psi;
-    if (n_b_ > 0) sum = sum + n_b_ * Max(psi, TailV(c.alpha, c.beta, c.r_block, V{}).upper);
-    if (k_ - 1 - n_b_ > 0) {
-      sum = sum + (k_ - 1 - n_b_) * Max(psi, TailV(c.alpha, c.beta, c.r_plain, V{}).upper);
-    }
+    auto term = [&](double r) {
+      const V q = Max(psi, TailV(c.alpha, c.beta, r, V{}).upper);
+      return prop_ > 0.0 ? Max(q, TailV(c.alpha, c.beta_prop, r, V{}).upper) : q;
+    };
+    if (n_b_ > 0) sum = sum + n_b_ * term(c.r_block);
+    if (k_ - 1 - n_b_ > 0) sum = sum + (k_ - 1 - n_b_) * term(c.r_plain);
     return f_ / k_ * sum;
   }
   double PointUpper(double theta) const { return PointUpperT<double>(theta); }
@@ -648,7 +675,7 @@ class Formula {
   int m_;
   double C_, D_;
   int n_b_;
-  double f_, quad_tol_;
+  double f_, quad_tol_, prop_;
 };
 
 // The branch and bound over cells of theta, for V = double (CertifyBmsb) and V = Encl
@@ -831,8 +858,10 @@ namespace {
 // The inputs CertifyBmsb checks, and the certificate's inputs filled in.
 BmsbCertificate CertificateInputs(int k, double gamma_x, double gamma_u,
                                   double lambda_min_Sigma_W, int m, double C, double D,
-                                  int kappa, const BmsbCertifyOptions& options) {
+                                  int kappa, const BmsbCertifyOptions& options,
+                                  double sigma_B = 0.0) {
   constexpr const char* kWho = "CertifyBmsb";
+  RequireFiniteNonnegative(kWho, "sigma_B", sigma_B, "eqn:open-system");
   RequireAtLeast(kWho, "k", k, 1, "def:bmsb");
   RequireFinitePositive(kWho, "gamma_x", gamma_x, "def:bmsb");
   RequireFinitePositive(kWho, "gamma_u", gamma_u, "def:bmsb");
@@ -851,6 +880,8 @@ BmsbCertificate CertificateInputs(int k, double gamma_x, double gamma_u,
       .C = C,
       .D = D,
       .kappa = kappa,
+      .directions = sigma_B > 0.0 ? BmsbDirections::kPropagated : BmsbDirections::kNoise,
+      .sigma_B = sigma_B,
       .options = options,
       // Number of the times t-1 = j+1..j+k-1 that can be block starts (multiples of kappa).
       .block_starts = options.count_block_starts ? (k - 1 + kappa - 1) / kappa : k - 1,
@@ -860,7 +891,8 @@ BmsbCertificate CertificateInputs(int k, double gamma_x, double gamma_u,
 
 Formula FormulaOf(const BmsbCertificate& cert) {
   return Formula(cert.k, cert.gamma_x, cert.gamma_u, std::sqrt(cert.lambda_min_Sigma_W), cert.m,
-                 cert.C, cert.D, cert.block_starts, cert.shift_factor, cert.options.quad_tol);
+                 cert.C, cert.D, cert.block_starts, cert.shift_factor, cert.options.quad_tol,
+                 cert.sigma_B * cert.C);
 }
 
 }  // namespace
@@ -871,8 +903,15 @@ PEnclosure CertifiedPEnclosure(int k, double gamma_x, double gamma_u,
                                               double lambda_min_Sigma_W, int m, double C,
                                               double D, int kappa,
                                               const BmsbCertifyOptions& options) {
+  return CertifiedPEnclosure(k, gamma_x, gamma_u,
+                             BmsbPlant{lambda_min_Sigma_W, m, C, D, kappa, 0.0}, options);
+}
+
+PEnclosure CertifiedPEnclosure(int k, double gamma_x, double gamma_u, const BmsbPlant& plant,
+                               const BmsbCertifyOptions& options) {
   const BmsbCertificate cert =
-      CertificateInputs(k, gamma_x, gamma_u, lambda_min_Sigma_W, m, C, D, kappa, options);
+      CertificateInputs(k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m, plant.C,
+                        plant.D, plant.kappa, options, plant.sigma_B);
   const Formula formula = FormulaOf(cert);
   Encl p_upper{1.0, 1.0};  // p <= f <= 1
   try {
@@ -905,8 +944,15 @@ PhicBounds PhicForTest(double x) {
 BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda_min_Sigma_W,
                             int m, double C, double D, int kappa,
                             const BmsbCertifyOptions& options) {
+  return CertifyBmsb(k, gamma_x, gamma_u, BmsbPlant{lambda_min_Sigma_W, m, C, D, kappa, 0.0},
+                     options);
+}
+
+BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, const BmsbPlant& plant,
+                            const BmsbCertifyOptions& options) {
   BmsbCertificate cert =
-      CertificateInputs(k, gamma_x, gamma_u, lambda_min_Sigma_W, m, C, D, kappa, options);
+      CertificateInputs(k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m, plant.C,
+                        plant.D, plant.kappa, options, plant.sigma_B);
   const Formula formula = FormulaOf(cert);
 
   const CellSearch<double> search = SearchCells<double>(formula, options);
@@ -922,14 +968,26 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, double lambda
   if (cert.p <= 0.0) {
     if (k == 1) {
       cert.note = "k = 1: the state part of Z_{j+1} is F_j-measurable, psi(0) = 0, so p = 0";
-    } else if (gamma_u >= C) {
+    } else if (gamma_u >= plant.C) {
       cert.note = fmt::format("gamma_u = {} >= C = {}: psi(1) = P(|C Y| >= gamma_u) = 0, so p = 0",
-                              gamma_u, C);
+                              gamma_u, plant.C);
     } else {
       cert.note = "the certified lower bound is 0";
     }
   }
   return cert;
+}
+
+double SigmaNLowerBound(const Eigen::MatrixXd& B) {
+  const Eigen::Index n = B.rows();
+  if (n == 0 || B.cols() < n) return 0.0;
+  RequireAllFinite("SigmaNLowerBound", "B", B);
+  const Eigen::MatrixXd BBt = B * B.transpose();
+  const double lambda = SymmetricEigenvalues(BBt)(0);
+  const double norm = SpectralNorm(B);
+  const double margin = 64.0 * static_cast<double>(n) * kEps * norm * norm;
+  const double lower = lambda - margin;
+  return lower > 0.0 ? std::sqrt(lower) : 0.0;
 }
 
 BmsbPlant BmsbPlantOf(const Problem& problem) {
@@ -961,14 +1019,24 @@ BmsbPlant BmsbPlantOf(const Problem& problem) {
   plant.kappa = problem.kappa;
   ValidatePlantNumbers(kWho, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D,
                        plant.kappa);
+  if (problem.bmsb.directions == BmsbDirections::kPropagated) {
+    plant.sigma_B = SigmaNLowerBound(problem.B);
+    if (!(plant.sigma_B > 0.0)) {
+      RejectArgument(kWho, "bmsb.directions", "\"propagated\"",
+                     fmt::format("\"noise\" when B (n = {}, m = {}) is not of rank n: the "
+                                 "propagated directions need sigma_n(B) > 0, and the kappa-step "
+                                 "form for n > m is not proved (docs/bmsb-certificate.md, "
+                                 "section 13; docs/paper-findings.md)",
+                                 problem.n(), problem.m()),
+                     "assump:bmsb");
+    }
+  }
   return plant;
 }
 
 BmsbCertificate CertifyBmsbForProblem(const Problem& problem, int k, double gamma_x,
                                       double gamma_u, const BmsbCertifyOptions& options) {
-  const BmsbPlant plant = BmsbPlantOf(problem);
-  return CertifyBmsb(k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D,
-                     plant.kappa, options);
+  return CertifyBmsb(k, gamma_x, gamma_u, BmsbPlantOf(problem), options);
 }
 
 BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& target,
@@ -976,6 +1044,7 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
                          const BmsbOptimiseOptions& options) {
   constexpr const char* kWho = "OptimiseBmsb";
   ValidatePlantNumbers(kWho, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D, plant.kappa);
+  RequireFiniteNonnegative(kWho, "sigma_B", plant.sigma_B, "eqn:open-system");
   RequireAtLeast(kWho, "k_min", k_min, 1, "def:bmsb");
   RequireAtLeast(kWho, "k_max", k_max, k_min, "def:bmsb");
   BOUNDCHECK_ASSERT(target, "OptimiseBmsb needs a callable target");
@@ -994,7 +1063,11 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
     RejectValue(kWho, "algorithm", options.algorithm, "0, 1 or 2");
   }
 
-  const double sigma = std::sqrt(plant.lambda_min_Sigma_W);
+  // The scale of gamma_x: the noise's sigma, or with the propagated directions the larger
+  // of sigma and the propagated excitation sigma_B C (whose term then sets where p is).
+  const double sigma = plant.sigma_B > 0.0
+                           ? std::max(std::sqrt(plant.lambda_min_Sigma_W), plant.sigma_B * plant.C)
+                           : std::sqrt(plant.lambda_min_Sigma_W);
   const std::vector<double> lower = {std::log(options.gamma_x_min_over_sigma * sigma),
                                      options.logit_min};
   const std::vector<double> upper = {std::log(options.gamma_x_max_over_sigma * sigma),
@@ -1026,13 +1099,13 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
           // The fast evaluation: p of the exact certificate lies in [lo, hi]; a target that
           // is non-increasing in p and equal at both ends has that value at p as well.
           {
-            const detail::PEnclosure enclosure = detail::CertifiedPEnclosure(
-                k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m, plant.C, plant.D,
-                plant.kappa, options.certify);
+            const detail::PEnclosure enclosure =
+                detail::CertifiedPEnclosure(k, gamma_x, gamma_u, plant, options.certify);
             const detail::PEnclosure* p = &enclosure;
             BmsbCertificate probe = CertificateInputs(k, gamma_x, gamma_u,
                                                       plant.lambda_min_Sigma_W, plant.m, plant.C,
-                                                      plant.D, plant.kappa, options.certify);
+                                                      plant.D, plant.kappa, options.certify,
+                                                      plant.sigma_B);
             probe.p = p->hi;
             const double at_hi = value_of(probe);
             probe.p = p->lo;
@@ -1050,8 +1123,7 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
           }
         }
         ++result.exact_evaluations;
-        BmsbCertificate cert = CertifyBmsb(k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m,
-                                           plant.C, plant.D, plant.kappa, options.certify);
+        BmsbCertificate cert = CertifyBmsb(k, gamma_x, gamma_u, plant, options.certify);
         const double value = value_of(cert);
         result.log.push_back({k, gamma_x, gamma_u, cert.p, value});
         if (value < best_k_target) {
@@ -1105,8 +1177,7 @@ BmsbOptimum OptimiseBmsb(const std::function<double(const BmsbCertificate&)>& ta
       // target is the one the search saw (the enclosure held it).
       const auto [gamma_x, gamma_u] = to_gammas(best_k_x);
       ++result.exact_evaluations;
-      best_k = CertifyBmsb(k, gamma_x, gamma_u, plant.lambda_min_Sigma_W, plant.m, plant.C,
-                           plant.D, plant.kappa, options.certify);
+      best_k = CertifyBmsb(k, gamma_x, gamma_u, plant, options.certify);
       double value = target(best_k);
       if (std::isnan(value)) value = kInf;
       BOUNDCHECK_ASSERT(value == best_k_target,

@@ -23,6 +23,14 @@
 //   Z ~ N(0,1) independent of Y, Y on [-1,1] with density proportional to (1-y^2)^{(m-1)/2}.
 // By default (the design note's formula) f = 1/2 and n_b = k-1, i.e.
 //   p*(k, Gamma_sb) = inf_b (1/(2k)) [ psi(b) + (k-1) phi_b(b) ].
+// The propagated directions ([bmsb] directions = "propagated", docs/bmsb-certificate.md
+// section 13; BmsbPlant::sigma_B > 0) keep zeta_x^T B V_{t-2} in the noise of the terms
+// i >= 2 (condition on F_{t-2} instead of F_{t-2} v sigma(V_{t-2})): with s_B <= sigma_n(B)
+// (B of rank n), every Q(a sigma, b C, r) above becomes
+//   max{ Q(a sigma, b C, r), Q(a sigma, a s_B C, r) }
+// (the three-term noise a sigma Z + a s_B C Y' + b C Y with one excitation term dropped,
+// which only lowers the tail: M1), so p no longer vanishes with Sigma_W. sigma_B = 0 is
+// the noise form, bit for bit.
 // Two sharper forms, both proved in docs/bmsb-certificate.md, are opt-in:
 //   count_block_starts: n_b = ceil((k-1)/kappa) (the most block starts that k-1
 //     consecutive times can contain: the worst j);
@@ -92,6 +100,10 @@ struct BmsbCertificate {
   int m = 0;
   double C = 0.0, D = 0.0;
   int kappa = 0;
+  // The state directions: kNoise (sigma_B = 0) or kPropagated (sigma_B > 0, a lower bound
+  // of sigma_n(B); see the top of this file).
+  BmsbDirections directions = BmsbDirections::kNoise;
+  double sigma_B = 0.0;
   BmsbCertifyOptions options;
 
   // Diagnostics.
@@ -125,11 +137,26 @@ struct BmsbPlant {
   double C = 0.0;
   double D = 0.0;
   int kappa = 0;
+  // 0: the noise directions; > 0: the propagated directions with this lower bound of
+  // sigma_n(B) = sqrt(lambda_min(B B^T)) (B of rank n).
+  double sigma_B = 0.0;
 };
+
+// The same certificate with the plant's numbers (the propagated directions when
+// plant.sigma_B > 0). Throws InputError as above, and for sigma_B negative or not finite.
+BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, const BmsbPlant& plant,
+                            const BmsbCertifyOptions& options = {});
+
+// A certified lower bound of sigma_n(B) = sqrt(lambda_min(B B^T)) for an n x m B: the
+// computed eigenvalue less a stated rounding margin (64 n eps ||B||^2), 0 when that is
+// not positive (n > m, or B numerically of rank < n).
+double SigmaNLowerBound(const Eigen::MatrixXd& B);
 
 // The plant numbers of a Problem. Refuses (InputError) a disturbance that is not
 // Gaussian or an excitation that is not uniform on a ball: the certificate uses the
-// symmetry and unimodality of both laws and the Gaussian and ball formulas.
+// symmetry and unimodality of both laws and the Gaussian and ball formulas. With
+// [bmsb] directions = "propagated" it refuses B of rank < n (SigmaNLowerBound = 0): the
+// kappa-step form is not proved (docs/bmsb-certificate.md section 13, docs/paper-findings.md).
 BmsbPlant BmsbPlantOf(const Problem& problem);
 
 // CertifyBmsb with the numbers of BmsbPlantOf(problem).
@@ -143,7 +170,8 @@ struct BmsbOptimiseOptions {
   int max_evaluations_per_k = 300;
   double xtol_rel = 1e-4;
   double ftol_rel = 1e-6;
-  // Search box, relative to sigma = sqrt(lambda_min(Sigma_W)) and C.
+  // Search box, relative to sigma = sqrt(lambda_min(Sigma_W)) (with the propagated
+  // directions max(sigma, sigma_B C)) and C.
   double gamma_x_min_over_sigma = 1e-6, gamma_x_max_over_sigma = 10.0;
   double logit_min = -15.0, logit_max = 15.0;  // logit(gamma_u / C)
   // Set when the target reads only k, gamma_x, gamma_u and p of the certificate and is

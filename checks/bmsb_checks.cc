@@ -20,6 +20,15 @@
 namespace boundcheck::checks {
 namespace {
 
+// Which certificate the certified constants come from ([bmsb] directions): "" for the
+// noise directions (the default), else ", propagated directions" (docs/bmsb-certificate.md
+// section 13).
+std::string DirectionsNote(const Problem& problem) {
+  return problem.bmsb.directions == BmsbDirections::kNoise
+             ? std::string()
+             : fmt::format(", {} directions", ToString(problem.bmsb.directions));
+}
+
 constexpr const char* kCertificateTitle =
     "BMSB of Z_t for the closed loop of Algorithm 1 (certified alternative)";
 // Bandwidth of the smoothed frequency the local search follows, relative to the
@@ -194,6 +203,7 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
       return result;
     }
     constants = {*q.bmsb_k, *q.Gamma_sb, *q.bmsb_p, bounds::ToString(q.bmsb_source)};
+    if (q.bmsb_source == bounds::BmsbSource::kCertified) constants.source += DirectionsNote(problem);
   }
   const int n = problem.n(), m = problem.m(), d = n + m, k = constants.k;
   RequireAtLeast("RunBmsbCheck", "k", k, 1, "def:bmsb");
@@ -339,8 +349,9 @@ void RegisterBmsbChecks() {
                    }
                    const bounds::Quantities& a = *q.bmsb_certified;
                    BmsbCheckOptions options = ScaledBmsbCheckOptions(ctx.size_scale);
-                   options.constants = BmsbConstants{*a.bmsb_k, *a.Gamma_sb, *a.bmsb_p,
-                                                     "certified alternative"};
+                   options.constants =
+                       BmsbConstants{*a.bmsb_k, *a.Gamma_sb, *a.bmsb_p,
+                                     "certified alternative" + DirectionsNote(*ctx.problem)};
                    options.label = kBmsbCertificateLabel;
                    return RunBmsbCheck(ctx, options);
                  }});

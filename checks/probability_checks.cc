@@ -530,9 +530,12 @@ namespace {
 // Simulates Algorithm 1 from x0 on the plant's [simulation] sizes and evaluates
 // the per-tau family with bound_at (already perturbed; NaN when undefined). The
 // claim does not apply where the bound is not `defined`.
+// `after` (when set) sees the evaluated family and may add notes.
 template <typename BoundFn>
-void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, double claimed_delta,
-                         ViolationRule rule, BoundFn bound_at) {
+void RunAlgorithm1Family(
+    const CheckContext& ctx, Common& c, bool defined, double claimed_delta, ViolationRule rule,
+    BoundFn bound_at,
+    const std::function<void(Common&, const std::vector<TauClaim>&)>& after = {}) {
   if (!defined) c.result.applicable = false;
   const Problem& problem = *c.problem;
   const ClaimDesign d = *ProbabilityClaimDesign(ctx, c.result.claim);
@@ -548,7 +551,40 @@ void RunAlgorithm1Family(const CheckContext& ctx, Common& c, bool defined, doubl
   c.notes.push_back(FamilyNote(family.size()));
   c.notes.push_back(ReplayCommand(problem, c.seed, H, trials));
   EvaluateFamily(ctx, c, family, claimed_delta, rule);
+  if (after) after(c, family);
   ApplyDesign(ctx, c);
+}
+
+// Where theorem:stability-bound-all-epsilon says something: the family's block times at
+// or past the first informative one (StabilityBoundParts::InformativeTime, the bound
+// within 1 of its limit), with the ratio of the bound to the simulated (1 - delta)-quantile
+// at each (the slack of check.h), or why there are none within the horizon.
+std::string InformativeRegimeNote(const bounds::StabilityBoundParts& parts,
+                                  const std::vector<TauClaim>& family, double delta,
+                                  std::int64_t horizon, int kappa) {
+  const double tau_inf = parts.InformativeTime();
+  std::vector<std::string> rows;
+  double worst = kInf;
+  for (const TauClaim& t : family) {
+    if (static_cast<double>(t.tau) < tau_inf) continue;
+    const double quantile = stats::EmpiricalQuantileLower(t.statistic, 1.0 - delta);
+    const double ratio = Slack(t.bound, quantile);
+    worst = std::min(worst, ratio);
+    rows.push_back(fmt::format("tau = {}: bound {:.6g}, (1-delta)-quantile {:.6g}, ratio {:.4g}",
+                               t.tau, t.bound, quantile, ratio));
+  }
+  const std::string head = fmt::format(
+      "informative regime: the bound is within 1 of its limit {:.6g} from tau_inf = {:.6g} "
+      "(StabilityBoundParts::InformativeTime)",
+      parts.Limit(), tau_inf);
+  if (rows.empty()) {
+    return fmt::format(
+        "{}; none of the {} block times is past it (the last is {}): the theorem is checked "
+        "only where its bound is vacuous (a horizon of >= {:.6g} steps reaches it)",
+        head, family.size(), horizon / kappa, std::ceil(tau_inf) * kappa);
+  }
+  return fmt::format("{}; {} block times past it, bound / (1-delta)-quantile >= {:.4g}: {}", head,
+                     rows.size(), worst, Join(rows, "; "));
 }
 
 // The plant's epsilon, with "no admissible epsilon" among the failing
@@ -583,8 +619,16 @@ CheckResult CheckStabilityAllEpsilon(const CheckContext& ctx) {
               parts->Limit(), c.factor));
         }
         const double factor = c.factor;
-        RunAlgorithm1Family(ctx, c, parts.has_value(), delta, ViolationRule::kAtOrAbove,
-                            [&](double tau) { return parts ? factor * parts->At(tau) : kNaN; });
+        RunAlgorithm1Family(
+            ctx, c, parts.has_value(), delta, ViolationRule::kAtOrAbove,
+            [&](double tau) { return parts ? factor * parts->At(tau) : kNaN; },
+            [&](Common& cc, const std::vector<TauClaim>& family) {
+              if (parts) {
+                cc.notes.push_back(InformativeRegimeNote(*parts, family, delta,
+                                                         problem.simulation.horizon,
+                                                         problem.kappa));
+              }
+            });
       });
 }
 

@@ -18,7 +18,8 @@ inline void RequireSamePlant(const Problem& a, const Problem& b) {
       a.w_subgaussian_proxy == b.w_subgaussian_proxy && a.u_max == b.u_max && a.C == b.C &&
       a.kappa == b.kappa && a.v_law == b.v_law && a.A0 == b.A0 && a.B0 == b.B0 &&
       a.bmsb.certify == b.bmsb.certify && a.bmsb.target == b.bmsb.target &&
-      a.bmsb.target_tau == b.bmsb.target_tau && a.bmsb.k == b.bmsb.k &&
+      a.bmsb.target_tau == b.bmsb.target_tau && a.bmsb.directions == b.bmsb.directions &&
+      a.bmsb.k == b.bmsb.k &&
       a.bmsb.Gamma_sb.has_value() == b.bmsb.Gamma_sb.has_value() &&
       (!a.bmsb.Gamma_sb || *a.bmsb.Gamma_sb == *b.bmsb.Gamma_sb) && a.bmsb.p == b.bmsb.p &&
       a.delta == b.delta && a.epsilon == b.epsilon &&

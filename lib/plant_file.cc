@@ -499,12 +499,28 @@ void CheckExponentiatedScales(const Reader& r, const Table& root, const Problem&
 
 void ReadBmsb(const Reader& r, const Table& root, Problem& p) {
   const Table t = r.RequiredTable(root, "bmsb");
-  r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau"});
+  r.CheckKnownKeys(t, {"k", "gamma_sb", "p", "certify", "target", "target_tau", "directions"});
   BmsbSpec& b = p.bmsb;
   b.certify = r.Optional<bool>(t, "certify", "a boolean").value_or(false);
   const std::vector<std::string_view> targets = kBmsbTargetNames.Names();
   const auto target = r.Optional<std::string>(t, "target", "one of " + Reader::QuotedList(targets));
   if (target) b.target = kBmsbTargetNames.rows[r.Choice(t.Key("target"), *target, targets)].value;
+  const std::vector<std::string_view> directions = kBmsbDirectionsNames.Names();
+  const auto dirs =
+      r.Optional<std::string>(t, "directions", "one of " + Reader::QuotedList(directions));
+  if (dirs) {
+    b.directions =
+        kBmsbDirectionsNames.rows[r.Choice(t.Key("directions"), *dirs, directions)].value;
+    // The propagated directions see every state direction through B (rank B = n); the
+    // kappa-step form for rank B < n is not proved (docs/bmsb-certificate.md, section 13).
+    const int rank_B = NumericalRank(p.B);
+    if (b.directions == BmsbDirections::kPropagated && rank_B < p.n()) {
+      r.Fail(t.Key("directions"), Quote(*dirs),
+             fmt::format("\"noise\" when rank B = {} < n = {} (the propagated directions need "
+                         "B of rank n; docs/bmsb-certificate.md, section 13)",
+                         rank_B, p.n()));
+    }
+  }
   const auto target_tau = r.OptionalNumber(t, "target_tau", "a number >= 0");
   if (target_tau) {
     if (*target_tau < 0.0) r.Fail(t.Key("target_tau"), Num(*target_tau), ">= 0");

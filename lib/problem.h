@@ -28,6 +28,17 @@ inline constexpr auto kBmsbTargetNames = MakeEnumNames<BmsbTarget>(
     {{BmsbTarget::kT0, "T0"}, {BmsbTarget::kTau0Prime, "tau0_prime"}, {BmsbTarget::kBound, "bound"}});
 inline const char* ToString(BmsbTarget target) { return kBmsbTargetNames.Name(target); }
 
+// Which state directions the BMSB certificate uses ([bmsb] directions;
+// docs/bmsb-certificate.md): kNoise, the disturbance W_{t-2} only (section 3); kPropagated,
+// also the excitation V_{t-2} propagated through B (section 13; needs rank B = n).
+enum class BmsbDirections { kNoise, kPropagated };
+// "noise" | "propagated": the plant file's names (and the reports').
+inline constexpr auto kBmsbDirectionsNames = MakeEnumNames<BmsbDirections>(
+    {{BmsbDirections::kNoise, "noise"}, {BmsbDirections::kPropagated, "propagated"}});
+inline const char* ToString(BmsbDirections directions) {
+  return kBmsbDirectionsNames.Name(directions);
+}
+
 // Assumption 5 (assump:bmsb): the (k, Gamma_sb, p) block martingale small-ball
 // constants, either given by the user or certified (issue: BMSB certificate).
 struct BmsbSpec {
@@ -35,6 +46,7 @@ struct BmsbSpec {
   BmsbTarget target = BmsbTarget::kT0;  // [bmsb] target
   double target_tau = 0.0;       // target "bound": the sub-sampled time tau >= 0 at which
                                  // the Theorem 2 bound is minimised (0: its sup over tau)
+  BmsbDirections directions = BmsbDirections::kNoise;  // [bmsb] directions
   std::optional<int> k;
   std::optional<Eigen::MatrixXd> Gamma_sb;  // (n+m)x(n+m), symmetric positive definite
   std::optional<double> p;

@@ -5,6 +5,7 @@
 #   reports/paper-plant-1-uncontrolled/  plant 1 with U_t = 0 (the uncontrolled run of sec:sim)
 #   reports/paper-plant-1-x0-{0,5,10,20}/  plant 1 with Sigma_W = 0.1 I from several x0
 #   reports/paper-section5/            both figures of sec:sim in one page (boundcheck summary)
+#   reports/informative-corner/        a scalar plant where Theorem 2 is informative within the horizon
 # The reports are made with --deterministic (no run-specific section), so a
 # regenerated report differs from the committed one only where results changed.
 #
@@ -70,6 +71,7 @@ cleanup() {
 }
 trap cleanup EXIT
 certify 0 example-certified     "$plants/example-certified.toml"
+certify 0 informative-corner    "$plants/informative-corner.toml"
 # The paper's plants run every registered check but prop:estim-bound-all-time, at
 # the default sizes. That one check simulates 1000 trials to 2 T_0 (~4.3e9 steps)
 # per plant, about 2 minutes on two AVX2 cores, and the CI runs this script within

@@ -20,6 +20,10 @@ PEnclosure CertifiedPEnclosure(int k, double gamma_x, double gamma_u,
                                               double D, int kappa,
                                               const BmsbCertifyOptions& options = {});
 
+// The same for the plant's numbers (the propagated directions when plant.sigma_B > 0).
+PEnclosure CertifiedPEnclosure(int k, double gamma_x, double gamma_u, const BmsbPlant& plant,
+                               const BmsbCertifyOptions& options = {});
+
 // Phic(x) = P(Z >= x) as CertifyBmsb computes it (Boost) and the fast enclosure of it.
 struct PhicBounds {
   double exact = 0.0, lo = 0.0, hi = 0.0;

@@ -20,6 +20,7 @@
 #include <boost/math/special_functions/beta.hpp>
 #include <catch2/catch.hpp>
 
+#include "bounds/detail/bmsb_fast.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
 #include "lib/problem.h"
@@ -81,6 +82,7 @@ struct Plant {
   int m;
   double C, D;
   int kappa;
+  double sigma_B = 0.0;  // > 0: the propagated directions (a lower bound of sigma_n(B))
 };
 
 struct FormulaForm {
@@ -96,13 +98,17 @@ double RefFormulaAt(double theta, const FormulaForm& form, const Plant& plant) {
   const double sigma = std::sqrt(plant.lambda_min);
   const double s = std::sqrt(form.gamma_x * form.gamma_x * a * a + form.gamma_u * form.gamma_u * b * b);
   const double psi = b == 0.0 ? 0.0 : RefBallTail(s / (b * plant.C), plant.m);
+  // One term i >= 2 at threshold r; with the propagated directions the noise also holds
+  // a sigma_B C Y' (docs/bmsb-certificate.md section 13), of which the formula keeps
+  // the larger of the two one-excitation tails.
+  auto term = [&](double r) {
+    double q = std::max(psi, RefTail(a * sigma, b * plant.C, r, plant.m));
+    if (plant.sigma_B > 0.0) q = std::max(q, RefTail(a * sigma, a * plant.sigma_B * plant.C, r, plant.m));
+    return q;
+  };
   double sum = psi;
-  if (form.block_starts > 0) {
-    sum += form.block_starts * std::max(psi, RefTail(a * sigma, b * plant.C, s + b * plant.D, plant.m));
-  }
-  if (form.k - 1 - form.block_starts > 0) {
-    sum += (form.k - 1 - form.block_starts) * std::max(psi, RefTail(a * sigma, b * plant.C, s, plant.m));
-  }
+  if (form.block_starts > 0) sum += form.block_starts * term(s + b * plant.D);
+  if (form.k - 1 - form.block_starts > 0) sum += (form.k - 1 - form.block_starts) * term(s);
   return form.factor / form.k * sum;
 }
 
@@ -133,6 +139,12 @@ double RefInfimum(const FormulaForm& form, const Plant& plant, int points = 1500
 FormulaForm DefaultForm(int k, double gamma_x, double gamma_u) { return {k, gamma_x, gamma_u, k - 1, 0.5}; }
 
 BmsbCertificate Certify(const FormulaForm& form, const Plant& plant, BmsbCertifyOptions options = {}) {
+  if (plant.sigma_B > 0.0) {
+    return CertifyBmsb(form.k, form.gamma_x, form.gamma_u,
+                       BmsbPlant{plant.lambda_min, plant.m, plant.C, plant.D, plant.kappa,
+                                 plant.sigma_B},
+                       options);
+  }
   return CertifyBmsb(form.k, form.gamma_x, form.gamma_u, plant.lambda_min, plant.m, plant.C,
                      plant.D, plant.kappa, options);
 }
@@ -717,6 +729,144 @@ TEST_CASE("ClosedLoopSmallBallFrequenciesAreAboveTheCertificate", "[assump:bmsb]
     CheckClosedLoopFrequencies(loop, Certify(DefaultForm(2, 0.1, 0.1), kTwoStatePlant), 22);
     CheckClosedLoopFrequencies(loop, Certify(DefaultForm(3, 0.3, 0.05), kTwoStatePlant), 23);
   }
+}
+
+
+// ---------------------------------------------------------------- propagated directions
+
+// The informative corner of docs/bmsb-certificate.md section 13: a = b = 1, C = 0.5,
+// u_max = 2, kappa = 1, sigma_W = 1e-5, sigma_n(B) = 1.
+const Plant kCornerPlant{1e-10, 1, 0.5, 1.5, 1, 1.0};
+
+TEST_CASE("PropagatedDirectionsAreBelowAndCloseToTheirExactInfimum", "[assump:bmsb]") {
+  CheckAgainstReference(DefaultForm(3, 0.05, 0.05), kCornerPlant);
+  CheckAgainstReference(DefaultForm(2, 0.02, 0.1), kCornerPlant);
+  BmsbCertifyOptions unimodal;
+  unimodal.unimodal_shift = true;
+  CheckAgainstReference(FormulaForm{3, 0.05, 0.05, 2, 1.0}, kCornerPlant, unimodal);
+  // Noise comparable to the excitation, two inputs (B of rank n = 1 or 2), kappa = 2.
+  CheckAgainstReference(DefaultForm(3, 0.1, 0.1), Plant{0.01, 1, 0.4, 2.08, 2, 0.5});
+  CheckAgainstReference(DefaultForm(3, 0.05, 0.1), Plant{1e-4, 2, 0.4, 1.0, 1, 0.7});
+}
+
+TEST_CASE("PropagatedDirectionsWithoutAGainAreTheNoiseFormBitForBit", "[assump:bmsb]") {
+  for (const Plant& plant : {kScalarPlant, kTwoStatePlant, kSmallNoisePlant}) {
+    for (int k : {1, 2, 3}) {
+      const BmsbCertificate noise = Certify(DefaultForm(k, 0.1, 0.05), plant);
+      const BmsbCertificate zero = CertifyBmsb(
+          k, 0.1, 0.05, BmsbPlant{plant.lambda_min, plant.m, plant.C, plant.D, plant.kappa, 0.0});
+      CHECK(zero.directions == BmsbDirections::kNoise);
+      CHECK(zero.sigma_B == 0.0);
+      CHECK(zero.p == noise.p);
+      CHECK(zero.p_upper == noise.p_upper);
+      CHECK(zero.cells == noise.cells);
+      CHECK(zero.b_lo == noise.b_lo);
+      CHECK(zero.error_accounted == noise.error_accounted);
+    }
+  }
+  // k = 1 never works, propagated or not: the i = 1 term has nothing to propagate.
+  const BmsbCertificate one = Certify(DefaultForm(1, 0.05, 0.05), kCornerPlant);
+  CHECK(one.p == 0.0);
+  CHECK(one.directions == BmsbDirections::kPropagated);
+}
+
+TEST_CASE("PropagatedDirectionsNeverLoseAndDoNotVanishWithTheNoise", "[assump:bmsb]") {
+  const FormulaForm form = DefaultForm(3, 0.05, 0.05);
+  const double rel_tol = BmsbCertifyOptions{}.rel_tol;
+  double previous = 0.0;
+  for (double lambda_min : {1e-14, 1e-10, 1e-6, 1e-4, 1e-2, 1.0}) {
+    Plant noise_plant = kCornerPlant;
+    noise_plant.lambda_min = lambda_min;
+    noise_plant.sigma_B = 0.0;
+    Plant propagated = noise_plant;
+    propagated.sigma_B = 1.0;
+    const BmsbCertificate noise = Certify(form, noise_plant);
+    const BmsbCertificate prop = Certify(form, propagated);
+    INFO("lambda_min(Sigma_W) = " << lambda_min << ": noise p = " << noise.p
+                                  << ", propagated p = " << prop.p);
+    // Its infimum is >= the noise form's (one more term in each max); both within rel_tol.
+    CHECK(prop.p >= (1.0 - rel_tol) * noise.p);
+    // Non-decreasing in sigma_W (M1), up to the certificates' rel_tol.
+    CHECK(prop.p >= (1.0 - rel_tol) * previous);
+    previous = prop.p;
+    // The excitation through B keeps p away from 0 however small the noise.
+    CHECK(prop.p > 0.19);
+    if (lambda_min <= 1e-6) CHECK(noise.p < 1e-9);
+  }
+}
+
+TEST_CASE("PropagatedFastEnclosureHoldsTheExactP", "[assump:bmsb]") {
+  for (const Plant& plant : {kCornerPlant, Plant{1e-4, 2, 0.4, 1.0, 1, 0.7}}) {
+    for (int k : {2, 3, 5}) {
+      const BmsbPlant bp{plant.lambda_min, plant.m, plant.C, plant.D, plant.kappa, plant.sigma_B};
+      const BmsbCertificate exact = CertifyBmsb(k, 0.05, 0.1, bp);
+      const detail::PEnclosure fast = detail::CertifiedPEnclosure(k, 0.05, 0.1, bp);
+      INFO("m = " << plant.m << ", k = " << k << ": p = " << exact.p << " in [" << fast.lo << ", "
+                  << fast.hi << "]");
+      CHECK(fast.lo <= exact.p);
+      CHECK(exact.p <= fast.hi);
+    }
+  }
+}
+
+TEST_CASE("SigmaNLowerBoundIsBelowTheSmallestSingularValueOfAWideB", "[assump:bmsb]") {
+  CHECK(SigmaNLowerBound(Eigen::MatrixXd::Constant(1, 1, 1.0)) == Approx(1.0).epsilon(1e-13));
+  CHECK(SigmaNLowerBound(Eigen::MatrixXd::Constant(1, 1, 1.0)) <= 1.0);
+  CHECK(SigmaNLowerBound((Eigen::MatrixXd(1, 2) << 3.0, 4.0).finished()) ==
+        Approx(5.0).epsilon(1e-13));
+  const Eigen::MatrixXd wide = (Eigen::MatrixXd(2, 3) << 1.0, 0.0, 0.0, 0.0, 0.5, 0.0).finished();
+  CHECK(SigmaNLowerBound(wide) == Approx(0.5).epsilon(1e-12));
+  CHECK(SigmaNLowerBound(wide) <= 0.5);
+  // n > m, and a square B of rank 1: no lower bound above 0.
+  CHECK(SigmaNLowerBound((Eigen::MatrixXd(2, 1) << 0.5, 0.0).finished()) == 0.0);
+  CHECK(SigmaNLowerBound((Eigen::MatrixXd(2, 2) << 1.0, 2.0, 2.0, 4.0).finished()) == 0.0);
+}
+
+TEST_CASE("PropagatedDirectionsAreRefusedOutsideTheirProvedCase", "[assump:bmsb]") {
+  Problem problem = TwoStateProblem();  // n = 2, m = 1
+  problem.bmsb.directions = BmsbDirections::kPropagated;
+  CHECK_THROWS_MATCHES(
+      BmsbPlantOf(problem), InputError,
+      Catch::Message("CertifyBmsb: bmsb.directions is \"propagated\", but must be \"noise\" when B "
+                     "(n = 2, m = 1) is not of rank n: the propagated directions need sigma_n(B) "
+                     "> 0, and the kappa-step form for n > m is not proved "
+                     "(docs/bmsb-certificate.md, section 13; docs/paper-findings.md) "
+                     "(assump:bmsb)"));
+  problem.B = (Eigen::MatrixXd(2, 2) << 1.0, 2.0, 2.0, 4.0).finished();  // rank 1
+  problem.B0 = problem.B;
+  CHECK_THROWS_AS(BmsbPlantOf(problem), InputError);
+  problem.B = (Eigen::MatrixXd(2, 2) << 0.0, 1.0, 1.0, 0.0).finished();  // rank 2
+  const BmsbPlant plant = BmsbPlantOf(problem);
+  CHECK(plant.sigma_B == Approx(1.0).epsilon(1e-13));
+  CHECK(CertifyBmsbForProblem(problem, 3, 0.05, 0.05).directions == BmsbDirections::kPropagated);
+  problem.bmsb.directions = BmsbDirections::kNoise;
+  CHECK(BmsbPlantOf(problem).sigma_B == 0.0);
+  CHECK_THROWS_MATCHES(
+      CertifyBmsb(2, 0.1, 0.1, BmsbPlant{1.0, 1, 0.4, 0.6, 2, -1.0}), InputError,
+      Catch::Message("CertifyBmsb: sigma_B is -1, but must be finite and >= 0 (eqn:open-system)"));
+}
+
+TEST_CASE("ClosedLoopSmallBallFrequenciesAreAboveThePropagatedCertificate", "[assump:bmsb]") {
+  // The informative corner: the noise alone certifies nothing (p ~ 0), the excitation
+  // propagated through B does.
+  ClosedLoop loop;
+  loop.A = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  loop.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  loop.L_W = Eigen::MatrixXd::Constant(1, 1, 1e-5);
+  loop.C = 0.5;
+  loop.D = 1.5;
+  loop.kappa = 1;
+  loop.A_bar = Eigen::MatrixXd::Constant(1, 1, 0.5);
+  loop.B_bar = Eigen::MatrixXd::Constant(1, 1, 2.0);
+  loop.x = Eigen::VectorXd::Constant(1, 1.0);
+  loop.ZZ = Eigen::MatrixXd::Zero(2, 2);
+  loop.XZ = Eigen::MatrixXd::Zero(1, 2);
+  const BmsbCertificate half = Certify(DefaultForm(3, 0.05, 0.05), kCornerPlant);
+  CHECK(half.p > 0.19);
+  CheckClosedLoopFrequencies(loop, half, 24);
+  BmsbCertifyOptions unimodal;
+  unimodal.unimodal_shift = true;
+  CheckClosedLoopFrequencies(loop, Certify(DefaultForm(3, 0.05, 0.05), kCornerPlant, unimodal), 25);
 }
 
 }  // namespace

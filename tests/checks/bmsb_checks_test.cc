@@ -149,6 +149,36 @@ TEST_CASE("InflatedPFailsTheEmpiricalCheck", "[assump:bmsb]") {
   CHECK(impossible.p_fail == 0.0);
 }
 
+TEST_CASE("ThePropagatedCertificatePassesOnTheInformativeCornerAndInflatedPFails",
+          "[assump:bmsb]") {
+  // reports/plants/informative-corner.toml: sigma_W = 3e-5, certified with the propagated
+  // directions (docs/bmsb-certificate.md section 13), whose p the noise alone could not give.
+  const Problem problem = LoadPlantFile(CommittedPlant("informative-corner.toml"));
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 14;
+  BmsbCheckDetail detail;
+  const CheckResult r = RunBmsbCheck(ctx, SmallOptions(), &detail);
+  INFO(r.notes);
+  CHECK(detail.constants.source == "certified, propagated directions");
+  CHECK(r.notes.find("certified, propagated directions") != std::string::npos);
+  CHECK(detail.constants.p > 0.2);
+  CHECK(r.verdict == Verdict::kPass);
+  CHECK(r.interval_lo > r.bound);
+  // Negative control: the worst pair's frequency is about 2/3 (zeta = (1, 0) at a j where
+  // c_j cancels X_j: the i = 1 term is 0, the later ones |V| >= gamma_x); factor 3 lifts
+  // p = 0.28 to 0.85, above it.
+  constexpr double kFactor = 3.0;
+  REQUIRE(kFactor * detail.constants.p < 1.0);
+  ctx.perturb[kBmsbLabel] = kFactor;
+  const CheckResult inflated = RunBmsbCheck(ctx, SmallOptions());
+  INFO(inflated.notes);
+  CHECK(inflated.verdict == Verdict::kFail);
+  CHECK(inflated.bound == kFactor * detail.constants.p);
+  CHECK(inflated.p_fail < ctx.alpha);
+  CHECK(inflated.interval_hi < inflated.bound);
+}
+
 TEST_CASE("BmsbCheckIsRegisteredAndNeedsAPlant", "[assump:bmsb]") {
   const CheckSpec* spec = FindCheck(kBmsbLabel);
   REQUIRE(spec != nullptr);

@@ -176,6 +176,49 @@ TEST_CASE("TargetTauIsANonNegativeNumberDefaultingToZero", "[plant-file][assump:
         "plant.toml: key 'bmsb.target_tau' is -1, but must be >= 0");
 }
 
+TEST_CASE("BmsbDirectionsAreNoiseOrPropagatedAndPropagatedNeedsBOfRankN",
+          "[plant-file][assump:bmsb]") {
+  CHECK(ParsePlantToml(kValid, "plant.toml").bmsb.directions == BmsbDirections::kNoise);
+  CHECK(ParsePlantToml(Edit("k = 2\n", "k = 2\ndirections = \"noise\"\n"), "plant.toml")
+            .bmsb.directions == BmsbDirections::kNoise);
+  // B of rank n = 2 (two inputs): accepted.
+  const std::string square =
+      Edit("B0 = [[1.15], [0.07]]", "B0 = [[1.15, 0.0], [0.07, 1.0]]",
+           Edit("B  = [[0.5], [0.0]]", "B  = [[0.5, 0.0], [0.0, 1.0]]"));
+  const Problem p =
+      ParsePlantToml(Edit("k = 2\n", "certify = true\ndirections = \"propagated\"\n", square),
+                     "plant.toml");
+  CHECK(p.bmsb.directions == BmsbDirections::kPropagated);
+  // n = 2 > m = 1: refused, with the rule.
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = \"propagated\"\n")) ==
+        "plant.toml: key 'bmsb.directions' is \"propagated\", but must be \"noise\" when rank B "
+        "= 1 < n = 2 (the propagated directions need B of rank n; docs/bmsb-certificate.md, "
+        "section 13)");
+  // A square B of rank 1.
+  const std::string rank_one =
+      Edit("B0 = [[1.15], [0.07]]", "B0 = [[1.0, 2.0], [2.0, 4.0]]",
+           Edit("B  = [[0.5], [0.0]]", "B  = [[1.0, 2.0], [2.0, 4.0]]"));
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = \"propagated\"\n", rank_one)) ==
+        "plant.toml: key 'bmsb.directions' is \"propagated\", but must be \"noise\" when rank B "
+        "= 1 < n = 2 (the propagated directions need B of rank n; docs/bmsb-certificate.md, "
+        "section 13)");
+  // Not a name of the table, or not a string.
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = \"Propagated\"\n")) ==
+        "plant.toml: key 'bmsb.directions' is \"Propagated\", but must be one of \"noise\", "
+        "\"propagated\"");
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = 1\n")) ==
+        "plant.toml: key 'bmsb.directions' is the integer 1, but must be one of \"noise\", "
+        "\"propagated\"");
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = [\"noise\"]\n")).rfind(
+            "plant.toml: key 'bmsb.directions' is ", 0) == 0);
+  CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = \"\"\n")) ==
+        "plant.toml: key 'bmsb.directions' is \"\", but must be one of \"noise\", "
+        "\"propagated\"");
+  // The committed corner plant reads, with the propagated directions.
+  CHECK(LoadPlantFile(testing::CommittedPlant("informative-corner.toml")).bmsb.directions ==
+        BmsbDirections::kPropagated);
+}
+
 TEST_CASE("GammaSbIsAScalarTimesIdentityOrAMatrix", "[plant-file][assump:bmsb]") {
   const Problem scalar = ParsePlantToml(Edit("gamma_sb = 0.01", "gamma_sb = 2"), "plant.toml");
   CHECK(*scalar.bmsb.Gamma_sb == 2.0 * Eigen::Matrix3d::Identity());
@@ -520,7 +563,10 @@ TEST_CASE("RejectsUnknownKeysSuggestingTheNearest", "[plant-file]") {
         "dof, subgaussian_proxy (did you mean 'covariance'?)");
   CHECK(ErrorOf(Edit("k = 2", "k = 2\ncertfy = true")) ==
         "plant.toml: key 'bmsb.certfy' is unknown, but must be one of k, gamma_sb, p, certify, "
-        "target, target_tau (did you mean 'certify'?)");
+        "target, target_tau, directions (did you mean 'certify'?)");
+  CHECK(ErrorOf(Edit("k = 2", "k = 2\ndirection = \"noise\"")) ==
+        "plant.toml: key 'bmsb.direction' is unknown, but must be one of k, gamma_sb, p, certify, "
+        "target, target_tau, directions (did you mean 'directions'?)");
   CHECK(ErrorOf(Edit("seed = 1", "seed = 1\ntrails = 3")) ==
         "plant.toml: key 'simulation.trails' is unknown, but must be one of trials, horizon, seed "
         "(did you mean 'trials'?)");
@@ -562,6 +608,8 @@ TEST_CASE("EveryCommittedPlantFileParsesWithTheRightShapes", "[plant-file]") {
     INFO(path.string());
     const Problem p = LoadPlantFile(path.string());
     CHECK(p.name == path.stem().string());
+    // The scalar plant of the informative corner: BmsbDirectionsAreNoiseOrPropagated...
+    if (p.name == "informative-corner") continue;
     REQUIRE(p.n() == 2);
     REQUIRE(p.m() == 1);
     CHECK(p.B.rows() == 2);
