@@ -42,6 +42,8 @@
 
 #include "app/cli/json_outputs.h"
 #include "app/report/check_run.h"
+#include "app/report/ledger.h"
+#include "app/report/ledger_json.h"
 #include "app/report/output_dir.h"
 #include "app/report/output_file.h"
 #include "app/report/report_writer.h"
@@ -685,6 +687,46 @@ py::dict Certify(const Plant& plant, const py::object& out, const py::dict& kwar
   return returned;
 }
 
+// The slack ledger of theorem:stability-bound-all-epsilon (app/report/ledger.h): what
+// `boundcheck ledger --json` prints for the same options (the command's defaults for
+// those not given: chains, orders, links, eps policy).
+py::dict Ledger(const Plant& plant, std::optional<double> tau, std::optional<std::int64_t> trials,
+                std::optional<std::int64_t> horizon, std::optional<std::int64_t> max_horizon,
+                double alpha, std::optional<std::uint64_t> seed, int threads,
+                const py::object& progress) {
+  const Problem& problem = plant.source.problem;
+  ledger::LedgerSettings settings;
+  if (tau) {
+    if (!(*tau > 0.0))
+      throw InputError(fmt::format("ledger: tau is {}, but must be > 0 (a block time)", *tau));
+    settings.tau_star = *tau;
+  }
+  checks::RequireAlpha("ledger: alpha", alpha);
+  settings.alpha = alpha;
+  ledger::MeasurementSettings& m = settings.measure;
+  if (Count(trials, "ledger: trials")) m.trials = *trials;
+  if (Count(horizon, "ledger: horizon")) m.horizon = *horizon;
+  if (Count(max_horizon, "ledger: max_horizon")) m.max_horizon = *max_horizon;
+  m.alpha_envelope = alpha / 2.0;
+  m.alpha_growth = alpha / 2.0;
+  RequireThreadCount("ledger: threads", threads);
+  m.threads = ResolveThreads(threads);
+  m.seed = seed.value_or(problem.simulation.seed);
+  m.progress = ProgressHook(Progress(progress));
+  const nlohmann::json j = WithoutGil([&] {
+    const bounds::Quantities q = bounds::ComputeQuantities(
+        problem, {.certified_alternative = false, .design_queries = false});
+    if (!q.epsilon || !q.log_K)
+      throw InputError("ledger: the theorem's quantities of plant " + problem.name +
+                       " are undefined (epsilon or ln K; bounds() says which assumption fails), "
+                       "but must be defined for its proof to have a ledger");
+    ledger::LedgerResult result = ledger::ComputeLedger(problem, q, settings);
+    if (!result.observed_quantile_at_tau) result.observed_quantile_at_tau = settings.observed_quantile_at_tau;
+    return report::LedgerJson(problem, result);
+  });
+  return ToPython(j);
+}
+
 // The registered claims in registry order: (label, title, kind, needs a plant).
 py::list ClaimTable() {
   py::list out;
@@ -782,6 +824,9 @@ PYBIND11_MODULE(_boundcheck, m) {
         py::arg("seed"), py::arg("threads"), py::arg("perturb"), py::arg("stopping"),
         py::arg("batch_size"), py::arg("progress"));
   m.def("certify", &Certify, py::arg("plant"), py::arg("out"), py::arg("options"),
+        py::arg("progress"));
+  m.def("ledger", &Ledger, py::arg("plant"), py::arg("tau"), py::arg("trials"), py::arg("horizon"),
+        py::arg("max_horizon"), py::arg("alpha"), py::arg("seed"), py::arg("threads"),
         py::arg("progress"));
   m.def("claim_table", &ClaimTable);
   m.def("python_wording", &PythonWording, py::arg("message"));

@@ -36,7 +36,7 @@ NumericalError = _core.NumericalError
 RESULT_ARRAYS = dict(_core.RESULT_ARRAYS)
 
 __all__ = ["Plant", "load_plant", "bounds", "simulate", "simulate_trial", "theorem_bound",
-           "check", "certify", "claims", "Claim", "InputError", "NumericalError",
+           "check", "certify", "ledger", "claims", "Claim", "InputError", "NumericalError",
            "RESULT_ARRAYS", "__version__"]
 
 _CHECK_DEFAULTS = dict(_core.CHECK_DEFAULTS)
@@ -604,6 +604,52 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
     core = _plant(plant, set)
     with _Progress(progress, "certify") as callback:
         return _core.certify(core, out, options, callback)
+
+
+def ledger(plant, tau=None, trials=None, horizon=None, max_horizon=None, alpha=0.05, seed=None,
+           threads=0, *, set=None, progress=None):  # noqa: A002
+    """The slack ledger of theorem:stability-bound-all-epsilon: ``boundcheck ledger --json``.
+
+    Where the Theorem 2 bound loses its slack, link by link of its proof (docs/ledger.md),
+    with the command's chains, orders, links and eps policy.
+
+    Parameters
+    ----------
+    plant : Plant, path or dict
+        See :func:`load_plant`.
+    tau : float, optional
+        The block time tau* of B(tau*) (None: the plant's horizon / kappa).
+    trials : int, optional
+        The calibration's pilot trials (None: the command's default).
+    horizon, max_horizon : int, optional
+        The first and the longest calibration horizon in steps (None: the command's).
+    alpha : float, default 0.05
+        The ledger's confidence budget, split evenly over its calibrated links.
+    seed : int, optional
+        None: the plant file's ``[simulation]`` seed.
+    threads : int, default 0
+        Worker threads in [0, 1024]; 0: every core. Never changes a number.
+    set : dict or list of str, optional
+        Overrides, as ``--set``.
+    progress : callable or bool, optional
+        A callable(fraction) of the measurements, or True for a tqdm bar.
+
+    Returns
+    -------
+    dict
+        What ``ledger --json`` prints (docs/schema/ledger.schema.json): ``baseline``,
+        ``links``, ``chains``, ``confidence``, ``source``, ``overrides``, ...
+
+    Raises
+    ------
+    InputError
+        A plant whose theorem quantities are undefined, a bad option, plant or override.
+    NumericalError
+        A numerical failure.
+    """
+    core = _plant(plant, set)
+    with _Progress(progress, "ledger") as callback:
+        return _core.ledger(core, tau, trials, horizon, max_horizon, alpha, seed, threads, callback)
 
 
 #: One registered claim: its LaTeX label, its title, its kind ("deterministic",

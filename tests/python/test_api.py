@@ -71,7 +71,7 @@ def test_every_call_takes_set():
     s = {"controller.u_max": 3.0}
     sig_calls = [boundcheck.bounds, boundcheck.simulate, boundcheck.simulate_trial,
                  boundcheck.theorem_bound, boundcheck.check, boundcheck.certify,
-                 boundcheck.load_plant]
+                 boundcheck.ledger, boundcheck.load_plant]
     for f in sig_calls:
         assert "set" in inspect.signature(f).parameters, f.__name__
     r = boundcheck.simulate(EXAMPLE, trials=3, horizon=20, set=s)
@@ -263,7 +263,7 @@ def test_claims_lists_the_registered_labels_with_titles():
 
 
 PUBLIC = ["load_plant", "bounds", "simulate", "simulate_trial", "theorem_bound", "check",
-          "certify", "claims"]
+          "certify", "ledger", "claims"]
 
 
 @pytest.mark.parametrize("name", PUBLIC + ["Plant.with_set", "Plant.replace", "Plant.to_dict"])
@@ -403,3 +403,15 @@ def test_two_threads_first_simulate_calls_do_not_deadlock(load):
         p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
         assert p.returncode == 0, p.stderr
         assert p.stdout.strip() == "2"
+
+
+# ---- the slack ledger (issue 27's command) -------------------------------------------
+
+def test_ledger_equals_ledger_json():
+    options = ["--trials", "200", "--horizon", "2000", "--max-horizon", "4000"]
+    ours = boundcheck.ledger(EXAMPLE, trials=200, horizon=2000, max_horizon=4000, threads=1,
+                             set={"controller.u_max": 2.6})
+    cli = run_json("ledger", EXAMPLE, "--json", *options, "--set", "controller.u_max=2.6")
+    assert ours == cli and ours["overrides"] == ["controller.u_max=2.6"]
+    with pytest.raises(boundcheck.InputError, match="tau"):
+        boundcheck.ledger(EXAMPLE, tau=-1.0)
