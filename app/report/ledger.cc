@@ -7,6 +7,7 @@
 #include <set>
 #include <utility>
 
+#include <Eigen/Dense>
 #include <fmt/format.h>
 
 #include "lib/errors.h"
@@ -69,13 +70,28 @@ double QuantityOf(const ChainState& s, const std::string& key) {
 
 // The link slack: how much sharper the substitute's constant is than the paper's (>= 1 when
 // it helps), in the direction each constant acts.
-double LinkSlack(LinkId id, double paper, const Substitute& s, const ChainState& baseline) {
+double LinkSlack(LinkId id, double paper, const Substitute& s, const ChainState& baseline,
+                 const bounds::Quantities& q) {
   auto ratio = [](double a, double b) {
     return (b != 0.0 && std::isfinite(a) && std::isfinite(b)) ? a / b
                                                                : std::numeric_limits<double>::quiet_NaN();
   };
   switch (id) {
-    case LinkId::kBmsb:
+    case LinkId::kBmsb: {
+      // p alone does not say it (a re-selection trades p against Gamma_sb): the factor by
+      // which p^2 lambda_min(Gamma_sb) grows, the one e^{-2} carries (def:e).
+      ChainOverrides o;
+      if (!s.apply) return std::numeric_limits<double>::quiet_NaN();
+      s.apply(o);
+      if (!o.bmsb || !q.Gamma_sb || !q.bmsb_p) return std::numeric_limits<double>::quiet_NaN();
+      auto lambda_min = [](const Eigen::MatrixXd& G) {
+        return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G, Eigen::EigenvaluesOnly)
+            .eigenvalues()(0);
+      };
+      const double p0 = *q.bmsb_p;
+      return ratio(o.bmsb->p * o.bmsb->p * lambda_min(o.bmsb->Gamma_sb),
+                   p0 * p0 * lambda_min(*q.Gamma_sb));
+    }
     case LinkId::kEstimEnvelope:
     case LinkId::kNominalDrift:
       return ratio(s.value, paper);
@@ -320,11 +336,19 @@ LedgerResult ComputeLedger(const Problem& problem, const bounds::Quantities& q,
       row.substitutes.push_back(std::move(s));
     }
     if (!InChains(id) && id != LinkId::kBoundTime) continue;
-    row.link_slack = LinkSlack(id, row.paper_value, chosen, r.baseline);
+    row.link_slack = LinkSlack(id, row.paper_value, chosen, r.baseline, q);
     if (!wants("one") || id == LinkId::kBoundTime) continue;
     const ChainState s = EvaluateSubstitutes(problem, q, base, {&chosen}, r.tau_star);
     row.one_at_a_time = EffectOf(s, r.baseline);
-    const double x = (chosen.value != 0.0 && row.paper_value / chosen.value > 0.0)
+    // Secant elasticities where the substitute's value is the same constant as the paper's
+    // (not for bmsb, eps-uniform, fold-K, nor a proved growth bound, whose values summarise
+    // a different form).
+    const bool same_constant =
+        id == LinkId::kGramUpper || id == LinkId::kEstimConstants ||
+        id == LinkId::kEstimEnvelope || id == LinkId::kCeError || id == LinkId::kNoiseJoint ||
+        id == LinkId::kNominalDrift ||
+        (id == LinkId::kGrowth && chosen.cls != SubstituteClass::kSound);
+    const double x = (same_constant && chosen.value != 0.0 && row.paper_value / chosen.value > 0.0)
                          ? std::log(chosen.value / row.paper_value)
                          : 0.0;
     if (x != 0.0 && std::isfinite(x)) {
