@@ -229,6 +229,30 @@ TEST_CASE("RefusesToCertifyAStudentTPlant", "[assump:bmsb]") {
   CHECK(ComputeQuantities(given).bmsb_source == BmsbSource::kGiven);
 }
 
+
+TEST_CASE("TheInformativeCornerReachesTau0PrimeAtT0OnlyWithThePropagatedDirections",
+          "[assump:bmsb]") {
+  // reports/plants/informative-corner.toml (docs/bmsb-certificate.md section 13): with the
+  // propagated directions tau_0' is T_0(delta/2), about 6e4 blocks; with the noise
+  // directions the estimation term sets it, beyond 1e12 (gamma_x tied to sigma_W).
+  const Problem corner = LoadPlantFile(CommittedPlant("informative-corner.toml"));
+  REQUIRE(corner.bmsb.directions == BmsbDirections::kPropagated);
+  const Quantities q = ComputeQuantities(corner);
+  REQUIRE(q.bmsb_selection.has_value());
+  CHECK(q.bmsb_selection->certificate.directions == BmsbDirections::kPropagated);
+  CHECK(q.bmsb_selection->certificate.sigma_B == Approx(1.0).epsilon(1e-12));
+  REQUIRE(q.tau0_prime.has_value());
+  REQUIRE(q.T0_half_delta.has_value());
+  CHECK(*q.tau0_prime == *q.T0_half_delta);  // kappa = 1
+  CHECK(*q.tau0_prime < 100000);
+  CHECK(*q.bmsb_p > 0.2);
+  Problem noise = corner;
+  noise.bmsb.directions = BmsbDirections::kNoise;
+  const Quantities qn = ComputeQuantities(noise);
+  REQUIRE(qn.tau0_prime_approx.has_value());
+  CHECK(*qn.tau0_prime_approx > 1e12);
+}
+
 }  // namespace
 }  // namespace bmsb_select_test
 }  // namespace boundcheck::bounds
