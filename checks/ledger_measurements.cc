@@ -43,15 +43,25 @@ Taylor Mul(const Taylor& x, const Taylor& y, double z0) {
   return z;
 }
 
-// Z = X^{-1} with mu = ||X_0^{-1}||: first order -X_0^{-1} X_1 X_0^{-1}; remainder
-// -X_0^{-1} X_r X_0^{-1} plus the Neumann tail sum_{k >= 2} (-X_0^{-1} E)^k X_0^{-1},
-// E = X_1 + X_r, of norm <= mu^3 e^2 / (1 - mu e). +inf when mu e >= 1.
-Taylor Inverse(const Taylor& x, double mu) {
+// Z = X^dagger for X of full row rank with a = ||X_0^dagger||, E = X_1 + X_r, e = b1 + br,
+// a e < 1 (else +inf). Wedin's identity for full row rank (P_X = X^dagger X, the projector
+// on the row space):  X^dagger - X_0^dagger = -X^dagger E X_0^dagger + (I - P_X) E^T
+// X_0^dagger^T X_0^dagger. Its first order dX^dagger[X_1] = -X_0^dagger X_1 X_0^dagger + (I -
+// P_0) X_1^T X_0^dagger^T X_0^dagger has norm <= 2 a^2 b1; the rest is dX^dagger[X_r] (<= 2 a^2
+// br) plus -(X^dagger - X_0^dagger) E X_0^dagger + (P_X - P_0) E^T X_0^dagger^T X_0^dagger,
+// with ||X^dagger - X_0^dagger|| <= e a (a + b), ||P_X - P_0|| = ||(I - P_0) P_X|| <= e b and
+// b = ||X^dagger|| <= a / (1 - a e):  <= e^2 a^2 (a + 2 b).
+Taylor TaylorPseudoInverse(const Taylor& x, double a) {
   Taylor z;
-  z.n0 = mu;
-  z.b1 = mu * mu * x.b1;
+  z.n0 = a;
+  z.b1 = 2.0 * a * a * x.b1;
   const double e = x.b1 + x.br;
-  z.br = mu * e < 1.0 ? mu * mu * x.br + mu * mu * mu * e * e / (1.0 - mu * e) : kInf;
+  if (!(a * e < 1.0)) {
+    z.br = kInf;
+    return z;
+  }
+  const double b = a / (1.0 - a * e);
+  z.br = 2.0 * a * a * x.br + e * e * a * a * (a + 2.0 * b);
   return z;
 }
 
@@ -149,9 +159,7 @@ double ControlErrorCertificate::GainError(double eps) const {
   power = Mul(power, a, norm_A_pow[static_cast<std::size_t>(kappa)]);
   // ||[E_0, ..., E_{kappa-1}]|| <= sqrt(sum ||E_j||^2).
   const Taylor r{norm_R, std::sqrt(b1_sq), std::sqrt(br_sq)};
-  const Taylor rrt = Mul(r, r, norm_RRt);
-  const Taylor inv = Inverse(rrt, mu);
-  const Taylor rdag = Mul(r, inv, norm_Rdag);
+  const Taylor rdag = TaylorPseudoInverse(r, norm_Rdag);
   const Taylor g = Mul(rdag, power, norm_g);
   return eps * op_norm + g.br;
 }

@@ -130,9 +130,9 @@ Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q
 //   * otherwise ||J[dA, dB]|| <= ||J[.]||_F <= sigma_max(J) sqrt(n + min(n, m)) (the
 //     Frobenius norm of a spectral-unit n x n and n x m pair).
 // r_2 is the second-order remainder of a Taylor model of the chain A^j, R = [A^j B],
-// R R^T, (R R^T)^{-1}, R^dagger = R^T (R R^T)^{-1}, g = R^dagger A^kappa: each product
-// carries (||X_0||, first-order bound, remainder bound) with ||M_2 N_2 - M_1 N_1 - (first
-// order)|| <= ||dM|| ||dN|| terms, the inverse its Neumann tail mu^3 e^2 / (1 - mu e).
+// R^dagger, g = R^dagger A^kappa: each product carries (||X_0||, first-order bound,
+// remainder bound) with the ||dM|| ||dN|| terms of ||M_2 N_2 - M_1 N_1 - (first order)||,
+// the pseudo-inverse Wedin's identity for full row rank (checks/ledger_measurements.cc).
 // Then, as eqn:lemma-control-error-11 ... -15 (lemma:sat-func-bound, lemma:unit-ball-error)
 // with G in place of q_5:
 //   Delta(eps) = min(2 D, 2 D G / (sigma_min(g) - G)) (2 D when G >= sigma_min(g)).

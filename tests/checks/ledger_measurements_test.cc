@@ -266,3 +266,51 @@ TEST_CASE("AGrowthValueBelowTheTruncatedMeanLowerBoundFails", "[ledger-measureme
 }
 
 }  // namespace boundcheck
+
+namespace boundcheck {
+
+TEST_CASE("LedgerSubstitutesComposeIntoTheChainOnExampleCertified", "[ledger-measurements]") {
+  // The substitutes applied through ChainOverrides (bounds/counterfactual.h) move tau_0'
+  // down; the envelope at a short maximum horizon is class X with its extrapolation
+  // record. ~1 s (200 trials x 4000 steps, three runs).
+  const Problem p = ExampleCertified();
+  const bounds::Quantities q = bounds::ComputeQuantities(p);
+  const double tau = static_cast<double>(p.simulation.horizon) / p.kappa;
+  const ledger::ChainState base = ledger::EvaluateChain(p, q, {}, tau);
+  const ledger::Substitute ce = ledger::CertifiedControlError(p, q);
+  CHECK(ce.cls == ledger::SubstituteClass::kSound);
+  CHECK(ce.value < *q.M_q);
+  ledger::ChainOverrides o;
+  ce.apply(o);
+  const ledger::ChainState with_ce = ledger::EvaluateChain(p, q, o, tau);
+  CHECK(with_ce.epsilon_max > base.epsilon_max);
+  CHECK(with_ce.tau0_prime_approx < base.tau0_prime_approx);
+  const ledger::Substitute noise = ledger::JointNoiseExponent(p, q);
+  CHECK(noise.value < q.M_Vbar + q.M_Wbar);
+  noise.apply(o);
+  const ledger::ChainState with_noise = ledger::EvaluateChain(p, q, o, tau);
+  CHECK(with_noise.tau0_prime_approx <= with_ce.tau0_prime_approx);
+  ledger::MeasurementSettings s = SmallSettings(1);
+  s.calibration_start = 1000;
+  s.horizon = 4000;
+  s.max_horizon = 4000;
+  ledger::EnvelopeCalibration details;
+  const ledger::Substitute env = ledger::CalibrateEnvelope(p, q, o, s, &details);
+  CHECK(env.link == ledger::LinkId::kEstimEnvelope);
+  CHECK(env.cls == ledger::SubstituteClass::kExtrapolated);
+  CHECK(details.extrapolation.needed);
+  CHECK(details.extrapolation.factor > 1.0);
+  CHECK(!details.extrapolation.assumption.empty());
+  REQUIRE(env.validation.has_value());
+  CHECK(env.validation->verdict == "PASS");
+  env.apply(o);
+  const ledger::ChainState with_env = ledger::EvaluateChain(p, q, o, tau);
+  CHECK(with_env.tau0_prime_approx < with_noise.tau0_prime_approx);
+  INFO("example-certified: base tau0' " << base.tau0_prime_approx << ", ce slope " << ce.value
+       << " (M_q " << *q.M_q << ") tau0' " << with_ce.tau0_prime_approx << ", M_(V+W) "
+       << noise.value << " (split " << q.M_Vbar + q.M_Wbar << ") tau0' "
+       << with_noise.tau0_prime_approx << ", S-hat " << env.value << " tau0' "
+       << with_env.tau0_prime_approx << " extrapolation " << details.extrapolation.factor);
+}
+
+}  // namespace boundcheck

@@ -5,6 +5,7 @@
 
 #include "checks/check.h"
 #include "checks/matrix_lemma_checks.h"
+#include "checks/random.h"
 #include "checks/registry.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
