@@ -689,7 +689,7 @@ class LaneKernel {
   }
 
   // One plant step from X_t to X_{t+1} with the drawn W_t, V_t, then the checks.
-  void Step(Group& g, std::int64_t t, int k, const Pd* w, const Pd* v, const ChunkTables& tables) {
+  BC_PACK_INLINE void Step(Group& g, std::int64_t t, int k, const Pd* w, const Pd* v, const ChunkTables& tables) {
     BC_LANE_DIMS(dims_);
     Pd u[kM];
     if (plan_.controlled) {
