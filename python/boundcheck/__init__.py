@@ -304,13 +304,11 @@ class _Progress:
         if progress is None or progress is False:
             return
         if progress is True:
-            try:
-                from tqdm.auto import tqdm
-            except ImportError:
+            self.bar = self._tqdm(what)
+            if self.bar is None:
                 self.bar = _TextBar(what)
                 self.callable = self.bar
                 return
-            self.bar = tqdm(total=1000, desc=what, bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
 
             def update(fraction, bar=self.bar):
                 bar.n = int(round(fraction * 1000))
@@ -322,6 +320,22 @@ class _Progress:
             raise TypeError(f"progress is a Python {_type_name(progress)}, but must be a "
                             "callable(fraction), True (a progress bar) or None")
         self.callable = progress
+
+    @staticmethod
+    def _tqdm(what):
+        """A tqdm bar: tqdm.auto's (a widget in Jupyter), its text bar where the widget
+        cannot be made (a Jupyter without ipywidgets), None without tqdm."""
+        options = dict(total=1000, desc=what, bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
+        try:
+            from tqdm.auto import tqdm
+            return tqdm(**options)
+        except ImportError:
+            pass
+        try:
+            from tqdm.std import tqdm
+            return tqdm(**options)
+        except ImportError:
+            return None
 
     def __enter__(self):
         return self.callable
