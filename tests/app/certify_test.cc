@@ -101,8 +101,9 @@ TEST_CASE("CertifiesTheExamplePlantWithExitCodeZero", "[certify][cli]") {
   CHECK(Slurp(out / "plant.toml") == kPlant);  // the plant file as used, byte for byte
   const std::string md = Slurp(out / "report.md");
   CHECK(md.find("**CERTIFIED") != std::string::npos);
-  CHECK(md.find("| lemma:sat-func-bound | deterministic | PASS |") != std::string::npos);
-  CHECK(md.find("assump:large-sat-level holds with margin 0.196208") != std::string::npos);
+  CHECK(md.find("| Lemma 9 (lemma:sat-func-bound) | deterministic | PASS |") != std::string::npos);
+  CHECK(md.find("Assumption 4 (assump:large-sat-level) holds with margin 0.196208") !=
+        std::string::npos);
   const auto j = nlohmann::json::parse(Slurp(out / "results.json"));
   CHECK(j["status"]["exit_code"] == 0);
   CHECK(j["status"]["theorem_applies"] == true);

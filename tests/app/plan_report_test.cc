@@ -82,8 +82,9 @@ TEST_CASE("TheReportPlansTheAnytimeDesignsAndCountsTheTrialsTheyTook", "[report]
   CHECK(md.find("![") != std::string::npos);
   CHECK(md.find(std::string(kPlanFigureName) + ".svg") != std::string::npos);
   // Claims of one design share its row (and its panel).
-  CHECK(md.find("| prop:estim-bound-all-time: 150 (pass); theorem:simplified-bound-v3: 1000 "
-                "(budget) | 0.05 | 1000 | 1 | 0.025 |") != std::string::npos);
+  CHECK(md.find("| Proposition 2 (prop:estim-bound-all-time): 150 (pass); Theorem 1 "
+                "(theorem:simplified-bound-v3): 1000 (budget) | 0.05 | 1000 | 1 | 0.025 |") !=
+        std::string::npos);
   CHECK(md.find("| eqn:combined-main-result-2: 100 (pass) | 0.05 | 200 | 1 | 0.025 |") !=
         std::string::npos);
   // The sections after it keep their numbers.

@@ -296,7 +296,7 @@ TEST_CASE("EveryCertifiableReportShowsTheCertificateAndWhatFollowsFromIt", "[rep
   REQUIRE(given.quantities.bmsb_certified != nullptr);
   const bounds::Quantities& alt = *given.quantities.bmsb_certified;
   const std::string md = RenderMarkdown(given, {});
-  CHECK(md.find("### 3.1 BMSB certificate (assump:bmsb)") != std::string::npos);
+  CHECK(md.find("### 3.1 BMSB certificate (Assumption 5 (assump:bmsb))") != std::string::npos);
   CHECK(md.find("the given p = 0.05 is **not proven by the certificate**") != std::string::npos);
   CHECK(md.find("| T_0(δ, x_0) (def:T_0) | 2150822 | " + std::to_string(*alt.T0) + " |") != std::string::npos);
   CHECK(md.find("| certified p ≤ p\\* ≤ p_upper | " + FormatNumber(*alt.bmsb_p)) != std::string::npos);
