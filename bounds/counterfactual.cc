@@ -443,6 +443,20 @@ void ApplyUserValue(LinkId id, double v, const Problem& problem, const bounds::Q
 
 // ----------------------------------------------------------- substitutes ---
 
+Substitute SoundSubstitute(LinkId link, double value, std::string method, std::string valid_on,
+                           std::string assumption, std::function<void(ChainOverrides&)> apply) {
+  Substitute s;
+  s.link = link;
+  s.cls = SubstituteClass::kSound;
+  s.value = value;
+  s.method = std::move(method);
+  s.valid_on = std::move(valid_on);
+  s.assumption = std::move(assumption);
+  s.validated = true;
+  s.apply = std::move(apply);
+  return s;
+}
+
 std::optional<Substitute> BmsbReselect(const Problem& problem, const bounds::Quantities& q) {
   RequireTheoremQuantities("BmsbReselect", q);
   if (!q.subgaussian_proxy) return std::nullopt;
@@ -470,38 +484,28 @@ std::optional<Substitute> BmsbReselect(const Problem& problem, const bounds::Qua
   }
   const BmsbConstants c{sel.certificate.k, sel.certificate.p,
                         sel.certificate.GammaSb(problem.n())};
-  Substitute s;
-  s.link = LinkId::kBmsb;
-  s.cls = SubstituteClass::kSound;
-  s.value = c.p;
-  s.method = fmt::format(
-      "BMSB certificate re-selected for target tau0_prime with unimodal_shift (f = 1): k = {}, "
-      "gamma_x = {:.4g}, gamma_u = {:.4g}, p = {:.4g}",
-      c.k, sel.certificate.gamma_x, sel.certificate.gamma_u, c.p);
-  s.valid_on = "all T";
-  s.assumption =
+  return SoundSubstitute(
+      LinkId::kBmsb, c.p,
+      fmt::format("BMSB certificate re-selected for target tau0_prime with unimodal_shift "
+                  "(f = 1): k = {}, gamma_x = {:.4g}, gamma_u = {:.4g}, p = {:.4g}",
+                  c.k, sel.certificate.gamma_x, sel.certificate.gamma_u, c.p),
+      "all T",
       "proved: the certificate of docs/bmsb-certificate.md (bounds/bmsb.h) with Fact 1' "
-      "(Anderson's inequality for the symmetric unimodal shift)";
-  s.validated = true;
-  s.apply = [c](ChainOverrides& o) { o.bmsb = c; };
-  return s;
+      "(Anderson's inequality for the symmetric unimodal shift)",
+      [c](ChainOverrides& o) { o.bmsb = c; });
 }
 
 std::optional<Substitute> GeometricMoment(const Problem& problem, const bounds::Quantities& q) {
   if (!(q.norm_A < 1.0)) return std::nullopt;
-  Substitute s;
-  s.link = LinkId::kGramUpper;
-  s.cls = SubstituteClass::kSound;
   const double gap = 1.0 - q.norm_A;
-  s.value = 1.0 / (gap * gap);
-  s.method = fmt::format("t^2 -> (1 - ||A||)^-2 = {:.4g} in f_2 (||A|| = {:.4g})", s.value, q.norm_A);
-  s.valid_on = "all T";
-  s.assumption =
+  const double factor = 1.0 / (gap * gap);
+  return SoundSubstitute(
+      LinkId::kGramUpper, factor,
+      fmt::format("t^2 -> (1 - ||A||)^-2 = {:.4g} in f_2 (||A|| = {:.4g})", factor, q.norm_A),
+      "all T",
       "proved: (sum_{s<t} ||A||^s)^2 <= (1 - ||A||)^-2 in the chain of "
-      "eqn:prop-estim-bound-all-time-3, for ||A|| < 1";
-  s.validated = true;
-  s.apply = [](ChainOverrides& o) { o.moment_bound = bounds::MomentBound::kGeometric; };
-  return s;
+      "eqn:prop-estim-bound-all-time-3, for ||A|| < 1",
+      [](ChainOverrides& o) { o.moment_bound = bounds::MomentBound::kGeometric; });
 }
 
 std::optional<Substitute> NominalDriftClosedForm(const Problem& problem,
@@ -512,92 +516,66 @@ std::optional<Substitute> NominalDriftClosedForm(const Problem& problem,
   const double norm_g = SpectralNorm(r.g);
   if (!(norm_g > 0.0)) return std::nullopt;
   const double drift = problem.D() / norm_g;
-  Substitute s;
-  s.link = LinkId::kNominalDrift;
-  s.cls = SubstituteClass::kSound;
-  s.value = -drift;
-  s.method = fmt::format("closed form sup_{{z not in K}} (|c*(z)| - |z|) = -D/||g(A,B)||, "
-                         "||g(A,B)|| = {:.6g}",
-                         norm_g);
-  s.valid_on = "all z off K";
-  s.assumption =
+  return SoundSubstitute(
+      LinkId::kNominalDrift, -drift,
+      fmt::format("closed form sup_{{z not in K}} (|c*(z)| - |z|) = -D/||g(A,B)||, "
+                  "||g(A,B)|| = {:.6g}",
+                  norm_g),
+      "all z off K",
       "proved for ||A|| <= 1: off K, c*(z) = A^kappa z (1 - D/|g z|), and with z = r zhat "
       "|c*(z)| - |z| is non-increasing in r, so the sup is at r = D/|g zhat|, where it is "
-      "-D/|g zhat| <= -D/||g||";
-  s.validated = true;
-  s.apply = [drift](ChainOverrides& o) { o.nominal_drift = drift; };
-  return s;
+      "-D/|g zhat| <= -D/||g||",
+      [drift](ChainOverrides& o) { o.nominal_drift = drift; });
 }
 
 Substitute EpsUniform(const Problem& problem, const bounds::Quantities& q) {
   RequireTheoremQuantities("EpsUniform", q);
   const bounds::DriftInputs drift = ChainDriftInputs(problem, q, {});
-  Substitute s;
-  s.link = LinkId::kEpsUniform;
-  s.cls = SubstituteClass::kSound;
-  s.value = bounds::LogN3(drift, 0.0);
-  s.method = "limit with lambda(e(kappa i)) -> lambda(0): ln N_3 = ln(beta(0)/(1 - lambda(0)))";
-  s.valid_on = "the limit tau -> oo";
-  s.assumption =
+  return SoundSubstitute(
+      LinkId::kEpsUniform, bounds::LogN3(drift, 0.0),
+      "limit with lambda(e(kappa i)) -> lambda(0): ln N_3 = ln(beta(0)/(1 - lambda(0)))",
+      "the limit tau -> oo",
       "proved: e(kappa i) -> 0 on the event of eqn:theorem-stability-final-6, and lambda, beta "
-      "are continuous and increasing in eps; acts on the limit only";
-  s.validated = true;
-  s.apply = [](ChainOverrides& o) { o.eps_uniform = true; };
-  return s;
+      "are continuous and increasing in eps; acts on the limit only",
+      [](ChainOverrides& o) { o.eps_uniform = true; });
 }
 
 std::optional<Substitute> GeometricGrowth(const Problem& problem, const bounds::Quantities& q) {
   if (!(q.norm_A < 1.0)) return std::nullopt;
   ChainOverrides o;
   o.growth.form = GrowthForm::kGeometric;
-  const bounds::DriftInputs drift = ChainDriftInputs(problem, q, o);
-  Substitute s;
-  s.link = LinkId::kGrowth;
-  s.cls = SubstituteClass::kSound;
-  s.value = *drift.hooks.growth_initial;
-  s.method = fmt::format(
-      "ln E e^{{|Xbar_tau|}} <= max(|x0|, G/(1 - ||A||^kappa)) = {:.4g} for every tau "
-      "(||A|| = {:.4g}); owes nothing to learning",
-      s.value, q.norm_A);
-  s.valid_on = "all tau";
-  s.assumption =
+  const double bound = *ChainDriftInputs(problem, q, o).hooks.growth_initial;
+  return SoundSubstitute(
+      LinkId::kGrowth, bound,
+      fmt::format("ln E e^{{|Xbar_tau|}} <= max(|x0|, G/(1 - ||A||^kappa)) = {:.4g} for every "
+                  "tau (||A|| = {:.4g}); owes nothing to learning",
+                  bound, q.norm_A),
+      "all tau",
       "proved for ||A|| < 1 by the F6 line before eqn:theorem-stability-final-5; it owes "
-      "nothing to learning (boundedness holds for any bounded input)";
-  s.validated = true;
-  s.apply = [](ChainOverrides& c) { c.growth.form = GrowthForm::kGeometric; };
-  return s;
+      "nothing to learning (boundedness holds for any bounded input)",
+      [](ChainOverrides& c) { c.growth.form = GrowthForm::kGeometric; });
 }
 
 Substitute MinOfCases(const Problem& problem, const bounds::Quantities& q) {
   const double tau = static_cast<double>(problem.simulation.horizon / problem.kappa);
   ChainOverrides o;
   o.assembly = Assembly::kMinOfCases;
-  Substitute s;
-  s.link = LinkId::kFoldK;
-  s.cls = SubstituteClass::kSound;
-  s.value = EvaluateChain(problem, q, o, tau).bound_at_tau;
-  s.method = "B(tau) = min(Case 1, Case 2) instead of folding Case 2 into K lambda^tau";
-  s.valid_on = "all tau";
-  s.assumption =
+  return SoundSubstitute(
+      LinkId::kFoldK, EvaluateChain(problem, q, o, tau).bound_at_tau,
+      "B(tau) = min(Case 1, Case 2) instead of folding Case 2 into K lambda^tau", "all tau",
       "proved: both cases hold for every tau (eqn:cor-stability-bound-all-epsilon-4, "
-      "eqn:combined-main-result-2 with gamma = delta/2)";
-  s.validated = true;
-  s.apply = [](ChainOverrides& c) { c.assembly = Assembly::kMinOfCases; };
-  return s;
+      "eqn:combined-main-result-2 with gamma = delta/2)",
+      [](ChainOverrides& c) { c.assembly = Assembly::kMinOfCases; });
 }
 
 std::optional<Substitute> BoundTimeExact(const Problem& problem, const bounds::Quantities& q) {
   RequireTheoremQuantities("BoundTimeExact", q);
-  Substitute s;
-  s.link = LinkId::kBoundTime;
-  s.cls = SubstituteClass::kSound;
-  s.value = *q.tau0_prime_approx;
-  s.method = "the exact integer tau_0'(eps, delta/2, x0) of def:tau_0' in place of L_2 + L_1 ln(2/delta)";
-  s.valid_on = "this eps and delta";
-  s.assumption = "exact: the last-crossing count of bounds/estim_bound_all_time.cc";
-  s.validated = true;
-  s.apply = [](ChainOverrides&) {};  // not part of theorem:stability-bound-all-epsilon
-  return s;
+  return SoundSubstitute(
+      LinkId::kBoundTime, *q.tau0_prime_approx,
+      "the exact integer tau_0'(eps, delta/2, x0) of def:tau_0' in place of L_2 + L_1 "
+      "ln(2/delta)",
+      "this eps and delta", "exact: the last-crossing count of bounds/estim_bound_all_time.cc",
+      [](ChainOverrides&) {});  // not part of theorem:stability-bound-all-epsilon
 }
 
 std::vector<Substitute> SoundSubstitutes(const Problem& problem, const bounds::Quantities& q) {

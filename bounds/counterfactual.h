@@ -242,6 +242,10 @@ struct Substitute {
   std::function<void(ChainOverrides&)> apply;
 };
 
+// A class-S substitute (validated = true: a proof needs no fresh trials).
+Substitute SoundSubstitute(LinkId link, double value, std::string method, std::string valid_on,
+                           std::string assumption, std::function<void(ChainOverrides&)> apply);
+
 // The sound closed-form substitutes (design §2.2), those that apply to the plant:
 //   bmsb          BmsbReselect: SelectBmsb with target tau0_prime and unimodal_shift
 //                 (plants with [bmsb] certify or a law the certificate handles);
