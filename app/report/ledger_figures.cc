@@ -78,30 +78,38 @@ std::vector<const ChainState*> StatesOf(const ledger::LedgerResult& r, const led
 }
 
 // One panel of the waterfall: value(state) in log10 along the chain.
+// The top panel's key names each bar with both of its Δ (`other`: the bottom panel's
+// quantity); the bottom panel's bars have no key entry of their own.
 Figure WaterfallPanel(const ledger::LedgerResult& r, const ledger::Chain& chain,
                       const std::string& chain_name, double (*value)(const ChainState&),
-                      bool with_titles) {
+                      double (*other)(const ChainState&)) {
+  const bool with_titles = other != nullptr;
   Figure panel;
   const std::vector<const ChainState*> states = StatesOf(r, chain);
   const double base = Log10OrNan(value(r.baseline));
   panel.series.push_back(
-      Bar(with_titles ? fmt::format("0 paper: {:.2f}", base) : "", 0.0, 0.0, base, kPaperFill, kPaperColor));
+      Bar(with_titles ? fmt::format("0 the paper: log10 τ_0' {:.2f}, log10 B {:.2f}", base,
+                                    Log10OrNan(other(r.baseline)))
+                      : "",
+          0.0, 0.0, base, kPaperFill, kPaperColor));
   for (std::size_t i = 1; i < states.size(); ++i) {
     const double before = Log10OrNan(value(*states[i - 1])), after = Log10OrNan(value(*states[i]));
     const SubstituteClass cls = i - 1 < chain.classes.size() ? chain.classes[i - 1] : SubstituteClass::kSound;
     const std::string title =
-        with_titles ? fmt::format("{} {} ({}): {}", i, ToString(chain.links[i - 1]), ToString(cls),
-                                  Signed(after - before))
-                    : fmt::format("{}: {}", i, Signed(after - before));
+        with_titles ? fmt::format("{} {} ({}): τ_0' {}, B {}", i, ToString(chain.links[i - 1]),
+                                  ToString(cls), Signed(after - before),
+                                  Signed(Log10OrNan(other(*states[i])) -
+                                         Log10OrNan(other(*states[i - 1]))))
+                    : std::string();
     panel.series.push_back(Bar(title, static_cast<double>(i), before, after, FillOf(cls), ColorOf(cls)));
   }
   const double end = Log10OrNan(value(chain.final_state));
   const double k = static_cast<double>(states.size());
-  panel.series.push_back(Bar(fmt::format("{} end ({}): {:.2f}, total {}", states.size(), chain_name, end,
-                                         Signed(end - base)),
+  panel.series.push_back(Bar(fmt::format("{} end of the {} chain: {:.2f}, total {}", states.size(),
+                                         chain_name, end, Signed(end - base)),
                              k, 0.0, end, kPaperFill, 7));
   if (const auto it = r.chains.find("oracle"); it != r.chains.end() && &it->second != &chain) {
-    Series oracle{"oracle chain (O: a floor, never a bound)", {}, {}, "linespoints", 2, 5};
+    Series oracle{with_titles ? "the oracle chain (O: a floor, never a bound)" : "", {}, {}, "linespoints", 2, 5};
     const std::vector<const ChainState*> os = StatesOf(r, it->second);
     for (std::size_t i = 0; i < os.size(); ++i) {
       oracle.x.push_back(static_cast<double>(i));
@@ -141,7 +149,7 @@ Figure LedgerWaterfallFigure(const Problem& problem, const ledger::LedgerResult&
     empty.title = problem.name + ": no chain computed";
     return empty;
   }
-  Figure top = WaterfallPanel(r, *chain, name, &Tau0, true);
+  Figure top = WaterfallPanel(r, *chain, name, &Tau0, &BoundAtTau);
   top.title = fmt::format(
       "{}: where the orders of τ_0' go ({} chain, cumulative in proof order; S solid, C hatched, "
       "X outlined)",
@@ -155,7 +163,7 @@ Figure LedgerWaterfallFigure(const Problem& problem, const ledger::LedgerResult&
     t0.y.push_back(Log10OrNan(states[i]->T0_half_delta.approx / problem.kappa));
   }
   top.series.push_back(t0);
-  Figure bottom = WaterfallPanel(r, *chain, name, &BoundAtTau, false);
+  Figure bottom = WaterfallPanel(r, *chain, name, &BoundAtTau, nullptr);
   bottom.title = fmt::format("log10 B(τ*) at τ* = {} blocks", FormatNumber(r.tau_star));
   bottom.xlabel = "step";
   bottom.ylabel = "log10 B(τ*)";
@@ -208,7 +216,7 @@ Figure LedgerTornadoFigure(const Problem& problem, const ledger::LedgerResult& r
   };
   Figure top = panel_of(&ledger::ChainState::tau0_prime_approx);
   top.title = fmt::format("{}: one link at a time, Δlog10 τ_0' (largest on top; S solid, C hatched, "
-                          "X outlined, O dotted)",
+                          "X outlined, O and U cross-hatched)",
                           problem.name);
   top.xlabel = "Δlog10 τ_0'";
   top.ylabel = "link (rank)";

@@ -7,7 +7,7 @@
 //                         one bar per cumulative step of the headline chain (calibrated,
 //                         else safe) from the value before to the value after it, its
 //                         d log10 in the key, filled by class (S solid, C hatched, X
-//                         outlined, U cross-hatched), the chain's end, and the oracle chain
+//                         outlined, O and U cross-hatched), the chain's end, and the oracle chain
 //                         as a dashed polyline when it was computed;
 //   fig-ledger-tornado    two panels, the one-at-a-time d log10 tau_0' and d log10 B(tau*)
 //                         of each link with a substitute, sorted by size (largest on top).
