@@ -655,6 +655,23 @@ struct ClosedLoop {
   }
 };
 
+// A scalar closed loop with kappa = 1 and (Abar_0, Bbar_0) = (0.5, 2).
+ClosedLoop ScalarLoop(double a, double b, double sigma_W, double C, double D, double x0) {
+  ClosedLoop loop;
+  loop.A = Eigen::MatrixXd::Constant(1, 1, a);
+  loop.B = Eigen::MatrixXd::Constant(1, 1, b);
+  loop.L_W = Eigen::MatrixXd::Constant(1, 1, sigma_W);
+  loop.C = C;
+  loop.D = D;
+  loop.kappa = 1;
+  loop.A_bar = Eigen::MatrixXd::Constant(1, 1, 0.5);
+  loop.B_bar = Eigen::MatrixXd::Constant(1, 1, 2.0);
+  loop.x = Eigen::VectorXd::Constant(1, x0);
+  loop.ZZ = Eigen::MatrixXd::Zero(2, 2);
+  loop.XZ = Eigen::MatrixXd::Zero(1, 2);
+  return loop;
+}
+
 void CheckClosedLoopFrequencies(ClosedLoop loop, const BmsbCertificate& cert, std::uint64_t seed) {
   const int n = static_cast<int>(loop.A.rows()), m = static_cast<int>(loop.B.cols());
   constexpr int kContinuations = 4000;
@@ -699,18 +716,7 @@ void CheckClosedLoopFrequencies(ClosedLoop loop, const BmsbCertificate& cert, st
 
 TEST_CASE("ClosedLoopSmallBallFrequenciesAreAboveTheCertificate", "[assump:bmsb]") {
   {  // scalar plant, kappa = 1
-    ClosedLoop loop;
-    loop.A = Eigen::MatrixXd::Constant(1, 1, 0.95);
-    loop.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
-    loop.L_W = Eigen::MatrixXd::Constant(1, 1, std::sqrt(0.5));
-    loop.C = 0.3;
-    loop.D = 0.7;
-    loop.kappa = 1;
-    loop.A_bar = Eigen::MatrixXd::Constant(1, 1, 0.5);
-    loop.B_bar = Eigen::MatrixXd::Constant(1, 1, 2.0);
-    loop.x = Eigen::VectorXd::Constant(1, 3.0);
-    loop.ZZ = Eigen::MatrixXd::Zero(2, 2);
-    loop.XZ = Eigen::MatrixXd::Zero(1, 2);
+    const ClosedLoop loop = ScalarLoop(0.95, 1.0, std::sqrt(0.5), 0.3, 0.7, 3.0);
     CheckClosedLoopFrequencies(loop, Certify(DefaultForm(2, 0.2, 0.1), kScalarPlant), 21);
   }
   {  // two states, kappa = 2
@@ -849,18 +855,7 @@ TEST_CASE("PropagatedDirectionsAreRefusedOutsideTheirProvedCase", "[assump:bmsb]
 TEST_CASE("ClosedLoopSmallBallFrequenciesAreAboveThePropagatedCertificate", "[assump:bmsb]") {
   // The informative corner: the noise alone certifies nothing (p ~ 0), the excitation
   // propagated through B does.
-  ClosedLoop loop;
-  loop.A = Eigen::MatrixXd::Constant(1, 1, 1.0);
-  loop.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
-  loop.L_W = Eigen::MatrixXd::Constant(1, 1, 1e-5);
-  loop.C = 0.5;
-  loop.D = 1.5;
-  loop.kappa = 1;
-  loop.A_bar = Eigen::MatrixXd::Constant(1, 1, 0.5);
-  loop.B_bar = Eigen::MatrixXd::Constant(1, 1, 2.0);
-  loop.x = Eigen::VectorXd::Constant(1, 1.0);
-  loop.ZZ = Eigen::MatrixXd::Zero(2, 2);
-  loop.XZ = Eigen::MatrixXd::Zero(1, 2);
+  const ClosedLoop loop = ScalarLoop(1.0, 1.0, 1e-5, 0.5, 1.5, 1.0);
   const BmsbCertificate half = Certify(DefaultForm(3, 0.05, 0.05), kCornerPlant);
   CHECK(half.p > 0.19);
   CheckClosedLoopFrequencies(loop, half, 24);

@@ -33,6 +33,14 @@ BmsbCheckOptions SmallOptions() {
           .local_evaluations = 100};
 }
 
+// The check of `problem` at `seed` with SmallOptions (its pairs in *detail).
+CheckResult RunSmall(const Problem& problem, std::uint64_t seed, BmsbCheckDetail* detail) {
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = seed;
+  return RunBmsbCheck(ctx, SmallOptions(), detail);
+}
+
 TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[assump:bmsb]") {
   // The check takes its histories and continuations from lib/sim (sim::ClosedLoopStateAt,
   // sim::ClosedLoop): history h is trial h of the seed StreamSeed(seed, label, 0), so its
@@ -89,11 +97,8 @@ TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
 
 TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:bmsb]") {
   const Problem problem = LoadPlantFile(CommittedPlant("example-certified.toml"));
-  CheckContext ctx;
-  ctx.problem = &problem;
-  ctx.seed = 11;
   BmsbCheckDetail detail;
-  const CheckResult r = RunBmsbCheck(ctx, SmallOptions(), &detail);
+  const CheckResult r = RunSmall(problem, 11, &detail);
   INFO(r.notes);
   CHECK(r.claim == "assump:bmsb");
   CHECK(r.kind == ClaimKind::kProbability);
@@ -101,7 +106,7 @@ TEST_CASE("EmpiricalSmallBallProbabilitiesPassOnTheCertifiedExample", "[assump:b
   CHECK(r.bound == detail.constants.p);
   CHECK(r.verdict == Verdict::kPass);
   CHECK(r.violations == 0);
-  CHECK(r.p_pass < ctx.alpha);
+  CHECK(r.p_pass < r.alpha);
   CHECK(r.interval_lo > r.bound);
   CHECK(r.slack > 1.0);
   REQUIRE(detail.pairs.size() == 6);
@@ -154,11 +159,8 @@ TEST_CASE("ThePropagatedCertificatePassesOnTheInformativeCornerAndInflatedPFails
   // reports/plants/informative-corner.toml: sigma_W = 3e-5, certified with the propagated
   // directions (docs/bmsb-certificate.md section 13), whose p the noise alone could not give.
   const Problem problem = LoadPlantFile(CommittedPlant("informative-corner.toml"));
-  CheckContext ctx;
-  ctx.problem = &problem;
-  ctx.seed = 14;
   BmsbCheckDetail detail;
-  const CheckResult r = RunBmsbCheck(ctx, SmallOptions(), &detail);
+  const CheckResult r = RunSmall(problem, 14, &detail);
   INFO(r.notes);
   CHECK(detail.constants.source == "certified, propagated directions");
   CHECK(r.notes.find("certified, propagated directions") != std::string::npos);
@@ -170,6 +172,9 @@ TEST_CASE("ThePropagatedCertificatePassesOnTheInformativeCornerAndInflatedPFails
   // p = 0.28 to 0.85, above it.
   constexpr double kFactor = 3.0;
   REQUIRE(kFactor * detail.constants.p < 1.0);
+  CheckContext ctx;
+  ctx.problem = &problem;
+  ctx.seed = 14;
   ctx.perturb[kBmsbLabel] = kFactor;
   const CheckResult inflated = RunBmsbCheck(ctx, SmallOptions());
   INFO(inflated.notes);
