@@ -15,6 +15,7 @@
 #include "bounds/counterfactual.h"
 #include "bounds/drift.h"
 #include "bounds/quantities.h"
+#include "bounds/quantities_io.h"
 #include "bounds/stability.h"
 #include "lib/errors.h"
 #include "lib/plant_file.h"
@@ -92,6 +93,25 @@ TEST_CASE("EveryLinkAtPaperEqualsTheBoundsQuantitiesBitForBitOnEveryCommittedPla
     // which it forms as log(2/delta) instead of through FailureProbability).
     CHECK(s.bound_at_tau == Approx(*bounds::TheoremBoundAt(q, problem.delta, TauStar(problem)))
                                 .epsilon(1e-15));
+
+    // The same numbers as `bounds --json` writes them (bounds/quantities_io.h ToJson).
+    const nlohmann::json j = bounds::ToJson(q, problem)["quantities"];
+    CHECK(j["T0"].get<std::uint64_t>() == s.T0.value);
+    CHECK(j["T0_half_delta"].get<std::uint64_t>() == s.T0_half_delta.value);
+    for (const auto& [key, value] :
+         std::vector<std::pair<const char*, double>>{{"epsilon", s.epsilon},
+                                                     {"epsilon_max", s.epsilon_max},
+                                                     {"lambda", s.lambda},
+                                                     {"beta", s.beta},
+                                                     {"log_N3", s.log_N3},
+                                                     {"tau0_prime_approx", s.tau0_prime_approx},
+                                                     {"log_K", s.log_K},
+                                                     {"bound_sup", s.bound_sup},
+                                                     {"bound_limit", s.bound_limit}}) {
+      CAPTURE(key);
+      CHECK(SameBits(j[key].get<double>(), value));
+    }
+    if (q.tau0_prime) CHECK(j["tau0_prime"].get<std::uint64_t>() == s.tau0_prime.value);
 
     // Per link: forcing each link's explicit paper value reproduces the baseline bit for bit.
     for (const LinkInfo& link : Links()) {
