@@ -82,7 +82,6 @@ PyObject*& NumericalErrorType() {
 constexpr std::pair<std::string_view, std::string_view> kPythonWords[] = {
     {"choose another --out or empty it", "choose another `out` folder or empty it"},
     {"--no-checks was given", "no_checks=True was given"},
-    {"(give --force to ", "(the command's --force "},
     {"--set '", "set '"},
 };
 
@@ -236,7 +235,13 @@ std::string TomlValueText(const nlohmann::ordered_json& j, const std::string& ke
 
 // set={"controller.u_max": 3.0} as the --set assignment "controller.u_max=3.0".
 std::string Assignment(const std::string& key, const py::handle& value) {
-  return key + "=" + TomlValueText(ToJson(value, key), key);
+  // The key is dotted words (SplitOverride checks them); an '=' in it would move the split.
+  if (key.find('=') != std::string::npos)
+    throw InputError("set: key '" + PrintableText(key) +
+                     "' holds '=', but must be TABLE.KEY, dotted words (e.g. 'controller.u_max')");
+  const std::string assignment = key + "=" + TomlValueText(ToJson(value, key), key);
+  SplitOverride(assignment);
+  return assignment;
 }
 
 // The assignments of `previous` whose key `added` does not set again, then `added`: a

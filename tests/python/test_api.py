@@ -94,6 +94,27 @@ def test_bad_overrides_are_input_errors_in_python_words():
         boundcheck.load_plant(EXAMPLE).replace(umax=3.0)
 
 
+@pytest.mark.parametrize("overrides, match", [
+    ({"controller.u_max=1\n[plant]\nA": 2.0}, "holds '='"),  # a key that would move the split
+    ({"controller u_max": 2.0}, "TABLE.KEY"),
+    ({"controller.u_max": 10**30}, "integer"),
+    ({"controller.u_max": [[[]]] * 2}, "u_max"),
+    ({"controller.u_max": object()}, "Python object"),
+    ({"controller.excitation_law": "uniform-ball\n[plant]"}, "excitation_law"),
+])
+def test_adversarial_set_values_are_input_errors(overrides, match):
+    with pytest.raises(boundcheck.InputError, match=match):
+        boundcheck.load_plant(EXAMPLE, set=overrides)
+
+
+def test_a_string_value_is_one_toml_string():
+    # A newline or a quote inside a value stays inside the string (TomlString escapes it).
+    d = boundcheck.load_plant(EXAMPLE).to_dict()
+    with pytest.raises(boundcheck.InputError, match="law"):
+        boundcheck.load_plant(d, set={"disturbance.law": 'gaussian"\n[x]\ny="1'})
+    assert boundcheck.load_plant(EXAMPLE).replace(bmsb__p=0.1).overrides == ("bmsb.p=0.1",)
+
+
 def test_toml_text_is_not_taken_for_a_path(tmp_path):
     text = pathlib.Path(EXAMPLE).read_text()
     from_text = boundcheck.load_plant(text)
