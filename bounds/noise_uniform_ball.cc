@@ -155,6 +155,19 @@ class CubeIntegrator {
   Eigen::VectorXd column_norms_ = M_.colwise().norm().transpose();
 };
 
+// The arguments of the uniform excitation's image R S (m >= 1, R n x (kappa m) finite,
+// C > 0): the checks both constants of this file start with.
+void ValidateUniformImage(const char* where, const Eigen::MatrixXd& R, int m, double C) {
+  RequireAtLeast(where, "m", m, 1, "assump:exciting-noise");
+  if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
+    RejectShape(where, "R", R.rows(), R.cols(),
+                fmt::format("n x (kappa m) with m = {} and kappa >= 1", m),
+                "eqn:closed-loop-system");
+  }
+  RequireFinitePositive(where, "C", C, "assump:exciting-noise");
+  RequireAllFinite(where, "R", R, "eqn:closed-loop-system");
+}
+
 }  // namespace
 
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C) {
@@ -164,14 +177,7 @@ LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, doubl
 LogExpectation LogExpNormUniformBallImage(const Eigen::MatrixXd& R, int m, double C,
                                           const NoiseMethodOptions& options) {
   constexpr const char* kWhere = "LogExpNormUniformBallImage";
-  RequireAtLeast(kWhere, "m", m, 1, "assump:exciting-noise");
-  if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
-    RejectShape(kWhere, "R", R.rows(), R.cols(),
-                fmt::format("n x (kappa m) with m = {} and kappa >= 1", m),
-                "eqn:closed-loop-system");
-  }
-  RequireFinitePositive(kWhere, "C", C, "assump:exciting-noise");
-  RequireAllFinite(kWhere, "R", R, "eqn:closed-loop-system");
+  ValidateUniformImage(kWhere, R, m, C);
   const int kappa = static_cast<int>(R.cols() / m);
   const int km = kappa * m;
   if (R.cwiseAbs().maxCoeff() == 0.0) return {0.0, 0.0, "exact (R = 0)"};
@@ -317,14 +323,7 @@ LogExpectation LogExpNormGaussianPlusUniformBallImage(const Eigen::MatrixXd& Sig
                                                       const Eigen::MatrixXd& R, int m, double C,
                                                       const NoiseMethodOptions& options) {
   constexpr const char* kWhere = "LogExpNormGaussianPlusUniformBallImage";
-  RequireAtLeast(kWhere, "m", m, 1, "assump:exciting-noise");
-  if (R.rows() == 0 || R.cols() == 0 || R.cols() % m != 0) {
-    RejectShape(kWhere, "R", R.rows(), R.cols(),
-                fmt::format("n x (kappa m) with m = {} and kappa >= 1", m),
-                "eqn:closed-loop-system");
-  }
-  RequireFinitePositive(kWhere, "C", C, "assump:exciting-noise");
-  RequireAllFinite(kWhere, "R", R, "eqn:closed-loop-system");
+  ValidateUniformImage(kWhere, R, m, C);
   RequireShape(kWhere, "Sigma", Sigma, R.rows(), R.rows(), "eqn:closed-loop-system", " = n x n");
   const Eigen::MatrixXd S = RequireSymmetric(kWhere, "Sigma", Sigma, "eqn:closed-loop-system");
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);

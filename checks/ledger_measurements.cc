@@ -459,15 +459,14 @@ sim::BoundCurve ScaledCurve(std::shared_ptr<const ShapeTable> table, double scal
 sim::Options EnvelopeOptions(const MeasurementSettings& settings, std::uint64_t seed,
                              std::int64_t trials, std::int64_t horizon,
                              const std::vector<std::int64_t>& times) {
-  sim::Options o;
-  o.trials = trials;
-  o.horizon = horizon;
-  o.seed = seed;
-  o.threads = settings.threads;
+  sim::Options o{.trials = trials,
+                 .horizon = horizon,
+                 .seed = seed,
+                 .threads = settings.threads,
+                 .grid_points_per_decade = 20,
+                 .times = times,
+                 .subsampled_norm = false};
   o.progress = settings.progress;
-  o.grid_points_per_decade = 20;
-  o.times = times;
-  o.subsampled_norm = false;
   return o;
 }
 
@@ -716,13 +715,10 @@ std::optional<Substitute> GrowthUcb(const Problem& problem, const bounds::Quanti
     return std::nullopt;
   }
   const auto tau = static_cast<std::int64_t>(std::ceil(tau_blocks));
-  sim::Options o;
-  o.trials = settings.trials;
-  o.horizon = tau * problem.kappa;
-  o.seed = checks::StreamSeed(settings.seed, "ledger/growth", 0);
-  o.threads = settings.threads;
-  o.progress = settings.progress;
+  sim::Options o = EnvelopeOptions(settings, checks::StreamSeed(settings.seed, "ledger/growth", 0),
+                                   settings.trials, tau * problem.kappa, {});
   o.estimation_error = false;
+  o.subsampled_norm = true;
   o.grid_points_per_decade = 1;
   o.block_times = {tau};
   const sim::Result r = sim::Simulate(problem, o);

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -311,6 +312,31 @@ TEST_CASE("LedgerSubstitutesComposeIntoTheChainOnExampleCertified", "[ledger-mea
        << noise.value << " (split " << q.M_Vbar + q.M_Wbar << ") tau0' "
        << with_noise.tau0_prime_approx << ", S-hat " << env.value << " tau0' "
        << with_env.tau0_prime_approx << " extrapolation " << details.extrapolation.factor);
+}
+
+}  // namespace boundcheck
+
+namespace boundcheck {
+
+TEST_CASE("GrowthUcbIsAnExtrapolatedSubstituteWithItsTailModel", "[ledger-measurements]") {
+  // 200 trials x 100 steps; beyond max_horizon there is none.
+  const Problem p = ExampleCertified();
+  const bounds::Quantities q = bounds::ComputeQuantities(p);
+  ledger::MeasurementSettings s = SmallSettings(1);
+  const std::optional<ledger::Substitute> g = ledger::GrowthUcb(p, q, 50.0, s);
+  REQUIRE(g.has_value());
+  CHECK(g->cls == ledger::SubstituteClass::kExtrapolated);
+  CHECK(g->link == ledger::LinkId::kGrowth);
+  CHECK(g->value >= 0.0);
+  CHECK(g->value < q.norm_R * p.D() + q.M_Vbar + q.M_Wbar);  // far below the paper's G
+  CHECK(g->assumption.find("tail model") != std::string::npos);
+  REQUIRE(g->validation.has_value());
+  CHECK(g->validation->verdict == "PASS");
+  ledger::ChainOverrides o;
+  g->apply(o);
+  CHECK(o.growth.form == ledger::GrowthForm::kValue);
+  s.max_horizon = 10;
+  CHECK_FALSE(ledger::GrowthUcb(p, q, 50.0, s).has_value());
 }
 
 }  // namespace boundcheck
