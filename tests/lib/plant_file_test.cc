@@ -214,9 +214,34 @@ TEST_CASE("BmsbDirectionsAreNoiseOrPropagatedAndPropagatedNeedsBOfRankN",
   CHECK(ErrorOf(Edit("k = 2\n", "k = 2\ndirections = \"\"\n")) ==
         "plant.toml: key 'bmsb.directions' is \"\", but must be one of \"noise\", "
         "\"propagated\"");
-  // The committed corner plant reads, with the propagated directions.
-  CHECK(LoadPlantFile(testing::CommittedPlant("informative-corner.toml")).bmsb.directions ==
+  // The committed corner plant reads, with the propagated directions, and so does its
+  // TOML as written beside a report (PlantSource::toml_text) and the JSON reader's form.
+  const std::string corner = testing::CommittedPlant("informative-corner.toml");
+  CHECK(LoadPlantFile(corner).bmsb.directions == BmsbDirections::kPropagated);
+  CHECK(ParsePlantToml(ReadPlantSource(corner).toml_text, "plant.toml").bmsb.directions ==
         BmsbDirections::kPropagated);
+  const std::string json = testing::Slurp(std::string(BOUNDCHECK_SOURCE_DIR) +
+                                          "/fuzz/corpus/json_plant/propagated.json");
+  CHECK(ParsePlantJson(json, "p.json").bmsb.directions == BmsbDirections::kPropagated);
+  const auto at = json.find("\"propagated\"");
+  REQUIRE(at != std::string::npos);
+  std::string bad_json = json;
+  bad_json.replace(at, 12, "3");
+  try {
+    ParsePlantJson(bad_json, "p.json");
+    FAIL("a number as bmsb.directions was accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) ==
+          "p.json: key 'bmsb.directions' is the integer 3, but must be one of \"noise\", "
+          "\"propagated\"");
+  }
+  // --set: the override is validated as the file is.
+  CHECK(LoadPlant(corner, {"bmsb.directions=\"noise\""}).bmsb.directions ==
+        BmsbDirections::kNoise);
+  CHECK_THROWS_AS(LoadPlant(corner, {"bmsb.directions=\"both\""}), InputError);
+  CHECK_THROWS_AS(LoadPlant(testing::CommittedPlant("example-certified.toml"),
+                            {"bmsb.directions=\"propagated\""}),
+                  InputError);
 }
 
 TEST_CASE("GammaSbIsAScalarTimesIdentityOrAMatrix", "[plant-file][assump:bmsb]") {
