@@ -239,6 +239,13 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
       ledger::LedgerSettings ls;
       ls.measure.seed = d.problem.simulation.seed;
       ls.measure.threads = threads;
+      // At the run's size: its trials (at least the 200 an order-statistic bound at the
+      // default alpha needs) and its horizon, not grown (beyond it the envelope is class X,
+      // under A-ext); `boundcheck ledger` calibrates at its own, larger defaults.
+      ls.measure.trials = std::max<std::int64_t>(d.problem.simulation.trials, 200);
+      const std::int64_t t_a = std::max<std::int64_t>(1000, 100 * (d.problem.n() + d.problem.m()));
+      ls.measure.horizon = std::max<std::int64_t>(d.problem.simulation.horizon, 4 * t_a);
+      ls.measure.max_horizon = ls.measure.horizon;
       if (progress.simulation) ls.measure.progress = progress.simulation;
       const double tau_star = static_cast<double>(d.problem.simulation.horizon) / d.problem.kappa;
       if (d.simulation && !options.uncontrolled) {

@@ -31,9 +31,9 @@ using ledger::SubstituteClass;
 // The link's name in prose (the summary sentence, the substitutes list).
 const char* LinkName(LinkId id) {
   switch (id) {
-    case LinkId::kBmsb: return "The BMSB constants";
+    case LinkId::kBmsb: return "The BMSB selection";
     case LinkId::kGramUpper: return "The Gram-matrix upper bound";
-    case LinkId::kEstimConstants: return "The constants of the cited estimation theorem";
+    case LinkId::kEstimConstants: return "The constant c_err";
     case LinkId::kUnionT: return "The union over T";
     case LinkId::kEstimEnvelope: return "The estimation envelope";
     case LinkId::kCeError: return "The control-error chain";
@@ -43,7 +43,7 @@ const char* LinkName(LinkId id) {
     case LinkId::kEpsUniform: return "The ε-uniformisation";
     case LinkId::kGrowth: return "The worst-case growth";
     case LinkId::kFoldK: return "Folding into Kλ^τ";
-    case LinkId::kMarkov: return "Markov and the δ split";
+    case LinkId::kMarkov: return "The Markov step";
     case LinkId::kBoundTime: return "The burn-in bound";
   }
   return "";
@@ -352,7 +352,7 @@ std::string LedgerSummarySentence(const ledger::LedgerResult& r) {
   }
   if (best == nullptr) return "";
   const double total = r.baseline.tau0_prime_approx > 0 ? std::log10(r.baseline.tau0_prime_approx) : 0.0;
-  return fmt::format("{} ({}) costs {:.1f} of the {:.1f} orders of τ_0' (class {}, one at a time). {}",
+  return fmt::format("{} of {} costs {:.1f} of the {:.1f} orders of τ_0' (class {}, one at a time). {}",
                      LinkName(best->info.id), MainLabel(best->info), -best_d, total,
                      ToString(Shown(*best)->cls), HeadlineText(r));
 }

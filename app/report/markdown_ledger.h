@@ -36,9 +36,9 @@ std::string LedgerMarkdownPage(const Problem& problem, const ledger::LedgerResul
                                const std::vector<FigureOutcome>& figures);
 
 // The summary's sentence: which substitute (S, C or X) costs most orders of tau_0' one at
-// a time, and how many of its orders ("The estimation envelope (prop:estim-bound-all-time)
-// costs 12.3 of the 21.6 orders of τ_0'."), then where the headline chain ends. "" when no
-// substitute moved tau_0'.
+// a time, and how many of its orders ("The estimation envelope of prop:estim-bound-all-time
+// costs 12.3 of the 21.6 orders of τ_0' (class C, one at a time)."), then where the headline
+// chain ends. "" when no substitute moved tau_0'.
 std::string LedgerSummarySentence(const ledger::LedgerResult& result);
 
 }  // namespace boundcheck::report

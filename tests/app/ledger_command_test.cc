@@ -328,5 +328,51 @@ TEST_CASE("LedgerOutWritesAFolderAndNeverDeletesOrHalfWrites", "[ledger][cli][ou
   CHECK(!fs::exists(tmp / "new"));
 }
 
+TEST_CASE("CertifyLedgerAddsTheSectionTheFiguresAndTheResultsKey", "[ledger][cli][certify]") {
+  TempDir tmp;
+  const fs::path out = tmp / "report";
+  const Run r = boundcheck::testing::RunBoundcheck(
+      "certify " + kPlant + " --trials 50 --horizon 400 --no-checks --deterministic --ledger --out " +
+      out.string());
+  REQUIRE(r.rc == 0);
+  for (const char* f : {"ledger.md", "fig-ledger-waterfall.svg", "fig-ledger-tornado.svg"}) {
+    INFO(f);
+    CHECK(fs::exists(out / f));
+  }
+  const std::string md = Slurp(out / "report.md");
+  const std::size_t section = md.find("Slack ledger (");
+  REQUIRE(section != std::string::npos);
+  CHECK(md.find("(fig-ledger-waterfall.svg)") != std::string::npos);
+  CHECK(md.find("[ledger.md](ledger.md)") != std::string::npos);
+  // The summary's one sentence (before the section): which step costs most, and how much.
+  const std::size_t sentence = md.find(" orders of τ_0' (class ");
+  CHECK(sentence < section);
+  CHECK(md.find("--ledger`") != std::string::npos);  // the reproduce line keeps it
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out / "results.json"));
+  REQUIRE(j.contains("ledger"));
+  CHECK(!j["ledger"].contains("settings"));
+  CHECK(!j["ledger"].contains("plant"));
+  CHECK(j["ledger"]["links"].size() == 14);
+  CHECK(j["ledger"]["baseline"]["tau0_prime_approx"] == j["bounds"]["quantities"]["tau0_prime_approx"]);
+  const std::string schema = std::string(BOUNDCHECK_SOURCE_DIR) + "/docs/schema/results.schema.json";
+  const std::string code =
+      "import json, sys, jsonschema; s = json.load(open(sys.argv[1])); "
+      "jsonschema.Draft202012Validator(s).validate(json.load(open(sys.argv[2])))";
+  CHECK(std::system(("python3 -c '" + code + "' " + schema + " " + (out / "results.json").string() +
+                     " 2>/dev/null").c_str()) == 0);
+  // Its results.json is a --from-results input of the ledger command.
+  CHECK(Ledger(kPlant + " --from-results " + (out / "results.json").string()).rc == 0);
+  // Without --ledger the section says only that it was not computed, and no key.
+  const fs::path plain = tmp / "plain";
+  REQUIRE(boundcheck::testing::RunBoundcheck("certify " + kPlant +
+                                             " --trials 50 --horizon 400 --no-checks --deterministic --out " +
+                                             plain.string())
+              .rc == 0);
+  CHECK(Slurp(plain / "report.md").find("Not computed in this run: `certify --ledger` adds it") !=
+        std::string::npos);
+  CHECK(!nlohmann::json::parse(Slurp(plain / "results.json")).contains("ledger"));
+  CHECK(!fs::exists(plain / "ledger.md"));
+}
+
 }  // namespace
 }  // namespace ledger_command_test
