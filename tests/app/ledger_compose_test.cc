@@ -122,6 +122,44 @@ TEST_CASE("TheShapleyValuesAndTheCumulativeBarsSumToTheTotal", "[ledger]") {
   CHECK(r.shapley.d_log10.at("bound_at_tau").at("assembly") < -5.0);
 }
 
+TEST_CASE("EachCumulativeStepOfTheSafeChainIsNonIncreasing", "[ledger]") {
+  const LedgerResult& r = SafeLedger();
+  const Chain& chain = r.chains.at("safe");
+  ChainState previous = r.baseline;
+  for (std::size_t i = 0; i < chain.steps.size(); ++i) {
+    CAPTURE(ToString(chain.links[i]));
+    const ChainState& s = chain.steps[i];
+    CHECK(s.tau0_prime_approx <= previous.tau0_prime_approx);
+    CHECK(s.log_K <= previous.log_K);
+    CHECK(s.bound_at_tau <= previous.bound_at_tau);
+    CHECK(s.tau_informative <= previous.tau_informative);
+    // T_0 only rises where the BMSB re-selection trades it for tau_0' (design §3.3).
+    if (chain.links[i] != LinkId::kBmsb) CHECK(s.T0.approx <= previous.T0.approx);
+    previous = s;
+  }
+}
+
+TEST_CASE("TheEpsPoliciesFixedAndMinSupDoWhatTheySay", "[ledger][theorem:stability-bound-all-epsilon]") {
+  const Fixture& f = TheFixture();
+  const std::optional<Substitute> drift = NominalDriftClosedForm(f.problem, f.q);
+  REQUIRE(drift);
+  const double tau = static_cast<double>(f.problem.simulation.horizon / f.problem.kappa);
+  ChainOverrides fraction, fixed, min_sup;
+  drift->apply(fraction);
+  drift->apply(fixed);
+  drift->apply(min_sup);
+  fixed.eps_policy = EpsPolicy::kFixed;
+  min_sup.eps_policy = EpsPolicy::kMinSup;
+  const ChainState a = EvaluateChain(f.problem, f.q, fraction, tau);
+  const ChainState b = EvaluateChain(f.problem, f.q, fixed, tau);
+  const ChainState c = EvaluateChain(f.problem, f.q, min_sup, tau);
+  CHECK(b.epsilon == *f.q.epsilon);  // the plant's eps
+  CHECK(a.epsilon > b.epsilon);      // the same fraction of a larger epsilon_max
+  CHECK(a.epsilon / a.epsilon_max == Approx(*f.q.epsilon / *f.q.epsilon_max).epsilon(1e-15));
+  CHECK(c.bound_sup <= a.bound_sup * (1 + 1e-9));  // the minimiser of the sup
+  CHECK(c.bound_sup <= b.bound_sup * (1 + 1e-9));
+}
+
 TEST_CASE("LinkModesOffPaperAndValueDoWhatTheySay", "[ledger]") {
   const Fixture& f = TheFixture();
   LedgerSettings s = NoSimulation();
