@@ -540,9 +540,17 @@ EnvelopeCalibration CalibrateEnvelopeOnShape(const Problem& problem, const Envel
   for (std::int64_t lo = horizon / 2; lo >= calibration_start; lo /= 2) times.push_back(lo);
 
   // Rough centre of the scale grid from a subset of the pilot trials (grid values only).
+  // Progress over the three runs (rough, pilot, validation) in proportion to their trials.
+  const double rough_trials = static_cast<double>(std::min<std::int64_t>(settings.trials, 256));
+  const double total = rough_trials + 2.0 * static_cast<double>(settings.trials);
+  const auto phase = [&settings, total](double done, double size) -> std::function<void(double)> {
+    if (!settings.progress) return nullptr;
+    return [&settings, total, done, size](double f) { settings.progress((done + f * size) / total); };
+  };
   sim::Options rough =
       EnvelopeOptions(settings, pilot_seed, std::min<std::int64_t>(settings.trials, 256),
                       horizon, times);
+  rough.progress = phase(0.0, rough_trials);
   const sim::Result rr = sim::Simulate(problem, rough);
   double centre =
       stats::EmpiricalQuantileLower(GridRatioMax(rr, *table, calibration_start, horizon), q);
@@ -554,6 +562,7 @@ EnvelopeCalibration CalibrateEnvelopeOnShape(const Problem& problem, const Envel
   stats::QuantileBound ucb;
   for (int round = 0; round < 4; ++round) {
     sim::Options o = EnvelopeOptions(settings, pilot_seed, settings.trials, horizon, times);
+    o.progress = phase(rough_trials, static_cast<double>(settings.trials));
     std::vector<double> scales;
     for (int j = -kScalesBelow; j <= kScalesAbove; ++j) {
       scales.push_back(centre * std::pow(kScaleRatio, j));
@@ -604,6 +613,8 @@ EnvelopeCalibration CalibrateEnvelopeOnShape(const Problem& problem, const Envel
   sim::Options v = EnvelopeOptions(settings, validate_seed, settings.trials, horizon, {});
   v.estimation_error = false;
   v.grid_points_per_decade = 1;
+  v.progress = phase(rough_trials + static_cast<double>(settings.trials),
+                     static_cast<double>(settings.trials));
   v.bounds.push_back(ScaledCurve(table, 1.0 / out.s_hat, calibration_start));
   const sim::Result vr = sim::Simulate(problem, v);
   Validation& val = out.validation;
@@ -681,7 +692,7 @@ Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q
                              "||thetahat_T - theta_*|| > e_cf(T)/S-hat) <= delta/2 with "
                              "confidence 1 - alpha_E; kappa tau_0'_cf = {:.6g} <= H",
                              settings.alpha_envelope, kappa_tau);
-  s.validated = true;
+  s.validated = cal.validation.verdict == "PASS";  // a FAIL is refused by the composition
   s.validation = cal.validation;
   const double scale = cal.s_hat;
   const auto burn_in = static_cast<std::uint64_t>(Ta);
@@ -747,7 +758,7 @@ std::optional<Substitute> GrowthUcb(const Problem& problem, const bounds::Quanti
       "tail model: Var e^(|Xbar_tau|) <= 4 x its sample variance (an upper confidence bound "
       "of a mean needs a variance bound; docs/checker.md, Expectation claims)";
   const GrowthCheck check = CheckGrowthValue(y, std::log(ucb), settings.alpha_growth);
-  s.validated = true;
+  s.validated = check.verdict == "PASS";
   s.validation = Validation{static_cast<std::int64_t>(y.size()), 0, std::exp(check.log_lower),
                             ucb, check.verdict};
   s.apply = [G](ChainOverrides& o) {
