@@ -89,7 +89,7 @@ setup(
     package_dir={"": "python"},
     ext_modules=[Extension("boundcheck._boundcheck", sources=[])],
     cmdclass={"build_ext": CMakeBuild},
-    python_requires=">=3.11",
+    python_requires=">=3.8",  # tomllib (3.11) or tomli for TOML text
     install_requires=["numpy"],
     options={"build": {"build_base": build_base},
              "egg_info": {"egg_base": build_base}},

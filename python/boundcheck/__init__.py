@@ -23,7 +23,13 @@ import collections as _collections
 import collections.abc as _abc
 import os as _os
 import sys as _sys
-import tomllib as _tomllib
+try:
+    import tomllib as _tomllib
+except ImportError:  # Python < 3.11: the tomli package, when installed, is the same reader
+    try:
+        import tomli as _tomllib
+    except ImportError:
+        _tomllib = None
 
 import numpy as _np
 
@@ -51,6 +57,14 @@ _REPLACE_KEYS = {
     "delta": "bound.delta", "epsilon": "bound.epsilon",
     "trials": "simulation.trials", "horizon": "simulation.horizon", "seed": "simulation.seed",
 }
+
+
+def _toml():
+    """The TOML reader of Plant.to_dict and of TOML text (tomllib, or tomli before 3.11)."""
+    if _tomllib is None:
+        raise ImportError("boundcheck: reading TOML text (Plant.to_dict, load_plant of TOML text) "
+                          "needs Python 3.11's tomllib or, before 3.11, the tomli package")
+    return _tomllib
 
 
 def _type_name(value):
@@ -199,7 +213,7 @@ class Plant:
         dict
             What :func:`load_plant` reads back as this plant (matrices as nested lists).
         """
-        return _tomllib.loads(self.toml)
+        return _toml().loads(self.toml)
 
     def __eq__(self, other):
         if not isinstance(other, Plant):
@@ -254,9 +268,10 @@ def load_plant(plant, set=None):  # noqa: A002
         return Plant._of(_core.plant_from_dict(dict(plant), overrides))
     if isinstance(plant, str) and ("\n" in plant or "\r" in plant):
         # A path has no newline: TOML text.
+        reader = _toml()
         try:
-            table = _tomllib.loads(plant)
-        except _tomllib.TOMLDecodeError as e:
+            table = reader.loads(plant)
+        except reader.TOMLDecodeError as e:
             raise InputError(f"plant: the str given is TOML text (it has a newline), but it is "
                              f"not well-formed TOML: {e}") from None
         return Plant._of(_core.plant_from_dict(table, overrides))
