@@ -644,7 +644,10 @@ Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q
   std::int64_t H = settings.horizon > 0
                        ? settings.horizon
                        : std::max<std::int64_t>(4 * Ta, problem.simulation.horizon);
-  H = std::min(H, std::max<std::int64_t>(settings.max_horizon, Ta + 1));
+  const std::int64_t h_cap = std::max<std::int64_t>(
+      Ta + 1, std::min<std::int64_t>(settings.max_horizon,
+                                     settings.step_budget / std::max<std::int64_t>(1, settings.trials)));
+  H = std::min(H, h_cap);
   const double tau_star = static_cast<double>(problem.simulation.horizon) / problem.kappa;
   EnvelopeCalibration cal;
   double kappa_tau = 0.0;
@@ -654,10 +657,10 @@ Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q
     with.envelope_scale = cal.s_hat;
     with.burn_in = static_cast<std::uint64_t>(Ta);
     kappa_tau = problem.kappa * EvaluateChain(problem, q, with, tau_star).tau0_prime_approx;
-    const double wanted = std::min(std::ceil(1.5 * kappa_tau),
-                                   static_cast<double>(settings.max_horizon));
-    if (!(wanted > static_cast<double>(H)) || H >= settings.max_horizon) break;
-    H = static_cast<std::int64_t>(wanted);  // design §4.5: H = min(1.5 kappa tau_0'_cf, HMAX)
+    const double wanted = std::min(std::ceil(1.5 * kappa_tau), static_cast<double>(h_cap));
+    if (!(wanted > static_cast<double>(H)) || H >= h_cap) break;
+    // design §4.5: H = min(1.5 kappa tau_0'_cf, HMAX), and within the step budget
+    H = static_cast<std::int64_t>(wanted);
   }
   Extrapolation& x = cal.extrapolation;
   x.needed = kappa_tau > static_cast<double>(H);

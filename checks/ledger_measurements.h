@@ -45,6 +45,10 @@ struct MeasurementSettings {
   std::int64_t trials = 2000;             // pilot trials; validation uses as many fresh ones
   std::int64_t horizon = 0;               // first H (steps); <= 0: max(4 T_a, plant horizon)
   std::int64_t max_horizon = 20'000'000;  // HMAX (design §4.1)
+  // The adaptive H of CalibrateEnvelope stays <= step_budget / trials (trial-steps per run;
+  // 5e8: H = 2.5e5 at 2000 trials, ~25 s a run on 2 cores): beyond it the envelope is X
+  // with its extrapolation factor, not hours of simulation.
+  std::int64_t step_budget = 500'000'000;
   std::int64_t calibration_start = 0;     // T_a; <= 0: max(1000, 100 (n + m))
   double alpha_envelope = 0.025;          // alpha_E
   double alpha_growth = 0.025;            // alpha_G
@@ -105,7 +109,7 @@ void DiagnoseWindows(Extrapolation& x);
 // e_cf = bounds::E(T, delta/2) on ChainEstimationInputs(upstream) (envelope hooks reset);
 // T_a = settings.calibration_start (default max(1000, 100 (n + m))); H starts at
 // settings.horizon (default max(4 T_a, plant horizon)) and grows to min(1.5 kappa tau_0'_cf,
-// HMAX) (at most three rounds; tau_0'_cf = EvaluateChain(upstream + this substitute)).
+// HMAX, step_budget / trials) (at most three rounds; tau_0'_cf = EvaluateChain(upstream + this substitute)).
 // Class C when kappa tau_0'_cf <= H, else X with the A-ext assumption. `details` (when
 // not null) receives the calibration with its extrapolation record.
 Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q,
