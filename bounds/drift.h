@@ -78,14 +78,15 @@ double LogBeta(const DriftInputs& in, double eps);
 double Lambda(const DriftInputs& in, double eps);
 double Beta(const DriftInputs& in, double eps);
 
-// D/||R_*^dagger|| - M_Vbar - M_Wbar: Assumption 3 (assump:large-sat-level)
-// holds iff this is > 0. Throws InputError for invalid inputs.
+// D/||R_*^dagger|| - M_Vbar - M_Wbar: Assumption 4 (assump:large-sat-level) holds iff this
+// is > 0 (the name follows the JSON key assumption3_margin, a contract). Throws
+// InputError for invalid inputs.
 double Assumption3Margin(const DriftInputs& in);
 
 // min(m_q, Assumption3Margin / (||R_*|| M_q D)): theorem:stability-bound-all-epsilon
 // holds for eps in the open interval (0, EpsilonMax). On it lambda(eps) < 1
 // (remark:lemma-stability-deterministic-param). Returns a value <= 0 when
-// Assumption 3 fails (then no eps is admissible).
+// Assumption 4 (assump:large-sat-level) fails (then no eps is admissible).
 double EpsilonMax(const DriftInputs& in);
 
 // ln N3(eps) = ln(beta(eps) / (1 - lambda(eps))), the limit term of

@@ -38,7 +38,7 @@ void RequireAdmissibleEpsilon(const char* function, const DriftInputs& drift, do
   const double eps_max = EpsilonMax(drift);
   if (!(eps > 0.0 && eps < eps_max)) {
     RejectValue(function, "epsilon", eps, fmt::format("in (0, {})", eps_max),
-                fmt::format("theorem:stability-bound-all-epsilon; Assumption 3 margin {}",
+                fmt::format("theorem:stability-bound-all-epsilon; assump:large-sat-level margin {}",
                             Assumption3Margin(drift)));
   }
 }

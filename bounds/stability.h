@@ -91,7 +91,7 @@ struct StabilityBoundParts {
 double LogWorstCaseGrowthBound(double tau, double log_2_over_delta, const DriftInputs& drift,
                                double norm_x0);
 
-// Requires eps in (0, EpsilonMax(drift)) (so Assumption 3 must hold) and
+// Requires eps in (0, EpsilonMax(drift)) (so Assumption 4, assump:large-sat-level, must hold) and
 // delta in (0, 1); throws InputError otherwise.
 StabilityBoundParts TheoremBoundParts(double eps, FailureProbability delta, int kappa,
                                       const DriftInputs& drift, const EstimationInputs& estim);
@@ -211,7 +211,7 @@ SimplifiedBoundConstants SimplifiedBound(double eps, int kappa, const DriftInput
 // (~ 1e-12 of ln K in realistic cases), far below Brent's tolerance, so the
 // steps cannot trap it. When the infimum is approached as eps -> EpsilonMax
 // (typical at tau = 0: ln K decreases in eps), the upper end of the range is
-// returned. Throws InputError if EpsilonMax <= 0 (Assumption 3 fails).
+// returned. Throws InputError if EpsilonMax <= 0 (Assumption 4, assump:large-sat-level, fails).
 double EpsilonMinimisingBoundAt(double tau, double delta, int kappa, const DriftInputs& drift,
                                 const EstimationInputs& estim);
 

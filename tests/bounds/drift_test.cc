@@ -89,7 +89,7 @@ TEST_CASE("RejectsEpsilonOutsideTheLemmaRange", "[def:lambda]") {
 }
 
 TEST_CASE("ReportsAFailedAssumption3AsANonPositiveEpsilonMax", "[assump:large-sat-level]") {
-  // The paper's Section 5 plants with U_max = 1 fail Assumption 3 (ERRATA, findings).
+  // The paper's Section 5 plants with U_max = 1 fail Assumption 4 (ERRATA, findings).
   DriftInputs in = HandInputs();
   in.D = 2.0;  // 2/4 - 0.75 = -0.25
   CHECK(Assumption3Margin(in) == Approx(-0.25).epsilon(kRoundingRelTol));

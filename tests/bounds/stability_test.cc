@@ -27,7 +27,7 @@ constexpr double kRoundingRelTol = 1e-14;
 // Uniform([-0.4, 0.4]^2); M_Wbar = ln of the Rayleigh MGF at 1 for
 // Wbar ~ N(0, 0.0164 I) (ERRATA E1). M_q = 1000 and m_q = 0.01 are
 // placeholders (lemma:control-error-simplified is computed elsewhere).
-// Assumption 3 margin 0.196, EpsilonMax = 1.587e-4.
+// Assumption 4 (assump:large-sat-level) margin 0.196, EpsilonMax = 1.587e-4.
 DriftInputs RealisticDrift() {
   return DriftInputs{0.5944814722062903, 4.2036188028682995, 1000.0, 0.01, 2.08,
                      0.13452403721319361, 0.16408460509302608};
@@ -343,7 +343,7 @@ TEST_CASE("RejectsInconsistentOrInadmissibleStabilityInputs",
   CHECK_THROWS_AS(LogK(1e-3, 0.05, 2, in.norm_x0, other_D, in), InputError);
   CHECK_THROWS_AS(LogTheoremBound(0.0, 2e-4, 0.05, 2, drift, in), InputError);  // eps > EpsilonMax
   CHECK_THROWS_AS(LogTheoremBound(-1.0, 1e-4, 0.05, 2, drift, in), InputError);
-  drift.D = 1.0;  // Assumption 3 fails: 1/4.2 - 0.30 < 0
+  drift.D = 1.0;  // Assumption 4 fails: 1/4.2 - 0.30 < 0
   EstimationInputs weak = in;
   weak.D = 1.0;
   CHECK(EpsilonMax(drift) < 0.0);
