@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -143,6 +144,17 @@ inline Run RunBoundcheck(const std::string& args, const std::string& env = "") {
   r.err = Slurp(err_path);
   std::filesystem::remove(err_path);
   return r;
+}
+
+// python3 -m jsonschema's rule, as tests/python/conftest.py's validate: 0 when `document` (a
+// file) matches `schema` (a file, which must itself be a valid 2020-12 schema).
+inline int ValidateWithJsonSchema(const std::string& schema, const std::filesystem::path& document) {
+  const std::string code =
+      "import json, sys, jsonschema; s = json.load(open(sys.argv[1])); "
+      "jsonschema.Draft202012Validator.check_schema(s); "
+      "jsonschema.Draft202012Validator(s).validate(json.load(open(sys.argv[2])))";
+  const std::string cmd = "python3 -c '" + code + "' " + schema + " " + document.string() + " 2>/dev/null";
+  return std::system(cmd.c_str());
 }
 
 // The message of the InputError that parsing the plant-file text `text` throws ("" if

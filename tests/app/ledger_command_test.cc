@@ -41,16 +41,8 @@ const std::string kSchema = std::string(BOUNDCHECK_SOURCE_DIR) + "/docs/schema/l
 // of at most 3000 steps).
 const std::string kTiny = " --trials 150 --horizon 3000 --max-horizon 3000 --calibration-start 500";
 
-// python3 -m jsonschema's rule, as tests/python/conftest.py's validate: 0 when `document`
-// matches the schema (itself a valid 2020-12 schema).
 int ValidateWithPython(const fs::path& document) {
-  const std::string code =
-      "import json, sys, jsonschema; s = json.load(open(sys.argv[1])); "
-      "jsonschema.Draft202012Validator.check_schema(s); "
-      "jsonschema.Draft202012Validator(s).validate(json.load(open(sys.argv[2])))";
-  const std::string cmd =
-      "python3 -c '" + code + "' " + kSchema + " " + document.string() + " 2>/dev/null";
-  return std::system(cmd.c_str());
+  return boundcheck::testing::ValidateWithJsonSchema(kSchema, document);
 }
 
 // A results.json of this plant as `certify` writes it (only the keys --from-results reads),
@@ -354,12 +346,9 @@ TEST_CASE("CertifyLedgerAddsTheSectionTheFiguresAndTheResultsKey", "[ledger][cli
   CHECK(!j["ledger"].contains("plant"));
   CHECK(j["ledger"]["links"].size() == 14);
   CHECK(j["ledger"]["baseline"]["tau0_prime_approx"] == j["bounds"]["quantities"]["tau0_prime_approx"]);
-  const std::string schema = std::string(BOUNDCHECK_SOURCE_DIR) + "/docs/schema/results.schema.json";
-  const std::string code =
-      "import json, sys, jsonschema; s = json.load(open(sys.argv[1])); "
-      "jsonschema.Draft202012Validator(s).validate(json.load(open(sys.argv[2])))";
-  CHECK(std::system(("python3 -c '" + code + "' " + schema + " " + (out / "results.json").string() +
-                     " 2>/dev/null").c_str()) == 0);
+  CHECK(boundcheck::testing::ValidateWithJsonSchema(
+            std::string(BOUNDCHECK_SOURCE_DIR) + "/docs/schema/results.schema.json",
+            out / "results.json") == 0);
   // Its results.json is a --from-results input of the ledger command.
   CHECK(Ledger(kPlant + " --from-results " + (out / "results.json").string()).rc == 0);
   // Without --ledger the section says only that it was not computed, and no key.

@@ -28,16 +28,8 @@ const std::string kSchema = std::string(BOUNDCHECK_SOURCE_DIR) + "/docs/schema/p
 // and an expectation claim count in m or not, as in check.
 const std::string kTwo = " --claims eqn:combined-main-result-2,prop:estim-bound-all-time";
 
-// python3 -m jsonschema's rule, as tests/python/conftest.py's validate: 0 when `document`
-// (a file) matches the schema (which must itself be a valid 2020-12 schema).
 int ValidateWithPython(const fs::path& document) {
-  const std::string code =
-      "import json, sys, jsonschema; s = json.load(open(sys.argv[1])); "
-      "jsonschema.Draft202012Validator.check_schema(s); "
-      "jsonschema.Draft202012Validator(s).validate(json.load(open(sys.argv[2])))";
-  const std::string cmd =
-      "python3 -c '" + code + "' " + kSchema + " " + document.string() + " 2>/dev/null";
-  return std::system(cmd.c_str());
+  return boundcheck::testing::ValidateWithJsonSchema(kSchema, document);
 }
 
 TEST_CASE("PlanPrintsEachProbabilityClaimsDesignAndItsOperatingPoints", "[plan][cli]") {
