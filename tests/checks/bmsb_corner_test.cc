@@ -17,7 +17,10 @@ namespace {
 
 TEST_CASE("TheTheoremIsCheckedPastTheFirstInformativeTauOnTheCorner",
           "[theorem:stability-bound-all-epsilon][assump:bmsb]") {
-  const Problem problem = LoadPlantFile(testing::CommittedPlant("informative-corner.toml"));
+  Problem problem = LoadPlantFile(testing::CommittedPlant("informative-corner.toml"));
+  // A shorter horizon than the plant's 10^6 steps that still reaches past tau_inf = 2.2e5
+  // (the grid's 316228 and the horizon 400000): the test costs 0.4 of the plant's run.
+  problem.simulation.horizon = 400000;
   CheckContext ctx;
   ctx.problem = &problem;
   ctx.seed = 1;
@@ -34,9 +37,9 @@ TEST_CASE("TheTheoremIsCheckedPastTheFirstInformativeTauOnTheCorner",
   CHECK(r.slack < 20.0);
   const auto at = r.notes.find("informative regime: the bound is within 1 of its limit 5.34");
   REQUIRE(at != std::string::npos);
-  CHECK(r.notes.find("3 block times past it, bound / (1-delta)-quantile >= ", at) !=
+  CHECK(r.notes.find("2 block times past it, bound / (1-delta)-quantile >= ", at) !=
         std::string::npos);
-  CHECK(r.notes.find("tau = 1000000: bound 5.34", at) != std::string::npos);
+  CHECK(r.notes.find("tau = 400000: bound 5.34", at) != std::string::npos);
 
   // The negative control: a factor that puts the bound below the simulated quantile at
   // those block times FAILs there.
