@@ -124,19 +124,6 @@ int main(int argc, char** argv) {
       }
     }
     all_agree = all_agree && differ == 0 && a.verdicts.size() == f.verdicts.size();
-    // Amdahl: both runs do the same work outside the probability claims (the searches,
-    // the expectation claims, the BMSB tests, certify's own simulation and figures). A
-    // line through the two (trials, seconds) points splits each run into that shared
-    // part S and a per-trial cost c; no stopping rule can make the anytime run faster
-    // than S, so fixed / S bounds the ratio, and (fixed) / (S + c n_min) where n_min is
-    // what the first claim of the Holm order needs with no violation.
-    if (f.trials > a.trials) {
-      const double c = (fixed - anytime) / double(f.trials - a.trials);
-      const double shared = anytime - c * double(a.trials);
-      std::printf("%-9s shared work (a line through both runs) %.1f s, %.3g s per probability-claim "
-                  "trial: no stopping rule exceeds %.2fx here\n",
-                  "", shared, c, shared > 0 ? fixed / shared : 0.0);
-    }
     std::printf("%-9s anytime %7.1f s, fixed %7.1f s: %5.2fx faster%s; probability-claim "
                 "trials %lld against %lld; verdicts %s\n",
                 p.name.c_str(), anytime, fixed, fixed / anytime,
@@ -144,6 +131,19 @@ int main(int argc, char** argv) {
                 a.trials, f.trials,
                 differ == 0 ? fmt::format("all {} the same", f.verdicts.size()).c_str()
                             : fmt::format("{} differ", differ).c_str());
+    // Amdahl: both runs do the same work outside the probability claims (the searches,
+    // the expectation claims, the BMSB tests, certify's own simulation and figures). A
+    // line through the two (trials, seconds) points splits each run into that shared
+    // part S and a per-trial cost c; no stopping rule can make the anytime run faster
+    // than S, so fixed / S bounds the ratio (a loose bound: a PASS with no violation
+    // needs about ln(m / alpha) / -ln(1 - delta) trials per claim whatever the rule).
+    if (f.trials > a.trials) {
+      const double c = (fixed - anytime) / double(f.trials - a.trials);
+      const double shared = anytime - c * double(a.trials);
+      std::printf("%-9s shared work (a line through both runs) %.1f s, %.3g s per probability-claim "
+                  "trial: no stopping rule exceeds %.2fx here\n",
+                  "", shared, c, shared > 0 ? fixed / shared : 0.0);
+    }
   }
   std::printf("load after: %s\n", LoadAverage().c_str());
   std::filesystem::remove_all(dir);

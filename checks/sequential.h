@@ -30,7 +30,7 @@ Stopping StoppingFromString(const std::string& text);
 // evenly over 1 or 2 threads, with at most 31 trials beyond the deciding one (50 ran 4
 // groups for 3.1 groups of trials: a stop at 150 cost 12 groups, at 160 in batches of
 // 32 it costs 10, at 128 8). On more than 2 threads a batch keeps only 2 busy (the
-// batches run one after the other; docs/checker.md, "Cost").
+// batches run one after the other; docs/checker.md, "Cost and validity, exactly").
 inline constexpr std::int64_t kDefaultBatchSize = 32;
 
 // The design a probability claim runs under (what `boundcheck plan` prints).
