@@ -162,6 +162,19 @@ LedgerResult ComputeLedger(const Problem& problem, const bounds::Quantities& q,
     r.rows.push_back(std::move(row));
   }
   auto row_of = [&](LinkId id) -> LedgerRow& { return r.rows.at(static_cast<std::size_t>(id)); };
+  for (const Substitute& g : settings.given) {
+    Substitute s = g;
+    s.method = "given: " + s.method;
+    if ((s.cls == SubstituteClass::kCalibrated || s.cls == SubstituteClass::kExtrapolated) &&
+        s.validation && s.validation->verdict == "FAIL") {
+      r.validation_failed = true;
+      r.notes.push_back(fmt::format("the given {} substitute of {} FAILED its fresh-trial "
+                                    "validation ({} violations in {} trials): refused, not used",
+                                    ToString(s.cls), ToString(s.link), s.validation->violations,
+                                    s.validation->trials));
+    }
+    row_of(s.link).substitutes.push_back(std::move(s));
+  }
   // The certified / quadrature substitutes of checks/ledger_measurements.h need no simulation.
   auto try_add = [&](LinkId id, auto make) {
     try {
@@ -267,7 +280,10 @@ LedgerResult ComputeLedger(const Problem& problem, const bounds::Quantities& q,
         const Substitute& s = row.substitutes[i];
         const bool measured = s.cls == SubstituteClass::kCalibrated ||
                               s.cls == SubstituteClass::kExtrapolated;
-        if (measured && s.method.rfind(name + " chain:", 0) != 0) continue;
+        if (measured && s.method.rfind(name + " chain:", 0) != 0 &&
+            s.method.rfind("given:", 0) != 0) {
+          continue;  // measured against another chain's upstream shape
+        }
         if (!Admits(name, s.cls) || !s.apply) continue;
         if (s.validation && s.validation->verdict == "FAIL") continue;
         auto rank = [&](SubstituteClass c) {

@@ -47,6 +47,10 @@ struct LedgerSettings {
   // Run the measurements of checks/ledger_measurements.h (false: only S substitutes
   // and user values; the C/X rows say "not measured").
   bool measure_links = true;
+  // Substitutes supplied by the caller (a replay, a test), added to their links' rows and
+  // admitted to every chain their class allows; a C/X one whose validation says "FAIL" is
+  // refused and sets validation_failed, like a measured one.
+  std::vector<Substitute> given;
 };
 
 // The change a substitute makes: the state and d_log10 = log10(state/baseline) of T0,

@@ -160,6 +160,45 @@ TEST_CASE("TheEpsPoliciesFixedAndMinSupDoWhatTheySay", "[ledger][theorem:stabili
   CHECK(c.bound_sup <= b.bound_sup * (1 + 1e-9));
 }
 
+TEST_CASE("ACalibratedSubstituteThatFailsItsValidationIsRefusedAndFlagged", "[ledger]") {
+  const Fixture& f = TheFixture();
+  auto envelope = [](const char* verdict, double scale) {
+    Substitute s;
+    s.link = LinkId::kEstimEnvelope;
+    s.cls = SubstituteClass::kCalibrated;
+    s.value = scale;
+    s.method = "test envelope";
+    s.level = 0.025;
+    s.validation = Validation{2000, std::string(verdict) == "FAIL" ? 400 : 10, 0.0, 0.0, verdict};
+    s.validated = std::string(verdict) == "PASS";
+    s.apply = [scale](ChainOverrides& o) {
+      o.envelope_scale = scale;
+      o.burn_in = 1000;
+    };
+    return s;
+  };
+  LedgerSettings s = NoSimulation();
+  s.chains = {"safe", "calibrated"};
+  s.given = {envelope("FAIL", 1e7)};  // an inflated calibration that failed
+  const LedgerResult failed = ComputeLedger(f.problem, f.q, s);
+  CHECK(failed.validation_failed);
+  const Chain& calibrated = failed.chains.at("calibrated");
+  CHECK(std::count(calibrated.links.begin(), calibrated.links.end(), LinkId::kEstimEnvelope) == 0);
+  CHECK(std::any_of(failed.notes.begin(), failed.notes.end(), [](const std::string& n) {
+    return n.find("FAILED its fresh-trial validation") != std::string::npos;
+  }));
+  // The same substitute validated is used, in the calibrated chain only, with its alpha.
+  s.given = {envelope("PASS", 1e5)};
+  const LedgerResult passed = ComputeLedger(f.problem, f.q, s);
+  CHECK_FALSE(passed.validation_failed);
+  const Chain& c = passed.chains.at("calibrated");
+  CHECK(std::count(c.links.begin(), c.links.end(), LinkId::kEstimEnvelope) == 1);
+  const Chain& safe = passed.chains.at("safe");
+  CHECK(std::count(safe.links.begin(), safe.links.end(), LinkId::kEstimEnvelope) == 0);
+  CHECK(c.final_state.tau0_prime_approx < safe.final_state.tau0_prime_approx);
+  CHECK(passed.confidence.alpha_total == Approx(s.alpha / 2.0));
+}
+
 TEST_CASE("LinkModesOffPaperAndValueDoWhatTheySay", "[ledger]") {
   const Fixture& f = TheFixture();
   LedgerSettings s = NoSimulation();
