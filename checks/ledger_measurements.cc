@@ -725,7 +725,8 @@ GrowthCheck CheckGrowthValue(const std::vector<double>& exp_norms, double log_va
 std::optional<Substitute> GrowthUcb(const Problem& problem, const bounds::Quantities& q,
                                     double tau_blocks, const MeasurementSettings& settings) {
   const double steps = std::ceil(tau_blocks) * problem.kappa;
-  if (!(tau_blocks >= 1.0) || steps > static_cast<double>(settings.max_horizon)) {
+  if (!(tau_blocks >= 1.0) || steps > static_cast<double>(settings.max_horizon) ||
+      steps * static_cast<double>(settings.trials) > static_cast<double>(settings.step_budget)) {
     return std::nullopt;
   }
   const auto tau = static_cast<std::int64_t>(std::ceil(tau_blocks));

@@ -218,7 +218,7 @@ Substitute JointNoiseExponent(const Problem& problem, const bounds::Quantities& 
 // ln of a Cantelli upper confidence bound of E e^{|Xbar_tau|} at tau = tau_blocks, from
 // settings.trials trials of Algorithm 1 (stream "ledger/growth"), under the variance model
 // Var e^{|Xbar_tau|} <= 4 x the sample variance (the stated tail assumption). nullopt when
-// kappa tau_blocks exceeds settings.max_horizon.
+// kappa tau_blocks exceeds settings.max_horizon or trials x kappa tau_blocks the step budget.
 std::optional<Substitute> GrowthUcb(const Problem& problem, const bounds::Quantities& q,
                                     double tau_blocks, const MeasurementSettings& settings);
 
