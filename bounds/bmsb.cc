@@ -985,7 +985,11 @@ double SigmaNLowerBound(const Eigen::MatrixXd& B) {
   const Eigen::MatrixXd BBt = B * B.transpose();
   const double lambda = SymmetricEigenvalues(BBt)(0);
   const double norm = SpectralNorm(B);
-  const double margin = 64.0 * static_cast<double>(n) * kEps * norm * norm;
+  // Forming B B^T (m products per entry) and the symmetric eigensolver (backward stable)
+  // are each within a few (n + m) eps ||B||^2 in the spectral norm; 64 n (n + m) covers
+  // both with a wide factor (a stated margin, as FpMargin, not interval arithmetic).
+  const double margin =
+      64.0 * static_cast<double>(n) * static_cast<double>(n + B.cols()) * kEps * norm * norm;
   const double lower = lambda - margin;
   return lower > 0.0 ? std::sqrt(lower) : 0.0;
 }

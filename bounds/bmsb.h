@@ -148,7 +148,7 @@ BmsbCertificate CertifyBmsb(int k, double gamma_x, double gamma_u, const BmsbPla
                             const BmsbCertifyOptions& options = {});
 
 // A certified lower bound of sigma_n(B) = sqrt(lambda_min(B B^T)) for an n x m B: the
-// computed eigenvalue less a stated rounding margin (64 n eps ||B||^2), 0 when that is
+// computed eigenvalue less a stated rounding margin (64 n (n + m) eps ||B||^2), 0 when that is
 // not positive (n > m, or B numerically of rank < n).
 double SigmaNLowerBound(const Eigen::MatrixXd& B);
 
