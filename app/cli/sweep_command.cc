@@ -13,6 +13,11 @@
 // where a numerical method fails keeps its row, with nulls and the reason.
 // Only when every point is invalid does the sweep exit 2 (with the first
 // point's message). Progress goes to stderr when it is a terminal.
+// --plot X:Y --out F.svg: checked before any point is computed (X and Y columns
+// holding numbers, --quantities keys, the three files writable, gnuplot running);
+// the figure marks the points where the theorem does not apply with their reason,
+// labels its axes with the quantities' symbols, and its three files (F.svg, F.dat,
+// F.gp) are named on stderr and, with --json, under "figure".
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,6 +42,8 @@
 #include "app/cli/options.h"
 #include "app/report/gnuplot_figure.h"
 #include "app/report/output_file.h"
+#include "app/report/paper_citations.h"
+#include "app/report/process.h"
 #include "bounds/quantities.h"
 #include "bounds/quantities_io.h"
 #include "lib/errors.h"
@@ -209,6 +216,48 @@ std::string CsvField(const nlohmann::json& v) {
   return quoted + "\"";
 }
 
+const bounds::QuantityDescriptor* Descriptor(const std::string& key) {
+  for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) {
+    if (d.key == key) return &d;
+  }
+  return nullptr;
+}
+
+// The axis label of a column: a quantity's symbol and paper label ("λ(ε)
+// (lambda; def:lambda)"), theorem_applies as 0/1, a swept key as given.
+std::string AxisLabel(const std::string& column) {
+  if (column == "theorem_applies") return "theorem applies (1 = yes, 0 = no)";
+  if (const bounds::QuantityDescriptor* d = Descriptor(column)) {
+    return report::NumberPaperLabels(fmt::format("{} ({}; {})", d->symbol, d->key, d->label));
+  }
+  return column;
+}
+
+// A short form of a point's reason for the figure's key: the failing
+// assumptions' ids ("assump:large-sat-level fails"), or the kind of failure.
+std::string ShortReason(const std::string& reason) {
+  if (reason.rfind("invalid plant", 0) == 0) return "invalid plant";
+  if (reason.rfind("numerical failure", 0) == 0) return "numerical failure";
+  // Evaluate's reason: "ID fails: DETAIL; ID fails: DETAIL" (a DETAIL may hold "; ").
+  std::string ids;
+  static const std::regex failing("(^|; )([A-Za-z0-9_:/-]+) fails: ");
+  for (auto it = std::sregex_iterator(reason.begin(), reason.end(), failing);
+       it != std::sregex_iterator(); ++it) {
+    ids += (ids.empty() ? "" : ", ") + (*it)[2].str();
+  }
+  return ids.empty() ? "see the reason column" : ids + " fails";
+}
+
+// The three files of the figure --out names (report::DrawSvg).
+std::vector<std::string> FigureFiles(const std::string& svg) {
+  std::filesystem::path p(svg);
+  return {svg, std::filesystem::path(p).replace_extension(".dat").string(),
+          std::filesystem::path(p).replace_extension(".gp").string()};
+}
+
+// Draws Y over X: one line per combination of the other swept keys, and the
+// points where the theorem does not apply marked (one marker kind per reason;
+// a point whose Y is null is marked at the bottom of the drawn values).
 void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann::json& rows,
               const std::vector<std::string>& columns, bool replace) {
   const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
@@ -219,11 +268,16 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
     throw InputError(fmt::format("sweep: --plot '{}': must be X:Y with X and Y columns of the "
                                  "sweep (swept keys or quantities)",
                                  a.plot));
+  const auto number = [](const nlohmann::json& v) {
+    if (v.is_boolean()) return v.get<bool>() ? 1.0 : 0.0;
+    return v.is_number() ? v.get<double>() : NAN;
+  };
   // One series per combination of the other swept keys.
   report::Figure figure;
-  figure.title = fmt::format("{} over {}", xy[1], xy[0]);
-  figure.xlabel = xy[0];
-  figure.ylabel = xy[1];
+  const bounds::QuantityDescriptor* y_quantity = Descriptor(xy[1]);
+  figure.title = fmt::format("{} over {}", y_quantity ? std::string(y_quantity->symbol) : xy[1], xy[0]);
+  figure.xlabel = AxisLabel(xy[0]);
+  figure.ylabel = AxisLabel(xy[1]);
   std::vector<std::string> titles;
   for (const nlohmann::json& row : rows) {
     std::string title;
@@ -241,14 +295,55 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
       it = titles.end() - 1;
     }
     report::Series& s = figure.series[static_cast<std::size_t>(it - titles.begin())];
-    const nlohmann::json& x = row[xy[0]];
-    const nlohmann::json& y = row[xy[1]];
-    s.x.push_back(x.is_number() ? x.get<double>() : NAN);
-    s.y.push_back(y.is_number() ? y.get<double>() : NAN);
+    s.x.push_back(number(row[xy[0]]));
+    s.y.push_back(number(row[xy[1]]));
+  }
+  // The points where the theorem does not apply, by reason.
+  double y_bottom = NAN;
+  for (const report::Series& s : figure.series) {
+    for (double y : s.y) {
+      if (std::isfinite(y) && !(y_bottom <= y)) y_bottom = y;
+    }
+  }
+  std::vector<std::string> reasons;
+  std::vector<report::Series> marks;
+  constexpr int kMarkPointTypes[] = {6, 4, 8, 12, 2, 1};  // open circle, open square, ...
+  for (const nlohmann::json& row : rows) {
+    if (row["theorem_applies"].get<bool>()) continue;
+    const double x = number(row[xy[0]]);
+    double y = number(row[xy[1]]);
+    const bool missing = !std::isfinite(y);
+    if (missing) y = y_bottom;
+    // Short: gnuplot drops a key whose titles do not fit (the figure's title says what a mark is).
+    const std::string reason = report::NumberPaperLabels(
+        ShortReason(row["reason"].get<std::string>()) + (missing ? " (no value)" : ""));
+    auto it = std::find(reasons.begin(), reasons.end(), reason);
+    if (it == reasons.end()) {
+      reasons.push_back(reason);
+      report::Series m;
+      m.title = reason;
+      const std::size_t k = reasons.size() - 1;
+      m.style = fmt::format("points pointtype {} pointsize 1.5",
+                            kMarkPointTypes[k % std::size(kMarkPointTypes)]);
+      m.color = 7;  // black over the coloured lines
+      marks.push_back(m);
+      it = reasons.end() - 1;
+    }
+    report::Series& m = marks[static_cast<std::size_t>(it - reasons.begin())];
+    m.x.push_back(x);
+    m.y.push_back(y);
+  }
+  figure.series.insert(figure.series.end(), marks.begin(), marks.end());
+  if (!marks.empty()) {
+    figure.title += " (black marks: the theorem does not apply; no value: at the bottom)";
   }
   const report::FigureResult r = report::DrawSvg(figure, a.out, replace);
   if (!r.ok) throw InputError(fmt::format("sweep: --out '{}' was not drawn: {}", a.out, r.error));
-  std::cerr << "sweep: figure " << r.path << (r.error.empty() ? "" : " (" + r.error + ")") << "\n";
+  const std::vector<std::string> files = FigureFiles(a.out);
+  std::cerr << fmt::format("sweep: wrote {} (the figure), {} (its points) and {} (the gnuplot "
+                           "script: cd to its folder and run gnuplot on it to redraw){}\n",
+                           files[0], files[1], files[2],
+                           r.error.empty() ? "" : " (" + r.error + ")");
 }
 
 int RunSweep(const SweepArgs& a) {
@@ -264,6 +359,16 @@ int RunSweep(const SweepArgs& a) {
     points *= axes.back().values.size();
     if (points > kMaxSweepPoints)
       throw InputError(fmt::format("sweep: the grid has more than {} points", kMaxSweepPoints));
+  }
+  // --quantities before any point: every key must be one of bounds --json's quantities.
+  for (const std::string& k : a.quantities) {
+    if (Descriptor(k) == nullptr) {
+      std::string known;
+      for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors())
+        known += (known.empty() ? "" : ", ") + std::string(d.key);
+      throw InputError(fmt::format(
+          "sweep: --quantities '{}' is not a key of bounds --json's quantities; known: {}", k, known));
+    }
   }
   bool replace_figure = false;  // the plan allowed replacing an existing file of the figure
   if (!a.plot.empty()) {
@@ -286,6 +391,36 @@ int RunSweep(const SweepArgs& a) {
       throw InputError(fmt::format("sweep: --plot is '{}', but must be X:Y with X and Y columns "
                                    "of the sweep (swept keys or quantities)",
                                    a.plot));
+    // Both must be numbers at every point that has them: a quantity of a number
+    // format, a swept key whose values are numbers.
+    for (const std::string& c : xy) {
+      if (const bounds::QuantityDescriptor* d = Descriptor(c);
+          d && d->format == bounds::QuantityFormat::kText) {
+        throw InputError(fmt::format("sweep: --plot is '{}', but {} is a text quantity; X and Y "
+                                     "must be numbers",
+                                     a.plot, c));
+      }
+      for (const Axis& axis : axes) {
+        if (axis.key != c) continue;
+        for (const std::string& v : axis.values) {
+          const nlohmann::json j = OverrideValueJson(v);
+          if (!j.is_number() && !j.is_boolean()) {
+            throw InputError(fmt::format("sweep: --plot is '{}', but the swept key {} has the "
+                                         "value {}, which is not a number",
+                                         a.plot, c, v));
+          }
+        }
+      }
+    }
+    // gnuplot must run before hours of points are computed for it.
+    const report::ProgramResult gnuplot =
+        report::RunProgram({report::GnuplotExecutable(), "--version"}, {},
+                           report::StandardError::kDiscarded);
+    if (!gnuplot.ok()) {
+      throw InputError(fmt::format("sweep: --out is '{}', but gnuplot ('{}', BOUNDCHECK_GNUPLOT) "
+                                   "does not run ({}); it must, to draw --plot",
+                                   a.out, report::GnuplotExecutable(), gnuplot.Describe()));
+    }
     const std::filesystem::path svg(a.out);
     report::OutputPlan plan("sweep");
     plan.AddInput(a.plant_path);
@@ -365,6 +500,11 @@ int RunSweep(const SweepArgs& a) {
     row["reason"] = p.reason;
     rows.push_back(row);
   }
+  // The figure first: the JSON lists its files, and a figure that cannot be
+  // drawn fails the command before any row is printed.
+  columns.push_back("theorem_applies");
+  if (!a.plot.empty()) DrawPlot(a, axes, rows, columns, replace_figure);
+  columns.pop_back();
   if (a.json) {
     nlohmann::json j;
     j["source"] = a.plant_path;
@@ -373,6 +513,10 @@ int RunSweep(const SweepArgs& a) {
     j["quantities"] = quantities;
     j["columns"] = columns;
     j["rows"] = rows;
+    if (!a.plot.empty()) {
+      const std::vector<std::string> files = FigureFiles(a.out);
+      j["figure"] = {{"svg", files[0]}, {"dat", files[1]}, {"gp", files[2]}};
+    }
     std::cout << VersionedJson("sweep", std::move(j)).dump(2) << "\n";
   } else {
     std::string header;
@@ -385,8 +529,6 @@ int RunSweep(const SweepArgs& a) {
                 << CsvField(row["reason"]) << "\n";
     }
   }
-  columns.push_back("theorem_applies");
-  if (!a.plot.empty()) DrawPlot(a, axes, rows, columns, replace_figure);
   return kExitOk;
 }
 

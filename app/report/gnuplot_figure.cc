@@ -44,6 +44,15 @@ std::string Head(const fs::path& p, std::size_t bytes) {
   return text;
 }
 
+// Titles up to this many characters fit a two-column key of an 800-pixel figure.
+constexpr std::size_t kTwoColumnKeyTitleLength = 48;
+
+std::size_t Utf8Length(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  return n;
+}
+
 // The range of the points drawn in one panel.
 struct Extent {
   double x_lo = HUGE_VAL, x_hi = -HUGE_VAL, y_lo = HUGE_VAL, y_hi = -HUGE_VAL;
@@ -235,7 +244,16 @@ FigureResult DrawSvg(const Figure& figure, const std::string& svg_path, bool rep
       gp += "set ylabel " + GnuplotString(panel.ylabel) + " noenhanced\n";
       // Below the plot, at most two columns (a third ran off the right edge), and
       // one line more than gnuplot reserves (its first row met the x label).
-      if (k == 0) gp += "set key below noenhanced maxcols 2 width 1 height 1\nset grid\n";
+      // A title too long for half the width gets the whole (gnuplot drops a key
+      // that does not fit).
+      if (k == 0) {
+        std::size_t longest = 0;
+        for (const Figure* p : panels) {
+          for (const Series& s : p->series) longest = std::max(longest, Utf8Length(s.title));
+        }
+        gp += fmt::format("set key below noenhanced maxcols {} width 1 height 1\nset grid\n",
+                          longest > kTwoColumnKeyTitleLength ? 1 : 2);
+      }
       if (panel.log_x) {
         gp += "set logscale x\nset format x '10^{%L}'\n";
         if (Decades(e.x_lo, e.x_hi) > kMaxDecadesWithMinorTics || !panel.x_tics.empty())
