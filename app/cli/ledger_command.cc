@@ -191,6 +191,7 @@ struct FromResults {
   std::optional<double> quantile;
   double tau = 0.0;
   std::string why;
+  std::string note;  // set when the quantile is taken at a tau other than tau_star
 };
 
 [[noreturn]] void RefuseResults(const std::string& path, const std::string& what,
@@ -311,6 +312,10 @@ FromResults ReadFromResults(const std::string& path, const Problem& problem,
     out.why = "the report's tau grid starts after tau_star";
   } else if (!out.quantile) {
     out.why = fmt::format("the report's quantile at tau = {} is null", FormatNumber(out.tau));
+  } else if (out.tau != tau_star) {
+    out.note = fmt::format("the observed quantile is the report's at tau = {}, the last point of "
+                           "its grid before tau* = {}",
+                           FormatNumber(out.tau), FormatNumber(tau_star));
   }
   return out;
 }
@@ -412,6 +417,7 @@ int RunLedger(const LedgerArgs& a) {
       const FromResults fr = ReadFromResults(a.from_results, problem, q, tau_star);
       settings.observed_quantile_at_tau = fr.quantile;
       if (!fr.quantile) from_results_note = "--from-results: no observed quantile: " + fr.why;
+      if (!fr.note.empty()) from_results_note = "--from-results: " + fr.note;
     }
     ProgressLine line("boundcheck ledger: measurements");
     settings.measure.progress = [&line](double f) { line.Update(f); };

@@ -146,7 +146,7 @@ TEST_CASE("APaperFindingIsShownApartAndNeverChangesTheExitCode", "[certify][cli]
   CHECK(r.rc != 1);
   const std::string md = Slurp(out / "report.md");
   CHECK(md.find("| **FAIL** (FINDING) |") != std::string::npos);
-  CHECK(md.find("## 6. Paper findings") != std::string::npos);
+  CHECK(md.find("## 7. Paper findings") != std::string::npos);
   CHECK(md.find("FAILs on this plant: the erratum is confirmed here") != std::string::npos);
   CHECK(r.out.find("paper findings, which do not decide the verdict: 1 of 1") != std::string::npos);
   // The summary opens the report, within its first 40 lines.

@@ -126,7 +126,7 @@ TEST_CASE("EverySubcommandIsInTheOneListAndOnlyTheMonteCarloOnesSplit", "[cli]")
     names.insert(sub->get_name());
   }
   CHECK(names == std::set<std::string>{"bounds", "plan", "simulate", "check", "certify", "summary",
-                                       "merge", "sweep"});
+                                       "merge", "sweep", "ledger"});
   for (const std::string& name : names) {
     INFO(name);
     CHECK(boundcheck::cli::SplitsOverRanks(name) ==

@@ -88,7 +88,7 @@ TEST_CASE("TheReportPlansTheAnytimeDesignsAndCountsTheTrialsTheyTook", "[report]
   CHECK(md.find("| eqn:combined-main-result-2: 100 (pass) | 0.05 | 200 | 1 | 0.025 |") !=
         std::string::npos);
   // The sections after it keep their numbers.
-  CHECK(md.find("## 6. Paper findings") != std::string::npos);
+  CHECK(md.find("## 7. Paper findings") != std::string::npos);
 }
 
 TEST_CASE("AReportWithoutAnAnytimeDesignHasNoPlanSectionSentenceOrFigure", "[report][plan]") {
@@ -105,7 +105,7 @@ TEST_CASE("AReportWithoutAnAnytimeDesignHasNoPlanSectionSentenceOrFigure", "[rep
   CHECK(md.find("Operating characteristic") == std::string::npos);
   CHECK(md.find("The probability verdicts took") == std::string::npos);
   CHECK(md.find("## 5. Checks") != std::string::npos);
-  CHECK(md.find("## 6. Paper findings") != std::string::npos);
+  CHECK(md.find("## 7. Paper findings") != std::string::npos);
 }
 
 TEST_CASE("ThePlannedOperatingPointsAreAtTheTablesRates", "[report][plan]") {
