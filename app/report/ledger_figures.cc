@@ -29,7 +29,8 @@ Series Bar(std::string title, double x, double lo, double hi, const std::string&
   s.title = std::move(title);
   s.x = {x - half_width, x - half_width, x + half_width, x + half_width, x - half_width};
   s.y = {lo, hi, hi, lo, lo};
-  s.style = "filledcurves closed fillstyle " + fill + " border";
+  // An outlined bar is its closed polygon drawn as a line (gnuplot fills "fillstyle empty").
+  s.style = fill == "empty" ? "lines" : "filledcurves closed fillstyle " + fill + " border";
   s.color = color;
   return s;
 }
@@ -39,7 +40,7 @@ Series HorizontalBar(std::string title, double y, double d, const std::string& f
   s.title = std::move(title);
   s.x = {0.0, d, d, 0.0, 0.0};
   s.y = {y - kHalfWidth, y - kHalfWidth, y + kHalfWidth, y + kHalfWidth, y - kHalfWidth};
-  s.style = "filledcurves closed fillstyle " + fill + " border";
+  s.style = fill == "empty" ? "lines" : "filledcurves closed fillstyle " + fill + " border";
   s.color = color;
   return s;
 }
