@@ -23,6 +23,7 @@
 #include "app/report/check_run.h"
 #include "app/report/curves.h"
 #include "app/report/ledger.h"
+#include "app/report/trajectories.h"
 #include "bounds/quantities.h"
 #include "checks/registry.h"
 #include "checks/trial_split.h"
@@ -92,6 +93,8 @@ struct CertifyData {
   // e(T, delta, x0) (EstimationBoundCurve); empty when undefined.
   Curve estimation_bound;
   std::string estimation_bound_missing;  // why it is empty
+  // The first trials replayed (ReplaySampleTrajectories); empty when uncontrolled.
+  std::vector<SampleTrajectory> trajectories;
   std::optional<checks::RunReport> checks;
   std::string checks_skipped;  // why no checks ran ("" when they did)
   // The slack ledger (certify --ledger), computed after the checks; ledger_missing says why

@@ -24,6 +24,8 @@ const std::vector<Section>& ReportSections() {
       {kStabilityBoundSection, 3, "The stability bound on |X̄_τ|", RenderStabilityBound},
       {kEstimationBoundSection, 3, "The estimation error bound", RenderEstimationBound},
       {kStateNormSection, 3, "|X_t| (as in sec:sim)", RenderStateNorm},
+      {kTrajectoriesSection, 3, "Sample trajectories", RenderTrajectories, false, true,
+       [](const CertifyData& d) { return !d.options.uncontrolled; }},  // U_t = 0: nothing to show
       {kChecksSection, 2, "Checks", RenderChecks},
       {kOperatingCharacteristicSection, 3, "Operating characteristic of the probability checks",
        RenderOperatingCharacteristic, false, true, SectionHasAnytimeDesign},

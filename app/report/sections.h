@@ -25,6 +25,7 @@ inline constexpr std::string_view kBoundCurvesSection = "bound-curves";
 inline constexpr std::string_view kStabilityBoundSection = "stability-bound";
 inline constexpr std::string_view kEstimationBoundSection = "estimation-bound";
 inline constexpr std::string_view kStateNormSection = "state-norm";
+inline constexpr std::string_view kTrajectoriesSection = "sample-trajectories";
 inline constexpr std::string_view kChecksSection = "checks";
 inline constexpr std::string_view kOperatingCharacteristicSection = "operating-characteristic";
 inline constexpr std::string_view kLedgerSection = "slack-ledger";
@@ -87,6 +88,7 @@ void RenderBoundCurves(const SectionInput& in, MarkdownOut& out);
 void RenderStabilityBound(const SectionInput& in, MarkdownOut& out);
 void RenderEstimationBound(const SectionInput& in, MarkdownOut& out);
 void RenderStateNorm(const SectionInput& in, MarkdownOut& out);
+void RenderTrajectories(const SectionInput& in, MarkdownOut& out);  // markdown_trajectories.cc
 void RenderSummary(const SectionInput& in, MarkdownOut& out);
 void RenderChecks(const SectionInput& in, MarkdownOut& out);
 void RenderOperatingCharacteristic(const SectionInput& in, MarkdownOut& out);  // markdown_plan.cc
