@@ -174,6 +174,13 @@ TEST_CASE("LedgerJsonMatchesItsSchemaItsBaselineIsBoundsAndTheBarsSumToTheTotal"
   WriteFile(tmp / "broken.json", broken.dump());
   CHECK(ValidateWithPython(tmp / "broken.json") != 0);
 
+  // --shapley-links adds shapley.by_link, which the schema admits.
+  const Run links = Ledger(kPlant + from + " --json --shapley-links");
+  REQUIRE(links.rc == 0);
+  CHECK(nlohmann::json::parse(links.out)["shapley"].contains("by_link"));
+  WriteFile(tmp / "links.json", links.out);
+  CHECK(ValidateWithPython(tmp / "links.json") == 0);
+
   // The text table (the default output) says what the issue asks for.
   const Run text = Ledger(kPlant + from);
   REQUIRE(text.rc == 0);
