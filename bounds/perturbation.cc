@@ -34,7 +34,7 @@ constexpr int kMaxBracketSteps = 60;
 constexpr double kDecadeStep = 1e-4;
 constexpr int kMaxDecadeSteps = 160;
 
-std::string Num(double x) { return fmt::format("{:.6g}", x); }
+std::string Format6g(double x) { return fmt::format("{:.6g}", x); }
 
 // a * b for a, b >= 0 with the convention 0 * inf = 0 (used where +inf stands
 // for "no finite bound" but the other factor is an exact zero, e.g. eps = 0).
@@ -86,7 +86,7 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
   if (!(lo < hi && f_lo < 0.0 && f_hi > 0.0)) {
     throw NumericalError(fmt::format("{}: no root bracket, f({}) = {} and f({}) = {} (must be < 0 "
                                      "and > 0: the values under- or overflow for this plant)",
-                                     what, Num(lo), Num(f_lo), Num(hi), Num(f_hi)),
+                                     what, Format6g(lo), Format6g(f_lo), Format6g(hi), Format6g(f_hi)),
                          lo);
   }
   // With wide_bracket (q_3's [0, sigma_n(R)]; q_4's bracket is already
@@ -142,8 +142,8 @@ double IncreasingRoot(const std::function<double(double)>& f, double lo, double 
   if (!converged) {
     throw NumericalError(fmt::format("{}: toms748 did not converge in {} iterations (bracket "
                                      "[{}, {}])",
-                                     what, kRootMaxIterations, Num(bracket.first),
-                                     Num(bracket.second)),
+                                     what, kRootMaxIterations, Format6g(bracket.first),
+                                     Format6g(bracket.second)),
                          bracket.first);
   }
   return bracket.first;
@@ -208,7 +208,7 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
         "sigma_min(g(A, B)) = 0 because A is singular (sigma_min(A) = {} <= tolerance {}), so "
         "q_4 = sup{{a > 0 : q_5 < sigma_min(g) on [0, a]}} is a sup over an empty set and q_1, "
         "m_q, M_q are undefined (ERRATA F5)",
-        Num(reach_.sigma_min_A), Num(reach_.singular_tolerance));
+        Format6g(reach_.sigma_min_A), Format6g(reach_.singular_tolerance));
     return;
   }
   if (!std::isfinite(q7_norm_)) {
@@ -260,7 +260,7 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
     throw NumericalError(
         fmt::format("PerturbationBounds: q_4: q_5(eps) stayed below sigma_min(g) = {} up to "
                     "eps = {} < q_3 = {}, although q_5 -> inf as eps -> q_3 (ERRATA F4)",
-                    Num(sigma_g), Num(lo4), Num(q3_)),
+                    Format6g(sigma_g), Format6g(lo4), Format6g(q3_)),
         lo4);
   }
   q4_ = q4;
@@ -273,7 +273,7 @@ PerturbationBounds::PerturbationBounds(const Eigen::MatrixXd& A, const Eigen::Ma
 
 void PerturbationBounds::CheckBelowQ3(const char* name, const char* label, double eps) const {
   if (!(eps >= 0.0 && eps < q3_)) {
-    RejectArgument(name, "epsilon", Num(eps), fmt::format("in [0, {})", Num(q3_)), label);
+    RejectArgument(name, "epsilon", Format6g(eps), fmt::format("in [0, {})", Format6g(q3_)), label);
   }
 }
 
@@ -330,11 +330,11 @@ double PerturbationBounds::Q5(double eps) const {
 double PerturbationBounds::Q2(double eps, double r) const {
   if (!defined()) {
     RejectArguments(
-        "Q2", fmt::format("epsilon is {}, but the domain [0, q_1) is empty: {}", Num(eps), reason_),
+        "Q2", fmt::format("epsilon is {}, but the domain [0, q_1) is empty: {}", Format6g(eps), reason_),
         "def:q_2");
   }
   if (!(eps >= 0.0 && eps < *q1_)) {
-    RejectArgument("Q2", "epsilon", Num(eps), fmt::format("in [0, {})", Num(*q1_)), "def:q_2");
+    RejectArgument("Q2", "epsilon", Format6g(eps), fmt::format("in [0, {})", Format6g(*q1_)), "def:q_2");
   }
   RequireInInterval("Q2", "r", r, {0.0, std::numeric_limits<double>::infinity(), true, true},
                     "def:q_2");
@@ -366,9 +366,9 @@ double ControlErrorBoundSimplified(const PerturbationConstants& constants, doubl
         kWho, fmt::format("m_q and M_q are undefined, but must be defined: {}", constants.reason),
         kLabel);
   }
-  if (!(D > 0.0) || !std::isfinite(D)) RejectArgument(kWho, "D", Num(D), "in (0, inf)", kLabel);
+  if (!(D > 0.0) || !std::isfinite(D)) RejectArgument(kWho, "D", Format6g(D), "in (0, inf)", kLabel);
   if (!(eps >= 0.0 && eps <= constants.m_q)) {
-    RejectArgument(kWho, "epsilon", Num(eps), fmt::format("in [0, {}]", Num(constants.m_q)),
+    RejectArgument(kWho, "epsilon", Format6g(eps), fmt::format("in [0, {}]", Format6g(constants.m_q)),
                    kLabel);
   }
   // ERRATA F1: q_2(eps, D) <= (2 q_2(q_1/2, D)/q_1) eps = M_q D eps on [0, q_1/2],

@@ -56,8 +56,9 @@ certify() {
 
 # reports/example/ is the long one (its prop:estim-bound-all-time simulates to 2 T_0 on
 # every core); the other runs are mostly serial (bounds, adversarial searches), so they
-# run beside it instead of after it. Results depend on neither threads nor order.
-certify 0 example "$plants/example.toml" &
+# run beside it instead of after it. Results depend on neither threads nor order. The two
+# examples and the informative corner carry the slack ledger (certify --ledger, issue 27).
+certify 0 example "$plants/example.toml" --ledger &
 example_pid=$!
 # On any exit: a failing run below must not leave the example (the subshell and its
 # boundcheck) running, and --check removes its folder.
@@ -70,8 +71,8 @@ cleanup() {
   if [ "$check" = 1 ]; then rm -rf "$root"; fi
 }
 trap cleanup EXIT
-certify 0 example-certified     "$plants/example-certified.toml"
-certify 0 informative-corner    "$plants/informative-corner.toml"
+certify 0 example-certified     "$plants/example-certified.toml" --ledger
+certify 0 informative-corner    "$plants/informative-corner.toml" --ledger
 # The paper's plants run every registered check but prop:estim-bound-all-time, at
 # the default sizes. That one check simulates 1000 trials to 2 T_0 (~4.3e9 steps)
 # per plant, about 2 minutes on two AVX2 cores, and the CI runs this script within

@@ -5,7 +5,7 @@ set output 'fig-estimation-error.svg'
 set title 'example: estimation error bound e(T, δ, x_0) (def:e) vs simulation' noenhanced
 set xlabel 'T' noenhanced
 set ylabel '‖θ̂_T − θ_*‖' noenhanced
-set key below noenhanced
+set key below noenhanced maxcols 2 width 1 height 1
 set grid
 set logscale x
 set format x '10^{%L}'

@@ -3,10 +3,10 @@ set encoding utf8
 set terminal svg size 800,1380 fixed enhanced font 'Helvetica,12' background '#ffffff'
 set output 'fig-operating-characteristic.svg'
 set multiplot layout 3,1
-set title 'paper-plant-2: prop:estim-bound (budget 200, batches of 50, α_stop = 0.00555556)' noenhanced
+set title 'paper-plant-2: prop:estim-bound (budget 200, batches of 32, α_stop = 0.00555556)' noenhanced
 set xlabel 'true violation rate p (δ = 0.05)' noenhanced
 set ylabel 'probability; trials / budget' noenhanced
-set key below noenhanced
+set key below noenhanced maxcols 2 width 1 height 1
 set grid
 set xrange [0:0.15]
 plot 'fig-operating-characteristic.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#009e73' linewidth 2 title 'P(PASS)', \
@@ -15,10 +15,17 @@ plot 'fig-operating-characteristic.dat' index 0 using 1:2 with lines dashtype 1 
      'fig-operating-characteristic.dat' index 3 using 1:2 with lines dashtype 4 linecolor rgb '#0072b2' linewidth 2 title 'E[trials] / budget', \
      'fig-operating-characteristic.dat' index 4 using 1:2 with lines dashtype 3 linecolor rgb '#000000' linewidth 2 title 'p = δ (the claim''s boundary)'
 unset logscale
+unset nonlinear y
+unset object
+unset label
 set format x '% h'
 set format y '% h'
 set autoscale
-set title 'prop:stability-random-varying-param (+2) (budget 100, batches of 50, α_stop = 0.00555556, G = 12)' noenhanced
+set xtics autofreq
+set ytics autofreq
+set mxtics default
+set mytics default
+set title 'prop:stability-random-varying-param (+2) (budget 100, batches of 32, α_stop = 0.00555556, G = 12)' noenhanced
 set xlabel 'true violation rate p (δ = 0.05)' noenhanced
 set ylabel 'probability; trials / budget' noenhanced
 set xrange [0:0.15]
@@ -28,10 +35,17 @@ plot 'fig-operating-characteristic.dat' index 5 using 1:2 with lines dashtype 1 
      'fig-operating-characteristic.dat' index 8 using 1:2 with lines dashtype 4 linecolor rgb '#0072b2' linewidth 2 notitle, \
      'fig-operating-characteristic.dat' index 9 using 1:2 with lines dashtype 3 linecolor rgb '#000000' linewidth 2 notitle
 unset logscale
+unset nonlinear y
+unset object
+unset label
 set format x '% h'
 set format y '% h'
 set autoscale
-set title 'eqn:combined-main-result-2 (budget 100, batches of 50, α_stop = 0.00555556, G = 12)' noenhanced
+set xtics autofreq
+set ytics autofreq
+set mxtics default
+set mytics default
+set title 'eqn:combined-main-result-2 (budget 100, batches of 32, α_stop = 0.00555556, G = 12)' noenhanced
 set xlabel 'true violation rate p (δ = 0.025)' noenhanced
 set ylabel 'probability; trials / budget' noenhanced
 set xrange [0:0.075]

@@ -5,7 +5,7 @@ set output 'fig-sim-compare-sys-v2.svg'
 set title 'fig:sim-compare-sys-v2: plants 1-3 with W ~ N(0, I), and plant 1 uncontrolled' noenhanced
 set xlabel 't' noenhanced
 set ylabel '|X_t|' noenhanced
-set key below noenhanced
+set key below noenhanced maxcols 2 width 1 height 1
 set grid
 plot 'fig-sim-compare-sys-v2.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1 median', \
      'fig-sim-compare-sys-v2.dat' index 1 using 1:2 with lines dashtype 2 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1 90th pct', \

@@ -5,7 +5,7 @@ set output 'fig-sim-compare-x0.svg'
 set title 'fig:sim-compare-x0: plant 1 with Sigma_W = 0.1 I from x0 = 0, [5, 5], [10, 10], [20, 20]' noenhanced
 set xlabel 't' noenhanced
 set ylabel '|X_t|' noenhanced
-set key below noenhanced
+set key below noenhanced maxcols 2 width 1 height 1
 set grid
 plot 'fig-sim-compare-x0.dat' index 0 using 1:2 with lines dashtype 1 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1-x0-0 median', \
      'fig-sim-compare-x0.dat' index 1 using 1:2 with lines dashtype 2 linecolor rgb '#0072b2' linewidth 2 title 'paper-plant-1-x0-0 90th pct', \

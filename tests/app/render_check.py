@@ -35,8 +35,10 @@ import tempfile
 
 failures = []
 # issue 14: report.md is at most 300 lines; the per-check details are in checks.md. Issue 28
-# adds section 5.1 (the anytime design's operating characteristic, about 15 lines): 320.
-MAX_REPORT_LINES = 320
+# adds section 5.1 (the anytime design's operating characteristic, about 15 lines): 320. Issue
+# 30 adds section 4.4 (sample trajectories, about 16 lines) and issue 27 section 6 (the slack
+# ledger, about 12 lines with --ledger; its tables are in ledger.md): 360.
+MAX_REPORT_LINES = 360
 
 
 def fail(msg):
