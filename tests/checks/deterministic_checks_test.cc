@@ -29,7 +29,7 @@ constexpr double kBallTol = 1e-12;
 
 Problem ExamplePlant() { return testing::ExamplePlantFile(); }
 
-// A scalar plant where every assumption holds (Assumption 3 with margin 0.31):
+// A scalar plant where every assumption holds (Assumption 4, assump:large-sat-level, with margin 0.31):
 // A = 0.9, B = 1, W ~ N(0, 0.01), u_max = 1, C = 0.4, kappa = 1, BMSB given.
 Problem ScalarPlant() {
   Problem p = testing::ScalarTestPlant();

@@ -35,7 +35,7 @@ namespace {
 Problem Example() { return testing::ExamplePlantFile(); }
 
 // A scalar plant where every assumption of the theorem holds: |a| <= 1,
-// Assumption 3 with margin 0.46 (D |b| = 0.7 > M_Vbar + M_Wbar = 0.235), and
+// Assumption 4 (assump:large-sat-level) with margin 0.46 (D |b| = 0.7 > M_Vbar + M_Wbar = 0.235), and
 // BMSB constants CERTIFIED by bounds::CertifyBmsbForProblem (k = 3,
 // Gamma_sb = diag(0.02^2, 0.05^2), p ~ 0.167), so T_0 ~ 1.8e5.
 Problem ScalarPlant() {

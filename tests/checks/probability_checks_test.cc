@@ -222,7 +222,7 @@ TEST_CASE("TheoremChecksAreNotApplicableOnThePapersPlantButStillReport",
     CHECK(std::isnan(r.bound));
     CHECK(std::isfinite(r.observed));
   }
-  // The Markov step needs neither Assumption 3 nor 5: it applies (||A|| = 1).
+  // The Markov step needs neither Assumption 4 (assump:large-sat-level) nor 5: it applies (||A|| = 1).
   const CheckResult m = RunCheck(ctx, kCombinedMainResultLabel);
   CHECK(m.applicable);
   CHECK(m.verdict != Verdict::kFail);
@@ -233,7 +233,7 @@ TEST_CASE("FrozenCheckOnThePapersPlantUsesHalfMqAndAGrowingBound",
           "[checks][prop:stability-random-varying-param]") {
   const Problem problem = PaperPlant1();
   const CheckResult r = CheckStabilityVaryingParam(SmallContext(&problem, 0.05));
-  CHECK(r.applicable);  // the proposition needs no Assumption 3
+  CHECK(r.applicable);  // the proposition needs no Assumption 4 (assump:large-sat-level)
   CHECK(r.verdict != Verdict::kFail);
   CHECK(r.notes.find("m_q/2") != std::string::npos);
 }
