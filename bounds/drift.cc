@@ -81,7 +81,7 @@ double ControlErrorExponent(const DriftInputs& in, double eps) {
 double LogLambda(const DriftInputs& in, double eps) {
   Validate("LogLambda", in);
   RequireEpsilonInLemmaRange("LogLambda", "def:lambda", in, eps);
-  return ControlErrorExponent(in, eps) - Assumption3Margin(in);
+  return ControlErrorExponent(in, eps) - LargeSatLevelMargin(in);
 }
 
 double LogBeta(const DriftInputs& in, double eps) {
@@ -94,8 +94,8 @@ double Lambda(const DriftInputs& in, double eps) { return std::exp(LogLambda(in,
 
 double Beta(const DriftInputs& in, double eps) { return std::exp(LogBeta(in, eps)); }
 
-double Assumption3Margin(const DriftInputs& in) {
-  Validate("Assumption3Margin", in);
+double LargeSatLevelMargin(const DriftInputs& in) {
+  Validate("LargeSatLevelMargin", in);
   return SubtractNoise(in, in.hooks.nominal_drift ? *in.hooks.nominal_drift
                                                     : in.D / in.norm_R_pinv);
 }
@@ -103,7 +103,7 @@ double Assumption3Margin(const DriftInputs& in) {
 double EpsilonMax(const DriftInputs& in) {
   Validate("EpsilonMax", in);
   // ln lambda(eps) < 0  <=>  eps < margin / (||R_*|| M_q D); the lemma also needs eps <= m_q.
-  const double margin = Assumption3Margin(in);
+  const double margin = LargeSatLevelMargin(in);
   if (const auto& c = in.hooks.control_error) {
     if (c->eps_grid.empty()) return std::min(c->domain, margin / (in.norm_R * c->slope * in.D));
     // ||R_*|| Delta(eps) < margin: Delta is non-decreasing and piecewise linear, so the

@@ -41,7 +41,7 @@ struct ControlErrorCurve {
 };
 
 // The ledger's hooks into the drift constants (ledger links L9, L10, L15, L6-L8).
-//   nominal_drift   replaces D/||R_*^dagger|| (def:lambda, Assumption3Margin)
+//   nominal_drift   replaces D/||R_*^dagger|| (def:lambda, LargeSatLevelMargin)
 //   noise_terms     replace (M_Vbar, M_Wbar), added in order (empty: the paper's two)
 //   control_error   replaces M_q D eps (def:lambda, def:beta, EpsilonMax; its domain
 //                   replaces m_q)
@@ -79,11 +79,11 @@ double Lambda(const DriftInputs& in, double eps);
 double Beta(const DriftInputs& in, double eps);
 
 // D/||R_*^dagger|| - M_Vbar - M_Wbar: Assumption 4 (assump:large-sat-level) holds iff this
-// is > 0 (the name follows the JSON key assumption3_margin, a contract). Throws
-// InputError for invalid inputs.
-double Assumption3Margin(const DriftInputs& in);
+// is > 0. (The JSON key of `bounds --json` keeps its name assumption3_margin: a contract
+// other tools read.) Throws InputError for invalid inputs.
+double LargeSatLevelMargin(const DriftInputs& in);
 
-// min(m_q, Assumption3Margin / (||R_*|| M_q D)): theorem:stability-bound-all-epsilon
+// min(m_q, LargeSatLevelMargin / (||R_*|| M_q D)): theorem:stability-bound-all-epsilon
 // holds for eps in the open interval (0, EpsilonMax). On it lambda(eps) < 1
 // (remark:lemma-stability-deterministic-param). Returns a value <= 0 when
 // Assumption 4 (assump:large-sat-level) fails (then no eps is admissible).

@@ -39,7 +39,7 @@ void RequireAdmissibleEpsilon(const char* function, const DriftInputs& drift, do
   if (!(eps > 0.0 && eps < eps_max)) {
     RejectValue(function, "epsilon", eps, fmt::format("in (0, {})", eps_max),
                 fmt::format("theorem:stability-bound-all-epsilon; assump:large-sat-level margin {}",
-                            Assumption3Margin(drift)));
+                            LargeSatLevelMargin(drift)));
   }
 }
 
@@ -348,7 +348,7 @@ double EpsilonMinimising(const char* function, double tau, double delta, int kap
   const double eps_max = EpsilonMax(drift);
   if (!(eps_max > 0.0)) {
     RejectValue(function, "EpsilonMax", eps_max, "> 0",
-                fmt::format("assump:large-sat-level: margin {}", Assumption3Margin(drift)));
+                fmt::format("assump:large-sat-level: margin {}", LargeSatLevelMargin(drift)));
   }
   const FailureProbability fp = FailureProbability::FromDelta(delta);
   auto eps_of = [&](double w) { return eps_max / (1.0 + std::exp(-w)); };

@@ -280,7 +280,7 @@ DriftModel BuildDriftModel(const Problem& problem, const bounds::Quantities& q) 
   BOUNDCHECK_ASSERT(v_known && w_known, "BuildDriftModel: a noise law without its moments");
   // eps: the theorem's eps when the plant has one, else m_q/2
   // (EpsilonRule::kTheoremElseHalfMq, checks/check.h); and m_q itself.
-  const double margin = std::isfinite(m.drift.M_Wbar) ? bounds::Assumption3Margin(m.drift) : -kInf;
+  const double margin = std::isfinite(m.drift.M_Wbar) ? bounds::LargeSatLevelMargin(m.drift) : -kInf;
   const ClaimEpsilon eps = *EpsilonOf(EpsilonRule::kTheoremElseHalfMq, q, problem);
   if (eps.source == ClaimEpsilon::Source::kTheorem) {
     m.epsilons.push_back(std::min(eps.value, m_q));

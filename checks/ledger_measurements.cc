@@ -599,7 +599,7 @@ EnvelopeCalibration CalibrateEnvelopeOnShape(const Problem& problem, const Envel
   }
   out.ratio_ucb = ucb.value;
   out.order = ucb.order;
-  out.s_hat = scale_override > 0.0 ? scale_override : 1.0 / ucb.value;
+  out.s_hat = (scale_override > 0.0 ? scale_override : 1.0 / ucb.value) * settings.envelope_perturb;
 
   // The A-ext windows from the pilot's grid values.
   for (std::int64_t hi = horizon; hi / 2 >= calibration_start; hi /= 2) {

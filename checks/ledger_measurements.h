@@ -55,6 +55,9 @@ struct MeasurementSettings {
   std::uint64_t seed = 1;
   int threads = 1;
   std::function<void(double)> progress;
+  // Negative control (ledger --perturb estim-envelope=F): the calibrated S-hat multiplied by
+  // F before its fresh-trial validation, so that F well above 1 must FAIL it (exit 1); 1: none.
+  double envelope_perturb = 1.0;
 };
 
 // ---------------------------------------------------------------------------

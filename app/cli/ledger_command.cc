@@ -64,6 +64,7 @@ struct LedgerArgs {
   std::vector<std::string> chains, orders;
   bool shapley_links = false;
   std::vector<std::string> links;  // ID=paper|auto|off|VALUE
+  std::vector<std::string> perturb;  // estim-envelope=FACTOR (negative control)
   std::string eps_policy = "fraction";
   std::optional<std::int64_t> trials, horizon, max_horizon, calibration_start;
   double alpha = 0.05;
@@ -367,6 +368,21 @@ int RunLedger(const LedgerArgs& a) {
     throw InputError(fmt::format("ledger: --calibration-start is {}, but must be below --horizon ({})",
                                  *a.calibration_start, *a.horizon));
   }
+  // --perturb ID=FACTOR, the negative control of the calibration (as check's --perturb for a
+  // claim's bound): only the link whose substitute is validated on fresh trials.
+  for (const std::string& text : a.perturb) {
+    const auto [id, factor] = checks::ParsePerturbation(text);
+    if (id != ledger::ToString(ledger::LinkId::kEstimEnvelope)) {
+      throw InputError(fmt::format("ledger: --perturb names the link '{}', but must name {} (the "
+                                   "one substitute validated on fresh trials)",
+                                   PrintableText(id, 60),
+                                   ledger::ToString(ledger::LinkId::kEstimEnvelope)));
+    }
+    if (a.perturb.size() > 1) {
+      throw InputError("ledger: --perturb is given more than once, but must be given at most once");
+    }
+    m.envelope_perturb = factor;
+  }
   m.alpha_envelope = a.alpha / 2.0;
   m.alpha_growth = a.alpha / 2.0;
   m.threads = ResolveThreads(a.threads);
@@ -424,6 +440,12 @@ int RunLedger(const LedgerArgs& a) {
     ledger::LedgerResult result = ledger::ComputeLedger(problem, q, settings);
     line.Done();
     if (!from_results_note.empty()) result.notes.push_back(from_results_note);
+    if (m.envelope_perturb != 1.0) {
+      result.notes.push_back(fmt::format(
+          "--perturb estim-envelope={}: the calibrated S-hat multiplied by {} before its "
+          "fresh-trial validation (a negative control, not a substitute)",
+          FormatNumber(m.envelope_perturb), FormatNumber(m.envelope_perturb)));
+    }
     if (!result.observed_quantile_at_tau) {
       result.observed_quantile_at_tau = settings.observed_quantile_at_tau;
     }
@@ -493,6 +515,10 @@ void RegisterLedger(CLI::App& app, Action& action) {
   AddSeed(cmd, args.seed);
   AddThreads(cmd, args.threads);
   AddReal(cmd, "--scale", args.scale, "multiplies the calibration trials");
+  cmd->add_option("--perturb", args.perturb,
+                  "estim-envelope=FACTOR: multiply the calibrated S-hat by FACTOR before its "
+                  "fresh-trial validation (negative control: a large FACTOR must FAIL it, exit 1)")
+      ->type_name("ID=FACTOR");
   cmd->add_option("--from-results", args.from_results,
                   "DIR/results.json of a certify run of this plant: no simulation (C links "
                   "unavailable), its simulated quantile beside the bound")
@@ -504,7 +530,7 @@ void RegisterLedger(CLI::App& app, Action& action) {
                         {cmd->get_option("--from-results")},
                         {cmd->get_option("--trials"), cmd->get_option("--horizon"),
                          cmd->get_option("--max-horizon"), cmd->get_option("--calibration-start"),
-                         cmd->get_option("--scale")},
+                         cmd->get_option("--scale"), cmd->get_option("--perturb")},
                         "--from-results runs no simulation"}});
   cmd->callback([&action]() {
     action = []() {

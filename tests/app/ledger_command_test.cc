@@ -95,6 +95,11 @@ TEST_CASE("LedgerRefusesBadOptionsWithExit2NamingTheValidChoices", "[ledger][cli
   refused("--horizon 5000 --max-horizon 4000", "--horizon is 5000, but must be at most --max-horizon");
   refused("--from-results x.json --trials 50", "--from-results");
   refused("--set plant.x0=[1.0]", "plant.x0");
+  refused("--perturb bmsb=2", "must name estim-envelope");
+  refused("--perturb estim-envelope=0", "FACTOR a number > 0");
+  refused("--perturb estim-envelope=abc", "FACTOR a number > 0");
+  refused("--perturb estim-envelope=2 --perturb estim-envelope=3", "more than once");
+  refused("--from-results x.json --perturb estim-envelope=10", "--from-results");
   CHECK(Ledger("/nonexistent/plant.toml").rc == 2);
   CHECK(Ledger("").rc == 2);
 }
@@ -200,6 +205,31 @@ TEST_CASE("LedgerJsonMatchesItsSchemaItsBaselineIsBoundsAndTheBarsSumToTheTotal"
   }
   CHECK(found);
   for (const nlohmann::json& id : u["chains"]["safe"]["links"]) CHECK(id != "nominal-drift");
+}
+
+// Exit 1 (design §4.4, negative control): the calibrated S-hat inflated tenfold beyond its
+// upper confidence bound must FAIL its fresh-trial validation; the substitute is refused
+// (validated false, verdict FAIL) and the run says so. The same run unperturbed validates.
+TEST_CASE("LedgerExitsOneWhenAnInflatedCalibrationFailsItsValidation", "[ledger][cli][negative]") {
+  const Run plain = Ledger(kPlant + kTiny + " --json --chains calibrated");
+  const Run inflated = Ledger(kPlant + kTiny + " --json --chains calibrated --perturb estim-envelope=10");
+  REQUIRE(plain.rc == 0);
+  REQUIRE(inflated.rc == 1);
+  const auto envelope = [](const std::string& out) {
+    const nlohmann::json doc = nlohmann::json::parse(out);  // alive while its links are read
+    for (const nlohmann::json& link : doc.at("links")) {
+      if (link.at("id") == "estim-envelope") return link;
+    }
+    FAIL("no estim-envelope row");
+    return nlohmann::json();
+  };
+  const nlohmann::json p = envelope(plain.out), f = envelope(inflated.out);
+  REQUIRE(!p.at("substitutes").empty());
+  REQUIRE(!f.at("substitutes").empty());
+  CHECK(p.at("substitutes").at(0).at("validation").at("verdict") == "PASS");
+  CHECK(f.at("substitutes").at(0).at("validation").at("verdict") == "FAIL");
+  CHECK(f.at("substitutes").at(0).at("validated") == false);
+  CHECK(inflated.out.find("--perturb estim-envelope=10") != std::string::npos);
 }
 
 TEST_CASE("LedgerJsonIsByteIdenticalForAnyThreadCount", "[ledger][cli][determinism]") {

@@ -189,7 +189,7 @@ TEST_CASE("BoundTargetIsTakenAtTheRequestedTau", "[assump:bmsb]") {
   CHECK(*at < *q.bound_sup);  // the bound decreases in tau
 }
 
-TEST_CASE("TargetsNeedingEpsilonFallBackToT0WhenAssumption3Fails", "[assump:bmsb]") {
+TEST_CASE("TargetsNeedingEpsilonFallBackToT0WhenAssumption4Fails", "[assump:bmsb]") {
   const Quantities q =
       SelectedQuantities(CertifyingPlant("paper-plant-1.toml", "target = \"tau0_prime\"\n", "p1"));
   CHECK(q.bmsb_selection->requested == BmsbTarget::kTau0Prime);

@@ -31,7 +31,7 @@ TEST_CASE("LogLambdaAndLogBetaMatchHandDerivedValues", "[def:lambda][def:beta]")
 TEST_CASE("EpsilonMaxIsTheSmallerOfMqAndTheUnitLambdaPoint",
           "[theorem:stability-bound-all-epsilon][assump:large-sat-level]") {
   DriftInputs in = HandInputs();
-  CHECK(Assumption3Margin(in) == Approx(1.25).epsilon(kRoundingRelTol));
+  CHECK(LargeSatLevelMargin(in) == Approx(1.25).epsilon(kRoundingRelTol));
   // 1.25 / 48 = 0.0260416... < m_q = 0.1.
   CHECK(EpsilonMax(in) == Approx(0.026041666666666667).epsilon(kRoundingRelTol));
   CHECK(std::abs(LogLambda(in, EpsilonMax(in))) < 1e-15);  // lambda(EpsilonMax) = 1
@@ -88,11 +88,11 @@ TEST_CASE("RejectsEpsilonOutsideTheLemmaRange", "[def:lambda]") {
   CHECK_THROWS_AS(LogN3(in, 0.05), InputError);  // lambda(0.05) > 1
 }
 
-TEST_CASE("ReportsAFailedAssumption3AsANonPositiveEpsilonMax", "[assump:large-sat-level]") {
+TEST_CASE("ReportsAFailedAssumption4AsANonPositiveEpsilonMax", "[assump:large-sat-level]") {
   // The paper's Section 5 plants with U_max = 1 fail Assumption 4 (ERRATA, findings).
   DriftInputs in = HandInputs();
   in.D = 2.0;  // 2/4 - 0.75 = -0.25
-  CHECK(Assumption3Margin(in) == Approx(-0.25).epsilon(kRoundingRelTol));
+  CHECK(LargeSatLevelMargin(in) == Approx(-0.25).epsilon(kRoundingRelTol));
   CHECK(EpsilonMax(in) < 0.0);
   CHECK(LogLambda(in, 0.0) > 0.0);
   CHECK_THROWS_AS(LogN3(in, 0.0), InputError);
@@ -111,7 +111,7 @@ TEST_CASE("RejectsInvalidDriftInputs", "[lemma:stability-deterministic-param]") 
   }
   in = HandInputs();
   in.M_Wbar = -0.1;
-  CHECK_THROWS_AS(Assumption3Margin(in), InputError);
+  CHECK_THROWS_AS(LargeSatLevelMargin(in), InputError);
 }
 
 }  // namespace

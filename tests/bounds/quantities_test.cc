@@ -23,7 +23,7 @@ std::string PlantPath(const std::string& name) {
 // The margins quoted in ../shared/paper/ERRATA.md are given to 2 decimals.
 constexpr double kQuotedMarginTol = 0.005;
 
-TEST_CASE("PaperPlantsFailAssumption3WithTheQuotedMargins", "[assump:large-sat-level]") {
+TEST_CASE("PaperPlantsFailAssumption4WithTheQuotedMargins", "[assump:large-sat-level]") {
   const std::pair<const char*, double> cases[] = {
       {"paper-plant-1", -2.27}, {"paper-plant-2", -2.12}, {"paper-plant-3", -2.01}};
   for (const auto& [name, margin] : cases) {
@@ -43,7 +43,7 @@ TEST_CASE("PaperPlantsFailAssumption3WithTheQuotedMargins", "[assump:large-sat-l
   }
 }
 
-TEST_CASE("WithCOverUmaxFixedOnlyPlant2CanSatisfyAssumption3", "[assump:large-sat-level]") {
+TEST_CASE("WithCOverUmaxFixedOnlyPlant2CanSatisfyAssumption4", "[assump:large-sat-level]") {
   // ERRATA, findings: with C/U_max = 0.4 fixed it never holds for plants 1 and 3;
   // for plant 2 it holds for U_max > 16.3.
   const QuantitiesOptions design{.design_queries = true};  // the searches are asked for
