@@ -113,10 +113,19 @@ if [ "$mode" = tests ]; then
     # plant is about 35 of the layer's 100 CPU-s there; the progress lines it checks are
     # those the other check-command tests print, and that check runs in
     # ProbabilityCheckResultsDependOnlyOnTheSeed (tests/checks) under the sanitizers.
+    # And (issue 27) the slack ledger's calibrations: the [ledger-measurements] checks tests,
+    # the informative corner's theorem check (4e5 steps a trial) and the ledger command's
+    # tests (Ledger*, CertifyLedger*: each runs the command's envelope simulations). Under
+    # the sanitizers they took the checks layer from 80 to 417 s and the app layer from 78
+    # to 479 s in the fresh-clone CI of 79e9e8d; what they run beyond the simulator and the
+    # statistics (tested here) is arithmetic the release build tests in full. The untrusted
+    # file they read (--from-results) goes through lib/untrusted_json.h, fuzzed above.
+    # Separate arguments: Catch2 ANDs the exclusions.
     filter=()
     case "$layer" in
-      checks) filter=("~[empirical]") ;;
-      app) filter=("~CheckProgressOffATerminalIsPlainLinesWithEachVerdict") ;;
+      checks) filter=("~[empirical]" "~[ledger-measurements]"
+                      "~TheTheoremIsCheckedPastTheFirstInformativeTauOnTheCorner") ;;
+      app) filter=("~CheckProgressOffATerminalIsPlainLinesWithEachVerdict" "~Ledger*" "~CertifyLedger*") ;;
     esac
     "$build_dir/$t" "${filter[@]}" --reporter compact >"$build_dir/$t.log" 2>&1 || status=$?
     found=$(find "$reports" -type f | sort)
