@@ -370,6 +370,9 @@ int RunLedger(const LedgerArgs& a) {
   }
   // --perturb ID=FACTOR, the negative control of the calibration (as check's --perturb for a
   // claim's bound): only the link whose substitute is validated on fresh trials.
+  if (a.perturb.size() > 1) {
+    throw InputError("ledger: --perturb is given more than once, but must be given at most once");
+  }
   for (const std::string& text : a.perturb) {
     const auto [id, factor] = checks::ParsePerturbation(text);
     if (id != ledger::ToString(ledger::LinkId::kEstimEnvelope)) {
@@ -377,9 +380,6 @@ int RunLedger(const LedgerArgs& a) {
                                    "one substitute validated on fresh trials)",
                                    PrintableText(id, 60),
                                    ledger::ToString(ledger::LinkId::kEstimEnvelope)));
-    }
-    if (a.perturb.size() > 1) {
-      throw InputError("ledger: --perturb is given more than once, but must be given at most once");
     }
     m.envelope_perturb = factor;
   }
