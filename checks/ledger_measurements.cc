@@ -414,10 +414,8 @@ struct ShapeTable {
       T.push_back(t);
       const double v = shape(static_cast<double>(t));
       if (!(v > 0.0) || !std::isfinite(v) || (!e.empty() && v > e.back())) {
-        throw InputError(fmt::format(
-            "CalibrateEnvelope: e_cf({}) is {}, but must be positive, finite and "
-            "non-increasing on [T_a, H]",
-            t, v));
+        RejectValue("CalibrateEnvelope", fmt::format("e_cf({})", t), v,
+                    "positive, finite and non-increasing on [T_a, H]");
       }
       e.push_back(v);
       if (t == hi) break;
@@ -578,10 +576,10 @@ EnvelopeCalibration CalibrateEnvelopeOnShape(const Problem& problem, const Envel
     }
     ucb = stats::QuantileUpperConfidenceBound(out.pilot_ratio_upper, q, alpha);
     if (ucb.order > settings.trials) {
-      throw InputError(fmt::format(
-          "{}: trials is {}, but must be large enough for an upper confidence bound of the "
-          "{:.6g}-quantile at level {:.6g} (at least ln(alpha)/ln(q) = {:.0f})",
-          kWhere, settings.trials, q, alpha, std::ceil(std::log(alpha) / std::log(q))));
+      RejectValue(kWhere, "trials", settings.trials,
+                  fmt::format("large enough for an upper confidence bound of the "
+                              "{:.6g}-quantile at level {:.6g} (at least ln(alpha)/ln(q) = {:.0f})",
+                              q, alpha, std::ceil(std::log(alpha) / std::log(q))));
     }
     if (std::isinf(ucb.value)) {
       centre *= std::pow(kScaleRatio, kScalesAbove);  // above the grid: move it up

@@ -91,10 +91,11 @@ target_link_libraries(boundcheck_sanitized_sim PUBLIC boundcheck_sanitized)
 target_compile_options(boundcheck_sanitized_sim PRIVATE -Wno-array-bounds)
 set(BOUNDCHECK_SANITIZED_sim_TEST_FLAGS -Wno-array-bounds)  # its tests include the kernel too
 
-# checks/ one file per translation unit, as in the release build: its files keep
-# file-local helpers of the same name (Vec), which one batch would not compile.
+# checks/ in unity batches too (the release build keeps one file per translation unit:
+# its machine code must not depend on BOUNDCHECK_UNITY, and nothing here is compared bit
+# for bit with it): 60 CPU-s here against 134 for one file to a unit.
 file(GLOB CHECKS_SOURCES ${ROOT}/checks/*.cc)
-boundcheck_sanitized_layer(boundcheck_sanitized_checks NO_UNITY SOURCES ${CHECKS_SOURCES})
+boundcheck_sanitized_layer(boundcheck_sanitized_checks SOURCES ${CHECKS_SOURCES})
 target_link_libraries(boundcheck_sanitized_checks PUBLIC boundcheck_sanitized_sim)
 
 # The command's layer (app/ but app/mpi/ and the executable's main).

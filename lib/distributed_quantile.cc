@@ -138,15 +138,13 @@ std::vector<double> Select(const std::vector<std::span<const double>>& columns,
   for (std::size_t j = 0; j < targets.size(); ++j) {
     const SelectionTarget& t = targets[j];
     if (t.column >= columns.size()) {
-      throw InputError(fmt::format("SelectOrderStatistics: a target's column is {}, but must be "
-                                   "below the number of columns, {}",
-                                   t.column, columns.size()));
+      RejectValue("SelectOrderStatistics", "a target's column", t.column,
+                  fmt::format("below the number of columns, {}", columns.size()));
     }
     const std::int64_t n = totals[t.column];
     if (t.rank < 0 || t.rank >= n) {
-      throw InputError(fmt::format("SelectOrderStatistics: a target's rank is {}, but must be in "
-                                   "[0, {}) (the size of column {} over all parts)",
-                                   t.rank, n, t.column));
+      RejectValue("SelectOrderStatistics", "a target's rank", t.rank,
+                  fmt::format("in [0, {}) (the size of column {} over all parts)", n, t.column));
     }
     searches[j].rank = t.rank;
     searches[j].inside = n;

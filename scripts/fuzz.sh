@@ -69,7 +69,9 @@ fi
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
-  cmake -S fuzz -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
+  generator=()  # as scripts/test.sh: Ninja for a fresh folder
+  if [ ! -f "$build_dir/CMakeCache.txt" ] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
+  cmake -S fuzz -B "$build_dir" "${generator[@]}" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=None "${launcher[@]}" >/dev/null
   cmake --build "$build_dir" -j "${FUZZ_JOBS:-2}" >/dev/null
 fi
 if [ "$mode" = build ]; then

@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
+  ninja-build            # the build tool of a fresh build folder (scripts/test.sh, scripts/fuzz.sh)
   libeigen3-dev          # Eigen 3.4
   libboost-dev           # Boost.Math (header-only parts: distributions, roots, quadrature)
   libnlopt-cxx-dev       # NLopt 2.7, C++ API

@@ -6,7 +6,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 build_dir="${BUILD_DIR:-build}"
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DBOUNDCHECK_SANITIZE="${BOUNDCHECK_SANITIZE:-OFF}"
+# A fresh build folder uses Ninja (scripts/install-deps.sh installs it): on CI's two
+# cores it keeps both busy with less overhead than make. A folder configured before keeps
+# its generator (CMake refuses to switch one).
+generator=()
+if [ ! -f "$build_dir/CMakeCache.txt" ] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
+cmake -S . -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DBOUNDCHECK_SANITIZE="${BOUNDCHECK_SANITIZE:-OFF}"
 # The clang ASan+UBSan build (the fuzzer, the sanitized lib and bounds tests: ctest's
 # "fuzz: ..." and "sanitize: ..." tests, scripts/fuzz.sh) runs beside the main build
 # rather than inside ctest: the main build leaves a core idle at its links and its
