@@ -122,12 +122,29 @@ if [ "$mode" = tests ]; then
     # to 479 s in the fresh-clone CI of 79e9e8d; what they run beyond the simulator and the
     # statistics (tested here) is arithmetic the release build tests in full. The untrusted
     # file they read (--from-results) goes through lib/untrusted_json.h, fuzzed above.
+    # And (CI time, 2026-12-25) the cases whose cost under the sanitizers is a second run
+    # of paths the layer's other cases run: in checks, the rest of
+    # empirical_vs_theory_test.cc (the all-time claim's earliest violation, 13 s: that
+    # claim runs in probability_checks_test.cc; the check command's exit codes, 5 s: the
+    # app layer runs the command); in app, two of the three shard-merge equalities (the
+    # check and anytime merges, 10 s: the certify merge runs, and the shard reader is
+    # fuzzed), the same-seed report comparison (6 s: one certify runs in many cases) and
+    # the ledger's calibrated-substitute refusal (5 s of calibration simulations); in
+    # bounds, the two closed-loop small-ball frequency tests (15 s of Monte Carlo over the
+    # certificate the other BMSB cases compute).
     # Separate arguments: Catch2 ANDs the exclusions.
     filter=()
     case "$layer" in
       checks) filter=("~[empirical]" "~[ledger-measurements]"
-                      "~TheTheoremIsCheckedPastTheFirstInformativeTauOnTheCorner") ;;
-      app) filter=("~CheckProgressOffATerminalIsPlainLinesWithEachVerdict" "~Ledger*" "~CertifyLedger*") ;;
+                      "~TheTheoremIsCheckedPastTheFirstInformativeTauOnTheCorner"
+                      "~AllTimeCheckSeesEveryStepBetweenT0AndTheHorizon"
+                      "~CheckCommandExitsOneWithAPerturbedClaimAndZeroWithout") ;;
+      app) filter=("~CheckProgressOffATerminalIsPlainLinesWithEachVerdict" "~Ledger*" "~CertifyLedger*"
+                   "~CheckShardsMergeToTheUnshardedVerdicts" "~AnytimeShardsMergeToTheRunThatStoppedEarly"
+                   "~TwoRunsWithTheSameSeedGiveTheSameReportApartFromTheMarkedSection"
+                   "~ACalibratedSubstituteThatFailsItsValidationIsRefusedAndFlagged") ;;
+      bounds) filter=("~ClosedLoopSmallBallFrequenciesAreAboveTheCertificate"
+                      "~ClosedLoopSmallBallFrequenciesAreAboveThePropagatedCertificate") ;;
     esac
     "$build_dir/$t" "${filter[@]}" --reporter compact >"$build_dir/$t.log" 2>&1 || status=$?
     found=$(find "$reports" -type f | sort)
