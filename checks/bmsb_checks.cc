@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -13,6 +14,7 @@
 #include "checks/registry.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
+#include "lib/parallel.h"
 #include "lib/require.h"
 #include "lib/sim/closed_loop.h"
 #include "lib/stats.h"
@@ -225,12 +227,18 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
   BmsbCheckDetail det;
   det.constants = constants;
   det.p_claim = p_claim;
-  for (int h = 0; h < H; ++h) {
-    std::int64_t j = 0;
-    if (h > 0) {
-      j = static_cast<std::int64_t>(std::floor(std::exp(time_rng.Uniform01() * log_max)));
-      j = std::clamp<std::int64_t>(j, 1, options.max_history_time);
-    }
+  // The history times first, in order (one stream), then the histories in parallel: each
+  // is a function of its own seeds, and its pair goes to its own slot, so the result does
+  // not depend on the thread count.
+  std::vector<std::int64_t> history_time(static_cast<std::size_t>(H), 0);
+  for (int h = 1; h < H; ++h) {
+    const auto j = static_cast<std::int64_t>(std::floor(std::exp(time_rng.Uniform01() * log_max)));
+    history_time[static_cast<std::size_t>(h)] = std::clamp<std::int64_t>(j, 1, options.max_history_time);
+  }
+  det.pairs.resize(static_cast<std::size_t>(H));
+  ParallelForEach(H, ctx.threads, [&](std::int64_t hh) {
+    const int h = static_cast<int>(hh);
+    const std::int64_t j = history_time[static_cast<std::size_t>(h)];
     const sim::ClosedLoopState start = sim::ClosedLoopStateAt(problem, history_seed, h, j);
 
     // Stage 1: continuations for the search.
@@ -259,11 +267,12 @@ CheckResult RunBmsbCheck(const CheckContext& ctx, const BmsbCheckOptions& option
       for (int i = 0; i < I; ++i) z = loop.Step(s, stream);
       if (std::abs(zeta.dot(z)) >= s_threshold) ++hits;
     }
-    det.pairs.push_back({.history = h, .j = j, .zeta = zeta, .search_frequency = search_frequency,
-                         .hits = hits, .trials = M2,
-                         .lower = stats::ClopperPearsonLower(M2, hits, ctx.alpha),
-                         .upper = stats::ClopperPearsonUpper(M2, hits, alpha_fail)});
-  }
+    det.pairs[static_cast<std::size_t>(h)] = {
+        .history = h, .j = j, .zeta = zeta, .search_frequency = search_frequency,
+        .hits = hits, .trials = M2,
+        .lower = stats::ClopperPearsonLower(M2, hits, ctx.alpha),
+        .upper = stats::ClopperPearsonUpper(M2, hits, alpha_fail)};
+  });
 
   // Verdict.
   int worst = 0;
