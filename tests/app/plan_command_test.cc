@@ -15,10 +15,7 @@ namespace plan_command_test {
 namespace {
 
 namespace fs = std::filesystem;
-using boundcheck::testing::Run;
-using boundcheck::testing::Slurp;
-using boundcheck::testing::TempDir;
-using boundcheck::testing::WriteFile;
+using namespace boundcheck::testing;  // tests/test_support.h
 
 Run Plan(const std::string& args) { return boundcheck::testing::RunBoundcheck("plan " + args); }
 
