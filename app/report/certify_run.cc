@@ -84,24 +84,14 @@ SimulationSummary Summarise(sim::Result r, double delta) {
   return s;
 }
 
-// Records |U_t| at the times of `grid` (sorted) for one trial.
-class ControlNormSink : public sim::TrajectorySink {
- public:
-  ControlNormSink(const std::vector<std::int64_t>& grid, double* row) : grid_(grid), row_(row) {}
-  void OnStep(const sim::StepRecord& step) override {
-    while (next_ < grid_.size() && grid_[next_] < step.t) ++next_;
-    if (next_ < grid_.size() && grid_[next_] == step.t) row_[next_] = step.u.norm();
-  }
-
- private:
-  const std::vector<std::int64_t>& grid_;
-  double* row_;
-  std::size_t next_ = 0;
-};
+// Trials per simulation of SummariseControl: its record is G m doubles a trial.
+constexpr std::int64_t kControlChunkTrials = 4096;
 
 // The max and 90th percentile of |U_t| across trials at the block starts of
-// `t_grid` below the horizon, from a replay of every trial (each trial on one
-// thread, so the result does not depend on the thread count).
+// `t_grid` below the horizon. U_t of every trial is recorded by the simulator at those
+// times (sim::Options::control_times: the lanes of a group at once; the bits a replay's
+// StepRecord::u has) and its norm taken as a replay's u.norm() was, so the summary is a
+// function of the trials only, whatever the threads or the split.
 void SummariseControl(checks::TrialSplit* split, const Problem& problem,
                       const sim::Options& options, const std::vector<std::int64_t>& t_grid,
                       SimulationSummary& s) {
@@ -112,19 +102,35 @@ void SummariseControl(checks::TrialSplit* split, const Problem& problem,
   const std::int64_t trials = options.trials;
   const std::size_t G = grid.size();
   if (G == 0 || trials <= 0) return;
-  sim::Options one = options;
-  one.progress = nullptr;
-  one.threads = 1;
+  sim::Options record = options;
+  record.progress = nullptr;
+  record.bounds.clear();
+  record.estimation_error = false;
+  record.subsampled_norm = false;
+  record.times.clear();
+  record.control_times = grid;
+  const int m = problem.m();
   // Row i (|U_t| of trial i at the block starts) is a function of trial i only, so the
   // rows split over shards and ranks like every Monte Carlo range (checks/trial_split.h).
   const checks::SampleFill fill = [&](std::int64_t begin, std::int64_t end, double* out) {
-    // Contiguous ranges of trials (lib/parallel.h): a throw on any thread is rethrown here.
-    ParallelFor(end - begin, options.threads, [&](std::int64_t b, std::int64_t e) {
-      for (std::int64_t i = begin + b; i < begin + e; ++i) {
-        ControlNormSink sink(grid, out + static_cast<std::size_t>(i - begin) * G);
-        sim::ReplayTrial(problem, one, i, &sink);
+    for (std::int64_t from = begin; from < end; from += kControlChunkTrials) {
+      record.trials_from = from;
+      record.trials_to = std::min(end, from + kControlChunkTrials);
+      const sim::Result r = sim::Simulate(problem, record);
+      const std::int64_t count = r.count();
+      Eigen::VectorXd u(m);
+      for (std::int64_t i = 0; i < count; ++i) {
+        double* row = out + static_cast<std::size_t>(from - begin + i) * G;
+        for (std::size_t g = 0; g < G; ++g) {
+          for (int j = 0; j < m; ++j) {
+            u(j) = r.control[(g * static_cast<std::size_t>(m) + static_cast<std::size_t>(j)) *
+                                 static_cast<std::size_t>(count) +
+                             static_cast<std::size_t>(i)];
+          }
+          row[g] = u.norm();
+        }
       }
-    });
+    }
   };
   const std::vector<double> norms =  // trial-major
       checks::SampleTrials(split, "certify:control", trials, static_cast<int>(G), fill);

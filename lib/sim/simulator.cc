@@ -201,6 +201,14 @@ Setup Prepare(const Problem& problem, const Options& options) {
     p.tau_grid = MakeGrid(p.T / p.kappa, options.grid_points_per_decade, options.block_times,
                           "block_times");
   }
+  for (std::size_t i = 0; i < options.control_times.size(); ++i) {
+    const std::int64_t t = options.control_times[i];
+    if (t < 0 || t >= p.T || (i > 0 && t <= options.control_times[i - 1])) {
+      RejectValue(kWho, fmt::format("control_times[{}]", i), t,
+                  fmt::format("in [0, T) = [0, {}) and above the time before it", p.T));
+    }
+  }
+  p.control_times = options.control_times;
   p.estimation_error = options.estimation_error;
   p.curves = &options.bounds;
   for (std::size_t c = 0; c < options.bounds.size(); ++c) {
@@ -259,13 +267,17 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
   const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
-  RequireResultMemory(static_cast<std::int64_t>(count), p.t_grid.size(), p.tau_grid.size(),
-                      p.estimation_error, options.bounds.size());
+  // The control record's rows count as grid points of the t-grid.
+  RequireResultMemory(static_cast<std::int64_t>(count),
+                      p.t_grid.size() + p.control_times.size() * static_cast<std::size_t>(m),
+                      p.tau_grid.size(), p.estimation_error, options.bounds.size());
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
   AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);
   if (p.estimation_error) AssignLarge(r.estimation_error, p.t_grid.size() * count, kNaN);
   r.max_control_norm.assign(count, 0.0);
+  r.control_times = p.control_times;
+  AssignLarge(r.control, p.control_times.size() * static_cast<std::size_t>(m) * count, kNaN);
   for (const BoundCurve& curve : options.bounds) {
     ViolationRecord v;
     v.name = curve.name;
@@ -288,6 +300,7 @@ detail::Sinks MakeSinks(Result& r, std::atomic<std::int64_t>* steps, std::atomic
   k.subsampled_norm = r.subsampled_norm.data();
   k.estimation_error = r.estimation_error.empty() ? nullptr : r.estimation_error.data();
   k.max_control = r.max_control_norm.data();
+  k.control = r.control.empty() ? nullptr : r.control.data();
   for (ViolationRecord& v : r.violations) k.first_violation.push_back(v.first_violation.data());
   k.steps_done = steps;
   k.fallbacks = fallbacks;
@@ -416,7 +429,8 @@ Result MergeShards(const std::vector<Result>& shards) {
                      fmt::format("[{}, {})", r.trials_from, r.trials_to),
                      fmt::format("one that starts at {}", order[k - 1]->trials_to));
     }
-    if (r.t_grid != f.t_grid || r.tau_grid != f.tau_grid || r.seed != f.seed || r.horizon != f.horizon ||
+    if (r.t_grid != f.t_grid || r.tau_grid != f.tau_grid || r.control_times != f.control_times ||
+        r.seed != f.seed || r.horizon != f.horizon ||
         r.mode != f.mode || r.violations.size() != f.violations.size() ||
         r.estimation_error.empty() != f.estimation_error.empty()) {
       RejectArguments("MergeShards",
@@ -441,6 +455,7 @@ Result MergeShards(const std::vector<Result>& shards) {
   out.subsampled_norm = merge(&Result::subsampled_norm, out.tau_grid.size());
   out.estimation_error = merge(&Result::estimation_error, out.t_grid.size());
   out.max_control_norm = merge(&Result::max_control_norm, 1);
+  out.control = merge(&Result::control, out.control_times.size() * static_cast<std::size_t>(out.m));
   out.seconds = 0.0;
   out.fallback_solves = 0;
   for (std::size_t c = 0; c < out.violations.size(); ++c) {

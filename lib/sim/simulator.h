@@ -104,6 +104,10 @@ struct Options {
   // Record |Xbar_tau| on the tau-grid; false: tau_grid and subsampled_norm stay empty
   // (and block_times is ignored), which saves their memory and its first touch.
   bool subsampled_norm = true;
+  // Record U_t (all m components) at these times: ascending, distinct, each in [0, T);
+  // empty (the default): none. Result::control holds them (certify's |U_t| summary at
+  // the block starts, app/report/certify_run.cc, instead of a replay of every trial).
+  std::vector<std::int64_t> control_times;
 
   std::vector<BoundCurve> bounds;
 
@@ -146,6 +150,10 @@ struct Result {
   std::vector<double> subsampled_norm;  // |X_{kappa tau}|, tau in tau_grid
   std::vector<double> estimation_error; // ||thetahat_t - theta_*||, t in t_grid (empty if off)
   std::vector<double> max_control_norm; // per trial: max_{t < T} |U_t|
+  // U_t at Options::control_times, row r = g * m + j (component j at control_times[g]):
+  // [r * count() + (i - trials_from)]; the bits ReplayTrial's StepRecord::u has.
+  std::vector<std::int64_t> control_times;
+  std::vector<double> control;
   std::vector<ViolationRecord> violations;  // one per Options::bounds, same order
 
   // Diagnostics (deterministic, the same for every kernel when n, m <= 8): trials

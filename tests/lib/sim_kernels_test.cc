@@ -114,6 +114,61 @@ TEST_CASE("LaneKernelTrajectoriesEqualTheGeneralKernelsToTheBit", "[sim][kernels
   }
 }
 
+TEST_CASE("TheControlRecordHasTheBitsOfTheReplayedTrajectory", "[sim][kernels]") {
+  // Options::control_times: U_t of every trial at the asked times, from every kernel,
+  // any thread count or shard, equal to the u of ReplayTrial's StepRecord (what certify's
+  // |U_t| summary replayed every trial for before).
+  for (const Problem& p : {Plant1Problem(), SizedProblem(3, 2, 2), SizedProblem(5, 4, 2),
+                           SizedProblem(9, 1, 9)}) {
+    for (const Mode mode : {Mode::kAlgorithm1, Mode::kUncontrolled}) {
+      CAPTURE(p.name, ToString(mode));
+      Options o = SomeOptions(mode);
+      o.control_times = {0, 1, 2, 31, 88, 89};
+      const std::size_t G = o.control_times.size(), m = static_cast<std::size_t>(p.m());
+      std::vector<Result> runs;
+      for (Kernel kernel : {Kernel::kGeneral, Kernel::kAuto, Kernel::kRuntimeLanes}) {
+        if (kernel != Kernel::kGeneral && p.n() > 8) continue;
+        o.kernel = kernel;
+        o.threads = kernel == Kernel::kAuto ? 2 : 1;
+        runs.push_back(Simulate(p, o));
+      }
+      const Result& first = runs.front();
+      REQUIRE(first.control.size() == G * m * static_cast<std::size_t>(first.count()));
+      for (const Result& r : runs) CHECK(SameBits(r.control, first.control));
+      o.kernel = Kernel::kAuto;
+      o.trials_from = 5;
+      o.trials_to = 19;
+      const Result shard = Simulate(p, o);
+      for (const std::int64_t trial : {std::int64_t{5}, std::int64_t{9}, std::int64_t{18}}) {
+        TrajectoryRecorder rec;
+        ReplayTrial(p, o, trial, &rec);
+        for (std::size_t g = 0; g < G; ++g) {
+          const StepRecord& step = rec.steps[static_cast<std::size_t>(o.control_times[g])];
+          REQUIRE(step.t == o.control_times[g]);
+          for (std::size_t j = 0; j < m; ++j) {
+            const double whole = first.control[(g * m + j) * static_cast<std::size_t>(first.count()) +
+                                               static_cast<std::size_t>(trial)];
+            const double part = shard.control[(g * m + j) * static_cast<std::size_t>(shard.count()) +
+                                              static_cast<std::size_t>(trial - 5)];
+            CHECK(std::bit_cast<std::uint64_t>(whole) == std::bit_cast<std::uint64_t>(step.u(j)));
+            CHECK(std::bit_cast<std::uint64_t>(part) == std::bit_cast<std::uint64_t>(step.u(j)));
+          }
+        }
+      }
+    }
+  }
+  // Unsorted, repeated or outside [0, T): refused with the time named.
+  Options bad = SomeOptions(Mode::kAlgorithm1);
+  for (const std::vector<std::int64_t>& times :
+       {std::vector<std::int64_t>{3, 2}, {4, 4}, {-1}, {90}}) {
+    bad.control_times = times;
+    CHECK_THROWS_WITH(Simulate(Plant1Problem(), bad),
+                      Catch::Contains("Simulate: control_times[") && Catch::Contains("in [0, T) = [0, 90)"));
+  }
+  bad.control_times.clear();
+  CHECK(Simulate(Plant1Problem(), bad).control.empty());
+}
+
 TEST_CASE("StudentTLanesReproduceTheGeneralKernel", "[sim][kernels][assump:disturbance]") {
   for (Problem p : {SizedProblem(3, 2, 2), SizedProblem(5, 3, 2)}) {
     p.w_law = DisturbanceLaw::kStudentT;

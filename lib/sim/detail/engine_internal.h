@@ -35,6 +35,7 @@ struct Plan {
   std::uint64_t seed = 0;
   std::int64_t T = 0;
   std::vector<std::int64_t> t_grid, tau_grid;
+  std::vector<std::int64_t> control_times;  // Options::control_times
   bool estimation_error = true;
   bool need_gram = true;   // learning || estimation_error || theta curves
   bool need_noise_corr = false;  // theta curves: E_t = sum W Z^T
@@ -49,6 +50,7 @@ struct Sinks {
   double* subsampled_norm = nullptr;
   double* estimation_error = nullptr;  // null when off
   double* max_control = nullptr;
+  double* control = nullptr;  // Result::control; null when Options::control_times is empty
   std::vector<std::int64_t*> first_violation;  // per curve (index into *plan.curves)
   std::atomic<std::int64_t>* steps_done = nullptr;
   std::atomic<std::int64_t>* fallbacks = nullptr;

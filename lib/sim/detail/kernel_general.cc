@@ -85,7 +85,7 @@ class GeneralKernel {
     std::int64_t trial = 0;
     bool active = false;
     std::int64_t t = 0;
-    std::size_t grid_next = 0, tau_next = 0;
+    std::size_t grid_next = 0, tau_next = 0, control_next = 0;
     std::vector<double> x, x_next, u, w, v, ubar, z;
     std::vector<std::uint32_t> words;
     Eigen::MatrixXd G, S, E, gain;
@@ -143,6 +143,7 @@ class GeneralKernel {
     g.first.assign(plan_.curves ? plan_.curves->size() : 0, -1);
     g.grid_next = 0;
     g.tau_next = 0;
+    g.control_next = 0;
     // t = 0 and tau = 0.
     const double x2 = SquaredNorm(g.x.data(), n);
     for (int c : plan_.state_curves) {
@@ -167,6 +168,14 @@ class GeneralKernel {
         for (int i = 0; i < m; ++i) g.u[i] = ce[i] + g.v[i];
       }
       g.max_u2 = std::max(g.max_u2, SquaredNorm(g.u.data(), m));
+      if (sinks_.control != nullptr && g.active && g.control_next < plan_.control_times.size() &&
+          plan_.control_times[g.control_next] == t) {
+        for (int j = 0; j < m; ++j) {
+          sinks_.control[sinks_.GridSlot(g.control_next * static_cast<std::size_t>(m) + j, g.trial)] =
+              g.u[j];
+        }
+        ++g.control_next;
+      }
       PlantStep(plan_.A, plan_.B, g.x.data(), g.u.data(), g.w.data(), g.x_next.data());
       if (plan_.need_gram) {
         // Z_{t+1} = (X_t, U_t).

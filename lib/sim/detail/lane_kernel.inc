@@ -62,7 +62,7 @@ class LaneKernel {
     std::int64_t first_trial = 0;
     int active = 0;
     std::int64_t t = 0;
-    std::size_t grid_next = 0, tau_next = 0;
+    std::size_t grid_next = 0, tau_next = 0, control_next = 0;
     std::vector<std::int64_t> first;  // [curve * L + lane]
     std::vector<LaneMask> open;       // per curve: lanes without a violation so far
     // The first d - 1 samples (zs[s - 1] = Z_s = (X_{s-1}, U_{s-1}), xs[s - 1] = X_s):
@@ -119,6 +119,7 @@ class LaneKernel {
     g.t = 0;
     g.grid_next = 0;
     g.tau_next = 0;
+    g.control_next = 0;
     g.first.assign(ncurves_ * L, -1);
     g.open.assign(ncurves_, kAllLanes);
     const Pd x2 = SquaredNorm(g);
@@ -703,6 +704,7 @@ class LaneKernel {
       BC_UNROLL for (int i = 0; i < M; ++i) s = Fma(u[i], u[i], s);
       g.max_u2 = Max(g.max_u2, s);
     }
+    if (sinks_.control != nullptr) [[unlikely]] RecordControl(g, t, u);
     Pd xn[kN];
     BC_UNROLL for (int i = 0; i < N; ++i) {
       Pd acc = w[i];
@@ -755,6 +757,17 @@ class LaneKernel {
       if (sinks_.estimation_error != nullptr) sinks_.estimation_error[slot] = Lanes(err)[l];
     }
     ++g.grid_next;
+  }
+
+  void RecordControl(Group& g, std::int64_t t, const Pd* u) {
+    BC_LANE_DIMS(dims_);
+    if (g.control_next >= plan_.control_times.size() || plan_.control_times[g.control_next] != t) return;
+    for (int l = 0; l < g.active; ++l) {
+      for (int j = 0; j < M; ++j) {
+        sinks_.control[sinks_.GridSlot(g.control_next * M + j, g.first_trial + l)] = Lanes(u[j])[l];
+      }
+    }
+    ++g.control_next;
   }
 
   void RecordTau(Group& g, std::int64_t tau, Pd x2) {
