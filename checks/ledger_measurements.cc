@@ -457,13 +457,14 @@ sim::BoundCurve ScaledCurve(std::shared_ptr<const ShapeTable> table, double scal
 sim::Options EnvelopeOptions(const MeasurementSettings& settings, std::uint64_t seed,
                              std::int64_t trials, std::int64_t horizon,
                              const std::vector<std::int64_t>& times) {
-  sim::Options o{.trials = trials,
-                 .horizon = horizon,
-                 .seed = seed,
-                 .threads = settings.threads,
-                 .grid_points_per_decade = 20,
-                 .times = times,
-                 .subsampled_norm = false};
+  sim::Options o;
+  o.trials = trials;
+  o.horizon = horizon;
+  o.seed = seed;
+  o.threads = settings.threads;
+  o.grid_points_per_decade = 20;
+  o.times = times;
+  o.subsampled_norm = false;
   o.progress = settings.progress;
   return o;
 }
@@ -763,9 +764,9 @@ std::optional<Substitute> GrowthUcb(const Problem& problem, const bounds::Quanti
   s.validated = check.verdict == "PASS";
   s.validation = Validation{static_cast<std::int64_t>(y.size()), 0, std::exp(check.log_lower),
                             ucb, check.verdict};
-  s.apply = [G](ChainOverrides& o) {
-    o.growth.form = GrowthForm::kValue;
-    o.growth.value = G;
+  s.apply = [G](ChainOverrides& overrides) {
+    overrides.growth.form = GrowthForm::kValue;
+    overrides.growth.value = G;
   };
   return s;
 }

@@ -110,7 +110,8 @@ TEST_CASE("AReportWithoutAnAnytimeDesignHasNoPlanSectionSentenceOrFigure", "[rep
 
 TEST_CASE("ThePlannedOperatingPointsAreAtTheTablesRates", "[report][plan]") {
   checks::ClaimDesign d{
-      .claim = "x", .delta = 0.05, .budget = 400, .batch_size = 50, .alpha = 0.05, .alpha_stop = 0.05};
+      .claim = "x", .delta = 0.05, .budget = 400, .batch_size = 50, .alpha = 0.05, .alpha_stop = 0.05,
+      .note = ""};
   const std::vector<ClaimPlan> plans = PlanClaims({d}, 2);
   REQUIRE(plans.size() == 1);
   REQUIRE(plans[0].points.size() == 5);

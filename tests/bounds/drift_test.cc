@@ -15,7 +15,7 @@ constexpr double kRoundingRelTol = 1e-14;
 
 // ||R|| = 2, ||R^dagger|| = 4, M_q = 3, m_q = 0.1, D = 8, M_Vbar = 0.25, M_Wbar = 0.5:
 // margin = 8/4 - 0.75 = 1.25, ||R|| M_q D = 48.
-DriftInputs HandInputs() { return DriftInputs{2.0, 4.0, 3.0, 0.1, 8.0, 0.25, 0.5}; }
+DriftInputs HandInputs() { return DriftInputs{2.0, 4.0, 3.0, 0.1, 8.0, 0.25, 0.5, {}}; }
 
 TEST_CASE("LogLambdaAndLogBetaMatchHandDerivedValues", "[def:lambda][def:beta]") {
   const DriftInputs in = HandInputs();

@@ -22,7 +22,8 @@ inline EstimationInputs ScalarPlant() {
           .norm_B = 1.0,
           .D = 0.7,
           .norm_x0 = 1.0,
-          .constants = {}};
+          .constants = {},
+          .hooks = {}};
 }
 
 // The realistic case (reports/plants/example.toml with its hand-given BMSB
@@ -41,7 +42,8 @@ inline EstimationInputs RealisticPlant() {
           .norm_B = 0.5,
           .D = 2.08,
           .norm_x0 = std::sqrt(2.0),
-          .constants = {}};
+          .constants = {},
+          .hooks = {}};
 }
 
 }  // namespace boundcheck::bounds::fixtures

@@ -30,7 +30,7 @@ constexpr double kRoundingRelTol = 1e-14;
 // Assumption 4 (assump:large-sat-level) margin 0.196, EpsilonMax = 1.587e-4.
 DriftInputs RealisticDrift() {
   return DriftInputs{0.5944814722062903, 4.2036188028682995, 1000.0, 0.01, 2.08,
-                     0.13452403721319361, 0.16408460509302608};
+                     0.13452403721319361, 0.16408460509302608, {}};
 }
 
 constexpr double kRealisticEps = 6e-5;
@@ -49,7 +49,8 @@ EstimationInputs SmallPlant() {
           .norm_B = 0.5,
           .D = 1.0,
           .norm_x0 = 1.0,
-          .constants = {}};
+          .constants = {},
+          .hooks = {}};
 }
 
 // def:e and def:T_0 written out independently in long double for a diagonal Gamma_sb.

@@ -158,7 +158,7 @@ TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {
 // as early as stats::PlanAt promises for the design (the default one at m = 10).
 TEST_CASE("APlantedRateOfTwiceDeltaFailsWithinThePlannedTrials", "[sequential]") {
   const ClaimDesign d{.claim = "planted", .delta = 0.05, .budget = 1000, .batch_size = 50,
-                      .alpha = 0.05, .family_size = 10, .alpha_stop = 0.005};
+                      .alpha = 0.05, .family_size = 10, .alpha_stop = 0.005, .note = ""};
   const stats::OperatingPoint plan =
       stats::PlanAt({d.delta, d.alpha_stop, d.batch_size, d.budget}, 2 * d.delta);
   REQUIRE(plan.p_fail > 0.95);
