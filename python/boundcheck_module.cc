@@ -411,9 +411,16 @@ py::dict Bounds(const Plant& plant, bool certified_alternative, bool design) {
 py::dict Simulate(const Plant& plant, std::optional<std::int64_t> trials,
                   std::optional<std::int64_t> horizon, std::optional<std::uint64_t> seed, int threads,
                   std::optional<std::vector<std::int64_t>> times, bool uncontrolled,
-                  const py::object& progress) {
+                  const std::string& isa, const py::object& progress) {
   const Problem& problem = plant.source.problem;
   sim::Options o;
+  // The lane kernels' instruction set, as simulate --isa (a request this CPU or build
+  // cannot run is refused by sim::Simulate, before any work).
+  const std::optional<sim::Isa> chosen = sim::IsaFromString(isa);
+  if (!chosen) {
+    throw InputError(fmt::format("simulate: isa is '{}', but must be auto, v3 or v4", isa));
+  }
+  o.isa = *chosen;
   o.mode = uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
   if (Count(trials, "simulate: trials")) o.trials = *trials;
   if (Count(horizon, "simulate: horizon")) o.horizon = *horizon;
@@ -821,7 +828,7 @@ PYBIND11_MODULE(_boundcheck, m) {
   m.def("bounds", &Bounds, py::arg("plant"), py::arg("certified_alternative"), py::arg("design"));
   m.def("simulate", &Simulate, py::arg("plant"), py::arg("trials"), py::arg("horizon"),
         py::arg("seed"), py::arg("threads"), py::arg("times"), py::arg("uncontrolled"),
-        py::arg("progress"));
+        py::arg("isa"), py::arg("progress"));
   m.def("simulate_trial", &SimulateTrial, py::arg("plant"), py::arg("trial"), py::arg("horizon"),
         py::arg("seed"), py::arg("uncontrolled"));
   m.def("theorem_bound", &TheoremBound, py::arg("plant"), py::arg("tau"));

@@ -403,7 +403,7 @@ def bounds(plant, certified_alternative=False, design=False, *, set=None):  # no
 
 
 def simulate(plant, trials=None, horizon=None, seed=None, threads=0, times=None,
-             uncontrolled=False, *, set=None, progress=None):  # noqa: A002
+             uncontrolled=False, *, set=None, progress=None, isa="auto"):  # noqa: A002
     """The Monte Carlo of Algorithm 1: what ``simulate --json`` prints, plus the arrays.
 
     Parameters
@@ -423,6 +423,10 @@ def simulate(plant, trials=None, horizon=None, seed=None, threads=0, times=None,
     progress : callable or bool, optional
         A callable(fraction) called about every 0.1 s with the fraction done, or True for
         a tqdm bar (a text line on stderr without tqdm). Ctrl-C stops the run either way.
+    isa : {"auto", "v3", "v4"}, default "auto"
+        The lane kernels' instruction set, as ``simulate --isa``: "auto" is the
+        ``BOUNDCHECK_ISA`` environment variable when set, else the best this CPU runs.
+        Every choice gives the same numbers; the result's ``isa`` key says which ran.
 
     Returns
     -------
@@ -444,7 +448,7 @@ def simulate(plant, trials=None, horizon=None, seed=None, threads=0, times=None,
     core = _plant(plant, set)
     with _Progress(progress, "simulate") as callback:
         return _core.simulate(core, trials, horizon, seed, threads, _int_list(times, "times"),
-                              uncontrolled, callback)
+                              uncontrolled, isa, callback)
 
 
 def simulate_trial(plant, trial, horizon=None, seed=None, uncontrolled=False, *,

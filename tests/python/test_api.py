@@ -238,6 +238,19 @@ def test_simulate_takes_times_as_an_array():
         boundcheck.simulate(EXAMPLE, trials=2, horizon=100, times=[1.5])
 
 
+def test_simulate_takes_the_instruction_set_and_every_choice_gives_the_same_numbers():
+    base = boundcheck.simulate(EXAMPLE, trials=20, horizon=60, threads=1, isa="v3")
+    assert base["isa"] == "x86-64-v3"
+    flags = pathlib.Path("/proc/cpuinfo").read_text() if pathlib.Path("/proc/cpuinfo").exists() else ""
+    choices = ["auto"] + (["v4"] if " avx512f" in flags and " avx512dq" in flags else [])
+    for isa in choices:
+        r = boundcheck.simulate(EXAMPLE, trials=20, horizon=60, threads=1, isa=isa)
+        np.testing.assert_array_equal(r["state_norm"], base["state_norm"])
+        assert r["grid"] == base["grid"]
+    with pytest.raises(boundcheck.InputError, match="isa is 'v9', but must be auto, v3 or v4"):
+        boundcheck.simulate(EXAMPLE, trials=2, horizon=10, isa="v9")
+
+
 # ---- one trial's trajectory ------------------------------------------------------
 
 def test_simulate_trial_is_the_replay_of_the_command():
@@ -416,7 +429,7 @@ def test_two_threads_first_simulate_calls_do_not_deadlock(load):
             "core = importlib.util.module_from_spec(spec); spec.loader.exec_module(core)\n"
             "plant = core.plant_from_file({plant!r}, [])\n"
             "def simulate(path, **kw):\n"
-            "    return core.simulate(plant, kw['trials'], kw['horizon'], None, kw['threads'], None, False, None)\n"
+            "    return core.simulate(plant, kw['trials'], kw['horizon'], None, kw['threads'], None, False, 'auto', None)\n"
         ).replace("{plant!r}", repr(EXAMPLE)))
     # Without the fix the "extension" case hung here every time (checked by building the
     # extension without its numpy initialisation); each run takes about a second.
