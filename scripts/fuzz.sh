@@ -93,6 +93,15 @@ sanitizer_options() {  # $1: log prefix, or empty
 }
 
 if [ "$mode" = tests ]; then
+  # The tests' own ASan settings (not the fuzzers'): 8 frames of allocation stack instead
+  # of 30, a 16 MB quarantine of freed blocks instead of 256 MB and redzones of at most
+  # 128 bytes instead of 2048; 10-13 % off the checks and bounds layers (measured side by
+  # side on the fresh-clone CI's build, 2026-12-25). A use after free is still caught
+  # while the block is among the last 16 MB freed, an overflow within 128 bytes of any
+  # block; scripts/sanitize.sh keeps ASan's defaults. ASAN_OPTIONS given outside wins.
+  if [ -z "${ASAN_OPTIONS:-}" ]; then
+    asan_options="$asan_options:malloc_context_size=8:quarantine_size_mb=16:max_redzone=128"
+  fi
   for layer in "${layers[@]}"; do
     t="test_sanitized_$layer"
     if [ ! -x "$build_dir/$t" ]; then
