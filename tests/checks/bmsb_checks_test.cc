@@ -75,6 +75,8 @@ TEST_CASE("TheCheckContinuesTheSimulatorsHistoriesWithTheSimulatorsStepper", "[a
 }
 
 TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
+  // The histories run in parallel (ctx.threads): one thread, two and more threads than
+  // histories give the same pairs, in history order, and the same verdict numbers.
   const Problem problem = LoadPlantFile(CommittedPlant("example.toml"));
   BmsbCheckOptions o = SmallOptions();
   o.histories = 3;
@@ -83,15 +85,26 @@ TEST_CASE("TheCheckIsAFunctionOfTheSeedOnly", "[assump:bmsb]") {
   CheckContext ctx;
   ctx.problem = &problem;
   ctx.seed = 4;
-  BmsbCheckDetail a, b;
-  RunBmsbCheck(ctx, o, &a);
-  RunBmsbCheck(ctx, o, &b);
-  REQUIRE(a.pairs.size() == b.pairs.size());
-  for (std::size_t h = 0; h < a.pairs.size(); ++h) {
-    CHECK(a.pairs[h].j == b.pairs[h].j);
-    CHECK(a.pairs[h].hits == b.pairs[h].hits);
-    CHECK(a.pairs[h].zeta == b.pairs[h].zeta);
-    CHECK(a.pairs[h].search_frequency == b.pairs[h].search_frequency);
+  ctx.threads = 1;
+  BmsbCheckDetail a;
+  const CheckResult ra = RunBmsbCheck(ctx, o, &a);
+  for (const int threads : {1, 2, 5}) {
+    INFO("threads " << threads);
+    ctx.threads = threads;
+    BmsbCheckDetail b;
+    const CheckResult rb = RunBmsbCheck(ctx, o, &b);
+    REQUIRE(a.pairs.size() == b.pairs.size());
+    for (std::size_t h = 0; h < a.pairs.size(); ++h) {
+      CHECK(b.pairs[h].history == static_cast<int>(h));
+      CHECK(a.pairs[h].j == b.pairs[h].j);
+      CHECK(a.pairs[h].hits == b.pairs[h].hits);
+      CHECK(a.pairs[h].zeta == b.pairs[h].zeta);
+      CHECK(a.pairs[h].search_frequency == b.pairs[h].search_frequency);
+    }
+    CHECK(a.worst == b.worst);
+    CHECK(ra.p_pass == rb.p_pass);
+    CHECK(ra.p_fail == rb.p_fail);
+    CHECK(ra.observed == rb.observed);
   }
 }
 
