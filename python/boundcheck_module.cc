@@ -416,11 +416,7 @@ py::dict Simulate(const Plant& plant, std::optional<std::int64_t> trials,
   sim::Options o;
   // The lane kernels' instruction set, as simulate --isa (a request this CPU or build
   // cannot run is refused by sim::Simulate, before any work).
-  const std::optional<sim::Isa> chosen = sim::IsaFromString(isa);
-  if (!chosen) {
-    throw InputError(fmt::format("simulate: isa is '{}', but must be auto, v3 or v4", isa));
-  }
-  o.isa = *chosen;
+  o.isa = sim::IsaFromOption(isa, "simulate: isa");
   o.mode = uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
   if (Count(trials, "simulate: trials")) o.trials = *trials;
   if (Count(horizon, "simulate: horizon")) o.horizon = *horizon;

@@ -90,9 +90,7 @@ sim::Options MakeOptions(const SimulateArgs& a) {
   o.grid_points_per_decade = a.points_per_decade;
   // Not printed; saves the exact solves on the grid unless the dump holds it.
   o.estimation_error = !a.dump.empty();
-  const std::optional<sim::Isa> isa = sim::IsaFromString(a.isa);
-  if (!isa) throw InputError("simulate: --isa is '" + a.isa + "', but must be auto, v3 or v4");
-  o.isa = *isa;
+  o.isa = sim::IsaFromOption(a.isa, "simulate: --isa");
   return o;
 }
 

@@ -50,6 +50,11 @@ std::vector<std::string_view> ModeNames() { return kModeNames.Names(); }
 const char* ToString(Kernel kernel) { return kKernelNames.Name(kernel); }
 const char* ToString(Isa isa) { return kIsaNames.Name(isa); }
 std::optional<Isa> IsaFromString(std::string_view name) { return kIsaNames.Find(name); }
+Isa IsaFromOption(std::string_view text, std::string_view option) {
+  const std::optional<Isa> isa = IsaFromString(text);
+  if (!isa) throw InputError(fmt::format("{} is '{}', but must be auto, v3 or v4", option, text));
+  return *isa;
+}
 std::vector<std::string_view> IsaNames() { return kIsaNames.Names(); }
 
 std::span<const double> Result::StateNormAt(std::size_t g) const {
@@ -86,10 +91,11 @@ std::vector<std::int64_t> MakeGrid(std::int64_t last, int points_per_decade,
 }
 
 double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
-                   bool estimation_error, std::size_t bound_curves) {
+                   bool estimation_error, std::size_t bound_curves, std::size_t control_values) {
   const double per_trial =
       8.0 * (static_cast<double>(t_points) * (estimation_error ? 2.0 : 1.0) +
-             static_cast<double>(tau_points) + 1.0 + static_cast<double>(bound_curves));
+             static_cast<double>(tau_points) + 1.0 + static_cast<double>(bound_curves) +
+             static_cast<double>(control_values));
   return per_trial * static_cast<double>(trials);  // in floating point: no overflow
 }
 
@@ -115,11 +121,14 @@ void AssignLarge(std::vector<double>& v, std::size_t size, double value) {
 // commands, the checks at any --scale, the Python module) meets the same limit as the
 // command's RequireSimulationMemory (app/cli/options.h), which names the option first.
 void RequireResultMemory(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
-                         bool estimation_error, std::size_t bound_curves) {
-  const double bytes = ResultBytes(trials, t_points, tau_points, estimation_error, bound_curves);
+                         bool estimation_error, std::size_t bound_curves,
+                         std::size_t control_values) {
+  const double bytes =
+      ResultBytes(trials, t_points, tau_points, estimation_error, bound_curves, control_values);
   const double limit = MemoryLimitBytes();
   if (bytes <= limit) return;
-  const double per_trial = ResultBytes(1, t_points, tau_points, estimation_error, bound_curves);
+  const double per_trial =
+      ResultBytes(1, t_points, tau_points, estimation_error, bound_curves, control_values);
   RejectValue("Simulate", "trials", trials,
               fmt::format("at most {}: the statistics of a run keep {:.0f} bytes per trial ({} + "
                           "{} grid points), {:.3g} bytes in all, over the limit of {:.3g} bytes "
@@ -267,17 +276,16 @@ Setup Prepare(const Problem& problem, const Options& options) {
   r.t_grid = p.t_grid;
   r.tau_grid = p.tau_grid;
   const std::size_t count = static_cast<std::size_t>(to - options.trials_from);
-  // The control record's rows count as grid points of the t-grid.
-  RequireResultMemory(static_cast<std::int64_t>(count),
-                      p.t_grid.size() + p.control_times.size() * static_cast<std::size_t>(m),
-                      p.tau_grid.size(), p.estimation_error, options.bounds.size());
+  const std::size_t control_values = p.control_times.size() * static_cast<std::size_t>(m);
+  RequireResultMemory(static_cast<std::int64_t>(count), p.t_grid.size(), p.tau_grid.size(),
+                      p.estimation_error, options.bounds.size(), control_values);
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
   AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);
   if (p.estimation_error) AssignLarge(r.estimation_error, p.t_grid.size() * count, kNaN);
   r.max_control_norm.assign(count, 0.0);
   r.control_times = p.control_times;
-  AssignLarge(r.control, p.control_times.size() * static_cast<std::size_t>(m) * count, kNaN);
+  AssignLarge(r.control, control_values * count, kNaN);
   for (const BoundCurve& curve : options.bounds) {
     ViolationRecord v;
     v.name = curve.name;

@@ -79,6 +79,9 @@ const char* ToString(Kernel kernel);
 // other name).
 const char* ToString(Isa isa);
 std::optional<Isa> IsaFromString(std::string_view name);
+// The same for an option's value: InputError "<option> is '<text>', but must be auto, v3
+// or v4" for any other (simulate --isa, the Python module's isa=).
+Isa IsaFromOption(std::string_view text, std::string_view option);
 std::vector<std::string_view> IsaNames();
 
 struct Options {
@@ -269,10 +272,11 @@ Eigen::VectorXd SimulateBlock(const Problem& problem, const Eigen::Ref<const Eig
 
 // The bytes of the statistics a Result keeps for `trials` trials (|X_t| and, when asked,
 // the estimation error on t_points grid times, |Xbar_tau| on tau_points, max |U_t| and
-// one first-violation time per bound curve), in floating point: no overflow. Simulate
-// refuses more than MemoryLimitBytes() (lib/memory_limit.h) of them.
+// one first-violation time per bound curve, and `control_values` doubles of U_t a trial:
+// Options::control_times x m), in floating point: no overflow. Simulate refuses more than
+// MemoryLimitBytes() (lib/memory_limit.h) of them.
 double ResultBytes(std::int64_t trials, std::size_t t_points, std::size_t tau_points,
-                   bool estimation_error, std::size_t bound_curves);
+                   bool estimation_error, std::size_t bound_curves, std::size_t control_values = 0);
 
 // The default log-spaced grid on [0, last] (see Options), merged with `extra`
 // (an entry outside [0, last] is refused: InputError), sorted, unique.

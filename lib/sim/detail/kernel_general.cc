@@ -168,14 +168,7 @@ class GeneralKernel {
         for (int i = 0; i < m; ++i) g.u[i] = ce[i] + g.v[i];
       }
       g.max_u2 = std::max(g.max_u2, SquaredNorm(g.u.data(), m));
-      if (sinks_.control != nullptr && g.active && g.control_next < plan_.control_times.size() &&
-          plan_.control_times[g.control_next] == t) {
-        for (int j = 0; j < m; ++j) {
-          sinks_.control[sinks_.GridSlot(g.control_next * static_cast<std::size_t>(m) + j, g.trial)] =
-              g.u[j];
-        }
-        ++g.control_next;
-      }
+      if (sinks_.control != nullptr) RecordControl(g, t);
       PlantStep(plan_.A, plan_.B, g.x.data(), g.u.data(), g.w.data(), g.x_next.data());
       if (plan_.need_gram) {
         // Z_{t+1} = (X_t, U_t).
@@ -318,6 +311,19 @@ class GeneralKernel {
     r.B_bar = B_bar;
     r.u_bar = Eigen::Map<const Eigen::VectorXd>(g.ubar.data(), plan_.P);
     trajectory_->OnBlock(r);
+  }
+
+  // U_t of the group's trial when t is the next of Options::control_times.
+  void RecordControl(Group& g, std::int64_t t) {
+    if (!g.active || g.control_next >= plan_.control_times.size() ||
+        plan_.control_times[g.control_next] != t) {
+      return;
+    }
+    const auto m = static_cast<std::size_t>(plan_.m);
+    for (std::size_t j = 0; j < m; ++j) {
+      sinks_.control[sinks_.GridSlot(g.control_next * m + j, g.trial)] = g.u[j];
+    }
+    ++g.control_next;
   }
 
   void RecordTime(Group& g, double x2) {
