@@ -286,6 +286,12 @@ std::string FmtCount(const std::optional<std::uint64_t>& exact,
 }  // namespace
 
 std::span<const QuantityDescriptor> QuantityDescriptors() { return kDescriptors; }
+const QuantityDescriptor* FindQuantityDescriptor(std::string_view key) {
+  for (const QuantityDescriptor& d : kDescriptors) {
+    if (d.key == key) return &d;
+  }
+  return nullptr;
+}
 
 nlohmann::json ToJson(const QuantityValue& value) {
   struct Visitor {

@@ -45,6 +45,8 @@ struct QuantityDescriptor {
 
 // Every quantity, in the order of the tables. Keys are unique.
 std::span<const QuantityDescriptor> QuantityDescriptors();
+// The row whose JSON key is `key`; nullptr when none is.
+const QuantityDescriptor* FindQuantityDescriptor(std::string_view key);
 
 // The JSON of one value (null for undefined or non-finite values).
 nlohmann::json ToJson(const QuantityValue& value);

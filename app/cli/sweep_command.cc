@@ -47,6 +47,7 @@
 #include "bounds/quantities.h"
 #include "bounds/quantities_io.h"
 #include "lib/errors.h"
+#include "lib/strings.h"
 #include "lib/json_output.h"
 #include "lib/parallel.h"
 #include "lib/plant_source.h"
@@ -216,18 +217,11 @@ std::string CsvField(const nlohmann::json& v) {
   return quoted + "\"";
 }
 
-const bounds::QuantityDescriptor* Descriptor(const std::string& key) {
-  for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) {
-    if (d.key == key) return &d;
-  }
-  return nullptr;
-}
-
 // The axis label of a column: a quantity's symbol and paper label ("λ(ε)
 // (lambda; def:lambda)"), theorem_applies as 0/1, a swept key as given.
 std::string AxisLabel(const std::string& column) {
   if (column == "theorem_applies") return "theorem applies (1 = yes, 0 = no)";
-  if (const bounds::QuantityDescriptor* d = Descriptor(column)) {
+  if (const bounds::QuantityDescriptor* d = bounds::FindQuantityDescriptor(column)) {
     return report::NumberPaperLabels(fmt::format("{} ({}; {})", d->symbol, d->key, d->label));
   }
   return column;
@@ -274,7 +268,7 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
   };
   // One series per combination of the other swept keys.
   report::Figure figure;
-  const bounds::QuantityDescriptor* y_quantity = Descriptor(xy[1]);
+  const bounds::QuantityDescriptor* y_quantity = bounds::FindQuantityDescriptor(xy[1]);
   figure.title = fmt::format("{} over {}", y_quantity ? std::string(y_quantity->symbol) : xy[1], xy[0]);
   figure.xlabel = AxisLabel(xy[0]);
   figure.ylabel = AxisLabel(xy[1]);
@@ -362,12 +356,12 @@ int RunSweep(const SweepArgs& a) {
   }
   // --quantities before any point: every key must be one of bounds --json's quantities.
   for (const std::string& k : a.quantities) {
-    if (Descriptor(k) == nullptr) {
-      std::string known;
-      for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors())
-        known += (known.empty() ? "" : ", ") + std::string(d.key);
+    if (bounds::FindQuantityDescriptor(k) == nullptr) {
+      std::vector<std::string> known;
+      for (const bounds::QuantityDescriptor& d : bounds::QuantityDescriptors()) known.emplace_back(d.key);
       throw InputError(fmt::format(
-          "sweep: --quantities '{}' is not a key of bounds --json's quantities; known: {}", k, known));
+          "sweep: --quantities '{}' is not a key of bounds --json's quantities; known: {}", k,
+          Join(known, ", ")));
     }
   }
   bool replace_figure = false;  // the plan allowed replacing an existing file of the figure
@@ -394,7 +388,7 @@ int RunSweep(const SweepArgs& a) {
     // Both must be numbers at every point that has them: a quantity of a number
     // format, a swept key whose values are numbers.
     for (const std::string& c : xy) {
-      if (const bounds::QuantityDescriptor* d = Descriptor(c);
+      if (const bounds::QuantityDescriptor* d = bounds::FindQuantityDescriptor(c);
           d && d->format == bounds::QuantityFormat::kText) {
         throw InputError(fmt::format("sweep: --plot is '{}', but {} is a text quantity; X and Y "
                                      "must be numbers",
