@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <functional>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@
 #include "lib/errors.h"
 #include "lib/shell_word.h"
 #include "lib/linalg.h"
+#include "lib/parallel.h"
 #include "lib/sim/simulator.h"
 #include "lib/stats.h"
 #include "lib/strings.h"
@@ -199,17 +202,58 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
                                 const std::vector<std::int64_t>& members_tau = {}) {
   std::vector<sim::Result> batches;
   c.design = d;
-  c.run = RunInBatches(d, [&](std::int64_t from, std::int64_t to, std::vector<std::int64_t>& v) {
+  const int ahead = BatchesAhead(d, ctx.threads, ctx.split != nullptr, sim::TrialsPerGroup(problem, o));
+  // Batches simulated ahead, by their first trial, each a result or the error it raised.
+  struct Ahead {
+    std::optional<sim::Result> result;
+    std::exception_ptr error;
+  };
+  std::map<std::int64_t, Ahead> simulated;
+  const auto batch_options = [&](std::int64_t from, std::int64_t to) {
     sim::Options b = o;
     b.trials = d.budget;
     if (d.stopping == Stopping::kAnytime) {
       b.trials_from = from;
       b.trials_to = to;
-      if (ctx.progress) {
-        const double done = static_cast<double>(from), size = static_cast<double>(to - from),
-                     total = static_cast<double>(d.budget);
-        b.progress = [&ctx, done, size, total](double f) { ctx.progress((done + f * size) / total); };
+    }
+    return b;
+  };
+  c.run = RunInBatches(d, [&](std::int64_t from, std::int64_t to, std::vector<std::int64_t>& v) {
+    if (ahead > 1) {
+      if (simulated.find(from) == simulated.end()) {
+        simulated.clear();
+        std::vector<std::int64_t> starts;
+        for (std::int64_t s = from; s < d.budget && static_cast<int>(starts.size()) < ahead; s += d.batch_size) {
+          starts.push_back(s);
+        }
+        std::vector<Ahead> out(starts.size());
+        const int each = std::max(1, ctx.threads / static_cast<int>(starts.size()));
+        ParallelForEach(static_cast<std::int64_t>(starts.size()), static_cast<int>(starts.size()),
+                        [&](std::int64_t i) {
+                          const auto k = static_cast<std::size_t>(i);
+                          sim::Options b = batch_options(starts[k], std::min(d.budget, starts[k] + d.batch_size));
+                          b.threads = each;
+                          b.progress = nullptr;
+                          try {
+                            out[k].result = sim::Simulate(problem, b);
+                          } catch (...) {
+                            out[k].error = std::current_exception();
+                          }
+                        });
+        for (std::size_t k = 0; k < starts.size(); ++k) simulated.emplace(starts[k], std::move(out[k]));
       }
+      Ahead& a = simulated.at(from);
+      if (a.error) std::rethrow_exception(a.error);
+      batches.push_back(std::move(*a.result));
+      simulated.erase(from);
+      if (ctx.progress) ctx.progress(static_cast<double>(to) / static_cast<double>(d.budget));
+      return count(batches.back(), v);
+    }
+    sim::Options b = batch_options(from, to);
+    if (d.stopping == Stopping::kAnytime && ctx.progress) {
+      const double done = static_cast<double>(from), size = static_cast<double>(to - from),
+                   total = static_cast<double>(d.budget);
+      b.progress = [&ctx, done, size, total](double f) { ctx.progress((done + f * size) / total); };
     }
     batches.push_back(SimulateTrials(ctx.split, c.result.claim, problem, b));
     return count(batches.back(), v);

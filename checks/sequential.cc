@@ -76,6 +76,14 @@ std::int64_t BatchesOf(const ClaimDesign& design) {
              : (design.budget + design.batch_size - 1) / design.batch_size;
 }
 
+int BatchesAhead(const ClaimDesign& design, int threads, bool sharded, int trials_per_group) {
+  if (design.stopping != Stopping::kAnytime || sharded || !design.may_stop) return 1;
+  const std::int64_t per_group = std::max(1, trials_per_group);
+  const std::int64_t groups = (design.batch_size + per_group - 1) / per_group;
+  const std::int64_t ahead = std::max(1, threads) / groups;
+  return static_cast<int>(std::clamp<std::int64_t>(ahead, 1, BatchesOf(design)));
+}
+
 nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& run,
                               const std::vector<std::int64_t>& members_tau) {
   if (!run.anytime) return nullptr;

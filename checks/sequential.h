@@ -29,8 +29,8 @@ Stopping StoppingFromString(const std::string& text);
 // (lib/sim/detail/lanes.h), so that no batch simulates padding lanes and a batch splits
 // evenly over 1 or 2 threads, with at most 31 trials beyond the deciding one (50 ran 4
 // groups for 3.1 groups of trials: a stop at 150 cost 12 groups, at 160 in batches of
-// 32 it costs 10, at 128 8). On more than 2 threads a batch keeps only 2 busy (the
-// batches run one after the other; docs/checker.md, "Cost and validity, exactly").
+// 32 it costs 10, at 128 8). On more than 2 threads the next batches are simulated
+// meanwhile (BatchesAhead below; docs/checker.md, "Cost and validity, exactly").
 inline constexpr std::int64_t kDefaultBatchSize = 32;
 
 // The design a probability claim runs under (what `boundcheck plan` prints).
@@ -72,6 +72,18 @@ SequentialRun RunInBatches(const ClaimDesign& design, const BatchRunner& run_bat
 
 // The number of batches of the design (1 under kFixed).
 std::int64_t BatchesOf(const ClaimDesign& design);
+
+// How many batches of an anytime design one process simulates at once, on `threads`
+// threads with a kernel that runs `trials_per_group` trials in lockstep
+// (sim::TrialsPerGroup): a batch of B trials keeps ceil(B / trials_per_group) threads
+// busy (2 at the default B = 32 on a lane kernel), so more threads simulate the next
+// batches meanwhile, threads / ahead each. 1 (one batch at a time) under kFixed, in a
+// shard or MPI run (`sharded`: every part must see the same batches) and when one batch
+// fills the threads; never more than the design's batches. The stop is still decided
+// batch by batch in index order from batches 0..b only; batches simulated past it are
+// dropped and an error raised in one is reported only if the run reaches it, so the
+// numbers, the stop and the trials used do not depend on it.
+int BatchesAhead(const ClaimDesign& design, int threads, bool sharded, int trials_per_group);
 
 // The "sequential" JSON object of a claim (spec in docs/checker.md; null under kFixed).
 // members_tau: the tau of each member (empty for a single claim).

@@ -337,6 +337,22 @@ void Finalize(Result& r) {
 
 // Trial groups per chunk between two looks at the stop flag (progress runs only).
 constexpr std::int64_t kStopCheckGroups = 4;
+int TrialsPerGroup(const Problem& problem, const Options& options) {
+  const int n = problem.n(), m = problem.m();
+  switch (options.kernel) {
+    case Kernel::kGeneral: return 1;
+    case Kernel::kAuto: return detail::HasRuntimeKernel(n, m) ? detail::kFixedLanes : 1;
+    case Kernel::kFixedSize:
+    case Kernel::kRuntimeLanes:
+      if (!detail::HasRuntimeKernel(n, m)) {
+        RejectArgument("TrialsPerGroup", "kernel", ToString(options.kernel),
+                       fmt::format("general or auto for n = {}, m = {}", n, m));
+      }
+      return detail::kFixedLanes;
+  }
+  return 1;
+}
+
 // The longest time between two calls of the progress callback.
 constexpr std::chrono::milliseconds kProgressPeriod{100};
 

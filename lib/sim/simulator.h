@@ -185,6 +185,12 @@ struct Result {
 // how such a trial is inspected).
 Result Simulate(const Problem& problem, const Options& options);
 
+// How many trials the kernel Simulate picks for (problem, options) runs in lockstep:
+// the lane kernels' group (16), or 1 for the general kernel. A run of N trials keeps
+// at most ceil(N / this) threads busy. Throws InputError where Simulate would refuse
+// options.kernel for the plant's sizes.
+int TrialsPerGroup(const Problem& problem, const Options& options);
+
 // Concatenates shards that tile [a, b) in order (same problem and options);
 // equal to one run over [a, b). Throws InputError if they do not fit.
 Result MergeShards(const std::vector<Result>& shards);

@@ -3,6 +3,7 @@
 // boundaries' placement, and that --stopping fixed is the one-look design.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -132,6 +133,47 @@ TEST_CASE("WhereAnAnytimeClaimStopsDoesNotDependOnThreads", "[sequential]") {
   const std::int64_t budget = a["sequential"]["budget"];
   for (const auto& t : a["sequential"]["trials_per_batch"]) CHECK(t.get<std::int64_t>() <= 7);
   CHECK(a["sequential"]["trials_used"].get<std::int64_t>() <= budget);
+  // With more threads than a batch keeps busy the next batches are simulated ahead
+  // (BatchesAhead: 5 and 16 at a time here); those past the stop are dropped.
+  const std::int64_t batches = a["sequential"]["batches"];
+  for (int threads : {5, 16}) {
+    CheckContext many = one;
+    many.threads = threads;
+    const ClaimDesign d = *ProbabilityClaimDesign(many, kStabilityVaryingParamLabel);
+    CHECK(BatchesAhead(d, threads, false, 16) == std::min<std::int64_t>(threads, BatchesOf(d)));
+    INFO(threads << " threads, the stop after batch " << batches << " of " << BatchesOf(d));
+    CHECK(batches % threads != 0);  // the last round ran batches past the stop
+    CHECK(ToJson(RunCheck(many, kStabilityVaryingParamLabel)) == a);
+  }
+  // A claim that FAILs at its first batch, with 15 more batches simulated meanwhile.
+  CheckContext control = two;
+  control.perturb[std::string(kStabilityVaryingParamLabel)] = 1e-6;
+  CheckContext control_many = control;
+  control_many.threads = 16;
+  const nlohmann::json f = ToJson(RunCheck(control, kStabilityVaryingParamLabel));
+  CHECK(f.at("verdict") == "FAIL");
+  CHECK(f.at("sequential").at("batches") == 1);
+  CHECK(ToJson(RunCheck(control_many, kStabilityVaryingParamLabel)) == f);
+}
+
+TEST_CASE("BatchesAreSimulatedAheadOnlyWhereOneBatchLeavesThreadsIdle", "[sequential]") {
+  ClaimDesign d;
+  d.budget = 1000;
+  d.batch_size = 32;  // 2 groups of a lane kernel's 16 trials, 32 of the general kernel's 1
+  CHECK(BatchesAhead(d, 1, false, 16) == 1);
+  CHECK(BatchesAhead(d, 2, false, 16) == 1);
+  CHECK(BatchesAhead(d, 3, false, 16) == 1);
+  CHECK(BatchesAhead(d, 8, false, 16) == 4);
+  CHECK(BatchesAhead(d, 64, false, 16) == 32);
+  CHECK(BatchesAhead(d, 1024, false, 16) == 32);  // never more than the design's batches
+  CHECK(BatchesAhead(d, 8, false, 1) == 1);       // the general kernel: one batch fills 8 threads
+  CHECK(BatchesAhead(d, 64, false, 1) == 2);
+  CHECK(BatchesAhead(d, 8, true, 16) == 1);  // a shard or MPI run: one batch at a time
+  d.may_stop = false;
+  CHECK(BatchesAhead(d, 8, false, 16) == 1);
+  d.may_stop = true;
+  d.stopping = Stopping::kFixed;
+  CHECK(BatchesAhead(d, 8, false, 16) == 1);
 }
 
 TEST_CASE("TheFamilySizeIsTheRunsStatisticalClaims", "[sequential]") {

@@ -196,6 +196,23 @@ TEST_CASE("LaneKernelsCoverEverySizeUpToEightStates", "[sim][kernels]") {
   }
 }
 
+TEST_CASE("TrialsPerGroupIsTheLockstepWidthOfTheKernelSimulatePicks", "[sim][kernels]") {
+  Options o = SomeOptions(Mode::kAlgorithm1);
+  for (const Problem& p : {Plant1Problem(), SizedProblem(3, 3, 1), SizedProblem(8, 8, 1)}) {
+    const Result r = Simulate(p, o);
+    CHECK(r.kernel.ends_with("x16"));
+    CHECK(TrialsPerGroup(p, o) == 16);
+  }
+  CHECK(Simulate(SizedProblem(9, 1, 9), o).kernel == "general");
+  CHECK(TrialsPerGroup(SizedProblem(9, 1, 9), o) == 1);
+  o.kernel = Kernel::kGeneral;
+  CHECK(TrialsPerGroup(Plant1Problem(), o) == 1);
+  o.kernel = Kernel::kRuntimeLanes;
+  CHECK(TrialsPerGroup(Plant1Problem(), o) == 16);
+  CHECK_THROWS_AS(TrialsPerGroup(SizedProblem(9, 1, 9), o), InputError);
+  CHECK_THROWS_AS(Simulate(SizedProblem(9, 1, 9), o), InputError);
+}
+
 }  // namespace
 }  // namespace sim_kernels_test
 }  // namespace boundcheck::sim
