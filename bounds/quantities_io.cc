@@ -228,6 +228,10 @@ void WriteCertificate(nlohmann::json& b, const BmsbCertificate& c) {
   b["shift_factor"] = Num(c.shift_factor);
   b["block_starts"] = c.block_starts;
   b["note"] = c.note;
+  // Which state directions the certificate used ([bmsb] directions; docs/bmsb-certificate.md):
+  // "noise", or "propagated" with sigma_B, its lower bound of sigma_n(B) (0 for "noise").
+  b["directions"] = kBmsbDirectionsNames.Name(c.directions);
+  b["sigma_B"] = Num(c.sigma_B);
 }
 
 // The descriptors of `group` of q, into out.

@@ -30,6 +30,17 @@ TEST_CASE("BoundsJsonCarriesTheCertificate", "[assump:bmsb][cli]") {
   CHECK(b.at("target_value").get<double>() == j.at("quantities").at("T0").get<double>());
   CHECK(b.at("p").get<double>() > 0.0);
   CHECK(b.at("search").at("evaluations").get<int>() > 0);
+  // The state directions the certificate used: the noise's here (sigma_B = 0) ...
+  CHECK(b.at("directions") == "noise");
+  CHECK(b.at("sigma_B").get<double>() == 0.0);
+  // ... and the propagated ones, with sigma_B > 0, for the plant that asks for them.
+  const Run corner = RunBoundcheck("bounds --json " + CommittedPlant("informative-corner.toml"));
+  REQUIRE(corner.rc == 0);
+  const auto corner_json = nlohmann::json::parse(corner.out);
+  const auto& c = corner_json.at("bmsb");
+  CHECK(c.at("source") == "certified");
+  CHECK(c.at("directions") == "propagated");
+  CHECK(c.at("sigma_B").get<double>() > 0.0);
 
   // The refusal is a bad input: exit code 2 with the certificate's message.
   TempDir tmp;
