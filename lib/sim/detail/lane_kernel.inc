@@ -212,7 +212,7 @@ class LaneKernel {
   // GramRankTolerance (tr K = tr G): the rank tolerance's rule gives rank t, and
   // this is the estimate EstimateTheta defines, up to rounding. Other lanes:
   // garbage (the exact routine decides). lam: 0 (G is singular).
-  [[gnu::noinline]] static LaneMask FewSamplesEstimate(const Dims& dims, const Group& g, std::int64_t t,
+  static LaneMask FewSamplesEstimate(const Dims& dims, const Group& g, std::int64_t t,
                                      Pd (&th)[kN][kD], Pd* lam) {
     BC_LANE_DIMS(dims);
     const int q = static_cast<int>(t);
@@ -264,7 +264,7 @@ class LaneKernel {
   // thetahat_t (eqn:parameter-estimate) for every lane by the certified fast
   // formula; returns the lanes where the certificate holds (others: garbage).
   // lam: a lower bound on lambda_min(G) (1 / tr(G^{-1})) on those lanes.
-  BC_PACK_INLINE static LaneMask FastEstimate(const Dims& dims, const Group& g, std::int64_t t, Pd (&th)[kN][kD],
+  static LaneMask FastEstimate(const Dims& dims, const Group& g, std::int64_t t, Pd (&th)[kN][kD],
                                Pd* lam) {
     BC_LANE_DIMS(dims);
     if (t < D) return FewSamplesEstimate(dims, g, t, th, lam);
@@ -341,7 +341,7 @@ class LaneKernel {
 
   // g(Abar, Bbar) = R^+ Abar^K from theta = [Abar, Bbar] for every lane;
   // returns the lanes where the certificate ||R||_F ||R^+||_F < bound holds.
-  BC_PACK_INLINE static LaneMask FastGain(const Dims& dims, const Pd (&th)[kN][kD], Pd (&gain)[kP][kN]) {
+  static LaneMask FastGain(const Dims& dims, const Pd (&th)[kN][kD], Pd (&gain)[kP][kN]) {
     BC_LANE_DIMS(dims);
     // R = [Bbar, Abar Bbar, ..., Abar^{K-1} Bbar] (N x P), Ak = Abar^K.
     Pd R[kN][kP];
@@ -780,10 +780,7 @@ class LaneKernel {
   }
 
   // thetabar_tau = thetahat_t and g(Abar, Bbar) for every lane (t = g.t = kappa tau >= kappa).
-  // Never inlined: once every kappa steps, and inlined into Run (GCC's choice for
-  // -march=x86-64-v4 with generic tuning, not for -march=native) it made the steps'
-  // loop 15 % slower (register allocation over the larger body).
-  [[gnu::noinline]] void LearnGain(Group& g) {
+  void LearnGain(Group& g) {
     BC_LANE_DIMS(dims_);
     const std::int64_t t = g.t;
     Pd th[kN][kD];
