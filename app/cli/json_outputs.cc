@@ -17,8 +17,8 @@ nlohmann::json PlantKeys(const Problem& problem) {
 
 }  // namespace
 
-void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets) {
-  cmd->add_option("--set", sets,
+CLI::Option* AddSetOption(CLI::App* cmd, std::vector<std::string>& sets) {
+  return cmd->add_option("--set", sets,
                   "TABLE.KEY=VALUE: override a key of the plant file (validated as the file is); "
                   "repeatable")
       ->take_all()

@@ -20,7 +20,7 @@
 namespace boundcheck::cli {
 
 // `--set TABLE.KEY=VALUE`, repeatable, on a subcommand (lib/plant_source.h).
-void AddSetOption(CLI::App* cmd, std::vector<std::string>& sets);
+CLI::Option* AddSetOption(CLI::App* cmd, std::vector<std::string>& sets);
 
 // `bounds --json`: bounds::ToJson with the envelope and "source", "overrides".
 nlohmann::json BoundsJson(const Problem& problem, const bounds::Quantities& q);

@@ -392,6 +392,19 @@ void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::
   std::cout << fmt::format("throughput: {:.3g} plant steps/s ({:.3g} s, {} thread{}, kernel {}{}{})\n",
                            r.steps_per_second, r.seconds, r.threads, r.threads == 1 ? "" : "s",
                            r.kernel, r.isa.empty() ? "" : ", ", r.isa);
+  // Where the certified fast estimate and gain fail often (docs/simulator.md, "Fast certified
+  // path"), every such block start takes the exact routines: the same numbers, many times
+  // slower. Said when it is at least 1 % of the learning block starts (tau >= 1, t < T).
+  const std::int64_t starts =
+      r.mode == sim::Mode::kAlgorithm1 && r.kappa >= 1 ? r.count() * ((r.horizon - 1) / r.kappa) : 0;
+  if (starts > 0 && r.fallback_solves >= (starts + 99) / 100) {
+    std::cout << fmt::format(
+        "note: the certified fast estimate and gain fell back to the exact routines at {} of {} "
+        "block starts ({:.3g} %): the same numbers, computed many times slower. A large |x0| does "
+        "this: X_0 X_0^T keeps the Gram matrix ill-conditioned for ever (docs/simulator.md, \"Fast "
+        "certified path\")\n",
+        r.fallback_solves, starts, 100.0 * static_cast<double>(r.fallback_solves) / static_cast<double>(starts));
+  }
 }
 
 Problem SimulateProblemOf(const shard::RunHeader& header) {
@@ -406,7 +419,7 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   auto* cmd = app.add_subcommand("simulate", "Monte Carlo of the closed loop of Algorithm 1");
   static SimulateArgs args;
   CLI::Option* plant = cmd->add_option("plant", args.plant_path, "plant file (TOML or JSON)");
-  AddSetOption(cmd, args.sets);
+  CLI::Option* set = AddSetOption(cmd, args.sets);
   CLI::Option* example =
       cmd->add_option("--example", args.example, "built-in problem instead of a plant file: plant1 | n4m2");
   AddInteger(cmd, "--trials", args.trials, "number of trials (default: [simulation] trials)", 1);
@@ -434,6 +447,7 @@ void RegisterSimulate(CLI::App& app, Action& action, shard::Exchange* exchange) 
   std::vector<OptionRule> rules = {
       {Kind::kExcludes, {uncontrolled}, {frozen}, ""},
       {Kind::kExcludes, {example}, {plant}, "--example is the plant", "a plant file"},
+      {Kind::kExcludes, {set}, {example}, "--set overrides a key of a plant file; a built-in example has none"},
       {Kind::kExcludes, {replay}, range, "a replay is one trial"},
       {Kind::kExcludes, {replay}, {json}, "a replay writes a CSV trajectory"},
       {Kind::kNeeds, {trajectory}, {replay}, "it is the replay's CSV file"},

@@ -40,6 +40,35 @@ TEST_CASE("SimulateJsonGridDoesNotDependOnThreads", "[sim][cli]") {
   CHECK(a["grid"].back()["p90"].get<double>() >= a["grid"].back()["median"].get<double>());
 }
 
+TEST_CASE("SimulateSaysWhenTheCertifiedFastPathFallsBackOften", "[sim][cli]") {
+  // |x0| = 1e6: X_0 X_0^T dominates the Gram matrix, so the fast estimate's condition
+  // certificate fails at every block start and the exact routines run instead.
+  const std::string base =
+      boundcheck::testing::CommittedPlant("example.toml") + " --trials 16 --horizon 200";
+  const Run large = Execute(base + " --set 'plant.x0=[1e6, 0.0]'");
+  REQUIRE(large.rc == 0);
+  INFO(large.out << large.err);
+  CHECK(large.out.find("note: the certified fast estimate and gain fell back to the exact routines at ") !=
+        std::string::npos);
+  CHECK(large.out.find(" of 1584 block starts (") != std::string::npos);  // 16 trials x 99 block starts
+  // The plant's own x0: no fallback worth a note.
+  const Run plain = Execute(base);
+  REQUIRE(plain.rc == 0);
+  CHECK(plain.out.find("fell back") == std::string::npos);
+  // Nor in the uncontrolled run, which learns nothing.
+  const Run uncontrolled = Execute(base + " --uncontrolled --set 'plant.x0=[1e6, 0.0]'");
+  REQUIRE(uncontrolled.rc == 0);
+  CHECK(uncontrolled.out.find("fell back") == std::string::npos);
+}
+
+TEST_CASE("SimulateRefusesSetWithABuiltInExample", "[sim][cli]") {
+  // --set overrides a key of a plant file; with --example it used to be ignored in silence.
+  const Run r = Execute("--example plant1 --trials 16 --horizon 20 --set 'plant.x0=[1e6, 0.0]'");
+  CHECK(r.rc == 2);
+  CHECK(r.out.empty());
+  CHECK(r.err.find("--set overrides a key of a plant file; a built-in example has none") != std::string::npos);
+}
+
 TEST_CASE("SimulateReportsAMissingPlantFileAsBadInput", "[sim][cli]") {
   const Run r = Execute("/nonexistent/plant.toml");
   CHECK(r.rc == 2);
