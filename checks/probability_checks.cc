@@ -228,12 +228,23 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
         }
         std::vector<Ahead> out(starts.size());
         const int each = std::max(1, ctx.threads / static_cast<int>(starts.size()));
+        // The round's progress is its first batch's (ParallelForEach runs index 0 on this
+        // thread, which is where the callback must run: the Python module takes the GIL and
+        // sees Ctrl-C there; an exception from it ends that batch and is raised below).
+        const double round_from = static_cast<double>(starts.front()),
+                     round_size = static_cast<double>(std::min(d.budget, starts.back() + d.batch_size)) - round_from,
+                     total = static_cast<double>(d.budget);
         ParallelForEach(static_cast<std::int64_t>(starts.size()), static_cast<int>(starts.size()),
                         [&](std::int64_t i) {
                           const auto k = static_cast<std::size_t>(i);
                           sim::Options b = batch_options(starts[k], std::min(d.budget, starts[k] + d.batch_size));
                           b.threads = each;
                           b.progress = nullptr;
+                          if (k == 0 && ctx.progress) {
+                            b.progress = [&ctx, round_from, round_size, total](double f) {
+                              ctx.progress((round_from + f * round_size) / total);
+                            };
+                          }
                           try {
                             out[k].result = sim::Simulate(problem, b);
                           } catch (...) {
@@ -246,7 +257,6 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
       if (a.error) std::rethrow_exception(a.error);
       batches.push_back(std::move(*a.result));
       simulated.erase(from);
-      if (ctx.progress) ctx.progress(static_cast<double>(to) / static_cast<double>(d.budget));
       return count(batches.back(), v);
     }
     sim::Options b = batch_options(from, to);

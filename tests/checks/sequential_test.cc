@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "checks/check.h"
@@ -154,6 +155,30 @@ TEST_CASE("WhereAnAnytimeClaimStopsDoesNotDependOnThreads", "[sequential]") {
   CHECK(f.at("verdict") == "FAIL");
   CHECK(f.at("sequential").at("batches") == 1);
   CHECK(ToJson(RunCheck(control_many, kStabilityVaryingParamLabel)) == f);
+}
+
+TEST_CASE("ProgressRunsOnTheCallingThreadWhileBatchesAreSimulatedAhead", "[sequential]") {
+  const Problem problem = SmallExample();
+  CheckContext ctx = ContextFor(&problem, Stopping::kAnytime);
+  ctx.threads = 16;
+  ctx.batch_size = 7;
+  const std::thread::id caller = std::this_thread::get_id();
+  std::vector<double> seen;
+  bool elsewhere = false;
+  ctx.progress = [&](double f) {
+    elsewhere |= std::this_thread::get_id() != caller;
+    seen.push_back(f);
+  };
+  const CheckResult r = RunCheck(ctx, kStabilityVaryingParamLabel);
+  CHECK_FALSE(elsewhere);
+  REQUIRE_FALSE(seen.empty());
+  CHECK(std::is_sorted(seen.begin(), seen.end()));
+  CHECK(seen.back() <= 1.0);
+  // An exception from the callback (the Python module's Ctrl-C) ends the run and is raised.
+  struct Stop {};
+  ctx.progress = [](double) { throw Stop{}; };
+  CHECK_THROWS_AS(RunCheck(ctx, kStabilityVaryingParamLabel), Stop);
+  (void)r;
 }
 
 TEST_CASE("BatchesAreSimulatedAheadOnlyWhereOneBatchLeavesThreadsIdle", "[sequential]") {
