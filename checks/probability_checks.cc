@@ -5,7 +5,6 @@
 #include <exception>
 #include <functional>
 #include <limits>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -203,69 +202,60 @@ sim::Result SimulateUnderDesign(const CheckContext& ctx, Common& c, const ClaimD
   std::vector<sim::Result> batches;
   c.design = d;
   const int ahead = BatchesAhead(d, ctx.threads, ctx.split != nullptr, sim::TrialsPerGroup(problem, o));
-  // Batches simulated ahead, by their first trial, each a result or the error it raised.
-  struct Ahead {
-    std::optional<sim::Result> result;
-    std::exception_ptr error;
-  };
-  std::map<std::int64_t, Ahead> simulated;
+  // The options of trials [from, to), whose progress maps onto the budget's [from, to).
   const auto batch_options = [&](std::int64_t from, std::int64_t to) {
     sim::Options b = o;
     b.trials = d.budget;
     if (d.stopping == Stopping::kAnytime) {
       b.trials_from = from;
       b.trials_to = to;
+      b.progress = nullptr;
+      if (ctx.progress) {
+        const double done = static_cast<double>(from), size = static_cast<double>(to - from),
+                     total = static_cast<double>(d.budget);
+        b.progress = [&ctx, done, size, total](double f) { ctx.progress((done + f * size) / total); };
+      }
     }
     return b;
   };
+  // With ahead > 1, the current round of batches (RunInBatches asks for them in order):
+  // each a result or the error it raised, the next one to hand out at round[next].
+  struct Ahead {
+    std::optional<sim::Result> result;
+    std::exception_ptr error;
+  };
+  std::vector<Ahead> round;
+  std::size_t next = 0;
   c.run = RunInBatches(d, [&](std::int64_t from, std::int64_t to, std::vector<std::int64_t>& v) {
-    if (ahead > 1) {
-      if (simulated.find(from) == simulated.end()) {
-        simulated.clear();
-        std::vector<std::int64_t> starts;
-        for (std::int64_t s = from; s < d.budget && static_cast<int>(starts.size()) < ahead; s += d.batch_size) {
-          starts.push_back(s);
-        }
-        std::vector<Ahead> out(starts.size());
-        const int each = std::max(1, ctx.threads / static_cast<int>(starts.size()));
-        // The round's progress is its first batch's (ParallelForEach runs index 0 on this
-        // thread, which is where the callback must run: the Python module takes the GIL and
-        // sees Ctrl-C there; an exception from it ends that batch and is raised below).
-        const double round_from = static_cast<double>(starts.front()),
-                     round_size = static_cast<double>(std::min(d.budget, starts.back() + d.batch_size)) - round_from,
-                     total = static_cast<double>(d.budget);
-        ParallelForEach(static_cast<std::int64_t>(starts.size()), static_cast<int>(starts.size()),
-                        [&](std::int64_t i) {
-                          const auto k = static_cast<std::size_t>(i);
-                          sim::Options b = batch_options(starts[k], std::min(d.budget, starts[k] + d.batch_size));
-                          b.threads = each;
-                          b.progress = nullptr;
-                          if (k == 0 && ctx.progress) {
-                            b.progress = [&ctx, round_from, round_size, total](double f) {
-                              ctx.progress((round_from + f * round_size) / total);
-                            };
-                          }
-                          try {
-                            out[k].result = sim::Simulate(problem, b);
-                          } catch (...) {
-                            out[k].error = std::current_exception();
-                          }
-                        });
-        for (std::size_t k = 0; k < starts.size(); ++k) simulated.emplace(starts[k], std::move(out[k]));
-      }
-      Ahead& a = simulated.at(from);
-      if (a.error) std::rethrow_exception(a.error);
-      batches.push_back(std::move(*a.result));
-      simulated.erase(from);
+    if (ahead == 1) {
+      batches.push_back(SimulateTrials(ctx.split, c.result.claim, problem, batch_options(from, to)));
       return count(batches.back(), v);
     }
-    sim::Options b = batch_options(from, to);
-    if (d.stopping == Stopping::kAnytime && ctx.progress) {
-      const double done = static_cast<double>(from), size = static_cast<double>(to - from),
-                   total = static_cast<double>(d.budget);
-      b.progress = [&ctx, done, size, total](double f) { ctx.progress((done + f * size) / total); };
+    if (next == round.size()) {
+      const std::int64_t size = std::min<std::int64_t>(ahead, (d.budget - from + d.batch_size - 1) / d.batch_size);
+      const std::int64_t round_to = std::min(d.budget, from + size * d.batch_size);
+      round.assign(static_cast<std::size_t>(size), Ahead{});
+      next = 0;
+      const int each = std::max(1, ctx.threads / static_cast<int>(size));
+      ParallelForEach(size, static_cast<int>(size), [&](std::int64_t k) {
+        const std::int64_t first = from + k * d.batch_size;
+        sim::Options b = batch_options(first, std::min(d.budget, first + d.batch_size));
+        b.threads = each;
+        // The round's progress is its first batch's, over the whole round: ParallelForEach
+        // runs index 0 on this thread, where the callback must run (the Python module
+        // takes the GIL and sees Ctrl-C there; an exception from it ends that batch and is
+        // raised when the run reaches it).
+        b.progress = k == 0 ? batch_options(from, round_to).progress : nullptr;
+        try {
+          round[static_cast<std::size_t>(k)].result = sim::Simulate(problem, b);
+        } catch (...) {
+          round[static_cast<std::size_t>(k)].error = std::current_exception();
+        }
+      });
     }
-    batches.push_back(SimulateTrials(ctx.split, c.result.claim, problem, b));
+    Ahead& a = round[next++];
+    if (a.error) std::rethrow_exception(a.error);
+    batches.push_back(std::move(*a.result));
     return count(batches.back(), v);
   });
   if (ctx.split != nullptr && d.stopping == Stopping::kAnytime) {

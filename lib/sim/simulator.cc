@@ -150,6 +150,26 @@ struct Setup {
   const detail::LaneKernels* kernels = nullptr;  // the instruction set's (lib/sim/detail/kernel_dispatch.h)
 };
 
+// Whether Simulate runs an (n, m, kappa) plant on a lane kernel under `kernel` (kAuto:
+// wherever one exists); InputError for kFixedSize or kRuntimeLanes beyond their sizes.
+// The one rule behind Prepare and TrialsPerGroup.
+bool UsesLaneKernel(int n, int m, int kappa, Kernel kernel) {
+  switch (kernel) {
+    case Kernel::kGeneral: return false;
+    case Kernel::kAuto: return detail::HasFixedKernel(n, m, kappa) || detail::HasRuntimeKernel(n, m);
+    case Kernel::kFixedSize:
+    case Kernel::kRuntimeLanes:
+      if (!detail::HasRuntimeKernel(n, m)) {
+        RejectArgument("Simulate", "kernel", ToString(kernel),
+                       fmt::format("general or auto for n = {}, m = {} (the lane kernels need n "
+                                   "and m <= {})",
+                                   n, m, detail::kLaneMaxN));
+      }
+      return true;
+  }
+  return false;
+}
+
 Setup Prepare(const Problem& problem, const Options& options) {
   Setup s;
   detail::Plan& p = s.plan;
@@ -241,24 +261,8 @@ Setup Prepare(const Problem& problem, const Options& options) {
                    fmt::format("[{}, {})", options.trials_from, to),
                    fmt::format("a nonempty range inside [0, trials) = [0, {})", trials));
   }
-  switch (options.kernel) {
-    case Kernel::kGeneral: break;
-    case Kernel::kAuto:
-      s.fixed = detail::HasFixedKernel(n, m, p.kappa);
-      s.lanes = s.fixed || detail::HasRuntimeKernel(n, m);
-      break;
-    case Kernel::kFixedSize:
-    case Kernel::kRuntimeLanes:
-      if (!detail::HasRuntimeKernel(n, m)) {
-        RejectArgument(kWho, "kernel", ToString(options.kernel),
-                       fmt::format("general or auto for n = {}, m = {} (the lane kernels need n "
-                                   "and m <= {})",
-                                   n, m, detail::kLaneMaxN));
-      }
-      s.lanes = true;
-      s.fixed = options.kernel == Kernel::kFixedSize && detail::HasFixedKernel(n, m, p.kappa);
-      break;
-  }
+  s.lanes = UsesLaneKernel(n, m, p.kappa, options.kernel);
+  s.fixed = s.lanes && options.kernel != Kernel::kRuntimeLanes && detail::HasFixedKernel(n, m, p.kappa);
 
   Result& r = s.result;
   r.problem_name = problem.name;
@@ -337,22 +341,6 @@ void Finalize(Result& r) {
 
 // Trial groups per chunk between two looks at the stop flag (progress runs only).
 constexpr std::int64_t kStopCheckGroups = 4;
-int TrialsPerGroup(const Problem& problem, const Options& options) {
-  const int n = problem.n(), m = problem.m();
-  switch (options.kernel) {
-    case Kernel::kGeneral: return 1;
-    case Kernel::kAuto: return detail::HasRuntimeKernel(n, m) ? detail::kFixedLanes : 1;
-    case Kernel::kFixedSize:
-    case Kernel::kRuntimeLanes:
-      if (!detail::HasRuntimeKernel(n, m)) {
-        RejectArgument("TrialsPerGroup", "kernel", ToString(options.kernel),
-                       fmt::format("general or auto for n = {}, m = {}", n, m));
-      }
-      return detail::kFixedLanes;
-  }
-  return 1;
-}
-
 // The longest time between two calls of the progress callback.
 constexpr std::chrono::milliseconds kProgressPeriod{100};
 
@@ -436,6 +424,10 @@ Result ReplayTrial(const Problem& problem, const Options& options, std::int64_t 
   r.fallback_solves = fallbacks.load();
   Finalize(r);
   return std::move(r);
+}
+
+int TrialsPerGroup(const Problem& problem, const Options& options) {
+  return UsesLaneKernel(problem.n(), problem.m(), problem.kappa, options.kernel) ? detail::kFixedLanes : 1;
 }
 
 Result MergeShards(const std::vector<Result>& shards) {
