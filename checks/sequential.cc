@@ -106,6 +106,9 @@ nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& ru
   j["members_tau"] = members_tau;
   j["e_pass"] = FiniteOrNull(a.EPass());
   j["e_fail"] = FiniteOrNull(a.EFail());
+  // E overflows a double (e_pass / e_fail null) long before its log does.
+  j["log10_e_pass"] = FiniteOrNull(a.LogOfEPass() / std::log(10.0));
+  j["log10_e_fail"] = FiniteOrNull(a.LogOfEFail() / std::log(10.0));
   j["p_pass"] = FiniteOrNull(a.PPass());
   j["p_fail"] = FiniteOrNull(a.PFail());
   j["fixed_design"] = {{"trials", design.budget},
@@ -129,6 +132,17 @@ nlohmann::json StoppingJson(const std::vector<CheckResult>& results, std::int64_
           {"claims", claims}};
 }
 
+namespace {
+
+// E for a notes line from its natural log: "398.5", or "10^350.2" past the double range.
+std::string FormatE(double log_e) {
+  const double log10_e = log_e / std::log(10.0);
+  if (std::isfinite(log10_e) && std::abs(log10_e) >= 300.0) return fmt::format("10^{:.1f}", log10_e);
+  return fmt::format("{:.4g}", std::exp(log_e));
+}
+
+}  // namespace
+
 std::string SequentialNote(const ClaimDesign& design, const SequentialRun& run) {
   if (!run.anytime) {
     return fmt::format("stopping: fixed, one look at the budget of {} trials", design.budget);
@@ -142,12 +156,12 @@ std::string SequentialNote(const ClaimDesign& design, const SequentialRun& run) 
   return fmt::format(
       "stopping: anytime (e-process-mixture-v1, docs/checker.md), batches of {} trials, level "
       "alpha/m = {:.4g}/{} = {:.4g}{}: stopped after batch {} ({} of {} budgeted trials), {}; "
-      "anytime p_pass = {:.4g} (e = {:.4g}), p_fail = {:.4g} (e = {:.4g}); the fixed design "
+      "anytime p_pass = {:.4g} (e = {}), p_fail = {:.4g} (e = {}); the fixed design "
       "would have run {} trials",
       design.batch_size, design.alpha, design.family_size, design.alpha_stop,
       design.members > 1 ? fmt::format(", {} members (taus)", design.members) : std::string(),
-      a.batches() - 1, run.trials_used, design.budget, why, a.PPass(), a.EPass(), a.PFail(),
-      a.EFail(), design.budget);
+      a.batches() - 1, run.trials_used, design.budget, why, a.PPass(), FormatE(a.LogOfEPass()),
+      a.PFail(), FormatE(a.LogOfEFail()), design.budget);
 }
 
 }  // namespace boundcheck::checks

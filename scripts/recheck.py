@@ -240,6 +240,18 @@ def close(recomputed, reported):
     return abs(reported - r) <= RELATIVE_TOLERANCE * max(abs(r), abs(reported))
 
 
+def log10_of(ar, x):
+    """log10 of a positive recomputed E (a Fraction or a Decimal), as a double."""
+    if isinstance(x, fractions.Fraction):
+        return math.log10(x.numerator) - math.log10(x.denominator)
+    return float(x.log10(ar.context))
+
+
+def close_log(recomputed, reported):
+    """A reported log10 equals the recomputed one within 1e-9 (relative above 1)."""
+    return abs(reported - recomputed) <= RELATIVE_TOLERANCE * max(1.0, abs(recomputed))
+
+
 def fmt(x):
     return f"{to_float(x):.10g}"
 
@@ -412,6 +424,9 @@ def read_sequential(rd, s, key):
     q["members_tau"] = taus
     for name in ("e_pass", "e_fail"):
         q[name] = rd.number(s.get(name), f"{key}.{name}", nullable=True)
+    # log10 of each E (written since e_pass / e_fail overflow to null; absent in older files).
+    for name in ("log10_e_pass", "log10_e_fail"):
+        q[name] = rd.number(s[name], f"{key}.{name}", nullable=True) if name in s else "absent"
     for name in ("p_pass", "p_fail"):
         q[name] = rd.number(get(name), f"{key}.{name}", nullable=True)
     return q
@@ -525,6 +540,14 @@ def recheck_sequential(ar, rd, c, q, n_statistical):
                     dis.append(f"{name} is null, but the recomputed {fmt(candidates[0])} is a finite double")
             elif not any(close(m, reported) for m in candidates):
                 dis.append(f"{name} is {reported:.10g}, but the recomputed is {fmt(candidates[0])}")
+            reported_log = q["log10_" + name]
+            if reported_log == "absent":
+                continue
+            logs = [log10_of(ar, m) for m in candidates]
+            if reported_log is None:
+                dis.append(f"log10_{name} is null, but the recomputed {logs[0]:.10g} is finite")
+            elif not any(close_log(x, reported_log) for x in logs):
+                dis.append(f"log10_{name} is {reported_log:.10g}, but the recomputed is {logs[0]:.10g}")
     if reason == "not-applicable":
         c.notes.append("bound undefined: the p-values are not recomputed (outside the family)")
         c.p_pass_re, c.p_fail_re = None, None

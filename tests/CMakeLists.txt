@@ -137,6 +137,13 @@ set_tests_properties("python: the package API" "python: docs/python.md walk-thro
 # sequential records passes with a note; under 1 s).
 add_test(NAME "python: recheck.py re-checks verdicts from the counts" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
   COMMAND ${BOUNDCHECK_PYTEST} --noconftest ${CMAKE_CURRENT_SOURCE_DIR}/python/test_recheck.py)
+# Where E leaves the double range, boundcheck's log10 of it against the script's (needs
+# the binary; about 1 s).
+add_test(NAME "python: recheck.py and boundcheck agree on an e-value past the double range"
+  WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
+  COMMAND ${BOUNDCHECK_PYTEST} --noconftest ${CMAKE_CURRENT_SOURCE_DIR}/python/test_recheck_boundcheck.py)
+set_tests_properties("python: recheck.py and boundcheck agree on an e-value past the double range"
+  PROPERTIES ENVIRONMENT "${BOUNDCHECK_PYTEST_ENV}" TIMEOUT 300)
 add_test(NAME "reports: recheck.py agrees with every committed results.json" WORKING_DIRECTORY ${BOUNDCHECK_TEST_DIR}
   COMMAND sh -c "exec \"$0\" \"$1/scripts/recheck.py\" \"$1\"/reports/*/results.json"
     ${BOUNDCHECK_TEST_PYTHON} ${PROJECT_SOURCE_DIR})

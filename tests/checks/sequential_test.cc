@@ -11,6 +11,8 @@
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "checks/check.h"
 #include "checks/claim_labels.h"
 #include "checks/probability_checks.h"
@@ -85,6 +87,36 @@ TEST_CASE("AClaimThatHoldsStopsAtTheFirstDecisiveBatchWithItsRecord", "[sequenti
     replay.AddBatch(s.at("trials_per_batch").at(b), v);
     CHECK(replay.Decision() == stats::StopReason::kNone);
   }
+}
+
+TEST_CASE("TheRecordKeepsTheLogOfAnEThatOverflowsADouble", "[sequential]") {
+  ClaimDesign d;
+  d.claim = "test";
+  d.delta = 1e-7;
+  d.budget = 50;
+  d.batch_size = 50;
+  d.alpha_stop = 0.005;
+  d.family_size = 10;
+  SequentialRun run;
+  run.anytime.emplace(d.delta, 1, d.alpha_stop);
+  const std::vector<std::int64_t> all = {50};
+  run.anytime->AddBatch(50, all);  // E_fail ~ 1e350: past the double range
+  run.trials_used = 50;
+  run.reason = run.anytime->Decision();
+  CHECK(run.reason == stats::StopReason::kFail);
+  const nlohmann::json j = SequentialJson(d, run, {});
+  CHECK(j.at("e_fail").is_null());
+  REQUIRE(j.at("log10_e_fail").is_number());
+  const double log10_fail = j.at("log10_e_fail").get<double>();
+  CHECK(log10_fail > 308.0);
+  CHECK(log10_fail == Approx(run.anytime->LogOfEFail() / std::log(10.0)).epsilon(1e-15));
+  // E_pass is tiny but a double; its log agrees with it.
+  REQUIRE(j.at("e_pass").is_number());
+  CHECK(std::pow(10.0, j.at("log10_e_pass").get<double>()) ==
+        Approx(j.at("e_pass").get<double>()).epsilon(1e-12));
+  const std::string note = SequentialNote(d, run);
+  CHECK(note.find(fmt::format("(e = 10^{:.1f})", log10_fail)) != std::string::npos);
+  CHECK(note.find("e = inf") == std::string::npos);
 }
 
 TEST_CASE("ANegativeControlFailsEarlyUnderTheAnytimeDesign", "[sequential]") {

@@ -77,6 +77,8 @@ def refresh(doc):
         pf = [R.p_of(AR, m) for m in t["max_fail"]]
         s["e_pass"] = float(t["max_pass"][pp.index(max(pp))])
         s["e_fail"] = float(t["max_fail"][pf.index(min(pf))])
+        s["log10_e_pass"] = R.log10_of(AR, t["max_pass"][pp.index(max(pp))])
+        s["log10_e_fail"] = R.log10_of(AR, t["max_fail"][pf.index(min(pf))])
         r["p_pass"] = s["p_pass"] = float(t["p_pass"])
         r["p_fail"] = s["p_fail"] = float(t["p_fail"])
         r["verdict"] = R.verdict_options(AR, r["applicable"], t["p_fail"], t["p_pass"], s["alpha"])[0]
@@ -291,6 +293,14 @@ def forge_e_pass(doc):
     results(doc)[1]["sequential"]["e_pass"] *= 2
 
 
+def forge_log10_e_fail(doc):
+    results(doc)[0]["sequential"]["log10_e_fail"] += 1e-6
+
+
+def forge_log10_e_pass_null(doc):
+    results(doc)[1]["sequential"]["log10_e_pass"] = None
+
+
 def forge_family_size(doc):  # alpha_stop = alpha/5 although the run has 10 statistical claims
     s = results(doc)[1]["sequential"]
     s["family_size"], s["alpha_stop"] = 5, 0.01
@@ -329,6 +339,8 @@ def forge_expectation_p(doc):  # an expectation claim's p changes Holm for the p
     ("fail", forge_result_p_fail, "p_fail is"),
     ("holm_downgrade", forge_holm, "Holm"),
     ("pass_batch3", forge_e_pass, "e_pass is"),
+    ("fail", forge_log10_e_fail, "log10_e_fail is"),
+    ("pass_batch3", forge_log10_e_pass_null, "log10_e_pass is null"),
     ("pass_batch3", forge_family_size, "family_size is 5"),
     ("pass_batch3", forge_trials_used, "trials_used is 100"),
     ("budget", forge_reason, "reason fail"),
@@ -342,6 +354,16 @@ def test_a_forgery_disagrees(tmp_path, name, forge, says):
     code, out, err = run(write(tmp_path, doc))
     assert code == 1, out + err
     assert "DISAGREE" in out and says in out, out
+
+
+def test_a_file_without_the_log10_keys_is_checked_without_them(tmp_path):
+    # Results written before log10_e_pass / log10_e_fail existed (2026-12-26) still agree.
+    doc = fixture("pass_batch3")
+    for r in results(doc):
+        if r.get("sequential"):
+            del r["sequential"]["log10_e_pass"], r["sequential"]["log10_e_fail"]
+    code, out, err = run(write(tmp_path, doc))
+    assert code == 0, out + err
 
 
 def test_anytime_without_sequential_records_disagrees(tmp_path):

@@ -57,7 +57,9 @@ def sequential_claim(claim, delta, budget, planned, batch_size=50, taus=None, fa
         "alpha_stop": alpha_stop, "delta": delta, "members": G, "batch_size": batch_size,
         "budget": budget, "batches": stop + 1, "trials_used": sum(tpb), "reason": reason,
         "trials_per_batch": tpb, "violations_per_batch": vpb, "members_tau": taus or [],
-        "e_pass": float(e_pass), "e_fail": float(e_fail), "p_pass": p_pass, "p_fail": p_fail,
+        "e_pass": float(e_pass), "e_fail": float(e_fail),
+        "log10_e_pass": R.log10_of(AR, e_pass), "log10_e_fail": R.log10_of(AR, e_fail),
+        "p_pass": p_pass, "p_fail": p_fail,
         "fixed_design": {"trials": budget, "method": "exact binomial (Clopper-Pearson), one look"},
     }
     return {"claim": claim, "kind": "probability", "applicable": applicable, "verdict": verdict,
