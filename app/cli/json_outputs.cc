@@ -80,6 +80,10 @@ nlohmann::json SimulateJson(const Problem& problem, const sim::Result& r,
   j["grid"] = SimulateGrid(r.t_grid, quantiles);
   j["kernel"] = r.kernel;
   if (!r.isa.empty()) j["isa"] = r.isa;  // the lane kernels' instruction set (sim::Result::isa)
+  // Block starts that took the exact routines (a failed certificate: the same numbers,
+  // many times slower; docs/simulator.md, "Fast certified path"), and how many there were.
+  j["fallback_solves"] = r.fallback_solves;
+  j["learning_block_starts"] = r.learning_block_starts();
   j["threads"] = r.threads;
   j["seconds"] = r.seconds;
   j["steps_per_second"] = r.steps_per_second;

@@ -395,9 +395,8 @@ void PrintSimulation(const Problem& problem, const sim::Result& r, const shard::
   // Where the certified fast estimate and gain fail often (docs/simulator.md, "Fast certified
   // path"), every such block start takes the exact routines: the same numbers, many times
   // slower. Said when it is at least 1 % of the learning block starts (tau >= 1, t < T).
-  const std::int64_t starts =
-      r.mode == sim::Mode::kAlgorithm1 && r.kappa >= 1 ? r.count() * ((r.horizon - 1) / r.kappa) : 0;
-  if (starts > 0 && r.fallback_solves >= (starts + 99) / 100) {
+  if (r.fallbacks_frequent()) {
+    const std::int64_t starts = r.learning_block_starts();
     std::cout << fmt::format(
         "note: the certified fast estimate and gain fell back to the exact routines at {} of {} "
         "block starts ({:.3g} %): the same numbers, computed many times slower. A large |x0| does "

@@ -203,7 +203,17 @@ void RenderReproducibility(const SectionInput& in, MarkdownOut& out) {
   }
   out.Line(fmt::format("- to reproduce, in this folder: {}", CodeSpan(CanonicalCommand(d))));
   if (d.simulation) {
-    out.Line(fmt::format("- simulation kernel: {}", MarkdownText(d.simulation->result.kernel)));
+    const sim::Result& r = d.simulation->result;
+    out.Line(fmt::format("- simulation kernel: {}", MarkdownText(r.kernel)));
+    if (r.fallbacks_frequent()) {
+      out.Line(fmt::format(
+          "- the certified fast estimate and gain fell back to the exact routines at {} of {} "
+          "learning block starts ({:.3g} %): the same numbers, computed many times slower. A large "
+          "|x0| does this (X_0 X_0^T keeps the Gram matrix ill-conditioned; docs/simulator.md, "
+          "\"Fast certified path\")",
+          r.fallback_solves, r.learning_block_starts(),
+          100.0 * static_cast<double>(r.fallback_solves) / static_cast<double>(r.learning_block_starts())));
+    }
   }
   out.Line(
       "- files: `report.md`, `results.json` (every number of this report), `plant.toml` (the "

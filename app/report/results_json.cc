@@ -68,6 +68,8 @@ nlohmann::json ResultsJson(const CertifyData& d, const std::vector<FigureOutcome
         {"horizon", s.result.horizon},
         {"seed", s.result.seed},
         {"kernel", s.result.kernel},
+        {"fallback_solves", s.result.fallback_solves},
+        {"learning_block_starts", s.result.learning_block_starts()},
         {"disturbance_law", s.result.disturbance_law},
         {"quantile_definition", sim::ToString(sim::QuantileDefinition::kInverseEcdf)},
         {"max_control_norm", s.max_control_norm},

@@ -173,6 +173,16 @@ struct Result {
   double steps_per_second = 0.0;  // plant steps (trials x horizon) per wall second
 
   std::int64_t count() const { return trials_to - trials_from; }
+  // The block starts where Algorithm 1 re-estimates (tau >= 1, kappa tau < T) over this
+  // result's trials, what fallback_solves counts against; 0 in a mode without learning.
+  std::int64_t learning_block_starts() const {
+    return mode == Mode::kAlgorithm1 && kappa >= 1 && horizon >= 1 ? count() * ((horizon - 1) / kappa) : 0;
+  }
+  // fallback_solves >= 1 % of them: simulate's text and certify's report say so.
+  bool fallbacks_frequent() const {
+    const std::int64_t starts = learning_block_starts();
+    return starts > 0 && fallback_solves >= (starts + 99) / 100;
+  }
   std::span<const double> StateNormAt(std::size_t g) const;
   std::span<const double> SubsampledNormAt(std::size_t g) const;
   std::span<const double> EstimationErrorAt(std::size_t g) const;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "app/report/report_writer.h"
@@ -112,6 +113,33 @@ TEST_CASE("CertifiesTheExamplePlantWithExitCodeZero", "[certify][cli]") {
   CHECK(j["bounds"]["quantities"]["T0"] == 2150822);  // docs: T0 ~ 2.15e6 for example.toml
   CHECK(!j["theorem_bound_curve"].is_null());
   CHECK(Leftovers(out).empty());
+}
+
+TEST_CASE("AReportSaysWhenTheCertifiedFastPathFellBackOften", "[certify][cli]") {
+  // |x0| = 1e6: the fast estimate's certificate fails at (almost) every block start, so the
+  // run is slow for a reason the report names, with the counts in results.json.
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const auto certify = [&](const std::string& name, const std::string& set) {
+    const fs::path out = tmp / name;
+    const Run r = Certify((tmp / "small.toml").string() + " --out " + out.string() + " --no-checks" + set,
+                          "BOUNDCHECK_PROGRESS=off");
+    INFO(r.out << r.err);
+    REQUIRE((r.rc == 0 || r.rc == 4));
+    return std::make_pair(Slurp(out / "report.md"), nlohmann::json::parse(Slurp(out / "results.json")));
+  };
+  const auto [large_md, large] = certify("large", " --set 'plant.x0=[1e6, 0.0]'");
+  const nlohmann::json& s = large.at("simulation");
+  CHECK(s.at("learning_block_starts") == 32 * 99);  // 32 trials, tau = 1..99 at horizon 200
+  const std::int64_t fallbacks = s.at("fallback_solves");
+  CHECK(fallbacks >= 32 * 99 / 100);
+  CHECK(large_md.find(fmt::format("- the certified fast estimate and gain fell back to the exact routines at {} of "
+                                  "3168 learning block starts (",
+                                  fallbacks)) != std::string::npos);
+  const auto [plain_md, plain] = certify("plain", "");
+  CHECK(plain.at("simulation").at("learning_block_starts") == 32 * 99);
+  CHECK(plain.at("simulation").at("fallback_solves").get<std::int64_t>() < 32 * 99 / 100);
+  CHECK(plain_md.find("fell back") == std::string::npos);
 }
 
 TEST_CASE("AFailingCheckGivesExitCodeOne", "[certify][cli]") {

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "tests/test_support.h"
@@ -59,6 +60,21 @@ TEST_CASE("SimulateSaysWhenTheCertifiedFastPathFallsBackOften", "[sim][cli]") {
   const Run uncontrolled = Execute(base + " --uncontrolled --set 'plant.x0=[1e6, 0.0]'");
   REQUIRE(uncontrolled.rc == 0);
   CHECK(uncontrolled.out.find("fell back") == std::string::npos);
+  // The JSON carries the counts the note is made of (and the Python module's simulate, which
+  // returns this object).
+  const Run large_json = Execute(base + " --set 'plant.x0=[1e6, 0.0]' --json");
+  REQUIRE(large_json.rc == 0);
+  const auto lj = nlohmann::json::parse(large_json.out);
+  CHECK(lj.at("learning_block_starts") == 1584);
+  CHECK(lj.at("fallback_solves").get<std::int64_t>() >= 1584 / 100);
+  CHECK(large.out.find(fmt::format("at {} of 1584 block starts", lj.at("fallback_solves").get<std::int64_t>())) !=
+        std::string::npos);
+  const auto pj = nlohmann::json::parse(Execute(base + " --json").out);
+  CHECK(pj.at("learning_block_starts") == 1584);
+  CHECK(pj.at("fallback_solves").get<std::int64_t>() < 1584 / 100);
+  const auto uj = nlohmann::json::parse(Execute(base + " --uncontrolled --json").out);
+  CHECK(uj.at("learning_block_starts") == 0);
+  CHECK(uj.at("fallback_solves") == 0);
 }
 
 TEST_CASE("SimulateRefusesSetWithABuiltInExample", "[sim][cli]") {
