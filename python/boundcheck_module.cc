@@ -673,8 +673,26 @@ py::dict Certify(const Plant& plant, const py::object& out, const py::dict& kwar
   plan.AddInput(plant.path);
   plan.AddFolder(target, "out");
   plan.Check();
+  // One fraction for the whole call: the simulation takes [0, a), the checks [a, b) (check
+  // i of N the share [a + (b - a) i / N, a + (b - a) (i + 1) / N)), the ledger [b, 1). The
+  // checks run one at a time with the progress hook inside, so Ctrl-C is seen there too.
+  const bool checks_run = !o.no_checks && !o.uncontrolled;
+  const double b = o.ledger ? 0.9 : 1.0;
+  const double a = checks_run ? 0.1 * b : b;
+  const std::shared_ptr<ProgressState> state = Progress(progress);
+  const std::function<void(double)> hook = ProgressHook(state);
   report::Progress hooks;
-  hooks.simulation = ProgressHook(Progress(progress));
+  hooks.fraction = hook;
+  hooks.phase = [state, a, b](const std::string& phase) {
+    if (phase == "simulation") state->offset = 0.0, state->width = a;
+    if (phase == "checks") state->offset = a, state->width = 0.0;
+    if (phase == "slack ledger") state->offset = b, state->width = 1.0 - b;
+  };
+  hooks.check = [state, hook, a, b](std::size_t i, std::size_t n, const std::string&) {
+    state->width = (b - a) / static_cast<double>(std::max<std::size_t>(n, 1));
+    state->offset = a + static_cast<double>(i) * state->width;
+    hook(0.0);
+  };
   std::vector<checks::CheckResult> results;
   // What results.json holds (report::ResultsJson, the one place it is built).
   const nlohmann::json results_json = WithoutGil([&] {
@@ -687,6 +705,8 @@ py::dict Certify(const Plant& plant, const py::object& out, const py::dict& kwar
     report::RequireFiguresMade(figures, target);
     staged.Commit();
     if (data.checks) results = data.checks->results;
+    state->offset = 1.0, state->width = 0.0;  // done, whichever parts ran
+    hook(1.0);
     return report::ResultsJson(data, figures);
   });
   py::dict returned = ToPython(results_json);

@@ -74,8 +74,8 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
   return o;
 }
 
-// Progress on stderr. On a terminal: the phase, and a bar for the simulation once
-// it has run for a second. Off a terminal (a batch job's log), after 2 s: a plain
+// Progress on stderr. On a terminal: the phase (in the checks, the check), and a bar for
+// the simulation or the check once it has run for a second. Off a terminal (a batch job's log), after 2 s: a plain
 // line per phase and, during the simulation, one every 10 s with an ETA
 // (app/cli/progress_line.h, whose variables apply). Never on stdout.
 class CertifyProgress {
@@ -91,6 +91,20 @@ class CertifyProgress {
     }
     Clear();
     std::fprintf(stderr, "boundcheck certify: %s ...", what.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  // The checks phase, check by check: "checks [3/20] prop:estim-bound" (its bar as a
+  // phase's; off a terminal its own plain lines once it has run for the delay).
+  void Check(std::size_t index, std::size_t count, const std::string& label) {
+    phase_ = fmt::format("checks [{}/{}] {}", index + 1, count, label);
+    start_ = std::chrono::steady_clock::now();
+    if (!run_.terminal()) {
+      plain_.emplace("boundcheck certify: " + phase_);
+      return;
+    }
+    Clear();
+    std::fprintf(stderr, "boundcheck certify: %s ...", phase_.c_str());
     std::fflush(stderr);
     shown_ = true;
   }
@@ -135,7 +149,10 @@ int CertifyInto(const Problem& problem, std::string plant_text, const report::Ce
   CertifyProgress progress;
   report::Progress hooks;
   hooks.phase = [&progress](const std::string& what) { progress.Phase(what); };
-  hooks.simulation = [&progress](double f) { progress.Fraction(f); };
+  hooks.check = [&progress](std::size_t i, std::size_t n, const std::string& label) {
+    progress.Check(i, n, label);
+  };
+  hooks.fraction = [&progress](double f) { progress.Fraction(f); };
   const report::CertifyData data = report::RunCertify(problem, std::move(plant_text), options, hooks);
   if (before_writing) before_writing();
   if (!write) {

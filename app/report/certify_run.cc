@@ -212,7 +212,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   }
   SortUnique(so.times);
   SortUnique(so.block_times);
-  if (progress.simulation) so.progress = progress.simulation;
+  if (progress.fraction) so.progress = progress.fraction;
   d.simulation = Summarise(
       checks::SimulateTrials(options.split, "certify:simulation", d.problem, so), d.problem.delta);
   if (!options.uncontrolled) {
@@ -233,7 +233,17 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     ctx.quantities = &d.quantities;  // computed once above
     ctx.seed = d.problem.simulation.seed;
     ctx.split = options.split;
-    d.checks = checks::RunChecks(ctx, options.claims);
+    // One check at a time (the same report as one checks::RunChecks call), so that the
+    // progress can name each and a Ctrl-C is seen between and inside them.
+    ctx.progress = progress.fraction;
+    CheckTurnHooks turn;
+    if (progress.check) {
+      turn.before = [&progress](std::size_t i, std::size_t n, const std::string& label) {
+        progress.check(i, n, label);
+      };
+    }
+    d.checks = RunChecksInTurn(ctx, options.claims, turn);
+    ctx.progress = nullptr;
   }
   // certify --ledger (app/report/ledger.h): the ledger's own calibrations, seeded by the run's
   // seed, beside the simulated (1 - delta)-quantile of |Xbar| at the horizon's block time.
@@ -252,7 +262,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
       const std::int64_t t_a = std::max<std::int64_t>(1000, 100 * (d.problem.n() + d.problem.m()));
       ls.measure.horizon = std::max<std::int64_t>(d.problem.simulation.horizon, 4 * t_a);
       ls.measure.max_horizon = ls.measure.horizon;
-      if (progress.simulation) ls.measure.progress = progress.simulation;
+      if (progress.fraction) ls.measure.progress = progress.fraction;
       const double tau_star = static_cast<double>(d.problem.simulation.horizon) / d.problem.kappa;
       if (d.simulation && !options.uncontrolled) {
         for (std::size_t g = 0; g < d.simulation->tau.size(); ++g) {

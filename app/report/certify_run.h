@@ -14,6 +14,7 @@
 // The renderers (markdown.h, results_json.h, report_figures.h) only read CertifyData;
 // none of them computes a bound or asks the machine anything.
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -104,10 +105,16 @@ struct CertifyData {
   RunInfo run;
 };
 
-// Progress reporting (certify_command.cc shows it on a terminal only).
+// Progress reporting (certify_command.cc on stderr, the Python module's progress=). Any
+// hook may be empty. A throw from one stops the run (the Python module's Ctrl-C).
 struct Progress {
+  // A phase begins: "bounds", "simulation", "control norms", "checks", "slack ledger".
   std::function<void(const std::string& phase)> phase;
-  std::function<void(double fraction)> simulation;
+  // In the checks phase, before check `index` of `count` (registry order, one at a time).
+  std::function<void(std::size_t index, std::size_t count, const std::string& label)> check;
+  // The fraction done of what runs now, in [0, 1]: the simulation, the current check (the
+  // checks that report one), the ledger's measurements.
+  std::function<void(double fraction)> fraction;
 };
 
 // Step 2 of the flow above. Throws InputError / NumericalError (nothing is

@@ -451,5 +451,24 @@ TEST_CASE("CertifyProgressOffATerminalIsPlainLinesPerPhase", "[certify][cli]") {
   CHECK(r.err.find("\033") == std::string::npos);
 }
 
+TEST_CASE("CertifyProgressNamesEachCheckAndShowsItsFraction", "[certify][cli]") {
+  // The checks are most of a certify: each is named as it runs, with the lines of its own
+  // progress (a probability claim reports its trials) off a terminal.
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const Run r = Certify((tmp / "small.toml").string() + " --out " + (tmp / "report").string() +
+                            " --claims lemma:sat-func-bound,prop:estim-bound --scale 0.05",
+                        "BOUNDCHECK_PROGRESS_SECONDS=0");
+  INFO(r.err);
+  REQUIRE(r.rc == 0);
+  const std::size_t checks = r.err.find("boundcheck certify: checks\n");
+  const std::size_t second = r.err.find("boundcheck certify: checks [2/2] prop:estim-bound: ");
+  REQUIRE(checks != std::string::npos);
+  REQUIRE(second != std::string::npos);
+  CHECK(checks < second);
+  CHECK(r.err.find("% done", second) != std::string::npos);
+  CHECK(r.err.find("boundcheck certify: figures and report", second) != std::string::npos);
+}
+
 }  // namespace
 }  // namespace certify_test

@@ -389,6 +389,28 @@ def test_progress_on_certify_and_an_interrupt_from_progress_stops_check(tmp_path
                          scale=0.1, threads=1, progress=interrupt)
 
 
+def test_certify_progress_runs_through_the_checks_and_ctrl_c_stops_them(tmp_path):
+    # The simulation takes [0, 0.1), the two checks [0.1, 0.55) and [0.55, 1]: one fraction
+    # for the whole call, never going back.
+    seen = []
+    boundcheck.certify(EXAMPLE, tmp_path / "r", trials=200, horizon=200, scale=0.2,
+                       claims=["lemma:sat-func-bound", "prop:estim-bound"], deterministic=True,
+                       threads=1, progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0
+    assert 0.1 in seen and 0.55 in seen
+    assert any(0.55 < f < 1.0 for f in seen)  # inside prop:estim-bound's trials
+
+    def interrupt_in_checks(fraction):
+        if fraction >= 0.1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        boundcheck.certify(EXAMPLE, tmp_path / "stopped", trials=200, horizon=200, scale=0.05,
+                           claims=["lemma:sat-func-bound", "prop:estim-bound"], threads=1,
+                           progress=interrupt_in_checks)
+    assert not (tmp_path / "stopped").exists()  # nothing committed
+
+
 def test_progress_true_without_tqdm_prints_a_line():
     code = ("import sys; sys.modules['tqdm'] = None\n"
             "import boundcheck\n"
