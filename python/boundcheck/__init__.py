@@ -363,6 +363,26 @@ class _Progress:
         return False
 
 
+def _integer(value, where):
+    """An int argument (None passes through): a Python or numpy integer. A bool is refused:
+    it is an int to Python and to pybind11, so trials=True would run one trial."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, _np.bool_)) or not isinstance(value, (int, _np.integer)):
+        raise TypeError(f"{where} is a Python {_type_name(value)}, but must be an int")
+    return int(value)
+
+
+def _real(value, where):
+    """A float argument (None passes through): an int or a float, numpy's too; not a bool."""
+    if value is None:
+        return None
+    if (isinstance(value, (bool, _np.bool_))
+            or not isinstance(value, (int, float, _np.integer, _np.floating))):
+        raise TypeError(f"{where} is a Python {_type_name(value)}, but must be a number")
+    return float(value)
+
+
 def _int_list(values, where):
     if values is None:
         return None
@@ -445,6 +465,8 @@ def simulate(plant, trials=None, horizon=None, seed=None, threads=0, times=None,
     KeyboardInterrupt
         Ctrl-C during the run (or raised by ``progress``).
     """
+    trials, horizon = _integer(trials, "simulate: trials"), _integer(horizon, "simulate: horizon")
+    seed, threads = _integer(seed, "simulate: seed"), _integer(threads, "simulate: threads")
     core = _plant(plant, set)
     with _Progress(progress, "simulate") as callback:
         return _core.simulate(core, trials, horizon, seed, threads, _int_list(times, "times"),
@@ -485,7 +507,9 @@ def simulate_trial(plant, trial, horizon=None, seed=None, uncontrolled=False, *,
     """
     if isinstance(trial, bool) or not isinstance(trial, (int, _np.integer)):
         raise TypeError(f"simulate_trial: trial is a Python {_type_name(trial)}, but must be an int")
-    return _core.simulate_trial(_plant(plant, set), int(trial), horizon, seed, uncontrolled)
+    return _core.simulate_trial(_plant(plant, set), int(trial),
+                                _integer(horizon, "simulate_trial: horizon"),
+                                _integer(seed, "simulate_trial: seed"), uncontrolled)
 
 
 def theorem_bound(plant, tau, *, set=None):  # noqa: A002
@@ -529,6 +553,9 @@ def check(plant, claims=None, alpha=_CHECK_DEFAULTS["alpha"], scale=_CHECK_DEFAU
         claims = [claims]
     elif isinstance(claims, tuple):
         claims = list(claims)
+    alpha, scale = _real(alpha, "check: alpha"), _real(scale, "check: scale")
+    seed, threads = _integer(seed, "check: seed"), _integer(threads, "check: threads")
+    batch_size = _integer(batch_size, "check: batch_size")
     core = _plant(plant, set)
     with _Progress(progress, "check") as callback:
         return _core.check(core, claims, alpha, scale, seed, threads, perturb, stopping,
@@ -607,7 +634,8 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
     set : dict or list of str, optional
         Overrides, as ``--set``.
     progress : callable or bool, optional
-        A callable(fraction) of the simulation, or True for a tqdm bar.
+        A callable(fraction) of the whole call (the simulation, then each check in turn;
+        never going back), or True for a tqdm bar. Ctrl-C stops it, in the checks too.
 
     Returns
     -------
@@ -623,11 +651,14 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
         A numerical failure in a check; the report is written (NOT CERTIFIED, exit code 3
         in its results.json) and the exception's ``results`` hold it.
     """
-    options = {"threads": threads, "scale": scale, "alpha": alpha, "stopping": stopping,
-               "batch_size": batch_size, "no_checks": no_checks, "uncontrolled": uncontrolled,
+    options = {"threads": _integer(threads, "certify: threads"),
+               "scale": _real(scale, "certify: scale"), "alpha": _real(alpha, "certify: alpha"),
+               "stopping": stopping, "batch_size": _integer(batch_size, "certify: batch_size"),
+               "no_checks": no_checks, "uncontrolled": uncontrolled,
                "deterministic": deterministic}
-    for name, value in (("trials", trials), ("horizon", horizon), ("seed", seed),
-                        ("perturb", perturb)):
+    for name, value in (("trials", _integer(trials, "certify: trials")),
+                        ("horizon", _integer(horizon, "certify: horizon")),
+                        ("seed", _integer(seed, "certify: seed")), ("perturb", perturb)):
         if value is not None:
             options[name] = value
     if claims is not None:
@@ -680,6 +711,10 @@ def ledger(plant, tau=None, trials=None, horizon=None, max_horizon=None, alpha=0
     NumericalError
         A numerical failure.
     """
+    tau, alpha = _real(tau, "ledger: tau"), _real(alpha, "ledger: alpha")
+    trials, horizon = _integer(trials, "ledger: trials"), _integer(horizon, "ledger: horizon")
+    max_horizon = _integer(max_horizon, "ledger: max_horizon")
+    seed, threads = _integer(seed, "ledger: seed"), _integer(threads, "ledger: threads")
     core = _plant(plant, set)
     with _Progress(progress, "ledger") as callback:
         return _core.ledger(core, tau, trials, horizon, max_horizon, alpha, seed, threads, callback)

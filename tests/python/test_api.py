@@ -284,6 +284,35 @@ def test_simulate_trial_is_the_replay_of_the_command():
         boundcheck.simulate_trial(EXAMPLE, 1.0)
 
 
+@pytest.mark.parametrize("call,where", [
+    (lambda: boundcheck.simulate(EXAMPLE, trials=True, horizon=10), "simulate: trials is a Python bool"),
+    (lambda: boundcheck.simulate(EXAMPLE, trials=2, horizon=np.bool_(True)), "simulate: horizon is a Python bool"),
+    (lambda: boundcheck.simulate(EXAMPLE, trials=2, horizon=10, seed=False), "simulate: seed is a Python bool"),
+    (lambda: boundcheck.simulate(EXAMPLE, trials=2.0, horizon=10), "simulate: trials is a Python float"),
+    (lambda: boundcheck.simulate_trial(EXAMPLE, 0, horizon=True), "simulate_trial: horizon"),
+    (lambda: boundcheck.check(EXAMPLE, "lemma:sat-func-bound", threads=True), "check: threads is a Python bool"),
+    (lambda: boundcheck.check(EXAMPLE, "lemma:sat-func-bound", scale=True), "check: scale is a Python bool"),
+    (lambda: boundcheck.check(EXAMPLE, "lemma:sat-func-bound", batch_size=True), "check: batch_size"),
+    (lambda: boundcheck.ledger(EXAMPLE, trials=True), "ledger: trials is a Python bool"),
+    (lambda: boundcheck.ledger(EXAMPLE, tau=True), "ledger: tau is a Python bool"),
+])
+def test_a_bool_is_not_taken_for_a_number(call, where):
+    # True is an int to Python and to pybind11: trials=True used to run one trial.
+    with pytest.raises(TypeError, match=where):
+        call()
+
+
+def test_a_bool_is_not_taken_for_a_number_by_certify(tmp_path):
+    for kwargs, where in (({"trials": True}, "certify: trials"), ({"scale": True}, "certify: scale"),
+                          ({"seed": np.bool_(False)}, "certify: seed")):
+        with pytest.raises(TypeError, match=where):
+            boundcheck.certify(EXAMPLE, tmp_path / "r", no_checks=True, **kwargs)
+    assert not (tmp_path / "r").exists()
+    # numpy integers and floats are numbers.
+    r = boundcheck.simulate(EXAMPLE, trials=np.int64(2), horizon=np.int32(10), threads=np.uint8(1))
+    assert r["trials"] == 2 and r["horizon"] == 10
+
+
 # ---- claims, signatures, docstrings, errors --------------------------------------
 
 def test_claims_lists_the_registered_labels_with_titles():
