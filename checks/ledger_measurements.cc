@@ -13,6 +13,7 @@
 #include "bounds/noise_constants.h"
 #include "bounds/reachability.h"
 #include "checks/random.h"
+#include "checks/registry.h"
 #include "lib/constants.h"
 #include "lib/errors.h"
 #include "lib/linalg.h"
@@ -652,6 +653,12 @@ Substitute CalibrateEnvelope(const Problem& problem, const bounds::Quantities& q
   double kappa_tau = 0.0;
   for (int round = 0; round < 3; ++round) {
     cal = CalibrateEnvelopeOnShape(problem, shape, Ta, H, settings);
+    // checks/registry.h: the numerical-failure path of `ledger`, after its input checks and
+    // a first measurement.
+    if (checks::TestHookFails("ledger")) {
+      throw NumericalError("test hook BOUNDCHECK_TEST_NUMERICAL_FAILURE (ledger)",
+                           std::numeric_limits<double>::quiet_NaN());
+    }
     ChainOverrides with = upstream;
     with.envelope_scale = cal.s_hat;
     with.burn_in = static_cast<std::uint64_t>(Ta);

@@ -28,10 +28,9 @@ std::vector<CheckSpec>& Storage() {
   return checks;
 }
 
-// TEST HOOK (docs/checker.md, "Exit codes"): BOUNDCHECK_TEST_NUMERICAL_FAILURE=LABEL[,LABEL...]
-// makes RunChecks treat those checks as if they had thrown a NumericalError, so that the
-// adversarial suite can reach the numerical-failure path of every command
-// (tests/adversarial/test_running.py). Read here only; unset in normal use.
+}  // namespace
+
+// The environment variable is read here only (registry.h).
 bool TestHookFails(std::string_view label) {
   const char* env = std::getenv("BOUNDCHECK_TEST_NUMERICAL_FAILURE");
   if (env == nullptr) return false;
@@ -44,8 +43,6 @@ bool TestHookFails(std::string_view label) {
   }
   return false;
 }
-
-}  // namespace
 
 std::vector<std::string> FailingRequiredAssumptions(const CheckContext& ctx,
                                                     std::string_view label) {

@@ -60,6 +60,14 @@ struct CheckSpec {
   std::vector<std::string> required_assumptions = {};
 };
 
+// TEST HOOK (docs/checker.md, "Exit codes"): true iff BOUNDCHECK_TEST_NUMERICAL_FAILURE is a
+// comma-separated list holding `label`. RunChecks then treats that check as if it had thrown
+// a NumericalError, and the label "ledger" makes the slack ledger's calibrated envelope
+// (CalibrateEnvelope, checks/ledger_measurements.h) throw one, so that the adversarial suite
+// reaches the numerical-failure path of every command (tests/adversarial/test_running.py).
+// Unset in normal use.
+bool TestHookFails(std::string_view label);
+
 // The failing required assumptions of the registered check `label` for ctx's plant, in the
 // table's order (bounds::FailingAssumptions), each as "id (detail)", or "id (not
 // evaluated)" when the quantities have no status for it; empty without a plant. The one

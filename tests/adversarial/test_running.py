@@ -194,6 +194,27 @@ def test_numerical_failure_in_a_check_is_never_certified(small_plant, tmp_path):
     assert "**Certified.**" not in (out / "report.md").read_text()
 
 
+LEDGER_FAST = ["--trials", "200", "--horizon", "2000", "--max-horizon", "4000", "--threads", "1"]
+
+
+def test_numerical_failure_in_the_ledger_exits_3_and_writes_nothing(small_plant, tmp_path):
+    out = tmp_path / "ledger"
+    expect(run("ledger", small_plant, *LEDGER_FAST, "--out", out, env=hooked("ledger")), NUMERICAL)
+    assert not out.exists()
+    # The same run without the hook writes its files (so the hook is what failed it).
+    expect(run("ledger", small_plant, *LEDGER_FAST, "--out", out), OK)
+    assert (out / "ledger.json").is_file()
+
+
+def test_numerical_failure_in_certify_ledger_exits_3_and_keeps_the_old_report(small_plant, tmp_path):
+    out = tmp_path / "report"
+    expect(run("certify", small_plant, "--no-checks", "--ledger", "--threads", "1", "--out", out), OK)
+    before = digest_tree(out)
+    expect(run("certify", small_plant, "--no-checks", "--ledger", "--threads", "1", "--out", out,
+               env=hooked("ledger")), NUMERICAL)
+    assert digest_tree(out) == before  # nothing half-written over the report
+
+
 def test_a_refuted_claim_outranks_a_numerical_failure(small_plant):
     expect(run("check", small_plant, "--claims", FAST_CLAIM + ",lemma:unit-ball-error",
                "--scale", "0.1", "--threads", "1", "--perturb", FAST_CLAIM + "=0.5",
@@ -302,6 +323,13 @@ def test_python_numerical_failure_in_a_check_raises_numerical_error(small_plant,
     monkeypatch.setenv(HOOK, FAST_CLAIM)
     name, mro = raised("boundcheck.check(plant, claims=['lemma:sat-func-bound'], scale=0.1)",
                        small_plant)
+    assert name == "boundcheck.NumericalError" and "ArithmeticError" in mro, (name, mro)
+
+
+def test_python_numerical_failure_in_the_ledger_raises_numerical_error(small_plant, monkeypatch):
+    monkeypatch.setenv(HOOK, "ledger")
+    name, mro = raised("boundcheck.ledger(plant, trials=200, horizon=2000, max_horizon=4000, "
+                       "threads=1)", small_plant)
     assert name == "boundcheck.NumericalError" and "ArithmeticError" in mro, (name, mro)
 
 
