@@ -89,7 +89,7 @@ nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& ru
   if (!run.anytime) return nullptr;
   const stats::AnytimeClaim& a = *run.anytime;
   nlohmann::json j;
-  j["method"] = "e-process-mixture-v1";
+  j["method"] = stats::kAnytimeMethod;
   j["stopping"] = ToString(design.stopping);
   j["alpha"] = FiniteOrNull(design.alpha);
   j["family_size"] = design.family_size;
@@ -116,6 +116,11 @@ nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& ru
   return j;
 }
 
+bool IsAnytimeRecord(const nlohmann::json& sequential) {
+  return sequential.is_object() &&
+         sequential.value("stopping", std::string()) == ToString(Stopping::kAnytime);
+}
+
 nlohmann::json StoppingJson(const std::vector<CheckResult>& results, std::int64_t batch_size) {
   std::int64_t used = 0, budget = 0;
   int claims = 0;
@@ -125,7 +130,7 @@ nlohmann::json StoppingJson(const std::vector<CheckResult>& results, std::int64_
     budget += r.sequential.value("budget", std::int64_t{0});
     ++claims;
   }
-  return {{"rule", "anytime"},
+  return {{"rule", ToString(Stopping::kAnytime)},
           {"batch_size", batch_size},
           {"trials_used", used},
           {"budget", budget},
@@ -154,11 +159,11 @@ std::string SequentialNote(const ClaimDesign& design, const SequentialRun& run) 
                         ? "the budget reached undecided"
                         : "the bound is undefined (not applicable)";
   return fmt::format(
-      "stopping: anytime (e-process-mixture-v1, docs/checker.md), batches of {} trials, level "
+      "stopping: anytime ({}, docs/checker.md), batches of {} trials, level "
       "alpha/m = {:.4g}/{} = {:.4g}{}: stopped after batch {} ({} of {} budgeted trials), {}; "
       "anytime p_pass = {:.4g} (e = {}), p_fail = {:.4g} (e = {}); the fixed design "
       "would have run {} trials",
-      design.batch_size, design.alpha, design.family_size, design.alpha_stop,
+      stats::kAnytimeMethod, design.batch_size, design.alpha, design.family_size, design.alpha_stop,
       design.members > 1 ? fmt::format(", {} members (taus)", design.members) : std::string(),
       a.batches() - 1, run.trials_used, design.budget, why, a.PPass(), FormatE(a.LogOfEPass()),
       a.PFail(), FormatE(a.LogOfEFail()), design.budget);

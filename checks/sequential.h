@@ -90,6 +90,10 @@ int BatchesAhead(const ClaimDesign& design, int threads, bool sharded, int trial
 nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& run,
                               const std::vector<std::int64_t>& members_tau);
 
+// True for a claim's "sequential" record (SequentialJson) of the anytime design: what the
+// planner's figure and the report's trial totals read back.
+bool IsAnytimeRecord(const nlohmann::json& sequential);
+
 // The run's summary of the anytime design (results.json, check JSON: "stopping"):
 // {"rule": "anytime", "batch_size": B, "trials_used": the sum over the claims with a
 // sequential record, "budget": the sum of their budgets, "claims": their number}.

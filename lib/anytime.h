@@ -22,6 +22,10 @@
 
 namespace boundcheck::stats {
 
+// The method's name in every record that uses these e-processes (check JSON, results.json,
+// the planner's JSON and notes); scripts/recheck.py refuses any other.
+inline constexpr const char* kAnytimeMethod = "e-process-mixture-v1";
+
 // log E_pass(n, k) and log E_fail(n, k) for delta in (0, 1), 0 <= k <= n.
 double LogEPass(double delta, std::int64_t n, std::int64_t k);
 double LogEFail(double delta, std::int64_t n, std::int64_t k);

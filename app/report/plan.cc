@@ -114,9 +114,10 @@ std::string DesignText(const checks::ClaimDesign& d) {
 
 std::string PlanTable(const std::string& heading, const std::vector<ClaimPlan>& plans) {
   std::string out = heading + "\n";
-  out +=
-      "exact operating characteristic of the anytime design (e-process-mixture-v1, "
-      "docs/checker.md) by dynamic programming over the batches: no simulation\n";
+  out += fmt::format(
+      "exact operating characteristic of the anytime design ({}, docs/checker.md) by dynamic "
+      "programming over the batches: no simulation\n",
+      stats::kAnytimeMethod);
   for (const ClaimPlan& plan : plans) {
     const checks::ClaimDesign& d = plan.design;
     out += fmt::format("\n{}\n  {}\n", d.claim, DesignText(d));
@@ -138,8 +139,8 @@ std::string PlanTable(const std::string& heading, const std::vector<ClaimPlan>& 
 
 nlohmann::json PlanJson(const std::vector<ClaimPlan>& plans) {
   nlohmann::json j;
-  j["method"] = "e-process-mixture-v1";
-  j["stopping"] = "anytime";
+  j["method"] = stats::kAnytimeMethod;
+  j["stopping"] = checks::ToString(checks::Stopping::kAnytime);
   j["rate_multiples"] = nlohmann::json::array();
   for (const double m : kPlanRateMultiples) j["rate_multiples"].push_back(m);
   j["claims"] = nlohmann::json::array();
@@ -249,7 +250,7 @@ std::vector<UsedDesign> UsedDesigns(const std::vector<checks::CheckResult>& resu
   std::vector<UsedDesign> out;
   for (const checks::CheckResult& r : results) {
     const nlohmann::json& s = r.sequential;
-    if (!s.is_object() || s.value("stopping", std::string()) != "anytime") continue;
+    if (!checks::IsAnytimeRecord(s)) continue;
     UsedDesign u;
     u.design.claim = r.claim;
     u.design.delta = s.value("delta", r.delta);
@@ -298,7 +299,7 @@ TrialTotals ProbabilityTrialTotals(const std::vector<checks::CheckResult>& resul
   bool first = true;
   for (const checks::CheckResult& r : results) {
     const nlohmann::json& s = r.sequential;
-    if (!s.is_object() || s.value("stopping", std::string()) != "anytime") continue;
+    if (!checks::IsAnytimeRecord(s)) continue;
     t.anytime = true;
     t.used += s.value("trials_used", r.trials);
     t.budget += s.value("budget", std::int64_t{0});
