@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -44,6 +45,14 @@ class NumericalError : public std::runtime_error {
 
  private:
   double best_value_;
+};
+
+// Memory ran out (std::bad_alloc) once a command's work had begun: an exit 3 as a numerical
+// failure is (the run could not finish), but said as what it is (app/cli/options.cc).
+class OutOfMemoryError : public NumericalError {
+ public:
+  explicit OutOfMemoryError(const std::string& message)
+      : NumericalError(message, std::numeric_limits<double>::quiet_NaN()) {}
 };
 
 [[noreturn]] inline void AssertionFailed(const char* condition, const char* file, int line,

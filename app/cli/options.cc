@@ -276,11 +276,17 @@ int ExitCodeOfException(std::exception_ptr error, std::string& message) {
   } catch (const InputError& e) {
     message = fmt::format("error: {}", e.what());
     return kExitBadInput;
+  } catch (const OutOfMemoryError& e) {
+    message = fmt::format("out of memory: {}", e.what());
+    return kExitNumerical;
   } catch (const NumericalError& e) {
-    message = fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
+    // A best value is printed where there is one (a search's, a root finder's).
+    message = std::isnan(e.best_value())
+                  ? fmt::format("numerical failure: {}", e.what())
+                  : fmt::format("numerical failure: {} (best value {})", e.what(), e.best_value());
     return kExitNumerical;
   } catch (const std::bad_alloc&) {
-    message = "numerical failure: out of memory";
+    message = "out of memory";
     return kExitNumerical;
   } catch (const std::exception& e) {
     message = fmt::format("numerical failure: {}", e.what());
@@ -318,12 +324,13 @@ int GuardPlantCommand(const std::string& plant_path, const std::string& replay,
                          e.best_value());
   } catch (const InputError&) {
     throw;  // names its file or option already
+  } catch (const OutOfMemoryError&) {
+    throw;
   } catch (const NumericalError& e) {
     throw NumericalError(WithPlant(plant_path, e.what()), e.best_value());
   } catch (const std::bad_alloc&) {
-    throw NumericalError(WithPlant(plant_path, "out of memory (fewer trials, a shorter horizon or "
-                                               "a smaller --scale need less)"),
-                         std::nan(""));
+    throw OutOfMemoryError(WithPlant(plant_path, "fewer trials, a shorter horizon or a smaller "
+                                                 "--scale need less"));
   } catch (const std::exception& e) {
     throw NumericalError(WithPlant(plant_path, fmt::format("internal numerical failure: {}", e.what())),
                          std::nan(""));

@@ -69,6 +69,16 @@ def expect_quick_bad_input(args, tmp_path):
     assert not (tmp_path / "report").exists()
 
 
+def test_memory_that_runs_out_mid_run_exits_3_saying_so(small_plant):
+    # Within half the machine's memory (the up-front check passes) but over the address-space
+    # limit: the allocation fails. It was "numerical failure: ... (best value nan)".
+    p, _ = limited_run(["simulate", small_plant, "--trials", "30000000", "--horizon", "10",
+                        "--threads", "1", "--json"])
+    assert p.returncode == NUMERICAL, f"exit {p.returncode}: {p.stderr[-2000:]}"
+    assert "out of memory" in p.stderr and "best value" not in p.stderr, p.stderr
+    assert p.stdout == ""
+
+
 # ---- threads -----------------------------------------------------------------
 
 @pytest.mark.parametrize("command", COMMANDS)
