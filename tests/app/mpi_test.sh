@@ -53,6 +53,24 @@ timing = {"seconds", "steps_per_second", "threads"}
 for k in set(a.attrs) - timing:
     assert np.array_equal(a.attrs[k], b.attrs[k]), k
 PY
+# The same dump and report when every exchange goes in rounds of a few bytes (the
+# path of parts over MPI's 2 GiB per call; BOUNDCHECK_TEST_MPI_ROUND_BYTES is a test hook).
+BOUNDCHECK_TEST_MPI_ROUND_BYTES=1000 "$mpirun" --oversubscribe -np 3 -x BOUNDCHECK_TEST_MPI_ROUND_BYTES \
+  "$bcmpi" "${sim[@]}" --dump "$tmp/d3.h5" | strip > "$tmp/dump3"
+cmp -s "$tmp/sim1" "$tmp/dump3" || { diff "$tmp/sim1" "$tmp/dump3" | head; fail "simulate --dump in rounds prints otherwise"; }
+/usr/bin/python3 - "$tmp/d1.h5" "$tmp/d3.h5" <<'PY' || fail "the dump exchanged in rounds differs"
+import sys, h5py
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+assert sorted(a.keys()) == sorted(b.keys())
+for k in a.keys():
+    assert a[k][()].tobytes() == b[k][()].tobytes(), k
+PY
+set +e
+BOUNDCHECK_TEST_MPI_ROUND_BYTES=0 "$mpirun" --oversubscribe -np 2 -x BOUNDCHECK_TEST_MPI_ROUND_BYTES \
+  "$bcmpi" "${sim[@]}" --dump "$tmp/d4.h5" > /dev/null 2> "$tmp/bad_round"
+rc=$?
+set -e
+[ "$rc" = 2 ] || { cat "$tmp/bad_round"; fail "a bad BOUNDCHECK_TEST_MPI_ROUND_BYTES gave exit $rc, not 2"; }
 # One progress report (rank 0's), and it ends at 100 %.
 BOUNDCHECK_PROGRESS_SECONDS=0 run2 "${txt[@]}" > /dev/null 2> "$tmp/progress"
 grep -q '100% done' "$tmp/progress" || { cat "$tmp/progress"; fail "progress did not reach 100 %"; }
@@ -66,8 +84,11 @@ cmp -s "$tmp/check1" "$tmp/check2" || { diff "$tmp/check1" "$tmp/check2" | head;
 cert=(--trials 40 --horizon 300 "${claims[@]}" --deterministic)
 "$bc" certify "$plant" "${cert[@]}" --out "$tmp/r1" > /dev/null
 run2 certify "$plant" "${cert[@]}" --out "$tmp/r2" > "$tmp/out2"
+BOUNDCHECK_TEST_MPI_ROUND_BYTES=512 "$mpirun" --oversubscribe -np 2 -x BOUNDCHECK_TEST_MPI_ROUND_BYTES \
+  "$bcmpi" certify "$plant" "${cert[@]}" --out "$tmp/r3" > /dev/null
 for f in report.md results.json; do
   cmp -s "$tmp/r1/$f" "$tmp/r2/$f" || { diff "$tmp/r1/$f" "$tmp/r2/$f" | head; fail "certify $f differs"; }
+  cmp -s "$tmp/r1/$f" "$tmp/r3/$f" || { diff "$tmp/r1/$f" "$tmp/r3/$f" | head; fail "certify $f in rounds differs"; }
 done
 grep -q "^report: " "$tmp/out2" || fail "certify: rank 0 printed no report line"
 [ "$(grep -c '^report: ' "$tmp/out2")" = 1 ] || fail "certify: more than one rank printed"
@@ -79,4 +100,4 @@ rc=$?
 set -e
 [ "$rc" = 2 ] || { cat "$tmp/bad"; fail "bad input gave exit $rc, not 2"; }
 grep -q "example" "$tmp/bad" || fail "bad input: no message"
-echo "boundcheck-mpi: simulate (2 and 3 ranks, --dump), check and certify on 2 ranks equal boundcheck"
+echo "boundcheck-mpi: simulate (2 and 3 ranks, --dump, exchanges in rounds), check and certify on 2 ranks equal boundcheck"
