@@ -357,7 +357,7 @@ def test_a_forgery_disagrees(tmp_path, name, forge, says):
 
 
 def test_a_file_without_the_log10_keys_is_checked_without_them(tmp_path):
-    # Results written before log10_e_pass / log10_e_fail existed (2026-12-26) still agree.
+    # Results written before log10_e_pass / log10_e_fail existed (2026-12-25) still agree.
     doc = fixture("pass_batch3")
     for r in results(doc):
         if r.get("sequential"):
