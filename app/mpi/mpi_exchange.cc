@@ -57,7 +57,11 @@ std::vector<std::vector<char>> MpiExchange::Collect(std::span<const char> mine, 
   const long long longest = *std::max_element(sizes.begin(), sizes.end());
   const long long rounds = std::max<long long>(1, (longest + chunk - 1) / chunk);
   std::vector<int> counts(ranks), offsets(ranks);
-  std::vector<char> buffer(receives ? static_cast<std::size_t>(chunk) * ranks : 0);
+  // The first round is the largest: every rank's min(part, chunk) bytes (not chunk x ranks,
+  // which would be 1 GiB at every exchange).
+  long long first_round = 0;
+  for (const long long n : sizes) first_round += std::min(n, chunk);
+  std::vector<char> buffer(receives ? static_cast<std::size_t>(first_round) : 0);
   for (long long k = 0; k < rounds; ++k) {
     const long long from = k * chunk;
     int total = 0;
