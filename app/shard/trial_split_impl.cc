@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "app/shard/result_h5.h"
 #include "lib/errors.h"
 #include "lib/sim/finite_check.h"
 
@@ -50,6 +51,13 @@ Part SimulationPart(const std::string& key, const Problem& problem, const sim::O
   sim::Options o = options;
   o.trials_from = p.from;
   o.trials_to = p.to;
+  // The part is read back whole (merge, the other ranks): refused before its simulation if
+  // it would hold more than they read, not after.
+  o.array_limit = kMaxPartValues;
+  o.array_limit_reason = fmt::format(
+      "that a part of a sharded or MPI run may hold (range '{}'; merge and the ranks read each "
+      "part whole): use more parts (--shard K/N with a larger N, or more ranks)",
+      key);
   p.result = sim::Simulate(problem, o);
   return p;
 }

@@ -283,6 +283,16 @@ Setup Prepare(const Problem& problem, const Options& options) {
   const std::size_t control_values = p.control_times.size() * static_cast<std::size_t>(m);
   RequireResultMemory(static_cast<std::int64_t>(count), p.t_grid.size(), p.tau_grid.size(),
                       p.estimation_error, options.bounds.size(), control_values);
+  if (options.array_limit > 0) {
+    const std::size_t widest = std::max({p.t_grid.size(), p.tau_grid.size(), control_values, std::size_t{1}});
+    const double values = static_cast<double>(count) * static_cast<double>(widest);
+    if (values > static_cast<double>(options.array_limit)) {
+      throw InputError(fmt::format(
+          "Simulate: trials [{}, {}) x {} grid points are {:.0f} values in one array, over the {} "
+          "{}",
+          options.trials_from, to, widest, values, options.array_limit, options.array_limit_reason));
+    }
+  }
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   AssignLarge(r.state_norm, p.t_grid.size() * count, kNaN);
   AssignLarge(r.subsampled_norm, p.tau_grid.size() * count, kNaN);

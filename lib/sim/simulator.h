@@ -120,6 +120,12 @@ struct Options {
 
   Kernel kernel = Kernel::kAuto;
   Isa isa = Isa::kAuto;
+  // At most this many values in one per-trial array of the Result (trials of this range x
+  // grid points), checked before any work, with `array_limit_reason` in the InputError: a
+  // part of a sharded or MPI check or certify run is read back whole by `merge` and the
+  // ranks, which refuse more (app/shard/result_h5.h, kMaxPartValues). 0: no limit.
+  std::int64_t array_limit = 0;
+  std::string array_limit_reason;
   // Called on the calling thread about every 0.1 s with the fraction done. If it
   // throws, the run stops after the trials in progress and Simulate rethrows that
   // exception (how the Python module stops a run on Ctrl-C).

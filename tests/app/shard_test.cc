@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -313,6 +314,25 @@ TEST_CASE("CertifyShardsMergeToByteIdenticalDeterministicReports", "[shard][cli]
     CHECK(Slurp(merged / f) == Slurp(whole / f));
     CHECK(!Slurp(whole / f).empty());
   }
+}
+
+TEST_CASE("APartLargerThanMergeReadsIsRefusedBeforeItsSimulation", "[shard][cli]") {
+  // 2e6 trials a part x 70+ grid points: over the 2^27 values a part read whole may hold
+  // (result_h5.h), within this machine's memory. It used to simulate for minutes, write the
+  // shard file, and have merge refuse it.
+  TempDir tmp;
+  WriteFile(tmp / "small.toml", kPlant);
+  const std::string f = (tmp / "c1.h5").string();
+  const auto start = std::chrono::steady_clock::now();
+  const Run r = RunBoundcheck("certify " + (tmp / "small.toml").string() +
+                              " --no-checks --trials 4000000 --horizon 1000000 --threads 1 --shard 1/2 --save " + f);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  INFO(r.out << r.err);
+  CHECK(r.rc == 2);
+  CHECK(r.err.find("that a part of a sharded or MPI run may hold") != std::string::npos);
+  CHECK(r.err.find("use more parts") != std::string::npos);
+  CHECK(seconds < 20.0);
+  CHECK(!fs::exists(f));
 }
 
 TEST_CASE("DumpHoldsEveryTrialAndItsQuantilesEqualTheJsonGrid", "[shard][cli]") {
