@@ -143,6 +143,14 @@ int main(int argc, char** argv) {
       std::printf("%-9s shared work (a line through both runs) %.1f s, %.3g s per probability-claim "
                   "trial: no stopping rule exceeds %.2fx here\n",
                   "", shared, c, shared > 0 ? fixed / shared : 0.0);
+      // What the stopping rule itself gains (the probability claims' part of each run), and
+      // the shared work at which today's trials would give the 5x target: S + P_f >= 5 (S + P_a).
+      const double pf = fixed - shared, pa = anytime - shared;
+      if (pa > 0.0) {
+        std::printf("%-9s the probability claims alone: %.1f s against %.1f s, %.2fx; 5x overall with "
+                    "these trials needs the shared work <= %.2f s\n",
+                    "", pa, pf, pf / pa, std::max(0.0, (pf - 5.0 * pa) / 4.0));
+      }
     }
   }
   std::printf("load after: %s\n", LoadAverage().c_str());
