@@ -81,32 +81,12 @@ report::CertifyOptions OptionsFromJson(const nlohmann::json& j) {
 class CertifyProgress {
  public:
   CertifyProgress() : run_("boundcheck certify") {}
-  void Phase(const std::string& what) {
-    phase_ = what;
-    start_ = std::chrono::steady_clock::now();
-    if (!run_.terminal()) {
-      run_.Note(what);
-      plain_.emplace("boundcheck certify: " + what);
-      return;
-    }
-    Clear();
-    std::fprintf(stderr, "boundcheck certify: %s ...", what.c_str());
-    std::fflush(stderr);
-    shown_ = true;
-  }
+  void Phase(const std::string& what) { Begin(what, /*note=*/true); }
   // The checks phase, check by check: "checks [3/20] prop:estim-bound" (its bar as a
-  // phase's; off a terminal its own plain lines once it has run for the delay).
+  // phase's; off a terminal no line of its own, only its progress lines once it has run
+  // for the delay).
   void Check(std::size_t index, std::size_t count, const std::string& label) {
-    phase_ = fmt::format("checks [{}/{}] {}", index + 1, count, label);
-    start_ = std::chrono::steady_clock::now();
-    if (!run_.terminal()) {
-      plain_.emplace("boundcheck certify: " + phase_);
-      return;
-    }
-    Clear();
-    std::fprintf(stderr, "boundcheck certify: %s ...", phase_.c_str());
-    std::fflush(stderr);
-    shown_ = true;
+    Begin(fmt::format("checks [{}/{}] {}", index + 1, count, label), /*note=*/false);
   }
   void Fraction(double f) {
     if (!run_.terminal()) {
@@ -123,6 +103,21 @@ class CertifyProgress {
   void Done() { Clear(); }
 
  private:
+  // A part begins: on a terminal its line; off one its plain lines (and with `note` a line
+  // saying it began, after the delay).
+  void Begin(const std::string& what, bool note) {
+    phase_ = what;
+    start_ = std::chrono::steady_clock::now();
+    if (!run_.terminal()) {
+      if (note) run_.Note(what);
+      plain_.emplace("boundcheck certify: " + what);
+      return;
+    }
+    Clear();
+    std::fprintf(stderr, "boundcheck certify: %s ...", what.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
   void Clear() {
     if (shown_) std::fprintf(stderr, "\r\033[K");
     shown_ = false;
