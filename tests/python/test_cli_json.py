@@ -334,6 +334,22 @@ def test_sweep_rows_do_not_depend_on_threads():
     assert one == two and len(one.splitlines()) == 4
 
 
+def test_sweep_integer_ranges_are_exact_past_two_to_the_53():
+    # LO:STEP:HI of integers was computed in doubles: 2^53, 2^53, 2^53 + 2 (a seed lost, one
+    # twice), and a range near 2^64 came out as -2^63 in the error.
+    rows = sweep_rows("--set", "simulation.seed=9007199254740992:1:9007199254740994", "--quantities", "T0")
+    assert [r["simulation.seed"] for r in rows] == ["9007199254740992", "9007199254740993",
+                                                    "9007199254740994"]
+    rows = sweep_rows("--set", "simulation.trials=-3:2:4", "--quantities", "T0")
+    assert [r["simulation.trials"] for r in rows] == ["-3", "-1", "1", "3"]
+    assert "simulation.trials" in rows[0]["reason"] and rows[2]["reason"] == ""
+    _, err = run("sweep", EXAMPLE, "--set", "simulation.seed=18446744073709551613:1:18446744073709551615",
+                 expect=2)
+    assert "is 18446744073709551613, but must be" in err and "is -9223372036854775808" not in err
+    _, err = run("sweep", EXAMPLE, "--set", "simulation.seed=0:1:100000", expect=2)
+    assert "100001 values, but at most 100000" in err
+
+
 def test_sweep_bad_input_exits_2():
     _, err = run("sweep", EXAMPLE, "--set", "controller.u_max=2:0:3", expect=2)
     assert "STEP is 0" in err
