@@ -6,7 +6,7 @@
 // the Python module's dict), which is then validated; a plant that is accepted is
 // written out as TOML and must read back to the same plant (fuzz/same_plant.h). Each
 // assignment's value is also read alone as `sweep` reads its values
-// (OverrideValueJson). Any std::exception is the command boundary's (InputError:
+// (OverrideValueJson) and as a sweep axis (ParseSweepAxis). Any std::exception is the command boundary's (InputError:
 // exit 2); an abort, a sanitizer report, a hang or another exception is a finding.
 //
 // Built and run by scripts/fuzz.sh (set_fuzzer), seeded with fuzz/corpus/set/.
@@ -22,6 +22,7 @@
 #include "lib/errors.h"
 #include "lib/plant_file.h"
 #include "lib/plant_source.h"
+#include "lib/sweep_axis.h"
 
 namespace {
 
@@ -53,6 +54,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const std::string& o : overrides) {
     try {
       (void)boundcheck::OverrideValueJson(boundcheck::SplitOverride(o).second);
+    } catch (const std::exception&) {
+    }
+    // And as `sweep --set` reads it: an axis (lib/sweep_axis.h), at most kMaxSweepPoints values.
+    try {
+      const boundcheck::SweepAxis axis = boundcheck::ParseSweepAxis(o);
+      if (axis.values.empty() || axis.values.size() > boundcheck::kMaxSweepPoints) __builtin_trap();
     } catch (const std::exception&) {
     }
   }

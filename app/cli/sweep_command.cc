@@ -22,7 +22,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -48,18 +47,13 @@
 #include "bounds/quantities_io.h"
 #include "lib/errors.h"
 #include "lib/strings.h"
+#include "lib/sweep_axis.h"
 #include "lib/json_output.h"
 #include "lib/parallel.h"
 #include "lib/plant_source.h"
 
 namespace boundcheck::cli {
 namespace {
-
-// At most this many points (a typo in a STEP should not start a week of work).
-constexpr std::size_t kMaxSweepPoints = 100000;
-// A range LO:STEP:HI includes HI when it is within this fraction of STEP of a
-// grid point (decimal steps such as 0.1 are not exact in binary).
-constexpr double kRangeEndSlack = 1e-9;
 
 struct SweepArgs {
   std::string plant_path;
@@ -74,12 +68,6 @@ struct SweepArgs {
   bool design = false;
 };
 
-// One swept key and its values (as TOML value texts).
-struct Axis {
-  std::string key;
-  std::vector<std::string> values;
-};
-
 struct PointResult {
   std::vector<std::string> overrides;  // KEY=VALUE per axis
   std::optional<nlohmann::json> bounds;  // BoundsJson at the point
@@ -87,133 +75,6 @@ struct PointResult {
   bool theorem_applies = false;
   std::string reason;  // why the theorem does not apply / why there are no numbers
 };
-
-// Splits at the separator outside brackets and quotes.
-std::vector<std::string> SplitTopLevel(const std::string& s, char separator) {
-  std::vector<std::string> parts(1);
-  int depth = 0;
-  char quote = 0;
-  for (char c : s) {
-    if (quote) {
-      if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '[' || c == '{') {
-      ++depth;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    } else if (c == separator && depth == 0) {
-      parts.emplace_back();
-      continue;
-    }
-    parts.back() += c;
-  }
-  return parts;
-}
-
-bool ParseDouble(const std::string& text, double& v) {
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-  return r.ec == std::errc() && r.ptr == text.data() + text.size() && std::isfinite(v);
-}
-
-// Digits after the decimal point of a number as written ("0.25" -> 2).
-int Decimals(const std::string& text) {
-  const auto dot = text.find('.');
-  return dot == std::string::npos ? 0 : static_cast<int>(text.size() - dot - 1);
-}
-
-// Wide enough for any difference of two 64-bit integers (GCC's; __extension__: not ISO C++).
-__extension__ typedef __int128 Int128;
-
-// An integer as written ("-12", "18446744073709551615") in [-2^63, 2^64 - 1], exactly
-// (a seed or a trial count past 2^53 is not a double).
-bool ParseInteger(const std::string& text, Int128& v) {
-  static const std::regex integer("-?[0-9]{1,20}");
-  if (!std::regex_match(text, integer)) return false;
-  const bool negative = text[0] == '-';
-  Int128 x = 0;
-  for (std::size_t i = negative ? 1 : 0; i < text.size(); ++i) x = 10 * x + (text[i] - '0');
-  v = negative ? -x : x;
-  const Int128 lowest = -(static_cast<Int128>(1) << 63);
-  const Int128 highest = (static_cast<Int128>(1) << 64) - 1;
-  return v >= lowest && v <= highest;
-}
-
-std::string IntegerText(Int128 v) {
-  if (v < 0) return "-" + IntegerText(-v);
-  std::string digits;
-  do {
-    digits.insert(digits.begin(), static_cast<char>('0' + static_cast<int>(v % 10)));
-    v /= 10;
-  } while (v > 0);
-  return digits;
-}
-
-std::vector<std::string> RangeValues(const std::string& assignment, const std::string& lo_text,
-                                     const std::string& step_text, const std::string& hi_text) {
-  const auto fail = [&](const std::string& why) -> std::vector<std::string> {
-    throw InputError(fmt::format("sweep: --set '{}': {}", assignment, why));
-  };
-  // Integers: exact arithmetic, whatever their size (the key's reader checks its range).
-  Int128 ilo = 0, istep = 0, ihi = 0;
-  if (ParseInteger(lo_text, ilo) && ParseInteger(step_text, istep) && ParseInteger(hi_text, ihi)) {
-    if (istep <= 0) return fail(fmt::format("STEP is {}, but must be > 0", step_text));
-    if (ihi < ilo) return fail(fmt::format("HI = {} is below LO = {}", hi_text, lo_text));
-    const Int128 count = (ihi - ilo) / istep + 1;
-    if (count > static_cast<Int128>(kMaxSweepPoints))
-      return fail(fmt::format("{} values, but at most {} are allowed", IntegerText(count), kMaxSweepPoints));
-    std::vector<std::string> values;
-    for (Int128 i = 0; i < count; ++i) values.push_back(IntegerText(ilo + i * istep));
-    return values;
-  }
-  double lo = 0, step = 0, hi = 0;
-  if (!ParseDouble(lo_text, lo) || !ParseDouble(step_text, step) || !ParseDouble(hi_text, hi))
-    return fail("LO:STEP:HI must be three finite numbers");
-  if (step <= 0) return fail(fmt::format("STEP is {}, but must be > 0", step_text));
-  if (hi < lo) return fail(fmt::format("HI = {} is below LO = {}", hi_text, lo_text));
-  const double count = std::floor((hi - lo) / step + kRangeEndSlack) + 1;
-  if (count > static_cast<double>(kMaxSweepPoints))
-    return fail(fmt::format("{:.0f} values, but at most {} are allowed", count, kMaxSweepPoints));
-  static const std::regex integer("-?[0-9]+");
-  // Integers written past [-2^63, 2^64 - 1]: as doubles, rounded.
-  const bool integers = std::regex_match(lo_text, integer) && std::regex_match(step_text, integer) &&
-                        std::regex_match(hi_text, integer);
-  const bool exponent = (lo_text + step_text).find_first_of("eE") != std::string::npos;
-  const int decimals = std::max({Decimals(lo_text), Decimals(step_text), 1});
-  std::vector<std::string> values;
-  for (std::int64_t i = 0; i < static_cast<std::int64_t>(count); ++i) {
-    const double v = lo + static_cast<double>(i) * step;
-    if (integers) {
-      values.push_back(fmt::format("{}", static_cast<std::int64_t>(std::llround(v))));
-    } else if (exponent) {
-      std::string t = fmt::format("{:.15g}", v);
-      if (t.find_first_of(".eE") == std::string::npos) t += ".0";
-      values.push_back(t);
-    } else {
-      values.push_back(fmt::format("{:.{}f}", v, decimals));
-    }
-  }
-  return values;
-}
-
-Axis ParseAxis(const std::string& assignment) {
-  const auto [key, spec] = SplitOverride(assignment);
-  Axis axis{key, {}};
-  const std::vector<std::string> range = SplitTopLevel(spec, ':');
-  if (range.size() == 3) {
-    axis.values = RangeValues(assignment, range[0], range[1], range[2]);
-  } else if (range.size() == 1) {
-    for (const std::string& v : SplitTopLevel(spec, ',')) {
-      if (v.empty()) throw InputError(fmt::format("sweep: --set '{}': an empty value", assignment));
-      OverrideValueJson(v);  // a malformed value is an error before any work
-      axis.values.push_back(v);
-    }
-  } else {
-    throw InputError(fmt::format("sweep: --set '{}': must be KEY=LO:STEP:HI or KEY=V1,V2,...",
-                                 assignment));
-  }
-  return axis;
-}
 
 PointResult Evaluate(const std::string& plant_path, std::vector<std::string> overrides,
                      bool design) {
@@ -238,7 +99,7 @@ PointResult Evaluate(const std::string& plant_path, std::vector<std::string> ove
 }
 
 // The overrides of point `index` of the product grid (first axis slowest).
-std::vector<std::string> PointOverrides(const std::vector<Axis>& axes, std::size_t index) {
+std::vector<std::string> PointOverrides(const std::vector<SweepAxis>& axes, std::size_t index) {
   std::vector<std::string> out(axes.size());
   for (std::size_t a = axes.size(); a-- > 0;) {
     const std::size_t size = axes[a].values.size();
@@ -292,7 +153,7 @@ std::vector<std::string> FigureFiles(const std::string& svg) {
 // Draws Y over X: one line per combination of the other swept keys, and the
 // points where the theorem does not apply marked (one marker kind per reason;
 // a point whose Y is null is marked at the bottom of the drawn values).
-void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann::json& rows,
+void DrawPlot(const SweepArgs& a, const std::vector<SweepAxis>& axes, const nlohmann::json& rows,
               const std::vector<std::string>& columns, bool replace) {
   const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
   const auto known = [&](const std::string& c) {
@@ -315,7 +176,7 @@ void DrawPlot(const SweepArgs& a, const std::vector<Axis>& axes, const nlohmann:
   std::vector<std::string> titles;
   for (const nlohmann::json& row : rows) {
     std::string title;
-    for (const Axis& axis : axes) {
+    for (const SweepAxis& axis : axes) {
       if (axis.key != xy[0]) title += (title.empty() ? "" : ", ") + axis.key + " = " + CsvField(row[axis.key]);
     }
     auto it = std::find(titles.begin(), titles.end(), title);
@@ -386,10 +247,10 @@ int RunSweep(const SweepArgs& a) {
     throw InputError(fmt::format("sweep: --out is '{}', but must name an .svg file", a.out));
   if (a.sets.empty()) throw InputError("sweep: at least one --set KEY=LO:STEP:HI or KEY=V1,V2,... is required");
   RequireDistinctOverrideKeys(a.sets);  // a key swept twice lost its first values (issue 26)
-  std::vector<Axis> axes;
+  std::vector<SweepAxis> axes;
   std::size_t points = 1;
   for (const std::string& s : a.sets) {
-    axes.push_back(ParseAxis(s));
+    axes.push_back(ParseSweepAxis(s));
     points *= axes.back().values.size();
     if (points > kMaxSweepPoints)
       throw InputError(fmt::format("sweep: the grid has more than {} points", kMaxSweepPoints));
@@ -411,7 +272,7 @@ int RunSweep(const SweepArgs& a) {
     // be writable without replacing anything of the user's or the plant file.
     const std::vector<std::string> xy = SplitTopLevel(a.plot, ':');
     std::vector<std::string> possible = {"theorem_applies"};
-    for (const Axis& axis : axes) possible.push_back(axis.key);
+    for (const SweepAxis& axis : axes) possible.push_back(axis.key);
     if (!a.quantities.empty()) {
       possible.insert(possible.end(), a.quantities.begin(), a.quantities.end());
     } else {
@@ -434,7 +295,7 @@ int RunSweep(const SweepArgs& a) {
                                      "must be numbers",
                                      a.plot, c));
       }
-      for (const Axis& axis : axes) {
+      for (const SweepAxis& axis : axes) {
         if (axis.key != c) continue;
         for (const std::string& v : axis.values) {
           const nlohmann::json j = OverrideValueJson(v);
@@ -520,7 +381,7 @@ int RunSweep(const SweepArgs& a) {
     std::sort(quantities.begin(), quantities.end());
   }
   std::vector<std::string> columns;
-  for (const Axis& axis : axes) columns.push_back(axis.key);
+  for (const SweepAxis& axis : axes) columns.push_back(axis.key);
   columns.insert(columns.end(), quantities.begin(), quantities.end());
   nlohmann::json rows = nlohmann::json::array();
   for (std::size_t i = 0; i < points; ++i) {
@@ -543,7 +404,7 @@ int RunSweep(const SweepArgs& a) {
     nlohmann::json j;
     j["source"] = a.plant_path;
     j["swept"] = nlohmann::json::array();
-    for (const Axis& axis : axes) j["swept"].push_back({{"key", axis.key}, {"values", axis.values}});
+    for (const SweepAxis& axis : axes) j["swept"].push_back({{"key", axis.key}, {"values", axis.values}});
     j["quantities"] = quantities;
     j["columns"] = columns;
     j["rows"] = rows;
