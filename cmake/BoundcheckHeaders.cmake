@@ -78,6 +78,7 @@ set(BOUNDCHECK_INTERNAL_HEADERS
   lib/require.h         # the library floors' validation helper and message shape
   lib/shell_word.h      # shell quoting of the command lines boundcheck prints
   lib/strings.h         # Join
+  lib/sweep_axis.h      # the sweep command's --set axes (and the --set fuzzer's)
   lib/untrusted_json.h) # reading JSON from files boundcheck may not have written
 
 # boundcheck_check_header_lists(SOURCE_DIR MODE): MODE is WARNING or FATAL_ERROR.
