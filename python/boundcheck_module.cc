@@ -362,6 +362,7 @@ constexpr ResultArray kResultArrays[] = {
 struct ProgressState {
   py::object callable;  // None: no progress callable (signals are still seen)
   double offset = 0.0, width = 1.0;
+  double shown = 0.0;  // the largest fraction passed on: the callable never sees one go back
 };
 
 // A progress callback (the engine's, a check's): takes the GIL, calls the progress
@@ -371,7 +372,9 @@ std::function<void(double)> ProgressHook(std::shared_ptr<ProgressState> state) {
     py::gil_scoped_acquire acquire;
     if (PyErr_CheckSignals() != 0) throw Interrupted{};
     if (state->callable.is_none()) return;
-    const double f = state->offset + state->width * std::clamp(fraction, 0.0, 1.0);
+    // A part that reports in several passes (the ledger's calibration rounds) would restart.
+    const double f = std::max(state->shown, state->offset + state->width * std::clamp(fraction, 0.0, 1.0));
+    state->shown = f;
     try {
       state->callable(f);
     } catch (py::error_already_set& e) {
@@ -641,6 +644,10 @@ const CertifyKeyword kCertifyKeywords[] = {
     {"deterministic",
      [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
        o.deterministic = Arg<bool>(v, w, "a bool");
+     }},
+    {"ledger",
+     [](const py::handle& v, const std::string& w, report::CertifyOptions& o) {
+       o.ledger = Arg<bool>(v, w, "a bool");
      }},
 };
 

@@ -610,7 +610,7 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
             threads=_CHECK_DEFAULTS["threads"], scale=_CHECK_DEFAULTS["scale"],
             alpha=_CHECK_DEFAULTS["alpha"], claims=None, perturb=None,
             stopping=_CHECK_DEFAULTS["stopping"], batch_size=_CHECK_DEFAULTS["batch_size"],
-            no_checks=False, uncontrolled=False, deterministic=False, set=None,
+            no_checks=False, uncontrolled=False, deterministic=False, ledger=False, set=None,
             progress=None):  # noqa: A002
     """The certify run: writes the report folder ``out``, returns its results.json.
 
@@ -631,11 +631,15 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
         Simulate with U_t = 0 (no checks).
     deterministic : bool, default False
         Leave out the run-specific section (the committed reports' form).
+    ledger : bool, default False
+        Also the slack ledger of theorem:stability-bound-all-epsilon (``certify --ledger``:
+        a report section, ledger.md, two figures and ``results["ledger"]``; docs/ledger.md).
     set : dict or list of str, optional
         Overrides, as ``--set``.
     progress : callable or bool, optional
-        A callable(fraction) of the whole call (the simulation, then each check in turn;
-        never going back), or True for a tqdm bar. Ctrl-C stops it, in the checks too.
+        A callable(fraction) of the whole call (the simulation, then each check in turn, then
+        the ledger's measurements; never going back), or True for a tqdm bar. Ctrl-C stops
+        it, in the checks too.
 
     Returns
     -------
@@ -655,7 +659,7 @@ def certify(plant, out, *, trials=None, horizon=None, seed=None,
                "scale": _real(scale, "certify: scale"), "alpha": _real(alpha, "certify: alpha"),
                "stopping": stopping, "batch_size": _integer(batch_size, "certify: batch_size"),
                "no_checks": no_checks, "uncontrolled": uncontrolled,
-               "deterministic": deterministic}
+               "deterministic": deterministic, "ledger": ledger}
     for name, value in (("trials", _integer(trials, "certify: trials")),
                         ("horizon", _integer(horizon, "certify: horizon")),
                         ("seed", _integer(seed, "certify: seed")), ("perturb", perturb)):

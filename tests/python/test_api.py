@@ -440,6 +440,21 @@ def test_certify_progress_runs_through_the_checks_and_ctrl_c_stops_them(tmp_path
     assert not (tmp_path / "stopped").exists()  # nothing committed
 
 
+def test_certify_ledger_writes_the_ledger_as_the_command_does(tmp_path):
+    # certify(ledger=True) is certify --ledger: the section, ledger.md, the two figures and
+    # results["ledger"]; its measurements take the last tenth of the progress.
+    seen = []
+    r = boundcheck.certify(EXAMPLE, tmp_path / "r", trials=200, horizon=2000, no_checks=True,
+                           ledger=True, deterministic=True, threads=1, progress=seen.append)
+    assert isinstance(r["ledger"], dict) and r["ledger"]["links"]
+    for name in ("ledger.md", "fig-ledger-waterfall.svg", "fig-ledger-tornado.svg"):
+        assert (tmp_path / "r" / name).is_file(), name
+    assert seen == sorted(seen) and seen[-1] == 1.0
+    assert any(0.9 <= f < 1.0 for f in seen) and not any(f > 0.9 for f in seen[:1])
+    with pytest.raises(TypeError, match="ledger"):
+        boundcheck.certify(EXAMPLE, tmp_path / "s", no_checks=True, ledger="yes")
+
+
 def test_progress_true_without_tqdm_prints_a_line():
     code = ("import sys; sys.modules['tqdm'] = None\n"
             "import boundcheck\n"
