@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -107,8 +108,8 @@ nlohmann::json SequentialJson(const ClaimDesign& design, const SequentialRun& ru
   j["e_pass"] = FiniteOrNull(a.EPass());
   j["e_fail"] = FiniteOrNull(a.EFail());
   // E overflows a double (e_pass / e_fail null) long before its log does.
-  j["log10_e_pass"] = FiniteOrNull(a.LogOfEPass() / std::log(10.0));
-  j["log10_e_fail"] = FiniteOrNull(a.LogOfEFail() / std::log(10.0));
+  j["log10_e_pass"] = FiniteOrNull(a.LogOfEPass() / std::numbers::ln10);
+  j["log10_e_fail"] = FiniteOrNull(a.LogOfEFail() / std::numbers::ln10);
   j["p_pass"] = FiniteOrNull(a.PPass());
   j["p_fail"] = FiniteOrNull(a.PFail());
   j["fixed_design"] = {{"trials", design.budget},
@@ -141,7 +142,7 @@ namespace {
 
 // E for a notes line from its natural log: "398.5", or "10^350.2" past the double range.
 std::string FormatE(double log_e) {
-  const double log10_e = log_e / std::log(10.0);
+  const double log10_e = log_e / std::numbers::ln10;
   if (std::isfinite(log10_e) && std::abs(log10_e) >= 300.0) return fmt::format("10^{:.1f}", log10_e);
   return fmt::format("{:.4g}", std::exp(log_e));
 }

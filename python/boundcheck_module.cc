@@ -691,9 +691,9 @@ py::dict Certify(const Plant& plant, const py::object& out, const py::dict& kwar
   report::Progress hooks;
   hooks.fraction = hook;
   hooks.phase = [state, a, b](const std::string& phase) {
-    if (phase == "simulation") state->offset = 0.0, state->width = a;
-    if (phase == "checks") state->offset = a, state->width = 0.0;
-    if (phase == "slack ledger") state->offset = b, state->width = 1.0 - b;
+    if (phase == report::kPhaseSimulation) state->offset = 0.0, state->width = a;
+    if (phase == report::kPhaseChecks) state->offset = a, state->width = 0.0;
+    if (phase == report::kPhaseLedger) state->offset = b, state->width = 1.0 - b;
   };
   hooks.check = [state, hook, a, b](std::size_t i, std::size_t n, const std::string&) {
     state->width = (b - a) / static_cast<double>(std::max<std::size_t>(n, 1));

@@ -40,7 +40,7 @@ MpiExchange::MpiExchange(MPI_Comm comm) : comm_(comm) {
 
 // MPI's counts and displacements are int, so one (All)Gatherv moves less than 2 GiB in all.
 // A part of any size is moved in rounds: in round k every rank sends bytes
-// [k c, (k + 1) c) of its part (c = round_bytes_ / ranks), so that a round's total stays
+// [k c, (k + 1) c) of its part (c = RoundBytes() / ranks), so that a round's total stays
 // within RoundBytes() <= 2^30, and the receivers append each rank's piece to its part.
 std::vector<std::vector<char>> MpiExchange::Collect(std::span<const char> mine, bool everywhere) {
   const std::size_t ranks = static_cast<std::size_t>(size_);

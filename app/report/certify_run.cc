@@ -184,7 +184,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   d.options.split = nullptr;  // used by this call only
   const int threads = ctx.threads;
 
-  phase("bounds");
+  phase(kPhaseBounds);
   auto t0 = std::chrono::steady_clock::now();
   d.quantities = bounds::ComputeQuantities(d.problem, {.certified_alternative = true, .design_queries = true});
   d.theorem_bound = TheoremBoundCurve(d.quantities, d.problem.delta);
@@ -192,7 +192,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
                                             &d.estimation_bound_missing);
   const double seconds_bounds = Seconds(t0);
 
-  phase("simulation");
+  phase(kPhaseSimulation);
   t0 = std::chrono::steady_clock::now();
   sim::Options so;
   so.mode = options.uncontrolled ? sim::Mode::kUncontrolled : sim::Mode::kAlgorithm1;
@@ -216,7 +216,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   d.simulation = Summarise(
       checks::SimulateTrials(options.split, "certify:simulation", d.problem, so), d.problem.delta);
   if (!options.uncontrolled) {
-    phase("control norms");
+    phase(kPhaseControlNorms);
     SummariseControl(options.split, d.problem, so, d.simulation->result.t_grid, *d.simulation);
     d.trajectories = ReplaySampleTrajectories(d.problem, so, kSampleTrajectoryCount);
   }
@@ -228,7 +228,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
   } else if (options.uncontrolled) {
     d.checks_skipped = "--uncontrolled: the claims are about Algorithm 1, not about U_t = 0";
   } else {
-    phase("checks");
+    phase(kPhaseChecks);
     ctx.problem = &d.problem;
     ctx.quantities = &d.quantities;  // computed once above
     ctx.seed = d.problem.simulation.seed;
@@ -237,11 +237,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     // progress can name each and a Ctrl-C is seen between and inside them.
     ctx.progress = progress.fraction;
     CheckTurnHooks turn;
-    if (progress.check) {
-      turn.before = [&progress](std::size_t i, std::size_t n, const std::string& label) {
-        progress.check(i, n, label);
-      };
-    }
+    turn.before = progress.check;
     d.checks = RunChecksInTurn(ctx, options.claims, turn);
     ctx.progress = nullptr;
   }
@@ -251,7 +247,7 @@ CertifyData RunCertify(const Problem& problem, std::string plant_text,
     if (!d.quantities.epsilon || !d.quantities.log_K) {
       d.ledger_missing = "the theorem's quantities (epsilon, ln K) are undefined for this plant";
     } else {
-      phase("slack ledger");
+      phase(kPhaseLedger);
       ledger::LedgerSettings ls;
       ls.measure.seed = d.problem.simulation.seed;
       ls.measure.threads = threads;

@@ -105,10 +105,18 @@ struct CertifyData {
   RunInfo run;
 };
 
+// The phases of RunCertify, in order, as Progress::phase names them (the Python module maps
+// three of them onto its one fraction).
+inline constexpr const char* kPhaseBounds = "bounds";
+inline constexpr const char* kPhaseSimulation = "simulation";
+inline constexpr const char* kPhaseControlNorms = "control norms";
+inline constexpr const char* kPhaseChecks = "checks";
+inline constexpr const char* kPhaseLedger = "slack ledger";
+
 // Progress reporting (certify_command.cc on stderr, the Python module's progress=). Any
 // hook may be empty. A throw from one stops the run (the Python module's Ctrl-C).
 struct Progress {
-  // A phase begins: "bounds", "simulation", "control norms", "checks", "slack ledger".
+  // A phase begins: one of the kPhase names above.
   std::function<void(const std::string& phase)> phase;
   // In the checks phase, before check `index` of `count` (registry order, one at a time).
   std::function<void(std::size_t index, std::size_t count, const std::string& label)> check;
